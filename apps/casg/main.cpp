@@ -1,0 +1,24 @@
+// casg: conditional autoregressive co-speech gesture generation on Vulkan compute.
+#include <cstdio>
+#include <exception>
+
+#include "apps/casg/commands.hpp"
+#include "core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"casg: speech in, gesturing skeleton (BVH) out, on Vulkan compute"};
+  app.require_subcommand(1);
+  casg::cli::add_devices_command(app);
+  casg::cli::add_bench_command(app);
+  casg::cli::add_motion_commands(app);
+  casg::cli::add_render_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "casg: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

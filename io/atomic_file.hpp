@@ -1,0 +1,31 @@
+#pragma once
+// Output files appear whole or not at all: write to "<path>.tmp.<pid>", then rename.
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <string_view>
+
+namespace casg::io {
+
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::filesystem::path path);
+  ~AtomicFile();  // removes the temp file unless commit() ran
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  std::ofstream& stream() { return out_; }
+  const std::filesystem::path& temp_path() const { return temp_; }
+  void commit();  // flush, check the stream, rename over the target
+
+ private:
+  std::filesystem::path path_, temp_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
+
+// Whole-file convenience for small outputs.
+void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
+std::string read_file(const std::filesystem::path& path);
+
+}  // namespace casg::io

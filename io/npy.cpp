@@ -1,0 +1,85 @@
+#include "io/npy.hpp"
+
+#include <cstring>
+#include <numeric>
+#include <regex>
+#include <string>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+
+namespace casg::io {
+
+static int64_t element_count(const std::vector<int64_t>& shape) {
+  return std::accumulate(shape.begin(), shape.end(), int64_t{1}, std::multiplies<>());
+}
+
+void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
+               const float* data) {
+  std::string dims;
+  for (int64_t d : shape) dims += std::to_string(d) + ",";
+  if (shape.size() > 1) dims.pop_back();
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + dims + "), }";
+  // Magic (6) + version (2) + length (2) + header + '\n' is padded to a multiple of 64.
+  size_t total = 10 + header.size() + 1;
+  header.append((64 - total % 64) % 64, ' ');
+  header.push_back('\n');
+  std::string bytes = "\x93NUMPY";
+  bytes.push_back(1);
+  bytes.push_back(0);
+  uint16_t len = static_cast<uint16_t>(header.size());
+  bytes.append(reinterpret_cast<const char*>(&len), 2);
+  bytes += header;
+  bytes.append(reinterpret_cast<const char*>(data), element_count(shape) * sizeof(float));
+  write_file_atomic(path, bytes);
+}
+
+NpyArray read_npy(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::string bytes = read_file(path);
+  check(bytes.size() >= 10 && bytes.compare(0, 6, "\x93NUMPY") == 0, name + ": not a .npy file");
+  const int major = static_cast<unsigned char>(bytes[6]);
+  size_t header_len = 0, header_start = 0;
+  if (major == 1) {
+    header_len = static_cast<unsigned char>(bytes[8]) | static_cast<unsigned char>(bytes[9]) << 8;
+    header_start = 10;
+  } else {
+    check(bytes.size() >= 12, name + ": truncated .npy header");
+    uint32_t l;
+    std::memcpy(&l, bytes.data() + 8, 4);
+    header_len = l;
+    header_start = 12;
+  }
+  check(bytes.size() >= header_start + header_len, name + ": truncated .npy header");
+  const std::string header = bytes.substr(header_start, header_len);
+  std::smatch m;
+  check(std::regex_search(header, m, std::regex("'descr':\\s*'([<|=]f[48])'")),
+        name + ": only little-endian float32/float64 .npy is supported");
+  const bool f8 = m[1].str().back() == '8';
+  check(header.find("'fortran_order': False") != std::string::npos,
+        name + ": Fortran-order arrays are not supported");
+  check(std::regex_search(header, m, std::regex("'shape':\\s*\\(([^)]*)\\)")),
+        name + ": .npy header has no shape");
+  NpyArray arr;
+  const std::string dims = m[1].str();
+  std::regex num("[0-9]+");
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator();
+       ++it)
+    arr.shape.push_back(std::stoll(it->str()));
+  const size_t count = static_cast<size_t>(element_count(arr.shape));
+  const size_t data_start = header_start + header_len;
+  check(bytes.size() - data_start >= count * (f8 ? 8 : 4), name + ": data shorter than its shape");
+  arr.data.resize(count);
+  if (f8) {
+    for (size_t i = 0; i < count; ++i) {
+      double v;
+      std::memcpy(&v, bytes.data() + data_start + 8 * i, 8);
+      arr.data[i] = static_cast<float>(v);
+    }
+  } else {
+    std::memcpy(arr.data.data(), bytes.data() + data_start, count * 4);
+  }
+  return arr;
+}
+
+}  // namespace casg::io

@@ -1,0 +1,105 @@
+#include "kernels/gemm.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+
+#include "core/error.hpp"
+#include "runtime/kernel.hpp"
+
+namespace casg {
+namespace {
+
+using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Map = Eigen::Map<RowMajor, Eigen::Unaligned, Eigen::OuterStride<>>;
+using ConstMap = Eigen::Map<const RowMajor, Eigen::Unaligned, Eigen::OuterStride<>>;
+
+struct GemmPush {
+  uint32_t M, N, K;
+  uint32_t a_off, b_off, bias_off, c_off;
+  uint32_t has_bias;
+  float alpha, beta;
+  uint32_t act;
+  uint32_t ldc;
+};
+
+uint32_t u32(int64_t v, const char* what) {
+  check(v >= 0 && v <= UINT32_MAX, std::string("gemm: ") + what + " out of range");
+  return static_cast<uint32_t>(v);
+}
+
+}  // namespace
+
+void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const GemmArgs& g) {
+  const int64_t ldc = g.ldc ? g.ldc : g.N;
+  Map C(c + g.c_offset, g.M, g.N, Eigen::OuterStride<>(ldc));
+  RowMajor prod(g.M, g.N);
+  if (g.K == 0) {
+    prod.setZero();
+  } else {
+    // A as [M,K] (or [K,M] transposed), B as [K,N] (or [N,K] transposed), both row-major.
+    ConstMap A(a + g.a_offset, g.trans_a ? g.K : g.M, g.trans_a ? g.M : g.K,
+               Eigen::OuterStride<>(g.trans_a ? g.M : g.K));
+    ConstMap B(b + g.b_offset, g.trans_b ? g.N : g.K, g.trans_b ? g.K : g.N,
+               Eigen::OuterStride<>(g.trans_b ? g.K : g.N));
+    if (g.trans_a)
+      prod.noalias() = A.transpose() * B;
+    else if (g.trans_b)
+      prod.noalias() = A * B.transpose();
+    else
+      prod.noalias() = A * B;
+  }
+  for (int64_t m = 0; m < g.M; ++m)
+    for (int64_t n = 0; n < g.N; ++n) {
+      float v = g.alpha * prod(m, n);
+      if (bias) v += bias[n];
+      if (g.beta != 0.0f) v += g.beta * C(m, n);
+      C(m, n) = activate_cpu(v, g.act);
+    }
+}
+
+void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
+          const GemmArgs& g) {
+  check(!(g.trans_a && g.trans_b), "gemm: trans_a and trans_b together are not supported");
+  const int64_t ldc = g.ldc ? g.ldc : g.N;
+  check(ldc >= g.N, "gemm: ldc smaller than N");
+  check(g.a_offset + g.M * g.K <= a.numel(),
+        "gemm: A has " + std::to_string(a.numel()) + " elements, needs " +
+            std::to_string(g.a_offset + g.M * g.K));
+  check(g.b_offset + g.K * g.N <= b.numel(),
+        "gemm: B has " + std::to_string(b.numel()) + " elements, needs " +
+            std::to_string(g.b_offset + g.K * g.N));
+  check(g.M == 0 || g.c_offset + (g.M - 1) * ldc + g.N <= c.numel(),
+        "gemm: C has " + std::to_string(c.numel()) + " elements, too few for " +
+            std::to_string(g.M) + "x" + std::to_string(g.N));
+  check(bias.empty() || bias.numel() == g.N,
+        "gemm: bias has " + std::to_string(bias.numel()) + " elements, expected " +
+            std::to_string(g.N));
+  if (ctx.is_cpu()) {
+    gemm_cpu(a.data(), b.data(), bias.empty() ? nullptr : bias.data(), c.data(), g);
+    return;
+  }
+  if (g.M == 0 || g.N == 0) return;
+  // One subgroup per workgroup. Few rows take the GEMV shape: all rows in one tile, W streamed
+  // once; otherwise 8 rows x 4 columns per lane.
+  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+  uint32_t tm = 8, tn = 4;
+  if (g.M <= 8) tm = g.M <= 1 ? 1 : g.M <= 2 ? 2 : g.M <= 4 ? 4 : 8;
+  if (g.trans_a) tm = std::min(tm, sg);
+  const char* name = g.trans_a ? "gemm_ta" : g.trans_b ? "gemm_tb" : "gemm";
+  vk::Kernel& kernel = ctx.device().kernel(name, {sg, tm, tn});
+  GemmPush push{u32(g.M, "M"), u32(g.N, "N"), u32(g.K, "K"), u32(g.a_offset, "a_offset"),
+                u32(g.b_offset, "b_offset"), 0, u32(g.c_offset, "c_offset"),
+                bias.empty() ? 0u : 1u, g.alpha, g.beta, static_cast<uint32_t>(g.act),
+                u32(ldc, "ldc")};
+  const vk::Buffer& bias_buf = bias.empty() ? ctx.dummy() : bias.buffer();
+  const vk::Groups groups{static_cast<uint32_t>((g.N + sg * tn - 1) / (sg * tn)),
+                          static_cast<uint32_t>((g.M + tm - 1) / tm), 1};
+  const vk::Work work{2.0 * g.M * g.N * g.K,
+                      4.0 * (g.M * g.K + g.K * g.N + g.M * g.N * (g.beta != 0 ? 2 : 1))};
+  ctx.sequence().dispatch(kernel,
+                          {vk::in(a.buffer()), vk::in(b.buffer()), vk::in(bias_buf),
+                           g.beta != 0 ? vk::inout(c.buffer()) : vk::out(c.buffer())},
+                          push, groups, work);
+}
+
+}  // namespace casg

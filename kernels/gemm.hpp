@@ -1,0 +1,27 @@
+#pragma once
+// GEMM: C[M,N] = act(alpha * op(A)·B + bias + beta * C). B is stored [K,N]; A is [M,K], or
+// [K,M] with trans_a; trans_b reads B stored [N,K]. Linear layers, their gradients and the DFT
+// all reduce to this.
+#include "kernels/activation.hpp"
+#include "kernels/context.hpp"
+
+namespace casg {
+
+struct GemmArgs {
+  int64_t M = 0, N = 0, K = 0;
+  bool trans_a = false, trans_b = false;  // not both
+  float alpha = 1.0f, beta = 0.0f;
+  Activation act = Activation::none;
+  // Element offsets into the buffers, and C's row stride (0 = N), so a GEMM can read a slice of
+  // one tensor or write a column block of a wider one.
+  int64_t a_offset = 0, b_offset = 0, c_offset = 0, ldc = 0;
+};
+
+// bias may be empty (no bias); it has N elements.
+void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
+          const GemmArgs& args);
+
+// The CPU reference (Eigen), on raw row-major arrays.
+void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const GemmArgs& args);
+
+}  // namespace casg

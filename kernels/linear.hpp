@@ -1,0 +1,27 @@
+#pragma once
+// Linear layer: Y[M,out] = act(X[M,in]·Wᵀ + b), weights given in PyTorch layout [out, in] and
+// packed once at load to [in, out] so the GEMM streams them with contiguous loads.
+#include "kernels/activation.hpp"
+#include "kernels/context.hpp"
+
+namespace casg {
+
+struct LinearWeights {
+  Tensor w_t;   // [in, out]
+  Tensor bias;  // [out], or empty
+  int64_t in = 0, out = 0;
+};
+
+// w: [out, in] row-major (PyTorch), b: [out] or nullptr.
+LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t out, int64_t in);
+
+void linear_forward(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
+                    Activation act = Activation::none);
+
+// Gradients of Y = X·Wᵀ + b (no activation: apply activation_backward first). Any of dx, dw_t,
+// db may be null; dw_t ([in, out], the packed layout) and db are accumulated into (+=), as
+// gradients of shared weights must be.
+void linear_backward(Context& ctx, const Tensor& dy, const Tensor& x, const LinearWeights& lw,
+                     Tensor* dx, Tensor* dw_t, Tensor* db);
+
+}  // namespace casg

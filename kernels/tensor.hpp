@@ -1,0 +1,50 @@
+#pragma once
+// Tensor: a shape plus float32 storage on one backend, host memory for the CPU reference or a
+// Vulkan buffer. Copies are cheap handles to the same storage (like torch tensors); always
+// contiguous, row-major.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "runtime/memory.hpp"
+
+namespace casg {
+
+enum class Backend { cpu, vulkan };
+
+using Shape = std::vector<int64_t>;
+int64_t shape_numel(const Shape& shape);
+std::string shape_str(const Shape& shape);  // "[2, 3, 4]"
+
+class Tensor {
+ public:
+  Tensor() = default;
+  static Tensor host(Shape shape);                 // zero-filled host tensor
+  static Tensor device(Shape shape, vk::Buffer b);  // adopts a Vulkan buffer
+
+  const Shape& shape() const { return shape_; }
+  int rank() const { return static_cast<int>(shape_.size()); }
+  int64_t dim(int i) const { return shape_.at(i < 0 ? shape_.size() + i : i); }
+  int64_t numel() const { return shape_numel(shape_); }
+  size_t bytes() const { return static_cast<size_t>(numel()) * sizeof(float); }
+  bool empty() const { return !host_ && !device_; }
+  Backend backend() const { return device_ ? Backend::vulkan : Backend::cpu; }
+
+  float* data();  // host storage (CPU backend only)
+  const float* data() const;
+  const vk::Buffer& buffer() const;  // device storage (Vulkan backend only)
+
+  // Same storage, new shape of the same element count.
+  Tensor reshaped(Shape shape) const;
+
+ private:
+  Shape shape_;
+  std::shared_ptr<std::vector<float>> host_;
+  std::shared_ptr<vk::Buffer> device_;
+};
+
+// Throws casg::Error "<op>: <what> has shape [..], expected [..]" unless shapes match.
+void expect_shape(const char* op, const char* what, const Tensor& t, const Shape& want);
+
+}  // namespace casg

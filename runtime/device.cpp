@@ -1,0 +1,290 @@
+#include "runtime/device.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+
+#include "core/error.hpp"
+#include "runtime/kernel.hpp"
+#include "runtime/memory.hpp"
+#include "runtime/vk_check.hpp"
+
+namespace casg::vk {
+namespace {
+
+std::mutex g_validation_mutex;
+std::vector<std::string> g_validation_errors;
+
+VKAPI_ATTR VkBool32 VKAPI_CALL on_validation_message(
+    VkDebugUtilsMessageSeverityFlagBitsEXT severity, VkDebugUtilsMessageTypeFlagsEXT,
+    const VkDebugUtilsMessengerCallbackDataEXT* data, void*) {
+  if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
+    std::fprintf(stderr, "casg: validation error: %s\n", data->pMessage);
+    std::lock_guard<std::mutex> lock(g_validation_mutex);
+    g_validation_errors.emplace_back(data->pMessage);
+  }
+  return VK_FALSE;
+}
+
+bool env_flag(const char* name) {
+  const char* v = std::getenv(name);
+  return v && *v && std::strcmp(v, "0") != 0;
+}
+
+bool layer_available(const char* name) {
+  uint32_t count = 0;
+  vkEnumerateInstanceLayerProperties(&count, nullptr);
+  std::vector<VkLayerProperties> layers(count);
+  vkEnumerateInstanceLayerProperties(&count, layers.data());
+  return std::any_of(layers.begin(), layers.end(),
+                     [&](const VkLayerProperties& l) { return std::strcmp(l.layerName, name) == 0; });
+}
+
+VkInstance create_instance(bool validate) {
+  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+  app.pApplicationName = "casg";
+  app.apiVersion = VK_API_VERSION_1_1;
+  std::vector<const char*> layers, extensions;
+  if (validate) {
+    const char* layer = "VK_LAYER_KHRONOS_validation";
+    check(layer_available(layer),
+          "CASG_VALIDATE=1 but VK_LAYER_KHRONOS_validation is not installed "
+          "(apt-get install vulkan-validationlayers)");
+    layers.push_back(layer);
+    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+  }
+  VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  ci.pApplicationInfo = &app;
+  ci.enabledLayerCount = static_cast<uint32_t>(layers.size());
+  ci.ppEnabledLayerNames = layers.data();
+  ci.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
+  ci.ppEnabledExtensionNames = extensions.data();
+  VkInstance instance = VK_NULL_HANDLE;
+  VkResult r = vkCreateInstance(&ci, nullptr, &instance);
+  if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
+    fail("no Vulkan driver found (install mesa-vulkan-drivers for the lavapipe CPU device)");
+  vk_check(r, "vkCreateInstance");
+  return instance;
+}
+
+std::vector<VkPhysicalDevice> physical_devices(VkInstance instance) {
+  uint32_t count = 0;
+  vk_check(vkEnumeratePhysicalDevices(instance, &count, nullptr), "vkEnumeratePhysicalDevices");
+  std::vector<VkPhysicalDevice> devices(count);
+  vk_check(vkEnumeratePhysicalDevices(instance, &count, devices.data()),
+           "vkEnumeratePhysicalDevices");
+  return devices;
+}
+
+const char* type_name(VkPhysicalDeviceType t) {
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
+    default: return "other";
+  }
+}
+
+int type_rank(VkPhysicalDeviceType t) {  // higher is preferred
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 3;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 1;
+    default: return 0;
+  }
+}
+
+DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
+  VkPhysicalDeviceSubgroupProperties subgroup{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+  VkPhysicalDeviceMaintenance3Properties maint3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+  subgroup.pNext = &maint3;
+  VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+  props.pNext = &subgroup;
+  vkGetPhysicalDeviceProperties2(pd, &props);
+  VkPhysicalDeviceShaderFloat16Int8Features f16i8{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_FLOAT16_INT8_FEATURES};
+  VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  features.pNext = &f16i8;
+  vkGetPhysicalDeviceFeatures2(pd, &features);
+  VkPhysicalDeviceMemoryProperties mem;
+  vkGetPhysicalDeviceMemoryProperties(pd, &mem);
+
+  const VkPhysicalDeviceLimits& l = props.properties.limits;
+  DeviceInfo info;
+  info.index = index;
+  info.name = props.properties.deviceName;
+  info.type = type_name(props.properties.deviceType);
+  info.api_version = props.properties.apiVersion;
+  info.shared_memory_bytes = l.maxComputeSharedMemorySize;
+  info.subgroup_size = subgroup.subgroupSize;
+  info.fp16 = f16i8.shaderFloat16;
+  info.int8 = f16i8.shaderInt8;
+  info.max_allocation_bytes = maint3.maxMemoryAllocationSize;
+  info.max_storage_buffer_range = l.maxStorageBufferRange;
+  info.max_workgroup_invocations = l.maxComputeWorkGroupInvocations;
+  for (uint32_t h = 0; h < mem.memoryHeapCount; ++h)
+    info.heaps.push_back({mem.memoryHeaps[h].size,
+                          (mem.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) != 0});
+  return info;
+}
+
+uint32_t compute_queue_family(VkPhysicalDevice pd) {
+  uint32_t count = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(pd, &count, nullptr);
+  std::vector<VkQueueFamilyProperties> families(count);
+  vkGetPhysicalDeviceQueueFamilyProperties(pd, &count, families.data());
+  for (uint32_t i = 0; i < count; ++i)
+    if (families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) return i;
+  return UINT32_MAX;
+}
+
+// CASG_DEVICE (an index or a name substring) wins; otherwise the best type, first found.
+uint32_t choose_device(VkInstance instance, const std::vector<VkPhysicalDevice>& devices) {
+  check(!devices.empty(), "no Vulkan device found (install mesa-vulkan-drivers for lavapipe)");
+  const char* want = std::getenv("CASG_DEVICE");
+  if (want && *want) {
+    char* end = nullptr;
+    unsigned long idx = std::strtoul(want, &end, 10);
+    if (*end == '\0') {
+      check(idx < devices.size(), "CASG_DEVICE=" + std::string(want) + ": there are only " +
+                                      std::to_string(devices.size()) + " Vulkan devices");
+      return static_cast<uint32_t>(idx);
+    }
+    for (uint32_t i = 0; i < devices.size(); ++i) {
+      VkPhysicalDeviceProperties p;
+      vkGetPhysicalDeviceProperties(devices[i], &p);
+      if (std::string(p.deviceName).find(want) != std::string::npos) return i;
+    }
+    fail("CASG_DEVICE=" + std::string(want) + ": no Vulkan device has that name");
+  }
+  uint32_t best = 0;
+  int best_rank = -1;
+  for (uint32_t i = 0; i < devices.size(); ++i) {
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(devices[i], &p);
+    if (compute_queue_family(devices[i]) == UINT32_MAX) continue;
+    if (type_rank(p.deviceType) > best_rank) {
+      best_rank = type_rank(p.deviceType);
+      best = i;
+    }
+  }
+  check(best_rank >= 0, "no Vulkan device has a compute queue");
+  return best;
+}
+
+}  // namespace
+
+std::vector<DeviceInfo> list_devices() {
+  VkInstance instance = create_instance(false);
+  std::vector<DeviceInfo> out;
+  auto devices = physical_devices(instance);
+  for (uint32_t i = 0; i < devices.size(); ++i) out.push_back(describe(devices[i], i));
+  vkDestroyInstance(instance, nullptr);
+  return out;
+}
+
+Device& Device::get() {
+  static std::unique_ptr<Device> device(new Device());
+  return *device;
+}
+
+Device::Device() {
+  const bool validate = env_flag("CASG_VALIDATE");
+  instance_ = create_instance(validate);
+  if (validate) {
+    VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+    mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
+                     VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                     VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+    mi.pfnUserCallback = on_validation_message;
+    auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+    check(create != nullptr, "CASG_VALIDATE=1: VK_EXT_debug_utils is not available");
+    vk_check(create(instance_, &mi, nullptr, &messenger_), "vkCreateDebugUtilsMessengerEXT");
+  }
+  auto devices = physical_devices(instance_);
+  const uint32_t index = choose_device(instance_, devices);
+  physical_ = devices[index];
+  info_ = describe(physical_, index);
+  queue_family_ = compute_queue_family(physical_);
+  check(queue_family_ != UINT32_MAX, "Vulkan device " + info_.name + " has no compute queue");
+
+  VkPhysicalDeviceProperties props;
+  vkGetPhysicalDeviceProperties(physical_, &props);
+  limits_ = props.limits;
+  uint32_t family_count = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(physical_, &family_count, nullptr);
+  std::vector<VkQueueFamilyProperties> families(family_count);
+  vkGetPhysicalDeviceQueueFamilyProperties(physical_, &family_count, families.data());
+  timestamps_ = families[queue_family_].timestampValidBits > 0 && limits_.timestampPeriod > 0;
+
+  const float priority = 1.0f;
+  VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+  qi.queueFamilyIndex = queue_family_;
+  qi.queueCount = 1;
+  qi.pQueuePriorities = &priority;
+  VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  di.queueCreateInfoCount = 1;
+  di.pQueueCreateInfos = &qi;
+  vk_check(vkCreateDevice(physical_, &di, nullptr, &device_), "vkCreateDevice");
+  vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
+
+  VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  pi.queueFamilyIndex = queue_family_;
+  vk_check(vkCreateCommandPool(device_, &pi, nullptr, &command_pool_), "vkCreateCommandPool");
+  VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  vk_check(vkCreateFence(device_, &fi, nullptr, &fence_), "vkCreateFence");
+
+  allocator_ = std::make_unique<Allocator>(*this);
+  std::fprintf(stderr, "casg: Vulkan device %u: %s [%s]\n", info_.index, info_.name.c_str(),
+               info_.type.c_str());
+}
+
+Device::~Device() {
+  if (device_) vkDeviceWaitIdle(device_);
+  kernels_.clear();
+  allocator_.reset();
+  if (fence_) vkDestroyFence(device_, fence_, nullptr);
+  if (command_pool_) vkDestroyCommandPool(device_, command_pool_, nullptr);
+  if (device_) vkDestroyDevice(device_, nullptr);
+  if (messenger_) {
+    auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+    if (destroy) destroy(instance_, messenger_, nullptr);
+  }
+  if (instance_) vkDestroyInstance(instance_, nullptr);
+}
+
+Kernel& Device::kernel(const std::string& name, const std::vector<uint32_t>& spec) {
+  auto key = std::make_pair(name, spec);
+  auto it = kernels_.find(key);
+  if (it == kernels_.end())
+    it = kernels_.emplace(key, std::make_unique<Kernel>(*this, name, spec)).first;
+  return *it->second;
+}
+
+void Device::check_validation() {
+  std::lock_guard<std::mutex> lock(g_validation_mutex);
+  if (g_validation_errors.empty()) return;
+  std::string first = g_validation_errors.front();
+  size_t count = g_validation_errors.size();
+  g_validation_errors.clear();
+  fail("Vulkan validation: " + std::to_string(count) + " error(s), first: " + first);
+}
+
+void Device::submit_and_wait(VkCommandBuffer cmd) {
+  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cmd;
+  vk_check(vkQueueSubmit(queue_, 1, &si, fence_), "vkQueueSubmit");
+  vk_check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+  vk_check(vkResetFences(device_, 1, &fence_), "vkResetFences");
+  check_validation();
+}
+
+}  // namespace casg::vk

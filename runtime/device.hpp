@@ -1,0 +1,86 @@
+#pragma once
+// Device: the Vulkan instance, the chosen physical device, one compute queue, and the caches
+// that hang off it (memory blocks, pipelines). One Device serves the whole process.
+//
+// Choice: discrete > integrated > virtual > CPU (lavapipe); CASG_DEVICE=<index|name substring>
+// overrides. CASG_VALIDATE=1 enables VK_LAYER_KHRONOS_validation and turns every validation
+// error into a casg::Error at the next submit.
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace casg::vk {
+
+class Allocator;
+class Kernel;
+
+struct MemoryHeapInfo {
+  uint64_t bytes;
+  bool device_local;
+};
+
+struct DeviceInfo {
+  uint32_t index;
+  std::string name;
+  std::string type;  // "discrete", "integrated", "virtual", "cpu", "other"
+  uint32_t api_version;
+  uint32_t shared_memory_bytes;
+  uint32_t subgroup_size;
+  bool fp16, int8;
+  uint64_t max_allocation_bytes;
+  uint64_t max_storage_buffer_range;
+  uint32_t max_workgroup_invocations;
+  std::vector<MemoryHeapInfo> heaps;
+};
+
+std::vector<DeviceInfo> list_devices();  // every Vulkan device, in enumeration order
+
+class Device {
+ public:
+  // The process-wide device, created on first use and announced once on stderr.
+  static Device& get();
+  ~Device();
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
+
+  const DeviceInfo& info() const { return info_; }
+  VkDevice handle() const { return device_; }
+  VkPhysicalDevice physical() const { return physical_; }
+  VkQueue queue() const { return queue_; }
+  uint32_t queue_family() const { return queue_family_; }
+  VkCommandPool command_pool() const { return command_pool_; }
+  const VkPhysicalDeviceLimits& limits() const { return limits_; }
+  bool timestamps_supported() const { return timestamps_; }
+
+  Allocator& allocator() { return *allocator_; }
+  // Pipelines are created once per (kernel name, specialization constants) and kept.
+  Kernel& kernel(const std::string& name, const std::vector<uint32_t>& spec = {});
+  size_t kernel_count() const { return kernels_.size(); }
+
+  // Throws if the validation layer reported an error since the last call.
+  void check_validation();
+  // Submit one command buffer and block until it completes.
+  void submit_and_wait(VkCommandBuffer cmd);
+
+ private:
+  Device();
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  uint32_t queue_family_ = 0;
+  VkCommandPool command_pool_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkPhysicalDeviceLimits limits_{};
+  bool timestamps_ = false;
+  DeviceInfo info_;
+  std::unique_ptr<Allocator> allocator_;
+  std::map<std::pair<std::string, std::vector<uint32_t>>, std::unique_ptr<Kernel>> kernels_;
+};
+
+}  // namespace casg::vk

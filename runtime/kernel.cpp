@@ -1,0 +1,81 @@
+#include "runtime/kernel.hpp"
+
+#include <algorithm>
+
+#include "core/error.hpp"
+#include "runtime/device.hpp"
+#include "runtime/shader_registry.hpp"
+#include "runtime/vk_check.hpp"
+
+namespace casg::vk {
+namespace {
+
+// The number of descriptor bindings a module declares: 1 + the largest Binding decoration.
+uint32_t count_bindings(const uint32_t* words, size_t count) {
+  constexpr uint32_t kOpDecorate = 71, kDecorationBinding = 33;
+  uint32_t bindings = 0;
+  for (size_t i = 5; i < count;) {
+    const uint32_t op = words[i] & 0xffff, len = words[i] >> 16;
+    if (len == 0) break;
+    if (op == kOpDecorate && len >= 4 && words[i + 2] == kDecorationBinding)
+      bindings = std::max(bindings, words[i + 3] + 1);
+    i += len;
+  }
+  return bindings;
+}
+
+}  // namespace
+
+Kernel::Kernel(Device& device, std::string name, std::vector<uint32_t> spec)
+    : device_(device), name_(std::move(name)) {
+  const EmbeddedShader& shader = find_shader(name_);
+  bindings_ = count_bindings(shader.words, shader.word_count);
+  push_bytes_ = 128;
+  VkDevice dev = device.handle();
+
+  VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  mi.codeSize = shader.word_count * 4;
+  mi.pCode = shader.words;
+  vk_check(vkCreateShaderModule(dev, &mi, nullptr, &module_), "vkCreateShaderModule");
+
+  std::vector<VkDescriptorSetLayoutBinding> bindings(bindings_);
+  for (uint32_t b = 0; b < bindings_; ++b)
+    bindings[b] = {b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+  VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  li.bindingCount = bindings_;
+  li.pBindings = bindings.data();
+  vk_check(vkCreateDescriptorSetLayout(dev, &li, nullptr, &set_layout_),
+           "vkCreateDescriptorSetLayout");
+
+  VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes_};
+  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  pli.setLayoutCount = 1;
+  pli.pSetLayouts = &set_layout_;
+  pli.pushConstantRangeCount = 1;
+  pli.pPushConstantRanges = &range;
+  vk_check(vkCreatePipelineLayout(dev, &pli, nullptr, &layout_), "vkCreatePipelineLayout");
+
+  std::vector<VkSpecializationMapEntry> entries(spec.size());
+  for (uint32_t i = 0; i < spec.size(); ++i) entries[i] = {i, i * 4, 4};
+  VkSpecializationInfo si{static_cast<uint32_t>(entries.size()), entries.data(), spec.size() * 4,
+                          spec.data()};
+  VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+  ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  ci.stage.module = module_;
+  ci.stage.pName = "main";
+  ci.stage.pSpecializationInfo = spec.empty() ? nullptr : &si;
+  ci.layout = layout_;
+  vk_check(vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_),
+           ("vkCreateComputePipelines (" + name_ + ")").c_str());
+}
+
+Kernel::~Kernel() {
+  VkDevice dev = device_.handle();
+  vkDestroyPipeline(dev, pipeline_, nullptr);
+  vkDestroyPipelineLayout(dev, layout_, nullptr);
+  vkDestroyDescriptorSetLayout(dev, set_layout_, nullptr);
+  vkDestroyShaderModule(dev, module_, nullptr);
+}
+
+}  // namespace casg::vk

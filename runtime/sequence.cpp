@@ -1,0 +1,213 @@
+#include "runtime/sequence.hpp"
+
+#include <algorithm>
+
+#include "core/error.hpp"
+#include "runtime/kernel.hpp"
+#include "runtime/profiler.hpp"
+#include "runtime/vk_check.hpp"
+
+namespace casg::vk {
+namespace {
+
+constexpr uint32_t kSetsPerPool = 256;
+constexpr uint32_t kBuffersPerSet = 8;
+constexpr uint32_t kMaxTimedDispatches = 16383;  // later dispatches go untimed
+
+VkMemoryBarrier compute_barrier() {
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;
+  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+  return mb;
+}
+
+}  // namespace
+
+Sequence::Sequence(Device& device) : device_(device), timing_(profiling_enabled()) {
+  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  ai.commandPool = device.command_pool();
+  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  ai.commandBufferCount = 1;
+  vk_check(vkAllocateCommandBuffers(device.handle(), &ai, &cmd_), "vkAllocateCommandBuffers");
+}
+
+Sequence::~Sequence() {
+  VkDevice dev = device_.handle();
+  vkFreeCommandBuffers(dev, device_.command_pool(), 1, &cmd_);
+  for (VkDescriptorPool p : pools_) vkDestroyDescriptorPool(dev, p, nullptr);
+  if (queries_) vkDestroyQueryPool(dev, queries_, nullptr);
+}
+
+void Sequence::enable_timing(bool on) {
+  check(state_ == State::empty, "Sequence::enable_timing must come before the first dispatch");
+  timing_ = on && device_.timestamps_supported();
+}
+
+void Sequence::begin() {
+  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  vk_check(vkBeginCommandBuffer(cmd_, &bi), "vkBeginCommandBuffer");
+  state_ = State::recording;
+}
+
+VkDescriptorSet Sequence::allocate_set(VkDescriptorSetLayout layout) {
+  if (sets_in_pool_ == kSetsPerPool) {
+    ++pool_index_;
+    sets_in_pool_ = 0;
+  }
+  if (pool_index_ == pools_.size()) {
+    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSetsPerPool * kBuffersPerSet};
+    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    pi.maxSets = kSetsPerPool;
+    pi.poolSizeCount = 1;
+    pi.pPoolSizes = &size;
+    VkDescriptorPool pool;
+    vk_check(vkCreateDescriptorPool(device_.handle(), &pi, nullptr, &pool),
+             "vkCreateDescriptorPool");
+    pools_.push_back(pool);
+  }
+  VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  ai.descriptorPool = pools_[pool_index_];
+  ai.descriptorSetCount = 1;
+  ai.pSetLayouts = &layout;
+  VkDescriptorSet set;
+  vk_check(vkAllocateDescriptorSets(device_.handle(), &ai, &set), "vkAllocateDescriptorSets");
+  ++sets_in_pool_;
+  return set;
+}
+
+void Sequence::barrier(VkCommandBuffer cmd) {
+  VkMemoryBarrier mb = compute_barrier();
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  written_.clear();
+  read_.clear();
+  ++barriers_;
+}
+
+void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, const void* push,
+                            size_t push_bytes, Groups groups, Work work) {
+  check(state_ != State::finished,
+        "Sequence: dispatch of " + kernel.name() + " after submit(); call reset() to re-record");
+  check(arg_count == kernel.binding_count(),
+        "kernel " + kernel.name() + " takes " + std::to_string(kernel.binding_count()) +
+            " buffers, got " + std::to_string(arg_count));
+  check(push_bytes <= kernel.push_constant_bytes(),
+        "kernel " + kernel.name() + ": push constants of " + std::to_string(push_bytes) +
+            " bytes exceed 128");
+  const auto& lim = device_.limits();
+  check(groups.x <= lim.maxComputeWorkGroupCount[0] && groups.y <= lim.maxComputeWorkGroupCount[1] &&
+            groups.z <= lim.maxComputeWorkGroupCount[2],
+        "kernel " + kernel.name() + ": workgroup count exceeds the device limit");
+  if (groups.x == 0 || groups.y == 0 || groups.z == 0) return;  // nothing to do
+  if (state_ == State::empty) {
+    begin();
+    if (timing_) {
+      const uint32_t need = kMaxTimedDispatches + 1;
+      if (!queries_) {
+        VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        qi.queryCount = need;
+        vk_check(vkCreateQueryPool(device_.handle(), &qi, nullptr, &queries_),
+                 "vkCreateQueryPool");
+        query_capacity_ = need;
+      }
+      vkCmdResetQueryPool(cmd_, queries_, 0, query_capacity_);
+      vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
+    }
+  }
+
+  // Hazards against what ran since the last barrier.
+  bool hazard = false;
+  std::vector<VkDescriptorBufferInfo> infos(arg_count);
+  std::vector<Range> ranges(arg_count);
+  for (size_t i = 0; i < arg_count; ++i) {
+    const Buffer* b = args[i].buffer;
+    check(b && b->valid(), "kernel " + kernel.name() + ": buffer argument " + std::to_string(i) +
+                               " is not allocated");
+    check(b->size() <= device_.info().max_storage_buffer_range,
+          "kernel " + kernel.name() + ": a " + std::to_string(b->size()) +
+              "-byte buffer exceeds maxStorageBufferRange");
+    infos[i] = {b->handle(), b->offset(), std::max<VkDeviceSize>(b->size(), 4)};
+    ranges[i] = {b->block_id(), b->offset(), b->offset() + b->size()};
+    const bool writes = args[i].access != Access::read;
+    for (const Range& w : written_) hazard |= ranges[i].overlaps(w);  // RAW, WAW
+    if (writes)
+      for (const Range& r : read_) hazard |= ranges[i].overlaps(r);  // WAR
+  }
+  if (hazard) barrier(cmd_);
+  for (size_t i = 0; i < arg_count; ++i) {
+    if (args[i].access != Access::write) read_.push_back(ranges[i]);
+    if (args[i].access != Access::read) written_.push_back(ranges[i]);
+  }
+
+  VkDescriptorSet set = allocate_set(kernel.set_layout());
+  std::vector<VkWriteDescriptorSet> writes(arg_count);
+  for (size_t i = 0; i < arg_count; ++i) {
+    writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    writes[i].dstSet = set;
+    writes[i].dstBinding = static_cast<uint32_t>(i);
+    writes[i].descriptorCount = 1;
+    writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    writes[i].pBufferInfo = &infos[i];
+  }
+  vkUpdateDescriptorSets(device_.handle(), static_cast<uint32_t>(writes.size()), writes.data(), 0,
+                         nullptr);
+  vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline());
+  vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout(), 0, 1, &set, 0,
+                          nullptr);
+  if (push_bytes)
+    vkCmdPushConstants(cmd_, kernel.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
+                       static_cast<uint32_t>(push_bytes), push);
+  vkCmdDispatch(cmd_, groups.x, groups.y, groups.z);
+  dispatches_.push_back({kernel.name(), work});
+  if (timing_ && dispatches_.size() + 1 < query_capacity_)
+    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_,
+                        static_cast<uint32_t>(dispatches_.size()));
+}
+
+void Sequence::submit() {
+  if (state_ == State::empty) return;  // nothing recorded
+  if (state_ == State::recording) {
+    // Make the results visible to the host and to whatever the next submission runs.
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_SHADER_READ_BIT |
+                       VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT |
+                             VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         0, 1, &mb, 0, nullptr, 0, nullptr);
+    vk_check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+    state_ = State::finished;
+  }
+  device_.submit_and_wait(cmd_);
+  if (!timing_) return;
+  const uint32_t n = static_cast<uint32_t>(
+      std::min<size_t>(dispatches_.size() + 1, query_capacity_));
+  std::vector<uint64_t> ticks(n);
+  vk_check(vkGetQueryPoolResults(device_.handle(), queries_, 0, n, n * sizeof(uint64_t),
+                                 ticks.data(), sizeof(uint64_t),
+                                 VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+           "vkGetQueryPoolResults");
+  const double us_per_tick = device_.limits().timestampPeriod / 1000.0;
+  timings_.clear();
+  for (uint32_t i = 1; i < n; ++i)
+    timings_.push_back({dispatches_[i - 1].kernel, (ticks[i] - ticks[i - 1]) * us_per_tick,
+                        dispatches_[i - 1].work});
+  if (profiling_enabled()) profile_add(timings_);
+}
+
+void Sequence::reset() {
+  vk_check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer");
+  for (VkDescriptorPool p : pools_) vkResetDescriptorPool(device_.handle(), p, 0);
+  pool_index_ = 0;
+  sets_in_pool_ = 0;
+  state_ = State::empty;
+  written_.clear();
+  read_.clear();
+  dispatches_.clear();
+  timings_.clear();
+  barriers_ = 0;
+}
+
+}  // namespace casg::vk

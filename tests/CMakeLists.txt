@@ -1,0 +1,31 @@
+# One GoogleTest executable per tests/ subfolder; files are picked up by glob so each area adds
+# tests without touching this file. Tests run with Vulkan validation on and find ../shared
+# through CASG_SHARED.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+get_filename_component(CASG_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${test_dirs})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(area ${dir} NAME)
+    file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+    if(sources)
+      add_executable(test_${area} ${sources})
+      # An area's tests link only that area's library (and what it depends on), so one area
+      # builds and tests while another is being edited.
+      if(TARGET casg_${area})
+        target_link_libraries(test_${area} PRIVATE casg_${area} GTest::gtest_main)
+      else()
+        target_link_libraries(test_${area} PRIVATE casg_all GTest::gtest_main)
+      endif()
+      target_compile_definitions(test_${area} PRIVATE
+        CASG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+        CASG_SHARED="${CASG_SHARED_DIR}"
+        CASG_BINARY="${CMAKE_BINARY_DIR}/casg")
+      gtest_discover_tests(test_${area}
+        PROPERTIES ENVIRONMENT "CASG_VALIDATE=1" TIMEOUT 600
+        DISCOVERY_TIMEOUT 60)
+    endif()
+  endif()
+endforeach()

@@ -1,0 +1,83 @@
+#pragma once
+// Shared by every kernel test: seeded random inputs, the relative error ‖a − b‖ / ‖b‖, and
+// outputs surrounded by guard regions that must come back untouched.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "core/error.hpp"
+#include "kernels/context.hpp"
+
+namespace casg::test {
+
+inline std::vector<float> random_vector(size_t n, uint32_t seed, float lo = -1.0f, float hi = 1.0f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> dist(lo, hi);
+  std::vector<float> v(n);
+  for (auto& x : v) x = dist(rng);
+  return v;
+}
+
+inline double relative_error(const std::vector<float>& got, const std::vector<float>& want) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < want.size(); ++i) {
+    num += (double(got[i]) - want[i]) * (double(got[i]) - want[i]);
+    den += double(want[i]) * want[i];
+  }
+  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
+inline bool has_nan(const std::vector<float>& v) {
+  for (float x : v)
+    if (!std::isfinite(x)) return true;
+  return false;
+}
+
+// A Vulkan output tensor with kGuard sentinel floats on each side inside one allocation.
+class Guarded {
+ public:
+  static constexpr int64_t kGuard = 64;  // 256 bytes: keeps the view aligned on any device
+  static constexpr float kSentinel = -7.77e7f;
+
+  Guarded(Context& ctx, Shape shape, const std::vector<float>& init = {}) : ctx_(ctx) {
+    n_ = shape_numel(shape);
+    std::vector<float> backing(static_cast<size_t>(n_ + 2 * kGuard), kSentinel);
+    for (size_t i = 0; i < init.size(); ++i) backing[kGuard + i] = init[i];
+    backing_ = ctx.from({n_ + 2 * kGuard}, backing);
+    if (ctx.is_cpu()) {
+      tensor_ = ctx.from(shape, backing.data() + kGuard);
+    } else {
+      tensor_ = Tensor::device(shape, backing_.buffer().view(kGuard * 4, static_cast<size_t>(n_) * 4));
+    }
+  }
+  Tensor& tensor() { return tensor_; }
+  // The values, after checking both guard regions (a failure names the first bad index).
+  std::vector<float> read() {
+    if (ctx_.is_cpu()) return ctx_.read(tensor_);
+    std::vector<float> all = ctx_.read(backing_);
+    for (int64_t i = 0; i < kGuard; ++i) {
+      EXPECT_EQ(all[i], kSentinel) << "write before the output at -" << (kGuard - i);
+      EXPECT_EQ(all[kGuard + n_ + i], kSentinel) << "write past the output at +" << i;
+    }
+    return std::vector<float>(all.begin() + kGuard, all.begin() + kGuard + n_);
+  }
+
+ private:
+  Context& ctx_;
+  int64_t n_ = 0;
+  Tensor backing_, tensor_;
+};
+
+// Expect the Vulkan result within `tol` relative error of the reference, and finite.
+inline void expect_close(const std::vector<float>& got, const std::vector<float>& want, double tol,
+                         const std::string& what) {
+  ASSERT_EQ(got.size(), want.size()) << what;
+  EXPECT_FALSE(has_nan(got)) << what << ": NaN or Inf in the output";
+  EXPECT_FALSE(has_nan(want)) << what << ": NaN or Inf in the reference";
+  EXPECT_LE(relative_error(got, want), tol) << what;
+}
+
+}  // namespace casg::test
