@@ -27,6 +27,28 @@ uint32_t u32(int64_t v, const char* what) {
   return static_cast<uint32_t>(v);
 }
 
+// Which shader variant computes this product (shaders/CMakeLists.txt lists them). cols is the
+// columns per lane (per workgroup for gemv).
+struct KernelChoice {
+  const char* name;
+  uint32_t rows, cols;
+  bool gemv;
+};
+
+KernelChoice choose_kernel(const GemmArgs& g) {
+  const bool vec4_k = g.K % 4 == 0 && g.a_offset % 4 == 0 && g.b_offset % 4 == 0;
+  if (g.trans_b && g.M <= 8 && vec4_k) {  // few rows against a [N,K] matrix: streamed rows
+    if (g.M == 1) return {"gemv_m1", 1, 8, true};
+    if (g.M == 2) return {"gemv_m2", 2, 8, true};
+    if (g.M <= 4) return {"gemv_m4", 4, 4, true};
+    return {"gemv_m8", 8, 4, true};
+  }
+  if (g.trans_a) return {"gemm_ta", 16, 8, false};
+  if (g.trans_b) return {"gemm_tb", 16, 8, false};
+  if (g.N % 4 == 0 && g.b_offset % 4 == 0) return {"gemm_v4", 16, 16, false};
+  return {"gemm", 16, 8, false};
+}
+
 }  // namespace
 
 void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const GemmArgs& g) {
@@ -79,21 +101,18 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
     return;
   }
   if (g.M == 0 || g.N == 0) return;
-  // One subgroup per workgroup. Few rows take the GEMV shape: all rows in one tile, W streamed
-  // once; otherwise 8 rows x 4 columns per lane.
   const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
-  uint32_t tm = 8, tn = 4;
-  if (g.M <= 8) tm = g.M <= 1 ? 1 : g.M <= 2 ? 2 : g.M <= 4 ? 4 : 8;
-  if (g.trans_a) tm = std::min(tm, sg);
-  const char* name = g.trans_a ? "gemm_ta" : g.trans_b ? "gemm_tb" : "gemm";
-  vk::Kernel& kernel = ctx.device().kernel(name, {sg, tm, tn});
+  const KernelChoice kc = choose_kernel(g);
+  vk::Kernel& kernel = ctx.device().kernel(kc.name, {sg});
   GemmPush push{u32(g.M, "M"), u32(g.N, "N"), u32(g.K, "K"), u32(g.a_offset, "a_offset"),
                 u32(g.b_offset, "b_offset"), 0, u32(g.c_offset, "c_offset"),
                 bias.empty() ? 0u : 1u, g.alpha, g.beta, static_cast<uint32_t>(g.act),
                 u32(ldc, "ldc")};
+  const vk::Groups groups =
+      kc.gemv ? vk::Groups{static_cast<uint32_t>((g.N + kc.cols - 1) / kc.cols), 1, 1}
+              : vk::Groups{static_cast<uint32_t>((g.N + sg * kc.cols - 1) / (sg * kc.cols)),
+                           static_cast<uint32_t>((g.M + kc.rows - 1) / kc.rows), 1};
   const vk::Buffer& bias_buf = bias.empty() ? ctx.dummy() : bias.buffer();
-  const vk::Groups groups{static_cast<uint32_t>((g.N + sg * tn - 1) / (sg * tn)),
-                          static_cast<uint32_t>((g.M + tm - 1) / tm), 1};
   const vk::Work work{2.0 * g.M * g.N * g.K,
                       4.0 * (g.M * g.K + g.K * g.N + g.M * g.N * (g.beta != 0 ? 2 : 1))};
   ctx.sequence().dispatch(kernel,

@@ -14,6 +14,7 @@ LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t 
   LinearWeights lw;
   lw.in = in;
   lw.out = out;
+  lw.w = ctx.from({out, in}, w);
   lw.w_t = ctx.from({in, out}, w_t);
   if (b) lw.bias = ctx.from({out}, b);
   return lw;
@@ -31,7 +32,8 @@ void linear_forward(Context& ctx, const Tensor& x, const LinearWeights& lw, Tens
   g.N = lw.out;
   g.K = lw.in;
   g.act = act;
-  gemm(ctx, x, lw.w_t, lw.bias, y, g);
+  g.trans_b = rows <= 8;  // few rows: stream the [out, in] rows (the GEMV path)
+  gemm(ctx, x, g.trans_b ? lw.w : lw.w_t, lw.bias, y, g);
 }
 
 void linear_backward(Context& ctx, const Tensor& dy, const Tensor& x, const LinearWeights& lw,
@@ -39,13 +41,12 @@ void linear_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Line
   const int64_t rows = x.numel() / lw.in;
   check(dy.numel() == rows * lw.out, "linear_backward: dy " + shape_str(dy.shape()) +
                                          " does not match the forward output");
-  if (dx) {  // dX[M,in] = dY[M,out] · W_t[in,out]ᵀ
+  if (dx) {  // dX[M,in] = dY[M,out] · W[out,in]
     GemmArgs g;
     g.M = rows;
     g.N = lw.in;
     g.K = lw.out;
-    g.trans_b = true;
-    gemm(ctx, dy, lw.w_t, Tensor(), *dx, g);
+    gemm(ctx, dy, lw.w, Tensor(), *dx, g);
   }
   if (dw_t) {  // dW_t[in,out] += X[M,in]ᵀ · dY[M,out]
     GemmArgs g;

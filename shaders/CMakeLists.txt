@@ -8,7 +8,14 @@ foreach(src ${comp_sources})
 endforeach()
 
 # Variants.
-casg_add_shader(NAME gemm_ta SOURCE gemm.comp DEFINES TRANS_A)
-casg_add_shader(NAME gemm_tb SOURCE gemm.comp DEFINES TRANS_B)
+# gemm: scalar columns, 16 x 8 per lane. gemm_v4: vec4 columns, 16 x 4 vec4s per lane.
+casg_add_shader(NAME gemm_v4 SOURCE gemm.comp DEFINES VEC4)
+casg_add_shader(NAME gemm_ta SOURCE gemm.comp DEFINES TRANS_A TN=8u)
+casg_add_shader(NAME gemm_tb SOURCE gemm.comp DEFINES TRANS_B TN=8u)
+# gemv_m<M>: products of M <= 8 rows with a [N,K] matrix.
+casg_add_shader(NAME gemv_m1 SOURCE gemv.comp DEFINES TM=1u ROWS=8u)
+casg_add_shader(NAME gemv_m2 SOURCE gemv.comp DEFINES TM=2u ROWS=8u)
+casg_add_shader(NAME gemv_m4 SOURCE gemv.comp DEFINES TM=4u ROWS=4u)
+casg_add_shader(NAME gemv_m8 SOURCE gemv.comp DEFINES TM=8u ROWS=4u)
 
 casg_embed_shaders()

@@ -10,4 +10,9 @@ void add_bench_command(CLI::App& app);
 void add_motion_commands(CLI::App& app);
 void add_render_command(CLI::App& app);
 
+void add_features_commands(CLI::App& app);
+void add_tokenize_command(CLI::App& app);
+void add_bench_audio_command(CLI::App& bench);  // `casg bench audio`, called by add_bench_command
+void add_bench_motion_command(CLI::App& bench);  // `casg bench motion`, called by add_bench_command
+
 }  // namespace casg::cli

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   casg::cli::add_bench_command(app);
   casg::cli::add_motion_commands(app);
   casg::cli::add_render_command(app);
+  casg::cli::add_features_commands(app);
+  casg::cli::add_tokenize_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

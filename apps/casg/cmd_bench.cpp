@@ -1,0 +1,35 @@
+// casg bench ...: benchmarks, each against its baseline in the same run.
+#include <cstdio>
+#include <string>
+
+#include "apps/casg/commands.hpp"
+#include "bench/bench.hpp"
+#include "bench/kernel_cases.hpp"
+#include "io/atomic_file.hpp"
+
+namespace casg::cli {
+
+void add_bench_command(CLI::App& app) {
+  auto* bench = app.add_subcommand("bench", "Benchmarks (Vulkan against the CPU reference)");
+  bench->require_subcommand(1);
+
+  auto* kernels = bench->add_subcommand("kernels", "Time every kernel on Vulkan and on the CPU");
+  static std::string json_path, filter;
+  static int reps = 10, rounds = 3;
+  kernels->add_option("--json", json_path, "Also write the results as a JSON array");
+  kernels->add_option("--filter", filter, "Only kernels whose name contains this");
+  kernels->add_option("--reps", reps, "Dispatches per submission")->check(CLI::PositiveNumber);
+  kernels->add_option("--rounds", rounds, "Submissions; the best is kept")->check(CLI::PositiveNumber);
+  kernels->callback([] {
+    std::vector<bench::Case> cases;
+    for (auto& c : bench::kernel_cases())
+      if (filter.empty() || c.name.find(filter) != std::string::npos) cases.push_back(c);
+    const auto results = bench::run_cases(cases, reps, rounds);
+    std::fputs(bench::format_table(results).c_str(), stdout);
+    if (!json_path.empty()) io::write_file_atomic(json_path, bench::to_json(results));
+  });
+  add_bench_audio_command(*bench);
+  add_bench_motion_command(*bench);
+}
+
+}  // namespace casg::cli

@@ -1,0 +1,32 @@
+#pragma once
+// Benchmark harness: every case runs on the chosen Vulkan device and on the CPU reference in
+// the same process, so their ratio holds on a noisy machine.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "kernels/context.hpp"
+
+namespace casg::bench {
+
+struct Result {
+  std::string name, shape, backend;  // backend: "vulkan" or "cpu"
+  double us = 0, gflops = 0, gbps = 0;
+};
+
+struct Case {
+  std::string name, shape;
+  double flops = 0, bytes = 0;
+  // Builds inputs on a context and returns the op to time (recorded or run once per call).
+  std::function<std::function<void()>(Context&)> setup;
+  bool cpu = true;  // also time the CPU reference
+};
+
+// Vulkan: `reps` copies recorded into one sequence, submitted (best of `rounds`) and divided;
+// CPU: best of `rounds` over `reps` calls each.
+std::vector<Result> run_cases(const std::vector<Case>& cases, int reps, int rounds);
+
+std::string format_table(const std::vector<Result>& results);
+std::string to_json(const std::vector<Result>& results);
+
+}  // namespace casg::bench

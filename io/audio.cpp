@@ -1,0 +1,86 @@
+#include "io/audio.hpp"
+
+#include <ebur128.h>
+#include <sndfile.h>
+#include <soxr.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "core/error.hpp"
+
+namespace casg::io {
+
+Audio load_audio(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  check(std::filesystem::exists(path), name + ": no such file");
+  SF_INFO info{};
+  std::unique_ptr<SNDFILE, int (*)(SNDFILE*)> file(sf_open(name.c_str(), SFM_READ, &info),
+                                                   sf_close);
+  check(file != nullptr, name + ": cannot decode audio: " + sf_strerror(nullptr));
+  check(info.channels > 0 && info.samplerate > 0, name + ": audio has no channels or rate");
+  const int channels = info.channels;
+  Audio out;
+  out.sample_rate = info.samplerate;
+  // Read in blocks: some formats (MP3, OGG) report an approximate or unknown frame count.
+  std::vector<float> block(size_t(4096) * channels);
+  if (info.frames > 0) out.samples.reserve(size_t(info.frames));
+  for (;;) {
+    const sf_count_t got = sf_readf_float(file.get(), block.data(), 4096);
+    if (got <= 0) break;
+    for (sf_count_t f = 0; f < got; ++f) {
+      float sum = 0.0f;
+      for (int c = 0; c < channels; ++c) sum += block[size_t(f) * channels + c];
+      out.samples.push_back(channels == 1 ? sum : sum / float(channels));
+    }
+  }
+  check(sf_error(file.get()) == SF_ERR_NO_ERROR,
+        name + ": error while decoding audio: " + sf_strerror(file.get()));
+  return out;
+}
+
+Audio resample(const Audio& in, int rate) {
+  check(in.sample_rate > 0 && rate > 0, "resample: sample rates must be positive");
+  if (in.sample_rate == rate) return in;
+  const size_t out_len =
+      size_t(std::ceil(double(in.samples.size()) * double(rate) / double(in.sample_rate)));
+  Audio out;
+  out.sample_rate = rate;
+  out.samples.assign(out_len, 0.0f);
+  if (in.samples.empty()) return out;
+  const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
+  const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
+  size_t done = 0;
+  soxr_error_t err = soxr_oneshot(in.sample_rate, rate, 1, in.samples.data(), in.samples.size(),
+                                  nullptr, out.samples.data(), out_len, &done, &io, &quality,
+                                  nullptr);
+  check(err == nullptr, std::string("resample: libsoxr failed: ") + (err ? err : ""));
+  // soxr may deliver a sample less than ceil(); the tail stays zero (librosa's fix_length pads).
+  return out;
+}
+
+double loudness_lufs(const Audio& audio) {
+  check(audio.sample_rate > 0, "loudness: audio has no sample rate");
+  std::unique_ptr<ebur128_state, void (*)(ebur128_state*)> st(
+      ebur128_init(1, unsigned(audio.sample_rate), EBUR128_MODE_I),
+      [](ebur128_state* s) { ebur128_destroy(&s); });
+  check(st != nullptr, "loudness: libebur128 could not start");
+  check(ebur128_add_frames_float(st.get(), audio.samples.data(), audio.samples.size()) ==
+            EBUR128_SUCCESS,
+        "loudness: libebur128 rejected the samples");
+  double lufs = 0;
+  check(ebur128_loudness_global(st.get(), &lufs) == EBUR128_SUCCESS,
+        "loudness: libebur128 could not measure");
+  return lufs;
+}
+
+double normalize_loudness(Audio& audio, double target_lufs) {
+  const double lufs = loudness_lufs(audio);
+  if (!std::isfinite(lufs)) return lufs;  // silence: no gain would reach the target
+  const float gain = float(std::pow(10.0, (target_lufs - lufs) / 20.0));
+  for (float& s : audio.samples) s *= gain;
+  return lufs;
+}
+
+}  // namespace casg::io

@@ -1,0 +1,32 @@
+#pragma once
+// Audio in: decode any file libsndfile reads (WAV, FLAC, OGG/Vorbis, Opus, and MP3 where the
+// installed libsndfile was built with mpg123) to mono float, resample with libsoxr, and
+// optionally normalise loudness (EBU R128 / ITU BS.1770 integrated loudness, libebur128).
+#include <filesystem>
+#include <vector>
+
+namespace casg::io {
+
+struct Audio {
+  int sample_rate = 0;
+  std::vector<float> samples;  // mono, nominally in [-1, 1]
+  double seconds() const { return sample_rate ? double(samples.size()) / sample_rate : 0.0; }
+};
+
+// Integer PCM is scaled to [-1, 1) (libsndfile's normalisation, as soundfile/librosa do);
+// several channels are averaged (librosa.to_mono).
+Audio load_audio(const std::filesystem::path& path);
+
+// libsoxr "HQ" recipe, the same as librosa's default res_type 'soxr_hq'. The output length is
+// ceil(n * rate / in_rate), as librosa.resample(fix=True) gives.
+Audio resample(const Audio& in, int rate);
+
+// Integrated loudness in LUFS; -inf for silence or clips shorter than one 400 ms block.
+double loudness_lufs(const Audio& audio);
+
+// Scales samples so the integrated loudness becomes `target_lufs` (ZeroEGGS uses -20, with
+// pyloudnorm; same measure). No limiter: peaks may exceed 1, as pyloudnorm allows. Silence is
+// left unchanged. Returns the loudness measured before scaling.
+double normalize_loudness(Audio& audio, double target_lufs);
+
+}  // namespace casg::io

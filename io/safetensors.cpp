@@ -1,0 +1,86 @@
+#include "io/safetensors.hpp"
+
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+
+namespace casg::io {
+
+static DType parse_dtype(const std::string& s, const std::string& where) {
+  static const std::pair<const char*, DType> table[] = {
+      {"F64", DType::F64}, {"F32", DType::F32}, {"F16", DType::F16}, {"BF16", DType::BF16},
+      {"I64", DType::I64}, {"I32", DType::I32}, {"I16", DType::I16}, {"I8", DType::I8},
+      {"U64", DType::U64}, {"U32", DType::U32}, {"U16", DType::U16}, {"U8", DType::U8},
+      {"BOOL", DType::Bool}, {"F8_E4M3", DType::F8E4M3}, {"F8_E5M2", DType::F8E5M2}};
+  for (const auto& [name, t] : table)
+    if (s == name) return t;
+  fail(where + ": unknown dtype '" + s + "'");
+}
+
+TensorMap parse_safetensors(const MappedFile& file) {
+  const std::string& fn = file.name();
+  check(file.size() >= 8, fn + ": truncated safetensors file (" + std::to_string(file.size()) +
+                              " bytes, no header length)");
+  uint64_t header_len;
+  std::memcpy(&header_len, file.data(), 8);
+  check(header_len <= file.size() - 8,
+        fn + ": bad safetensors header: length " + std::to_string(header_len) +
+            " exceeds the file (" + std::to_string(file.size()) + " bytes; truncated or not safetensors)");
+  nlohmann::json header;
+  try {
+    header = nlohmann::json::parse(file.data() + 8, file.data() + 8 + header_len);
+  } catch (const nlohmann::json::exception& e) {
+    fail(fn + ": bad safetensors header JSON: " + e.what());
+  }
+  check(header.is_object(), fn + ": bad safetensors header: not a JSON object");
+  const uint8_t* base = file.data() + 8 + header_len;
+  const uint64_t data_size = file.size() - 8 - header_len;
+  TensorMap out;
+  for (const auto& [name, info] : header.items()) {
+    if (name == "__metadata__") continue;
+    const std::string where = fn + ": tensor '" + name + "'";
+    try {
+      TensorView t;
+      t.dtype = parse_dtype(info.at("dtype").get<std::string>(), where);
+      t.shape = info.at("shape").get<std::vector<int64_t>>();
+      for (int64_t d : t.shape) check(d >= 0, where + ": negative dimension");
+      const auto off = info.at("data_offsets").get<std::vector<uint64_t>>();
+      check(off.size() == 2 && off[0] <= off[1], where + ": bad data_offsets");
+      check(off[1] <= data_size, where + ": data_offsets [" + std::to_string(off[0]) + ", " +
+                                     std::to_string(off[1]) + "] out of range (data is " +
+                                     std::to_string(data_size) + " bytes; file truncated?)");
+      t.strides = contiguous_strides(t.shape);
+      check(off[1] - off[0] == t.nbytes(),
+            where + ": " + std::to_string(off[1] - off[0]) + " bytes for shape " +
+                shape_string(t.shape) + " " + dtype_name(t.dtype) + " (needs " +
+                std::to_string(t.nbytes()) + ")");
+      t.data = base + off[0];
+      out.emplace(name, std::move(t));
+    } catch (const nlohmann::json::exception& e) {
+      fail(where + ": bad header entry: " + e.what());
+    }
+  }
+  return out;
+}
+
+void write_safetensors(const std::filesystem::path& path, const std::vector<SafetensorsEntry>& t) {
+  nlohmann::ordered_json header = nlohmann::ordered_json::object();
+  uint64_t offset = 0;
+  for (const auto& e : t) {
+    header[e.name] = {{"dtype", dtype_name(e.dtype)}, {"shape", e.shape},
+                      {"data_offsets", {offset, offset + e.bytes.size()}}};
+    offset += e.bytes.size();
+  }
+  std::string h = header.dump();
+  h.append((8 - h.size() % 8) % 8, ' ');  // keep the data 8-byte aligned, as the spec suggests
+  std::string bytes(8, '\0');
+  const uint64_t n = h.size();
+  std::memcpy(bytes.data(), &n, 8);
+  bytes += h;
+  for (const auto& e : t) bytes.append(reinterpret_cast<const char*>(e.bytes.data()), e.bytes.size());
+  write_file_atomic(path, bytes);
+}
+
+}  // namespace casg::io

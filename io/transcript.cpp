@@ -1,0 +1,207 @@
+#include "io/transcript.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+
+namespace casg::io {
+namespace {
+
+// Praat's text formats are one stream of values (numbers, "strings", <flags>); the long format
+// adds labels ("xmin =", "intervals [3]:") that carry no data. Dropping the labels leaves the
+// short format's sequence, so one reader handles both.
+struct Token {
+  enum Kind { Number, String, Flag } kind;
+  std::string text;
+  double number = 0;
+  int line = 0;
+};
+
+std::vector<Token> lex_praat(const std::string& s, const std::string& name) {
+  std::vector<Token> out;
+  int line = 1;
+  for (size_t i = 0; i < s.size();) {
+    const char c = s[i];
+    if (c == '\n') { ++line; ++i; continue; }
+    if (std::isspace(static_cast<unsigned char>(c))) { ++i; continue; }
+    if (c == '!') {  // comment to end of line
+      while (i < s.size() && s[i] != '\n') ++i;
+      continue;
+    }
+    if (c == '"') {
+      Token t{Token::String, "", 0, line};
+      for (++i;; ++i) {
+        check(i < s.size(), name + ":" + std::to_string(t.line) + ": unterminated string");
+        if (s[i] == '"') {
+          if (i + 1 < s.size() && s[i + 1] == '"') { t.text += '"'; ++i; continue; }
+          ++i;
+          break;
+        }
+        if (s[i] == '\n') ++line;
+        t.text += s[i];
+      }
+      out.push_back(std::move(t));
+      continue;
+    }
+    size_t j = i;
+    while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
+    const std::string word = s.substr(i, j - i);
+    if (c == '<') {
+      out.push_back({Token::Flag, word, 0, line});
+    } else if (std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+' || c == '.') {
+      size_t used = 0;
+      double v = 0;
+      try { v = std::stod(word, &used); } catch (const std::exception&) { used = 0; }
+      check(used == word.size(), name + ":" + std::to_string(line) + ": bad number '" + word + "'");
+      out.push_back({Token::Number, word, v, line});
+    } else {
+      // The long format's labels; anything else is a stray word where a value belongs.
+      static const char* labels[] = {"File", "type", "=", "Object", "class", "xmin", "xmax",
+                                     "tiers?", "size", "item", "intervals:", "intervals",
+                                     "points:", "points", "name", "text", "number", "mark"};
+      const bool bracket = word.front() == '[';
+      check(bracket || std::find(std::begin(labels), std::end(labels), word) != std::end(labels),
+            name + ":" + std::to_string(line) + ": unexpected '" + word + "'");
+    }
+    i = j;
+  }
+  return out;
+}
+
+class TokenStream {
+ public:
+  TokenStream(std::vector<Token> t, std::string name) : t_(std::move(t)), name_(std::move(name)) {}
+  const Token& next(Token::Kind kind, const char* what) {
+    if (i_ >= t_.size())
+      fail(name_ + ":" + std::to_string(t_.empty() ? 1 : t_.back().line) + ": file ends early, expected " + what);
+    const Token& t = t_[i_++];
+    if (t.kind != kind)
+      fail(name_ + ":" + std::to_string(t.line) + ": expected " + what + ", found '" + t.text + "'");
+    return t;
+  }
+  double number(const char* what) { return next(Token::Number, what).number; }
+  int64_t count(const char* what) {
+    const Token& t = next(Token::Number, what);
+    if (t.number < 0 || t.number != std::floor(t.number))
+      fail(name_ + ":" + std::to_string(t.line) + ": expected a count for " + what);
+    return int64_t(t.number);
+  }
+  int line() const { return i_ ? t_[i_ - 1].line : 1; }
+
+ private:
+  std::vector<Token> t_;
+  size_t i_ = 0;
+  std::string name_;
+};
+
+int line_of(const std::string& text, size_t byte) {
+  return 1 + int(std::count(text.begin(), text.begin() + long(std::min(byte, text.size())), '\n'));
+}
+
+}  // namespace
+
+std::vector<Word> parse_textgrid(const std::string& text, const std::string& name) {
+  check(text.size() < 2 || !((text[0] == '\xff' && text[1] == '\xfe') || (text[0] == '\xfe' && text[1] == '\xff')),
+        name + ": UTF-16 TextGrid; save it as UTF-8 (Praat: Save as text file, UTF-8)");
+  TokenStream ts(lex_praat(text, name), name);
+  const Token& type = ts.next(Token::String, "\"ooTextFile\"");
+  check(type.text == "ooTextFile", name + ":" + std::to_string(type.line) + ": not a Praat text file");
+  const Token& cls = ts.next(Token::String, "\"TextGrid\"");
+  check(cls.text == "TextGrid", name + ":" + std::to_string(cls.line) + ": object class is '" + cls.text + "', not TextGrid");
+  ts.number("xmin");
+  ts.number("xmax");
+  const Token& tiers = ts.next(Token::Flag, "<exists>");
+  if (tiers.text != "<exists>") return {};
+  const int64_t n_tiers = ts.count("the number of tiers");
+  std::vector<Word> chosen;
+  bool have = false, have_words = false;
+  for (int64_t k = 0; k < n_tiers; ++k) {
+    const std::string tier_class = ts.next(Token::String, "a tier class").text;
+    const std::string tier_name = ts.next(Token::String, "a tier name").text;
+    ts.number("tier xmin");
+    ts.number("tier xmax");
+    const int64_t n = ts.count("the number of intervals");
+    std::vector<Word> words;
+    if (tier_class == "IntervalTier") {
+      for (int64_t i = 0; i < n; ++i) {
+        Word w;
+        w.start = ts.number("interval xmin");
+        w.end = ts.number("interval xmax");
+        w.text = ts.next(Token::String, "interval text").text;
+        if (w.end < w.start)
+          fail(name + ":" + std::to_string(ts.line()) + ": interval ends before it starts");
+        if (w.text.find_first_not_of(" \t") != std::string::npos) words.push_back(std::move(w));
+      }
+      const bool is_words = tier_name == "words";
+      if (!have || (is_words && !have_words)) {
+        chosen = std::move(words);
+        have = true;
+        have_words = is_words;
+      }
+    } else if (tier_class == "TextTier") {
+      for (int64_t i = 0; i < n; ++i) {
+        ts.number("point time");
+        ts.next(Token::String, "point text");
+      }
+    } else {
+      fail(name + ":" + std::to_string(ts.line()) + ": unknown tier class '" + tier_class + "'");
+    }
+  }
+  check(have, name + ": no interval tier");
+  return chosen;
+}
+
+std::vector<Word> parse_word_json(const std::string& text, const std::string& name) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    fail(name + ":" + std::to_string(line_of(text, e.byte ? e.byte - 1 : 0)) + ": bad JSON: " + e.what());
+  }
+  if (j.is_object() && j.contains("words")) j = j["words"];
+  check(j.is_array(), name + ": expected an array of {\"word\", \"start\", \"end\"}");
+  std::vector<Word> out;
+  for (size_t i = 0; i < j.size(); ++i) {
+    const auto& e = j[i];
+    const std::string where = name + ": word " + std::to_string(i);
+    check(e.is_object() && e.contains("word") && e["word"].is_string(), where + ": needs a string \"word\"");
+    for (const char* key : {"start", "end"})
+      check(e.contains(key) && e[key].is_number(), where + ": needs a number \"" + key + "\"");
+    Word w{e["word"].get<std::string>(), e["start"].get<double>(), e["end"].get<double>()};
+    check(std::isfinite(w.start) && w.start >= 0 && w.end >= w.start,
+          where + ": bad timing (start " + std::to_string(w.start) + ", end " + std::to_string(w.end) + ")");
+    out.push_back(std::move(w));
+  }
+  return out;
+}
+
+std::vector<Word> parse_plain_text(const std::string& text) {
+  std::vector<Word> out;
+  size_t i = 0;
+  while (i < text.size()) {
+    while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
+    size_t j = i;
+    while (j < text.size() && !std::isspace(static_cast<unsigned char>(text[j]))) ++j;
+    if (j > i) out.push_back(Word{text.substr(i, j - i)});
+    i = j;
+  }
+  return out;
+}
+
+std::vector<Word> load_transcript(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  check(std::filesystem::is_regular_file(path), name + ": no such file");
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const std::string text = read_file(path);
+  if (ext == ".textgrid") return parse_textgrid(text, name);
+  if (ext == ".json") return parse_word_json(text, name);
+  if (ext == ".txt") return parse_plain_text(text);
+  fail(name + ": unknown transcript type '" + ext + "' (expected .TextGrid, .json or .txt)");
+}
+
+}  // namespace casg::io

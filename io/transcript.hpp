@@ -1,0 +1,29 @@
+#pragma once
+// Word timings from a transcript, by extension:
+//   .TextGrid  Praat TextGrid (long or short text format; BEAT ships the long one). The tier
+//              named "words" is read, or the first interval tier if none is; empty intervals
+//              (pauses) are dropped.
+//   .json      [{"word": "...", "start": s, "end": s}, ...] or {"words": [...]}; seconds.
+//   .txt       plain text, no timings: words split on whitespace, start = end = kUntimed.
+// Malformed files fail with the file name and line number.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace casg::io {
+
+inline constexpr double kUntimed = -1.0;
+
+struct Word {
+  std::string text;
+  double start = kUntimed, end = kUntimed;  // seconds
+};
+
+std::vector<Word> load_transcript(const std::filesystem::path& path);
+
+// The same from text already in memory; `name` is used in error messages.
+std::vector<Word> parse_textgrid(const std::string& text, const std::string& name);
+std::vector<Word> parse_word_json(const std::string& text, const std::string& name);
+std::vector<Word> parse_plain_text(const std::string& text);
+
+}  // namespace casg::io

@@ -1,0 +1,152 @@
+#include "kernels/attention.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
+#include "runtime/kernel.hpp"
+
+namespace casg {
+namespace {
+
+using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using ConstMap = Eigen::Map<const RowMajor, Eigen::Unaligned, Eigen::OuterStride<>>;
+using Map = Eigen::Map<RowMajor, Eigen::Unaligned, Eigen::OuterStride<>>;
+
+struct AttnPush {
+  uint32_t Tq, Tk, dim;
+  uint32_t q_off, q_rs, q_bs;
+  uint32_t k_off, k_rs, k_bs;
+  uint32_t v_off, v_rs, v_bs;
+  uint32_t o_off, o_rs, o_bs;
+  float scale;
+  uint32_t flags;
+};
+
+// Rows of one operand inside a tensor: element (b, t, col) at off + b*bs + t*rs + col.
+struct Rows {
+  const Tensor* t;
+  int64_t off, rs, bs;
+};
+
+uint32_t u32(int64_t v) {
+  check(v >= 0 && v <= UINT32_MAX, "attention: a size or offset exceeds 32 bits");
+  return static_cast<uint32_t>(v);
+}
+
+// CPU reference: per (batch, head) scores by Eigen GEMM, stable softmax, ·V.
+void attention_cpu(const float* q, const Rows& Q, const float* k, const Rows& K, const float* v,
+                   const Rows& V, float* o, const Rows& O, int64_t B, int64_t Tq, int64_t Tk,
+                   int64_t heads, int64_t dim, const float* bias, bool causal, float scale) {
+  RowMajor S(Tq, Tk);
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t h = 0; h < heads; ++h) {
+      ConstMap Qm(q + Q.off + b * Q.bs + h * dim, Tq, dim, Eigen::OuterStride<>(Q.rs));
+      ConstMap Km(k + K.off + b * K.bs + h * dim, Tk, dim, Eigen::OuterStride<>(K.rs));
+      ConstMap Vm(v + V.off + b * V.bs + h * dim, Tk, dim, Eigen::OuterStride<>(V.rs));
+      Map Om(o + O.off + b * O.bs + h * dim, Tq, dim, Eigen::OuterStride<>(O.rs));
+      S.noalias() = (Qm * scale) * Km.transpose();
+      for (int64_t i = 0; i < Tq; ++i) {
+        float mx = -std::numeric_limits<float>::infinity();
+        for (int64_t j = 0; j < Tk; ++j) {
+          float s = S(i, j);
+          if (bias) s += bias[(h * Tq + i) * Tk + j];
+          if (causal && j > i) s = -std::numeric_limits<float>::infinity();
+          S(i, j) = s;
+          mx = std::max(mx, s);
+        }
+        float sum = 0;
+        for (int64_t j = 0; j < Tk; ++j) {
+          const float e = S(i, j) == -std::numeric_limits<float>::infinity() ? 0.0f
+                                                                              : std::exp(S(i, j) - mx);
+          S(i, j) = e;
+          sum += e;
+        }
+        S.row(i) *= sum > 0 ? 1.0f / sum : 0.0f;
+      }
+      Om.noalias() = S * Vm;
+    }
+}
+
+void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, const Rows& O,
+                    int64_t B, int64_t Tq, int64_t Tk, int64_t heads, int64_t dim,
+                    const Tensor& bias, bool causal, float scale) {
+  if (scale <= 0.0f) scale = 1.0f / std::sqrt(float(dim));
+  if (!bias.empty()) expect_shape("attention", "bias", bias, {heads, Tq, Tk});
+  if (B == 0 || Tq == 0 || heads == 0 || dim == 0) return;
+  if (ctx.is_cpu()) {
+    attention_cpu(Q.t->data(), Q, K.t->data(), K, V.t->data(), V, const_cast<Tensor*>(O.t)->data(),
+                  O, B, Tq, Tk, heads, dim, bias.empty() ? nullptr : bias.data(), causal, scale);
+    return;
+  }
+  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+  const uint32_t dl = static_cast<uint32_t>((dim + sg - 1) / sg);
+  const uint32_t tq = dl <= 8 ? 4 : dl <= 16 ? 2 : 1;  // bounds the q and accumulator registers
+  vk::Kernel& kernel = ctx.device().kernel("attention", {sg, tq, dl});
+  AttnPush push{u32(Tq),    u32(Tk),    u32(dim),   u32(Q.off), u32(Q.rs), u32(Q.bs),
+                u32(K.off), u32(K.rs),  u32(K.bs),  u32(V.off), u32(V.rs), u32(V.bs),
+                u32(O.off), u32(O.rs),  u32(O.bs),  scale,
+                (bias.empty() ? 0u : 1u) | (causal ? 2u : 0u)};
+  const double pairs = double(B) * heads * Tq * Tk * (causal ? 0.5 : 1.0);
+  const vk::Work work{4.0 * pairs * dim,
+                      4.0 * B * heads * dim * (2.0 * Tq + 2.0 * Tk) + (bias.empty() ? 0 : 4.0 * pairs)};
+  ctx.sequence().dispatch(kernel,
+                          {vk::in(Q.t->buffer()), vk::in(K.t->buffer()), vk::in(V.t->buffer()),
+                           vk::in(bias.empty() ? ctx.dummy() : bias.buffer()),
+                           vk::out(O.t->buffer())},
+                          push, {u32((Tq + tq - 1) / tq), u32(heads), u32(B)}, work);
+}
+
+}  // namespace
+
+void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t heads,
+               const Tensor& bias, bool causal, Tensor& out, float scale) {
+  check(heads > 0, "attention: heads must be positive");
+  check(q.rank() == 3 && q.dim(2) % heads == 0,
+        "attention: q has shape " + shape_str(q.shape()) + ", expected [B, Tq, heads*dim] with " +
+            std::to_string(heads) + " heads");
+  const int64_t B = q.dim(0), Tq = q.dim(1), E = q.dim(2), dim = E / heads;
+  check(k.rank() == 3 && k.dim(0) == B && k.dim(2) == E,
+        "attention: k has shape " + shape_str(k.shape()) + ", expected [" + std::to_string(B) +
+            ", Tk, " + std::to_string(E) + "]");
+  const int64_t Tk = k.dim(1);
+  expect_shape("attention", "v", v, {B, Tk, E});
+  expect_shape("attention", "out", out, {B, Tq, E});
+  attention_rows(ctx, {&q, 0, E, Tq * E}, {&k, 0, E, Tk * E}, {&v, 0, E, Tk * E},
+                 {&out, 0, E, Tq * E}, B, Tq, Tk, heads, dim, bias, causal, scale);
+}
+
+AttentionWeights pack_attention(Context& ctx, const float* in_proj_w, const float* in_proj_b,
+                                const float* out_w, const float* out_b, int64_t embed) {
+  check(embed > 0 && in_proj_w && out_w, "pack_attention: needs embed > 0 and both weights");
+  AttentionWeights w;
+  w.embed = embed;
+  w.in_proj = pack_linear(ctx, in_proj_w, in_proj_b, 3 * embed, embed);
+  w.out_proj = pack_linear(ctx, out_w, out_b, embed, embed);
+  return w;
+}
+
+void attention_block(Context& ctx, const Tensor& x, const AttentionWeights& w, int64_t heads,
+                     const Tensor& bias, bool causal, Tensor& out) {
+  const int64_t E = w.embed;
+  check(heads > 0 && E % heads == 0,
+        "attention_block: embed " + std::to_string(E) + " is not divisible by " +
+            std::to_string(heads) + " heads");
+  check(x.rank() == 3 && x.dim(2) == E, "attention_block: x has shape " + shape_str(x.shape()) +
+                                            ", expected [B, T, " + std::to_string(E) + "]");
+  const int64_t B = x.dim(0), T = x.dim(1);
+  expect_shape("attention_block", "out", out, {B, T, E});
+  if (!bias.empty()) expect_shape("attention_block", "bias", bias, {heads, T, T});
+  Tensor qkv = ctx.zeros({B, T, 3 * E}), o = ctx.zeros({B, T, E});
+  ctx.keep_alive(qkv);
+  ctx.keep_alive(o);
+  linear_forward(ctx, x, w.in_proj, qkv);
+  attention_rows(ctx, {&qkv, 0, 3 * E, T * 3 * E}, {&qkv, E, 3 * E, T * 3 * E},
+                 {&qkv, 2 * E, 3 * E, T * 3 * E}, {&o, 0, E, T * E}, B, T, T, heads, E / heads,
+                 bias, causal, 0.0f);
+  linear_forward(ctx, o, w.out_proj, out);
+}
+
+}  // namespace casg

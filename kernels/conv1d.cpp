@@ -1,0 +1,225 @@
+#include "kernels/conv1d.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <vector>
+
+#include "core/error.hpp"
+#include "runtime/kernel.hpp"
+
+namespace casg {
+namespace {
+
+using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Map = Eigen::Map<RowMajor>;
+using ConstMap = Eigen::Map<const RowMajor>;
+
+struct ConvPush {
+  uint32_t Cin, T, Cout, K, Tout;
+  uint32_t stride, dilation, pad_left;
+  uint32_t cin_g, cout_g;
+  uint32_t replicate, has_bias, act;
+  uint32_t co_blocks;  // workgroups along Cout per group (forward)
+  uint32_t mode;       // backward: 0 dx, 1 dw, 2 db
+  uint32_t n;          // backward: invocations
+  uint32_t batch;
+};
+
+uint32_t u32(int64_t v, const char* what) {
+  check(v >= 0 && v <= INT32_MAX, std::string("conv1d: ") + what + " out of range");
+  return static_cast<uint32_t>(v);
+}
+
+// Index into x's time axis for padded position p (relative to the unpadded start), or -1 for a
+// zero-padded position.
+inline int64_t source_index(int64_t p, int64_t T, Padding pad) {
+  if (p >= 0 && p < T) return p;
+  if (pad == Padding::replicate) return std::clamp<int64_t>(p, 0, T - 1);
+  return -1;
+}
+
+// col[(ci*K + k), t] = xpad[ci, t*stride + k*dil - pad_left] for one batch and group.
+void im2col(const Conv1dDims& d, const Conv1dArgs& a, const float* xg, int64_t cin_g,
+            int64_t Tout, float* col) {
+  const int64_t K = d.kernel, T = d.length;
+  for (int64_t ci = 0; ci < cin_g; ++ci)
+    for (int64_t k = 0; k < K; ++k) {
+      float* row = col + (ci * K + k) * Tout;
+      const float* xr = xg + ci * T;
+      for (int64_t t = 0; t < Tout; ++t) {
+        const int64_t s = source_index(t * a.stride + k * a.dilation - a.pad_left, T, a.padding);
+        row[t] = s < 0 ? 0.0f : xr[s];
+      }
+    }
+}
+
+struct Checked {
+  Conv1dDims d;
+  int64_t Tout;
+};
+
+Checked check_args(const Tensor& x, const Tensor& w, const Conv1dArgs& a) {
+  check(x.rank() == 3, "conv1d: input " + shape_str(x.shape()) + " is not [B, Cin, T]");
+  check(w.rank() == 3, "conv1d: weight " + shape_str(w.shape()) + " is not [Cout, Cin/groups, K]");
+  check(a.groups >= 1 && a.stride >= 1 && a.dilation >= 1 && a.pad_left >= 0 && a.pad_right >= 0,
+        "conv1d: groups, stride, dilation must be >= 1 and padding >= 0");
+  Conv1dDims d{x.dim(0), x.dim(1), x.dim(2), w.dim(0), w.dim(2)};
+  check(d.in_channels % a.groups == 0 && d.out_channels % a.groups == 0,
+        "conv1d: " + std::to_string(a.groups) + " groups do not divide Cin " +
+            std::to_string(d.in_channels) + " and Cout " + std::to_string(d.out_channels));
+  check(w.dim(1) == d.in_channels / a.groups,
+        "conv1d: weight " + shape_str(w.shape()) + " expects " + std::to_string(w.dim(1)) +
+            " input channels per group, input " + shape_str(x.shape()) + " has " +
+            std::to_string(d.in_channels / a.groups));
+  check(d.length >= 1 && d.kernel >= 1, "conv1d: empty input or kernel");
+  return {d, conv1d_output_length(d.length, d.kernel, a)};
+}
+
+ConvPush make_push(const Conv1dDims& d, const Conv1dArgs& a, int64_t Tout) {
+  ConvPush p{};
+  p.Cin = u32(d.in_channels, "Cin");
+  p.T = u32(d.length, "T");
+  p.Cout = u32(d.out_channels, "Cout");
+  p.K = u32(d.kernel, "K");
+  p.Tout = u32(Tout, "Tout");
+  p.stride = u32(a.stride, "stride");
+  p.dilation = u32(a.dilation, "dilation");
+  p.pad_left = u32(a.pad_left, "pad_left");
+  p.cin_g = u32(d.in_channels / a.groups, "Cin/groups");
+  p.cout_g = u32(d.out_channels / a.groups, "Cout/groups");
+  p.replicate = a.padding == Padding::replicate ? 1u : 0u;
+  p.act = static_cast<uint32_t>(a.act);
+  p.batch = u32(d.batch, "batch");
+  return p;
+}
+
+}  // namespace
+
+int64_t conv1d_output_length(int64_t T, int64_t K, const Conv1dArgs& a) {
+  const int64_t span = a.dilation * (K - 1) + 1;
+  const int64_t padded = T + a.pad_left + a.pad_right;
+  check(padded >= span, "conv1d: padded input length " + std::to_string(padded) +
+                            " is shorter than the kernel span " + std::to_string(span));
+  return (padded - span) / a.stride + 1;
+}
+
+void conv1d_forward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* x, const float* w,
+                        const float* bias, float* y) {
+  const int64_t Tout = conv1d_output_length(d.length, d.kernel, a);
+  const int64_t cin_g = d.in_channels / a.groups, cout_g = d.out_channels / a.groups;
+  const int64_t R = cin_g * d.kernel;
+  std::vector<float> col(static_cast<size_t>(R * Tout));
+  for (int64_t b = 0; b < d.batch; ++b)
+    for (int64_t g = 0; g < a.groups; ++g) {
+      im2col(d, a, x + (b * d.in_channels + g * cin_g) * d.length, cin_g, Tout, col.data());
+      Map Y(y + (b * d.out_channels + g * cout_g) * Tout, cout_g, Tout);
+      Y.noalias() = ConstMap(w + g * cout_g * R, cout_g, R) * ConstMap(col.data(), R, Tout);
+      for (int64_t co = 0; co < cout_g; ++co)
+        for (int64_t t = 0; t < Tout; ++t) {
+          float v = Y(co, t);
+          if (bias) v += bias[g * cout_g + co];
+          Y(co, t) = activate_cpu(v, a.act);
+        }
+    }
+}
+
+void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* dy,
+                         const float* x, const float* w, float* dx, float* dw, float* db) {
+  const int64_t Tout = conv1d_output_length(d.length, d.kernel, a);
+  const int64_t cin_g = d.in_channels / a.groups, cout_g = d.out_channels / a.groups;
+  const int64_t K = d.kernel, T = d.length, R = cin_g * K;
+  std::vector<float> col(static_cast<size_t>(R * Tout));
+  RowMajor dcol(R, Tout);
+  if (dx) std::fill(dx, dx + d.batch * d.in_channels * T, 0.0f);
+  for (int64_t b = 0; b < d.batch; ++b)
+    for (int64_t g = 0; g < a.groups; ++g) {
+      ConstMap dY(dy + (b * d.out_channels + g * cout_g) * Tout, cout_g, Tout);
+      if (db)
+        for (int64_t co = 0; co < cout_g; ++co) db[g * cout_g + co] += dY.row(co).sum();
+      if (dw) {
+        im2col(d, a, x + (b * d.in_channels + g * cin_g) * T, cin_g, Tout, col.data());
+        Map(dw + g * cout_g * R, cout_g, R).noalias() +=
+            dY * ConstMap(col.data(), R, Tout).transpose();
+      }
+      if (dx) {  // col2im of Wᵀ·dY: every window position adds into the x element it read
+        dcol.noalias() = ConstMap(w + g * cout_g * R, cout_g, R).transpose() * dY;
+        float* dxg = dx + (b * d.in_channels + g * cin_g) * T;
+        for (int64_t ci = 0; ci < cin_g; ++ci)
+          for (int64_t k = 0; k < K; ++k)
+            for (int64_t t = 0; t < Tout; ++t) {
+              const int64_t s =
+                  source_index(t * a.stride + k * a.dilation - a.pad_left, T, a.padding);
+              if (s >= 0) dxg[ci * T + s] += dcol(ci * K + k, t);
+            }
+      }
+    }
+}
+
+void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor& bias, Tensor& y,
+                    const Conv1dArgs& a) {
+  const Checked c = check_args(x, w, a);
+  const Conv1dDims d = c.d;
+  const int64_t Tout = c.Tout;
+  expect_shape("conv1d", "output", y, {d.batch, d.out_channels, Tout});
+  check(bias.empty() || bias.numel() == d.out_channels,
+        "conv1d: bias has " + std::to_string(bias.numel()) + " elements, expected " +
+            std::to_string(d.out_channels));
+  if (ctx.is_cpu()) {
+    conv1d_forward_cpu(d, a, x.data(), w.data(), bias.empty() ? nullptr : bias.data(), y.data());
+    return;
+  }
+  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+  const int64_t cout_g = d.out_channels / a.groups;
+  // Channels per workgroup: each x load serves TM channels. On lavapipe (64 -> 64, k31, T512)
+  // TM 32 x TN 4 ran 2-3x faster than 8 x 4 and 64 x 4 (which spills); fewer for small groups.
+  uint32_t tm = 1;
+  while (tm < 32 && tm < cout_g) tm *= 2;
+  const uint32_t tn = Tout <= sg ? 1 : Tout <= 2 * sg ? 2 : 4;
+  ConvPush p = make_push(d, a, Tout);
+  p.has_bias = bias.empty() ? 0u : 1u;
+  p.co_blocks = static_cast<uint32_t>((cout_g + tm - 1) / tm);
+  const vk::Groups groups{static_cast<uint32_t>((Tout + sg * tn - 1) / (sg * tn)),
+                          u32(p.co_blocks * a.groups, "Cout blocks"), u32(d.batch, "batch")};
+  const double macs = double(d.batch) * d.out_channels * Tout * (d.in_channels / a.groups) * d.kernel;
+  const vk::Work work{2.0 * macs, 4.0 * (x.numel() + w.numel() + y.numel())};
+  ctx.sequence().dispatch(ctx.device().kernel("conv1d", {sg, tm, tn}),
+                          {vk::in(x.buffer()), vk::in(w.buffer()),
+                           vk::in(bias.empty() ? ctx.dummy() : bias.buffer()),
+                           vk::out(y.buffer())},
+                          p, groups, work);
+}
+
+void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tensor& w,
+                     Tensor* dx, Tensor* dw, Tensor* db, const Conv1dArgs& a) {
+  const Checked c = check_args(x, w, a);
+  const Conv1dDims d = c.d;
+  const int64_t Tout = c.Tout;
+  expect_shape("conv1d_backward", "dy", dy, {d.batch, d.out_channels, Tout});
+  if (dx) expect_shape("conv1d_backward", "dx", *dx, x.shape());
+  if (dw) expect_shape("conv1d_backward", "dw", *dw, w.shape());
+  if (db) expect_shape("conv1d_backward", "db", *db, {d.out_channels});
+  if (ctx.is_cpu()) {
+    conv1d_backward_cpu(d, a, dy.data(), x.data(), w.data(), dx ? dx->data() : nullptr,
+                        dw ? dw->data() : nullptr, db ? db->data() : nullptr);
+    return;
+  }
+  vk::Kernel& kernel = ctx.device().kernel("conv1d_backward");
+  const double macs = double(d.batch) * d.out_channels * Tout * (d.in_channels / a.groups) * d.kernel;
+  auto run = [&](uint32_t mode, int64_t n, Tensor& out, bool accumulate, double flops) {
+    ConvPush p = make_push(d, a, Tout);
+    p.mode = mode;
+    p.n = u32(n, "gradient size");
+    const uint32_t wg = static_cast<uint32_t>((n + 63) / 64);
+    const uint32_t gx = std::min<uint32_t>(wg, 65535), gy = (wg + gx - 1) / gx;
+    ctx.sequence().dispatch(kernel,
+                            {vk::in(x.buffer()), vk::in(w.buffer()), vk::in(dy.buffer()),
+                             accumulate ? vk::inout(out.buffer()) : vk::out(out.buffer())},
+                            p, {gx, gy, 1},
+                            {flops, 4.0 * (dy.numel() + x.numel() + w.numel() + out.numel())});
+  };
+  if (dx) run(0, dx->numel(), *dx, false, 2.0 * macs);
+  if (dw) run(1, dw->numel(), *dw, true, 2.0 * macs);
+  if (db) run(2, db->numel(), *db, true, double(dy.numel()));
+}
+
+}  // namespace casg

@@ -1,0 +1,72 @@
+#pragma once
+// GRU with PyTorch semantics (torch.nn.GRU, batch_first=False): gates r, z, n in that row order,
+//   r = σ(W_ir x + b_ir + W_hr h + b_hr)
+//   z = σ(W_iz x + b_iz + W_hz h + b_hz)
+//   n = tanh(W_in x + b_in + r ⊙ (W_hn h + b_hn))
+//   h' = (1 − z) ⊙ n + z ⊙ h
+// stacked over layers (layer l's input is layer l−1's output).
+//
+// Layouts: sequences are time-major, x [T, B, In] → out [T, B, H]; hidden states [layers, B, H].
+//
+// Sequence mode (gru_forward) runs, per layer, the input projection of all T steps as one GEMM,
+// then one fused recurrent kernel per step (h·W_hh + gates), all recorded into the context's
+// sequence: L·(T + 1) dispatches, no host round trip. Single-step mode (gru_step) does one fused
+// kernel per layer (input projection included) plus one copy, and is meant to be recorded once
+// into a caller's sequence and re-submitted every frame.
+#include <map>
+#include <vector>
+
+#include "kernels/context.hpp"
+
+namespace casg {
+
+// One layer's parameters as PyTorch stores them (weight_ih_l{k} [3H, in], weight_hh_l{k}
+// [3H, H], bias_ih_l{k} [3H], bias_hh_l{k} [3H]); a null bias means zeros.
+struct GruLayerParams {
+  const float* w_ih = nullptr;
+  const float* w_hh = nullptr;
+  const float* b_ih = nullptr;
+  const float* b_hh = nullptr;
+};
+
+struct GruLayer {
+  Tensor w_ih_t;  // [in, 3H], packed K-major for contiguous loads
+  Tensor w_hh_t;  // [H, 3H]
+  Tensor b_ih;    // [3H] (the sequence-mode projection GEMM's bias)
+  Tensor bias;    // [6H] = b_ih | b_hh (the step kernel's)
+  int64_t in = 0;
+};
+
+struct GruWeights {
+  std::vector<GruLayer> layers;
+  int64_t input = 0, hidden = 0;
+  // gru_step's scratch [layers, B, H] per batch size. Kept with the weights (not freed at
+  // ctx.run()) so that a step recorded once into a caller's sequence stays valid.
+  mutable std::map<int64_t, Tensor> step_scratch;
+};
+
+// Packs once at load: layer 0 takes `input` features, later layers `hidden`.
+GruWeights pack_gru(Context& ctx, int64_t input, int64_t hidden,
+                    const std::vector<GruLayerParams>& layers);
+
+// What backward needs, saved by gru_forward when given (llm.c style: allocate once, reuse).
+//   gates[l]   [T, B, 4H]: per step r | z | n | hn, hn = W_hn h + b_hn (before r ⊙)
+//   outputs[l] [T, B, H] for l < layers − 1: layer l's hidden states = layer l+1's input
+//              (the last layer's are `out`). With these and h0, every h_{t−1} is known.
+struct GruActivations {
+  std::vector<Tensor> gates, outputs;
+  int64_t T = 0, B = 0;
+};
+GruActivations gru_activations(Context& ctx, const GruWeights& w, int64_t T, int64_t B);
+
+// Sequence mode. x [T, B, In]; h0 [layers, B, H] or empty (zeros); out [T, B, H] (last layer);
+// h_n [layers, B, H] (final hidden state per layer) may be null; acts may be null. T ≥ 1.
+// Temporaries are kept alive until the next ctx.run().
+void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tensor& h0, Tensor& out,
+                 Tensor* h_n = nullptr, GruActivations* acts = nullptr);
+
+// Single step for autoregressive use: x_t [B, In], h [layers, B, H] updated in place
+// (h[layers−1] is the step's output).
+void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h);
+
+}  // namespace casg

@@ -1,0 +1,71 @@
+#include "motion/kinematics.hpp"
+
+#include <cmath>
+
+namespace casg::motion {
+
+Pose local_pose(const Motion& m, int frame) {
+  const Skeleton& sk = m.skeleton;
+  const double* row = m.row(frame);
+  Pose p;
+  p.resize(sk.size());
+  for (int j = 0; j < sk.size(); ++j) {
+    const Joint& joint = sk.joints[j];
+    p.position[j] = joint.has_position()
+                        ? glm::dvec3(row[joint.position_index[0]], row[joint.position_index[1]],
+                                     row[joint.position_index[2]])
+                        : joint.offset;
+    if (joint.has_rotation())
+      p.rotation[j] = euler_to_quat(glm::dvec3(row[joint.rotation_index[0]],
+                                               row[joint.rotation_index[1]],
+                                               row[joint.rotation_index[2]]),
+                                    joint.rotation_order);
+  }
+  return p;
+}
+
+void set_local_pose(Motion& m, int frame, const Pose& local) {
+  const Skeleton& sk = m.skeleton;
+  double* row = m.row(frame);
+  const double* prev = frame > 0 ? m.row(frame - 1) : nullptr;
+  for (int j = 0; j < sk.size(); ++j) {
+    const Joint& joint = sk.joints[j];
+    if (joint.has_position())
+      for (int n = 0; n < 3; ++n) row[joint.position_index[n]] = local.position[j][n];
+    if (!joint.has_rotation()) continue;
+    const glm::dvec3 e = quat_to_euler(local.rotation[j], joint.rotation_order);
+    for (int n = 0; n < 3; ++n) {
+      double a = e[n];
+      if (prev) a -= 360.0 * std::round((a - prev[joint.rotation_index[n]]) / 360.0);
+      row[joint.rotation_index[n]] = a;
+    }
+  }
+}
+
+void forward_kinematics(const Skeleton& sk, const Pose& local, Pose& world) {
+  world.rotation.resize(sk.size());
+  world.position.resize(sk.size());
+  for (int j = 0; j < sk.size(); ++j) {
+    const int p = sk.joints[j].parent;
+    if (p < 0) {
+      world.rotation[j] = local.rotation[j];
+      world.position[j] = local.position[j];
+    } else {
+      world.rotation[j] = world.rotation[p] * local.rotation[j];
+      world.position[j] = world.position[p] + world.rotation[p] * local.position[j];
+    }
+  }
+}
+
+std::vector<glm::dvec3> world_positions(const Motion& m) {
+  const int J = m.skeleton.size();
+  std::vector<glm::dvec3> out(static_cast<size_t>(m.frames) * J);
+  Pose world;
+  for (int f = 0; f < m.frames; ++f) {
+    forward_kinematics(m.skeleton, local_pose(m, f), world);
+    std::copy(world.position.begin(), world.position.end(), out.begin() + static_cast<size_t>(f) * J);
+  }
+  return out;
+}
+
+}  // namespace casg::motion

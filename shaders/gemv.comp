@@ -1,0 +1,63 @@
+#version 450
+// GEMV path for few rows: Y[m,n] = act(alpha * sum_k X[m,k] W[n,k] + bias[n] + beta Y[m,n]),
+// m < TM <= 8, W in PyTorch layout [N,K]. The subgroup's lanes split K: each streams vec4s of
+// one W row (SG*4 consecutive floats per step, sequential in memory), and the partial sums are
+// reduced with subgroupAdd. Needs K, and the X and W offsets, divisible by 4 (gemm.cpp checks).
+#extension GL_GOOGLE_include_directive : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#include "activations.glsl"
+
+#ifndef TM
+#define TM 1u    // rows of X (the batch)
+#endif
+#ifndef ROWS
+#define ROWS 4u  // outputs n per workgroup
+#endif
+layout(constant_id = 0) const uint SG = 8;
+layout(local_size_x_id = 0) in;
+
+layout(std430, binding = 0) readonly buffer X_ { vec4 x4[]; };
+layout(std430, binding = 1) readonly buffer W_ { vec4 w4[]; };
+layout(std430, binding = 2) readonly buffer Bias_ { float bias[]; };
+layout(std430, binding = 3) buffer Y_ { float y[]; };
+
+layout(push_constant) uniform Push {
+  uint M, N, K;
+  uint a_off, b_off, bias_off, c_off;
+  uint has_bias;
+  float alpha, beta;
+  uint act;
+  uint ldc;
+} p;
+
+void main() {
+  const uint lane = gl_LocalInvocationID.x;
+  const uint n0 = gl_WorkGroupID.x * ROWS;
+  const uint k4 = p.K / 4;
+  vec4 acc[TM][ROWS];
+  for (uint m = 0; m < TM; ++m)
+    for (uint r = 0; r < ROWS; ++r) acc[m][r] = vec4(0.0);
+  const uint rows = min(ROWS, p.N - n0);
+  for (uint q = lane; q < k4; q += SG) {
+    vec4 xv[TM];
+    for (uint m = 0; m < TM; ++m) xv[m] = m < p.M ? x4[p.a_off / 4 + m * k4 + q] : vec4(0.0);
+    for (uint r = 0; r < ROWS; ++r) {
+      const vec4 wv = r < rows ? w4[p.b_off / 4 + (n0 + r) * k4 + q] : vec4(0.0);
+      for (uint m = 0; m < TM; ++m) acc[m][r] = fma(xv[m], wv, acc[m][r]);
+    }
+  }
+  for (uint m = 0; m < TM; ++m) {
+    for (uint r = 0; r < ROWS; ++r) {
+      const vec4 v4 = acc[m][r];
+      const float s = subgroupAdd(v4.x + v4.y + v4.z + v4.w);
+      if (lane == 0 && m < p.M && r < rows) {
+        const uint n = n0 + r;
+        float v = p.alpha * s;
+        if (p.has_bias != 0) v += bias[p.bias_off + n];
+        const uint at = p.c_off + m * p.ldc + n;
+        if (p.beta != 0.0) v += p.beta * y[at];
+        y[at] = activate(v, p.act);
+      }
+    }
+  }
+}

@@ -1,0 +1,74 @@
+// Transcripts: BEAT's TextGrid (from ../shared), short-format TextGrid, JSON, plain text, and
+// line-numbered errors for malformed input.
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "core/error.hpp"
+#include "io/transcript.hpp"
+
+using namespace casg::io;
+
+namespace {
+const std::string kDir = std::string(CASG_TEST_DATA) + "/transcripts/";
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const casg::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Transcript, BeatTextGridWordsTier) {
+  const auto words = load_transcript(std::string(CASG_SHARED) + "/data/beat2/2_scott_0_1_1.TextGrid");
+  ASSERT_GT(words.size(), 100u);
+  EXPECT_EQ(words[0].text, "the");
+  EXPECT_DOUBLE_EQ(words[0].start, 1.42);
+  EXPECT_DOUBLE_EQ(words[0].end, 1.52);
+  EXPECT_EQ(words[1].text, "first");
+  for (size_t i = 1; i < words.size(); ++i) EXPECT_GE(words[i].start, words[i - 1].end - 1e-9);
+}
+
+TEST(Transcript, ShortFormatPicksWordsTierAndUnquotes) {
+  const auto words = load_transcript(kDir + "short.TextGrid");
+  ASSERT_EQ(words.size(), 2u);  // the empty pause interval is dropped
+  EXPECT_EQ(words[0].text, "say \"hi\"");
+  EXPECT_DOUBLE_EQ(words[0].start, 0.4);
+  EXPECT_EQ(words[1].text, "there");
+  EXPECT_DOUBLE_EQ(words[1].end, 2.5);
+}
+
+TEST(Transcript, JsonAndPlainText) {
+  const auto j = load_transcript(kDir + "words.json");
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[1].text, "world");
+  EXPECT_DOUBLE_EQ(j[1].end, 1.25);
+  const auto t = load_transcript(kDir + "plain.txt");
+  ASSERT_EQ(t.size(), 6u);
+  EXPECT_EQ(t[1].text, "world,");
+  EXPECT_EQ(t[5].text, "text.");
+  EXPECT_EQ(t[0].start, kUntimed);
+  EXPECT_EQ(parse_word_json(R"({"words": [{"word": "a", "start": 0, "end": 1}]})", "x.json").size(), 1u);
+}
+
+TEST(Transcript, MalformedFilesGiveLineNumbers) {
+  const std::string tg = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\nxmin = 0\nxmax = oops\n";
+  EXPECT_NE(error_of([&] { parse_textgrid(tg, "a.TextGrid"); }).find("a.TextGrid:4:"), std::string::npos);
+  const std::string cut =
+      "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\nxmin = 0\nxmax = 1\ntiers? <exists>\n"
+      "size = 1\nitem []:\n item [1]:\n class = \"IntervalTier\"\n name = \"words\"\n xmin = 0\n"
+      " xmax = 1\n intervals: size = 2\n intervals [1]:\n xmin = 0\n xmax = 1\n text = \"a\"\n";
+  const std::string msg = error_of([&] { parse_textgrid(cut, "b.TextGrid"); });
+  EXPECT_NE(msg.find("b.TextGrid:17: file ends early"), std::string::npos) << msg;
+  EXPECT_NE(error_of([&] { parse_textgrid("File type = \"ooTextFile\"\n\"x", "c.TextGrid"); })
+                .find("c.TextGrid:2: unterminated string"), std::string::npos);
+  EXPECT_NE(error_of([&] { parse_word_json("[\n{\"word\": \"a\",\n \"start\": }]", "d.json"); })
+                .find("d.json:3:"), std::string::npos);
+  EXPECT_NE(error_of([&] { parse_word_json(R"([{"word": "a", "start": 2, "end": 1}])", "e.json"); })
+                .find("e.json: word 0: bad timing"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_transcript(kDir + "words.json.missing"); }).find("no such file"),
+            std::string::npos);
+}

@@ -1,0 +1,147 @@
+// safetensors and PyTorch zip checkpoints written by tools/make_weight_fixtures.py (torch.save
+// from Debian's python3-torch) must load to the same tensors; damaged files must fail clearly.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "io/safetensors.hpp"
+#include "io/weights.hpp"
+
+using namespace casg::io;
+
+namespace {
+
+const std::string kDir = std::string(CASG_TEST_DATA) + "/weights/";
+
+std::string temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() /
+          ("casg_w_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+// The message of the casg::Error `f` throws ("" when it does not throw).
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const casg::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string safetensors_bytes(const std::string& header, const std::string& data) {
+  std::string b(8, '\0');
+  const uint64_t n = header.size();
+  std::memcpy(b.data(), &n, 8);
+  return b + header + data;
+}
+
+void check_fixture(const WeightFile& w, const std::string& prefix) {
+  const auto expected = nlohmann::json::parse(read_file(kDir + "expected.json"));
+  for (const auto& [name, e] : expected.items()) {
+    SCOPED_TRACE(w.path() + " " + name);
+    ASSERT_TRUE(w.has(prefix + name));
+    const TensorView& t = w.get(prefix + name);
+    EXPECT_EQ(t.shape, e["shape"].get<std::vector<int64_t>>());
+    EXPECT_STREQ(dtype_name(t.dtype), e["dtype"].get<std::string>().c_str());
+    const auto want = e["values"].get<std::vector<double>>();
+    if (t.dtype == DType::I64) {
+      std::vector<int64_t> want_i(want.begin(), want.end());
+      EXPECT_EQ(w.get_i64(prefix + name), want_i);
+    } else {
+      const std::vector<float> got = w.get_f32(prefix + name, t.shape);
+      ASSERT_EQ(got.size(), want.size());
+      for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], float(want[i])) << i;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Weights, SafetensorsAndTorchZipAgree) {
+  const WeightFile st(kDir + "fixture.safetensors"), pt(kDir + "fixture.pt");
+  EXPECT_EQ(st.names(), pt.names());
+  check_fixture(st, "");
+  check_fixture(pt, "");
+  // torch keeps the views as views: transposed strides and an offset into a shared storage.
+  EXPECT_FALSE(pt.get("transposed").contiguous());
+  EXPECT_EQ(pt.get("transposed").strides, (std::vector<int64_t>{1, 3}));
+  EXPECT_TRUE(st.get("transposed").contiguous());
+  for (const auto& n : st.names()) EXPECT_EQ(st.get_bytes(n), pt.get_bytes(n)) << n;
+}
+
+TEST(Weights, NestedCheckpointIsFlattened) {
+  const WeightFile pt(kDir + "nested.pt");
+  check_fixture(pt, "model.");
+  EXPECT_FALSE(pt.has("epoch"));  // non-tensor values are skipped
+}
+
+TEST(Weights, MissingAndMisShapedTensorsNameFileAndTensor) {
+  const WeightFile w(kDir + "fixture.safetensors");
+  std::string msg = error_of([&] { w.require({"linear.weight", "enc.a", "enc.b"}); });
+  EXPECT_NE(msg.find("fixture.safetensors"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("2 tensors missing: enc.a, enc.b"), std::string::npos) << msg;
+  msg = error_of([&] { w.get_f32("linear.weight", {4, 3}); });
+  EXPECT_NE(msg.find("'linear.weight' has shape [3, 4], expected [4, 3]"), std::string::npos) << msg;
+  msg = error_of([&] { w.get("nope"); });
+  EXPECT_NE(msg.find("no tensor 'nope'"), std::string::npos) << msg;
+  msg = error_of([&] { w.get_i64("half"); });
+  EXPECT_NE(msg.find("not an integer"), std::string::npos) << msg;
+}
+
+TEST(Weights, DamagedSafetensors) {
+  const std::string p = temp("bad.safetensors");
+  const auto expect_error = [&](const std::string& bytes, const std::string& part) {
+    write_file_atomic(p, bytes);
+    const std::string msg = error_of([&] { WeightFile w(p); });
+    EXPECT_NE(msg.find(p), std::string::npos) << msg;
+    EXPECT_NE(msg.find(part), std::string::npos) << msg;
+  };
+  expect_error("abc", "truncated");
+  expect_error(std::string("\x64\0\0\0\0\0\0\0{}", 10), "length 100 exceeds the file");
+  expect_error(safetensors_bytes("{\"a\": [", ""), "header JSON");
+  expect_error(safetensors_bytes(R"({"w":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})", "abcd"),
+               "tensor 'w': unknown dtype 'Q7'");
+  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd"),
+               "tensor 'w': data_offsets [0, 8] out of range");
+  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[3],"data_offsets":[0,4]}})", "abcd"),
+               "tensor 'w': 4 bytes for shape [3] F32");
+  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","data_offsets":[0,4]}})", "abcd"),
+               "tensor 'w': bad header entry");
+  // A truncated copy of the real fixture.
+  const std::string whole = read_file(kDir + "fixture.safetensors");
+  expect_error(whole.substr(0, whole.size() - 10), "out of range");
+  std::filesystem::remove(p);
+}
+
+TEST(Weights, DamagedTorchCheckpoints) {
+  const std::string p = temp("bad.pt");
+  const std::string whole = read_file(kDir + "fixture.pt");
+  for (size_t cut : {whole.size() - 30, whole.size() / 2, size_t(100)}) {
+    write_file_atomic(p, whole.substr(0, cut));
+    const std::string msg = error_of([&] { WeightFile w(p); });
+    EXPECT_NE(msg.find(p), std::string::npos) << cut << ": " << msg;
+  }
+  write_file_atomic(p, std::string("\x80\x02\x8a\x0a\x6c\xfc\x9c\x46\xf9\x20\x6a\xa8\x50\x19", 14));
+  EXPECT_NE(error_of([&] { WeightFile w(p); }).find("legacy"), std::string::npos);
+  std::filesystem::remove(p);
+}
+
+TEST(Weights, WriterRoundTrip) {
+  const std::string p = temp("rt.safetensors");
+  std::vector<uint8_t> f32(6 * 4), bf16{0x80, 0x3f, 0x00, 0xc0};  // BF16 1.0, -2.0
+  const float vals[6] = {1, 2, 3, 4, 5, 6.5f};
+  std::memcpy(f32.data(), vals, sizeof vals);
+  write_safetensors(p, {{"a", DType::F32, {2, 3}, f32}, {"b", DType::BF16, {2}, bf16},
+                        {"empty", DType::F32, {0, 4}, {}}});
+  const WeightFile w(p);
+  EXPECT_EQ(w.get_f32("a", {2, 3}), std::vector<float>(vals, vals + 6));
+  EXPECT_EQ(w.get_f32("b"), (std::vector<float>{1.0f, -2.0f}));
+  EXPECT_TRUE(w.get_f32("empty", {0, 4}).empty());
+  std::filesystem::remove(p);
+}

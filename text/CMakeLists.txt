@@ -1,0 +1,5 @@
+file(GLOB CASG_TEXT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+find_package(ZLIB REQUIRED)
+add_library(casg_text STATIC ${CASG_TEXT_SOURCES})
+target_include_directories(casg_text PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(casg_text PUBLIC casg_io ZLIB::ZLIB)
