@@ -20,9 +20,10 @@ struct ConvPush {
   uint32_t cin_g, cout_g;
   uint32_t replicate, has_bias, act;
   uint32_t co_blocks;  // workgroups along Cout per group (forward)
-  uint32_t mode;       // backward: 0 dx, 1 dw, 2 db
-  uint32_t n;          // backward: invocations
+  uint32_t mode;       // conv1d_backward.comp: 0 dx gather, 1 db, 2 flip w, 3 fold dxpad
+  uint32_t n;          // conv1d_backward.comp: invocations
   uint32_t batch;
+  uint32_t tq;         // mode 3: length of dxpad
 };
 
 uint32_t u32(int64_t v, const char* what) {
@@ -72,6 +73,8 @@ Checked check_args(const Tensor& x, const Tensor& w, const Conv1dArgs& a) {
             " input channels per group, input " + shape_str(x.shape()) + " has " +
             std::to_string(d.in_channels / a.groups));
   check(d.length >= 1 && d.kernel >= 1, "conv1d: empty input or kernel");
+  check(x.numel() <= INT32_MAX && w.numel() <= INT32_MAX && d.batch <= 65535,
+        "conv1d: input " + shape_str(x.shape()) + " too large for 32-bit indexing");
   return {d, conv1d_output_length(d.length, d.kernel, a)};
 }
 
@@ -91,6 +94,15 @@ ConvPush make_push(const Conv1dDims& d, const Conv1dArgs& a, int64_t Tout) {
   p.act = static_cast<uint32_t>(a.act);
   p.batch = u32(d.batch, "batch");
   return p;
+}
+
+// Output channels per workgroup (conv1d.comp, conv1d_dw.comp): each x load serves TM channels.
+// On lavapipe (64 -> 64, k31, T512) TM 32 x TN 4 ran 2-3x faster than 8 x 4, 16 x 4 and 64 x 4
+// (which spills); the next power of two for smaller groups.
+uint32_t channel_tile(int64_t cout_g) {
+  uint32_t tm = 1;
+  while (tm < 32 && tm < cout_g) tm *= 2;
+  return tm;
 }
 
 }  // namespace
@@ -128,8 +140,8 @@ void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* 
   const int64_t Tout = conv1d_output_length(d.length, d.kernel, a);
   const int64_t cin_g = d.in_channels / a.groups, cout_g = d.out_channels / a.groups;
   const int64_t K = d.kernel, T = d.length, R = cin_g * K;
-  std::vector<float> col(static_cast<size_t>(R * Tout));
-  RowMajor dcol(R, Tout);
+  std::vector<float> col(dw ? static_cast<size_t>(R * Tout) : 0);
+  RowMajor dcol(dx ? R : 0, Tout);
   if (dx) std::fill(dx, dx + d.batch * d.in_channels * T, 0.0f);
   for (int64_t b = 0; b < d.batch; ++b)
     for (int64_t g = 0; g < a.groups; ++g) {
@@ -170,10 +182,7 @@ void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor
   }
   const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
   const int64_t cout_g = d.out_channels / a.groups;
-  // Channels per workgroup: each x load serves TM channels. On lavapipe (64 -> 64, k31, T512)
-  // TM 32 x TN 4 ran 2-3x faster than 8 x 4 and 64 x 4 (which spills); fewer for small groups.
-  uint32_t tm = 1;
-  while (tm < 32 && tm < cout_g) tm *= 2;
+  const uint32_t tm = channel_tile(cout_g);
   const uint32_t tn = Tout <= sg ? 1 : Tout <= 2 * sg ? 2 : 4;
   ConvPush p = make_push(d, a, Tout);
   p.has_bias = bias.empty() ? 0u : 1u;
@@ -203,23 +212,53 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
                         dw ? dw->data() : nullptr, db ? db->data() : nullptr);
     return;
   }
-  vk::Kernel& kernel = ctx.device().kernel("conv1d_backward");
-  const double macs = double(d.batch) * d.out_channels * Tout * (d.in_channels / a.groups) * d.kernel;
-  auto run = [&](uint32_t mode, int64_t n, Tensor& out, bool accumulate, double flops) {
+  vk::Kernel& helper = ctx.device().kernel("conv1d_backward");
+  const int64_t cin_g = d.in_channels / a.groups, cout_g = d.out_channels / a.groups;
+  const double macs = double(d.batch) * d.out_channels * Tout * cin_g * d.kernel;
+  // One conv1d_backward.comp dispatch of n invocations: reads (src, w, dy), writes out.
+  auto run = [&](uint32_t mode, const Tensor& src, Tensor& out, bool accumulate, uint32_t tq,
+                 double flops) {
     ConvPush p = make_push(d, a, Tout);
     p.mode = mode;
-    p.n = u32(n, "gradient size");
-    const uint32_t wg = static_cast<uint32_t>((n + 63) / 64);
+    p.n = u32(out.numel(), "gradient size");
+    p.tq = tq;
+    const uint32_t wg = static_cast<uint32_t>((out.numel() + 63) / 64);
     const uint32_t gx = std::min<uint32_t>(wg, 65535), gy = (wg + gx - 1) / gx;
-    ctx.sequence().dispatch(kernel,
-                            {vk::in(x.buffer()), vk::in(w.buffer()), vk::in(dy.buffer()),
+    ctx.sequence().dispatch(helper,
+                            {vk::in(src.buffer()), vk::in(w.buffer()), vk::in(dy.buffer()),
                              accumulate ? vk::inout(out.buffer()) : vk::out(out.buffer())},
-                            p, {gx, gy, 1},
-                            {flops, 4.0 * (dy.numel() + x.numel() + w.numel() + out.numel())});
+                            p, {gx, gy, 1}, {flops, 4.0 * (src.numel() + out.numel())});
   };
-  if (dx) run(0, dx->numel(), *dx, false, 2.0 * macs);
-  if (dw) run(1, dw->numel(), *dw, true, 2.0 * macs);
-  if (db) run(2, db->numel(), *db, true, double(dy.numel()));
+  if (dx && a.stride == 1) {
+    // dxpad = conv(dy, w flipped and transposed, zero pad dil*(K-1) both sides): the gradient of
+    // every padded position the forward read; folded onto x's elements after.
+    const int64_t span = a.dilation * (d.kernel - 1);
+    Tensor wt = ctx.zeros({d.in_channels, cout_g, d.kernel});
+    Tensor dxpad = ctx.zeros({d.batch, d.in_channels, Tout + span});
+    run(2, x, wt, false, 0, 0.0);
+    Conv1dArgs t;
+    t.dilation = a.dilation;
+    t.groups = a.groups;
+    t.pad_left = t.pad_right = span;
+    conv1d_forward(ctx, dy, wt, Tensor(), dxpad, t);
+    run(3, dxpad, *dx, false, u32(Tout + span, "padded length"), double(dx->numel()));
+    ctx.keep_alive(wt);
+    ctx.keep_alive(dxpad);
+  } else if (dx) {
+    run(0, x, *dx, false, 0, 2.0 * macs);
+  }
+  if (dw) {
+    const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+    const uint32_t tm = channel_tile(cout_g), tn = 4;
+    ConvPush p = make_push(d, a, Tout);
+    p.co_blocks = static_cast<uint32_t>((cout_g + tm - 1) / tm);
+    const vk::Groups groups{static_cast<uint32_t>((cin_g * d.kernel + sg * tn - 1) / (sg * tn)),
+                            u32(p.co_blocks * a.groups, "Cout blocks"), 1};
+    ctx.sequence().dispatch(ctx.device().kernel("conv1d_dw", {sg, tm, tn}),
+                            {vk::in(x.buffer()), vk::in(dy.buffer()), vk::inout(dw->buffer())},
+                            p, groups, {2.0 * macs, 4.0 * (x.numel() + dy.numel() + 2 * w.numel())});
+  }
+  if (db) run(1, x, *db, true, 0, double(dy.numel()));
 }
 
 }  // namespace casg

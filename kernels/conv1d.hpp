@@ -7,6 +7,10 @@
 // The Vulkan kernel is a GEMM with the im2col matrix never stored: A = W [Cout, Cin/g*K] (rows
 // contiguous), B = x windows. Lanes own consecutive output steps, so every x load is SG
 // consecutive floats (stride 1); weights are loaded SG at a time and shuffled, as in gemm.comp.
+// Backward: dw has the same shape of kernel with roles swapped (conv1d_dw.comp); dx at stride 1
+// is the forward kernel run on dy with the weight flipped and transposed, folded back onto x's
+// elements (replicate padding sends the pads' gradient to the edge elements); dx at stride > 1
+// is a plain per-element gather (slower).
 #include "kernels/activation.hpp"
 #include "kernels/context.hpp"
 

@@ -1,6 +1,8 @@
 #include "kernels/gemm.hpp"
 
 #include <Eigen/Core>
+#include <omp.h>
+
 #include <algorithm>
 
 #include "core/error.hpp"
@@ -19,8 +21,12 @@ struct GemmPush {
   uint32_t has_bias;
   float alpha, beta;
   uint32_t act;
-  uint32_t ldc;
+  uint32_t ldc, lda, ldb;
 };
+
+// llvmpipe silently ends a shader's loops after 65535 iterations in all (its loop limiter), so
+// long products run as K slices accumulated with beta = 1.
+constexpr int64_t kMaxSliceK = 16384;
 
 uint32_t u32(int64_t v, const char* what) {
   check(v >= 0 && v <= UINT32_MAX, std::string("gemm: ") + what + " out of range");
@@ -55,20 +61,36 @@ void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const
   const int64_t ldc = g.ldc ? g.ldc : g.N;
   Map C(c + g.c_offset, g.M, g.N, Eigen::OuterStride<>(ldc));
   RowMajor prod(g.M, g.N);
-  if (g.K == 0) {
-    prod.setZero();
+  // A as [M,K] (or [K,M] transposed), B as [K,N] (or [N,K] transposed), both row-major.
+  ConstMap A(a + g.a_offset, g.trans_a ? g.K : g.M, g.trans_a ? g.M : g.K,
+             Eigen::OuterStride<>(g.trans_a ? g.M : g.K));
+  auto product = [&](int64_t n0, int64_t nn) {  // columns [n0, n0 + nn) of op(A)·op(B)
+    if (g.K == 0) {
+      prod.middleCols(n0, nn).setZero();
+    } else if (g.trans_b) {
+      ConstMap B(b + g.b_offset + n0 * g.K, nn, g.K, Eigen::OuterStride<>(g.K));
+      if (g.trans_a)
+        prod.middleCols(n0, nn).noalias() = A.transpose() * B.transpose();
+      else
+        prod.middleCols(n0, nn).noalias() = A * B.transpose();
+    } else {
+      ConstMap B(b + g.b_offset + n0, g.K, nn, Eigen::OuterStride<>(g.N));
+      if (g.trans_a)
+        prod.middleCols(n0, nn).noalias() = A.transpose() * B;
+      else
+        prod.middleCols(n0, nn).noalias() = A * B;
+    }
+  };
+  if (g.M <= 8 && g.N >= 256 && g.M * g.N * g.K >= (1 << 18)) {
+    // Eigen threads GEMM but not GEMV: split the columns over the cores ourselves.
+#pragma omp parallel
+    {
+      const int64_t threads = omp_get_num_threads(), t = omp_get_thread_num();
+      const int64_t per = (g.N + threads - 1) / threads, n0 = std::min(g.N, t * per);
+      if (n0 < g.N) product(n0, std::min(per, g.N - n0));
+    }
   } else {
-    // A as [M,K] (or [K,M] transposed), B as [K,N] (or [N,K] transposed), both row-major.
-    ConstMap A(a + g.a_offset, g.trans_a ? g.K : g.M, g.trans_a ? g.M : g.K,
-               Eigen::OuterStride<>(g.trans_a ? g.M : g.K));
-    ConstMap B(b + g.b_offset, g.trans_b ? g.N : g.K, g.trans_b ? g.K : g.N,
-               Eigen::OuterStride<>(g.trans_b ? g.K : g.N));
-    if (g.trans_a)
-      prod.noalias() = A.transpose() * B;
-    else if (g.trans_b)
-      prod.noalias() = A * B.transpose();
-    else
-      prod.noalias() = A * B;
+    product(0, g.N);
   }
   for (int64_t m = 0; m < g.M; ++m)
     for (int64_t n = 0; n < g.N; ++n) {
@@ -104,21 +126,31 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
   const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
   const KernelChoice kc = choose_kernel(g);
   vk::Kernel& kernel = ctx.device().kernel(kc.name, {sg});
-  GemmPush push{u32(g.M, "M"), u32(g.N, "N"), u32(g.K, "K"), u32(g.a_offset, "a_offset"),
-                u32(g.b_offset, "b_offset"), 0, u32(g.c_offset, "c_offset"),
-                bias.empty() ? 0u : 1u, g.alpha, g.beta, static_cast<uint32_t>(g.act),
-                u32(ldc, "ldc")};
+  const vk::Buffer& bias_buf = bias.empty() ? ctx.dummy() : bias.buffer();
   const vk::Groups groups =
       kc.gemv ? vk::Groups{static_cast<uint32_t>((g.N + kc.cols - 1) / kc.cols), 1, 1}
               : vk::Groups{static_cast<uint32_t>((g.N + sg * kc.cols - 1) / (sg * kc.cols)),
                            static_cast<uint32_t>((g.M + kc.rows - 1) / kc.rows), 1};
-  const vk::Buffer& bias_buf = bias.empty() ? ctx.dummy() : bias.buffer();
-  const vk::Work work{2.0 * g.M * g.N * g.K,
-                      4.0 * (g.M * g.K + g.K * g.N + g.M * g.N * (g.beta != 0 ? 2 : 1))};
-  ctx.sequence().dispatch(kernel,
-                          {vk::in(a.buffer()), vk::in(b.buffer()), vk::in(bias_buf),
-                           g.beta != 0 ? vk::inout(c.buffer()) : vk::out(c.buffer())},
-                          push, groups, work);
+  const int64_t slice = kc.gemv ? std::max<int64_t>(g.K, 1) : kMaxSliceK;
+  for (int64_t k0 = 0; k0 < std::max<int64_t>(g.K, 1); k0 += slice) {
+    const int64_t kn = std::min(slice, g.K - k0);
+    const bool first = k0 == 0, last = k0 + slice >= g.K;
+    // The slice's start: column k0 of A (row k0 with trans_a), row k0 of B (column with trans_b).
+    const int64_t a_off = g.a_offset + (g.trans_a ? k0 * g.M : k0);
+    const int64_t b_off = g.b_offset + (g.trans_b ? k0 : k0 * g.N);
+    const float beta = first ? g.beta : 1.0f;
+    GemmPush push{u32(g.M, "M"), u32(g.N, "N"), u32(kn, "K"), u32(a_off, "a_offset"),
+                  u32(b_off, "b_offset"), 0, u32(g.c_offset, "c_offset"),
+                  first && !bias.empty() ? 1u : 0u, g.alpha, beta,
+                  last ? static_cast<uint32_t>(g.act) : 0u, u32(ldc, "ldc"), u32(g.K, "lda"),
+                  u32(g.K, "ldb")};
+    const vk::Work work{2.0 * g.M * g.N * kn,
+                        4.0 * (g.M * kn + kn * g.N + g.M * g.N * (beta != 0 ? 2 : 1))};
+    ctx.sequence().dispatch(kernel,
+                            {vk::in(a.buffer()), vk::in(b.buffer()), vk::in(bias_buf),
+                             beta != 0 ? vk::inout(c.buffer()) : vk::out(c.buffer())},
+                            push, groups, work);
+  }
 }
 
 }  // namespace casg

@@ -1,28 +1,22 @@
 #include "kernels/gru.hpp"
 
-#include <Eigen/Core>
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include "core/error.hpp"
-#include "kernels/elementwise.hpp"
 #include "kernels/gemm.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
 namespace {
 
-using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using ConstMap = Eigen::Map<const RowMajor>;
+constexpr uint32_t kHasH = 1, kWriteLast = 2, kSaveActs = 4;
 
-struct CellPush {
-  uint32_t B, H, In;
-  uint32_t x_off, x_stride;
-  uint32_t hp_off, ho_off, hl_off, act_off;
+struct GatePush {
+  uint32_t B, H;
+  uint32_t xp_off, gh_off, hp_off, ho_off, hl_off, act_off;
   uint32_t flags;
 };
-constexpr uint32_t kHasX = 1, kHZero = 2, kWriteLast = 4, kSaveActs = 8;
 
 uint32_t u32(int64_t v) {
   check(v >= 0 && v <= UINT32_MAX, "gru: a size or offset exceeds 32 bits");
@@ -31,28 +25,41 @@ uint32_t u32(int64_t v) {
 
 float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
 
-// CPU reference of one step for B rows. xp [B, 3H] holds W_ih x + b_ih; hp [B, H] or null
-// (zeros); writes h_out [B, H] and, if acts, [B, 4H] = r | z | n | hn.
-void cell_cpu(const float* xp, const float* hp, const GruLayer& L, int64_t B, int64_t H,
-              float* h_out, float* acts) {
-  const int64_t H3 = 3 * H;
-  const float* b_hh = L.bias.data() + H3;
-  RowMajor hh(B, H3);
-  if (hp)
-    hh.noalias() = ConstMap(hp, B, H) * ConstMap(L.w_hh_t.data(), H, H3);
-  else
-    hh.setZero();
+// Where one gate-kernel call reads and writes: a tensor and an element offset each.
+struct GateIo {
+  const Tensor* xp;
+  int64_t xp_off = 0;
+  const Tensor* gh = nullptr;  // with h_prev; null when h = 0
+  int64_t gh_off = 0;
+  const Tensor* h_prev = nullptr;
+  int64_t hp_off = 0;
+  Tensor* h_out;
+  int64_t ho_off = 0;
+  Tensor* h_last = nullptr;
+  int64_t hl_off = 0;
+  Tensor* acts = nullptr;
+  int64_t act_off = 0;
+};
+
+void gates_cpu(const GateIo& io, const float* b_hh, int64_t B, int64_t H) {
+  const float* xp = io.xp->data() + io.xp_off;
+  const float* gh = io.gh ? io.gh->data() + io.gh_off : nullptr;
+  const float* hp = io.h_prev ? io.h_prev->data() + io.hp_off : nullptr;
+  float* ho = io.h_out->data() + io.ho_off;
   for (int64_t b = 0; b < B; ++b)
     for (int64_t j = 0; j < H; ++j) {
-      const float* x = xp + b * H3;
-      const float r = sigmoid(x[j] + (hh(b, j) + b_hh[j]));
-      const float z = sigmoid(x[H + j] + (hh(b, H + j) + b_hh[H + j]));
-      const float hn = hh(b, 2 * H + j) + b_hh[2 * H + j];
+      const float* x = xp + b * 3 * H;
+      const float* g = gh ? gh + b * 3 * H : nullptr;
+      const float r = sigmoid(x[j] + (g ? g[j] : 0.0f) + b_hh[j]);
+      const float z = sigmoid(x[H + j] + (g ? g[H + j] : 0.0f) + b_hh[H + j]);
+      const float hn = (g ? g[2 * H + j] : 0.0f) + b_hh[2 * H + j];
       const float n = std::tanh(x[2 * H + j] + r * hn);
       const float h = hp ? hp[b * H + j] : 0.0f;
-      h_out[b * H + j] = (1.0f - z) * n + z * h;
-      if (acts) {
-        float* a = acts + b * 4 * H + j;
+      const float hv = (1.0f - z) * n + z * h;
+      ho[b * H + j] = hv;
+      if (io.h_last) io.h_last->data()[io.hl_off + b * H + j] = hv;
+      if (io.acts) {
+        float* a = io.acts->data() + io.act_off + b * 4 * H + j;
         a[0] = r;
         a[H] = z;
         a[2 * H] = n;
@@ -61,50 +68,36 @@ void cell_cpu(const float* xp, const float* hp, const GruLayer& L, int64_t B, in
     }
 }
 
-// Per-batch-size tiles: all rows in one workgroup up to 8 (the GEMV shape), fewer columns per
-// lane as rows grow to bound registers.
-void cell_tiles(int64_t B, uint32_t& tb, uint32_t& tn) {
-  tb = B <= 1 ? 1 : B <= 2 ? 2 : B <= 4 ? 4 : 8;
-  tn = tb <= 2 ? 4 : tb == 4 ? 2 : 1;
+void gates(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const GateIo& io) {
+  if (ctx.is_cpu()) {
+    gates_cpu(io, L.b_hh.data(), B, H);
+    return;
+  }
+  uint32_t flags = (io.gh ? kHasH : 0) | (io.h_last ? kWriteLast : 0) | (io.acts ? kSaveActs : 0);
+  GatePush push{u32(B),         u32(H),         u32(io.xp_off), u32(io.gh_off), u32(io.hp_off),
+                u32(io.ho_off), u32(io.hl_off), u32(io.act_off), flags};
+  const vk::Buffer& dummy = ctx.dummy();
+  const uint32_t groups = static_cast<uint32_t>((B * H + 63) / 64);
+  ctx.sequence().dispatch(
+      ctx.device().kernel("gru_gates"),
+      {vk::in(io.xp->buffer()), vk::in(io.gh ? io.gh->buffer() : dummy), vk::in(L.b_hh.buffer()),
+       vk::in(io.h_prev ? io.h_prev->buffer() : dummy), vk::out(io.h_out->buffer()),
+       vk::out(io.h_last ? io.h_last->buffer() : dummy), vk::out(io.acts ? io.acts->buffer() : dummy)},
+      push, {groups, 1, 1}, {20.0 * B * H, 4.0 * B * H * (io.acts ? 13 : 9)});
 }
 
-struct CellArgs {
-  const vk::Buffer* x;
-  uint32_t x_off, x_stride;
-  bool has_x;
-  const vk::Buffer* hp;  // null: h_prev = 0
-  uint32_t hp_off;
-  const vk::Buffer* ho;
-  uint32_t ho_off;
-  const vk::Buffer* hl;  // null: none
-  uint32_t hl_off;
-  const vk::Buffer* acts;  // null: none
-  uint32_t act_off;
-};
-
-void dispatch_cell(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const CellArgs& a) {
-  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
-  uint32_t tb, tn;
-  cell_tiles(B, tb, tn);
-  vk::Kernel& kernel = ctx.device().kernel("gru_cell", {sg, tb, tn});
-  uint32_t flags = 0;
-  if (a.has_x) flags |= kHasX;
-  if (!a.hp) flags |= kHZero;
-  if (a.hl) flags |= kWriteLast;
-  if (a.acts) flags |= kSaveActs;
-  CellPush push{u32(B),    u32(H),   u32(L.in), a.x_off,   a.x_stride,
-                a.hp_off, a.ho_off, a.hl_off,  a.act_off, flags};
-  const vk::Buffer& dummy = ctx.dummy();
-  const vk::Groups groups{static_cast<uint32_t>((H + sg * tn - 1) / (sg * tn)),
-                          static_cast<uint32_t>((B + tb - 1) / tb), 1};
-  const double k = (a.hp ? H : 0) + (a.has_x ? L.in : 0);
-  const vk::Work work{2.0 * B * 3 * H * k, 4.0 * (3 * H * k + B * H * 3)};
-  ctx.sequence().dispatch(
-      kernel,
-      {vk::in(*a.x), vk::in(L.w_ih_t.buffer()), vk::in(L.w_hh_t.buffer()), vk::in(L.bias.buffer()),
-       vk::in(a.hp ? *a.hp : dummy), vk::out(*a.ho), vk::out(a.hl ? *a.hl : dummy),
-       vk::out(a.acts ? *a.acts : dummy)},
-      push, groups, work);
+// y[rows, 3H] (at y_off) = x[rows, in] (at x_off) · Wᵀ (+ bias): the GEMV path for few rows
+// (streams the [3H, in] rows), the GEMM layout otherwise.
+void project(Context& ctx, const LinearWeights& w, bool with_bias, const Tensor& x, int64_t x_off,
+             int64_t rows, Tensor& y, int64_t y_off) {
+  GemmArgs g;
+  g.M = rows;
+  g.N = w.out;
+  g.K = w.in;
+  g.a_offset = x_off;
+  g.c_offset = y_off;
+  g.trans_b = rows <= 8;
+  gemm(ctx, x, g.trans_b ? w.w : w.w_t, with_bias ? w.bias : Tensor(), y, g);
 }
 
 }  // namespace
@@ -116,25 +109,16 @@ GruWeights pack_gru(Context& ctx, int64_t input, int64_t hidden,
   GruWeights w;
   w.input = input;
   w.hidden = hidden;
-  const int64_t H = hidden, H3 = 3 * hidden;
+  const int64_t H3 = 3 * hidden;
   for (size_t l = 0; l < layers.size(); ++l) {
     const GruLayerParams& p = layers[l];
     check(p.w_ih && p.w_hh, "pack_gru: layer " + std::to_string(l) + " lacks weights");
-    const int64_t in = l == 0 ? input : hidden;
-    std::vector<float> wih(static_cast<size_t>(in * H3)), whh(static_cast<size_t>(H * H3));
-    for (int64_t o = 0; o < H3; ++o) {
-      for (int64_t i = 0; i < in; ++i) wih[i * H3 + o] = p.w_ih[o * in + i];
-      for (int64_t i = 0; i < H; ++i) whh[i * H3 + o] = p.w_hh[o * H + i];
-    }
-    std::vector<float> bias(static_cast<size_t>(2 * H3), 0.0f);
-    if (p.b_ih) std::memcpy(bias.data(), p.b_ih, H3 * sizeof(float));
-    if (p.b_hh) std::memcpy(bias.data() + H3, p.b_hh, H3 * sizeof(float));
     GruLayer L;
-    L.in = in;
-    L.w_ih_t = ctx.from({in, H3}, wih);
-    L.w_hh_t = ctx.from({H, H3}, whh);
-    L.b_ih = ctx.from({H3}, bias.data());
-    L.bias = ctx.from({2 * H3}, bias);
+    L.in = l == 0 ? input : hidden;
+    const std::vector<float> zeros(static_cast<size_t>(H3), 0.0f);
+    L.ih = pack_linear(ctx, p.w_ih, p.b_ih ? p.b_ih : zeros.data(), H3, L.in);
+    L.hh = pack_linear(ctx, p.w_hh, nullptr, H3, hidden);
+    L.b_hh = ctx.from({H3}, p.b_hh ? p.b_hh : zeros.data());
     w.layers.push_back(std::move(L));
   }
   return w;
@@ -176,68 +160,40 @@ void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tenso
   // GEMM has consumed layer l−1's states before layer l's steps overwrite them).
   auto dst = [&](int64_t l) -> Tensor& { return (acts && l + 1 < L) ? acts->outputs[l] : out; };
 
-  if (ctx.is_cpu()) {
-    RowMajor xp(T * B, H3);
-    for (int64_t l = 0; l < L; ++l) {
-      const GruLayer& Ly = w.layers[l];
-      const Tensor& in = l == 0 ? x : dst(l - 1);
-      GemmArgs g;
-      g.M = T * B;
-      g.N = H3;
-      g.K = Ly.in;
-      gemm_cpu(in.data(), Ly.w_ih_t.data(), Ly.b_ih.data(), xp.data(), g);
-      float* o = dst(l).data();
-      for (int64_t t = 0; t < T; ++t) {
-        const float* hp = t > 0 ? o + (t - 1) * B * H : h0.empty() ? nullptr : h0.data() + l * B * H;
-        cell_cpu(xp.data() + t * B * H3, hp, Ly, B, H, o + t * B * H,
-                 acts ? acts->gates[l].data() + t * B * 4 * H : nullptr);
-      }
-      if (h_n) std::memcpy(h_n->data() + l * B * H, o + (T - 1) * B * H, B * H * sizeof(float));
-    }
-    return;
-  }
-
-  Tensor xp = ctx.zeros({T * B, H3});
+  Tensor xp = ctx.zeros({T * B, H3}), gh = ctx.zeros({B, H3});
   ctx.keep_alive(xp);
+  ctx.keep_alive(gh);
   for (int64_t l = 0; l < L; ++l) {
     const GruLayer& Ly = w.layers[l];
-    const Tensor& in = l == 0 ? x : dst(l - 1);
-    GemmArgs g;
-    g.M = T * B;
-    g.N = H3;
-    g.K = Ly.in;
-    gemm(ctx, in, Ly.w_ih_t, Ly.b_ih, xp, g);
-    const vk::Buffer& o = dst(l).buffer();
+    project(ctx, Ly.ih, true, l == 0 ? x : dst(l - 1), 0, T * B, xp, 0);
+    Tensor& o = dst(l);
     for (int64_t t = 0; t < T; ++t) {
-      CellArgs a{};
-      a.x = &xp.buffer();
-      a.x_off = u32(t * B * H3);
-      a.x_stride = u32(H3);
-      a.has_x = false;
-      if (t > 0) {
-        a.hp = &o;
-        a.hp_off = u32((t - 1) * B * H);
-      } else if (!h0.empty()) {
-        a.hp = &h0.buffer();
-        a.hp_off = u32(l * B * H);
+      GateIo io;
+      io.xp = &xp;
+      io.xp_off = t * B * H3;
+      if (t > 0 || !h0.empty()) {
+        io.h_prev = t > 0 ? &o : &h0;
+        io.hp_off = t > 0 ? (t - 1) * B * H : l * B * H;
+        project(ctx, Ly.hh, false, *io.h_prev, io.hp_off, B, gh, 0);
+        io.gh = &gh;
       }
-      a.ho = &o;
-      a.ho_off = u32(t * B * H);
+      io.h_out = &o;
+      io.ho_off = t * B * H;
       if (h_n && t == T - 1) {
-        a.hl = &h_n->buffer();
-        a.hl_off = u32(l * B * H);
+        io.h_last = h_n;
+        io.hl_off = l * B * H;
       }
       if (acts) {
-        a.acts = &acts->gates[l].buffer();
-        a.act_off = u32(t * B * 4 * H);
+        io.acts = &acts->gates[l];
+        io.act_off = t * B * 4 * H;
       }
-      dispatch_cell(ctx, Ly, B, H, a);
+      gates(ctx, Ly, B, H, io);
     }
   }
 }
 
 void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h) {
-  const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden;
+  const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden, H3 = 3 * H;
   check(L > 0, "gru_step: no layers (call pack_gru)");
   check(x_t.rank() == 2 && x_t.dim(1) == w.input,
         "gru_step: x_t has shape " + shape_str(x_t.shape()) + ", expected [B, " +
@@ -245,45 +201,24 @@ void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h) {
   const int64_t B = x_t.dim(0);
   expect_shape("gru_step", "h", h, {L, B, H});
   if (B == 0) return;
-  Tensor& scratch = w.step_scratch[B];
-  if (scratch.empty()) scratch = ctx.zeros({L, B, H});
-
-  if (ctx.is_cpu()) {
-    RowMajor xp(B, 3 * H);
-    for (int64_t l = 0; l < L; ++l) {
-      const GruLayer& Ly = w.layers[l];
-      GemmArgs g;
-      g.M = B;
-      g.N = 3 * H;
-      g.K = Ly.in;
-      gemm_cpu(l == 0 ? x_t.data() : scratch.data() + (l - 1) * B * H, Ly.w_ih_t.data(),
-               Ly.b_ih.data(), xp.data(), g);
-      cell_cpu(xp.data(), h.data() + l * B * H, Ly, B, H, scratch.data() + l * B * H, nullptr);
-    }
-    std::memcpy(h.data(), scratch.data(), h.bytes());
-    return;
-  }
-
-  // Each layer writes the scratch (its kernel reads all of h[l] while other workgroups write),
-  // then one copy puts the new states into h.
+  Tensor& products = w.step_scratch[B];
+  if (products.empty()) products = ctx.zeros({2, B, H3});
+  // Layer l reads h[l-1] (already updated: a stacked GRU feeds the new state up) and h[l],
+  // which the gate kernel then overwrites element by element.
   for (int64_t l = 0; l < L; ++l) {
-    CellArgs a{};
-    a.has_x = true;
-    if (l == 0) {
-      a.x = &x_t.buffer();
-      a.x_stride = u32(w.input);
-    } else {
-      a.x = &scratch.buffer();
-      a.x_off = u32((l - 1) * B * H);
-      a.x_stride = u32(H);
-    }
-    a.hp = &h.buffer();
-    a.hp_off = u32(l * B * H);
-    a.ho = &scratch.buffer();
-    a.ho_off = u32(l * B * H);
-    dispatch_cell(ctx, w.layers[l], B, H, a);
+    const GruLayer& Ly = w.layers[l];
+    project(ctx, Ly.ih, true, l == 0 ? x_t : h, l == 0 ? 0 : (l - 1) * B * H, B, products, 0);
+    project(ctx, Ly.hh, false, h, l * B * H, B, products, B * H3);
+    GateIo io;
+    io.xp = &products;
+    io.gh = &products;
+    io.gh_off = B * H3;
+    io.h_prev = &h;
+    io.hp_off = l * B * H;
+    io.h_out = &h;
+    io.ho_off = l * B * H;
+    gates(ctx, Ly, B, H, io);
   }
-  scale(ctx, scratch, 1.0f, 0.0f, h);
 }
 
 }  // namespace casg

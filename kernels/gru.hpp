@@ -9,14 +9,16 @@
 // Layouts: sequences are time-major, x [T, B, In] → out [T, B, H]; hidden states [layers, B, H].
 //
 // Sequence mode (gru_forward) runs, per layer, the input projection of all T steps as one GEMM,
-// then one fused recurrent kernel per step (h·W_hh + gates), all recorded into the context's
-// sequence: L·(T + 1) dispatches, no host round trip. Single-step mode (gru_step) does one fused
-// kernel per layer (input projection included) plus one copy, and is meant to be recorded once
-// into a caller's sequence and re-submitted every frame.
+// then per step the recurrent product h·W_hhᵀ (the GEMV path for B <= 8) and one gate kernel,
+// all recorded into the context's sequence: L·(2T + 1) dispatches, no host round trip.
+// Single-step mode (gru_step) does, per layer, the input GEMV, the recurrent GEMV and the gate
+// kernel (updating h in place); it can be recorded once into a caller's sequence and
+// re-submitted every frame.
 #include <map>
 #include <vector>
 
 #include "kernels/context.hpp"
+#include "kernels/linear.hpp"
 
 namespace casg {
 
@@ -30,18 +32,17 @@ struct GruLayerParams {
 };
 
 struct GruLayer {
-  Tensor w_ih_t;  // [in, 3H], packed K-major for contiguous loads
-  Tensor w_hh_t;  // [H, 3H]
-  Tensor b_ih;    // [3H] (the sequence-mode projection GEMM's bias)
-  Tensor bias;    // [6H] = b_ih | b_hh (the step kernel's)
+  LinearWeights ih;  // W_ih [3H, in] in both layouts, bias b_ih
+  LinearWeights hh;  // W_hh [3H, H] in both layouts, no bias (b_hh goes to the gate kernel)
+  Tensor b_hh;       // [3H]
   int64_t in = 0;
 };
 
 struct GruWeights {
   std::vector<GruLayer> layers;
   int64_t input = 0, hidden = 0;
-  // gru_step's scratch [layers, B, H] per batch size. Kept with the weights (not freed at
-  // ctx.run()) so that a step recorded once into a caller's sequence stays valid.
+  // gru_step's products [2, B, 3H] (W_ih x | W_hh h) per batch size. Kept with the weights (not
+  // freed at ctx.run()) so that a step recorded once into a caller's sequence stays valid.
   mutable std::map<int64_t, Tensor> step_scratch;
 };
 

@@ -1,11 +1,16 @@
 #version 450
-// conv1d gradients (kernels/conv1d.hpp), one invocation per gradient element, chosen by p.mode:
+// conv1d gradient helpers (kernels/conv1d.hpp), one invocation per output element, by p.mode:
 //   0: dx[b, ci, s] = sum over the padded positions q that read x[s] (q = s + pad_left, plus
 //      the whole left/right pad for the edge elements under replicate padding), over co of ci's
 //      group and k with q - k*dil = t*stride: w[co, ci, k] * dy[b, co, t]          (overwrite)
-//   1: dw[co, ci, k] += sum_{b, t} dy[b, co, t] * xpad[b, ci, t*stride + k*dil - pad_left]
-//   2: db[co] += sum_{b, t} dy[b, co, t]
-// Consecutive invocations walk consecutive s (mode 0) or k (mode 1), so loads are contiguous.
+//   1: db[co] += sum_{b, t} dy[b, co, t]
+//   2: o = w transposed and flipped for the stride-1 dx path: o[ci, c, k] = w[g*Cout_g + c,
+//      ci - g*Cin_g, K-1-k], the weight [Cin, Cout_g, K] of the conv that maps dy to dxpad
+//   3: fold that conv's output dxpad [B, Cin, tq] (read through binding 0) into dx: dx[s] =
+//      dxpad[s + pad_left], plus the whole left/right pad for the edge elements (replicate)
+// dx at stride 1 runs as mode 2, then conv1d.comp, then mode 3 (a GEMM-shaped conv instead of a
+// gather); mode 0 serves stride > 1. The weight gradient has its own kernel, conv1d_dw.comp.
+// Consecutive invocations walk consecutive time steps, so loads are contiguous.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer X_ { float x[]; };
@@ -19,14 +24,8 @@ layout(push_constant) uniform Push {
   uint cin_g, cout_g;
   uint replicate, has_bias, act;
   uint co_blocks;
-  uint mode, n, batch;
+  uint mode, n, batch, tq;
 } p;
-
-float load_x(uint row, int s) {
-  if (s >= 0 && s < int(p.T)) return x[row + uint(s)];
-  if (p.replicate != 0) return x[row + uint(clamp(s, 0, int(p.T) - 1))];
-  return 0.0;
-}
 
 void main() {
   const uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64;
@@ -52,17 +51,18 @@ void main() {
         }
       }
     o[i] = acc;
-  } else if (p.mode == 1) {
-    const uint R = p.cin_g * p.K;
-    const uint co = i / R, rr = i % R, cil = rr / p.K, k = rr % p.K;
-    const uint ci = (co / p.cout_g) * p.cin_g + cil;
-    const int off = int(k * p.dilation) - int(p.pad_left);
-    for (uint b = 0; b < p.batch; ++b) {
-      const uint xrow = (b * p.Cin + ci) * p.T, drow = (b * p.Cout + co) * p.Tout;
-      for (uint t = 0; t < p.Tout; ++t)
-        acc = fma(dy[drow + t], load_x(xrow, int(t * p.stride) + off), acc);
-    }
-    o[i] += acc;
+  } else if (p.mode == 2) {
+    const uint k = i % p.K, c = (i / p.K) % p.cout_g, ci = i / (p.K * p.cout_g);
+    const uint grp = ci / p.cin_g;
+    o[i] = w[((grp * p.cout_g + c) * p.cin_g + ci % p.cin_g) * p.K + (p.K - 1 - k)];
+  } else if (p.mode == 3) {
+    const uint s = i % p.T, row = (i / p.T) * p.tq;
+    int q_lo = int(s + p.pad_left), q_hi = q_lo;
+    if (p.replicate != 0 && s == 0) q_lo = 0;
+    if (p.replicate != 0 && s == p.T - 1) q_hi = max(q_hi, int(p.tq) - 1);
+    q_hi = min(q_hi, int(p.tq) - 1);
+    for (int q = q_lo; q <= q_hi; ++q) acc += x[row + uint(q)];
+    o[i] = acc;
   } else {
     for (uint b = 0; b < p.batch; ++b) {
       const uint drow = (b * p.Cout + i) * p.Tout;

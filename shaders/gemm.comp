@@ -43,20 +43,22 @@ layout(push_constant) uniform Push {
   float alpha, beta;
   uint act;
   uint ldc;  // row stride of C (>= N), so a GEMM can write a column block of a wider matrix
+  uint lda;  // row stride of A (not TRANS_A) and of B (TRANS_B): K, or more for a K slice
+  uint ldb;
 } p;
 
 float load_a(uint m, uint k) {
 #ifdef TRANS_A
   return a[p.a_off + k * p.M + m];
 #else
-  return a[p.a_off + m * p.K + k];
+  return a[p.a_off + m * p.lda + k];
 #endif
 }
 
 // Column group g (columns g*W .. g*W + W-1) of row k of B.
 VEC load_b(uint k, uint g) {
 #ifdef TRANS_B
-  return b[p.b_off + g * p.K + k];
+  return b[p.b_off + g * p.ldb + k];
 #else
   return b[p.b_off / W + k * (p.N / W) + g];
 #endif

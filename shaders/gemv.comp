@@ -28,6 +28,7 @@ layout(push_constant) uniform Push {
   float alpha, beta;
   uint act;
   uint ldc;
+  uint lda, ldb;  // unused: gemm.cpp hands this kernel whole rows
 } p;
 
 void main() {

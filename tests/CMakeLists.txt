@@ -12,13 +12,7 @@ foreach(dir ${test_dirs})
     file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
     if(sources)
       add_executable(test_${area} ${sources})
-      # An area's tests link only that area's library (and what it depends on), so one area
-      # builds and tests while another is being edited.
-      if(TARGET casg_${area})
-        target_link_libraries(test_${area} PRIVATE casg_${area} GTest::gtest_main)
-      else()
-        target_link_libraries(test_${area} PRIVATE casg_all GTest::gtest_main)
-      endif()
+      target_link_libraries(test_${area} PRIVATE casg_all GTest::gtest_main)
       target_compile_definitions(test_${area} PRIVATE
         CASG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
         CASG_SHARED="${CASG_SHARED_DIR}"

@@ -122,6 +122,17 @@ TEST(Conv1d, LargeCase) {  // the ZeroEGGS speech encoder layer: 64 -> 64, k31, 
   Guarded y(gpu, {1, c.Cout, c.T});
   conv1d_forward(gpu, tx, tw, tb, y.tensor(), c.a);
   test::expect_close(y.read(), want, 1e-4, "conv1d 64ch k31 T512");
+
+  auto dy = test::random_vector(c.Cout * c.T, 8), dw0 = test::random_vector(w.size(), 9);
+  std::vector<float> dx(x.size()), dw = dw0, db(c.Cout, 0.0f);
+  conv1d_backward_cpu(dims(c), c.a, dy.data(), x.data(), w.data(), dx.data(), dw.data(), db.data());
+  Tensor tdy = gpu.from({1, c.Cout, c.T}, dy);
+  Guarded gdx(gpu, {1, c.Cin, c.T}), gdw(gpu, {c.Cout, c.Cin, c.K}, dw0),
+      gdb(gpu, {c.Cout}, std::vector<float>(c.Cout, 0.0f));
+  conv1d_backward(gpu, tdy, tx, tw, &gdx.tensor(), &gdw.tensor(), &gdb.tensor(), c.a);
+  test::expect_close(gdx.read(), dx, 1e-4, "conv1d 64ch k31 T512 dx");
+  test::expect_close(gdw.read(), dw, 1e-4, "conv1d 64ch k31 T512 dw");
+  test::expect_close(gdb.read(), db, 1e-4, "conv1d 64ch k31 T512 db");
 }
 
 TEST(Conv1d, BackwardCpuMatchesFiniteDifferences) {

@@ -61,6 +61,32 @@ TEST(Gemm, FusedEpilogue) {
 
 TEST(Gemm, LargeCase) { run_gemm_case({300, 517, 260, false, false, Activation::none, 0.0f}, 7); }
 
+// llvmpipe ends a shader's loops after 65535 iterations in all; gemm slices long products.
+TEST(Gemm, LongReductionsAreSliced) {
+  run_gemm_case({3, 8, 70001, false, false, Activation::tanh, 0.5f}, 40);
+  run_gemm_case({9, 5, 40000, true, false, Activation::none, 0.0f}, 41);
+}
+
+TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
+  const int64_t M = 5, N = 7, K = 11;
+  auto a = test::random_vector(M * K, 1), b = test::random_vector(K * N, 2);
+  auto bias = test::random_vector(N, 3);
+  std::vector<float> got(M * N, 0.0f), want(M * N);
+  GemmArgs g;
+  g.M = M;
+  g.N = N;
+  g.K = K;
+  g.alpha = 0.5f;
+  gemm_cpu(a.data(), b.data(), bias.data(), got.data(), g);
+  for (int64_t m = 0; m < M; ++m)
+    for (int64_t n = 0; n < N; ++n) {
+      double s = 0;
+      for (int64_t k = 0; k < K; ++k) s += double(a[m * K + k]) * b[k * N + n];
+      want[m * N + n] = float(0.5 * s + bias[n]);
+    }
+  test::expect_close(got, want, 1e-6, "gemm_cpu vs naive");
+}
+
 TEST(Gemm, RejectsTooSmallBuffers) {
   Context gpu = Context::vulkan();
   Tensor a = gpu.zeros({4}), b = gpu.zeros({4}), c = gpu.zeros({4});

@@ -168,7 +168,7 @@ TEST(Gru, StepModesMatchSequence) {
       ctx.record_into(&recorded);
       gru_step(ctx, w, xt, h2.tensor());
       ctx.record_into(nullptr);
-      EXPECT_EQ(recorded.dispatch_count(), size_t(c.L + 1));
+      EXPECT_EQ(recorded.dispatch_count(), size_t(3 * c.L));  // per layer: two GEMVs + gates
       std::vector<float> frames;
       for (int64_t t = 0; t < c.T; ++t) {
         ctx.write(xt, x.data() + t * c.B * c.In);

@@ -1,0 +1,164 @@
+#include "model/audio_encoder.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "audio/mel.hpp"
+#include "core/error.hpp"
+#include "kernels/conv1d.hpp"
+#include "kernels/model_ops.hpp"
+#include "kernels/resample.hpp"
+#include "model/params.hpp"
+
+namespace casg::model {
+
+AudioEncoderWeights pack_audio_encoder(Context& ctx, const HostParams& p, const ModelConfig& c) {
+  AudioEncoderWeights w;
+  w.F = c.mel_features();
+  w.C = c.audio_channels;
+  w.A = c.audio_dim;
+  w.K = c.audio_kernel;
+  w.c1w = upload(ctx, p, "audio_low.conv1.weight");
+  w.c1b = upload(ctx, p, "audio_low.conv1.bias");
+  w.c2w = upload(ctx, p, "audio_low.conv2.weight");
+  w.c2b = upload(ctx, p, "audio_low.conv2.bias");
+  const HostParam& lw = param(p, "audio_low.linear.weight");
+  w.lw = ctx.from({w.A, w.C, 1}, lw.data);
+  w.lb = upload(ctx, p, "audio_low.linear.bias");
+  if (c.has_wavlm()) {
+    w.has_high = true;
+    w.high = pack_linear_param(ctx, p, "audio_high.linear");
+    w.A2 = c.wavlm_embed;
+  }
+  return w;
+}
+
+int64_t motion_frame_count(size_t n_samples, const ModelConfig& c) {
+  return static_cast<int64_t>(std::llround(double(n_samples) * c.fps / c.sample_rate));
+}
+
+int64_t mel_frame_count(size_t n_samples, const ModelConfig& c) {
+  return 1 + static_cast<int64_t>(n_samples) / c.hop;
+}
+
+namespace {
+
+audio::MelParams mel_params(const ModelConfig& c) {
+  audio::MelParams p = audio::casg_mel_params();
+  p.sr = c.sample_rate;
+  p.n_fft = c.n_fft;
+  p.hop = c.hop;
+  p.n_mels = c.n_mels;
+  p.fmin = c.fmin;
+  p.fmax = c.fmax;
+  p.power = 2;
+  return p;
+}
+
+const audio::MelPlan& plan_for(const ModelConfig& c) {
+  static thread_local std::unique_ptr<audio::MelPlan> plan;
+  const audio::MelParams p = mel_params(c);
+  if (!plan || plan->params.sr != p.sr || plan->params.n_fft != p.n_fft || plan->params.hop != p.hop ||
+      plan->params.n_mels != p.n_mels || plan->params.fmin != p.fmin || plan->params.fmax != p.fmax)
+    plan = std::make_unique<audio::MelPlan>(p);
+  return *plan;
+}
+
+}  // namespace
+
+std::vector<float> mel_energy_frames(const float* samples, size_t n, int64_t first, int64_t count,
+                                     const ModelConfig& c) {
+  const audio::MelPlan& plan = plan_for(c);
+  const int64_t F = c.mel_features();
+  std::vector<float> out(static_cast<size_t>(count * F));
+  constexpr int64_t kBlock = 256;
+  for (int64_t b0 = 0; b0 < count; b0 += kBlock) {
+    const int64_t nb = std::min(kBlock, count - b0);
+    audio::RowMatrix frames = audio::frame_signal(samples, n, plan.params, int(first + b0), int(nb));
+    audio::RowMatrix power = audio::stft_power_cpu(frames, plan.basis, 2.0);
+    audio::RowMatrix mel = power * plan.filterbank.transpose();
+    for (int64_t r = 0; r < nb; ++r) {
+      float* o = out.data() + (b0 + r) * F;
+      for (int64_t m = 0; m < c.n_mels; ++m) o[m] = std::log(std::max(mel(r, m), 1e-10f));
+      double e = 0;
+      for (int64_t k = 0; k < power.cols(); ++k) e += power(r, k);
+      o[c.n_mels] = static_cast<float>(std::log(std::max(e, 1e-10)));
+    }
+  }
+  return out;
+}
+
+std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int64_t F, int64_t i0,
+                                 int64_t i1, const ModelConfig& c) {
+  const double rate_in = double(c.sample_rate) / c.hop;
+  const ResampleRatio r = resample_ratio(rate_in, c.fps, std::max<int64_t>(i1, 1));
+  std::vector<float> out(static_cast<size_t>((i1 - i0) * F));
+  for (int64_t i = i0; i < i1; ++i) {
+    // kernels/resample's arithmetic (shaders/time_ops.comp mode 2).
+    int64_t j0;
+    float w;
+    if (r.den != 0) {
+      const uint64_t q = uint64_t(i) * r.num;
+      j0 = int64_t(q / r.den);
+      w = float(q % r.den) / float(r.den);
+      if (j0 >= Tm - 1) {
+        j0 = Tm - 1;
+        w = 0.0f;
+      }
+    } else {
+      const float u = std::min(float(i) * r.ratio, float(Tm - 1));
+      j0 = std::min<int64_t>(int64_t(u), Tm - 1);
+      w = u - float(j0);
+    }
+    const int64_t j1 = std::min(j0 + 1, Tm - 1);
+    const float* a = mel.data() + j0 * F;
+    const float* e = mel.data() + j1 * F;
+    float* o = out.data() + (i - i0) * F;
+    for (int64_t f = 0; f < F; ++f) o[f] = (1.0f - w) * a[f] + w * e[f];
+  }
+  return out;
+}
+
+std::vector<float> audio_features(const std::vector<float>& samples, const ModelConfig& c) {
+  const int64_t Tm = mel_frame_count(samples.size(), c), T = motion_frame_count(samples.size(), c);
+  const std::vector<float> mel = mel_energy_frames(samples.data(), samples.size(), 0, Tm, c);
+  return resample_rows(mel, Tm, c.mel_features(), 0, T, c);
+}
+
+void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& feats, int64_t pad,
+                       Tensor& out) {
+  check(feats.rank() == 3 && feats.dim(1) == w.F,
+        "audio encoder: features " + shape_str(feats.shape()) + ", expected [B, " +
+            std::to_string(w.F) + ", T]");
+  const int64_t B = feats.dim(0), Tw = feats.dim(2), To = Tw + 2 * pad - (w.K - 1);
+  check(To >= 1, "audio encoder: too few frames");
+  expect_shape("audio encoder", "out", out, {B, w.A, To});
+  Tensor h1 = scratch(ctx, {B, w.C, Tw});
+  Conv1dArgs a1;
+  a1.act = Activation::elu;
+  conv1d_forward(ctx, feats, w.c1w, w.c1b, h1, a1);
+  Tensor h2 = scratch(ctx, {B, w.C, To});
+  Conv1dArgs a2;
+  a2.pad_left = a2.pad_right = pad;
+  a2.padding = Padding::replicate;
+  a2.act = Activation::elu;
+  conv1d_forward(ctx, h1, w.c2w, w.c2b, h2, a2);
+  conv1d_forward(ctx, h2, w.lw, w.lb, out, a1);
+}
+
+void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden, double rate,
+                        double fps, Tensor& out) {
+  check(w.has_high, "audio encoder: this model has no high-level (WavLM) branch");
+  check(hidden.rank() == 3 && hidden.dim(2) == w.high.in,
+        "audio encoder: WavLM hidden states " + shape_str(hidden.shape()) + ", expected [B, T, " +
+            std::to_string(w.high.in) + "]");
+  const int64_t B = hidden.dim(0), T = out.dim(2);
+  expect_shape("audio encoder", "high-level out", out, {B, w.A2, T});
+  Tensor rs = scratch(ctx, {B, T, w.high.in});
+  resample_forward(ctx, hidden, rate, fps, rs);
+  Tensor e = scratch(ctx, {B, T, w.A2});
+  linear_forward(ctx, rs.reshaped({B * T, w.high.in}), w.high, e, Activation::elu);
+  transpose_last2(ctx, e, out);
+}
+
+}  // namespace casg::model

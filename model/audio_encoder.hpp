@@ -1,0 +1,57 @@
+#pragma once
+// Audio encoders (paper §3; ZeroEGGS' speech encoder).
+//   Front end (host, audio/mel's CPU reference; audio/mel_gpu will take its place): log-mel
+//   ln(max(mel, 1e-10)) of n_mels bands plus log frame energy ln(max(sum of the power spectrum,
+//   1e-10)) per STFT frame (16 kHz, n_fft 800, hop 200: 80 frames/s), linearly resampled to the
+//   motion frame rate (kernels/resample's convention) -> [T, n_mels + 1].
+//   Low-level encoder (device): [B, F, T] -> Conv1d k1 + ELU -> Conv1d k31 replicate pad + ELU ->
+//   frame-wise Linear (a Conv1d k1) + ELU -> [B, A, T].
+//   High-level encoder (device): WavLM hidden states [B, Tw, Dw] at 50 frames/s -> resampled to T
+//   frames -> Linear + ELU -> [B, A2, T].
+#include <functional>
+#include <vector>
+
+#include "kernels/context.hpp"
+#include "kernels/linear.hpp"
+#include "model/config.hpp"
+#include "model/weights_init.hpp"
+
+namespace casg::model {
+
+struct AudioEncoderWeights {
+  Tensor c1w, c1b, c2w, c2b, lw, lb;  // conv weights [out, in, k]
+  LinearWeights high;
+  bool has_high = false;
+  int64_t F = 0, C = 0, A = 0, K = 0, A2 = 0;
+};
+AudioEncoderWeights pack_audio_encoder(Context& ctx, const HostParams& p, const ModelConfig& c);
+
+// Motion frames for n samples at the model's sample rate: round(duration * fps).
+int64_t motion_frame_count(size_t n_samples, const ModelConfig& c);
+int64_t mel_frame_count(size_t n_samples, const ModelConfig& c);  // 1 + n / hop (centred STFT)
+
+// Front-end rows [first, first + count) of the STFT frames for the first n samples (the rest of
+// the signal treated as zeros): [count, n_mels + 1].
+std::vector<float> mel_energy_frames(const float* samples, size_t n, int64_t first, int64_t count,
+                                     const ModelConfig& c);
+// Motion-rate rows [i0, i1) resampled from mel-rate rows [0, Tm) (exact for any i whose source
+// rows are inside [0, Tm); needs only rows floor(i * ratio) and the next).
+std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int64_t F, int64_t i0,
+                                 int64_t i1, const ModelConfig& c);
+// The whole front end for one clip: [T, F] with T = motion_frame_count.
+std::vector<float> audio_features(const std::vector<float>& samples, const ModelConfig& c);
+
+// feats [B, F, Tw]; pad frames of replicate padding each side of the k31 conv (pad_full =
+// (K - 1) / 2 for a whole clip, 0 for a window that already holds its neighbours);
+// out [B, A, Tw + 2 pad - (K - 1)].
+void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& feats, int64_t pad,
+                       Tensor& out);
+// hidden [B, Tw, Dw] at `rate` frames/s -> out [B, A2, T] at the motion rate.
+void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden, double rate,
+                        double fps, Tensor& out);
+
+// The WavLM boundary (model/wavlm, another module): hidden states [Tw, Dw] of the configured
+// layer for 16 kHz samples, as a tensor on ctx's backend.
+using WavlmHiddenFn = std::function<Tensor(Context& ctx, const std::vector<float>& samples)>;
+
+}  // namespace casg::model

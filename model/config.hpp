@@ -1,0 +1,81 @@
+#pragma once
+// ModelConfig: the architecture, sizes, frame rate and feature layout of a CASG model, stored as
+// a model directory's config.json (docs/MODEL.md lists every field). Two presets:
+//   casg-base   ZeroEGGS-sized: generator GRU 1024 x 2, audio and style embeddings 64
+//   casg-small  small and fast (tests, CI)
+// Derived sizes (pose_dims, input widths, ...) are methods, never stored twice.
+#include <filesystem>
+#include <string>
+
+namespace casg::model {
+
+struct ModelConfig {
+  std::string preset = "casg-small";
+  bool trained = false;
+  double fps = 30.0;
+  int sample_rate = 16000;
+
+  // Low-level audio front end (log-mel + energy) and encoder.
+  int n_fft = 800, hop = 200, n_mels = 80;
+  double fmin = 20.0, fmax = 7600.0;
+  bool loudness_normalize = false;  // off by default: streaming equals offline exactly
+  double loudness_lufs = -20.0;     // target when loudness_normalize (ZeroEGGS: -20)
+  int audio_channels = 64;          // Conv1d k1 and k31 width
+  int audio_kernel = 31;            // replicate padding, (k - 1) / 2 each side
+  int audio_dim = 64;               // low-level embedding per frame
+
+  // High-level audio (WavLM hidden states); wavlm_path empty = no such branch.
+  std::string wavlm_path;
+  int wavlm_dim = 768;     // hidden size of the WavLM model
+  int wavlm_layer = -1;    // which hidden state (-1: last)
+  double wavlm_rate = 50;  // WavLM frames per second (20 ms hop)
+  int wavlm_embed = 64;    // high-level embedding per frame
+
+  // Motion features.
+  int joints = 75;
+  std::string root_joint, direction_joint;  // empty: motion/ defaults (Spine2, Hips)
+
+  // Gesture (style) encoder.
+  int style_dim = 64;      // z
+  int style_hidden = 512;  // first conv's channels
+  int style_kernel = 3;
+  int style_heads = 4;
+  int style_blocks = 1;
+
+  // Generator.
+  int hidden = 1024;
+  int layers = 2;
+
+  // SEM (stage-1 VQ-VAE), applied to every completed window during generation.
+  bool sem_enabled = true;
+  int sem_hidden = 256;
+  int sem_layers = 1;
+  int sem_latent = 64;
+  int sem_codes = 512;
+  int sem_window = 32;
+  double sem_weight = 1.0;
+
+  // Derived sizes.
+  int pose_dims() const { return 6 + 15 * joints; }         // encoder layout
+  int prediction_dims() const { return 15 + 15 * joints; }  // prediction layout
+  int mel_features() const { return n_mels + 1; }           // log-mel | log energy
+  bool has_wavlm() const { return !wavlm_path.empty(); }
+  int audio_embed_dims() const { return audio_dim + (has_wavlm() ? wavlm_embed : 0); }
+  // Generator input per frame [pose | low audio | high audio | z], and its width padded to a
+  // multiple of 4 (zero weights in the padding) so every GEMV takes the vec4 path.
+  int input_dims() const { return pose_dims() + audio_embed_dims() + style_dim; }
+  int input_padded() const { return (input_dims() + 3) / 4 * 4; }
+  int gru_input_padded() const { return hidden + input_padded(); }  // [ELU(Linear(x)) | x]
+  int audio_pad() const { return (audio_kernel - 1) / 2; }
+
+  void validate() const;  // throws casg::Error naming the bad field
+};
+
+ModelConfig preset_config(const std::string& name);  // "casg-base" | "casg-small"
+
+// config.json <-> ModelConfig; errors name the file and the field.
+ModelConfig load_config(const std::filesystem::path& path);
+void save_config(const std::filesystem::path& path, const ModelConfig& c);
+std::string config_json(const ModelConfig& c);
+
+}  // namespace casg::model

@@ -1,0 +1,141 @@
+#include "model/hf_config.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "kernels/gemm.hpp"
+
+namespace casg::model {
+
+nlohmann::json read_json_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  check(bool(in), path.string() + ": cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::exception& e) {
+    fail(path.string() + ": bad JSON: " + e.what());
+  }
+}
+
+void JsonFields::bad(const std::string& key, const std::string& what) const {
+  fail(file_ + ": '" + key + "' " + what);
+}
+
+int64_t JsonFields::integer(const std::string& key, int64_t def) const {
+  if (!has(key)) return def;
+  const auto& v = j_[key];
+  if (!v.is_number_integer()) bad(key, "must be an integer");
+  return v.get<int64_t>();
+}
+
+double JsonFields::number(const std::string& key, double def) const {
+  if (!has(key)) return def;
+  const auto& v = j_[key];
+  if (!v.is_number()) bad(key, "must be a number");
+  return v.get<double>();
+}
+
+bool JsonFields::boolean(const std::string& key, bool def) const {
+  if (!has(key)) return def;
+  const auto& v = j_[key];
+  if (!v.is_boolean()) bad(key, "must be true or false");
+  return v.get<bool>();
+}
+
+std::string JsonFields::string(const std::string& key, const std::string& def) const {
+  if (!has(key)) return def;
+  const auto& v = j_[key];
+  if (!v.is_string()) bad(key, "must be a string");
+  return v.get<std::string>();
+}
+
+std::vector<int64_t> JsonFields::integers(const std::string& key,
+                                          const std::vector<int64_t>& def) const {
+  if (!has(key)) return def;
+  const auto& v = j_[key];
+  if (!v.is_array()) bad(key, "must be a list of integers");
+  std::vector<int64_t> out;
+  for (const auto& e : v) {
+    if (!e.is_number_integer()) bad(key, "must be a list of integers");
+    out.push_back(e.get<int64_t>());
+  }
+  return out;
+}
+
+JsonFields JsonFields::sub(const std::string& key) const {
+  if (!has(key)) return JsonFields(nlohmann::json::object(), file_);
+  if (!j_[key].is_object()) bad(key, "must be an object");
+  return JsonFields(j_[key], file_ + ":" + key);
+}
+
+std::filesystem::path find_weight_file(const std::filesystem::path& dir) {
+  for (const char* name : {"model.safetensors", "pytorch_model.bin"}) {
+    const auto p = dir / name;
+    if (std::filesystem::exists(p)) return p;
+  }
+  if (std::filesystem::exists(dir / "model.safetensors.index.json") ||
+      std::filesystem::exists(dir / "pytorch_model.bin.index.json"))
+    fail(dir.string() + ": sharded checkpoints are not supported; merge the shards into one file");
+  fail(dir.string() + ": no model.safetensors or pytorch_model.bin");
+}
+
+Activation activation_from_name(const std::string& name, const std::string& where) {
+  if (name == "gelu") return Activation::gelu;
+  if (name == "quick_gelu") return Activation::quick_gelu;
+  if (name == "relu") return Activation::relu;
+  if (name == "sigmoid") return Activation::sigmoid;
+  if (name == "tanh") return Activation::tanh;
+  fail(where + ": activation '" + name + "' is not supported (gelu, quick_gelu, relu, sigmoid, tanh)");
+}
+
+Tensor PrefixedWeights::tensor(Context& ctx, const std::string& name,
+                               const std::vector<int64_t>& shape) const {
+  return ctx.from(Shape(shape), get(name, shape));
+}
+
+void PrefixedWeights::require(const std::vector<std::string>& names) const {
+  std::vector<std::string> full;
+  full.reserve(names.size());
+  for (const auto& n : names) full.push_back(prefix_ + n);
+  file_.require(full);
+}
+
+LinearWeights load_linear(Context& ctx, const PrefixedWeights& w, const std::string& name,
+                          int64_t out, int64_t in, bool bias) {
+  const std::vector<float> wt = w.get(name + ".weight", {out, in});
+  std::vector<float> w_t(static_cast<size_t>(in * out));
+  for (int64_t o = 0; o < out; ++o)
+    for (int64_t i = 0; i < in; ++i) w_t[size_t(i * out + o)] = wt[size_t(o * in + i)];
+  LinearWeights lw;
+  lw.in = in;
+  lw.out = out;
+  lw.w_t = ctx.from({in, out}, w_t);
+  if (bias) lw.bias = w.tensor(ctx, name + ".bias", {out});
+  return lw;
+}
+
+void dense(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y, Activation act,
+           float beta) {
+  check(x.rank() >= 1 && x.dim(-1) == lw.in,
+        "dense: input " + shape_str(x.shape()) + " does not end in " + std::to_string(lw.in));
+  const int64_t rows = x.numel() / lw.in;
+  check(y.numel() == rows * lw.out, "dense: output " + shape_str(y.shape()) + " is not " +
+                                        std::to_string(rows) + " x " + std::to_string(lw.out));
+  GemmArgs g;
+  g.M = rows;
+  g.N = lw.out;
+  g.K = lw.in;
+  g.act = act;
+  g.beta = beta;
+  gemm(ctx, x, lw.w_t, lw.bias, y, g);
+}
+
+NormWeights load_norm(Context& ctx, const PrefixedWeights& w, const std::string& name, int64_t dim,
+                      float eps) {
+  return {w.tensor(ctx, name + ".weight", {dim}), w.tensor(ctx, name + ".bias", {dim}), eps};
+}
+
+}  // namespace casg::model

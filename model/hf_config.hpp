@@ -1,0 +1,82 @@
+#pragma once
+// Loading Hugging Face model directories: config.json fields with defaults and one-line errors,
+// the weight file (model.safetensors, else pytorch_model.bin), and tensors uploaded to a
+// Context as linear / LayerNorm parameters. Shared by model/wavlm and model/clip_text.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "io/weights.hpp"
+#include "kernels/activation.hpp"
+#include "kernels/context.hpp"
+#include "kernels/linear.hpp"
+
+namespace casg::model {
+
+// A parsed JSON file; errors name the file.
+nlohmann::json read_json_file(const std::filesystem::path& path);
+
+// Typed field access with a default (used when the key is absent or null); a field of the wrong
+// type is an error naming the file and key.
+class JsonFields {
+ public:
+  JsonFields(nlohmann::json j, std::string file) : j_(std::move(j)), file_(std::move(file)) {}
+  bool has(const std::string& key) const { return j_.contains(key) && !j_[key].is_null(); }
+  int64_t integer(const std::string& key, int64_t def) const;
+  double number(const std::string& key, double def) const;
+  bool boolean(const std::string& key, bool def) const;
+  std::string string(const std::string& key, const std::string& def) const;
+  std::vector<int64_t> integers(const std::string& key, const std::vector<int64_t>& def) const;
+  JsonFields sub(const std::string& key) const;  // a nested object (empty if absent)
+  const std::string& file() const { return file_; }
+  [[noreturn]] void bad(const std::string& key, const std::string& what) const;
+
+ private:
+  nlohmann::json j_;
+  std::string file_;
+};
+
+// model.safetensors, else pytorch_model.bin, in dir; an error lists what was looked for.
+std::filesystem::path find_weight_file(const std::filesystem::path& dir);
+
+// "gelu" | "quick_gelu" | "relu" | "sigmoid" | "tanh" (HF hidden_act names).
+Activation activation_from_name(const std::string& name, const std::string& where);
+
+// A weight file read with a name prefix (e.g. "wavlm." or "text_model."); every name below is
+// relative to it. Errors come from io::WeightFile: file + tensor.
+class PrefixedWeights {
+ public:
+  PrefixedWeights(const io::WeightFile& file, std::string prefix)
+      : file_(file), prefix_(std::move(prefix)) {}
+  const io::WeightFile& file() const { return file_; }
+  const std::string& prefix() const { return prefix_; }
+  bool has(const std::string& name) const { return file_.has(prefix_ + name); }
+  std::vector<float> get(const std::string& name, const std::vector<int64_t>& shape) const {
+    return file_.get_f32(prefix_ + name, shape);
+  }
+  Tensor tensor(Context& ctx, const std::string& name, const std::vector<int64_t>& shape) const;
+  // Fails once, listing every missing name (with the prefix).
+  void require(const std::vector<std::string>& names) const;
+
+ private:
+  const io::WeightFile& file_;
+  std::string prefix_;
+};
+
+// A linear layer for many-row inputs: only the [in, out] GEMM layout is kept on the device
+// (pack_linear keeps both layouts, which would double a large model's memory).
+LinearWeights load_linear(Context& ctx, const PrefixedWeights& w, const std::string& name,
+                          int64_t out, int64_t in, bool bias = true);
+// y = act(x·Wᵀ + b + beta·y) with x [rows, in] on the [in, out] layout.
+void dense(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
+           Activation act = Activation::none, float beta = 0.0f);
+
+struct NormWeights {
+  Tensor gamma, beta;
+  float eps = 1e-5f;
+};
+NormWeights load_norm(Context& ctx, const PrefixedWeights& w, const std::string& name, int64_t dim,
+                      float eps);
+
+}  // namespace casg::model

@@ -1,0 +1,43 @@
+#pragma once
+// Shared by the module files: host parameters by name -> packed Context tensors.
+#include <string>
+
+#include "core/error.hpp"
+#include "kernels/context.hpp"
+#include "kernels/linear.hpp"
+#include "model/weights_init.hpp"
+
+namespace casg::model {
+
+inline const HostParam& param(const HostParams& p, const std::string& name) {
+  auto it = p.find(name);
+  check(it != p.end(), "model: missing tensor '" + name + "'");
+  return it->second;
+}
+
+inline Tensor upload(Context& ctx, const HostParams& p, const std::string& name) {
+  const HostParam& h = param(p, name);
+  return ctx.from(Shape(h.shape.begin(), h.shape.end()), h.data);
+}
+
+// PyTorch Linear "<name>.weight" [out, in] + "<name>.bias"; in_padded > in appends zero columns.
+inline LinearWeights pack_linear_param(Context& ctx, const HostParams& p, const std::string& name,
+                                       int64_t in_padded = 0) {
+  const HostParam& w = param(p, name + ".weight");
+  const HostParam& b = param(p, name + ".bias");
+  const int64_t out = w.shape[0], in = w.shape[1];
+  if (in_padded <= in) return pack_linear(ctx, w.data.data(), b.data.data(), out, in);
+  std::vector<float> padded(static_cast<size_t>(out * in_padded), 0.0f);
+  for (int64_t o = 0; o < out; ++o)
+    std::copy(w.data.begin() + o * in, w.data.begin() + (o + 1) * in, padded.begin() + o * in_padded);
+  return pack_linear(ctx, padded.data(), b.data.data(), out, in_padded);
+}
+
+// Temporaries of a recorded module stay alive until the context runs.
+inline Tensor scratch(Context& ctx, Shape shape) {
+  Tensor t = ctx.zeros(std::move(shape));
+  if (!ctx.is_cpu()) ctx.keep_alive(t);
+  return t;
+}
+
+}  // namespace casg::model

@@ -1,0 +1,35 @@
+#pragma once
+// Every parameter of a CASG model by its tensor name (PyTorch state-dict style; docs/MODEL.md
+// lists them), its shape, and a seeded initialisation like PyTorch's defaults: Linear / Conv1d
+// weights and biases uniform in +-1/sqrt(fan_in), GRU parameters uniform in +-1/sqrt(hidden),
+// LayerNorm weight 1 / bias 0, the VQ codebook uniform in +-1/codes, normalisation statistics
+// mean 0 / std 1 and the default style 0 until set from data.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "model/config.hpp"
+
+namespace casg::model {
+
+struct ParamSpec {
+  enum class Init { Uniform, Ones, Zeros };
+  std::string name;
+  std::vector<int64_t> shape;
+  Init init = Init::Uniform;
+  double bound = 0;  // Uniform: values in [-bound, bound]
+};
+
+struct HostParam {
+  std::vector<int64_t> shape;
+  std::vector<float> data;
+};
+using HostParams = std::map<std::string, HostParam>;
+
+std::vector<ParamSpec> parameter_specs(const ModelConfig& c);
+// The same seed gives the same weights on every run (std::mt19937_64, tensors in spec order).
+HostParams init_parameters(const ModelConfig& c, uint64_t seed);
+int64_t parameter_count(const ModelConfig& c);  // trainable parameters (statistics excluded)
+
+}  // namespace casg::model

@@ -1,0 +1,143 @@
+// The runtime's promises: barriers only where needed, re-submission without re-recording,
+// pipelines cached, sub-allocation, and clear errors.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "core/error.hpp"
+#include "kernels/elementwise.hpp"
+#include "runtime/kernel.hpp"
+#include "runtime/sequence.hpp"
+#include "tests/kernels/harness.hpp"
+
+namespace casg {
+namespace {
+
+TEST(Sequence, DependentChainInOneSubmissionEqualsSeparateSubmissions) {
+  Context ctx = Context::vulkan();
+  const auto x = test::random_vector(1000, 1);
+  // y = ((x * 2 + 1) * 3 + 1) ..., each step reading the last one's output.
+  auto chain = [&](bool one_submission) {
+    Tensor a = ctx.from({1000}, x), b = ctx.zeros({1000});
+    for (int i = 0; i < 6; ++i) {
+      Tensor& src = i % 2 ? b : a;
+      Tensor& dst = i % 2 ? a : b;
+      scale(ctx, src, 2.0f + i, 1.0f, dst);
+      if (!one_submission) ctx.run();
+    }
+    return ctx.read(a);
+  };
+  const auto together = chain(true), apart = chain(false);
+  EXPECT_EQ(together, apart);
+  std::vector<float> want(x);
+  for (int i = 0; i < 6; ++i)
+    for (float& v : want) v = v * (2.0f + i) + 1.0f;
+  test::expect_close(together, want, 1e-6, "chain");
+}
+
+TEST(Sequence, BarriersOnlyOnHazards) {
+  Context ctx = Context::vulkan();
+  Tensor a = ctx.zeros({64}), b = ctx.zeros({64}), c = ctx.zeros({64}), d = ctx.zeros({64});
+  vk::Sequence seq;
+  ctx.record_into(&seq);
+  scale(ctx, a, 1, 1, b);  // writes b
+  scale(ctx, a, 1, 2, c);  // independent: reads a, writes c
+  EXPECT_EQ(seq.barrier_count(), 0u);
+  scale(ctx, b, 1, 3, d);  // reads b: read-after-write
+  EXPECT_EQ(seq.barrier_count(), 1u);
+  scale(ctx, c, 1, 4, a);  // writes a, which the first two read: write-after-read... but a
+                           // barrier already separated them; c was written before it too
+  EXPECT_EQ(seq.barrier_count(), 1u);
+  scale(ctx, d, 1, 5, d);  // d written since the last barrier: a barrier
+  EXPECT_EQ(seq.barrier_count(), 2u);
+  ctx.record_into(nullptr);
+  seq.submit();
+  const auto dv = ctx.read(d);
+  EXPECT_FLOAT_EQ(dv[0], 1 + 3 + 5);
+}
+
+TEST(Sequence, ResubmittingRunsTheRecordingAgain) {
+  Context ctx = Context::vulkan();
+  Tensor x = ctx.from({37}, std::vector<float>(37, 1.0f));
+  vk::Sequence seq;
+  ctx.record_into(&seq);
+  scale(ctx, x, 2.0f, 0.0f, x);  // in place: each submission doubles x
+  ctx.record_into(nullptr);
+  for (int i = 0; i < 5; ++i) seq.submit();
+  EXPECT_EQ(ctx.read(x), std::vector<float>(37, 32.0f));
+  EXPECT_EQ(seq.dispatch_count(), 1u);
+}
+
+TEST(Sequence, DispatchAfterSubmitNeedsReset) {
+  Context ctx = Context::vulkan();
+  Tensor x = ctx.zeros({4});
+  vk::Sequence seq;
+  ctx.record_into(&seq);
+  scale(ctx, x, 1, 1, x);
+  seq.submit();
+  EXPECT_THROW(scale(ctx, x, 1, 1, x), Error);
+  seq.reset();
+  scale(ctx, x, 1, 1, x);
+  seq.submit();
+  ctx.record_into(nullptr);
+  EXPECT_EQ(ctx.read(x), std::vector<float>(4, 2.0f));
+}
+
+TEST(Kernel, PipelinesAreCreatedOncePerSpecialization) {
+  vk::Device& dev = vk::Device::get();
+  vk::Kernel& a = dev.kernel("elementwise");
+  const size_t count = dev.kernel_count();
+  EXPECT_EQ(&dev.kernel("elementwise"), &a);
+  EXPECT_EQ(dev.kernel_count(), count);
+  vk::Kernel& b = dev.kernel("gemm", {8});
+  EXPECT_NE(&dev.kernel("gemm", {16}), &b);
+  EXPECT_EQ(dev.kernel_count(), count + 2);
+}
+
+TEST(Kernel, BadArgumentsAreClearErrors) {
+  vk::Device& dev = vk::Device::get();
+  EXPECT_THROW(dev.kernel("no_such_kernel"), Error);
+  Context ctx = Context::vulkan();
+  Tensor x = ctx.zeros({4});
+  struct Push {
+    uint32_t n;
+  };
+  vk::Sequence seq;
+  // elementwise takes three buffers.
+  EXPECT_THROW(seq.dispatch(dev.kernel("elementwise"), {vk::in(x.buffer())}, Push{4}, {1, 1, 1}),
+               Error);
+  Tensor small = ctx.zeros({3}), y = ctx.zeros({4});
+  EXPECT_THROW(add(ctx, x, small, y), Error);  // 3 does not tile 4
+}
+
+TEST(Memory, SmallBuffersShareBlocksAndFreedRangesAreReused) {
+  vk::Allocator& alloc = vk::Device::get().allocator();
+  std::vector<vk::Buffer> buffers;
+  const size_t blocks = alloc.block_count();
+  for (int i = 0; i < 500; ++i) buffers.push_back(alloc.allocate(1000 + i));
+  EXPECT_LE(alloc.block_count(), blocks + 1);
+  const VkDeviceSize offset = buffers[10].offset();
+  const uintptr_t block = buffers[10].block_id();
+  buffers[10] = vk::Buffer();
+  vk::Buffer again = alloc.allocate(1000);
+  EXPECT_EQ(again.block_id(), block);
+  EXPECT_EQ(again.offset(), offset);
+}
+
+TEST(Memory, LargeBuffersAndOutOfMemory) {
+  vk::Allocator& alloc = vk::Device::get().allocator();
+  vk::Buffer big = alloc.allocate(100u << 20);  // above the block size: its own allocation
+  std::vector<float> v(1000, 3.0f), back(1000);
+  big.upload(v.data(), 4000, (100u << 20) - 4000);
+  big.download(back.data(), 4000, (100u << 20) - 4000);
+  EXPECT_EQ(v, back);
+  try {
+    alloc.allocate(size_t(1) << 46);  // 64 TiB
+    FAIL() << "expected an out-of-memory error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("MiB"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace casg
