@@ -1,6 +1,9 @@
 #include "bench/kernel_cases.hpp"
 
+#include "kernels/attention.hpp"
+#include "kernels/conv1d.hpp"
 #include "kernels/gemm.hpp"
+#include "kernels/vq.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg::bench {
@@ -33,6 +36,58 @@ Case gemm_case(const char* name, int64_t M, int64_t N, int64_t K, bool rows_b = 
   return c;
 }
 
+// The speech encoder's Conv1d(64 -> 64, k31, replicate padding) over T frames.
+Case conv1d_case(int64_t C, int64_t K, int64_t T) {
+  Case c;
+  c.name = "conv1d";
+  c.shape = std::to_string(C) + "ch k" + std::to_string(K) + " T=" + std::to_string(T);
+  c.flops = 2.0 * C * C * K * T;
+  c.bytes = 4.0 * (2 * C * T + C * C * K);
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    Tensor x = ctx.from({1, C, T}, filled(C * T, 0)), w = ctx.from({C, C, K}, filled(C * C * K, 0.2f));
+    Tensor bias = ctx.from({C}, filled(C, 0.1f)), y = ctx.zeros({1, C, T});
+    Conv1dArgs a;
+    a.pad_left = a.pad_right = K / 2;
+    a.padding = Padding::replicate;
+    return [&ctx, x, w, bias, y, a]() mutable { conv1d_forward(ctx, x, w, bias, y, a); };
+  };
+  return c;
+}
+
+// Multi-head attention core over [1, T, heads * dim].
+Case attention_case(int64_t heads, int64_t dim, int64_t T) {
+  Case c;
+  c.name = "attention";
+  c.shape = std::to_string(heads) + "h x " + std::to_string(dim) + "d T=" + std::to_string(T);
+  c.flops = 4.0 * heads * T * T * dim;
+  c.bytes = 4.0 * 4 * T * heads * dim;
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    const int64_t E = heads * dim;
+    Tensor q = ctx.from({1, T, E}, filled(T * E, 0)), k = ctx.from({1, T, E}, filled(T * E, 0.3f));
+    Tensor v = ctx.from({1, T, E}, filled(T * E, 0.1f)), out = ctx.zeros({1, T, E});
+    return [&ctx, q, k, v, out, heads]() mutable {
+      attention(ctx, q, k, v, heads, Tensor(), false, out);
+    };
+  };
+  return c;
+}
+
+// Nearest-code search: N vectors against a K x D codebook.
+Case vq_case(int64_t N, int64_t K, int64_t D) {
+  Case c;
+  c.name = "vq";
+  c.shape = std::to_string(N) + "x" + std::to_string(K) + " D=" + std::to_string(D);
+  c.flops = 2.0 * N * K * D;
+  c.bytes = 4.0 * (2 * N * D + K * D + N);
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    const auto codes = filled(K * D, 0.05f);
+    auto cb = std::make_shared<VqCodebook>(pack_codebook(ctx, codes.data(), K, D));
+    Tensor x = ctx.from({N, D}, filled(N * D, 0)), idx = ctx.zeros({N}), qz = ctx.zeros({N, D});
+    return [&ctx, cb, x, idx, qz]() mutable { vq_search(ctx, x, *cb, idx, &qz); };
+  };
+  return c;
+}
+
 // An empty kernel: the cost of one dispatch inside a submission.
 Case dispatch_case() {
   Case c;
@@ -59,6 +114,9 @@ std::vector<Case> kernel_cases() {
       gemm_case("gemm", 1024, 1024, 1024),
       gemm_case("gemm", 256, 3072, 2286),  // the GRU input projection over 256 frames
       gemm_case("gemv", 1, 3072, 1024, true),    // one GRU recurrent step at batch 1
+      conv1d_case(64, 31, 512),
+      attention_case(4, 64, 256),
+      vq_case(4096, 512, 256),
       dispatch_case(),
   };
 }

@@ -129,8 +129,8 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
   const vk::Buffer& bias_buf = bias.empty() ? ctx.dummy() : bias.buffer();
   const vk::Groups groups =
       kc.gemv ? vk::Groups{static_cast<uint32_t>((g.N + kc.cols - 1) / kc.cols), 1, 1}
-              : vk::Groups{static_cast<uint32_t>((g.N + sg * kc.cols - 1) / (sg * kc.cols)),
-                           static_cast<uint32_t>((g.M + kc.rows - 1) / kc.rows), 1};
+              : vk::Groups{static_cast<uint32_t>((g.M + kc.rows - 1) / kc.rows),
+                           static_cast<uint32_t>((g.N + sg * kc.cols - 1) / (sg * kc.cols)), 1};
   const int64_t slice = kc.gemv ? std::max<int64_t>(g.K, 1) : kMaxSliceK;
   for (int64_t k0 = 0; k0 < std::max<int64_t>(g.K, 1); k0 += slice) {
     const int64_t kn = std::min(slice, g.K - k0);

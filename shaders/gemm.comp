@@ -90,8 +90,10 @@ void store(uint m, uint n, float value) {
 
 void main() {
   const uint lane = gl_LocalInvocationID.x;
-  const uint m0 = gl_WorkGroupID.y * TM;
-  const uint g0 = gl_WorkGroupID.x * SG * TN;  // first column group of the tile
+  // Row tiles vary fastest, so workgroups that run together share one column strip of B in
+  // cache (A is the smaller operand in every product here).
+  const uint m0 = gl_WorkGroupID.x * TM;
+  const uint g0 = gl_WorkGroupID.y * SG * TN;  // first column group of the tile
   for (uint r = 0; r < TM; ++r)
     for (uint t = 0; t < TN; ++t) acc[r][t] = VEC(0.0);
 
