@@ -1,6 +1,7 @@
 #include "kernels/transpose.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 #include "core/error.hpp"
 #include "runtime/kernel.hpp"
@@ -9,16 +10,22 @@ namespace casg {
 namespace {
 
 struct TransposePush {
-  uint32_t rows, cols, tiles_c;
+  uint32_t rows, cols, inner, tiles_c, n;
 };
 
 }  // namespace
 
-void transpose_cpu(const float* x, int64_t B, int64_t rows, int64_t cols, float* y) {
+void transpose_cpu(const float* x, int64_t B, int64_t rows, int64_t cols, int64_t inner, float* y) {
   constexpr int64_t kTile = 32;  // blocked so both sides stay in cache lines
   for (int64_t b = 0; b < B; ++b) {
-    const float* xb = x + b * rows * cols;
-    float* yb = y + b * rows * cols;
+    const float* xb = x + b * rows * cols * inner;
+    float* yb = y + b * rows * cols * inner;
+    if (inner > 1) {
+      for (int64_t r = 0; r < rows; ++r)
+        for (int64_t c = 0; c < cols; ++c)
+          std::memcpy(yb + (c * rows + r) * inner, xb + (r * cols + c) * inner, size_t(inner) * 4);
+      continue;
+    }
     for (int64_t r0 = 0; r0 < rows; r0 += kTile)
       for (int64_t c0 = 0; c0 < cols; c0 += kTile)
         for (int64_t r = r0; r < std::min(rows, r0 + kTile); ++r)
@@ -26,27 +33,46 @@ void transpose_cpu(const float* x, int64_t B, int64_t rows, int64_t cols, float*
   }
 }
 
+void transpose_blocks(Context& ctx, const Tensor& x, int64_t rows, int64_t cols, int64_t inner,
+                      Tensor& y) {
+  check(rows >= 1 && cols >= 1 && inner >= 1 && x.numel() % (rows * cols * inner) == 0,
+        "transpose: " + shape_str(x.shape()) + " is not a whole number of [" +
+            std::to_string(rows) + ", " + std::to_string(cols) + ", " + std::to_string(inner) +
+            "] blocks");
+  check(y.numel() == x.numel(), "transpose: output " + shape_str(y.shape()) + " does not hold " +
+                                    std::to_string(x.numel()) + " floats");
+  const int64_t B = x.numel() / (rows * cols * inner);
+  if (ctx.is_cpu()) {
+    transpose_cpu(x.data(), B, rows, cols, inner, y.data());
+    return;
+  }
+  check(x.numel() <= INT32_MAX && B <= 65535, "transpose: too large");
+  vk::Groups groups;
+  TransposePush push{uint32_t(rows), uint32_t(cols), uint32_t(inner), 0, 0};
+  if (inner == 1) {  // 8 x 8 tiles through shared memory, one batch element per z
+    const uint32_t tiles_r = uint32_t((rows + 7) / 8), tiles_c = uint32_t((cols + 7) / 8);
+    const uint64_t tiles = uint64_t(tiles_r) * tiles_c;
+    const uint32_t gx = uint32_t(std::min<uint64_t>(tiles, 65535));
+    groups = {gx, uint32_t((tiles + gx - 1) / gx), uint32_t(B)};
+    push.tiles_c = tiles_c;
+  } else {  // contiguous runs of `inner` on both sides: flat, 64 elements per workgroup
+    const uint64_t wg = (uint64_t(x.numel()) + 63) / 64;
+    const uint32_t gx = uint32_t(std::min<uint64_t>(wg, 65535));
+    groups = {gx, uint32_t((wg + gx - 1) / gx), 1};
+    push.n = uint32_t(x.numel());
+  }
+  check(groups.y <= 65535, "transpose: too many workgroups");
+  ctx.sequence().dispatch(ctx.device().kernel("transpose"), {vk::in(x.buffer()), vk::out(y.buffer())},
+                          push, groups, {0.0, 8.0 * double(x.numel())});
+}
+
 void transpose(Context& ctx, const Tensor& x, Tensor& y) {
   check(x.rank() == 2 || x.rank() == 3,
         "transpose: input " + shape_str(x.shape()) + " is not [rows, cols] or [B, rows, cols]");
   const int64_t B = x.rank() == 3 ? x.dim(0) : 1, rows = x.dim(-2), cols = x.dim(-1);
-  expect_shape("transpose", "output", y,
-               x.rank() == 3 ? Shape{B, cols, rows} : Shape{cols, rows});
+  expect_shape("transpose", "output", y, x.rank() == 3 ? Shape{B, cols, rows} : Shape{cols, rows});
   if (x.numel() == 0) return;
-  if (ctx.is_cpu()) {
-    transpose_cpu(x.data(), B, rows, cols, y.data());
-    return;
-  }
-  check(rows <= INT32_MAX && cols <= INT32_MAX && B <= 65535, "transpose: too large");
-  // 8 x 8 tiles: one subgroup-sized row of lanes reads 8 consecutive floats per step.
-  const uint32_t tiles_r = uint32_t((rows + 7) / 8), tiles_c = uint32_t((cols + 7) / 8);
-  const uint64_t tiles = uint64_t(tiles_r) * tiles_c;
-  const uint32_t gx = uint32_t(std::min<uint64_t>(tiles, 65535)), gy = uint32_t((tiles + gx - 1) / gx);
-  check(gy <= 65535, "transpose: too many tiles");
-  TransposePush push{uint32_t(rows), uint32_t(cols), tiles_c};
-  // One batch element per z; its offset is b * rows * cols inside the shader.
-  ctx.sequence().dispatch(ctx.device().kernel("transpose"), {vk::in(x.buffer()), vk::out(y.buffer())},
-                          push, {gx, gy, uint32_t(B)}, {0.0, 8.0 * double(x.numel())});
+  transpose_blocks(ctx, x, rows, cols, 1, y);
 }
 
 }  // namespace casg

@@ -78,6 +78,8 @@ ClipTextModel ClipTextModel::load(Context& ctx, const std::filesystem::path& dir
                           c.width, /*bias=*/false);
   if (std::filesystem::exists(dir / "vocab.json") && std::filesystem::exists(dir / "merges.txt"))
     m.tok_ = text::ClipTokenizer::from_hf_dir(dir);
+  else if (std::filesystem::exists(dir / "bpe_simple_vocab_16e6.txt.gz"))
+    m.tok_ = text::ClipTokenizer::from_bpe_file(dir / "bpe_simple_vocab_16e6.txt.gz");
   return m;
 }
 
@@ -123,10 +125,10 @@ Tensor ClipTextModel::encode(Context& ctx, const std::vector<int32_t>& ids) cons
 
 Tensor ClipTextModel::last_hidden_state(Context& ctx, const std::vector<int32_t>& ids) const {
   Tensor x = encode(ctx, ids);
-  Tensor y = ctx.zeros({int64_t(ids.size()), cfg_.width});
+  Tensor y = ctx.zeros(x.shape());
   layernorm_forward(ctx, x, final_ln_.gamma, final_ln_.beta, final_ln_.eps, y);
   ctx.keep_alive(x);
-  return y;
+  return y.reshaped({int64_t(ids.size()), cfg_.width});
 }
 
 std::vector<float> ClipTextModel::embed(Context& ctx, const std::vector<int32_t>& ids,
@@ -134,9 +136,10 @@ std::vector<float> ClipTextModel::embed(Context& ctx, const std::vector<int32_t>
   Tensor x = encode(ctx, ids);
   const int64_t W = cfg_.width;
   // LayerNorm is per row, so normalising only the pooled row equals HF's order.
-  Tensor row = ctx.zeros({1, 1, W}), pooled = ctx.zeros({1, W});
+  Tensor row = ctx.zeros({1, 1, W}), pooled = ctx.zeros({1, 1, W});
   slice(ctx, x, 1, pool_index(ids), 1, row);
   layernorm_forward(ctx, row, final_ln_.gamma, final_ln_.beta, final_ln_.eps, pooled);
+  pooled = pooled.reshaped({1, W});
   std::vector<float> out;
   if (has_projection()) {
     Tensor e = ctx.zeros({1, cfg_.projection_dim});

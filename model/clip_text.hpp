@@ -39,7 +39,7 @@ class ClipTextModel {
 
   const ClipTextConfig& config() const { return cfg_; }
   bool has_projection() const { return !proj_.w_t.empty(); }
-  // Present when the directory holds vocab.json + merges.txt.
+  // Present when the directory holds vocab.json + merges.txt (or bpe_simple_vocab_16e6.txt.gz).
   const text::ClipTokenizer* tokenizer() const { return tok_ ? &*tok_ : nullptr; }
 
   // The pool position HF uses for these ids.

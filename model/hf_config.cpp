@@ -1,6 +1,8 @@
 #include "model/hf_config.hpp"
 
+#include <cmath>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -91,9 +93,21 @@ Activation activation_from_name(const std::string& name, const std::string& wher
   fail(where + ": activation '" + name + "' is not supported (gelu, quick_gelu, relu, sigmoid, tanh)");
 }
 
-Tensor PrefixedWeights::tensor(Context& ctx, const std::string& name,
-                               const std::vector<int64_t>& shape) const {
+Tensor TensorSource::tensor(Context& ctx, const std::string& name,
+                            const std::vector<int64_t>& shape) const {
   return ctx.from(Shape(shape), get(name, shape));
+}
+
+std::vector<float> RandomWeights::get(const std::string& name,
+                                      const std::vector<int64_t>& shape) const {
+  // Seeded by name as well, so a tensor does not depend on the order of requests.
+  std::mt19937 rng(seed_ ^ uint32_t(std::hash<std::string>{}(name)));
+  const int64_t n = shape_numel(Shape(shape)), last = shape.empty() ? 1 : shape.back();
+  const float a = 1.0f / std::sqrt(float(std::max<int64_t>(last, 1)));
+  std::uniform_real_distribution<float> dist(-a, a);
+  std::vector<float> v(static_cast<size_t>(n));
+  for (float& x : v) x = dist(rng);
+  return v;
 }
 
 void PrefixedWeights::require(const std::vector<std::string>& names) const {
@@ -103,7 +117,7 @@ void PrefixedWeights::require(const std::vector<std::string>& names) const {
   file_.require(full);
 }
 
-LinearWeights load_linear(Context& ctx, const PrefixedWeights& w, const std::string& name,
+LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name,
                           int64_t out, int64_t in, bool bias) {
   const std::vector<float> wt = w.get(name + ".weight", {out, in});
   std::vector<float> w_t(static_cast<size_t>(in * out));
@@ -133,7 +147,7 @@ void dense(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y, Ac
   gemm(ctx, x, lw.w_t, lw.bias, y, g);
 }
 
-NormWeights load_norm(Context& ctx, const PrefixedWeights& w, const std::string& name, int64_t dim,
+NormWeights load_norm(Context& ctx, const TensorSource& w, const std::string& name, int64_t dim,
                       float eps) {
   return {w.tensor(ctx, name + ".weight", {dim}), w.tensor(ctx, name + ".bias", {dim}), eps};
 }

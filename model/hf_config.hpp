@@ -43,19 +43,27 @@ std::filesystem::path find_weight_file(const std::filesystem::path& dir);
 // "gelu" | "quick_gelu" | "relu" | "sigmoid" | "tanh" (HF hidden_act names).
 Activation activation_from_name(const std::string& name, const std::string& where);
 
+// Where a model's tensors come from: a weight file (PrefixedWeights) or generated values
+// (RandomWeights, for benchmarks at real sizes without a download).
+class TensorSource {
+ public:
+  virtual ~TensorSource() = default;
+  virtual bool has(const std::string& name) const = 0;
+  // float32, C order; an error (file + tensor) when absent or of another shape.
+  virtual std::vector<float> get(const std::string& name, const std::vector<int64_t>& shape) const = 0;
+  Tensor tensor(Context& ctx, const std::string& name, const std::vector<int64_t>& shape) const;
+};
+
 // A weight file read with a name prefix (e.g. "wavlm." or "text_model."); every name below is
 // relative to it. Errors come from io::WeightFile: file + tensor.
-class PrefixedWeights {
+class PrefixedWeights : public TensorSource {
  public:
   PrefixedWeights(const io::WeightFile& file, std::string prefix)
       : file_(file), prefix_(std::move(prefix)) {}
-  const io::WeightFile& file() const { return file_; }
-  const std::string& prefix() const { return prefix_; }
-  bool has(const std::string& name) const { return file_.has(prefix_ + name); }
-  std::vector<float> get(const std::string& name, const std::vector<int64_t>& shape) const {
+  bool has(const std::string& name) const override { return file_.has(prefix_ + name); }
+  std::vector<float> get(const std::string& name, const std::vector<int64_t>& shape) const override {
     return file_.get_f32(prefix_ + name, shape);
   }
-  Tensor tensor(Context& ctx, const std::string& name, const std::vector<int64_t>& shape) const;
   // Fails once, listing every missing name (with the prefix).
   void require(const std::vector<std::string>& names) const;
 
@@ -64,9 +72,21 @@ class PrefixedWeights {
   std::string prefix_;
 };
 
+// Seeded values of any requested shape: uniform in +-1/sqrt(last dim) (weights, biases alike),
+// so activations stay in a realistic range. has() is false: loaders take their default layout.
+class RandomWeights : public TensorSource {
+ public:
+  explicit RandomWeights(uint32_t seed) : seed_(seed) {}
+  bool has(const std::string&) const override { return false; }
+  std::vector<float> get(const std::string& name, const std::vector<int64_t>& shape) const override;
+
+ private:
+  uint32_t seed_;
+};
+
 // A linear layer for many-row inputs: only the [in, out] GEMM layout is kept on the device
 // (pack_linear keeps both layouts, which would double a large model's memory).
-LinearWeights load_linear(Context& ctx, const PrefixedWeights& w, const std::string& name,
+LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name,
                           int64_t out, int64_t in, bool bias = true);
 // y = act(x·Wᵀ + b + beta·y) with x [rows, in] on the [in, out] layout.
 void dense(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
@@ -76,7 +96,7 @@ struct NormWeights {
   Tensor gamma, beta;
   float eps = 1e-5f;
 };
-NormWeights load_norm(Context& ctx, const PrefixedWeights& w, const std::string& name, int64_t dim,
+NormWeights load_norm(Context& ctx, const TensorSource& w, const std::string& name, int64_t dim,
                       float eps);
 
 }  // namespace casg::model

@@ -4,6 +4,7 @@
 
 #include "core/error.hpp"
 #include "kernels/context.hpp"
+#include "kernels/gru.hpp"
 #include "kernels/linear.hpp"
 #include "model/weights_init.hpp"
 
@@ -31,6 +32,27 @@ inline LinearWeights pack_linear_param(Context& ctx, const HostParams& p, const 
   for (int64_t o = 0; o < out; ++o)
     std::copy(w.data.begin() + o * in, w.data.begin() + (o + 1) * in, padded.begin() + o * in_padded);
   return pack_linear(ctx, padded.data(), b.data.data(), out, in_padded);
+}
+
+// PyTorch nn.GRU "<name>.weight_ih_l{k}" ...; in_padded > in appends zero input columns.
+inline GruWeights pack_gru_param(Context& ctx, const HostParams& p, const std::string& name, int64_t in,
+                                 int64_t hidden, int layers, int64_t in_padded = 0) {
+  std::vector<GruLayerParams> lp;
+  std::vector<std::vector<float>> keep;
+  for (int l = 0; l < layers; ++l) {
+    const std::string k = std::to_string(l);
+    const float* wih = param(p, name + ".weight_ih_l" + k).data.data();
+    if (l == 0 && in_padded > in) {
+      std::vector<float> padded(static_cast<size_t>(3 * hidden * in_padded), 0.0f);
+      for (int64_t o = 0; o < 3 * hidden; ++o)
+        std::copy(wih + o * in, wih + (o + 1) * in, padded.begin() + o * in_padded);
+      keep.push_back(std::move(padded));
+      wih = keep.back().data();
+    }
+    lp.push_back({wih, param(p, name + ".weight_hh_l" + k).data.data(),
+                  param(p, name + ".bias_ih_l" + k).data.data(), param(p, name + ".bias_hh_l" + k).data.data()});
+  }
+  return pack_gru(ctx, in_padded > in ? in_padded : in, hidden, lp);
 }
 
 // Temporaries of a recorded module stay alive until the context runs.

@@ -65,6 +65,8 @@ struct WavLMWindowing {
 class WavLMModel {
  public:
   static WavLMModel load(Context& ctx, const std::filesystem::path& dir);
+  // Seeded random weights at the config's sizes (benchmarks; see RandomWeights).
+  static WavLMModel random(Context& ctx, const WavLMConfig& config, uint32_t seed = 1);
   const WavLMConfig& config() const { return cfg_; }
 
   // One pass over the whole input (16 kHz mono samples), normalised first if the model wants it.
@@ -87,7 +89,8 @@ class WavLMModel {
     LinearWeights gate;  // gru_rel_pos_linear folded to [head_dim, 2]
     Tensor gru_const;    // [heads]
   };
-  // keep[i]: keep hidden state i (the others are freed as soon as the next layer ran).
+  static WavLMModel build(Context& ctx, const WavLMConfig& c, const TensorSource& w);
+  // keep[i]: return hidden state i (the others are released with the window's scratch).
   WavLMOutput run(Context& ctx, const float* x, size_t n, const std::vector<bool>& keep) const;
   Tensor conv_features(Context& ctx, const float* x, size_t n) const;  // [T, conv_dim[-1]]
   std::vector<float> relative_bias(int64_t T) const;                  // [2T-1, heads]

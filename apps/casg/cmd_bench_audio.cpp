@@ -1,6 +1,5 @@
 // casg bench audio: CPU reference timing of the mel front end on 60 s of audio, best of N, step
 // by step (framing, STFT GEMM + power, mel GEMM), the baseline for the Vulkan STFT.
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -9,10 +8,13 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "bench/timing.hpp"
 #include "audio/mel.hpp"
 #include "io/atomic_file.hpp"
 
 namespace casg::cli {
+
+using bench::best_seconds;
 namespace {
 
 std::vector<float> test_signal(double sr, double seconds) {
@@ -23,17 +25,6 @@ std::vector<float> test_signal(double sr, double seconds) {
   for (size_t i = 0; i < y.size(); ++i)
     y[i] = 0.3f * float(std::sin(2 * std::numbers::pi * 220.0 * double(i) / sr)) + noise(rng);
   return y;
-}
-
-template <typename F>
-double best_seconds(int rounds, F&& f) {
-  double best = 1e30;
-  for (int r = 0; r < rounds; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return best;
 }
 
 }  // namespace

@@ -1,32 +1,20 @@
 // casg bench motion: reading the 69 s ZEGGS sample (file read + BVH parse) and encoding it to
 // features (FK + root + 2-axis + velocities), best of N runs, on the CPU.
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "bench/timing.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "motion/bvh.hpp"
 #include "motion/features.hpp"
 
 namespace casg::cli {
-namespace {
 
-template <typename F>
-double best_seconds(int rounds, F&& f) {
-  double best = 1e30;
-  for (int r = 0; r < rounds; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return best;
-}
-
-}  // namespace
+using bench::best_seconds;
 
 void add_bench_motion_command(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("motion", "Read + encode a BVH (default: the bundled ZEGGS sample)");

@@ -1,4 +1,6 @@
-// casg features mel|onsets: librosa-compatible audio features from an audio file.
+// casg features mel|onsets|wavlm|clip: librosa-compatible audio features, WavLM hidden states
+// and CLIP text embeddings. mel, wavlm and clip run on Vulkan by default (--device cpu: the
+// CPU reference, same results within float rounding).
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -6,11 +8,14 @@
 
 #include "apps/casg/commands.hpp"
 #include "audio/mel.hpp"
+#include "audio/mel_gpu.hpp"
 #include "audio/onsets.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
 #include "io/npy.hpp"
+#include "model/clip_text.hpp"
+#include "model/wavlm.hpp"
 
 namespace casg::cli {
 namespace {
@@ -24,6 +29,35 @@ io::Audio prepare_audio(const std::string& path, double sr, double lufs) {
   }
   if (!std::isnan(lufs)) io::normalize_loudness(a, lufs);
   return a;
+}
+
+Context make_context(const std::string& device) {
+  return device == "cpu" ? Context::cpu() : Context::vulkan();
+}
+
+// "49406 320 49407" (spaces and/or commas) -> ids.
+std::vector<int32_t> parse_ids(const std::string& s) {
+  std::vector<int32_t> ids;
+  std::string tok;
+  for (size_t i = 0; i <= s.size(); ++i) {
+    const char c = i < s.size() ? s[i] : ' ';
+    if (c == ' ' || c == ',' || c == '\t') {
+      if (tok.empty()) continue;
+      try {
+        size_t used = 0;
+        const long v = std::stol(tok, &used);
+        check(used == tok.size() && v >= 0 && v <= INT32_MAX, "");
+        ids.push_back(int32_t(v));
+      } catch (...) {
+        fail("--ids: '" + tok + "' is not a token id");
+      }
+      tok.clear();
+    } else {
+      tok += c;
+    }
+  }
+  check(!ids.empty(), "--ids: no token ids given");
+  return ids;
 }
 
 }  // namespace
@@ -56,6 +90,9 @@ void add_features_commands(CLI::App& app) {
   mel->add_flag("--db", db, "Convert with power_to_db (ref 1, amin 1e-10)");
   mel->add_option("--top-db", top_db, "With --db: floor at max - top_db (negative: none)")->capture_default_str();
   mel->add_option("--lufs", lufs, "Normalise loudness to this many LUFS first (ZeroEGGS: -20)");
+  static std::string mel_device = "vulkan";
+  mel->add_option("--device", mel_device, "Where the STFT runs")
+      ->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
   mel->callback([] {
     const io::Audio a = prepare_audio(audio_path, sr, lufs);
     audio::MelParams q = p;
@@ -65,8 +102,8 @@ void add_features_commands(CLI::App& app) {
     q.center = !no_center;
     q.pad_mode = pad_mode == "reflect" ? audio::PadMode::Reflect
                  : pad_mode == "edge"  ? audio::PadMode::Edge : audio::PadMode::Constant;
-    audio::RowMatrix m = audio::mel_spectrogram_cpu(a.samples, q);
-    if (db) audio::power_to_db(m, 1.0, 1e-10, top_db);
+    Context ctx = make_context(mel_device);
+    const audio::RowMatrix m = audio::mel_spectrogram_host(ctx, a.samples, q, db, top_db);
     io::write_npy(out_path, {m.rows(), m.cols()}, m.data());
     std::printf("%s: %lld frames x %lld mels (%.2f s at %d Hz)\n", out_path.c_str(),
                 (long long)m.rows(), (long long)m.cols(), a.seconds(), a.sample_rate);
@@ -94,6 +131,62 @@ void add_features_commands(CLI::App& app) {
     j["times"] = times;
     io::write_file_atomic(o_out, j.dump() + "\n");
     std::printf("%s: %zu onsets in %zu frames\n", o_out.c_str(), frames.size(), env.size());
+  });
+
+  // ---- wavlm ----
+  auto* wavlm = features->add_subcommand(
+      "wavlm", "WavLM hidden states (HF model directory) -> float32 .npy [frames, hidden]");
+  static std::string w_model, w_audio, w_out, w_device = "vulkan";
+  static int w_layer = -1;
+  static model::WavLMWindowing w_win;
+  wavlm->add_option("--model", w_model, "Directory with config.json and model.safetensors or pytorch_model.bin")->required();
+  wavlm->add_option("--audio", w_audio, "Input audio (resampled to the model's 16 kHz)")->required();
+  wavlm->add_option("--out", w_out, "Output .npy")->required();
+  wavlm->add_option("--layer", w_layer, "Hidden state 0..layers (0: encoder input; default: the last)");
+  wavlm->add_option("--device", w_device, "Where it runs")->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
+  wavlm->add_option("--window", w_win.window_seconds, "Seconds of audio per window (long audio)")
+      ->check(CLI::Range(0.1, 30.0))->capture_default_str();
+  wavlm->add_option("--overlap", w_win.overlap_seconds, "Seconds of extra context on each side of a window")
+      ->check(CLI::Range(0.0, 30.0))->capture_default_str();
+  wavlm->callback([] {
+    Context ctx = make_context(w_device);
+    const model::WavLMModel m = model::WavLMModel::load(ctx, w_model);
+    const int layer = w_layer < 0 ? int(m.config().layers) : w_layer;
+    const io::Audio a = prepare_audio(w_audio, m.config().sample_rate, NAN);
+    const auto h = m.features(ctx, a.samples, {layer}, w_win);
+    const int64_t E = m.config().hidden, frames = int64_t(h[0].size()) / E;
+    io::write_npy(w_out, {frames, E}, h[0].data());
+    std::printf("%s: %lld frames x %lld (hidden state %d of %lld, %.2f s)\n", w_out.c_str(),
+                (long long)frames, (long long)E, layer, (long long)m.config().layers, a.seconds());
+  });
+
+  // ---- clip ----
+  auto* clip = features->add_subcommand(
+      "clip", "CLIP text embedding (HF model directory) -> float32 .npy [dim]");
+  static std::string c_model, c_text, c_ids, c_out, c_device = "vulkan";
+  static bool c_normalize = false;
+  clip->add_option("--model", c_model, "Directory with config.json, weights, vocab.json + merges.txt")->required();
+  auto* text_opt = clip->add_option("--text", c_text, "Text to embed");
+  auto* ids_opt = clip->add_option("--ids", c_ids, "Token ids instead of text, e.g. \"49406 320 49407\"");
+  text_opt->excludes(ids_opt);
+  clip->add_option("--out", c_out, "Output .npy")->required();
+  clip->add_flag("--normalize", c_normalize, "Scale to unit L2 norm");
+  clip->add_option("--device", c_device, "Where it runs")->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
+  clip->callback([text_opt, ids_opt] {
+    check(text_opt->count() + ids_opt->count() == 1, "features clip: give --text or --ids");
+    Context ctx = make_context(c_device);
+    const model::ClipTextModel m = model::ClipTextModel::load(ctx, c_model);
+    std::vector<int32_t> ids;
+    if (ids_opt->count()) {
+      ids = parse_ids(c_ids);
+    } else {
+      check(m.tokenizer() != nullptr, c_model + ": no vocab.json + merges.txt for --text (use --ids)");
+      ids = m.tokenizer()->tokenize(c_text, size_t(m.config().positions));
+    }
+    const std::vector<float> e = m.embed(ctx, ids, c_normalize);
+    io::write_npy(c_out, {int64_t(e.size())}, e.data());
+    std::printf("%s: %zu floats from %zu tokens (pooled at %lld)\n", c_out.c_str(), e.size(),
+                ids.size(), (long long)m.pool_index(ids));
   });
 }
 

@@ -14,5 +14,9 @@ void add_features_commands(CLI::App& app);
 void add_tokenize_command(CLI::App& app);
 void add_bench_audio_command(CLI::App& bench);  // `casg bench audio`, called by add_bench_command
 void add_bench_motion_command(CLI::App& bench);  // `casg bench motion`, called by add_bench_command
+void add_bench_wavlm_command(CLI::App& bench);  // `casg bench wavlm`, called by add_bench_command
+void add_init_command(CLI::App& app);      // `casg init` (model/ directory with seeded weights)
+void add_generate_command(CLI::App& app);  // `casg generate`
+void add_bench_generate_command(CLI::App& bench);  // `casg bench generate`, called by add_bench_command
 
 }  // namespace casg::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   casg::cli::add_render_command(app);
   casg::cli::add_features_commands(app);
   casg::cli::add_tokenize_command(app);
+  casg::cli::add_init_command(app);
+  casg::cli::add_generate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

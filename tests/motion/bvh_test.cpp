@@ -77,7 +77,7 @@ TEST(MotionBvh, MalformedCorpusGivesFileAndLine) {
 }
 
 TEST(MotionBvh, SampleRoundTripIsExact) {
-  if (!std::filesystem::exists(kSample)) GTEST_SKIP() << "sample not found: " << kSample;
+  if (!std::filesystem::exists(kSample)) FAIL() << "sample not found: " << kSample;
   const Motion m = read_bvh(kSample);
   EXPECT_EQ(m.skeleton.size(), 75);
   EXPECT_EQ(m.skeleton.channel_count, 6 + 74 * 3);

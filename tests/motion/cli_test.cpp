@@ -34,8 +34,8 @@ Result run(const std::string& args) {
 class MotionCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(CASG_BINARY)) GTEST_SKIP() << "casg binary not built: " << CASG_BINARY;
-    if (!fs::exists(kSample)) GTEST_SKIP() << "sample not found";
+    if (!fs::exists(CASG_BINARY)) FAIL() << "casg binary not built: " << CASG_BINARY;
+    if (!fs::exists(kSample)) FAIL() << "sample not found";
     dir_ = fs::temp_directory_path() / ("casg_cli_" + std::to_string(::getpid()));
     fs::create_directories(dir_);
   }

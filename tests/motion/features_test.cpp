@@ -55,7 +55,7 @@ TEST(MotionFeatures, IntegrateRootInvertsTheEncoderVelocities) {
 }
 
 TEST(MotionFeatures, SampleRoundTripWithin0p05cm) {
-  if (!std::filesystem::exists(kSample)) GTEST_SKIP() << "sample not found";
+  if (!std::filesystem::exists(kSample)) FAIL() << "sample not found";
   const Motion m = read_bvh(kSample);
   for (auto kind : {FeatureLayout::Kind::Encoder, FeatureLayout::Kind::Prediction}) {
     const FeatureClip clip = encode_features(m, {}, kind);
@@ -74,7 +74,7 @@ TEST(MotionFeatures, SampleRoundTripWithin0p05cm) {
 }
 
 TEST(MotionFeatures, PredictionRootIsUsedWhenPresent) {
-  if (!std::filesystem::exists(kSample)) GTEST_SKIP() << "sample not found";
+  if (!std::filesystem::exists(kSample)) FAIL() << "sample not found";
   Motion m = read_bvh(kSample);
   m.frames = 60;
   m.values.resize(60 * m.skeleton.channel_count);

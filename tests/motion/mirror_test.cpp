@@ -41,7 +41,7 @@ TEST(MotionMirror, SymmetricSkeletonMirrorsWorldPositions) {
 }
 
 TEST(MotionMirror, TwiceIsIdentityOnTheSample) {
-  if (!std::filesystem::exists(kSample)) GTEST_SKIP() << "sample not found";
+  if (!std::filesystem::exists(kSample)) FAIL() << "sample not found";
   const Motion m = read_bvh(kSample);
   const Motion twice = mirror(mirror(m));
   const auto a = world_positions(m), b = world_positions(twice);

@@ -46,7 +46,7 @@ double mean_x(const Image& img, int x0, int x1, int r, int g, int b) {
 }  // namespace
 
 TEST(MotionRender, FrontViewShowsLeftSideOnTheRight) {
-  if (!fs::exists(kSample)) GTEST_SKIP() << "sample not found";
+  if (!fs::exists(kSample)) FAIL() << "sample not found";
   const Motion m = clip(1);
   const FigureRenderer fig(m);
   const Image img = fig.frame(0, 960, 540);
@@ -59,7 +59,7 @@ TEST(MotionRender, FrontViewShowsLeftSideOnTheRight) {
 }
 
 TEST(MotionRender, WritesPngGifAndMp4Atomically) {
-  if (!fs::exists(kSample)) GTEST_SKIP() << "sample not found";
+  if (!fs::exists(kSample)) FAIL() << "sample not found";
   const Motion m = clip(20);
   const fs::path dir = fs::temp_directory_path() / ("casg_render_" + std::to_string(::getpid()));
   fs::create_directories(dir);

@@ -45,7 +45,7 @@ TEST(MotionResample, InterpolatesBetweenFrames) {
 }
 
 TEST(MotionResample, SampleThirtySixtyThirtyWithin0p05cm) {
-  if (!std::filesystem::exists(kSample)) GTEST_SKIP() << "sample not found";
+  if (!std::filesystem::exists(kSample)) FAIL() << "sample not found";
   const Motion m = read_bvh(kSample);
   const Motion up = resample(m, 60);
   EXPECT_EQ(up.frames, 2 * 2065 - 1);

@@ -1,0 +1,142 @@
+// casg bench generate: the whole generation (audio encoders, gesture encoder, autoregressive
+// loop, SEM) on random inputs of a preset's sizes, on Vulkan and on the CPU backend in one run.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/casg/commands.hpp"
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "model/pipeline.hpp"
+#include "runtime/device.hpp"
+
+namespace casg::cli {
+namespace {
+
+// A ZEGGS-shaped skeleton (root with 6 channels, a chain of joints with 3 rotations each): only
+// its size matters to the timings.
+motion::Motion synthetic_skeleton(int joints, int frames, uint32_t seed) {
+  motion::Motion m;
+  for (int j = 0; j < joints; ++j) {
+    motion::Joint jt;
+    jt.name = j == 0 ? "Hips" : "Joint" + std::to_string(j);
+    jt.parent = j - 1;
+    jt.offset = j == 0 ? glm::dvec3(0, 90, 0) : glm::dvec3(0, 5, 0);
+    if (j == 0)
+      jt.channels = {motion::Channel::Xposition, motion::Channel::Yposition, motion::Channel::Zposition};
+    jt.channels.insert(jt.channels.end(),
+                       {motion::Channel::Zrotation, motion::Channel::Yrotation, motion::Channel::Xrotation});
+    jt.has_end_site = j == joints - 1;
+    jt.end_site = glm::dvec3(0, 5, 0);
+    m.skeleton.joints.push_back(jt);
+  }
+  m.skeleton.finish();
+  m.frames = frames;
+  m.frame_time = 1.0 / 30.0;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> d(-20, 20);
+  m.values.resize(size_t(frames) * m.skeleton.channel_count);
+  for (auto& v : m.values) v = d(rng);
+  return m;
+}
+
+std::vector<int> parse_list(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      out.push_back(std::stoi(item));
+    } catch (...) {
+      fail("--batch: '" + item + "' is not a number");
+    }
+    check(out.back() >= 1, "--batch: sizes must be >= 1");
+  }
+  return out;
+}
+
+}  // namespace
+
+void add_bench_generate_command(CLI::App& bench) {
+  auto* cmd = bench.add_subcommand("generate", "Time the whole generation on Vulkan and on the CPU backend");
+  static std::string preset = "casg-base", batches = "1,8,64", json_path, backends = "vulkan,cpu";
+  static int frames = 300;
+  static bool no_sem = false;
+  cmd->add_option("--preset", preset, "casg-base | casg-small")->check(CLI::IsMember({"casg-small", "casg-base"}));
+  cmd->add_option("--batch", batches, "Comma-separated batch sizes");
+  cmd->add_option("--frames", frames, "Frames generated per item")->check(CLI::PositiveNumber);
+  cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu");
+  cmd->add_flag("--no-sem", no_sem, "Leave out the SEM refinement");
+  cmd->add_option("--json", json_path, "Also write the results as a JSON array");
+  cmd->callback([] {
+    model::ModelConfig c = model::preset_config(preset);
+    const motion::Motion sk = synthetic_skeleton(c.joints, 64, 1);
+    const model::CasgModel cm = model::init_model(c, sk, 1);
+    const std::vector<int> bs = parse_list(batches);
+    // Generator weights streamed once a frame (GEMV path): input + GRU + output layers.
+    double gen_params = 0;
+    for (const auto& s : model::parameter_specs(cm.config))
+      if (s.name.rfind("generator.", 0) == 0 && s.name.rfind("generator.cell", 0) != 0) {
+        double n = 1;
+        for (auto d : s.shape) n *= double(d);
+        gen_params += n;
+      }
+    const double bytes_per_frame = gen_params * 4;
+    std::mt19937 rng(7);
+    std::normal_distribution<float> noise(0.0f, 0.1f);
+    const size_t samples = size_t(std::llround(frames * c.sample_rate / c.fps));
+    nlohmann::json results = nlohmann::json::array();
+    std::printf("%-10s %6s %-7s %8s %12s %10s %10s %12s\n", "preset", "batch", "backend", "frames", "ms",
+                "frames/s", "realtime", "weights GB/s");
+    for (const std::string backend : {"vulkan", "cpu"}) {
+      if (backends.find(backend) == std::string::npos) continue;
+      Context ctx = backend == "cpu" ? Context::cpu() : Context::vulkan();
+      const model::PackedModel pm = model::pack_model(ctx, cm);
+      model::GenerateOptions opt;
+      opt.sem = !no_sem;
+      for (int B : bs) {
+        std::vector<model::GenerateInput> in(static_cast<size_t>(B)), warm(static_cast<size_t>(B));
+        for (int b = 0; b < B; ++b) {
+          in[b].samples.resize(samples);
+          for (auto& v : in[b].samples) v = noise(rng);
+          in[b].style = &sk;
+          in[b].name = "random";
+          warm[b] = in[b];
+          warm[b].samples.resize(std::min<size_t>(samples, size_t(c.sample_rate)));  // 1 s: pipelines, allocations
+        }
+        model::generate(ctx, pm, warm, opt);
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto out = model::generate(ctx, pm, in, opt);
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double fps = double(B) * out[0].frames / s;
+        const double rt = fps / c.fps;
+        const double gbs = bytes_per_frame * out[0].frames / s / 1e9;
+        std::printf("%-10s %6d %-7s %8lld %12.1f %10.1f %10.2f %12.2f\n", preset.c_str(), B, backend.c_str(),
+                    (long long)out[0].frames, s * 1000, fps, rt, gbs);
+        std::fflush(stdout);
+        nlohmann::json r;
+        r["preset"] = preset;
+        r["batch"] = B;
+        r["backend"] = backend;
+        r["device"] = backend == "cpu" ? std::string("cpu (Eigen reference)") : ctx.device().info().name;
+        r["frames"] = out[0].frames;
+        r["seconds"] = s;
+        r["frames_per_s"] = fps;
+        r["realtime_factor"] = rt;
+        r["sem"] = !no_sem;
+        r["generator_weight_bytes_per_frame"] = bytes_per_frame;
+        r["generator_weight_gb_per_s"] = gbs;
+        results.push_back(r);
+      }
+    }
+    if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(2) + "\n");
+  });
+}
+
+}  // namespace casg::cli

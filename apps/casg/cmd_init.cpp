@@ -1,0 +1,47 @@
+// casg init: a model directory with seeded random weights (untrained).
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "apps/casg/commands.hpp"
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "model/casg_model.hpp"
+#include "motion/bvh.hpp"
+
+namespace casg::cli {
+
+void add_init_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("init", "Write a model directory with seeded random (untrained) weights");
+  static std::string preset = "casg-small", skeleton, wavlm, out;
+  static uint64_t seed = 0;
+  cmd->add_option("--preset", preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
+  cmd->add_option("--skeleton", skeleton, "BVH whose hierarchy the model uses (its frames give the statistics)")
+      ->required();
+  cmd->add_option("--seed", seed, "Random seed");
+  cmd->add_option("--wavlm", wavlm, "WavLM model directory: adds the high-level audio branch");
+  cmd->add_option("--out", out, "Model directory to write")->required();
+  cmd->callback([] {
+    model::ModelConfig c = model::preset_config(preset);
+    if (!wavlm.empty()) {
+      const std::filesystem::path cfg = std::filesystem::path(wavlm) / "config.json";
+      check(std::filesystem::exists(cfg), cfg.string() + ": missing (--wavlm needs a Hugging Face WavLM directory)");
+      try {
+        const auto j = nlohmann::json::parse(io::read_file(cfg));
+        c.wavlm_dim = j.value("hidden_size", c.wavlm_dim);
+      } catch (const nlohmann::json::exception& e) {
+        fail(cfg.string() + ": invalid JSON: " + e.what());
+      }
+      c.wavlm_path = std::filesystem::absolute(wavlm).string();
+    }
+    const motion::Motion bvh = motion::read_bvh(skeleton);
+    const model::CasgModel m = model::init_model(c, bvh, seed);
+    model::save_model(out, m);
+    const int64_t params = model::parameter_count(m.config);
+    std::printf("%s: %s, %d joints, %lld parameters (%.1f MB fp32), seed %llu, untrained%s\n", out.c_str(),
+                preset.c_str(), m.config.joints, (long long)params, params * 4.0 / 1e6,
+                (unsigned long long)seed, m.config.has_wavlm() ? ", with WavLM branch" : "");
+  });
+}
+
+}  // namespace casg::cli

@@ -1,0 +1,217 @@
+#include "kernels/gru_backward.hpp"
+
+#include "core/error.hpp"
+#include "kernels/gemm.hpp"
+#include "runtime/kernel.hpp"
+
+namespace casg {
+namespace {
+
+constexpr uint32_t kHasDh = 1, kHasH = 2, kWriteDh = 4;
+
+struct GateBwdPush {
+  uint32_t B, H;
+  uint32_t do_off, dhi_off, g_off, hp_off, dxp_off, dgh_off, dho_off;
+  uint32_t flags;
+};
+
+uint32_t u32(int64_t v) {
+  check(v >= 0 && v <= UINT32_MAX, "gru_backward: a size or offset exceeds 32 bits");
+  return static_cast<uint32_t>(v);
+}
+
+// A tensor and an element offset; t == nullptr means absent.
+struct At {
+  const Tensor* t = nullptr;
+  int64_t off = 0;
+};
+
+struct GateBwdIo {
+  At dout, dh_in, gates, h_prev;
+  Tensor* dxp;
+  int64_t dxp_off;
+  Tensor* dgh;
+  int64_t dgh_off;
+  Tensor* dh_out = nullptr;  // null: not written
+  int64_t dho_off = 0;
+};
+
+void gate_backward_cpu(const GateBwdIo& io, int64_t B, int64_t H) {
+  const float* dout = io.dout.t->data() + io.dout.off;
+  const float* dhi = io.dh_in.t ? io.dh_in.t->data() + io.dh_in.off : nullptr;
+  const float* gates = io.gates.t->data() + io.gates.off;
+  const float* hp = io.h_prev.t ? io.h_prev.t->data() + io.h_prev.off : nullptr;
+  float* dxp = io.dxp->data() + io.dxp_off;
+  float* dgh = io.dgh->data() + io.dgh_off;
+  float* dho = io.dh_out ? io.dh_out->data() + io.dho_off : nullptr;
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t j = 0; j < H; ++j) {
+      const int64_t i = b * H + j;
+      const float* a = gates + b * 4 * H + j;
+      const float r = a[0], z = a[H], n = a[2 * H], hn = a[3 * H];
+      const float h = hp ? hp[i] : 0.0f;
+      const float dH = dout[i] + (dhi ? dhi[i] : 0.0f);
+      const float dn = dH * (1.0f - z), dz = dH * (h - n);
+      const float da_n = dn * (1.0f - n * n);
+      const float da_r = da_n * hn * r * (1.0f - r);
+      const float da_z = dz * z * (1.0f - z);
+      float* x = dxp + b * 3 * H + j;
+      float* g = dgh + b * 3 * H + j;
+      x[0] = da_r;
+      x[H] = da_z;
+      x[2 * H] = da_n;
+      g[0] = da_r;
+      g[H] = da_z;
+      g[2 * H] = r * da_n;
+      if (dho) dho[i] = dH * z;
+    }
+}
+
+void gate_backward(Context& ctx, int64_t B, int64_t H, const GateBwdIo& io) {
+  if (ctx.is_cpu()) return gate_backward_cpu(io, B, H);
+  const uint32_t flags = (io.dh_in.t ? kHasDh : 0) | (io.h_prev.t ? kHasH : 0) |
+                         (io.dh_out ? kWriteDh : 0);
+  GateBwdPush push{u32(B),           u32(H),          u32(io.dout.off),   u32(io.dh_in.off),
+                   u32(io.gates.off), u32(io.h_prev.off), u32(io.dxp_off), u32(io.dgh_off),
+                   u32(io.dho_off),  flags};
+  const vk::Buffer& dummy = ctx.dummy();
+  auto buf = [&](const At& a) -> const vk::Buffer& { return a.t ? a.t->buffer() : dummy; };
+  ctx.sequence().dispatch(
+      ctx.device().kernel("gru_backward"),
+      {vk::in(io.dout.t->buffer()), vk::in(buf(io.dh_in)), vk::in(io.gates.t->buffer()),
+       vk::in(buf(io.h_prev)), vk::out(io.dxp->buffer()), vk::out(io.dgh->buffer()),
+       io.dh_out ? vk::inout(io.dh_out->buffer()) : vk::out(dummy)},
+      push, {u32((B * H + 63) / 64), 1, 1}, {20.0 * B * H, 4.0 * B * H * 14});
+}
+
+}  // namespace
+
+GruGrads gru_grads(Context& ctx, const GruWeights& w) {
+  GruGrads g;
+  const int64_t H = w.hidden, H3 = 3 * H;
+  for (const GruLayer& L : w.layers)
+    g.layers.push_back({ctx.zeros({H3, L.in}), ctx.zeros({H3, H}), ctx.zeros({H3}), ctx.zeros({H3})});
+  return g;
+}
+
+void gru_backward(Context& ctx, const GruWeights& w, const Tensor& x, const Tensor& h0,
+                  const GruActivations& acts, const Tensor& out, const Tensor& dout,
+                  const Tensor* dh_n, Tensor* dx, Tensor* dh0, GruGrads& grads) {
+  const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden, H3 = 3 * H;
+  check(L > 0, "gru_backward: no layers (call pack_gru)");
+  check(x.rank() == 3 && x.dim(2) == w.input && x.dim(0) >= 1,
+        "gru_backward: x has shape " + shape_str(x.shape()) + ", expected [T >= 1, B, " +
+            std::to_string(w.input) + "]");
+  const int64_t T = x.dim(0), B = x.dim(1);
+  expect_shape("gru_backward", "out", out, {T, B, H});
+  expect_shape("gru_backward", "dout", dout, {T, B, H});
+  if (!h0.empty()) expect_shape("gru_backward", "h0", h0, {L, B, H});
+  if (dh_n) expect_shape("gru_backward", "dh_n", *dh_n, {L, B, H});
+  if (dx) expect_shape("gru_backward", "dx", *dx, {T, B, w.input});
+  if (dh0) expect_shape("gru_backward", "dh0", *dh0, {L, B, H});
+  check(acts.gates.size() == size_t(L) && acts.outputs.size() == size_t(L - 1) && acts.T == T &&
+            acts.B == B,
+        "gru_backward: the activations were not saved for this GRU and input");
+  check(grads.layers.size() == size_t(L), "gru_backward: grads were made for another GRU");
+  for (int64_t l = 0; l < L; ++l) {
+    expect_shape("gru_backward", "grad w_ih", grads.layers[l].w_ih, {H3, w.layers[l].in});
+    expect_shape("gru_backward", "grad w_hh", grads.layers[l].w_hh, {H3, H});
+    expect_shape("gru_backward", "grad b_ih", grads.layers[l].b_ih, {H3});
+    expect_shape("gru_backward", "grad b_hh", grads.layers[l].b_hh, {H3});
+  }
+  if (B == 0) return;
+
+  Tensor dxp = ctx.zeros({T * B, H3}), dgh = ctx.zeros({T * B, H3});
+  Tensor dseq = L > 1 ? ctx.zeros({T, B, H}) : Tensor();
+  Tensor carry_scratch = dh0 ? Tensor() : ctx.zeros({B, H});
+  Tensor ones = ctx.ones(T * B);
+  for (const Tensor* t : {&dxp, &dgh, &dseq, &carry_scratch})
+    if (!t->empty()) ctx.keep_alive(*t);
+
+  for (int64_t l = L - 1; l >= 0; --l) {
+    const GruLayer& Ly = w.layers[l];
+    GruLayerGrads& G = grads.layers[l];
+    const Tensor& X = l == 0 ? x : acts.outputs[l - 1];
+    const Tensor& O = l == L - 1 ? out : acts.outputs[l];
+    const Tensor& dO = l == L - 1 ? dout : dseq;
+    Tensor& carry = dh0 ? *dh0 : carry_scratch;
+    const int64_t carry_off = dh0 ? l * B * H : 0;
+
+    for (int64_t t = T - 1; t >= 0; --t) {
+      GateBwdIo io;
+      io.dout = {&dO, t * B * H};
+      if (t < T - 1) io.dh_in = {&carry, carry_off};
+      else if (dh_n) io.dh_in = {dh_n, l * B * H};
+      io.gates = {&acts.gates[l], t * B * 4 * H};
+      if (t > 0) io.h_prev = {&O, (t - 1) * B * H};
+      else if (!h0.empty()) io.h_prev = {&h0, l * B * H};
+      io.dxp = &dxp;
+      io.dxp_off = t * B * H3;
+      io.dgh = &dgh;
+      io.dgh_off = t * B * H3;
+      const bool need_dh = t > 0 || dh0;
+      if (need_dh) {
+        io.dh_out = &carry;
+        io.dho_off = carry_off;
+      }
+      gate_backward(ctx, B, H, io);
+      if (need_dh) {  // dh_prev += d(gh)_t · W_hh
+        GemmArgs g;
+        g.M = B;
+        g.N = H;
+        g.K = H3;
+        g.a_offset = t * B * H3;
+        g.c_offset = carry_off;
+        g.beta = 1.0f;
+        g.trans_b = B <= 8;  // GEMV path: W_hh as [H, 3H] rows (the packed w_t)
+        gemm(ctx, dgh, g.trans_b ? Ly.hh.w_t : Ly.hh.w, Tensor(), carry, g);
+      }
+    }
+
+    GemmArgs gw;  // dW_ih += d(xp)ᵀ · X over all T·B rows
+    gw.M = H3;
+    gw.N = Ly.in;
+    gw.K = T * B;
+    gw.trans_a = true;
+    gw.beta = 1.0f;
+    gemm(ctx, dxp, X, Tensor(), G.w_ih, gw);
+    if (T > 1) {  // dW_hh += d(gh)[1:]ᵀ · O[:-1]
+      GemmArgs gh;
+      gh.M = H3;
+      gh.N = H;
+      gh.K = (T - 1) * B;
+      gh.trans_a = true;
+      gh.beta = 1.0f;
+      gh.a_offset = B * H3;
+      gemm(ctx, dgh, O, Tensor(), G.w_hh, gh);
+    }
+    if (!h0.empty()) {  // dW_hh += d(gh)[0]ᵀ · h0[l]
+      GemmArgs gh;
+      gh.M = H3;
+      gh.N = H;
+      gh.K = B;
+      gh.trans_a = true;
+      gh.beta = 1.0f;
+      gh.b_offset = l * B * H;
+      gemm(ctx, dgh, h0, Tensor(), G.w_hh, gh);
+    }
+    for (auto [src, db] : {std::pair<Tensor*, Tensor*>{&dxp, &G.b_ih}, {&dgh, &G.b_hh}}) {
+      GemmArgs gb;  // db += 1ᵀ · d(·)
+      gb.M = 1;
+      gb.N = H3;
+      gb.K = T * B;
+      gb.beta = 1.0f;
+      gemm(ctx, ones, *src, Tensor(), *db, gb);
+    }
+    Tensor* din = l > 0 ? &dseq : dx;
+    if (din) {  // the layer input's gradient: d(xp) · W_ih
+      GemmArgs gi;
+      gi.M = T * B;
+      gi.N = Ly.in;
+      gi.K = H3;
+      gemm(ctx, dxp, Ly.ih.w, Tensor(), *din, gi);
+    }
+  }
+}
+
+}  // namespace casg

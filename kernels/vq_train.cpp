@@ -1,0 +1,269 @@
+#include "kernels/vq_train.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "kernels/reduce.hpp"
+#include "runtime/kernel.hpp"
+
+namespace casg {
+namespace {
+
+enum Mode : uint32_t { kStats = 0, kGrad = 1, kSt = 2, kEmaN = 3, kEmaE = 4, kRefresh = 5, kReseed = 6 };
+constexpr int64_t kRowChunk = 16384;
+
+struct VqTrainPush {
+  uint32_t N, K, D, mode, row0, rows, accumulate, ndead;
+  float coef, decay, eps;
+};
+
+uint32_t u32(int64_t v) {
+  check(v >= 0 && v <= UINT32_MAX, "vq_train: a size exceeds 32 bits");
+  return static_cast<uint32_t>(v);
+}
+
+// The 13 bindings of vq_train.comp; unset entries bind the dummy (read-only).
+struct Binds {
+  const Tensor *z = nullptr, *idx = nullptr, *dzq = nullptr;
+  Tensor *codes = nullptr, *codes_t = nullptr, *norms = nullptr, *counts = nullptr,
+         *sums = nullptr, *cs = nullptr, *ea = nullptr, *out = nullptr, *term = nullptr;
+  const Tensor* aux = nullptr;
+};
+
+void dispatch(Context& ctx, const VqTrainPush& push, const Binds& b, vk::Groups groups,
+              bool codes_written = false) {
+  const vk::Buffer& dummy = ctx.dummy();
+  auto rd = [&](const Tensor* t) { return vk::in(t ? t->buffer() : dummy); };
+  auto rw = [&](const Tensor* t) { return t ? vk::inout(t->buffer()) : vk::in(dummy); };
+  const Mode m = static_cast<Mode>(push.mode);
+  ctx.sequence().dispatch(
+      ctx.device().kernel("vq_train"),
+      {rd(b.z), rd(b.idx), rd(b.dzq), codes_written ? rw(b.codes) : rd(b.codes), rw(b.codes_t),
+       rw(b.norms), m == kStats ? rw(b.counts) : rd(b.counts),
+       m == kStats ? rw(b.sums) : rd(b.sums), rw(b.cs), rw(b.ea), rw(b.out),
+       b.term ? vk::out(b.term->buffer()) : vk::in(dummy), rd(b.aux)},
+      push, groups, {double(push.N) * push.D, 4.0 * push.N * push.D});
+}
+
+vk::Groups lanes(int64_t n) {
+  const int64_t groups = std::max<int64_t>(1, (n + 63) / 64);
+  const uint32_t gx = u32(std::min<int64_t>(groups, 65535));
+  return {gx, u32((groups + gx - 1) / gx), 1};
+}
+
+void refresh_cpu(VqCodebook& cb) {
+  for (int64_t k = 0; k < cb.K; ++k) {
+    float s = 0;
+    for (int64_t d = 0; d < cb.D; ++d) {
+      const float c = cb.codes.data()[k * cb.D + d];
+      cb.codes_t.data()[d * cb.K + k] = c;
+      s += c * c;
+    }
+    cb.norms.data()[k] = s;
+  }
+}
+
+}  // namespace
+
+VqTrainState vq_train_state(Context& ctx, const VqCodebook& cb, const VqTrainConfig& cfg) {
+  VqTrainState s;
+  s.counts = ctx.zeros({cb.K});
+  s.sums = ctx.zeros({cb.K, cb.D});
+  if (cfg.ema) {
+    s.cluster_size = ctx.from({cb.K}, std::vector<float>(size_t(cb.K), 1.0f));
+    s.embed_avg = ctx.from({cb.K, cb.D}, ctx.read(cb.codes));
+  }
+  s.unused_steps.assign(size_t(cb.K), 0);
+  s.rng.seed(cfg.seed);
+  return s;
+}
+
+void vq_refresh_codebook(Context& ctx, VqCodebook& cb) {
+  if (ctx.is_cpu()) return refresh_cpu(cb);
+  VqTrainPush push{0, u32(cb.K), u32(cb.D), kRefresh, 0, 0, 0, 0, 0, 0, 0};
+  Binds b;
+  b.codes = &cb.codes;
+  b.codes_t = &cb.codes_t;
+  b.norms = &cb.norms;
+  dispatch(ctx, push, b, lanes(cb.K));
+}
+
+void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCodebook& cb,
+                 const Tensor& indices, const Tensor& dzq, Tensor& dz_e, Tensor* dcodes,
+                 Tensor* losses, VqTrainState& st) {
+  const int64_t K = cb.K, D = cb.D;
+  check(z_e.rank() >= 1 && z_e.dim(-1) == D,
+        "vq_backward: z_e has shape " + shape_str(z_e.shape()) + ", expected [..., " + std::to_string(D) + "]");
+  const int64_t N = z_e.numel() / D;
+  check(indices.numel() == N, "vq_backward: indices has " + std::to_string(indices.numel()) +
+                                  " entries for " + std::to_string(N) + " rows");
+  expect_shape("vq_backward", "dzq", dzq, z_e.shape());
+  expect_shape("vq_backward", "dz_e", dz_e, z_e.shape());
+  if (dcodes) expect_shape("vq_backward", "dcodes", *dcodes, {K, D});
+  if (losses) check(losses->numel() >= 2, "vq_backward: losses needs 2 entries");
+  check(!(cfg.ema && dcodes), "vq_backward: an EMA codebook takes no gradient (dcodes must be null)");
+  check(!cfg.ema || (!st.cluster_size.empty() && !st.embed_avg.empty()),
+        "vq_backward: EMA state missing (vq_train_state with cfg.ema)");
+  if (N == 0) return;
+  const float nd = float(N) * float(D);
+  const float commit = cfg.beta * 2.0f / nd, cb_coef = cfg.codebook_weight * 2.0f / nd;
+  Tensor term = ctx.zeros({N, D});
+  if (ctx.is_cpu()) {
+    const float* z = z_e.data();
+    const float* idx = indices.data();
+    const float* c = cb.codes.data();
+    float* cnt = st.counts.data();
+    float* sum = st.sums.data();
+    std::fill(cnt, cnt + K, 0.0f);
+    std::fill(sum, sum + K * D, 0.0f);
+    for (int64_t i = 0; i < N; ++i) {
+      const int64_t k = static_cast<int64_t>(idx[i]);
+      check(k >= 0 && k < K, "vq_backward: index out of range");
+      cnt[k] += 1.0f;
+      for (int64_t d = 0; d < D; ++d) {
+        sum[k * D + d] += z[i * D + d];
+        const float diff = z[i * D + d] - c[k * D + d];
+        dz_e.data()[i * D + d] = dzq.data()[i * D + d] + commit * diff;
+        term.data()[i * D + d] = diff * diff;
+      }
+    }
+    if (dcodes)
+      for (int64_t e = 0; e < K * D; ++e)
+        dcodes->data()[e] += cb_coef * (cnt[e / D] * c[e] - sum[e]);
+  } else {
+    ctx.keep_alive(term);
+    VqTrainPush push{u32(N), u32(K), u32(D), kSt, 0, 0, 0, 0, commit, 0, 0};
+    Binds b;
+    b.z = &z_e;
+    b.idx = &indices;
+    b.dzq = &dzq;
+    b.codes = &cb.codes;
+    b.out = &dz_e;
+    b.term = &term;
+    dispatch(ctx, push, b, lanes(N * D));
+    for (int64_t r0 = 0; r0 < N; r0 += kRowChunk) {
+      VqTrainPush sp{u32(N), u32(K), u32(D), kStats, u32(r0), u32(std::min(kRowChunk, N - r0)),
+                     r0 > 0 ? 1u : 0u, 0, 0, 0, 0};
+      Binds s;
+      s.z = &z_e;
+      s.idx = &indices;
+      s.counts = &st.counts;
+      s.sums = &st.sums;
+      check(K <= 65535, "vq_backward: K must be <= 65535 on Vulkan");
+      dispatch(ctx, sp, s, {u32((D + 63) / 64), u32(K), 1});
+    }
+    if (dcodes) {
+      VqTrainPush gp{u32(N), u32(K), u32(D), kGrad, 0, 0, 0, 0, cb_coef, 0, 0};
+      Binds g;
+      g.codes = &cb.codes;
+      g.counts = &st.counts;
+      g.sums = &st.sums;
+      g.out = dcodes;
+      dispatch(ctx, gp, g, lanes(K * D));
+    }
+  }
+  if (losses) {
+    reduce_sum(ctx, term, *losses, 0, cfg.codebook_weight / nd);
+    reduce_sum(ctx, term, *losses, 1, cfg.beta / nd);
+  }
+  if (!cfg.ema) return;
+  Tensor n = ctx.zeros({1});
+  if (ctx.is_cpu()) {
+    float* cs = st.cluster_size.data();
+    for (int64_t k = 0; k < K; ++k) cs[k] = cfg.decay * cs[k] + (1.0f - cfg.decay) * st.counts.data()[k];
+    reduce_sum(ctx, st.cluster_size, n);
+    const float nn = n.data()[0];
+    for (int64_t e = 0; e < K * D; ++e) {
+      float& a = st.embed_avg.data()[e];
+      a = cfg.decay * a + (1.0f - cfg.decay) * st.sums.data()[e];
+      cb.codes.data()[e] = a / ((cs[e / D] + cfg.eps) / (nn + float(K) * cfg.eps) * nn);
+    }
+    refresh_cpu(cb);
+    return;
+  }
+  ctx.keep_alive(n);
+  VqTrainPush ep{u32(N), u32(K), u32(D), kEmaN, 0, 0, 0, 0, 0, cfg.decay, cfg.eps};
+  Binds b;
+  b.counts = &st.counts;
+  b.sums = &st.sums;
+  b.cs = &st.cluster_size;
+  b.ea = &st.embed_avg;
+  b.codes = &cb.codes;
+  b.aux = &n;
+  dispatch(ctx, ep, b, lanes(K));
+  reduce_sum(ctx, st.cluster_size, n);
+  ep.mode = kEmaE;
+  dispatch(ctx, ep, b, lanes(K * D), true);
+  vq_refresh_codebook(ctx, cb);
+}
+
+int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st, VqCodebook& cb,
+                       const Tensor& z_e) {
+  if (cfg.dead_after <= 0) return 0;
+  const int64_t K = cb.K, D = cb.D, N = z_e.numel() / D;
+  const std::vector<float> counts = ctx.read(st.counts);
+  std::vector<float> pairs;
+  std::uniform_int_distribution<int64_t> pick(0, std::max<int64_t>(N - 1, 0));
+  for (int64_t k = 0; k < K; ++k) {
+    st.unused_steps[k] = counts[k] > 0 ? 0 : st.unused_steps[k] + 1;
+    if (st.unused_steps[k] >= cfg.dead_after && N > 0) {
+      pairs.push_back(float(k));
+      pairs.push_back(float(pick(st.rng)));
+      st.unused_steps[k] = 0;
+    }
+  }
+  const int64_t ndead = int64_t(pairs.size()) / 2;
+  if (ndead == 0) return 0;
+  const bool ema = !st.cluster_size.empty();
+  if (ctx.is_cpu()) {
+    for (int64_t j = 0; j < ndead; ++j) {
+      const int64_t k = int64_t(pairs[2 * j]), i = int64_t(pairs[2 * j + 1]);
+      for (int64_t d = 0; d < D; ++d) {
+        cb.codes.data()[k * D + d] = z_e.data()[i * D + d];
+        if (ema) st.embed_avg.data()[k * D + d] = z_e.data()[i * D + d];
+      }
+      if (ema) st.cluster_size.data()[k] = 1.0f;
+    }
+    refresh_cpu(cb);
+    return ndead;
+  }
+  Tensor aux = ctx.from({2 * ndead}, pairs);
+  ctx.keep_alive(aux);
+  Tensor scratch_cs, scratch_ea;
+  if (!ema) {  // the kernel writes them too; give it scratch
+    scratch_cs = ctx.zeros({K});
+    scratch_ea = ctx.zeros({K, D});
+    ctx.keep_alive(scratch_cs);
+    ctx.keep_alive(scratch_ea);
+  }
+  VqTrainPush push{u32(N), u32(K), u32(D), kReseed, 0, 0, 0, u32(ndead), 0, 0, 0};
+  Binds b;
+  b.z = &z_e;
+  b.codes = &cb.codes;
+  b.cs = ema ? &st.cluster_size : &scratch_cs;
+  b.ea = ema ? &st.embed_avg : &scratch_ea;
+  b.aux = &aux;
+  dispatch(ctx, push, b, lanes(ndead * D), true);
+  vq_refresh_codebook(ctx, cb);
+  return ndead;
+}
+
+VqUsage vq_usage(Context& ctx, const VqTrainState& st) {
+  const std::vector<float> counts = ctx.read(st.counts);
+  double total = 0;
+  for (float c : counts) total += c;
+  VqUsage u;
+  double h = 0;
+  for (float c : counts) {
+    if (c <= 0) continue;
+    ++u.used;
+    const double p = c / total;
+    h -= p * std::log(p);
+  }
+  u.perplexity = total > 0 ? std::exp(h) : 0.0;
+  u.dead = int64_t(counts.size()) - u.used;
+  return u;
+}
+
+}  // namespace casg

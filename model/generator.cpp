@@ -1,0 +1,144 @@
+#include "model/generator.hpp"
+
+#include "kernels/concat.hpp"
+#include "kernels/gemm.hpp"
+#include "model/params.hpp"
+
+namespace casg::model {
+
+GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelConfig& c) {
+  GeneratorWeights w;
+  w.H = c.hidden;
+  w.L = c.layers;
+  w.Kp = c.input_padded();
+  w.Dp = c.pose_dims();
+  w.Dpred = c.prediction_dims();
+  w.S = c.style_dim;
+  w.cell_in = pack_linear_param(ctx, p, "generator.cell.linear");
+  for (int l = 0; l < c.layers; ++l)
+    w.cell_out.push_back(pack_linear_param(ctx, p, "generator.cell.out" + std::to_string(l)));
+  w.input = pack_linear_param(ctx, p, "generator.input", w.Kp);
+  // The GRU's input [ELU(Linear(x)) | x] is stored unpadded ([3H, H + input_dims]); padding x
+  // to Kp means zero columns at the end.
+  w.gru = pack_gru_param(ctx, p, "generator.gru", w.H + c.input_dims(), w.H, c.layers, w.H + w.Kp);
+  w.output = pack_linear_param(ctx, p, "generator.output");
+  return w;
+}
+
+namespace {
+
+// y (column block at c_offset, row stride ldc) = act(x[a_offset..] · Wᵀ + b): the GEMV path
+// ([out, in] rows streamed) for <= 8 rows, the GEMM path otherwise.
+void linear_into(Context& ctx, const Tensor& x, int64_t a_offset, const LinearWeights& lw, Tensor& y,
+                 int64_t c_offset, int64_t ldc, int64_t rows, Activation act) {
+  GemmArgs g;
+  g.M = rows;
+  g.N = lw.out;
+  g.K = lw.in;
+  g.a_offset = a_offset;
+  g.c_offset = c_offset;
+  g.ldc = ldc;
+  g.act = act;
+  g.trans_b = rows <= 8;
+  gemm(ctx, x, g.trans_b ? lw.w : lw.w_t, lw.bias, y, g);
+}
+
+}  // namespace
+
+void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
+                        Tensor& h) {
+  const int64_t B = seed.dim(0);
+  expect_shape("cell state encoder", "seed", seed, {B, w.Dp});
+  expect_shape("cell state encoder", "z", z, {B, w.S});
+  expect_shape("cell state encoder", "h", h, {w.L, B, w.H});
+  Tensor cat = scratch(ctx, {B, w.Dp + w.S}), e = scratch(ctx, {B, w.H});
+  concat(ctx, {seed, z}, 1, cat);
+  linear_into(ctx, cat, 0, w.cell_in, e, 0, 0, B, Activation::elu);
+  for (int64_t l = 0; l < w.L; ++l)
+    linear_into(ctx, e, 0, w.cell_out[l], h, l * B * w.H, 0, B, Activation::tanh);
+}
+
+ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, const ModelConfig& c,
+                   const std::vector<float>& stats, const std::vector<float>& lengths, const Tensor& z,
+                   const Tensor& seed, int64_t capacity, bool use_sem) {
+  ArSession s;
+  const int64_t B = z.dim(0);
+  ArDims& d = s.dims;
+  d.B = B;
+  d.Dp = g.Dp;
+  d.Dpred = g.Dpred;
+  d.A = c.audio_embed_dims();
+  d.S = g.S;
+  d.Kp = g.Kp;
+  d.H = g.H;
+  d.Ta = 1;
+  d.T = std::max<int64_t>(capacity, 1);
+  d.dt = static_cast<float>(1.0 / c.fps);
+  check(int64_t(lengths.size()) == B, "generator: one length per batch item");
+  std::vector<float> consts = stats;
+  consts.insert(consts.end(), lengths.begin(), lengths.end());
+  s.buf.consts = ctx.from({int64_t(consts.size())}, consts);
+  s.buf.audio = ctx.zeros({B, d.A, 1});
+  s.buf.z = z;
+  s.buf.motion = ctx.zeros({d.T, B, d.Dm()});
+  s.buf.poses = ctx.zeros({d.T, B, d.Dp});
+  s.buf.x_in = ctx.zeros({B, d.Kp});
+  s.buf.gru_in = ctx.zeros({B, d.H + d.Kp});
+  s.h = ctx.zeros({g.L, B, g.H});
+  s.pred = ctx.zeros({B, d.Dpred});
+  s.use_sem = use_sem && sem;
+  if (s.use_sem) {
+    s.sem_window = c.sem_window;
+    s.sem_weight = static_cast<float>(c.sem_weight);
+    s.window = ctx.zeros({c.sem_window, B, d.Dp});
+    s.decoded = ctx.zeros({c.sem_window, B, d.Dp});
+    s.sem = sem_scratch(ctx, *sem, c.sem_window, B);
+  }
+  cell_state_forward(ctx, g, seed, z, s.h);
+  s.seed = seed;  // pose -1: frame 0's input is assembled from it by the first ar_run
+  return s;
+}
+
+void ar_reserve(Context& ctx, ArSession& s, int64_t capacity) {
+  if (capacity <= s.dims.T) return;
+  const int64_t T = std::max(capacity, 2 * s.dims.T);
+  std::vector<float> motion = ctx.read(s.buf.motion), poses = ctx.read(s.buf.poses);
+  motion.resize(static_cast<size_t>(T * s.dims.B * s.dims.Dm()), 0.0f);
+  poses.resize(static_cast<size_t>(T * s.dims.B * s.dims.Dp), 0.0f);
+  s.dims.T = T;
+  s.buf.motion = ctx.from({T, s.dims.B, s.dims.Dm()}, motion);
+  s.buf.poses = ctx.from({T, s.dims.B, s.dims.Dp}, poses);
+}
+
+void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s, const Tensor& audio) {
+  ArDims& d = s.dims;
+  check(audio.rank() == 3 && audio.dim(0) == d.B && audio.dim(1) == d.A,
+        "generator: audio embeddings " + shape_str(audio.shape()) + ", expected [" + std::to_string(d.B) +
+            ", " + std::to_string(d.A) + ", frames]");
+  const int64_t n = audio.dim(2), t0 = s.done;
+  if (n == 0) return;
+  ar_reserve(ctx, s, t0 + n);
+  s.buf.audio = audio;
+  d.Ta = n;
+  d.audio_base = t0;
+  if (!ctx.is_cpu()) ctx.keep_alive(audio);
+  // This chunk's first input: pose t0 - 1 (or the seed, already in x_in) with audio t0.
+  ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
+  const int64_t H = g.H, L = g.L, ldg = H + d.Kp;
+  for (int64_t t = t0; t < t0 + n; ++t) {
+    linear_into(ctx, s.buf.x_in, 0, g.input, s.buf.gru_in, 0, ldg, d.B, Activation::elu);
+    gru_step(ctx, g.gru, s.buf.gru_in, s.h);
+    linear_into(ctx, s.h, (L - 1) * d.B * H, g.output, s.pred, 0, 0, d.B, Activation::none);
+    ar_step(ctx, d, s.buf, s.pred, t);
+    if (s.use_sem && (t + 1) % s.sem_window == 0) {
+      const int64_t w0 = t + 1 - s.sem_window;
+      slice(ctx, s.buf.poses, 0, w0, s.sem_window, s.window);
+      sem_forward(ctx, *sem, s.window, s.sem, s.decoded);
+      ar_blend(ctx, d, s.buf, s.decoded, w0, s.sem_window, s.sem_weight);
+      if (t + 1 < t0 + n) ar_assemble(ctx, d, s.buf, nullptr, t + 1);
+    }
+  }
+  s.done = t0 + n;
+}
+
+}  // namespace casg::model

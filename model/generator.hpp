@@ -1,0 +1,58 @@
+#pragma once
+// The conditional autoregressive generator (paper §3, ZeroEGGS' decoder). Per frame t:
+//   x_t   = [pose_{t-1} | audio_t | z | 0 pad]                   (input_padded floats)
+//   g_t   = [ELU(Linear(x_t)) | x_t]                             (hidden + input_padded)
+//   h     = GRU_2(g_t, h)                                        (2 layers, gru_step)
+//   pred  = Linear(h_top)                                        (prediction layout, normalised)
+//   ar_step: denormalise, integrate the root, store frame t, renormalise the encoder-layout part
+//   as pose_t and assemble x_{t+1} (kernels/ar_feedback).
+// pose_{-1} is the seed pose; the cell-state encoder maps [seed | z] to h: Linear + ELU, then one
+// Linear + tanh per GRU layer. Every SEM window W frames, the window of poses passes through the
+// frozen SEM and is blended back (ar_blend) before it feeds the next frame.
+//
+// On Vulkan every call below only records: a whole generation (or one streaming chunk) is one
+// submission, 6 dispatches a frame (input GEMV, 2 GRU cells + state copy, output GEMV, feedback).
+#include "kernels/ar_feedback.hpp"
+#include "kernels/context.hpp"
+#include "kernels/gru.hpp"
+#include "kernels/linear.hpp"
+#include "model/config.hpp"
+#include "model/sem.hpp"
+#include "model/weights_init.hpp"
+
+namespace casg::model {
+
+struct GeneratorWeights {
+  LinearWeights cell_in, input, output;
+  std::vector<LinearWeights> cell_out;
+  GruWeights gru;
+  int64_t H = 0, L = 0, Kp = 0, Dp = 0, Dpred = 0, S = 0;
+};
+GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelConfig& c);
+
+// seed [B, Dp] (normalised), z [B, S] -> h [L, B, H].
+void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
+                        Tensor& h);
+
+// The state of one generation: what carries from frame to frame (and chunk to chunk).
+struct ArSession {
+  ArDims dims;
+  ArBuffers buf;
+  Tensor h, pred, window, decoded, seed;
+  SemScratch sem;
+  bool use_sem = false;
+  int sem_window = 0;
+  float sem_weight = 1.0f;
+  int64_t done = 0;  // frames generated so far
+};
+
+// consts: in_mean | in_std | out_mean | out_std (host) with the per-item lengths appended.
+// capacity: frames the motion buffers hold (streaming grows them with ar_reserve).
+ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, const ModelConfig& c,
+                   const std::vector<float>& stats, const std::vector<float>& lengths, const Tensor& z,
+                   const Tensor& seed, int64_t capacity, bool use_sem);
+void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the frames so far
+// Generates frames [s.done, s.done + n) from audio [B, A, n] (those frames' embeddings).
+void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s, const Tensor& audio);
+
+}  // namespace casg::model

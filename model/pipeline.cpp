@@ -1,0 +1,283 @@
+#include "model/pipeline.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "core/error.hpp"
+#include "kernels/concat.hpp"
+#include "kernels/model_ops.hpp"
+#include "motion/features.hpp"
+#include "motion/normalization.hpp"
+#include "motion/resample.hpp"
+
+namespace casg::model {
+
+void check_audio_length(size_t n, const ModelConfig& c, const std::string& name) {
+  check(n > 0, name + ": the audio is empty");
+  check(n >= size_t(c.n_fft) && motion_frame_count(n, c) >= 2,
+        name + ": the audio is too short (" + std::to_string(n) + " samples at " +
+            std::to_string(c.sample_rate) + " Hz; at least " + std::to_string(std::max<int64_t>(c.n_fft, int64_t(std::ceil(1.5 * c.sample_rate / c.fps)))) +
+            " needed)");
+}
+
+io::Audio load_model_audio(const std::filesystem::path& path, const ModelConfig& c) {
+  io::Audio a = io::load_audio(path);
+  check(!a.samples.empty(), path.string() + ": the audio is empty");
+  if (a.sample_rate != c.sample_rate) a = io::resample(a, c.sample_rate);
+  if (c.loudness_normalize) io::normalize_loudness(a, c.loudness_lufs);
+  check_audio_length(a.samples.size(), c, path.string());
+  return a;
+}
+
+namespace {
+
+// Host features of a style clip: encoder layout at the model's rate, normalised with the input
+// statistics, channel-major [Dp, Ts].
+std::vector<float> style_features(const PackedModel& m, const motion::Motion& style, int64_t& frames) {
+  const ModelConfig& c = m.model->config;
+  motion::Motion clip = std::abs(style.fps() - c.fps) > 1e-6 ? motion::resample(style, c.fps) : style;
+  check(clip.frames >= 2, "style: the reference clip has fewer than 2 frames");
+  motion::RootOptions ro;
+  ro.root_joint = c.root_joint;
+  ro.direction_joint = c.direction_joint;
+  motion::FeatureClip f = motion::encode_features(clip, ro, motion::FeatureLayout::Kind::Encoder);
+  const int64_t Dp = c.pose_dims(), T = f.frames;
+  motion::NormStats st;
+  st.mean.assign(m.stats.begin(), m.stats.begin() + Dp);
+  st.std.assign(m.stats.begin() + Dp, m.stats.begin() + 2 * Dp);
+  motion::normalize(f.data.data(), f.frames, st);
+  std::vector<float> out(static_cast<size_t>(Dp * T));
+  for (int64_t t = 0; t < T; ++t)
+    for (int64_t d = 0; d < Dp; ++d) out[d * T + t] = f.data[t * Dp + d];
+  frames = T;
+  return out;
+}
+
+// [1, F, count] rows r0 .. r0 + count of feats (Tf rows), indices clamped into [0, Tf).
+std::vector<float> gather_window(const std::vector<float>& feats, int64_t row_base, int64_t Tf, int64_t F,
+                                 int64_t r0, int64_t count) {
+  std::vector<float> out(static_cast<size_t>(F * count));
+  for (int64_t k = 0; k < count; ++k) {
+    const int64_t r = std::clamp<int64_t>(r0 + k, 0, Tf - 1) - row_base;
+    for (int64_t f = 0; f < F; ++f) out[f * count + k] = feats[r * F + f];
+  }
+  return out;
+}
+
+GeneratedMotion extract(const std::vector<float>& motion, const ArDims& d, int64_t b, int64_t f0, int64_t f1) {
+  GeneratedMotion g;
+  g.frames = f1 - f0;
+  g.rows.resize(static_cast<size_t>(g.frames * d.Dpred));
+  for (int64_t t = f0; t < f1; ++t)
+    std::copy_n(motion.data() + (t * d.B + b) * d.Dm(), d.Dpred, g.rows.data() + (t - f0) * d.Dpred);
+  return g;
+}
+
+}  // namespace
+
+Tensor style_codes(Context& ctx, const PackedModel& m, const std::vector<const motion::Motion*>& styles,
+                   const GenerateOptions& opt) {
+  const ModelConfig& c = m.model->config;
+  const int64_t S = c.style_dim, B = int64_t(styles.size());
+  std::mt19937_64 rng(opt.seed);
+  std::normal_distribution<float> normal;
+  std::vector<Tensor> rows;
+  for (const motion::Motion* style : styles) {
+    Tensor z = ctx.zeros({1, S});
+    if (!style) {
+      z = ctx.from({1, S}, m.default_style);
+    } else {
+      check_same_skeleton(*m.model, style->skeleton, "style");
+      int64_t Ts = 0;
+      const std::vector<float> x = style_features(m, *style, Ts);
+      Tensor xt = ctx.from({1, c.pose_dims(), Ts}, x), stats = ctx.zeros({1, 2 * S});
+      gesture_encoder_forward(ctx, m.gesture, xt, stats);
+      std::vector<float> eps(static_cast<size_t>(S), 0.0f);
+      if (opt.temperature > 0)
+        for (float& e : eps) e = normal(rng);
+      Tensor et = ctx.from({1, S}, eps);
+      reparameterize(ctx, stats, et, opt.temperature, z);
+      if (!ctx.is_cpu()) {
+        ctx.keep_alive(xt);
+        ctx.keep_alive(stats);
+        ctx.keep_alive(et);
+      }
+    }
+    rows.push_back(z);
+  }
+  if (B == 1) return rows[0];
+  Tensor z = ctx.zeros({B, S});
+  concat(ctx, rows, 0, z);
+  if (!ctx.is_cpu())
+    for (auto& r : rows) ctx.keep_alive(r);
+  return z;
+}
+
+std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+                                      const GenerateOptions& opt) {
+  const ModelConfig& c = m.model->config;
+  // CASG_TIMING=1: per-phase wall times on stderr (on Vulkan "record" is host recording time and
+  // "run" the one submission).
+  static const bool timing = std::getenv("CASG_TIMING") != nullptr;
+  auto t_last = std::chrono::steady_clock::now();
+  auto phase = [&](const char* name) {
+    if (!timing) return;
+    const auto now = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "generate: %-10s %8.1f ms\n", name, std::chrono::duration<double, std::milli>(now - t_last).count());
+    t_last = now;
+  };
+  check(!in.empty(), "generate: no inputs");
+  check(!c.has_wavlm() || opt.wavlm,
+        "generate: this model needs WavLM hidden states (config wavlm.path = " + c.wavlm_path +
+            ") but no WavLM encoder was given");
+  const int64_t B = int64_t(in.size()), F = c.mel_features(), pad = c.audio_pad();
+  std::vector<std::vector<float>> feats(in.size());
+  std::vector<int64_t> T(in.size());
+  int64_t Tmax = 0;
+  for (size_t b = 0; b < in.size(); ++b) {
+    check_audio_length(in[b].samples.size(), c, in[b].name);
+    feats[b] = audio_features(in[b].samples, c);
+    T[b] = int64_t(feats[b].size()) / F;
+    Tmax = std::max(Tmax, T[b]);
+  }
+  // Features [B, F, Tmax + 2 pad]: each item replicate-padded (its own first / last frame).
+  const int64_t Tw = Tmax + 2 * pad;
+  std::vector<float> host(static_cast<size_t>(B * F * Tw));
+  for (int64_t b = 0; b < B; ++b) {
+    const std::vector<float> w = gather_window(feats[b], 0, T[b], F, -pad, Tw);
+    std::copy(w.begin(), w.end(), host.begin() + b * F * Tw);
+  }
+  phase("front end");
+  Tensor x = ctx.from({B, F, Tw}, host);
+  Tensor lo = ctx.zeros({B, c.audio_dim, Tmax});
+  audio_low_forward(ctx, m.audio, x, 0, lo);
+  Tensor audio = lo;
+  if (c.has_wavlm()) {
+    std::vector<Tensor> highs;
+    for (int64_t b = 0; b < B; ++b) {
+      Tensor hid = (*opt.wavlm)(ctx, in[b].samples);
+      check(hid.rank() == 2 && hid.dim(1) == c.wavlm_dim,
+            in[b].name + ": WavLM hidden states " + shape_str(hid.shape()) + ", expected [T, " +
+                std::to_string(c.wavlm_dim) + "]");
+      Tensor hb = ctx.zeros({1, c.wavlm_embed, Tmax});
+      audio_high_forward(ctx, m.audio, hid.reshaped({1, hid.dim(0), hid.dim(1)}), c.wavlm_rate, c.fps, hb);
+      if (!ctx.is_cpu()) ctx.keep_alive(hid);
+      highs.push_back(hb);
+    }
+    Tensor hi = highs[0];
+    if (B > 1) {
+      hi = ctx.zeros({B, c.wavlm_embed, Tmax});
+      concat(ctx, highs, 0, hi);
+      if (!ctx.is_cpu())
+        for (auto& h : highs) ctx.keep_alive(h);
+    }
+    audio = ctx.zeros({B, c.audio_embed_dims(), Tmax});
+    concat(ctx, {lo, hi}, 1, audio);
+    if (!ctx.is_cpu()) ctx.keep_alive(hi);
+  }
+  std::vector<const motion::Motion*> styles;
+  for (const auto& i : in) styles.push_back(i.style);
+  Tensor z = style_codes(ctx, m, styles, opt);
+  phase("encoders");
+  Tensor seed = ctx.zeros({B, c.pose_dims()});  // the mean pose (normalised 0)
+  std::vector<float> lengths(T.begin(), T.end());
+  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, z, seed, Tmax, opt.sem && c.sem_enabled);
+  ar_run(ctx, m.generator, &m.sem, s, audio);
+  phase(ctx.is_cpu() ? "loop" : "record");
+  ctx.run();
+  phase("run");
+  const std::vector<float> motion = ctx.read(s.buf.motion);
+  std::vector<GeneratedMotion> out;
+  for (int64_t b = 0; b < B; ++b) out.push_back(extract(motion, s.dims, b, 0, T[b]));
+  return out;
+}
+
+motion::Motion to_bvh(const CasgModel& m, const GeneratedMotion& g) {
+  const motion::FeatureLayout L = motion::FeatureLayout::prediction(m.config.joints);
+  return motion::decode_features(g.rows.data(), int(g.frames), L, m.skeleton, 1.0 / m.config.fps, {}, true);
+}
+
+// ---- Streaming ----
+
+StreamGenerator::StreamGenerator(Context& ctx, const PackedModel& m, const GenerateOptions& opt,
+                                 const motion::Motion* style)
+    : ctx_(ctx), m_(m), opt_(opt) {
+  const ModelConfig& c = m.model->config;
+  check(!c.has_wavlm(), "--stream: models with a WavLM branch cannot stream yet (WavLM needs the whole clip)");
+  check(!c.loudness_normalize,
+        "--stream: the model normalises loudness over the whole clip (audio.loudness_normalize); "
+        "streaming needs it off");
+  Tensor z = style_codes(ctx, m, {style}, opt);
+  Tensor seed = ctx.zeros({1, c.pose_dims()});
+  session_ = ar_begin(ctx, m.generator, &m.sem, c, m.stats, {1e9f}, z, seed, 256, opt.sem && c.sem_enabled);
+}
+
+GeneratedMotion StreamGenerator::push(const float* samples, size_t n) {
+  check(!finished_, "stream: push after finish");
+  samples_.insert(samples_.end(), samples, samples + n);
+  return advance(false);
+}
+
+GeneratedMotion StreamGenerator::finish() {
+  check(!finished_, "stream: finished twice");
+  check_audio_length(samples_.size(), m_.model->config, "stream");
+  GeneratedMotion g = advance(true);
+  finished_ = true;
+  return g;
+}
+
+GeneratedMotion StreamGenerator::advance(bool ended) {
+  const ModelConfig& c = m_.model->config;
+  const int64_t F = c.mel_features(), pad = c.audio_pad(), n = int64_t(samples_.size());
+  // 1. STFT frames whose whole window has arrived (all of them at the end).
+  const int64_t Tm_total = mel_frame_count(samples_.size(), c);
+  int64_t mel_ready = ended ? Tm_total : std::min<int64_t>(Tm_total, n >= c.n_fft / 2 ? (n - c.n_fft / 2) / c.hop + 1 : 0);
+  if (n < c.n_fft / 2 && !ended) mel_ready = 0;
+  if (mel_ready > mel_done_) {
+    std::vector<float> rows = mel_energy_frames(samples_.data(), samples_.size(), mel_done_, mel_ready - mel_done_, c);
+    mel_.insert(mel_.end(), rows.begin(), rows.end());
+    mel_done_ = mel_ready;
+  }
+  // 2. Motion-rate feature rows whose two source rows are there.
+  int64_t feat_ready;
+  if (ended) {
+    feat_ready = motion_frame_count(samples_.size(), c);
+  } else {
+    const double ratio = (double(c.sample_rate) / c.hop) / c.fps;
+    feat_ready = std::max<int64_t>(0, int64_t(std::floor((mel_done_ - 2) / ratio)) + 1);
+    while (feat_ready > 0 && int64_t(std::floor((feat_ready - 1) * ratio + 1e-9)) + 1 >= mel_done_) --feat_ready;
+    feat_ready = std::min(feat_ready, motion_frame_count(samples_.size(), c) - 1);
+  }
+  if (feat_ready > feat_done_) {
+    std::vector<float> rows = resample_rows(mel_, mel_done_, F, feat_done_, feat_ready, c);
+    feats_.insert(feats_.end(), rows.begin(), rows.end());
+    feat_done_ = feat_ready;
+  }
+  // 3. Generated frames: those whose conv neighbourhood (+-pad rows) is there.
+  const int64_t gen_ready = ended ? feat_done_ : std::max<int64_t>(0, feat_done_ - pad);
+  const int64_t g0 = session_.done;
+  if (gen_ready > g0) {
+    const int64_t count = gen_ready - g0 + 2 * pad;
+    const std::vector<float> w = gather_window(feats_, 0, ended ? feat_done_ : int64_t(1) << 40, F, g0 - pad, count);
+    Tensor x = ctx_.from({1, F, count}, w), audio = ctx_.zeros({1, c.audio_dim, gen_ready - g0});
+    audio_low_forward(ctx_, m_.audio, x, 0, audio);
+    if (!ctx_.is_cpu()) ctx_.keep_alive(x);
+    ar_run(ctx_, m_.generator, &m_.sem, session_, audio);
+    ctx_.run();
+  }
+  // 4. Frames that SEM will not touch again.
+  int64_t final_frames = session_.done;
+  if (!ended && session_.use_sem) final_frames = final_frames / session_.sem_window * session_.sem_window;
+  GeneratedMotion g;
+  if (final_frames > emitted_) {
+    const std::vector<float> motion = ctx_.read(session_.buf.motion);
+    g = extract(motion, session_.dims, 0, emitted_, final_frames);
+    emitted_ = final_frames;
+  }
+  return g;
+}
+
+}  // namespace casg::model

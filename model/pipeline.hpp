@@ -1,0 +1,78 @@
+#pragma once
+// Audio in, motion out: the whole CASG generation on one Context (Vulkan records everything and
+// submits once; the CPU backend runs the same calls on the references).
+//   host:   decode + resample the audio, log-mel + energy at 80 frames/s, resampled to 30 fps,
+//           replicate-padded by the k31 conv's reach; the style clip's features, normalised
+//   device: low-level (and WavLM) audio encoders, gesture encoder -> z, cell-state encoder, the
+//           autoregressive loop with root integration and SEM refinement
+//   host:   the final motion, trimmed per item, decoded to BVH.
+// Batches pad every item to the longest with its own last feature frame, so an item's frames do
+// not depend on what it is batched with.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "io/audio.hpp"
+#include "kernels/context.hpp"
+#include "model/casg_model.hpp"
+#include "motion/bvh.hpp"
+
+namespace casg::model {
+
+struct GenerateInput {
+  std::vector<float> samples;            // mono, at the model's sample rate
+  const motion::Motion* style = nullptr;  // reference clip (the model's skeleton), or none
+  std::string name;                       // for messages
+};
+
+struct GenerateOptions {
+  bool sem = true;          // --no-sem turns the SEM refinement off
+  float temperature = 0;    // 0: z = mu; else z = mu + temperature * sigma * eps
+  uint64_t seed = 0;        // eps's seed
+  const WavlmHiddenFn* wavlm = nullptr;  // required by models with a WavLM branch
+};
+
+struct GeneratedMotion {
+  int64_t frames = 0;
+  std::vector<float> rows;  // frames x prediction_dims (raw units, integrated root)
+};
+
+// Decoded, resampled to the model's rate, loudness-normalised when the config says so. Errors
+// name the file: unreadable, empty, or shorter than one STFT window.
+io::Audio load_model_audio(const std::filesystem::path& path, const ModelConfig& c);
+void check_audio_length(size_t n_samples, const ModelConfig& c, const std::string& name);
+
+std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+                                      const GenerateOptions& opt);
+// The model's skeleton at the model's frame rate.
+motion::Motion to_bvh(const CasgModel& m, const GeneratedMotion& g);
+
+// z [B, S] for the items' style clips (temperature and seed as in opt).
+Tensor style_codes(Context& ctx, const PackedModel& m, const std::vector<const motion::Motion*>& styles,
+                   const GenerateOptions& opt);
+
+// Streaming: samples arrive in chunks; frames come out as soon as every input they depend on is
+// there (the STFT window, the resampling neighbours, the k31 conv's +-15 frames and, with SEM,
+// the end of their SEM window). The frames equal generate()'s for the same audio (up to float
+// rounding of differently blocked CPU GEMMs in the mel front end).
+class StreamGenerator {
+ public:
+  StreamGenerator(Context& ctx, const PackedModel& m, const GenerateOptions& opt, const motion::Motion* style);
+  // Appends samples (model rate); returns the frames that became final (maybe none).
+  GeneratedMotion push(const float* samples, size_t n);
+  GeneratedMotion finish();  // end of stream: everything left
+  int64_t frames_out() const { return emitted_; }
+
+ private:
+  GeneratedMotion advance(bool ended);
+  Context& ctx_;
+  const PackedModel& m_;
+  GenerateOptions opt_;
+  ArSession session_;
+  std::vector<float> samples_, mel_, feats_;  // mel_ [mel_done_, F], feats_ [feat_done_, F]
+  int64_t mel_done_ = 0, feat_done_ = 0, emitted_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace casg::model

@@ -1,0 +1,51 @@
+#version 450
+// Optimizer kernels over one parameter tensor (train/optimizer.hpp), chosen by p.mode:
+//   mode 0 adam: g = grad (· clip coefficient read from coef[0] when CLIP is set)
+//                [Adam: g += wd·param]  m = b1 m + (1 − b1) g   v = b2 v + (1 − b2) g²
+//                [AdamW: param *= 1 − lr·wd]
+//                param −= lr / bc1 · m / (sqrt(v) / sqrt(bc2) + eps)          (PyTorch's order)
+//   mode 1 clip: grad *= coef[0]
+//   mode 2 zero: grad = 0
+//   mode 3 coef: coef[0] = min(1, max_norm / (sqrt(coef[1]) + 1e-6)) from the norm² in coef[1]
+//                (one lane; torch.nn.utils.clip_grad_norm_'s coefficient)
+layout(local_size_x = 256) in;
+layout(std430, binding = 0) buffer Param_ { float param[]; };
+layout(std430, binding = 1) buffer Grad_ { float grad[]; };
+layout(std430, binding = 2) buffer M_ { float m[]; };
+layout(std430, binding = 3) buffer V_ { float v[]; };
+layout(std430, binding = 4) buffer Coef_ { float coef[]; };
+
+layout(push_constant) uniform Push {
+  uint n, mode, flags;
+  float lr, b1, b2, eps, wd, bc1, bc2, max_norm;
+} p;
+
+#define CLIP 1u
+#define DECOUPLED 2u
+
+void main() {
+  const uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
+  if (p.mode == 3u) {
+    if (i == 0u) coef[0] = min(1.0, p.max_norm / (sqrt(coef[1]) + 1e-6));
+    return;
+  }
+  if (i >= p.n) return;
+  if (p.mode == 2u) {
+    grad[i] = 0.0;
+    return;
+  }
+  if (p.mode == 1u) {
+    grad[i] *= coef[0];
+    return;
+  }
+  float g = grad[i];
+  if ((p.flags & CLIP) != 0u) g *= coef[0];
+  float w = param[i];
+  if ((p.flags & DECOUPLED) == 0u) g += p.wd * w;
+  else w *= 1.0 - p.lr * p.wd;
+  const float mi = p.b1 * m[i] + (1.0 - p.b1) * g;
+  const float vi = p.b2 * v[i] + (1.0 - p.b2) * g * g;
+  m[i] = mi;
+  v[i] = vi;
+  param[i] = w - (p.lr / p.bc1) * mi / (sqrt(vi) / sqrt(p.bc2) + p.eps);
+}

@@ -1,0 +1,156 @@
+// casg init / generate end to end through the binary, and its errors.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "io/atomic_file.hpp"
+#include "motion/bvh.hpp"
+#include "tests/model/casg_helpers.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int rc;
+  std::string out;
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = std::string(CASG_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int st = pclose(p);
+  return {WEXITSTATUS(st), out};
+}
+
+const std::string kZeggs = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0";
+
+class CasgCli : public ::testing::Test {
+ protected:
+  static fs::path dir_;
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("casg_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const CliRun r = run("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 3 --out " + (dir_ / "m").string());
+    ASSERT_EQ(r.rc, 0) << r.out;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string d(const std::string& name) { return (dir_ / name).string(); }
+};
+fs::path CasgCli::dir_;
+
+TEST_F(CasgCli, GeneratesTheSampleClip) {
+  if (!fs::exists(kZeggs + ".wav")) GTEST_SKIP() << "no sample data";
+  const CliRun r = run("generate --model " + d("m") + " --audio " + kZeggs + ".wav --out " + d("g.bvh"));
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("untrained"), std::string::npos) << r.out;
+  const casg::motion::Motion m = casg::motion::read_bvh(d("g.bvh"));
+  EXPECT_NEAR(m.frames, 2065, 1);
+  EXPECT_EQ(m.skeleton.size(), 75);
+  EXPECT_DOUBLE_EQ(m.fps(), 30.0);
+  const CliRun info = run("motion info " + d("g.bvh"));
+  EXPECT_EQ(info.rc, 0) << info.out;
+  EXPECT_NE(info.out.find("2065"), std::string::npos) << info.out;
+}
+
+TEST_F(CasgCli, BatchStyleAndStream) {
+  // 4 s of the sample, as a batch of two with a style clip, and streamed.
+  const auto a = casg::test::sine_audio(4.0, 16000, 1);
+  // A 16-bit WAV written by hand.
+  auto write_wav = [](const std::string& path, const std::vector<float>& s) {
+    std::ofstream f(path, std::ios::binary);
+    auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
+    auto u16 = [&](uint16_t v) { f.write(reinterpret_cast<const char*>(&v), 2); };
+    f.write("RIFF", 4);
+    u32(36 + 2 * s.size());
+    f.write("WAVEfmt ", 8);
+    u32(16);
+    u16(1);
+    u16(1);
+    u32(16000);
+    u32(32000);
+    u16(2);
+    u16(16);
+    f.write("data", 4);
+    u32(2 * s.size());
+    for (float v : s) u16(uint16_t(int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767))));
+  };
+  write_wav(d("a.wav"), a);
+  const std::string style = fs::exists(kZeggs + ".bvh") ? " --style " + kZeggs + ".bvh" : "";
+  CliRun r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --audio " + d("a.wav") + " --out " +
+              d("b1.bvh") + " --out " + d("b2.bvh") + style);
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_EQ(casg::io::read_file(d("b1.bvh")), casg::io::read_file(d("b2.bvh")));
+  EXPECT_EQ(casg::motion::read_bvh(d("b1.bvh")).frames, 120);
+  r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("s.bvh") + style +
+          " --stream --chunk-ms 300");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("latency"), std::string::npos) << r.out;
+  const auto s = casg::motion::read_bvh(d("s.bvh")), b = casg::motion::read_bvh(d("b1.bvh"));
+  ASSERT_EQ(s.frames, b.frames);
+  double worst = 0;
+  for (size_t i = 0; i < s.values.size(); ++i) worst = std::max(worst, std::abs(s.values[i] - b.values[i]));
+  EXPECT_LT(worst, 1e-3);  // the same frames, both printed with 6 decimals
+  r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("c.bvh") + style + " --device cpu");
+  ASSERT_EQ(r.rc, 0) << r.out;
+}
+
+TEST_F(CasgCli, BadInputsFailCleanly) {
+  auto expect_fail = [&](const std::string& args, const std::string& needle, const std::string& out) {
+    const CliRun r = run(args);
+    EXPECT_NE(r.rc, 0) << args << "\n" << r.out;
+    EXPECT_NE(r.out.find(needle), std::string::npos) << args << "\n" << r.out;
+    EXPECT_FALSE(fs::exists(out)) << out << " left behind";
+    for (const auto& e : fs::directory_iterator(dir_))
+      EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  };
+  const auto a = casg::test::sine_audio(1.0, 16000, 1);
+  // Inputs.
+  casg::io::write_file_atomic(d("empty.wav"), "");
+  expect_fail("generate --model " + d("m") + " --audio " + d("empty.wav") + " --out " + d("x.bvh"), "empty.wav", d("x.bvh"));
+  {
+    std::ofstream f(d("short.wav"), std::ios::binary);
+    const uint32_t n = 100;
+    f.write("RIFF", 4);
+    uint32_t v = 36 + 2 * n;
+    f.write(reinterpret_cast<const char*>(&v), 4);
+    f.write("WAVEfmt ", 8);
+    const uint32_t fmt[4] = {16, 0x00010001u, 16000, 32000};
+    f.write(reinterpret_cast<const char*>(fmt), 16);
+    const uint32_t tail = 0x00100002u;
+    f.write(reinterpret_cast<const char*>(&tail), 4);
+    f.write("data", 4);
+    v = 2 * n;
+    f.write(reinterpret_cast<const char*>(&v), 4);
+    std::vector<int16_t> z(n, 100);
+    f.write(reinterpret_cast<const char*>(z.data()), 2 * n);
+  }
+  expect_fail("generate --model " + d("m") + " --audio " + d("short.wav") + " --out " + d("x.bvh"), "too short", d("x.bvh"));
+  expect_fail("generate --model " + d("m") + " --audio " + d("nope.wav") + " --out " + d("x.bvh"), "nope.wav", d("x.bvh"));
+  // Model files.
+  fs::copy(dir_ / "m", dir_ / "m_nocfg", fs::copy_options::recursive);
+  fs::remove(dir_ / "m_nocfg" / "config.json");
+  expect_fail("generate --model " + d("m_nocfg") + " --audio " + d("short.wav") + " --out " + d("x.bvh"), "config.json", d("x.bvh"));
+  fs::copy(dir_ / "m", dir_ / "m_bad", fs::copy_options::recursive);
+  casg::io::write_file_atomic(dir_ / "m_bad" / "model.safetensors", std::string(64, 'x'));
+  expect_fail("generate --model " + d("m_bad") + " --audio " + d("short.wav") + " --out " + d("x.bvh"), "model.safetensors", d("x.bvh"));
+  // Style on another skeleton.
+  casg::motion::write_bvh(d("other.bvh"), casg::test::tiny_skeleton(4, 10, 1));
+  if (fs::exists(kZeggs + ".wav"))
+    expect_fail("generate --model " + d("m") + " --audio " + kZeggs + ".wav --style " + d("other.bvh") + " --out " + d("x.bvh"),
+                "other skeleton", d("x.bvh"));
+  // Unknown device; mismatched pairs.
+  expect_fail("generate --model " + d("m") + " --audio " + d("short.wav") + " --out " + d("x.bvh") + " --device tpu", "device", d("x.bvh"));
+  expect_fail("generate --model " + d("m") + " --audio " + d("short.wav") + " --out " + d("x.bvh") + " --out " + d("y.bvh"), "--out", d("x.bvh"));
+}
+
+}  // namespace

@@ -1,0 +1,88 @@
+#pragma once
+// Shared by the casg_*_test files: a tiny config, a synthetic skeleton, backends.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "model/casg_model.hpp"
+#include "motion/bvh.hpp"
+
+namespace casg::test {
+
+inline motion::Motion tiny_skeleton(int joints, int frames, uint32_t seed, double amplitude = 20) {
+  motion::Motion m;
+  for (int j = 0; j < joints; ++j) {
+    motion::Joint jt;
+    jt.name = j == 0 ? "Hips" : "J" + std::to_string(j);
+    jt.parent = j == 0 ? -1 : (j - 1) / 2;
+    jt.offset = j == 0 ? glm::dvec3(0, 90, 0) : glm::dvec3(1, 5, 0.5);
+    if (j == 0)
+      jt.channels = {motion::Channel::Xposition, motion::Channel::Yposition, motion::Channel::Zposition};
+    jt.channels.insert(jt.channels.end(),
+                       {motion::Channel::Zrotation, motion::Channel::Yrotation, motion::Channel::Xrotation});
+    m.skeleton.joints.push_back(jt);
+  }
+  m.skeleton.joints.back().has_end_site = true;
+  m.skeleton.finish();
+  m.frames = frames;
+  m.frame_time = 1.0 / 30.0;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> d(0, 1);
+  m.values.resize(size_t(frames) * m.skeleton.channel_count);
+  // A smooth random walk so velocities stay moderate.
+  std::vector<double> cur(m.skeleton.channel_count, 0.0);
+  for (int f = 0; f < frames; ++f)
+    for (int c = 0; c < m.skeleton.channel_count; ++c) {
+      cur[c] += amplitude * 0.05 * d(rng);
+      m.values[size_t(f) * m.skeleton.channel_count + c] = cur[c];
+    }
+  return m;
+}
+
+inline model::ModelConfig tiny_config() {
+  model::ModelConfig c = model::preset_config("casg-small");
+  c.preset = "tiny";
+  c.audio_channels = 8;
+  c.audio_dim = 8;
+  c.audio_kernel = 5;
+  c.style_dim = 8;
+  c.style_hidden = 16;
+  c.style_heads = 2;
+  c.hidden = 16;
+  c.layers = 2;
+  c.sem_hidden = 8;
+  c.sem_latent = 4;
+  c.sem_codes = 8;
+  c.sem_window = 4;
+  return c;
+}
+
+inline double rel_err(const std::vector<float>& a, const std::vector<float>& b) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    num += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+    den += double(b[i]) * b[i];
+  }
+  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
+inline std::vector<float> randn(size_t n, uint32_t seed, float s = 1.0f) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> d(0, s);
+  std::vector<float> v(n);
+  for (auto& x : v) x = d(rng);
+  return v;
+}
+
+inline std::vector<float> sine_audio(double seconds, int rate, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> d(0, 0.05f);
+  std::vector<float> s(size_t(seconds * rate));
+  for (size_t i = 0; i < s.size(); ++i)
+    s[i] = 0.3f * std::sin(2 * M_PI * 220 * i / rate) * (0.5f + 0.5f * std::sin(2 * M_PI * 1.5 * i / rate)) + d(rng);
+  return s;
+}
+
+}  // namespace casg::test

@@ -1,0 +1,130 @@
+// Model I/O: the safetensors writer, config.json, model directories and their errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "io/safetensors_writer.hpp"
+#include "io/weights.hpp"
+#include "model/casg_model.hpp"
+#include "tests/model/casg_helpers.hpp"
+
+namespace fs = std::filesystem;
+using namespace casg;
+
+namespace {
+fs::path temp_dir(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("casg_io_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+}  // namespace
+
+TEST(CasgSafetensorsWriter, RoundTripsThroughWeightFile) {
+  const fs::path dir = temp_dir("st");
+  io::SafetensorsWriter w;
+  w.add("a.weight", {2, 3}, std::vector<float>{1, 2, 3, 4, 5, 6});
+  w.add("b", {3}, std::vector<float>{-1.5f, 0.0f, 1e-30f});
+  w.add("scalar", {}, std::vector<float>{7});
+  w.metadata("format", "test");
+  w.write(dir / "x.safetensors");
+  // Data start 8-byte aligned.
+  std::ifstream in(dir / "x.safetensors", std::ios::binary);
+  uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), 8);
+  EXPECT_EQ(n % 8, 0u);
+  io::WeightFile f(dir / "x.safetensors");
+  EXPECT_EQ(f.get_f32("a.weight", {2, 3}), (std::vector<float>{1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(f.get_f32("b", {3}), (std::vector<float>{-1.5f, 0.0f, 1e-30f}));
+  EXPECT_EQ(f.get_f32("scalar"), (std::vector<float>{7}));
+  EXPECT_EQ(f.names().size(), 3u);
+  EXPECT_THROW(w.add("b", {1}, std::vector<float>{1}), Error);
+  EXPECT_THROW(w.add("c", {2}, std::vector<float>{1}), Error);
+  fs::remove_all(dir);
+}
+
+TEST(CasgConfig, RoundTripsAndPresets) {
+  const fs::path dir = temp_dir("cfg");
+  model::ModelConfig c = model::preset_config("casg-base");
+  EXPECT_EQ(c.hidden, 1024);
+  EXPECT_EQ(c.layers, 2);
+  EXPECT_EQ(c.audio_dim, 64);
+  EXPECT_EQ(c.style_dim, 64);
+  EXPECT_EQ(c.pose_dims(), 1131);
+  EXPECT_EQ(c.prediction_dims(), 1140);
+  EXPECT_EQ(c.input_padded() % 4, 0);
+  // About 75 MB of fp32 weights (FACTS: ZeroEGGS about 23 M parameters with a bigger style encoder).
+  const double mb = model::parameter_count(c) * 4.0 / 1e6;
+  EXPECT_GT(mb, 60);
+  EXPECT_LT(mb, 110);
+  c.sem_window = 17;
+  c.wavlm_path = "/somewhere/wavlm";
+  model::save_config(dir / "config.json", c);
+  const model::ModelConfig r = model::load_config(dir / "config.json");
+  EXPECT_EQ(r.sem_window, 17);
+  EXPECT_EQ(r.wavlm_path, "/somewhere/wavlm");
+  EXPECT_EQ(r.hidden, 1024);
+  EXPECT_EQ(model::config_json(r), model::config_json(c));
+  EXPECT_THROW(model::preset_config("casg-huge"), Error);
+  io::write_file_atomic(dir / "bad.json", "{\"format\": \"casg-model\", \"version\": 1, \"generator\": {\"hidden\": -3}}");
+  try {
+    model::load_config(dir / "bad.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("hidden"), std::string::npos) << e.what();
+  }
+  io::write_file_atomic(dir / "junk.json", "{ not json");
+  EXPECT_THROW(model::load_config(dir / "junk.json"), Error);
+  fs::remove_all(dir);
+}
+
+TEST(CasgModelDir, SaveLoadAndErrors) {
+  const fs::path dir = temp_dir("model");
+  const motion::Motion sk = test::tiny_skeleton(5, 20, 3);
+  const model::CasgModel m = model::init_model(test::tiny_config(), sk, 42);
+  EXPECT_FALSE(m.config.trained);
+  EXPECT_EQ(m.config.joints, 5);
+  model::save_model(dir / "m", m);
+  const model::CasgModel r = model::load_model(dir / "m");
+  EXPECT_EQ(r.config.joints, 5);
+  EXPECT_EQ(r.params.size(), m.params.size());
+  for (const auto& [name, p] : m.params) EXPECT_EQ(r.params.at(name).data, p.data) << name;
+  // Same seed, same weights; another seed, others.
+  EXPECT_EQ(model::init_model(test::tiny_config(), sk, 42).params.at("generator.input.weight").data,
+            m.params.at("generator.input.weight").data);
+  EXPECT_NE(model::init_model(test::tiny_config(), sk, 43).params.at("generator.input.weight").data,
+            m.params.at("generator.input.weight").data);
+
+  auto expect_error = [&](const fs::path& d, const std::string& needle) {
+    try {
+      model::load_model(d);
+      ADD_FAILURE() << "no error for " << d;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  // Missing file.
+  fs::copy(dir / "m", dir / "m2", fs::copy_options::recursive);
+  fs::remove(dir / "m2" / "skeleton.bvh");
+  expect_error(dir / "m2", "skeleton.bvh");
+  // Corrupt weights.
+  fs::copy(dir / "m", dir / "m3", fs::copy_options::recursive);
+  io::write_file_atomic(dir / "m3" / "model.safetensors", "garbage");
+  expect_error(dir / "m3", "model.safetensors");
+  // A tensor missing.
+  fs::copy(dir / "m", dir / "m4", fs::copy_options::recursive);
+  {
+    io::SafetensorsWriter w;
+    for (const auto& s : model::parameter_specs(m.config))
+      if (s.name != "generator.output.weight") w.add(s.name, s.shape, m.params.at(s.name).data);
+    w.write(dir / "m4" / "model.safetensors");
+  }
+  expect_error(dir / "m4", "generator.output.weight");
+  // Not a directory.
+  expect_error(dir / "nope", "nope");
+  fs::remove_all(dir);
+}

@@ -1,0 +1,182 @@
+#include "train/optimizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "kernels/reduce.hpp"
+#include "runtime/kernel.hpp"
+
+namespace casg::train {
+namespace {
+
+constexpr uint32_t kClip = 1, kDecoupled = 2;
+enum Mode : uint32_t { kAdam = 0, kScale = 1, kZero = 2, kCoef = 3 };
+
+struct AdamPush {
+  uint32_t n, mode, flags;
+  float lr, b1, b2, eps, wd, bc1, bc2, max_norm;
+};
+
+uint32_t u32(int64_t v) {
+  check(v >= 0 && v <= UINT32_MAX, "optimizer: a size exceeds 32 bits");
+  return static_cast<uint32_t>(v);
+}
+
+// One adam.comp dispatch; absent tensors bind `coef` (never touched by that mode).
+void dispatch(Context& ctx, const AdamPush& push, const Tensor* param, const Tensor* grad,
+              const Tensor* m, const Tensor* v, const Tensor& coef) {
+  const uint32_t groups = std::max<uint32_t>(1, u32((int64_t(push.n) + 255) / 256));
+  const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
+  auto arg = [&](const Tensor* t, bool write) {
+    const vk::Buffer& b = t ? t->buffer() : coef.buffer();
+    return write ? vk::inout(b) : vk::in(b);
+  };
+  const bool adam = push.mode == kAdam;
+  ctx.sequence().dispatch(ctx.device().kernel("adam"),
+                          {arg(param, adam), arg(grad, push.mode == kScale || push.mode == kZero),
+                           arg(m, adam), arg(v, adam),
+                           push.mode == kCoef ? vk::inout(coef.buffer()) : vk::in(coef.buffer())},
+                          push, {gx, gy, 1}, {12.0 * push.n, 4.0 * push.n * (adam ? 7 : 2)});
+}
+
+}  // namespace
+
+void adam_update_cpu(float* param, const float* grad, float* m, float* v, int64_t n,
+                     const AdamConfig& cfg, float lr, int64_t t, float grad_scale) {
+  const float bc1 = 1.0f - std::pow(cfg.beta1, float(t));
+  const float bc2 = 1.0f - std::pow(cfg.beta2, float(t));
+  for (int64_t i = 0; i < n; ++i) {
+    float g = grad[i] * grad_scale;
+    float w = param[i];
+    if (!cfg.decoupled) g += cfg.weight_decay * w;
+    else w *= 1.0f - lr * cfg.weight_decay;
+    const float mi = cfg.beta1 * m[i] + (1.0f - cfg.beta1) * g;
+    const float vi = cfg.beta2 * v[i] + (1.0f - cfg.beta2) * g * g;
+    m[i] = mi;
+    v[i] = vi;
+    param[i] = w - (lr / bc1) * mi / (std::sqrt(vi) / std::sqrt(bc2) + cfg.eps);
+  }
+}
+
+void ParamSet::add(Context& ctx, const std::string& name, const Tensor& param, const Tensor& grad) {
+  check(param.shape() == grad.shape(), "ParamSet: " + name + "'s gradient has shape " +
+                                           shape_str(grad.shape()) + ", its parameter " +
+                                           shape_str(param.shape()));
+  for (const Param& p : params_) check(p.name != name, "ParamSet: duplicate parameter " + name);
+  params_.push_back({name, param, grad, ctx.zeros(param.shape()), ctx.zeros(param.shape())});
+}
+
+const Param& ParamSet::get(const std::string& name) const {
+  for (const Param& p : params_)
+    if (p.name == name) return p;
+  fail("ParamSet: no parameter " + name);
+}
+
+int64_t ParamSet::numel() const {
+  int64_t n = 0;
+  for (const Param& p : params_) n += p.param.numel();
+  return n;
+}
+
+void ParamSet::zero_grads(Context& ctx) {
+  if (ctx.is_cpu()) {
+    for (Param& p : params_) std::fill(p.grad.data(), p.grad.data() + p.grad.numel(), 0.0f);
+    return;
+  }
+  for (Param& p : params_) {
+    if (p.grad.numel() == 0) continue;
+    AdamPush push{u32(p.grad.numel()), kZero, 0, 0, 0, 0, 0, 0, 1, 1, 0};
+    dispatch(ctx, push, nullptr, &p.grad, nullptr, nullptr, p.grad);
+  }
+}
+
+Tensor ParamSet::grad_norm_squared(Context& ctx) {
+  Tensor out = ctx.zeros({1});
+  std::vector<const Tensor*> gs;
+  for (const Param& p : params_) gs.push_back(&p.grad);
+  sum_of_squares(ctx, gs, out);
+  return out;
+}
+
+Tensor ParamSet::clip_grad_norm(Context& ctx, float max_norm) {
+  check(max_norm > 0, "clip_grad_norm: max_norm must be positive");
+  Tensor coef = ctx.zeros({2});
+  std::vector<const Tensor*> gs;
+  for (const Param& p : params_) gs.push_back(&p.grad);
+  sum_of_squares(ctx, gs, coef, 1);
+  if (ctx.is_cpu()) {
+    float* c = coef.data();
+    c[0] = std::min(1.0f, max_norm / (std::sqrt(c[1]) + 1e-6f));
+    for (Param& p : params_)
+      for (int64_t i = 0; i < p.grad.numel(); ++i) p.grad.data()[i] *= c[0];
+    return coef;
+  }
+  AdamPush cp{1, kCoef, 0, 0, 0, 0, 0, 0, 1, 1, max_norm};
+  dispatch(ctx, cp, nullptr, nullptr, nullptr, nullptr, coef);
+  for (Param& p : params_) {
+    if (p.grad.numel() == 0) continue;
+    AdamPush push{u32(p.grad.numel()), kScale, 0, 0, 0, 0, 0, 0, 1, 1, 0};
+    dispatch(ctx, push, nullptr, &p.grad, nullptr, nullptr, coef);
+  }
+  return coef;
+}
+
+float Adam::learning_rate(int64_t step) const {
+  const int64_t every = std::max<int64_t>(1, cfg_.decay_every);
+  return cfg_.lr * static_cast<float>(std::pow(double(cfg_.lr_gamma), double(step / every)));
+}
+
+Tensor Adam::step(Context& ctx, ParamSet& params) {
+  Tensor clip;
+  if (cfg_.clip_norm > 0) clip = params.clip_grad_norm(ctx, cfg_.clip_norm);
+  const float lr = learning_rate(step_);
+  ++step_;
+  const float bc1 = 1.0f - std::pow(cfg_.beta1, float(step_));
+  const float bc2 = 1.0f - std::pow(cfg_.beta2, float(step_));
+  Tensor coef;  // bound but unused (no CLIP flag: clipping already scaled the grads)
+  if (!ctx.is_cpu()) {
+    coef = clip.empty() ? ctx.zeros({2}) : clip;
+    ctx.keep_alive(coef);
+  }
+  for (Param& p : params.params()) {
+    const int64_t n = p.param.numel();
+    if (n == 0) continue;
+    if (ctx.is_cpu()) {
+      adam_update_cpu(p.param.data(), p.grad.data(), p.m.data(), p.v.data(), n, cfg_, lr, step_);
+      continue;
+    }
+    AdamPush push{u32(n), kAdam, cfg_.decoupled ? kDecoupled : 0u, lr, cfg_.beta1, cfg_.beta2,
+                  cfg_.eps, cfg_.weight_decay, bc1, bc2, 0};
+    dispatch(ctx, push, &p.param, &p.grad, &p.m, &p.v, coef);
+  }
+  return clip;
+}
+
+std::map<std::string, std::vector<float>> Adam::state(Context& ctx, const ParamSet& params) const {
+  std::map<std::string, std::vector<float>> s;
+  for (const Param& p : params.params()) {
+    s[p.name + ".m"] = ctx.read(p.m);
+    s[p.name + ".v"] = ctx.read(p.v);
+  }
+  s["step"] = {static_cast<float>(step_)};
+  return s;
+}
+
+void Adam::load_state(Context& ctx, ParamSet& params,
+                      const std::map<std::string, std::vector<float>>& state) {
+  auto it = state.find("step");
+  check(it != state.end() && it->second.size() == 1, "Adam::load_state: no step in the state");
+  for (Param& p : params.params())
+    for (auto [suffix, t] : {std::pair<const char*, Tensor*>{".m", &p.m}, {".v", &p.v}}) {
+      auto e = state.find(p.name + suffix);
+      check(e != state.end(), "Adam::load_state: no " + p.name + suffix + " in the state");
+      check(int64_t(e->second.size()) == t->numel(),
+            "Adam::load_state: " + p.name + suffix + " has " + std::to_string(e->second.size()) +
+                " values, expected " + std::to_string(t->numel()));
+      ctx.write(*t, e->second.data());
+    }
+  step_ = static_cast<int64_t>(it->second[0]);
+}
+
+}  // namespace casg::train
