@@ -183,34 +183,5 @@ TEST(GruBackward, VulkanMatchesCpu) {
   }
 }
 
-// Not run by default: --gtest_also_run_disabled_tests --gtest_filter=*Timing*
-TEST(GruBackward, DISABLED_Timing) {
-  const Case c{128, 32, 256, 256, 1};
-  Params p = make_params(c, 5);
-  auto f = floats(p);
-  auto x = to_f(rnd(c.T * c.B * c.In, 1)), dout = to_f(rnd(c.T * c.B * c.H, 2));
-  for (bool vulkan : {false, true}) {
-    Context ctx = vulkan ? Context::vulkan() : Context::cpu();
-    GruWeights w = pack_gru(ctx, c.In, c.H, views(f));
-    Tensor tx = ctx.from({c.T, c.B, c.In}, x), out = ctx.zeros({c.T, c.B, c.H});
-    Tensor tdo = ctx.from({c.T, c.B, c.H}, dout), dx = ctx.zeros({c.T, c.B, c.In});
-    GruActivations acts = gru_activations(ctx, w, c.T, c.B);
-    GruGrads grads = gru_grads(ctx, w);
-    gru_forward(ctx, w, tx, Tensor(), out, nullptr, &acts);
-    ctx.run();
-    double best = 1e30;
-    for (int rep = 0; rep < 3; ++rep) {
-      const auto t0 = std::chrono::steady_clock::now();
-      gru_backward(ctx, w, tx, Tensor(), acts, out, tdo, nullptr, &dx, nullptr, grads);
-      ctx.run();
-      const double ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      best = std::min(best, ms);
-    }
-    std::printf("gru_backward T=128 B=32 In=256 H=256 L=1 %s: %.1f ms (best of 3, record+run)\n",
-                vulkan ? ctx.device().info().name.c_str() : "CPU", best);
-  }
-}
-
 }  // namespace
 }  // namespace casg
