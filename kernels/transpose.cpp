@@ -10,45 +10,50 @@ namespace casg {
 namespace {
 
 struct TransposePush {
-  uint32_t rows, cols, inner, tiles_c, n;
+  uint32_t rows, cols, inner, tiles_c, n, out_rows;
 };
 
 }  // namespace
 
-void transpose_cpu(const float* x, int64_t B, int64_t rows, int64_t cols, int64_t inner, float* y) {
+void transpose_cpu(const float* x, int64_t B, int64_t rows, int64_t cols, int64_t inner, float* y,
+                   int64_t out_rows) {
   constexpr int64_t kTile = 32;  // blocked so both sides stay in cache lines
+  const int64_t ld = out_rows > 0 ? out_rows : rows;
   for (int64_t b = 0; b < B; ++b) {
     const float* xb = x + b * rows * cols * inner;
-    float* yb = y + b * rows * cols * inner;
+    float* yb = y + b * ld * cols * inner;
     if (inner > 1) {
       for (int64_t r = 0; r < rows; ++r)
         for (int64_t c = 0; c < cols; ++c)
-          std::memcpy(yb + (c * rows + r) * inner, xb + (r * cols + c) * inner, size_t(inner) * 4);
+          std::memcpy(yb + (c * ld + r) * inner, xb + (r * cols + c) * inner, size_t(inner) * 4);
       continue;
     }
     for (int64_t r0 = 0; r0 < rows; r0 += kTile)
       for (int64_t c0 = 0; c0 < cols; c0 += kTile)
         for (int64_t r = r0; r < std::min(rows, r0 + kTile); ++r)
-          for (int64_t c = c0; c < std::min(cols, c0 + kTile); ++c) yb[c * rows + r] = xb[r * cols + c];
+          for (int64_t c = c0; c < std::min(cols, c0 + kTile); ++c) yb[c * ld + r] = xb[r * cols + c];
   }
 }
 
 void transpose_blocks(Context& ctx, const Tensor& x, int64_t rows, int64_t cols, int64_t inner,
-                      Tensor& y) {
+                      Tensor& y, int64_t out_rows) {
+  if (out_rows == 0) out_rows = rows;
   check(rows >= 1 && cols >= 1 && inner >= 1 && x.numel() % (rows * cols * inner) == 0,
         "transpose: " + shape_str(x.shape()) + " is not a whole number of [" +
             std::to_string(rows) + ", " + std::to_string(cols) + ", " + std::to_string(inner) +
             "] blocks");
-  check(y.numel() == x.numel(), "transpose: output " + shape_str(y.shape()) + " does not hold " +
-                                    std::to_string(x.numel()) + " floats");
+  check(out_rows >= rows, "transpose: out_rows smaller than rows");
   const int64_t B = x.numel() / (rows * cols * inner);
+  check(y.numel() == B * out_rows * cols * inner,
+        "transpose: output " + shape_str(y.shape()) + " does not hold " +
+            std::to_string(B * out_rows * cols * inner) + " floats");
   if (ctx.is_cpu()) {
-    transpose_cpu(x.data(), B, rows, cols, inner, y.data());
+    transpose_cpu(x.data(), B, rows, cols, inner, y.data(), out_rows);
     return;
   }
-  check(x.numel() <= INT32_MAX && B <= 65535, "transpose: too large");
+  check(y.numel() <= INT32_MAX && B <= 65535, "transpose: too large");
   vk::Groups groups;
-  TransposePush push{uint32_t(rows), uint32_t(cols), uint32_t(inner), 0, 0};
+  TransposePush push{uint32_t(rows), uint32_t(cols), uint32_t(inner), 0, 0, uint32_t(out_rows)};
   if (inner == 1) {  // 8 x 8 tiles through shared memory, one batch element per z
     const uint32_t tiles_r = uint32_t((rows + 7) / 8), tiles_c = uint32_t((cols + 7) / 8);
     const uint64_t tiles = uint64_t(tiles_r) * tiles_c;
@@ -62,7 +67,9 @@ void transpose_blocks(Context& ctx, const Tensor& x, int64_t rows, int64_t cols,
     push.n = uint32_t(x.numel());
   }
   check(groups.y <= 65535, "transpose: too many workgroups");
-  ctx.sequence().dispatch(ctx.device().kernel("transpose"), {vk::in(x.buffer()), vk::out(y.buffer())},
+  // Padded outputs keep their pad rows: read_write so the hazard tracking sees a partial write.
+  ctx.sequence().dispatch(ctx.device().kernel("transpose"),
+                          {vk::in(x.buffer()), out_rows > rows ? vk::inout(y.buffer()) : vk::out(y.buffer())},
                           push, groups, {0.0, 8.0 * double(x.numel())});
 }
 

@@ -286,46 +286,50 @@ Tensor WavLMModel::conv_features(Context& ctx, const float* x, size_t n) const {
 
 namespace {
 
-// Head-major operands of attention_by_gemm, allocated once per window.
+// Head-major operands of attention_by_gemm, allocated once per window. Key positions are
+// padded to Tp (a multiple of 4, so the score GEMMs take the vec4 GEMM): Kᵀ's pad columns and
+// V's pad rows stay zero, and the bias masks the pad columns.
 struct AttentionScratch {
-  Tensor kt, qh, vh;  // Kᵀ [E, T] (head h: rows h*hd ..), Q and V as [H, T, hd]
-  AttentionScratch(Context& ctx, int64_t T, int64_t E, int64_t H)
-      : kt(ctx.zeros({E, T})), qh(ctx.zeros({H, T, E / H})), vh(ctx.zeros({H, T, E / H})) {
+  int64_t T, Tp;
+  Tensor kt, qh, vh;  // Kᵀ [E, Tp] (head h: rows h*hd ..), Q [H, T, hd], V [H, Tp, hd]
+  AttentionScratch(Context& ctx, int64_t T_, int64_t E, int64_t H)
+      : T(T_), Tp((T_ + 3) / 4 * 4), kt(ctx.zeros({E, Tp})), qh(ctx.zeros({H, T, E / H})),
+        vh(ctx.zeros({H, Tp, E / H})) {
     for (const Tensor& t : {kt, qh, vh}) ctx.keep_alive(t);
   }
 };
 
 // o = softmax(Q Kᵀ / sqrt(hd) + bias) V per head, as two GEMMs per head and one softmax, with
-// `scores` [H, T, T] holding the bias on entry (the QKᵀ GEMM accumulates onto it). On lavapipe
+// `scores` [H, T, Tp] holding the bias on entry (the QKᵀ GEMM accumulates onto it). On lavapipe
 // this runs several times faster than the fused attention kernel at WavLM's sizes (T ~500,
-// hd 64), and the [H, T, T] score matrix exists anyway for the per-sequence bias.
+// hd 64), and the score matrix exists anyway for the per-sequence bias.
 void attention_by_gemm(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t H,
                        Tensor& scores, AttentionScratch& s, Tensor& o) {
-  const int64_t T = q.dim(0), E = q.dim(1), hd = E / H;
-  transpose(ctx, k, s.kt);
+  const int64_t T = s.T, Tp = s.Tp, E = q.dim(1), hd = E / H;
+  transpose_blocks(ctx, k, T, E, 1, s.kt, Tp);
   transpose_blocks(ctx, q, T, H, hd, s.qh);
-  transpose_blocks(ctx, v, T, H, hd, s.vh);
+  transpose_blocks(ctx, v, T, H, hd, s.vh, Tp);
   for (int64_t h = 0; h < H; ++h) {
     GemmArgs g;  // scores_h += scale * Q_h · K_hᵀ
     g.M = T;
-    g.N = T;
+    g.N = Tp;
     g.K = hd;
     g.alpha = 1.0f / std::sqrt(float(hd));
     g.beta = 1.0f;
     g.a_offset = h * T * hd;
-    g.b_offset = h * hd * T;
-    g.c_offset = h * T * T;
+    g.b_offset = h * hd * Tp;
+    g.c_offset = h * T * Tp;
     gemm(ctx, s.qh, s.kt, Tensor(), scores, g);
   }
-  Tensor rows = scores.reshaped({H * T, T});
+  Tensor rows = scores.reshaped({H * T, Tp});
   softmax_forward(ctx, rows, rows);
   for (int64_t h = 0; h < H; ++h) {
     GemmArgs g;  // o[:, h*hd : h*hd+hd] = P_h · V_h
     g.M = T;
     g.N = hd;
-    g.K = T;
-    g.a_offset = h * T * T;
-    g.b_offset = h * T * hd;
+    g.K = Tp;
+    g.a_offset = h * T * Tp;
+    g.b_offset = h * Tp * hd;
     g.c_offset = h * hd;
     g.ldc = E;
     gemm(ctx, scores, s.vh, Tensor(), o, g);
@@ -388,10 +392,10 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
 
   // Per-layer scratch, reused (the sequence orders the reuse with barriers).
   Tensor rel = ctx.from({2 * T - 1, H}, relative_bias(T));
-  Tensor logits = ctx.zeros({T, H, 2}), scores = ctx.zeros({H, T, T});
+  AttentionScratch scratch(ctx, T, E, H);
+  Tensor logits = ctx.zeros({T, H, 2}), scores = ctx.zeros({H, T, scratch.Tp});
   Tensor q = ctx.zeros({T, E}), k = ctx.zeros({T, E}), v = ctx.zeros({T, E}),
          o = ctx.zeros({T, E}), xn = ctx.zeros({T, E}), f = ctx.zeros({T, c.ffn});
-  AttentionScratch scratch(ctx, T, E, H);
   for (const Tensor& t : {rel, logits, scores, q, k, v, o, xn, f}) ctx.keep_alive(t);
 
   Tensor cur = x0;
