@@ -1,8 +1,6 @@
 #include "kernels/gemm.hpp"
 
 #include <Eigen/Core>
-#include <omp.h>
-
 #include <algorithm>
 
 #include "core/error.hpp"
@@ -64,33 +62,22 @@ void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const
   // A as [M,K] (or [K,M] transposed), B as [K,N] (or [N,K] transposed), both row-major.
   ConstMap A(a + g.a_offset, g.trans_a ? g.K : g.M, g.trans_a ? g.M : g.K,
              Eigen::OuterStride<>(g.trans_a ? g.M : g.K));
-  auto product = [&](int64_t n0, int64_t nn) {  // columns [n0, n0 + nn) of op(A)·op(B)
-    if (g.K == 0) {
-      prod.middleCols(n0, nn).setZero();
-    } else if (g.trans_b) {
-      ConstMap B(b + g.b_offset + n0 * g.K, nn, g.K, Eigen::OuterStride<>(g.K));
-      if (g.trans_a)
-        prod.middleCols(n0, nn).noalias() = A.transpose() * B.transpose();
-      else
-        prod.middleCols(n0, nn).noalias() = A * B.transpose();
-    } else {
-      ConstMap B(b + g.b_offset + n0, g.K, nn, Eigen::OuterStride<>(g.N));
-      if (g.trans_a)
-        prod.middleCols(n0, nn).noalias() = A.transpose() * B;
-      else
-        prod.middleCols(n0, nn).noalias() = A * B;
-    }
-  };
-  if (g.M <= 8 && g.N >= 256 && g.M * g.N * g.K >= (1 << 18)) {
-    // Eigen threads GEMM but not GEMV: split the columns over the cores ourselves.
-#pragma omp parallel
-    {
-      const int64_t threads = omp_get_num_threads(), t = omp_get_thread_num();
-      const int64_t per = (g.N + threads - 1) / threads, n0 = std::min(g.N, t * per);
-      if (n0 < g.N) product(n0, std::min(per, g.N - n0));
-    }
+  // Eigen threads the GEMM; few-row products (GEMVs) stay on one thread, bound by memory
+  // bandwidth that one core nearly saturates here.
+  if (g.K == 0) {
+    prod.setZero();
+  } else if (g.trans_b) {
+    ConstMap B(b + g.b_offset, g.N, g.K, Eigen::OuterStride<>(g.K));
+    if (g.trans_a)
+      prod.noalias() = A.transpose() * B.transpose();
+    else
+      prod.noalias() = A * B.transpose();
   } else {
-    product(0, g.N);
+    ConstMap B(b + g.b_offset, g.K, g.N, Eigen::OuterStride<>(g.N));
+    if (g.trans_a)
+      prod.noalias() = A.transpose() * B;
+    else
+      prod.noalias() = A * B;
   }
   for (int64_t m = 0; m < g.M; ++m)
     for (int64_t n = 0; n < g.N; ++n) {
