@@ -11,7 +11,8 @@
 // frozen SEM and is blended back (ar_blend) before it feeds the next frame.
 //
 // On Vulkan every call below only records: a whole generation (or one streaming chunk) is one
-// submission, 6 dispatches a frame (input GEMV, 2 GRU cells + state copy, output GEMV, feedback).
+// submission, 9 dispatches a frame (input GEMV; per GRU layer two GEMVs and the gate kernel;
+// output GEMV; feedback).
 #include "kernels/ar_feedback.hpp"
 #include "kernels/context.hpp"
 #include "kernels/gru.hpp"
