@@ -110,14 +110,14 @@ Tensor ClipTextModel::encode(Context& ctx, const std::vector<int32_t>& ids) cons
          v = ctx.zeros({1, T, W}), o = ctx.zeros({1, T, W}), f = ctx.zeros({1, T, c.ffn});
   for (const Layer& L : layers_) {
     layernorm_forward(ctx, x, L.ln1.gamma, L.ln1.beta, L.ln1.eps, h);
-    dense(ctx, h, L.q, q);
-    dense(ctx, h, L.k, k);
-    dense(ctx, h, L.v, v);
+    linear_forward(ctx, h, L.q, q);
+    linear_forward(ctx, h, L.k, k);
+    linear_forward(ctx, h, L.v, v);
     attention(ctx, q, k, v, c.heads, Tensor(), /*causal=*/true, o);
-    dense(ctx, o, L.o, x, Activation::none, 1.0f);  // residual: x += o·Woᵀ + b
+    linear_forward(ctx, o, L.o, x, Activation::none, 1.0f);  // residual: x += o·Woᵀ + b
     layernorm_forward(ctx, x, L.ln2.gamma, L.ln2.beta, L.ln2.eps, h);
-    dense(ctx, h, L.fc1, f, c.act);
-    dense(ctx, f, L.fc2, x, Activation::none, 1.0f);
+    linear_forward(ctx, h, L.fc1, f, c.act);
+    linear_forward(ctx, f, L.fc2, x, Activation::none, 1.0f);
   }
   for (const Tensor& t : {h, q, k, v, o, f}) ctx.keep_alive(t);
   return x;
@@ -143,7 +143,7 @@ std::vector<float> ClipTextModel::embed(Context& ctx, const std::vector<int32_t>
   std::vector<float> out;
   if (has_projection()) {
     Tensor e = ctx.zeros({1, cfg_.projection_dim});
-    dense(ctx, pooled, proj_, e);
+    linear_forward(ctx, pooled, proj_, e);
     out = ctx.read(e);
   } else {
     out = ctx.read(pooled);

@@ -119,32 +119,10 @@ void PrefixedWeights::require(const std::vector<std::string>& names) const {
 
 LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name,
                           int64_t out, int64_t in, bool bias) {
-  const std::vector<float> wt = w.get(name + ".weight", {out, in});
-  std::vector<float> w_t(static_cast<size_t>(in * out));
-  for (int64_t o = 0; o < out; ++o)
-    for (int64_t i = 0; i < in; ++i) w_t[size_t(i * out + o)] = wt[size_t(o * in + i)];
-  LinearWeights lw;
-  lw.in = in;
-  lw.out = out;
-  lw.w_t = ctx.from({in, out}, w_t);
-  if (bias) lw.bias = w.tensor(ctx, name + ".bias", {out});
-  return lw;
-}
-
-void dense(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y, Activation act,
-           float beta) {
-  check(x.rank() >= 1 && x.dim(-1) == lw.in,
-        "dense: input " + shape_str(x.shape()) + " does not end in " + std::to_string(lw.in));
-  const int64_t rows = x.numel() / lw.in;
-  check(y.numel() == rows * lw.out, "dense: output " + shape_str(y.shape()) + " is not " +
-                                        std::to_string(rows) + " x " + std::to_string(lw.out));
-  GemmArgs g;
-  g.M = rows;
-  g.N = lw.out;
-  g.K = lw.in;
-  g.act = act;
-  g.beta = beta;
-  gemm(ctx, x, lw.w_t, lw.bias, y, g);
+  const std::vector<float> weight = w.get(name + ".weight", {out, in});
+  const std::vector<float> b = bias ? w.get(name + ".bias", {out}) : std::vector<float>();
+  return pack_linear(ctx, weight.data(), bias ? b.data() : nullptr, out, in,
+                     LinearLayouts::gemm_only);
 }
 
 NormWeights load_norm(Context& ctx, const TensorSource& w, const std::string& name, int64_t dim,

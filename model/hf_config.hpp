@@ -85,12 +85,9 @@ class RandomWeights : public TensorSource {
 };
 
 // A linear layer for many-row inputs: only the [in, out] GEMM layout is kept on the device
-// (pack_linear keeps both layouts, which would double a large model's memory).
+// (both layouts would double a large model's memory).
 LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name,
                           int64_t out, int64_t in, bool bias = true);
-// y = act(x·Wᵀ + b + beta·y) with x [rows, in] on the [in, out] layout.
-void dense(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
-           Activation act = Activation::none, float beta = 0.0f);
 
 struct NormWeights {
   Tensor gamma, beta;

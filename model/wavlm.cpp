@@ -361,7 +361,7 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
   const int64_t C = feat.dim(1);
   Tensor fn = ctx.zeros({T, C}), h = ctx.zeros({T, E});
   layernorm_forward(ctx, feat, fp_ln_.gamma, fp_ln_.beta, fp_ln_.eps, fn);
-  dense(ctx, fn, fp_, h);
+  linear_forward(ctx, fn, fp_, h);
 
   // Positional conv on [E, T]: padding K/2 on the left and K/2 - 1 on the right (even K) is
   // HF's symmetric padding with the last output step removed.
@@ -407,25 +407,25 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
       layernorm_forward(ctx, cur, l.ln.gamma, l.ln.beta, l.ln.eps, xn);
       a_in = xn;
     }
-    dense(ctx, a_in.reshaped({T * H, hd}), l.gate, logits);
+    linear_forward(ctx, a_in.reshaped({T * H, hd}), l.gate, logits);
     rel_pos_gate(ctx, rel, logits, l.gru_const, scores);  // the bias, summed into the scores
-    dense(ctx, a_in, l.q, q);
-    dense(ctx, a_in, l.k, k);
-    dense(ctx, a_in, l.v, v);
+    linear_forward(ctx, a_in, l.q, q);
+    linear_forward(ctx, a_in, l.k, k);
+    linear_forward(ctx, a_in, l.v, v);
     attention_by_gemm(ctx, q, k, v, H, scores, scratch, o);
     Tensor r = ctx.zeros({T, E});
-    dense(ctx, o, l.o, r);
+    linear_forward(ctx, o, l.o, r);
     add(ctx, r, cur, r);  // attention residual
     Tensor next;
     if (c.stable_layer_norm) {
       layernorm_forward(ctx, r, l.final_ln.gamma, l.final_ln.beta, l.final_ln.eps, xn);
-      dense(ctx, xn, l.fc1, f, c.act);
-      dense(ctx, f, l.fc2, r, Activation::none, 1.0f);  // r += FFN(LN(r))
+      linear_forward(ctx, xn, l.fc1, f, c.act);
+      linear_forward(ctx, f, l.fc2, r, Activation::none, 1.0f);  // r += FFN(LN(r))
       next = r;
     } else {
       layernorm_forward(ctx, r, l.ln.gamma, l.ln.beta, l.ln.eps, xn);
-      dense(ctx, xn, l.fc1, f, c.act);
-      dense(ctx, f, l.fc2, xn, Activation::none, 1.0f);  // xn += FFN(xn)
+      linear_forward(ctx, xn, l.fc1, f, c.act);
+      linear_forward(ctx, f, l.fc2, xn, Activation::none, 1.0f);  // xn += FFN(xn)
       next = ctx.zeros({T, E});
       layernorm_forward(ctx, xn, l.final_ln.gamma, l.final_ln.beta, l.final_ln.eps, next);
       ctx.keep_alive(r);

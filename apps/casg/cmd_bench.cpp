@@ -31,6 +31,7 @@ void add_bench_command(CLI::App& app) {
   add_bench_audio_command(*bench);
   add_bench_motion_command(*bench);
   add_bench_generate_command(*bench);
+  add_bench_wavlm_command(*bench);
 }
 
 }  // namespace casg::cli
