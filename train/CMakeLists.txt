@@ -1,6 +1,8 @@
-# Training building blocks: losses, optimizer (Adam/AdamW, LR decay, global-norm clipping),
-# root-integration backward. The per-op backward kernels live in kernels/ beside their forwards.
+# Training: backward passes' users (losses, optimizer, root-integration backward), the data
+# cache, checkpoints and the two trainers. The per-op backward kernels live in kernels/.
 file(GLOB CASG_TRAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(casg_train STATIC ${CASG_TRAIN_SOURCES})
 target_include_directories(casg_train PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(casg_train PUBLIC casg_kernels casg_motion)
+get_filename_component(CASG_TRAIN_SHARED ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+target_compile_definitions(casg_train PRIVATE CASG_SHARED_DEFAULT="${CASG_TRAIN_SHARED}")
+target_link_libraries(casg_train PUBLIC casg_kernels casg_motion casg_model casg_io casg_text)

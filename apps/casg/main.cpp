@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
   casg::cli::add_tokenize_command(app);
   casg::cli::add_init_command(app);
   casg::cli::add_generate_command(app);
+  casg::cli::add_data_command(app);
+  casg::cli::add_train_command(app);
+  casg::cli::add_plot_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,46 @@
+// casg data prepare: a dataset folder (BEAT or ZEGGS layout) -> a training cache.
+#include <cstdio>
+#include <string>
+
+#include "apps/casg/commands.hpp"
+#include "core/error.hpp"
+#include "model/config.hpp"
+#include "train/dataset.hpp"
+
+namespace casg::cli {
+
+void add_data_command(CLI::App& app) {
+  auto* data = app.add_subcommand("data", "Training data");
+  data->require_subcommand(1);
+  auto* cmd = data->add_subcommand("prepare", "Walk a dataset folder and write a training cache");
+  static train::PrepareOptions o;
+  static std::string data_dir, out, clip, tok, preset = "casg-small";
+  static bool no_mirror = false, quiet = false;
+  cmd->add_option("--data", data_dir, "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt)")->required();
+  cmd->add_option("--out", out, "Cache folder to write (replaced when complete)")->required();
+  cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
+  cmd->add_option("--preset", preset, "Audio parameters of this preset")->check(CLI::IsMember({"casg-small", "casg-base"}));
+  cmd->add_option("--clip", clip, "CLIP text model directory: per-window text embeddings for the SEM");
+  cmd->add_option("--clip-tokenizer", tok, "BPE vocabulary (default: the CLIP directory's, else ../shared/data/clip)");
+  cmd->add_option("--text-window", o.text_window, "Frames per text window (the SEM window)");
+  cmd->add_option("--text-stride", o.text_stride, "Frames between text windows");
+  cmd->add_option("--val-seconds", o.val_seconds, "Validation = the last S seconds of every take");
+  cmd->add_option("--val-every", o.val_every, "Validation = every N-th take (whole files)");
+  cmd->add_flag("--no-mirror", no_mirror, "No mirrored copies");
+  cmd->add_flag("--quiet", quiet, "Only the summary");
+  cmd->callback([] {
+    o.data = data_dir;
+    o.out = out;
+    o.clip_dir = clip;
+    o.clip_tokenizer = tok;
+    o.mirror = !no_mirror;
+    o.verbose = !quiet;
+    if (o.val_seconds <= 0 && o.val_every <= 0) o.val_every = 10;
+    const train::PrepareReport r = train::prepare_cache(o, model::preset_config(preset));
+    for (const std::string& e : r.errors) std::fprintf(stderr, "data: %s\n", e.c_str());
+    std::printf("%s: %d take(s), %d clip(s)%s, %lld frames, %d file(s) skipped\n", out.c_str(), r.takes,
+                r.clips * (o.mirror ? 2 : 1), o.mirror ? " with mirrors" : "", (long long)r.frames, r.skipped);
+  });
+}
+
+}  // namespace casg::cli

@@ -1,0 +1,117 @@
+// casg train sem | gen: the two training stages (docs/TRAINING.md).
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "apps/casg/commands.hpp"
+#include "core/error.hpp"
+#include "model/casg_model.hpp"
+#include "motion/bvh.hpp"
+#include "train/dataset.hpp"
+#include "train/trainer.hpp"
+
+namespace casg::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TrainArgs {
+  std::string cache, model, out, config, device = "vulkan", log, checkpoint, preset = "casg-small";
+  int64_t iterations = 0, val_every = 50, checkpoint_every = 100;
+  double minutes = 0;
+  bool resume = false, quiet = false;
+  train::TrainOptions t;
+};
+
+void add_common(CLI::App* cmd, TrainArgs& a) {
+  cmd->add_option("--cache", a.cache, "Cache from `casg data prepare`")->required();
+  cmd->add_option("--iterations", a.iterations, "Stop after N iterations (in all, resumed ones included)");
+  cmd->add_option("--minutes", a.minutes, "Stop after M minutes of this run");
+  cmd->add_option("--device", a.device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
+  cmd->add_option("--batch", a.t.batch, "Windows per batch");
+  cmd->add_option("--window", a.t.window, "Frames per window (sem: the model's sem.window)");
+  cmd->add_option("--stride", a.t.stride, "Frames between window starts (default window / 4)");
+  cmd->add_option("--seed", a.t.seed, "Shuffling / noise seed");
+  cmd->add_option("--lr", a.t.adam.lr, "Adam learning rate");
+  cmd->add_option("--lr-decay", a.t.adam.lr_gamma, "LR decay per epoch (paper 0.995)");
+  cmd->add_option("--clip-norm", a.t.adam.clip_norm, "Global gradient-norm clip (0: none)");
+  cmd->add_option("--val-every", a.val_every, "Validation every N iterations");
+  cmd->add_option("--checkpoint-every", a.checkpoint_every, "Checkpoint every N iterations");
+  cmd->add_option("--checkpoint", a.checkpoint, "Checkpoint file (default MODEL/train-<stage>.ckpt)");
+  cmd->add_option("--log", a.log, "JSONL log (default MODEL/train-<stage>.jsonl)");
+  cmd->add_flag("--resume", a.resume, "Continue from the checkpoint");
+  cmd->add_flag("--quiet", a.quiet, "No progress bar");
+}
+
+void run(TrainArgs& a, bool sem) {
+  const train::Cache cache = train::load_cache(a.cache);
+  const fs::path dir = sem ? a.out : a.model;
+  model::CasgModel m;
+  if (sem && !(a.resume && fs::exists(dir / "config.json"))) {
+    model::ModelConfig c = a.config.empty() ? model::preset_config(a.preset) : model::load_config(a.config);
+    c.fps = cache.fps;
+    const motion::Motion sk = motion::read_bvh(cache.dir / "skeleton.bvh");
+    m = model::init_model(c, sk, a.t.seed);
+    // Statistics from the whole training split.
+    m.params["norm.input.mean"].data = cache.in_stats.mean;
+    m.params["norm.input.std"].data = cache.in_stats.std;
+    m.params["norm.output.mean"].data = cache.out_stats.mean;
+    m.params["norm.output.std"].data = cache.out_stats.std;
+    model::save_model(dir, m);
+    m.dir = dir;
+  } else {
+    m = model::load_model(dir);
+  }
+  train::check_cache_matches(cache, m.config);
+  Context ctx = a.device == "cpu" ? Context::cpu() : Context::vulkan();
+  auto t = sem ? train::make_sem_trainer(ctx, m, cache, a.t) : train::make_gen_trainer(ctx, m, cache, a.t);
+  train::LoopOptions lo;
+  lo.iterations = a.iterations;
+  lo.minutes = a.minutes;
+  if (lo.iterations <= 0 && lo.minutes <= 0) lo.iterations = 1000;
+  lo.val_every = a.val_every;
+  lo.checkpoint_every = a.checkpoint_every;
+  lo.checkpoint = a.checkpoint.empty() ? dir / (std::string("train-") + t->stage() + ".ckpt") : fs::path(a.checkpoint);
+  lo.log = a.log.empty() ? dir / (std::string("train-") + t->stage() + ".jsonl") : fs::path(a.log);
+  lo.resume = a.resume;
+  lo.progress = !a.quiet;
+  const train::LoopResult r = train::run_training(*t, lo);
+  t->write_back(m);
+  if (!sem) m.config.trained = true;
+  model::save_model(dir, m);
+  auto val = [](const train::Terms& v) { return v.empty() ? NAN : v.front().second; };
+  std::printf("%s: stage %s, %lld iterations, validation loss %.5g -> %.5g; log %s, checkpoint %s\n",
+              dir.string().c_str(), t->stage(), (long long)r.iterations, val(r.first_val), val(r.last_val),
+              lo.log.string().c_str(), lo.checkpoint.string().c_str());
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto* train = app.add_subcommand("train", "Train a CASG model (stage 1: sem, stage 2: gen)");
+  train->require_subcommand(1);
+  static TrainArgs s, g;
+  s.t.adam.lr = 1e-3f;
+  s.t.adam.clip_norm = 1.0f;
+  g.t.adam.clip_norm = 1.0f;
+  s.t.adam.lr_gamma = 0.995f;
+  g.t.adam.lr = 1e-3f;
+  g.t.adam.lr_gamma = 0.995f;
+  auto* sem = train->add_subcommand("sem", "Stage 1: the SEM VQ-VAE; writes a new model directory");
+  add_common(sem, s);
+  sem->add_option("--out", s.out, "Model directory to write")->required();
+  sem->add_option("--config", s.config, "config.json to train (default: the preset)");
+  sem->add_option("--preset", s.preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
+  sem->add_option("--beta", s.t.beta, "Commitment weight");
+  sem->add_option("--text-weight", s.t.text_weight, "Weight of the cosine loss to the CLIP embedding");
+  sem->callback([] { run(s, true); });
+  auto* gen = train->add_subcommand("gen", "Stage 2: the generator (SEM frozen); marks the model trained");
+  add_common(gen, g);
+  gen->add_option("--model", g.model, "Model directory from `casg train sem`")->required();
+  gen->add_option("--kl-weight", g.t.kl_weight, "KL weight");
+  gen->add_option("--accel-weight", g.t.accel_weight, "Acceleration MAE weight");
+  gen->callback([] { run(g, false); });
+}
+
+}  // namespace casg::cli

@@ -1,0 +1,105 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.hpp"
+#include "tests/train/synthetic_data.hpp"
+#include "train/dataset.hpp"
+
+namespace fs = std::filesystem;
+using namespace casg;
+
+namespace {
+fs::path tmpdir(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("casg_dataset_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+}  // namespace
+
+TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
+  const fs::path d = tmpdir("prep");
+  train_fixture::write_synthetic_dataset(d / "data");
+  std::ofstream(d / "data/spk1/bad.bvh") << "HIERARCHY\nROOT Hips\n{ garbage";
+  train_fixture::write_synthetic_wav(d / "data/spk1/bad.wav", 1.0, 100);
+  train_fixture::write_synthetic_bvh(d / "data/spk1/nowav.bvh", 40, 0.0);
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.val_seconds = 0.5;
+  o.verbose = false;
+  o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
+  o.clip_tokenizer = fs::path(CASG_SHARED) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+  o.text_window = 8;
+  o.text_stride = 4;
+  const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
+  EXPECT_EQ(r.takes, 2);
+  EXPECT_EQ(r.skipped, 2);
+  EXPECT_FALSE(fs::exists(d / "cache.tmp"));
+  const train::Cache c = train::load_cache(d / "cache");
+  ASSERT_EQ(c.clips.size(), 4u);  // two takes + mirrors
+  EXPECT_EQ(c.skipped, 2);
+  EXPECT_EQ(c.Dp, 6 + 15 * c.joints);
+  EXPECT_EQ(c.Dpred, 15 + 15 * c.joints);
+  EXPECT_EQ(c.F, 81);
+  EXPECT_EQ(c.text_dim, 24);
+  EXPECT_EQ(c.clips[0].frames, 90);
+  EXPECT_EQ(c.clips[0].val_from, 90 - 15);
+  EXPECT_TRUE(c.clips[1].mirrored);
+  EXPECT_EQ(int64_t(c.clips[0].text.size()), ((90 - 8) / 4 + 1) * 24);
+  EXPECT_EQ(c.in_stats.dims(), c.Dp);
+  // The mirror differs from its source but has the same audio.
+  EXPECT_NE(c.clips[0].pose, c.clips[1].pose);
+  EXPECT_EQ(c.clips[0].audio, c.clips[1].audio);
+  // Preparing again replaces the cache whole.
+  const train::PrepareReport r2 = train::prepare_cache(o, train_fixture::tiny_config());
+  EXPECT_EQ(r2.takes, 2);
+  EXPECT_TRUE(fs::exists(d / "cache/index.json"));
+  fs::remove_all(d);
+}
+
+TEST(Dataset, NoUsableTakeFailsAndLeavesNothing) {
+  const fs::path d = tmpdir("empty");
+  fs::create_directories(d / "data");
+  std::ofstream(d / "data/x.bvh") << "nonsense";
+  train_fixture::write_synthetic_wav(d / "data/x.wav", 1.0, 100);
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.verbose = false;
+  EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
+  EXPECT_FALSE(fs::exists(d / "cache"));
+  EXPECT_FALSE(fs::exists(d / "cache.tmp"));
+  fs::remove_all(d);
+}
+
+TEST(Dataset, SplitByFileAndSeededSampler) {
+  const fs::path d = tmpdir("split");
+  train_fixture::write_synthetic_dataset(d / "data");
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.val_every = 2;  // the second take is validation
+  o.verbose = false;
+  train::prepare_cache(o, train_fixture::tiny_config());
+  const train::Cache c = train::load_cache(d / "cache");
+  ASSERT_EQ(c.clips.size(), 4u);
+  EXPECT_EQ(c.clips[0].val_from, c.clips[0].frames);
+  EXPECT_EQ(c.clips[2].val_from, 0);
+  const auto tw = train::make_windows(c, 16, 4, false), vw = train::make_windows(c, 16, 4, true);
+  for (const auto& w : tw) EXPECT_LT(w.clip, 2);
+  for (const auto& w : vw) EXPECT_GE(w.clip, 2);
+  train::WindowSampler a(tw, 7), b(tw, 7);
+  std::vector<train::Window> x = a.next(50), y = b.next(50);
+  for (size_t i = 0; i < x.size(); ++i) EXPECT_EQ(x[i].start, y[i].start);
+  // Seeking to a saved position continues identically.
+  train::WindowSampler s(tw, 7);
+  s.next(23);
+  train::WindowSampler t(tw, 7);
+  t.seek(s.epoch(), s.cursor());
+  const auto p = s.next(30), q = t.next(30);
+  for (size_t i = 0; i < p.size(); ++i) EXPECT_TRUE(p[i].start == q[i].start && p[i].clip == q[i].clip);
+  fs::remove_all(d);
+}

@@ -1,0 +1,185 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "model/casg_model.hpp"
+#include "motion/bvh.hpp"
+#include "tests/train/synthetic_data.hpp"
+#include "train/trainable.hpp"
+#include "train/trainer.hpp"
+
+namespace fs = std::filesystem;
+using namespace casg;
+
+namespace {
+
+struct Fixture {
+  fs::path dir;
+  train::Cache cache;
+  model::CasgModel model;
+};
+
+Fixture& fixture() {
+  static Fixture f = [] {
+    Fixture x;
+    x.dir = fs::temp_directory_path() / ("casg_trainer_test_" + std::to_string(::getpid()));
+    fs::remove_all(x.dir);
+    train_fixture::write_synthetic_dataset(x.dir / "data");
+    train::PrepareOptions o;
+    o.data = x.dir / "data";
+    o.out = x.dir / "cache";
+    o.val_seconds = 0.8;
+    o.verbose = false;
+    train::prepare_cache(o, train_fixture::tiny_config());
+    x.cache = train::load_cache(x.dir / "cache");
+    const motion::Motion sk = motion::read_bvh(x.dir / "cache/skeleton.bvh");
+    x.model = model::init_model(train_fixture::tiny_config(), sk, 3);
+    x.model.params["norm.input.mean"].data = x.cache.in_stats.mean;
+    x.model.params["norm.input.std"].data = x.cache.in_stats.std;
+    x.model.params["norm.output.mean"].data = x.cache.out_stats.mean;
+    x.model.params["norm.output.std"].data = x.cache.out_stats.std;
+    return x;
+  }();
+  return f;
+}
+
+train::TrainOptions options() {
+  train::TrainOptions o;
+  o.batch = 4;
+  o.window = 0;
+  o.seed = 5;
+  o.adam.lr = 3e-3f;
+  o.adam.clip_norm = 1.0f;
+  o.dead_after = 3;
+  return o;
+}
+
+std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m, train::TrainOptions o) {
+  if (!sem) o.window = 16;
+  return sem ? train::make_sem_trainer(ctx, m, fixture().cache, o) : train::make_gen_trainer(ctx, m, fixture().cache, o);
+}
+
+// Central differences of the probe loss against the analytic gradient, a few entries of every
+// parameter tensor (CPU backend, float32: tolerances allow for rounding).
+void gradient_check(bool sem) {
+  Context ctx = Context::cpu();
+  model::CasgModel m = fixture().model;
+  train::TrainOptions o = options();
+  o.text_weight = 0.5f;
+  auto t = make(sem, ctx, m, o);
+  t->probe(true);
+  auto& ps = t->trainable().params();
+  std::vector<std::vector<float>> grads;
+  for (train::Param& p : ps.params()) grads.push_back(ctx.read(p.grad));
+  int checked = 0, bad = 0;
+  size_t pi = 0;
+  for (train::Param& p : ps.params()) {
+    const std::vector<float>& g = grads[pi++];
+    // The VQ encoder side trains by the straight-through estimator, which is by design not the
+    // derivative of the loss (z_q is piecewise constant in z_e): vq_backward is checked in
+    // tests/kernels/vq_train_test, the GRU chain by the generator's check. Here: the decoder
+    // side and the text projection, exact gradients.
+    if (p.name == "sem.codebook" || p.name.rfind("sem.encoder", 0) == 0) continue;
+    float* w = p.param.data();
+    const int64_t n = p.param.numel();
+    for (int k = 0; k < 3; ++k) {
+      const int64_t i = (k * 7919 + 13) % n;
+      const float keep = w[i], h = 1e-2f * std::max(1.0f, std::abs(keep));
+      w[i] = keep + h;
+      t->trainable().refresh(ctx);
+      const double lp = t->probe(false)[0].second;
+      w[i] = keep - h;
+      t->trainable().refresh(ctx);
+      const double lm = t->probe(false)[0].second;
+      w[i] = keep;
+      t->trainable().refresh(ctx);
+      const double fd = (lp - lm) / (2.0 * h), an = g[size_t(i)];
+      const double err = std::abs(fd - an) / std::max(1e-2, std::abs(fd) + std::abs(an));
+      ++checked;
+      if (err > 0.08 && std::abs(fd - an) > 2e-4) {
+        ++bad;
+        ADD_FAILURE() << p.name << "[" << i << "]: analytic " << an << ", finite difference " << fd;
+      }
+    }
+  }
+  EXPECT_GT(checked, 12);
+  EXPECT_EQ(bad, 0);
+}
+
+// Steps 1..6 uninterrupted equal steps 1..3, checkpoint, fresh trainer, resume, steps 4..6.
+void resume_check(bool sem) {
+  Context ctx = Context::cpu();
+  model::CasgModel m1 = fixture().model, m2 = fixture().model, m3 = fixture().model;
+  auto a = make(sem, ctx, m1, options());
+  std::vector<double> full;
+  for (int i = 0; i < 6; ++i) full.push_back(a->step()[0].second);
+  auto b = make(sem, ctx, m2, options());
+  std::vector<double> part;
+  for (int i = 0; i < 3; ++i) part.push_back(b->step()[0].second);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(part[size_t(i)], full[size_t(i)]) << "same seed, step " << i;
+  const fs::path ck = fixture().dir / (sem ? "sem.ckpt" : "gen.ckpt");
+  train::save_checkpoint(ck, b->save_state());
+  b.reset();
+  auto c = make(sem, ctx, m3, options());
+  c->load_state(train::load_checkpoint(ck));
+  EXPECT_EQ(c->iteration(), 3);
+  // Bitwise in most runs; the generator's CPU kernels are multi-threaded and were seen once to
+  // differ in the last float digits under full CPU load, hence the 1e-6 relative tolerance.
+  for (int i = 3; i < 6; ++i) {
+    const double x = c->step()[0].second;
+    if (sem)
+      EXPECT_EQ(x, full[size_t(i)]) << "resumed step " << i;
+    else
+      EXPECT_NEAR(x, full[size_t(i)], 1e-6 * std::abs(x)) << "resumed step " << i;
+  }
+}
+
+}  // namespace
+
+TEST(Trainer, SemGradientMatchesFiniteDifferences) { gradient_check(true); }
+TEST(Trainer, GenGradientMatchesFiniteDifferences) { gradient_check(false); }
+TEST(Trainer, SemResumeEqualsUninterrupted) { resume_check(true); }
+TEST(Trainer, GenResumeEqualsUninterrupted) { resume_check(false); }
+
+TEST(Trainer, LoopLowersValidationLossAndResumesFromCheckpoint) {
+  for (bool sem : {true, false}) {
+    Context ctx = Context::cpu();
+    model::CasgModel m = fixture().model;
+    auto t = make(sem, ctx, m, options());
+    train::LoopOptions lo;
+    lo.iterations = 40;
+    lo.val_every = 20;
+    lo.checkpoint_every = 20;
+    lo.checkpoint = fixture().dir / (sem ? "loop_sem.ckpt" : "loop_gen.ckpt");
+    lo.log = fixture().dir / (sem ? "loop_sem.jsonl" : "loop_gen.jsonl");
+    lo.progress = false;
+    const train::LoopResult r = train::run_training(*t, lo);
+    ASSERT_FALSE(r.first_val.empty());
+    EXPECT_LT(r.last_val[0].second, r.first_val[0].second) << (sem ? "sem" : "gen");
+    // --resume with a larger budget continues from iteration 40.
+    model::CasgModel m2 = fixture().model;
+    auto t2 = make(sem, ctx, m2, options());
+    lo.iterations = 42;
+    lo.resume = true;
+    const train::LoopResult r2 = train::run_training(*t2, lo);
+    EXPECT_EQ(r2.iterations, 42);
+    EXPECT_EQ(r2.train_terms.size(), 2u);
+    t2->write_back(m2);
+  }
+}
+
+TEST(Trainer, VulkanStepMatchesCpu) {
+  for (bool sem : {true, false}) {
+    Context cpu = Context::cpu(), vk = Context::vulkan();
+    model::CasgModel m1 = fixture().model, m2 = fixture().model;
+    auto a = make(sem, cpu, m1, options());
+    auto b = make(sem, vk, m2, options());
+    for (int i = 0; i < 3; ++i) {
+      const double x = a->step()[0].second, y = b->step()[0].second;
+      // Step 0 is the same computation; later steps drift apart through Adam's normalised
+      // updates of float-rounding-level gradient differences.
+      EXPECT_NEAR(x, y, (i == 0 ? 2e-3 : 3e-2) * std::abs(x) + 1e-5) << (sem ? "sem" : "gen") << " step " << i;
+    }
+  }
+}

@@ -1,0 +1,44 @@
+#include "train/checkpoint.hpp"
+
+#include "core/error.hpp"
+#include "io/safetensors_writer.hpp"
+#include "io/weights.hpp"
+
+namespace casg::train {
+
+namespace {
+constexpr const char* kStateName = "train.state_json";
+}
+
+void save_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
+  io::SafetensorsWriter w;
+  w.metadata("format", "casg-checkpoint");
+  const std::string s = c.state.dump();
+  std::vector<float> bytes(s.size());
+  for (size_t i = 0; i < s.size(); ++i) bytes[i] = float(static_cast<unsigned char>(s[i]));
+  w.add(kStateName, {int64_t(bytes.size())}, bytes);
+  for (const auto& [name, t] : c.tensors) w.add(name, t.shape, t.data);
+  w.write(path);  // AtomicFile: temp + rename
+}
+
+Checkpoint load_checkpoint(const std::filesystem::path& path) {
+  check(std::filesystem::exists(path), path.string() + ": no checkpoint there");
+  io::WeightFile f(path);
+  check(f.has(kStateName), path.string() + ": not a casg training checkpoint (no " + kStateName + ")");
+  Checkpoint c;
+  const std::vector<float> bytes = f.get_f32(kStateName);
+  std::string s(bytes.size(), '\0');
+  for (size_t i = 0; i < bytes.size(); ++i) s[i] = char(static_cast<unsigned char>(bytes[i]));
+  try {
+    c.state = nlohmann::json::parse(s);
+  } catch (const nlohmann::json::exception& e) {
+    fail(path.string() + ": damaged training state: " + e.what());
+  }
+  for (const std::string& n : f.names()) {
+    if (n == kStateName) continue;
+    c.tensors[n] = model::HostParam{f.get(n).shape, f.get_f32(n)};
+  }
+  return c;
+}
+
+}  // namespace casg::train

@@ -1,0 +1,27 @@
+#pragma once
+// Training checkpoints: one safetensors file holding every tensor of the training state (the
+// model's parameters in PyTorch layouts, training-only parameters, Adam moments, VQ statistics)
+// plus the scalar state (iteration, data position, RNG states, ...) as a JSON document stored
+// in the tensor "train.state_json" (one byte per float, exact). One file, written through
+// io::AtomicFile (temp file "<path>.tmp.<pid>" + rename): kill -9 at any moment leaves either
+// the previous checkpoint or the new one, never a torn file; a stale temp file is ignored.
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "model/weights_init.hpp"
+
+namespace casg::train {
+
+struct Checkpoint {
+  model::HostParams tensors;  // by name
+  nlohmann::json state;
+};
+
+void save_checkpoint(const std::filesystem::path& path, const Checkpoint& c);
+// Fails naming the file when it is missing, torn or not a casg checkpoint.
+Checkpoint load_checkpoint(const std::filesystem::path& path);
+
+}  // namespace casg::train

@@ -1,0 +1,380 @@
+#include "train/dataset.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "io/npy.hpp"
+#include "io/transcript.hpp"
+#include "model/audio_encoder.hpp"
+#include "model/clip_text.hpp"
+#include "model/pipeline.hpp"
+#include "motion/bvh.hpp"
+#include "motion/features.hpp"
+#include "motion/mirror.hpp"
+#include "motion/resample.hpp"
+#include "text/clip_tokenizer.hpp"
+
+namespace casg::train {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+struct Take {
+  fs::path bvh, wav, transcript;
+  std::string name;
+};
+
+std::vector<Take> find_takes(const fs::path& root, std::vector<std::string>& errors) {
+  check(fs::is_directory(root), root.string() + ": not a directory");
+  std::vector<fs::path> bvhs;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file() && e.path().extension() == ".bvh") bvhs.push_back(e.path());
+  std::sort(bvhs.begin(), bvhs.end());
+  std::vector<Take> takes;
+  for (const fs::path& b : bvhs) {
+    Take t;
+    t.bvh = b;
+    t.wav = fs::path(b).replace_extension(".wav");
+    if (!fs::exists(t.wav)) {
+      errors.push_back(b.string() + ": no matching .wav (skipped)");
+      continue;
+    }
+    for (const char* ext : {".TextGrid", ".json", ".txt"}) {
+      const fs::path p = fs::path(b).replace_extension(ext);
+      if (fs::exists(p)) {
+        t.transcript = p;
+        break;
+      }
+    }
+    std::string rel = fs::relative(b, root).replace_extension("").string();
+    for (char& ch : rel)
+      if (ch == '/' || ch == '\\' || ch == ' ') ch = '_';
+    t.name = rel;
+    takes.push_back(t);
+  }
+  return takes;
+}
+
+motion::RootOptions root_options(const model::ModelConfig& c) {
+  motion::RootOptions o;
+  o.root_joint = c.root_joint;
+  o.direction_joint = c.direction_joint;
+  return o;
+}
+
+// The words overlapping [t0, t1) seconds; untimed words (plain text) are spread evenly over the
+// clip's duration.
+std::string words_in(const std::vector<io::Word>& words, double t0, double t1, double duration) {
+  std::string s;
+  const size_t n = words.size();
+  for (size_t i = 0; i < n; ++i) {
+    double a = words[i].start, b = words[i].end;
+    if (a == io::kUntimed) {
+      a = duration * double(i) / double(n);
+      b = duration * double(i + 1) / double(n);
+    }
+    if (b > t0 && a < t1) {
+      if (!s.empty()) s += ' ';
+      s += words[i].text;
+    }
+  }
+  return s;
+}
+
+struct TextEncoder {
+  Context ctx = Context::cpu();
+  std::unique_ptr<model::ClipTextModel> model;
+  std::optional<text::ClipTokenizer> own_tok;
+  const text::ClipTokenizer* tok = nullptr;
+  int64_t dim = 0;
+
+  TextEncoder(const fs::path& dir, const fs::path& tok_path) {
+    model = std::make_unique<model::ClipTextModel>(model::ClipTextModel::load(ctx, dir));
+    tok = model->tokenizer();
+    if (!tok || !tok_path.empty()) {
+      fs::path p = tok_path;
+      if (p.empty()) p = fs::path(CASG_SHARED_DEFAULT) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+      own_tok = text::ClipTokenizer::load(p);
+      tok = &*own_tok;
+    }
+    dim = int64_t(model->embed(ctx, fold({tok->bos(), tok->eos()}), true).size());
+  }
+  // A stand-in model with a smaller vocabulary than the tokenizer's: ids fold into
+  // [0, vocab - 1) and EOS becomes vocab - 1 so it stays the argmax (HF's pool position).
+  std::vector<int32_t> fold(std::vector<int32_t> ids) const {
+    const auto& c = model->config();
+    if (int64_t(ids.size()) > c.positions) {
+      ids.resize(size_t(c.positions));
+      ids.back() = tok->eos();
+    }
+    if (int64_t(tok->vocab_size()) > c.vocab)
+      for (int32_t& id : ids) id = id == tok->eos() ? int32_t(c.vocab - 1) : int32_t(id % (c.vocab - 1));
+    return ids;
+  }
+  std::vector<float> embed(const std::string& text) {
+    return model->embed(ctx, fold(tok->tokenize(text, size_t(model->config().positions))), true);
+  }
+};
+
+void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int F, int E) {
+  const std::string base = (dir / c.name).string();
+  io::write_npy(base + ".pose.npy", {c.frames, Dp}, c.pose.data());
+  io::write_npy(base + ".pred.npy", {c.frames, Dpred}, c.pred.data());
+  io::write_npy(base + ".audio.npy", {c.frames, F}, c.audio.data());
+  if (E > 0) io::write_npy(base + ".text.npy", {int64_t(c.text.size()) / E, E}, c.text.data());
+}
+
+}  // namespace
+
+PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig& model_in) {
+  model::ModelConfig mc = model_in;
+  mc.fps = opt.fps;
+  PrepareReport rep;
+  const fs::path tmp = fs::path(opt.out.string() + ".tmp");
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp / "clips");
+  check(fs::is_directory(tmp / "clips"), tmp.string() + ": cannot create the cache folder");
+  std::vector<Take> takes = find_takes(opt.data, rep.errors);
+  rep.skipped = int(rep.errors.size());
+  std::unique_ptr<TextEncoder> text;
+  if (!opt.clip_dir.empty()) text = std::make_unique<TextEncoder>(opt.clip_dir, opt.clip_tokenizer);
+  const int E = text ? int(text->dim) : 0;
+
+  std::optional<motion::Skeleton> skeleton;
+  motion::Motion first_motion;
+  std::optional<motion::StatsAccumulator> acc_in, acc_out;
+  json clips = json::array();
+  int Dp = 0, Dpred = 0;
+  const int F = mc.mel_features();
+  int take_index = 0;
+  for (const Take& t : takes) {
+    try {
+      motion::Motion m = motion::read_bvh(t.bvh);
+      if (std::abs(m.fps() - opt.fps) > 1e-6) m = motion::resample(m, opt.fps);
+      check(m.frames >= 8, t.bvh.string() + ": fewer than 8 frames");
+      if (!skeleton) {
+        skeleton = m.skeleton;
+        first_motion = m;
+      } else {
+        bool same = skeleton->size() == m.skeleton.size();
+        for (int j = 0; same && j < m.skeleton.size(); ++j)
+          same = skeleton->joints[j].name == m.skeleton.joints[j].name;
+        check(same, t.bvh.string() + ": another skeleton than the first take's");
+      }
+      const io::Audio a = model::load_model_audio(t.wav, mc);
+      std::vector<float> feats = model::audio_features(a.samples, mc);
+      const int64_t Ta = int64_t(feats.size()) / F;
+      const int64_t T = std::min<int64_t>(Ta, m.frames);
+      check(T >= 8, t.wav.string() + ": shorter than 8 motion frames");
+      std::vector<io::Word> words;
+      if (!t.transcript.empty()) words = io::load_transcript(t.transcript);
+      const double duration = double(T) / opt.fps;
+      // Split.
+      int64_t val_from = T;
+      if (opt.val_seconds > 0)
+        val_from = std::max<int64_t>(0, T - int64_t(std::llround(opt.val_seconds * opt.fps)));
+      else if (opt.val_every > 0 && take_index % opt.val_every == opt.val_every - 1)
+        val_from = 0;
+      // Text embeddings per window (the same words for the mirrored copy).
+      std::vector<float> emb;
+      if (text) {
+        for (int64_t s = 0; s + opt.text_window <= T; s += opt.text_stride) {
+          const std::string w = words_in(words, s / opt.fps, (s + opt.text_window) / opt.fps, duration);
+          std::vector<float> e = text->embed(w);
+          emb.insert(emb.end(), e.begin(), e.end());
+        }
+      }
+      feats.resize(size_t(T * F));
+      for (int mirrored = 0; mirrored < (opt.mirror ? 2 : 1); ++mirrored) {
+        const motion::Motion mm = mirrored ? motion::mirror(m) : m;
+        motion::FeatureClip enc = motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Encoder);
+        motion::FeatureClip pred =
+            motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Prediction);
+        Dp = enc.layout.dims;
+        Dpred = pred.layout.dims;
+        if (!acc_in) {
+          acc_in.emplace(enc.layout);
+          acc_out.emplace(pred.layout);
+        }
+        CacheClip c;
+        c.name = std::to_string(rep.clips) + (mirrored ? "_mirror" : "");
+        c.source = t.bvh.string();
+        c.mirrored = mirrored;
+        c.frames = T;
+        c.val_from = val_from;
+        c.pose.assign(enc.data.begin(), enc.data.begin() + T * Dp);
+        c.pred.assign(pred.data.begin(), pred.data.begin() + T * Dpred);
+        c.audio = feats;
+        c.text = emb;
+        // Statistics from the training part only.
+        if (val_from >= 8) {
+          acc_in->add(c.pose.data(), int(val_from));
+          acc_out->add(c.pred.data(), int(val_from));
+        }
+        write_clip(tmp / "clips", c, Dp, Dpred, F, E);
+        clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", T}, {"mirrored", bool(mirrored)},
+                         {"val_from", val_from}, {"text_windows", E ? int64_t(emb.size()) / E : 0}});
+        rep.frames += T;
+      }
+      ++rep.clips;
+      ++rep.takes;
+      ++take_index;
+      if (opt.verbose)
+        std::fprintf(stderr, "data: %s: %lld frames%s\n", t.bvh.string().c_str(), (long long)T,
+                     words.empty() ? "" : (", " + std::to_string(words.size()) + " words").c_str());
+    } catch (const std::exception& e) {
+      rep.errors.push_back(std::string(e.what()) + " (skipped)");
+      ++rep.skipped;
+      if (opt.verbose) std::fprintf(stderr, "data: %s (skipped)\n", e.what());
+    }
+  }
+  if (rep.takes == 0) {
+    fs::remove_all(tmp, ec);
+    fail(opt.data.string() + ": no usable take (.bvh + .wav pair) found; " + std::to_string(rep.skipped) +
+         " file(s) skipped");
+  }
+  if (acc_in->count() == 0) {
+    fs::remove_all(tmp, ec);
+    fail(opt.data.string() + ": no training frames (every take is validation)");
+  }
+  motion::save_stats(tmp / "stats_input.json", acc_in->finish(motion::StdMode::Grouped, 1e-5));
+  motion::save_stats(tmp / "stats_output.json", acc_out->finish(motion::StdMode::PerDimension, 1e-5));
+  motion::write_bvh(tmp / "skeleton.bvh", first_motion, 6);
+  json idx;
+  idx["format"] = "casg-cache";
+  idx["version"] = 1;
+  idx["fps"] = opt.fps;
+  idx["sample_rate"] = mc.sample_rate;
+  idx["audio"] = {{"n_fft", mc.n_fft}, {"hop", mc.hop}, {"n_mels", mc.n_mels}, {"fmin", mc.fmin}, {"fmax", mc.fmax},
+                  {"loudness_normalize", mc.loudness_normalize}};
+  idx["joints"] = skeleton->size();
+  idx["pose_dims"] = Dp;
+  idx["prediction_dims"] = Dpred;
+  idx["audio_features"] = F;
+  idx["text"] = {{"dim", E}, {"window", opt.text_window}, {"stride", opt.text_stride},
+                 {"model", opt.clip_dir.string()}};
+  idx["clips"] = clips;
+  idx["skipped"] = rep.errors;
+  io::write_file_atomic(tmp / "index.json", idx.dump(1));
+  // Replace the old cache only now that the new one is whole.
+  fs::remove_all(opt.out, ec);
+  fs::rename(tmp, opt.out, ec);
+  check(!ec, opt.out.string() + ": cannot move the finished cache into place: " + ec.message());
+  return rep;
+}
+
+namespace {
+std::vector<float> load_rows(const fs::path& p, int64_t rows, int64_t cols) {
+  io::NpyArray a = io::read_npy(p);
+  check(a.shape.size() == 2 && a.shape[0] == rows && a.shape[1] == cols,
+        p.string() + ": unexpected shape (the cache is damaged: prepare it again)");
+  return std::move(a.data);
+}
+}  // namespace
+
+Cache load_cache(const fs::path& dir) {
+  const fs::path ip = dir / "index.json";
+  check(fs::exists(ip), ip.string() + ": missing (not a cache made by `casg data prepare`)");
+  json j;
+  try {
+    j = json::parse(io::read_file(ip));
+  } catch (const json::exception& e) {
+    fail(ip.string() + ": " + e.what());
+  }
+  check(j.value("format", "") == "casg-cache", ip.string() + ": not a casg cache index");
+  Cache c;
+  c.dir = dir;
+  c.fps = j.at("fps");
+  c.sample_rate = j.at("sample_rate");
+  c.n_fft = j.at("audio").at("n_fft");
+  c.hop = j.at("audio").at("hop");
+  c.n_mels = j.at("audio").at("n_mels");
+  c.joints = j.at("joints");
+  c.Dp = j.at("pose_dims");
+  c.Dpred = j.at("prediction_dims");
+  c.F = j.at("audio_features");
+  c.text_dim = j.at("text").at("dim");
+  c.text_window = j.at("text").at("window");
+  c.text_stride = j.at("text").at("stride");
+  c.skipped = int(j.at("skipped").size());
+  c.in_stats = motion::load_stats(dir / "stats_input.json");
+  c.out_stats = motion::load_stats(dir / "stats_output.json");
+  for (const json& jc : j.at("clips")) {
+    CacheClip k;
+    k.name = jc.at("name");
+    k.source = jc.at("source");
+    k.mirrored = jc.at("mirrored");
+    k.frames = jc.at("frames");
+    k.val_from = jc.at("val_from");
+    const std::string base = (dir / "clips" / k.name).string();
+    k.pose = load_rows(base + ".pose.npy", k.frames, c.Dp);
+    k.pred = load_rows(base + ".pred.npy", k.frames, c.Dpred);
+    k.audio = load_rows(base + ".audio.npy", k.frames, c.F);
+    if (c.text_dim > 0) k.text = load_rows(base + ".text.npy", jc.at("text_windows"), c.text_dim);
+    c.clips.push_back(std::move(k));
+  }
+  return c;
+}
+
+void check_cache_matches(const Cache& cache, const model::ModelConfig& m) {
+  auto same = [&](bool ok, const std::string& field) {
+    check(ok, cache.dir.string() + ": the cache's " + field + " does not match the model's config");
+  };
+  same(std::abs(cache.fps - m.fps) < 1e-9, "fps");
+  same(cache.sample_rate == m.sample_rate, "sample_rate");
+  same(cache.n_fft == m.n_fft && cache.hop == m.hop && cache.n_mels == m.n_mels, "audio parameters");
+  same(cache.joints == m.joints, "joint count");
+  same(cache.Dp == m.pose_dims() && cache.Dpred == m.prediction_dims(), "feature widths");
+}
+
+std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation) {
+  std::vector<Window> w;
+  stride = std::max<int64_t>(stride, 1);
+  for (size_t i = 0; i < cache.clips.size(); ++i) {
+    const CacheClip& c = cache.clips[i];
+    const int64_t lo = validation ? c.val_from : 0, hi = validation ? c.frames : c.val_from;
+    for (int64_t s = lo; s + length <= hi; s += stride) w.push_back({int(i), s});
+  }
+  return w;
+}
+
+WindowSampler::WindowSampler(std::vector<Window> windows, uint64_t seed) : windows_(std::move(windows)), seed_(seed) {
+  check(!windows_.empty(), "data: no training windows (clips shorter than the window?)");
+  shuffle();
+}
+
+void WindowSampler::shuffle() {
+  order_ = windows_;
+  std::mt19937_64 rng(seed_ * 0x9E3779B97F4A7C15ull + uint64_t(epoch_));
+  std::shuffle(order_.begin(), order_.end(), rng);
+}
+
+std::vector<Window> WindowSampler::next(int64_t batch) {
+  std::vector<Window> out;
+  while (int64_t(out.size()) < batch) {
+    if (cursor_ >= int64_t(order_.size())) {
+      ++epoch_;
+      cursor_ = 0;
+      shuffle();
+    }
+    out.push_back(order_[size_t(cursor_++)]);
+  }
+  return out;
+}
+
+void WindowSampler::seek(int64_t epoch, int64_t cursor) {
+  epoch_ = epoch;
+  cursor_ = cursor;
+  shuffle();
+}
+
+}  // namespace casg::train

@@ -1,0 +1,105 @@
+#pragma once
+// Training data (docs/TRAINING.md "Data"): `casg data prepare` turns a dataset folder into a
+// cache that training reads without decoding anything again.
+//
+// Layouts walked (recursively, sorted by path): every X.bvh with a sibling X.wav is one take (the
+// ZEGGS layout: .bvh + .wav pairs; the BEAT layout: speaker folders of .bvh + .wav + .TextGrid).
+// A transcript X.TextGrid / X.json / X.txt next to it is optional.
+//
+// Cache folder (written to CACHE.tmp, renamed to CACHE when complete):
+//   index.json           format "casg-cache", fps, audio parameters, joints, window/stride of
+//                        the text windows, the clips (name, source, frames, mirrored, val_from)
+//                        and the skipped files with their errors
+//   skeleton.bvh         the first take's skeleton (+ its frames: init_model takes stats from it)
+//   stats_input.json     encoder-layout statistics (grouped std), motion/normalization format
+//   stats_output.json    prediction-layout statistics (per-dimension std)
+//   clips/<i>.pose.npy   [T, 6 + 15 J] encoder layout, raw units
+//   clips/<i>.pred.npy   [T, 15 + 15 J] prediction layout, raw units
+//   clips/<i>.audio.npy  [T, n_mels + 1] log-mel + energy at the motion rate (model::audio_features)
+//   clips/<i>.text.npy   [windows, E] CLIP embedding of the words in window k (frames
+//                        [k stride, k stride + window)); only with --clip
+// Split: val_from is the first validation frame of a clip: by file (every n-th take, whole) or,
+// with val_seconds, the last seconds of every take. Mirrored copies inherit their source's split.
+#include <cstdint>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "model/config.hpp"
+#include "motion/normalization.hpp"
+
+namespace casg::train {
+
+struct PrepareOptions {
+  std::filesystem::path data, out;
+  double fps = 30.0;
+  bool mirror = true;
+  double val_seconds = 0;  // > 0: the last val_seconds of every take are validation
+  int val_every = 0;       // > 0 (and val_seconds == 0): every val_every-th take is validation
+  std::filesystem::path clip_dir;  // CLIP text model; empty: no text embeddings
+  std::filesystem::path clip_tokenizer;  // default: the model's own, else ../shared/data/clip
+  int text_window = 32, text_stride = 16;
+  bool verbose = true;
+};
+
+struct PrepareReport {
+  int takes = 0, clips = 0, skipped = 0;
+  int64_t frames = 0;
+  std::vector<std::string> errors;  // one line per skipped file
+};
+
+// The audio/motion parameters come from `model` (fps overridden by opt.fps).
+PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig& model);
+
+struct CacheClip {
+  std::string name, source;
+  bool mirrored = false;
+  int64_t frames = 0, val_from = 0;
+  std::vector<float> pose, pred, audio, text;  // row-major, see above
+};
+
+struct Cache {
+  std::filesystem::path dir;
+  double fps = 30;
+  int sample_rate = 16000, n_fft = 800, hop = 200, n_mels = 80, joints = 0;
+  int Dp = 0, Dpred = 0, F = 0, text_dim = 0, text_window = 0, text_stride = 0;
+  motion::NormStats in_stats, out_stats;
+  std::vector<CacheClip> clips;
+  int skipped = 0;
+};
+Cache load_cache(const std::filesystem::path& dir);
+// Fails naming the first field of the model's config that does not match the cache.
+void check_cache_matches(const Cache& cache, const model::ModelConfig& c);
+
+// A window: clip index and first frame.
+struct Window {
+  int clip = 0;
+  int64_t start = 0;
+};
+// Windows of `length` frames every `stride` frames inside the train part [0, val_from) (train)
+// or inside the validation part [val_from, frames) (validation). text_aligned: starts on the
+// cache's text window grid only (stride rounded to a multiple of text_stride).
+std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation);
+
+// Seeded epoch shuffling: batch k of epoch e is the same on every run and after a resume. The
+// position (epoch, cursor) is all the state there is.
+class WindowSampler {
+ public:
+  WindowSampler() = default;
+  WindowSampler(std::vector<Window> windows, uint64_t seed);
+  // The next `batch` windows (wrapping into the next epoch, reshuffled).
+  std::vector<Window> next(int64_t batch);
+  int64_t epoch() const { return epoch_; }
+  int64_t cursor() const { return cursor_; }
+  void seek(int64_t epoch, int64_t cursor);
+  size_t size() const { return windows_.size(); }
+
+ private:
+  void shuffle();
+  std::vector<Window> windows_, order_;
+  uint64_t seed_ = 0;
+  int64_t epoch_ = 0, cursor_ = 0;
+};
+
+}  // namespace casg::train

@@ -1,0 +1,148 @@
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "train/trainer.hpp"
+
+namespace casg::train {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+json terms_json(const Terms& t) {
+  json j = json::object();
+  for (const auto& [k, v] : t) j[k] = std::isfinite(v) ? json(v) : json(nullptr);
+  return j;
+}
+
+std::string clock(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--";
+  const long t = long(s + 0.5);
+  char b[32];
+  std::snprintf(b, sizeof b, "%02ld:%02ld", t / 60, t % 60);
+  return b;
+}
+
+// Keeps the log's lines up to iteration `upto` (a resumed run re-logs what came after the
+// checkpoint, so the log equals an uninterrupted run's).
+void trim_log(const fs::path& log, int64_t upto) {
+  if (!fs::exists(log)) return;
+  std::ifstream in(log);
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    try {
+      if (json::parse(line).value("iter", int64_t(0)) > upto) continue;
+    } catch (const json::exception&) {
+      continue;  // a line torn by a kill
+    }
+    kept += line + "\n";
+  }
+  io::write_file_atomic(log, kept);
+}
+
+}  // namespace
+
+LoopResult run_training(Trainer& t, const LoopOptions& o) {
+  LoopResult r;
+  bool resumed = false;
+  if (o.resume && !o.checkpoint.empty() && fs::exists(o.checkpoint)) {
+    t.load_state(load_checkpoint(o.checkpoint));
+    resumed = true;
+    if (o.progress) std::fprintf(stderr, "train: resumed from %s at iteration %lld\n", o.checkpoint.string().c_str(),
+                                 (long long)t.iteration());
+  }
+  std::ofstream log;
+  if (!o.log.empty()) {
+    if (resumed) trim_log(o.log, t.iteration());
+    log.open(o.log, resumed ? std::ios::app : std::ios::trunc);
+    check(bool(log), o.log.string() + ": cannot write the log");
+  }
+  auto write = [&](json j) {
+    if (log) {
+      log << j.dump() << "\n";
+      log.flush();
+    }
+  };
+  auto validate = [&]() {
+    Terms v = t.validate();
+    if (v.empty()) return v;
+    json j = terms_json(v);
+    j["stage"] = t.stage();
+    j["iter"] = t.iteration();
+    j["split"] = "val";
+    write(j);
+    return v;
+  };
+  auto checkpoint = [&]() {
+    if (!o.checkpoint.empty()) save_checkpoint(o.checkpoint, t.save_state());
+  };
+  if (!resumed) r.first_val = validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const int64_t start_iter = t.iteration();
+  auto elapsed = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto done = [&]() {
+    if (o.iterations > 0 && t.iteration() >= o.iterations) return true;
+    if (o.minutes > 0 && elapsed() >= o.minutes * 60.0) return true;
+    return o.iterations <= 0 && o.minutes <= 0;
+  };
+  while (!done()) {
+    Terms tr = t.step();
+    const Terms ex = t.extra();
+    r.train_terms.push_back(tr);
+    const int64_t it = t.iteration();
+    const double el = elapsed(), rate = double(it - start_iter) / std::max(el, 1e-9);
+    if (o.log_every > 0 && it % o.log_every == 0) {
+      json j = terms_json(tr);
+      for (const auto& [k, v] : ex) j[k] = v;
+      j["stage"] = t.stage();
+      j["iter"] = it;
+      j["split"] = "train";
+      write(j);
+    }
+    if (o.val_every > 0 && it % o.val_every == 0) r.last_val = validate();
+    if (o.checkpoint_every > 0 && it % o.checkpoint_every == 0) checkpoint();
+    if (o.progress) {
+      double left = NAN, frac = 0;
+      if (o.iterations > 0) {
+        left = double(o.iterations - it) / rate;
+        frac = double(it) / double(o.iterations);
+      }
+      if (o.minutes > 0) {
+        const double l2 = o.minutes * 60.0 - el;
+        left = std::isfinite(left) ? std::min(left, l2) : l2;
+        frac = std::max(frac, el / (o.minutes * 60.0));
+      }
+      const int width = 24, fill = int(std::min(1.0, frac) * width);
+      std::ostringstream s;
+      s << "\r[" << std::string(size_t(fill), '#') << std::string(size_t(width - fill), '.') << "] " << t.stage()
+        << " it " << it;
+      char b[64];
+      for (const auto& [k, v] : tr) {
+        std::snprintf(b, sizeof b, " %s %.4g", k.c_str(), v);
+        s << b;
+      }
+      for (const auto& [k, v] : ex) {
+        std::snprintf(b, sizeof b, " %s %.4g", k.c_str(), v);
+        s << b;
+      }
+      std::snprintf(b, sizeof b, " | %.2f it/s, %s left  ", rate, clock(left).c_str());
+      s << b;
+      std::fputs(s.str().c_str(), stderr);
+    }
+  }
+  if (o.progress) std::fputs("\n", stderr);
+  if (o.val_every <= 0 || t.iteration() % o.val_every != 0 || t.iteration() == start_iter) r.last_val = validate();
+  checkpoint();
+  r.iterations = t.iteration();
+  return r;
+}
+
+}  // namespace casg::train

@@ -1,0 +1,341 @@
+// Stage 1: the SEM VQ-VAE (model/sem.hpp) on windows of sem_window poses (encoder layout,
+// normalised with the model's input statistics), explicit per-module backward:
+//   enc GRU -> last state -> latent Linear -> VQ (straight-through) -> repeated W times ->
+//   dec GRU -> output Linear;  L = MSE(rec) + codebook + beta commitment
+//   (+ text_weight (1 - cos(P z_q, clip)) with a training-only projection P when the cache has
+//   CLIP embeddings; the cosine's gradient reaches z_e straight through, like the decoder's).
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "kernels/concat.hpp"
+#include "kernels/elementwise.hpp"
+#include "kernels/mean_time.hpp"
+#include "kernels/reduce.hpp"
+#include "kernels/vq_train.hpp"
+#include "model/sem.hpp"
+#include "train/trainable.hpp"
+#include "train/trainer.hpp"
+
+namespace casg::train {
+
+namespace {
+
+class SemTrainer : public Trainer {
+ public:
+  SemTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
+      : ctx_(ctx), m_(m), cache_(cache), o_(o) {
+    const model::ModelConfig& c = m.config;
+    W_ = c.sem_window;
+    if (o.window > 0) check(o.window == W_, "train sem: the window is the model's sem.window (" + std::to_string(W_) + ")");
+    w_ = model::pack_sem(ctx, m.params, c);
+    use_text_ = cache.text_dim > 0 && cache.text_window == W_;
+    if (cache.text_dim > 0 && !use_text_)
+      std::fprintf(stderr, "train sem: the cache's text windows (%d frames) differ from sem.window (%lld): no text loss\n",
+                   cache.text_window, (long long)W_);
+    int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, W_ / 4);
+    if (use_text_) stride = std::max<int64_t>(1, (stride + cache.text_stride - 1) / cache.text_stride) * cache.text_stride;
+    train_windows_ = make_windows(cache, W_, stride, false);
+    val_windows_ = make_windows(cache, W_, stride, true);
+    sampler_ = WindowSampler(train_windows_, o.seed);
+    mean_ = m.params.at("norm.input.mean").data;
+    std_ = m.params.at("norm.input.std").data;
+    // Parameters.
+    enc_g_ = tr_.gru(ctx, "sem.encoder.gru", w_.enc, w_.Dp);
+    dec_g_ = tr_.gru(ctx, "sem.decoder.gru", w_.dec, w_.D);
+    lat_g_ = tr_.linear(ctx, "sem.encoder.latent", w_.latent);
+    out_g_ = tr_.linear(ctx, "sem.decoder.output", w_.out);
+    model::SemWeights* wp = &w_;
+    codes_g_ = tr_.plain(ctx, "sem.codebook", w_.codebook.codes, [wp](Context& cx) { vq_refresh_codebook(cx, wp->codebook); });
+    if (use_text_) {
+      const int64_t E = cache.text_dim, D = w_.D;
+      std::mt19937_64 rng(o.seed ^ 0x7e47ull);
+      std::uniform_real_distribution<float> u(-1.0f / std::sqrt(float(D)), 1.0f / std::sqrt(float(D)));
+      std::vector<float> pw(size_t(E * D)), pb(static_cast<size_t>(E));
+      for (float& v : pw) v = u(rng);
+      for (float& v : pb) v = u(rng);
+      text_proj_ = pack_linear(ctx, pw.data(), pb.data(), E, D);
+      text_g_ = tr_.linear(ctx, "sem.text_proj", text_proj_);
+    }
+    vq_cfg_.beta = o.beta;
+    vq_cfg_.dead_after = o.dead_after;
+    vq_cfg_.seed = uint32_t(o.seed);
+    vq_state_ = vq_train_state(ctx, w_.codebook, vq_cfg_);
+    AdamConfig ac = o.adam;
+    if (ac.decay_every <= 0) ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / o.batch);
+    adam_ = Adam(ac);
+  }
+
+  const char* stage() const override { return "sem"; }
+
+  struct Fwd {
+    int64_t B = 0;
+    Tensor x, enc_out, h_n, h_last, latent, idx, zq, zeros, rep, dec_out, out, text, proj, loss;
+    GruActivations enc_a, dec_a;
+  };
+
+  // Batch assembly on the host: [W, B, Dp] normalised poses, [B, E] text.
+  void assemble(Fwd& f, const std::vector<Window>& ws) {
+    const int64_t B = int64_t(ws.size()), Dp = w_.Dp;
+    std::vector<float> x(size_t(W_ * B * Dp)), t;
+    for (int64_t b = 0; b < B; ++b) {
+      const CacheClip& c = cache_.clips[size_t(ws[size_t(b)].clip)];
+      for (int64_t i = 0; i < W_; ++i) {
+        const float* src = c.pose.data() + (ws[size_t(b)].start + i) * Dp;
+        float* dst = x.data() + (i * B + b) * Dp;
+        for (int64_t d = 0; d < Dp; ++d) dst[d] = (src[d] - mean_[size_t(d)]) / std_[size_t(d)];
+      }
+      if (use_text_) {
+        const int64_t k = ws[size_t(b)].start / cache_.text_stride, E = cache_.text_dim;
+        const int64_t nk = int64_t(c.text.size()) / E;
+        const float* src = c.text.data() + std::min(k, nk - 1) * E;
+        t.insert(t.end(), src, src + E);
+      }
+    }
+    f.x = ctx_.from({W_, B, Dp}, x);
+    if (use_text_) f.text = ctx_.from({B, cache_.text_dim}, t);
+  }
+
+  void forward(Fwd& f, int64_t B) {
+    f.B = B;
+    const int64_t H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp;
+    f.enc_out = ctx_.zeros({W_, B, H});
+    f.h_n = ctx_.zeros({L, B, H});
+    f.h_last = ctx_.zeros({1, B, H});
+    f.latent = ctx_.zeros({B, D});
+    f.idx = ctx_.zeros({B});
+    f.zq = ctx_.zeros({B, D});
+    f.zeros = ctx_.zeros({W_, B, D});
+    f.rep = ctx_.zeros({W_, B, D});
+    f.dec_out = ctx_.zeros({W_, B, H});
+    f.out = ctx_.zeros({W_ * B, Dp});
+    f.loss = ctx_.zeros({4});  // rec | codebook | commitment | text
+    f.enc_a = gru_activations(ctx_, w_.enc, W_, B);
+    f.dec_a = gru_activations(ctx_, w_.dec, W_, B);
+    gru_forward(ctx_, w_.enc, f.x, Tensor(), f.enc_out, &f.h_n, &f.enc_a);
+    slice(ctx_, f.h_n, 0, L - 1, 1, f.h_last);
+    linear_forward(ctx_, f.h_last.reshaped({B, H}), w_.latent, f.latent);
+    vq_search(ctx_, f.latent, w_.codebook, f.idx, &f.zq);
+    axpby(ctx_, 0.0f, f.zeros, 1.0f, f.zq, f.rep);
+    gru_forward(ctx_, w_.dec, f.rep, Tensor(), f.dec_out, nullptr, &f.dec_a);
+    linear_forward(ctx_, f.dec_out.reshaped({W_ * B, H}), w_.out, f.out);
+    if (use_text_) {
+      f.proj = ctx_.zeros({B, cache_.text_dim});
+      linear_forward(ctx_, f.zq, text_proj_, f.proj);
+    }
+  }
+
+  Terms step() override {
+    const std::vector<Window> ws = sampler_.next(o_.batch);
+    tr_.params().zero_grads(ctx_);
+    Fwd f;
+    Tensor vql;
+    forward_backward(f, ws, vql);
+    Tensor clip = adam_.step(ctx_, tr_.params());
+    tr_.refresh(ctx_);
+    ctx_.run();
+    if (vq_cfg_.dead_after > 0) reseeded_ += vq_reseed_dead(ctx_, vq_cfg_, vq_state_, w_.codebook, f.latent);
+    usage_ = vq_usage(ctx_, vq_state_);
+    ++iteration_;
+    const std::vector<float> l = ctx_.read(f.loss), v = ctx_.read(vql);
+    Terms t = terms(l[0], v[0], v[1], l[3]);
+    if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(ctx_.read(clip)[1]))});
+    return t;
+  }
+
+  Terms probe(bool with_grads) override {
+    std::vector<Window> ws(train_windows_.begin(),
+                           train_windows_.begin() + std::min(train_windows_.size(), size_t(o_.batch)));
+    (void)with_grads;  // the backward always runs here (the VQ loss values come from it)
+    tr_.params().zero_grads(ctx_);
+    Fwd f;
+    Tensor vql;
+    VqTrainState keep = vq_state_;
+    keep.counts = ctx_.zeros(vq_state_.counts.shape());
+    keep.sums = ctx_.zeros(vq_state_.sums.shape());
+    std::swap(keep, vq_state_);
+    forward_backward(f, ws, vql);
+    std::swap(keep, vq_state_);
+    ctx_.run();
+    const std::vector<float> l = ctx_.read(f.loss), v = ctx_.read(vql);
+    return terms(l[0], v[0], v[1], l[3]);
+  }
+  Trainable& trainable() override { return tr_; }
+
+  void forward_backward(Fwd& f, const std::vector<Window>& ws, Tensor& vql) {
+    assemble(f, ws);
+    const int64_t B = int64_t(ws.size()), H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp;
+    forward(f, B);
+    Tensor dout = ctx_.zeros({W_ * B, Dp});
+    mse_loss(ctx_, f.out, f.x.reshaped({W_ * B, Dp}), f.loss, &dout, {1.0f, nullptr, false, 0});
+    Tensor ddec = ctx_.zeros({W_ * B, H});
+    linear_backward(ctx_, dout, f.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t, &out_g_.b);
+    Tensor drep = ctx_.zeros({W_, B, D});
+    gru_backward(ctx_, w_.dec, f.rep, Tensor(), f.dec_a, f.dec_out, ddec.reshaped({W_, B, H}), nullptr, &drep,
+                 nullptr, dec_g_);
+    // d z_q = sum over the W steps of d rep.
+    Tensor dzq = ctx_.zeros({1, B * D});
+    mean_time_forward(ctx_, drep.reshaped({1, W_, B * D}), dzq);
+    scale(ctx_, dzq, float(W_), 0.0f, dzq);
+    dzq = dzq.reshaped({B, D});
+    if (use_text_) {
+      Tensor dproj = ctx_.zeros({B, cache_.text_dim}), dzt = ctx_.zeros({B, D});
+      cosine_loss(ctx_, f.proj, f.text, f.loss, &dproj, {o_.text_weight, nullptr, false, 3});
+      linear_backward(ctx_, dproj, f.zq, text_proj_, &dzt, &text_g_.w_t, &text_g_.b);
+      add(ctx_, dzq, dzt, dzq);
+    }
+    Tensor dlat = ctx_.zeros({B, D});
+    vql = ctx_.zeros({2});
+    vq_backward(ctx_, vq_cfg_, f.latent, w_.codebook, f.idx, dzq, dlat, &codes_g_, &vql, vq_state_);
+    Tensor dh_last = ctx_.zeros({B, H});
+    linear_backward(ctx_, dlat, f.h_last.reshaped({B, H}), w_.latent, &dh_last, &lat_g_.w_t, &lat_g_.b);
+    Tensor dh_n = ctx_.zeros({L, B, H}), denc = ctx_.zeros({W_, B, H});
+    slice_backward(ctx_, dh_last.reshaped({1, B, H}), 0, L - 1, dh_n);
+    gru_backward(ctx_, w_.enc, f.x, Tensor(), f.enc_a, f.enc_out, denc, &dh_n, nullptr, nullptr, enc_g_);
+  }
+
+  Terms terms(double rec, double cb, double com, double text) const {
+    Terms t{{"loss", rec + cb + com + text}, {"rec", rec}, {"codebook", cb}, {"commitment", com}};
+    if (use_text_) t.push_back({"text", text});
+    return t;
+  }
+
+  Terms validate() override {
+    if (val_windows_.empty()) return {};
+    Fwd f;
+    assemble(f, val_windows_);
+    const int64_t B = int64_t(val_windows_.size()), Dp = w_.Dp;
+    forward(f, B);
+    mse_loss(ctx_, f.out, f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
+    // The VQ terms' values: codebook = commitment / beta = mean ‖z_e − e‖².
+    Tensor diff = ctx_.zeros({B, w_.D});
+    axpby(ctx_, 1.0f, f.latent, -1.0f, f.zq, diff);
+    reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(B * w_.D), true);
+    if (use_text_) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});
+    const std::vector<float> l = ctx_.read(f.loss);
+    return terms(l[0], l[1], o_.beta * l[1], l[3]);
+  }
+
+  Terms extra() override {
+    return {{"perplexity", usage_.perplexity}, {"dead_codes", double(usage_.dead)}, {"reseeded", double(reseeded_)}};
+  }
+
+  Checkpoint save_state() override {
+    Checkpoint c;
+    tr_.to_host(ctx_, c.tensors);
+    for (auto& [k, v] : adam_.state(ctx_, tr_.params())) c.tensors["adam." + k] = {{int64_t(v.size())}, v};
+    auto put = [&](const char* n, const Tensor& t) {
+      if (!t.empty()) c.tensors[n] = {t.shape(), ctx_.read(t)};
+    };
+    put("vq.cluster_size", vq_state_.cluster_size);
+    put("vq.embed_avg", vq_state_.embed_avg);
+    put("vq.counts", vq_state_.counts);
+    put("vq.sums", vq_state_.sums);
+    std::ostringstream rng;
+    rng << vq_state_.rng;
+    c.state = {{"stage", "sem"}, {"iteration", iteration_}, {"epoch", sampler_.epoch()},
+               {"cursor", sampler_.cursor()}, {"vq_rng", rng.str()}, {"unused_steps", vq_state_.unused_steps},
+               {"reseeded", reseeded_}, {"seed", o_.seed}};
+    return c;
+  }
+
+  void load_state(const Checkpoint& c) override {
+    check(c.state.value("stage", "") == "sem", "train sem: the checkpoint is not a stage-1 (sem) checkpoint");
+    // Parameters: write the host tensors into the packed ones by re-packing the layouts.
+    model::HostParams hp = m_.params;
+    for (const auto& [k, v] : c.tensors) hp[k] = v;
+    restore_params(hp);
+    std::map<std::string, std::vector<float>> st;
+    for (const auto& [k, v] : c.tensors)
+      if (k.rfind("adam.", 0) == 0) st[k.substr(5)] = v.data;
+    adam_.load_state(ctx_, tr_.params(), st);
+    auto get = [&](const char* n, Tensor& t) {
+      if (!t.empty() && c.tensors.count(n)) ctx_.write(t, c.tensors.at(n).data.data());
+    };
+    get("vq.cluster_size", vq_state_.cluster_size);
+    get("vq.embed_avg", vq_state_.embed_avg);
+    get("vq.counts", vq_state_.counts);
+    get("vq.sums", vq_state_.sums);
+    std::istringstream rng(c.state.at("vq_rng").get<std::string>());
+    rng >> vq_state_.rng;
+    vq_state_.unused_steps = c.state.at("unused_steps").get<std::vector<int64_t>>();
+    reseeded_ = c.state.at("reseeded");
+    iteration_ = c.state.at("iteration");
+    sampler_.seek(c.state.at("epoch"), c.state.at("cursor"));
+  }
+
+  // Host parameters (PyTorch layouts) into the trained tensors: pack a fresh copy and copy its
+  // buffers over the trained ones (so the ParamSet's handles stay valid).
+  void restore_params(const model::HostParams& hp) {
+    Context cpu = Context::cpu();
+    model::SemWeights fresh = model::pack_sem(cpu, hp, m_.config);
+    auto cp = [&](Tensor& dst, const Tensor& src) { ctx_.write(dst, src.data()); };
+    auto cp_gru = [&](GruWeights& d, const GruWeights& s) {
+      for (size_t l = 0; l < d.layers.size(); ++l) {
+        cp(d.layers[l].ih.w, s.layers[l].ih.w);
+        cp(d.layers[l].ih.w_t, s.layers[l].ih.w_t);
+        cp(d.layers[l].ih.bias, s.layers[l].ih.bias);
+        cp(d.layers[l].hh.w, s.layers[l].hh.w);
+        cp(d.layers[l].hh.w_t, s.layers[l].hh.w_t);
+        cp(d.layers[l].b_hh, s.layers[l].b_hh);
+      }
+    };
+    auto cp_lin = [&](LinearWeights& d, const LinearWeights& s) {
+      cp(d.w, s.w);
+      cp(d.w_t, s.w_t);
+      if (!d.bias.empty()) cp(d.bias, s.bias);
+    };
+    cp_gru(w_.enc, fresh.enc);
+    cp_gru(w_.dec, fresh.dec);
+    cp_lin(w_.latent, fresh.latent);
+    cp_lin(w_.out, fresh.out);
+    cp(w_.codebook.codes, fresh.codebook.codes);
+    vq_refresh_codebook(ctx_, w_.codebook);
+    if (use_text_) {
+      const model::HostParam& pw = hp.at("sem.text_proj.weight");
+      const model::HostParam& pb = hp.at("sem.text_proj.bias");
+      LinearWeights t = pack_linear(cpu, pw.data.data(), pb.data.data(), pw.shape[0], pw.shape[1]);
+      cp_lin(text_proj_, t);
+    }
+    ctx_.run();
+  }
+
+  void write_back(model::CasgModel& m) override {
+    model::HostParams hp;
+    tr_.to_host(ctx_, hp);
+    for (auto& [k, v] : hp)
+      if (m.params.count(k)) m.params[k] = v;
+  }
+
+ private:
+  Context& ctx_;
+  model::CasgModel& m_;
+  const Cache& cache_;
+  TrainOptions o_;
+  int64_t W_ = 0;
+  model::SemWeights w_;
+  LinearWeights text_proj_;
+  bool use_text_ = false;
+  std::vector<Window> train_windows_, val_windows_;
+  WindowSampler sampler_;
+  std::vector<float> mean_, std_;
+  Trainable tr_;
+  GruGrads enc_g_, dec_g_;
+  Trainable::LinearGrads lat_g_, out_g_, text_g_;
+  Tensor codes_g_;
+  VqTrainConfig vq_cfg_;
+  VqTrainState vq_state_;
+  Adam adam_;
+  VqUsage usage_;
+  int64_t reseeded_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Trainer> make_sem_trainer(Context& ctx, model::CasgModel& m, const Cache& cache,
+                                          const TrainOptions& o) {
+  return std::make_unique<SemTrainer>(ctx, m, cache, o);
+}
+
+}  // namespace casg::train

@@ -1,0 +1,93 @@
+#pragma once
+// The two training stages behind one interface, and the loop that drives them (progress bar,
+// JSONL log, validation, atomic checkpoints, exact resume). docs/TRAINING.md describes both.
+//   stage 1 (SemTrainer, train/sem_trainer.hpp): the SEM VQ-VAE on pose windows
+//   stage 2 (GenTrainer, train/gen_trainer.hpp): audio encoder, gesture encoder, cell-state
+//           encoder and generator, teacher-forced; the SEM is frozen (not in the graph)
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "kernels/context.hpp"
+#include "model/casg_model.hpp"
+#include "train/checkpoint.hpp"
+#include "train/dataset.hpp"
+#include "train/losses.hpp"
+#include "train/optimizer.hpp"
+
+namespace casg::train {
+
+struct TrainOptions {
+  int64_t batch = 16;
+  int64_t window = 0;   // frames per training window (0: the SEM window / 64 for the generator)
+  int64_t stride = 0;   // between window starts (0: window / 4)
+  uint64_t seed = 1;
+  AdamConfig adam;      // lr, clipping, decay (decay_every 0: one epoch of windows)
+  // Stage 1.
+  float beta = 0.25f;          // commitment
+  float text_weight = 0.1f;    // cosine to the CLIP embedding (when the cache has them)
+  int64_t dead_after = 50;     // re-seed codes unused this many steps (0: never)
+  // Stage 2.
+  GroupWeights group{1.0f, 1.0f, 1.0f, 1.0f};
+  float accel_weight = 1.0f;   // MAE of accelerations
+  float kl_weight = 1e-3f;
+};
+
+// Loss terms by name, in a fixed order ("loss" = the total first).
+using Terms = std::vector<std::pair<std::string, double>>;
+
+class Trainer {
+ public:
+  virtual ~Trainer() = default;
+  virtual const char* stage() const = 0;  // "sem" | "gen"
+  virtual Terms step() = 0;       // one iteration: forward, backward, clip, Adam
+  virtual Terms validate() = 0;   // mean over every validation window (forward only)
+  virtual Terms extra() { return {}; }  // e.g. codebook usage after the last step
+  int64_t iteration() const { return iteration_; }
+  // Everything needed to continue exactly.
+  virtual Checkpoint save_state() = 0;
+  virtual void load_state(const Checkpoint& c) = 0;
+  // The trained weights into the model (and, for stage 2, the default style), marked trained
+  // by the caller.
+  virtual void write_back(model::CasgModel& m) = 0;
+  // Tests (gradient check): loss terms of a fixed batch (the first `batch` training windows,
+  // this iteration's noise) with the current parameters, no optimizer step; with_grads zeroes
+  // and fills the ParamSet's gradients. trainable() gives the parameters (refresh() after
+  // changing one).
+  virtual Terms probe(bool with_grads) = 0;
+  virtual class Trainable& trainable() = 0;
+
+ protected:
+  int64_t iteration_ = 0;
+};
+
+std::unique_ptr<Trainer> make_sem_trainer(Context& ctx, model::CasgModel& m, const Cache& cache,
+                                          const TrainOptions& o);
+std::unique_ptr<Trainer> make_gen_trainer(Context& ctx, model::CasgModel& m, const Cache& cache,
+                                          const TrainOptions& o);
+
+struct LoopOptions {
+  int64_t iterations = 0;  // stop after this many (total, counting resumed ones); 0: by time
+  double minutes = 0;      // stop after this wall time (this run)
+  int64_t val_every = 50;  // validation every N iterations (and at 0 and the end)
+  int64_t checkpoint_every = 100;
+  int64_t log_every = 1;
+  std::filesystem::path checkpoint;  // "" = none
+  std::filesystem::path log;         // JSONL; appended on resume
+  bool resume = false;
+  bool progress = true;
+};
+
+struct LoopResult {
+  Terms first_val, last_val;
+  int64_t iterations = 0;
+  std::vector<Terms> train_terms;  // per iteration run here (for tests)
+};
+
+LoopResult run_training(Trainer& t, const LoopOptions& o);
+
+}  // namespace casg::train
