@@ -11,11 +11,14 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "bench/timing.hpp"
 #include "audio/mel_gpu.hpp"
 #include "io/atomic_file.hpp"
 #include "model/wavlm.hpp"
 
 namespace casg::cli {
+
+using bench::best_seconds;
 namespace {
 
 std::vector<float> speechlike(double seconds) {
@@ -31,17 +34,6 @@ std::vector<float> speechlike(double seconds) {
                         0.1 * std::sin(2 * std::numbers::pi * 280 * t))) + noise(rng);
   }
   return y;
-}
-
-template <typename F>
-double best_seconds(int rounds, F&& f) {
-  double best = 1e30;
-  for (int r = 0; r < rounds; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return best;
 }
 
 }  // namespace

@@ -53,17 +53,7 @@ double dot(const Vec& a, const Vec& b) {
 }
 
 std::vector<float> fd(Vec& v, const std::function<double()>& loss) {
-  std::vector<float> g(v.size());
-  for (size_t i = 0; i < v.size(); ++i) {
-    const double v0 = v[i], h = 1e-6;
-    v[i] = v0 + h;
-    const double lp = loss();
-    v[i] = v0 - h;
-    const double lm = loss();
-    v[i] = v0;
-    g[i] = float((lp - lm) / (2 * h));
-  }
-  return g;
+  return test::central_differences(v, loss);
 }
 
 TEST(AttentionBackward, CpuMatchesFiniteDifferences) {

@@ -159,19 +159,7 @@ TEST(Conv1d, BackwardCpuMatchesFiniteDifferences) {
       for (size_t i = 0; i < y.size(); ++i) l += y[i] * r[i];
       return l;
     };
-    auto fd = [&](std::vector<double>& v) {
-      std::vector<float> g(v.size());
-      for (size_t i = 0; i < v.size(); ++i) {
-        const double h = 1e-4, v0 = v[i];
-        v[i] = v0 + h;
-        const double lp = loss();
-        v[i] = v0 - h;
-        const double lm = loss();
-        v[i] = v0;
-        g[i] = static_cast<float>((lp - lm) / (2 * h));
-      }
-      return g;
-    };
+    auto fd = [&](std::vector<double>& v) { return test::central_differences(v, loss, 1e-4); };
     test::expect_close(dx, fd(xd), 1e-4, "conv1d dx vs finite differences");
     test::expect_close(dw, fd(wd), 1e-4, "conv1d dw vs finite differences");
     test::expect_close(db, fd(bd), 1e-4, "conv1d db vs finite differences");

@@ -136,19 +136,7 @@ TEST(GruBackward, CpuMatchesFiniteDifferences) {
     Context cpu = Context::cpu();
     Result got = run(cpu, c, p, to_f(x), to_f(h0), to_f(R), to_f(Rn), 0.0f, false);
     auto loss = [&] { return gru_loss(c, p, x, h0, R, Rn); };
-    auto fd = [&](std::vector<double>& v) {
-      std::vector<float> g(v.size());
-      for (size_t i = 0; i < v.size(); ++i) {
-        const double v0 = v[i], h = 1e-6;
-        v[i] = v0 + h;
-        const double lp = loss();
-        v[i] = v0 - h;
-        const double lm = loss();
-        v[i] = v0;
-        g[i] = float((lp - lm) / (2 * h));
-      }
-      return g;
-    };
+    auto fd = [&](std::vector<double>& v) { return test::central_differences(v, loss, 1e-6); };
     const std::string what = with_h0 ? "gru fd (h0)" : "gru fd (no h0)";
     test::expect_close(got.dx, fd(x), 1e-4, what + " dx");
     if (with_h0) test::expect_close(got.dh0, fd(h0), 1e-4, what + " dh0");

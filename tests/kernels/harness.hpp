@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -34,6 +35,23 @@ inline bool has_nan(const std::vector<float>& v) {
   for (float x : v)
     if (!std::isfinite(x)) return true;
   return false;
+}
+
+// d loss / d v[i] for every i by central differences in double: the backward passes' check.
+inline std::vector<float> central_differences(std::vector<double>& v,
+                                              const std::function<double()>& loss,
+                                              double h = 1e-6) {
+  std::vector<float> g(v.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    const double v0 = v[i];
+    v[i] = v0 + h;
+    const double lp = loss();
+    v[i] = v0 - h;
+    const double lm = loss();
+    v[i] = v0;
+    g[i] = static_cast<float>((lp - lm) / (2 * h));
+  }
+  return g;
 }
 
 // A Vulkan output tensor with kGuard sentinel floats on each side inside one allocation.

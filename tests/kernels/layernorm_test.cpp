@@ -83,19 +83,7 @@ TEST(LayerNorm, BackwardCpuMatchesFiniteDifferences) {
       for (size_t i = 0; i < yy.size(); ++i) l += yy[i] * r[i];
       return l;
     };
-    auto fd = [&](std::vector<double>& v) {
-      std::vector<float> out(v.size());
-      for (size_t i = 0; i < v.size(); ++i) {
-        const double v0 = v[i], h = 1e-5;
-        v[i] = v0 + h;
-        const double lp = loss();
-        v[i] = v0 - h;
-        const double lm = loss();
-        v[i] = v0;
-        out[i] = static_cast<float>((lp - lm) / (2 * h));
-      }
-      return out;
-    };
+    auto fd = [&](std::vector<double>& v) { return test::central_differences(v, loss, 1e-5); };
     const std::string what = "layernorm fd " + std::to_string(rows) + "x" + std::to_string(D);
     if (D > 1) test::expect_close(dx, fd(xd), 1e-4, what + " dx");
     else for (float v : dx) EXPECT_NEAR(v, 0.0f, 1e-6f) << what;  // y does not depend on x

@@ -103,16 +103,8 @@ TEST(Losses, CpuMatchesDefinitionAndFiniteDifferences) {
     run_loss(cpu, c.kind, tx, tt, c.time_major, value, &grad, o);
     const double want = naive(c.kind, x, t, w, c.shape, c.time_major, scale);
     EXPECT_NEAR(cpu.read(value)[0], want, 1e-5 * std::max(1.0, std::abs(want))) << c.name;
-    std::vector<float> fd(n);
-    for (int64_t i = 0; i < n; ++i) {
-      const double v0 = x[i], h = 1e-6;
-      x[i] = v0 + h;
-      const double lp = naive(c.kind, x, t, w, c.shape, c.time_major, scale);
-      x[i] = v0 - h;
-      const double lm = naive(c.kind, x, t, w, c.shape, c.time_major, scale);
-      x[i] = v0;
-      fd[i] = float((lp - lm) / (2 * h));
-    }
+    const std::vector<float> fd = test::central_differences(
+        x, [&] { return naive(c.kind, x, t, w, c.shape, c.time_major, scale); });
     test::expect_close(cpu.read(grad), fd, 1e-4, std::string(c.name) + " grad vs fd");
   }
 }
