@@ -74,6 +74,8 @@ vk::Sequence& Context::sequence() {
 void Context::run() {
   if (is_cpu() || !own_ || own_->dispatch_count() == 0) return;
   own_->submit();
+  dispatched_ += own_->dispatch_count();
+  ++submitted_;
   own_->reset();
   pending_.clear();
 }

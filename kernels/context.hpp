@@ -34,6 +34,9 @@ class Context {
   void record_into(vk::Sequence* seq) { target_ = seq; }
   // Submit what the context's own sequence recorded, wait, and start a fresh recording.
   void run();
+  // Dispatches and submissions run() has sent so far (Vulkan; 0 on the CPU), for benchmarks.
+  size_t dispatched() const { return dispatched_; }
+  size_t submitted() const { return submitted_; }
 
   // A 4-byte buffer bound where a kernel's optional input is absent.
   const vk::Buffer& dummy();
@@ -51,6 +54,7 @@ class Context {
   std::shared_ptr<vk::Buffer> dummy_;
   Tensor ones_;
   std::vector<Tensor> pending_;
+  size_t dispatched_ = 0, submitted_ = 0;
 };
 
 }  // namespace casg

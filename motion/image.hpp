@@ -24,6 +24,7 @@ class Image {
   void disk(float x, float y, float radius, Rgb c, float alpha = 1) { segment(x, y, x, y, radius, c, alpha); }
   // Upper-case letters, digits and " .:/-" at `scale` pixels per font pixel; returns the width.
   int text(int x, int y, const std::string& s, Rgb c, int scale = 2);
+  static int text_width(const std::string& s, int scale = 2) { return int(s.size()) * 6 * scale; }
   void paste(const Image& src, int x, int y);  // src's top-left at (x, y), clipped
 
  private:

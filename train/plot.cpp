@@ -80,16 +80,21 @@ motion::Image plot_log(const fs::path& log, int width, int height) {
       const double lv = ly0 + (ly1 - ly0) * k / 4.0, v = logy ? std::pow(10.0, lv) : lv;
       const float y = Y(v);
       pane.segment(float(L), y, float(width - R), y, 0.5f, grid);
-      pane.text(4, int(y) - 7, fmt(v), axis, 2);
-      const double xv = x0 + (x1 - x0) * k / 4.0;
-      pane.text(int(X(xv)) - 10, height - B + 8, fmt(std::round(xv)), axis, 2);
+      // Labels measured: y right-aligned to the axis, x centred on the tick, both kept inside.
+      const std::string yl = fmt(v), xl = fmt(std::round(x0 + (x1 - x0) * k / 4.0));
+      pane.text(std::max(0, L - 4 - motion::Image::text_width(yl)), int(y) - 7, yl, axis, 2);
+      const int xw = motion::Image::text_width(xl);
+      pane.text(std::clamp(int(X(x0 + (x1 - x0) * k / 4.0)) - xw / 2, 0, width - xw), height - B + 8, xl, axis, 2);
     }
     pane.segment(float(L), float(T), float(L), float(height - B), 0.8f, axis);
     pane.segment(float(L), float(height - B), float(width - R), float(height - B), 0.8f, axis);
     std::string title = stage == "sem" ? "STAGE 1 SEM" : stage == "gen" ? "STAGE 2 GENERATOR" : stage;
     for (char& c : title) c = char(std::toupper(static_cast<unsigned char>(c)));
     pane.text(L, 6, title + (logy ? " - LOG LOSS" : " - LOSS"), axis, 2);
-    int legend = width - R - 170;
+    // Legend right-aligned inside the pane: per entry an 18-px line, 4 px, the name, 12 px.
+    auto name_of = [](const std::string& split) { return std::string(split == "val" ? "VALIDATION" : "TRAIN"); };
+    int legend = width - R + 12;
+    for (const auto& kv : splits) legend -= 22 + motion::Image::text_width(name_of(kv.first)) + 12;
     for (const auto& [split, s] : splits) {
       const bool val = split == "val";
       const motion::Rgb c = val ? motion::Rgb{220, 90, 20} : motion::Rgb{70, 120, 200};
@@ -100,8 +105,7 @@ motion::Image plot_log(const fs::path& log, int width, int height) {
         for (size_t i = 0; i < s.x.size(); ++i)
           if (std::isfinite(s.y[i])) pane.disk(X(s.x[i]), Y(s.y[i]), 2.5f, c);
       pane.segment(float(legend), 14.0f, float(legend + 18), 14.0f, 1.5f, c);
-      std::string name = val ? "VALIDATION" : "TRAIN";
-      legend += 24 + pane.text(legend + 22, 8, name, axis, 2) + 10;
+      legend += 22 + pane.text(legend + 22, 8, name_of(split), axis, 2) + 12;
     }
     img.paste(pane, p * width, 0);
     ++p;

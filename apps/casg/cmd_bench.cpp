@@ -32,6 +32,7 @@ void add_bench_command(CLI::App& app) {
   add_bench_motion_command(*bench);
   add_bench_generate_command(*bench);
   add_bench_wavlm_command(*bench);
+  add_bench_train_command(*bench);
 }
 
 }  // namespace casg::cli

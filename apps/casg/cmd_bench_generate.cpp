@@ -12,39 +12,16 @@
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
+#include "bench/synthetic_skeleton.hpp"
 #include "io/atomic_file.hpp"
 #include "model/pipeline.hpp"
 #include "runtime/device.hpp"
 
 namespace casg::cli {
-namespace {
 
-// A ZEGGS-shaped skeleton (root with 6 channels, a chain of joints with 3 rotations each): only
-// its size matters to the timings.
-motion::Motion synthetic_skeleton(int joints, int frames, uint32_t seed) {
-  motion::Motion m;
-  for (int j = 0; j < joints; ++j) {
-    motion::Joint jt;
-    jt.name = j == 0 ? "Hips" : "Joint" + std::to_string(j);
-    jt.parent = j - 1;
-    jt.offset = j == 0 ? glm::dvec3(0, 90, 0) : glm::dvec3(0, 5, 0);
-    if (j == 0)
-      jt.channels = {motion::Channel::Xposition, motion::Channel::Yposition, motion::Channel::Zposition};
-    jt.channels.insert(jt.channels.end(),
-                       {motion::Channel::Zrotation, motion::Channel::Yrotation, motion::Channel::Xrotation});
-    jt.has_end_site = j == joints - 1;
-    jt.end_site = glm::dvec3(0, 5, 0);
-    m.skeleton.joints.push_back(jt);
-  }
-  m.skeleton.finish();
-  m.frames = frames;
-  m.frame_time = 1.0 / 30.0;
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> d(-20, 20);
-  m.values.resize(size_t(frames) * m.skeleton.channel_count);
-  for (auto& v : m.values) v = d(rng);
-  return m;
-}
+using bench::synthetic_skeleton;
+
+namespace {
 
 std::vector<int> parse_list(const std::string& s) {
   std::vector<int> out;

@@ -18,6 +18,7 @@ void add_bench_wavlm_command(CLI::App& bench);  // `casg bench wavlm`, called by
 void add_init_command(CLI::App& app);      // `casg init` (model/ directory with seeded weights)
 void add_generate_command(CLI::App& app);  // `casg generate`
 void add_bench_generate_command(CLI::App& bench);  // `casg bench generate`, called by add_bench_command
+void add_bench_train_command(CLI::App& bench);  // `casg bench train`, called by add_bench_command
 
 void add_data_command(CLI::App& app);   // `casg data prepare`
 void add_train_command(CLI::App& app);  // `casg train sem|gen`

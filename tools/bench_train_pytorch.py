@@ -1,0 +1,139 @@
+#!/usr/bin/python3
+"""Time one CASG stage-2 (generator) training iteration in PyTorch (Debian python3-torch).
+
+The same modules and shapes as `casg bench train --stage gen` (train/gen_trainer.cpp): audio
+encoder (Conv1d k1 + ELU, Conv1d k31 + ELU, Conv1d k1 + ELU on log-mel + energy, replicate
+padded), gesture encoder (Conv1d k3 + ReLU + LayerNorm twice, positional encoding, attention
+blocks x = LN(x + MHA(x)), mean over time, Linear -> mu | logvar, reparameterised z), cell-state
+encoder (Linear + ELU, Linear + tanh per layer -> h0), generator teacher-forced over the window
+(input Linear + ELU on [pose_prev | audio | z], a 2-layer GRU fed [ELU(Linear(x)) | x], output
+Linear), loss = weighted MSE + accel MAE + 1e-3 KL, global-norm clip 1, Adam. One iteration is
+batch assembly (windows sliced from random clips, normalised), forward, backward, clip and step.
+Writes one JSON object per preset (same keys as `casg bench train`).
+
+  /usr/bin/python3 tools/bench_train_pytorch.py --preset casg-small,casg-base --batch 32 --frames 128 --json out.json
+"""
+import argparse
+import json
+import math
+import time
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+PRESETS = {
+    # joints, audio channels, audio dim, style dim, style hidden, heads, blocks, hidden, layers (model/config.cpp)
+    "casg-base": (75, 64, 64, 64, 512, 4, 1, 1024, 2),
+    "casg-small": (75, 32, 32, 32, 64, 2, 1, 256, 2),
+}
+N_MELS, AUDIO_KERNEL, STYLE_KERNEL = 80, 31, 3
+
+
+class GenStage(nn.Module):
+    def __init__(self, J, C, A, S, Sh, heads, blocks, H, L, T):
+        super().__init__()
+        self.Dp, self.Dq, self.S, self.L = 6 + 15 * J, 15 + 15 * J, S, L
+        Fa, Din = N_MELS + 1, self.Dp + A + S
+        self.a1, self.a2, self.a3 = nn.Conv1d(Fa, C, 1), nn.Conv1d(C, C, AUDIO_KERNEL), nn.Conv1d(C, A, 1)
+        self.g1 = nn.Conv1d(self.Dp, Sh, STYLE_KERNEL, padding=STYLE_KERNEL // 2, padding_mode="replicate")
+        self.n1 = nn.LayerNorm(Sh)
+        self.g2 = nn.Conv1d(Sh, S, STYLE_KERNEL, padding=STYLE_KERNEL // 2, padding_mode="replicate")
+        self.n2 = nn.LayerNorm(S)
+        self.attn = nn.ModuleList(nn.MultiheadAttention(S, heads, batch_first=True) for _ in range(blocks))
+        self.attn_norm = nn.ModuleList(nn.LayerNorm(S) for _ in range(blocks))
+        self.head = nn.Linear(S, 2 * S)
+        self.cell_in = nn.Linear(self.Dp + S, H)
+        self.cell_out = nn.ModuleList(nn.Linear(H, H) for _ in range(L))
+        self.inp = nn.Linear(Din, H)
+        self.gru = nn.GRU(H + Din, H, L)
+        self.out = nn.Linear(H, self.Dq)
+        t = torch.arange(T, dtype=torch.float64)[:, None]
+        i = torch.arange(S)
+        f = torch.pow(10000.0, -(2 * (i // 2)).double() / S)
+        self.register_buffer("pe", torch.where(i % 2 == 0, torch.sin(t * f), torch.cos(t * f)).float())
+
+    def forward(self, feats, style, prev, seed, eps):
+        # feats [B, F, T + 30] (replicate padded), style [B, Dp, T], prev [T, B, Dp], seed [B, Dp]
+        a = F.elu(self.a3(F.elu(self.a2(F.elu(self.a1(feats))))))  # [B, A, T]
+        audio = a.permute(2, 0, 1)  # [T, B, A]
+        h = self.n1(F.relu(self.g1(style)).transpose(1, 2)).transpose(1, 2)
+        h = self.n2(F.relu(self.g2(h)).transpose(1, 2)) + self.pe
+        for att, norm in zip(self.attn, self.attn_norm):
+            h = norm(h + att(h, h, h, need_weights=False)[0])
+        stats = self.head(h.mean(1))
+        mu, logvar = stats[:, : self.S], stats[:, self.S :]
+        z = mu + torch.exp(0.5 * logvar) * eps
+        e = F.elu(self.cell_in(torch.cat([seed, z], 1)))
+        h0 = torch.stack([torch.tanh(l(e)) for l in self.cell_out])
+        x = torch.cat([prev, audio, z.expand(prev.shape[0], -1, -1)], 2)
+        y, _ = self.gru(torch.cat([F.elu(self.inp(x)), x], 2), h0)
+        return self.out(y), mu, logvar
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--preset", default="casg-small,casg-base")
+    ap.add_argument("--batch", type=int, default=32)
+    ap.add_argument("--frames", type=int, default=128)
+    ap.add_argument("--rounds", type=int, default=2, help="timed iterations after one warm-up; the best is kept")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    torch.set_num_threads(a.threads)
+    B, T = a.batch, a.frames
+    results = []
+    print("%-10s %-5s %-7s %6s %7s %12s %10s" % ("preset", "stage", "backend", "batch", "frames", "ms/iter", "frames/s"))
+    for preset in a.preset.split(","):
+        torch.manual_seed(0)
+        J, C, A, S, Sh, heads, blocks, H, L = PRESETS[preset]
+        m = GenStage(J, C, A, S, Sh, heads, blocks, H, L, T)
+        Dp, Dq, p = m.Dp, m.Dq, AUDIO_KERNEL // 2
+        # Loss weights: 1, the root position / rotation columns 0 (prediction layout: root position 3,
+        # root rotation 6 first; the group weights are 1).
+        w = torch.ones(Dq)
+        w[:9] = 0
+        opt = torch.optim.Adam(m.parameters(), lr=1e-3)
+        # Two random clips, windows every T / 4 frames (as the synthetic cache of `casg bench train`).
+        frames = (B // 2 + 1) * T // 4 + T
+        clips = [(torch.randn(frames, Dp), torch.randn(frames, Dq), torch.randn(frames, N_MELS + 1)) for _ in range(2)]
+        windows = [(c, s) for c in range(2) for s in range(0, frames - T + 1, T // 4)]
+        mean_in, std_in, mean_out, std_out = torch.zeros(Dp), torch.ones(Dp), torch.zeros(Dq), torch.ones(Dq)
+
+        def step(it):
+            ws = [windows[(it * B + b) % len(windows)] for b in range(B)]
+            pose = torch.stack([(clips[c][0][s : s + T] - mean_in) / std_in for c, s in ws], 1)  # [T, B, Dp]
+            prev = torch.cat([torch.zeros(1, B, Dp), pose[:-1]])
+            target = torch.stack([(clips[c][1][s : s + T] - mean_out) / std_out for c, s in ws], 1)
+            feats = torch.stack([clips[c][2][[min(max(s - p + i, 0), frames - 1) for i in range(T + 2 * p)]].t()
+                                 for c, s in ws])
+            pred, mu, logvar = m(feats, pose.permute(1, 2, 0), prev, prev[0], torch.randn(B, S))
+            mse = (w * (pred - target) ** 2).mean()
+            acc = lambda x: x[2:] - 2 * x[1:-1] + x[:-2]
+            accel = (w * (acc(pred) - acc(target)).abs()).mean()
+            kl = 1e-3 * (0.5 * (mu ** 2 + logvar.exp() - 1 - logvar)).sum(1).mean()
+            loss = mse + accel + kl
+            opt.zero_grad(set_to_none=False)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(m.parameters(), 1.0)
+            opt.step()
+            return loss.item()
+
+        step(0)  # warm-up
+        best = math.inf
+        for r in range(a.rounds):
+            t0 = time.perf_counter()
+            step(r + 1)
+            best = min(best, time.perf_counter() - t0)
+        fps = B * T / best
+        print("%-10s %-5s %-7s %6d %7d %12.1f %10.0f" % (preset, "gen", "pytorch", B, T, best * 1000, fps), flush=True)
+        results.append({"preset": preset, "stage": "gen", "batch": B, "frames": T, "backend": "pytorch",
+                        "device": "cpu (torch %s, %d threads)" % (torch.__version__, torch.get_num_threads()),
+                        "ms": best * 1000, "frames_per_s": fps, "rounds": a.rounds})
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(results, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
