@@ -17,6 +17,9 @@
 
 namespace casg::model {
 
+// The largest attention-score buffer one WavLM window may need (see features()).
+constexpr int64_t kMaxScoreBytes = int64_t(64) << 20;
+
 int64_t WavLMConfig::total_stride() const {
   return std::accumulate(conv_stride.begin(), conv_stride.end(), int64_t{1}, std::multiplies<>());
 }
@@ -487,8 +490,16 @@ std::vector<std::vector<float>> WavLMModel::features(Context& ctx,
                     std::to_string(c.receptive_field()));
   // Window and overlap in whole strides, so every window's frame grid is the signal's.
   check(win.window_seconds > 0 && win.overlap_seconds >= 0, "wavlm: bad window settings");
-  const int64_t Fw = std::max<int64_t>(1, int64_t(std::llround(win.window_seconds * c.sample_rate / double(S))));
-  const int64_t Wn = Fw * S, On = int64_t(std::llround(win.overlap_seconds * c.sample_rate / double(S))) * S;
+  int64_t Fw = std::max<int64_t>(1, int64_t(std::llround(win.window_seconds * c.sample_rate / double(S))));
+  int64_t Of = int64_t(std::llround(win.overlap_seconds * c.sample_rate / double(S)));
+  // A window's attention scores [heads, T, T] must fit one storage buffer on every device
+  // (Vulkan guarantees 128 MiB): shorten the window, then its context, until they do.
+  const int64_t max_frames = int64_t(std::sqrt(double(kMaxScoreBytes) / (4.0 * c.heads)));
+  if (Fw + 2 * Of > max_frames) {
+    Of = std::min(Of, max_frames / 4);
+    Fw = std::max<int64_t>(1, max_frames - 2 * Of);
+  }
+  const int64_t Wn = Fw * S, On = Of * S;
   const int64_t extra = c.receptive_field() - S;  // a frame reads this far past its stride
   std::vector<std::vector<float>> out(want.size(), std::vector<float>(size_t(N * E)));
 

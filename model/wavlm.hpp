@@ -57,6 +57,8 @@ struct WavLMOutput {
   std::vector<Tensor> hidden_states;
 };
 
+// Windows are shortened where a window's attention scores would exceed 64 MiB (WavLM-base at
+// 50 frames/s: past about 23 s), so every window fits one storage buffer.
 struct WavLMWindowing {
   double window_seconds = 10;
   double overlap_seconds = 1;  // extra context on each side of a window

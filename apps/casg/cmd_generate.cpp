@@ -249,12 +249,15 @@ void add_generate_command(CLI::App& app) {
             dir + ": WavLM hidden size " + std::to_string(wavlm->config().hidden) + ", the model expects " +
                 std::to_string(cm.config.wavlm_dim));
       const int layer = cm.config.wavlm_layer;
+      // Hidden state `layer` (negative: from the end), window by window: memory stays bounded
+      // however long the audio.
       wavlm_fn = [&wavlm, layer](Context& c, const std::vector<float>& samples) {
-        model::WavLMOutput o = wavlm->forward(c, samples);
-        const int n = int(o.hidden_states.size());
+        const int n = wavlm->config().layers + 1;
         const int i = layer < 0 ? n + layer : layer;
         check(i >= 0 && i < n, "wavlm: hidden state " + std::to_string(layer) + " out of range");
-        return o.hidden_states[size_t(i)];
+        const std::vector<float> h = wavlm->features(c, samples, {i}).front();
+        const int64_t E = wavlm->config().hidden;
+        return c.from({int64_t(h.size()) / E, E}, h);
       };
       opt.wavlm = &wavlm_fn;
     }

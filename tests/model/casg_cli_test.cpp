@@ -1,7 +1,9 @@
 // casg init / generate end to end through the binary, and its errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -31,6 +33,26 @@ CliRun run(const std::string& args) {
   return {WEXITSTATUS(st), out};
 }
 
+// A 16-bit mono 16 kHz WAV written by hand.
+void write_wav(const std::string& path, const std::vector<float>& s) {
+  std::ofstream f(path, std::ios::binary);
+  auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
+  auto u16 = [&](uint16_t v) { f.write(reinterpret_cast<const char*>(&v), 2); };
+  f.write("RIFF", 4);
+  u32(36 + 2 * s.size());
+  f.write("WAVEfmt ", 8);
+  u32(16);
+  u16(1);
+  u16(1);
+  u32(16000);
+  u32(32000);
+  u16(2);
+  u16(16);
+  f.write("data", 4);
+  u32(2 * s.size());
+  for (float v : s) u16(uint16_t(int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767))));
+}
+
 const std::string kZeggs = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0";
 
 class CasgCli : public ::testing::Test {
@@ -49,7 +71,7 @@ class CasgCli : public ::testing::Test {
 fs::path CasgCli::dir_;
 
 TEST_F(CasgCli, GeneratesTheSampleClip) {
-  if (!fs::exists(kZeggs + ".wav")) GTEST_SKIP() << "no sample data";
+  ASSERT_TRUE(fs::exists(kZeggs + ".wav")) << "no sample data at " << kZeggs;
   const CliRun r = run("generate --model " + d("m") + " --audio " + kZeggs + ".wav --out " + d("g.bvh"));
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_NE(r.out.find("untrained"), std::string::npos) << r.out;
@@ -65,25 +87,6 @@ TEST_F(CasgCli, GeneratesTheSampleClip) {
 TEST_F(CasgCli, BatchStyleAndStream) {
   // 4 s of the sample, as a batch of two with a style clip, and streamed.
   const auto a = casg::test::sine_audio(4.0, 16000, 1);
-  // A 16-bit WAV written by hand.
-  auto write_wav = [](const std::string& path, const std::vector<float>& s) {
-    std::ofstream f(path, std::ios::binary);
-    auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
-    auto u16 = [&](uint16_t v) { f.write(reinterpret_cast<const char*>(&v), 2); };
-    f.write("RIFF", 4);
-    u32(36 + 2 * s.size());
-    f.write("WAVEfmt ", 8);
-    u32(16);
-    u16(1);
-    u16(1);
-    u32(16000);
-    u32(32000);
-    u16(2);
-    u16(16);
-    f.write("data", 4);
-    u32(2 * s.size());
-    for (float v : s) u16(uint16_t(int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767))));
-  };
   write_wav(d("a.wav"), a);
   const std::string style = fs::exists(kZeggs + ".bvh") ? " --style " + kZeggs + ".bvh" : "";
   CliRun r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --audio " + d("a.wav") + " --out " +
@@ -102,6 +105,34 @@ TEST_F(CasgCli, BatchStyleAndStream) {
   EXPECT_LT(worst, 1e-3);  // the same frames, both printed with 6 decimals
   r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("c.bvh") + style + " --device cpu");
   ASSERT_EQ(r.rc, 0) << r.out;
+}
+
+// A model with the WavLM branch (the small random WavLM of the WavLM tests): generation runs the
+// windowed WavLM, agrees across backends, and fails clearly when the WavLM directory is gone.
+TEST_F(CasgCli, WavLMBranch) {
+  const std::string wavlm = std::string(CASG_TEST_DATA) + "/model/wavlm_base";
+  CliRun r = run("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 4 --wavlm " + wavlm +
+                 " --out " + d("w"));
+  ASSERT_EQ(r.rc, 0) << r.out;
+  write_wav(d("w.wav"), casg::test::sine_audio(1.0, 16000, 2));
+  r = run("generate --model " + d("w") + " --audio " + d("w.wav") + " --out " + d("wv.bvh"));
+  ASSERT_EQ(r.rc, 0) << r.out;
+  r = run("generate --model " + d("w") + " --audio " + d("w.wav") + " --out " + d("wc.bvh") + " --device cpu");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto v = casg::motion::read_bvh(d("wv.bvh")), c = casg::motion::read_bvh(d("wc.bvh"));
+  EXPECT_EQ(v.frames, 30);
+  ASSERT_EQ(v.values.size(), c.values.size());
+  double num = 0, den = 0;
+  for (size_t i = 0; i < v.values.size(); ++i) {
+    num += (v.values[i] - c.values[i]) * (v.values[i] - c.values[i]);
+    den += c.values[i] * c.values[i];
+  }
+  EXPECT_LT(std::sqrt(num / den), 1e-3);
+  r = run("generate --model " + d("w") + " --audio " + d("w.wav") + " --out " + d("wx.bvh") +
+          " --wavlm " + d("no-such-dir"));
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("no-such-dir"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(d("wx.bvh")));
 }
 
 TEST_F(CasgCli, BadInputsFailCleanly) {
