@@ -136,16 +136,24 @@ GruActivations gru_activations(Context& ctx, const GruWeights& w, int64_t T, int
   return a;
 }
 
+std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights& w,
+                                               const Tensor& x, const Tensor& h0,
+                                               const Tensor& out) {
+  const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden;
+  check(L > 0, std::string(op) + ": no layers (call pack_gru)");
+  check(x.rank() == 3 && x.dim(2) == w.input && x.dim(0) >= 1,
+        std::string(op) + ": x has shape " + shape_str(x.shape()) + ", expected [T >= 1, B, " +
+            std::to_string(w.input) + "]");
+  const int64_t T = x.dim(0), B = x.dim(1);
+  expect_shape(op, "out", out, {T, B, H});
+  if (!h0.empty()) expect_shape(op, "h0", h0, {L, B, H});
+  return {T, B};
+}
+
 void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tensor& h0, Tensor& out,
                  Tensor* h_n, GruActivations* acts) {
   const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden, H3 = 3 * H;
-  check(L > 0, "gru_forward: no layers (call pack_gru)");
-  check(x.rank() == 3 && x.dim(2) == w.input && x.dim(0) >= 1,
-        "gru_forward: x has shape " + shape_str(x.shape()) + ", expected [T >= 1, B, " +
-            std::to_string(w.input) + "]");
-  const int64_t T = x.dim(0), B = x.dim(1);
-  expect_shape("gru_forward", "out", out, {T, B, H});
-  if (!h0.empty()) expect_shape("gru_forward", "h0", h0, {L, B, H});
+  const auto [T, B] = check_gru_sequence("gru_forward", w, x, h0, out);
   if (h_n) expect_shape("gru_forward", "h_n", *h_n, {L, B, H});
   if (acts) {
     check(acts->gates.size() == size_t(L) && acts->outputs.size() == size_t(L - 1),

@@ -15,6 +15,7 @@
 // kernel (updating h in place); it can be recorded once into a caller's sequence and
 // re-submitted every frame.
 #include <map>
+#include <utility>
 #include <vector>
 
 #include "kernels/context.hpp"
@@ -65,6 +66,12 @@ GruActivations gru_activations(Context& ctx, const GruWeights& w, int64_t T, int
 // Temporaries are kept alive until the next ctx.run().
 void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tensor& h0, Tensor& out,
                  Tensor* h_n = nullptr, GruActivations* acts = nullptr);
+
+// The shape checks gru_forward and gru_backward share: x [T >= 1, B, In], out [T, B, H] and h0
+// [layers, B, H] or empty. Throws casg::Error naming `op`; returns {T, B}.
+std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights& w,
+                                               const Tensor& x, const Tensor& h0,
+                                               const Tensor& out);
 
 // Single step for autoregressive use: x_t [B, In], h [layers, B, H] updated in place
 // (h[layers−1] is the step's output).

@@ -98,14 +98,8 @@ void gru_backward(Context& ctx, const GruWeights& w, const Tensor& x, const Tens
                   const GruActivations& acts, const Tensor& out, const Tensor& dout,
                   const Tensor* dh_n, Tensor* dx, Tensor* dh0, GruGrads& grads) {
   const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden, H3 = 3 * H;
-  check(L > 0, "gru_backward: no layers (call pack_gru)");
-  check(x.rank() == 3 && x.dim(2) == w.input && x.dim(0) >= 1,
-        "gru_backward: x has shape " + shape_str(x.shape()) + ", expected [T >= 1, B, " +
-            std::to_string(w.input) + "]");
-  const int64_t T = x.dim(0), B = x.dim(1);
-  expect_shape("gru_backward", "out", out, {T, B, H});
+  const auto [T, B] = check_gru_sequence("gru_backward", w, x, h0, out);
   expect_shape("gru_backward", "dout", dout, {T, B, H});
-  if (!h0.empty()) expect_shape("gru_backward", "h0", h0, {L, B, H});
   if (dh_n) expect_shape("gru_backward", "dh_n", *dh_n, {L, B, H});
   if (dx) expect_shape("gru_backward", "dx", *dx, {T, B, w.input});
   if (dh0) expect_shape("gru_backward", "dh0", *dh0, {L, B, H});
