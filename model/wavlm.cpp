@@ -521,4 +521,21 @@ std::vector<std::vector<float>> WavLMModel::features(Context& ctx,
   return out;
 }
 
+void attach_wavlm(ModelConfig& c, const std::filesystem::path& dir, int layer) {
+  const WavLMConfig w = read_wavlm_config(dir);
+  c.wavlm_path = std::filesystem::absolute(dir).lexically_normal().string();
+  c.wavlm_dim = int(w.hidden);
+  c.wavlm_layer = layer;
+  c.wavlm_rate = w.frame_rate();
+}
+
+Tensor WavLMModel::hidden_state(Context& ctx, const std::vector<float>& samples, int layer) const {
+  const int n = int(cfg_.layers) + 1;
+  const int i = layer < 0 ? n + layer : layer;
+  check(i >= 0 && i < n, "wavlm: hidden state " + std::to_string(layer) + " out of range (the model has " +
+                             std::to_string(n) + ")");
+  const std::vector<float> h = features(ctx, samples, {i}).front();
+  return ctx.from({int64_t(h.size()) / cfg_.hidden, cfg_.hidden}, h);
+}
+
 }  // namespace casg::model

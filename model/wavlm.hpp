@@ -23,6 +23,7 @@
 
 #include "kernels/context.hpp"
 #include "kernels/linear.hpp"
+#include "model/config.hpp"
 #include "model/hf_config.hpp"
 
 namespace casg::model {
@@ -45,6 +46,7 @@ struct WavLMConfig {
   int64_t total_stride() const;      // 320 for the published models
   int64_t receptive_field() const;   // 400
   int64_t frames(int64_t samples) const;  // conv output length, 0 if too short
+  double frame_rate() const { return double(sample_rate) / double(total_stride()); }  // 50 published
 };
 
 // config.json (WavLMConfig fields and defaults) + preprocessor_config.json when present
@@ -79,6 +81,9 @@ class WavLMModel {
   std::vector<std::vector<float>> features(Context& ctx, const std::vector<float>& samples,
                                            const std::vector<int>& layers,
                                            const WavLMWindowing& windowing = {}) const;
+  // The one hidden state a CASG model reads (config wavlm.layer; negative counts from the end,
+  // -1 = the output), windowed: [frames, hidden] on ctx's backend.
+  Tensor hidden_state(Context& ctx, const std::vector<float>& samples, int layer) const;
 
  private:
   struct ConvLayer {
@@ -105,6 +110,10 @@ class WavLMModel {
   std::vector<float> rel_embed_;  // [num_buckets, heads], host: gathered per sequence
   std::vector<Layer> layers_;
 };
+
+// Gives the model config a WavLM branch reading hidden state `layer` of the WavLM in `dir`
+// (path made absolute; dim and frame rate from its config.json).
+void attach_wavlm(ModelConfig& c, const std::filesystem::path& dir, int layer = -1);
 
 // HF WavLMAttention._relative_positions_bucket for relative position (key - query), in float32
 // as torch computes it.

@@ -11,9 +11,11 @@
 #include "io/atomic_file.hpp"
 #include "io/npy.hpp"
 #include "io/transcript.hpp"
+#include "kernels/resample.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/clip_text.hpp"
 #include "model/pipeline.hpp"
+#include "model/wavlm.hpp"
 #include "motion/bvh.hpp"
 #include "motion/features.hpp"
 #include "motion/mirror.hpp"
@@ -124,12 +126,47 @@ struct TextEncoder {
   }
 };
 
-void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int F, int E) {
+// The high-level audio features generation computes (model/pipeline: WavLMModel::hidden_state,
+// then audio_high_forward's resample to the motion rate), once per take.
+struct WavlmEncoder {
+  Context ctx;
+  std::unique_ptr<model::WavLMModel> model;
+  CacheWavlm info;
+
+  WavlmEncoder(const PrepareOptions& o, const model::ModelConfig& mc)
+      : ctx(o.wavlm_on_cpu ? Context::cpu() : Context::vulkan()) {
+    model = std::make_unique<model::WavLMModel>(model::WavLMModel::load(ctx, o.wavlm_dir));
+    const model::WavLMConfig& w = model->config();
+    check(w.sample_rate == mc.sample_rate, o.wavlm_dir.string() + ": WavLM expects " +
+                                               std::to_string(w.sample_rate) + " Hz audio, the model reads " +
+                                               std::to_string(mc.sample_rate) + " Hz");
+    const int n = int(w.layers) + 1;
+    info.hidden_state = o.wavlm_layer < 0 ? n + o.wavlm_layer : o.wavlm_layer;
+    check(info.hidden_state >= 0 && info.hidden_state < n,
+          o.wavlm_dir.string() + ": --wavlm-layer " + std::to_string(o.wavlm_layer) + " is not one of its " +
+              std::to_string(n) + " hidden states");
+    info.model = fs::absolute(o.wavlm_dir).lexically_normal().string();
+    info.dim = int(w.hidden);
+    info.layers = int(w.layers);
+    info.rate = w.frame_rate();
+  }
+  // [frames, dim] at fps.
+  std::vector<float> features(const std::vector<float>& samples, int64_t frames, double fps) {
+    const Tensor h = model->hidden_state(ctx, samples, info.hidden_state);
+    Tensor y = ctx.zeros({1, frames, info.dim});
+    resample_forward(ctx, h.reshaped({1, h.dim(0), h.dim(1)}), info.rate, fps, y);
+    ctx.run();
+    return ctx.read(y);
+  }
+};
+
+void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int F, int E, int Dw) {
   const std::string base = (dir / c.name).string();
   io::write_npy(base + ".pose.npy", {c.frames, Dp}, c.pose.data());
   io::write_npy(base + ".pred.npy", {c.frames, Dpred}, c.pred.data());
   io::write_npy(base + ".audio.npy", {c.frames, F}, c.audio.data());
   if (E > 0) io::write_npy(base + ".text.npy", {int64_t(c.text.size()) / E, E}, c.text.data());
+  if (Dw > 0) io::write_npy(base + ".wavlm.npy", {c.frames, Dw}, c.wavlm.data());
 }
 
 }  // namespace
@@ -138,16 +175,20 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
   model::ModelConfig mc = model_in;
   mc.fps = opt.fps;
   PrepareReport rep;
+  // The models load (and fail) before anything is written.
+  std::unique_ptr<TextEncoder> text;
+  if (!opt.clip_dir.empty()) text = std::make_unique<TextEncoder>(opt.clip_dir, opt.clip_tokenizer);
+  const int E = text ? int(text->dim) : 0;
+  std::unique_ptr<WavlmEncoder> wavlm;
+  if (!opt.wavlm_dir.empty()) wavlm = std::make_unique<WavlmEncoder>(opt, mc);
+  const int Dw = wavlm ? wavlm->info.dim : 0;
+  std::vector<Take> takes = find_takes(opt.data, rep.errors);
+  rep.skipped = int(rep.errors.size());
   const fs::path tmp = fs::path(opt.out.string() + ".tmp");
   std::error_code ec;
   fs::remove_all(tmp, ec);
   fs::create_directories(tmp / "clips");
   check(fs::is_directory(tmp / "clips"), tmp.string() + ": cannot create the cache folder");
-  std::vector<Take> takes = find_takes(opt.data, rep.errors);
-  rep.skipped = int(rep.errors.size());
-  std::unique_ptr<TextEncoder> text;
-  if (!opt.clip_dir.empty()) text = std::make_unique<TextEncoder>(opt.clip_dir, opt.clip_tokenizer);
-  const int E = text ? int(text->dim) : 0;
 
   std::optional<motion::Skeleton> skeleton;
   motion::Motion first_motion;
@@ -194,6 +235,11 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
         }
       }
       feats.resize(size_t(T * F));
+      std::vector<float> high;
+      if (wavlm) {
+        high = wavlm->features(a.samples, Ta, opt.fps);
+        high.resize(size_t(T * Dw));
+      }
       for (int mirrored = 0; mirrored < (opt.mirror ? 2 : 1); ++mirrored) {
         const motion::Motion mm = mirrored ? motion::mirror(m) : m;
         motion::FeatureClip enc = motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Encoder);
@@ -215,12 +261,13 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
         c.pred.assign(pred.data.begin(), pred.data.begin() + T * Dpred);
         c.audio = feats;
         c.text = emb;
+        c.wavlm = high;
         // Statistics from the training part only.
         if (val_from >= 8) {
           acc_in->add(c.pose.data(), int(val_from));
           acc_out->add(c.pred.data(), int(val_from));
         }
-        write_clip(tmp / "clips", c, Dp, Dpred, F, E);
+        write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw);
         clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", T}, {"mirrored", bool(mirrored)},
                          {"val_from", val_from}, {"text_windows", E ? int64_t(emb.size()) / E : 0}});
         rep.frames += T;
@@ -262,6 +309,11 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
   idx["audio_features"] = F;
   idx["text"] = {{"dim", E}, {"window", opt.text_window}, {"stride", opt.text_stride},
                  {"model", opt.clip_dir.string()}};
+  if (wavlm)
+    idx["wavlm"] = {{"model", wavlm->info.model}, {"dim", Dw}, {"hidden_state", wavlm->info.hidden_state},
+                    {"layers", wavlm->info.layers}, {"rate", wavlm->info.rate}};
+  else
+    idx["wavlm"] = nullptr;
   idx["clips"] = clips;
   idx["skipped"] = rep.errors;
   io::write_file_atomic(tmp / "index.json", idx.dump(1));
@@ -306,6 +358,14 @@ Cache load_cache(const fs::path& dir) {
   c.text_window = j.at("text").at("window");
   c.text_stride = j.at("text").at("stride");
   c.skipped = int(j.at("skipped").size());
+  if (j.contains("wavlm") && !j["wavlm"].is_null()) {
+    const json& w = j["wavlm"];
+    c.wavlm.model = w.at("model");
+    c.wavlm.dim = w.at("dim");
+    c.wavlm.hidden_state = w.at("hidden_state");
+    c.wavlm.layers = w.at("layers");
+    c.wavlm.rate = w.at("rate");
+  }
   c.in_stats = motion::load_stats(dir / "stats_input.json");
   c.out_stats = motion::load_stats(dir / "stats_output.json");
   for (const json& jc : j.at("clips")) {
@@ -320,6 +380,7 @@ Cache load_cache(const fs::path& dir) {
     k.pred = load_rows(base + ".pred.npy", k.frames, c.Dpred);
     k.audio = load_rows(base + ".audio.npy", k.frames, c.F);
     if (c.text_dim > 0) k.text = load_rows(base + ".text.npy", jc.at("text_windows"), c.text_dim);
+    if (c.wavlm.dim > 0) k.wavlm = load_rows(base + ".wavlm.npy", k.frames, c.wavlm.dim);
     c.clips.push_back(std::move(k));
   }
   return c;
@@ -334,6 +395,21 @@ void check_cache_matches(const Cache& cache, const model::ModelConfig& m) {
   same(cache.n_fft == m.n_fft && cache.hop == m.hop && cache.n_mels == m.n_mels, "audio parameters");
   same(cache.joints == m.joints, "joint count");
   same(cache.Dp == m.pose_dims() && cache.Dpred == m.prediction_dims(), "feature widths");
+  if (!m.has_wavlm()) return;
+  const CacheWavlm& w = cache.wavlm;
+  check(w.dim > 0, cache.dir.string() + ": the model has a WavLM branch (" + m.wavlm_path +
+                       ") but the cache has no WavLM features (prepare it with --wavlm DIR)");
+  same(w.dim == m.wavlm_dim, "WavLM width");
+  same((m.wavlm_layer < 0 ? w.layers + 1 + m.wavlm_layer : m.wavlm_layer) == w.hidden_state, "WavLM layer");
+  same(std::abs(w.rate - m.wavlm_rate) < 1e-6, "WavLM frame rate");
+}
+
+void attach_cache_wavlm(const Cache& cache, model::ModelConfig& c) {
+  if (cache.wavlm.dim == 0 || c.has_wavlm()) return;
+  c.wavlm_path = cache.wavlm.model;
+  c.wavlm_dim = cache.wavlm.dim;
+  c.wavlm_layer = cache.wavlm.hidden_state;
+  c.wavlm_rate = cache.wavlm.rate;
 }
 
 std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation) {

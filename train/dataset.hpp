@@ -18,6 +18,9 @@
 //   clips/<i>.audio.npy  [T, n_mels + 1] log-mel + energy at the motion rate (model::audio_features)
 //   clips/<i>.text.npy   [windows, E] CLIP embedding of the words in window k (frames
 //                        [k stride, k stride + window)); only with --clip
+//   clips/<i>.wavlm.npy  [T, Dw] WavLM hidden state (windowed, WavLMModel::hidden_state)
+//                        resampled to the motion rate as generation resamples it
+//                        (kernels/resample); only with --wavlm
 // Split: val_from is the first validation frame of a clip: by file (every n-th take, whole) or,
 // with val_seconds, the last seconds of every take. Mirrored copies inherit their source's split.
 #include <cstdint>
@@ -40,6 +43,9 @@ struct PrepareOptions {
   std::filesystem::path clip_dir;  // CLIP text model; empty: no text embeddings
   std::filesystem::path clip_tokenizer;  // default: the model's own, else ../shared/data/clip
   int text_window = 32, text_stride = 16;
+  std::filesystem::path wavlm_dir;  // WavLM model; empty: no high-level audio features
+  int wavlm_layer = -1;             // hidden state (negative: from the end)
+  bool wavlm_on_cpu = false;        // the CPU backend instead of Vulkan
   bool verbose = true;
 };
 
@@ -56,7 +62,15 @@ struct CacheClip {
   std::string name, source;
   bool mirrored = false;
   int64_t frames = 0, val_from = 0;
-  std::vector<float> pose, pred, audio, text;  // row-major, see above
+  std::vector<float> pose, pred, audio, text, wavlm;  // row-major, see above
+};
+
+// The WavLM features of a cache: hidden state `hidden_state` of `layers` + 1, `dim` wide,
+// computed at `rate` frames/s by the model in `model`; dim 0 = none.
+struct CacheWavlm {
+  std::string model;
+  int dim = 0, hidden_state = 0, layers = 0;
+  double rate = 0;
 };
 
 struct Cache {
@@ -65,12 +79,16 @@ struct Cache {
   int sample_rate = 16000, n_fft = 800, hop = 200, n_mels = 80, joints = 0;
   int Dp = 0, Dpred = 0, F = 0, text_dim = 0, text_window = 0, text_stride = 0;
   motion::NormStats in_stats, out_stats;
+  CacheWavlm wavlm;
   std::vector<CacheClip> clips;
   int skipped = 0;
 };
 Cache load_cache(const std::filesystem::path& dir);
-// Fails naming the first field of the model's config that does not match the cache.
+// Fails naming the first field of the model's config that does not match the cache (a model with
+// a WavLM branch needs the cache's WavLM features of the same model layer).
 void check_cache_matches(const Cache& cache, const model::ModelConfig& c);
+// Gives a config without a WavLM branch the one the cache's features were computed for.
+void attach_cache_wavlm(const Cache& cache, model::ModelConfig& c);
 
 // A window: clip index and first frame.
 struct Window {

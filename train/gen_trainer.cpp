@@ -8,7 +8,9 @@
 //       the root position/rotation columns weigh 0: generation overwrites them with the
 //       integrated root) + accel_weight · MAE of accelerations + kl_weight · KL(style ‖ N(0, I))
 // The gesture encoder sees the window's own motion (as ZeroEGGS' style encoder does) and z is
-// drawn with the reparameterisation trick (eps from a seeded RNG per iteration).
+// drawn with the reparameterisation trick (eps from a seeded RNG per iteration). A model with
+// the WavLM branch reads the cache's WavLM features (already at the motion rate) through its
+// high-level Linear + ELU; WavLM itself is frozen.
 #include <cmath>
 #include <random>
 
@@ -36,7 +38,8 @@ class GenTrainer : public Trainer {
   GenTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
     const model::ModelConfig& c = m.config;
-    check(!c.has_wavlm(), "train gen: models with a WavLM branch are not trainable yet");
+    check(!c.has_wavlm() || cache.wavlm.dim == c.wavlm_dim,
+          cache.dir.string() + ": no WavLM features of the model's width (prepare the cache with --wavlm)");
     T_ = o.window > 0 ? o.window : 64;
     const int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, T_ / 4);
     train_windows_ = make_windows(cache, T_, stride, false);
@@ -57,7 +60,7 @@ class GenTrainer : public Trainer {
     for (int i = 0; i < 3; ++i) w[size_t(lay.root_position + i)] = 0.0f;
     for (int i = 0; i < 6; ++i) w[size_t(lay.root_rotation + i)] = 0.0f;
     weights_ = ctx.from({int64_t(w.size())}, w);
-    pe_ = ctx.from({T_, a_.A > 0 ? g_.S : g_.S}, model::positional_encoding(T_, g_.S));
+    pe_ = ctx.from({T_, g_.S}, model::positional_encoding(T_, g_.S));
   }
 
   const char* stage() const override { return "gen"; }
@@ -77,6 +80,7 @@ class GenTrainer : public Trainer {
     ga_.c2b = tr_.plain(ctx_, "audio_low.conv2.bias", a_.c2b);
     ga_.lw = tr_.plain(ctx_, "audio_low.linear.weight", a_.lw);
     ga_.lb = tr_.plain(ctx_, "audio_low.linear.bias", a_.lb);
+    if (a_.has_high) ga_.high = tr_.linear(ctx_, "audio_high.linear", a_.high);
     gg_.c1w = tr_.plain(ctx_, "gesture.conv1.weight", g_.c1w);
     gg_.c1b = tr_.plain(ctx_, "gesture.conv1.bias", g_.c1b);
     gg_.n1g = tr_.plain(ctx_, "gesture.norm1.weight", g_.n1g);
@@ -104,9 +108,9 @@ class GenTrainer : public Trainer {
   struct Fwd {
     int64_t B = 0;
     // host-built inputs
-    Tensor feats, style, pose_prev, seed, target, eps;
-    // audio encoder
-    Tensor a1p, a1, a2p, a2, a3p, a3, a_bta, audio_tm;
+    Tensor feats, wavlm, style, pose_prev, seed, target, eps;
+    // audio encoder (high: the WavLM branch, time-major)
+    Tensor a1p, a1, a2p, a2, a3p, a3, a_bta, audio_tm, high_p, high;
     // gesture encoder
     Tensor c1p, c1, t1, n1, m1, r1, n1c, c2p, c2, t2, h0, m2, r2;
     std::vector<Tensor> hin, res, att, hm, hr;
@@ -124,8 +128,9 @@ class GenTrainer : public Trainer {
   float norm_in(int64_t d, float v) const { return (v - in_mean_[size_t(d)]) / in_std_[size_t(d)]; }
 
   void assemble(Fwd& f, const std::vector<Window>& ws, bool draw_eps) {
-    const int64_t B = int64_t(ws.size()), T = T_, Dp = gen_.Dp, Dq = gen_.Dpred, F = a_.F;
+    const int64_t B = int64_t(ws.size()), T = T_, Dp = gen_.Dp, Dq = gen_.Dpred, F = a_.F, Dw = a_.high.in;
     const int64_t p = (a_.K - 1) / 2, Tf = T + 2 * p;
+    std::vector<float> wavlm(a_.has_high ? size_t(T * B * Dw) : 0);
     std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * T)), prev(size_t(T * B * Dp)),
         seed(size_t(B * Dp)), target(size_t(T * B * Dq)), eps(size_t(B * g_.S), 0.0f);
     for (int64_t b = 0; b < B; ++b) {
@@ -141,6 +146,8 @@ class GenTrainer : public Trainer {
         const float* pr = c.pred.data() + (s + t) * Dq;
         float* tg = target.data() + (t * B + b) * Dq;
         for (int64_t d = 0; d < Dq; ++d) tg[d] = (pr[d] - out_mean_[size_t(d)]) / out_std_[size_t(d)];
+        if (a_.has_high)
+          std::copy_n(c.wavlm.data() + (s + t) * Dw, Dw, wavlm.data() + (t * B + b) * Dw);
         float* pv = prev.data() + (t * B + b) * Dp;
         if (s + t - 1 >= 0) {
           const float* pp = c.pose.data() + (s + t - 1) * Dp;
@@ -156,6 +163,7 @@ class GenTrainer : public Trainer {
     }
     f.B = B;
     f.feats = ctx_.from({B, F, Tf}, feats);
+    if (a_.has_high) f.wavlm = ctx_.from({T, B, Dw}, wavlm);
     f.style = ctx_.from({B, Dp, T}, style);
     f.pose_prev = ctx_.from({T, B, Dp}, prev);
     f.seed = ctx_.from({B, Dp}, seed);
@@ -186,6 +194,12 @@ class GenTrainer : public Trainer {
     transpose_last2(ctx_, f.a3, f.a_bta);
     f.audio_tm = Z({T, B, A});
     transpose_blocks(ctx_, f.a_bta, B, T, A, f.audio_tm);
+    if (a_.has_high) {
+      f.high_p = Z({T * B, a_.A2});
+      f.high = Z({T, B, a_.A2});
+      linear_forward(ctx_, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, f.high_p);
+      activation_forward(ctx_, f.high_p, f.high, Activation::elu);
+    }
     // Gesture encoder on the window's own motion.
     Conv1dArgs kg;
     kg.pad_left = kg.pad_right = (g_.K - 1) / 2;
@@ -261,8 +275,10 @@ class GenTrainer : public Trainer {
     // Generator, teacher-forced.
     f.zrep = Z({T, B, S});
     axpby(ctx_, 0.0f, f.zrep, 1.0f, f.z, f.zrep);
-    const int64_t din = Dp + A + S;
-    std::vector<Tensor> xs{f.pose_prev, f.audio_tm, f.zrep};
+    const int64_t din = Dp + A + a_.A2 + S;
+    std::vector<Tensor> xs{f.pose_prev, f.audio_tm};
+    if (a_.has_high) xs.push_back(f.high);
+    xs.push_back(f.zrep);
     if (Kp > din) {
       f.pad = Z({T, B, Kp - din});
       xs.push_back(f.pad);
@@ -311,8 +327,13 @@ class GenTrainer : public Trainer {
     Tensor dx = Z({T * B, Kp});
     linear_backward(ctx_, deip, f.x.reshaped({T * B, Kp}), gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
     add(ctx_, dx, dxg.reshaped({T * B, Kp}), dx);
-    Tensor dpose = Z({T, B, Dp}), daud = Z({T, B, A}), dzrep = Z({T, B, S}), dpad;
-    std::vector<Tensor*> dxs{&dpose, &daud, &dzrep};
+    Tensor dpose = Z({T, B, Dp}), daud = Z({T, B, A}), dhigh, dzrep = Z({T, B, S}), dpad;
+    std::vector<Tensor*> dxs{&dpose, &daud};
+    if (a_.has_high) {
+      dhigh = Z(f.high.shape());
+      dxs.push_back(&dhigh);
+    }
+    dxs.push_back(&dzrep);
     if (!f.pad.empty()) {
       dpad = Z(f.pad.shape());
       dxs.push_back(&dpad);
@@ -385,6 +406,12 @@ class GenTrainer : public Trainer {
     conv1d_backward(ctx_, da2p, f.a1, a_.c2w, &da1, &ga_.c2w, &ga_.c2b, k1);
     activation_backward(ctx_, f.a1p, da1, da1p, Activation::elu);
     conv1d_backward(ctx_, da1p, f.feats, a_.c1w, nullptr, &ga_.c1w, &ga_.c1b, k1);
+    if (a_.has_high) {
+      Tensor dhp = Z(f.high_p.shape());
+      activation_backward(ctx_, f.high_p, dhigh.reshaped(f.high_p.shape()), dhp, Activation::elu);
+      linear_backward(ctx_, dhp, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, nullptr, &ga_.high.w_t,
+                      &ga_.high.b);
+    }
   }
 
   // One forward + backward (gradients accumulated into the ParamSet's); returns the loss terms.
@@ -477,6 +504,7 @@ class GenTrainer : public Trainer {
       cp(d.bias, s.bias);
     };
     cp(a_.c1w, a.c1w), cp(a_.c1b, a.c1b), cp(a_.c2w, a.c2w), cp(a_.c2b, a.c2b), cp(a_.lw, a.lw), cp(a_.lb, a.lb);
+    if (a_.has_high) cpl(a_.high, a.high);
     cp(g_.c1w, g.c1w), cp(g_.c1b, g.c1b), cp(g_.n1g, g.n1g), cp(g_.n1b, g.n1b);
     cp(g_.c2w, g.c2w), cp(g_.c2b, g.c2b), cp(g_.n2g, g.n2g), cp(g_.n2b, g.n2b);
     for (size_t i = 0; i < g_.attn.size(); ++i) {
@@ -504,10 +532,7 @@ class GenTrainer : public Trainer {
   }
 
   void write_back(model::CasgModel& m) override {
-    model::HostParams hp;
-    tr_.to_host(ctx_, hp);
-    for (auto& [k, v] : hp)
-      if (m.params.count(k)) m.params[k] = v;
+    tr_.to_model(ctx_, m.params);
     // Default style: mean mu over the training windows.
     const int64_t S = g_.S;
     std::vector<double> acc(static_cast<size_t>(S), 0.0);
@@ -544,6 +569,7 @@ class GenTrainer : public Trainer {
   Trainable tr_;
   struct {
     Tensor c1w, c1b, c2w, c2b, lw, lb;
+    Trainable::LinearGrads high;
   } ga_;
   struct {
     Tensor c1w, c1b, n1g, n1b, c2w, c2b, n2g, n2b;

@@ -302,10 +302,7 @@ class SemTrainer : public Trainer {
   }
 
   void write_back(model::CasgModel& m) override {
-    model::HostParams hp;
-    tr_.to_host(ctx_, hp);
-    for (auto& [k, v] : hp)
-      if (m.params.count(k)) m.params[k] = v;
+    tr_.to_model(ctx_, m.params);
   }
 
  private:

@@ -96,4 +96,17 @@ void Trainable::to_host(Context& ctx, model::HostParams& out) const {
   }
 }
 
+void Trainable::to_model(Context& ctx, model::HostParams& params) const {
+  model::HostParams trained;
+  to_host(ctx, trained);
+  for (auto& [name, t] : trained) {
+    auto it = params.find(name);
+    if (it == params.end()) continue;
+    check(int64_t(t.data.size()) == shape_numel(it->second.shape),
+          "train: " + name + " has " + std::to_string(t.data.size()) + " values, the model's tensor " +
+              shape_str(it->second.shape));
+    it->second.data = std::move(t.data);
+  }
+}
+
 }  // namespace casg::train

@@ -38,6 +38,9 @@ class Trainable {
   void refresh(Context& ctx);  // the other layouts, after an optimizer step
   // Trained tensors in PyTorch layouts into `out` (existing entries overwritten; shapes kept).
   void to_host(Context& ctx, model::HostParams& out) const;
+  // The trained tensors into a model's parameters: only names the model has (training-only
+  // tensors such as the SEM's text projection stay out), each keeping the model's shape.
+  void to_model(Context& ctx, model::HostParams& params) const;
 
  private:
   struct Slot {

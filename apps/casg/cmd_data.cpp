@@ -14,7 +14,7 @@ void add_data_command(CLI::App& app) {
   data->require_subcommand(1);
   auto* cmd = data->add_subcommand("prepare", "Walk a dataset folder and write a training cache");
   static train::PrepareOptions o;
-  static std::string data_dir, out, clip, tok, preset = "casg-small";
+  static std::string data_dir, out, clip, tok, wavlm, preset = "casg-small", device = "vulkan";
   static bool no_mirror = false, quiet = false;
   cmd->add_option("--data", data_dir, "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt)")->required();
   cmd->add_option("--out", out, "Cache folder to write (replaced when complete)")->required();
@@ -22,6 +22,9 @@ void add_data_command(CLI::App& app) {
   cmd->add_option("--preset", preset, "Audio parameters of this preset")->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--clip", clip, "CLIP text model directory: per-window text embeddings for the SEM");
   cmd->add_option("--clip-tokenizer", tok, "BPE vocabulary (default: the CLIP directory's, else ../shared/data/clip)");
+  cmd->add_option("--wavlm", wavlm, "WavLM model directory: high-level audio features for a WavLM-branch model");
+  cmd->add_option("--wavlm-layer", o.wavlm_layer, "Which WavLM hidden state (negative: from the end; -1 = the output)");
+  cmd->add_option("--device", device, "Backend WavLM runs on: vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_option("--text-window", o.text_window, "Frames per text window (the SEM window)");
   cmd->add_option("--text-stride", o.text_stride, "Frames between text windows");
   cmd->add_option("--val-seconds", o.val_seconds, "Validation = the last S seconds of every take");
@@ -33,6 +36,8 @@ void add_data_command(CLI::App& app) {
     o.out = out;
     o.clip_dir = clip;
     o.clip_tokenizer = tok;
+    o.wavlm_dir = wavlm;
+    o.wavlm_on_cpu = device == "cpu";
     o.mirror = !no_mirror;
     o.verbose = !quiet;
     if (o.val_seconds <= 0 && o.val_every <= 0) o.val_every = 10;

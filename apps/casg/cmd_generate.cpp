@@ -1,5 +1,6 @@
 // casg generate: speech audio in, BVH out (batched, or streamed chunk by chunk).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -248,16 +249,12 @@ void add_generate_command(CLI::App& app) {
       check(wavlm->config().hidden == cm.config.wavlm_dim,
             dir + ": WavLM hidden size " + std::to_string(wavlm->config().hidden) + ", the model expects " +
                 std::to_string(cm.config.wavlm_dim));
-      const int layer = cm.config.wavlm_layer;
-      // Hidden state `layer` (negative: from the end), window by window: memory stays bounded
-      // however long the audio.
-      wavlm_fn = [&wavlm, layer](Context& c, const std::vector<float>& samples) {
-        const int n = wavlm->config().layers + 1;
-        const int i = layer < 0 ? n + layer : layer;
-        check(i >= 0 && i < n, "wavlm: hidden state " + std::to_string(layer) + " out of range");
-        const std::vector<float> h = wavlm->features(c, samples, {i}).front();
-        const int64_t E = wavlm->config().hidden;
-        return c.from({int64_t(h.size()) / E, E}, h);
+      check(std::abs(wavlm->config().frame_rate() - cm.config.wavlm_rate) < 1e-6,
+            dir + ": WavLM runs at " + std::to_string(wavlm->config().frame_rate()) +
+                " frames/s, the model's config says wavlm.rate " + std::to_string(cm.config.wavlm_rate));
+      // Hidden state `layer`, window by window: memory stays bounded however long the audio.
+      wavlm_fn = [&wavlm, layer = cm.config.wavlm_layer](Context& c, const std::vector<float>& samples) {
+        return wavlm->hidden_state(c, samples, layer);
       };
       opt.wavlm = &wavlm_fn;
     }

@@ -1,12 +1,11 @@
 // casg init: a model directory with seeded random weights (untrained).
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
 #include "model/casg_model.hpp"
+#include "model/wavlm.hpp"
 #include "motion/bvh.hpp"
 
 namespace casg::cli {
@@ -14,26 +13,18 @@ namespace casg::cli {
 void add_init_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("init", "Write a model directory with seeded random (untrained) weights");
   static std::string preset = "casg-small", skeleton, wavlm, out;
+  static int wavlm_layer = -1;
   static uint64_t seed = 0;
   cmd->add_option("--preset", preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--skeleton", skeleton, "BVH whose hierarchy the model uses (its frames give the statistics)")
       ->required();
   cmd->add_option("--seed", seed, "Random seed");
   cmd->add_option("--wavlm", wavlm, "WavLM model directory: adds the high-level audio branch");
+  cmd->add_option("--wavlm-layer", wavlm_layer, "Which WavLM hidden state (negative: from the end; -1 = the output)");
   cmd->add_option("--out", out, "Model directory to write")->required();
   cmd->callback([] {
     model::ModelConfig c = model::preset_config(preset);
-    if (!wavlm.empty()) {
-      const std::filesystem::path cfg = std::filesystem::path(wavlm) / "config.json";
-      check(std::filesystem::exists(cfg), cfg.string() + ": missing (--wavlm needs a Hugging Face WavLM directory)");
-      try {
-        const auto j = nlohmann::json::parse(io::read_file(cfg));
-        c.wavlm_dim = j.value("hidden_size", c.wavlm_dim);
-      } catch (const nlohmann::json::exception& e) {
-        fail(cfg.string() + ": invalid JSON: " + e.what());
-      }
-      c.wavlm_path = std::filesystem::absolute(wavlm).string();
-    }
+    if (!wavlm.empty()) model::attach_wavlm(c, wavlm, wavlm_layer);
     const motion::Motion bvh = motion::read_bvh(skeleton);
     const model::CasgModel m = model::init_model(c, bvh, seed);
     model::save_model(out, m);

@@ -20,7 +20,7 @@ struct TrainArgs {
   std::string cache, model, out, config, device = "vulkan", log, checkpoint, preset = "casg-small";
   int64_t iterations = 0, val_every = 50, checkpoint_every = 100;
   double minutes = 0;
-  bool resume = false, quiet = false;
+  bool resume = false, quiet = false, no_wavlm = false;
   train::TrainOptions t;
 };
 
@@ -51,6 +51,7 @@ void run(TrainArgs& a, bool sem) {
   if (sem && !(a.resume && fs::exists(dir / "config.json"))) {
     model::ModelConfig c = a.config.empty() ? model::preset_config(a.preset) : model::load_config(a.config);
     c.fps = cache.fps;
+    if (!a.no_wavlm) train::attach_cache_wavlm(cache, c);
     const motion::Motion sk = motion::read_bvh(cache.dir / "skeleton.bvh");
     m = model::init_model(c, sk, a.t.seed);
     // Statistics from the whole training split.
@@ -80,10 +81,13 @@ void run(TrainArgs& a, bool sem) {
   t->write_back(m);
   if (!sem) m.config.trained = true;
   model::save_model(dir, m);
-  auto val = [](const train::Terms& v) { return v.empty() ? NAN : v.front().second; };
-  std::printf("%s: stage %s, %lld iterations, validation loss %.5g -> %.5g; log %s, checkpoint %s\n",
-              dir.string().c_str(), t->stage(), (long long)r.iterations, val(r.first_val), val(r.last_val),
-              lo.log.string().c_str(), lo.checkpoint.string().c_str());
+  char val[96] = "no validation windows (every validation part is shorter than a window)";
+  if (!r.first_val.empty() && !r.last_val.empty())
+    std::snprintf(val, sizeof val, "validation loss %.5g -> %.5g", r.first_val.front().second, r.last_val.front().second);
+  else if (!r.last_val.empty())  // resumed: the first validation was another run's
+    std::snprintf(val, sizeof val, "validation loss %.5g", r.last_val.front().second);
+  std::printf("%s: stage %s, %lld iterations, %s; log %s, checkpoint %s\n", dir.string().c_str(), t->stage(),
+              (long long)r.iterations, val, lo.log.string().c_str(), lo.checkpoint.string().c_str());
 }
 
 }  // namespace
@@ -103,6 +107,7 @@ void add_train_command(CLI::App& app) {
   sem->add_option("--out", s.out, "Model directory to write")->required();
   sem->add_option("--config", s.config, "config.json to train (default: the preset)");
   sem->add_option("--preset", s.preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
+  sem->add_flag("--no-wavlm", s.no_wavlm, "No WavLM branch even when the cache has WavLM features");
   sem->add_option("--beta", s.t.beta, "Commitment weight");
   sem->add_option("--text-weight", s.t.text_weight, "Weight of the cosine loss to the CLIP embedding");
   sem->callback([] { run(s, true); });

@@ -2,36 +2,22 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "io/atomic_file.hpp"
 #include "motion/bvh.hpp"
+#include "tests/cli_run.hpp"
 #include "tests/model/casg_helpers.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int rc;
-  std::string out;
-};
-
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(CASG_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int st = pclose(p);
-  return {WEXITSTATUS(st), out};
-}
+using casg::test::CliRun;
+CliRun run(const std::string& args) { return casg::test::run_casg(args); }
 
 // A 16-bit mono 16 kHz WAV written by hand.
 void write_wav(const std::string& path, const std::vector<float>& s) {
@@ -63,7 +49,7 @@ class CasgCli : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     const CliRun r = run("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 3 --out " + (dir_ / "m").string());
-    ASSERT_EQ(r.rc, 0) << r.out;
+    ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static std::string d(const std::string& name) { return (dir_ / name).string(); }
@@ -73,15 +59,15 @@ fs::path CasgCli::dir_;
 TEST_F(CasgCli, GeneratesTheSampleClip) {
   ASSERT_TRUE(fs::exists(kZeggs + ".wav")) << "no sample data at " << kZeggs;
   const CliRun r = run("generate --model " + d("m") + " --audio " + kZeggs + ".wav --out " + d("g.bvh"));
-  ASSERT_EQ(r.rc, 0) << r.out;
-  EXPECT_NE(r.out.find("untrained"), std::string::npos) << r.out;
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("untrained"), std::string::npos) << r.output;
   const casg::motion::Motion m = casg::motion::read_bvh(d("g.bvh"));
   EXPECT_NEAR(m.frames, 2065, 1);
   EXPECT_EQ(m.skeleton.size(), 75);
   EXPECT_DOUBLE_EQ(m.fps(), 30.0);
   const CliRun info = run("motion info " + d("g.bvh"));
-  EXPECT_EQ(info.rc, 0) << info.out;
-  EXPECT_NE(info.out.find("2065"), std::string::npos) << info.out;
+  EXPECT_EQ(info.status, 0) << info.output;
+  EXPECT_NE(info.output.find("2065"), std::string::npos) << info.output;
 }
 
 TEST_F(CasgCli, BatchStyleAndStream) {
@@ -91,20 +77,20 @@ TEST_F(CasgCli, BatchStyleAndStream) {
   const std::string style = fs::exists(kZeggs + ".bvh") ? " --style " + kZeggs + ".bvh" : "";
   CliRun r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --audio " + d("a.wav") + " --out " +
               d("b1.bvh") + " --out " + d("b2.bvh") + style);
-  ASSERT_EQ(r.rc, 0) << r.out;
+  ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(casg::io::read_file(d("b1.bvh")), casg::io::read_file(d("b2.bvh")));
   EXPECT_EQ(casg::motion::read_bvh(d("b1.bvh")).frames, 120);
   r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("s.bvh") + style +
           " --stream --chunk-ms 300");
-  ASSERT_EQ(r.rc, 0) << r.out;
-  EXPECT_NE(r.out.find("latency"), std::string::npos) << r.out;
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("latency"), std::string::npos) << r.output;
   const auto s = casg::motion::read_bvh(d("s.bvh")), b = casg::motion::read_bvh(d("b1.bvh"));
   ASSERT_EQ(s.frames, b.frames);
   double worst = 0;
   for (size_t i = 0; i < s.values.size(); ++i) worst = std::max(worst, std::abs(s.values[i] - b.values[i]));
   EXPECT_LT(worst, 1e-3);  // the same frames, both printed with 6 decimals
   r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("c.bvh") + style + " --device cpu");
-  ASSERT_EQ(r.rc, 0) << r.out;
+  ASSERT_EQ(r.status, 0) << r.output;
 }
 
 // A model with the WavLM branch (the small random WavLM of the WavLM tests): generation runs the
@@ -113,12 +99,12 @@ TEST_F(CasgCli, WavLMBranch) {
   const std::string wavlm = std::string(CASG_TEST_DATA) + "/model/wavlm_base";
   CliRun r = run("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 4 --wavlm " + wavlm +
                  " --out " + d("w"));
-  ASSERT_EQ(r.rc, 0) << r.out;
+  ASSERT_EQ(r.status, 0) << r.output;
   write_wav(d("w.wav"), casg::test::sine_audio(1.0, 16000, 2));
   r = run("generate --model " + d("w") + " --audio " + d("w.wav") + " --out " + d("wv.bvh"));
-  ASSERT_EQ(r.rc, 0) << r.out;
+  ASSERT_EQ(r.status, 0) << r.output;
   r = run("generate --model " + d("w") + " --audio " + d("w.wav") + " --out " + d("wc.bvh") + " --device cpu");
-  ASSERT_EQ(r.rc, 0) << r.out;
+  ASSERT_EQ(r.status, 0) << r.output;
   const auto v = casg::motion::read_bvh(d("wv.bvh")), c = casg::motion::read_bvh(d("wc.bvh"));
   EXPECT_EQ(v.frames, 30);
   ASSERT_EQ(v.values.size(), c.values.size());
@@ -130,16 +116,16 @@ TEST_F(CasgCli, WavLMBranch) {
   EXPECT_LT(std::sqrt(num / den), 1e-3);
   r = run("generate --model " + d("w") + " --audio " + d("w.wav") + " --out " + d("wx.bvh") +
           " --wavlm " + d("no-such-dir"));
-  EXPECT_EQ(r.rc, 1);
-  EXPECT_NE(r.out.find("no-such-dir"), std::string::npos) << r.out;
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("no-such-dir"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d("wx.bvh")));
 }
 
 TEST_F(CasgCli, BadInputsFailCleanly) {
   auto expect_fail = [&](const std::string& args, const std::string& needle, const std::string& out) {
     const CliRun r = run(args);
-    EXPECT_NE(r.rc, 0) << args << "\n" << r.out;
-    EXPECT_NE(r.out.find(needle), std::string::npos) << args << "\n" << r.out;
+    EXPECT_NE(r.status, 0) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(needle), std::string::npos) << args << "\n" << r.output;
     EXPECT_FALSE(fs::exists(out)) << out << " left behind";
     for (const auto& e : fs::directory_iterator(dir_))
       EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();

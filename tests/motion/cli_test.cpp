@@ -1,12 +1,12 @@
 // The casg binary: motion info / encode / decode through files, and one-line errors.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
 #include "io/npy.hpp"
 #include "motion/kinematics.hpp"
+#include "tests/cli_run.hpp"
 
 using namespace casg::motion;
 namespace fs = std::filesystem;
@@ -14,22 +14,8 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kSample = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 
-struct Result {
-  int status;
-  std::string output;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CASG_BINARY) + " " + args + " 2>&1";
-  Result r{-1, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  r.status = pclose(p);
-  return r;
-}
+using casg::test::CliRun;
+CliRun run(const std::string& args) { return casg::test::run_casg(args); }
 
 class MotionCli : public ::testing::Test {
  protected:
@@ -47,7 +33,7 @@ class MotionCli : public ::testing::Test {
 }  // namespace
 
 TEST_F(MotionCli, Info) {
-  const Result r = run("motion info " + kSample);
+  const CliRun r = run("motion info " + kSample);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("joints    75"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("channels  228"), std::string::npos);
@@ -58,7 +44,7 @@ TEST_F(MotionCli, Info) {
 
 TEST_F(MotionCli, EncodeDecodeRoundTripThroughFiles) {
   const fs::path npy = dir_ / "f.npy", out = dir_ / "back.bvh";
-  Result r = run("motion encode --bvh " + kSample + " --fps 30 --out " + npy.string());
+  CliRun r = run("motion encode --bvh " + kSample + " --fps 30 --out " + npy.string());
   ASSERT_EQ(r.status, 0) << r.output;
   const auto a = casg::io::read_npy(npy);
   EXPECT_EQ(a.shape, (std::vector<int64_t>{2065, 1131}));
@@ -76,14 +62,14 @@ TEST_F(MotionCli, EncodeDecodeRoundTripThroughFiles) {
 
 TEST_F(MotionCli, EncodeResamplesAndPredictionLayout) {
   const fs::path npy = dir_ / "p.npy";
-  const Result r = run("motion encode --bvh " + kSample + " --fps 20 --layout prediction --out " + npy.string());
+  const CliRun r = run("motion encode --bvh " + kSample + " --fps 20 --layout prediction --out " + npy.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(casg::io::read_npy(npy).shape, (std::vector<int64_t>{1377, 1140}));
 }
 
 TEST_F(MotionCli, ErrorsAreOneLineWithFileAndLine) {
   const std::string bad = std::string(CASG_TEST_DATA) + "/bvh/non_numeric.bvh";
-  Result r = run("motion info " + bad);
+  CliRun r = run("motion info " + bad);
   EXPECT_NE(r.status, 0);
   EXPECT_EQ(r.output, "casg: error: " + bad + ":20: frame 1: 'abc' is not a number\n");
   // Features for another skeleton.
@@ -98,7 +84,7 @@ TEST_F(MotionCli, ErrorsAreOneLineWithFileAndLine) {
 
 TEST_F(MotionCli, RenderContactSheet) {
   const fs::path png = dir_ / "sheet.png";
-  const Result r = run("render --bvh " + kSample + " --out " + png.string() + " --width 640 --height 360");
+  const CliRun r = run("render --bvh " + kSample + " --out " + png.string() + " --width 640 --height 360");
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream in(png, std::ios::binary);
   char magic[4] = {};

@@ -2,26 +2,15 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <array>
-#include <cstdio>
 #include <string>
+
+#include "tests/cli_run.hpp"
 
 namespace {
 
-struct CliRun {
-  int status;
-  std::string output;  // stdout and stderr together
-};
+using casg::test::CliRun;
 
-CliRun run(const std::string& env, const std::string& args) {
-  const std::string cmd = env + " " + CASG_BINARY + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
-  return {WEXITSTATUS(pclose(pipe)), out};
-}
+CliRun run(const std::string& env, const std::string& args) { return casg::test::run_casg(args, env); }
 
 TEST(RuntimeCli, DevicesListsLimits) {
   const CliRun r = run("", "devices");

@@ -4,6 +4,10 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "io/audio.hpp"
+#include "kernels/resample.hpp"
+#include "model/pipeline.hpp"
+#include "model/wavlm.hpp"
 #include "tests/train/synthetic_data.hpp"
 #include "train/dataset.hpp"
 
@@ -101,5 +105,76 @@ TEST(Dataset, SplitByFileAndSeededSampler) {
   t.seek(s.epoch(), s.cursor());
   const auto p = s.next(30), q = t.next(30);
   for (size_t i = 0; i < p.size(); ++i) EXPECT_TRUE(p[i].start == q[i].start && p[i].clip == q[i].clip);
+  fs::remove_all(d);
+}
+
+// --wavlm: every clip gets the WavLM hidden state generation would compute, at the motion rate;
+// a model's WavLM branch must match the cache's features.
+TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
+  const fs::path d = tmpdir("wavlm");
+  train_fixture::write_synthetic_dataset(d / "data");
+  const fs::path wdir = fs::path(CASG_TEST_DATA) / "model/wavlm_base";  // 32 wide, 2 layers, 800 fps
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.val_seconds = 0.5;
+  o.verbose = false;
+  o.wavlm_dir = wdir;
+  o.wavlm_layer = -2;
+  o.wavlm_on_cpu = true;
+  const model::ModelConfig tiny = train_fixture::tiny_config();
+  train::prepare_cache(o, tiny);
+  const train::Cache c = train::load_cache(d / "cache");
+  EXPECT_EQ(c.wavlm.dim, 32);
+  EXPECT_EQ(c.wavlm.layers, 2);
+  EXPECT_EQ(c.wavlm.hidden_state, 1);
+  EXPECT_DOUBLE_EQ(c.wavlm.rate, 800.0);
+  ASSERT_EQ(c.clips.size(), 4u);
+  ASSERT_EQ(int64_t(c.clips[0].wavlm.size()), c.clips[0].frames * 32);
+  EXPECT_EQ(c.clips[0].wavlm, c.clips[1].wavlm);  // the mirror hears the same audio
+  // The same numbers computed directly: hidden state 1, resampled 800 -> 30 frames/s.
+  Context cpu = Context::cpu();
+  const model::WavLMModel w = model::WavLMModel::load(cpu, wdir);
+  const io::Audio a = model::load_model_audio((d / "data/spk1/a.wav").string(), tiny);
+  const Tensor h = w.hidden_state(cpu, a.samples, 1);
+  Tensor y = cpu.zeros({1, c.clips[0].frames, 32});
+  resample_forward(cpu, h.reshaped({1, h.dim(0), 32}), 800.0, 30.0, y);
+  const std::vector<float> want = cpu.read(y);
+  double worst = 0;
+  for (size_t i = 0; i < want.size(); ++i) worst = std::max(worst, double(std::abs(want[i] - c.clips[0].wavlm[i])));
+  EXPECT_LT(worst, 1e-5);
+  // A config without the branch gets the cache's; a different layer or width is refused.
+  model::ModelConfig m = tiny;
+  m.joints = c.joints;
+  train::check_cache_matches(c, m);
+  train::attach_cache_wavlm(c, m);
+  EXPECT_TRUE(m.has_wavlm());
+  EXPECT_EQ(m.wavlm_dim, 32);
+  EXPECT_EQ(m.wavlm_layer, 1);
+  EXPECT_DOUBLE_EQ(m.wavlm_rate, 800.0);
+  train::check_cache_matches(c, m);
+  model::ModelConfig other = m;
+  other.wavlm_layer = -1;
+  EXPECT_THROW(train::check_cache_matches(c, other), Error);
+  other = m;
+  other.wavlm_dim = 64;
+  EXPECT_THROW(train::check_cache_matches(c, other), Error);
+  // A WavLM-branch model and a cache without WavLM features.
+  o.wavlm_dir.clear();
+  o.out = d / "plain";
+  train::prepare_cache(o, tiny);
+  try {
+    train::check_cache_matches(train::load_cache(d / "plain"), m);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--wavlm"), std::string::npos) << e.what();
+  }
+  // A layer the WavLM does not have fails before anything is written.
+  o.wavlm_dir = wdir;
+  o.wavlm_layer = 3;
+  o.out = d / "bad";
+  EXPECT_THROW(train::prepare_cache(o, tiny), Error);
+  EXPECT_FALSE(fs::exists(d / "bad"));
+  EXPECT_FALSE(fs::exists(d / "bad.tmp"));
   fs::remove_all(d);
 }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
 
 #include "model/casg_model.hpp"
 #include "motion/bvh.hpp"
@@ -17,31 +18,43 @@ namespace {
 struct Fixture {
   fs::path dir;
   train::Cache cache;
-  model::CasgModel model;
+  model::CasgModel model;  // with the WavLM branch when the cache has WavLM features
 };
 
-Fixture& fixture() {
-  static Fixture f = [] {
-    Fixture x;
-    x.dir = fs::temp_directory_path() / ("casg_trainer_test_" + std::to_string(::getpid()));
-    fs::remove_all(x.dir);
-    train_fixture::write_synthetic_dataset(x.dir / "data");
-    train::PrepareOptions o;
-    o.data = x.dir / "data";
-    o.out = x.dir / "cache";
-    o.val_seconds = 0.8;
-    o.verbose = false;
-    train::prepare_cache(o, train_fixture::tiny_config());
-    x.cache = train::load_cache(x.dir / "cache");
-    const motion::Motion sk = motion::read_bvh(x.dir / "cache/skeleton.bvh");
-    x.model = model::init_model(train_fixture::tiny_config(), sk, 3);
-    x.model.params["norm.input.mean"].data = x.cache.in_stats.mean;
-    x.model.params["norm.input.std"].data = x.cache.in_stats.std;
-    x.model.params["norm.output.mean"].data = x.cache.out_stats.mean;
-    x.model.params["norm.output.std"].data = x.cache.out_stats.std;
-    return x;
-  }();
-  return f;
+// The synthetic dataset's cache (with WavLM features of the tiny test WavLM when `wavlm`) and a
+// tiny model for it; built once per process, and the WavLM one only by the tests that use it.
+Fixture make_fixture(bool wavlm) {
+  Fixture x;
+  x.dir = fs::temp_directory_path() / ("casg_trainer_test_" + std::to_string(::getpid()) + (wavlm ? "_wavlm" : ""));
+  fs::remove_all(x.dir);
+  train_fixture::write_synthetic_dataset(x.dir / "data");
+  train::PrepareOptions o;
+  o.data = x.dir / "data";
+  o.out = x.dir / "cache";
+  o.val_seconds = 0.8;
+  o.verbose = false;
+  if (wavlm) {
+    o.wavlm_dir = fs::path(CASG_TEST_DATA) / "model/wavlm_base";
+    o.wavlm_on_cpu = true;
+  }
+  train::prepare_cache(o, train_fixture::tiny_config());
+  x.cache = train::load_cache(x.dir / "cache");
+  model::ModelConfig c = train_fixture::tiny_config();
+  train::attach_cache_wavlm(x.cache, c);
+  const motion::Motion sk = motion::read_bvh(x.dir / "cache/skeleton.bvh");
+  x.model = model::init_model(c, sk, 3);
+  x.model.params["norm.input.mean"].data = x.cache.in_stats.mean;
+  x.model.params["norm.input.std"].data = x.cache.in_stats.std;
+  x.model.params["norm.output.mean"].data = x.cache.out_stats.mean;
+  x.model.params["norm.output.std"].data = x.cache.out_stats.std;
+  return x;
+}
+
+Fixture& fixture(bool wavlm = false) {
+  static std::unique_ptr<Fixture> made[2];
+  std::unique_ptr<Fixture>& f = made[wavlm ? 1 : 0];
+  if (!f) f = std::make_unique<Fixture>(make_fixture(wavlm));
+  return *f;
 }
 
 train::TrainOptions options() {
@@ -55,19 +68,21 @@ train::TrainOptions options() {
   return o;
 }
 
-std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m, train::TrainOptions o) {
+std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m, train::TrainOptions o,
+                                     bool wavlm = false) {
   if (!sem) o.window = 16;
-  return sem ? train::make_sem_trainer(ctx, m, fixture().cache, o) : train::make_gen_trainer(ctx, m, fixture().cache, o);
+  const train::Cache& cache = fixture(wavlm).cache;
+  return sem ? train::make_sem_trainer(ctx, m, cache, o) : train::make_gen_trainer(ctx, m, cache, o);
 }
 
 // Central differences of the probe loss against the analytic gradient, a few entries of every
 // parameter tensor (CPU backend, float32: tolerances allow for rounding).
-void gradient_check(bool sem) {
+void gradient_check(bool sem, bool wavlm = false) {
   Context ctx = Context::cpu();
-  model::CasgModel m = fixture().model;
+  model::CasgModel m = fixture(wavlm).model;
   train::TrainOptions o = options();
   o.text_weight = 0.5f;
-  auto t = make(sem, ctx, m, o);
+  auto t = make(sem, ctx, m, o, wavlm);
   t->probe(true);
   auto& ps = t->trainable().params();
   std::vector<std::vector<float>> grads;
@@ -105,6 +120,11 @@ void gradient_check(bool sem) {
   }
   EXPECT_GT(checked, 12);
   EXPECT_EQ(bad, 0);
+  if (m.config.has_wavlm()) {
+    bool high = false;
+    for (train::Param& p : ps.params()) high = high || p.name.rfind("audio_high", 0) == 0;
+    EXPECT_TRUE(high) << "the WavLM branch is not trained";
+  }
 }
 
 // Steps 1..6 uninterrupted equal steps 1..3, checkpoint, fresh trainer, resume, steps 4..6.
@@ -139,6 +159,7 @@ void resume_check(bool sem) {
 
 TEST(Trainer, SemGradientMatchesFiniteDifferences) { gradient_check(true); }
 TEST(Trainer, GenGradientMatchesFiniteDifferences) { gradient_check(false); }
+TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(false, true); }
 TEST(Trainer, SemResumeEqualsUninterrupted) { resume_check(true); }
 TEST(Trainer, GenResumeEqualsUninterrupted) { resume_check(false); }
 
@@ -170,16 +191,17 @@ TEST(Trainer, LoopLowersValidationLossAndResumesFromCheckpoint) {
 }
 
 TEST(Trainer, VulkanStepMatchesCpu) {
-  for (bool sem : {true, false}) {
+  for (int stage : {0, 1, 2}) {  // sem, gen, gen with the WavLM branch
+    const bool sem = stage == 0, wavlm = stage == 2;
     Context cpu = Context::cpu(), vk = Context::vulkan();
-    model::CasgModel m1 = fixture().model, m2 = fixture().model;
-    auto a = make(sem, cpu, m1, options());
-    auto b = make(sem, vk, m2, options());
+    model::CasgModel m1 = fixture(wavlm).model, m2 = fixture(wavlm).model;
+    auto a = make(sem, cpu, m1, options(), wavlm);
+    auto b = make(sem, vk, m2, options(), wavlm);
     for (int i = 0; i < 3; ++i) {
       const double x = a->step()[0].second, y = b->step()[0].second;
       // Step 0 is the same computation; later steps drift apart through Adam's normalised
       // updates of float-rounding-level gradient differences.
-      EXPECT_NEAR(x, y, (i == 0 ? 2e-3 : 3e-2) * std::abs(x) + 1e-5) << (sem ? "sem" : "gen") << " step " << i;
+      EXPECT_NEAR(x, y, (i == 0 ? 2e-3 : 3e-2) * std::abs(x) + 1e-5) << "stage " << stage << " step " << i;
     }
   }
 }
