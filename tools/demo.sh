@@ -1,17 +1,23 @@
 #!/usr/bin/env bash
-# The main job on the bundled sample: make a casg-small model (seeded; or use MODEL=dir),
-# generate gestures for the 69 s ZEGGS speech on Vulkan, and draw a contact sheet of them.
-# Run from the repository root after the build; outputs go to build/demo/.
+# The main job on the bundled sample: train a casg-small model on the ZEGGS take (both stages,
+# a few minutes on the CPU backend; or use MODEL=dir), generate gestures for its 69 s of speech
+# on Vulkan, and draw a contact sheet of them. Run from the repository root after the build;
+# outputs go to build/demo/. SEM_ITERATIONS / GEN_ITERATIONS set the training lengths.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 casg=./build/casg
 out=build/demo
 mkdir -p "$out"
-model=${MODEL:-$out/casg-small}
+model=${MODEL:-$out/casg-small-zeggs}
 if [ ! -f "$model/config.json" ]; then
-  "$casg" init --preset casg-small --skeleton data/zeggs/067_Speech_2_x_1_0.bvh --seed 1 --out "$model"
+  # First 55 s train, last 14 s validation; no transcript, so the SEM trains without the CLIP term.
+  "$casg" data prepare --data data/zeggs --out "$out/cache" --val-seconds 14 --quiet
+  "$casg" train sem --cache "$out/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-150}" \
+    --batch 32 --val-every 50 --quiet
+  "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-100}" \
+    --batch 16 --window 64 --val-every 50 --quiet
 fi
 "$casg" generate --model "$model" --audio data/zeggs/067_Speech_2_x_1_0.wav --out "$out/gesture.bvh"
 "$casg" motion info "$out/gesture.bvh"
 "$casg" render --bvh "$out/gesture.bvh" --out "$out/gesture.png"
-echo "demo: wrote $out/gesture.bvh and its contact sheet $out/gesture.png"
+echo "demo: wrote $out/gesture.bvh and its contact sheet $out/gesture.png (model: $model)"

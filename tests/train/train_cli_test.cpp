@@ -1,10 +1,19 @@
-// The training commands end to end through the binary, with the WavLM branch: data prepare
-// --wavlm -> train sem -> train gen -> generate, and the errors a user meets on the way.
+// The training commands end to end through the binary: data prepare --wavlm -> train sem ->
+// train gen -> generate with the WavLM branch, the errors a user meets on the way, and kill -9
+// during training.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
+#include <vector>
 
 #include "motion/bvh.hpp"
 #include "tests/cli_run.hpp"
@@ -54,5 +63,45 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "bad"));
   EXPECT_FALSE(fs::exists(d / "bad.tmp"));
+  fs::remove_all(d);
+}
+
+// kill -9 at arbitrary moments of a run that checkpoints every iteration: the checkpoint left
+// behind always loads, and --resume continues from it.
+TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
+  const fs::path d = fs::temp_directory_path() / ("casg_train_kill_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  casg::train_fixture::write_synthetic_dataset(d / "data");
+  const std::string cache = (d / "cache").string(), model = (d / "model").string();
+  CliRun r = run_casg("data prepare --data " + (d / "data").string() + " --out " + cache + " --val-seconds 0.8 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path ckpt = d / "model/train-gen.ckpt";
+  r = run_casg("train sem --out " + model + " --cache " + cache + " --device cpu --iterations 2 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (int round = 0; round < 3; ++round) {
+    std::vector<std::string> args{CASG_BINARY, "train", "gen", "--model", model, "--cache", cache, "--device", "cpu",
+                                  "--iterations", "1000000", "--checkpoint-every", "1", "--batch", "2",
+                                  "--window", "16", "--val-every", "1000000", "--quiet"};
+    if (round > 0) args.push_back("--resume");
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = 0;
+    ASSERT_EQ(posix_spawn(&pid, CASG_BINARY, nullptr, nullptr, argv.data(), environ), 0);
+    // Wait for a checkpoint (or a newer one), then kill at a different moment each round.
+    const auto before = fs::exists(ckpt) ? fs::last_write_time(ckpt) : fs::file_time_type::min();
+    for (int i = 0; i < 600 && !(fs::exists(ckpt) && fs::last_write_time(ckpt) > before); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ASSERT_TRUE(fs::exists(ckpt)) << "no checkpoint after 30 s";
+    std::this_thread::sleep_for(std::chrono::milliseconds(37 * round + 11));
+    kill(pid, SIGKILL);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    ASSERT_TRUE(WIFSIGNALED(st)) << "train gen ended before the kill";
+  }
+  // The last checkpoint loads and training continues from it.
+  r = run_casg("train gen --model " + model + " --cache " + cache + " --device cpu --minutes 0.005 --batch 2 --window 16 --resume");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("resumed from"), std::string::npos) << r.output;
   fs::remove_all(d);
 }
