@@ -3,6 +3,11 @@
 WavLMModel layout) with a short input and every expected hidden state.
 
     /usr/bin/python3 tools/make_wavlm_fixture.py      # Debian python3-torch, python3-numpy
+    /usr/bin/python3 tools/make_wavlm_fixture.py --base-sized DIR
+
+The second form writes only a random model of microsoft/wavlm-base's sizes (config.json,
+preprocessor_config.json, model.safetensors, ~380 MB; not committed) for timing the WavLM
+branch where the real weights cannot be downloaded (docs/BENCHMARKS.md).
 
 The reference forward below follows HF transformers' modeling_wavlm.py with plain torch ops in
 float64 (transformers is not needed):
@@ -42,6 +47,14 @@ VARIANTS = {
                         conv_bias=True, num_buckets=64, max_bucket_distance=48),
 }
 SAMPLES = 2000  # 0.125 s at 16 kHz -> 99 frames
+# microsoft/wavlm-base's config.json, the fields the C++ loader reads.
+BASE_SIZED = {"model_type": "wavlm", "architectures": ["WavLMModel"], "hidden_size": 768,
+              "num_hidden_layers": 12, "num_attention_heads": 12, "intermediate_size": 3072,
+              "hidden_act": "gelu", "feat_extract_activation": "gelu", "conv_dim": [512] * 7,
+              "conv_kernel": [10, 3, 3, 3, 3, 2, 2], "conv_stride": [5, 2, 2, 2, 2, 2, 2],
+              "num_conv_pos_embeddings": 128, "num_conv_pos_embedding_groups": 16,
+              "layer_norm_eps": 1e-5, "feat_extract_norm": "group", "do_stable_layer_norm": False,
+              "conv_bias": False, "num_buckets": 320, "max_bucket_distance": 800}
 
 
 def weights(cfg, seed):
@@ -183,7 +196,26 @@ def save_npy(path, a):
     np.save(path, np.ascontiguousarray(a, dtype=np.float32))
 
 
+def write_config(out, cfg):
+    (out / "config.json").write_text(json.dumps(cfg, indent=1) + "\n")
+    (out / "preprocessor_config.json").write_text(json.dumps(
+        {"feature_extractor_type": "Wav2Vec2FeatureExtractor", "sampling_rate": 16000,
+         "do_normalize": cfg["do_stable_layer_norm"], "return_attention_mask": True},
+        indent=1) + "\n")
+
+
+def write_base_sized(out):
+    out.mkdir(parents=True, exist_ok=True)
+    t, _, _ = weights(BASE_SIZED, 7)
+    write_config(out, BASE_SIZED)
+    write_safetensors(out / "model.safetensors", t)
+    print(out, sum(v.numel() for v in t.values()), "parameters")
+
+
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--base-sized":
+        write_base_sized(pathlib.Path(sys.argv[2]))
+        return
     rng = np.random.default_rng(5)
     n = np.arange(SAMPLES)
     audio = (0.3 * np.sin(2 * np.pi * 230 * n / 16000) + 0.05 * rng.standard_normal(SAMPLES) +
@@ -192,11 +224,7 @@ def main():
         out = ROOT / name
         out.mkdir(parents=True, exist_ok=True)
         t, g_name, v_name = weights(cfg, 21 + seed)
-        (out / "config.json").write_text(json.dumps(cfg, indent=1) + "\n")
-        (out / "preprocessor_config.json").write_text(json.dumps(
-            {"feature_extractor_type": "Wav2Vec2FeatureExtractor", "sampling_rate": 16000,
-             "do_normalize": cfg["do_stable_layer_norm"], "return_attention_mask": True},
-            indent=1) + "\n")
+        write_config(out, cfg)
         write_safetensors(out / "model.safetensors", t)
         torch.save(t, out / "pytorch_model.bin")
         save_npy(out / "input.npy", audio)
