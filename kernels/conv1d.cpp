@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "kernels/gemm.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -121,11 +122,17 @@ void conv1d_forward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* x
   const int64_t cin_g = d.in_channels / a.groups, cout_g = d.out_channels / a.groups;
   const int64_t R = cin_g * d.kernel;
   std::vector<float> col(static_cast<size_t>(R * Tout));
+  // The products go through gemm_cpu, which shares them among the CPU threads.
+  GemmArgs wx;  // Y[cout_g, Tout] = W[cout_g, R] · col[R, Tout]
+  wx.M = cout_g;
+  wx.N = Tout;
+  wx.K = R;
   for (int64_t b = 0; b < d.batch; ++b)
     for (int64_t g = 0; g < a.groups; ++g) {
       im2col(d, a, x + (b * d.in_channels + g * cin_g) * d.length, cin_g, Tout, col.data());
-      Map Y(y + (b * d.out_channels + g * cout_g) * Tout, cout_g, Tout);
-      Y.noalias() = ConstMap(w + g * cout_g * R, cout_g, R) * ConstMap(col.data(), R, Tout);
+      float* yg = y + (b * d.out_channels + g * cout_g) * Tout;
+      gemm_cpu(w + g * cout_g * R, col.data(), nullptr, yg, wx);
+      Map Y(yg, cout_g, Tout);
       for (int64_t co = 0; co < cout_g; ++co)
         for (int64_t t = 0; t < Tout; ++t) {
           float v = Y(co, t);
@@ -141,27 +148,38 @@ void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* 
   const int64_t cin_g = d.in_channels / a.groups, cout_g = d.out_channels / a.groups;
   const int64_t K = d.kernel, T = d.length, R = cin_g * K;
   std::vector<float> col(dw ? static_cast<size_t>(R * Tout) : 0);
-  RowMajor dcol(dx ? R : 0, Tout);
+  std::vector<float> dcol(dx ? static_cast<size_t>(R * Tout) : 0);
   if (dx) std::fill(dx, dx + d.batch * d.in_channels * T, 0.0f);
+  GemmArgs gw;  // dW[cout_g, R] += dY[cout_g, Tout] · col[R, Tout]ᵀ
+  gw.M = cout_g;
+  gw.N = R;
+  gw.K = Tout;
+  gw.trans_b = true;
+  gw.beta = 1.0f;
+  GemmArgs gx;  // dcol[R, Tout] = W[cout_g, R]ᵀ · dY[cout_g, Tout]
+  gx.M = R;
+  gx.N = Tout;
+  gx.K = cout_g;
+  gx.trans_a = true;
   for (int64_t b = 0; b < d.batch; ++b)
     for (int64_t g = 0; g < a.groups; ++g) {
-      ConstMap dY(dy + (b * d.out_channels + g * cout_g) * Tout, cout_g, Tout);
+      const float* dyg = dy + (b * d.out_channels + g * cout_g) * Tout;
+      ConstMap dY(dyg, cout_g, Tout);
       if (db)
         for (int64_t co = 0; co < cout_g; ++co) db[g * cout_g + co] += dY.row(co).sum();
       if (dw) {
         im2col(d, a, x + (b * d.in_channels + g * cin_g) * T, cin_g, Tout, col.data());
-        Map(dw + g * cout_g * R, cout_g, R).noalias() +=
-            dY * ConstMap(col.data(), R, Tout).transpose();
+        gemm_cpu(dyg, col.data(), nullptr, dw + g * cout_g * R, gw);
       }
       if (dx) {  // col2im of Wᵀ·dY: every window position adds into the x element it read
-        dcol.noalias() = ConstMap(w + g * cout_g * R, cout_g, R).transpose() * dY;
+        gemm_cpu(w + g * cout_g * R, dyg, nullptr, dcol.data(), gx);
         float* dxg = dx + (b * d.in_channels + g * cin_g) * T;
         for (int64_t ci = 0; ci < cin_g; ++ci)
           for (int64_t k = 0; k < K; ++k)
             for (int64_t t = 0; t < Tout; ++t) {
               const int64_t s =
                   source_index(t * a.stride + k * a.dilation - a.pad_left, T, a.padding);
-              if (s >= 0) dxg[ci * T + s] += dcol(ci * K + k, t);
+              if (s >= 0) dxg[ci * T + s] += dcol[size_t((ci * K + k) * Tout + t)];
             }
       }
     }

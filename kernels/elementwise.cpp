@@ -2,6 +2,7 @@
 
 #include "core/error.hpp"
 #include "kernels/activation.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -16,16 +17,18 @@ struct EltPush {
 
 void elementwise_cpu(EltOp op, Activation act, float alpha, float beta, const float* x0,
                      const float* x1, int64_t period, float* y, int64_t n) {
-  for (int64_t i = 0; i < n; ++i) {
-    const float b = x1 ? x1[period ? i % period : i] : 0.0f;
-    switch (op) {
-      case EltOp::activate: y[i] = activate_cpu(x0[i], act); break;
-      case EltOp::activate_grad: y[i] = b * activate_grad_cpu(x0[i], act); break;
-      case EltOp::axpby: y[i] = alpha * x0[i] + beta * b; break;
-      case EltOp::mul: y[i] = x0[i] * b; break;
-      case EltOp::scale: y[i] = alpha * x0[i] + beta; break;
+  parallel_blocks(n, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      const float b = x1 ? x1[period ? i % period : i] : 0.0f;
+      switch (op) {
+        case EltOp::activate: y[i] = activate_cpu(x0[i], act); break;
+        case EltOp::activate_grad: y[i] = b * activate_grad_cpu(x0[i], act); break;
+        case EltOp::axpby: y[i] = alpha * x0[i] + beta * b; break;
+        case EltOp::mul: y[i] = x0[i] * b; break;
+        case EltOp::scale: y[i] = alpha * x0[i] + beta; break;
+      }
     }
-  }
+  });
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -53,39 +54,58 @@ KernelChoice choose_kernel(const GemmArgs& g) {
   return {"gemm", 16, 8, false};
 }
 
+// Rows [m0, m0 + mb) x columns [n0, n0 + nb) of C, whole: beta·C + bias, then the product
+// accumulated straight into C (a temporary [M,N] would cost an allocation and another pass),
+// then the activation. A is [M,K] (or [K,M] with trans_a), B [K,N] (or [N,K] with trans_b), both
+// row-major; the block's rows of op(A) and columns of op(B) are maps at an offset.
+void gemm_block_cpu(const float* a, const float* b, const float* bias, float* c, const GemmArgs& g,
+                    int64_t m0, int64_t mb, int64_t n0, int64_t nb) {
+  using Stride = Eigen::OuterStride<>;
+  const int64_t ldc = g.ldc ? g.ldc : g.N;
+  Map C(c + g.c_offset + m0 * ldc + n0, mb, nb, Stride(ldc));
+  if (g.beta == 0.0f) C.setZero();
+  else if (g.beta != 1.0f) C *= g.beta;
+  if (bias) C.rowwise() += Eigen::Map<const Eigen::RowVectorXf>(bias + n0, nb);
+  if (g.K > 0) {
+    const float* a0 = a + g.a_offset + (g.trans_a ? m0 : m0 * g.K);
+    const float* b0 = b + g.b_offset + (g.trans_b ? n0 * g.K : n0);
+    const ConstMap A(a0, g.trans_a ? g.K : mb, g.trans_a ? mb : g.K, Stride(g.trans_a ? g.M : g.K));
+    const ConstMap B(b0, g.trans_b ? nb : g.K, g.trans_b ? g.K : nb, Stride(g.trans_b ? g.K : g.N));
+    if (g.trans_a && g.trans_b) C.noalias() += g.alpha * (A.transpose() * B.transpose());
+    else if (g.trans_a) C.noalias() += g.alpha * (A.transpose() * B);
+    else if (g.trans_b) C.noalias() += g.alpha * (A * B.transpose());
+    else C.noalias() += g.alpha * (A * B);
+  }
+  if (g.act != Activation::none) C = C.unaryExpr([act = g.act](float v) { return activate_cpu(v, act); });
+}
+
+// Products below this many multiply-adds stay on the calling thread: waking the others costs
+// more than they would save.
+constexpr double kMinParallelWork = 1 << 20;
+// A few blocks per thread, so a helper that starts late still takes its share.
+constexpr int64_t kBlocksPerThread = 2;
+
 }  // namespace
 
+// The threads (kernels/parallel.hpp) split C along its longer side into independent blocks,
+// one single-threaded Eigen GEMM each (the build has no OpenMP, so Eigen never threads itself:
+// its threads wait for each other in spin loops inside every product, which stalled whenever
+// the OS took one of them off a core; with another process on this 2-core machine a casg-base
+// training step went from 10 to 48 s). The split depends only on the shape and the thread
+// count, and a block's result not on which thread computes it, so products are deterministic.
 void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const GemmArgs& g) {
-  const int64_t ldc = g.ldc ? g.ldc : g.N;
-  Map C(c + g.c_offset, g.M, g.N, Eigen::OuterStride<>(ldc));
-  RowMajor prod(g.M, g.N);
-  // A as [M,K] (or [K,M] transposed), B as [K,N] (or [N,K] transposed), both row-major.
-  ConstMap A(a + g.a_offset, g.trans_a ? g.K : g.M, g.trans_a ? g.M : g.K,
-             Eigen::OuterStride<>(g.trans_a ? g.M : g.K));
-  // Eigen threads the GEMM; few-row products (GEMVs) stay on one thread, bound by memory
-  // bandwidth that one core nearly saturates here.
-  if (g.K == 0) {
-    prod.setZero();
-  } else if (g.trans_b) {
-    ConstMap B(b + g.b_offset, g.N, g.K, Eigen::OuterStride<>(g.K));
-    if (g.trans_a)
-      prod.noalias() = A.transpose() * B.transpose();
-    else
-      prod.noalias() = A * B.transpose();
-  } else {
-    ConstMap B(b + g.b_offset, g.K, g.N, Eigen::OuterStride<>(g.N));
-    if (g.trans_a)
-      prod.noalias() = A.transpose() * B;
-    else
-      prod.noalias() = A * B;
-  }
-  for (int64_t m = 0; m < g.M; ++m)
-    for (int64_t n = 0; n < g.N; ++n) {
-      float v = g.alpha * prod(m, n);
-      if (bias) v += bias[n];
-      if (g.beta != 0.0f) v += g.beta * C(m, n);
-      C(m, n) = activate_cpu(v, g.act);
-    }
+  if (g.M == 0 || g.N == 0) return;
+  const bool split_rows = g.M > g.N;
+  const int64_t len = split_rows ? g.M : g.N;
+  const double work = double(g.M) * double(g.N) * double(g.K);
+  const int64_t target = work < kMinParallelWork ? 1 : kBlocksPerThread * cpu_threads();
+  // Blocks of whole 48-float strips: Eigen's micro-kernel height with AVX-512 (3 vectors).
+  const int64_t chunk = (((len + target - 1) / target) + 47) / 48 * 48;
+  parallel_for((len + chunk - 1) / chunk, [&](int64_t p) {
+    const int64_t s = p * chunk, n = std::min(chunk, len - s);
+    if (split_rows) gemm_block_cpu(a, b, bias, c, g, s, n, 0, g.N);
+    else gemm_block_cpu(a, b, bias, c, g, 0, g.M, s, n);
+  });
 }
 
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,

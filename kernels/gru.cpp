@@ -5,12 +5,15 @@
 
 #include "core/error.hpp"
 #include "kernels/gemm.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
 namespace {
 
 constexpr uint32_t kHasH = 1, kWriteLast = 2, kSaveActs = 4;
+// Gate elements below which the CPU gate loop stays on one thread.
+constexpr int64_t kMinParallelElements = 1 << 14;
 
 struct GatePush {
   uint32_t B, H;
@@ -41,31 +44,40 @@ struct GateIo {
   int64_t act_off = 0;
 };
 
-void gates_cpu(const GateIo& io, const float* b_hh, int64_t B, int64_t H) {
-  const float* xp = io.xp->data() + io.xp_off;
-  const float* gh = io.gh ? io.gh->data() + io.gh_off : nullptr;
-  const float* hp = io.h_prev ? io.h_prev->data() + io.hp_off : nullptr;
-  float* ho = io.h_out->data() + io.ho_off;
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t j = 0; j < H; ++j) {
-      const float* x = xp + b * 3 * H;
-      const float* g = gh ? gh + b * 3 * H : nullptr;
-      const float r = sigmoid(x[j] + (g ? g[j] : 0.0f) + b_hh[j]);
-      const float z = sigmoid(x[H + j] + (g ? g[H + j] : 0.0f) + b_hh[H + j]);
-      const float hn = (g ? g[2 * H + j] : 0.0f) + b_hh[2 * H + j];
-      const float n = std::tanh(x[2 * H + j] + r * hn);
-      const float h = hp ? hp[b * H + j] : 0.0f;
-      const float hv = (1.0f - z) * n + z * h;
-      ho[b * H + j] = hv;
-      if (io.h_last) io.h_last->data()[io.hl_off + b * H + j] = hv;
-      if (io.acts) {
-        float* a = io.acts->data() + io.act_off + b * 4 * H + j;
-        a[0] = r;
-        a[H] = z;
-        a[2 * H] = n;
-        a[3 * H] = hn;
-      }
+// Batch row b of the gate kernel: h = (1 - z) n + z h_prev from the two projections.
+void gate_row_cpu(const GateIo& io, const float* b_hh, int64_t b, int64_t H) {
+  const float* x = io.xp->data() + io.xp_off + b * 3 * H;
+  const float* g = io.gh ? io.gh->data() + io.gh_off + b * 3 * H : nullptr;
+  const float* hp = io.h_prev ? io.h_prev->data() + io.hp_off + b * H : nullptr;
+  float* ho = io.h_out->data() + io.ho_off + b * H;
+  float* hl = io.h_last ? io.h_last->data() + io.hl_off + b * H : nullptr;
+  float* acts = io.acts ? io.acts->data() + io.act_off + b * 4 * H : nullptr;
+  for (int64_t j = 0; j < H; ++j) {
+    const float r = sigmoid(x[j] + (g ? g[j] : 0.0f) + b_hh[j]);
+    const float z = sigmoid(x[H + j] + (g ? g[H + j] : 0.0f) + b_hh[H + j]);
+    const float hn = (g ? g[2 * H + j] : 0.0f) + b_hh[2 * H + j];
+    const float n = std::tanh(x[2 * H + j] + r * hn);
+    const float h = hp ? hp[j] : 0.0f;
+    const float hv = (1.0f - z) * n + z * h;
+    ho[j] = hv;
+    if (hl) hl[j] = hv;
+    if (acts) {
+      float* a = acts + j;
+      a[0] = r;
+      a[H] = z;
+      a[2 * H] = n;
+      a[3 * H] = hn;
     }
+  }
+}
+
+// Three transcendentals an element: the threads take batch rows when there are enough.
+void gates_cpu(const GateIo& io, const float* b_hh, int64_t B, int64_t H) {
+  if (B * H < kMinParallelElements) {
+    for (int64_t b = 0; b < B; ++b) gate_row_cpu(io, b_hh, b, H);
+    return;
+  }
+  parallel_for(B, [&](int64_t b) { gate_row_cpu(io, b_hh, b, H); });
 }
 
 void gates(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const GateIo& io) {

@@ -2,12 +2,15 @@
 
 #include "core/error.hpp"
 #include "kernels/gemm.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
 namespace {
 
 constexpr uint32_t kHasDh = 1, kHasH = 2, kWriteDh = 4;
+// Gate elements below which the CPU gate loop stays on one thread.
+constexpr int64_t kMinParallelElements = 1 << 14;
 
 struct GateBwdPush {
   uint32_t B, H;
@@ -36,35 +39,42 @@ struct GateBwdIo {
   int64_t dho_off = 0;
 };
 
+// Batch row b of the gate-backward kernel (see the header for the formulas).
+void gate_backward_row_cpu(const GateBwdIo& io, int64_t b, int64_t H) {
+  const float* dout = io.dout.t->data() + io.dout.off + b * H;
+  const float* dhi = io.dh_in.t ? io.dh_in.t->data() + io.dh_in.off + b * H : nullptr;
+  const float* gates = io.gates.t->data() + io.gates.off + b * 4 * H;
+  const float* hp = io.h_prev.t ? io.h_prev.t->data() + io.h_prev.off + b * H : nullptr;
+  float* dxp = io.dxp->data() + io.dxp_off + b * 3 * H;
+  float* dgh = io.dgh->data() + io.dgh_off + b * 3 * H;
+  float* dho = io.dh_out ? io.dh_out->data() + io.dho_off + b * H : nullptr;
+  for (int64_t j = 0; j < H; ++j) {
+    const float* a = gates + j;
+    const float r = a[0], z = a[H], n = a[2 * H], hn = a[3 * H];
+    const float h = hp ? hp[j] : 0.0f;
+    const float dH = dout[j] + (dhi ? dhi[j] : 0.0f);
+    const float dn = dH * (1.0f - z), dz = dH * (h - n);
+    const float da_n = dn * (1.0f - n * n);
+    const float da_r = da_n * hn * r * (1.0f - r);
+    const float da_z = dz * z * (1.0f - z);
+    float* x = dxp + j;
+    float* g = dgh + j;
+    x[0] = da_r;
+    x[H] = da_z;
+    x[2 * H] = da_n;
+    g[0] = da_r;
+    g[H] = da_z;
+    g[2 * H] = r * da_n;
+    if (dho) dho[j] = dH * z;
+  }
+}
+
 void gate_backward_cpu(const GateBwdIo& io, int64_t B, int64_t H) {
-  const float* dout = io.dout.t->data() + io.dout.off;
-  const float* dhi = io.dh_in.t ? io.dh_in.t->data() + io.dh_in.off : nullptr;
-  const float* gates = io.gates.t->data() + io.gates.off;
-  const float* hp = io.h_prev.t ? io.h_prev.t->data() + io.h_prev.off : nullptr;
-  float* dxp = io.dxp->data() + io.dxp_off;
-  float* dgh = io.dgh->data() + io.dgh_off;
-  float* dho = io.dh_out ? io.dh_out->data() + io.dho_off : nullptr;
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t j = 0; j < H; ++j) {
-      const int64_t i = b * H + j;
-      const float* a = gates + b * 4 * H + j;
-      const float r = a[0], z = a[H], n = a[2 * H], hn = a[3 * H];
-      const float h = hp ? hp[i] : 0.0f;
-      const float dH = dout[i] + (dhi ? dhi[i] : 0.0f);
-      const float dn = dH * (1.0f - z), dz = dH * (h - n);
-      const float da_n = dn * (1.0f - n * n);
-      const float da_r = da_n * hn * r * (1.0f - r);
-      const float da_z = dz * z * (1.0f - z);
-      float* x = dxp + b * 3 * H + j;
-      float* g = dgh + b * 3 * H + j;
-      x[0] = da_r;
-      x[H] = da_z;
-      x[2 * H] = da_n;
-      g[0] = da_r;
-      g[H] = da_z;
-      g[2 * H] = r * da_n;
-      if (dho) dho[i] = dH * z;
-    }
+  if (B * H < kMinParallelElements) {
+    for (int64_t b = 0; b < B; ++b) gate_backward_row_cpu(io, b, H);
+    return;
+  }
+  parallel_for(B, [&](int64_t b) { gate_backward_row_cpu(io, b, H); });
 }
 
 void gate_backward(Context& ctx, int64_t B, int64_t H, const GateBwdIo& io) {

@@ -1,8 +1,10 @@
 #include "kernels/reduce.hpp"
 
 #include <algorithm>
+#include <vector>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -34,10 +36,18 @@ void dispatch(Context& ctx, const Tensor& x, int64_t n, Tensor& y, int64_t y_off
                           push, {u32(groups), 1, 1}, {double(n), 4.0 * n});
 }
 
+// Partial sums over fixed blocks, added in block order: deterministic whatever the threads.
 double sum_cpu(const Tensor& x, bool squares) {
-  double s = 0;
   const float* d = x.data();
-  for (int64_t i = 0; i < x.numel(); ++i) s += squares ? double(d[i]) * d[i] : double(d[i]);
+  const int64_t n = x.numel();
+  std::vector<double> partial(size_t((n + kParallelBlock - 1) / kParallelBlock), 0.0);
+  parallel_blocks(n, [&](int64_t begin, int64_t end) {
+    double s = 0;
+    for (int64_t i = begin; i < end; ++i) s += squares ? double(d[i]) * d[i] : double(d[i]);
+    partial[size_t(begin / kParallelBlock)] = s;
+  });
+  double s = 0;
+  for (double p : partial) s += p;
   return s;
 }
 

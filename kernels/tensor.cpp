@@ -32,16 +32,17 @@ Tensor Tensor::device(Shape shape, vk::Buffer b) {
   return t;
 }
 
+// data() and buffer() sit in the CPU kernels' inner loops: build the message only on failure.
 float* Tensor::data() {
-  check(host_ != nullptr, "tensor " + shape_str(shape_) + " is not on the host");
+  if (!host_) fail("tensor " + shape_str(shape_) + " is not on the host");
   return host_->data();
 }
 const float* Tensor::data() const {
-  check(host_ != nullptr, "tensor " + shape_str(shape_) + " is not on the host");
+  if (!host_) fail("tensor " + shape_str(shape_) + " is not on the host");
   return host_->data();
 }
 const vk::Buffer& Tensor::buffer() const {
-  check(device_ != nullptr, "tensor " + shape_str(shape_) + " is not on a Vulkan device");
+  if (!device_) fail("tensor " + shape_str(shape_) + " is not on a Vulkan device");
   return *device_;
 }
 

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -18,21 +19,27 @@ struct TransposePush {
 void transpose_cpu(const float* x, int64_t B, int64_t rows, int64_t cols, int64_t inner, float* y,
                    int64_t out_rows) {
   constexpr int64_t kTile = 32;  // blocked so both sides stay in cache lines
-  const int64_t ld = out_rows > 0 ? out_rows : rows;
-  for (int64_t b = 0; b < B; ++b) {
+  const int64_t ld = out_rows > 0 ? out_rows : rows, tiles = (rows + kTile - 1) / kTile;
+  // One part per (batch, band of kTile input rows): each writes its own output columns.
+  auto band = [&](int64_t part) {
+    const int64_t b = part / tiles, r0 = part % tiles * kTile, r1 = std::min(rows, r0 + kTile);
     const float* xb = x + b * rows * cols * inner;
     float* yb = y + b * ld * cols * inner;
     if (inner > 1) {
-      for (int64_t r = 0; r < rows; ++r)
+      for (int64_t r = r0; r < r1; ++r)
         for (int64_t c = 0; c < cols; ++c)
           std::memcpy(yb + (c * ld + r) * inner, xb + (r * cols + c) * inner, size_t(inner) * 4);
-      continue;
+      return;
     }
-    for (int64_t r0 = 0; r0 < rows; r0 += kTile)
-      for (int64_t c0 = 0; c0 < cols; c0 += kTile)
-        for (int64_t r = r0; r < std::min(rows, r0 + kTile); ++r)
-          for (int64_t c = c0; c < std::min(cols, c0 + kTile); ++c) yb[c * ld + r] = xb[r * cols + c];
+    for (int64_t c0 = 0; c0 < cols; c0 += kTile)
+      for (int64_t r = r0; r < r1; ++r)
+        for (int64_t c = c0; c < std::min(cols, c0 + kTile); ++c) yb[c * ld + r] = xb[r * cols + c];
+  };
+  if (B * rows * cols * inner < kParallelBlock) {
+    for (int64_t part = 0; part < B * tiles; ++part) band(part);
+    return;
   }
+  parallel_for(B * tiles, band);
 }
 
 void transpose_blocks(Context& ctx, const Tensor& x, int64_t rows, int64_t cols, int64_t inner,

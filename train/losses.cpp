@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "kernels/reduce.hpp"
 #include "runtime/kernel.hpp"
 
@@ -52,7 +53,8 @@ void loss_cpu(Mode mode, const float* pr, const float* tg, const float* w, int64
     const float at = tg[c + inner] - 2.0f * tg[c] + tg[c - inner];
     return ap - at;
   };
-  for (int64_t i = 0; i < n; ++i) {
+  // Element i writes term[i] and the gradient of its own inputs only: the blocks are independent.
+  auto one = [&](int64_t i) {
     const float wi = w ? w[i % D] : 1.0f;
     if (mode == kMse) {
       const float d = pr[i] - tg[i];
@@ -77,7 +79,10 @@ void loss_cpu(Mode mode, const float* pr, const float* tg, const float* w, int64
       if (t + 3 <= T) g += sgn(err(i + inner));
       put(i, scale * wi * g);
     }
-  }
+  };
+  parallel_blocks(n, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) one(i);
+  });
 }
 
 // One loss.comp pass + the reduction of its terms into value.

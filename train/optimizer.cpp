@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "kernels/reduce.hpp"
 #include "runtime/kernel.hpp"
 
@@ -46,17 +47,19 @@ void adam_update_cpu(float* param, const float* grad, float* m, float* v, int64_
                      const AdamConfig& cfg, float lr, int64_t t, float grad_scale) {
   const float bc1 = 1.0f - std::pow(cfg.beta1, float(t));
   const float bc2 = 1.0f - std::pow(cfg.beta2, float(t));
-  for (int64_t i = 0; i < n; ++i) {
-    float g = grad[i] * grad_scale;
-    float w = param[i];
-    if (!cfg.decoupled) g += cfg.weight_decay * w;
-    else w *= 1.0f - lr * cfg.weight_decay;
-    const float mi = cfg.beta1 * m[i] + (1.0f - cfg.beta1) * g;
-    const float vi = cfg.beta2 * v[i] + (1.0f - cfg.beta2) * g * g;
-    m[i] = mi;
-    v[i] = vi;
-    param[i] = w - (lr / bc1) * mi / (std::sqrt(vi) / std::sqrt(bc2) + cfg.eps);
-  }
+  parallel_blocks(n, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      float g = grad[i] * grad_scale;
+      float w = param[i];
+      if (!cfg.decoupled) g += cfg.weight_decay * w;
+      else w *= 1.0f - lr * cfg.weight_decay;
+      const float mi = cfg.beta1 * m[i] + (1.0f - cfg.beta1) * g;
+      const float vi = cfg.beta2 * v[i] + (1.0f - cfg.beta2) * g * g;
+      m[i] = mi;
+      v[i] = vi;
+      param[i] = w - (lr / bc1) * mi / (std::sqrt(vi) / std::sqrt(bc2) + cfg.eps);
+    }
+  });
 }
 
 void ParamSet::add(Context& ctx, const std::string& name, const Tensor& param, const Tensor& grad) {
@@ -107,9 +110,13 @@ Tensor ParamSet::clip_grad_norm(Context& ctx, float max_norm) {
   sum_of_squares(ctx, gs, coef, 1);
   if (ctx.is_cpu()) {
     float* c = coef.data();
-    c[0] = std::min(1.0f, max_norm / (std::sqrt(c[1]) + 1e-6f));
-    for (Param& p : params_)
-      for (int64_t i = 0; i < p.grad.numel(); ++i) p.grad.data()[i] *= c[0];
+    const float k = c[0] = std::min(1.0f, max_norm / (std::sqrt(c[1]) + 1e-6f));
+    for (Param& p : params_) {
+      float* g = p.grad.data();
+      parallel_blocks(p.grad.numel(), [&](int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; ++i) g[i] *= k;
+      });
+    }
     return coef;
   }
   AdamPush cp{1, kCoef, 0, 0, 0, 0, 0, 0, 1, 1, max_norm};

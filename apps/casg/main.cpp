@@ -1,11 +1,26 @@
 // casg: conditional autoregressive co-speech gesture generation on Vulkan compute.
 #include <cstdio>
 #include <exception>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
 
+// The CPU backend allocates its tensors afresh for every forward and backward, the same sizes
+// each step, many above glibc's mmap threshold (32 MiB at most). Served by mmap, each would come
+// back as fresh pages, page-faulted in one by one (a second of a casg-base training step);
+// kept in the heap and never trimmed, the next step reuses them.
+void keep_freed_memory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, -1);
+#endif
+}
+
 int main(int argc, char** argv) {
+  keep_freed_memory();
   CLI::App app{"casg: speech in, gesturing skeleton (BVH) out, on Vulkan compute"};
   app.require_subcommand(1);
   casg::cli::add_devices_command(app);

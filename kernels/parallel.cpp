@@ -1,0 +1,128 @@
+#include "kernels/parallel.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <cstdlib>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace casg {
+namespace {
+
+int configured_threads() {
+  if (const char* env = std::getenv("CASG_THREADS")) {
+    const int n = std::atoi(env);
+    if (n >= 1) return n;
+  }
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+// Set while a thread runs a part: a parallel_for inside a part runs serially.
+thread_local bool in_part = false;
+
+// One job at a time; a second caller (another thread, or a part) runs its loop alone.
+class Pool {
+ public:
+  explicit Pool(int threads) {
+    for (int i = 1; i < threads; ++i) helpers_.emplace_back([this] { serve(); });
+  }
+  ~Pool() {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : helpers_) t.join();
+  }
+
+  int threads() const { return int(helpers_.size()) + 1; }
+
+  void run(int64_t n, const std::function<void(int64_t)>& f) {
+    if (n <= 1 || helpers_.empty() || in_part || !busy_.try_lock()) {
+      for (int64_t i = 0; i < n; ++i) f(i);
+      return;
+    }
+    std::lock_guard<std::mutex> own(busy_, std::adopt_lock);
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      fn_ = &f;
+      n_ = n;
+      next_ = 0;
+      done_ = 0;
+      open_ = true;
+      error_ = nullptr;
+      ++generation_;
+    }
+    wake_.notify_all();
+    work();
+    // Only parts a helper has started are left; a helper still asleep takes none.
+    while (done_.load(std::memory_order_acquire) < n) std::this_thread::yield();
+    std::unique_lock<std::mutex> lk(m_);
+    open_ = false;
+    left_.wait(lk, [&] { return active_ == 0; });  // f and the counters outlive every helper's use
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void work() {
+    in_part = true;
+    for (int64_t i; (i = next_.fetch_add(1, std::memory_order_relaxed)) < n_;) {
+      try {
+        (*fn_)(i);
+      } catch (...) {  // the first one reaches the caller, after every part has run
+        std::lock_guard<std::mutex> lk(m_);
+        if (!error_) error_ = std::current_exception();
+      }
+      done_.fetch_add(1, std::memory_order_release);
+    }
+    in_part = false;
+  }
+
+  void serve() {
+    uint64_t seen = 0;
+    std::unique_lock<std::mutex> lk(m_);
+    for (;;) {
+      wake_.wait(lk, [&] { return stop_ || (open_ && generation_ != seen); });
+      if (stop_) return;
+      seen = generation_;
+      ++active_;
+      lk.unlock();
+      work();
+      lk.lock();
+      if (--active_ == 0) left_.notify_one();
+    }
+  }
+
+  std::vector<std::thread> helpers_;
+  std::mutex busy_;  // held by the caller of the running job
+  std::mutex m_;     // guards the job's fields below, but the atomics
+  std::condition_variable wake_, left_;
+  const std::function<void(int64_t)>* fn_ = nullptr;
+  int64_t n_ = 0;
+  std::atomic<int64_t> next_{0}, done_{0};
+  uint64_t generation_ = 0;
+  std::exception_ptr error_;
+  bool open_ = false, stop_ = false;
+  int active_ = 0;
+};
+
+Pool& pool() {
+  static Pool p(configured_threads());
+  return p;
+}
+
+}  // namespace
+
+int cpu_threads() { return pool().threads(); }
+
+void parallel_for(int64_t n, const std::function<void(int64_t)>& f) { pool().run(n, f); }
+
+void parallel_blocks(int64_t n, const std::function<void(int64_t, int64_t)>& f, int64_t block) {
+  if (n <= 0) return;
+  parallel_for((n + block - 1) / block, [&](int64_t i) { f(i * block, std::min(n, (i + 1) * block)); });
+}
+
+}  // namespace casg

@@ -1,0 +1,29 @@
+#pragma once
+// The CPU backend's threads: parallel_for(n, f) runs f(0) .. f(n-1), each exactly once, on the
+// calling thread and a pool of helper threads (CASG_THREADS in all, default: the machine's
+// hardware threads). Parts are handed out one at a time and the call returns when all are done,
+// without waiting for helpers that never got a core: on a loaded machine it degrades to the
+// caller doing the work alone, where a fork-join barrier (OpenMP, Eigen's own threading) waits
+// for every thread to be scheduled and stalls. Results are deterministic when each part's
+// result does not depend on which thread runs it (every caller here partitions by shape and
+// thread count only).
+#include <cstdint>
+#include <functional>
+
+namespace casg {
+
+// Threads a parallel_for may use, the caller's included (>= 1).
+int cpu_threads();
+
+void parallel_for(int64_t n, const std::function<void(int64_t)>& f);
+
+// Elements per block of parallel_blocks: large enough that handing a block out costs nothing
+// next to it, small enough to share a few hundred thousand elements.
+constexpr int64_t kParallelBlock = 1 << 15;
+
+// f(begin, end) over [0, n) cut into blocks of `block` elements (the last one shorter), as a
+// parallel_for: the blocks depend on n alone, not on the thread count.
+void parallel_blocks(int64_t n, const std::function<void(int64_t, int64_t)>& f,
+                     int64_t block = kParallelBlock);
+
+}  // namespace casg
