@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -36,38 +37,39 @@ uint32_t u32(int64_t v) {
   return static_cast<uint32_t>(v);
 }
 
-// CPU reference: per (batch, head) scores by Eigen GEMM, stable softmax, ·V.
+// CPU reference: per (batch, head) scores by Eigen GEMM, stable softmax, ·V; the (batch, head)
+// pairs write disjoint output columns, so the threads take them in any order.
 void attention_cpu(const float* q, const Rows& Q, const float* k, const Rows& K, const float* v,
                    const Rows& V, float* o, const Rows& O, int64_t B, int64_t Tq, int64_t Tk,
                    int64_t heads, int64_t dim, const float* bias, bool causal, float scale) {
-  RowMajor S(Tq, Tk);
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t h = 0; h < heads; ++h) {
-      ConstMap Qm(q + Q.off + b * Q.bs + h * dim, Tq, dim, Eigen::OuterStride<>(Q.rs));
-      ConstMap Km(k + K.off + b * K.bs + h * dim, Tk, dim, Eigen::OuterStride<>(K.rs));
-      ConstMap Vm(v + V.off + b * V.bs + h * dim, Tk, dim, Eigen::OuterStride<>(V.rs));
-      Map Om(o + O.off + b * O.bs + h * dim, Tq, dim, Eigen::OuterStride<>(O.rs));
-      S.noalias() = (Qm * scale) * Km.transpose();
-      for (int64_t i = 0; i < Tq; ++i) {
-        float mx = -std::numeric_limits<float>::infinity();
-        for (int64_t j = 0; j < Tk; ++j) {
-          float s = S(i, j);
-          if (bias) s += bias[(h * Tq + i) * Tk + j];
-          if (causal && j > i) s = -std::numeric_limits<float>::infinity();
-          S(i, j) = s;
-          mx = std::max(mx, s);
-        }
-        float sum = 0;
-        for (int64_t j = 0; j < Tk; ++j) {
-          const float e = S(i, j) == -std::numeric_limits<float>::infinity() ? 0.0f
-                                                                              : std::exp(S(i, j) - mx);
-          S(i, j) = e;
-          sum += e;
-        }
-        S.row(i) *= sum > 0 ? 1.0f / sum : 0.0f;
+  parallel_for(B * heads, [&](int64_t bh) {
+    const int64_t b = bh / heads, h = bh % heads;
+    RowMajor S(Tq, Tk);
+    ConstMap Qm(q + Q.off + b * Q.bs + h * dim, Tq, dim, Eigen::OuterStride<>(Q.rs));
+    ConstMap Km(k + K.off + b * K.bs + h * dim, Tk, dim, Eigen::OuterStride<>(K.rs));
+    ConstMap Vm(v + V.off + b * V.bs + h * dim, Tk, dim, Eigen::OuterStride<>(V.rs));
+    Map Om(o + O.off + b * O.bs + h * dim, Tq, dim, Eigen::OuterStride<>(O.rs));
+    S.noalias() = (Qm * scale) * Km.transpose();
+    for (int64_t i = 0; i < Tq; ++i) {
+      float mx = -std::numeric_limits<float>::infinity();
+      for (int64_t j = 0; j < Tk; ++j) {
+        float s = S(i, j);
+        if (bias) s += bias[(h * Tq + i) * Tk + j];
+        if (causal && j > i) s = -std::numeric_limits<float>::infinity();
+        S(i, j) = s;
+        mx = std::max(mx, s);
       }
-      Om.noalias() = S * Vm;
+      float sum = 0;
+      for (int64_t j = 0; j < Tk; ++j) {
+        const float e = S(i, j) == -std::numeric_limits<float>::infinity() ? 0.0f
+                                                                            : std::exp(S(i, j) - mx);
+        S(i, j) = e;
+        sum += e;
+      }
+      S.row(i) *= sum > 0 ? 1.0f / sum : 0.0f;
     }
+    Om.noalias() = S * Vm;
+  });
 }
 
 void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, const Rows& O,

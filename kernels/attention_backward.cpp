@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "kernels/linear.hpp"
 #include "runtime/kernel.hpp"
 
@@ -42,10 +43,10 @@ struct Dims {
 };
 
 // CPU reference per (batch, head), Eigen GEMMs. dq/dk/dv/o entries with t == nullptr are skipped.
+// The threads take heads (each sums its dbias over the batch in order, so nothing is shared).
 void backward_cpu(const Dims& D, const Rows& Q, const Rows& K, const Rows& V, const Rows& dO,
                   const Rows& dQ, const Rows& dK, const Rows& dV, const Rows& O, const float* bias,
                   bool causal, float scale, float* dbias) {
-  RowMajor S(D.Tq, D.Tk), dP(D.Tq, D.Tk);
   auto cmap = [&](const Rows& r, int64_t b, int64_t h, int64_t T) {
     return ConstMap(r.t->data() + r.off + b * r.bs + h * D.dim, T, D.dim, Eigen::OuterStride<>(r.rs));
   };
@@ -53,8 +54,9 @@ void backward_cpu(const Dims& D, const Rows& Q, const Rows& K, const Rows& V, co
     return Map(const_cast<Tensor*>(r.t)->data() + r.off + b * r.bs + h * D.dim, T, D.dim,
                Eigen::OuterStride<>(r.rs));
   };
-  for (int64_t b = 0; b < D.B; ++b)
-    for (int64_t h = 0; h < D.heads; ++h) {
+  parallel_for(D.heads, [&](int64_t h) {
+    RowMajor S(D.Tq, D.Tk), dP(D.Tq, D.Tk);
+    for (int64_t b = 0; b < D.B; ++b) {
       auto Qm = cmap(Q, b, h, D.Tq), Km = cmap(K, b, h, D.Tk), Vm = cmap(V, b, h, D.Tk);
       auto dOm = cmap(dO, b, h, D.Tq);
       S.noalias() = (Qm * scale) * Km.transpose();
@@ -91,6 +93,7 @@ void backward_cpu(const Dims& D, const Rows& Q, const Rows& K, const Rows& V, co
         for (int64_t i = 0; i < D.Tq; ++i)
           for (int64_t j = 0; j < D.Tk; ++j) dbias[(h * D.Tq + i) * D.Tk + j] += dP(i, j);
     }
+  });
 }
 
 void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, const Rows& V,

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -19,16 +20,16 @@ struct VqPush {
   uint32_t write_q;
 };
 
-// CPU reference: distances by Eigen GEMM in row blocks, argmin with strict < (lowest index).
+// CPU reference: distances by Eigen GEMM in row blocks shared among the threads (the blocks
+// depend on the sizes only), argmin with strict < (lowest index).
 void vq_cpu(const float* x, const VqCodebook& cb, int64_t N, float* idx, float* quant) {
   const int64_t K = cb.K, D = cb.D;
   ConstMap C(cb.codes.data(), K, D);
   Eigen::Map<const Eigen::RowVectorXf> norms(cb.norms.data(), K);
-  const int64_t block = std::max<int64_t>(1, (int64_t(1) << 22) / K);
-  RowMajor dist;
-  for (int64_t i0 = 0; i0 < N; i0 += block) {
-    const int64_t n = std::min(block, N - i0);
-    dist.noalias() = ConstMap(x + i0 * D, n, D) * C.transpose();
+  const int64_t block = std::clamp<int64_t>((int64_t(1) << 22) / K, 1, 256);
+  parallel_for((N + block - 1) / block, [&](int64_t p) {
+    const int64_t i0 = p * block, n = std::min(block, N - i0);
+    RowMajor dist = ConstMap(x + i0 * D, n, D) * C.transpose();
     for (int64_t r = 0; r < n; ++r) {
       int64_t best = 0;
       float bd = 0;
@@ -42,7 +43,7 @@ void vq_cpu(const float* x, const VqCodebook& cb, int64_t N, float* idx, float* 
       idx[i0 + r] = static_cast<float>(best);
       if (quant) std::memcpy(quant + (i0 + r) * D, cb.codes.data() + best * D, D * sizeof(float));
     }
-  }
+  });
 }
 
 }  // namespace
