@@ -12,9 +12,9 @@ model=${MODEL:-$out/casg-small-zeggs}
 if [ ! -f "$model/config.json" ]; then
   # First 55 s train, last 14 s validation; no transcript, so the SEM trains without the CLIP term.
   "$casg" data prepare --data data/zeggs --out "$out/cache" --val-seconds 14 --quiet
-  "$casg" train sem --cache "$out/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-150}" \
+  "$casg" train sem --cache "$out/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
     --batch 32 --val-every 50 --quiet
-  "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-100}" \
+  "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-400}" \
     --batch 16 --window 64 --val-every 50 --quiet
 fi
 "$casg" generate --model "$model" --audio data/zeggs/067_Speech_2_x_1_0.wav --out "$out/gesture.bvh"
