@@ -48,10 +48,11 @@ KernelChoice choose_kernel(const GemmArgs& g) {
     if (g.M <= 4) return {"gemv_m4", 4, 4, true};
     return {"gemv_m8", 8, 4, true};
   }
-  if (g.trans_a) return {"gemm_ta", 16, 8, false};
   if (g.trans_b) return {"gemm_tb", 16, 8, false};
-  if (g.N % 4 == 0 && g.b_offset % 4 == 0) return {"gemm_v4", 16, 16, false};
-  return {"gemm", 16, 8, false};
+  const bool vec4_n = g.N % 4 == 0 && g.b_offset % 4 == 0;
+  if (g.trans_a)  // weight gradients dW = dYᵀX
+    return vec4_n ? KernelChoice{"gemm_ta_v4", 16, 16, false} : KernelChoice{"gemm_ta", 16, 8, false};
+  return vec4_n ? KernelChoice{"gemm_v4", 16, 16, false} : KernelChoice{"gemm", 16, 8, false};
 }
 
 // Rows [m0, m0 + mb) x columns [n0, n0 + nb) of C, whole: beta·C + bias, then the product

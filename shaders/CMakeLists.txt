@@ -9,8 +9,10 @@ endforeach()
 
 # Variants.
 # gemm: scalar columns, 16 x 8 per lane. gemm_v4: vec4 columns, 16 x 4 vec4s per lane.
+# _ta: A stored [K,M] (weight gradients); _tb: B stored [N,K].
 casg_add_shader(NAME gemm_v4 SOURCE gemm.comp DEFINES VEC4)
 casg_add_shader(NAME gemm_ta SOURCE gemm.comp DEFINES TRANS_A TN=8u)
+casg_add_shader(NAME gemm_ta_v4 SOURCE gemm.comp DEFINES TRANS_A VEC4)
 casg_add_shader(NAME gemm_tb SOURCE gemm.comp DEFINES TRANS_B TN=8u)
 # gemv_m<M>: products of M <= 8 rows with a [N,K] matrix.
 casg_add_shader(NAME gemv_m1 SOURCE gemv.comp DEFINES TM=1u ROWS=8u)

@@ -65,6 +65,7 @@ TEST(Gemm, LargeCase) { run_gemm_case({300, 517, 260, false, false, Activation::
 TEST(Gemm, LongReductionsAreSliced) {
   run_gemm_case({3, 8, 70001, false, false, Activation::tanh, 0.5f}, 40);
   run_gemm_case({9, 5, 40000, true, false, Activation::none, 0.0f}, 41);
+  run_gemm_case({9, 8, 40000, true, false, Activation::none, 0.5f}, 42);  // vec4 columns
 }
 
 TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
