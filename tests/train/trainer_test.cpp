@@ -144,15 +144,8 @@ void resume_check(bool sem) {
   auto c = make(sem, ctx, m3, options());
   c->load_state(train::load_checkpoint(ck));
   EXPECT_EQ(c->iteration(), 3);
-  // Bitwise in most runs; the generator's CPU kernels are multi-threaded and were seen once to
-  // differ in the last float digits under full CPU load, hence the 1e-6 relative tolerance.
-  for (int i = 3; i < 6; ++i) {
-    const double x = c->step()[0].second;
-    if (sem)
-      EXPECT_EQ(x, full[size_t(i)]) << "resumed step " << i;
-    else
-      EXPECT_NEAR(x, full[size_t(i)], 1e-6 * std::abs(x)) << "resumed step " << i;
-  }
+  // Bitwise: the CPU backend's threads split work by shape and thread count only.
+  for (int i = 3; i < 6; ++i) EXPECT_EQ(c->step()[0].second, full[size_t(i)]) << "resumed step " << i;
 }
 
 }  // namespace
