@@ -41,10 +41,7 @@ class Pool {
   int threads() const { return int(helpers_.size()) + 1; }
 
   void run(int64_t n, const std::function<void(int64_t)>& f) {
-    if (n <= 1 || helpers_.empty() || in_part || !busy_.try_lock()) {
-      for (int64_t i = 0; i < n; ++i) f(i);
-      return;
-    }
+    if (n <= 1 || helpers_.empty() || in_part || !busy_.try_lock()) return run_alone(n, f);
     std::lock_guard<std::mutex> own(busy_, std::adopt_lock);
     {
       std::lock_guard<std::mutex> lk(m_);
@@ -67,6 +64,19 @@ class Pool {
   }
 
  private:
+  // As a pooled run behaves: every part runs, then the first exception reaches the caller.
+  static void run_alone(int64_t n, const std::function<void(int64_t)>& f) {
+    std::exception_ptr first;
+    for (int64_t i = 0; i < n; ++i) {
+      try {
+        f(i);
+      } catch (...) {
+        if (!first) first = std::current_exception();
+      }
+    }
+    if (first) std::rethrow_exception(first);
+  }
+
   void work() {
     in_part = true;
     for (int64_t i; (i = next_.fetch_add(1, std::memory_order_relaxed)) < n_;) {

@@ -6,7 +6,8 @@
 // caller doing the work alone, where a fork-join barrier (OpenMP, Eigen's own threading) waits
 // for every thread to be scheduled and stalls. Results are deterministic when each part's
 // result does not depend on which thread runs it (every caller here partitions by shape and
-// thread count only).
+// thread count only). When parts throw, every part still runs and the first exception reaches
+// the caller, with one thread as with many.
 #include <cstdint>
 #include <functional>
 

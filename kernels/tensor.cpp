@@ -20,7 +20,7 @@ Tensor Tensor::host(Shape shape) {
   Tensor t;
   for (int64_t d : shape) check(d >= 0, "tensor shape " + shape_str(shape) + " has a negative dim");
   t.shape_ = std::move(shape);
-  t.host_ = std::make_shared<std::vector<float>>(static_cast<size_t>(t.numel()), 0.0f);
+  t.host_ = std::make_shared<HostStorage>(static_cast<size_t>(t.numel()), 0.0f);
   return t;
 }
 

@@ -2,8 +2,10 @@
 // Tensor: a shape plus float32 storage on one backend, host memory for the CPU reference or a
 // Vulkan buffer. Copies are cheap handles to the same storage (like torch tensors); always
 // contiguous, row-major.
+#include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,23 @@ enum class Backend { cpu, vulkan };
 using Shape = std::vector<int64_t>;
 int64_t shape_numel(const Shape& shape);
 std::string shape_str(const Shape& shape);  // "[2, 3, 4]"
+
+// Host storage starts on a 64-byte line. Eigen's vectorised reductions peel elements up to
+// the first aligned packet, so their summation order (and the last bit of a sum) follows the
+// address: a fixed alignment keeps the CPU backend bitwise reproducible across allocations.
+template <class T>
+struct LineAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t align{64};
+  LineAllocator() = default;
+  template <class U>
+  LineAllocator(const LineAllocator<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), align)); }
+  void deallocate(T* p, size_t) { ::operator delete(p, align); }
+  template <class U>
+  bool operator==(const LineAllocator<U>&) const { return true; }
+};
+using HostStorage = std::vector<float, LineAllocator<float>>;
 
 class Tensor {
  public:
@@ -40,7 +59,7 @@ class Tensor {
 
  private:
   Shape shape_;
-  std::shared_ptr<std::vector<float>> host_;
+  std::shared_ptr<HostStorage> host_;
   std::shared_ptr<vk::Buffer> device_;
 };
 

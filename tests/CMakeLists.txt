@@ -23,3 +23,14 @@ foreach(dir ${test_dirs})
     endif()
   endif()
 endforeach()
+
+# The CPU pool's size is fixed per process: rerun the tests that hold bitwise determinism and
+# the pool's own contract with one thread and with three (CI machines differ from this one).
+foreach(threads 1 3)
+  add_test(NAME Determinism.Train.Threads${threads}
+           COMMAND test_train --gtest_filter=Trainer.*Resume*)
+  add_test(NAME Determinism.Pool.Threads${threads}
+           COMMAND test_kernels --gtest_filter=Parallel.*)
+  set_tests_properties(Determinism.Train.Threads${threads} Determinism.Pool.Threads${threads}
+                       PROPERTIES ENVIRONMENT "CASG_THREADS=${threads}" TIMEOUT 600)
+endforeach()

@@ -264,7 +264,7 @@ TEST(CasgGenerator, LoopMatchesStepByStepReference) {
   const ModelConfig& c = t.m.config;
   const HostParams& p = t.m.params;
   const int64_t B = 2, T = 9, Dp = c.pose_dims(), Dq = c.prediction_dims(), A = c.audio_dim, S = c.style_dim,
-                H = c.hidden, L = c.layers;
+                L = c.layers;
   const auto audio = randn(B * A * T, 21), z = randn(B * S, 22), seed = randn(B * Dp, 23, 0.5f);
   std::vector<float> stats;
   for (const char* n : {"norm.input.mean", "norm.input.std", "norm.output.mean", "norm.output.std"})
