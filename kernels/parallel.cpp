@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <sched.h>
 #include <cstdlib>
 #include <exception>
 #include <mutex>
@@ -17,6 +18,9 @@ int configured_threads() {
     const int n = std::atoi(env);
     if (n >= 1) return n;
   }
+  // The CPUs this process may run on (taskset, container cpusets), not all the machine's.
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof(set), &set) == 0) return std::max(1, CPU_COUNT(&set));
   return std::max(1u, std::thread::hardware_concurrency());
 }
 

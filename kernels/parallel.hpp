@@ -1,7 +1,7 @@
 #pragma once
 // The CPU backend's threads: parallel_for(n, f) runs f(0) .. f(n-1), each exactly once, on the
-// calling thread and a pool of helper threads (CASG_THREADS in all, default: the machine's
-// hardware threads). Parts are handed out one at a time and the call returns when all are done,
+// calling thread and a pool of helper threads (CASG_THREADS in all, default: the CPUs the
+// process may run on). Parts are handed out one at a time and the call returns when all are done,
 // without waiting for helpers that never got a core: on a loaded machine it degrades to the
 // caller doing the work alone, where a fork-join barrier (OpenMP, Eigen's own threading) waits
 // for every thread to be scheduled and stalls. Results are deterministic when each part's
