@@ -169,12 +169,138 @@ void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int 
   if (Dw > 0) io::write_npy(base + ".wavlm.npy", {c.frames, Dw}, c.wavlm.data());
 }
 
+// A take's rows (motion, or features at the motion rate) as a copy that plays `speed` times as
+// fast: copy frame k is source time k * speed, interpolated (slerp for rotations, linear for
+// features, as kernels/resample). Features stretched this way keep their pitch, as a time
+// stretch of the audio would.
+int64_t scaled_frames(int64_t frames, double fps, double speed) { return resampled_length(frames, fps * speed, fps); }
+
+std::vector<float> scaled_rows(const std::vector<float>& rows, int64_t frames, int64_t cols, double fps,
+                               double speed) {
+  const int64_t n = scaled_frames(frames, fps, speed);
+  std::vector<float> out(size_t(n * cols));
+  resample_forward_cpu(rows.data(), 1, frames, n, cols, resample_ratio(fps * speed, fps, n), out.data());
+  return out;
+}
+
+motion::Motion scaled_motion(const motion::Motion& m, int64_t frames, double speed) {
+  motion::Motion head = m;
+  head.frames = int(frames);
+  head.values.resize(size_t(frames) * size_t(m.skeleton.channel_count));
+  head.frame_time = m.frame_time / speed;
+  return motion::resample(head, m.fps());
+}
+
+std::string speed_str(double speed) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", speed);
+  return b;
+}
+
+// One take decoded at the model rate: motion, audio features (+ WavLM rows), words and split.
+struct DecodedTake {
+  motion::Motion motion;
+  std::string source;
+  int index = 0;
+  int64_t frames = 0, val_from = 0;
+  double duration = 0;  // seconds, what untimed words spread over
+  std::vector<float> audio, wavlm;
+  std::vector<io::Word> words;
+};
+
+DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, const model::ModelConfig& mc,
+                        WavlmEncoder* wavlm) {
+  DecodedTake d;
+  d.motion = motion::read_bvh(t.bvh);
+  if (std::abs(d.motion.fps() - opt.fps) > 1e-6) d.motion = motion::resample(d.motion, opt.fps);
+  check(d.motion.frames >= 8, t.bvh.string() + ": fewer than 8 frames");
+  const io::Audio a = model::load_model_audio(t.wav, mc);
+  d.audio = model::audio_features(a.samples, mc);
+  const int F = mc.mel_features();
+  const int64_t Ta = int64_t(d.audio.size()) / F;
+  d.frames = std::min<int64_t>(Ta, d.motion.frames);
+  check(d.frames >= 8, t.wav.string() + ": shorter than 8 motion frames");
+  d.audio.resize(size_t(d.frames * F));
+  if (wavlm) {
+    d.wavlm = wavlm->features(a.samples, Ta, opt.fps);
+    d.wavlm.resize(size_t(d.frames * wavlm->info.dim));
+  }
+  if (!t.transcript.empty()) d.words = io::load_transcript(t.transcript);
+  d.source = t.bvh.string();
+  d.index = index;
+  d.duration = double(d.frames) / opt.fps;
+  // Split: the last val_seconds, or every val_every-th take whole.
+  d.val_from = d.frames;
+  if (opt.val_seconds > 0)
+    d.val_from = std::max<int64_t>(0, d.frames - int64_t(std::llround(opt.val_seconds * opt.fps)));
+  else if (opt.val_every > 0 && index % opt.val_every == opt.val_every - 1)
+    d.val_from = 0;
+  return d;
+}
+
+// The take's clip at `speed` and its mirror. The take as recorded keeps its split; a faster or
+// slower copy is made of the training part only, so no validation frame reaches training at
+// another speed (none when the training part is under 8 frames).
+std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const PrepareOptions& opt,
+                                       const model::ModelConfig& mc, TextEncoder* text, int F, int Dw) {
+  const bool as_recorded = speed == 1.0;
+  if (!as_recorded && d.val_from < 8) return {};
+  const motion::Motion m = as_recorded ? d.motion : scaled_motion(d.motion, d.val_from, speed);
+  const int64_t T = as_recorded ? d.frames : std::min<int64_t>(scaled_frames(d.val_from, opt.fps, speed), m.frames);
+  std::vector<float> audio = as_recorded ? d.audio : scaled_rows(d.audio, d.val_from, F, opt.fps, speed);
+  std::vector<float> high = as_recorded || Dw == 0 ? d.wavlm : scaled_rows(d.wavlm, d.val_from, Dw, opt.fps, speed);
+  audio.resize(size_t(T * F));
+  high.resize(size_t(T * Dw));
+  // Text embeddings per window, of the words spoken in its source time (mirrors share them).
+  std::vector<float> emb;
+  if (text) {
+    for (int64_t s = 0; s + opt.text_window <= T; s += opt.text_stride) {
+      const double t0 = s * speed / opt.fps, t1 = (s + opt.text_window) * speed / opt.fps;
+      std::vector<float> e = text->embed(words_in(d.words, t0, t1, d.duration));
+      emb.insert(emb.end(), e.begin(), e.end());
+    }
+  }
+  std::vector<CacheClip> out;
+  for (int mirrored = 0; mirrored < (opt.mirror ? 2 : 1); ++mirrored) {
+    const motion::Motion mm = mirrored ? motion::mirror(m) : m;
+    const motion::FeatureClip enc =
+        motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Encoder);
+    const motion::FeatureClip pred =
+        motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Prediction);
+    CacheClip c;
+    c.name = std::to_string(d.index) + (mirrored ? "_mirror" : "") + (as_recorded ? "" : "_x" + speed_str(speed));
+    c.source = d.source;
+    c.mirrored = mirrored;
+    c.time_scale = speed;
+    c.frames = T;
+    c.val_from = as_recorded ? d.val_from : T;
+    c.pose.assign(enc.data.begin(), enc.data.begin() + T * enc.layout.dims);
+    c.pred.assign(pred.data.begin(), pred.data.begin() + T * pred.layout.dims);
+    c.audio = audio;
+    c.text = emb;
+    c.wavlm = high;
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
 }  // namespace
+
+void check_time_scales(const std::vector<double>& scales) {
+  check(!scales.empty(), "--time-scales: give at least one speed (1 = the take as recorded)");
+  for (double s : scales)
+    check(std::isfinite(s) && s >= 0.5 && s <= 2.0,
+          "--time-scales: " + speed_str(s) + " is outside [0.5, 2] (a speed factor)");
+  std::vector<double> sorted = scales;
+  std::sort(sorted.begin(), sorted.end());
+  check(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(), "--time-scales: a speed is repeated");
+}
 
 PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig& model_in) {
   model::ModelConfig mc = model_in;
   mc.fps = opt.fps;
   PrepareReport rep;
+  check_time_scales(opt.time_scales);
   // The models load (and fail) before anything is written.
   std::unique_ptr<TextEncoder> text;
   if (!opt.clip_dir.empty()) text = std::make_unique<TextEncoder>(opt.clip_dir, opt.clip_tokenizer);
@@ -199,85 +325,44 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
   int take_index = 0;
   for (const Take& t : takes) {
     try {
-      motion::Motion m = motion::read_bvh(t.bvh);
-      if (std::abs(m.fps() - opt.fps) > 1e-6) m = motion::resample(m, opt.fps);
-      check(m.frames >= 8, t.bvh.string() + ": fewer than 8 frames");
+      DecodedTake d = decode_take(t, take_index, opt, mc, wavlm.get());
+      const motion::Skeleton& sk = d.motion.skeleton;
       if (!skeleton) {
-        skeleton = m.skeleton;
-        first_motion = m;
+        skeleton = sk;
+        first_motion = d.motion;
       } else {
-        bool same = skeleton->size() == m.skeleton.size();
-        for (int j = 0; same && j < m.skeleton.size(); ++j)
-          same = skeleton->joints[j].name == m.skeleton.joints[j].name;
+        bool same = skeleton->size() == sk.size();
+        for (int j = 0; same && j < sk.size(); ++j) same = skeleton->joints[j].name == sk.joints[j].name;
         check(same, t.bvh.string() + ": another skeleton than the first take's");
       }
-      const io::Audio a = model::load_model_audio(t.wav, mc);
-      std::vector<float> feats = model::audio_features(a.samples, mc);
-      const int64_t Ta = int64_t(feats.size()) / F;
-      const int64_t T = std::min<int64_t>(Ta, m.frames);
-      check(T >= 8, t.wav.string() + ": shorter than 8 motion frames");
-      std::vector<io::Word> words;
-      if (!t.transcript.empty()) words = io::load_transcript(t.transcript);
-      const double duration = double(T) / opt.fps;
-      // Split.
-      int64_t val_from = T;
-      if (opt.val_seconds > 0)
-        val_from = std::max<int64_t>(0, T - int64_t(std::llround(opt.val_seconds * opt.fps)));
-      else if (opt.val_every > 0 && take_index % opt.val_every == opt.val_every - 1)
-        val_from = 0;
-      // Text embeddings per window (the same words for the mirrored copy).
-      std::vector<float> emb;
-      if (text) {
-        for (int64_t s = 0; s + opt.text_window <= T; s += opt.text_stride) {
-          const std::string w = words_in(words, s / opt.fps, (s + opt.text_window) / opt.fps, duration);
-          std::vector<float> e = text->embed(w);
-          emb.insert(emb.end(), e.begin(), e.end());
-        }
+      std::vector<CacheClip> take_clips;
+      for (double speed : opt.time_scales)
+        for (CacheClip& c : copies_at_speed(d, speed, opt, mc, text.get(), F, Dw)) take_clips.push_back(std::move(c));
+      // The take's copies all made: only now do they enter the cache and its statistics.
+      if (!acc_in) {
+        const int J = d.motion.skeleton.size();
+        acc_in.emplace(motion::FeatureLayout::encoder(J));
+        acc_out.emplace(motion::FeatureLayout::prediction(J));
+        Dp = motion::FeatureLayout::encoder(J).dims;
+        Dpred = motion::FeatureLayout::prediction(J).dims;
       }
-      feats.resize(size_t(T * F));
-      std::vector<float> high;
-      if (wavlm) {
-        high = wavlm->features(a.samples, Ta, opt.fps);
-        high.resize(size_t(T * Dw));
-      }
-      for (int mirrored = 0; mirrored < (opt.mirror ? 2 : 1); ++mirrored) {
-        const motion::Motion mm = mirrored ? motion::mirror(m) : m;
-        motion::FeatureClip enc = motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Encoder);
-        motion::FeatureClip pred =
-            motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Prediction);
-        Dp = enc.layout.dims;
-        Dpred = pred.layout.dims;
-        if (!acc_in) {
-          acc_in.emplace(enc.layout);
-          acc_out.emplace(pred.layout);
-        }
-        CacheClip c;
-        c.name = std::to_string(rep.clips) + (mirrored ? "_mirror" : "");
-        c.source = t.bvh.string();
-        c.mirrored = mirrored;
-        c.frames = T;
-        c.val_from = val_from;
-        c.pose.assign(enc.data.begin(), enc.data.begin() + T * Dp);
-        c.pred.assign(pred.data.begin(), pred.data.begin() + T * Dpred);
-        c.audio = feats;
-        c.text = emb;
-        c.wavlm = high;
-        // Statistics from the training part only.
-        if (val_from >= 8) {
-          acc_in->add(c.pose.data(), int(val_from));
-          acc_out->add(c.pred.data(), int(val_from));
+      for (const CacheClip& c : take_clips) {
+        if (c.val_from >= 8) {  // statistics from the training part only
+          acc_in->add(c.pose.data(), int(c.val_from));
+          acc_out->add(c.pred.data(), int(c.val_from));
         }
         write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw);
-        clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", T}, {"mirrored", bool(mirrored)},
-                         {"val_from", val_from}, {"text_windows", E ? int64_t(emb.size()) / E : 0}});
-        rep.frames += T;
+        clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", c.frames}, {"mirrored", c.mirrored},
+                         {"time_scale", c.time_scale}, {"val_from", c.val_from},
+                         {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
+        rep.frames += c.frames;
+        ++rep.clips;
       }
-      ++rep.clips;
       ++rep.takes;
       ++take_index;
       if (opt.verbose)
-        std::fprintf(stderr, "data: %s: %lld frames%s\n", t.bvh.string().c_str(), (long long)T,
-                     words.empty() ? "" : (", " + std::to_string(words.size()) + " words").c_str());
+        std::fprintf(stderr, "data: %s: %lld frames%s\n", t.bvh.string().c_str(), (long long)d.frames,
+                     d.words.empty() ? "" : (", " + std::to_string(d.words.size()) + " words").c_str());
     } catch (const std::exception& e) {
       rep.errors.push_back(std::string(e.what()) + " (skipped)");
       ++rep.skipped;
@@ -373,6 +458,7 @@ Cache load_cache(const fs::path& dir) {
     k.name = jc.at("name");
     k.source = jc.at("source");
     k.mirrored = jc.at("mirrored");
+    k.time_scale = jc.value("time_scale", 1.0);
     k.frames = jc.at("frames");
     k.val_from = jc.at("val_from");
     const std::string base = (dir / "clips" / k.name).string();

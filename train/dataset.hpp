@@ -23,6 +23,9 @@
 //                        (kernels/resample); only with --wavlm
 // Split: val_from is the first validation frame of a clip: by file (every n-th take, whole) or,
 // with val_seconds, the last seconds of every take. Mirrored copies inherit their source's split.
+// Time-scaled copies (clips/<i>[_mirror]_x<speed>.*) resample the training part of a take: the
+// motion with slerp, the mel and WavLM rows linearly (a pitch-keeping stretch; WavLM is not run
+// again on stretched audio); the text windows hold the words of their source time.
 #include <cstdint>
 #include <filesystem>
 #include <random>
@@ -38,6 +41,9 @@ struct PrepareOptions {
   std::filesystem::path data, out;
   double fps = 30.0;
   bool mirror = true;
+  // Speed factors of the copies (ZeroEGGS: 0.9 and 1); 1 is the take as recorded. Other speeds
+  // are made of each take's training part and hold no validation frames.
+  std::vector<double> time_scales{1.0};
   double val_seconds = 0;  // > 0: the last val_seconds of every take are validation
   int val_every = 0;       // > 0 (and val_seconds == 0): every val_every-th take is validation
   std::filesystem::path clip_dir;  // CLIP text model; empty: no text embeddings
@@ -50,10 +56,13 @@ struct PrepareOptions {
 };
 
 struct PrepareReport {
-  int takes = 0, clips = 0, skipped = 0;
+  int takes = 0, clips = 0, skipped = 0;  // clips: every copy written (mirrors, speeds)
   int64_t frames = 0;
   std::vector<std::string> errors;  // one line per skipped file
 };
+
+// Fails unless every speed lies in [0.5, 2] and none repeats.
+void check_time_scales(const std::vector<double>& scales);
 
 // The audio/motion parameters come from `model` (fps overridden by opt.fps).
 PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig& model);
@@ -61,6 +70,7 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
 struct CacheClip {
   std::string name, source;
   bool mirrored = false;
+  double time_scale = 1;  // the copy plays this many times as fast as the take
   int64_t frames = 0, val_from = 0;
   std::vector<float> pose, pred, audio, text, wavlm;  // row-major, see above
 };

@@ -30,6 +30,9 @@ void add_data_command(CLI::App& app) {
   cmd->add_option("--val-seconds", o.val_seconds, "Validation = the last S seconds of every take");
   cmd->add_option("--val-every", o.val_every, "Validation = every N-th take (whole files)");
   cmd->add_flag("--no-mirror", no_mirror, "No mirrored copies");
+  cmd->add_option("--time-scales", o.time_scales,
+                  "Speeds of the copies, 1 = as recorded (ZeroEGGS: 0.9,1); others from the training part")
+      ->delimiter(',');
   cmd->add_flag("--quiet", quiet, "Only the summary");
   cmd->callback([] {
     o.data = data_dir;
@@ -44,7 +47,7 @@ void add_data_command(CLI::App& app) {
     const train::PrepareReport r = train::prepare_cache(o, model::preset_config(preset));
     for (const std::string& e : r.errors) std::fprintf(stderr, "data: %s\n", e.c_str());
     std::printf("%s: %d take(s), %d clip(s)%s, %lld frames, %d file(s) skipped\n", out.c_str(), r.takes,
-                r.clips * (o.mirror ? 2 : 1), o.mirror ? " with mirrors" : "", (long long)r.frames, r.skipped);
+                r.clips, o.mirror ? " with mirrors" : "", (long long)r.frames, r.skipped);
   });
 }
 

@@ -108,6 +108,70 @@ TEST(Dataset, SplitByFileAndSeededSampler) {
   fs::remove_all(d);
 }
 
+// --time-scales: a copy at speed 0.8 is the take's training part resampled: source frame 4 is
+// copy frame 5, features between are interpolated, velocities scale with the speed, the words
+// are those of the source time, and the copy holds no validation frames.
+TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
+  const fs::path d = tmpdir("speed");
+  train_fixture::write_synthetic_dataset(d / "data");
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.val_seconds = 0.5;
+  o.mirror = false;
+  o.time_scales = {1.0, 0.8};
+  o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
+  o.clip_tokenizer = fs::path(CASG_SHARED) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+  o.text_window = 8;
+  o.text_stride = 4;
+  o.verbose = false;
+  const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
+  EXPECT_EQ(r.clips, 4);
+  const train::Cache c = train::load_cache(d / "cache");
+  ASSERT_EQ(c.clips.size(), 4u);
+  const train::CacheClip &src = c.clips[0], &slow = c.clips[1];
+  EXPECT_EQ(src.time_scale, 1.0);
+  EXPECT_EQ(slow.time_scale, 0.8);
+  EXPECT_EQ(slow.name, "0_x0.8");
+  ASSERT_EQ(src.val_from, 75);
+  EXPECT_EQ(slow.frames, (75 - 1) * 5 / 4 + 1);
+  EXPECT_EQ(slow.val_from, slow.frames);
+  const auto vw = train::make_windows(c, 8, 4, true);
+  EXPECT_FALSE(vw.empty());
+  for (const train::Window& w : vw) EXPECT_EQ(w.clip % 2, 0) << "a time-scaled copy has validation windows";
+  const int J = c.joints, F = c.F;
+  auto pose = [&](const train::CacheClip& k, int64_t f, int i) { return k.pose[size_t(f * c.Dp + i)]; };
+  // Local positions and rotations of copy frame 5 are source frame 4's; velocities are 0.8x.
+  for (int i = 6; i < 6 + 9 * J; ++i) EXPECT_NEAR(pose(slow, 5, i), pose(src, 4, i), 1e-4f) << i;
+  double ratio = 0, norm = 0;
+  for (int i = 6 + 9 * J; i < 6 + 12 * J; ++i) {
+    ratio += pose(slow, 20, i) * pose(src, 16, i);
+    norm += pose(src, 16, i) * pose(src, 16, i);
+  }
+  EXPECT_NEAR(ratio / norm, 0.8, 0.05);
+  // Audio rows: frame 5 = source 4, frame 1 = 0.2 source 0 + 0.8 source 1.
+  for (int i = 0; i < F; ++i) {
+    EXPECT_NEAR(slow.audio[size_t(5 * F + i)], src.audio[size_t(4 * F + i)], 1e-5f);
+    EXPECT_NEAR(slow.audio[size_t(F + i)], 0.2f * src.audio[size_t(i)] + 0.8f * src.audio[size_t(F + i)], 1e-4f);
+  }
+  EXPECT_EQ(int64_t(slow.text.size()), ((slow.frames - 8) / 4 + 1) * c.text_dim);
+  // The transcript's 11 untimed words spread over 3 s: copy window 10 (source time 1.07-1.28 s)
+  // holds "is a", as source window 8 does; window 10 at the copy's own time would be "a tiny".
+  auto text = [&](const train::CacheClip& k, int w) {
+    return std::vector<float>(k.text.begin() + w * c.text_dim, k.text.begin() + (w + 1) * c.text_dim);
+  };
+  EXPECT_EQ(text(slow, 10), text(src, 8));
+  EXPECT_NE(text(slow, 10), text(src, 10));
+  // Bad speeds are refused before anything is written.
+  for (std::vector<double> bad : {std::vector<double>{}, {0.3}, {1.0, 1.0}}) {
+    o.time_scales = bad;
+    o.out = d / "bad";
+    EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
+    EXPECT_FALSE(fs::exists(d / "bad.tmp"));
+  }
+  fs::remove_all(d);
+}
+
 // --wavlm: every clip gets the WavLM hidden state generation would compute, at the motion rate;
 // a model's WavLM branch must match the cache's features.
 TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {

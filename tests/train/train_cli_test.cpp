@@ -1,6 +1,6 @@
-// The training commands end to end through the binary: data prepare --wavlm -> train sem ->
-// train gen -> generate with the WavLM branch, the errors a user meets on the way, and kill -9
-// during training.
+// The training commands end to end through the binary: data prepare --wavlm --time-scales ->
+// train sem -> train gen -> generate with the WavLM branch, the errors a user meets on the way,
+// and kill -9 during training.
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -31,9 +31,11 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   auto p = [&](const char* name) { return (d / name).string(); };
 
   CliRun r = run_casg("data prepare --data " + p("data") + " --out " + p("cache") + " --val-seconds 0.8 --wavlm " +
-                      wavlm + " --device cpu --quiet");
+                      wavlm + " --device cpu --time-scales 0.9,1 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("8 clip(s)"), std::string::npos) << r.output;  // 2 takes x 2 speeds x mirror
   EXPECT_TRUE(fs::exists(d / "cache/clips/0.wavlm.npy"));
+  EXPECT_TRUE(fs::exists(d / "cache/clips/0_mirror_x0.9.wavlm.npy"));
   const std::string common = " --cache " + p("cache") + " --device cpu --iterations 3 --batch 4 --quiet";
   r = run_casg("train sem --out " + p("model") + common);
   ASSERT_EQ(r.status, 0) << r.output;

@@ -50,9 +50,19 @@ Fixture make_fixture(bool wavlm) {
   return x;
 }
 
+// The fixtures' folders go when the process ends.
+struct Fixtures {
+  std::unique_ptr<Fixture> made[2];
+  ~Fixtures() {
+    std::error_code ec;
+    for (const auto& f : made)
+      if (f) fs::remove_all(f->dir, ec);
+  }
+};
+
 Fixture& fixture(bool wavlm = false) {
-  static std::unique_ptr<Fixture> made[2];
-  std::unique_ptr<Fixture>& f = made[wavlm ? 1 : 0];
+  static Fixtures all;
+  std::unique_ptr<Fixture>& f = all.made[wavlm ? 1 : 0];
   if (!f) f = std::make_unique<Fixture>(make_fixture(wavlm));
   return *f;
 }
