@@ -104,6 +104,12 @@ class GenTrainer : public Trainer {
     gc_.output = tr_.linear(ctx_, "generator.output", gen_.output);
   }
 
+  // What a gesture-encoder block (conv1d -> ReLU -> LayerNorm over channels) keeps for its
+  // backward: conv output, ReLU output, its time-major copy, the norm's output and statistics.
+  struct ConvNormActs {
+    Tensor conv, act, act_tc, out, mean, rstd;
+  };
+
   // Everything one forward keeps for its backward.
   struct Fwd {
     int64_t B = 0;
@@ -112,7 +118,8 @@ class GenTrainer : public Trainer {
     // audio encoder (high: the WavLM branch, time-major)
     Tensor a1p, a1, a2p, a2, a3p, a3, a_bta, audio_tm, high_p, high;
     // gesture encoder
-    Tensor c1p, c1, t1, n1, m1, r1, n1c, c2p, c2, t2, h0, m2, r2;
+    ConvNormActs b1, b2;  // b1.out transposed to channel-first is n1c, b2's input
+    Tensor n1c;
     std::vector<Tensor> hin, res, att, hm, hr;
     Tensor hfin, pooled, stats, z;
     // cell-state encoder
@@ -171,6 +178,40 @@ class GenTrainer : public Trainer {
     f.eps = ctx_.from({B, g_.S}, eps);
   }
 
+  // Gesture-encoder block: x [B, Cin, T] -> conv1d (same length, replicate padding) -> ReLU ->
+  // LayerNorm over channels -> s.out [B, T, Cout].
+  Conv1dArgs gesture_conv_args() const {
+    Conv1dArgs k;
+    k.pad_left = k.pad_right = (g_.K - 1) / 2;
+    k.padding = Padding::replicate;
+    return k;
+  }
+  void conv_norm_forward(const Tensor& x, const Tensor& w, const Tensor& b, const Tensor& gamma,
+                         const Tensor& beta, ConvNormActs& s) {
+    const int64_t B = x.dim(0), Co = w.dim(0), T = x.dim(2);
+    s.conv = ctx_.zeros({B, Co, T});
+    s.act = ctx_.zeros({B, Co, T});
+    s.act_tc = ctx_.zeros({B, T, Co});
+    s.out = ctx_.zeros({B, T, Co});
+    s.mean = ctx_.zeros({B * T});
+    s.rstd = ctx_.zeros({B * T});
+    conv1d_forward(ctx_, x, w, b, s.conv, gesture_conv_args());
+    activation_forward(ctx_, s.conv, s.act, Activation::relu);
+    transpose_last2(ctx_, s.act, s.act_tc);
+    layernorm_forward(ctx_, s.act_tc, gamma, beta, 1e-5f, s.out, &s.mean, &s.rstd);
+  }
+  // dy [B, T, Cout] -> dx [B, Cin, T] (when wanted) and the block's parameter gradients.
+  void conv_norm_backward(const Tensor& dy, const Tensor& x, const Tensor& w, const Tensor& gamma,
+                          const ConvNormActs& s, Tensor* dx, Tensor& dw, Tensor& db, Tensor& dgamma,
+                          Tensor& dbeta) {
+    Tensor dact_tc = ctx_.zeros(s.act_tc.shape()), dact = ctx_.zeros(s.act.shape()),
+           dconv = ctx_.zeros(s.conv.shape());
+    layernorm_backward(ctx_, dy, s.act_tc, gamma, s.mean, s.rstd, &dact_tc, &dgamma, &dbeta);
+    transpose_last2(ctx_, dact_tc, dact);
+    activation_backward(ctx_, s.conv, dact, dconv, Activation::relu);
+    conv1d_backward(ctx_, dconv, x, w, dx, &dw, &db, gesture_conv_args());
+  }
+
   void forward(Fwd& f) {
     const int64_t B = f.B, T = T_, C = a_.C, A = a_.A, Sh = g_.Sh, S = g_.S, H = gen_.H, L = gen_.L,
                   Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
@@ -201,33 +242,12 @@ class GenTrainer : public Trainer {
       activation_forward(ctx_, f.high_p, f.high, Activation::elu);
     }
     // Gesture encoder on the window's own motion.
-    Conv1dArgs kg;
-    kg.pad_left = kg.pad_right = (g_.K - 1) / 2;
-    kg.padding = Padding::replicate;
-    f.c1p = Z({B, Sh, T});
-    f.c1 = Z({B, Sh, T});
-    conv1d_forward(ctx_, f.style, g_.c1w, g_.c1b, f.c1p, kg);
-    activation_forward(ctx_, f.c1p, f.c1, Activation::relu);
-    f.t1 = Z({B, T, Sh});
-    transpose_last2(ctx_, f.c1, f.t1);
-    f.n1 = Z({B, T, Sh});
-    f.m1 = Z({B * T});
-    f.r1 = Z({B * T});
-    layernorm_forward(ctx_, f.t1, g_.n1g, g_.n1b, 1e-5f, f.n1, &f.m1, &f.r1);
+    conv_norm_forward(f.style, g_.c1w, g_.c1b, g_.n1g, g_.n1b, f.b1);
     f.n1c = Z({B, Sh, T});
-    transpose_last2(ctx_, f.n1, f.n1c);
-    f.c2p = Z({B, S, T});
-    f.c2 = Z({B, S, T});
-    conv1d_forward(ctx_, f.n1c, g_.c2w, g_.c2b, f.c2p, kg);
-    activation_forward(ctx_, f.c2p, f.c2, Activation::relu);
-    f.t2 = Z({B, T, S});
-    transpose_last2(ctx_, f.c2, f.t2);
-    f.h0 = Z({B, T, S});
-    f.m2 = Z({B * T});
-    f.r2 = Z({B * T});
-    layernorm_forward(ctx_, f.t2, g_.n2g, g_.n2b, 1e-5f, f.h0, &f.m2, &f.r2);
+    transpose_last2(ctx_, f.b1.out, f.n1c);
+    conv_norm_forward(f.n1c, g_.c2w, g_.c2b, g_.n2g, g_.n2b, f.b2);
     Tensor h = Z({B, T, S});
-    add(ctx_, f.h0, pe_, h);
+    add(ctx_, f.b2.out, pe_, h);
     f.hin.clear();
     f.res.clear();
     f.att.clear();
@@ -379,20 +399,10 @@ class GenTrainer : public Trainer {
       add(ctx_, dres, dhin, dhin);
       dh = dhin;
     }
-    Tensor dt2 = Z({B, T, S}), dc2 = Z({B, S, T}), dc2p = Z({B, S, T});
-    layernorm_backward(ctx_, dh, f.t2, g_.n2g, f.m2, f.r2, &dt2, &gg_.n2g, &gg_.n2b);
-    transpose_last2(ctx_, dt2, dc2);
-    activation_backward(ctx_, f.c2p, dc2, dc2p, Activation::relu);
-    Conv1dArgs kg;
-    kg.pad_left = kg.pad_right = (g_.K - 1) / 2;
-    kg.padding = Padding::replicate;
-    Tensor dn1c = Z({B, Sh, T}), dn1 = Z({B, T, Sh}), dt1 = Z({B, T, Sh}), dc1 = Z({B, Sh, T}), dc1p = Z({B, Sh, T});
-    conv1d_backward(ctx_, dc2p, f.n1c, g_.c2w, &dn1c, &gg_.c2w, &gg_.c2b, kg);
+    Tensor dn1c = Z({B, Sh, T}), dn1 = Z({B, T, Sh});
+    conv_norm_backward(dh, f.n1c, g_.c2w, g_.n2g, f.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g, gg_.n2b);
     transpose_last2(ctx_, dn1c, dn1);
-    layernorm_backward(ctx_, dn1, f.t1, g_.n1g, f.m1, f.r1, &dt1, &gg_.n1g, &gg_.n1b);
-    transpose_last2(ctx_, dt1, dc1);
-    activation_backward(ctx_, f.c1p, dc1, dc1p, Activation::relu);
-    conv1d_backward(ctx_, dc1p, f.style, g_.c1w, nullptr, &gg_.c1w, &gg_.c1b, kg);
+    conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, f.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g, gg_.n1b);
     // Audio encoder.
     const int64_t C = a_.C, Tf = f.feats.dim(2);
     Tensor dbta = Z({B, T, A}), da3 = Z({B, A, T}), da3p = Z({B, A, T});
