@@ -5,6 +5,8 @@
 #include <numbers>
 #include <string>
 
+#include <unsupported/Eigen/FFT>
+
 #include "core/error.hpp"
 
 namespace casg::audio {
@@ -157,6 +159,25 @@ RowMatrix mel_filterbank(const MelParams& p) {
     }
   }
   return fb;
+}
+
+RowMatrix stft_power_fft(const RowMatrix& frames, const std::vector<double>& window, double power) {
+  const int n = int(frames.cols()), bins = n / 2 + 1;
+  check(window.size() == size_t(n), "stft: the window's length differs from the frames'");
+  Eigen::FFT<float> fft;
+  fft.SetFlag(Eigen::FFT<float>::HalfSpectrum);
+  std::vector<float> x(static_cast<size_t>(n));
+  std::vector<std::complex<float>> spec;
+  RowMatrix out(frames.rows(), bins);
+  for (Eigen::Index t = 0; t < frames.rows(); ++t) {
+    for (int k = 0; k < n; ++k) x[size_t(k)] = float(frames(t, k) * window[size_t(k)]);
+    fft.fwd(spec, x);
+    for (int k = 0; k < bins; ++k) {
+      const float mag2 = std::norm(spec[size_t(k)]);
+      out(t, k) = power == 2.0 ? mag2 : power == 1.0 ? std::sqrt(mag2) : std::pow(mag2, float(power / 2.0));
+    }
+  }
+  return out;
 }
 
 RowMatrix mel_spectrogram_cpu(const std::vector<float>& samples, const MelPlan& plan) {

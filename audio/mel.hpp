@@ -60,6 +60,11 @@ RowMatrix frame_signal(const float* samples, size_t n_samples, const MelParams& 
 RowMatrix dft_basis(const MelParams& p);
 // Steps 2-3: [frames, bins].
 RowMatrix stft_power_cpu(const RowMatrix& frames, const RowMatrix& basis, double power);
+// Steps 2-3 by FFT (Eigen's FFT module, kissfft inside) instead of the DFT GEMM: the same
+// [frames, bins] power in O(n log n) a frame rather than O(n^2). For CPU-only analysis of long
+// signals (onset detection over a whole take); the GEMM stays the path the Vulkan STFT mirrors.
+// `window` is stft_window(p).
+RowMatrix stft_power_fft(const RowMatrix& frames, const std::vector<double>& window, double power);
 // librosa.filters.mel: [n_mels, bins].
 RowMatrix mel_filterbank(const MelParams& p);
 

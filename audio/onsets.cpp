@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "kernels/parallel.hpp"
 
 namespace casg::audio {
 
@@ -21,18 +22,43 @@ std::vector<float> onset_strength_db(const RowMatrix& db, int lag, int pad_frame
   return env;
 }
 
-std::vector<float> onset_strength(const std::vector<float>& samples, const OnsetParams& p) {
+StrengthAndRms onset_strength_and_rms(const std::vector<float>& samples, const OnsetParams& p) {
   MelParams mp;
   mp.sr = p.sr;
   mp.n_fft = p.n_fft;
   mp.hop = p.hop;
   mp.n_mels = p.n_mels;
   mp.center = p.center;
-  mp.fmax = p.sr / 2;  // onset_strength_multi sets fmax = 0.5 sr
-  RowMatrix db = mel_spectrogram_cpu(samples, mp);
+  mp.pad_mode = p.pad_mode;
+  mp.fmax = p.fmax < 0 ? p.sr / 2 : p.fmax;  // onset_strength_multi sets fmax = 0.5 sr
+  const RowMatrix filterbank = mel_filterbank(mp);
+  const std::vector<double> window = stft_window(mp);
+  const int frames = stft_frame_count(samples.size(), mp), bins = mp.bins();
+  RowMatrix db(frames, mp.n_mels);
+  StrengthAndRms r;
+  r.rms.resize(size_t(frames));
+  constexpr int kBlock = 128;
+  parallel_for((frames + kBlock - 1) / kBlock, [&](int64_t b) {
+    const int first = int(b) * kBlock, count = std::min(kBlock, frames - first);
+    const RowMatrix power = stft_power_fft(frame_signal(samples.data(), samples.size(), mp, first, count), window, 2.0);
+    db.middleRows(first, count).noalias() = power * filterbank.transpose();
+    for (int t = 0; t < count; ++t) {
+      double sum = 0;
+      for (int k = 0; k < bins; ++k) {
+        const bool halved = k == 0 || (mp.n_fft % 2 == 0 && k == bins - 1);
+        sum += (halved ? 0.5 : 1.0) * power(t, k);
+      }
+      r.rms[size_t(first + t)] = float(std::sqrt(2.0 * sum / (double(mp.n_fft) * mp.n_fft)));
+    }
+  });
   power_to_db(db);
   const int pad = p.lag + (p.center ? p.n_fft / (2 * p.hop) : 0);
-  return onset_strength_db(db, p.lag, pad, p.center);
+  r.envelope = onset_strength_db(db, p.lag, pad, p.center);
+  return r;
+}
+
+std::vector<float> onset_strength(const std::vector<float>& samples, const OnsetParams& p) {
+  return onset_strength_and_rms(samples, p).envelope;
 }
 
 PeakPick onset_peak_params(double sr, int hop) {
@@ -83,6 +109,20 @@ std::vector<int> onset_detect(const std::vector<float>& envelope, double sr, int
   if (hi == 0.0f) return {};
   for (float& v : x) v /= hi + std::numeric_limits<float>::min();  // util.tiny
   return peak_pick(x, onset_peak_params(sr, hop));
+}
+
+std::vector<int> onset_backtrack(const std::vector<int>& events, const std::vector<float>& energy) {
+  std::vector<int> minima{0};
+  for (size_t i = 1; i + 1 < energy.size(); ++i)
+    if (energy[i] <= energy[i - 1] && energy[i] < energy[i + 1]) minima.push_back(int(i));
+  std::vector<int> out;
+  out.reserve(events.size());
+  for (int e : events) {
+    // match_events(right=False): the last minimum <= e (frame 0 always qualifies for e >= 0).
+    auto it = std::upper_bound(minima.begin(), minima.end(), e);
+    out.push_back(it == minima.begin() ? minima.front() : *(it - 1));
+  }
+  return out;
 }
 
 }  // namespace casg::audio

@@ -13,6 +13,8 @@ struct OnsetParams {
   int n_mels = 128;
   int lag = 1;
   bool center = true;
+  PadMode pad_mode = PadMode::Constant;  // librosa >= 0.10; 0.8.0 padded with Reflect
+  double fmax = -1;                      // < 0: sr / 2 (librosa >= 0.10); 0.8.0 fixed 11025 Hz
 };
 
 // librosa.onset.onset_strength(y, sr, hop_length): log-power mel (fmax sr/2, dB, top_db 80),
@@ -39,5 +41,18 @@ std::vector<int> peak_pick(const std::vector<float>& x, const PeakPick& p);
 // librosa.onset.onset_detect(onset_envelope=env): normalise env to [0, 1], then peak_pick.
 // Returns frame indices; an envelope that is all zero or not finite has no onsets.
 std::vector<int> onset_detect(const std::vector<float>& envelope, double sr, int hop);
+
+// librosa.onset.onset_backtrack(events, energy): each event moves to the nearest local minimum
+// of `energy` at or before it; minima are frame 0 and the interior i with energy[i] <=
+// energy[i-1] and energy[i] < energy[i+1].
+std::vector<int> onset_backtrack(const std::vector<int>& events, const std::vector<float>& energy);
+
+// onset_strength and librosa.feature.rms(S=|stft(y)|) of the same centred STFT (n_fft, hop,
+// Hann, the params' padding): BEAT's BeatAlign backtracks its onsets to the RMS minimum. RMS per
+// frame is sqrt(2 sum_k |S_k|^2 / n_fft^2) with the DC and (even n_fft) Nyquist bins halved.
+struct StrengthAndRms {
+  std::vector<float> envelope, rms;
+};
+StrengthAndRms onset_strength_and_rms(const std::vector<float>& samples, const OnsetParams& p);
 
 }  // namespace casg::audio

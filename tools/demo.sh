@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The main job on the bundled sample: train a casg-small model on the ZEGGS take (both stages,
 # a few minutes on the CPU backend; or use MODEL=dir), generate gestures for its 69 s of speech
-# on Vulkan, and draw a contact sheet of them. Run from the repository root after the build;
-# outputs go to build/demo/. SEM_ITERATIONS / GEN_ITERATIONS set the training lengths.
+# on Vulkan, draw a contact sheet of them and score them against the recording (casg eval).
+# Run from the repository root after the build; outputs go to build/demo/. SEM_ITERATIONS /
+# GEN_ITERATIONS set the training lengths.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 casg=./build/casg
@@ -20,4 +21,7 @@ fi
 "$casg" generate --model "$model" --audio data/zeggs/067_Speech_2_x_1_0.wav --out "$out/gesture.bvh"
 "$casg" motion info "$out/gesture.bvh"
 "$casg" render --bvh "$out/gesture.bvh" --out "$out/gesture.png"
-echo "demo: wrote $out/gesture.bvh and its contact sheet $out/gesture.png (model: $model)"
+# How well it follows the speech, against the recording and the controls (docs/EVAL.md).
+"$casg" eval --audio data/zeggs/067_Speech_2_x_1_0.wav --motion "$out/gesture.bvh" \
+  --reference data/zeggs/067_Speech_2_x_1_0.bvh --json "$out/eval.json" --plot "$out/eval.png"
+echo "demo: wrote $out/gesture.bvh, its contact sheet $out/gesture.png and its scores $out/eval.json, $out/eval.png (model: $model)"

@@ -4,6 +4,8 @@ librosa is not installable here, so these follow librosa's published algorithms 
 stft (periodic Hann, pad_center, centred framing with np.pad), filters.mel (Slaney/HTK scale,
 Slaney area norm), power_to_db, onset.onset_strength and util.peak_pick. Everything runs in
 float64 with np.fft.rfft, so it shares no code path with the C++ (DFT-as-GEMM, float32).
+onset_backtrack, rms (from a magnitude spectrogram) and frames_to_time follow librosa 0.8.0, the
+version BEAT_2022 pins; onset_strength's pad_mode / fmax reproduce 0.8.0 ('reflect', 11025 Hz).
 """
 import numpy as np
 
@@ -75,8 +77,10 @@ def power_to_db(S, ref=1.0, amin=1e-10, top_db=80.0):
     return log_spec
 
 
-def onset_strength(y, sr, hop=512, n_fft=2048, lag=1, n_mels=128):
-    S = power_to_db(melspectrogram(y, sr, n_fft=n_fft, hop=hop, n_mels=n_mels, fmax=0.5 * sr))
+def onset_strength(y, sr, hop=512, n_fft=2048, lag=1, n_mels=128, pad_mode="constant", fmax=None):
+    """0.10 defaults; librosa 0.8.0 is pad_mode="reflect", fmax=11025.0 (whatever sr is)."""
+    fmax = 0.5 * sr if fmax is None else fmax
+    S = power_to_db(melspectrogram(y, sr, n_fft=n_fft, hop=hop, pad_mode=pad_mode, n_mels=n_mels, fmax=fmax))
     env = np.maximum(0.0, S[lag:] - S[:-lag]).mean(axis=1)
     pad = lag + n_fft // (2 * hop)
     return np.concatenate([np.zeros(pad), env])[: S.shape[0]]
@@ -105,3 +109,26 @@ def onset_detect(env, sr, hop=512):
     # librosa's defaults use Python floor division on floats.
     return peak_pick(env, pre_max=int(0.03 * sr // hop), post_max=1, pre_avg=int(0.10 * sr // hop),
                      post_avg=int(0.10 * sr // hop) + 1, delta=0.07, wait=int(0.03 * sr // hop))
+
+
+def onset_backtrack(events, energy):
+    """librosa 0.8.0 onset.onset_backtrack: each event moves to the last local minimum of energy at
+    or before it. Minima: interior i with e[i] <= e[i-1] and e[i] < e[i+1], plus frame 0."""
+    e = np.asarray(energy)
+    minima = np.unique(np.concatenate([[0], 1 + np.flatnonzero((e[1:-1] <= e[:-2]) & (e[1:-1] < e[2:]))]))
+    return minima[np.searchsorted(minima, np.asarray(events), side="right") - 1].astype(int)
+
+
+def rms_from_magnitude(S, frame_length=2048):
+    """librosa.feature.rms(S=S) for S = |stft| laid out [frames, bins]: DC and (even n_fft) Nyquist
+    bins count half, rms = sqrt(2 * sum |S|^2 / frame_length^2)."""
+    x = np.abs(np.asarray(S, dtype=np.float64)) ** 2
+    x[:, 0] *= 0.5
+    if frame_length % 2 == 0:
+        x[:, -1] *= 0.5
+    return np.sqrt(2.0 * x.sum(axis=1) / frame_length ** 2)
+
+
+def frames_to_time(frames, sr=22050, hop=512):
+    """librosa.frames_to_time without n_fft: frame * hop / sr (defaults are librosa's)."""
+    return np.asarray(frames) * hop / float(sr)

@@ -33,6 +33,7 @@ void add_bench_command(CLI::App& app) {
   add_bench_generate_command(*bench);
   add_bench_wavlm_command(*bench);
   add_bench_train_command(*bench);
+  add_bench_eval_command(*bench);
 }
 
 }  // namespace casg::cli

@@ -19,9 +19,13 @@ void add_init_command(CLI::App& app);      // `casg init` (model/ directory with
 void add_generate_command(CLI::App& app);  // `casg generate`
 void add_bench_generate_command(CLI::App& bench);  // `casg bench generate`, called by add_bench_command
 void add_bench_train_command(CLI::App& bench);  // `casg bench train`, called by add_bench_command
+void add_bench_eval_command(CLI::App& bench);  // `casg bench eval`, called by add_bench_command
 
 void add_data_command(CLI::App& app);   // `casg data prepare`
 void add_train_command(CLI::App& app);  // `casg train sem|gen`
 void add_plot_command(CLI::App& app);   // `casg plot`
+
+void add_eval_command(CLI::App& app);   // `casg eval` (gesture metrics, eval frechet, ...)
+void add_eval_train_extractor_command(CLI::App& eval);  // `casg eval train-extractor`
 
 }  // namespace casg::cli

@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   casg::cli::add_data_command(app);
   casg::cli::add_train_command(app);
   casg::cli::add_plot_command(app);
+  casg::cli::add_eval_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -91,6 +91,29 @@ TEST(Mel, SineAtBinCentreHasHannPower) {
   EXPECT_LT(power(40, k + 3) / expect, 1e-6);
 }
 
+TEST(Mel, FftPowerMatchesTheDftGemm) {
+  // Every size kissfft factors differently: a power of two, CASG's 800 = 2^5 5^2, an odd prime,
+  // and 2 (DC and Nyquist alone); a shorter window padded to n_fft too.
+  const auto audio = casg::io::load_audio(kData + "speech_16k.wav");
+  for (const auto [n_fft, win] : std::vector<std::pair<int, int>>{{2048, 0}, {800, 0}, {509, 0}, {2, 0}, {1024, 400}}) {
+    MelParams p;
+    p.sr = 16000;
+    p.n_fft = n_fft;
+    p.win = win;
+    p.hop = std::max(1, n_fft / 4);
+    const RowMatrix frames = frame_signal(audio.samples.data(), std::min<size_t>(audio.samples.size(), 20000), p);
+    const RowMatrix gemm = stft_power_cpu(frames, dft_basis(p), 2.0);
+    const RowMatrix fft = stft_power_fft(frames, stft_window(p), 2.0);
+    ASSERT_EQ(fft.rows(), gemm.rows());
+    ASSERT_EQ(fft.cols(), gemm.cols());
+    ASSERT_TRUE(fft.allFinite());
+    const double peak = gemm.cwiseAbs().maxCoeff();
+    EXPECT_LT((fft - gemm).cwiseAbs().maxCoeff(), 1e-4 * peak) << n_fft;
+    EXPECT_LT((stft_power_fft(frames, stft_window(p), 1.0).array().square() - fft.array()).abs().maxCoeff(), 1e-4 * peak);
+  }
+  EXPECT_THROW(stft_power_fft(RowMatrix::Zero(2, 8), std::vector<double>(7, 1.0), 2.0), casg::Error);
+}
+
 TEST(Mel, FrameCounts) {
   MelParams p = casg_mel_params();
   EXPECT_EQ(stft_frame_count(16000, p), 81);
