@@ -61,7 +61,7 @@ namespace {
 json config_json(const Extractor& e) {
   const ExtractorConfig& c = e.config;
   json j;
-  j["format"] = "casg-extractor";
+  j["format"] = kExtractorDir.format;
   j["version"] = 1;
   j["architecture"] = "BEAT HalfEmbeddingNet (PoseEncoderConv + PoseDecoderConv), no BatchNorm";
   j["window"] = c.window;
@@ -79,8 +79,8 @@ json config_json(const Extractor& e) {
 }
 
 Extractor from_json(const json& j, const std::string& file) {
-  check(j.value("format", std::string()) == "casg-extractor",
-        file + ": not an extractor config (\"format\" is not \"casg-extractor\")");
+  check(j.value("format", std::string()) == kExtractorDir.format,
+        file + ": not an extractor config (\"format\" is not \"" + kExtractorDir.format + "\")");
   check(j.value("version", 0) == 1, file + ": unsupported extractor config version");
   Extractor e;
   try {
@@ -114,7 +114,7 @@ Extractor from_json(const json& j, const std::string& file) {
 }
 
 std::string extractor_name(const Extractor& e) {
-  return e.dir.empty() ? std::string("the extractor") : "the extractor " + (e.dir / "config.json").string();
+  return e.dir.empty() ? std::string("the extractor") : "the extractor " + (e.dir / kExtractorDir.marker).string();
 }
 
 // The motion is on the extractor's skeleton, at its frame rate, and [first, end) holds a window.
@@ -145,7 +145,7 @@ void save_extractor(const Extractor& e, const fs::path& dir) {
   fs::create_directories(dir, ec);
   check(!ec && fs::is_directory(dir), dir.string() + ": cannot create the extractor directory");
   io::SafetensorsWriter w;
-  w.metadata("format", "casg-extractor");
+  w.metadata("format", kExtractorDir.format);
   for (const model::ParamSpec& s : extractor_param_specs(e.config)) {
     auto it = e.params.find(s.name);
     check(it != e.params.end() && it->second.shape == s.shape,
@@ -154,12 +154,12 @@ void save_extractor(const Extractor& e, const fs::path& dir) {
     w.add(s.name, s.shape, it->second.data);
   }
   w.write(dir / "model.safetensors");
-  io::write_file_atomic(dir / "config.json", config_json(e).dump(1));
+  io::write_file_atomic(dir / kExtractorDir.marker, config_json(e).dump(1));
 }
 
 Extractor load_extractor(const fs::path& dir) {
   check(fs::is_directory(dir), dir.string() + ": not an extractor directory (from `casg eval train-extractor`)");
-  const fs::path cp = dir / "config.json", wp = dir / "model.safetensors";
+  const fs::path cp = dir / kExtractorDir.marker, wp = dir / "model.safetensors";
   for (const fs::path& p : {cp, wp})
     check(fs::exists(p), p.string() + ": missing (an extractor directory holds config.json and model.safetensors)");
   json j;

@@ -8,7 +8,7 @@
 // when embedding: one function, so both see the same numbers), normalised with the cache's
 // input statistics, time along the last axis ([windows, dims, window], pose dims as channels).
 //
-// An extractor directory (written to DIR.tmp, renamed to DIR when whole):
+// An extractor directory (written to DIR.tmp.<pid>, renamed to DIR when whole):
 //   config.json          format "casg-extractor": sizes, feature choice, frame rate, the
 //                        skeleton's joint names, the normalisation (mean, std per input feature)
 //                        and how it was trained (cache, iterations, final losses)
@@ -23,11 +23,16 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "io/output_dir.hpp"
 #include "kernels/context.hpp"
 #include "model/weights_init.hpp"
 #include "motion/bvh.hpp"
 
 namespace casg::eval {
+
+// What makes a directory an extractor (config.json's format): what train-extractor --overwrite
+// may replace.
+inline const io::OutputDirRule kExtractorDir{"extractor", "config.json", "casg-extractor"};
 
 // Which encoder-layout columns feed the network.
 enum class ExtractorFeatures {
@@ -77,6 +82,7 @@ struct ExtractorTrainOptions {
   std::string device = "cpu";  // "cpu" | "vulkan"
   int64_t val_every = 50;
   bool verbose = true;  // progress bar on stderr
+  bool overwrite = false;  // replace an extractor already at the output directory
   static constexpr int64_t default_iterations = 600;
 };
 
@@ -87,8 +93,8 @@ struct ExtractorTrainReport {
 };
 
 // Trains on the cache's training windows (train::make_windows, window/stride of the config),
-// validates on its validation windows, and writes DIR atomically (DIR.tmp, then rename; an old
-// DIR is replaced only when the new one is whole). Logs every iteration's loss terms and the
+// validates on its validation windows, and writes DIR as io/output_dir.hpp says (refused before
+// training unless DIR is new or, with options.overwrite, an extractor; whole or not at all). Logs every iteration's loss terms and the
 // validation every val_every to DIR/train-extractor.jsonl (train/loop.cpp's format).
 ExtractorTrainReport train_extractor(const std::filesystem::path& cache_dir, const std::filesystem::path& out_dir,
                                      const ExtractorTrainOptions& options);

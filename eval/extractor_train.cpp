@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "io/output_dir.hpp"
 #include "eval/extractor_model.hpp"
 #include "motion/bvh.hpp"
 #include "motion/features.hpp"
@@ -189,55 +190,42 @@ ExtractorTrainReport train_extractor(const fs::path& cache_dir, const fs::path& 
   check(o.device == "cpu" || o.device == "vulkan", "train-extractor: the device is cpu or vulkan, not '" + o.device + "'");
   check(o.lr > 0 && std::isfinite(o.lr), "train-extractor: the learning rate must be positive");
   check(o.iterations >= 0 && o.minutes >= 0, "train-extractor: iterations and minutes cannot be negative");
+  io::OutputDir out(out_dir, kExtractorDir, o.overwrite, {cache_dir});
   const train::Cache cache = train::load_cache(cache_dir);
   Extractor e = initial_extractor(cache, o);
-  fs::path tmp = out_dir;
-  tmp += ".tmp";
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp, ec);
-  check(!ec, tmp.string() + ": cannot create the directory");
+  Context ctx = o.device == "cpu" ? Context::cpu() : Context::vulkan();
+  ExtractorTrainer t(ctx, cache, e, o);
+  train::LoopOptions lo;
+  lo.iterations = o.iterations;
+  lo.minutes = o.minutes;
+  if (lo.iterations == 0 && lo.minutes == 0) lo.iterations = ExtractorTrainOptions::default_iterations;
+  lo.val_every = o.val_every;
+  lo.checkpoint_every = 0;
+  lo.log = out.temp() / "train-extractor.jsonl";
+  lo.progress = o.verbose;
   ExtractorTrainReport rep;
-  try {
-    Context ctx = o.device == "cpu" ? Context::cpu() : Context::vulkan();
-    ExtractorTrainer t(ctx, cache, e, o);
-    train::LoopOptions lo;
-    lo.iterations = o.iterations;
-    lo.minutes = o.minutes;
-    if (lo.iterations == 0 && lo.minutes == 0) lo.iterations = ExtractorTrainOptions::default_iterations;
-    lo.val_every = o.val_every;
-    lo.checkpoint_every = 0;
-    lo.log = tmp / "train-extractor.jsonl";
-    lo.progress = o.verbose;
-    const auto t0 = std::chrono::steady_clock::now();
-    const train::LoopResult r = train::run_training(t, lo);
-    rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    rep.iterations = r.iterations;
-    rep.train_loss = t.evaluate(t.train_windows()).front().second;
-    rep.val_loss = r.last_val.empty() ? NAN : r.last_val.front().second;
-    e.params = t.weights();
-    auto finite = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
-    e.training = {{"cache", fs::absolute(cache_dir).lexically_normal().string()},
-                  {"iterations", rep.iterations},
-                  {"batch", o.batch},
-                  {"lr", o.lr},
-                  {"adam_betas", {o.beta1, o.beta2}},
-                  {"delta_weight", o.delta_weight},
-                  {"seed", o.seed},
-                  {"device", o.device},
-                  {"train_windows", t.train_windows().size()},
-                  {"train_loss", finite(rep.train_loss)},
-                  {"val_loss", finite(rep.val_loss)},
-                  {"seconds", rep.seconds}};
-    save_extractor(e, tmp);
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
-  }
-  // Replace an old directory only now that the new one is whole.
-  fs::remove_all(out_dir, ec);
-  fs::rename(tmp, out_dir, ec);
-  check(!ec, out_dir.string() + ": cannot move the trained extractor into place: " + ec.message());
+  const auto t0 = std::chrono::steady_clock::now();
+  const train::LoopResult r = train::run_training(t, lo);
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.iterations = r.iterations;
+  rep.train_loss = t.evaluate(t.train_windows()).front().second;
+  rep.val_loss = r.last_val.empty() ? NAN : r.last_val.front().second;
+  e.params = t.weights();
+  auto finite = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  e.training = {{"cache", fs::absolute(cache_dir).lexically_normal().string()},
+                {"iterations", rep.iterations},
+                {"batch", o.batch},
+                {"lr", o.lr},
+                {"adam_betas", {o.beta1, o.beta2}},
+                {"delta_weight", o.delta_weight},
+                {"seed", o.seed},
+                {"device", o.device},
+                {"train_windows", t.train_windows().size()},
+                {"train_loss", finite(rep.train_loss)},
+                {"val_loss", finite(rep.val_loss)},
+                {"seconds", rep.seconds}};
+  save_extractor(e, out.temp());
+  out.commit();  // replaces an old extractor only now that the new one is whole
   return rep;
 }
 

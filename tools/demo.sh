@@ -12,7 +12,7 @@ mkdir -p "$out"
 model=${MODEL:-$out/casg-small-zeggs}
 if [ ! -f "$model/config.json" ]; then
   # First 55 s train, last 14 s validation; no transcript, so the SEM trains without the CLIP term.
-  "$casg" data prepare --data data/zeggs --out "$out/cache" --val-seconds 14 --quiet
+  "$casg" data prepare --data data/zeggs --out "$out/cache" --val-seconds 14 --overwrite --quiet
   "$casg" train sem --cache "$out/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
     --batch 32 --val-every 50 --quiet
   "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-400}" \

@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/npy.hpp"
+#include "io/output_dir.hpp"
 #include "io/transcript.hpp"
 #include "kernels/resample.hpp"
 #include "model/audio_encoder.hpp"
@@ -28,6 +29,9 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
+
+// What makes a directory a cache (index.json's format): the one thing `--overwrite` may replace.
+const io::OutputDirRule kCacheDir{"cache", "index.json", "casg-cache"};
 
 struct Take {
   fs::path bvh, wav, transcript;
@@ -301,6 +305,9 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
   mc.fps = opt.fps;
   PrepareReport rep;
   check_time_scales(opt.time_scales);
+  // Refused (or its place found unwritable) before any work; the dataset is an input.
+  io::OutputDir out(opt.out, kCacheDir, opt.overwrite, {opt.data, opt.clip_dir, opt.wavlm_dir});
+  const fs::path& tmp = out.temp();
   // The models load (and fail) before anything is written.
   std::unique_ptr<TextEncoder> text;
   if (!opt.clip_dir.empty()) text = std::make_unique<TextEncoder>(opt.clip_dir, opt.clip_tokenizer);
@@ -310,9 +317,6 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
   const int Dw = wavlm ? wavlm->info.dim : 0;
   std::vector<Take> takes = find_takes(opt.data, rep.errors);
   rep.skipped = int(rep.errors.size());
-  const fs::path tmp = fs::path(opt.out.string() + ".tmp");
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
   fs::create_directories(tmp / "clips");
   check(fs::is_directory(tmp / "clips"), tmp.string() + ": cannot create the cache folder");
 
@@ -370,19 +374,17 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
     }
   }
   if (rep.takes == 0) {
-    fs::remove_all(tmp, ec);
     fail(opt.data.string() + ": no usable take (.bvh + .wav pair) found; " + std::to_string(rep.skipped) +
          " file(s) skipped");
   }
   if (acc_in->count() == 0) {
-    fs::remove_all(tmp, ec);
     fail(opt.data.string() + ": no training frames (every take is validation)");
   }
   motion::save_stats(tmp / "stats_input.json", acc_in->finish(motion::StdMode::Grouped, 1e-5));
   motion::save_stats(tmp / "stats_output.json", acc_out->finish(motion::StdMode::PerDimension, 1e-5));
   motion::write_bvh(tmp / "skeleton.bvh", first_motion, 6);
   json idx;
-  idx["format"] = "casg-cache";
+  idx["format"] = kCacheDir.format;
   idx["version"] = 1;
   idx["fps"] = opt.fps;
   idx["sample_rate"] = mc.sample_rate;
@@ -401,11 +403,8 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
     idx["wavlm"] = nullptr;
   idx["clips"] = clips;
   idx["skipped"] = rep.errors;
-  io::write_file_atomic(tmp / "index.json", idx.dump(1));
-  // Replace the old cache only now that the new one is whole.
-  fs::remove_all(opt.out, ec);
-  fs::rename(tmp, opt.out, ec);
-  check(!ec, opt.out.string() + ": cannot move the finished cache into place: " + ec.message());
+  io::write_file_atomic(tmp / kCacheDir.marker, idx.dump(1));
+  out.commit();  // replaces an old cache only now that the new one is whole
   return rep;
 }
 
@@ -427,7 +426,7 @@ Cache load_cache(const fs::path& dir) {
   } catch (const json::exception& e) {
     fail(ip.string() + ": " + e.what());
   }
-  check(j.value("format", "") == "casg-cache", ip.string() + ": not a casg cache index");
+  check(j.value("format", "") == kCacheDir.format, ip.string() + ": not a casg cache index");
   Cache c;
   c.dir = dir;
   c.fps = j.at("fps");

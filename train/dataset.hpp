@@ -52,6 +52,7 @@ struct PrepareOptions {
   std::filesystem::path wavlm_dir;  // WavLM model; empty: no high-level audio features
   int wavlm_layer = -1;             // hidden state (negative: from the end)
   bool wavlm_on_cpu = false;        // the CPU backend instead of Vulkan
+  bool overwrite = false;  // replace a cache already at `out` (never anything else: io/output_dir.hpp)
   bool verbose = true;
 };
 
@@ -64,7 +65,8 @@ struct PrepareReport {
 // Fails unless every speed lies in [0.5, 2] and none repeats.
 void check_time_scales(const std::vector<double>& scales);
 
-// The audio/motion parameters come from `model` (fps overridden by opt.fps).
+// The audio/motion parameters come from `model` (fps overridden by opt.fps). opt.out follows
+// io/output_dir.hpp: refused before any work unless it is new or (with opt.overwrite) a cache.
 PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig& model);
 
 struct CacheClip {

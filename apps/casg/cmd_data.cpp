@@ -17,7 +17,8 @@ void add_data_command(CLI::App& app) {
   static std::string data_dir, out, clip, tok, wavlm, preset = "casg-small", device = "vulkan";
   static bool no_mirror = false, quiet = false;
   cmd->add_option("--data", data_dir, "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt)")->required();
-  cmd->add_option("--out", out, "Cache folder to write (replaced when complete)")->required();
+  cmd->add_option("--out", out, "Cache folder to write (a new one; an old cache only with --overwrite)")->required();
+  cmd->add_flag("--overwrite", o.overwrite, "Replace the cache already at --out (never anything that is not a cache)");
   cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
   cmd->add_option("--preset", preset, "Audio parameters of this preset")->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--clip", clip, "CLIP text model directory: per-window text embeddings for the SEM");

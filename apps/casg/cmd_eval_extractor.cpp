@@ -16,7 +16,9 @@ void add_eval_train_extractor_command(CLI::App& eval) {
   static eval::ExtractorTrainOptions o;
   static bool quiet = false;
   cmd->add_option("--cache", cache, "Cache from `casg data prepare` (its training and validation windows)")->required();
-  cmd->add_option("--out", out, "Extractor directory to write (replaced when complete)")->required();
+  cmd->add_option("--out", out, "Extractor directory to write (a new one; an old extractor only with --overwrite)")
+      ->required();
+  cmd->add_flag("--overwrite", o.overwrite, "Replace the extractor already at --out (never anything else)");
   cmd->add_option("--iterations", o.iterations,
                   "Stop after N iterations (default " + std::to_string(eval::ExtractorTrainOptions::default_iterations) +
                       " unless --minutes)");

@@ -26,6 +26,7 @@
 #include "io/weights.hpp"
 #include "motion/bvh.hpp"
 #include "tests/cli_run.hpp"
+#include "tests/leftovers.hpp"
 #include "tests/train/synthetic_data.hpp"
 
 namespace fs = std::filesystem;
@@ -304,7 +305,7 @@ TEST(Extractor, TrainingLowersTheLoss) {
   EXPECT_GT(r.seconds, 0);
   const fs::path d = f.dir / "extractor";
   EXPECT_TRUE(fs::exists(d / "config.json") && fs::exists(d / "model.safetensors"));
-  EXPECT_FALSE(fs::exists(f.dir / "extractor.tmp"));
+  EXPECT_FALSE(casg::test::has_leftovers(f.dir / "extractor"));
   std::ifstream log(d / "train-extractor.jsonl");
   std::vector<double> val;
   int train_lines = 0;
@@ -427,14 +428,23 @@ TEST(ExtractorCli, TrainsThroughTheBinary) {
   EXPECT_EQ(e.config.decoder_channels, 4);
   EXPECT_EQ(e.training["batch"], 4);
   // One line naming what is wrong.
-  r = test::run_casg("eval train-extractor --cache " + (f.dir / "nowhere").string() + " --out " + out + " --quiet");
+  r = test::run_casg("eval train-extractor --cache " + (f.dir / "nowhere").string() + " --out " + out +
+                     " --overwrite --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("nowhere/index.json: missing"), std::string::npos) << r.output;
-  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out + " --window 8 --quiet");
+  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out + " --iterations 3 --quiet");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find(out + ": holds a casg extractor already: pass --overwrite"), std::string::npos) << r.output;
+  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out + " --window 8 --overwrite --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("window 8 is too short"), std::string::npos) << r.output;
+  // Never over what is not an extractor, the cache included.
+  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + cache + " --overwrite --quiet");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("an input of this run"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(fs::path(cache) / "index.json"));
   EXPECT_TRUE(fs::exists(fs::path(out) / "config.json"));  // the old directory is kept
-  EXPECT_FALSE(fs::exists(out + ".tmp"));
+  EXPECT_FALSE(casg::test::has_leftovers(out));
 }
 
 // `casg eval --extractor` on the extractor's own skeleton: FGD of the motion's windows against

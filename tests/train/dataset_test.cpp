@@ -4,10 +4,12 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "io/atomic_file.hpp"
 #include "io/audio.hpp"
 #include "kernels/resample.hpp"
 #include "model/pipeline.hpp"
 #include "model/wavlm.hpp"
+#include "tests/leftovers.hpp"
 #include "tests/train/synthetic_data.hpp"
 #include "train/dataset.hpp"
 
@@ -41,7 +43,7 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.takes, 2);
   EXPECT_EQ(r.skipped, 2);
-  EXPECT_FALSE(fs::exists(d / "cache.tmp"));
+  EXPECT_FALSE(casg::test::has_leftovers(d / "cache"));
   const train::Cache c = train::load_cache(d / "cache");
   ASSERT_EQ(c.clips.size(), 4u);  // two takes + mirrors
   EXPECT_EQ(c.skipped, 2);
@@ -57,10 +59,50 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   // The mirror differs from its source but has the same audio.
   EXPECT_NE(c.clips[0].pose, c.clips[1].pose);
   EXPECT_EQ(c.clips[0].audio, c.clips[1].audio);
-  // Preparing again replaces the cache whole.
+  // Preparing again needs --overwrite, then replaces the cache whole.
+  EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
+  o.overwrite = true;
   const train::PrepareReport r2 = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r2.takes, 2);
   EXPECT_TRUE(fs::exists(d / "cache/index.json"));
+  EXPECT_FALSE(casg::test::has_leftovers(d / "cache"));
+  fs::remove_all(d);
+}
+
+// --out never deletes what casg did not write: the dataset itself, a folder holding it, a
+// user's folder or file, even with --overwrite; each is refused before any work, untouched.
+TEST(Dataset, PrepareRefusesAnOutThatIsNotACache) {
+  const fs::path d = tmpdir("out_policy");
+  train_fixture::write_synthetic_dataset(d / "data");
+  fs::create_directories(d / "mine");
+  std::ofstream(d / "mine/thesis.tex") << "years of work";
+  std::ofstream(d / "notes.txt") << "mine";
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.val_seconds = 0.5;
+  o.verbose = false;
+  o.overwrite = true;
+  const size_t data_files = std::distance(fs::recursive_directory_iterator(d / "data"), {});
+  for (const auto& [out, why] : std::vector<std::pair<fs::path, std::string>>{
+           {d / "data", "an input of this run"},
+           {d, "an input of this run"},
+           {d / "mine", "is not a casg cache"},
+           {d / "notes.txt", "is not a directory"},
+           {d / "missing/parent/cache", "cannot create the cache directory"}}) {
+    o.out = out;
+    try {
+      train::prepare_cache(o, train_fixture::tiny_config());
+      ADD_FAILURE() << out << ": accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(out.string()), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(size_t(std::distance(fs::recursive_directory_iterator(d / "data"), {})), data_files);
+  EXPECT_EQ(io::read_file(d / "mine/thesis.tex"), "years of work");
+  EXPECT_EQ(io::read_file(d / "notes.txt"), "mine");
+  EXPECT_FALSE(casg::test::has_leftovers(d / "data"));
+  EXPECT_FALSE(casg::test::has_leftovers(d / "mine"));
   fs::remove_all(d);
 }
 
@@ -75,7 +117,7 @@ TEST(Dataset, NoUsableTakeFailsAndLeavesNothing) {
   o.verbose = false;
   EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
   EXPECT_FALSE(fs::exists(d / "cache"));
-  EXPECT_FALSE(fs::exists(d / "cache.tmp"));
+  EXPECT_FALSE(casg::test::has_leftovers(d / "cache"));
   fs::remove_all(d);
 }
 
@@ -167,7 +209,7 @@ TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
     o.time_scales = bad;
     o.out = d / "bad";
     EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
-    EXPECT_FALSE(fs::exists(d / "bad.tmp"));
+    EXPECT_FALSE(casg::test::has_leftovers(d / "bad"));
   }
   fs::remove_all(d);
 }
@@ -239,6 +281,6 @@ TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
   o.out = d / "bad";
   EXPECT_THROW(train::prepare_cache(o, tiny), Error);
   EXPECT_FALSE(fs::exists(d / "bad"));
-  EXPECT_FALSE(fs::exists(d / "bad.tmp"));
+  EXPECT_FALSE(casg::test::has_leftovers(d / "bad"));
   fs::remove_all(d);
 }

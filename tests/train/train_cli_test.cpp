@@ -17,6 +17,7 @@
 
 #include "motion/bvh.hpp"
 #include "tests/cli_run.hpp"
+#include "tests/leftovers.hpp"
 #include "tests/train/synthetic_data.hpp"
 
 namespace fs = std::filesystem;
@@ -64,7 +65,7 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "bad"));
-  EXPECT_FALSE(fs::exists(d / "bad.tmp"));
+  EXPECT_FALSE(casg::test::has_leftovers(d / "bad"));
   fs::remove_all(d);
 }
 

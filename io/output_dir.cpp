@@ -1,0 +1,101 @@
+#include "io/output_dir.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+
+namespace casg::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// `inner` is `outer` or lies below it (both made absolute, symlinks resolved where they exist).
+bool is_within(const fs::path& inner, const fs::path& outer) {
+  std::error_code ec;
+  const fs::path i = fs::weakly_canonical(fs::absolute(inner), ec), o = fs::weakly_canonical(fs::absolute(outer), ec);
+  auto it = i.begin();
+  for (auto ot = o.begin(); ot != o.end(); ++ot, ++it) {
+    if (ot->empty()) continue;  // a trailing separator
+    if (it == i.end() || *it != *ot) return false;
+  }
+  return true;
+}
+
+// The rename is durable once the parent directory's entry is on disk.
+void sync_directory(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+bool holds_marker(const fs::path& dir, const OutputDirRule& rule) {
+  std::error_code ec;
+  if (!fs::is_regular_file(dir / rule.marker, ec)) return false;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(dir / rule.marker));
+    return j.is_object() && j.value("format", std::string()) == rule.format;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+OutputDir::OutputDir(fs::path target, OutputDirRule rule, bool overwrite, const std::vector<fs::path>& inputs)
+    : target_(std::move(target)), rule_(std::move(rule)) {
+  const std::string t = target_.string();
+  check(!t.empty(), "--out: no " + rule_.what + " directory given");
+  for (const fs::path& in : inputs) {
+    if (in.empty() || !is_within(in, target_)) continue;
+    fail(is_within(target_, in) ? t + ": is an input of this run: choose another --out"
+                                : t + ": holds " + in.string() + ", an input of this run: choose another --out");
+  }
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(target_, ec);
+  if (fs::exists(st)) {
+    check(fs::is_directory(st), t + ": exists and is not a directory: refusing to replace it");
+    check(holds_marker(target_, rule_), t + ": exists and is not a casg " + rule_.what + " (no " + rule_.marker +
+                                            " of format " + rule_.format + "): refusing to replace it");
+    check(overwrite, t + ": holds a casg " + rule_.what + " already: pass --overwrite to replace it");
+  }
+  temp_ = fs::path(t + ".tmp." + std::to_string(::getpid()));
+  check(!fs::exists(fs::symlink_status(temp_, ec)), temp_.string() + ": already exists (remove it)");
+  fs::create_directory(temp_, ec);
+  check(!ec, temp_.string() + ": cannot create the " + rule_.what + " directory: " + ec.message());
+}
+
+OutputDir::~OutputDir() {
+  if (committed_) return;
+  std::error_code ec;
+  fs::remove_all(temp_, ec);  // ours: created by the constructor
+}
+
+void OutputDir::commit() {
+  std::error_code ec;
+  fs::path old;
+  if (fs::exists(fs::symlink_status(target_, ec))) {
+    // Checked again: something may have appeared there while the work ran.
+    check(fs::is_directory(fs::symlink_status(target_, ec)) && holds_marker(target_, rule_),
+          target_.string() + ": is no longer a casg " + rule_.what + ": refusing to replace it");
+    old = fs::path(target_.string() + ".old." + std::to_string(::getpid()));
+    fs::rename(target_, old, ec);
+    check(!ec, target_.string() + ": cannot move the old " + rule_.what + " aside: " + ec.message());
+  }
+  fs::rename(temp_, target_, ec);
+  if (ec && !old.empty()) {
+    std::error_code back;
+    fs::rename(old, target_, back);  // put the old one back
+  }
+  check(!ec, target_.string() + ": cannot move the finished " + rule_.what + " into place: " + ec.message());
+  committed_ = true;
+  sync_directory(fs::absolute(target_).parent_path());
+  if (!old.empty()) fs::remove_all(old, ec);
+}
+
+}  // namespace casg::io

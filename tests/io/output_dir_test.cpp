@@ -1,0 +1,121 @@
+// io/output_dir.hpp: what an output directory may replace, and that a failed run leaves only
+// what was there before.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "io/output_dir.hpp"
+
+namespace fs = std::filesystem;
+using casg::io::OutputDir;
+using casg::io::OutputDirRule;
+
+namespace {
+
+const OutputDirRule kRule{"cache", "index.json", "casg-cache"};
+
+class OutputDirTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("casg_output_dir_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path p(const std::string& name) const { return dir_ / name; }
+  void write(const fs::path& f, const std::string& text) const {
+    fs::create_directories(f.parent_path());
+    std::ofstream(f) << text;
+  }
+  // The entries of the test folder, so leftovers show.
+  std::vector<std::string> entries() const {
+    std::vector<std::string> v;
+    for (const auto& e : fs::directory_iterator(dir_)) v.push_back(e.path().filename().string());
+    std::sort(v.begin(), v.end());
+    return v;
+  }
+  std::string refusal(const fs::path& target, bool overwrite, const std::vector<fs::path>& inputs = {}) const {
+    try {
+      OutputDir o(target, kRule, overwrite, inputs);
+    } catch (const casg::Error& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  }
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(OutputDirTest, NewDirectoryAppearsOnlyAtCommit) {
+  {
+    OutputDir o(p("cache"), kRule, false);
+    write(o.temp() / "index.json", R"({"format": "casg-cache"})");
+    EXPECT_FALSE(fs::exists(p("cache")));
+    o.commit();
+  }
+  EXPECT_TRUE(casg::io::holds_marker(p("cache"), kRule));
+  EXPECT_EQ(entries(), std::vector<std::string>{"cache"});
+}
+
+TEST_F(OutputDirTest, AFailedRunLeavesTheOldDirectoryAndNoTemp) {
+  write(p("cache/index.json"), R"({"format": "casg-cache"})");
+  write(p("cache/old"), "x");
+  {
+    OutputDir o(p("cache"), kRule, true);
+    write(o.temp() / "half", "written");
+  }  // no commit: an error went past
+  EXPECT_TRUE(fs::exists(p("cache/old")));
+  EXPECT_EQ(entries(), std::vector<std::string>{"cache"});
+  // With commit the old one is replaced whole and nothing else is left.
+  {
+    OutputDir o(p("cache"), kRule, true);
+    write(o.temp() / "index.json", R"({"format": "casg-cache"})");
+    o.commit();
+  }
+  EXPECT_FALSE(fs::exists(p("cache/old")));
+  EXPECT_EQ(entries(), std::vector<std::string>{"cache"});
+}
+
+TEST_F(OutputDirTest, RefusesWhatCasgDidNotWrite) {
+  // A file.
+  write(p("notes.txt"), "mine");
+  EXPECT_NE(refusal(p("notes.txt"), true).find("notes.txt: exists and is not a directory"), std::string::npos);
+  // A user's directory, also with --overwrite; a directory whose marker is of another kind or damaged.
+  write(p("home/thesis.tex"), "mine");
+  EXPECT_NE(refusal(p("home"), true).find("home: exists and is not a casg cache"), std::string::npos);
+  write(p("model/index.json"), R"({"format": "casg-model"})");
+  EXPECT_NE(refusal(p("model"), true).find("is not a casg cache"), std::string::npos);
+  write(p("broken/index.json"), "{not json");
+  EXPECT_NE(refusal(p("broken"), true).find("is not a casg cache"), std::string::npos);
+  // A symlink to a cache is not replaced through.
+  write(p("real/index.json"), R"({"format": "casg-cache"})");
+  fs::create_directory_symlink(p("real"), p("link"));
+  EXPECT_NE(refusal(p("link"), true).find("is not a directory"), std::string::npos);
+  // A cache without --overwrite.
+  EXPECT_NE(refusal(p("real"), false).find("real: holds a casg cache already: pass --overwrite"), std::string::npos);
+  EXPECT_EQ(refusal(p("real"), true), "(accepted)");
+  // An input of the run, or a directory holding one (the dataset itself, its parent).
+  write(p("data/a.bvh"), "HIERARCHY");
+  EXPECT_NE(refusal(p("data"), true, {p("data")}).find("an input of this run"), std::string::npos);
+  EXPECT_NE(refusal(dir_, true, {p("data/")}).find("an input of this run"), std::string::npos);
+  EXPECT_EQ(refusal(p("data/cache"), false, {p("data")}), "(accepted)");
+  // Everything is still there, and no temp directory was left.
+  EXPECT_EQ(casg::io::read_file(p("notes.txt")), "mine");
+  EXPECT_EQ(casg::io::read_file(p("home/thesis.tex")), "mine");
+  EXPECT_TRUE(fs::exists(p("data/a.bvh")));
+  EXPECT_EQ(entries(), (std::vector<std::string>{"broken", "data", "home", "link", "model", "notes.txt", "real"}));
+}
+
+TEST_F(OutputDirTest, AnUnwritablePlaceFailsBeforeTheWork) {
+  EXPECT_NE(refusal(p("missing/parent/cache"), false).find("missing/parent/cache.tmp."), std::string::npos);
+  EXPECT_NE(refusal(p("missing/parent/cache"), false).find("cannot create the cache directory"), std::string::npos);
+}
