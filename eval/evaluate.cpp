@@ -114,17 +114,18 @@ json beat2022_json(const std::vector<Scored>& motions, const std::vector<float>&
   return j;
 }
 
-// FID_k and Div_k of raw kinetic window features, standardised by the reference's.
-json fid_k_json(Eigen::MatrixXd generated, Eigen::MatrixXd reference) {
-  normalize_by_reference(reference, generated);
+// A Fréchet distance with each set's diversity (mean pairwise distance) and size: FGD on the
+// extractor's codes as they are, FID_k / Div_k on kinetic features standardised by the reference's.
+json frechet_json(const Eigen::MatrixXd& generated, const Eigen::MatrixXd& reference) {
   return {{"value", frechet_distance(generated, reference)},
           {"div_generated", mean_pairwise_distance(generated)},
           {"div_reference", mean_pairwise_distance(reference)},
           {"windows", {generated.rows(), reference.rows()}}};
 }
 
-json fgd_json(const Eigen::MatrixXd& generated, const Eigen::MatrixXd& reference) {
-  return {{"value", frechet_distance(generated, reference)}, {"windows", {generated.rows(), reference.rows()}}};
+json fid_k_json(Eigen::MatrixXd generated, Eigen::MatrixXd reference) {
+  normalize_by_reference(reference, generated);
+  return frechet_json(generated, reference);
 }
 
 }  // namespace
@@ -189,7 +190,7 @@ ClipResult evaluate_clip(const ClipInput& clip, const EvalOptions& o) {
     r["fid_k"] = fid_k_json(kinetic[0], kinetic[1]);
     if (o.embed) {
       out.fgd_reference = embedded[1];
-      r["fgd"] = fgd_json(embedded[0], embedded[1]);
+      r["fgd"] = frechet_json(embedded[0], embedded[1]);
     }
   }
   return out;
@@ -261,7 +262,7 @@ json mean_of(const std::vector<ClipResult>& clips) {
   if (with_reference) {
     mean["fid_k"] = fid_k_json(stacked(clips, &ClipResult::kinetic_generated), stacked(clips, &ClipResult::kinetic_reference));
     if (clips[0].fgd_reference.rows() > 0)
-      mean["fgd"] = fgd_json(stacked(clips, &ClipResult::fgd_generated), stacked(clips, &ClipResult::fgd_reference));
+      mean["fgd"] = frechet_json(stacked(clips, &ClipResult::fgd_generated), stacked(clips, &ClipResult::fgd_reference));
   }
   return mean;
 }

@@ -1,6 +1,7 @@
 #include "eval/report.hpp"
 
 #include <cstdio>
+#include <tuple>
 
 namespace casg::eval {
 
@@ -69,12 +70,14 @@ std::string clip_table(const json& r) {
     s += pad(role, 21) + pad(num(x["speed_cm_s"], "%.2f"), 12) + pad(num(x["jerk_cm_s3"], "%.0f"), 13) +
          pad(num(x["root_drift_m"]), 14) + pad(num(x["frozen_fraction"]), 8) + num(x["l1div"]) + "\n";
   }
-  if (r.contains("fid_k")) {
-    s += "\nFID_k " + num(r["fid_k"]["value"]) + "  Div_k generated " + num(r["fid_k"]["div_generated"]) +
-         ", reference " + num(r["fid_k"]["div_reference"]) + "  (" + std::to_string(r["fid_k"]["windows"][0].get<int>()) +
-         " and " + std::to_string(r["fid_k"]["windows"][1].get<int>()) + " windows)\n";
+  if (r.contains("fid_k") || r.contains("fgd")) s += "\n";
+  for (const auto& [key, name, div] : {std::tuple{"fid_k", "FID_k", "Div_k"}, std::tuple{"fgd", "FGD  ", "Div  "}}) {
+    if (!r.contains(key)) continue;
+    const json& f = r[key];
+    s += std::string(name) + " " + num(f["value"]) + "  " + div + " generated " + num(f["div_generated"]) +
+         ", reference " + num(f["div_reference"]) + "  (" + std::to_string(f["windows"][0].get<int>()) + " and " +
+         std::to_string(f["windows"][1].get<int>()) + " windows)\n";
   }
-  if (r.contains("fgd")) s += "FGD " + num(r["fgd"]["value"]) + "\n";
   return s;
 }
 

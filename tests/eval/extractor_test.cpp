@@ -448,7 +448,7 @@ TEST(ExtractorCli, TrainsThroughTheBinary) {
 }
 
 // `casg eval --extractor` on the extractor's own skeleton: FGD of the motion's windows against
-// the reference's, 0 for a motion scored against itself; a motion on another skeleton (the
+// the reference's (and their codes' diversity), 0 for a motion scored against itself; a motion on another skeleton (the
 // ZEGGS take) is one line naming its file.
 TEST(ExtractorCli, EvalAddsFgd) {
   Fixture& f = fixture();
@@ -463,6 +463,7 @@ TEST(ExtractorCli, EvalAddsFgd) {
     EXPECT_EQ(r.status, 0) << r.output;
     const nlohmann::json out = nlohmann::json::parse(std::ifstream(j));
     EXPECT_EQ(out["fgd"]["windows"], nlohmann::json({(200 - 16) / 4 + 1, (200 - 16) / 4 + 1}));
+    EXPECT_GT(out["fgd"]["div_reference"].get<double>(), 0);  // the codes' diversity beside it
     return out["fgd"]["value"].get<double>();
   };
   EXPECT_NEAR(fgd(a, a), 0.0, 1e-6);
