@@ -5,12 +5,14 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "io/run_files.hpp"
 
 namespace casg::io {
 
 AtomicFile::AtomicFile(std::filesystem::path path)
     : path_(std::move(path)),
       temp_(path_.string() + ".tmp." + std::to_string(::getpid())) {
+  check_output_file(path_);
   out_.open(temp_, std::ios::binary | std::ios::trunc);
   check(out_.good(), path_.string() + ": cannot open for writing");
 }

@@ -1,5 +1,6 @@
 #pragma once
-// Output files appear whole or not at all: write to "<path>.tmp.<pid>", then rename.
+// Output files appear whole or not at all: write to "<path>.tmp.<pid>", then rename. The
+// constructor applies io/run_files.hpp's policy (no directory, device or input of the run).
 #include <filesystem>
 #include <fstream>
 #include <string>

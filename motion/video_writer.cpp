@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "io/run_files.hpp"
 
 extern char** environ;
 
@@ -23,6 +24,7 @@ VideoWriter::VideoWriter(std::filesystem::path out, int width, int height, doubl
   check(audio.empty() || ext == ".mp4", name + ": audio can only be muxed into an .mp4");
   check(audio.empty() || std::filesystem::exists(audio), audio + ": cannot open");
   check(ext != ".mp4" || (width % 2 == 0 && height % 2 == 0), name + ": .mp4 needs an even width and height");
+  io::check_output_file(out_);  // what io::AtomicFile checks for every other output
   temp_ = name + ".tmp." + std::to_string(::getpid());
   const std::string size = std::to_string(width) + "x" + std::to_string(height);
   std::vector<std::string> args = {"ffmpeg", "-nostdin", "-v", "error", "-y", "-f", "rawvideo",

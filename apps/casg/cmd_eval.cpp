@@ -21,6 +21,7 @@
 #include "eval/report.hpp"
 #include "io/atomic_file.hpp"
 #include "io/npy.hpp"
+#include "io/run_files.hpp"
 #include "kernels/context.hpp"
 #include "train/plot.hpp"
 
@@ -45,6 +46,7 @@ std::vector<ListEntry> read_eval_list(const std::string& path) {
     check(w.size() == 2 || w.size() == 3,
           path + ":" + std::to_string(n) + ": expected '<audio> <motion.bvh> [reference.bvh]'");
     out.push_back({w[0], w[1], w.size() == 3 ? w[2] : ""});
+    for (const std::string& file : {w[0], w[1], out.back().reference}) io::declare_input(file);  // not --json's
   }
   check(!out.empty(), path + ": no clips listed");
   return out;
@@ -114,6 +116,7 @@ void add_eval_command(CLI::App& app) {
   add_eval_train_extractor_command(*cmd);
   cmd->callback([cmd] {
     if (!cmd->get_subcommands().empty()) return;
+    io::check_run_files({audio, motion, reference, list}, {json_out, plot_out});
     eval::EvalOptions o;
     o.joints = eval::parse_joint_list(joints);
     o.to_cm = unit_to_cm(unit);
@@ -132,7 +135,9 @@ void add_eval_command(CLI::App& app) {
     if (!list.empty()) {
       check(audio.empty() && motion.empty() && baseline.empty(), "eval: give either --list or --audio/--motion");
       check(plot_out.empty(), "eval: --plot draws one clip; leave it out with --list");
-      for (const auto& e : read_eval_list(list))
+      const std::vector<ListEntry> entries = read_eval_list(list);
+      io::check_run_files({}, {json_out});  // again, now that the listed files are inputs too
+      for (const auto& e : entries)
         results.push_back(eval::evaluate_clip(eval::load_clip(e.audio, e.motion, e.reference, segment), o));
     } else {
       check(!audio.empty(), "eval: give --audio A.wav with --motion G.bvh (or --baseline), or --list FILE");

@@ -14,6 +14,7 @@
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
 #include "io/npy.hpp"
+#include "io/run_files.hpp"
 #include "model/clip_text.hpp"
 #include "model/wavlm.hpp"
 
@@ -94,6 +95,7 @@ void add_features_commands(CLI::App& app) {
   mel->add_option("--device", mel_device, "Where the STFT runs")
       ->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
   mel->callback([] {
+    io::check_run_files({audio_path}, {out_path});
     const io::Audio a = prepare_audio(audio_path, sr, lufs);
     audio::MelParams q = p;
     q.sr = a.sample_rate;
@@ -118,6 +120,7 @@ void add_features_commands(CLI::App& app) {
   onsets->add_option("--sr", op.sr, "Resample to this rate first")->capture_default_str();
   onsets->add_option("--hop", op.hop, "Hop length in samples")->capture_default_str();
   onsets->callback([] {
+    io::check_run_files({o_audio}, {o_out});
     const io::Audio a = prepare_audio(o_audio, op.sr, NAN);
     const std::vector<float> env = audio::onset_strength(a.samples, op);
     const std::vector<int> frames = audio::onset_detect(env, op.sr, op.hop);
@@ -149,6 +152,7 @@ void add_features_commands(CLI::App& app) {
   wavlm->add_option("--overlap", w_win.overlap_seconds, "Seconds of extra context on each side of a window")
       ->check(CLI::Range(0.0, 30.0))->capture_default_str();
   wavlm->callback([] {
+    io::check_run_files({w_audio}, {w_out});
     Context ctx = make_context(w_device);
     const model::WavLMModel m = model::WavLMModel::load(ctx, w_model);
     const int layer = w_layer < 0 ? int(m.config().layers) : w_layer;
@@ -174,6 +178,7 @@ void add_features_commands(CLI::App& app) {
   clip->add_option("--device", c_device, "Where it runs")->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
   clip->callback([text_opt, ids_opt] {
     check(text_opt->count() + ids_opt->count() == 1, "features clip: give --text or --ids");
+    io::check_run_files({}, {c_out});
     Context ctx = make_context(c_device);
     const model::ClipTextModel m = model::ClipTextModel::load(ctx, c_model);
     std::vector<int32_t> ids;

@@ -11,6 +11,7 @@
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 #include "model/pipeline.hpp"
 #include "model/wavlm.hpp"
 #include "motion/bvh.hpp"
@@ -222,6 +223,12 @@ void add_generate_command(CLI::App& app) {
     for (size_t i = 0; i < jobs.size(); ++i)
       for (size_t k = 0; k < i; ++k)
         check(jobs[i].second != jobs[k].second, "generate: output " + jobs[i].second + " given twice");
+    std::vector<std::filesystem::path> ins{style_path, list}, outputs;
+    for (const auto& [audio, out] : jobs) {
+      ins.push_back(audio);
+      outputs.push_back(out);
+    }
+    io::check_run_files(ins, outputs);
 
     const model::CasgModel cm = model::load_model(model_dir);
     if (!cm.config.trained)

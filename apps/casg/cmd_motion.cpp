@@ -7,6 +7,7 @@
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
+#include "io/run_files.hpp"
 #include "motion/bvh.hpp"
 #include "motion/feature_file.hpp"
 #include "motion/features.hpp"
@@ -52,6 +53,7 @@ struct EncodeArgs {
 };
 
 void run_encode(const EncodeArgs& a) {
+  io::check_run_files({a.bvh}, {a.out, motion::sidecar_path(a.out)});
   motion::Motion m = motion::read_bvh(a.bvh);
   if (a.fps > 0 && std::abs(a.fps - m.fps()) > 1e-6) m = motion::resample(m, a.fps);
   if (a.mirror) m = motion::mirror(m);
@@ -78,6 +80,7 @@ struct DecodeArgs {
 };
 
 void run_decode(const DecodeArgs& a) {
+  io::check_run_files({a.features, a.skeleton}, {a.out});
   const motion::Motion skel = motion::read_bvh(a.skeleton);
   const auto loaded = motion::load_features(a.features, skel.skeleton.size(), 1.0 / a.fps);
   if (!loaded.joint_names.empty()) {

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "io/run_files.hpp"
 #include "train/plot.hpp"
 
 namespace casg::cli {
@@ -16,6 +17,7 @@ void add_plot_command(CLI::App& app) {
   cmd->add_option("--width", width, "Panel width in pixels");
   cmd->add_option("--height", height, "Panel height in pixels");
   cmd->callback([] {
+    io::check_run_files({log}, {out});
     const motion::Image img = train::plot_log(log, width, height);
     train::write_png(out, img);
     std::printf("%s: %dx%d\n", out.c_str(), img.width(), img.height());

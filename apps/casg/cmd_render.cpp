@@ -4,6 +4,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "io/run_files.hpp"
 #include "motion/bvh.hpp"
 #include "motion/render.hpp"
 
@@ -28,6 +29,7 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--sheet-frames", a->options.sheet_frames, "frames on the .png contact sheet (default 12)");
   cmd->add_option("--sheet-columns", a->options.sheet_columns, "columns of the contact sheet (default 4)");
   cmd->callback([a] {
+    io::check_run_files({a->bvh, a->options.audio}, {a->out});
     const motion::Motion m = motion::read_bvh(a->bvh);
     motion::render(m, a->out, a->options);
     std::printf("%s: rendered %s\n", a->out.c_str(), a->bvh.c_str());
