@@ -53,7 +53,11 @@ void trim_log(const fs::path& log, int64_t upto) {
 LoopResult run_training(Trainer& t, const LoopOptions& o) {
   LoopResult r;
   bool resumed = false;
-  if (o.resume && !o.checkpoint.empty() && fs::exists(o.checkpoint)) {
+  if (o.resume) {
+    // Starting over silently would throw away the run the user meant to continue.
+    check(!o.checkpoint.empty() && fs::exists(o.checkpoint),
+          (o.checkpoint.empty() ? std::string("--resume") : o.checkpoint.string()) +
+              ": no checkpoint to resume from (leave out --resume to start from the beginning)");
     t.load_state(load_checkpoint(o.checkpoint));
     resumed = true;
     if (o.progress) std::fprintf(stderr, "train: resumed from %s at iteration %lld\n", o.checkpoint.string().c_str(),

@@ -102,6 +102,11 @@ TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
     waitpid(pid, &st, 0);
     ASSERT_TRUE(WIFSIGNALED(st)) << "train gen ended before the kill";
   }
+  // --resume where there is no checkpoint is an error, not a fresh start.
+  r = run_casg("train gen --model " + model + " --cache " + cache +
+               " --device cpu --iterations 1 --batch 2 --window 16 --resume --checkpoint " + (d / "none.ckpt").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("none.ckpt: no checkpoint to resume from"), std::string::npos) << r.output;
   // The last checkpoint loads and training continues from it.
   r = run_casg("train gen --model " + model + " --cache " + cache + " --device cpu --minutes 0.005 --batch 2 --window 16 --resume");
   ASSERT_EQ(r.status, 0) << r.output;
