@@ -12,6 +12,7 @@
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 #include "motion/features.hpp"
+#include "motion/resample.hpp"
 
 namespace casg::eval {
 
@@ -127,7 +128,7 @@ void check_motion(const Extractor& e, const motion::Motion& m, int first, int en
     check(s.joints[size_t(j)].name == e.joints[size_t(j)],
           source + ": joint " + std::to_string(j) + " is '" + s.joints[size_t(j)].name + "', " + who +
               " was trained on a skeleton whose joint " + std::to_string(j) + " is '" + e.joints[size_t(j)] + "'");
-  check(std::abs(m.fps() - e.config.fps) < 1e-3 * e.config.fps,
+  check(std::abs(m.fps() - e.config.fps) <= motion::kSameRateTolerance * e.config.fps,
         source + ": the motion is at " + std::to_string(m.fps()) + " fps, " + who + " was trained at " +
             std::to_string(e.config.fps) + " fps (resample it first)");
   check(first >= 0 && first <= end && end <= m.frames,

@@ -38,7 +38,7 @@ namespace {
 // statistics, channel-major [Dp, Ts].
 std::vector<float> style_features(const PackedModel& m, const motion::Motion& style, int64_t& frames) {
   const ModelConfig& c = m.model->config;
-  motion::Motion clip = std::abs(style.fps() - c.fps) > 1e-6 ? motion::resample(style, c.fps) : style;
+  motion::Motion clip = motion::at_rate(style, c.fps);
   check(clip.frames >= 2, "style: the reference clip has fewer than 2 frames");
   motion::RootOptions ro;
   ro.root_joint = c.root_joint;

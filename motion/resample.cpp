@@ -49,4 +49,12 @@ Motion resample(const Motion& in, double fps) {
   return out;
 }
 
+Motion at_rate(const Motion& motion, double fps) {
+  check(fps > 0 && std::isfinite(fps), "resample: frame rate must be positive");
+  if (std::abs(motion.fps() - fps) > kSameRateTolerance * fps) return resample(motion, fps);
+  Motion out = motion;
+  out.frame_time = 1.0 / fps;
+  return out;
+}
+
 }  // namespace casg::motion

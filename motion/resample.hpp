@@ -8,4 +8,12 @@ namespace casg::motion {
 
 Motion resample(const Motion& motion, double fps);
 
+// Rates within this relative tolerance are the same rate: exporters write the Frame Time
+// rounded (0.008333 for 1/120 s is 120.005 fps), and resampling by 0.004 % drops a frame.
+constexpr double kSameRateTolerance = 5e-4;
+
+// `motion` at `fps`: resampled when its rate differs by more than kSameRateTolerance, else
+// the same frames with the frame time set to exactly 1 / fps.
+Motion at_rate(const Motion& motion, double fps);
+
 }  // namespace casg::motion

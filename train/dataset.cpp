@@ -216,7 +216,7 @@ DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, con
                         WavlmEncoder* wavlm) {
   DecodedTake d;
   d.motion = motion::read_bvh(t.bvh);
-  if (std::abs(d.motion.fps() - opt.fps) > 1e-6) d.motion = motion::resample(d.motion, opt.fps);
+  d.motion = motion::at_rate(d.motion, opt.fps);
   check(d.motion.frames >= 8, t.bvh.string() + ": fewer than 8 frames");
   const io::Audio a = model::load_model_audio(t.wav, mc);
   d.audio = model::audio_features(a.samples, mc);

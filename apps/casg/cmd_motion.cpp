@@ -55,7 +55,7 @@ struct EncodeArgs {
 void run_encode(const EncodeArgs& a) {
   io::check_run_files({a.bvh}, {a.out, motion::sidecar_path(a.out)});
   motion::Motion m = motion::read_bvh(a.bvh);
-  if (a.fps > 0 && std::abs(a.fps - m.fps()) > 1e-6) m = motion::resample(m, a.fps);
+  if (a.fps > 0) m = motion::at_rate(m, a.fps);
   if (a.mirror) m = motion::mirror(m);
   motion::RootOptions root;
   root.root_joint = a.root_joint;

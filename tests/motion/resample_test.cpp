@@ -68,3 +68,18 @@ TEST(MotionResample, SampleThirtySixtyThirtyWithin0p05cm) {
     }
   }
 }
+
+// A header's rounded Frame Time is the same rate: 1064 frames written at 0.008333 s stay 1064
+// at 120 fps (resampling by the 0.004 % difference would drop one), with the exact frame time.
+TEST(MotionResample, RoundedFrameTimeIsTheSameRate) {
+  Motion m = ramp(1064, 120);
+  m.frame_time = 0.008333;
+  const Motion same = at_rate(m, 120);
+  EXPECT_EQ(same.frames, 1064);
+  EXPECT_EQ(same.values, m.values);
+  EXPECT_DOUBLE_EQ(same.frame_time, 1.0 / 120);
+  EXPECT_EQ(resample(m, 120).frames, 1063);  // what a plain resample would do
+  // Another rate is still resampled.
+  EXPECT_EQ(at_rate(m, 60).frames, resample(m, 60).frames);
+  EXPECT_LT(at_rate(m, 60).frames, 540);
+}
