@@ -2,7 +2,7 @@
 
 #include <unistd.h>
 
-#include <sstream>
+#include <cstdlib>
 
 #include "core/error.hpp"
 #include "io/run_files.hpp"
@@ -40,12 +40,38 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view bytes
   file.commit();
 }
 
+uint64_t max_input_bytes() {
+  static const uint64_t limit = [] {
+    const char* env = std::getenv("CASG_MAX_INPUT_BYTES");
+    if (!env || !*env) return uint64_t(2) << 30;
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(env, &end, 10);
+    check(*end == '\0' && v > 0, std::string("CASG_MAX_INPUT_BYTES='") + env + "': expected a positive byte count");
+    return uint64_t(v);
+  }();
+  return limit;
+}
+
 std::string read_file(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  const std::string name = path.string();
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  check(fs::exists(st), name + ": cannot open (no such file)");
+  check(fs::is_regular_file(st) || fs::is_fifo(st), name + ": not a regular file");
+  const uint64_t limit = max_input_bytes();
+  const std::string too_big =
+      name + ": larger than " + std::to_string(limit) + " bytes (CASG_MAX_INPUT_BYTES raises the limit)";
+  if (fs::is_regular_file(st)) check(fs::file_size(path, ec) <= limit, too_big);
   std::ifstream in(path, std::ios::binary);
-  check(in.good(), path.string() + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  check(in.good(), name + ": cannot open");
+  std::string out;
+  char block[1 << 16];
+  while (in.read(block, sizeof block) || in.gcount() > 0) {
+    out.append(block, size_t(in.gcount()));
+    check(out.size() <= limit, too_big);  // a pipe, or a file that grew while read
+  }
+  return out;
 }
 
 }  // namespace casg::io

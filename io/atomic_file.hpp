@@ -1,6 +1,7 @@
 #pragma once
 // Output files appear whole or not at all: write to "<path>.tmp.<pid>", then rename. The
 // constructor applies io/run_files.hpp's policy (no directory, device or input of the run).
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -27,6 +28,11 @@ class AtomicFile {
 
 // Whole-file convenience for small outputs.
 void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
+
+// The most bytes read_file takes: 2 GiB, or the environment's CASG_MAX_INPUT_BYTES.
+uint64_t max_input_bytes();
+// A whole regular file (or pipe) of at most max_input_bytes(); a device (/dev/zero), a directory
+// or anything larger fails naming the file, before reading it (a pipe: once past the limit).
 std::string read_file(const std::filesystem::path& path);
 
 }  // namespace casg::io

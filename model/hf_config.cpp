@@ -1,22 +1,19 @@
 #include "model/hf_config.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <random>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "io/atomic_file.hpp"
 #include "kernels/gemm.hpp"
 
 namespace casg::model {
 
 nlohmann::json read_json_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  check(bool(in), path.string() + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = io::read_file(path);
   try {
-    return nlohmann::json::parse(ss.str());
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     fail(path.string() + ": bad JSON: " + e.what());
   }

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <functional>
+#include <unordered_set>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -59,6 +60,11 @@ bool parse_number(std::string_view tok, double& out) {
   return ec == std::errc() && ptr == end && std::isfinite(out);
 }
 
+// Far beyond any body (BEAT 75 joints, SMPL-X 55, chains of ~10), small enough that the
+// recursive parse and write stay shallow and a hostile file cannot make them quadratic.
+constexpr int kMaxJoints = 10000;
+constexpr int kMaxJointDepth = 256;
+
 class Parser {
  public:
   Parser(std::string_view text, const std::string& name) : text_(text), name_(name) {}
@@ -68,7 +74,7 @@ class Parser {
     expect("HIERARCHY");
     const auto [root, root_line] = next();
     if (root != "ROOT") error(root_line, "expected ROOT, found '" + std::string(root) + "'");
-    parse_joint(m.skeleton, -1, root_line);
+    parse_joint(m.skeleton, -1, root_line, 1);
     auto [tok, line] = next();
     if (tok == "}") error(line, "unbalanced braces: '}' without a matching '{'");
     if (tok == "ROOT") error(line, "more than one ROOT is not supported");
@@ -126,10 +132,14 @@ class Parser {
     return v;
   }
 
-  void parse_joint(Skeleton& sk, int parent, int open_line) {
+  void parse_joint(Skeleton& sk, int parent, int open_line, int depth) {
     auto [name, name_line] = next();
     if (name.empty() || name == "{") error(name_line, "joint without a name");
-    if (sk.find(name) >= 0) error(name_line, "duplicate joint name '" + std::string(name) + "'");
+    if (!names_.insert(name).second) error(name_line, "duplicate joint name '" + std::string(name) + "'");
+    if (sk.size() >= kMaxJoints) error(name_line, "more than " + std::to_string(kMaxJoints) + " joints");
+    if (depth > kMaxJointDepth)
+      error(name_line, "joint '" + std::string(name) + "' is nested more than " + std::to_string(kMaxJointDepth) +
+                           " levels deep");
     const int index = sk.size();
     sk.joints.push_back(Joint{});
     sk.joints[index].name = std::string(name);
@@ -152,7 +162,7 @@ class Parser {
         seen_channels = true;
         parse_channels(sk.joints[index], line);
       } else if (tok == "JOINT") {
-        parse_joint(sk, index, line);
+        parse_joint(sk, index, line, depth + 1);
       } else if (tok == "End") {
         expect("Site");
         expect("{");
@@ -202,7 +212,14 @@ class Parser {
   // Frame rows are line-based: row f must be one line of exactly channel_count numbers.
   void read_frames(Motion& m) {
     const int width = m.skeleton.channel_count;
-    m.values.resize(static_cast<size_t>(m.frames) * width);
+    // Every value takes at least a byte: a header cannot ask for more values than there are
+    // bytes left (checked before allocating: 'Frames: 100000000' in a 130-byte file), so the
+    // rows never take more than 8x the file's size.
+    const size_t left = text_.size() - pos_, values = static_cast<size_t>(m.frames) * size_t(width);
+    if (values > left)
+      error(line_, "'Frames: " + std::to_string(m.frames) + "' of " + std::to_string(width) +
+                       " channels cannot fit in the " + std::to_string(left) + " bytes left in the file");
+    m.values.resize(values);
     double* out = m.values.data();
     int frame = 0;
     while (pos_ < text_.size()) {
@@ -245,6 +262,7 @@ class Parser {
 
   std::string_view text_;
   const std::string& name_;
+  std::unordered_set<std::string_view> names_;  // views into text_: duplicate names in O(1)
   size_t pos_ = 0;
   int line_ = 1, last_line_ = 1;
 };

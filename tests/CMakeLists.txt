@@ -1,10 +1,10 @@
 # One GoogleTest executable per tests/ subfolder; files are picked up by glob so each area adds
-# tests without touching this file. Tests run with Vulkan validation on and find ../shared
-# through CASG_SHARED.
+# tests without touching this file. Tests run with Vulkan validation on and find the bundled
+# samples (data/: the ZEGGS take, the CLIP vocabulary, a BEAT2 transcript) through
+# CASG_SOURCE_DIR, so they pass from a plain clone.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-get_filename_component(CASG_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${test_dirs})
   if(IS_DIRECTORY ${dir})
@@ -15,7 +15,7 @@ foreach(dir ${test_dirs})
       target_link_libraries(test_${area} PRIVATE casg_all GTest::gtest_main)
       target_compile_definitions(test_${area} PRIVATE
         CASG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-        CASG_SHARED="${CASG_SHARED_DIR}"
+        CASG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         CASG_BINARY="${CMAKE_BINARY_DIR}/casg")
       gtest_discover_tests(test_${area}
         PROPERTIES ENVIRONMENT "CASG_VALIDATE=1" TIMEOUT 600

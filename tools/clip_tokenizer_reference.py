@@ -18,7 +18,7 @@ import sys
 import regex
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-DEFAULT_VOCAB = ROOT.parent / "shared" / "data" / "clip" / "bpe_simple_vocab_16e6.txt.gz"
+DEFAULT_VOCAB = ROOT / "data" / "clip" / "bpe_simple_vocab_16e6.txt.gz"
 
 
 def bytes_to_unicode():

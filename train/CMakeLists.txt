@@ -3,6 +3,6 @@
 file(GLOB CASG_TRAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(casg_train STATIC ${CASG_TRAIN_SOURCES})
 target_include_directories(casg_train PUBLIC ${PROJECT_SOURCE_DIR})
-get_filename_component(CASG_TRAIN_SHARED ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
-target_compile_definitions(casg_train PRIVATE CASG_SHARED_DEFAULT="${CASG_TRAIN_SHARED}")
+# The bundled CLIP vocabulary (data/clip) is data prepare's fallback tokenizer.
+target_compile_definitions(casg_train PRIVATE CASG_CLIP_VOCAB="${PROJECT_SOURCE_DIR}/data/clip/bpe_simple_vocab_16e6.txt.gz")
 target_link_libraries(casg_train PUBLIC casg_kernels casg_motion casg_model casg_io casg_text)

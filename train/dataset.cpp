@@ -107,7 +107,7 @@ struct TextEncoder {
     tok = model->tokenizer();
     if (!tok || !tok_path.empty()) {
       fs::path p = tok_path;
-      if (p.empty()) p = fs::path(CASG_SHARED_DEFAULT) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+      if (p.empty()) p = CASG_CLIP_VOCAB;
       own_tok = text::ClipTokenizer::load(p);
       tok = &*own_tok;
     }

@@ -47,7 +47,7 @@ struct PrepareOptions {
   double val_seconds = 0;  // > 0: the last val_seconds of every take are validation
   int val_every = 0;       // > 0 (and val_seconds == 0): every val_every-th take is validation
   std::filesystem::path clip_dir;  // CLIP text model; empty: no text embeddings
-  std::filesystem::path clip_tokenizer;  // default: the model's own, else ../shared/data/clip
+  std::filesystem::path clip_tokenizer;  // default: the model's own, else the bundled data/clip
   int text_window = 32, text_stride = 16;
   std::filesystem::path wavlm_dir;  // WavLM model; empty: no high-level audio features
   int wavlm_layer = -1;             // hidden state (negative: from the end)

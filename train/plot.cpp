@@ -4,7 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
@@ -15,8 +15,7 @@ namespace casg::train {
 namespace fs = std::filesystem;
 
 std::map<std::string, std::map<std::string, Series>> read_log(const fs::path& log, const std::string& key) {
-  std::ifstream in(log);
-  check(bool(in), log.string() + ": cannot read the log");
+  std::istringstream in(io::read_file(log));
   std::map<std::string, std::map<std::string, Series>> out;
   std::string line;
   int n = 0;

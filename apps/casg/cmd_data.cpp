@@ -22,7 +22,7 @@ void add_data_command(CLI::App& app) {
   cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
   cmd->add_option("--preset", preset, "Audio parameters of this preset")->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--clip", clip, "CLIP text model directory: per-window text embeddings for the SEM");
-  cmd->add_option("--clip-tokenizer", tok, "BPE vocabulary (default: the CLIP directory's, else ../shared/data/clip)");
+  cmd->add_option("--clip-tokenizer", tok, "BPE vocabulary (default: the CLIP directory's, else the bundled data/clip)");
   cmd->add_option("--wavlm", wavlm, "WavLM model directory: high-level audio features for a WavLM-branch model");
   cmd->add_option("--wavlm-layer", o.wavlm_layer, "Which WavLM hidden state (negative: from the end; -1 = the output)");
   cmd->add_option("--device", device, "Backend WavLM runs on: vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));

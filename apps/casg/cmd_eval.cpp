@@ -5,7 +5,6 @@
 //   casg eval frechet A.npy B.npy
 //   casg eval train-extractor --cache CACHE --out DIR    (cmd_eval_extractor.cpp)
 #include <cstdio>
-#include <fstream>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -33,8 +32,7 @@ struct ListEntry {
 };
 
 std::vector<ListEntry> read_eval_list(const std::string& path) {
-  std::ifstream in(path);
-  check(in.good(), path + ": cannot read the list file");
+  std::istringstream in(io::read_file(path));
   std::vector<ListEntry> out;
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
+#include <sstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -172,8 +172,7 @@ void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx
 }
 
 std::vector<std::pair<std::string, std::string>> read_list(const std::string& path) {
-  std::ifstream in(path);
-  check(in.good(), path + ": cannot read the list file");
+  std::istringstream in(io::read_file(path));
   std::vector<std::pair<std::string, std::string>> pairs;
   std::string line;
   int n = 0;

@@ -23,7 +23,7 @@ std::string error_of(const std::function<void()>& f) {
 }  // namespace
 
 TEST(Transcript, BeatTextGridWordsTier) {
-  const auto words = load_transcript(std::string(CASG_SHARED) + "/data/beat2/2_scott_0_1_1.TextGrid");
+  const auto words = load_transcript(std::string(CASG_SOURCE_DIR) + "/data/beat2/2_scott_0_1_1.TextGrid");
   ASSERT_GT(words.size(), 100u);
   EXPECT_EQ(words[0].text, "the");
   EXPECT_DOUBLE_EQ(words[0].start, 1.42);

@@ -39,7 +39,7 @@ void write_wav(const std::string& path, const std::vector<float>& s) {
   for (float v : s) u16(uint16_t(int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767))));
 }
 
-const std::string kZeggs = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0";
+const std::string kZeggs = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0";
 
 class CasgCli : public ::testing::Test {
  protected:

@@ -10,7 +10,7 @@ using namespace casg::motion;
 
 namespace {
 const std::string kData = std::string(CASG_TEST_DATA) + "/bvh/";
-const std::string kSample = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
+const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 
 std::string error_of(const std::string& file) {
   try {
@@ -64,6 +64,9 @@ TEST(MotionBvh, MalformedCorpusGivesFileAndLine) {
       {"negative_frame_time.bvh", 18, "Frame Time: must be positive"},
       {"missing_brace.bvh", 15, "unbalanced braces: joint 'Hips' opened at line 2"},
       {"extra_brace.bvh", 16, "unbalanced braces: '}' without a matching '{'"},
+      // Hostile headers: refused before the recursion or the allocation they ask for.
+      {"deep_nesting.bvh", 1026, "joint 'J255' is nested more than 256 levels deep"},
+      {"huge_frames_header.bvh", 9, "'Frames: 100000000' of 3 channels cannot fit in the"},
   };
   for (const Case& c : cases) {
     const std::string msg = error_of(c.file);
@@ -103,4 +106,21 @@ TEST(MotionBvh, SampleRoundTripIsExact) {
   double worst = 0;
   for (size_t i = 0; i < m.values.size(); ++i) worst = std::max(worst, std::abs(six.values[i] - m.values[i]));
   EXPECT_LE(worst, 5.0000001e-7);
+}
+
+// 10^4 + 1 sibling joints: refused, and fast (duplicate names are found by hash, not by a scan).
+TEST(MotionBvh, TooManyJointsIsRefused) {
+  std::string text = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
+  for (int i = 0; i < 10000; ++i) text += "JOINT J" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n";
+  const std::string tail = "}\nMOTION\nFrames: 0\nFrame Time: 0.0333333\n";
+  try {
+    parse_bvh(text + tail, "siblings.bvh");
+    ADD_FAILURE() << "accepted";
+  } catch (const casg::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("siblings.bvh:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("more than 10000 joints"), std::string::npos) << e.what();
+  }
+  // One fewer is a skeleton.
+  text = text.substr(0, text.rfind("JOINT J9999"));
+  EXPECT_EQ(parse_bvh(text + tail, "siblings.bvh").skeleton.size(), 10000);
 }

@@ -12,7 +12,7 @@ using namespace casg::motion;
 namespace fs = std::filesystem;
 
 namespace {
-const std::string kSample = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
+const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 
 using casg::test::CliRun;
 CliRun run(const std::string& args) { return casg::test::run_casg(args); }

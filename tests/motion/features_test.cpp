@@ -8,7 +8,7 @@
 using namespace casg::motion;
 
 namespace {
-const std::string kSample = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
+const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 
 double max_world_error(const Motion& a, const Motion& b) {
   const auto pa = world_positions(a), pb = world_positions(b);

@@ -9,7 +9,7 @@
 using namespace casg::motion;
 
 namespace {
-const std::string kSample = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
+const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 const char* kBody =
     "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
     "JOINT LeftArm\n{\nOFFSET 10 20 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 10 0 0\n}\n}\n"

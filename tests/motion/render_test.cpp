@@ -10,7 +10,7 @@ using namespace casg::motion;
 namespace fs = std::filesystem;
 
 namespace {
-const std::string kSample = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
+const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 
 Motion clip(int frames) {
   Motion m = read_bvh(kSample);
@@ -70,7 +70,7 @@ TEST(MotionRender, WritesPngGifAndMp4Atomically) {
     render(m, dir / name, o);
     EXPECT_GT(fs::file_size(dir / name), 1000u) << name;
   }
-  o.audio = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.wav";
+  o.audio = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.wav";
   if (fs::exists(o.audio)) {
     render(m, dir / "with_audio.mp4", o);
     EXPECT_GT(fs::file_size(dir / "with_audio.mp4"), fs::file_size(dir / "clip.mp4"));

@@ -9,7 +9,7 @@
 using namespace casg::motion;
 
 namespace {
-const std::string kSample = std::string(CASG_SHARED) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
+const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 
 Motion ramp(int frames, double fps) {
   const std::string text =

@@ -16,7 +16,7 @@ using casg::text::ClipTokenizer;
 
 namespace {
 
-const std::string kVocab = std::string(CASG_SHARED) + "/data/clip/bpe_simple_vocab_16e6.txt.gz";
+const std::string kVocab = std::string(CASG_SOURCE_DIR) + "/data/clip/bpe_simple_vocab_16e6.txt.gz";
 
 const ClipTokenizer& original() {
   static const ClipTokenizer t = ClipTokenizer::load(kVocab);

@@ -37,7 +37,7 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   o.val_seconds = 0.5;
   o.verbose = false;
   o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
-  o.clip_tokenizer = fs::path(CASG_SHARED) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+  o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
   o.text_window = 8;
   o.text_stride = 4;
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
@@ -163,7 +163,7 @@ TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
   o.mirror = false;
   o.time_scales = {1.0, 0.8};
   o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
-  o.clip_tokenizer = fs::path(CASG_SHARED) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+  o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
   o.text_window = 8;
   o.text_stride = 4;
   o.verbose = false;
