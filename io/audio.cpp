@@ -5,6 +5,7 @@
 #include <soxr.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 
@@ -20,6 +21,10 @@ Audio load_audio(const std::filesystem::path& path) {
                                                    sf_close);
   check(file != nullptr, name + ": cannot decode audio: " + sf_strerror(nullptr));
   check(info.channels > 0 && info.samplerate > 0, name + ": audio has no channels or rate");
+  // Speech rates only: resampling a 1 Hz file to 16 kHz would multiply it 16000-fold.
+  check(info.samplerate >= kMinSampleRate && info.samplerate <= kMaxSampleRate,
+        name + ": sample rate " + std::to_string(info.samplerate) + " Hz is outside " +
+            std::to_string(kMinSampleRate) + "-" + std::to_string(kMaxSampleRate) + " Hz");
   const int channels = info.channels;
   Audio out;
   out.sample_rate = info.samplerate;
@@ -37,6 +42,13 @@ Audio load_audio(const std::filesystem::path& path) {
   }
   check(sf_error(file.get()) == SF_ERR_NO_ERROR,
         name + ": error while decoding audio: " + sf_strerror(file.get()));
+  // A float file may hold NaN or inf, which would run through every layer into the BVH.
+  for (size_t i = 0; i < out.samples.size(); ++i) {
+    if (std::isfinite(out.samples[i])) continue;
+    char at[32];
+    std::snprintf(at, sizeof at, "%.3f s", double(i) / out.sample_rate);
+    fail(name + ": sample " + std::to_string(i) + " (" + at + ") is not finite");
+  }
   return out;
 }
 

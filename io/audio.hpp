@@ -13,8 +13,11 @@ struct Audio {
   double seconds() const { return sample_rate ? double(samples.size()) / sample_rate : 0.0; }
 };
 
+constexpr int kMinSampleRate = 4000, kMaxSampleRate = 768000;
+
 // Integer PCM is scaled to [-1, 1) (libsndfile's normalisation, as soundfile/librosa do);
-// several channels are averaged (librosa.to_mono).
+// several channels are averaged (librosa.to_mono). Fails naming the file for a rate outside
+// [kMinSampleRate, kMaxSampleRate] or a sample that is NaN or infinite.
 Audio load_audio(const std::filesystem::path& path);
 
 // libsoxr "HQ" recipe, the same as librosa's default res_type 'soxr_hq'. The output length is

@@ -3,6 +3,7 @@
 #include <cstring>
 #include <numeric>
 #include <regex>
+#include <sstream>
 #include <string>
 
 #include "core/error.hpp"
@@ -61,14 +62,25 @@ NpyArray read_npy(const std::filesystem::path& path) {
   check(std::regex_search(header, m, std::regex("'shape':\\s*\\(([^)]*)\\)")),
         name + ": .npy header has no shape");
   NpyArray arr;
-  const std::string dims = m[1].str();
-  std::regex num("[0-9]+");
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator();
-       ++it)
-    arr.shape.push_back(std::stoll(it->str()));
-  const size_t count = static_cast<size_t>(element_count(arr.shape));
-  const size_t data_start = header_start + header_len;
-  check(bytes.size() - data_start >= count * (f8 ? 8 : 4), name + ": data shorter than its shape");
+  const size_t data_start = header_start + header_len, item = f8 ? 8 : 4;
+  // Each dimension a plain non-negative integer ("(5,)" and "()" included), and their product
+  // checked against the bytes present as it is formed, so no shape can overflow or over-allocate.
+  const std::string dims = m[1].str(), bad_shape = name + ": bad shape (" + dims + ") in the .npy header";
+  const size_t capacity = (bytes.size() - data_start) / item;
+  size_t count = 1;
+  std::istringstream fields(dims);
+  for (std::string f; std::getline(fields, f, ',');) {
+    f.erase(0, f.find_first_not_of(" \t"));
+    f.erase(f.find_last_not_of(" \t") + 1);
+    if (f.empty() && fields.eof()) break;  // the trailing comma of a 1-D shape
+    check(!f.empty() && f.size() <= 19 && f.find_first_not_of("0123456789") == std::string::npos,
+          bad_shape);  // 19 digits fit an unsigned 64-bit
+    const size_t d = std::stoull(f);
+    check(d == 0 || count <= capacity / d, name + ": data shorter than its shape (" + dims + ")");
+    count *= d;
+    arr.shape.push_back(int64_t(d));
+  }
+  check(count <= capacity, name + ": data shorter than its shape (" + dims + ")");
   arr.data.resize(count);
   if (f8) {
     for (size_t i = 0; i < count; ++i) {

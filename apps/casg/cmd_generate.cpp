@@ -3,14 +3,15 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <sstream>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/audio.hpp"
 #include "io/run_files.hpp"
 #include "model/pipeline.hpp"
 #include "model/wavlm.hpp"
@@ -43,8 +44,10 @@ class WavStream {
       uint32_t size;
       std::memcpy(&size, hdr + 4, 4);
       if (std::memcmp(hdr, "fmt ", 4) == 0) {
+        // 16, 18 or 40 bytes in every WAV; a size from a hostile header is never allocated.
+        check(size >= 16 && size <= 64, name_ + ": fmt chunk of " + std::to_string(size) + " bytes (16-64 expected)");
         std::vector<char> b(size + (size & 1));
-        check(read(b.data(), b.size()) && size >= 16, name_ + ": truncated fmt chunk");
+        check(read(b.data(), b.size()), name_ + ": truncated fmt chunk");
         uint16_t format, channels, bits;
         std::memcpy(&format, b.data(), 2);
         std::memcpy(&channels, b.data() + 2, 2);
@@ -53,6 +56,9 @@ class WavStream {
         if (format == 0xFFFE && size >= 26) std::memcpy(&format, b.data() + 24, 2);
         check(format == 1 || (format == 3 && bits == 32), name_ + ": unsupported WAV encoding (PCM or float32)");
         check(channels >= 1 && (bits == 8 || bits == 16 || bits == 24 || bits == 32), name_ + ": unsupported WAV format");
+        check(rate_ >= uint32_t(io::kMinSampleRate) && rate_ <= uint32_t(io::kMaxSampleRate),
+              name_ + ": sample rate " + std::to_string(rate_) + " Hz is outside " + std::to_string(io::kMinSampleRate) +
+                  "-" + std::to_string(io::kMaxSampleRate) + " Hz");
         float_ = format == 3;
         channels_ = channels;
         bytes_ = bits / 8;
@@ -62,8 +68,7 @@ class WavStream {
         remaining_ = size == 0xFFFFFFFFu || size == 0 ? UINT64_MAX : size;  // 0 / -1: unknown (a pipe)
         return;
       } else {
-        std::vector<char> skip(size + (size & 1));
-        check(read(skip.data(), skip.size()), name_ + ": truncated chunk");
+        skip(uint64_t(size) + (size & 1));  // in blocks: a 4 GiB JUNK size allocates nothing
       }
     }
   }
@@ -83,13 +88,20 @@ class WavStream {
     for (size_t i = 0; i < got; ++i) {
       double s = 0;
       for (int c = 0; c < channels_; ++c) s += sample(raw.data() + i * frame + c * bytes_);
+      check(std::isfinite(s), name_ + ": sample " + std::to_string(samples_ + i) + " is not finite");
       out[i] = float(s / channels_);
     }
+    samples_ += got;
     return out;
   }
 
  private:
   bool read(void* p, size_t n) { return std::fread(p, 1, n, f_) == n; }
+  void skip(uint64_t n) {
+    char block[1 << 16];
+    for (; n > 0; n -= std::min<uint64_t>(n, sizeof block))
+      check(read(block, size_t(std::min<uint64_t>(n, sizeof block))), name_ + ": truncated chunk");
+  }
   double sample(const unsigned char* p) const {
     if (float_) {
       float v;
@@ -108,6 +120,7 @@ class WavStream {
   uint32_t rate_ = 0;
   int channels_ = 1, bytes_ = 2;
   bool float_ = false;
+  uint64_t samples_ = 0;  // read so far, for messages
   uint64_t remaining_ = 0;
 };
 
@@ -210,7 +223,7 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_option("--wavlm", wavlm_dir, "WavLM directory (overrides the model config's wavlm.path)");
   cmd->add_flag("--stream", stream, "Read the audio in chunks, write frames as each chunk is done");
-  cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length")->check(CLI::PositiveNumber);
+  cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")->check(CLI::Range(1, 60000));
   cmd->callback([] {
     std::vector<std::pair<std::string, std::string>> jobs;
     check(audios.size() == outs.size(), "generate: " + std::to_string(audios.size()) + " --audio but " +

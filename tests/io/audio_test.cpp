@@ -120,3 +120,27 @@ TEST(Audio, LoudnessNormalisation) {
   EXPECT_TRUE(std::isinf(casg::io::normalize_loudness(silent, -20.0)));
   EXPECT_EQ(silent.samples[10], 0.0f);
 }
+
+// A float WAV holding NaN or inf, and a rate no speech file has, are refused naming the file
+// (NaN used to run through the network into a BVH full of nan; 1 Hz into a 16000-fold resample).
+TEST(Audio, NonFiniteSamplesAndAbsurdRatesAreRefused) {
+  auto error_of = [](const std::filesystem::path& p) {
+    try {
+      casg::io::load_audio(p);
+    } catch (const casg::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  for (float bad : {std::nanf(""), INFINITY}) {
+    std::vector<float> x = sine(16000, 220, 0.5, 0.5f);
+    x[4000] = bad;
+    const auto p = write_sound("nonfinite.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 16000, 1, x);
+    const std::string msg = error_of(p);
+    EXPECT_NE(msg.find(p.string() + ": sample 4000 (0.250 s) is not finite"), std::string::npos) << msg;
+    std::filesystem::remove(p);
+  }
+  const auto slow = write_sound("one_hz.wav", SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 1, std::vector<float>(60, 0.1f));
+  EXPECT_NE(error_of(slow).find("sample rate 1 Hz is outside 4000-768000 Hz"), std::string::npos) << error_of(slow);
+  std::filesystem::remove(slow);
+}
