@@ -47,23 +47,30 @@ bool holds_marker(const fs::path& dir, const OutputDirRule& rule) {
   }
 }
 
-OutputDir::OutputDir(fs::path target, OutputDirRule rule, bool overwrite, const std::vector<fs::path>& inputs)
-    : target_(std::move(target)), rule_(std::move(rule)) {
-  const std::string t = target_.string();
-  check(!t.empty(), "--out: no " + rule_.what + " directory given");
+void check_output_dir(const fs::path& target, const OutputDirRule& rule, bool overwrite,
+                      const std::vector<fs::path>& inputs) {
+  const std::string t = target.string();
+  check(!t.empty(), "--out: no " + rule.what + " directory given");
   for (const fs::path& in : inputs) {
-    if (in.empty() || !is_within(in, target_)) continue;
-    fail(is_within(target_, in) ? t + ": is an input of this run: choose another --out"
-                                : t + ": holds " + in.string() + ", an input of this run: choose another --out");
+    if (in.empty() || !is_within(in, target)) continue;
+    fail(is_within(target, in) ? t + ": is an input of this run: choose another --out"
+                               : t + ": holds " + in.string() + ", an input of this run: choose another --out");
   }
   std::error_code ec;
-  const fs::file_status st = fs::symlink_status(target_, ec);
-  if (fs::exists(st)) {
-    check(fs::is_directory(st), t + ": exists and is not a directory: refusing to replace it");
-    check(holds_marker(target_, rule_), t + ": exists and is not a casg " + rule_.what + " (no " + rule_.marker +
-                                            " of format " + rule_.format + "): refusing to replace it");
-    check(overwrite, t + ": holds a casg " + rule_.what + " already: pass --overwrite to replace it");
-  }
+  const fs::file_status st = fs::symlink_status(target, ec);
+  if (!fs::exists(st)) return;
+  check(fs::is_directory(st), t + ": exists and is not a directory: refusing to replace it");
+  if (fs::is_empty(target, ec)) return;
+  check(holds_marker(target, rule), t + ": exists and is not a casg " + rule.what + " (no " + rule.marker +
+                                        " of format " + rule.format + "): refusing to replace it");
+  check(overwrite, t + ": holds a casg " + rule.what + " already: pass --overwrite to replace it");
+}
+
+OutputDir::OutputDir(fs::path target, OutputDirRule rule, bool overwrite, const std::vector<fs::path>& inputs)
+    : target_(std::move(target)), rule_(std::move(rule)) {
+  check_output_dir(target_, rule_, overwrite, inputs);
+  const std::string t = target_.string();
+  std::error_code ec;
   temp_ = fs::path(t + ".tmp." + std::to_string(::getpid()));
   check(!fs::exists(fs::symlink_status(temp_, ec)), temp_.string() + ": already exists (remove it)");
   fs::create_directory(temp_, ec);
@@ -81,7 +88,7 @@ void OutputDir::commit() {
   fs::path old;
   if (fs::exists(fs::symlink_status(target_, ec))) {
     // Checked again: something may have appeared there while the work ran.
-    check(fs::is_directory(fs::symlink_status(target_, ec)) && holds_marker(target_, rule_),
+    check(fs::is_directory(fs::symlink_status(target_, ec)) && (fs::is_empty(target_, ec) || holds_marker(target_, rule_)),
           target_.string() + ": is no longer a casg " + rule_.what + ": refusing to replace it");
     old = fs::path(target_.string() + ".old." + std::to_string(::getpid()));
     fs::rename(target_, old, ec);

@@ -3,9 +3,10 @@
 // train-extractor --out`): the directory appears whole or not at all, and casg never removes
 // what it did not write.
 //
-//   - the target may be missing, or a directory casg wrote before (it holds `marker`, a JSON
-//     file whose "format" is `format`), which is replaced only when `overwrite` is set;
-//     anything else there (a file, a user's directory, the dataset itself) is refused;
+//   - the target may be missing, an empty directory, or a directory casg wrote before (it
+//     holds `marker`, a JSON file whose "format" is `format`), which is replaced only when
+//     `overwrite` is set; anything else there (a file, a user's directory, the dataset itself)
+//     is refused;
 //   - the target may not be, or contain, an input of the same run;
 //   - the work goes into a fresh "<target>.tmp.<pid>" created up front, so an unwritable
 //     place fails before the work starts, not after it;
@@ -25,6 +26,11 @@ struct OutputDirRule {
 
 // Whether `dir` holds rule.marker with "format": rule.format.
 bool holds_marker(const std::filesystem::path& dir, const OutputDirRule& rule);
+
+// The policy above for `target`, alone (OutputDir applies it; writers that update a directory
+// in place, like a model's, call it before their work).
+void check_output_dir(const std::filesystem::path& target, const OutputDirRule& rule, bool overwrite,
+                      const std::vector<std::filesystem::path>& inputs = {});
 
 class OutputDir {
  public:

@@ -63,7 +63,7 @@ void save_model(const fs::path& dir, const CasgModel& m) {
   fs::create_directories(dir, ec);
   check(!ec && fs::is_directory(dir), dir.string() + ": cannot create the model directory");
   io::SafetensorsWriter w;
-  w.metadata("format", "casg-model");
+  w.metadata("format", kModelDir.format);
   w.metadata("trained", m.config.trained ? "true" : "false");
   for (const ParamSpec& s : parameter_specs(m.config)) {
     const HostParam& p = m.params.at(s.name);

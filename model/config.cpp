@@ -67,7 +67,7 @@ ModelConfig preset_config(const std::string& name) {
 
 std::string config_json(const ModelConfig& c) {
   json j;
-  j["format"] = "casg-model";
+  j["format"] = kModelDir.format;
   j["version"] = 1;
   j["preset"] = c.preset;
   j["trained"] = c.trained;
@@ -136,8 +136,8 @@ ModelConfig load_config(const std::filesystem::path& path) {
   try {
     const json j = json::parse(text);
     check(j.is_object(), file + ": not a JSON object");
-    check(j.value("format", std::string()) == "casg-model",
-          file + ": not a CASG model config (\"format\" is not \"casg-model\")");
+    check(j.value("format", std::string()) == kModelDir.format,
+          file + ": not a CASG model config (\"format\" is not \"" + kModelDir.format + "\")");
     check(j.value("version", 0) == 1, file + ": unsupported config version");
     get(j, "preset", c.preset);
     get(j, "trained", c.trained);

@@ -7,7 +7,13 @@
 #include <filesystem>
 #include <string>
 
+#include "io/output_dir.hpp"
+
 namespace casg::model {
+
+// What makes a directory a model (config.json's format): what `init` / `train sem --out` may
+// write into with --overwrite (io/output_dir.hpp's rule).
+inline const io::OutputDirRule kModelDir{"model", "config.json", "casg-model"};
 
 struct ModelConfig {
   std::string preset = "casg-small";

@@ -4,6 +4,7 @@
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
+#include "io/output_dir.hpp"
 #include "model/casg_model.hpp"
 #include "model/wavlm.hpp"
 #include "motion/bvh.hpp"
@@ -15,14 +16,18 @@ void add_init_command(CLI::App& app) {
   static std::string preset = "casg-small", skeleton, wavlm, out;
   static int wavlm_layer = -1;
   static uint64_t seed = 0;
+  static bool overwrite = false;
   cmd->add_option("--preset", preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--skeleton", skeleton, "BVH whose hierarchy the model uses (its frames give the statistics)")
       ->required();
   cmd->add_option("--seed", seed, "Random seed");
   cmd->add_option("--wavlm", wavlm, "WavLM model directory: adds the high-level audio branch");
   cmd->add_option("--wavlm-layer", wavlm_layer, "Which WavLM hidden state (negative: from the end; -1 = the output)");
-  cmd->add_option("--out", out, "Model directory to write")->required();
+  cmd->add_option("--out", out, "Model directory to write (new or empty; an old model only with --overwrite)")
+      ->required();
+  cmd->add_flag("--overwrite", overwrite, "Replace the model already at --out (never a folder that holds no model)");
   cmd->callback([] {
+    io::check_output_dir(out, model::kModelDir, overwrite, {skeleton, wavlm});
     model::ModelConfig c = model::preset_config(preset);
     if (!wavlm.empty()) model::attach_wavlm(c, wavlm, wavlm_layer);
     const motion::Motion bvh = motion::read_bvh(skeleton);

@@ -5,6 +5,7 @@
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
+#include "io/output_dir.hpp"
 #include "model/casg_model.hpp"
 #include "motion/bvh.hpp"
 #include "train/dataset.hpp"
@@ -20,7 +21,7 @@ struct TrainArgs {
   std::string cache, model, out, config, device = "vulkan", log, checkpoint, preset = "casg-small";
   int64_t iterations = 0, val_every = 50, checkpoint_every = 100;
   double minutes = 0;
-  bool resume = false, quiet = false, no_wavlm = false;
+  bool resume = false, quiet = false, no_wavlm = false, overwrite = false;
   train::TrainOptions t;
 };
 
@@ -45,10 +46,12 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
 }
 
 void run(TrainArgs& a, bool sem) {
-  const train::Cache cache = train::load_cache(a.cache);
   const fs::path dir = sem ? a.out : a.model;
+  const bool new_model = sem && !(a.resume && fs::exists(dir / "config.json"));
+  if (new_model) io::check_output_dir(dir, model::kModelDir, a.overwrite, {a.cache});  // before any work
+  const train::Cache cache = train::load_cache(a.cache);
   model::CasgModel m;
-  if (sem && !(a.resume && fs::exists(dir / "config.json"))) {
+  if (new_model) {
     model::ModelConfig c = a.config.empty() ? model::preset_config(a.preset) : model::load_config(a.config);
     c.fps = cache.fps;
     if (!a.no_wavlm) train::attach_cache_wavlm(cache, c);
@@ -104,7 +107,9 @@ void add_train_command(CLI::App& app) {
   g.t.adam.lr_gamma = 0.995f;
   auto* sem = train->add_subcommand("sem", "Stage 1: the SEM VQ-VAE; writes a new model directory");
   add_common(sem, s);
-  sem->add_option("--out", s.out, "Model directory to write")->required();
+  sem->add_option("--out", s.out, "Model directory to write (new or empty; an old model only with --overwrite)")
+      ->required();
+  sem->add_flag("--overwrite", s.overwrite, "Start a new model over the one at --out (never a folder that holds no model)");
   sem->add_option("--config", s.config, "config.json to train (default: the preset)");
   sem->add_option("--preset", s.preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
   sem->add_flag("--no-wavlm", s.no_wavlm, "No WavLM branch even when the cache has WavLM features");

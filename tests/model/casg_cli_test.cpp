@@ -94,6 +94,25 @@ TEST_F(CasgCli, BatchStyleAndStream) {
   ASSERT_EQ(r.status, 0) << r.output;
 }
 
+// init --out writes a new or empty folder, or a model with --overwrite; never into a folder of
+// the user's, nothing written there.
+TEST_F(CasgCli, InitOutNeverWritesIntoAUsersFolder) {
+  const std::string init = "init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 3 --out ";
+  fs::create_directories(dir_ / "mine");
+  std::ofstream(dir_ / "mine" / "notes.txt") << "mine";
+  CliRun r = run(init + d("mine") + " --overwrite");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find(d("mine") + ": exists and is not a casg model"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "mine" / "config.json"));
+  r = run(init + d("m"));  // SetUp's model
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("holds a casg model already: pass --overwrite"), std::string::npos) << r.output;
+  EXPECT_EQ(run(init + d("m") + " --overwrite").status, 0);
+  fs::create_directories(dir_ / "empty");
+  EXPECT_EQ(run(init + d("empty")).status, 0);
+  EXPECT_TRUE(fs::exists(dir_ / "empty" / "config.json"));
+}
+
 // A model with the WavLM branch (the small random WavLM of the WavLM tests): generation runs the
 // windowed WavLM, agrees across backends, and fails clearly when the WavLM directory is gone.
 TEST_F(CasgCli, WavLMBranch) {

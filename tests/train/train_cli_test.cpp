@@ -81,6 +81,13 @@ TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
   const fs::path ckpt = d / "model/train-gen.ckpt";
   r = run_casg("train sem --out " + model + " --cache " + cache + " --device cpu --iterations 2 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
+  // A second new model over it needs --overwrite; the cache itself is never a model's folder.
+  r = run_casg("train sem --out " + model + " --cache " + cache + " --device cpu --iterations 2 --quiet");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("holds a casg model already: pass --overwrite"), std::string::npos) << r.output;
+  r = run_casg("train sem --out " + cache + " --cache " + cache + " --device cpu --iterations 2 --overwrite --quiet");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("is an input of this run"), std::string::npos) << r.output;
   for (int round = 0; round < 3; ++round) {
     std::vector<std::string> args{CASG_BINARY, "train", "gen", "--model", model, "--cache", cache, "--device", "cpu",
                                   "--iterations", "1000000", "--checkpoint-every", "1", "--batch", "2",
