@@ -239,6 +239,8 @@ DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, con
     d.val_from = std::max<int64_t>(0, d.frames - int64_t(std::llround(opt.val_seconds * opt.fps)));
   else if (opt.val_every > 0 && index % opt.val_every == opt.val_every - 1)
     d.val_from = 0;
+  else if (opt.val_fraction > 0)
+    d.val_from = d.frames - int64_t(std::llround(opt.val_fraction * double(d.frames)));
   return d;
 }
 
@@ -300,7 +302,8 @@ void check_time_scales(const std::vector<double>& scales) {
   check(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(), "--time-scales: a speed is repeated");
 }
 
-PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig& model_in) {
+PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelConfig& model_in) {
+  PrepareOptions opt = options;
   model::ModelConfig mc = model_in;
   mc.fps = opt.fps;
   PrepareReport rep;
@@ -316,6 +319,22 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
   if (!opt.wavlm_dir.empty()) wavlm = std::make_unique<WavlmEncoder>(opt, mc);
   const int Dw = wavlm ? wavlm->info.dim : 0;
   std::vector<Take> takes = find_takes(opt.data, rep.errors);
+  // The default split: whole takes when there are enough of them, else the end of every take
+  // (one take split by whole files would have no validation at all).
+  if (opt.val_seconds <= 0 && opt.val_every <= 0 && opt.val_fraction <= 0) {
+    if (takes.size() >= size_t(kDefaultValEvery))
+      opt.val_every = kDefaultValEvery;
+    else
+      opt.val_fraction = kDefaultValFraction;
+  }
+  char split[96];
+  if (opt.val_seconds > 0)
+    std::snprintf(split, sizeof split, "the last %g s of every take", opt.val_seconds);
+  else if (opt.val_every > 0)
+    std::snprintf(split, sizeof split, "every take whose index is %d mod %d", opt.val_every - 1, opt.val_every);
+  else
+    std::snprintf(split, sizeof split, "the last %g %% of every take", 100 * opt.val_fraction);
+  rep.split = split;
   rep.skipped = int(rep.errors.size());
   fs::create_directories(tmp / "clips");
   check(fs::is_directory(tmp / "clips"), tmp.string() + ": cannot create the cache folder");
@@ -374,9 +393,11 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
     }
   }
   if (rep.takes == 0) {
+    // One line, but with the first reason: --quiet must not hide why every take was refused.
     fail(opt.data.string() + ": no usable take (.bvh + .wav pair) found; " + std::to_string(rep.skipped) +
-         " file(s) skipped");
+         " file(s) skipped" + (rep.errors.empty() ? std::string() : " (first: " + rep.errors.front() + ")"));
   }
+
   if (acc_in->count() == 0) {
     fail(opt.data.string() + ": no training frames (every take is validation)");
   }
@@ -403,6 +424,7 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig&
     idx["wavlm"] = nullptr;
   idx["clips"] = clips;
   idx["skipped"] = rep.errors;
+  idx["split"] = rep.split;
   io::write_file_atomic(tmp / kCacheDir.marker, idx.dump(1));
   out.commit();  // replaces an old cache only now that the new one is whole
   return rep;

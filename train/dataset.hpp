@@ -44,8 +44,12 @@ struct PrepareOptions {
   // Speed factors of the copies (ZeroEGGS: 0.9 and 1); 1 is the take as recorded. Other speeds
   // are made of each take's training part and hold no validation frames.
   std::vector<double> time_scales{1.0};
-  double val_seconds = 0;  // > 0: the last val_seconds of every take are validation
-  int val_every = 0;       // > 0 (and val_seconds == 0): every val_every-th take is validation
+  // The validation split, the first one set: the last val_seconds of every take, every
+  // val_every-th take whole, the last val_fraction of every take. None set: every 10th take
+  // when there are at least 10, else the last 10 % of every take.
+  double val_seconds = 0;
+  int val_every = 0;
+  double val_fraction = 0;
   std::filesystem::path clip_dir;  // CLIP text model; empty: no text embeddings
   std::filesystem::path clip_tokenizer;  // default: the model's own, else the bundled data/clip
   int text_window = 32, text_stride = 16;
@@ -56,8 +60,12 @@ struct PrepareOptions {
   bool verbose = true;
 };
 
+constexpr int kDefaultValEvery = 10;
+constexpr double kDefaultValFraction = 0.1;
+
 struct PrepareReport {
   int takes = 0, clips = 0, skipped = 0;  // clips: every copy written (mirrors, speeds)
+  std::string split;                      // the validation split used, in words
   int64_t frames = 0;
   std::vector<std::string> errors;  // one line per skipped file
 };

@@ -30,6 +30,9 @@ void add_data_command(CLI::App& app) {
   cmd->add_option("--text-stride", o.text_stride, "Frames between text windows");
   cmd->add_option("--val-seconds", o.val_seconds, "Validation = the last S seconds of every take");
   cmd->add_option("--val-every", o.val_every, "Validation = every N-th take (whole files)");
+  cmd->add_option("--val-fraction", o.val_fraction,
+                  "Validation = the last F of every take (default: every 10th take, or 0.1 with fewer than 10 takes)")
+      ->check(CLI::Range(0.0, 0.9));
   cmd->add_flag("--no-mirror", no_mirror, "No mirrored copies");
   cmd->add_option("--time-scales", o.time_scales,
                   "Speeds of the copies, 1 = as recorded (ZeroEGGS: 0.9,1); others from the training part")
@@ -44,11 +47,10 @@ void add_data_command(CLI::App& app) {
     o.wavlm_on_cpu = device == "cpu";
     o.mirror = !no_mirror;
     o.verbose = !quiet;
-    if (o.val_seconds <= 0 && o.val_every <= 0) o.val_every = 10;
     const train::PrepareReport r = train::prepare_cache(o, model::preset_config(preset));
     for (const std::string& e : r.errors) std::fprintf(stderr, "data: %s\n", e.c_str());
-    std::printf("%s: %d take(s), %d clip(s)%s, %lld frames, %d file(s) skipped\n", out.c_str(), r.takes,
-                r.clips, o.mirror ? " with mirrors" : "", (long long)r.frames, r.skipped);
+    std::printf("%s: %d take(s), %d clip(s)%s, %lld frames, %d file(s) skipped; validation: %s\n", out.c_str(),
+                r.takes, r.clips, o.mirror ? " with mirrors" : "", (long long)r.frames, r.skipped, r.split.c_str());
   });
 }
 

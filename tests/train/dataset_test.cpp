@@ -115,9 +115,31 @@ TEST(Dataset, NoUsableTakeFailsAndLeavesNothing) {
   o.data = d / "data";
   o.out = d / "cache";
   o.verbose = false;
-  EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
+  try {
+    train::prepare_cache(o, train_fixture::tiny_config());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {  // one line, with why the take was refused (--quiet hides nothing)
+    EXPECT_NE(std::string(e.what()).find("1 file(s) skipped (first: " + (d / "data/x.bvh").string()), std::string::npos)
+        << e.what();
+  }
   EXPECT_FALSE(fs::exists(d / "cache"));
   EXPECT_FALSE(casg::test::has_leftovers(d / "cache"));
+  fs::remove_all(d);
+}
+
+// No split given: fewer than 10 takes get the last 10 % of each as validation (split by whole
+// takes they would have none); 10 or more, every 10th take.
+TEST(Dataset, DefaultSplitAlwaysHasValidation) {
+  const fs::path d = tmpdir("split");
+  train_fixture::write_synthetic_dataset(d / "data");
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.verbose = false;
+  const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
+  EXPECT_EQ(r.split, "the last 10 % of every take");
+  const train::Cache c = train::load_cache(d / "cache");
+  for (const train::CacheClip& k : c.clips) EXPECT_EQ(k.val_from, k.frames - std::llround(0.1 * k.frames)) << k.name;
   fs::remove_all(d);
 }
 
