@@ -1,5 +1,7 @@
 #include "train/checkpoint.hpp"
 
+#include <cmath>
+
 #include "core/error.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
@@ -37,6 +39,9 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
   for (const std::string& n : f.names()) {
     if (n == kStateName) continue;
     c.tensors[n] = model::HostParam{f.get(n).shape, f.get_f32(n)};
+    // NaN weights or Adam moments would train on into a model of NaN saved as trained.
+    for (float v : c.tensors[n].data)
+      check(std::isfinite(v), path.string() + ": tensor '" + n + "' holds a value that is not finite");
   }
   return c;
 }

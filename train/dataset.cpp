@@ -435,6 +435,11 @@ std::vector<float> load_rows(const fs::path& p, int64_t rows, int64_t cols) {
   io::NpyArray a = io::read_npy(p);
   check(a.shape.size() == 2 && a.shape[0] == rows && a.shape[1] == cols,
         p.string() + ": unexpected shape (the cache is damaged: prepare it again)");
+  // NaN here would train a model of NaN weights and save it as trained.
+  for (size_t i = 0; i < a.data.size(); ++i)
+    check(std::isfinite(a.data[i]), p.string() + ": row " + std::to_string(i / size_t(cols)) + ", column " +
+                                        std::to_string(i % size_t(cols)) +
+                                        " is not finite (the cache is damaged: prepare it again)");
   return std::move(a.data);
 }
 }  // namespace
@@ -451,42 +456,64 @@ Cache load_cache(const fs::path& dir) {
   check(j.value("format", "") == kCacheDir.format, ip.string() + ": not a casg cache index");
   Cache c;
   c.dir = dir;
-  c.fps = j.at("fps");
-  c.sample_rate = j.at("sample_rate");
-  c.n_fft = j.at("audio").at("n_fft");
-  c.hop = j.at("audio").at("hop");
-  c.n_mels = j.at("audio").at("n_mels");
-  c.joints = j.at("joints");
-  c.Dp = j.at("pose_dims");
-  c.Dpred = j.at("prediction_dims");
-  c.F = j.at("audio_features");
-  c.text_dim = j.at("text").at("dim");
-  c.text_window = j.at("text").at("window");
-  c.text_stride = j.at("text").at("stride");
-  c.skipped = int(j.at("skipped").size());
-  if (j.contains("wavlm") && !j["wavlm"].is_null()) {
-    const json& w = j["wavlm"];
-    c.wavlm.model = w.at("model");
-    c.wavlm.dim = w.at("dim");
-    c.wavlm.hidden_state = w.at("hidden_state");
-    c.wavlm.layers = w.at("layers");
-    c.wavlm.rate = w.at("rate");
+  const std::string damaged = " (the cache is damaged: prepare it again)";
+  // Every field of the index, of the right type and range, before any clip is read.
+  json clip_list;
+  try {
+    clip_list = j.at("clips");
+    check(clip_list.is_array(), ip.string() + ": \"clips\" is not a list" + damaged);
+    c.fps = j.at("fps");
+    c.sample_rate = j.at("sample_rate");
+    c.n_fft = j.at("audio").at("n_fft");
+    c.hop = j.at("audio").at("hop");
+    c.n_mels = j.at("audio").at("n_mels");
+    c.joints = j.at("joints");
+    c.Dp = j.at("pose_dims");
+    c.Dpred = j.at("prediction_dims");
+    c.F = j.at("audio_features");
+    c.text_dim = j.at("text").at("dim");
+    c.text_window = j.at("text").at("window");
+    c.text_stride = j.at("text").at("stride");
+    c.skipped = int(j.at("skipped").size());
+    if (j.contains("wavlm") && !j["wavlm"].is_null()) {
+      const json& w = j["wavlm"];
+      c.wavlm.model = w.at("model");
+      c.wavlm.dim = w.at("dim");
+      c.wavlm.hidden_state = w.at("hidden_state");
+      c.wavlm.layers = w.at("layers");
+      c.wavlm.rate = w.at("rate");
+    }
+    check(c.fps > 0 && c.joints > 0 && c.Dp > 0 && c.Dpred > 0 && c.F > 0 && c.text_dim >= 0 && c.wavlm.dim >= 0,
+          ip.string() + ": a size or rate is not positive" + damaged);
+  } catch (const json::exception& e) {
+    fail(ip.string() + ": " + e.what() + damaged);
   }
   c.in_stats = motion::load_stats(dir / "stats_input.json");
   c.out_stats = motion::load_stats(dir / "stats_output.json");
-  for (const json& jc : j.at("clips")) {
+  for (const json& jc : clip_list) {
     CacheClip k;
-    k.name = jc.at("name");
-    k.source = jc.at("source");
-    k.mirrored = jc.at("mirrored");
-    k.time_scale = jc.value("time_scale", 1.0);
-    k.frames = jc.at("frames");
-    k.val_from = jc.at("val_from");
+    int64_t text_windows = 0;
+    try {
+      k.name = jc.at("name");
+      k.source = jc.at("source");
+      k.mirrored = jc.at("mirrored");
+      k.time_scale = jc.value("time_scale", 1.0);
+      k.frames = jc.at("frames");
+      k.val_from = jc.at("val_from");
+      if (c.text_dim > 0) text_windows = jc.at("text_windows");
+    } catch (const json::exception& e) {
+      fail(ip.string() + ": clip " + std::to_string(c.clips.size()) + ": " + e.what() + damaged);
+    }
+    check(!k.name.empty() && k.name.find('/') == std::string::npos && k.name.find("..") == std::string::npos,
+          ip.string() + ": clip name '" + k.name + "' is not a file name" + damaged);
+    check(k.frames >= 0 && k.val_from >= 0 && k.val_from <= k.frames && text_windows >= 0,
+          ip.string() + ": clip '" + k.name + "': val_from " + std::to_string(k.val_from) + " outside its " +
+              std::to_string(k.frames) + " frames" + damaged);
     const std::string base = (dir / "clips" / k.name).string();
     k.pose = load_rows(base + ".pose.npy", k.frames, c.Dp);
     k.pred = load_rows(base + ".pred.npy", k.frames, c.Dpred);
     k.audio = load_rows(base + ".audio.npy", k.frames, c.F);
-    if (c.text_dim > 0) k.text = load_rows(base + ".text.npy", jc.at("text_windows"), c.text_dim);
+    if (c.text_dim > 0) k.text = load_rows(base + ".text.npy", text_windows, c.text_dim);
     if (c.wavlm.dim > 0) k.wavlm = load_rows(base + ".wavlm.npy", k.frames, c.wavlm.dim);
     c.clips.push_back(std::move(k));
   }
@@ -555,6 +582,9 @@ std::vector<Window> WindowSampler::next(int64_t batch) {
 }
 
 void WindowSampler::seek(int64_t epoch, int64_t cursor) {
+  check(epoch >= 0 && cursor >= 0 && cursor <= int64_t(order_.size()),
+        "data position (epoch " + std::to_string(epoch) + ", cursor " + std::to_string(cursor) + ") is outside the " +
+            std::to_string(order_.size()) + " training windows (a damaged checkpoint, or another cache's)");
   epoch_ = epoch;
   cursor_ = cursor;
   shuffle();

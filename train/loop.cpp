@@ -58,7 +58,14 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     check(!o.checkpoint.empty() && fs::exists(o.checkpoint),
           (o.checkpoint.empty() ? std::string("--resume") : o.checkpoint.string()) +
               ": no checkpoint to resume from (leave out --resume to start from the beginning)");
-    t.load_state(load_checkpoint(o.checkpoint));
+    try {
+      t.load_state(load_checkpoint(o.checkpoint));
+    } catch (const nlohmann::json::exception& e) {
+      fail(o.checkpoint.string() + ": damaged training state: " + e.what());
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      fail(m.rfind(o.checkpoint.string(), 0) == 0 ? m : o.checkpoint.string() + ": " + m);
+    }
     resumed = true;
     if (o.progress) std::fprintf(stderr, "train: resumed from %s at iteration %lld\n", o.checkpoint.string().c_str(),
                                  (long long)t.iteration());

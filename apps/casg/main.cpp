@@ -1,6 +1,7 @@
 // casg: conditional autoregressive co-speech gesture generation on Vulkan compute.
 #include <cstdio>
 #include <exception>
+#include <new>
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -39,6 +40,9 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "casg: error: out of memory (an input or option asks for more than this machine has)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "casg: error: %s\n", e.what());
     return 1;

@@ -1,11 +1,15 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
+#include "io/npy.hpp"
 #include "kernels/resample.hpp"
 #include "model/pipeline.hpp"
 #include "model/wavlm.hpp"
@@ -304,5 +308,50 @@ TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
   EXPECT_THROW(train::prepare_cache(o, tiny), Error);
   EXPECT_FALSE(fs::exists(d / "bad"));
   EXPECT_FALSE(casg::test::has_leftovers(d / "bad"));
+  fs::remove_all(d);
+}
+
+// A damaged cache fails naming its file, before training starts: a missing or mistyped field,
+// val_from beyond the frames (it used to crash), a clip name that leaves the folder, NaN rows
+// (they used to train a model of NaN weights saved as trained).
+TEST(Dataset, DamagedCacheIsRefused) {
+  const fs::path d = tmpdir("damaged");
+  train_fixture::write_synthetic_dataset(d / "data");
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.verbose = false;
+  train::prepare_cache(o, train_fixture::tiny_config());
+  const fs::path index = d / "cache/index.json";
+  const nlohmann::json good = nlohmann::json::parse(io::read_file(index));
+  auto error_with = [&](const std::function<void(nlohmann::json&)>& damage) {
+    nlohmann::json j = good;
+    damage(j);
+    io::write_file_atomic(index, j.dump());
+    try {
+      train::load_cache(d / "cache");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(error_with([](nlohmann::json& j) { j.erase("fps"); }).find(index.string() + ": "), std::string::npos);
+  EXPECT_NE(error_with([](nlohmann::json& j) { j["joints"] = "four"; }).find("the cache is damaged"), std::string::npos);
+  EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["val_from"] = 100000; }).find("val_from 100000 outside"),
+            std::string::npos);
+  EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["name"] = "../../x"; }).find("is not a file name"),
+            std::string::npos);
+  io::write_file_atomic(index, good.dump());
+  const fs::path pose = d / "cache/clips" / (good["clips"][0]["name"].get<std::string>() + ".pose.npy");
+  io::NpyArray a = io::read_npy(pose);
+  a.data[a.shape[1] * 3 + 2] = std::nanf("");
+  io::write_npy(pose, a.shape, a.data.data());
+  try {
+    train::load_cache(d / "cache");
+    ADD_FAILURE() << "NaN accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(pose.string() + ": row 3, column 2 is not finite"), std::string::npos)
+        << e.what();
+  }
   fs::remove_all(d);
 }

@@ -4,9 +4,11 @@
 #include <filesystem>
 #include <memory>
 
+#include "core/error.hpp"
 #include "model/casg_model.hpp"
 #include "motion/bvh.hpp"
 #include "tests/train/synthetic_data.hpp"
+#include "train/checkpoint.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
 
@@ -190,6 +192,35 @@ TEST(Trainer, LoopLowersValidationLossAndResumesFromCheckpoint) {
     EXPECT_EQ(r2.iterations, 42);
     EXPECT_EQ(r2.train_terms.size(), 2u);
     t2->write_back(m2);
+    // A damaged checkpoint fails naming itself: a data cursor outside the windows (it used to
+    // crash), a NaN Adam moment (it used to train on into NaN weights saved as trained).
+    const train::Checkpoint good = train::load_checkpoint(lo.checkpoint);
+    auto resume_error = [&](const train::Checkpoint& bad) {
+      train::save_checkpoint(lo.checkpoint, bad);
+      model::CasgModel m3 = fixture().model;
+      auto t3 = make(sem, ctx, m3, options());
+      try {
+        train::run_training(*t3, lo);
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+      return std::string("(no error)");
+    };
+    train::Checkpoint bad = good;
+    bad.state["cursor"] = -5;
+    const std::string cursor = resume_error(bad);
+    EXPECT_EQ(cursor.rfind(lo.checkpoint.string() + ": ", 0), 0u) << cursor;
+    EXPECT_NE(cursor.find("cursor -5) is outside the"), std::string::npos) << cursor;
+    bad = good;
+    for (auto& [name, t] : bad.tensors)
+      if (name.rfind("adam.", 0) == 0) {
+        t.data[0] = std::nanf("");
+        break;
+      }
+    EXPECT_NE(resume_error(bad).find("holds a value that is not finite"), std::string::npos);
+    bad = good;
+    bad.state.erase("cursor");
+    EXPECT_NE(resume_error(bad).find(lo.checkpoint.string() + ": damaged training state"), std::string::npos);
   }
 }
 
