@@ -92,8 +92,18 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     write(j);
     return v;
   };
+  // A step that went non-finite ends the run with the last good checkpoint kept: a NaN loss,
+  // or NaN weights or Adam moments about to be saved (a NaN gradient shows there first).
+  const std::string kept = o.checkpoint.empty() ? std::string()
+                                                : "; the last checkpoint, " + o.checkpoint.string() + ", is kept";
   auto checkpoint = [&]() {
-    if (!o.checkpoint.empty()) save_checkpoint(o.checkpoint, t.save_state());
+    if (o.checkpoint.empty()) return;
+    const Checkpoint c = t.save_state();
+    for (const auto& [name, tensor] : c.tensors)
+      for (float v : tensor.data)
+        check(std::isfinite(v), std::string(t.stage()) + ": training diverged by iteration " +
+                                    std::to_string(t.iteration()) + " ('" + name + "' is not finite)" + kept);
+    save_checkpoint(o.checkpoint, c);
   };
   if (!resumed) r.first_val = validate();
   const auto t0 = std::chrono::steady_clock::now();
@@ -106,6 +116,9 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
   };
   while (!done()) {
     Terms tr = t.step();
+    for (const auto& [k, v] : tr)
+      check(std::isfinite(v), std::string(t.stage()) + ": training diverged at iteration " +
+                                  std::to_string(t.iteration()) + " (loss term " + k + " is not finite)" + kept);
     const Terms ex = t.extra();
     r.train_terms.push_back(tr);
     const int64_t it = t.iteration();
