@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/run_files.hpp"
+#include "io/temp_cleanup.hpp"
 
 namespace casg::io {
 
@@ -13,11 +14,14 @@ AtomicFile::AtomicFile(std::filesystem::path path)
     : path_(std::move(path)),
       temp_(path_.string() + ".tmp." + std::to_string(::getpid())) {
   check_output_file(path_);
+  slot_ = register_temp(temp_);
   out_.open(temp_, std::ios::binary | std::ios::trunc);
+  if (!out_.good()) unregister_temp(slot_);
   check(out_.good(), path_.string() + ": cannot open for writing");
 }
 
 AtomicFile::~AtomicFile() {
+  unregister_temp(slot_);
   if (committed_) return;
   out_.close();
   std::error_code ec;
@@ -31,6 +35,8 @@ void AtomicFile::commit() {
   std::error_code ec;
   std::filesystem::rename(temp_, path_, ec);
   check(!ec, path_.string() + ": cannot rename temp file: " + ec.message());
+  unregister_temp(slot_);
+  slot_ = -1;
   committed_ = true;
 }
 

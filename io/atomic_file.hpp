@@ -1,6 +1,7 @@
 #pragma once
 // Output files appear whole or not at all: write to "<path>.tmp.<pid>", then rename. The
-// constructor applies io/run_files.hpp's policy (no directory, device or input of the run).
+// constructor applies io/run_files.hpp's policy (no directory, device or input of the run);
+// SIGINT/SIGTERM/SIGHUP remove the temp file (io/temp_cleanup.hpp).
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -24,6 +25,7 @@ class AtomicFile {
   std::filesystem::path path_, temp_;
   std::ofstream out_;
   bool committed_ = false;
+  int slot_ = -1;  // io/temp_cleanup.hpp: removed if a signal ends the process first
 };
 
 // Whole-file convenience for small outputs.

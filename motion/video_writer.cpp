@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "io/run_files.hpp"
+#include "io/temp_cleanup.hpp"
 
 extern char** environ;
 
@@ -60,6 +61,7 @@ VideoWriter::VideoWriter(std::filesystem::path out, int width, int height, doubl
     fail(name + ": cannot run ffmpeg (is it installed? apt-get install ffmpeg)");
   }
   fd_ = fds[1];
+  slot_ = io::register_temp(temp_);
   std::signal(SIGPIPE, SIG_IGN);  // an ffmpeg that dies shows up as a failed write, not a kill
 }
 
@@ -85,6 +87,8 @@ void VideoWriter::finish() {
   std::error_code ec;
   std::filesystem::rename(temp_, out_, ec);
   check(!ec, out_.string() + ": cannot rename temp file: " + ec.message());
+  io::unregister_temp(slot_);
+  slot_ = -1;
   done_ = true;
 }
 
@@ -99,6 +103,7 @@ VideoWriter::~VideoWriter() {
     std::error_code ec;
     std::filesystem::remove(temp_, ec);
   }
+  io::unregister_temp(slot_);
 }
 
 }  // namespace casg::motion

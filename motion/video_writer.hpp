@@ -28,6 +28,7 @@ class VideoWriter {
   int fd_ = -1;
   pid_t pid_ = -1;
   bool done_ = false;
+  int slot_ = -1;  // io/temp_cleanup.hpp: the temp file goes if a signal ends the process
 };
 
 }  // namespace casg::motion

@@ -141,6 +141,31 @@ TEST_F(CasgCli, WavLMBranch) {
   EXPECT_FALSE(fs::exists(d("wx.bvh")));
 }
 
+// SIGINT or SIGTERM while --stream writes: the temp file beside the output is removed and the
+// process ends by the signal (it used to leave out.bvh.tmp.PID).
+TEST_F(CasgCli, InterruptedStreamLeavesNothing) {
+  const std::vector<float> second(16000, 0.0f);
+  write_wav(d("head.wav"), second);
+  std::string wav = casg::io::read_file(d("head.wav"));
+  std::memset(wav.data() + 4, 0xff, 4);   // RIFF size unknown, as a pipe writes it
+  std::memset(wav.data() + 40, 0xff, 4);  // data size unknown
+  casg::io::write_file_atomic(d("head.wav"), wav);
+  for (const char* sig : {"INT", "TERM"}) {
+    // set -m: a background job of a script would otherwise start with SIGINT ignored; %1 is the
+    // whole pipeline, so the feeder goes too.
+    const std::string script = "set -m; (cat " + d("head.wav") + "; sleep 8) | " + std::string(CASG_BINARY) +
+                               " generate --model " + d("m") + " --audio - --out " + d("live.bvh") +
+                               " --stream --chunk-ms 100 --device cpu 2>/dev/null & sleep 3; kill -" + sig +
+                               " %1; wait %1; echo $? > " + d("rc.txt");
+    ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0);
+    EXPECT_EQ(casg::io::read_file(d("rc.txt")), std::string(sig) == "INT" ? "130\n" : "143\n") << sig;
+    EXPECT_FALSE(fs::exists(d("live.bvh"))) << sig;
+    fs::remove(d("live.bvh"));
+    for (const auto& e : fs::directory_iterator(dir_))
+      EXPECT_EQ(e.path().string().find("live.bvh.tmp"), std::string::npos) << sig << ": " << e.path();
+  }
+}
+
 TEST_F(CasgCli, BadInputsFailCleanly) {
   auto expect_fail = [&](const std::string& args, const std::string& needle, const std::string& out) {
     const CliRun r = run(args);

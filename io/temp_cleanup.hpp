@@ -1,0 +1,14 @@
+#pragma once
+// Temp files that a signal must not leave behind: an output being written (io::AtomicFile, the
+// video writer) registers its temp path; SIGINT, SIGTERM or SIGHUP removes every registered
+// path, then ends the process as the signal would have. (SIGKILL cannot be caught: its temp file
+// stays, named <output>.tmp.<pid>.) A handler the program installed itself is left in place.
+#include <filesystem>
+
+namespace casg::io {
+
+// A slot for `path`, or -1 when all are taken (the file is then removed only by its owner).
+int register_temp(const std::filesystem::path& path);
+void unregister_temp(int slot);  // -1: nothing
+
+}  // namespace casg::io
