@@ -1,5 +1,6 @@
 #include "io/safetensors.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -38,6 +39,7 @@ TensorMap parse_safetensors(const MappedFile& file) {
   const uint8_t* base = file.data() + 8 + header_len;
   const uint64_t data_size = file.size() - 8 - header_len;
   TensorMap out;
+  std::vector<std::pair<uint64_t, uint64_t>> ranges;  // each tensor's [begin, end) in the data
   for (const auto& [name, info] : header.items()) {
     if (name == "__metadata__") continue;
     const std::string where = fn + ": tensor '" + name + "'";
@@ -45,7 +47,14 @@ TensorMap parse_safetensors(const MappedFile& file) {
       TensorView t;
       t.dtype = parse_dtype(info.at("dtype").get<std::string>(), where);
       t.shape = info.at("shape").get<std::vector<int64_t>>();
-      for (int64_t d : t.shape) check(d >= 0, where + ": negative dimension");
+      // Sizes checked against the data as they multiply: no shape can overflow nbytes().
+      uint64_t elements = 1;
+      for (int64_t d : t.shape) {
+        check(d >= 0, where + ": negative dimension");
+        check(d == 0 || elements <= data_size / uint64_t(d), where + ": shape " + shape_string(t.shape) +
+                                                                 " is larger than the file's data");
+        elements *= uint64_t(d);
+      }
       const auto off = info.at("data_offsets").get<std::vector<uint64_t>>();
       check(off.size() == 2 && off[0] <= off[1], where + ": bad data_offsets");
       check(off[1] <= data_size, where + ": data_offsets [" + std::to_string(off[0]) + ", " +
@@ -58,10 +67,17 @@ TensorMap parse_safetensors(const MappedFile& file) {
                 std::to_string(t.nbytes()) + ")");
       t.data = base + off[0];
       out.emplace(name, std::move(t));
+      if (off[1] > off[0]) ranges.emplace_back(off[0], off[1]);
     } catch (const nlohmann::json::exception& e) {
       fail(where + ": bad header entry: " + e.what());
     }
   }
+  // The format's rule (huggingface/safetensors validates it too): tensors do not overlap, so no
+  // two names alias the same bytes.
+  std::sort(ranges.begin(), ranges.end());
+  for (size_t i = 1; i < ranges.size(); ++i)
+    check(ranges[i].first >= ranges[i - 1].second,
+          fn + ": bad safetensors header: two tensors overlap at byte " + std::to_string(ranges[i].first));
   return out;
 }
 

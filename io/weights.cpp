@@ -147,17 +147,10 @@ std::vector<float> WeightFile::get_f32(const std::string& name,
       case DType::F64: out[i] = float(load<double>(p)); break;
       case DType::F16: out[i] = half_to_float(load<uint16_t>(p)); break;
       case DType::BF16: out[i] = std::bit_cast<float>(uint32_t(load<uint16_t>(p)) << 16); break;
-      case DType::I64: out[i] = float(load<int64_t>(p)); break;
-      case DType::I32: out[i] = float(load<int32_t>(p)); break;
-      case DType::I16: out[i] = float(load<int16_t>(p)); break;
-      case DType::I8: out[i] = float(load<int8_t>(p)); break;
-      case DType::U64: out[i] = float(load<uint64_t>(p)); break;
-      case DType::U32: out[i] = float(load<uint32_t>(p)); break;
-      case DType::U16: out[i] = float(load<uint16_t>(p)); break;
-      case DType::U8: case DType::Bool: out[i] = float(*p); break;
       default:
-        fail(path() + ": tensor '" + name + "': cannot convert " + dtype_name(t.dtype) +
-             " to float32");
+        // Weights are floating point: an integer dtype here is a damaged or relabelled file,
+        // whose bytes read as integers would be garbage weights loaded without a word.
+        fail(path() + ": tensor '" + name + "' is " + dtype_name(t.dtype) + ", not a floating-point tensor");
     }
   }
   return out;

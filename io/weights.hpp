@@ -44,7 +44,8 @@ class WeightFile {
   std::vector<std::string> names() const;  // sorted
   const TensorView& get(const std::string& name) const;  // error if missing
 
-  // Converted to float32 (F64/F16/BF16/integers), contiguous (strided views materialised).
+  // Converted to float32 from F32/F64/F16/BF16 (an integer tensor fails), contiguous (strided
+  // views materialised).
   // A non-empty expected_shape must match exactly.
   std::vector<float> get_f32(const std::string& name,
                              const std::vector<int64_t>& expected_shape = {}) const;

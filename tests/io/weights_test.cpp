@@ -113,6 +113,18 @@ TEST(Weights, DamagedSafetensors) {
                "tensor 'w': 4 bytes for shape [3] F32");
   expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","data_offsets":[0,4]}})", "abcd"),
                "tensor 'w': bad header entry");
+  // Two names over the same bytes; a shape whose byte count overflows 64 bits.
+  expect_error(safetensors_bytes(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
+                                 R"("b":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
+                                 "abcd"),
+               "two tensors overlap at byte 0");
+  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[4611686018427387905,4],"data_offsets":[0,4]}})",
+                                 "abcd"),
+               "tensor 'w': shape [4611686018427387905, 4] is larger than the file's data");
+  // An F32 tensor relabelled I32 is not read as weights.
+  write_file_atomic(p, safetensors_bytes(R"({"w":{"dtype":"I32","shape":[1],"data_offsets":[0,4]}})", "abcd"));
+  const std::string relabelled = error_of([&] { WeightFile(p).get_f32("w"); });
+  EXPECT_NE(relabelled.find("tensor 'w' is I32, not a floating-point tensor"), std::string::npos) << relabelled;
   // A truncated copy of the real fixture.
   const std::string whole = read_file(kDir + "fixture.safetensors");
   expect_error(whole.substr(0, whole.size() - 10), "out of range");
