@@ -1,9 +1,14 @@
 #include "model/config.hpp"
 
+#include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <type_traits>
+#include <utility>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/audio.hpp"
 
 namespace casg::model {
 
@@ -13,7 +18,24 @@ void ModelConfig::validate() const {
   auto pos = [](int v, const char* name) {
     check(v > 0, std::string("model config: ") + name + " must be positive, got " + std::to_string(v));
   };
-  check(fps > 0, "model config: fps must be positive");
+  // Upper bounds too: sizes far past any model's would only allocate without end.
+  auto at_most = [](int64_t v, int64_t max, const char* name) {
+    check(v <= max, std::string("model config: ") + name + " = " + std::to_string(v) + " is more than " +
+                        std::to_string(max));
+  };
+  check(fps > 0 && fps <= 1000, "model config: fps must be in (0, 1000]");
+  check(sample_rate >= io::kMinSampleRate && sample_rate <= io::kMaxSampleRate,
+        "model config: sample_rate must be " + std::to_string(io::kMinSampleRate) + "-" +
+            std::to_string(io::kMaxSampleRate) + " Hz");
+  for (const auto& [v, name] : {std::pair<int64_t, const char*>{n_fft, "n_fft"}, {hop, "hop"}, {n_mels, "n_mels"},
+                                {audio_channels, "audio_channels"}, {audio_dim, "audio_dim"}, {joints, "joints"},
+                                {style_dim, "style_dim"}, {style_hidden, "style_hidden"}, {hidden, "hidden"},
+                                {sem_hidden, "sem.hidden"}, {sem_latent, "sem.latent"}, {sem_codes, "sem.codes"},
+                                {sem_window, "sem.window"}, {wavlm_dim, "wavlm.dim"}, {wavlm_embed, "wavlm.embed"}})
+    at_most(v, 1 << 16, name);
+  for (const auto& [v, name] : {std::pair<int64_t, const char*>{layers, "layers"}, {sem_layers, "sem.layers"},
+                                {style_blocks, "style_blocks"}, {style_heads, "style_heads"}})
+    at_most(v, 64, name);
   pos(sample_rate, "sample_rate");
   pos(n_fft, "n_fft");
   pos(hop, "hop");
@@ -117,9 +139,26 @@ void save_config(const std::filesystem::path& path, const ModelConfig& c) {
 
 namespace {
 
+// A field of exactly its type: nlohmann's get<int> would truncate 256.9 and wrap 2^40 + 256.
 template <class T>
 void get(const json& obj, const char* key, T& out) {
-  if (obj.contains(key) && !obj[key].is_null()) out = obj[key].get<T>();
+  if (!obj.contains(key) || obj[key].is_null()) return;
+  const json& v = obj[key];
+  if constexpr (std::is_same_v<T, bool>) {
+    check(v.is_boolean(), std::string(key) + " must be true or false, got " + v.dump());
+  } else if constexpr (std::is_integral_v<T>) {
+    check(v.is_number_integer(), std::string(key) + " must be an integer, got " + v.dump());
+    const bool fits = v.is_number_unsigned()
+                          ? v.get<uint64_t>() <= uint64_t(std::numeric_limits<T>::max())
+                          : v.get<int64_t>() >= int64_t(std::numeric_limits<T>::min()) &&
+                                v.get<int64_t>() <= int64_t(std::numeric_limits<T>::max());
+    check(fits, std::string(key) + " = " + v.dump() + " is out of range");
+  } else if constexpr (std::is_floating_point_v<T>) {
+    check(v.is_number() && std::isfinite(v.get<double>()), std::string(key) + " must be a finite number, got " + v.dump());
+  } else {
+    check(v.is_string(), std::string(key) + " must be a string, got " + v.dump());
+  }
+  out = v.get<T>();
 }
 
 }  // namespace
@@ -201,6 +240,8 @@ ModelConfig load_config(const std::filesystem::path& path) {
     }
   } catch (const json::exception& e) {
     fail(file + ": invalid model config: " + e.what());
+  } catch (const Error& e) {
+    fail(file + ": " + e.what());
   }
   try {
     c.validate();

@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/error.hpp"
+#include "io/audio.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/elementwise.hpp"
@@ -70,6 +71,9 @@ WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
       j.bad("conv_dim", "conv sizes must be positive");
   if (c.hidden < 1 || c.layers < 1 || c.heads < 1 || c.ffn < 1 || c.hidden % c.heads != 0)
     j.bad("num_attention_heads", "needs positive sizes and heads dividing hidden_size");
+  // WavLM large has 24 layers of 1024 (FFN 4096): far past that a config only allocates.
+  if (c.layers > 256) j.bad("num_hidden_layers", "is more than 256");
+  if (c.hidden > (1 << 16) || c.ffn > (1 << 18)) j.bad("hidden_size", "hidden_size or intermediate_size is implausibly large");
   if (c.pos_kernel < 1 || c.pos_groups < 1 || c.hidden % c.pos_groups != 0)
     j.bad("num_conv_pos_embedding_groups", "must divide hidden_size");
   if (c.num_buckets < 4 || c.max_distance <= c.num_buckets / 4)
@@ -80,7 +84,10 @@ WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
   if (std::filesystem::exists(pre)) {
     const JsonFields p(read_json_file(pre), pre.string());
     c.normalize_input = p.boolean("do_normalize", c.normalize_input);
-    c.sample_rate = int(p.integer("sampling_rate", c.sample_rate));
+    const int64_t rate = p.integer("sampling_rate", c.sample_rate);
+    if (rate < io::kMinSampleRate || rate > io::kMaxSampleRate)
+      p.bad("sampling_rate", "must be " + std::to_string(io::kMinSampleRate) + "-" + std::to_string(io::kMaxSampleRate) + " Hz");
+    c.sample_rate = int(rate);
   }
   return c;
 }

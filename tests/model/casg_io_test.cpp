@@ -77,6 +77,23 @@ TEST(CasgConfig, RoundTripsAndPresets) {
     EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("hidden"), std::string::npos) << e.what();
   }
+  // Values of the wrong type or range: refused, not truncated (256.9, 2^40 + 256) or trusted (1e308).
+  for (const auto& [field, says] : std::vector<std::pair<std::string, std::string>>{
+           {R"("generator": {"hidden": 256.9})", "hidden must be an integer, got 256.9"},
+           {R"("generator": {"hidden": 1099511628032})", "hidden = 1099511628032 is out of range"},
+           {R"("fps": 1e308)", "fps must be in (0, 1000]"},
+           {R"("sample_rate": 1)", "sample_rate must be 4000-768000 Hz"},
+           {R"("generator": {"layers": 1000000})", "layers = 1000000 is more than 64"},
+           {R"("trained": "yes")", "trained must be true or false"}}) {
+    io::write_file_atomic(dir / "typed.json", R"({"format": "casg-model", "version": 1, )" + field + "}");
+    try {
+      model::load_config(dir / "typed.json");
+      ADD_FAILURE() << field;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find((dir / "typed.json").string() + ": "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  }
   io::write_file_atomic(dir / "junk.json", "{ not json");
   EXPECT_THROW(model::load_config(dir / "junk.json"), Error);
   fs::remove_all(dir);

@@ -146,6 +146,20 @@ TEST(WavLMErrors, MissingAndMisshapenTensorsNameFileAndTensor) {
     const std::string err = test::error_of([&] { model::WavLMModel::load(ctx, dir.path()); });
     EXPECT_NE(err.find("config.json: 'feat_extract_norm'"), std::string::npos) << err;
   }
+  {
+    // Sizes that would only allocate (10^6 layers used to take 2.7 GB), a rate of 0 Hz (it used
+    // to be blamed on the WAV): refused naming the file and the key, before any tensor is read.
+    TempDir dir("wavlm_sizes");
+    auto cfg = nlohmann::json::parse(std::ifstream(src / "config.json"));
+    cfg["num_hidden_layers"] = 1000000;
+    std::ofstream(dir.path() / "config.json") << cfg.dump();
+    std::string err = test::error_of([&] { model::WavLMModel::load(ctx, dir.path()); });
+    EXPECT_NE(err.find("config.json: 'num_hidden_layers' is more than 256"), std::string::npos) << err;
+    std::ofstream(dir.path() / "config.json") << nlohmann::json::parse(std::ifstream(src / "config.json")).dump();
+    std::ofstream(dir.path() / "preprocessor_config.json") << R"({"sampling_rate": 0})";
+    err = test::error_of([&] { model::WavLMModel::load(ctx, dir.path()); });
+    EXPECT_NE(err.find("preprocessor_config.json: 'sampling_rate' must be 4000-768000 Hz"), std::string::npos) << err;
+  }
   const auto m = model::WavLMModel::load(ctx, src);
   EXPECT_NE(test::error_of([&] { m.forward(ctx, std::vector<float>(29, 0.1f)); }).find("too short"),
             std::string::npos);
