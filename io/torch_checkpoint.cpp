@@ -1,5 +1,6 @@
 #include "io/torch_checkpoint.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <functional>
 #include <unordered_map>
@@ -107,7 +108,11 @@ struct Value {
   V storage;  // Tensor
   int64_t offset = 0;
   std::vector<int64_t> shape, strides;
+  int depth = 0;  // containers below this one: bounded, so no walk or destructor recurses deeply
 };
+
+// A state dict is a few levels deep; a hostile pickle nests 10^6 levels or holds itself.
+constexpr int kMaxPickleDepth = 100;
 
 V make(Value::Kind k) {
   auto v = std::make_shared<Value>();
@@ -205,9 +210,19 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
     check(!stack.empty(), where + ": pickle stack underflow");
     return stack.back();
   };
+  // Every element enters a container here: depth counted, a container never inside itself.
+  const auto adopt = [&](const V& c, const std::vector<V>& items) {
+    for (const V& e : items) {
+      check(e.get() != c.get(), where + ": a pickled container that holds itself");
+      c->depth = std::max(c->depth, e->depth + 1);
+      check(c->depth <= kMaxPickleDepth, where + ": pickle nested more than " + std::to_string(kMaxPickleDepth) +
+                                             " levels deep");
+      c->items.push_back(e);
+    }
+  };
   const auto dict_set = [&](V& d, std::vector<V>& kv) {
     if (d->kind != Value::Dict) return;  // e.g. SETITEMS on an opaque object: ignore
-    for (auto& e : kv) d->items.push_back(e);
+    adopt(d, kv);
   };
   for (;;) {
     const uint64_t at = p;
@@ -277,20 +292,20 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(g);
         break;
       }
-      case 't': { V t = make(Value::Tuple); t->items = pop_mark(); stack.push_back(t); break; }
+      case 't': { V t = make(Value::Tuple); adopt(t, pop_mark()); stack.push_back(t); break; }
       case 0x85: case 0x86: case 0x87: {
         const size_t n = op - 0x84u;
         check(stack.size() >= n, where + ": pickle stack underflow");
         V t = make(Value::Tuple);
-        t->items.assign(stack.end() - long(n), stack.end());
+        adopt(t, std::vector<V>(stack.end() - long(n), stack.end()));
         stack.resize(stack.size() - n);
         stack.push_back(t);
         break;
       }
-      case 'l': { V t = make(Value::List); t->items = pop_mark(); stack.push_back(t); break; }
-      case 'd': { V t = make(Value::Dict); t->items = pop_mark(); stack.push_back(t); break; }
-      case 'a': { V v = pop(); top()->items.push_back(v); break; }
-      case 'e': { auto items = pop_mark(); for (auto& v : items) top()->items.push_back(v); break; }
+      case 'l': { V t = make(Value::List); adopt(t, pop_mark()); stack.push_back(t); break; }
+      case 'd': { V t = make(Value::Dict); adopt(t, pop_mark()); stack.push_back(t); break; }
+      case 'a': { V v = pop(); adopt(top(), {v}); break; }
+      case 'e': { adopt(top(), pop_mark()); break; }
       case 's': { V val = pop(), key = pop(); std::vector<V> kv{key, val}; dict_set(top(), kv); break; }
       case 'u': { auto kv = pop_mark(); check(kv.size() % 2 == 0, where + ": odd SETITEMS"); dict_set(top(), kv); break; }
       case 'R': {
@@ -349,14 +364,17 @@ TensorMap parse_torch_checkpoint(const MappedFile& file) {
   const V root = unpickle(pkl->data, pkl->size, fn + ": " + prefix + "data.pkl");
 
   TensorMap out;
-  std::function<void(const V&, const std::string&)> walk = [&](const V& d, const std::string& pre) {
+  std::function<void(const V&, const std::string&, int)> walk = [&](const V& d, const std::string& pre, int depth) {
+    // Containers are depth-bounded as built, but memo references can still close a cycle.
+    check(depth <= kMaxPickleDepth, fn + ": state dict nested more than " + std::to_string(kMaxPickleDepth) +
+                                        " levels deep (or holding itself)");
     for (size_t k = 0; k + 1 < d->items.size(); k += 2) {
       const V& key = d->items[k];
       const V& val = d->items[k + 1];
       if (key->kind != Value::String) continue;
       const std::string name = pre + key->s;
       if (val->kind == Value::Dict) {
-        walk(val, name + ".");
+        walk(val, name + ".", depth + 1);
         continue;
       }
       if (val->kind != Value::Tensor) continue;
@@ -371,12 +389,15 @@ TensorMap parse_torch_checkpoint(const MappedFile& file) {
       t.shape = val->shape;
       t.strides = val->strides;
       int64_t last = val->offset;  // highest element index the view touches
-      bool empty = false;
+      bool empty = false, overflow = false;
       for (size_t i = 0; i < t.shape.size(); ++i) {
         check(t.shape[i] >= 0 && t.strides[i] >= 0, where + ": negative size or stride");
+        int64_t reach = 0;
         if (t.shape[i] == 0) empty = true;
-        else last += (t.shape[i] - 1) * t.strides[i];
+        else overflow |= __builtin_mul_overflow(t.shape[i] - 1, t.strides[i], &reach) ||
+                         __builtin_add_overflow(last, reach, &last);
       }
+      check(!overflow, where + ": view (shape " + shape_string(t.shape) + ") overflows 64-bit offsets");
       check(val->offset >= 0 && (empty || last < storage_numel),
             where + ": view (offset " + std::to_string(val->offset) + ", shape " +
                 shape_string(t.shape) + ") out of range of its storage (" +
@@ -386,7 +407,7 @@ TensorMap parse_torch_checkpoint(const MappedFile& file) {
     }
   };
   check(root->kind == Value::Dict, fn + ": checkpoint is not a dict of tensors");
-  walk(root, "");
+  walk(root, "", 0);
   return out;
 }
 

@@ -144,6 +144,18 @@ TEST(Weights, DamagedTorchCheckpoints) {
   std::filesystem::remove(p);
 }
 
+// Hostile pickles (tools/make_hostile_checkpoints.py): one line naming the file, no crash.
+TEST(Weights, HostileTorchCheckpoints) {
+  for (const auto& [file, says] : std::vector<std::pair<std::string, std::string>>{
+           {"hostile_self.pt", "a pickled container that holds itself"},
+           {"hostile_deep.pt", "nested more than 100 levels deep"},
+           {"hostile_stride.pt", "tensor 'w': view (shape [3, 2]) overflows 64-bit offsets"}}) {
+    const std::string msg = error_of([&] { WeightFile w(kDir + file); });
+    EXPECT_EQ(msg.rfind(kDir + file + ": ", 0), 0u) << msg;
+    EXPECT_NE(msg.find(says), std::string::npos) << msg;
+  }
+}
+
 TEST(Weights, WriterRoundTrip) {
   const std::string p = temp("rt.safetensors");
   std::vector<uint8_t> f32(6 * 4), bf16{0x80, 0x3f, 0x00, 0xc0};  // BF16 1.0, -2.0
