@@ -172,7 +172,7 @@ std::vector<Word> parse_word_json(const std::string& text, const std::string& na
     for (const char* key : {"start", "end"})
       check(e.contains(key) && e[key].is_number(), where + ": needs a number \"" + key + "\"");
     Word w{e["word"].get<std::string>(), e["start"].get<double>(), e["end"].get<double>()};
-    check(std::isfinite(w.start) && w.start >= 0 && w.end >= w.start,
+    check(std::isfinite(w.start) && std::isfinite(w.end) && w.start >= 0 && w.end >= w.start,
           where + ": bad timing (start " + std::to_string(w.start) + ", end " + std::to_string(w.end) + ")");
     out.push_back(std::move(w));
   }

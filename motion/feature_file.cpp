@@ -70,7 +70,11 @@ LoadedFeatures load_features(const std::filesystem::path& npy, int joints, doubl
       const auto& q = j.at("root_start").at("rotation");
       clip.start.position = {p.at(0), p.at(1), p.at(2)};
       clip.start.rotation = glm::normalize(glm::dquat(q.at(0), q.at(1), q.at(2), q.at(3)));
-      if (j.contains("joint_names")) out.joint_names = j["joint_names"].get<std::vector<std::string>>();
+      if (j.contains("joint_names")) {
+        out.joint_names = j["joint_names"].get<std::vector<std::string>>();
+        check(int(out.joint_names.size()) == sj, sname + ": " + std::to_string(out.joint_names.size()) +
+                                                     " joint names for " + std::to_string(sj) + " joints");
+      }
     } catch (const nlohmann::json::exception& e) {
       fail(sname + ": " + e.what());
     }

@@ -107,6 +107,7 @@ NormStats load_stats(const std::filesystem::path& path) {
     fail(name + ": " + e.what());
   }
   for (float v : s.std) check(v > 0 && std::isfinite(v), name + ": std values must be positive");
+  for (float v : s.mean) check(std::isfinite(v), name + ": mean values must be finite");
   return s;
 }
 

@@ -3,7 +3,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
+#include "io/atomic_file.hpp"
 #include "io/npy.hpp"
 #include "motion/kinematics.hpp"
 #include "tests/cli_run.hpp"
@@ -58,6 +60,14 @@ TEST_F(MotionCli, EncodeDecodeRoundTripThroughFiles) {
   double worst = 0;
   for (size_t i = 0; i < pa.size(); ++i) worst = std::max(worst, glm::length(pa[i] - pb[i]));
   EXPECT_LT(worst, 0.05);  // float32 features on disk, 6-decimal BVH
+  // A sidecar with fewer joint names than joints is one line (it used to read past the list).
+  const std::string side = casg::io::read_file(dir_ / "f.json");
+  nlohmann::json j = nlohmann::json::parse(side);
+  j["joint_names"].erase(j["joint_names"].size() - 1);
+  casg::io::write_file_atomic(dir_ / "f.json", j.dump());
+  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " + (dir_ / "x.bvh").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("f.json: 74 joint names for 75 joints"), std::string::npos) << r.output;
 }
 
 TEST_F(MotionCli, EncodeResamplesAndPredictionLayout) {
