@@ -68,10 +68,15 @@ std::string read_file(const std::filesystem::path& path) {
   const uint64_t limit = max_input_bytes();
   const std::string too_big =
       name + ": larger than " + std::to_string(limit) + " bytes (CASG_MAX_INPUT_BYTES raises the limit)";
-  if (fs::is_regular_file(st)) check(fs::file_size(path, ec) <= limit, too_big);
+  std::string out;
+  if (fs::is_regular_file(st)) {
+    const uintmax_t size = fs::file_size(path, ec);
+    check(!ec, name + ": cannot read its size: " + ec.message());
+    check(size <= limit, too_big);
+    out.reserve(size_t(size));
+  }
   std::ifstream in(path, std::ios::binary);
   check(in.good(), name + ": cannot open");
-  std::string out;
   char block[1 << 16];
   while (in.read(block, sizeof block) || in.gcount() > 0) {
     out.append(block, size_t(in.gcount()));

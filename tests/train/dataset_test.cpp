@@ -27,6 +27,15 @@ fs::path tmpdir(const std::string& name) {
   fs::create_directories(p);
   return p;
 }
+
+// Options for the synthetic dataset under d/data into d/cache, without progress output.
+train::PrepareOptions synthetic_options(const fs::path& d) {
+  train::PrepareOptions o;
+  o.data = d / "data";
+  o.out = d / "cache";
+  o.verbose = false;
+  return o;
+}
 }  // namespace
 
 TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
@@ -35,11 +44,8 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   std::ofstream(d / "data/spk1/bad.bvh") << "HIERARCHY\nROOT Hips\n{ garbage";
   train_fixture::write_synthetic_wav(d / "data/spk1/bad.wav", 1.0, 100);
   train_fixture::write_synthetic_bvh(d / "data/spk1/nowav.bvh", 40, 0.0);
-  train::PrepareOptions o;
-  o.data = d / "data";
-  o.out = d / "cache";
+  train::PrepareOptions o = synthetic_options(d);
   o.val_seconds = 0.5;
-  o.verbose = false;
   o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
   o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
   o.text_window = 8;
@@ -81,10 +87,8 @@ TEST(Dataset, PrepareRefusesAnOutThatIsNotACache) {
   fs::create_directories(d / "mine");
   std::ofstream(d / "mine/thesis.tex") << "years of work";
   std::ofstream(d / "notes.txt") << "mine";
-  train::PrepareOptions o;
-  o.data = d / "data";
+  train::PrepareOptions o = synthetic_options(d);
   o.val_seconds = 0.5;
-  o.verbose = false;
   o.overwrite = true;
   const size_t data_files = std::distance(fs::recursive_directory_iterator(d / "data"), {});
   for (const auto& [out, why] : std::vector<std::pair<fs::path, std::string>>{
@@ -115,10 +119,7 @@ TEST(Dataset, NoUsableTakeFailsAndLeavesNothing) {
   fs::create_directories(d / "data");
   std::ofstream(d / "data/x.bvh") << "nonsense";
   train_fixture::write_synthetic_wav(d / "data/x.wav", 1.0, 100);
-  train::PrepareOptions o;
-  o.data = d / "data";
-  o.out = d / "cache";
-  o.verbose = false;
+  train::PrepareOptions o = synthetic_options(d);
   try {
     train::prepare_cache(o, train_fixture::tiny_config());
     ADD_FAILURE() << "no error";
@@ -134,12 +135,9 @@ TEST(Dataset, NoUsableTakeFailsAndLeavesNothing) {
 // No split given: fewer than 10 takes get the last 10 % of each as validation (split by whole
 // takes they would have none); 10 or more, every 10th take.
 TEST(Dataset, DefaultSplitAlwaysHasValidation) {
-  const fs::path d = tmpdir("split");
+  const fs::path d = tmpdir("default_split");
   train_fixture::write_synthetic_dataset(d / "data");
-  train::PrepareOptions o;
-  o.data = d / "data";
-  o.out = d / "cache";
-  o.verbose = false;
+  train::PrepareOptions o = synthetic_options(d);
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.split, "the last 10 % of every take");
   const train::Cache c = train::load_cache(d / "cache");
@@ -150,11 +148,8 @@ TEST(Dataset, DefaultSplitAlwaysHasValidation) {
 TEST(Dataset, SplitByFileAndSeededSampler) {
   const fs::path d = tmpdir("split");
   train_fixture::write_synthetic_dataset(d / "data");
-  train::PrepareOptions o;
-  o.data = d / "data";
-  o.out = d / "cache";
+  train::PrepareOptions o = synthetic_options(d);
   o.val_every = 2;  // the second take is validation
-  o.verbose = false;
   train::prepare_cache(o, train_fixture::tiny_config());
   const train::Cache c = train::load_cache(d / "cache");
   ASSERT_EQ(c.clips.size(), 4u);
@@ -182,9 +177,7 @@ TEST(Dataset, SplitByFileAndSeededSampler) {
 TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
   const fs::path d = tmpdir("speed");
   train_fixture::write_synthetic_dataset(d / "data");
-  train::PrepareOptions o;
-  o.data = d / "data";
-  o.out = d / "cache";
+  train::PrepareOptions o = synthetic_options(d);
   o.val_seconds = 0.5;
   o.mirror = false;
   o.time_scales = {1.0, 0.8};
@@ -192,7 +185,6 @@ TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
   o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
   o.text_window = 8;
   o.text_stride = 4;
-  o.verbose = false;
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.clips, 4);
   const train::Cache c = train::load_cache(d / "cache");
@@ -246,11 +238,8 @@ TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
   const fs::path d = tmpdir("wavlm");
   train_fixture::write_synthetic_dataset(d / "data");
   const fs::path wdir = fs::path(CASG_TEST_DATA) / "model/wavlm_base";  // 32 wide, 2 layers, 800 fps
-  train::PrepareOptions o;
-  o.data = d / "data";
-  o.out = d / "cache";
+  train::PrepareOptions o = synthetic_options(d);
   o.val_seconds = 0.5;
-  o.verbose = false;
   o.wavlm_dir = wdir;
   o.wavlm_layer = -2;
   o.wavlm_on_cpu = true;
@@ -317,10 +306,7 @@ TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
 TEST(Dataset, DamagedCacheIsRefused) {
   const fs::path d = tmpdir("damaged");
   train_fixture::write_synthetic_dataset(d / "data");
-  train::PrepareOptions o;
-  o.data = d / "data";
-  o.out = d / "cache";
-  o.verbose = false;
+  train::PrepareOptions o = synthetic_options(d);
   train::prepare_cache(o, train_fixture::tiny_config());
   const fs::path index = d / "cache/index.json";
   const nlohmann::json good = nlohmann::json::parse(io::read_file(index));
