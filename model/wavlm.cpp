@@ -78,8 +78,8 @@ WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
     j.bad("num_conv_pos_embedding_groups", "must divide hidden_size");
   if (c.num_buckets < 4 || c.max_distance <= c.num_buckets / 4)
     j.bad("num_buckets", "needs num_buckets >= 4 and max_bucket_distance > num_buckets / 4");
-  // The feature extractor's settings; HF's large checkpoints ship do_normalize true.
-  c.normalize_input = c.stable_layer_norm;
+  // The feature extractor's settings (microsoft/wavlm-large ships do_normalize true, -base
+  // false). Without the file the samples go in as given, as to transformers' WavLMModel.
   const auto pre = dir / "preprocessor_config.json";
   if (std::filesystem::exists(pre)) {
     const JsonFields p(read_json_file(pre), pre.string());

@@ -50,7 +50,8 @@ struct WavLMConfig {
 };
 
 // config.json (WavLMConfig fields and defaults) + preprocessor_config.json when present
-// (do_normalize, sampling_rate); without it large models (stable layer norm) normalise.
+// (do_normalize, sampling_rate); without it the input is not normalised (WavLMModel's own
+// forward: normalising is the feature extractor's job, which that file configures).
 WavLMConfig read_wavlm_config(const std::filesystem::path& dir);
 
 // HF hidden_states: layers + 1 entries of [T, hidden]; entry 0 is the encoder input (after

@@ -1,118 +1,33 @@
 #!/usr/bin/env python3
-"""Reference CLIP tokenizer following openai/CLIP simple_tokenizer.py, and the expected ids for
-tests/data/text/clip_cases.json.
+"""The expected ids for tests/data/text/clip_cases.json from openai/CLIP's own tokenizer
+(clip/simple_tokenizer.py, with the real ftfy).
 
-    /usr/bin/python3 tools/clip_tokenizer_reference.py [path/to/bpe_simple_vocab_16e6.txt.gz]
+    /usr/bin/python3 tools/clip_tokenizer_reference.py CLIP_REPO FTFY_REPO [bpe_simple_vocab_16e6.txt.gz]
 
-Uses Debian's python3-regex for the original \\p{L}/\\p{N} pattern. ftfy is not packaged by
-Debian, so fix_text below applies the same subset of ftfy.fix_text as the C++ (quotes,
-ligatures, full-width ASCII, control characters); everything else is as in the original.
+CLIP_REPO: a checkout of openai/CLIP (committed cases: d05afc436d78f1c48dc0dbf8e5980a9d471f35f6);
+FTFY_REPO: a checkout of rspeer/python-ftfy, which Debian does not package (committed cases:
+6.3.1, 74dd0452b48286a3770013b3a02755313bd5575e). Needs Debian's python3-regex and
+python3-wcwidth. The vocabulary defaults to the repository's data/clip copy.
 """
-import gzip
-import html
+import importlib.util
 import json
 import pathlib
-import re
 import sys
 
-import regex
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DEFAULT_VOCAB = ROOT / "data" / "clip" / "bpe_simple_vocab_16e6.txt.gz"
 
 
-def bytes_to_unicode():
-    bs = list(range(ord("!"), ord("~") + 1)) + list(range(ord("¡"), ord("¬") + 1)) + \
-        list(range(ord("®"), ord("ÿ") + 1))
-    cs = bs[:]
-    n = 0
-    for b in range(256):
-        if b not in bs:
-            bs.append(b)
-            cs.append(256 + n)
-            n += 1
-    return dict(zip(bs, [chr(c) for c in cs]))
-
-
-def get_pairs(word):
-    return {(word[i], word[i + 1]) for i in range(len(word) - 1)}
-
-
-LIGATURES = {"\ufb00": "ff", "\ufb01": "fi", "\ufb02": "fl", "\ufb03": "ffi", "\ufb04": "ffl",
-             "\ufb05": "\u017ft", "\ufb06": "st", "\u0132": "IJ", "\u0133": "ij"}
-
-
-def fix_text(text):
-    text = re.sub("[\u02bc\u2018-\u201b]", "'", text)
-    text = re.sub("[\u201c-\u201f]", '"', text)
-    text = "".join(chr(ord(c) - 0xff01 + 0x21) if 0xff01 <= ord(c) <= 0xff5e else c for c in text)
-    text = text.replace("\u3000", " ")
-    text = "".join(LIGATURES.get(c, c) for c in text)
-    return re.sub("[\x00-\x08\x0b\x0e-\x1f\x7f\ufeff]", "", text)
-
-
-class SimpleTokenizer:
-    def __init__(self, bpe_path):
-        self.byte_encoder = bytes_to_unicode()
-        merges = gzip.open(bpe_path).read().decode("utf-8").split("\n")
-        merges = [tuple(m.split()) for m in merges[1:49152 - 256 - 2 + 1]]
-        vocab = list(self.byte_encoder.values())
-        vocab = vocab + [v + "</w>" for v in vocab]
-        vocab += ["".join(m) for m in merges] + ["<|startoftext|>", "<|endoftext|>"]
-        self.encoder = dict(zip(vocab, range(len(vocab))))
-        self.bpe_ranks = dict(zip(merges, range(len(merges))))
-        self.pat = regex.compile(r"""<\|startoftext\|>|<\|endoftext\|>|'s|'t|'re|'ve|'m|'ll|'d|[\p{L}]+|[\p{N}]|[^\s\p{L}\p{N}]+""", regex.IGNORECASE)
-
-    def bpe(self, token):
-        if token in ("<|startoftext|>", "<|endoftext|>"):
-            return token
-        word = tuple(token[:-1]) + (token[-1] + "</w>",)
-        pairs = get_pairs(word)
-        if not pairs:
-            return token + "</w>"
-        while True:
-            bigram = min(pairs, key=lambda p: self.bpe_ranks.get(p, float("inf")))
-            if bigram not in self.bpe_ranks:
-                break
-            first, second = bigram
-            new_word, i = [], 0
-            while i < len(word):
-                try:
-                    j = word.index(first, i)
-                    new_word.extend(word[i:j])
-                    i = j
-                except ValueError:
-                    new_word.extend(word[i:])
-                    break
-                if word[i] == first and i < len(word) - 1 and word[i + 1] == second:
-                    new_word.append(first + second)
-                    i += 2
-                else:
-                    new_word.append(word[i])
-                    i += 1
-            word = tuple(new_word)
-            if len(word) == 1:
-                break
-            pairs = get_pairs(word)
-        return " ".join(word)
-
-    def encode(self, text):
-        text = html.unescape(html.unescape(fix_text(text))).strip()
-        text = re.sub(r"\s+", " ", text).strip().lower()
-        ids = []
-        for token in regex.findall(self.pat, text):
-            if token not in ("<|startoftext|>", "<|endoftext|>"):
-                token = "".join(self.byte_encoder[b] for b in token.encode("utf-8"))
-            ids.extend(self.encoder[t] for t in self.bpe(token).split(" "))
-        return ids
-
-    def tokenize(self, text, context=77):
-        """clip.tokenize(text, truncate=True), without the zero padding."""
-        ids = [self.encoder["<|startoftext|>"]] + self.encode(text) + [self.encoder["<|endoftext|>"]]
-        if len(ids) > context:
-            ids = ids[:context]
-            ids[-1] = self.encoder["<|endoftext|>"]
-        return ids
+def tokenize(tok, text, context=77):
+    """clip.tokenize(text, truncate=True) (openai/CLIP clip/clip.py), without the zero padding;
+    clip.py itself imports torchvision and PIL, so its four lines are repeated here."""
+    sot, eot = tok.encoder["<|startoftext|>"], tok.encoder["<|endoftext|>"]
+    ids = [sot] + tok.encode(text) + [eot]
+    if len(ids) > context:
+        ids = ids[:context]
+        ids[-1] = eot
+    return ids
 
 
 CASES = [
@@ -136,9 +51,17 @@ CASES = [
 
 
 def main():
-    vocab = sys.argv[1] if len(sys.argv) > 1 else DEFAULT_VOCAB
-    tok = SimpleTokenizer(vocab)
-    cases = [{"text": t, "encoded": tok.encode(t), "tokens": tok.tokenize(t)} for t in CASES]
+    if len(sys.argv) not in (3, 4):
+        sys.exit(__doc__)
+    clip_repo, ftfy_repo = sys.argv[1], sys.argv[2]
+    vocab = sys.argv[3] if len(sys.argv) > 3 else DEFAULT_VOCAB
+    sys.path.insert(0, ftfy_repo)
+    spec = importlib.util.spec_from_file_location(
+        "simple_tokenizer", pathlib.Path(clip_repo) / "clip" / "simple_tokenizer.py")
+    simple_tokenizer = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(simple_tokenizer)
+    tok = simple_tokenizer.SimpleTokenizer(str(vocab))
+    cases = [{"text": t, "encoded": tok.encode(t), "tokens": tokenize(tok, t)} for t in CASES]
     assert len(cases[-1]["encoded"]) > 77
     out = ROOT / "tests" / "data" / "text" / "clip_cases.json"
     out.write_text(json.dumps(cases, ensure_ascii=False, indent=1) + "\n")

@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Writes tests/data/model/clip/: a small random CLIP text tower (HF CLIPTextModelWithProjection
-layout) with its expected pooled, projected embedding.
+layout) with the projected embedding transformers' own CLIPTextModelWithProjection computes.
 
-    /usr/bin/python3 tools/make_clip_fixture.py      # Debian python3-torch, python3-numpy
+    /usr/bin/python3 tools/make_clip_fixture.py TRANSFORMERS_SRC   # Debian python3-torch, -numpy
 
-The reference forward below is written from the published architecture with plain torch ops in
-float64 (transformers is not needed): token + position embedding, pre-LN layers with causal
-self-attention and a quick-GELU MLP, final LayerNorm, the state at argmax(ids), text_projection
-without bias. Weights are saved twice, as model.safetensors and as pytorch_model.bin, and the
-C++ test checks both load to the same result.
+TRANSFORMERS_SRC is the src/ folder of a transformers checkout, run through
+tools/hf_transformers.py; the committed goldens came from transformers 4.27.1 as mirrored in
+xiaojunjun65/transformers-mlu_4.27.1 at 206a0dd0c172 (see make_wavlm_fixture.py). Weights are
+saved twice, as model.safetensors and as pytorch_model.bin, and the C++ test checks both load to
+the same result.
 """
 import collections
 import json
@@ -17,10 +17,12 @@ import sys
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import hf_transformers  # noqa: E402
 from make_weight_fixtures import write_safetensors  # noqa: E402
+
+TF = None  # transformers' clip modules, loaded in main()
 
 OUT = pathlib.Path(__file__).resolve().parent.parent / "tests" / "data" / "model" / "clip"
 CFG = {"architectures": ["CLIPTextModelWithProjection"], "model_type": "clip_text_model",
@@ -58,29 +60,21 @@ def weights():
 
 
 def forward(t, ids):
-    d = {k: v.double() for k, v in t.items()}
-    W, H = CFG["hidden_size"], CFG["num_attention_heads"]
-    T, hd, eps = len(ids), W // H, CFG["layer_norm_eps"]
-    ln = lambda x, n: F.layer_norm(x, (W,), d[n + ".weight"], d[n + ".bias"], eps)  # noqa: E731
-    lin = lambda x, n: x @ d[n + ".weight"].T + d[n + ".bias"]  # noqa: E731
-    x = d["text_model.embeddings.token_embedding.weight"][torch.tensor(ids)] + \
-        d["text_model.embeddings.position_embedding.weight"][:T]
-    mask = torch.full((T, T), float("-inf"), dtype=torch.float64).triu(1)
-    for i in range(CFG["num_hidden_layers"]):
-        p = f"text_model.encoder.layers.{i}."
-        h = ln(x, p + "layer_norm1")
-        q, k, v = (lin(h, p + f"self_attn.{n}").view(T, H, hd).transpose(0, 1)
-                   for n in ("q_proj", "k_proj", "v_proj"))
-        a = torch.softmax(q @ k.transpose(1, 2) * hd ** -0.5 + mask, dim=-1) @ v
-        x = x + lin(a.transpose(0, 1).reshape(T, W), p + "self_attn.out_proj")
-        h = lin(ln(x, p + "layer_norm2"), p + "mlp.fc1")
-        x = x + lin(h * torch.sigmoid(1.702 * h), p + "mlp.fc2")
-    x = ln(x, "text_model.final_layer_norm")
-    pooled = x[int(torch.tensor(ids).argmax())]
-    return pooled @ d["text_projection.weight"].T
+    """The projected text embedding from transformers' own CLIPTextModelWithProjection (float64).
+    eos_token_id 2 selects its legacy pooling, the state at argmax(ids), which 4.27 always uses."""
+    cfg = TF.clip.CLIPTextConfig(**{k: v for k, v in CFG.items() if k not in ("architectures", "model_type")})
+    model = TF.clip.CLIPTextModelWithProjection(cfg).eval().double()
+    missing, unexpected = model.load_state_dict({k: v.double() for k, v in t.items()}, strict=False)
+    assert set(missing) <= {"text_model.embeddings.position_ids"} and not unexpected, (missing, unexpected)
+    with torch.no_grad():
+        return model(input_ids=torch.tensor([ids])).text_embeds[0]
 
 
 def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    global TF
+    TF = hf_transformers.load(sys.argv[1], ["clip"])
     OUT.mkdir(parents=True, exist_ok=True)
     t = weights()
     (OUT / "config.json").write_text(json.dumps(CFG, indent=1) + "\n")

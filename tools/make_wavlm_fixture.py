@@ -1,24 +1,27 @@
 #!/usr/bin/env python3
 """Writes tests/data/model/wavlm_base/ and wavlm_large/: two small random WavLM models (the HF
-WavLMModel layout) with a short input and every expected hidden state.
+WavLMModel layout) with a short input and every hidden state of transformers' own WavLMModel.
 
-    /usr/bin/python3 tools/make_wavlm_fixture.py      # Debian python3-torch, python3-numpy
+    /usr/bin/python3 tools/make_wavlm_fixture.py TRANSFORMERS_SRC   # Debian python3-torch, -numpy
     /usr/bin/python3 tools/make_wavlm_fixture.py --base-sized DIR
+
+TRANSFORMERS_SRC is the src/ folder of a transformers checkout; tools/hf_transformers.py runs
+its modeling_wavlm.py without installing the package. The committed goldens came from
+transformers 4.27.1 as mirrored in xiaojunjun65/transformers-mlu_4.27.1 at 206a0dd0c172 (the
+v4.27.1 tree with `import torch_mlu` added; huggingface/transformers itself is too large for
+our fetch tool); its WavLM classes match huggingface/transformers 008f5c8c29be line for line in
+everything a forward runs.
 
 The second form writes only a random model of microsoft/wavlm-base's sizes (config.json,
 preprocessor_config.json, model.safetensors, ~380 MB; not committed) for timing the WavLM
 branch where the real weights cannot be downloaded (docs/BENCHMARKS.md).
 
-The reference forward below follows HF transformers' modeling_wavlm.py with plain torch ops in
-float64 (transformers is not needed):
-  base  -- feat_extract_norm "group" (GroupNorm on conv layer 0), post-LN layers after the
-           encoder LayerNorm; positional conv stored as weight_g / weight_v; no conv bias.
-  large -- feat_extract_norm "layer" (LayerNorm in every conv layer), do_stable_layer_norm
-           (pre-LN layers, final LayerNorm); positional conv stored as
-           parametrizations.weight.original0/1; conv bias; normalised input; fewer buckets so
-           the bucket clamp is reached.
-The effective positional conv weight comes from torch._weight_norm(v, g, dim=2), the same call
-nn.utils.weight_norm makes, and the attention is checked against F.multi_head_attention_forward.
+  base  -- feat_extract_norm "group", post-LN layers; positional conv saved as weight_g/weight_v;
+           no conv bias; do_normalize false.
+  large -- feat_extract_norm "layer", do_stable_layer_norm, conv bias, do_normalize true; the
+           positional conv saved as parametrizations.weight.original0/1; fewer buckets so the
+           bucket clamp is reached. hidden_states_unnormalized.npy: the same model on the raw
+           samples (what casg computes without a preprocessor_config.json).
 Weights are saved as model.safetensors and pytorch_model.bin (the C++ tests load both).
 """
 import collections
@@ -29,10 +32,12 @@ import sys
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import hf_transformers  # noqa: E402
 from make_weight_fixtures import write_safetensors  # noqa: E402
+
+TF = None  # transformers' wavlm modules, loaded in main()
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent / "tests" / "data" / "model"
 COMMON = {"model_type": "wavlm", "architectures": ["WavLMModel"], "hidden_size": 32,
@@ -106,90 +111,25 @@ def weights(cfg, seed):
     return t, g_name, v_name
 
 
-def bucket(rel, num_buckets, max_distance):
-    """HF WavLMAttention._relative_positions_bucket (float32 log, as torch computes it)."""
-    nb = num_buckets // 2
-    buckets = (rel > 0).to(torch.long) * nb
-    rel = torch.abs(rel)
-    max_exact = nb // 2
-    is_small = rel < max_exact
-    large = torch.log(rel.float() / max_exact) / math.log(max_distance / max_exact) * (nb - max_exact)
-    large = torch.min((max_exact + large).to(torch.long), torch.full_like(rel, nb - 1))
-    return buckets + torch.where(is_small, rel, large)
+def reference(cfg, t, g_name, v_name, samples, normalize):
+    """Hidden states of transformers' own WavLMModel (eval mode, float64) for these weights.
 
-
-def attention(d, p, x, pos_bias, cfg):
-    """WavLMAttention.forward for batch 1: x [T, E], pos_bias [H, T, T] -> [T, E]."""
-    T, E = x.shape
-    H = cfg["num_attention_heads"]
-    hd = E // H
-    gx = x.view(T, H, hd).permute(1, 0, 2)                                   # [H, T, hd]
-    proj = gx @ d[p + "gru_rel_pos_linear.weight"].T + d[p + "gru_rel_pos_linear.bias"]
-    proj = proj.view(H, T, 2, 4).sum(-1)
-    gate_a, gate_b = torch.sigmoid(proj).chunk(2, dim=-1)                    # [H, T, 1]
-    gate = gate_a * (gate_b * d[p + "gru_rel_pos_const"].view(H, 1, 1) - 1.0) + 2.0
-    bias = gate * pos_bias                                                   # [H, T, T]
-    lin = lambda n: x @ d[p + n + ".weight"].T + d[p + n + ".bias"]  # noqa: E731
-    q, k, v = (lin(n).view(T, H, hd).transpose(0, 1) for n in ("q_proj", "k_proj", "v_proj"))
-    a = torch.softmax(q @ k.transpose(1, 2) * hd ** -0.5 + bias, dim=-1) @ v
-    out = a.transpose(0, 1).reshape(T, E) @ d[p + "out_proj.weight"].T + d[p + "out_proj.bias"]
-    ref, _ = F.multi_head_attention_forward(
-        x[:, None], x[:, None], x[:, None], E, H, torch.empty([0]),
-        torch.cat([d[p + n + ".bias"] for n in ("q_proj", "k_proj", "v_proj")]), None, None,
-        False, 0.0, d[p + "out_proj.weight"], d[p + "out_proj.bias"], False, None, False, bias,
-        use_separate_proj_weight=True, q_proj_weight=d[p + "q_proj.weight"],
-        k_proj_weight=d[p + "k_proj.weight"], v_proj_weight=d[p + "v_proj.weight"])
-    assert torch.allclose(out, ref[:, 0], atol=1e-10), "attention differs from torch's"
-    return out
-
-
-def forward(t, cfg, g_name, v_name, samples):
-    d = {k: v.double() for k, v in t.items()}
-    E, eps = cfg["hidden_size"], cfg["layer_norm_eps"]
-    stable, layer_norm = cfg["do_stable_layer_norm"], cfg["feat_extract_norm"] == "layer"
-    ln = lambda x, n, e=eps: F.layer_norm(x, x.shape[-1:], d[n + ".weight"], d[n + ".bias"], e)  # noqa
-    lin = lambda x, n: x @ d[n + ".weight"].T + d[n + ".bias"]  # noqa: E731
-    x = torch.tensor(samples, dtype=torch.float64)
-    if stable:  # Wav2Vec2FeatureExtractor(do_normalize=True)
+    transformers 4.27 stores the positional conv's weight norm as weight_g / weight_v; newer
+    releases (torch >= 2.1) as parametrizations.weight.original0/1, the names the large fixture
+    is saved under, so both spellings are covered. Normalisation is Wav2Vec2FeatureExtractor's
+    zero_mean_unit_var_norm, applied before the model as HF's pipeline does."""
+    model = TF.wavlm.WavLMModel(TF.wavlm.WavLMConfig(**cfg)).eval().double()
+    state = {k.replace("parametrizations.weight.original0", "weight_g")
+              .replace("parametrizations.weight.original1", "weight_v"): v.double()
+             for k, v in t.items()}
+    missing, unexpected = model.load_state_dict(state, strict=False)
+    assert set(missing) <= {"masked_spec_embed"} and not unexpected, (missing, unexpected)
+    x = torch.tensor(samples, dtype=torch.float64)[None]
+    if normalize:
         x = (x - x.mean()) / torch.sqrt(x.var(unbiased=False) + 1e-7)
-    h = x[None, None]
-    for i, s in enumerate(cfg["conv_stride"]):
-        p = f"feature_extractor.conv_layers.{i}."
-        h = F.conv1d(h, d[p + "conv.weight"], d.get(p + "conv.bias"), stride=s)
-        if layer_norm:
-            h = ln(h.transpose(1, 2), p + "layer_norm", 1e-5).transpose(1, 2)
-        elif i == 0:
-            h = F.group_norm(h, h.shape[1], d[p + "layer_norm.weight"], d[p + "layer_norm.bias"], 1e-5)
-        h = F.gelu(h)
-    h = lin(ln(h[0].T, "feature_projection.layer_norm"), "feature_projection.projection")  # [T, E]
-    T = h.shape[0]
-    w = torch._weight_norm(d[v_name], d[g_name], 2)
-    K = cfg["num_conv_pos_embeddings"]
-    pc = F.conv1d(h.T[None], w, d["encoder.pos_conv_embed.conv.bias"], padding=K // 2,
-                  groups=cfg["num_conv_pos_embedding_groups"])
-    if K % 2 == 0:
-        pc = pc[:, :, :-1]
-    h = h + F.gelu(pc)[0].T
-    if not stable:
-        h = ln(h, "encoder.layer_norm")
-    ctx = torch.arange(T)[:, None]
-    mem = torch.arange(T)[None, :]
-    emb = d["encoder.layers.0.attention.rel_attn_embed.weight"]
-    pos_bias = emb[bucket(mem - ctx, cfg["num_buckets"], cfg["max_bucket_distance"])].permute(2, 0, 1)
-    hidden = []
-    for i in range(cfg["num_hidden_layers"]):
-        hidden.append(h)
-        p = f"encoder.layers.{i}."
-        ff = lambda y: lin(F.gelu(lin(y, p + "feed_forward.intermediate_dense")),  # noqa: E731
-                           p + "feed_forward.output_dense")
-        if stable:
-            h = h + attention(d, p + "attention.", ln(h, p + "layer_norm"), pos_bias, cfg)
-            h = h + ff(ln(h, p + "final_layer_norm"))
-        else:
-            h = ln(h + attention(d, p + "attention.", h, pos_bias, cfg), p + "layer_norm")
-            h = ln(h + ff(h), p + "final_layer_norm")
-    hidden.append(ln(h, "encoder.layer_norm") if stable else h)
-    return torch.stack(hidden).numpy().astype(np.float32)  # [layers + 1, T, E]
+    with torch.no_grad():
+        hidden = model(x, output_hidden_states=True).hidden_states
+    return torch.stack([h[0] for h in hidden]).numpy().astype(np.float32)  # [layers + 1, T, E]
 
 
 def save_npy(path, a):
@@ -216,6 +156,10 @@ def main():
     if len(sys.argv) == 3 and sys.argv[1] == "--base-sized":
         write_base_sized(pathlib.Path(sys.argv[2]))
         return
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    global TF
+    TF = hf_transformers.load(sys.argv[1], ["wavlm"])
     rng = np.random.default_rng(5)
     n = np.arange(SAMPLES)
     audio = (0.3 * np.sin(2 * np.pi * 230 * n / 16000) + 0.05 * rng.standard_normal(SAMPLES) +
@@ -228,8 +172,12 @@ def main():
         write_safetensors(out / "model.safetensors", t)
         torch.save(t, out / "pytorch_model.bin")
         save_npy(out / "input.npy", audio)
-        hidden = forward(t, cfg, g_name, v_name, audio.astype(np.float64))
+        normalize = cfg["do_stable_layer_norm"]  # as write_config's do_normalize
+        hidden = reference(cfg, t, g_name, v_name, audio.astype(np.float64), normalize)
         save_npy(out / "hidden_states.npy", hidden)
+        if normalize:  # the same model given the samples as they are (no preprocessor config)
+            save_npy(out / "hidden_states_unnormalized.npy",
+                     reference(cfg, t, g_name, v_name, audio.astype(np.float64), False))
         print(out, hidden.shape, float(np.abs(hidden).mean()))
 
 

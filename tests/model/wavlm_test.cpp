@@ -1,6 +1,6 @@
-// WavLM against tools/make_wavlm_fixture.py (a float64 torch reference following HF's
-// modeling_wavlm.py) for both variants on both backends and both weight formats; windowed long
-// audio against the single pass; load errors.
+// WavLM against tools/make_wavlm_fixture.py (transformers' own WavLMModel in float64) for both
+// variants on both backends and both weight formats; windowed long audio against the single
+// pass; load errors.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -96,8 +96,28 @@ INSTANTIATE_TEST_SUITE_P(
       return i.param.variant + (i.param.backend == Backend::cpu ? "_cpu" : "_vulkan");
     });
 
+// microsoft/wavlm-large asks for normalised input in its preprocessor_config.json; without that
+// file the samples go in as given, as transformers' WavLMModel takes them.
+TEST(WavLMInput, WithoutPreprocessorConfigTheSamplesGoInAsGiven) {
+  const auto dir = variant_dir("wavlm_large");
+  const std::vector<float> input = io::read_npy(dir / "input.npy").data;
+  const io::NpyArray want = io::read_npy(dir / "hidden_states_unnormalized.npy");
+  TempDir raw("wavlm_raw");
+  test::copy_model(dir, raw.path(), "model.safetensors");
+  std::filesystem::remove(raw.path() / "preprocessor_config.json");
+  for (Backend b : {Backend::cpu, Backend::vulkan}) {
+    Context ctx = b == Backend::cpu ? Context::cpu() : Context::vulkan();
+    const auto m = model::WavLMModel::load(ctx, raw.path());
+    EXPECT_FALSE(m.config().normalize_input);
+    const model::WavLMOutput out = m.forward(ctx, input);
+    for (int64_t l = 0; l < want.shape[0]; ++l)
+      test::expect_close(ctx.read(out.hidden_states[size_t(l)]), layer_of(want, l), 1e-4,
+                         "hidden state " + std::to_string(l) + ", unnormalised");
+  }
+}
+
 TEST(WavLMBuckets, MatchTorch) {
-  // From tools/make_wavlm_fixture.py's bucket() (HF's _relative_positions_bucket).
+  // HF WavLMAttention._relative_positions_bucket's values (torch, float32 log).
   const std::vector<int64_t> rel = {0, 1, -1, 79, 80, -80, 81, 100, -100, 250, 799, 800, -5000, 5000};
   const std::vector<int64_t> b320 = {0, 161, 1, 239, 240, 80, 240, 247, 87, 279, 319, 319, 159, 319};
   const std::vector<int64_t> b64 = {0, 33, 1, 63, 63, 31, 63, 63, 31, 63, 63, 63, 31, 63};
