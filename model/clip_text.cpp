@@ -16,22 +16,19 @@ ClipTextConfig read_clip_text_config(const std::filesystem::path& config_json) {
   const bool full = top.has("text_config");
   const JsonFields t = full ? top.sub("text_config") : top;
   ClipTextConfig c;
-  c.vocab = t.integer("vocab_size", c.vocab);
-  c.width = t.integer("hidden_size", c.width);
-  c.layers = t.integer("num_hidden_layers", c.layers);
-  c.heads = t.integer("num_attention_heads", c.heads);
-  c.ffn = t.integer("intermediate_size", c.ffn);
-  c.positions = t.integer("max_position_embeddings", c.positions);
-  c.projection_dim = full ? top.integer("projection_dim", t.integer("projection_dim", c.projection_dim))
-                          : t.integer("projection_dim", c.projection_dim);
-  c.eps = float(t.number("layer_norm_eps", c.eps));
+  // Bounds far past the published towers (ViT-L/14: width 768, 12 layers, 49408 tokens, 77
+  // positions), so a damaged config is refused instead of allocating from it.
+  c.vocab = t.integer_in("vocab_size", c.vocab, 1, int64_t(1) << 24);
+  c.width = t.integer_in("hidden_size", c.width, 1, int64_t(1) << 16);
+  c.layers = t.integer_in("num_hidden_layers", c.layers, 1, 256);
+  c.heads = t.integer_in("num_attention_heads", c.heads, 1, c.width);
+  c.ffn = t.integer_in("intermediate_size", c.ffn, 1, int64_t(1) << 18);
+  c.positions = t.integer_in("max_position_embeddings", c.positions, 1, int64_t(1) << 16);
+  const JsonFields& proj = full && top.has("projection_dim") ? top : t;
+  c.projection_dim = proj.integer_in("projection_dim", c.projection_dim, 1, int64_t(1) << 16);
+  c.eps = float(t.number_in("layer_norm_eps", c.eps, 1e-12, 0.1));
   c.act = activation_from_name(t.string("hidden_act", "quick_gelu"), t.file() + ": hidden_act");
-  c.eos_token_id = t.integer("eos_token_id", c.eos_token_id);
-  for (auto [v, key] : {std::pair{c.vocab, "vocab_size"}, {c.width, "hidden_size"},
-                        {c.layers, "num_hidden_layers"}, {c.heads, "num_attention_heads"},
-                        {c.ffn, "intermediate_size"}, {c.positions, "max_position_embeddings"},
-                        {c.projection_dim, "projection_dim"}})
-    if (v < 1) t.bad(key, "must be positive");
+  c.eos_token_id = t.integer_in("eos_token_id", c.eos_token_id, 0, std::max<int64_t>(c.vocab - 1, 2));
   if (c.width % c.heads != 0) t.bad("num_attention_heads", "does not divide hidden_size");
   return c;
 }

@@ -37,6 +37,23 @@ double JsonFields::number(const std::string& key, double def) const {
   return v.get<double>();
 }
 
+int64_t JsonFields::integer_in(const std::string& key, int64_t def, int64_t lo, int64_t hi) const {
+  const int64_t v = integer(key, def);
+  if (v < lo || v > hi)
+    bad(key, "is " + std::to_string(v) + ", must be " + std::to_string(lo) + "-" + std::to_string(hi));
+  return v;
+}
+
+double JsonFields::number_in(const std::string& key, double def, double lo, double hi) const {
+  const double v = number(key, def);
+  if (!std::isfinite(v) || v < lo || v > hi) {
+    std::ostringstream s;
+    s << "is " << v << ", must be " << lo << "-" << hi;
+    bad(key, s.str());
+  }
+  return v;
+}
+
 bool JsonFields::boolean(const std::string& key, bool def) const {
   if (!has(key)) return def;
   const auto& v = j_[key];

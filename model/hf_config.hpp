@@ -25,6 +25,10 @@ class JsonFields {
   bool has(const std::string& key) const { return j_.contains(key) && !j_[key].is_null(); }
   int64_t integer(const std::string& key, int64_t def) const;
   double number(const std::string& key, double def) const;
+  // The same, refused outside [lo, hi] (and non-finite numbers): a config's sizes are bounded
+  // before anything is allocated from them.
+  int64_t integer_in(const std::string& key, int64_t def, int64_t lo, int64_t hi) const;
+  double number_in(const std::string& key, double def, double lo, double hi) const;
   bool boolean(const std::string& key, bool def) const;
   std::string string(const std::string& key, const std::string& def) const;
   std::vector<int64_t> integers(const std::string& key, const std::vector<int64_t>& def) const;

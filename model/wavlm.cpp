@@ -43,10 +43,12 @@ int64_t WavLMConfig::frames(int64_t samples) const {
 WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
   const JsonFields j(read_json_file(dir / "config.json"), (dir / "config.json").string());
   WavLMConfig c;
-  c.hidden = j.integer("hidden_size", c.hidden);
-  c.layers = j.integer("num_hidden_layers", c.layers);
-  c.heads = j.integer("num_attention_heads", c.heads);
-  c.ffn = j.integer("intermediate_size", c.ffn);
+  // Bounds far past WavLM large (24 layers of 1024, FFN 4096): a damaged config is refused
+  // instead of allocating from it.
+  c.hidden = j.integer_in("hidden_size", c.hidden, 1, int64_t(1) << 16);
+  c.layers = j.integer_in("num_hidden_layers", c.layers, 1, 256);
+  c.heads = j.integer_in("num_attention_heads", c.heads, 1, c.hidden);
+  c.ffn = j.integer_in("intermediate_size", c.ffn, 1, int64_t(1) << 18);
   c.conv_dim = j.integers("conv_dim", c.conv_dim);
   c.conv_kernel = j.integers("conv_kernel", c.conv_kernel);
   c.conv_stride = j.integers("conv_stride", c.conv_stride);
@@ -55,39 +57,30 @@ WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
   if (norm != "group" && norm != "layer") j.bad("feat_extract_norm", "must be \"group\" or \"layer\"");
   c.layer_norm_conv = norm == "layer";
   c.stable_layer_norm = j.boolean("do_stable_layer_norm", c.stable_layer_norm);
-  c.pos_kernel = j.integer("num_conv_pos_embeddings", c.pos_kernel);
-  c.pos_groups = j.integer("num_conv_pos_embedding_groups", c.pos_groups);
-  c.num_buckets = j.integer("num_buckets", c.num_buckets);
-  c.max_distance = j.integer("max_bucket_distance", c.max_distance);
-  c.eps = float(j.number("layer_norm_eps", c.eps));
+  c.pos_kernel = j.integer_in("num_conv_pos_embeddings", c.pos_kernel, 1, 4096);
+  c.pos_groups = j.integer_in("num_conv_pos_embedding_groups", c.pos_groups, 1, c.hidden);
+  c.num_buckets = j.integer_in("num_buckets", c.num_buckets, 4, 1 << 16);
+  c.max_distance = j.integer_in("max_bucket_distance", c.max_distance, c.num_buckets / 4 + 1, 1 << 20);
+  c.eps = float(j.number_in("layer_norm_eps", c.eps, 1e-12, 0.1));
   c.act = activation_from_name(j.string("hidden_act", "gelu"), j.file() + ": hidden_act");
   c.conv_act = activation_from_name(j.string("feat_extract_activation", "gelu"),
                                     j.file() + ": feat_extract_activation");
-  if (c.conv_dim.empty() || c.conv_dim.size() != c.conv_kernel.size() ||
+  if (c.conv_dim.empty() || c.conv_dim.size() > 32 || c.conv_dim.size() != c.conv_kernel.size() ||
       c.conv_dim.size() != c.conv_stride.size())
-    j.bad("conv_dim", "conv_dim, conv_kernel and conv_stride must be non-empty and equally long");
+    j.bad("conv_dim", "conv_dim, conv_kernel and conv_stride must be equally long, 1-32 layers");
   for (size_t i = 0; i < c.conv_dim.size(); ++i)
-    if (c.conv_dim[i] < 1 || c.conv_kernel[i] < 1 || c.conv_stride[i] < 1)
-      j.bad("conv_dim", "conv sizes must be positive");
-  if (c.hidden < 1 || c.layers < 1 || c.heads < 1 || c.ffn < 1 || c.hidden % c.heads != 0)
-    j.bad("num_attention_heads", "needs positive sizes and heads dividing hidden_size");
-  // WavLM large has 24 layers of 1024 (FFN 4096): far past that a config only allocates.
-  if (c.layers > 256) j.bad("num_hidden_layers", "is more than 256");
-  if (c.hidden > (1 << 16) || c.ffn > (1 << 18)) j.bad("hidden_size", "hidden_size or intermediate_size is implausibly large");
-  if (c.pos_kernel < 1 || c.pos_groups < 1 || c.hidden % c.pos_groups != 0)
-    j.bad("num_conv_pos_embedding_groups", "must divide hidden_size");
-  if (c.num_buckets < 4 || c.max_distance <= c.num_buckets / 4)
-    j.bad("num_buckets", "needs num_buckets >= 4 and max_bucket_distance > num_buckets / 4");
+    if (c.conv_dim[i] < 1 || c.conv_dim[i] > (1 << 16) || c.conv_kernel[i] < 1 ||
+        c.conv_kernel[i] > 4096 || c.conv_stride[i] < 1 || c.conv_stride[i] > 4096)
+      j.bad("conv_dim", "conv layer " + std::to_string(i) + " needs dims 1-65536, kernel and stride 1-4096");
+  if (c.hidden % c.heads != 0) j.bad("num_attention_heads", "does not divide hidden_size");
+  if (c.hidden % c.pos_groups != 0) j.bad("num_conv_pos_embedding_groups", "does not divide hidden_size");
   // The feature extractor's settings (microsoft/wavlm-large ships do_normalize true, -base
   // false). Without the file the samples go in as given, as to transformers' WavLMModel.
   const auto pre = dir / "preprocessor_config.json";
   if (std::filesystem::exists(pre)) {
     const JsonFields p(read_json_file(pre), pre.string());
     c.normalize_input = p.boolean("do_normalize", c.normalize_input);
-    const int64_t rate = p.integer("sampling_rate", c.sample_rate);
-    if (rate < io::kMinSampleRate || rate > io::kMaxSampleRate)
-      p.bad("sampling_rate", "must be " + std::to_string(io::kMinSampleRate) + "-" + std::to_string(io::kMaxSampleRate) + " Hz");
-    c.sample_rate = int(rate);
+    c.sample_rate = int(p.integer_in("sampling_rate", c.sample_rate, io::kMinSampleRate, io::kMaxSampleRate));
   }
   return c;
 }

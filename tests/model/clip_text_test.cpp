@@ -90,6 +90,28 @@ TEST(ClipTextConfig, FullClipConfigWithTextConfig) {
   test::expect_close(m.embed(ctx, ints(e["ids"]), false), floats(e["embedding"]), 1e-4, "full");
 }
 
+TEST(ClipTextErrors, ConfigValuesOutOfRangeAreNamedBeforeAnythingIsRead) {
+  TempDir dir("clip_ranges");
+  const auto good = nlohmann::json::parse(std::ifstream(kClip / "config.json"));
+  const std::vector<std::pair<nlohmann::json, std::string>> cases = {
+      {{{"num_hidden_layers", 1000000}}, "'num_hidden_layers' is 1000000, must be 1-256"},
+      {{{"vocab_size", int64_t(1) << 40}}, "'vocab_size' is 1099511627776, must be 1-16777216"},
+      {{{"hidden_size", 0}}, "'hidden_size' is 0, must be 1-65536"},
+      {{{"max_position_embeddings", -77}}, "'max_position_embeddings' is -77, must be 1-65536"},
+      {{{"layer_norm_eps", 1e308}}, "'layer_norm_eps' is 1e+308, must be 1e-12-0.1"},
+      {{{"eos_token_id", 500}}, "'eos_token_id' is 500, must be 0-499"},
+      {{{"intermediate_size", 256.9}}, "'intermediate_size' must be an integer"},
+      {{{"num_attention_heads", 5}}, "'num_attention_heads' does not divide hidden_size"},
+  };
+  for (const auto& [change, want] : cases) {
+    auto cfg = good;
+    cfg.update(change);
+    std::ofstream(dir.path() / "config.json") << cfg.dump();
+    const std::string err = test::error_of([&] { model::read_clip_text_config(dir.path() / "config.json"); });
+    EXPECT_NE(err.find("config.json: " + want), std::string::npos) << err;
+  }
+}
+
 TEST(ClipTextErrors, MissingTensorIsNamedWithTheFile) {
   TempDir dir("clip_missing");
   test::copy_model(kClip, dir.path(), "config.json");

@@ -174,11 +174,11 @@ TEST(WavLMErrors, MissingAndMisshapenTensorsNameFileAndTensor) {
     cfg["num_hidden_layers"] = 1000000;
     std::ofstream(dir.path() / "config.json") << cfg.dump();
     std::string err = test::error_of([&] { model::WavLMModel::load(ctx, dir.path()); });
-    EXPECT_NE(err.find("config.json: 'num_hidden_layers' is more than 256"), std::string::npos) << err;
+    EXPECT_NE(err.find("config.json: 'num_hidden_layers' is 1000000, must be 1-256"), std::string::npos) << err;
     std::ofstream(dir.path() / "config.json") << nlohmann::json::parse(std::ifstream(src / "config.json")).dump();
     std::ofstream(dir.path() / "preprocessor_config.json") << R"({"sampling_rate": 0})";
     err = test::error_of([&] { model::WavLMModel::load(ctx, dir.path()); });
-    EXPECT_NE(err.find("preprocessor_config.json: 'sampling_rate' must be 4000-768000 Hz"), std::string::npos) << err;
+    EXPECT_NE(err.find("preprocessor_config.json: 'sampling_rate' is 0, must be 4000-768000"), std::string::npos) << err;
   }
   const auto m = model::WavLMModel::load(ctx, src);
   EXPECT_NE(test::error_of([&] { m.forward(ctx, std::vector<float>(29, 0.1f)); }).find("too short"),
