@@ -4,14 +4,57 @@
 #include <sndfile.h>
 #include <soxr.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <memory>
 
 #include "core/error.hpp"
 
 namespace casg::io {
+
+namespace {
+
+std::string seconds_text(double seconds) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%.3f s", seconds);
+  return s;
+}
+
+// A file cut short decodes without a libsndfile error when the cut falls on a FLAC frame
+// boundary (STREAMINFO still declares the full length), and a WAV is sized by its bytes (the
+// header's data length only shows in libsndfile's log, as "data : N (should be M)"). Either is
+// a damaged file: refused, as a cut inside a FLAC frame already is ("decoder lost sync").
+void check_complete(SNDFILE* file, const SF_INFO& info, const Audio& got, const std::string& name) {
+  const auto fail_short = [&](double declared_seconds) {
+    fail(name + ": truncated: decodes to " + seconds_text(got.seconds()) + " but its header declares " +
+         seconds_text(declared_seconds));
+  };
+  if ((info.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_FLAC) {
+    if (info.frames > 0 && sf_count_t(got.samples.size()) < info.frames)
+      fail_short(double(info.frames) / info.samplerate);
+    return;
+  }
+  char log[4096] = {};
+  sf_command(file, SFC_GET_LOG_INFO, log, sizeof log);
+  for (const char* line = log; *line;) {
+    const char* end = std::strchr(line, '\n');
+    const std::string l(line, end ? size_t(end - line) : std::strlen(line));
+    long long header = 0, actual = 0;
+    // Streaming writers (ffmpeg or sox to a pipe) leave 0 or 0xFFFFFFFF there: not a cut.
+    if (std::sscanf(l.c_str(), "data : %lld (should be %lld)", &header, &actual) == 2 &&
+        actual < header && header < 0x7FFFFFFF) {
+      const sf_count_t frame_bytes = sf_count_t(got.samples.size()) > 0 ? sf_count_t(actual) / sf_count_t(got.samples.size()) : 0;
+      fail_short(frame_bytes > 0 ? double(header / frame_bytes) / info.samplerate : 0.0);
+    }
+    if (!end) break;
+    line = end + 1;
+  }
+}
+
+}  // namespace
 
 Audio load_audio(const std::filesystem::path& path) {
   const std::string name = path.string();
@@ -28,12 +71,17 @@ Audio load_audio(const std::filesystem::path& path) {
   const int channels = info.channels;
   Audio out;
   out.sample_rate = info.samplerate;
-  // Read in blocks: some formats (MP3, OGG) report an approximate or unknown frame count.
+  // Read in blocks: some formats (MP3, OGG) report an approximate or unknown frame count, and
+  // a header's count is reserved only up to a bound (a damaged one may claim 2^36 frames).
   std::vector<float> block(size_t(4096) * channels);
-  if (info.frames > 0) out.samples.reserve(size_t(info.frames));
+  if (info.frames > 0) out.samples.reserve(size_t(std::min<sf_count_t>(info.frames, 1 << 24)));
   for (;;) {
     const sf_count_t got = sf_readf_float(file.get(), block.data(), 4096);
     if (got <= 0) break;
+    // A few bytes of FLAC can decode to seconds of silence: bound the decoded length itself.
+    check(out.samples.size() + size_t(got) <= kMaxAudioSamples,
+          name + ": decodes to more than " + std::to_string(kMaxAudioSamples) +
+              " samples; split the audio into shorter files");
     for (sf_count_t f = 0; f < got; ++f) {
       float sum = 0.0f;
       for (int c = 0; c < channels; ++c) sum += block[size_t(f) * channels + c];
@@ -42,12 +90,12 @@ Audio load_audio(const std::filesystem::path& path) {
   }
   check(sf_error(file.get()) == SF_ERR_NO_ERROR,
         name + ": error while decoding audio: " + sf_strerror(file.get()));
+  check_complete(file.get(), info, out, name);
   // A float file may hold NaN or inf, which would run through every layer into the BVH.
   for (size_t i = 0; i < out.samples.size(); ++i) {
     if (std::isfinite(out.samples[i])) continue;
-    char at[32];
-    std::snprintf(at, sizeof at, "%.3f s", double(i) / out.sample_rate);
-    fail(name + ": sample " + std::to_string(i) + " (" + at + ") is not finite");
+    fail(name + ": sample " + std::to_string(i) + " (" + seconds_text(double(i) / out.sample_rate) +
+         ") is not finite");
   }
   return out;
 }

@@ -2,6 +2,7 @@
 // Audio in: decode any file libsndfile reads (WAV, FLAC, OGG/Vorbis, Opus, and MP3 where the
 // installed libsndfile was built with mpg123) to mono float, resample with libsoxr, and
 // optionally normalise loudness (EBU R128 / ITU BS.1770 integrated loudness, libebur128).
+#include <cstddef>
 #include <filesystem>
 #include <vector>
 
@@ -14,10 +15,13 @@ struct Audio {
 };
 
 constexpr int kMinSampleRate = 4000, kMaxSampleRate = 768000;
+// 2^29 mono samples (2 GiB of floats): 3.1 h at 48 kHz, 9.3 h at 16 kHz.
+constexpr size_t kMaxAudioSamples = size_t(1) << 29;
 
 // Integer PCM is scaled to [-1, 1) (libsndfile's normalisation, as soundfile/librosa do);
 // several channels are averaged (librosa.to_mono). Fails naming the file for a rate outside
-// [kMinSampleRate, kMaxSampleRate] or a sample that is NaN or infinite.
+// [kMinSampleRate, kMaxSampleRate], a sample that is NaN or infinite, more than
+// kMaxAudioSamples, or a file shorter than its header declares (truncated).
 Audio load_audio(const std::filesystem::path& path);
 
 // libsoxr "HQ" recipe, the same as librosa's default res_type 'soxr_hq'. The output length is

@@ -144,3 +144,23 @@ TEST(Audio, NonFiniteSamplesAndAbsurdRatesAreRefused) {
   EXPECT_NE(error_of(slow).find("sample rate 1 Hz is outside 4000-768000 Hz"), std::string::npos) << error_of(slow);
   std::filesystem::remove(slow);
 }
+
+// tools/make_damaged_audio.py: a file cut short used to decode to a shorter clip with exit 0
+// (a FLAC cut on a frame boundary, a WAV whose data chunk is incomplete); a streamed WAV whose
+// lengths say 0xFFFFFFFF is whole and loads.
+TEST(Audio, TruncatedFilesAreRefusedAndStreamedWavLoads) {
+  const std::filesystem::path dir = std::string(CASG_TEST_DATA) + "/audio/damaged";
+  for (const char* f : {"cut_at_frame.flac", "cut.wav"}) {
+    const auto p = dir / f;
+    try {
+      casg::io::load_audio(p);
+      ADD_FAILURE() << f << " loaded";
+    } catch (const casg::Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(p.string() + ": truncated: decodes to 0.5"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("its header declares 1.000 s"), std::string::npos) << msg;
+    }
+  }
+  const Audio whole = casg::io::load_audio(dir / "streamed.wav");
+  EXPECT_EQ(whole.samples.size(), 16000u);
+}
