@@ -1,4 +1,5 @@
 #include "io/output_dir.hpp"
+#include "io/temp_cleanup.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -75,15 +76,20 @@ OutputDir::OutputDir(fs::path target, OutputDirRule rule, bool overwrite, const 
   check(!fs::exists(fs::symlink_status(temp_, ec)), temp_.string() + ": already exists (remove it)");
   fs::create_directory(temp_, ec);
   check(!ec, temp_.string() + ": cannot create the " + rule_.what + " directory: " + ec.message());
+  slot_ = register_temp(temp_, /*directory=*/true);
 }
 
 OutputDir::~OutputDir() {
+  unregister_temp(slot_);
   if (committed_) return;
   std::error_code ec;
   fs::remove_all(temp_, ec);  // ours: created by the constructor
 }
 
 void OutputDir::commit() {
+  // From here a signal leaves the finished directory (or the old one, moved aside) in place.
+  unregister_temp(slot_);
+  slot_ = -1;
   std::error_code ec;
   fs::path old;
   if (fs::exists(fs::symlink_status(target_, ec))) {

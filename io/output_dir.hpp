@@ -48,6 +48,7 @@ class OutputDir {
  private:
   std::filesystem::path target_, temp_;
   OutputDirRule rule_;
+  int slot_ = -1;  // io::register_temp's, while the temp directory is ours to remove
   bool committed_ = false;
 };
 

@@ -1,5 +1,8 @@
 #include "io/temp_cleanup.hpp"
 
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -12,15 +15,56 @@ namespace casg::io {
 namespace {
 
 // Fixed storage: the handler may only touch memory that is never reallocated, and only call
-// async-signal-safe functions (unlink, sigaction, raise).
+// async-signal-safe functions (unlink, openat, the getdents64 system call, sigaction, raise):
+// opendir and std::filesystem allocate, so a directory is walked with raw calls.
 constexpr int kSlots = 64;
 constexpr size_t kPathBytes = 4096;
+constexpr int kMaxDepth = 16;
 char g_paths[kSlots][kPathBytes];
 std::atomic<bool> g_live[kSlots];
+std::atomic<bool> g_is_dir[kSlots];
+
+struct LinuxDirent64 {
+  ino64_t d_ino;
+  off64_t d_off;
+  unsigned short d_reclen;
+  unsigned char d_type;
+  char d_name[];
+};
+
+// Removes `name` below `parent` with everything in it. Entries are re-read from the start after
+// each batch of removals, so the walk never depends on a position in a directory that changed.
+void remove_tree(int parent, const char* name, int depth) {
+  const int fd = ::openat(parent, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) {
+    ::unlinkat(parent, name, 0);
+    return;
+  }
+  alignas(8) char buf[2048];
+  for (bool removed = true; removed && depth < kMaxDepth;) {
+    removed = false;
+    ::lseek(fd, 0, SEEK_SET);
+    const long n = ::syscall(SYS_getdents64, fd, buf, sizeof buf);
+    for (long off = 0; off < n;) {
+      const auto* e = reinterpret_cast<const LinuxDirent64*>(buf + off);
+      off += e->d_reclen;
+      const char* d = e->d_name;
+      if (d[0] == '.' && (d[1] == '\0' || (d[1] == '.' && d[2] == '\0'))) continue;
+      if (e->d_type == DT_DIR) remove_tree(fd, d, depth + 1);
+      else ::unlinkat(fd, d, 0);
+      removed = true;
+    }
+  }
+  ::close(fd);
+  ::unlinkat(parent, name, AT_REMOVEDIR);
+}
 
 void on_signal(int sig) {
-  for (int i = 0; i < kSlots; ++i)
-    if (g_live[i].load()) ::unlink(g_paths[i]);
+  for (int i = 0; i < kSlots; ++i) {
+    if (!g_live[i].load()) continue;
+    if (g_is_dir[i].load()) remove_tree(AT_FDCWD, g_paths[i], 0);
+    else ::unlink(g_paths[i]);
+  }
   struct sigaction dfl {};
   dfl.sa_handler = SIG_DFL;
   ::sigaction(sig, &dfl, nullptr);
@@ -45,7 +89,7 @@ std::mutex g_claim;  // between threads registering; the handler itself takes no
 
 }  // namespace
 
-int register_temp(const std::filesystem::path& path) {
+int register_temp(const std::filesystem::path& path, bool directory) {
   const std::string p = std::filesystem::absolute(path).string();
   if (p.size() >= kPathBytes) return -1;
   install_once();
@@ -53,6 +97,7 @@ int register_temp(const std::filesystem::path& path) {
   for (int i = 0; i < kSlots; ++i) {
     if (g_live[i].load()) continue;
     std::memcpy(g_paths[i], p.c_str(), p.size() + 1);
+    g_is_dir[i].store(directory);
     g_live[i].store(true);
     return i;
   }

@@ -2,7 +2,10 @@
 // what was there before.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <algorithm>
 #include <filesystem>
@@ -118,4 +121,31 @@ TEST_F(OutputDirTest, RefusesWhatCasgDidNotWrite) {
 TEST_F(OutputDirTest, AnUnwritablePlaceFailsBeforeTheWork) {
   EXPECT_NE(refusal(p("missing/parent/cache"), false).find("missing/parent/cache.tmp."), std::string::npos);
   EXPECT_NE(refusal(p("missing/parent/cache"), false).find("cannot create the cache directory"), std::string::npos);
+}
+
+// A signal while the temp directory fills (data prepare, train sem) removes it with everything
+// in it, subfolders included, and the process still ends by that signal; what was at the
+// target stays. (Interrupted runs used to leave <target>.tmp.<pid>/.)
+TEST_F(OutputDirTest, SignalRemovesTheTempDirectoryAndItsContents) {
+  write(p("cache/index.json"), R"({"format": "casg-cache"})");
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      OutputDir out(p("cache"), kRule, /*overwrite=*/true);
+      std::ofstream(out.temp() / "index.json") << "{}";
+      fs::create_directories(out.temp() / "windows" / "deeper");
+      for (int i = 0; i < 300; ++i)  // more entries than one getdents batch holds
+        std::ofstream(out.temp() / "windows" / ("take_" + std::to_string(i) + ".npy")) << i;
+      std::ofstream(out.temp() / "windows" / "deeper" / "x") << "x";
+      ::raise(sig);
+      ::_exit(0);  // not reached
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFSIGNALED(status)) << sig;
+    EXPECT_EQ(WTERMSIG(status), sig);
+    EXPECT_EQ(entries(), std::vector<std::string>{"cache"}) << sig;
+    EXPECT_TRUE(fs::exists(p("cache/index.json")));
+  }
 }
