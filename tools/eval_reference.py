@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """Independent reference for casg's eval/ library: writes the golden fixtures in tests/data/eval/.
 
-Run from the repository root with a Python that has numpy and scipy (on the dev machine that is
-Debian's /usr/bin/python3; the pyenv python3 on PATH has no numpy):
+Run from the repository root with a Python that has numpy, scipy and what librosa imports (numba,
+soundfile, ...; on the dev machine that is Debian's /usr/bin/python3; the pyenv python3 on PATH has
+no numpy):
 
-    python3 tools/eval_reference.py
+    /usr/bin/python3 tools/eval_reference.py [--librosa-0.10.1 DIR] [--librosa-0.8.0 DIR]
+                                             [--librosa-0.10.2 DIR]
 
-It regenerates every file in tests/data/eval/ (see tests/data/eval/README.md) and prints a summary.
+Each DIR holds the `librosa/` package of that release (e.g. `git -C /work/.mirror/librosa+librosa/repo
+archive 0.10.1 librosa | tar -x -C DIR`); a DIR not given is extracted from the librosa mirror. It
+regenerates every file in tests/data/eval/ (see tests/data/eval/README.md) and prints a summary.
 
 Which upstream code it follows, and how:
 - PantoMatrix/PantoMatrix @ 6ca70b9541285b124da2eeedcd80f7c5a54eb111: the EMAGE_2024 and BEAT_2022
@@ -20,11 +24,20 @@ Which upstream code it follows, and how:
   (utils/features/kinetic.py, utils/features/utils.py, precedence bug included) and normalize /
   calc_fid / calculate_avg_distance (utils/metrics_new.py) are RUN VERBATIM the same way; only the
   frame time is injected (1/30 s, our motion's, instead of the hard-coded 1/60 default).
-- librosa: not installable here. The upstream code calls a `librosa` object (PinnedLibrosa) that
-  maps each call onto tools/librosa_reference.py (an independent NumPy re-implementation) with the
-  defaults of the version each project pins: 0.10.1 for EMAGE_2024 (librosa/librosa@09e4a622,
-  tag 0.10.1) and 0.8.0 for BEAT_2022 (librosa/librosa@f76aeee5, tag 0.8.0). When the librosa mirror
-  is present, reference peak picking is also checked against librosa 0.8.0's own peak_pick.
+- librosa: the REAL librosa of the version each project pins, imported from its source tree
+  (tools/librosa_source.py; it is not pip-installable here, tools/librosa_stubs/ stands in for
+  soxr / resampy, which librosa imports but nothing here calls): 0.10.1 for EMAGE_2024
+  (librosa/librosa tag 0.10.1, commit 09e4a622456bbad314e2e6d5c75879f56d728b9b) and 0.8.0 for
+  BEAT_2022 (tag 0.8.0, commit f76aeee5d018fc36d3aa3e4d4e9ad7851755cefb). Each section runs in a
+  fresh interpreter holding only its own librosa, and the upstream code calls that module itself,
+  so every version quirk is the real one (0.8.0's fmax 11025, 'reflect' padding and in-place
+  normalisation of the caller's envelope; 0.10.1's 'constant' padding and fmax sr/2; both take
+  the float32 samples through a complex64 STFT, as in the upstream runs). The only thing added is
+  a recorder (LibrosaTrace) that copies what onset_strength returned and what onset_detect handed
+  to util.peak_pick, so the fixtures can expose them. When the librosa mirror is present each
+  source tree is first compared file by file with its tag. The pinned versions' peak picks (scipy
+  filters) are also checked against librosa 0.10.2.post1's per-frame loop (tag 0.10.2.post1,
+  commit c295e2ada7c307bc55765b1fc72ef5c1cb7cbbac), the algorithm casg implements.
 - Re-implemented here (no upstream code exists that runs without torch / SMPL-X): the BVH parser +
   forward kinematics, EMAGE's mmae statistic (EMAGE_2024/dataloaders/beat_sep_lower.py:181-195,
   mean central-difference speed), the "corrected" EMAGE beat mask, and the decision margins.
@@ -32,42 +45,47 @@ Which upstream code it follows, and how:
 The definitions the fixtures follow are /work/shared/reference/METRICS.md plus the casg eval brief
 (ZEGGS take in place of SMPL-X; see tests/data/eval/README.md for every assumption).
 """
-import ast
+import argparse
+import collections
+import concurrent.futures
 import contextlib
 import functools
 import hashlib
 import io
 import json
 import math
+import multiprocessing
 import pathlib
 import subprocess
 import sys
+import tempfile
 import types
 
 import numpy as np
 import scipy.io.wavfile
 import scipy.linalg
-import scipy.ndimage
 from scipy.signal import argrelextrema
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-import librosa_reference as lr  # noqa: E402
+import librosa_source  # noqa: E402  (imports no librosa: each version loads in its own process)
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 OUT = REPO / "tests" / "data" / "eval"
 BVH_PATH = REPO / "data" / "zeggs" / "067_Speech_2_x_1_0.bvh"
 WAV_PATH = REPO / "data" / "zeggs" / "067_Speech_2_x_1_0.wav"
 
+EMAGE_LIBROSA, BEAT_LIBROSA = "0.10.1", "0.8.0"  # what EMAGE_2024 / BEAT_2022 pin
+LOOP_LIBROSA = "0.10.2.post1"  # first release with the per-frame peak_pick loop casg implements
 COMMITS = {
     "PantoMatrix": "6ca70b9541285b124da2eeedcd80f7c5a54eb111",
     "Bailando": "cc90b98bff81c9709570db413c9610c2562e27ca",
-    "librosa_0.8.0": "f76aeee5d018fc36d3aa3e4d4e9ad7851755cefb",
-    "librosa_0.10.1": "09e4a622456bbad314e2e6d5c75879f56d728b9b",
+    "librosa_0.8.0": librosa_source.TAGS["0.8.0"],
+    "librosa_0.10.1": librosa_source.TAGS["0.10.1"],
+    "librosa_0.10.2.post1": librosa_source.TAGS["0.10.2.post1"],
 }
-MIRRORS = {  # optional: used only to check the embedded copies
+MIRRORS = {  # optional: used only to check the embedded copies (librosa: see librosa_source.py)
     "PantoMatrix": pathlib.Path("/work/.mirror/PantoMatrix+PantoMatrix/repo"),
     "Bailando": pathlib.Path("/work/.mirror/lisiyao21+Bailando/repo"),
-    "librosa": pathlib.Path("/work/.mirror/librosa+librosa/repo"),
 }
 
 FPS = 30
@@ -651,105 +669,92 @@ def verify_upstream_blocks():
 
 
 # ==================================================================================================
-# librosa, as the pinned versions behave, on top of tools/librosa_reference.py.
+# librosa: the real code of each pinned version, one version per fresh interpreter.
 # ==================================================================================================
 
-class PinnedLibrosa:
-    """The librosa calls the upstream metric code makes, with one version's defaults.
+class LibrosaTrace:
+    """Records what the upstream code's librosa calls computed, changing nothing.
 
-    0.10.1 (EMAGE_2024): STFT pad 'constant', mel fmax = sr/2, onset_detect normalises a copy.
-    0.8.0 (BEAT_2022): STFT pad 'reflect', mel fmax = 11025 Hz whatever sr is, and onset_detect
-    normalises the caller's envelope in place (librosa 0.8.0 onset.py: `onset_envelope -= min`).
-    `trace` keeps the raw envelopes and onset frames so the fixtures can expose them.
+    Wraps two functions of the real module: onset.onset_strength (onset_detect calls it through
+    the onset module's globals) and util.peak_pick (onset_detect calls `util.peak_pick`). The
+    wrappers copy the returned envelope, and the normalised envelope, parameters and peaks that
+    onset_detect hands to peak_pick, then return librosa's own results untouched. `trace` holds
+    envelope, normalised_envelope, onset_frames and peak_params (the window lengths as peak_pick
+    uses them, i.e. after its own ceil() cast, and delta).
     """
 
-    def __init__(self, version):
-        assert version in ("0.8.0", "0.10.1")
-        self.version = version
-        self.pad_mode = "reflect" if version == "0.8.0" else "constant"
-        self.trace = {}
-        self.onset = types.SimpleNamespace(onset_strength=self.onset_strength,
-                                           onset_detect=self.onset_detect,
-                                           onset_backtrack=lr.onset_backtrack)
-        self.feature = types.SimpleNamespace(rms=self.rms)
+    PEAK_KEYS = ("pre_max", "post_max", "pre_avg", "post_avg", "wait")
 
-    def _fmax(self, sr):
-        return 11025.0 if self.version == "0.8.0" else 0.5 * sr
+    def __init__(self, librosa):
+        self.librosa, self.trace, self.calls = librosa, {}, collections.Counter()
+        onset_strength, peak_pick = librosa.onset.onset_strength, librosa.util.peak_pick
 
-    def onset_strength(self, y=None, sr=22050, hop_length=512):
-        env = lr.onset_strength(np.asarray(y, np.float64), sr, hop=hop_length,
-                                pad_mode=self.pad_mode, fmax=self._fmax(sr))
-        self.trace["envelope"] = env.copy()
-        return env
+        def traced_onset_strength(*args, **kwargs):
+            env = onset_strength(*args, **kwargs)
+            self.calls["onset_strength"] += 1
+            self.trace["envelope"] = np.array(env, copy=True)
+            return env
 
-    def onset_detect(self, y=None, sr=22050, onset_envelope=None, hop_length=512,
-                     backtrack=False, units="frames"):
-        assert not backtrack  # neither caller backtracks inside onset_detect
-        if onset_envelope is None:
-            onset_envelope = self.onset_strength(y=y, sr=sr, hop_length=hop_length)
-        if self.version == "0.8.0":
-            onset_envelope -= onset_envelope.min()
-            if not onset_envelope.any():
-                return np.array([], dtype=int)
-            onset_envelope /= onset_envelope.max()
-        else:
-            onset_envelope = onset_envelope - np.min(onset_envelope)
-            onset_envelope /= np.max(onset_envelope) + np.finfo(onset_envelope.dtype).tiny
-            if not onset_envelope.any() or not np.all(np.isfinite(onset_envelope)):
-                return np.array([], dtype=int)
-        # Defaults as both versions write them (float floor division, ceil-cast by peak_pick).
-        params = dict(pre_max=0.03 * sr // hop_length, post_max=0.00 * sr // hop_length + 1,
-                      pre_avg=0.10 * sr // hop_length, post_avg=0.10 * sr // hop_length + 1,
-                      wait=0.03 * sr // hop_length)
-        params = {k: int(np.ceil(v)) for k, v in params.items()}
-        onsets = lr.peak_pick(onset_envelope, delta=0.07, **params)
-        self.trace.update(normalised_envelope=onset_envelope.copy(), onset_frames=onsets.copy(),
-                          peak_params=dict(params, delta=0.07))
-        if units == "frames":
-            return onsets
-        assert units == "time"
-        return lr.frames_to_time(onsets, sr=sr, hop=hop_length)
+        def traced_peak_pick(x, **kwargs):
+            self.trace["normalised_envelope"] = np.array(x, copy=True)
+            peaks = peak_pick(x, **kwargs)
+            self.calls["peak_pick"] += 1
+            params = {k: int(np.ceil(kwargs[k])) for k in self.PEAK_KEYS}
+            assert all(params[k] == kwargs[k] for k in self.PEAK_KEYS), kwargs  # integral already
+            self.trace.update(onset_frames=np.array(peaks, dtype=int),
+                              peak_params=dict(params, delta=kwargs["delta"]))
+            return peaks
 
-    def stft(self, y=None, n_fft=2048, hop_length=512):
-        # |STFT| in librosa's [bins, frames] layout. The only caller wraps it in np.abs, so
-        # returning the magnitude instead of the complex matrix changes nothing.
-        return lr.stft_power(y, n_fft, hop_length, pad_mode=self.pad_mode, power=1.0).T
+        librosa.onset.onset_strength = traced_onset_strength
+        librosa.util.peak_pick = traced_peak_pick
 
-    def rms(self, S=None):
-        return lr.rms_from_magnitude(np.asarray(S).T, frame_length=2 * (S.shape[0] - 1))[None, :]
-
-    @staticmethod
-    def times_like(X, sr=22050, hop_length=512):
-        return lr.frames_to_time(np.arange(np.asarray(X).shape[-1]), sr=sr, hop=hop_length)
-
-    @staticmethod
-    def frames_to_time(frames, sr=22050, hop_length=512):
-        return lr.frames_to_time(frames, sr=sr, hop=hop_length)
+    def result(self):
+        """The trace, after checking the upstream code made each traced call exactly once."""
+        assert self.calls == {"onset_strength": 1, "peak_pick": 1}, self.calls
+        return dict(self.trace)
 
 
-def check_peak_pick_against_librosa_080(envelopes):
-    """librosa 0.8.0 / 0.10.1 peak-pick with scipy max / uniform filters; librosa_reference (and the
-    C++) use the per-frame loop of 0.10.2+. Run 0.8.0's own function on our envelopes: same peaks?"""
-    mirror = MIRRORS["librosa"]
-    if not mirror.exists():
-        return "librosa mirror absent: peak_pick loop vs 0.8.0 filters not cross-checked"
-    source = "\n".join(_git_show(mirror, COMMITS["librosa_0.8.0"], "librosa/util/utils.py"))
-    wanted = {"peak_pick", "valid_int"}
-    tree = ast.parse(source)
-    body = [node for node in tree.body if isinstance(node, ast.FunctionDef) and node.name in wanted]
-    for node in body:
-        node.decorator_list = []  # @cache(level=...) is joblib; irrelevant here
-    # 0.8.0 calls scipy.ndimage.filters.*, the old alias of scipy.ndimage.*.
-    old_scipy = types.SimpleNamespace(ndimage=types.SimpleNamespace(filters=scipy.ndimage))
-    namespace = {"np": np, "scipy": old_scipy, "ParameterError": ValueError}
-    exec(compile(ast.Module(body=body, type_ignores=[]), "<librosa 0.8.0 util>", "exec"), namespace)
-    for label, (env, params) in envelopes.items():
-        theirs = namespace["peak_pick"](env.copy(), **params)
-        ours = lr.peak_pick(env, **params)
-        if not np.array_equal(np.asarray(theirs, dtype=int), ours):
-            raise SystemExit(f"peak_pick mismatch on {label}: librosa 0.8.0 {theirs} vs {ours}")
-    return "librosa 0.8.0 peak_pick (scipy filters; 0.10.1's body is the same) == " + \
-        "librosa_reference.peak_pick on " + ", ".join(envelopes)
+def _librosa_worker(src, tag, task, *args):
+    """Runs in a fresh interpreter: import librosa `tag` from `src`, then task(librosa, *args)."""
+    librosa = librosa_source.import_librosa(src, tag)
+    return globals()[task](librosa, *args)
+
+
+def run_with_librosa(jobs):
+    """jobs: [(librosa source folder, tag, task name, args)] -> task results, in order. Every job
+    gets its own spawned interpreter (so one librosa per process); they run concurrently."""
+    spawn = multiprocessing.get_context("spawn")
+    pools = [concurrent.futures.ProcessPoolExecutor(1, mp_context=spawn) for _ in jobs]
+    try:
+        futures = [pool.submit(_librosa_worker, str(src), tag, task, *args)
+                   for pool, (src, tag, task, args) in zip(pools, jobs)]
+        return [f.result() for f in futures]
+    finally:
+        for pool in pools:
+            pool.shutdown()
+
+
+def peak_pick_loop(librosa, envelopes):
+    """librosa >= 0.10.2's peak_pick (the per-frame loop casg implements) on each envelope."""
+    return {label: np.asarray(librosa.util.peak_pick(np.array(env), **params), dtype=int)
+            for label, (env, params) in envelopes.items()}
+
+
+def check_peak_pick_against_loop(src, envelopes):
+    """librosa 0.8.0 / 0.10.1 peak-pick with scipy maximum / uniform filters; casg uses the
+    per-frame loop of 0.10.2+. Run 0.10.2.post1's own peak_pick on the pinned versions'
+    normalised envelopes: same peaks as the pinned versions found?"""
+    if src is None:
+        return (f"librosa {LOOP_LIBROSA} not available: pinned peak_pick (scipy filters) not "
+                "cross-checked against the per-frame loop")
+    inputs = {label: (env, params) for label, (env, params, _) in envelopes.items()}
+    (loop,) = run_with_librosa([(src, LOOP_LIBROSA, "peak_pick_loop", (inputs,))])
+    for label, (_, _, pinned) in envelopes.items():
+        if not np.array_equal(loop[label], pinned):
+            raise SystemExit(f"peak_pick mismatch on {label}: librosa {LOOP_LIBROSA} {loop[label]} "
+                             f"vs pinned {pinned}")
+    return (f"librosa {LOOP_LIBROSA} peak_pick (per-frame loop) == the pinned versions' peak_pick "
+            "(scipy filters) on " + ", ".join(envelopes))
 
 
 # ==================================================================================================
@@ -853,11 +858,10 @@ def central_difference_speed(pos, fps):
     return np.linalg.norm(vel, axis=2)
 
 
-def emage_alignmenter(mmae):
+def emage_alignmenter(librosa, mmae):
     """PM:E/train.py:147-149, with our 13 joints passed directly (upper_body = all of them)."""
-    lib = PinnedLibrosa("0.10.1")
-    ns = load_upstream("emage_alignment", librosa=lib, np=np, math=math, argrelextrema=argrelextrema)
-    return ns["alignment"](sigma=0.3, order=7, mmae=mmae, upper_body=list(range(len(UPPER_BODY)))), lib
+    ns = load_upstream("emage_alignment", librosa=librosa, np=np, math=math, argrelextrema=argrelextrema)
+    return ns["alignment"](sigma=0.3, order=7, mmae=mmae, upper_body=list(range(len(UPPER_BODY))))
 
 
 def emage_audio_onsets(alignmenter, in_audio_eval, n):
@@ -897,11 +901,10 @@ def emage_corrected_score(alignmenter, onset_bt, beats):
 # BEAT_2022 BeatAlign.
 # ==================================================================================================
 
-def beat2022_alignmenter():
+def beat2022_alignmenter(librosa):
     """PM:B/test.py:75."""
-    lib = PinnedLibrosa("0.8.0")
-    ns = load_upstream("beat_alignment", librosa=lib, np=np, math=math, argrelextrema=argrelextrema)
-    return ns["alignment"](sigma=0.3, order=2), lib
+    ns = load_upstream("beat_alignment", librosa=librosa, np=np, math=math, argrelextrema=argrelextrema)
+    return ns["alignment"](sigma=0.3, order=2)
 
 
 def beat2022_audio(alignmenter, in_audio):
@@ -1086,13 +1089,15 @@ def beat_slot_joint(joints):
     return joints[j]["name"]
 
 
-def emage_section(pos13_m, audio):
+def emage_section(librosa, pos13_m, audio):
+    """Runs in an interpreter holding librosa 0.10.1 (EMAGE_2024's pin)."""
     T = pos13_m.shape[0]
     m = EMAGE_ALIGN_MASK
     mmae = central_difference_speed(pos13_m, FPS).mean(axis=0)  # the take is its own reference
-    alignmenter, lib = emage_alignmenter(mmae)
+    recorder = LibrosaTrace(librosa)
+    alignmenter = emage_alignmenter(librosa, mmae)
     onset_times = emage_audio_onsets(alignmenter, audio, T)
-    trace = dict(lib.trace)
+    trace = recorder.result()
     joints_rec = pos13_m.reshape(T, -1)  # (n, 13 * 3), like EMAGE's joints_rec (n, 55 * 3)
     score, beats = emage_score(alignmenter, onset_times, joints_rec)
     beats_corrected = emage_corrected_beats(joints_rec, mmae)
@@ -1120,10 +1125,12 @@ def emage_section(pos13_m, audio):
     return section, trace
 
 
-def beat2022_section(rows, audio, slot_joint):
-    alignmenter, lib = beat2022_alignmenter()
+def beat2022_section(librosa, rows, audio, slot_joint):
+    """Runs in an interpreter holding librosa 0.8.0 (BEAT_2022's pin)."""
+    recorder = LibrosaTrace(librosa)
+    alignmenter = beat2022_alignmenter(librosa)
     audio_onsets = beat2022_audio(alignmenter, audio)
-    trace = dict(lib.trace)
+    trace = recorder.result()
     onset_raw, _, onset_bt_rms = audio_onsets
     score, beats = beat2022_score(alignmenter, audio_onsets, rows)
 
@@ -1139,7 +1146,7 @@ def beat2022_section(rows, audio, slot_joint):
         order=2, sigma=0.3, audio_slice=[BEAT_T_START * AUDIO_SR, BEAT_T_END * AUDIO_SR],
         pose_slice=pose_slice, peak_params=trace["peak_params"],
         envelope=trace["envelope"], onset_raw=onset_raw, rms=alignmenter.rms[0],
-        onset_bt_rms=onset_bt_rms, audio_times=lib.frames_to_time(onset_bt_rms),
+        onset_bt_rms=onset_bt_rms, audio_times=librosa.frames_to_time(onset_bt_rms),
         pose_minima=beats[2][0],  # beat_right_wrist, slice-relative 15 fps frames
         score=score,
         delayed={d: beat2022_score(alignmenter, audio_onsets, rolled(rows, delay_frames(d)))[0]
@@ -1192,7 +1199,20 @@ def source_info(checks):
                 numpy=np.__version__, scipy=scipy.__version__, upstream_checks=checks)
 
 
+def parse_args():
+    parser = argparse.ArgumentParser(description="Writes the golden fixtures in tests/data/eval/.")
+    for tag, use in ((EMAGE_LIBROSA, "EMAGE_2024's pin"), (BEAT_LIBROSA, "BEAT_2022's pin"),
+                     (LOOP_LIBROSA, "only for the peak_pick cross-check; skipped when neither "
+                                    "given nor in the mirror")):
+        parser.add_argument(f"--librosa-{tag.removesuffix('.post1')}", dest=f"librosa_{tag}",
+                            type=pathlib.Path, metavar="DIR",
+                            help=f"folder holding librosa {tag}'s librosa/ package ({use}; "
+                                 "default: extracted from the librosa mirror)")
+    return vars(parser.parse_args())
+
+
 def main():
+    args = parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     checks = verify_upstream_blocks()
 
@@ -1200,11 +1220,24 @@ def main():
     names = [j["name"] for j in joints]
     pos13_m = pos_cm[:, [names.index(n) for n in UPPER_BODY]] / 100.0
 
-    emage, emage_trace = emage_section(pos13_m, audio)
-    beat, beat_trace = beat2022_section(rows, audio, beat_slot_joint(joints))
-    checks.append(check_peak_pick_against_librosa_080({
-        "emage envelope": (emage_trace["normalised_envelope"], emage_trace["peak_params"]),
-        "beat2022 envelope": (beat_trace["normalised_envelope"], beat_trace["peak_params"])}))
+    with tempfile.TemporaryDirectory() as scratch:
+        sources = {}
+        for tag in (EMAGE_LIBROSA, BEAT_LIBROSA, LOOP_LIBROSA):
+            given = args[f"librosa_{tag}"]
+            if tag == LOOP_LIBROSA and given is None and not librosa_source.MIRROR.exists():
+                sources[tag] = None
+                continue
+            sources[tag], line = librosa_source.resolve(given, tag, scratch)
+            checks.append(line)
+        (emage, emage_trace), (beat, beat_trace) = run_with_librosa([
+            (sources[EMAGE_LIBROSA], EMAGE_LIBROSA, "emage_section", (pos13_m, audio)),
+            (sources[BEAT_LIBROSA], BEAT_LIBROSA, "beat2022_section",
+             (rows, audio, beat_slot_joint(joints)))])
+        checks.append(check_peak_pick_against_loop(sources[LOOP_LIBROSA], {
+            "emage envelope": (emage_trace["normalised_envelope"], emage_trace["peak_params"],
+                               emage_trace["onset_frames"]),
+            "beat2022 envelope": (beat_trace["normalised_envelope"], beat_trace["peak_params"],
+                                  beat_trace["onset_frames"])}))
     kinetic = kinetic_section(pos13_m, pos_cm[:, 0] / 100.0)  # joint 0: Hips, the root
 
     source = dict(source_info(checks), bvh=BVH_PATH.name, bvh_sha256=sha256(BVH_PATH),

@@ -1,4 +1,4 @@
-// Mel spectrogram vs. tools/librosa_reference.py (NumPy float64 FFT) fixtures, plus analytic
+// Mel spectrogram vs. tools/make_audio_fixtures.py fixtures (real librosa 0.10.2.post1), plus analytic
 // checks that need no fixture.
 #include <gtest/gtest.h>
 

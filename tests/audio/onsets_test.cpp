@@ -1,4 +1,4 @@
-// Onset strength and detection vs. tools/librosa_reference.py fixtures.
+// Onset strength and detection vs. tools/make_audio_fixtures.py fixtures (real librosa 0.10.2.post1).
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
