@@ -1,5 +1,6 @@
 #include "io/atomic_file.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -32,12 +33,28 @@ void AtomicFile::commit() {
   out_.flush();
   check(out_.good(), path_.string() + ": write failed");
   out_.close();
+  sync_file(temp_);
   std::error_code ec;
   std::filesystem::rename(temp_, path_, ec);
   check(!ec, path_.string() + ": cannot rename temp file: " + ec.message());
   unregister_temp(slot_);
   slot_ = -1;
   committed_ = true;
+  sync_directory(std::filesystem::absolute(path_).parent_path());
+}
+
+void sync_file(const std::filesystem::path& file) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  const bool ok = fd >= 0 && ::fsync(fd) == 0;
+  if (fd >= 0) ::close(fd);
+  check(ok, file.string() + ": cannot write it to disk (fsync failed)");
+}
+
+void sync_directory(const std::filesystem::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
 }
 
 void write_file_atomic(const std::filesystem::path& path, std::string_view bytes) {

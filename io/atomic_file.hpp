@@ -19,7 +19,7 @@ class AtomicFile {
 
   std::ofstream& stream() { return out_; }
   const std::filesystem::path& temp_path() const { return temp_; }
-  void commit();  // flush, check the stream, rename over the target
+  void commit();  // flush, check the stream, fsync, rename over the target, fsync the folder
 
  private:
   std::filesystem::path path_, temp_;
@@ -27,6 +27,13 @@ class AtomicFile {
   bool committed_ = false;
   int slot_ = -1;  // io/temp_cleanup.hpp: removed if a signal ends the process first
 };
+
+// fsync of a file's data, or of a directory's entries: the writers call it on the temp file
+// before the rename and on the folder after it, so a finished output survives a power loss.
+// A file that cannot be synced is an error naming it; a folder whose file system cannot sync
+// directories is left as it is.
+void sync_file(const std::filesystem::path& file);
+void sync_directory(const std::filesystem::path& dir);
 
 // Whole-file convenience for small outputs.
 void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);

@@ -1,13 +1,12 @@
 #include "io/output_dir.hpp"
-#include "io/temp_cleanup.hpp"
 
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/temp_cleanup.hpp"
 
 namespace casg::io {
 
@@ -25,14 +24,6 @@ bool is_within(const fs::path& inner, const fs::path& outer) {
     if (it == i.end() || *it != *ot) return false;
   }
   return true;
-}
-
-// The rename is durable once the parent directory's entry is on disk.
-void sync_directory(const fs::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
 }
 
 }  // namespace
@@ -100,6 +91,7 @@ void OutputDir::commit() {
     fs::rename(target_, old, ec);
     check(!ec, target_.string() + ": cannot move the old " + rule_.what + " aside: " + ec.message());
   }
+  sync_directory(temp_);  // its entries; the files in it were synced by their writers
   fs::rename(temp_, target_, ec);
   if (ec && !old.empty()) {
     std::error_code back;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "io/atomic_file.hpp"
 #include "io/run_files.hpp"
 #include "io/temp_cleanup.hpp"
 
@@ -85,8 +86,10 @@ void VideoWriter::finish() {
   pid_ = -1;
   check(WIFEXITED(status) && WEXITSTATUS(status) == 0, out_.string() + ": ffmpeg failed");
   std::error_code ec;
+  io::sync_file(temp_);
   std::filesystem::rename(temp_, out_, ec);
   check(!ec, out_.string() + ": cannot rename temp file: " + ec.message());
+  io::sync_directory(std::filesystem::absolute(out_).parent_path());
   io::unregister_temp(slot_);
   slot_ = -1;
   done_ = true;
