@@ -1,5 +1,6 @@
 #include "io/npy.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <numeric>
 #include <regex>
@@ -75,12 +76,19 @@ NpyArray read_npy(const std::filesystem::path& path) {
     if (f.empty() && fields.eof()) break;  // the trailing comma of a 1-D shape
     check(!f.empty() && f.size() <= 19 && f.find_first_not_of("0123456789") == std::string::npos,
           bad_shape);  // 19 digits fit an unsigned 64-bit
-    const size_t d = std::stoull(f);
-    check(d == 0 || count <= capacity / d, name + ": data shorter than its shape (" + dims + ")");
-    count *= d;
-    arr.shape.push_back(int64_t(d));
+    arr.shape.push_back(int64_t(std::stoull(f)));
+    check(arr.shape.back() >= 0, bad_shape);  // above 2^63
   }
-  check(count <= capacity, name + ": data shorter than its shape (" + dims + ")");
+  const std::string too_short = name + ": data shorter than its shape (" + dims + ")";
+  // A zero anywhere makes the array empty, (7, 0) included; otherwise the product is checked
+  // against the data as it is formed.
+  if (std::find(arr.shape.begin(), arr.shape.end(), 0) != arr.shape.end()) count = 0;
+  for (size_t i = 0; i < arr.shape.size() && count > 0; ++i) {
+    const size_t d = size_t(arr.shape[i]);
+    check(count <= capacity / d, too_short);
+    count *= d;
+  }
+  check(count <= capacity, too_short);
   arr.data.resize(count);
   if (f8) {
     for (size_t i = 0; i < count; ++i) {
@@ -88,7 +96,7 @@ NpyArray read_npy(const std::filesystem::path& path) {
       std::memcpy(&v, bytes.data() + data_start + 8 * i, 8);
       arr.data[i] = static_cast<float>(v);
     }
-  } else {
+  } else if (count > 0) {  // an empty vector's data() may be null, which memcpy must not get
     std::memcpy(arr.data.data(), bytes.data() + data_start, count * 4);
   }
   return arr;

@@ -69,3 +69,17 @@ TEST(Npy, HostileShapesAreRefused) {
     fs::remove(p);
   }
 }
+
+// Found by fuzz_npy (docs/RELIABILITY.md): an array with no elements reached memcpy with the
+// empty vector's null data pointer (undefined behaviour, reported by the sanitizer build).
+TEST(Npy, EmptyArraysReadAsEmpty) {
+  for (const auto& [shape, dims] : {std::pair{"(0, 36)", std::vector<int64_t>{0, 36}},
+                                    std::pair{"(0,)", std::vector<int64_t>{0}},
+                                    std::pair{"(7, 0)", std::vector<int64_t>{7, 0}}}) {
+    const fs::path p = npy_with_shape("empty", shape, 0);
+    const casg::io::NpyArray a = casg::io::read_npy(p);
+    EXPECT_TRUE(a.data.empty()) << shape;
+    EXPECT_EQ(a.shape, dims) << shape;
+    fs::remove(p);
+  }
+}

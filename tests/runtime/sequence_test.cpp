@@ -135,7 +135,9 @@ TEST(Memory, LargeBuffersAndOutOfMemory) {
     alloc.allocate(size_t(1) << 46);  // 64 TiB
     FAIL() << "expected an out-of-memory error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("MiB"), std::string::npos) << e.what();
+    // Refused against the device's limit before Vulkan is asked (the size and limit named).
+    EXPECT_NE(std::string(e.what()).find("MiB buffer exceeds the device's maxMemoryAllocationSize ("),
+              std::string::npos) << e.what();
   }
 }
 
