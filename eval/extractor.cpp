@@ -80,7 +80,7 @@ json config_json(const Extractor& e) {
 }
 
 Extractor from_json(const json& j, const std::string& file) {
-  check(j.value("format", std::string()) == kExtractorDir.format,
+  check(j.is_object() && j.value("format", std::string()) == kExtractorDir.format,
         file + ": not an extractor config (\"format\" is not \"" + kExtractorDir.format + "\")");
   check(j.value("version", 0) == 1, file + ": unsupported extractor config version");
   Extractor e;

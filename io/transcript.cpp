@@ -161,6 +161,8 @@ std::vector<Word> parse_word_json(const std::string& text, const std::string& na
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     fail(name + ":" + std::to_string(line_of(text, e.byte ? e.byte - 1 : 0)) + ": bad JSON: " + e.what());
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
+    fail(name + ": bad JSON: " + e.what());
   }
   if (j.is_object() && j.contains("words")) j = j["words"];
   check(j.is_array(), name + ": expected an array of {\"word\", \"start\", \"end\"}");

@@ -89,7 +89,7 @@ NormStats load_stats(const std::filesystem::path& path) {
   } catch (const nlohmann::json::exception& e) {
     fail(name + ": not JSON: " + e.what());
   }
-  check(j.value("format", "") == "casg-norm-stats", name + ": not a casg normalisation file");
+  check(j.is_object() && j.value("format", "") == "casg-norm-stats", name + ": not a casg normalisation file");
   check(j.value("version", 0) == 1, name + ": unsupported version");
   NormStats s;
   try {

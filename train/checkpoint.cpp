@@ -36,6 +36,7 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
   } catch (const nlohmann::json::exception& e) {
     fail(path.string() + ": damaged training state: " + e.what());
   }
+  check(c.state.is_object(), path.string() + ": damaged training state: not a JSON object");
   for (const std::string& n : f.names()) {
     if (n == kStateName) continue;
     c.tensors[n] = model::HostParam{f.get(n).shape, f.get_f32(n)};

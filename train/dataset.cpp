@@ -453,7 +453,7 @@ Cache load_cache(const fs::path& dir) {
   } catch (const json::exception& e) {
     fail(ip.string() + ": " + e.what());
   }
-  check(j.value("format", "") == kCacheDir.format, ip.string() + ": not a casg cache index");
+  check(j.is_object() && j.value("format", "") == kCacheDir.format, ip.string() + ": not a casg cache index");
   Cache c;
   c.dir = dir;
   const std::string damaged = " (the cache is damaged: prepare it again)";

@@ -71,4 +71,9 @@ TEST(Transcript, MalformedFilesGiveLineNumbers) {
                 .find("e.json: word 0: bad timing"), std::string::npos);
   EXPECT_NE(error_of([&] { load_transcript(kDir + "words.json.missing"); }).find("no such file"),
             std::string::npos);
+  // Found by fuzz_transcript: a number too large for a double escaped as nlohmann's own
+  // out_of_range exception, without the file's name.
+  EXPECT_NE(error_of([&] { parse_word_json("[[[[[44444444444444e444     44444445n", "f.json"); })
+                .find("f.json: bad JSON: [json.exception.out_of_range.406] number overflow"),
+            std::string::npos);
 }

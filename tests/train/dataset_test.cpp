@@ -327,6 +327,17 @@ TEST(Dataset, DamagedCacheIsRefused) {
             std::string::npos);
   EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["name"] = "../../x"; }).find("is not a file name"),
             std::string::npos);
+  // Found by fuzz_cache_index: an index that is JSON but not an object ("2") escaped as
+  // nlohmann's type_error, without the file's name.
+  for (const char* not_an_object : {"2", "[]", "\"casg-cache\""}) {
+    io::write_file_atomic(index, not_an_object);
+    try {
+      train::load_cache(d / "cache");
+      ADD_FAILURE() << not_an_object << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(index.string() + ": not a casg cache index"), std::string::npos) << e.what();
+    }
+  }
   io::write_file_atomic(index, good.dump());
   const fs::path pose = d / "cache/clips" / (good["clips"][0]["name"].get<std::string>() + ".pose.npy");
   io::NpyArray a = io::read_npy(pose);
