@@ -30,7 +30,13 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
   Checkpoint c;
   const std::vector<float> bytes = f.get_f32(kStateName);
   std::string s(bytes.size(), '\0');
-  for (size_t i = 0; i < bytes.size(); ++i) s[i] = char(static_cast<unsigned char>(bytes[i]));
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    // One byte per float, as save_checkpoint writes them: anything else is damage (and would
+    // be undefined behaviour to convert).
+    check(bytes[i] >= 0.0f && bytes[i] <= 255.0f && bytes[i] == std::floor(bytes[i]),
+          path.string() + ": damaged training state: byte " + std::to_string(i) + " is not 0-255");
+    s[i] = char(static_cast<unsigned char>(bytes[i]));
+  }
   try {
     c.state = nlohmann::json::parse(s);
   } catch (const nlohmann::json::exception& e) {

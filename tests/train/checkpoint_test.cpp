@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "io/safetensors_writer.hpp"
 #include "train/checkpoint.hpp"
 
 namespace fs = std::filesystem;
@@ -43,5 +44,30 @@ TEST(Checkpoint, RoundTripIgnoresStaleTempAndRejectsTornFile) {
     EXPECT_NE(std::string(e.what()).find("torn.ckpt"), std::string::npos) << e.what();
   }
   EXPECT_THROW(train::load_checkpoint(d / "missing.ckpt"), Error);
+  fs::remove_all(d);
+}
+
+// Found by fuzz_checkpoint: a state byte stored as -114 (or 3.5) was converted to char with
+// undefined behaviour; a state that is JSON but not an object failed later as a bare
+// nlohmann exception. Both are damage, named with the file.
+TEST(Checkpoint, DamagedStateBytesAreRefused) {
+  const fs::path d = fs::temp_directory_path() / ("casg_ckpt_state_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  auto error_of = [&](const std::vector<float>& state) {
+    io::SafetensorsWriter w;
+    w.add("train.state_json", {int64_t(state.size())}, state);
+    w.write(d / "bad.ckpt");
+    try {
+      train::load_checkpoint(d / "bad.ckpt");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::string where = (d / "bad.ckpt").string() + ": damaged training state: ";
+  EXPECT_NE(error_of({'{', -114, '}'}).find(where + "byte 1 is not 0-255"), std::string::npos);
+  EXPECT_NE(error_of({'{', 3.5f, '}'}).find(where + "byte 1 is not 0-255"), std::string::npos);
+  EXPECT_NE(error_of({'2'}).find(where + "not a JSON object"), std::string::npos);
   fs::remove_all(d);
 }
