@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The whole suite, as CI runs it (.ci/run): installs what is missing, builds and runs every test
+# (build/), then builds the same suite with AddressSanitizer + UndefinedBehaviorSanitizer
+# (build-asan/, -DCASG_SANITIZE=ON) and runs it again. A sanitizer report fails the test that
+# triggered it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/setup.sh
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j2
+(cd build && ctest --output-on-failure -j2)
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCASG_SANITIZE=ON
+cmake --build build-asan -j2
+# Leaks inside the Vulkan loader and Mesa (lavapipe, LLVM's JIT) are theirs, not casg's:
+# tools/lsan.supp names those libraries only.
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+   LSAN_OPTIONS=suppressions="$PWD/../tools/lsan.supp":print_suppressions=0 \
+   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j2)
