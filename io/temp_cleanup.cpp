@@ -1,6 +1,5 @@
 #include "io/temp_cleanup.hpp"
 
-#include <dirent.h>
 #include <fcntl.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -32,17 +31,18 @@ struct LinuxDirent64 {
   char d_name[];
 };
 
-// Removes `name` below `parent` with everything in it. Entries are re-read from the start after
-// each batch of removals, so the walk never depends on a position in a directory that changed.
-void remove_tree(int parent, const char* name, int depth) {
+// Removes `name` below `parent`, a directory with everything in it; true when it is gone.
+// Entries are re-read from the start after each pass, so the walk never depends on a position
+// in a directory that changed, and a pass that removes nothing ends it (an entry that cannot be
+// removed must not loop the handler forever). d_type is not trusted: unlinkat tells.
+bool remove_tree(int parent, const char* name, int depth) {
+  if (::unlinkat(parent, name, 0) == 0) return true;
+  if (depth >= kMaxDepth) return false;
   const int fd = ::openat(parent, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
-  if (fd < 0) {
-    ::unlinkat(parent, name, 0);
-    return;
-  }
+  if (fd < 0) return false;
   alignas(8) char buf[2048];
-  for (bool removed = true; removed && depth < kMaxDepth;) {
-    removed = false;
+  for (bool progress = true; progress;) {
+    progress = false;
     ::lseek(fd, 0, SEEK_SET);
     const long n = ::syscall(SYS_getdents64, fd, buf, sizeof buf);
     for (long off = 0; off < n;) {
@@ -50,13 +50,11 @@ void remove_tree(int parent, const char* name, int depth) {
       off += e->d_reclen;
       const char* d = e->d_name;
       if (d[0] == '.' && (d[1] == '\0' || (d[1] == '.' && d[2] == '\0'))) continue;
-      if (e->d_type == DT_DIR) remove_tree(fd, d, depth + 1);
-      else ::unlinkat(fd, d, 0);
-      removed = true;
+      if (remove_tree(fd, d, depth + 1)) progress = true;
     }
   }
   ::close(fd);
-  ::unlinkat(parent, name, AT_REMOVEDIR);
+  return ::unlinkat(parent, name, AT_REMOVEDIR) == 0;
 }
 
 void on_signal(int sig) {
