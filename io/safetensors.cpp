@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/json_value.hpp"
 
 namespace casg::io {
 
@@ -46,7 +47,9 @@ TensorMap parse_safetensors(const MappedFile& file) {
     try {
       TensorView t;
       t.dtype = parse_dtype(info.at("dtype").get<std::string>(), where);
-      t.shape = info.at("shape").get<std::vector<int64_t>>();
+      const nlohmann::json& shape = info.at("shape");
+      check(shape.is_array(), where + ": shape is not a list");
+      for (const auto& d : shape) t.shape.push_back(json_as<int64_t>(d, where + ": a dimension"));
       // Sizes checked against the data as they multiply: no shape can overflow nbytes().
       uint64_t elements = 1;
       for (int64_t d : t.shape) {
@@ -55,8 +58,11 @@ TensorMap parse_safetensors(const MappedFile& file) {
                                                                  " is larger than the file's data");
         elements *= uint64_t(d);
       }
-      const auto off = info.at("data_offsets").get<std::vector<uint64_t>>();
-      check(off.size() == 2 && off[0] <= off[1], where + ": bad data_offsets");
+      const nlohmann::json& offsets = info.at("data_offsets");
+      check(offsets.is_array() && offsets.size() == 2, where + ": bad data_offsets");
+      const uint64_t off[2] = {json_as<uint64_t>(offsets[0], where + ": data_offsets"),
+                               json_as<uint64_t>(offsets[1], where + ": data_offsets")};
+      check(off[0] <= off[1], where + ": bad data_offsets");
       check(off[1] <= data_size, where + ": data_offsets [" + std::to_string(off[0]) + ", " +
                                      std::to_string(off[1]) + "] out of range (data is " +
                                      std::to_string(data_size) + " bytes; file truncated?)");

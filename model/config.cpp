@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
+#include "io/json_value.hpp"
 
 namespace casg::model {
 
@@ -139,26 +140,10 @@ void save_config(const std::filesystem::path& path, const ModelConfig& c) {
 
 namespace {
 
-// A field of exactly its type: nlohmann's get<int> would truncate 256.9 and wrap 2^40 + 256.
+// A field of exactly its type (io/json_value.hpp), when present.
 template <class T>
 void get(const json& obj, const char* key, T& out) {
-  if (!obj.contains(key) || obj[key].is_null()) return;
-  const json& v = obj[key];
-  if constexpr (std::is_same_v<T, bool>) {
-    check(v.is_boolean(), std::string(key) + " must be true or false, got " + v.dump());
-  } else if constexpr (std::is_integral_v<T>) {
-    check(v.is_number_integer(), std::string(key) + " must be an integer, got " + v.dump());
-    const bool fits = v.is_number_unsigned()
-                          ? v.get<uint64_t>() <= uint64_t(std::numeric_limits<T>::max())
-                          : v.get<int64_t>() >= int64_t(std::numeric_limits<T>::min()) &&
-                                v.get<int64_t>() <= int64_t(std::numeric_limits<T>::max());
-    check(fits, std::string(key) + " = " + v.dump() + " is out of range");
-  } else if constexpr (std::is_floating_point_v<T>) {
-    check(v.is_number() && std::isfinite(v.get<double>()), std::string(key) + " must be a finite number, got " + v.dump());
-  } else {
-    check(v.is_string(), std::string(key) + " must be a string, got " + v.dump());
-  }
-  out = v.get<T>();
+  if (obj.contains(key) && !obj[key].is_null()) out = io::json_as<T>(obj[key], key);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/json_value.hpp"
 #include "io/npy.hpp"
 #include "io/output_dir.hpp"
 #include "io/transcript.hpp"
@@ -461,48 +462,55 @@ Cache load_cache(const fs::path& dir) {
   json clip_list;
   try {
     clip_list = j.at("clips");
-    check(clip_list.is_array(), ip.string() + ": \"clips\" is not a list" + damaged);
-    c.fps = j.at("fps");
-    c.sample_rate = j.at("sample_rate");
-    c.n_fft = j.at("audio").at("n_fft");
-    c.hop = j.at("audio").at("hop");
-    c.n_mels = j.at("audio").at("n_mels");
-    c.joints = j.at("joints");
-    c.Dp = j.at("pose_dims");
-    c.Dpred = j.at("prediction_dims");
-    c.F = j.at("audio_features");
-    c.text_dim = j.at("text").at("dim");
-    c.text_window = j.at("text").at("window");
-    c.text_stride = j.at("text").at("stride");
+    const auto num = [&](const json& v, const char* key) { return io::json_as<double>(v, ip.string() + ": " + key); };
+    const auto count = [&](const json& v, const char* key) { return io::json_as<int>(v, ip.string() + ": " + key); };
+    c.fps = num(j.at("fps"), "fps");
+    c.sample_rate = count(j.at("sample_rate"), "sample_rate");
+    c.n_fft = count(j.at("audio").at("n_fft"), "n_fft");
+    c.hop = count(j.at("audio").at("hop"), "hop");
+    c.n_mels = count(j.at("audio").at("n_mels"), "n_mels");
+    c.joints = count(j.at("joints"), "joints");
+    c.Dp = count(j.at("pose_dims"), "pose_dims");
+    c.Dpred = count(j.at("prediction_dims"), "prediction_dims");
+    c.F = count(j.at("audio_features"), "audio_features");
+    c.text_dim = count(j.at("text").at("dim"), "text.dim");
+    c.text_window = count(j.at("text").at("window"), "text.window");
+    c.text_stride = count(j.at("text").at("stride"), "text.stride");
     c.skipped = int(j.at("skipped").size());
     if (j.contains("wavlm") && !j["wavlm"].is_null()) {
       const json& w = j["wavlm"];
-      c.wavlm.model = w.at("model");
-      c.wavlm.dim = w.at("dim");
-      c.wavlm.hidden_state = w.at("hidden_state");
-      c.wavlm.layers = w.at("layers");
-      c.wavlm.rate = w.at("rate");
+      c.wavlm.model = io::json_as<std::string>(w.at("model"), ip.string() + ": wavlm.model");
+      c.wavlm.dim = count(w.at("dim"), "wavlm.dim");
+      c.wavlm.hidden_state = count(w.at("hidden_state"), "wavlm.hidden_state");
+      c.wavlm.layers = count(w.at("layers"), "wavlm.layers");
+      c.wavlm.rate = num(w.at("rate"), "wavlm.rate");
     }
-    check(c.fps > 0 && c.joints > 0 && c.Dp > 0 && c.Dpred > 0 && c.F > 0 && c.text_dim >= 0 && c.wavlm.dim >= 0,
-          ip.string() + ": a size or rate is not positive" + damaged);
   } catch (const json::exception& e) {
     fail(ip.string() + ": " + e.what() + damaged);
+  } catch (const Error& e) {  // a field of the wrong type (io::json_as)
+    fail(e.what() + damaged);
   }
+  check(clip_list.is_array(), ip.string() + ": \"clips\" is not a list" + damaged);
+  check(c.fps > 0 && c.joints > 0 && c.Dp > 0 && c.Dpred > 0 && c.F > 0 && c.text_dim >= 0 && c.wavlm.dim >= 0,
+        ip.string() + ": a size or rate is not positive" + damaged);
   c.in_stats = motion::load_stats(dir / "stats_input.json");
   c.out_stats = motion::load_stats(dir / "stats_output.json");
   for (const json& jc : clip_list) {
     CacheClip k;
     int64_t text_windows = 0;
     try {
-      k.name = jc.at("name");
-      k.source = jc.at("source");
-      k.mirrored = jc.at("mirrored");
-      k.time_scale = jc.value("time_scale", 1.0);
-      k.frames = jc.at("frames");
-      k.val_from = jc.at("val_from");
-      if (c.text_dim > 0) text_windows = jc.at("text_windows");
+      const std::string at = ip.string() + ": clip " + std::to_string(c.clips.size()) + ": ";
+      k.name = io::json_as<std::string>(jc.at("name"), at + "name");
+      k.source = io::json_as<std::string>(jc.at("source"), at + "source");
+      k.mirrored = io::json_as<bool>(jc.at("mirrored"), at + "mirrored");
+      k.time_scale = jc.contains("time_scale") ? io::json_as<double>(jc["time_scale"], at + "time_scale") : 1.0;
+      k.frames = io::json_as<int64_t>(jc.at("frames"), at + "frames");
+      k.val_from = io::json_as<int64_t>(jc.at("val_from"), at + "val_from");
+      if (c.text_dim > 0) text_windows = io::json_as<int64_t>(jc.at("text_windows"), at + "text_windows");
     } catch (const json::exception& e) {
       fail(ip.string() + ": clip " + std::to_string(c.clips.size()) + ": " + e.what() + damaged);
+    } catch (const Error& e) {
+      fail(e.what() + damaged);
     }
     check(!k.name.empty() && k.name.find('/') == std::string::npos && k.name.find("..") == std::string::npos,
           ip.string() + ": clip name '" + k.name + "' is not a file name" + damaged);

@@ -15,6 +15,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "io/json_value.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/elementwise.hpp"
@@ -537,8 +538,11 @@ class GenTrainer : public Trainer {
     for (const auto& [k, v] : c.tensors)
       if (k.rfind("adam.", 0) == 0) st[k.substr(5)] = v.data;
     adam_.load_state(ctx_, tr_.params(), st);
-    iteration_ = c.state.at("iteration");
-    sampler_.seek(c.state.at("epoch"), c.state.at("cursor"));
+    const auto position = [&](const char* key) {
+      return io::json_as<int64_t>(c.state.at(key), "train gen: the checkpoint's " + std::string(key));
+    };
+    iteration_ = position("iteration");
+    sampler_.seek(position("epoch"), position("cursor"));
   }
 
   void write_back(model::CasgModel& m) override {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "io/json_value.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/mean_time.hpp"
@@ -261,8 +262,11 @@ class SemTrainer : public Trainer {
     rng >> vq_state_.rng;
     vq_state_.unused_steps = c.state.at("unused_steps").get<std::vector<int64_t>>();
     reseeded_ = c.state.at("reseeded");
-    iteration_ = c.state.at("iteration");
-    sampler_.seek(c.state.at("epoch"), c.state.at("cursor"));
+    const auto position = [&](const char* key) {
+      return io::json_as<int64_t>(c.state.at(key), "train sem: the checkpoint's " + std::string(key));
+    };
+    iteration_ = position("iteration");
+    sampler_.seek(position("epoch"), position("cursor"));
   }
 
   // Host parameters (PyTorch layouts) into the trained tensors: pack a fresh copy and copy its

@@ -111,6 +111,12 @@ TEST(Weights, DamagedSafetensors) {
                "tensor 'w': data_offsets [0, 8] out of range");
   expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[3],"data_offsets":[0,4]}})", "abcd"),
                "tensor 'w': 4 bytes for shape [3] F32");
+  // Found by fuzz_checkpoint: a float offset (3.6e90) reached uint64_t by nlohmann's undefined
+  // cast; offsets and dimensions must be integers.
+  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1],"data_offsets":[0,3.6e90]}})", "abcd"),
+               "tensor 'w': data_offsets must be an integer, got 3.6e+90");
+  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1.5],"data_offsets":[0,4]}})", "abcd"),
+               "tensor 'w': a dimension must be an integer, got 1.5");
   expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","data_offsets":[0,4]}})", "abcd"),
                "tensor 'w': bad header entry");
   // Two names over the same bytes; a shape whose byte count overflows 64 bits.

@@ -323,6 +323,11 @@ TEST(Dataset, DamagedCacheIsRefused) {
   };
   EXPECT_NE(error_with([](nlohmann::json& j) { j.erase("fps"); }).find(index.string() + ": "), std::string::npos);
   EXPECT_NE(error_with([](nlohmann::json& j) { j["joints"] = "four"; }).find("the cache is damaged"), std::string::npos);
+  // A float where an integer belongs (1e90 used to reach int by nlohmann's undefined cast).
+  EXPECT_NE(error_with([](nlohmann::json& j) { j["joints"] = 1e90; }).find(index.string() + ": joints must be an integer, got 1e+90"),
+            std::string::npos);
+  EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["frames"] = 2.5; }).find("clip 0: frames must be an integer"),
+            std::string::npos);
   EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["val_from"] = 100000; }).find("val_from 100000 outside"),
             std::string::npos);
   EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["name"] = "../../x"; }).find("is not a file name"),
