@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "eval/extractor_model.hpp"
 #include "io/atomic_file.hpp"
+#include "io/json_value.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 #include "motion/features.hpp"
@@ -82,17 +83,18 @@ json config_json(const Extractor& e) {
 Extractor from_json(const json& j, const std::string& file) {
   check(j.is_object() && j.value("format", std::string()) == kExtractorDir.format,
         file + ": not an extractor config (\"format\" is not \"" + kExtractorDir.format + "\")");
-  check(j.value("version", 0) == 1, file + ": unsupported extractor config version");
+  check(j.contains("version") && j["version"] == 1, file + ": unsupported extractor config version");
   Extractor e;
   try {
     ExtractorConfig& c = e.config;
-    c.window = j.at("window");
-    c.stride = j.at("stride");
-    c.channels = j.at("channels");
-    c.latent = j.at("latent");
-    c.decoder_channels = j.at("decoder_channels");
+    const auto count = [&](const char* key) { return io::json_as<int>(j.at(key), key); };
+    c.window = count("window");
+    c.stride = count("stride");
+    c.channels = count("channels");
+    c.latent = count("latent");
+    c.decoder_channels = count("decoder_channels");
     c.features = features_from_name(j.at("features"));
-    c.fps = j.at("fps");
+    c.fps = io::json_as<double>(j.at("fps"), "fps");
     e.joints = j.at("joints").get<std::vector<std::string>>();
     c.joints = int(e.joints.size());
     e.mean = j.at("normalisation").at("mean").get<std::vector<float>>();
@@ -105,7 +107,7 @@ Extractor from_json(const json& j, const std::string& file) {
     fail(file + ": " + x.what());
   }
   const size_t D = size_t(e.config.input_dims());
-  check(j.value("input_dims", -1) == int(D), file + ": input_dims does not match the features of " +
+  check(j.contains("input_dims") && j["input_dims"] == D, file + ": input_dims does not match the features of " +
                                                  std::to_string(e.joints.size()) + " joints");
   check(e.mean.size() == D && e.std.size() == D,
         file + ": the normalisation has " + std::to_string(e.mean.size()) + " means and " +

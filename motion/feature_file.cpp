@@ -4,6 +4,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/json_value.hpp"
 #include "io/npy.hpp"
 
 namespace casg::motion {
@@ -56,13 +57,13 @@ LoadedFeatures load_features(const std::filesystem::path& npy, int joints, doubl
     try {
       const nlohmann::json j = nlohmann::json::parse(io::read_file(side));
       check(j.value("format", "") == "casg-motion-features", sname + ": not a casg feature sidecar");
-      const int sj = j.at("joints");
+      const int sj = io::json_as<int>(j.at("joints"), sname + ": joints");
       check(sj == joints, sname + ": features are for " + std::to_string(sj) +
                               " joints, the skeleton has " + std::to_string(joints));
       clip.layout = j.at("layout") == "prediction" ? FeatureLayout::prediction(sj) : FeatureLayout::encoder(sj);
       check(clip.layout.dims == dims, sname + ": says " + std::to_string(clip.layout.dims) +
                                           " dims, " + name + " has " + std::to_string(dims));
-      clip.frame_time = j.at("frame_time");
+      clip.frame_time = io::json_as<double>(j.at("frame_time"), sname + ": frame_time");
       check(clip.frame_time > 0, sname + ": frame_time must be positive");
       clip.root_joint = j.value("root_joint", "");
       clip.direction_joint = j.value("direction_joint", "");

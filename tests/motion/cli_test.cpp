@@ -68,6 +68,14 @@ TEST_F(MotionCli, EncodeDecodeRoundTripThroughFiles) {
   r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " + (dir_ / "x.bvh").string());
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("f.json: 74 joint names for 75 joints"), std::string::npos) << r.output;
+  // A float where the joint count belongs: refused by type (nlohmann's cast of 1e90 to int is
+  // undefined behaviour).
+  j = nlohmann::json::parse(side);
+  j["joints"] = 1e90;
+  casg::io::write_file_atomic(dir_ / "f.json", j.dump());
+  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " + (dir_ / "x.bvh").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("f.json: joints must be an integer, got 1e+90"), std::string::npos) << r.output;
 }
 
 TEST_F(MotionCli, EncodeResamplesAndPredictionLayout) {
