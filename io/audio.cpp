@@ -46,8 +46,9 @@ void check_complete(SNDFILE* file, const SF_INFO& info, const Audio& got, const 
     // Streaming writers (ffmpeg or sox to a pipe) leave 0 or 0xFFFFFFFF there: not a cut.
     if (std::sscanf(l.c_str(), "data : %lld (should be %lld)", &header, &actual) == 2 &&
         actual < header && header < 0x7FFFFFFF) {
-      const sf_count_t frame_bytes = sf_count_t(got.samples.size()) > 0 ? sf_count_t(actual) / sf_count_t(got.samples.size()) : 0;
-      fail_short(frame_bytes > 0 ? double(header / frame_bytes) / info.samplerate : 0.0);
+      // Bytes per frame from what decoded turn the header's byte count into seconds.
+      const double frame_bytes = got.samples.empty() ? 0.0 : double(actual) / double(got.samples.size());
+      fail_short(frame_bytes > 0 ? double(header) / frame_bytes / info.samplerate : 0.0);
     }
     if (!end) break;
     line = end + 1;
