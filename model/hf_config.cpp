@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/json_value.hpp"
 #include "kernels/gemm.hpp"
 
 namespace casg::model {
@@ -23,18 +24,15 @@ void JsonFields::bad(const std::string& key, const std::string& what) const {
   fail(file_ + ": '" + key + "' " + what);
 }
 
+// Typed values through io::json_as, the one rule for casg's JSON (exact type, in range, finite).
+std::string JsonFields::where(const std::string& key) const { return file_ + ": '" + key + "'"; }
+
 int64_t JsonFields::integer(const std::string& key, int64_t def) const {
-  if (!has(key)) return def;
-  const auto& v = j_[key];
-  if (!v.is_number_integer()) bad(key, "must be an integer");
-  return v.get<int64_t>();
+  return has(key) ? io::json_as<int64_t>(j_[key], where(key)) : def;
 }
 
 double JsonFields::number(const std::string& key, double def) const {
-  if (!has(key)) return def;
-  const auto& v = j_[key];
-  if (!v.is_number()) bad(key, "must be a number");
-  return v.get<double>();
+  return has(key) ? io::json_as<double>(j_[key], where(key)) : def;
 }
 
 int64_t JsonFields::integer_in(const std::string& key, int64_t def, int64_t lo, int64_t hi) const {
@@ -55,17 +53,11 @@ double JsonFields::number_in(const std::string& key, double def, double lo, doub
 }
 
 bool JsonFields::boolean(const std::string& key, bool def) const {
-  if (!has(key)) return def;
-  const auto& v = j_[key];
-  if (!v.is_boolean()) bad(key, "must be true or false");
-  return v.get<bool>();
+  return has(key) ? io::json_as<bool>(j_[key], where(key)) : def;
 }
 
 std::string JsonFields::string(const std::string& key, const std::string& def) const {
-  if (!has(key)) return def;
-  const auto& v = j_[key];
-  if (!v.is_string()) bad(key, "must be a string");
-  return v.get<std::string>();
+  return has(key) ? io::json_as<std::string>(j_[key], where(key)) : def;
 }
 
 std::vector<int64_t> JsonFields::integers(const std::string& key,
@@ -74,10 +66,7 @@ std::vector<int64_t> JsonFields::integers(const std::string& key,
   const auto& v = j_[key];
   if (!v.is_array()) bad(key, "must be a list of integers");
   std::vector<int64_t> out;
-  for (const auto& e : v) {
-    if (!e.is_number_integer()) bad(key, "must be a list of integers");
-    out.push_back(e.get<int64_t>());
-  }
+  for (const auto& e : v) out.push_back(io::json_as<int64_t>(e, where(key) + " (an entry)"));
   return out;
 }
 

@@ -37,6 +37,7 @@ class JsonFields {
   [[noreturn]] void bad(const std::string& key, const std::string& what) const;
 
  private:
+  std::string where(const std::string& key) const;  // "file: 'key'", how errors begin
   nlohmann::json j_;
   std::string file_;
 };
