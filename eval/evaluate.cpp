@@ -64,7 +64,7 @@ const char* const kRoles[] = {"generated", "reference"};
 
 json stats_json(const MotionStats& s) {
   return {{"speed_cm_s", s.speed}, {"jerk_cm_s3", s.jerk}, {"root_drift_m", s.root_drift},
-          {"frozen_fraction", s.frozen}, {"l1div", s.l1div}};
+          {"frozen_fraction", s.frozen}, {"frozen_longest_s", s.frozen_longest}, {"l1div", s.l1div}};
 }
 
 // BeatAlign, EMAGE, for each motion against the onsets of its length.

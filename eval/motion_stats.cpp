@@ -13,7 +13,7 @@ MotionStats motion_stats(const Track& track, const std::vector<int>& joints, dou
   MotionStats s;
   const double fps = track.fps;
   const auto p = [&](int t, int j) { return track.at(t, j) * to_cm; };
-  int frozen = 0;
+  int frozen = 0, run = 0, longest = 0;
   for (int t = 1; t < n; ++t) {
     double largest = 0;
     for (int j : joints) {
@@ -22,9 +22,12 @@ MotionStats motion_stats(const Track& track, const std::vector<int>& joints, dou
       largest = std::max(largest, step);
     }
     frozen += largest < 1.0;
+    run = largest < 1.0 ? run + 1 : 0;
+    longest = std::max(longest, run);
   }
   s.speed *= fps / (double(n - 1) * double(joints.size()));
   s.frozen = double(frozen) / (n - 1);
+  s.frozen_longest = longest / fps;
   for (int j : joints) {
     double sum = 0;
     for (int t = 0; t + 3 < n; ++t)

@@ -12,6 +12,7 @@ struct MotionStats {
   double jerk = 0;        // cm/s^3: GENEA's jerk (np.diff n = 3, L2 per joint, * fps^3), mean over joints
   double root_drift = 0;  // m: ground-plane distance of the root joint between the first and last frame
   double frozen = 0;      // fraction of frames t >= 1 whose every joint lies within 1 cm of frame t - 1
+  double frozen_longest = 0;  // s: the longest run of such frames (a stretch where the motion stops)
   double l1div = 0;       // BEAT / EMAGE L1 diversity: sum |R - mean_t R| / frames, R = the joints'
                           // positions relative to the root, metres (not divided by the width)
 };

@@ -63,12 +63,13 @@ std::string clip_table(const json& r) {
   if (beat.is_string())
     s += "  (BEAT 2022 reads the right_wrist slot, channels 36-38 of the BVH row: here " + beat.get<std::string>() +
          "; its onset times are scaled by 16000/22050 as its code does)\n";
-  s += "\nMotion               speed cm/s  jerk cm/s^3  root drift m  frozen  L1div\n";
+  s += "\nMotion               speed cm/s  jerk cm/s^3  root drift m  frozen  longest s  L1div\n";
   for (const char* role : {"generated", "reference"}) {
     const json& x = at(r, {"stats", role});
     if (x.is_null()) continue;
     s += pad(role, 21) + pad(num(x["speed_cm_s"], "%.2f"), 12) + pad(num(x["jerk_cm_s3"], "%.0f"), 13) +
-         pad(num(x["root_drift_m"]), 14) + pad(num(x["frozen_fraction"]), 8) + num(x["l1div"]) + "\n";
+         pad(num(x["root_drift_m"]), 14) + pad(num(x["frozen_fraction"]), 8) +
+         pad(num(x["frozen_longest_s"], "%.2f"), 11) + num(x["l1div"]) + "\n";
   }
   if (r.contains("fid_k") || r.contains("fgd")) s += "\n";
   for (const auto& [key, name, div] : {std::tuple{"fid_k", "FID_k", "Div_k"}, std::tuple{"fgd", "FGD  ", "Div  "}}) {

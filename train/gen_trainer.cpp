@@ -1,12 +1,17 @@
-// Stage 2: audio encoder, gesture encoder, cell-state encoder and generator (model/*.hpp),
-// teacher-forced: frame t's input pose is the ground-truth pose t − 1 (normalised encoder
-// layout; the seed is pose s − 1 of the window, or the mean pose at a clip's start), so the
-// generator's GRU runs in sequence mode over the whole window and trains by BPTT. The SEM is
-// frozen and not in the graph (at generation it refines finished windows). Losses on the
-// normalised prediction (prediction layout):
-//   L = weighted MSE (λ_p positions, λ_r rotations, λ_vp velocities, λ_vr angular velocities;
-//       the root position/rotation columns weigh 0: generation overwrites them with the
-//       integrated root) + accel_weight · MAE of accelerations + kl_weight · KL(style ‖ N(0, I))
+// Stage 2: audio encoder, gesture encoder, cell-state encoder and generator (model/*.hpp), on
+// windows of T frames whose first input pose is the recorded pose s − 1 (normalised encoder
+// layout; the mean pose at a clip's start). The recipe (train/gen_recipe.hpp) chooses the
+// rollout:
+//   free-running (the default): every later frame's input pose is the model's own previous
+//     prediction after generation's feedback (feedback_pose), one GRU step at a time, and the
+//     backward runs through the whole rollout (BPTT across the GRU steps, the output Linear, the
+//     feedback and the next input's assembly);
+//   teacher-forced: frame t's input pose is the recorded pose t − 1, the GRU in sequence mode.
+// Validation is always free-running, as generation is. Losses (each logged): L1 or MSE per
+// feature group of the prediction layout (root velocity, root angular velocity, positions,
+// rotations, velocities, angular velocities), in raw units by default; the integrated root
+// against the recorded one; the MAE of accelerations; KL(style ‖ N(0, I)) with an annealed
+// weight. The SEM is frozen and not in the graph (at generation it refines finished windows).
 // The gesture encoder sees the window's own motion (as ZeroEGGS' style encoder does) and z is
 // drawn with the reparameterisation trick (eps from a seeded RNG per iteration). A model with
 // the WavLM branch reads the cache's WavLM features (already at the motion rate) through its
@@ -27,6 +32,9 @@
 #include "model/audio_encoder.hpp"
 #include "model/generator.hpp"
 #include "model/gesture_encoder.hpp"
+#include "model/params.hpp"
+#include "motion/rotations.hpp"
+#include "train/root_integration_backward.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
 
@@ -36,6 +44,10 @@ namespace {
 
 class GenTrainer : public Trainer {
  public:
+  // A temporary of the step being recorded: on Vulkan it must outlive the recording until the
+  // context runs it (model::scratch), or the next allocation would be handed its memory.
+  Tensor scratch(Shape s) { return model::scratch(ctx_, std::move(s)); }
+
   GenTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
     const model::ModelConfig& c = m.config;
@@ -45,6 +57,8 @@ class GenTrainer : public Trainer {
     const int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, T_ / 4);
     train_windows_ = make_windows(cache, T_, stride, false);
     val_windows_ = make_windows(cache, T_, stride, true);
+    dt_ = float(1.0 / cache.fps);
+    lay_ = motion::FeatureLayout::prediction(c.joints);
     sampler_ = WindowSampler(train_windows_, o.seed);
     in_mean_ = m.params.at("norm.input.mean").data;
     in_std_ = m.params.at("norm.input.std").data;
@@ -55,13 +69,51 @@ class GenTrainer : public Trainer {
     AdamConfig ac = o.adam;
     if (ac.decay_every <= 0) ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / o.batch);
     adam_ = Adam(ac);
-    // Loss weights over the prediction layout.
-    const motion::FeatureLayout lay = motion::FeatureLayout::prediction(c.joints);
-    std::vector<float> w = feature_weights(lay, o.group);
-    for (int i = 0; i < 3; ++i) w[size_t(lay.root_position + i)] = 0.0f;
-    for (int i = 0; i < 6; ++i) w[size_t(lay.root_rotation + i)] = 0.0f;
-    weights_ = ctx.from({int64_t(w.size())}, w);
+    make_loss_weights();
+    // The feedback's affine map over the pose columns (feedback_pose).
+    std::vector<float> fs(size_t(gen_.Dp)), fc(size_t(gen_.Dp));
+    for (size_t i = 0; i < fs.size(); ++i) {
+      fs[i] = out_std_[lay_.root_velocity + i] / in_std_[i];
+      fc[i] = (out_mean_[lay_.root_velocity + i] - in_mean_[i]) / in_std_[i];
+    }
+    fb_scale_ = ctx.from({gen_.Dp}, fs);
+    fb_shift_ = ctx.from({gen_.Dp}, fc);
+    out_std_t_ = ctx.from({gen_.Dpred}, out_std_);
+    out_mean_t_ = ctx.from({gen_.Dpred}, out_mean_);
     pe_ = ctx.from({T_, g_.S}, model::positional_encoding(T_, g_.S));
+  }
+
+  // Per-feature weights of each frame term and of the acceleration term: λ over the term's
+  // groups scaled by Dq / (the groups' width), so that a term is λ × the mean over its own
+  // features (as ZeroEGGS' torch.mean per term), and in raw units the output std (L1) or its
+  // square (MSE): |p·σ + μ − (t·σ + μ)| = σ |p − t|, so the normalised prediction's loss with these
+  // weights is exactly the loss of the denormalised one.
+  void make_loss_weights() {
+    const GenRecipe& r = o_.gen;
+    const motion::FeatureLayout& lay = lay_;
+    const auto weights = [&](const std::vector<std::string>& groups, float lambda, bool squared) {
+      std::map<std::string, float> by;
+      for (const std::string& g : groups) by[g] = 1.0f;
+      std::vector<float> w = feature_weights(lay, by, 0.0f);
+      double width = 0;
+      for (float v : w) width += v;
+      check(width > 0, "train gen: a loss term over no features");
+      for (size_t d = 0; d < w.size(); ++d) {
+        const float unit = r.raw_units ? (squared ? out_std_[d] * out_std_[d] : out_std_[d]) : 1.0f;
+        w[d] *= lambda * float(double(w.size()) / width) * unit;
+      }
+      return ctx_.from({int64_t(w.size())}, w);
+    };
+    const GenLossWeights& w = r.weights;
+    const bool sq = r.distance == Distance::mse;
+    frame_terms_ = {{kRootVel, weights({"root_velocity"}, w.root_vel, sq)},
+                    {kRootVrt, weights({"root_angular_velocity"}, w.root_vrt, sq)},
+                    {kLpos, weights({"positions"}, w.lpos, sq)},
+                    {kLrot, weights({"rotations"}, w.lrot, sq)},
+                    {kLvel, weights({"velocities"}, w.lvel, sq)},
+                    {kLvrt, weights({"angular_velocities"}, w.lvrt, sq)}};
+    // Second differences over dt² are accelerations: per s² in raw units.
+    accel_weights_ = weights(w.accel_groups, r.raw_units ? w.accel / (dt_ * dt_) : w.accel, false);
   }
 
   const char* stage() const override { return "gen"; }
@@ -116,6 +168,7 @@ class GenTrainer : public Trainer {
     int64_t B = 0;
     // host-built inputs
     Tensor feats, wavlm, style, pose_prev, seed, target, eps;
+    Tensor root_pos, root_rot;  // the recorded root relative to the window's first frame
     // audio encoder (high: the WavLM branch, time-major)
     Tensor a1p, a1, a2p, a2, a3p, a3, a_bta, audio_tm, high_p, high;
     // gesture encoder
@@ -127,10 +180,15 @@ class GenTrainer : public Trainer {
     Tensor cat, ep, e;
     std::vector<Tensor> hp, hl;
     Tensor hinit;
-    // generator
-    Tensor zrep, pad, x, eip, ei, g, out, pred;
+    // generator: rest = [audio | high | z | 0 pad] of every frame (the input but the pose)
+    Tensor zrep, pad, rest, pred, loss;
+    bool teacher_forced = false;
+    // teacher-forced: the whole window in sequence mode
+    Tensor x, eip, g, out;
     GruActivations acts;
-    Tensor loss;
+    // free-running: per step t, h[t] the state before it (h[0] = hinit)
+    std::vector<Tensor> xt, eipt, gt, ht, outt, predt;
+    std::vector<GruActivations> actst;
   };
 
   float norm_in(int64_t d, float v) const { return (v - in_mean_[size_t(d)]) / in_std_[size_t(d)]; }
@@ -140,7 +198,8 @@ class GenTrainer : public Trainer {
     const int64_t p = (a_.K - 1) / 2, Tf = T + 2 * p;
     std::vector<float> wavlm(a_.has_high ? size_t(T * B * Dw) : 0);
     std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * T)), prev(size_t(T * B * Dp)),
-        seed(size_t(B * Dp)), target(size_t(T * B * Dq)), eps(size_t(B * g_.S), 0.0f);
+        seed(size_t(B * Dp)), target(size_t(T * B * Dq)), eps(size_t(B * g_.S), 0.0f),
+        root_pos(size_t(T * B * 3)), root_rot(size_t(T * B * 6));
     for (int64_t b = 0; b < B; ++b) {
       const CacheClip& c = cache_.clips[size_t(ws[size_t(b)].clip)];
       const int64_t s = ws[size_t(b)].start;
@@ -163,6 +222,7 @@ class GenTrainer : public Trainer {
         }  // else the mean pose: 0
       }
       std::copy(prev.begin() + b * Dp, prev.begin() + (b + 1) * Dp, seed.begin() + b * Dp);
+      relative_root(c, s, b, B, root_pos, root_rot);
     }
     if (draw_eps) {
       std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1Dull + uint64_t(iteration_));
@@ -177,6 +237,34 @@ class GenTrainer : public Trainer {
     f.seed = ctx_.from({B, Dp}, seed);
     f.target = ctx_.from({T, B, Dq}, target);
     f.eps = ctx_.from({B, g_.S}, eps);
+    f.root_pos = ctx_.from({T, B, 3}, root_pos);
+    f.root_rot = ctx_.from({T, B, 6}, root_rot);
+  }
+
+  // The recorded root of frames s .. s + T − 1 in frame s's root space (where generation's
+  // integration starts: origin, identity), into item b of pos [T, B, 3] and rot [T, B, 6].
+  void relative_root(const CacheClip& c, int64_t s, int64_t b, int64_t B, std::vector<float>& pos,
+                     std::vector<float>& rot) const {
+    const motion::FeatureLayout& lay = lay_;
+    const auto root = [&](int64_t frame, glm::dvec3& p, glm::dmat3& r) {
+      const float* row = c.pred.data() + frame * gen_.Dpred;
+      double six[6];
+      for (int k = 0; k < 6; ++k) six[k] = row[lay.root_rotation + k];
+      r = motion::two_axis_to_matrix(six);
+      p = {row[lay.root_position], row[lay.root_position + 1], row[lay.root_position + 2]};
+    };
+    glm::dvec3 p0, p;
+    glm::dmat3 r0, r;
+    root(s, p0, r0);
+    const glm::dmat3 inv0 = glm::transpose(r0);
+    for (int64_t t = 0; t < T_; ++t) {
+      root(s + t, p, r);
+      const glm::dvec3 rp = inv0 * (p - p0);
+      double six[6];
+      motion::matrix_to_two_axis(inv0 * r, six);
+      for (int k = 0; k < 3; ++k) pos[size_t((t * B + b) * 3 + k)] = float(rp[k]);
+      for (int k = 0; k < 6; ++k) rot[size_t((t * B + b) * 6 + k)] = float(six[k]);
+    }
   }
 
   // Gesture-encoder block: x [B, Cin, T] -> conv1d (same length, replicate padding) -> ReLU ->
@@ -190,12 +278,12 @@ class GenTrainer : public Trainer {
   void conv_norm_forward(const Tensor& x, const Tensor& w, const Tensor& b, const Tensor& gamma,
                          const Tensor& beta, ConvNormActs& s) {
     const int64_t B = x.dim(0), Co = w.dim(0), T = x.dim(2);
-    s.conv = ctx_.zeros({B, Co, T});
-    s.act = ctx_.zeros({B, Co, T});
-    s.act_tc = ctx_.zeros({B, T, Co});
-    s.out = ctx_.zeros({B, T, Co});
-    s.mean = ctx_.zeros({B * T});
-    s.rstd = ctx_.zeros({B * T});
+    s.conv = scratch({B, Co, T});
+    s.act = scratch({B, Co, T});
+    s.act_tc = scratch({B, T, Co});
+    s.out = scratch({B, T, Co});
+    s.mean = scratch({B * T});
+    s.rstd = scratch({B * T});
     conv1d_forward(ctx_, x, w, b, s.conv, gesture_conv_args());
     activation_forward(ctx_, s.conv, s.act, Activation::relu);
     transpose_last2(ctx_, s.act, s.act_tc);
@@ -205,8 +293,8 @@ class GenTrainer : public Trainer {
   void conv_norm_backward(const Tensor& dy, const Tensor& x, const Tensor& w, const Tensor& gamma,
                           const ConvNormActs& s, Tensor* dx, Tensor& dw, Tensor& db, Tensor& dgamma,
                           Tensor& dbeta) {
-    Tensor dact_tc = ctx_.zeros(s.act_tc.shape()), dact = ctx_.zeros(s.act.shape()),
-           dconv = ctx_.zeros(s.conv.shape());
+    Tensor dact_tc = scratch(s.act_tc.shape()), dact = scratch(s.act.shape()),
+           dconv = scratch(s.conv.shape());
     layernorm_backward(ctx_, dy, s.act_tc, gamma, s.mean, s.rstd, &dact_tc, &dgamma, &dbeta);
     transpose_last2(ctx_, dact_tc, dact);
     activation_backward(ctx_, s.conv, dact, dconv, Activation::relu);
@@ -217,37 +305,36 @@ class GenTrainer : public Trainer {
     const int64_t B = f.B, T = T_, C = a_.C, A = a_.A, Sh = g_.Sh, S = g_.S, H = gen_.H, L = gen_.L,
                   Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
     const int64_t Tf = f.feats.dim(2);
-    auto Z = [&](Shape s) { return ctx_.zeros(std::move(s)); };
     // Audio encoder.
     Conv1dArgs k1;
-    f.a1p = Z({B, C, Tf});
-    f.a1 = Z({B, C, Tf});
+    f.a1p = scratch({B, C, Tf});
+    f.a1 = scratch({B, C, Tf});
     conv1d_forward(ctx_, f.feats, a_.c1w, a_.c1b, f.a1p, k1);
     activation_forward(ctx_, f.a1p, f.a1, Activation::elu);
-    f.a2p = Z({B, C, T});
-    f.a2 = Z({B, C, T});
+    f.a2p = scratch({B, C, T});
+    f.a2 = scratch({B, C, T});
     conv1d_forward(ctx_, f.a1, a_.c2w, a_.c2b, f.a2p, k1);
     activation_forward(ctx_, f.a2p, f.a2, Activation::elu);
-    f.a3p = Z({B, A, T});
-    f.a3 = Z({B, A, T});
+    f.a3p = scratch({B, A, T});
+    f.a3 = scratch({B, A, T});
     conv1d_forward(ctx_, f.a2, a_.lw, a_.lb, f.a3p, k1);
     activation_forward(ctx_, f.a3p, f.a3, Activation::elu);
-    f.a_bta = Z({B, T, A});
+    f.a_bta = scratch({B, T, A});
     transpose_last2(ctx_, f.a3, f.a_bta);
-    f.audio_tm = Z({T, B, A});
+    f.audio_tm = scratch({T, B, A});
     transpose_blocks(ctx_, f.a_bta, B, T, A, f.audio_tm);
     if (a_.has_high) {
-      f.high_p = Z({T * B, a_.A2});
-      f.high = Z({T, B, a_.A2});
+      f.high_p = scratch({T * B, a_.A2});
+      f.high = scratch({T, B, a_.A2});
       linear_forward(ctx_, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, f.high_p);
       activation_forward(ctx_, f.high_p, f.high, Activation::elu);
     }
     // Gesture encoder on the window's own motion.
     conv_norm_forward(f.style, g_.c1w, g_.c1b, g_.n1g, g_.n1b, f.b1);
-    f.n1c = Z({B, Sh, T});
+    f.n1c = scratch({B, Sh, T});
     transpose_last2(ctx_, f.b1.out, f.n1c);
     conv_norm_forward(f.n1c, g_.c2w, g_.c2b, g_.n2g, g_.n2b, f.b2);
-    Tensor h = Z({B, T, S});
+    Tensor h = scratch({B, T, S});
     add(ctx_, f.b2.out, pe_, h);
     f.hin.clear();
     f.res.clear();
@@ -256,7 +343,7 @@ class GenTrainer : public Trainer {
     f.hr.clear();
     for (size_t i = 0; i < g_.attn.size(); ++i) {
       f.hin.push_back(h);
-      Tensor att = Z({B, T, S}), res = Z({B, T, S}), out = Z({B, T, S}), mm = Z({B * T}), rr = Z({B * T});
+      Tensor att = scratch({B, T, S}), res = scratch({B, T, S}), out = scratch({B, T, S}), mm = scratch({B * T}), rr = scratch({B * T});
       attention_block(ctx_, h, g_.attn[i], g_.heads, Tensor(), false, att);
       add(ctx_, h, att, res);
       layernorm_forward(ctx_, res, g_.attn_g[i], g_.attn_b[i], 1e-5f, out, &mm, &rr);
@@ -267,121 +354,252 @@ class GenTrainer : public Trainer {
       h = out;
     }
     f.hfin = h;
-    f.pooled = Z({B, S});
+    f.pooled = scratch({B, S});
     mean_time_forward(ctx_, f.hfin, f.pooled);
-    f.stats = Z({B, 2 * S});
+    f.stats = scratch({B, 2 * S});
     linear_forward(ctx_, f.pooled, g_.head, f.stats);
-    f.z = Z({B, S});
+    f.z = scratch({B, S});
     reparameterize(ctx_, f.stats, f.eps, 1.0f, f.z);
     // Cell-state encoder.
-    f.cat = Z({B, Dp + S});
+    f.cat = scratch({B, Dp + S});
     concat(ctx_, {f.seed, f.z}, 1, f.cat);
-    f.ep = Z({B, H});
-    f.e = Z({B, H});
+    f.ep = scratch({B, H});
+    f.e = scratch({B, H});
     linear_forward(ctx_, f.cat, gen_.cell_in, f.ep);
     activation_forward(ctx_, f.ep, f.e, Activation::elu);
     f.hp.clear();
     f.hl.clear();
     std::vector<Tensor> parts;
     for (int64_t l = 0; l < L; ++l) {
-      Tensor hp = Z({B, H}), hl = Z({1, B, H});
+      Tensor hp = scratch({B, H}), hl = scratch({1, B, H});
       linear_forward(ctx_, f.e, gen_.cell_out[size_t(l)], hp);
       activation_forward(ctx_, hp, hl, Activation::tanh);
       f.hp.push_back(hp);
       f.hl.push_back(hl);
       parts.push_back(hl);
     }
-    f.hinit = Z({L, B, H});
+    f.hinit = scratch({L, B, H});
     concat(ctx_, parts, 0, f.hinit);
-    // Generator, teacher-forced.
-    f.zrep = Z({T, B, S});
+    // Generator.
+    f.zrep = scratch({T, B, S});
     axpby(ctx_, 0.0f, f.zrep, 1.0f, f.z, f.zrep);
     const int64_t din = Dp + A + a_.A2 + S;
-    std::vector<Tensor> xs{f.pose_prev, f.audio_tm};
-    if (a_.has_high) xs.push_back(f.high);
-    xs.push_back(f.zrep);
+    std::vector<Tensor> rest{f.audio_tm};
+    if (a_.has_high) rest.push_back(f.high);
+    rest.push_back(f.zrep);
     if (Kp > din) {
-      f.pad = Z({T, B, Kp - din});
-      xs.push_back(f.pad);
+      f.pad = scratch({T, B, Kp - din});
+      rest.push_back(f.pad);
     }
-    f.x = Z({T, B, Kp});
-    concat(ctx_, xs, 2, f.x);
-    f.eip = Z({T * B, H});
-    f.ei = Z({T, B, H});
-    linear_forward(ctx_, f.x.reshaped({T * B, Kp}), gen_.input, f.eip);
-    activation_forward(ctx_, f.eip, f.ei, Activation::elu);
-    f.g = Z({T, B, H + Kp});
-    concat(ctx_, {f.ei, f.x}, 2, f.g);
-    f.out = Z({T, B, H});
-    f.acts = gru_activations(ctx_, gen_.gru, T, B);
-    gru_forward(ctx_, gen_.gru, f.g, f.hinit, f.out, nullptr, &f.acts);
-    f.pred = Z({T, B, Dq});
-    Tensor pflat = f.pred.reshaped({T * B, Dq});
-    linear_forward(ctx_, f.out.reshaped({T * B, H}), gen_.output, pflat);
-    f.loss = Z({3});
+    f.rest = scratch({T, B, Kp - Dp});
+    concat(ctx_, rest, 2, f.rest);
+    f.pred = scratch({T, B, Dq});
+    if (f.teacher_forced)
+      generator_teacher_forced(f);
+    else
+      generator_free_running(f);
+    f.loss = scratch({kTerms});
   }
 
+  // Frame t's input pose is the recorded pose t − 1: the GRU runs in sequence mode.
+  void generator_teacher_forced(Fwd& f) {
+    const int64_t B = f.B, T = T_, H = gen_.H, Kp = gen_.Kp, Dq = gen_.Dpred;
+    f.x = scratch({T, B, Kp});
+    concat(ctx_, {f.pose_prev, f.rest}, 2, f.x);
+    f.eip = scratch({T * B, H});
+    Tensor ei = scratch({T, B, H});
+    linear_forward(ctx_, f.x.reshaped({T * B, Kp}), gen_.input, f.eip);
+    activation_forward(ctx_, f.eip, ei, Activation::elu);
+    f.g = scratch({T, B, H + Kp});
+    concat(ctx_, {ei, f.x}, 2, f.g);
+    f.out = scratch({T, B, H});
+    f.acts = gru_activations(ctx_, gen_.gru, T, B);
+    gru_forward(ctx_, gen_.gru, f.g, f.hinit, f.out, nullptr, &f.acts);
+    Tensor pflat = f.pred.reshaped({T * B, Dq});
+    linear_forward(ctx_, f.out.reshaped({T * B, H}), gen_.output, pflat);
+  }
+
+  // Frame 0's input pose is the recorded seed; every later frame's is the model's own previous
+  // prediction after generation's feedback (feedback_pose), one GRU step at a time.
+  void generator_free_running(Fwd& f) {
+    const int64_t B = f.B, T = T_, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
+    f.xt.clear(), f.eipt.clear(), f.gt.clear(), f.outt.clear(), f.predt.clear(), f.actst.clear();
+    f.ht = {f.hinit};
+    Tensor pose = f.seed;
+    for (int64_t t = 0; t < T; ++t) {
+      Tensor rest_t = scratch({1, B, Kp - Dp}), x = scratch({B, Kp}), eip = scratch({B, H}), ei = scratch({B, H}),
+             g = scratch({1, B, H + Kp}), out = scratch({1, B, H}), h = scratch({L, B, H}), pred = scratch({1, B, Dq});
+      slice(ctx_, f.rest, 0, t, 1, rest_t);
+      concat(ctx_, {pose, rest_t.reshaped({B, Kp - Dp})}, 1, x);
+      linear_forward(ctx_, x, gen_.input, eip);
+      activation_forward(ctx_, eip, ei, Activation::elu);
+      Tensor g2 = g.reshaped({B, H + Kp});
+      concat(ctx_, {ei, x}, 1, g2);
+      GruActivations acts = gru_activations(ctx_, gen_.gru, 1, B);
+      gru_forward(ctx_, gen_.gru, g, f.ht.back(), out, &h, &acts);
+      Tensor p2 = pred.reshaped({B, Dq});
+      linear_forward(ctx_, out.reshaped({B, H}), gen_.output, p2);
+      pose = feedback_pose(p2);
+      f.xt.push_back(x), f.eipt.push_back(eip), f.gt.push_back(g), f.outt.push_back(out);
+      f.predt.push_back(pred), f.actst.push_back(acts), f.ht.push_back(h);
+    }
+    concat(ctx_, f.predt, 0, f.pred);
+  }
+
+  // Generation's feedback (kernels/ar_feedback) of the pose part: the prediction from its root
+  // velocity on is the encoder layout, denormalised with the output statistics and renormalised
+  // with the input ones, pose = pred · out_std / in_std + (out_mean − in_mean) / in_std. The root
+  // integration there writes only the output motion, never the fed-back pose, so this affine map
+  // is the whole of it.
+  Tensor feedback_pose(const Tensor& pred) {
+    Tensor pose = scratch({pred.dim(0), gen_.Dp});
+    slice(ctx_, pred, 1, lay_.root_velocity, gen_.Dp, pose);
+    mul(ctx_, pose, fb_scale_, pose);
+    add(ctx_, pose, fb_shift_, pose);
+    return pose;
+  }
+
+  // Every term into f.loss[term]; gradients accumulated into dpred and dstats when given.
   void losses(Fwd& f, Tensor* dpred, Tensor* dstats) {
-    mse_loss(ctx_, f.pred, f.target, f.loss, dpred, {1.0f, &weights_, false, 0});
-    accel_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {o_.accel_weight, &weights_, true, 1});
-    kl_loss(ctx_, f.stats, f.loss, dstats, {o_.kl_weight, nullptr, false, 2});
+    const GenRecipe& r = o_.gen;
+    const auto distance = [&](const Tensor& p, const Tensor& t, Tensor* g, const LossOptions& lo) {
+      if (r.distance == Distance::l1)
+        l1_loss(ctx_, p, t, f.loss, g, lo);
+      else
+        mse_loss(ctx_, p, t, f.loss, g, lo);
+    };
+    for (const auto& [term, w] : frame_terms_) distance(f.pred, f.target, dpred, {1.0f, &w, true, term});
+    accel_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &accel_weights_, true, kAccel});
+    if (r.weights.root_pos > 0 || r.weights.root_rot > 0) root_losses(f, dpred, distance);
+    kl_loss(ctx_, f.stats, f.loss, dstats, {r.kl.at(iteration_), nullptr, false, kKl});
+  }
+
+  // The root as generation makes it: the denormalised root velocities integrated from the
+  // window's first frame (train/root_integration_backward), against the recorded root relative
+  // to that frame (assemble).
+  template <class Distance>
+  void root_losses(Fwd& f, Tensor* dpred, const Distance& distance) {
+    const int64_t T = T_, B = f.B;
+    const GenLossWeights& w = o_.gen.weights;
+    Tensor raw = scratch(f.pred.shape()), pos = scratch({T, B, 3}), rot6 = scratch({T, B, 6});
+    mul(ctx_, f.pred, out_std_t_, raw);
+    add(ctx_, raw, out_mean_t_, raw);
+    root_integrate(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, pos, rot6);
+    Tensor dpos, drot6;
+    if (dpred) dpos = scratch(pos.shape()), drot6 = scratch(rot6.shape());
+    distance(pos, f.root_pos, dpred ? &dpos : nullptr, {w.root_pos, nullptr, false, kRootPos});
+    distance(rot6, f.root_rot, dpred ? &drot6 : nullptr, {w.root_rot, nullptr, false, kRootRot});
+    if (!dpred) return;
+    Tensor draw = scratch(f.pred.shape());
+    root_integrate_backward(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, rot6, &dpos, &drot6, draw);
+    mul(ctx_, draw, out_std_t_, draw);
+    add(ctx_, *dpred, draw, *dpred);
   }
 
   Terms terms(const std::vector<float>& l) const {
-    return {{"loss", double(l[0]) + l[1] + l[2]}, {"mse", l[0]}, {"accel", l[1]}, {"kl", l[2]}};
+    Terms t{{"loss", 0.0}};
+    for (int k = 0; k < kTerms; ++k) {
+      t[0].second += double(l[size_t(k)]);
+      t.push_back({kTermNames[k], double(l[size_t(k)])});
+    }
+    return t;
+  }
+
+  // dpred [T, B, Dq] -> drest (the non-pose inputs' gradient) and dh0 (hinit's), weight
+  // gradients accumulated.
+  void generator_teacher_forced_backward(Fwd& f, const Tensor& dpred, Tensor& drest, Tensor& dh0) {
+    const int64_t B = f.B, T = T_, H = gen_.H, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
+    Tensor dout = scratch({T * B, H});
+    linear_backward(ctx_, dpred.reshaped({T * B, Dq}), f.out.reshaped({T * B, H}), gen_.output, &dout,
+                    &gc_.output.w_t, &gc_.output.b);
+    Tensor dg = scratch({T, B, H + Kp});
+    gru_backward(ctx_, gen_.gru, f.g, f.hinit, f.acts, f.out, dout.reshaped({T, B, H}), nullptr, &dg, &dh0, gc_.gru);
+    Tensor dei = scratch({T, B, H}), dxg = scratch({T, B, Kp});
+    concat_backward(ctx_, dg, 2, {&dei, &dxg});
+    Tensor deip = scratch({T * B, H});
+    activation_backward(ctx_, f.eip, dei.reshaped({T * B, H}), deip, Activation::elu);
+    Tensor dx = scratch({T * B, Kp});
+    linear_backward(ctx_, deip, f.x.reshaped({T * B, Kp}), gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
+    add(ctx_, dx, dxg.reshaped({T * B, Kp}), dx);
+    Tensor dpose = scratch({T, B, Dp});  // the recorded poses': unused
+    concat_backward(ctx_, dx.reshaped({T, B, Kp}), 2, {&dpose, &drest});
+  }
+
+  // BPTT through the rollout, t = T − 1 … 0: step t's prediction gets its loss gradient plus,
+  // through the feedback, the gradient of step t + 1's input pose; the GRU state's gradient
+  // carries from step to step.
+  void generator_free_running_backward(Fwd& f, const Tensor& dpred, Tensor& drest, Tensor& dh0) {
+    const int64_t B = f.B, T = T_, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
+    Tensor dh, dpose;  // from step t + 1: its state's and its input pose's gradients
+    for (int64_t t = T - 1; t >= 0; --t) {
+      Tensor dp = scratch({1, B, Dq});
+      slice(ctx_, dpred, 0, t, 1, dp);
+      dp = dp.reshaped({B, Dq});
+      if (!dpose.empty()) {
+        mul(ctx_, dpose, fb_scale_, dpose);
+        slice_backward(ctx_, dpose, 1, lay_.root_velocity, dp);
+      }
+      Tensor dout = scratch({B, H}), dg = scratch({1, B, H + Kp}), dhp = scratch({L, B, H});
+      linear_backward(ctx_, dp, f.outt[size_t(t)].reshaped({B, H}), gen_.output, &dout, &gc_.output.w_t,
+                      &gc_.output.b);
+      gru_backward(ctx_, gen_.gru, f.gt[size_t(t)], f.ht[size_t(t)], f.actst[size_t(t)], f.outt[size_t(t)],
+                   dout.reshaped({1, B, H}), dh.empty() ? nullptr : &dh, &dg, &dhp, gc_.gru);
+      dh = dhp;
+      Tensor dei = scratch({B, H}), dxg = scratch({B, Kp}), deip = scratch({B, H}), dx = scratch({B, Kp});
+      concat_backward(ctx_, dg.reshaped({B, H + Kp}), 1, {&dei, &dxg});
+      activation_backward(ctx_, f.eipt[size_t(t)], dei, deip, Activation::elu);
+      linear_backward(ctx_, deip, f.xt[size_t(t)], gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
+      add(ctx_, dx, dxg, dx);
+      Tensor drt = scratch({B, Kp - Dp});
+      dpose = scratch({B, Dp});  // at t = 0 the recorded seed's: unused
+      concat_backward(ctx_, dx, 1, {&dpose, &drt});
+      slice_backward(ctx_, drt.reshaped({1, B, Kp - Dp}), 0, t, drest);
+    }
+    axpby(ctx_, 0.0f, dh0, 1.0f, dh, dh0);
   }
 
   void backward(Fwd& f, Tensor& dpred, Tensor& dstats) {
     const int64_t B = f.B, T = T_, A = a_.A, Sh = g_.Sh, S = g_.S, H = gen_.H, L = gen_.L, Dp = gen_.Dp,
-                  Kp = gen_.Kp, Dq = gen_.Dpred;
-    auto Z = [&](Shape s) { return ctx_.zeros(std::move(s)); };
-    // Output Linear, GRU.
-    Tensor dout = Z({T * B, H});
-    linear_backward(ctx_, dpred.reshaped({T * B, Dq}), f.out.reshaped({T * B, H}), gen_.output, &dout,
-                    &gc_.output.w_t, &gc_.output.b);
-    Tensor dg = Z({T, B, H + Kp}), dh0 = Z({L, B, H});
-    gru_backward(ctx_, gen_.gru, f.g, f.hinit, f.acts, f.out, dout.reshaped({T, B, H}), nullptr, &dg, &dh0, gc_.gru);
-    Tensor dei = Z({T, B, H}), dxg = Z({T, B, Kp});
-    concat_backward(ctx_, dg, 2, {&dei, &dxg});
-    Tensor deip = Z({T * B, H});
-    activation_backward(ctx_, f.eip, dei.reshaped({T * B, H}), deip, Activation::elu);
-    Tensor dx = Z({T * B, Kp});
-    linear_backward(ctx_, deip, f.x.reshaped({T * B, Kp}), gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
-    add(ctx_, dx, dxg.reshaped({T * B, Kp}), dx);
-    Tensor dpose = Z({T, B, Dp}), daud = Z({T, B, A}), dhigh, dzrep = Z({T, B, S}), dpad;
-    std::vector<Tensor*> dxs{&dpose, &daud};
+                  Kp = gen_.Kp;
+    Tensor drest = scratch({T, B, Kp - Dp}), dh0 = scratch({L, B, H});
+    if (f.teacher_forced)
+      generator_teacher_forced_backward(f, dpred, drest, dh0);
+    else
+      generator_free_running_backward(f, dpred, drest, dh0);
+    Tensor daud = scratch({T, B, A}), dhigh, dzrep = scratch({T, B, S}), dpad;
+    std::vector<Tensor*> drs{&daud};
     if (a_.has_high) {
-      dhigh = Z(f.high.shape());
-      dxs.push_back(&dhigh);
+      dhigh = scratch(f.high.shape());
+      drs.push_back(&dhigh);
     }
-    dxs.push_back(&dzrep);
+    drs.push_back(&dzrep);
     if (!f.pad.empty()) {
-      dpad = Z(f.pad.shape());
-      dxs.push_back(&dpad);
+      dpad = scratch(f.pad.shape());
+      drs.push_back(&dpad);
     }
-    concat_backward(ctx_, dx.reshaped({T, B, Kp}), 2, dxs);
-    Tensor dz = Z({1, B * S});
+    concat_backward(ctx_, drest, 2, drs);
+    Tensor dz = scratch({1, B * S});
     mean_time_forward(ctx_, dzrep.reshaped({1, T, B * S}), dz);
     scale(ctx_, dz, float(T), 0.0f, dz);
     dz = dz.reshaped({B, S});
     // Cell-state encoder.
-    Tensor de = Z({B, H}), del = Z({B, H});
+    Tensor de = scratch({B, H}), del = scratch({B, H});
     for (int64_t l = 0; l < L; ++l) {
-      Tensor dhl = Z({1, B, H}), dhp = Z({B, H});
+      Tensor dhl = scratch({1, B, H}), dhp = scratch({B, H});
       slice(ctx_, dh0, 0, l, 1, dhl);
       activation_backward(ctx_, f.hp[size_t(l)], dhl.reshaped({B, H}), dhp, Activation::tanh);
       linear_backward(ctx_, dhp, f.e, gen_.cell_out[size_t(l)], &del, &gc_.cell_out[size_t(l)].w_t,
                       &gc_.cell_out[size_t(l)].b);
       add(ctx_, de, del, de);
     }
-    Tensor dep = Z({B, H}), dcat = Z({B, Dp + S});
+    Tensor dep = scratch({B, H}), dcat = scratch({B, Dp + S});
     activation_backward(ctx_, f.ep, de, dep, Activation::elu);
     linear_backward(ctx_, dep, f.cat, gen_.cell_in, &dcat, &gc_.cell_in.w_t, &gc_.cell_in.b);
-    Tensor dseed = Z({B, Dp}), dzc = Z({B, S});
+    Tensor dseed = scratch({B, Dp}), dzc = scratch({B, S});
     concat_backward(ctx_, dcat, 1, {&dseed, &dzc});
     add(ctx_, dz, dzc, dz);
     // Reparameterisation: d mu = dz, d logvar = ½ dz (z − mu).
-    Tensor mu = Z({B, S}), zm = Z({B, S}), dlv = Z({B, S}), dst = Z({B, 2 * S});
+    Tensor mu = scratch({B, S}), zm = scratch({B, S}), dlv = scratch({B, S}), dst = scratch({B, 2 * S});
     slice(ctx_, f.stats, 1, 0, S, mu);
     axpby(ctx_, 1.0f, f.z, -1.0f, mu, zm);
     mul(ctx_, dz, zm, dlv);
@@ -389,36 +607,36 @@ class GenTrainer : public Trainer {
     concat(ctx_, {dz, dlv}, 1, dst);
     add(ctx_, dstats, dst, dstats);
     // Gesture encoder.
-    Tensor dpooled = Z({B, S});
+    Tensor dpooled = scratch({B, S});
     linear_backward(ctx_, dstats, f.pooled, g_.head, &dpooled, &gg_.head.w_t, &gg_.head.b);
-    Tensor dh = Z({B, T, S});
+    Tensor dh = scratch({B, T, S});
     mean_time_backward(ctx_, dpooled, dh);
     for (size_t ii = g_.attn.size(); ii-- > 0;) {
-      Tensor dres = Z({B, T, S}), dhin = Z({B, T, S});
+      Tensor dres = scratch({B, T, S}), dhin = scratch({B, T, S});
       layernorm_backward(ctx_, dh, f.res[ii], g_.attn_g[ii], f.hm[ii], f.hr[ii], &dres, &gg_.ag[ii], &gg_.ab[ii]);
       attention_block_backward(ctx_, f.hin[ii], g_.attn[ii], g_.heads, Tensor(), false, dres, &dhin, gg_.attn[ii]);
       add(ctx_, dres, dhin, dhin);
       dh = dhin;
     }
-    Tensor dn1c = Z({B, Sh, T}), dn1 = Z({B, T, Sh});
+    Tensor dn1c = scratch({B, Sh, T}), dn1 = scratch({B, T, Sh});
     conv_norm_backward(dh, f.n1c, g_.c2w, g_.n2g, f.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g, gg_.n2b);
     transpose_last2(ctx_, dn1c, dn1);
     conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, f.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g, gg_.n1b);
     // Audio encoder.
     const int64_t C = a_.C, Tf = f.feats.dim(2);
-    Tensor dbta = Z({B, T, A}), da3 = Z({B, A, T}), da3p = Z({B, A, T});
+    Tensor dbta = scratch({B, T, A}), da3 = scratch({B, A, T}), da3p = scratch({B, A, T});
     transpose_blocks(ctx_, daud, T, B, A, dbta);
     transpose_last2(ctx_, dbta, da3);
     activation_backward(ctx_, f.a3p, da3, da3p, Activation::elu);
     Conv1dArgs k1;
-    Tensor da2 = Z({B, C, T}), da2p = Z({B, C, T}), da1 = Z({B, C, Tf}), da1p = Z({B, C, Tf});
+    Tensor da2 = scratch({B, C, T}), da2p = scratch({B, C, T}), da1 = scratch({B, C, Tf}), da1p = scratch({B, C, Tf});
     conv1d_backward(ctx_, da3p, f.a2, a_.lw, &da2, &ga_.lw, &ga_.lb, k1);
     activation_backward(ctx_, f.a2p, da2, da2p, Activation::elu);
     conv1d_backward(ctx_, da2p, f.a1, a_.c2w, &da1, &ga_.c2w, &ga_.c2b, k1);
     activation_backward(ctx_, f.a1p, da1, da1p, Activation::elu);
     conv1d_backward(ctx_, da1p, f.feats, a_.c1w, nullptr, &ga_.c1w, &ga_.c1b, k1);
     if (a_.has_high) {
-      Tensor dhp = Z(f.high_p.shape());
+      Tensor dhp = scratch(f.high_p.shape());
       activation_backward(ctx_, f.high_p, dhigh.reshaped(f.high_p.shape()), dhp, Activation::elu);
       linear_backward(ctx_, dhp, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, nullptr, &ga_.high.w_t,
                       &ga_.high.b);
@@ -429,8 +647,9 @@ class GenTrainer : public Trainer {
   Terms forward_backward(const std::vector<Window>& ws) {
     Fwd f;
     assemble(f, ws, true);
+    f.teacher_forced = o_.gen.teacher_forced_at(iteration_);
     forward(f);
-    Tensor dpred = ctx_.zeros(f.pred.shape()), dstats = ctx_.zeros(f.stats.shape());
+    Tensor dpred = scratch(f.pred.shape()), dstats = scratch(f.stats.shape());
     losses(f, &dpred, &dstats);
     backward(f, dpred, dstats);
     last_loss_ = f.loss;
@@ -448,6 +667,7 @@ class GenTrainer : public Trainer {
     }
     Fwd f;
     assemble(f, ws, true);
+    f.teacher_forced = o_.gen.teacher_forced_at(iteration_);
     forward(f);
     losses(f, nullptr, nullptr);
     return terms(ctx_.read(f.loss));
@@ -469,21 +689,21 @@ class GenTrainer : public Trainer {
 
   Terms validate() override {
     if (val_windows_.empty()) return {};
-    std::vector<double> sum(3, 0.0);
+    std::vector<double> sum(kTerms, 0.0);
     int64_t n = 0;
     for (size_t i = 0; i < val_windows_.size(); i += size_t(o_.batch)) {
       std::vector<Window> ws(val_windows_.begin() + i,
                              val_windows_.begin() + std::min(val_windows_.size(), i + size_t(o_.batch)));
       Fwd f;
-      assemble(f, ws, false);  // z = mu
+      assemble(f, ws, false);  // z = mu; free-running whatever the training mode, as generation runs
       forward(f);
       losses(f, nullptr, nullptr);
       const std::vector<float> l = ctx_.read(f.loss);
-      for (int k = 0; k < 3; ++k) sum[size_t(k)] += double(l[size_t(k)]) * double(ws.size());
+      for (int k = 0; k < kTerms; ++k) sum[size_t(k)] += double(l[size_t(k)]) * double(ws.size());
       n += int64_t(ws.size());
     }
-    std::vector<float> mean(3);
-    for (int k = 0; k < 3; ++k) mean[size_t(k)] = float(sum[size_t(k)] / double(n));
+    std::vector<float> mean(kTerms);
+    for (int k = 0; k < kTerms; ++k) mean[size_t(k)] = float(sum[size_t(k)] / double(n));
     return terms(mean);
   }
 
@@ -556,6 +776,7 @@ class GenTrainer : public Trainer {
                              train_windows_.begin() + std::min(train_windows_.size(), i + size_t(o_.batch)));
       Fwd f;
       assemble(f, ws, false);
+      f.teacher_forced = true;  // the style depends on the gesture encoder only: the cheaper rollout
       forward(f);
       const std::vector<float> st = ctx_.read(f.stats);
       for (size_t b = 0; b < ws.size(); ++b)
@@ -597,7 +818,16 @@ class GenTrainer : public Trainer {
     GruGrads gru;
   } gc_;
   Adam adam_;
-  Tensor weights_, pe_, last_loss_;
+  // The logged loss terms, in f.loss order (terms() adds their sum as "loss").
+  enum Term { kRootVel, kRootVrt, kLpos, kLrot, kLvel, kLvrt, kRootPos, kRootRot, kAccel, kKl, kTerms };
+  static constexpr const char* kTermNames[kTerms] = {"root_vel", "root_vrt", "lpos", "lrot", "lvel",
+                                                     "lvrt", "root_pos", "root_rot", "accel", "kl"};
+  // The prediction layout; the encoder-layout pose (the fed-back input) is its part from the
+  // root velocity on.
+  motion::FeatureLayout lay_;
+  std::vector<std::pair<Term, Tensor>> frame_terms_;
+  Tensor accel_weights_, fb_scale_, fb_shift_, out_std_t_, out_mean_t_, pe_, last_loss_;
+  float dt_ = 1.0f / 30.0f;
 };
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "kernels/mean_time.hpp"
 #include "kernels/reduce.hpp"
 #include "kernels/vq_train.hpp"
+#include "model/params.hpp"
 #include "model/sem.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
@@ -25,6 +26,10 @@ namespace {
 
 class SemTrainer : public Trainer {
  public:
+  // A temporary of the step being recorded: on Vulkan it must outlive the recording until the
+  // context runs it (model::scratch), or the next allocation would be handed its memory.
+  Tensor scratch(Shape s) { return model::scratch(ctx_, std::move(s)); }
+
   SemTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
     const model::ModelConfig& c = m.config;
@@ -101,17 +106,17 @@ class SemTrainer : public Trainer {
   void forward(Fwd& f, int64_t B) {
     f.B = B;
     const int64_t H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp;
-    f.enc_out = ctx_.zeros({W_, B, H});
-    f.h_n = ctx_.zeros({L, B, H});
-    f.h_last = ctx_.zeros({1, B, H});
-    f.latent = ctx_.zeros({B, D});
-    f.idx = ctx_.zeros({B});
-    f.zq = ctx_.zeros({B, D});
-    f.zeros = ctx_.zeros({W_, B, D});
-    f.rep = ctx_.zeros({W_, B, D});
-    f.dec_out = ctx_.zeros({W_, B, H});
-    f.out = ctx_.zeros({W_ * B, Dp});
-    f.loss = ctx_.zeros({4});  // rec | codebook | commitment | text
+    f.enc_out = scratch({W_, B, H});
+    f.h_n = scratch({L, B, H});
+    f.h_last = scratch({1, B, H});
+    f.latent = scratch({B, D});
+    f.idx = scratch({B});
+    f.zq = scratch({B, D});
+    f.zeros = scratch({W_, B, D});
+    f.rep = scratch({W_, B, D});
+    f.dec_out = scratch({W_, B, H});
+    f.out = scratch({W_ * B, Dp});
+    f.loss = scratch({4});  // rec | codebook | commitment | text
     f.enc_a = gru_activations(ctx_, w_.enc, W_, B);
     f.dec_a = gru_activations(ctx_, w_.dec, W_, B);
     gru_forward(ctx_, w_.enc, f.x, Tensor(), f.enc_out, &f.h_n, &f.enc_a);
@@ -122,7 +127,7 @@ class SemTrainer : public Trainer {
     gru_forward(ctx_, w_.dec, f.rep, Tensor(), f.dec_out, nullptr, &f.dec_a);
     linear_forward(ctx_, f.dec_out.reshaped({W_ * B, H}), w_.out, f.out);
     if (use_text_) {
-      f.proj = ctx_.zeros({B, cache_.text_dim});
+      f.proj = scratch({B, cache_.text_dim});
       linear_forward(ctx_, f.zq, text_proj_, f.proj);
     }
   }
@@ -153,8 +158,8 @@ class SemTrainer : public Trainer {
     Fwd f;
     Tensor vql;
     VqTrainState keep = vq_state_;
-    keep.counts = ctx_.zeros(vq_state_.counts.shape());
-    keep.sums = ctx_.zeros(vq_state_.sums.shape());
+    keep.counts = scratch(vq_state_.counts.shape());
+    keep.sums = scratch(vq_state_.sums.shape());
     std::swap(keep, vq_state_);
     forward_backward(f, ws, vql);
     std::swap(keep, vq_state_);
@@ -168,30 +173,30 @@ class SemTrainer : public Trainer {
     assemble(f, ws);
     const int64_t B = int64_t(ws.size()), H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp;
     forward(f, B);
-    Tensor dout = ctx_.zeros({W_ * B, Dp});
+    Tensor dout = scratch({W_ * B, Dp});
     mse_loss(ctx_, f.out, f.x.reshaped({W_ * B, Dp}), f.loss, &dout, {1.0f, nullptr, false, 0});
-    Tensor ddec = ctx_.zeros({W_ * B, H});
+    Tensor ddec = scratch({W_ * B, H});
     linear_backward(ctx_, dout, f.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t, &out_g_.b);
-    Tensor drep = ctx_.zeros({W_, B, D});
+    Tensor drep = scratch({W_, B, D});
     gru_backward(ctx_, w_.dec, f.rep, Tensor(), f.dec_a, f.dec_out, ddec.reshaped({W_, B, H}), nullptr, &drep,
                  nullptr, dec_g_);
     // d z_q = sum over the W steps of d rep.
-    Tensor dzq = ctx_.zeros({1, B * D});
+    Tensor dzq = scratch({1, B * D});
     mean_time_forward(ctx_, drep.reshaped({1, W_, B * D}), dzq);
     scale(ctx_, dzq, float(W_), 0.0f, dzq);
     dzq = dzq.reshaped({B, D});
     if (use_text_) {
-      Tensor dproj = ctx_.zeros({B, cache_.text_dim}), dzt = ctx_.zeros({B, D});
+      Tensor dproj = scratch({B, cache_.text_dim}), dzt = scratch({B, D});
       cosine_loss(ctx_, f.proj, f.text, f.loss, &dproj, {o_.text_weight, nullptr, false, 3});
       linear_backward(ctx_, dproj, f.zq, text_proj_, &dzt, &text_g_.w_t, &text_g_.b);
       add(ctx_, dzq, dzt, dzq);
     }
-    Tensor dlat = ctx_.zeros({B, D});
-    vql = ctx_.zeros({2});
+    Tensor dlat = scratch({B, D});
+    vql = scratch({2});
     vq_backward(ctx_, vq_cfg_, f.latent, w_.codebook, f.idx, dzq, dlat, &codes_g_, &vql, vq_state_);
-    Tensor dh_last = ctx_.zeros({B, H});
+    Tensor dh_last = scratch({B, H});
     linear_backward(ctx_, dlat, f.h_last.reshaped({B, H}), w_.latent, &dh_last, &lat_g_.w_t, &lat_g_.b);
-    Tensor dh_n = ctx_.zeros({L, B, H}), denc = ctx_.zeros({W_, B, H});
+    Tensor dh_n = scratch({L, B, H}), denc = scratch({W_, B, H});
     slice_backward(ctx_, dh_last.reshaped({1, B, H}), 0, L - 1, dh_n);
     gru_backward(ctx_, w_.enc, f.x, Tensor(), f.enc_a, f.enc_out, denc, &dh_n, nullptr, nullptr, enc_g_);
   }
@@ -210,7 +215,7 @@ class SemTrainer : public Trainer {
     forward(f, B);
     mse_loss(ctx_, f.out, f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
     // The VQ terms' values: codebook = commitment / beta = mean ‖z_e − e‖².
-    Tensor diff = ctx_.zeros({B, w_.D});
+    Tensor diff = scratch({B, w_.D});
     axpby(ctx_, 1.0f, f.latent, -1.0f, f.zq, diff);
     reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(B * w_.D), true);
     if (use_text_) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});

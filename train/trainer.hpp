@@ -2,8 +2,9 @@
 // The two training stages behind one interface, and the loop that drives them (progress bar,
 // JSONL log, validation, atomic checkpoints, exact resume). docs/TRAINING.md describes both.
 //   stage 1 (SemTrainer, train/sem_trainer.hpp): the SEM VQ-VAE on pose windows
-//   stage 2 (GenTrainer, train/gen_trainer.hpp): audio encoder, gesture encoder, cell-state
-//           encoder and generator, teacher-forced; the SEM is frozen (not in the graph)
+//   stage 2 (GenTrainer, train/gen_trainer.cpp): audio encoder, gesture encoder, cell-state
+//           encoder and generator, free-running (or teacher-forced); the SEM is frozen (not in
+//           the graph)
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -16,6 +17,7 @@
 #include "model/casg_model.hpp"
 #include "train/checkpoint.hpp"
 #include "train/dataset.hpp"
+#include "train/gen_recipe.hpp"
 #include "train/losses.hpp"
 #include "train/optimizer.hpp"
 
@@ -31,11 +33,13 @@ struct TrainOptions {
   float beta = 0.25f;          // commitment
   float text_weight = 0.1f;    // cosine to the CLIP embedding (when the cache has them)
   int64_t dead_after = 50;     // re-seed codes unused this many steps (0: never)
-  // Stage 2.
-  GroupWeights group{1.0f, 1.0f, 1.0f, 1.0f};
-  float accel_weight = 1.0f;   // MAE of accelerations
-  float kl_weight = 1e-3f;
+  // Stage 2 (gen_options sets these and the fields above from a named recipe).
+  GenRecipe gen;
 };
+
+// Stage 2's options under a named recipe: "casg" (the default), "zeggs" or "paper"
+// (docs/TRAINING.md lists every value and its source). Unknown names fail.
+TrainOptions gen_options(const std::string& recipe);
 
 // Loss terms by name, in a fixed order ("loss" = the total first).
 using Terms = std::vector<std::pair<std::string, double>>;

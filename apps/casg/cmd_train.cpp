@@ -1,6 +1,7 @@
 // casg train sem | gen: the two training stages (docs/TRAINING.md).
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "apps/casg/commands.hpp"
@@ -18,7 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrainArgs {
-  std::string cache, model, out, config, device = "vulkan", log, checkpoint, preset = "casg-small";
+  std::string cache, model, out, config, device = "vulkan", log, checkpoint, preset = "casg-small", recipe = "casg";
   int64_t iterations = 0, val_every = 50, checkpoint_every = 100;
   double minutes = 0;
   bool resume = false, quiet = false, no_wavlm = false, overwrite = false;
@@ -35,7 +36,8 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--stride", a.t.stride, "Frames between window starts (default window / 4)");
   cmd->add_option("--seed", a.t.seed, "Shuffling / noise seed");
   cmd->add_option("--lr", a.t.adam.lr, "Adam learning rate");
-  cmd->add_option("--lr-decay", a.t.adam.lr_gamma, "LR decay per epoch (paper 0.995)");
+  cmd->add_option("--lr-decay", a.t.adam.lr_gamma, "LR decay factor (paper 0.995)");
+  cmd->add_option("--lr-decay-every", a.t.adam.decay_every, "Iterations per LR decay (0: one epoch)");
   cmd->add_option("--clip-norm", a.t.adam.clip_norm, "Global gradient-norm clip (0: none)");
   cmd->add_option("--val-every", a.val_every, "Validation every N iterations");
   cmd->add_option("--checkpoint-every", a.checkpoint_every, "Checkpoint every N iterations");
@@ -43,6 +45,41 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--log", a.log, "JSONL log (default MODEL/train-<stage>.jsonl)");
   cmd->add_flag("--resume", a.resume, "Continue from the checkpoint");
   cmd->add_flag("--quiet", a.quiet, "No progress bar");
+}
+
+// Stage 2: the recipe's values, then every option given on the command line on top.
+void apply_recipe(const CLI::App& cmd, TrainArgs& a) {
+  const train::TrainOptions given = a.t;
+  a.t = train::gen_options(a.recipe);
+  using O = train::TrainOptions;
+  const std::pair<const char*, void (*)(O&, const O&)> fields[] = {
+      {"--batch", [](O& t, const O& g) { t.batch = g.batch; }},
+      {"--window", [](O& t, const O& g) { t.window = g.window; }},
+      {"--stride", [](O& t, const O& g) { t.stride = g.stride; }},
+      {"--seed", [](O& t, const O& g) { t.seed = g.seed; }},
+      {"--lr", [](O& t, const O& g) { t.adam.lr = g.adam.lr; }},
+      {"--lr-decay", [](O& t, const O& g) { t.adam.lr_gamma = g.adam.lr_gamma; }},
+      {"--lr-decay-every", [](O& t, const O& g) { t.adam.decay_every = g.adam.decay_every; }},
+      {"--clip-norm", [](O& t, const O& g) { t.adam.clip_norm = g.adam.clip_norm; }},
+      {"--teacher-forcing", [](O& t, const O& g) { t.gen.teacher_forcing = g.gen.teacher_forcing; }},
+      {"--teacher-forcing-for", [](O& t, const O& g) { t.gen.teacher_forcing_for = g.gen.teacher_forcing_for; }},
+      {"--loss", [](O& t, const O& g) { t.gen.distance = g.gen.distance; }},
+      {"--loss-units", [](O& t, const O& g) { t.gen.raw_units = g.gen.raw_units; }},
+      {"--w-root-vel", [](O& t, const O& g) { t.gen.weights.root_vel = g.gen.weights.root_vel; }},
+      {"--w-root-vrt", [](O& t, const O& g) { t.gen.weights.root_vrt = g.gen.weights.root_vrt; }},
+      {"--w-lpos", [](O& t, const O& g) { t.gen.weights.lpos = g.gen.weights.lpos; }},
+      {"--w-lrot", [](O& t, const O& g) { t.gen.weights.lrot = g.gen.weights.lrot; }},
+      {"--w-lvel", [](O& t, const O& g) { t.gen.weights.lvel = g.gen.weights.lvel; }},
+      {"--w-lvrt", [](O& t, const O& g) { t.gen.weights.lvrt = g.gen.weights.lvrt; }},
+      {"--w-root-pos", [](O& t, const O& g) { t.gen.weights.root_pos = g.gen.weights.root_pos; }},
+      {"--w-root-rot", [](O& t, const O& g) { t.gen.weights.root_rot = g.gen.weights.root_rot; }},
+      {"--w-accel", [](O& t, const O& g) { t.gen.weights.accel = g.gen.weights.accel; }},
+      {"--kl-weight", [](O& t, const O& g) { t.gen.kl.cap = g.gen.kl.cap; }},
+      {"--kl-center", [](O& t, const O& g) { t.gen.kl.center = g.gen.kl.center; }},
+      {"--kl-rate", [](O& t, const O& g) { t.gen.kl.rate = g.gen.kl.rate; }},
+  };
+  for (const auto& [name, copy] : fields)
+    if (cmd.count(name) > 0) copy(a.t, given);
 }
 
 void run(TrainArgs& a, bool sem) {
@@ -101,10 +138,8 @@ void add_train_command(CLI::App& app) {
   static TrainArgs s, g;
   s.t.adam.lr = 1e-3f;
   s.t.adam.clip_norm = 1.0f;
-  g.t.adam.clip_norm = 1.0f;
   s.t.adam.lr_gamma = 0.995f;
-  g.t.adam.lr = 1e-3f;
-  g.t.adam.lr_gamma = 0.995f;
+  g.t = train::gen_options(g.recipe);  // the defaults --help shows
   auto* sem = train->add_subcommand("sem", "Stage 1: the SEM VQ-VAE; writes a new model directory");
   add_common(sem, s);
   sem->add_option("--out", s.out, "Model directory to write (new or empty; an old model only with --overwrite)")
@@ -119,9 +154,35 @@ void add_train_command(CLI::App& app) {
   auto* gen = train->add_subcommand("gen", "Stage 2: the generator (SEM frozen); marks the model trained");
   add_common(gen, g);
   gen->add_option("--model", g.model, "Model directory from `casg train sem`")->required();
-  gen->add_option("--kl-weight", g.t.kl_weight, "KL weight");
-  gen->add_option("--accel-weight", g.t.accel_weight, "Acceleration MAE weight");
-  gen->callback([] { run(g, false); });
+  gen->add_option("--recipe", g.recipe, "casg | zeggs | paper: every value below at once (docs/TRAINING.md)")
+      ->check(CLI::IsMember({"casg", "zeggs", "paper"}));
+  gen->add_flag("--teacher-forcing", g.t.gen.teacher_forcing,
+                "Feed the recorded previous pose instead of the model's own (free-running)");
+  gen->add_option("--teacher-forcing-for", g.t.gen.teacher_forcing_for,
+                  "Teacher-force only the first N iterations (a warm-up), then free-running");
+  static const std::map<std::string, train::Distance> distances{{"l1", train::Distance::l1},
+                                                                {"mse", train::Distance::mse}};
+  gen->add_option("--loss", g.t.gen.distance, "l1 | mse for every frame term")
+      ->transform(CLI::CheckedTransformer(distances));
+  static const std::map<std::string, bool> units{{"raw", true}, {"normalised", false}};
+  gen->add_option("--loss-units", g.t.gen.raw_units, "raw (denormalised) | normalised (z-scores)")
+      ->transform(CLI::CheckedTransformer(units));
+  gen->add_option("--w-root-vel", g.t.gen.weights.root_vel, "Weight: root velocity");
+  gen->add_option("--w-root-vrt", g.t.gen.weights.root_vrt, "Weight: root angular velocity");
+  gen->add_option("--w-lpos", g.t.gen.weights.lpos, "Weight: joint positions");
+  gen->add_option("--w-lrot", g.t.gen.weights.lrot, "Weight: joint rotations (2-axis)");
+  gen->add_option("--w-lvel", g.t.gen.weights.lvel, "Weight: joint velocities");
+  gen->add_option("--w-lvrt", g.t.gen.weights.lvrt, "Weight: joint angular velocities");
+  gen->add_option("--w-root-pos", g.t.gen.weights.root_pos, "Weight: integrated root position");
+  gen->add_option("--w-root-rot", g.t.gen.weights.root_rot, "Weight: integrated root rotation");
+  gen->add_option("--w-accel", g.t.gen.weights.accel, "Weight: MAE of position and rotation accelerations");
+  gen->add_option("--kl-weight", g.t.gen.kl.cap, "KL weight (the cap of its anneal)");
+  gen->add_option("--kl-center", g.t.gen.kl.center, "KL anneal: iteration of the logistic's midpoint");
+  gen->add_option("--kl-rate", g.t.gen.kl.rate, "KL anneal: the logistic's rate (0: the weight from the start)");
+  gen->callback([gen] {
+    apply_recipe(*gen, g);
+    run(g, false);
+  });
 }
 
 }  // namespace casg::cli

@@ -78,6 +78,14 @@ TEST(MotionStats, SpeedJerkDriftFrozen) {
   EXPECT_EQ(s.frozen, 0.0);  // the joint itself moves 10 cm a frame
   for (int f = 0; f < t.frames; ++f) t.xyz[size_t(2 * f + 1)] = {0.5 * f, 0, 0};
   EXPECT_EQ(motion_stats(t, {1}, 1.0).frozen, 1.0);
+  EXPECT_NEAR(motion_stats(t, {1}, 1.0).frozen_longest, 1.0, 1e-12);  // 30 frozen steps at 30 fps
+  // Frozen stretches of 4 and 9 steps: the longest is 9 / 30 s.
+  for (int f = 0; f < t.frames; ++f) {
+    const bool moving = f < 5 || (f >= 9 && f < 15) || f >= 24;
+    t.xyz[size_t(2 * f + 1)] = {moving ? 10.0 * f : t.xyz[size_t(2 * f - 1)].x, 0, 0};
+  }
+  s = motion_stats(t, {1}, 1.0);
+  EXPECT_NEAR(s.frozen_longest, 9.0 / 30.0, 1e-12);
   // Jerk of a cubic x = t^3 cm (frames): the third difference is 6 cm, so 6 * 30^3 cm/s^3.
   for (int f = 0; f < t.frames; ++f) t.xyz[size_t(2 * f + 1)] = {double(f) * f * f, 0, 0};
   EXPECT_NEAR(motion_stats(t, {1}, 1.0).jerk, 6.0 * 27000, 1e-6);

@@ -88,12 +88,18 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
 }
 
 // Central differences of the probe loss against the analytic gradient, a few entries of every
-// parameter tensor (CPU backend, float32: tolerances allow for rounding).
-void gradient_check(bool sem, bool wavlm = false) {
+// parameter tensor (CPU backend, float32: tolerances allow for rounding). The generator's check
+// runs its frame terms as MSE (L1's kinks are not differentiable; l1_loss has its own test) and
+// a smaller step: a step of 1e-2 moves the gesture encoder's ReLUs across their kinks, and the
+// free-running rollout, whose every frame feeds the next, carries that far.
+void gradient_check(bool sem, bool wavlm = false, bool teacher_forcing = false) {
   Context ctx = Context::cpu();
   model::CasgModel m = fixture(wavlm).model;
   train::TrainOptions o = options();
   o.text_weight = 0.5f;
+  o.gen.distance = train::Distance::mse;
+  o.gen.teacher_forcing = teacher_forcing;
+  const float step = sem ? 1e-2f : 1e-3f;
   auto t = make(sem, ctx, m, o, wavlm);
   t->probe(true);
   auto& ps = t->trainable().params();
@@ -112,7 +118,7 @@ void gradient_check(bool sem, bool wavlm = false) {
     const int64_t n = p.param.numel();
     for (int k = 0; k < 3; ++k) {
       const int64_t i = (k * 7919 + 13) % n;
-      const float keep = w[i], h = 1e-2f * std::max(1.0f, std::abs(keep));
+      const float keep = w[i], h = step * std::max(1.0f, std::abs(keep));
       w[i] = keep + h;
       t->trainable().refresh(ctx);
       const double lp = t->probe(false)[0].second;
@@ -164,6 +170,7 @@ void resume_check(bool sem) {
 
 TEST(Trainer, SemGradientMatchesFiniteDifferences) { gradient_check(true); }
 TEST(Trainer, GenGradientMatchesFiniteDifferences) { gradient_check(false); }
+TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) { gradient_check(false, false, true); }
 TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(false, true); }
 TEST(Trainer, SemResumeEqualsUninterrupted) { resume_check(true); }
 TEST(Trainer, GenResumeEqualsUninterrupted) { resume_check(false); }
@@ -236,6 +243,36 @@ TEST(Trainer, VulkanStepMatchesCpu) {
       // Step 0 is the same computation; later steps drift apart through Adam's normalised
       // updates of float-rounding-level gradient differences.
       EXPECT_NEAR(x, y, (i == 0 ? 2e-3 : 3e-2) * std::abs(x) + 1e-5) << "stage " << stage << " step " << i;
+    }
+  }
+}
+
+// The same gradients on both backends, for every parameter: the SEM, and the generator in both
+// rollouts with the WavLM branch (its inputs reach every stage). This catches a temporary freed
+// before the recorded step runs (its memory handed to a later tensor), which a loss curve hides.
+TEST(Trainer, VulkanGradientsMatchCpu) {
+  for (int mode : {0, 1, 2}) {  // sem, gen free-running, gen teacher-forced
+    const bool sem = mode == 0, teacher_forcing = mode == 2;
+    Context cpu = Context::cpu(), vk = Context::vulkan();
+    model::CasgModel m1 = fixture(!sem).model, m2 = fixture(!sem).model;
+    train::TrainOptions o = options();
+    o.gen.teacher_forcing = teacher_forcing;
+    auto a = make(sem, cpu, m1, o, !sem);
+    auto b = make(sem, vk, m2, o, !sem);
+    a->probe(true);
+    b->probe(true);
+    auto& pa = a->trainable().params().params();
+    auto& pb = b->trainable().params().params();
+    ASSERT_EQ(pa.size(), pb.size());
+    for (size_t i = 0; i < pa.size(); ++i) {
+      const std::vector<float> ga = cpu.read(pa[i].grad), gb = vk.read(pb[i].grad);
+      double num = 0, den = 0;
+      for (size_t k = 0; k < ga.size(); ++k) {
+        num += (double(ga[k]) - gb[k]) * (double(ga[k]) - gb[k]);
+        den += double(ga[k]) * ga[k];
+      }
+      EXPECT_LE(std::sqrt(num), 1e-3 * std::sqrt(den) + 1e-7)
+          << pa[i].name << " (mode " << mode << ")";
     }
   }
 }

@@ -1,0 +1,60 @@
+#include "train/gen_recipe.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "train/trainer.hpp"
+
+namespace casg::train {
+
+float KlSchedule::at(int64_t iteration) const {
+  if (rate == 0.0f) return cap;
+  const double x = -double(rate) * (double(iteration) - double(center));
+  return std::min(cap, float(double(top) / (1.0 + std::exp(std::min(x, 700.0)))));
+}
+
+TrainOptions gen_options(const std::string& recipe) {
+  TrainOptions o;
+  GenRecipe& r = o.gen;
+  r.name = recipe;
+  o.adam.clip_norm = 1.0f;
+  o.adam.lr_gamma = 0.995f;
+  if (recipe == "casg") {
+    // ZeroEGGS' losses and rollout at the budget of a few minutes on a CPU: its learning rate
+    // and KL anneal are for 160k iterations (docs/TRAINING.md has the measurements).
+    o.batch = 16;
+    o.window = 64;
+    o.adam.lr = 1e-3f;
+    r.kl.center = 150.0f;
+    r.kl.rate = 0.03f;
+  } else if (recipe == "zeggs") {
+    // ZEGGS/train.py and its modules.py at 4992d9a; 256 frames at 60 fps = 128 at our 30 fps.
+    // RAdam there; Adam here. Its finite-difference (ldvl, ldvt) and forward-kinematics (c*)
+    // terms are not implemented (docs/TRAINING.md).
+    o.batch = 32;
+    o.window = 128;
+    o.adam.lr = 1e-4f;
+    o.adam.eps = 1e-5f;
+    o.adam.decay_every = 1000;
+    o.adam.clip_norm = 0.0f;
+    r.weights.accel = 0.0f;
+    r.kl.center = 7500.0f;
+    r.kl.rate = 0.005f;
+  } else if (recipe == "paper") {
+    // CASG §4: weighted MSE of positions, rotations and their velocities + MAE of accelerations
+    // + KL; Adam, lr 1e-5 decaying 0.995 per epoch, batch 256. It names no λ values: 1 each,
+    // and no integrated-root terms.
+    o.batch = 256;
+    o.window = 64;
+    o.adam.lr = 1e-5f;
+    r.distance = Distance::mse;
+    r.weights = {1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 0.0f, 0.0f, 1.0f, {"positions", "rotations"}};
+    r.kl.cap = r.kl.top = 1.0f;
+  } else {
+    fail("train gen: unknown --recipe '" + recipe + "' (casg, zeggs or paper)");
+  }
+  return o;
+}
+
+}  // namespace casg::train

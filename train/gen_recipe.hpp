@@ -1,0 +1,57 @@
+#pragma once
+// Stage 2's recipe: how the generator is rolled out in training, what its losses compare and how
+// they weigh, the KL schedule and the optimiser's settings. A named recipe sets every value;
+// options on the command line override single ones. docs/TRAINING.md says where each value
+// comes from (ZeroEGGS' ZEGGS/train.py, the paper) and what each measured.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace casg::train {
+
+enum class Distance { l1, mse };
+
+// One weight per logged loss term. The frame terms compare the prediction with the recording
+// over the named feature groups of the prediction layout; "accel" is the MAE of second
+// differences over accel_groups.
+struct GenLossWeights {
+  float root_vel = 0.1f;  // root_velocity (ZeroEGGS loss_root_vel)
+  float root_vrt = 5.0f;  // root_angular_velocity (loss_root_vrt)
+  float lpos = 15.0f;     // positions (loss_lpos)
+  float lrot = 15.0f;     // rotations, 2-axis (loss_lrot)
+  float lvel = 10.0f;     // velocities (loss_lvel)
+  float lvrt = 7.0f;      // angular_velocities (loss_lvrt)
+  float root_pos = 0.1f;  // the integrated root position against the recorded one (loss_root_pos)
+  float root_rot = 10.0f; // the integrated root rotation, 2-axis (loss_root_rot)
+  float accel = 1.0f;     // MAE of accelerations (the paper's term)
+  std::vector<std::string> accel_groups{"positions", "rotations"};
+};
+
+// KL weight at an iteration: min(cap, top / (1 + exp(−rate · (iteration − center)))), ZeroEGGS'
+// logistic anneal; rate 0 means `cap` from the first iteration. The KL itself sums over the
+// latent dims (losses.hpp), so ZeroEGGS' weights on a mean over its 64 dims are divided by 64.
+struct KlSchedule {
+  float cap = 0.2f / 64.0f;
+  float top = 1.0f / 64.0f;
+  float center = 0.0f;
+  float rate = 0.0f;
+  float at(int64_t iteration) const;
+};
+
+struct GenRecipe {
+  std::string name = "casg";
+  // Frame t's input pose: the recorded pose t − 1 (teacher forcing) or the model's own
+  // prediction of frame t − 1 fed back as generation does (free-running). teacher_forcing_for
+  // > 0 teacher-forces only the first that many iterations (a warm-up).
+  bool teacher_forcing = false;
+  int64_t teacher_forcing_for = 0;
+  Distance distance = Distance::l1;
+  bool raw_units = true;  // losses on the denormalised prediction (false: on z-scores)
+  GenLossWeights weights;
+  KlSchedule kl;
+  bool teacher_forced_at(int64_t iteration) const {
+    return teacher_forcing || iteration < teacher_forcing_for;
+  }
+};
+
+}  // namespace casg::train
