@@ -5,6 +5,7 @@
 
 #include "audio/mel.hpp"
 #include "core/error.hpp"
+#include "kernels/activation.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/model_ops.hpp"
 #include "kernels/resample.hpp"
@@ -30,7 +31,18 @@ AudioEncoderWeights pack_audio_encoder(Context& ctx, const HostParams& p, const 
     w.high = pack_linear_param(ctx, p, "audio_high.linear");
     w.A2 = c.wavlm_embed;
   }
+  if (c.normalize_audio) {
+    w.row_mean = param(p, "norm.audio.mean").data;
+    w.row_std = param(p, "norm.audio.std").data;
+  }
   return w;
+}
+
+void normalize_audio_rows(const AudioEncoderWeights& w, std::vector<float>& rows) {
+  if (w.row_mean.empty()) return;
+  const size_t F = w.row_mean.size();
+  check(rows.size() % F == 0, "audio encoder: feature rows are not a whole number of frames");
+  for (size_t i = 0; i < rows.size(); ++i) rows[i] = (rows[i] - w.row_mean[i % F]) / w.row_std[i % F];
 }
 
 int64_t motion_frame_count(size_t n_samples, const ModelConfig& c) {
@@ -126,24 +138,37 @@ std::vector<float> audio_features(const std::vector<float>& samples, const Model
 }
 
 void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& feats, int64_t pad,
-                       Tensor& out) {
+                       Tensor& out, AudioLowActivations* saved) {
   check(feats.rank() == 3 && feats.dim(1) == w.F,
         "audio encoder: features " + shape_str(feats.shape()) + ", expected [B, " +
             std::to_string(w.F) + ", T]");
   const int64_t B = feats.dim(0), Tw = feats.dim(2), To = Tw + 2 * pad - (w.K - 1);
   check(To >= 1, "audio encoder: too few frames");
   expect_shape("audio encoder", "out", out, {B, w.A, To});
-  Tensor h1 = scratch(ctx, {B, w.C, Tw});
-  Conv1dArgs a1;
-  a1.act = Activation::elu;
-  conv1d_forward(ctx, feats, w.c1w, w.c1b, h1, a1);
-  Tensor h2 = scratch(ctx, {B, w.C, To});
-  Conv1dArgs a2;
-  a2.pad_left = a2.pad_right = pad;
-  a2.padding = Padding::replicate;
-  a2.act = Activation::elu;
-  conv1d_forward(ctx, h1, w.c2w, w.c2b, h2, a2);
-  conv1d_forward(ctx, h2, w.lw, w.lb, out, a1);
+  // conv -> ELU into post, through pre when the activations are kept.
+  const auto conv_elu = [&](const Tensor& x, const Tensor& cw, const Tensor& cb, const Conv1dArgs& args,
+                            Tensor* pre, Tensor& post) {
+    Conv1dArgs a = args;
+    if (!saved) {
+      a.act = Activation::elu;
+      conv1d_forward(ctx, x, cw, cb, post, a);
+      return;
+    }
+    *pre = scratch(ctx, post.shape());
+    conv1d_forward(ctx, x, cw, cb, *pre, a);
+    activation_forward(ctx, *pre, post, Activation::elu);
+  };
+  AudioLowActivations local;
+  AudioLowActivations& s = saved ? *saved : local;
+  s.post1 = scratch(ctx, {B, w.C, Tw});
+  s.post2 = scratch(ctx, {B, w.C, To});
+  const Conv1dArgs k1;  // the frame-wise convs
+  Conv1dArgs k31;
+  k31.pad_left = k31.pad_right = pad;
+  k31.padding = Padding::replicate;
+  conv_elu(feats, w.c1w, w.c1b, k1, &s.pre1, s.post1);
+  conv_elu(s.post1, w.c2w, w.c2b, k31, &s.pre2, s.post2);
+  conv_elu(s.post2, w.lw, w.lb, k1, &s.pre3, out);
 }
 
 void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden, double rate,

@@ -23,8 +23,14 @@ struct AudioEncoderWeights {
   LinearWeights high;
   bool has_high = false;
   int64_t F = 0, C = 0, A = 0, K = 0, A2 = 0;
+  std::vector<float> row_mean, row_std;  // [F] each, host; empty: rows go in raw
 };
 AudioEncoderWeights pack_audio_encoder(Context& ctx, const HostParams& p, const ModelConfig& c);
+
+// Front-end rows [n, F] standardised in place, (x − mean) / std per feature, with the model's
+// statistics (nothing when the model reads raw rows): what the low-level encoder is fed, in
+// training and at generation.
+void normalize_audio_rows(const AudioEncoderWeights& w, std::vector<float>& rows);
 
 // Motion frames for n samples at the model's sample rate: round(duration * fps).
 int64_t motion_frame_count(size_t n_samples, const ModelConfig& c);
@@ -41,11 +47,18 @@ std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int6
 // The whole front end for one clip: [T, F] with T = motion_frame_count.
 std::vector<float> audio_features(const std::vector<float>& samples, const ModelConfig& c);
 
+// What the low-level encoder's backward needs (train/gen_trainer): each conv's output before its
+// ELU (pre) and after (post; the third's is `out`).
+struct AudioLowActivations {
+  Tensor pre1, post1, pre2, post2, pre3;
+};
+
 // feats [B, F, Tw]; pad frames of replicate padding each side of the k31 conv (pad_full =
 // (K - 1) / 2 for a whole clip, 0 for a window that already holds its neighbours);
-// out [B, A, Tw + 2 pad - (K - 1)].
+// out [B, A, Tw + 2 pad - (K - 1)]. With `saved` (training) each ELU runs apart from its conv and
+// both tensors are kept; without (generation) the ELU is fused into the conv. The same values.
 void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& feats, int64_t pad,
-                       Tensor& out);
+                       Tensor& out, AudioLowActivations* saved = nullptr);
 // hidden [B, Tw, Dw] at `rate` frames/s -> out [B, A2, T] at the motion rate.
 void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden, double rate,
                         double fps, Tensor& out);

@@ -107,9 +107,11 @@ CasgModel load_model(const fs::path& dir) {
   for (const ParamSpec& s : specs) names.push_back(s.name);
   wf->require(names);
   for (const ParamSpec& s : specs) m.params[s.name] = HostParam{s.shape, wf->get_f32(s.name, s.shape)};
-  for (const char* st : {"norm.input.std", "norm.output.std"})
+  for (const char* st : {"norm.input.std", "norm.output.std", "norm.audio.std"}) {
+    if (!m.params.count(st)) continue;  // norm.audio.* only where the config normalises audio
     for (float v : m.params[st].data)
       check(v > 0 && std::isfinite(v), wpath.string() + ": tensor '" + st + "' holds a non-positive std");
+  }
   return m;
 }
 

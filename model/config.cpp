@@ -105,7 +105,8 @@ std::string config_json(const ModelConfig& c) {
                 {"loudness_lufs", c.loudness_lufs},
                 {"channels", c.audio_channels},
                 {"kernel", c.audio_kernel},
-                {"dim", c.audio_dim}};
+                {"dim", c.audio_dim},
+                {"normalize", c.normalize_audio}};
   if (c.has_wavlm())
     j["wavlm"] = {{"path", c.wavlm_path},
                   {"dim", c.wavlm_dim},
@@ -179,6 +180,9 @@ ModelConfig load_config(const std::filesystem::path& path) {
       get(a, "channels", c.audio_channels);
       get(a, "kernel", c.audio_kernel);
       get(a, "dim", c.audio_dim);
+      // Absent in the configs of models trained before audio normalisation: raw rows.
+      c.normalize_audio = false;
+      get(a, "normalize", c.normalize_audio);
     }
     if (j.contains("wavlm") && !j["wavlm"].is_null()) {
       const json& w = j["wavlm"];

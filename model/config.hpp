@@ -29,6 +29,9 @@ struct ModelConfig {
   int audio_channels = 64;          // Conv1d k1 and k31 width
   int audio_kernel = 31;            // replicate padding, (k - 1) / 2 each side
   int audio_dim = 64;               // low-level embedding per frame
+  // The front end's rows are standardised with the training statistics in the model
+  // (norm.audio.mean, norm.audio.std), as ZeroEGGS does; models made before this read raw rows.
+  bool normalize_audio = true;
 
   // High-level audio (WavLM hidden states); wavlm_path empty = no such branch.
   std::string wavlm_path;

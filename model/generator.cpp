@@ -1,5 +1,6 @@
 #include "model/generator.hpp"
 
+#include "kernels/activation.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/gemm.hpp"
 #include "model/params.hpp"
@@ -46,16 +47,35 @@ void linear_into(Context& ctx, const Tensor& x, int64_t a_offset, const LinearWe
 }  // namespace
 
 void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
-                        Tensor& h) {
+                        Tensor& h, CellStateActivations* saved) {
   const int64_t B = seed.dim(0);
   expect_shape("cell state encoder", "seed", seed, {B, w.Dp});
   expect_shape("cell state encoder", "z", z, {B, w.S});
   expect_shape("cell state encoder", "h", h, {w.L, B, w.H});
   Tensor cat = scratch(ctx, {B, w.Dp + w.S}), e = scratch(ctx, {B, w.H});
   concat(ctx, {seed, z}, 1, cat);
-  linear_into(ctx, cat, 0, w.cell_in, e, 0, 0, B, Activation::elu);
-  for (int64_t l = 0; l < w.L; ++l)
-    linear_into(ctx, e, 0, w.cell_out[l], h, l * B * w.H, 0, B, Activation::tanh);
+  if (!saved) {
+    linear_into(ctx, cat, 0, w.cell_in, e, 0, 0, B, Activation::elu);
+    for (int64_t l = 0; l < w.L; ++l)
+      linear_into(ctx, e, 0, w.cell_out[l], h, l * B * w.H, 0, B, Activation::tanh);
+    return;
+  }
+  CellStateActivations& s = *saved;
+  s.cat = cat;
+  s.e = e;
+  s.pre = scratch(ctx, {B, w.H});
+  linear_forward(ctx, cat, w.cell_in, s.pre);
+  activation_forward(ctx, s.pre, e, Activation::elu);
+  s.layer_pre.clear();
+  std::vector<Tensor> layers;
+  for (int64_t l = 0; l < w.L; ++l) {
+    Tensor pre = scratch(ctx, {B, w.H}), out = scratch(ctx, {1, B, w.H});
+    linear_forward(ctx, e, w.cell_out[size_t(l)], pre);
+    activation_forward(ctx, pre, out, Activation::tanh);
+    s.layer_pre.push_back(pre);
+    layers.push_back(out);
+  }
+  concat(ctx, layers, 0, h);
 }
 
 ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, const ModelConfig& c,

@@ -31,9 +31,17 @@ struct GeneratorWeights {
 };
 GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelConfig& c);
 
-// seed [B, Dp] (normalised), z [B, S] -> h [L, B, H].
+// What the cell-state encoder's backward needs (train/gen_trainer): its input [seed | z], the
+// first Linear's output before the ELU and after, and each layer's Linear output before the tanh.
+struct CellStateActivations {
+  Tensor cat, pre, e;
+  std::vector<Tensor> layer_pre;
+};
+
+// seed [B, Dp] (normalised), z [B, S] -> h [L, B, H]. With `saved` (training) the activations
+// run apart from their Linears and are kept; without (generation) they are fused. The same values.
 void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
-                        Tensor& h);
+                        Tensor& h, CellStateActivations* saved = nullptr);
 
 // The state of one generation: what carries from frame to frame (and chunk to chunk).
 struct ArSession {

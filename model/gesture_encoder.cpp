@@ -2,11 +2,13 @@
 
 #include <cmath>
 
+#include "kernels/activation.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/layernorm.hpp"
 #include "kernels/mean_time.hpp"
 #include "kernels/model_ops.hpp"
+#include "kernels/transpose.hpp"
 #include "model/params.hpp"
 
 namespace casg::model {
@@ -49,39 +51,63 @@ std::vector<float> positional_encoding(int64_t T, int64_t D) {
   return pe;
 }
 
-void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, Tensor& stats) {
-  check(x.rank() == 3 && x.dim(0) == 1 && x.dim(1) == w.Dp && x.dim(2) >= 1,
-        "gesture encoder: input " + shape_str(x.shape()) + ", expected [1, " + std::to_string(w.Dp) + ", T]");
-  expect_shape("gesture encoder", "stats", stats, {1, 2 * w.S});
-  const int64_t T = x.dim(2);
+Conv1dArgs gesture_conv_args(const GestureEncoderWeights& w) {
   Conv1dArgs a;
   a.pad_left = a.pad_right = (w.K - 1) / 2;
   a.padding = Padding::replicate;
-  a.act = Activation::relu;
-  // Block 1: conv -> [1, Sh, T]; LayerNorm over channels needs time-major rows.
-  Tensor c1 = scratch(ctx, {1, w.Sh, T}), t1 = scratch(ctx, {1, T, w.Sh});
-  conv1d_forward(ctx, x, w.c1w, w.c1b, c1, a);
-  Tensor n1 = scratch(ctx, {1, T, w.Sh});
-  transpose_last2(ctx, c1, t1);
-  layernorm_forward(ctx, t1, w.n1g, w.n1b, 1e-5f, n1);
-  transpose_last2(ctx, n1, c1);
-  // Block 2.
-  Tensor c2 = scratch(ctx, {1, w.S, T}), t2 = scratch(ctx, {1, T, w.S}), h = scratch(ctx, {1, T, w.S});
-  conv1d_forward(ctx, c1, w.c2w, w.c2b, c2, a);
-  transpose_last2(ctx, c2, t2);
-  layernorm_forward(ctx, t2, w.n2g, w.n2b, 1e-5f, h);
-  Tensor pe = ctx.from({T, w.S}, positional_encoding(T, w.S));
+  return a;
+}
+
+namespace {
+
+// x [B, Cin, T] -> conv -> ReLU -> LayerNorm over channels -> s.out [B, T, Cout].
+void conv_norm_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, const Tensor& cw,
+                       const Tensor& cb, const Tensor& gamma, const Tensor& beta,
+                       GestureEncoderActivations::ConvNorm& s) {
+  const int64_t B = x.dim(0), Co = cw.dim(0), T = x.dim(2);
+  s.conv = scratch(ctx, {B, Co, T});
+  s.act = scratch(ctx, {B, Co, T});
+  s.act_tc = scratch(ctx, {B, T, Co});
+  s.out = scratch(ctx, {B, T, Co});
+  s.mean = scratch(ctx, {B * T});
+  s.rstd = scratch(ctx, {B * T});
+  conv1d_forward(ctx, x, cw, cb, s.conv, gesture_conv_args(w));
+  activation_forward(ctx, s.conv, s.act, Activation::relu);
+  transpose_last2(ctx, s.act, s.act_tc);
+  layernorm_forward(ctx, s.act_tc, gamma, beta, 1e-5f, s.out, &s.mean, &s.rstd);
+}
+
+}  // namespace
+
+void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, Tensor& stats,
+                             GestureEncoderActivations* saved) {
+  check(x.rank() == 3 && x.dim(1) == w.Dp && x.dim(2) >= 1,
+        "gesture encoder: input " + shape_str(x.shape()) + ", expected [B, " + std::to_string(w.Dp) + ", T]");
+  const int64_t B = x.dim(0), T = x.dim(2);
+  expect_shape("gesture encoder", "stats", stats, {B, 2 * w.S});
+  GestureEncoderActivations local;
+  GestureEncoderActivations& s = saved ? *saved : local;
+  conv_norm_forward(ctx, w, x, w.c1w, w.c1b, w.n1g, w.n1b, s.b1);
+  s.n1c = scratch(ctx, {B, w.Sh, T});
+  transpose_last2(ctx, s.b1.out, s.n1c);
+  conv_norm_forward(ctx, w, s.n1c, w.c2w, w.c2b, w.n2g, w.n2b, s.b2);
+  Tensor pe = ctx.from({T, w.S}, positional_encoding(T, w.S)), h = scratch(ctx, {B, T, w.S});
   if (!ctx.is_cpu()) ctx.keep_alive(pe);
-  add(ctx, h, pe, h);
-  Tensor att = scratch(ctx, {1, T, w.S}), res = scratch(ctx, {1, T, w.S});
+  add(ctx, s.b2.out, pe, h);
+  s.hin.clear(), s.att.clear(), s.res.clear(), s.mean.clear(), s.rstd.clear();
   for (size_t i = 0; i < w.attn.size(); ++i) {
+    Tensor att = scratch(ctx, {B, T, w.S}), res = scratch(ctx, {B, T, w.S}), out = scratch(ctx, {B, T, w.S}),
+           mean = scratch(ctx, {B * T}), rstd = scratch(ctx, {B * T});
     attention_block(ctx, h, w.attn[i], w.heads, Tensor(), false, att);
     add(ctx, h, att, res);
-    layernorm_forward(ctx, res, w.attn_g[i], w.attn_b[i], 1e-5f, h);
+    layernorm_forward(ctx, res, w.attn_g[i], w.attn_b[i], 1e-5f, out, &mean, &rstd);
+    s.hin.push_back(h), s.att.push_back(att), s.res.push_back(res), s.mean.push_back(mean), s.rstd.push_back(rstd);
+    h = out;
   }
-  Tensor pooled = scratch(ctx, {1, w.S});
-  mean_time_forward(ctx, h, pooled);
-  linear_forward(ctx, pooled, w.head, stats);
+  s.hfin = h;
+  s.pooled = scratch(ctx, {B, w.S});
+  mean_time_forward(ctx, h, s.pooled);
+  linear_forward(ctx, s.pooled, w.head, stats);
 }
 
 }  // namespace casg::model

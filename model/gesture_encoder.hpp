@@ -7,6 +7,7 @@
 
 #include "kernels/attention.hpp"
 #include "kernels/context.hpp"
+#include "kernels/conv1d.hpp"
 #include "model/config.hpp"
 #include "model/weights_init.hpp"
 
@@ -24,7 +25,27 @@ GestureEncoderWeights pack_gesture_encoder(Context& ctx, const HostParams& p, co
 // PE[t, 2i] = sin(t / 10000^(2i/D)), PE[t, 2i + 1] = cos(...): [T, D].
 std::vector<float> positional_encoding(int64_t T, int64_t D);
 
-// x [1, Dp, Ts] (channel-major) -> stats [1, 2S] = mu | logvar.
-void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, Tensor& stats);
+// The convs' arguments: same length, replicate padding (k - 1) / 2 each side.
+Conv1dArgs gesture_conv_args(const GestureEncoderWeights& w);
+
+// What the gesture encoder's backward needs (train/gen_trainer). Per conv block (conv -> ReLU ->
+// LayerNorm over channels): the conv's output, the ReLU's and its time-major copy, the norm's
+// output and statistics; the first block's output channel-first (the second's input); per
+// attention block its input, attention output, residual sum and norm statistics; the last
+// hidden state and its mean over time.
+struct GestureEncoderActivations {
+  struct ConvNorm {
+    Tensor conv, act, act_tc, out, mean, rstd;
+  };
+  ConvNorm b1, b2;
+  Tensor n1c;
+  std::vector<Tensor> hin, att, res, mean, rstd;
+  Tensor hfin, pooled;
+};
+
+// x [B, Dp, Ts] (channel-major) -> stats [B, 2S] = mu | logvar; training keeps the activations
+// in `saved`, generation passes none.
+void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, Tensor& stats,
+                             GestureEncoderActivations* saved = nullptr);
 
 }  // namespace casg::model

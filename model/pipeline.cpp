@@ -140,6 +140,7 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const 
   for (size_t b = 0; b < in.size(); ++b) {
     check_audio_length(in[b].samples.size(), c, in[b].name);
     feats[b] = audio_features(in[b].samples, c);
+    normalize_audio_rows(m.audio, feats[b]);
     T[b] = int64_t(feats[b].size()) / F;
     Tmax = std::max(Tmax, T[b]);
   }
@@ -253,6 +254,7 @@ GeneratedMotion StreamGenerator::advance(bool ended) {
   }
   if (feat_ready > feat_done_) {
     std::vector<float> rows = resample_rows(mel_, mel_done_, F, feat_done_, feat_ready, c);
+    normalize_audio_rows(m_.audio, rows);
     feats_.insert(feats_.end(), rows.begin(), rows.end());
     feat_done_ = feat_ready;
   }

@@ -78,6 +78,10 @@ std::vector<ParamSpec> parameter_specs(const ModelConfig& c) {
   s.push_back({"norm.input.std", {Dp}, Init::Ones, 0});
   s.push_back({"norm.output.mean", {Dq}, Init::Zeros, 0});
   s.push_back({"norm.output.std", {Dq}, Init::Ones, 0});
+  if (c.normalize_audio) {
+    s.push_back({"norm.audio.mean", {c.mel_features()}, Init::Zeros, 0});
+    s.push_back({"norm.audio.std", {c.mel_features()}, Init::Ones, 0});
+  }
   return s;
 }
 

@@ -5,11 +5,16 @@ The same modules and shapes as `casg bench train --stage gen` (train/gen_trainer
 encoder (Conv1d k1 + ELU, Conv1d k31 + ELU, Conv1d k1 + ELU on log-mel + energy, replicate
 padded), gesture encoder (Conv1d k3 + ReLU + LayerNorm twice, positional encoding, attention
 blocks x = LN(x + MHA(x)), mean over time, Linear -> mu | logvar, reparameterised z), cell-state
-encoder (Linear + ELU, Linear + tanh per layer -> h0), generator teacher-forced over the window
-(input Linear + ELU on [pose_prev | audio | z], a 2-layer GRU fed [ELU(Linear(x)) | x], output
-Linear), loss = weighted MSE + accel MAE + 1e-3 KL, global-norm clip 1, Adam. One iteration is
-batch assembly (windows sliced from random clips, normalised), forward, backward, clip and step.
-Writes one JSON object per preset (same keys as `casg bench train`).
+encoder (Linear + ELU, Linear + tanh per layer -> h0), generator (input Linear + ELU on
+[pose_prev | audio | z], a 2-layer GRU fed [ELU(Linear(x)) | x], output Linear) over the window:
+free-running (--rollout free, the default: one GRU step a frame, each frame's input pose the
+previous prediction through generation's affine feedback, back-propagated through the whole
+rollout) or teacher-forced (--rollout teacher: the recorded previous poses, the GRU over the whole
+window at once). The style clip is twice the window, as train gen's default. Losses as the
+default recipe (train/gen_recipe.hpp): L1 per feature group weighted by ZeroEGGS' lambdas, the
+integrated root (yaw) against the recorded one, accel MAE, annealed KL; global-norm clip 1, Adam.
+One iteration is batch assembly (windows sliced from random clips, normalised), forward,
+backward, clip and step. Writes one JSON object per preset (same keys as `casg bench train`).
 
   /usr/bin/python3 tools/bench_train_pytorch.py --preset casg-small,casg-base --batch 32 --frames 128 --json out.json
 """
@@ -53,8 +58,8 @@ class GenStage(nn.Module):
         f = torch.pow(10000.0, -(2 * (i // 2)).double() / S)
         self.register_buffer("pe", torch.where(i % 2 == 0, torch.sin(t * f), torch.cos(t * f)).float())
 
-    def forward(self, feats, style, prev, seed, eps):
-        # feats [B, F, T + 30] (replicate padded), style [B, Dp, T], prev [T, B, Dp], seed [B, Dp]
+    def forward(self, feats, style, prev, seed, eps, free):
+        # feats [B, F, T + 30] (replicate padded), style [B, Dp, Ts], prev [T, B, Dp], seed [B, Dp]
         a = F.elu(self.a3(F.elu(self.a2(F.elu(self.a1(feats))))))  # [B, A, T]
         audio = a.permute(2, 0, 1)  # [T, B, A]
         h = self.n1(F.relu(self.g1(style)).transpose(1, 2)).transpose(1, 2)
@@ -66,9 +71,20 @@ class GenStage(nn.Module):
         z = mu + torch.exp(0.5 * logvar) * eps
         e = F.elu(self.cell_in(torch.cat([seed, z], 1)))
         h0 = torch.stack([torch.tanh(l(e)) for l in self.cell_out])
-        x = torch.cat([prev, audio, z.expand(prev.shape[0], -1, -1)], 2)
-        y, _ = self.gru(torch.cat([F.elu(self.inp(x)), x], 2), h0)
-        return self.out(y), mu, logvar
+        if not free:
+            x = torch.cat([prev, audio, z.expand(prev.shape[0], -1, -1)], 2)
+            y, _ = self.gru(torch.cat([F.elu(self.inp(x)), x], 2), h0)
+            return self.out(y), mu, logvar
+        # The feedback is affine in the prediction (statistics mean 0, std 1 here: the identity
+        # on the pose columns, which start at the root velocity, column 9).
+        pose, h, preds = seed, h0, []
+        for t in range(prev.shape[0]):
+            x = torch.cat([pose, audio[t], z], 1)
+            y, h = self.gru(torch.cat([F.elu(self.inp(x)), x], 1)[None], h)
+            p = self.out(y[0])
+            preds.append(p)
+            pose = p[:, 9 : 9 + self.Dp]
+        return torch.stack(preds), mu, logvar
 
 
 def main():
@@ -78,21 +94,31 @@ def main():
     ap.add_argument("--frames", type=int, default=128)
     ap.add_argument("--rounds", type=int, default=2, help="timed iterations after one warm-up; the best is kept")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--rollout", default="free", choices=["free", "teacher"])
     ap.add_argument("--json")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     B, T = a.batch, a.frames
     results = []
-    print("%-10s %-5s %-7s %6s %7s %12s %10s" % ("preset", "stage", "backend", "batch", "frames", "ms/iter", "frames/s"))
+    print("%-10s %-5s %-7s %-8s %6s %7s %12s %10s" % ("preset", "stage", "backend", "rollout", "batch", "frames", "ms/iter",
+                                                     "frames/s"))
     for preset in a.preset.split(","):
         torch.manual_seed(0)
         J, C, A, S, Sh, heads, blocks, H, L = PRESETS[preset]
-        m = GenStage(J, C, A, S, Sh, heads, blocks, H, L, T)
+        Ts = 2 * T
+        m = GenStage(J, C, A, S, Sh, heads, blocks, H, L, Ts)
         Dp, Dq, p = m.Dp, m.Dq, AUDIO_KERNEL // 2
-        # Loss weights: 1, the root position / rotation columns 0 (prediction layout: root position 3,
-        # root rotation 6 first; the group weights are 1).
-        w = torch.ones(Dq)
-        w[:9] = 0
+        # Per-group weights over the prediction layout: lambda * Dq / width (each term the mean over
+        # its group), ZeroEGGS' lambdas; accel over positions and rotations, per s^2 (x 30^2).
+        spans = {"root_vel": (9, 12, 0.1), "root_vrt": (12, 15, 5.0), "lpos": (15, 15 + 3 * J, 15.0),
+                 "lrot": (15 + 3 * J, 15 + 9 * J, 15.0), "lvel": (15 + 9 * J, 15 + 12 * J, 10.0),
+                 "lvrt": (15 + 12 * J, 15 + 15 * J, 7.0)}
+        w = torch.zeros(Dq)
+        for a0, a1, lam in spans.values():
+            w[a0:a1] = lam * Dq / (a1 - a0)
+        wa = torch.zeros(Dq)
+        wa[15 : 15 + 9 * J] = 900.0 * Dq / (9 * J)
+        dt = 1.0 / 30
         opt = torch.optim.Adam(m.parameters(), lr=1e-3)
         # Two random clips, windows every T / 4 frames (as the synthetic cache of `casg bench train`).
         frames = (B // 2 + 1) * T // 4 + T
@@ -100,19 +126,36 @@ def main():
         windows = [(c, s) for c in range(2) for s in range(0, frames - T + 1, T // 4)]
         mean_in, std_in, mean_out, std_out = torch.zeros(Dp), torch.ones(Dp), torch.zeros(Dq), torch.ones(Dq)
 
+        def root(pred):  # yaw-only integration of the root velocities (train/root_integration_backward)
+            th = torch.cumsum(torch.cat([torch.zeros(1, B), pred[1:, :, 13] * dt]), 0)
+            c, s = torch.cos(th[:-1]), torch.sin(th[:-1])
+            v = pred[1:, :, 9:12] * dt
+            step_ = torch.stack([c * v[..., 0] + s * v[..., 2], v[..., 1], -s * v[..., 0] + c * v[..., 2]], -1)
+            pos = torch.cat([torch.zeros(1, B, 3), torch.cumsum(step_, 0)])
+            cs, sn = torch.cos(th), torch.sin(th)
+            zero, one = torch.zeros_like(cs), torch.ones_like(cs)
+            return pos, torch.stack([cs, zero, -sn, zero, one, zero], -1)
+
         def step(it):
             ws = [windows[(it * B + b) % len(windows)] for b in range(B)]
             pose = torch.stack([(clips[c][0][s : s + T] - mean_in) / std_in for c, s in ws], 1)  # [T, B, Dp]
             prev = torch.cat([torch.zeros(1, B, Dp), pose[:-1]])
             target = torch.stack([(clips[c][1][s : s + T] - mean_out) / std_out for c, s in ws], 1)
+            # The style clip: Ts frames centred on the window, shifted into the clip (GenTrainer::style_frame).
+            start = lambda s: max(0, min(s + T // 2 - Ts // 2, frames - Ts))
+            style = torch.stack([clips[c][0][[min(start(s) + i, frames - 1) for i in range(Ts)]] for c, s in ws])
+            style = style.permute(0, 2, 1)
             feats = torch.stack([clips[c][2][[min(max(s - p + i, 0), frames - 1) for i in range(T + 2 * p)]].t()
                                  for c, s in ws])
-            pred, mu, logvar = m(feats, pose.permute(1, 2, 0), prev, prev[0], torch.randn(B, S))
-            mse = (w * (pred - target) ** 2).mean()
+            pred, mu, logvar = m(feats, style, prev, prev[0], torch.randn(B, S), a.rollout == "free")
+            frame = (w * (pred - target).abs()).mean()
             acc = lambda x: x[2:] - 2 * x[1:-1] + x[:-2]
-            accel = (w * (acc(pred) - acc(target)).abs()).mean()
-            kl = 1e-3 * (0.5 * (mu ** 2 + logvar.exp() - 1 - logvar)).sum(1).mean()
-            loss = mse + accel + kl
+            accel = (wa * (acc(pred) - acc(target)).abs()).mean()
+            pos, rot = root(pred)
+            tpos, trot = root(target)
+            root_loss = 0.1 * (pos - tpos).abs().mean() + 10.0 * (rot - trot).abs().mean()
+            kl = 0.2 / 64 * (0.5 * (mu ** 2 + logvar.exp() - 1 - logvar)).sum(1).mean()
+            loss = frame + accel + root_loss + kl
             opt.zero_grad(set_to_none=False)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(m.parameters(), 1.0)
@@ -126,8 +169,9 @@ def main():
             step(r + 1)
             best = min(best, time.perf_counter() - t0)
         fps = B * T / best
-        print("%-10s %-5s %-7s %6d %7d %12.1f %10.0f" % (preset, "gen", "pytorch", B, T, best * 1000, fps), flush=True)
-        results.append({"preset": preset, "stage": "gen", "batch": B, "frames": T, "backend": "pytorch",
+        print("%-10s %-5s %-7s %-8s %6d %7d %12.1f %10.0f" % (preset, "gen", "pytorch", a.rollout, B, T, best * 1000, fps),
+              flush=True)
+        results.append({"preset": preset, "stage": "gen", "rollout": a.rollout, "batch": B, "frames": T, "backend": "pytorch",
                         "device": "cpu (torch %s, %d threads)" % (torch.__version__, torch.get_num_threads()),
                         "ms": best * 1000, "frames_per_s": fps, "rounds": a.rounds})
     if a.json:

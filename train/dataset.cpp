@@ -445,6 +445,28 @@ std::vector<float> load_rows(const fs::path& p, int64_t rows, int64_t cols) {
 }
 }  // namespace
 
+motion::NormStats audio_statistics(const Cache& cache) {
+  const size_t F = size_t(cache.F);
+  std::vector<double> sum(F, 0.0), sq(F, 0.0);
+  int64_t n = 0;
+  for (const CacheClip& c : cache.clips)
+    for (int64_t t = 0; t < c.val_from; ++t, ++n)
+      for (size_t k = 0; k < F; ++k) sum[k] += c.audio[size_t(t) * F + k];
+  check(n > 0, cache.dir.string() + ": no training frames for the audio statistics");
+  motion::NormStats s;
+  s.mean.resize(F);
+  for (size_t k = 0; k < F; ++k) s.mean[k] = float(sum[k] / double(n));
+  double dev = 0;
+  for (const CacheClip& c : cache.clips)
+    for (int64_t t = 0; t < c.val_from; ++t)
+      for (size_t k = 0; k < F; ++k) {
+        const double d = c.audio[size_t(t) * F + k] - double(s.mean[k]);
+        dev += d * d;
+      }
+  s.std.assign(F, float(std::sqrt(dev / double(n * int64_t(F))) + 1e-10));
+  return s;
+}
+
 Cache load_cache(const fs::path& dir) {
   const fs::path ip = dir / "index.json";
   check(fs::exists(ip), ip.string() + ": missing (not a cache made by `casg data prepare`)");

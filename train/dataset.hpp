@@ -104,6 +104,11 @@ struct Cache {
   int skipped = 0;
 };
 Cache load_cache(const std::filesystem::path& dir);
+// The front end's statistics over the training frames of every clip, for the model's
+// norm.audio.*: the mean per feature and one std for all features (the deviations from each
+// feature's own mean, pooled; + 1e-10), so the bands keep their relative energies as ZeroEGGS'
+// single audio std keeps them.
+motion::NormStats audio_statistics(const Cache& cache);
 // Fails naming the first field of the model's config that does not match the cache (a model with
 // a WavLM branch needs the cache's WavLM features of the same model layer).
 void check_cache_matches(const Cache& cache, const model::ModelConfig& c);

@@ -47,6 +47,9 @@ struct GenRecipe {
   int64_t teacher_forcing_for = 0;
   Distance distance = Distance::l1;
   bool raw_units = true;  // losses on the denormalised prediction (false: on z-scores)
+  // Frames of the style clip the gesture encoder sees, centred on the window (0: twice the
+  // window; ZeroEGGS: 1-2 times its window, drawn per batch).
+  int64_t style_frames = 0;
   GenLossWeights weights;
   KlSchedule kl;
   bool teacher_forced_at(int64_t iteration) const {

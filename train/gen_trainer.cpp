@@ -12,8 +12,8 @@
 // rotations, velocities, angular velocities), in raw units by default; the integrated root
 // against the recorded one; the MAE of accelerations; KL(style ‖ N(0, I)) with an annealed
 // weight. The SEM is frozen and not in the graph (at generation it refines finished windows).
-// The gesture encoder sees the window's own motion (as ZeroEGGS' style encoder does) and z is
-// drawn with the reparameterisation trick (eps from a seeded RNG per iteration). A model with
+// The gesture encoder sees a style clip of the recorded motion centred on the window and longer
+// than it (as ZeroEGGS' style encoder does; style_start) and z is drawn with the reparameterisation trick (eps from a seeded RNG per iteration). A model with
 // the WavLM branch reads the cache's WavLM features (already at the motion rate) through its
 // high-level Linear + ELU; WavLM itself is frozen.
 #include <cmath>
@@ -54,6 +54,7 @@ class GenTrainer : public Trainer {
     check(!c.has_wavlm() || cache.wavlm.dim == c.wavlm_dim,
           cache.dir.string() + ": no WavLM features of the model's width (prepare the cache with --wavlm)");
     T_ = o.window > 0 ? o.window : 64;
+    Ts_ = o.gen.style_frames > 0 ? o.gen.style_frames : 2 * T_;
     const int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, T_ / 4);
     train_windows_ = make_windows(cache, T_, stride, false);
     val_windows_ = make_windows(cache, T_, stride, true);
@@ -80,7 +81,6 @@ class GenTrainer : public Trainer {
     fb_shift_ = ctx.from({gen_.Dp}, fc);
     out_std_t_ = ctx.from({gen_.Dpred}, out_std_);
     out_mean_t_ = ctx.from({gen_.Dpred}, out_mean_);
-    pe_ = ctx.from({T_, g_.S}, model::positional_encoding(T_, g_.S));
   }
 
   // Per-feature weights of each frame term and of the acceleration term: λ over the term's
@@ -90,11 +90,10 @@ class GenTrainer : public Trainer {
   // weights is exactly the loss of the denormalised one.
   void make_loss_weights() {
     const GenRecipe& r = o_.gen;
-    const motion::FeatureLayout& lay = lay_;
     const auto weights = [&](const std::vector<std::string>& groups, float lambda, bool squared) {
       std::map<std::string, float> by;
       for (const std::string& g : groups) by[g] = 1.0f;
-      std::vector<float> w = feature_weights(lay, by, 0.0f);
+      std::vector<float> w = feature_weights(lay_, by, 0.0f);
       double width = 0;
       for (float v : w) width += v;
       check(width > 0, "train gen: a loss term over no features");
@@ -157,28 +156,18 @@ class GenTrainer : public Trainer {
     gc_.output = tr_.linear(ctx_, "generator.output", gen_.output);
   }
 
-  // What a gesture-encoder block (conv1d -> ReLU -> LayerNorm over channels) keeps for its
-  // backward: conv output, ReLU output, its time-major copy, the norm's output and statistics.
-  struct ConvNormActs {
-    Tensor conv, act, act_tc, out, mean, rstd;
-  };
-
   // Everything one forward keeps for its backward.
   struct Fwd {
     int64_t B = 0;
     // host-built inputs
     Tensor feats, wavlm, style, pose_prev, seed, target, eps;
     Tensor root_pos, root_rot;  // the recorded root relative to the window's first frame
-    // audio encoder (high: the WavLM branch, time-major)
-    Tensor a1p, a1, a2p, a2, a3p, a3, a_bta, audio_tm, high_p, high;
-    // gesture encoder
-    ConvNormActs b1, b2;  // b1.out transposed to channel-first is n1c, b2's input
-    Tensor n1c;
-    std::vector<Tensor> hin, res, att, hm, hr;
-    Tensor hfin, pooled, stats, z;
-    // cell-state encoder
-    Tensor cat, ep, e;
-    std::vector<Tensor> hp, hl;
+    // the modules' forwards (model/*) with what their backwards need
+    model::AudioLowActivations audio;
+    Tensor a3, a_bta, audio_tm, high_p, high;  // a3: the audio embedding; high: the WavLM branch's
+    model::GestureEncoderActivations gesture;
+    Tensor stats, z;
+    model::CellStateActivations cell;
     Tensor hinit;
     // generator: rest = [audio | high | z | 0 pad] of every frame (the input but the pose)
     Tensor zrep, pad, rest, pred, loss;
@@ -197,19 +186,21 @@ class GenTrainer : public Trainer {
     const int64_t B = int64_t(ws.size()), T = T_, Dp = gen_.Dp, Dq = gen_.Dpred, F = a_.F, Dw = a_.high.in;
     const int64_t p = (a_.K - 1) / 2, Tf = T + 2 * p;
     std::vector<float> wavlm(a_.has_high ? size_t(T * B * Dw) : 0);
-    std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * T)), prev(size_t(T * B * Dp)),
+    std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * Ts_)), prev(size_t(T * B * Dp)),
         seed(size_t(B * Dp)), target(size_t(T * B * Dq)), eps(size_t(B * g_.S), 0.0f),
         root_pos(size_t(T * B * 3)), root_rot(size_t(T * B * 6));
     for (int64_t b = 0; b < B; ++b) {
       const CacheClip& c = cache_.clips[size_t(ws[size_t(b)].clip)];
       const int64_t s = ws[size_t(b)].start;
+      std::vector<float> rows(size_t(Tf * F));  // the window's front-end rows, edges replicated
       for (int64_t i = 0; i < Tf; ++i) {
         const int64_t fr = std::clamp<int64_t>(s - p + i, 0, c.frames - 1);
-        for (int64_t k = 0; k < F; ++k) feats[size_t((b * F + k) * Tf + i)] = c.audio[size_t(fr * F + k)];
+        std::copy_n(c.audio.data() + fr * F, F, rows.data() + i * F);
       }
+      model::normalize_audio_rows(a_, rows);
+      for (int64_t i = 0; i < Tf; ++i)
+        for (int64_t k = 0; k < F; ++k) feats[size_t((b * F + k) * Tf + i)] = rows[size_t(i * F + k)];
       for (int64_t t = 0; t < T; ++t) {
-        const float* pose = c.pose.data() + (s + t) * Dp;
-        for (int64_t d = 0; d < Dp; ++d) style[size_t((b * Dp + d) * T + t)] = norm_in(d, pose[d]);
         const float* pr = c.pred.data() + (s + t) * Dq;
         float* tg = target.data() + (t * B + b) * Dq;
         for (int64_t d = 0; d < Dq; ++d) tg[d] = (pr[d] - out_mean_[size_t(d)]) / out_std_[size_t(d)];
@@ -223,6 +214,10 @@ class GenTrainer : public Trainer {
       }
       std::copy(prev.begin() + b * Dp, prev.begin() + (b + 1) * Dp, seed.begin() + b * Dp);
       relative_root(c, s, b, B, root_pos, root_rot);
+      for (int64_t t = 0; t < Ts_; ++t) {
+        const float* pose = c.pose.data() + style_frame(c, s, t) * Dp;
+        for (int64_t d = 0; d < Dp; ++d) style[size_t((b * Dp + d) * Ts_ + t)] = norm_in(d, pose[d]);
+      }
     }
     if (draw_eps) {
       std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1Dull + uint64_t(iteration_));
@@ -232,7 +227,7 @@ class GenTrainer : public Trainer {
     f.B = B;
     f.feats = ctx_.from({B, F, Tf}, feats);
     if (a_.has_high) f.wavlm = ctx_.from({T, B, Dw}, wavlm);
-    f.style = ctx_.from({B, Dp, T}, style);
+    f.style = ctx_.from({B, Dp, Ts_}, style);
     f.pose_prev = ctx_.from({T, B, Dp}, prev);
     f.seed = ctx_.from({B, Dp}, seed);
     f.target = ctx_.from({T, B, Dq}, target);
@@ -241,17 +236,27 @@ class GenTrainer : public Trainer {
     f.root_rot = ctx_.from({T, B, 6}, root_rot);
   }
 
+  // Frame t of the style clip of the window starting at s: Ts frames centred on the window,
+  // shifted to stay inside the window's part of the clip (training or validation: no held-out
+  // motion reaches the style encoder in training), as ZeroEGGS' dataset shifts it at a take's
+  // edges. A part shorter than Ts repeats its last frame.
+  int64_t style_frame(const CacheClip& c, int64_t s, int64_t t) const {
+    const bool validation = s >= c.val_from;
+    const int64_t lo = validation ? c.val_from : 0, hi = validation ? c.frames : c.val_from;
+    const int64_t start = std::max(lo, std::min(s + T_ / 2 - Ts_ / 2, hi - Ts_));
+    return std::min(start + t, hi - 1);
+  }
+
   // The recorded root of frames s .. s + T − 1 in frame s's root space (where generation's
   // integration starts: origin, identity), into item b of pos [T, B, 3] and rot [T, B, 6].
   void relative_root(const CacheClip& c, int64_t s, int64_t b, int64_t B, std::vector<float>& pos,
                      std::vector<float>& rot) const {
-    const motion::FeatureLayout& lay = lay_;
     const auto root = [&](int64_t frame, glm::dvec3& p, glm::dmat3& r) {
       const float* row = c.pred.data() + frame * gen_.Dpred;
       double six[6];
-      for (int k = 0; k < 6; ++k) six[k] = row[lay.root_rotation + k];
+      for (int k = 0; k < 6; ++k) six[k] = row[lay_.root_rotation + k];
       r = motion::two_axis_to_matrix(six);
-      p = {row[lay.root_position], row[lay.root_position + 1], row[lay.root_position + 2]};
+      p = {row[lay_.root_position], row[lay_.root_position + 1], row[lay_.root_position + 2]};
     };
     glm::dvec3 p0, p;
     glm::dmat3 r0, r;
@@ -267,58 +272,25 @@ class GenTrainer : public Trainer {
     }
   }
 
-  // Gesture-encoder block: x [B, Cin, T] -> conv1d (same length, replicate padding) -> ReLU ->
-  // LayerNorm over channels -> s.out [B, T, Cout].
-  Conv1dArgs gesture_conv_args() const {
-    Conv1dArgs k;
-    k.pad_left = k.pad_right = (g_.K - 1) / 2;
-    k.padding = Padding::replicate;
-    return k;
-  }
-  void conv_norm_forward(const Tensor& x, const Tensor& w, const Tensor& b, const Tensor& gamma,
-                         const Tensor& beta, ConvNormActs& s) {
-    const int64_t B = x.dim(0), Co = w.dim(0), T = x.dim(2);
-    s.conv = scratch({B, Co, T});
-    s.act = scratch({B, Co, T});
-    s.act_tc = scratch({B, T, Co});
-    s.out = scratch({B, T, Co});
-    s.mean = scratch({B * T});
-    s.rstd = scratch({B * T});
-    conv1d_forward(ctx_, x, w, b, s.conv, gesture_conv_args());
-    activation_forward(ctx_, s.conv, s.act, Activation::relu);
-    transpose_last2(ctx_, s.act, s.act_tc);
-    layernorm_forward(ctx_, s.act_tc, gamma, beta, 1e-5f, s.out, &s.mean, &s.rstd);
-  }
-  // dy [B, T, Cout] -> dx [B, Cin, T] (when wanted) and the block's parameter gradients.
+  // A gesture-encoder block's backward: dy [B, T, Cout] -> dx [B, Cin, T] (when wanted) and the
+  // block's parameter gradients.
   void conv_norm_backward(const Tensor& dy, const Tensor& x, const Tensor& w, const Tensor& gamma,
-                          const ConvNormActs& s, Tensor* dx, Tensor& dw, Tensor& db, Tensor& dgamma,
-                          Tensor& dbeta) {
+                          const model::GestureEncoderActivations::ConvNorm& s, Tensor* dx, Tensor& dw,
+                          Tensor& db, Tensor& dgamma, Tensor& dbeta) {
     Tensor dact_tc = scratch(s.act_tc.shape()), dact = scratch(s.act.shape()),
            dconv = scratch(s.conv.shape());
     layernorm_backward(ctx_, dy, s.act_tc, gamma, s.mean, s.rstd, &dact_tc, &dgamma, &dbeta);
     transpose_last2(ctx_, dact_tc, dact);
     activation_backward(ctx_, s.conv, dact, dconv, Activation::relu);
-    conv1d_backward(ctx_, dconv, x, w, dx, &dw, &db, gesture_conv_args());
+    conv1d_backward(ctx_, dconv, x, w, dx, &dw, &db, model::gesture_conv_args(g_));
   }
 
   void forward(Fwd& f) {
-    const int64_t B = f.B, T = T_, C = a_.C, A = a_.A, Sh = g_.Sh, S = g_.S, H = gen_.H, L = gen_.L,
-                  Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
-    const int64_t Tf = f.feats.dim(2);
-    // Audio encoder.
-    Conv1dArgs k1;
-    f.a1p = scratch({B, C, Tf});
-    f.a1 = scratch({B, C, Tf});
-    conv1d_forward(ctx_, f.feats, a_.c1w, a_.c1b, f.a1p, k1);
-    activation_forward(ctx_, f.a1p, f.a1, Activation::elu);
-    f.a2p = scratch({B, C, T});
-    f.a2 = scratch({B, C, T});
-    conv1d_forward(ctx_, f.a1, a_.c2w, a_.c2b, f.a2p, k1);
-    activation_forward(ctx_, f.a2p, f.a2, Activation::elu);
-    f.a3p = scratch({B, A, T});
+    const int64_t B = f.B, T = T_, A = a_.A, S = g_.S, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp,
+                  Dq = gen_.Dpred;
+    // Audio encoder (the window's features already hold the k31 conv's context).
     f.a3 = scratch({B, A, T});
-    conv1d_forward(ctx_, f.a2, a_.lw, a_.lb, f.a3p, k1);
-    activation_forward(ctx_, f.a3p, f.a3, Activation::elu);
+    model::audio_low_forward(ctx_, a_, f.feats, 0, f.a3, &f.audio);
     f.a_bta = scratch({B, T, A});
     transpose_last2(ctx_, f.a3, f.a_bta);
     f.audio_tm = scratch({T, B, A});
@@ -329,57 +301,14 @@ class GenTrainer : public Trainer {
       linear_forward(ctx_, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, f.high_p);
       activation_forward(ctx_, f.high_p, f.high, Activation::elu);
     }
-    // Gesture encoder on the window's own motion.
-    conv_norm_forward(f.style, g_.c1w, g_.c1b, g_.n1g, g_.n1b, f.b1);
-    f.n1c = scratch({B, Sh, T});
-    transpose_last2(ctx_, f.b1.out, f.n1c);
-    conv_norm_forward(f.n1c, g_.c2w, g_.c2b, g_.n2g, g_.n2b, f.b2);
-    Tensor h = scratch({B, T, S});
-    add(ctx_, f.b2.out, pe_, h);
-    f.hin.clear();
-    f.res.clear();
-    f.att.clear();
-    f.hm.clear();
-    f.hr.clear();
-    for (size_t i = 0; i < g_.attn.size(); ++i) {
-      f.hin.push_back(h);
-      Tensor att = scratch({B, T, S}), res = scratch({B, T, S}), out = scratch({B, T, S}), mm = scratch({B * T}), rr = scratch({B * T});
-      attention_block(ctx_, h, g_.attn[i], g_.heads, Tensor(), false, att);
-      add(ctx_, h, att, res);
-      layernorm_forward(ctx_, res, g_.attn_g[i], g_.attn_b[i], 1e-5f, out, &mm, &rr);
-      f.att.push_back(att);
-      f.res.push_back(res);
-      f.hm.push_back(mm);
-      f.hr.push_back(rr);
-      h = out;
-    }
-    f.hfin = h;
-    f.pooled = scratch({B, S});
-    mean_time_forward(ctx_, f.hfin, f.pooled);
+    // Gesture encoder on the style clip (the window's motion and around it).
     f.stats = scratch({B, 2 * S});
-    linear_forward(ctx_, f.pooled, g_.head, f.stats);
+    model::gesture_encoder_forward(ctx_, g_, f.style, f.stats, &f.gesture);
     f.z = scratch({B, S});
     reparameterize(ctx_, f.stats, f.eps, 1.0f, f.z);
     // Cell-state encoder.
-    f.cat = scratch({B, Dp + S});
-    concat(ctx_, {f.seed, f.z}, 1, f.cat);
-    f.ep = scratch({B, H});
-    f.e = scratch({B, H});
-    linear_forward(ctx_, f.cat, gen_.cell_in, f.ep);
-    activation_forward(ctx_, f.ep, f.e, Activation::elu);
-    f.hp.clear();
-    f.hl.clear();
-    std::vector<Tensor> parts;
-    for (int64_t l = 0; l < L; ++l) {
-      Tensor hp = scratch({B, H}), hl = scratch({1, B, H});
-      linear_forward(ctx_, f.e, gen_.cell_out[size_t(l)], hp);
-      activation_forward(ctx_, hp, hl, Activation::tanh);
-      f.hp.push_back(hp);
-      f.hl.push_back(hl);
-      parts.push_back(hl);
-    }
     f.hinit = scratch({L, B, H});
-    concat(ctx_, parts, 0, f.hinit);
+    model::cell_state_forward(ctx_, gen_, f.seed, f.z, f.hinit, &f.cell);
     // Generator.
     f.zrep = scratch({T, B, S});
     axpby(ctx_, 0.0f, f.zrep, 1.0f, f.z, f.zrep);
@@ -587,14 +516,14 @@ class GenTrainer : public Trainer {
     for (int64_t l = 0; l < L; ++l) {
       Tensor dhl = scratch({1, B, H}), dhp = scratch({B, H});
       slice(ctx_, dh0, 0, l, 1, dhl);
-      activation_backward(ctx_, f.hp[size_t(l)], dhl.reshaped({B, H}), dhp, Activation::tanh);
-      linear_backward(ctx_, dhp, f.e, gen_.cell_out[size_t(l)], &del, &gc_.cell_out[size_t(l)].w_t,
+      activation_backward(ctx_, f.cell.layer_pre[size_t(l)], dhl.reshaped({B, H}), dhp, Activation::tanh);
+      linear_backward(ctx_, dhp, f.cell.e, gen_.cell_out[size_t(l)], &del, &gc_.cell_out[size_t(l)].w_t,
                       &gc_.cell_out[size_t(l)].b);
       add(ctx_, de, del, de);
     }
     Tensor dep = scratch({B, H}), dcat = scratch({B, Dp + S});
-    activation_backward(ctx_, f.ep, de, dep, Activation::elu);
-    linear_backward(ctx_, dep, f.cat, gen_.cell_in, &dcat, &gc_.cell_in.w_t, &gc_.cell_in.b);
+    activation_backward(ctx_, f.cell.pre, de, dep, Activation::elu);
+    linear_backward(ctx_, dep, f.cell.cat, gen_.cell_in, &dcat, &gc_.cell_in.w_t, &gc_.cell_in.b);
     Tensor dseed = scratch({B, Dp}), dzc = scratch({B, S});
     concat_backward(ctx_, dcat, 1, {&dseed, &dzc});
     add(ctx_, dz, dzc, dz);
@@ -607,33 +536,35 @@ class GenTrainer : public Trainer {
     concat(ctx_, {dz, dlv}, 1, dst);
     add(ctx_, dstats, dst, dstats);
     // Gesture encoder.
+    const int64_t Ts = f.style.dim(2);
     Tensor dpooled = scratch({B, S});
-    linear_backward(ctx_, dstats, f.pooled, g_.head, &dpooled, &gg_.head.w_t, &gg_.head.b);
-    Tensor dh = scratch({B, T, S});
+    const model::GestureEncoderActivations& ge = f.gesture;
+    linear_backward(ctx_, dstats, ge.pooled, g_.head, &dpooled, &gg_.head.w_t, &gg_.head.b);
+    Tensor dh = scratch({B, Ts, S});
     mean_time_backward(ctx_, dpooled, dh);
     for (size_t ii = g_.attn.size(); ii-- > 0;) {
-      Tensor dres = scratch({B, T, S}), dhin = scratch({B, T, S});
-      layernorm_backward(ctx_, dh, f.res[ii], g_.attn_g[ii], f.hm[ii], f.hr[ii], &dres, &gg_.ag[ii], &gg_.ab[ii]);
-      attention_block_backward(ctx_, f.hin[ii], g_.attn[ii], g_.heads, Tensor(), false, dres, &dhin, gg_.attn[ii]);
+      Tensor dres = scratch({B, Ts, S}), dhin = scratch({B, Ts, S});
+      layernorm_backward(ctx_, dh, ge.res[ii], g_.attn_g[ii], ge.mean[ii], ge.rstd[ii], &dres, &gg_.ag[ii], &gg_.ab[ii]);
+      attention_block_backward(ctx_, ge.hin[ii], g_.attn[ii], g_.heads, Tensor(), false, dres, &dhin, gg_.attn[ii]);
       add(ctx_, dres, dhin, dhin);
       dh = dhin;
     }
-    Tensor dn1c = scratch({B, Sh, T}), dn1 = scratch({B, T, Sh});
-    conv_norm_backward(dh, f.n1c, g_.c2w, g_.n2g, f.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g, gg_.n2b);
+    Tensor dn1c = scratch({B, Sh, Ts}), dn1 = scratch({B, Ts, Sh});
+    conv_norm_backward(dh, ge.n1c, g_.c2w, g_.n2g, ge.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g, gg_.n2b);
     transpose_last2(ctx_, dn1c, dn1);
-    conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, f.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g, gg_.n1b);
+    conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, ge.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g, gg_.n1b);
     // Audio encoder.
     const int64_t C = a_.C, Tf = f.feats.dim(2);
     Tensor dbta = scratch({B, T, A}), da3 = scratch({B, A, T}), da3p = scratch({B, A, T});
     transpose_blocks(ctx_, daud, T, B, A, dbta);
     transpose_last2(ctx_, dbta, da3);
-    activation_backward(ctx_, f.a3p, da3, da3p, Activation::elu);
+    activation_backward(ctx_, f.audio.pre3, da3, da3p, Activation::elu);
     Conv1dArgs k1;
     Tensor da2 = scratch({B, C, T}), da2p = scratch({B, C, T}), da1 = scratch({B, C, Tf}), da1p = scratch({B, C, Tf});
-    conv1d_backward(ctx_, da3p, f.a2, a_.lw, &da2, &ga_.lw, &ga_.lb, k1);
-    activation_backward(ctx_, f.a2p, da2, da2p, Activation::elu);
-    conv1d_backward(ctx_, da2p, f.a1, a_.c2w, &da1, &ga_.c2w, &ga_.c2b, k1);
-    activation_backward(ctx_, f.a1p, da1, da1p, Activation::elu);
+    conv1d_backward(ctx_, da3p, f.audio.post2, a_.lw, &da2, &ga_.lw, &ga_.lb, k1);
+    activation_backward(ctx_, f.audio.pre2, da2, da2p, Activation::elu);
+    conv1d_backward(ctx_, da2p, f.audio.post1, a_.c2w, &da1, &ga_.c2w, &ga_.c2b, k1);
+    activation_backward(ctx_, f.audio.pre1, da1, da1p, Activation::elu);
     conv1d_backward(ctx_, da1p, f.feats, a_.c1w, nullptr, &ga_.c1w, &ga_.c1b, k1);
     if (a_.has_high) {
       Tensor dhp = scratch(f.high_p.shape());
@@ -673,6 +604,19 @@ class GenTrainer : public Trainer {
     return terms(ctx_.read(f.loss));
   }
   Trainable& trainable() override { return tr_; }
+
+  Rollout probe_rollout() override {
+    Fwd f;
+    assemble(f, {train_windows_.front()}, false);
+    forward(f);
+    Rollout r{ctx_.read(f.feats), ctx_.read(f.style), ctx_.read(f.seed), ctx_.read(f.a3), ctx_.read(f.z),
+              ctx_.read(f.pred)};
+    for (size_t i = 0; i < r.pred.size(); ++i) {
+      const size_t d = i % out_std_.size();
+      r.pred[i] = r.pred[i] * out_std_[d] + out_mean_[d];
+    }
+    return r;
+  }
 
   Terms step() override {
     const std::vector<Window> ws = sampler_.next(o_.batch);
@@ -794,7 +738,7 @@ class GenTrainer : public Trainer {
   model::CasgModel& m_;
   const Cache& cache_;
   TrainOptions o_;
-  int64_t T_ = 64;
+  int64_t T_ = 64, Ts_ = 128;  // window and style-clip frames
   std::vector<Window> train_windows_, val_windows_;
   WindowSampler sampler_;
   std::vector<float> in_mean_, in_std_, out_mean_, out_std_;
@@ -826,7 +770,7 @@ class GenTrainer : public Trainer {
   // root velocity on.
   motion::FeatureLayout lay_;
   std::vector<std::pair<Term, Tensor>> frame_terms_;
-  Tensor accel_weights_, fb_scale_, fb_shift_, out_std_t_, out_mean_t_, pe_, last_loss_;
+  Tensor accel_weights_, fb_scale_, fb_shift_, out_std_t_, out_mean_t_, last_loss_;
   float dt_ = 1.0f / 30.0f;
 };
 

@@ -64,6 +64,15 @@ class Trainer {
   // changing one).
   virtual Terms probe(bool with_grads) = 0;
   virtual class Trainable& trainable() = 0;
+  // Tests: stage 2's free-running rollout of the first training window with z = μ, and the
+  // inputs it saw, so a test can run generation's modules on the same inputs. feats [F, T + K − 1]
+  // (normalised front-end rows with the audio conv's context), style [Dp, Ts], seed [Dp]
+  // (normalised), and what the trainer computed from them: audio [A, T], z [S], pred [T, Dpred]
+  // denormalised. Stage 1 has none (empty).
+  struct Rollout {
+    std::vector<float> feats, style, seed, audio, z, pred;
+  };
+  virtual Rollout probe_rollout() { return {}; }
 
  protected:
   int64_t iteration_ = 0;

@@ -1,6 +1,7 @@
 // casg bench train: one training iteration (batch assembly, forward, losses, backward, clipping,
-// Adam, submitted and waited for) of stage 2 (generator) and stage 1 (SEM) on a synthetic
-// in-memory cache of a preset's sizes, on Vulkan and on the CPU backend in one run.
+// Adam, submitted and waited for) of stage 2 (generator; free-running or teacher-forced, the
+// default recipe's losses) and stage 1 (SEM) on a synthetic in-memory cache of a preset's sizes,
+// on Vulkan and on the CPU backend in one run. tools/bench_train_pytorch.py times the same step.
 #include <cstdio>
 #include <random>
 #include <sstream>
@@ -65,7 +66,8 @@ std::vector<std::string> split(const std::string& s) {
 
 void add_bench_train_command(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("train", "Time one training iteration on Vulkan and on the CPU backend");
-  static std::string presets = "casg-small,casg-base", stage = "both", json_path, backends = "vulkan,cpu";
+  static std::string presets = "casg-small,casg-base", stage = "both", json_path, backends = "vulkan,cpu",
+                     rollout = "free";
   static int batch = 32, frames = 128, rounds = 2;
   cmd->add_option("--preset", presets, "Comma-separated: casg-small, casg-base");
   cmd->add_option("--batch", batch, "Windows per batch")->check(CLI::PositiveNumber);
@@ -73,11 +75,13 @@ void add_bench_train_command(CLI::App& bench) {
   cmd->add_option("--stage", stage, "gen | sem | both")->check(CLI::IsMember({"gen", "sem", "both"}));
   cmd->add_option("--rounds", rounds, "Timed iterations after one warm-up; the best is kept")->check(CLI::PositiveNumber);
   cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu");
+  cmd->add_option("--rollout", rollout, "free | teacher: the generator's rollout")
+      ->check(CLI::IsMember({"free", "teacher"}));
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->callback([] {
     nlohmann::json results = nlohmann::json::array();
-    std::printf("%-10s %-5s %-7s %6s %7s %12s %10s %11s %8s\n", "preset", "stage", "backend", "batch", "frames",
-                "ms/iter", "frames/s", "dispatches", "submits");
+    std::printf("%-10s %-5s %-7s %-8s %6s %7s %12s %10s %11s %8s\n", "preset", "stage", "backend", "rollout",
+                "batch", "frames", "ms/iter", "frames/s", "dispatches", "submits");
     for (const std::string& preset : split(presets)) {
       model::ModelConfig c = model::preset_config(preset);
       const model::CasgModel init = model::init_model(c, synthetic_skeleton(c.joints, 64, 1), 1);
@@ -91,6 +95,7 @@ void add_bench_train_command(CLI::App& bench) {
           Context ctx = backend == "cpu" ? Context::cpu() : Context::vulkan();
           model::CasgModel m = init;
           train::TrainOptions o;
+          o.gen.teacher_forcing = rollout == "teacher";
           o.batch = batch;
           o.window = st == "gen" ? frames : 0;
           o.adam.clip_norm = 1.0f;
@@ -100,13 +105,15 @@ void add_bench_train_command(CLI::App& bench) {
           const double s = bench::best_seconds(rounds, [&] { t->step(); });
           const double dispatches = double(ctx.dispatched() - d0) / rounds, submits = double(ctx.submitted() - s0) / rounds;
           const double fps = double(batch) * double(T) / s;
-          std::printf("%-10s %-5s %-7s %6d %7lld %12.1f %10.0f %11s %8s\n", preset.c_str(), st.c_str(), backend.c_str(),
-                      batch, (long long)T, s * 1000, fps, ctx.is_cpu() ? "-" : std::to_string(int64_t(dispatches)).c_str(),
+          const std::string ro = st == "gen" ? rollout : "-";
+          std::printf("%-10s %-5s %-7s %-8s %6d %7lld %12.1f %10.0f %11s %8s\n", preset.c_str(), st.c_str(),
+                      backend.c_str(), ro.c_str(), batch, (long long)T, s * 1000, fps, ctx.is_cpu() ? "-" : std::to_string(int64_t(dispatches)).c_str(),
                       ctx.is_cpu() ? "-" : std::to_string(int64_t(submits)).c_str());
           std::fflush(stdout);
           nlohmann::json r;
           r["preset"] = preset;
           r["stage"] = st;
+          if (st == "gen") r["rollout"] = rollout;
           r["batch"] = batch;
           r["frames"] = T;
           r["backend"] = backend;

@@ -64,6 +64,7 @@ void apply_recipe(const CLI::App& cmd, TrainArgs& a) {
       {"--teacher-forcing", [](O& t, const O& g) { t.gen.teacher_forcing = g.gen.teacher_forcing; }},
       {"--teacher-forcing-for", [](O& t, const O& g) { t.gen.teacher_forcing_for = g.gen.teacher_forcing_for; }},
       {"--loss", [](O& t, const O& g) { t.gen.distance = g.gen.distance; }},
+      {"--style-frames", [](O& t, const O& g) { t.gen.style_frames = g.gen.style_frames; }},
       {"--loss-units", [](O& t, const O& g) { t.gen.raw_units = g.gen.raw_units; }},
       {"--w-root-vel", [](O& t, const O& g) { t.gen.weights.root_vel = g.gen.weights.root_vel; }},
       {"--w-root-vrt", [](O& t, const O& g) { t.gen.weights.root_vrt = g.gen.weights.root_vrt; }},
@@ -99,6 +100,11 @@ void run(TrainArgs& a, bool sem) {
     m.params["norm.input.std"].data = cache.in_stats.std;
     m.params["norm.output.mean"].data = cache.out_stats.mean;
     m.params["norm.output.std"].data = cache.out_stats.std;
+    if (c.normalize_audio) {
+      const motion::NormStats audio = train::audio_statistics(cache);
+      m.params["norm.audio.mean"].data = audio.mean;
+      m.params["norm.audio.std"].data = audio.std;
+    }
     model::save_model(dir, m);
     m.dir = dir;
   } else {
@@ -167,6 +173,8 @@ void add_train_command(CLI::App& app) {
   static const std::map<std::string, bool> units{{"raw", true}, {"normalised", false}};
   gen->add_option("--loss-units", g.t.gen.raw_units, "raw (denormalised) | normalised (z-scores)")
       ->transform(CLI::CheckedTransformer(units));
+  gen->add_option("--style-frames", g.t.gen.style_frames,
+                  "Frames of the style clip centred on each window (0: twice the window)");
   gen->add_option("--w-root-vel", g.t.gen.weights.root_vel, "Weight: root velocity");
   gen->add_option("--w-root-vrt", g.t.gen.weights.root_vrt, "Weight: root angular velocity");
   gen->add_option("--w-lpos", g.t.gen.weights.lpos, "Weight: joint positions");

@@ -5,7 +5,10 @@
 #include <memory>
 
 #include "core/error.hpp"
+#include "model/audio_encoder.hpp"
 #include "model/casg_model.hpp"
+#include "model/generator.hpp"
+#include "model/gesture_encoder.hpp"
 #include "motion/bvh.hpp"
 #include "tests/train/synthetic_data.hpp"
 #include "train/checkpoint.hpp"
@@ -49,6 +52,9 @@ Fixture make_fixture(bool wavlm) {
   x.model.params["norm.input.std"].data = x.cache.in_stats.std;
   x.model.params["norm.output.mean"].data = x.cache.out_stats.mean;
   x.model.params["norm.output.std"].data = x.cache.out_stats.std;
+  const motion::NormStats audio = train::audio_statistics(x.cache);
+  x.model.params["norm.audio.mean"].data = audio.mean;
+  x.model.params["norm.audio.std"].data = audio.std;
   return x;
 }
 
@@ -90,8 +96,10 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
 // Central differences of the probe loss against the analytic gradient, a few entries of every
 // parameter tensor (CPU backend, float32: tolerances allow for rounding). The generator's check
 // runs its frame terms as MSE (L1's kinks are not differentiable; l1_loss has its own test) and
-// a smaller step: a step of 1e-2 moves the gesture encoder's ReLUs across their kinks, and the
-// free-running rollout, whose every frame feeds the next, carries that far.
+// accepts an entry when the differences at one of two smaller steps agree: a step of 1e-2 moves
+// the gesture encoder's ReLUs across their kinks, which the free-running rollout (every frame
+// feeds the next) carries far, while at 3e-4 float32 rounding of the loss shows. A wrong
+// gradient disagrees at every step.
 void gradient_check(bool sem, bool wavlm = false, bool teacher_forcing = false) {
   Context ctx = Context::cpu();
   model::CasgModel m = fixture(wavlm).model;
@@ -99,7 +107,7 @@ void gradient_check(bool sem, bool wavlm = false, bool teacher_forcing = false) 
   o.text_weight = 0.5f;
   o.gen.distance = train::Distance::mse;
   o.gen.teacher_forcing = teacher_forcing;
-  const float step = sem ? 1e-2f : 1e-3f;
+  const std::vector<float> steps = sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 3e-4f};
   auto t = make(sem, ctx, m, o, wavlm);
   t->probe(true);
   auto& ps = t->trainable().params();
@@ -118,21 +126,29 @@ void gradient_check(bool sem, bool wavlm = false, bool teacher_forcing = false) 
     const int64_t n = p.param.numel();
     for (int k = 0; k < 3; ++k) {
       const int64_t i = (k * 7919 + 13) % n;
-      const float keep = w[i], h = step * std::max(1.0f, std::abs(keep));
-      w[i] = keep + h;
-      t->trainable().refresh(ctx);
-      const double lp = t->probe(false)[0].second;
-      w[i] = keep - h;
-      t->trainable().refresh(ctx);
-      const double lm = t->probe(false)[0].second;
-      w[i] = keep;
-      t->trainable().refresh(ctx);
-      const double fd = (lp - lm) / (2.0 * h), an = g[size_t(i)];
-      const double err = std::abs(fd - an) / std::max(1e-2, std::abs(fd) + std::abs(an));
+      const float keep = w[i];
+      const double an = g[size_t(i)];
+      std::string seen;
+      bool agrees = false;
+      for (float step : steps) {
+        const float h = step * std::max(1.0f, std::abs(keep));
+        w[i] = keep + h;
+        t->trainable().refresh(ctx);
+        const double lp = t->probe(false)[0].second;
+        w[i] = keep - h;
+        t->trainable().refresh(ctx);
+        const double lm = t->probe(false)[0].second;
+        w[i] = keep;
+        t->trainable().refresh(ctx);
+        const double fd = (lp - lm) / (2.0 * h);
+        const double err = std::abs(fd - an) / std::max(1e-2, std::abs(fd) + std::abs(an));
+        agrees = agrees || err <= 0.08 || std::abs(fd - an) <= 2e-4;
+        seen += " " + std::to_string(fd);
+      }
       ++checked;
-      if (err > 0.08 && std::abs(fd - an) > 2e-4) {
+      if (!agrees) {
         ++bad;
-        ADD_FAILURE() << p.name << "[" << i << "]: analytic " << an << ", finite difference " << fd;
+        ADD_FAILURE() << p.name << "[" << i << "]: analytic " << an << ", finite differences" << seen;
       }
     }
   }
@@ -275,4 +291,42 @@ TEST(Trainer, VulkanGradientsMatchCpu) {
           << pa[i].name << " (mode " << mode << ")";
     }
   }
+}
+
+// Trained the way it is run: generation's modules (model/audio_encoder, gesture_encoder,
+// generator's ar_run with its fused feedback kernel), given the inputs the trainer saw, produce
+// what the trainer's free-running forward produced, frame by frame.
+TEST(Trainer, FreeRunningForwardEqualsGeneration) {
+  Context ctx = Context::cpu();
+  model::CasgModel m = fixture().model;
+  auto t = make(false, ctx, m, options());
+  const train::Trainer::Rollout r = t->probe_rollout();
+  const model::ModelConfig& c = m.config;
+  const model::PackedModel pm = model::pack_model(ctx, m);
+  const int64_t F = c.mel_features(), A = c.audio_dim, S = c.style_dim, Dp = c.pose_dims(), Dq = c.prediction_dims();
+  const int64_t Tf = int64_t(r.feats.size()) / F, T = Tf - (c.audio_kernel - 1), Ts = int64_t(r.style.size()) / Dp;
+  ASSERT_EQ(int64_t(r.pred.size()), T * Dq);
+  const auto rel = [](const std::vector<float>& a, const std::vector<float>& b) {
+    double num = 0, den = 0;
+    for (size_t i = 0; i < a.size(); ++i) num += (double(a[i]) - b[i]) * (double(a[i]) - b[i]), den += double(b[i]) * b[i];
+    return std::sqrt(num / std::max(den, 1e-30));
+  };
+  Tensor audio = ctx.zeros({1, A, T}), stats = ctx.zeros({1, 2 * S});
+  model::audio_low_forward(ctx, pm.audio, ctx.from({1, F, Tf}, r.feats), 0, audio);
+  EXPECT_LT(rel(ctx.read(audio), r.audio), 1e-5);
+  model::gesture_encoder_forward(ctx, pm.gesture, ctx.from({1, Dp, Ts}, r.style), stats);
+  const std::vector<float> st = ctx.read(stats);
+  EXPECT_LT(rel(std::vector<float>(st.begin(), st.begin() + S), r.z), 1e-5);
+  model::ArSession s = model::ar_begin(ctx, pm.generator, nullptr, c, pm.stats, {float(T)}, ctx.from({1, S}, r.z),
+                                       ctx.from({1, Dp}, r.seed), T, false);
+  model::ar_run(ctx, pm.generator, nullptr, s, ctx.from({1, A, T}, r.audio));
+  const std::vector<float> motion = ctx.read(s.buf.motion);  // [T, 1, Dq + 8]
+  std::vector<float> generated, trained;
+  for (int64_t f = 0; f < T; ++f)
+    for (int64_t d = 9; d < Dq; ++d) {  // from the root velocity on; 0-8 hold the integrated root
+      generated.push_back(motion[size_t(f * (Dq + 8) + d)]);
+      trained.push_back(r.pred[size_t(f * Dq + d)]);
+    }
+  EXPECT_LT(rel(generated, trained), 1e-4);
+  EXPECT_GT(T, 8);
 }
