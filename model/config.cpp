@@ -168,6 +168,8 @@ ModelConfig load_config(const std::filesystem::path& path) {
     get(j, "trained", c.trained);
     get(j, "fps", c.fps);
     get(j, "sample_rate", c.sample_rate);
+    // Absent in the configs of models trained before audio normalisation: raw rows.
+    c.normalize_audio = false;
     if (j.contains("audio")) {
       const json& a = j["audio"];
       get(a, "n_fft", c.n_fft);
@@ -180,8 +182,6 @@ ModelConfig load_config(const std::filesystem::path& path) {
       get(a, "channels", c.audio_channels);
       get(a, "kernel", c.audio_kernel);
       get(a, "dim", c.audio_dim);
-      // Absent in the configs of models trained before audio normalisation: raw rows.
-      c.normalize_audio = false;
       get(a, "normalize", c.normalize_audio);
     }
     if (j.contains("wavlm") && !j["wavlm"].is_null()) {

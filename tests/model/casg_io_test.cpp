@@ -68,6 +68,17 @@ TEST(CasgConfig, RoundTripsAndPresets) {
   EXPECT_EQ(r.wavlm_path, "/somewhere/wavlm");
   EXPECT_EQ(r.hidden, 1024);
   EXPECT_EQ(model::config_json(r), model::config_json(c));
+  EXPECT_TRUE(r.normalize_audio);
+  // A config from before audio normalisation (no audio.normalize) reads raw rows and has no
+  // norm.audio.* tensors to load.
+  io::write_file_atomic(dir / "old.json", R"({"format": "casg-model", "version": 1, "audio": {"n_mels": 80}})");
+  const model::ModelConfig old = model::load_config(dir / "old.json");
+  EXPECT_FALSE(old.normalize_audio);
+  size_t audio_stats = 0;
+  for (const model::ParamSpec& s : model::parameter_specs(old)) audio_stats += s.name.rfind("norm.audio", 0) == 0;
+  EXPECT_EQ(audio_stats, 0u);
+  for (const model::ParamSpec& s : model::parameter_specs(r)) audio_stats += s.name.rfind("norm.audio", 0) == 0;
+  EXPECT_EQ(audio_stats, 2u);
   EXPECT_THROW(model::preset_config("casg-huge"), Error);
   io::write_file_atomic(dir / "bad.json", "{\"format\": \"casg-model\", \"version\": 1, \"generator\": {\"hidden\": -3}}");
   try {

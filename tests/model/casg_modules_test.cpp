@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "core/error.hpp"
 #include "kernels/ar_feedback.hpp"
 #include "kernels/model_ops.hpp"
 #include "model/pipeline.hpp"
@@ -424,4 +425,39 @@ TEST(CasgPipeline, StreamingEqualsOffline) {
     ASSERT_EQ(frames, offline[0].frames);
     EXPECT_LT(rel_err(rows, offline[0].rows), 1e-5) << "sem " << sem;
   }
+}
+
+// Generation standardises the front end's rows with the model's norm.audio.* (offline and
+// streaming share normalize_audio_rows), and a model without audio normalisation reads them raw.
+TEST(CasgAudioEncoder, RowsAreStandardisedWithTheModelsStatistics) {
+  Tiny t;
+  ASSERT_TRUE(t.m.config.normalize_audio);
+  const int64_t F = t.m.config.mel_features();
+  HostParams& p = t.m.params;
+  for (int64_t k = 0; k < F; ++k) {
+    p["norm.audio.mean"].data[size_t(k)] = 0.5f * float(k);
+    p["norm.audio.std"].data[size_t(k)] = 2.0f;
+  }
+  Context cpu = Context::cpu();
+  const AudioEncoderWeights w = pack_audio_encoder(cpu, p, t.m.config);
+  std::vector<float> rows(size_t(2 * F));
+  for (size_t i = 0; i < rows.size(); ++i) rows[i] = float(i);
+  normalize_audio_rows(w, rows);
+  for (int64_t r = 0; r < 2; ++r)
+    for (int64_t k = 0; k < F; ++k)
+      EXPECT_FLOAT_EQ(rows[size_t(r * F + k)], (float(r * F + k) - 0.5f * float(k)) / 2.0f);
+  std::vector<float> ragged(size_t(F + 1));
+  EXPECT_THROW(normalize_audio_rows(w, ragged), casg::Error);
+  // The statistics reach generation; without normalisation the same weights see raw rows.
+  const auto a = test::sine_audio(1.0, 16000, 3);
+  const auto with = run_generate(Context::cpu(), t.m, {a}, false);
+  CasgModel identity = t.m;
+  std::fill(identity.params["norm.audio.mean"].data.begin(), identity.params["norm.audio.mean"].data.end(), 0.0f);
+  std::fill(identity.params["norm.audio.std"].data.begin(), identity.params["norm.audio.std"].data.end(), 1.0f);
+  CasgModel raw = t.m;
+  raw.config.normalize_audio = false;
+  const auto ident = run_generate(Context::cpu(), identity, {a}, false);
+  const auto rawg = run_generate(Context::cpu(), raw, {a}, false);
+  EXPECT_GT(rel_err(with[0].rows, ident[0].rows), 1e-4);
+  EXPECT_LT(rel_err(rawg[0].rows, ident[0].rows), 1e-7);
 }
