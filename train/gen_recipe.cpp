@@ -22,11 +22,13 @@ TrainOptions gen_options(const std::string& recipe) {
   o.adam.lr_gamma = 0.995f;
   if (recipe == "casg") {
     // ZeroEGGS' rollout and frame terms at the budget of a few minutes on a CPU (its learning
-    // rate and KL anneal are for 160k iterations); without the integrated-root and acceleration
-    // terms, which measured slower, smoother motion here (docs/TRAINING.md).
+    // rate and KL anneal are for 160k iterations), after a teacher-forced warm-up; without the
+    // integrated-root and acceleration terms, which measured slower, smoother motion here
+    // (docs/TRAINING.md "Recipes, measured").
     o.batch = 16;
     o.window = 64;
     o.adam.lr = 1e-3f;
+    r.teacher_forcing_for = 300;
     r.weights.root_pos = r.weights.root_rot = r.weights.accel = 0.0f;
     r.kl.center = 150.0f;
     r.kl.rate = 0.03f;

@@ -27,6 +27,8 @@ TEST(GenRecipe, NamedRecipesSetTheirSourcesValues) {
   const train::TrainOptions casg = train::gen_options("casg"), zeggs = train::gen_options("zeggs"),
                             paper = train::gen_options("paper");
   for (const train::TrainOptions* o : {&casg, &zeggs, &paper}) EXPECT_FALSE(o->gen.teacher_forcing);
+  EXPECT_EQ(casg.gen.teacher_forcing_for, 300);  // the warm-up that measured best
+  EXPECT_FALSE(casg.gen.teacher_forced_at(300));
   EXPECT_EQ(casg.gen.distance, train::Distance::l1);
   EXPECT_TRUE(casg.gen.raw_units);
   EXPECT_EQ(zeggs.adam.lr, 1e-4f);
