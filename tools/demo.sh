@@ -15,7 +15,7 @@ if [ ! -f "$model/config.json" ]; then
   "$casg" data prepare --data data/zeggs --out "$out/cache" --val-seconds 14 --overwrite --quiet
   "$casg" train sem --cache "$out/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
     --batch 32 --val-every 50 --quiet
-  "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-400}" \
+  "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-800}" \
     --batch 16 --window 64 --val-every 50 --quiet
 fi
 "$casg" generate --model "$model" --audio data/zeggs/067_Speech_2_x_1_0.wav --out "$out/gesture.bvh"
