@@ -52,25 +52,20 @@ void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& s
   expect_shape("cell state encoder", "seed", seed, {B, w.Dp});
   expect_shape("cell state encoder", "z", z, {B, w.S});
   expect_shape("cell state encoder", "h", h, {w.L, B, w.H});
-  Tensor cat = scratch(ctx, {B, w.Dp + w.S}), e = scratch(ctx, {B, w.H});
-  concat(ctx, {seed, z}, 1, cat);
-  if (!saved) {
-    linear_into(ctx, cat, 0, w.cell_in, e, 0, 0, B, Activation::elu);
-    for (int64_t l = 0; l < w.L; ++l)
-      linear_into(ctx, e, 0, w.cell_out[l], h, l * B * w.H, 0, B, Activation::tanh);
-    return;
-  }
-  CellStateActivations& s = *saved;
-  s.cat = cat;
-  s.e = e;
+  // Runs once a generation: one unfused path serves both, keeping what training needs.
+  CellStateActivations local;
+  CellStateActivations& s = saved ? *saved : local;
+  s.cat = scratch(ctx, {B, w.Dp + w.S});
   s.pre = scratch(ctx, {B, w.H});
-  linear_forward(ctx, cat, w.cell_in, s.pre);
-  activation_forward(ctx, s.pre, e, Activation::elu);
+  s.e = scratch(ctx, {B, w.H});
+  concat(ctx, {seed, z}, 1, s.cat);
+  linear_forward(ctx, s.cat, w.cell_in, s.pre);
+  activation_forward(ctx, s.pre, s.e, Activation::elu);
   s.layer_pre.clear();
   std::vector<Tensor> layers;
   for (int64_t l = 0; l < w.L; ++l) {
     Tensor pre = scratch(ctx, {B, w.H}), out = scratch(ctx, {1, B, w.H});
-    linear_forward(ctx, e, w.cell_out[size_t(l)], pre);
+    linear_forward(ctx, s.e, w.cell_out[size_t(l)], pre);
     activation_forward(ctx, pre, out, Activation::tanh);
     s.layer_pre.push_back(pre);
     layers.push_back(out);

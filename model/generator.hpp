@@ -38,8 +38,8 @@ struct CellStateActivations {
   std::vector<Tensor> layer_pre;
 };
 
-// seed [B, Dp] (normalised), z [B, S] -> h [L, B, H]. With `saved` (training) the activations
-// run apart from their Linears and are kept; without (generation) they are fused. The same values.
+// seed [B, Dp] (normalised), z [B, S] -> h [L, B, H]; training keeps the activations in `saved`,
+// generation passes none.
 void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
                         Tensor& h, CellStateActivations* saved = nullptr);
 

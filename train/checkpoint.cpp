@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "io/json_value.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 
@@ -51,6 +52,10 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
       check(std::isfinite(v), path.string() + ": tensor '" + n + "' holds a value that is not finite");
   }
   return c;
+}
+
+int64_t state_position(const Checkpoint& c, const char* key, const std::string& who) {
+  return io::json_as<int64_t>(c.state.at(key), who + ": the checkpoint's " + key);
 }
 
 }  // namespace casg::train

@@ -24,4 +24,8 @@ void save_checkpoint(const std::filesystem::path& path, const Checkpoint& c);
 // Fails naming the file when it is missing, torn or not a casg checkpoint.
 Checkpoint load_checkpoint(const std::filesystem::path& path);
 
+// A position of the training state (iteration, epoch, cursor) as an exact int64; fails naming
+// `who` (e.g. "train gen") and the key when it is missing or not one.
+int64_t state_position(const Checkpoint& c, const char* key, const std::string& who);
+
 }  // namespace casg::train

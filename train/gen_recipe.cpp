@@ -17,7 +17,6 @@ float KlSchedule::at(int64_t iteration) const {
 TrainOptions gen_options(const std::string& recipe) {
   TrainOptions o;
   GenRecipe& r = o.gen;
-  r.name = recipe;
   o.adam.clip_norm = 1.0f;
   o.adam.lr_gamma = 0.995f;
   if (recipe == "casg") {

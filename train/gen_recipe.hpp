@@ -39,7 +39,6 @@ struct KlSchedule {
 };
 
 struct GenRecipe {
-  std::string name = "casg";
   // Frame t's input pose: the recorded pose t − 1 (teacher forcing) or the model's own
   // prediction of frame t − 1 fed back as generation does (free-running). teacher_forcing_for
   // > 0 teacher-forces only the first that many iterations (a warm-up).

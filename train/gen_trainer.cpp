@@ -20,7 +20,6 @@
 #include <random>
 
 #include "core/error.hpp"
-#include "io/json_value.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/elementwise.hpp"
@@ -161,7 +160,7 @@ class GenTrainer : public Trainer {
     int64_t B = 0;
     // host-built inputs
     Tensor feats, wavlm, style, pose_prev, seed, target, eps;
-    Tensor root_pos, root_rot;  // the recorded root relative to the window's first frame
+    Tensor root_pos, root_rot;  // the recorded root relative to the window's first frame (root terms)
     // the modules' forwards (model/*) with what their backwards need
     model::AudioLowActivations audio;
     Tensor a3, a_bta, audio_tm, high_p, high;  // a3: the audio embedding; high: the WavLM branch's
@@ -188,7 +187,7 @@ class GenTrainer : public Trainer {
     std::vector<float> wavlm(a_.has_high ? size_t(T * B * Dw) : 0);
     std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * Ts_)), prev(size_t(T * B * Dp)),
         seed(size_t(B * Dp)), target(size_t(T * B * Dq)), eps(size_t(B * g_.S), 0.0f),
-        root_pos(size_t(T * B * 3)), root_rot(size_t(T * B * 6));
+        root_pos(root_terms() ? size_t(T * B * 3) : 0), root_rot(root_terms() ? size_t(T * B * 6) : 0);
     for (int64_t b = 0; b < B; ++b) {
       const CacheClip& c = cache_.clips[size_t(ws[size_t(b)].clip)];
       const int64_t s = ws[size_t(b)].start;
@@ -213,7 +212,7 @@ class GenTrainer : public Trainer {
         }  // else the mean pose: 0
       }
       std::copy(prev.begin() + b * Dp, prev.begin() + (b + 1) * Dp, seed.begin() + b * Dp);
-      relative_root(c, s, b, B, root_pos, root_rot);
+      if (root_terms()) relative_root(c, s, b, B, root_pos, root_rot);
       for (int64_t t = 0; t < Ts_; ++t) {
         const float* pose = c.pose.data() + style_frame(c, s, t) * Dp;
         for (int64_t d = 0; d < Dp; ++d) style[size_t((b * Dp + d) * Ts_ + t)] = norm_in(d, pose[d]);
@@ -232,9 +231,13 @@ class GenTrainer : public Trainer {
     f.seed = ctx_.from({B, Dp}, seed);
     f.target = ctx_.from({T, B, Dq}, target);
     f.eps = ctx_.from({B, g_.S}, eps);
-    f.root_pos = ctx_.from({T, B, 3}, root_pos);
-    f.root_rot = ctx_.from({T, B, 6}, root_rot);
+    if (root_terms()) {
+      f.root_pos = ctx_.from({T, B, 3}, root_pos);
+      f.root_rot = ctx_.from({T, B, 6}, root_rot);
+    }
   }
+
+  bool root_terms() const { return o_.gen.weights.root_pos > 0 || o_.gen.weights.root_rot > 0; }
 
   // Frame t of the style clip of the window starting at s: Ts frames centred on the window,
   // shifted to stay inside the window's part of the clip (training or validation: no held-out
@@ -399,7 +402,7 @@ class GenTrainer : public Trainer {
     };
     for (const auto& [term, w] : frame_terms_) distance(f.pred, f.target, dpred, {1.0f, &w, true, term});
     accel_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &accel_weights_, true, kAccel});
-    if (r.weights.root_pos > 0 || r.weights.root_rot > 0) root_losses(f, dpred, distance);
+    if (root_terms()) root_losses(f, dpred, distance);
     kl_loss(ctx_, f.stats, f.loss, dstats, {r.kl.at(iteration_), nullptr, false, kKl});
   }
 
@@ -702,11 +705,8 @@ class GenTrainer : public Trainer {
     for (const auto& [k, v] : c.tensors)
       if (k.rfind("adam.", 0) == 0) st[k.substr(5)] = v.data;
     adam_.load_state(ctx_, tr_.params(), st);
-    const auto position = [&](const char* key) {
-      return io::json_as<int64_t>(c.state.at(key), "train gen: the checkpoint's " + std::string(key));
-    };
-    iteration_ = position("iteration");
-    sampler_.seek(position("epoch"), position("cursor"));
+    iteration_ = state_position(c, "iteration", "train gen");
+    sampler_.seek(state_position(c, "epoch", "train gen"), state_position(c, "cursor", "train gen"));
   }
 
   void write_back(model::CasgModel& m) override {

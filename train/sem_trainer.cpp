@@ -9,7 +9,6 @@
 #include <sstream>
 
 #include "core/error.hpp"
-#include "io/json_value.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/mean_time.hpp"
@@ -267,11 +266,8 @@ class SemTrainer : public Trainer {
     rng >> vq_state_.rng;
     vq_state_.unused_steps = c.state.at("unused_steps").get<std::vector<int64_t>>();
     reseeded_ = c.state.at("reseeded");
-    const auto position = [&](const char* key) {
-      return io::json_as<int64_t>(c.state.at(key), "train sem: the checkpoint's " + std::string(key));
-    };
-    iteration_ = position("iteration");
-    sampler_.seek(position("epoch"), position("cursor"));
+    iteration_ = state_position(c, "iteration", "train sem");
+    sampler_.seek(state_position(c, "epoch", "train sem"), state_position(c, "cursor", "train sem"));
   }
 
   // Host parameters (PyTorch layouts) into the trained tensors: pack a fresh copy and copy its
