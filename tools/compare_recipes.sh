@@ -64,10 +64,11 @@ def row(label, path, role="generated"):
     d = json.load(open(path))
     e, c = d["beat_align"]["emage"], d["beat_align"]["emage_corrected"]
     g, r = d["stats"][role], d["stats"]["reference"]
-    fid = d.get("fid_k", {}).get("value", float("nan")) if role == "generated" else 0.0
+    # FID_k compares the motion with the recording: none for the recording itself.
+    fid = f"{d['fid_k']['value']:.1f}" if role == "generated" and "fid_k" in d else "–"
     return (f"| {label} | {e[role]['score']:.3f} | {e[role]['margin']:+.3f} | {c[role]['margin']:+.3f} | "
             f"{g['speed_cm_s'] / r['speed_cm_s']:.2f} | {g['jerk_cm_s3'] / r['jerk_cm_s3']:.2f} | "
-            f"{g['frozen_longest_s']:.2f} | {fid:.1f} |")
+            f"{g['frozen_longest_s']:.2f} | {fid} |")
 lines = []
 for part in ["train", "held-out"]:
     lines += [f"\n**{part}**\n", "| motion | EMAGE | margin | margin (mask at beat) | speed × rec. | jerk × rec. | longest frozen s | FID_k |",
