@@ -3,7 +3,8 @@
 //   mode 0 adam: g = grad (· clip coefficient read from coef[0] when CLIP is set)
 //                [Adam: g += wd·param]  m = b1 m + (1 − b1) g   v = b2 v + (1 − b2) g²
 //                [AdamW: param *= 1 − lr·wd]
-//                param −= lr / bc1 · m / (sqrt(v) / sqrt(bc2) + eps)          (PyTorch's order)
+//                param −= k · m / (sqrt(v) / v_div + eps), or k · m with MOMENTUM_ONLY: k,
+//                v_div from train::adam_step (Adam: lr / bc1, sqrt(bc2); RAdam's rectification)
 //   mode 1 clip: grad *= coef[0]
 //   mode 2 zero: grad = 0
 //   mode 3 coef: coef[0] = min(1, max_norm / (sqrt(coef[1]) + 1e-6)) from the norm² in coef[1]
@@ -17,11 +18,12 @@ layout(std430, binding = 4) buffer Coef_ { float coef[]; };
 
 layout(push_constant) uniform Push {
   uint n, mode, flags;
-  float lr, b1, b2, eps, wd, bc1, bc2, max_norm;
+  float lr, b1, b2, eps, wd, k, v_div, max_norm;
 } p;
 
 #define CLIP 1u
 #define DECOUPLED 2u
+#define MOMENTUM_ONLY 4u
 
 void main() {
   const uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
@@ -47,5 +49,5 @@ void main() {
   const float vi = p.b2 * v[i] + (1.0 - p.b2) * g * g;
   m[i] = mi;
   v[i] = vi;
-  param[i] = w - (p.lr / p.bc1) * mi / (sqrt(vi) / sqrt(p.bc2) + p.eps);
+  param[i] = (p.flags & MOMENTUM_ONLY) != 0u ? w - p.k * mi : w - p.k * mi / (sqrt(vi) / p.v_div + p.eps);
 }

@@ -8,6 +8,9 @@
 //   mode 3 accel_l1: x viewed [outer, T, inner]; a_t = x_{t+1} − 2x_t + x_{t−1} at 1 ≤ t ≤ T−2,
 //                term at the centre t = w |a_p − a_t|; the gradient gathers the three centres
 //                that read element t (coefficients +1, −2, +1), so no two lanes write one element.
+//   mode 4 velocity_l1: the same view; v_t = x_{t+1} − x_t at 0 ≤ t ≤ T−2, term at t = w |v_p − v_t|;
+//                the gradient gathers the two differences that read element t (+1 from t − 1, −1
+//                from t).
 layout(local_size_x = 256) in;
 layout(std430, binding = 0) readonly buffer P_ { float pr[]; };
 layout(std430, binding = 1) readonly buffer T_ { float tg[]; };
@@ -34,6 +37,9 @@ float accel_err(uint c) {
   return ap - at;
 }
 
+// v_p − v_t at element c (its frame must be in [0, T − 2]).
+float velocity_err(uint c) { return (pr[c + p.inner] - pr[c]) - (tg[c + p.inner] - tg[c]); }
+
 void put_grad(uint i, float g) {
   if ((p.flags & HAS_GRAD) == 0u) return;
   grad[i] = (p.flags & ACCUMULATE) != 0u ? grad[i] + g : g;
@@ -58,6 +64,13 @@ void main() {
     term[i] = 0.5 * (mu * mu + e - 1.0 - lv);
     put_grad(im, p.scale * mu);
     put_grad(il, p.scale * 0.5 * (e - 1.0));
+  } else if (p.mode == 4u) {
+    const uint t = (i / p.inner) % p.T;
+    term[i] = t + 2u <= p.T ? wi * abs(velocity_err(i)) : 0.0;
+    float g = 0.0;
+    if (t >= 1u) g += sgn(velocity_err(i - p.inner));
+    if (t + 2u <= p.T) g -= sgn(velocity_err(i));
+    put_grad(i, p.scale * wi * g);
   } else {
     const uint t = (i / p.inner) % p.T;
     term[i] = (t >= 1u && t + 2u <= p.T) ? wi * abs(accel_err(i)) : 0.0;

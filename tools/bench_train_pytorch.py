@@ -10,9 +10,12 @@ encoder (Linear + ELU, Linear + tanh per layer -> h0), generator (input Linear +
 free-running (--rollout free, the default: one GRU step a frame, each frame's input pose the
 previous prediction through generation's affine feedback, back-propagated through the whole
 rollout) or teacher-forced (--rollout teacher: the recorded previous poses, the GRU over the whole
-window at once). The style clip is twice the window, as train gen's default. Losses as the
-default recipe (train/gen_recipe.hpp): L1 per feature group weighted by ZeroEGGS' lambdas, the
-integrated root (yaw) against the recorded one, accel MAE, annealed KL; global-norm clip 1, Adam.
+window at once). The style clip is twice the window, as train gen's default. Losses as
+GenLossWeights' defaults (train/gen_recipe.hpp), every term on: L1 per feature group weighted by
+ZeroEGGS' lambdas, finite differences of local positions and rotations, the integrated root
+(yaw) against the recorded one, character-space joints after forward kinematics (ZeroEGGS'
+xform_fk_vel on the chain skeleton of `casg bench train`) and their differences, accel MAE,
+annealed KL; global-norm clip 1, Adam.
 One iteration is batch assembly (windows sliced from random clips, normalised), forward,
 backward, clip and step. Writes one JSON object per preset (same keys as `casg bench train`).
 
@@ -119,6 +122,9 @@ def main():
         wa = torch.zeros(Dq)
         wa[15 : 15 + 9 * J] = 900.0 * Dq / (9 * J)
         dt = 1.0 / 30
+        wd = torch.zeros(Dq)  # ldvl 7, ldvt 8 over dt
+        wd[15 : 15 + 3 * J] = 7.0 / dt * Dq / (3 * J)
+        wd[15 + 3 * J : 15 + 9 * J] = 8.0 / dt * Dq / (6 * J)
         opt = torch.optim.Adam(m.parameters(), lr=1e-3)
         # Two random clips, windows every T / 4 frames (as the synthetic cache of `casg bench train`).
         frames = (B // 2 + 1) * T // 4 + T
@@ -135,6 +141,26 @@ def main():
             cs, sn = torch.cos(th), torch.sin(th)
             zero, one = torch.zeros_like(cs), torch.ones_like(cs)
             return pos, torch.stack([cs, zero, -sn, zero, one, zero], -1)
+
+        def fk(pred):  # character space: ZeroEGGS' xform_orthogonalize_from_xy + xform_fk_vel, parent j - 1
+            lpos = pred[..., 15 : 15 + 3 * J].reshape(T, B, J, 3)
+            xy = pred[..., 15 + 3 * J : 15 + 9 * J].reshape(T, B, J, 2, 3)
+            lvel = pred[..., 15 + 9 * J : 15 + 12 * J].reshape(T, B, J, 3)
+            lvrt = pred[..., 15 + 12 * J : 15 + 15 * J].reshape(T, B, J, 3)
+            x, b = xy[..., 0, :], xy[..., 1, :]
+            zx = torch.cross(x, b, dim=-1)
+            yx = torch.cross(zx, x, dim=-1)
+            n = lambda v: v / (v.norm(dim=-1, keepdim=True) + 1e-10)  # noqa: E731
+            L = torch.stack([n(x), n(yx), n(zx)], -1)  # columns
+            gr, gp, gt, gv = [L[:, :, 0]], [lpos[:, :, 0]], [lvrt[:, :, 0]], [lvel[:, :, 0]]
+            for i in range(1, J):
+                R = gr[i - 1]
+                u = (R @ lpos[:, :, i, :, None])[..., 0]
+                gp.append(gp[i - 1] + u)
+                gr.append(R @ L[:, :, i])
+                gt.append(gt[i - 1] + (R @ lvrt[:, :, i, :, None])[..., 0])
+                gv.append(gv[i - 1] + (R @ lvel[:, :, i, :, None])[..., 0] + torch.cross(gt[i - 1], u, dim=-1))
+            return torch.stack(gr, 2), torch.stack(gp, 2), torch.stack(gt, 2), torch.stack(gv, 2)
 
         def step(it):
             ws = [windows[(it * B + b) % len(windows)] for b in range(B)]
@@ -154,8 +180,15 @@ def main():
             pos, rot = root(pred)
             tpos, trot = root(target)
             root_loss = 0.1 * (pos - tpos).abs().mean() + 10.0 * (rot - trot).abs().mean()
+            dif = lambda x: x[1:] - x[:-1]  # noqa: E731
+            local_diff = (wd * (dif(pred) - dif(target)).abs()).mean()
+            cr, cp, cw, cv = fk(pred)
+            tr, tp, tw, tv = fk(target)
+            kin = (0.1 * (cp - tp).abs().mean() + 3.0 * (cr - tr).abs().mean() + 0.06 * (cv - tv).abs().mean()
+                   + 1.25 * (cw - tw).abs().mean() + 0.06 / dt * (dif(cp) - dif(tp)).abs().mean()
+                   + 1.25 / dt * (dif(cr) - dif(tr)).abs().mean())
             kl = 0.2 / 64 * (0.5 * (mu ** 2 + logvar.exp() - 1 - logvar)).sum(1).mean()
-            loss = frame + accel + root_loss + kl
+            loss = frame + local_diff + accel + root_loss + kin + kl
             opt.zero_grad(set_to_none=False)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(m.parameters(), 1.0)

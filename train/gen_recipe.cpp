@@ -22,20 +22,23 @@ TrainOptions gen_options(const std::string& recipe) {
   if (recipe == "casg") {
     // ZeroEGGS' rollout and frame terms at the budget of a few minutes on a CPU (its learning
     // rate and KL anneal are for 160k iterations), after a teacher-forced warm-up; without the
-    // integrated-root and acceleration terms, which measured slower, smoother motion here
-    // (docs/TRAINING.md "Recipes, measured").
+    // integrated-root and acceleration terms, which measured slower, smoother motion here, and
+    // without the difference and kinematic terms and RAdam, which measured smoother motion and
+    // cost a quarter of the iterations (docs/TRAINING.md "Recipes, measured").
     o.batch = 16;
     o.window = 64;
     o.adam.lr = 1e-3f;
     r.teacher_forcing_for = 300;
-    r.weights.root_pos = r.weights.root_rot = r.weights.accel = 0.0f;
+    GenLossWeights& w = r.weights;
+    w.root_pos = w.root_rot = w.accel = 0.0f;
+    w.ldvl = w.ldvt = w.cpos = w.crot = w.cvel = w.cvrt = w.cdvl = w.cdvt = 0.0f;
     r.kl.center = 150.0f;
     r.kl.rate = 0.03f;
   } else if (recipe == "zeggs") {
     // ZEGGS/train.py and its modules.py at 4992d9a; 256 frames at 60 fps = 128 at our 30 fps.
-    // RAdam there; Adam here. Its finite-difference (ldvl, ldvt) and forward-kinematics (c*)
-    // terms are not implemented (docs/TRAINING.md).
+    // Every loss term at its weight there (GenLossWeights' defaults), RAdam.
     o.batch = 32;
+    o.adam.rectified = true;
     o.window = 128;
     o.adam.lr = 1e-4f;
     o.adam.eps = 1e-5f;
@@ -52,7 +55,10 @@ TrainOptions gen_options(const std::string& recipe) {
     o.window = 64;
     o.adam.lr = 1e-5f;
     r.distance = Distance::mse;
-    r.weights = {1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 0.0f, 0.0f, 1.0f, {"positions", "rotations"}};
+    GenLossWeights& w = r.weights;
+    w.root_vel = w.root_vrt = w.lpos = w.lrot = w.lvel = w.lvrt = w.accel = 1.0f;
+    w.root_pos = w.root_rot = w.ldvl = w.ldvt = 0.0f;
+    w.cpos = w.crot = w.cvel = w.cvrt = w.cdvl = w.cdvt = 0.0f;
     r.kl.cap = r.kl.top = 1.0f;
   } else {
     fail("train gen: unknown --recipe '" + recipe + "' (casg, zeggs or paper)");

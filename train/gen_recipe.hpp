@@ -25,6 +25,15 @@ struct GenLossWeights {
   float root_rot = 10.0f; // the integrated root rotation, 2-axis (loss_root_rot)
   float accel = 1.0f;     // MAE of accelerations (the paper's term)
   std::vector<std::string> accel_groups{"positions", "rotations"};
+  // Finite differences / dt of the local positions and rotations (loss_ldvl, loss_ldvt).
+  float ldvl = 7.0f, ldvt = 8.0f;
+  // Character space, after forward kinematics (train/forward_kinematics.hpp): joint positions,
+  // rotation matrices, velocities and angular velocities (loss_cpos, crot, cvel, cvrt), and the
+  // finite differences / dt of the positions and matrices (loss_cdvl, loss_cdvt).
+  float cpos = 0.1f, crot = 3.0f, cvel = 0.06f, cvrt = 1.25f;
+  float cdvl = 0.06f, cdvt = 1.25f;
+  bool fk_terms() const { return cpos > 0 || crot > 0 || cvel > 0 || cvrt > 0 || cdvl > 0 || cdvt > 0; }
+  bool root_terms() const { return root_pos > 0 || root_rot > 0; }
 };
 
 // KL weight at an iteration: min(cap, top / (1 + exp(−rate · (iteration − center)))), ZeroEGGS'

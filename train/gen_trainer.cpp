@@ -9,9 +9,12 @@
 //   teacher-forced: frame t's input pose is the recorded pose t − 1, the GRU in sequence mode.
 // Validation is always free-running, as generation is. Losses (each logged): L1 or MSE per
 // feature group of the prediction layout (root velocity, root angular velocity, positions,
-// rotations, velocities, angular velocities), in raw units by default; the integrated root
-// against the recorded one; the MAE of accelerations; KL(style ‖ N(0, I)) with an annealed
-// weight. The SEM is frozen and not in the graph (at generation it refines finished windows).
+// rotations, velocities, angular velocities), in raw units by default; finite differences of the
+// local positions and rotations; the integrated root against the recorded one; character-space
+// joints after forward kinematics (positions, rotations, velocities, angular velocities and
+// their differences; train/forward_kinematics); the MAE of accelerations; KL(style ‖ N(0, I))
+// with an annealed weight. The SEM is frozen and not in the graph (at generation it refines
+// finished windows).
 // The gesture encoder sees a style clip of the recorded motion centred on the window and longer
 // than it (as ZeroEGGS' style encoder does; style_start) and z is drawn with the reparameterisation trick (eps from a seeded RNG per iteration). A model with
 // the WavLM branch reads the cache's WavLM features (already at the motion rate) through its
@@ -33,6 +36,7 @@
 #include "model/gesture_encoder.hpp"
 #include "model/params.hpp"
 #include "motion/rotations.hpp"
+#include "train/forward_kinematics.hpp"
 #include "train/root_integration_backward.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
@@ -80,13 +84,16 @@ class GenTrainer : public Trainer {
     fb_shift_ = ctx.from({gen_.Dp}, fc);
     out_std_t_ = ctx.from({gen_.Dpred}, out_std_);
     out_mean_t_ = ctx.from({gen_.Dpred}, out_mean_);
+    std::vector<int> parents;
+    for (const motion::Joint& j : m.skeleton.joints) parents.push_back(j.parent);
+    fk_ = make_forward_kinematics(ctx, lay_, parents);
   }
 
-  // Per-feature weights of each frame term and of the acceleration term: λ over the term's
-  // groups scaled by Dq / (the groups' width), so that a term is λ × the mean over its own
-  // features (as ZeroEGGS' torch.mean per term), and in raw units the output std (L1) or its
-  // square (MSE): |p·σ + μ − (t·σ + μ)| = σ |p − t|, so the normalised prediction's loss with these
-  // weights is exactly the loss of the denormalised one.
+  // Per-feature weights of each term over the prediction (frame, difference and acceleration
+  // terms): λ over the term's groups scaled by Dq / (the groups' width), so a term is λ × the
+  // mean over its own features (as ZeroEGGS' torch.mean per term), and in raw units the output
+  // std (L1) or its square (MSE): |p·σ + μ − (t·σ + μ)| = σ |p − t|, so the normalised
+  // prediction's loss with these weights is exactly the loss of the denormalised one.
   void make_loss_weights() {
     const GenRecipe& r = o_.gen;
     const auto weights = [&](const std::vector<std::string>& groups, float lambda, bool squared) {
@@ -104,14 +111,42 @@ class GenTrainer : public Trainer {
     };
     const GenLossWeights& w = r.weights;
     const bool sq = r.distance == Distance::mse;
-    frame_terms_ = {{kRootVel, weights({"root_velocity"}, w.root_vel, sq)},
-                    {kRootVrt, weights({"root_angular_velocity"}, w.root_vrt, sq)},
-                    {kLpos, weights({"positions"}, w.lpos, sq)},
-                    {kLrot, weights({"rotations"}, w.lrot, sq)},
-                    {kLvel, weights({"velocities"}, w.lvel, sq)},
-                    {kLvrt, weights({"angular_velocities"}, w.lvrt, sq)}};
-    // Second differences over dt² are accelerations: per s² in raw units.
-    accel_weights_ = weights(w.accel_groups, r.raw_units ? w.accel / (dt_ * dt_) : w.accel, false);
+    // A term weighed 0 is not computed (its logged value stays 0).
+    using TermWeights = std::vector<std::pair<Term, Tensor>>;
+    const auto weigh = [](TermWeights& to, Term term, float lambda, const auto& make) {
+      if (lambda > 0) to.push_back({term, make(lambda)});
+    };
+    const auto over = [&](std::vector<std::string> groups, bool squared) {
+      return [&, groups, squared](float lambda) { return weights(groups, lambda, squared); };
+    };
+    frame_terms_.clear(), diff_terms_.clear(), fk_terms_.clear(), fk_diff_terms_.clear();
+    weigh(frame_terms_, kRootVel, w.root_vel, over({"root_velocity"}, sq));
+    weigh(frame_terms_, kRootVrt, w.root_vrt, over({"root_angular_velocity"}, sq));
+    weigh(frame_terms_, kLpos, w.lpos, over({"positions"}, sq));
+    weigh(frame_terms_, kLrot, w.lrot, over({"rotations"}, sq));
+    weigh(frame_terms_, kLvel, w.lvel, over({"velocities"}, sq));
+    weigh(frame_terms_, kLvrt, w.lvrt, over({"angular_velocities"}, sq));
+    // Differences over dt are velocities (per s in raw units), second differences over dt²
+    // accelerations (per s²).
+    const float per_s = r.raw_units ? 1.0f / dt_ : 1.0f;
+    weigh(diff_terms_, kLdvl, w.ldvl * per_s, over({"positions"}, false));
+    weigh(diff_terms_, kLdvt, w.ldvt * per_s, over({"rotations"}, false));
+    if (w.accel > 0) accel_weights_ = weights(w.accel_groups, w.accel * per_s * per_s, false);
+    // The character-space terms read fk's [.., 18] rows: weights over each term's part, scaled
+    // to a mean over it. They are always in raw units: kinematics of z-scores means nothing.
+    const auto part = [&](int64_t first, int64_t width) {
+      return [&, first, width](float lambda) {
+        std::vector<float> v(size_t(kFkWidth), 0.0f);
+        for (int64_t e = first; e < first + width; ++e) v[size_t(e)] = lambda * float(kFkWidth) / float(width);
+        return ctx_.from({kFkWidth}, v);
+      };
+    };
+    weigh(fk_terms_, kCpos, w.cpos, part(kFkPosition, 3));
+    weigh(fk_terms_, kCrot, w.crot, part(kFkRotation, 9));
+    weigh(fk_terms_, kCvel, w.cvel, part(kFkVelocity, 3));
+    weigh(fk_terms_, kCvrt, w.cvrt, part(kFkAngularVelocity, 3));
+    weigh(fk_diff_terms_, kCdvl, w.cdvl / dt_, part(kFkPosition, 3));
+    weigh(fk_diff_terms_, kCdvt, w.cdvt / dt_, part(kFkRotation, 9));
   }
 
   const char* stage() const override { return "gen"; }
@@ -161,6 +196,7 @@ class GenTrainer : public Trainer {
     // host-built inputs
     Tensor feats, wavlm, style, pose_prev, seed, target, eps;
     Tensor root_pos, root_rot;  // the recorded root relative to the window's first frame (root terms)
+    Tensor target_raw, target_fk;  // the recording in raw units and its forward kinematics (fk terms)
     // the modules' forwards (model/*) with what their backwards need
     model::AudioLowActivations audio;
     Tensor a3, a_bta, audio_tm, high_p, high;  // a3: the audio embedding; high: the WavLM branch's
@@ -187,7 +223,8 @@ class GenTrainer : public Trainer {
     std::vector<float> wavlm(a_.has_high ? size_t(T * B * Dw) : 0);
     std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * Ts_)), prev(size_t(T * B * Dp)),
         seed(size_t(B * Dp)), target(size_t(T * B * Dq)), eps(size_t(B * g_.S), 0.0f),
-        root_pos(root_terms() ? size_t(T * B * 3) : 0), root_rot(root_terms() ? size_t(T * B * 6) : 0);
+        root_pos(root_terms() ? size_t(T * B * 3) : 0), root_rot(root_terms() ? size_t(T * B * 6) : 0),
+        target_raw(fk_terms() ? size_t(T * B * Dq) : 0);
     for (int64_t b = 0; b < B; ++b) {
       const CacheClip& c = cache_.clips[size_t(ws[size_t(b)].clip)];
       const int64_t s = ws[size_t(b)].start;
@@ -203,6 +240,7 @@ class GenTrainer : public Trainer {
         const float* pr = c.pred.data() + (s + t) * Dq;
         float* tg = target.data() + (t * B + b) * Dq;
         for (int64_t d = 0; d < Dq; ++d) tg[d] = (pr[d] - out_mean_[size_t(d)]) / out_std_[size_t(d)];
+        if (fk_terms()) std::copy_n(pr, Dq, target_raw.data() + (t * B + b) * Dq);
         if (a_.has_high)
           std::copy_n(c.wavlm.data() + (s + t) * Dw, Dw, wavlm.data() + (t * B + b) * Dw);
         float* pv = prev.data() + (t * B + b) * Dp;
@@ -235,9 +273,15 @@ class GenTrainer : public Trainer {
       f.root_pos = ctx_.from({T, B, 3}, root_pos);
       f.root_rot = ctx_.from({T, B, 6}, root_rot);
     }
+    if (fk_terms()) {
+      f.target_raw = ctx_.from({T, B, Dq}, target_raw);  // kept: the recorded step reads it later
+      f.target_fk = scratch({T * B, lay_.joints, kFkWidth});
+      forward_kinematics(ctx_, fk_, f.target_raw, f.target_fk);
+    }
   }
 
-  bool root_terms() const { return o_.gen.weights.root_pos > 0 || o_.gen.weights.root_rot > 0; }
+  bool root_terms() const { return o_.gen.weights.root_terms(); }
+  bool fk_terms() const { return o_.gen.weights.fk_terms(); }
 
   // Frame t of the style clip of the window starting at s: Ts frames centred on the window,
   // shifted to stay inside the window's part of the clip (training or validation: no held-out
@@ -401,31 +445,59 @@ class GenTrainer : public Trainer {
         mse_loss(ctx_, p, t, f.loss, g, lo);
     };
     for (const auto& [term, w] : frame_terms_) distance(f.pred, f.target, dpred, {1.0f, &w, true, term});
-    accel_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &accel_weights_, true, kAccel});
-    if (root_terms()) root_losses(f, dpred, distance);
+    for (const auto& [term, w] : diff_terms_)
+      velocity_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &w, true, term});
+    if (r.weights.accel > 0)
+      accel_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &accel_weights_, true, kAccel});
+    if (root_terms() || fk_terms()) raw_losses(f, dpred, distance);
     kl_loss(ctx_, f.stats, f.loss, dstats, {r.kl.at(iteration_), nullptr, false, kKl});
   }
 
-  // The root as generation makes it: the denormalised root velocities integrated from the
-  // window's first frame (train/root_integration_backward), against the recorded root relative
-  // to that frame (assemble).
+  // The terms on the denormalised prediction raw = pred σ + μ (the root and forward kinematics);
+  // their gradients w.r.t. raw gather in one tensor, σ times which is dpred's share.
   template <class Distance>
-  void root_losses(Fwd& f, Tensor* dpred, const Distance& distance) {
-    const int64_t T = T_, B = f.B;
-    const GenLossWeights& w = o_.gen.weights;
-    Tensor raw = scratch(f.pred.shape()), pos = scratch({T, B, 3}), rot6 = scratch({T, B, 6});
+  void raw_losses(Fwd& f, Tensor* dpred, const Distance& distance) {
+    Tensor raw = scratch(f.pred.shape());
     mul(ctx_, f.pred, out_std_t_, raw);
     add(ctx_, raw, out_mean_t_, raw);
-    root_integrate(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, pos, rot6);
-    Tensor dpos, drot6;
-    if (dpred) dpos = scratch(pos.shape()), drot6 = scratch(rot6.shape());
-    distance(pos, f.root_pos, dpred ? &dpos : nullptr, {w.root_pos, nullptr, false, kRootPos});
-    distance(rot6, f.root_rot, dpred ? &drot6 : nullptr, {w.root_rot, nullptr, false, kRootRot});
+    Tensor draw = dpred ? scratch(f.pred.shape()) : Tensor();
+    if (root_terms()) root_losses(f, raw, dpred ? &draw : nullptr, distance);
+    if (fk_terms()) fk_losses(f, raw, dpred ? &draw : nullptr, distance);
     if (!dpred) return;
-    Tensor draw = scratch(f.pred.shape());
-    root_integrate_backward(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, rot6, &dpos, &drot6, draw);
     mul(ctx_, draw, out_std_t_, draw);
     add(ctx_, *dpred, draw, *dpred);
+  }
+
+  // The root as generation makes it: the root velocities integrated from the window's first
+  // frame (train/root_integration_backward), against the recorded root relative to that frame
+  // (assemble).
+  template <class Distance>
+  void root_losses(Fwd& f, const Tensor& raw, Tensor* draw, const Distance& distance) {
+    const int64_t T = T_, B = f.B;
+    const GenLossWeights& w = o_.gen.weights;
+    Tensor pos = scratch({T, B, 3}), rot6 = scratch({T, B, 6});
+    root_integrate(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, pos, rot6);
+    Tensor dpos, drot6;
+    if (draw) dpos = scratch(pos.shape()), drot6 = scratch(rot6.shape());
+    distance(pos, f.root_pos, draw ? &dpos : nullptr, {w.root_pos, nullptr, false, kRootPos});
+    distance(rot6, f.root_rot, draw ? &drot6 : nullptr, {w.root_rot, nullptr, false, kRootRot});
+    if (draw) root_integrate_backward(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, rot6, &dpos, &drot6, *draw);
+  }
+
+  // Character-space joints (train/forward_kinematics) against the recording's (assemble).
+  template <class Distance>
+  void fk_losses(Fwd& f, const Tensor& raw, Tensor* draw, const Distance& distance) {
+    const int64_t T = T_, B = f.B, J = lay_.joints;
+    Tensor fk = scratch({T * B, J, kFkWidth});
+    forward_kinematics(ctx_, fk_, raw, fk);
+    Tensor dfk = draw ? scratch(fk.shape()) : Tensor();
+    Tensor* g = draw ? &dfk : nullptr;
+    for (const auto& [term, w] : fk_terms_) distance(fk, f.target_fk, g, {1.0f, &w, true, term});
+    const Tensor fk_tm = fk.reshaped({T, B * J, kFkWidth}), target_tm = f.target_fk.reshaped({T, B * J, kFkWidth});
+    Tensor dfk_tm = draw ? dfk.reshaped(fk_tm.shape()) : Tensor();
+    for (const auto& [term, w] : fk_diff_terms_)
+      velocity_l1_loss(ctx_, fk_tm, target_tm, true, f.loss, draw ? &dfk_tm : nullptr, {1.0f, &w, true, term});
+    if (draw) forward_kinematics_backward(ctx_, fk_, raw, fk, dfk, *draw);
   }
 
   Terms terms(const std::vector<float>& l) const {
@@ -763,13 +835,20 @@ class GenTrainer : public Trainer {
   } gc_;
   Adam adam_;
   // The logged loss terms, in f.loss order (terms() adds their sum as "loss").
-  enum Term { kRootVel, kRootVrt, kLpos, kLrot, kLvel, kLvrt, kRootPos, kRootRot, kAccel, kKl, kTerms };
-  static constexpr const char* kTermNames[kTerms] = {"root_vel", "root_vrt", "lpos", "lrot", "lvel",
-                                                     "lvrt", "root_pos", "root_rot", "accel", "kl"};
+  enum Term {
+    kRootVel, kRootVrt, kLpos, kLrot, kLvel, kLvrt, kLdvl, kLdvt, kRootPos, kRootRot,
+    kCpos, kCrot, kCvel, kCvrt, kCdvl, kCdvt, kAccel, kKl, kTerms
+  };
+  static constexpr const char* kTermNames[kTerms] = {
+      "root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl", "ldvt", "root_pos",
+      "root_rot", "cpos", "crot", "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl"};
   // The prediction layout; the encoder-layout pose (the fed-back input) is its part from the
   // root velocity on.
   motion::FeatureLayout lay_;
-  std::vector<std::pair<Term, Tensor>> frame_terms_;
+  // Per-feature weights of each term: frame and difference terms over the prediction, the
+  // character-space ones over forward kinematics' rows.
+  std::vector<std::pair<Term, Tensor>> frame_terms_, diff_terms_, fk_terms_, fk_diff_terms_;
+  ForwardKinematics fk_;
   Tensor accel_weights_, fb_scale_, fb_shift_, out_std_t_, out_mean_t_, last_loss_;
   float dt_ = 1.0f / 30.0f;
 };

@@ -12,7 +12,7 @@ namespace casg::train {
 namespace {
 
 constexpr uint32_t kHasW = 1, kHasGrad = 2, kAccumulate = 4;
-enum Mode : uint32_t { kMse = 0, kL1 = 1, kKl = 2, kAccel = 3 };
+enum Mode : uint32_t { kMse = 0, kL1 = 1, kKl = 2, kAccel = 3, kVelocity = 4 };
 
 struct LossPush {
   uint32_t n, D, mode, flags, inner, T, S;
@@ -53,6 +53,7 @@ void loss_cpu(Mode mode, const float* pr, const float* tg, const float* w, int64
     const float at = tg[c + inner] - 2.0f * tg[c] + tg[c - inner];
     return ap - at;
   };
+  auto verr = [&](int64_t c) { return (pr[c + inner] - pr[c]) - (tg[c + inner] - tg[c]); };
   // Element i writes term[i] and the gradient of its own inputs only: the blocks are independent.
   auto one = [&](int64_t i) {
     const float wi = w ? w[i % D] : 1.0f;
@@ -70,6 +71,13 @@ void loss_cpu(Mode mode, const float* pr, const float* tg, const float* w, int64
       term[i] = 0.5f * (mu * mu + e - 1.0f - lv);
       put(im, scale * mu);
       put(il, scale * 0.5f * (e - 1.0f));
+    } else if (mode == kVelocity) {
+      const int64_t t = (i / inner) % T;
+      term[i] = t + 2 <= T ? wi * std::abs(verr(i)) : 0.0f;
+      float g = 0.0f;
+      if (t >= 1) g += sgn(verr(i - inner));
+      if (t + 2 <= T) g -= sgn(verr(i));
+      put(i, scale * wi * g);
     } else {
       const int64_t t = (i / inner) % T;
       term[i] = (t >= 1 && t + 2 <= T) ? wi * std::abs(err(i)) : 0.0f;
@@ -143,17 +151,35 @@ void kl_loss(Context& ctx, const Tensor& stats, Tensor& value, Tensor* grad,
   run_loss(ctx, kKl, stats, nullptr, B * S, 1, 1, S, s, s, value, grad, opt);
 }
 
-void accel_l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, bool time_major,
-                   Tensor& value, Tensor* grad, const LossOptions& opt) {
-  check_common("accel_l1_loss", pred, &target, grad, opt, value);
-  check(pred.rank() == 3, "accel_l1_loss: pred has shape " + shape_str(pred.shape()) +
+namespace {
+
+// The difference losses: order-th differences along time (order 1 velocity, 2 acceleration),
+// averaged over the centres that have them.
+void time_difference_loss(const char* op, Mode mode, int64_t order, Context& ctx, const Tensor& pred,
+                          const Tensor& target, bool time_major, Tensor& value, Tensor* grad,
+                          const LossOptions& opt) {
+  check_common(op, pred, &target, grad, opt, value);
+  check(pred.rank() == 3, std::string(op) + ": pred has shape " + shape_str(pred.shape()) +
                               ", expected [B, T, D] or [T, B, D]");
   const int64_t T = time_major ? pred.dim(0) : pred.dim(1);
   const int64_t inner = time_major ? pred.dim(1) * pred.dim(2) : pred.dim(2);
-  check(T >= 3, "accel_l1_loss: needs at least 3 frames, got " + std::to_string(T));
-  const int64_t n = pred.numel(), count = (n / (T * inner)) * (T - 2) * inner;
+  check(T > order, std::string(op) + ": needs at least " + std::to_string(order + 1) + " frames, got " +
+                       std::to_string(T));
+  const int64_t n = pred.numel(), count = (n / (T * inner)) * (T - order) * inner;
   const float s = opt.scale / float(count);
-  run_loss(ctx, kAccel, pred, &target, n, inner, T, 1, s, s, value, grad, opt);
+  run_loss(ctx, mode, pred, &target, n, inner, T, 1, s, s, value, grad, opt);
+}
+
+}  // namespace
+
+void accel_l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, bool time_major,
+                   Tensor& value, Tensor* grad, const LossOptions& opt) {
+  time_difference_loss("accel_l1_loss", kAccel, 2, ctx, pred, target, time_major, value, grad, opt);
+}
+
+void velocity_l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, bool time_major,
+                      Tensor& value, Tensor* grad, const LossOptions& opt) {
+  time_difference_loss("velocity_l1_loss", kVelocity, 1, ctx, pred, target, time_major, value, grad, opt);
 }
 
 void cosine_loss(Context& ctx, const Tensor& pred, const Tensor& target, Tensor& value,

@@ -14,6 +14,8 @@
 //   accel_l1: acceleration MAE along time, a_t = x_{t+1} − 2 x_t + x_{t−1} for 1 ≤ t ≤ T − 2
 //           (no 1/dt²: fold it into scale), scale / (outer (T − 2) inner) Σ w |a_p − a_t|;
 //           x is [B, T, D] (time_major = false) or [T, B, D] (time_major = true)
+//   velocity_l1: the same for first differences, v_t = x_{t+1} − x_t for 0 ≤ t ≤ T − 2 (no 1/dt),
+//           scale / (outer (T − 1) inner) Σ w |v_p − v_t|
 // Weights w are one float per feature of the last dim, e.g. from feature_weights().
 #include <map>
 #include <string>
@@ -43,6 +45,8 @@ void kl_loss(Context& ctx, const Tensor& stats, Tensor& value, Tensor* grad,
              const LossOptions& opt = {});
 void accel_l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, bool time_major,
                    Tensor& value, Tensor* grad, const LossOptions& opt = {});
+void velocity_l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, bool time_major,
+                      Tensor& value, Tensor* grad, const LossOptions& opt = {});
 
 // The paper's per-group loss weights over the motion features.
 struct GroupWeights {

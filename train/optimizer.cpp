@@ -11,12 +11,12 @@
 namespace casg::train {
 namespace {
 
-constexpr uint32_t kClip = 1, kDecoupled = 2;
+constexpr uint32_t kClip = 1, kDecoupled = 2, kMomentumOnly = 4;
 enum Mode : uint32_t { kAdam = 0, kScale = 1, kZero = 2, kCoef = 3 };
 
 struct AdamPush {
   uint32_t n, mode, flags;
-  float lr, b1, b2, eps, wd, bc1, bc2, max_norm;
+  float lr, b1, b2, eps, wd, k, v_div, max_norm;
 };
 
 uint32_t u32(int64_t v) {
@@ -43,10 +43,20 @@ void dispatch(Context& ctx, const AdamPush& push, const Tensor* param, const Ten
 
 }  // namespace
 
+AdamStep adam_step(const AdamConfig& cfg, float lr, int64_t t) {
+  const double bc1 = 1.0 - std::pow(double(cfg.beta1), double(t));
+  const double bc2 = 1.0 - std::pow(double(cfg.beta2), double(t));
+  if (!cfg.rectified) return {float(lr / bc1), float(std::sqrt(bc2)), false};
+  const double rho_inf = 2.0 / (1.0 - cfg.beta2) - 1.0;
+  const double rho = rho_inf - 2.0 * double(t) * std::pow(double(cfg.beta2), double(t)) / bc2;
+  if (rho < 5.0) return {float(lr / bc1), 1.0f, true};
+  const double rect = (rho - 4.0) * (rho - 2.0) * rho_inf / ((rho_inf - 4.0) * (rho_inf - 2.0) * rho);
+  return {float(lr * std::sqrt(bc2 * rect) / bc1), 1.0f, false};
+}
+
 void adam_update_cpu(float* param, const float* grad, float* m, float* v, int64_t n,
                      const AdamConfig& cfg, float lr, int64_t t, float grad_scale) {
-  const float bc1 = 1.0f - std::pow(cfg.beta1, float(t));
-  const float bc2 = 1.0f - std::pow(cfg.beta2, float(t));
+  const AdamStep s = adam_step(cfg, lr, t);
   parallel_blocks(n, [&](int64_t begin, int64_t end) {
     for (int64_t i = begin; i < end; ++i) {
       float g = grad[i] * grad_scale;
@@ -57,7 +67,7 @@ void adam_update_cpu(float* param, const float* grad, float* m, float* v, int64_
       const float vi = cfg.beta2 * v[i] + (1.0f - cfg.beta2) * g * g;
       m[i] = mi;
       v[i] = vi;
-      param[i] = w - (lr / bc1) * mi / (std::sqrt(vi) / std::sqrt(bc2) + cfg.eps);
+      param[i] = s.momentum_only ? w - s.k * mi : w - s.k * mi / (std::sqrt(vi) / s.v_div + cfg.eps);
     }
   });
 }
@@ -139,8 +149,8 @@ Tensor Adam::step(Context& ctx, ParamSet& params) {
   if (cfg_.clip_norm > 0) clip = params.clip_grad_norm(ctx, cfg_.clip_norm);
   const float lr = learning_rate(step_);
   ++step_;
-  const float bc1 = 1.0f - std::pow(cfg_.beta1, float(step_));
-  const float bc2 = 1.0f - std::pow(cfg_.beta2, float(step_));
+  const AdamStep s = adam_step(cfg_, lr, step_);
+  const uint32_t flags = (cfg_.decoupled ? kDecoupled : 0u) | (s.momentum_only ? kMomentumOnly : 0u);
   Tensor coef;  // bound but unused (no CLIP flag: clipping already scaled the grads)
   if (!ctx.is_cpu()) {
     coef = clip.empty() ? ctx.zeros({2}) : clip;
@@ -153,8 +163,7 @@ Tensor Adam::step(Context& ctx, ParamSet& params) {
       adam_update_cpu(p.param.data(), p.grad.data(), p.m.data(), p.v.data(), n, cfg_, lr, step_);
       continue;
     }
-    AdamPush push{u32(n), kAdam, cfg_.decoupled ? kDecoupled : 0u, lr, cfg_.beta1, cfg_.beta2,
-                  cfg_.eps, cfg_.weight_decay, bc1, bc2, 0};
+    AdamPush push{u32(n), kAdam, flags, lr, cfg_.beta1, cfg_.beta2, cfg_.eps, cfg_.weight_decay, s.k, s.v_div, 0};
     dispatch(ctx, push, &p.param, &p.grad, &p.m, &p.v, coef);
   }
   return clip;

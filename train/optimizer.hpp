@@ -1,5 +1,5 @@
 #pragma once
-// Optimizer: Adam / AdamW as one kernel per parameter tensor (shaders/adam.comp), exponential
+// Optimizer: Adam / AdamW / RAdam as one kernel per parameter tensor (shaders/adam.comp), exponential
 // learning-rate decay, and global-norm gradient clipping that stays on the device (the norm²
 // is reduced into a device value and the clip coefficient is computed and applied by kernels:
 // no host round trip, so a whole training step can be one submission).
@@ -46,6 +46,10 @@ struct AdamConfig {
   float beta1 = 0.9f, beta2 = 0.999f, eps = 1e-8f;
   float weight_decay = 0.0f;
   bool decoupled = false;    // false: Adam (L2 added to g), true: AdamW (decoupled decay)
+  // RAdam (Liu et al. 2020, "On the Variance of the Adaptive Learning Rate"), as ZeroEGGS'
+  // ZEGGS/optimizers.py: the adaptive step times the variance rectification once the SMA
+  // length ρ_t reaches 5, plain momentum (m / bc1) before it (adam_step).
+  bool rectified = false;
   float lr_gamma = 1.0f;     // exponential decay: lr · gamma^floor(step / decay_every)
   int64_t decay_every = 1;   // steps per decay (e.g. the steps of one epoch; paper: 0.995)
   float clip_norm = 0.0f;    // > 0: clip the global gradient norm before each step
@@ -72,6 +76,18 @@ class Adam {
   AdamConfig cfg_;
   int64_t step_ = 0;
 };
+
+// Step t's scalars (t ≥ 1), the one home of each rule's arithmetic: every element moves by
+//   param −= k · m / (sqrt(v) / v_div + eps)      or, with momentum_only, param −= k · m
+//   Adam:  k = lr / bc1, v_div = sqrt(bc2)        (bc_i = 1 − β_i^t; PyTorch's order)
+//   RAdam: ρ_∞ = 2 / (1 − β2) − 1, ρ_t = ρ_∞ − 2 t β2^t / bc2; if ρ_t ≥ 5:
+//          k = lr · sqrt(bc2 (ρ_t − 4)(ρ_t − 2) ρ_∞ / ((ρ_∞ − 4)(ρ_∞ − 2) ρ_t)) / bc1, v_div = 1;
+//          else momentum_only with k = lr / bc1
+struct AdamStep {
+  float k = 0, v_div = 1;
+  bool momentum_only = false;
+};
+AdamStep adam_step(const AdamConfig& cfg, float lr, int64_t t);
 
 // The update of one element by the kernel's formula (CPU reference and tests).
 void adam_update_cpu(float* param, const float* grad, float* m, float* v, int64_t n,

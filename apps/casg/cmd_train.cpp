@@ -35,7 +35,10 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--window", a.t.window, "Frames per window (sem: the model's sem.window)");
   cmd->add_option("--stride", a.t.stride, "Frames between window starts (default window / 4)");
   cmd->add_option("--seed", a.t.seed, "Shuffling / noise seed");
-  cmd->add_option("--lr", a.t.adam.lr, "Adam learning rate");
+  static const std::map<std::string, bool> optimizers{{"adam", false}, {"radam", true}};
+  cmd->add_option("--optimizer", a.t.adam.rectified, "adam | radam (rectified Adam, as ZeroEGGS)")
+      ->transform(CLI::CheckedTransformer(optimizers));
+  cmd->add_option("--lr", a.t.adam.lr, "Learning rate");
   cmd->add_option("--lr-decay", a.t.adam.lr_gamma, "LR decay factor (paper 0.995)");
   cmd->add_option("--lr-decay-every", a.t.adam.decay_every, "Iterations per LR decay (0: one epoch)");
   cmd->add_option("--clip-norm", a.t.adam.clip_norm, "Global gradient-norm clip (0: none)");
@@ -57,6 +60,7 @@ void apply_recipe(const CLI::App& cmd, TrainArgs& a) {
       {"--window", [](O& t, const O& g) { t.window = g.window; }},
       {"--stride", [](O& t, const O& g) { t.stride = g.stride; }},
       {"--seed", [](O& t, const O& g) { t.seed = g.seed; }},
+      {"--optimizer", [](O& t, const O& g) { t.adam.rectified = g.adam.rectified; }},
       {"--lr", [](O& t, const O& g) { t.adam.lr = g.adam.lr; }},
       {"--lr-decay", [](O& t, const O& g) { t.adam.lr_gamma = g.adam.lr_gamma; }},
       {"--lr-decay-every", [](O& t, const O& g) { t.adam.decay_every = g.adam.decay_every; }},
@@ -75,6 +79,14 @@ void apply_recipe(const CLI::App& cmd, TrainArgs& a) {
       {"--w-root-pos", [](O& t, const O& g) { t.gen.weights.root_pos = g.gen.weights.root_pos; }},
       {"--w-root-rot", [](O& t, const O& g) { t.gen.weights.root_rot = g.gen.weights.root_rot; }},
       {"--w-accel", [](O& t, const O& g) { t.gen.weights.accel = g.gen.weights.accel; }},
+      {"--w-ldvl", [](O& t, const O& g) { t.gen.weights.ldvl = g.gen.weights.ldvl; }},
+      {"--w-ldvt", [](O& t, const O& g) { t.gen.weights.ldvt = g.gen.weights.ldvt; }},
+      {"--w-cpos", [](O& t, const O& g) { t.gen.weights.cpos = g.gen.weights.cpos; }},
+      {"--w-crot", [](O& t, const O& g) { t.gen.weights.crot = g.gen.weights.crot; }},
+      {"--w-cvel", [](O& t, const O& g) { t.gen.weights.cvel = g.gen.weights.cvel; }},
+      {"--w-cvrt", [](O& t, const O& g) { t.gen.weights.cvrt = g.gen.weights.cvrt; }},
+      {"--w-cdvl", [](O& t, const O& g) { t.gen.weights.cdvl = g.gen.weights.cdvl; }},
+      {"--w-cdvt", [](O& t, const O& g) { t.gen.weights.cdvt = g.gen.weights.cdvt; }},
       {"--kl-weight", [](O& t, const O& g) { t.gen.kl.cap = g.gen.kl.cap; }},
       {"--kl-center", [](O& t, const O& g) { t.gen.kl.center = g.gen.kl.center; }},
       {"--kl-rate", [](O& t, const O& g) { t.gen.kl.rate = g.gen.kl.rate; }},
@@ -184,6 +196,14 @@ void add_train_command(CLI::App& app) {
   gen->add_option("--w-root-pos", g.t.gen.weights.root_pos, "Weight: integrated root position");
   gen->add_option("--w-root-rot", g.t.gen.weights.root_rot, "Weight: integrated root rotation");
   gen->add_option("--w-accel", g.t.gen.weights.accel, "Weight: MAE of position and rotation accelerations");
+  gen->add_option("--w-ldvl", g.t.gen.weights.ldvl, "Weight: local position differences / dt");
+  gen->add_option("--w-ldvt", g.t.gen.weights.ldvt, "Weight: local rotation (2-axis) differences / dt");
+  gen->add_option("--w-cpos", g.t.gen.weights.cpos, "Weight: character-space joint positions (forward kinematics)");
+  gen->add_option("--w-crot", g.t.gen.weights.crot, "Weight: character-space joint rotation matrices");
+  gen->add_option("--w-cvel", g.t.gen.weights.cvel, "Weight: character-space joint velocities");
+  gen->add_option("--w-cvrt", g.t.gen.weights.cvrt, "Weight: character-space joint angular velocities");
+  gen->add_option("--w-cdvl", g.t.gen.weights.cdvl, "Weight: character-space position differences / dt");
+  gen->add_option("--w-cdvt", g.t.gen.weights.cdvt, "Weight: character-space rotation differences / dt");
   gen->add_option("--kl-weight", g.t.gen.kl.cap, "KL weight (the cap of its anneal)");
   gen->add_option("--kl-center", g.t.gen.kl.center, "KL anneal: iteration of the logistic's midpoint");
   gen->add_option("--kl-rate", g.t.gen.kl.rate, "KL anneal: the logistic's rate (0: the weight from the start)");

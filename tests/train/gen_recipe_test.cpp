@@ -31,12 +31,29 @@ TEST(GenRecipe, NamedRecipesSetTheirSourcesValues) {
   EXPECT_FALSE(casg.gen.teacher_forced_at(300));
   EXPECT_EQ(casg.gen.distance, train::Distance::l1);
   EXPECT_TRUE(casg.gen.raw_units);
+  EXPECT_FALSE(casg.gen.weights.fk_terms());  // measured smoother motion in the budget
+  EXPECT_EQ(casg.gen.weights.ldvl, 0.0f);
+  EXPECT_FALSE(casg.adam.rectified);
   EXPECT_EQ(zeggs.adam.lr, 1e-4f);
   EXPECT_EQ(zeggs.adam.decay_every, 1000);
   EXPECT_EQ(zeggs.batch, 32);
   EXPECT_EQ(zeggs.window, 128);
   EXPECT_EQ(zeggs.gen.weights.lpos, 15.0f);
   EXPECT_EQ(zeggs.gen.weights.root_rot, 10.0f);
+  EXPECT_TRUE(zeggs.adam.rectified);  // its RAdam
+  // ZEGGS/train.py's loss_ldvl … loss_cdvt weights.
+  const train::GenLossWeights& zw = zeggs.gen.weights;
+  EXPECT_EQ(zw.ldvl, 7.0f);
+  EXPECT_EQ(zw.ldvt, 8.0f);
+  EXPECT_EQ(zw.cpos, 0.1f);
+  EXPECT_EQ(zw.crot, 3.0f);
+  EXPECT_EQ(zw.cvel, 0.06f);
+  EXPECT_EQ(zw.cvrt, 1.25f);
+  EXPECT_EQ(zw.cdvl, 0.06f);
+  EXPECT_EQ(zw.cdvt, 1.25f);
+  EXPECT_FALSE(paper.gen.weights.fk_terms());  // the paper names no kinematic terms
+  EXPECT_FALSE(paper.gen.weights.root_terms());
+  EXPECT_FALSE(paper.adam.rectified);
   EXPECT_EQ(paper.gen.distance, train::Distance::mse);
   EXPECT_EQ(paper.adam.lr, 1e-5f);
   EXPECT_EQ(paper.batch, 256);

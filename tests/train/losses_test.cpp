@@ -10,7 +10,7 @@ namespace {
 
 using test::Guarded;
 
-enum class Kind { mse, l1, cosine, kl, accel };
+enum class Kind { mse, l1, cosine, kl, accel, velocity };
 
 // The definitions in double. x = pred (or stats), t = target, w = per-feature weights.
 double naive(Kind k, const std::vector<double>& x, const std::vector<double>& t,
@@ -49,6 +49,15 @@ double naive(Kind k, const std::vector<double>& x, const std::vector<double>& t,
   }
   const int64_t T = time_major ? s[0] : s[1];
   const int64_t inner = time_major ? s[1] * s[2] : s[2], outer = n / (T * inner);
+  if (k == Kind::velocity) {
+    for (int64_t o = 0; o < outer; ++o)
+      for (int64_t tt = 0; tt + 1 < T; ++tt)
+        for (int64_t c = 0; c < inner; ++c) {
+          const int64_t i = (o * T + tt) * inner + c;
+          sum += wt(i) * std::abs((x[i + inner] - x[i]) - (t[i + inner] - t[i]));
+        }
+    return scale * sum / (outer * (T - 1) * inner);
+  }
   for (int64_t o = 0; o < outer; ++o)
     for (int64_t tt = 1; tt + 1 < T; ++tt)
       for (int64_t c = 0; c < inner; ++c) {
@@ -68,6 +77,7 @@ void run_loss(Context& ctx, Kind k, const Tensor& x, const Tensor& t, bool time_
     case Kind::cosine: return cosine_loss(ctx, x, t, value, grad, o);
     case Kind::kl: return kl_loss(ctx, x, value, grad, o);
     case Kind::accel: return accel_l1_loss(ctx, x, t, time_major, value, grad, o);
+    case Kind::velocity: return velocity_l1_loss(ctx, x, t, time_major, value, grad, o);
   }
 }
 
@@ -83,6 +93,8 @@ const Case kSmall[] = {
     {Kind::l1, "l1", {2, 3, 4}, true, false},      {Kind::cosine, "cosine", {4, 6}, false, false},
     {Kind::kl, "kl", {3, 8}, false, false},        {Kind::accel, "accel", {2, 5, 3}, true, false},
     {Kind::accel, "accel tm", {6, 2, 3}, false, true}, {Kind::accel, "accel T3", {1, 3, 2}, false, false},
+    {Kind::velocity, "velocity", {2, 5, 3}, true, false}, {Kind::velocity, "velocity tm", {7, 2, 3}, false, true},
+    {Kind::velocity, "velocity T2", {1, 2, 1}, false, false},
 };
 
 TEST(Losses, CpuMatchesDefinitionAndFiniteDifferences) {
@@ -115,7 +127,8 @@ TEST(Losses, VulkanMatchesCpu) {
       {Kind::mse, "mse", {64, 1140}, true, false},   {Kind::mse, "mse big", {300, 1131}, false, false},
       {Kind::l1, "l1", {8, 33, 97}, true, false},     {Kind::cosine, "cosine", {300, 77}, false, false},
       {Kind::kl, "kl", {32, 256}, false, false},      {Kind::accel, "accel", {4, 64, 1140}, true, false},
-      {Kind::accel, "accel tm", {40, 8, 75}, true, true},
+      {Kind::accel, "accel tm", {40, 8, 75}, true, true}, {Kind::velocity, "velocity", {3, 61, 1140}, true, false},
+      {Kind::velocity, "velocity tm", {37, 5, 17 * 18}, true, true},
   };
   uint32_t seed = 100;
   for (const Case& c : kLarge)
@@ -159,6 +172,7 @@ TEST(Losses, ValueOnlyAndShapeChecks) {
   o.weights = &w4;
   EXPECT_THROW(mse_loss(gpu, a, b, v, nullptr, o), Error);
   EXPECT_THROW(accel_l1_loss(gpu, a.reshaped({1, 2, 3}), b.reshaped({1, 2, 3}), false, v, nullptr), Error);
+  EXPECT_THROW(velocity_l1_loss(gpu, a.reshaped({1, 1, 6}), b.reshaped({1, 1, 6}), false, v, nullptr), Error);
   EXPECT_THROW(kl_loss(gpu, gpu.zeros({2, 3}), v, nullptr), Error);
 }
 

@@ -1,10 +1,12 @@
 #include "train/optimizer.hpp"
 
 #include <cmath>
+#include <filesystem>
 
 #include "kernels/activation.hpp"
 #include "kernels/linear.hpp"
 #include "kernels/transpose.hpp"
+#include "model/hf_config.hpp"
 #include "tests/kernels/harness.hpp"
 #include "train/losses.hpp"
 
@@ -61,6 +63,35 @@ TEST(Adam, MatchesReferenceOnBothBackends) {
       const std::string what = std::string(decoupled ? "adamw" : "adam") + (vulkan ? " vulkan" : " cpu");
       test::expect_close(ctx.read(p), std::vector<float>(want.begin(), want.end()), 1e-5, what);
       EXPECT_EQ(opt.step_count(), steps);
+    }
+  }
+}
+
+// RAdam against ZeroEGGS' own (ZEGGS/optimizers.py, tools/make_zeggs_fixtures.py): the momentum
+// steps while ρ_t < 5, then the rectified adaptive ones, every step's parameters.
+TEST(Adam, RectifiedMatchesZeroEggsRadamOnBothBackends) {
+  const auto j = model::read_json_file(std::filesystem::path(CASG_TEST_DATA) / "train/radam_zeggs.json");
+  AdamConfig cfg;
+  cfg.rectified = true;
+  cfg.lr = j.at("lr").get<float>();
+  cfg.eps = j.at("eps").get<float>();
+  const auto w0 = j.at("param").get<std::vector<float>>();
+  const auto grads = j.at("grads").get<std::vector<std::vector<float>>>();
+  const auto after = j.at("after").get<std::vector<std::vector<float>>>();
+  const int64_t n = int64_t(w0.size());
+  EXPECT_TRUE(adam_step(cfg, cfg.lr, 5).momentum_only);
+  EXPECT_FALSE(adam_step(cfg, cfg.lr, 6).momentum_only);
+  for (bool vulkan : {false, true}) {
+    Context ctx = vulkan ? Context::vulkan() : Context::cpu();
+    Tensor p = ctx.from({n}, w0), g = ctx.zeros({n});
+    ParamSet ps;
+    ps.add(ctx, "w", p, g);
+    Adam opt(cfg);
+    for (size_t s = 0; s < grads.size(); ++s) {
+      ctx.write(g, grads[s].data());
+      opt.step(ctx, ps);
+      test::expect_close(ctx.read(p), after[s], 1e-6,
+                         std::string(vulkan ? "vulkan" : "cpu") + " step " + std::to_string(s + 1));
     }
   }
 }

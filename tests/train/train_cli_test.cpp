@@ -120,3 +120,22 @@ TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
   EXPECT_NE(r.output.find("resumed from"), std::string::npos) << r.output;
   fs::remove_all(d);
 }
+
+// `bench train` times each recipe named, on each backend, in one process.
+TEST(TrainCli, BenchTrainTimesEachRecipe) {
+  const fs::path json = fs::temp_directory_path() / ("casg_bench_train_" + std::to_string(::getpid()) + ".json");
+  const CliRun r = run_casg("bench train --preset casg-small --stage gen --batch 2 --frames 8 --rounds 1 "
+                            "--recipe casg,zeggs --backends vulkan,cpu --json " + json.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  fs::remove(json);
+  ASSERT_EQ(j.size(), 4u) << j.dump();
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(j[i]["recipe"], i < 2 ? "casg" : "zeggs") << j.dump();
+    EXPECT_EQ(j[i]["backend"], i % 2 == 0 ? "vulkan" : "cpu") << j.dump();
+    EXPECT_GT(j[i]["ms"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(j[0]["submits_per_step"], 1.0) << j.dump();  // the whole step, every term, one submission
+  EXPECT_NE(run_casg("bench train --stage gen --recipe fancy --backends cpu").status, 0);
+}

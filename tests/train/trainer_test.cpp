@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include "core/error.hpp"
@@ -244,6 +245,34 @@ TEST(Trainer, LoopLowersValidationLossAndResumesFromCheckpoint) {
     bad = good;
     bad.state.erase("cursor");
     EXPECT_NE(resume_error(bad).find(lo.checkpoint.string() + ": damaged training state"), std::string::npos);
+  }
+}
+
+// Every term of the recipe is logged; a term weighed 0 logs 0 and leaves the others as they were
+// (its dispatches are skipped, not multiplied by 0).
+TEST(Trainer, GenLogsEveryTermAndSkipsThoseWeighedZero) {
+  Context ctx = Context::cpu();
+  const auto run = [&](const train::TrainOptions& o) {
+    model::CasgModel m = fixture().model;
+    std::map<std::string, double> got;
+    for (const auto& [name, v] : make(false, ctx, m, o)->probe(false)) got[name] = v;
+    return got;
+  };
+  train::TrainOptions o = options();
+  const auto all = run(o);
+  for (const char* name : {"root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl", "ldvt", "root_pos",
+                           "root_rot", "cpos", "crot", "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl"}) {
+    ASSERT_TRUE(all.count(name)) << name;
+    EXPECT_GT(all.at(name), 0.0) << name;
+  }
+  o.gen.weights.cpos = o.gen.weights.cdvt = o.gen.weights.ldvl = 0.0f;
+  const auto some = run(o);
+  for (const auto& [name, v] : all) {
+    if (name == "cpos" || name == "cdvt" || name == "ldvl") {
+      EXPECT_EQ(some.at(name), 0.0) << name;
+    } else if (name != "loss") {
+      EXPECT_NEAR(some.at(name), v, 1e-6 * std::abs(v)) << name;
+    }
   }
 }
 
