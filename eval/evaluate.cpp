@@ -179,6 +179,11 @@ ClipResult evaluate_clip(const ClipInput& clip, const EvalOptions& o) {
     const Scored& s = motions[k];
     const Track& t = s.track;
     r["stats"][kRoles[k]] = stats_json(blaming(s.path, [&] { return motion_stats(t, s.joints, o.to_cm); }));
+    if (o.boundary_period > 0) {
+      const int first = segment_frames(clip, clip.motion).first;
+      r["stats"][kRoles[k]]["boundary_accel_ratio"] =
+          blaming(s.path, [&] { return boundary_acceleration_ratio(t, s.joints, o.boundary_period, first); });
+    }
     const int window = int(std::lround(o.kinetic_window * t.fps)), stride = int(std::lround(o.kinetic_stride * t.fps));
     kinetic.push_back(blaming(s.path, [&] { return kinetic_windows(t, s.joints, window, stride, o.to_cm / 100); }));
     if (o.embed) embedded.push_back(o.embed(s.part, 0, s.part.frames, s.path));

@@ -16,6 +16,7 @@ struct EvalOptions {
   std::vector<std::string> joints;  // empty: the default upper body for the skeleton
   double to_cm = 1;                 // the BVH's length unit in cm (ZEGGS and BEAT are in cm)
   double kinetic_window = 4, kinetic_stride = 0.5;  // seconds, FID_k / Div_k windows
+  int boundary_period = 0;  // frames: also report boundary_acceleration_ratio (0: not)
   // FGD: [windows, latent] features of frames [first, end) of a motion read from `source` (for
   // its errors); empty: no FGD.
   std::function<Eigen::MatrixXd(const motion::Motion&, int first, int end, const std::string& source)> embed;

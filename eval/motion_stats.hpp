@@ -20,4 +20,10 @@ struct MotionStats {
 // `to_cm` scales the track's units to centimetres (1 for a BVH in cm).
 MotionStats motion_stats(const Track& track, const std::vector<int>& joints, double to_cm);
 
+// How much a periodic process (the SEM's windows) jerks the motion at its boundaries: the mean
+// acceleration |p[t+1] − 2 p[t] + p[t−1]| over the joints at the frames on either side of a
+// boundary (absolute frame first + t ≡ 0 or −1 mod period) over its mean at every other frame.
+// 1: no trace of the boundaries; the old SEM's canned clips gave 20.
+double boundary_acceleration_ratio(const Track& track, const std::vector<int>& joints, int period, int first);
+
 }  // namespace casg::eval

@@ -10,7 +10,7 @@ namespace casg {
 namespace {
 
 struct Push {
-  uint32_t mode, n, B, Dp, Dpred, Dm, A, S, Kp, H, Ta, t, W, flags, ta0;
+  uint32_t mode, n, B, Dp, Dpred, Dm, A, S, Kp, H, Ta, t, W, flags, ta0, hop;
   float dt, alpha;
 };
 
@@ -20,11 +20,14 @@ uint32_t u32(int64_t v) {
 }
 
 Push make_push(const ArDims& d, uint32_t mode, int64_t n, int64_t t, int64_t W, uint32_t flags,
-               float alpha) {
-  return Push{mode,       u32(n),     u32(d.B),  u32(d.Dp), u32(d.Dpred), u32(d.Dm()),
-              u32(d.A),   u32(d.S),   u32(d.Kp), u32(d.H),  u32(d.Ta),    u32(t),
-              u32(W),     flags,      u32(d.audio_base), d.dt, alpha};
+               float alpha, int64_t hop = 0) {
+  return Push{mode,     u32(n),   u32(d.B),  u32(d.Dp), u32(d.Dpred), u32(d.Dm()),
+              u32(d.A), u32(d.S), u32(d.Kp), u32(d.H),  u32(d.Ta),    u32(t),
+              u32(W),   flags,    u32(d.audio_base), u32(hop), d.dt, alpha};
 }
+
+// The encoder layout's first joint column: the root velocities before it are never refined.
+constexpr uint32_t kJointColumns = 6;
 
 // ---- CPU reference: the shader's arithmetic, element by element, in float. ----
 struct Q {
@@ -144,12 +147,11 @@ struct CpuArgs {
         write_input(b, i, input_value(b, i, pose, p.t));
       } else {
         const uint32_t i = idx % p.Dp, wb = idx / p.Dp, b = wb % p.B, w = wb / p.B;
-        if (consts[len_at + b] < float(p.t + p.W)) continue;
+        if (i < kJointColumns || consts[len_at + b] < float(p.t + p.W)) continue;
         const uint32_t f = p.t + w;
-        const size_t at = size_t(f * p.B + b) * p.Dp + i;
-        const float v = (1.0f - p.alpha) * poses[at] + p.alpha * src[size_t(w * p.B + b) * p.Dp + i];
-        poses[at] = v;
-        motion[size_t(f * p.B + b) * p.Dm + 9 + i] = v * consts[in_std + i] + consts[in_mean + i];
+        const float pose = poses[size_t(f * p.B + b) * p.Dp + i];
+        const float k = p.alpha * sem_crossfade(w, p.W, p.hop);
+        motion[size_t(f * p.B + b) * p.Dm + 9 + i] += k * (src[size_t(w * p.B + b) * p.Dp + i] - pose) * consts[in_std + i];
       }
     }
   }
@@ -208,12 +210,24 @@ void ar_assemble(Context& ctx, const ArDims& d, ArBuffers& b, const Tensor* seed
   run(ctx, make_push(d, 1, d.B * d.Kp, t, 0, seed ? 1u : 0u, 0.0f), seed ? *seed : b.poses, b);
 }
 
+float sem_crossfade(int64_t k, int64_t W, int64_t hop) {
+  const int64_t o = W - hop;
+  const auto rise = [&](int64_t j) {
+    const double s = std::sin(3.14159265358979 * (double(j) + 0.5) / double(2 * o));
+    return float(s * s);
+  };
+  if (k < o) return rise(k);
+  if (k >= hop) return 1.0f - rise(k - hop);
+  return 1.0f;
+}
+
 void ar_blend(Context& ctx, const ArDims& d, ArBuffers& b, const Tensor& decoded, int64_t t0,
-              int64_t W, float alpha) {
+              int64_t W, int64_t hop, float alpha) {
   check_buffers(d, b);
   check(t0 >= 0 && W >= 1 && t0 + W <= d.T, "ar_blend: window out of range");
+  check(2 * hop >= W && hop <= W, "ar_blend: the hop must be between half the window and the window");
   expect_shape("ar_blend", "decoded", decoded, {W, d.B, d.Dp});
-  run(ctx, make_push(d, 2, W * d.B * d.Dp, t0, W, 0, alpha), decoded, b);
+  run(ctx, make_push(d, 2, W * d.B * d.Dp, t0, W, 0, alpha, hop), decoded, b);
 }
 
 }  // namespace casg

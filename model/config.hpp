@@ -55,14 +55,16 @@ struct ModelConfig {
   int hidden = 1024;
   int layers = 2;
 
-  // SEM (stage-1 VQ-VAE), applied to every completed window during generation.
+  // SEM (stage-1 VQ-VAE), crossfaded into the generated motion window by window (ar_blend).
   bool sem_enabled = true;
   int sem_hidden = 256;
   int sem_layers = 1;
   int sem_latent = 64;
   int sem_codes = 512;
   int sem_window = 32;
-  double sem_weight = 1.0;
+  // 0: off. Today's single-code SEM made every measure worse at 0.25, 0.5 and 1 (docs/TRAINING.md
+  // "The SEM, crossfaded"), so new models leave it off; `generate --sem-weight` turns it on.
+  double sem_weight = 0.0;
 
   // Derived sizes.
   int pose_dims() const { return 6 + 15 * joints; }         // encoder layout

@@ -1,5 +1,7 @@
 #include "model/generator.hpp"
 
+#include <algorithm>
+
 #include "kernels/activation.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/gemm.hpp"
@@ -75,7 +77,7 @@ void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& s
 
 ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, const ModelConfig& c,
                    const std::vector<float>& stats, const std::vector<float>& lengths, const Tensor& z,
-                   const Tensor& seed, int64_t capacity, bool use_sem) {
+                   const Tensor& seed, int64_t capacity, bool use_sem, float sem_weight) {
   ArSession s;
   const int64_t B = z.dim(0);
   ArDims& d = s.dims;
@@ -101,10 +103,11 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
   s.buf.gru_in = ctx.zeros({B, d.H + d.Kp});
   s.h = ctx.zeros({g.L, B, g.H});
   s.pred = ctx.zeros({B, d.Dpred});
-  s.use_sem = use_sem && sem;
+  s.sem_weight = sem_weight >= 0 ? sem_weight : static_cast<float>(c.sem_weight);
+  s.use_sem = use_sem && sem && s.sem_weight > 0;  // weight 0 changes nothing: no SEM pass
   if (s.use_sem) {
     s.sem_window = c.sem_window;
-    s.sem_weight = static_cast<float>(c.sem_weight);
+    s.sem_hop = c.sem_window - c.sem_window / 2;
     s.window = ctx.zeros({c.sem_window, B, d.Dp});
     s.decoded = ctx.zeros({c.sem_window, B, d.Dp});
     s.sem = sem_scratch(ctx, *sem, c.sem_window, B);
@@ -112,6 +115,14 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
   cell_state_forward(ctx, g, seed, z, s.h);
   s.seed = seed;  // pose -1: frame 0's input is assembled from it by the first ar_run
   return s;
+}
+
+int64_t sem_final_frames(const ArSession& s) {
+  if (!s.use_sem) return s.done;
+  // The next window to decode ends at the first scheduled end after s.done and starts W before it.
+  const int64_t W = s.sem_window, hop = s.sem_hop;
+  const int64_t next_end = s.done < W ? W : W + ((s.done - W) / hop + 1) * hop;
+  return std::max<int64_t>(0, next_end - W);
 }
 
 void ar_reserve(Context& ctx, ArSession& s, int64_t capacity) {
@@ -145,12 +156,11 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
     gru_step(ctx, g.gru, s.buf.gru_in, s.h);
     linear_into(ctx, s.h, (L - 1) * d.B * H, g.output, s.pred, 0, 0, d.B, Activation::none);
     ar_step(ctx, d, s.buf, s.pred, t);
-    if (s.use_sem && (t + 1) % s.sem_window == 0) {
+    if (s.use_sem && t + 1 >= s.sem_window && (t + 1 - s.sem_window) % s.sem_hop == 0) {
       const int64_t w0 = t + 1 - s.sem_window;
       slice(ctx, s.buf.poses, 0, w0, s.sem_window, s.window);
       sem_forward(ctx, *sem, s.window, s.sem, s.decoded);
-      ar_blend(ctx, d, s.buf, s.decoded, w0, s.sem_window, s.sem_weight);
-      if (t + 1 < t0 + n) ar_assemble(ctx, d, s.buf, nullptr, t + 1);
+      ar_blend(ctx, d, s.buf, s.decoded, w0, s.sem_window, s.sem_hop, s.sem_weight);
     }
   }
   s.done = t0 + n;

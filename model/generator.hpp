@@ -7,8 +7,10 @@
 //   ar_step: denormalise, integrate the root, store frame t, renormalise the encoder-layout part
 //   as pose_t and assemble x_{t+1} (kernels/ar_feedback).
 // pose_{-1} is the seed pose; the cell-state encoder maps [seed | z] to h: Linear + ELU, then one
-// Linear + tanh per GRU layer. Every SEM window W frames, the window of poses passes through the
-// frozen SEM and is blended back (ar_blend) before it feeds the next frame.
+// Linear + tanh per GRU layer. With the SEM, windows of W frames every ⌈W / 2⌉ pass through the
+// frozen SEM once generated, and the decoded windows are crossfaded into the output motion's
+// joint columns (ar_blend); the generator keeps being fed its own poses, and the root stays the
+// integrated root. Frames a later window will still touch are not final yet (sem_final_frames).
 //
 // On Vulkan every call below only records: a whole generation (or one streaming chunk) is one
 // submission, 9 dispatches a frame (input GEMV; per GRU layer two GEMVs and the gate kernel;
@@ -50,16 +52,19 @@ struct ArSession {
   Tensor h, pred, window, decoded, seed;
   SemScratch sem;
   bool use_sem = false;
-  int sem_window = 0;
+  int sem_window = 0, sem_hop = 0;
   float sem_weight = 1.0f;
   int64_t done = 0;  // frames generated so far
 };
 
 // consts: in_mean | in_std | out_mean | out_std (host) with the per-item lengths appended.
+// sem_weight < 0: the config's sem.weight.
 // capacity: frames the motion buffers hold (streaming grows them with ar_reserve).
 ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, const ModelConfig& c,
                    const std::vector<float>& stats, const std::vector<float>& lengths, const Tensor& z,
-                   const Tensor& seed, int64_t capacity, bool use_sem);
+                   const Tensor& seed, int64_t capacity, bool use_sem, float sem_weight = -1.0f);
+// The frames of s.done that no SEM window still to come will change (all of them without SEM).
+int64_t sem_final_frames(const ArSession& s);
 void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the frames so far
 // Generates frames [s.done, s.done + n) from audio [B, A, n] (those frames' embeddings).
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s, const Tensor& audio);

@@ -185,7 +185,8 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const 
   phase("encoders");
   Tensor seed = ctx.zeros({B, c.pose_dims()});  // the mean pose (normalised 0)
   std::vector<float> lengths(T.begin(), T.end());
-  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, z, seed, Tmax, opt.sem && c.sem_enabled);
+  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, z, seed, Tmax, opt.sem && c.sem_enabled,
+                         opt.sem_weight);
   ar_run(ctx, m.generator, &m.sem, s, audio);
   phase(ctx.is_cpu() ? "loop" : "record");
   ctx.run();
@@ -213,7 +214,8 @@ StreamGenerator::StreamGenerator(Context& ctx, const PackedModel& m, const Gener
         "streaming needs it off");
   Tensor z = style_codes(ctx, m, {style}, opt);
   Tensor seed = ctx.zeros({1, c.pose_dims()});
-  session_ = ar_begin(ctx, m.generator, &m.sem, c, m.stats, {1e9f}, z, seed, 256, opt.sem && c.sem_enabled);
+  session_ = ar_begin(ctx, m.generator, &m.sem, c, m.stats, {1e9f}, z, seed, 256, opt.sem && c.sem_enabled,
+                      opt.sem_weight);
 }
 
 GeneratedMotion StreamGenerator::push(const float* samples, size_t n) {
@@ -271,8 +273,7 @@ GeneratedMotion StreamGenerator::advance(bool ended) {
     ctx_.run();
   }
   // 4. Frames that SEM will not touch again.
-  int64_t final_frames = session_.done;
-  if (!ended && session_.use_sem) final_frames = final_frames / session_.sem_window * session_.sem_window;
+  const int64_t final_frames = ended ? session_.done : sem_final_frames(session_);
   GeneratedMotion g;
   if (final_frames > emitted_) {
     const std::vector<float> motion = ctx_.read(session_.buf.motion);

@@ -28,6 +28,7 @@ struct GenerateInput {
 
 struct GenerateOptions {
   bool sem = true;          // --no-sem turns the SEM refinement off
+  float sem_weight = -1.0f; // --sem-weight: the SEM's blend weight (< 0: the config's sem.weight)
   float temperature = 0;    // 0: z = mu; else z = mu + temperature * sigma * eps
   uint64_t seed = 0;        // eps's seed
   const WavlmHiddenFn* wavlm = nullptr;  // required by models with a WavLM branch

@@ -7,9 +7,10 @@
 //                    encoder-layout pose to poses[t], and the next step's input
 //                    x = [pose | audio(t + 1) | z | 0 pad] to x_in and gru_in's column block H..
 //   mode 1 assemble: the input of frame t from a pose: src [B, Dp] (flags & 1) or poses[t - 1]
-//   mode 2 blend:    SEM window [t, t + W): poses = (1 - alpha) poses + alpha src ([W, B, Dp]),
-//                    motion's encoder columns re-denormalised; only items whose length covers
-//                    the whole window (len[b] >= t + W)
+//   mode 2 blend:    SEM window [t, t + W), windows every hop frames: motion's joint columns
+//                    += alpha · crossfade(k) · (src − poses) · in_std, src the decoded window
+//                    [W, B, Dp]; poses (what the generator is fed) untouched; only items whose
+//                    length covers the whole window (len[b] >= t + W)
 // audio holds frames ta0 .. ta0 + Ta - 1 (later frames read the last one).
 // Layouts: motion [T, B, Dm] (Dm = Dpred + 8), poses [T, B, Dp], audio [B, A, Ta], z [B, S],
 // x_in [B, Kp], gru_in [B, H + Kp], consts = in_mean | in_std | out_mean | out_std | len[B].
@@ -25,7 +26,7 @@ layout(std430, binding = 6) writeonly buffer XIn_ { float x_in[]; };
 layout(std430, binding = 7) writeonly buffer GruIn_ { float gru_in[]; };
 
 layout(push_constant) uniform Push {
-  uint mode, n, B, Dp, Dpred, Dm, A, S, Kp, H, Ta, t, W, flags, ta0;
+  uint mode, n, B, Dp, Dpred, Dm, A, S, Kp, H, Ta, t, W, flags, ta0, hop;
   float dt, alpha;
 } p;
 
@@ -82,6 +83,15 @@ float input_value(uint b, uint i, float pose, uint frame) {
   return 0.0;
 }
 
+// kernels/ar_feedback.cpp's sem_crossfade: the weight of frame k of a window.
+float crossfade(uint k) {
+  const uint o = p.W - p.hop;
+  if (k >= o && k < p.hop) return 1.0;
+  const uint j = k < o ? k : k - p.hop;
+  const float s = sin(3.14159265358979 * (float(j) + 0.5) / float(2u * o));
+  return k < o ? s * s : 1.0 - s * s;
+}
+
 void write_input(uint b, uint i, float v) {
   x_in[b * p.Kp + i] = v;
   gru_in[b * (p.H + p.Kp) + p.H + i] = v;
@@ -129,11 +139,10 @@ void main() {
     write_input(b, i, input_value(b, i, pose, p.t));
   } else {
     const uint i = idx % p.Dp, wb = idx / p.Dp, b = wb % p.B, w = wb / p.B;
-    if (consts[len_at() + b] < float(p.t + p.W)) return;
+    if (i < 6u || consts[len_at() + b] < float(p.t + p.W)) return;  // 0..5: the root velocities
     const uint f = p.t + w;
-    const uint at = (f * p.B + b) * p.Dp + i;
-    const float v = (1.0 - p.alpha) * poses[at] + p.alpha * src[(w * p.B + b) * p.Dp + i];
-    poses[at] = v;
-    motion[(f * p.B + b) * p.Dm + 9u + i] = v * consts[in_std() + i] + consts[in_mean() + i];
+    const float pose = poses[(f * p.B + b) * p.Dp + i];
+    const float k = p.alpha * crossfade(w);
+    motion[(f * p.B + b) * p.Dm + 9u + i] += k * (src[(w * p.B + b) * p.Dp + i] - pose) * consts[in_std() + i];
   }
 }

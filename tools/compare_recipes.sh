@@ -2,7 +2,7 @@
 # Trains the generator on the bundled ZEGGS take (first 55 s; the last 14 s held out) under
 # several recipes, each from the same stage-1 (SEM) model and for the same wall time, then
 # generates the whole take's speech and scores it with `casg eval` on the training part and on
-# the held-out part, with and without the SEM (docs/TRAINING.md "Recipes, measured").
+# the held-out part, with the SEM at weight 1 and without it (docs/TRAINING.md "Recipes, measured").
 #
 #   tools/compare_recipes.sh OUT BUDGET RUN...   BUDGET = minutes, or iN for N iterations;
 #                                                RUN = name=[binary:]flags for `train gen`
@@ -42,7 +42,8 @@ for run in "$@"; do
   # shellcheck disable=SC2086  # flags are words
   "$bin" train gen --cache "$out/cache" --model "$dir/model" --device cpu "${budget[@]}" \
     --val-every 50 --quiet $flags | tee "$dir/train.txt"
-  "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen.bvh" > /dev/null
+  # The SEM at full weight (new models have it off: docs/TRAINING.md "The SEM, crossfaded").
+  "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen.bvh" --sem-weight 1 > /dev/null
   "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen_nosem.bvh" --no-sem > /dev/null
   for s in "${segments[@]}"; do
     part=${s%% *} range=${s#* }

@@ -93,6 +93,7 @@ void add_eval_command(CLI::App& app) {
   static std::string audio, motion, reference, list, json_out, plot_out, segment, joints, plot_joints,
       unit = "cm", baseline, extractor_dir, device = "vulkan";
   static double delay = 2, block = 4;
+  static int boundaries = 0;
   static uint64_t seed = 1;
   cmd->add_option("--audio", audio, "Speech (any rate; resampled to 16 kHz)");
   cmd->add_option("--motion", motion, "Motion to score (BVH)");
@@ -110,6 +111,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--delay", delay, "reference-delayed: seconds (default 2)");
   cmd->add_option("--block", block, "random-clip: seconds per shuffled piece (default 4)");
   cmd->add_option("--seed", seed, "random-clip: shuffle seed");
+  cmd->add_option("--boundaries", boundaries,
+                  "Frames: also report the acceleration at multiples of N over elsewhere (SEM windows)")
+      ->check(CLI::Range(2, 100000));
   add_frechet_command(*cmd);
   add_eval_train_extractor_command(*cmd);
   cmd->callback([cmd] {
@@ -118,6 +122,7 @@ void add_eval_command(CLI::App& app) {
     eval::EvalOptions o;
     o.joints = eval::parse_joint_list(joints);
     o.to_cm = unit_to_cm(unit);
+    o.boundary_period = boundaries;
     // FGD's extractor, loaded once for every clip.
     std::optional<eval::Extractor> extractor;
     std::optional<Context> ctx;

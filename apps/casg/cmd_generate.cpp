@@ -112,7 +112,7 @@ void add_generate_command(CLI::App& app) {
   static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir;
   static std::vector<std::string> audios, outs;
   static uint64_t seed = 0;
-  static float temperature = 0;
+  static float temperature = 0, sem_weight = -1;
   static bool no_sem = false, stream = false;
   static int chunk_ms = 500;
   cmd->add_option("--model", model_dir, "Model directory (config.json, model.safetensors, skeleton.bvh)")
@@ -124,6 +124,8 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--seed", seed, "Seed of the style sampling noise");
   cmd->add_option("--temperature", temperature, "Sample z = mu + T sigma eps (0: z = mu)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-sem", no_sem, "Skip the SEM refinement");
+  cmd->add_option("--sem-weight", sem_weight, "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")
+      ->check(CLI::Range(0.0f, 1.0f));
   cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_option("--wavlm", wavlm_dir, "WavLM directory (overrides the model config's wavlm.path)");
   cmd->add_flag("--stream", stream, "Read the audio in chunks, write frames as each chunk is done");
@@ -157,6 +159,7 @@ void add_generate_command(CLI::App& app) {
     }
     model::GenerateOptions opt;
     opt.sem = !no_sem;
+    opt.sem_weight = sem_weight;
     opt.temperature = temperature;
     opt.seed = seed;
     Context ctx = device == "cpu" ? Context::cpu() : Context::vulkan();

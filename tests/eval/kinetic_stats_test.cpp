@@ -90,3 +90,18 @@ TEST(MotionStats, SpeedJerkDriftFrozen) {
   for (int f = 0; f < t.frames; ++f) t.xyz[size_t(2 * f + 1)] = {double(f) * f * f, 0, 0};
   EXPECT_NEAR(motion_stats(t, {1}, 1.0).jerk, 6.0 * 27000, 1e-6);
 }
+
+// A smooth sine whose every 8th frame restarts a canned piece jumps at the boundaries; the plain
+// sine has no trace of them (ratio 1 up to the sine's own curvature). The phase follows `first`.
+TEST(MotionStats, BoundaryAccelerationRatio) {
+  Track smooth = two_joints(96, 0.0, 0.0), canned = smooth;
+  for (int f = 0; f < 96; ++f) {
+    smooth.xyz[size_t(2 * f + 1)] = {10.0 * std::sin(0.05 * f), 0, 0};
+    canned.xyz[size_t(2 * f + 1)] = {10.0 * std::sin(0.05 * (f % 8)), 0, 0};
+  }
+  EXPECT_NEAR(boundary_acceleration_ratio(smooth, {1}, 8, 0), 1.0, 0.1);
+  const double jumps = boundary_acceleration_ratio(canned, {1}, 8, 0);
+  EXPECT_GT(jumps, 10.0);
+  EXPECT_LT(boundary_acceleration_ratio(canned, {1}, 8, 4), 0.5);  // the jumps now fall elsewhere
+  EXPECT_THROW(boundary_acceleration_ratio(smooth, {1}, 64, 0), casg::Error);
+}

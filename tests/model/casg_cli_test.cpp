@@ -92,6 +92,14 @@ TEST_F(CasgCli, BatchStyleAndStream) {
   EXPECT_LT(worst, 1e-3);  // the same frames, both printed with 6 decimals
   r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("c.bvh") + style + " --device cpu");
   ASSERT_EQ(r.status, 0) << r.output;
+  // The SEM is off in a new model; --sem-weight turns it on for one run and changes the motion.
+  r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("sem.bvh") + style +
+          " --sem-weight 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(casg::io::read_file(d("sem.bvh")), casg::io::read_file(d("b1.bvh")));
+  r = run("generate --model " + d("m") + " --audio " + d("a.wav") + " --out " + d("nosem.bvh") + style + " --no-sem");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(casg::io::read_file(d("nosem.bvh")), casg::io::read_file(d("b1.bvh")));
 }
 
 // init --out writes a new or empty folder, or a model with --overwrite; never into a folder of
@@ -226,6 +234,7 @@ TEST_F(CasgCli, BadInputsFailCleanly) {
                 "other skeleton", d("x.bvh"));
   // Unknown device; mismatched pairs.
   expect_fail("generate --model " + d("m") + " --audio " + d("short.wav") + " --out " + d("x.bvh") + " --device tpu", "device", d("x.bvh"));
+  expect_fail("generate --model " + d("m") + " --audio " + d("short.wav") + " --out " + d("x.bvh") + " --sem-weight 2", "sem-weight", d("x.bvh"));
   expect_fail("generate --model " + d("m") + " --audio " + d("short.wav") + " --out " + d("x.bvh") + " --out " + d("y.bvh"), "--out", d("x.bvh"));
 }
 

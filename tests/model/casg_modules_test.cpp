@@ -369,6 +369,40 @@ TEST(CasgPipeline, SemOnOffAndWeight) {
   m0.config.sem_weight = 0;
   const auto w0 = run_generate(Context::vulkan(), m0, {a}, true);
   EXPECT_LT(rel_err(w0[0].rows, off[0].rows), 1e-6);
+  // Refinement, not replacement: the generator is fed its own poses, so the whole root (columns
+  // 0..14: pose and velocities) is the same with the SEM on, and the joint columns move by the
+  // weight times the crossfaded SEM correction: half the weight, half the change.
+  GenerateOptions half;
+  half.sem_weight = 0.5f;
+  Context ctx = Context::vulkan();
+  const auto h = generate(ctx, pack_model(ctx, t.m), {{a, nullptr, "a"}}, half);
+  double worst = 0, moved = 0;
+  for (int64_t f = 0; f < on[0].frames; ++f)
+    for (int64_t i = 0; i < Dq; ++i) {
+      const size_t at = size_t(f * Dq + i);
+      if (i < 15) {
+        EXPECT_EQ(on[0].rows[at], off[0].rows[at]) << "frame " << f << " column " << i;
+      }
+      const double full = on[0].rows[at] - off[0].rows[at], part = h[0].rows[at] - off[0].rows[at];
+      worst = std::max(worst, std::abs(part - 0.5 * full));
+      moved = std::max(moved, std::abs(full));
+    }
+  EXPECT_GT(moved, 1e-3);
+  EXPECT_LT(worst, 1e-4 * moved);
+}
+
+// Windows every hop frames: their crossfade weights rise from near 0, and where two windows
+// cover a frame the weights sum to 1, for even and odd windows.
+TEST(CasgPipeline, SemCrossfadeWeightsSumToOneWhereWindowsOverlap) {
+  for (int64_t W : {4, 17, 32}) {
+    const int64_t hop = W - W / 2, overlap = W - hop;
+    EXPECT_LT(sem_crossfade(0, W, hop), 0.3f) << W;
+    EXPECT_LT(sem_crossfade(W - 1, W, hop), 0.3f) << W;
+    for (int64_t k = hop; k < W; ++k)
+      EXPECT_NEAR(sem_crossfade(k, W, hop) + sem_crossfade(k - hop, W, hop), 1.0f, 1e-6) << W << " " << k;
+    for (int64_t k = overlap; k < hop; ++k) EXPECT_EQ(sem_crossfade(k, W, hop), 1.0f) << W << " " << k;
+  }
+  EXPECT_EQ(sem_crossfade(0, 1, 1), 1.0f);  // one frame, no overlap
 }
 
 TEST(CasgPipeline, BatchOfThreeEqualsSingles) {
@@ -417,7 +451,9 @@ TEST(CasgPipeline, StreamingEqualsOffline) {
       const auto g = sg.push(a.data() + at, n);
       rows.insert(rows.end(), g.rows.begin(), g.rows.end());
       frames += g.frames;
-      if (at > 16000) EXPECT_GT(frames, 0);  // frames come out before the end
+      if (at > 16000) {
+        EXPECT_GT(frames, 0);  // frames come out before the end
+      }
     }
     const auto g = sg.finish();
     rows.insert(rows.end(), g.rows.begin(), g.rows.end());
