@@ -64,13 +64,6 @@ Eigen::MatrixXd read_features(const std::string& path) {
   return m;
 }
 
-double unit_to_cm(const std::string& unit) {
-  if (unit == "cm") return 1;
-  if (unit == "m") return 100;
-  if (unit == "mm") return 0.1;
-  fail("--unit '" + unit + "': expected cm, m or mm");
-}
-
 void add_frechet_command(CLI::App& eval) {
   auto* cmd = eval.add_subcommand("frechet", "Fréchet distance between the Gaussian fits of two [n, d] feature sets (.npy)");
   static std::string a, b;
@@ -85,6 +78,13 @@ void add_frechet_command(CLI::App& eval) {
 }
 
 }  // namespace
+
+double unit_to_cm(const std::string& unit) {
+  if (unit == "cm") return 1;
+  if (unit == "m") return 100;
+  if (unit == "mm") return 0.1;
+  fail("--unit '" + unit + "': expected cm, m or mm");
+}
 
 void add_eval_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -116,6 +116,7 @@ void add_eval_command(CLI::App& app) {
       ->check(CLI::Range(2, 100000));
   add_frechet_command(*cmd);
   add_eval_train_extractor_command(*cmd);
+  add_eval_sem_command(*cmd);
   cmd->callback([cmd] {
     if (!cmd->get_subcommands().empty()) return;
     io::check_run_files({audio, motion, reference, list}, {json_out, plot_out});

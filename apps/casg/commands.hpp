@@ -1,6 +1,8 @@
 #pragma once
 // Each command group registers its subcommands on the root app; main() wires them all.
 // A command reports failure by throwing casg::Error; main() prints it on one line.
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 namespace casg::cli {
@@ -27,5 +29,7 @@ void add_plot_command(CLI::App& app);   // `casg plot`
 
 void add_eval_command(CLI::App& app);   // `casg eval` (gesture metrics, eval frechet, ...)
 void add_eval_train_extractor_command(CLI::App& eval);  // `casg eval train-extractor`
+void add_eval_sem_command(CLI::App& eval);  // `casg eval sem`
+double unit_to_cm(const std::string& unit);  // an eval command's --unit cm|m|mm, in centimetres
 
 }  // namespace casg::cli

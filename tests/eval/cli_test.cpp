@@ -139,3 +139,22 @@ TEST_F(EvalCli, FrechetOfTwoFeatureFiles) {
   // mean 1 vs 6, std sqrt(4/3) vs 3 sqrt(4/3): 25 + (4/3) (3 - 1)^2
   EXPECT_NEAR(std::stod(r.output), 25 + 16.0 / 3, 1e-6);
 }
+
+// --boundaries adds the acceleration at window boundaries over elsewhere: near 1 for the
+// recording, whose motion knows nothing of 32-frame windows.
+TEST_F(EvalCli, BoundariesReportTheAccelerationRatio) {
+  const CliRun r = casg::test::run_casg("eval --audio " + zeggs("wav") + " --motion " + zeggs("bvh") +
+                                        " --segment 10:40 --boundaries 32 --json " + path("b.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const double ratio = read_json(path("b.json"))["stats"]["generated"]["boundary_accel_ratio"].get<double>();
+  EXPECT_GT(ratio, 0.5);
+  EXPECT_LT(ratio, 1.5);
+  EXPECT_NE(casg::test::run_casg("eval --audio " + zeggs("wav") + " --motion " + zeggs("bvh") + " --boundaries 1").status, 0);
+}
+
+// `eval sem` refuses a folder that is not a cache in one line, after the model loads.
+TEST_F(EvalCli, SemNeedsACache) {
+  ASSERT_EQ(casg::test::run_casg("init --preset casg-small --skeleton " + zeggs("bvh") + " --seed 1 --out " + path("m")).status, 0);
+  expect_one_line_error(casg::test::run_casg("eval sem --model " + path("m") + " --cache " + path("nowhere")),
+                        "nowhere/index.json", "missing");
+}
