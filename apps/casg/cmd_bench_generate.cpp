@@ -77,6 +77,7 @@ void add_bench_generate_command(CLI::App& bench) {
       const model::PackedModel pm = model::pack_model(ctx, cm);
       model::GenerateOptions opt;
       opt.sem = !no_sem;
+      opt.sem_weight = 1.0f;  // new models leave the SEM off (weight 0): time it when it runs
       for (int B : bs) {
         std::vector<model::GenerateInput> in(static_cast<size_t>(B)), warm(static_cast<size_t>(B));
         for (int b = 0; b < B; ++b) {
