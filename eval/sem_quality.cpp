@@ -39,14 +39,15 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
                          std::to_string(W) + " frames");
   const int64_t B = int64_t(ws.size());
   const std::vector<float>& mean = m.params.at("norm.input.mean").data;
-  const std::vector<float>& std = m.params.at("norm.input.std").data;
+  const std::vector<float>& sd = m.params.at("norm.input.std").data;
+  const auto window_rows = [&](int64_t b) {  // the window's raw rows [W, Dp]
+    return cache.clips[size_t(ws[size_t(b)].clip)].pose.data() + ws[size_t(b)].start * Dp;
+  };
   std::vector<float> x(size_t(W * B * Dp));
-  for (int64_t b = 0; b < B; ++b) {
-    const float* src = cache.clips[size_t(ws[size_t(b)].clip)].pose.data() + ws[size_t(b)].start * Dp;
+  for (int64_t b = 0; b < B; ++b)
     for (int64_t t = 0; t < W; ++t)
       for (int64_t d = 0; d < Dp; ++d)
-        x[size_t((t * B + b) * Dp + d)] = (src[t * Dp + d] - mean[size_t(d)]) / std[size_t(d)];
-  }
+        x[size_t((t * B + b) * Dp + d)] = (window_rows(b)[t * Dp + d] - mean[size_t(d)]) / sd[size_t(d)];
   const model::SemWeights w = model::pack_sem(ctx, m.params, c);
   model::SemScratch s = model::sem_scratch(ctx, w, W, B);
   Tensor window = ctx.from({W, B, Dp}, x), decoded = ctx.zeros({W, B, Dp});
@@ -59,13 +60,13 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
   q.codes = int(c.sem_codes);
   std::map<int, int> used;
   for (int64_t b = 0; b < B; ++b) {
-    std::vector<float> orig(size_t(W * Dp)), rec(orig.size()), flat(orig.size());
+    const std::vector<float> orig(window_rows(b), window_rows(b) + W * Dp);
+    std::vector<float> rec(orig.size()), flat(orig.size());
     std::vector<double> avg(size_t(Dp), 0.0);
     for (int64_t t = 0; t < W; ++t)
       for (int64_t d = 0; d < Dp; ++d) {
-        const size_t at = size_t((t * B + b) * Dp + d), row = size_t(t * Dp + d);
-        orig[row] = x[at] * std[size_t(d)] + mean[size_t(d)];
-        rec[row] = y[at] * std[size_t(d)] + mean[size_t(d)];
+        const size_t row = size_t(t * Dp + d);
+        rec[row] = y[size_t((t * B + b) * Dp + d)] * sd[size_t(d)] + mean[size_t(d)];
         avg[size_t(d)] += orig[row] / double(W);
       }
     for (int64_t t = 0; t < W; ++t)

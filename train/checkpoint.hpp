@@ -25,7 +25,8 @@ void save_checkpoint(const std::filesystem::path& path, const Checkpoint& c);
 Checkpoint load_checkpoint(const std::filesystem::path& path);
 
 // A position of the training state (iteration, epoch, cursor) as an exact int64; fails naming
-// `who` (e.g. "train gen") and the key when it is missing or not one.
+// `who` (e.g. "train gen") and the key when it is not one. A missing key throws the JSON
+// library's out_of_range (naming the key), which the loop reports as a damaged state.
 int64_t state_position(const Checkpoint& c, const char* key, const std::string& who);
 
 }  // namespace casg::train

@@ -119,7 +119,6 @@ class GenTrainer : public Trainer {
     const auto over = [&](std::vector<std::string> groups, bool squared) {
       return [&, groups, squared](float lambda) { return weights(groups, lambda, squared); };
     };
-    frame_terms_.clear(), diff_terms_.clear(), fk_terms_.clear(), fk_diff_terms_.clear();
     weigh(frame_terms_, kRootVel, w.root_vel, over({"root_velocity"}, sq));
     weigh(frame_terms_, kRootVrt, w.root_vrt, over({"root_angular_velocity"}, sq));
     weigh(frame_terms_, kLpos, w.lpos, over({"positions"}, sq));
@@ -131,7 +130,7 @@ class GenTrainer : public Trainer {
     const float per_s = r.raw_units ? 1.0f / dt_ : 1.0f;
     weigh(diff_terms_, kLdvl, w.ldvl * per_s, over({"positions"}, false));
     weigh(diff_terms_, kLdvt, w.ldvt * per_s, over({"rotations"}, false));
-    if (w.accel > 0) accel_weights_ = weights(w.accel_groups, w.accel * per_s * per_s, false);
+    weigh(accel_terms_, kAccel, w.accel * per_s * per_s, over(w.accel_groups, false));
     // The character-space terms read fk's [.., 18] rows: weights over each term's part, scaled
     // to a mean over it. They are always in raw units: kinematics of z-scores means nothing.
     const auto part = [&](int64_t first, int64_t width) {
@@ -447,8 +446,8 @@ class GenTrainer : public Trainer {
     for (const auto& [term, w] : frame_terms_) distance(f.pred, f.target, dpred, {1.0f, &w, true, term});
     for (const auto& [term, w] : diff_terms_)
       velocity_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &w, true, term});
-    if (r.weights.accel > 0)
-      accel_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &accel_weights_, true, kAccel});
+    for (const auto& [term, w] : accel_terms_)
+      accel_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &w, true, term});
     if (root_terms() || fk_terms()) raw_losses(f, dpred, distance);
     kl_loss(ctx_, f.stats, f.loss, dstats, {r.kl.at(iteration_), nullptr, false, kKl});
   }
@@ -845,11 +844,11 @@ class GenTrainer : public Trainer {
   // The prediction layout; the encoder-layout pose (the fed-back input) is its part from the
   // root velocity on.
   motion::FeatureLayout lay_;
-  // Per-feature weights of each term: frame and difference terms over the prediction, the
-  // character-space ones over forward kinematics' rows.
-  std::vector<std::pair<Term, Tensor>> frame_terms_, diff_terms_, fk_terms_, fk_diff_terms_;
+  // Per-feature weights of each term weighed above 0: frame, difference and acceleration terms
+  // over the prediction, the character-space ones over forward kinematics' rows.
+  std::vector<std::pair<Term, Tensor>> frame_terms_, diff_terms_, accel_terms_, fk_terms_, fk_diff_terms_;
   ForwardKinematics fk_;
-  Tensor accel_weights_, fb_scale_, fb_shift_, out_std_t_, out_mean_t_, last_loss_;
+  Tensor fb_scale_, fb_shift_, out_std_t_, out_mean_t_, last_loss_;
   float dt_ = 1.0f / 30.0f;
 };
 

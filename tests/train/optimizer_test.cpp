@@ -32,6 +32,30 @@ void reference_adam(std::vector<double>& w, const std::vector<std::vector<double
   }
 }
 
+// One parameter tensor from w0 through one Adam step per gradient, on one backend: the
+// parameters after each step, and the optimizer's step count.
+struct AdamRun {
+  std::vector<std::vector<float>> after;
+  int64_t steps = 0;
+};
+AdamRun run_adam(bool vulkan, const AdamConfig& cfg, const std::vector<float>& w0,
+                 const std::vector<std::vector<float>>& grads) {
+  Context ctx = vulkan ? Context::vulkan() : Context::cpu();
+  const int64_t n = int64_t(w0.size());
+  Tensor p = ctx.from({n}, w0), g = ctx.zeros({n});
+  ParamSet ps;
+  ps.add(ctx, "w", p, g);
+  Adam opt(cfg);
+  AdamRun r;
+  for (const std::vector<float>& grad : grads) {
+    ctx.write(g, grad.data());
+    opt.step(ctx, ps);
+    r.after.push_back(ctx.read(p));
+  }
+  r.steps = opt.step_count();
+  return r;
+}
+
 TEST(Adam, MatchesReferenceOnBothBackends) {
   for (bool decoupled : {false, true}) {
     AdamConfig cfg;
@@ -51,18 +75,10 @@ TEST(Adam, MatchesReferenceOnBothBackends) {
     std::vector<double> want(w0.begin(), w0.end());
     reference_adam(want, gd, cfg);
     for (bool vulkan : {false, true}) {
-      Context ctx = vulkan ? Context::vulkan() : Context::cpu();
-      Tensor p = ctx.from({n}, w0), g = ctx.zeros({n});
-      ParamSet ps;
-      ps.add(ctx, "w", p, g);
-      Adam opt(cfg);
-      for (int s = 0; s < steps; ++s) {
-        ctx.write(g, gs[s].data());
-        opt.step(ctx, ps);
-      }
+      const AdamRun r = run_adam(vulkan, cfg, w0, gs);
       const std::string what = std::string(decoupled ? "adamw" : "adam") + (vulkan ? " vulkan" : " cpu");
-      test::expect_close(ctx.read(p), std::vector<float>(want.begin(), want.end()), 1e-5, what);
-      EXPECT_EQ(opt.step_count(), steps);
+      test::expect_close(r.after.back(), std::vector<float>(want.begin(), want.end()), 1e-5, what);
+      EXPECT_EQ(r.steps, steps);
     }
   }
 }
@@ -78,21 +94,13 @@ TEST(Adam, RectifiedMatchesZeroEggsRadamOnBothBackends) {
   const auto w0 = j.at("param").get<std::vector<float>>();
   const auto grads = j.at("grads").get<std::vector<std::vector<float>>>();
   const auto after = j.at("after").get<std::vector<std::vector<float>>>();
-  const int64_t n = int64_t(w0.size());
   EXPECT_TRUE(adam_step(cfg, cfg.lr, 5).momentum_only);
   EXPECT_FALSE(adam_step(cfg, cfg.lr, 6).momentum_only);
   for (bool vulkan : {false, true}) {
-    Context ctx = vulkan ? Context::vulkan() : Context::cpu();
-    Tensor p = ctx.from({n}, w0), g = ctx.zeros({n});
-    ParamSet ps;
-    ps.add(ctx, "w", p, g);
-    Adam opt(cfg);
-    for (size_t s = 0; s < grads.size(); ++s) {
-      ctx.write(g, grads[s].data());
-      opt.step(ctx, ps);
-      test::expect_close(ctx.read(p), after[s], 1e-6,
+    const AdamRun r = run_adam(vulkan, cfg, w0, grads);
+    for (size_t s = 0; s < grads.size(); ++s)
+      test::expect_close(r.after[s], after[s], 1e-6,
                          std::string(vulkan ? "vulkan" : "cpu") + " step " + std::to_string(s + 1));
-    }
   }
 }
 
