@@ -1,5 +1,6 @@
 #include "eval/sem_quality.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -49,7 +50,7 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
       for (int64_t d = 0; d < Dp; ++d)
         x[size_t((t * B + b) * Dp + d)] = (window_rows(b)[t * Dp + d] - mean[size_t(d)]) / sd[size_t(d)];
   const model::SemWeights w = model::pack_sem(ctx, m.params, c);
-  model::SemScratch s = model::sem_scratch(ctx, w, W, B);
+  model::SemScratch s = model::sem_scratch(ctx, w, B);
   Tensor window = ctx.from({W, B, Dp}, x), decoded = ctx.zeros({W, B, Dp});
   model::sem_forward(ctx, w, window, s, decoded);
   ctx.run();
@@ -58,6 +59,9 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
   SemQuality q;
   q.windows = int(B);
   q.codes = int(c.sem_codes);
+  const int64_t S = s.S;
+  q.codes_per_window = int(S);
+  const auto code = [&](int64_t b, int64_t k) { return int(std::lround(idx[size_t(k * B + b)])); };
   std::map<int, int> used;
   for (int64_t b = 0; b < B; ++b) {
     const std::vector<float> orig(window_rows(b), window_rows(b) + W * Dp);
@@ -74,11 +78,26 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
     const auto p0 = positions(orig, int(W), m), pr = positions(rec, int(W), m), pm = positions(flat, int(W), m);
     q.error_cm += mean_error(pr, p0, c.joints, joints, to_cm) / double(B);
     q.mean_pose_error_cm += mean_error(pm, p0, c.joints, joints, to_cm) / double(B);
-    ++used[int(std::lround(idx[size_t(b)]))];
+    for (int64_t k = 0; k < S; ++k) ++used[code(b, k)];
+    for (int64_t k = 1; k < S; ++k) q.code_changes += double(code(b, k) != code(b, k - 1)) / double(B * (S - 1));
   }
+  // Pairs of windows with words: the same CLIP row (the same words) or not.
+  for (int64_t a = 0; a < B; ++a)
+    for (int64_t b = a + 1; b < B; ++b) {
+      const float* ta = train::window_text(cache, ws[size_t(a)]);
+      const float* tb = train::window_text(cache, ws[size_t(b)]);
+      if (!ta || !tb) continue;
+      int agree = 0;
+      for (int64_t k = 0; k < S; ++k) agree += code(a, k) == code(b, k);
+      const bool same = std::equal(ta, ta + cache.text_dim, tb);
+      (same ? q.same_word_agreement : q.other_agreement) += double(agree) / double(S);
+      ++(same ? q.same_word_pairs : q.other_pairs);
+    }
+  if (q.same_word_pairs > 0) q.same_word_agreement /= q.same_word_pairs;
+  if (q.other_pairs > 0) q.other_agreement /= q.other_pairs;
   q.codes_used = int(used.size());
   for (const auto& [code, n] : used) {
-    const double p = double(n) / double(B);
+    const double p = double(n) / double(B * S);
     q.perplexity -= p * std::log(p);
   }
   q.perplexity = std::exp(q.perplexity);

@@ -32,7 +32,7 @@ void ModelConfig::validate() const {
                                 {audio_channels, "audio_channels"}, {audio_dim, "audio_dim"}, {joints, "joints"},
                                 {style_dim, "style_dim"}, {style_hidden, "style_hidden"}, {hidden, "hidden"},
                                 {sem_hidden, "sem.hidden"}, {sem_latent, "sem.latent"}, {sem_codes, "sem.codes"},
-                                {sem_window, "sem.window"}, {wavlm_dim, "wavlm.dim"}, {wavlm_embed, "wavlm.embed"}})
+                                {sem_window, "sem.window"}, {sem_stride, "sem.stride"}, {wavlm_dim, "wavlm.dim"}, {wavlm_embed, "wavlm.embed"}})
     at_most(v, 1 << 16, name);
   for (const auto& [v, name] : {std::pair<int64_t, const char*>{layers, "layers"}, {sem_layers, "sem.layers"},
                                 {style_blocks, "style_blocks"}, {style_heads, "style_heads"}})
@@ -63,6 +63,12 @@ void ModelConfig::validate() const {
   pos(sem_latent, "sem.latent");
   pos(sem_codes, "sem.codes");
   pos(sem_window, "sem.window");
+  check(sem_stride > 0 && sem_window % sem_stride == 0,
+        "model config: sem.stride must be positive and divide sem.window (" + std::to_string(sem_window) + "), got " +
+            std::to_string(sem_stride));
+  check(!sem_single_code || sem_stride == sem_window, "model config: a single-code SEM has sem.stride = sem.window");
+  check(sem_upsample == "hold" || sem_upsample == "linear",
+        "model config: sem.upsample must be \"hold\" or \"linear\", got \"" + sem_upsample + "\"");
   check(sem_weight >= 0 && sem_weight <= 1, "model config: sem.weight must be in [0, 1]");
 }
 
@@ -91,7 +97,7 @@ ModelConfig preset_config(const std::string& name) {
 std::string config_json(const ModelConfig& c) {
   json j;
   j["format"] = kModelDir.format;
-  j["version"] = 1;
+  j["version"] = kConfigVersion;
   j["preset"] = c.preset;
   j["trained"] = c.trained;
   j["fps"] = c.fps;
@@ -130,6 +136,8 @@ std::string config_json(const ModelConfig& c) {
   j["generator"] = {{"hidden", c.hidden}, {"layers", c.layers}};
   j["sem"] = {{"enabled", c.sem_enabled}, {"hidden", c.sem_hidden}, {"layers", c.sem_layers},
               {"latent", c.sem_latent},   {"codes", c.sem_codes},   {"window", c.sem_window},
+              {"stride", c.sem_stride},   {"single_code", c.sem_single_code},
+              {"upsample", c.sem_upsample},
               {"weight", c.sem_weight}};
   return j.dump(2) + "\n";
 }
@@ -163,7 +171,10 @@ ModelConfig load_config(const std::filesystem::path& path) {
     check(j.is_object(), file + ": not a JSON object");
     check(j.value("format", std::string()) == kModelDir.format,
           file + ": not a CASG model config (\"format\" is not \"" + kModelDir.format + "\")");
-    check(j.value("version", 0) == 1, file + ": unsupported config version");
+    const int version = j.value("version", 0);
+    check(version >= 1 && version <= kConfigVersion,
+          file + ": config version " + std::to_string(version) + " is not one this casg reads (1-" +
+              std::to_string(kConfigVersion) + ")");
     get(j, "preset", c.preset);
     get(j, "trained", c.trained);
     get(j, "fps", c.fps);
@@ -226,7 +237,16 @@ ModelConfig load_config(const std::filesystem::path& path) {
       get(s, "codes", c.sem_codes);
       get(s, "window", c.sem_window);
       get(s, "weight", c.sem_weight);
+      get(s, "stride", c.sem_stride);
+      get(s, "single_code", c.sem_single_code);
+      get(s, "upsample", c.sem_upsample);
     }
+    // Version 1 had a single-code SEM: one code per window, the decoder from a zero state. Its
+    // weights are read as exactly that design (docs/MODEL.md "Config versions").
+    if (version == 1) {
+      c.sem_single_code = true;
+    }
+    if (c.sem_single_code) c.sem_stride = c.sem_window;
   } catch (const json::exception& e) {
     fail(file + ": invalid model config: " + e.what());
   } catch (const Error& e) {

@@ -15,6 +15,10 @@ namespace casg::model {
 // write into with --overwrite (io/output_dir.hpp's rule).
 inline const io::OutputDirRule kModelDir{"model", "config.json", "casg-model"};
 
+// config.json's version: 2 added the temporal SEM (sem.stride, sem.single_code); version 1
+// files still load as the single-code SEM they were (docs/MODEL.md "Config versions").
+inline constexpr int kConfigVersion = 2;
+
 struct ModelConfig {
   std::string preset = "casg-small";
   bool trained = false;
@@ -55,13 +59,22 @@ struct ModelConfig {
   int hidden = 1024;
   int layers = 2;
 
-  // SEM (stage-1 VQ-VAE), crossfaded into the generated motion window by window (ar_blend).
+  // SEM (stage-1 VQ-VAE, model/sem.hpp), crossfaded into the generated motion window by window
+  // (ar_blend): a code every sem_stride frames of a sem_window-frame window.
   bool sem_enabled = true;
   int sem_hidden = 256;
   int sem_layers = 1;
   int sem_latent = 64;
   int sem_codes = 512;
   int sem_window = 32;
+  int sem_stride = 4;
+  // How the decoder sees the codes between their frames: "linear" (interpolated between
+  // neighbouring codes' segment centres) or "hold" (each code for its r frames, which jumps at
+  // every code boundary: measured in docs/TRAINING.md "The temporal SEM"); model/sem.hpp.
+  std::string sem_upsample = "linear";
+  // Models of config version 1: one code per window from the encoder's last state, the decoder
+  // from a zero state (sem.stride = sem.window). They generate as they did; the trainer refuses.
+  bool sem_single_code = false;
   // 0: off. Today's single-code SEM made every measure worse at 0.25, 0.5 and 1 (docs/TRAINING.md
   // "The SEM, crossfaded"), so new models leave it off; `generate --sem-weight` turns it on.
   double sem_weight = 0.0;
@@ -78,6 +91,7 @@ struct ModelConfig {
   int input_padded() const { return (input_dims() + 3) / 4 * 4; }
   int gru_input_padded() const { return hidden + input_padded(); }  // [ELU(Linear(x)) | x]
   int audio_pad() const { return (audio_kernel - 1) / 2; }
+  int sem_codes_per_window() const { return sem_window / sem_stride; }
 
   void validate() const;  // throws casg::Error naming the bad field
 };

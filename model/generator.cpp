@@ -110,7 +110,7 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
     s.sem_hop = c.sem_window - c.sem_window / 2;
     s.window = ctx.zeros({c.sem_window, B, d.Dp});
     s.decoded = ctx.zeros({c.sem_window, B, d.Dp});
-    s.sem = sem_scratch(ctx, *sem, c.sem_window, B);
+    s.sem = sem_scratch(ctx, *sem, B);
   }
   cell_state_forward(ctx, g, seed, z, s.h);
   s.seed = seed;  // pose -1: frame 0's input is assembled from it by the first ar_run

@@ -1,7 +1,12 @@
 #include "model/sem.hpp"
 
-#include "kernels/elementwise.hpp"
+#include <algorithm>
+
+#include "kernels/activation.hpp"
+#include "kernels/concat.hpp"
 #include "kernels/gemm.hpp"
+#include "kernels/mean_time.hpp"
+#include "kernels/transpose.hpp"
 #include "model/params.hpp"
 
 namespace casg::model {
@@ -12,46 +17,107 @@ SemWeights pack_sem(Context& ctx, const HostParams& p, const ModelConfig& c) {
   w.H = c.sem_hidden;
   w.L = c.sem_layers;
   w.D = c.sem_latent;
+  w.r = c.sem_stride;
   w.enc = pack_gru_param(ctx, p, "sem.encoder.gru", w.Dp, w.H, c.sem_layers);
   w.dec = pack_gru_param(ctx, p, "sem.decoder.gru", w.D, w.H, c.sem_layers);
   w.latent = pack_linear_param(ctx, p, "sem.encoder.latent");
+  w.single_code = c.sem_single_code;
+  if (!w.single_code) w.initial = pack_linear_param(ctx, p, "sem.decoder.initial");
   w.out = pack_linear_param(ctx, p, "sem.decoder.output");
   const HostParam& cb = param(p, "sem.codebook");
   w.codebook = pack_codebook(ctx, cb.data.data(), cb.shape[0], cb.shape[1]);
+  w.W = c.sem_window;
+  w.upsample = ctx.from({w.W, w.W / w.r}, sem_upsample_matrix(w.W, w.r, c.sem_upsample == "linear"));
   return w;
 }
 
-SemScratch sem_scratch(Context& ctx, const SemWeights& w, int64_t W, int64_t B) {
+std::vector<float> sem_upsample_matrix(int64_t W, int64_t r, bool linear) {
+  const int64_t S = W / r;
+  std::vector<float> u(size_t(W * S), 0.0f);
+  for (int64_t t = 0; t < W; ++t) {
+    if (!linear) {
+      u[size_t(t * S + t / r)] = 1.0f;
+      continue;
+    }
+    const double p = std::clamp((double(t) - 0.5 * double(r - 1)) / double(r), 0.0, double(S - 1));
+    const int64_t s0 = std::min(int64_t(p), S - 1), s1 = std::min(s0 + 1, S - 1);
+    const double f = p - double(s0);
+    u[size_t(t * S + s0)] += float(1.0 - f);
+    u[size_t(t * S + s1)] += float(f);
+  }
+  return u;
+}
+
+SemScratch sem_scratch(Context& ctx, const SemWeights& w, int64_t B, bool training) {
+  const int64_t W = w.W;
   SemScratch s;
   s.W = W;
   s.B = B;
+  s.S = W / w.r;
+  s.training = training;
   s.enc_out = ctx.zeros({W, B, w.H});
-  s.h_n = ctx.zeros({w.L, B, w.H});
-  s.latent = ctx.zeros({B, w.D});
-  s.indices = ctx.zeros({B});
-  s.quantized = ctx.zeros({B, w.D});
-  s.zeros = ctx.zeros({W, B, w.D});
+  if (w.single_code) s.h_n = ctx.zeros({w.L, B, w.H});
+  s.pooled = ctx.zeros({s.S * B, w.H});
+  s.latent = ctx.zeros({s.S * B, w.D});
+  s.indices = ctx.zeros({s.S * B});
+  s.quantized = ctx.zeros({s.S * B, w.D});
   s.repeated = ctx.zeros({W, B, w.D});
+  s.code_mean = ctx.zeros({B, w.D});
+  if (!w.single_code) {
+    s.initial_pre = ctx.zeros({B, w.L * w.H});
+    s.initial_rows = ctx.zeros({B, w.L * w.H});
+    s.h0 = ctx.zeros({w.L, B, w.H});
+  }
   s.dec_out = ctx.zeros({W, B, w.H});
+  if (training) {
+    s.enc_acts = gru_activations(ctx, w.enc, W, B);
+    s.dec_acts = gru_activations(ctx, w.dec, W, B);
+  }
   return s;
 }
 
+void sem_upsample_codes(Context& ctx, const SemWeights& w, const Tensor& q, Tensor& rep) {
+  GemmArgs g;
+  g.M = w.W;
+  g.K = w.W / w.r;
+  g.N = q.numel() / g.K;
+  gemm(ctx, w.upsample, q, Tensor(), rep, g);
+}
+
+void sem_upsample_codes_backward(Context& ctx, const SemWeights& w, const Tensor& drep, Tensor& dq) {
+  GemmArgs g;
+  g.M = w.W / w.r;
+  g.K = w.W;
+  g.N = dq.numel() / g.M;
+  g.trans_a = true;
+  gemm(ctx, w.upsample, drep, Tensor(), dq, g);
+}
+
 void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScratch& s, Tensor& decoded) {
-  const int64_t W = s.W, B = s.B;
+  const int64_t W = s.W, B = s.B, S = s.S;
   expect_shape("sem", "window", window, {W, B, w.Dp});
   expect_shape("sem", "decoded", decoded, {W, B, w.Dp});
-  gru_forward(ctx, w.enc, window, Tensor(), s.enc_out, &s.h_n);
-  // Latent from the last layer's final state: rows (L - 1) * B .. of h_n.
-  GemmArgs g;
-  g.M = B;
-  g.N = w.D;
-  g.K = w.H;
-  g.a_offset = (w.L - 1) * B * w.H;
-  g.trans_b = B <= 8;
-  gemm(ctx, s.h_n, g.trans_b ? w.latent.w : w.latent.w_t, w.latent.bias, s.latent, g);
+  GruActivations* enc_acts = s.training ? &s.enc_acts : nullptr;
+  GruActivations* dec_acts = s.training ? &s.dec_acts : nullptr;
+  gru_forward(ctx, w.enc, window, Tensor(), s.enc_out, w.single_code ? &s.h_n : nullptr, enc_acts);
+  if (w.single_code) {
+    Tensor last = s.pooled.reshaped({1, B, w.H});
+    slice(ctx, s.h_n, 0, w.L - 1, 1, last);  // the last layer's final state
+  } else {
+    Tensor pooled = s.pooled.reshaped({S, B * w.H});
+    mean_time_forward(ctx, s.enc_out.reshaped({S, w.r, B * w.H}), pooled);  // one latent per r frames
+  }
+  linear_forward(ctx, s.pooled, w.latent, s.latent);
   vq_search(ctx, s.latent, w.codebook, s.indices, &s.quantized);
-  axpby(ctx, 0.0f, s.zeros, 1.0f, s.quantized, s.repeated);  // broadcast over the W steps
-  gru_forward(ctx, w.dec, s.repeated, Tensor(), s.dec_out);
+  sem_upsample_codes(ctx, w, s.quantized, s.repeated);
+  Tensor code_mean = s.code_mean.reshaped({1, B * w.D});
+  mean_time_forward(ctx, s.quantized.reshaped({1, S, B * w.D}), code_mean);
+  if (!w.single_code) {
+    linear_forward(ctx, s.code_mean, w.initial, s.initial_pre);
+    activation_forward(ctx, s.initial_pre, s.initial_rows, Activation::tanh);
+    transpose_blocks(ctx, s.initial_rows, B, w.L, w.H, s.h0);  // [B, L, H] -> [L, B, H]
+  }
+  gru_forward(ctx, w.dec, s.repeated, s.h0, s.dec_out, nullptr, dec_acts);
   Tensor flat = decoded.reshaped({W * B, w.Dp});
   linear_forward(ctx, s.dec_out.reshaped({W * B, w.H}), w.out, flat);
 }

@@ -1,7 +1,12 @@
 #pragma once
-// SEM, the stage-1 VQ-VAE (frozen at generation): a window of W poses (encoder layout,
-// normalised) -> GRU encoder -> last hidden state -> Linear -> latent -> nearest codebook entry
-// -> GRU decoder fed the quantized latent at every one of W steps -> Linear -> W poses.
+// SEM, the stage-1 temporal VQ-VAE (frozen at generation; docs/MODEL.md "SEM"). A window of W
+// poses (encoder layout, normalised), r = sem.stride, S = W / r codes:
+//   GRU encoder -> its outputs [W, B, H] averaged over each r frames [S, B, H] -> Linear ->
+//   latents [S·B, D] -> nearest codebook entries -> upsampled to the W frames [W, B, D] (each
+//   code held for its r frames, or interpolated between neighbours: sem.upsample) ->
+//   GRU decoder from h0 = tanh(Linear(mean of the S codes)) -> Linear -> W poses [W, B, Dp].
+// So a window decodes to a motion that follows its own sequence of codes. Version-1 models
+// (single_code) read their one code from the encoder's last state and decode from a zero h0.
 #include "kernels/context.hpp"
 #include "kernels/gru.hpp"
 #include "kernels/linear.hpp"
@@ -13,20 +18,35 @@ namespace casg::model {
 
 struct SemWeights {
   GruWeights enc, dec;
-  LinearWeights latent, out;
+  LinearWeights latent, initial, out;  // initial: empty for a single-code SEM
   VqCodebook codebook;
-  int64_t Dp = 0, H = 0, L = 0, D = 0;
+  Tensor upsample;                     // [W, S] (sem_upsample_matrix)
+  int64_t Dp = 0, H = 0, L = 0, D = 0, W = 0, r = 0;
+  bool single_code = false;
 };
 SemWeights pack_sem(Context& ctx, const HostParams& p, const ModelConfig& c);
 
-// Buffers for one (W, B), made once and reused by every window of a generation.
+// The buffers of one forward of B windows of sem.window frames, made once and reused by every
+// window of a generation; with `training`, also the GRU activations the backward reads.
 struct SemScratch {
-  Tensor enc_out, h_n, latent, indices, quantized, zeros, repeated, dec_out;
-  int64_t W = 0, B = 0;
+  Tensor enc_out, h_n, pooled, latent, indices, quantized, repeated, code_mean, initial_pre, initial_rows, h0, dec_out;
+  GruActivations enc_acts, dec_acts;
+  int64_t W = 0, B = 0, S = 0;
+  bool training = false;
 };
-SemScratch sem_scratch(Context& ctx, const SemWeights& w, int64_t W, int64_t B);
+SemScratch sem_scratch(Context& ctx, const SemWeights& w, int64_t B, bool training = false);
 
-// window [W, B, Dp] -> decoded [W, B, Dp]; the chosen code per item lands in s.indices [B].
+// window [W, B, Dp] -> decoded [W, B, Dp]. The codes land in s.indices [S·B] (row s·B + b: item
+// b's s-th code), their embeddings in s.quantized, the mean of each item's codes in s.code_mean.
 void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScratch& s, Tensor& decoded);
+
+// The codes to frames, a fixed linear map: frame t's decoder input is Σ_s U[t, s] q_s, U [W, S]
+// with rows summing to 1. hold: U[t, t / r] = 1. linear: code s sits at its segment's centre
+// s·r + (r − 1) / 2, frames between two centres mix the two codes by distance, frames before the
+// first or after the last centre hold that code.
+std::vector<float> sem_upsample_matrix(int64_t W, int64_t r, bool linear);
+// q [S·B, D] -> rep [W, B, D] = U · q (one GEMM); the backward: dq = Uᵀ · drep.
+void sem_upsample_codes(Context& ctx, const SemWeights& w, const Tensor& q, Tensor& rep);
+void sem_upsample_codes_backward(Context& ctx, const SemWeights& w, const Tensor& drep, Tensor& dq);
 
 }  // namespace casg::model

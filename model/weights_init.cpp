@@ -71,6 +71,7 @@ std::vector<ParamSpec> parameter_specs(const ModelConfig& c) {
   linear(s, "sem.encoder.latent", c.sem_latent, c.sem_hidden);
   s.push_back({"sem.codebook", {c.sem_codes, c.sem_latent}, Init::Uniform, 1.0 / c.sem_codes});
   gru(s, "sem.decoder.gru", c.sem_latent, c.sem_hidden, c.sem_layers);
+  if (!c.sem_single_code) linear(s, "sem.decoder.initial", c.sem_layers * c.sem_hidden, c.sem_latent);
   linear(s, "sem.decoder.output", Dp, c.sem_hidden);
   // Statistics and the default style (not trained by gradient).
   s.push_back({"style.default", {S}, Init::Zeros, 0});

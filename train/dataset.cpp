@@ -33,6 +33,8 @@ namespace {
 
 // What makes a directory a cache (index.json's format): the one thing `--overwrite` may replace.
 const io::OutputDirRule kCacheDir{"cache", "index.json", "casg-cache"};
+// index.json's version: 2 marks a window without words by a zero text row.
+constexpr int kCacheVersion = 2;
 
 struct Take {
   fs::path bvh, wav, transcript;
@@ -263,7 +265,9 @@ std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const
   if (text) {
     for (int64_t s = 0; s + opt.text_window <= T; s += opt.text_stride) {
       const double t0 = s * speed / opt.fps, t1 = (s + opt.text_window) * speed / opt.fps;
-      std::vector<float> e = text->embed(words_in(d.words, t0, t1, d.duration));
+      const std::string words = words_in(d.words, t0, t1, d.duration);
+      // A window without words gets a zero row (no CLIP embedding is zero): no text term for it.
+      std::vector<float> e = words.empty() ? std::vector<float>(text->dim, 0.0f) : text->embed(words);
       emb.insert(emb.end(), e.begin(), e.end());
     }
   }
@@ -407,7 +411,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   motion::write_bvh(tmp / "skeleton.bvh", first_motion, 6);
   json idx;
   idx["format"] = kCacheDir.format;
-  idx["version"] = 1;
+  idx["version"] = kCacheVersion;
   idx["fps"] = opt.fps;
   idx["sample_rate"] = mc.sample_rate;
   idx["audio"] = {{"n_fft", mc.n_fft}, {"hop", mc.hop}, {"n_mels", mc.n_mels}, {"fmin", mc.fmin}, {"fmax", mc.fmax},
@@ -498,6 +502,12 @@ Cache load_cache(const fs::path& dir) {
     c.text_dim = count(j.at("text").at("dim"), "text.dim");
     c.text_window = count(j.at("text").at("window"), "text.window");
     c.text_stride = count(j.at("text").at("stride"), "text.stride");
+    const int version = count(j.at("version"), "version");
+    check(version >= 1 && version <= kCacheVersion, ip.string() + ": cache version " + std::to_string(version) +
+                                                        " is not one this casg reads: run casg data prepare again");
+    // Version 1 embedded the empty string for a window without words, which reads as words.
+    check(version > 1 || c.text_dim == 0, ip.string() + ": a version-1 cache with text embeddings (its word-less "
+                                          "windows are not marked): run casg data prepare again");
     c.skipped = int(j.at("skipped").size());
     if (j.contains("wavlm") && !j["wavlm"].is_null()) {
       const json& w = j["wavlm"];
@@ -574,6 +584,16 @@ void attach_cache_wavlm(const Cache& cache, model::ModelConfig& c) {
   c.wavlm_dim = cache.wavlm.dim;
   c.wavlm_layer = cache.wavlm.hidden_state;
   c.wavlm_rate = cache.wavlm.rate;
+}
+
+const float* window_text(const Cache& cache, const Window& w) {
+  const int64_t E = cache.text_dim;
+  if (E == 0) return nullptr;
+  const std::vector<float>& text = cache.clips[size_t(w.clip)].text;
+  const int64_t rows = int64_t(text.size()) / E;
+  if (rows == 0) return nullptr;
+  const float* row = text.data() + std::min(w.start / cache.text_stride, rows - 1) * E;
+  return std::any_of(row, row + E, [](float v) { return v != 0.0f; }) ? row : nullptr;
 }
 
 std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation) {

@@ -17,7 +17,8 @@
 //   clips/<i>.pred.npy   [T, 15 + 15 J] prediction layout, raw units
 //   clips/<i>.audio.npy  [T, n_mels + 1] log-mel + energy at the motion rate (model::audio_features)
 //   clips/<i>.text.npy   [windows, E] CLIP embedding of the words in window k (frames
-//                        [k stride, k stride + window)); only with --clip
+//                        [k stride, k stride + window)), a zero row when it has none; only
+//                        with --clip
 //   clips/<i>.wavlm.npy  [T, Dw] WavLM hidden state (windowed, WavLMModel::hidden_state)
 //                        resampled to the motion rate as generation resamples it
 //                        (kernels/resample); only with --wavlm
@@ -121,9 +122,12 @@ struct Window {
   int64_t start = 0;
 };
 // Windows of `length` frames every `stride` frames inside the train part [0, val_from) (train)
-// or inside the validation part [val_from, frames) (validation). text_aligned: starts on the
-// cache's text window grid only (stride rounded to a multiple of text_stride).
+// or inside the validation part [val_from, frames) (validation).
 std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation);
+
+// The CLIP embedding [text_dim] of the text window a window starts in, or nullptr when the
+// cache has no text or that window has no words (its zero row).
+const float* window_text(const Cache& cache, const Window& w);
 
 // Seeded epoch shuffling: batch k of epoch e is the same on every run and after a resume. The
 // position (epoch, cursor) is all the state there is.

@@ -1,18 +1,24 @@
-// Stage 1: the SEM VQ-VAE (model/sem.hpp) on windows of sem_window poses (encoder layout,
-// normalised with the model's input statistics), explicit per-module backward:
-//   enc GRU -> last state -> latent Linear -> VQ (straight-through) -> repeated W times ->
-//   dec GRU -> output Linear;  L = MSE(rec) + codebook + beta commitment
-//   (+ text_weight (1 - cos(P z_q, clip)) with a training-only projection P when the cache has
-//   CLIP embeddings; the cosine's gradient reaches z_e straight through, like the decoder's).
+// Stage 1: the temporal SEM VQ-VAE (model/sem.hpp) on windows of sem_window poses (encoder
+// layout, normalised with the model's input statistics): model::sem_forward, then the explicit
+// per-module backward, output to input:
+//   output Linear <- dec GRU (and its h0: tanh Linear of the codes' mean) <- codes upsampled to
+//   frames <- VQ (straight-through) <- latent Linear <- mean over r frames <- enc GRU;
+//   L = MSE(rec) + codebook + beta commitment
+//   (+ text_weight (1 - cos(P mean(z_q), clip)) with a training-only projection P, over the
+//   windows that have words, when the cache has CLIP embeddings; the cosine's gradient reaches
+//   z_e straight through, like the decoder's).
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "kernels/activation.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/mean_time.hpp"
 #include "kernels/reduce.hpp"
+#include "kernels/transpose.hpp"
 #include "kernels/vq_train.hpp"
 #include "model/params.hpp"
 #include "model/sem.hpp"
@@ -33,6 +39,8 @@ class SemTrainer : public Trainer {
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
     const model::ModelConfig& c = m.config;
     W_ = c.sem_window;
+    check(!c.sem_single_code, "train sem: this model's SEM is the version-1 single-code design, which this casg does "
+                              "not train; train a new model (casg train sem --out NEW_DIR)");
     if (o.window > 0) check(o.window == W_, "train sem: the window is the model's sem.window (" + std::to_string(W_) + ")");
     w_ = model::pack_sem(ctx, m.params, c);
     use_text_ = cache.text_dim > 0 && cache.text_window == W_;
@@ -50,6 +58,7 @@ class SemTrainer : public Trainer {
     enc_g_ = tr_.gru(ctx, "sem.encoder.gru", w_.enc, w_.Dp);
     dec_g_ = tr_.gru(ctx, "sem.decoder.gru", w_.dec, w_.D);
     lat_g_ = tr_.linear(ctx, "sem.encoder.latent", w_.latent);
+    init_g_ = tr_.linear(ctx, "sem.decoder.initial", w_.initial);
     out_g_ = tr_.linear(ctx, "sem.decoder.output", w_.out);
     model::SemWeights* wp = &w_;
     codes_g_ = tr_.plain(ctx, "sem.codebook", w_.codebook.codes, [wp](Context& cx) { vq_refresh_codebook(cx, wp->codebook); });
@@ -75,13 +84,16 @@ class SemTrainer : public Trainer {
   const char* stage() const override { return "sem"; }
 
   struct Fwd {
-    int64_t B = 0;
-    Tensor x, enc_out, h_n, h_last, latent, idx, zq, zeros, rep, dec_out, out, text, proj, loss;
-    GruActivations enc_a, dec_a;
+    int64_t B = 0, Bw = 0;  // Bw: the windows with words, first in the batch
+    Tensor x, out, text, text_in, proj, loss;
+    model::SemScratch s;
   };
 
-  // Batch assembly on the host: [W, B, Dp] normalised poses, [B, E] text.
-  void assemble(Fwd& f, const std::vector<Window>& ws) {
+  // Batch assembly on the host: [W, B, Dp] normalised poses and, for the windows with words
+  // (placed first, so the text term reads a prefix of the batch), [Bw, E] text.
+  void assemble(Fwd& f, std::vector<Window> ws) {
+    const auto has_words = [&](const Window& w) { return window_text(cache_, w) != nullptr; };
+    if (use_text_) f.Bw = std::stable_partition(ws.begin(), ws.end(), has_words) - ws.begin();
     const int64_t B = int64_t(ws.size()), Dp = w_.Dp;
     std::vector<float> x(size_t(W_ * B * Dp)), t;
     for (int64_t b = 0; b < B; ++b) {
@@ -91,43 +103,26 @@ class SemTrainer : public Trainer {
         float* dst = x.data() + (i * B + b) * Dp;
         for (int64_t d = 0; d < Dp; ++d) dst[d] = (src[d] - mean_[size_t(d)]) / std_[size_t(d)];
       }
-      if (use_text_) {
-        const int64_t k = ws[size_t(b)].start / cache_.text_stride, E = cache_.text_dim;
-        const int64_t nk = int64_t(c.text.size()) / E;
-        const float* src = c.text.data() + std::min(k, nk - 1) * E;
-        t.insert(t.end(), src, src + E);
+      if (b < f.Bw) {
+        const float* src = window_text(cache_, ws[size_t(b)]);
+        t.insert(t.end(), src, src + cache_.text_dim);
       }
     }
     f.x = ctx_.from({W_, B, Dp}, x);
-    if (use_text_) f.text = ctx_.from({B, cache_.text_dim}, t);
+    if (f.Bw > 0) f.text = ctx_.from({f.Bw, cache_.text_dim}, t);
   }
 
-  void forward(Fwd& f, int64_t B) {
+  void forward(Fwd& f, int64_t B, bool training) {
     f.B = B;
-    const int64_t H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp;
-    f.enc_out = scratch({W_, B, H});
-    f.h_n = scratch({L, B, H});
-    f.h_last = scratch({1, B, H});
-    f.latent = scratch({B, D});
-    f.idx = scratch({B});
-    f.zq = scratch({B, D});
-    f.zeros = scratch({W_, B, D});
-    f.rep = scratch({W_, B, D});
-    f.dec_out = scratch({W_, B, H});
-    f.out = scratch({W_ * B, Dp});
+    f.s = model::sem_scratch(ctx_, w_, B, training);
+    f.out = scratch({W_, B, w_.Dp});
     f.loss = scratch({4});  // rec | codebook | commitment | text
-    f.enc_a = gru_activations(ctx_, w_.enc, W_, B);
-    f.dec_a = gru_activations(ctx_, w_.dec, W_, B);
-    gru_forward(ctx_, w_.enc, f.x, Tensor(), f.enc_out, &f.h_n, &f.enc_a);
-    slice(ctx_, f.h_n, 0, L - 1, 1, f.h_last);
-    linear_forward(ctx_, f.h_last.reshaped({B, H}), w_.latent, f.latent);
-    vq_search(ctx_, f.latent, w_.codebook, f.idx, &f.zq);
-    axpby(ctx_, 0.0f, f.zeros, 1.0f, f.zq, f.rep);
-    gru_forward(ctx_, w_.dec, f.rep, Tensor(), f.dec_out, nullptr, &f.dec_a);
-    linear_forward(ctx_, f.dec_out.reshaped({W_ * B, H}), w_.out, f.out);
-    if (use_text_) {
-      f.proj = scratch({B, cache_.text_dim});
-      linear_forward(ctx_, f.zq, text_proj_, f.proj);
+    model::sem_forward(ctx_, w_, f.x, f.s, f.out);
+    if (f.Bw > 0) {
+      f.text_in = scratch({f.Bw, w_.D});
+      f.proj = scratch({f.Bw, cache_.text_dim});
+      slice(ctx_, f.s.code_mean, 0, 0, f.Bw, f.text_in);
+      linear_forward(ctx_, f.text_in, text_proj_, f.proj);
     }
   }
 
@@ -140,7 +135,7 @@ class SemTrainer : public Trainer {
     Tensor clip = adam_.step(ctx_, tr_.params());
     tr_.refresh(ctx_);
     ctx_.run();
-    if (vq_cfg_.dead_after > 0) reseeded_ += vq_reseed_dead(ctx_, vq_cfg_, vq_state_, w_.codebook, f.latent);
+    if (vq_cfg_.dead_after > 0) reseeded_ += vq_reseed_dead(ctx_, vq_cfg_, vq_state_, w_.codebook, f.s.latent);
     usage_ = vq_usage(ctx_, vq_state_);
     ++iteration_;
     const std::vector<float> l = ctx_.read(f.loss), v = ctx_.read(vql);
@@ -170,34 +165,41 @@ class SemTrainer : public Trainer {
 
   void forward_backward(Fwd& f, const std::vector<Window>& ws, Tensor& vql) {
     assemble(f, ws);
-    const int64_t B = int64_t(ws.size()), H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp;
-    forward(f, B);
+    const int64_t B = int64_t(ws.size()), H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp, r = w_.r;
+    forward(f, B, true);
+    const model::SemScratch& s = f.s;
+    const int64_t S = s.S;
     Tensor dout = scratch({W_ * B, Dp});
-    mse_loss(ctx_, f.out, f.x.reshaped({W_ * B, Dp}), f.loss, &dout, {1.0f, nullptr, false, 0});
+    mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, &dout, {1.0f, nullptr, false, 0});
     Tensor ddec = scratch({W_ * B, H});
-    linear_backward(ctx_, dout, f.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t, &out_g_.b);
-    Tensor drep = scratch({W_, B, D});
-    gru_backward(ctx_, w_.dec, f.rep, Tensor(), f.dec_a, f.dec_out, ddec.reshaped({W_, B, H}), nullptr, &drep,
-                 nullptr, dec_g_);
-    // d z_q = sum over the W steps of d rep.
-    Tensor dzq = scratch({1, B * D});
-    mean_time_forward(ctx_, drep.reshaped({1, W_, B * D}), dzq);
-    scale(ctx_, dzq, float(W_), 0.0f, dzq);
-    dzq = dzq.reshaped({B, D});
-    if (use_text_) {
-      Tensor dproj = scratch({B, cache_.text_dim}), dzt = scratch({B, D});
+    linear_backward(ctx_, dout, s.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t, &out_g_.b);
+    Tensor drep = scratch({W_, B, D}), dh0 = scratch({L, B, H});
+    gru_backward(ctx_, w_.dec, s.repeated, s.h0, s.dec_acts, s.dec_out, ddec.reshaped({W_, B, H}), nullptr, &drep,
+                 &dh0, dec_g_);
+    Tensor dzq = scratch({S * B, D});
+    model::sem_upsample_codes_backward(ctx_, w_, drep, dzq);
+    // The codes' mean feeds the decoder's h0 and the text term: its gradient spreads to each code.
+    Tensor dmean = scratch({B, D}), drows = scratch({B, L * H}), dpre = scratch({B, L * H});
+    transpose_blocks(ctx_, dh0, L, B, H, drows);  // [L, B, H] -> [B, L, H]
+    activation_backward(ctx_, s.initial_pre, drows, dpre, Activation::tanh);
+    linear_backward(ctx_, dpre, s.code_mean, w_.initial, &dmean, &init_g_.w_t, &init_g_.b);
+    if (f.Bw > 0) {
+      Tensor dproj = scratch({f.Bw, cache_.text_dim}), dtext = scratch({f.Bw, D});
       cosine_loss(ctx_, f.proj, f.text, f.loss, &dproj, {o_.text_weight, nullptr, false, 3});
-      linear_backward(ctx_, dproj, f.zq, text_proj_, &dzt, &text_g_.w_t, &text_g_.b);
-      add(ctx_, dzq, dzt, dzq);
+      linear_backward(ctx_, dproj, f.text_in, text_proj_, &dtext, &text_g_.w_t, &text_g_.b);
+      slice_backward(ctx_, dtext, 0, 0, dmean);
     }
-    Tensor dlat = scratch({B, D});
+    Tensor spread = scratch({1, S, B * D});
+    mean_time_backward(ctx_, dmean.reshaped({1, B * D}), spread);
+    add(ctx_, dzq, spread.reshaped({S * B, D}), dzq);
+    Tensor dlat = scratch({S * B, D});
     vql = scratch({2});
-    vq_backward(ctx_, vq_cfg_, f.latent, w_.codebook, f.idx, dzq, dlat, &codes_g_, &vql, vq_state_);
-    Tensor dh_last = scratch({B, H});
-    linear_backward(ctx_, dlat, f.h_last.reshaped({B, H}), w_.latent, &dh_last, &lat_g_.w_t, &lat_g_.b);
-    Tensor dh_n = scratch({L, B, H}), denc = scratch({W_, B, H});
-    slice_backward(ctx_, dh_last.reshaped({1, B, H}), 0, L - 1, dh_n);
-    gru_backward(ctx_, w_.enc, f.x, Tensor(), f.enc_a, f.enc_out, denc, &dh_n, nullptr, nullptr, enc_g_);
+    vq_backward(ctx_, vq_cfg_, s.latent, w_.codebook, s.indices, dzq, dlat, &codes_g_, &vql, vq_state_);
+    Tensor dpooled = scratch({S * B, H}), denc = scratch({S, r, B * H});
+    linear_backward(ctx_, dlat, s.pooled, w_.latent, &dpooled, &lat_g_.w_t, &lat_g_.b);
+    mean_time_backward(ctx_, dpooled.reshaped({S, B * H}), denc);
+    gru_backward(ctx_, w_.enc, f.x, Tensor(), s.enc_acts, s.enc_out, denc.reshaped({W_, B, H}), nullptr, nullptr,
+                 nullptr, enc_g_);
   }
 
   Terms terms(double rec, double cb, double com, double text) const {
@@ -211,13 +213,14 @@ class SemTrainer : public Trainer {
     Fwd f;
     assemble(f, val_windows_);
     const int64_t B = int64_t(val_windows_.size()), Dp = w_.Dp;
-    forward(f, B);
-    mse_loss(ctx_, f.out, f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
+    forward(f, B, false);
+    mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
     // The VQ terms' values: codebook = commitment / beta = mean ‖z_e − e‖².
-    Tensor diff = scratch({B, w_.D});
-    axpby(ctx_, 1.0f, f.latent, -1.0f, f.zq, diff);
-    reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(B * w_.D), true);
-    if (use_text_) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});
+    const int64_t rows = f.s.S * B;
+    Tensor diff = scratch({rows, w_.D});
+    axpby(ctx_, 1.0f, f.s.latent, -1.0f, f.s.quantized, diff);
+    reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(rows * w_.D), true);
+    if (f.Bw > 0) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});
     const std::vector<float> l = ctx_.read(f.loss);
     return terms(l[0], l[1], o_.beta * l[1], l[3]);
   }
@@ -294,6 +297,7 @@ class SemTrainer : public Trainer {
     cp_gru(w_.enc, fresh.enc);
     cp_gru(w_.dec, fresh.dec);
     cp_lin(w_.latent, fresh.latent);
+    cp_lin(w_.initial, fresh.initial);
     cp_lin(w_.out, fresh.out);
     cp(w_.codebook.codes, fresh.codebook.codes);
     vq_refresh_codebook(ctx_, w_.codebook);
@@ -324,7 +328,7 @@ class SemTrainer : public Trainer {
   std::vector<float> mean_, std_;
   Trainable tr_;
   GruGrads enc_g_, dec_g_;
-  Trainable::LinearGrads lat_g_, out_g_, text_g_;
+  Trainable::LinearGrads lat_g_, init_g_, out_g_, text_g_;
   Tensor codes_g_;
   VqTrainConfig vq_cfg_;
   VqTrainState vq_state_;

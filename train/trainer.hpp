@@ -31,7 +31,7 @@ struct TrainOptions {
   AdamConfig adam;      // lr, clipping, decay (decay_every 0: one epoch of windows)
   // Stage 1.
   float beta = 0.25f;          // commitment
-  float text_weight = 0.1f;    // cosine to the CLIP embedding (when the cache has them)
+  float text_weight = 1.0f;    // cosine to the CLIP embedding (windows with words, when the cache has them)
   int64_t dead_after = 50;     // re-seed codes unused this many steps (0: never)
   // Stage 2 (gen_options sets these and the fields above from a named recipe).
   GenRecipe gen;

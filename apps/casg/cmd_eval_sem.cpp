@@ -34,12 +34,24 @@ void add_eval_sem_command(CLI::App& eval) {
                 js.size());
     std::printf("  reconstruction error  %.2f cm   (every frame the window's mean pose: %.2f cm)\n", q.error_cm,
                 q.mean_pose_error_cm);
-    std::printf("  codes used            %d of %d, perplexity %.2f\n", q.codes_used, q.codes, q.perplexity);
+    std::printf("  codes used            %d of %d (%d dead), perplexity %.2f\n", q.codes_used, q.codes,
+                q.codes - q.codes_used, q.perplexity);
+    std::printf("  codes per window      %d, neighbours differing %.0f%%\n", q.codes_per_window, 100 * q.code_changes);
+    if (q.same_word_pairs > 0)
+      std::printf("  same words, same code %.0f%% of positions over %d pairs (different words: %.0f%%, %d pairs)\n",
+                  100 * q.same_word_agreement, q.same_word_pairs, 100 * q.other_agreement, q.other_pairs);
+    else
+      std::printf("  same words, same code no two windows share their words%s\n",
+                  cache.text_dim == 0 ? " (the cache has no text)" : "");
     if (!json_out.empty()) {
       const nlohmann::json j = {{"model", model_dir}, {"cache", cache_dir}, {"part", part}, {"windows", q.windows},
                                 {"window_frames", m.config.sem_window}, {"error_cm", q.error_cm},
                                 {"mean_pose_error_cm", q.mean_pose_error_cm}, {"codes_used", q.codes_used},
-                                {"codes", q.codes}, {"perplexity", q.perplexity}};
+                                {"codes", q.codes}, {"dead_codes", q.codes - q.codes_used},
+                                {"perplexity", q.perplexity}, {"codes_per_window", q.codes_per_window},
+                                {"code_changes", q.code_changes}, {"same_word_pairs", q.same_word_pairs},
+                                {"same_word_agreement", q.same_word_agreement}, {"other_pairs", q.other_pairs},
+                                {"other_agreement", q.other_agreement}};
       io::write_file_atomic(json_out, j.dump(2) + "\n");
     }
   });

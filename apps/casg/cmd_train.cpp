@@ -167,7 +167,7 @@ void add_train_command(CLI::App& app) {
   sem->add_option("--preset", s.preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
   sem->add_flag("--no-wavlm", s.no_wavlm, "No WavLM branch even when the cache has WavLM features");
   sem->add_option("--beta", s.t.beta, "Commitment weight");
-  sem->add_option("--text-weight", s.t.text_weight, "Weight of the cosine loss to the CLIP embedding");
+  sem->add_option("--text-weight", s.t.text_weight, "Weight of the cosine loss to the CLIP embedding, over the windows with words (default 1)");
   sem->callback([] { run(s, true); });
   auto* gen = train->add_subcommand("gen", "Stage 2: the generator (SEM frozen); marks the model trained");
   add_common(gen, g);

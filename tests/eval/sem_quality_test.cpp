@@ -63,5 +63,33 @@ TEST(SemQuality, ErrorsAgainstTheMeanPoseAndCodebookUse) {
   EXPECT_THROW(sem_quality(cpu, m, one_clip_cache(c, moving, 3), true, all_joints(c.joints), 1.0), Error);
 }
 
+// Windows with the same words and the same motion choose the same codes: the validation part is
+// a 12-frame stretch twice over (windows 0-2 = 3-5), with words A B - A B C (2: none).
+TEST(SemQuality, SameWordsSameCodes) {
+  const model::ModelConfig c = test::tiny_config();  // 4-frame windows, 2 codes each
+  const motion::Motion moving = test::tiny_skeleton(c.joints, 64, 3);
+  const model::CasgModel m = model::init_model(c, moving, 5);
+  train::Cache cache = one_clip_cache(c, moving, 24);
+  train::CacheClip& clip = cache.clips[0];
+  const int64_t Dp = cache.Dp, v = clip.val_from;
+  ASSERT_EQ(v % 4, 0);
+  std::copy_n(clip.pose.begin() + v * Dp, 12 * Dp, clip.pose.begin() + (v + 12) * Dp);
+  cache.text_dim = 3;
+  cache.text_window = cache.text_stride = 4;
+  clip.text.assign(size_t(clip.frames / 4 * 3), 0.0f);
+  const std::vector<std::vector<float>> words = {{1, 0, 0}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (size_t k = 0; k < words.size(); ++k) std::copy_n(words[k].begin(), 3, clip.text.begin() + (v / 4 + int64_t(k)) * 3);
+  Context cpu = Context::cpu();
+  const SemQuality q = sem_quality(cpu, m, cache, true, all_joints(c.joints), 1.0);
+  EXPECT_EQ(q.codes_per_window, 2);
+  EXPECT_EQ(q.same_word_pairs, 2);  // (0, 3), (1, 4)
+  EXPECT_DOUBLE_EQ(q.same_word_agreement, 1.0);
+  EXPECT_EQ(q.other_pairs, 8);  // the other pairs of 0 1 3 4 5
+  EXPECT_GE(q.other_agreement, 0.0);
+  EXPECT_LE(q.other_agreement, 1.0);
+  EXPECT_GE(q.code_changes, 0.0);
+  EXPECT_LE(q.code_changes, 1.0);
+}
+
 }  // namespace
 }  // namespace casg::eval

@@ -56,6 +56,7 @@ inline model::ModelConfig tiny_config() {
   c.sem_latent = 4;
   c.sem_codes = 8;
   c.sem_window = 4;
+  c.sem_stride = 2;  // two codes per window
   c.sem_weight = 1.0;  // on: the tests see what the SEM does
   return c;
 }

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -60,11 +61,17 @@ TEST(CasgConfig, RoundTripsAndPresets) {
   const double mb = model::parameter_count(c) * 4.0 / 1e6;
   EXPECT_GT(mb, 60);
   EXPECT_LT(mb, 110);
-  c.sem_window = 17;
+  EXPECT_EQ(c.sem_stride, 4);
+  EXPECT_FALSE(c.sem_single_code);
+  EXPECT_EQ(c.sem_upsample, "linear");
+  c.sem_window = 20;
+  c.sem_stride = 5;
   c.wavlm_path = "/somewhere/wavlm";
   model::save_config(dir / "config.json", c);
   const model::ModelConfig r = model::load_config(dir / "config.json");
-  EXPECT_EQ(r.sem_window, 17);
+  EXPECT_EQ(r.sem_window, 20);
+  EXPECT_EQ(r.sem_stride, 5);
+  EXPECT_EQ(r.sem_codes_per_window(), 4);
   EXPECT_EQ(r.wavlm_path, "/somewhere/wavlm");
   EXPECT_EQ(r.hidden, 1024);
   EXPECT_EQ(model::config_json(r), model::config_json(c));
@@ -74,6 +81,14 @@ TEST(CasgConfig, RoundTripsAndPresets) {
   io::write_file_atomic(dir / "old.json", R"({"format": "casg-model", "version": 1, "audio": {"n_mels": 80}})");
   const model::ModelConfig old = model::load_config(dir / "old.json");
   EXPECT_FALSE(old.normalize_audio);
+  // Version 1 had the single-code SEM: one code per window, the decoder from zero, no
+  // sem.decoder.initial to load.
+  EXPECT_EQ(old.sem_stride, old.sem_window);
+  EXPECT_TRUE(old.sem_single_code);
+  for (const model::ParamSpec& s : model::parameter_specs(old)) EXPECT_NE(s.name.rfind("sem.decoder.initial", 0), 0u);
+  bool initial = false;
+  for (const model::ParamSpec& s : model::parameter_specs(r)) initial = initial || s.name == "sem.decoder.initial.weight";
+  EXPECT_TRUE(initial);
   size_t audio_stats = 0;
   for (const model::ParamSpec& s : model::parameter_specs(old)) audio_stats += s.name.rfind("norm.audio", 0) == 0;
   EXPECT_EQ(audio_stats, 0u);
@@ -95,8 +110,12 @@ TEST(CasgConfig, RoundTripsAndPresets) {
            {R"("fps": 1e308)", "fps must be in (0, 1000]"},
            {R"("sample_rate": 1)", "sample_rate must be 4000-768000 Hz"},
            {R"("generator": {"layers": 1000000})", "layers = 1000000 is more than 64"},
-           {R"("trained": "yes")", "trained must be true or false"}}) {
-    io::write_file_atomic(dir / "typed.json", R"({"format": "casg-model", "version": 1, )" + field + "}");
+           {R"("trained": "yes")", "trained must be true or false"},
+           {R"("version": 3)", "config version 3 is not one this casg reads (1-2)"},
+           {R"("version": 2, "sem": {"upsample": "cubic"})", "sem.upsample must be \"hold\" or \"linear\", got \"cubic\""},
+           {R"("version": 2, "sem": {"window": 32, "stride": 5})", "sem.stride must be positive and divide sem.window (32), got 5"}}) {
+    const std::string version = field.find("\"version\"") == std::string::npos ? R"("version": 1, )" : "";
+    io::write_file_atomic(dir / "typed.json", R"({"format": "casg-model", )" + version + field + "}");
     try {
       model::load_config(dir / "typed.json");
       ADD_FAILURE() << field;
@@ -154,5 +173,33 @@ TEST(CasgModelDir, SaveLoadAndErrors) {
   expect_error(dir / "m4", "generator.output.weight");
   // Not a directory.
   expect_error(dir / "nope", "nope");
+  fs::remove_all(dir);
+}
+
+// A version-1 model (the single-code SEM, no sem.decoder.initial) loads as that design; its
+// weights under a version-2 config (a temporal SEM) are refused, naming the missing tensor.
+TEST(CasgModelDir, VersionOneModelsLoadAsTheSingleCodeSem) {
+  const fs::path dir = temp_dir("v1");
+  model::ModelConfig c = test::tiny_config();
+  c.sem_single_code = true;
+  c.sem_stride = c.sem_window;
+  model::save_model(dir / "m", model::init_model(c, test::tiny_skeleton(5, 20, 3), 42));
+  nlohmann::json j = nlohmann::json::parse(io::read_file(dir / "m/config.json"));
+  j["version"] = 1;
+  j["sem"].erase("stride");
+  j["sem"].erase("single_code");
+  io::write_file_atomic(dir / "m/config.json", j.dump(2));
+  const model::CasgModel v1 = model::load_model(dir / "m");
+  EXPECT_TRUE(v1.config.sem_single_code);
+  EXPECT_EQ(v1.config.sem_codes_per_window(), 1);
+  EXPECT_EQ(v1.params.count("sem.decoder.initial.weight"), 0u);
+  j["version"] = 2;
+  io::write_file_atomic(dir / "m/config.json", j.dump(2));
+  try {
+    model::load_model(dir / "m");
+    ADD_FAILURE() << "single-code weights read as a temporal SEM";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("sem.decoder.initial.weight"), std::string::npos) << e.what();
+  }
   fs::remove_all(dir);
 }

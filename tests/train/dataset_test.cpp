@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -65,10 +67,29 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   EXPECT_EQ(c.clips[0].val_from, 90 - 15);
   EXPECT_TRUE(c.clips[1].mirrored);
   EXPECT_EQ(int64_t(c.clips[0].text.size()), ((90 - 8) / 4 + 1) * 24);
+  // Take b has no transcript: its windows' rows are zero, read as no words.
+  EXPECT_NE(train::window_text(c, {0, 40}), nullptr);
+  EXPECT_EQ(train::window_text(c, {2, 40}), nullptr);
+  EXPECT_TRUE(std::all_of(c.clips[2].text.begin(), c.clips[2].text.end(), [](float v) { return v == 0.0f; }));
+  EXPECT_FALSE(std::all_of(c.clips[0].text.begin(), c.clips[0].text.end(), [](float v) { return v == 0.0f; }));
   EXPECT_EQ(c.in_stats.dims(), c.Dp);
   // The mirror differs from its source but has the same audio.
   EXPECT_NE(c.clips[0].pose, c.clips[1].pose);
   EXPECT_EQ(c.clips[0].audio, c.clips[1].audio);
+  // A version-1 cache embedded "" for a window without words: with text, it is refused.
+  const std::string index = io::read_file(d / "cache/index.json");
+  std::string v1 = index;
+  const size_t at = v1.find("\"version\": 2");
+  ASSERT_NE(at, std::string::npos);
+  v1.replace(at, 12, "\"version\": 1");
+  io::write_file_atomic(d / "cache/index.json", v1);
+  try {
+    train::load_cache(d / "cache");
+    ADD_FAILURE() << "a version-1 cache with text loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("version-1 cache with text embeddings"), std::string::npos) << e.what();
+  }
+  io::write_file_atomic(d / "cache/index.json", index);
   // Preparing again needs --overwrite, then replaces the cache whole.
   EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
   o.overwrite = true;

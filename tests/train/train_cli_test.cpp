@@ -46,6 +46,15 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   EXPECT_EQ(cfg["wavlm"]["dim"], 32);
   EXPECT_EQ(cfg["wavlm"]["layer"], 2);
   EXPECT_EQ(cfg["wavlm"]["rate"], 800.0);
+  // The temporal SEM alone: 8 codes a 32-frame window; no text in this cache.
+  r = run_casg("eval sem --model " + p("model") + " --cache " + p("cache") + " --part train --joints Spine2,LeftArm,RightArm --json " + p("sem.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("codes per window      8"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(the cache has no text)"), std::string::npos) << r.output;
+  const auto sem = nlohmann::json::parse(std::ifstream(d / "sem.json"));
+  EXPECT_EQ(sem["codes_per_window"], 8);
+  EXPECT_EQ(sem["dead_codes"].get<int>(), sem["codes"].get<int>() - sem["codes_used"].get<int>());
+  EXPECT_EQ(sem["same_word_pairs"], 0);
   r = run_casg("train gen --model " + p("model") + common + " --window 16 --stride 16");
   ASSERT_EQ(r.status, 0) << r.output;
   r = run_casg("generate --model " + p("model") + " --audio " + p("data/spk1/a.wav") + " --out " + p("a.bvh") +
@@ -53,6 +62,10 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(r.output.find("untrained"), std::string::npos) << r.output;
   EXPECT_EQ(casg::motion::read_bvh(d / "a.bvh").frames, 90);
+  r = run_casg("generate --model " + p("model") + " --audio " + p("data/spk1/a.wav") + " --out " + p("s.bvh") +
+               " --device cpu --sem-weight 1");  // the temporal SEM crossfaded in
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(casg::motion::read_bvh(d / "s.bvh").frames, 90);
 
   // A WavLM-branch model cannot train on a cache without WavLM features.
   r = run_casg("data prepare --data " + p("data") + " --out " + p("plain") + " --val-seconds 0.8 --quiet");

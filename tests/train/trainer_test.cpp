@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -27,11 +28,17 @@ struct Fixture {
   model::CasgModel model;  // with the WavLM branch when the cache has WavLM features
 };
 
-// The synthetic dataset's cache (with WavLM features of the tiny test WavLM when `wavlm`) and a
-// tiny model for it; built once per process, and the WavLM one only by the tests that use it.
-Fixture make_fixture(bool wavlm) {
+// What the fixture's cache holds beside motion and audio.
+enum class Data { plain, wavlm, text };
+
+// The synthetic dataset's cache (with WavLM features of the tiny test WavLM, or CLIP embeddings
+// of the tiny test CLIP over the SEM's windows: take a has words, take b none) and a tiny model
+// for it; built once per process, each kind only by the tests that use it.
+Fixture make_fixture(Data data) {
+  const bool wavlm = data == Data::wavlm;
   Fixture x;
-  x.dir = fs::temp_directory_path() / ("casg_trainer_test_" + std::to_string(::getpid()) + (wavlm ? "_wavlm" : ""));
+  x.dir = fs::temp_directory_path() /
+          ("casg_trainer_test_" + std::to_string(::getpid()) + "_" + std::to_string(int(data)));
   fs::remove_all(x.dir);
   train_fixture::write_synthetic_dataset(x.dir / "data");
   train::PrepareOptions o;
@@ -42,6 +49,12 @@ Fixture make_fixture(bool wavlm) {
   if (wavlm) {
     o.wavlm_dir = fs::path(CASG_TEST_DATA) / "model/wavlm_base";
     o.wavlm_on_cpu = true;
+  }
+  if (data == Data::text) {
+    o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
+    o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+    o.text_window = train_fixture::tiny_config().sem_window;
+    o.text_stride = o.text_window / 2;
   }
   train::prepare_cache(o, train_fixture::tiny_config());
   x.cache = train::load_cache(x.dir / "cache");
@@ -61,7 +74,7 @@ Fixture make_fixture(bool wavlm) {
 
 // The fixtures' folders go when the process ends.
 struct Fixtures {
-  std::unique_ptr<Fixture> made[2];
+  std::unique_ptr<Fixture> made[3];
   ~Fixtures() {
     std::error_code ec;
     for (const auto& f : made)
@@ -69,10 +82,10 @@ struct Fixtures {
   }
 };
 
-Fixture& fixture(bool wavlm = false) {
+Fixture& fixture(Data data = Data::plain) {
   static Fixtures all;
-  std::unique_ptr<Fixture>& f = all.made[wavlm ? 1 : 0];
-  if (!f) f = std::make_unique<Fixture>(make_fixture(wavlm));
+  std::unique_ptr<Fixture>& f = all.made[int(data)];
+  if (!f) f = std::make_unique<Fixture>(make_fixture(data));
   return *f;
 }
 
@@ -88,9 +101,9 @@ train::TrainOptions options() {
 }
 
 std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m, train::TrainOptions o,
-                                     bool wavlm = false) {
+                                     Data data = Data::plain) {
   if (!sem) o.window = 16;
-  const train::Cache& cache = fixture(wavlm).cache;
+  const train::Cache& cache = fixture(data).cache;
   return sem ? train::make_sem_trainer(ctx, m, cache, o) : train::make_gen_trainer(ctx, m, cache, o);
 }
 
@@ -101,15 +114,16 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
 // the gesture encoder's ReLUs across their kinks, which the free-running rollout (every frame
 // feeds the next) carries far, while at 3e-4 float32 rounding of the loss shows. A wrong
 // gradient disagrees at every step.
-void gradient_check(bool sem, bool wavlm = false, bool teacher_forcing = false) {
+void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false) {
   Context ctx = Context::cpu();
-  model::CasgModel m = fixture(wavlm).model;
+  model::CasgModel m = fixture(data).model;
+  if (data == Data::plain) m.config.sem_upsample = "hold";  // both upsamplings: the text check's is the default
   train::TrainOptions o = options();
   o.text_weight = 0.5f;
   o.gen.distance = train::Distance::mse;
   o.gen.teacher_forcing = teacher_forcing;
   const std::vector<float> steps = sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 3e-4f};
-  auto t = make(sem, ctx, m, o, wavlm);
+  auto t = make(sem, ctx, m, o, data);
   t->probe(true);
   auto& ps = t->trainable().params();
   std::vector<std::vector<float>> grads;
@@ -186,9 +200,49 @@ void resume_check(bool sem) {
 }  // namespace
 
 TEST(Trainer, SemGradientMatchesFiniteDifferences) { gradient_check(true); }
+TEST(Trainer, SemWithTextGradientMatchesFiniteDifferences) { gradient_check(true, Data::text); }
 TEST(Trainer, GenGradientMatchesFiniteDifferences) { gradient_check(false); }
-TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) { gradient_check(false, false, true); }
-TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(false, true); }
+TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) { gradient_check(false, Data::plain, true); }
+TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(false, Data::wavlm); }
+// The text term is the mean over the windows with words: adding word-less windows (take b's) to
+// the batch leaves it as it is (each window's codes depend on that window alone).
+TEST(Trainer, SemTextTermCountsOnlyWindowsWithWords) {
+  Context ctx = Context::cpu();
+  const train::Cache& cache = fixture(Data::text).cache;
+  const int64_t W = fixture(Data::text).model.config.sem_window;
+  const std::vector<train::Window> ws = train::make_windows(cache, W, cache.text_stride, false);
+  const auto worded = size_t(std::count_if(ws.begin(), ws.end(), [&](const train::Window& w) {
+    return train::window_text(cache, w) != nullptr;
+  }));
+  ASSERT_GT(worded, 0u);
+  ASSERT_LT(worded, ws.size());
+  ASSERT_NE(train::window_text(cache, ws.front()), nullptr);  // take a's windows come first
+  auto text_term = [&](size_t batch) {
+    model::CasgModel m = fixture(Data::text).model;
+    train::TrainOptions o = options();
+    o.batch = int64_t(batch);
+    for (const auto& [name, v] : make(true, ctx, m, o, Data::text)->probe(false))
+      if (name == "text") return v;
+    ADD_FAILURE() << "no text term";
+    return 0.0;
+  };
+  const double words_only = text_term(worded), all = text_term(ws.size());
+  EXPECT_GT(words_only, 0.0);
+  EXPECT_NEAR(all, words_only, 1e-5 * words_only);
+}
+
+TEST(Trainer, SemRefusesAVersionOneSingleCodeSem) {
+  Context ctx = Context::cpu();
+  model::CasgModel m = fixture().model;
+  m.config.sem_single_code = true;
+  try {
+    make(true, ctx, m, options());
+    ADD_FAILURE() << "a single-code SEM was trained";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("version-1 single-code"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Trainer, SemResumeEqualsUninterrupted) { resume_check(true); }
 TEST(Trainer, GenResumeEqualsUninterrupted) { resume_check(false); }
 
@@ -278,11 +332,12 @@ TEST(Trainer, GenLogsEveryTermAndSkipsThoseWeighedZero) {
 
 TEST(Trainer, VulkanStepMatchesCpu) {
   for (int stage : {0, 1, 2}) {  // sem, gen, gen with the WavLM branch
-    const bool sem = stage == 0, wavlm = stage == 2;
+    const bool sem = stage == 0;
+    const Data data = stage == 2 ? Data::wavlm : Data::plain;
     Context cpu = Context::cpu(), vk = Context::vulkan();
-    model::CasgModel m1 = fixture(wavlm).model, m2 = fixture(wavlm).model;
-    auto a = make(sem, cpu, m1, options(), wavlm);
-    auto b = make(sem, vk, m2, options(), wavlm);
+    model::CasgModel m1 = fixture(data).model, m2 = fixture(data).model;
+    auto a = make(sem, cpu, m1, options(), data);
+    auto b = make(sem, vk, m2, options(), data);
     for (int i = 0; i < 3; ++i) {
       const double x = a->step()[0].second, y = b->step()[0].second;
       // Step 0 is the same computation; later steps drift apart through Adam's normalised
@@ -292,18 +347,19 @@ TEST(Trainer, VulkanStepMatchesCpu) {
   }
 }
 
-// The same gradients on both backends, for every parameter: the SEM, and the generator in both
-// rollouts with the WavLM branch (its inputs reach every stage). This catches a temporary freed
+// The same gradients on both backends, for every parameter: the SEM with its text term, and the
+// generator in both rollouts with the WavLM branch (its inputs reach every stage). This catches a temporary freed
 // before the recorded step runs (its memory handed to a later tensor), which a loss curve hides.
 TEST(Trainer, VulkanGradientsMatchCpu) {
   for (int mode : {0, 1, 2}) {  // sem, gen free-running, gen teacher-forced
     const bool sem = mode == 0, teacher_forcing = mode == 2;
+    const Data data = sem ? Data::text : Data::wavlm;
     Context cpu = Context::cpu(), vk = Context::vulkan();
-    model::CasgModel m1 = fixture(!sem).model, m2 = fixture(!sem).model;
+    model::CasgModel m1 = fixture(data).model, m2 = fixture(data).model;
     train::TrainOptions o = options();
     o.gen.teacher_forcing = teacher_forcing;
-    auto a = make(sem, cpu, m1, o, !sem);
-    auto b = make(sem, vk, m2, o, !sem);
+    auto a = make(sem, cpu, m1, o, data);
+    auto b = make(sem, vk, m2, o, data);
     a->probe(true);
     b->probe(true);
     auto& pa = a->trainable().params().params();
