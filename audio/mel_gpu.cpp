@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/gemm.hpp"
 #include "runtime/kernel.hpp"
 
@@ -24,11 +25,6 @@ struct StftPush {
   // db
   float amin, offset;
 };
-
-uint32_t u32(int64_t v, const char* what) {
-  check(v >= 0 && v <= INT32_MAX, std::string("mel: ") + what + " out of range");
-  return uint32_t(v);
-}
 
 void dispatch(Context& ctx, const StftPush& p, const Tensor& src, Tensor& dst, int64_t n,
               vk::Work work) {
@@ -95,41 +91,33 @@ void mel_spectrogram(Context& ctx, const float* samples, size_t n, const MelGpuP
     } else {
       StftPush push{};
       push.op = uint32_t(StftOp::frames);
-      push.count = u32(count * n_fft, "frame block");
-      push.n_samples = u32(int64_t(n), "samples");
-      push.n_fft = u32(n_fft, "n_fft");
-      push.hop = u32(p.hop, "hop");
-      push.first = u32(f0, "frame");
+      push.count = to_u31(count * n_fft, "mel: frame block");
+      push.n_samples = to_u31(int64_t(n), "mel: samples");
+      push.n_fft = to_u31(n_fft, "mel: n_fft");
+      push.hop = to_u31(p.hop, "mel: hop");
+      push.first = to_u31(f0, "mel: frame");
       push.pad = p.center ? int32_t(n_fft / 2) : 0;
       push.pad_mode = pad_mode_code(p.pad_mode);
       dispatch(ctx, push, x, fr, count * n_fft, {0.0, 8.0 * double(count * n_fft)});
     }
     // 2. windowed DFT
-    GemmArgs g;
-    g.M = count;
-    g.N = plan.cols;
-    g.K = n_fft;
-    gemm(ctx, fr, plan.basis, Tensor(), spec, g);
+    gemm(ctx, fr, plan.basis, Tensor(), spec, {.M = count, .N = plan.cols, .K = n_fft});
     // 3. power
     if (ctx.is_cpu()) {
       detail::stft_power_rows_cpu(spec.data(), count, bins, plan.cols, p.power, pw.data());
     } else {
       StftPush push{};
       push.op = uint32_t(StftOp::power);
-      push.count = u32(count * bins, "power block");
-      push.bins = u32(bins, "bins");
-      push.cols = u32(plan.cols, "cols");
+      push.count = to_u31(count * bins, "mel: power block");
+      push.bins = to_u31(bins, "mel: bins");
+      push.cols = to_u31(plan.cols, "mel: cols");
       push.power = float(p.power);
       dispatch(ctx, push, spec, pw, count * bins,
                {3.0 * double(count * bins), 12.0 * double(count * bins)});
     }
     // 4. mel filterbank, straight into the output rows
-    GemmArgs m;
-    m.M = count;
-    m.N = p.n_mels;
-    m.K = bins;
-    m.c_offset = f0 * p.n_mels;
-    gemm(ctx, pw, plan.filterbank, Tensor(), out, m);
+    gemm(ctx, pw, plan.filterbank, Tensor(), out,
+         {.M = count, .N = p.n_mels, .K = bins, .c_offset = f0 * p.n_mels});
   }
   for (const Tensor& t : {fr, spec, pw, x})
     if (!t.empty()) ctx.keep_alive(t);
@@ -153,7 +141,7 @@ void power_to_db(Context& ctx, const Tensor& s, Tensor& y, double ref, double am
   }
   StftPush push{};
   push.op = uint32_t(StftOp::db);
-  push.count = u32(s.numel(), "elements");
+  push.count = to_u31(s.numel(), "mel: elements");
   push.amin = float(amin);
   push.offset = offset;
   dispatch(ctx, push, s, y, s.numel(), {2.0 * double(s.numel()), 8.0 * double(s.numel())});

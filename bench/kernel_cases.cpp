@@ -26,11 +26,7 @@ Case gemm_case(const char* name, int64_t M, int64_t N, int64_t K, bool rows_b = 
   c.setup = [=](Context& ctx) -> std::function<void()> {
     Tensor a = ctx.from({M, K}, filled(M * K, 0)), b = ctx.from({K, N}, filled(K * N, 0.1f));
     Tensor out = ctx.zeros({M, N});
-    GemmArgs g;
-    g.M = M;
-    g.N = N;
-    g.K = K;
-    g.trans_b = rows_b;
+    const GemmArgs g{.M = M, .N = N, .K = K, .trans_b = rows_b};
     return [&ctx, a, b, out, g]() mutable { gemm(ctx, a, b, Tensor(), out, g); };
   };
   return c;
@@ -46,9 +42,7 @@ Case conv1d_case(int64_t C, int64_t K, int64_t T) {
   c.setup = [=](Context& ctx) -> std::function<void()> {
     Tensor x = ctx.from({1, C, T}, filled(C * T, 0)), w = ctx.from({C, C, K}, filled(C * C * K, 0.2f));
     Tensor bias = ctx.from({C}, filled(C, 0.1f)), y = ctx.zeros({1, C, T});
-    Conv1dArgs a;
-    a.pad_left = a.pad_right = K / 2;
-    a.padding = Padding::replicate;
+    const Conv1dArgs a{.pad_left = K / 2, .pad_right = K / 2, .padding = Padding::replicate};
     return [&ctx, x, w, bias, y, a]() mutable { conv1d_forward(ctx, x, w, bias, y, a); };
   };
   return c;

@@ -159,10 +159,7 @@ model::HostParams init_extractor_params(const ExtractorConfig& c, uint64_t seed)
 }
 
 Conv1dArgs ConvLayer::args() const {
-  Conv1dArgs a;
-  a.stride = spec.stride;
-  a.pad_left = a.pad_right = spec.pad;
-  return a;
+  return {.stride = spec.stride, .pad_left = spec.pad, .pad_right = spec.pad};
 }
 
 ExtractorNet pack_extractor(Context& ctx, const ExtractorConfig& c, const model::HostParams& p) {

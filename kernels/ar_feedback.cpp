@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -14,16 +15,26 @@ struct Push {
   float dt, alpha;
 };
 
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= INT32_MAX, "ar_feedback: a size or offset exceeds 31 bits");
-  return static_cast<uint32_t>(v);
-}
-
 Push make_push(const ArDims& d, uint32_t mode, int64_t n, int64_t t, int64_t W, uint32_t flags,
                float alpha, int64_t hop = 0) {
-  return Push{mode,     u32(n),   u32(d.B),  u32(d.Dp), u32(d.Dpred), u32(d.Dm()),
-              u32(d.A), u32(d.S), u32(d.Kp), u32(d.H),  u32(d.Ta),    u32(t),
-              u32(W),   flags,    u32(d.audio_base), u32(hop), d.dt, alpha};
+  return Push{mode,
+              to_u31(n, "ar_feedback: n"),
+              to_u31(d.B, "ar_feedback: B"),
+              to_u31(d.Dp, "ar_feedback: Dp"),
+              to_u31(d.Dpred, "ar_feedback: Dpred"),
+              to_u31(d.Dm(), "ar_feedback: Dm"),
+              to_u31(d.A, "ar_feedback: A"),
+              to_u31(d.S, "ar_feedback: S"),
+              to_u31(d.Kp, "ar_feedback: Kp"),
+              to_u31(d.H, "ar_feedback: H"),
+              to_u31(d.Ta, "ar_feedback: Ta"),
+              to_u31(t, "ar_feedback: t"),
+              to_u31(W, "ar_feedback: W"),
+              flags,
+              to_u31(d.audio_base, "ar_feedback: audio_base"),
+              to_u31(hop, "ar_feedback: hop"),
+              d.dt,
+              alpha};
 }
 
 // The encoder layout's first joint column: the root velocities before it are never refined.

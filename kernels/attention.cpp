@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
@@ -31,11 +32,6 @@ struct Rows {
   const Tensor* t;
   int64_t off, rs, bs;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "attention: a size or offset exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 // CPU reference: per (batch, head) scores by Eigen GEMM, stable softmax, ·V; the (batch, head)
 // pairs write disjoint output columns, so the threads take them in any order.
@@ -87,18 +83,34 @@ void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, c
   const uint32_t dl = static_cast<uint32_t>((dim + sg - 1) / sg);
   const uint32_t tq = dl <= 8 ? 4 : dl <= 16 ? 2 : 1;  // bounds the q and accumulator registers
   vk::Kernel& kernel = ctx.device().kernel("attention", {sg, tq, dl});
-  AttnPush push{u32(Tq),    u32(Tk),    u32(dim),   u32(Q.off), u32(Q.rs), u32(Q.bs),
-                u32(K.off), u32(K.rs),  u32(K.bs),  u32(V.off), u32(V.rs), u32(V.bs),
-                u32(O.off), u32(O.rs),  u32(O.bs),  scale,
+  AttnPush push{to_u32(Tq, "attention: Tq"),
+                to_u32(Tk, "attention: Tk"),
+                to_u32(dim, "attention: dim"),
+                to_u32(Q.off, "attention: Q.off"),
+                to_u32(Q.rs, "attention: Q.rs"),
+                to_u32(Q.bs, "attention: Q.bs"),
+                to_u32(K.off, "attention: K.off"),
+                to_u32(K.rs, "attention: K.rs"),
+                to_u32(K.bs, "attention: K.bs"),
+                to_u32(V.off, "attention: V.off"),
+                to_u32(V.rs, "attention: V.rs"),
+                to_u32(V.bs, "attention: V.bs"),
+                to_u32(O.off, "attention: O.off"),
+                to_u32(O.rs, "attention: O.rs"),
+                to_u32(O.bs, "attention: O.bs"),
+                scale,
                 (bias.empty() ? 0u : 1u) | (causal ? 2u : 0u)};
   const double pairs = double(B) * heads * Tq * Tk * (causal ? 0.5 : 1.0);
   const vk::Work work{4.0 * pairs * dim,
                       4.0 * B * heads * dim * (2.0 * Tq + 2.0 * Tk) + (bias.empty() ? 0 : 4.0 * pairs)};
-  ctx.sequence().dispatch(kernel,
-                          {vk::in(Q.t->buffer()), vk::in(K.t->buffer()), vk::in(V.t->buffer()),
-                           vk::in(bias.empty() ? ctx.dummy() : bias.buffer()),
-                           vk::out(O.t->buffer())},
-                          push, {u32((Tq + tq - 1) / tq), u32(heads), u32(B)}, work);
+  ctx.sequence().dispatch(
+      kernel,
+      {vk::in(Q.t->buffer()), vk::in(K.t->buffer()), vk::in(V.t->buffer()),
+       vk::in(bias.empty() ? ctx.dummy() : bias.buffer()), vk::out(O.t->buffer())},
+      push,
+      {to_u32((Tq + tq - 1) / tq, "attention: query blocks"), to_u32(heads, "attention: heads"),
+       to_u32(B, "attention: B")},
+      work);
 }
 
 }  // namespace

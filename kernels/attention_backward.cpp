@@ -6,8 +6,9 @@
 #include <tuple>
 
 #include "core/error.hpp"
-#include "kernels/parallel.hpp"
+#include "core/narrow.hpp"
 #include "kernels/linear.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -32,11 +33,6 @@ struct Rows {
   const Tensor* t = nullptr;
   int64_t off = 0, rs = 0, bs = 0;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "attention_backward: a size or offset exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 struct Dims {
   int64_t B, Tq, Tk, heads, dim;
@@ -121,17 +117,17 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
   ctx.keep_alive(dS);
   const vk::Buffer& dummy = ctx.dummy();
   auto pack = [](const Rows& r, uint32_t* o) {
-    o[0] = u32(r.off);
-    o[1] = u32(r.rs);
-    o[2] = u32(r.bs);
+    o[0] = to_u32(r.off, "attention_backward: offset");
+    o[1] = to_u32(r.rs, "attention_backward: row stride");
+    o[2] = to_u32(r.bs, "attention_backward: batch stride");
   };
   BwdPush push{};
-  push.Tq = u32(D.Tq);
-  push.Tk = u32(D.Tk);
-  push.dim = u32(D.dim);
-  push.heads = u32(D.heads);
+  push.Tq = to_u32(D.Tq, "attention_backward: Tq");
+  push.Tk = to_u32(D.Tk, "attention_backward: Tk");
+  push.dim = to_u32(D.dim, "attention_backward: dim");
+  push.heads = to_u32(D.heads, "attention_backward: heads");
   push.flags = (bias.empty() ? 0 : kHasBias) | (causal ? kCausal : 0) | (O.t ? kWriteO : 0) |
-               (u32(D.B) << 8);
+               (to_u32(D.B, "attention_backward: B") << 8);
   push.scale = scale;
   pack(Q, push.q);
   pack(K, push.k);
@@ -156,12 +152,14 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
     pack(dQw, push.dq);
   }
   push.mode = 0;
-  ctx.sequence().dispatch(kernel,
-                          {in(Q), in(K), in(V), vk::in(bias_buf), in(dO), vk::out(P.buffer()),
-                           vk::out(dS.buffer()), out(dQw), vk::in(dummy), vk::in(dummy),
-                           vk::in(dummy), out(O)},
-                          push, {u32(D.Tq), u32(D.heads), u32(D.B)},
-                          {pairs * D.dim * (O.t ? 8.0 : 6.0), 4.0 * pairs * 2});
+  ctx.sequence().dispatch(
+      kernel,
+      {in(Q), in(K), in(V), vk::in(bias_buf), in(dO), vk::out(P.buffer()), vk::out(dS.buffer()),
+       out(dQw), vk::in(dummy), vk::in(dummy), vk::in(dummy), out(O)},
+      push,
+      {to_u32(D.Tq, "attention_backward: Tq"), to_u32(D.heads, "attention_backward: heads"),
+       to_u32(D.B, "attention_backward: B")},
+      {pairs * D.dim * (O.t ? 8.0 : 6.0), 4.0 * pairs * 2});
   if (dK.t || dV.t) {
     Tensor dk_scratch, dv_scratch;
     Rows dKw = dK, dVw = dV;
@@ -175,17 +173,20 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
         pack(*rows, slot);
       }
     push.mode = 1;
-    ctx.sequence().dispatch(kernel,
-                            {in(Q), vk::in(dummy), vk::in(dummy), vk::in(dummy), in(dO),
-                             vk::in(P.buffer()), vk::in(dS.buffer()), vk::in(dummy), out(dKw),
-                             out(dVw), vk::in(dummy), vk::in(dummy)},
-                            push, {u32(D.Tk), u32(D.heads), u32(D.B)},
-                            {pairs * D.dim * 4.0, 4.0 * pairs * 2});
+    ctx.sequence().dispatch(
+        kernel,
+        {in(Q), vk::in(dummy), vk::in(dummy), vk::in(dummy), in(dO), vk::in(P.buffer()),
+         vk::in(dS.buffer()), vk::in(dummy), out(dKw), out(dVw), vk::in(dummy), vk::in(dummy)},
+        push,
+        {to_u32(D.Tk, "attention_backward: Tk"), to_u32(D.heads, "attention_backward: heads"),
+         to_u32(D.B, "attention_backward: B")},
+        {pairs * D.dim * 4.0, 4.0 * pairs * 2});
   }
   if (dbias) {
     push.mode = 2;
     const int64_t n = D.heads * D.Tq * D.Tk, groups = (n + 63) / 64;
-    const uint32_t gx = u32(std::min<int64_t>(groups, 65535)), gy = u32((groups + gx - 1) / gx);
+    const uint32_t gx = to_u32(std::min<int64_t>(groups, 65535), "attention_backward: workgroups"),
+                   gy = to_u32((groups + gx - 1) / gx, "attention_backward: workgroup rows");
     ctx.sequence().dispatch(kernel,
                             {vk::in(dummy), vk::in(dummy), vk::in(dummy), vk::in(dummy),
                              vk::in(dummy), vk::in(dummy), vk::in(dS.buffer()), vk::in(dummy),

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/gemm.hpp"
 #include "runtime/kernel.hpp"
 
@@ -26,11 +27,6 @@ struct ConvPush {
   uint32_t batch;
   uint32_t tq;         // mode 3: length of dxpad
 };
-
-uint32_t u32(int64_t v, const char* what) {
-  check(v >= 0 && v <= INT32_MAX, std::string("conv1d: ") + what + " out of range");
-  return static_cast<uint32_t>(v);
-}
 
 // Index into x's time axis for padded position p (relative to the unpadded start), or -1 for a
 // zero-padded position.
@@ -81,19 +77,19 @@ Checked check_args(const Tensor& x, const Tensor& w, const Conv1dArgs& a) {
 
 ConvPush make_push(const Conv1dDims& d, const Conv1dArgs& a, int64_t Tout) {
   ConvPush p{};
-  p.Cin = u32(d.in_channels, "Cin");
-  p.T = u32(d.length, "T");
-  p.Cout = u32(d.out_channels, "Cout");
-  p.K = u32(d.kernel, "K");
-  p.Tout = u32(Tout, "Tout");
-  p.stride = u32(a.stride, "stride");
-  p.dilation = u32(a.dilation, "dilation");
-  p.pad_left = u32(a.pad_left, "pad_left");
-  p.cin_g = u32(d.in_channels / a.groups, "Cin/groups");
-  p.cout_g = u32(d.out_channels / a.groups, "Cout/groups");
+  p.Cin = to_u31(d.in_channels, "conv1d: Cin");
+  p.T = to_u31(d.length, "conv1d: T");
+  p.Cout = to_u31(d.out_channels, "conv1d: Cout");
+  p.K = to_u31(d.kernel, "conv1d: K");
+  p.Tout = to_u31(Tout, "conv1d: Tout");
+  p.stride = to_u31(a.stride, "conv1d: stride");
+  p.dilation = to_u31(a.dilation, "conv1d: dilation");
+  p.pad_left = to_u31(a.pad_left, "conv1d: pad_left");
+  p.cin_g = to_u31(d.in_channels / a.groups, "conv1d: Cin/groups");
+  p.cout_g = to_u31(d.out_channels / a.groups, "conv1d: Cout/groups");
   p.replicate = a.padding == Padding::replicate ? 1u : 0u;
   p.act = static_cast<uint32_t>(a.act);
-  p.batch = u32(d.batch, "batch");
+  p.batch = to_u31(d.batch, "conv1d: batch");
   return p;
 }
 
@@ -123,10 +119,8 @@ void conv1d_forward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* x
   const int64_t R = cin_g * d.kernel;
   std::vector<float> col(static_cast<size_t>(R * Tout));
   // The products go through gemm_cpu, which shares them among the CPU threads.
-  GemmArgs wx;  // Y[cout_g, Tout] = W[cout_g, R] · col[R, Tout]
-  wx.M = cout_g;
-  wx.N = Tout;
-  wx.K = R;
+  // Y[cout_g, Tout] = W[cout_g, R] · col[R, Tout]
+  const GemmArgs wx{.M = cout_g, .N = Tout, .K = R};
   for (int64_t b = 0; b < d.batch; ++b)
     for (int64_t g = 0; g < a.groups; ++g) {
       im2col(d, a, x + (b * d.in_channels + g * cin_g) * d.length, cin_g, Tout, col.data());
@@ -150,17 +144,10 @@ void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* 
   std::vector<float> col(dw ? static_cast<size_t>(R * Tout) : 0);
   std::vector<float> dcol(dx ? static_cast<size_t>(R * Tout) : 0);
   if (dx) std::fill(dx, dx + d.batch * d.in_channels * T, 0.0f);
-  GemmArgs gw;  // dW[cout_g, R] += dY[cout_g, Tout] · col[R, Tout]ᵀ
-  gw.M = cout_g;
-  gw.N = R;
-  gw.K = Tout;
-  gw.trans_b = true;
-  gw.beta = 1.0f;
-  GemmArgs gx;  // dcol[R, Tout] = W[cout_g, R]ᵀ · dY[cout_g, Tout]
-  gx.M = R;
-  gx.N = Tout;
-  gx.K = cout_g;
-  gx.trans_a = true;
+  // dW[cout_g, R] += dY[cout_g, Tout] · col[R, Tout]ᵀ
+  const GemmArgs gw{.M = cout_g, .N = R, .K = Tout, .trans_b = true, .beta = 1.0f};
+  // dcol[R, Tout] = W[cout_g, R]ᵀ · dY[cout_g, Tout]
+  const GemmArgs gx{.M = R, .N = Tout, .K = cout_g, .trans_a = true};
   for (int64_t b = 0; b < d.batch; ++b)
     for (int64_t g = 0; g < a.groups; ++g) {
       const float* dyg = dy + (b * d.out_channels + g * cout_g) * Tout;
@@ -206,7 +193,8 @@ void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor
   p.has_bias = bias.empty() ? 0u : 1u;
   p.co_blocks = static_cast<uint32_t>((cout_g + tm - 1) / tm);
   const vk::Groups groups{static_cast<uint32_t>((Tout + sg * tn - 1) / (sg * tn)),
-                          u32(p.co_blocks * a.groups, "Cout blocks"), u32(d.batch, "batch")};
+                          to_u31(p.co_blocks * a.groups, "conv1d: Cout blocks"),
+                          to_u31(d.batch, "conv1d: batch")};
   const double macs = double(d.batch) * d.out_channels * Tout * (d.in_channels / a.groups) * d.kernel;
   const vk::Work work{2.0 * macs, 4.0 * (x.numel() + w.numel() + y.numel())};
   ctx.sequence().dispatch(ctx.device().kernel("conv1d", {sg, tm, tn}),
@@ -238,7 +226,7 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
                  double flops) {
     ConvPush p = make_push(d, a, Tout);
     p.mode = mode;
-    p.n = u32(out.numel(), "gradient size");
+    p.n = to_u31(out.numel(), "conv1d: gradient size");
     p.tq = tq;
     const uint32_t wg = static_cast<uint32_t>((out.numel() + 63) / 64);
     const uint32_t gx = std::min<uint32_t>(wg, 65535), gy = (wg + gx - 1) / gx;
@@ -254,12 +242,10 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
     Tensor wt = ctx.zeros({d.in_channels, cout_g, d.kernel});
     Tensor dxpad = ctx.zeros({d.batch, d.in_channels, Tout + span});
     run(2, x, wt, false, 0, 0.0);
-    Conv1dArgs t;
-    t.dilation = a.dilation;
-    t.groups = a.groups;
-    t.pad_left = t.pad_right = span;
+    const Conv1dArgs t{
+        .dilation = a.dilation, .groups = a.groups, .pad_left = span, .pad_right = span};
     conv1d_forward(ctx, dy, wt, Tensor(), dxpad, t);
-    run(3, dxpad, *dx, false, u32(Tout + span, "padded length"), double(dx->numel()));
+    run(3, dxpad, *dx, false, to_u31(Tout + span, "conv1d: padded length"), double(dx->numel()));
     ctx.keep_alive(wt);
     ctx.keep_alive(dxpad);
   } else if (dx) {
@@ -271,7 +257,7 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
     ConvPush p = make_push(d, a, Tout);
     p.co_blocks = static_cast<uint32_t>((cout_g + tm - 1) / tm);
     const vk::Groups groups{static_cast<uint32_t>((cin_g * d.kernel + sg * tn - 1) / (sg * tn)),
-                            u32(p.co_blocks * a.groups, "Cout blocks"), 1};
+                            to_u31(p.co_blocks * a.groups, "conv1d: Cout blocks"), 1};
     ctx.sequence().dispatch(ctx.device().kernel("conv1d_dw", {sg, tm, tn}),
                             {vk::in(x.buffer()), vk::in(dy.buffer()), vk::inout(dw->buffer())},
                             p, groups, {2.0 * macs, 4.0 * (x.numel() + dy.numel() + 2 * w.numel())});

@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
@@ -27,11 +28,6 @@ struct GemmPush {
 // long products run as K slices accumulated with beta = 1.
 constexpr int64_t kMaxSliceK = 16384;
 
-uint32_t u32(int64_t v, const char* what) {
-  check(v >= 0 && v <= UINT32_MAX, std::string("gemm: ") + what + " out of range");
-  return static_cast<uint32_t>(v);
-}
-
 // Which shader variant computes this product (shaders/CMakeLists.txt lists them). cols is the
 // columns per lane (per workgroup for gemv).
 struct KernelChoice {
@@ -42,7 +38,8 @@ struct KernelChoice {
 
 KernelChoice choose_kernel(const GemmArgs& g) {
   const bool vec4_k = g.K % 4 == 0 && g.a_offset % 4 == 0 && g.b_offset % 4 == 0;
-  if (g.trans_b && g.M <= 8 && vec4_k) {  // few rows against a [N,K] matrix: streamed rows
+  // few rows against a [N,K] matrix: streamed rows
+  if (g.trans_b && takes_gemv_path(g.M) && vec4_k) {
     if (g.M == 1) return {"gemv_m1", 1, 8, true};
     if (g.M == 2) return {"gemv_m2", 2, 8, true};
     if (g.M <= 4) return {"gemv_m4", 4, 4, true};
@@ -114,18 +111,22 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
   check(!(g.trans_a && g.trans_b), "gemm: trans_a and trans_b together are not supported");
   const int64_t ldc = g.ldc ? g.ldc : g.N;
   check(ldc >= g.N, "gemm: ldc smaller than N");
-  check(g.a_offset + g.M * g.K <= a.numel(),
-        "gemm: A has " + std::to_string(a.numel()) + " elements, needs " +
-            std::to_string(g.a_offset + g.M * g.K));
-  check(g.b_offset + g.K * g.N <= b.numel(),
-        "gemm: B has " + std::to_string(b.numel()) + " elements, needs " +
-            std::to_string(g.b_offset + g.K * g.N));
-  check(g.M == 0 || g.c_offset + (g.M - 1) * ldc + g.N <= c.numel(),
-        "gemm: C has " + std::to_string(c.numel()) + " elements, too few for " +
-            std::to_string(g.M) + "x" + std::to_string(g.N));
-  check(bias.empty() || bias.numel() == g.N,
-        "gemm: bias has " + std::to_string(bias.numel()) + " elements, expected " +
-            std::to_string(g.N));
+  check(g.a_offset + g.M * g.K <= a.numel(), [&] {
+    return "gemm: A has " + std::to_string(a.numel()) + " elements, needs " +
+           std::to_string(g.a_offset + g.M * g.K);
+  });
+  check(g.b_offset + g.K * g.N <= b.numel(), [&] {
+    return "gemm: B has " + std::to_string(b.numel()) + " elements, needs " +
+           std::to_string(g.b_offset + g.K * g.N);
+  });
+  check(g.M == 0 || g.c_offset + (g.M - 1) * ldc + g.N <= c.numel(), [&] {
+    return "gemm: C has " + std::to_string(c.numel()) + " elements, too few for " +
+           std::to_string(g.M) + "x" + std::to_string(g.N);
+  });
+  check(bias.empty() || bias.numel() == g.N, [&] {
+    return "gemm: bias has " + std::to_string(bias.numel()) + " elements, expected " +
+           std::to_string(g.N);
+  });
   if (ctx.is_cpu()) {
     gemm_cpu(a.data(), b.data(), bias.empty() ? nullptr : bias.data(), c.data(), g);
     return;
@@ -147,11 +148,20 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
     const int64_t a_off = g.a_offset + (g.trans_a ? k0 * g.M : k0);
     const int64_t b_off = g.b_offset + (g.trans_b ? k0 : k0 * g.N);
     const float beta = first ? g.beta : 1.0f;
-    GemmPush push{u32(g.M, "M"), u32(g.N, "N"), u32(kn, "K"), u32(a_off, "a_offset"),
-                  u32(b_off, "b_offset"), 0, u32(g.c_offset, "c_offset"),
-                  first && !bias.empty() ? 1u : 0u, g.alpha, beta,
-                  last ? static_cast<uint32_t>(g.act) : 0u, u32(ldc, "ldc"), u32(g.K, "lda"),
-                  u32(g.K, "ldb")};
+    GemmPush push{to_u32(g.M, "gemm: M"),
+                  to_u32(g.N, "gemm: N"),
+                  to_u32(kn, "gemm: K"),
+                  to_u32(a_off, "gemm: a_offset"),
+                  to_u32(b_off, "gemm: b_offset"),
+                  0,
+                  to_u32(g.c_offset, "gemm: c_offset"),
+                  first && !bias.empty() ? 1u : 0u,
+                  g.alpha,
+                  beta,
+                  last ? static_cast<uint32_t>(g.act) : 0u,
+                  to_u32(ldc, "gemm: ldc"),
+                  to_u32(g.K, "gemm: lda"),
+                  to_u32(g.K, "gemm: ldb")};
     const vk::Work work{2.0 * g.M * g.N * kn,
                         4.0 * (g.M * kn + kn * g.N + g.M * g.N * (beta != 0 ? 2 : 1))};
     ctx.sequence().dispatch(kernel,

@@ -17,6 +17,11 @@ struct GemmArgs {
   int64_t a_offset = 0, b_offset = 0, c_offset = 0, ldc = 0;
 };
 
+// Whether a product of `rows` rows against a B stored [N,K] (trans_b) runs on the GEMV kernels,
+// which stream B's rows (gemv_m8 is the widest); a caller holding a weight in both layouts picks
+// the [N,K] one for such products.
+constexpr bool takes_gemv_path(int64_t rows) { return rows <= 8; }
+
 // bias may be empty (no bias); it has N elements.
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& args);

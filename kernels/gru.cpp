@@ -4,7 +4,8 @@
 #include <cstring>
 
 #include "core/error.hpp"
-#include "kernels/gemm.hpp"
+#include "core/narrow.hpp"
+#include "kernels/linear.hpp"
 #include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
@@ -20,11 +21,6 @@ struct GatePush {
   uint32_t xp_off, gh_off, hp_off, ho_off, hl_off, act_off;
   uint32_t flags;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "gru: a size or offset exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
 
@@ -86,8 +82,15 @@ void gates(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const GateIo& 
     return;
   }
   uint32_t flags = (io.gh ? kHasH : 0) | (io.h_last ? kWriteLast : 0) | (io.acts ? kSaveActs : 0);
-  GatePush push{u32(B),         u32(H),         u32(io.xp_off), u32(io.gh_off), u32(io.hp_off),
-                u32(io.ho_off), u32(io.hl_off), u32(io.act_off), flags};
+  GatePush push{to_u32(B, "gru: B"),
+                to_u32(H, "gru: H"),
+                to_u32(io.xp_off, "gru: xp_off"),
+                to_u32(io.gh_off, "gru: gh_off"),
+                to_u32(io.hp_off, "gru: hp_off"),
+                to_u32(io.ho_off, "gru: ho_off"),
+                to_u32(io.hl_off, "gru: hl_off"),
+                to_u32(io.act_off, "gru: act_off"),
+                flags};
   const vk::Buffer& dummy = ctx.dummy();
   const uint32_t groups = static_cast<uint32_t>((B * H + 63) / 64);
   ctx.sequence().dispatch(
@@ -96,20 +99,6 @@ void gates(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const GateIo& 
        vk::in(io.h_prev ? io.h_prev->buffer() : dummy), vk::out(io.h_out->buffer()),
        vk::out(io.h_last ? io.h_last->buffer() : dummy), vk::out(io.acts ? io.acts->buffer() : dummy)},
       push, {groups, 1, 1}, {20.0 * B * H, 4.0 * B * H * (io.acts ? 13 : 9)});
-}
-
-// y[rows, 3H] (at y_off) = x[rows, in] (at x_off) · Wᵀ (+ bias): the GEMV path for few rows
-// (streams the [3H, in] rows), the GEMM layout otherwise.
-void project(Context& ctx, const LinearWeights& w, bool with_bias, const Tensor& x, int64_t x_off,
-             int64_t rows, Tensor& y, int64_t y_off) {
-  GemmArgs g;
-  g.M = rows;
-  g.N = w.out;
-  g.K = w.in;
-  g.a_offset = x_off;
-  g.c_offset = y_off;
-  g.trans_b = rows <= 8;
-  gemm(ctx, x, g.trans_b ? w.w : w.w_t, with_bias ? w.bias : Tensor(), y, g);
 }
 
 }  // namespace
@@ -185,7 +174,7 @@ void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tenso
   ctx.keep_alive(gh);
   for (int64_t l = 0; l < L; ++l) {
     const GruLayer& Ly = w.layers[l];
-    project(ctx, Ly.ih, true, l == 0 ? x : dst(l - 1), 0, T * B, xp, 0);
+    linear_into(ctx, l == 0 ? x : dst(l - 1), Ly.ih, xp, {.rows = T * B});
     Tensor& o = dst(l);
     for (int64_t t = 0; t < T; ++t) {
       GateIo io;
@@ -194,7 +183,8 @@ void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tenso
       if (t > 0 || !h0.empty()) {
         io.h_prev = t > 0 ? &o : &h0;
         io.hp_off = t > 0 ? (t - 1) * B * H : l * B * H;
-        project(ctx, Ly.hh, false, *io.h_prev, io.hp_off, B, gh, 0);
+        linear_into(ctx, *io.h_prev, Ly.hh, gh,
+                    {.rows = B, .x_offset = io.hp_off, .with_bias = false});
         io.gh = &gh;
       }
       io.h_out = &o;
@@ -227,8 +217,10 @@ void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h) {
   // which the gate kernel then overwrites element by element.
   for (int64_t l = 0; l < L; ++l) {
     const GruLayer& Ly = w.layers[l];
-    project(ctx, Ly.ih, true, l == 0 ? x_t : h, l == 0 ? 0 : (l - 1) * B * H, B, products, 0);
-    project(ctx, Ly.hh, false, h, l * B * H, B, products, B * H3);
+    linear_into(ctx, l == 0 ? x_t : h, Ly.ih, products,
+                {.rows = B, .x_offset = l == 0 ? 0 : (l - 1) * B * H});
+    linear_into(ctx, h, Ly.hh, products,
+                {.rows = B, .x_offset = l * B * H, .y_offset = B * H3, .with_bias = false});
     GateIo io;
     io.xp = &products;
     io.gh = &products;

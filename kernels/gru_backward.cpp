@@ -1,6 +1,7 @@
 #include "kernels/gru_backward.hpp"
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/gemm.hpp"
 #include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
@@ -17,11 +18,6 @@ struct GateBwdPush {
   uint32_t do_off, dhi_off, g_off, hp_off, dxp_off, dgh_off, dho_off;
   uint32_t flags;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "gru_backward: a size or offset exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 // A tensor and an element offset; t == nullptr means absent.
 struct At {
@@ -81,9 +77,16 @@ void gate_backward(Context& ctx, int64_t B, int64_t H, const GateBwdIo& io) {
   if (ctx.is_cpu()) return gate_backward_cpu(io, B, H);
   const uint32_t flags = (io.dh_in.t ? kHasDh : 0) | (io.h_prev.t ? kHasH : 0) |
                          (io.dh_out ? kWriteDh : 0);
-  GateBwdPush push{u32(B),           u32(H),          u32(io.dout.off),   u32(io.dh_in.off),
-                   u32(io.gates.off), u32(io.h_prev.off), u32(io.dxp_off), u32(io.dgh_off),
-                   u32(io.dho_off),  flags};
+  GateBwdPush push{to_u32(B, "gru_backward: B"),
+                   to_u32(H, "gru_backward: H"),
+                   to_u32(io.dout.off, "gru_backward: dout.off"),
+                   to_u32(io.dh_in.off, "gru_backward: dh_in.off"),
+                   to_u32(io.gates.off, "gru_backward: gates.off"),
+                   to_u32(io.h_prev.off, "gru_backward: h_prev.off"),
+                   to_u32(io.dxp_off, "gru_backward: dxp_off"),
+                   to_u32(io.dgh_off, "gru_backward: dgh_off"),
+                   to_u32(io.dho_off, "gru_backward: dho_off"),
+                   flags};
   const vk::Buffer& dummy = ctx.dummy();
   auto buf = [&](const At& a) -> const vk::Buffer& { return a.t ? a.t->buffer() : dummy; };
   ctx.sequence().dispatch(
@@ -91,7 +94,8 @@ void gate_backward(Context& ctx, int64_t B, int64_t H, const GateBwdIo& io) {
       {vk::in(io.dout.t->buffer()), vk::in(buf(io.dh_in)), vk::in(io.gates.t->buffer()),
        vk::in(buf(io.h_prev)), vk::out(io.dxp->buffer()), vk::out(io.dgh->buffer()),
        io.dh_out ? vk::inout(io.dh_out->buffer()) : vk::out(dummy)},
-      push, {u32((B * H + 63) / 64), 1, 1}, {20.0 * B * H, 4.0 * B * H * 14});
+      push, {to_u32((B * H + 63) / 64, "gru_backward: workgroups"), 1, 1},
+      {20.0 * B * H, 4.0 * B * H * 14});
 }
 
 }  // namespace
@@ -160,59 +164,38 @@ void gru_backward(Context& ctx, const GruWeights& w, const Tensor& x, const Tens
       }
       gate_backward(ctx, B, H, io);
       if (need_dh) {  // dh_prev += d(gh)_t · W_hh
-        GemmArgs g;
-        g.M = B;
-        g.N = H;
-        g.K = H3;
-        g.a_offset = t * B * H3;
-        g.c_offset = carry_off;
-        g.beta = 1.0f;
-        g.trans_b = B <= 8;  // GEMV path: W_hh as [H, 3H] rows (the packed w_t)
+        // GEMV path for few rows: W_hh as [H, 3H] rows (the packed w_t)
+        const GemmArgs g{.M = B,
+                         .N = H,
+                         .K = H3,
+                         .trans_b = takes_gemv_path(B),
+                         .beta = 1.0f,
+                         .a_offset = t * B * H3,
+                         .c_offset = carry_off};
         gemm(ctx, dgh, g.trans_b ? Ly.hh.w_t : Ly.hh.w, Tensor(), carry, g);
       }
     }
 
-    GemmArgs gw;  // dW_ih += d(xp)ᵀ · X over all T·B rows
-    gw.M = H3;
-    gw.N = Ly.in;
-    gw.K = T * B;
-    gw.trans_a = true;
-    gw.beta = 1.0f;
+    // dW_ih += d(xp)ᵀ · X over all T·B rows
+    const GemmArgs gw{.M = H3, .N = Ly.in, .K = T * B, .trans_a = true, .beta = 1.0f};
     gemm(ctx, dxp, X, Tensor(), G.w_ih, gw);
     if (T > 1) {  // dW_hh += d(gh)[1:]ᵀ · O[:-1]
-      GemmArgs gh;
-      gh.M = H3;
-      gh.N = H;
-      gh.K = (T - 1) * B;
-      gh.trans_a = true;
-      gh.beta = 1.0f;
-      gh.a_offset = B * H3;
+      const GemmArgs gh{
+          .M = H3, .N = H, .K = (T - 1) * B, .trans_a = true, .beta = 1.0f, .a_offset = B * H3};
       gemm(ctx, dgh, O, Tensor(), G.w_hh, gh);
     }
     if (!h0.empty()) {  // dW_hh += d(gh)[0]ᵀ · h0[l]
-      GemmArgs gh;
-      gh.M = H3;
-      gh.N = H;
-      gh.K = B;
-      gh.trans_a = true;
-      gh.beta = 1.0f;
-      gh.b_offset = l * B * H;
+      const GemmArgs gh{
+          .M = H3, .N = H, .K = B, .trans_a = true, .beta = 1.0f, .b_offset = l * B * H};
       gemm(ctx, dgh, h0, Tensor(), G.w_hh, gh);
     }
     for (auto [src, db] : {std::pair<Tensor*, Tensor*>{&dxp, &G.b_ih}, {&dgh, &G.b_hh}}) {
-      GemmArgs gb;  // db += 1ᵀ · d(·)
-      gb.M = 1;
-      gb.N = H3;
-      gb.K = T * B;
-      gb.beta = 1.0f;
+      const GemmArgs gb{.M = 1, .N = H3, .K = T * B, .beta = 1.0f};  // db += 1ᵀ · d(·)
       gemm(ctx, ones, *src, Tensor(), *db, gb);
     }
     Tensor* din = l > 0 ? &dseq : dx;
     if (din) {  // the layer input's gradient: d(xp) · W_ih
-      GemmArgs gi;
-      gi.M = T * B;
-      gi.N = Ly.in;
-      gi.K = H3;
+      const GemmArgs gi{.M = T * B, .N = Ly.in, .K = H3};
       gemm(ctx, dxp, Ly.ih.w, Tensor(), *din, gi);
     }
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -18,11 +19,6 @@ struct NormPush {
 struct NormBackwardPush {
   uint32_t rows, D, affine, mode, write0, write1;
 };
-
-uint32_t u32(int64_t v, const char* what) {
-  check(v >= 0 && v <= INT32_MAX, std::string("layernorm: ") + what + " out of range");
-  return static_cast<uint32_t>(v);
-}
 
 vk::Groups row_groups(int64_t rows) {
   const uint32_t n = static_cast<uint32_t>(std::max<int64_t>(rows, 1));
@@ -96,8 +92,14 @@ void norm_rows(Context& ctx, const Tensor& x, const Tensor& gamma, const Tensor&
   if (rows == 0) return;
   const bool affine = !gamma.empty();
   const bool stats = mean != nullptr;
-  NormPush p{u32(rows, "rows"), u32(D, "D"), u32(G, "groups"), u32(Cg, "channels per group"),
-             u32(gdiv, "divisor"), eps, affine ? 1u : 0u, stats ? 1u : 0u};
+  NormPush p{to_u31(rows, "layernorm: rows"),
+             to_u31(D, "layernorm: D"),
+             to_u31(G, "layernorm: groups"),
+             to_u31(Cg, "layernorm: channels per group"),
+             to_u31(gdiv, "layernorm: divisor"),
+             eps,
+             affine ? 1u : 0u,
+             stats ? 1u : 0u};
   const uint32_t sg = subgroup(ctx);
   ctx.sequence().dispatch(ctx.device().kernel("norm", {sg}),
                           {vk::in(x.buffer()), vk::in(affine ? gamma.buffer() : ctx.dummy()),
@@ -158,7 +160,7 @@ void layernorm_backward(Context& ctx, const Tensor& dy, const Tensor& x, const T
   const uint32_t affine = gamma.empty() ? 0u : 1u;
   const double bytes = 4.0 * 3 * x.numel();
   if (dx) {
-    NormBackwardPush p{u32(rows, "rows"), u32(D, "D"), affine, 0, 1, 0};
+    NormBackwardPush p{to_u31(rows, "layernorm: rows"), to_u31(D, "layernorm: D"), affine, 0, 1, 0};
     ctx.sequence().dispatch(kernel,
                             {vk::in(dy.buffer()), vk::in(x.buffer()), vk::in(g),
                              vk::in(mean.buffer()), vk::in(rstd.buffer()),
@@ -166,7 +168,11 @@ void layernorm_backward(Context& ctx, const Tensor& dy, const Tensor& x, const T
                             p, row_groups(rows), {10.0 * x.numel(), bytes});
   }
   if (dgamma || dbeta) {
-    NormBackwardPush p{u32(rows, "rows"), u32(D, "D"), affine, 1, dgamma ? 1u : 0u,
+    NormBackwardPush p{to_u31(rows, "layernorm: rows"),
+                       to_u31(D, "layernorm: D"),
+                       affine,
+                       1,
+                       dgamma ? 1u : 0u,
                        dbeta ? 1u : 0u};
     ctx.sequence().dispatch(kernel,
                             {vk::in(dy.buffer()), vk::in(x.buffer()), vk::in(g),

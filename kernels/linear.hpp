@@ -22,6 +22,21 @@ enum class LinearLayouts { both, gemm_only };
 LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t out, int64_t in,
                           LinearLayouts layouts = LinearLayouts::both);
 
+// Where linear_into reads and writes inside wider tensors: `rows` rows of x from element
+// x_offset, into y from element y_offset with y_stride elements from one row to the next (0 =
+// lw.out), so the result can be a column block of a wider output.
+struct LinearSlice {
+  int64_t rows = 0;
+  int64_t x_offset = 0, y_offset = 0, y_stride = 0;
+  Activation act = Activation::none;
+  float beta = 0.0f;  // 1 adds the result into y
+  bool with_bias = true;
+};
+
+// y = act(x·Wᵀ + b) over a slice, on the GEMV path (the [out, in] rows, when kept) for few rows.
+void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
+                 const LinearSlice& slice);
+
 // beta = 1 adds the result into y (residual connections).
 void linear_forward(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
                     Activation act = Activation::none, float beta = 0.0f);

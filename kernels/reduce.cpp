@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
@@ -17,11 +18,6 @@ struct ReducePush {
 
 constexpr int64_t kLanes = 256, kMaxGroups = 1024;
 
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "reduce: a size exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
-
 // Elements per workgroup so that at most kMaxGroups groups cover n.
 int64_t per_group(int64_t n) {
   const int64_t iters = std::max<int64_t>(1, (n + kLanes * kMaxGroups - 1) / (kLanes * kMaxGroups));
@@ -30,10 +26,17 @@ int64_t per_group(int64_t n) {
 
 void dispatch(Context& ctx, const Tensor& x, int64_t n, Tensor& y, int64_t y_off, int64_t per,
               int64_t groups, bool squares, bool accumulate, float scale) {
-  ReducePush push{u32(n), 0, u32(y_off), u32(per), squares ? 1u : 0u, accumulate ? 1u : 0u, scale};
-  ctx.sequence().dispatch(ctx.device().kernel("reduce"),
-                          {vk::in(x.buffer()), accumulate ? vk::inout(y.buffer()) : vk::out(y.buffer())},
-                          push, {u32(groups), 1, 1}, {double(n), 4.0 * n});
+  ReducePush push{to_u32(n, "reduce: n"),
+                  0,
+                  to_u32(y_off, "reduce: y_off"),
+                  to_u32(per, "reduce: per"),
+                  squares ? 1u : 0u,
+                  accumulate ? 1u : 0u,
+                  scale};
+  ctx.sequence().dispatch(
+      ctx.device().kernel("reduce"),
+      {vk::in(x.buffer()), accumulate ? vk::inout(y.buffer()) : vk::out(y.buffer())}, push,
+      {to_u32(groups, "reduce: groups"), 1, 1}, {double(n), 4.0 * n});
 }
 
 // Partial sums over fixed blocks, added in block order: deterministic whatever the threads.

@@ -18,7 +18,8 @@ std::string shape_str(const Shape& shape) {
 
 Tensor Tensor::host(Shape shape) {
   Tensor t;
-  for (int64_t d : shape) check(d >= 0, "tensor shape " + shape_str(shape) + " has a negative dim");
+  for (int64_t d : shape)
+    check(d >= 0, [&] { return "tensor shape " + shape_str(shape) + " has a negative dim"; });
   t.shape_ = std::move(shape);
   t.host_ = std::make_shared<HostStorage>(static_cast<size_t>(t.numel()), 0.0f);
   return t;
@@ -27,7 +28,8 @@ Tensor Tensor::host(Shape shape) {
 Tensor Tensor::device(Shape shape, vk::Buffer b) {
   Tensor t;
   t.shape_ = std::move(shape);
-  check(b.size() >= t.bytes(), "tensor " + shape_str(t.shape_) + " does not fit its buffer");
+  check(b.size() >= t.bytes(),
+        [&] { return "tensor " + shape_str(t.shape_) + " does not fit its buffer"; });
   t.device_ = std::make_shared<vk::Buffer>(std::move(b));
   return t;
 }
@@ -48,7 +50,7 @@ const vk::Buffer& Tensor::buffer() const {
 
 Tensor Tensor::reshaped(Shape shape) const {
   check(shape_numel(shape) == numel(),
-        "cannot reshape " + shape_str(shape_) + " to " + shape_str(shape));
+        [&] { return "cannot reshape " + shape_str(shape_) + " to " + shape_str(shape); });
   Tensor t = *this;
   t.shape_ = std::move(shape);
   return t;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/reduce.hpp"
 #include "runtime/kernel.hpp"
 
@@ -17,11 +18,6 @@ struct VqTrainPush {
   uint32_t N, K, D, mode, row0, rows, accumulate, ndead;
   float coef, decay, eps;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "vq_train: a size exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 // The 13 bindings of vq_train.comp; unset entries bind the dummy (read-only).
 struct Binds {
@@ -48,8 +44,8 @@ void dispatch(Context& ctx, const VqTrainPush& push, const Binds& b, vk::Groups 
 
 vk::Groups lanes(int64_t n) {
   const int64_t groups = std::max<int64_t>(1, (n + 63) / 64);
-  const uint32_t gx = u32(std::min<int64_t>(groups, 65535));
-  return {gx, u32((groups + gx - 1) / gx), 1};
+  const uint32_t gx = to_u32(std::min<int64_t>(groups, 65535), "vq_train: workgroups");
+  return {gx, to_u32((groups + gx - 1) / gx, "vq_train: workgroup rows"), 1};
 }
 
 void refresh_cpu(VqCodebook& cb) {
@@ -81,7 +77,8 @@ VqTrainState vq_train_state(Context& ctx, const VqCodebook& cb, const VqTrainCon
 
 void vq_refresh_codebook(Context& ctx, VqCodebook& cb) {
   if (ctx.is_cpu()) return refresh_cpu(cb);
-  VqTrainPush push{0, u32(cb.K), u32(cb.D), kRefresh, 0, 0, 0, 0, 0, 0, 0};
+  VqTrainPush push{
+      0, to_u32(cb.K, "vq_train: K"), to_u32(cb.D, "vq_train: D"), kRefresh, 0, 0, 0, 0, 0, 0, 0};
   Binds b;
   b.codes = &cb.codes;
   b.codes_t = &cb.codes_t;
@@ -133,7 +130,17 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
         dcodes->data()[e] += cb_coef * (cnt[e / D] * c[e] - sum[e]);
   } else {
     ctx.keep_alive(term);
-    VqTrainPush push{u32(N), u32(K), u32(D), kSt, 0, 0, 0, 0, commit, 0, 0};
+    VqTrainPush push{to_u32(N, "vq_train: N"),
+                     to_u32(K, "vq_train: K"),
+                     to_u32(D, "vq_train: D"),
+                     kSt,
+                     0,
+                     0,
+                     0,
+                     0,
+                     commit,
+                     0,
+                     0};
     Binds b;
     b.z = &z_e;
     b.idx = &indices;
@@ -143,18 +150,38 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     b.term = &term;
     dispatch(ctx, push, b, lanes(N * D));
     for (int64_t r0 = 0; r0 < N; r0 += kRowChunk) {
-      VqTrainPush sp{u32(N), u32(K), u32(D), kStats, u32(r0), u32(std::min(kRowChunk, N - r0)),
-                     r0 > 0 ? 1u : 0u, 0, 0, 0, 0};
+      VqTrainPush sp{to_u32(N, "vq_train: N"),
+                     to_u32(K, "vq_train: K"),
+                     to_u32(D, "vq_train: D"),
+                     kStats,
+                     to_u32(r0, "vq_train: r0"),
+                     to_u32(std::min(kRowChunk, N - r0), "vq_train: row chunk"),
+                     r0 > 0 ? 1u : 0u,
+                     0,
+                     0,
+                     0,
+                     0};
       Binds s;
       s.z = &z_e;
       s.idx = &indices;
       s.counts = &st.counts;
       s.sums = &st.sums;
       check(K <= 65535, "vq_backward: K must be <= 65535 on Vulkan");
-      dispatch(ctx, sp, s, {u32((D + 63) / 64), u32(K), 1});
+      dispatch(ctx, sp, s,
+               {to_u32((D + 63) / 64, "vq_train: D blocks"), to_u32(K, "vq_train: K"), 1});
     }
     if (dcodes) {
-      VqTrainPush gp{u32(N), u32(K), u32(D), kGrad, 0, 0, 0, 0, cb_coef, 0, 0};
+      VqTrainPush gp{to_u32(N, "vq_train: N"),
+                     to_u32(K, "vq_train: K"),
+                     to_u32(D, "vq_train: D"),
+                     kGrad,
+                     0,
+                     0,
+                     0,
+                     0,
+                     cb_coef,
+                     0,
+                     0};
       Binds g;
       g.codes = &cb.codes;
       g.counts = &st.counts;
@@ -183,7 +210,17 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     return;
   }
   ctx.keep_alive(n);
-  VqTrainPush ep{u32(N), u32(K), u32(D), kEmaN, 0, 0, 0, 0, 0, cfg.decay, cfg.eps};
+  VqTrainPush ep{to_u32(N, "vq_train: N"),
+                 to_u32(K, "vq_train: K"),
+                 to_u32(D, "vq_train: D"),
+                 kEmaN,
+                 0,
+                 0,
+                 0,
+                 0,
+                 0,
+                 cfg.decay,
+                 cfg.eps};
   Binds b;
   b.counts = &st.counts;
   b.sums = &st.sums;
@@ -237,7 +274,17 @@ int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st,
     ctx.keep_alive(scratch_cs);
     ctx.keep_alive(scratch_ea);
   }
-  VqTrainPush push{u32(N), u32(K), u32(D), kReseed, 0, 0, 0, u32(ndead), 0, 0, 0};
+  VqTrainPush push{to_u32(N, "vq_train: N"),
+                   to_u32(K, "vq_train: K"),
+                   to_u32(D, "vq_train: D"),
+                   kReseed,
+                   0,
+                   0,
+                   0,
+                   to_u32(ndead, "vq_train: ndead"),
+                   0,
+                   0,
+                   0};
   Binds b;
   b.z = &z_e;
   b.codes = &cb.codes;

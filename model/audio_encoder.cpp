@@ -163,9 +163,7 @@ void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor&
   s.post1 = scratch(ctx, {B, w.C, Tw});
   s.post2 = scratch(ctx, {B, w.C, To});
   const Conv1dArgs k1;  // the frame-wise convs
-  Conv1dArgs k31;
-  k31.pad_left = k31.pad_right = pad;
-  k31.padding = Padding::replicate;
+  const Conv1dArgs k31{.pad_left = pad, .pad_right = pad, .padding = Padding::replicate};
   conv_elu(feats, w.c1w, w.c1b, k1, &s.pre1, s.post1);
   conv_elu(s.post1, w.c2w, w.c2b, k31, &s.pre2, s.post2);
   conv_elu(s.post2, w.lw, w.lb, k1, &s.pre3, out);

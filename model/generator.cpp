@@ -4,7 +4,7 @@
 
 #include "kernels/activation.hpp"
 #include "kernels/concat.hpp"
-#include "kernels/gemm.hpp"
+#include "kernels/linear.hpp"
 #include "model/params.hpp"
 
 namespace casg::model {
@@ -27,26 +27,6 @@ GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelCo
   w.output = pack_linear_param(ctx, p, "generator.output");
   return w;
 }
-
-namespace {
-
-// y (column block at c_offset, row stride ldc) = act(x[a_offset..] · Wᵀ + b): the GEMV path
-// ([out, in] rows streamed) for <= 8 rows, the GEMM path otherwise.
-void linear_into(Context& ctx, const Tensor& x, int64_t a_offset, const LinearWeights& lw, Tensor& y,
-                 int64_t c_offset, int64_t ldc, int64_t rows, Activation act) {
-  GemmArgs g;
-  g.M = rows;
-  g.N = lw.out;
-  g.K = lw.in;
-  g.a_offset = a_offset;
-  g.c_offset = c_offset;
-  g.ldc = ldc;
-  g.act = act;
-  g.trans_b = rows <= 8;
-  gemm(ctx, x, g.trans_b ? lw.w : lw.w_t, lw.bias, y, g);
-}
-
-}  // namespace
 
 void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
                         Tensor& h, CellStateActivations* saved) {
@@ -152,9 +132,10 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
   const int64_t H = g.H, L = g.L, ldg = H + d.Kp;
   for (int64_t t = t0; t < t0 + n; ++t) {
-    linear_into(ctx, s.buf.x_in, 0, g.input, s.buf.gru_in, 0, ldg, d.B, Activation::elu);
+    linear_into(ctx, s.buf.x_in, g.input, s.buf.gru_in,
+                {.rows = d.B, .y_stride = ldg, .act = Activation::elu});
     gru_step(ctx, g.gru, s.buf.gru_in, s.h);
-    linear_into(ctx, s.h, (L - 1) * d.B * H, g.output, s.pred, 0, 0, d.B, Activation::none);
+    linear_into(ctx, s.h, g.output, s.pred, {.rows = d.B, .x_offset = (L - 1) * d.B * H});
     ar_step(ctx, d, s.buf, s.pred, t);
     if (s.use_sem && t + 1 >= s.sem_window && (t + 1 - s.sem_window) % s.sem_hop == 0) {
       const int64_t w0 = t + 1 - s.sem_window;

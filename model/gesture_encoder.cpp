@@ -52,10 +52,8 @@ std::vector<float> positional_encoding(int64_t T, int64_t D) {
 }
 
 Conv1dArgs gesture_conv_args(const GestureEncoderWeights& w) {
-  Conv1dArgs a;
-  a.pad_left = a.pad_right = (w.K - 1) / 2;
-  a.padding = Padding::replicate;
-  return a;
+  const int64_t pad = (w.K - 1) / 2;
+  return {.pad_left = pad, .pad_right = pad, .padding = Padding::replicate};
 }
 
 namespace {

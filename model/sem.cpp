@@ -77,19 +77,14 @@ SemScratch sem_scratch(Context& ctx, const SemWeights& w, int64_t B, bool traini
 }
 
 void sem_upsample_codes(Context& ctx, const SemWeights& w, const Tensor& q, Tensor& rep) {
-  GemmArgs g;
-  g.M = w.W;
-  g.K = w.W / w.r;
-  g.N = q.numel() / g.K;
+  const int64_t codes = w.W / w.r;
+  const GemmArgs g{.M = w.W, .N = q.numel() / codes, .K = codes};
   gemm(ctx, w.upsample, q, Tensor(), rep, g);
 }
 
 void sem_upsample_codes_backward(Context& ctx, const SemWeights& w, const Tensor& drep, Tensor& dq) {
-  GemmArgs g;
-  g.M = w.W / w.r;
-  g.K = w.W;
-  g.N = dq.numel() / g.M;
-  g.trans_a = true;
+  const int64_t codes = w.W / w.r;
+  const GemmArgs g{.M = codes, .N = dq.numel() / codes, .K = w.W, .trans_a = true};
   gemm(ctx, w.upsample, drep, Tensor(), dq, g);
 }
 

@@ -254,12 +254,11 @@ Tensor WavLMModel::conv_features(Context& ctx, const float* x, size_t n) const {
   Tensor h = ctx.from({1, 1, int64_t(n)}, x);
   for (size_t i = 0; i < conv_.size(); ++i) {
     const ConvLayer& cl = conv_[i];
-    Conv1dArgs a;
-    a.stride = c.conv_stride[i];
+    const bool norm = !cl.norm.gamma.empty();
+    // Without a norm between them the activation is fused into the conv's epilogue.
+    const Conv1dArgs a{.stride = c.conv_stride[i], .act = norm ? Activation::none : c.conv_act};
     const int64_t cout = c.conv_dim[i];
     const int64_t T = conv1d_output_length(h.dim(2), c.conv_kernel[i], a);
-    const bool norm = !cl.norm.gamma.empty();
-    if (!norm) a.act = c.conv_act;  // fused into the conv's epilogue
     Tensor y = ctx.zeros({1, cout, T});
     conv1d_forward(ctx, h, cl.w, cl.bias, y, a);
     ctx.keep_alive(h);
@@ -313,28 +312,28 @@ void attention_by_gemm(Context& ctx, const Tensor& q, const Tensor& k, const Ten
   transpose_blocks(ctx, q, T, H, hd, s.qh);
   transpose_blocks(ctx, v, T, H, hd, s.vh, Tp);
   for (int64_t h = 0; h < H; ++h) {
-    GemmArgs g;  // scores_h += scale * Q_h · K_hᵀ
-    g.M = T;
-    g.N = Tp;
-    g.K = hd;
-    g.alpha = 1.0f / std::sqrt(float(hd));
-    g.beta = 1.0f;
-    g.a_offset = h * T * hd;
-    g.b_offset = h * hd * Tp;
-    g.c_offset = h * T * Tp;
+    // scores_h += scale * Q_h · K_hᵀ
+    const GemmArgs g{.M = T,
+                     .N = Tp,
+                     .K = hd,
+                     .alpha = 1.0f / std::sqrt(float(hd)),
+                     .beta = 1.0f,
+                     .a_offset = h * T * hd,
+                     .b_offset = h * hd * Tp,
+                     .c_offset = h * T * Tp};
     gemm(ctx, s.qh, s.kt, Tensor(), scores, g);
   }
   Tensor rows = scores.reshaped({H * T, Tp});
   softmax_forward(ctx, rows, rows);
   for (int64_t h = 0; h < H; ++h) {
-    GemmArgs g;  // o[:, h*hd : h*hd+hd] = P_h · V_h
-    g.M = T;
-    g.N = hd;
-    g.K = Tp;
-    g.a_offset = h * T * Tp;
-    g.b_offset = h * Tp * hd;
-    g.c_offset = h * hd;
-    g.ldc = E;
+    // o[:, h*hd : h*hd+hd] = P_h · V_h
+    const GemmArgs g{.M = T,
+                     .N = hd,
+                     .K = Tp,
+                     .a_offset = h * T * Tp,
+                     .b_offset = h * Tp * hd,
+                     .c_offset = h * hd,
+                     .ldc = E};
     gemm(ctx, scores, s.vh, Tensor(), o, g);
   }
 }
@@ -370,11 +369,10 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
   // HF's symmetric padding with the last output step removed.
   Tensor ht = ctx.zeros({E, T}), pt = ctx.zeros({1, E, T}), pos = ctx.zeros({T, E});
   transpose(ctx, h, ht);
-  Conv1dArgs pa;
-  pa.groups = c.pos_groups;
-  pa.pad_left = c.pos_kernel / 2;
-  pa.pad_right = c.pos_kernel / 2 - (c.pos_kernel % 2 == 0 ? 1 : 0);
-  pa.act = Activation::gelu;
+  const Conv1dArgs pa{.groups = c.pos_groups,
+                      .pad_left = c.pos_kernel / 2,
+                      .pad_right = c.pos_kernel / 2 - (c.pos_kernel % 2 == 0 ? 1 : 0),
+                      .act = Activation::gelu};
   conv1d_forward(ctx, ht.reshaped({1, E, T}), pos_w_, pos_b_, pt, pa);
   Tensor pt2 = pt.reshaped({E, T});
   transpose(ctx, pt2, pos);

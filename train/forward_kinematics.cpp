@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
@@ -12,11 +13,6 @@ namespace {
 struct FkPush {
   uint32_t N, C, J, positions, rotations, velocities, angular_velocities, mode;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "forward_kinematics: a size exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 // The CPU reference, in float like the shader. Vectors are float[3], matrices float[9] row-major.
 using V3 = float[3];
@@ -197,13 +193,20 @@ void forward_kinematics(Context& ctx, const ForwardKinematics& k, const Tensor& 
     return;
   }
   const motion::FeatureLayout& l = k.layout;
-  FkPush push{u32(N), u32(C), u32(J), u32(l.positions), u32(l.rotations), u32(l.velocities),
-              u32(l.angular_velocities), 0};
+  FkPush push{to_u32(N, "forward_kinematics: N"),
+              to_u32(C, "forward_kinematics: C"),
+              to_u32(J, "forward_kinematics: J"),
+              to_u32(l.positions, "forward_kinematics: positions"),
+              to_u32(l.rotations, "forward_kinematics: rotations"),
+              to_u32(l.velocities, "forward_kinematics: velocities"),
+              to_u32(l.angular_velocities, "forward_kinematics: angular_velocities"),
+              0};
   const vk::Buffer& dummy = ctx.dummy();
   ctx.sequence().dispatch(ctx.device().kernel("forward_kinematics"),
-                          {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()), vk::inout(fk.buffer()),
-                           vk::in(dummy), vk::in(dummy), vk::in(dummy)},
-                          push, {u32((N + 63) / 64), 1, 1}, {120.0 * N * J, 4.0 * N * (C + J * kFkWidth)});
+                          {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()),
+                           vk::inout(fk.buffer()), vk::in(dummy), vk::in(dummy), vk::in(dummy)},
+                          push, {to_u32((N + 63) / 64, "forward_kinematics: workgroups"), 1, 1},
+                          {120.0 * N * J, 4.0 * N * (C + J * kFkWidth)});
 }
 
 void forward_kinematics_backward(Context& ctx, const ForwardKinematics& k, const Tensor& pred,
@@ -229,12 +232,20 @@ void forward_kinematics_backward(Context& ctx, const ForwardKinematics& k, const
   Tensor adj = ctx.zeros(dfk.shape());
   ctx.keep_alive(adj);
   const motion::FeatureLayout& l = k.layout;
-  FkPush push{u32(N), u32(C), u32(J), u32(l.positions), u32(l.rotations), u32(l.velocities),
-              u32(l.angular_velocities), 1};
-  ctx.sequence().dispatch(ctx.device().kernel("forward_kinematics"),
-                          {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()), vk::in(fk.buffer()),
-                           vk::in(dfk.buffer()), vk::inout(adj.buffer()), vk::inout(dpred.buffer())},
-                          push, {u32((N + 63) / 64), 1, 1}, {200.0 * N * J, 4.0 * N * (2 * C + 3 * J * kFkWidth)});
+  FkPush push{to_u32(N, "forward_kinematics: N"),
+              to_u32(C, "forward_kinematics: C"),
+              to_u32(J, "forward_kinematics: J"),
+              to_u32(l.positions, "forward_kinematics: positions"),
+              to_u32(l.rotations, "forward_kinematics: rotations"),
+              to_u32(l.velocities, "forward_kinematics: velocities"),
+              to_u32(l.angular_velocities, "forward_kinematics: angular_velocities"),
+              1};
+  ctx.sequence().dispatch(
+      ctx.device().kernel("forward_kinematics"),
+      {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()), vk::in(fk.buffer()),
+       vk::in(dfk.buffer()), vk::inout(adj.buffer()), vk::inout(dpred.buffer())},
+      push, {to_u32((N + 63) / 64, "forward_kinematics: workgroups"), 1, 1},
+      {200.0 * N * J, 4.0 * N * (2 * C + 3 * J * kFkWidth)});
 }
 
 }  // namespace casg::train

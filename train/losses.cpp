@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
 #include "kernels/reduce.hpp"
 #include "runtime/kernel.hpp"
@@ -23,11 +24,6 @@ struct CosinePush {
   uint32_t rows, D, flags;
   float scale, eps;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "loss: a size exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 float sgn(float v) { return v > 0.0f ? 1.0f : (v < 0.0f ? -1.0f : 0.0f); }
 
@@ -107,8 +103,10 @@ void run_loss(Context& ctx, Mode mode, const Tensor& pred, const Tensor* target,
     ctx.keep_alive(term);
     const uint32_t flags = (opt.weights ? kHasW : 0) | (grad ? kHasGrad : 0) |
                            (opt.accumulate ? kAccumulate : 0);
-    LossPush push{u32(n), u32(D), mode, flags, u32(inner), u32(T), u32(S), grad_scale};
-    const uint32_t groups = u32((n + 255) / 256);
+    LossPush push{
+        to_u32(n, "loss: n"), to_u32(D, "loss: D"), mode,      flags, to_u32(inner, "loss: inner"),
+        to_u32(T, "loss: T"), to_u32(S, "loss: S"), grad_scale};
+    const uint32_t groups = to_u32((n + 255) / 256, "loss: workgroups");
     const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
     const vk::Buffer& dummy = ctx.dummy();
     ctx.sequence().dispatch(
@@ -215,8 +213,9 @@ void cosine_loss(Context& ctx, const Tensor& pred, const Tensor& target, Tensor&
   } else {
     ctx.keep_alive(term);
     const uint32_t flags = (grad ? kHasGrad : 0) | (opt.accumulate ? kAccumulate : 0);
-    CosinePush push{u32(rows), u32(D), flags, s, eps};
-    const uint32_t gx = std::min<uint32_t>(u32(rows), 65535), gy = (u32(rows) + gx - 1) / gx;
+    CosinePush push{to_u32(rows, "loss: rows"), to_u32(D, "loss: D"), flags, s, eps};
+    const uint32_t gx = std::min<uint32_t>(to_u32(rows, "loss: rows"), 65535),
+                   gy = (to_u32(rows, "loss: rows") + gx - 1) / gx;
     ctx.sequence().dispatch(
         ctx.device().kernel("cosine_loss"),
         {vk::in(pred.buffer()), vk::in(target.buffer()), vk::out(term.buffer()),

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
 #include "kernels/reduce.hpp"
 #include "runtime/kernel.hpp"
@@ -19,15 +20,11 @@ struct AdamPush {
   float lr, b1, b2, eps, wd, k, v_div, max_norm;
 };
 
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "optimizer: a size exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
-
 // One adam.comp dispatch; absent tensors bind `coef` (never touched by that mode).
 void dispatch(Context& ctx, const AdamPush& push, const Tensor* param, const Tensor* grad,
               const Tensor* m, const Tensor* v, const Tensor& coef) {
-  const uint32_t groups = std::max<uint32_t>(1, u32((int64_t(push.n) + 255) / 256));
+  const uint32_t groups =
+      std::max<uint32_t>(1, to_u32((int64_t(push.n) + 255) / 256, "optimizer: workgroups"));
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
   auto arg = [&](const Tensor* t, bool write) {
     const vk::Buffer& b = t ? t->buffer() : coef.buffer();
@@ -99,7 +96,8 @@ void ParamSet::zero_grads(Context& ctx) {
   }
   for (Param& p : params_) {
     if (p.grad.numel() == 0) continue;
-    AdamPush push{u32(p.grad.numel()), kZero, 0, 0, 0, 0, 0, 0, 1, 1, 0};
+    AdamPush push{
+        to_u32(p.grad.numel(), "optimizer: gradient size"), kZero, 0, 0, 0, 0, 0, 0, 1, 1, 0};
     dispatch(ctx, push, nullptr, &p.grad, nullptr, nullptr, p.grad);
   }
 }
@@ -133,7 +131,8 @@ Tensor ParamSet::clip_grad_norm(Context& ctx, float max_norm) {
   dispatch(ctx, cp, nullptr, nullptr, nullptr, nullptr, coef);
   for (Param& p : params_) {
     if (p.grad.numel() == 0) continue;
-    AdamPush push{u32(p.grad.numel()), kScale, 0, 0, 0, 0, 0, 0, 1, 1, 0};
+    AdamPush push{
+        to_u32(p.grad.numel(), "optimizer: gradient size"), kScale, 0, 0, 0, 0, 0, 0, 1, 1, 0};
     dispatch(ctx, push, nullptr, &p.grad, nullptr, nullptr, coef);
   }
   return coef;
@@ -163,7 +162,8 @@ Tensor Adam::step(Context& ctx, ParamSet& params) {
       adam_update_cpu(p.param.data(), p.grad.data(), p.m.data(), p.v.data(), n, cfg_, lr, step_);
       continue;
     }
-    AdamPush push{u32(n), kAdam, flags, lr, cfg_.beta1, cfg_.beta2, cfg_.eps, cfg_.weight_decay, s.k, s.v_div, 0};
+    AdamPush push{to_u32(n, "optimizer: n"), kAdam, flags,   lr, cfg_.beta1, cfg_.beta2, cfg_.eps,
+                  cfg_.weight_decay,         s.k,   s.v_div, 0};
     dispatch(ctx, push, &p.param, &p.grad, &p.m, &p.v, coef);
   }
   return clip;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/narrow.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg::train {
@@ -12,11 +13,6 @@ struct RootPush {
   uint32_t T, B, C, v_col, w_col, mode, flags;
   float dt;
 };
-
-uint32_t u32(int64_t v) {
-  check(v >= 0 && v <= UINT32_MAX, "root_integrate: a size exceeds 32 bits");
-  return static_cast<uint32_t>(v);
-}
 
 void check_pred(const char* op, const Tensor& pred, int64_t v_col, int64_t w_col) {
   check(pred.rank() == 3 && pred.dim(0) >= 1, std::string(op) + ": pred has shape " +
@@ -57,12 +53,20 @@ void root_integrate(Context& ctx, const Tensor& pred, int64_t v_col, int64_t w_c
     }
     return;
   }
-  RootPush push{u32(T), u32(B), u32(C), u32(v_col), u32(w_col), 0, 0, dt};
+  RootPush push{to_u32(T, "root_integrate: T"),
+                to_u32(B, "root_integrate: B"),
+                to_u32(C, "root_integrate: C"),
+                to_u32(v_col, "root_integrate: v_col"),
+                to_u32(w_col, "root_integrate: w_col"),
+                0,
+                0,
+                dt};
   const vk::Buffer& dummy = ctx.dummy();
   ctx.sequence().dispatch(ctx.device().kernel("root_integration"),
                           {vk::in(pred.buffer()), vk::out(pos.buffer()), vk::out(rot6.buffer()),
                            vk::in(dummy), vk::in(dummy), vk::in(dummy)},
-                          push, {u32((B + 63) / 64), 1, 1}, {20.0 * T * B, 4.0 * T * B * 15});
+                          push, {to_u32((B + 63) / 64, "root_integrate: workgroups"), 1, 1},
+                          {20.0 * T * B, 4.0 * T * B * 15});
 }
 
 void root_integrate_backward(Context& ctx, const Tensor& pred, int64_t v_col, int64_t w_col,
@@ -101,14 +105,21 @@ void root_integrate_backward(Context& ctx, const Tensor& pred, int64_t v_col, in
     return;
   }
   const uint32_t flags = (dpos ? 1u : 0u) | (drot6 ? 2u : 0u);
-  RootPush push{u32(T), u32(B), u32(C), u32(v_col), u32(w_col), 1, flags, dt};
+  RootPush push{to_u32(T, "root_integrate: T"),
+                to_u32(B, "root_integrate: B"),
+                to_u32(C, "root_integrate: C"),
+                to_u32(v_col, "root_integrate: v_col"),
+                to_u32(w_col, "root_integrate: w_col"),
+                1,
+                flags,
+                dt};
   const vk::Buffer& dummy = ctx.dummy();
-  ctx.sequence().dispatch(
-      ctx.device().kernel("root_integration"),
-      {vk::in(pred.buffer()), vk::in(dummy), vk::in(rot6.buffer()),
-       vk::in(dpos ? dpos->buffer() : dummy), vk::in(drot6 ? drot6->buffer() : dummy),
-       vk::inout(dpred.buffer())},
-      push, {u32((B + 63) / 64), 1, 1}, {30.0 * T * B, 4.0 * T * B * 20});
+  ctx.sequence().dispatch(ctx.device().kernel("root_integration"),
+                          {vk::in(pred.buffer()), vk::in(dummy), vk::in(rot6.buffer()),
+                           vk::in(dpos ? dpos->buffer() : dummy),
+                           vk::in(drot6 ? drot6->buffer() : dummy), vk::inout(dpred.buffer())},
+                          push, {to_u32((B + 63) / 64, "root_integrate: workgroups"), 1, 1},
+                          {30.0 * T * B, 4.0 * T * B * 20});
 }
 
 }  // namespace casg::train

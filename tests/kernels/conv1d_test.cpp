@@ -45,15 +45,13 @@ Conv1dDims dims(const ConvCase& c) { return {c.B, c.Cin, c.T, c.Cout, c.K}; }
 
 Conv1dArgs args(int64_t stride, int64_t dil, int64_t groups, int64_t pl, int64_t pr, Padding pad,
                 Activation act = Activation::none) {
-  Conv1dArgs a;
-  a.stride = stride;
-  a.dilation = dil;
-  a.groups = groups;
-  a.pad_left = pl;
-  a.pad_right = pr;
-  a.padding = pad;
-  a.act = act;
-  return a;
+  return {.stride = stride,
+          .dilation = dil,
+          .groups = groups,
+          .pad_left = pl,
+          .pad_right = pr,
+          .padding = pad,
+          .act = act};
 }
 
 const std::vector<ConvCase>& cases() {
@@ -200,8 +198,7 @@ TEST(Conv1d, RejectsBadShapes) {
   EXPECT_THROW(conv1d_forward(gpu, x, wrong_w, Tensor(), y, a), Error);
   EXPECT_THROW(conv1d_forward(gpu, x, w, Tensor(), wrong_y, a), Error);
   EXPECT_THROW(conv1d_forward(gpu, x, w, gpu.zeros({5}), y, a), Error);
-  Conv1dArgs g3;
-  g3.groups = 3;  // does not divide 4
+  const Conv1dArgs g3{.groups = 3};  // does not divide 4
   EXPECT_THROW(conv1d_forward(gpu, x, w, Tensor(), y, g3), Error);
   Tensor tiny = gpu.zeros({1, 4, 2});  // shorter than the kernel, no padding
   EXPECT_THROW(conv1d_forward(gpu, tiny, w, Tensor(), y, a), Error);

@@ -17,14 +17,13 @@ struct GemmCase {
 
 void run_gemm_case(const GemmCase& c, uint32_t seed) {
   Context gpu = Context::vulkan();
-  GemmArgs g;
-  g.M = c.M;
-  g.N = c.N;
-  g.K = c.K;
-  g.trans_a = c.trans_a;
-  g.trans_b = c.trans_b;
-  g.act = c.act;
-  g.beta = c.beta;
+  const GemmArgs g{.M = c.M,
+                   .N = c.N,
+                   .K = c.K,
+                   .trans_a = c.trans_a,
+                   .trans_b = c.trans_b,
+                   .beta = c.beta,
+                   .act = c.act};
   auto a = test::random_vector(c.M * c.K, seed);
   auto b = test::random_vector(c.K * c.N, seed + 1);
   auto bias = test::random_vector(c.N, seed + 2);
@@ -73,11 +72,7 @@ TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
   auto a = test::random_vector(M * K, 1), b = test::random_vector(K * N, 2);
   auto bias = test::random_vector(N, 3);
   std::vector<float> got(M * N, 0.0f), want(M * N);
-  GemmArgs g;
-  g.M = M;
-  g.N = N;
-  g.K = K;
-  g.alpha = 0.5f;
+  const GemmArgs g{.M = M, .N = N, .K = K, .alpha = 0.5f};
   gemm_cpu(a.data(), b.data(), bias.data(), got.data(), g);
   for (int64_t m = 0; m < M; ++m)
     for (int64_t n = 0; n < N; ++n) {
@@ -91,10 +86,7 @@ TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
 TEST(Gemm, RejectsTooSmallBuffers) {
   Context gpu = Context::vulkan();
   Tensor a = gpu.zeros({4}), b = gpu.zeros({4}), c = gpu.zeros({4});
-  GemmArgs g;
-  g.M = 2;
-  g.N = 2;
-  g.K = 3;
+  const GemmArgs g{.M = 2, .N = 2, .K = 3};
   EXPECT_THROW(gemm(gpu, a, b, Tensor(), c, g), Error);
 }
 
