@@ -77,8 +77,7 @@ VqTrainState vq_train_state(Context& ctx, const VqCodebook& cb, const VqTrainCon
 
 void vq_refresh_codebook(Context& ctx, VqCodebook& cb) {
   if (ctx.is_cpu()) return refresh_cpu(cb);
-  VqTrainPush push{
-      0, to_u32(cb.K, "vq_train: K"), to_u32(cb.D, "vq_train: D"), kRefresh, 0, 0, 0, 0, 0, 0, 0};
+  VqTrainPush push{.K = to_u32(cb.K, "vq_train: K"), .D = to_u32(cb.D, "vq_train: D"), .mode = kRefresh};
   Binds b;
   b.codes = &cb.codes;
   b.codes_t = &cb.codes_t;
@@ -130,17 +129,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
         dcodes->data()[e] += cb_coef * (cnt[e / D] * c[e] - sum[e]);
   } else {
     ctx.keep_alive(term);
-    VqTrainPush push{to_u32(N, "vq_train: N"),
-                     to_u32(K, "vq_train: K"),
-                     to_u32(D, "vq_train: D"),
-                     kSt,
-                     0,
-                     0,
-                     0,
-                     0,
-                     commit,
-                     0,
-                     0};
+    VqTrainPush push{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
+                     .mode = kSt, .coef = commit};
     Binds b;
     b.z = &z_e;
     b.idx = &indices;
@@ -150,17 +140,10 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     b.term = &term;
     dispatch(ctx, push, b, lanes(N * D));
     for (int64_t r0 = 0; r0 < N; r0 += kRowChunk) {
-      VqTrainPush sp{to_u32(N, "vq_train: N"),
-                     to_u32(K, "vq_train: K"),
-                     to_u32(D, "vq_train: D"),
-                     kStats,
-                     to_u32(r0, "vq_train: r0"),
-                     to_u32(std::min(kRowChunk, N - r0), "vq_train: row chunk"),
-                     r0 > 0 ? 1u : 0u,
-                     0,
-                     0,
-                     0,
-                     0};
+      VqTrainPush sp{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
+                     .mode = kStats, .row0 = to_u32(r0, "vq_train: r0"),
+                     .rows = to_u32(std::min(kRowChunk, N - r0), "vq_train: row chunk"),
+                     .accumulate = r0 > 0 ? 1u : 0u};
       Binds s;
       s.z = &z_e;
       s.idx = &indices;
@@ -171,17 +154,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
                {to_u32((D + 63) / 64, "vq_train: D blocks"), to_u32(K, "vq_train: K"), 1});
     }
     if (dcodes) {
-      VqTrainPush gp{to_u32(N, "vq_train: N"),
-                     to_u32(K, "vq_train: K"),
-                     to_u32(D, "vq_train: D"),
-                     kGrad,
-                     0,
-                     0,
-                     0,
-                     0,
-                     cb_coef,
-                     0,
-                     0};
+      VqTrainPush gp{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
+                     .mode = kGrad, .coef = cb_coef};
       Binds g;
       g.codes = &cb.codes;
       g.counts = &st.counts;
@@ -210,17 +184,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     return;
   }
   ctx.keep_alive(n);
-  VqTrainPush ep{to_u32(N, "vq_train: N"),
-                 to_u32(K, "vq_train: K"),
-                 to_u32(D, "vq_train: D"),
-                 kEmaN,
-                 0,
-                 0,
-                 0,
-                 0,
-                 0,
-                 cfg.decay,
-                 cfg.eps};
+  VqTrainPush ep{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
+                 .mode = kEmaN, .decay = cfg.decay, .eps = cfg.eps};
   Binds b;
   b.counts = &st.counts;
   b.sums = &st.sums;
@@ -274,17 +239,8 @@ int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st,
     ctx.keep_alive(scratch_cs);
     ctx.keep_alive(scratch_ea);
   }
-  VqTrainPush push{to_u32(N, "vq_train: N"),
-                   to_u32(K, "vq_train: K"),
-                   to_u32(D, "vq_train: D"),
-                   kReseed,
-                   0,
-                   0,
-                   0,
-                   to_u32(ndead, "vq_train: ndead"),
-                   0,
-                   0,
-                   0};
+  VqTrainPush push{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
+                   .mode = kReseed, .ndead = to_u32(ndead, "vq_train: ndead")};
   Binds b;
   b.z = &z_e;
   b.codes = &cb.codes;
