@@ -10,8 +10,10 @@
 namespace casg::vk {
 namespace {
 
+// A pool's room: sets and descriptors both run out (a 13-binding kernel takes 13 of 2048), so
+// a pool is full when either does.
 constexpr uint32_t kSetsPerPool = 256;
-constexpr uint32_t kBuffersPerSet = 8;
+constexpr uint32_t kDescriptorsPerPool = 2048;
 constexpr uint32_t kMaxTimedDispatches = 16383;  // later dispatches go untimed
 
 VkMemoryBarrier compute_barrier() {
@@ -49,13 +51,15 @@ void Sequence::begin() {
   state_ = State::recording;
 }
 
-VkDescriptorSet Sequence::allocate_set(VkDescriptorSetLayout layout) {
-  if (sets_in_pool_ == kSetsPerPool) {
+VkDescriptorSet Sequence::allocate_set(VkDescriptorSetLayout layout, uint32_t descriptors) {
+  check(descriptors <= kDescriptorsPerPool, "Sequence: a kernel of more than 2048 buffers");
+  if (sets_in_pool_ == kSetsPerPool || descriptors_in_pool_ + descriptors > kDescriptorsPerPool) {
     ++pool_index_;
     sets_in_pool_ = 0;
+    descriptors_in_pool_ = 0;
   }
   if (pool_index_ == pools_.size()) {
-    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSetsPerPool * kBuffersPerSet};
+    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kDescriptorsPerPool};
     VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     pi.maxSets = kSetsPerPool;
     pi.poolSizeCount = 1;
@@ -72,6 +76,7 @@ VkDescriptorSet Sequence::allocate_set(VkDescriptorSetLayout layout) {
   VkDescriptorSet set;
   vk_check(vkAllocateDescriptorSets(device_.handle(), &ai, &set), "vkAllocateDescriptorSets");
   ++sets_in_pool_;
+  descriptors_in_pool_ += descriptors;
   return set;
 }
 
@@ -86,18 +91,20 @@ void Sequence::barrier(VkCommandBuffer cmd) {
 
 void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, const void* push,
                             size_t push_bytes, Groups groups, Work work) {
+  // Every dispatch passes these: the messages are built only on failure.
   check(state_ != State::finished,
-        "Sequence: dispatch of " + kernel.name() + " after submit(); call reset() to re-record");
-  check(arg_count == kernel.binding_count(),
-        "kernel " + kernel.name() + " takes " + std::to_string(kernel.binding_count()) +
-            " buffers, got " + std::to_string(arg_count));
-  check(push_bytes <= kernel.push_constant_bytes(),
-        "kernel " + kernel.name() + ": push constants of " + std::to_string(push_bytes) +
-            " bytes exceed 128");
+        [&] { return "Sequence: dispatch of " + kernel.name() + " after submit(); call reset() to re-record"; });
+  check(arg_count == kernel.binding_count(), [&] {
+    return "kernel " + kernel.name() + " takes " + std::to_string(kernel.binding_count()) + " buffers, got " +
+           std::to_string(arg_count);
+  });
+  check(push_bytes <= kernel.push_constant_bytes(), [&] {
+    return "kernel " + kernel.name() + ": push constants of " + std::to_string(push_bytes) + " bytes exceed 128";
+  });
   const auto& lim = device_.limits();
   check(groups.x <= lim.maxComputeWorkGroupCount[0] && groups.y <= lim.maxComputeWorkGroupCount[1] &&
             groups.z <= lim.maxComputeWorkGroupCount[2],
-        "kernel " + kernel.name() + ": workgroup count exceeds the device limit");
+        [&] { return "kernel " + kernel.name() + ": workgroup count exceeds the device limit"; });
   if (groups.x == 0 || groups.y == 0 || groups.z == 0) return;  // nothing to do
   if (state_ == State::empty) {
     begin();
@@ -140,7 +147,7 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
     if (args[i].access != Access::read) written_.push_back(ranges[i]);
   }
 
-  VkDescriptorSet set = allocate_set(kernel.set_layout());
+  VkDescriptorSet set = allocate_set(kernel.set_layout(), kernel.binding_count());
   std::vector<VkWriteDescriptorSet> writes(arg_count);
   for (size_t i = 0; i < arg_count; ++i) {
     writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
@@ -202,6 +209,7 @@ void Sequence::reset() {
   for (VkDescriptorPool p : pools_) vkResetDescriptorPool(device_.handle(), p, 0);
   pool_index_ = 0;
   sets_in_pool_ = 0;
+  descriptors_in_pool_ = 0;
   state_ = State::empty;
   written_.clear();
   read_.clear();

@@ -66,6 +66,7 @@ class Sequence {
 
   size_t dispatch_count() const { return dispatches_.size(); }
   size_t barrier_count() const { return barriers_; }
+  size_t descriptor_pool_count() const { return pools_.size(); }
   bool recording() const { return state_ == State::recording; }
   // Per-dispatch GPU times of the last submit; empty unless profiling (CASG_PROFILE=1 or
   // enable_timing(true) before the first dispatch).
@@ -87,14 +88,16 @@ class Sequence {
   enum class State { empty, recording, finished };
 
   void begin();
-  VkDescriptorSet allocate_set(VkDescriptorSetLayout layout);
+  // A set of `descriptors` storage buffers, from the current pool while it has room for both
+  // the set and its descriptors, else from the next one.
+  VkDescriptorSet allocate_set(VkDescriptorSetLayout layout, uint32_t descriptors);
   void barrier(VkCommandBuffer cmd);
 
   Device& device_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
   std::vector<VkDescriptorPool> pools_;
   size_t pool_index_ = 0;
-  uint32_t sets_in_pool_ = 0;
+  uint32_t sets_in_pool_ = 0, descriptors_in_pool_ = 0;
   VkQueryPool queries_ = VK_NULL_HANDLE;
   uint32_t query_capacity_ = 0;
   bool timing_ = false;

@@ -6,6 +6,8 @@
 
 #include "core/error.hpp"
 #include "kernels/elementwise.hpp"
+#include "kernels/vq.hpp"
+#include "kernels/vq_train.hpp"
 #include "runtime/kernel.hpp"
 #include "runtime/sequence.hpp"
 #include "tests/kernels/harness.hpp"
@@ -54,6 +56,28 @@ TEST(Sequence, BarriersOnlyOnHazards) {
   seq.submit();
   const auto dv = ctx.read(d);
   EXPECT_FLOAT_EQ(dv[0], 1 + 3 + 5);
+}
+
+// Pools are sized by descriptors, not sets: 200 dispatches of vq_train (13 buffers each, 2600
+// descriptors) need two 2048-descriptor pools though 200 sets fit one; the results are right.
+TEST(Sequence, DescriptorPoolsCountDescriptors) {
+  Context ctx = Context::vulkan();
+  const int64_t K = 5, D = 3;
+  const auto codes = test::random_vector(K * D, 4);
+  VqCodebook cb = pack_codebook(ctx, codes.data(), K, D);
+  vk::Sequence seq;
+  ctx.record_into(&seq);
+  for (int i = 0; i < 200; ++i) vq_refresh_codebook(ctx, cb);
+  ctx.record_into(nullptr);
+  EXPECT_EQ(seq.dispatch_count(), 200u);
+  EXPECT_EQ(seq.descriptor_pool_count(), 2u);
+  seq.submit();
+  const std::vector<float> norms = ctx.read(cb.norms);
+  for (int64_t k = 0; k < K; ++k) {
+    double n = 0;
+    for (int64_t d = 0; d < D; ++d) n += double(codes[size_t(k * D + d)]) * codes[size_t(k * D + d)];
+    EXPECT_NEAR(norms[size_t(k)], n, 1e-5 * (1 + n)) << k;
+  }
 }
 
 TEST(Sequence, ResubmittingRunsTheRecordingAgain) {
