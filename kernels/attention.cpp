@@ -17,12 +17,14 @@ using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::Row
 using ConstMap = Eigen::Map<const RowMajor, Eigen::Unaligned, Eigen::OuterStride<>>;
 using Map = Eigen::Map<RowMajor, Eigen::Unaligned, Eigen::OuterStride<>>;
 
+// Where one operand's rows start, their row stride and their batch stride (Rows, as uints).
+struct RowsPush {
+  uint32_t off, rs, bs;
+};
+
 struct AttnPush {
   uint32_t Tq, Tk, dim;
-  uint32_t q_off, q_rs, q_bs;
-  uint32_t k_off, k_rs, k_bs;
-  uint32_t v_off, v_rs, v_bs;
-  uint32_t o_off, o_rs, o_bs;
+  RowsPush q, k, v, o;
   float scale;
   uint32_t flags;
 };
@@ -83,21 +85,16 @@ void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, c
   const uint32_t dl = static_cast<uint32_t>((dim + sg - 1) / sg);
   const uint32_t tq = dl <= 8 ? 4 : dl <= 16 ? 2 : 1;  // bounds the q and accumulator registers
   vk::Kernel& kernel = ctx.device().kernel("attention", {sg, tq, dl});
+  const auto rows = [](const Rows& r, const char* what) {
+    return RowsPush{to_u32(r.off, what), to_u32(r.rs, what), to_u32(r.bs, what)};
+  };
   AttnPush push{to_u32(Tq, "attention: Tq"),
                 to_u32(Tk, "attention: Tk"),
                 to_u32(dim, "attention: dim"),
-                to_u32(Q.off, "attention: Q.off"),
-                to_u32(Q.rs, "attention: Q.rs"),
-                to_u32(Q.bs, "attention: Q.bs"),
-                to_u32(K.off, "attention: K.off"),
-                to_u32(K.rs, "attention: K.rs"),
-                to_u32(K.bs, "attention: K.bs"),
-                to_u32(V.off, "attention: V.off"),
-                to_u32(V.rs, "attention: V.rs"),
-                to_u32(V.bs, "attention: V.bs"),
-                to_u32(O.off, "attention: O.off"),
-                to_u32(O.rs, "attention: O.rs"),
-                to_u32(O.bs, "attention: O.bs"),
+                rows(Q, "attention: a Q offset or stride"),
+                rows(K, "attention: a K offset or stride"),
+                rows(V, "attention: a V offset or stride"),
+                rows(O, "attention: an output offset or stride"),
                 scale,
                 (bias.empty() ? 0u : 1u) | (causal ? 2u : 0u)};
   const double pairs = double(B) * heads * Tq * Tk * (causal ? 0.5 : 1.0);

@@ -14,6 +14,19 @@ struct FkPush {
   uint32_t N, C, J, positions, rotations, velocities, angular_velocities, mode;
 };
 
+// The shader's push constants for N rows: mode 0 the forward, 1 the backward.
+FkPush fk_push(const ForwardKinematics& k, int64_t N, uint32_t mode) {
+  const motion::FeatureLayout& l = k.layout;
+  return {to_u32(N, "forward_kinematics: N"),
+          to_u32(l.dims, "forward_kinematics: C"),
+          to_u32(l.joints, "forward_kinematics: J"),
+          to_u32(l.positions, "forward_kinematics: positions"),
+          to_u32(l.rotations, "forward_kinematics: rotations"),
+          to_u32(l.velocities, "forward_kinematics: velocities"),
+          to_u32(l.angular_velocities, "forward_kinematics: angular_velocities"),
+          mode};
+}
+
 // The CPU reference, in float like the shader. Vectors are float[3], matrices float[9] row-major.
 using V3 = float[3];
 
@@ -192,15 +205,7 @@ void forward_kinematics(Context& ctx, const ForwardKinematics& k, const Tensor& 
     });
     return;
   }
-  const motion::FeatureLayout& l = k.layout;
-  FkPush push{to_u32(N, "forward_kinematics: N"),
-              to_u32(C, "forward_kinematics: C"),
-              to_u32(J, "forward_kinematics: J"),
-              to_u32(l.positions, "forward_kinematics: positions"),
-              to_u32(l.rotations, "forward_kinematics: rotations"),
-              to_u32(l.velocities, "forward_kinematics: velocities"),
-              to_u32(l.angular_velocities, "forward_kinematics: angular_velocities"),
-              0};
+  const FkPush push = fk_push(k, N, 0);
   const vk::Buffer& dummy = ctx.dummy();
   ctx.sequence().dispatch(ctx.device().kernel("forward_kinematics"),
                           {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()),
@@ -231,15 +236,7 @@ void forward_kinematics_backward(Context& ctx, const ForwardKinematics& k, const
   // The shader's adjoint workspace, one [J, 18] block a row, seeded from dfk by the shader.
   Tensor adj = ctx.zeros(dfk.shape());
   ctx.keep_alive(adj);
-  const motion::FeatureLayout& l = k.layout;
-  FkPush push{to_u32(N, "forward_kinematics: N"),
-              to_u32(C, "forward_kinematics: C"),
-              to_u32(J, "forward_kinematics: J"),
-              to_u32(l.positions, "forward_kinematics: positions"),
-              to_u32(l.rotations, "forward_kinematics: rotations"),
-              to_u32(l.velocities, "forward_kinematics: velocities"),
-              to_u32(l.angular_velocities, "forward_kinematics: angular_velocities"),
-              1};
+  const FkPush push = fk_push(k, N, 1);
   ctx.sequence().dispatch(
       ctx.device().kernel("forward_kinematics"),
       {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()), vk::in(fk.buffer()),

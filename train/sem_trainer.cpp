@@ -84,7 +84,7 @@ class SemTrainer : public Trainer {
   const char* stage() const override { return "sem"; }
 
   struct Fwd {
-    int64_t B = 0, Bw = 0;  // Bw: the windows with words, first in the batch
+    int64_t Bw = 0;  // the windows with words, first in the batch
     Tensor x, out, text, text_in, proj, loss;
     model::SemScratch s;
   };
@@ -113,7 +113,6 @@ class SemTrainer : public Trainer {
   }
 
   void forward(Fwd& f, int64_t B, bool training) {
-    f.B = B;
     f.s = model::sem_scratch(ctx_, w_, B, training);
     f.out = scratch({W_, B, w_.Dp});
     f.loss = scratch({4});  // rec | codebook | commitment | text
