@@ -119,8 +119,6 @@ void mel_spectrogram(Context& ctx, const float* samples, size_t n, const MelGpuP
     gemm(ctx, pw, plan.filterbank, Tensor(), out,
          {.M = count, .N = p.n_mels, .K = bins, .c_offset = f0 * p.n_mels});
   }
-  for (const Tensor& t : {fr, spec, pw, x})
-    if (!t.empty()) ctx.keep_alive(t);
 }
 
 Tensor mel_spectrogram(Context& ctx, const std::vector<float>& samples, const MelGpuPlan& plan) {
@@ -154,7 +152,6 @@ RowMatrix mel_spectrogram_host(Context& ctx, const std::vector<float>& samples,
   if (db) {
     Tensor y = ctx.zeros(mel.shape());
     power_to_db(ctx, mel, y);
-    ctx.keep_alive(mel);
     mel = y;
   }
   const std::vector<float> v = ctx.read(mel);

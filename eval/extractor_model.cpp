@@ -50,7 +50,6 @@ void conv_backward(Context& ctx, const ConvLayer& l, const ConvTrace& t, const T
   if (l.spec.leaky) {
     dz = ctx.zeros(dy.shape());
     leaky_backward(ctx, t.z, dy, dz);
-    ctx.keep_alive(dz);
   }
   conv1d_backward(ctx, dz, t.x, l.w, dx, &g.w, &g.b, l.args());
 }
@@ -73,7 +72,6 @@ Tensor linear_chain_backward(Context& ctx, const std::vector<LinearLayer>& fc, c
   for (size_t i = fc.size(); i-- > 0;) {
     Tensor dx = ctx.zeros(inputs[i].shape());
     linear_backward(ctx, dy, inputs[i], fc[i].lw, &dx, &g[i].w_t, &g[i].b);
-    ctx.keep_alive(dx);
     dy = dx;
   }
   return dy;
@@ -85,7 +83,6 @@ Tensor conv_chain_backward(Context& ctx, const std::vector<ConvLayer>& convs, co
     Tensor dx;
     if (i > 0 || want_dx) {
       dx = ctx.zeros(t[i].x.shape());
-      ctx.keep_alive(dx);
     }
     conv_backward(ctx, convs[i], t[i], dy, dx.empty() ? nullptr : &dx, g[i]);
     dy = dx;
@@ -100,8 +97,6 @@ void frame_diff(Context& ctx, const Tensor& a, Tensor& d) {
   slice(ctx, a, -1, 1, W - 1, hi);
   slice(ctx, a, -1, 0, W - 1, lo);
   axpby(ctx, 1.0f, hi, -1.0f, lo, d);
-  ctx.keep_alive(hi);
-  ctx.keep_alive(lo);
 }
 
 }  // namespace
@@ -259,10 +254,7 @@ void reconstruction_loss(Context& ctx, const Tensor& recon, const Tensor& x, flo
     slice_backward(ctx, ddr, -1, 1, *drecon);
     scale(ctx, ddr, -1.0f, 0.0f, ddr);
     slice_backward(ctx, ddr, -1, 0, *drecon);
-    ctx.keep_alive(ddr);
   }
-  ctx.keep_alive(dr);
-  ctx.keep_alive(dx);
 }
 
 void fill_window(const Extractor& e, const std::vector<int>& columns, const float* rows, int64_t Dp, float* out) {

@@ -150,9 +150,7 @@ void attention_block(Context& ctx, const Tensor& x, const AttentionWeights& w, i
   const int64_t B = x.dim(0), T = x.dim(1);
   expect_shape("attention_block", "out", out, {B, T, E});
   if (!bias.empty()) expect_shape("attention_block", "bias", bias, {heads, T, T});
-  Tensor qkv = ctx.zeros({B, T, 3 * E}), o = ctx.zeros({B, T, E});
-  ctx.keep_alive(qkv);
-  ctx.keep_alive(o);
+  Tensor qkv = ctx.empty({B, T, 3 * E}), o = ctx.empty({B, T, E});  // both written whole
   linear_forward(ctx, x, w.in_proj, qkv);
   attention_rows(ctx, {&qkv, 0, 3 * E, T * 3 * E}, {&qkv, E, 3 * E, T * 3 * E},
                  {&qkv, 2 * E, 3 * E, T * 3 * E}, {&o, 0, E, T * E}, B, T, T, heads, E / heads,

@@ -113,8 +113,6 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
   check(D.B < (1 << 23), "attention_backward: batch too large");
   const int64_t scratch = D.B * D.heads * D.Tq * D.Tk;
   Tensor P = ctx.zeros({scratch}), dS = ctx.zeros({scratch});
-  ctx.keep_alive(P);
-  ctx.keep_alive(dS);
   const vk::Buffer& dummy = ctx.dummy();
   auto pack = [](const Rows& r, uint32_t* o) {
     o[0] = to_u32(r.off, "attention_backward: offset");
@@ -147,7 +145,6 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
   Rows dQw = dQ;
   if (!dQ.t) {
     dq_scratch = ctx.zeros({D.B, D.Tq, D.heads * D.dim});
-    ctx.keep_alive(dq_scratch);
     dQw = {&dq_scratch, 0, D.heads * D.dim, D.Tq * D.heads * D.dim};
     pack(dQw, push.dq);
   }
@@ -168,7 +165,6 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
           {&dV, &dv_scratch, &dVw, push.dv}})
       if (!want->t) {
         *scr = ctx.zeros({D.B, D.Tk, D.heads * D.dim});
-        ctx.keep_alive(*scr);
         *rows = {scr, 0, D.heads * D.dim, D.Tk * D.heads * D.dim};
         pack(*rows, slot);
       }
@@ -241,7 +237,6 @@ void attention_block_backward(Context& ctx, const Tensor& x, const AttentionWeig
   expect_shape("attention_block_backward", "grad out_w_t", grads.out_w_t, {E, E});
   Tensor qkv = ctx.zeros({B, T, 3 * E}), o = ctx.zeros({B, T, E}), d_o = ctx.zeros({B, T, E});
   Tensor dqkv = ctx.zeros({B, T, 3 * E});
-  for (const Tensor* t : {&qkv, &o, &d_o, &dqkv}) ctx.keep_alive(*t);
   linear_forward(ctx, x, w.in_proj, qkv);
   linear_backward(ctx, dout, o, w.out_proj, &d_o, nullptr, nullptr);  // d(o) = dout · W_out
   const int64_t E3 = 3 * E, bs = T * E3;

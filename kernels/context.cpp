@@ -1,11 +1,27 @@
 #include "kernels/context.hpp"
 
+#include <cstdlib>
 #include <cstring>
 
 #include "core/error.hpp"
 #include "runtime/memory.hpp"
 
 namespace casg {
+namespace {
+
+constexpr uint32_t kQuietNan = 0x7fc00000u;
+
+// CASG_POISON_EMPTY=1 (the tests set it): empty() tensors start as NaN on Vulkan, so a kernel
+// that reads an element nobody wrote shows NaN instead of whatever the range held before.
+bool poison_empty() {
+  static const bool on = [] {
+    const char* v = std::getenv("CASG_POISON_EMPTY");
+    return v && *v && std::strcmp(v, "0") != 0;
+  }();
+  return on;
+}
+
+}  // namespace
 
 Context Context::cpu() { return Context(Backend::cpu); }
 
@@ -22,10 +38,21 @@ vk::Device& Context::device() const {
 
 Tensor Context::zeros(Shape shape) {
   if (is_cpu()) return Tensor::host(std::move(shape));
-  const int64_t n = shape_numel(shape);
-  vk::Buffer b = device().allocator().allocate(static_cast<size_t>(n) * sizeof(float));
-  b.fill_zero();
-  return Tensor::device(std::move(shape), std::move(b));
+  Tensor t = allocate(std::move(shape));
+  sequence().fill(t.buffer(), 0);
+  return t;
+}
+
+Tensor Context::empty(Shape shape) {
+  if (is_cpu()) return Tensor::host(std::move(shape));
+  Tensor t = allocate(std::move(shape));
+  if (poison_empty()) sequence().fill(t.buffer(), kQuietNan);
+  return t;
+}
+
+Tensor Context::allocate(Shape shape) {
+  const size_t bytes = static_cast<size_t>(shape_numel(shape)) * sizeof(float);
+  return Tensor::device(std::move(shape), device().allocator().allocate(bytes));
 }
 
 Tensor Context::from(Shape shape, const float* values) {
@@ -34,10 +61,11 @@ Tensor Context::from(Shape shape, const float* values) {
     std::memcpy(t.data(), values, t.bytes());
     return t;
   }
-  const size_t bytes = static_cast<size_t>(shape_numel(shape)) * sizeof(float);
-  vk::Buffer b = device().allocator().allocate(bytes);
-  b.upload(values, bytes);
-  return Tensor::device(std::move(shape), std::move(b));
+  Tensor t = allocate(std::move(shape));
+  // A fresh range: no recorded work can be touching it, so a mapped one is written at once.
+  if (t.buffer().mapped()) t.buffer().upload(values, t.bytes());
+  else sequence().copy(staged(values, t.bytes()), t.buffer(), t.bytes());
+  return t;
 }
 
 Tensor Context::from(Shape shape, const std::vector<float>& values) {
@@ -46,14 +74,27 @@ Tensor Context::from(Shape shape, const std::vector<float>& values) {
   return from(std::move(shape), values.data());
 }
 
-std::vector<float> Context::read(const Tensor& t) {
-  std::vector<float> out(static_cast<size_t>(t.numel()));
-  if (t.backend() == Backend::cpu) {
-    std::memcpy(out.data(), t.data(), t.bytes());
-    return out;
+std::vector<float> Context::read(const Tensor& t) { return std::move(read({&t})[0]); }
+
+std::vector<std::vector<float>> Context::read(const std::vector<const Tensor*>& ts) {
+  std::vector<std::vector<float>> out(ts.size());
+  std::vector<vk::Buffer> staging(ts.size());
+  for (size_t i = 0; i < ts.size(); ++i) {
+    const Tensor& t = *ts[i];
+    out[i].resize(static_cast<size_t>(t.numel()));
+    if (t.backend() == Backend::cpu) {
+      std::memcpy(out[i].data(), t.data(), t.bytes());
+    } else if (!t.buffer().mapped()) {  // the copies ride in the same submission as the work
+      staging[i] = device().staging_allocator().allocate(t.bytes());
+      own_->copy(t.buffer(), staging[i], t.bytes());
+    }
   }
   run();
-  t.buffer().download(out.data(), t.bytes());
+  for (size_t i = 0; i < ts.size(); ++i) {
+    const Tensor& t = *ts[i];
+    if (t.backend() == Backend::cpu) continue;
+    (staging[i].valid() ? staging[i] : t.buffer()).download(out[i].data(), t.bytes());
+  }
   return out;
 }
 
@@ -62,8 +103,19 @@ void Context::write(Tensor& t, const float* values) {
     std::memcpy(t.data(), values, t.bytes());
     return;
   }
-  run();
-  const_cast<vk::Buffer&>(t.buffer()).upload(values, t.bytes());
+  if (t.buffer().mapped()) {
+    run();
+    t.buffer().upload(values, t.bytes());
+  } else {  // the copy rides in the same submission as the pending work
+    own_->copy(staged(values, t.bytes()), t.buffer(), t.bytes());
+    run();
+  }
+}
+
+vk::Buffer Context::staged(const float* values, size_t bytes) {
+  vk::Buffer staging = device().staging_allocator().allocate(bytes);
+  staging.upload(values, bytes);
+  return staging;
 }
 
 vk::Sequence& Context::sequence() {
@@ -72,30 +124,27 @@ vk::Sequence& Context::sequence() {
 }
 
 void Context::run() {
-  if (is_cpu() || !own_ || own_->dispatch_count() == 0) return;
+  if (is_cpu() || !own_ || own_->command_count() == 0) return;
   own_->submit();
   dispatched_ += own_->dispatch_count();
   ++submitted_;
   own_->reset();
-  pending_.clear();
+}
+
+void Context::record_into(vk::Sequence* seq) {
+  run();  // what was recorded before (fills, uploads) runs before the caller's sequence
+  target_ = seq;
 }
 
 Tensor Context::ones(int64_t n) {
-  if (ones_.empty() || ones_.numel() < n) {
-    if (!ones_.empty() && !is_cpu()) keep_alive(ones_);
+  if (ones_.empty() || ones_.numel() < n)
     ones_ = from({n}, std::vector<float>(static_cast<size_t>(n), 1.0f));
-  }
   return ones_;
 }
 
-void Context::keep_alive(const Tensor& t) {
-  if (!is_cpu()) pending_.push_back(t);
-}
-
 const vk::Buffer& Context::dummy() {
-  if (!dummy_)
-    dummy_ = std::make_shared<vk::Buffer>(device().allocator().allocate(4));
-  return *dummy_;
+  if (!dummy_.valid()) dummy_ = device().allocator().allocate(4);
+  return dummy_;
 }
 
 }  // namespace casg

@@ -239,15 +239,13 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
     // dxpad = conv(dy, w flipped and transposed, zero pad dil*(K-1) both sides): the gradient of
     // every padded position the forward read; folded onto x's elements after.
     const int64_t span = a.dilation * (d.kernel - 1);
-    Tensor wt = ctx.zeros({d.in_channels, cout_g, d.kernel});
-    Tensor dxpad = ctx.zeros({d.batch, d.in_channels, Tout + span});
+    Tensor wt = ctx.empty({d.in_channels, cout_g, d.kernel});  // written whole by the transpose
+    Tensor dxpad = ctx.empty({d.batch, d.in_channels, Tout + span});  // and by the convolution
     run(2, x, wt, false, 0, 0.0);
     const Conv1dArgs t{
         .dilation = a.dilation, .groups = a.groups, .pad_left = span, .pad_right = span};
     conv1d_forward(ctx, dy, wt, Tensor(), dxpad, t);
     run(3, dxpad, *dx, false, to_u31(Tout + span, "conv1d: padded length"), double(dx->numel()));
-    ctx.keep_alive(wt);
-    ctx.keep_alive(dxpad);
   } else if (dx) {
     run(0, x, *dx, false, 0, 2.0 * macs);
   }

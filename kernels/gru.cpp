@@ -169,9 +169,7 @@ void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tenso
   // GEMM has consumed layer l−1's states before layer l's steps overwrite them).
   auto dst = [&](int64_t l) -> Tensor& { return (acts && l + 1 < L) ? acts->outputs[l] : out; };
 
-  Tensor xp = ctx.zeros({T * B, H3}), gh = ctx.zeros({B, H3});
-  ctx.keep_alive(xp);
-  ctx.keep_alive(gh);
+  Tensor xp = ctx.empty({T * B, H3}), gh = ctx.empty({B, H3});  // written whole before read
   for (int64_t l = 0; l < L; ++l) {
     const GruLayer& Ly = w.layers[l];
     linear_into(ctx, l == 0 ? x : dst(l - 1), Ly.ih, xp, {.rows = T * B});
@@ -211,8 +209,7 @@ void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h) {
   const int64_t B = x_t.dim(0);
   expect_shape("gru_step", "h", h, {L, B, H});
   if (B == 0) return;
-  Tensor& products = w.step_scratch[B];
-  if (products.empty()) products = ctx.zeros({2, B, H3});
+  Tensor products = ctx.empty({2, B, H3});  // W_ih x | W_hh h, both written before they are read
   // Layer l reads h[l-1] (already updated: a stacked GRU feeds the new state up) and h[l],
   // which the gate kernel then overwrites element by element.
   for (int64_t l = 0; l < L; ++l) {

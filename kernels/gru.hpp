@@ -14,7 +14,6 @@
 // Single-step mode (gru_step) does, per layer, the input GEMV, the recurrent GEMV and the gate
 // kernel (updating h in place); it can be recorded once into a caller's sequence and
 // re-submitted every frame.
-#include <map>
 #include <utility>
 #include <vector>
 
@@ -42,9 +41,6 @@ struct GruLayer {
 struct GruWeights {
   std::vector<GruLayer> layers;
   int64_t input = 0, hidden = 0;
-  // gru_step's products [2, B, 3H] (W_ih x | W_hh h) per batch size. Kept with the weights (not
-  // freed at ctx.run()) so that a step recorded once into a caller's sequence stays valid.
-  mutable std::map<int64_t, Tensor> step_scratch;
 };
 
 // Packs once at load: layer 0 takes `input` features, later layers `hidden`.

@@ -133,8 +133,6 @@ void gru_backward(Context& ctx, const GruWeights& w, const Tensor& x, const Tens
   Tensor dseq = L > 1 ? ctx.zeros({T, B, H}) : Tensor();
   Tensor carry_scratch = dh0 ? Tensor() : ctx.zeros({B, H});
   Tensor ones = ctx.ones(T * B);
-  for (const Tensor* t : {&dxp, &dgh, &dseq, &carry_scratch})
-    if (!t->empty()) ctx.keep_alive(*t);
 
   for (int64_t l = L - 1; l >= 0; --l) {
     const GruLayer& Ly = w.layers[l];

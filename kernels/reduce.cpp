@@ -69,7 +69,6 @@ void sum_of_squares(Context& ctx, const std::vector<const Tensor*>& xs, Tensor& 
   int64_t total = 0;
   for (const Tensor* x : xs) total += x->numel() ? (x->numel() + per_group(x->numel()) - 1) / per_group(x->numel()) : 0;
   Tensor partials = ctx.zeros({std::max<int64_t>(total, 1)});
-  ctx.keep_alive(partials);
   int64_t at = 0;
   for (const Tensor* x : xs) {
     const int64_t n = x->numel();
@@ -93,7 +92,6 @@ void reduce_sum(Context& ctx, const Tensor& x, Tensor& out, int64_t out_index, f
   const int64_t n = x.numel();
   if (n == 0) {
     Tensor zero = ctx.zeros({1});
-    ctx.keep_alive(zero);
     dispatch(ctx, zero, 1, out, out_index, 1, 1, false, accumulate, 0.0f);
     return;
   }
@@ -103,7 +101,6 @@ void reduce_sum(Context& ctx, const Tensor& x, Tensor& out, int64_t out_index, f
     return;
   }
   Tensor partials = ctx.zeros({groups});
-  ctx.keep_alive(partials);
   dispatch(ctx, x, n, partials, 0, per, groups, squares, false, 1.0f);
   dispatch(ctx, partials, groups, out, out_index, groups, 1, false, accumulate, scale);
 }

@@ -30,7 +30,7 @@ Tensor Tensor::device(Shape shape, vk::Buffer b) {
   t.shape_ = std::move(shape);
   check(b.size() >= t.bytes(),
         [&] { return "tensor " + shape_str(t.shape_) + " does not fit its buffer"; });
-  t.device_ = std::make_shared<vk::Buffer>(std::move(b));
+  t.device_ = std::move(b);
   return t;
 }
 
@@ -44,8 +44,8 @@ const float* Tensor::data() const {
   return host_->data();
 }
 const vk::Buffer& Tensor::buffer() const {
-  if (!device_) fail("tensor " + shape_str(shape_) + " is not on a Vulkan device");
-  return *device_;
+  if (!device_.valid()) fail("tensor " + shape_str(shape_) + " is not on a Vulkan device");
+  return device_;
 }
 
 Tensor Tensor::reshaped(Shape shape) const {

@@ -40,15 +40,15 @@ class Tensor {
  public:
   Tensor() = default;
   static Tensor host(Shape shape);                 // zero-filled host tensor
-  static Tensor device(Shape shape, vk::Buffer b);  // adopts a Vulkan buffer
+  static Tensor device(Shape shape, vk::Buffer b);  // shares a Vulkan buffer
 
   const Shape& shape() const { return shape_; }
   int rank() const { return static_cast<int>(shape_.size()); }
   int64_t dim(int i) const { return shape_.at(i < 0 ? shape_.size() + i : i); }
   int64_t numel() const { return shape_numel(shape_); }
   size_t bytes() const { return static_cast<size_t>(numel()) * sizeof(float); }
-  bool empty() const { return !host_ && !device_; }
-  Backend backend() const { return device_ ? Backend::vulkan : Backend::cpu; }
+  bool empty() const { return !host_ && !device_.valid(); }
+  Backend backend() const { return device_.valid() ? Backend::vulkan : Backend::cpu; }
 
   float* data();  // host storage (CPU backend only)
   const float* data() const;
@@ -60,7 +60,7 @@ class Tensor {
  private:
   Shape shape_;
   std::shared_ptr<HostStorage> host_;
-  std::shared_ptr<vk::Buffer> device_;
+  vk::Buffer device_;  // a shared handle itself
 };
 
 // Throws casg::Error "<op>: <what> has shape [..], expected [..]" unless shapes match.

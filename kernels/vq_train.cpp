@@ -128,7 +128,6 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
       for (int64_t e = 0; e < K * D; ++e)
         dcodes->data()[e] += cb_coef * (cnt[e / D] * c[e] - sum[e]);
   } else {
-    ctx.keep_alive(term);
     VqTrainPush push{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
                      .mode = kSt, .coef = commit};
     Binds b;
@@ -183,7 +182,6 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     refresh_cpu(cb);
     return;
   }
-  ctx.keep_alive(n);
   VqTrainPush ep{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
                  .mode = kEmaN, .decay = cfg.decay, .eps = cfg.eps};
   Binds b;
@@ -231,13 +229,10 @@ int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st,
     return ndead;
   }
   Tensor aux = ctx.from({2 * ndead}, pairs);
-  ctx.keep_alive(aux);
   Tensor scratch_cs, scratch_ea;
   if (!ema) {  // the kernel writes them too; give it scratch
     scratch_cs = ctx.zeros({K});
     scratch_ea = ctx.zeros({K, D});
-    ctx.keep_alive(scratch_cs);
-    ctx.keep_alive(scratch_ea);
   }
   VqTrainPush push{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
                    .mode = kReseed, .ndead = to_u32(ndead, "vq_train: ndead")};

@@ -154,14 +154,14 @@ void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor&
       conv1d_forward(ctx, x, cw, cb, post, a);
       return;
     }
-    *pre = scratch(ctx, post.shape());
+    *pre = ctx.zeros(post.shape());
     conv1d_forward(ctx, x, cw, cb, *pre, a);
     activation_forward(ctx, *pre, post, Activation::elu);
   };
   AudioLowActivations local;
   AudioLowActivations& s = saved ? *saved : local;
-  s.post1 = scratch(ctx, {B, w.C, Tw});
-  s.post2 = scratch(ctx, {B, w.C, To});
+  s.post1 = ctx.zeros({B, w.C, Tw});
+  s.post2 = ctx.zeros({B, w.C, To});
   const Conv1dArgs k1;  // the frame-wise convs
   const Conv1dArgs k31{.pad_left = pad, .pad_right = pad, .padding = Padding::replicate};
   conv_elu(feats, w.c1w, w.c1b, k1, &s.pre1, s.post1);
@@ -177,9 +177,9 @@ void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor
             std::to_string(w.high.in) + "]");
   const int64_t B = hidden.dim(0), T = out.dim(2);
   expect_shape("audio encoder", "high-level out", out, {B, w.A2, T});
-  Tensor rs = scratch(ctx, {B, T, w.high.in});
+  Tensor rs = ctx.zeros({B, T, w.high.in});
   resample_forward(ctx, hidden, rate, fps, rs);
-  Tensor e = scratch(ctx, {B, T, w.A2});
+  Tensor e = ctx.zeros({B, T, w.A2});
   linear_forward(ctx, rs.reshaped({B * T, w.high.in}), w.high, e, Activation::elu);
   transpose_last2(ctx, e, out);
 }

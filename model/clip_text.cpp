@@ -116,7 +116,6 @@ Tensor ClipTextModel::encode(Context& ctx, const std::vector<int32_t>& ids) cons
     linear_forward(ctx, h, L.fc1, f, c.act);
     linear_forward(ctx, f, L.fc2, x, Activation::none, 1.0f);
   }
-  for (const Tensor& t : {h, q, k, v, o, f}) ctx.keep_alive(t);
   return x;
 }
 
@@ -124,7 +123,6 @@ Tensor ClipTextModel::last_hidden_state(Context& ctx, const std::vector<int32_t>
   Tensor x = encode(ctx, ids);
   Tensor y = ctx.zeros(x.shape());
   layernorm_forward(ctx, x, final_ln_.gamma, final_ln_.beta, final_ln_.eps, y);
-  ctx.keep_alive(x);
   return y.reshaped({int64_t(ids.size()), cfg_.width});
 }
 

@@ -37,16 +37,16 @@ void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& s
   // Runs once a generation: one unfused path serves both, keeping what training needs.
   CellStateActivations local;
   CellStateActivations& s = saved ? *saved : local;
-  s.cat = scratch(ctx, {B, w.Dp + w.S});
-  s.pre = scratch(ctx, {B, w.H});
-  s.e = scratch(ctx, {B, w.H});
+  s.cat = ctx.zeros({B, w.Dp + w.S});
+  s.pre = ctx.zeros({B, w.H});
+  s.e = ctx.zeros({B, w.H});
   concat(ctx, {seed, z}, 1, s.cat);
   linear_forward(ctx, s.cat, w.cell_in, s.pre);
   activation_forward(ctx, s.pre, s.e, Activation::elu);
   s.layer_pre.clear();
   std::vector<Tensor> layers;
   for (int64_t l = 0; l < w.L; ++l) {
-    Tensor pre = scratch(ctx, {B, w.H}), out = scratch(ctx, {1, B, w.H});
+    Tensor pre = ctx.zeros({B, w.H}), out = ctx.zeros({1, B, w.H});
     linear_forward(ctx, s.e, w.cell_out[size_t(l)], pre);
     activation_forward(ctx, pre, out, Activation::tanh);
     s.layer_pre.push_back(pre);
@@ -127,7 +127,6 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   s.buf.audio = audio;
   d.Ta = n;
   d.audio_base = t0;
-  if (!ctx.is_cpu()) ctx.keep_alive(audio);
   // This chunk's first input: pose t0 - 1 (or the seed, already in x_in) with audio t0.
   ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
   const int64_t H = g.H, L = g.L, ldg = H + d.Kp;

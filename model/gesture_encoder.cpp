@@ -63,12 +63,12 @@ void conv_norm_forward(Context& ctx, const GestureEncoderWeights& w, const Tenso
                        const Tensor& cb, const Tensor& gamma, const Tensor& beta,
                        GestureEncoderActivations::ConvNorm& s) {
   const int64_t B = x.dim(0), Co = cw.dim(0), T = x.dim(2);
-  s.conv = scratch(ctx, {B, Co, T});
-  s.act = scratch(ctx, {B, Co, T});
-  s.act_tc = scratch(ctx, {B, T, Co});
-  s.out = scratch(ctx, {B, T, Co});
-  s.mean = scratch(ctx, {B * T});
-  s.rstd = scratch(ctx, {B * T});
+  s.conv = ctx.zeros({B, Co, T});
+  s.act = ctx.zeros({B, Co, T});
+  s.act_tc = ctx.zeros({B, T, Co});
+  s.out = ctx.zeros({B, T, Co});
+  s.mean = ctx.zeros({B * T});
+  s.rstd = ctx.zeros({B * T});
   conv1d_forward(ctx, x, cw, cb, s.conv, gesture_conv_args(w));
   activation_forward(ctx, s.conv, s.act, Activation::relu);
   transpose_last2(ctx, s.act, s.act_tc);
@@ -86,16 +86,15 @@ void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const
   GestureEncoderActivations local;
   GestureEncoderActivations& s = saved ? *saved : local;
   conv_norm_forward(ctx, w, x, w.c1w, w.c1b, w.n1g, w.n1b, s.b1);
-  s.n1c = scratch(ctx, {B, w.Sh, T});
+  s.n1c = ctx.zeros({B, w.Sh, T});
   transpose_last2(ctx, s.b1.out, s.n1c);
   conv_norm_forward(ctx, w, s.n1c, w.c2w, w.c2b, w.n2g, w.n2b, s.b2);
-  Tensor pe = ctx.from({T, w.S}, positional_encoding(T, w.S)), h = scratch(ctx, {B, T, w.S});
-  if (!ctx.is_cpu()) ctx.keep_alive(pe);
+  Tensor pe = ctx.from({T, w.S}, positional_encoding(T, w.S)), h = ctx.zeros({B, T, w.S});
   add(ctx, s.b2.out, pe, h);
   s.hin.clear(), s.att.clear(), s.res.clear(), s.mean.clear(), s.rstd.clear();
   for (size_t i = 0; i < w.attn.size(); ++i) {
-    Tensor att = scratch(ctx, {B, T, w.S}), res = scratch(ctx, {B, T, w.S}), out = scratch(ctx, {B, T, w.S}),
-           mean = scratch(ctx, {B * T}), rstd = scratch(ctx, {B * T});
+    Tensor att = ctx.zeros({B, T, w.S}), res = ctx.zeros({B, T, w.S}), out = ctx.zeros({B, T, w.S}),
+           mean = ctx.zeros({B * T}), rstd = ctx.zeros({B * T});
     attention_block(ctx, h, w.attn[i], w.heads, Tensor(), false, att);
     add(ctx, h, att, res);
     layernorm_forward(ctx, res, w.attn_g[i], w.attn_b[i], 1e-5f, out, &mean, &rstd);
@@ -103,7 +102,7 @@ void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const
     h = out;
   }
   s.hfin = h;
-  s.pooled = scratch(ctx, {B, w.S});
+  s.pooled = ctx.zeros({B, w.S});
   mean_time_forward(ctx, h, s.pooled);
   linear_forward(ctx, s.pooled, w.head, stats);
 }

@@ -55,11 +55,5 @@ inline GruWeights pack_gru_param(Context& ctx, const HostParams& p, const std::s
   return pack_gru(ctx, in_padded > in ? in_padded : in, hidden, lp);
 }
 
-// Temporaries of a recorded module stay alive until the context runs.
-inline Tensor scratch(Context& ctx, Shape shape) {
-  Tensor t = ctx.zeros(std::move(shape));
-  if (!ctx.is_cpu()) ctx.keep_alive(t);
-  return t;
-}
 
 }  // namespace casg::model

@@ -100,19 +100,12 @@ Tensor style_codes(Context& ctx, const PackedModel& m, const std::vector<const m
         for (float& e : eps) e = normal(rng);
       Tensor et = ctx.from({1, S}, eps);
       reparameterize(ctx, stats, et, opt.temperature, z);
-      if (!ctx.is_cpu()) {
-        ctx.keep_alive(xt);
-        ctx.keep_alive(stats);
-        ctx.keep_alive(et);
-      }
     }
     rows.push_back(z);
   }
   if (B == 1) return rows[0];
   Tensor z = ctx.zeros({B, S});
   concat(ctx, rows, 0, z);
-  if (!ctx.is_cpu())
-    for (auto& r : rows) ctx.keep_alive(r);
   return z;
 }
 
@@ -165,19 +158,15 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const 
                 std::to_string(c.wavlm_dim) + "]");
       Tensor hb = ctx.zeros({1, c.wavlm_embed, Tmax});
       audio_high_forward(ctx, m.audio, hid.reshaped({1, hid.dim(0), hid.dim(1)}), c.wavlm_rate, c.fps, hb);
-      if (!ctx.is_cpu()) ctx.keep_alive(hid);
       highs.push_back(hb);
     }
     Tensor hi = highs[0];
     if (B > 1) {
       hi = ctx.zeros({B, c.wavlm_embed, Tmax});
       concat(ctx, highs, 0, hi);
-      if (!ctx.is_cpu())
-        for (auto& h : highs) ctx.keep_alive(h);
     }
     audio = ctx.zeros({B, c.audio_embed_dims(), Tmax});
     concat(ctx, {lo, hi}, 1, audio);
-    if (!ctx.is_cpu()) ctx.keep_alive(hi);
   }
   std::vector<const motion::Motion*> styles;
   for (const auto& i : in) styles.push_back(i.style);
@@ -268,7 +257,6 @@ GeneratedMotion StreamGenerator::advance(bool ended) {
     const std::vector<float> w = gather_window(feats_, 0, ended ? feat_done_ : int64_t(1) << 40, F, g0 - pad, count);
     Tensor x = ctx_.from({1, F, count}, w), audio = ctx_.zeros({1, c.audio_dim, gen_ready - g0});
     audio_low_forward(ctx_, m_.audio, x, 0, audio);
-    if (!ctx_.is_cpu()) ctx_.keep_alive(x);
     ar_run(ctx_, m_.generator, &m_.sem, session_, audio);
     ctx_.run();
   }

@@ -261,7 +261,6 @@ Tensor WavLMModel::conv_features(Context& ctx, const float* x, size_t n) const {
     const int64_t T = conv1d_output_length(h.dim(2), c.conv_kernel[i], a);
     Tensor y = ctx.zeros({1, cout, T});
     conv1d_forward(ctx, h, cl.w, cl.bias, y, a);
-    ctx.keep_alive(h);
     if (norm && !c.layer_norm_conv) {  // GroupNorm(C, C): each channel over time
       groupnorm_forward(ctx, y, cout, cl.norm.gamma, cl.norm.beta, cl.norm.eps, y);
       activation_forward(ctx, y, y, c.conv_act);
@@ -270,19 +269,15 @@ Tensor WavLMModel::conv_features(Context& ctx, const float* x, size_t n) const {
       transpose(ctx, y, t);
       layernorm_forward(ctx, t, cl.norm.gamma, cl.norm.beta, cl.norm.eps, tn);
       activation_forward(ctx, tn, tn, c.conv_act);
-      ctx.keep_alive(t);
       if (i + 1 == conv_.size()) {  // already in the layout the projection wants
-        ctx.keep_alive(y);
         return tn.reshaped({T, cout});
       }
       transpose(ctx, tn, y);
-      ctx.keep_alive(tn);
     }
     h = y;
   }
   Tensor out = ctx.zeros({h.dim(2), h.dim(1)});
   transpose(ctx, h.reshaped({h.dim(1), h.dim(2)}), out);  // [C, T] -> [T, C]
-  ctx.keep_alive(h);
   return out;
 }
 
@@ -296,9 +291,7 @@ struct AttentionScratch {
   Tensor kt, qh, vh;  // Kᵀ [E, Tp] (head h: rows h*hd ..), Q [H, T, hd], V [H, Tp, hd]
   AttentionScratch(Context& ctx, int64_t T_, int64_t E, int64_t H)
       : T(T_), Tp((T_ + 3) / 4 * 4), kt(ctx.zeros({E, Tp})), qh(ctx.zeros({H, T, E / H})),
-        vh(ctx.zeros({H, Tp, E / H})) {
-    for (const Tensor& t : {kt, qh, vh}) ctx.keep_alive(t);
-  }
+        vh(ctx.zeros({H, Tp, E / H})) {}
 };
 
 // o = softmax(Q Kᵀ / sqrt(hd) + bias) V per head, as two GEMMs per head and one softmax, with
@@ -354,10 +347,6 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
     check(3 * T0 / sg < 60000, "wavlm: " + std::to_string(n) + " samples in one window is more " +
                                    "than lavapipe's loop limit allows; use features() windows");
   }
-  const auto kept = [&](size_t i, const Tensor& t) {
-    if (!keep[i]) ctx.keep_alive(t);
-  };
-
   // Feature projection.
   Tensor feat = conv_features(ctx, x, n);
   const int64_t C = feat.dim(1);
@@ -378,18 +367,15 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
   transpose(ctx, pt2, pos);
   Tensor x0 = ctx.zeros({T, E});
   add(ctx, h, pos, x0);
-  for (const Tensor& t : {feat, fn, h, ht, pt, pos}) ctx.keep_alive(t);
   if (!c.stable_layer_norm) {
     Tensor y = ctx.zeros({T, E});
     layernorm_forward(ctx, x0, enc_ln_.gamma, enc_ln_.beta, enc_ln_.eps, y);
-    ctx.keep_alive(x0);
     x0 = y;
   }
 
   WavLMOutput out;
   out.hidden_states.resize(size_t(c.layers + 1));
   out.hidden_states[0] = x0;
-  kept(0, x0);
 
   // Per-layer scratch, reused (the sequence orders the reuse with barriers).
   Tensor rel = ctx.from({2 * T - 1, H}, relative_bias(T));
@@ -397,7 +383,6 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
   Tensor logits = ctx.zeros({T, H, 2}), scores = ctx.zeros({H, T, scratch.Tp});
   Tensor q = ctx.zeros({T, E}), k = ctx.zeros({T, E}), v = ctx.zeros({T, E}),
          o = ctx.zeros({T, E}), xn = ctx.zeros({T, E}), f = ctx.zeros({T, c.ffn});
-  for (const Tensor& t : {rel, logits, scores, q, k, v, o, xn, f}) ctx.keep_alive(t);
 
   Tensor cur = x0;
   for (int64_t li = 0; li < c.layers; ++li) {
@@ -429,16 +414,13 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
       linear_forward(ctx, f, l.fc2, xn, Activation::none, 1.0f);  // xn += FFN(xn)
       next = ctx.zeros({T, E});
       layernorm_forward(ctx, xn, l.final_ln.gamma, l.final_ln.beta, l.final_ln.eps, next);
-      ctx.keep_alive(r);
     }
     if (c.stable_layer_norm && li + 1 == c.layers) {  // HF reports the final LayerNorm's output
       Tensor y = ctx.zeros({T, E});
       layernorm_forward(ctx, next, enc_ln_.gamma, enc_ln_.beta, enc_ln_.eps, y);
-      ctx.keep_alive(next);
       next = y;
     }
     out.hidden_states[size_t(li + 1)] = next;
-    kept(size_t(li + 1), next);
     cur = next;
   }
   for (size_t i = 0; i < keep.size(); ++i)

@@ -240,15 +240,18 @@ Device::Device() {
   VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
   vk_check(vkCreateFence(device_, &fi, nullptr, &fence_), "vkCreateFence");
 
-  allocator_ = std::make_unique<Allocator>(*this);
-  std::fprintf(stderr, "casg: Vulkan device %u: %s [%s]\n", info_.index, info_.name.c_str(),
-               info_.type.c_str());
+  memory_path_ = choose_memory_path(physical_);
+  allocator_ = std::make_unique<Allocator>(*this, Allocator::Purpose::storage, memory_path_);
+  staging_ = std::make_unique<Allocator>(*this, Allocator::Purpose::staging, memory_path_);
+  std::fprintf(stderr, "casg: Vulkan device %u: %s [%s]%s\n", info_.index, info_.name.c_str(),
+               info_.type.c_str(), memory_path_ == MemoryPath::staging ? ", staging memory" : "");
 }
 
 Device::~Device() {
   if (device_) vkDeviceWaitIdle(device_);
   kernels_.clear();
   allocator_.reset();
+  staging_.reset();
   if (fence_) vkDestroyFence(device_, fence_, nullptr);
   if (command_pool_) vkDestroyCommandPool(device_, command_pool_, nullptr);
   if (device_) vkDestroyDevice(device_, nullptr);

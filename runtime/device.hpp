@@ -13,9 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "runtime/memory.hpp"
+
 namespace casg::vk {
 
-class Allocator;
 class Kernel;
 
 struct MemoryHeapInfo {
@@ -56,7 +57,10 @@ class Device {
   const VkPhysicalDeviceLimits& limits() const { return limits_; }
   bool timestamps_supported() const { return timestamps_; }
 
+  // Storage buffers for kernels; host-visible staging buffers (MemoryPath::staging only).
   Allocator& allocator() { return *allocator_; }
+  Allocator& staging_allocator() { return *staging_; }
+  MemoryPath memory_path() const { return memory_path_; }
   // Pipelines are created once per (kernel name, specialization constants) and kept.
   Kernel& kernel(const std::string& name, const std::vector<uint32_t>& spec = {});
   size_t kernel_count() const { return kernels_.size(); }
@@ -79,7 +83,8 @@ class Device {
   VkPhysicalDeviceLimits limits_{};
   bool timestamps_ = false;
   DeviceInfo info_;
-  std::unique_ptr<Allocator> allocator_;
+  MemoryPath memory_path_ = MemoryPath::mapped;
+  std::unique_ptr<Allocator> allocator_, staging_;
   std::map<std::pair<std::string, std::vector<uint32_t>>, std::unique_ptr<Kernel>> kernels_;
 };
 

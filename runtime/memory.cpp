@@ -1,6 +1,7 @@
 #include "runtime/memory.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <iterator>
 #include <map>
@@ -12,7 +13,6 @@
 namespace casg::vk {
 
 struct Block {
-  Allocator* owner = nullptr;
   VkDeviceMemory memory = VK_NULL_HANDLE;
   VkBuffer buffer = VK_NULL_HANDLE;
   VkDeviceSize size = 0;
@@ -23,9 +23,7 @@ struct Block {
 namespace {
 
 constexpr VkDeviceSize kBlockBytes = 64ull << 20;
-constexpr VkBufferUsageFlags kUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
-                                      VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
-                                      VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+constexpr VkDeviceSize kStagingBlockBytes = 16ull << 20;
 
 VkDeviceSize align_up(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
 
@@ -40,174 +38,116 @@ uint32_t find_memory_type(const VkPhysicalDeviceMemoryProperties& mem, uint32_t 
   return UINT32_MAX;
 }
 
-// A temporary host-visible buffer for transfers to memory the host cannot map.
-struct Staging {
-  Device& device;
-  VkBuffer buffer = VK_NULL_HANDLE;
-  VkDeviceMemory memory = VK_NULL_HANDLE;
-  void* mapped = nullptr;
-
-  Staging(Device& d, VkDeviceSize bytes) : device(d) {
-    VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-    bi.size = bytes;
-    bi.usage = VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-    vk_check(vkCreateBuffer(d.handle(), &bi, nullptr, &buffer), "vkCreateBuffer (staging)");
-    VkMemoryRequirements req;
-    vkGetBufferMemoryRequirements(d.handle(), buffer, &req);
-    VkPhysicalDeviceMemoryProperties mem;
-    vkGetPhysicalDeviceMemoryProperties(d.physical(), &mem);
-    uint32_t type = find_memory_type(mem, req.memoryTypeBits,
-                                     VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
-                                         VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
-    check(type != UINT32_MAX, "Vulkan: no host-visible memory for staging");
-    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    ai.allocationSize = req.size;
-    ai.memoryTypeIndex = type;
-    vk_check(vkAllocateMemory(d.handle(), &ai, nullptr, &memory), "vkAllocateMemory (staging)");
-    vk_check(vkBindBufferMemory(d.handle(), buffer, memory, 0), "vkBindBufferMemory");
-    vk_check(vkMapMemory(d.handle(), memory, 0, VK_WHOLE_SIZE, 0, &mapped), "vkMapMemory");
-  }
-  ~Staging() {
-    vkDestroyBuffer(device.handle(), buffer, nullptr);
-    vkFreeMemory(device.handle(), memory, nullptr);
-  }
-};
-
-void copy_buffer(Device& d, VkBuffer src, VkDeviceSize src_off, VkBuffer dst,
-                 VkDeviceSize dst_off, VkDeviceSize bytes) {
-  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-  ai.commandPool = d.command_pool();
-  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  ai.commandBufferCount = 1;
-  VkCommandBuffer cmd;
-  vk_check(vkAllocateCommandBuffers(d.handle(), &ai, &cmd), "vkAllocateCommandBuffers");
-  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
-  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  vkBeginCommandBuffer(cmd, &bi);
-  VkBufferCopy region{src_off, dst_off, bytes};
-  vkCmdCopyBuffer(cmd, src, dst, 1, &region);
-  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-  mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_SHADER_READ_BIT;
-  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                       VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
-                       0, nullptr, 0, nullptr);
-  vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
-  d.submit_and_wait(cmd);
-  vkFreeCommandBuffers(d.handle(), d.command_pool(), 1, &cmd);
-}
-
 }  // namespace
 
-// ---- Buffer ----
+bool staging_forced() {
+  const char* v = std::getenv("CASG_VK_MEMORY");
+  if (!v || !*v || std::strcmp(v, "auto") == 0) return false;
+  if (std::strcmp(v, "staging") == 0) return true;
+  fail(std::string("CASG_VK_MEMORY=") + v + ": expected auto or staging");
+}
 
-Buffer::~Buffer() { release(); }
-Buffer::Buffer(Buffer&& o) noexcept
-    : block_(o.block_), offset_(o.offset_), size_(o.size_), owner_(o.owner_) {
-  o.block_ = nullptr;
+// ---- Range, Buffer ----
+
+Range::~Range() {
+  if (allocator) allocator->free(block, offset, size);
 }
-Buffer& Buffer::operator=(Buffer&& o) noexcept {
-  if (this != &o) {
-    release();
-    block_ = o.block_;
-    offset_ = o.offset_;
-    size_ = o.size_;
-    owner_ = o.owner_;
-    o.block_ = nullptr;
-  }
-  return *this;
-}
-void Buffer::release() {
-  if (block_ && owner_) block_->owner->free(block_, offset_, size_);
-  block_ = nullptr;
-}
+
+VkBuffer Buffer::handle() const { return range_ ? range_->block->buffer : VK_NULL_HANDLE; }
+bool Buffer::mapped() const { return range_ && range_->block->mapped; }
+char* Buffer::host() const { return static_cast<char*>(range_->block->mapped) + offset_; }
+
 Buffer Buffer::view(size_t offset, size_t bytes) const {
-  check(block_ && offset + bytes <= size_, "Buffer::view: range outside the buffer");
-  check(offset % Device::get().limits().minStorageBufferOffsetAlignment == 0,
-        "Buffer::view: offset " + std::to_string(offset) + " is not aligned for storage buffers");
-  Buffer v;
-  v.block_ = block_;
+  check(range_ && offset + bytes <= size_, "Buffer::view: range outside the buffer");
+  check(offset % Device::get().limits().minStorageBufferOffsetAlignment == 0, [&] {
+    return "Buffer::view: offset " + std::to_string(offset) + " is not aligned for storage buffers";
+  });
+  Buffer v = *this;
   v.offset_ = offset_ + offset;
   v.size_ = bytes;
-  v.owner_ = false;
   return v;
 }
 
-VkBuffer Buffer::handle() const { return block_ ? block_->buffer : VK_NULL_HANDLE; }
-
-void Buffer::upload(const void* src, size_t bytes, size_t dst_offset) {
-  check(block_ && dst_offset + bytes <= size_, "Buffer::upload: " + std::to_string(bytes) +
-                                                   " bytes at offset " + std::to_string(dst_offset) +
-                                                   " exceed the buffer's " + std::to_string(size_));
-  if (bytes == 0) return;
-  if (block_->mapped) {
-    std::memcpy(static_cast<char*>(block_->mapped) + offset_ + dst_offset, src, bytes);
-    return;
-  }
-  Device& d = Device::get();
-  Staging staging(d, bytes);
-  std::memcpy(staging.mapped, src, bytes);
-  copy_buffer(d, staging.buffer, 0, block_->buffer, offset_ + dst_offset, bytes);
+void Buffer::upload(const void* src, size_t bytes, size_t dst_offset) const {
+  check(range_ && dst_offset + bytes <= size_, [&] {
+    return "Buffer::upload: " + std::to_string(bytes) + " bytes at offset " +
+           std::to_string(dst_offset) + " exceed the buffer's " + std::to_string(size_);
+  });
+  check(mapped(), "Buffer::upload: the buffer is not host-mapped (copy through a Sequence)");
+  if (bytes) std::memcpy(host() + dst_offset, src, bytes);
 }
 
 void Buffer::download(void* dst, size_t bytes, size_t src_offset) const {
-  check(block_ && src_offset + bytes <= size_,
-        "Buffer::download: " + std::to_string(bytes) + " bytes at offset " +
-            std::to_string(src_offset) + " exceed the buffer's " + std::to_string(size_));
-  if (bytes == 0) return;
-  if (block_->mapped) {
-    std::memcpy(dst, static_cast<const char*>(block_->mapped) + offset_ + src_offset, bytes);
-    return;
-  }
-  Device& d = Device::get();
-  Staging staging(d, bytes);
-  copy_buffer(d, block_->buffer, offset_ + src_offset, staging.buffer, 0, bytes);
-  std::memcpy(dst, staging.mapped, bytes);
-}
-
-void Buffer::fill_zero() {
-  std::vector<char> zeros(size_, 0);
-  upload(zeros.data(), zeros.size());
+  check(range_ && src_offset + bytes <= size_, [&] {
+    return "Buffer::download: " + std::to_string(bytes) + " bytes at offset " +
+           std::to_string(src_offset) + " exceed the buffer's " + std::to_string(size_);
+  });
+  check(mapped(), "Buffer::download: the buffer is not host-mapped (copy through a Sequence)");
+  if (bytes) std::memcpy(dst, host() + src_offset, bytes);
 }
 
 // ---- Allocator ----
 
-Allocator::Allocator(Device& device) : device_(device) {
+Allocator::Allocator(Device& device, Purpose purpose, MemoryPath path) : device_(device) {
+  usage_ = VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  if (purpose == Purpose::storage) usage_ |= VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   VkPhysicalDeviceMemoryProperties mem;
   vkGetPhysicalDeviceMemoryProperties(device.physical(), &mem);
-  // Probe which memory types a storage buffer may use.
+  // Probe which memory types such a buffer may use.
   VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bi.size = 256;
-  bi.usage = kUsage;
+  bi.usage = usage_;
   VkBuffer probe;
   vk_check(vkCreateBuffer(device.handle(), &bi, nullptr, &probe), "vkCreateBuffer");
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(device.handle(), probe, &req);
   vkDestroyBuffer(device.handle(), probe, nullptr);
 
-  uint32_t local = find_memory_type(mem, req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-  check(local != UINT32_MAX, "Vulkan: no device-local memory type for storage buffers");
-  memory_type_ = local;
-  // Map directly only where the host-visible device-local type lives on the largest
-  // device-local heap: on discrete GPUs the small BAR window would run out.
-  uint32_t mapped = find_memory_type(mem, req.memoryTypeBits,
-                                     VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT |
-                                         VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
-                                         VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+  constexpr VkMemoryPropertyFlags kHost =
+      VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  if (purpose == Purpose::staging) {
+    // Cached memory where there is some: downloads read it back on the CPU.
+    memory_type_ = find_memory_type(mem, req.memoryTypeBits, kHost | VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
+    if (memory_type_ == UINT32_MAX) memory_type_ = find_memory_type(mem, req.memoryTypeBits, kHost);
+    check(memory_type_ != UINT32_MAX, "Vulkan: no host-visible memory for staging");
+    host_mapped_ = true;
+  } else {
+    memory_type_ = find_memory_type(mem, req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    check(memory_type_ != UINT32_MAX, "Vulkan: no device-local memory type for storage buffers");
+    if (path == MemoryPath::mapped) {
+      const uint32_t mapped =
+          find_memory_type(mem, req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | kHost);
+      check(mapped != UINT32_MAX, "Vulkan: no host-visible device-local memory to map");
+      memory_type_ = mapped;
+      host_mapped_ = true;
+    }
+  }
+  heap_ = mem.memoryTypes[memory_type_].heapIndex;
+  const auto& info = device.info();
+  block_bytes_ = std::min<VkDeviceSize>({purpose == Purpose::staging ? kStagingBlockBytes : kBlockBytes,
+                                         info.max_allocation_bytes, info.max_storage_buffer_range});
+  alignment_ = std::max<VkDeviceSize>({16, device.limits().minStorageBufferOffsetAlignment,
+                                       req.alignment});
+}
+
+MemoryPath choose_memory_path(VkPhysicalDevice physical) {
+  if (staging_forced()) return MemoryPath::staging;
+  VkPhysicalDeviceMemoryProperties mem;
+  vkGetPhysicalDeviceMemoryProperties(physical, &mem);
+  // Map directly only where a host-visible device-local type lives on the largest device-local
+  // heap: on discrete GPUs the small BAR window would run out.
   VkDeviceSize largest = 0;
   for (uint32_t h = 0; h < mem.memoryHeapCount; ++h)
     if (mem.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
       largest = std::max(largest, mem.memoryHeaps[h].size);
-  if (mapped != UINT32_MAX && mem.memoryHeaps[mem.memoryTypes[mapped].heapIndex].size >= largest) {
-    memory_type_ = mapped;
-    host_mapped_ = true;
-  }
-  heap_ = mem.memoryTypes[memory_type_].heapIndex;
-  const auto& info = device.info();
-  block_bytes_ = std::min<VkDeviceSize>({kBlockBytes, info.max_allocation_bytes,
-                                         info.max_storage_buffer_range});
-  alignment_ = std::max<VkDeviceSize>({16, device.limits().minStorageBufferOffsetAlignment,
-                                       req.alignment});
+  constexpr VkMemoryPropertyFlags kMappable = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT |
+                                              VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
+                                              VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  for (uint32_t i = 0; i < mem.memoryTypeCount; ++i)
+    if ((mem.memoryTypes[i].propertyFlags & kMappable) == kMappable &&
+        mem.memoryHeaps[mem.memoryTypes[i].heapIndex].size >= largest)
+      return MemoryPath::mapped;
+  return MemoryPath::staging;
 }
 
 Allocator::~Allocator() {
@@ -223,11 +163,10 @@ Block* Allocator::new_block(VkDeviceSize bytes, bool dedicated) {
         "Vulkan: a " + mib(bytes) + " buffer exceeds the device's maxMemoryAllocationSize (" +
             mib(info.max_allocation_bytes) + ")");
   auto block = std::make_unique<Block>();
-  block->owner = this;
   block->size = bytes;
   VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bi.size = bytes;
-  bi.usage = kUsage;
+  bi.usage = usage_;
   vk_check(vkCreateBuffer(device_.handle(), &bi, nullptr, &block->buffer), "vkCreateBuffer");
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(device_.handle(), block->buffer, &req);
@@ -253,30 +192,32 @@ Block* Allocator::new_block(VkDeviceSize bytes, bool dedicated) {
 
 Buffer Allocator::allocate(size_t bytes) {
   const VkDeviceSize size = align_up(std::max<size_t>(bytes, 4), alignment_);
-  Buffer buf;
-  buf.size_ = bytes;
-  if (size > block_bytes_) {  // a large tensor gets a block of its own
-    buf.block_ = new_block(size, true);
-    buf.offset_ = 0;
+  auto range = std::make_shared<Range>();
+  auto place = [&](Block* block, VkDeviceSize offset) {
+    range->block = block;
+    range->offset = offset;
+    range->size = bytes;
+    range->allocator = this;  // set last: a range that was never placed frees nothing
+    Buffer buf;
+    buf.range_ = std::move(range);
+    buf.offset_ = offset;
+    buf.size_ = bytes;
     return buf;
-  }
+  };
+  if (size > block_bytes_) return place(new_block(size, true), 0);  // a large tensor: its own block
   for (auto& block : blocks_) {
     for (auto it = block->free_ranges.begin(); it != block->free_ranges.end(); ++it) {
       if (it->second < size) continue;
-      buf.block_ = block.get();
-      buf.offset_ = it->first;
-      VkDeviceSize rest = it->second - size, at = it->first + size;
+      const VkDeviceSize offset = it->first, rest = it->second - size;
       block->free_ranges.erase(it);
-      if (rest) block->free_ranges[at] = rest;
-      return buf;
+      if (rest) block->free_ranges[offset + size] = rest;
+      return place(block.get(), offset);
     }
   }
   Block* block = new_block(block_bytes_, false);
-  buf.block_ = block;
-  buf.offset_ = 0;
   block->free_ranges.clear();
   if (block_bytes_ > size) block->free_ranges[size] = block_bytes_ - size;
-  return buf;
+  return place(block, 0);
 }
 
 void Allocator::free(Block* block, VkDeviceSize offset, VkDeviceSize bytes) {

@@ -1,6 +1,7 @@
 #include "runtime/sequence.hpp"
 
 #include <algorithm>
+#include <atomic>
 
 #include "core/error.hpp"
 #include "runtime/kernel.hpp"
@@ -16,16 +17,21 @@ constexpr uint32_t kSetsPerPool = 256;
 constexpr uint32_t kDescriptorsPerPool = 2048;
 constexpr uint32_t kMaxTimedDispatches = 16383;  // later dispatches go untimed
 
-VkMemoryBarrier compute_barrier() {
-  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;
-  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-  return mb;
+// Commands are dispatches and transfers (fills, copies): a barrier orders both against both.
+constexpr VkPipelineStageFlags kStages =
+    VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
+constexpr VkAccessFlags kAccess = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT |
+                                  VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+
+uint64_t next_sequence_id() {
+  static std::atomic<uint64_t> next{1};
+  return next++;
 }
 
 }  // namespace
 
-Sequence::Sequence(Device& device) : device_(device), timing_(profiling_enabled()) {
+Sequence::Sequence(Device& device)
+    : device_(device), timing_(profiling_enabled()), id_(next_sequence_id()) {
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   ai.commandPool = device.command_pool();
   ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
@@ -45,10 +51,25 @@ void Sequence::enable_timing(bool on) {
   timing_ = on && device_.timestamps_supported();
 }
 
-void Sequence::begin() {
+void Sequence::begin(const char* what, const std::string& kernel) {
+  check(state_ != State::finished, [&] {
+    return std::string("Sequence: ") + what + kernel + " after submit(); call reset() to re-record";
+  });
+  if (state_ != State::empty) return;
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   vk_check(vkBeginCommandBuffer(cmd_, &bi), "vkBeginCommandBuffer");
   state_ = State::recording;
+  if (!timing_) return;
+  const uint32_t need = kMaxTimedDispatches + 1;
+  if (!queries_) {
+    VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+    qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    qi.queryCount = need;
+    vk_check(vkCreateQueryPool(device_.handle(), &qi, nullptr, &queries_), "vkCreateQueryPool");
+    query_capacity_ = need;
+  }
+  vkCmdResetQueryPool(cmd_, queries_, 0, query_capacity_);
+  vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
 }
 
 VkDescriptorSet Sequence::allocate_set(VkDescriptorSetLayout layout, uint32_t descriptors) {
@@ -81,19 +102,43 @@ VkDescriptorSet Sequence::allocate_set(VkDescriptorSetLayout layout, uint32_t de
 }
 
 void Sequence::barrier(VkCommandBuffer cmd) {
-  VkMemoryBarrier mb = compute_barrier();
-  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = kAccess;
+  mb.dstAccessMask = kAccess;
+  vkCmdPipelineBarrier(cmd, kStages, kStages, 0, 1, &mb, 0, nullptr, 0, nullptr);
   written_.clear();
   read_.clear();
   ++barriers_;
 }
 
+void Sequence::order_after_hazards(const Arg* args, size_t count) {
+  bool hazard = false;
+  std::vector<Range> ranges(count);
+  for (size_t i = 0; i < count; ++i) {
+    const Buffer& b = args[i].buffer;
+    ranges[i] = {b.block_id(), b.offset(), b.offset() + b.size()};
+    const bool writes = args[i].access != Access::read;
+    for (const Range& w : written_) hazard |= ranges[i].overlaps(w);  // RAW, WAW
+    if (writes)
+      for (const Range& r : read_) hazard |= ranges[i].overlaps(r);  // WAR
+  }
+  if (hazard) barrier(cmd_);
+  for (size_t i = 0; i < count; ++i) {
+    if (args[i].access != Access::write) read_.push_back(ranges[i]);
+    if (args[i].access != Access::read) written_.push_back(ranges[i]);
+    held_.push_back(args[i].buffer);
+  }
+}
+
+void Sequence::recorded(std::string name, Work work, VkPipelineStageFlagBits stage) {
+  commands_.push_back({std::move(name), work});
+  if (timing_ && commands_.size() + 1 < query_capacity_)
+    vkCmdWriteTimestamp(cmd_, stage, queries_, static_cast<uint32_t>(commands_.size()));
+}
+
 void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, const void* push,
                             size_t push_bytes, Groups groups, Work work) {
   // Every dispatch passes these: the messages are built only on failure.
-  check(state_ != State::finished,
-        [&] { return "Sequence: dispatch of " + kernel.name() + " after submit(); call reset() to re-record"; });
   check(arg_count == kernel.binding_count(), [&] {
     return "kernel " + kernel.name() + " takes " + std::to_string(kernel.binding_count()) + " buffers, got " +
            std::to_string(arg_count);
@@ -105,47 +150,21 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
   check(groups.x <= lim.maxComputeWorkGroupCount[0] && groups.y <= lim.maxComputeWorkGroupCount[1] &&
             groups.z <= lim.maxComputeWorkGroupCount[2],
         [&] { return "kernel " + kernel.name() + ": workgroup count exceeds the device limit"; });
-  if (groups.x == 0 || groups.y == 0 || groups.z == 0) return;  // nothing to do
-  if (state_ == State::empty) {
-    begin();
-    if (timing_) {
-      const uint32_t need = kMaxTimedDispatches + 1;
-      if (!queries_) {
-        VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-        qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        qi.queryCount = need;
-        vk_check(vkCreateQueryPool(device_.handle(), &qi, nullptr, &queries_),
-                 "vkCreateQueryPool");
-        query_capacity_ = need;
-      }
-      vkCmdResetQueryPool(cmd_, queries_, 0, query_capacity_);
-      vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
-    }
-  }
-
-  // Hazards against what ran since the last barrier.
-  bool hazard = false;
   std::vector<VkDescriptorBufferInfo> infos(arg_count);
-  std::vector<Range> ranges(arg_count);
   for (size_t i = 0; i < arg_count; ++i) {
-    const Buffer* b = args[i].buffer;
-    check(b && b->valid(), "kernel " + kernel.name() + ": buffer argument " + std::to_string(i) +
-                               " is not allocated");
-    check(b->size() <= device_.info().max_storage_buffer_range,
-          "kernel " + kernel.name() + ": a " + std::to_string(b->size()) +
-              "-byte buffer exceeds maxStorageBufferRange");
-    infos[i] = {b->handle(), b->offset(), std::max<VkDeviceSize>(b->size(), 4)};
-    ranges[i] = {b->block_id(), b->offset(), b->offset() + b->size()};
-    const bool writes = args[i].access != Access::read;
-    for (const Range& w : written_) hazard |= ranges[i].overlaps(w);  // RAW, WAW
-    if (writes)
-      for (const Range& r : read_) hazard |= ranges[i].overlaps(r);  // WAR
+    const Buffer& b = args[i].buffer;
+    check(b.valid(), [&] {
+      return "kernel " + kernel.name() + ": buffer argument " + std::to_string(i) + " is not allocated";
+    });
+    check(b.size() <= device_.info().max_storage_buffer_range, [&] {
+      return "kernel " + kernel.name() + ": a " + std::to_string(b.size()) +
+             "-byte buffer exceeds maxStorageBufferRange";
+    });
+    infos[i] = {b.handle(), b.offset(), std::max<VkDeviceSize>(b.size(), 4)};
   }
-  if (hazard) barrier(cmd_);
-  for (size_t i = 0; i < arg_count; ++i) {
-    if (args[i].access != Access::write) read_.push_back(ranges[i]);
-    if (args[i].access != Access::read) written_.push_back(ranges[i]);
-  }
+  if (groups.x == 0 || groups.y == 0 || groups.z == 0) return;  // nothing to do
+  begin("dispatch of ", kernel.name());
+  order_after_hazards(args, arg_count);
 
   VkDescriptorSet set = allocate_set(kernel.set_layout(), kernel.binding_count());
   std::vector<VkWriteDescriptorSet> writes(arg_count);
@@ -166,10 +185,40 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
     vkCmdPushConstants(cmd_, kernel.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
                        static_cast<uint32_t>(push_bytes), push);
   vkCmdDispatch(cmd_, groups.x, groups.y, groups.z);
-  dispatches_.push_back({kernel.name(), work});
-  if (timing_ && dispatches_.size() + 1 < query_capacity_)
-    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_,
-                        static_cast<uint32_t>(dispatches_.size()));
+  ++dispatches_;
+  recorded(kernel.name(), work, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+}
+
+void Sequence::fill(const Buffer& dst, uint32_t word) {
+  check(dst.valid(), "Sequence::fill: the buffer is not allocated");
+  check(dst.offset() % 4 == 0 && dst.size() % 4 == 0, [&] {
+    return "Sequence::fill: " + std::to_string(dst.size()) + " bytes at offset " +
+           std::to_string(dst.offset()) + " are not whole 4-byte words";
+  });
+  if (dst.size() == 0) return;
+  begin("fill");
+  const Arg arg = out(dst);
+  order_after_hazards(&arg, 1);
+  vkCmdFillBuffer(cmd_, dst.handle(), dst.offset(), dst.size(), word);
+  recorded("fill", {0, static_cast<double>(dst.size())}, VK_PIPELINE_STAGE_TRANSFER_BIT);
+}
+
+void Sequence::copy(const Buffer& src, const Buffer& dst, size_t bytes, size_t src_offset,
+                    size_t dst_offset) {
+  check(src.valid() && dst.valid(), "Sequence::copy: a buffer is not allocated");
+  check(src_offset + bytes <= src.size() && dst_offset + bytes <= dst.size(), [&] {
+    return "Sequence::copy: " + std::to_string(bytes) + " bytes do not fit the " +
+           std::to_string(src.size()) + "-byte source at " + std::to_string(src_offset) +
+           " or the " + std::to_string(dst.size()) + "-byte destination at " +
+           std::to_string(dst_offset);
+  });
+  if (bytes == 0) return;
+  begin("copy");
+  const Arg args[2] = {in(src), out(dst)};  // whole buffers: a conservative hazard range
+  order_after_hazards(args, 2);
+  const VkBufferCopy region{src.offset() + src_offset, dst.offset() + dst_offset, bytes};
+  vkCmdCopyBuffer(cmd_, src.handle(), dst.handle(), 1, &region);
+  recorded("copy", {0, 2.0 * bytes}, VK_PIPELINE_STAGE_TRANSFER_BIT);
 }
 
 void Sequence::submit() {
@@ -177,20 +226,17 @@ void Sequence::submit() {
   if (state_ == State::recording) {
     // Make the results visible to the host and to whatever the next submission runs.
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_SHADER_READ_BIT |
-                       VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
-    vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT |
-                             VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         0, 1, &mb, 0, nullptr, 0, nullptr);
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | kAccess;
+    vkCmdPipelineBarrier(cmd_, kStages, VK_PIPELINE_STAGE_HOST_BIT | kStages, 0, 1, &mb, 0,
+                         nullptr, 0, nullptr);
     vk_check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
     state_ = State::finished;
   }
   device_.submit_and_wait(cmd_);
   if (!timing_) return;
   const uint32_t n = static_cast<uint32_t>(
-      std::min<size_t>(dispatches_.size() + 1, query_capacity_));
+      std::min<size_t>(commands_.size() + 1, query_capacity_));
   std::vector<uint64_t> ticks(n);
   vk_check(vkGetQueryPoolResults(device_.handle(), queries_, 0, n, n * sizeof(uint64_t),
                                  ticks.data(), sizeof(uint64_t),
@@ -199,8 +245,8 @@ void Sequence::submit() {
   const double us_per_tick = device_.limits().timestampPeriod / 1000.0;
   timings_.clear();
   for (uint32_t i = 1; i < n; ++i)
-    timings_.push_back({dispatches_[i - 1].kernel, (ticks[i] - ticks[i - 1]) * us_per_tick,
-                        dispatches_[i - 1].work});
+    timings_.push_back({commands_[i - 1].name, ticks[i - 1] * us_per_tick,
+                        (ticks[i] - ticks[i - 1]) * us_per_tick, commands_[i - 1].work, id_});
   if (profiling_enabled()) profile_add(timings_);
 }
 
@@ -213,8 +259,10 @@ void Sequence::reset() {
   state_ = State::empty;
   written_.clear();
   read_.clear();
-  dispatches_.clear();
+  held_.clear();
+  commands_.clear();
   timings_.clear();
+  dispatches_ = 0;
   barriers_ = 0;
 }
 

@@ -1,8 +1,13 @@
 #pragma once
-// Sequence: dispatches recorded into one command buffer and submitted as one. A barrier is
-// inserted only where a dispatch reads or writes a range that an earlier dispatch (since the
-// last barrier) wrote, or writes a range that one read. A finished sequence can be submitted
-// again and again without re-recording: autoregressive loops record once and re-submit.
+// Sequence: dispatches, fills and copies recorded into one command buffer and submitted as one.
+// A barrier is inserted only where a command reads or writes a range that an earlier command
+// (since the last barrier) wrote, or writes a range that one read. A finished sequence can be
+// submitted again and again without re-recording: autoregressive loops record once and
+// re-submit.
+//
+// A sequence holds a share of every buffer it binds until reset() or destruction, so a caller
+// may drop its tensors as soon as the work is recorded: the memory is not reused before the
+// recorded work stops touching it.
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
@@ -20,12 +25,12 @@ class Kernel;
 enum class Access { read, write, read_write };
 
 struct Arg {
-  const Buffer* buffer;
+  Buffer buffer;  // a share of the buffer, held by the sequence
   Access access;
 };
-inline Arg in(const Buffer& b) { return {&b, Access::read}; }
-inline Arg out(const Buffer& b) { return {&b, Access::write}; }
-inline Arg inout(const Buffer& b) { return {&b, Access::read_write}; }
+inline Arg in(const Buffer& b) { return {b, Access::read}; }
+inline Arg out(const Buffer& b) { return {b, Access::write}; }
+inline Arg inout(const Buffer& b) { return {b, Access::read_write}; }
 
 // The work a dispatch does, for the profiler's GFLOP/s and GB/s.
 struct Work {
@@ -37,10 +42,13 @@ struct Groups {
   uint32_t x = 1, y = 1, z = 1;
 };
 
+// One recorded command of a submission as the GPU timed it: a kernel's name, or "fill" / "copy".
 struct DispatchTiming {
   std::string kernel;
-  double microseconds;
+  double start_us;      // the device's timestamp clock, in microseconds
+  double microseconds;  // duration
   Work work;
+  uint64_t sequence;    // Sequence::id() of the sequence that ran it
 };
 
 class Sequence {
@@ -57,6 +65,11 @@ class Sequence {
   }
   void dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, const void* push,
                     size_t push_bytes, Groups groups, Work work);
+  // Set every 4-byte word of the buffer to `word` (vkCmdFillBuffer; a whole number of words).
+  void fill(const Buffer& dst, uint32_t word = 0);
+  // Copy `bytes` from src at src_offset to dst at dst_offset (vkCmdCopyBuffer).
+  void copy(const Buffer& src, const Buffer& dst, size_t bytes, size_t src_offset = 0,
+            size_t dst_offset = 0);
 
   // Ends the recording on first use, then runs the whole sequence to completion. Safe to call
   // again: the same commands run again on the buffers' current contents.
@@ -64,7 +77,10 @@ class Sequence {
   // Forget the recording (and its descriptor sets) to record a new one.
   void reset();
 
-  size_t dispatch_count() const { return dispatches_.size(); }
+  size_t dispatch_count() const { return dispatches_; }
+  size_t command_count() const { return commands_.size(); }  // dispatches, fills and copies
+  size_t held_buffer_count() const { return held_.size(); }
+  uint64_t id() const { return id_; }
   size_t barrier_count() const { return barriers_; }
   size_t descriptor_pool_count() const { return pools_.size(); }
   bool recording() const { return state_ == State::recording; }
@@ -82,12 +98,18 @@ class Sequence {
     }
   };
   struct Recorded {
-    std::string kernel;
+    std::string name;
     Work work;
   };
   enum class State { empty, recording, finished };
 
-  void begin();
+  // Opens the recording (and the timestamp pool) before the first command.
+  void begin(const char* what, const std::string& kernel = {});
+  // Inserts a barrier if the arguments conflict with what ran since the last one, then takes
+  // a share of each buffer.
+  void order_after_hazards(const Arg* args, size_t count);
+  // After a command: its record and, when timing, its end timestamp.
+  void recorded(std::string name, Work work, VkPipelineStageFlagBits stage);
   // A set of `descriptors` storage buffers, from the current pool while it has room for both
   // the set and its descriptors, else from the next one.
   VkDescriptorSet allocate_set(VkDescriptorSetLayout layout, uint32_t descriptors);
@@ -103,9 +125,11 @@ class Sequence {
   bool timing_ = false;
   State state_ = State::empty;
   std::vector<Range> written_, read_;
-  std::vector<Recorded> dispatches_;
+  std::vector<Buffer> held_;
+  std::vector<Recorded> commands_;
   std::vector<DispatchTiming> timings_;
-  size_t barriers_ = 0;
+  size_t dispatches_ = 0, barriers_ = 0;
+  uint64_t id_;
 };
 
 }  // namespace casg::vk

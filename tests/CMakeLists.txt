@@ -18,7 +18,7 @@ foreach(dir ${test_dirs})
         CASG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         CASG_BINARY="${CMAKE_BINARY_DIR}/casg")
       gtest_discover_tests(test_${area}
-        PROPERTIES ENVIRONMENT "CASG_VALIDATE=1" TIMEOUT 600
+        PROPERTIES ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1" TIMEOUT 600
         DISCOVERY_TIMEOUT 60)
     endif()
   endif()
@@ -33,4 +33,13 @@ foreach(threads 1 3)
            COMMAND test_kernels --gtest_filter=Parallel.*)
   set_tests_properties(Determinism.Train.Threads${threads} Determinism.Pool.Threads${threads}
                        PROPERTIES ENVIRONMENT "CASG_THREADS=${threads}" TIMEOUT 600)
+endforeach()
+
+# The path a discrete GPU takes (device-local memory, copies through staging buffers recorded
+# into the sequence), forced on lavapipe: every area that runs Vulkan, once more.
+foreach(area runtime kernels model train eval audio)
+  add_test(NAME Staging.${area} COMMAND test_${area})
+  set_tests_properties(Staging.${area} PROPERTIES
+                       ENVIRONMENT "CASG_VK_MEMORY=staging;CASG_VALIDATE=1;CASG_POISON_EMPTY=1"
+                       TIMEOUT 900)
 endforeach()

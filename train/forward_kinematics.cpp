@@ -235,7 +235,6 @@ void forward_kinematics_backward(Context& ctx, const ForwardKinematics& k, const
   }
   // The shader's adjoint workspace, one [J, 18] block a row, seeded from dfk by the shader.
   Tensor adj = ctx.zeros(dfk.shape());
-  ctx.keep_alive(adj);
   const FkPush push = fk_push(k, N, 1);
   ctx.sequence().dispatch(
       ctx.device().kernel("forward_kinematics"),

@@ -49,7 +49,6 @@ class GenTrainer : public Trainer {
  public:
   // A temporary of the step being recorded: on Vulkan it must outlive the recording until the
   // context runs it (model::scratch), or the next allocation would be handed its memory.
-  Tensor scratch(Shape s) { return model::scratch(ctx_, std::move(s)); }
 
   GenTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
@@ -274,7 +273,7 @@ class GenTrainer : public Trainer {
     }
     if (fk_terms()) {
       f.target_raw = ctx_.from({T, B, Dq}, target_raw);  // kept: the recorded step reads it later
-      f.target_fk = scratch({T * B, lay_.joints, kFkWidth});
+      f.target_fk = ctx_.zeros({T * B, lay_.joints, kFkWidth});
       forward_kinematics(ctx_, fk_, f.target_raw, f.target_fk);
     }
   }
@@ -323,8 +322,8 @@ class GenTrainer : public Trainer {
   void conv_norm_backward(const Tensor& dy, const Tensor& x, const Tensor& w, const Tensor& gamma,
                           const model::GestureEncoderActivations::ConvNorm& s, Tensor* dx, Tensor& dw,
                           Tensor& db, Tensor& dgamma, Tensor& dbeta) {
-    Tensor dact_tc = scratch(s.act_tc.shape()), dact = scratch(s.act.shape()),
-           dconv = scratch(s.conv.shape());
+    Tensor dact_tc = ctx_.zeros(s.act_tc.shape()), dact = ctx_.zeros(s.act.shape()),
+           dconv = ctx_.zeros(s.conv.shape());
     layernorm_backward(ctx_, dy, s.act_tc, gamma, s.mean, s.rstd, &dact_tc, &dgamma, &dbeta);
     transpose_last2(ctx_, dact_tc, dact);
     activation_backward(ctx_, s.conv, dact, dconv, Activation::relu);
@@ -335,59 +334,59 @@ class GenTrainer : public Trainer {
     const int64_t B = f.B, T = T_, A = a_.A, S = g_.S, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp,
                   Dq = gen_.Dpred;
     // Audio encoder (the window's features already hold the k31 conv's context).
-    f.a3 = scratch({B, A, T});
+    f.a3 = ctx_.zeros({B, A, T});
     model::audio_low_forward(ctx_, a_, f.feats, 0, f.a3, &f.audio);
-    f.a_bta = scratch({B, T, A});
+    f.a_bta = ctx_.zeros({B, T, A});
     transpose_last2(ctx_, f.a3, f.a_bta);
-    f.audio_tm = scratch({T, B, A});
+    f.audio_tm = ctx_.zeros({T, B, A});
     transpose_blocks(ctx_, f.a_bta, B, T, A, f.audio_tm);
     if (a_.has_high) {
-      f.high_p = scratch({T * B, a_.A2});
-      f.high = scratch({T, B, a_.A2});
+      f.high_p = ctx_.zeros({T * B, a_.A2});
+      f.high = ctx_.zeros({T, B, a_.A2});
       linear_forward(ctx_, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, f.high_p);
       activation_forward(ctx_, f.high_p, f.high, Activation::elu);
     }
     // Gesture encoder on the style clip (the window's motion and around it).
-    f.stats = scratch({B, 2 * S});
+    f.stats = ctx_.zeros({B, 2 * S});
     model::gesture_encoder_forward(ctx_, g_, f.style, f.stats, &f.gesture);
-    f.z = scratch({B, S});
+    f.z = ctx_.zeros({B, S});
     reparameterize(ctx_, f.stats, f.eps, 1.0f, f.z);
     // Cell-state encoder.
-    f.hinit = scratch({L, B, H});
+    f.hinit = ctx_.zeros({L, B, H});
     model::cell_state_forward(ctx_, gen_, f.seed, f.z, f.hinit, &f.cell);
     // Generator.
-    f.zrep = scratch({T, B, S});
+    f.zrep = ctx_.zeros({T, B, S});
     axpby(ctx_, 0.0f, f.zrep, 1.0f, f.z, f.zrep);
     const int64_t din = Dp + A + a_.A2 + S;
     std::vector<Tensor> rest{f.audio_tm};
     if (a_.has_high) rest.push_back(f.high);
     rest.push_back(f.zrep);
     if (Kp > din) {
-      f.pad = scratch({T, B, Kp - din});
+      f.pad = ctx_.zeros({T, B, Kp - din});
       rest.push_back(f.pad);
     }
-    f.rest = scratch({T, B, Kp - Dp});
+    f.rest = ctx_.zeros({T, B, Kp - Dp});
     concat(ctx_, rest, 2, f.rest);
-    f.pred = scratch({T, B, Dq});
+    f.pred = ctx_.zeros({T, B, Dq});
     if (f.teacher_forced)
       generator_teacher_forced(f);
     else
       generator_free_running(f);
-    f.loss = scratch({kTerms});
+    f.loss = ctx_.zeros({kTerms});
   }
 
   // Frame t's input pose is the recorded pose t − 1: the GRU runs in sequence mode.
   void generator_teacher_forced(Fwd& f) {
     const int64_t B = f.B, T = T_, H = gen_.H, Kp = gen_.Kp, Dq = gen_.Dpred;
-    f.x = scratch({T, B, Kp});
+    f.x = ctx_.zeros({T, B, Kp});
     concat(ctx_, {f.pose_prev, f.rest}, 2, f.x);
-    f.eip = scratch({T * B, H});
-    Tensor ei = scratch({T, B, H});
+    f.eip = ctx_.zeros({T * B, H});
+    Tensor ei = ctx_.zeros({T, B, H});
     linear_forward(ctx_, f.x.reshaped({T * B, Kp}), gen_.input, f.eip);
     activation_forward(ctx_, f.eip, ei, Activation::elu);
-    f.g = scratch({T, B, H + Kp});
+    f.g = ctx_.zeros({T, B, H + Kp});
     concat(ctx_, {ei, f.x}, 2, f.g);
-    f.out = scratch({T, B, H});
+    f.out = ctx_.zeros({T, B, H});
     f.acts = gru_activations(ctx_, gen_.gru, T, B);
     gru_forward(ctx_, gen_.gru, f.g, f.hinit, f.out, nullptr, &f.acts);
     Tensor pflat = f.pred.reshaped({T * B, Dq});
@@ -402,8 +401,8 @@ class GenTrainer : public Trainer {
     f.ht = {f.hinit};
     Tensor pose = f.seed;
     for (int64_t t = 0; t < T; ++t) {
-      Tensor rest_t = scratch({1, B, Kp - Dp}), x = scratch({B, Kp}), eip = scratch({B, H}), ei = scratch({B, H}),
-             g = scratch({1, B, H + Kp}), out = scratch({1, B, H}), h = scratch({L, B, H}), pred = scratch({1, B, Dq});
+      Tensor rest_t = ctx_.zeros({1, B, Kp - Dp}), x = ctx_.zeros({B, Kp}), eip = ctx_.zeros({B, H}), ei = ctx_.zeros({B, H}),
+             g = ctx_.zeros({1, B, H + Kp}), out = ctx_.zeros({1, B, H}), h = ctx_.zeros({L, B, H}), pred = ctx_.zeros({1, B, Dq});
       slice(ctx_, f.rest, 0, t, 1, rest_t);
       concat(ctx_, {pose, rest_t.reshaped({B, Kp - Dp})}, 1, x);
       linear_forward(ctx_, x, gen_.input, eip);
@@ -427,7 +426,7 @@ class GenTrainer : public Trainer {
   // integration there writes only the output motion, never the fed-back pose, so this affine map
   // is the whole of it.
   Tensor feedback_pose(const Tensor& pred) {
-    Tensor pose = scratch({pred.dim(0), gen_.Dp});
+    Tensor pose = ctx_.zeros({pred.dim(0), gen_.Dp});
     slice(ctx_, pred, 1, lay_.root_velocity, gen_.Dp, pose);
     mul(ctx_, pose, fb_scale_, pose);
     add(ctx_, pose, fb_shift_, pose);
@@ -456,10 +455,10 @@ class GenTrainer : public Trainer {
   // their gradients w.r.t. raw gather in one tensor, σ times which is dpred's share.
   template <class Distance>
   void raw_losses(Fwd& f, Tensor* dpred, const Distance& distance) {
-    Tensor raw = scratch(f.pred.shape());
+    Tensor raw = ctx_.zeros(f.pred.shape());
     mul(ctx_, f.pred, out_std_t_, raw);
     add(ctx_, raw, out_mean_t_, raw);
-    Tensor draw = dpred ? scratch(f.pred.shape()) : Tensor();
+    Tensor draw = dpred ? ctx_.zeros(f.pred.shape()) : Tensor();
     if (root_terms()) root_losses(f, raw, dpred ? &draw : nullptr, distance);
     if (fk_terms()) fk_losses(f, raw, dpred ? &draw : nullptr, distance);
     if (!dpred) return;
@@ -474,10 +473,10 @@ class GenTrainer : public Trainer {
   void root_losses(Fwd& f, const Tensor& raw, Tensor* draw, const Distance& distance) {
     const int64_t T = T_, B = f.B;
     const GenLossWeights& w = o_.gen.weights;
-    Tensor pos = scratch({T, B, 3}), rot6 = scratch({T, B, 6});
+    Tensor pos = ctx_.zeros({T, B, 3}), rot6 = ctx_.zeros({T, B, 6});
     root_integrate(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, pos, rot6);
     Tensor dpos, drot6;
-    if (draw) dpos = scratch(pos.shape()), drot6 = scratch(rot6.shape());
+    if (draw) dpos = ctx_.zeros(pos.shape()), drot6 = ctx_.zeros(rot6.shape());
     distance(pos, f.root_pos, draw ? &dpos : nullptr, {w.root_pos, nullptr, false, kRootPos});
     distance(rot6, f.root_rot, draw ? &drot6 : nullptr, {w.root_rot, nullptr, false, kRootRot});
     if (draw) root_integrate_backward(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, rot6, &dpos, &drot6, *draw);
@@ -487,9 +486,9 @@ class GenTrainer : public Trainer {
   template <class Distance>
   void fk_losses(Fwd& f, const Tensor& raw, Tensor* draw, const Distance& distance) {
     const int64_t T = T_, B = f.B, J = lay_.joints;
-    Tensor fk = scratch({T * B, J, kFkWidth});
+    Tensor fk = ctx_.zeros({T * B, J, kFkWidth});
     forward_kinematics(ctx_, fk_, raw, fk);
-    Tensor dfk = draw ? scratch(fk.shape()) : Tensor();
+    Tensor dfk = draw ? ctx_.zeros(fk.shape()) : Tensor();
     Tensor* g = draw ? &dfk : nullptr;
     for (const auto& [term, w] : fk_terms_) distance(fk, f.target_fk, g, {1.0f, &w, true, term});
     const Tensor fk_tm = fk.reshaped({T, B * J, kFkWidth}), target_tm = f.target_fk.reshaped({T, B * J, kFkWidth});
@@ -512,19 +511,19 @@ class GenTrainer : public Trainer {
   // gradients accumulated.
   void generator_teacher_forced_backward(Fwd& f, const Tensor& dpred, Tensor& drest, Tensor& dh0) {
     const int64_t B = f.B, T = T_, H = gen_.H, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
-    Tensor dout = scratch({T * B, H});
+    Tensor dout = ctx_.zeros({T * B, H});
     linear_backward(ctx_, dpred.reshaped({T * B, Dq}), f.out.reshaped({T * B, H}), gen_.output, &dout,
                     &gc_.output.w_t, &gc_.output.b);
-    Tensor dg = scratch({T, B, H + Kp});
+    Tensor dg = ctx_.zeros({T, B, H + Kp});
     gru_backward(ctx_, gen_.gru, f.g, f.hinit, f.acts, f.out, dout.reshaped({T, B, H}), nullptr, &dg, &dh0, gc_.gru);
-    Tensor dei = scratch({T, B, H}), dxg = scratch({T, B, Kp});
+    Tensor dei = ctx_.zeros({T, B, H}), dxg = ctx_.zeros({T, B, Kp});
     concat_backward(ctx_, dg, 2, {&dei, &dxg});
-    Tensor deip = scratch({T * B, H});
+    Tensor deip = ctx_.zeros({T * B, H});
     activation_backward(ctx_, f.eip, dei.reshaped({T * B, H}), deip, Activation::elu);
-    Tensor dx = scratch({T * B, Kp});
+    Tensor dx = ctx_.zeros({T * B, Kp});
     linear_backward(ctx_, deip, f.x.reshaped({T * B, Kp}), gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
     add(ctx_, dx, dxg.reshaped({T * B, Kp}), dx);
-    Tensor dpose = scratch({T, B, Dp});  // the recorded poses': unused
+    Tensor dpose = ctx_.zeros({T, B, Dp});  // the recorded poses': unused
     concat_backward(ctx_, dx.reshaped({T, B, Kp}), 2, {&dpose, &drest});
   }
 
@@ -535,26 +534,26 @@ class GenTrainer : public Trainer {
     const int64_t B = f.B, T = T_, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
     Tensor dh, dpose;  // from step t + 1: its state's and its input pose's gradients
     for (int64_t t = T - 1; t >= 0; --t) {
-      Tensor dp = scratch({1, B, Dq});
+      Tensor dp = ctx_.zeros({1, B, Dq});
       slice(ctx_, dpred, 0, t, 1, dp);
       dp = dp.reshaped({B, Dq});
       if (!dpose.empty()) {
         mul(ctx_, dpose, fb_scale_, dpose);
         slice_backward(ctx_, dpose, 1, lay_.root_velocity, dp);
       }
-      Tensor dout = scratch({B, H}), dg = scratch({1, B, H + Kp}), dhp = scratch({L, B, H});
+      Tensor dout = ctx_.zeros({B, H}), dg = ctx_.zeros({1, B, H + Kp}), dhp = ctx_.zeros({L, B, H});
       linear_backward(ctx_, dp, f.outt[size_t(t)].reshaped({B, H}), gen_.output, &dout, &gc_.output.w_t,
                       &gc_.output.b);
       gru_backward(ctx_, gen_.gru, f.gt[size_t(t)], f.ht[size_t(t)], f.actst[size_t(t)], f.outt[size_t(t)],
                    dout.reshaped({1, B, H}), dh.empty() ? nullptr : &dh, &dg, &dhp, gc_.gru);
       dh = dhp;
-      Tensor dei = scratch({B, H}), dxg = scratch({B, Kp}), deip = scratch({B, H}), dx = scratch({B, Kp});
+      Tensor dei = ctx_.zeros({B, H}), dxg = ctx_.zeros({B, Kp}), deip = ctx_.zeros({B, H}), dx = ctx_.zeros({B, Kp});
       concat_backward(ctx_, dg.reshaped({B, H + Kp}), 1, {&dei, &dxg});
       activation_backward(ctx_, f.eipt[size_t(t)], dei, deip, Activation::elu);
       linear_backward(ctx_, deip, f.xt[size_t(t)], gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
       add(ctx_, dx, dxg, dx);
-      Tensor drt = scratch({B, Kp - Dp});
-      dpose = scratch({B, Dp});  // at t = 0 the recorded seed's: unused
+      Tensor drt = ctx_.zeros({B, Kp - Dp});
+      dpose = ctx_.zeros({B, Dp});  // at t = 0 the recorded seed's: unused
       concat_backward(ctx_, dx, 1, {&dpose, &drt});
       slice_backward(ctx_, drt.reshaped({1, B, Kp - Dp}), 0, t, drest);
     }
@@ -564,45 +563,45 @@ class GenTrainer : public Trainer {
   void backward(Fwd& f, Tensor& dpred, Tensor& dstats) {
     const int64_t B = f.B, T = T_, A = a_.A, Sh = g_.Sh, S = g_.S, H = gen_.H, L = gen_.L, Dp = gen_.Dp,
                   Kp = gen_.Kp;
-    Tensor drest = scratch({T, B, Kp - Dp}), dh0 = scratch({L, B, H});
+    Tensor drest = ctx_.zeros({T, B, Kp - Dp}), dh0 = ctx_.zeros({L, B, H});
     if (f.teacher_forced)
       generator_teacher_forced_backward(f, dpred, drest, dh0);
     else
       generator_free_running_backward(f, dpred, drest, dh0);
-    Tensor daud = scratch({T, B, A}), dhigh, dzrep = scratch({T, B, S}), dpad;
+    Tensor daud = ctx_.zeros({T, B, A}), dhigh, dzrep = ctx_.zeros({T, B, S}), dpad;
     std::vector<Tensor*> drs{&daud};
     if (a_.has_high) {
-      dhigh = scratch(f.high.shape());
+      dhigh = ctx_.zeros(f.high.shape());
       drs.push_back(&dhigh);
     }
     drs.push_back(&dzrep);
     if (!f.pad.empty()) {
-      dpad = scratch(f.pad.shape());
+      dpad = ctx_.zeros(f.pad.shape());
       drs.push_back(&dpad);
     }
     concat_backward(ctx_, drest, 2, drs);
-    Tensor dz = scratch({1, B * S});
+    Tensor dz = ctx_.zeros({1, B * S});
     mean_time_forward(ctx_, dzrep.reshaped({1, T, B * S}), dz);
     scale(ctx_, dz, float(T), 0.0f, dz);
     dz = dz.reshaped({B, S});
     // Cell-state encoder.
-    Tensor de = scratch({B, H}), del = scratch({B, H});
+    Tensor de = ctx_.zeros({B, H}), del = ctx_.zeros({B, H});
     for (int64_t l = 0; l < L; ++l) {
-      Tensor dhl = scratch({1, B, H}), dhp = scratch({B, H});
+      Tensor dhl = ctx_.zeros({1, B, H}), dhp = ctx_.zeros({B, H});
       slice(ctx_, dh0, 0, l, 1, dhl);
       activation_backward(ctx_, f.cell.layer_pre[size_t(l)], dhl.reshaped({B, H}), dhp, Activation::tanh);
       linear_backward(ctx_, dhp, f.cell.e, gen_.cell_out[size_t(l)], &del, &gc_.cell_out[size_t(l)].w_t,
                       &gc_.cell_out[size_t(l)].b);
       add(ctx_, de, del, de);
     }
-    Tensor dep = scratch({B, H}), dcat = scratch({B, Dp + S});
+    Tensor dep = ctx_.zeros({B, H}), dcat = ctx_.zeros({B, Dp + S});
     activation_backward(ctx_, f.cell.pre, de, dep, Activation::elu);
     linear_backward(ctx_, dep, f.cell.cat, gen_.cell_in, &dcat, &gc_.cell_in.w_t, &gc_.cell_in.b);
-    Tensor dseed = scratch({B, Dp}), dzc = scratch({B, S});
+    Tensor dseed = ctx_.zeros({B, Dp}), dzc = ctx_.zeros({B, S});
     concat_backward(ctx_, dcat, 1, {&dseed, &dzc});
     add(ctx_, dz, dzc, dz);
     // Reparameterisation: d mu = dz, d logvar = ½ dz (z − mu).
-    Tensor mu = scratch({B, S}), zm = scratch({B, S}), dlv = scratch({B, S}), dst = scratch({B, 2 * S});
+    Tensor mu = ctx_.zeros({B, S}), zm = ctx_.zeros({B, S}), dlv = ctx_.zeros({B, S}), dst = ctx_.zeros({B, 2 * S});
     slice(ctx_, f.stats, 1, 0, S, mu);
     axpby(ctx_, 1.0f, f.z, -1.0f, mu, zm);
     mul(ctx_, dz, zm, dlv);
@@ -611,37 +610,37 @@ class GenTrainer : public Trainer {
     add(ctx_, dstats, dst, dstats);
     // Gesture encoder.
     const int64_t Ts = f.style.dim(2);
-    Tensor dpooled = scratch({B, S});
+    Tensor dpooled = ctx_.zeros({B, S});
     const model::GestureEncoderActivations& ge = f.gesture;
     linear_backward(ctx_, dstats, ge.pooled, g_.head, &dpooled, &gg_.head.w_t, &gg_.head.b);
-    Tensor dh = scratch({B, Ts, S});
+    Tensor dh = ctx_.zeros({B, Ts, S});
     mean_time_backward(ctx_, dpooled, dh);
     for (size_t ii = g_.attn.size(); ii-- > 0;) {
-      Tensor dres = scratch({B, Ts, S}), dhin = scratch({B, Ts, S});
+      Tensor dres = ctx_.zeros({B, Ts, S}), dhin = ctx_.zeros({B, Ts, S});
       layernorm_backward(ctx_, dh, ge.res[ii], g_.attn_g[ii], ge.mean[ii], ge.rstd[ii], &dres, &gg_.ag[ii], &gg_.ab[ii]);
       attention_block_backward(ctx_, ge.hin[ii], g_.attn[ii], g_.heads, Tensor(), false, dres, &dhin, gg_.attn[ii]);
       add(ctx_, dres, dhin, dhin);
       dh = dhin;
     }
-    Tensor dn1c = scratch({B, Sh, Ts}), dn1 = scratch({B, Ts, Sh});
+    Tensor dn1c = ctx_.zeros({B, Sh, Ts}), dn1 = ctx_.zeros({B, Ts, Sh});
     conv_norm_backward(dh, ge.n1c, g_.c2w, g_.n2g, ge.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g, gg_.n2b);
     transpose_last2(ctx_, dn1c, dn1);
     conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, ge.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g, gg_.n1b);
     // Audio encoder.
     const int64_t C = a_.C, Tf = f.feats.dim(2);
-    Tensor dbta = scratch({B, T, A}), da3 = scratch({B, A, T}), da3p = scratch({B, A, T});
+    Tensor dbta = ctx_.zeros({B, T, A}), da3 = ctx_.zeros({B, A, T}), da3p = ctx_.zeros({B, A, T});
     transpose_blocks(ctx_, daud, T, B, A, dbta);
     transpose_last2(ctx_, dbta, da3);
     activation_backward(ctx_, f.audio.pre3, da3, da3p, Activation::elu);
     Conv1dArgs k1;
-    Tensor da2 = scratch({B, C, T}), da2p = scratch({B, C, T}), da1 = scratch({B, C, Tf}), da1p = scratch({B, C, Tf});
+    Tensor da2 = ctx_.zeros({B, C, T}), da2p = ctx_.zeros({B, C, T}), da1 = ctx_.zeros({B, C, Tf}), da1p = ctx_.zeros({B, C, Tf});
     conv1d_backward(ctx_, da3p, f.audio.post2, a_.lw, &da2, &ga_.lw, &ga_.lb, k1);
     activation_backward(ctx_, f.audio.pre2, da2, da2p, Activation::elu);
     conv1d_backward(ctx_, da2p, f.audio.post1, a_.c2w, &da1, &ga_.c2w, &ga_.c2b, k1);
     activation_backward(ctx_, f.audio.pre1, da1, da1p, Activation::elu);
     conv1d_backward(ctx_, da1p, f.feats, a_.c1w, nullptr, &ga_.c1w, &ga_.c1b, k1);
     if (a_.has_high) {
-      Tensor dhp = scratch(f.high_p.shape());
+      Tensor dhp = ctx_.zeros(f.high_p.shape());
       activation_backward(ctx_, f.high_p, dhigh.reshaped(f.high_p.shape()), dhp, Activation::elu);
       linear_backward(ctx_, dhp, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, nullptr, &ga_.high.w_t,
                       &ga_.high.b);
@@ -654,7 +653,7 @@ class GenTrainer : public Trainer {
     assemble(f, ws, true);
     f.teacher_forced = o_.gen.teacher_forced_at(iteration_);
     forward(f);
-    Tensor dpred = scratch(f.pred.shape()), dstats = scratch(f.stats.shape());
+    Tensor dpred = ctx_.zeros(f.pred.shape()), dstats = ctx_.zeros(f.stats.shape());
     losses(f, &dpred, &dstats);
     backward(f, dpred, dstats);
     last_loss_ = f.loss;
@@ -698,10 +697,11 @@ class GenTrainer : public Trainer {
     forward_backward(ws);
     Tensor clip = adam_.step(ctx_, tr_.params());
     tr_.refresh(ctx_);
-    ctx_.run();
     ++iteration_;
-    Terms t = terms(ctx_.read(last_loss_));
-    if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(ctx_.read(clip)[1]))});
+    // The step and the read-back in one submission.
+    const auto r = clip.empty() ? ctx_.read({&last_loss_}) : ctx_.read({&last_loss_, &clip});
+    Terms t = terms(r[0]);
+    if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(r[1][1]))});
     return t;
   }
 

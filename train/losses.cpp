@@ -100,7 +100,6 @@ void run_loss(Context& ctx, Mode mode, const Tensor& pred, const Tensor* target,
              opt.weights ? opt.weights->data() : nullptr, D, n, inner, T, S, grad_scale,
              term.data(), grad ? grad->data() : nullptr, opt.accumulate);
   } else {
-    ctx.keep_alive(term);
     const uint32_t flags = (opt.weights ? kHasW : 0) | (grad ? kHasGrad : 0) |
                            (opt.accumulate ? kAccumulate : 0);
     LossPush push{
@@ -211,7 +210,6 @@ void cosine_loss(Context& ctx, const Tensor& pred, const Tensor& target, Tensor&
       }
     }
   } else {
-    ctx.keep_alive(term);
     const uint32_t flags = (grad ? kHasGrad : 0) | (opt.accumulate ? kAccumulate : 0);
     CosinePush push{to_u32(rows, "loss: rows"), to_u32(D, "loss: D"), flags, s, eps};
     const uint32_t gx = std::min<uint32_t>(to_u32(rows, "loss: rows"), 65535),

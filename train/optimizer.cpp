@@ -151,10 +151,7 @@ Tensor Adam::step(Context& ctx, ParamSet& params) {
   const AdamStep s = adam_step(cfg_, lr, step_);
   const uint32_t flags = (cfg_.decoupled ? kDecoupled : 0u) | (s.momentum_only ? kMomentumOnly : 0u);
   Tensor coef;  // bound but unused (no CLIP flag: clipping already scaled the grads)
-  if (!ctx.is_cpu()) {
-    coef = clip.empty() ? ctx.zeros({2}) : clip;
-    ctx.keep_alive(coef);
-  }
+  if (!ctx.is_cpu()) coef = clip.empty() ? ctx.zeros({2}) : clip;
   for (Param& p : params.params()) {
     const int64_t n = p.param.numel();
     if (n == 0) continue;

@@ -33,7 +33,6 @@ class SemTrainer : public Trainer {
  public:
   // A temporary of the step being recorded: on Vulkan it must outlive the recording until the
   // context runs it (model::scratch), or the next allocation would be handed its memory.
-  Tensor scratch(Shape s) { return model::scratch(ctx_, std::move(s)); }
 
   SemTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
@@ -114,12 +113,12 @@ class SemTrainer : public Trainer {
 
   void forward(Fwd& f, int64_t B, bool training) {
     f.s = model::sem_scratch(ctx_, w_, B, training);
-    f.out = scratch({W_, B, w_.Dp});
-    f.loss = scratch({4});  // rec | codebook | commitment | text
+    f.out = ctx_.zeros({W_, B, w_.Dp});
+    f.loss = ctx_.zeros({4});  // rec | codebook | commitment | text
     model::sem_forward(ctx_, w_, f.x, f.s, f.out);
     if (f.Bw > 0) {
-      f.text_in = scratch({f.Bw, w_.D});
-      f.proj = scratch({f.Bw, cache_.text_dim});
+      f.text_in = ctx_.zeros({f.Bw, w_.D});
+      f.proj = ctx_.zeros({f.Bw, cache_.text_dim});
       slice(ctx_, f.s.code_mean, 0, 0, f.Bw, f.text_in);
       linear_forward(ctx_, f.text_in, text_proj_, f.proj);
     }
@@ -137,9 +136,10 @@ class SemTrainer : public Trainer {
     if (vq_cfg_.dead_after > 0) reseeded_ += vq_reseed_dead(ctx_, vq_cfg_, vq_state_, w_.codebook, f.s.latent);
     usage_ = vq_usage(ctx_, vq_state_);
     ++iteration_;
-    const std::vector<float> l = ctx_.read(f.loss), v = ctx_.read(vql);
-    Terms t = terms(l[0], v[0], v[1], l[3]);
-    if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(ctx_.read(clip)[1]))});
+    const auto r = clip.empty() ? ctx_.read({&f.loss, &vql}) : ctx_.read({&f.loss, &vql, &clip});
+    const std::vector<float>& l = r[0];  // rec | codebook | commitment | text
+    Terms t = terms(l[0], r[1][0], r[1][1], l[3]);
+    if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(r[2][1]))});
     return t;
   }
 
@@ -151,14 +151,13 @@ class SemTrainer : public Trainer {
     Fwd f;
     Tensor vql;
     VqTrainState keep = vq_state_;
-    keep.counts = scratch(vq_state_.counts.shape());
-    keep.sums = scratch(vq_state_.sums.shape());
+    keep.counts = ctx_.zeros(vq_state_.counts.shape());
+    keep.sums = ctx_.zeros(vq_state_.sums.shape());
     std::swap(keep, vq_state_);
     forward_backward(f, ws, vql);
     std::swap(keep, vq_state_);
-    ctx_.run();
-    const std::vector<float> l = ctx_.read(f.loss), v = ctx_.read(vql);
-    return terms(l[0], v[0], v[1], l[3]);
+    const auto r = ctx_.read({&f.loss, &vql});
+    return terms(r[0][0], r[1][0], r[1][1], r[0][3]);
   }
   Trainable& trainable() override { return tr_; }
 
@@ -168,33 +167,33 @@ class SemTrainer : public Trainer {
     forward(f, B, true);
     const model::SemScratch& s = f.s;
     const int64_t S = s.S;
-    Tensor dout = scratch({W_ * B, Dp});
+    Tensor dout = ctx_.zeros({W_ * B, Dp});
     mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, &dout, {1.0f, nullptr, false, 0});
-    Tensor ddec = scratch({W_ * B, H});
+    Tensor ddec = ctx_.zeros({W_ * B, H});
     linear_backward(ctx_, dout, s.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t, &out_g_.b);
-    Tensor drep = scratch({W_, B, D}), dh0 = scratch({L, B, H});
+    Tensor drep = ctx_.zeros({W_, B, D}), dh0 = ctx_.zeros({L, B, H});
     gru_backward(ctx_, w_.dec, s.repeated, s.h0, s.dec_acts, s.dec_out, ddec.reshaped({W_, B, H}), nullptr, &drep,
                  &dh0, dec_g_);
-    Tensor dzq = scratch({S * B, D});
+    Tensor dzq = ctx_.zeros({S * B, D});
     model::sem_upsample_codes_backward(ctx_, w_, drep, dzq);
     // The codes' mean feeds the decoder's h0 and the text term: its gradient spreads to each code.
-    Tensor dmean = scratch({B, D}), drows = scratch({B, L * H}), dpre = scratch({B, L * H});
+    Tensor dmean = ctx_.zeros({B, D}), drows = ctx_.zeros({B, L * H}), dpre = ctx_.zeros({B, L * H});
     transpose_blocks(ctx_, dh0, L, B, H, drows);  // [L, B, H] -> [B, L, H]
     activation_backward(ctx_, s.initial_pre, drows, dpre, Activation::tanh);
     linear_backward(ctx_, dpre, s.code_mean, w_.initial, &dmean, &init_g_.w_t, &init_g_.b);
     if (f.Bw > 0) {
-      Tensor dproj = scratch({f.Bw, cache_.text_dim}), dtext = scratch({f.Bw, D});
+      Tensor dproj = ctx_.zeros({f.Bw, cache_.text_dim}), dtext = ctx_.zeros({f.Bw, D});
       cosine_loss(ctx_, f.proj, f.text, f.loss, &dproj, {o_.text_weight, nullptr, false, 3});
       linear_backward(ctx_, dproj, f.text_in, text_proj_, &dtext, &text_g_.w_t, &text_g_.b);
       slice_backward(ctx_, dtext, 0, 0, dmean);
     }
-    Tensor spread = scratch({1, S, B * D});
+    Tensor spread = ctx_.zeros({1, S, B * D});
     mean_time_backward(ctx_, dmean.reshaped({1, B * D}), spread);
     add(ctx_, dzq, spread.reshaped({S * B, D}), dzq);
-    Tensor dlat = scratch({S * B, D});
-    vql = scratch({2});
+    Tensor dlat = ctx_.zeros({S * B, D});
+    vql = ctx_.zeros({2});
     vq_backward(ctx_, vq_cfg_, s.latent, w_.codebook, s.indices, dzq, dlat, &codes_g_, &vql, vq_state_);
-    Tensor dpooled = scratch({S * B, H}), denc = scratch({S, r, B * H});
+    Tensor dpooled = ctx_.zeros({S * B, H}), denc = ctx_.zeros({S, r, B * H});
     linear_backward(ctx_, dlat, s.pooled, w_.latent, &dpooled, &lat_g_.w_t, &lat_g_.b);
     mean_time_backward(ctx_, dpooled.reshaped({S, B * H}), denc);
     gru_backward(ctx_, w_.enc, f.x, Tensor(), s.enc_acts, s.enc_out, denc.reshaped({W_, B, H}), nullptr, nullptr,
@@ -216,7 +215,7 @@ class SemTrainer : public Trainer {
     mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
     // The VQ terms' values: codebook = commitment / beta = mean ‖z_e − e‖².
     const int64_t rows = f.s.S * B;
-    Tensor diff = scratch({rows, w_.D});
+    Tensor diff = ctx_.zeros({rows, w_.D});
     axpby(ctx_, 1.0f, f.s.latent, -1.0f, f.s.quantized, diff);
     reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(rows * w_.D), true);
     if (f.Bw > 0) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});

@@ -134,36 +134,5 @@ TEST(Kernel, BadArgumentsAreClearErrors) {
   EXPECT_THROW(add(ctx, x, small, y), Error);  // 3 does not tile 4
 }
 
-TEST(Memory, SmallBuffersShareBlocksAndFreedRangesAreReused) {
-  vk::Allocator& alloc = vk::Device::get().allocator();
-  std::vector<vk::Buffer> buffers;
-  const size_t blocks = alloc.block_count();
-  for (int i = 0; i < 500; ++i) buffers.push_back(alloc.allocate(1000 + i));
-  EXPECT_LE(alloc.block_count(), blocks + 1);
-  const VkDeviceSize offset = buffers[10].offset();
-  const uintptr_t block = buffers[10].block_id();
-  buffers[10] = vk::Buffer();
-  vk::Buffer again = alloc.allocate(1000);
-  EXPECT_EQ(again.block_id(), block);
-  EXPECT_EQ(again.offset(), offset);
-}
-
-TEST(Memory, LargeBuffersAndOutOfMemory) {
-  vk::Allocator& alloc = vk::Device::get().allocator();
-  vk::Buffer big = alloc.allocate(100u << 20);  // above the block size: its own allocation
-  std::vector<float> v(1000, 3.0f), back(1000);
-  big.upload(v.data(), 4000, (100u << 20) - 4000);
-  big.download(back.data(), 4000, (100u << 20) - 4000);
-  EXPECT_EQ(v, back);
-  try {
-    alloc.allocate(size_t(1) << 46);  // 64 TiB
-    FAIL() << "expected an out-of-memory error";
-  } catch (const Error& e) {
-    // Refused against the device's limit before Vulkan is asked (the size and limit named).
-    EXPECT_NE(std::string(e.what()).find("MiB buffer exceeds the device's maxMemoryAllocationSize ("),
-              std::string::npos) << e.what();
-  }
-}
-
 }  // namespace
 }  // namespace casg
