@@ -81,7 +81,7 @@ void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, c
                   O, B, Tq, Tk, heads, dim, bias.empty() ? nullptr : bias.data(), causal, scale);
     return;
   }
-  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+  const uint32_t sg = ctx.device().subgroup_lanes();
   const uint32_t dl = static_cast<uint32_t>((dim + sg - 1) / sg);
   const uint32_t tq = dl <= 8 ? 4 : dl <= 16 ? 2 : 1;  // bounds the q and accumulator registers
   vk::Kernel& kernel = ctx.device().kernel("attention", {sg, tq, dl});

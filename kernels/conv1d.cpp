@@ -185,7 +185,7 @@ void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor
     conv1d_forward_cpu(d, a, x.data(), w.data(), bias.empty() ? nullptr : bias.data(), y.data());
     return;
   }
-  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+  const uint32_t sg = ctx.device().subgroup_lanes();
   const int64_t cout_g = d.out_channels / a.groups;
   const uint32_t tm = channel_tile(cout_g);
   const uint32_t tn = Tout <= sg ? 1 : Tout <= 2 * sg ? 2 : 4;
@@ -252,7 +252,7 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
     run(0, x, *dx, false, 0, 2.0 * macs);
   }
   if (dw) {
-    const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+    const uint32_t sg = ctx.device().subgroup_lanes();
     const uint32_t tm = channel_tile(cout_g), tn = 4;
     ConvPush p = make_push(d, a, Tout);
     p.co_blocks = static_cast<uint32_t>((cout_g + tm - 1) / tm);

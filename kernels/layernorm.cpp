@@ -26,10 +26,6 @@ vk::Groups row_groups(int64_t rows) {
   return {gx, (n + gx - 1) / gx, 1};
 }
 
-uint32_t subgroup(Context& ctx) {
-  return std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
-}
-
 int64_t last_dim(const char* op, const Tensor& x) {
   check(x.rank() >= 1 && x.dim(-1) > 0, std::string(op) + ": input " + shape_str(x.shape()) +
                                             " has no last dim to normalize");
@@ -100,7 +96,7 @@ void norm_rows(Context& ctx, const Tensor& x, const Tensor& gamma, const Tensor&
              eps,
              affine ? 1u : 0u,
              stats ? 1u : 0u};
-  const uint32_t sg = subgroup(ctx);
+  const uint32_t sg = ctx.device().subgroup_lanes();
   ctx.sequence().dispatch(ctx.device().kernel("norm", {sg}),
                           {vk::in(x.buffer()), vk::in(affine ? gamma.buffer() : ctx.dummy()),
                            vk::in(affine ? beta.buffer() : ctx.dummy()), vk::out(y.buffer()),
@@ -154,7 +150,7 @@ void layernorm_backward(Context& ctx, const Tensor& dy, const Tensor& x, const T
     return;
   }
   if (rows == 0) return;
-  const uint32_t sg = subgroup(ctx);
+  const uint32_t sg = ctx.device().subgroup_lanes();
   vk::Kernel& kernel = ctx.device().kernel("layernorm_backward", {sg});
   const vk::Buffer& g = gamma.empty() ? ctx.dummy() : gamma.buffer();
   const uint32_t affine = gamma.empty() ? 0u : 1u;

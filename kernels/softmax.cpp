@@ -18,7 +18,7 @@ void dispatch(Context& ctx, uint32_t mode, const Tensor& a, const Tensor& b, Ten
   const int64_t D = a.dim(-1), rows = a.numel() / D;
   check(rows <= INT32_MAX && D <= INT32_MAX, "softmax: tensor too large");
   if (rows == 0) return;
-  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+  const uint32_t sg = ctx.device().subgroup_lanes();
   const uint32_t n = static_cast<uint32_t>(rows), gx = std::min<uint32_t>(n, 65535);
   SoftmaxPush p{n, static_cast<uint32_t>(D), mode};
   ctx.sequence().dispatch(ctx.device().kernel("softmax", {sg}),

@@ -350,7 +350,7 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
   // GroupNorm row (every output step of conv layer 0) SG floats per iteration, three times.
   if (!ctx.is_cpu() && !c.layer_norm_conv && ctx.device().info().type == "cpu") {
     const int64_t T0 = (int64_t(n) - c.conv_kernel[0]) / c.conv_stride[0] + 1;
-    const int64_t sg = std::max<int64_t>(ctx.device().info().subgroup_size, 1);
+    const int64_t sg = ctx.device().subgroup_lanes();
     check(3 * T0 / sg < 60000, "wavlm: " + std::to_string(n) + " samples in one window is more " +
                                    "than lavapipe's loop limit allows; use features() windows");
   }

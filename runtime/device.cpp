@@ -98,14 +98,33 @@ int type_rank(VkPhysicalDeviceType t) {  // higher is preferred
   }
 }
 
+bool has_extension(VkPhysicalDevice pd, const char* name) {
+  uint32_t count = 0;
+  vkEnumerateDeviceExtensionProperties(pd, nullptr, &count, nullptr);
+  std::vector<VkExtensionProperties> exts(count);
+  vkEnumerateDeviceExtensionProperties(pd, nullptr, &count, exts.data());
+  return std::any_of(exts.begin(), exts.end(), [&](const VkExtensionProperties& e) {
+    return std::strcmp(e.extensionName, name) == 0;
+  });
+}
+
+// The instance asks for Vulkan 1.1, so subgroup size control (core in 1.3) is reached through
+// its extension, which 1.3 drivers keep advertising; its structs may only be chained when listed.
 DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
+  const bool size_ext = has_extension(pd, VK_EXT_SUBGROUP_SIZE_CONTROL_EXTENSION_NAME);
+  VkPhysicalDeviceSubgroupSizeControlPropertiesEXT size_props{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_PROPERTIES_EXT};
   VkPhysicalDeviceSubgroupProperties subgroup{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
   VkPhysicalDeviceMaintenance3Properties maint3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
   subgroup.pNext = &maint3;
+  if (size_ext) maint3.pNext = &size_props;
   VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
   props.pNext = &subgroup;
   vkGetPhysicalDeviceProperties2(pd, &props);
+  VkPhysicalDeviceSubgroupSizeControlFeaturesEXT size_features{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_FEATURES_EXT};
   VkPhysicalDeviceShaderFloat16Int8Features f16i8{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_FLOAT16_INT8_FEATURES};
+  if (size_ext) f16i8.pNext = &size_features;
   VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   features.pNext = &f16i8;
   vkGetPhysicalDeviceFeatures2(pd, &features);
@@ -120,6 +139,16 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   info.api_version = props.properties.apiVersion;
   info.shared_memory_bytes = l.maxComputeSharedMemorySize;
   info.subgroup_size = subgroup.subgroupSize;
+  info.subgroup_min = size_ext ? size_props.minSubgroupSize : subgroup.subgroupSize;
+  info.subgroup_max = size_ext ? size_props.maxSubgroupSize : subgroup.subgroupSize;
+  constexpr VkSubgroupFeatureFlags kOps = VK_SUBGROUP_FEATURE_BASIC_BIT |
+                                          VK_SUBGROUP_FEATURE_ARITHMETIC_BIT |
+                                          VK_SUBGROUP_FEATURE_SHUFFLE_BIT;
+  info.subgroup_ops = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                      (subgroup.supportedOperations & kOps) == kOps;
+  info.subgroup_size_control = size_ext && size_features.subgroupSizeControl &&
+                               size_features.computeFullSubgroups &&
+                               (size_props.requiredSubgroupSizeStages & VK_SHADER_STAGE_COMPUTE_BIT);
   info.fp16 = f16i8.shaderFloat16;
   info.int8 = f16i8.shaderInt8;
   info.max_allocation_bytes = maint3.maxMemoryAllocationSize;
@@ -230,6 +259,17 @@ Device::Device() {
   VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
   di.queueCreateInfoCount = 1;
   di.pQueueCreateInfos = &qi;
+  // Subgroup kernels require their subgroup size (runtime/kernel.cpp) where the device can.
+  VkPhysicalDeviceSubgroupSizeControlFeaturesEXT size_control{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_FEATURES_EXT};
+  const char* size_ext = VK_EXT_SUBGROUP_SIZE_CONTROL_EXTENSION_NAME;
+  if (info_.subgroup_size_control) {
+    size_control.subgroupSizeControl = VK_TRUE;
+    size_control.computeFullSubgroups = VK_TRUE;
+    di.pNext = &size_control;
+    di.enabledExtensionCount = 1;
+    di.ppEnabledExtensionNames = &size_ext;
+  }
   vk_check(vkCreateDevice(physical_, &di, nullptr, &device_), "vkCreateDevice");
   vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
 
@@ -258,6 +298,20 @@ Device::~Device() {
     if (destroy) destroy(instance_, messenger_, nullptr);
   }
   if (instance_) vkDestroyInstance(instance_, nullptr);
+}
+
+uint32_t Device::subgroup_lanes() const {
+  check(info_.subgroup_ops, "Vulkan device " + info_.name +
+                                " lacks the subgroup operations casg's kernels use (basic, "
+                                "arithmetic, shuffle in compute shaders)");
+  // Without size control a shader may get any size in [min, max], and a workgroup of
+  // subgroup_size lanes could be split into several subgroups.
+  check(info_.subgroup_min == info_.subgroup_max || info_.subgroup_size_control,
+        "Vulkan device " + info_.name + ": its subgroup size varies (" +
+            std::to_string(info_.subgroup_min) + " to " + std::to_string(info_.subgroup_max) +
+            ") and it cannot require one for compute shaders");
+  // Any size works: the kernels loop over their rows SG lanes at a time and mask the tail.
+  return info_.subgroup_size;
 }
 
 Kernel& Device::kernel(const std::string& name, const std::vector<uint32_t>& spec) {

@@ -29,7 +29,12 @@ struct DeviceInfo {
   std::string type;  // "discrete", "integrated", "virtual", "cpu", "other"
   uint32_t api_version;
   uint32_t shared_memory_bytes;
-  uint32_t subgroup_size;
+  uint32_t subgroup_size;          // the default lanes per subgroup
+  uint32_t subgroup_min, subgroup_max;  // the sizes a compute shader may get (min = max if fixed)
+  bool subgroup_ops;                // basic, arithmetic and shuffle operations in compute shaders
+  // VK_EXT_subgroup_size_control for compute: a pipeline can require its subgroup size and full
+  // subgroups (the extension's subgroupSizeControl and computeFullSubgroups features).
+  bool subgroup_size_control;
   bool fp16, int8;
   uint64_t max_allocation_bytes;
   uint64_t max_storage_buffer_range;
@@ -55,6 +60,11 @@ class Device {
   VkCommandPool command_pool() const { return command_pool_; }
   const VkPhysicalDeviceLimits& limits() const { return limits_; }
   bool timestamps_supported() const { return timestamps_; }
+  // The lanes of every subgroup kernel: its workgroup is exactly one subgroup of this many
+  // invocations (specialization constant 0 and local_size_x_id = 0 of those shaders). Throws a
+  // casg::Error on a device that lacks the subgroup operations they use, or whose subgroup size
+  // varies without a way to fix it.
+  uint32_t subgroup_lanes() const;
 
   Allocator& allocator() { return *allocator_; }
   // Pipelines are created once per (kernel name, specialization constants) and kept.

@@ -24,6 +24,20 @@ uint32_t count_bindings(const uint32_t* words, size_t count) {
   return bindings;
 }
 
+// Whether a module declares a GroupNonUniform* capability (61 to 68 in the SPIR-V registry:
+// the basic, vote, arithmetic, ballot, shuffle, relative-shuffle, clustered and quad operations).
+bool uses_subgroups(const uint32_t* words, size_t count) {
+  constexpr uint32_t kOpCapability = 17, kFirst = 61, kLast = 68;
+  for (size_t i = 5; i < count;) {
+    const uint32_t op = words[i] & 0xffff, len = words[i] >> 16;
+    if (len == 0) break;
+    if (op == kOpCapability && len >= 2 && words[i + 1] >= kFirst && words[i + 1] <= kLast)
+      return true;
+    i += len;
+  }
+  return false;
+}
+
 }  // namespace
 
 Kernel::Kernel(Device& device, std::string name, std::vector<uint32_t> spec)
@@ -65,6 +79,24 @@ Kernel::Kernel(Device& device, std::string name, std::vector<uint32_t> spec)
   ci.stage.module = module_;
   ci.stage.pName = "main";
   ci.stage.pSpecializationInfo = spec.empty() ? nullptr : &si;
+  // Every subgroup shader is written as one workgroup = one subgroup of SG lanes (constant 0,
+  // local_size_x_id = 0). Devices whose subgroup size varies (Intel 8 to 32, AMD 32 or 64) may
+  // otherwise compile it for another size, or split the workgroup: require SG, in full subgroups.
+  VkPipelineShaderStageRequiredSubgroupSizeCreateInfoEXT required{
+      VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_REQUIRED_SUBGROUP_SIZE_CREATE_INFO_EXT};
+  if (uses_subgroups(shader.words, shader.word_count)) {
+    const uint32_t lanes = device.subgroup_lanes();
+    check(!spec.empty() && spec[0] == lanes, [&] {
+      return name_ + ": a subgroup kernel's constant 0 must be the device's " +
+             std::to_string(lanes) + " lanes, got " +
+             (spec.empty() ? std::string("none") : std::to_string(spec[0]));
+    });
+    if (device.info().subgroup_size_control) {
+      required.requiredSubgroupSize = lanes;
+      ci.stage.pNext = &required;
+      ci.stage.flags = VK_PIPELINE_SHADER_STAGE_CREATE_REQUIRE_FULL_SUBGROUPS_BIT_EXT;
+    }
+  }
   ci.layout = layout_;
   vk_check(vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_),
            ("vkCreateComputePipelines (" + name_ + ")").c_str());
