@@ -89,12 +89,14 @@ void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indi
     vq_cpu(x.data(), cb, N, indices.data(), quantized ? quantized->data() : nullptr);
     return;
   }
-  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
+  const uint32_t sg = ctx.device().subgroup_lanes();
   const uint32_t tm = 8, tn = 4;
   vk::Kernel& kernel = ctx.device().kernel("vq_search", {sg, tm, tn});
   // lavapipe ends a shader's loops after 65535 back-edges in total (see shaders/vq_search.comp).
-  const int64_t iterations = (cb.K + sg * tn - 1) / (sg * tn) * ((cb.D + sg - 1) / sg + 1) +
-                             (cb.D + sg - 1) / sg + tm + 8;
+  // The tile loops, then the copy of each of the TM quantized rows, plus a margin.
+  const int64_t d_steps = (cb.D + sg - 1) / sg;
+  const int64_t iterations =
+      (cb.K + sg * tn - 1) / (sg * tn) * (d_steps + 1) + tm * (d_steps + 1) + 8;
   check(ctx.device().info().type != "cpu" || iterations < 65535,
         "vq_search: K = " + std::to_string(cb.K) + " codes of D = " + std::to_string(cb.D) +
             " exceed the CPU Vulkan driver's loop limit (K*D up to about 16M fits)");

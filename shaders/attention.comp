@@ -41,7 +41,9 @@ layout(push_constant) uniform Push {
 } p;
 
 void main() {
-  const uint lane = gl_LocalInvocationID.x;
+  // The subgroup's own numbering, which subgroupShuffle addresses: Vulkan does not promise it
+  // equals the local invocation ID, even when the workgroup is one full subgroup.
+  const uint lane = gl_SubgroupInvocationID;
   const uint i0 = gl_WorkGroupID.x * TQ;
   const uint h = gl_WorkGroupID.y;
   const uint b = gl_WorkGroupID.z;

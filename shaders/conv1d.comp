@@ -32,7 +32,9 @@ layout(push_constant) uniform Push {
 } p;
 
 void main() {
-  const uint lane = gl_LocalInvocationID.x;
+  // The subgroup's own numbering, which subgroupShuffle addresses: Vulkan does not promise it
+  // equals the local invocation ID, even when the workgroup is one full subgroup.
+  const uint lane = gl_SubgroupInvocationID;
   const uint t0 = gl_WorkGroupID.x * SG * TN;
   const uint grp = gl_WorkGroupID.y / p.co_blocks;
   const uint co0 = grp * p.cout_g + (gl_WorkGroupID.y % p.co_blocks) * TM;

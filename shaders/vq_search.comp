@@ -11,8 +11,9 @@
 //
 // lavapipe stops every loop of an invocation once their back-edges add up to 65535 (gallivm's
 // LP_MAX_TGSI_LOOP_ITERATIONS, shared by all loops), silently. Inner loops over SG, TM, TN are
-// therefore unrolled (no break), leaving ceil(K / (SG*TN)) * (ceil(D / SG) + 1) iterations:
-// 33k at K = 8192, D = 1024; kernels/vq.cpp checks the bound on CPU devices.
+// therefore unrolled (no break), leaving ceil(K / (SG*TN)) * (ceil(D / SG) + 1) iterations and
+// TM * (ceil(D / SG) + 1) for the quantized rows: 34k at K = 8192, D = 1024, SG = 8 (fewer at
+// more lanes); kernels/vq.cpp checks the bound on CPU devices.
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_shuffle : require
@@ -36,7 +37,9 @@ layout(push_constant) uniform Push {
 } p;
 
 void main() {
-  const uint lane = gl_LocalInvocationID.x;
+  // The subgroup's own numbering, which subgroupShuffle addresses: Vulkan does not promise it
+  // equals the local invocation ID, even when the workgroup is one full subgroup.
+  const uint lane = gl_SubgroupInvocationID;
   const uint m0 = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * TM;
   if (m0 >= p.N) return;  // whole workgroup past the end (2-D grid)
   const bool full_m = m0 + TM <= p.N;
