@@ -1,5 +1,7 @@
 #include "bench/kernel_cases.hpp"
 
+#include <optional>
+
 #include "kernels/attention.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/gemm.hpp"
@@ -16,10 +18,13 @@ std::vector<float> filled(int64_t n, float seed) {
 }
 
 // C[M,N] = A[M,K]·B: B is [K,N] (the GEMM layout of linear weights) or, with rows_b, [N,K]
-// (the PyTorch layout that the GEMV path streams for few rows).
-Case gemm_case(const char* name, int64_t M, int64_t N, int64_t K, bool rows_b = false) {
+// (the PyTorch layout that the GEMV path streams for few rows). Without a variant, the one gemm()
+// picks for the device; with one, that variant on Vulkan only (the CPU path has no variants).
+Case gemm_case(const char* name, int64_t M, int64_t N, int64_t K, bool rows_b = false,
+               std::optional<GemmVariant> variant = std::nullopt) {
   Case c;
   c.name = name;
+  c.cpu = !variant;
   c.shape = std::to_string(M) + "x" + std::to_string(N) + "x" + std::to_string(K);
   c.flops = 2.0 * M * N * K;
   c.bytes = 4.0 * (M * K + K * N + M * N);
@@ -27,6 +32,8 @@ Case gemm_case(const char* name, int64_t M, int64_t N, int64_t K, bool rows_b = 
     Tensor a = ctx.from({M, K}, filled(M * K, 0)), b = ctx.from({K, N}, filled(K * N, 0.1f));
     Tensor out = ctx.zeros({M, N});
     const GemmArgs g{.M = M, .N = N, .K = K, .trans_b = rows_b};
+    if (variant)
+      return [&ctx, a, b, out, g, v = *variant]() mutable { gemm(ctx, a, b, Tensor(), out, g, v); };
     return [&ctx, a, b, out, g]() mutable { gemm(ctx, a, b, Tensor(), out, g); };
   };
   return c;
@@ -108,6 +115,11 @@ std::vector<Case> kernel_cases() {
       gemm_case("gemm", 1024, 1024, 1024),
       gemm_case("gemm", 256, 3072, 2286),  // the GRU input projection over 256 frames
       gemm_case("gemv", 1, 3072, 1024, true),    // one GRU recurrent step at batch 1
+      // both GEMM variants, whatever the device's default (kernels/gemm.hpp)
+      gemm_case("gemm_reg", 1024, 1024, 1024, false, GemmVariant::register_tiles),
+      gemm_case("gemm_tiled", 1024, 1024, 1024, false, GemmVariant::shared_tiles),
+      gemm_case("gemm_reg", 256, 3072, 2286, false, GemmVariant::register_tiles),
+      gemm_case("gemm_tiled", 256, 3072, 2286, false, GemmVariant::shared_tiles),
       conv1d_case(64, 31, 512),
       attention_case(4, 64, 256),
       vq_case(4096, 512, 256),

@@ -2,6 +2,8 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cstdlib>
+#include <string>
 
 #include "core/error.hpp"
 #include "core/narrow.hpp"
@@ -28,28 +30,39 @@ struct GemmPush {
 // long products run as K slices accumulated with beta = 1.
 constexpr int64_t kMaxSliceK = 16384;
 
-// Which shader variant computes this product (shaders/CMakeLists.txt lists them). cols is the
-// columns per lane (per workgroup for gemv).
+// Which shader variant computes this product (shaders/CMakeLists.txt lists them), and the block
+// of C one workgroup computes: tile_m rows x tile_n columns, or tile_n outputs for gemv.
 struct KernelChoice {
   const char* name;
-  uint32_t rows, cols;
-  bool gemv;
+  uint32_t tile_m, tile_n;
+  bool gemv;   // a 1-D grid over N
+  bool lanes;  // takes the subgroup lane count as constant 0
 };
 
-KernelChoice choose_kernel(const GemmArgs& g) {
+// gemm_tiled.comp's workgroup: 16 x 16 invocations for a 64 x 64 tile.
+constexpr uint32_t kTiledInvocations = 256, kTiledTile = 64;
+
+KernelChoice choose_kernel(const GemmArgs& g, GemmVariant variant, uint32_t sg) {
   const bool vec4_k = g.K % 4 == 0 && g.a_offset % 4 == 0 && g.b_offset % 4 == 0;
   // few rows against a [N,K] matrix: streamed rows
   if (g.trans_b && takes_gemv_path(g.M) && vec4_k) {
-    if (g.M == 1) return {"gemv_m1", 1, 8, true};
-    if (g.M == 2) return {"gemv_m2", 2, 8, true};
-    if (g.M <= 4) return {"gemv_m4", 4, 4, true};
-    return {"gemv_m8", 8, 4, true};
+    if (g.M == 1) return {"gemv_m1", 1, 8, true, true};
+    if (g.M == 2) return {"gemv_m2", 2, 8, true, true};
+    if (g.M <= 4) return {"gemv_m4", 4, 4, true, true};
+    return {"gemv_m8", 8, 4, true, true};
   }
-  if (g.trans_b) return {"gemm_tb", 16, 8, false};
+  if (variant == GemmVariant::shared_tiles) {
+    const char* name = g.trans_a ? "gemm_tiled_ta" : g.trans_b ? "gemm_tiled_tb" : "gemm_tiled";
+    return {name, kTiledTile, kTiledTile, false, false};
+  }
+  // gemm.comp: 16 rows x TN column groups per lane (16 x 8 floats, or 16 x 4 vec4s).
+  if (g.trans_b) return {"gemm_tb", 16, sg * 8, false, true};
   const bool vec4_n = g.N % 4 == 0 && g.b_offset % 4 == 0;
   if (g.trans_a)  // weight gradients dW = dYᵀX
-    return vec4_n ? KernelChoice{"gemm_ta_v4", 16, 16, false} : KernelChoice{"gemm_ta", 16, 8, false};
-  return vec4_n ? KernelChoice{"gemm_v4", 16, 16, false} : KernelChoice{"gemm", 16, 8, false};
+    return vec4_n ? KernelChoice{"gemm_ta_v4", 16, sg * 16, false, true}
+                  : KernelChoice{"gemm_ta", 16, sg * 8, false, true};
+  return vec4_n ? KernelChoice{"gemm_v4", 16, sg * 16, false, true}
+                : KernelChoice{"gemm", 16, sg * 8, false, true};
 }
 
 // Rows [m0, m0 + mb) x columns [n0, n0 + nb) of C, whole: beta·C + bias, then the product
@@ -106,8 +119,25 @@ void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const
   });
 }
 
+GemmVariant gemm_variant(const vk::DeviceInfo& device) {
+  const char* env = std::getenv("CASG_GEMM");
+  const std::string want = env ? env : "";
+  if (want == "register") return GemmVariant::register_tiles;
+  if (want == "tiled") return GemmVariant::shared_tiles;
+  check(want.empty(), "CASG_GEMM=" + want + ": expected register or tiled");
+  const bool gpu = device.type != "cpu" && device.max_workgroup_invocations >= kTiledInvocations;
+  return gpu ? GemmVariant::shared_tiles : GemmVariant::register_tiles;
+}
+
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& g) {
+  // The CPU context never creates a Vulkan device, so it is not asked for one here.
+  gemm(ctx, a, b, bias, c, g,
+       ctx.is_cpu() ? GemmVariant::register_tiles : gemm_variant(ctx.device().info()));
+}
+
+void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
+          const GemmArgs& g, GemmVariant variant) {
   check(!(g.trans_a && g.trans_b), "gemm: trans_a and trans_b together are not supported");
   const int64_t ldc = g.ldc ? g.ldc : g.N;
   check(ldc >= g.N, "gemm: ldc smaller than N");
@@ -132,14 +162,25 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
     return;
   }
   if (g.M == 0 || g.N == 0) return;
-  const uint32_t sg = std::clamp<uint32_t>(ctx.device().info().subgroup_size, 4, 64);
-  const KernelChoice kc = choose_kernel(g);
-  vk::Kernel& kernel = ctx.device().kernel(kc.name, {sg});
+  const vk::DeviceInfo& info = ctx.device().info();
+  check(variant != GemmVariant::shared_tiles || info.max_workgroup_invocations >= kTiledInvocations,
+        [&] {
+          return "gemm: the tiled variant needs " + std::to_string(kTiledInvocations) +
+                 " invocations per workgroup, " + info.name + " allows " +
+                 std::to_string(info.max_workgroup_invocations);
+        });
+  const uint32_t sg = ctx.device().subgroup_lanes();
+  const KernelChoice kc = choose_kernel(g, variant, sg);
+  vk::Kernel& kernel = ctx.device().kernel(kc.name, kc.lanes ? std::vector<uint32_t>{sg}
+                                                             : std::vector<uint32_t>{});
   const vk::Buffer& bias_buf = bias.empty() ? ctx.dummy() : bias.buffer();
+  const auto blocks = [](int64_t n, uint32_t tile, const char* what) {
+    return to_u32((n + tile - 1) / tile, what);
+  };
   const vk::Groups groups =
-      kc.gemv ? vk::Groups{static_cast<uint32_t>((g.N + kc.cols - 1) / kc.cols), 1, 1}
-              : vk::Groups{static_cast<uint32_t>((g.M + kc.rows - 1) / kc.rows),
-                           static_cast<uint32_t>((g.N + sg * kc.cols - 1) / (sg * kc.cols)), 1};
+      kc.gemv ? vk::Groups{blocks(g.N, kc.tile_n, "gemm: column blocks"), 1, 1}
+              : vk::Groups{blocks(g.M, kc.tile_m, "gemm: row blocks"),
+                           blocks(g.N, kc.tile_n, "gemm: column blocks"), 1};
   const int64_t slice = kc.gemv ? std::max<int64_t>(g.K, 1) : kMaxSliceK;
   for (int64_t k0 = 0; k0 < std::max<int64_t>(g.K, 1); k0 += slice) {
     const int64_t kn = std::min(slice, g.K - k0);

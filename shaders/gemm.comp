@@ -10,7 +10,6 @@
 // -DVEC4: column groups are vec4s (needs N and the B offset divisible by 4): 4x fewer loads.
 // TM x TN: 16 x 8 floats, or 16 x 4 vec4s, measured best on llvmpipe (docs/BENCHMARKS.md).
 #extension GL_GOOGLE_include_directive : require
-#include "activations.glsl"
 
 #ifndef TM
 #define TM 16u  // rows per workgroup
@@ -35,17 +34,7 @@ layout(std430, binding = 0) readonly buffer A_ { float a[]; };
 layout(std430, binding = 1) readonly buffer B_ { VEC b[]; };
 layout(std430, binding = 2) readonly buffer Bias_ { float bias[]; };
 layout(std430, binding = 3) buffer C_ { float c[]; };
-
-layout(push_constant) uniform Push {
-  uint M, N, K;
-  uint a_off, b_off, bias_off, c_off;
-  uint has_bias;
-  float alpha, beta;
-  uint act;
-  uint ldc;  // row stride of C (>= N), so a GEMM can write a column block of a wider matrix
-  uint lda;  // row stride of A (not TRANS_A) and of B (TRANS_B): K, or more for a K slice
-  uint ldb;
-} p;
+#include "gemm_epilogue.glsl"
 
 float load_a(uint m, uint k) {
 #ifdef TRANS_A
@@ -78,14 +67,6 @@ void step(uint m0, uint g0, uint lane, uint k, bool guarded) {
     const float ar = (!guarded || m0 + r < p.M) ? load_a(m0 + r, k) : 0.0;
     for (uint t = 0; t < TN; ++t) acc[r][t] = fma(VEC(ar), bv[t], acc[r][t]);
   }
-}
-
-void store(uint m, uint n, float value) {
-  float v = p.alpha * value;
-  if (p.has_bias != 0) v += bias[p.bias_off + n];
-  const uint at = p.c_off + m * p.ldc + n;
-  if (p.beta != 0.0) v += p.beta * c[at];
-  c[at] = activate(v, p.act);
 }
 
 void main() {

@@ -1,5 +1,9 @@
 #include "kernels/gemm.hpp"
 
+#include <cstdlib>
+#include <string>
+#include <tuple>
+
 #include "kernels/linear.hpp"
 #include "tests/kernels/harness.hpp"
 
@@ -13,58 +17,121 @@ struct GemmCase {
   bool trans_a, trans_b;
   Activation act;
   float beta;
+  int64_t a_offset = 0, b_offset = 0, c_offset = 0, ldc = 0;
+  float alpha = 1.0f;
 };
 
-void run_gemm_case(const GemmCase& c, uint32_t seed) {
+// One product on the Vulkan device with the given variant against gemm_cpu. C is the whole
+// c_offset + (M-1)*ldc + N span: elements outside the product (the offset, the gaps between rows
+// when ldc > N) must come back as they were.
+void run_gemm_case(const GemmCase& c, uint32_t seed, GemmVariant variant) {
   Context gpu = Context::vulkan();
   const GemmArgs g{.M = c.M,
                    .N = c.N,
                    .K = c.K,
                    .trans_a = c.trans_a,
                    .trans_b = c.trans_b,
+                   .alpha = c.alpha,
                    .beta = c.beta,
-                   .act = c.act};
-  auto a = test::random_vector(c.M * c.K, seed);
-  auto b = test::random_vector(c.K * c.N, seed + 1);
+                   .act = c.act,
+                   .a_offset = c.a_offset,
+                   .b_offset = c.b_offset,
+                   .c_offset = c.c_offset,
+                   .ldc = c.ldc};
+  const int64_t c_size = c.c_offset + (c.M - 1) * (c.ldc ? c.ldc : c.N) + c.N;
+  auto a = test::random_vector(c.a_offset + c.M * c.K, seed);
+  auto b = test::random_vector(c.b_offset + c.K * c.N, seed + 1);
   auto bias = test::random_vector(c.N, seed + 2);
-  auto c0 = test::random_vector(c.M * c.N, seed + 3);
+  auto c0 = test::random_vector(c_size, seed + 3);
   std::vector<float> want = c0;
   gemm_cpu(a.data(), b.data(), bias.data(), want.data(), g);
 
-  Tensor ta = gpu.from({c.M * c.K}, a), tb = gpu.from({c.K * c.N}, b), tbias = gpu.from({c.N}, bias);
-  Guarded out(gpu, {c.M, c.N}, c0);
-  gemm(gpu, ta, tb, tbias, out.tensor(), g);
+  Tensor ta = gpu.from({int64_t(a.size())}, a), tb = gpu.from({int64_t(b.size())}, b);
+  Tensor tbias = gpu.from({c.N}, bias);
+  Guarded out(gpu, {c_size}, c0);
+  gemm(gpu, ta, tb, tbias, out.tensor(), g, variant);
   test::expect_close(out.read(), want, 1e-4,
                      "gemm " + std::to_string(c.M) + "x" + std::to_string(c.N) + "x" +
-                         std::to_string(c.K) + (c.trans_a ? " ta" : "") + (c.trans_b ? " tb" : ""));
+                         std::to_string(c.K) + (c.trans_a ? " ta" : "") + (c.trans_b ? " tb" : "") +
+                         (variant == GemmVariant::shared_tiles ? " tiled" : " register"));
 }
 
-TEST(Gemm, MatchesReferenceOverShapes) {
+// Every product test runs on both GPU variants.
+class GemmVariants : public testing::TestWithParam<GemmVariant> {};
+
+TEST_P(GemmVariants, MatchesReferenceOverShapes) {
+  // size 1, primes, and non-multiples of the register tiles (16 rows) and the tiled one (64).
   const int64_t sizes[][3] = {{1, 1, 1},   {1, 7, 3},    {3, 1, 5},    {8, 32, 8},  {9, 33, 17},
                               {13, 97, 31}, {64, 64, 64}, {2, 3072, 1024}, {127, 65, 129},
-                              {256, 300, 200}};
+                              {256, 300, 200}, {65, 129, 16}, {67, 131, 15}};
   uint32_t seed = 1;
   for (auto& s : sizes)
     for (int variant = 0; variant < 3; ++variant)
       run_gemm_case({s[0], s[1], s[2], variant == 1, variant == 2, Activation::none, 0.0f},
-                    seed++);
+                    seed++, GetParam());
 }
 
-TEST(Gemm, FusedEpilogue) {
+TEST_P(GemmVariants, FusedEpilogue) {
   const Activation acts[] = {Activation::relu, Activation::elu, Activation::gelu,
                              Activation::quick_gelu, Activation::sigmoid, Activation::tanh,
                              Activation::leaky_relu};
   uint32_t seed = 100;
-  for (Activation act : acts) run_gemm_case({19, 45, 23, false, false, act, 0.5f}, seed++);
+  for (Activation act : acts) run_gemm_case({19, 45, 23, false, false, act, 0.5f}, seed++, GetParam());
 }
 
-TEST(Gemm, LargeCase) { run_gemm_case({300, 517, 260, false, false, Activation::none, 0.0f}, 7); }
+// Slices of bigger buffers: element offsets into A, B and C, a row stride of C above N, alpha.
+// Offsets that are not multiples of 4 also turn the vec4 and GEMV kernels off.
+TEST_P(GemmVariants, OffsetsAndRowStride) {
+  uint32_t seed = 200;
+  for (int64_t off : {0, 3, 64})
+    for (int variant = 0; variant < 3; ++variant)
+      for (auto [M, N, K] : {std::tuple{1, 9, 8}, std::tuple{5, 68, 20}, std::tuple{66, 17, 33}}) {
+        GemmCase c{M, N, K, variant == 1, variant == 2, Activation::gelu, 0.25f};
+        c.a_offset = off;
+        c.b_offset = 2 * off;
+        c.c_offset = off + 5;
+        c.ldc = N + 7;
+        c.alpha = -0.75f;
+        run_gemm_case(c, seed++, GetParam());
+      }
+}
+
+TEST_P(GemmVariants, LargeCase) {
+  run_gemm_case({300, 517, 260, false, false, Activation::none, 0.0f}, 7, GetParam());
+}
 
 // llvmpipe ends a shader's loops after 65535 iterations in all; gemm slices long products.
-TEST(Gemm, LongReductionsAreSliced) {
-  run_gemm_case({3, 8, 70001, false, false, Activation::tanh, 0.5f}, 40);
-  run_gemm_case({9, 5, 40000, true, false, Activation::none, 0.0f}, 41);
-  run_gemm_case({9, 8, 40000, true, false, Activation::none, 0.5f}, 42);  // vec4 columns
+TEST_P(GemmVariants, LongReductionsAreSliced) {
+  run_gemm_case({3, 8, 70001, false, false, Activation::tanh, 0.5f}, 40, GetParam());
+  run_gemm_case({9, 5, 40000, true, false, Activation::none, 0.0f}, 41, GetParam());
+  run_gemm_case({9, 8, 40000, true, false, Activation::none, 0.5f}, 42, GetParam());  // vec4 columns
+}
+
+INSTANTIATE_TEST_SUITE_P(Gemm, GemmVariants,
+                         testing::Values(GemmVariant::register_tiles, GemmVariant::shared_tiles),
+                         [](const testing::TestParamInfo<GemmVariant>& info) {
+                           return info.param == GemmVariant::shared_tiles ? "tiled" : "register";
+                         });
+
+// CASG_GEMM overrides the device's default variant; anything else is an error.
+TEST(Gemm, VariantSelection) {
+  vk::DeviceInfo gpu{.type = "discrete", .max_workgroup_invocations = 1024};
+  vk::DeviceInfo cpu{.type = "cpu", .max_workgroup_invocations = 1024};
+  vk::DeviceInfo small{.type = "integrated", .max_workgroup_invocations = 128};
+  const char* saved = std::getenv("CASG_GEMM");
+  const std::string restore = saved ? saved : "";
+  unsetenv("CASG_GEMM");
+  EXPECT_EQ(gemm_variant(gpu), GemmVariant::shared_tiles);
+  EXPECT_EQ(gemm_variant(cpu), GemmVariant::register_tiles);
+  EXPECT_EQ(gemm_variant(small), GemmVariant::register_tiles);
+  setenv("CASG_GEMM", "tiled", 1);
+  EXPECT_EQ(gemm_variant(cpu), GemmVariant::shared_tiles);
+  setenv("CASG_GEMM", "register", 1);
+  EXPECT_EQ(gemm_variant(gpu), GemmVariant::register_tiles);
+  setenv("CASG_GEMM", "fast", 1);
+  EXPECT_THROW(gemm_variant(gpu), Error);
+  if (saved) setenv("CASG_GEMM", restore.c_str(), 1);
+  else unsetenv("CASG_GEMM");
 }
 
 TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
