@@ -34,3 +34,12 @@ foreach(threads 1 3)
   set_tests_properties(Determinism.Train.Threads${threads} Determinism.Pool.Threads${threads}
                        PROPERTIES ENVIRONMENT "CASG_THREADS=${threads}" TIMEOUT 600)
 endforeach()
+
+# The kernels again at 16 lanes: lavapipe's subgroup is LP_NATIVE_VECTOR_WIDTH / 32 lanes (8 by
+# default). tests/kernels/subgroup_test.cpp checks CASG_EXPECT_SUBGROUP: the run exits 77
+# (skipped) on any other device and fails if lavapipe does not run 16 lanes. Wider vectors are
+# not tested this way: lavapipe's subgroup operations are wrong above 512 bits (docs/BENCHMARKS.md).
+add_test(NAME KernelsAtSubgroup16 COMMAND test_kernels)
+set_tests_properties(KernelsAtSubgroup16 PROPERTIES
+  ENVIRONMENT "CASG_VALIDATE=1;LP_NATIVE_VECTOR_WIDTH=512;CASG_EXPECT_SUBGROUP=16"
+  SKIP_RETURN_CODE 77 TIMEOUT 600)
