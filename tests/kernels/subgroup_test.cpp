@@ -117,7 +117,7 @@ TEST(Subgroup, LayerNormRowsAroundLaneCounts) {
 
 // A row of D = lanes ones: every lane holds one element, so the mean is exactly 1 and the
 // variance 0 however the subgroup adds. The cheapest test that the driver's subgroupAdd adds all
-// its lanes (lavapipe above 512-bit vectors does not: docs/BENCHMARKS.md).
+// its lanes (lavapipe above 512-bit vectors adds 16: docs/BENCHMARKS.md).
 TEST(Subgroup, ConstantRowOfOneElementPerLane) {
   Context gpu = Context::vulkan();
   const int64_t D = gpu.device().subgroup_lanes();
