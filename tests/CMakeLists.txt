@@ -43,3 +43,12 @@ foreach(area runtime kernels model train eval audio)
                        ENVIRONMENT "CASG_VK_MEMORY=staging;CASG_VALIDATE=1;CASG_POISON_EMPTY=1"
                        TIMEOUT 900)
 endforeach()
+
+# The kernels again at 16 lanes: lavapipe's subgroup is LP_NATIVE_VECTOR_WIDTH / 32 lanes (8 by
+# default). tests/kernels/subgroup_test.cpp checks CASG_EXPECT_SUBGROUP: the run exits 77
+# (skipped) on any other device and fails if lavapipe does not run 16 lanes. Wider vectors are
+# not tested this way: lavapipe's subgroup operations are wrong above 512 bits (docs/BENCHMARKS.md).
+add_test(NAME KernelsAtSubgroup16 COMMAND test_kernels)
+set_tests_properties(KernelsAtSubgroup16 PROPERTIES
+  ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1;LP_NATIVE_VECTOR_WIDTH=512;CASG_EXPECT_SUBGROUP=16"
+  SKIP_RETURN_CODE 77 TIMEOUT 600)
