@@ -136,7 +136,7 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
   if (dV.t) pack(dV, push.dv);
   if (O.t) pack(O, push.o);
   auto in = [&](const Rows& r) { return vk::in(r.t ? r.t->buffer() : dummy); };
-  auto out = [&](const Rows& r) { return r.t ? vk::out(r.t->buffer()) : vk::in(dummy); };
+  auto out = [&](const Rows& r) { return r.t ? vk::out(r.t->buffer()) : vk::unused(dummy); };
   const vk::Buffer& bias_buf = bias.empty() ? dummy : bias.buffer();
   vk::Kernel& kernel = ctx.device().kernel("attention_backward");
   const double pairs = double(D.B) * D.heads * D.Tq * D.Tk;
@@ -152,7 +152,7 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
   ctx.sequence().dispatch(
       kernel,
       {in(Q), in(K), in(V), vk::in(bias_buf), in(dO), vk::out(P.buffer()), vk::out(dS.buffer()),
-       out(dQw), vk::in(dummy), vk::in(dummy), vk::in(dummy), out(O)},
+       out(dQw), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy), out(O)},
       push,
       {to_u32(D.Tq, "attention_backward: Tq"), to_u32(D.heads, "attention_backward: heads"),
        to_u32(D.B, "attention_backward: B")},
@@ -171,8 +171,8 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
     push.mode = 1;
     ctx.sequence().dispatch(
         kernel,
-        {in(Q), vk::in(dummy), vk::in(dummy), vk::in(dummy), in(dO), vk::in(P.buffer()),
-         vk::in(dS.buffer()), vk::in(dummy), out(dKw), out(dVw), vk::in(dummy), vk::in(dummy)},
+        {in(Q), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy), in(dO), vk::mode_read(P.buffer()),
+         vk::mode_read(dS.buffer()), vk::unused(dummy), out(dKw), out(dVw), vk::unused(dummy), vk::unused(dummy)},
         push,
         {to_u32(D.Tk, "attention_backward: Tk"), to_u32(D.heads, "attention_backward: heads"),
          to_u32(D.B, "attention_backward: B")},
@@ -184,10 +184,10 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
     const uint32_t gx = to_u32(std::min<int64_t>(groups, 65535), "attention_backward: workgroups"),
                    gy = to_u32((groups + gx - 1) / gx, "attention_backward: workgroup rows");
     ctx.sequence().dispatch(kernel,
-                            {vk::in(dummy), vk::in(dummy), vk::in(dummy), vk::in(dummy),
-                             vk::in(dummy), vk::in(dummy), vk::in(dS.buffer()), vk::in(dummy),
-                             vk::in(dummy), vk::in(dummy), vk::inout(dbias->buffer()),
-                             vk::in(dummy)},
+                            {vk::unused(dummy), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy),
+                             vk::unused(dummy), vk::unused(dummy), vk::mode_read(dS.buffer()), vk::unused(dummy),
+                             vk::unused(dummy), vk::unused(dummy), vk::inout(dbias->buffer()),
+                             vk::unused(dummy)},
                             push, {gx, gy, 1}, {pairs, 4.0 * (pairs + 2.0 * n)});
   }
 }

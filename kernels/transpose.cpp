@@ -74,9 +74,8 @@ void transpose_blocks(Context& ctx, const Tensor& x, int64_t rows, int64_t cols,
     push.n = uint32_t(x.numel());
   }
   check(groups.y <= 65535, "transpose: too many workgroups");
-  // Padded outputs keep their pad rows: read_write so the hazard tracking sees a partial write.
-  ctx.sequence().dispatch(ctx.device().kernel("transpose"),
-                          {vk::in(x.buffer()), out_rows > rows ? vk::inout(y.buffer()) : vk::out(y.buffer())},
+  // A padded output keeps its pad rows; a partial write is still a write for hazard tracking.
+  ctx.sequence().dispatch(ctx.device().kernel("transpose"), {vk::in(x.buffer()), vk::out(y.buffer())},
                           push, groups, {0.0, 8.0 * double(x.numel())});
 }
 

@@ -30,15 +30,17 @@ struct Binds {
 void dispatch(Context& ctx, const VqTrainPush& push, const Binds& b, vk::Groups groups,
               bool codes_written = false) {
   const vk::Buffer& dummy = ctx.dummy();
-  auto rd = [&](const Tensor* t) { return vk::in(t ? t->buffer() : dummy); };
-  auto rw = [&](const Tensor* t) { return t ? vk::inout(t->buffer()) : vk::in(dummy); };
+  auto rd = [&](const Tensor* t) { return t ? vk::in(t->buffer()) : vk::unused(dummy); };
+  auto rw = [&](const Tensor* t) { return t ? vk::inout(t->buffer()) : vk::unused(dummy); };
+  // A binding other modes write, read by this one.
+  auto mr = [&](const Tensor* t) { return t ? vk::mode_read(t->buffer()) : vk::unused(dummy); };
   const Mode m = static_cast<Mode>(push.mode);
   ctx.sequence().dispatch(
       ctx.device().kernel("vq_train"),
-      {rd(b.z), rd(b.idx), rd(b.dzq), codes_written ? rw(b.codes) : rd(b.codes), rw(b.codes_t),
-       rw(b.norms), m == kStats ? rw(b.counts) : rd(b.counts),
-       m == kStats ? rw(b.sums) : rd(b.sums), rw(b.cs), rw(b.ea), rw(b.out),
-       b.term ? vk::out(b.term->buffer()) : vk::in(dummy), rd(b.aux)},
+      {rd(b.z), rd(b.idx), rd(b.dzq), codes_written ? rw(b.codes) : mr(b.codes), rw(b.codes_t),
+       rw(b.norms), m == kStats ? rw(b.counts) : mr(b.counts),
+       m == kStats ? rw(b.sums) : mr(b.sums), rw(b.cs), rw(b.ea), rw(b.out),
+       b.term ? vk::out(b.term->buffer()) : vk::unused(dummy), rd(b.aux)},
       push, groups, {double(push.N) * push.D, 4.0 * push.N * push.D});
 }
 

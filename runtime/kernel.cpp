@@ -1,49 +1,18 @@
 #include "runtime/kernel.hpp"
 
-#include <algorithm>
-
 #include "core/error.hpp"
 #include "runtime/device.hpp"
 #include "runtime/shader_registry.hpp"
+#include "runtime/spirv.hpp"
 #include "runtime/vk_check.hpp"
 
 namespace casg::vk {
-namespace {
-
-// The number of descriptor bindings a module declares: 1 + the largest Binding decoration.
-uint32_t count_bindings(const uint32_t* words, size_t count) {
-  constexpr uint32_t kOpDecorate = 71, kDecorationBinding = 33;
-  uint32_t bindings = 0;
-  for (size_t i = 5; i < count;) {
-    const uint32_t op = words[i] & 0xffff, len = words[i] >> 16;
-    if (len == 0) break;
-    if (op == kOpDecorate && len >= 4 && words[i + 2] == kDecorationBinding)
-      bindings = std::max(bindings, words[i + 3] + 1);
-    i += len;
-  }
-  return bindings;
-}
-
-// Whether a module declares a GroupNonUniform* capability (61 to 68 in the SPIR-V registry:
-// the basic, vote, arithmetic, ballot, shuffle, relative-shuffle, clustered and quad operations).
-bool uses_subgroups(const uint32_t* words, size_t count) {
-  constexpr uint32_t kOpCapability = 17, kFirst = 61, kLast = 68;
-  for (size_t i = 5; i < count;) {
-    const uint32_t op = words[i] & 0xffff, len = words[i] >> 16;
-    if (len == 0) break;
-    if (op == kOpCapability && len >= 2 && words[i + 1] >= kFirst && words[i + 1] <= kLast)
-      return true;
-    i += len;
-  }
-  return false;
-}
-
-}  // namespace
-
 Kernel::Kernel(Device& device, std::string name, std::vector<uint32_t> spec)
     : device_(device), name_(std::move(name)) {
   const EmbeddedShader& shader = find_shader(name_);
-  bindings_ = count_bindings(shader.words, shader.word_count);
+  const ShaderInterface interface = reflect(shader.words, shader.word_count);
+  access_ = interface.bindings;
+  bindings_ = static_cast<uint32_t>(access_.size());
   push_bytes_ = 128;
   VkDevice dev = device.handle();
 
@@ -84,7 +53,7 @@ Kernel::Kernel(Device& device, std::string name, std::vector<uint32_t> spec)
   // otherwise compile it for another size, or split the workgroup: require SG, in full subgroups.
   VkPipelineShaderStageRequiredSubgroupSizeCreateInfoEXT required{
       VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_REQUIRED_SUBGROUP_SIZE_CREATE_INFO_EXT};
-  if (uses_subgroups(shader.words, shader.word_count)) {
+  if (interface.subgroups) {
     const uint32_t lanes = device.subgroup_lanes();
     check(!spec.empty() && spec[0] == lanes, [&] {
       return name_ + ": a subgroup kernel's constant 0 must be the device's " +

@@ -111,22 +111,43 @@ void Sequence::barrier(VkCommandBuffer cmd) {
   ++barriers_;
 }
 
+// A buffer the shader may write but bound as `in` would be left out of the written ranges, and
+// the next reader would get no barrier: every argument must agree with the SPIR-V's
+// NonWritable / NonReadable decorations (GLSL readonly / writeonly). `out` on a binding the
+// shader may also read is allowed: kernels such as gemm read it only in some modes (beta).
+void Sequence::check_declared_access(const Kernel& kernel, uint32_t binding, Access access) {
+  if (access == Access::unused || access == Access::mode_read) return;
+  const BindingAccess& d = kernel.access(binding);
+  const char* problem = nullptr;
+  if (access == Access::read && !d.non_writable)
+    problem = "is bound as in, but the shader may write it (declare it readonly, or bind it out)";
+  else if (access != Access::read && d.non_writable)
+    problem = "is bound as out, but the shader declares it readonly";
+  else if (access == Access::read_write && d.non_readable)
+    problem = "is bound as inout, but the shader declares it writeonly";
+  if (problem)
+    fail("kernel " + kernel.name() + ": buffer " + std::to_string(binding) + " " + problem);
+}
+
 void Sequence::order_after_hazards(const Arg* args, size_t count) {
   bool hazard = false;
   std::vector<Range> ranges(count);
   for (size_t i = 0; i < count; ++i) {
+    if (args[i].access == Access::unused) continue;
     const Buffer& b = args[i].buffer;
     ranges[i] = {b.block_id(), b.offset(), b.offset() + b.size()};
-    const bool writes = args[i].access != Access::read;
+    const bool writes = args[i].access == Access::write || args[i].access == Access::read_write;
     for (const Range& w : written_) hazard |= ranges[i].overlaps(w);  // RAW, WAW
     if (writes)
       for (const Range& r : read_) hazard |= ranges[i].overlaps(r);  // WAR
   }
   if (hazard) barrier(cmd_);
   for (size_t i = 0; i < count; ++i) {
-    if (args[i].access != Access::write) read_.push_back(ranges[i]);
-    if (args[i].access != Access::read) written_.push_back(ranges[i]);
     held_.push_back(args[i].buffer);
+    if (args[i].access == Access::unused) continue;
+    const Access a = args[i].access;
+    if (a != Access::write) read_.push_back(ranges[i]);
+    if (a == Access::write || a == Access::read_write) written_.push_back(ranges[i]);
   }
 }
 
@@ -161,6 +182,7 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
              "-byte buffer exceeds maxStorageBufferRange";
     });
     infos[i] = {b.handle(), b.offset(), std::max<VkDeviceSize>(b.size(), 4)};
+    check_declared_access(kernel, static_cast<uint32_t>(i), args[i].access);
   }
   if (groups.x == 0 || groups.y == 0 || groups.z == 0) return;  // nothing to do
   begin("dispatch of ", kernel.name());

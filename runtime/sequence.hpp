@@ -22,7 +22,13 @@ namespace casg::vk {
 
 class Kernel;
 
-enum class Access { read, write, read_write };
+// How a dispatch uses a binding; each is checked against the shader's readonly / writeonly
+// declarations (Sequence::check_declared_access) except the last two.
+//   mode_read: a binding the shader writes in another mode (a forward mode writes what the
+//              backward mode reads), read here: tracked as a read.
+//   unused:    a placeholder this mode of the kernel never touches (the context's dummy buffer
+//              for an absent tensor): bound, not tracked.
+enum class Access { read, write, read_write, mode_read, unused };
 
 struct Arg {
   Buffer buffer;  // a share of the buffer, held by the sequence
@@ -31,6 +37,8 @@ struct Arg {
 inline Arg in(const Buffer& b) { return {b, Access::read}; }
 inline Arg out(const Buffer& b) { return {b, Access::write}; }
 inline Arg inout(const Buffer& b) { return {b, Access::read_write}; }
+inline Arg mode_read(const Buffer& b) { return {b, Access::mode_read}; }
+inline Arg unused(const Buffer& b) { return {b, Access::unused}; }
 
 // The work a dispatch does, for the profiler's GFLOP/s and GB/s.
 struct Work {
@@ -108,6 +116,7 @@ class Sequence {
   // Inserts a barrier if the arguments conflict with what ran since the last one, then takes
   // a share of each buffer.
   void order_after_hazards(const Arg* args, size_t count);
+  static void check_declared_access(const Kernel& kernel, uint32_t binding, Access access);
   // After a command: its record and, when timing, its end timestamp.
   void recorded(std::string name, Work work, VkPipelineStageFlagBits stage);
   // A set of `descriptors` storage buffers, from the current pool while it has room for both

@@ -17,6 +17,9 @@ casg_add_shader(NAME gemm_tb SOURCE gemm.comp DEFINES TRANS_B TN=8u)
 # gemm_tiled: the same products in shared-memory 64 x 64 tiles (discrete GPUs); _ta and _tb as above.
 casg_add_shader(NAME gemm_tiled_ta SOURCE gemm_tiled.comp DEFINES TRANS_A)
 casg_add_shader(NAME gemm_tiled_tb SOURCE gemm_tiled.comp DEFINES TRANS_B)
+# adam_update: the parameter update (mode 0); adam_grads: gradient clipping and zeroing (modes 1, 2).
+casg_add_shader(NAME adam_update SOURCE adam.comp DEFINES UPDATE)
+casg_add_shader(NAME adam_grads SOURCE adam.comp DEFINES GRADS)
 # gemv_m<M>: products of M <= 8 rows with a [N,K] matrix.
 casg_add_shader(NAME gemv_m1 SOURCE gemv.comp DEFINES TM=1u ROWS=8u)
 casg_add_shader(NAME gemv_m2 SOURCE gemv.comp DEFINES TM=2u ROWS=8u)

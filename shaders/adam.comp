@@ -9,12 +9,25 @@
 //   mode 2 zero: grad = 0
 //   mode 3 coef: coef[0] = min(1, max_norm / (sqrt(coef[1]) + 1e-6)) from the norm² in coef[1]
 //                (one lane; torch.nn.utils.clip_grad_norm_'s coefficient)
+// Variants declare what their modes touch, so the runtime can check each dispatch's in / out
+// labels against the shader: adam_update (-DUPDATE, mode 0) only reads grad and coef;
+// adam_grads (-DGRADS, modes 1 and 2) only reads coef; adam (mode 3) writes coef.
+#if defined(UPDATE)
+#define GRAD_ACCESS readonly
+#define COEF_ACCESS readonly
+#elif defined(GRADS)
+#define GRAD_ACCESS
+#define COEF_ACCESS readonly
+#else
+#define GRAD_ACCESS
+#define COEF_ACCESS
+#endif
 layout(local_size_x = 256) in;
 layout(std430, binding = 0) buffer Param_ { float param[]; };
-layout(std430, binding = 1) buffer Grad_ { float grad[]; };
+layout(std430, binding = 1) GRAD_ACCESS buffer Grad_ { float grad[]; };
 layout(std430, binding = 2) buffer M_ { float m[]; };
 layout(std430, binding = 3) buffer V_ { float v[]; };
-layout(std430, binding = 4) buffer Coef_ { float coef[]; };
+layout(std430, binding = 4) COEF_ACCESS buffer Coef_ { float coef[]; };
 
 layout(push_constant) uniform Push {
   uint n, mode, flags;
@@ -27,11 +40,14 @@ layout(push_constant) uniform Push {
 
 void main() {
   const uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
+#if !defined(UPDATE) && !defined(GRADS)
   if (p.mode == 3u) {
     if (i == 0u) coef[0] = min(1.0, p.max_norm / (sqrt(coef[1]) + 1e-6));
     return;
   }
+#endif
   if (i >= p.n) return;
+#if !defined(UPDATE)
   if (p.mode == 2u) {
     grad[i] = 0.0;
     return;
@@ -40,6 +56,7 @@ void main() {
     grad[i] *= coef[0];
     return;
   }
+#endif
   float g = grad[i];
   if ((p.flags & CLIP) != 0u) g *= coef[0];
   float w = param[i];

@@ -209,7 +209,7 @@ void forward_kinematics(Context& ctx, const ForwardKinematics& k, const Tensor& 
   const vk::Buffer& dummy = ctx.dummy();
   ctx.sequence().dispatch(ctx.device().kernel("forward_kinematics"),
                           {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()),
-                           vk::inout(fk.buffer()), vk::in(dummy), vk::in(dummy), vk::in(dummy)},
+                           vk::inout(fk.buffer()), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy)},
                           push, {to_u32((N + 63) / 64, "forward_kinematics: workgroups"), 1, 1},
                           {120.0 * N * J, 4.0 * N * (C + J * kFkWidth)});
 }
@@ -238,7 +238,7 @@ void forward_kinematics_backward(Context& ctx, const ForwardKinematics& k, const
   const FkPush push = fk_push(k, N, 1);
   ctx.sequence().dispatch(
       ctx.device().kernel("forward_kinematics"),
-      {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()), vk::in(fk.buffer()),
+      {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()), vk::mode_read(fk.buffer()),
        vk::in(dfk.buffer()), vk::inout(adj.buffer()), vk::inout(dpred.buffer())},
       push, {to_u32((N + 63) / 64, "forward_kinematics: workgroups"), 1, 1},
       {200.0 * N * J, 4.0 * N * (2 * C + 3 * J * kFkWidth)});

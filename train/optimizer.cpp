@@ -20,20 +20,21 @@ struct AdamPush {
   float lr, b1, b2, eps, wd, k, v_div, max_norm;
 };
 
-// One adam.comp dispatch; absent tensors bind `coef` (never touched by that mode).
+// One adam.comp dispatch, on the variant whose declarations match the mode; absent tensors
+// bind `coef` as unused.
 void dispatch(Context& ctx, const AdamPush& push, const Tensor* param, const Tensor* grad,
               const Tensor* m, const Tensor* v, const Tensor& coef) {
   const uint32_t groups =
       std::max<uint32_t>(1, to_u32((int64_t(push.n) + 255) / 256, "optimizer: workgroups"));
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
   auto arg = [&](const Tensor* t, bool write) {
-    const vk::Buffer& b = t ? t->buffer() : coef.buffer();
-    return write ? vk::inout(b) : vk::in(b);
+    if (!t) return vk::unused(coef.buffer());
+    return write ? vk::inout(t->buffer()) : vk::in(t->buffer());
   };
-  const bool adam = push.mode == kAdam;
-  ctx.sequence().dispatch(ctx.device().kernel("adam"),
-                          {arg(param, adam), arg(grad, push.mode == kScale || push.mode == kZero),
-                           arg(m, adam), arg(v, adam),
+  const bool adam = push.mode == kAdam, grads = push.mode == kScale || push.mode == kZero;
+  const char* kernel = adam ? "adam_update" : grads ? "adam_grads" : "adam";
+  ctx.sequence().dispatch(ctx.device().kernel(kernel),
+                          {arg(param, adam), arg(grad, grads), arg(m, adam), arg(v, adam),
                            push.mode == kCoef ? vk::inout(coef.buffer()) : vk::in(coef.buffer())},
                           push, {gx, gy, 1}, {12.0 * push.n, 4.0 * push.n * (adam ? 7 : 2)});
 }

@@ -64,7 +64,7 @@ void root_integrate(Context& ctx, const Tensor& pred, int64_t v_col, int64_t w_c
   const vk::Buffer& dummy = ctx.dummy();
   ctx.sequence().dispatch(ctx.device().kernel("root_integration"),
                           {vk::in(pred.buffer()), vk::out(pos.buffer()), vk::out(rot6.buffer()),
-                           vk::in(dummy), vk::in(dummy), vk::in(dummy)},
+                           vk::unused(dummy), vk::unused(dummy), vk::unused(dummy)},
                           push, {to_u32((B + 63) / 64, "root_integrate: workgroups"), 1, 1},
                           {20.0 * T * B, 4.0 * T * B * 15});
 }
@@ -115,7 +115,7 @@ void root_integrate_backward(Context& ctx, const Tensor& pred, int64_t v_col, in
                 dt};
   const vk::Buffer& dummy = ctx.dummy();
   ctx.sequence().dispatch(ctx.device().kernel("root_integration"),
-                          {vk::in(pred.buffer()), vk::in(dummy), vk::in(rot6.buffer()),
+                          {vk::in(pred.buffer()), vk::unused(dummy), vk::mode_read(rot6.buffer()),
                            vk::in(dpos ? dpos->buffer() : dummy),
                            vk::in(drot6 ? drot6->buffer() : dummy), vk::inout(dpred.buffer())},
                           push, {to_u32((B + 63) / 64, "root_integrate: workgroups"), 1, 1},

@@ -118,6 +118,53 @@ TEST(Kernel, PipelinesAreCreatedOncePerSpecialization) {
   EXPECT_EQ(dev.kernel_count(), count + 2);
 }
 
+TEST(Kernel, DeclaredAccessComesFromTheSpirv) {
+  vk::Device& dev = vk::Device::get();
+  const vk::Kernel& ew = dev.kernel("elementwise");
+  ASSERT_EQ(ew.binding_count(), 3u);
+  EXPECT_TRUE(ew.access(0).non_writable);  // readonly inputs
+  EXPECT_TRUE(ew.access(1).non_writable);
+  EXPECT_FALSE(ew.access(2).non_writable);  // the output
+  const vk::Kernel& vq = dev.kernel("vq_search", {dev.subgroup_lanes(), 8, 4});
+  ASSERT_EQ(vq.binding_count(), 6u);
+  EXPECT_TRUE(vq.access(4).non_readable);  // writeonly indices
+  EXPECT_FALSE(vq.access(4).non_writable);
+  const vk::Kernel& update = dev.kernel("adam_update"), &coef = dev.kernel("adam");
+  EXPECT_TRUE(update.access(4).non_writable);  // the variant that only reads the coefficient
+  EXPECT_FALSE(coef.access(4).non_writable);
+}
+
+// An output labelled `in` would lose its barrier: the next reader would race with the write.
+// The labels are checked against the shader's declarations at every dispatch.
+TEST(Sequence, AMislabelledArgumentIsAnError) {
+  vk::Device& dev = vk::Device::get();
+  Context ctx = Context::vulkan();
+  Tensor x = ctx.zeros({4}), y = ctx.zeros({4});
+  struct Push {
+    uint32_t n, op, act;
+    float alpha, beta;
+    uint32_t period;
+  } push{4, 4, 0, 2.0f, 1.0f, 0};
+  vk::Sequence seq;
+  auto message = [&](std::initializer_list<vk::Arg> args) {
+    try {
+      seq.dispatch(dev.kernel("elementwise"), args, push, {1, 1, 1});
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message({vk::in(x.buffer()), vk::in(x.buffer()), vk::in(y.buffer())}),
+            "kernel elementwise: buffer 2 is bound as in, but the shader may write it (declare it "
+            "readonly, or bind it out)");
+  EXPECT_EQ(message({vk::out(x.buffer()), vk::in(x.buffer()), vk::out(y.buffer())}),
+            "kernel elementwise: buffer 0 is bound as out, but the shader declares it readonly");
+  EXPECT_EQ(seq.dispatch_count(), 0u);
+  seq.dispatch(dev.kernel("elementwise"), {vk::in(x.buffer()), vk::in(x.buffer()), vk::out(y.buffer())},
+               push, {1, 1, 1});
+  EXPECT_EQ(seq.dispatch_count(), 1u);
+}
+
 TEST(Kernel, BadArgumentsAreClearErrors) {
   vk::Device& dev = vk::Device::get();
   EXPECT_THROW(dev.kernel("no_such_kernel"), Error);
