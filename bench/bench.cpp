@@ -17,6 +17,13 @@ Result make_result(const Case& c, const char* backend, double us) {
   return {c.name, c.shape, backend, us, c.flops / (us * 1e3), c.bytes / (us * 1e3)};
 }
 
+// A result's GB/s as a fraction of the copy case's on the same backend; 0 without one.
+double of_copy(const std::vector<Result>& results, const Result& r) {
+  for (const Result& c : results)
+    if (c.name == "copy" && c.backend == r.backend && c.gbps > 0) return r.gbps / c.gbps;
+  return 0;
+}
+
 }  // namespace
 
 std::vector<Result> run_cases(const std::vector<Case>& cases, int reps, int rounds) {
@@ -57,12 +64,15 @@ std::vector<Result> run_cases(const std::vector<Case>& cases, int reps, int roun
 std::string format_table(const std::vector<Result>& results) {
   std::string s;
   char line[256];
-  std::snprintf(line, sizeof line, "%-10s %-22s %-7s %12s %10s %9s\n", "kernel", "shape",
-                "backend", "us", "GFLOP/s", "GB/s");
+  std::snprintf(line, sizeof line, "%-10s %-22s %-7s %12s %10s %9s %8s\n", "kernel", "shape",
+                "backend", "us", "GFLOP/s", "GB/s", "of copy");
   s += line;
   for (const auto& r : results) {
-    std::snprintf(line, sizeof line, "%-10s %-22s %-7s %12.1f %10.2f %9.2f\n", r.name.c_str(),
-                  r.shape.c_str(), r.backend.c_str(), r.us, r.gflops, r.gbps);
+    const double f = of_copy(results, r);
+    char frac[16] = "-";
+    if (f > 0) std::snprintf(frac, sizeof frac, "%.0f%%", 100 * f);
+    std::snprintf(line, sizeof line, "%-10s %-22s %-7s %12.1f %10.2f %9.2f %8s\n", r.name.c_str(),
+                  r.shape.c_str(), r.backend.c_str(), r.us, r.gflops, r.gbps, frac);
     s += line;
   }
   return s;
@@ -72,7 +82,7 @@ std::string to_json(const std::vector<Result>& results) {
   nlohmann::json arr = nlohmann::json::array();
   for (const auto& r : results)
     arr.push_back({{"name", r.name}, {"shape", r.shape}, {"backend", r.backend}, {"us", r.us},
-                   {"gflops", r.gflops}, {"gbps", r.gbps}});
+                   {"gflops", r.gflops}, {"gbps", r.gbps}, {"of_copy", of_copy(results, r)}});
   return arr.dump(2) + "\n";
 }
 

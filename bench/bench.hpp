@@ -26,6 +26,8 @@ struct Case {
 // CPU: best of `rounds` over `reps` calls each.
 std::vector<Result> run_cases(const std::vector<Case>& cases, int reps, int rounds);
 
+// The table and the JSON give each result's GB/s as a fraction of the copy case's on the same
+// backend ("of copy", of_copy), when the run includes it.
 std::string format_table(const std::vector<Result>& results);
 std::string to_json(const std::vector<Result>& results);
 

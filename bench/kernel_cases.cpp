@@ -1,5 +1,6 @@
 #include "bench/kernel_cases.hpp"
 
+#include <algorithm>
 #include <optional>
 
 #include "kernels/attention.hpp"
@@ -89,6 +90,22 @@ Case vq_case(int64_t N, int64_t K, int64_t D) {
   return c;
 }
 
+// Device buffer-to-buffer copy bandwidth (vkCmdCopyBuffer; on the CPU, memcpy): the ceiling the
+// table measures every kernel's GB/s against.
+Case copy_case(int64_t n) {
+  Case c;
+  c.name = "copy";
+  c.shape = std::to_string(n * 4 >> 20) + " MiB";
+  c.bytes = 2.0 * 4 * n;  // read and write
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    Tensor a = ctx.from({n}, filled(n, 0)), b = ctx.empty({n});
+    if (ctx.is_cpu())
+      return [a, b]() mutable { std::copy(a.data(), a.data() + a.numel(), b.data()); };
+    return [&ctx, a, b]() { ctx.sequence().copy(a.buffer(), b.buffer(), a.bytes()); };
+  };
+  return c;
+}
+
 // An empty kernel: the cost of one dispatch inside a submission.
 Case dispatch_case() {
   Case c;
@@ -123,6 +140,7 @@ std::vector<Case> kernel_cases() {
       conv1d_case(64, 31, 512),
       attention_case(4, 64, 256),
       vq_case(4096, 512, 256),
+      copy_case(8 << 20),
       dispatch_case(),
   };
 }

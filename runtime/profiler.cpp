@@ -4,18 +4,45 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 
 namespace casg::vk {
 namespace {
 
+// A trace keeps at most this many events (about 200 MB of JSON); later ones are counted only.
+constexpr size_t kMaxTraceEvents = 2'000'000;
+
+void write_trace(const std::string& path, const std::string& json) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f << json;
+    if (!f.flush()) {
+      std::fprintf(stderr, "casg: cannot write the trace %s\n", tmp.c_str());
+      return;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) std::fprintf(stderr, "casg: cannot write the trace %s: %s\n", path.c_str(), ec.message().c_str());
+  else std::fprintf(stderr, "casg: GPU trace written to %s\n", path.c_str());
+}
+
 struct Registry {
+  // Copied at construction: a function-local static made later would be destroyed before this.
+  const std::string trace = trace_path();
   std::mutex mutex;
   std::map<std::string, KernelStats> stats;
-  ~Registry() {  // the table is printed once, when the process exits
-    if (profiling_enabled() && !stats.empty())
-      std::fputs(format_profile(profile_stats()).c_str(), stderr);
+  std::vector<DispatchTiming> events;  // only with a trace path
+  size_t dropped = 0;
+  ~Registry() {  // the table is printed, and the trace written, once, when the process exits
+    if (!profiling_enabled() || stats.empty()) return;
+    if (!trace.empty()) write_trace(trace, trace_json());
+    std::fputs(format_profile(profile_stats()).c_str(), stderr);
   }
 };
 
@@ -34,9 +61,24 @@ bool profiling_enabled() {
   return on;
 }
 
+const std::string& trace_path() {
+  static const std::string path = [] {
+    const char* v = std::getenv("CASG_PROFILE");
+    const std::string s = v ? v : "";
+    return s.size() > 5 && s.compare(s.size() - 5, 5, ".json") == 0 ? s : std::string();
+  }();
+  return path;
+}
+
 void profile_add(const std::vector<DispatchTiming>& timings) {
   Registry& r = registry();
   std::lock_guard<std::mutex> lock(r.mutex);
+  if (!r.trace.empty()) {
+    const size_t room = kMaxTraceEvents - std::min(kMaxTraceEvents, r.events.size());
+    const size_t take = std::min(room, timings.size());
+    r.events.insert(r.events.end(), timings.begin(), timings.begin() + take);
+    r.dropped += timings.size() - take;
+  }
   for (const auto& t : timings) {
     KernelStats& s = r.stats[t.kernel];
     s.kernel = t.kernel;
@@ -45,6 +87,37 @@ void profile_add(const std::vector<DispatchTiming>& timings) {
     s.work.flops += t.work.flops;
     s.work.bytes += t.work.bytes;
   }
+}
+
+std::string trace_json() {
+  Registry& r = registry();
+  std::lock_guard<std::mutex> lock(r.mutex);
+  double origin = 0;
+  for (size_t i = 0; i < r.events.size(); ++i)
+    origin = i ? std::min(origin, r.events[i].start_us) : r.events[i].start_us;
+  nlohmann::json events = nlohmann::json::array();
+  std::map<uint64_t, bool> named;
+  for (const DispatchTiming& t : r.events) {
+    if (!named[t.sequence]) {  // one track per sequence
+      named[t.sequence] = true;
+      events.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", 1}, {"tid", t.sequence},
+                        {"args", {{"name", "sequence " + std::to_string(t.sequence)}}}});
+    }
+    const bool transfer = t.kernel == "fill" || t.kernel == "copy";
+    events.push_back({{"name", t.kernel},
+                      {"cat", transfer ? "transfer" : "dispatch"},
+                      {"ph", "X"},
+                      {"pid", 1},
+                      {"tid", t.sequence},
+                      {"ts", t.start_us - origin},
+                      {"dur", t.microseconds},
+                      {"args", {{"flops", t.work.flops}, {"bytes", t.work.bytes}}}});
+  }
+  nlohmann::json doc = {{"traceEvents", events},
+                        {"displayTimeUnit", "ms"},
+                        {"otherData", {{"source", "casg CASG_PROFILE (GPU timestamps)"},
+                                       {"events_not_kept", r.dropped}}}};
+  return doc.dump() + "\n";
 }
 
 std::vector<KernelStats> profile_stats() {

@@ -1,6 +1,9 @@
 #pragma once
-// Per-kernel totals over the whole process. With CASG_PROFILE=1 every submitted sequence adds
-// its timestamps here and the table is printed on stderr at exit.
+// GPU timestamps per dispatch, over the whole process. CASG_PROFILE=1: every submitted sequence
+// adds its timestamps here and a table per kernel is printed on stderr at exit.
+// CASG_PROFILE=<path>.json: the same table, and a Chrome trace-event file written there at exit
+// (one complete event per dispatch, fill and copy: kernel, sequence, GPU start and duration,
+// declared FLOPs and bytes), which Perfetto and chrome://tracing open.
 #include <string>
 #include <vector>
 
@@ -15,9 +18,12 @@ struct KernelStats {
   Work work;
 };
 
-bool profiling_enabled();                              // CASG_PROFILE=1
+bool profiling_enabled();         // CASG_PROFILE set, and not "0"
+const std::string& trace_path();  // CASG_PROFILE when it names a .json file, else empty
 void profile_add(const std::vector<DispatchTiming>& timings);
-std::vector<KernelStats> profile_stats();              // sorted by total time, largest first
+std::vector<KernelStats> profile_stats();  // sorted by total time, largest first
 std::string format_profile(const std::vector<KernelStats>& stats);
+// The trace of every timing added so far, as Chrome trace-event JSON.
+std::string trace_json();
 
 }  // namespace casg::vk
