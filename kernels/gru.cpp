@@ -200,7 +200,11 @@ void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tenso
   }
 }
 
-void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h) {
+Tensor gru_step_products(Context& ctx, const GruWeights& w, int64_t B) {
+  return ctx.empty({2, B, 3 * w.hidden});  // both halves written before they are read
+}
+
+void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products) {
   const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden, H3 = 3 * H;
   check(L > 0, "gru_step: no layers (call pack_gru)");
   check(x_t.rank() == 2 && x_t.dim(1) == w.input,
@@ -208,8 +212,8 @@ void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h) {
             std::to_string(w.input) + "]");
   const int64_t B = x_t.dim(0);
   expect_shape("gru_step", "h", h, {L, B, H});
+  expect_shape("gru_step", "products", products, {2, B, H3});
   if (B == 0) return;
-  Tensor products = ctx.empty({2, B, H3});  // W_ih x | W_hh h, both written before they are read
   // Layer l reads h[l-1] (already updated: a stacked GRU feeds the new state up) and h[l],
   // which the gate kernel then overwrites element by element.
   for (int64_t l = 0; l < L; ++l) {

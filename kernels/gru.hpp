@@ -59,7 +59,8 @@ GruActivations gru_activations(Context& ctx, const GruWeights& w, int64_t T, int
 
 // Sequence mode. x [T, B, In]; h0 [layers, B, H] or empty (zeros); out [T, B, H] (last layer);
 // h_n [layers, B, H] (final hidden state per layer) may be null; acts may be null. T ≥ 1.
-// Temporaries are kept alive until the next ctx.run().
+// Its temporaries (the input projections of all T steps) are fresh per call and held by the
+// sequence until it is reset.
 void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tensor& h0, Tensor& out,
                  Tensor* h_n = nullptr, GruActivations* acts = nullptr);
 
@@ -71,6 +72,10 @@ std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights&
 
 // Single step for autoregressive use: x_t [B, In], h [layers, B, H] updated in place
 // (h[layers−1] is the step's output).
-void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h);
+// `products` [2, B, 3H] is the step's workspace (W_ih x | W_hh h, from gru_step_products):
+// the caller keeps one across the steps of a loop, which a recorded loop would otherwise
+// multiply (the sequence holds every buffer it binds).
+void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products);
+Tensor gru_step_products(Context& ctx, const GruWeights& w, int64_t B);
 
 }  // namespace casg

@@ -33,7 +33,7 @@ GruGrads gru_grads(Context& ctx, const GruWeights& w);  // zero-filled
 // x [T, B, In], h0 [L, B, H] or empty (zeros), acts and out as gru_forward wrote them, dout
 // [T, B, H] (the last layer's outputs' gradient); dh_n [L, B, H] or null (the final states'
 // gradient). dx [T, B, In] and dh0 [L, B, H] are overwritten; either may be null.
-// Temporaries are kept alive until the next ctx.run().
+// Its temporaries are held by the sequence until it is reset (Context::run()).
 void gru_backward(Context& ctx, const GruWeights& w, const Tensor& x, const Tensor& h0,
                   const GruActivations& acts, const Tensor& out, const Tensor& dout,
                   const Tensor* dh_n, Tensor* dx, Tensor* dh0, GruGrads& grads);

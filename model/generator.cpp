@@ -82,6 +82,7 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
   s.buf.x_in = ctx.zeros({B, d.Kp});
   s.buf.gru_in = ctx.zeros({B, d.H + d.Kp});
   s.h = ctx.zeros({g.L, B, g.H});
+  s.gru_products = gru_step_products(ctx, g.gru, B);
   s.pred = ctx.zeros({B, d.Dpred});
   s.sem_weight = sem_weight >= 0 ? sem_weight : static_cast<float>(c.sem_weight);
   s.use_sem = use_sem && sem && s.sem_weight > 0;  // weight 0 changes nothing: no SEM pass
@@ -133,7 +134,7 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   for (int64_t t = t0; t < t0 + n; ++t) {
     linear_into(ctx, s.buf.x_in, g.input, s.buf.gru_in,
                 {.rows = d.B, .y_stride = ldg, .act = Activation::elu});
-    gru_step(ctx, g.gru, s.buf.gru_in, s.h);
+    gru_step(ctx, g.gru, s.buf.gru_in, s.h, s.gru_products);
     linear_into(ctx, s.h, g.output, s.pred, {.rows = d.B, .x_offset = (L - 1) * d.B * H});
     ar_step(ctx, d, s.buf, s.pred, t);
     if (s.use_sem && t + 1 >= s.sem_window && (t + 1 - s.sem_window) % s.sem_hop == 0) {

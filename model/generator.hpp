@@ -50,6 +50,7 @@ struct ArSession {
   ArDims dims;
   ArBuffers buf;
   Tensor h, pred, window, decoded, seed;
+  Tensor gru_products;  // gru_step's workspace, one for every frame
   SemScratch sem;
   bool use_sem = false;
   int sem_window = 0, sem_hop = 0;

@@ -157,6 +157,7 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   for (uint32_t h = 0; h < mem.memoryHeapCount; ++h)
     info.heaps.push_back({mem.memoryHeaps[h].size,
                           (mem.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) != 0});
+  info.memory_path = choose_memory_path(pd);
   return info;
 }
 
@@ -280,11 +281,10 @@ Device::Device() {
   VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
   vk_check(vkCreateFence(device_, &fi, nullptr, &fence_), "vkCreateFence");
 
-  memory_path_ = choose_memory_path(physical_);
-  allocator_ = std::make_unique<Allocator>(*this, Allocator::Purpose::storage, memory_path_);
-  staging_ = std::make_unique<Allocator>(*this, Allocator::Purpose::staging, memory_path_);
+  allocator_ = std::make_unique<Allocator>(*this, Allocator::Purpose::storage, info_.memory_path);
+  staging_ = std::make_unique<Allocator>(*this, Allocator::Purpose::staging, info_.memory_path);
   std::fprintf(stderr, "casg: Vulkan device %u: %s [%s]%s\n", info_.index, info_.name.c_str(),
-               info_.type.c_str(), memory_path_ == MemoryPath::staging ? ", staging memory" : "");
+               info_.type.c_str(), info_.memory_path == MemoryPath::staging ? ", staging memory" : "");
 }
 
 Device::~Device() {

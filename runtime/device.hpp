@@ -41,6 +41,7 @@ struct DeviceInfo {
   uint64_t max_storage_buffer_range;
   uint32_t max_workgroup_invocations;
   std::vector<MemoryHeapInfo> heaps;
+  MemoryPath memory_path;  // how buffers reach the host (CASG_VK_MEMORY counts)
 };
 
 std::vector<DeviceInfo> list_devices();  // every Vulkan device, in enumeration order
@@ -70,7 +71,7 @@ class Device {
   // Storage buffers for kernels; host-visible staging buffers (MemoryPath::staging only).
   Allocator& allocator() { return *allocator_; }
   Allocator& staging_allocator() { return *staging_; }
-  MemoryPath memory_path() const { return memory_path_; }
+  MemoryPath memory_path() const { return info_.memory_path; }
   // Pipelines are created once per (kernel name, specialization constants) and kept.
   Kernel& kernel(const std::string& name, const std::vector<uint32_t>& spec = {});
   size_t kernel_count() const { return kernels_.size(); }
@@ -93,7 +94,6 @@ class Device {
   VkPhysicalDeviceLimits limits_{};
   bool timestamps_ = false;
   DeviceInfo info_;
-  MemoryPath memory_path_ = MemoryPath::mapped;
   std::unique_ptr<Allocator> allocator_, staging_;
   std::map<std::pair<std::string, std::vector<uint32_t>>, std::unique_ptr<Kernel>> kernels_;
 };

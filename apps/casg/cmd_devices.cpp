@@ -21,6 +21,9 @@ void add_devices_command(CLI::App& app) {
                   d.fp16 ? "yes" : "no", d.int8 ? "yes" : "no",
                   static_cast<unsigned long long>(d.max_allocation_bytes >> 20),
                   static_cast<unsigned long long>(d.max_storage_buffer_range >> 20));
+      std::printf("   memory: %s\n", d.memory_path == vk::MemoryPath::mapped
+                                         ? "mapped (host-visible device-local)"
+                                         : "staging (device-local, copies through staging buffers)");
       for (size_t h = 0; h < d.heaps.size(); ++h)
         std::printf("   heap %zu: %llu MiB%s\n", h,
                     static_cast<unsigned long long>(d.heaps[h].bytes >> 20),

@@ -148,12 +148,13 @@ TEST(Gru, StepModesMatchSequence) {
       const auto seq_o = ctx.read(seq_out);
       test::expect_close(seq_o, want, 1e-4, what + " sequence");
 
-      // Repeated single steps.
+      // Repeated single steps, on one workspace.
+      Tensor products = gru_step_products(ctx, w, c.B);
       Guarded h(ctx, {c.L, c.B, c.H}, h0);
       std::vector<float> steps;
       for (int64_t t = 0; t < c.T; ++t) {
         Tensor xt = ctx.from({c.B, c.In}, x.data() + t * c.B * c.In);
-        gru_step(ctx, w, xt, h.tensor());
+        gru_step(ctx, w, xt, h.tensor(), products);
         const auto hv = h.read();
         steps.insert(steps.end(), hv.end() - c.B * c.H, hv.end());
       }
@@ -166,7 +167,7 @@ TEST(Gru, StepModesMatchSequence) {
       Guarded h2(ctx, {c.L, c.B, c.H}, h0);
       vk::Sequence recorded;
       ctx.record_into(&recorded);
-      gru_step(ctx, w, xt, h2.tensor());
+      gru_step(ctx, w, xt, h2.tensor(), products);
       ctx.record_into(nullptr);
       EXPECT_EQ(recorded.dispatch_count(), size_t(3 * c.L));  // per layer: two GEMVs + gates
       std::vector<float> frames;
@@ -193,8 +194,11 @@ TEST(Gru, RejectsBadShapes) {
   EXPECT_THROW(gru_forward(ctx, w, x, bad_h, out), Error);
   EXPECT_THROW(gru_forward(ctx, w, x, Tensor(), out, &bad_h), Error);
   EXPECT_THROW(gru_forward(ctx, w, ctx.zeros({0, 2, 4}), Tensor(), out), Error);
-  EXPECT_THROW(gru_step(ctx, w, ctx.zeros({2, 3}), h), Error);
-  EXPECT_THROW(gru_step(ctx, w, ctx.zeros({2, 4}), bad_h), Error);
+  Tensor products = gru_step_products(ctx, w, 2);
+  EXPECT_THROW(gru_step(ctx, w, ctx.zeros({2, 3}), h, products), Error);
+  EXPECT_THROW(gru_step(ctx, w, ctx.zeros({2, 4}), bad_h, products), Error);
+  Tensor wrong = gru_step_products(ctx, w, 3);
+  EXPECT_THROW(gru_step(ctx, w, ctx.zeros({2, 4}), h, wrong), Error);
   GruActivations acts = gru_activations(ctx, w, 4, 2);  // wrong T
   EXPECT_THROW(gru_forward(ctx, w, x, Tensor(), out, nullptr, &acts), Error);
   EXPECT_THROW(pack_gru(ctx, 0, 5, p.views()), Error);

@@ -22,8 +22,18 @@ CliRun run(const std::string& env, const std::string& args) { return casg::test:
 TEST(RuntimeCli, DevicesListsLimits) {
   const CliRun r = run("", "devices");
   EXPECT_EQ(r.status, 0) << r.output;
-  for (const char* what : {"subgroup", "shared memory", "fp16", "int8", "heap", "max allocation"})
+  for (const char* what :
+       {"subgroup", "shared memory", "fp16", "int8", "heap", "max allocation", "memory: "})
     EXPECT_NE(r.output.find(what), std::string::npos) << what << " missing from:\n" << r.output;
+}
+
+TEST(RuntimeCli, MemoryPathIsShownAndForcedByName) {
+  const CliRun r = run("CASG_VK_MEMORY=staging", "devices");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("memory: staging"), std::string::npos) << r.output;
+  const CliRun bad = run("CASG_VK_MEMORY=bogus", "devices");
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_EQ(bad.output, "casg: error: CASG_VK_MEMORY=bogus: expected auto or staging\n");
 }
 
 TEST(RuntimeCli, UnknownDeviceIsAOneLineError) {
