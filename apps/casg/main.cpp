@@ -2,12 +2,14 @@
 #include <cstdio>
 #include <exception>
 #include <new>
+#include <string>
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
+#include "core/version.hpp"
 
 // The CPU backend allocates its tensors afresh for every forward and backward, the same sizes
 // each step, many above glibc's mmap threshold (32 MiB at most). Served by mmap, each would come
@@ -24,6 +26,7 @@ int main(int argc, char** argv) {
   keep_freed_memory();
   CLI::App app{"casg: speech in, gesturing skeleton (BVH) out, on Vulkan compute"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("casg ") + casg::version());
   casg::cli::add_devices_command(app);
   casg::cli::add_bench_command(app);
   casg::cli::add_motion_commands(app);

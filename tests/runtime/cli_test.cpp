@@ -36,6 +36,13 @@ TEST(RuntimeCli, MemoryPathIsShownAndForcedByName) {
   EXPECT_EQ(bad.output, "casg: error: CASG_VK_MEMORY=bogus: expected auto or staging\n");
 }
 
+TEST(RuntimeCli, VersionNamesTheProjectVersion) {
+  const CliRun r = run("", "--version");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("casg 0.2.0", 0), 0u) << r.output;  // then "(git <commit>)" in a checkout
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+}
+
 TEST(RuntimeCli, UnknownDeviceIsAOneLineError) {
   const CliRun r = run("CASG_DEVICE=no-such-gpu", "bench kernels --filter dispatch");
   EXPECT_EQ(r.status, 1) << r.output;
