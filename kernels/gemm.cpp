@@ -131,9 +131,11 @@ GemmVariant gemm_variant(const vk::DeviceInfo& device) {
 
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& g) {
-  // The CPU context never creates a Vulkan device, so it is not asked for one here.
-  gemm(ctx, a, b, bias, c, g,
-       ctx.is_cpu() ? GemmVariant::register_tiles : gemm_variant(ctx.device().info()));
+  if (ctx.is_cpu()) return gemm(ctx, a, b, bias, c, g, GemmVariant::register_tiles);
+  // One device per process: its variant is chosen once, not read from the environment at
+  // every product of a generation's frame loop. (The CPU context never creates a device.)
+  static const GemmVariant device_variant = gemm_variant(ctx.device().info());
+  gemm(ctx, a, b, bias, c, g, device_variant);
 }
 
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,

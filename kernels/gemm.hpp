@@ -38,7 +38,7 @@ GemmVariant gemm_variant(const vk::DeviceInfo& device);
 // bias may be empty (no bias); it has N elements. The variant picks the GPU kernels.
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& args, GemmVariant variant);
-// With the device's variant (gemm_variant).
+// With the device's variant (gemm_variant, chosen once per process).
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& args);
 
