@@ -6,10 +6,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON
 cmake --build build -j2
 (cd build && ctest --output-on-failure -j2)
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCASG_SANITIZE=ON
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_SANITIZE=ON
 cmake --build build-asan -j2
 # Leaks inside the Vulkan loader and Mesa (lavapipe, LLVM's JIT) are theirs, not casg's:
 # tools/lsan.supp names those libraries only.
