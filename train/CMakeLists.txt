@@ -2,7 +2,5 @@
 # cache, checkpoints and the two trainers. The per-op backward kernels live in kernels/.
 file(GLOB CASG_TRAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(casg_train STATIC ${CASG_TRAIN_SOURCES})
-target_include_directories(casg_train PUBLIC ${PROJECT_SOURCE_DIR})
-# The bundled CLIP vocabulary (data/clip) is data prepare's fallback tokenizer.
-target_compile_definitions(casg_train PRIVATE CASG_CLIP_VOCAB="${PROJECT_SOURCE_DIR}/data/clip/bpe_simple_vocab_16e6.txt.gz")
+target_include_directories(casg_train PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(casg_train PUBLIC casg_kernels casg_motion casg_model casg_io casg_text)

@@ -22,6 +22,7 @@
 #include "motion/features.hpp"
 #include "motion/mirror.hpp"
 #include "motion/resample.hpp"
+#include "text/bundled_vocab.hpp"
 #include "text/clip_tokenizer.hpp"
 
 namespace casg::train {
@@ -110,7 +111,7 @@ struct TextEncoder {
     tok = model->tokenizer();
     if (!tok || !tok_path.empty()) {
       fs::path p = tok_path;
-      if (p.empty()) p = CASG_CLIP_VOCAB;
+      if (p.empty()) p = text::bundled_clip_vocab();
       own_tok = text::ClipTokenizer::load(p);
       tok = &*own_tok;
     }

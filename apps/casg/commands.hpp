@@ -11,6 +11,7 @@ void add_devices_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_motion_commands(CLI::App& app);
 void add_render_command(CLI::App& app);
+void add_convert_command(CLI::App& app);  // `casg convert --to glb`
 
 void add_features_commands(CLI::App& app);
 void add_tokenize_command(CLI::App& app);

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   casg::cli::add_bench_command(app);
   casg::cli::add_motion_commands(app);
   casg::cli::add_render_command(app);
+  casg::cli::add_convert_command(app);
   casg::cli::add_features_commands(app);
   casg::cli::add_tokenize_command(app);
   casg::cli::add_init_command(app);

@@ -109,3 +109,22 @@ TEST_F(MotionCli, RenderContactSheet) {
   in.read(magic, 4);
   EXPECT_EQ(std::string(magic + 1, 3), "PNG");
 }
+
+TEST_F(MotionCli, ConvertWritesAGlbAndRefusesOtherFormats) {
+  const fs::path out = dir_ / "take.glb";
+  const CliRun r = run("convert --bvh " + kSample + " --to glb --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("75 joints"), std::string::npos) << r.output;
+  std::ifstream f(out, std::ios::binary);
+  char magic[4] = {};
+  f.read(magic, 4);
+  EXPECT_EQ(std::string(magic, 4), "glTF");  // the glTF 2 binary header
+
+  const CliRun fbx = run("convert --bvh " + kSample + " --to fbx --out " + (dir_ / "x.fbx").string());
+  EXPECT_NE(fbx.status, 0);
+  EXPECT_NE(fbx.output.find("--to 'fbx'"), std::string::npos) << fbx.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x.fbx"));
+  const CliRun unit = run("convert --bvh " + kSample + " --unit inch --out " + (dir_ / "y.glb").string());
+  EXPECT_NE(unit.status, 0);
+  EXPECT_NE(unit.output.find("--unit 'inch'"), std::string::npos) << unit.output;
+}
