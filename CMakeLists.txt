@@ -11,6 +11,7 @@ endif()
 # machine. The README's local builds turn it on, where the CPU reference is a benchmark baseline.
 option(CASG_NATIVE "Tune for this CPU (-march=native; the binary may not run elsewhere)" OFF)
 option(CASG_BUILD_TESTS "Build the GoogleTest suite (needs libgtest-dev)" ON)
+option(CASG_SHARED "Build libcasg (the C API, capi/) as a shared library instead of a static one" OFF)
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 # Position-independent everywhere: the static libraries also go into libcasg.so (CASG_SHARED)
 # and the Python module.
@@ -67,6 +68,7 @@ add_library(casg_all INTERFACE)
 target_link_libraries(casg_all INTERFACE ${CASG_LIBS})
 
 add_subdirectory(apps/casg)
+add_subdirectory(capi)  # libcasg, the C API (include/casg/casg.h)
 
 if(CASG_FUZZ)
   add_subdirectory(fuzz)

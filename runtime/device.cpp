@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <optional>
 
 #include "core/error.hpp"
 #include "runtime/kernel.hpp"
@@ -16,6 +17,11 @@ namespace {
 
 std::mutex g_validation_mutex;
 std::vector<std::string> g_validation_errors;
+
+// Device::use: the index a program chose through an API (casg.h), and the device once made.
+std::mutex g_choice_mutex;
+std::optional<uint32_t> g_choice;
+const Device* g_created = nullptr;
 
 VKAPI_ATTR VkBool32 VKAPI_CALL on_validation_message(
     VkDebugUtilsMessageSeverityFlagBitsEXT severity, VkDebugUtilsMessageTypeFlagsEXT,
@@ -171,9 +177,20 @@ uint32_t compute_queue_family(VkPhysicalDevice pd) {
   return UINT32_MAX;
 }
 
-// CASG_DEVICE (an index or a name substring) wins; otherwise the best type, first found.
+// Device::use's index wins, then CASG_DEVICE (an index or a name substring); otherwise the best
+// type, first found.
 uint32_t choose_device(VkInstance instance, const std::vector<VkPhysicalDevice>& devices) {
   check(!devices.empty(), "no Vulkan device found (install mesa-vulkan-drivers for lavapipe)");
+  std::optional<uint32_t> chosen;
+  {
+    std::lock_guard<std::mutex> lock(g_choice_mutex);
+    chosen = g_choice;
+  }
+  if (chosen) {
+    check(*chosen < devices.size(), "Vulkan device " + std::to_string(*chosen) + ": there are only " +
+                                        std::to_string(devices.size()) + " Vulkan devices");
+    return *chosen;
+  }
   const char* want = std::getenv("CASG_DEVICE");
   if (want && *want) {
     char* end = nullptr;
@@ -217,8 +234,29 @@ std::vector<DeviceInfo> list_devices() {
 }
 
 Device& Device::get() {
-  static std::unique_ptr<Device> device(new Device());
+  static std::unique_ptr<Device> device = [] {
+    std::unique_ptr<Device> d(new Device());
+    std::lock_guard<std::mutex> lock(g_choice_mutex);
+    g_created = d.get();
+    return d;
+  }();
   return *device;
+}
+
+void Device::use(uint32_t index) {
+  std::lock_guard<std::mutex> lock(g_choice_mutex);
+  if (g_created) {
+    check(g_created->info().index == index,
+          "Vulkan device " + std::to_string(index) + ": this process already runs on device " +
+              std::to_string(g_created->info().index) + " (" + g_created->info().name +
+              "), and a process has one device");
+    return;
+  }
+  // Checked now, so that a bad index is not left behind for the next get().
+  const size_t count = list_devices().size();
+  check(index < count, "Vulkan device " + std::to_string(index) + ": there are only " + std::to_string(count) +
+                           " Vulkan devices");
+  g_choice = index;
 }
 
 Device::Device() {

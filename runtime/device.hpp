@@ -50,6 +50,11 @@ class Device {
  public:
   // The process-wide device, created on first use and announced once on stderr.
   static Device& get();
+  // The device get() will make, by list_devices() index, chosen by a program (the C API) rather
+  // than CASG_DEVICE, which it overrides. Before the device exists it only records the choice
+  // (an index out of range fails here); afterwards it checks that the index is the one in
+  // use, and fails naming both otherwise. Not synchronised with a get() running at the same time.
+  static void use(uint32_t index);
   ~Device();
   Device(const Device&) = delete;
   Device& operator=(const Device&) = delete;

@@ -24,6 +24,20 @@ foreach(dir ${test_dirs})
   endif()
 endforeach()
 
+# The C API (capi/): test_capi calls libcasg, and runs examples/generate.c built here as C99 with
+# -pedantic -Werror, as a C user would compile it.
+if(TARGET test_capi)
+  enable_language(C)
+  add_executable(example_generate ${PROJECT_SOURCE_DIR}/examples/generate.c)
+  set_target_properties(example_generate PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  target_compile_options(example_generate PRIVATE -pedantic -Werror)
+  target_link_libraries(example_generate PRIVATE casg_capi)
+  target_link_libraries(test_capi PRIVATE casg_capi)
+  add_dependencies(test_capi example_generate)
+  target_compile_definitions(test_capi PRIVATE CASG_EXAMPLE_BINARY="$<TARGET_FILE:example_generate>"
+                             CASG_PROJECT_VERSION="${PROJECT_VERSION}")
+endif()
+
 # The CPU pool's size is fixed per process: rerun the tests that hold bitwise determinism and
 # the pool's own contract with one thread and with three (CI machines differ from this one).
 foreach(threads 1 3)

@@ -1,0 +1,24 @@
+#pragma once
+// The C API's inputs made C++: options checked and converted, a style clip read, PCM checked.
+#include <memory>
+#include <string>
+
+#include "capi/handles.hpp"
+#include "model/pipeline.hpp"
+#include "motion/bvh.hpp"
+
+namespace casg::capi {
+
+// casg_options (NULL: the defaults) as GenerateOptions; bad values are CASG_ERROR_INVALID_ARGUMENT
+// naming fn and the field.
+model::GenerateOptions generate_options(const casg_options* o, const char* fn);
+
+// The clip at path on the model's skeleton (NULL path: none); CASG_ERROR_NOT_FOUND or
+// CASG_ERROR_BAD_STYLE naming the file.
+std::unique_ptr<motion::Motion> load_style(const ModelState& s, const char* path);
+
+// n samples of finite PCM (samples may be NULL only when n is 0), named `what` in messages; for
+// a whole clip (`whole`), long enough for a generation (CASG_ERROR_BAD_AUDIO).
+void check_pcm(const ModelState& s, const float* samples, size_t n, const std::string& what, bool whole);
+
+}  // namespace casg::capi

@@ -1,0 +1,111 @@
+// Streams: StreamGenerator behind push / finish, with the frames it makes final queued for pull.
+#include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "capi/handles.hpp"
+#include "capi/options.hpp"
+#include "capi/status.hpp"
+
+using namespace casg;
+using namespace casg::capi;
+
+namespace {
+
+// Runs a step of the generator; a failure part-way leaves it in an unknown state, so the
+// stream refuses everything after it.
+template <class F>
+void step(casg_stream* s, const char* fn, F&& f) {
+  require(s->failed.empty(), CASG_ERROR_STATE, std::string(fn) + ": the stream failed before (" + s->failed + ")");
+  try {
+    const model::GeneratedMotion g = f();
+    s->queued.insert(s->queued.end(), g.rows.begin(), g.rows.end());
+  } catch (const std::exception& e) {
+    s->failed = e.what();
+    throw;
+  }
+}
+
+}  // namespace
+
+extern "C" {
+
+casg_status casg_stream_begin(casg_context* ctx, const casg_options* options, casg_stream** out) {
+  if (out) *out = nullptr;
+  return guarded([&] {
+    require_arg(ctx, "casg_stream_begin", "ctx");
+    require_arg(out, "casg_stream_begin", "out");
+    const std::shared_ptr<ModelState>& state = ctx->state;
+    // StreamGenerator refuses such a model too; checked here for the status and the file name.
+    require(!state->model.config.loudness_normalize, CASG_ERROR_UNSUPPORTED,
+            state->model.dir.string() +
+                ": the model normalises loudness over the whole clip (audio.loudness_normalize), which "
+                "streaming cannot do");
+    const model::GenerateOptions opt = generate_options(options, "casg_stream_begin");
+    const auto style = load_style(*state, options ? options->style_bvh : nullptr);
+    const Backend b = state->ctx.backend();
+    std::optional<std::lock_guard<std::recursive_mutex>> lock;
+    if (b == Backend::vulkan) lock.emplace(vulkan_lock());
+    auto s = std::make_unique<casg_stream>(state, b == Backend::cpu ? Context::cpu() : Context::vulkan());
+    s->gen = std::make_unique<model::StreamGenerator>(s->ctx, state->packed, opt, style.get());
+    *out = s.release();
+  });
+}
+
+casg_status casg_stream_push(casg_stream* stream, const float* samples, size_t n_samples) {
+  return guarded([&] {
+    require_arg(stream, "casg_stream_push", "stream");
+    CallLock lock(stream->mutex, stream->ctx.backend());
+    require(!stream->finished, CASG_ERROR_STATE, "casg_stream_push: the stream is finished");
+    check_pcm(*stream->state, samples, n_samples, "casg_stream_push: samples", false);
+    step(stream, "casg_stream_push", [&] { return stream->gen->push(samples, n_samples); });
+    stream->samples += n_samples;
+  });
+}
+
+casg_status casg_stream_finish(casg_stream* stream) {
+  return guarded([&] {
+    require_arg(stream, "casg_stream_finish", "stream");
+    CallLock lock(stream->mutex, stream->ctx.backend());
+    require(!stream->finished, CASG_ERROR_STATE, "casg_stream_finish: the stream is finished already");
+    as_status(CASG_ERROR_BAD_AUDIO,
+              [&] { model::check_audio_length(stream->samples, stream->state->model.config, "casg_stream_finish: the stream"); });
+    step(stream, "casg_stream_finish", [&] { return stream->gen->finish(); });
+    stream->finished = true;
+  });
+}
+
+casg_status casg_stream_pending(const casg_stream* stream, size_t* n_frames) {
+  return guarded([&] {
+    require_arg(stream, "casg_stream_pending", "stream");
+    require_arg(n_frames, "casg_stream_pending", "n_frames");
+    std::lock_guard<std::mutex> lock(stream->mutex);
+    *n_frames = stream->queued.size() / size_t(stream->state->model.config.prediction_dims());
+  });
+}
+
+casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t max_frames, size_t* n_frames) {
+  if (n_frames) *n_frames = 0;
+  return guarded([&] {
+    require_arg(stream, "casg_stream_pull", "stream");
+    require_arg(n_frames, "casg_stream_pull", "n_frames");
+    require(frames || max_frames == 0, CASG_ERROR_INVALID_ARGUMENT, "casg_stream_pull: frames is NULL");
+    std::lock_guard<std::mutex> lock(stream->mutex);
+    const size_t D = size_t(stream->state->model.config.prediction_dims());
+    const size_t n = std::min(max_frames, stream->queued.size() / D);
+    if (n > 0) std::memcpy(frames, stream->queued.data(), n * D * sizeof(float));
+    stream->queued.erase(stream->queued.begin(), stream->queued.begin() + std::ptrdiff_t(n * D));
+    *n_frames = n;
+  });
+}
+
+void casg_stream_free(casg_stream* stream) {
+  guarded([&] {
+    if (!stream) return;
+    std::optional<std::lock_guard<std::recursive_mutex>> lock;
+    if (stream->ctx.backend() == Backend::vulkan) lock.emplace(vulkan_lock());
+    delete stream;
+  });
+}
+
+}  // extern "C"
