@@ -12,8 +12,12 @@ endif()
 
 if(CASG_SHARED)
   add_library(casg_capi SHARED ${CASG_CAPI_SOURCES})
-  # The C++ libraries inside keep their symbols to themselves: only CASG_API is exported.
-  target_link_options(casg_capi PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+  # Only CASG_API is exported: the C API's own code is compiled hidden, and the version script
+  # makes local what the C++ libraries inside (compiled for the CLI too) and their template
+  # instances of libstdc++ would export.
+  target_link_options(casg_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/exports.map
+                      -Wl,--no-undefined)
+  set_property(TARGET casg_capi APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exports.map)
 else()
   add_library(casg_capi STATIC ${CASG_CAPI_SOURCES})
 endif()

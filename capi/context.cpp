@@ -125,8 +125,14 @@ casg_status casg_decode_audio(const casg_context* ctx, const char* path, float**
     require_arg(samples, "casg_decode_audio", "samples");
     require_arg(n_samples, "casg_decode_audio", "n_samples");
     require(fs::exists(path), CASG_ERROR_NOT_FOUND, std::string(path) + ": no such audio file");
-    const io::Audio a =
-        as_status(CASG_ERROR_BAD_AUDIO, [&] { return model::load_model_audio(path, ctx->state->model.config); });
+    // Decoded and resampled only: generation applies the model's loudness normalisation, to
+    // this PCM as to any other.
+    const model::ModelConfig& c = ctx->state->model.config;
+    const io::Audio a = as_status(CASG_ERROR_BAD_AUDIO, [&] {
+      io::Audio d = io::load_audio(path);
+      check(!d.samples.empty(), std::string(path) + ": the audio is empty");
+      return d.sample_rate == c.sample_rate ? d : io::resample(d, c.sample_rate);
+    });
     float* buf = static_cast<float*>(std::malloc(a.samples.size() * sizeof(float)));
     require(buf != nullptr, CASG_ERROR_OUT_OF_MEMORY,
             std::string(path) + ": no memory for " + std::to_string(a.samples.size()) + " samples");

@@ -62,7 +62,7 @@ casg_status casg_generate(casg_context* ctx, const float* samples, size_t n_samp
     check_pcm(s, samples, n_samples, "casg_generate: samples", true);
     const auto style = load_style(s, options ? options->style_bvh : nullptr);
     CallLock lock(ctx->mutex, s.ctx.backend());
-    const std::vector<model::GenerateInput> in{{std::vector<float>(samples, samples + n_samples), style.get(), "samples"}};
+    const std::vector<model::GenerateInput> in{{model_pcm(s, samples, n_samples), style.get(), "samples"}};
     const auto out = model::generate(s.ctx, s.packed, in, opt);
     copy_frames(out[0], *n_frames, frames);
   });
@@ -97,7 +97,7 @@ casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* items, size_
         own_styles.push_back(load_style(s, items[i].style_bvh));
         style = own_styles.back().get();
       }
-      in.push_back({std::vector<float>(items[i].samples, items[i].samples + items[i].n_samples), style, name});
+      in.push_back({model_pcm(s, items[i].samples, items[i].n_samples), style, name});
     }
     CallLock lock(ctx->mutex, s.ctx.backend());
     const auto out = model::generate(s.ctx, s.packed, in, opt);

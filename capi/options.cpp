@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "capi/status.hpp"
+#include "io/audio.hpp"
 #include "model/audio_encoder.hpp"
 
 namespace casg::capi {
@@ -41,6 +42,15 @@ void check_pcm(const ModelState& s, const float* samples, size_t n, const std::s
     require(std::isfinite(samples[i]), CASG_ERROR_INVALID_ARGUMENT,
             what + "[" + std::to_string(i) + "] is " + std::to_string(samples[i]) + " (PCM must be finite)");
   if (whole) as_status(CASG_ERROR_BAD_AUDIO, [&] { model::check_audio_length(n, s.model.config, what); });
+}
+
+std::vector<float> model_pcm(const ModelState& s, const float* samples, size_t n) {
+  const model::ModelConfig& c = s.model.config;
+  io::Audio a;
+  a.sample_rate = c.sample_rate;
+  a.samples.assign(samples, samples + n);
+  if (c.loudness_normalize) io::normalize_loudness(a, c.loudness_lufs);
+  return std::move(a.samples);
 }
 
 }  // namespace casg::capi

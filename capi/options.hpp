@@ -2,6 +2,7 @@
 // The C API's inputs made C++: options checked and converted, a style clip read, PCM checked.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "capi/handles.hpp"
 #include "model/pipeline.hpp"
@@ -20,5 +21,9 @@ std::unique_ptr<motion::Motion> load_style(const ModelState& s, const char* path
 // n samples of finite PCM (samples may be NULL only when n is 0), named `what` in messages; for
 // a whole clip (`whole`), long enough for a generation (CASG_ERROR_BAD_AUDIO).
 void check_pcm(const ModelState& s, const float* samples, size_t n, const std::string& what, bool whole);
+
+// A clip of caller PCM as generation takes it: loudness-normalised when the model's config says
+// so (the CLI does it to every decoded file, model::load_model_audio), else as given.
+std::vector<float> model_pcm(const ModelState& s, const float* samples, size_t n);
 
 }  // namespace casg::capi

@@ -36,6 +36,11 @@ if(TARGET test_capi)
   add_dependencies(test_capi example_generate)
   target_compile_definitions(test_capi PRIVATE CASG_EXAMPLE_BINARY="$<TARGET_FILE:example_generate>"
                              CASG_PROJECT_VERSION="${PROJECT_VERSION}")
+  if(CASG_SHARED)  # libcasg.so exports the C API's functions and no other symbol
+    add_test(NAME CApi.SharedLibraryExportsOnlyTheCApi
+             COMMAND sh -c "nm -D --defined-only \"$1\" > exports.txt && grep -q ' casg_init$' exports.txt && ! grep -v ' casg_' exports.txt"
+                     sh $<TARGET_FILE:casg_capi>)
+  endif()
 endif()
 
 # The CPU pool's size is fixed per process: rerun the tests that hold bitwise determinism and

@@ -20,7 +20,8 @@
  * library-wide lock: threads can share it but do not run on it in parallel. CPU contexts and
  * CPU streams run in parallel with each other; each call uses the CPU thread pool (CASG_THREADS,
  * process-wide) when no other call holds it and runs on its own thread when one does, with the
- * same result. casg_last_error() is per thread.
+ * same result. casg_last_error() is per thread. A handle must not be freed while another thread
+ * is still in a call on it.
  *
  * ABI: in 0.x a minor release (0.2 -> 0.3) may change the ABI (the shared library's soname
  * carries MAJOR.MINOR); a patch release does not. Structs may gain fields at the end: initialise
@@ -112,8 +113,7 @@ CASG_API casg_status casg_get_model_info(const casg_context* ctx, casg_model_inf
 CASG_API casg_status casg_frames_for_samples(const casg_context* ctx, size_t n_samples, size_t* n_frames);
 
 /* Decodes an audio file (WAV, FLAC, OGG; libsndfile), mixed to mono, resampled to the model's
- * rate (and loudness-normalised when the model's config says so). *samples is new memory for
- * casg_free_buffer(). */
+ * rate. *samples is new memory for casg_free_buffer(). */
 CASG_API casg_status casg_decode_audio(const casg_context* ctx, const char* path, float** samples, size_t* n_samples);
 
 /* ---- Generation ---- */
@@ -133,7 +133,9 @@ CASG_API casg_options casg_default_options(void); /* seed 0, temperature 0, sem 
  * buffer of max_frames x frame_dims floats, row-major. *n_frames is the frame count
  * (casg_frames_for_samples). frames NULL with max_frames 0 only sets *n_frames (the two-call
  * pattern); a smaller max_frames is CASG_ERROR_BUFFER_TOO_SMALL with *n_frames set and nothing
- * written or generated. Values are in raw units with the root integrated (docs/MOTION.md). */
+ * written or generated. Values are in raw units with the root integrated (docs/MOTION.md).
+ * A model whose config normalises loudness (audio.loudness_normalize) has it done here, to the
+ * whole clip, as the CLI does to every file it reads. */
 CASG_API casg_status casg_generate(casg_context* ctx, const float* samples, size_t n_samples,
                                    const casg_options* options, float* frames, size_t max_frames,
                                    size_t* n_frames);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "casg/casg.h"
+#include "io/audio.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
 #include "motion/bvh.hpp"
@@ -111,8 +112,10 @@ TEST(CApi, ModelInfoAndFrameCountAreTheConfigs) {
   EXPECT_EQ(info.frame_dims, 15 + 15 * 4);
   EXPECT_EQ(info.trained, 0);
   size_t n = 0;
-  ASSERT_EQ(casg_frames_for_samples(c.c, 16000 * 2 + 300, &n), CASG_OK);
+  ASSERT_EQ(casg_frames_for_samples(c.c, 16000 * 2 + 100, &n), CASG_OK);
   EXPECT_EQ(n, 60u);
+  ASSERT_EQ(casg_frames_for_samples(c.c, 16000 * 2 + 300, &n), CASG_OK);
+  EXPECT_EQ(n, 61u);  // rounded, not cut
 }
 
 TEST_P(CApiBackends, FramesEqualTheCppGenerate) {
@@ -300,7 +303,7 @@ TEST(CApi, DecodesAudioAsTheCliDoes) {
   float* pcm = nullptr;
   size_t n = 0;
   ASSERT_EQ(casg_decode_audio(c.c, kZeggsWav.c_str(), &pcm, &n), CASG_OK) << casg_last_error();
-  const io::Audio ref = model::load_model_audio(kZeggsWav, test::tiny_config());
+  const io::Audio ref = model::load_model_audio(kZeggsWav, test::tiny_config());  // no loudness step
   ASSERT_EQ(n, ref.samples.size());
   EXPECT_EQ(std::memcmp(pcm, ref.samples.data(), n * sizeof(float)), 0);
   casg_free_buffer(pcm);
@@ -432,4 +435,38 @@ TEST(CApi, ExampleProgramWritesTheBvh) {
   EXPECT_EQ(WEXITSTATUS(pclose(pipe)), 1);
   EXPECT_NE(text.find("/nonexistent/model: no such model directory (CASG_ERROR_NOT_FOUND)"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(tiny().dir.path() / "never.bvh"));
+}
+
+// What the C API does not do is a status, not a crash or a wrong result.
+TEST(CApi, WavlmModelsAndLoudnessStreamsAreUnsupported) {
+  test::TempDir dir("capi_unsupported");
+  model::ModelConfig wavlm = test::tiny_config();
+  wavlm.wavlm_path = (dir.path() / "wavlm").string();
+  wavlm.wavlm_dim = 16;
+  model::save_model(dir.path() / "wavlm_model", model::init_model(wavlm, test::tiny_skeleton(4, 40, 5, 5), 5));
+  casg_context* c = nullptr;
+  std::string msg = message_of(CASG_ERROR_UNSUPPORTED, casg_init((dir.path() / "wavlm_model").c_str(), nullptr, &c));
+  EXPECT_NE(msg.find("WavLM"), std::string::npos) << msg;
+  EXPECT_EQ(c, nullptr);
+
+  model::ModelConfig loud = test::tiny_config();
+  loud.loudness_normalize = true;
+  model::save_model(dir.path() / "loud_model", model::init_model(loud, test::tiny_skeleton(4, 40, 5, 5), 5));
+  Ctx ctx(CASG_BACKEND_CPU, dir.path() / "loud_model");
+  casg_stream* s = reinterpret_cast<casg_stream*>(1);
+  msg = message_of(CASG_ERROR_UNSUPPORTED, casg_stream_begin(ctx.c, nullptr, &s));
+  EXPECT_NE(msg.find("loudness_normalize"), std::string::npos) << msg;
+  EXPECT_EQ(s, nullptr);
+  // One-shot generation normalises the whole clip, as the CLI does after decoding a file.
+  const auto pcm = test::sine_audio(1.0, 16000, 2);
+  io::Audio loud_pcm{16000, pcm};
+  io::normalize_loudness(loud_pcm, loud.loudness_lufs);
+  const model::CasgModel m = model::load_model(dir.path() / "loud_model");
+  Context cpu = Context::cpu();
+  const model::PackedModel pm = model::pack_model(cpu, m);
+  const auto normalised = model::generate(cpu, pm, {{loud_pcm.samples, nullptr, "n"}}, {})[0].rows;
+  const auto raw = model::generate(cpu, pm, {{pcm, nullptr, "r"}}, {})[0].rows;
+  const auto got = c_generate(ctx.c, pcm, nullptr);
+  EXPECT_EQ(got, normalised);
+  EXPECT_NE(got, raw);
 }
