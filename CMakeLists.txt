@@ -69,6 +69,7 @@ target_link_libraries(casg_all INTERFACE ${CASG_LIBS})
 
 add_subdirectory(apps/casg)
 add_subdirectory(capi)  # libcasg, the C API (include/casg/casg.h)
+include(cmake/Install.cmake)
 
 if(CASG_FUZZ)
   add_subdirectory(fuzz)

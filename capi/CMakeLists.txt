@@ -32,3 +32,8 @@ target_include_directories(casg_capi
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(casg_capi PRIVATE casg_model casg_motion casg_io casg_kernels casg_runtime)
+if(NOT CASG_SHARED)
+  # A C program links libcasg.a with the C compiler's driver, which adds neither: after the
+  # archives above, so that the linker still needs them when it gets there.
+  target_link_libraries(casg_capi INTERFACE stdc++ m)
+endif()

@@ -46,5 +46,5 @@ function(casg_embed_shaders)
     COMMENT "Embedding SPIR-V shaders"
     VERBATIM)
   add_library(casg_shaders STATIC ${out})
-  target_include_directories(casg_shaders PUBLIC ${PROJECT_SOURCE_DIR})
+  target_include_directories(casg_shaders PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 endfunction()
