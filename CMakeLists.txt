@@ -74,3 +74,13 @@ elseif(CASG_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# The Python module (python/, docs/PYTHON.md). Not with the sanitizers: an ASan-instrumented
+# module cannot load into an uninstrumented python.
+option(CASG_PYTHON "Python bindings (pybind11, NumPy) in build/python, and their pytest suite" OFF)
+if(CASG_PYTHON)
+  if(CASG_SANITIZE OR CASG_FUZZ)
+    message(FATAL_ERROR "CASG_PYTHON cannot be combined with CASG_SANITIZE or CASG_FUZZ")
+  endif()
+  add_subdirectory(python)
+endif()

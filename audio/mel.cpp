@@ -181,13 +181,17 @@ RowMatrix stft_power_fft(const RowMatrix& frames, const std::vector<double>& win
 }
 
 RowMatrix mel_spectrogram_cpu(const std::vector<float>& samples, const MelPlan& plan) {
+  return mel_spectrogram_cpu(samples.data(), samples.size(), plan);
+}
+
+RowMatrix mel_spectrogram_cpu(const float* samples, size_t n_samples, const MelPlan& plan) {
   const MelParams& p = plan.params;
-  const int frames = stft_frame_count(samples.size(), p);
+  const int frames = stft_frame_count(n_samples, p);
   constexpr int kBlock = 128;
   RowMatrix out(frames, p.n_mels);
   for (int first = 0; first < frames; first += kBlock) {
     const int count = std::min(kBlock, frames - first);
-    const RowMatrix block = frame_signal(samples.data(), samples.size(), p, first, count);
+    const RowMatrix block = frame_signal(samples, n_samples, p, first, count);
     out.middleRows(first, count).noalias() =
         stft_power_cpu(block, plan.basis, p.power) * plan.filterbank.transpose();
   }

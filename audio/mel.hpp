@@ -80,6 +80,8 @@ struct MelPlan {
 // Steps 1-4: [frames, n_mels] (librosa's output transposed: time-major, as the network reads it).
 // Runs in blocks of frames so the intermediates stay in cache instead of costing fresh pages.
 RowMatrix mel_spectrogram_cpu(const std::vector<float>& samples, const MelPlan& plan);
+// The same on a caller's buffer (the Python bindings pass a NumPy array's memory, uncopied).
+RowMatrix mel_spectrogram_cpu(const float* samples, size_t n_samples, const MelPlan& plan);
 RowMatrix mel_spectrogram_cpu(const std::vector<float>& samples, const MelParams& p);
 
 // librosa.power_to_db: 10 log10(max(amin, S)) - 10 log10(max(amin, ref)), then floored at

@@ -65,10 +65,7 @@ Audio load_audio(const std::filesystem::path& path) {
                                                    sf_close);
   check(file != nullptr, name + ": cannot decode audio: " + sf_strerror(nullptr));
   check(info.channels > 0 && info.samplerate > 0, name + ": audio has no channels or rate");
-  // Speech rates only: resampling a 1 Hz file to 16 kHz would multiply it 16000-fold.
-  check(info.samplerate >= kMinSampleRate && info.samplerate <= kMaxSampleRate,
-        name + ": sample rate " + std::to_string(info.samplerate) + " Hz is outside " +
-            std::to_string(kMinSampleRate) + "-" + std::to_string(kMaxSampleRate) + " Hz");
+  check_sample_rate(info.samplerate, name);
   const int channels = info.channels;
   Audio out;
   out.sample_rate = info.samplerate;
@@ -92,13 +89,23 @@ Audio load_audio(const std::filesystem::path& path) {
   check(sf_error(file.get()) == SF_ERR_NO_ERROR,
         name + ": error while decoding audio: " + sf_strerror(file.get()));
   check_complete(file.get(), info, out, name);
-  // A float file may hold NaN or inf, which would run through every layer into the BVH.
-  for (size_t i = 0; i < out.samples.size(); ++i) {
-    if (std::isfinite(out.samples[i])) continue;
-    fail(name + ": sample " + std::to_string(i) + " (" + seconds_text(double(i) / out.sample_rate) +
-         ") is not finite");
-  }
+  check_finite_samples(out.samples.data(), out.samples.size(), out.sample_rate, name);
   return out;
+}
+
+void check_sample_rate(int rate, const std::string& name) {
+  // Speech rates only: resampling a 1 Hz file to 16 kHz would multiply it 16000-fold.
+  check(rate >= kMinSampleRate && rate <= kMaxSampleRate,
+        name + ": sample rate " + std::to_string(rate) + " Hz is outside " + std::to_string(kMinSampleRate) + "-" +
+            std::to_string(kMaxSampleRate) + " Hz");
+}
+
+void check_finite_samples(const float* samples, size_t n, int rate, const std::string& name) {
+  // A float file may hold NaN or inf, which would run through every layer into the BVH.
+  for (size_t i = 0; i < n; ++i) {
+    if (std::isfinite(samples[i])) continue;
+    fail(name + ": sample " + std::to_string(i) + " (" + seconds_text(double(i) / rate) + ") is not finite");
+  }
 }
 
 Audio resample(const Audio& in, int rate) {

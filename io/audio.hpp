@@ -4,6 +4,7 @@
 // optionally normalise loudness (EBU R128 / ITU BS.1770 integrated loudness, libebur128).
 #include <cstddef>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace casg::io {
@@ -23,6 +24,10 @@ constexpr size_t kMaxAudioSamples = size_t(1) << 29;
 // [kMinSampleRate, kMaxSampleRate], a sample that is NaN or infinite, more than
 // kMaxAudioSamples, or a file shorter than its header declares (truncated).
 Audio load_audio(const std::filesystem::path& path);
+// load_audio's checks, for samples that come from elsewhere (the Python bindings' PCM); `name`
+// in the message.
+void check_sample_rate(int rate, const std::string& name);
+void check_finite_samples(const float* samples, size_t n, int rate, const std::string& name);
 
 // libsoxr "HQ" recipe, the same as librosa's default res_type 'soxr_hq'. The output length is
 // ceil(n * rate / in_rate), as librosa.resample(fix=True) gives.

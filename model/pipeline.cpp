@@ -23,13 +23,16 @@ void check_audio_length(size_t n, const ModelConfig& c, const std::string& name)
             " needed)");
 }
 
-io::Audio load_model_audio(const std::filesystem::path& path, const ModelConfig& c) {
-  io::Audio a = io::load_audio(path);
-  check(!a.samples.empty(), path.string() + ": the audio is empty");
+io::Audio prepare_model_audio(io::Audio a, const ModelConfig& c, const std::string& name) {
+  check(!a.samples.empty(), name + ": the audio is empty");
   if (a.sample_rate != c.sample_rate) a = io::resample(a, c.sample_rate);
   if (c.loudness_normalize) io::normalize_loudness(a, c.loudness_lufs);
-  check_audio_length(a.samples.size(), c, path.string());
+  check_audio_length(a.samples.size(), c, name);
   return a;
+}
+
+io::Audio load_model_audio(const std::filesystem::path& path, const ModelConfig& c) {
+  return prepare_model_audio(io::load_audio(path), c, path.string());
 }
 
 namespace {

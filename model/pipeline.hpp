@@ -42,6 +42,9 @@ struct GeneratedMotion {
 // Decoded, resampled to the model's rate, loudness-normalised when the config says so. Errors
 // name the file: unreadable, empty, or shorter than one STFT window.
 io::Audio load_model_audio(const std::filesystem::path& path, const ModelConfig& c);
+// The same steps for audio already in memory (the Python bindings' PCM): resampled to the
+// model's rate, loudness-normalised when the config says so, length checked; `name` in errors.
+io::Audio prepare_model_audio(io::Audio a, const ModelConfig& c, const std::string& name);
 void check_audio_length(size_t n_samples, const ModelConfig& c, const std::string& name);
 
 std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,

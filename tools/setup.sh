@@ -9,6 +9,7 @@ packages=(
   libglm-dev libeigen3-dev nlohmann-json3-dev libcli11-dev libgtest-dev
   libsndfile1-dev libsoxr-dev libebur128-dev zlib1g-dev
   ffmpeg
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-scipy
 )
 
 missing=()

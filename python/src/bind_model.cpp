@@ -1,0 +1,146 @@
+// casg.Model: a model directory loaded onto a device, generating motion from PCM.
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include "core/error.hpp"
+#include "model/pipeline.hpp"
+#include "python/src/arrays.hpp"
+#include "python/src/bindings.hpp"
+#include "python/src/errors.hpp"
+#include "python/src/motion_arg.hpp"
+#include "python/src/pcm_arg.hpp"
+
+namespace casg::python {
+
+namespace {
+
+Context make_context(const std::string& device) {
+  if (device == "cpu") return Context::cpu();
+  if (device == "vulkan") return Context::vulkan();  // CASG_DEVICE picks the device, as in the CLI
+  throw py::value_error("device '" + device + "': expected vulkan or cpu");
+}
+
+// Vulkan models share one device and its queue: their generations take turns.
+std::mutex& vulkan_queue() {
+  static std::mutex m;
+  return m;
+}
+
+class Model {
+ public:
+  Model(const std::filesystem::path& dir, const std::string& device) : device_(device), ctx_(make_context(device)) {
+    require_exists(dir.string());
+    py::gil_scoped_release unlocked;
+    cm_ = model::load_model(dir);
+    // The WavLM branch needs its own weights and the CLI's --wavlm; not loaded here yet.
+    check(!cm_.config.has_wavlm(), dir.string() + ": the model has a WavLM branch (wavlm.path " +
+                                       cm_.config.wavlm_path +
+                                       "), which the Python bindings do not load; use casg generate --wavlm");
+    std::lock_guard lock(queue());
+    pm_ = model::pack_model(ctx_, cm_);
+  }
+
+  const model::ModelConfig& config() const { return cm_.config; }
+  const std::string& device() const { return device_; }
+  const std::filesystem::path& dir() const { return cm_.dir; }
+
+  py::array_t<float> generate(py::handle pcm, int sample_rate, py::handle style, uint64_t seed, float temperature,
+                              bool sem, std::optional<float> sem_weight) {
+    const PcmArg a = pcm_arg(pcm, sample_rate, "pcm");
+    if (!(temperature >= 0)) throw py::value_error("temperature: must be >= 0");
+    if (sem_weight && !(*sem_weight >= 0 && *sem_weight <= 1)) throw py::value_error("sem_weight: must be in [0, 1]");
+    motion::Motion style_storage;
+    const motion::Motion* style_motion = style.is_none() ? nullptr : &motion_arg(style, style_storage, "style");
+    model::GenerateOptions opt;
+    opt.sem = sem;
+    opt.sem_weight = sem_weight.value_or(-1.0f);
+    opt.temperature = temperature;
+    opt.seed = seed;
+    std::vector<model::GeneratedMotion> out;
+    {
+      py::gil_scoped_release unlocked;
+      if (style_motion) model::check_same_skeleton(cm_, style_motion->skeleton, "style");
+      // The one copy: the pipeline owns its samples (and resamples them to the model's rate).
+      io::Audio audio{a.sample_rate, std::vector<float>(a.data, a.data + a.size)};
+      audio = model::prepare_model_audio(std::move(audio), cm_.config, "pcm");
+      std::lock_guard lock(queue());
+      out = model::generate(ctx_, pm_, {{std::move(audio.samples), style_motion, "pcm"}}, opt);
+    }
+    const py::ssize_t frames = out[0].frames, dims = cm_.config.prediction_dims();
+    return owning_array(std::move(out[0].rows), {frames, dims});
+  }
+
+  motion::Motion to_bvh(py::handle frames) const {
+    auto f = contiguous<float>(frames, "frames", 2);
+    const int dims = cm_.config.prediction_dims();
+    if (f.shape(1) != dims)
+      throw py::value_error("frames: " + std::to_string(f.shape(1)) + " values a frame, the model's prediction layout has " +
+                            std::to_string(dims));
+    model::GeneratedMotion g;
+    g.frames = f.shape(0);
+    g.rows.assign(f.data(), f.data() + f.size());
+    py::gil_scoped_release unlocked;
+    return model::to_bvh(cm_, g);
+  }
+
+  motion::Motion skeleton() const {
+    motion::Motion m;
+    m.skeleton = cm_.skeleton;
+    m.frame_time = cm_.bvh_frame_time;
+    m.frames = 1;
+    m.values = cm_.rest_pose;
+    return m;
+  }
+
+ private:
+  // CPU models run on the caller's thread; only one generation per model at a time (its
+  // workspaces are the model's).
+  std::mutex& queue() { return ctx_.is_cpu() ? own_ : vulkan_queue(); }
+
+  std::string device_;
+  model::CasgModel cm_;
+  Context ctx_;
+  model::PackedModel pm_;  // refers to cm_, on ctx_
+  std::mutex own_;
+};
+
+}  // namespace
+
+void bind_model(py::module_& m) {
+  py::class_<Model>(m, "Model", "A casg model directory loaded onto a device (vulkan or cpu).")
+      .def(py::init<const std::filesystem::path&, const std::string&>(), py::arg("path"),
+           py::arg("device") = "vulkan",
+           "Load a model directory (config.json, model.safetensors, skeleton.bvh); device 'vulkan' (CASG_DEVICE "
+           "picks which) or 'cpu'")
+      .def_property_readonly("path", &Model::dir)
+      .def_property_readonly("device", &Model::device)
+      .def_property_readonly("sample_rate", [](const Model& x) { return x.config().sample_rate; })
+      .def_property_readonly("fps", [](const Model& x) { return x.config().fps; })
+      .def_property_readonly("dims", [](const Model& x) { return x.config().prediction_dims(); },
+                             "Floats a generated frame (the prediction layout, docs/MOTION.md)")
+      .def_property_readonly("joints", [](const Model& x) { return x.config().joints; })
+      .def_property_readonly("trained", [](const Model& x) { return x.config().trained; })
+      .def_property_readonly("config", [](const Model& x) {
+        return py::module_::import("json").attr("loads")(model::config_json(x.config()));
+      })
+      .def_property_readonly("skeleton", &Model::skeleton, "The output skeleton, one frame: the rest pose")
+      .def("generate", &Model::generate, py::arg("pcm"), py::arg("sample_rate"), py::arg("style") = py::none(),
+           py::arg("seed") = 0, py::kw_only(), py::arg("temperature") = 0.0f, py::arg("sem") = true,
+           py::arg("sem_weight") = py::none(),
+           "Motion frames for mono PCM: float32 [frames, dims] in the prediction layout (raw units, integrated "
+           "root). Resampled to the model's rate when sample_rate differs; style: a BVH path or casg.Motion on the "
+           "model's skeleton (None: the model's default style); seed: the style noise's seed (with temperature > 0). "
+           "Releases the GIL.")
+      .def("to_bvh", &Model::to_bvh, py::arg("frames"),
+           "A casg.Motion on the model's skeleton at the model's frame rate from generated frames")
+      .def("__repr__", [](const Model& x) {
+        return "<casg.Model " + x.dir().string() + " on " + x.device() + ", " + std::to_string(x.config().joints) +
+               " joints>";
+      });
+}
+
+}  // namespace casg::python

@@ -1,0 +1,143 @@
+"""casg.Model: generation's shape, determinism, devices, the CLI's frames, the GIL, errors."""
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import casg
+from conftest import ZEGGS_BVH, TEST_DATA, run_casg, write_wav16
+
+# Relative L2 difference allowed between the Vulkan and CPU frames of 4 s from the random
+# casg-small model: float sums in another order, through 120 autoregressive steps. The C++
+# pipeline tests' bound; lavapipe measures 1e-8 (docs/PYTHON.md).
+CPU_VULKAN_TOLERANCE = 1e-5
+
+
+def rel_err(a, b):
+    return float(np.linalg.norm(a.astype(np.float64) - b) / np.linalg.norm(b.astype(np.float64)))
+
+
+def test_properties(vulkan_model):
+    m = vulkan_model
+    assert (m.sample_rate, m.fps, m.joints, m.dims) == (16000, 30.0, 75, 15 + 15 * 75)
+    assert m.device == "vulkan" and not m.trained
+    assert m.config["preset"] == "casg-small"
+    assert m.skeleton.joint_names == casg.read_bvh(ZEGGS_BVH).joint_names
+
+
+def test_generate_shape_and_ownership(vulkan_model, speech):
+    frames = vulkan_model.generate(speech[1], 16000)
+    assert frames.shape == (120, vulkan_model.dims) and frames.dtype == np.float32
+    assert np.isfinite(frames).all()
+    # The array reads the C++ result in place: its base is the capsule that owns the vector.
+    assert not frames.flags.owndata and type(frames.base).__name__ == "PyCapsule"
+    assert frames.flags.c_contiguous and frames.flags.writeable
+
+
+def test_deterministic_and_seeded(vulkan_model, speech):
+    pcm = speech[1]
+    np.testing.assert_array_equal(vulkan_model.generate(pcm, 16000), vulkan_model.generate(pcm, 16000))
+    style = casg.read_bvh(ZEGGS_BVH)
+    a = vulkan_model.generate(pcm, 16000, style, seed=1, temperature=1.0)
+    b = vulkan_model.generate(pcm, 16000, style, seed=1, temperature=1.0)
+    c = vulkan_model.generate(pcm, 16000, style, seed=2, temperature=1.0)
+    np.testing.assert_array_equal(a, b)
+    assert rel_err(c, a) > 1e-3
+    # A path and the motion read from it are the same style.
+    np.testing.assert_array_equal(vulkan_model.generate(pcm, 16000, str(ZEGGS_BVH), seed=1, temperature=1.0), a)
+
+
+def test_cpu_agrees_with_vulkan(vulkan_model, cpu_model, speech):
+    v = vulkan_model.generate(speech[1], 16000)
+    c = cpu_model.generate(speech[1], 16000)
+    assert c.shape == v.shape
+    assert rel_err(v, c) < CPU_VULKAN_TOLERANCE
+
+
+@pytest.mark.parametrize("device", ["vulkan", "cpu"])
+def test_frames_equal_the_cli(model_dir, speech, tmp_path, device, vulkan_model, cpu_model):
+    model = vulkan_model if device == "vulkan" else cpu_model
+    cli = tmp_path / "cli.bvh"
+    r = run_casg("generate", "--model", model_dir, "--audio", speech[0], "--out", cli, "--device", device)
+    assert r.returncode == 0, r.stderr
+    py = tmp_path / "py.bvh"
+    casg.write_bvh(py, model.to_bvh(model.generate(speech[1], 16000)), decimals=6)
+    assert py.read_text() == cli.read_text()
+
+
+def test_resamples_as_the_cli(model_dir, speech, tmp_path, vulkan_model):
+    # The same speech at 22050 Hz: the bindings resample it with the CLI's code.
+    pcm22, rate = casg.load_audio(speech[0], 22050)
+    wav = tmp_path / "speech22k.wav"
+    write_wav16(wav, pcm22, rate)
+    pcm22, _ = casg.load_audio(wav)
+    cli = tmp_path / "cli.bvh"
+    r = run_casg("generate", "--model", model_dir, "--audio", wav, "--out", cli)
+    assert r.returncode == 0, r.stderr
+    frames = vulkan_model.generate(pcm22, 22050)
+    assert frames.shape[0] == 120
+    assert vulkan_model.to_bvh(frames).to_string(6) == cli.read_text()
+
+
+def test_input_conversions(vulkan_model, speech):
+    pcm = speech[1]
+    want = vulkan_model.generate(pcm, 16000)
+    # float64 and a strided view are converted once; the result is the same.
+    np.testing.assert_array_equal(vulkan_model.generate(pcm.astype(np.float64), 16000), want)
+    doubled = np.repeat(pcm, 2)
+    np.testing.assert_array_equal(vulkan_model.generate(doubled[::2], 16000), want)
+
+
+def test_generation_releases_the_gil(cpu_model, speech):
+    pcm = np.tile(speech[1], 6)  # 24 s (0.8 s to generate here): long enough to see the main thread run
+    t = threading.Thread(target=cpu_model.generate, args=(pcm, 16000))
+    start = time.perf_counter()
+    t.start()
+    last, longest = time.perf_counter(), 0.0
+    while t.is_alive():
+        now = time.perf_counter()
+        longest, last = max(longest, now - last), now
+    elapsed = time.perf_counter() - start
+    t.join()
+    assert elapsed > 0.2, "the generation was too short to tell"
+    assert longest < 0.5 * elapsed, f"the main thread stalled {longest:.3f} s of {elapsed:.3f} s"
+
+
+def test_to_bvh(vulkan_model, speech):
+    frames = vulkan_model.generate(speech[1], 16000)
+    motion = vulkan_model.to_bvh(frames)
+    assert motion.frames == 120 and motion.fps == pytest.approx(30.0)
+    assert motion.joint_names == vulkan_model.skeleton.joint_names
+
+
+def test_errors(model_dir, vulkan_model, speech, tmp_path):
+    pcm = speech[1]
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        casg.Model(tmp_path / "nowhere")
+    with pytest.raises(ValueError, match="device 'gpu': expected vulkan or cpu"):
+        casg.Model(model_dir, device="gpu")
+    with pytest.raises(casg.Error, match="config.json"):
+        casg.Model(tmp_path)  # a folder that is not a model
+    with pytest.raises(ValueError, match="pcm: expected a 1-D array, got 2-D"):
+        vulkan_model.generate(pcm.reshape(2, -1), 16000)
+    with pytest.raises(TypeError, match="pcm: expected a numeric array"):
+        vulkan_model.generate("speech.wav", 16000)
+    with pytest.raises(ValueError, match="pcm: the audio is empty"):
+        vulkan_model.generate(np.zeros(0, np.float32), 16000)
+    with pytest.raises(casg.Error, match="pcm: the audio is too short"):
+        vulkan_model.generate(pcm[:100], 16000)
+    with pytest.raises(casg.Error, match="pcm: sample rate 100 Hz is outside"):
+        vulkan_model.generate(pcm, 100)
+    bad = pcm.copy()
+    bad[5] = np.nan
+    with pytest.raises(casg.Error, match=r"pcm: sample 5 .* is not finite"):
+        vulkan_model.generate(bad, 16000)
+    with pytest.raises(casg.Error, match="style"):
+        vulkan_model.generate(pcm, 16000, str(TEST_DATA / "bvh" / "good.bvh"))
+    with pytest.raises(FileNotFoundError):
+        vulkan_model.generate(pcm, 16000, str(tmp_path / "missing.bvh"))
+    with pytest.raises(ValueError, match="frames: 3 values a frame"):
+        vulkan_model.to_bvh(np.zeros((4, 3), np.float32))
+    # casg.Error is both: a bad input and a failure of the library.
+    assert issubclass(casg.Error, ValueError) and issubclass(casg.Error, RuntimeError)
