@@ -32,8 +32,8 @@ std::mutex& vulkan_queue() {
 
 class Model {
  public:
+  // The caller has checked that `dir` exists (load() below).
   Model(const std::filesystem::path& dir, const std::string& device) : device_(device), ctx_(make_context(device)) {
-    require_exists(dir.string());
     py::gil_scoped_release unlocked;
     cm_ = model::load_model(dir);
     // The WavLM branch needs its own weights and the CLI's --wavlm; not loaded here yet.
@@ -63,7 +63,6 @@ class Model {
     std::vector<model::GeneratedMotion> out;
     {
       py::gil_scoped_release unlocked;
-      if (style_motion) model::check_same_skeleton(cm_, style_motion->skeleton, "style");
       // The one copy: the pipeline owns its samples (and resamples them to the model's rate).
       io::Audio audio{a.sample_rate, std::vector<float>(a.data, a.data + a.size)};
       audio = model::prepare_model_audio(std::move(audio), cm_.config, "pcm");
@@ -108,11 +107,22 @@ class Model {
   std::mutex own_;
 };
 
+// A missing path is a FileNotFoundError before any device starts; an untrained model warns, as
+// `casg generate` does.
+std::unique_ptr<Model> load(const std::filesystem::path& dir, const std::string& device) {
+  require_exists(dir.string());
+  auto m = std::make_unique<Model>(dir, device);
+  if (!m->config().trained)
+    PyErr_WarnEx(PyExc_UserWarning,
+                 (dir.string() + " is untrained (seeded random weights from casg init): the motion is noise").c_str(), 1);
+  return m;
+}
+
 }  // namespace
 
 void bind_model(py::module_& m) {
   py::class_<Model>(m, "Model", "A casg model directory loaded onto a device (vulkan or cpu).")
-      .def(py::init<const std::filesystem::path&, const std::string&>(), py::arg("path"),
+      .def(py::init(&load), py::arg("path"),
            py::arg("device") = "vulkan",
            "Load a model directory (config.json, model.safetensors, skeleton.bvh); device 'vulkan' (CASG_DEVICE "
            "picks which) or 'cpu'")

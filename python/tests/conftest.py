@@ -54,11 +54,16 @@ def speech(tmp_path_factory):
     return path, samples
 
 
+def load_untrained(model_dir, device):
+    with pytest.warns(UserWarning, match="untrained"):
+        return casg.Model(model_dir, device=device)
+
+
 @pytest.fixture(scope="session")
 def vulkan_model(model_dir):
-    return casg.Model(model_dir)
+    return load_untrained(model_dir, "vulkan")
 
 
 @pytest.fixture(scope="session")
 def cpu_model(model_dir):
-    return casg.Model(model_dir, device="cpu")
+    return load_untrained(model_dir, "cpu")

@@ -92,12 +92,16 @@ def test_input_conversions(vulkan_model, speech):
 def test_generation_releases_the_gil(cpu_model, speech):
     pcm = np.tile(speech[1], 6)  # 24 s (0.8 s to generate here): long enough to see the main thread run
     t = threading.Thread(target=cpu_model.generate, args=(pcm, 16000))
-    start = time.perf_counter()
+    # The clock starts before start(): a thread that held the GIL throughout would stall the main
+    # thread inside start() (checked against ctypes.PyDLL's usleep, which holds it: a 1 s gap).
+    start = last = time.perf_counter()
+    longest = 0.0
     t.start()
-    last, longest = time.perf_counter(), 0.0
-    while t.is_alive():
+    while True:
         now = time.perf_counter()
         longest, last = max(longest, now - last), now
+        if not t.is_alive():
+            break
     elapsed = time.perf_counter() - start
     t.join()
     assert elapsed > 0.2, "the generation was too short to tell"
@@ -109,6 +113,11 @@ def test_to_bvh(vulkan_model, speech):
     motion = vulkan_model.to_bvh(frames)
     assert motion.frames == 120 and motion.fps == pytest.approx(30.0)
     assert motion.joint_names == vulkan_model.skeleton.joint_names
+
+
+def test_untrained_model_warns(model_dir):
+    with pytest.warns(UserWarning, match="untrained .* the motion is noise"):
+        casg.Model(model_dir, device="cpu")
 
 
 def test_errors(model_dir, vulkan_model, speech, tmp_path):
