@@ -8,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "model/pipeline.hpp"
+#include "model/wavlm_branch.hpp"
 #include "python/src/arrays.hpp"
 #include "python/src/bindings.hpp"
 #include "python/src/errors.hpp"
@@ -32,16 +33,17 @@ std::mutex& vulkan_queue() {
 
 class Model {
  public:
-  // The caller has checked that `dir` exists (load() below).
-  Model(const std::filesystem::path& dir, const std::string& device) : device_(device), ctx_(make_context(device)) {
+  // The caller has checked that the paths exist (load() below). `wavlm`: the WavLM directory of
+  // a model with that branch ("": its config's wavlm.path), as casg generate --wavlm.
+  Model(const std::filesystem::path& dir, const std::string& device, const std::string& wavlm)
+      : device_(device), ctx_(make_context(device)) {
     py::gil_scoped_release unlocked;
     cm_ = model::load_model(dir);
-    // The WavLM branch needs its own weights and the CLI's --wavlm; not loaded here yet.
-    check(!cm_.config.has_wavlm(), dir.string() + ": the model has a WavLM branch (wavlm.path " +
-                                       cm_.config.wavlm_path +
-                                       "), which the Python bindings do not load; use casg generate --wavlm");
+    check(wavlm.empty() || cm_.config.has_wavlm(),
+          "wavlm: " + dir.string() + " has no WavLM branch (config wavlm.path is empty)");
     std::lock_guard lock(queue());
     pm_ = model::pack_model(ctx_, cm_);
+    if (cm_.config.has_wavlm()) wavlm_ = std::make_unique<model::WavlmBranch>(ctx_, cm_, wavlm);
   }
 
   const model::ModelConfig& config() const { return cm_.config; }
@@ -60,6 +62,7 @@ class Model {
     opt.sem_weight = sem_weight.value_or(-1.0f);
     opt.temperature = temperature;
     opt.seed = seed;
+    opt.wavlm = wavlm_ ? wavlm_->hidden() : nullptr;
     std::vector<model::GeneratedMotion> out;
     {
       py::gil_scoped_release unlocked;
@@ -104,14 +107,17 @@ class Model {
   model::CasgModel cm_;
   Context ctx_;
   model::PackedModel pm_;  // refers to cm_, on ctx_
+  std::unique_ptr<model::WavlmBranch> wavlm_;  // models with the high-level branch
   std::mutex own_;
 };
 
 // A missing path is a FileNotFoundError before any device starts; an untrained model warns, as
 // `casg generate` does.
-std::unique_ptr<Model> load(const std::filesystem::path& dir, const std::string& device) {
+std::unique_ptr<Model> load(const std::filesystem::path& dir, const std::string& device,
+                            const std::optional<std::filesystem::path>& wavlm) {
   require_exists(dir.string());
-  auto m = std::make_unique<Model>(dir, device);
+  if (wavlm) require_exists(wavlm->string());
+  auto m = std::make_unique<Model>(dir, device, wavlm ? wavlm->string() : "");
   if (!m->config().trained)
     PyErr_WarnEx(PyExc_UserWarning,
                  (dir.string() + " is untrained (seeded random weights from casg init): the motion is noise").c_str(), 1);
@@ -122,10 +128,11 @@ std::unique_ptr<Model> load(const std::filesystem::path& dir, const std::string&
 
 void bind_model(py::module_& m) {
   py::class_<Model>(m, "Model", "A casg model directory loaded onto a device (vulkan or cpu).")
-      .def(py::init(&load), py::arg("path"),
-           py::arg("device") = "vulkan",
+      .def(py::init(&load), py::arg("path"), py::arg("device") = "vulkan", py::kw_only(),
+           py::arg("wavlm") = py::none(),
            "Load a model directory (config.json, model.safetensors, skeleton.bvh); device 'vulkan' (CASG_DEVICE "
-           "picks which) or 'cpu'")
+           "picks which) or 'cpu'; wavlm: the WavLM directory of a model with that branch (default: its config's "
+           "wavlm.path)")
       .def_property_readonly("path", &Model::dir)
       .def_property_readonly("device", &Model::device)
       .def_property_readonly("sample_rate", [](const Model& x) { return x.config().sample_rate; })

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import casg
-from conftest import ZEGGS_BVH, TEST_DATA, run_casg, write_wav16
+from conftest import TEST_DATA, ZEGGS_BVH, load_untrained, run_casg, write_wav16
 
 # Relative L2 difference allowed between the Vulkan and CPU frames of 4 s from the random
 # casg-small model: float sums in another order, through 120 autoregressive steps. The C++
@@ -113,6 +113,26 @@ def test_to_bvh(vulkan_model, speech):
     motion = vulkan_model.to_bvh(frames)
     assert motion.frames == 120 and motion.fps == pytest.approx(30.0)
     assert motion.joint_names == vulkan_model.skeleton.joint_names
+
+
+def test_wavlm_branch_equals_the_cli(model_dir, speech, tmp_path):
+    # A model with the high-level branch, on the WavLM tests' small random WavLM.
+    wavlm = TEST_DATA / "model" / "wavlm_base"
+    out = tmp_path / "w"
+    r = run_casg("init", "--preset", "casg-small", "--skeleton", ZEGGS_BVH, "--seed", 4, "--wavlm", wavlm, "--out", out)
+    assert r.returncode == 0, r.stderr
+    wav = tmp_path / "1s.wav"
+    write_wav16(wav, speech[1][:16000], 16000)
+    cli = tmp_path / "cli.bvh"
+    r = run_casg("generate", "--model", out, "--audio", wav, "--out", cli, "--device", "cpu")
+    assert r.returncode == 0, r.stderr
+    model = load_untrained(out, "cpu")
+    frames = model.generate(casg.load_audio(wav)[0], 16000)
+    assert model.to_bvh(frames).to_string(6) == cli.read_text()
+    with pytest.raises(FileNotFoundError):
+        casg.Model(out, device="cpu", wavlm=tmp_path / "no-such-dir")
+    with pytest.raises(casg.Error, match="has no WavLM branch"):
+        casg.Model(model_dir, device="cpu", wavlm=wavlm)
 
 
 def test_untrained_model_warns(model_dir):
