@@ -2,6 +2,14 @@
 # (PYTHONPATH=build/python), _casg linked statically against the casg libraries.
 find_package(Python3 COMPONENTS Interpreter Development.Module REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
+# The module imports NumPy at run time: an interpreter without it (a pyenv or venv python found
+# first in PATH) would build a module that cannot be used.
+execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy" RESULT_VARIABLE CASG_PYTHON_NUMPY
+                OUTPUT_QUIET ERROR_QUIET)
+if(NOT CASG_PYTHON_NUMPY EQUAL 0)
+  message(FATAL_ERROR "CASG_PYTHON: ${Python3_EXECUTABLE} cannot import numpy; "
+                      "pass -DPython3_EXECUTABLE=/usr/bin/python3 (Debian's, with python3-numpy)")
+endif()
 
 file(GLOB CASG_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 # NO_EXTRAS: no LTO (the casg libraries it links are not LTO-built either; GCC 12 warns

@@ -164,3 +164,15 @@ TEST(Mel, BadParametersAreErrors) {
   p.hop = 0;
   EXPECT_THROW(p.validate(), casg::Error);
 }
+
+// On a caller's buffer (the Python bindings pass a NumPy array's memory): a span in the middle of
+// a larger buffer gives the spectrogram of those samples alone.
+TEST(Mel, CallersBufferEqualsItsCopy) {
+  const auto audio = casg::io::load_audio(kData + "speech_16k.wav");
+  const size_t first = 1234, n = audio.samples.size() / 2;
+  const std::vector<float> copy(audio.samples.begin() + long(first), audio.samples.begin() + long(first + n));
+  const MelPlan plan(casg_mel_params());
+  const RowMatrix a = mel_spectrogram_cpu(audio.samples.data() + first, n, plan), b = mel_spectrogram_cpu(copy, plan);
+  ASSERT_EQ(a.rows(), stft_frame_count(n, plan.params));
+  EXPECT_TRUE(a == b);
+}

@@ -164,3 +164,23 @@ TEST(Audio, TruncatedFilesAreRefusedAndStreamedWavLoads) {
   const Audio whole = casg::io::load_audio(dir / "streamed.wav");
   EXPECT_EQ(whole.samples.size(), 16000u);
 }
+
+// load_audio's checks, on samples from elsewhere (the Python bindings' PCM): the caller's name
+// in the message, the same wording as a file's.
+TEST(Audio, SampleChecksOnMemoryNameTheCaller) {
+  auto error_of = [](auto f) {
+    try {
+      f();
+    } catch (const casg::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NO_THROW(casg::io::check_sample_rate(16000, "pcm"));
+  EXPECT_EQ(error_of([] { casg::io::check_sample_rate(100, "pcm"); }), "pcm: sample rate 100 Hz is outside 4000-768000 Hz");
+  std::vector<float> x(8000, 0.25f);
+  EXPECT_NO_THROW(casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"));
+  x[4000] = std::nanf("");
+  EXPECT_EQ(error_of([&] { casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"); }),
+            "pcm: sample 4000 (0.250 s) is not finite");
+}

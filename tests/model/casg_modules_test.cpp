@@ -588,3 +588,21 @@ TEST(CasgAudioEncoder, RowsAreStandardisedWithTheModelsStatistics) {
   EXPECT_GT(rel_err(with[0].rows, ident[0].rows), 1e-4);
   EXPECT_LT(rel_err(rawg[0].rows, ident[0].rows), 1e-7);
 }
+
+// PCM in memory takes load_model_audio's steps: resampled to the model's rate by io::resample,
+// length checked with the caller's name.
+TEST(CasgPipeline, PrepareModelAudioResamplesAndNamesTheInput) {
+  const ModelConfig c = preset_config("casg-small");
+  io::Audio a{22050, test::sine_audio(1.0, 22050, 1)};
+  const io::Audio got = prepare_model_audio(a, c, "pcm");
+  const io::Audio want = io::resample(a, c.sample_rate);
+  EXPECT_EQ(got.sample_rate, c.sample_rate);
+  EXPECT_EQ(got.samples, want.samples);
+  try {
+    prepare_model_audio(io::Audio{16000, std::vector<float>(100, 0.1f)}, c, "pcm");
+    ADD_FAILURE() << "a 100-sample clip was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pcm: the audio is too short"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(prepare_model_audio(io::Audio{16000, {}}, c, "pcm"), Error);
+}
