@@ -118,9 +118,9 @@ std::unique_ptr<Model> load(const std::filesystem::path& dir, const std::string&
   require_exists(dir.string());
   if (wavlm) require_exists(wavlm->string());
   auto m = std::make_unique<Model>(dir, device, wavlm ? wavlm->string() : "");
-  if (!m->config().trained)
-    PyErr_WarnEx(PyExc_UserWarning,
-                 (dir.string() + " is untrained (seeded random weights from casg init): the motion is noise").c_str(), 1);
+  const std::string untrained = dir.string() + " is untrained (seeded random weights from casg init): the motion is noise";
+  // -W error turns the warning into an exception.
+  if (!m->config().trained && PyErr_WarnEx(PyExc_UserWarning, untrained.c_str(), 1) < 0) throw py::error_already_set();
   return m;
 }
 

@@ -108,6 +108,27 @@ def test_generation_releases_the_gil(cpu_model, speech):
     assert longest < 0.5 * elapsed, f"the main thread stalled {longest:.3f} s of {elapsed:.3f} s"
 
 
+def test_threads_give_the_serial_results(model_dir, cpu_model, vulkan_model, speech):
+    # Two calls on one model queue on its lock; another CPU model runs beside them; Vulkan models
+    # take turns on the device.
+    pcm = speech[1]
+    other = load_untrained(model_dir, "cpu")
+    models = [cpu_model, cpu_model, other, vulkan_model, vulkan_model]
+    want = {id(m): m.generate(pcm, 16000) for m in models}
+    got = [None] * len(models)
+
+    def run(k):
+        got[k] = models[k].generate(pcm, 16000)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(len(models))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for m, g in zip(models, got):
+        np.testing.assert_array_equal(g, want[id(m)])
+
+
 def test_to_bvh(vulkan_model, speech):
     frames = vulkan_model.generate(speech[1], 16000)
     motion = vulkan_model.to_bvh(frames)
