@@ -76,6 +76,19 @@ class Model {
     return owning_array(std::move(out[0].rows), {frames, dims});
   }
 
+  py::array_t<float> audio_features(py::handle pcm, int sample_rate) const {
+    const PcmArg a = pcm_arg(pcm, sample_rate, "pcm");
+    std::vector<float> rows;
+    {
+      py::gil_scoped_release unlocked;
+      io::Audio audio{a.sample_rate, std::vector<float>(a.data, a.data + a.size)};
+      audio = model::prepare_model_audio(std::move(audio), cm_.config, "pcm");
+      rows = model::audio_features(audio.samples, cm_.config);
+    }
+    const py::ssize_t F = cm_.config.mel_features(), T = py::ssize_t(rows.size()) / F;
+    return owning_array(std::move(rows), {T, F});
+  }
+
   motion::Motion to_bvh(py::handle frames) const {
     auto f = contiguous<float>(frames, "frames", 2);
     const int dims = cm_.config.prediction_dims();
@@ -152,6 +165,9 @@ void bind_model(py::module_& m) {
            "root). Resampled to the model's rate when sample_rate differs; style: a BVH path or casg.Motion on the "
            "model's skeleton (None: the model's default style); seed: the style noise's seed (with temperature > 0). "
            "Releases the GIL.")
+      .def("audio_features", &Model::audio_features, py::arg("pcm"), py::arg("sample_rate"),
+           "The generator's audio front end: float32 [frames, n_mels + 1], log-mel and log energy at the motion rate "
+           "(before the model's standardisation), from PCM prepared as generate() prepares it")
       .def("to_bvh", &Model::to_bvh, py::arg("frames"),
            "A casg.Motion on the model's skeleton at the model's frame rate from generated frames")
       .def("__repr__", [](const Model& x) {

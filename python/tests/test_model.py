@@ -129,6 +129,19 @@ def test_threads_give_the_serial_results(model_dir, cpu_model, vulkan_model, spe
         np.testing.assert_array_equal(g, want[id(m)])
 
 
+def test_audio_features_are_the_log_mel_at_the_motion_rate(cpu_model, speech):
+    pcm = speech[1]
+    f = cpu_model.audio_features(pcm, 16000)
+    assert f.shape == (120, 81) and f.dtype == np.float32 and type(f.base).__name__ == "PyCapsule"
+    # 80 STFT frames a second resampled to 30: motion frame 3k sits on STFT frame 8k, where the
+    # row is ln(max(mel, 1e-10)) of casg.mel with the model's settings (then the log energy).
+    log_mel = np.log(np.maximum(casg.mel(pcm, 16000, **casg.CASG_MEL), 1e-10))
+    np.testing.assert_allclose(f[::3, :80], log_mel[::8][:40], atol=1e-5)
+    # At another rate the PCM is resampled first, as generate() does.
+    pcm22, _ = casg.load_audio(speech[0], 22050)
+    assert cpu_model.audio_features(pcm22, 22050).shape == (120, 81)
+
+
 def test_to_bvh(vulkan_model, speech):
     frames = vulkan_model.generate(speech[1], 16000)
     motion = vulkan_model.to_bvh(frames)
