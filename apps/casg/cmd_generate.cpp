@@ -1,6 +1,5 @@
 // casg generate: speech audio in, BVH out (batched, or streamed chunk by chunk).
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
