@@ -24,6 +24,14 @@ add_custom_command(TARGET casg_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/casg/__init__.py
           ${CASG_PYTHON_PACKAGE}/__init__.py)
 
+# cmake --install (component python): the package into <prefix>/lib/python3.X/dist-packages,
+# on Debian's sys.path for the /usr/local prefix.
+set(CASG_PYTHON_INSTALL_DIR
+    "${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
+    CACHE STRING "Where cmake --install puts the casg Python package, relative to the prefix")
+install(TARGETS casg_python LIBRARY DESTINATION ${CASG_PYTHON_INSTALL_DIR}/casg COMPONENT python)
+install(FILES casg/__init__.py DESTINATION ${CASG_PYTHON_INSTALL_DIR}/casg COMPONENT python)
+
 if(CASG_BUILD_TESTS)
   # The pytest suite (python/tests/), run by ctest and so by .ci/run; it drives the casg binary
   # too, to compare the bindings with the CLI.

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The library as a user gets it (tools/test.sh runs this after the Release suite): install a
 # build into a temporary prefix, build examples/generate.c against it with find_package(casg)
-# and with pkg-config, and generate gestures with both and with examples/generate.py (the Python
-# bindings of the same build). Then the same for a shared libcasg.so built as an install would
-# be (CASG_SHARED=ON, CASG_NATIVE off, no tests: build-shared/, the library component only).
+# and with pkg-config, and generate gestures with both and with examples/generate.py (the
+# installed Python package, when the build has CASG_PYTHON). Then the same for a shared
+# libcasg.so built as an install would be (CASG_SHARED=ON, CASG_NATIVE off, no tests:
+# build-shared/, the library component only).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
@@ -33,8 +34,9 @@ cmake --install "$build" --prefix "$tmp/static" > /dev/null
 # A small model with random weights, from the installed CLI: the point is the plumbing.
 "$casg" init --preset casg-small --skeleton data/zeggs/067_Speech_2_x_1_0.bvh --out "$tmp/model" > /dev/null
 check_library "$tmp/static" static
-if [ -f "$build/python/casg/__init__.py" ]; then
-  PYTHONPATH="$build/python" /usr/bin/python3 examples/generate.py "$tmp/model" "$wav" "$tmp/python.bvh"
+python_package=$(echo "$tmp"/static/lib/python3*/dist-packages)
+if [ -d "$python_package/casg" ]; then
+  PYTHONPATH="$python_package" /usr/bin/python3 examples/generate.py "$tmp/model" "$wav" "$tmp/python.bvh"
   "$casg" motion info "$tmp/python.bvh" | head -2
 fi
 

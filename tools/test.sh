@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
 cmake --build build -j2
 (cd build && ctest --output-on-failure -j2)
 # The library as installed: examples/ built against the package (static, then shared).
