@@ -155,6 +155,93 @@ std::vector<Word> parse_textgrid(const std::string& text, const std::string& nam
   return chosen;
 }
 
+namespace {
+
+// A word's text without the spaces whisper's tokens carry (" hello"); "" for a space alone.
+std::string trimmed(const std::string& t) {
+  const size_t b = t.find_first_not_of(" \t\r\n"), e = t.find_last_not_of(" \t\r\n");
+  return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+}
+
+double timing(const nlohmann::json& e, const char* key, const std::string& where) {
+  check(e.contains(key) && e[key].is_number(), where + ": needs a number \"" + key + "\"");
+  return e[key].get<double>();
+}
+
+void check_timing(const Word& w, const std::string& where) {
+  check(std::isfinite(w.start) && std::isfinite(w.end) && w.start >= 0 && w.end >= w.start,
+        where + ": bad timing (start " + std::to_string(w.start) + ", end " + std::to_string(w.end) + ")");
+}
+
+// {"word" | "text": "...", "start": s, "end": s}: casg's own lists, openai-whisper and
+// faster-whisper ("word"), whisper-timestamped ("text"). Spaces-only words are dropped.
+void add_timed_word(const nlohmann::json& e, const std::string& where, std::vector<Word>& out) {
+  const char* key = e.is_object() && e.contains("word") ? "word" : "text";
+  check(e.is_object() && e.contains(key) && e[key].is_string(), where + ": needs a string \"word\"");
+  Word w{trimmed(e[key].get<std::string>()), timing(e, "start", where), timing(e, "end", where)};
+  check_timing(w, where);
+  if (!w.text.empty()) out.push_back(std::move(w));
+}
+
+// openai-whisper / faster-whisper / whisper-timestamped: {"segments": [{"words": [...]}]}.
+std::vector<Word> whisper_segments(const nlohmann::json& segments, const std::string& name) {
+  check(segments.is_array(), name + ": \"segments\" must be an array");
+  std::vector<Word> out;
+  for (size_t i = 0; i < segments.size(); ++i) {
+    const std::string where = name + ": segments[" + std::to_string(i) + "]";
+    const auto& seg = segments[i];
+    check(seg.is_object(), where + ": expected an object");
+    // Segment times alone would put every word of a sentence at one moment.
+    check(seg.contains("words") && seg["words"].is_array(),
+          where + ": no \"words\" array (run whisper with word timestamps: --word_timestamps True)");
+    const auto& words = seg["words"];
+    for (size_t k = 0; k < words.size(); ++k)
+      add_timed_word(words[k], where + ".words[" + std::to_string(k) + "]", out);
+  }
+  return out;
+}
+
+// whisper.cpp's full JSON (-ojf): {"transcription": [{"tokens": [{"text", "offsets": {"from",
+// "to"}}]}]}, offsets in ms. Tokens are word pieces: one that starts with a space starts a word,
+// the others extend it; special tokens ("[_BEG_]", "[_TT_150]") are skipped.
+std::vector<Word> whisper_cpp_tokens(const nlohmann::json& transcription, const std::string& name) {
+  check(transcription.is_array(), name + ": \"transcription\" must be an array");
+  std::vector<Word> out;
+  for (size_t i = 0; i < transcription.size(); ++i) {
+    const std::string where = name + ": transcription[" + std::to_string(i) + "]";
+    const auto& seg = transcription[i];
+    check(seg.is_object() && seg.contains("tokens") && seg["tokens"].is_array(),
+          where + ": no \"tokens\" array (whisper.cpp writes it with -ojf, --output-json-full)");
+    bool open = false;  // a word may continue from the previous token
+    for (size_t k = 0; k < seg["tokens"].size(); ++k) {
+      const std::string at = where + ".tokens[" + std::to_string(k) + "]";
+      const auto& t = seg["tokens"][k];
+      check(t.is_object() && t.contains("text") && t["text"].is_string(), at + ": needs a string \"text\"");
+      const std::string text = t["text"].get<std::string>();
+      if (text.size() >= 4 && text.rfind("[_", 0) == 0 && text.back() == ']') continue;
+      check(t.contains("offsets") && t["offsets"].is_object(), at + ": needs \"offsets\" {\"from\", \"to\"}");
+      const double from = timing(t["offsets"], "from", at + ".offsets") / 1000.0,
+                   to = timing(t["offsets"], "to", at + ".offsets") / 1000.0;
+      const std::string piece = trimmed(text);
+      if (piece.empty()) {
+        open = false;
+        continue;
+      }
+      if (open && text[0] != ' ') {
+        out.back().text += piece;
+        out.back().end = to;
+      } else {
+        out.push_back(Word{piece, from, to});
+        open = true;
+      }
+      check_timing(out.back(), at);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<Word> parse_word_json(const std::string& text, const std::string& name) {
   nlohmann::json j;
   try {
@@ -164,20 +251,13 @@ std::vector<Word> parse_word_json(const std::string& text, const std::string& na
   } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
     fail(name + ": bad JSON: " + e.what());
   }
+  if (j.is_object() && j.contains("segments")) return whisper_segments(j["segments"], name);
+  if (j.is_object() && j.contains("transcription")) return whisper_cpp_tokens(j["transcription"], name);
   if (j.is_object() && j.contains("words")) j = j["words"];
-  check(j.is_array(), name + ": expected an array of {\"word\", \"start\", \"end\"}");
+  check(j.is_array(), name + ": expected an array of {\"word\", \"start\", \"end\"}, or whisper's "
+                             "{\"segments\": [...]} or whisper.cpp's {\"transcription\": [...]}");
   std::vector<Word> out;
-  for (size_t i = 0; i < j.size(); ++i) {
-    const auto& e = j[i];
-    const std::string where = name + ": word " + std::to_string(i);
-    check(e.is_object() && e.contains("word") && e["word"].is_string(), where + ": needs a string \"word\"");
-    for (const char* key : {"start", "end"})
-      check(e.contains(key) && e[key].is_number(), where + ": needs a number \"" + key + "\"");
-    Word w{e["word"].get<std::string>(), e["start"].get<double>(), e["end"].get<double>()};
-    check(std::isfinite(w.start) && std::isfinite(w.end) && w.start >= 0 && w.end >= w.start,
-          where + ": bad timing (start " + std::to_string(w.start) + ", end " + std::to_string(w.end) + ")");
-    out.push_back(std::move(w));
-  }
+  for (size_t i = 0; i < j.size(); ++i) add_timed_word(j[i], name + ": word " + std::to_string(i), out);
   return out;
 }
 

@@ -3,7 +3,12 @@
 //   .TextGrid  Praat TextGrid (long or short text format; BEAT ships the long one). The tier
 //              named "words" is read, or the first interval tier if none is; empty intervals
 //              (pauses) are dropped.
-//   .json      [{"word": "...", "start": s, "end": s}, ...] or {"words": [...]}; seconds.
+//   .json      [{"word": "...", "start": s, "end": s}, ...] or {"words": [...]}; seconds. Or
+//              whisper's output, told apart by its shape: {"segments": [{"words": [{"word":
+//              " hi", "start", "end", ...}]}]} (openai-whisper, faster-whisper; "text" for the
+//              word in whisper-timestamped), or whisper.cpp's -ojf {"transcription": [{"tokens":
+//              [{"text", "offsets": {"from", "to"}}]}]} (ms; word pieces joined into words).
+//              Words lose their leading spaces; errors name the field (segments[2].words[5]).
 //   .txt       plain text, no timings: words split on whitespace, start = end = kUntimed.
 // Malformed files fail with the file name and line number.
 #include <filesystem>

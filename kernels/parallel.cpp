@@ -1,5 +1,7 @@
 #include "kernels/parallel.hpp"
 
+#include "core/error.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -7,16 +9,29 @@
 #include <cstdlib>
 #include <exception>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
 namespace casg {
 namespace {
 
+// The one rule for the pool's size: -t/--threads (set_cpu_threads) wins over CASG_THREADS, which
+// wins over the CPUs this process may run on. Both sources go through checked_threads.
+int requested_threads = 0;    // set_cpu_threads's, 0: none
+std::atomic<bool> pool_started{false};  // the pool's size is fixed once it exists
+
+int checked_threads(long long n, const std::string& source) {
+  check(n >= 1 && n <= kMaxCpuThreads, source + ": expected a thread count from 1 to " + std::to_string(kMaxCpuThreads));
+  return int(n);
+}
+
 int configured_threads() {
-  if (const char* env = std::getenv("CASG_THREADS")) {
-    const int n = std::atoi(env);
-    if (n >= 1) return n;
+  if (requested_threads > 0) return requested_threads;
+  if (const char* env = std::getenv("CASG_THREADS"); env && *env) {
+    char* end = nullptr;
+    const long long n = std::strtoll(env, &end, 10);
+    return checked_threads(*end == '\0' ? n : 0, std::string("CASG_THREADS=") + env);
   }
   // The CPUs this process may run on (taskset, container cpusets), not all the machine's.
   cpu_set_t set;
@@ -125,12 +140,18 @@ class Pool {
 
 Pool& pool() {
   static Pool p(configured_threads());
+  pool_started = true;
   return p;
 }
 
 }  // namespace
 
 int cpu_threads() { return pool().threads(); }
+
+void set_cpu_threads(int n, const std::string& source) {
+  check(!pool_started, source + ": the CPU thread pool is already running; set its size before any work");
+  requested_threads = checked_threads(n, source);
+}
 
 void parallel_for(int64_t n, const std::function<void(int64_t)>& f) { pool().run(n, f); }
 

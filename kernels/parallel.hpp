@@ -1,7 +1,7 @@
 #pragma once
 // The CPU backend's threads: parallel_for(n, f) runs f(0) .. f(n-1), each exactly once, on the
-// calling thread and a pool of helper threads (CASG_THREADS in all, default: the CPUs the
-// process may run on). Parts are handed out one at a time and the call returns when all are done,
+// calling thread and a pool of helper threads (the CLI's -t/--threads, else CASG_THREADS, else
+// the CPUs the process may run on, in all). Parts are handed out one at a time and the call returns when all are done,
 // without waiting for helpers that never got a core: on a loaded machine it degrades to the
 // caller doing the work alone, where a fork-join barrier (OpenMP, Eigen's own threading) waits
 // for every thread to be scheduled and stalls. Results are deterministic when each part's
@@ -10,11 +10,18 @@
 // the caller, with one thread as with many.
 #include <cstdint>
 #include <functional>
+#include <string>
 
 namespace casg {
 
-// Threads a parallel_for may use, the caller's included (>= 1).
+constexpr int kMaxCpuThreads = 4096;
+
+// Threads a parallel_for may use, the caller's included (>= 1). The first call starts the pool.
 int cpu_threads();
+
+// The pool's size, over CASG_THREADS (the CLI's -t/--threads); `source` names the setting in
+// errors. Fails outside 1..kMaxCpuThreads, or once the pool is running (its size is fixed).
+void set_cpu_threads(int n, const std::string& source = "--threads");
 
 void parallel_for(int64_t n, const std::function<void(int64_t)>& f);
 

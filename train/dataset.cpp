@@ -12,6 +12,7 @@
 #include "io/json_value.hpp"
 #include "io/npy.hpp"
 #include "io/output_dir.hpp"
+#include "io/progress.hpp"
 #include "io/transcript.hpp"
 #include "kernels/resample.hpp"
 #include "model/audio_encoder.hpp"
@@ -350,7 +351,9 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   json clips = json::array();
   int Dp = 0, Dpred = 0;
   const int F = mc.mel_features();
-  int take_index = 0;
+  int take_index = 0, seen = 0;
+  std::optional<io::Progress> progress;  // every take, skipped ones too; the per-take lines above it
+  if (opt.verbose) progress.emplace(io::ProgressOptions{"data prepare", int64_t(takes.size()), 0, "takes"});
   for (const Take& t : takes) {
     try {
       DecodedTake d = decode_take(t, take_index, opt, mc, wavlm.get());
@@ -388,15 +391,17 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
       }
       ++rep.takes;
       ++take_index;
-      if (opt.verbose)
-        std::fprintf(stderr, "data: %s: %lld frames%s\n", t.bvh.string().c_str(), (long long)d.frames,
-                     d.words.empty() ? "" : (", " + std::to_string(d.words.size()) + " words").c_str());
+      if (progress)
+        progress->message("data: " + t.bvh.string() + ": " + std::to_string(d.frames) + " frames" +
+                          (d.words.empty() ? "" : ", " + std::to_string(d.words.size()) + " words"));
     } catch (const std::exception& e) {
       rep.errors.push_back(std::string(e.what()) + " (skipped)");
       ++rep.skipped;
-      if (opt.verbose) std::fprintf(stderr, "data: %s (skipped)\n", e.what());
+      if (progress) progress->message(std::string("data: ") + e.what() + " (skipped)");
     }
+    if (progress) progress->update(++seen, std::to_string(rep.clips) + " clips");
   }
+  if (progress) progress->finish(seen, std::to_string(rep.clips) + " clips");
   if (rep.takes == 0) {
     // One line, but with the first reason: --quiet must not hide why every take was refused.
     fail(opt.data.string() + ": no usable take (.bvh + .wav pair) found; " + std::to_string(rep.skipped) +

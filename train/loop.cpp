@@ -3,10 +3,11 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
+#include <optional>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/progress.hpp"
 #include "train/trainer.hpp"
 
 namespace casg::train {
@@ -20,14 +21,6 @@ json terms_json(const Terms& t) {
   json j = json::object();
   for (const auto& [k, v] : t) j[k] = std::isfinite(v) ? json(v) : json(nullptr);
   return j;
-}
-
-std::string clock(double s) {
-  if (!std::isfinite(s) || s < 0) return "--:--";
-  const long t = long(s + 0.5);
-  char b[32];
-  std::snprintf(b, sizeof b, "%02ld:%02ld", t / 60, t % 60);
-  return b;
 }
 
 // Keeps the log's lines up to iteration `upto` (a resumed run re-logs what came after the
@@ -108,6 +101,17 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
   if (!resumed) r.first_val = validate();
   const auto t0 = std::chrono::steady_clock::now();
   const int64_t start_iter = t.iteration();
+  // Counted from this run's start: a resumed run's rate and ETA are its own.
+  std::optional<io::Progress> progress;
+  std::string last_detail;
+  if (o.progress) {
+    io::ProgressOptions po;
+    po.label = std::string("train ") + t.stage();
+    po.total = o.iterations > 0 ? o.iterations : 0;
+    po.time_limit_s = o.minutes > 0 ? o.minutes * 60.0 : 0;
+    po.first = start_iter;
+    progress.emplace(po);
+  }
   auto elapsed = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   auto done = [&]() {
     if (o.iterations > 0 && t.iteration() >= o.iterations) return true;
@@ -122,7 +126,6 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     const Terms ex = t.extra();
     r.train_terms.push_back(tr);
     const int64_t it = t.iteration();
-    const double el = elapsed(), rate = double(it - start_iter) / std::max(el, 1e-9);
     if (o.log_every > 0 && it % o.log_every == 0) {
       json j = terms_json(tr);
       for (const auto& [k, v] : ex) j[k] = v;
@@ -133,36 +136,19 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     }
     if (o.val_every > 0 && it % o.val_every == 0) r.last_val = validate();
     if (o.checkpoint_every > 0 && it % o.checkpoint_every == 0) checkpoint();
-    if (o.progress) {
-      double left = NAN, frac = 0;
-      if (o.iterations > 0) {
-        left = double(o.iterations - it) / rate;
-        frac = double(it) / double(o.iterations);
-      }
-      if (o.minutes > 0) {
-        const double l2 = o.minutes * 60.0 - el;
-        left = std::isfinite(left) ? std::min(left, l2) : l2;
-        frac = std::max(frac, el / (o.minutes * 60.0));
-      }
-      const int width = 24, fill = int(std::min(1.0, frac) * width);
-      std::ostringstream s;
-      s << "\r[" << std::string(size_t(fill), '#') << std::string(size_t(width - fill), '.') << "] " << t.stage()
-        << " it " << it;
+    if (progress) {
+      std::string detail;
       char b[64];
-      for (const auto& [k, v] : tr) {
-        std::snprintf(b, sizeof b, " %s %.4g", k.c_str(), v);
-        s << b;
-      }
-      for (const auto& [k, v] : ex) {
-        std::snprintf(b, sizeof b, " %s %.4g", k.c_str(), v);
-        s << b;
-      }
-      std::snprintf(b, sizeof b, " | %.2f it/s, %s left  ", rate, clock(left).c_str());
-      s << b;
-      std::fputs(s.str().c_str(), stderr);
+      for (const Terms* terms : std::initializer_list<const Terms*>{&tr, &ex})
+        for (const auto& [k, v] : *terms) {
+          std::snprintf(b, sizeof b, "%s%s %.4g", detail.empty() ? "" : " ", k.c_str(), v);
+          detail += b;
+        }
+      last_detail = detail;
+      progress->update(it, detail);
     }
   }
-  if (o.progress) std::fputs("\n", stderr);
+  if (progress) progress->finish(t.iteration(), last_detail);
   if (o.val_every <= 0 || t.iteration() % o.val_every != 0 || t.iteration() == start_iter) r.last_val = validate();
   checkpoint();
   r.iterations = t.iteration();

@@ -34,6 +34,7 @@ void add_bench_command(CLI::App& app) {
   add_bench_wavlm_command(*bench);
   add_bench_train_command(*bench);
   add_bench_eval_command(*bench);
+  for (CLI::App* sub : bench->get_subcommands({})) add_threads_option(*sub);
 }
 
 }  // namespace casg::cli

@@ -45,7 +45,7 @@ void add_bench_eval_command(CLI::App& bench) {
   static std::string json_path, audio_path = "data/zeggs/067_Speech_2_x_1_0.wav",
                                 bvh = "data/zeggs/067_Speech_2_x_1_0.bvh";
   static int rounds = 5;
-  cmd->add_option("--audio", audio_path, "Speech")->capture_default_str();
+  cmd->add_option("-f,--audio", audio_path, "Speech")->capture_default_str();
   cmd->add_option("--bvh", bvh, "Its motion (the reference and the motion under test)")->capture_default_str();
   cmd->add_option("--json", json_path, "Also write the results as JSON");
   cmd->add_option("--rounds", rounds, "Runs per case; the best is kept")->check(CLI::PositiveNumber)->capture_default_str();

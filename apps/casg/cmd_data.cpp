@@ -13,11 +13,12 @@ void add_data_command(CLI::App& app) {
   auto* data = app.add_subcommand("data", "Training data");
   data->require_subcommand(1);
   auto* cmd = data->add_subcommand("prepare", "Walk a dataset folder and write a training cache");
+  add_threads_option(*cmd);
   static train::PrepareOptions o;
   static std::string data_dir, out, clip, tok, wavlm, preset = "casg-small", device = "vulkan";
   static bool no_mirror = false, quiet = false;
   cmd->add_option("--data", data_dir, "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt)")->required();
-  cmd->add_option("--out", out, "Cache folder to write (a new one; an old cache only with --overwrite)")->required();
+  cmd->add_option("-o,--out", out, "Cache folder to write (a new one; an old cache only with --overwrite)")->required();
   cmd->add_flag("--overwrite", o.overwrite, "Replace the cache already at --out (never anything that is not a cache)");
   cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
   cmd->add_option("--preset", preset, "Audio parameters of this preset")->check(CLI::IsMember({"casg-small", "casg-base"}));

@@ -1,14 +1,19 @@
-// casg devices: every Vulkan device with the limits that matter for compute.
+// casg devices: the CPU backend's thread count, and every Vulkan device with the limits that
+// matter for compute.
 #include <cstdio>
 
 #include "apps/casg/commands.hpp"
+#include "kernels/parallel.hpp"
 #include "runtime/device.hpp"
 
 namespace casg::cli {
 
 void add_devices_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("devices", "List Vulkan devices and their compute limits");
+  add_threads_option(*cmd);
   cmd->callback([] {
+    // The CPU backend's pool too: its size follows -t/--threads, then CASG_THREADS.
+    std::printf("cpu backend: %d threads\n", cpu_threads());
     const auto devices = vk::list_devices();
     if (devices.empty()) std::printf("no Vulkan devices\n");
     for (const auto& d : devices) {

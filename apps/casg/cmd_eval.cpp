@@ -20,6 +20,7 @@
 #include "eval/report.hpp"
 #include "io/atomic_file.hpp"
 #include "io/npy.hpp"
+#include "io/progress.hpp"
 #include "io/run_files.hpp"
 #include "kernels/context.hpp"
 #include "train/plot.hpp"
@@ -90,12 +91,13 @@ void add_eval_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "eval", "Score generated motion against its speech: BeatAlign (EMAGE, BEAT) with controls, FID_k, FGD, motion statistics");
   cmd->require_subcommand(0, 1);
+  add_threads_option(*cmd);
   static std::string audio, motion, reference, list, json_out, plot_out, segment, joints, plot_joints,
       unit = "cm", baseline, extractor_dir, device = "vulkan";
   static double delay = 2, block = 4;
   static int boundaries = 0;
   static uint64_t seed = 1;
-  cmd->add_option("--audio", audio, "Speech (any rate; resampled to 16 kHz)");
+  cmd->add_option("-f,--audio", audio, "Speech (any rate; resampled to 16 kHz)");
   cmd->add_option("--motion", motion, "Motion to score (BVH)");
   cmd->add_option("--reference", reference, "The recorded motion of the same speech (BVH)");
   cmd->add_option("--list", list, "File of '<audio> <motion.bvh> [reference.bvh]' lines: per-clip rows and the mean");
@@ -141,8 +143,12 @@ void add_eval_command(CLI::App& app) {
       check(plot_out.empty(), "eval: --plot draws one clip; leave it out with --list");
       const std::vector<ListEntry> entries = read_eval_list(list);
       io::check_run_files({}, {json_out});  // again, now that the listed files are inputs too
-      for (const auto& e : entries)
+      io::Progress progress(io::ProgressOptions{"eval", int64_t(entries.size()), 0, "clips"});
+      for (const auto& e : entries) {
         results.push_back(eval::evaluate_clip(eval::load_clip(e.audio, e.motion, e.reference, segment), o));
+        progress.update(int64_t(results.size()), e.motion);
+      }
+      progress.finish(int64_t(results.size()));
     } else {
       check(!audio.empty(), "eval: give --audio A.wav with --motion G.bvh (or --baseline), or --list FILE");
       eval::ClipInput clip;

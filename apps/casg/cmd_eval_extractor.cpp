@@ -12,11 +12,12 @@ namespace casg::cli {
 void add_eval_train_extractor_command(CLI::App& eval) {
   auto* cmd = eval.add_subcommand("train-extractor",
                                   "Train FGD's motion feature extractor (BEAT's autoencoder) on a cache's motion");
+  add_threads_option(*cmd);
   static std::string cache, out, features = "root+rotations";
   static eval::ExtractorTrainOptions o;
   static bool quiet = false;
   cmd->add_option("--cache", cache, "Cache from `casg data prepare` (its training and validation windows)")->required();
-  cmd->add_option("--out", out, "Extractor directory to write (a new one; an old extractor only with --overwrite)")
+  cmd->add_option("-o,--out", out, "Extractor directory to write (a new one; an old extractor only with --overwrite)")
       ->required();
   cmd->add_flag("--overwrite", o.overwrite, "Replace the extractor already at --out (never anything else)");
   cmd->add_option("--iterations", o.iterations,

@@ -15,8 +15,9 @@ namespace casg::cli {
 
 void add_eval_sem_command(CLI::App& eval) {
   auto* cmd = eval.add_subcommand("sem", "The SEM alone on a cache's windows: reconstruction error and codebook use");
+  add_threads_option(*cmd);
   static std::string model_dir, cache_dir, part = "validation", joints, unit = "cm", device = "cpu", json_out;
-  cmd->add_option("--model", model_dir, "Model directory")->required();
+  cmd->add_option("-m,--model", model_dir, "Model directory")->required();
   cmd->add_option("--cache", cache_dir, "Cache from `casg data prepare` (its skeleton and features the model's)")->required();
   cmd->add_option("--part", part, "validation (default) | train: which windows")->check(CLI::IsMember({"validation", "train"}));
   cmd->add_option("--joints", joints, "Comma-separated joint names to score (default: the upper body)");

@@ -73,8 +73,8 @@ void add_features_commands(CLI::App& app) {
   static audio::MelParams p;
   static double sr = 0, lufs = NAN, top_db = 80;
   static bool htk = false, db = false, no_center = false;
-  mel->add_option("--audio", audio_path, "Input audio (WAV, FLAC, OGG, MP3 if supported)")->required();
-  mel->add_option("--out", out_path, "Output .npy")->required();
+  mel->add_option("-f,--audio", audio_path, "Input audio (WAV, FLAC, OGG, MP3 if supported)")->required();
+  mel->add_option("-o,--out", out_path, "Output .npy")->required();
   mel->add_option("--sr", sr, "Resample to this rate first (default: the file's rate)");
   mel->add_option("--n-fft", p.n_fft, "FFT size, any integer >= 2")->capture_default_str();
   mel->add_option("--hop", p.hop, "Hop length in samples")->capture_default_str();
@@ -115,8 +115,8 @@ void add_features_commands(CLI::App& app) {
   auto* onsets = features->add_subcommand("onsets", "Onset envelope and onsets (librosa.onset) -> JSON");
   static std::string o_audio, o_out;
   static audio::OnsetParams op = [] { audio::OnsetParams d; d.sr = 16000; return d; }();
-  onsets->add_option("--audio", o_audio, "Input audio")->required();
-  onsets->add_option("--out", o_out, "Output .json")->required();
+  onsets->add_option("-f,--audio", o_audio, "Input audio")->required();
+  onsets->add_option("-o,--out", o_out, "Output .json")->required();
   onsets->add_option("--sr", op.sr, "Resample to this rate first")->capture_default_str();
   onsets->add_option("--hop", op.hop, "Hop length in samples")->capture_default_str();
   onsets->callback([] {
@@ -142,9 +142,9 @@ void add_features_commands(CLI::App& app) {
   static std::string w_model, w_audio, w_out, w_device = "vulkan";
   static int w_layer = -1;
   static model::WavLMWindowing w_win;
-  wavlm->add_option("--model", w_model, "Directory with config.json and model.safetensors or pytorch_model.bin")->required();
-  wavlm->add_option("--audio", w_audio, "Input audio (resampled to the model's 16 kHz)")->required();
-  wavlm->add_option("--out", w_out, "Output .npy")->required();
+  wavlm->add_option("-m,--model", w_model, "Directory with config.json and model.safetensors or pytorch_model.bin")->required();
+  wavlm->add_option("-f,--audio", w_audio, "Input audio (resampled to the model's 16 kHz)")->required();
+  wavlm->add_option("-o,--out", w_out, "Output .npy")->required();
   wavlm->add_option("--layer", w_layer, "Hidden state 0..layers (0: encoder input; default: the last)");
   wavlm->add_option("--device", w_device, "Where it runs")->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
   wavlm->add_option("--window", w_win.window_seconds, "Seconds of audio per window (long audio)")
@@ -169,11 +169,11 @@ void add_features_commands(CLI::App& app) {
       "clip", "CLIP text embedding (HF model directory) -> float32 .npy [dim]");
   static std::string c_model, c_text, c_ids, c_out, c_device = "vulkan";
   static bool c_normalize = false;
-  clip->add_option("--model", c_model, "Directory with config.json, weights, vocab.json + merges.txt")->required();
+  clip->add_option("-m,--model", c_model, "Directory with config.json, weights, vocab.json + merges.txt")->required();
   auto* text_opt = clip->add_option("--text", c_text, "Text to embed");
   auto* ids_opt = clip->add_option("--ids", c_ids, "Token ids instead of text, e.g. \"49406 320 49407\"");
   text_opt->excludes(ids_opt);
-  clip->add_option("--out", c_out, "Output .npy")->required();
+  clip->add_option("-o,--out", c_out, "Output .npy")->required();
   clip->add_flag("--normalize", c_normalize, "Scale to unit L2 norm");
   clip->add_option("--device", c_device, "Where it runs")->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
   clip->callback([text_opt, ids_opt] {
@@ -193,6 +193,7 @@ void add_features_commands(CLI::App& app) {
     std::printf("%s: %zu floats from %zu tokens (pooled at %lld)\n", c_out.c_str(), e.size(),
                 ids.size(), (long long)m.pool_index(ids));
   });
+  for (CLI::App* sub : features->get_subcommands({})) add_threads_option(*sub);
 }
 
 }  // namespace casg::cli

@@ -8,12 +8,15 @@
 #include <string>
 #include <vector>
 
+#include "apps/casg/bvh_stream_out.hpp"
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
+#include "io/audio_stream.hpp"
 #include "io/run_files.hpp"
-#include "io/wav_stream.hpp"
+#include "io/progress.hpp"
+#include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
 #include "model/wavlm.hpp"
 #include "motion/bvh.hpp"
@@ -28,64 +31,58 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// The BVH text of frames only (format_bvh's rows, 6 decimals).
-std::string frame_rows(const motion::Motion& m) {
-  const std::string s = motion::format_bvh(m, 6);
-  const size_t at = s.find("Frame Time:");
-  return s.substr(s.find('\n', at) + 1);
-}
-
 void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx, const std::string& audio,
                 const std::string& out, const motion::Motion* style, const model::GenerateOptions& opt,
                 int chunk_ms) {
-  io::WavStream in(audio);
-  check(in.rate() == cm.config.sample_rate,
-        in.name() + ": --stream needs audio at the model's rate (" + std::to_string(cm.config.sample_rate) +
-            " Hz), this is " + std::to_string(in.rate()) + " Hz");
-  model::StreamGenerator gen(ctx, pm, opt, style);
-  io::AtomicFile file(out);
-  auto& os = file.stream();
+  const int rate = cm.config.sample_rate;
+  io::AudioStream in(audio, rate);
+  if (cm.config.loudness_normalize)
+    std::fprintf(stderr, "casg: warning: --stream does not normalise loudness (the model's audio.loudness_normalize "
+                         "needs the whole clip): give audio at the level it was trained on\n");
+  const int64_t expected = in.declared_samples() >= 0 ? model::motion_frame_count(size_t(in.declared_samples()), cm.config) : -1;
   motion::Motion header;
   header.skeleton = cm.skeleton;
   header.frame_time = 1.0 / cm.config.fps;
-  std::string h = motion::format_bvh(header, 6);
-  const std::string key = "Frames: 0\n";
-  const size_t at = h.find(key);
-  const std::string head = h.substr(0, at) + "Frames: ";
-  os << head;
-  const std::streampos count_at = os.tellp();
-  os << std::string(12, ' ') << "\n" << h.substr(at + key.size());
-  const size_t chunk = std::max<size_t>(1, size_t(cm.config.sample_rate) * chunk_ms / 1000);
-  int64_t frames = 0, chunks = 0;
+  BvhStreamOut bvh(out, header, expected);
+  model::StreamGenerator gen(ctx, pm, opt, style);
+  io::ProgressOptions po;
+  po.label = "stream";
+  po.total = std::max<int64_t>(expected, 0);
+  po.unit = "frames";
+  io::Progress progress(po);
+  const size_t chunk = std::max<size_t>(1, size_t(rate) * chunk_ms / 1000);
+  int64_t chunks = 0;
   size_t samples = 0;
-  auto emit = [&](const model::GeneratedMotion& g) {
-    if (g.frames == 0) return;
-    os << frame_rows(model::to_bvh(cm, g));
-    os.flush();
-    frames += g.frames;
+  double compute_ms = 0, worst_ms = 0;
+  // Real-time factor: compute time over audio time (below 1 keeps up with live speech).
+  auto figures = [&] {
+    char b[128];
+    std::snprintf(b, sizeof b, "RTF %.3f, latency mean %.1f ms, max %.1f ms",
+                  samples ? compute_ms / (1000.0 * samples / rate) : 0.0, chunks ? compute_ms / chunks : 0.0, worst_ms);
+    return std::string(b);
+  };
+  auto step = [&](const model::GeneratedMotion& g, Clock::time_point t0) {
+    if (g.frames > 0) bvh.write(model::to_bvh(cm, g));
+    const double ms = ms_since(t0);
+    compute_ms += ms;
+    worst_ms = std::max(worst_ms, ms);
   };
   for (;;) {
     std::vector<float> s = in.next(chunk);
     if (s.empty()) break;
     samples += s.size();
     const auto t0 = Clock::now();
-    const model::GeneratedMotion g = gen.push(s.data(), s.size());
-    emit(g);
-    std::fprintf(stderr, "stream: chunk %lld: %.0f ms audio in, %lld frames out (total %lld), latency %.1f ms\n",
-                 (long long)chunks++, 1000.0 * s.size() / cm.config.sample_rate, (long long)g.frames,
-                 (long long)frames, ms_since(t0));
+    step(gen.push(s.data(), s.size()), t0);
+    ++chunks;
+    progress.update(bvh.frames(), figures());
   }
   check(samples > 0, in.name() + ": the audio is empty");
-  const auto t0 = Clock::now();
-  const model::GeneratedMotion g = gen.finish();
-  emit(g);
-  std::fprintf(stderr, "stream: end: %lld frames out (total %lld), latency %.1f ms\n", (long long)g.frames,
-               (long long)frames, ms_since(t0));
-  os.seekp(count_at);
-  os << frames;
-  os.seekp(0, std::ios::end);
-  file.commit();
-  std::printf("%s: %lld frames (streamed)\n", out.c_str(), (long long)frames);
+  model::check_audio_length(samples, cm.config, in.name());
+  step(gen.finish(), Clock::now());
+  progress.finish(bvh.frames(), figures());
+  bvh.finish();
+  std::fprintf(stderr, "%s: %lld frames (streamed in %lld chunks of %d ms)\n", out == "-" ? "stdout" : out.c_str(),
+               (long long)bvh.frames(), (long long)chunks, chunk_ms);
 }
 
 std::vector<std::pair<std::string, std::string>> read_list(const std::string& path) {
@@ -109,16 +106,17 @@ std::vector<std::pair<std::string, std::string>> read_list(const std::string& pa
 
 void add_generate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("generate", "Generate gesture motion (BVH) from speech audio");
+  add_threads_option(*cmd);
   static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir;
   static std::vector<std::string> audios, outs;
   static uint64_t seed = 0;
   static float temperature = 0, sem_weight = -1;
   static bool no_sem = false, stream = false;
   static int chunk_ms = 500;
-  cmd->add_option("--model", model_dir, "Model directory (config.json, model.safetensors, skeleton.bvh)")
+  cmd->add_option("-m,--model", model_dir, "Model directory (config.json, model.safetensors, skeleton.bvh)")
       ->required();
-  cmd->add_option("--audio", audios, "Speech audio (repeat for a batch; '-' = stdin with --stream)");
-  cmd->add_option("--out", outs, "Output BVH, one per --audio");
+  cmd->add_option("-f,--audio", audios, "Speech audio (repeat for a batch; '-' = stdin with --stream)");
+  cmd->add_option("-o,--out", outs, "Output BVH, one per --audio ('-' = stdout: the BVH alone, every message on stderr)");
   cmd->add_option("--list", list, "File of '<audio> <out.bvh>' lines, generated as one batch");
   cmd->add_option("--style", style_path, "Reference motion (BVH on the model's skeleton) for the style");
   cmd->add_option("--seed", seed, "Seed of the style sampling noise");
@@ -128,7 +126,7 @@ void add_generate_command(CLI::App& app) {
       ->check(CLI::Range(0.0f, 1.0f));
   cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_option("--wavlm", wavlm_dir, "WavLM directory (overrides the model config's wavlm.path)");
-  cmd->add_flag("--stream", stream, "Read the audio in chunks, write frames as each chunk is done");
+  cmd->add_flag("--stream", stream, "Read the audio in chunks (any rate and format libsndfile reads, stdin too), write frames as each chunk is done");
   cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")->check(CLI::Range(1, 60000));
   cmd->callback([] {
     std::vector<std::pair<std::string, std::string>> jobs;
@@ -140,7 +138,8 @@ void add_generate_command(CLI::App& app) {
     check(!jobs.empty(), "generate: no input (give --audio A.wav --out Y.bvh, or --list FILE)");
     for (size_t i = 0; i < jobs.size(); ++i)
       for (size_t k = 0; k < i; ++k)
-        check(jobs[i].second != jobs[k].second, "generate: output " + jobs[i].second + " given twice");
+        check(jobs[i].second != jobs[k].second,
+              "generate: output " + jobs[i].second + " given twice" + (jobs[i].second == "-" ? " (stdout holds one BVH)" : ""));
     std::vector<std::filesystem::path> ins{style_path, list}, outputs;
     for (const auto& [audio, out] : jobs) {
       ins.push_back(audio);
@@ -195,18 +194,39 @@ void add_generate_command(CLI::App& app) {
       io::Audio audio = model::load_model_audio(a, cm.config);
       inputs.push_back({std::move(audio.samples), style.get(), a});
     }
+    // One batch, one submission on Vulkan: the reporter's line comes when it is done.
+    int64_t total = 0;
+    double audio_s = 0;
+    for (const model::GenerateInput& in : inputs) {
+      total += model::motion_frame_count(in.samples.size(), cm.config);
+      audio_s += double(in.samples.size()) / cm.config.sample_rate;
+    }
+    io::ProgressOptions po;
+    po.label = "generate";
+    po.total = total;
+    po.unit = "frames";
+    io::Progress progress(po);
     const auto t0 = Clock::now();
     const std::vector<model::GeneratedMotion> res = model::generate(ctx, pm, inputs, opt);
     const double ms = ms_since(t0);
-    int64_t total = 0;
+    char figures[96];
+    std::snprintf(figures, sizeof figures, "%zu item(s) on %s, RTF %.3f", jobs.size(), device.c_str(),
+                  ms / 1000.0 / audio_s);
+    int64_t made = 0;
+    for (const model::GeneratedMotion& g : res) made += g.frames;
+    progress.finish(made, figures);
     for (size_t i = 0; i < jobs.size(); ++i) {
-      motion::write_bvh(jobs[i].second, model::to_bvh(cm, res[i]), 6);
-      total += res[i].frames;
-      std::printf("%s: %lld frames (%.2f s)\n", jobs[i].second.c_str(), (long long)res[i].frames,
-                  res[i].frames / cm.config.fps);
+      const motion::Motion m = model::to_bvh(cm, res[i]);
+      if (jobs[i].second == "-") {
+        const std::string text = motion::format_bvh(m, 6);
+        check(std::fwrite(text.data(), 1, text.size(), stdout) == text.size() && std::fflush(stdout) == 0,
+              "stdout: cannot write the BVH (closed pipe or full disk)");
+      } else {
+        motion::write_bvh(jobs[i].second, m, 6);
+      }
+      std::fprintf(stderr, "%s: %lld frames (%.2f s)\n", jobs[i].second == "-" ? "stdout" : jobs[i].second.c_str(),
+                   (long long)res[i].frames, res[i].frames / cm.config.fps);
     }
-    std::fprintf(stderr, "generate: %zu item(s), %lld frames in %.0f ms on %s (%.0f frames/s)\n", jobs.size(),
-                 (long long)total, ms, device.c_str(), total / (ms / 1000.0));
   });
 }
 

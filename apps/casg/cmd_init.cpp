@@ -23,7 +23,7 @@ void add_init_command(CLI::App& app) {
   cmd->add_option("--seed", seed, "Random seed");
   cmd->add_option("--wavlm", wavlm, "WavLM model directory: adds the high-level audio branch");
   cmd->add_option("--wavlm-layer", wavlm_layer, "Which WavLM hidden state (negative: from the end; -1 = the output)");
-  cmd->add_option("--out", out, "Model directory to write (new or empty; an old model only with --overwrite)")
+  cmd->add_option("-o,--out", out, "Model directory to write (new or empty; an old model only with --overwrite)")
       ->required();
   cmd->add_flag("--overwrite", overwrite, "Replace the model already at --out (never a folder that holds no model)");
   cmd->callback([] {

@@ -111,7 +111,7 @@ void add_motion_commands(CLI::App& app) {
   auto enc = std::make_shared<EncodeArgs>();
   CLI::App* encode = motion->add_subcommand("encode", "BVH -> float32 .npy features + JSON sidecar");
   encode->add_option("--bvh", enc->bvh, "input BVH")->required();
-  encode->add_option("--out", enc->out, "output .npy (the layout goes to the .json beside it)")->required();
+  encode->add_option("-o,--out", enc->out, "output .npy (the layout goes to the .json beside it)")->required();
   encode->add_option("--fps", enc->fps, "resample to this frame rate first (default: keep)");
   encode->add_option("--layout", enc->layout, "encoder (6+15J) or prediction (15+15J)")
       ->check(CLI::IsMember({"encoder", "prediction"}));
@@ -124,7 +124,7 @@ void add_motion_commands(CLI::App& app) {
   CLI::App* decode = motion->add_subcommand("decode", "features .npy -> BVH on a given skeleton");
   decode->add_option("--features", dec->features, "features .npy (with its .json sidecar when present)")->required();
   decode->add_option("--skeleton", dec->skeleton, "BVH whose skeleton and channel order to use")->required();
-  decode->add_option("--out", dec->out, "output BVH")->required();
+  decode->add_option("-o,--out", dec->out, "output BVH")->required();
   decode->add_option("--fps", dec->fps, "frame rate when there is no sidecar (default 30)");
   decode->add_option("--decimals", dec->decimals, "decimals for channel values (default 6)");
   decode->add_flag("--integrate-root", dec->integrate_root,

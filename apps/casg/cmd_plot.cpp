@@ -13,7 +13,7 @@ void add_plot_command(CLI::App& app) {
   static std::string log, out;
   static int width = 720, height = 300;
   cmd->add_option("--log", log, "Training log (train-<stage>.jsonl); several stages: one panel each")->required();
-  cmd->add_option("--out", out, "PNG to write")->required();
+  cmd->add_option("-o,--out", out, "PNG to write")->required();
   cmd->add_option("--width", width, "Panel width in pixels");
   cmd->add_option("--height", height, "Panel height in pixels");
   cmd->callback([] {

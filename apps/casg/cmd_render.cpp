@@ -21,8 +21,8 @@ void add_render_command(CLI::App& app) {
   auto a = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "draw a BVH as a stick figure: .mp4, .gif or a .png contact sheet");
   cmd->add_option("--bvh", a->bvh, "input BVH")->required();
-  cmd->add_option("--out", a->out, "output .mp4, .gif or .png")->required();
-  cmd->add_option("--audio", a->options.audio, "WAV to mux into the .mp4");
+  cmd->add_option("-o,--out", a->out, "output .mp4, .gif or .png")->required();
+  cmd->add_option("-f,--audio", a->options.audio, "WAV to mux into the .mp4");
   cmd->add_option("--width", a->options.width, "frame width in pixels, both views (default 960)");
   cmd->add_option("--height", a->options.height, "frame height in pixels (default 540)");
   cmd->add_option("--frames", a->options.max_frames, "render only the first N frames (video)");

@@ -13,7 +13,7 @@ void add_tokenize_command(CLI::App& app) {
   static std::string model, vocab, text;
   static size_t context = 77;
   static bool pad = false;
-  cmd->add_option("--model", model, "Hugging Face CLIP directory (vocab.json + merges.txt)");
+  cmd->add_option("-m,--model", model, "Hugging Face CLIP directory (vocab.json + merges.txt)");
   cmd->add_option("--vocab", vocab, "Original bpe_simple_vocab_16e6.txt.gz");
   cmd->add_option("--text", text, "Text to tokenize")->required();
   cmd->add_option("--context", context, "Context length (longer text is cut, EOS kept last)")->capture_default_str();

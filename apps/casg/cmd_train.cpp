@@ -160,7 +160,8 @@ void add_train_command(CLI::App& app) {
   g.t = train::gen_options(g.recipe);  // the defaults --help shows
   auto* sem = train->add_subcommand("sem", "Stage 1: the SEM VQ-VAE; writes a new model directory");
   add_common(sem, s);
-  sem->add_option("--out", s.out, "Model directory to write (new or empty; an old model only with --overwrite)")
+  add_threads_option(*sem);
+  sem->add_option("-o,--out", s.out, "Model directory to write (new or empty; an old model only with --overwrite)")
       ->required();
   sem->add_flag("--overwrite", s.overwrite, "Start a new model over the one at --out (never a folder that holds no model)");
   sem->add_option("--config", s.config, "config.json to train (default: the preset)");
@@ -171,7 +172,8 @@ void add_train_command(CLI::App& app) {
   sem->callback([] { run(s, true); });
   auto* gen = train->add_subcommand("gen", "Stage 2: the generator (SEM frozen); marks the model trained");
   add_common(gen, g);
-  gen->add_option("--model", g.model, "Model directory from `casg train sem`")->required();
+  add_threads_option(*gen);
+  gen->add_option("-m,--model", g.model, "Model directory from `casg train sem`")->required();
   gen->add_option("--recipe", g.recipe, "casg | zeggs | paper: every value below at once (docs/TRAINING.md)")
       ->check(CLI::IsMember({"casg", "zeggs", "paper"}));
   gen->add_flag("--teacher-forcing", g.t.gen.teacher_forcing,

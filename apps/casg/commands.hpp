@@ -2,10 +2,23 @@
 // Each command group registers its subcommands on the root app; main() wires them all.
 // A command reports failure by throwing casg::Error; main() prints it on one line.
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 namespace casg::cli {
+
+// -t/--threads N on a command that computes on the CPU backend (kernels/parallel.hpp's pool).
+void add_threads_option(CLI::App& cmd);
+
+// The CASG_* variables the code reads, one line each in `casg --help` (environment.cpp).
+struct EnvironmentVariable {
+  const char* name;
+  const char* values;
+  const char* effect;
+};
+const std::vector<EnvironmentVariable>& environment_variables();
+std::string environment_help();
 
 void add_devices_command(CLI::App& app);
 void add_bench_command(CLI::App& app);

@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   keep_freed_memory();
   CLI::App app{"casg: speech in, gesturing skeleton (BVH) out, on Vulkan compute"};
   app.require_subcommand(1);
+  // Every option's default in every --help; subcommands inherit this when they are added.
+  app.option_defaults()->always_capture_default();
   app.set_version_flag("--version", std::string("casg ") + casg::version());
   casg::cli::add_devices_command(app);
   casg::cli::add_bench_command(app);
@@ -39,6 +41,9 @@ int main(int argc, char** argv) {
   casg::cli::add_train_command(app);
   casg::cli::add_plot_command(app);
   casg::cli::add_eval_command(app);
+  // After the commands: a subcommand copies its parent's footer when it is added, and the
+  // environment belongs to the top-level help only.
+  app.footer(casg::cli::environment_help());
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

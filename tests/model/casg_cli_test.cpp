@@ -205,20 +205,15 @@ TEST_F(CasgCli, BadInputsFailCleanly) {
     f.write(reinterpret_cast<const char*>(z.data()), 2 * n);
   }
   expect_fail("generate --model " + d("m") + " --audio " + d("short.wav") + " --out " + d("x.bvh"), "too short", d("x.bvh"));
-  // --stream's own WAV reader: hostile chunk sizes allocate nothing, NaN is refused.
+  // --stream's reader (libsndfile): hostile chunk sizes are refused as undecodable, naming the file.
   auto stream_wav = [&](const std::string& name, const std::string& chunks) {
     std::ofstream(d(name), std::ios::binary) << "RIFF" << std::string(4, '\xff') << "WAVE" << chunks;
     return "generate --model " + d("m") + " --audio " + d(name) + " --out " + d("x.bvh") + " --stream";
   };
   const std::string fmt16("fmt \x10\0\0\0\x03\0\x01\0\x80\x3e\0\0\0\xfa\0\0\x04\0\x20\0", 24);  // float32 16 kHz mono
-  expect_fail(stream_wav("fmt_huge.wav", "fmt \xff\xff\xff\xff"), "fmt chunk of 4294967295 bytes", d("x.bvh"));
-  expect_fail(stream_wav("junk_huge.wav", fmt16 + "JUNK\xf0\xff\xff\xff" + std::string(100, 'j')), "truncated chunk",
-              d("x.bvh"));
-  std::string nan_data(16000 * 4, '\0');
-  const float nan = std::nanf("");
-  std::memcpy(nan_data.data() + 4 * 1234, &nan, 4);
-  expect_fail(stream_wav("nan.wav", fmt16 + "data" + std::string(4, '\xff') + nan_data), "sample 1234 is not finite",
-              d("x.bvh"));
+  expect_fail(stream_wav("fmt_huge.wav", "fmt \xff\xff\xff\xff"), d("fmt_huge.wav") + ": cannot decode audio", d("x.bvh"));
+  expect_fail(stream_wav("junk_huge.wav", fmt16 + "JUNK\xf0\xff\xff\xff" + std::string(100, 'j')),
+              d("junk_huge.wav") + ": cannot decode audio", d("x.bvh"));
   expect_fail("generate --model " + d("m") + " --audio " + d("nope.wav") + " --out " + d("x.bvh"), "nope.wav", d("x.bvh"));
   // Model files.
   fs::copy(dir_ / "m", dir_ / "m_nocfg", fs::copy_options::recursive);

@@ -1,0 +1,154 @@
+// casg generate's stdin and stdout: --stream reads any rate and format libsndfile reads from a
+// pipe (resampled on the way), `--out -` writes the BVH alone to stdout, and a streamed stdout
+// gets a correct frame count in each case docs/CLI.md lists.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "io/atomic_file.hpp"
+#include "motion/bvh.hpp"
+#include "tests/cli_run.hpp"
+#include "tests/model/casg_helpers.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using casg::test::CliRun;
+
+// A 16-bit mono WAV at `rate`; `unknown_size`: RIFF and data sizes 0xFFFFFFFF, as a pipe writes.
+void write_wav(const std::string& path, const std::vector<float>& s, uint32_t rate, bool unknown_size = false) {
+  std::ofstream f(path, std::ios::binary);
+  auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
+  auto u16 = [&](uint16_t v) { f.write(reinterpret_cast<const char*>(&v), 2); };
+  f.write("RIFF", 4);
+  u32(unknown_size ? 0xFFFFFFFFu : uint32_t(36 + 2 * s.size()));
+  f.write("WAVEfmt ", 8);
+  u32(16);
+  u16(1);
+  u16(1);
+  u32(rate);
+  u32(rate * 2);
+  u16(2);
+  u16(16);
+  f.write("data", 4);
+  u32(unknown_size ? 0xFFFFFFFFu : uint32_t(2 * s.size()));
+  for (float v : s) u16(uint16_t(int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767))));
+}
+
+const std::string kZeggs = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0";
+
+class StreamCli : public ::testing::Test {
+ protected:
+  static fs::path dir_;
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("casg_stream_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const CliRun r = casg::test::run_casg("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 3 -o " + d("m"));
+    ASSERT_EQ(r.status, 0) << r.output;
+    for (uint32_t rate : {16000u, 44100u}) write_wav(d(std::to_string(rate) + ".wav"), casg::test::sine_audio(3.0, int(rate), 1), rate);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string d(const std::string& name) { return (dir_ / name).string(); }
+  // A shell line with the binary; stdout and stderr as the line redirects them. Returns the exit status.
+  static int sh(const std::string& line) {
+    const std::string script = "set -o pipefail; " + line;
+    std::ofstream(d("cmd.sh")) << script;
+    return WEXITSTATUS(std::system(("bash " + d("cmd.sh")).c_str()));
+  }
+  static std::string casg(const std::string& args) { return std::string(CASG_BINARY) + " generate -m " + d("m") + " " + args; }
+};
+fs::path StreamCli::dir_;
+
+double worst_difference(const casg::motion::Motion& a, const casg::motion::Motion& b) {
+  EXPECT_EQ(a.frames, b.frames);
+  if (a.values.size() != b.values.size()) return INFINITY;
+  double worst = 0;
+  for (size_t i = 0; i < a.values.size(); ++i) worst = std::max(worst, std::abs(a.values[i] - b.values[i]));
+  return worst;
+}
+
+// stdin at the model's rate and at 44.1 kHz (resampled chunk by chunk): the frames of the file
+// path, which decodes and resamples the whole file at once.
+TEST_F(StreamCli, StdinAtAnyRateGivesTheFilePathsFrames) {
+  for (const std::string rate : {"16000", "44100"}) {
+    const std::string wav = d(rate + ".wav");
+    ASSERT_EQ(sh(casg("-f " + wav + " -o " + d("file" + rate + ".bvh") + " 2>" + d("err.txt"))), 0)
+        << casg::io::read_file(d("err.txt"));
+    ASSERT_EQ(sh("cat " + wav + " | " + casg("-f - -o " + d("pipe" + rate + ".bvh") + " --stream --chunk-ms 250 2>" +
+                                             d("err.txt"))),
+              0)
+        << casg::io::read_file(d("err.txt"));
+    const auto file = casg::motion::read_bvh(d("file" + rate + ".bvh"));
+    EXPECT_EQ(file.frames, 90) << rate;
+    EXPECT_LT(worst_difference(casg::motion::read_bvh(d("pipe" + rate + ".bvh")), file), 1e-3) << rate;
+    // The reporter's figures (not a TTY here: plain lines), on stderr.
+    const std::string err = casg::io::read_file(d("err.txt"));
+    EXPECT_NE(err.find("stream 90/90 frames"), std::string::npos) << err;
+    EXPECT_NE(err.find("RTF"), std::string::npos) << err;
+    EXPECT_NE(err.find("latency mean"), std::string::npos) << err;
+  }
+}
+
+// --out -: the BVH alone on stdout (every message on stderr), the same bytes as a file.
+TEST_F(StreamCli, OutDashWritesOnlyTheBvhToStdout) {
+  const std::string wav = d("16000.wav");
+  ASSERT_EQ(sh(casg("-f " + wav + " -o " + d("f.bvh") + " 2>/dev/null")), 0);
+  ASSERT_EQ(sh(casg("-f " + wav + " -o - >" + d("o.bvh") + " 2>" + d("err.txt"))), 0) << casg::io::read_file(d("err.txt"));
+  EXPECT_EQ(casg::io::read_file(d("o.bvh")), casg::io::read_file(d("f.bvh")));
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("untrained"), std::string::npos);  // the warning went to stderr
+  // Streamed into a pipe: the count comes from the file's declared length.
+  ASSERT_EQ(sh(casg("-f " + wav + " -o - --stream | cat >" + d("p.bvh") + " 2>/dev/null")), 0);
+  EXPECT_LT(worst_difference(casg::motion::read_bvh(d("p.bvh")), casg::motion::read_bvh(d("f.bvh"))), 1e-3);
+  // Streamed into a file (`> x.bvh`): the count is patched in at the end, as for --out x.bvh.
+  write_wav(d("unknown.wav"), casg::test::sine_audio(3.0, 16000, 1), 16000, true);
+  ASSERT_EQ(sh("cat " + d("unknown.wav") + " | " + casg("-f - -o - --stream >" + d("r.bvh") + " 2>/dev/null")), 0);
+  EXPECT_LT(worst_difference(casg::motion::read_bvh(d("r.bvh")), casg::motion::read_bvh(d("f.bvh"))), 1e-3);
+  // Unknown length into a pipe: no correct count can come first, so nothing is generated.
+  EXPECT_NE(sh("cat " + d("unknown.wav") + " | " + casg("-f - -o - --stream 2>" + d("err.txt") + " | cat >" + d("q.bvh"))),
+            0);
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("casg: error: --out -: stdout is a pipe and the audio's length is unknown"),
+            std::string::npos)
+      << casg::io::read_file(d("err.txt"));
+  EXPECT_EQ(casg::io::read_file(d("q.bvh")), "");
+  // One BVH fits on stdout.
+  EXPECT_NE(sh(casg("-f " + wav + " -o - -f " + wav + " -o - 2>" + d("err.txt") + " >/dev/null")), 0);
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("given twice (stdout holds one BVH)"), std::string::npos);
+}
+
+// The stream reader's errors: not audio, cut short, not finite, a rate outside speech rates.
+TEST_F(StreamCli, BadStreamsFailNamingTheInput) {
+  auto fails_with = [&](const std::string& input, const std::string& needle) {
+    const int rc = sh("cat " + input + " | " + casg("-f - -o " + d("x.bvh") + " --stream 2>" + d("err.txt")));
+    const std::string err = casg::io::read_file(d("err.txt"));
+    EXPECT_NE(rc, 0) << input;
+    EXPECT_NE(err.find(needle), std::string::npos) << input << ": " << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), std::ptrdiff_t(err.find("warning") == std::string::npos ? 1 : 2)) << err;
+    EXPECT_FALSE(fs::exists(d("x.bvh")));
+  };
+  std::ofstream(d("text.wav")) << "this is not audio at all, just some text in a file";
+  fails_with(d("text.wav"), "casg: error: stdin: cannot decode audio");
+  std::string wav = casg::io::read_file(d("16000.wav"));
+  casg::io::write_file_atomic(d("cut.wav"), wav.substr(0, wav.size() / 2));
+  fails_with(d("cut.wav"), "casg: error: stdin: truncated: ");
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("samples but its header declares 48000"), std::string::npos);
+  write_wav(d("slow.wav"), std::vector<float>(4000, 0.1f), 1000);
+  fails_with(d("slow.wav"), "stdin: sample rate 1000 Hz is outside 4000-768000 Hz");
+  // float32 with a NaN at sample 1234.
+  std::string f32 = std::string("RIFF\xff\xff\xff\xffWAVEfmt \x10\0\0\0\x03\0\x01\0\x80\x3e\0\0\0\xfa\0\0\x04\0\x20\0data", 40) +
+                    std::string("\xff\xff\xff\xff", 4) + std::string(16000 * 4, '\0');
+  const float nan = std::nanf("");
+  std::memcpy(f32.data() + 44 + 4 * 1234, &nan, 4);
+  casg::io::write_file_atomic(d("nan.wav"), f32);
+  fails_with(d("nan.wav"), "stdin: sample 1234 is not finite");
+}
+
+}  // namespace
