@@ -12,8 +12,9 @@ void add_devices_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("devices", "List Vulkan devices and their compute limits");
   add_threads_option(*cmd);
   cmd->callback([] {
-    // The CPU backend's pool too: its size follows -t/--threads, then CASG_THREADS.
-    std::printf("cpu backend: %d threads\n", cpu_threads());
+    // The CPU backend's pool too (its size follows -t/--threads, then CASG_THREADS), read
+    // before anything is printed: a bad setting is then the only output.
+    const int threads = cpu_threads();
     const auto devices = vk::list_devices();
     if (devices.empty()) std::printf("no Vulkan devices\n");
     for (const auto& d : devices) {
@@ -34,6 +35,7 @@ void add_devices_command(CLI::App& app) {
                     static_cast<unsigned long long>(d.heaps[h].bytes >> 20),
                     d.heaps[h].device_local ? " device-local" : "");
     }
+    std::printf("cpu backend: %d threads\n", threads);
   });
 }
 

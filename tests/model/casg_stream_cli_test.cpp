@@ -131,7 +131,11 @@ TEST_F(StreamCli, BadStreamsFailNamingTheInput) {
     const std::string err = casg::io::read_file(d("err.txt"));
     EXPECT_NE(rc, 0) << input;
     EXPECT_NE(err.find(needle), std::string::npos) << input << ": " << err;
-    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), std::ptrdiff_t(err.find("warning") == std::string::npos ? 1 : 2)) << err;
+    // One error line, the last.
+    const size_t at = err.find("casg: error: ");
+    EXPECT_NE(at, std::string::npos) << err;
+    EXPECT_EQ(err.find('\n', at), err.size() - 1) << err;
+    EXPECT_EQ(err.find("casg: error: ", at + 1), std::string::npos) << err;
     EXPECT_FALSE(fs::exists(d("x.bvh")));
   };
   std::ofstream(d("text.wav")) << "this is not audio at all, just some text in a file";
