@@ -92,6 +92,7 @@ TEST_F(EvalCli, ListPrintsRowsAndTheMean) {
   const CliRun r = casg::test::run_casg("eval --list " + path("clips.txt") + " --json " + path("l.json"));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("mean of 2 clips"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("eval 2/2 clips, "), std::string::npos) << r.output;  // the reporter's last line
   const nlohmann::json j = read_json(path("l.json"));
   ASSERT_EQ(j["clips"].size(), 2u);
   EXPECT_NEAR(j["mean"]["beat_align"]["emage"]["generated"]["score"].get<double>(),
