@@ -1,4 +1,5 @@
-// Transcripts: Praat TextGrid (long and short text formats) and word-timing JSON.
+// Transcripts: Praat TextGrid (long and short text formats) and word-timing JSON (casg's lists,
+// whisper's segments, whisper.cpp's tokens).
 #include "fuzz/fuzz_input.hpp"
 #include "io/transcript.hpp"
 
