@@ -1,7 +1,5 @@
 #include "kernels/parallel.hpp"
 
-#include "core/error.hpp"
-
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -13,12 +11,14 @@
 #include <thread>
 #include <vector>
 
+#include "core/error.hpp"
+
 namespace casg {
 namespace {
 
 // The one rule for the pool's size: -t/--threads (set_cpu_threads) wins over CASG_THREADS, which
 // wins over the CPUs this process may run on. Both sources go through checked_threads.
-int requested_threads = 0;    // set_cpu_threads's, 0: none
+int requested_threads = 0;  // set_cpu_threads's, 0: none
 std::atomic<bool> pool_started{false};  // the pool's size is fixed once it exists
 
 int checked_threads(long long n, const std::string& source) {
