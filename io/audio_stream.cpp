@@ -51,7 +51,13 @@ AudioStream::AudioStream(const std::string& path, int rate)
   SF_INFO info{};
   // stdin stays open (close_desc 0): it is the process's, not this reader's.
   s_->file = path == "-" ? sf_open_fd(STDIN_FILENO, SFM_READ, &info, 0) : sf_open(path.c_str(), SFM_READ, &info);
-  check(s_->file != nullptr, name_ + ": cannot decode audio: " + sf_strerror(nullptr));
+  if (!s_->file) {
+    const std::string why = sf_strerror(nullptr);
+    // libsndfile's FLAC decoder seeks while it opens: from a pipe it "loses sync".
+    const bool flac = path == "-" && why.find("flac") != std::string::npos;
+    fail(name_ + ": cannot decode audio: " + why +
+         (flac ? " (libsndfile cannot read FLAC from a pipe: give the file's path instead of '-')" : ""));
+  }
   check(info.channels > 0 && info.samplerate > 0, name_ + ": audio has no channels or rate");
   check(info.samplerate >= kMinSampleRate && info.samplerate <= kMaxSampleRate,
         name_ + ": sample rate " + std::to_string(info.samplerate) + " Hz is outside " +

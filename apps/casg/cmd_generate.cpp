@@ -126,7 +126,7 @@ void add_generate_command(CLI::App& app) {
       ->check(CLI::Range(0.0f, 1.0f));
   cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_option("--wavlm", wavlm_dir, "WavLM directory (overrides the model config's wavlm.path)");
-  cmd->add_flag("--stream", stream, "Read the audio in chunks (any rate and format libsndfile reads, stdin too), write frames as each chunk is done");
+  cmd->add_flag("--stream", stream, "Read the audio in chunks (any rate; from stdin WAV or OGG), write frames as each chunk is done");
   cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")->check(CLI::Range(1, 60000));
   cmd->callback([] {
     std::vector<std::pair<std::string, std::string>> jobs;

@@ -3,6 +3,7 @@
 // gets a correct frame count in each case docs/CLI.md lists.
 #include <gtest/gtest.h>
 
+#include <sndfile.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -41,6 +42,21 @@ void write_wav(const std::string& path, const std::vector<float>& s, uint32_t ra
   f.write("data", 4);
   u32(unknown_size ? 0xFFFFFFFFu : uint32_t(2 * s.size()));
   for (float v : s) u16(uint16_t(int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767))));
+}
+
+// `channels` copies of the samples (the second at half level) through libsndfile, as `format`.
+void write_with_libsndfile(const std::string& path, const std::vector<float>& s, int rate, int channels, int format) {
+  SF_INFO info{};
+  info.samplerate = rate;
+  info.channels = channels;
+  info.format = format;
+  SNDFILE* f = sf_open(path.c_str(), SFM_WRITE, &info);
+  ASSERT_NE(f, nullptr) << path << ": " << sf_strerror(nullptr);
+  std::vector<float> frames;
+  for (float v : s)
+    for (int c = 0; c < channels; ++c) frames.push_back(c == 0 ? v : 0.5f * v);
+  EXPECT_EQ(sf_writef_float(f, frames.data(), sf_count_t(s.size())), sf_count_t(s.size()));
+  sf_close(f);
 }
 
 const std::string kZeggs = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0";
@@ -96,6 +112,30 @@ TEST_F(StreamCli, StdinAtAnyRateGivesTheFilePathsFrames) {
     EXPECT_NE(err.find("RTF"), std::string::npos) << err;
     EXPECT_NE(err.find("latency mean"), std::string::npos) << err;
   }
+}
+
+// Other formats: a stereo 44.1 kHz FLAC file streamed, a 22.05 kHz OGG/Vorbis from a pipe; FLAC
+// cannot come through a pipe (libsndfile seeks to open it), and the error says so.
+TEST_F(StreamCli, FlacFilesAndOggPipesStream) {
+  const auto a = casg::test::sine_audio(3.0, 44100, 2);
+  write_with_libsndfile(d("a.flac"), a, 44100, 2, SF_FORMAT_FLAC | SF_FORMAT_PCM_16);
+  const auto o = casg::test::sine_audio(3.0, 22050, 3);
+  write_with_libsndfile(d("a.ogg"), o, 22050, 1, SF_FORMAT_OGG | SF_FORMAT_VORBIS);
+  for (const std::string& name : {"a.flac", "a.ogg"}) {
+    ASSERT_EQ(sh(casg("-f " + d(name) + " -o " + d(name + ".file.bvh") + " 2>/dev/null")), 0) << name;
+    const std::string source = name == "a.flac" ? "-f " + d(name) : "-f -";
+    const std::string feed = name == "a.flac" ? "" : "cat " + d(name) + " | ";
+    ASSERT_EQ(sh(feed + casg(source + " -o " + d(name + ".stream.bvh") + " --stream --chunk-ms 300 2>" + d("err.txt"))), 0)
+        << name << ": " << casg::io::read_file(d("err.txt"));
+    const auto file = casg::motion::read_bvh(d(name + ".file.bvh"));
+    EXPECT_EQ(file.frames, 90) << name;
+    EXPECT_LT(worst_difference(casg::motion::read_bvh(d(name + ".stream.bvh")), file), 1e-3) << name;
+  }
+  EXPECT_NE(sh("cat " + d("a.flac") + " | " + casg("-f - -o " + d("x.bvh") + " --stream 2>" + d("err.txt"))), 0);
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("libsndfile cannot read FLAC from a pipe: give the file's path"),
+            std::string::npos)
+      << casg::io::read_file(d("err.txt"));
+  EXPECT_FALSE(fs::exists(d("x.bvh")));
 }
 
 // --out -: the BVH alone on stdout (every message on stderr), the same bytes as a file.
