@@ -21,12 +21,25 @@ bool unknown_wav_length(const SF_INFO& info) {
   if (major != SF_FORMAT_WAV && major != SF_FORMAT_WAVEX) return false;
   int bytes = 0;
   switch (info.format & SF_FORMAT_SUBMASK) {
-    case SF_FORMAT_PCM_U8: case SF_FORMAT_PCM_S8: bytes = 1; break;
-    case SF_FORMAT_PCM_16: bytes = 2; break;
-    case SF_FORMAT_PCM_24: bytes = 3; break;
-    case SF_FORMAT_PCM_32: case SF_FORMAT_FLOAT: bytes = 4; break;
-    case SF_FORMAT_DOUBLE: bytes = 8; break;
-    default: return false;  // compressed WAV: the frame count is the header's own
+    case SF_FORMAT_PCM_U8:
+    case SF_FORMAT_PCM_S8:
+      bytes = 1;
+      break;
+    case SF_FORMAT_PCM_16:
+      bytes = 2;
+      break;
+    case SF_FORMAT_PCM_24:
+      bytes = 3;
+      break;
+    case SF_FORMAT_PCM_32:
+    case SF_FORMAT_FLOAT:
+      bytes = 4;
+      break;
+    case SF_FORMAT_DOUBLE:
+      bytes = 8;
+      break;
+    default:
+      return false;  // compressed WAV: the frame count is the header's own
   }
   const int64_t block = int64_t(bytes) * info.channels;
   return (int64_t(info.frames) + 1) * block > int64_t(0xFFFFFFFFu);

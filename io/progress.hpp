@@ -19,12 +19,12 @@ struct ProgressSink {
 };
 
 struct ProgressOptions {
-  std::string label;             // "generate", "train gen", ...
-  int64_t total = 0;             // 0: unknown (audio from a pipe): no bar, no ETA
-  int64_t first = 0;             // the count this run starts at (a resumed run): rate from what it does
-  std::string unit = "it";       // what is counted: "it", "frames", "takes", "clips"
-  double time_limit_s = 0;       // > 0: the run also ends by the clock (train --minutes)
-  double line_interval_s = 10;   // a log's lines, at most one per this many seconds
+  std::string label;               // "generate", "train gen", ...
+  int64_t total = 0;               // 0: unknown (audio from a pipe): no bar, no ETA
+  int64_t first = 0;               // the count this run starts at (a resumed run): rate from what it does
+  std::string unit = "it";         // what is counted: "it", "frames", "takes", "clips"
+  double time_limit_s = 0;         // > 0: the run also ends by the clock (train --minutes)
+  double line_interval_s = 10;     // a log's lines, at most one per this many seconds
   double redraw_interval_s = 0.1;  // a terminal's redraws
 };
 

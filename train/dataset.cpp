@@ -353,7 +353,8 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   const int F = mc.mel_features();
   int take_index = 0, seen = 0;
   std::optional<io::Progress> progress;  // every take, skipped ones too; the per-take lines above it
-  if (opt.verbose) progress.emplace(io::ProgressOptions{"data prepare", int64_t(takes.size()), 0, "takes"});
+  if (opt.verbose)
+    progress.emplace(io::ProgressOptions{.label = "data prepare", .total = int64_t(takes.size()), .unit = "takes"});
   for (const Take& t : takes) {
     try {
       DecodedTake d = decode_take(t, take_index, opt, mc, wavlm.get());

@@ -104,14 +104,11 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
   // Counted from this run's start: a resumed run's rate and ETA are its own.
   std::optional<io::Progress> progress;
   std::string last_detail;
-  if (o.progress) {
-    io::ProgressOptions po;
-    po.label = std::string("train ") + t.stage();
-    po.total = o.iterations > 0 ? o.iterations : 0;
-    po.time_limit_s = o.minutes > 0 ? o.minutes * 60.0 : 0;
-    po.first = start_iter;
-    progress.emplace(po);
-  }
+  if (o.progress)
+    progress.emplace(io::ProgressOptions{.label = std::string("train ") + t.stage(),
+                                         .total = std::max<int64_t>(o.iterations, 0),
+                                         .first = start_iter,
+                                         .time_limit_s = std::max(o.minutes, 0.0) * 60.0});
   auto elapsed = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   auto done = [&]() {
     if (o.iterations > 0 && t.iteration() >= o.iterations) return true;

@@ -75,8 +75,8 @@ void BvhStreamOut::finish() {
   }
   const std::string count = std::to_string(frames_);
   if (to_stdout_) {
-    check(std::fseek(stdout, count_at_, SEEK_SET) == 0 && std::fwrite(count.data(), 1, count.size(), stdout) ==
-                                                            count.size() &&
+    check(std::fseek(stdout, count_at_, SEEK_SET) == 0 &&
+              std::fwrite(count.data(), 1, count.size(), stdout) == count.size() &&
               std::fseek(stdout, 0, SEEK_END) == 0 && std::fflush(stdout) == 0,
           "stdout: cannot write the frame count into the BVH header");
     return;

@@ -143,7 +143,7 @@ void add_eval_command(CLI::App& app) {
       check(plot_out.empty(), "eval: --plot draws one clip; leave it out with --list");
       const std::vector<ListEntry> entries = read_eval_list(list);
       io::check_run_files({}, {json_out});  // again, now that the listed files are inputs too
-      io::Progress progress(io::ProgressOptions{"eval", int64_t(entries.size()), 0, "clips"});
+      io::Progress progress(io::ProgressOptions{.label = "eval", .total = int64_t(entries.size()), .unit = "clips"});
       for (const auto& e : entries) {
         results.push_back(eval::evaluate_clip(eval::load_clip(e.audio, e.motion, e.reference, segment), o));
         progress.update(int64_t(results.size()), e.motion);

@@ -39,17 +39,15 @@ void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx
   if (cm.config.loudness_normalize)
     std::fprintf(stderr, "casg: warning: --stream does not normalise loudness (the model's audio.loudness_normalize "
                          "needs the whole clip): give audio at the level it was trained on\n");
-  const int64_t expected = in.declared_samples() >= 0 ? model::motion_frame_count(size_t(in.declared_samples()), cm.config) : -1;
+  // The frames generation makes from the declared length (-1: unknown), for a BVH header sent first.
+  const int64_t expected =
+      in.declared_samples() >= 0 ? model::motion_frame_count(size_t(in.declared_samples()), cm.config) : -1;
   motion::Motion header;
   header.skeleton = cm.skeleton;
   header.frame_time = 1.0 / cm.config.fps;
   BvhStreamOut bvh(out, header, expected);
   model::StreamGenerator gen(ctx, pm, opt, style);
-  io::ProgressOptions po;
-  po.label = "stream";
-  po.total = std::max<int64_t>(expected, 0);
-  po.unit = "frames";
-  io::Progress progress(po);
+  io::Progress progress({.label = "stream", .total = std::max<int64_t>(expected, 0), .unit = "frames"});
   const size_t chunk = std::max<size_t>(1, size_t(rate) * chunk_ms / 1000);
   int64_t chunks = 0;
   size_t samples = 0;
@@ -201,11 +199,7 @@ void add_generate_command(CLI::App& app) {
       total += model::motion_frame_count(in.samples.size(), cm.config);
       audio_s += double(in.samples.size()) / cm.config.sample_rate;
     }
-    io::ProgressOptions po;
-    po.label = "generate";
-    po.total = total;
-    po.unit = "frames";
-    io::Progress progress(po);
+    io::Progress progress({.label = "generate", .total = total, .unit = "frames"});
     const auto t0 = Clock::now();
     const std::vector<model::GeneratedMotion> res = model::generate(ctx, pm, inputs, opt);
     const double ms = ms_since(t0);

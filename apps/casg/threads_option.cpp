@@ -6,8 +6,9 @@ namespace casg::cli {
 
 void add_threads_option(CLI::App& cmd) {
   // Applied while the command line is parsed, before the command starts the pool.
-  cmd.add_option_function<int>("-t,--threads", [](const int& n) { set_cpu_threads(n, "--threads"); },
-                               "CPU threads of the CPU backend, the caller's included (over CASG_THREADS)")
+  cmd.add_option_function<int>(
+         "-t,--threads", [](const int& n) { set_cpu_threads(n, "--threads"); },
+         "CPU threads of the CPU backend, the caller's included (over CASG_THREADS)")
       ->default_str("CASG_THREADS, else the usable CPUs");
 }
 

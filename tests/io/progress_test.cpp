@@ -1,14 +1,13 @@
 // The progress reporter's text, and its two behaviours: a bar redrawn in place on a terminal,
 // plain lines at an interval in a log. A fake sink and clock stand in for stderr and time.
-#include <gtest/gtest.h>
+#include "io/progress.hpp"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <string>
-
-#include "io/progress.hpp"
 
 using namespace casg::io;
 
@@ -36,7 +35,8 @@ ProgressOptions frames(int64_t total) {
 TEST(Progress, FormatsCountRateAndEta) {
   Fake f;
   Progress p(frames(100), f.sink(false), f.clock());
-  EXPECT_EQ(p.format(25, 5.0, "RTF 0.2", true), "generate [######..................] 25/100 frames, 5.00 frames/s, ETA 00:15, RTF 0.2");
+  EXPECT_EQ(p.format(25, 5.0, "RTF 0.2", true),
+            "generate [######..................] 25/100 frames, 5.00 frames/s, ETA 00:15, RTF 0.2");
   EXPECT_EQ(p.format(25, 5.0, "", false), "generate 25/100 frames, 5.00 frames/s, ETA 00:15");
   // No total (a pipe): no bar, no ETA.
   Progress open(frames(0), f.sink(true), f.clock());
@@ -72,7 +72,8 @@ TEST(Progress, TerminalRedrawsOneLine) {
   }
   EXPECT_EQ(f.text.find('\n'), f.text.size() - 1) << f.text;  // one line, ended once
   EXPECT_EQ(std::count(f.text.begin(), f.text.end(), '\r'), 11) << f.text;
-  EXPECT_NE(f.text.find("\r" "generate [########################] 10/10 frames, 2.00 frames/s, ETA 00:00, done\x1b[K\n"),
+  EXPECT_NE(f.text.find("\r"
+                        "generate [########################] 10/10 frames, 2.00 frames/s, ETA 00:00, done\x1b[K\n"),
             std::string::npos)
       << f.text;
 }

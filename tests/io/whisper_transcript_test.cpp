@@ -32,11 +32,9 @@ void expect_words(const std::vector<Word>& got, const std::vector<Word>& want) {
 }
 
 TEST(WhisperTranscript, SegmentWordsLoseTheirLeadingSpaces) {
-  expect_words(load_transcript(kDir + "whisper.json"), {{"Hello", 0.0, 0.42},
-                                                        {"there.", 0.42, 1.2},
-                                                        {"I", 1.5, 1.62},
-                                                        {"think", 1.62, 1.98},
-                                                        {"so.", 1.98, 2.4}});
+  expect_words(
+      load_transcript(kDir + "whisper.json"),
+      {{"Hello", 0.0, 0.42}, {"there.", 0.42, 1.2}, {"I", 1.5, 1.62}, {"think", 1.62, 1.98}, {"so.", 1.98, 2.4}});
 }
 
 TEST(WhisperTranscript, WhisperTimestampedNamesTheWordText) {
@@ -51,8 +49,9 @@ TEST(WhisperTranscript, WhisperCppTokensJoinIntoWords) {
 TEST(WhisperTranscript, MalformedOnesNameTheFileAndField) {
   EXPECT_EQ(error_of([] { parse_word_json(R"({"segments": {"words": []}})", "a.json"); }),
             "a.json: \"segments\" must be an array");
-  EXPECT_NE(error_of([] { parse_word_json(R"({"segments": [{"start": 0, "end": 1, "text": " hi"}]})", "b.json"); })
-                .find("b.json: segments[0]: no \"words\" array (run whisper with word timestamps"),
+  EXPECT_NE(error_of([] {
+              parse_word_json(R"({"segments": [{"start": 0, "end": 1, "text": " hi"}]})", "b.json");
+            }).find("b.json: segments[0]: no \"words\" array (run whisper with word timestamps"),
             std::string::npos);
   EXPECT_EQ(error_of([] {
               parse_word_json(R"({"segments": [{"words": []}, {"words": [{"word": " a", "start": 0, "end": 1},
@@ -66,11 +65,13 @@ TEST(WhisperTranscript, MalformedOnesNameTheFileAndField) {
               parse_word_json(R"({"segments": [{"words": [{"word": " a", "start": 2, "end": 1}]}]})", "e.json");
             }).find("e.json: segments[0].words[0]: bad timing"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse_word_json(R"({"transcription": [{"text": " hi"}]})", "f.json"); })
-                .find("f.json: transcription[0]: no \"tokens\" array"),
+  EXPECT_NE(error_of([] {
+              parse_word_json(R"({"transcription": [{"text": " hi"}]})", "f.json");
+            }).find("f.json: transcription[0]: no \"tokens\" array"),
             std::string::npos);
   EXPECT_EQ(error_of([] {
-              parse_word_json(R"({"transcription": [{"tokens": [{"text": " hi", "offsets": {"from": 0}}]}]})", "g.json");
+              parse_word_json(R"({"transcription": [{"tokens": [{"text": " hi", "offsets": {"from": 0}}]}]})",
+                              "g.json");
             }),
             "g.json: transcription[0].tokens[0].offsets: needs a number \"to\"");
   EXPECT_NE(error_of([] { parse_word_json(R"({"text": "no words"})", "h.json"); }).find("h.json: expected an array"),

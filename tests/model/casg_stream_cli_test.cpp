@@ -2,7 +2,6 @@
 // pipe (resampled on the way), `--out -` writes the BVH alone to stdout, and a streamed stdout
 // gets a correct frame count in each case docs/CLI.md lists.
 #include <gtest/gtest.h>
-
 #include <sndfile.h>
 #include <unistd.h>
 
@@ -68,9 +67,11 @@ class StreamCli : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("casg_stream_cli_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    const CliRun r = casg::test::run_casg("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 3 -o " + d("m"));
+    const CliRun r =
+        casg::test::run_casg("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 3 -o " + d("m"));
     ASSERT_EQ(r.status, 0) << r.output;
-    for (uint32_t rate : {16000u, 44100u}) write_wav(d(std::to_string(rate) + ".wav"), casg::test::sine_audio(3.0, int(rate), 1), rate);
+    for (uint32_t rate : {16000u, 44100u})
+      write_wav(d(std::to_string(rate) + ".wav"), casg::test::sine_audio(3.0, int(rate), 1), rate);
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static std::string d(const std::string& name) { return (dir_ / name).string(); }
@@ -80,7 +81,9 @@ class StreamCli : public ::testing::Test {
     std::ofstream(d("cmd.sh")) << script;
     return WEXITSTATUS(std::system(("bash " + d("cmd.sh")).c_str()));
   }
-  static std::string casg(const std::string& args) { return std::string(CASG_BINARY) + " generate -m " + d("m") + " " + args; }
+  static std::string casg(const std::string& args) {
+    return std::string(CASG_BINARY) + " generate -m " + d("m") + " " + args;
+  }
 };
 fs::path StreamCli::dir_;
 
@@ -99,8 +102,8 @@ TEST_F(StreamCli, StdinAtAnyRateGivesTheFilePathsFrames) {
     const std::string wav = d(rate + ".wav");
     ASSERT_EQ(sh(casg("-f " + wav + " -o " + d("file" + rate + ".bvh") + " 2>" + d("err.txt"))), 0)
         << casg::io::read_file(d("err.txt"));
-    ASSERT_EQ(sh("cat " + wav + " | " + casg("-f - -o " + d("pipe" + rate + ".bvh") + " --stream --chunk-ms 250 2>" +
-                                             d("err.txt"))),
+    ASSERT_EQ(sh("cat " + wav + " | " +
+                 casg("-f - -o " + d("pipe" + rate + ".bvh") + " --stream --chunk-ms 250 2>" + d("err.txt"))),
               0)
         << casg::io::read_file(d("err.txt"));
     const auto file = casg::motion::read_bvh(d("file" + rate + ".bvh"));
@@ -125,7 +128,8 @@ TEST_F(StreamCli, FlacFilesAndOggPipesStream) {
     ASSERT_EQ(sh(casg("-f " + d(name) + " -o " + d(name + ".file.bvh") + " 2>/dev/null")), 0) << name;
     const std::string source = name == "a.flac" ? "-f " + d(name) : "-f -";
     const std::string feed = name == "a.flac" ? "" : "cat " + d(name) + " | ";
-    ASSERT_EQ(sh(feed + casg(source + " -o " + d(name + ".stream.bvh") + " --stream --chunk-ms 300 2>" + d("err.txt"))), 0)
+    ASSERT_EQ(sh(feed + casg(source + " -o " + d(name + ".stream.bvh") + " --stream --chunk-ms 300 2>" + d("err.txt"))),
+              0)
         << name << ": " << casg::io::read_file(d("err.txt"));
     const auto file = casg::motion::read_bvh(d(name + ".file.bvh"));
     EXPECT_EQ(file.frames, 90) << name;
@@ -142,7 +146,8 @@ TEST_F(StreamCli, FlacFilesAndOggPipesStream) {
 TEST_F(StreamCli, OutDashWritesOnlyTheBvhToStdout) {
   const std::string wav = d("16000.wav");
   ASSERT_EQ(sh(casg("-f " + wav + " -o " + d("f.bvh") + " 2>/dev/null")), 0);
-  ASSERT_EQ(sh(casg("-f " + wav + " -o - >" + d("o.bvh") + " 2>" + d("err.txt"))), 0) << casg::io::read_file(d("err.txt"));
+  ASSERT_EQ(sh(casg("-f " + wav + " -o - >" + d("o.bvh") + " 2>" + d("err.txt"))), 0)
+      << casg::io::read_file(d("err.txt"));
   EXPECT_EQ(casg::io::read_file(d("o.bvh")), casg::io::read_file(d("f.bvh")));
   EXPECT_NE(casg::io::read_file(d("err.txt")).find("untrained"), std::string::npos);  // the warning went to stderr
   // Streamed into a pipe: the count comes from the file's declared length.
@@ -153,9 +158,11 @@ TEST_F(StreamCli, OutDashWritesOnlyTheBvhToStdout) {
   ASSERT_EQ(sh("cat " + d("unknown.wav") + " | " + casg("-f - -o - --stream >" + d("r.bvh") + " 2>/dev/null")), 0);
   EXPECT_LT(worst_difference(casg::motion::read_bvh(d("r.bvh")), casg::motion::read_bvh(d("f.bvh"))), 1e-3);
   // Unknown length into a pipe: no correct count can come first, so nothing is generated.
-  EXPECT_NE(sh("cat " + d("unknown.wav") + " | " + casg("-f - -o - --stream 2>" + d("err.txt") + " | cat >" + d("q.bvh"))),
-            0);
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("casg: error: --out -: stdout is a pipe and the audio's length is unknown"),
+  EXPECT_NE(
+      sh("cat " + d("unknown.wav") + " | " + casg("-f - -o - --stream 2>" + d("err.txt") + " | cat >" + d("q.bvh"))),
+      0);
+  EXPECT_NE(casg::io::read_file(d("err.txt"))
+                .find("casg: error: --out -: stdout is a pipe and the audio's length is unknown"),
             std::string::npos)
       << casg::io::read_file(d("err.txt"));
   EXPECT_EQ(casg::io::read_file(d("q.bvh")), "");
@@ -187,8 +194,9 @@ TEST_F(StreamCli, BadStreamsFailNamingTheInput) {
   write_wav(d("slow.wav"), std::vector<float>(4000, 0.1f), 1000);
   fails_with(d("slow.wav"), "stdin: sample rate 1000 Hz is outside 4000-768000 Hz");
   // float32 with a NaN at sample 1234.
-  std::string f32 = std::string("RIFF\xff\xff\xff\xffWAVEfmt \x10\0\0\0\x03\0\x01\0\x80\x3e\0\0\0\xfa\0\0\x04\0\x20\0data", 40) +
-                    std::string("\xff\xff\xff\xff", 4) + std::string(16000 * 4, '\0');
+  std::string f32 =
+      std::string("RIFF\xff\xff\xff\xffWAVEfmt \x10\0\0\0\x03\0\x01\0\x80\x3e\0\0\0\xfa\0\0\x04\0\x20\0data", 40) +
+      std::string("\xff\xff\xff\xff", 4) + std::string(16000 * 4, '\0');
   const float nan = std::nanf("");
   std::memcpy(f32.data() + 44 + 4 * 1234, &nan, 4);
   casg::io::write_file_atomic(d("nan.wav"), f32);

@@ -90,8 +90,7 @@ TEST(CliHelp, CommonOptionsHaveShortFlagsAndEveryHelpShowsDefaults) {
 TEST(CliHelp, ThreadsFlagWinsOverTheEnvironment) {
   EXPECT_NE(run_casg("devices -t 3").output.find("cpu backend: 3 threads"), std::string::npos);
   EXPECT_NE(run_casg("devices", "CASG_THREADS=5").output.find("cpu backend: 5 threads"), std::string::npos);
-  EXPECT_NE(run_casg("devices --threads 2", "CASG_THREADS=5").output.find("cpu backend: 2 threads"),
-            std::string::npos);
+  EXPECT_NE(run_casg("devices --threads 2", "CASG_THREADS=5").output.find("cpu backend: 2 threads"), std::string::npos);
   CliRun r = run_casg("devices -t 0");
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_EQ(r.output, "casg: error: --threads: expected a thread count from 1 to 4096\n");

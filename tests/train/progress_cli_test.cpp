@@ -1,7 +1,6 @@
 // The progress reporter as `data prepare` and `train` use it, in a log (stderr not a TTY):
 // plain lines with the count, rate and the commands' own figures, no carriage returns.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
