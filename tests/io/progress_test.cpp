@@ -3,10 +3,12 @@
 #include "io/progress.hpp"
 
 #include <gtest/gtest.h>
+#include <pty.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 using namespace casg::io;
@@ -105,8 +107,33 @@ TEST(Progress, LogGetsPlainLinesAtTheInterval) {
   EXPECT_NE(f.text.find("generate 100/100 frames, 1.00 frames/s, ETA 00:00\n"), std::string::npos) << f.text;
 }
 
-TEST(Progress, ChoosesByWhetherStderrIsATerminal) {
-  EXPECT_EQ(ProgressSink::standard_error().terminal, isatty(2) != 0);
+// stderr swapped for a pseudo-terminal, then for a pipe: the sink sees which, and writes there.
+TEST(Progress, StderrSinkChoosesByWhetherItIsATerminal) {
+  const int saved = dup(STDERR_FILENO);
+  ASSERT_GE(saved, 0);
+  auto with_stderr_on = [&](int fd, int read_end) {
+    std::fflush(stderr);
+    dup2(fd, STDERR_FILENO);
+    const ProgressSink sink = ProgressSink::standard_error();
+    sink.write("xyz");
+    std::fflush(stderr);
+    dup2(saved, STDERR_FILENO);
+    char got[16] = {};
+    EXPECT_EQ(read(read_end, got, 3), 3);
+    EXPECT_STREQ(got, "xyz");
+    return sink.terminal;
+  };
+  int master = -1, slave = -1;
+  ASSERT_EQ(openpty(&master, &slave, nullptr, nullptr, nullptr), 0);
+  EXPECT_TRUE(with_stderr_on(slave, master));
+  close(slave);
+  close(master);
+  int p[2];
+  ASSERT_EQ(pipe(p), 0);
+  EXPECT_FALSE(with_stderr_on(p[1], p[0]));
+  close(p[0]);
+  close(p[1]);
+  close(saved);
 }
 
 }  // namespace
