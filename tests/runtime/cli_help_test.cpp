@@ -18,10 +18,11 @@ namespace {
 using casg::test::CliRun;
 using casg::test::run_casg;
 
-// Every "CASG_..." string the library and CLI sources read (getenv, env_flag, ...); the
-// tests' own variables and compile-time macros (unquoted) are not the user's.
+// Every "CASG_..." name the library and CLI sources pass to a reader of the environment
+// (getenv, env_flag, ...); the tests' own variables, compile-time macros and other strings that
+// begin so (the C API's status names) are not the user's.
 std::set<std::string> variables_in_sources() {
-  const std::regex quoted("\"(CASG_[A-Z0-9_]+)\"");
+  const std::regex quoted("[A-Za-z_]*env[A-Za-z_]*\\(\\s*\"(CASG_[A-Z0-9_]+)\"");
   std::set<std::string> names;
   const fs::path root = CASG_SOURCE_DIR;
   for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
