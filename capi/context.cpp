@@ -77,16 +77,14 @@ casg_status casg_init(const char* model_dir, const casg_context_params* params, 
             "casg_init: params->device_index is " + std::to_string(p.device_index) + " (an index, or -1)");
     require(fs::exists(model_dir), CASG_ERROR_NOT_FOUND, std::string(model_dir) + ": no such model directory");
     model::CasgModel m = as_status(CASG_ERROR_BAD_MODEL, [&] { return model::load_model(model_dir); });
-    // The CLI loads WavLM from the model's wavlm.path; the C API has no such step yet.
-    require(!m.config.has_wavlm(), CASG_ERROR_UNSUPPORTED,
-            std::string(model_dir) + ": the model has a WavLM branch (wavlm.path " + m.config.wavlm_path +
-                "), which the C API does not load yet");
     // Held until every Vulkan object made here, or left behind by a failure, is released.
     std::optional<std::lock_guard<std::recursive_mutex>> lock;
     if (p.backend == CASG_BACKEND_VULKAN) lock.emplace(vulkan_lock());
     const Context ctx = make_context(p);
     auto c = std::make_unique<casg_context>();
     c->state = make_model_state(std::move(m), ctx);
+    ModelState& s = *c->state;
+    s.wavlm = as_status(CASG_ERROR_BAD_MODEL, [&] { return model::load_wavlm_branch(s.ctx, s.model); });
     *out = c.release();
   });
 }

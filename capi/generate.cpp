@@ -58,7 +58,8 @@ casg_status casg_generate(casg_context* ctx, const float* samples, size_t n_samp
     require(max_frames >= *n_frames, CASG_ERROR_BUFFER_TOO_SMALL,
             "casg_generate: frames holds " + std::to_string(max_frames) + " frames, " +
                 std::to_string(*n_frames) + " needed");
-    const model::GenerateOptions opt = generate_options(options, "casg_generate");
+    model::GenerateOptions opt = generate_options(options, "casg_generate");
+    opt.wavlm = s.wavlm.fn();
     check_pcm(s, samples, n_samples, "casg_generate: samples", true);
     const auto style = load_style(s, options ? options->style_bvh : nullptr);
     CallLock lock(ctx->mutex, s.ctx.backend());
@@ -84,7 +85,8 @@ casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* items, size_
                     " needed";
     }
     require(too_small.empty(), CASG_ERROR_BUFFER_TOO_SMALL, too_small);
-    const model::GenerateOptions opt = generate_options(options, "casg_generate_batch");
+    model::GenerateOptions opt = generate_options(options, "casg_generate_batch");
+    opt.wavlm = s.wavlm.fn();
     const auto shared_style = load_style(s, options ? options->style_bvh : nullptr);
     std::vector<std::unique_ptr<motion::Motion>> own_styles;
     std::vector<model::GenerateInput> in;

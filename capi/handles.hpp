@@ -1,7 +1,7 @@
 #pragma once
 // What the C API's opaque handles hold, and the locks that make them safe to share between
 // threads (casg.h "Thread safety"):
-//   ModelState    the loaded model and its weights packed on one backend; shared by a context
+//   ModelState    the loaded model, its weights packed on one backend and its WavLM; shared by a context
 //                 and the streams begun on it, so either may be freed first
 //   casg_context  a ModelState and the Context generation runs on
 //   casg_stream   its own Context and StreamGenerator on the same ModelState
@@ -18,6 +18,7 @@
 #include "kernels/context.hpp"
 #include "model/casg_model.hpp"
 #include "model/pipeline.hpp"
+#include "model/wavlm_branch.hpp"
 
 namespace casg::capi {
 
@@ -28,6 +29,7 @@ struct ModelState {
   model::CasgModel model;
   Context ctx;  // the context's own: generation runs on it
   model::PackedModel packed;
+  model::WavlmBranch wavlm;  // the model's WavLM on ctx, when it has the branch
 };
 
 // Holds the handle's mutex and, on Vulkan, the library-wide one.

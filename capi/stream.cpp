@@ -36,7 +36,9 @@ casg_status casg_stream_begin(casg_context* ctx, const casg_options* options, ca
     require_arg(ctx, "casg_stream_begin", "ctx");
     require_arg(out, "casg_stream_begin", "out");
     const std::shared_ptr<ModelState>& state = ctx->state;
-    // StreamGenerator refuses such a model too; checked here for the status and the file name.
+    // StreamGenerator refuses these models too; checked here for the status and the file name.
+    require(!state->model.config.has_wavlm(), CASG_ERROR_UNSUPPORTED,
+            state->model.dir.string() + ": the model has a WavLM branch, which needs the whole clip: it cannot stream");
     require(!state->model.config.loudness_normalize, CASG_ERROR_UNSUPPORTED,
             state->model.dir.string() +
                 ": the model normalises loudness over the whole clip (audio.loudness_normalize), which "

@@ -15,7 +15,7 @@
 #include "io/run_files.hpp"
 #include "io/wav_stream.hpp"
 #include "model/pipeline.hpp"
-#include "model/wavlm.hpp"
+#include "model/wavlm_branch.hpp"
 #include "motion/bvh.hpp"
 
 namespace casg::cli {
@@ -165,25 +165,8 @@ void add_generate_command(CLI::App& app) {
     Context ctx = device == "cpu" ? Context::cpu() : Context::vulkan();
     model::PackedModel pm = model::pack_model(ctx, cm);
     // The high-level branch: WavLM hidden states of the configured layer.
-    std::unique_ptr<model::WavLMModel> wavlm;
-    model::WavlmHiddenFn wavlm_fn;
-    if (cm.config.has_wavlm()) {
-      const std::string dir = wavlm_dir.empty() ? cm.config.wavlm_path : wavlm_dir;
-      check(std::filesystem::is_directory(dir),
-            dir + ": the model needs WavLM (config wavlm.path) and this is not a directory (use --wavlm DIR)");
-      wavlm = std::make_unique<model::WavLMModel>(model::WavLMModel::load(ctx, dir));
-      check(wavlm->config().hidden == cm.config.wavlm_dim,
-            dir + ": WavLM hidden size " + std::to_string(wavlm->config().hidden) + ", the model expects " +
-                std::to_string(cm.config.wavlm_dim));
-      check(std::abs(wavlm->config().frame_rate() - cm.config.wavlm_rate) < 1e-6,
-            dir + ": WavLM runs at " + std::to_string(wavlm->config().frame_rate()) +
-                " frames/s, the model's config says wavlm.rate " + std::to_string(cm.config.wavlm_rate));
-      // Hidden state `layer`, window by window: memory stays bounded however long the audio.
-      wavlm_fn = [&wavlm, layer = cm.config.wavlm_layer](Context& c, const std::vector<float>& samples) {
-        return wavlm->hidden_state(c, samples, layer);
-      };
-      opt.wavlm = &wavlm_fn;
-    }
+    const model::WavlmBranch wavlm = model::load_wavlm_branch(ctx, cm, wavlm_dir);
+    opt.wavlm = wavlm.fn();
     if (stream) {
       check(jobs.size() == 1, "generate: --stream takes one --audio / --out pair");
       run_stream(cm, pm, ctx, jobs[0].first, jobs[0].second, style.get(), opt, chunk_ms);

@@ -47,7 +47,7 @@ typedef enum casg_status {
   CASG_OK = 0,
   CASG_ERROR_INVALID_ARGUMENT = 1,  /* a NULL pointer, a value out of range, NaN in the PCM */
   CASG_ERROR_NOT_FOUND = 2,         /* a file or directory that does not exist */
-  CASG_ERROR_BAD_MODEL = 3,         /* a model directory casg cannot load (the file named) */
+  CASG_ERROR_BAD_MODEL = 3,         /* a model directory (or its WavLM) casg cannot load (the file named) */
   CASG_ERROR_BAD_AUDIO = 4,         /* undecodable audio, or PCM empty / too short */
   CASG_ERROR_BAD_STYLE = 5,         /* a style BVH unreadable or not on the model's skeleton */
   CASG_ERROR_BUFFER_TOO_SMALL = 6,  /* nothing written; the size needed is returned */
@@ -93,8 +93,8 @@ typedef struct casg_context casg_context;
 
 /* Loads a model directory (config.json, model.safetensors, skeleton.bvh; docs/MODEL.md) onto
  * the backend. params NULL: casg_default_context_params(). On success *out is a new context to
- * release with casg_free(); on failure *out is NULL. Models with a WavLM branch give
- * CASG_ERROR_UNSUPPORTED. */
+ * release with casg_free(); on failure *out is NULL. A model with a WavLM branch loads the WavLM
+ * its config names (wavlm.path), as `casg generate` does without --wavlm. */
 CASG_API casg_status casg_init(const char* model_dir, const casg_context_params* params, casg_context** out);
 /* Releases a context. Streams begun on it keep what they need and stay usable. NULL: no-op. */
 CASG_API void casg_free(casg_context* ctx);
@@ -171,7 +171,8 @@ CASG_API casg_status casg_generate_bvh(casg_context* ctx, const float* samples, 
  * on is there and is queued in the stream; pull takes queued frames out; finish ends the audio
  * and queues the rest. The frames equal casg_generate's on the whole audio (up to float
  * rounding of the mel front end's differently blocked GEMMs: relative error below 1e-5 in the
- * tests). Not for models that normalise loudness over the whole clip (CASG_ERROR_UNSUPPORTED). */
+ * tests). Not for models with a WavLM branch or that normalise loudness over the whole clip
+ * (CASG_ERROR_UNSUPPORTED), as in the CLI. */
 
 typedef struct casg_stream casg_stream;
 

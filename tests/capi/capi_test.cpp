@@ -17,6 +17,7 @@
 #include "io/audio.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
+#include "model/wavlm_branch.hpp"
 #include "motion/bvh.hpp"
 #include "tests/model/casg_helpers.hpp"
 #include "tests/model/model_test_util.hpp"
@@ -437,24 +438,56 @@ TEST(CApi, ExampleProgramWritesTheBvh) {
   EXPECT_FALSE(fs::exists(tiny().dir.path() / "never.bvh"));
 }
 
-// What the C API does not do is a status, not a crash or a wrong result.
-TEST(CApi, WavlmModelsAndLoudnessStreamsAreUnsupported) {
-  test::TempDir dir("capi_unsupported");
-  model::ModelConfig wavlm = test::tiny_config();
-  wavlm.wavlm_path = (dir.path() / "wavlm").string();
-  wavlm.wavlm_dim = 16;
-  model::save_model(dir.path() / "wavlm_model", model::init_model(wavlm, test::tiny_skeleton(4, 40, 5, 5), 5));
+// A model with a WavLM branch loads the WavLM its config names (tests/data's tiny one) and
+// generates as the C++ code does; a missing or mismatched WavLM is a model error naming it.
+TEST(CApi, WavlmModelsLoadTheirWavlm) {
+  test::TempDir dir("capi_wavlm");
+  model::ModelConfig cfg = test::tiny_config();
+  cfg.wavlm_path = std::string(CASG_TEST_DATA) + "/model/wavlm_base";
+  cfg.wavlm_dim = 32;
+  cfg.wavlm_rate = 800;  // the tiny WavLM's convolutions stride 20 samples
+  cfg.wavlm_embed = 4;
+  const fs::path good = dir.path() / "good", missing = dir.path() / "missing", wide = dir.path() / "wide";
+  model::save_model(good, model::init_model(cfg, test::tiny_skeleton(4, 40, 5, 5), 5));
+  const auto pcm = test::sine_audio(1.0, 16000, 4);
+  for (casg_backend b : {CASG_BACKEND_CPU, CASG_BACKEND_VULKAN}) {
+    Ctx c(b, good);
+    Context ctx = backend_context(b);
+    const model::CasgModel m = model::load_model(good);
+    const model::PackedModel pm = model::pack_model(ctx, m);
+    const model::WavlmBranch w = model::load_wavlm_branch(ctx, m);
+    model::GenerateOptions opt;
+    opt.wavlm = w.fn();
+    ASSERT_NE(opt.wavlm, nullptr);
+    const auto ref = model::generate(ctx, pm, {{pcm, nullptr, "w"}}, opt)[0].rows;
+    EXPECT_EQ(c_generate(c.c, pcm, nullptr), ref) << int(b);
+    casg_stream* s = nullptr;
+    const std::string msg = message_of(CASG_ERROR_UNSUPPORTED, casg_stream_begin(c.c, nullptr, &s));
+    EXPECT_NE(msg.find("WavLM"), std::string::npos) << msg;
+  }
+  model::ModelConfig bad = cfg;
+  bad.wavlm_path = (dir.path() / "no_wavlm").string();
+  model::save_model(missing, model::init_model(bad, test::tiny_skeleton(4, 40, 5, 5), 5));
   casg_context* c = nullptr;
-  std::string msg = message_of(CASG_ERROR_UNSUPPORTED, casg_init((dir.path() / "wavlm_model").c_str(), nullptr, &c));
-  EXPECT_NE(msg.find("WavLM"), std::string::npos) << msg;
+  std::string msg = message_of(CASG_ERROR_BAD_MODEL, casg_init(missing.c_str(), nullptr, &c));
+  EXPECT_NE(msg.find(bad.wavlm_path), std::string::npos) << msg;
+  bad = cfg;
+  bad.wavlm_dim = 48;
+  model::save_model(wide, model::init_model(bad, test::tiny_skeleton(4, 40, 5, 5), 5));
+  msg = message_of(CASG_ERROR_BAD_MODEL, casg_init(wide.c_str(), nullptr, &c));
+  EXPECT_NE(msg.find("WavLM hidden size 32, the model expects 48"), std::string::npos) << msg;
   EXPECT_EQ(c, nullptr);
+}
 
+// A stream on a model that normalises loudness over the whole clip is refused, as in the CLI.
+TEST(CApi, LoudnessModelsNormaliseCallerPcmAndDoNotStream) {
+  test::TempDir dir("capi_loud");
   model::ModelConfig loud = test::tiny_config();
   loud.loudness_normalize = true;
   model::save_model(dir.path() / "loud_model", model::init_model(loud, test::tiny_skeleton(4, 40, 5, 5), 5));
   Ctx ctx(CASG_BACKEND_CPU, dir.path() / "loud_model");
   casg_stream* s = reinterpret_cast<casg_stream*>(1);
-  msg = message_of(CASG_ERROR_UNSUPPORTED, casg_stream_begin(ctx.c, nullptr, &s));
+  const std::string msg = message_of(CASG_ERROR_UNSUPPORTED, casg_stream_begin(ctx.c, nullptr, &s));
   EXPECT_NE(msg.find("loudness_normalize"), std::string::npos) << msg;
   EXPECT_EQ(s, nullptr);
   // One-shot generation normalises the whole clip, as the CLI does after decoding a file.
