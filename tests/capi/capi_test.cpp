@@ -329,12 +329,17 @@ TEST(CApi, ModelErrorsNameTheDirectoryOrFile) {
   msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_init(tiny().model.c_str(), &p, &c));
   EXPECT_NE(msg.find("params->backend is 7"), std::string::npos) << msg;
   p = casg_default_context_params();
-  p.device_index = 99;
-  msg = message_of(CASG_ERROR_DEVICE, casg_init(tiny().model.c_str(), &p, &c));
-  EXPECT_NE(msg.find("Vulkan device 99"), std::string::npos) << msg;
   int count = 0;
   ASSERT_EQ(casg_device_count(&count), CASG_OK);
   EXPECT_GE(count, 1);  // lavapipe at least
+  if (count == 1) {     // then index 0 is the device in use (CI: lavapipe alone)
+    p.device_index = 0;
+    ASSERT_EQ(casg_init(tiny().model.c_str(), &p, &c), CASG_OK) << casg_last_error();
+    casg_free(c);
+  }
+  p.device_index = 99;
+  msg = message_of(CASG_ERROR_DEVICE, casg_init(tiny().model.c_str(), &p, &c));
+  EXPECT_NE(msg.find("Vulkan device 99"), std::string::npos) << msg;
 }
 
 TEST(CApi, AudioAndArgumentErrorsNameTheirThing) {
