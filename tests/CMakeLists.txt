@@ -33,7 +33,7 @@ if(TARGET test_capi)
   target_compile_options(example_generate PRIVATE -pedantic -Werror)
   target_link_libraries(example_generate PRIVATE casg_capi)
   target_link_libraries(test_capi PRIVATE casg_capi)
-  add_dependencies(test_capi example_generate)
+  add_dependencies(test_capi example_generate casg)  # its output is compared with the CLI's
   target_compile_definitions(test_capi PRIVATE CASG_EXAMPLE_BINARY="$<TARGET_FILE:example_generate>"
                              CASG_PROJECT_VERSION="${PROJECT_VERSION}")
   if(CASG_SHARED)  # libcasg.so exports the C API's functions and no other symbol

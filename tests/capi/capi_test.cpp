@@ -14,11 +14,13 @@
 #include <vector>
 
 #include "casg/casg.h"
+#include "io/atomic_file.hpp"
 #include "io/audio.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
 #include "model/wavlm_branch.hpp"
 #include "motion/bvh.hpp"
+#include "tests/cli_run.hpp"
 #include "tests/model/casg_helpers.hpp"
 #include "tests/model/model_test_util.hpp"
 
@@ -432,6 +434,12 @@ TEST(CApi, ExampleProgramWritesTheBvh) {
   const motion::Motion m = motion::read_bvh(out);
   EXPECT_EQ(m.frames, int(std::llround(1101333.0 * 30 / 16000))) << text;
   EXPECT_NE(text.find("frames at 30 fps"), std::string::npos) << text;
+  // The same file, byte for byte, as `casg generate` writes on the same (default Vulkan) device.
+  const fs::path cli = tiny().dir.path() / "cli.bvh";
+  const test::CliRun r = test::run_casg("generate --model " + tiny().model.string() + " --audio " + kZeggsWav +
+                                        " --out " + cli.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(io::read_file(cli), io::read_file(out));
   // A missing model: exit 1 and the status, no output.
   const std::string bad = std::string(CASG_EXAMPLE_BINARY) + " /nonexistent/model " + kZeggsWav + " " +
                           (tiny().dir.path() / "never.bvh").string() + " 2>&1";
