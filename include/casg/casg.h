@@ -25,7 +25,8 @@
  *
  * ABI: in 0.x a minor release (0.2 -> 0.3) may change the ABI (the shared library's soname
  * carries MAJOR.MINOR); a patch release does not. Structs may gain fields at the end: initialise
- * them with their casg_default_*() function, never field by field from zero. */
+ * casg_context_params and casg_options with their casg_default_*() function, so that a program
+ * rebuilt against a newer header gets the new fields' defaults. */
 #ifndef CASG_CASG_H
 #define CASG_CASG_H
 
