@@ -1,6 +1,5 @@
 // Contexts: a model directory loaded onto a backend, what it says about itself, and audio
 // decoded for it.
-#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
