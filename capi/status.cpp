@@ -47,6 +47,7 @@ const char* casg_status_name(casg_status status) {
     case CASG_ERROR_OUT_OF_MEMORY: return "CASG_ERROR_OUT_OF_MEMORY";
     case CASG_ERROR_IO: return "CASG_ERROR_IO";
     case CASG_ERROR_FAILED: return "CASG_ERROR_FAILED";
+    case CASG_STATUS_MAX_ENUM: break;
   }
   return "unknown";
 }

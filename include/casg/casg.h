@@ -57,7 +57,10 @@ typedef enum casg_status {
   CASG_ERROR_STATE = 9,             /* e.g. a push to a finished stream */
   CASG_ERROR_OUT_OF_MEMORY = 10,
   CASG_ERROR_IO = 11,               /* an output file that cannot be written */
-  CASG_ERROR_FAILED = 12            /* any other failure; the message says what */
+  CASG_ERROR_FAILED = 12,           /* any other failure; the message says what */
+  /* Not a status: makes the enum int-wide (as Vulkan's _MAX_ENUM), so that any int a C program
+   * passes is a value of the type for the C++ code that reads it. */
+  CASG_STATUS_MAX_ENUM = 0x7fffffff
 } casg_status;
 
 /* "0.2.0": the library's version (the macros above are the header's). */
@@ -74,7 +77,8 @@ CASG_API void casg_free_buffer(void* buffer);
 
 typedef enum casg_backend {
   CASG_BACKEND_VULKAN = 0,  /* GLSL compute kernels on a Vulkan device (Mesa's lavapipe on a CPU) */
-  CASG_BACKEND_CPU = 1      /* the Eigen reference, threaded on the CPU pool */
+  CASG_BACKEND_CPU = 1,     /* the Eigen reference, threaded on the CPU pool */
+  CASG_BACKEND_MAX_ENUM = 0x7fffffff  /* not a backend: int-wide, as CASG_STATUS_MAX_ENUM */
 } casg_backend;
 
 typedef struct casg_context_params {
