@@ -1,30 +1,25 @@
 #pragma once
-// The high-level audio branch of a model whose config names WavLM (config wavlm.path): the WavLM
-// weights, checked against the model's config, and the hidden-state function generate() takes
-// (GenerateOptions::wavlm). casg generate and the Python bindings load it here.
-#include <string>
+// A model's high-level audio branch at generation time: the WavLM it names (config wavlm.path,
+// or a directory given instead), checked against the config (hidden size, frame rate), as the
+// hidden-state function generate() takes. The CLI and the C API both load it here.
+#include <filesystem>
+#include <memory>
 
-#include "kernels/context.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/casg_model.hpp"
 #include "model/wavlm.hpp"
 
 namespace casg::model {
 
-class WavlmBranch {
- public:
-  // `dir`: the WavLM directory, or empty for the config's wavlm.path. Errors name the directory
-  // and what does not match the model (not a directory, hidden size, frame rate).
-  WavlmBranch(Context& ctx, const CasgModel& m, const std::string& dir);
-  WavlmBranch(const WavlmBranch&) = delete;  // hidden() refers to this object
-  WavlmBranch& operator=(const WavlmBranch&) = delete;
-
-  // Hidden state wavlm.layer, window by window: memory stays bounded however long the audio.
-  const WavlmHiddenFn* hidden() const { return &hidden_; }
-
- private:
-  WavLMModel wavlm_;
-  WavlmHiddenFn hidden_;
+struct WavlmBranch {
+  std::unique_ptr<WavLMModel> wavlm;  // null: the model has no WavLM branch
+  WavlmHiddenFn hidden;               // hidden state wavlm.layer, window by window
+  // For GenerateOptions::wavlm: null when there is no branch.
+  const WavlmHiddenFn* fn() const { return wavlm ? &hidden : nullptr; }
 };
+
+// Empty for a model without the branch. `dir` empty: the config's wavlm.path. Errors name the
+// directory and what does not match.
+WavlmBranch load_wavlm_branch(Context& ctx, const CasgModel& m, const std::filesystem::path& dir = {});
 
 }  // namespace casg::model

@@ -161,11 +161,8 @@ void add_generate_command(CLI::App& app) {
     Context ctx = device == "cpu" ? Context::cpu() : Context::vulkan();
     model::PackedModel pm = model::pack_model(ctx, cm);
     // The high-level branch: WavLM hidden states of the configured layer.
-    std::unique_ptr<model::WavlmBranch> wavlm;
-    if (cm.config.has_wavlm()) {
-      wavlm = std::make_unique<model::WavlmBranch>(ctx, cm, wavlm_dir);
-      opt.wavlm = wavlm->hidden();
-    }
+    const model::WavlmBranch wavlm = model::load_wavlm_branch(ctx, cm, wavlm_dir);
+    opt.wavlm = wavlm.fn();
     if (stream) {
       check(jobs.size() == 1, "generate: --stream takes one --audio / --out pair");
       run_stream(cm, pm, ctx, jobs[0].first, jobs[0].second, style.get(), opt, chunk_ms);

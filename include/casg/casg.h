@@ -25,7 +25,8 @@
  *
  * ABI: in 0.x a minor release (0.2 -> 0.3) may change the ABI (the shared library's soname
  * carries MAJOR.MINOR); a patch release does not. Structs may gain fields at the end: initialise
- * them with their casg_default_*() function, never field by field from zero. */
+ * casg_context_params and casg_options with their casg_default_*() function, so that a program
+ * rebuilt against a newer header gets the new fields' defaults. */
 #ifndef CASG_CASG_H
 #define CASG_CASG_H
 
@@ -47,7 +48,7 @@ typedef enum casg_status {
   CASG_OK = 0,
   CASG_ERROR_INVALID_ARGUMENT = 1,  /* a NULL pointer, a value out of range, NaN in the PCM */
   CASG_ERROR_NOT_FOUND = 2,         /* a file or directory that does not exist */
-  CASG_ERROR_BAD_MODEL = 3,         /* a model directory casg cannot load (the file named) */
+  CASG_ERROR_BAD_MODEL = 3,         /* a model directory (or its WavLM) casg cannot load (the file named) */
   CASG_ERROR_BAD_AUDIO = 4,         /* undecodable audio, or PCM empty / too short */
   CASG_ERROR_BAD_STYLE = 5,         /* a style BVH unreadable or not on the model's skeleton */
   CASG_ERROR_BUFFER_TOO_SMALL = 6,  /* nothing written; the size needed is returned */
@@ -56,7 +57,10 @@ typedef enum casg_status {
   CASG_ERROR_STATE = 9,             /* e.g. a push to a finished stream */
   CASG_ERROR_OUT_OF_MEMORY = 10,
   CASG_ERROR_IO = 11,               /* an output file that cannot be written */
-  CASG_ERROR_FAILED = 12            /* any other failure; the message says what */
+  CASG_ERROR_FAILED = 12,           /* any other failure; the message says what */
+  /* Not a status: makes the enum int-wide (as Vulkan's _MAX_ENUM), so that any int a C program
+   * passes is a value of the type for the C++ code that reads it. */
+  CASG_STATUS_MAX_ENUM = 0x7fffffff
 } casg_status;
 
 /* "0.2.0": the library's version (the macros above are the header's). */
@@ -73,7 +77,8 @@ CASG_API void casg_free_buffer(void* buffer);
 
 typedef enum casg_backend {
   CASG_BACKEND_VULKAN = 0,  /* GLSL compute kernels on a Vulkan device (Mesa's lavapipe on a CPU) */
-  CASG_BACKEND_CPU = 1      /* the Eigen reference, threaded on the CPU pool */
+  CASG_BACKEND_CPU = 1,     /* the Eigen reference, threaded on the CPU pool */
+  CASG_BACKEND_MAX_ENUM = 0x7fffffff  /* not a backend: int-wide, as CASG_STATUS_MAX_ENUM */
 } casg_backend;
 
 typedef struct casg_context_params {
@@ -93,8 +98,8 @@ typedef struct casg_context casg_context;
 
 /* Loads a model directory (config.json, model.safetensors, skeleton.bvh; docs/MODEL.md) onto
  * the backend. params NULL: casg_default_context_params(). On success *out is a new context to
- * release with casg_free(); on failure *out is NULL. Models with a WavLM branch give
- * CASG_ERROR_UNSUPPORTED. */
+ * release with casg_free(); on failure *out is NULL. A model with a WavLM branch loads the WavLM
+ * its config names (wavlm.path), as `casg generate` does without --wavlm. */
 CASG_API casg_status casg_init(const char* model_dir, const casg_context_params* params, casg_context** out);
 /* Releases a context. Streams begun on it keep what they need and stay usable. NULL: no-op. */
 CASG_API void casg_free(casg_context* ctx);
@@ -171,7 +176,8 @@ CASG_API casg_status casg_generate_bvh(casg_context* ctx, const float* samples, 
  * on is there and is queued in the stream; pull takes queued frames out; finish ends the audio
  * and queues the rest. The frames equal casg_generate's on the whole audio (up to float
  * rounding of the mel front end's differently blocked GEMMs: relative error below 1e-5 in the
- * tests). Not for models that normalise loudness over the whole clip (CASG_ERROR_UNSUPPORTED). */
+ * tests). Not for models with a WavLM branch or that normalise loudness over the whole clip
+ * (CASG_ERROR_UNSUPPORTED), as in the CLI. */
 
 typedef struct casg_stream casg_stream;
 

@@ -43,7 +43,7 @@ class Model {
           "wavlm: " + dir.string() + " has no WavLM branch (config wavlm.path is empty)");
     std::lock_guard lock(queue());
     pm_ = model::pack_model(ctx_, cm_);
-    if (cm_.config.has_wavlm()) wavlm_ = std::make_unique<model::WavlmBranch>(ctx_, cm_, wavlm);
+    wavlm_ = model::load_wavlm_branch(ctx_, cm_, wavlm);
   }
 
   const model::ModelConfig& config() const { return cm_.config; }
@@ -62,7 +62,7 @@ class Model {
     opt.sem_weight = sem_weight.value_or(-1.0f);
     opt.temperature = temperature;
     opt.seed = seed;
-    opt.wavlm = wavlm_ ? wavlm_->hidden() : nullptr;
+    opt.wavlm = wavlm_.fn();
     std::vector<model::GeneratedMotion> out;
     {
       py::gil_scoped_release unlocked;
@@ -120,7 +120,7 @@ class Model {
   model::CasgModel cm_;
   Context ctx_;
   model::PackedModel pm_;  // refers to cm_, on ctx_
-  std::unique_ptr<model::WavlmBranch> wavlm_;  // models with the high-level branch
+  model::WavlmBranch wavlm_;  // empty for a model without the high-level branch
   std::mutex own_;
 };
 
