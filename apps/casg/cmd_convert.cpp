@@ -21,9 +21,9 @@ void add_convert_command(CLI::App& app) {
   auto a = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "write a BVH in another format: --to glb (glTF 2.0 binary, metres)");
   cmd->add_option("--bvh", a->bvh, "input BVH")->required();
-  cmd->add_option("--out", a->out, "output file")->required();
-  cmd->add_option("--to", a->to, "output format (glb)")->capture_default_str();
-  cmd->add_option("--unit", a->unit, "the BVH's length unit, cm|m|mm (glTF is in metres)")->capture_default_str();
+  cmd->add_option("-o,--out", a->out, "output file")->required();
+  cmd->add_option("--to", a->to, "output format (glb)");
+  cmd->add_option("--unit", a->unit, "the BVH's length unit, cm|m|mm (glTF is in metres)");
   cmd->callback([a] {
     check(a->to == "glb", "convert: --to '" + a->to + "': the formats are glb");
     const double metres_per_unit = unit_to_cm(a->unit) / 100.0;
