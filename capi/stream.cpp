@@ -1,7 +1,11 @@
 // Streams: StreamGenerator behind push / finish, with the frames it makes final queued for pull.
 #include <algorithm>
 #include <cstring>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "capi/handles.hpp"
 #include "capi/options.hpp"
@@ -62,6 +66,52 @@ casg_status casg_stream_push(casg_stream* stream, const float* samples, size_t n
     check_pcm(*stream->state, samples, n_samples, "casg_stream_push: samples", false);
     step(stream, "casg_stream_push", [&] { return stream->gen->push(samples, n_samples); });
     stream->samples += n_samples;
+  });
+}
+
+casg_status casg_stream_push_batch(casg_stream* const* streams, const float* const* samples, const size_t* n_samples,
+                                   size_t n_streams) {
+  return guarded([&] {
+    const char* fn = "casg_stream_push_batch";
+    require(n_streams > 0, CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": n_streams is 0");
+    require_arg(streams, fn, "streams");
+    require_arg(samples, fn, "samples");
+    require_arg(n_samples, fn, "n_samples");
+    std::vector<casg_stream*> order(streams, streams + n_streams);
+    for (size_t i = 0; i < n_streams; ++i)
+      require(order[i], CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": streams[" + std::to_string(i) + "] is NULL");
+    // Locked in address order, so two batches over the same streams cannot deadlock.
+    std::sort(order.begin(), order.end());
+    require(std::adjacent_find(order.begin(), order.end()) == order.end(), CASG_ERROR_INVALID_ARGUMENT,
+            std::string(fn) + ": a stream is named twice");
+    const Backend b = streams[0]->ctx.backend();
+    std::vector<std::unique_lock<std::mutex>> locks;
+    for (casg_stream* s : order) locks.emplace_back(s->mutex);
+    std::optional<std::lock_guard<std::recursive_mutex>> vk;
+    if (b == Backend::vulkan) vk.emplace(vulkan_lock());
+    std::vector<model::StreamGenerator*> gens;
+    std::vector<std::pair<const float*, size_t>> chunks;
+    for (size_t i = 0; i < n_streams; ++i) {
+      casg_stream* s = streams[i];
+      const std::string what = std::string(fn) + ": streams[" + std::to_string(i) + "]";
+      require(s->ctx.backend() == b, CASG_ERROR_INVALID_ARGUMENT, what + " is on another backend than streams[0]");
+      require(!s->finished, CASG_ERROR_STATE, what + " is finished");
+      require(s->failed.empty(), CASG_ERROR_STATE, what + " failed before (" + s->failed + ")");
+      check_pcm(*s->state, samples[i], n_samples[i], std::string(fn) + ": samples[" + std::to_string(i) + "]", false);
+      gens.push_back(s->gen.get());
+      chunks.emplace_back(samples[i], n_samples[i]);
+    }
+    std::vector<model::GeneratedMotion> made;
+    try {
+      made = model::StreamGenerator::push_together(streams[0]->ctx, gens, chunks);
+    } catch (const std::exception& e) {
+      for (size_t i = 0; i < n_streams; ++i) streams[i]->failed = e.what();
+      throw;
+    }
+    for (size_t i = 0; i < n_streams; ++i) {
+      streams[i]->queued.insert(streams[i]->queued.end(), made[i].rows.begin(), made[i].rows.end());
+      streams[i]->samples += n_samples[i];
+    }
   });
 }
 

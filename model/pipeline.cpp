@@ -208,6 +208,9 @@ StreamGenerator::StreamGenerator(Context& ctx, const PackedModel& m, const Gener
   Tensor seed = ctx.zeros({1, c.pose_dims()});
   session_ = ar_begin(ctx, m.generator, &m.sem, c, m.stats, {1e9f}, z, seed, 256, opt.sem && c.sem_enabled,
                       opt.sem_weight);
+  // Nothing stays pending on ctx between calls: push_together records a stream's steps into
+  // another context, which must find its initial state already made.
+  ctx.run();
 }
 
 GeneratedMotion StreamGenerator::push(const float* samples, size_t n) {
@@ -225,6 +228,40 @@ GeneratedMotion StreamGenerator::finish() {
 }
 
 GeneratedMotion StreamGenerator::advance(bool ended) {
+  record(ctx_, ended);
+  if (final_frames(ended) <= emitted_) {
+    ctx_.run();
+    return {};
+  }
+  return take_final(ctx_.read(session_.buf.motion), ended);
+}
+
+std::vector<GeneratedMotion> StreamGenerator::push_together(Context& ctx, const std::vector<StreamGenerator*>& streams,
+                                                            const std::vector<std::pair<const float*, size_t>>& chunks) {
+  check(streams.size() == chunks.size(), "stream: push_together takes one chunk per stream");
+  std::vector<const Tensor*> reads;
+  std::vector<size_t> reading;  // the streams with frames to take, in reads' order
+  for (size_t i = 0; i < streams.size(); ++i) {
+    StreamGenerator& s = *streams[i];
+    check(!s.finished_, "stream: push after finish");
+    s.samples_.insert(s.samples_.end(), chunks[i].first, chunks[i].first + chunks[i].second);
+    s.record(ctx, false);
+    if (s.final_frames(false) > s.emitted_) {
+      reads.push_back(&s.session_.buf.motion);
+      reading.push_back(i);
+    }
+  }
+  std::vector<GeneratedMotion> out(streams.size());
+  if (reads.empty()) {
+    ctx.run();
+    return out;
+  }
+  const std::vector<std::vector<float>> motions = ctx.read(reads);
+  for (size_t k = 0; k < reading.size(); ++k) out[reading[k]] = streams[reading[k]]->take_final(motions[k], false);
+  return out;
+}
+
+void StreamGenerator::record(Context& rec, bool ended) {
   const ModelConfig& c = m_.model->config;
   const int64_t F = c.mel_features(), pad = c.audio_pad(), n = int64_t(samples_.size());
   // 1. STFT frames whose whole window has arrived (all of them at the end).
@@ -258,19 +295,19 @@ GeneratedMotion StreamGenerator::advance(bool ended) {
   if (gen_ready > g0) {
     const int64_t count = gen_ready - g0 + 2 * pad;
     const std::vector<float> w = gather_window(feats_, 0, ended ? feat_done_ : int64_t(1) << 40, F, g0 - pad, count);
-    Tensor x = ctx_.from({1, F, count}, w), audio = ctx_.zeros({1, c.audio_dim, gen_ready - g0});
-    audio_low_forward(ctx_, m_.audio, x, 0, audio);
-    ar_run(ctx_, m_.generator, &m_.sem, session_, audio);
-    ctx_.run();
+    Tensor x = rec.from({1, F, count}, w), audio = rec.zeros({1, c.audio_dim, gen_ready - g0});
+    audio_low_forward(rec, m_.audio, x, 0, audio);
+    ar_run(rec, m_.generator, &m_.sem, session_, audio);
   }
-  // 4. Frames that SEM will not touch again.
-  const int64_t final_frames = ended ? session_.done : sem_final_frames(session_);
-  GeneratedMotion g;
-  if (final_frames > emitted_) {
-    const std::vector<float> motion = ctx_.read(session_.buf.motion);
-    g = extract(motion, session_.dims, 0, emitted_, final_frames);
-    emitted_ = final_frames;
-  }
+}
+
+// 4. Frames that SEM will not touch again.
+int64_t StreamGenerator::final_frames(bool ended) const { return ended ? session_.done : sem_final_frames(session_); }
+
+GeneratedMotion StreamGenerator::take_final(const std::vector<float>& motion, bool ended) {
+  const int64_t last = final_frames(ended);
+  GeneratedMotion g = extract(motion, session_.dims, 0, emitted_, last);
+  emitted_ = last;
   return g;
 }
 

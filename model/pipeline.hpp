@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/audio.hpp"
@@ -68,8 +69,18 @@ class StreamGenerator {
   GeneratedMotion finish();  // end of stream: everything left
   int64_t frames_out() const { return emitted_; }
 
+  // push() on several streams at once, chunks[i] to streams[i]: their work and the read back of
+  // their motion are recorded into `ctx` and submitted once (Vulkan), one wait for n streams
+  // instead of n. Each stream's frames equal its own push() (the same kernels in the same
+  // order); the streams may use different models of one backend.
+  static std::vector<GeneratedMotion> push_together(Context& ctx, const std::vector<StreamGenerator*>& streams,
+                                                    const std::vector<std::pair<const float*, size_t>>& chunks);
+
  private:
   GeneratedMotion advance(bool ended);
+  void record(Context& rec, bool ended);  // steps 1-3 of advance, recorded into rec
+  int64_t final_frames(bool ended) const;
+  GeneratedMotion take_final(const std::vector<float>& motion, bool ended);
   Context& ctx_;
   const PackedModel& m_;
   GenerateOptions opt_;

@@ -43,4 +43,9 @@ fi
 cmake -S . -B build-shared -DCMAKE_BUILD_TYPE=Release -DCASG_SHARED=ON -DCASG_BUILD_TESTS=OFF > /dev/null
 cmake --build build-shared -j2 --target casg_capi > /dev/null
 cmake --install build-shared --prefix "$tmp/shared" --component library > /dev/null
+# libcasg.so exports the C API and nothing else.
+if nm -D --defined-only "$tmp/shared/lib/libcasg.so" | grep -v ' casg_'; then
+  echo "check_install: libcasg.so exports symbols outside the C API (above)" >&2
+  exit 1
+fi
 check_library "$tmp/shared" shared

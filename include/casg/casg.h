@@ -185,6 +185,14 @@ typedef struct casg_stream casg_stream;
 CASG_API casg_status casg_stream_begin(casg_context* ctx, const casg_options* options, casg_stream** out);
 /* Appends n_samples of PCM at the model's rate (n_samples 0 is allowed). */
 CASG_API casg_status casg_stream_push(casg_stream* stream, const float* samples, size_t n_samples);
+/* casg_stream_push on n_streams streams at once, samples[i] (n_samples[i] of them) to
+ * streams[i]: on Vulkan their work is one submission, so one wait serves them all (each stream's
+ * kernels still run as its own dispatches: this saves submissions, not arithmetic). The frames
+ * queued equal those of a casg_stream_push on each. The streams must be distinct, unfinished and
+ * on one backend (they may come from different contexts and models); a failure leaves every
+ * stream of the call failed. */
+CASG_API casg_status casg_stream_push_batch(casg_stream* const* streams, const float* const* samples,
+                                            const size_t* n_samples, size_t n_streams);
 /* Ends the audio: every remaining frame is queued. The whole stream must hold enough audio for a
  * generation (CASG_ERROR_BAD_AUDIO otherwise). Push and finish after finish: CASG_ERROR_STATE. */
 CASG_API casg_status casg_stream_finish(casg_stream* stream);

@@ -202,6 +202,93 @@ TEST_P(CApiBackends, StreamEqualsOneShot) {
   }
 }
 
+// Three streams of different lengths, options and chunk sizes, pushed together call by call,
+// queue exactly the frames each queues pushed alone (the same kernels, one submission).
+TEST_P(CApiBackends, StreamBatchEqualsEachStreamAlone) {
+  Ctx c(GetParam());
+  const int D = c.dims();
+  const std::string style_path = tiny().style.string();
+  std::vector<casg_options> opts(3, casg_default_options());
+  opts[1].sem = 0;
+  opts[2].style_bvh = style_path.c_str();
+  opts[2].temperature = 0.5f;
+  opts[2].seed = 4;
+  const std::vector<std::vector<float>> pcm = {test::sine_audio(2.3, 16000, 8), test::sine_audio(1.4, 16000, 2),
+                                               test::sine_audio(1.9, 16000, 5)};
+  const size_t chunk[3] = {1234, 800, 2000};
+  auto begin = [&](std::vector<casg_stream*>& s) {
+    s.assign(3, nullptr);
+    for (size_t i = 0; i < 3; ++i) ASSERT_EQ(casg_stream_begin(c.c, &opts[i], &s[i]), CASG_OK) << casg_last_error();
+  };
+  auto drain = [&](casg_stream* s, std::vector<float>& rows) {
+    size_t pending = 0, n = 0;
+    ASSERT_EQ(casg_stream_pending(s, &pending), CASG_OK);
+    std::vector<float> buf(pending * size_t(D));
+    ASSERT_EQ(casg_stream_pull(s, buf.data(), pending, &n), CASG_OK);
+    rows.insert(rows.end(), buf.begin(), buf.end());
+  };
+  std::vector<casg_stream*> alone, together;
+  begin(alone);
+  begin(together);
+  std::vector<std::vector<float>> want(3), got(3);
+  size_t calls_with_frames = 0;
+  for (size_t step = 0;; ++step) {
+    std::vector<const float*> ptr(3);
+    std::vector<size_t> len(3);
+    bool any = false;
+    for (size_t i = 0; i < 3; ++i) {
+      const size_t at = std::min(step * chunk[i], pcm[i].size());
+      ptr[i] = pcm[i].data() + at;
+      len[i] = std::min(chunk[i], pcm[i].size() - at);  // 0 once a stream's audio is all pushed
+      any = any || len[i] > 0;
+    }
+    if (!any) break;
+    for (size_t i = 0; i < 3; ++i) ASSERT_EQ(casg_stream_push(alone[i], ptr[i], len[i]), CASG_OK) << casg_last_error();
+    ASSERT_EQ(casg_stream_push_batch(together.data(), ptr.data(), len.data(), 3), CASG_OK) << casg_last_error();
+    size_t before = got[0].size() + got[1].size() + got[2].size();
+    for (size_t i = 0; i < 3; ++i) {
+      drain(alone[i], want[i]);
+      drain(together[i], got[i]);
+    }
+    calls_with_frames += got[0].size() + got[1].size() + got[2].size() > before;
+  }
+  EXPECT_GT(calls_with_frames, 3u);  // frames came out along the way, not only at the end
+  for (size_t i = 0; i < 3; ++i) {
+    ASSERT_EQ(casg_stream_finish(alone[i]), CASG_OK) << casg_last_error();
+    ASSERT_EQ(casg_stream_finish(together[i]), CASG_OK) << casg_last_error();
+    drain(alone[i], want[i]);
+    drain(together[i], got[i]);
+    ASSERT_FALSE(want[i].empty());
+    EXPECT_EQ(got[i], want[i]) << "stream " << i;
+  }
+  // A finished stream, a stream named twice, a NULL one: refused, naming it.
+  const float* p[2] = {pcm[0].data(), pcm[0].data()};
+  const size_t n[2] = {100, 100};
+  EXPECT_NE(message_of(CASG_ERROR_STATE, casg_stream_push_batch(together.data(), p, n, 1)).find("streams[0] is finished"),
+            std::string::npos);
+  casg_stream* fresh = nullptr;
+  ASSERT_EQ(casg_stream_begin(c.c, nullptr, &fresh), CASG_OK);
+  casg_stream* twice[2] = {fresh, fresh};
+  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(twice, p, n, 2)).find("named twice"),
+            std::string::npos);
+  casg_stream* with_null[2] = {fresh, nullptr};
+  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(with_null, p, n, 2)).find("streams[1] is NULL"),
+            std::string::npos);
+  // Streams of another backend cannot share a submission.
+  Ctx other(GetParam() == CASG_BACKEND_CPU ? CASG_BACKEND_VULKAN : CASG_BACKEND_CPU);
+  casg_stream* foreign = nullptr;
+  ASSERT_EQ(casg_stream_begin(other.c, nullptr, &foreign), CASG_OK);
+  casg_stream* mixed[2] = {fresh, foreign};
+  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(mixed, p, n, 2)).find("another backend"),
+            std::string::npos);
+  casg_stream_free(foreign);
+  casg_stream_free(fresh);
+  for (size_t i = 0; i < 3; ++i) {
+    casg_stream_free(alone[i]);
+    casg_stream_free(together[i]);
+  }
+}
+
 TEST_P(CApiBackends, BatchEqualsItemsAlone) {
   Ctx c(GetParam());
   const size_t D = size_t(c.dims());
