@@ -6,6 +6,7 @@
 #include "capi/status.hpp"
 #include "io/audio.hpp"
 #include "model/audio_encoder.hpp"
+#include "model/pipeline.hpp"
 
 namespace casg::capi {
 
@@ -45,12 +46,9 @@ void check_pcm(const ModelState& s, const float* samples, size_t n, const std::s
 }
 
 std::vector<float> model_pcm(const ModelState& s, const float* samples, size_t n) {
-  const model::ModelConfig& c = s.model.config;
-  io::Audio a;
-  a.sample_rate = c.sample_rate;
-  a.samples.assign(samples, samples + n);
-  if (c.loudness_normalize) io::normalize_loudness(a, c.loudness_lufs);
-  return std::move(a.samples);
+  io::Audio a{s.model.config.sample_rate, std::vector<float>(samples, samples + n)};
+  return as_status(CASG_ERROR_BAD_AUDIO,
+                   [&] { return model::prepare_model_audio(std::move(a), s.model.config, "samples").samples; });
 }
 
 }  // namespace casg::capi

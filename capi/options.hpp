@@ -23,7 +23,7 @@ std::unique_ptr<motion::Motion> load_style(const ModelState& s, const char* path
 void check_pcm(const ModelState& s, const float* samples, size_t n, const std::string& what, bool whole);
 
 // A clip of caller PCM as generation takes it: loudness-normalised when the model's config says
-// so (the CLI does it to every decoded file, model::load_model_audio), else as given.
+// so, by the rule the CLI applies to every decoded file (model::prepare_model_audio).
 std::vector<float> model_pcm(const ModelState& s, const float* samples, size_t n);
 
 }  // namespace casg::capi

@@ -239,11 +239,11 @@ GeneratedMotion StreamGenerator::advance(bool ended) {
 std::vector<GeneratedMotion> StreamGenerator::push_together(Context& ctx, const std::vector<StreamGenerator*>& streams,
                                                             const std::vector<std::pair<const float*, size_t>>& chunks) {
   check(streams.size() == chunks.size(), "stream: push_together takes one chunk per stream");
+  for (const StreamGenerator* s : streams) check(!s->finished_, "stream: push after finish");
   std::vector<const Tensor*> reads;
   std::vector<size_t> reading;  // the streams with frames to take, in reads' order
   for (size_t i = 0; i < streams.size(); ++i) {
     StreamGenerator& s = *streams[i];
-    check(!s.finished_, "stream: push after finish");
     s.samples_.insert(s.samples_.end(), chunks[i].first, chunks[i].first + chunks[i].second);
     s.record(ctx, false);
     if (s.final_frames(false) > s.emitted_) {
