@@ -89,9 +89,9 @@ def test_input_conversions(vulkan_model, speech):
     np.testing.assert_array_equal(vulkan_model.generate(doubled[::2], 16000), want)
 
 
-def test_generation_releases_the_gil(cpu_model, speech):
-    pcm = np.tile(speech[1], 6)  # 24 s (0.8 s to generate here): long enough to see the main thread run
-    t = threading.Thread(target=cpu_model.generate, args=(pcm, 16000))
+def main_thread_gaps_during(generate, pcm):
+    """Runs generate(pcm, 16000) on a thread; returns (its time, the main thread's longest stall)."""
+    t = threading.Thread(target=generate, args=(pcm, 16000))
     # The clock starts before start(): a thread that held the GIL throughout would stall the main
     # thread inside start() (checked against ctypes.PyDLL's usleep, which holds it: a 1 s gap).
     start = last = time.perf_counter()
@@ -104,7 +104,17 @@ def test_generation_releases_the_gil(cpu_model, speech):
             break
     elapsed = time.perf_counter() - start
     t.join()
-    assert elapsed > 0.2, "the generation was too short to tell"
+    return elapsed, longest
+
+
+def test_generation_releases_the_gil(cpu_model, speech):
+    # The speech is made longer until its generation takes long enough to tell a stall from the
+    # scheduler's noise on this machine (24 s of speech took 0.8 s here and 0.2 s on CI).
+    for tiles in (6, 24, 96):
+        elapsed, longest = main_thread_gaps_during(cpu_model.generate, np.tile(speech[1], tiles))
+        if elapsed > 0.2:
+            break
+    assert elapsed > 0.2, f"{4 * tiles} s of speech took only {elapsed:.3f} s: too short to tell"
     assert longest < 0.5 * elapsed, f"the main thread stalled {longest:.3f} s of {elapsed:.3f} s"
 
 
