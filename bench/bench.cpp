@@ -44,6 +44,7 @@ std::vector<Result> run_cases(const std::vector<Case>& cases, int reps, int roun
         best = std::min(best, now_us() - t0);
       }
       out.push_back(make_result(c, "vulkan", best / reps));
+      if (c.variant) out.back().variant = c.variant(gpu);
     }
     if (c.cpu) {
       Context cpu = Context::cpu();
@@ -64,15 +65,16 @@ std::vector<Result> run_cases(const std::vector<Case>& cases, int reps, int roun
 std::string format_table(const std::vector<Result>& results) {
   std::string s;
   char line[256];
-  std::snprintf(line, sizeof line, "%-10s %-22s %-7s %12s %10s %9s %8s\n", "kernel", "shape",
-                "backend", "us", "GFLOP/s", "GB/s", "of copy");
+  std::snprintf(line, sizeof line, "%-12s %-22s %-7s %12s %10s %9s %8s  %s\n", "kernel", "shape",
+                "backend", "us", "GFLOP/s", "GB/s", "of copy", "variant");
   s += line;
   for (const auto& r : results) {
     const double f = of_copy(results, r);
     char frac[16] = "-";
     if (f > 0) std::snprintf(frac, sizeof frac, "%.0f%%", 100 * f);
-    std::snprintf(line, sizeof line, "%-10s %-22s %-7s %12.1f %10.2f %9.2f %8s\n", r.name.c_str(),
-                  r.shape.c_str(), r.backend.c_str(), r.us, r.gflops, r.gbps, frac);
+    std::snprintf(line, sizeof line, "%-12s %-22s %-7s %12.1f %10.2f %9.2f %8s  %s\n",
+                  r.name.c_str(), r.shape.c_str(), r.backend.c_str(), r.us, r.gflops, r.gbps, frac,
+                  r.variant.c_str());
     s += line;
   }
   return s;
@@ -82,7 +84,8 @@ std::string to_json(const std::vector<Result>& results) {
   nlohmann::json arr = nlohmann::json::array();
   for (const auto& r : results)
     arr.push_back({{"name", r.name}, {"shape", r.shape}, {"backend", r.backend}, {"us", r.us},
-                   {"gflops", r.gflops}, {"gbps", r.gbps}, {"of_copy", of_copy(results, r)}});
+                   {"gflops", r.gflops}, {"gbps", r.gbps}, {"of_copy", of_copy(results, r)},
+                   {"variant", r.variant}});
   return arr.dump(2) + "\n";
 }
 

@@ -12,6 +12,7 @@ namespace casg::bench {
 struct Result {
   std::string name, shape, backend;  // backend: "vulkan" or "cpu"
   double us = 0, gflops = 0, gbps = 0;
+  std::string variant;  // the kernel variant that ran (Vulkan), or empty
 };
 
 struct Case {
@@ -20,6 +21,8 @@ struct Case {
   // Builds inputs on a context and returns the op to time (recorded or run once per call).
   std::function<std::function<void()>(Context&)> setup;
   bool cpu = true;  // also time the CPU reference
+  // The variant the case runs on a Vulkan context (kernels/variants.hpp), if it has variants.
+  std::function<std::string(Context&)> variant;
 };
 
 // Vulkan: `reps` copies recorded into one sequence, submitted (best of `rounds`) and divided;

@@ -1,11 +1,13 @@
 #include "bench/kernel_cases.hpp"
 
 #include <algorithm>
-#include <optional>
+#include <functional>
 
 #include "kernels/attention.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/gemm.hpp"
+#include "kernels/gemv_packed.hpp"
+#include "kernels/tuner.hpp"
 #include "kernels/vq.hpp"
 #include "runtime/kernel.hpp"
 
@@ -18,14 +20,22 @@ std::vector<float> filled(int64_t n, float seed) {
   return v;
 }
 
+// The device's variants, changed by `force` (kernels/variants.hpp): a benchmark of one variant.
+using Force = std::function<void(KernelVariants&)>;
+KernelVariants forced(Context& ctx, const Force& force) {
+  KernelVariants v = device_variants(ctx);
+  if (force) force(v);
+  return v;
+}
+
 // C[M,N] = A[M,K]·B: B is [K,N] (the GEMM layout of linear weights) or, with rows_b, [N,K]
-// (the PyTorch layout that the GEMV path streams for few rows). Without a variant, the one gemm()
-// picks for the device; with one, that variant on Vulkan only (the CPU path has no variants).
+// (the PyTorch layout that the GEMV path streams for few rows). With the device's variants, or
+// those `force` sets (on Vulkan only: the CPU path has none).
 Case gemm_case(const char* name, int64_t M, int64_t N, int64_t K, bool rows_b = false,
-               std::optional<GemmVariant> variant = std::nullopt) {
+               Force force = {}) {
   Case c;
   c.name = name;
-  c.cpu = !variant;
+  c.cpu = !force;
   c.shape = std::to_string(M) + "x" + std::to_string(N) + "x" + std::to_string(K);
   c.flops = 2.0 * M * N * K;
   c.bytes = 4.0 * (M * K + K * N + M * N);
@@ -33,10 +43,35 @@ Case gemm_case(const char* name, int64_t M, int64_t N, int64_t K, bool rows_b = 
     Tensor a = ctx.from({M, K}, filled(M * K, 0)), b = ctx.from({K, N}, filled(K * N, 0.1f));
     Tensor out = ctx.zeros({M, N});
     const GemmArgs g{.M = M, .N = N, .K = K, .trans_b = rows_b};
-    if (variant)
-      return [&ctx, a, b, out, g, v = *variant]() mutable { gemm(ctx, a, b, Tensor(), out, g, v); };
-    return [&ctx, a, b, out, g]() mutable { gemm(ctx, a, b, Tensor(), out, g); };
+    if (ctx.is_cpu()) return [&ctx, a, b, out, g]() mutable { gemm(ctx, a, b, Tensor(), out, g); };
+    return [&ctx, a, b, out, g, v = forced(ctx, force)]() mutable {
+      gemm(ctx, a, b, Tensor(), out, g, v);
+    };
   };
+  c.variant = [=](Context& ctx) {
+    const KernelVariants v = forced(ctx, force);
+    return rows_b && takes_gemv_path(M) ? v.gemv_for(WeightFormat::f32, M).name() : v.gemm.name();
+  };
+  return c;
+}
+
+// gemm_case's GEMV (few rows, B [N,K]) on weights packed as f16 or q8: the same product with
+// fewer bytes per weight. The bytes are what it reads: packed weights, scales, A, C.
+Case gemv_packed_case(const char* name, int64_t M, int64_t N, int64_t K, WeightFormat format) {
+  Case c;
+  c.name = name;
+  c.shape = std::to_string(M) + "x" + std::to_string(N) + "x" + std::to_string(K);
+  c.flops = 2.0 * M * N * K;
+  const double per_weight = format == WeightFormat::f16 ? 2.0 : 1.0 + 4.0 / kQ8Block;
+  c.bytes = per_weight * N * K + 4.0 * (M * K + M * N);
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    const auto w = filled(N * K, 0.1f);
+    auto packed = std::make_shared<PackedMatrix>(pack_matrix(ctx, quantize(w.data(), N, K, format)));
+    Tensor a = ctx.from({M, K}, filled(M * K, 0)), out = ctx.zeros({M, N});
+    const GemmArgs g{.M = M, .N = N, .K = K};
+    return [&ctx, a, packed, out, g]() mutable { gemv_packed(ctx, a, *packed, Tensor(), out, g); };
+  };
+  c.variant = [=](Context& ctx) { return device_variants(ctx).gemv_for(format, M).name(); };
   return c;
 }
 
@@ -125,6 +160,12 @@ Case dispatch_case() {
   return c;
 }
 
+constexpr GemmVariant kRegister16x4{GemmFamily::register_tiles, false, 16, 4};
+constexpr GemmVariant kTiled{GemmFamily::shared_tiles, false, 16, 4};
+Force set_gemm(GemmVariant g) {
+  return [g](KernelVariants& v) { v.gemm = g; };
+}
+
 }  // namespace
 
 std::vector<Case> kernel_cases() {
@@ -132,11 +173,17 @@ std::vector<Case> kernel_cases() {
       gemm_case("gemm", 1024, 1024, 1024),
       gemm_case("gemm", 256, 3072, 2286),  // the GRU input projection over 256 frames
       gemm_case("gemv", 1, 3072, 1024, true),    // one GRU recurrent step at batch 1
+      gemv_packed_case("gemv_f16", 1, 3072, 1024, WeightFormat::f16),
+      gemv_packed_case("gemv_q8", 1, 3072, 1024, WeightFormat::q8),
       // both GEMM variants, whatever the device's default (kernels/gemm.hpp)
-      gemm_case("gemm_reg", 1024, 1024, 1024, false, GemmVariant::register_tiles),
-      gemm_case("gemm_tiled", 1024, 1024, 1024, false, GemmVariant::shared_tiles),
-      gemm_case("gemm_reg", 256, 3072, 2286, false, GemmVariant::register_tiles),
-      gemm_case("gemm_tiled", 256, 3072, 2286, false, GemmVariant::shared_tiles),
+      // the variants the tuner replaced, whatever the device runs: the register kernel with
+      // storage loads at 16 x 4 (the default before texels and tuning), the shared-memory tiles
+      gemm_case("gemv_storage", 1, 3072, 1024, true,
+                [](KernelVariants& v) { v.gemv_for(WeightFormat::f32, 1).texels = false; }),
+      gemm_case("gemm_16x4", 1024, 1024, 1024, false, set_gemm(kRegister16x4)),
+      gemm_case("gemm_tiled", 1024, 1024, 1024, false, set_gemm(kTiled)),
+      gemm_case("gemm_16x4", 256, 3072, 2286, false, set_gemm(kRegister16x4)),
+      gemm_case("gemm_tiled", 256, 3072, 2286, false, set_gemm(kTiled)),
       conv1d_case(64, 31, 512),
       attention_case(4, 64, 256),
       vq_case(4096, 512, 256),

@@ -143,7 +143,7 @@ Tensor Context::ones(int64_t n) {
 }
 
 const vk::Buffer& Context::dummy() {
-  if (!dummy_.valid()) dummy_ = device().allocator().allocate(4);
+  if (!dummy_.valid()) dummy_ = device().allocator().allocate(16);  // one texel
   return dummy_;
 }
 

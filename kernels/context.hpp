@@ -49,7 +49,7 @@ class Context {
   size_t dispatched() const { return dispatched_; }
   size_t submitted() const { return submitted_; }
 
-  // A 4-byte buffer bound where a kernel's optional input is absent.
+  // A 16-byte buffer (one texel) bound where a kernel's optional input is absent.
   const vk::Buffer& dummy();
   // A tensor of at least n ones (cached), e.g. to sum rows with a GEMM.
   Tensor ones(int64_t n);

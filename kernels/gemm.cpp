@@ -2,12 +2,12 @@
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <cstdlib>
 #include <string>
 
 #include "core/error.hpp"
 #include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
+#include "kernels/tuner.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -30,39 +30,44 @@ struct GemmPush {
 // long products run as K slices accumulated with beta = 1.
 constexpr int64_t kMaxSliceK = 16384;
 
-// Which shader variant computes this product (shaders/CMakeLists.txt lists them), and the block
-// of C one workgroup computes: tile_m rows x tile_n columns, or tile_n outputs for gemv.
+// Which shader computes this product (shaders/CMakeLists.txt lists them), with which
+// specialisation constants, and the block of C one workgroup computes: tile_m rows x tile_n
+// columns, or tile_n outputs for gemv.
 struct KernelChoice {
-  const char* name;
+  std::string name;
+  std::vector<uint32_t> spec;
   uint32_t tile_m, tile_n;
-  bool gemv;   // a 1-D grid over N
-  bool lanes;  // takes the subgroup lane count as constant 0
+  bool gemv;  // a 1-D grid over N
 };
 
-// gemm_tiled.comp's workgroup: 16 x 16 invocations for a 64 x 64 tile.
-constexpr uint32_t kTiledInvocations = 256, kTiledTile = 64;
+// gemm_tiled.comp's 64 x 64 tile.
+constexpr uint32_t kTiledTile = 64;
 
-KernelChoice choose_kernel(const GemmArgs& g, GemmVariant variant, uint32_t sg) {
+// b_texels: B's buffer can be read as texels on this device.
+KernelChoice choose_kernel(const GemmArgs& g, const KernelVariants& v, uint32_t sg, bool b_texels) {
   const bool vec4_k = g.K % 4 == 0 && g.a_offset % 4 == 0 && g.b_offset % 4 == 0;
   // few rows against a [N,K] matrix: streamed rows
   if (g.trans_b && takes_gemv_path(g.M) && vec4_k) {
-    if (g.M == 1) return {"gemv_m1", 1, 8, true, true};
-    if (g.M == 2) return {"gemv_m2", 2, 8, true, true};
-    if (g.M <= 4) return {"gemv_m4", 4, 4, true, true};
-    return {"gemv_m8", 8, 4, true, true};
+    const GemvVariant& gv = v.gemv_for(WeightFormat::f32, g.M);
+    const bool texels = gv.texels && b_texels;
+    const std::string rows = std::to_string(kGemvBuckets[size_t(gemv_bucket(g.M))]);
+    return {(texels ? "gemv_texels_m" : "gemv_m") + rows, {sg, gv.rows}, 1, gv.rows, true};
   }
-  if (variant == GemmVariant::shared_tiles) {
+  if (v.gemm.family == GemmFamily::shared_tiles) {
     const char* name = g.trans_a ? "gemm_tiled_ta" : g.trans_b ? "gemm_tiled_tb" : "gemm_tiled";
-    return {name, kTiledTile, kTiledTile, false, false};
+    return {name, {}, kTiledTile, kTiledTile, false};
   }
-  // gemm.comp: 16 rows x TN column groups per lane (16 x 8 floats, or 16 x 4 vec4s).
-  if (g.trans_b) return {"gemm_tb", 16, sg * 8, false, true};
+  // gemm.comp: 16 rows x 8 floats per lane for the layouts of gradients, the variant's tile of
+  // vec4s for the forward products.
+  if (g.trans_b) return {"gemm_tb", {sg}, 16, sg * 8, false};
   const bool vec4_n = g.N % 4 == 0 && g.b_offset % 4 == 0;
   if (g.trans_a)  // weight gradients dW = dYᵀX
-    return vec4_n ? KernelChoice{"gemm_ta_v4", 16, sg * 16, false, true}
-                  : KernelChoice{"gemm_ta", 16, sg * 8, false, true};
-  return vec4_n ? KernelChoice{"gemm_v4", 16, sg * 16, false, true}
-                : KernelChoice{"gemm", 16, sg * 8, false, true};
+    return vec4_n ? KernelChoice{"gemm_ta_v4", {sg}, 16, sg * 16, false}
+                  : KernelChoice{"gemm_ta", {sg}, 16, sg * 8, false};
+  if (!vec4_n) return {"gemm", {sg}, 16, sg * 8, false};
+  const GemmVariant& gv = v.gemm;
+  return {gv.texels && b_texels ? "gemm_v4_texels" : "gemm_v4", {sg, gv.rows, gv.groups}, gv.rows,
+          sg * gv.groups * 4, false};
 }
 
 // Rows [m0, m0 + mb) x columns [n0, n0 + nb) of C, whole: beta·C + bias, then the product
@@ -119,27 +124,14 @@ void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const
   });
 }
 
-GemmVariant gemm_variant(const vk::DeviceInfo& device) {
-  const char* env = std::getenv("CASG_GEMM");
-  const std::string want = env ? env : "";
-  if (want == "register") return GemmVariant::register_tiles;
-  if (want == "tiled") return GemmVariant::shared_tiles;
-  check(want.empty(), "CASG_GEMM=" + want + ": expected register or tiled");
-  const bool gpu = device.type != "cpu" && device.max_workgroup_invocations >= kTiledInvocations;
-  return gpu ? GemmVariant::shared_tiles : GemmVariant::register_tiles;
-}
-
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& g) {
-  if (ctx.is_cpu()) return gemm(ctx, a, b, bias, c, g, GemmVariant::register_tiles);
-  // One device per process: its variant is chosen once, not read from the environment at
-  // every product of a generation's frame loop. (The CPU context never creates a device.)
-  static const GemmVariant device_variant = gemm_variant(ctx.device().info());
-  gemm(ctx, a, b, bias, c, g, device_variant);
+  if (ctx.is_cpu()) return gemm(ctx, a, b, bias, c, g, KernelVariants{});
+  gemm(ctx, a, b, bias, c, g, device_variants(ctx));
 }
 
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
-          const GemmArgs& g, GemmVariant variant) {
+          const GemmArgs& g, const KernelVariants& variants) {
   check(!(g.trans_a && g.trans_b), "gemm: trans_a and trans_b together are not supported");
   const int64_t ldc = g.ldc ? g.ldc : g.N;
   check(ldc >= g.N, "gemm: ldc smaller than N");
@@ -164,17 +156,18 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
     return;
   }
   if (g.M == 0 || g.N == 0) return;
-  const vk::DeviceInfo& info = ctx.device().info();
-  check(variant != GemmVariant::shared_tiles || info.max_workgroup_invocations >= kTiledInvocations,
+  vk::Device& device = ctx.device();
+  check(variants.gemm.family != GemmFamily::shared_tiles ||
+            device.info().max_workgroup_invocations >= kTiledGemmInvocations,
         [&] {
-          return "gemm: the tiled variant needs " + std::to_string(kTiledInvocations) +
-                 " invocations per workgroup, " + info.name + " allows " +
-                 std::to_string(info.max_workgroup_invocations);
+          return "gemm: the tiled variant needs " + std::to_string(kTiledGemmInvocations) +
+                 " invocations per workgroup, " +
+                 device.info().name + " allows " +
+                 std::to_string(device.info().max_workgroup_invocations);
         });
-  const uint32_t sg = ctx.device().subgroup_lanes();
-  const KernelChoice kc = choose_kernel(g, variant, sg);
-  vk::Kernel& kernel = ctx.device().kernel(kc.name, kc.lanes ? std::vector<uint32_t>{sg}
-                                                             : std::vector<uint32_t>{});
+  const uint32_t sg = device.subgroup_lanes();
+  const KernelChoice kc = choose_kernel(g, variants, sg, !device.texel_problem(b.buffer()));
+  vk::Kernel& kernel = device.kernel(kc.name, kc.spec);
   const vk::Buffer& bias_buf = bias.empty() ? ctx.dummy() : bias.buffer();
   const auto blocks = [](int64_t n, uint32_t tile, const char* what) {
     return to_u32((n + tile - 1) / tile, what);

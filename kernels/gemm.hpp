@@ -4,6 +4,7 @@
 // all reduce to this.
 #include "kernels/activation.hpp"
 #include "kernels/context.hpp"
+#include "kernels/variants.hpp"
 
 namespace casg {
 
@@ -22,25 +23,13 @@ struct GemmArgs {
 // the [N,K] one for such products.
 constexpr bool takes_gemv_path(int64_t rows) { return rows <= 8; }
 
-// The two families of GPU GEMM kernels (a tuner will choose between them per device and shape):
-//   register_tiles: gemm.comp, one subgroup per workgroup, each lane a register tile, no shared
-//     memory: how llvmpipe (lavapipe) runs compute fastest;
-//   shared_tiles: gemm_tiled.comp, 16 x 16 workgroups staging 64 x 64 tiles in shared memory:
-//     what discrete GPUs need. It needs 256 invocations per workgroup.
-// Products of few rows against a B stored [N,K] take the GEMV kernels in both.
-enum class GemmVariant { register_tiles, shared_tiles };
-
-// The variant gemm() uses on this device: CASG_GEMM=register or CASG_GEMM=tiled if set (any
-// other value throws), else register_tiles on CPU devices and on devices without 256
-// invocations per workgroup, shared_tiles on GPUs.
-GemmVariant gemm_variant(const vk::DeviceInfo& device);
-
-// bias may be empty (no bias); it has N elements. The variant picks the GPU kernels.
-void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
-          const GemmArgs& args, GemmVariant variant);
-// With the device's variant (gemm_variant, chosen once per process).
+// With the device's variants (kernels/tuner.hpp: its cache, its timing, or the default, chosen
+// once per process). bias may be empty (no bias); it has N elements.
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& args);
+// With the given variants (tests, benchmarks, the tuner); the CPU backend has none.
+void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
+          const GemmArgs& args, const KernelVariants& variants);
 
 // The CPU reference (Eigen), on raw row-major arrays.
 void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const GemmArgs& args);

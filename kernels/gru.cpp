@@ -117,8 +117,13 @@ GruWeights pack_gru(Context& ctx, int64_t input, int64_t hidden,
     GruLayer L;
     L.in = l == 0 ? input : hidden;
     const std::vector<float> zeros(static_cast<size_t>(H3), 0.0f);
-    L.ih = pack_linear(ctx, p.w_ih, p.b_ih ? p.b_ih : zeros.data(), H3, L.in);
-    L.hh = pack_linear(ctx, p.w_hh, nullptr, H3, hidden);
+    for (const QuantizedMatrix* q : {p.q_ih, p.q_hh})
+      check(!q || (q->rows == H3 && q->cols == (q == p.q_ih ? L.in : hidden)),
+            "pack_gru: layer " + std::to_string(l) + "'s stored weight has another shape");
+    const float* b_ih = p.b_ih ? p.b_ih : zeros.data();
+    L.ih = p.q_ih ? pack_linear_quantized(ctx, *p.q_ih, b_ih) : pack_linear(ctx, p.w_ih, b_ih, H3, L.in);
+    L.hh = p.q_hh ? pack_linear_quantized(ctx, *p.q_hh, nullptr)
+                  : pack_linear(ctx, p.w_hh, nullptr, H3, hidden);
     L.b_hh = ctx.from({H3}, p.b_hh ? p.b_hh : zeros.data());
     w.layers.push_back(std::move(L));
   }

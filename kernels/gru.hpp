@@ -29,6 +29,9 @@ struct GruLayerParams {
   const float* w_hh = nullptr;
   const float* b_ih = nullptr;
   const float* b_hh = nullptr;
+  // Where set, the weight as stored in f16 or q8 (w_ih / w_hh then hold its dequantised values).
+  const QuantizedMatrix* q_ih = nullptr;
+  const QuantizedMatrix* q_hh = nullptr;
 };
 
 struct GruLayer {

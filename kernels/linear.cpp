@@ -21,6 +21,13 @@ LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t 
   return lw;
 }
 
+LinearWeights pack_linear_quantized(Context& ctx, const QuantizedMatrix& w, const float* b) {
+  const std::vector<float> values = dequantize(w);
+  LinearWeights lw = pack_linear(ctx, values.data(), b, w.rows, w.cols, LinearLayouts::gemm_only);
+  lw.w_packed = pack_matrix(ctx, w);
+  return lw;
+}
+
 void linear_forward(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
                     Activation act, float beta) {
   check(x.rank() >= 1 && x.dim(-1) == lw.in, [&] {
@@ -36,6 +43,19 @@ void linear_forward(Context& ctx, const Tensor& x, const LinearWeights& lw, Tens
 
 void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
                  const LinearSlice& slice) {
+  // The packed GEMV reads x as vec4s; otherwise the GEMM layout's equal values serve.
+  if (takes_gemv_path(slice.rows) && !lw.w_packed.words.empty() && lw.in % 4 == 0 &&
+      slice.x_offset % 4 == 0) {
+    const GemmArgs g{.M = slice.rows,
+                     .N = lw.out,
+                     .K = lw.in,
+                     .beta = slice.beta,
+                     .act = slice.act,
+                     .a_offset = slice.x_offset,
+                     .c_offset = slice.y_offset,
+                     .ldc = slice.y_stride};
+    return gemv_packed(ctx, x, lw.w_packed, slice.with_bias ? lw.bias : Tensor(), y, g);
+  }
   const bool weight_rows = takes_gemv_path(slice.rows) && !lw.w.empty();
   const GemmArgs g{.M = slice.rows,
                    .N = lw.out,

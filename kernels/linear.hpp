@@ -6,12 +6,14 @@
 // models that always run many rows at once (WavLM, CLIP) keep only the GEMM layout.
 #include "kernels/activation.hpp"
 #include "kernels/context.hpp"
+#include "kernels/gemv_packed.hpp"
 
 namespace casg {
 
 struct LinearWeights {
-  Tensor w;     // [out, in], or empty (GEMM layout only)
+  Tensor w;     // [out, in], or empty (GEMM layout only, or packed)
   Tensor w_t;   // [in, out]
+  PackedMatrix w_packed;  // [out, in] in f16 or q8 for the GEMV path (pack_linear_quantized)
   Tensor bias;  // [out], or empty
   int64_t in = 0, out = 0;
 };
@@ -21,6 +23,9 @@ enum class LinearLayouts { both, gemm_only };
 // w: [out, in] row-major (PyTorch), b: [out] or nullptr.
 LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t out, int64_t in,
                           LinearLayouts layouts = LinearLayouts::both);
+// A weight stored in f16 or q8 (kernels/weight_format.hpp): the GEMV path streams it packed, the
+// GEMM layout holds its dequantised values, so every row count sees the same weights.
+LinearWeights pack_linear_quantized(Context& ctx, const QuantizedMatrix& w, const float* b);
 
 // Where linear_into reads and writes inside wider tensors: `rows` rows of x from element
 // x_offset, into y from element y_offset with y_stride elements from one row to the next (0 =
@@ -33,7 +38,8 @@ struct LinearSlice {
   bool with_bias = true;
 };
 
-// y = act(x·Wᵀ + b) over a slice, on the GEMV path (the [out, in] rows, when kept) for few rows.
+// y = act(x·Wᵀ + b) over a slice, on the GEMV path (the [out, in] rows, f32 or packed, when kept)
+// for few rows.
 void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
                  const LinearSlice& slice);
 

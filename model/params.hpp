@@ -27,6 +27,9 @@ inline LinearWeights pack_linear_param(Context& ctx, const HostParams& p, const 
   const HostParam& w = param(p, name + ".weight");
   const HostParam& b = param(p, name + ".bias");
   const int64_t out = w.shape[0], in = w.shape[1];
+  if (w.quantized)
+    return pack_linear_quantized(
+        ctx, in_padded > in ? pad_columns(*w.quantized, in_padded) : *w.quantized, b.data.data());
   if (in_padded <= in) return pack_linear(ctx, w.data.data(), b.data.data(), out, in);
   std::vector<float> padded(static_cast<size_t>(out * in_padded), 0.0f);
   for (int64_t o = 0; o < out; ++o)
@@ -39,18 +42,28 @@ inline GruWeights pack_gru_param(Context& ctx, const HostParams& p, const std::s
                                  int64_t hidden, int layers, int64_t in_padded = 0) {
   std::vector<GruLayerParams> lp;
   std::vector<std::vector<float>> keep;
+  std::vector<QuantizedMatrix> keep_quantized;
+  keep_quantized.reserve(static_cast<size_t>(layers));  // pointers into it stay valid
   for (int l = 0; l < layers; ++l) {
     const std::string k = std::to_string(l);
-    const float* wih = param(p, name + ".weight_ih_l" + k).data.data();
-    if (l == 0 && in_padded > in) {
-      std::vector<float> padded(static_cast<size_t>(3 * hidden * in_padded), 0.0f);
+    const HostParam& ih = param(p, name + ".weight_ih_l" + k);
+    const HostParam& hh = param(p, name + ".weight_hh_l" + k);
+    const float* wih = ih.data.data();
+    const bool padded = l == 0 && in_padded > in;
+    if (padded) {
+      std::vector<float> wide(static_cast<size_t>(3 * hidden * in_padded), 0.0f);
       for (int64_t o = 0; o < 3 * hidden; ++o)
-        std::copy(wih + o * in, wih + (o + 1) * in, padded.begin() + o * in_padded);
-      keep.push_back(std::move(padded));
+        std::copy(wih + o * in, wih + (o + 1) * in, wide.begin() + o * in_padded);
+      keep.push_back(std::move(wide));
       wih = keep.back().data();
     }
-    lp.push_back({wih, param(p, name + ".weight_hh_l" + k).data.data(),
-                  param(p, name + ".bias_ih_l" + k).data.data(), param(p, name + ".bias_hh_l" + k).data.data()});
+    const QuantizedMatrix* q_ih = ih.quantized.get();
+    if (q_ih && padded) {
+      keep_quantized.push_back(pad_columns(*q_ih, in_padded));
+      q_ih = &keep_quantized.back();
+    }
+    lp.push_back({wih, hh.data.data(), param(p, name + ".bias_ih_l" + k).data.data(),
+                  param(p, name + ".bias_hh_l" + k).data.data(), q_ih, hh.quantized.get()});
   }
   return pack_gru(ctx, in_padded > in ? in_padded : in, hidden, lp);
 }

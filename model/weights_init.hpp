@@ -6,9 +6,11 @@
 // mean 0 / std 1 and the default style 0 until set from data.
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "kernels/weight_format.hpp"
 #include "model/config.hpp"
 
 namespace casg::model {
@@ -24,6 +26,9 @@ struct ParamSpec {
 struct HostParam {
   std::vector<int64_t> shape;
   std::vector<float> data;
+  // A weight stored in f16 or q8 (model/quantize.hpp): data then holds its dequantised values,
+  // and the GEMV path reads it packed.
+  std::shared_ptr<const QuantizedMatrix> quantized;
 };
 using HostParams = std::map<std::string, HostParam>;
 

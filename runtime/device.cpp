@@ -122,8 +122,10 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
       VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_PROPERTIES_EXT};
   VkPhysicalDeviceSubgroupProperties subgroup{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
   VkPhysicalDeviceMaintenance3Properties maint3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+  VkPhysicalDeviceIDProperties ids{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ID_PROPERTIES};
   subgroup.pNext = &maint3;
-  if (size_ext) maint3.pNext = &size_props;
+  maint3.pNext = &ids;
+  if (size_ext) ids.pNext = &size_props;
   VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
   props.pNext = &subgroup;
   vkGetPhysicalDeviceProperties2(pd, &props);
@@ -143,6 +145,12 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   info.name = props.properties.deviceName;
   info.type = type_name(props.properties.deviceType);
   info.api_version = props.properties.apiVersion;
+  info.driver_version = props.properties.driverVersion;
+  static const char* hex = "0123456789abcdef";
+  for (uint8_t byte : ids.deviceUUID) {
+    info.uuid += hex[byte >> 4];
+    info.uuid += hex[byte & 15];
+  }
   info.shared_memory_bytes = l.maxComputeSharedMemorySize;
   info.subgroup_size = subgroup.subgroupSize;
   info.subgroup_min = size_ext ? size_props.minSubgroupSize : subgroup.subgroupSize;
@@ -380,6 +388,15 @@ void Device::submit_and_wait(VkCommandBuffer cmd) {
   vk_check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
   vk_check(vkResetFences(device_, 1, &fence_), "vkResetFences");
   check_validation();
+}
+
+const char* Device::texel_problem(const Buffer& b) const {
+  if (b.size() % kTexelBytes != 0) return "is not whole 16-byte texels";
+  if (b.offset() % limits_.minTexelBufferOffsetAlignment != 0)
+    return "starts off the device's texel buffer offset alignment";
+  if (b.size() / kTexelBytes > limits_.maxTexelBufferElements)
+    return "holds more texels than the device's maxTexelBufferElements";
+  return nullptr;
 }
 
 }  // namespace casg::vk

@@ -29,6 +29,8 @@ struct DeviceInfo {
   std::string name;
   std::string type;  // "discrete", "integrated", "virtual", "cpu", "other"
   uint32_t api_version;
+  uint32_t driver_version;  // vendor-encoded
+  std::string uuid;         // deviceUUID, 32 hex digits
   uint32_t shared_memory_bytes;
   uint32_t subgroup_size;          // the default lanes per subgroup
   uint32_t subgroup_min, subgroup_max;  // the sizes a compute shader may get (min = max if fixed)
@@ -43,6 +45,11 @@ struct DeviceInfo {
   std::vector<MemoryHeapInfo> heaps;
   MemoryPath memory_path;  // how buffers reach the host (CASG_VK_MEMORY counts)
 };
+
+// What a texel binding (BindingAccess::texels) sees of its buffer: 16-byte texels of four
+// 32-bit words, read as uvec4 (GLSL usamplerBuffer; uintBitsToFloat recovers floats).
+constexpr VkFormat kTexelFormat = VK_FORMAT_R32G32B32A32_UINT;
+constexpr VkDeviceSize kTexelBytes = 16;
 
 std::vector<DeviceInfo> list_devices();  // every Vulkan device, in enumeration order
 
@@ -66,6 +73,9 @@ class Device {
   uint32_t queue_family() const { return queue_family_; }
   VkCommandPool command_pool() const { return command_pool_; }
   const VkPhysicalDeviceLimits& limits() const { return limits_; }
+  // Why a kernel cannot read b as texels (kTexelFormat) on this device: not whole
+  // texels, off minTexelBufferOffsetAlignment, or over maxTexelBufferElements; null if it can.
+  const char* texel_problem(const Buffer& b) const;
   bool timestamps_supported() const { return timestamps_; }
   // The lanes of every subgroup kernel: its workgroup is exactly one subgroup of this many
   // invocations (specialization constant 0 and local_size_x_id = 0 of those shaders). Throws a

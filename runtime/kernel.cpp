@@ -23,7 +23,10 @@ Kernel::Kernel(Device& device, std::string name, std::vector<uint32_t> spec)
 
   std::vector<VkDescriptorSetLayoutBinding> bindings(bindings_);
   for (uint32_t b = 0; b < bindings_; ++b)
-    bindings[b] = {b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    bindings[b] = {b,
+                   access_[b].texels ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
+                                     : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                   1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   li.bindingCount = bindings_;
   li.pBindings = bindings.data();

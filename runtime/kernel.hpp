@@ -1,7 +1,8 @@
 #pragma once
 // Kernel: one compute pipeline = an embedded shader variant + specialization constants.
-// Its buffers are storage bindings 0..N-1 of set 0 (N, and which of them the shader declares
-// readonly or writeonly, read from the SPIR-V); its shape parameters travel as push constants
+// Its buffers are bindings 0..N-1 of set 0, storage buffers or uniform texel buffers (N, each
+// one's kind, and which the shader declares readonly or writeonly, read from the SPIR-V); its
+// shape parameters travel as push constants
 // (at most 128 bytes, the minimum every device offers).
 #include <vulkan/vulkan.h>
 

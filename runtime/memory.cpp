@@ -90,7 +90,9 @@ void Buffer::download(void* dst, size_t bytes, size_t src_offset) const {
 
 Allocator::Allocator(Device& device, Purpose purpose, MemoryPath path) : device_(device) {
   usage_ = VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-  if (purpose == Purpose::storage) usage_ |= VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  // Any storage buffer may also be read as texels (a weight a kernel reads with texelFetch).
+  if (purpose == Purpose::storage)
+    usage_ |= VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
   VkPhysicalDeviceMemoryProperties mem;
   vkGetPhysicalDeviceMemoryProperties(device.physical(), &mem);
   // Probe which memory types such a buffer may use.

@@ -43,6 +43,7 @@ Sequence::~Sequence() {
   VkDevice dev = device_.handle();
   vkFreeCommandBuffers(dev, device_.command_pool(), 1, &cmd_);
   for (VkDescriptorPool p : pools_) vkDestroyDescriptorPool(dev, p, nullptr);
+  for (VkBufferView v : views_) vkDestroyBufferView(dev, v, nullptr);
   if (queries_) vkDestroyQueryPool(dev, queries_, nullptr);
 }
 
@@ -80,11 +81,13 @@ VkDescriptorSet Sequence::allocate_set(VkDescriptorSetLayout layout, uint32_t de
     descriptors_in_pool_ = 0;
   }
   if (pool_index_ == pools_.size()) {
-    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kDescriptorsPerPool};
+    const VkDescriptorPoolSize sizes[2] = {
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kDescriptorsPerPool},
+        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kDescriptorsPerPool}};
     VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     pi.maxSets = kSetsPerPool;
-    pi.poolSizeCount = 1;
-    pi.pPoolSizes = &size;
+    pi.poolSizeCount = 2;
+    pi.pPoolSizes = sizes;
     VkDescriptorPool pool;
     vk_check(vkCreateDescriptorPool(device_.handle(), &pi, nullptr, &pool),
              "vkCreateDescriptorPool");
@@ -119,7 +122,9 @@ void Sequence::check_declared_access(const Kernel& kernel, uint32_t binding, Acc
   if (access == Access::unused || access == Access::mode_read) return;
   const BindingAccess& d = kernel.access(binding);
   const char* problem = nullptr;
-  if (access == Access::read && !d.non_writable)
+  if (d.texels && access != Access::read)
+    problem = "is a texel buffer, which is read only: bind it in";
+  else if (access == Access::read && !d.non_writable)
     problem = "is bound as in, but the shader may write it (declare it readonly, or bind it out)";
   else if (access != Access::read && d.non_writable)
     problem = "is bound as out, but the shader declares it readonly";
@@ -177,16 +182,21 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
     check(b.valid(), [&] {
       return "kernel " + kernel.name() + ": buffer argument " + std::to_string(i) + " is not allocated";
     });
-    check(b.size() <= device_.info().max_storage_buffer_range, [&] {
-      return "kernel " + kernel.name() + ": a " + std::to_string(b.size()) +
-             "-byte buffer exceeds maxStorageBufferRange";
-    });
+    if (kernel.access(static_cast<uint32_t>(i)).texels) check_texels(kernel, i, b);
+    else
+      check(b.size() <= device_.info().max_storage_buffer_range, [&] {
+        return "kernel " + kernel.name() + ": a " + std::to_string(b.size()) +
+               "-byte buffer exceeds maxStorageBufferRange";
+      });
     infos[i] = {b.handle(), b.offset(), std::max<VkDeviceSize>(b.size(), 4)};
     check_declared_access(kernel, static_cast<uint32_t>(i), args[i].access);
   }
   if (groups.x == 0 || groups.y == 0 || groups.z == 0) return;  // nothing to do
   begin("dispatch of ", kernel.name());
   order_after_hazards(args, arg_count);
+  std::vector<VkBufferView> views(arg_count, VK_NULL_HANDLE);
+  for (size_t i = 0; i < arg_count; ++i)
+    if (kernel.access(static_cast<uint32_t>(i)).texels) views[i] = texel_view(args[i].buffer);
 
   VkDescriptorSet set = allocate_set(kernel.set_layout(), kernel.binding_count());
   std::vector<VkWriteDescriptorSet> writes(arg_count);
@@ -195,8 +205,13 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
     writes[i].dstSet = set;
     writes[i].dstBinding = static_cast<uint32_t>(i);
     writes[i].descriptorCount = 1;
-    writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[i].pBufferInfo = &infos[i];
+    if (views[i]) {
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+      writes[i].pTexelBufferView = &views[i];
+    } else {
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+      writes[i].pBufferInfo = &infos[i];
+    }
   }
   vkUpdateDescriptorSets(device_.handle(), static_cast<uint32_t>(writes.size()), writes.data(), 0,
                          nullptr);
@@ -209,6 +224,25 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
   vkCmdDispatch(cmd_, groups.x, groups.y, groups.z);
   ++dispatches_;
   recorded(kernel.name(), work, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+}
+
+void Sequence::check_texels(const Kernel& kernel, size_t binding, const Buffer& b) const {
+  if (const char* problem = device_.texel_problem(b))
+    fail("kernel " + kernel.name() + ": texel buffer " + std::to_string(binding) + " (" +
+         std::to_string(b.size()) + " bytes at offset " + std::to_string(b.offset()) + ") " +
+         problem);
+}
+
+VkBufferView Sequence::texel_view(const Buffer& b) {
+  VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  vi.buffer = b.handle();
+  vi.format = kTexelFormat;
+  vi.offset = b.offset();
+  vi.range = b.size();
+  VkBufferView view;
+  vk_check(vkCreateBufferView(device_.handle(), &vi, nullptr, &view), "vkCreateBufferView");
+  views_.push_back(view);  // the recorded command reads through it until reset()
+  return view;
 }
 
 void Sequence::fill(const Buffer& dst, uint32_t word) {
@@ -275,6 +309,8 @@ void Sequence::submit() {
 void Sequence::reset() {
   vk_check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer");
   for (VkDescriptorPool p : pools_) vkResetDescriptorPool(device_.handle(), p, 0);
+  for (VkBufferView v : views_) vkDestroyBufferView(device_.handle(), v, nullptr);
+  views_.clear();
   pool_index_ = 0;
   sets_in_pool_ = 0;
   descriptors_in_pool_ = 0;

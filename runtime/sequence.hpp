@@ -119,9 +119,11 @@ class Sequence {
   static void check_declared_access(const Kernel& kernel, uint32_t binding, Access access);
   // After a command: its record and, when timing, its end timestamp.
   void recorded(std::string name, Work work, VkPipelineStageFlagBits stage);
-  // A set of `descriptors` storage buffers, from the current pool while it has room for both
+  // A set of `descriptors` descriptors, from the current pool while it has room for both
   // the set and its descriptors, else from the next one.
   VkDescriptorSet allocate_set(VkDescriptorSetLayout layout, uint32_t descriptors);
+  void check_texels(const Kernel& kernel, size_t binding, const Buffer& b) const;
+  VkBufferView texel_view(const Buffer& b);  // held until reset()
   void barrier(VkCommandBuffer cmd);
 
   Device& device_;
@@ -135,6 +137,7 @@ class Sequence {
   State state_ = State::empty;
   std::vector<Range> written_, read_;
   std::vector<Buffer> held_;
+  std::vector<VkBufferView> views_;
   std::vector<Recorded> commands_;
   std::vector<DispatchTiming> timings_;
   size_t dispatches_ = 0, barriers_ = 0;

@@ -6,8 +6,10 @@ namespace casg::vk {
 namespace {
 
 // Opcodes and enumerants of the SPIR-V registry.
-constexpr uint32_t kOpCapability = 17, kOpTypeStruct = 30, kOpTypePointer = 32, kOpVariable = 59,
-                   kOpDecorate = 71, kOpMemberDecorate = 72;
+constexpr uint32_t kOpCapability = 17, kOpTypeImage = 25, kOpTypeSampledImage = 27,
+                   kOpTypeStruct = 30, kOpTypePointer = 32, kOpVariable = 59, kOpDecorate = 71,
+                   kOpMemberDecorate = 72;
+constexpr uint32_t kDimBuffer = 5;
 constexpr uint32_t kDecorationBinding = 33, kDecorationNonWritable = 24,
                    kDecorationNonReadable = 25;
 // GroupNonUniform, ...Vote, ...Arithmetic, ...Ballot, ...Shuffle, ...ShuffleRelative,
@@ -28,6 +30,8 @@ ShaderInterface reflect(const uint32_t* words, size_t count) {
   std::map<uint32_t, uint32_t> members;              // struct id -> member count
   std::map<uint32_t, uint32_t> pointee;              // pointer type id -> pointee type id
   std::map<uint32_t, uint32_t> type_of;              // variable id -> pointer type id
+  std::map<uint32_t, uint32_t> image_of;             // sampled image type id -> image type id
+  std::map<uint32_t, uint32_t> image_dim;            // image type id -> Dim
   auto note = [](Decorations& d, uint32_t decoration) {
     if (decoration == kDecorationNonWritable) d.non_writable = true;
     if (decoration == kDecorationNonReadable) d.non_readable = true;
@@ -46,6 +50,10 @@ ShaderInterface reflect(const uint32_t* words, size_t count) {
       note(on_member[w[1]][w[2]], w[3]);
     else if (op == kOpTypeStruct && len >= 2)
       members[w[1]] = len - 2;
+    else if (op == kOpTypeImage && len >= 4)
+      image_dim[w[1]] = w[3];
+    else if (op == kOpTypeSampledImage && len >= 3)
+      image_of[w[1]] = w[2];
     else if (op == kOpTypePointer && len >= 4)
       pointee[w[1]] = w[3];
     else if (op == kOpVariable && len >= 4)
@@ -73,7 +81,14 @@ ShaderInterface reflect(const uint32_t* words, size_t count) {
       d.non_writable |= all(&Decorations::non_writable);
       d.non_readable |= all(&Decorations::non_readable);
     }
-    out.bindings[binding] = {d.non_writable, d.non_readable};
+    bool texels = false;
+    if (block != pointee.end()) {
+      const auto sampled = image_of.find(block->second);
+      const uint32_t image = sampled == image_of.end() ? block->second : sampled->second;
+      const auto dim = image_dim.find(image);
+      texels = dim != image_dim.end() && dim->second == kDimBuffer;
+    }
+    out.bindings[binding] = {d.non_writable || texels, d.non_readable, texels};
   }
   return out;
 }

@@ -8,22 +8,31 @@ foreach(src ${comp_sources})
 endforeach()
 
 # Variants.
-# gemm: scalar columns, 16 x 8 per lane. gemm_v4: vec4 columns, 16 x 4 vec4s per lane.
+# gemm: scalar columns, 16 x 8 per lane. gemm_v4: vec4 columns, rows x groups vec4s per lane
+# (constants 1 and 2, a tuned choice); _texels: B read through a texel buffer.
 # _ta: A stored [K,M] (weight gradients); _tb: B stored [N,K].
 casg_add_shader(NAME gemm_v4 SOURCE gemm.comp DEFINES VEC4)
-casg_add_shader(NAME gemm_ta SOURCE gemm.comp DEFINES TRANS_A TN=8u)
+casg_add_shader(NAME gemm_v4_texels SOURCE gemm.comp DEFINES VEC4 TEXELS)
+casg_add_shader(NAME gemm_ta SOURCE gemm.comp DEFINES TRANS_A)
 casg_add_shader(NAME gemm_ta_v4 SOURCE gemm.comp DEFINES TRANS_A VEC4)
-casg_add_shader(NAME gemm_tb SOURCE gemm.comp DEFINES TRANS_B TN=8u)
+casg_add_shader(NAME gemm_tb SOURCE gemm.comp DEFINES TRANS_B)
 # gemm_tiled: the same products in shared-memory 64 x 64 tiles (discrete GPUs); _ta and _tb as above.
 casg_add_shader(NAME gemm_tiled_ta SOURCE gemm_tiled.comp DEFINES TRANS_A)
 casg_add_shader(NAME gemm_tiled_tb SOURCE gemm_tiled.comp DEFINES TRANS_B)
 # adam_update: the parameter update (mode 0); adam_grads: gradient clipping and zeroing (modes 1, 2).
 casg_add_shader(NAME adam_update SOURCE adam.comp DEFINES UPDATE)
 casg_add_shader(NAME adam_grads SOURCE adam.comp DEFINES GRADS)
-# gemv_m<M>: products of M <= 8 rows with a [N,K] matrix.
-casg_add_shader(NAME gemv_m1 SOURCE gemv.comp DEFINES TM=1u ROWS=8u)
-casg_add_shader(NAME gemv_m2 SOURCE gemv.comp DEFINES TM=2u ROWS=8u)
-casg_add_shader(NAME gemv_m4 SOURCE gemv.comp DEFINES TM=4u ROWS=4u)
-casg_add_shader(NAME gemv_m8 SOURCE gemv.comp DEFINES TM=8u ROWS=4u)
+# gemv_m<M>: products of M <= 8 rows with a [N,K] matrix; gemv_<format>_m<M> the same on f16 or
+# q8 weights (kernels/weight_format.hpp); _texels: the matrix read through a texel buffer.
+foreach(m 1 2 4 8)
+  casg_add_shader(NAME gemv_m${m} SOURCE gemv.comp DEFINES TM=${m}u)
+  casg_add_shader(NAME gemv_texels_m${m} SOURCE gemv.comp DEFINES TM=${m}u TEXELS)
+  foreach(format f16 q8)
+    string(TOUPPER ${format} define)
+    casg_add_shader(NAME gemv_${format}_m${m} SOURCE gemv_packed.comp DEFINES ${define} TM=${m}u)
+    casg_add_shader(NAME gemv_${format}_texels_m${m} SOURCE gemv_packed.comp
+                    DEFINES ${define} TM=${m}u TEXELS)
+  endforeach()
+endforeach()
 
 casg_embed_shaders()

@@ -8,30 +8,32 @@
 // load of B is SG consecutive elements; A values are the same for every lane (uniform scalar
 // loads). Each lane keeps a TM x TN register tile; no shared memory, no barrier.
 // -DVEC4: column groups are vec4s (needs N and the B offset divisible by 4): 4x fewer loads.
-// TM x TN: 16 x 8 floats, or 16 x 4 vec4s, measured best on llvmpipe (docs/BENCHMARKS.md).
+// -DTEXELS (with VEC4): B read through a texel buffer, which llvmpipe fetches with gathers where
+// a storage load at lane-varying addresses is a loop over the lanes (docs/RUNTIME.md).
+// TM x TN are constants 1 and 2: chosen per device for the forward products (kernels/variants.hpp),
+// 16 x 8 floats or 16 x 4 vec4s for the gradients' layouts.
 #extension GL_GOOGLE_include_directive : require
 
-#ifndef TM
-#define TM 16u  // rows per workgroup
-#endif
 #ifdef VEC4
-#ifndef TN
-#define TN 4u   // column groups per lane
-#endif
+#define TN_DEFAULT 4u
 #define VEC vec4
 #define W 4u
 #else
-#ifndef TN
-#define TN 8u
-#endif
+#define TN_DEFAULT 8u
 #define VEC float
 #define W 1u
 #endif
 layout(constant_id = 0) const uint SG = 8;  // lanes: the device's subgroup size
+layout(constant_id = 1) const uint TM = 16u;  // rows per workgroup
+layout(constant_id = 2) const uint TN = TN_DEFAULT;  // column groups per lane
 layout(local_size_x_id = 0) in;
 
 layout(std430, binding = 0) readonly buffer A_ { float a[]; };
+#ifdef TEXELS
+layout(binding = 1) uniform usamplerBuffer b_texels;  // B as 16-byte texels (VEC4 only)
+#else
 layout(std430, binding = 1) readonly buffer B_ { VEC b[]; };
+#endif
 layout(std430, binding = 2) readonly buffer Bias_ { float bias[]; };
 layout(std430, binding = 3) buffer C_ { float c[]; };
 #include "gemm_epilogue.glsl"
@@ -46,7 +48,9 @@ float load_a(uint m, uint k) {
 
 // Column group g (columns g*W .. g*W + W-1) of row k of B.
 VEC load_b(uint k, uint g) {
-#ifdef TRANS_B
+#if defined(TEXELS)
+  return uintBitsToFloat(texelFetch(b_texels, int(p.b_off / W + k * (p.N / W) + g)));
+#elif defined(TRANS_B)
   return b[p.b_off + g * p.ldb + k];
 #else
   return b[p.b_off / W + k * (p.N / W) + g];

@@ -3,6 +3,9 @@
 // m < TM <= 8, W in PyTorch layout [N,K]. The subgroup's lanes split K: each streams vec4s of
 // one W row (SG*4 consecutive floats per step, sequential in memory), and the partial sums are
 // reduced with subgroupAdd. Needs K, and the X and W offsets, divisible by 4 (gemm.cpp checks).
+// -DTEXELS reads W through a texel buffer instead (vk::kTexelFormat): llvmpipe fetches texels
+// with gathers, where a storage load at a lane-varying address is a loop over the lanes, 3x
+// slower without AVX-512 (docs/BENCHMARKS.md "Why the GEMV collapsed on AVX2").
 #extension GL_GOOGLE_include_directive : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #include "activations.glsl"
@@ -10,14 +13,18 @@
 #ifndef TM
 #define TM 1u    // rows of X (the batch)
 #endif
-#ifndef ROWS
-#define ROWS 4u  // outputs n per workgroup
-#endif
 layout(constant_id = 0) const uint SG = 8;
+layout(constant_id = 1) const uint ROWS = 4u;  // outputs n per workgroup (a tuned choice)
 layout(local_size_x_id = 0) in;
 
 layout(std430, binding = 0) readonly buffer X_ { vec4 x4[]; };
+#ifdef TEXELS
+layout(binding = 1) uniform usamplerBuffer w_texels;  // W as 16-byte texels (vk::kTexelFormat)
+#define LOAD_W(i) uintBitsToFloat(texelFetch(w_texels, int(i)))
+#else
 layout(std430, binding = 1) readonly buffer W_ { vec4 w4[]; };
+#define LOAD_W(i) w4[i]
+#endif
 layout(std430, binding = 2) readonly buffer Bias_ { float bias[]; };
 layout(std430, binding = 3) buffer Y_ { float y[]; };
 
@@ -43,7 +50,7 @@ void main() {
     vec4 xv[TM];
     for (uint m = 0; m < TM; ++m) xv[m] = m < p.M ? x4[p.a_off / 4 + m * k4 + q] : vec4(0.0);
     for (uint r = 0; r < ROWS; ++r) {
-      const vec4 wv = r < rows ? w4[p.b_off / 4 + (n0 + r) * k4 + q] : vec4(0.0);
+      const vec4 wv = r < rows ? LOAD_W(p.b_off / 4 + (n0 + r) * k4 + q) : vec4(0.0);
       for (uint m = 0; m < TM; ++m) acc[m][r] = fma(xv[m], wv, acc[m][r]);
     }
   }

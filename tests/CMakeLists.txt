@@ -5,6 +5,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# No test reads or writes the user's kernel tuning cache (kernels/tuner.hpp): theirs is an empty
+# folder of the build, so every test runs the default variants unless it writes a cache itself.
+set(test_cache "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${test_dirs})
   if(IS_DIRECTORY ${dir})
@@ -18,7 +22,7 @@ foreach(dir ${test_dirs})
         CASG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         CASG_BINARY="${CMAKE_BINARY_DIR}/casg")
       gtest_discover_tests(test_${area}
-        PROPERTIES ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1" TIMEOUT 600
+        PROPERTIES ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1;${test_cache}" TIMEOUT 600
         DISCOVERY_TIMEOUT 60)
     endif()
   endif()
@@ -51,7 +55,7 @@ foreach(threads 1 3)
   add_test(NAME Determinism.Pool.Threads${threads}
            COMMAND test_kernels --gtest_filter=Parallel.*)
   set_tests_properties(Determinism.Train.Threads${threads} Determinism.Pool.Threads${threads}
-                       PROPERTIES ENVIRONMENT "CASG_THREADS=${threads}" TIMEOUT 600)
+                       PROPERTIES ENVIRONMENT "CASG_THREADS=${threads};${test_cache}" TIMEOUT 600)
 endforeach()
 
 # The path a discrete GPU takes (device-local memory, copies through staging buffers recorded
@@ -59,7 +63,7 @@ endforeach()
 foreach(area runtime kernels model train eval audio)
   add_test(NAME Staging.${area} COMMAND test_${area})
   set_tests_properties(Staging.${area} PROPERTIES
-                       ENVIRONMENT "CASG_VK_MEMORY=staging;CASG_VALIDATE=1;CASG_POISON_EMPTY=1"
+                       ENVIRONMENT "CASG_VK_MEMORY=staging;CASG_VALIDATE=1;CASG_POISON_EMPTY=1;${test_cache}"
                        TIMEOUT 900)
 endforeach()
 
@@ -69,5 +73,12 @@ endforeach()
 # not tested this way: lavapipe's subgroup operations are wrong above 512 bits (docs/BENCHMARKS.md).
 add_test(NAME KernelsAtSubgroup16 COMMAND test_kernels)
 set_tests_properties(KernelsAtSubgroup16 PROPERTIES
-  ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1;LP_NATIVE_VECTOR_WIDTH=512;CASG_EXPECT_SUBGROUP=16"
+  ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1;LP_NATIVE_VECTOR_WIDTH=512;CASG_EXPECT_SUBGROUP=16;${test_cache}"
   SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The products again on lavapipe without AVX-512 (GALLIUM_OVERRIDE_CPU_CAPS=avx keeps AVX2):
+# the code llvmpipe generates differs most there (docs/BENCHMARKS.md), and CI machines vary.
+add_test(NAME ProductsOnAvx2 COMMAND test_kernels --gtest_filter=Gemm/*:Backends/GemvPacked*)
+set_tests_properties(ProductsOnAvx2 PROPERTIES
+  ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1;GALLIUM_OVERRIDE_CPU_CAPS=avx;${test_cache}"
+  TIMEOUT 900)

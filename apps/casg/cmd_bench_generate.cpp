@@ -15,6 +15,7 @@
 #include "bench/synthetic_skeleton.hpp"
 #include "io/atomic_file.hpp"
 #include "model/pipeline.hpp"
+#include "model/quantize.hpp"
 #include "runtime/device.hpp"
 
 namespace casg::cli {
@@ -42,7 +43,8 @@ std::vector<int> parse_list(const std::string& s) {
 
 void add_bench_generate_command(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("generate", "Time the whole generation on Vulkan and on the CPU backend");
-  static std::string preset = "casg-base", batches = "1,8,64", json_path, backends = "vulkan,cpu";
+  static std::string preset = "casg-base", batches = "1,8,64", json_path, backends = "vulkan,cpu",
+                     weights = "f32";
   static int frames = 300;
   static bool no_sem = false;
   cmd->add_option("--preset", preset, "casg-base | casg-small")->check(CLI::IsMember({"casg-small", "casg-base"}));
@@ -51,20 +53,24 @@ void add_bench_generate_command(CLI::App& bench) {
   cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu");
   cmd->add_flag("--no-sem", no_sem, "Leave out the SEM refinement");
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
+  cmd->add_option("--weights", weights,
+                  "f32 | f16 | q8: the weights the GEMV path streams, quantised at load "
+                  "(model/quantize.hpp)")
+      ->check(CLI::IsMember({"f32", "f16", "q8"}));
   cmd->callback([] {
     model::ModelConfig c = model::preset_config(preset);
     const motion::Motion sk = synthetic_skeleton(c.joints, 64, 1);
-    const model::CasgModel cm = model::init_model(c, sk, 1);
+    model::CasgModel cm = model::init_model(c, sk, 1);
+    const int quantized = model::quantize_params(cm.params, parse_weight_format(weights, "--weights"));
+    if (quantized) std::printf("weights: %s (%d matrices)\n", weights.c_str(), quantized);
     const std::vector<int> bs = parse_list(batches);
-    // Generator weights streamed once a frame (GEMV path): input + GRU + output layers.
-    double gen_params = 0;
-    for (const auto& s : model::parameter_specs(cm.config))
-      if (s.name.rfind("generator.", 0) == 0 && s.name.rfind("generator.cell", 0) != 0) {
-        double n = 1;
-        for (auto d : s.shape) n *= double(d);
-        gen_params += n;
-      }
-    const double bytes_per_frame = gen_params * 4;
+    // The frame loop reads the generator's weights (its cell-state encoder runs once) in their
+    // stored format: packed words and scales, or floats.
+    double bytes_per_frame = 0;
+    for (const auto& [name, p] : cm.params)
+      if (name.rfind("generator.", 0) == 0 && name.rfind("generator.cell", 0) != 0)
+        bytes_per_frame += p.quantized ? 4.0 * double(p.quantized->words.size() + p.quantized->scales.size())
+                                       : 4.0 * double(p.data.size());
     std::mt19937 rng(7);
     std::normal_distribution<float> noise(0.0f, 0.1f);
     const size_t samples = size_t(std::llround(frames * c.sample_rate / c.fps));
@@ -108,6 +114,7 @@ void add_bench_generate_command(CLI::App& bench) {
         r["frames_per_s"] = fps;
         r["realtime_factor"] = rt;
         r["sem"] = !no_sem;
+        r["weights"] = weights;
         r["generator_weight_bytes_per_frame"] = bytes_per_frame;
         r["generator_weight_gb_per_s"] = gbs;
         results.push_back(r);

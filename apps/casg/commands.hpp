@@ -21,6 +21,7 @@ const std::vector<EnvironmentVariable>& environment_variables();
 std::string environment_help();
 
 void add_devices_command(CLI::App& app);
+void add_tune_command(CLI::App& app);  // `casg tune` (kernels/tuner.hpp)
 void add_bench_command(CLI::App& app);
 void add_motion_commands(CLI::App& app);
 void add_render_command(CLI::App& app);

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   app.option_defaults()->always_capture_default();
   app.set_version_flag("--version", std::string("casg ") + casg::version());
   casg::cli::add_devices_command(app);
+  casg::cli::add_tune_command(app);
   casg::cli::add_bench_command(app);
   casg::cli::add_motion_commands(app);
   casg::cli::add_render_command(app);

@@ -24,7 +24,7 @@ struct GemmCase {
 // One product on the Vulkan device with the given variant against gemm_cpu. C is the whole
 // c_offset + (M-1)*ldc + N span: elements outside the product (the offset, the gaps between rows
 // when ldc > N) must come back as they were.
-void run_gemm_case(const GemmCase& c, uint32_t seed, GemmVariant variant) {
+void run_gemm_case(const GemmCase& c, uint32_t seed, const test::NamedVariants& variant) {
   Context gpu = Context::vulkan();
   const GemmArgs g{.M = c.M,
                    .N = c.N,
@@ -49,15 +49,16 @@ void run_gemm_case(const GemmCase& c, uint32_t seed, GemmVariant variant) {
   Tensor ta = gpu.from({int64_t(a.size())}, a), tb = gpu.from({int64_t(b.size())}, b);
   Tensor tbias = gpu.from({c.N}, bias);
   Guarded out(gpu, {c_size}, c0);
-  gemm(gpu, ta, tb, tbias, out.tensor(), g, variant);
+  gemm(gpu, ta, tb, tbias, out.tensor(), g, variant.variants);
   test::expect_close(out.read(), want, 1e-4,
                      "gemm " + std::to_string(c.M) + "x" + std::to_string(c.N) + "x" +
                          std::to_string(c.K) + (c.trans_a ? " ta" : "") + (c.trans_b ? " tb" : "") +
-                         (variant == GemmVariant::shared_tiles ? " tiled" : " register"));
+                         " " + variant.name);
 }
 
-// Every product test runs on both GPU variants.
-class GemmVariants : public testing::TestWithParam<GemmVariant> {};
+// Every product test runs on every family, with storage and texel loads, at tile shapes from
+// one row and one column group to the tuner's widest.
+class GemmVariants : public testing::TestWithParam<test::NamedVariants> {};
 
 TEST_P(GemmVariants, MatchesReferenceOverShapes) {
   // size 1, primes, and non-multiples of the register tiles (16 rows) and the tiled one (64).
@@ -107,29 +108,31 @@ TEST_P(GemmVariants, LongReductionsAreSliced) {
   run_gemm_case({9, 8, 40000, true, false, Activation::none, 0.5f}, 42, GetParam());  // vec4 columns
 }
 
-INSTANTIATE_TEST_SUITE_P(Gemm, GemmVariants,
-                         testing::Values(GemmVariant::register_tiles, GemmVariant::shared_tiles),
-                         [](const testing::TestParamInfo<GemmVariant>& info) {
-                           return info.param == GemmVariant::shared_tiles ? "tiled" : "register";
-                         });
+INSTANTIATE_TEST_SUITE_P(Gemm, GemmVariants, testing::ValuesIn(test::variant_matrix()),
+                         [](const auto& info) { return info.param.id; });
 
-// CASG_GEMM overrides the device's default variant; anything else is an error.
-TEST(Gemm, VariantSelection) {
+// The defaults by device type; CASG_GEMM overrides the family; anything else is an error.
+TEST(Gemm, DefaultVariantsByDeviceType) {
   vk::DeviceInfo gpu{.type = "discrete", .max_workgroup_invocations = 1024};
   vk::DeviceInfo cpu{.type = "cpu", .max_workgroup_invocations = 1024};
   vk::DeviceInfo small{.type = "integrated", .max_workgroup_invocations = 128};
   const char* saved = std::getenv("CASG_GEMM");
   const std::string restore = saved ? saved : "";
   unsetenv("CASG_GEMM");
-  EXPECT_EQ(gemm_variant(gpu), GemmVariant::shared_tiles);
-  EXPECT_EQ(gemm_variant(cpu), GemmVariant::register_tiles);
-  EXPECT_EQ(gemm_variant(small), GemmVariant::register_tiles);
+  EXPECT_EQ(default_variants(gpu).gemm.family, GemmFamily::shared_tiles);
+  EXPECT_EQ(default_variants(gpu).gemv_for(WeightFormat::q8, 1), (GemvVariant{false, 8}));
+  EXPECT_EQ(default_variants(cpu).gemm, (GemmVariant{GemmFamily::register_tiles, true, 4, 16}));
+  EXPECT_EQ(default_variants(cpu).gemv_for(WeightFormat::f32, 2), (GemvVariant{true, 8}));
+  EXPECT_EQ(default_variants(cpu).gemv_for(WeightFormat::f16, 3), (GemvVariant{true, 8}));
+  EXPECT_EQ(default_variants(gpu).gemv_for(WeightFormat::f32, 5), (GemvVariant{false, 4}));
+  EXPECT_EQ(default_variants(small).gemm, (GemmVariant{GemmFamily::register_tiles, false, 16, 4}));
   setenv("CASG_GEMM", "tiled", 1);
-  EXPECT_EQ(gemm_variant(cpu), GemmVariant::shared_tiles);
+  EXPECT_EQ(default_variants(cpu).gemm.family, GemmFamily::shared_tiles);
+  EXPECT_THROW(default_variants(small), Error);  // 128 invocations: the tiled kernel cannot run
   setenv("CASG_GEMM", "register", 1);
-  EXPECT_EQ(gemm_variant(gpu), GemmVariant::register_tiles);
+  EXPECT_EQ(default_variants(gpu).gemm.family, GemmFamily::register_tiles);
   setenv("CASG_GEMM", "fast", 1);
-  EXPECT_THROW(gemm_variant(gpu), Error);
+  EXPECT_THROW(default_variants(gpu), Error);
   if (saved) setenv("CASG_GEMM", restore.c_str(), 1);
   else unsetenv("CASG_GEMM");
 }

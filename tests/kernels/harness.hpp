@@ -6,11 +6,14 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <ostream>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "core/error.hpp"
 #include "kernels/context.hpp"
+#include "kernels/variants.hpp"
 
 namespace casg::test {
 
@@ -96,6 +99,30 @@ inline void expect_close(const std::vector<float>& got, const std::vector<float>
   EXPECT_FALSE(has_nan(got)) << what << ": NaN or Inf in the output";
   EXPECT_FALSE(has_nan(want)) << what << ": NaN or Inf in the reference";
   EXPECT_LE(relative_error(got, want), tol) << what;
+}
+
+// Kernel variants every product test runs on (kernels/variants.hpp): each GEMM family, storage
+// and texel loads, tiles from one row and one vec4 group to the tuner's widest, GEMV workgroups
+// of 1 to 8 outputs.
+struct NamedVariants {
+  std::string id, name;  // id: a test-name suffix
+  KernelVariants variants;
+};
+inline void PrintTo(const NamedVariants& v, std::ostream* os) { *os << v.name; }
+
+inline std::vector<NamedVariants> variant_matrix() {
+  const auto make = [](std::string id, GemmVariant g, GemvVariant v) {
+    KernelVariants kv;
+    kv.gemm = g;
+    for (auto& by_bucket : kv.gemv) by_bucket.fill(v);
+    return NamedVariants{std::move(id), g.name() + ", gemv " + v.name(), kv};
+  };
+  using F = GemmFamily;
+  return {make("storage16x4", {F::register_tiles, false, 16, 4}, {false, 8}),
+          make("texels4x16", {F::register_tiles, true, 4, 16}, {true, 4}),
+          make("storage1x1", {F::register_tiles, false, 1, 1}, {false, 1}),
+          make("texels1x1", {F::register_tiles, true, 1, 1}, {true, 1}),
+          make("tiled", {F::shared_tiles, false, 16, 4}, {true, 8})};
 }
 
 }  // namespace casg::test

@@ -202,7 +202,7 @@ TEST(Subgroup, GemmAndGemvAroundLaneCounts) {
   for (int64_t M : {1, 2, 5, 8, 17})
     for (int64_t N : {63, 65, 128})
       for (int64_t K : {64, 124, 129, 132})
-        for (GemmVariant v : {GemmVariant::register_tiles, GemmVariant::shared_tiles}) {
+        for (const test::NamedVariants& v : test::variant_matrix()) {
           const GemmArgs g{.M = M, .N = N, .K = K, .trans_b = true, .beta = 0.5f};
           const auto a = test::random_vector(M * K, seed++), b = test::random_vector(N * K, seed++);
           const auto bias = test::random_vector(N, seed++), c0 = test::random_vector(M * N, seed++);
@@ -210,10 +210,10 @@ TEST(Subgroup, GemmAndGemvAroundLaneCounts) {
           gemm_cpu(a.data(), b.data(), bias.data(), want.data(), g);
           Tensor ta = gpu.from({M, K}, a), tb = gpu.from({N, K}, b), tbias = gpu.from({N}, bias);
           Guarded c(gpu, {M, N}, c0);
-          gemm(gpu, ta, tb, tbias, c.tensor(), g, v);
+          gemm(gpu, ta, tb, tbias, c.tensor(), g, v.variants);
           test::expect_close(c.read(), want, 1e-4,
                              shape_name("gemm tb", {M, N, K}) +
-                                 (v == GemmVariant::shared_tiles ? " tiled" : " register"));
+                                 " " + v.name);
         }
 }
 

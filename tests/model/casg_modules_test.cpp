@@ -8,6 +8,7 @@
 #include "kernels/ar_feedback.hpp"
 #include "kernels/model_ops.hpp"
 #include "model/pipeline.hpp"
+#include "model/quantize.hpp"
 #include "motion/features.hpp"
 #include "motion/rotations.hpp"
 #include "tests/model/casg_helpers.hpp"
@@ -523,6 +524,39 @@ TEST(CasgPipeline, VulkanMatchesCpuOver300FramesCasgSmall) {
   const double e = rel_err(vk[0].rows, cpu[0].rows);
   EXPECT_LT(e, 1e-3);
   std::printf("casg-small, 300 frames: Vulkan vs CPU relative error %.3g\n", e);
+}
+
+// Weights stored in f16 or q8 (model/quantize.hpp): the Linear and GRU matrices whose rows are
+// multiples of 4, nothing else; both backends see the same dequantised values, so they agree as
+// closely as with f32, and the output stays near the f32 model's.
+TEST(CasgPipeline, QuantisedWeightsAgreeAcrossBackends) {
+  const motion::Motion sk = test::tiny_skeleton(75, 40, 4, 5);
+  const CasgModel f32 = init_model(preset_config("casg-small"), sk, 9);
+  const auto a = test::sine_audio(3.0, 16000, 5);
+  const auto want = run_generate(Context::cpu(), f32, {a}, true, &sk);
+  for (WeightFormat f : {WeightFormat::f16, WeightFormat::q8}) {
+    CasgModel m = f32;
+    const int n = quantize_params(m.params, f);
+    int expected = 0;
+    for (const auto& [name, p] : f32.params) {
+      const bool gemv_weight = name.find(".weight") != std::string::npos && p.shape.size() == 2 &&
+                               name.find("proj") == std::string::npos;
+      EXPECT_EQ(quantizable(name, p), gemv_weight) << name;
+      expected += gemv_weight;
+      if (gemv_weight) EXPECT_TRUE(m.params.at(name).quantized) << name;
+      else EXPECT_EQ(m.params.at(name).data, p.data) << name << " changed";
+    }
+    EXPECT_EQ(n, expected);
+    const auto vk = run_generate(Context::vulkan(), m, {a}, true, &sk);
+    const auto cpu = run_generate(Context::cpu(), m, {a}, true, &sk);
+    ASSERT_EQ(vk[0].frames, cpu[0].frames);
+    const double backends = rel_err(vk[0].rows, cpu[0].rows), to_f32 = rel_err(cpu[0].rows, want[0].rows);
+    EXPECT_LT(backends, 1e-3) << weight_format_name(f);
+    EXPECT_GT(to_f32, 0.0) << weight_format_name(f) << ": the weights did not change";
+    EXPECT_LT(to_f32, f == WeightFormat::f16 ? 1e-2 : 1e-1) << weight_format_name(f);
+    std::printf("casg-small %s, %lld frames: Vulkan vs CPU %.3g, against f32 %.3g\n",
+                weight_format_name(f), (long long)vk[0].frames, backends, to_f32);
+  }
 }
 
 TEST(CasgPipeline, StreamingEqualsOffline) {

@@ -105,7 +105,7 @@ TEST(RuntimeCli, BenchKernelsMeasuresCopyBandwidth) {
   const CliRun r = run("", "bench kernels --filter copy --reps 2 --rounds 1");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("of copy"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("copy       32 MiB"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("copy         32 MiB"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("100%"), std::string::npos) << r.output;  // copy against itself
 }
 

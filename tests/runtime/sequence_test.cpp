@@ -165,6 +165,52 @@ TEST(Sequence, AMislabelledArgumentIsAnError) {
   EXPECT_EQ(seq.dispatch_count(), 1u);
 }
 
+// gemv_texels_m1 reads its weight (binding 1) with texelFetch: a uniform texel buffer, read-only
+// by nature; gemv_m1 reads the same binding with storage loads.
+TEST(Kernel, TexelBindingsComeFromTheSpirv) {
+  vk::Device& dev = vk::Device::get();
+  const vk::Kernel& texels = dev.kernel("gemv_texels_m1", {dev.subgroup_lanes(), 8});
+  ASSERT_EQ(texels.binding_count(), 4u);
+  EXPECT_TRUE(texels.access(1).texels);
+  EXPECT_TRUE(texels.access(1).non_writable);
+  for (uint32_t b : {0u, 2u, 3u}) EXPECT_FALSE(texels.access(b).texels) << b;
+  EXPECT_FALSE(dev.kernel("gemv_m1", {dev.subgroup_lanes(), 8}).access(1).texels);
+}
+
+// A texel binding is read through a view of whole 16-byte texels, bound `in`; anything else is
+// an error naming the kernel and the binding, before anything is recorded.
+TEST(Sequence, TexelBindingsAreCheckedBeforeRecording) {
+  vk::Device& dev = vk::Device::get();
+  Context ctx = Context::vulkan();
+  Tensor x = ctx.zeros({8}), w = ctx.zeros({8}), ragged = ctx.zeros({6}), y = ctx.zeros({2});
+  struct Push {
+    uint32_t M, N, K, a_off, b_off, bias_off, c_off, has_bias;
+    float alpha, beta;
+    uint32_t act, ldc, lda, ldb;
+  } push{1, 2, 4, 0, 0, 0, 0, 0, 1.0f, 0.0f, 0, 2, 4, 4};
+  vk::Sequence seq;
+  vk::Kernel& kernel = dev.kernel("gemv_texels_m1", {dev.subgroup_lanes(), 8});
+  auto message = [&](const vk::Arg& weight) {
+    try {
+      seq.dispatch(kernel, {vk::in(x.buffer()), weight, vk::unused(ctx.dummy()), vk::out(y.buffer())},
+                   push, {1, 1, 1});
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message(vk::out(w.buffer())),
+            "kernel gemv_texels_m1: buffer 1 is a texel buffer, which is read only: bind it in");
+  const std::string ragged_message = message(vk::in(ragged.buffer()));
+  EXPECT_NE(ragged_message.find("kernel gemv_texels_m1: texel buffer 1 (24 bytes at offset "),
+            std::string::npos)
+      << ragged_message;
+  EXPECT_NE(ragged_message.find(") is not whole 16-byte texels"), std::string::npos);
+  EXPECT_EQ(seq.dispatch_count(), 0u);
+  EXPECT_EQ(message(vk::in(w.buffer())), "no error");
+  EXPECT_EQ(seq.dispatch_count(), 1u);
+}
+
 TEST(Kernel, BadArgumentsAreClearErrors) {
   vk::Device& dev = vk::Device::get();
   EXPECT_THROW(dev.kernel("no_such_kernel"), Error);

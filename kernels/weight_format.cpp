@@ -1,0 +1,135 @@
+#include "kernels/weight_format.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#if defined(__F16C__)
+#include <immintrin.h>
+#endif
+
+#include "core/error.hpp"
+
+namespace casg {
+
+const char* weight_format_name(WeightFormat f) {
+  switch (f) {
+    case WeightFormat::f32: return "f32";
+    case WeightFormat::f16: return "f16";
+    case WeightFormat::q8: return "q8";
+  }
+  return "?";
+}
+
+WeightFormat parse_weight_format(const std::string& name, const std::string& what) {
+  for (WeightFormat f : {WeightFormat::f32, WeightFormat::f16, WeightFormat::q8})
+    if (name == weight_format_name(f)) return f;
+  fail(what + ": weight format '" + name + "': expected f32, f16 or q8");
+}
+
+int64_t words_per_row(WeightFormat f, int64_t cols) {
+  check(f != WeightFormat::f32, "words_per_row: f32 is not packed");
+  return f == WeightFormat::f16 ? padded_cols(cols) / 2 : padded_cols(cols) / 4;
+}
+
+namespace {
+
+uint32_t half_bits(float v) {
+  return Eigen::half_impl::raw_half_as_uint16(Eigen::half(v));  // round to nearest even
+}
+
+float half_value(uint32_t bits) {
+  return static_cast<float>(Eigen::half(Eigen::half_impl::raw_uint16_to_half(uint16_t(bits))));
+}
+
+}  // namespace
+
+QuantizedMatrix quantize(const float* w, int64_t rows, int64_t cols, WeightFormat f) {
+  check(f != WeightFormat::f32, "quantize: f32 is the unquantised format");
+  check(cols >= 1 && rows >= 0, "quantize: a matrix of " + std::to_string(rows) + " x " +
+                                     std::to_string(cols) + " weights");
+  for (int64_t i = 0; i < rows * cols; ++i)
+    check(std::isfinite(w[i]), [&] {
+      return "quantize: weight " + std::to_string(i % cols) + " of row " + std::to_string(i / cols) +
+             " is not finite";
+    });
+  QuantizedMatrix q{f, rows, cols, {}, {}};
+  const int64_t stride = padded_cols(cols), wpr = words_per_row(f, cols);
+  q.words.assign(static_cast<size_t>(rows * wpr), 0u);
+  std::vector<float> row(static_cast<size_t>(stride), 0.0f);  // zeros past cols
+  if (f == WeightFormat::q8) q.scales.resize(static_cast<size_t>(rows * stride / kQ8Block));
+  for (int64_t r = 0; r < rows; ++r) {
+    std::copy(w + r * cols, w + (r + 1) * cols, row.begin());
+    uint32_t* words = q.words.data() + r * wpr;
+    if (f == WeightFormat::f16) {
+      for (int64_t c = 0; c < stride; c += 2)
+        words[c / 2] = half_bits(row[size_t(c)]) | half_bits(row[size_t(c + 1)]) << 16;
+      continue;
+    }
+    for (int64_t b = 0; b < stride / kQ8Block; ++b) {
+      const float* block = row.data() + b * kQ8Block;
+      float amax = 0.0f;
+      for (int64_t j = 0; j < kQ8Block; ++j) amax = std::max(amax, std::fabs(block[j]));
+      const float d = amax / 127.0f, inv = d != 0.0f ? 1.0f / d : 0.0f;
+      q.scales[size_t(r * (stride / kQ8Block) + b)] = d;
+      for (int64_t j = 0; j < kQ8Block; ++j) {
+        const auto v = static_cast<int8_t>(std::clamp(std::lround(block[j] * inv), -127l, 127l));
+        const int64_t at = b * kQ8Block + j;
+        words[at / 4] |= uint32_t(uint8_t(v)) << (8 * (at % 4));
+      }
+    }
+  }
+  return q;
+}
+
+QuantizedMatrix pad_columns(const QuantizedMatrix& q, int64_t cols) {
+  check(cols >= q.cols, "pad_columns: " + std::to_string(cols) + " columns, fewer than the " +
+                            std::to_string(q.cols) + " stored");
+  QuantizedMatrix out{q.format, q.rows, cols, {}, {}};
+  const int64_t old_words = words_per_row(q.format, q.cols), new_words = words_per_row(q.format, cols);
+  const int64_t old_scales = padded_cols(q.cols) / kQ8Block, new_scales = padded_cols(cols) / kQ8Block;
+  out.words.assign(static_cast<size_t>(q.rows * new_words), 0u);
+  if (q.format == WeightFormat::q8) out.scales.assign(static_cast<size_t>(q.rows * new_scales), 0.0f);
+  for (int64_t r = 0; r < q.rows; ++r) {
+    std::copy_n(q.words.begin() + r * old_words, old_words, out.words.begin() + r * new_words);
+    if (q.format == WeightFormat::q8)
+      std::copy_n(q.scales.begin() + r * old_scales, old_scales, out.scales.begin() + r * new_scales);
+  }
+  return out;
+}
+
+// Both loops vectorise: the int8 by the compiler (widen, convert, multiply), the halves by F16C's
+// vcvtph2ps where the build targets it (CASG_NATIVE on a CPU that has it), else one at a time.
+// Either conversion of a half is exact, so the two give the same floats.
+void dequantize_row(WeightFormat f, int64_t cols, const uint32_t* words, const float* scales,
+                    float* out) {
+  if (f == WeightFormat::f16) {
+    int64_t c = 0;
+#if defined(__F16C__) && defined(__AVX__)
+    for (; c + 8 <= cols; c += 8)
+      _mm256_storeu_ps(out + c, _mm256_cvtph_ps(_mm_loadu_si128(
+                                    reinterpret_cast<const __m128i*>(words + c / 2))));
+#endif
+    for (; c < cols; ++c) out[c] = half_value(words[c / 2] >> (16 * (c % 2)));
+    return;
+  }
+  int8_t q[kQ8Block];
+  for (int64_t b = 0; b * kQ8Block < cols; ++b) {
+    std::memcpy(q, words + b * (kQ8Block / 4), sizeof q);
+    const float d = scales[b];
+    const int64_t n = std::min(kQ8Block, cols - b * kQ8Block);
+    for (int64_t j = 0; j < n; ++j)
+      out[b * kQ8Block + j] = static_cast<float>(q[j]) * d;  // the shader's float(q) * d
+  }
+}
+
+std::vector<float> dequantize(const QuantizedMatrix& q) {
+  std::vector<float> out(static_cast<size_t>(q.rows * q.cols));
+  const int64_t wpr = words_per_row(q.format, q.cols), spr = padded_cols(q.cols) / kQ8Block;
+  for (int64_t r = 0; r < q.rows; ++r)
+    dequantize_row(q.format, q.cols, q.words.data() + r * wpr,
+                   q.scales.empty() ? nullptr : q.scales.data() + r * spr, out.data() + r * q.cols);
+  return out;
+}
+
+}  // namespace casg
