@@ -176,10 +176,10 @@ std::string tuning_key(const vk::DeviceInfo& device) {
   return key;
 }
 
-std::filesystem::path tuning_cache_path(const vk::DeviceInfo& device) {
+std::optional<std::filesystem::path> tuning_cache_path(const vk::DeviceInfo& device) {
   const char* xdg = std::getenv("XDG_CACHE_HOME");
   const char* home = std::getenv("HOME");
-  check((xdg && *xdg) || (home && *home), "tuning cache: neither XDG_CACHE_HOME nor HOME is set");
+  if (!(xdg && *xdg) && !(home && *home)) return std::nullopt;
   const std::filesystem::path base =
       xdg && *xdg ? std::filesystem::path(xdg) : std::filesystem::path(home) / ".cache";
   return base / "casg" / "tuning" / (tuning_key(device) + ".json");
@@ -248,17 +248,18 @@ const KernelVariants& device_variants(Context& ctx) {
     check(tune_env.empty() || tune_env == "0" || tune_env == "1",
           "CASG_TUNE=" + tune_env + ": expected 0 or 1");
     const vk::DeviceInfo& info = ctx.device().info();
-    const std::filesystem::path path = tuning_cache_path(info);
-    if (auto cached = read_tuning(path)) {
+    const auto path = tuning_cache_path(info);
+    if (auto cached = path ? read_tuning(*path) : std::nullopt) {
       g_source = TuningSource::cache;
       cached->gemm.family = gemm_family_override(cached->gemm.family);
       return *cached;
     }
     if (tune_env != "1") return default_variants(info);
+    check(path.has_value(), "CASG_TUNE=1: neither XDG_CACHE_HOME nor HOME is set for its cache");
     std::fprintf(stderr, "casg: tuning the kernels for %s (CASG_TUNE=1) ...\n", info.name.c_str());
     const TuningResult r = tune(ctx);
-    write_tuning(path, info, r);
-    std::fprintf(stderr, "casg: tuned; cache %s\n", path.c_str());
+    write_tuning(*path, info, r);
+    std::fprintf(stderr, "casg: tuned; cache %s\n", path->c_str());
     g_source = TuningSource::tuned;
     KernelVariants v = r.variants;
     v.gemm.family = gemm_family_override(v.gemm.family);

@@ -51,7 +51,9 @@ struct TuneOptions {
 TuningResult tune(Context& ctx, const TuneOptions& shapes = {});
 
 std::string tuning_key(const vk::DeviceInfo& device);
-std::filesystem::path tuning_cache_path(const vk::DeviceInfo& device);
+// nullopt when neither XDG_CACHE_HOME nor HOME is set (an embedding process may have neither):
+// then no cache is read or written.
+std::optional<std::filesystem::path> tuning_cache_path(const vk::DeviceInfo& device);
 // The cache file, written whole (temp file, then rename).
 void write_tuning(const std::filesystem::path& path, const vk::DeviceInfo& device,
                   const TuningResult& result);

@@ -73,8 +73,18 @@ TEST(Tuner, TheKeyNamesTheDeviceAndDriverAndForCpuDevicesTheHost) {
   EXPECT_NE(tuning_key(cpu), key);
   if (saved) setenv("LP_NATIVE_VECTOR_WIDTH", restore.c_str(), 1);
   else unsetenv("LP_NATIVE_VECTOR_WIDTH");
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  const char* home = std::getenv("HOME");
+  const std::string saved_xdg = xdg ? xdg : "", saved_home = home ? home : "";
   setenv("XDG_CACHE_HOME", "/somewhere", 1);
   EXPECT_EQ(tuning_cache_path(gpu), fs::path("/somewhere/casg/tuning/00ff-7.json"));
+  unsetenv("XDG_CACHE_HOME");
+  setenv("HOME", "/home/u", 1);
+  EXPECT_EQ(tuning_cache_path(gpu), fs::path("/home/u/.cache/casg/tuning/00ff-7.json"));
+  unsetenv("HOME");  // an embedding process may have neither: no cache, not an error
+  EXPECT_FALSE(tuning_cache_path(gpu).has_value());
+  if (xdg) setenv("XDG_CACHE_HOME", saved_xdg.c_str(), 1);
+  if (home) setenv("HOME", saved_home.c_str(), 1);
 }
 
 // Small products and two candidates each (a pipeline of the model's register tile takes
@@ -104,19 +114,24 @@ TEST(Tuner, AProcessRunsTheVariantsOfItsCache) {
   const fs::path home = scratch("xdg");
   const vk::DeviceInfo& info = vk::Device::get().info();
   const std::string env = "XDG_CACHE_HOME=" + home.string();
+  const char* saved = std::getenv("XDG_CACHE_HOME");
+  const std::string restore = saved ? saved : "";
   setenv("XDG_CACHE_HOME", home.c_str(), 1);
-  write_tuning(tuning_cache_path(info), info, {unusual(), {}});
+  const fs::path cache = *tuning_cache_path(info);
+  write_tuning(cache, info, {unusual(), {}});
   const auto run = test::run_casg("bench kernels --filter gemv_q8 --reps 1 --rounds 1", env);
   EXPECT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("storage 2 rows"), std::string::npos) << run.output;
 
-  io::write_file_atomic(tuning_cache_path(info), "not json");
+  io::write_file_atomic(cache, "not json");
   const auto bad = test::run_casg("bench kernels --filter gemv_q8 --reps 1 --rounds 1", env);
   EXPECT_NE(bad.status, 0);
-  EXPECT_NE(bad.output.find(tuning_cache_path(info).string() + ": not a casg tuning cache"),
+  EXPECT_NE(bad.output.find(cache.string() + ": not a casg tuning cache"),
             std::string::npos)
       << bad.output;
   fs::remove_all(home);
+  if (saved) setenv("XDG_CACHE_HOME", restore.c_str(), 1);
+  else unsetenv("XDG_CACHE_HOME");
 }
 
 }  // namespace
