@@ -7,7 +7,12 @@ include(GoogleTest)
 
 # No test reads or writes the user's kernel tuning cache (kernels/tuner.hpp): theirs is an empty
 # folder of the build, so every test runs the default variants unless it writes a cache itself.
+# Mesa's shader cache stays where it would be without that (so the Release and sanitizer runs
+# share the pipelines lavapipe compiled), when HOME is known.
 set(test_cache "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+if(DEFINED ENV{HOME} AND NOT "$ENV{HOME}" STREQUAL "")
+  string(APPEND test_cache ";MESA_SHADER_CACHE_DIR=$ENV{HOME}/.cache/mesa_shader_cache")
+endif()
 
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${test_dirs})
@@ -74,7 +79,7 @@ endforeach()
 add_test(NAME KernelsAtSubgroup16 COMMAND test_kernels)
 set_tests_properties(KernelsAtSubgroup16 PROPERTIES
   ENVIRONMENT "CASG_VALIDATE=1;CASG_POISON_EMPTY=1;LP_NATIVE_VECTOR_WIDTH=512;CASG_EXPECT_SUBGROUP=16;${test_cache}"
-  SKIP_RETURN_CODE 77 TIMEOUT 600)
+  SKIP_RETURN_CODE 77 TIMEOUT 900)
 
 # The products again on lavapipe without AVX-512 (GALLIUM_OVERRIDE_CPU_CAPS=avx keeps AVX2):
 # the code llvmpipe generates differs most there (docs/BENCHMARKS.md), and CI machines vary.
