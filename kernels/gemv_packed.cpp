@@ -31,8 +31,11 @@ void gemv_packed_cpu(const Tensor& a, const PackedMatrix& w, const Tensor& bias,
   float* y = c.data() + g.c_offset;
   constexpr int64_t kRowsPerTask = 64;
   parallel_for((g.N + kRowsPerTask - 1) / kRowsPerTask, [&](int64_t task) {
-    std::vector<uint32_t> words(static_cast<size_t>(wpr));
-    std::vector<float> row(static_cast<size_t>(g.K));
+    // Per thread, kept between calls: a generation's frame loop runs this for every layer.
+    thread_local std::vector<uint32_t> words;
+    thread_local std::vector<float> row;
+    words.resize(static_cast<size_t>(wpr));
+    row.resize(static_cast<size_t>(g.K));
     const int64_t end = std::min(g.N, (task + 1) * kRowsPerTask);
     for (int64_t n = task * kRowsPerTask; n < end; ++n) {
       std::memcpy(words.data(), w.words.data() + n * wpr, words.size() * sizeof(uint32_t));
