@@ -4,6 +4,7 @@
 #include <functional>
 
 #include "kernels/attention.hpp"
+#include "kernels/attention_gemm.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/gemm.hpp"
 #include "kernels/gemv_packed.hpp"
@@ -109,6 +110,25 @@ Case attention_case(int64_t heads, int64_t dim, int64_t T) {
   return c;
 }
 
+// attention_case's product through batched GEMMs and a softmax (kernels/attention_gemm.hpp), as
+// WavLM runs it: the head-major transposes, the score matrix and both products included.
+Case attention_gemm_case(int64_t heads, int64_t dim, int64_t T) {
+  Case c = attention_case(heads, dim, T);
+  c.name = "attention_gemm";
+  c.bytes += 4.0 * 2 * heads * T * T;  // the score matrix, written and read back
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    const int64_t E = heads * dim;
+    Tensor q = ctx.from({T, E}, filled(T * E, 0)), k = ctx.from({T, E}, filled(T * E, 0.3f));
+    Tensor v = ctx.from({T, E}, filled(T * E, 0.1f)), out = ctx.zeros({T, E});
+    auto scratch = std::make_shared<AttentionScratch>(ctx, T, E, heads);
+    Tensor scores = ctx.zeros({heads, T, scratch->Tp});  // no bias (T is a multiple of 4)
+    return [&ctx, q, k, v, out, scores, scratch, heads]() mutable {
+      attention_by_gemm(ctx, q, k, v, heads, scores, *scratch, out);
+    };
+  };
+  return c;
+}
+
 // Nearest-code search: N vectors against a K x D codebook.
 Case vq_case(int64_t N, int64_t K, int64_t D) {
   Case c;
@@ -186,6 +206,7 @@ std::vector<Case> kernel_cases() {
       gemm_case("gemm_tiled", 256, 3072, 2286, false, set_gemm(kTiled)),
       conv1d_case(64, 31, 512),
       attention_case(4, 64, 256),
+      attention_gemm_case(4, 64, 256),
       vq_case(4096, 512, 256),
       copy_case(8 << 20),
       dispatch_case(),

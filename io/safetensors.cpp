@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
 #include "io/json_value.hpp"
 
 namespace casg::io {
@@ -85,24 +84,6 @@ TensorMap parse_safetensors(const MappedFile& file) {
     check(ranges[i].first >= ranges[i - 1].second,
           fn + ": bad safetensors header: two tensors overlap at byte " + std::to_string(ranges[i].first));
   return out;
-}
-
-void write_safetensors(const std::filesystem::path& path, const std::vector<SafetensorsEntry>& t) {
-  nlohmann::ordered_json header = nlohmann::ordered_json::object();
-  uint64_t offset = 0;
-  for (const auto& e : t) {
-    header[e.name] = {{"dtype", dtype_name(e.dtype)}, {"shape", e.shape},
-                      {"data_offsets", {offset, offset + e.bytes.size()}}};
-    offset += e.bytes.size();
-  }
-  std::string h = header.dump();
-  h.append((8 - h.size() % 8) % 8, ' ');  // keep the data 8-byte aligned, as the spec suggests
-  std::string bytes(8, '\0');
-  const uint64_t n = h.size();
-  std::memcpy(bytes.data(), &n, 8);
-  bytes += h;
-  for (const auto& e : t) bytes.append(reinterpret_cast<const char*>(e.bytes.data()), e.bytes.size());
-  write_file_atomic(path, bytes);
 }
 
 }  // namespace casg::io

@@ -8,13 +8,6 @@ namespace casg::io {
 
 TensorMap parse_safetensors(const MappedFile& file);
 
-// Small writer for tests and tools (F32/F16/BF16/I64 ... as raw bytes); atomic.
-struct SafetensorsEntry {
-  std::string name;
-  DType dtype;
-  std::vector<int64_t> shape;
-  std::vector<uint8_t> bytes;
-};
-void write_safetensors(const std::filesystem::path& path, const std::vector<SafetensorsEntry>& t);
+// Writing: io/safetensors_writer.hpp.
 
 }  // namespace casg::io

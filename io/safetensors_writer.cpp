@@ -2,7 +2,6 @@
 
 #include <cstring>
 #include <nlohmann/json.hpp>
-#include <set>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -21,6 +20,15 @@ void SafetensorsWriter::add(const std::string& name, const std::vector<int64_t>&
 
 void SafetensorsWriter::add(const std::string& name, const std::vector<int64_t>& shape,
                             const float* data) {
+  int64_t n = 1;
+  for (int64_t d : shape) n *= std::max<int64_t>(d, 0);
+  std::vector<uint8_t> bytes(static_cast<size_t>(n) * sizeof(float));
+  if (n) std::memcpy(bytes.data(), data, bytes.size());
+  add_bytes(name, DType::F32, shape, std::move(bytes));
+}
+
+void SafetensorsWriter::add_bytes(const std::string& name, DType dtype,
+                                  const std::vector<int64_t>& shape, std::vector<uint8_t> bytes) {
   check(!name.empty() && name != "__metadata__", "safetensors writer: invalid tensor name '" + name + "'");
   for (const auto& t : tensors_)
     check(t.name != name, "safetensors writer: tensor '" + name + "' added twice");
@@ -29,7 +37,10 @@ void SafetensorsWriter::add(const std::string& name, const std::vector<int64_t>&
     check(d >= 0, "safetensors writer: tensor '" + name + "' has a negative dimension");
     n *= d;
   }
-  tensors_.push_back({name, shape, std::vector<float>(data, data + n)});
+  check(bytes.size() == static_cast<size_t>(n) * dtype_size(dtype),
+        "safetensors writer: tensor '" + name + "' has " + std::to_string(bytes.size()) +
+            " bytes for " + std::to_string(n) + " " + dtype_name(dtype) + " values");
+  tensors_.push_back({name, dtype, shape, std::move(bytes)});
 }
 
 void SafetensorsWriter::write(const std::filesystem::path& path) const {
@@ -41,9 +52,10 @@ void SafetensorsWriter::write(const std::filesystem::path& path) const {
   }
   uint64_t offset = 0;
   for (const auto& t : tensors_) {
-    const uint64_t bytes = t.data.size() * sizeof(float);
-    header[t.name] = {{"dtype", "F32"}, {"shape", t.shape}, {"data_offsets", {offset, offset + bytes}}};
-    offset += bytes;
+    header[t.name] = {{"dtype", dtype_name(t.dtype)},
+                      {"shape", t.shape},
+                      {"data_offsets", {offset, offset + t.bytes.size()}}};
+    offset += t.bytes.size();
   }
   std::string h = header.dump();
   h.append((8 - h.size() % 8) % 8, ' ');
@@ -55,8 +67,7 @@ void SafetensorsWriter::write(const std::filesystem::path& path) const {
   out.write(len, 8);
   out.write(h.data(), static_cast<std::streamsize>(h.size()));
   for (const auto& t : tensors_)
-    out.write(reinterpret_cast<const char*>(t.data.data()),
-              static_cast<std::streamsize>(t.data.size() * sizeof(float)));
+    out.write(reinterpret_cast<const char*>(t.bytes.data()), static_cast<std::streamsize>(t.bytes.size()));
   file.commit();
 }
 

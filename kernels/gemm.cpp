@@ -24,6 +24,7 @@ struct GemmPush {
   float alpha, beta;
   uint32_t act;
   uint32_t ldc, lda, ldb;
+  uint32_t a_batch, b_batch, c_batch;
 };
 
 // llvmpipe silently ends a shader's loops after 65535 iterations in all (its loop limiter), so
@@ -45,7 +46,9 @@ constexpr uint32_t kTiledTile = 64;
 
 // b_texels: B's buffer can be read as texels on this device.
 KernelChoice choose_kernel(const GemmArgs& g, const KernelVariants& v, uint32_t sg, bool b_texels) {
-  const bool vec4_k = g.K % 4 == 0 && g.a_offset % 4 == 0 && g.b_offset % 4 == 0;
+  // Where every product of a batch starts: a multiple of 4 when the offset and the stride are.
+  const bool a4 = g.a_offset % 4 == 0 && g.a_stride % 4 == 0, b4 = g.b_offset % 4 == 0 && g.b_stride % 4 == 0;
+  const bool vec4_k = g.K % 4 == 0 && a4 && b4;
   // few rows against a [N,K] matrix: streamed rows
   if (g.trans_b && takes_gemv_path(g.M) && vec4_k) {
     const GemvVariant& gv = v.gemv_for(WeightFormat::f32, g.M);
@@ -60,7 +63,7 @@ KernelChoice choose_kernel(const GemmArgs& g, const KernelVariants& v, uint32_t 
   // gemm.comp: 16 rows x 8 floats per lane for the layouts of gradients, the variant's tile of
   // vec4s for the forward products.
   if (g.trans_b) return {"gemm_tb", {sg}, 16, sg * 8, false};
-  const bool vec4_n = g.N % 4 == 0 && g.b_offset % 4 == 0;
+  const bool vec4_n = g.N % 4 == 0 && b4;
   if (g.trans_a)  // weight gradients dW = dYᵀX
     return vec4_n ? KernelChoice{"gemm_ta_v4", {sg}, 16, sg * 16, false}
                   : KernelChoice{"gemm_ta", {sg}, 16, sg * 8, false};
@@ -111,6 +114,17 @@ constexpr int64_t kBlocksPerThread = 2;
 // count, and a block's result not on which thread computes it, so products are deterministic.
 void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const GemmArgs& g) {
   if (g.M == 0 || g.N == 0) return;
+  if (g.batch > 1) {  // each product as if alone
+    for (int64_t z = 0; z < g.batch; ++z) {
+      GemmArgs one = g;
+      one.batch = 1;
+      one.a_offset += z * g.a_stride;
+      one.b_offset += z * g.b_stride;
+      one.c_offset += z * g.c_stride;
+      gemm_cpu(a, b, bias, c, one);
+    }
+    return;
+  }
   const bool split_rows = g.M > g.N;
   const int64_t len = split_rows ? g.M : g.N;
   const double work = double(g.M) * double(g.N) * double(g.K);
@@ -133,17 +147,21 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
 void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Tensor& c,
           const GemmArgs& g, const KernelVariants& variants) {
   check(!(g.trans_a && g.trans_b), "gemm: trans_a and trans_b together are not supported");
+  check(g.batch >= 1 && g.a_stride >= 0 && g.b_stride >= 0 && g.c_stride >= 0,
+        "gemm: a batch of at least one product, strides not negative");
   const int64_t ldc = g.ldc ? g.ldc : g.N;
   check(ldc >= g.N, "gemm: ldc smaller than N");
-  check(g.a_offset + g.M * g.K <= a.numel(), [&] {
+  // The last product's extents (strides are not negative, so it reaches furthest).
+  const int64_t last = g.batch - 1;
+  check(g.a_offset + last * g.a_stride + g.M * g.K <= a.numel(), [&] {
     return "gemm: A has " + std::to_string(a.numel()) + " elements, needs " +
-           std::to_string(g.a_offset + g.M * g.K);
+           std::to_string(g.a_offset + last * g.a_stride + g.M * g.K);
   });
-  check(g.b_offset + g.K * g.N <= b.numel(), [&] {
+  check(g.b_offset + last * g.b_stride + g.K * g.N <= b.numel(), [&] {
     return "gemm: B has " + std::to_string(b.numel()) + " elements, needs " +
-           std::to_string(g.b_offset + g.K * g.N);
+           std::to_string(g.b_offset + last * g.b_stride + g.K * g.N);
   });
-  check(g.M == 0 || g.c_offset + (g.M - 1) * ldc + g.N <= c.numel(), [&] {
+  check(g.M == 0 || g.c_offset + last * g.c_stride + (g.M - 1) * ldc + g.N <= c.numel(), [&] {
     return "gemm: C has " + std::to_string(c.numel()) + " elements, too few for " +
            std::to_string(g.M) + "x" + std::to_string(g.N);
   });
@@ -173,9 +191,10 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
     return to_u32((n + tile - 1) / tile, what);
   };
   const vk::Groups groups =
-      kc.gemv ? vk::Groups{blocks(g.N, kc.tile_n, "gemm: column blocks"), 1, 1}
+      kc.gemv ? vk::Groups{blocks(g.N, kc.tile_n, "gemm: column blocks"), 1,
+                           to_u32(g.batch, "gemm: batch")}
               : vk::Groups{blocks(g.M, kc.tile_m, "gemm: row blocks"),
-                           blocks(g.N, kc.tile_n, "gemm: column blocks"), 1};
+                           blocks(g.N, kc.tile_n, "gemm: column blocks"), to_u32(g.batch, "gemm: batch")};
   const int64_t slice = kc.gemv ? std::max<int64_t>(g.K, 1) : kMaxSliceK;
   for (int64_t k0 = 0; k0 < std::max<int64_t>(g.K, 1); k0 += slice) {
     const int64_t kn = std::min(slice, g.K - k0);
@@ -197,9 +216,12 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
                   last ? static_cast<uint32_t>(g.act) : 0u,
                   to_u32(ldc, "gemm: ldc"),
                   to_u32(g.K, "gemm: lda"),
-                  to_u32(g.K, "gemm: ldb")};
-    const vk::Work work{2.0 * g.M * g.N * kn,
-                        4.0 * (g.M * kn + kn * g.N + g.M * g.N * (beta != 0 ? 2 : 1))};
+                  to_u32(g.K, "gemm: ldb"),
+                  to_u32(g.a_stride, "gemm: a_stride"),
+                  to_u32(g.b_stride, "gemm: b_stride"),
+                  to_u32(g.c_stride, "gemm: c_stride")};
+    const vk::Work work{2.0 * g.batch * g.M * g.N * kn,
+                        4.0 * g.batch * (g.M * kn + kn * g.N + g.M * g.N * (beta != 0 ? 2 : 1))};
     ctx.sequence().dispatch(kernel,
                             {vk::in(a.buffer()), vk::in(b.buffer()), vk::in(bias_buf),
                              beta != 0 ? vk::inout(c.buffer()) : vk::out(c.buffer())},

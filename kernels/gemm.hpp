@@ -16,6 +16,10 @@ struct GemmArgs {
   // Element offsets into the buffers, and C's row stride (0 = N), so a GEMM can read a slice of
   // one tensor or write a column block of a wider one.
   int64_t a_offset = 0, b_offset = 0, c_offset = 0, ldc = 0;
+  // A batch of independent products of these shapes in one dispatch (the grid's z: attention
+  // heads, batch items): product z reads and writes at the offsets above plus z times these
+  // element strides.
+  int64_t batch = 1, a_stride = 0, b_stride = 0, c_stride = 0;
 };
 
 // Whether a product of `rows` rows against a B stored [N,K] (trans_b) runs on the GEMV kernels,

@@ -73,8 +73,7 @@ void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Ten
 
 void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Tensor& bias,
                  Tensor& c, const GemmArgs& g, const KernelVariants& variants) {
-  check(takes_gemv_path(g.M) && g.M >= 0, "gemv_packed: " + std::to_string(g.M) +
-                                              " rows; packed weights take at most 8 at a time");
+  check(g.M >= 0, "gemv_packed: a negative row count");
   check(g.N == w.rows && g.K == w.cols, [&] {
     return "gemv_packed: a " + std::to_string(g.N) + "x" + std::to_string(g.K) + " product on a " +
            std::to_string(w.rows) + "x" + std::to_string(w.cols) + " weight";
@@ -99,11 +98,13 @@ void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Ten
   if (ctx.is_cpu()) return gemv_packed_cpu(a, w, bias, c, g, ldc);
 
   vk::Device& device = ctx.device();
-  const GemvVariant& v = variants.gemv_for(w.format, g.M);
+  // Rows in blocks of at most 8 (the widest kernel), each block a row of workgroups.
+  const int64_t block = std::min(g.M, kGemvBuckets.back());
+  const GemvVariant& v = variants.gemv_for(w.format, block);
   const bool texels = v.texels && !device.texel_problem(w.words.buffer());
   const std::string name = std::string("gemv_") + weight_format_name(w.format) +
                            (texels ? "_texels_m" : "_m") +
-                           std::to_string(kGemvBuckets[size_t(gemv_bucket(g.M))]);
+                           std::to_string(kGemvBuckets[size_t(gemv_bucket(block))]);
   const uint32_t rows_per_group = v.rows;
   vk::Kernel& kernel = device.kernel(name, {device.subgroup_lanes(), rows_per_group});
   const GemvPackedPush push{to_u32(g.M, "gemv_packed: M"),
@@ -119,7 +120,9 @@ void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Ten
   const vk::Work work{2.0 * g.M * g.N * g.K,
                       double(w.words.bytes() + (w.scales.empty() ? 0 : w.scales.bytes())) +
                           4.0 * (g.M * g.K + g.M * g.N * (g.beta != 0 ? 2 : 1))};
-  const vk::Groups groups{to_u32((g.N + rows_per_group - 1) / rows_per_group, "gemv_packed: N"), 1, 1};
+  const int64_t tm = kGemvBuckets[size_t(gemv_bucket(block))];
+  const vk::Groups groups{to_u32((g.M + tm - 1) / tm, "gemv_packed: M"),
+                          to_u32((g.N + rows_per_group - 1) / rows_per_group, "gemv_packed: N"), 1};
   ctx.sequence().dispatch(
       kernel,
       {vk::in(a.buffer()), vk::in(w.words.buffer()),

@@ -1,7 +1,8 @@
 #pragma once
-// The GEMV path on packed weights: C[M,N] = act(alpha · A[M,K]·Wᵀ + bias + beta · C) for
-// M <= 8 rows (takes_gemv_path), W [N,K] in f16 or q8 (kernels/weight_format.hpp), A and C fp32.
-// gemv.comp's products with fewer bytes per weight: shaders/gemv_packed.comp.
+// Products on packed weights: C[M,N] = act(alpha · A[M,K]·Wᵀ + bias + beta · C), W [N,K] in f16
+// or q8 (kernels/weight_format.hpp), A and C fp32. gemv.comp's products with fewer bytes per
+// weight (shaders/gemv_packed.comp), for any M: the rows in blocks of up to 8, each block
+// streaming W once (so more rows re-read W from cache, where the f32 GEMM reuses registers).
 #include "kernels/context.hpp"
 #include "kernels/gemm.hpp"
 #include "kernels/weight_format.hpp"
@@ -19,7 +20,7 @@ struct PackedMatrix {
 
 PackedMatrix pack_matrix(Context& ctx, const QuantizedMatrix& q);
 
-// args: M <= 8, N = w.rows, K = w.cols; alpha, beta, act, a_offset (a multiple of 4), c_offset
+// args: N = w.rows, K = w.cols; alpha, beta, act, a_offset (a multiple of 4), c_offset
 // and ldc as for gemm(); trans_a, trans_b and b_offset must be left at their defaults (W is
 // whole, [N,K]). bias is empty or [N]. With the device's variants (kernels/tuner.hpp), or the
 // given ones.

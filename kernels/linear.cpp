@@ -7,6 +7,14 @@
 
 namespace casg {
 
+namespace {
+
+// gemv_packed reads x as vec4s: its width and where it starts must be multiples of 4. A layer
+// whose input is not keeps its dequantised values in the GEMM layout for its products.
+bool packed_input(int64_t in, int64_t x_offset) { return in % 4 == 0 && x_offset % 4 == 0; }
+
+}  // namespace
+
 LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t out, int64_t in,
                           LinearLayouts layouts) {
   std::vector<float> w_t(static_cast<size_t>(in * out));
@@ -22,8 +30,15 @@ LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t 
 }
 
 LinearWeights pack_linear_quantized(Context& ctx, const QuantizedMatrix& w, const float* b) {
-  const std::vector<float> values = dequantize(w);
-  LinearWeights lw = pack_linear(ctx, values.data(), b, w.rows, w.cols, LinearLayouts::gemm_only);
+  LinearWeights lw;
+  if (!packed_input(w.cols, 0)) {
+    const std::vector<float> values = dequantize(w);
+    lw = pack_linear(ctx, values.data(), b, w.rows, w.cols, LinearLayouts::gemm_only);
+  } else {
+    lw.in = w.cols;
+    lw.out = w.rows;
+    if (b) lw.bias = ctx.from({w.rows}, b);
+  }
   lw.w_packed = pack_matrix(ctx, w);
   return lw;
 }
@@ -43,9 +58,7 @@ void linear_forward(Context& ctx, const Tensor& x, const LinearWeights& lw, Tens
 
 void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
                  const LinearSlice& slice) {
-  // The packed GEMV reads x as vec4s; otherwise the GEMM layout's equal values serve.
-  if (takes_gemv_path(slice.rows) && !lw.w_packed.words.empty() && lw.in % 4 == 0 &&
-      slice.x_offset % 4 == 0) {
+  if (!lw.w_packed.words.empty() && packed_input(lw.in, slice.x_offset)) {
     const GemmArgs g{.M = slice.rows,
                      .N = lw.out,
                      .K = lw.in,
@@ -56,6 +69,8 @@ void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor&
                      .ldc = slice.y_stride};
     return gemv_packed(ctx, x, lw.w_packed, slice.with_bias ? lw.bias : Tensor(), y, g);
   }
+  check(!lw.w_t.empty(), "linear: a packed layer's input must start at a multiple of 4 floats "
+                         "(x_offset " + std::to_string(slice.x_offset) + ")");
   const bool weight_rows = takes_gemv_path(slice.rows) && !lw.w.empty();
   const GemmArgs g{.M = slice.rows,
                    .N = lw.out,
@@ -71,6 +86,7 @@ void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor&
 
 void linear_backward(Context& ctx, const Tensor& dy, const Tensor& x, const LinearWeights& lw,
                      Tensor* dx, Tensor* dw_t, Tensor* db) {
+  check(lw.w_packed.words.empty(), "linear_backward: a layer with packed weights is for inference only");
   const int64_t rows = x.numel() / lw.in;
   check(dy.numel() == rows * lw.out, [&] {
     return "linear_backward: dy " + shape_str(dy.shape()) + " does not match the forward output";

@@ -12,8 +12,8 @@ namespace casg {
 
 struct LinearWeights {
   Tensor w;     // [out, in], or empty (GEMM layout only, or packed)
-  Tensor w_t;   // [in, out]
-  PackedMatrix w_packed;  // [out, in] in f16 or q8 for the GEMV path (pack_linear_quantized)
+  Tensor w_t;   // [in, out], or empty (packed)
+  PackedMatrix w_packed;  // [out, in] in f16 or q8 (pack_linear_quantized)
   Tensor bias;  // [out], or empty
   int64_t in = 0, out = 0;
 };
@@ -23,8 +23,10 @@ enum class LinearLayouts { both, gemm_only };
 // w: [out, in] row-major (PyTorch), b: [out] or nullptr.
 LinearWeights pack_linear(Context& ctx, const float* w, const float* b, int64_t out, int64_t in,
                           LinearLayouts layouts = LinearLayouts::both);
-// A weight stored in f16 or q8 (kernels/weight_format.hpp): the GEMV path streams it packed, the
-// GEMM layout holds its dequantised values, so every row count sees the same weights.
+// A weight stored in f16 or q8 (kernels/weight_format.hpp): every product streams it packed
+// (gemv_packed, any row count), so it takes its packed bytes on the device and no f32 copy; only
+// a layer whose input width is not a multiple of 4 also keeps its dequantised values in the GEMM
+// layout, which its products use. Packed layers are for inference (no linear_backward).
 LinearWeights pack_linear_quantized(Context& ctx, const QuantizedMatrix& w, const float* b);
 
 // Where linear_into reads and writes inside wider tensors: `rows` rows of x from element
@@ -38,8 +40,8 @@ struct LinearSlice {
   bool with_bias = true;
 };
 
-// y = act(x·Wᵀ + b) over a slice, on the GEMV path (the [out, in] rows, f32 or packed, when kept)
-// for few rows.
+// y = act(x·Wᵀ + b) over a slice: on packed weights when the layer has them, else on the GEMV
+// path (the [out, in] rows, when kept) for few rows and the GEMM layout for more.
 void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor& y,
                  const LinearSlice& slice);
 

@@ -132,4 +132,45 @@ std::vector<float> dequantize(const QuantizedMatrix& q) {
   return out;
 }
 
+std::vector<uint8_t> stored_values(const QuantizedMatrix& q) {
+  const int64_t wpr = words_per_row(q.format, q.cols);
+  const size_t width = q.format == WeightFormat::f16 ? 2 : 1;  // bytes a weight
+  std::vector<uint8_t> out(static_cast<size_t>(q.rows * q.cols) * width);
+  for (int64_t r = 0; r < q.rows; ++r)  // a row's words hold its weights in order, little-endian
+    std::memcpy(out.data() + size_t(r * q.cols) * width, q.words.data() + r * wpr,
+                size_t(q.cols) * width);
+  return out;
+}
+
+QuantizedMatrix from_stored(WeightFormat f, int64_t rows, int64_t cols, const uint8_t* values,
+                            const float* scales, const std::string& what) {
+  check(f != WeightFormat::f32, "from_stored: f32 is the unquantised format");
+  check(cols >= 1 && rows >= 0, what + ": a matrix of " + std::to_string(rows) + " x " +
+                                    std::to_string(cols) + " weights");
+  QuantizedMatrix q{f, rows, cols, {}, {}};
+  const int64_t wpr = words_per_row(f, cols), blocks = padded_cols(cols) / kQ8Block;
+  const size_t width = f == WeightFormat::f16 ? 2 : 1;
+  q.words.assign(static_cast<size_t>(rows * wpr), 0u);  // the padding: zero weights
+  for (int64_t r = 0; r < rows; ++r)
+    std::memcpy(q.words.data() + r * wpr, values + size_t(r * cols) * width, size_t(cols) * width);
+  if (f == WeightFormat::f16) {
+    for (int64_t i = 0; i < rows * cols; ++i) {
+      uint16_t bits;
+      std::memcpy(&bits, values + 2 * i, 2);
+      check((bits & 0x7c00u) != 0x7c00u, [&] {  // exponent all ones: infinity or NaN
+        return what + ": weight " + std::to_string(i % cols) + " of row " + std::to_string(i / cols) +
+               " is not finite";
+      });
+    }
+    return q;
+  }
+  q.scales.assign(scales, scales + rows * blocks);
+  for (size_t i = 0; i < q.scales.size(); ++i)
+    check(std::isfinite(q.scales[i]) && q.scales[i] >= 0.0f, [&] {
+      return what + ": scale " + std::to_string(i % size_t(blocks)) + " of row " +
+             std::to_string(i / size_t(blocks)) + " is negative or not finite";
+    });
+  return q;
+}
+
 }  // namespace casg

@@ -49,4 +49,13 @@ void dequantize_row(WeightFormat f, int64_t cols, const uint32_t* words, const f
                     float* out);
 std::vector<float> dequantize(const QuantizedMatrix& q);
 
+// The stored form in a model file (docs/MODEL.md), without the padding: f16 as [rows, cols]
+// halves (2 bytes each), q8 as [rows, cols] int8 (1 byte each) whose scales are q.scales,
+// [rows, padded_cols / 32]. Little-endian, C order.
+std::vector<uint8_t> stored_values(const QuantizedMatrix& q);
+// Its inverse (scales: q8 only). `what` names the tensor in the error a non-finite half or
+// scale, or a negative scale, raises.
+QuantizedMatrix from_stored(WeightFormat f, int64_t rows, int64_t cols, const uint8_t* values,
+                            const float* scales, const std::string& what);
+
 }  // namespace casg

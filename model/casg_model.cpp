@@ -3,6 +3,7 @@
 #include "core/error.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
+#include "model/quantize.hpp"
 #include "motion/features.hpp"
 #include "motion/normalization.hpp"
 
@@ -65,10 +66,8 @@ void save_model(const fs::path& dir, const CasgModel& m) {
   io::SafetensorsWriter w;
   w.metadata("format", kModelDir.format);
   w.metadata("trained", m.config.trained ? "true" : "false");
-  for (const ParamSpec& s : parameter_specs(m.config)) {
-    const HostParam& p = m.params.at(s.name);
-    w.add(s.name, p.shape, p.data);
-  }
+  w.metadata("weights", weight_format_name(params_format(m.params)));
+  for (const ParamSpec& s : parameter_specs(m.config)) write_param(w, s.name, m.params.at(s.name));
   w.write(dir / "model.safetensors");
   motion::Motion sk;
   sk.skeleton = m.skeleton;
@@ -106,7 +105,13 @@ CasgModel load_model(const fs::path& dir) {
   std::vector<std::string> names;
   for (const ParamSpec& s : specs) names.push_back(s.name);
   wf->require(names);
-  for (const ParamSpec& s : specs) m.params[s.name] = HostParam{s.shape, wf->get_f32(s.name, s.shape)};
+  for (const ParamSpec& s : specs) m.params[s.name] = read_param(*wf, s);
+  const WeightFormat format = params_format(m.params);
+  for (const auto& [name, p] : m.params)
+    check(!p.quantized || p.quantized->format == format, [&] {
+      return wpath.string() + ": tensor '" + name + "' is " + weight_format_name(p.quantized->format) +
+             " where others are " + weight_format_name(format) + " (one model holds one format)";
+    });
   for (const char* st : {"norm.input.std", "norm.output.std", "norm.audio.std"}) {
     if (!m.params.count(st)) continue;  // norm.audio.* only where the config normalises audio
     for (float v : m.params[st].data)

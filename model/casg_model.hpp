@@ -3,7 +3,8 @@
 //   config.json        ModelConfig (model/config.hpp)
 //   model.safetensors  every parameter by its PyTorch-style name (model/weights_init.hpp) plus
 //                      the normalisation statistics (norm.input.*, norm.output.*) and the
-//                      default style (style.default), all F32
+//                      default style (style.default), all F32 except the GEMV weights of a
+//                      model `casg quantize` wrote (F16, or I8 + scales: model/quantize.hpp)
 //   skeleton.bvh       the hierarchy generated motion uses (one frame: the rest pose)
 // load_model checks every file and tensor (names and shapes) and fails with one line naming the
 // file and what is wrong; save_model writes each file atomically.

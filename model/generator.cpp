@@ -117,6 +117,14 @@ void ar_reserve(Context& ctx, ArSession& s, int64_t capacity) {
   s.buf.poses = ctx.from({T, s.dims.B, s.dims.Dp}, poses);
 }
 
+void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in, Tensor& h,
+                     Tensor& products, Tensor& pred) {
+  const int64_t B = x_in.dim(0);
+  linear_into(ctx, x_in, g.input, gru_in, {.rows = B, .y_stride = g.H + g.Kp, .act = Activation::elu});
+  gru_step(ctx, g.gru, gru_in, h, products);
+  linear_into(ctx, h, g.output, pred, {.rows = B, .x_offset = (g.L - 1) * B * g.H});
+}
+
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s, const Tensor& audio) {
   ArDims& d = s.dims;
   check(audio.rank() == 3 && audio.dim(0) == d.B && audio.dim(1) == d.A,
@@ -130,12 +138,8 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   d.audio_base = t0;
   // This chunk's first input: pose t0 - 1 (or the seed, already in x_in) with audio t0.
   ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
-  const int64_t H = g.H, L = g.L, ldg = H + d.Kp;
   for (int64_t t = t0; t < t0 + n; ++t) {
-    linear_into(ctx, s.buf.x_in, g.input, s.buf.gru_in,
-                {.rows = d.B, .y_stride = ldg, .act = Activation::elu});
-    gru_step(ctx, g.gru, s.buf.gru_in, s.h, s.gru_products);
-    linear_into(ctx, s.h, g.output, s.pred, {.rows = d.B, .x_offset = (L - 1) * d.B * H});
+    generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.pred);
     ar_step(ctx, d, s.buf, s.pred, t);
     if (s.use_sem && t + 1 >= s.sem_window && (t + 1 - s.sem_window) % s.sem_hop == 0) {
       const int64_t w0 = t + 1 - s.sem_window;

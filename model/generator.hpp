@@ -67,6 +67,12 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
 // The frames of s.done that no SEM window still to come will change (all of them without SEM).
 int64_t sem_final_frames(const ArSession& s);
 void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the frames so far
+// One frame of the network, ar_run's step before the feedback: x_in [B, Kp] (the assembled input)
+// and h [L, B, H] -> h advanced and pred [B, Dpred]. gru_in [B, H + Kp] must hold x_in in its
+// last Kp columns (ar_assemble and ar_step write both); its first H are written here. products
+// (gru_step_products) is scratch.
+void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in, Tensor& h,
+                     Tensor& products, Tensor& pred);
 // Generates frames [s.done, s.done + n) from audio [B, A, n] (those frames' embeddings).
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s, const Tensor& audio);
 

@@ -112,19 +112,28 @@ Tensor style_codes(Context& ctx, const PackedModel& m, const std::vector<const m
   return z;
 }
 
-std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
-                                      const GenerateOptions& opt) {
-  const ModelConfig& c = m.model->config;
-  // CASG_TIMING=1: per-phase wall times on stderr (on Vulkan "record" is host recording time and
-  // "run" the one submission).
-  static const bool timing = std::getenv("CASG_TIMING") != nullptr;
-  auto t_last = std::chrono::steady_clock::now();
-  auto phase = [&](const char* name) {
-    if (!timing) return;
+namespace {
+
+// CASG_TIMING=1: generate()'s per-phase wall times on stderr (on Vulkan "record" is host
+// recording time and "run" the one submission).
+class PhaseClock {
+ public:
+  void operator()(const char* name) {
+    if (!enabled_) return;
     const auto now = std::chrono::steady_clock::now();
-    std::fprintf(stderr, "generate: %-10s %8.1f ms\n", name, std::chrono::duration<double, std::milli>(now - t_last).count());
-    t_last = now;
-  };
+    std::fprintf(stderr, "generate: %-10s %8.1f ms\n", name,
+                 std::chrono::duration<double, std::milli>(now - last_).count());
+    last_ = now;
+  }
+
+ private:
+  bool enabled_ = std::getenv("CASG_TIMING") != nullptr;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+                            const GenerateOptions& opt, PhaseClock& phase) {
+  const ModelConfig& c = m.model->config;
   check(!in.empty(), "generate: no inputs");
   check(!c.has_wavlm() || opt.wavlm,
         "generate: this model needs WavLM hidden states (config wavlm.path = " + c.wavlm_path +
@@ -175,17 +184,34 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const 
   for (const auto& i : in) styles.push_back(i.style);
   Tensor z = style_codes(ctx, m, styles, opt);
   phase("encoders");
+  return {audio, z, T};
+}
+
+}  // namespace
+
+EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+                            const GenerateOptions& opt) {
+  PhaseClock quiet_unless_timing;
+  return encode_inputs(ctx, m, in, opt, quiet_unless_timing);
+}
+
+std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+                                      const GenerateOptions& opt) {
+  const ModelConfig& c = m.model->config;
+  PhaseClock phase;
+  const EncodedInputs e = encode_inputs(ctx, m, in, opt, phase);
+  const int64_t B = int64_t(in.size()), Tmax = e.audio.dim(2);
   Tensor seed = ctx.zeros({B, c.pose_dims()});  // the mean pose (normalised 0)
-  std::vector<float> lengths(T.begin(), T.end());
-  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, z, seed, Tmax, opt.sem && c.sem_enabled,
+  std::vector<float> lengths(e.frames.begin(), e.frames.end());
+  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, e.z, seed, Tmax, opt.sem && c.sem_enabled,
                          opt.sem_weight);
-  ar_run(ctx, m.generator, &m.sem, s, audio);
+  ar_run(ctx, m.generator, &m.sem, s, e.audio);
   phase(ctx.is_cpu() ? "loop" : "record");
   ctx.run();
   phase("run");
   const std::vector<float> motion = ctx.read(s.buf.motion);
   std::vector<GeneratedMotion> out;
-  for (int64_t b = 0; b < B; ++b) out.push_back(extract(motion, s.dims, b, 0, T[b]));
+  for (int64_t b = 0; b < B; ++b) out.push_back(extract(motion, s.dims, b, 0, e.frames[size_t(b)]));
   return out;
 }
 

@@ -50,6 +50,15 @@ void check_audio_length(size_t n_samples, const ModelConfig& c, const std::strin
 
 std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
                                       const GenerateOptions& opt);
+
+// generate()'s first half: the items' audio embeddings [B, A, Tmax] (padded as above), their
+// style codes z [B, S] and their frame counts.
+struct EncodedInputs {
+  Tensor audio, z;
+  std::vector<int64_t> frames;
+};
+EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+                            const GenerateOptions& opt);
 // The model's skeleton at the model's frame rate.
 motion::Motion to_bvh(const CasgModel& m, const GeneratedMotion& g);
 

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "io/audio.hpp"
 #include "kernels/activation.hpp"
+#include "kernels/attention_gemm.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/gemm.hpp"
@@ -282,54 +283,6 @@ Tensor WavLMModel::conv_features(Context& ctx, const float* x, size_t n) const {
 }
 
 namespace {
-
-// Head-major operands of attention_by_gemm, allocated once per window. Key positions are
-// padded to Tp (a multiple of 4, so the score GEMMs take the vec4 GEMM): Kᵀ's pad columns and
-// V's pad rows stay zero, and the bias masks the pad columns.
-struct AttentionScratch {
-  int64_t T, Tp;
-  Tensor kt, qh, vh;  // Kᵀ [E, Tp] (head h: rows h*hd ..), Q [H, T, hd], V [H, Tp, hd]
-  AttentionScratch(Context& ctx, int64_t T_, int64_t E, int64_t H)
-      : T(T_), Tp((T_ + 3) / 4 * 4), kt(ctx.zeros({E, Tp})), qh(ctx.zeros({H, T, E / H})),
-        vh(ctx.zeros({H, Tp, E / H})) {}
-};
-
-// o = softmax(Q Kᵀ / sqrt(hd) + bias) V per head, as two GEMMs per head and one softmax, with
-// `scores` [H, T, Tp] holding the bias on entry (the QKᵀ GEMM accumulates onto it). On lavapipe
-// this runs several times faster than the fused attention kernel at WavLM's sizes (T ~500,
-// hd 64), and the score matrix exists anyway for the per-sequence bias.
-void attention_by_gemm(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t H,
-                       Tensor& scores, AttentionScratch& s, Tensor& o) {
-  const int64_t T = s.T, Tp = s.Tp, E = q.dim(1), hd = E / H;
-  transpose_blocks(ctx, k, T, E, 1, s.kt, Tp);
-  transpose_blocks(ctx, q, T, H, hd, s.qh);
-  transpose_blocks(ctx, v, T, H, hd, s.vh, Tp);
-  for (int64_t h = 0; h < H; ++h) {
-    // scores_h += scale * Q_h · K_hᵀ
-    const GemmArgs g{.M = T,
-                     .N = Tp,
-                     .K = hd,
-                     .alpha = 1.0f / std::sqrt(float(hd)),
-                     .beta = 1.0f,
-                     .a_offset = h * T * hd,
-                     .b_offset = h * hd * Tp,
-                     .c_offset = h * T * Tp};
-    gemm(ctx, s.qh, s.kt, Tensor(), scores, g);
-  }
-  Tensor rows = scores.reshaped({H * T, Tp});
-  softmax_forward(ctx, rows, rows);
-  for (int64_t h = 0; h < H; ++h) {
-    // o[:, h*hd : h*hd+hd] = P_h · V_h
-    const GemmArgs g{.M = T,
-                     .N = hd,
-                     .K = Tp,
-                     .a_offset = h * T * Tp,
-                     .b_offset = h * Tp * hd,
-                     .c_offset = h * hd,
-                     .ldc = E};
-    gemm(ctx, scores, s.vh, Tensor(), o, g);
-  }
-}
 
 }  // namespace
 

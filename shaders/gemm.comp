@@ -40,20 +40,20 @@ layout(std430, binding = 3) buffer C_ { float c[]; };
 
 float load_a(uint m, uint k) {
 #ifdef TRANS_A
-  return a[p.a_off + k * p.M + m];
+  return a[a_off + k * p.M + m];
 #else
-  return a[p.a_off + m * p.lda + k];
+  return a[a_off + m * p.lda + k];
 #endif
 }
 
 // Column group g (columns g*W .. g*W + W-1) of row k of B.
 VEC load_b(uint k, uint g) {
 #if defined(TEXELS)
-  return uintBitsToFloat(texelFetch(b_texels, int(p.b_off / W + k * (p.N / W) + g)));
+  return uintBitsToFloat(texelFetch(b_texels, int(b_off / W + k * (p.N / W) + g)));
 #elif defined(TRANS_B)
-  return b[p.b_off + g * p.ldb + k];
+  return b[b_off + g * p.ldb + k];
 #else
-  return b[p.b_off / W + k * (p.N / W) + g];
+  return b[b_off / W + k * (p.N / W) + g];
 #endif
 }
 
@@ -74,6 +74,7 @@ void step(uint m0, uint g0, uint lane, uint k, bool guarded) {
 }
 
 void main() {
+  batch_offsets();
   const uint lane = gl_LocalInvocationID.x;
   // Row tiles vary fastest, so workgroups that run together share one column strip of B in
   // cache (A is the smaller operand in every product here).

@@ -38,9 +38,9 @@ void stage_a(uint e, uint m0, uint k0) {
   float v = 0.0;
   if (m0 + m < p.M && k0 + k < p.K) {
 #ifdef TRANS_A
-    v = a[p.a_off + (k0 + k) * p.M + m0 + m];
+    v = a[a_off + (k0 + k) * p.M + m0 + m];
 #else
-    v = a[p.a_off + (m0 + m) * p.lda + k0 + k];
+    v = a[a_off + (m0 + m) * p.lda + k0 + k];
 #endif
   }
   As[k][m] = v;
@@ -56,15 +56,16 @@ void stage_b(uint e, uint n0, uint k0) {
   float v = 0.0;
   if (n0 + n < p.N && k0 + k < p.K) {
 #ifdef TRANS_B
-    v = b[p.b_off + (n0 + n) * p.ldb + k0 + k];
+    v = b[b_off + (n0 + n) * p.ldb + k0 + k];
 #else
-    v = b[p.b_off + (k0 + k) * p.N + n0 + n];
+    v = b[b_off + (k0 + k) * p.N + n0 + n];
 #endif
   }
   Bs[k][n] = v;
 }
 
 void main() {
+  batch_offsets();
   const uint tx = gl_LocalInvocationID.x, ty = gl_LocalInvocationID.y;
   const uint tid = gl_LocalInvocationIndex;
   // Row tiles vary fastest, as in gemm.comp: workgroups running together share B's columns.

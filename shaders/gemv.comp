@@ -3,6 +3,7 @@
 // m < TM <= 8, W in PyTorch layout [N,K]. The subgroup's lanes split K: each streams vec4s of
 // one W row (SG*4 consecutive floats per step, sequential in memory), and the partial sums are
 // reduced with subgroupAdd. Needs K, and the X and W offsets, divisible by 4 (gemm.cpp checks).
+// The grid's z runs a batch of such products (gemm_epilogue.glsl's strides).
 // -DTEXELS reads W through a texel buffer instead (vk::kTexelFormat): llvmpipe fetches texels
 // with gathers, where a storage load at a lane-varying address is a loop over the lanes, 3x
 // slower without AVX-512 (docs/BENCHMARKS.md "Why the GEMV collapsed on AVX2").
@@ -36,11 +37,14 @@ layout(push_constant) uniform Push {
   uint act;
   uint ldc;
   uint lda, ldb;  // unused: gemm.cpp hands this kernel whole rows
+  uint a_batch, b_batch, c_batch;  // element strides between a batch's products (the grid's z)
 } p;
 
 void main() {
   const uint lane = gl_LocalInvocationID.x;
-  const uint n0 = gl_WorkGroupID.x * ROWS;
+  const uint n0 = gl_WorkGroupID.x * ROWS, z = gl_WorkGroupID.z;
+  const uint a_off = p.a_off + z * p.a_batch, b_off = p.b_off + z * p.b_batch;
+  const uint c_off = p.c_off + z * p.c_batch;
   const uint k4 = p.K / 4;
   vec4 acc[TM][ROWS];
   for (uint m = 0; m < TM; ++m)
@@ -48,9 +52,9 @@ void main() {
   const uint rows = min(ROWS, p.N - n0);
   for (uint q = lane; q < k4; q += SG) {
     vec4 xv[TM];
-    for (uint m = 0; m < TM; ++m) xv[m] = m < p.M ? x4[p.a_off / 4 + m * k4 + q] : vec4(0.0);
+    for (uint m = 0; m < TM; ++m) xv[m] = m < p.M ? x4[a_off / 4 + m * k4 + q] : vec4(0.0);
     for (uint r = 0; r < ROWS; ++r) {
-      const vec4 wv = r < rows ? LOAD_W(p.b_off / 4 + (n0 + r) * k4 + q) : vec4(0.0);
+      const vec4 wv = r < rows ? LOAD_W(b_off / 4 + (n0 + r) * k4 + q) : vec4(0.0);
       for (uint m = 0; m < TM; ++m) acc[m][r] = fma(xv[m], wv, acc[m][r]);
     }
   }
@@ -62,7 +66,7 @@ void main() {
         const uint n = n0 + r;
         float v = p.alpha * s;
         if (p.has_bias != 0) v += bias[p.bias_off + n];
-        const uint at = p.c_off + m * p.ldc + n;
+        const uint at = c_off + m * p.ldc + n;
         if (p.beta != 0.0) v += p.beta * y[at];
         y[at] = activate(v, p.act);
       }

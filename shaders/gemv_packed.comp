@@ -1,6 +1,8 @@
 #version 450
 // gemv.comp on packed weights (kernels/weight_format.hpp): Y[m,n] = act(alpha * sum_k X[m,k]
-// W[n,k] + bias[n] + beta Y[m,n]), m < TM <= 8, W [N,K] in F16 (8 halves per uvec4) or Q8 (16
+// W[n,k] + bias[n] + beta Y[m,n]) for a block of TM <= 8 rows of X (the grid's x: more rows are
+// more blocks, which run back to back on one strip of W while it is in cache), ROWS outputs n a
+// workgroup (the grid's y), W [N,K] in F16 (8 halves per uvec4) or Q8 (16
 // int8 per uvec4, one fp32 scale per 32 weights of a row). Each lane streams uvec4s of a row and
 // dequantises them in registers: on llvmpipe a kernel's speed is its load count, and a uvec4
 // carries 2x (f16) or 4x (q8) the weights a vec4 does. Activations and sums stay fp32.
@@ -11,7 +13,7 @@
 #include "activations.glsl"
 
 #ifndef TM
-#define TM 1u    // rows of X (the batch)
+#define TM 1u    // rows of X a workgroup (the batch, or a block of it)
 #endif
 #if defined(Q8)
 #define PER_LOAD 16u  // weights per uvec4
@@ -58,7 +60,8 @@ vec4 dequantize(uvec4 u, uint j, float d) {
 
 void main() {
   const uint lane = gl_LocalInvocationID.x;
-  const uint n0 = gl_WorkGroupID.x * ROWS;
+  const uint m0 = gl_WorkGroupID.x * TM, n0 = gl_WorkGroupID.y * ROWS;
+  const uint mn = min(TM, p.M - m0);  // this block's rows
   const uint blocks = (p.K + 31u) / 32u, loads = blocks * 32u / PER_LOAD, k4 = p.K / 4u;
   vec4 acc[TM][ROWS];
   for (uint m = 0; m < TM; ++m)
@@ -79,7 +82,7 @@ void main() {
       vec4 xv[TM];
       const uint at = q * X4_PER_LOAD + j;  // past K: the row's zero padding
       for (uint m = 0; m < TM; ++m)
-        xv[m] = m < p.M && at < k4 ? x4[p.a_off / 4u + m * k4 + at] : vec4(0.0);
+        xv[m] = m < mn && at < k4 ? x4[p.a_off / 4u + (m0 + m) * k4 + at] : vec4(0.0);
       for (uint r = 0; r < ROWS; ++r) {
         const vec4 wv = dequantize(u[r], j, d[r]);
         for (uint m = 0; m < TM; ++m) acc[m][r] = fma(xv[m], wv, acc[m][r]);
@@ -90,11 +93,11 @@ void main() {
     for (uint r = 0; r < ROWS; ++r) {
       const vec4 v4 = acc[m][r];
       const float s = subgroupAdd(v4.x + v4.y + v4.z + v4.w);
-      if (lane == 0 && m < p.M && r < rows) {
+      if (lane == 0 && m < mn && r < rows) {
         const uint n = n0 + r;
         float v = p.alpha * s;
         if (p.has_bias != 0) v += bias[n];
-        const uint at = p.c_off + m * p.ldc + n;
+        const uint at = p.c_off + (m0 + m) * p.ldc + n;
         if (p.beta != 0.0) v += p.beta * y[at];
         y[at] = activate(v, p.act);
       }

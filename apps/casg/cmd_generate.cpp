@@ -17,6 +17,7 @@
 #include "io/progress.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
+#include "model/quantize.hpp"
 #include "model/wavlm_branch.hpp"
 #include "motion/bvh.hpp"
 
@@ -104,7 +105,7 @@ std::vector<std::pair<std::string, std::string>> read_list(const std::string& pa
 void add_generate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("generate", "Generate gesture motion (BVH) from speech audio");
   add_threads_option(*cmd);
-  static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir;
+  static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir, weights;
   static std::vector<std::string> audios, outs;
   static uint64_t seed = 0;
   static float temperature = 0, sem_weight = -1;
@@ -122,6 +123,10 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--sem-weight", sem_weight, "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")
       ->check(CLI::Range(0.0f, 1.0f));
   cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
+  cmd->add_option("--weights", weights,
+                  "f32 | f16 | q8: the format of the weights the frame loop streams (default: as the "
+                  "model stores them; an f32 model is quantised at load, as casg quantize does)")
+      ->check(CLI::IsMember({"f32", "f16", "q8"}));
   cmd->add_option("--wavlm", wavlm_dir, "WavLM directory (overrides the model config's wavlm.path)");
   cmd->add_flag("--stream", stream, "Read the audio in chunks (any rate; from stdin WAV or OGG), write frames as each chunk is done");
   cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")->check(CLI::Range(1, 60000));
@@ -144,7 +149,8 @@ void add_generate_command(CLI::App& app) {
     }
     io::check_run_files(ins, outputs);
 
-    const model::CasgModel cm = model::load_model(model_dir);
+    model::CasgModel cm = model::load_model(model_dir);
+    if (!weights.empty()) model::convert_params(cm.params, parse_weight_format(weights, "--weights"), model_dir);
     if (!cm.config.trained)
       std::fprintf(stderr, "casg: warning: %s is untrained (seeded random weights from casg init): the motion is noise\n",
                    model_dir.c_str());

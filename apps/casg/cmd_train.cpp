@@ -8,6 +8,7 @@
 #include "core/error.hpp"
 #include "io/output_dir.hpp"
 #include "model/casg_model.hpp"
+#include "model/quantize.hpp"
 #include "motion/bvh.hpp"
 #include "train/dataset.hpp"
 #include "train/trainer.hpp"
@@ -121,6 +122,9 @@ void run(TrainArgs& a, bool sem) {
     m.dir = dir;
   } else {
     m = model::load_model(dir);
+    const WeightFormat format = model::params_format(m.params);
+    check(format == WeightFormat::f32, dir.string() + ": its weights are " + weight_format_name(format) +
+                                           " (casg quantize); train the f32 model it came from");
   }
   train::check_cache_matches(cache, m.config);
   Context ctx = a.device == "cpu" ? Context::cpu() : Context::vulkan();

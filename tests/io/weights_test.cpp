@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/safetensors.hpp"
+#include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 
 using namespace casg::io;
@@ -167,8 +168,11 @@ TEST(Weights, WriterRoundTrip) {
   std::vector<uint8_t> f32(6 * 4), bf16{0x80, 0x3f, 0x00, 0xc0};  // BF16 1.0, -2.0
   const float vals[6] = {1, 2, 3, 4, 5, 6.5f};
   std::memcpy(f32.data(), vals, sizeof vals);
-  write_safetensors(p, {{"a", DType::F32, {2, 3}, f32}, {"b", DType::BF16, {2}, bf16},
-                        {"empty", DType::F32, {0, 4}, {}}});
+  SafetensorsWriter st;
+  st.add_bytes("a", DType::F32, {2, 3}, f32);
+  st.add_bytes("b", DType::BF16, {2}, bf16);
+  st.add_bytes("empty", DType::F32, {0, 4}, {});
+  st.write(p);
   const WeightFile w(p);
   EXPECT_EQ(w.get_f32("a", {2, 3}), std::vector<float>(vals, vals + 6));
   EXPECT_EQ(w.get_f32("b"), (std::vector<float>{1.0f, -2.0f}));

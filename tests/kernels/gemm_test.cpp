@@ -19,6 +19,7 @@ struct GemmCase {
   float beta;
   int64_t a_offset = 0, b_offset = 0, c_offset = 0, ldc = 0;
   float alpha = 1.0f;
+  int64_t batch = 1, a_stride = 0, b_stride = 0, c_stride = 0;
 };
 
 // One product on the Vulkan device with the given variant against gemm_cpu. C is the whole
@@ -37,10 +38,15 @@ void run_gemm_case(const GemmCase& c, uint32_t seed, const test::NamedVariants& 
                    .a_offset = c.a_offset,
                    .b_offset = c.b_offset,
                    .c_offset = c.c_offset,
-                   .ldc = c.ldc};
-  const int64_t c_size = c.c_offset + (c.M - 1) * (c.ldc ? c.ldc : c.N) + c.N;
-  auto a = test::random_vector(c.a_offset + c.M * c.K, seed);
-  auto b = test::random_vector(c.b_offset + c.K * c.N, seed + 1);
+                   .ldc = c.ldc,
+                   .batch = c.batch,
+                   .a_stride = c.a_stride,
+                   .b_stride = c.b_stride,
+                   .c_stride = c.c_stride};
+  const int64_t last = c.batch - 1;
+  const int64_t c_size = c.c_offset + last * c.c_stride + (c.M - 1) * (c.ldc ? c.ldc : c.N) + c.N;
+  auto a = test::random_vector(c.a_offset + last * c.a_stride + c.M * c.K, seed);
+  auto b = test::random_vector(c.b_offset + last * c.b_stride + c.K * c.N, seed + 1);
   auto bias = test::random_vector(c.N, seed + 2);
   auto c0 = test::random_vector(c_size, seed + 3);
   std::vector<float> want = c0;
@@ -53,7 +59,7 @@ void run_gemm_case(const GemmCase& c, uint32_t seed, const test::NamedVariants& 
   test::expect_close(out.read(), want, 1e-4,
                      "gemm " + std::to_string(c.M) + "x" + std::to_string(c.N) + "x" +
                          std::to_string(c.K) + (c.trans_a ? " ta" : "") + (c.trans_b ? " tb" : "") +
-                         " " + variant.name);
+                         " batch " + std::to_string(c.batch) + " " + variant.name);
 }
 
 // Every product test runs on every family, with storage and texel loads, at tile shapes from
@@ -93,6 +99,26 @@ TEST_P(GemmVariants, OffsetsAndRowStride) {
         c.c_offset = off + 5;
         c.ldc = N + 7;
         c.alpha = -0.75f;
+        run_gemm_case(c, seed++, GetParam());
+      }
+}
+
+// A batch of products in one dispatch (the grid's z), each at its offset plus z strides, against
+// gemm_cpu's products one by one (each of which the naive loop below checks). Strides longer than
+// a product leave gaps in C that must come back as they were; strides that are not multiples of 4
+// turn the vec4 and GEMV kernels off; a stride of 0 shares an operand (one K for every head).
+TEST_P(GemmVariants, BatchedProducts) {
+  uint32_t seed = 300;
+  for (int64_t batch : {1, 2, 7})
+    for (int variant = 0; variant < 3; ++variant)
+      for (auto [M, N, K] : {std::tuple{1, 8, 12}, std::tuple{5, 13, 7}, std::tuple{37, 68, 20},
+                             std::tuple{70, 33, 64}}) {
+        GemmCase c{M, N, K, variant == 1, variant == 2, Activation::elu, 0.5f};
+        c.batch = batch;
+        c.a_offset = 4;
+        c.a_stride = M * K + (variant == 0 ? 4 : 3);
+        c.b_stride = batch == 2 ? 0 : K * N + 8;
+        c.c_stride = M * N + 5;
         run_gemm_case(c, seed++, GetParam());
       }
 }
@@ -158,6 +184,10 @@ TEST(Gemm, RejectsTooSmallBuffers) {
   Tensor a = gpu.zeros({4}), b = gpu.zeros({4}), c = gpu.zeros({4});
   const GemmArgs g{.M = 2, .N = 2, .K = 3};
   EXPECT_THROW(gemm(gpu, a, b, Tensor(), c, g), Error);
+  // A batch whose last product would run past C (3 + 2 elements of 4).
+  const GemmArgs batched{.M = 1, .N = 2, .K = 2, .batch = 2, .c_stride = 3};
+  EXPECT_THROW(gemm(gpu, a, b, Tensor(), c, batched), Error);
+  EXPECT_NO_THROW(gemm(gpu, a, b, Tensor(), c, GemmArgs{.M = 1, .N = 2, .K = 2, .batch = 2, .c_stride = 2}));
 }
 
 TEST(Linear, ForwardAndBackwardMatchCpu) {

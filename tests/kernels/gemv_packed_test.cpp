@@ -107,6 +107,41 @@ TEST(WeightFormat, RejectsEmptyRowsAndNonFiniteWeights) {
   EXPECT_THROW(quantize(w.data(), 1, 64, WeightFormat::f16), Error);
 }
 
+// A model file stores the weights unpadded (model/quantize.hpp): halves, or int8 beside the
+// scales. Reading them back gives the same words, padding included, so the same values.
+TEST(WeightFormat, StoredFormRoundTripsExactly) {
+  for (WeightFormat f : {WeightFormat::f16, WeightFormat::q8})
+    for (int64_t cols : {1, 31, 32, 45, 100}) {
+      const auto w = weights(3, cols, uint32_t(cols));
+      const QuantizedMatrix q = quantize(w.data(), 3, cols, f);
+      const std::vector<uint8_t> stored = stored_values(q);
+      ASSERT_EQ(stored.size(), size_t(3 * cols * (f == WeightFormat::f16 ? 2 : 1)));
+      const QuantizedMatrix back =
+          from_stored(f, 3, cols, stored.data(), q.scales.empty() ? nullptr : q.scales.data(), "t");
+      EXPECT_EQ(back.words, q.words) << weight_format_name(f) << " " << cols;
+      EXPECT_EQ(back.scales, q.scales);
+    }
+}
+
+TEST(WeightFormat, StoredFormRejectsNonFiniteHalvesAndBadScales) {
+  const std::vector<uint8_t> halves{0x00, 0x3c, 0x00, 0x7c};  // 1.0, +infinity
+  const auto message = [](auto&& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([&] { from_stored(WeightFormat::f16, 1, 2, halves.data(), nullptr, "m: tensor 'w'"); }),
+            "m: tensor 'w': weight 1 of row 0 is not finite");
+  const std::vector<uint8_t> q(2, 1);
+  const float negative = -0.5f, nan = std::nanf("");
+  for (const float* scale : {&negative, &nan})
+    EXPECT_EQ(message([&] { from_stored(WeightFormat::q8, 1, 2, q.data(), scale, "m: tensor 'w'"); }),
+              "m: tensor 'w': scale 0 of row 0 is negative or not finite");
+}
+
 struct PackedCase {
   int64_t M, N, K;
   WeightFormat format;
@@ -158,10 +193,21 @@ TEST_P(GemvPackedOn, MatchesTheDequantisedProductOverShapes) {
   // not (8 lanes read 64 f16 / 128 q8 weights a step); N: 1, primes, not a multiple of the rows
   // a workgroup takes.
   for (WeightFormat f : {WeightFormat::f16, WeightFormat::q8})
-    for (int64_t M : {1, 2, 3, 5, 8})
+    for (int64_t M : {1, 2, 3, 5, 8, 9, 17})
       for (auto [N, K] : {std::pair<int64_t, int64_t>{1, 4}, {3, 32}, {7, 36}, {13, 100},
                           {11, 160}, {67, 512}, {5, 1260}})
         run_packed_case(ctx, {M, N, K, f}, seed++);
+}
+
+// Beyond 8 rows the kernel runs blocks of 8 (the last one partial): a batch, or a sequence's
+// frames at once (the SEM's GRUs, the audio encoder's frame-wise Linear).
+TEST_P(GemvPackedOn, ManyRowsRunInBlocksOfEight) {
+  uint32_t seed = 300;
+  for (WeightFormat f : {WeightFormat::f16, WeightFormat::q8})
+    for (int64_t M : {16, 37, 64})
+      for (auto [N, K] : {std::pair<int64_t, int64_t>{1, 36}, {29, 128}, {67, 516}})
+        run_packed_case(ctx, {M, N, K, f}, seed++);
+  run_packed_case(ctx, {41, 23, 96, WeightFormat::q8, Activation::elu, 1.0f, 12, 7, 30}, seed++);
 }
 
 TEST_P(GemvPackedOn, FusedEpilogueOffsetsAndRowStride) {
@@ -184,7 +230,7 @@ TEST(GemvPacked, RejectsWhatItCannotRun) {
   const auto w = weights(4, 64, 1);
   const PackedMatrix p = pack_matrix(ctx, quantize(w.data(), 4, 64, WeightFormat::q8));
   Tensor a = ctx.zeros({9, 64}), c = ctx.zeros({9, 4});
-  EXPECT_THROW(gemv_packed(ctx, a, p, Tensor(), c, {.M = 9, .N = 4, .K = 64}), Error);
+  EXPECT_THROW(gemv_packed(ctx, a, p, Tensor(), c, {.M = 10, .N = 4, .K = 64}), Error);
   EXPECT_THROW(gemv_packed(ctx, a, p, Tensor(), c, {.M = 1, .N = 4, .K = 32}), Error);
   EXPECT_THROW(gemv_packed(ctx, a, p, Tensor(), c, {.M = 1, .N = 4, .K = 64, .a_offset = 2}),
                Error);

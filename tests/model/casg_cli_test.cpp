@@ -121,6 +121,43 @@ TEST_F(CasgCli, InitOutNeverWritesIntoAUsersFolder) {
   EXPECT_TRUE(fs::exists(dir_ / "empty" / "config.json"));
 }
 
+// casg quantize writes a q8 model beside the f32 one, reports the errors it costs, and casg
+// generate reads it; --weights quantises at load, to the same motion. A quantised model does not
+// convert again, and --out never takes the input model.
+TEST_F(CasgCli, QuantizeWritesAModelGenerateReads) {
+  const auto a = casg::test::sine_audio(2.0, 16000, 4);
+  write_wav(d("q.wav"), a);
+  CliRun r = run("quantize --model " + d("m") + " --to q8 --out " + d("m-q8") + " --check " + d("q.wav") +
+                 " --check-frames 20");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("q8 weights in 18 matrices"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("weight error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("over 20 frames of " + d("q.wav")), std::string::npos) << r.output;
+  EXPECT_LT(fs::file_size(dir_ / "m-q8" / "model.safetensors"),
+            fs::file_size(dir_ / "m" / "model.safetensors") / 2);
+  r = run("generate --model " + d("m-q8") + " --audio " + d("q.wav") + " --out " + d("q8.bvh"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run("generate --model " + d("m") + " --weights q8 --audio " + d("q.wav") + " --out " + d("q8-load.bvh"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(casg::io::read_file(d("q8.bvh")), casg::io::read_file(d("q8-load.bvh")));
+  r = run("generate --model " + d("m") + " --audio " + d("q.wav") + " --out " + d("f32.bvh"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(casg::io::read_file(d("q8.bvh")), casg::io::read_file(d("f32.bvh")));
+
+  r = run("generate --model " + d("m-q8") + " --weights f16 --audio " + d("q.wav") + " --out " + d("x.bvh"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find(d("m-q8") + ": its weights are q8; f16 weights come from the f32 model"),
+            std::string::npos) << r.output;
+  r = run("quantize --model " + d("m-q8") + " --to f16 --out " + d("m-f16"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("its weights are q8"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "m-f16"));
+  r = run("quantize --model " + d("m") + " --to f16 --out " + d("m"));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_EQ(run("motion info " + d("q8.bvh")).status, 0);
+  EXPECT_TRUE(fs::exists(dir_ / "m" / "model.safetensors"));
+}
+
 // A model with the WavLM branch (the small random WavLM of the WavLM tests): generation runs the
 // windowed WavLM, agrees across backends, and fails clearly when the WavLM directory is gone.
 TEST_F(CasgCli, WavLMBranch) {

@@ -10,6 +10,7 @@
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 #include "model/casg_model.hpp"
+#include "model/quantize.hpp"
 #include "tests/model/casg_helpers.hpp"
 
 namespace fs = std::filesystem;
@@ -202,4 +203,117 @@ TEST(CasgModelDir, VersionOneModelsLoadAsTheSingleCodeSem) {
     EXPECT_NE(std::string(e.what()).find("sem.decoder.initial.weight"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
+}
+
+// casg quantize's files (model/quantize.hpp): the GEMV weights as F16, or I8 with F32 scales,
+// everything else F32; loading gives back the same packed words and dequantised values.
+TEST(CasgModelDir, QuantisedModelsRoundTripThroughTheirFiles) {
+  const fs::path dir = temp_dir("quantised");
+  const motion::Motion sk = test::tiny_skeleton(5, 20, 3);
+  const model::CasgModel f32 = model::init_model(test::tiny_config(), sk, 42);
+  for (WeightFormat f : {WeightFormat::f16, WeightFormat::q8}) {
+    model::CasgModel m = f32;
+    ASSERT_GT(model::quantize_params(m.params, f), 0);
+    const fs::path d = dir / weight_format_name(f);
+    model::save_model(d, m);
+    const io::WeightFile file(d / "model.safetensors");
+    const model::CasgModel r = model::load_model(d);
+    EXPECT_EQ(model::params_format(r.params), f);
+    for (const auto& [name, p] : m.params) {
+      const model::HostParam& back = r.params.at(name);
+      EXPECT_EQ(back.data, p.data) << name;
+      ASSERT_EQ(bool(back.quantized), bool(p.quantized)) << name;
+      const io::DType stored = file.get(name).dtype;
+      if (!p.quantized) {
+        EXPECT_EQ(stored, io::DType::F32) << name;
+        continue;
+      }
+      EXPECT_EQ(stored, f == WeightFormat::f16 ? io::DType::F16 : io::DType::I8) << name;
+      EXPECT_EQ(file.has(name + ".scale"), f == WeightFormat::q8) << name;
+      EXPECT_EQ(back.quantized->words, p.quantized->words) << name;
+      EXPECT_EQ(back.quantized->scales, p.quantized->scales) << name;
+    }
+  }
+  fs::remove_all(dir);
+}
+
+TEST(CasgModelDir, BadQuantisedTensorsNameTheFileAndTensor) {
+  const fs::path dir = temp_dir("bad_quantised");
+  const motion::Motion sk = test::tiny_skeleton(5, 20, 3);
+  model::CasgModel m = model::init_model(test::tiny_config(), sk, 42);
+  model::quantize_params(m.params, WeightFormat::q8);
+  model::save_model(dir / "q8", m);
+  const std::string file = (dir / "bad" / "model.safetensors").string();
+  // Rewrites q8's weight file with `edit` applied to the writer before the listed tensors.
+  const auto variant = [&](auto&& edit) {
+    fs::remove_all(dir / "bad");
+    fs::copy(dir / "q8", dir / "bad", fs::copy_options::recursive);
+    io::SafetensorsWriter w;
+    edit(w);
+    w.write(file);
+  };
+  const auto expect_error = [&](const std::string& says) {
+    try {
+      model::load_model(dir / "bad");
+      ADD_FAILURE() << "no error; expected: " << says;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), file + ": " + says);
+    }
+  };
+  const auto all_but = [&](io::SafetensorsWriter& w, const std::string& skip) {
+    for (const auto& s : model::parameter_specs(m.config))
+      if (s.name != skip) model::write_param(w, s.name, m.params.at(s.name));
+  };
+  const model::HostParam& gi = m.params.at("generator.input.weight");
+  variant([&](io::SafetensorsWriter& w) {  // the scales left out
+    all_but(w, "generator.input.weight");
+    w.add_bytes("generator.input.weight", io::DType::I8, gi.shape, stored_values(*gi.quantized));
+  });
+  expect_error("tensor 'generator.input.weight' is I8 (q8) but its scales, "
+               "'generator.input.weight.scale', are missing");
+  variant([&](io::SafetensorsWriter& w) {  // scales of the wrong shape
+    all_but(w, "generator.input.weight");
+    w.add_bytes("generator.input.weight", io::DType::I8, gi.shape, stored_values(*gi.quantized));
+    w.add("generator.input.weight.scale", {1}, std::vector<float>{1.0f});
+  });
+  expect_error("tensor 'generator.input.weight.scale' is F32 [1], expected F32 [" +
+               std::to_string(gi.shape[0]) + ", " + std::to_string((gi.shape[1] + 31) / 32) + "]");
+  variant([&](io::SafetensorsWriter& w) {  // an int8 codebook: not a GEMV weight
+    all_but(w, "sem.codebook");
+    const auto& cb = m.params.at("sem.codebook");
+    w.add_bytes("sem.codebook", io::DType::I8, cb.shape, std::vector<uint8_t>(cb.data.size(), 1));
+  });
+  expect_error("tensor 'sem.codebook' is I8, but only the weights the GEMV path streams are stored "
+               "quantised (docs/MODEL.md)");
+  variant([&](io::SafetensorsWriter& w) {  // one matrix f16 among q8 ones
+    all_but(w, "generator.output.weight");
+    model::HostParam half = m.params.at("generator.output.weight");
+    half.quantized = std::make_shared<QuantizedMatrix>(
+        quantize(half.data.data(), half.shape[0], half.shape[1], WeightFormat::f16));
+    model::write_param(w, "generator.output.weight", half);
+  });
+  expect_error("tensor 'generator.output.weight' is f16 where others are q8 (one model holds one format)");
+  fs::remove_all(dir);
+}
+
+// Only an f32 model converts: rounding a rounded weight again would compound the error.
+TEST(CasgModelDir, OnlyTheF32ModelConverts) {
+  const motion::Motion sk = test::tiny_skeleton(5, 20, 3);
+  model::CasgModel m = model::init_model(test::tiny_config(), sk, 42);
+  const model::HostParams f32 = m.params;
+  model::convert_params(m.params, WeightFormat::f32, "m");
+  EXPECT_EQ(model::params_format(m.params), WeightFormat::f32);
+  model::convert_params(m.params, WeightFormat::q8, "m");
+  EXPECT_EQ(model::params_format(m.params), WeightFormat::q8);
+  model::convert_params(m.params, WeightFormat::q8, "m");  // already: unchanged
+  EXPECT_EQ(model::params_format(m.params), WeightFormat::q8);
+  for (WeightFormat f : {WeightFormat::f16, WeightFormat::f32}) {
+    try {
+      model::convert_params(m.params, f, "dir/m");
+      ADD_FAILURE() << "q8 converted to " << weight_format_name(f);
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), std::string("dir/m: its weights are q8; ") + weight_format_name(f) +
+                                           " weights come from the f32 model");
+    }
+  }
 }

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "kernels/ar_feedback.hpp"
 #include "kernels/model_ops.hpp"
+#include "model/one_step_error.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
 #include "motion/features.hpp"
@@ -557,6 +558,35 @@ TEST(CasgPipeline, QuantisedWeightsAgreeAcrossBackends) {
     std::printf("casg-small %s, %lld frames: Vulkan vs CPU %.3g, against f32 %.3g\n",
                 weight_format_name(f), (long long)vk[0].frames, backends, to_f32);
   }
+}
+
+// The one-step error (model/one_step_error.hpp): zero for the model against itself, and on each
+// backend small for f16 and larger, still small, for q8. The two backends agree on it: the same
+// dequantised weights, the same states.
+TEST(CasgPipeline, OneStepErrorOfQuantisedWeights) {
+  const motion::Motion sk = test::tiny_skeleton(75, 40, 4, 5);
+  const CasgModel f32 = init_model(preset_config("casg-small"), sk, 9);
+  const auto a = test::sine_audio(2.0, 16000, 5);
+  CasgModel f16 = f32, q8 = f32;
+  quantize_params(f16.params, WeightFormat::f16);
+  quantize_params(q8.params, WeightFormat::q8);
+  std::vector<double> means;
+  for (Context ctx : {Context::cpu(), Context::vulkan()}) {
+    const PackedModel pf = pack_model(ctx, f32), ph = pack_model(ctx, f16), pq = pack_model(ctx, q8);
+    const OneStepError self = one_step_error(ctx, pf, pf, a, 40);
+    EXPECT_EQ(self.frames, 40);
+    EXPECT_EQ(self.max, 0.0);
+    const OneStepError half = one_step_error(ctx, pf, ph, a, 40), q = one_step_error(ctx, pf, pq, a, 40);
+    EXPECT_GT(half.mean, 0.0);
+    EXPECT_LT(half.max, 1e-3);
+    EXPECT_GT(q.mean, half.mean);
+    EXPECT_LT(q.max, 1e-2);
+    EXPECT_EQ(one_step_error(ctx, pf, pq, a, 1000000).frames, 60);  // the whole clip
+    means.push_back(q.mean);
+    std::printf("casg-small one-step error on %s: f16 mean %.3g max %.3g, q8 mean %.3g max %.3g\n",
+                ctx.is_cpu() ? "cpu" : "vulkan", half.mean, half.max, q.mean, q.max);
+  }
+  EXPECT_NEAR(means[0], means[1], 0.02 * means[0]);
 }
 
 TEST(CasgPipeline, StreamingEqualsOffline) {

@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "io/safetensors.hpp"
+#include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 
 namespace casg::test {
@@ -46,19 +47,20 @@ inline void copy_model(const std::filesystem::path& src, const std::filesystem::
 inline void rewrite_weights(const std::filesystem::path& src, const std::filesystem::path& dst,
                             const std::string& drop, const std::string& reshape = "") {
   const io::WeightFile w(src);
-  std::vector<io::SafetensorsEntry> out;
+  io::SafetensorsWriter out;
   for (const auto& name : w.names()) {
     if (name == drop) continue;
     const io::TensorView& t = w.get(name);
-    io::SafetensorsEntry e{name, t.dtype, t.shape, w.get_bytes(name)};
+    std::vector<int64_t> shape = t.shape;
+    std::vector<uint8_t> bytes = w.get_bytes(name);
     if (name == reshape) {  // one element more along dim 0
-      const size_t row = e.bytes.size() / size_t(e.shape[0]);
-      e.bytes.insert(e.bytes.end(), e.bytes.begin(), e.bytes.begin() + long(row));
-      e.shape[0] += 1;
+      const size_t row = bytes.size() / size_t(shape[0]);
+      bytes.insert(bytes.end(), bytes.begin(), bytes.begin() + long(row));
+      shape[0] += 1;
     }
-    out.push_back(std::move(e));
+    out.add_bytes(name, t.dtype, shape, std::move(bytes));
   }
-  io::write_safetensors(dst, out);
+  out.write(dst);
 }
 
 template <typename F>

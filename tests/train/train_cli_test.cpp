@@ -67,6 +67,18 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(casg::motion::read_bvh(d / "s.bvh").frames, 90);
 
+  // A quantised model generates (WavLM branch and all) but does not train.
+  r = run_casg("quantize --model " + p("model") + " --to q8 --out " + p("model-q8"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_casg("generate --model " + p("model-q8") + " --audio " + p("data/spk1/a.wav") + " --out " + p("q.bvh") +
+               " --device cpu");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(casg::motion::read_bvh(d / "q.bvh").frames, 90);
+  r = run_casg("train gen --model " + p("model-q8") + common);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find(p("model-q8") + ": its weights are q8 (casg quantize); train the f32 model it came from"),
+            std::string::npos) << r.output;
+
   // A WavLM-branch model cannot train on a cache without WavLM features.
   r = run_casg("data prepare --data " + p("data") + " --out " + p("plain") + " --val-seconds 0.8 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
