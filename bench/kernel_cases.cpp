@@ -89,6 +89,7 @@ Case conv1d_case(int64_t C, int64_t K, int64_t T) {
     const Conv1dArgs a{.pad_left = K / 2, .pad_right = K / 2, .padding = Padding::replicate};
     return [&ctx, x, w, bias, y, a]() mutable { conv1d_forward(ctx, x, w, bias, y, a); };
   };
+  c.variant = [](Context& ctx) { return device_variants(ctx).conv1d.name(); };
   return c;
 }
 
@@ -142,6 +143,7 @@ Case vq_case(int64_t N, int64_t K, int64_t D) {
     Tensor x = ctx.from({N, D}, filled(N * D, 0)), idx = ctx.zeros({N}), qz = ctx.zeros({N, D});
     return [&ctx, cb, x, idx, qz]() mutable { vq_search(ctx, x, *cb, idx, &qz); };
   };
+  c.variant = [](Context& ctx) { return device_variants(ctx).vq.name(); };
   return c;
 }
 

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/narrow.hpp"
 #include "kernels/gemm.hpp"
+#include "kernels/tuner.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -94,11 +95,11 @@ ConvPush make_push(const Conv1dDims& d, const Conv1dArgs& a, int64_t Tout) {
 }
 
 // Output channels per workgroup (conv1d.comp, conv1d_dw.comp): each x load serves TM channels.
-// On lavapipe (64 -> 64, k31, T512) TM 32 x TN 4 ran 2-3x faster than 8 x 4, 16 x 4 and 64 x 4
-// (which spills); the next power of two for smaller groups.
-uint32_t channel_tile(int64_t cout_g) {
+// At most `cap` (the forward's tuned tile: kernels/variants.hpp; the weight gradient's 32, which
+// on lavapipe ran 2-3x faster than 8, 16 and 64), the next power of two for smaller groups.
+uint32_t channel_tile(int64_t cout_g, uint32_t cap) {
   uint32_t tm = 1;
-  while (tm < 32 && tm < cout_g) tm *= 2;
+  while (tm < cap && tm < cout_g) tm *= 2;
   return tm;
 }
 
@@ -174,6 +175,11 @@ void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* 
 
 void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor& bias, Tensor& y,
                     const Conv1dArgs& a) {
+  conv1d_forward(ctx, x, w, bias, y, a, ctx.is_cpu() ? TileVariant{} : device_variants(ctx).conv1d);
+}
+
+void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor& bias, Tensor& y,
+                    const Conv1dArgs& a, const TileVariant& tile) {
   const Checked c = check_args(x, w, a);
   const Conv1dDims d = c.d;
   const int64_t Tout = c.Tout;
@@ -187,8 +193,9 @@ void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor
   }
   const uint32_t sg = ctx.device().subgroup_lanes();
   const int64_t cout_g = d.out_channels / a.groups;
-  const uint32_t tm = channel_tile(cout_g);
-  const uint32_t tn = Tout <= sg ? 1 : Tout <= 2 * sg ? 2 : 4;
+  const uint32_t tm = channel_tile(cout_g, tile.rows);
+  uint32_t tn = 1;  // no more steps a lane than the output has
+  while (tn < tile.cols && Tout > int64_t(sg) * tn) tn *= 2;
   ConvPush p = make_push(d, a, Tout);
   p.has_bias = bias.empty() ? 0u : 1u;
   p.co_blocks = static_cast<uint32_t>((cout_g + tm - 1) / tm);
@@ -251,7 +258,7 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
   }
   if (dw) {
     const uint32_t sg = ctx.device().subgroup_lanes();
-    const uint32_t tm = channel_tile(cout_g), tn = 4;
+    const uint32_t tm = channel_tile(cout_g, 32), tn = 4;
     ConvPush p = make_push(d, a, Tout);
     p.co_blocks = static_cast<uint32_t>((cout_g + tm - 1) / tm);
     const vk::Groups groups{static_cast<uint32_t>((cin_g * d.kernel + sg * tn - 1) / (sg * tn)),

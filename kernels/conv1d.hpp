@@ -13,6 +13,7 @@
 // is a plain per-element gather (slower).
 #include "kernels/activation.hpp"
 #include "kernels/context.hpp"
+#include "kernels/variants.hpp"
 
 namespace casg {
 
@@ -32,9 +33,12 @@ struct Conv1dDims {
 // Tout for input length T and kernel size K; throws casg::Error if it would be < 1.
 int64_t conv1d_output_length(int64_t T, int64_t K, const Conv1dArgs& a);
 
-// y = act(conv(x, w) + bias). bias may be empty.
+// y = act(conv(x, w) + bias). bias may be empty. With the device's tile (kernels/tuner.hpp), or
+// the given one (tests, benchmarks, the tuner; the CPU backend has none).
 void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor& bias, Tensor& y,
                     const Conv1dArgs& args);
+void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor& bias, Tensor& y,
+                    const Conv1dArgs& args, const TileVariant& tile);
 
 // Gradients of y = conv(x, w) + bias (no activation: apply activation_backward first). dy is
 // [B, Cout, Tout]. dx (overwritten), dw (+=) and db (+=) may each be null.

@@ -11,14 +11,16 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "kernels/conv1d.hpp"
 #include "kernels/gemm.hpp"
 #include "kernels/gemv_packed.hpp"
+#include "kernels/vq.hpp"
 
 namespace casg {
 namespace {
 
 // Bumped whenever the variants' meaning changes: older files are then ignored.
-constexpr int kTuningFormat = 1;
+constexpr int kTuningFormat = 2;  // 2: conv1d and vq tiles
 
 using Json = nlohmann::json;
 
@@ -84,6 +86,7 @@ Json to_json(const GemmVariant& v) {
 }
 
 Json to_json(const GemvVariant& v) { return {{"texels", v.texels}, {"rows", v.rows}}; }
+Json to_json(const TileVariant& v) { return {{"rows", v.rows}, {"cols", v.cols}}; }
 
 uint32_t positive(const Json& j, const char* key) {
   const auto v = j.at(key).get<int64_t>();
@@ -99,6 +102,21 @@ GemmVariant gemm_from(const Json& j) {
 }
 
 GemvVariant gemv_from(const Json& j) { return {j.at("texels").get<bool>(), positive(j, "rows")}; }
+TileVariant tile_from(const Json& j) { return {positive(j, "rows"), positive(j, "cols")}; }
+
+// Times each tile of `candidates` on `record(tile)`, keeps the fastest in `chosen`.
+void tune_tiles(Context& ctx, const std::string& op, const std::string& shape,
+                const std::vector<TileVariant>& candidates, int rounds,
+                const std::function<void(const TileVariant&)>& record, TileVariant& chosen,
+                std::vector<TuningTrial>& trials) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const TileVariant& v : candidates) {
+    double first = 0;
+    const double us = best_us(ctx, [&] { record(v); }, 1, rounds, first);
+    trials.push_back({op, shape, v.name(), us, first});
+    if (us < best) best = us, chosen = v;
+  }
+}
 
 std::string gemv_key(WeightFormat f, size_t bucket) {
   return std::string(weight_format_name(f)) + "_m" + std::to_string(kGemvBuckets[bucket]);
@@ -163,6 +181,25 @@ TuningResult tune(Context& caller, const TuneOptions& s) {
       }
     }
   }
+  {  // The speech encoder's conv1d, replicate-padded.
+    const int64_t C = s.conv_channels, K = s.conv_kernel, T = s.conv_t;
+    Tensor x = ctx.from({1, C, T}, ramp(C * T, 1.0f)), w = ctx.from({C, C, K}, ramp(C * C * K, 0.05f));
+    Tensor y = ctx.zeros({1, C, T});
+    const Conv1dArgs a{.pad_left = K / 2, .pad_right = K / 2, .padding = Padding::replicate};
+    tune_tiles(ctx, "conv1d", std::to_string(C) + "ch k" + std::to_string(K) + " T=" + std::to_string(T),
+               s.conv1d_variants.empty() ? conv1d_candidates() : s.conv1d_variants, s.rounds,
+               [&](const TileVariant& v) { conv1d_forward(ctx, x, w, Tensor(), y, a, v); },
+               result.variants.conv1d, result.trials);
+  }
+  {  // The SEM's code search.
+    const auto codes = ramp(s.vq_codes * s.vq_dim, 0.05f);
+    const VqCodebook cb = pack_codebook(ctx, codes.data(), s.vq_codes, s.vq_dim);
+    Tensor x = ctx.from({s.vq_n, s.vq_dim}, ramp(s.vq_n * s.vq_dim, 1.0f)), idx = ctx.zeros({s.vq_n});
+    tune_tiles(ctx, "vq", dims(s.vq_n, s.vq_codes, s.vq_dim),
+               s.vq_variants.empty() ? vq_candidates() : s.vq_variants, s.rounds,
+               [&](const TileVariant& v) { vq_search(ctx, x, cb, idx, nullptr, v); },
+               result.variants.vq, result.trials);
+  }
   return result;
 }
 
@@ -200,6 +237,8 @@ void write_tuning(const std::filesystem::path& path, const vk::DeviceInfo& devic
                   {"key", tuning_key(device)},
                   {"gemm", to_json(r.variants.gemm)},
                   {"gemv", gemv},
+                  {"conv1d", to_json(r.variants.conv1d)},
+                  {"vq", to_json(r.variants.vq)},
                   {"trials", trials}};
   std::error_code ec;
   std::filesystem::create_directories(path.parent_path(), ec);
@@ -223,6 +262,8 @@ std::optional<KernelVariants> read_tuning(const std::filesystem::path& path) {
     for (WeightFormat f : kFormats)
       for (size_t b = 0; b < kGemvBuckets.size(); ++b)
         v.gemv[size_t(f)][b] = gemv_from(j.at("gemv").at(gemv_key(f, b)));
+    v.conv1d = tile_from(j.at("conv1d"));
+    v.vq = tile_from(j.at("vq"));
     return v;
   } catch (const std::exception& e) {
     fail(path.string() + ": not a casg tuning cache (" + e.what() +

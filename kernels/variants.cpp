@@ -16,6 +16,8 @@ std::string GemvVariant::name() const {
   return std::string(texels ? "texels " : "storage ") + std::to_string(rows) + " rows";
 }
 
+std::string TileVariant::name() const { return std::to_string(rows) + "x" + std::to_string(cols); }
+
 int gemv_bucket(int64_t rows) {
   for (size_t b = 0; b < kGemvBuckets.size(); ++b)
     if (rows <= kGemvBuckets[b]) return static_cast<int>(b);
@@ -68,6 +70,21 @@ std::vector<GemvVariant> gemv_candidates() {
   std::vector<GemvVariant> out;
   for (bool texels : {false, true})
     for (uint32_t rows : {2u, 4u, 8u}) out.push_back({texels, rows});
+  return out;
+}
+
+std::vector<TileVariant> conv1d_candidates() {
+  std::vector<TileVariant> out;
+  for (uint32_t rows : {8u, 16u, 32u})
+    for (uint32_t cols : {2u, 4u, 8u})
+      if (rows * cols <= 128) out.push_back({rows, cols});
+  return out;
+}
+
+std::vector<TileVariant> vq_candidates() {
+  std::vector<TileVariant> out;
+  for (uint32_t rows : {4u, 8u, 16u})
+    for (uint32_t cols : {4u, 8u}) out.push_back({rows, cols});
   return out;
 }
 

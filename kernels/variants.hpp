@@ -42,6 +42,16 @@ struct GemvVariant {
   bool operator==(const GemvVariant&) const = default;
 };
 
+// The register tile of the one-subgroup kernels that are not GEMMs: conv1d.comp's forward
+// (`rows` output channels a workgroup at most, fewer for a smaller group; `cols` output steps a
+// lane at most, fewer for a short output) and vq_search.comp (`rows` rows of x a workgroup,
+// `cols` codes a lane per tile).
+struct TileVariant {
+  uint32_t rows = 8, cols = 4;
+  std::string name() const;  // "32x4"
+  bool operator==(const TileVariant&) const = default;
+};
+
 // The GEMV kernels are compiled for 1, 2, 4 and 8 rows of A: a product of M rows runs on the
 // smallest bucket >= M.
 constexpr std::array<int64_t, 4> kGemvBuckets = {1, 2, 4, 8};
@@ -51,6 +61,7 @@ int gemv_bucket(int64_t rows);  // index into kGemvBuckets; rows in 1..8
 struct KernelVariants {
   GemmVariant gemm;
   std::array<std::array<GemvVariant, kGemvBuckets.size()>, 3> gemv;  // by WeightFormat, bucket
+  TileVariant conv1d{32, 4}, vq{8, 4};
   const GemvVariant& gemv_for(WeightFormat f, int64_t rows) const {
     return gemv[static_cast<size_t>(f)][static_cast<size_t>(gemv_bucket(rows))];
   }
@@ -66,6 +77,8 @@ struct KernelVariants {
 //        workgroup (the tuner's winners at 256 bits with AVX2 and with AVX-512);
 //   others: shared tiles when the device allows 256 invocations per workgroup, else register
 //        16 x 4; GEMV with storage loads, 8 outputs per workgroup for 1-2 rows, 4 for 4-8.
+//   every device: conv1d 32 channels x 4 steps (2-3x faster than 8, 16 or 64 channels on
+//        lavapipe), VQ 8 rows x 4 codes.
 // CASG_GEMM=register|tiled overrides the family (any other value throws).
 KernelVariants default_variants(const vk::DeviceInfo& device);
 GemmFamily gemm_family_override(GemmFamily fallback);  // CASG_GEMM, else fallback
@@ -73,5 +86,9 @@ GemmFamily gemm_family_override(GemmFamily fallback);  // CASG_GEMM, else fallba
 // What the tuner times: every variant each device may run (shared tiles only where allowed).
 std::vector<GemmVariant> gemm_candidates(const vk::DeviceInfo& device);
 std::vector<GemvVariant> gemv_candidates();
+std::vector<TileVariant> conv1d_candidates();
+// Never fewer than 4 codes a lane: fewer would lengthen vq_search's loops past what lavapipe's
+// loop limit lets the default take (kernels/vq.cpp).
+std::vector<TileVariant> vq_candidates();
 
 }  // namespace casg

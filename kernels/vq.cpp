@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "kernels/parallel.hpp"
+#include "kernels/tuner.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -72,6 +73,11 @@ VqCodebook pack_codebook(Context& ctx, const float* codes, int64_t K, int64_t D)
 
 void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indices,
                Tensor* quantized) {
+  vq_search(ctx, x, cb, indices, quantized, ctx.is_cpu() ? TileVariant{} : device_variants(ctx).vq);
+}
+
+void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indices,
+               Tensor* quantized, const TileVariant& tile) {
   check(cb.K > 0, "vq_search: empty codebook (call pack_codebook)");
   check(x.rank() >= 1 && x.dim(-1) == cb.D,
         "vq_search: x has shape " + shape_str(x.shape()) + ", expected [..., " +
@@ -90,7 +96,7 @@ void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indi
     return;
   }
   const uint32_t sg = ctx.device().subgroup_lanes();
-  const uint32_t tm = 8, tn = 4;
+  const uint32_t tm = tile.rows, tn = tile.cols;
   vk::Kernel& kernel = ctx.device().kernel("vq_search", {sg, tm, tn});
   // lavapipe ends a shader's loops after 65535 back-edges in total (see shaders/vq_search.comp).
   // The tile loops, then the copy of each of the TM quantized rows, plus a margin.

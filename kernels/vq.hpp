@@ -8,6 +8,7 @@
 // Indices are returned as float32 values (Tensor is float-only); they are exact integers for
 // K < 2^24. Cast with static_cast<int32_t>.
 #include "kernels/context.hpp"
+#include "kernels/variants.hpp"
 
 namespace casg {
 
@@ -23,7 +24,10 @@ VqCodebook pack_codebook(Context& ctx, const float* codes, int64_t K, int64_t D)
 
 // x [..., D] (N = x.numel() / D rows); indices [N] (float-valued); quantized, if given, has x's
 // element count and receives codes[indices[i]] per row.
+// With the device's tile (kernels/tuner.hpp), or the given one (tests, benchmarks, the tuner).
 void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indices,
                Tensor* quantized = nullptr);
+void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indices,
+               Tensor* quantized, const TileVariant& tile);
 
 }  // namespace casg

@@ -83,28 +83,33 @@ TEST(Conv1d, CpuReferenceMatchesNaiveLoops) {
   }
 }
 
+// Every shape on every tile the tuner may choose (kernels/variants.hpp), and on 1 x 1.
 TEST(Conv1d, ForwardMatchesReference) {
   Context gpu = Context::vulkan();
-  uint32_t seed = 100;
+  std::vector<TileVariant> tiles = conv1d_candidates();
+  tiles.push_back({1, 1});
   const Activation acts[] = {Activation::none, Activation::relu, Activation::gelu,
                              Activation::tanh};
-  int i = 0;
-  for (auto c : cases()) {
-    c.a.act = acts[i++ % 4];
-    const int64_t Tout = conv1d_output_length(c.T, c.K, c.a);
-    const int64_t wn = c.Cout * (c.Cin / c.a.groups) * c.K;
-    auto x = test::random_vector(c.B * c.Cin * c.T, seed++);
-    auto w = test::random_vector(wn, seed++);
-    auto b = test::random_vector(c.Cout, seed++);
-    std::vector<float> want(static_cast<size_t>(c.B * c.Cout * Tout));
-    conv1d_forward_cpu(dims(c), c.a, x.data(), w.data(), c.bias ? b.data() : nullptr, want.data());
-    Tensor tx = gpu.from({c.B, c.Cin, c.T}, x), tw = gpu.from({c.Cout, c.Cin / c.a.groups, c.K}, w);
-    Tensor tb = c.bias ? gpu.from({c.Cout}, b) : Tensor();
-    Guarded y(gpu, {c.B, c.Cout, Tout});
-    conv1d_forward(gpu, tx, tw, tb, y.tensor(), c.a);
-    test::expect_close(y.read(), want, 1e-4,
-                       "conv1d " + std::to_string(c.Cin) + "->" + std::to_string(c.Cout) + " k" +
-                           std::to_string(c.K) + " T" + std::to_string(c.T));
+  for (const TileVariant& tile : tiles) {
+    uint32_t seed = 100;
+    int i = 0;
+    for (auto c : cases()) {
+      c.a.act = acts[i++ % 4];
+      const int64_t Tout = conv1d_output_length(c.T, c.K, c.a);
+      const int64_t wn = c.Cout * (c.Cin / c.a.groups) * c.K;
+      auto x = test::random_vector(c.B * c.Cin * c.T, seed++);
+      auto w = test::random_vector(wn, seed++);
+      auto b = test::random_vector(c.Cout, seed++);
+      std::vector<float> want(static_cast<size_t>(c.B * c.Cout * Tout));
+      conv1d_forward_cpu(dims(c), c.a, x.data(), w.data(), c.bias ? b.data() : nullptr, want.data());
+      Tensor tx = gpu.from({c.B, c.Cin, c.T}, x), tw = gpu.from({c.Cout, c.Cin / c.a.groups, c.K}, w);
+      Tensor tb = c.bias ? gpu.from({c.Cout}, b) : Tensor();
+      Guarded y(gpu, {c.B, c.Cout, Tout});
+      conv1d_forward(gpu, tx, tw, tb, y.tensor(), c.a, tile);
+      test::expect_close(y.read(), want, 1e-4,
+                         "conv1d " + std::to_string(c.Cin) + "->" + std::to_string(c.Cout) + " k" +
+                             std::to_string(c.K) + " T" + std::to_string(c.T) + " tile " + tile.name());
+    }
   }
 }
 

@@ -25,6 +25,8 @@ KernelVariants unusual() {
   v.gemm = {GemmFamily::register_tiles, false, 4, 8};
   v.gemv_for(WeightFormat::q8, 1) = {false, 2};
   v.gemv_for(WeightFormat::f16, 8) = {true, 1};
+  v.conv1d = {8, 2};
+  v.vq = {16, 8};
   return v;
 }
 
@@ -41,8 +43,8 @@ TEST(Tuner, CacheRoundTripsEveryChoice) {
 
 TEST(Tuner, AMalformedCacheIsAnErrorNamingIt) {
   const fs::path path = scratch("broken.json");
-  for (const char* text : {"{", "{\"casg_tuning\": 1}", "[1, 2]",
-                           "{\"casg_tuning\": 1, \"gemm\": {\"family\": \"register\", \"texels\": "
+  for (const char* text : {"{", "{\"casg_tuning\": 2}", "[1, 2]",
+                           "{\"casg_tuning\": 2, \"gemm\": {\"family\": \"register\", \"texels\": "
                            "false, \"rows\": 0, \"groups\": 4}, \"gemv\": {}}"}) {
     io::write_file_atomic(path, text);
     try {
@@ -54,9 +56,12 @@ TEST(Tuner, AMalformedCacheIsAnErrorNamingIt) {
       EXPECT_NE(m.find("run casg tune"), std::string::npos) << m;
     }
   }
-  // Another format version is ignored (with a notice), not an error.
-  io::write_file_atomic(path, "{\"casg_tuning\": 999}");
-  EXPECT_FALSE(read_tuning(path).has_value());
+  // Another format version is ignored (with a notice), not an error: version 1 had no conv1d
+  // and vq tiles.
+  for (const char* other : {"{\"casg_tuning\": 999}", "{\"casg_tuning\": 1}"}) {
+    io::write_file_atomic(path, other);
+    EXPECT_FALSE(read_tuning(path).has_value()) << other;
+  }
 }
 
 TEST(Tuner, TheKeyNamesTheDeviceAndDriverAndForCpuDevicesTheHost) {
@@ -96,8 +101,12 @@ TEST(Tuner, ChoosesTheFastestTrialOfEachOp) {
   o.gemm_reps = o.gemv_reps = 1, o.rounds = 2;
   o.gemm_variants = {{GemmFamily::register_tiles, false, 1, 1}, {GemmFamily::register_tiles, true, 1, 1}};
   o.gemv_variants = {{false, 2}, {true, 4}};
+  o.conv_channels = 8, o.conv_kernel = 3, o.conv_t = 40, o.vq_n = 20, o.vq_codes = 24, o.vq_dim = 8;
+  o.conv1d_variants = {{8, 2}, {16, 4}};
+  o.vq_variants = {{4, 4}, {8, 8}};
   const TuningResult r = tune(ctx, o);
-  ASSERT_EQ(r.trials.size(), 2u + 3 * 4 * 2);  // the GEMM, 3 formats x 4 row buckets of GEMV
+  // the GEMM, 3 formats x 4 row buckets of GEMV, conv1d, vq
+  ASSERT_EQ(r.trials.size(), 2u + 3 * 4 * 2 + 2 + 2);
   std::map<std::string, const TuningTrial*> fastest;
   for (const TuningTrial& t : r.trials) {
     EXPECT_GT(t.us, 0.0) << t.op;
@@ -107,6 +116,8 @@ TEST(Tuner, ChoosesTheFastestTrialOfEachOp) {
   EXPECT_EQ(fastest["gemm"]->variant, r.variants.gemm.name());
   EXPECT_EQ(fastest["gemv q8 m4"]->variant, r.variants.gemv_for(WeightFormat::q8, 4).name());
   EXPECT_EQ(fastest["gemv f32 m1"]->variant, r.variants.gemv_for(WeightFormat::f32, 1).name());
+  EXPECT_EQ(fastest["conv1d"]->variant, r.variants.conv1d.name());
+  EXPECT_EQ(fastest["vq"]->variant, r.variants.vq.name());
 }
 
 // A process reads the cache of its device: `casg bench kernels` reports the variant that ran.
@@ -122,6 +133,9 @@ TEST(Tuner, AProcessRunsTheVariantsOfItsCache) {
   const auto run = test::run_casg("bench kernels --filter gemv_q8 --reps 1 --rounds 1", env);
   EXPECT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("storage 2 rows"), std::string::npos) << run.output;
+  const auto vq = test::run_casg("bench kernels --filter vq --reps 1 --rounds 1", env);
+  EXPECT_EQ(vq.status, 0) << vq.output;
+  EXPECT_NE(vq.output.find("16x8"), std::string::npos) << vq.output;
 
   io::write_file_atomic(cache, "not json");
   const auto bad = test::run_casg("bench kernels --filter gemv_q8 --reps 1 --rounds 1", env);

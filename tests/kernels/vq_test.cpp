@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "kernels/tuner.hpp"
 #include "tests/kernels/harness.hpp"
 
 namespace casg {
@@ -48,19 +49,26 @@ void check_result(const std::vector<float>& x, const std::vector<float>& codes, 
   EXPECT_LE(mismatches, std::max<int64_t>(1, N / 100)) << what << ": too many near-ties";
 }
 
-void run_case(int64_t N, int64_t K, int64_t D, uint32_t seed) {
+// On the CPU backend and on Vulkan with each of `tiles` (the device's when empty).
+void run_case(int64_t N, int64_t K, int64_t D, uint32_t seed, std::vector<TileVariant> tiles = {}) {
   const auto x = test::random_vector(N * D, seed), codes = test::random_vector(K * D, seed + 1);
-  for (int backend = 0; backend < 2; ++backend) {
+  if (tiles.empty()) {
+    Context vulkan = Context::vulkan();
+    tiles.push_back(device_variants(vulkan).vq);
+  }
+  for (size_t run = 0; run <= tiles.size(); ++run) {
+    const bool backend = run > 0;
     Context ctx = backend ? Context::vulkan() : Context::cpu();
     const std::string what = "vq N" + std::to_string(N) + " K" + std::to_string(K) + " D" +
-                             std::to_string(D) + (backend ? " vulkan" : " cpu");
+                             std::to_string(D) + (backend ? " vulkan " + tiles[run - 1].name() : " cpu");
     VqCodebook cb = pack_codebook(ctx, codes.data(), K, D);
     Guarded idx(ctx, {N}), quant(ctx, {N, D});
-    vq_search(ctx, ctx.from({N, D}, x), cb, idx.tensor(), &quant.tensor());
+    if (backend) vq_search(ctx, ctx.from({N, D}, x), cb, idx.tensor(), &quant.tensor(), tiles[run - 1]);
+    else vq_search(ctx, ctx.from({N, D}, x), cb, idx.tensor(), &quant.tensor());
     check_result(x, codes, N, K, D, idx.read(), quant.read(), 1e-5, what);
     if (backend) {  // indices only
       Guarded idx2(ctx, {N});
-      vq_search(ctx, ctx.from({N, D}, x), cb, idx2.tensor());
+      vq_search(ctx, ctx.from({N, D}, x), cb, idx2.tensor(), nullptr, tiles[run - 1]);
       EXPECT_EQ(idx2.read(), idx.read()) << what << " indices only";
     }
   }
@@ -71,6 +79,16 @@ TEST(Vq, MatchesArgminOverShapes) {
                                {9, 31, 9},   {64, 64, 64},  {13, 1, 7},   {301, 512, 256}};
   uint32_t seed = 1;
   for (auto& s : shapes) run_case(s[0], s[1], s[2], seed += 10);
+}
+
+// Every tile the tuner may choose (kernels/variants.hpp), and 1 x 1, on shapes that leave partial
+// tiles of rows and of codes.
+TEST(Vq, EveryTileMatchesTheArgmin) {
+  std::vector<TileVariant> tiles = vq_candidates();
+  tiles.push_back({1, 1});
+  const int64_t shapes[][3] = {{1, 1, 1}, {37, 67, 13}, {130, 300, 40}};
+  uint32_t seed = 500;
+  for (auto& s : shapes) run_case(s[0], s[1], s[2], seed += 10, tiles);
 }
 
 TEST(Vq, LargeCodebook) { run_case(11, 8192, 1024, 99); }
