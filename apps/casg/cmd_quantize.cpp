@@ -54,6 +54,11 @@ void add_quantize_command(CLI::App& app) {
     const WeightFormat stored = model::params_format(f32.params);
     check(stored == WeightFormat::f32, model_dir + ": its weights are " + weight_format_name(stored) +
                                            " already; quantise the f32 model it came from");
+    // --check's inputs first, so a bad one fails before anything is written.
+    Context ctx = Context::cpu();
+    const model::WavlmBranch wavlm =
+        check_audio.empty() ? model::WavlmBranch{} : model::load_wavlm_branch(ctx, f32, wavlm_dir);
+    const io::Audio audio = check_audio.empty() ? io::Audio{} : model::load_model_audio(check_audio, f32.config);
     model::CasgModel q = f32;
     const int matrices = model::quantize_params(q.params, format);
     double f32_bytes = 0, q_bytes = 0, sum_err = 0, max_err = 0;
@@ -76,12 +81,9 @@ void add_quantize_command(CLI::App& app) {
     std::printf("weight error ||q - w|| / ||w||: mean %.2e, max %.2e (%s)\n", sum_err / std::max(matrices, 1),
                 max_err, worst.c_str());
     if (check_audio.empty()) return;
-    Context ctx = Context::cpu();
     const model::PackedModel pf = model::pack_model(ctx, f32), pq = model::pack_model(ctx, q);
-    const model::WavlmBranch wavlm = model::load_wavlm_branch(ctx, f32, wavlm_dir);
     model::GenerateOptions opt;
     opt.wavlm = wavlm.fn();
-    const io::Audio audio = model::load_model_audio(check_audio, f32.config);
     const model::OneStepError e = model::one_step_error(
         ctx, pf, pq, audio.samples, check_frames > 0 ? check_frames : INT64_MAX, opt);
     std::printf("one-step error ||pred_q - pred|| / ||pred|| over %lld frames of %s: mean %.2e, max %.2e\n",

@@ -154,6 +154,11 @@ TEST_F(CasgCli, QuantizeWritesAModelGenerateReads) {
   EXPECT_FALSE(fs::exists(dir_ / "m-f16"));
   r = run("quantize --model " + d("m") + " --to f16 --out " + d("m"));
   EXPECT_EQ(r.status, 1) << r.output;
+  // A --check input that cannot be read fails before anything is written.
+  r = run("quantize --model " + d("m") + " --to f16 --out " + d("m-f16") + " --check " + d("nowhere.wav"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find(d("nowhere.wav")), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "m-f16"));
   EXPECT_EQ(run("motion info " + d("q8.bvh")).status, 0);
   EXPECT_TRUE(fs::exists(dir_ / "m" / "model.safetensors"));
 }
