@@ -95,8 +95,8 @@ ConvPush make_push(const Conv1dDims& d, const Conv1dArgs& a, int64_t Tout) {
 }
 
 // Output channels per workgroup (conv1d.comp, conv1d_dw.comp): each x load serves TM channels.
-// At most `cap` (the forward's tuned tile: kernels/variants.hpp; the weight gradient's 32, which
-// on lavapipe ran 2-3x faster than 8, 16 and 64), the next power of two for smaller groups.
+// At most `cap` (the forward's tile: kernels/variants.hpp; the weight gradient keeps 32), the next
+// power of two for smaller groups.
 uint32_t channel_tile(int64_t cout_g, uint32_t cap) {
   uint32_t tm = 1;
   while (tm < cap && tm < cout_g) tm *= 2;

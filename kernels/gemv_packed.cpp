@@ -78,8 +78,8 @@ void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Ten
     return "gemv_packed: a " + std::to_string(g.N) + "x" + std::to_string(g.K) + " product on a " +
            std::to_string(w.rows) + "x" + std::to_string(w.cols) + " weight";
   });
-  check(!g.trans_a && !g.trans_b && g.b_offset == 0,
-        "gemv_packed: the weight is whole and [N,K]; no transposes or B offset");
+  check(!g.trans_a && !g.trans_b && g.b_offset == 0 && g.batch == 1,
+        "gemv_packed: the weight is whole and [N,K]; no transposes, B offset or batch");
   check(g.a_offset % 4 == 0 && g.K % 4 == 0,
         "gemv_packed: A is read as vec4s: K and A's offset must be multiples of 4");
   const int64_t ldc = g.ldc ? g.ldc : g.N;
@@ -92,8 +92,9 @@ void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Ten
     return "gemv_packed: C has " + std::to_string(c.numel()) + " elements, too few for " +
            std::to_string(g.M) + "x" + std::to_string(g.N);
   });
-  check(bias.empty() || bias.numel() == g.N, "gemv_packed: bias has " +
-                                                 std::to_string(bias.numel()) + " elements, not N");
+  check(bias.empty() || bias.numel() == g.N, [&] {
+    return "gemv_packed: bias has " + std::to_string(bias.numel()) + " elements, not N";
+  });
   if (g.M == 0 || g.N == 0) return;
   if (ctx.is_cpu()) return gemv_packed_cpu(a, w, bias, c, g, ldc);
 

@@ -21,8 +21,8 @@ struct PackedMatrix {
 PackedMatrix pack_matrix(Context& ctx, const QuantizedMatrix& q);
 
 // args: N = w.rows, K = w.cols; alpha, beta, act, a_offset (a multiple of 4), c_offset
-// and ldc as for gemm(); trans_a, trans_b and b_offset must be left at their defaults (W is
-// whole, [N,K]). bias is empty or [N]. With the device's variants (kernels/tuner.hpp), or the
+// and ldc as for gemm(); trans_a, trans_b, b_offset and batch must be left at their defaults (W
+// is whole, [N,K]). bias is empty or [N]. With the device's variants (kernels/tuner.hpp), or the
 // given ones.
 void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Tensor& bias,
                  Tensor& c, const GemmArgs& args);

@@ -69,8 +69,10 @@ void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor&
                      .ldc = slice.y_stride};
     return gemv_packed(ctx, x, lw.w_packed, slice.with_bias ? lw.bias : Tensor(), y, g);
   }
-  check(!lw.w_t.empty(), "linear: a packed layer's input must start at a multiple of 4 floats "
-                         "(x_offset " + std::to_string(slice.x_offset) + ")");
+  check(!lw.w_t.empty(), [&] {  // a lambda: no message is built in the frame loop
+    return "linear: a packed layer's input must start at a multiple of 4 floats (x_offset " +
+           std::to_string(slice.x_offset) + ")";
+  });
   const bool weight_rows = takes_gemv_path(slice.rows) && !lw.w.empty();
   const GemmArgs g{.M = slice.rows,
                    .N = lw.out,

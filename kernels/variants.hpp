@@ -77,8 +77,8 @@ struct KernelVariants {
 //        workgroup (the tuner's winners at 256 bits with AVX2 and with AVX-512);
 //   others: shared tiles when the device allows 256 invocations per workgroup, else register
 //        16 x 4; GEMV with storage loads, 8 outputs per workgroup for 1-2 rows, 4 for 4-8.
-//   every device: conv1d 32 channels x 4 steps (2-3x faster than 8, 16 or 64 channels on
-//        lavapipe), VQ 8 rows x 4 codes.
+//   every device: conv1d 32 channels x 4 steps, VQ 8 rows x 4 codes (the tiles chosen by hand
+//        before the tuner timed them; its trials: docs/BENCHMARKS.md "Batched GEMM, packed ...").
 // CASG_GEMM=register|tiled overrides the family (any other value throws).
 KernelVariants default_variants(const vk::DeviceInfo& device);
 GemmFamily gemm_family_override(GemmFamily fallback);  // CASG_GEMM, else fallback

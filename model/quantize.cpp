@@ -1,5 +1,7 @@
 #include "model/quantize.hpp"
 
+#include <cmath>
+#include <limits>
 #include <memory>
 
 #include "core/error.hpp"
@@ -77,6 +79,16 @@ HostParam read_param(const io::WeightFile& file, const ParamSpec& spec) {
             io::shape_string(s.shape) + ", expected F32 " + io::shape_string(sshape));
   const std::vector<float> scales = file.get_f32(sname, sshape);
   return quantized_param(from_stored(WeightFormat::q8, rows, cols, values.data(), scales.data(), what));
+}
+
+double relative_error(const float* approx, const float* exact, size_t n) {
+  double diff = 0, norm = 0;
+  for (size_t i = 0; i < n; ++i) {
+    diff += (double(approx[i]) - exact[i]) * (double(approx[i]) - exact[i]);
+    norm += double(exact[i]) * exact[i];
+  }
+  if (norm == 0) return diff == 0 ? 0.0 : std::numeric_limits<double>::infinity();
+  return std::sqrt(diff / norm);
 }
 
 int64_t stored_bytes(const QuantizedMatrix& q) {

@@ -34,6 +34,10 @@ WeightFormat params_format(const HostParams& params);
 // first, so only the f32 model converts.
 void convert_params(HostParams& params, WeightFormat format, const std::string& what);
 
+// ||approx - exact|| / ||exact|| over n values (0 when both are zero): a quantised weight's error,
+// or a prediction's (model/one_step_error.hpp).
+double relative_error(const float* approx, const float* exact, size_t n);
+
 // The bytes write_param stores for a quantised weight (its values and, q8, its scales).
 int64_t stored_bytes(const QuantizedMatrix& q);
 

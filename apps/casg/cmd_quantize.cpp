@@ -1,6 +1,6 @@
 // casg quantize: a model directory whose GEMV weights are stored in f16 or q8 (model/quantize.hpp),
 // with the error that costs: each matrix's, and with --check the generator's one step.
-#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -15,20 +15,6 @@
 #include "model/wavlm_branch.hpp"
 
 namespace casg::cli {
-
-namespace {
-
-// ||q - w|| / ||w|| of one quantised matrix against its f32 values.
-double relative_error(const std::vector<float>& w, const std::vector<float>& q) {
-  double diff = 0, norm = 0;
-  for (size_t i = 0; i < w.size(); ++i) {
-    diff += double(q[i] - w[i]) * double(q[i] - w[i]);
-    norm += double(w[i]) * double(w[i]);
-  }
-  return norm > 0 ? std::sqrt(diff / norm) : 0.0;
-}
-
-}  // namespace
 
 void add_quantize_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("quantize", "Write a model whose streamed weights are f16 or q8 (docs/MODEL.md)");
@@ -70,7 +56,7 @@ void add_quantize_command(CLI::App& app) {
         continue;
       }
       q_bytes += double(model::stored_bytes(*p.quantized));
-      const double e = relative_error(f32.params.at(name).data, p.data);
+      const double e = model::relative_error(p.data.data(), f32.params.at(name).data.data(), p.data.size());
       sum_err += e;
       if (e >= max_err) max_err = e, worst = name;
     }

@@ -238,6 +238,7 @@ TEST(GemvPacked, RejectsWhatItCannotRun) {
   EXPECT_THROW(gemv_packed(ctx, a, ragged, Tensor(), c, {.M = 1, .N = 4, .K = 62}), Error);
   EXPECT_THROW(gemv_packed(ctx, a, p, Tensor(), c, {.M = 1, .N = 4, .K = 64, .trans_b = true}),
                Error);
+  EXPECT_THROW(gemv_packed(ctx, a, p, Tensor(), c, {.M = 1, .N = 4, .K = 64, .batch = 2}), Error);
   Tensor small = ctx.zeros({3});
   EXPECT_THROW(gemv_packed(ctx, a, p, Tensor(), small, {.M = 1, .N = 4, .K = 64}), Error);
 }
