@@ -108,6 +108,7 @@ Case attention_case(int64_t heads, int64_t dim, int64_t T) {
       attention(ctx, q, k, v, heads, Tensor(), false, out);
     };
   };
+  c.variant = [](Context& ctx) { return device_variants(ctx).attention.name(); };
   return c;
 }
 
@@ -116,6 +117,7 @@ Case attention_case(int64_t heads, int64_t dim, int64_t T) {
 Case attention_gemm_case(int64_t heads, int64_t dim, int64_t T) {
   Case c = attention_case(heads, dim, T);
   c.name = "attention_gemm";
+  c.variant = nullptr;  // the GEMMs' variants, not attention.comp's tile
   c.bytes += 4.0 * 2 * heads * T * T;  // the score matrix, written and read back
   c.setup = [=](Context& ctx) -> std::function<void()> {
     const int64_t E = heads * dim;

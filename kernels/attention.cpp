@@ -8,6 +8,7 @@
 #include "core/error.hpp"
 #include "core/narrow.hpp"
 #include "kernels/parallel.hpp"
+#include "kernels/tuner.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -72,7 +73,7 @@ void attention_cpu(const float* q, const Rows& Q, const float* k, const Rows& K,
 
 void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, const Rows& O,
                     int64_t B, int64_t Tq, int64_t Tk, int64_t heads, int64_t dim,
-                    const Tensor& bias, bool causal, float scale) {
+                    const Tensor& bias, bool causal, float scale, const TileVariant& tile) {
   if (scale <= 0.0f) scale = 1.0f / std::sqrt(float(dim));
   if (!bias.empty()) expect_shape("attention", "bias", bias, {heads, Tq, Tk});
   if (B == 0 || Tq == 0 || heads == 0 || dim == 0) return;
@@ -83,7 +84,9 @@ void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, c
   }
   const uint32_t sg = ctx.device().subgroup_lanes();
   const uint32_t dl = static_cast<uint32_t>((dim + sg - 1) / sg);
-  const uint32_t tq = dl <= 8 ? 4 : dl <= 16 ? 2 : 1;  // bounds the q and accumulator registers
+  // The query rows a workgroup: the tile's, fewer where their q and accumulator registers would
+  // pass its budget.
+  const uint32_t tq = std::max(1u, std::min(tile.rows, tile.cols / dl));
   vk::Kernel& kernel = ctx.device().kernel("attention", {sg, tq, dl});
   const auto rows = [](const Rows& r, const char* what) {
     return RowsPush{to_u32(r.off, what), to_u32(r.rs, what), to_u32(r.bs, what)};
@@ -114,6 +117,12 @@ void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, c
 
 void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t heads,
                const Tensor& bias, bool causal, Tensor& out, float scale) {
+  attention(ctx, q, k, v, heads, bias, causal, out, scale,
+            ctx.is_cpu() ? TileVariant{} : device_variants(ctx).attention);
+}
+
+void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t heads,
+               const Tensor& bias, bool causal, Tensor& out, float scale, const TileVariant& tile) {
   check(heads > 0, "attention: heads must be positive");
   check(q.rank() == 3 && q.dim(2) % heads == 0,
         "attention: q has shape " + shape_str(q.shape()) + ", expected [B, Tq, heads*dim] with " +
@@ -126,7 +135,7 @@ void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, 
   expect_shape("attention", "v", v, {B, Tk, E});
   expect_shape("attention", "out", out, {B, Tq, E});
   attention_rows(ctx, {&q, 0, E, Tq * E}, {&k, 0, E, Tk * E}, {&v, 0, E, Tk * E},
-                 {&out, 0, E, Tq * E}, B, Tq, Tk, heads, dim, bias, causal, scale);
+                 {&out, 0, E, Tq * E}, B, Tq, Tk, heads, dim, bias, causal, scale, tile);
 }
 
 AttentionWeights pack_attention(Context& ctx, const float* in_proj_w, const float* in_proj_b,
@@ -154,7 +163,7 @@ void attention_block(Context& ctx, const Tensor& x, const AttentionWeights& w, i
   linear_forward(ctx, x, w.in_proj, qkv);
   attention_rows(ctx, {&qkv, 0, 3 * E, T * 3 * E}, {&qkv, E, 3 * E, T * 3 * E},
                  {&qkv, 2 * E, 3 * E, T * 3 * E}, {&o, 0, E, T * E}, B, T, T, heads, E / heads,
-                 bias, causal, 0.0f);
+                 bias, causal, 0.0f, ctx.is_cpu() ? TileVariant{} : device_variants(ctx).attention);
   linear_forward(ctx, o, w.out_proj, out);
 }
 

@@ -8,12 +8,16 @@
 // (PyTorch's scaled_dot_product_attention(is_causal=True)).
 #include "kernels/context.hpp"
 #include "kernels/linear.hpp"
+#include "kernels/variants.hpp"
 
 namespace casg {
 
 // scale <= 0 means 1/sqrt(dim). bias may be empty.
 void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t heads,
                const Tensor& bias, bool causal, Tensor& out, float scale = 0.0f);
+// With a given tile (kernels/variants.hpp) rather than the device's: the tests and the tuner.
+void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t heads,
+               const Tensor& bias, bool causal, Tensor& out, float scale, const TileVariant& tile);
 
 // Self-attention block (torch.nn.MultiheadAttention, batch_first=True, no dropout):
 // qkv = x·W_inᵀ + b_in (one GEMM), attention, out = o·W_outᵀ + b_out. 3 dispatches.

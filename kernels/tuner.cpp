@@ -11,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "kernels/attention.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/gemm.hpp"
 #include "kernels/gemv_packed.hpp"
@@ -20,7 +21,7 @@ namespace casg {
 namespace {
 
 // Bumped whenever the variants' meaning changes: older files are then ignored.
-constexpr int kTuningFormat = 2;  // 2: conv1d and vq tiles
+constexpr int kTuningFormat = 3;  // 2: conv1d and vq tiles; 3: attention's
 
 using Json = nlohmann::json;
 
@@ -88,9 +89,11 @@ Json to_json(const GemmVariant& v) {
 Json to_json(const GemvVariant& v) { return {{"texels", v.texels}, {"rows", v.rows}}; }
 Json to_json(const TileVariant& v) { return {{"rows", v.rows}, {"cols", v.cols}}; }
 
-uint32_t positive(const Json& j, const char* key) {
+// A tile dimension, bounded so that an edited cache cannot ask for an absurd shader.
+uint32_t positive(const Json& j, const char* key, int64_t most = 64) {
   const auto v = j.at(key).get<int64_t>();
-  check(v >= 1 && v <= 64, std::string(key) + " = " + std::to_string(v) + ", expected 1..64");
+  check(v >= 1 && v <= most,
+        std::string(key) + " = " + std::to_string(v) + ", expected 1.." + std::to_string(most));
   return static_cast<uint32_t>(v);
 }
 
@@ -102,7 +105,9 @@ GemmVariant gemm_from(const Json& j) {
 }
 
 GemvVariant gemv_from(const Json& j) { return {j.at("texels").get<bool>(), positive(j, "rows")}; }
-TileVariant tile_from(const Json& j) { return {positive(j, "rows"), positive(j, "cols")}; }
+TileVariant tile_from(const Json& j, int64_t most_cols = 64) {
+  return {positive(j, "rows"), positive(j, "cols", most_cols)};
+}
 
 // Times each tile of `candidates` on `record(tile)`, keeps the fastest in `chosen`.
 void tune_tiles(Context& ctx, const std::string& op, const std::string& shape,
@@ -200,6 +205,19 @@ TuningResult tune(Context& caller, const TuneOptions& s) {
                [&](const TileVariant& v) { vq_search(ctx, x, cb, idx, nullptr, v); },
                result.variants.vq, result.trials);
   }
+  {  // The style encoder's self-attention core.
+    const int64_t T = s.attn_t, E = s.attn_heads * s.attn_dim;
+    Tensor q = ctx.from({1, T, E}, ramp(T * E, 1.0f)), k = ctx.from({1, T, E}, ramp(T * E, 0.5f));
+    Tensor v = ctx.from({1, T, E}, ramp(T * E, 1.0f)), o = ctx.zeros({1, T, E});
+    tune_tiles(ctx, "attention", std::to_string(s.attn_heads) + "x" + std::to_string(s.attn_dim) +
+                                     " T=" + std::to_string(T),
+               s.attention_variants.empty() ? attention_candidates() : s.attention_variants,
+               s.rounds,
+               [&](const TileVariant& t) {
+                 attention(ctx, q, k, v, s.attn_heads, Tensor(), false, o, 0.0f, t);
+               },
+               result.variants.attention, result.trials);
+  }
   return result;
 }
 
@@ -239,6 +257,7 @@ void write_tuning(const std::filesystem::path& path, const vk::DeviceInfo& devic
                   {"gemv", gemv},
                   {"conv1d", to_json(r.variants.conv1d)},
                   {"vq", to_json(r.variants.vq)},
+                  {"attention", to_json(r.variants.attention)},
                   {"trials", trials}};
   std::error_code ec;
   std::filesystem::create_directories(path.parent_path(), ec);
@@ -264,6 +283,7 @@ std::optional<KernelVariants> read_tuning(const std::filesystem::path& path) {
         v.gemv[size_t(f)][b] = gemv_from(j.at("gemv").at(gemv_key(f, b)));
     v.conv1d = tile_from(j.at("conv1d"));
     v.vq = tile_from(j.at("vq"));
+    v.attention = tile_from(j.at("attention"), 512);  // cols: floats a lane, not a tile side
     return v;
   } catch (const std::exception& e) {
     fail(path.string() + ": not a casg tuning cache (" + e.what() +

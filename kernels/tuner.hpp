@@ -21,7 +21,7 @@ namespace casg {
 
 // One timed candidate.
 struct TuningTrial {
-  std::string op;       // "gemm", "gemv f32 m1", "gemv q8 m4", "conv1d", "vq"
+  std::string op;       // "gemm", "gemv f32 m1", "gemv q8 m4", "conv1d", "vq", "attention"
   std::string shape;    // "256x1024x1024"
   std::string variant;  // GemmVariant / GemvVariant / TileVariant name()
   double us = 0;        // best of the rounds, per product
@@ -35,17 +35,19 @@ struct TuningResult {
 
 // The products the tuner times: a GEMM of gemm_m x n x k (a GRU input projection of 256 frames
 // by default), GEMVs of each row bucket against a gemv_n x gemv_k weight (a GRU step's), the
-// speech encoder's conv1d (conv_channels -> conv_channels, kernel conv_kernel, conv_t steps) and a
-// VQ search (vq_n rows against vq_codes codes of vq_dim), on the candidates of
-// kernels/variants.hpp unless these lists name others.
+// speech encoder's conv1d (conv_channels -> conv_channels, kernel conv_kernel, conv_t steps), a
+// VQ search (vq_n rows against vq_codes codes of vq_dim) and the style encoder's self-attention
+// (attn_heads heads of attn_dim over attn_t steps), on the candidates of kernels/variants.hpp
+// unless these lists name others.
 struct TuneOptions {
   std::vector<GemmVariant> gemm_variants;
   std::vector<GemvVariant> gemv_variants;
-  std::vector<TileVariant> conv1d_variants, vq_variants;
+  std::vector<TileVariant> conv1d_variants, vq_variants, attention_variants;
   int64_t gemm_m = 256, n = 1024, k = 1024;
   int64_t gemv_n = 3072, gemv_k = 1024;
   int64_t conv_channels = 64, conv_kernel = 31, conv_t = 512;
   int64_t vq_n = 1024, vq_codes = 512, vq_dim = 256;
+  int64_t attn_heads = 4, attn_dim = 64, attn_t = 256;
   // Products per submission (the GEMVs' are short: more of them amortise the submission);
   // submissions, the best kept.
   int gemm_reps = 2, gemv_reps = 8, rounds = 3;

@@ -49,6 +49,7 @@ KernelVariants default_variants(const vk::DeviceInfo& device) {
   for (auto& by_bucket : v.gemv)
     for (size_t b = 0; b < by_bucket.size(); ++b)
       by_bucket[b] = {cpu, cpu || kGemvBuckets[b] <= 2 ? 8u : 4u};
+  if (cpu) v.vq = {16, 4}, v.attention = {16, 128};
   return v;
 }
 
@@ -86,6 +87,11 @@ std::vector<TileVariant> vq_candidates() {
   for (uint32_t rows : {4u, 8u, 16u})
     for (uint32_t cols : {4u, 8u}) out.push_back({rows, cols});
   return out;
+}
+
+std::vector<TileVariant> attention_candidates() {
+  // 1 to 16 query rows; a budget that lets the models' head dim of 64 take them at 8 lanes.
+  return {{1, 32}, {2, 32}, {4, 32}, {8, 64}, {16, 128}};
 }
 
 }  // namespace casg

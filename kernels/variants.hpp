@@ -44,8 +44,9 @@ struct GemvVariant {
 
 // The register tile of the one-subgroup kernels that are not GEMMs: conv1d.comp's forward
 // (`rows` output channels a workgroup at most, fewer for a smaller group; `cols` output steps a
-// lane at most, fewer for a short output) and vq_search.comp (`rows` rows of x a workgroup,
-// `cols` codes a lane per tile).
+// lane at most, fewer for a short output), vq_search.comp (`rows` rows of x a workgroup, `cols`
+// codes a lane per tile) and attention.comp (`rows` query rows a workgroup at most, `cols` the
+// most floats of query and of accumulator a lane holds: query rows x ceil(head dim / lanes)).
 struct TileVariant {
   uint32_t rows = 8, cols = 4;
   std::string name() const;  // "32x4"
@@ -61,7 +62,7 @@ int gemv_bucket(int64_t rows);  // index into kGemvBuckets; rows in 1..8
 struct KernelVariants {
   GemmVariant gemm;
   std::array<std::array<GemvVariant, kGemvBuckets.size()>, 3> gemv;  // by WeightFormat, bucket
-  TileVariant conv1d{32, 4}, vq{8, 4};
+  TileVariant conv1d{32, 4}, vq{8, 4}, attention{4, 32};
   const GemvVariant& gemv_for(WeightFormat f, int64_t rows) const {
     return gemv[static_cast<size_t>(f)][static_cast<size_t>(gemv_bucket(rows))];
   }
@@ -77,8 +78,10 @@ struct KernelVariants {
 //        workgroup (the tuner's winners at 256 bits with AVX2 and with AVX-512);
 //   others: shared tiles when the device allows 256 invocations per workgroup, else register
 //        16 x 4; GEMV with storage loads, 8 outputs per workgroup for 1-2 rows, 4 for 4-8.
-//   every device: conv1d 32 channels x 4 steps, VQ 8 rows x 4 codes (the tiles chosen by hand
-//        before the tuner timed them; its trials: docs/BENCHMARKS.md "Batched GEMM, packed ...").
+//   every device: conv1d 32 channels x 4 steps (chosen by hand before the tuner timed it);
+//   cpu: VQ 16 rows x 4 codes, attention 16 query rows within 128 floats a lane (the tuner's
+//        winners at 256 bits with AVX2 and AVX-512, and at 512 bits; docs/BENCHMARKS.md);
+//   others: VQ 8 x 4, attention 4 query rows within 32 floats (the hand-chosen tiles).
 // CASG_GEMM=register|tiled overrides the family (any other value throws).
 KernelVariants default_variants(const vk::DeviceInfo& device);
 GemmFamily gemm_family_override(GemmFamily fallback);  // CASG_GEMM, else fallback
@@ -90,5 +93,6 @@ std::vector<TileVariant> conv1d_candidates();
 // Never fewer than 4 codes a lane: fewer would lengthen vq_search's loops past what lavapipe's
 // loop limit lets the default take (kernels/vq.cpp).
 std::vector<TileVariant> vq_candidates();
+std::vector<TileVariant> attention_candidates();
 
 }  // namespace casg

@@ -20,7 +20,7 @@
 #extension GL_EXT_control_flow_attributes : require
 
 layout(constant_id = 0) const uint SG = 8;  // lanes = subgroup size
-layout(constant_id = 1) const uint TQ = 4;  // query rows per workgroup
+layout(constant_id = 1) const uint TQ = 4;  // query rows per workgroup (the tuned tile)
 layout(constant_id = 2) const uint DL = 8;  // head dims per lane, ceil(dim / SG)
 layout(local_size_x_id = 0) in;
 

@@ -79,6 +79,35 @@ TEST(Attention, MatchesNaiveLoop) {
     }
 }
 
+// Every tile the tuner may choose (and 3 query rows, not a power of two) on Vulkan: query
+// counts below, at and past a tile's rows, head dims that fill the lanes and that do not.
+TEST(Attention, EveryTileMatchesTheNaiveLoop) {
+  const AttnCase cases[] = {{1, 1, 1, 1, 1}, {2, 7, 11, 3, 5}, {1, 37, 37, 2, 64}, {1, 19, 40, 1, 130}};
+  std::vector<TileVariant> tiles = attention_candidates();
+  tiles.push_back({3, 32});
+  Context ctx = Context::vulkan();
+  uint32_t seed = 500;
+  for (const AttnCase& c : cases)
+    for (bool causal : {false, true}) {
+      const int64_t E = c.heads * c.dim;
+      const auto q = test::random_vector(c.B * c.Tq * E, seed++, -2, 2);
+      const auto k = test::random_vector(c.B * c.Tk * E, seed++, -2, 2);
+      const auto v = test::random_vector(c.B * c.Tk * E, seed++);
+      const auto bias = test::random_vector(c.heads * c.Tq * c.Tk, seed++, -3, 3);
+      const auto want = naive_attention(q, k, v, c.B, c.Tq, c.Tk, c.heads, c.dim, bias, causal);
+      Tensor tq = ctx.from({c.B, c.Tq, E}, q), tk = ctx.from({c.B, c.Tk, E}, k),
+             tv = ctx.from({c.B, c.Tk, E}, v), tb = ctx.from({c.heads, c.Tq, c.Tk}, bias);
+      for (const TileVariant& tile : tiles) {
+        Guarded out(ctx, {c.B, c.Tq, E});
+        attention(ctx, tq, tk, tv, c.heads, tb, causal, out.tensor(), 0.0f, tile);
+        test::expect_close(out.read(), want, 1e-4,
+                           "attention tile " + tile.name() + " Tq" + std::to_string(c.Tq) + " Tk" +
+                               std::to_string(c.Tk) + " d" + std::to_string(c.dim) +
+                               (causal ? " causal" : ""));
+      }
+    }
+}
+
 // attention_by_gemm (batched GEMMs and a softmax) against the same naive loop, on both backends:
 // lengths that are and are not multiples of 4 (pad columns masked by the bias), one head and
 // several, with a bias.

@@ -27,6 +27,7 @@ KernelVariants unusual() {
   v.gemv_for(WeightFormat::f16, 8) = {true, 1};
   v.conv1d = {8, 2};
   v.vq = {16, 8};
+  v.attention = {8, 128};
   return v;
 }
 
@@ -43,8 +44,8 @@ TEST(Tuner, CacheRoundTripsEveryChoice) {
 
 TEST(Tuner, AMalformedCacheIsAnErrorNamingIt) {
   const fs::path path = scratch("broken.json");
-  for (const char* text : {"{", "{\"casg_tuning\": 2}", "[1, 2]",
-                           "{\"casg_tuning\": 2, \"gemm\": {\"family\": \"register\", \"texels\": "
+  for (const char* text : {"{", "{\"casg_tuning\": 3}", "[1, 2]",
+                           "{\"casg_tuning\": 3, \"gemm\": {\"family\": \"register\", \"texels\": "
                            "false, \"rows\": 0, \"groups\": 4}, \"gemv\": {}}"}) {
     io::write_file_atomic(path, text);
     try {
@@ -57,8 +58,8 @@ TEST(Tuner, AMalformedCacheIsAnErrorNamingIt) {
     }
   }
   // Another format version is ignored (with a notice), not an error: version 1 had no conv1d
-  // and vq tiles.
-  for (const char* other : {"{\"casg_tuning\": 999}", "{\"casg_tuning\": 1}"}) {
+  // and vq tiles, version 2 no attention tile.
+  for (const char* other : {"{\"casg_tuning\": 999}", "{\"casg_tuning\": 1}", "{\"casg_tuning\": 2}"}) {
     io::write_file_atomic(path, other);
     EXPECT_FALSE(read_tuning(path).has_value()) << other;
   }
@@ -104,9 +105,11 @@ TEST(Tuner, ChoosesTheFastestTrialOfEachOp) {
   o.conv_channels = 8, o.conv_kernel = 3, o.conv_t = 40, o.vq_n = 20, o.vq_codes = 24, o.vq_dim = 8;
   o.conv1d_variants = {{8, 2}, {16, 4}};
   o.vq_variants = {{4, 4}, {8, 8}};
+  o.attn_heads = 2, o.attn_dim = 8, o.attn_t = 20;
+  o.attention_variants = {{1, 32}, {8, 64}};
   const TuningResult r = tune(ctx, o);
-  // the GEMM, 3 formats x 4 row buckets of GEMV, conv1d, vq
-  ASSERT_EQ(r.trials.size(), 2u + 3 * 4 * 2 + 2 + 2);
+  // the GEMM, 3 formats x 4 row buckets of GEMV, conv1d, vq, attention
+  ASSERT_EQ(r.trials.size(), 2u + 3 * 4 * 2 + 2 + 2 + 2);
   std::map<std::string, const TuningTrial*> fastest;
   for (const TuningTrial& t : r.trials) {
     EXPECT_GT(t.us, 0.0) << t.op;
@@ -118,6 +121,7 @@ TEST(Tuner, ChoosesTheFastestTrialOfEachOp) {
   EXPECT_EQ(fastest["gemv f32 m1"]->variant, r.variants.gemv_for(WeightFormat::f32, 1).name());
   EXPECT_EQ(fastest["conv1d"]->variant, r.variants.conv1d.name());
   EXPECT_EQ(fastest["vq"]->variant, r.variants.vq.name());
+  EXPECT_EQ(fastest["attention"]->variant, r.variants.attention.name());
 }
 
 // A process reads the cache of its device: `casg bench kernels` reports the variant that ran.
