@@ -16,12 +16,13 @@ static int64_t element_count(const std::vector<int64_t>& shape) {
   return std::accumulate(shape.begin(), shape.end(), int64_t{1}, std::multiplies<>());
 }
 
-void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
-               const float* data) {
+std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& descr, size_t item_bytes,
+                      std::string_view data) {
+  check(data.size() == size_t(element_count(shape)) * item_bytes, "npy_bytes: data does not fill the shape");
   std::string dims;
   for (int64_t d : shape) dims += std::to_string(d) + ",";
   if (shape.size() > 1) dims.pop_back();
-  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + dims + "), }";
+  std::string header = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': (" + dims + "), }";
   // Magic (6) + version (2) + length (2) + header + '\n' is padded to a multiple of 64.
   size_t total = 10 + header.size() + 1;
   header.append((64 - total % 64) % 64, ' ');
@@ -32,13 +33,59 @@ void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& sh
   uint16_t len = static_cast<uint16_t>(header.size());
   bytes.append(reinterpret_cast<const char*>(&len), 2);
   bytes += header;
-  bytes.append(reinterpret_cast<const char*>(data), element_count(shape) * sizeof(float));
-  write_file_atomic(path, bytes);
+  bytes.append(data);
+  return bytes;
 }
 
-NpyArray read_npy(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  std::string bytes = read_file(path);
+void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
+               const float* data) {
+  const size_t n = size_t(element_count(shape));
+  write_file_atomic(path, npy_bytes(shape, "<f4", 4, std::string_view(reinterpret_cast<const char*>(data), n * 4)));
+}
+
+NpyArray read_npy(const std::filesystem::path& path) { return parse_npy(read_file(path), path.string()); }
+
+namespace {
+
+// One element of a supported dtype at p, as a float.
+float element(const char* p, char kind, size_t item) {
+  switch (kind) {
+    case 'f': {
+      if (item == 4) {
+        float v;
+        std::memcpy(&v, p, 4);
+        return v;
+      }
+      double v;
+      std::memcpy(&v, p, 8);
+      return static_cast<float>(v);
+    }
+    case 'i': {
+      if (item == 4) {
+        int32_t v;
+        std::memcpy(&v, p, 4);
+        return static_cast<float>(v);
+      }
+      int64_t v;
+      std::memcpy(&v, p, 8);
+      return static_cast<float>(v);
+    }
+    default: {
+      if (item == 4) {
+        uint32_t v;
+        std::memcpy(&v, p, 4);
+        return static_cast<float>(v);
+      }
+      uint64_t v;
+      std::memcpy(&v, p, 8);
+      return static_cast<float>(v);
+    }
+  }
+}
+
+}  // namespace
+
+NpyArray parse_npy(std::string_view bytes, const std::string& name) {
   check(bytes.size() >= 10 && bytes.compare(0, 6, "\x93NUMPY") == 0, name + ": not a .npy file");
   const int major = static_cast<unsigned char>(bytes[6]);
   size_t header_len = 0, header_start = 0;
@@ -53,17 +100,18 @@ NpyArray read_npy(const std::filesystem::path& path) {
     header_start = 12;
   }
   check(bytes.size() >= header_start + header_len, name + ": truncated .npy header");
-  const std::string header = bytes.substr(header_start, header_len);
+  const std::string header(bytes.substr(header_start, header_len));
   std::smatch m;
-  check(std::regex_search(header, m, std::regex("'descr':\\s*'([<|=]f[48])'")),
-        name + ": only little-endian float32/float64 .npy is supported");
-  const bool f8 = m[1].str().back() == '8';
+  check(std::regex_search(header, m, std::regex("'descr':\\s*'([<|=])([fiu])([48])'")),
+        name + ": only little-endian float32/float64 or 32/64-bit integer .npy is supported");
+  const char kind = m[2].str()[0];
+  const size_t item = m[3].str()[0] == '8' ? 8 : 4;
   check(header.find("'fortran_order': False") != std::string::npos,
         name + ": Fortran-order arrays are not supported");
   check(std::regex_search(header, m, std::regex("'shape':\\s*\\(([^)]*)\\)")),
         name + ": .npy header has no shape");
   NpyArray arr;
-  const size_t data_start = header_start + header_len, item = f8 ? 8 : 4;
+  const size_t data_start = header_start + header_len;
   // Each dimension a plain non-negative integer ("(5,)" and "()" included), and their product
   // checked against the bytes present as it is formed, so no shape can overflow or over-allocate.
   const std::string dims = m[1].str(), bad_shape = name + ": bad shape (" + dims + ") in the .npy header";
@@ -90,14 +138,11 @@ NpyArray read_npy(const std::filesystem::path& path) {
   }
   check(count <= capacity, too_short);
   arr.data.resize(count);
-  if (f8) {
-    for (size_t i = 0; i < count; ++i) {
-      double v;
-      std::memcpy(&v, bytes.data() + data_start + 8 * i, 8);
-      arr.data[i] = static_cast<float>(v);
-    }
-  } else if (count > 0) {  // an empty vector's data() may be null, which memcpy must not get
-    std::memcpy(arr.data.data(), bytes.data() + data_start, count * 4);
+  if (kind == 'f' && item == 4) {
+    if (count > 0)  // an empty vector's data() may be null, which memcpy must not get
+      std::memcpy(arr.data.data(), bytes.data() + data_start, count * 4);
+  } else {
+    for (size_t i = 0; i < count; ++i) arr.data[i] = element(bytes.data() + data_start + item * i, kind, item);
   }
   return arr;
 }

@@ -1,7 +1,10 @@
 #pragma once
-// NumPy .npy (format 1.0) for float32 arrays in C order: what the CLI writes and tests read.
+// NumPy .npy: float32 arrays in C order written (format 1.0), what the CLI writes and tests
+// read; read: little-endian float32/float64 and 32/64-bit integers, in C order, as floats.
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace casg::io {
@@ -13,6 +16,13 @@ struct NpyArray {
 
 void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
                const float* data);
-NpyArray read_npy(const std::filesystem::path& path);  // '<f4' or '<f8' (converted), C order
+// A .npy file's bytes (format 1.0): `shape`, elements of dtype `descr` ('<f4', '<f8', '<i4',
+// '<U9', ...) taken from `data`, which must hold exactly that many.
+std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& descr, size_t item_bytes,
+                      std::string_view data);
+// '<f4', '<f8', '<i4', '<i8', '<u4' or '<u8' (converted to float), C order.
+NpyArray read_npy(const std::filesystem::path& path);
+// The same from the file's bytes (a member of an .npz); errors name `name`.
+NpyArray parse_npy(std::string_view bytes, const std::string& name);
 
 }  // namespace casg::io

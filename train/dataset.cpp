@@ -1,4 +1,5 @@
 #include "train/dataset.hpp"
+#include "train/takes.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -23,6 +24,7 @@
 #include "motion/features.hpp"
 #include "motion/mirror.hpp"
 #include "motion/resample.hpp"
+#include "motion/smplx.hpp"
 #include "text/bundled_vocab.hpp"
 #include "text/clip_tokenizer.hpp"
 
@@ -37,42 +39,6 @@ namespace {
 const io::OutputDirRule kCacheDir{"cache", "index.json", "casg-cache"};
 // index.json's version: 2 marks a window without words by a zero text row.
 constexpr int kCacheVersion = 2;
-
-struct Take {
-  fs::path bvh, wav, transcript;
-  std::string name;
-};
-
-std::vector<Take> find_takes(const fs::path& root, std::vector<std::string>& errors) {
-  check(fs::is_directory(root), root.string() + ": not a directory");
-  std::vector<fs::path> bvhs;
-  for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file() && e.path().extension() == ".bvh") bvhs.push_back(e.path());
-  std::sort(bvhs.begin(), bvhs.end());
-  std::vector<Take> takes;
-  for (const fs::path& b : bvhs) {
-    Take t;
-    t.bvh = b;
-    t.wav = fs::path(b).replace_extension(".wav");
-    if (!fs::exists(t.wav)) {
-      errors.push_back(b.string() + ": no matching .wav (skipped)");
-      continue;
-    }
-    for (const char* ext : {".TextGrid", ".json", ".txt"}) {
-      const fs::path p = fs::path(b).replace_extension(ext);
-      if (fs::exists(p)) {
-        t.transcript = p;
-        break;
-      }
-    }
-    std::string rel = fs::relative(b, root).replace_extension("").string();
-    for (char& ch : rel)
-      if (ch == '/' || ch == '\\' || ch == ' ') ch = '_';
-    t.name = rel;
-    takes.push_back(t);
-  }
-  return takes;
-}
 
 motion::RootOptions root_options(const model::ModelConfig& c) {
   motion::RootOptions o;
@@ -217,12 +183,13 @@ struct DecodedTake {
   std::vector<io::Word> words;
 };
 
+// `smplx`: the body model of a beat2 dataset's takes, else null.
 DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, const model::ModelConfig& mc,
-                        WavlmEncoder* wavlm) {
+                        WavlmEncoder* wavlm, const motion::SmplxModel* smplx) {
   DecodedTake d;
-  d.motion = motion::read_bvh(t.bvh);
+  d.motion = smplx ? motion::read_beat2_take(t.motion, *smplx) : motion::read_bvh(t.motion);
   d.motion = motion::at_rate(d.motion, opt.fps);
-  check(d.motion.frames >= 8, t.bvh.string() + ": fewer than 8 frames");
+  check(d.motion.frames >= 8, t.motion.string() + ": fewer than 8 frames");
   const io::Audio a = model::load_model_audio(t.wav, mc);
   d.audio = model::audio_features(a.samples, mc);
   const int F = mc.mel_features();
@@ -235,12 +202,15 @@ DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, con
     d.wavlm.resize(size_t(d.frames * wavlm->info.dim));
   }
   if (!t.transcript.empty()) d.words = io::load_transcript(t.transcript);
-  d.source = t.bvh.string();
+  d.source = t.motion.string();
   d.index = index;
   d.duration = double(d.frames) / opt.fps;
-  // Split: the last val_seconds, or every val_every-th take whole.
+  // Split: the last val_seconds, every val_every-th take whole, the last val_fraction, or the
+  // dataset's own split (prepare_cache sets none of the others when it has one).
   d.val_from = d.frames;
-  if (opt.val_seconds > 0)
+  if (t.split == "val")
+    d.val_from = 0;
+  else if (opt.val_seconds > 0)
     d.val_from = std::max<int64_t>(0, d.frames - int64_t(std::llround(opt.val_seconds * opt.fps)));
   else if (opt.val_every > 0 && index % opt.val_every == opt.val_every - 1)
     d.val_from = 0;
@@ -316,7 +286,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   PrepareReport rep;
   check_time_scales(opt.time_scales);
   // Refused (or its place found unwritable) before any work; the dataset is an input.
-  io::OutputDir out(opt.out, kCacheDir, opt.overwrite, {opt.data, opt.clip_dir, opt.wavlm_dir});
+  io::OutputDir out(opt.out, kCacheDir, opt.overwrite, {opt.data, opt.clip_dir, opt.wavlm_dir, opt.smplx_model});
   const fs::path& tmp = out.temp();
   // The models load (and fail) before anything is written.
   std::unique_ptr<TextEncoder> text;
@@ -325,17 +295,26 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   std::unique_ptr<WavlmEncoder> wavlm;
   if (!opt.wavlm_dir.empty()) wavlm = std::make_unique<WavlmEncoder>(opt, mc);
   const int Dw = wavlm ? wavlm->info.dim : 0;
-  std::vector<Take> takes = find_takes(opt.data, rep.errors);
-  // The default split: whole takes when there are enough of them, else the end of every take
-  // (one take split by whole files would have no validation at all).
-  if (opt.val_seconds <= 0 && opt.val_every <= 0 && opt.val_fraction <= 0) {
+  TakeList found = find_takes(opt, rep.errors);
+  std::vector<Take>& takes = found.takes;
+  const bool own_split = opt.val_seconds <= 0 && opt.val_every <= 0 && opt.val_fraction <= 0;
+  if (!own_split)
+    for (Take& t : takes) t.split.clear();  // an option given overrides the dataset's file
+  // The default split: the dataset's own, else whole takes when there are enough of them, else
+  // the end of every take (one take split by whole files would have no validation at all).
+  if (own_split && !found.split_file) {
     if (takes.size() >= size_t(kDefaultValEvery))
       opt.val_every = kDefaultValEvery;
     else
       opt.val_fraction = kDefaultValFraction;
   }
-  char split[96];
-  if (opt.val_seconds > 0)
+  std::optional<motion::SmplxModel> smplx;
+  if (found.layout == "beat2") smplx.emplace(opt.smplx_model);  // fails before any take is read
+  char split[160];
+  if (own_split && found.split_file)
+    std::snprintf(split, sizeof split, "the dataset's train_test_split.csv (%d test/additional take(s) left out)",
+                  found.left_out);
+  else if (opt.val_seconds > 0)
     std::snprintf(split, sizeof split, "the last %g s of every take", opt.val_seconds);
   else if (opt.val_every > 0)
     std::snprintf(split, sizeof split, "every take whose index is %d mod %d", opt.val_every - 1, opt.val_every);
@@ -358,7 +337,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
     progress.emplace(io::ProgressOptions{.label = "data prepare", .total = int64_t(takes.size()), .unit = "takes"});
   for (const Take& t : takes) {
     try {
-      DecodedTake d = decode_take(t, take_index, opt, mc, wavlm.get());
+      DecodedTake d = decode_take(t, take_index, opt, mc, wavlm.get(), smplx ? &*smplx : nullptr);
       const motion::Skeleton& sk = d.motion.skeleton;
       if (!skeleton) {
         skeleton = sk;
@@ -366,7 +345,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
       } else {
         bool same = skeleton->size() == sk.size();
         for (int j = 0; same && j < sk.size(); ++j) same = skeleton->joints[j].name == sk.joints[j].name;
-        check(same, t.bvh.string() + ": another skeleton than the first take's");
+        check(same, t.motion.string() + ": another skeleton than the first take's");
       }
       std::vector<CacheClip> take_clips;
       for (double speed : opt.time_scales)
@@ -394,7 +373,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
       ++rep.takes;
       ++take_index;
       if (progress)
-        progress->message("data: " + t.bvh.string() + ": " + std::to_string(d.frames) + " frames" +
+        progress->message("data: " + t.motion.string() + ": " + std::to_string(d.frames) + " frames" +
                           (d.words.empty() ? "" : ", " + std::to_string(d.words.size()) + " words"));
     } catch (const std::exception& e) {
       rep.errors.push_back(std::string(e.what()) + " (skipped)");
@@ -406,7 +385,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   if (progress) progress->finish(seen, std::to_string(rep.clips) + " clips");
   if (rep.takes == 0) {
     // One line, but with the first reason: --quiet must not hide why every take was refused.
-    fail(opt.data.string() + ": no usable take (.bvh + .wav pair) found; " + std::to_string(rep.skipped) +
+    fail(opt.data.string() + ": no usable take (" + (found.layout == "beat2" ? "smplxflame_30 .npz + wave16k .wav" : ".bvh + .wav pair") + ") found; " + std::to_string(rep.skipped) +
          " file(s) skipped" + (rep.errors.empty() ? std::string() : " (first: " + rep.errors.front() + ")"));
   }
 

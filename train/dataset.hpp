@@ -2,9 +2,16 @@
 // Training data (docs/TRAINING.md "Data"): `casg data prepare` turns a dataset folder into a
 // cache that training reads without decoding anything again.
 //
-// Layouts walked (recursively, sorted by path): every X.bvh with a sibling X.wav is one take (the
-// ZEGGS layout: .bvh + .wav pairs; the BEAT layout: speaker folders of .bvh + .wav + .TextGrid).
-// A transcript X.TextGrid / X.json / X.txt next to it is optional.
+// Layouts (PrepareOptions::layout; left empty, beat2 when the folder has smplxflame_30/, else
+// pairs), takes sorted by path:
+//   pairs  every X.bvh with a sibling X.wav, recursively (ZEGGS: .bvh + .wav pairs; BEAT: speaker
+//          folders of .bvh + .wav + .TextGrid); a transcript X.TextGrid / X.json / X.txt beside
+//          it is optional.
+//   beat2  BEAT2 as published: smplxflame_30/X.npz (SMPL-X motion, motion/smplx.hpp, on the
+//          skeleton of the body model `smplx_model`) + wave16k/X.wav, textgrid/X.TextGrid
+//          optional; train_test_split.csv (id,type), when present, gives the split: train takes
+//          train, val takes validate, test and additional takes stay out of the cache (counted).
+//          Takes are named <speaker id>_<speaker>_...: `speakers` keeps those ids only.
 //
 // Cache folder (written to CACHE.tmp, renamed to CACHE when complete):
 //   index.json           format "casg-cache", fps, audio parameters, joints, window/stride of
@@ -40,14 +47,18 @@ namespace casg::train {
 
 struct PrepareOptions {
   std::filesystem::path data, out;
+  std::string layout;                    // "pairs", "beat2"; empty: detected
+  std::filesystem::path smplx_model;     // SMPLX_*.npz, for beat2
+  std::vector<std::string> speakers;     // beat2: the speaker ids to keep; empty: all
   double fps = 30.0;
   bool mirror = true;
   // Speed factors of the copies (ZeroEGGS: 0.9 and 1); 1 is the take as recorded. Other speeds
   // are made of each take's training part and hold no validation frames.
   std::vector<double> time_scales{1.0};
   // The validation split, the first one set: the last val_seconds of every take, every
-  // val_every-th take whole, the last val_fraction of every take. None set: every 10th take
-  // when there are at least 10, else the last 10 % of every take.
+  // val_every-th take whole, the last val_fraction of every take. None set: the dataset's own
+  // split file (beat2), else every 10th take when there are at least 10, else the last 10 % of
+  // every take.
   double val_seconds = 0;
   int val_every = 0;
   double val_fraction = 0;

@@ -1,4 +1,4 @@
-// casg data prepare: a dataset folder (BEAT or ZEGGS layout) -> a training cache.
+// casg data prepare: a dataset folder (ZEGGS, BEAT or BEAT2 layout) -> a training cache.
 #include <cstdio>
 #include <string>
 
@@ -15,9 +15,14 @@ void add_data_command(CLI::App& app) {
   auto* cmd = data->add_subcommand("prepare", "Walk a dataset folder and write a training cache");
   add_threads_option(*cmd);
   static train::PrepareOptions o;
-  static std::string data_dir, out, clip, tok, wavlm, preset = "casg-small", device = "vulkan";
+  static std::string data_dir, out, clip, tok, wavlm, smplx, preset = "casg-small", device = "vulkan";
   static bool no_mirror = false, quiet = false;
-  cmd->add_option("--data", data_dir, "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt)")->required();
+  cmd->add_option("--data", data_dir, "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt), or BEAT2's")->required();
+  cmd->add_option("--layout", o.layout, "pairs | beat2 (default: beat2 when the folder has smplxflame_30/)")
+      ->check(CLI::IsMember({"pairs", "beat2"}));
+  cmd->add_option("--smplx-model", smplx, "SMPL-X body model (SMPLX_NEUTRAL_2020.npz): BEAT2's skeleton");
+  cmd->add_option("--speakers", o.speakers, "BEAT2: only these speaker ids (the takes' leading number), e.g. 2,4")
+      ->delimiter(',');
   cmd->add_option("-o,--out", out, "Cache folder to write (a new one; an old cache only with --overwrite)")->required();
   cmd->add_flag("--overwrite", o.overwrite, "Replace the cache already at --out (never anything that is not a cache)");
   cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
@@ -45,6 +50,7 @@ void add_data_command(CLI::App& app) {
     o.clip_dir = clip;
     o.clip_tokenizer = tok;
     o.wavlm_dir = wavlm;
+    o.smplx_model = smplx;
     o.wavlm_on_cpu = device == "cpu";
     o.mirror = !no_mirror;
     o.verbose = !quiet;

@@ -20,6 +20,7 @@
 #include "model/quantize.hpp"
 #include "model/wavlm_branch.hpp"
 #include "motion/bvh.hpp"
+#include "motion/smplx.hpp"
 
 namespace casg::cli {
 namespace {
@@ -105,7 +106,7 @@ std::vector<std::pair<std::string, std::string>> read_list(const std::string& pa
 void add_generate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("generate", "Generate gesture motion (BVH) from speech audio");
   add_threads_option(*cmd);
-  static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir, weights;
+  static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir, weights, betas_from;
   static std::vector<std::string> audios, outs;
   static uint64_t seed = 0;
   static float temperature = 0, sem_weight = -1;
@@ -114,7 +115,10 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("-m,--model", model_dir, "Model directory (config.json, model.safetensors, skeleton.bvh)")
       ->required();
   cmd->add_option("-f,--audio", audios, "Speech audio (repeat for a batch; '-' = stdin with --stream)");
-  cmd->add_option("-o,--out", outs, "Output BVH, one per --audio ('-' = stdout: the BVH alone, every message on stderr)");
+  cmd->add_option("-o,--out", outs,
+                  "Output BVH, one per --audio ('-' = stdout: the BVH alone, every message on stderr); X.npz: "
+                  "BEAT2's SMPL-X form (a model on the SMPL-X skeleton, with --betas-from)");
+  cmd->add_option("--betas-from", betas_from, "For .npz outputs: the BEAT2 take whose body shape (betas) they carry");
   cmd->add_option("--list", list, "File of '<audio> <out.bvh>' lines, generated as one batch");
   cmd->add_option("--style", style_path, "Reference motion (BVH on the model's skeleton) for the style");
   cmd->add_option("--seed", seed, "Seed of the style sampling noise");
@@ -142,7 +146,13 @@ void add_generate_command(CLI::App& app) {
       for (size_t k = 0; k < i; ++k)
         check(jobs[i].second != jobs[k].second,
               "generate: output " + jobs[i].second + " given twice" + (jobs[i].second == "-" ? " (stdout holds one BVH)" : ""));
-    std::vector<std::filesystem::path> ins{style_path, list}, outputs;
+    const auto is_npz = [](const std::string& out) { return std::filesystem::path(out).extension() == ".npz"; };
+    bool any_npz = false;
+    for (const auto& job : jobs) any_npz = any_npz || is_npz(job.second);
+    check(!any_npz || !betas_from.empty(),
+          "generate: an .npz output needs --betas-from TAKE.npz (a BEAT2 take of the speaker: its body shape)");
+    check(!any_npz || !stream, "generate: --stream writes a BVH as it goes; an .npz output cannot stream");
+    std::vector<std::filesystem::path> ins{style_path, list, betas_from}, outputs;
     for (const auto& [audio, out] : jobs) {
       ins.push_back(audio);
       outputs.push_back(out);
@@ -150,6 +160,11 @@ void add_generate_command(CLI::App& app) {
     io::check_run_files(ins, outputs);
 
     model::CasgModel cm = model::load_model(model_dir);
+    std::vector<float> betas;
+    if (any_npz) {  // refused now, not after the generation
+      motion::smplx_joints_in(cm.skeleton, model_dir + "/skeleton.bvh");
+      betas = motion::read_betas(betas_from);
+    }
     if (!weights.empty()) model::convert_params(cm.params, parse_weight_format(weights, "--weights"), model_dir);
     if (!cm.config.trained)
       std::fprintf(stderr, "casg: warning: %s is untrained (seeded random weights from casg init): the motion is noise\n",
@@ -203,6 +218,8 @@ void add_generate_command(CLI::App& app) {
         const std::string text = motion::format_bvh(m, 6);
         check(std::fwrite(text.data(), 1, text.size(), stdout) == text.size() && std::fflush(stdout) == 0,
               "stdout: cannot write the BVH (closed pipe or full disk)");
+      } else if (is_npz(jobs[i].second)) {
+        motion::write_beat2_npz(jobs[i].second, m, betas);
       } else {
         motion::write_bvh(jobs[i].second, m, 6);
       }
