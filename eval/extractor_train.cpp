@@ -77,6 +77,7 @@ void ExtractorTrainer::State::run_pass(const std::vector<train::Window>& ws, boo
   for (int64_t b = 0; b < B; ++b) {
     const train::CacheClip& c = cache.clips[size_t(ws[size_t(b)].clip)];
     fill_window(e, cols, c.pose.data() + ws[size_t(b)].start * Dp, Dp, x.data() + b * D * W);
+    c.release();  // the window is copied: its pages leave memory (train/clip_rows.hpp)
   }
   p.x = ctx.from({B, D, W}, x);
   encode_forward(ctx, net, p.x, p.t);

@@ -18,6 +18,10 @@ class MappedFile {
   const uint8_t* data() const { return data_; }
   size_t size() const { return size_; }
   const std::string& name() const { return name_; }
+  // Drops the pages this process has touched from its resident set (the kernel's page cache
+  // keeps them; a later read pages them in again): a reader that visits a large file once in a
+  // while keeps its memory bounded by what it holds at a time.
+  void release() const;
 
  private:
   std::string name_;

@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/mmap_file.hpp"
 
 namespace casg::io {
 
@@ -85,7 +86,7 @@ float element(const char* p, char kind, size_t item) {
 
 }  // namespace
 
-NpyArray parse_npy(std::string_view bytes, const std::string& name) {
+NpyHeader parse_npy_header(std::string_view bytes, const std::string& name) {
   check(bytes.size() >= 10 && bytes.compare(0, 6, "\x93NUMPY") == 0, name + ": not a .npy file");
   const int major = static_cast<unsigned char>(bytes[6]);
   size_t header_len = 0, header_start = 0;
@@ -101,16 +102,17 @@ NpyArray parse_npy(std::string_view bytes, const std::string& name) {
   }
   check(bytes.size() >= header_start + header_len, name + ": truncated .npy header");
   const std::string header(bytes.substr(header_start, header_len));
+  NpyHeader h;
   std::smatch m;
   check(std::regex_search(header, m, std::regex("'descr':\\s*'([<|=])([fiu])([48])'")),
         name + ": only little-endian float32/float64 or 32/64-bit integer .npy is supported");
-  const char kind = m[2].str()[0];
-  const size_t item = m[3].str()[0] == '8' ? 8 : 4;
+  h.kind = m[2].str()[0];
+  h.item = m[3].str()[0] == '8' ? 8 : 4;
+  const size_t item = h.item;
   check(header.find("'fortran_order': False") != std::string::npos,
         name + ": Fortran-order arrays are not supported");
   check(std::regex_search(header, m, std::regex("'shape':\\s*\\(([^)]*)\\)")),
         name + ": .npy header has no shape");
-  NpyArray arr;
   const size_t data_start = header_start + header_len;
   // Each dimension a plain non-negative integer ("(5,)" and "()" included), and their product
   // checked against the bytes present as it is formed, so no shape can overflow or over-allocate.
@@ -124,19 +126,30 @@ NpyArray parse_npy(std::string_view bytes, const std::string& name) {
     if (f.empty() && fields.eof()) break;  // the trailing comma of a 1-D shape
     check(!f.empty() && f.size() <= 19 && f.find_first_not_of("0123456789") == std::string::npos,
           bad_shape);  // 19 digits fit an unsigned 64-bit
-    arr.shape.push_back(int64_t(std::stoull(f)));
-    check(arr.shape.back() >= 0, bad_shape);  // above 2^63
+    h.shape.push_back(int64_t(std::stoull(f)));
+    check(h.shape.back() >= 0, bad_shape);  // above 2^63
   }
   const std::string too_short = name + ": data shorter than its shape (" + dims + ")";
   // A zero anywhere makes the array empty, (7, 0) included; otherwise the product is checked
   // against the data as it is formed.
-  if (std::find(arr.shape.begin(), arr.shape.end(), 0) != arr.shape.end()) count = 0;
-  for (size_t i = 0; i < arr.shape.size() && count > 0; ++i) {
-    const size_t d = size_t(arr.shape[i]);
+  if (std::find(h.shape.begin(), h.shape.end(), 0) != h.shape.end()) count = 0;
+  for (size_t i = 0; i < h.shape.size() && count > 0; ++i) {
+    const size_t d = size_t(h.shape[i]);
     check(count <= capacity / d, too_short);
     count *= d;
   }
   check(count <= capacity, too_short);
+  h.data_offset = data_start;
+  h.count = count;
+  return h;
+}
+
+NpyArray parse_npy(std::string_view bytes, const std::string& name) {
+  const NpyHeader h = parse_npy_header(bytes, name);
+  const char kind = h.kind;
+  const size_t item = h.item, count = h.count, data_start = h.data_offset;
+  NpyArray arr;
+  arr.shape = h.shape;
   arr.data.resize(count);
   if (kind == 'f' && item == 4) {
     if (count > 0)  // an empty vector's data() may be null, which memcpy must not get
@@ -146,5 +159,20 @@ NpyArray parse_npy(std::string_view bytes, const std::string& name) {
   }
   return arr;
 }
+
+MappedNpy::MappedNpy(const std::filesystem::path& path) : file_(std::make_unique<MappedFile>(path)) {
+  const std::string_view bytes(reinterpret_cast<const char*>(file_->data()), file_->size());
+  const NpyHeader h = parse_npy_header(bytes, path.string());
+  check(h.kind == 'f' && h.item == 4, path.string() + ": not float32 (a cache file casg wrote is)");
+  shape_ = h.shape;
+  count_ = h.count;
+  // The header pads the data to a multiple of 64 bytes (write_npy; numpy too), so it is aligned.
+  data_ = reinterpret_cast<const float*>(file_->data() + h.data_offset);
+  check(h.data_offset % alignof(float) == 0, path.string() + ": data not aligned for float32");
+}
+
+MappedNpy::~MappedNpy() = default;
+
+void MappedNpy::release() const { file_->release(); }
 
 }  // namespace casg::io

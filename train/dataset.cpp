@@ -257,8 +257,8 @@ std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const
     c.time_scale = speed;
     c.frames = T;
     c.val_from = as_recorded ? d.val_from : T;
-    c.pose.assign(enc.data.begin(), enc.data.begin() + T * enc.layout.dims);
-    c.pred.assign(pred.data.begin(), pred.data.begin() + T * pred.layout.dims);
+    c.pose = std::vector<float>(enc.data.begin(), enc.data.begin() + T * enc.layout.dims);
+    c.pred = std::vector<float>(pred.data.begin(), pred.data.begin() + T * pred.layout.dims);
     c.audio = audio;
     c.text = emb;
     c.wavlm = high;
@@ -422,37 +422,46 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
 }
 
 namespace {
-std::vector<float> load_rows(const fs::path& p, int64_t rows, int64_t cols) {
-  io::NpyArray a = io::read_npy(p);
-  check(a.shape.size() == 2 && a.shape[0] == rows && a.shape[1] == cols,
+// The file's rows, mapped, checked and released again (load_cache's promise).
+ClipRows load_rows(const fs::path& p, int64_t rows, int64_t cols) {
+  auto a = std::make_shared<const io::MappedNpy>(p);
+  check(a->shape().size() == 2 && a->shape()[0] == rows && a->shape()[1] == cols,
         p.string() + ": unexpected shape (the cache is damaged: prepare it again)");
   // NaN here would train a model of NaN weights and save it as trained.
-  for (size_t i = 0; i < a.data.size(); ++i)
-    check(std::isfinite(a.data[i]), p.string() + ": row " + std::to_string(i / size_t(cols)) + ", column " +
-                                        std::to_string(i % size_t(cols)) +
-                                        " is not finite (the cache is damaged: prepare it again)");
-  return std::move(a.data);
+  const float* v = a->data();
+  for (size_t i = 0; i < a->size(); ++i)
+    check(std::isfinite(v[i]), [&] {
+      return p.string() + ": row " + std::to_string(i / size_t(cols)) + ", column " +
+             std::to_string(i % size_t(cols)) + " is not finite (the cache is damaged: prepare it again)";
+    });
+  a->release();
+  return ClipRows(std::move(a));
 }
 }  // namespace
 
 motion::NormStats audio_statistics(const Cache& cache) {
+  // One pass, each clip's pages released after it: sums and sums of squares in double (log-mel
+  // values are small and n is at most ~1e8, so sq - sum^2/n keeps its digits).
   const size_t F = size_t(cache.F);
   std::vector<double> sum(F, 0.0), sq(F, 0.0);
   int64_t n = 0;
-  for (const CacheClip& c : cache.clips)
+  for (const CacheClip& c : cache.clips) {
     for (int64_t t = 0; t < c.val_from; ++t, ++n)
-      for (size_t k = 0; k < F; ++k) sum[k] += c.audio[size_t(t) * F + k];
+      for (size_t k = 0; k < F; ++k) {
+        const double v = c.audio[size_t(t) * F + k];
+        sum[k] += v;
+        sq[k] += v * v;
+      }
+    c.audio.release();
+  }
   check(n > 0, cache.dir.string() + ": no training frames for the audio statistics");
   motion::NormStats s;
   s.mean.resize(F);
-  for (size_t k = 0; k < F; ++k) s.mean[k] = float(sum[k] / double(n));
   double dev = 0;
-  for (const CacheClip& c : cache.clips)
-    for (int64_t t = 0; t < c.val_from; ++t)
-      for (size_t k = 0; k < F; ++k) {
-        const double d = c.audio[size_t(t) * F + k] - double(s.mean[k]);
-        dev += d * d;
-      }
+  for (size_t k = 0; k < F; ++k) {
+    s.mean[k] = float(sum[k] / double(n));
+    dev += std::max(0.0, sq[k] - sum[k] * sum[k] / double(n));
+  }
   s.std.assign(F, float(std::sqrt(dev / double(n * int64_t(F))) + 1e-10));
   return s;
 }
@@ -575,11 +584,19 @@ void attach_cache_wavlm(const Cache& cache, model::ModelConfig& c) {
 const float* window_text(const Cache& cache, const Window& w) {
   const int64_t E = cache.text_dim;
   if (E == 0) return nullptr;
-  const std::vector<float>& text = cache.clips[size_t(w.clip)].text;
+  const ClipRows& text = cache.clips[size_t(w.clip)].text;
   const int64_t rows = int64_t(text.size()) / E;
   if (rows == 0) return nullptr;
   const float* row = text.data() + std::min(w.start / cache.text_stride, rows - 1) * E;
   return std::any_of(row, row + E, [](float v) { return v != 0.0f; }) ? row : nullptr;
+}
+
+std::vector<Window> spread_windows(const std::vector<Window>& windows, int64_t most) {
+  const int64_t n = int64_t(windows.size());
+  if (most <= 0 || most >= n) return windows;
+  std::vector<Window> out;
+  for (int64_t k = 0; k < most; ++k) out.push_back(windows[size_t(k * n / most)]);
+  return out;
 }
 
 std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation) {

@@ -42,6 +42,7 @@
 
 #include "model/config.hpp"
 #include "motion/normalization.hpp"
+#include "train/clip_rows.hpp"
 
 namespace casg::train {
 
@@ -94,7 +95,12 @@ struct CacheClip {
   bool mirrored = false;
   double time_scale = 1;  // the copy plays this many times as fast as the take
   int64_t frames = 0, val_from = 0;
-  std::vector<float> pose, pred, audio, text, wavlm;  // row-major, see above
+  ClipRows pose, pred, audio, text, wavlm;  // row-major, see above; memory-mapped once loaded
+  // What the clip's mapped files have paged in leaves the process's memory (the trainers call
+  // it for a batch's clips once its windows are copied out).
+  void release() const {
+    for (const ClipRows* r : {&pose, &pred, &audio, &text, &wavlm}) r->release();
+  }
 };
 
 // The WavLM features of a cache: hidden state `hidden_state` of `layers` + 1, `dim` wide,
@@ -115,6 +121,9 @@ struct Cache {
   std::vector<CacheClip> clips;
   int skipped = 0;
 };
+// Maps every clip's files and checks their shapes and values (every one finite), one clip at a
+// time, releasing each clip's pages once checked: memory stays at a clip's size, whatever the
+// cache's.
 Cache load_cache(const std::filesystem::path& dir);
 // The front end's statistics over the training frames of every clip, for the model's
 // norm.audio.*: the mean per feature and one std for all features (the deviations from each
@@ -135,6 +144,8 @@ struct Window {
 // Windows of `length` frames every `stride` frames inside the train part [0, val_from) (train)
 // or inside the validation part [val_from, frames) (validation).
 std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation);
+// At most `most` of `windows`, evenly spaced, in order (all of them when most is 0 or more).
+std::vector<Window> spread_windows(const std::vector<Window>& windows, int64_t most);
 
 // The CLIP embedding [text_dim] of the text window a window starts in, or nullptr when the
 // cache has no text or that window has no words (its zero row).

@@ -59,7 +59,7 @@ class GenTrainer : public Trainer {
     Ts_ = o.gen.style_frames > 0 ? o.gen.style_frames : 2 * T_;
     const int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, T_ / 4);
     train_windows_ = make_windows(cache, T_, stride, false);
-    val_windows_ = make_windows(cache, T_, stride, true);
+    val_windows_ = spread_windows(make_windows(cache, T_, stride, true), o.val_windows);
     dt_ = float(1.0 / cache.fps);
     lay_ = motion::FeatureLayout::prediction(c.joints);
     sampler_ = WindowSampler(train_windows_, o.seed);
@@ -253,6 +253,7 @@ class GenTrainer : public Trainer {
         const float* pose = c.pose.data() + style_frame(c, s, t) * Dp;
         for (int64_t d = 0; d < Dp; ++d) style[size_t((b * Dp + d) * Ts_ + t)] = norm_in(d, pose[d]);
       }
+      c.release();  // the window is copied: its pages leave memory (train/clip_rows.hpp)
     }
     if (draw_eps) {
       std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1Dull + uint64_t(iteration_));
@@ -782,13 +783,16 @@ class GenTrainer : public Trainer {
 
   void write_back(model::CasgModel& m) override {
     tr_.to_model(ctx_, m.params);
-    // Default style: mean mu over the training windows.
+    // Default style: mean mu over the training windows, at most kStyleWindows of them spread
+    // evenly (a whole forward per window: all of a large dataset's would take longer than
+    // training it briefly, and the mean of thousands moves no further).
     const int64_t S = g_.S;
+    const std::vector<Window> windows = spread_windows(train_windows_, kStyleWindows);
     std::vector<double> acc(static_cast<size_t>(S), 0.0);
     int64_t n = 0;
-    for (size_t i = 0; i < train_windows_.size(); i += size_t(o_.batch)) {
-      std::vector<Window> ws(train_windows_.begin() + i,
-                             train_windows_.begin() + std::min(train_windows_.size(), i + size_t(o_.batch)));
+    for (size_t i = 0; i < windows.size(); i += size_t(o_.batch)) {
+      std::vector<Window> ws(windows.begin() + int64_t(i),
+                             windows.begin() + int64_t(std::min(windows.size(), i + size_t(o_.batch))));
       Fwd f;
       assemble(f, ws, false);
       f.teacher_forced = true;  // the style depends on the gesture encoder only: the cheaper rollout
@@ -805,6 +809,7 @@ class GenTrainer : public Trainer {
 
 
  private:
+  static constexpr int64_t kStyleWindows = 4096;
   Context& ctx_;
   model::CasgModel& m_;
   const Cache& cache_;

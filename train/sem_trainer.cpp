@@ -49,7 +49,7 @@ class SemTrainer : public Trainer {
     int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, W_ / 4);
     if (use_text_) stride = std::max<int64_t>(1, (stride + cache.text_stride - 1) / cache.text_stride) * cache.text_stride;
     train_windows_ = make_windows(cache, W_, stride, false);
-    val_windows_ = make_windows(cache, W_, stride, true);
+    val_windows_ = spread_windows(make_windows(cache, W_, stride, true), o.val_windows);
     sampler_ = WindowSampler(train_windows_, o.seed);
     mean_ = m.params.at("norm.input.mean").data;
     std_ = m.params.at("norm.input.std").data;
@@ -106,6 +106,7 @@ class SemTrainer : public Trainer {
         const float* src = window_text(cache_, ws[size_t(b)]);
         t.insert(t.end(), src, src + cache_.text_dim);
       }
+      c.release();  // the window is copied: its pages leave memory (train/clip_rows.hpp)
     }
     f.x = ctx_.from({W_, B, Dp}, x);
     if (f.Bw > 0) f.text = ctx_.from({f.Bw, cache_.text_dim}, t);
@@ -206,21 +207,35 @@ class SemTrainer : public Trainer {
     return t;
   }
 
+  // Over every validation window, a batch at a time (memory stays at a batch's, whatever the
+  // validation set's size); each term is the mean over its windows, as one batch would give it.
   Terms validate() override {
     if (val_windows_.empty()) return {};
-    Fwd f;
-    assemble(f, val_windows_);
-    const int64_t B = int64_t(val_windows_.size()), Dp = w_.Dp;
-    forward(f, B, false);
-    mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
-    // The VQ terms' values: codebook = commitment / beta = mean ‖z_e − e‖².
-    const int64_t rows = f.s.S * B;
-    Tensor diff = ctx_.zeros({rows, w_.D});
-    axpby(ctx_, 1.0f, f.s.latent, -1.0f, f.s.quantized, diff);
-    reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(rows * w_.D), true);
-    if (f.Bw > 0) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});
-    const std::vector<float> l = ctx_.read(f.loss);
-    return terms(l[0], l[1], o_.beta * l[1], l[3]);
+    double rec = 0, cb = 0, text = 0;
+    int64_t windows = 0, with_words = 0;
+    for (size_t i = 0; i < val_windows_.size(); i += size_t(o_.batch)) {
+      const std::vector<Window> ws(val_windows_.begin() + int64_t(i),
+                                   val_windows_.begin() + int64_t(std::min(val_windows_.size(), i + size_t(o_.batch))));
+      Fwd f;
+      assemble(f, ws);
+      const int64_t B = int64_t(ws.size()), Dp = w_.Dp;
+      forward(f, B, false);
+      mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
+      // The VQ terms' values: codebook = commitment / beta = mean ‖z_e − e‖².
+      const int64_t rows = f.s.S * B;
+      Tensor diff = ctx_.zeros({rows, w_.D});
+      axpby(ctx_, 1.0f, f.s.latent, -1.0f, f.s.quantized, diff);
+      reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(rows * w_.D), true);
+      if (f.Bw > 0) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});
+      const std::vector<float> l = ctx_.read(f.loss);
+      rec += double(l[0]) * double(B);
+      cb += double(l[1]) * double(B);
+      text += double(l[3]) * double(f.Bw);
+      windows += B;
+      with_words += f.Bw;
+    }
+    const double n = double(windows);
+    return terms(rec / n, cb / n, o_.beta * cb / n, with_words > 0 ? text / double(with_words) : 0.0);
   }
 
   Terms extra() override {

@@ -28,6 +28,9 @@ struct TrainOptions {
   int64_t window = 0;   // frames per training window (0: the SEM window / 64 for the generator)
   int64_t stride = 0;   // between window starts (0: window / 4)
   uint64_t seed = 1;
+  // Validation reads at most this many windows, evenly spaced over the validation part (0: all),
+  // so that its cost stays a few batches whatever the dataset's size.
+  int64_t val_windows = 1024;
   AdamConfig adam;      // lr, clipping, decay (decay_every 0: one epoch of windows)
   // Stage 1.
   float beta = 0.25f;          // commitment
@@ -49,7 +52,7 @@ class Trainer {
   virtual ~Trainer() = default;
   virtual const char* stage() const = 0;  // "sem" | "gen"
   virtual Terms step() = 0;       // one iteration: forward, backward, clip, Adam
-  virtual Terms validate() = 0;   // mean over every validation window (forward only)
+  virtual Terms validate() = 0;   // mean over the validation windows (forward only)
   virtual Terms extra() { return {}; }  // e.g. codebook usage after the last step
   int64_t iteration() const { return iteration_; }
   // Everything needed to continue exactly.

@@ -43,13 +43,14 @@ train::Cache synthetic_cache(const model::ModelConfig& c, int clips, int64_t fra
     cl.name = "random" + std::to_string(i);
     cl.frames = frames;
     cl.val_from = frames;
-    auto fill = [&](std::vector<float>& v, int64_t dims) {
-      v.resize(size_t(frames * dims));
+    auto random_rows = [&](int64_t dims) {
+      std::vector<float> v(size_t(frames * dims));
       for (float& x : v) x = n(rng);
+      return v;
     };
-    fill(cl.pose, k.Dp);
-    fill(cl.pred, k.Dpred);
-    fill(cl.audio, k.F);
+    cl.pose = random_rows(k.Dp);
+    cl.pred = random_rows(k.Dpred);
+    cl.audio = random_rows(k.F);
     k.clips.push_back(std::move(cl));
   }
   return k;

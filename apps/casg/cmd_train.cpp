@@ -44,6 +44,8 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--lr-decay-every", a.t.adam.decay_every, "Iterations per LR decay (0: one epoch)");
   cmd->add_option("--clip-norm", a.t.adam.clip_norm, "Global gradient-norm clip (0: none)");
   cmd->add_option("--val-every", a.val_every, "Validation every N iterations");
+  cmd->add_option("--val-windows", a.t.val_windows, "Validation on at most N windows, evenly spaced (0: all)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--checkpoint-every", a.checkpoint_every, "Checkpoint every N iterations");
   cmd->add_option("--checkpoint", a.checkpoint, "Checkpoint file (default MODEL/train-<stage>.ckpt)");
   cmd->add_option("--log", a.log, "JSONL log (default MODEL/train-<stage>.jsonl)");
@@ -61,6 +63,7 @@ void apply_recipe(const CLI::App& cmd, TrainArgs& a) {
       {"--window", [](O& t, const O& g) { t.window = g.window; }},
       {"--stride", [](O& t, const O& g) { t.stride = g.stride; }},
       {"--seed", [](O& t, const O& g) { t.seed = g.seed; }},
+      {"--val-windows", [](O& t, const O& g) { t.val_windows = g.val_windows; }},
       {"--optimizer", [](O& t, const O& g) { t.adam.rectified = g.adam.rectified; }},
       {"--lr", [](O& t, const O& g) { t.adam.lr = g.adam.lr; }},
       {"--lr-decay", [](O& t, const O& g) { t.adam.lr_gamma = g.adam.lr_gamma; }},

@@ -73,12 +73,15 @@ TEST(SemQuality, SameWordsSameCodes) {
   train::CacheClip& clip = cache.clips[0];
   const int64_t Dp = cache.Dp, v = clip.val_from;
   ASSERT_EQ(v % 4, 0);
-  std::copy_n(clip.pose.begin() + v * Dp, 12 * Dp, clip.pose.begin() + (v + 12) * Dp);
+  std::vector<float> pose(clip.pose.begin(), clip.pose.end());
+  std::copy_n(pose.begin() + v * Dp, 12 * Dp, pose.begin() + (v + 12) * Dp);
+  clip.pose = pose;
   cache.text_dim = 3;
   cache.text_window = cache.text_stride = 4;
-  clip.text.assign(size_t(clip.frames / 4 * 3), 0.0f);
+  std::vector<float> text(size_t(clip.frames / 4 * 3), 0.0f);
   const std::vector<std::vector<float>> words = {{1, 0, 0}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  for (size_t k = 0; k < words.size(); ++k) std::copy_n(words[k].begin(), 3, clip.text.begin() + (v / 4 + int64_t(k)) * 3);
+  for (size_t k = 0; k < words.size(); ++k) std::copy_n(words[k].begin(), 3, text.begin() + (v / 4 + int64_t(k)) * 3);
+  clip.text = text;
   Context cpu = Context::cpu();
   const SemQuality q = sem_quality(cpu, m, cache, true, all_joints(c.joints), 1.0);
   EXPECT_EQ(q.codes_per_window, 2);

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 
@@ -377,4 +378,60 @@ TEST(Dataset, DamagedCacheIsRefused) {
         << e.what();
   }
   fs::remove_all(d);
+}
+
+namespace {
+// This process's resident memory (bytes): /proc/self/statm's second field, in pages.
+int64_t resident_bytes() {
+  std::ifstream in("/proc/self/statm");
+  int64_t size = 0, resident = 0;
+  in >> size >> resident;
+  return resident * int64_t(::sysconf(_SC_PAGESIZE));
+}
+}  // namespace
+
+// A loaded cache is memory-mapped, not read into memory: loading (which checks every value) and
+// reading every row leave the process's memory as it was once the clips release their pages.
+TEST(Dataset, LoadedCacheHoldsNoClipInMemory) {
+  const fs::path d = tmpdir("mapped");
+  fs::create_directories(d / "data");
+  for (int k = 0; k < 4; ++k) {  // 4 takes of 90 s: about 19 MB of clip files with the mirrors
+    train_fixture::write_synthetic_bvh(d / "data" / ("t" + std::to_string(k) + ".bvh"), 2700, 0.3 * k);
+    train_fixture::write_synthetic_wav(d / "data" / ("t" + std::to_string(k) + ".wav"), 90.0, 150.0 + 20 * k);
+  }
+  train::prepare_cache(synthetic_options(d), train_fixture::tiny_config());
+  int64_t files = 0;
+  for (const auto& e : fs::directory_iterator(d / "cache/clips")) files += int64_t(e.file_size());
+  ASSERT_GT(files, 16 << 20);
+
+  const int64_t before = resident_bytes();
+  const train::Cache c = train::load_cache(d / "cache");
+  EXPECT_LT(resident_bytes() - before, files / 8) << "of " << files << " bytes of clips";
+  double sum = 0;  // every row read: paged in ...
+  for (const train::CacheClip& k : c.clips)
+    for (const train::ClipRows* r : {&k.pose, &k.pred, &k.audio})
+      for (float v : *r) sum += v;
+  EXPECT_TRUE(std::isfinite(sum));
+  EXPECT_GT(resident_bytes() - before, files / 2);
+  for (const train::CacheClip& k : c.clips) k.release();  // ... and given back
+  EXPECT_LT(resident_bytes() - before, files / 8);
+  const motion::NormStats audio = train::audio_statistics(c);  // a streaming pass: the same
+  EXPECT_EQ(audio.mean.size(), size_t(c.F));
+  EXPECT_LT(resident_bytes() - before, files / 8);
+  fs::remove_all(d);
+}
+
+TEST(Dataset, ValidationWindowsAreSpreadEvenly) {
+  std::vector<train::Window> all;
+  for (int i = 0; i < 10; ++i) all.push_back({i / 5, int64_t(i % 5) * 16});
+  const auto four = train::spread_windows(all, 4);
+  ASSERT_EQ(four.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    const size_t i = k * 10 / 4;  // 0, 2, 5, 7
+    EXPECT_EQ(four[k].clip, all[i].clip);
+    EXPECT_EQ(four[k].start, all[i].start);
+  }
+  EXPECT_EQ(train::spread_windows(all, 0).size(), 10u);
+  EXPECT_EQ(train::spread_windows(all, 10).size(), 10u);
+  EXPECT_EQ(train::spread_windows(all, 99).size(), 10u);
 }

@@ -73,7 +73,7 @@ TEST(GenRecipe, AudioStatisticsUseTheTrainingFramesOnly) {
   train::CacheClip a;
   a.frames = 4;
   a.val_from = 3;                           // frame 3 is validation: ignored
-  a.audio = {1, 10, 3, 10, 5, 16, 100, 100};
+  a.audio = std::vector<float>{1, 10, 3, 10, 5, 16, 100, 100};
   c.clips.push_back(a);
   const motion::NormStats s = train::audio_statistics(c);
   ASSERT_EQ(s.mean.size(), 2u);
