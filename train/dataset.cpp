@@ -15,6 +15,7 @@
 #include "io/output_dir.hpp"
 #include "io/progress.hpp"
 #include "io/transcript.hpp"
+#include "kernels/parallel.hpp"
 #include "kernels/resample.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/clip_text.hpp"
@@ -335,52 +336,83 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   std::optional<io::Progress> progress;  // every take, skipped ones too; the per-take lines above it
   if (opt.verbose)
     progress.emplace(io::ProgressOptions{.label = "data prepare", .total = int64_t(takes.size()), .unit = "takes"});
-  for (const Take& t : takes) {
-    try {
-      DecodedTake d = decode_take(t, take_index, opt, mc, wavlm.get(), smplx ? &*smplx : nullptr);
-      const motion::Skeleton& sk = d.motion.skeleton;
-      if (!skeleton) {
-        skeleton = sk;
-        first_motion = d.motion;
-      } else {
-        bool same = skeleton->size() == sk.size();
-        for (int j = 0; same && j < sk.size(); ++j) same = skeleton->joints[j].name == sk.joints[j].name;
-        check(same, t.motion.string() + ": another skeleton than the first take's");
+  // A take decoded with its copies made: the heavy part, which runs on the CPU threads a batch
+  // of takes at a time (with CLIP or WavLM, whose contexts one thread uses, a take at a time).
+  struct Prepared {
+    DecodedTake d;
+    std::vector<CacheClip> clips;
+  };
+  const auto prepare = [&](const Take& t, int index) {
+    Prepared p;
+    p.d = decode_take(t, index, opt, mc, wavlm.get(), smplx ? &*smplx : nullptr);
+    for (double speed : opt.time_scales)
+      for (CacheClip& c : copies_at_speed(p.d, speed, opt, mc, text.get(), F, Dw)) p.clips.push_back(std::move(c));
+    return p;
+  };
+  // Then the takes enter the cache in order, one at a time, so it is the same whatever the
+  // thread count. A take's index (its clips' names, the every-n-th split) counts the takes
+  // before it that made it in: one decoded before an earlier take of its batch failed is
+  // decoded again with the index it then has.
+  const size_t lanes = text || wavlm ? 1 : size_t(cpu_threads());
+  for (size_t first = 0; first < takes.size(); first += lanes) {
+    const size_t n = std::min(lanes, takes.size() - first);
+    std::vector<std::optional<Prepared>> batch(n);
+    std::vector<std::string> failed(n);
+    parallel_for(int64_t(n), [&](int64_t i) {
+      try {
+        batch[size_t(i)] = prepare(takes[first + size_t(i)], take_index + int(i));
+      } catch (const std::exception& e) {
+        failed[size_t(i)] = e.what();
       }
-      std::vector<CacheClip> take_clips;
-      for (double speed : opt.time_scales)
-        for (CacheClip& c : copies_at_speed(d, speed, opt, mc, text.get(), F, Dw)) take_clips.push_back(std::move(c));
-      // The take's copies all made: only now do they enter the cache and its statistics.
-      if (!acc_in) {
-        const int J = d.motion.skeleton.size();
-        acc_in.emplace(motion::FeatureLayout::encoder(J));
-        acc_out.emplace(motion::FeatureLayout::prediction(J));
-        Dp = motion::FeatureLayout::encoder(J).dims;
-        Dpred = motion::FeatureLayout::prediction(J).dims;
-      }
-      for (const CacheClip& c : take_clips) {
-        if (c.val_from >= 8) {  // statistics from the training part only
-          acc_in->add(c.pose.data(), int(c.val_from));
-          acc_out->add(c.pred.data(), int(c.val_from));
+    });
+    for (size_t i = 0; i < n; ++i) {
+      const Take& t = takes[first + i];
+      try {
+        if (!failed[i].empty()) fail(failed[i]);
+        if (batch[i]->d.index != take_index) batch[i] = prepare(t, take_index);
+        const DecodedTake& d = batch[i]->d;
+        const motion::Skeleton& sk = d.motion.skeleton;
+        if (!skeleton) {
+          skeleton = sk;
+          first_motion = d.motion;
+        } else {
+          bool same = skeleton->size() == sk.size();
+          for (int j = 0; same && j < sk.size(); ++j) same = skeleton->joints[j].name == sk.joints[j].name;
+          check(same, t.motion.string() + ": another skeleton than the first take's");
         }
-        write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw);
-        clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", c.frames}, {"mirrored", c.mirrored},
-                         {"time_scale", c.time_scale}, {"val_from", c.val_from},
-                         {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
-        rep.frames += c.frames;
-        ++rep.clips;
+        // The take's copies all made: only now do they enter the cache and its statistics.
+        if (!acc_in) {
+          const int J = d.motion.skeleton.size();
+          acc_in.emplace(motion::FeatureLayout::encoder(J));
+          acc_out.emplace(motion::FeatureLayout::prediction(J));
+          Dp = motion::FeatureLayout::encoder(J).dims;
+          Dpred = motion::FeatureLayout::prediction(J).dims;
+        }
+        for (const CacheClip& c : batch[i]->clips) {
+          if (c.val_from >= 8) {  // statistics from the training part only
+            acc_in->add(c.pose.data(), int(c.val_from));
+            acc_out->add(c.pred.data(), int(c.val_from));
+          }
+          write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw);
+          clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", c.frames}, {"mirrored", c.mirrored},
+                           {"time_scale", c.time_scale}, {"val_from", c.val_from},
+                           {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
+          rep.frames += c.frames;
+          ++rep.clips;
+        }
+        ++rep.takes;
+        ++take_index;
+        if (progress)
+          progress->message("data: " + t.motion.string() + ": " + std::to_string(d.frames) + " frames" +
+                            (d.words.empty() ? "" : ", " + std::to_string(d.words.size()) + " words"));
+      } catch (const std::exception& e) {
+        rep.errors.push_back(std::string(e.what()) + " (skipped)");
+        ++rep.skipped;
+        if (progress) progress->message(std::string("data: ") + e.what() + " (skipped)");
       }
-      ++rep.takes;
-      ++take_index;
-      if (progress)
-        progress->message("data: " + t.motion.string() + ": " + std::to_string(d.frames) + " frames" +
-                          (d.words.empty() ? "" : ", " + std::to_string(d.words.size()) + " words"));
-    } catch (const std::exception& e) {
-      rep.errors.push_back(std::string(e.what()) + " (skipped)");
-      ++rep.skipped;
-      if (progress) progress->message(std::string("data: ") + e.what() + " (skipped)");
+      batch[i].reset();  // a batch's takes leave memory as they enter the cache
+      if (progress) progress->update(++seen, std::to_string(rep.clips) + " clips");
     }
-    if (progress) progress->update(++seen, std::to_string(rep.clips) + " clips");
   }
   if (progress) progress->finish(seen, std::to_string(rep.clips) + " clips");
   if (rep.takes == 0) {

@@ -11,6 +11,8 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 #include <vector>
@@ -163,4 +165,50 @@ TEST(TrainCli, BenchTrainTimesEachRecipe) {
   }
   EXPECT_EQ(j[0]["submits_per_step"], 1.0) << j.dump();  // the whole step, every term, one submission
   EXPECT_NE(run_casg("bench train --stage gen --recipe fancy --backends cpu").status, 0);
+}
+
+namespace {
+// Every file under `dir`, relative path -> bytes.
+std::map<std::string, std::string> tree_bytes(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) {
+      std::ifstream in(e.path(), std::ios::binary);
+      out[fs::relative(e.path(), dir).string()] = std::string(std::istreambuf_iterator<char>(in), {});
+    }
+  return out;
+}
+}  // namespace
+
+// Takes are prepared on the CPU threads a batch at a time and enter the cache in order: 1, 2
+// and 3 threads write the same bytes, a bad take in a batch included (the takes after it are
+// numbered, and split every 2nd, as if it had never been there).
+TEST(TrainCli, PrepareIsTheSameOnAnyThreadCount) {
+  const fs::path d = fs::temp_directory_path() / ("casg_prepare_threads_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d / "data");
+  for (int k = 0; k < 7; ++k) {
+    const std::string n = "t" + std::to_string(k);
+    casg::train_fixture::write_synthetic_bvh(d / "data" / (n + ".bvh"), 60 + 7 * k, 0.4 * k);
+    casg::train_fixture::write_synthetic_wav(d / "data" / (n + ".wav"), 2.5, 200.0 + 15 * k);
+  }
+  std::ofstream(d / "data/t2.bvh") << "HIERARCHY\nROOT Hips\n{ garbage";
+  std::map<std::string, std::string> first;
+  for (int threads : {1, 2, 3}) {
+    const std::string out = (d / ("c" + std::to_string(threads))).string();
+    const CliRun r = run_casg("data prepare --data " + (d / "data").string() + " --out " + out +
+                              " --val-every 2 --quiet -t " + std::to_string(threads));
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("6 take(s)"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("t2.bvh"), std::string::npos) << r.output;  // listed as skipped
+    const auto files = tree_bytes(out);
+    if (first.empty()) {
+      first = files;
+      EXPECT_TRUE(files.count("clips/5.pose.npy")) << "six takes, numbered 0-5";
+      continue;
+    }
+    ASSERT_EQ(files.size(), first.size()) << threads << " threads";
+    for (const auto& [name, bytes] : first) EXPECT_EQ(files.at(name), bytes) << name << ", " << threads << " threads";
+  }
+  fs::remove_all(d);
 }
