@@ -70,9 +70,29 @@ OutputDir::OutputDir(fs::path target, OutputDirRule rule, bool overwrite, const 
   slot_ = register_temp(temp_, /*directory=*/true);
 }
 
+OutputDir::OutputDir(fs::path target, OutputDirRule rule, bool overwrite, const std::vector<fs::path>& inputs,
+                     Resumable resumable)
+    : target_(std::move(target)), rule_(std::move(rule)) {
+  check_output_dir(target_, rule_, overwrite, inputs);
+  temp_ = fs::path(target_.string() + ".partial");
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(temp_, ec);
+  if (fs::exists(st)) {
+    check(resumable.resume, temp_.string() + ": an unfinished run left it: --resume continues it, or remove it");
+    check(fs::is_directory(st), temp_.string() + ": not a directory");
+    resumed_ = keep_ = true;
+    return;
+  }
+  check(!resumable.resume, "--resume: there is no " + temp_.string() + " to continue");
+  fs::create_directory(temp_, ec);
+  check(!ec, temp_.string() + ": cannot create the " + rule_.what + " directory: " + ec.message());
+  // Not registered for removal on a signal: once kept, an interrupted run leaves it to resume;
+  // before that, at worst an empty directory stays (and is refused, naming it, next time).
+}
+
 OutputDir::~OutputDir() {
   unregister_temp(slot_);
-  if (committed_) return;
+  if (committed_ || keep_) return;
   std::error_code ec;
   fs::remove_all(temp_, ec);  // ours: created by the constructor
 }

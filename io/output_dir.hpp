@@ -11,7 +11,10 @@
 //   - the work goes into a fresh "<target>.tmp.<pid>" created up front, so an unwritable
 //     place fails before the work starts, not after it;
 //   - commit() moves the old directory aside, the new one into place, then removes the old one;
-//     a run that fails or is interrupted before commit() removes only its own temp directory.
+//     a run that fails or is interrupted before commit() removes only its own temp directory;
+//   - a resumable run works in "<target>.partial" instead, which stays when the run ends before
+//     commit() (failed, interrupted or killed) once keep_partial() has been called, so that a
+//     later run with `resume` continues it; an existing one is refused without `resume`.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,18 +41,29 @@ class OutputDir {
   // input paths (files or directories) the target must not be or contain.
   OutputDir(std::filesystem::path target, OutputDirRule rule, bool overwrite,
             const std::vector<std::filesystem::path>& inputs = {});
+  // The resumable form: work in "<target>.partial"; `resume` continues one that is there (and
+  // fails when there is none).
+  struct Resumable {
+    bool resume = false;
+  };
+  OutputDir(std::filesystem::path target, OutputDirRule rule, bool overwrite,
+            const std::vector<std::filesystem::path>& inputs, Resumable resumable);
   ~OutputDir();  // removes the temp directory unless commit() ran
   OutputDir(const OutputDir&) = delete;
   OutputDir& operator=(const OutputDir&) = delete;
 
   const std::filesystem::path& temp() const { return temp_; }  // write everything here
+  bool resumed() const { return resumed_; }  // the partial directory was there already
+  // From now on an unfinished run leaves it (false: a run that cannot finish, whatever is
+  // tried again, removes it after all).
+  void keep_partial(bool keep = true) { keep_ = keep; }
   void commit();
 
  private:
   std::filesystem::path target_, temp_;
   OutputDirRule rule_;
   int slot_ = -1;  // io::register_temp's, while the temp directory is ours to remove
-  bool committed_ = false;
+  bool committed_ = false, resumed_ = false, keep_ = false;
 };
 
 }  // namespace casg::io

@@ -1,6 +1,7 @@
 #pragma once
-// Whether a run left a temp file or directory of `target` ("<target>.tmp.<pid>", or the
-// "<target>.old.<pid>" an output directory moves aside) beside it.
+// Whether a run left a temp file or directory of `target` ("<target>.tmp.<pid>", the
+// "<target>.partial" of a resumable one, or the "<target>.old.<pid>" an output directory moves
+// aside) beside it.
 #include <filesystem>
 #include <string>
 
@@ -12,7 +13,7 @@ inline bool has_leftovers(const std::filesystem::path& target) {
   const std::string name = target.filename().string();
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     const std::string n = e.path().filename().string();
-    if (n.rfind(name + ".tmp", 0) == 0 || n.rfind(name + ".old.", 0) == 0) return true;
+    if (n.rfind(name + ".tmp", 0) == 0 || n == name + ".partial" || n.rfind(name + ".old.", 0) == 0) return true;
   }
   return false;
 }

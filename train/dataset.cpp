@@ -1,4 +1,5 @@
 #include "train/dataset.hpp"
+#include "train/prepare_journal.hpp"
 #include "train/takes.hpp"
 
 #include <algorithm>
@@ -40,6 +41,22 @@ namespace {
 const io::OutputDirRule kCacheDir{"cache", "index.json", "casg-cache"};
 // index.json's version: 2 marks a window without words by a zero text row.
 constexpr int kCacheVersion = 2;
+
+// The file's rows, mapped, checked and released again (load_cache's promise).
+ClipRows load_rows(const fs::path& p, int64_t rows, int64_t cols) {
+  auto a = std::make_shared<const io::MappedNpy>(p);
+  check(a->shape().size() == 2 && a->shape()[0] == rows && a->shape()[1] == cols,
+        p.string() + ": unexpected shape (the cache is damaged: prepare it again)");
+  // NaN here would train a model of NaN weights and save it as trained.
+  const float* v = a->data();
+  for (size_t i = 0; i < a->size(); ++i)
+    check(std::isfinite(v[i]), [&] {
+      return p.string() + ": row " + std::to_string(i / size_t(cols)) + ", column " +
+             std::to_string(i % size_t(cols)) + " is not finite (the cache is damaged: prepare it again)";
+    });
+  a->release();
+  return ClipRows(std::move(a));
+}
 
 motion::RootOptions root_options(const model::ModelConfig& c) {
   motion::RootOptions o;
@@ -287,7 +304,8 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   PrepareReport rep;
   check_time_scales(opt.time_scales);
   // Refused (or its place found unwritable) before any work; the dataset is an input.
-  io::OutputDir out(opt.out, kCacheDir, opt.overwrite, {opt.data, opt.clip_dir, opt.wavlm_dir, opt.smplx_model});
+  io::OutputDir out(opt.out, kCacheDir, opt.overwrite, {opt.data, opt.clip_dir, opt.wavlm_dir, opt.smplx_model},
+                    io::OutputDir::Resumable{opt.resume});
   const fs::path& tmp = out.temp();
   // The models load (and fail) before anything is written.
   std::unique_ptr<TextEncoder> text;
@@ -327,7 +345,6 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   check(fs::is_directory(tmp / "clips"), tmp.string() + ": cannot create the cache folder");
 
   std::optional<motion::Skeleton> skeleton;
-  motion::Motion first_motion;
   std::optional<motion::StatsAccumulator> acc_in, acc_out;
   json clips = json::array();
   int Dp = 0, Dpred = 0;
@@ -336,6 +353,59 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   std::optional<io::Progress> progress;  // every take, skipped ones too; the per-take lines above it
   if (opt.verbose)
     progress.emplace(io::ProgressOptions{.label = "data prepare", .total = int64_t(takes.size()), .unit = "takes"});
+  const auto start_statistics = [&](int J) {
+    acc_in.emplace(motion::FeatureLayout::encoder(J));
+    acc_out.emplace(motion::FeatureLayout::prediction(J));
+    Dp = motion::FeatureLayout::encoder(J).dims;
+    Dpred = motion::FeatureLayout::prediction(J).dims;
+  };
+  const auto entered = [&](const json& clip) {  // a clip is in the index and counted
+    clips.push_back(clip);
+    rep.frames += clip.at("frames").get<int64_t>();
+    ++rep.clips;
+  };
+  const auto skipped = [&](const std::string& why) {
+    rep.errors.push_back(why + " (skipped)");
+    ++rep.skipped;
+    if (progress) progress->message("data: " + why + " (skipped)");
+  };
+
+  // The journal of this preparation (train/prepare_journal.hpp): what a resumed one finished
+  // enters the cache again from its files, in the same order, so the result is the same bytes.
+  json header = {{"casg_prepare_journal", 1}, {"fps", opt.fps}, {"mirror", opt.mirror},
+                 {"time_scales", opt.time_scales}, {"split", rep.split}, {"clip", opt.clip_dir.string()},
+                 {"clip_tokenizer", opt.clip_tokenizer.string()}, {"text", {opt.text_window, opt.text_stride}},
+                 {"wavlm", {opt.wavlm_dir.string(), opt.wavlm_layer, opt.wavlm_on_cpu}},
+                 {"layout", found.layout}, {"smplx_model", opt.smplx_model.string()}, {"speakers", opt.speakers},
+                 {"audio", {mc.sample_rate, mc.n_fft, mc.hop, mc.n_mels, mc.fmin, mc.fmax, mc.loudness_normalize}}};
+  for (const Take& t : takes) header["takes"].push_back(t.motion.string());
+  PrepareJournal journal(tmp, header, out.resumed());
+  out.keep_partial();
+  for (const PrepareJournal::Entry& e : journal.entries()) {
+    check(e.take == size_t(seen) && e.take < takes.size() && e.motion == takes[e.take].motion.string(),
+          tmp.string() + ": its journal does not follow the takes: remove it to start again");
+    if (!e.error.empty()) {
+      skipped(e.error);
+    } else {
+      if (!skeleton) {
+        skeleton = motion::read_bvh(tmp / "skeleton.bvh").skeleton;
+        start_statistics(skeleton->size());
+      }
+      for (const json& c : e.clips) {
+        const int64_t frames = c.at("frames").get<int64_t>(), val_from = c.at("val_from").get<int64_t>();
+        if (val_from >= 8) {
+          const std::string base = (tmp / "clips" / c.at("name").get<std::string>()).string();
+          acc_in->add(load_rows(base + ".pose.npy", frames, Dp).data(), int(val_from));
+          acc_out->add(load_rows(base + ".pred.npy", frames, Dpred).data(), int(val_from));
+        }
+        entered(c);
+      }
+      ++rep.takes;
+      ++take_index;
+    }
+    ++seen;
+    if (progress) progress->update(seen, std::to_string(rep.clips) + " clips (resumed)");
+  }
   // A take decoded with its copies made: the heavy part, which runs on the CPU threads a batch
   // of takes at a time (with CLIP or WavLM, whose contexts one thread uses, a take at a time).
   struct Prepared {
@@ -354,7 +424,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   // before it that made it in: one decoded before an earlier take of its batch failed is
   // decoded again with the index it then has.
   const size_t lanes = text || wavlm ? 1 : size_t(cpu_threads());
-  for (size_t first = 0; first < takes.size(); first += lanes) {
+  for (size_t first = size_t(seen); first < takes.size(); first += lanes) {
     const size_t n = std::min(lanes, takes.size() - first);
     std::vector<std::optional<Prepared>> batch(n);
     std::vector<std::string> failed(n);
@@ -373,48 +443,46 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
         const DecodedTake& d = batch[i]->d;
         const motion::Skeleton& sk = d.motion.skeleton;
         if (!skeleton) {
+          motion::write_bvh(tmp / "skeleton.bvh", d.motion, 6);  // the first take's, frames and all
           skeleton = sk;
-          first_motion = d.motion;
+          start_statistics(sk.size());
         } else {
           bool same = skeleton->size() == sk.size();
           for (int j = 0; same && j < sk.size(); ++j) same = skeleton->joints[j].name == sk.joints[j].name;
           check(same, t.motion.string() + ": another skeleton than the first take's");
         }
         // The take's copies all made: only now do they enter the cache and its statistics.
-        if (!acc_in) {
-          const int J = d.motion.skeleton.size();
-          acc_in.emplace(motion::FeatureLayout::encoder(J));
-          acc_out.emplace(motion::FeatureLayout::prediction(J));
-          Dp = motion::FeatureLayout::encoder(J).dims;
-          Dpred = motion::FeatureLayout::prediction(J).dims;
-        }
+        PrepareJournal::Entry entry{first + i, t.motion.string(), json::array(), "", d.frames,
+                                    int64_t(d.words.size())};
         for (const CacheClip& c : batch[i]->clips) {
           if (c.val_from >= 8) {  // statistics from the training part only
             acc_in->add(c.pose.data(), int(c.val_from));
             acc_out->add(c.pred.data(), int(c.val_from));
           }
           write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw);
-          clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", c.frames}, {"mirrored", c.mirrored},
-                           {"time_scale", c.time_scale}, {"val_from", c.val_from},
-                           {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
-          rep.frames += c.frames;
-          ++rep.clips;
+          entry.clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", c.frames},
+                                 {"mirrored", c.mirrored}, {"time_scale", c.time_scale}, {"val_from", c.val_from},
+                                 {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
         }
+        journal.append(entry);
+        for (const json& c : entry.clips) entered(c);
         ++rep.takes;
         ++take_index;
         if (progress)
           progress->message("data: " + t.motion.string() + ": " + std::to_string(d.frames) + " frames" +
                             (d.words.empty() ? "" : ", " + std::to_string(d.words.size()) + " words"));
       } catch (const std::exception& e) {
-        rep.errors.push_back(std::string(e.what()) + " (skipped)");
-        ++rep.skipped;
-        if (progress) progress->message(std::string("data: ") + e.what() + " (skipped)");
+        skipped(e.what());
+        journal.append({first + i, t.motion.string(), nullptr, e.what(), 0, 0});
       }
       batch[i].reset();  // a batch's takes leave memory as they enter the cache
-      if (progress) progress->update(++seen, std::to_string(rep.clips) + " clips");
+      ++seen;
+      if (progress) progress->update(seen, std::to_string(rep.clips) + " clips");
     }
   }
   if (progress) progress->finish(seen, std::to_string(rep.clips) + " clips");
+  // Past here a failure is the dataset's, which resuming would meet again.
+  if (rep.takes == 0 || acc_in->count() == 0) out.keep_partial(false);
   if (rep.takes == 0) {
     // One line, but with the first reason: --quiet must not hide why every take was refused.
     fail(opt.data.string() + ": no usable take (" + (found.layout == "beat2" ? "smplxflame_30 .npz + wave16k .wav" : ".bvh + .wav pair") + ") found; " + std::to_string(rep.skipped) +
@@ -426,7 +494,6 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   }
   motion::save_stats(tmp / "stats_input.json", acc_in->finish(motion::StdMode::Grouped, 1e-5));
   motion::save_stats(tmp / "stats_output.json", acc_out->finish(motion::StdMode::PerDimension, 1e-5));
-  motion::write_bvh(tmp / "skeleton.bvh", first_motion, 6);
   json idx;
   idx["format"] = kCacheDir.format;
   idx["version"] = kCacheVersion;
@@ -449,27 +516,11 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   idx["skipped"] = rep.errors;
   idx["split"] = rep.split;
   io::write_file_atomic(tmp / kCacheDir.marker, idx.dump(1));
+  journal.remove();
   out.commit();  // replaces an old cache only now that the new one is whole
   return rep;
 }
 
-namespace {
-// The file's rows, mapped, checked and released again (load_cache's promise).
-ClipRows load_rows(const fs::path& p, int64_t rows, int64_t cols) {
-  auto a = std::make_shared<const io::MappedNpy>(p);
-  check(a->shape().size() == 2 && a->shape()[0] == rows && a->shape()[1] == cols,
-        p.string() + ": unexpected shape (the cache is damaged: prepare it again)");
-  // NaN here would train a model of NaN weights and save it as trained.
-  const float* v = a->data();
-  for (size_t i = 0; i < a->size(); ++i)
-    check(std::isfinite(v[i]), [&] {
-      return p.string() + ": row " + std::to_string(i / size_t(cols)) + ", column " +
-             std::to_string(i % size_t(cols)) + " is not finite (the cache is damaged: prepare it again)";
-    });
-  a->release();
-  return ClipRows(std::move(a));
-}
-}  // namespace
 
 motion::NormStats audio_statistics(const Cache& cache) {
   // One pass, each clip's pages released after it: sums and sums of squares in double (log-mel

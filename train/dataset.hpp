@@ -13,7 +13,8 @@
 //          train, val takes validate, test and additional takes stay out of the cache (counted).
 //          Takes are named <speaker id>_<speaker>_...: `speakers` keeps those ids only.
 //
-// Cache folder (written to CACHE.tmp, renamed to CACHE when complete):
+// Cache folder (written to CACHE.partial, with a journal of the takes done so far that
+// `resume` continues from, renamed to CACHE when complete):
 //   index.json           format "casg-cache", fps, audio parameters, joints, window/stride of
 //                        the text windows, the clips (name, source, frames, mirrored, val_from)
 //                        and the skipped files with their errors
@@ -70,6 +71,9 @@ struct PrepareOptions {
   int wavlm_layer = -1;             // hidden state (negative: from the end)
   bool wavlm_on_cpu = false;        // the CPU backend instead of Vulkan
   bool overwrite = false;  // replace a cache already at `out` (never anything else: io/output_dir.hpp)
+  // Continue the preparation an earlier run (same options, same takes) left unfinished in
+  // `out`.partial: its finished takes are kept, the rest done (train/prepare_journal.hpp).
+  bool resume = false;
   bool verbose = true;
 };
 

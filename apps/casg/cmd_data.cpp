@@ -25,6 +25,7 @@ void add_data_command(CLI::App& app) {
       ->delimiter(',');
   cmd->add_option("-o,--out", out, "Cache folder to write (a new one; an old cache only with --overwrite)")->required();
   cmd->add_flag("--overwrite", o.overwrite, "Replace the cache already at --out (never anything that is not a cache)");
+  cmd->add_flag("--resume", o.resume, "Continue the unfinished preparation in OUT.partial (same options)");
   cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
   cmd->add_option("--preset", preset, "Audio parameters of this preset")->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--clip", clip, "CLIP text model directory: per-window text embeddings for the SEM");

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -210,5 +211,63 @@ TEST(TrainCli, PrepareIsTheSameOnAnyThreadCount) {
     ASSERT_EQ(files.size(), first.size()) << threads << " threads";
     for (const auto& [name, bytes] : first) EXPECT_EQ(files.at(name), bytes) << name << ", " << threads << " threads";
   }
+  fs::remove_all(d);
+}
+
+// kill -9 during `data prepare`, then `--resume`: the finished takes are kept, the rest done, and
+// the cache is the same bytes as an uninterrupted run's; the leftover is refused without
+// --resume, and resuming with other options is refused.
+TEST(TrainCli, KilledPrepareResumes) {
+  const fs::path d = fs::temp_directory_path() / ("casg_prepare_resume_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d / "data");
+  for (int k = 0; k < 40; ++k) {
+    const std::string n = "t" + std::to_string(k / 10) + std::to_string(k % 10);
+    casg::train_fixture::write_synthetic_bvh(d / "data" / (n + ".bvh"), 600, 0.1 * k);
+    casg::train_fixture::write_synthetic_wav(d / "data" / (n + ".wav"), 20.0, 150.0 + 5 * k);
+  }
+  std::ofstream(d / "data/t05.bvh") << "HIERARCHY\nROOT Hips\n{ garbage";  // skipped, in the journal too
+  const std::string data = (d / "data").string(), whole = (d / "whole").string(), cache = (d / "cache").string();
+  const std::string opts = " --time-scales 0.9,1 --quiet -t 1";
+  CliRun r = run_casg("data prepare --data " + data + " --out " + whole + opts);
+  ASSERT_EQ(r.status, 0) << r.output;
+
+  std::vector<std::string> args{CASG_BINARY, "data", "prepare", "--data", data, "--out", cache,
+                                "--time-scales", "0.9,1", "--quiet", "-t", "1"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, CASG_BINARY, nullptr, nullptr, argv.data(), environ), 0);
+  const fs::path journal = d / "cache.partial/journal.jsonl";
+  const auto lines = [&] {
+    std::ifstream in(journal);
+    return std::count(std::istreambuf_iterator<char>(in), {}, '\n');
+  };
+  for (int i = 0; i < 20000 && lines() < 8; ++i) std::this_thread::sleep_for(std::chrono::microseconds(500));
+  kill(pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "data prepare ended before the kill";
+  ASSERT_GE(lines(), 8);
+  EXPECT_FALSE(fs::exists(cache));
+
+  r = run_casg("data prepare --data " + data + " --out " + cache + opts);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("cache.partial: an unfinished run left it: --resume continues it"), std::string::npos)
+      << r.output;
+  r = run_casg("data prepare --data " + data + " --out " + cache + " --no-mirror --resume" + opts);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("started with other options or takes"), std::string::npos) << r.output;
+  r = run_casg("data prepare --data " + data + " --out " + cache + " --resume" + opts);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("39 take(s)"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "cache.partial"));
+  const auto want = tree_bytes(whole), got = tree_bytes(cache);
+  ASSERT_EQ(got.size(), want.size());
+  for (const auto& [name, bytes] : want) EXPECT_EQ(got.at(name), bytes) << name;
+  r = run_casg("data prepare --data " + data + " --out " + (d / "fresh").string() + " --resume" + opts);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("--resume: there is no"), std::string::npos) << r.output;
   fs::remove_all(d);
 }
