@@ -48,39 +48,19 @@ NpyArray read_npy(const std::filesystem::path& path) { return parse_npy(read_fil
 
 namespace {
 
+template <class T>
+float load_as_float(const char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return static_cast<float>(v);
+}
+
 // One element of a supported dtype at p, as a float.
 float element(const char* p, char kind, size_t item) {
   switch (kind) {
-    case 'f': {
-      if (item == 4) {
-        float v;
-        std::memcpy(&v, p, 4);
-        return v;
-      }
-      double v;
-      std::memcpy(&v, p, 8);
-      return static_cast<float>(v);
-    }
-    case 'i': {
-      if (item == 4) {
-        int32_t v;
-        std::memcpy(&v, p, 4);
-        return static_cast<float>(v);
-      }
-      int64_t v;
-      std::memcpy(&v, p, 8);
-      return static_cast<float>(v);
-    }
-    default: {
-      if (item == 4) {
-        uint32_t v;
-        std::memcpy(&v, p, 4);
-        return static_cast<float>(v);
-      }
-      uint64_t v;
-      std::memcpy(&v, p, 8);
-      return static_cast<float>(v);
-    }
+    case 'f': return item == 4 ? load_as_float<float>(p) : load_as_float<double>(p);
+    case 'i': return item == 4 ? load_as_float<int32_t>(p) : load_as_float<int64_t>(p);
+    default: return item == 4 ? load_as_float<uint32_t>(p) : load_as_float<uint64_t>(p);
   }
 }
 

@@ -88,11 +88,14 @@ TEST(Npz, WrittenArchivesReadBack) {
   const std::vector<float> f = {1.5f, -2.0f, 3.25f, 4.0f, 5.0f, 6.0f};
   const std::vector<double> d = {0.1, 0.2, 0.3};
   const int32_t rate = 30;
+  const std::vector<uint64_t> u = {7, 4294967295ull};
   casg::io::write_npz(p, {{"f", casg::io::npy_bytes({2, 3}, "<f4", 4, {reinterpret_cast<const char*>(f.data()), 24})},
                           {"d", casg::io::npy_bytes({3}, "<f8", 8, {reinterpret_cast<const char*>(d.data()), 24})},
-                          {"rate", casg::io::npy_bytes({}, "<i4", 4, {reinterpret_cast<const char*>(&rate), 4})}});
+                          {"rate", casg::io::npy_bytes({}, "<i4", 4, {reinterpret_cast<const char*>(&rate), 4})},
+                          {"u", casg::io::npy_bytes({2}, "<u8", 8, {reinterpret_cast<const char*>(u.data()), 16})}});
   const casg::io::NpzFile npz(p);
-  EXPECT_EQ(npz.names(), (std::vector<std::string>{"f", "d", "rate"}));
+  EXPECT_EQ(npz.names(), (std::vector<std::string>{"f", "d", "rate", "u"}));
+  EXPECT_EQ(npz.array("u").data, (std::vector<float>{7.0f, 4294967295.0f}));
   EXPECT_EQ(npz.array("f").shape, (std::vector<int64_t>{2, 3}));
   EXPECT_EQ(npz.array("f").data, f);
   EXPECT_EQ(npz.array("d").data, (std::vector<float>{0.1f, 0.2f, 0.3f}));
