@@ -1,6 +1,4 @@
 #include "train/dataset.hpp"
-#include "train/prepare_journal.hpp"
-#include "train/takes.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -29,6 +27,8 @@
 #include "motion/smplx.hpp"
 #include "text/bundled_vocab.hpp"
 #include "text/clip_tokenizer.hpp"
+#include "train/prepare_journal.hpp"
+#include "train/takes.hpp"
 
 namespace casg::train {
 
