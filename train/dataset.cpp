@@ -27,6 +27,7 @@
 #include "motion/smplx.hpp"
 #include "text/bundled_vocab.hpp"
 #include "text/clip_tokenizer.hpp"
+#include "train/beat_labels.hpp"
 #include "train/prepare_journal.hpp"
 #include "train/takes.hpp"
 
@@ -153,13 +154,14 @@ struct WavlmEncoder {
   }
 };
 
-void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int F, int E, int Dw) {
+void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int F, int E, int Dw, int L) {
   const std::string base = (dir / c.name).string();
   io::write_npy(base + ".pose.npy", {c.frames, Dp}, c.pose.data());
   io::write_npy(base + ".pred.npy", {c.frames, Dpred}, c.pred.data());
   io::write_npy(base + ".audio.npy", {c.frames, F}, c.audio.data());
   if (E > 0) io::write_npy(base + ".text.npy", {int64_t(c.text.size()) / E, E}, c.text.data());
   if (Dw > 0) io::write_npy(base + ".wavlm.npy", {c.frames, Dw}, c.wavlm.data());
+  if (L > 0) io::write_npy(base + ".labels.npy", {c.frames, L}, c.labels.data());
 }
 
 // A take's rows (motion, or features at the motion rate) as a copy that plays `speed` times as
@@ -193,17 +195,19 @@ std::string speed_str(double speed) {
 // One take decoded at the model rate: motion, audio features (+ WavLM rows), words and split.
 struct DecodedTake {
   motion::Motion motion;
-  std::string source;
+  std::string source, speaker;
   int index = 0;
   int64_t frames = 0, val_from = 0;
   double duration = 0;  // seconds, what untimed words spread over
   std::vector<float> audio, wavlm;
+  std::vector<float> labels;  // [frames, kLabelColumns] (beat), else empty
   std::vector<io::Word> words;
 };
 
-// `smplx`: the body model of a beat2 dataset's takes, else null.
+// `smplx`: the body model of a beat2 dataset's takes, else null. `labels`: BEAT's per-frame
+// annotations, zero where the take has no file of them.
 DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, const model::ModelConfig& mc,
-                        WavlmEncoder* wavlm, const motion::SmplxModel* smplx) {
+                        WavlmEncoder* wavlm, const motion::SmplxModel* smplx, bool labels) {
   DecodedTake d;
   d.motion = smplx ? motion::read_beat2_take(t.motion, *smplx) : motion::read_bvh(t.motion);
   d.motion = motion::at_rate(d.motion, opt.fps);
@@ -220,8 +224,18 @@ DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, con
     d.wavlm.resize(size_t(d.frames * wavlm->info.dim));
   }
   if (!t.transcript.empty()) d.words = io::load_transcript(t.transcript);
+  if (labels) {
+    d.labels.assign(size_t(d.frames * kLabelColumns), 0.0f);
+    const std::filesystem::path* files[kLabelColumns] = {&t.semantic, &t.emotion};
+    for (int c = 0; c < kLabelColumns; ++c) {
+      if (files[c]->empty()) continue;
+      const std::vector<float> v = beat_frame_scores(*files[c], c == 0 ? '\t' : ',', d.frames, opt.fps);
+      for (int64_t f = 0; f < d.frames; ++f) d.labels[size_t(f * kLabelColumns + c)] = v[size_t(f)];
+    }
+  }
   d.source = t.motion.string();
   d.index = index;
+  d.speaker = t.speaker;
   d.duration = double(d.frames) / opt.fps;
   // Split: the last val_seconds, every val_every-th take whole, the last val_fraction, or the
   // dataset's own split (prepare_cache sets none of the others when it has one).
@@ -248,8 +262,11 @@ std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const
   const int64_t T = as_recorded ? d.frames : std::min<int64_t>(scaled_frames(d.val_from, opt.fps, speed), m.frames);
   std::vector<float> audio = as_recorded ? d.audio : scaled_rows(d.audio, d.val_from, F, opt.fps, speed);
   std::vector<float> high = as_recorded || Dw == 0 ? d.wavlm : scaled_rows(d.wavlm, d.val_from, Dw, opt.fps, speed);
+  const int L = d.labels.empty() ? 0 : kLabelColumns;
+  std::vector<float> labels = as_recorded || L == 0 ? d.labels : scaled_rows(d.labels, d.val_from, L, opt.fps, speed);
   audio.resize(size_t(T * F));
   high.resize(size_t(T * Dw));
+  labels.resize(size_t(T * L));
   // Text embeddings per window, of the words spoken in its source time (mirrors share them).
   std::vector<float> emb;
   if (text) {
@@ -280,6 +297,8 @@ std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const
     c.audio = audio;
     c.text = emb;
     c.wavlm = high;
+    c.labels = labels;
+    c.speaker = d.speaker;
     out.push_back(std::move(c));
   }
   return out;
@@ -321,7 +340,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
     for (Take& t : takes) t.split.clear();  // an option given overrides the dataset's file
   // The default split: the dataset's own, else whole takes when there are enough of them, else
   // the end of every take (one take split by whole files would have no validation at all).
-  if (own_split && !found.split_file) {
+  if (own_split && found.split.empty()) {
     if (takes.size() >= size_t(kDefaultValEvery))
       opt.val_every = kDefaultValEvery;
     else
@@ -329,9 +348,11 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   }
   std::optional<motion::SmplxModel> smplx;
   if (found.layout == "beat2") smplx.emplace(opt.smplx_model);  // fails before any take is read
-  char split[160];
-  if (own_split && found.split_file)
-    std::snprintf(split, sizeof split, "the dataset's train_test_split.csv (%d test/additional take(s) left out)",
+  // BEAT's per-frame annotations (semantic score, emotion) in every clip of a BEAT cache.
+  const int L = found.layout == "beat" ? kLabelColumns : 0;
+  char split[200];
+  if (own_split && !found.split.empty())
+    std::snprintf(split, sizeof split, "%s (%d test/additional take(s) left out)", found.split.c_str(),
                   found.left_out);
   else if (opt.val_seconds > 0)
     std::snprintf(split, sizeof split, "the last %g s of every take", opt.val_seconds);
@@ -414,7 +435,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   };
   const auto prepare = [&](const Take& t, int index) {
     Prepared p;
-    p.d = decode_take(t, index, opt, mc, wavlm.get(), smplx ? &*smplx : nullptr);
+    p.d = decode_take(t, index, opt, mc, wavlm.get(), smplx ? &*smplx : nullptr, L > 0);
     for (double speed : opt.time_scales)
       for (CacheClip& c : copies_at_speed(p.d, speed, opt, mc, text.get(), F, Dw)) p.clips.push_back(std::move(c));
     return p;
@@ -459,8 +480,8 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
             acc_in->add(c.pose.data(), int(c.val_from));
             acc_out->add(c.pred.data(), int(c.val_from));
           }
-          write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw);
-          entry.clips.push_back({{"name", c.name}, {"source", c.source}, {"frames", c.frames},
+          write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw, L);
+          entry.clips.push_back({{"name", c.name}, {"source", c.source}, {"speaker", c.speaker}, {"frames", c.frames},
                                  {"mirrored", c.mirrored}, {"time_scale", c.time_scale}, {"val_from", c.val_from},
                                  {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
         }
@@ -512,6 +533,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
                     {"layers", wavlm->info.layers}, {"rate", wavlm->info.rate}};
   else
     idx["wavlm"] = nullptr;
+  idx["labels"] = L > 0 ? json(std::vector<std::string>{"semantic", "emotion"}) : json(nullptr);
   idx["clips"] = clips;
   idx["skipped"] = rep.errors;
   idx["split"] = rep.split;
@@ -595,6 +617,11 @@ Cache load_cache(const fs::path& dir) {
       c.wavlm.layers = count(w.at("layers"), "wavlm.layers");
       c.wavlm.rate = num(w.at("rate"), "wavlm.rate");
     }
+    if (j.contains("labels") && !j["labels"].is_null()) {
+      check(j["labels"].is_array() && j["labels"].size() == size_t(kLabelColumns),
+            ip.string() + ": labels: expected the " + std::to_string(kLabelColumns) + " label columns");
+      c.labels = kLabelColumns;
+    }
   } catch (const json::exception& e) {
     fail(ip.string() + ": " + e.what() + damaged);
   } catch (const Error& e) {  // a field of the wrong type (io::json_as)
@@ -617,6 +644,7 @@ Cache load_cache(const fs::path& dir) {
       k.frames = io::json_as<int64_t>(jc.at("frames"), at + "frames");
       k.val_from = io::json_as<int64_t>(jc.at("val_from"), at + "val_from");
       if (c.text_dim > 0) text_windows = io::json_as<int64_t>(jc.at("text_windows"), at + "text_windows");
+      if (jc.contains("speaker")) k.speaker = io::json_as<std::string>(jc["speaker"], at + "speaker");
     } catch (const json::exception& e) {
       fail(ip.string() + ": clip " + std::to_string(c.clips.size()) + ": " + e.what() + damaged);
     } catch (const Error& e) {
@@ -633,6 +661,7 @@ Cache load_cache(const fs::path& dir) {
     k.audio = load_rows(base + ".audio.npy", k.frames, c.F);
     if (c.text_dim > 0) k.text = load_rows(base + ".text.npy", text_windows, c.text_dim);
     if (c.wavlm.dim > 0) k.wavlm = load_rows(base + ".wavlm.npy", k.frames, c.wavlm.dim);
+    if (c.labels > 0) k.labels = load_rows(base + ".labels.npy", k.frames, c.labels);
     c.clips.push_back(std::move(k));
   }
   return c;

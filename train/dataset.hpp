@@ -2,11 +2,15 @@
 // Training data (docs/TRAINING.md "Data"): `casg data prepare` turns a dataset folder into a
 // cache that training reads without decoding anything again.
 //
-// Layouts (PrepareOptions::layout; left empty, beat2 when the folder has smplxflame_30/, else
-// pairs), takes sorted by path:
-//   pairs  every X.bvh with a sibling X.wav, recursively (ZEGGS: .bvh + .wav pairs; BEAT: speaker
-//          folders of .bvh + .wav + .TextGrid); a transcript X.TextGrid / X.json / X.txt beside
-//          it is optional.
+// Layouts (PrepareOptions::layout; left empty: beat2 when the folder has smplxflame_30/, beat
+// when it has speaker folders, else pairs; train/takes.hpp), takes sorted by path:
+//   pairs  every X.bvh with a sibling X.wav, recursively (ZEGGS: .bvh + .wav pairs); a
+//          transcript X.TextGrid / X.json / X.txt beside it is optional.
+//   beat   BEAT v0.2.1: speaker folders <id>/<id>_<speaker>_<type>_<a>_<b>.bvh (any rate,
+//          resampled) + .wav, the TextGrid its transcript (BEAT's .json is the face, its .txt
+//          the semantic labels), X.txt and X.csv its semantic score and emotion per frame
+//          (train/beat_labels.hpp, into clips/<i>.labels.npy); train_test_split.csv as beat2's,
+//          else every 10th take of each speaker validates; `speakers` keeps those folders.
 //   beat2  BEAT2 as published: smplxflame_30/X.npz (SMPL-X motion, motion/smplx.hpp, on the
 //          skeleton of the body model `smplx_model`) + wave16k/X.wav, textgrid/X.TextGrid
 //          optional; train_test_split.csv (id,type), when present, gives the split: train takes
@@ -30,6 +34,8 @@
 //   clips/<i>.wavlm.npy  [T, Dw] WavLM hidden state (windowed, WavLMModel::hidden_state)
 //                        resampled to the motion rate as generation resamples it
 //                        (kernels/resample); only with --wavlm
+//   clips/<i>.labels.npy [T, 2] BEAT's semantic score and emotion per frame (zero where the
+//                        take has no such file); only in the beat layout
 // Split: val_from is the first validation frame of a clip: by file (every n-th take, whole) or,
 // with val_seconds, the last seconds of every take. Mirrored copies inherit their source's split.
 // Time-scaled copies (clips/<i>[_mirror]_x<speed>.*) resample the training part of a take: the
@@ -49,9 +55,9 @@ namespace casg::train {
 
 struct PrepareOptions {
   std::filesystem::path data, out;
-  std::string layout;                    // "pairs", "beat2"; empty: detected
+  std::string layout;                    // "pairs", "beat", "beat2"; empty: detected
   std::filesystem::path smplx_model;     // SMPLX_*.npz, for beat2
-  std::vector<std::string> speakers;     // beat2: the speaker ids to keep; empty: all
+  std::vector<std::string> speakers;     // beat, beat2: the speaker ids to keep; empty: all
   double fps = 30.0;
   bool mirror = true;
   // Speed factors of the copies (ZeroEGGS: 0.9 and 1); 1 is the take as recorded. Other speeds
@@ -94,16 +100,20 @@ void check_time_scales(const std::vector<double>& scales);
 // io/output_dir.hpp: refused before any work unless it is new or (with opt.overwrite) a cache.
 PrepareReport prepare_cache(const PrepareOptions& opt, const model::ModelConfig& model);
 
+// BEAT's per-frame annotations a BEAT cache's clips carry: the semantic score and the emotion
+// (train/beat_labels.hpp).
+constexpr int kLabelColumns = 2;
+
 struct CacheClip {
-  std::string name, source;
+  std::string name, source, speaker;  // speaker: BEAT and BEAT2's id, else empty
   bool mirrored = false;
   double time_scale = 1;  // the copy plays this many times as fast as the take
   int64_t frames = 0, val_from = 0;
-  ClipRows pose, pred, audio, text, wavlm;  // row-major, see above; memory-mapped once loaded
+  ClipRows pose, pred, audio, text, wavlm, labels;  // row-major, see above; mapped once loaded
   // What the clip's mapped files have paged in leaves the process's memory (the trainers call
   // it for a batch's clips once its windows are copied out).
   void release() const {
-    for (const ClipRows* r : {&pose, &pred, &audio, &text, &wavlm}) r->release();
+    for (const ClipRows* r : {&pose, &pred, &audio, &text, &wavlm, &labels}) r->release();
   }
 };
 
@@ -122,6 +132,7 @@ struct Cache {
   int Dp = 0, Dpred = 0, F = 0, text_dim = 0, text_window = 0, text_stride = 0;
   motion::NormStats in_stats, out_stats;
   CacheWavlm wavlm;
+  int labels = 0;  // columns of the clips' labels: kLabelColumns in a BEAT cache, else 0
   std::vector<CacheClip> clips;
   int skipped = 0;
 };

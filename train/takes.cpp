@@ -85,6 +85,77 @@ std::map<std::string, std::string> read_split(const fs::path& csv) {
   return split;
 }
 
+bool is_number(const std::string& s) {
+  return !s.empty() && s.size() <= 9 && s.find_first_not_of("0123456789") == std::string::npos;
+}
+
+bool wanted_speaker(const PrepareOptions& opt, const std::string& id) {
+  return opt.speakers.empty() || std::find(opt.speakers.begin(), opt.speakers.end(), id) != opt.speakers.end();
+}
+
+// The split file's type of `t`, into t.split: false (with the reason counted or listed) when the
+// take stays out of the cache.
+bool apply_split_file(const std::map<std::string, std::string>& split, const fs::path& csv, Take& t,
+                      TakeList& list, std::vector<std::string>& errors) {
+  const auto it = split.find(t.name);
+  if (it == split.end()) {
+    errors.push_back(t.motion.string() + ": not in " + csv.string() + " (skipped)");
+    return false;
+  }
+  if (it->second == "test" || it->second == "additional") {
+    ++list.left_out;
+    return false;
+  }
+  t.split = it->second;
+  return true;
+}
+
+// BEAT v0.2.1: <root>/<id>/<id>_<speaker>_<type>_<a>_<b>.{bvh,wav,TextGrid,txt,csv,json}.
+TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors) {
+  TakeList list;
+  list.layout = "beat";
+  const fs::path csv = opt.data / "train_test_split.csv";
+  std::map<std::string, std::string> split;
+  if (fs::exists(csv)) {
+    split = read_split(csv);
+    list.split = "the dataset's train_test_split.csv";
+  }
+  std::vector<fs::path> speakers;
+  for (const auto& e : fs::directory_iterator(opt.data))
+    if (e.is_directory() && is_number(e.path().filename().string())) speakers.push_back(e.path());
+  std::sort(speakers.begin(), speakers.end(), [](const fs::path& a, const fs::path& b) {
+    return std::stol(a.filename().string()) < std::stol(b.filename().string());
+  });
+  for (const fs::path& dir : speakers) {
+    const std::string id = dir.filename().string();
+    if (!wanted_speaker(opt, id)) continue;
+    int k = 0;  // the speaker's takes so far: the default split takes every 10th
+    for (const fs::path& b : files_with_extension(dir, ".bvh", false)) {
+      Take t;
+      t.motion = b;
+      t.name = b.stem().string();
+      t.speaker = id;
+      t.wav = fs::path(b).replace_extension(".wav");
+      if (!fs::exists(t.wav)) {
+        errors.push_back(b.string() + ": no matching .wav (skipped)");
+        continue;
+      }
+      // BEAT's X.txt holds semantic labels and X.json the face: only the TextGrid has words.
+      if (fs::exists(fs::path(b).replace_extension(".TextGrid"))) t.transcript = fs::path(b).replace_extension(".TextGrid");
+      if (fs::exists(fs::path(b).replace_extension(".txt"))) t.semantic = fs::path(b).replace_extension(".txt");
+      if (fs::exists(fs::path(b).replace_extension(".csv"))) t.emotion = fs::path(b).replace_extension(".csv");
+      if (!list.split.empty()) {
+        if (!apply_split_file(split, csv, t, list, errors)) continue;
+      } else {
+        t.split = k++ % 10 == 9 ? "val" : "train";
+      }
+      list.takes.push_back(t);
+    }
+  }
+  if (list.split.empty()) list.split = "every 10th take of each speaker";
+  return list;
+}
+
 TakeList beat2_takes(const PrepareOptions& opt, std::vector<std::string>& errors) {
   const fs::path motion_dir = opt.data / "smplxflame_30";
   check(fs::is_directory(motion_dir), opt.data.string() + ": no smplxflame_30/ folder (the BEAT2 layout)");
@@ -97,28 +168,15 @@ TakeList beat2_takes(const PrepareOptions& opt, std::vector<std::string>& errors
   std::map<std::string, std::string> split;
   if (fs::exists(csv)) {
     split = read_split(csv);
-    list.split_file = true;
+    list.split = "the dataset's train_test_split.csv";
   }
   for (const fs::path& npz : files_with_extension(motion_dir, ".npz", false)) {
     Take t;
     t.motion = npz;
     t.name = npz.stem().string();
-    const std::string speaker = t.name.substr(0, t.name.find('_'));
-    if (!opt.speakers.empty() &&
-        std::find(opt.speakers.begin(), opt.speakers.end(), speaker) == opt.speakers.end())
-      continue;
-    if (list.split_file) {
-      const auto it = split.find(t.name);
-      if (it == split.end()) {
-        errors.push_back(npz.string() + ": not in " + csv.string() + " (skipped)");
-        continue;
-      }
-      if (it->second == "test" || it->second == "additional") {
-        ++list.left_out;
-        continue;
-      }
-      t.split = it->second;
-    }
+    t.speaker = t.name.substr(0, t.name.find('_'));
+    if (!wanted_speaker(opt, t.speaker)) continue;
+    if (!list.split.empty() && !apply_split_file(split, csv, t, list, errors)) continue;
     t.wav = opt.data / "wave16k" / (t.name + ".wav");
     if (!fs::exists(t.wav)) {
       errors.push_back(npz.string() + ": no " + t.wav.string() + " (skipped)");
@@ -134,16 +192,26 @@ TakeList beat2_takes(const PrepareOptions& opt, std::vector<std::string>& errors
 }  // namespace
 
 std::string detect_layout(const fs::path& root) {
-  return fs::is_directory(root / "smplxflame_30") ? "beat2" : "pairs";
+  if (fs::is_directory(root / "smplxflame_30")) return "beat2";
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(root, ec)) {
+    const std::string id = e.path().filename().string();
+    if (!e.is_directory() || !is_number(id)) continue;
+    for (const auto& f : fs::directory_iterator(e.path(), ec))
+      if (f.path().extension() == ".bvh" && f.path().filename().string().rfind(id + "_", 0) == 0) return "beat";
+  }
+  return "pairs";
 }
 
 TakeList find_takes(const PrepareOptions& opt, std::vector<std::string>& errors) {
   check(fs::is_directory(opt.data), opt.data.string() + ": not a directory");
   const std::string layout = opt.layout.empty() ? detect_layout(opt.data) : opt.layout;
-  check(layout == "pairs" || layout == "beat2", "--layout " + layout + ": expected pairs or beat2");
+  check(layout == "pairs" || layout == "beat" || layout == "beat2",
+        "--layout " + layout + ": expected pairs, beat or beat2");
   if (layout == "beat2") return beat2_takes(opt, errors);
-  check(opt.speakers.empty(), "--speakers: only the beat2 layout names its takes' speakers");
-  return {"pairs", pair_takes(opt.data, errors), false, 0};
+  if (layout == "beat") return beat_takes(opt, errors);
+  check(opt.speakers.empty(), "--speakers: only the beat and beat2 layouts name their takes' speakers");
+  return {"pairs", pair_takes(opt.data, errors), "", 0};
 }
 
 }  // namespace casg::train

@@ -18,10 +18,11 @@ void add_data_command(CLI::App& app) {
   static std::string data_dir, out, clip, tok, wavlm, smplx, preset = "casg-small", device = "vulkan";
   static bool no_mirror = false, quiet = false;
   cmd->add_option("--data", data_dir, "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt), or BEAT2's")->required();
-  cmd->add_option("--layout", o.layout, "pairs | beat2 (default: beat2 when the folder has smplxflame_30/)")
-      ->check(CLI::IsMember({"pairs", "beat2"}));
+  cmd->add_option("--layout", o.layout,
+                  "pairs | beat | beat2 (default: beat2 with smplxflame_30/, beat with speaker folders <id>/<id>_*.bvh)")
+      ->check(CLI::IsMember({"pairs", "beat", "beat2"}));
   cmd->add_option("--smplx-model", smplx, "SMPL-X body model (SMPLX_NEUTRAL_2020.npz): BEAT2's skeleton");
-  cmd->add_option("--speakers", o.speakers, "BEAT2: only these speaker ids (the takes' leading number), e.g. 2,4")
+  cmd->add_option("--speakers", o.speakers, "BEAT, BEAT2: only these speaker ids (the takes' leading number), e.g. 2,4")
       ->delimiter(',');
   cmd->add_option("-o,--out", out, "Cache folder to write (a new one; an old cache only with --overwrite)")->required();
   cmd->add_flag("--overwrite", o.overwrite, "Replace the cache already at --out (never anything that is not a cache)");

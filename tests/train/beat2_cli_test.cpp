@@ -105,10 +105,10 @@ TEST(Beat2Cli, PrepareTrainGenerate) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("an .npz output needs --betas-from"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "h.npz"));
-  // --speakers names BEAT2's speakers; the pairs layout has none.
+  // --speakers names BEAT's and BEAT2's speakers; the pairs layout has none.
   casg::train_fixture::write_synthetic_dataset(d / "pairs");
   r = run_casg("data prepare --data " + p("pairs") + " --out " + p("c2") + " --speakers 2 --quiet");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("--speakers: only the beat2 layout"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--speakers: only the beat and beat2 layouts"), std::string::npos) << r.output;
   fs::remove_all(d);
 }

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 
 #include <cmath>
 #include <filesystem>
@@ -381,17 +382,28 @@ TEST(Dataset, DamagedCacheIsRefused) {
 }
 
 namespace {
-// This process's resident memory (bytes): /proc/self/statm's second field, in pages.
-int64_t resident_bytes() {
-  std::ifstream in("/proc/self/statm");
-  int64_t size = 0, resident = 0;
-  in >> size >> resident;
-  return resident * int64_t(::sysconf(_SC_PAGESIZE));
+// The resident bytes of this process's mappings of files under `dir` (/proc/self/smaps): the
+// clip files' pages, whatever the heap does (a sanitizer's quarantine keeps megabytes of it).
+int64_t mapped_resident_bytes(const fs::path& dir) {
+  std::ifstream in("/proc/self/smaps");
+  const std::string prefix = fs::canonical(dir).string();
+  int64_t total = 0;
+  bool ours = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("Rss:", 0) == 0) {
+      if (ours) total += std::stoll(line.substr(4)) * 1024;  // "Rss:   123 kB"
+    } else if (!line.empty() && std::isxdigit(static_cast<unsigned char>(line[0])) && line.find('-') < 17) {
+      const size_t slash = line.find('/');  // a mapping's header line; its path, if any, last
+      ours = slash != std::string::npos && line.compare(slash, prefix.size(), prefix) == 0;
+    }
+  }
+  return total;
 }
 }  // namespace
 
-// A loaded cache is memory-mapped, not read into memory: loading (which checks every value) and
-// reading every row leave the process's memory as it was once the clips release their pages.
+// A loaded cache is memory-mapped, not read into memory: after loading (which checks every
+// value) its clip files' pages are given back; reading every row pages them in, and the clips'
+// release() gives them back again; the audio statistics are a streaming pass that does too.
 TEST(Dataset, LoadedCacheHoldsNoClipInMemory) {
   const fs::path d = tmpdir("mapped");
   fs::create_directories(d / "data");
@@ -403,21 +415,21 @@ TEST(Dataset, LoadedCacheHoldsNoClipInMemory) {
   int64_t files = 0;
   for (const auto& e : fs::directory_iterator(d / "cache/clips")) files += int64_t(e.file_size());
   ASSERT_GT(files, 16 << 20);
+  const fs::path clips = d / "cache/clips";
 
-  const int64_t before = resident_bytes();
   const train::Cache c = train::load_cache(d / "cache");
-  EXPECT_LT(resident_bytes() - before, files / 8) << "of " << files << " bytes of clips";
+  EXPECT_LT(mapped_resident_bytes(clips), files / 16) << "of " << files << " bytes of clips";
   double sum = 0;  // every row read: paged in ...
   for (const train::CacheClip& k : c.clips)
     for (const train::ClipRows* r : {&k.pose, &k.pred, &k.audio})
       for (float v : *r) sum += v;
   EXPECT_TRUE(std::isfinite(sum));
-  EXPECT_GT(resident_bytes() - before, files / 2);
+  EXPECT_GT(mapped_resident_bytes(clips), files / 2);
   for (const train::CacheClip& k : c.clips) k.release();  // ... and given back
-  EXPECT_LT(resident_bytes() - before, files / 8);
-  const motion::NormStats audio = train::audio_statistics(c);  // a streaming pass: the same
+  EXPECT_LT(mapped_resident_bytes(clips), files / 16);
+  const motion::NormStats audio = train::audio_statistics(c);
   EXPECT_EQ(audio.mean.size(), size_t(c.F));
-  EXPECT_LT(resident_bytes() - before, files / 8);
+  EXPECT_LT(mapped_resident_bytes(clips), files / 16);
   fs::remove_all(d);
 }
 
