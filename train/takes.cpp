@@ -93,10 +93,22 @@ bool wanted_speaker(const PrepareOptions& opt, const std::string& id) {
   return opt.speakers.empty() || std::find(opt.speakers.begin(), opt.speakers.end(), id) != opt.speakers.end();
 }
 
+// Both BEAT layouts' split file, beside the takes.
+fs::path split_file_path(const PrepareOptions& opt) { return opt.data / "train_test_split.csv"; }
+
+// The split file's types by take name, when the dataset has one (list.split then says so).
+std::map<std::string, std::string> dataset_split(const PrepareOptions& opt, TakeList& list) {
+  const fs::path csv = split_file_path(opt);
+  if (!fs::exists(csv)) return {};
+  list.split = "the dataset's train_test_split.csv";
+  return read_split(csv);
+}
+
 // The split file's type of `t`, into t.split: false (with the reason counted or listed) when the
 // take stays out of the cache.
-bool apply_split_file(const std::map<std::string, std::string>& split, const fs::path& csv, Take& t,
+bool apply_split_file(const std::map<std::string, std::string>& split, const PrepareOptions& opt, Take& t,
                       TakeList& list, std::vector<std::string>& errors) {
+  const fs::path csv = split_file_path(opt);
   const auto it = split.find(t.name);
   if (it == split.end()) {
     errors.push_back(t.motion.string() + ": not in " + csv.string() + " (skipped)");
@@ -114,12 +126,7 @@ bool apply_split_file(const std::map<std::string, std::string>& split, const fs:
 TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors) {
   TakeList list;
   list.layout = "beat";
-  const fs::path csv = opt.data / "train_test_split.csv";
-  std::map<std::string, std::string> split;
-  if (fs::exists(csv)) {
-    split = read_split(csv);
-    list.split = "the dataset's train_test_split.csv";
-  }
+  const std::map<std::string, std::string> split = dataset_split(opt, list);
   std::vector<fs::path> speakers;
   for (const auto& e : fs::directory_iterator(opt.data))
     if (e.is_directory() && is_number(e.path().filename().string())) speakers.push_back(e.path());
@@ -145,7 +152,7 @@ TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors)
       if (fs::exists(fs::path(b).replace_extension(".txt"))) t.semantic = fs::path(b).replace_extension(".txt");
       if (fs::exists(fs::path(b).replace_extension(".csv"))) t.emotion = fs::path(b).replace_extension(".csv");
       if (!list.split.empty()) {
-        if (!apply_split_file(split, csv, t, list, errors)) continue;
+        if (!apply_split_file(split, opt, t, list, errors)) continue;
       } else {
         t.split = k++ % 10 == 9 ? "val" : "train";
       }
@@ -164,19 +171,14 @@ TakeList beat2_takes(const PrepareOptions& opt, std::vector<std::string>& errors
                             "model from smpl-x.is.tue.mpg.de, which casg cannot ship)");
   TakeList list;
   list.layout = "beat2";
-  const fs::path csv = opt.data / "train_test_split.csv";
-  std::map<std::string, std::string> split;
-  if (fs::exists(csv)) {
-    split = read_split(csv);
-    list.split = "the dataset's train_test_split.csv";
-  }
+  const std::map<std::string, std::string> split = dataset_split(opt, list);
   for (const fs::path& npz : files_with_extension(motion_dir, ".npz", false)) {
     Take t;
     t.motion = npz;
     t.name = npz.stem().string();
     t.speaker = t.name.substr(0, t.name.find('_'));
     if (!wanted_speaker(opt, t.speaker)) continue;
-    if (!list.split.empty() && !apply_split_file(split, csv, t, list, errors)) continue;
+    if (!list.split.empty() && !apply_split_file(split, opt, t, list, errors)) continue;
     t.wav = opt.data / "wave16k" / (t.name + ".wav");
     if (!fs::exists(t.wav)) {
       errors.push_back(npz.string() + ": no " + t.wav.string() + " (skipped)");
