@@ -112,6 +112,22 @@ void Context::write(Tensor& t, const float* values) {
   }
 }
 
+void Context::write(const std::vector<std::pair<Tensor*, const float*>>& writes) {
+  bool mapped_ones = false;
+  for (const auto& [t, values] : writes) {
+    if (t->backend() == Backend::cpu)
+      std::memcpy(t->data(), values, t->bytes());
+    else if (t->buffer().mapped())
+      mapped_ones = true;
+    else  // the copies ride in one submission with the pending work
+      own_->copy(staged(values, t->bytes()), t->buffer(), t->bytes());
+  }
+  run();
+  if (!mapped_ones) return;
+  for (const auto& [t, values] : writes)
+    if (t->backend() != Backend::cpu && t->buffer().mapped()) t->buffer().upload(values, t->bytes());
+}
+
 vk::Buffer Context::staged(const float* values, size_t bytes) {
   vk::Buffer staging = device().staging_allocator().allocate(bytes);
   staging.upload(values, bytes);

@@ -3,6 +3,7 @@
 // Vulkan backend it is recorded into the context's current sequence, and run() submits it.
 // Every op in kernels/ takes a Context first, so one model code path serves both backends.
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "kernels/tensor.hpp"
@@ -37,6 +38,8 @@ class Context {
   // staging memory, the copy in the same submission). The values are there when it returns,
   // also for a caller's sequence submitted next.
   void write(Tensor& t, const float* values);
+  // Several tensors' values in one submission.
+  void write(const std::vector<std::pair<Tensor*, const float*>>& writes);
 
   // The sequence ops record into (Vulkan). By default the context's own; record_into(&seq)
   // runs what the context's own sequence holds, then redirects to a caller's sequence, e.g.

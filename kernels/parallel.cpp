@@ -19,6 +19,7 @@ namespace {
 // The one rule for the pool's size: -t/--threads (set_cpu_threads) wins over CASG_THREADS, which
 // wins over the CPUs this process may run on. Both sources go through checked_threads.
 int requested_threads = 0;  // set_cpu_threads's, 0: none
+int sharing_processes = 1;  // share_cpus's
 std::atomic<bool> pool_started{false};  // the pool's size is fixed once it exists
 
 int checked_threads(long long n, const std::string& source) {
@@ -33,10 +34,12 @@ int configured_threads() {
     const long long n = std::strtoll(env, &end, 10);
     return checked_threads(*end == '\0' ? n : 0, std::string("CASG_THREADS=") + env);
   }
-  // The CPUs this process may run on (taskset, container cpusets), not all the machine's.
+  // The CPUs this process may run on (taskset, container cpusets, an MPI launcher's binding),
+  // not all the machine's, shared with the processes share_cpus names.
   cpu_set_t set;
-  if (sched_getaffinity(0, sizeof(set), &set) == 0) return std::max(1, CPU_COUNT(&set));
-  return std::max(1u, std::thread::hardware_concurrency());
+  const int usable = sched_getaffinity(0, sizeof(set), &set) == 0 ? CPU_COUNT(&set)
+                                                                 : int(std::thread::hardware_concurrency());
+  return std::max(1, usable / sharing_processes);
 }
 
 // Set while a thread runs a part: a parallel_for inside a part runs serially.
@@ -151,6 +154,11 @@ int cpu_threads() { return pool().threads(); }
 void set_cpu_threads(int n, const std::string& source) {
   check(!pool_started, source + ": the CPU thread pool is already running; set its size before any work");
   requested_threads = checked_threads(n, source);
+}
+
+void share_cpus(int processes) {
+  check(!pool_started, "share_cpus: the CPU thread pool is already running");
+  sharing_processes = std::max(1, processes);
 }
 
 void parallel_for(int64_t n, const std::function<void(int64_t)>& f) { pool().run(n, f); }

@@ -22,6 +22,9 @@ int cpu_threads();
 // The pool's size, over CASG_THREADS (the CLI's -t/--threads); `source` names the setting in
 // errors. Fails outside 1..kMaxCpuThreads, or once the pool is running (its size is fixed).
 void set_cpu_threads(int n, const std::string& source = "--threads");
+// `processes` processes share this machine's CPUs (MPI ranks): without --threads or
+// CASG_THREADS, the pool takes its share of the usable CPUs (at least 1). Before any work.
+void share_cpus(int processes);
 
 void parallel_for(int64_t n, const std::function<void(int64_t)>& f);
 

@@ -200,36 +200,39 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
   vq_refresh_codebook(ctx, cb);
 }
 
-int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st, VqCodebook& cb,
-                       const Tensor& z_e) {
-  if (cfg.dead_after <= 0) return 0;
-  const int64_t K = cb.K, D = cb.D, N = z_e.numel() / D;
-  const std::vector<float> counts = ctx.read(st.counts);
-  std::vector<float> pairs;
-  std::uniform_int_distribution<int64_t> pick(0, std::max<int64_t>(N - 1, 0));
-  for (int64_t k = 0; k < K; ++k) {
+std::vector<VqReseed> vq_pick_dead(const VqTrainConfig& cfg, VqTrainState& st, const std::vector<float>& counts,
+                                   int64_t rows) {
+  std::vector<VqReseed> picks;
+  if (cfg.dead_after <= 0) return picks;
+  std::uniform_int_distribution<int64_t> pick(0, std::max<int64_t>(rows - 1, 0));
+  for (size_t k = 0; k < counts.size(); ++k) {
     st.unused_steps[k] = counts[k] > 0 ? 0 : st.unused_steps[k] + 1;
-    if (st.unused_steps[k] >= cfg.dead_after && N > 0) {
-      pairs.push_back(float(k));
-      pairs.push_back(float(pick(st.rng)));
+    if (st.unused_steps[k] >= cfg.dead_after && rows > 0) {
+      picks.push_back({int64_t(k), pick(st.rng)});
       st.unused_steps[k] = 0;
     }
   }
-  const int64_t ndead = int64_t(pairs.size()) / 2;
-  if (ndead == 0) return 0;
+  return picks;
+}
+
+void vq_reseed(Context& ctx, VqTrainState& st, VqCodebook& cb, const std::vector<VqReseed>& picks, const Tensor& z) {
+  const int64_t ndead = int64_t(picks.size());
+  if (ndead == 0) return;
+  const int64_t K = cb.K, D = cb.D, N = z.numel() / D;
   const bool ema = !st.cluster_size.empty();
   if (ctx.is_cpu()) {
-    for (int64_t j = 0; j < ndead; ++j) {
-      const int64_t k = int64_t(pairs[2 * j]), i = int64_t(pairs[2 * j + 1]);
+    for (const VqReseed& p : picks) {
       for (int64_t d = 0; d < D; ++d) {
-        cb.codes.data()[k * D + d] = z_e.data()[i * D + d];
-        if (ema) st.embed_avg.data()[k * D + d] = z_e.data()[i * D + d];
+        cb.codes.data()[p.code * D + d] = z.data()[p.row * D + d];
+        if (ema) st.embed_avg.data()[p.code * D + d] = z.data()[p.row * D + d];
       }
-      if (ema) st.cluster_size.data()[k] = 1.0f;
+      if (ema) st.cluster_size.data()[p.code] = 1.0f;
     }
     refresh_cpu(cb);
-    return ndead;
+    return;
   }
+  std::vector<float> pairs;
+  for (const VqReseed& p : picks) pairs.insert(pairs.end(), {float(p.code), float(p.row)});
   Tensor aux = ctx.from({2 * ndead}, pairs);
   Tensor scratch_cs, scratch_ea;
   if (!ema) {  // the kernel writes them too; give it scratch
@@ -239,14 +242,21 @@ int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st,
   VqTrainPush push{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
                    .mode = kReseed, .ndead = to_u32(ndead, "vq_train: ndead")};
   Binds b;
-  b.z = &z_e;
+  b.z = &z;
   b.codes = &cb.codes;
   b.cs = ema ? &st.cluster_size : &scratch_cs;
   b.ea = ema ? &st.embed_avg : &scratch_ea;
   b.aux = &aux;
   dispatch(ctx, push, b, lanes(ndead * D), true);
   vq_refresh_codebook(ctx, cb);
-  return ndead;
+}
+
+int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st, VqCodebook& cb,
+                       const Tensor& z_e) {
+  if (cfg.dead_after <= 0) return 0;
+  const std::vector<VqReseed> picks = vq_pick_dead(cfg, st, ctx.read(st.counts), z_e.numel() / cb.D);
+  vq_reseed(ctx, st, cb, picks, z_e);
+  return int64_t(picks.size());
 }
 
 VqUsage vq_usage(Context& ctx, const VqTrainState& st) {

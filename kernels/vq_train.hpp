@@ -57,8 +57,21 @@ void vq_refresh_codebook(Context& ctx, VqCodebook& cb);
 
 // Host round trip: reads state.counts, advances unused_steps, re-seeds codes unused for
 // cfg.dead_after steps from random rows of z_e (then refreshes the codebook). Returns how many.
+// It is vq_pick_dead then vq_reseed, which data-parallel training calls apart: the picks from
+// the counts of the whole global batch, the rows gathered from the ranks that hold them.
 int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& state,
                        VqCodebook& cb, const Tensor& z_e);
+
+struct VqReseed {
+  int64_t code, row;  // code `code` becomes row `row` of the batch's rows
+};
+// Advances unused_steps by the step's counts [K]; each code unused for cfg.dead_after steps gets
+// a row of the batch's `rows`, drawn from state.rng.
+std::vector<VqReseed> vq_pick_dead(const VqTrainConfig& cfg, VqTrainState& state, const std::vector<float>& counts,
+                                   int64_t rows);
+// Writes row p.row of z [N, D] into code p.code for each pick, then refreshes the codebook.
+void vq_reseed(Context& ctx, VqTrainState& state, VqCodebook& cb, const std::vector<VqReseed>& picks,
+               const Tensor& z);
 
 struct VqUsage {
   double perplexity = 0;  // exp(−Σ p log p), p = count / N; K when all codes are equally used

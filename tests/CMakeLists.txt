@@ -52,6 +52,16 @@ if(TARGET test_capi)
   endif()
 endif()
 
+# Data-parallel training under mpirun (tests/dist): the binary on two ranks, and a two-rank job
+# whose second rank hangs or dies.
+if(CASG_MPI)
+  add_executable(rank_fault ${CMAKE_CURRENT_SOURCE_DIR}/dist/rank_fault.cpp)
+  target_link_libraries(rank_fault PRIVATE casg_dist)
+  add_dependencies(test_dist rank_fault casg)
+  target_compile_definitions(test_dist PRIVATE CASG_MPIEXEC="${MPIEXEC_EXECUTABLE}"
+                             CASG_RANK_FAULT="$<TARGET_FILE:rank_fault>")
+endif()
+
 # The CPU pool's size is fixed per process: rerun the tests that hold bitwise determinism and
 # the pool's own contract with one thread and with three (CI machines differ from this one).
 foreach(threads 1 3)

@@ -1,18 +1,18 @@
 #!/usr/bin/env bash
 # The whole suite, as CI runs it (.ci/run): installs what is missing, builds and runs every test
-# (build/), checks the installed library (tools/check_install.sh), then builds the same suite
-# with AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/, -DCASG_SANITIZE=ON) and runs
-# it again. A sanitizer report fails the test that
-# triggered it.
+# (build/, with MPI: tests/dist runs the binary on 2 ranks), checks the installed library
+# (tools/check_install.sh), then builds the same suite with AddressSanitizer +
+# UndefinedBehaviorSanitizer (build-asan/, -DCASG_SANITIZE=ON) and runs it again. A sanitizer
+# report fails the test that triggered it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_MPI=ON -DCASG_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
 cmake --build build -j2
 (cd build && ctest --output-on-failure -j2)
 # The library as installed: examples/ built against the package (static, then shared).
 bash tools/check_install.sh build
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_SANITIZE=ON
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_MPI=ON -DCASG_SANITIZE=ON
 cmake --build build-asan -j2
 # Leaks inside the Vulkan loader and Mesa (lavapipe, LLVM's JIT) are theirs, not casg's:
 # tools/lsan.supp names those libraries only.

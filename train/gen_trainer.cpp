@@ -70,7 +70,8 @@ class GenTrainer : public Trainer {
     pack(m.params);
     register_params();
     AdamConfig ac = o.adam;
-    if (ac.decay_every <= 0) ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / o.batch);
+    if (ac.decay_every <= 0)
+      ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
     adam_ = Adam(ac);
     make_loss_weights();
     // The feedback's affine map over the pose columns (feedback_pose).
@@ -215,7 +216,9 @@ class GenTrainer : public Trainer {
 
   float norm_in(int64_t d, float v) const { return (v - in_mean_[size_t(d)]) / in_std_[size_t(d)]; }
 
-  void assemble(Fwd& f, const std::vector<Window>& ws, bool draw_eps) {
+  // ws: the global batch's windows from `first` on (data parallelism: this rank's part), whose
+  // noise is the global batch's from row `first` on, so that it does not depend on the ranks.
+  void assemble(Fwd& f, const std::vector<Window>& ws, bool draw_eps, int64_t first = 0) {
     const int64_t B = int64_t(ws.size()), T = T_, Dp = gen_.Dp, Dq = gen_.Dpred, F = a_.F, Dw = a_.high.in;
     const int64_t p = (a_.K - 1) / 2, Tf = T + 2 * p;
     std::vector<float> wavlm(a_.has_high ? size_t(T * B * Dw) : 0);
@@ -258,6 +261,7 @@ class GenTrainer : public Trainer {
     if (draw_eps) {
       std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1Dull + uint64_t(iteration_));
       std::normal_distribution<float> n(0.0f, 1.0f);
+      for (int64_t i = 0; i < first * g_.S; ++i) n(rng);  // the rows of the ranks before this one
       for (float& v : eps) v = n(rng);
     }
     f.B = B;
@@ -648,17 +652,17 @@ class GenTrainer : public Trainer {
     }
   }
 
-  // One forward + backward (gradients accumulated into the ParamSet's); returns the loss terms.
-  Terms forward_backward(const std::vector<Window>& ws) {
+  // One forward + backward (gradients accumulated into the ParamSet's) of the global batch's
+  // windows from `first` on (assemble).
+  void forward_backward(const std::vector<Window>& ws, int64_t first = 0) {
     Fwd f;
-    assemble(f, ws, true);
+    assemble(f, ws, true, first);
     f.teacher_forced = o_.gen.teacher_forced_at(iteration_);
     forward(f);
     Tensor dpred = ctx_.zeros(f.pred.shape()), dstats = ctx_.zeros(f.stats.shape());
     losses(f, &dpred, &dstats);
     backward(f, dpred, dstats);
     last_loss_ = f.loss;
-    return {};
   }
 
   Terms probe(bool with_grads) override {
@@ -693,36 +697,48 @@ class GenTrainer : public Trainer {
   }
 
   Terms step() override {
-    const std::vector<Window> ws = sampler_.next(o_.batch);
+    // This rank's part of the global batch (train/data_parallel.hpp).
+    const std::vector<Window> global = sampler_.next(dp_.global_batch(o_.batch));
+    const std::vector<Window> ws = dp_.part_of(global);
     tr_.params().zero_grads(ctx_);
-    forward_backward(ws);
+    forward_backward(ws, int64_t(dp_.part(global.size()).first));
+    std::vector<float> loss;  // several ranks: the mean of theirs
+    if (!dp_.single()) {
+      loss = dp_.average_gradients(ctx_, tr_.params(), {&last_loss_})[0];
+      for (float& v : loss) v /= float(dp_.size());
+    }
     Tensor clip = adam_.step(ctx_, tr_.params());
     tr_.refresh(ctx_);
     ++iteration_;
     // The step and the read-back in one submission.
-    const auto r = clip.empty() ? ctx_.read({&last_loss_}) : ctx_.read({&last_loss_, &clip});
+    std::vector<const Tensor*> reads;
+    if (dp_.single()) reads.push_back(&last_loss_);
+    if (!clip.empty()) reads.push_back(&clip);
+    std::vector<std::vector<float>> r = ctx_.read(reads);
+    if (!dp_.single()) r.insert(r.begin(), loss);
     Terms t = terms(r[0]);
     if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(r[1][1]))});
     return t;
   }
 
+  // With several ranks, each takes its part of the windows and the sums are added up.
   Terms validate() override {
     if (val_windows_.empty()) return {};
-    std::vector<double> sum(kTerms, 0.0);
-    int64_t n = 0;
-    for (size_t i = 0; i < val_windows_.size(); i += size_t(o_.batch)) {
-      std::vector<Window> ws(val_windows_.begin() + i,
-                             val_windows_.begin() + std::min(val_windows_.size(), i + size_t(o_.batch)));
+    std::vector<double> sum(kTerms + 1, 0.0);  // the terms' sums | windows
+    const std::vector<Window> mine = dp_.part_of(val_windows_);
+    for (size_t i = 0; i < mine.size(); i += size_t(o_.batch)) {
+      std::vector<Window> ws(mine.begin() + i, mine.begin() + std::min(mine.size(), i + size_t(o_.batch)));
       Fwd f;
       assemble(f, ws, false);  // z = mu; free-running whatever the training mode, as generation runs
       forward(f);
       losses(f, nullptr, nullptr);
       const std::vector<float> l = ctx_.read(f.loss);
       for (int k = 0; k < kTerms; ++k) sum[size_t(k)] += double(l[size_t(k)]) * double(ws.size());
-      n += int64_t(ws.size());
+      sum[kTerms] += double(ws.size());
     }
+    dp_.sum(sum, "the validation losses");
     std::vector<float> mean(kTerms);
-    for (int k = 0; k < kTerms; ++k) mean[size_t(k)] = float(sum[size_t(k)] / double(n));
+    for (int k = 0; k < kTerms; ++k) mean[size_t(k)] = float(sum[size_t(k)] / sum[kTerms]);
     return terms(mean);
   }
 

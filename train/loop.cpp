@@ -43,8 +43,13 @@ void trim_log(const fs::path& log, int64_t upto) {
 
 }  // namespace
 
+// With several ranks (train/data_parallel.hpp) every rank runs this loop in step, and the root
+// alone logs, shows progress and writes checkpoints; every rank reads the checkpoint it resumes
+// from (a path all of them see).
 LoopResult run_training(Trainer& t, const LoopOptions& o) {
   LoopResult r;
+  dist::Ranks& ranks = t.data_parallel().ranks();
+  const bool root = ranks.root();
   bool resumed = false;
   if (o.resume) {
     // Starting over silently would throw away the run the user meant to continue.
@@ -60,11 +65,11 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
       fail(m.rfind(o.checkpoint.string(), 0) == 0 ? m : o.checkpoint.string() + ": " + m);
     }
     resumed = true;
-    if (o.progress) std::fprintf(stderr, "train: resumed from %s at iteration %lld\n", o.checkpoint.string().c_str(),
+    if (o.progress && root) std::fprintf(stderr, "train: resumed from %s at iteration %lld\n", o.checkpoint.string().c_str(),
                                  (long long)t.iteration());
   }
   std::ofstream log;
-  if (!o.log.empty()) {
+  if (!o.log.empty() && root) {
     if (resumed) trim_log(o.log, t.iteration());
     log.open(o.log, resumed ? std::ios::app : std::ios::trunc);
     check(bool(log), o.log.string() + ": cannot write the log");
@@ -90,7 +95,7 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
   const std::string kept = o.checkpoint.empty() ? std::string()
                                                 : "; the last checkpoint, " + o.checkpoint.string() + ", is kept";
   auto checkpoint = [&]() {
-    if (o.checkpoint.empty()) return;
+    if (o.checkpoint.empty() || !root) return;
     const Checkpoint c = t.save_state();
     for (const auto& [name, tensor] : c.tensors)
       for (float v : tensor.data)
@@ -104,15 +109,21 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
   // Counted from this run's start: a resumed run's rate and ETA are its own.
   std::optional<io::Progress> progress;
   std::string last_detail;
-  if (o.progress)
+  if (o.progress && root)
     progress.emplace(io::ProgressOptions{.label = std::string("train ") + t.stage(),
                                          .total = std::max<int64_t>(o.iterations, 0),
                                          .first = start_iter,
                                          .time_limit_s = std::max(o.minutes, 0.0) * 60.0});
   auto elapsed = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  // The ranks' clocks differ: the root's decides for all when a time limit ends the run.
+  auto out_of_time = [&]() {
+    double over = root && elapsed() >= o.minutes * 60.0 ? 1.0 : 0.0;
+    ranks.sum(&over, 1, "the decision whether the time is up");
+    return over > 0;
+  };
   auto done = [&]() {
     if (o.iterations > 0 && t.iteration() >= o.iterations) return true;
-    if (o.minutes > 0 && elapsed() >= o.minutes * 60.0) return true;
+    if (o.minutes > 0 && out_of_time()) return true;
     return o.iterations <= 0 && o.minutes <= 0;
   };
   while (!done()) {

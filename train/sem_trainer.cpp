@@ -76,7 +76,8 @@ class SemTrainer : public Trainer {
     vq_cfg_.seed = uint32_t(o.seed);
     vq_state_ = vq_train_state(ctx, w_.codebook, vq_cfg_);
     AdamConfig ac = o.adam;
-    if (ac.decay_every <= 0) ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / o.batch);
+    if (ac.decay_every <= 0)
+      ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
     adam_ = Adam(ac);
   }
 
@@ -84,15 +85,24 @@ class SemTrainer : public Trainer {
 
   struct Fwd {
     int64_t Bw = 0;  // the windows with words, first in the batch
+    float text_scale = 0;  // the text term's weight on this batch (step)
     Tensor x, out, text, text_in, proj, loss;
     model::SemScratch s;
   };
 
-  // Batch assembly on the host: [W, B, Dp] normalised poses and, for the windows with words
-  // (placed first, so the text term reads a prefix of the batch), [Bw, E] text.
-  void assemble(Fwd& f, std::vector<Window> ws) {
-    const auto has_words = [&](const Window& w) { return window_text(cache_, w) != nullptr; };
-    if (use_text_) f.Bw = std::stable_partition(ws.begin(), ws.end(), has_words) - ws.begin();
+  bool has_words(const Window& w) const { return use_text_ && window_text(cache_, w) != nullptr; }
+  // The windows with words first (in their order), so that the text term reads a prefix of the
+  // batch.
+  std::vector<Window> words_first(std::vector<Window> ws) const {
+    std::stable_partition(ws.begin(), ws.end(), [&](const Window& w) { return has_words(w); });
+    return ws;
+  }
+
+  // Batch assembly on the host (ws: words_first): [W, B, Dp] normalised poses and [Bw, E] text
+  // of the windows with words.
+  void assemble(Fwd& f, const std::vector<Window>& ws) {
+    f.Bw = std::count_if(ws.begin(), ws.end(), [&](const Window& w) { return has_words(w); });
+    f.text_scale = o_.text_weight;
     const int64_t B = int64_t(ws.size()), Dp = w_.Dp;
     std::vector<float> x(size_t(W_ * B * Dp)), t;
     for (int64_t b = 0; b < B; ++b) {
@@ -126,27 +136,69 @@ class SemTrainer : public Trainer {
   }
 
   Terms step() override {
-    const std::vector<Window> ws = sampler_.next(o_.batch);
+    // This rank's part of the global batch (train/data_parallel.hpp), the windows with words
+    // first over the whole batch, so that the parts together are one rank's batch.
+    const std::vector<Window> global = words_first(sampler_.next(dp_.global_batch(o_.batch)));
+    const std::vector<Window> ws = dp_.part_of(global);
     tr_.params().zero_grads(ctx_);
     Fwd f;
     Tensor vql;
-    forward_backward(f, ws, vql);
+    forward_backward(f, ws, vql, global);
+    if (dp_.single()) return finish_step(f, vql, {});
+    // The gradients averaged, and the loss values and code counts summed, over the ranks; the
+    // counts (all ranks') then feed the dead codes and the usage as one rank's batch would.
+    std::vector<std::vector<float>> sums = dp_.average_gradients(ctx_, tr_.params(), {&f.loss, &vql, &vq_state_.counts});
+    ctx_.write(vq_state_.counts, sums[2].data());
+    for (auto* v : {&sums[0], &sums[1]})
+      for (float& x : *v) x /= float(dp_.size());
+    return finish_step(f, vql, sums, int64_t(global.size()));
+  }
+
+  // The optimizer step, the dead codes and the terms; `sums` (loss | vql) the ranks' values, or
+  // empty on one rank, where they are read with the step's submission.
+  Terms finish_step(Fwd& f, const Tensor& vql, const std::vector<std::vector<float>>& sums, int64_t global_batch = 0) {
     Tensor clip = adam_.step(ctx_, tr_.params());
     tr_.refresh(ctx_);
     ctx_.run();
-    if (vq_cfg_.dead_after > 0) reseeded_ += vq_reseed_dead(ctx_, vq_cfg_, vq_state_, w_.codebook, f.s.latent);
+    if (vq_cfg_.dead_after > 0)
+      reseeded_ += sums.empty() ? vq_reseed_dead(ctx_, vq_cfg_, vq_state_, w_.codebook, f.s.latent)
+                                : reseed_over_ranks(f, global_batch);
     usage_ = vq_usage(ctx_, vq_state_);
     ++iteration_;
-    const auto r = clip.empty() ? ctx_.read({&f.loss, &vql}) : ctx_.read({&f.loss, &vql, &clip});
+    std::vector<const Tensor*> reads;
+    if (sums.empty()) reads = {&f.loss, &vql};
+    if (!clip.empty()) reads.push_back(&clip);
+    std::vector<std::vector<float>> r = ctx_.read(reads);
+    if (!sums.empty()) r.insert(r.begin(), sums.begin(), sums.begin() + 2);
     const std::vector<float>& l = r[0];  // rec | codebook | commitment | text
     Terms t = terms(l[0], r[1][0], r[1][1], l[3]);
     if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(r[2][1]))});
     return t;
   }
 
+  // vq_reseed_dead over the global batch: the picks from its counts (vq_state_.counts, summed),
+  // each picked row (latent rows are s · B + b, b the window) sent by the rank whose part holds
+  // its window.
+  int64_t reseed_over_ranks(const Fwd& f, int64_t global_batch) {
+    const int64_t B = f.x.shape()[1], S = f.s.S, D = w_.D;
+    std::vector<VqReseed> picks = vq_pick_dead(vq_cfg_, vq_state_, ctx_.read(vq_state_.counts), S * global_batch);
+    if (picks.empty()) return 0;
+    const int64_t first = int64_t(dp_.part(size_t(global_batch)).first);
+    const std::vector<float> latent = ctx_.read(f.s.latent);
+    std::vector<float> rows(picks.size() * size_t(D), 0.0f);
+    for (size_t j = 0; j < picks.size(); ++j) {
+      const int64_t s = picks[j].row / global_batch, b = picks[j].row % global_batch - first;
+      if (b >= 0 && b < B) std::copy_n(latent.data() + (s * B + b) * D, D, rows.data() + j * size_t(D));
+      picks[j].row = int64_t(j);
+    }
+    dp_.ranks().sum(rows.data(), rows.size(), "the rows of re-seeded codes");
+    vq_reseed(ctx_, vq_state_, w_.codebook, picks, ctx_.from({int64_t(picks.size()), D}, rows));
+    return int64_t(picks.size());
+  }
+
   Terms probe(bool with_grads) override {
-    std::vector<Window> ws(train_windows_.begin(),
-                           train_windows_.begin() + std::min(train_windows_.size(), size_t(o_.batch)));
+    const std::vector<Window> ws = words_first(std::vector<Window>(
+        train_windows_.begin(), train_windows_.begin() + std::min(train_windows_.size(), size_t(o_.batch))));
     (void)with_grads;  // the backward always runs here (the VQ loss values come from it)
     tr_.params().zero_grads(ctx_);
     Fwd f;
@@ -155,15 +207,22 @@ class SemTrainer : public Trainer {
     keep.counts = ctx_.zeros(vq_state_.counts.shape());
     keep.sums = ctx_.zeros(vq_state_.sums.shape());
     std::swap(keep, vq_state_);
-    forward_backward(f, ws, vql);
+    forward_backward(f, ws, vql, ws);
     std::swap(keep, vq_state_);
     const auto r = ctx_.read({&f.loss, &vql});
     return terms(r[0][0], r[1][0], r[1][1], r[0][3]);
   }
   Trainable& trainable() override { return tr_; }
 
-  void forward_backward(Fwd& f, const std::vector<Window>& ws, Tensor& vql) {
+  // ws: this rank's part of `global` (the whole batch on one rank).
+  void forward_backward(Fwd& f, const std::vector<Window>& ws, Tensor& vql, const std::vector<Window>& global) {
     assemble(f, ws);
+    // The text term is a mean over the global batch's windows with words: this part's mean
+    // weighs its share of them (times the ranks, whose average the gradients become).
+    if (f.Bw > 0) {
+      const int64_t with_words = std::count_if(global.begin(), global.end(), [&](const Window& w) { return has_words(w); });
+      f.text_scale = o_.text_weight * float(dp_.size() * f.Bw) / float(with_words);
+    }
     const int64_t B = int64_t(ws.size()), H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp, r = w_.r;
     forward(f, B, true);
     const model::SemScratch& s = f.s;
@@ -184,7 +243,7 @@ class SemTrainer : public Trainer {
     linear_backward(ctx_, dpre, s.code_mean, w_.initial, &dmean, &init_g_.w_t, &init_g_.b);
     if (f.Bw > 0) {
       Tensor dproj = ctx_.zeros({f.Bw, cache_.text_dim}), dtext = ctx_.zeros({f.Bw, D});
-      cosine_loss(ctx_, f.proj, f.text, f.loss, &dproj, {o_.text_weight, nullptr, false, 3});
+      cosine_loss(ctx_, f.proj, f.text, f.loss, &dproj, {f.text_scale, nullptr, false, 3});
       linear_backward(ctx_, dproj, f.text_in, text_proj_, &dtext, &text_g_.w_t, &text_g_.b);
       slice_backward(ctx_, dtext, 0, 0, dmean);
     }
@@ -209,13 +268,15 @@ class SemTrainer : public Trainer {
 
   // Over every validation window, a batch at a time (memory stays at a batch's, whatever the
   // validation set's size); each term is the mean over its windows, as one batch would give it.
+  // With several ranks, each takes its part of the windows and the sums are added up.
   Terms validate() override {
     if (val_windows_.empty()) return {};
     double rec = 0, cb = 0, text = 0;
     int64_t windows = 0, with_words = 0;
-    for (size_t i = 0; i < val_windows_.size(); i += size_t(o_.batch)) {
-      const std::vector<Window> ws(val_windows_.begin() + int64_t(i),
-                                   val_windows_.begin() + int64_t(std::min(val_windows_.size(), i + size_t(o_.batch))));
+    const std::vector<Window> mine = dp_.part_of(val_windows_);
+    for (size_t i = 0; i < mine.size(); i += size_t(o_.batch)) {
+      const std::vector<Window> ws = words_first(
+          std::vector<Window>(mine.begin() + int64_t(i), mine.begin() + int64_t(std::min(mine.size(), i + size_t(o_.batch)))));
       Fwd f;
       assemble(f, ws);
       const int64_t B = int64_t(ws.size()), Dp = w_.Dp;
@@ -234,8 +295,10 @@ class SemTrainer : public Trainer {
       windows += B;
       with_words += f.Bw;
     }
-    const double n = double(windows);
-    return terms(rec / n, cb / n, o_.beta * cb / n, with_words > 0 ? text / double(with_words) : 0.0);
+    std::vector<double> all{rec, cb, text, double(windows), double(with_words)};
+    dp_.sum(all, "the validation losses");
+    const double n = all[3];
+    return terms(all[0] / n, all[1] / n, o_.beta * all[1] / n, all[4] > 0 ? all[2] / all[4] : 0.0);
   }
 
   Terms extra() override {

@@ -16,6 +16,7 @@
 #include "kernels/context.hpp"
 #include "model/casg_model.hpp"
 #include "train/checkpoint.hpp"
+#include "train/data_parallel.hpp"
 #include "train/dataset.hpp"
 #include "train/gen_recipe.hpp"
 #include "train/losses.hpp"
@@ -24,7 +25,7 @@
 namespace casg::train {
 
 struct TrainOptions {
-  int64_t batch = 16;
+  int64_t batch = 16;   // windows per step on each rank (the global batch: batch × ranks)
   int64_t window = 0;   // frames per training window (0: the SEM window / 64 for the generator)
   int64_t stride = 0;   // between window starts (0: window / 4)
   uint64_t seed = 1;
@@ -76,9 +77,13 @@ class Trainer {
     std::vector<float> feats, style, seed, audio, z, pred;
   };
   virtual Rollout probe_rollout() { return {}; }
+  // The ranks this trainer's steps and validations span (the loop logs and checkpoints on the
+  // root only).
+  const DataParallel& data_parallel() const { return dp_; }
 
  protected:
   int64_t iteration_ = 0;
+  DataParallel dp_;
 };
 
 std::unique_ptr<Trainer> make_sem_trainer(Context& ctx, model::CasgModel& m, const Cache& cache,

@@ -6,10 +6,13 @@
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
+#include "dist/ranks.hpp"
 #include "io/output_dir.hpp"
+#include "kernels/parallel.hpp"
 #include "model/casg_model.hpp"
 #include "model/quantize.hpp"
 #include "motion/bvh.hpp"
+#include "runtime/device.hpp"
 #include "train/dataset.hpp"
 #include "train/trainer.hpp"
 
@@ -22,7 +25,7 @@ namespace {
 struct TrainArgs {
   std::string cache, model, out, config, device = "vulkan", log, checkpoint, preset = "casg-small", recipe = "casg";
   int64_t iterations = 0, val_every = 50, checkpoint_every = 100;
-  double minutes = 0;
+  double minutes = 0, rank_timeout = 300;
   bool resume = false, quiet = false, no_wavlm = false, overwrite = false;
   train::TrainOptions t;
 };
@@ -51,6 +54,22 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--log", a.log, "JSONL log (default MODEL/train-<stage>.jsonl)");
   cmd->add_flag("--resume", a.resume, "Continue from the checkpoint");
   cmd->add_flag("--quiet", a.quiet, "No progress bar");
+  cmd->add_option("--rank-timeout", a.rank_timeout,
+                  "Under mpirun: seconds a rank waits for the others before it ends the job");
+}
+
+// Under mpirun (train/data_parallel.hpp) the ranks on one machine share it: each takes its own
+// device, CASG_DEVICE (set per rank) over the local rank modulo the devices, and its share of
+// the CPU threads.
+void place_rank(const TrainArgs& a) {
+  dist::Ranks& ranks = dist::Ranks::world();
+  ranks.set_timeout(a.rank_timeout);
+  if (ranks.single()) return;
+  share_cpus(ranks.local_size());  // --threads and CASG_THREADS still decide when given
+  if (a.device == "vulkan" && !std::getenv("CASG_DEVICE")) {
+    const size_t devices = vk::list_devices().size();
+    if (devices > 0) vk::Device::use(uint32_t(size_t(ranks.local_rank()) % devices));
+  }
 }
 
 // Stage 2: the recipe's values, then every option given on the command line on top.
@@ -100,9 +119,14 @@ void apply_recipe(const CLI::App& cmd, TrainArgs& a) {
 }
 
 void run(TrainArgs& a, bool sem) {
+  place_rank(a);
+  dist::Ranks& ranks = dist::Ranks::world();
   const fs::path dir = sem ? a.out : a.model;
   const bool new_model = sem && !(a.resume && fs::exists(dir / "config.json"));
-  if (new_model) io::check_output_dir(dir, model::kModelDir, a.overwrite, {a.cache});  // before any work
+  // The root alone writes the model; the others make the same one in memory (same seed), and
+  // wait until every rank has looked at the folder before the root writes into it.
+  if (new_model && ranks.root()) io::check_output_dir(dir, model::kModelDir, a.overwrite, {a.cache});
+  ranks.barrier("the start");
   const train::Cache cache = train::load_cache(a.cache);
   model::CasgModel m;
   if (new_model) {
@@ -121,7 +145,7 @@ void run(TrainArgs& a, bool sem) {
       m.params["norm.audio.mean"].data = audio.mean;
       m.params["norm.audio.std"].data = audio.std;
     }
-    model::save_model(dir, m);
+    if (ranks.root()) model::save_model(dir, m);
     m.dir = dir;
   } else {
     m = model::load_model(dir);
@@ -143,6 +167,7 @@ void run(TrainArgs& a, bool sem) {
   lo.resume = a.resume;
   lo.progress = !a.quiet;
   const train::LoopResult r = train::run_training(*t, lo);
+  if (!ranks.root()) return;
   t->write_back(m);
   if (!sem) m.config.trained = true;
   model::save_model(dir, m);
@@ -151,8 +176,14 @@ void run(TrainArgs& a, bool sem) {
     std::snprintf(val, sizeof val, "validation loss %.5g -> %.5g", r.first_val.front().second, r.last_val.front().second);
   else if (!r.last_val.empty())  // resumed: the first validation was another run's
     std::snprintf(val, sizeof val, "validation loss %.5g", r.last_val.front().second);
-  std::printf("%s: stage %s, %lld iterations, %s; log %s, checkpoint %s\n", dir.string().c_str(), t->stage(),
-              (long long)r.iterations, val, lo.log.string().c_str(), lo.checkpoint.string().c_str());
+  // What each rank handed to allreduce a step (gradients, loss values, validation sums), to size
+  // a cluster's network by.
+  char ranks_note[96] = "";
+  if (!ranks.single() && !r.train_terms.empty())
+    std::snprintf(ranks_note, sizeof ranks_note, "; %d ranks, %.3g MB a step through allreduce", ranks.size(),
+                  double(ranks.bytes_reduced()) / 1e6 / double(r.train_terms.size()));
+  std::printf("%s: stage %s, %lld iterations, %s; log %s, checkpoint %s%s\n", dir.string().c_str(), t->stage(),
+              (long long)r.iterations, val, lo.log.string().c_str(), lo.checkpoint.string().c_str(), ranks_note);
 }
 
 }  // namespace
@@ -175,6 +206,8 @@ void add_train_command(CLI::App& app) {
   sem->add_option("--preset", s.preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
   sem->add_flag("--no-wavlm", s.no_wavlm, "No WavLM branch even when the cache has WavLM features");
   sem->add_option("--beta", s.t.beta, "Commitment weight");
+  sem->add_option("--dead-after", s.t.dead_after, "Re-seed a code unused this many steps in a row (0: never)")
+      ->check(CLI::NonNegativeNumber);
   sem->add_option("--text-weight", s.t.text_weight, "Weight of the cosine loss to the CLIP embedding, over the windows with words (default 1)");
   sem->callback([] { run(s, true); });
   auto* gen = train->add_subcommand("gen", "Stage 2: the generator (SEM frozen); marks the model trained");

@@ -10,6 +10,7 @@
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
 #include "core/version.hpp"
+#include "dist/ranks.hpp"
 
 // The CPU backend allocates its tensors afresh for every forward and backward, the same sizes
 // each step, many above glibc's mmap threshold (32 MiB at most). Served by mmap, each would come
@@ -22,8 +23,22 @@ void keep_freed_memory() {
 #endif
 }
 
+// One line on stderr and a non-zero exit; under mpirun the whole job ends with it, so that the
+// other ranks do not wait for this one.
+int report(const std::string& message) {
+  casg::dist::Ranks& ranks = casg::dist::Ranks::world();
+  if (!ranks.single()) ranks.abort(message);
+  std::fprintf(stderr, "casg: error: %s\n", message.c_str());
+  return 1;
+}
+
 int main(int argc, char** argv) {
   keep_freed_memory();
+  const casg::dist::Session mpi(argc, argv);
+  // Only training divides its work between ranks; any other command would run N times over the
+  // same files.
+  if (!casg::dist::Ranks::world().single() && (argc < 2 || std::string(argv[1]) != "train"))
+    return report("only `casg train` runs on several MPI ranks (start other commands without mpirun)");
   CLI::App app{"casg: speech in, gesturing skeleton (BVH) out, on Vulkan compute"};
   app.require_subcommand(1);
   // Every option's default in every --help; subcommands inherit this when they are added.
@@ -52,11 +67,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "casg: error: out of memory (an input or option asks for more than this machine has)\n");
-    return 1;
+    return report("out of memory (an input or option asks for more than this machine has)");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "casg: error: %s\n", e.what());
-    return 1;
+    return report(e.what());
   }
   return 0;
 }

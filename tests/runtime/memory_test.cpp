@@ -126,6 +126,24 @@ TEST(Memory, UploadsAndDownloadsRideInOneSubmission) {
   EXPECT_EQ(ctx.submitted(), before + 1);
 }
 
+// Data-parallel training writes every averaged gradient back at once (train/data_parallel.cpp):
+// one submission with the pending work, every value in place, on both memory paths and the CPU.
+TEST(Memory, SeveralWritesRideInOneSubmission) {
+  for (Context ctx : {Context::vulkan(), Context::cpu()}) {
+    ctx.run();
+    const size_t before = ctx.submitted();
+    Tensor a = ctx.zeros({1}), b = ctx.zeros({97}), c = ctx.zeros({4099});
+    const auto va = test::random_vector(1, 2), vb = test::random_vector(97, 3), vc = test::random_vector(4099, 4);
+    scale(ctx, b, 2, 1, b);  // pending work on b, which the write must follow
+    ctx.write({{&a, va.data()}, {&b, vb.data()}, {&c, vc.data()}});
+    if (!ctx.is_cpu()) EXPECT_EQ(ctx.submitted(), before + 1);
+    const auto r = ctx.read({&a, &b, &c});
+    EXPECT_EQ(r[0], va);
+    EXPECT_EQ(r[1], vb);
+    EXPECT_EQ(r[2], vc);
+  }
+}
+
 // tools/test.sh runs the runtime, kernel and model tests again with CASG_VK_MEMORY=staging:
 // this makes sure that run really takes the staging path.
 TEST(Memory, TheStagingPathIsTakenWhenForced) {
