@@ -1,6 +1,10 @@
 #include "train/data_parallel.hpp"
 
 #include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "core/error.hpp"
 
 namespace casg::train {
 
@@ -39,6 +43,20 @@ std::vector<std::vector<float>> DataParallel::average_gradients(Context& ctx, Pa
 
 void DataParallel::sum(std::vector<double>& values, const char* what) const {
   ranks_->sum(values.data(), values.size(), what);
+}
+
+void DataParallel::check_same(int64_t value, const char* what) const {
+  if (single()) return;
+  std::vector<uint8_t> root(sizeof value);
+  std::memcpy(root.data(), &value, sizeof value);
+  ranks_->broadcast(root, what);
+  int64_t expected = 0;
+  std::memcpy(&expected, root.data(), sizeof expected);
+  double differ = value == expected ? 0 : 1;
+  ranks_->sum(&differ, 1, what);
+  check(differ == 0, std::string("the ranks see different ") + what + " (" + std::to_string(int64_t(differ)) +
+                         " rank(s) differ from rank 0's " + std::to_string(expected) +
+                         "): every rank must read the same cache and model");
 }
 
 }  // namespace casg::train

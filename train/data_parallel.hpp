@@ -46,6 +46,10 @@ class DataParallel {
                                                     const std::vector<const Tensor*>& summed) const;
   // Host values summed over the ranks, in place (validation sums).
   void sum(std::vector<double>& values, const char* what) const;
+  // Fails on every rank unless every rank has rank 0's `value`, naming `what`: ranks that read
+  // different caches or models would otherwise train apart, or wait for each other at different
+  // steps.
+  void check_same(int64_t value, const char* what) const;
 
   // Floats per reduction call: large enough that latency does not count, small enough that
   // MPI's temporary copies stay a few tens of MB.

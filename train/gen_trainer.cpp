@@ -73,6 +73,8 @@ class GenTrainer : public Trainer {
     if (ac.decay_every <= 0)
       ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
     adam_ = Adam(ac);
+    dp_.check_same(int64_t(train_windows_.size()), "training windows");
+    dp_.check_same(tr_.params().numel(), "trained parameters");
     make_loss_weights();
     // The feedback's affine map over the pose columns (feedback_pose).
     std::vector<float> fs(size_t(gen_.Dp)), fc(size_t(gen_.Dp));

@@ -79,6 +79,8 @@ class SemTrainer : public Trainer {
     if (ac.decay_every <= 0)
       ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
     adam_ = Adam(ac);
+    dp_.check_same(int64_t(train_windows_.size()), "training windows");
+    dp_.check_same(tr_.params().numel(), "trained parameters");
   }
 
   const char* stage() const override { return "sem"; }

@@ -35,7 +35,7 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--iterations", a.iterations, "Stop after N iterations (in all, resumed ones included)");
   cmd->add_option("--minutes", a.minutes, "Stop after M minutes of this run");
   cmd->add_option("--device", a.device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd->add_option("--batch", a.t.batch, "Windows per batch");
+  cmd->add_option("--batch", a.t.batch, "Windows per batch (under mpirun: per rank)");
   cmd->add_option("--window", a.t.window, "Frames per window (sem: the model's sem.window)");
   cmd->add_option("--stride", a.t.stride, "Frames between window starts (default window / 4)");
   cmd->add_option("--seed", a.t.seed, "Shuffling / noise seed");

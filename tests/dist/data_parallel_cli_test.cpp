@@ -32,8 +32,9 @@ namespace {
 // In the sanitizer build, without LeakSanitizer for the ranks: Open MPI's plugins allocate and
 // are unloaded at MPI_Finalize, so their leaks have no module to be suppressed by
 // (tools/lsan.supp); AddressSanitizer's other checks stay on.
-const std::string kRanks = "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 " + std::string(CASG_MPIEXEC) +
-                           " --allow-run-as-root --oversubscribe -np 2 ";
+const std::string kMpirun = "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 " + std::string(CASG_MPIEXEC) +
+                            " --allow-run-as-root --oversubscribe ";
+const std::string kRanks = kMpirun + "-np 2 ";
 
 CliRun run_on_two_ranks(const std::string& args) { return run_command(kRanks + CASG_BINARY + " " + args); }
 
@@ -179,6 +180,18 @@ TEST_F(DataParallelCli, ResumesOnAnotherNumberOfRanks) {
   expect_same_logs(dir_ / "gen_whole/train-gen.jsonl", dir_ / "gen_halves/train-gen.jsonl", 4);
 }
 
+// --minutes: rank 0's clock decides for both, so they stop after the same step (ranks stopping
+// apart would leave one waiting in a collective until the timeout ended the job).
+TEST_F(DataParallelCli, ATimeLimitStopsEveryRankAtTheSameStep) {
+  const CliRun r = run_on_two_ranks("train sem --out " + path("timed") + " --cache " + path("cache") +
+                                    " --device cpu --batch 8 --minutes 0.03 --rank-timeout 20 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto lines = train_lines(dir_ / "timed/train-sem.jsonl");
+  ASSERT_FALSE(lines.empty());
+  EXPECT_NE(r.output.find("stage sem, " + std::to_string(lines.back()["iter"].get<int>()) + " iterations"), std::string::npos)
+      << r.output;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -235,6 +248,20 @@ TEST_F(DataParallelCli, AKilledTrainingRankEndsTheJob) {
   if (seconds_since(t0) >= 60) kill(job, SIGKILL), waitpid(job, &st, 0);
   EXPECT_LT(seconds_since(t0), 60.0) << "the job went on without rank 1";
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) != 0);
+}
+
+// Ranks that read different caches (a copy that differs between machines) stop at the start,
+// rather than train apart or wait for each other at different steps.
+TEST_F(DataParallelCli, RanksWithDifferentCachesStop) {
+  CliRun r = run_casg("data prepare --data " + path("data") + " --out " + path("cache_other") +
+                      " --val-seconds 1.2 --device cpu --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string train = std::string(CASG_BINARY) + " train sem --out " + path("apart") + " --device cpu --iterations 2 --quiet --cache ";
+  r = run_command(kMpirun + "-np 1 " + train + path("cache") + " : -np 1 " + train + path("cache_other"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("the ranks see different training windows (1 rank(s) differ from rank 0's "), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "apart/train-sem.jsonl"));
 }
 
 TEST_F(DataParallelCli, OnlyTrainRunsOnSeveralRanks) {
