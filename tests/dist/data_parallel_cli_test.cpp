@@ -113,9 +113,10 @@ void expect_same_logs(const fs::path& one, const fs::path& two, int iterations) 
   ASSERT_EQ(b.size(), size_t(iterations));
   for (size_t i = 0; i < a.size(); ++i)
     for (const auto& [k, v] : a[i].items())
-      if (v.is_number_float())
+      if (v.is_number_float()) {
         EXPECT_NEAR(v.get<double>(), b[i][k].get<double>(), 1e-4 * (1 + std::abs(v.get<double>())))
             << k << " at iteration " << i + 1;
+      }
 }
 
 TEST_F(DataParallelCli, SemOnTwoRanksIsOneRankOfTwiceTheBatch) {
@@ -203,11 +204,12 @@ TEST_F(DataParallelCli, ARankThatHangsOrDiesEndsTheJob) {
     EXPECT_NE(r.status, 0) << mode << ": " << r.output;
     EXPECT_EQ(r.output.find("should not have"), std::string::npos) << r.output;
     EXPECT_LT(seconds_since(t0), 30.0) << mode << ": the job waited for the rank's minute";
-    if (std::string(mode) == "stall")  // rank 0's own timeout ended it, and said why
+    if (std::string(mode) == "stall") {  // rank 0's own timeout ended it, and said why
       EXPECT_NE(r.output.find("casg: error (rank 0 of 2): no answer from the other ranks for 2 s while waiting for "
                               "rank 1's value"),
                 std::string::npos)
           << r.output;
+    }
   }
 }
 

@@ -136,7 +136,9 @@ TEST(Memory, SeveralWritesRideInOneSubmission) {
     const auto va = test::random_vector(1, 2), vb = test::random_vector(97, 3), vc = test::random_vector(4099, 4);
     scale(ctx, b, 2, 1, b);  // pending work on b, which the write must follow
     ctx.write({{&a, va.data()}, {&b, vb.data()}, {&c, vc.data()}});
-    if (!ctx.is_cpu()) EXPECT_EQ(ctx.submitted(), before + 1);
+    if (!ctx.is_cpu()) {
+      EXPECT_EQ(ctx.submitted(), before + 1);
+    }
     const auto r = ctx.read({&a, &b, &c});
     EXPECT_EQ(r[0], va);
     EXPECT_EQ(r[1], vb);
