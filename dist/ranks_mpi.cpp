@@ -23,13 +23,12 @@ bool mpi_running() {
   return started && !finished;
 }
 
-// Largest element count one MPI call takes (an int).
+// Elements one MPI call is given at most: its counts are ints, and a count near INT_MAX overflows
+// byte sizes inside some MPI implementations.
 constexpr size_t kMaxCount = size_t(std::numeric_limits<int>::max()) / 16;
 
-}  // namespace
-
 // Completes `request`, or ends the job when the other ranks do not answer within the timeout.
-static void wait_for(Ranks& r, MPI_Request& request, const char* what) {
+void wait_for(Ranks& r, MPI_Request& request, const char* what) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(r.timeout());
   for (uint64_t polls = 0;; ++polls) {
     int done = 0;
@@ -43,6 +42,18 @@ static void wait_for(Ranks& r, MPI_Request& request, const char* what) {
               what + " (a rank died or hangs; --rank-timeout sets the wait)");
   }
 }
+
+template <class T>
+void sum_as(Ranks& r, T* values, size_t n, MPI_Datatype type, const char* what) {
+  for (size_t at = 0; at < n; at += kMaxCount) {
+    MPI_Request request;
+    MPI_Iallreduce(MPI_IN_PLACE, values + at, int(std::min(kMaxCount, n - at)), type, MPI_SUM, MPI_COMM_WORLD,
+                   &request);
+    wait_for(r, request, what);
+  }
+}
+
+}  // namespace
 
 Session::Session(int& argc, char**& argv) {
   Ranks& r = Ranks::world();
@@ -66,15 +77,6 @@ Session::~Session() {
   if (Ranks::world().started_ && mpi_running()) MPI_Finalize();
 }
 
-template <class T>
-static void sum_as(Ranks& r, T* values, size_t n, MPI_Datatype type, const char* what) {
-  for (size_t at = 0; at < n; at += kMaxCount) {
-    MPI_Request request;
-    MPI_Iallreduce(MPI_IN_PLACE, values + at, int(std::min(kMaxCount, n - at)), type, MPI_SUM, MPI_COMM_WORLD,
-                   &request);
-    wait_for(r, request, what);
-  }
-}
 
 void Ranks::sum(float* values, size_t n, const char* what) {
   if (single()) return;
