@@ -20,7 +20,6 @@ std::vector<std::vector<float>> DataParallel::average_gradients(Context& ctx, Pa
   for (const Param& p : params.params()) reads.push_back(&p.grad);
   reads.insert(reads.end(), summed.begin(), summed.end());
   std::vector<std::vector<float>> host = ctx.read(reads);
-  if (single()) return {host.begin() + int64_t(params.params().size()), host.end()};
   // One flat buffer: the reduction's buckets do not follow the tensors' edges.
   size_t n = 0;
   for (const auto& h : host) n += h.size();

@@ -38,7 +38,8 @@ class DataParallel {
     return std::vector<T>(all.begin() + int64_t(b), all.begin() + int64_t(e));
   }
 
-  // Every gradient of `params` summed over the ranks and divided by their number, on the device;
+  // Every gradient of `params` summed over the ranks and divided by their number, on the device
+  // (the trainers call it with several ranks only: on one it would be a round trip for nothing);
   // the tensors in `summed` (loss values, code counts) are read in the same submission, summed
   // over the ranks (not divided) and returned as host values. One read, the reduction in
   // buckets of kBucketFloats, one write back.

@@ -156,15 +156,15 @@ class SemTrainer : public Trainer {
     return finish_step(f, vql, sums, int64_t(global.size()));
   }
 
-  // The optimizer step, the dead codes and the terms; `sums` (loss | vql) the ranks' values, or
-  // empty on one rank, where they are read with the step's submission.
+  // The optimizer step, the dead codes and the terms; `sums` (loss | vql | counts) the ranks'
+  // values, or empty on one rank, where they are read with the step's submission.
   Terms finish_step(Fwd& f, const Tensor& vql, const std::vector<std::vector<float>>& sums, int64_t global_batch = 0) {
     Tensor clip = adam_.step(ctx_, tr_.params());
     tr_.refresh(ctx_);
     ctx_.run();
     if (vq_cfg_.dead_after > 0)
       reseeded_ += sums.empty() ? vq_reseed_dead(ctx_, vq_cfg_, vq_state_, w_.codebook, f.s.latent)
-                                : reseed_over_ranks(f, global_batch);
+                                : reseed_over_ranks(f, global_batch, sums[2]);
     usage_ = vq_usage(ctx_, vq_state_);
     ++iteration_;
     std::vector<const Tensor*> reads;
@@ -178,12 +178,12 @@ class SemTrainer : public Trainer {
     return t;
   }
 
-  // vq_reseed_dead over the global batch: the picks from its counts (vq_state_.counts, summed),
-  // each picked row (latent rows are s · B + b, b the window) sent by the rank whose part holds
-  // its window.
-  int64_t reseed_over_ranks(const Fwd& f, int64_t global_batch) {
+  // vq_reseed_dead over the global batch: the picks from its code counts (summed over the
+  // ranks), each picked row (latent rows are s · B + b, b the window) sent by the rank whose part
+  // holds its window.
+  int64_t reseed_over_ranks(const Fwd& f, int64_t global_batch, const std::vector<float>& counts) {
     const int64_t B = f.x.shape()[1], S = f.s.S, D = w_.D;
-    std::vector<VqReseed> picks = vq_pick_dead(vq_cfg_, vq_state_, ctx_.read(vq_state_.counts), S * global_batch);
+    std::vector<VqReseed> picks = vq_pick_dead(vq_cfg_, vq_state_, counts, S * global_batch);
     if (picks.empty()) return 0;
     const int64_t first = int64_t(dp_.part(size_t(global_batch)).first);
     const std::vector<float> latent = ctx_.read(f.s.latent);

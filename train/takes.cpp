@@ -142,15 +142,20 @@ TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors)
       t.motion = b;
       t.name = b.stem().string();
       t.speaker = id;
-      t.wav = fs::path(b).replace_extension(".wav");
-      if (!fs::exists(t.wav)) {
+      // The take's file of that extension, or empty when it has none.
+      const auto beside = [&](const char* ext) {
+        const fs::path f = fs::path(b).replace_extension(ext);
+        return fs::exists(f) ? f : fs::path();
+      };
+      t.wav = beside(".wav");
+      if (t.wav.empty()) {
         errors.push_back(b.string() + ": no matching .wav (skipped)");
         continue;
       }
       // BEAT's X.txt holds semantic labels and X.json the face: only the TextGrid has words.
-      if (fs::exists(fs::path(b).replace_extension(".TextGrid"))) t.transcript = fs::path(b).replace_extension(".TextGrid");
-      if (fs::exists(fs::path(b).replace_extension(".txt"))) t.semantic = fs::path(b).replace_extension(".txt");
-      if (fs::exists(fs::path(b).replace_extension(".csv"))) t.emotion = fs::path(b).replace_extension(".csv");
+      t.transcript = beside(".TextGrid");
+      t.semantic = beside(".txt");
+      t.emotion = beside(".csv");
       if (!list.split.empty()) {
         if (!apply_split_file(split, opt, t, list, errors)) continue;
       } else {
