@@ -174,7 +174,9 @@ RowMatrix stft_power_fft(const RowMatrix& frames, const std::vector<double>& win
     fft.fwd(spec, x);
     for (int k = 0; k < bins; ++k) {
       const float mag2 = std::norm(spec[size_t(k)]);
-      out(t, k) = power == 2.0 ? mag2 : power == 1.0 ? std::sqrt(mag2) : std::pow(mag2, float(power / 2.0));
+      out(t, k) = power == 2.0   ? mag2
+                  : power == 1.0 ? std::sqrt(mag2)
+                                 : std::pow(mag2, float(power / 2.0));
     }
   }
   return out;

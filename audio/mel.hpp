@@ -23,7 +23,7 @@ struct MelParams {
   double sr = 22050;
   int n_fft = 2048;  // any size >= 2, not only powers of two (CASG uses 800)
   int hop = 512;
-  int win = 0;       // 0: win = n_fft; a shorter periodic Hann is zero-padded to n_fft, centred
+  int win = 0;  // 0: win = n_fft; a shorter periodic Hann is zero-padded to n_fft, centred
   bool center = true;
   PadMode pad_mode = PadMode::Constant;  // librosa >= 0.10 default
   int n_mels = 128;
@@ -74,7 +74,8 @@ struct MelPlan {
   MelParams params;
   RowMatrix basis;       // dft_basis(params)
   RowMatrix filterbank;  // mel_filterbank(params)
-  explicit MelPlan(const MelParams& p) : params(p), basis(dft_basis(p)), filterbank(mel_filterbank(p)) {}
+  explicit MelPlan(const MelParams& p)
+      : params(p), basis(dft_basis(p)), filterbank(mel_filterbank(p)) {}
 };
 
 // Steps 1-4: [frames, n_mels] (librosa's output transposed: time-major, as the network reads it).

@@ -30,8 +30,8 @@ void dispatch(Context& ctx, const StftPush& p, const Tensor& src, Tensor& dst, i
               vk::Work work) {
   const uint32_t groups = uint32_t((n + 255) / 256);
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("stft"), {vk::in(src.buffer()), vk::out(dst.buffer())},
-                          p, {gx, gy, 1}, work);
+  ctx.sequence().dispatch(ctx.device().kernel("stft"),
+                          {vk::in(src.buffer()), vk::out(dst.buffer())}, p, {gx, gy, 1}, work);
 }
 
 uint32_t pad_mode_code(PadMode m) {
@@ -48,8 +48,9 @@ void stft_power_rows_cpu(const float* spec, int64_t frames, int64_t bins, int64_
     for (int64_t k = 0; k < bins; ++k) {
       const float re = spec[f * cols + k], im = spec[f * cols + bins + k];
       const float m2 = re * re + im * im;
-      out[f * bins + k] = power == 2.0 ? m2 : power == 1.0 ? std::sqrt(m2)
-                                                            : std::pow(m2, float(power / 2.0));
+      out[f * bins + k] = power == 2.0   ? m2
+                          : power == 1.0 ? std::sqrt(m2)
+                                         : std::pow(m2, float(power / 2.0));
     }
 }
 
@@ -58,8 +59,8 @@ void stft_power_rows_cpu(const float* spec, int64_t frames, int64_t bins, int64_
 MelGpuPlan::MelGpuPlan(Context& ctx, const MelParams& p) : params(p) {
   p.validate();
   const int64_t bins = p.bins(), n_fft = p.n_fft;
-  cols = (2 * bins + 3) / 4 * 4;  // a multiple of 4 lets the GEMM take its vec4 variant
-  const RowMatrix b = dft_basis(p);     // [2*bins, n_fft]
+  cols = (2 * bins + 3) / 4 * 4;           // a multiple of 4 lets the GEMM take its vec4 variant
+  const RowMatrix b = dft_basis(p);        // [2*bins, n_fft]
   const RowMatrix fb = mel_filterbank(p);  // [n_mels, bins]
   std::vector<float> bt(size_t(n_fft * cols), 0.0f), fbt(size_t(bins * p.n_mels));
   for (int64_t r = 0; r < 2 * bins; ++r)
@@ -122,7 +123,8 @@ void mel_spectrogram(Context& ctx, const float* samples, size_t n, const MelGpuP
 }
 
 Tensor mel_spectrogram(Context& ctx, const std::vector<float>& samples, const MelGpuPlan& plan) {
-  Tensor out = ctx.zeros({stft_frame_count(samples.size(), plan.params), int64_t(plan.params.n_mels)});
+  Tensor out =
+      ctx.zeros({stft_frame_count(samples.size(), plan.params), int64_t(plan.params.n_mels)});
   mel_spectrogram(ctx, samples.data(), samples.size(), plan, out);
   return out;
 }
@@ -145,8 +147,8 @@ void power_to_db(Context& ctx, const Tensor& s, Tensor& y, double ref, double am
   dispatch(ctx, push, s, y, s.numel(), {2.0 * double(s.numel()), 8.0 * double(s.numel())});
 }
 
-RowMatrix mel_spectrogram_host(Context& ctx, const std::vector<float>& samples,
-                               const MelParams& p, bool db, double top_db) {
+RowMatrix mel_spectrogram_host(Context& ctx, const std::vector<float>& samples, const MelParams& p,
+                               bool db, double top_db) {
   const MelGpuPlan plan(ctx, p);
   Tensor mel = mel_spectrogram(ctx, samples, plan);
   if (db) {
@@ -157,7 +159,8 @@ RowMatrix mel_spectrogram_host(Context& ctx, const std::vector<float>& samples,
   const std::vector<float> v = ctx.read(mel);
   RowMatrix out(mel.dim(0), mel.dim(1));
   std::copy(v.begin(), v.end(), out.data());
-  if (db && top_db >= 0 && out.size() > 0) out.array() = out.array().max(out.maxCoeff() - float(top_db));
+  if (db && top_db >= 0 && out.size() > 0)
+    out.array() = out.array().max(out.maxCoeff() - float(top_db));
   return out;
 }
 

@@ -18,9 +18,9 @@ namespace casg::audio {
 
 struct MelGpuPlan {
   MelParams params;
-  int64_t cols = 0;    // DFT output columns: re 0..bins-1, im bins..2*bins-1, zero-padded to 4n
-  Tensor basis;        // [n_fft, cols]: dft_basis transposed (B of the GEMM, K-major)
-  Tensor filterbank;   // [bins, n_mels]: mel_filterbank transposed
+  int64_t cols = 0;   // DFT output columns: re 0..bins-1, im bins..2*bins-1, zero-padded to 4n
+  Tensor basis;       // [n_fft, cols]: dft_basis transposed (B of the GEMM, K-major)
+  Tensor filterbank;  // [bins, n_mels]: mel_filterbank transposed
   int64_t block_frames = 1024;
   MelGpuPlan(Context& ctx, const MelParams& p);
 };
@@ -35,8 +35,8 @@ void power_to_db(Context& ctx, const Tensor& s, Tensor& y, double ref = 1.0, dou
 
 // Host result of the whole chain; with db, power_to_db including the top_db floor
 // (top_db < 0: none), matching audio::power_to_db.
-RowMatrix mel_spectrogram_host(Context& ctx, const std::vector<float>& samples,
-                               const MelParams& p, bool db = false, double top_db = 80.0);
+RowMatrix mel_spectrogram_host(Context& ctx, const std::vector<float>& samples, const MelParams& p,
+                               bool db = false, double top_db = 80.0);
 
 namespace detail {
 // The CPU reference of the stft.comp power step: [frames, cols] -> [frames, bins].

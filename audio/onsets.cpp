@@ -40,7 +40,8 @@ StrengthAndRms onset_strength_and_rms(const std::vector<float>& samples, const O
   constexpr int kBlock = 128;
   parallel_for((frames + kBlock - 1) / kBlock, [&](int64_t b) {
     const int first = int(b) * kBlock, count = std::min(kBlock, frames - first);
-    const RowMatrix power = stft_power_fft(frame_signal(samples.data(), samples.size(), mp, first, count), window, 2.0);
+    const RowMatrix power =
+        stft_power_fft(frame_signal(samples.data(), samples.size(), mp, first, count), window, 2.0);
     db.middleRows(first, count).noalias() = power * filterbank.transpose();
     for (int t = 0; t < count; ++t) {
       double sum = 0;

@@ -83,8 +83,13 @@ std::string format_table(const std::vector<Result>& results) {
 std::string to_json(const std::vector<Result>& results) {
   nlohmann::json arr = nlohmann::json::array();
   for (const auto& r : results)
-    arr.push_back({{"name", r.name}, {"shape", r.shape}, {"backend", r.backend}, {"us", r.us},
-                   {"gflops", r.gflops}, {"gbps", r.gbps}, {"of_copy", of_copy(results, r)},
+    arr.push_back({{"name", r.name},
+                   {"shape", r.shape},
+                   {"backend", r.backend},
+                   {"us", r.us},
+                   {"gflops", r.gflops},
+                   {"gbps", r.gbps},
+                   {"of_copy", of_copy(results, r)},
                    {"variant", r.variant}});
   return arr.dump(2) + "\n";
 }

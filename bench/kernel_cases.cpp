@@ -17,7 +17,8 @@ namespace {
 
 std::vector<float> filled(int64_t n, float seed) {
   std::vector<float> v(static_cast<size_t>(n));
-  for (int64_t i = 0; i < n; ++i) v[i] = static_cast<float>((i * 2654435761u) % 1000) * 1e-3f - 0.5f + seed;
+  for (int64_t i = 0; i < n; ++i)
+    v[i] = static_cast<float>((i * 2654435761u) % 1000) * 1e-3f - 0.5f + seed;
   return v;
 }
 
@@ -67,7 +68,8 @@ Case gemv_packed_case(const char* name, int64_t M, int64_t N, int64_t K, WeightF
   c.bytes = per_weight * N * K + 4.0 * (M * K + M * N);
   c.setup = [=](Context& ctx) -> std::function<void()> {
     const auto w = filled(N * K, 0.1f);
-    auto packed = std::make_shared<PackedMatrix>(pack_matrix(ctx, quantize(w.data(), N, K, format)));
+    auto packed =
+        std::make_shared<PackedMatrix>(pack_matrix(ctx, quantize(w.data(), N, K, format)));
     Tensor a = ctx.from({M, K}, filled(M * K, 0)), out = ctx.zeros({M, N});
     const GemmArgs g{.M = M, .N = N, .K = K};
     return [&ctx, a, packed, out, g]() mutable { gemv_packed(ctx, a, *packed, Tensor(), out, g); };
@@ -84,7 +86,8 @@ Case conv1d_case(int64_t C, int64_t K, int64_t T) {
   c.flops = 2.0 * C * C * K * T;
   c.bytes = 4.0 * (2 * C * T + C * C * K);
   c.setup = [=](Context& ctx) -> std::function<void()> {
-    Tensor x = ctx.from({1, C, T}, filled(C * T, 0)), w = ctx.from({C, C, K}, filled(C * C * K, 0.2f));
+    Tensor x = ctx.from({1, C, T}, filled(C * T, 0)),
+           w = ctx.from({C, C, K}, filled(C * C * K, 0.2f));
     Tensor bias = ctx.from({C}, filled(C, 0.1f)), y = ctx.zeros({1, C, T});
     const Conv1dArgs a{.pad_left = K / 2, .pad_right = K / 2, .padding = Padding::replicate};
     return [&ctx, x, w, bias, y, a]() mutable { conv1d_forward(ctx, x, w, bias, y, a); };
@@ -117,7 +120,7 @@ Case attention_case(int64_t heads, int64_t dim, int64_t T) {
 Case attention_gemm_case(int64_t heads, int64_t dim, int64_t T) {
   Case c = attention_case(heads, dim, T);
   c.name = "attention_gemm";
-  c.variant = nullptr;  // the GEMMs' variants, not attention.comp's tile
+  c.variant = nullptr;                 // the GEMMs' variants, not attention.comp's tile
   c.bytes += 4.0 * 2 * heads * T * T;  // the score matrix, written and read back
   c.setup = [=](Context& ctx) -> std::function<void()> {
     const int64_t E = heads * dim;
@@ -195,8 +198,8 @@ Force set_gemm(GemmVariant g) {
 std::vector<Case> kernel_cases() {
   return {
       gemm_case("gemm", 1024, 1024, 1024),
-      gemm_case("gemm", 256, 3072, 2286),  // the GRU input projection over 256 frames
-      gemm_case("gemv", 1, 3072, 1024, true),    // one GRU recurrent step at batch 1
+      gemm_case("gemm", 256, 3072, 2286),      // the GRU input projection over 256 frames
+      gemm_case("gemv", 1, 3072, 1024, true),  // one GRU recurrent step at batch 1
       gemv_packed_case("gemv_f16", 1, 3072, 1024, WeightFormat::f16),
       gemv_packed_case("gemv_q8", 1, 3072, 1024, WeightFormat::q8),
       // both GEMM variants, whatever the device's default (kernels/gemm.hpp)

@@ -63,19 +63,24 @@ casg_status casg_device_count(int* count) {
   });
 }
 
-casg_status casg_init(const char* model_dir, const casg_context_params* params, casg_context** out) {
+casg_status casg_init(const char* model_dir, const casg_context_params* params,
+                      casg_context** out) {
   if (out) *out = nullptr;
   return guarded([&] {
     require_arg(out, "casg_init", "out");
     require_arg(model_dir, "casg_init", "model_dir");
     const casg_context_params p = params ? *params : casg_default_context_params();
-    require(p.backend == CASG_BACKEND_VULKAN || p.backend == CASG_BACKEND_CPU, CASG_ERROR_INVALID_ARGUMENT,
+    require(p.backend == CASG_BACKEND_VULKAN || p.backend == CASG_BACKEND_CPU,
+            CASG_ERROR_INVALID_ARGUMENT,
             "casg_init: params->backend is " + std::to_string(int(p.backend)) +
                 " (CASG_BACKEND_VULKAN = 0 or CASG_BACKEND_CPU = 1)");
     require(p.device_index >= -1, CASG_ERROR_INVALID_ARGUMENT,
-            "casg_init: params->device_index is " + std::to_string(p.device_index) + " (an index, or -1)");
-    require(fs::exists(model_dir), CASG_ERROR_NOT_FOUND, std::string(model_dir) + ": no such model directory");
-    model::CasgModel m = as_status(CASG_ERROR_BAD_MODEL, [&] { return model::load_model(model_dir); });
+            "casg_init: params->device_index is " + std::to_string(p.device_index) +
+                " (an index, or -1)");
+    require(fs::exists(model_dir), CASG_ERROR_NOT_FOUND,
+            std::string(model_dir) + ": no such model directory");
+    model::CasgModel m =
+        as_status(CASG_ERROR_BAD_MODEL, [&] { return model::load_model(model_dir); });
     // Held until every Vulkan object made here, or left behind by a failure, is released.
     std::optional<std::lock_guard<std::recursive_mutex>> lock;
     if (p.backend == CASG_BACKEND_VULKAN) lock.emplace(vulkan_lock());
@@ -83,7 +88,8 @@ casg_status casg_init(const char* model_dir, const casg_context_params* params, 
     auto c = std::make_unique<casg_context>();
     c->state = make_model_state(std::move(m), ctx);
     ModelState& s = *c->state;
-    s.wavlm = as_status(CASG_ERROR_BAD_MODEL, [&] { return model::load_wavlm_branch(s.ctx, s.model); });
+    s.wavlm =
+        as_status(CASG_ERROR_BAD_MODEL, [&] { return model::load_wavlm_branch(s.ctx, s.model); });
     *out = c.release();
   });
 }
@@ -113,7 +119,8 @@ casg_status casg_frames_for_samples(const casg_context* ctx, size_t n_samples, s
   });
 }
 
-casg_status casg_decode_audio(const casg_context* ctx, const char* path, float** samples, size_t* n_samples) {
+casg_status casg_decode_audio(const casg_context* ctx, const char* path, float** samples,
+                              size_t* n_samples) {
   if (samples) *samples = nullptr;
   if (n_samples) *n_samples = 0;
   return guarded([&] {

@@ -20,14 +20,17 @@ size_t frames_needed(const ModelState& s, size_t n_samples) {
 }
 
 void copy_frames(const model::GeneratedMotion& g, size_t expected, float* out) {
-  check(size_t(g.frames) == expected, "generate: " + std::to_string(g.frames) + " frames generated, " +
-                                          std::to_string(expected) + " expected");
+  check(size_t(g.frames) == expected, "generate: " + std::to_string(g.frames) +
+                                          " frames generated, " + std::to_string(expected) +
+                                          " expected");
   std::memcpy(out, g.rows.data(), g.rows.size() * sizeof(float));
 }
 
-motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_t n_frames, const char* fn) {
+motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_t n_frames,
+                             const char* fn) {
   require_arg(ctx, fn, "ctx");
-  require(frames || n_frames == 0, CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": frames is NULL");
+  require(frames || n_frames == 0, CASG_ERROR_INVALID_ARGUMENT,
+          std::string(fn) + ": frames is NULL");
   const model::CasgModel& m = ctx->state->model;
   model::GeneratedMotion g;
   g.frames = int64_t(n_frames);
@@ -37,7 +40,8 @@ motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_
 
 char* malloc_string(const std::string& s) {
   char* p = static_cast<char*>(std::malloc(s.size() + 1));
-  require(p != nullptr, CASG_ERROR_OUT_OF_MEMORY, "no memory for " + std::to_string(s.size()) + " bytes of BVH");
+  require(p != nullptr, CASG_ERROR_OUT_OF_MEMORY,
+          "no memory for " + std::to_string(s.size()) + " bytes of BVH");
   std::memcpy(p, s.c_str(), s.size() + 1);
   return p;
 }
@@ -46,8 +50,9 @@ char* malloc_string(const std::string& s) {
 
 extern "C" {
 
-casg_status casg_generate(casg_context* ctx, const float* samples, size_t n_samples, const casg_options* options,
-                          float* frames, size_t max_frames, size_t* n_frames) {
+casg_status casg_generate(casg_context* ctx, const float* samples, size_t n_samples,
+                          const casg_options* options, float* frames, size_t max_frames,
+                          size_t* n_frames) {
   return guarded([&] {
     require_arg(ctx, "casg_generate", "ctx");
     require_arg(n_frames, "casg_generate", "n_frames");
@@ -63,7 +68,8 @@ casg_status casg_generate(casg_context* ctx, const float* samples, size_t n_samp
     check_pcm(s, samples, n_samples, "casg_generate: samples", true);
     const auto style = load_style(s, options ? options->style_bvh : nullptr);
     CallLock lock(ctx->mutex, s.ctx.backend());
-    const std::vector<model::GenerateInput> in{{model_pcm(s, samples, n_samples), style.get(), "samples"}};
+    const std::vector<model::GenerateInput> in{
+        {model_pcm(s, samples, n_samples), style.get(), "samples"}};
     const auto out = model::generate(s.ctx, s.packed, in, opt);
     copy_frames(out[0], *n_frames, frames);
   });
@@ -81,8 +87,8 @@ casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* items, size_
       items[i].n_frames = frames_needed(s, items[i].n_samples);
       if (items[i].max_frames < items[i].n_frames && too_small.empty())
         too_small = "casg_generate_batch: items[" + std::to_string(i) + "].frames holds " +
-                    std::to_string(items[i].max_frames) + " frames, " + std::to_string(items[i].n_frames) +
-                    " needed";
+                    std::to_string(items[i].max_frames) + " frames, " +
+                    std::to_string(items[i].n_frames) + " needed";
     }
     require(too_small.empty(), CASG_ERROR_BUFFER_TOO_SMALL, too_small);
     model::GenerateOptions opt = generate_options(options, "casg_generate_batch");
@@ -107,15 +113,18 @@ casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* items, size_
   });
 }
 
-casg_status casg_frames_to_bvh(const casg_context* ctx, const float* frames, size_t n_frames, char** bvh) {
+casg_status casg_frames_to_bvh(const casg_context* ctx, const float* frames, size_t n_frames,
+                               char** bvh) {
   if (bvh) *bvh = nullptr;
   return guarded([&] {
     require_arg(bvh, "casg_frames_to_bvh", "bvh");
-    *bvh = malloc_string(motion::format_bvh(frames_motion(ctx, frames, n_frames, "casg_frames_to_bvh"), 6));
+    *bvh = malloc_string(
+        motion::format_bvh(frames_motion(ctx, frames, n_frames, "casg_frames_to_bvh"), 6));
   });
 }
 
-casg_status casg_write_bvh(const casg_context* ctx, const float* frames, size_t n_frames, const char* path) {
+casg_status casg_write_bvh(const casg_context* ctx, const float* frames, size_t n_frames,
+                           const char* path) {
   return guarded([&] {
     require_arg(path, "casg_write_bvh", "path");
     const motion::Motion m = frames_motion(ctx, frames, n_frames, "casg_write_bvh");
@@ -123,8 +132,8 @@ casg_status casg_write_bvh(const casg_context* ctx, const float* frames, size_t 
   });
 }
 
-casg_status casg_generate_bvh(casg_context* ctx, const float* samples, size_t n_samples, const casg_options* options,
-                              char** bvh) {
+casg_status casg_generate_bvh(casg_context* ctx, const float* samples, size_t n_samples,
+                              const casg_options* options, char** bvh) {
   if (bvh) *bvh = nullptr;
   return guarded([&] {
     require_arg(ctx, "casg_generate_bvh", "ctx");
@@ -138,7 +147,8 @@ casg_status casg_generate_bvh(casg_context* ctx, const float* samples, size_t n_
     run(nullptr, 0);
     frames.resize(n * size_t(ctx->state->model.config.prediction_dims()));
     run(frames.data(), n);
-    *bvh = malloc_string(motion::format_bvh(frames_motion(ctx, frames.data(), n, "casg_generate_bvh"), 6));
+    *bvh = malloc_string(
+        motion::format_bvh(frames_motion(ctx, frames.data(), n, "casg_generate_bvh"), 6));
   });
 }
 

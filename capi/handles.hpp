@@ -1,7 +1,8 @@
 #pragma once
 // What the C API's opaque handles hold, and the locks that make them safe to share between
 // threads (casg.h "Thread safety"):
-//   ModelState    the loaded model, its weights packed on one backend and its WavLM; shared by a context
+//   ModelState    the loaded model, its weights packed on one backend and its WavLM; shared by a
+//   context
 //                 and the streams begun on it, so either may be freed first
 //   casg_context  a ModelState and the Context generation runs on
 //   casg_stream   its own Context and StreamGenerator on the same ModelState
@@ -25,7 +26,8 @@ namespace casg::capi {
 std::recursive_mutex& vulkan_lock();
 
 struct ModelState {
-  ModelState(model::CasgModel m, const Context& c) : model(std::move(m)), ctx(c), packed(pack_model(ctx, model)) {}
+  ModelState(model::CasgModel m, const Context& c)
+      : model(std::move(m)), ctx(c), packed(pack_model(ctx, model)) {}
   model::CasgModel model;
   Context ctx;  // the context's own: generation runs on it
   model::PackedModel packed;
@@ -55,7 +57,8 @@ struct casg_context {
 };
 
 struct casg_stream {
-  casg_stream(std::shared_ptr<casg::capi::ModelState> s, const casg::Context& c) : state(std::move(s)), ctx(c) {}
+  casg_stream(std::shared_ptr<casg::capi::ModelState> s, const casg::Context& c)
+      : state(std::move(s)), ctx(c) {}
   std::shared_ptr<casg::capi::ModelState> state;
   casg::Context ctx;  // the stream's own: its sequence is not the context's
   std::unique_ptr<casg::model::StreamGenerator> gen;

@@ -18,7 +18,8 @@ model::GenerateOptions generate_options(const casg_options* o, const char* fn) {
   require(d.sem == 0 || d.sem == 1, CASG_ERROR_INVALID_ARGUMENT,
           at + "sem is " + std::to_string(d.sem) + " (0 or 1)");
   require(!std::isnan(d.sem_weight) && d.sem_weight <= 1, CASG_ERROR_INVALID_ARGUMENT,
-          at + "sem_weight is " + std::to_string(d.sem_weight) + " (0-1, or < 0 for the model's sem.weight)");
+          at + "sem_weight is " + std::to_string(d.sem_weight) +
+              " (0-1, or < 0 for the model's sem.weight)");
   model::GenerateOptions g;
   g.seed = d.seed;
   g.temperature = d.temperature;
@@ -29,7 +30,8 @@ model::GenerateOptions generate_options(const casg_options* o, const char* fn) {
 
 std::unique_ptr<motion::Motion> load_style(const ModelState& s, const char* path) {
   if (!path) return nullptr;
-  require(std::filesystem::exists(path), CASG_ERROR_NOT_FOUND, std::string(path) + ": no such style BVH");
+  require(std::filesystem::exists(path), CASG_ERROR_NOT_FOUND,
+          std::string(path) + ": no such style BVH");
   return as_status(CASG_ERROR_BAD_STYLE, [&] {
     auto m = std::make_unique<motion::Motion>(motion::read_bvh(path));
     model::check_same_skeleton(s.model, m->skeleton, path);
@@ -37,18 +39,23 @@ std::unique_ptr<motion::Motion> load_style(const ModelState& s, const char* path
   });
 }
 
-void check_pcm(const ModelState& s, const float* samples, size_t n, const std::string& what, bool whole) {
-  require(samples || n == 0, CASG_ERROR_INVALID_ARGUMENT, what + " is NULL with " + std::to_string(n) + " samples");
+void check_pcm(const ModelState& s, const float* samples, size_t n, const std::string& what,
+               bool whole) {
+  require(samples || n == 0, CASG_ERROR_INVALID_ARGUMENT,
+          what + " is NULL with " + std::to_string(n) + " samples");
   for (size_t i = 0; i < n; ++i)
     require(std::isfinite(samples[i]), CASG_ERROR_INVALID_ARGUMENT,
-            what + "[" + std::to_string(i) + "] is " + std::to_string(samples[i]) + " (PCM must be finite)");
-  if (whole) as_status(CASG_ERROR_BAD_AUDIO, [&] { model::check_audio_length(n, s.model.config, what); });
+            what + "[" + std::to_string(i) + "] is " + std::to_string(samples[i]) +
+                " (PCM must be finite)");
+  if (whole)
+    as_status(CASG_ERROR_BAD_AUDIO, [&] { model::check_audio_length(n, s.model.config, what); });
 }
 
 std::vector<float> model_pcm(const ModelState& s, const float* samples, size_t n) {
   io::Audio a{s.model.config.sample_rate, std::vector<float>(samples, samples + n)};
-  return as_status(CASG_ERROR_BAD_AUDIO,
-                   [&] { return model::prepare_model_audio(std::move(a), s.model.config, "samples").samples; });
+  return as_status(CASG_ERROR_BAD_AUDIO, [&] {
+    return model::prepare_model_audio(std::move(a), s.model.config, "samples").samples;
+  });
 }
 
 }  // namespace casg::capi

@@ -21,7 +21,9 @@ struct Failure : std::exception {
   std::string message;
 };
 
-[[noreturn]] inline void fail_with(casg_status s, const std::string& message) { throw Failure(s, message); }
+[[noreturn]] inline void fail_with(casg_status s, const std::string& message) {
+  throw Failure(s, message);
+}
 
 inline void require(bool ok, casg_status s, const std::string& message) {
   if (!ok) fail_with(s, message);

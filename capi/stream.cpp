@@ -20,7 +20,8 @@ namespace {
 // stream refuses everything after it.
 template <class F>
 void step(casg_stream* s, const char* fn, F&& f) {
-  require(s->failed.empty(), CASG_ERROR_STATE, std::string(fn) + ": the stream failed before (" + s->failed + ")");
+  require(s->failed.empty(), CASG_ERROR_STATE,
+          std::string(fn) + ": the stream failed before (" + s->failed + ")");
   try {
     const model::GeneratedMotion g = f();
     s->queued.insert(s->queued.end(), g.rows.begin(), g.rows.end());
@@ -42,17 +43,20 @@ casg_status casg_stream_begin(casg_context* ctx, const casg_options* options, ca
     const std::shared_ptr<ModelState>& state = ctx->state;
     // StreamGenerator refuses these models too; checked here for the status and the file name.
     require(!state->model.config.has_wavlm(), CASG_ERROR_UNSUPPORTED,
-            state->model.dir.string() + ": the model has a WavLM branch, which needs the whole clip: it cannot stream");
-    require(!state->model.config.loudness_normalize, CASG_ERROR_UNSUPPORTED,
             state->model.dir.string() +
-                ": the model normalises loudness over the whole clip (audio.loudness_normalize), which "
-                "streaming cannot do");
+                ": the model has a WavLM branch, which needs the whole clip: it cannot stream");
+    require(
+        !state->model.config.loudness_normalize, CASG_ERROR_UNSUPPORTED,
+        state->model.dir.string() +
+            ": the model normalises loudness over the whole clip (audio.loudness_normalize), which "
+            "streaming cannot do");
     const model::GenerateOptions opt = generate_options(options, "casg_stream_begin");
     const auto style = load_style(*state, options ? options->style_bvh : nullptr);
     const Backend b = state->ctx.backend();
     std::optional<std::lock_guard<std::recursive_mutex>> lock;
     if (b == Backend::vulkan) lock.emplace(vulkan_lock());
-    auto s = std::make_unique<casg_stream>(state, b == Backend::cpu ? Context::cpu() : Context::vulkan());
+    auto s = std::make_unique<casg_stream>(state,
+                                           b == Backend::cpu ? Context::cpu() : Context::vulkan());
     s->gen = std::make_unique<model::StreamGenerator>(s->ctx, state->packed, opt, style.get());
     *out = s.release();
   });
@@ -69,8 +73,8 @@ casg_status casg_stream_push(casg_stream* stream, const float* samples, size_t n
   });
 }
 
-casg_status casg_stream_push_batch(casg_stream* const* streams, const float* const* samples, const size_t* n_samples,
-                                   size_t n_streams) {
+casg_status casg_stream_push_batch(casg_stream* const* streams, const float* const* samples,
+                                   const size_t* n_samples, size_t n_streams) {
   return guarded([&] {
     const char* fn = "casg_stream_push_batch";
     require(n_streams > 0, CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": n_streams is 0");
@@ -79,11 +83,12 @@ casg_status casg_stream_push_batch(casg_stream* const* streams, const float* con
     require_arg(n_samples, fn, "n_samples");
     std::vector<casg_stream*> order(streams, streams + n_streams);
     for (size_t i = 0; i < n_streams; ++i)
-      require(order[i], CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": streams[" + std::to_string(i) + "] is NULL");
+      require(order[i], CASG_ERROR_INVALID_ARGUMENT,
+              std::string(fn) + ": streams[" + std::to_string(i) + "] is NULL");
     // Locked in address order, so two batches over the same streams cannot deadlock.
     std::sort(order.begin(), order.end());
-    require(std::adjacent_find(order.begin(), order.end()) == order.end(), CASG_ERROR_INVALID_ARGUMENT,
-            std::string(fn) + ": a stream is named twice");
+    require(std::adjacent_find(order.begin(), order.end()) == order.end(),
+            CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": a stream is named twice");
     const Backend b = streams[0]->ctx.backend();
     std::vector<std::unique_lock<std::mutex>> locks;
     for (casg_stream* s : order) locks.emplace_back(s->mutex);
@@ -94,10 +99,12 @@ casg_status casg_stream_push_batch(casg_stream* const* streams, const float* con
     for (size_t i = 0; i < n_streams; ++i) {
       casg_stream* s = streams[i];
       const std::string what = std::string(fn) + ": streams[" + std::to_string(i) + "]";
-      require(s->ctx.backend() == b, CASG_ERROR_INVALID_ARGUMENT, what + " is on another backend than streams[0]");
+      require(s->ctx.backend() == b, CASG_ERROR_INVALID_ARGUMENT,
+              what + " is on another backend than streams[0]");
       require(!s->finished, CASG_ERROR_STATE, what + " is finished");
       require(s->failed.empty(), CASG_ERROR_STATE, what + " failed before (" + s->failed + ")");
-      check_pcm(*s->state, samples[i], n_samples[i], std::string(fn) + ": samples[" + std::to_string(i) + "]", false);
+      check_pcm(*s->state, samples[i], n_samples[i],
+                std::string(fn) + ": samples[" + std::to_string(i) + "]", false);
       gens.push_back(s->gen.get());
       chunks.emplace_back(samples[i], n_samples[i]);
     }
@@ -119,9 +126,12 @@ casg_status casg_stream_finish(casg_stream* stream) {
   return guarded([&] {
     require_arg(stream, "casg_stream_finish", "stream");
     CallLock lock(stream->mutex, stream->ctx.backend());
-    require(!stream->finished, CASG_ERROR_STATE, "casg_stream_finish: the stream is finished already");
-    as_status(CASG_ERROR_BAD_AUDIO,
-              [&] { model::check_audio_length(stream->samples, stream->state->model.config, "casg_stream_finish: the stream"); });
+    require(!stream->finished, CASG_ERROR_STATE,
+            "casg_stream_finish: the stream is finished already");
+    as_status(CASG_ERROR_BAD_AUDIO, [&] {
+      model::check_audio_length(stream->samples, stream->state->model.config,
+                                "casg_stream_finish: the stream");
+    });
     step(stream, "casg_stream_finish", [&] { return stream->gen->finish(); });
     stream->finished = true;
   });
@@ -136,12 +146,14 @@ casg_status casg_stream_pending(const casg_stream* stream, size_t* n_frames) {
   });
 }
 
-casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t max_frames, size_t* n_frames) {
+casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t max_frames,
+                             size_t* n_frames) {
   if (n_frames) *n_frames = 0;
   return guarded([&] {
     require_arg(stream, "casg_stream_pull", "stream");
     require_arg(n_frames, "casg_stream_pull", "n_frames");
-    require(frames || max_frames == 0, CASG_ERROR_INVALID_ARGUMENT, "casg_stream_pull: frames is NULL");
+    require(frames || max_frames == 0, CASG_ERROR_INVALID_ARGUMENT,
+            "casg_stream_pull: frames is NULL");
     std::lock_guard<std::mutex> lock(stream->mutex);
     const size_t D = size_t(stream->state->model.config.prediction_dims());
     const size_t n = std::min(max_frames, stream->queued.size() / D);

@@ -15,7 +15,8 @@ Ranks& Ranks::world() {
 }
 
 void Ranks::set_timeout(double seconds) {
-  check(std::isfinite(seconds) && seconds > 0, "--rank-timeout: must be a positive number of seconds");
+  check(std::isfinite(seconds) && seconds > 0,
+        "--rank-timeout: must be a positive number of seconds");
   timeout_s_ = seconds;
 }
 

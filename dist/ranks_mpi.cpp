@@ -29,7 +29,8 @@ constexpr size_t kMaxCount = size_t(std::numeric_limits<int>::max()) / 16;
 
 // Completes `request`, or ends the job when the other ranks do not answer within the timeout.
 void wait_for(Ranks& r, MPI_Request& request, const char* what) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(r.timeout());
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(r.timeout());
   for (uint64_t polls = 0;; ++polls) {
     int done = 0;
     MPI_Test(&request, &done, MPI_STATUS_IGNORE);
@@ -38,8 +39,9 @@ void wait_for(Ranks& r, MPI_Request& request, const char* what) {
     // core another process on this machine needs.
     sched_yield();
     if (polls % 1024 == 1023 && std::chrono::steady_clock::now() > deadline)
-      r.abort("no answer from the other ranks for " + std::to_string(int(r.timeout())) + " s while waiting for " +
-              what + " (a rank died or hangs; --rank-timeout sets the wait)");
+      r.abort("no answer from the other ranks for " + std::to_string(int(r.timeout())) +
+              " s while waiting for " + what +
+              " (a rank died or hangs; --rank-timeout sets the wait)");
   }
 }
 
@@ -47,8 +49,8 @@ template <class T>
 void sum_as(Ranks& r, T* values, size_t n, MPI_Datatype type, const char* what) {
   for (size_t at = 0; at < n; at += kMaxCount) {
     MPI_Request request;
-    MPI_Iallreduce(MPI_IN_PLACE, values + at, int(std::min(kMaxCount, n - at)), type, MPI_SUM, MPI_COMM_WORLD,
-                   &request);
+    MPI_Iallreduce(MPI_IN_PLACE, values + at, int(std::min(kMaxCount, n - at)), type, MPI_SUM,
+                   MPI_COMM_WORLD, &request);
     wait_for(r, request, what);
   }
 }
@@ -77,7 +79,6 @@ Session::~Session() {
   if (Ranks::world().started_ && mpi_running()) MPI_Finalize();
 }
 
-
 void Ranks::sum(float* values, size_t n, const char* what) {
   if (single()) return;
   sum_as(*this, values, n, MPI_FLOAT, what);
@@ -98,7 +99,8 @@ void Ranks::broadcast(std::vector<uint8_t>& bytes, const char* what) {
   wait_for(*this, request, what);
   bytes.resize(size_t(n));
   for (size_t at = 0; at < bytes.size(); at += kMaxCount) {
-    MPI_Ibcast(bytes.data() + at, int(std::min(kMaxCount, bytes.size() - at)), MPI_BYTE, 0, MPI_COMM_WORLD, &request);
+    MPI_Ibcast(bytes.data() + at, int(std::min(kMaxCount, bytes.size() - at)), MPI_BYTE, 0,
+               MPI_COMM_WORLD, &request);
     wait_for(*this, request, what);
   }
 }

@@ -12,7 +12,8 @@ Session::Session(int&, char**&) {
     // N copies of one command would write the same files over each other.
     std::fprintf(stderr,
                  "casg: error: started on %d MPI ranks, but this casg was built without MPI "
-                 "(configure with -DCASG_MPI=ON, README \"On several GPUs\")\n", n);
+                 "(configure with -DCASG_MPI=ON, README \"On several GPUs\")\n",
+                 n);
     std::exit(1);
   }
 }

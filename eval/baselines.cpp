@@ -45,7 +45,8 @@ motion::Motion shuffled_blocks(const motion::Motion& ref, double block, uint64_t
 motion::Motion make_baseline(const std::string& kind, const motion::Motion& reference, double delay,
                              double block, uint64_t seed) {
   if (kind == "mean-pose") return mean_pose(reference);
-  if (kind == "reference-delayed") return rolled(reference, int(std::lround(delay * reference.fps())));
+  if (kind == "reference-delayed")
+    return rolled(reference, int(std::lround(delay * reference.fps())));
   if (kind == "random-clip") {
     check(block > 0, "--block must be positive");
     return shuffled_blocks(reference, block, seed);

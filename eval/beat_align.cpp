@@ -9,7 +9,8 @@
 
 namespace casg::eval {
 
-double gahr(const std::vector<double>& motion_beats, const std::vector<double>& onsets, double sigma) {
+double gahr(const std::vector<double>& motion_beats, const std::vector<double>& onsets,
+            double sigma) {
   check(!onsets.empty(), "BeatAlign: no audio onsets in the scored window");
   double sum = 0;
   for (double b : onsets) {
@@ -27,7 +28,8 @@ std::vector<int> relative_minima(const std::vector<double>& x, int order) {
   for (int i = 0; i < n; ++i) {
     bool is_min = true;
     for (int s = 1; s <= order && is_min; ++s)
-      is_min = x[size_t(i)] < x[size_t(std::min(i + s, n - 1))] && x[size_t(i)] < x[size_t(std::max(i - s, 0))];
+      is_min = x[size_t(i)] < x[size_t(std::min(i + s, n - 1))] &&
+               x[size_t(i)] < x[size_t(std::max(i - s, 0))];
     if (is_min) out.push_back(i);
   }
   return out;
@@ -44,10 +46,11 @@ audio::OnsetParams emage_onset_params() {
 
 }  // namespace
 
-std::vector<float> emage_audio_slice(const std::vector<float>& audio16k, int motion_frames, double fps,
-                                     const EmageOptions& o) {
+std::vector<float> emage_audio_slice(const std::vector<float>& audio16k, int motion_frames,
+                                     double fps, const EmageOptions& o) {
   // Python's int(16000 / 30 * n) and int(60 * 16000 / 30), in the same order of operations.
-  const size_t cut = std::min(audio16k.size(), size_t(double(kBeatAudioRate) / fps * motion_frames));
+  const size_t cut =
+      std::min(audio16k.size(), size_t(double(kBeatAudioRate) / fps * motion_frames));
   const size_t offset = size_t(double(o.mask) * kBeatAudioRate / fps);
   const size_t end = std::min(cut, audio16k.size() > offset ? audio16k.size() - offset : 0);
   check(end > offset, "BeatAlign (EMAGE): the audio is shorter than the " +
@@ -62,7 +65,8 @@ std::vector<float> emage_onset_strength(const std::vector<float>& slice) {
 std::vector<double> emage_onsets(const std::vector<float>& audio16k, int motion_frames, double fps,
                                  const EmageOptions& o) {
   const audio::OnsetParams p = emage_onset_params();
-  const std::vector<float> env = emage_onset_strength(emage_audio_slice(audio16k, motion_frames, fps, o));
+  const std::vector<float> env =
+      emage_onset_strength(emage_audio_slice(audio16k, motion_frames, fps, o));
   std::vector<double> times;
   for (int f : audio::onset_detect(env, p.sr, p.hop)) times.push_back(double(f) * p.hop / p.sr);
   return times;
@@ -84,8 +88,8 @@ void check_emage_frames(int frames, const EmageOptions& o) {
 }
 
 EmageScore emage_beat_align(const Track& track, const std::vector<int>& joints,
-                            const std::vector<double>& mean_speed, const std::vector<double>& onsets,
-                            const EmageOptions& o) {
+                            const std::vector<double>& mean_speed,
+                            const std::vector<double>& onsets, const EmageOptions& o) {
   check(mean_speed.size() == joints.size(), "BeatAlign (EMAGE): one mean speed per joint");
   const int n = track.frames;
   check_emage_frames(n, o);
@@ -114,9 +118,10 @@ EmageScore emage_beat_align(const Track& track, const std::vector<int>& joints,
 }
 
 Beat2022Audio beat2022_onsets(const std::vector<float>& audio16k, const Beat2022Options& o) {
-  const size_t a = size_t(o.t_start * kBeatAudioRate), b = std::min(audio16k.size(), size_t(o.t_end * kBeatAudioRate));
-  check(b > a, "BeatAlign (BEAT 2022): the audio is no longer than the " + std::to_string(int(o.t_start)) +
-                   " s its protocol skips");
+  const size_t a = size_t(o.t_start * kBeatAudioRate),
+               b = std::min(audio16k.size(), size_t(o.t_end * kBeatAudioRate));
+  check(b > a, "BeatAlign (BEAT 2022): the audio is no longer than the " +
+                   std::to_string(int(o.t_start)) + " s its protocol skips");
   const std::vector<float> slice(audio16k.begin() + long(a), audio16k.begin() + long(b));
   audio::OnsetParams p;
   p.sr = kBeatAudioRate;
@@ -128,13 +133,15 @@ Beat2022Audio beat2022_onsets(const std::vector<float>& audio16k, const Beat2022
   r.envelope = std::move(sr.envelope);
   r.onset_raw = audio::onset_detect(r.envelope, 22050, p.hop);  // sr not passed upstream
   r.onset_bt = audio::onset_backtrack(r.onset_raw, sr.rms);
-  for (int f : r.onset_bt) r.times.push_back(double(f) * p.hop / 22050.0);  // frames_to_time defaults
+  for (int f : r.onset_bt)
+    r.times.push_back(double(f) * p.hop / 22050.0);  // frames_to_time defaults
   return r;
 }
 
 std::string channel_joint(const motion::Skeleton& skeleton, int channel) {
   for (const auto& j : skeleton.joints)
-    if (j.first_channel <= channel && channel < j.first_channel + int(j.channels.size())) return j.name;
+    if (j.first_channel <= channel && channel < j.first_channel + int(j.channels.size()))
+      return j.name;
   return "";
 }
 
@@ -156,10 +163,12 @@ Beat2022Score beat2022_beat_align(const motion::Motion& motion, const std::vecto
     vel.push_back(std::sqrt((x1[0] - x0[0]) * (x1[0] - x0[0]) + (x1[1] - x0[1]) * (x1[1] - x0[1]) +
                             (x1[2] - x0[2]) * (x1[2] - x0[2])));
   }
-  const size_t a = size_t(o.t_start * o.pose_fps), b = std::min(vel.size(), size_t(o.t_end * o.pose_fps));
-  check(b > a, "BeatAlign (BEAT 2022): the motion is no longer than the " + std::to_string(int(o.t_start)) +
-                   " s its protocol skips");
-  r.minima = relative_minima(std::vector<double>(vel.begin() + long(a), vel.begin() + long(b)), o.order);
+  const size_t a = size_t(o.t_start * o.pose_fps),
+               b = std::min(vel.size(), size_t(o.t_end * o.pose_fps));
+  check(b > a, "BeatAlign (BEAT 2022): the motion is no longer than the " +
+                   std::to_string(int(o.t_start)) + " s its protocol skips");
+  r.minima =
+      relative_minima(std::vector<double>(vel.begin() + long(a), vel.begin() + long(b)), o.order);
   std::vector<double> times;
   for (int m : r.minima) times.push_back(m / o.pose_fps);
   r.score = gahr(times, onsets, kBeatSigma);

@@ -21,7 +21,8 @@ constexpr int kBeatAudioRate = 16000;
 // PantoMatrix's GAHR(a = motion beats, b = audio onsets, sigma), seconds: the mean over the
 // onsets of exp(-d^2 / 2 sigma^2), d the distance from the onset to its nearest motion beat. No
 // motion beats: 0. No onsets: an error (upstream divides by zero).
-double gahr(const std::vector<double>& motion_beats, const std::vector<double>& onsets, double sigma);
+double gahr(const std::vector<double>& motion_beats, const std::vector<double>& onsets,
+            double sigma);
 
 // scipy.signal.argrelextrema(x, np.less, order)[0] (mode 'clip'): i is kept when x[i] is below
 // every x[i +- s], s = 1..order, indices clipped to the ends, so the first and last samples never
@@ -45,8 +46,8 @@ struct EmageOptions {
 std::vector<double> emage_onsets(const std::vector<float>& audio16k, int motion_frames, double fps,
                                  const EmageOptions& o = {});
 // The audio those onsets are detected in, and the onset strength over it (what --plot draws).
-std::vector<float> emage_audio_slice(const std::vector<float>& audio16k, int motion_frames, double fps,
-                                     const EmageOptions& o = {});
+std::vector<float> emage_audio_slice(const std::vector<float>& audio16k, int motion_frames,
+                                     double fps, const EmageOptions& o = {});
 std::vector<float> emage_onset_strength(const std::vector<float>& slice);
 
 struct EmageScore {
@@ -57,8 +58,8 @@ struct EmageScore {
 // `mean_speed[k]`: joint k's mean speed over the reference motion (EMAGE's mmae); a joint whose
 // mean speed is 0 has no beats. Fails when the motion has no more than 2 * mask frames.
 EmageScore emage_beat_align(const Track& track, const std::vector<int>& joints,
-                            const std::vector<double>& mean_speed, const std::vector<double>& onsets,
-                            const EmageOptions& o = {});
+                            const std::vector<double>& mean_speed,
+                            const std::vector<double>& onsets, const EmageOptions& o = {});
 // Fails unless a motion of `frames` frames outlasts the 2 * mask frames the protocol trims.
 void check_emage_frames(int frames, const EmageOptions& o = {});
 // Mean speed of each joint over every frame (the mmae statistic).

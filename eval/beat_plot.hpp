@@ -12,7 +12,7 @@
 namespace casg::eval {
 
 // `joints`: two names among the scored joints (empty: the last two, the hands / wrists).
-motion::Image plot_beats(const ClipInput& clip, const EvalOptions& o, const std::vector<std::string>& joints,
-                         int width = 1400);
+motion::Image plot_beats(const ClipInput& clip, const EvalOptions& o,
+                         const std::vector<std::string>& joints, int width = 1400);
 
 }  // namespace casg::eval

@@ -28,7 +28,8 @@ std::pair<double, double> parse_segment(const std::string& s) {
 
 void check_motion(const motion::Motion& m, const std::string& path, double audio_seconds) {
   check(m.frames >= 2, path + ": the motion has " + std::to_string(m.frames) + " frames");
-  for (double v : m.values) check(std::isfinite(v), path + ": the motion holds a value that is not finite");
+  for (double v : m.values)
+    check(std::isfinite(v), path + ": the motion holds a value that is not finite");
   check(std::abs(m.duration() - audio_seconds) <= kMaxLengthDifference,
         path + ": the motion lasts " + std::to_string(m.duration()) + " s but its audio " +
             std::to_string(audio_seconds) + " s (they may differ by at most 1 s)");
@@ -38,7 +39,8 @@ void check_motion(const motion::Motion& m, const std::string& path, double audio
 
 void check_clip(ClipInput& clip, const std::string& segment) {
   check(!clip.audio.empty(), clip.audio_path + ": no audio samples");
-  for (float v : clip.audio) check(std::isfinite(v), clip.audio_path + ": an audio sample is not finite (NaN or inf)");
+  for (float v : clip.audio)
+    check(std::isfinite(v), clip.audio_path + ": an audio sample is not finite (NaN or inf)");
   const double seconds = double(clip.audio.size()) / kBeatAudioRate;
   check_motion(clip.motion, clip.motion_path, seconds);
   if (clip.reference) check_motion(*clip.reference, clip.reference_path, seconds);
@@ -48,12 +50,13 @@ void check_clip(ClipInput& clip, const std::string& segment) {
     clip.end = length;
   } else {
     std::tie(clip.start, clip.end) = parse_segment(segment);
-    check(clip.end <= length + 1e-9, "--segment " + segment + ": the clip lasts only " + std::to_string(length) + " s");
+    check(clip.end <= length + 1e-9,
+          "--segment " + segment + ": the clip lasts only " + std::to_string(length) + " s");
   }
 }
 
-ClipInput load_clip(const std::string& audio, const std::string& motion, const std::string& reference,
-                    const std::string& segment) {
+ClipInput load_clip(const std::string& audio, const std::string& motion,
+                    const std::string& reference, const std::string& segment) {
   ClipInput clip;
   clip.audio_path = audio;
   clip.motion_path = motion;

@@ -23,8 +23,8 @@ struct ClipInput {
 
 // Decodes the audio (resampled to 16 kHz) and reads the BVHs; `reference` may be empty.
 // segment: "" for the whole clip or "START:END" in seconds.
-ClipInput load_clip(const std::string& audio, const std::string& motion, const std::string& reference,
-                    const std::string& segment);
+ClipInput load_clip(const std::string& audio, const std::string& motion,
+                    const std::string& reference, const std::string& segment);
 // Checks lengths, finiteness and the segment of an assembled clip (load_clip calls it; a
 // baseline motion built in memory goes through it too). Errors name the file at fault.
 void check_clip(ClipInput& clip, const std::string& segment);

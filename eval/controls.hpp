@@ -17,7 +17,7 @@ const std::vector<double>& control_delays();
 using FrameMap = std::vector<int>;
 FrameMap delay_map(int frames, int k);  // np.roll by k: frame t shows t - k (mod frames)
 FrameMap reverse_map(int frames);
-FrameMap still_map(int frames);  // every frame shows frame 0: a motionless clip
+FrameMap still_map(int frames);          // every frame shows frame 0: a motionless clip
 FrameMap range_map(int first, int end);  // frames [first, end)
 
 motion::Motion remap(const motion::Motion& m, const FrameMap& map);

@@ -19,7 +19,8 @@ using nlohmann::json;
 namespace {
 
 // The score of a motion (frame map: identity) and of each of its controls.
-json score_with_controls(const std::function<double(const FrameMap*)>& score, int frames, double fps) {
+json score_with_controls(const std::function<double(const FrameMap*)>& score, int frames,
+                         double fps) {
   json j;
   const double s = score(nullptr);
   j["score"] = s;
@@ -63,12 +64,17 @@ struct Scored {
 const char* const kRoles[] = {"generated", "reference"};
 
 json stats_json(const MotionStats& s) {
-  return {{"speed_cm_s", s.speed}, {"jerk_cm_s3", s.jerk}, {"root_drift_m", s.root_drift},
-          {"frozen_fraction", s.frozen}, {"frozen_longest_s", s.frozen_longest}, {"l1div", s.l1div}};
+  return {{"speed_cm_s", s.speed},
+          {"jerk_cm_s3", s.jerk},
+          {"root_drift_m", s.root_drift},
+          {"frozen_fraction", s.frozen},
+          {"frozen_longest_s", s.frozen_longest},
+          {"l1div", s.l1div}};
 }
 
 // BeatAlign, EMAGE, for each motion against the onsets of its length.
-json emage_json(const std::vector<Scored>& motions, const std::vector<std::vector<double>>& onsets, bool corrected) {
+json emage_json(const std::vector<Scored>& motions, const std::vector<std::vector<double>>& onsets,
+                bool corrected) {
   EmageOptions eo;
   eo.corrected = corrected;
   json j;
@@ -77,7 +83,9 @@ json emage_json(const std::vector<Scored>& motions, const std::vector<std::vecto
     j[kRoles[k]] = blaming(s.path, [&] {
       return score_with_controls(
           [&](const FrameMap* map) {
-            return emage_beat_align(map ? remap(s.track, *map) : s.track, s.joints, s.mean_speed, onsets[k], eo).score;
+            return emage_beat_align(map ? remap(s.track, *map) : s.track, s.joints, s.mean_speed,
+                                    onsets[k], eo)
+                .score;
           },
           s.part.frames, s.part.fps());
     });
@@ -88,10 +96,12 @@ json emage_json(const std::vector<Scored>& motions, const std::vector<std::vecto
 }
 
 // BeatAlign, BEAT 2022: skipped (and said so) on clips no longer than its 10 s lead-in.
-json beat2022_json(const std::vector<Scored>& motions, const std::vector<float>& audio, const std::string& audio_path) {
+json beat2022_json(const std::vector<Scored>& motions, const std::vector<float>& audio,
+                   const std::string& audio_path) {
   const Beat2022Options bo;
   json j;
-  if (double(audio.size()) / kBeatAudioRate <= bo.t_start || motions[0].part.duration() <= bo.t_start + 1) {
+  if (double(audio.size()) / kBeatAudioRate <= bo.t_start ||
+      motions[0].part.duration() <= bo.t_start + 1) {
     j["skipped"] = "the clip is not longer than the 10 s the BEAT 2022 protocol skips";
     return j;
   }
@@ -106,7 +116,9 @@ json beat2022_json(const std::vector<Scored>& motions, const std::vector<float>&
     const Scored& s = motions[k];
     j[kRoles[k]] = blaming(s.path, [&] {
       return score_with_controls(
-          [&](const FrameMap* map) { return beat2022_beat_align(map ? remap(s.part, *map) : s.part, onsets.times, bo).score; },
+          [&](const FrameMap* map) {
+            return beat2022_beat_align(map ? remap(s.part, *map) : s.part, onsets.times, bo).score;
+          },
           s.part.frames, s.part.fps());
     });
     j[kRoles[k]]["joint"] = channel_joint(s.part.skeleton, bo.slot);
@@ -141,7 +153,8 @@ ClipResult evaluate_clip(const ClipInput& clip, const EvalOptions& o) {
   // The motion under test, then the reference. EMAGE's mean speeds come from the whole
   // reference when there is one (EMAGE takes them from its training set), else from the whole
   // motion under test.
-  std::vector<std::pair<const motion::Motion*, std::string>> sources{{&clip.motion, clip.motion_path}};
+  std::vector<std::pair<const motion::Motion*, std::string>> sources{
+      {&clip.motion, clip.motion_path}};
   if (clip.reference) sources.emplace_back(&*clip.reference, clip.reference_path);
   std::vector<Scored> motions;
   for (const auto& [m, path] : sources) {
@@ -149,13 +162,15 @@ ClipResult evaluate_clip(const ClipInput& clip, const EvalOptions& o) {
     Scored s{cut_frames(*m, first, end), {}, path, find_joints(m->skeleton, o.joints, path), {}};
     s.track = track_of(s.part);
     const auto& [norm_motion, norm_path] = sources.back();
-    s.mean_speed = mean_joint_speeds(track_of(*norm_motion), find_joints(norm_motion->skeleton, o.joints, norm_path));
+    s.mean_speed = mean_joint_speeds(track_of(*norm_motion),
+                                     find_joints(norm_motion->skeleton, o.joints, norm_path));
     blaming(path, [&] { check_emage_frames(s.part.frames); });
     motions.push_back(std::move(s));
   }
   r["frames"] = motions[0].part.frames;
   r["fps"] = motions[0].part.fps();
-  for (int j : motions[0].joints) r["joints"].push_back(clip.motion.skeleton.joints[size_t(j)].name);
+  for (int j : motions[0].joints)
+    r["joints"].push_back(clip.motion.skeleton.joints[size_t(j)].name);
 
   const size_t a0 = size_t(std::lround(clip.start * kBeatAudioRate));
   const size_t a1 = std::min(clip.audio.size(), size_t(std::lround(clip.end * kBeatAudioRate)));
@@ -166,7 +181,9 @@ ClipResult evaluate_clip(const ClipInput& clip, const EvalOptions& o) {
   std::vector<std::vector<double>> onsets;
   for (const Scored& s : motions) {
     auto& found = by_length[{s.part.frames, s.part.fps()}];
-    if (found.empty()) found = blaming(clip.audio_path, [&] { return emage_onsets(audio, s.part.frames, s.part.fps()); });
+    if (found.empty())
+      found = blaming(clip.audio_path,
+                      [&] { return emage_onsets(audio, s.part.frames, s.part.fps()); });
     onsets.push_back(found);
   }
   r["beat_align"]["emage"] = emage_json(motions, onsets, false);
@@ -178,14 +195,18 @@ ClipResult evaluate_clip(const ClipInput& clip, const EvalOptions& o) {
   for (size_t k = 0; k < motions.size(); ++k) {
     const Scored& s = motions[k];
     const Track& t = s.track;
-    r["stats"][kRoles[k]] = stats_json(blaming(s.path, [&] { return motion_stats(t, s.joints, o.to_cm); }));
+    r["stats"][kRoles[k]] =
+        stats_json(blaming(s.path, [&] { return motion_stats(t, s.joints, o.to_cm); }));
     if (o.boundary_period > 0) {
       const int first = segment_frames(clip, clip.motion).first;
-      r["stats"][kRoles[k]]["boundary_accel_ratio"] =
-          blaming(s.path, [&] { return boundary_acceleration_ratio(t, s.joints, o.boundary_period, first); });
+      r["stats"][kRoles[k]]["boundary_accel_ratio"] = blaming(s.path, [&] {
+        return boundary_acceleration_ratio(t, s.joints, o.boundary_period, first);
+      });
     }
-    const int window = int(std::lround(o.kinetic_window * t.fps)), stride = int(std::lround(o.kinetic_stride * t.fps));
-    kinetic.push_back(blaming(s.path, [&] { return kinetic_windows(t, s.joints, window, stride, o.to_cm / 100); }));
+    const int window = int(std::lround(o.kinetic_window * t.fps)),
+              stride = int(std::lround(o.kinetic_stride * t.fps));
+    kinetic.push_back(blaming(
+        s.path, [&] { return kinetic_windows(t, s.joints, window, stride, o.to_cm / 100); }));
     if (o.embed) embedded.push_back(o.embed(s.part, 0, s.part.frames, s.path));
   }
   out.kinetic_generated = kinetic[0];
@@ -209,7 +230,8 @@ Eigen::MatrixXd stacked(const std::vector<ClipResult>& clips, Eigen::MatrixXd Cl
   Eigen::MatrixXd out(rows, cols);
   Eigen::Index at = 0;
   for (const auto& c : clips) {
-    check((c.*field).cols() == cols || (c.*field).rows() == 0, "the clips' feature widths differ: score them separately");
+    check((c.*field).cols() == cols || (c.*field).rows() == 0,
+          "the clips' feature widths differ: score them separately");
     out.middleRows(at, (c.*field).rows()) = c.*field;
     at += (c.*field).rows();
   }
@@ -263,11 +285,14 @@ json mean_of(const std::vector<ClipResult>& clips) {
   mean["clips"] = clips.size();
   const bool with_reference = clips[0].kinetic_reference.rows() > 0;
   for (const auto& c : clips)
-    check((c.kinetic_reference.rows() > 0) == with_reference, "either every clip of a list has a reference or none");
+    check((c.kinetic_reference.rows() > 0) == with_reference,
+          "either every clip of a list has a reference or none");
   if (with_reference) {
-    mean["fid_k"] = fid_k_json(stacked(clips, &ClipResult::kinetic_generated), stacked(clips, &ClipResult::kinetic_reference));
+    mean["fid_k"] = fid_k_json(stacked(clips, &ClipResult::kinetic_generated),
+                               stacked(clips, &ClipResult::kinetic_reference));
     if (clips[0].fgd_reference.rows() > 0)
-      mean["fgd"] = frechet_json(stacked(clips, &ClipResult::fgd_generated), stacked(clips, &ClipResult::fgd_reference));
+      mean["fgd"] = frechet_json(stacked(clips, &ClipResult::fgd_generated),
+                                 stacked(clips, &ClipResult::fgd_reference));
   }
   return mean;
 }

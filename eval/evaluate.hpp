@@ -19,7 +19,9 @@ struct EvalOptions {
   int boundary_period = 0;  // frames: also report boundary_acceleration_ratio (0: not)
   // FGD: [windows, latent] features of frames [first, end) of a motion read from `source` (for
   // its errors); empty: no FGD.
-  std::function<Eigen::MatrixXd(const motion::Motion&, int first, int end, const std::string& source)> embed;
+  std::function<Eigen::MatrixXd(const motion::Motion&, int first, int end,
+                                const std::string& source)>
+      embed;
 };
 
 struct ClipResult {

@@ -30,9 +30,7 @@ ExtractorFeatures features_from_name(const std::string& name) {
   fail("extractor features: '" + name + "' is not root+rotations or encoder");
 }
 
-int ExtractorConfig::input_dims() const {
-  return static_cast<int>(input_columns().size());
-}
+int ExtractorConfig::input_dims() const { return static_cast<int>(input_columns().size()); }
 
 std::vector<int> ExtractorConfig::input_columns() const {
   const motion::FeatureLayout l = motion::FeatureLayout::encoder(joints);
@@ -83,7 +81,8 @@ json config_json(const Extractor& e) {
 Extractor from_json(const json& j, const std::string& file) {
   check(j.is_object() && j.value("format", std::string()) == kExtractorDir.format,
         file + ": not an extractor config (\"format\" is not \"" + kExtractorDir.format + "\")");
-  check(j.contains("version") && j["version"] == 1, file + ": unsupported extractor config version");
+  check(j.contains("version") && j["version"] == 1,
+        file + ": unsupported extractor config version");
   Extractor e;
   try {
     ExtractorConfig& c = e.config;
@@ -107,38 +106,44 @@ Extractor from_json(const json& j, const std::string& file) {
     fail(file + ": " + x.what());
   }
   const size_t D = size_t(e.config.input_dims());
-  check(j.contains("input_dims") && j["input_dims"] == D, file + ": input_dims does not match the features of " +
-                                                 std::to_string(e.joints.size()) + " joints");
+  check(j.contains("input_dims") && j["input_dims"] == D,
+        file + ": input_dims does not match the features of " + std::to_string(e.joints.size()) +
+            " joints");
   check(e.mean.size() == D && e.std.size() == D,
         file + ": the normalisation has " + std::to_string(e.mean.size()) + " means and " +
             std::to_string(e.std.size()) + " stds for " + std::to_string(D) + " input features");
-  for (float s : e.std) check(s > 0 && std::isfinite(s), file + ": the normalisation holds a non-positive std");
+  for (float s : e.std)
+    check(s > 0 && std::isfinite(s), file + ": the normalisation holds a non-positive std");
   return e;
 }
 
 std::string extractor_name(const Extractor& e) {
-  return e.dir.empty() ? std::string("the extractor") : "the extractor " + (e.dir / kExtractorDir.marker).string();
+  return e.dir.empty() ? std::string("the extractor")
+                       : "the extractor " + (e.dir / kExtractorDir.marker).string();
 }
 
 // The motion is on the extractor's skeleton, at its frame rate, and [first, end) holds a window.
-void check_motion(const Extractor& e, const motion::Motion& m, int first, int end, const std::string& source) {
+void check_motion(const Extractor& e, const motion::Motion& m, int first, int end,
+                  const std::string& source) {
   const std::string who = extractor_name(e);
   const motion::Skeleton& s = m.skeleton;
-  check(s.size() == int(e.joints.size()), source + ": the skeleton has " + std::to_string(s.size()) + " joints, " +
-                                              who + " was trained on " + std::to_string(e.joints.size()));
+  check(s.size() == int(e.joints.size()), source + ": the skeleton has " +
+                                              std::to_string(s.size()) + " joints, " + who +
+                                              " was trained on " + std::to_string(e.joints.size()));
   for (int j = 0; j < s.size(); ++j)
     check(s.joints[size_t(j)].name == e.joints[size_t(j)],
-          source + ": joint " + std::to_string(j) + " is '" + s.joints[size_t(j)].name + "', " + who +
-              " was trained on a skeleton whose joint " + std::to_string(j) + " is '" + e.joints[size_t(j)] + "'");
+          source + ": joint " + std::to_string(j) + " is '" + s.joints[size_t(j)].name + "', " +
+              who + " was trained on a skeleton whose joint " + std::to_string(j) + " is '" +
+              e.joints[size_t(j)] + "'");
   check(std::abs(m.fps() - e.config.fps) <= motion::kSameRateTolerance * e.config.fps,
-        source + ": the motion is at " + std::to_string(m.fps()) + " fps, " + who + " was trained at " +
-            std::to_string(e.config.fps) + " fps (resample it first)");
+        source + ": the motion is at " + std::to_string(m.fps()) + " fps, " + who +
+            " was trained at " + std::to_string(e.config.fps) + " fps (resample it first)");
   check(first >= 0 && first <= end && end <= m.frames,
-        source + ": frames [" + std::to_string(first) + ", " + std::to_string(end) + ") are outside the motion's " +
-            std::to_string(m.frames));
+        source + ": frames [" + std::to_string(first) + ", " + std::to_string(end) +
+            ") are outside the motion's " + std::to_string(m.frames));
   check(end - first >= e.config.window, source + ": " + std::to_string(end - first) +
-                                            " frames, fewer than one window of " + std::to_string(e.config.window) +
-                                            " frames of " + who);
+                                            " frames, fewer than one window of " +
+                                            std::to_string(e.config.window) + " frames of " + who);
 }
 
 }  // namespace
@@ -161,10 +166,13 @@ void save_extractor(const Extractor& e, const fs::path& dir) {
 }
 
 Extractor load_extractor(const fs::path& dir) {
-  check(fs::is_directory(dir), dir.string() + ": not an extractor directory (from `casg eval train-extractor`)");
+  check(fs::is_directory(dir),
+        dir.string() + ": not an extractor directory (from `casg eval train-extractor`)");
   const fs::path cp = dir / kExtractorDir.marker, wp = dir / "model.safetensors";
   for (const fs::path& p : {cp, wp})
-    check(fs::exists(p), p.string() + ": missing (an extractor directory holds config.json and model.safetensors)");
+    check(
+        fs::exists(p),
+        p.string() + ": missing (an extractor directory holds config.json and model.safetensors)");
   json j;
   try {
     j = json::parse(io::read_file(cp));
@@ -184,12 +192,13 @@ Extractor load_extractor(const fs::path& dir) {
   std::vector<std::string> names;
   for (const model::ParamSpec& s : specs) names.push_back(s.name);
   wf->require(names);
-  for (const model::ParamSpec& s : specs) e.params[s.name] = {s.shape, wf->get_f32(s.name, s.shape)};
+  for (const model::ParamSpec& s : specs)
+    e.params[s.name] = {s.shape, wf->get_f32(s.name, s.shape)};
   return e;
 }
 
-Eigen::MatrixXd embed_motion(const Extractor& e, const motion::Motion& motion, int first, int end, Context& ctx,
-                             const std::string& source) {
+Eigen::MatrixXd embed_motion(const Extractor& e, const motion::Motion& motion, int first, int end,
+                             Context& ctx, const std::string& source) {
   check_motion(e, motion, first, end, source);
   const ExtractorConfig& c = e.config;
   // The whole motion is encoded, as the cache encodes whole takes: the velocities of frame

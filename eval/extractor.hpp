@@ -48,13 +48,13 @@ struct ExtractorConfig {
   int window = 34, stride = 10;  // frames per window, frames between windows (BEAT)
   int channels = 128;            // C: encoder convs C, 2C, 2C, C; Linear 4C, 2C (BEAT 300)
   int latent = 64;               // the embedding's width (BEAT 300)
-  int decoder_channels = 32;     // the decoder's Linear output is viewed as [this, window] (BEAT 37)
+  int decoder_channels = 32;  // the decoder's Linear output is viewed as [this, window] (BEAT 37)
   ExtractorFeatures features = ExtractorFeatures::root_rotations;
   // Of the training data (set by train_extractor from the cache).
   double fps = 30;
   int joints = 0;
 
-  int input_dims() const;                 // the features' width for `joints` joints
+  int input_dims() const;                  // the features' width for `joints` joints
   std::vector<int> input_columns() const;  // their columns in the encoder layout
   // Every length the window runs through is >= 1 and the sizes are positive; fails naming the
   // first that is not.
@@ -62,7 +62,7 @@ struct ExtractorConfig {
 };
 
 struct Extractor {
-  std::filesystem::path dir;        // where it was loaded from (empty: built in memory)
+  std::filesystem::path dir;  // where it was loaded from (empty: built in memory)
   ExtractorConfig config;
   std::vector<std::string> joints;  // the training skeleton's joint names, in file order
   std::vector<float> mean, std;     // per input feature: x_norm = (x - mean) / std
@@ -75,13 +75,13 @@ struct ExtractorTrainOptions {
   int64_t iterations = 0;  // stop after this many; both 0: default_iterations
   double minutes = 0;      // stop after this wall time
   int64_t batch = 32;
-  float lr = 1.2e-4f;                 // BEAT
+  float lr = 1.2e-4f;                  // BEAT
   float beta1 = 0.5f, beta2 = 0.999f;  // BEAT
-  float delta_weight = 0.1f;          // weight of the frame-difference MSE (BEAT 0.1)
+  float delta_weight = 0.1f;           // weight of the frame-difference MSE (BEAT 0.1)
   uint64_t seed = 1;
   std::string device = "cpu";  // "cpu" | "vulkan"
   int64_t val_every = 50;
-  bool verbose = true;  // progress bar on stderr
+  bool verbose = true;     // progress bar on stderr
   bool overwrite = false;  // replace an extractor already at the output directory
   static constexpr int64_t default_iterations = 600;
 };
@@ -94,9 +94,11 @@ struct ExtractorTrainReport {
 
 // Trains on the cache's training windows (train::make_windows, window/stride of the config),
 // validates on its validation windows, and writes DIR as io/output_dir.hpp says (refused before
-// training unless DIR is new or, with options.overwrite, an extractor; whole or not at all). Logs every iteration's loss terms and the
-// validation every val_every to DIR/train-extractor.jsonl (train/loop.cpp's format).
-ExtractorTrainReport train_extractor(const std::filesystem::path& cache_dir, const std::filesystem::path& out_dir,
+// training unless DIR is new or, with options.overwrite, an extractor; whole or not at all). Logs
+// every iteration's loss terms and the validation every val_every to DIR/train-extractor.jsonl
+// (train/loop.cpp's format).
+ExtractorTrainReport train_extractor(const std::filesystem::path& cache_dir,
+                                     const std::filesystem::path& out_dir,
                                      const ExtractorTrainOptions& options);
 
 // Writes config.json and model.safetensors into `dir` (created; each file atomically).
@@ -109,7 +111,7 @@ Extractor load_extractor(const std::filesystem::path& dir);
 // (BEAT's test), on the context's backend. The motion must be on the training skeleton (joint
 // names and count), at the training frame rate, and [first, end) must hold at least one window;
 // otherwise a one-line casg::Error names `source` (the motion's file) and the extractor.
-Eigen::MatrixXd embed_motion(const Extractor& extractor, const motion::Motion& motion, int first, int end,
-                             Context& ctx, const std::string& source = "motion");
+Eigen::MatrixXd embed_motion(const Extractor& extractor, const motion::Motion& motion, int first,
+                             int end, Context& ctx, const std::string& source = "motion");
 
 }  // namespace casg::eval

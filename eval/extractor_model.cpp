@@ -44,8 +44,8 @@ void conv_forward(Context& ctx, const ConvLayer& l, const Tensor& x, ConvTrace& 
 }
 
 // dy (d of the layer's output y) -> dx (null: not wanted) and the layer's gradients (+=).
-void conv_backward(Context& ctx, const ConvLayer& l, const ConvTrace& t, const Tensor& dy, Tensor* dx,
-                   ConvGrads& g) {
+void conv_backward(Context& ctx, const ConvLayer& l, const ConvTrace& t, const Tensor& dy,
+                   Tensor* dx, ConvGrads& g) {
   Tensor dz = dy;
   if (l.spec.leaky) {
     dz = ctx.zeros(dy.shape());
@@ -56,7 +56,8 @@ void conv_backward(Context& ctx, const ConvLayer& l, const ConvTrace& t, const T
 
 // x [B, in] through a chain of Linears (no activation between: BEAT's slope-1 LeakyReLU);
 // records each one's input.
-Tensor linear_chain(Context& ctx, const std::vector<LinearLayer>& fc, Tensor x, std::vector<Tensor>& inputs) {
+Tensor linear_chain(Context& ctx, const std::vector<LinearLayer>& fc, Tensor x,
+                    std::vector<Tensor>& inputs) {
   inputs.clear();
   for (const LinearLayer& l : fc) {
     inputs.push_back(x);
@@ -67,8 +68,9 @@ Tensor linear_chain(Context& ctx, const std::vector<LinearLayer>& fc, Tensor x, 
   return x;
 }
 
-Tensor linear_chain_backward(Context& ctx, const std::vector<LinearLayer>& fc, const std::vector<Tensor>& inputs,
-                             Tensor dy, std::vector<train::Trainable::LinearGrads>& g) {
+Tensor linear_chain_backward(Context& ctx, const std::vector<LinearLayer>& fc,
+                             const std::vector<Tensor>& inputs, Tensor dy,
+                             std::vector<train::Trainable::LinearGrads>& g) {
   for (size_t i = fc.size(); i-- > 0;) {
     Tensor dx = ctx.zeros(inputs[i].shape());
     linear_backward(ctx, dy, inputs[i], fc[i].lw, &dx, &g[i].w_t, &g[i].b);
@@ -77,8 +79,9 @@ Tensor linear_chain_backward(Context& ctx, const std::vector<LinearLayer>& fc, c
   return dy;
 }
 
-Tensor conv_chain_backward(Context& ctx, const std::vector<ConvLayer>& convs, const std::vector<ConvTrace>& t,
-                           Tensor dy, std::vector<ConvGrads>& g, bool want_dx) {
+Tensor conv_chain_backward(Context& ctx, const std::vector<ConvLayer>& convs,
+                           const std::vector<ConvTrace>& t, Tensor dy, std::vector<ConvGrads>& g,
+                           bool want_dx) {
   for (size_t i = convs.size(); i-- > 0;) {
     Tensor dx;
     if (i > 0 || want_dx) {
@@ -103,14 +106,17 @@ void frame_diff(Context& ctx, const Tensor& a, Tensor& d) {
 
 LayerTable extractor_layers(const ExtractorConfig& c) {
   c.validate();
-  const int64_t D = c.input_dims(), C = c.channels, L = c.latent, Cd = c.decoder_channels, W = c.window;
+  const int64_t D = c.input_dims(), C = c.channels, L = c.latent, Cd = c.decoder_channels,
+                W = c.window;
   const int64_t T4 = (W - 8) / 2 + 1 - 2;  // 34 frames: 32, 30, 14, 12
   LayerTable t;
   t.enc_conv = {{"encoder.conv1", D, C, 3, 1, 0, true},
                 {"encoder.conv2", C, 2 * C, 3, 1, 0, true},
                 {"encoder.conv3", 2 * C, 2 * C, 4, 2, 0, true},
                 {"encoder.conv4", 2 * C, C, 3, 1, 0, false}};
-  t.enc_fc = {{"encoder.fc1", C * T4, 4 * C}, {"encoder.fc2", 4 * C, 2 * C}, {"encoder.fc3", 2 * C, L},
+  t.enc_fc = {{"encoder.fc1", C * T4, 4 * C},
+              {"encoder.fc2", 4 * C, 2 * C},
+              {"encoder.fc3", 2 * C, L},
               {"encoder.mu", L, L}};
   t.dec_fc = {{"decoder.fc1", L, 2 * C}, {"decoder.fc2", 2 * C, Cd * W}};
   t.dec_conv = {{"decoder.tconv1", Cd, C, 3, 1, 2, true},
@@ -163,22 +169,23 @@ ExtractorNet pack_extractor(Context& ctx, const ExtractorConfig& c, const model:
     auto it = p.find(name);
     check(it != p.end(), "extractor: no tensor '" + name + "'");
     check(int64_t(it->second.data.size()) == numel,
-          "extractor: '" + name + "' has " + std::to_string(it->second.data.size()) + " values, the config's size is " +
-              std::to_string(numel));
+          "extractor: '" + name + "' has " + std::to_string(it->second.data.size()) +
+              " values, the config's size is " + std::to_string(numel));
     return it->second.data;
   };
   auto convs = [&](const std::vector<ConvSpec>& specs) {
     std::vector<ConvLayer> v;
     for (const ConvSpec& k : specs)
-      v.push_back({k, ctx.from({k.out, k.in, k.kernel}, get(k.name + ".weight", k.out * k.in * k.kernel)),
-                   ctx.from({k.out}, get(k.name + ".bias", k.out))});
+      v.push_back(
+          {k, ctx.from({k.out, k.in, k.kernel}, get(k.name + ".weight", k.out * k.in * k.kernel)),
+           ctx.from({k.out}, get(k.name + ".bias", k.out))});
     return v;
   };
   auto linears = [&](const std::vector<LinearSpec>& specs) {
     std::vector<LinearLayer> v;
     for (const LinearSpec& l : specs)
-      v.push_back({l, pack_linear(ctx, get(l.name + ".weight", l.out * l.in).data(), get(l.name + ".bias", l.out).data(),
-                                  l.out, l.in)});
+      v.push_back({l, pack_linear(ctx, get(l.name + ".weight", l.out * l.in).data(),
+                                  get(l.name + ".bias", l.out).data(), l.out, l.in)});
     return v;
   };
   ExtractorNet n;
@@ -220,7 +227,8 @@ ExtractorGrads register_extractor(Context& ctx, ExtractorNet& n, train::Trainabl
   ExtractorGrads g;
   auto convs = [&](std::vector<ConvLayer>& v, std::vector<ConvGrads>& out) {
     for (ConvLayer& l : v)
-      out.push_back({tr.plain(ctx, l.spec.name + ".weight", l.w), tr.plain(ctx, l.spec.name + ".bias", l.b)});
+      out.push_back(
+          {tr.plain(ctx, l.spec.name + ".weight", l.w), tr.plain(ctx, l.spec.name + ".bias", l.b)});
   };
   auto linears = [&](std::vector<LinearLayer>& v, std::vector<train::Trainable::LinearGrads>& out) {
     for (LinearLayer& l : v) out.push_back(tr.linear(ctx, l.spec.name, l.lw));
@@ -238,11 +246,12 @@ void autoencoder_backward(Context& ctx, const ExtractorNet& n, const Trace& t, c
   Tensor d = conv_chain_backward(ctx, n.dec_conv, t.dec_conv, drecon, g.dec_conv, true);
   d = linear_chain_backward(ctx, n.dec_fc, t.dec_fc_in, d.reshaped({B, n.Cd * n.W}), g.dec_fc);
   d = linear_chain_backward(ctx, n.enc_fc, t.enc_fc_in, d, g.enc_fc);
-  conv_chain_backward(ctx, n.enc_conv, t.enc_conv, d.reshaped(t.enc_conv.back().y.shape()), g.enc_conv, false);
+  conv_chain_backward(ctx, n.enc_conv, t.enc_conv, d.reshaped(t.enc_conv.back().y.shape()),
+                      g.enc_conv, false);
 }
 
-void reconstruction_loss(Context& ctx, const Tensor& recon, const Tensor& x, float delta_weight, Tensor& value,
-                         Tensor* drecon) {
+void reconstruction_loss(Context& ctx, const Tensor& recon, const Tensor& x, float delta_weight,
+                         Tensor& value, Tensor* drecon) {
   train::l1_loss(ctx, recon, x, value, drecon, {1.0f, nullptr, false, 0});
   Shape s = recon.shape();
   s.back() -= 1;
@@ -257,7 +266,8 @@ void reconstruction_loss(Context& ctx, const Tensor& recon, const Tensor& x, flo
   }
 }
 
-void fill_window(const Extractor& e, const std::vector<int>& columns, const float* rows, int64_t Dp, float* out) {
+void fill_window(const Extractor& e, const std::vector<int>& columns, const float* rows, int64_t Dp,
+                 float* out) {
   const int64_t W = e.config.window;
   for (size_t d = 0; d < columns.size(); ++d) {
     const float* src = rows + columns[d];

@@ -94,12 +94,13 @@ void autoencoder_backward(Context& ctx, const ExtractorNet& n, const Trace& t, c
 // BEAT's loss: value[0] = mean |recon - x|, value[1] = delta_weight mean (Δrecon - Δx)² with Δ
 // the difference of consecutive frames (the last axis). drecon (may be null) is overwritten
 // with d(value[0] + value[1]) / d recon.
-void reconstruction_loss(Context& ctx, const Tensor& recon, const Tensor& x, float delta_weight, Tensor& value,
-                         Tensor* drecon);
+void reconstruction_loss(Context& ctx, const Tensor& recon, const Tensor& x, float delta_weight,
+                         Tensor& value, Tensor* drecon);
 
 // One normalised input window [D, W] (row-major, time last) from W consecutive encoder-layout
 // rows of Dp floats starting at `rows`.
-void fill_window(const Extractor& e, const std::vector<int>& columns, const float* rows, int64_t Dp, float* out);
+void fill_window(const Extractor& e, const std::vector<int>& columns, const float* rows, int64_t Dp,
+                 float* out);
 
 // A fresh extractor for the cache: o.config with the cache's frame rate and joints, the joint
 // names of its skeleton.bvh, its input statistics for the chosen columns, weights seeded by o.seed.
@@ -110,7 +111,8 @@ class ExtractorTrainer : public train::Trainer {
  public:
   // e: config (fps and joints of the cache), joints, mean and std set; its params are the
   // starting weights.
-  ExtractorTrainer(Context& ctx, const train::Cache& cache, const Extractor& e, const ExtractorTrainOptions& o);
+  ExtractorTrainer(Context& ctx, const train::Cache& cache, const Extractor& e,
+                   const ExtractorTrainOptions& o);
   ~ExtractorTrainer() override;
   const char* stage() const override { return "extractor"; }
   train::Terms step() override;

@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "core/error.hpp"
-#include "io/output_dir.hpp"
 #include "eval/extractor_model.hpp"
+#include "io/output_dir.hpp"
 #include "motion/bvh.hpp"
 #include "motion/features.hpp"
 #include "train/optimizer.hpp"
@@ -53,13 +53,14 @@ ExtractorTrainer::ExtractorTrainer(Context& ctx, const train::Cache& cache, cons
   State& s = *s_;
   check(o.batch >= 1, "train-extractor: the batch must hold at least one window");
   check(cache.Dp == motion::FeatureLayout::encoder(e.config.joints).dims,
-        cache.dir.string() + ": poses of " + std::to_string(cache.Dp) + " floats, not the encoder layout of " +
-            std::to_string(e.config.joints) + " joints");
+        cache.dir.string() + ": poses of " + std::to_string(cache.Dp) +
+            " floats, not the encoder layout of " + std::to_string(e.config.joints) + " joints");
   s.net = pack_extractor(ctx, e.config, e.params);
   s.g = register_extractor(ctx, s.net, s.tr);
   s.train_w = train::make_windows(cache, e.config.window, e.config.stride, false);
   s.val_w = train::make_windows(cache, e.config.window, e.config.stride, true);
-  check(!s.train_w.empty(), cache.dir.string() + ": no training window of " + std::to_string(e.config.window) +
+  check(!s.train_w.empty(), cache.dir.string() + ": no training window of " +
+                                std::to_string(e.config.window) +
                                 " frames (every training part is shorter)");
   s.sampler = train::WindowSampler(s.train_w, o.seed);
   train::AdamConfig ac;
@@ -72,7 +73,8 @@ ExtractorTrainer::ExtractorTrainer(Context& ctx, const train::Cache& cache, cons
 ExtractorTrainer::~ExtractorTrainer() = default;
 
 void ExtractorTrainer::State::run_pass(const std::vector<train::Window>& ws, bool grads, Pass& p) {
-  const int64_t B = int64_t(ws.size()), D = int64_t(cols.size()), W = e.config.window, Dp = cache.Dp;
+  const int64_t B = int64_t(ws.size()), D = int64_t(cols.size()), W = e.config.window,
+                Dp = cache.Dp;
   std::vector<float> x(size_t(B * D * W));
   for (int64_t b = 0; b < B; ++b) {
     const train::CacheClip& c = cache.clips[size_t(ws[size_t(b)].clip)];
@@ -112,7 +114,8 @@ train::Terms ExtractorTrainer::evaluate(const std::vector<train::Window>& window
   constexpr size_t kBatch = 256;
   double l1 = 0, delta = 0;
   for (size_t i = 0; i < windows.size(); i += kBatch) {
-    const std::vector<train::Window> ws(windows.begin() + long(i), windows.begin() + long(std::min(windows.size(), i + kBatch)));
+    const std::vector<train::Window> ws(
+        windows.begin() + long(i), windows.begin() + long(std::min(windows.size(), i + kBatch)));
     State::Pass p;
     s.run_pass(ws, false, p);
     const std::vector<float> l = s.ctx.read(p.loss);
@@ -129,8 +132,8 @@ train::Terms ExtractorTrainer::validate() {
 
 train::Terms ExtractorTrainer::probe(bool with_grads) {
   State& s = *s_;
-  const std::vector<train::Window> ws(s.train_w.begin(),
-                                      s.train_w.begin() + long(std::min(s.train_w.size(), size_t(s.o.batch))));
+  const std::vector<train::Window> ws(
+      s.train_w.begin(), s.train_w.begin() + long(std::min(s.train_w.size(), size_t(s.o.batch))));
   if (with_grads) s.tr.params().zero_grads(s.ctx);
   State::Pass p;
   s.run_pass(ws, with_grads, p);
@@ -149,7 +152,9 @@ void ExtractorTrainer::load_state(const train::Checkpoint&) {
 }
 
 void ExtractorTrainer::write_back(model::CasgModel&) {
-  fail("train-extractor: an extractor is not a CASG model (its weights are written by train_extractor)");
+  fail(
+      "train-extractor: an extractor is not a CASG model (its weights are written by "
+      "train_extractor)");
 }
 
 const std::vector<train::Window>& ExtractorTrainer::train_windows() const { return s_->train_w; }
@@ -172,13 +177,14 @@ Extractor initial_extractor(const train::Cache& cache, const ExtractorTrainOptio
   }
   const fs::path sk = cache.dir / "skeleton.bvh";
   const motion::Motion m = motion::read_bvh(sk);
-  check(m.skeleton.size() == cache.joints, sk.string() + ": has " + std::to_string(m.skeleton.size()) +
-                                               " joints, the cache's index says " + std::to_string(cache.joints));
+  check(m.skeleton.size() == cache.joints,
+        sk.string() + ": has " + std::to_string(m.skeleton.size()) +
+            " joints, the cache's index says " + std::to_string(cache.joints));
   for (const motion::Joint& j : m.skeleton.joints) e.joints.push_back(j.name);
   // The cache's input statistics (grouped std: docs/EVAL_EXTRACTOR.md says why).
   check(cache.in_stats.dims() == cache.Dp, (cache.dir / "stats_input.json").string() + ": has " +
-                                               std::to_string(cache.in_stats.dims()) + " dims, the poses " +
-                                               std::to_string(cache.Dp));
+                                               std::to_string(cache.in_stats.dims()) +
+                                               " dims, the poses " + std::to_string(cache.Dp));
   for (int c : e.config.input_columns()) {
     e.mean.push_back(cache.in_stats.mean[size_t(c)]);
     e.std.push_back(cache.in_stats.std[size_t(c)]);
@@ -187,10 +193,13 @@ Extractor initial_extractor(const train::Cache& cache, const ExtractorTrainOptio
   return e;
 }
 
-ExtractorTrainReport train_extractor(const fs::path& cache_dir, const fs::path& out_dir, const ExtractorTrainOptions& o) {
-  check(o.device == "cpu" || o.device == "vulkan", "train-extractor: the device is cpu or vulkan, not '" + o.device + "'");
+ExtractorTrainReport train_extractor(const fs::path& cache_dir, const fs::path& out_dir,
+                                     const ExtractorTrainOptions& o) {
+  check(o.device == "cpu" || o.device == "vulkan",
+        "train-extractor: the device is cpu or vulkan, not '" + o.device + "'");
   check(o.lr > 0 && std::isfinite(o.lr), "train-extractor: the learning rate must be positive");
-  check(o.iterations >= 0 && o.minutes >= 0, "train-extractor: iterations and minutes cannot be negative");
+  check(o.iterations >= 0 && o.minutes >= 0,
+        "train-extractor: iterations and minutes cannot be negative");
   io::OutputDir out(out_dir, kExtractorDir, o.overwrite, {cache_dir});
   const train::Cache cache = train::load_cache(cache_dir);
   Extractor e = initial_extractor(cache, o);
@@ -199,7 +208,8 @@ ExtractorTrainReport train_extractor(const fs::path& cache_dir, const fs::path& 
   train::LoopOptions lo;
   lo.iterations = o.iterations;
   lo.minutes = o.minutes;
-  if (lo.iterations == 0 && lo.minutes == 0) lo.iterations = ExtractorTrainOptions::default_iterations;
+  if (lo.iterations == 0 && lo.minutes == 0)
+    lo.iterations = ExtractorTrainOptions::default_iterations;
   lo.val_every = o.val_every;
   lo.checkpoint_every = 0;
   lo.log = out.temp() / "train-extractor.jsonl";
@@ -212,7 +222,9 @@ ExtractorTrainReport train_extractor(const fs::path& cache_dir, const fs::path& 
   rep.train_loss = t.evaluate(t.train_windows()).front().second;
   rep.val_loss = r.last_val.empty() ? NAN : r.last_val.front().second;
   e.params = t.weights();
-  auto finite = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  auto finite = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  };
   e.training = {{"cache", fs::absolute(cache_dir).lexically_normal().string()},
                 {"iterations", rep.iterations},
                 {"batch", o.batch},

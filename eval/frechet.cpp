@@ -9,7 +9,8 @@
 namespace casg::eval {
 
 Gaussian fit_gaussian(const Eigen::MatrixXd& samples, const std::string& what) {
-  check(samples.rows() >= 2, what + ": need at least 2 feature rows, got " + std::to_string(samples.rows()));
+  check(samples.rows() >= 2,
+        what + ": need at least 2 feature rows, got " + std::to_string(samples.rows()));
   check(samples.allFinite(), what + ": features are not finite (NaN or inf)");
   Gaussian g;
   g.mean = samples.colwise().mean().transpose();
@@ -35,7 +36,8 @@ double frechet_distance(const Gaussian& a, const Gaussian& b) {
   const Eigen::MatrixXd ra = psd_sqrt(a.cov);
   Eigen::MatrixXd m = ra * b.cov * ra;
   m = 0.5 * (m + m.transpose());
-  const Eigen::VectorXd lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m, Eigen::EigenvaluesOnly).eigenvalues();
+  const Eigen::VectorXd lambda =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m, Eigen::EigenvaluesOnly).eigenvalues();
   const double tr_covmean = lambda.cwiseMax(0.0).cwiseSqrt().sum();
   const double d = (a.mean - b.mean).squaredNorm() + a.cov.trace() + b.cov.trace() - 2 * tr_covmean;
   return std::max(0.0, d);

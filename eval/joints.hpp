@@ -18,8 +18,8 @@ const std::vector<std::string>& smplx_upper_body();
 
 // The skeleton's indices of `names`; with `names` empty, the first default set whose every name
 // the skeleton has. Fails naming `file` and the first missing joint.
-std::vector<int> find_joints(const motion::Skeleton& skeleton, const std::vector<std::string>& names,
-                             const std::string& file);
+std::vector<int> find_joints(const motion::Skeleton& skeleton,
+                             const std::vector<std::string>& names, const std::string& file);
 
 // "A,B,C" -> names (empty string: empty list, the defaults).
 std::vector<std::string> parse_joint_list(const std::string& csv);

@@ -50,7 +50,8 @@ std::vector<double> kinetic_features(const Track& track, const std::vector<int>&
   std::vector<double> out(3 * joints.size());
   std::vector<glm::dvec3> p(size_t(end - first));
   for (size_t k = 0; k < joints.size(); ++k) {
-    for (int t = first; t < end; ++t) p[size_t(t - first)] = (track.at(t, joints[k]) - root) * to_metres;
+    for (int t = first; t < end; ++t)
+      p[size_t(t - first)] = (track.at(t, joints[k]) - root) * to_metres;
     joint_features(p, 1.0 / track.fps, &out[3 * k]);
   }
   return out;
@@ -58,13 +59,16 @@ std::vector<double> kinetic_features(const Track& track, const std::vector<int>&
 
 Eigen::MatrixXd kinetic_windows(const Track& track, const std::vector<int>& joints, int window,
                                 int stride, double to_metres) {
-  check(window >= 3 && stride >= 1, "kinetic windows: need a window of 3+ frames and a stride of 1+");
+  check(window >= 3 && stride >= 1,
+        "kinetic windows: need a window of 3+ frames and a stride of 1+");
   check(track.frames >= window, "kinetic windows: the motion has " + std::to_string(track.frames) +
-                                    " frames, fewer than one " + std::to_string(window) + "-frame window");
+                                    " frames, fewer than one " + std::to_string(window) +
+                                    "-frame window");
   const int count = (track.frames - window) / stride + 1;
   Eigen::MatrixXd out(count, 3 * Eigen::Index(joints.size()));
   for (int w = 0; w < count; ++w) {
-    const std::vector<double> f = kinetic_features(track, joints, w * stride, w * stride + window, to_metres);
+    const std::vector<double> f =
+        kinetic_features(track, joints, w * stride, w * stride + window, to_metres);
     for (size_t c = 0; c < f.size(); ++c) out(w, Eigen::Index(c)) = f[c];
   }
   return out;
@@ -74,7 +78,8 @@ void normalize_by_reference(Eigen::MatrixXd& reference, Eigen::MatrixXd& generat
   check(reference.cols() == generated.cols(), "normalize: feature widths differ");
   const Eigen::RowVectorXd mean = reference.colwise().mean();
   const Eigen::RowVectorXd std =
-      ((reference.rowwise() - mean).array().square().colwise().sum() / double(reference.rows())).sqrt();
+      ((reference.rowwise() - mean).array().square().colwise().sum() / double(reference.rows()))
+          .sqrt();
   const Eigen::RowVectorXd inv = (std.array() + 1e-10).inverse();
   reference = ((reference.rowwise() - mean).array().rowwise() * inv.array()).matrix();
   generated = ((generated.rowwise() - mean).array().rowwise() * inv.array()).matrix();

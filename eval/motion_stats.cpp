@@ -52,14 +52,16 @@ MotionStats motion_stats(const Track& track, const std::vector<int>& joints, dou
   return s;
 }
 
-double boundary_acceleration_ratio(const Track& track, const std::vector<int>& joints, int period, int first) {
+double boundary_acceleration_ratio(const Track& track, const std::vector<int>& joints, int period,
+                                   int first) {
   check(period >= 2 && track.frames >= 2 * period && !joints.empty(),
         "boundary acceleration: needs two periods of frames and one joint");
   double at[2] = {0, 0};
   int count[2] = {0, 0};
   for (int t = 1; t + 1 < track.frames; ++t) {
     double a = 0;
-    for (int j : joints) a += glm::length(track.at(t + 1, j) - 2.0 * track.at(t, j) + track.at(t - 1, j));
+    for (int j : joints)
+      a += glm::length(track.at(t + 1, j) - 2.0 * track.at(t, j) + track.at(t - 1, j));
     const int phase = (first + t) % period;
     const int k = phase == 0 || phase == period - 1 ? 1 : 0;
     at[k] += a;

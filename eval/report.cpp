@@ -16,7 +16,9 @@ std::string num(const json& j, const char* fmt = "%.3f") {
   return b;
 }
 
-std::string pad(const std::string& s, size_t w) { return s.size() >= w ? s + " " : s + std::string(w - s.size(), ' '); }
+std::string pad(const std::string& s, size_t w) {
+  return s.size() >= w ? s + " " : s + std::string(w - s.size(), ' ');
+}
 
 const json& at(const json& j, std::initializer_list<const char*> path) {
   static const json none;
@@ -44,7 +46,8 @@ std::string clip_table(const json& r) {
                 r["segment"][0].get<double>(), r["segment"][1].get<double>(), r.value("frames", 0),
                 r.value("fps", 0.0));
   s += b;
-  s += "\nBeatAlign                             score  delayed (mean±std)  margin  reversed  still\n";
+  s += "\nBeatAlign                             score  delayed (mean±std)  margin  reversed  "
+       "still\n";
   for (const auto& f : kFlavours) {
     const json& fl = at(r, {"beat_align", f[0]});
     if (fl.contains("skipped")) {
@@ -55,41 +58,49 @@ std::string clip_table(const json& r) {
       const json& x = at(fl, {role});
       if (x.is_null()) continue;
       s += pad(std::string(f[1]) + ", " + role, 38) + pad(num(x["score"]), 7) +
-           pad(num(x["delayed_mean"]) + " ± " + num(x["delayed_std"]), 20) + pad(num(x["margin"], "%+.3f"), 8) +
-           pad(num(x["reversed"]), 10) + num(x["motionless"]) + "\n";
+           pad(num(x["delayed_mean"]) + " ± " + num(x["delayed_std"]), 20) +
+           pad(num(x["margin"], "%+.3f"), 8) + pad(num(x["reversed"]), 10) + num(x["motionless"]) +
+           "\n";
     }
   }
   const json& beat = at(r, {"beat_align", "beat2022", "generated", "joint"});
   if (beat.is_string())
-    s += "  (BEAT 2022 reads the right_wrist slot, channels 36-38 of the BVH row: here " + beat.get<std::string>() +
+    s += "  (BEAT 2022 reads the right_wrist slot, channels 36-38 of the BVH row: here " +
+         beat.get<std::string>() +
          "; its onset times are scaled by 16000/22050 as its code does)\n";
   s += "\nMotion               speed cm/s  jerk cm/s^3  root drift m  frozen  longest s  L1div\n";
   for (const char* role : {"generated", "reference"}) {
     const json& x = at(r, {"stats", role});
     if (x.is_null()) continue;
-    s += pad(role, 21) + pad(num(x["speed_cm_s"], "%.2f"), 12) + pad(num(x["jerk_cm_s3"], "%.0f"), 13) +
-         pad(num(x["root_drift_m"]), 14) + pad(num(x["frozen_fraction"]), 8) +
-         pad(num(x["frozen_longest_s"], "%.2f"), 11) + num(x["l1div"]) + "\n";
+    s += pad(role, 21) + pad(num(x["speed_cm_s"], "%.2f"), 12) +
+         pad(num(x["jerk_cm_s3"], "%.0f"), 13) + pad(num(x["root_drift_m"]), 14) +
+         pad(num(x["frozen_fraction"]), 8) + pad(num(x["frozen_longest_s"], "%.2f"), 11) +
+         num(x["l1div"]) + "\n";
   }
   if (r.contains("fid_k") || r.contains("fgd")) s += "\n";
-  for (const auto& [key, name, div] : {std::tuple{"fid_k", "FID_k", "Div_k"}, std::tuple{"fgd", "FGD  ", "Div  "}}) {
+  for (const auto& [key, name, div] :
+       {std::tuple{"fid_k", "FID_k", "Div_k"}, std::tuple{"fgd", "FGD  ", "Div  "}}) {
     if (!r.contains(key)) continue;
     const json& f = r[key];
-    s += std::string(name) + " " + num(f["value"]) + "  " + div + " generated " + num(f["div_generated"]) +
-         ", reference " + num(f["div_reference"]) + "  (" + std::to_string(f["windows"][0].get<int>()) + " and " +
+    s += std::string(name) + " " + num(f["value"]) + "  " + div + " generated " +
+         num(f["div_generated"]) + ", reference " + num(f["div_reference"]) + "  (" +
+         std::to_string(f["windows"][0].get<int>()) + " and " +
          std::to_string(f["windows"][1].get<int>()) + " windows)\n";
   }
   return s;
 }
 
 std::string list_table(const std::vector<json>& reports, const json& mean) {
-  std::string s = "clip                                   EMAGE  margin  BEAT22  margin  FID_k    speed  jerk\n";
+  std::string s =
+      "clip                                   EMAGE  margin  BEAT22  margin  FID_k    speed  "
+      "jerk\n";
   const auto row = [&](const std::string& name, const json& r) {
     s += pad(name, 39) + pad(num(at(r, {"beat_align", "emage", "generated", "score"})), 7) +
          pad(num(at(r, {"beat_align", "emage", "generated", "margin"}), "%+.3f"), 8) +
          pad(num(at(r, {"beat_align", "beat2022", "generated", "score"})), 8) +
          pad(num(at(r, {"beat_align", "beat2022", "generated", "margin"}), "%+.3f"), 8) +
-         pad(num(at(r, {"fid_k", "value"})), 9) + pad(num(at(r, {"stats", "generated", "speed_cm_s"}), "%.2f"), 7) +
+         pad(num(at(r, {"fid_k", "value"})), 9) +
+         pad(num(at(r, {"stats", "generated", "speed_cm_s"}), "%.2f"), 7) +
          num(at(r, {"stats", "generated", "jerk_cm_s3"}), "%.0f") + "\n";
   };
   for (const json& r : reports) row(r.value("motion", ""), r);

@@ -13,9 +13,11 @@ namespace casg::eval {
 namespace {
 
 // Raw encoder-layout rows of one window -> world positions [frames][joints], from the origin.
-std::vector<glm::dvec3> positions(const std::vector<float>& rows, int frames, const model::CasgModel& m) {
+std::vector<glm::dvec3> positions(const std::vector<float>& rows, int frames,
+                                  const model::CasgModel& m) {
   const motion::FeatureLayout L = motion::FeatureLayout::encoder(m.config.joints);
-  return motion::world_positions(motion::decode_features(rows.data(), frames, L, m.skeleton, 1.0 / m.config.fps));
+  return motion::world_positions(
+      motion::decode_features(rows.data(), frames, L, m.skeleton, 1.0 / m.config.fps));
 }
 
 double mean_error(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b, int J,
@@ -23,21 +25,23 @@ double mean_error(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3
   double sum = 0;
   const size_t frames = a.size() / size_t(J);
   for (size_t f = 0; f < frames; ++f)
-    for (int j : joints) sum += glm::length(a[f * size_t(J) + size_t(j)] - b[f * size_t(J) + size_t(j)]);
+    for (int j : joints)
+      sum += glm::length(a[f * size_t(J) + size_t(j)] - b[f * size_t(J) + size_t(j)]);
   return sum * to_cm / double(frames * joints.size());
 }
 
 }  // namespace
 
-SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cache& cache, bool validation,
-                       const std::vector<int>& joints, double to_cm) {
+SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cache& cache,
+                       bool validation, const std::vector<int>& joints, double to_cm) {
   const model::ModelConfig& c = m.config;
-  check(cache.Dp == c.pose_dims(), cache.dir.string() + ": the cache's poses are " + std::to_string(cache.Dp) +
-                                        " wide, the model's " + std::to_string(c.pose_dims()));
+  check(cache.Dp == c.pose_dims(), cache.dir.string() + ": the cache's poses are " +
+                                       std::to_string(cache.Dp) + " wide, the model's " +
+                                       std::to_string(c.pose_dims()));
   const int64_t W = c.sem_window, Dp = c.pose_dims();
   const std::vector<train::Window> ws = train::make_windows(cache, W, W, validation);
-  check(!ws.empty(), cache.dir.string() + ": no " + (validation ? "validation" : "training") + " window of " +
-                         std::to_string(W) + " frames");
+  check(!ws.empty(), cache.dir.string() + ": no " + (validation ? "validation" : "training") +
+                         " window of " + std::to_string(W) + " frames");
   const int64_t B = int64_t(ws.size());
   const std::vector<float>& mean = m.params.at("norm.input.mean").data;
   const std::vector<float>& sd = m.params.at("norm.input.std").data;
@@ -48,7 +52,8 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
   for (int64_t b = 0; b < B; ++b)
     for (int64_t t = 0; t < W; ++t)
       for (int64_t d = 0; d < Dp; ++d)
-        x[size_t((t * B + b) * Dp + d)] = (window_rows(b)[t * Dp + d] - mean[size_t(d)]) / sd[size_t(d)];
+        x[size_t((t * B + b) * Dp + d)] =
+            (window_rows(b)[t * Dp + d] - mean[size_t(d)]) / sd[size_t(d)];
   const model::SemWeights w = model::pack_sem(ctx, m.params, c);
   model::SemScratch s = model::sem_scratch(ctx, w, B);
   Tensor window = ctx.from({W, B, Dp}, x), decoded = ctx.zeros({W, B, Dp});
@@ -75,11 +80,13 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
       }
     for (int64_t t = 0; t < W; ++t)
       for (int64_t d = 0; d < Dp; ++d) flat[size_t(t * Dp + d)] = float(avg[size_t(d)]);
-    const auto p0 = positions(orig, int(W), m), pr = positions(rec, int(W), m), pm = positions(flat, int(W), m);
+    const auto p0 = positions(orig, int(W), m), pr = positions(rec, int(W), m),
+               pm = positions(flat, int(W), m);
     q.error_cm += mean_error(pr, p0, c.joints, joints, to_cm) / double(B);
     q.mean_pose_error_cm += mean_error(pm, p0, c.joints, joints, to_cm) / double(B);
     for (int64_t k = 0; k < S; ++k) ++used[code(b, k)];
-    for (int64_t k = 1; k < S; ++k) q.code_changes += double(code(b, k) != code(b, k - 1)) / double(B * (S - 1));
+    for (int64_t k = 1; k < S; ++k)
+      q.code_changes += double(code(b, k) != code(b, k - 1)) / double(B * (S - 1));
   }
   // Pairs of windows with words: the same CLIP row (the same words) or not.
   for (int64_t a = 0; a < B; ++a)

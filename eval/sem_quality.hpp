@@ -28,7 +28,7 @@ struct SemQuality {
 };
 
 // `joints` index the model's skeleton (find_joints); `to_cm` scales its units to centimetres.
-SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cache& cache, bool validation,
-                       const std::vector<int>& joints, double to_cm);
+SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cache& cache,
+                       bool validation, const std::vector<int>& joints, double to_cm);
 
 }  // namespace casg::eval

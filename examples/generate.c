@@ -17,13 +17,28 @@ int main(int argc, char** argv) {
   float *pcm = NULL, *frames = NULL;
   size_t n_samples = 0, n_frames = 0;
   int rc = 1;
-  if ((s = casg_get_model_info(ctx, &info)) != CASG_OK) { fail("info", s); goto done; }
-  if ((s = casg_decode_audio(ctx, argv[2], &pcm, &n_samples)) != CASG_OK) { fail("audio", s); goto done; }
+  if ((s = casg_get_model_info(ctx, &info)) != CASG_OK) {
+    fail("info", s);
+    goto done;
+  }
+  if ((s = casg_decode_audio(ctx, argv[2], &pcm, &n_samples)) != CASG_OK) {
+    fail("audio", s);
+    goto done;
+  }
   casg_frames_for_samples(ctx, n_samples, &n_frames);
   frames = malloc(n_frames * (size_t)info.frame_dims * sizeof(float));
-  if (!frames) { fprintf(stderr, "generate: out of memory\n"); goto done; }
-  if ((s = casg_generate(ctx, pcm, n_samples, NULL, frames, n_frames, &n_frames)) != CASG_OK) { fail("generate", s); goto done; }
-  if ((s = casg_write_bvh(ctx, frames, n_frames, argv[3])) != CASG_OK) { fail("write", s); goto done; }
+  if (!frames) {
+    fprintf(stderr, "generate: out of memory\n");
+    goto done;
+  }
+  if ((s = casg_generate(ctx, pcm, n_samples, NULL, frames, n_frames, &n_frames)) != CASG_OK) {
+    fail("generate", s);
+    goto done;
+  }
+  if ((s = casg_write_bvh(ctx, frames, n_frames, argv[3])) != CASG_OK) {
+    fail("write", s);
+    goto done;
+  }
   printf("%s: %zu frames at %g fps\n", argv[3], n_frames, info.frame_rate);
   rc = 0;
 done:

@@ -10,8 +10,9 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const std::filesystem::path dir = [] {
     const auto d = casg::fuzz::scratch() / "cache";
-    std::filesystem::copy(CASG_FUZZ_CACHE_FILES, d, std::filesystem::copy_options::recursive |
-                                                        std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::copy(CASG_FUZZ_CACHE_FILES, d,
+                          std::filesystem::copy_options::recursive |
+                              std::filesystem::copy_options::overwrite_existing);
     return d;
   }();
   std::ofstream(dir / "index.json", std::ios::binary | std::ios::trunc)

@@ -31,7 +31,8 @@ inline std::filesystem::path scratch() {
 
 inline std::filesystem::path write_input(const std::string& name, std::string_view content) {
   const auto p = scratch() / name;
-  std::ofstream(p, std::ios::binary | std::ios::trunc).write(content.data(), std::streamsize(content.size()));
+  std::ofstream(p, std::ios::binary | std::ios::trunc)
+      .write(content.data(), std::streamsize(content.size()));
   return p;
 }
 

@@ -12,8 +12,7 @@
 namespace casg::io {
 
 AtomicFile::AtomicFile(std::filesystem::path path)
-    : path_(std::move(path)),
-      temp_(path_.string() + ".tmp." + std::to_string(::getpid())) {
+    : path_(std::move(path)), temp_(path_.string() + ".tmp." + std::to_string(::getpid())) {
   check_output_file(path_);
   slot_ = register_temp(temp_);
   out_.open(temp_, std::ios::binary | std::ios::trunc);
@@ -69,7 +68,8 @@ uint64_t max_input_bytes() {
     if (!env || !*env) return uint64_t(2) << 30;
     char* end = nullptr;
     const unsigned long long v = std::strtoull(env, &end, 10);
-    check(*end == '\0' && v > 0, std::string("CASG_MAX_INPUT_BYTES='") + env + "': expected a positive byte count");
+    check(*end == '\0' && v > 0,
+          std::string("CASG_MAX_INPUT_BYTES='") + env + "': expected a positive byte count");
     return uint64_t(v);
   }();
   return limit;
@@ -83,8 +83,8 @@ std::string read_file(const std::filesystem::path& path) {
   check(fs::exists(st), name + ": cannot open (no such file)");
   check(fs::is_regular_file(st) || fs::is_fifo(st), name + ": not a regular file");
   const uint64_t limit = max_input_bytes();
-  const std::string too_big =
-      name + ": larger than " + std::to_string(limit) + " bytes (CASG_MAX_INPUT_BYTES raises the limit)";
+  const std::string too_big = name + ": larger than " + std::to_string(limit) +
+                              " bytes (CASG_MAX_INPUT_BYTES raises the limit)";
   std::string out;
   if (fs::is_regular_file(st)) {
     const uintmax_t size = fs::file_size(path, ec);

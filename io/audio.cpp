@@ -29,8 +29,8 @@ std::string seconds_text(double seconds) {
 // a damaged file: refused, as a cut inside a FLAC frame already is ("decoder lost sync").
 void check_complete(SNDFILE* file, const SF_INFO& info, const Audio& got, const std::string& name) {
   const auto fail_short = [&](double declared_seconds) {
-    fail(name + ": truncated: decodes to " + seconds_text(got.seconds()) + " but its header declares " +
-         seconds_text(declared_seconds));
+    fail(name + ": truncated: decodes to " + seconds_text(got.seconds()) +
+         " but its header declares " + seconds_text(declared_seconds));
   };
   if ((info.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_FLAC) {
     if (info.frames > 0 && sf_count_t(got.samples.size()) < info.frames)
@@ -47,7 +47,8 @@ void check_complete(SNDFILE* file, const SF_INFO& info, const Audio& got, const 
     if (std::sscanf(l.c_str(), "data : %lld (should be %lld)", &header, &actual) == 2 &&
         actual < header && header < 0x7FFFFFFF) {
       // Bytes per frame from what decoded turn the header's byte count into seconds.
-      const double frame_bytes = got.samples.empty() ? 0.0 : double(actual) / double(got.samples.size());
+      const double frame_bytes =
+          got.samples.empty() ? 0.0 : double(actual) / double(got.samples.size());
       fail_short(frame_bytes > 0 ? double(header) / frame_bytes / info.samplerate : 0.0);
     }
     if (!end) break;
@@ -96,15 +97,16 @@ Audio load_audio(const std::filesystem::path& path) {
 void check_sample_rate(int rate, const std::string& name) {
   // Speech rates only: resampling a 1 Hz file to 16 kHz would multiply it 16000-fold.
   check(rate >= kMinSampleRate && rate <= kMaxSampleRate,
-        name + ": sample rate " + std::to_string(rate) + " Hz is outside " + std::to_string(kMinSampleRate) + "-" +
-            std::to_string(kMaxSampleRate) + " Hz");
+        name + ": sample rate " + std::to_string(rate) + " Hz is outside " +
+            std::to_string(kMinSampleRate) + "-" + std::to_string(kMaxSampleRate) + " Hz");
 }
 
 void check_finite_samples(const float* samples, size_t n, int rate, const std::string& name) {
   // A float file may hold NaN or inf, which would run through every layer into the BVH.
   for (size_t i = 0; i < n; ++i) {
     if (std::isfinite(samples[i])) continue;
-    fail(name + ": sample " + std::to_string(i) + " (" + seconds_text(double(i) / rate) + ") is not finite");
+    fail(name + ": sample " + std::to_string(i) + " (" + seconds_text(double(i) / rate) +
+         ") is not finite");
   }
 }
 
@@ -120,9 +122,9 @@ Audio resample(const Audio& in, int rate) {
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
   const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
   size_t done = 0;
-  soxr_error_t err = soxr_oneshot(in.sample_rate, rate, 1, in.samples.data(), in.samples.size(),
-                                  nullptr, out.samples.data(), out_len, &done, &io, &quality,
-                                  nullptr);
+  soxr_error_t err =
+      soxr_oneshot(in.sample_rate, rate, 1, in.samples.data(), in.samples.size(), nullptr,
+                   out.samples.data(), out_len, &done, &io, &quality, nullptr);
   check(err == nullptr, std::string("resample: libsoxr failed: ") + (err ? err : ""));
   // soxr may deliver a sample less than ceil(); the tail stays zero (librosa's fix_length pads).
   return out;

@@ -63,13 +63,15 @@ AudioStream::AudioStream(const std::string& path, int rate)
     : name_(path == "-" ? "stdin" : path), rate_(rate), s_(std::make_unique<State>()) {
   SF_INFO info{};
   // stdin stays open (close_desc 0): it is the process's, not this reader's.
-  s_->file = path == "-" ? sf_open_fd(STDIN_FILENO, SFM_READ, &info, 0) : sf_open(path.c_str(), SFM_READ, &info);
+  s_->file = path == "-" ? sf_open_fd(STDIN_FILENO, SFM_READ, &info, 0)
+                         : sf_open(path.c_str(), SFM_READ, &info);
   if (!s_->file) {
     const std::string why = sf_strerror(nullptr);
     // libsndfile's FLAC decoder seeks while it opens: from a pipe it "loses sync".
     const bool flac = path == "-" && why.find("flac") != std::string::npos;
     fail(name_ + ": cannot decode audio: " + why +
-         (flac ? " (libsndfile cannot read FLAC from a pipe: give the file's path instead of '-')" : ""));
+         (flac ? " (libsndfile cannot read FLAC from a pipe: give the file's path instead of '-')"
+               : ""));
   }
   check(info.channels > 0 && info.samplerate > 0, name_ + ": audio has no channels or rate");
   check(info.samplerate >= kMinSampleRate && info.samplerate <= kMaxSampleRate,
@@ -86,7 +88,8 @@ AudioStream::AudioStream(const std::string& path, int rate)
     const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
     soxr_error_t err = nullptr;
     s_->soxr = soxr_create(source_rate_, rate_, 1, &err, &io, &quality, nullptr);
-    check(err == nullptr && s_->soxr != nullptr, name_ + ": libsoxr cannot start: " + (err ? err : ""));
+    check(err == nullptr && s_->soxr != nullptr,
+          name_ + ": libsoxr cannot start: " + (err ? err : ""));
   }
 }
 
@@ -99,28 +102,31 @@ std::vector<float> AudioStream::next(size_t n) {
     const size_t want = std::max<size_t>(1, size_t(std::ceil(double(n) * source_rate_ / rate_)));
     std::vector<float> block(want * size_t(s_->channels)), mono;
     const sf_count_t got = sf_readf_float(s_->file, block.data(), sf_count_t(want));
-    check(sf_error(s_->file) == SF_ERR_NO_ERROR, name_ + ": error while decoding audio: " + sf_strerror(s_->file));
+    check(sf_error(s_->file) == SF_ERR_NO_ERROR,
+          name_ + ": error while decoding audio: " + sf_strerror(s_->file));
     mono.resize(size_t(std::max<sf_count_t>(got, 0)));
     for (size_t f = 0; f < mono.size(); ++f) {
       float sum = 0.0f;
       for (int c = 0; c < s_->channels; ++c) sum += block[f * size_t(s_->channels) + size_t(c)];
       mono[f] = s_->channels == 1 ? sum : sum / float(s_->channels);
-      check(std::isfinite(mono[f]), name_ + ": sample " + std::to_string(s_->read_in + int64_t(f)) + " is not finite");
+      check(std::isfinite(mono[f]),
+            name_ + ": sample " + std::to_string(s_->read_in + int64_t(f)) + " is not finite");
     }
     s_->read_in += int64_t(mono.size());
     check(uint64_t(s_->read_in) <= kMaxAudioSamples,
           name_ + ": more than " + std::to_string(kMaxAudioSamples) + " samples; split the audio");
     s_->ended = got < sf_count_t(want);
     if (s_->ended && declared_in_ >= 0 && s_->read_in < declared_in_)
-      fail(name_ + ": truncated: " + std::to_string(s_->read_in) + " samples but its header declares " +
-           std::to_string(declared_in_));
+      fail(name_ + ": truncated: " + std::to_string(s_->read_in) +
+           " samples but its header declares " + std::to_string(declared_in_));
     if (!s_->soxr) {
       out = std::move(mono);
     } else {
       // soxr holds back its filter's delay; the flush at the end (a null input) releases it.
       out.resize(size_t(std::ceil(double(mono.size()) * rate_ / source_rate_)) + 4096);
       size_t used = 0, made = 0;
-      soxr_error_t err = soxr_process(s_->soxr, mono.data(), mono.size(), &used, out.data(), out.size(), &made);
+      soxr_error_t err =
+          soxr_process(s_->soxr, mono.data(), mono.size(), &used, out.data(), out.size(), &made);
       check(err == nullptr, name_ + ": libsoxr failed: " + (err ? err : ""));
       out.resize(made);
       while (s_->ended) {
@@ -132,7 +138,8 @@ std::vector<float> AudioStream::next(size_t n) {
       }
     }
     if (s_->ended) {
-      // io::resample's length, ceil(n * rate / in_rate): soxr may give a sample less (zero-padded there too).
+      // io::resample's length, ceil(n * rate / in_rate): soxr may give a sample less (zero-padded
+      // there too).
       const int64_t total = int64_t(std::ceil(double(s_->read_in) * rate_ / source_rate_));
       out.resize(size_t(std::max<int64_t>(0, total - s_->written_out)), 0.0f);
     }

@@ -26,11 +26,13 @@ T json_as(const nlohmann::json& v, const std::string& what) {
       fits = v.get<uint64_t>() <= max;
     } else {
       const int64_t x = v.get<int64_t>();
-      fits = x >= 0 ? uint64_t(x) <= max : std::is_signed_v<T> && x >= int64_t(std::numeric_limits<T>::min());
+      fits = x >= 0 ? uint64_t(x) <= max
+                    : std::is_signed_v<T> && x >= int64_t(std::numeric_limits<T>::min());
     }
     check(fits, what + " = " + v.dump() + " is out of range");
   } else if constexpr (std::is_floating_point_v<T>) {
-    check(v.is_number() && std::isfinite(v.get<double>()), what + " must be a finite number, got " + v.dump());
+    check(v.is_number() && std::isfinite(v.get<double>()),
+          what + " must be a finite number, got " + v.dump());
   } else {
     check(v.is_string(), what + " must be a string, got " + v.dump());
   }

@@ -33,7 +33,8 @@ MappedFile::MappedFile(const std::filesystem::path& path) : name_(path.string())
 }
 
 void MappedFile::release() const {
-  if (data_) ::madvise(const_cast<uint8_t*>(data_), size_, MADV_DONTNEED);  // advice: no error to act on
+  if (data_)
+    ::madvise(const_cast<uint8_t*>(data_), size_, MADV_DONTNEED);  // advice: no error to act on
 }
 
 MappedFile::~MappedFile() {

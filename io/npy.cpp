@@ -17,13 +17,15 @@ static int64_t element_count(const std::vector<int64_t>& shape) {
   return std::accumulate(shape.begin(), shape.end(), int64_t{1}, std::multiplies<>());
 }
 
-std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& descr, size_t item_bytes,
-                      std::string_view data) {
-  check(data.size() == size_t(element_count(shape)) * item_bytes, "npy_bytes: data does not fill the shape");
+std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& descr,
+                      size_t item_bytes, std::string_view data) {
+  check(data.size() == size_t(element_count(shape)) * item_bytes,
+        "npy_bytes: data does not fill the shape");
   std::string dims;
   for (int64_t d : shape) dims += std::to_string(d) + ",";
   if (shape.size() > 1) dims.pop_back();
-  std::string header = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': (" + dims + "), }";
+  std::string header =
+      "{'descr': '" + descr + "', 'fortran_order': False, 'shape': (" + dims + "), }";
   // Magic (6) + version (2) + length (2) + header + '\n' is padded to a multiple of 64.
   size_t total = 10 + header.size() + 1;
   header.append((64 - total % 64) % 64, ' ');
@@ -41,10 +43,13 @@ std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& desc
 void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
                const float* data) {
   const size_t n = size_t(element_count(shape));
-  write_file_atomic(path, npy_bytes(shape, "<f4", 4, std::string_view(reinterpret_cast<const char*>(data), n * 4)));
+  write_file_atomic(path, npy_bytes(shape, "<f4", 4,
+                                    std::string_view(reinterpret_cast<const char*>(data), n * 4)));
 }
 
-NpyArray read_npy(const std::filesystem::path& path) { return parse_npy(read_file(path), path.string()); }
+NpyArray read_npy(const std::filesystem::path& path) {
+  return parse_npy(read_file(path), path.string());
+}
 
 namespace {
 
@@ -58,9 +63,12 @@ float load_as_float(const char* p) {
 // One element of a supported dtype at p, as a float.
 float element(const char* p, char kind, size_t item) {
   switch (kind) {
-    case 'f': return item == 4 ? load_as_float<float>(p) : load_as_float<double>(p);
-    case 'i': return item == 4 ? load_as_float<int32_t>(p) : load_as_float<int64_t>(p);
-    default: return item == 4 ? load_as_float<uint32_t>(p) : load_as_float<uint64_t>(p);
+    case 'f':
+      return item == 4 ? load_as_float<float>(p) : load_as_float<double>(p);
+    case 'i':
+      return item == 4 ? load_as_float<int32_t>(p) : load_as_float<int64_t>(p);
+    default:
+      return item == 4 ? load_as_float<uint32_t>(p) : load_as_float<uint64_t>(p);
   }
 }
 
@@ -96,7 +104,8 @@ NpyHeader parse_npy_header(std::string_view bytes, const std::string& name) {
   const size_t data_start = header_start + header_len;
   // Each dimension a plain non-negative integer ("(5,)" and "()" included), and their product
   // checked against the bytes present as it is formed, so no shape can overflow or over-allocate.
-  const std::string dims = m[1].str(), bad_shape = name + ": bad shape (" + dims + ") in the .npy header";
+  const std::string dims = m[1].str(),
+                    bad_shape = name + ": bad shape (" + dims + ") in the .npy header";
   const size_t capacity = (bytes.size() - data_start) / item;
   size_t count = 1;
   std::istringstream fields(dims);
@@ -135,12 +144,14 @@ NpyArray parse_npy(std::string_view bytes, const std::string& name) {
     if (count > 0)  // an empty vector's data() may be null, which memcpy must not get
       std::memcpy(arr.data.data(), bytes.data() + data_start, count * 4);
   } else {
-    for (size_t i = 0; i < count; ++i) arr.data[i] = element(bytes.data() + data_start + item * i, kind, item);
+    for (size_t i = 0; i < count; ++i)
+      arr.data[i] = element(bytes.data() + data_start + item * i, kind, item);
   }
   return arr;
 }
 
-MappedNpy::MappedNpy(const std::filesystem::path& path) : file_(std::make_unique<MappedFile>(path)) {
+MappedNpy::MappedNpy(const std::filesystem::path& path)
+    : file_(std::make_unique<MappedFile>(path)) {
   const std::string_view bytes(reinterpret_cast<const char*>(file_->data()), file_->size());
   const NpyHeader h = parse_npy_header(bytes, path.string());
   check(h.kind == 'f' && h.item == 4, path.string() + ": not float32 (a cache file casg wrote is)");

@@ -19,8 +19,8 @@ void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& sh
                const float* data);
 // A .npy file's bytes (format 1.0): `shape`, elements of dtype `descr` ('<f4', '<f8', '<i4',
 // '<U9', ...) taken from `data`, which must hold exactly that many.
-std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& descr, size_t item_bytes,
-                      std::string_view data);
+std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& descr,
+                      size_t item_bytes, std::string_view data);
 // '<f4', '<f8', '<i4', '<i8', '<u4' or '<u8' (converted to float), C order.
 NpyArray read_npy(const std::filesystem::path& path);
 // The same from the file's bytes (a member of an .npz); errors name `name`.

@@ -14,7 +14,8 @@ struct NpzFile::Archive {
   }
 };
 
-NpzFile::NpzFile(const std::filesystem::path& path) : path_(path), zip_(std::make_unique<Archive>()) {
+NpzFile::NpzFile(const std::filesystem::path& path)
+    : path_(path), zip_(std::make_unique<Archive>()) {
   int err = 0;
   zip_->zip = zip_open(path.c_str(), ZIP_RDONLY, &err);
   if (!zip_->zip) {
@@ -34,7 +35,8 @@ std::vector<std::string> NpzFile::names() const {
   for (zip_int64_t i = 0; i < n; ++i) {
     const char* name = zip_get_name(zip_->zip, zip_uint64_t(i), 0);
     std::string s = name ? name : "";
-    if (s.size() > 4 && s.compare(s.size() - 4, 4, ".npy") == 0) out.push_back(s.substr(0, s.size() - 4));
+    if (s.size() > 4 && s.compare(s.size() - 4, 4, ".npy") == 0)
+      out.push_back(s.substr(0, s.size() - 4));
   }
   return out;
 }
@@ -87,12 +89,14 @@ void write_npz(const std::filesystem::path& path, const std::vector<NpzMember>& 
   if (!zip) fail_with(zip_error_strerror(&err));
   for (const NpzMember& m : members) {
     zip_source_t* s = zip_source_buffer(zip, m.npy.data(), m.npy.size(), 0);  // kept until close
-    const zip_int64_t index = s ? zip_file_add(zip, (m.name + ".npy").c_str(), s, ZIP_FL_ENC_UTF_8) : -1;
+    const zip_int64_t index =
+        s ? zip_file_add(zip, (m.name + ".npy").c_str(), s, ZIP_FL_ENC_UTF_8) : -1;
     if (index < 0) {
       if (s) zip_source_free(s);
       fail_with(zip_strerror(zip));
     }
-    if (zip_set_file_compression(zip, zip_uint64_t(index), ZIP_CM_STORE, 0) != 0) fail_with(zip_strerror(zip));
+    if (zip_set_file_compression(zip, zip_uint64_t(index), ZIP_CM_STORE, 0) != 0)
+      fail_with(zip_strerror(zip));
   }
   if (zip_close(zip) != 0) fail_with(zip_strerror(zip));
   zip = nullptr;

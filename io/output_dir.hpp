@@ -32,8 +32,8 @@ bool holds_marker(const std::filesystem::path& dir, const OutputDirRule& rule);
 
 // The policy above for `target`, alone (OutputDir applies it; writers that update a directory
 // in place, like a model's, call it before their work).
-void check_output_dir(const std::filesystem::path& target, const OutputDirRule& rule, bool overwrite,
-                      const std::vector<std::filesystem::path>& inputs = {});
+void check_output_dir(const std::filesystem::path& target, const OutputDirRule& rule,
+                      bool overwrite, const std::vector<std::filesystem::path>& inputs = {});
 
 class OutputDir {
  public:

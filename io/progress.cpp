@@ -30,7 +30,10 @@ std::string clock_text(double seconds) {
 Progress::Progress(ProgressOptions options, ProgressSink sink, Clock now)
     : o_(std::move(options)), sink_(std::move(sink)), now_(std::move(now)) {
   if (!now_)
-    now_ = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
+    now_ = [] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+          .count();
+    };
   start_ = now_();
 }
 
@@ -38,7 +41,8 @@ Progress::~Progress() {
   if (drawn_) sink_.write("\n");
 }
 
-std::string Progress::format(int64_t done, double elapsed, const std::string& detail, bool bar) const {
+std::string Progress::format(int64_t done, double elapsed, const std::string& detail,
+                             bool bar) const {
   const double rate = elapsed > 0 ? double(done - o_.first) / elapsed : 0;
   // Fraction and time left by the count, or by the clock when the run ends by time sooner.
   double fraction = -1, left = NAN;
@@ -58,7 +62,8 @@ std::string Progress::format(int64_t done, double elapsed, const std::string& de
   }
   char b[160];
   if (o_.total > 0)
-    std::snprintf(b, sizeof b, " %lld/%lld %s", (long long)done, (long long)o_.total, o_.unit.c_str());
+    std::snprintf(b, sizeof b, " %lld/%lld %s", (long long)done, (long long)o_.total,
+                  o_.unit.c_str());
   else
     std::snprintf(b, sizeof b, " %lld %s", (long long)done, o_.unit.c_str());
   s += b;

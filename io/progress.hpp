@@ -19,11 +19,11 @@ struct ProgressSink {
 };
 
 struct ProgressOptions {
-  std::string label;               // "generate", "train gen", ...
-  int64_t total = 0;               // 0: unknown (audio from a pipe): no bar, no ETA
-  int64_t first = 0;               // the count this run starts at (a resumed run): rate from what it does
-  std::string unit = "it";         // what is counted: "it", "frames", "takes", "clips"
-  double time_limit_s = 0;         // > 0: the run also ends by the clock (train --minutes)
+  std::string label;        // "generate", "train gen", ...
+  int64_t total = 0;        // 0: unknown (audio from a pipe): no bar, no ETA
+  int64_t first = 0;        // the count this run starts at (a resumed run): rate from what it does
+  std::string unit = "it";  // what is counted: "it", "frames", "takes", "clips"
+  double time_limit_s = 0;  // > 0: the run also ends by the clock (train --minutes)
   double line_interval_s = 10;     // a log's lines, at most one per this many seconds
   double redraw_interval_s = 0.1;  // a terminal's redraws
 };
@@ -31,7 +31,8 @@ struct ProgressOptions {
 class Progress {
  public:
   using Clock = std::function<double()>;  // seconds, monotonic; default: steady_clock
-  explicit Progress(ProgressOptions options, ProgressSink sink = ProgressSink::standard_error(), Clock now = {});
+  explicit Progress(ProgressOptions options, ProgressSink sink = ProgressSink::standard_error(),
+                    Clock now = {});
   ~Progress();  // a bar left drawn gets its newline
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;

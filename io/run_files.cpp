@@ -41,14 +41,17 @@ void check_output_file(const fs::path& path) {
   const std::string p = path.string();
   std::error_code ec;
   if (fs::exists(fs::status(path, ec))) {
-    check(fs::is_regular_file(fs::status(path, ec)), p + ": exists and is not a regular file: refusing to replace it");
+    check(fs::is_regular_file(fs::status(path, ec)),
+          p + ": exists and is not a regular file: refusing to replace it");
     std::lock_guard<std::mutex> lock(inputs_mutex());
     for (const fs::path& in : inputs())
-      check(!fs::equivalent(in, path, ec), p + ": is an input of this run: choose another output path");
+      check(!fs::equivalent(in, path, ec),
+            p + ": is an input of this run: choose another output path");
   }
   const fs::path dir = fs::absolute(path).parent_path();
   check(fs::is_directory(dir, ec), p + ": the directory " + dir.string() + " does not exist");
-  check(::access(dir.c_str(), W_OK) == 0, p + ": the directory " + dir.string() + " is not writable");
+  check(::access(dir.c_str(), W_OK) == 0,
+        p + ": the directory " + dir.string() + " is not writable");
 }
 
 }  // namespace casg::io

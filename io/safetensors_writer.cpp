@@ -12,9 +12,9 @@ void SafetensorsWriter::add(const std::string& name, const std::vector<int64_t>&
                             const std::vector<float>& data) {
   int64_t n = 1;
   for (int64_t d : shape) n *= d;
-  check(n == static_cast<int64_t>(data.size()),
-        "safetensors writer: tensor '" + name + "' has " + std::to_string(data.size()) +
-            " values for a shape of " + std::to_string(n));
+  check(n == static_cast<int64_t>(data.size()), "safetensors writer: tensor '" + name + "' has " +
+                                                    std::to_string(data.size()) +
+                                                    " values for a shape of " + std::to_string(n));
   add(name, shape, data.data());
 }
 
@@ -29,7 +29,8 @@ void SafetensorsWriter::add(const std::string& name, const std::vector<int64_t>&
 
 void SafetensorsWriter::add_bytes(const std::string& name, DType dtype,
                                   const std::vector<int64_t>& shape, std::vector<uint8_t> bytes) {
-  check(!name.empty() && name != "__metadata__", "safetensors writer: invalid tensor name '" + name + "'");
+  check(!name.empty() && name != "__metadata__",
+        "safetensors writer: invalid tensor name '" + name + "'");
   for (const auto& t : tensors_)
     check(t.name != name, "safetensors writer: tensor '" + name + "' added twice");
   int64_t n = 1;
@@ -67,7 +68,8 @@ void SafetensorsWriter::write(const std::filesystem::path& path) const {
   out.write(len, 8);
   out.write(h.data(), static_cast<std::streamsize>(h.size()));
   for (const auto& t : tensors_)
-    out.write(reinterpret_cast<const char*>(t.bytes.data()), static_cast<std::streamsize>(t.bytes.size()));
+    out.write(reinterpret_cast<const char*>(t.bytes.data()),
+              static_cast<std::streamsize>(t.bytes.size()));
   file.commit();
 }
 

@@ -16,7 +16,8 @@ namespace casg::io {
 class SafetensorsWriter {
  public:
   // Adds one F32 tensor (copied); a duplicate name or a size that does not match the shape throws.
-  void add(const std::string& name, const std::vector<int64_t>& shape, const std::vector<float>& data);
+  void add(const std::string& name, const std::vector<int64_t>& shape,
+           const std::vector<float>& data);
   void add(const std::string& name, const std::vector<int64_t>& shape, const float* data);
   // Adds a tensor of any dtype from its raw bytes (numel(shape) * dtype_size(dtype) of them).
   void add_bytes(const std::string& name, DType dtype, const std::vector<int64_t>& shape,

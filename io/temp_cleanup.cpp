@@ -60,8 +60,10 @@ bool remove_tree(int parent, const char* name, int depth) {
 void on_signal(int sig) {
   for (int i = 0; i < kSlots; ++i) {
     if (!g_live[i].load()) continue;
-    if (g_is_dir[i].load()) remove_tree(AT_FDCWD, g_paths[i], 0);
-    else ::unlink(g_paths[i]);
+    if (g_is_dir[i].load())
+      remove_tree(AT_FDCWD, g_paths[i], 0);
+    else
+      ::unlink(g_paths[i]);
   }
   struct sigaction dfl {};
   dfl.sa_handler = SIG_DFL;

@@ -44,9 +44,14 @@ std::unordered_map<std::string, ZipEntry> read_zip(const MappedFile& file) {
   const Reader r(file.data(), file.size(), fn);
   // End of central directory: 22 bytes plus a comment of up to 64 KiB at the very end.
   int64_t eocd = -1;
-  for (int64_t off = int64_t(file.size()) - 22; off >= 0 && off >= int64_t(file.size()) - 22 - 65535; --off)
-    if (r.at<uint32_t>(uint64_t(off)) == 0x06054b50) { eocd = off; break; }
-  check(eocd >= 0, fn + ": not a complete zip archive (no end-of-central-directory record; truncated?)");
+  for (int64_t off = int64_t(file.size()) - 22;
+       off >= 0 && off >= int64_t(file.size()) - 22 - 65535; --off)
+    if (r.at<uint32_t>(uint64_t(off)) == 0x06054b50) {
+      eocd = off;
+      break;
+    }
+  check(eocd >= 0,
+        fn + ": not a complete zip archive (no end-of-central-directory record; truncated?)");
   uint64_t count = r.at<uint16_t>(eocd + 10), cd_size = r.at<uint32_t>(eocd + 12),
            cd_off = r.at<uint32_t>(eocd + 16);
   if (count == 0xffff || cd_size == 0xffffffffu || cd_off == 0xffffffffu) {
@@ -79,14 +84,16 @@ std::unordered_map<std::string, ZipEntry> read_zip(const MappedFile& file) {
       }
       e += 4 + len;
     }
-    check(r.at<uint32_t>(local) == 0x04034b50, fn + ": corrupt zip local header for '" + name + "'");
+    check(r.at<uint32_t>(local) == 0x04034b50,
+          fn + ": corrupt zip local header for '" + name + "'");
     const uint64_t data = local + 30 + r.at<uint16_t>(local + 26) + r.at<uint16_t>(local + 28);
     check(data <= file.size() && csize <= file.size() - data,
           fn + ": zip entry '" + name + "' extends past the end of the file (truncated?)");
     if (method != 0)
       check(name.find("/data/") == std::string::npos && name.find("data.pkl") == std::string::npos,
-            fn + ": zip entry '" + name + "' is compressed; PyTorch checkpoints store entries "
-                 "uncompressed (re-save with torch.save)");
+            fn + ": zip entry '" + name +
+                "' is compressed; PyTorch checkpoints store entries "
+                "uncompressed (re-save with torch.save)");
     if (method == 0) entries[name] = ZipEntry{file.data() + data, usize};
     p += 46 + name_len + extra_len + comment_len;
   }
@@ -102,10 +109,10 @@ struct Value {
   Kind kind = None;
   int64_t i = 0;
   double f = 0;
-  std::string s;  // String text, Global/Object "module.name", Storage key
-  std::vector<V> items;  // Tuple/List elements; Dict as key, value, key, value ...
+  std::string s;             // String text, Global/Object "module.name", Storage key
+  std::vector<V> items;      // Tuple/List elements; Dict as key, value, key, value ...
   DType dtype = DType::F32;  // Storage, Tensor
-  V storage;  // Tensor
+  V storage;                 // Tensor
   int64_t offset = 0;
   std::vector<int64_t> shape, strides;
   int depth = 0;  // containers below this one: bounded, so no walk or destructor recurses deeply
@@ -215,8 +222,8 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
     for (const V& e : items) {
       check(e.get() != c.get(), where + ": a pickled container that holds itself");
       c->depth = std::max(c->depth, e->depth + 1);
-      check(c->depth <= kMaxPickleDepth, where + ": pickle nested more than " + std::to_string(kMaxPickleDepth) +
-                                             " levels deep");
+      check(c->depth <= kMaxPickleDepth, where + ": pickle nested more than " +
+                                             std::to_string(kMaxPickleDepth) + " levels deep");
       c->items.push_back(e);
     }
   };
@@ -228,18 +235,58 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
     const uint64_t at = p;
     const uint8_t op = r.at<uint8_t>(p++);
     switch (op) {
-      case 0x80: p += 1; break;  // PROTO
-      case 0x95: p += 8; break;  // FRAME
-      case '.': check(stack.size() == 1, where + ": pickle ended with a bad stack"); return stack[0];
-      case '(': marks.push_back(stack.size()); break;
-      case '}': stack.push_back(make(Value::Dict)); break;
-      case ']': stack.push_back(make(Value::List)); break;
-      case ')': stack.push_back(make(Value::Tuple)); break;
-      case 'N': stack.push_back(make(Value::None)); break;
-      case 0x88: case 0x89: { V v = make(Value::Bool); v->i = op == 0x88; stack.push_back(v); break; }
-      case 'K': { V v = make(Value::Int); v->i = r.at<uint8_t>(p); p += 1; stack.push_back(v); break; }
-      case 'M': { V v = make(Value::Int); v->i = r.at<uint16_t>(p); p += 2; stack.push_back(v); break; }
-      case 'J': { V v = make(Value::Int); v->i = r.at<int32_t>(p); p += 4; stack.push_back(v); break; }
+      case 0x80:
+        p += 1;
+        break;  // PROTO
+      case 0x95:
+        p += 8;
+        break;  // FRAME
+      case '.':
+        check(stack.size() == 1, where + ": pickle ended with a bad stack");
+        return stack[0];
+      case '(':
+        marks.push_back(stack.size());
+        break;
+      case '}':
+        stack.push_back(make(Value::Dict));
+        break;
+      case ']':
+        stack.push_back(make(Value::List));
+        break;
+      case ')':
+        stack.push_back(make(Value::Tuple));
+        break;
+      case 'N':
+        stack.push_back(make(Value::None));
+        break;
+      case 0x88:
+      case 0x89: {
+        V v = make(Value::Bool);
+        v->i = op == 0x88;
+        stack.push_back(v);
+        break;
+      }
+      case 'K': {
+        V v = make(Value::Int);
+        v->i = r.at<uint8_t>(p);
+        p += 1;
+        stack.push_back(v);
+        break;
+      }
+      case 'M': {
+        V v = make(Value::Int);
+        v->i = r.at<uint16_t>(p);
+        p += 2;
+        stack.push_back(v);
+        break;
+      }
+      case 'J': {
+        V v = make(Value::Int);
+        v->i = r.at<int32_t>(p);
+        p += 4;
+        stack.push_back(v);
+        break;
+      }
       case 0x8a: {  // LONG1: little-endian two's complement
         const uint8_t n = r.at<uint8_t>(p++);
         check(n <= 8, where + ": integer too large at byte " + std::to_string(at));
@@ -261,16 +308,57 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(v);
         break;
       }
-      case 'X': { const uint32_t n = r.at<uint32_t>(p); p += 4; stack.push_back(str(n)); break; }
-      case 0x8c: case 'U': { const uint8_t n = r.at<uint8_t>(p); p += 1; stack.push_back(str(n)); break; }
-      case 'T': { const uint32_t n = r.at<uint32_t>(p); p += 4; stack.push_back(str(n)); break; }
-      case 0x8d: case 0x8e: { const uint64_t n = r.at<uint64_t>(p); p += 8; stack.push_back(str(n)); break; }
-      case 'C': { const uint8_t n = r.at<uint8_t>(p); p += 1; stack.push_back(str(n)); break; }  // SHORT_BINBYTES
-      case 'B': { const uint32_t n = r.at<uint32_t>(p); p += 4; stack.push_back(str(n)); break; }  // BINBYTES
-      case 'q': memo[r.at<uint8_t>(p)] = top(); p += 1; break;
-      case 'r': memo[r.at<uint32_t>(p)] = top(); p += 4; break;
-      case 0x94: memo[memo.size()] = top(); break;  // MEMOIZE
-      case 'h': case 'j': {
+      case 'X': {
+        const uint32_t n = r.at<uint32_t>(p);
+        p += 4;
+        stack.push_back(str(n));
+        break;
+      }
+      case 0x8c:
+      case 'U': {
+        const uint8_t n = r.at<uint8_t>(p);
+        p += 1;
+        stack.push_back(str(n));
+        break;
+      }
+      case 'T': {
+        const uint32_t n = r.at<uint32_t>(p);
+        p += 4;
+        stack.push_back(str(n));
+        break;
+      }
+      case 0x8d:
+      case 0x8e: {
+        const uint64_t n = r.at<uint64_t>(p);
+        p += 8;
+        stack.push_back(str(n));
+        break;
+      }
+      case 'C': {
+        const uint8_t n = r.at<uint8_t>(p);
+        p += 1;
+        stack.push_back(str(n));
+        break;
+      }  // SHORT_BINBYTES
+      case 'B': {
+        const uint32_t n = r.at<uint32_t>(p);
+        p += 4;
+        stack.push_back(str(n));
+        break;
+      }  // BINBYTES
+      case 'q':
+        memo[r.at<uint8_t>(p)] = top();
+        p += 1;
+        break;
+      case 'r':
+        memo[r.at<uint32_t>(p)] = top();
+        p += 4;
+        break;
+      case 0x94:
+        memo[memo.size()] = top();
+        break;  // MEMOIZE
+      case 'h':
+      case 'j': {
         const uint64_t k = op == 'h' ? r.at<uint8_t>(p) : r.at<uint32_t>(p);
         p += op == 'h' ? 1 : 4;
         const auto it = memo.find(k);
@@ -292,8 +380,15 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(g);
         break;
       }
-      case 't': { V t = make(Value::Tuple); adopt(t, pop_mark()); stack.push_back(t); break; }
-      case 0x85: case 0x86: case 0x87: {
+      case 't': {
+        V t = make(Value::Tuple);
+        adopt(t, pop_mark());
+        stack.push_back(t);
+        break;
+      }
+      case 0x85:
+      case 0x86:
+      case 0x87: {
         const size_t n = op - 0x84u;
         check(stack.size() >= n, where + ": pickle stack underflow");
         V t = make(Value::Tuple);
@@ -302,15 +397,43 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(t);
         break;
       }
-      case 'l': { V t = make(Value::List); adopt(t, pop_mark()); stack.push_back(t); break; }
-      case 'd': { V t = make(Value::Dict); adopt(t, pop_mark()); stack.push_back(t); break; }
-      case 'a': { V v = pop(); adopt(top(), {v}); break; }
-      case 'e': { adopt(top(), pop_mark()); break; }
-      case 's': { V val = pop(), key = pop(); std::vector<V> kv{key, val}; dict_set(top(), kv); break; }
-      case 'u': { auto kv = pop_mark(); check(kv.size() % 2 == 0, where + ": odd SETITEMS"); dict_set(top(), kv); break; }
+      case 'l': {
+        V t = make(Value::List);
+        adopt(t, pop_mark());
+        stack.push_back(t);
+        break;
+      }
+      case 'd': {
+        V t = make(Value::Dict);
+        adopt(t, pop_mark());
+        stack.push_back(t);
+        break;
+      }
+      case 'a': {
+        V v = pop();
+        adopt(top(), {v});
+        break;
+      }
+      case 'e': {
+        adopt(top(), pop_mark());
+        break;
+      }
+      case 's': {
+        V val = pop(), key = pop();
+        std::vector<V> kv{key, val};
+        dict_set(top(), kv);
+        break;
+      }
+      case 'u': {
+        auto kv = pop_mark();
+        check(kv.size() % 2 == 0, where + ": odd SETITEMS");
+        dict_set(top(), kv);
+        break;
+      }
       case 'R': {
         V args = pop(), fn = pop();
-        check(fn->kind == Value::Global, where + ": REDUCE on a non-global at byte " + std::to_string(at));
+        check(fn->kind == Value::Global,
+              where + ": REDUCE on a non-global at byte " + std::to_string(at));
         stack.push_back(call(fn, args, where));
         break;
       }
@@ -320,7 +443,9 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(o);
         break;
       }
-      case 'b': pop(); break;  // BUILD: state (e.g. a state dict's _metadata) is not needed
+      case 'b':
+        pop();
+        break;     // BUILD: state (e.g. a state dict's _metadata) is not needed
       case 'Q': {  // BINPERSID: ('storage', storage_type, key, location, numel)
         V pid = pop();
         check(pid->kind == Value::Tuple && pid->items.size() >= 5 && pid->items[0]->s == "storage",
@@ -332,8 +457,12 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(s);
         break;
       }
-      case '0': pop(); break;
-      case '2': stack.push_back(top()); break;
+      case '0':
+        pop();
+        break;
+      case '2':
+        stack.push_back(top());
+        break;
       default: {
         char hex[8];
         std::snprintf(hex, sizeof hex, "0x%02x", op);
@@ -364,48 +493,54 @@ TensorMap parse_torch_checkpoint(const MappedFile& file) {
   const V root = unpickle(pkl->data, pkl->size, fn + ": " + prefix + "data.pkl");
 
   TensorMap out;
-  std::function<void(const V&, const std::string&, int)> walk = [&](const V& d, const std::string& pre, int depth) {
-    // Containers are depth-bounded as built, but memo references can still close a cycle.
-    check(depth <= kMaxPickleDepth, fn + ": state dict nested more than " + std::to_string(kMaxPickleDepth) +
-                                        " levels deep (or holding itself)");
-    for (size_t k = 0; k + 1 < d->items.size(); k += 2) {
-      const V& key = d->items[k];
-      const V& val = d->items[k + 1];
-      if (key->kind != Value::String) continue;
-      const std::string name = pre + key->s;
-      if (val->kind == Value::Dict) {
-        walk(val, name + ".", depth + 1);
-        continue;
-      }
-      if (val->kind != Value::Tensor) continue;
-      const std::string where = fn + ": tensor '" + name + "'";
-      const auto it = entries.find(prefix + "data/" + val->storage->s);
-      check(it != entries.end(), where + ": storage '" + val->storage->s + "' missing from archive");
-      const size_t es = dtype_size(val->dtype);
-      const int64_t storage_numel = int64_t(it->second.size / es);
-      check(val->shape.size() == val->strides.size(), where + ": size and stride ranks differ");
-      TensorView t;
-      t.dtype = val->dtype;
-      t.shape = val->shape;
-      t.strides = val->strides;
-      int64_t last = val->offset;  // highest element index the view touches
-      bool empty = false, overflow = false;
-      for (size_t i = 0; i < t.shape.size(); ++i) {
-        check(t.shape[i] >= 0 && t.strides[i] >= 0, where + ": negative size or stride");
-        int64_t reach = 0;
-        if (t.shape[i] == 0) empty = true;
-        else overflow |= __builtin_mul_overflow(t.shape[i] - 1, t.strides[i], &reach) ||
-                         __builtin_add_overflow(last, reach, &last);
-      }
-      check(!overflow, where + ": view (shape " + shape_string(t.shape) + ") overflows 64-bit offsets");
-      check(val->offset >= 0 && (empty || last < storage_numel),
-            where + ": view (offset " + std::to_string(val->offset) + ", shape " +
-                shape_string(t.shape) + ") out of range of its storage (" +
-                std::to_string(storage_numel) + " elements)");
-      t.data = it->second.data + val->offset * int64_t(es);
-      out.emplace(name, std::move(t));
-    }
-  };
+  std::function<void(const V&, const std::string&, int)> walk =
+      [&](const V& d, const std::string& pre, int depth) {
+        // Containers are depth-bounded as built, but memo references can still close a cycle.
+        check(depth <= kMaxPickleDepth, fn + ": state dict nested more than " +
+                                            std::to_string(kMaxPickleDepth) +
+                                            " levels deep (or holding itself)");
+        for (size_t k = 0; k + 1 < d->items.size(); k += 2) {
+          const V& key = d->items[k];
+          const V& val = d->items[k + 1];
+          if (key->kind != Value::String) continue;
+          const std::string name = pre + key->s;
+          if (val->kind == Value::Dict) {
+            walk(val, name + ".", depth + 1);
+            continue;
+          }
+          if (val->kind != Value::Tensor) continue;
+          const std::string where = fn + ": tensor '" + name + "'";
+          const auto it = entries.find(prefix + "data/" + val->storage->s);
+          check(it != entries.end(),
+                where + ": storage '" + val->storage->s + "' missing from archive");
+          const size_t es = dtype_size(val->dtype);
+          const int64_t storage_numel = int64_t(it->second.size / es);
+          check(val->shape.size() == val->strides.size(), where + ": size and stride ranks differ");
+          TensorView t;
+          t.dtype = val->dtype;
+          t.shape = val->shape;
+          t.strides = val->strides;
+          int64_t last = val->offset;  // highest element index the view touches
+          bool empty = false, overflow = false;
+          for (size_t i = 0; i < t.shape.size(); ++i) {
+            check(t.shape[i] >= 0 && t.strides[i] >= 0, where + ": negative size or stride");
+            int64_t reach = 0;
+            if (t.shape[i] == 0)
+              empty = true;
+            else
+              overflow |= __builtin_mul_overflow(t.shape[i] - 1, t.strides[i], &reach) ||
+                          __builtin_add_overflow(last, reach, &last);
+          }
+          check(!overflow,
+                where + ": view (shape " + shape_string(t.shape) + ") overflows 64-bit offsets");
+          check(val->offset >= 0 && (empty || last < storage_numel),
+                where + ": view (offset " + std::to_string(val->offset) + ", shape " +
+                    shape_string(t.shape) + ") out of range of its storage (" +
+                    std::to_string(storage_numel) + " elements)");
+          t.data = it->second.data + val->offset * int64_t(es);
+          out.emplace(name, std::move(t));
+        }
+      };
   check(root->kind == Value::Dict, fn + ": checkpoint is not a dict of tensors");
   walk(root, "", 0);
   return out;

@@ -26,8 +26,15 @@ std::vector<Token> lex_praat(const std::string& s, const std::string& name) {
   int line = 1;
   for (size_t i = 0; i < s.size();) {
     const char c = s[i];
-    if (c == '\n') { ++line; ++i; continue; }
-    if (std::isspace(static_cast<unsigned char>(c))) { ++i; continue; }
+    if (c == '\n') {
+      ++line;
+      ++i;
+      continue;
+    }
+    if (std::isspace(static_cast<unsigned char>(c))) {
+      ++i;
+      continue;
+    }
     if (c == '!') {  // comment to end of line
       while (i < s.size() && s[i] != '\n') ++i;
       continue;
@@ -37,7 +44,11 @@ std::vector<Token> lex_praat(const std::string& s, const std::string& name) {
       for (++i;; ++i) {
         check(i < s.size(), name + ":" + std::to_string(t.line) + ": unterminated string");
         if (s[i] == '"') {
-          if (i + 1 < s.size() && s[i + 1] == '"') { t.text += '"'; ++i; continue; }
+          if (i + 1 < s.size() && s[i + 1] == '"') {
+            t.text += '"';
+            ++i;
+            continue;
+          }
           ++i;
           break;
         }
@@ -55,14 +66,18 @@ std::vector<Token> lex_praat(const std::string& s, const std::string& name) {
     } else if (std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+' || c == '.') {
       size_t used = 0;
       double v = 0;
-      try { v = std::stod(word, &used); } catch (const std::exception&) { used = 0; }
+      try {
+        v = std::stod(word, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
       check(used == word.size(), name + ":" + std::to_string(line) + ": bad number '" + word + "'");
       out.push_back({Token::Number, word, v, line});
     } else {
       // The long format's labels; anything else is a stray word where a value belongs.
-      static const char* labels[] = {"File", "type", "=", "Object", "class", "xmin", "xmax",
-                                     "tiers?", "size", "item", "intervals:", "intervals",
-                                     "points:", "points", "name", "text", "number", "mark"};
+      static const char* labels[] = {
+          "File", "type",       "=",         "Object",  "class",  "xmin", "xmax", "tiers?", "size",
+          "item", "intervals:", "intervals", "points:", "points", "name", "text", "number", "mark"};
       const bool bracket = word.front() == '[';
       check(bracket || std::find(std::begin(labels), std::end(labels), word) != std::end(labels),
             name + ":" + std::to_string(line) + ": unexpected '" + word + "'");
@@ -77,10 +92,12 @@ class TokenStream {
   TokenStream(std::vector<Token> t, std::string name) : t_(std::move(t)), name_(std::move(name)) {}
   const Token& next(Token::Kind kind, const char* what) {
     if (i_ >= t_.size())
-      fail(name_ + ":" + std::to_string(t_.empty() ? 1 : t_.back().line) + ": file ends early, expected " + what);
+      fail(name_ + ":" + std::to_string(t_.empty() ? 1 : t_.back().line) +
+           ": file ends early, expected " + what);
     const Token& t = t_[i_++];
     if (t.kind != kind)
-      fail(name_ + ":" + std::to_string(t.line) + ": expected " + what + ", found '" + t.text + "'");
+      fail(name_ + ":" + std::to_string(t.line) + ": expected " + what + ", found '" + t.text +
+           "'");
     return t;
   }
   double number(const char* what) { return next(Token::Number, what).number; }
@@ -105,13 +122,16 @@ int line_of(const std::string& text, size_t byte) {
 }  // namespace
 
 std::vector<Word> parse_textgrid(const std::string& text, const std::string& name) {
-  check(text.size() < 2 || !((text[0] == '\xff' && text[1] == '\xfe') || (text[0] == '\xfe' && text[1] == '\xff')),
+  check(text.size() < 2 ||
+            !((text[0] == '\xff' && text[1] == '\xfe') || (text[0] == '\xfe' && text[1] == '\xff')),
         name + ": UTF-16 TextGrid; save it as UTF-8 (Praat: Save as text file, UTF-8)");
   TokenStream ts(lex_praat(text, name), name);
   const Token& type = ts.next(Token::String, "\"ooTextFile\"");
-  check(type.text == "ooTextFile", name + ":" + std::to_string(type.line) + ": not a Praat text file");
+  check(type.text == "ooTextFile",
+        name + ":" + std::to_string(type.line) + ": not a Praat text file");
   const Token& cls = ts.next(Token::String, "\"TextGrid\"");
-  check(cls.text == "TextGrid", name + ":" + std::to_string(cls.line) + ": object class is '" + cls.text + "', not TextGrid");
+  check(cls.text == "TextGrid", name + ":" + std::to_string(cls.line) + ": object class is '" +
+                                    cls.text + "', not TextGrid");
   ts.number("xmin");
   ts.number("xmax");
   const Token& tiers = ts.next(Token::Flag, "<exists>");
@@ -170,14 +190,16 @@ double timing(const nlohmann::json& e, const char* key, const std::string& where
 
 void check_timing(const Word& w, const std::string& where) {
   check(std::isfinite(w.start) && std::isfinite(w.end) && w.start >= 0 && w.end >= w.start,
-        where + ": bad timing (start " + std::to_string(w.start) + ", end " + std::to_string(w.end) + ")");
+        where + ": bad timing (start " + std::to_string(w.start) + ", end " +
+            std::to_string(w.end) + ")");
 }
 
 // {"word" | "text": "...", "start": s, "end": s}: casg's own lists, openai-whisper and
 // faster-whisper ("word"), whisper-timestamped ("text"). Spaces-only words are dropped.
 void add_timed_word(const nlohmann::json& e, const std::string& where, std::vector<Word>& out) {
   const char* key = e.is_object() && e.contains("word") ? "word" : "text";
-  check(e.is_object() && e.contains(key) && e[key].is_string(), where + ": needs a string \"word\"");
+  check(e.is_object() && e.contains(key) && e[key].is_string(),
+        where + ": needs a string \"word\"");
   Word w{trimmed(e[key].get<std::string>()), timing(e, "start", where), timing(e, "end", where)};
   check_timing(w, where);
   if (!w.text.empty()) out.push_back(std::move(w));
@@ -192,8 +214,9 @@ std::vector<Word> whisper_segments(const nlohmann::json& segments, const std::st
     const auto& seg = segments[i];
     check(seg.is_object(), where + ": expected an object");
     // Segment times alone would put every word of a sentence at one moment.
-    check(seg.contains("words") && seg["words"].is_array(),
-          where + ": no \"words\" array (run whisper with word timestamps: --word_timestamps True)");
+    check(
+        seg.contains("words") && seg["words"].is_array(),
+        where + ": no \"words\" array (run whisper with word timestamps: --word_timestamps True)");
     const auto& words = seg["words"];
     for (size_t k = 0; k < words.size(); ++k)
       add_timed_word(words[k], where + ".words[" + std::to_string(k) + "]", out);
@@ -216,10 +239,12 @@ std::vector<Word> whisper_cpp_tokens(const nlohmann::json& transcription, const 
     for (size_t k = 0; k < seg["tokens"].size(); ++k) {
       const std::string at = where + ".tokens[" + std::to_string(k) + "]";
       const auto& t = seg["tokens"][k];
-      check(t.is_object() && t.contains("text") && t["text"].is_string(), at + ": needs a string \"text\"");
+      check(t.is_object() && t.contains("text") && t["text"].is_string(),
+            at + ": needs a string \"text\"");
       const std::string text = t["text"].get<std::string>();
       if (text.size() >= 4 && text.rfind("[_", 0) == 0 && text.back() == ']') continue;
-      check(t.contains("offsets") && t["offsets"].is_object(), at + ": needs \"offsets\" {\"from\", \"to\"}");
+      check(t.contains("offsets") && t["offsets"].is_object(),
+            at + ": needs \"offsets\" {\"from\", \"to\"}");
       const double from = timing(t["offsets"], "from", at + ".offsets") / 1000.0,
                    to = timing(t["offsets"], "to", at + ".offsets") / 1000.0;
       const std::string piece = trimmed(text);
@@ -247,17 +272,21 @@ std::vector<Word> parse_word_json(const std::string& text, const std::string& na
   try {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    fail(name + ":" + std::to_string(line_of(text, e.byte ? e.byte - 1 : 0)) + ": bad JSON: " + e.what());
+    fail(name + ":" + std::to_string(line_of(text, e.byte ? e.byte - 1 : 0)) +
+         ": bad JSON: " + e.what());
   } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
     fail(name + ": bad JSON: " + e.what());
   }
   if (j.is_object() && j.contains("segments")) return whisper_segments(j["segments"], name);
-  if (j.is_object() && j.contains("transcription")) return whisper_cpp_tokens(j["transcription"], name);
+  if (j.is_object() && j.contains("transcription"))
+    return whisper_cpp_tokens(j["transcription"], name);
   if (j.is_object() && j.contains("words")) j = j["words"];
-  check(j.is_array(), name + ": expected an array of {\"word\", \"start\", \"end\"}, or whisper's "
-                             "{\"segments\": [...]} or whisper.cpp's {\"transcription\": [...]}");
+  check(j.is_array(), name +
+                          ": expected an array of {\"word\", \"start\", \"end\"}, or whisper's "
+                          "{\"segments\": [...]} or whisper.cpp's {\"transcription\": [...]}");
   std::vector<Word> out;
-  for (size_t i = 0; i < j.size(); ++i) add_timed_word(j[i], name + ": word " + std::to_string(i), out);
+  for (size_t i = 0; i < j.size(); ++i)
+    add_timed_word(j[i], name + ": word " + std::to_string(i), out);
   return out;
 }
 
@@ -278,7 +307,8 @@ std::vector<Word> load_transcript(const std::filesystem::path& path) {
   const std::string name = path.string();
   check(std::filesystem::is_regular_file(path), name + ": no such file");
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
   const std::string text = read_file(path);
   if (ext == ".textgrid") return parse_textgrid(text, name);
   if (ext == ".json") return parse_word_json(text, name);

@@ -12,16 +12,27 @@ namespace casg::io {
 
 size_t dtype_size(DType t) {
   switch (t) {
-    case DType::F64: case DType::I64: case DType::U64: return 8;
-    case DType::F32: case DType::I32: case DType::U32: return 4;
-    case DType::F16: case DType::BF16: case DType::I16: case DType::U16: return 2;
-    default: return 1;
+    case DType::F64:
+    case DType::I64:
+    case DType::U64:
+      return 8;
+    case DType::F32:
+    case DType::I32:
+    case DType::U32:
+      return 4;
+    case DType::F16:
+    case DType::BF16:
+    case DType::I16:
+    case DType::U16:
+      return 2;
+    default:
+      return 1;
   }
 }
 
 const char* dtype_name(DType t) {
-  static const char* names[] = {"F64", "F32", "F16", "BF16", "I64", "I32", "I16", "I8",
-                                "U64", "U32", "U16", "U8", "BOOL", "F8_E4M3", "F8_E5M2"};
+  static const char* names[] = {"F64", "F32", "F16", "BF16", "I64",  "I32",     "I16",    "I8",
+                                "U64", "U32", "U16", "U8",   "BOOL", "F8_E4M3", "F8_E5M2"};
   return names[int(t)];
 }
 
@@ -52,8 +63,9 @@ WeightFile::WeightFile(const std::filesystem::path& path)
     tensors_ = parse_torch_checkpoint(*file_);
   } else if (file_->size() >= 4 && d[0] == 0x80 && d[2] == 0x8a && d[3] == 0x0a) {
     // Pre-1.6 torch.save: a bare pickle stream opening with PROTO and a LONG1 magic number.
-    fail(path.string() + ": legacy (pre-1.6, non-zip) PyTorch checkpoint; re-save it with "
-                         "torch.save(obj, path) from PyTorch >= 1.6");
+    fail(path.string() +
+         ": legacy (pre-1.6, non-zip) PyTorch checkpoint; re-save it with "
+         "torch.save(obj, path) from PyTorch >= 1.6");
   } else {
     tensors_ = parse_safetensors(*file_);
   }
@@ -115,7 +127,10 @@ static float half_to_float(uint16_t h) {
       bits = sign;
     } else {  // subnormal: renormalise
       int e = -1;
-      do { ++e; mant <<= 1; } while (!(mant & 0x400));
+      do {
+        ++e;
+        mant <<= 1;
+      } while (!(mant & 0x400));
       bits = sign | uint32_t(127 - 15 - e) << 23 | (mant & 0x3ff) << 13;
     }
   } else {
@@ -143,14 +158,23 @@ std::vector<float> WeightFile::get_f32(const std::string& name,
   const uint8_t* p = raw.data();
   for (size_t i = 0; i < n; ++i, p += es) {
     switch (t.dtype) {
-      case DType::F32: out[i] = load<float>(p); break;
-      case DType::F64: out[i] = float(load<double>(p)); break;
-      case DType::F16: out[i] = half_to_float(load<uint16_t>(p)); break;
-      case DType::BF16: out[i] = std::bit_cast<float>(uint32_t(load<uint16_t>(p)) << 16); break;
+      case DType::F32:
+        out[i] = load<float>(p);
+        break;
+      case DType::F64:
+        out[i] = float(load<double>(p));
+        break;
+      case DType::F16:
+        out[i] = half_to_float(load<uint16_t>(p));
+        break;
+      case DType::BF16:
+        out[i] = std::bit_cast<float>(uint32_t(load<uint16_t>(p)) << 16);
+        break;
       default:
         // Weights are floating point: an integer dtype here is a damaged or relabelled file,
         // whose bytes read as integers would be garbage weights loaded without a word.
-        fail(path() + ": tensor '" + name + "' is " + dtype_name(t.dtype) + ", not a floating-point tensor");
+        fail(path() + ": tensor '" + name + "' is " + dtype_name(t.dtype) +
+             ", not a floating-point tensor");
     }
   }
   return out;
@@ -164,13 +188,28 @@ std::vector<int64_t> WeightFile::get_i64(const std::string& name) const {
   const uint8_t* p = raw.data();
   for (size_t i = 0; i < n; ++i, p += es) {
     switch (t.dtype) {
-      case DType::I64: out[i] = load<int64_t>(p); break;
-      case DType::I32: out[i] = load<int32_t>(p); break;
-      case DType::I16: out[i] = load<int16_t>(p); break;
-      case DType::I8: out[i] = load<int8_t>(p); break;
-      case DType::U32: out[i] = load<uint32_t>(p); break;
-      case DType::U16: out[i] = load<uint16_t>(p); break;
-      case DType::U8: case DType::Bool: out[i] = *p; break;
+      case DType::I64:
+        out[i] = load<int64_t>(p);
+        break;
+      case DType::I32:
+        out[i] = load<int32_t>(p);
+        break;
+      case DType::I16:
+        out[i] = load<int16_t>(p);
+        break;
+      case DType::I8:
+        out[i] = load<int8_t>(p);
+        break;
+      case DType::U32:
+        out[i] = load<uint32_t>(p);
+        break;
+      case DType::U16:
+        out[i] = load<uint16_t>(p);
+        break;
+      case DType::U8:
+      case DType::Bool:
+        out[i] = *p;
+        break;
       default:
         fail(path() + ": tensor '" + name + "' is " + dtype_name(t.dtype) + ", not an integer");
     }

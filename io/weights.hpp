@@ -13,7 +13,23 @@
 
 namespace casg::io {
 
-enum class DType { F64, F32, F16, BF16, I64, I32, I16, I8, U64, U32, U16, U8, Bool, F8E4M3, F8E5M2 };
+enum class DType {
+  F64,
+  F32,
+  F16,
+  BF16,
+  I64,
+  I32,
+  I16,
+  I8,
+  U64,
+  U32,
+  U16,
+  U8,
+  Bool,
+  F8E4M3,
+  F8E5M2
+};
 size_t dtype_size(DType t);
 const char* dtype_name(DType t);  // safetensors spelling: "F32", "BF16", ...
 
@@ -41,7 +57,7 @@ class WeightFile {
 
   const std::string& path() const { return file_->name(); }
   bool has(const std::string& name) const { return tensors_.count(name) != 0; }
-  std::vector<std::string> names() const;  // sorted
+  std::vector<std::string> names() const;                // sorted
   const TensorView& get(const std::string& name) const;  // error if missing
 
   // Converted to float32 from F32/F64/F16/BF16 (an integer tensor fails), contiguous (strided

@@ -45,8 +45,9 @@ struct Q {
   float w, x, y, z;
 };
 Q qmul(Q a, Q b) {
-  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+  return {
+      a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+      a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
 }
 void cross(const float* a, const float* b, float* o) {
   o[0] = a[1] * b[2] - a[2] * b[1];
@@ -106,7 +107,8 @@ struct CpuArgs {
   }
   float input_value(uint32_t b, uint32_t i, float pose, uint32_t frame) const {
     if (i < p.Dp) return pose;
-    if (i < p.Dp + p.A) return audio[size_t(b * p.A + (i - p.Dp)) * p.Ta + std::min(frame - p.ta0, p.Ta - 1)];
+    if (i < p.Dp + p.A)
+      return audio[size_t(b * p.A + (i - p.Dp)) * p.Ta + std::min(frame - p.ta0, p.Ta - 1)];
     if (i < p.Dp + p.A + p.S) return z[b * p.S + (i - p.Dp - p.A)];
     return 0.0f;
   }
@@ -162,7 +164,8 @@ struct CpuArgs {
         const uint32_t f = p.t + w;
         const float pose = poses[size_t(f * p.B + b) * p.Dp + i];
         const float k = p.alpha * sem_crossfade(w, p.W, p.hop);
-        motion[size_t(f * p.B + b) * p.Dm + 9 + i] += k * (src[size_t(w * p.B + b) * p.Dp + i] - pose) * consts[in_std + i];
+        motion[size_t(f * p.B + b) * p.Dm + 9 + i] +=
+            k * (src[size_t(w * p.B + b) * p.Dp + i] - pose) * consts[in_std + i];
       }
     }
   }
@@ -196,12 +199,12 @@ void run(Context& ctx, const Push& p, const Tensor& src, ArBuffers& b) {
   }
   const uint32_t groups = (p.n + 63) / 64;
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("ar_feedback"),
-                          {vk::in(src.buffer()), vk::in(b.consts.buffer()), vk::in(b.audio.buffer()),
-                           vk::in(b.z.buffer()), vk::inout(b.motion.buffer()),
-                           vk::inout(b.poses.buffer()), vk::out(b.x_in.buffer()),
-                           vk::out(b.gru_in.buffer())},
-                          p, {gx, gy, 1}, {double(p.n) * 10, double(p.n) * 16});
+  ctx.sequence().dispatch(
+      ctx.device().kernel("ar_feedback"),
+      {vk::in(src.buffer()), vk::in(b.consts.buffer()), vk::in(b.audio.buffer()),
+       vk::in(b.z.buffer()), vk::inout(b.motion.buffer()), vk::inout(b.poses.buffer()),
+       vk::out(b.x_in.buffer()), vk::out(b.gru_in.buffer())},
+      p, {gx, gy, 1}, {double(p.n) * 10, double(p.n) * 16});
 }
 
 }  // namespace
@@ -236,7 +239,8 @@ void ar_blend(Context& ctx, const ArDims& d, ArBuffers& b, const Tensor& decoded
               int64_t W, int64_t hop, float alpha) {
   check_buffers(d, b);
   check(t0 >= 0 && W >= 1 && t0 + W <= d.T, "ar_blend: window out of range");
-  check(2 * hop >= W && hop <= W, "ar_blend: the hop must be between half the window and the window");
+  check(2 * hop >= W && hop <= W,
+        "ar_blend: the hop must be between half the window and the window");
   expect_shape("ar_blend", "decoded", decoded, {W, d.B, d.Dp});
   run(ctx, make_push(d, 2, W * d.B * d.Dp, t0, W, 0, alpha, hop), decoded, b);
 }

@@ -60,8 +60,8 @@ void attention_cpu(const float* q, const Rows& Q, const float* k, const Rows& K,
       }
       float sum = 0;
       for (int64_t j = 0; j < Tk; ++j) {
-        const float e = S(i, j) == -std::numeric_limits<float>::infinity() ? 0.0f
-                                                                            : std::exp(S(i, j) - mx);
+        const float e =
+            S(i, j) == -std::numeric_limits<float>::infinity() ? 0.0f : std::exp(S(i, j) - mx);
         S(i, j) = e;
         sum += e;
       }
@@ -101,8 +101,8 @@ void attention_rows(Context& ctx, const Rows& Q, const Rows& K, const Rows& V, c
                 scale,
                 (bias.empty() ? 0u : 1u) | (causal ? 2u : 0u)};
   const double pairs = double(B) * heads * Tq * Tk * (causal ? 0.5 : 1.0);
-  const vk::Work work{4.0 * pairs * dim,
-                      4.0 * B * heads * dim * (2.0 * Tq + 2.0 * Tk) + (bias.empty() ? 0 : 4.0 * pairs)};
+  const vk::Work work{4.0 * pairs * dim, 4.0 * B * heads * dim * (2.0 * Tq + 2.0 * Tk) +
+                                             (bias.empty() ? 0 : 4.0 * pairs)};
   ctx.sequence().dispatch(
       kernel,
       {vk::in(Q.t->buffer()), vk::in(K.t->buffer()), vk::in(V.t->buffer()),
@@ -124,9 +124,9 @@ void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, 
 void attention(Context& ctx, const Tensor& q, const Tensor& k, const Tensor& v, int64_t heads,
                const Tensor& bias, bool causal, Tensor& out, float scale, const TileVariant& tile) {
   check(heads > 0, "attention: heads must be positive");
-  check(q.rank() == 3 && q.dim(2) % heads == 0,
-        "attention: q has shape " + shape_str(q.shape()) + ", expected [B, Tq, heads*dim] with " +
-            std::to_string(heads) + " heads");
+  check(q.rank() == 3 && q.dim(2) % heads == 0, "attention: q has shape " + shape_str(q.shape()) +
+                                                    ", expected [B, Tq, heads*dim] with " +
+                                                    std::to_string(heads) + " heads");
   const int64_t B = q.dim(0), Tq = q.dim(1), E = q.dim(2), dim = E / heads;
   check(k.rank() == 3 && k.dim(0) == B && k.dim(2) == E,
         "attention: k has shape " + shape_str(k.shape()) + ", expected [" + std::to_string(B) +
@@ -151,9 +151,9 @@ AttentionWeights pack_attention(Context& ctx, const float* in_proj_w, const floa
 void attention_block(Context& ctx, const Tensor& x, const AttentionWeights& w, int64_t heads,
                      const Tensor& bias, bool causal, Tensor& out) {
   const int64_t E = w.embed;
-  check(heads > 0 && E % heads == 0,
-        "attention_block: embed " + std::to_string(E) + " is not divisible by " +
-            std::to_string(heads) + " heads");
+  check(heads > 0 && E % heads == 0, "attention_block: embed " + std::to_string(E) +
+                                         " is not divisible by " + std::to_string(heads) +
+                                         " heads");
   check(x.rank() == 3 && x.dim(2) == E, "attention_block: x has shape " + shape_str(x.shape()) +
                                             ", expected [B, T, " + std::to_string(E) + "]");
   const int64_t B = x.dim(0), T = x.dim(1);

@@ -44,7 +44,8 @@ void backward_cpu(const Dims& D, const Rows& Q, const Rows& K, const Rows& V, co
                   const Rows& dQ, const Rows& dK, const Rows& dV, const Rows& O, const float* bias,
                   bool causal, float scale, float* dbias) {
   auto cmap = [&](const Rows& r, int64_t b, int64_t h, int64_t T) {
-    return ConstMap(r.t->data() + r.off + b * r.bs + h * D.dim, T, D.dim, Eigen::OuterStride<>(r.rs));
+    return ConstMap(r.t->data() + r.off + b * r.bs + h * D.dim, T, D.dim,
+                    Eigen::OuterStride<>(r.rs));
   };
   auto map = [&](const Rows& r, int64_t b, int64_t h, int64_t T) {
     return Map(const_cast<Tensor*>(r.t)->data() + r.off + b * r.bs + h * D.dim, T, D.dim,
@@ -103,8 +104,8 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
   }
   if (D.B == 0 || D.Tq == 0 || D.Tk == 0 || D.dim == 0) return;
   if (ctx.is_cpu()) {
-    backward_cpu(D, Q, K, V, dO, dQ, dK, dV, O, bias.empty() ? nullptr : bias.data(), causal,
-                 scale, dbias ? dbias->data() : nullptr);
+    backward_cpu(D, Q, K, V, dO, dQ, dK, dV, O, bias.empty() ? nullptr : bias.data(), causal, scale,
+                 dbias ? dbias->data() : nullptr);
     return;
   }
   check(D.Tq <= kMaxT && D.Tk <= kMaxT,
@@ -171,8 +172,9 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
     push.mode = 1;
     ctx.sequence().dispatch(
         kernel,
-        {in(Q), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy), in(dO), vk::mode_read(P.buffer()),
-         vk::mode_read(dS.buffer()), vk::unused(dummy), out(dKw), out(dVw), vk::unused(dummy), vk::unused(dummy)},
+        {in(Q), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy), in(dO),
+         vk::mode_read(P.buffer()), vk::mode_read(dS.buffer()), vk::unused(dummy), out(dKw),
+         out(dVw), vk::unused(dummy), vk::unused(dummy)},
         push,
         {to_u32(D.Tk, "attention_backward: Tk"), to_u32(D.heads, "attention_backward: heads"),
          to_u32(D.B, "attention_backward: B")},
@@ -183,12 +185,12 @@ void backward_rows(Context& ctx, const Dims& D, const Rows& Q, const Rows& K, co
     const int64_t n = D.heads * D.Tq * D.Tk, groups = (n + 63) / 64;
     const uint32_t gx = to_u32(std::min<int64_t>(groups, 65535), "attention_backward: workgroups"),
                    gy = to_u32((groups + gx - 1) / gx, "attention_backward: workgroup rows");
-    ctx.sequence().dispatch(kernel,
-                            {vk::unused(dummy), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy),
-                             vk::unused(dummy), vk::unused(dummy), vk::mode_read(dS.buffer()), vk::unused(dummy),
-                             vk::unused(dummy), vk::unused(dummy), vk::inout(dbias->buffer()),
-                             vk::unused(dummy)},
-                            push, {gx, gy, 1}, {pairs, 4.0 * (pairs + 2.0 * n)});
+    ctx.sequence().dispatch(
+        kernel,
+        {vk::unused(dummy), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy),
+         vk::unused(dummy), vk::unused(dummy), vk::mode_read(dS.buffer()), vk::unused(dummy),
+         vk::unused(dummy), vk::unused(dummy), vk::inout(dbias->buffer()), vk::unused(dummy)},
+        push, {gx, gy, 1}, {pairs, 4.0 * (pairs + 2.0 * n)});
   }
 }
 
@@ -226,7 +228,8 @@ void attention_block_backward(Context& ctx, const Tensor& x, const AttentionWeig
                               Tensor* dx, AttentionGrads& grads, Tensor* dbias) {
   const int64_t E = w.embed;
   check(heads > 0 && E % heads == 0, "attention_block_backward: embed " + std::to_string(E) +
-                                         " is not divisible by " + std::to_string(heads) + " heads");
+                                         " is not divisible by " + std::to_string(heads) +
+                                         " heads");
   check(x.rank() == 3 && x.dim(2) == E, "attention_block_backward: x has shape " +
                                             shape_str(x.shape()) + ", expected [B, T, " +
                                             std::to_string(E) + "]");

@@ -15,7 +15,10 @@ struct AttentionScratch {
   int64_t T, Tp;
   Tensor kt, qh, vh;  // Kᵀ [E, Tp] (head h: rows h*hd ..), Q [H, T, hd], V [H, Tp, hd]
   AttentionScratch(Context& ctx, int64_t T_, int64_t E, int64_t H)
-      : T(T_), Tp((T_ + 3) / 4 * 4), kt(ctx.zeros({E, Tp})), qh(ctx.zeros({H, T, E / H})),
+      : T(T_),
+        Tp((T_ + 3) / 4 * 4),
+        kt(ctx.zeros({E, Tp})),
+        qh(ctx.zeros({H, T, E / H})),
         vh(ctx.zeros({H, Tp, E / H})) {}
 };
 

@@ -39,8 +39,8 @@ void copy_block(Context& ctx, const Tensor& src, Tensor& dst, int64_t outer, int
   const int64_t chunk = len * inner, n = outer * chunk;
   if (n == 0) return;
   if (ctx.is_cpu()) {
-    detail::strided_copy_cpu(src.data() + src_at * inner, dst.data() + dst_at * inner, outer,
-                             chunk, src_dim * inner, dst_dim * inner, accumulate);
+    detail::strided_copy_cpu(src.data() + src_at * inner, dst.data() + dst_at * inner, outer, chunk,
+                             src_dim * inner, dst_dim * inner, accumulate);
     return;
   }
   check(src.numel() <= INT32_MAX && dst.numel() <= INT32_MAX, "concat/slice: tensor too large");
@@ -53,10 +53,10 @@ void copy_block(Context& ctx, const Tensor& src, Tensor& dst, int64_t outer, int
              accumulate ? 1u : 0u};
   const uint32_t groups = static_cast<uint32_t>((n + 255) / 256);
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("strided_copy"),
-                          {vk::in(src.buffer()),
-                           accumulate ? vk::inout(dst.buffer()) : vk::out(dst.buffer())},
-                          p, {gx, gy, 1}, {accumulate ? double(n) : 0.0, 4.0 * n * (accumulate ? 3 : 2)});
+  ctx.sequence().dispatch(
+      ctx.device().kernel("strided_copy"),
+      {vk::in(src.buffer()), accumulate ? vk::inout(dst.buffer()) : vk::out(dst.buffer())}, p,
+      {gx, gy, 1}, {accumulate ? double(n) : 0.0, 4.0 * n * (accumulate ? 3 : 2)});
 }
 
 // Shapes equal except along d.
@@ -110,8 +110,8 @@ void slice(Context& ctx, const Tensor& x, int dim, int64_t start, int64_t length
   Shape want = x.shape();
   want[d] = length;
   expect_shape("slice", "output", out, want);
-  copy_block(ctx, x, out, outer_of(want, d), inner_of(want, d), length, x.dim(d), start, length,
-             0, false);
+  copy_block(ctx, x, out, outer_of(want, d), inner_of(want, d), length, x.dim(d), start, length, 0,
+             false);
 }
 
 void concat_backward(Context& ctx, const Tensor& dy, int dim, const std::vector<Tensor*>& dxs) {

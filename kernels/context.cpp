@@ -63,14 +63,17 @@ Tensor Context::from(Shape shape, const float* values) {
   }
   Tensor t = allocate(std::move(shape));
   // A fresh range: no recorded work can be touching it, so a mapped one is written at once.
-  if (t.buffer().mapped()) t.buffer().upload(values, t.bytes());
-  else sequence().copy(staged(values, t.bytes()), t.buffer(), t.bytes());
+  if (t.buffer().mapped())
+    t.buffer().upload(values, t.bytes());
+  else
+    sequence().copy(staged(values, t.bytes()), t.buffer(), t.bytes());
   return t;
 }
 
 Tensor Context::from(Shape shape, const std::vector<float>& values) {
-  check(static_cast<int64_t>(values.size()) == shape_numel(shape),
-        "Context::from: " + std::to_string(values.size()) + " values for shape " + shape_str(shape));
+  check(
+      static_cast<int64_t>(values.size()) == shape_numel(shape),
+      "Context::from: " + std::to_string(values.size()) + " values for shape " + shape_str(shape));
   return from(std::move(shape), values.data());
 }
 
@@ -125,7 +128,8 @@ void Context::write(const std::vector<std::pair<Tensor*, const float*>>& writes)
   run();
   if (!mapped_ones) return;
   for (const auto& [t, values] : writes)
-    if (t->backend() != Backend::cpu && t->buffer().mapped()) t->buffer().upload(values, t->bytes());
+    if (t->backend() != Backend::cpu && t->buffer().mapped())
+      t->buffer().upload(values, t->bytes());
 }
 
 vk::Buffer Context::staged(const float* values, size_t bytes) {

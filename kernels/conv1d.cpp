@@ -26,7 +26,7 @@ struct ConvPush {
   uint32_t mode;       // conv1d_backward.comp: 0 dx gather, 1 db, 2 flip w, 3 fold dxpad
   uint32_t n;          // conv1d_backward.comp: invocations
   uint32_t batch;
-  uint32_t tq;         // mode 3: length of dxpad
+  uint32_t tq;  // mode 3: length of dxpad
 };
 
 // Index into x's time axis for padded position p (relative to the unpadded start), or -1 for a
@@ -38,8 +38,8 @@ inline int64_t source_index(int64_t p, int64_t T, Padding pad) {
 }
 
 // col[(ci*K + k), t] = xpad[ci, t*stride + k*dil - pad_left] for one batch and group.
-void im2col(const Conv1dDims& d, const Conv1dArgs& a, const float* xg, int64_t cin_g,
-            int64_t Tout, float* col) {
+void im2col(const Conv1dDims& d, const Conv1dArgs& a, const float* xg, int64_t cin_g, int64_t Tout,
+            float* col) {
   const int64_t K = d.kernel, T = d.length;
   for (int64_t ci = 0; ci < cin_g; ++ci)
     for (int64_t k = 0; k < K; ++k) {
@@ -137,8 +137,8 @@ void conv1d_forward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* x
     }
 }
 
-void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* dy,
-                         const float* x, const float* w, float* dx, float* dw, float* db) {
+void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* dy, const float* x,
+                         const float* w, float* dx, float* dw, float* db) {
   const int64_t Tout = conv1d_output_length(d.length, d.kernel, a);
   const int64_t cin_g = d.in_channels / a.groups, cout_g = d.out_channels / a.groups;
   const int64_t K = d.kernel, T = d.length, R = cin_g * K;
@@ -202,17 +202,17 @@ void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor
   const vk::Groups groups{static_cast<uint32_t>((Tout + sg * tn - 1) / (sg * tn)),
                           to_u31(p.co_blocks * a.groups, "conv1d: Cout blocks"),
                           to_u31(d.batch, "conv1d: batch")};
-  const double macs = double(d.batch) * d.out_channels * Tout * (d.in_channels / a.groups) * d.kernel;
+  const double macs =
+      double(d.batch) * d.out_channels * Tout * (d.in_channels / a.groups) * d.kernel;
   const vk::Work work{2.0 * macs, 4.0 * (x.numel() + w.numel() + y.numel())};
   ctx.sequence().dispatch(ctx.device().kernel("conv1d", {sg, tm, tn}),
                           {vk::in(x.buffer()), vk::in(w.buffer()),
-                           vk::in(bias.empty() ? ctx.dummy() : bias.buffer()),
-                           vk::out(y.buffer())},
+                           vk::in(bias.empty() ? ctx.dummy() : bias.buffer()), vk::out(y.buffer())},
                           p, groups, work);
 }
 
-void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tensor& w,
-                     Tensor* dx, Tensor* dw, Tensor* db, const Conv1dArgs& a) {
+void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tensor& w, Tensor* dx,
+                     Tensor* dw, Tensor* db, const Conv1dArgs& a) {
   const Checked c = check_args(x, w, a);
   const Conv1dDims d = c.d;
   const int64_t Tout = c.Tout;
@@ -264,8 +264,8 @@ void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tens
     const vk::Groups groups{static_cast<uint32_t>((cin_g * d.kernel + sg * tn - 1) / (sg * tn)),
                             to_u31(p.co_blocks * a.groups, "conv1d: Cout blocks"), 1};
     ctx.sequence().dispatch(ctx.device().kernel("conv1d_dw", {sg, tm, tn}),
-                            {vk::in(x.buffer()), vk::in(dy.buffer()), vk::inout(dw->buffer())},
-                            p, groups, {2.0 * macs, 4.0 * (x.numel() + dy.numel() + 2 * w.numel())});
+                            {vk::in(x.buffer()), vk::in(dy.buffer()), vk::inout(dw->buffer())}, p,
+                            groups, {2.0 * macs, 4.0 * (x.numel() + dy.numel() + 2 * w.numel())});
   }
   if (db) run(1, x, *db, true, 0, double(dy.numel()));
 }

@@ -42,14 +42,14 @@ void conv1d_forward(Context& ctx, const Tensor& x, const Tensor& w, const Tensor
 
 // Gradients of y = conv(x, w) + bias (no activation: apply activation_backward first). dy is
 // [B, Cout, Tout]. dx (overwritten), dw (+=) and db (+=) may each be null.
-void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tensor& w,
-                     Tensor* dx, Tensor* dw, Tensor* db, const Conv1dArgs& args);
+void conv1d_backward(Context& ctx, const Tensor& dy, const Tensor& x, const Tensor& w, Tensor* dx,
+                     Tensor* dw, Tensor* db, const Conv1dArgs& args);
 
 // CPU references (im2col + Eigen GEMM per batch and group) on raw arrays.
 void conv1d_forward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* x, const float* w,
                         const float* bias, float* y);
 // dx may be null (overwritten); dw, db may be null (accumulated).
-void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* dy,
-                         const float* x, const float* w, float* dx, float* dw, float* db);
+void conv1d_backward_cpu(const Conv1dDims& d, const Conv1dArgs& a, const float* dy, const float* x,
+                         const float* w, float* dx, float* dw, float* db);
 
 }  // namespace casg

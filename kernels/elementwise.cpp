@@ -21,11 +21,21 @@ void elementwise_cpu(EltOp op, Activation act, float alpha, float beta, const fl
     for (int64_t i = begin; i < end; ++i) {
       const float b = x1 ? x1[period ? i % period : i] : 0.0f;
       switch (op) {
-        case EltOp::activate: y[i] = activate_cpu(x0[i], act); break;
-        case EltOp::activate_grad: y[i] = b * activate_grad_cpu(x0[i], act); break;
-        case EltOp::axpby: y[i] = alpha * x0[i] + beta * b; break;
-        case EltOp::mul: y[i] = x0[i] * b; break;
-        case EltOp::scale: y[i] = alpha * x0[i] + beta; break;
+        case EltOp::activate:
+          y[i] = activate_cpu(x0[i], act);
+          break;
+        case EltOp::activate_grad:
+          y[i] = b * activate_grad_cpu(x0[i], act);
+          break;
+        case EltOp::axpby:
+          y[i] = alpha * x0[i] + beta * b;
+          break;
+        case EltOp::mul:
+          y[i] = x0[i] * b;
+          break;
+        case EltOp::scale:
+          y[i] = alpha * x0[i] + beta;
+          break;
       }
     }
   });
@@ -50,12 +60,12 @@ void elementwise(Context& ctx, EltOp op, uint32_t act, float alpha, float beta, 
   }
   const uint32_t groups = static_cast<uint32_t>((n + 255) / 256);
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  EltPush push{static_cast<uint32_t>(n), static_cast<uint32_t>(op), act, alpha, beta,
+  EltPush push{static_cast<uint32_t>(n),     static_cast<uint32_t>(op), act, alpha, beta,
                static_cast<uint32_t>(period)};
   const vk::Buffer& b1 = needs_x1 ? x1.buffer() : ctx.dummy();
   ctx.sequence().dispatch(ctx.device().kernel("elementwise"),
-                          {vk::in(x0.buffer()), vk::in(b1), vk::out(y.buffer())}, push,
-                          {gx, gy, 1}, {double(n), 4.0 * n * (needs_x1 ? 3 : 2)});
+                          {vk::in(x0.buffer()), vk::in(b1), vk::out(y.buffer())}, push, {gx, gy, 1},
+                          {double(n), 4.0 * n * (needs_x1 ? 3 : 2)});
 }
 
 }  // namespace detail

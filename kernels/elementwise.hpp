@@ -7,7 +7,7 @@ namespace casg {
 
 void add(Context& ctx, const Tensor& x0, const Tensor& x1, Tensor& y);  // y = x0 + x1
 void axpby(Context& ctx, float alpha, const Tensor& x0, float beta, const Tensor& x1, Tensor& y);
-void mul(Context& ctx, const Tensor& x0, const Tensor& x1, Tensor& y);    // y = x0 * x1
+void mul(Context& ctx, const Tensor& x0, const Tensor& x1, Tensor& y);          // y = x0 * x1
 void scale(Context& ctx, const Tensor& x, float alpha, float beta, Tensor& y);  // alpha x + beta
 
 namespace detail {

@@ -47,7 +47,8 @@ constexpr uint32_t kTiledTile = 64;
 // b_texels: B's buffer can be read as texels on this device.
 KernelChoice choose_kernel(const GemmArgs& g, const KernelVariants& v, uint32_t sg, bool b_texels) {
   // Where every product of a batch starts: a multiple of 4 when the offset and the stride are.
-  const bool a4 = g.a_offset % 4 == 0 && g.a_stride % 4 == 0, b4 = g.b_offset % 4 == 0 && g.b_stride % 4 == 0;
+  const bool a4 = g.a_offset % 4 == 0 && g.a_stride % 4 == 0,
+             b4 = g.b_offset % 4 == 0 && g.b_stride % 4 == 0;
   const bool vec4_k = g.K % 4 == 0 && a4 && b4;
   // few rows against a [N,K] matrix: streamed rows
   if (g.trans_b && takes_gemv_path(g.M) && vec4_k) {
@@ -69,8 +70,11 @@ KernelChoice choose_kernel(const GemmArgs& g, const KernelVariants& v, uint32_t 
                   : KernelChoice{"gemm_ta", {sg}, 16, sg * 8, false};
   if (!vec4_n) return {"gemm", {sg}, 16, sg * 8, false};
   const GemmVariant& gv = v.gemm;
-  return {gv.texels && b_texels ? "gemm_v4_texels" : "gemm_v4", {sg, gv.rows, gv.groups}, gv.rows,
-          sg * gv.groups * 4, false};
+  return {gv.texels && b_texels ? "gemm_v4_texels" : "gemm_v4",
+          {sg, gv.rows, gv.groups},
+          gv.rows,
+          sg * gv.groups * 4,
+          false};
 }
 
 // Rows [m0, m0 + mb) x columns [n0, n0 + nb) of C, whole: beta·C + bias, then the product
@@ -82,20 +86,27 @@ void gemm_block_cpu(const float* a, const float* b, const float* bias, float* c,
   using Stride = Eigen::OuterStride<>;
   const int64_t ldc = g.ldc ? g.ldc : g.N;
   Map C(c + g.c_offset + m0 * ldc + n0, mb, nb, Stride(ldc));
-  if (g.beta == 0.0f) C.setZero();
-  else if (g.beta != 1.0f) C *= g.beta;
+  if (g.beta == 0.0f)
+    C.setZero();
+  else if (g.beta != 1.0f)
+    C *= g.beta;
   if (bias) C.rowwise() += Eigen::Map<const Eigen::RowVectorXf>(bias + n0, nb);
   if (g.K > 0) {
     const float* a0 = a + g.a_offset + (g.trans_a ? m0 : m0 * g.K);
     const float* b0 = b + g.b_offset + (g.trans_b ? n0 * g.K : n0);
     const ConstMap A(a0, g.trans_a ? g.K : mb, g.trans_a ? mb : g.K, Stride(g.trans_a ? g.M : g.K));
     const ConstMap B(b0, g.trans_b ? nb : g.K, g.trans_b ? g.K : nb, Stride(g.trans_b ? g.K : g.N));
-    if (g.trans_a && g.trans_b) C.noalias() += g.alpha * (A.transpose() * B.transpose());
-    else if (g.trans_a) C.noalias() += g.alpha * (A.transpose() * B);
-    else if (g.trans_b) C.noalias() += g.alpha * (A * B.transpose());
-    else C.noalias() += g.alpha * (A * B);
+    if (g.trans_a && g.trans_b)
+      C.noalias() += g.alpha * (A.transpose() * B.transpose());
+    else if (g.trans_a)
+      C.noalias() += g.alpha * (A.transpose() * B);
+    else if (g.trans_b)
+      C.noalias() += g.alpha * (A * B.transpose());
+    else
+      C.noalias() += g.alpha * (A * B);
   }
-  if (g.act != Activation::none) C = C.unaryExpr([act = g.act](float v) { return activate_cpu(v, act); });
+  if (g.act != Activation::none)
+    C = C.unaryExpr([act = g.act](float v) { return activate_cpu(v, act); });
 }
 
 // Products below this many multiply-adds stay on the calling thread: waking the others costs
@@ -133,8 +144,10 @@ void gemm_cpu(const float* a, const float* b, const float* bias, float* c, const
   const int64_t chunk = (((len + target - 1) / target) + 47) / 48 * 48;
   parallel_for((len + chunk - 1) / chunk, [&](int64_t p) {
     const int64_t s = p * chunk, n = std::min(chunk, len - s);
-    if (split_rows) gemm_block_cpu(a, b, bias, c, g, s, n, 0, g.N);
-    else gemm_block_cpu(a, b, bias, c, g, 0, g.M, s, n);
+    if (split_rows)
+      gemm_block_cpu(a, b, bias, c, g, s, n, 0, g.N);
+    else
+      gemm_block_cpu(a, b, bias, c, g, 0, g.M, s, n);
   });
 }
 
@@ -179,8 +192,7 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
             device.info().max_workgroup_invocations >= kTiledGemmInvocations,
         [&] {
           return "gemm: the tiled variant needs " + std::to_string(kTiledGemmInvocations) +
-                 " invocations per workgroup, " +
-                 device.info().name + " allows " +
+                 " invocations per workgroup, " + device.info().name + " allows " +
                  std::to_string(device.info().max_workgroup_invocations);
         });
   const uint32_t sg = device.subgroup_lanes();
@@ -190,11 +202,11 @@ void gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& bias, Te
   const auto blocks = [](int64_t n, uint32_t tile, const char* what) {
     return to_u32((n + tile - 1) / tile, what);
   };
-  const vk::Groups groups =
-      kc.gemv ? vk::Groups{blocks(g.N, kc.tile_n, "gemm: column blocks"), 1,
-                           to_u32(g.batch, "gemm: batch")}
-              : vk::Groups{blocks(g.M, kc.tile_m, "gemm: row blocks"),
-                           blocks(g.N, kc.tile_n, "gemm: column blocks"), to_u32(g.batch, "gemm: batch")};
+  const vk::Groups groups = kc.gemv ? vk::Groups{blocks(g.N, kc.tile_n, "gemm: column blocks"), 1,
+                                                 to_u32(g.batch, "gemm: batch")}
+                                    : vk::Groups{blocks(g.M, kc.tile_m, "gemm: row blocks"),
+                                                 blocks(g.N, kc.tile_n, "gemm: column blocks"),
+                                                 to_u32(g.batch, "gemm: batch")};
   const int64_t slice = kc.gemv ? std::max<int64_t>(g.K, 1) : kMaxSliceK;
   for (int64_t k0 = 0; k0 < std::max<int64_t>(g.K, 1); k0 += slice) {
     const int64_t kn = std::min(slice, g.K - k0);

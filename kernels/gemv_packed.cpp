@@ -124,13 +124,12 @@ void gemv_packed(Context& ctx, const Tensor& a, const PackedMatrix& w, const Ten
   const int64_t tm = kGemvBuckets[size_t(gemv_bucket(block))];
   const vk::Groups groups{to_u32((g.M + tm - 1) / tm, "gemv_packed: M"),
                           to_u32((g.N + rows_per_group - 1) / rows_per_group, "gemv_packed: N"), 1};
-  ctx.sequence().dispatch(
-      kernel,
-      {vk::in(a.buffer()), vk::in(w.words.buffer()),
-       w.scales.empty() ? vk::unused(ctx.dummy()) : vk::in(w.scales.buffer()),
-       bias.empty() ? vk::unused(ctx.dummy()) : vk::in(bias.buffer()),
-       g.beta != 0 ? vk::inout(c.buffer()) : vk::out(c.buffer())},
-      push, groups, work);
+  ctx.sequence().dispatch(kernel,
+                          {vk::in(a.buffer()), vk::in(w.words.buffer()),
+                           w.scales.empty() ? vk::unused(ctx.dummy()) : vk::in(w.scales.buffer()),
+                           bias.empty() ? vk::unused(ctx.dummy()) : vk::in(bias.buffer()),
+                           g.beta != 0 ? vk::inout(c.buffer()) : vk::out(c.buffer())},
+                          push, groups, work);
 }
 
 }  // namespace casg

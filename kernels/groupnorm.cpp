@@ -39,7 +39,8 @@ void groupnorm_forward(Context& ctx, const Tensor& x, int64_t groups, const Tens
                                             " channels");
   check(T >= 1, "groupnorm: empty time axis");
   expect_shape("groupnorm", "output", y, x.shape());
-  check(gamma.empty() == beta.empty(), "groupnorm: gamma and beta must both be given or both empty");
+  check(gamma.empty() == beta.empty(),
+        "groupnorm: gamma and beta must both be given or both empty");
   if (!gamma.empty()) {
     expect_shape("groupnorm", "gamma", gamma, {C});
     expect_shape("groupnorm", "beta", beta, {C});

@@ -97,7 +97,8 @@ void gates(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const GateIo& 
       ctx.device().kernel("gru_gates"),
       {vk::in(io.xp->buffer()), vk::in(io.gh ? io.gh->buffer() : dummy), vk::in(L.b_hh.buffer()),
        vk::in(io.h_prev ? io.h_prev->buffer() : dummy), vk::out(io.h_out->buffer()),
-       vk::out(io.h_last ? io.h_last->buffer() : dummy), vk::out(io.acts ? io.acts->buffer() : dummy)},
+       vk::out(io.h_last ? io.h_last->buffer() : dummy),
+       vk::out(io.acts ? io.acts->buffer() : dummy)},
       push, {groups, 1, 1}, {20.0 * B * H, 4.0 * B * H * (io.acts ? 13 : 9)});
 }
 
@@ -121,7 +122,8 @@ GruWeights pack_gru(Context& ctx, int64_t input, int64_t hidden,
       check(!q || (q->rows == H3 && q->cols == (q == p.q_ih ? L.in : hidden)),
             "pack_gru: layer " + std::to_string(l) + "'s stored weight has another shape");
     const float* b_ih = p.b_ih ? p.b_ih : zeros.data();
-    L.ih = p.q_ih ? pack_linear_quantized(ctx, *p.q_ih, b_ih) : pack_linear(ctx, p.w_ih, b_ih, H3, L.in);
+    L.ih = p.q_ih ? pack_linear_quantized(ctx, *p.q_ih, b_ih)
+                  : pack_linear(ctx, p.w_ih, b_ih, H3, L.in);
     L.hh = p.q_hh ? pack_linear_quantized(ctx, *p.q_hh, nullptr)
                   : pack_linear(ctx, p.w_hh, nullptr, H3, hidden);
     L.b_hh = ctx.from({H3}, p.b_hh ? p.b_hh : zeros.data());
@@ -142,9 +144,8 @@ GruActivations gru_activations(Context& ctx, const GruWeights& w, int64_t T, int
   return a;
 }
 
-std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights& w,
-                                               const Tensor& x, const Tensor& h0,
-                                               const Tensor& out) {
+std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights& w, const Tensor& x,
+                                               const Tensor& h0, const Tensor& out) {
   const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden;
   check(L > 0, std::string(op) + ": no layers (call pack_gru)");
   check(x.rank() == 3 && x.dim(2) == w.input && x.dim(0) >= 1,
@@ -166,7 +167,8 @@ void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tenso
           "gru_forward: activations were made for another GRU (call gru_activations)");
     for (int64_t l = 0; l < L; ++l) {
       expect_shape("gru_forward", "activations gates", acts->gates[l], {T, B, 4 * H});
-      if (l + 1 < L) expect_shape("gru_forward", "activations outputs", acts->outputs[l], {T, B, H});
+      if (l + 1 < L)
+        expect_shape("gru_forward", "activations outputs", acts->outputs[l], {T, B, H});
     }
   }
   if (B == 0) return;
@@ -212,9 +214,9 @@ Tensor gru_step_products(Context& ctx, const GruWeights& w, int64_t B) {
 void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products) {
   const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden, H3 = 3 * H;
   check(L > 0, "gru_step: no layers (call pack_gru)");
-  check(x_t.rank() == 2 && x_t.dim(1) == w.input,
-        "gru_step: x_t has shape " + shape_str(x_t.shape()) + ", expected [B, " +
-            std::to_string(w.input) + "]");
+  check(x_t.rank() == 2 && x_t.dim(1) == w.input, "gru_step: x_t has shape " +
+                                                      shape_str(x_t.shape()) + ", expected [B, " +
+                                                      std::to_string(w.input) + "]");
   const int64_t B = x_t.dim(0);
   expect_shape("gru_step", "h", h, {L, B, H});
   expect_shape("gru_step", "products", products, {2, B, H3});

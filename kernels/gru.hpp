@@ -69,9 +69,8 @@ void gru_forward(Context& ctx, const GruWeights& w, const Tensor& x, const Tenso
 
 // The shape checks gru_forward and gru_backward share: x [T >= 1, B, In], out [T, B, H] and h0
 // [layers, B, H] or empty. Throws casg::Error naming `op`; returns {T, B}.
-std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights& w,
-                                               const Tensor& x, const Tensor& h0,
-                                               const Tensor& out);
+std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights& w, const Tensor& x,
+                                               const Tensor& h0, const Tensor& out);
 
 // Single step for autoregressive use: x_t [B, In], h [layers, B, H] updated in place
 // (h[layers−1] is the step's output).

@@ -75,8 +75,8 @@ void gate_backward_cpu(const GateBwdIo& io, int64_t B, int64_t H) {
 
 void gate_backward(Context& ctx, int64_t B, int64_t H, const GateBwdIo& io) {
   if (ctx.is_cpu()) return gate_backward_cpu(io, B, H);
-  const uint32_t flags = (io.dh_in.t ? kHasDh : 0) | (io.h_prev.t ? kHasH : 0) |
-                         (io.dh_out ? kWriteDh : 0);
+  const uint32_t flags =
+      (io.dh_in.t ? kHasDh : 0) | (io.h_prev.t ? kHasH : 0) | (io.dh_out ? kWriteDh : 0);
   GateBwdPush push{to_u32(B, "gru_backward: B"),
                    to_u32(H, "gru_backward: H"),
                    to_u32(io.dout.off, "gru_backward: dout.off"),
@@ -104,7 +104,8 @@ GruGrads gru_grads(Context& ctx, const GruWeights& w) {
   GruGrads g;
   const int64_t H = w.hidden, H3 = 3 * H;
   for (const GruLayer& L : w.layers)
-    g.layers.push_back({ctx.zeros({H3, L.in}), ctx.zeros({H3, H}), ctx.zeros({H3}), ctx.zeros({H3})});
+    g.layers.push_back(
+        {ctx.zeros({H3, L.in}), ctx.zeros({H3, H}), ctx.zeros({H3}), ctx.zeros({H3})});
   return g;
 }
 
@@ -146,11 +147,15 @@ void gru_backward(Context& ctx, const GruWeights& w, const Tensor& x, const Tens
     for (int64_t t = T - 1; t >= 0; --t) {
       GateBwdIo io;
       io.dout = {&dO, t * B * H};
-      if (t < T - 1) io.dh_in = {&carry, carry_off};
-      else if (dh_n) io.dh_in = {dh_n, l * B * H};
+      if (t < T - 1)
+        io.dh_in = {&carry, carry_off};
+      else if (dh_n)
+        io.dh_in = {dh_n, l * B * H};
       io.gates = {&acts.gates[l], t * B * 4 * H};
-      if (t > 0) io.h_prev = {&O, (t - 1) * B * H};
-      else if (!h0.empty()) io.h_prev = {&h0, l * B * H};
+      if (t > 0)
+        io.h_prev = {&O, (t - 1) * B * H};
+      else if (!h0.empty())
+        io.h_prev = {&h0, l * B * H};
       io.dxp = &dxp;
       io.dxp_off = t * B * H3;
       io.dgh = &dgh;

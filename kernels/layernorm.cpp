@@ -27,8 +27,8 @@ vk::Groups row_groups(int64_t rows) {
 }
 
 int64_t last_dim(const char* op, const Tensor& x) {
-  check(x.rank() >= 1 && x.dim(-1) > 0, std::string(op) + ": input " + shape_str(x.shape()) +
-                                            " has no last dim to normalize");
+  check(x.rank() >= 1 && x.dim(-1) > 0,
+        std::string(op) + ": input " + shape_str(x.shape()) + " has no last dim to normalize");
   return x.dim(-1);
 }
 
@@ -54,9 +54,9 @@ void layernorm_forward_cpu(const float* x, const float* gamma, const float* beta
   }
 }
 
-void layernorm_backward_cpu(const float* dy, const float* x, const float* gamma,
-                            const float* mean, const float* rstd, int64_t rows, int64_t D,
-                            float* dx, float* dgamma, float* dbeta) {
+void layernorm_backward_cpu(const float* dy, const float* x, const float* gamma, const float* mean,
+                            const float* rstd, int64_t rows, int64_t D, float* dx, float* dgamma,
+                            float* dbeta) {
   for (int64_t r = 0; r < rows; ++r) {
     const float* xr = x + r * D;
     const float* dr = dy + r * D;
@@ -111,7 +111,8 @@ void layernorm_forward(Context& ctx, const Tensor& x, const Tensor& gamma, const
                        float eps, Tensor& y, Tensor* mean, Tensor* rstd) {
   const int64_t D = last_dim("layernorm", x), rows = x.numel() / D;
   expect_shape("layernorm", "output", y, x.shape());
-  check(gamma.empty() == beta.empty(), "layernorm: gamma and beta must both be given or both empty");
+  check(gamma.empty() == beta.empty(),
+        "layernorm: gamma and beta must both be given or both empty");
   if (!gamma.empty()) {
     expect_shape("layernorm", "gamma", gamma, {D});
     expect_shape("layernorm", "beta", beta, {D});
@@ -144,8 +145,8 @@ void layernorm_backward(Context& ctx, const Tensor& dy, const Tensor& x, const T
   if (dgamma) expect_shape("layernorm_backward", "dgamma", *dgamma, {D});
   if (dbeta) expect_shape("layernorm_backward", "dbeta", *dbeta, {D});
   if (ctx.is_cpu()) {
-    layernorm_backward_cpu(dy.data(), x.data(), gamma.empty() ? nullptr : gamma.data(),
-                           mean.data(), rstd.data(), rows, D, dx ? dx->data() : nullptr,
+    layernorm_backward_cpu(dy.data(), x.data(), gamma.empty() ? nullptr : gamma.data(), mean.data(),
+                           rstd.data(), rows, D, dx ? dx->data() : nullptr,
                            dgamma ? dgamma->data() : nullptr, dbeta ? dbeta->data() : nullptr);
     return;
   }
@@ -157,11 +158,11 @@ void layernorm_backward(Context& ctx, const Tensor& dy, const Tensor& x, const T
   const double bytes = 4.0 * 3 * x.numel();
   if (dx) {
     NormBackwardPush p{to_u31(rows, "layernorm: rows"), to_u31(D, "layernorm: D"), affine, 0, 1, 0};
-    ctx.sequence().dispatch(kernel,
-                            {vk::in(dy.buffer()), vk::in(x.buffer()), vk::in(g),
-                             vk::in(mean.buffer()), vk::in(rstd.buffer()),
-                             vk::out(dx->buffer()), vk::out(ctx.dummy())},
-                            p, row_groups(rows), {10.0 * x.numel(), bytes});
+    ctx.sequence().dispatch(
+        kernel,
+        {vk::in(dy.buffer()), vk::in(x.buffer()), vk::in(g), vk::in(mean.buffer()),
+         vk::in(rstd.buffer()), vk::out(dx->buffer()), vk::out(ctx.dummy())},
+        p, row_groups(rows), {10.0 * x.numel(), bytes});
   }
   if (dgamma || dbeta) {
     NormBackwardPush p{to_u31(rows, "layernorm: rows"),
@@ -170,12 +171,12 @@ void layernorm_backward(Context& ctx, const Tensor& dy, const Tensor& x, const T
                        1,
                        dgamma ? 1u : 0u,
                        dbeta ? 1u : 0u};
-    ctx.sequence().dispatch(kernel,
-                            {vk::in(dy.buffer()), vk::in(x.buffer()), vk::in(g),
-                             vk::in(mean.buffer()), vk::in(rstd.buffer()),
-                             vk::inout(dgamma ? dgamma->buffer() : ctx.dummy()),
-                             vk::inout(dbeta ? dbeta->buffer() : ctx.dummy())},
-                            p, row_groups((D + sg - 1) / sg), {5.0 * x.numel(), bytes});
+    ctx.sequence().dispatch(
+        kernel,
+        {vk::in(dy.buffer()), vk::in(x.buffer()), vk::in(g), vk::in(mean.buffer()),
+         vk::in(rstd.buffer()), vk::inout(dgamma ? dgamma->buffer() : ctx.dummy()),
+         vk::inout(dbeta ? dbeta->buffer() : ctx.dummy())},
+        p, row_groups((D + sg - 1) / sg), {5.0 * x.numel(), bytes});
   }
 }
 

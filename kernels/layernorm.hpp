@@ -20,9 +20,9 @@ void layernorm_backward(Context& ctx, const Tensor& dy, const Tensor& x, const T
 // CPU references (double accumulation). gamma/beta, mean/rstd, dx/dgamma/dbeta may be null.
 void layernorm_forward_cpu(const float* x, const float* gamma, const float* beta, float eps,
                            int64_t rows, int64_t D, float* y, float* mean, float* rstd);
-void layernorm_backward_cpu(const float* dy, const float* x, const float* gamma,
-                            const float* mean, const float* rstd, int64_t rows, int64_t D,
-                            float* dx, float* dgamma, float* dbeta);
+void layernorm_backward_cpu(const float* dy, const float* x, const float* gamma, const float* mean,
+                            const float* rstd, int64_t rows, int64_t D, float* dx, float* dgamma,
+                            float* dbeta);
 
 namespace detail {
 // One shaders/norm.comp dispatch: rows of D floats, affine index (row % G) * Cg + i / gdiv.

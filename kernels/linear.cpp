@@ -88,7 +88,8 @@ void linear_into(Context& ctx, const Tensor& x, const LinearWeights& lw, Tensor&
 
 void linear_backward(Context& ctx, const Tensor& dy, const Tensor& x, const LinearWeights& lw,
                      Tensor* dx, Tensor* dw_t, Tensor* db) {
-  check(lw.w_packed.words.empty(), "linear_backward: a layer with packed weights is for inference only");
+  check(lw.w_packed.words.empty(),
+        "linear_backward: a layer with packed weights is for inference only");
   const int64_t rows = x.numel() / lw.in;
   check(dy.numel() == rows * lw.out, [&] {
     return "linear_backward: dy " + shape_str(dy.shape()) + " does not match the forward output";

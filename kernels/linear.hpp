@@ -11,10 +11,10 @@
 namespace casg {
 
 struct LinearWeights {
-  Tensor w;     // [out, in], or empty (GEMM layout only, or packed)
-  Tensor w_t;   // [in, out], or empty (packed)
+  Tensor w;               // [out, in], or empty (GEMM layout only, or packed)
+  Tensor w_t;             // [in, out], or empty (packed)
   PackedMatrix w_packed;  // [out, in] in f16 or q8 (pack_linear_quantized)
-  Tensor bias;  // [out], or empty
+  Tensor bias;            // [out], or empty
   int64_t in = 0, out = 0;
 };
 

@@ -19,12 +19,20 @@ void dispatch(Context& ctx, uint32_t mode, const Tensor& src, Tensor& dst, int64
   const int64_t n = dst.numel();
   if (n == 0) return;
   check(src.numel() <= INT32_MAX && n <= INT32_MAX, "mean_time: tensor too large");
-  TimePush p{static_cast<uint32_t>(n), static_cast<uint32_t>(B), static_cast<uint32_t>(T), 0,
-             static_cast<uint32_t>(C), mode, 0.0f, 0, 0};
+  TimePush p{static_cast<uint32_t>(n),
+             static_cast<uint32_t>(B),
+             static_cast<uint32_t>(T),
+             0,
+             static_cast<uint32_t>(C),
+             mode,
+             0.0f,
+             0,
+             0};
   const uint32_t groups = static_cast<uint32_t>((n + 63) / 64);
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("time_ops"), {vk::in(src.buffer()), vk::out(dst.buffer())},
-                          p, {gx, gy, 1}, {double(B * T * C), 4.0 * (src.numel() + n)});
+  ctx.sequence().dispatch(ctx.device().kernel("time_ops"),
+                          {vk::in(src.buffer()), vk::out(dst.buffer())}, p, {gx, gy, 1},
+                          {double(B * T * C), 4.0 * (src.numel() + n)});
 }
 
 void check_shapes(const char* op, const Tensor& full, const Tensor& pooled) {

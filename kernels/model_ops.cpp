@@ -18,10 +18,10 @@ void dispatch(Context& ctx, const Push& p, const Tensor& x, const Tensor* aux, T
   if (p.n == 0) return;
   const uint32_t groups = (p.n + 63) / 64;
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("model_ops"),
-                          {vk::in(x.buffer()), vk::in(aux ? aux->buffer() : ctx.dummy()),
-                           vk::out(y.buffer())},
-                          p, {gx, gy, 1}, {double(p.n), 8.0 * p.n});
+  ctx.sequence().dispatch(
+      ctx.device().kernel("model_ops"),
+      {vk::in(x.buffer()), vk::in(aux ? aux->buffer() : ctx.dummy()), vk::out(y.buffer())}, p,
+      {gx, gy, 1}, {double(p.n), 8.0 * p.n});
 }
 
 }  // namespace
@@ -43,7 +43,8 @@ void transpose_last2(Context& ctx, const Tensor& x, Tensor& y) {
   dispatch(ctx, Push{0, uint32_t(x.numel()), uint32_t(R), uint32_t(C), 0.0f}, x, nullptr, y);
 }
 
-void reparameterize(Context& ctx, const Tensor& stats, const Tensor& eps, float temperature, Tensor& z) {
+void reparameterize(Context& ctx, const Tensor& stats, const Tensor& eps, float temperature,
+                    Tensor& z) {
   check(z.rank() == 2, "reparameterize: z must be [B, S]");
   const int64_t B = z.dim(0), S = z.dim(1);
   expect_shape("reparameterize", "stats", stats, {B, 2 * S});

@@ -8,6 +8,7 @@
 namespace casg {
 
 void transpose_last2(Context& ctx, const Tensor& x, Tensor& y);
-void reparameterize(Context& ctx, const Tensor& stats, const Tensor& eps, float temperature, Tensor& z);
+void reparameterize(Context& ctx, const Tensor& stats, const Tensor& eps, float temperature,
+                    Tensor& z);
 
 }  // namespace casg

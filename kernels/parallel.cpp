@@ -1,9 +1,9 @@
 #include "kernels/parallel.hpp"
 
+#include <sched.h>
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
-#include <sched.h>
 #include <cstdlib>
 #include <exception>
 #include <mutex>
@@ -18,12 +18,13 @@ namespace {
 
 // The one rule for the pool's size: -t/--threads (set_cpu_threads) wins over CASG_THREADS, which
 // wins over the CPUs this process may run on. Both sources go through checked_threads.
-int requested_threads = 0;  // set_cpu_threads's, 0: none
-int sharing_processes = 1;  // share_cpus's
+int requested_threads = 0;              // set_cpu_threads's, 0: none
+int sharing_processes = 1;              // share_cpus's
 std::atomic<bool> pool_started{false};  // the pool's size is fixed once it exists
 
 int checked_threads(long long n, const std::string& source) {
-  check(n >= 1 && n <= kMaxCpuThreads, source + ": expected a thread count from 1 to " + std::to_string(kMaxCpuThreads));
+  check(n >= 1 && n <= kMaxCpuThreads,
+        source + ": expected a thread count from 1 to " + std::to_string(kMaxCpuThreads));
   return int(n);
 }
 
@@ -37,8 +38,9 @@ int configured_threads() {
   // The CPUs this process may run on (taskset, container cpusets, an MPI launcher's binding),
   // not all the machine's, shared with the processes share_cpus names.
   cpu_set_t set;
-  const int usable = sched_getaffinity(0, sizeof(set), &set) == 0 ? CPU_COUNT(&set)
-                                                                 : int(std::thread::hardware_concurrency());
+  const int usable = sched_getaffinity(0, sizeof(set), &set) == 0
+                         ? CPU_COUNT(&set)
+                         : int(std::thread::hardware_concurrency());
   return std::max(1, usable / sharing_processes);
 }
 
@@ -152,7 +154,8 @@ Pool& pool() {
 int cpu_threads() { return pool().threads(); }
 
 void set_cpu_threads(int n, const std::string& source) {
-  check(!pool_started, source + ": the CPU thread pool is already running; set its size before any work");
+  check(!pool_started,
+        source + ": the CPU thread pool is already running; set its size before any work");
   requested_threads = checked_threads(n, source);
 }
 
@@ -165,7 +168,8 @@ void parallel_for(int64_t n, const std::function<void(int64_t)>& f) { pool().run
 
 void parallel_blocks(int64_t n, const std::function<void(int64_t, int64_t)>& f, int64_t block) {
   if (n <= 0) return;
-  parallel_for((n + block - 1) / block, [&](int64_t i) { f(i * block, std::min(n, (i + 1) * block)); });
+  parallel_for((n + block - 1) / block,
+               [&](int64_t i) { f(i * block, std::min(n, (i + 1) * block)); });
 }
 
 }  // namespace casg

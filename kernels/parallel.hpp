@@ -1,11 +1,11 @@
 #pragma once
 // The CPU backend's threads: parallel_for(n, f) runs f(0) .. f(n-1), each exactly once, on the
 // calling thread and a pool of helper threads (the CLI's -t/--threads, else CASG_THREADS, else
-// the CPUs the process may run on, in all). Parts are handed out one at a time and the call returns when all are done,
-// without waiting for helpers that never got a core: on a loaded machine it degrades to the
-// caller doing the work alone, where a fork-join barrier (OpenMP, Eigen's own threading) waits
-// for every thread to be scheduled and stalls. Results are deterministic when each part's
-// result does not depend on which thread runs it (every caller here partitions by shape and
+// the CPUs the process may run on, in all). Parts are handed out one at a time and the call returns
+// when all are done, without waiting for helpers that never got a core: on a loaded machine it
+// degrades to the caller doing the work alone, where a fork-join barrier (OpenMP, Eigen's own
+// threading) waits for every thread to be scheduled and stalls. Results are deterministic when each
+// part's result does not depend on which thread runs it (every caller here partitions by shape and
 // thread count only). When parts throw, every part still runs and the first exception reaches
 // the caller, with one thread as with many.
 #include <cstdint>

@@ -67,7 +67,8 @@ void sum_of_squares(Context& ctx, const std::vector<const Tensor*>& xs, Tensor& 
     return;
   }
   int64_t total = 0;
-  for (const Tensor* x : xs) total += x->numel() ? (x->numel() + per_group(x->numel()) - 1) / per_group(x->numel()) : 0;
+  for (const Tensor* x : xs)
+    total += x->numel() ? (x->numel() + per_group(x->numel()) - 1) / per_group(x->numel()) : 0;
   Tensor partials = ctx.zeros({std::max<int64_t>(total, 1)});
   int64_t at = 0;
   for (const Tensor* x : xs) {

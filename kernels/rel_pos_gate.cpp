@@ -48,8 +48,8 @@ void rel_pos_gate(Context& ctx, const Tensor& rel, const Tensor& logits, const T
   const uint32_t row_groups = uint32_t((Tk + 255) / 256);
   GatePush push{uint32_t(H), uint32_t(T), uint32_t(Tk), kMasked};
   ctx.sequence().dispatch(ctx.device().kernel("rel_pos_gate"),
-                          {vk::in(rel.buffer()), vk::in(logits.buffer()), vk::in(gru_const.buffer()),
-                           vk::out(out.buffer())},
+                          {vk::in(rel.buffer()), vk::in(logits.buffer()),
+                           vk::in(gru_const.buffer()), vk::out(out.buffer())},
                           push, {row_groups, uint32_t(T), uint32_t(H)},
                           {double(out.numel()), 4.0 * double(out.numel())});
 }

@@ -59,15 +59,20 @@ void dispatch(Context& ctx, uint32_t mode, const Tensor& src, Tensor& dst, const
   const int64_t n = dst.numel();
   if (n == 0) return;
   check(src.numel() <= INT32_MAX && n <= INT32_MAX, "resample: tensor too large");
-  TimePush p{static_cast<uint32_t>(n),      static_cast<uint32_t>(d.B),
-             static_cast<uint32_t>(d.T_in), static_cast<uint32_t>(d.T_out),
-             static_cast<uint32_t>(d.C),    mode,
-             r.ratio,                       r.num,
+  TimePush p{static_cast<uint32_t>(n),
+             static_cast<uint32_t>(d.B),
+             static_cast<uint32_t>(d.T_in),
+             static_cast<uint32_t>(d.T_out),
+             static_cast<uint32_t>(d.C),
+             mode,
+             r.ratio,
+             r.num,
              r.den};
   const uint32_t groups = static_cast<uint32_t>((n + 63) / 64);
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("time_ops"), {vk::in(src.buffer()), vk::out(dst.buffer())},
-                          p, {gx, gy, 1}, {3.0 * n, 4.0 * (src.numel() + n)});
+  ctx.sequence().dispatch(ctx.device().kernel("time_ops"),
+                          {vk::in(src.buffer()), vk::out(dst.buffer())}, p, {gx, gy, 1},
+                          {3.0 * n, 4.0 * (src.numel() + n)});
 }
 
 }  // namespace
@@ -145,7 +150,8 @@ void resample_backward_cpu(const float* dy, int64_t B, int64_t T_in, int64_t T_o
 void resample_forward(Context& ctx, const Tensor& x, double rate_in, double rate_out, Tensor& y) {
   const Dims d = check_shapes("resample", x, y, rate_in, rate_out);
   const ResampleRatio ratio = resample_ratio(rate_in, rate_out, d.T_out);
-  if (ctx.is_cpu()) return resample_forward_cpu(x.data(), d.B, d.T_in, d.T_out, d.C, ratio, y.data());
+  if (ctx.is_cpu())
+    return resample_forward_cpu(x.data(), d.B, d.T_in, d.T_out, d.C, ratio, y.data());
   dispatch(ctx, 2, x, y, d, ratio);
 }
 

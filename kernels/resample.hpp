@@ -27,8 +27,7 @@ int64_t resampled_length(int64_t T_in, double rate_in, double rate_out);
 
 void resample_forward(Context& ctx, const Tensor& x, double rate_in, double rate_out, Tensor& y);
 // dx (overwritten) = the transpose of the forward's interpolation applied to dy.
-void resample_backward(Context& ctx, const Tensor& dy, double rate_in, double rate_out,
-                       Tensor& dx);
+void resample_backward(Context& ctx, const Tensor& dy, double rate_in, double rate_out, Tensor& dx);
 
 void resample_forward_cpu(const float* x, int64_t B, int64_t T_in, int64_t T_out, int64_t C,
                           const ResampleRatio& ratio, float* y);

@@ -21,11 +21,10 @@ void dispatch(Context& ctx, uint32_t mode, const Tensor& a, const Tensor& b, Ten
   const uint32_t sg = ctx.device().subgroup_lanes();
   const uint32_t n = static_cast<uint32_t>(rows), gx = std::min<uint32_t>(n, 65535);
   SoftmaxPush p{n, static_cast<uint32_t>(D), mode};
-  ctx.sequence().dispatch(ctx.device().kernel("softmax", {sg}),
-                          {vk::in(a.buffer()), vk::in(b.empty() ? ctx.dummy() : b.buffer()),
-                           vk::out(out.buffer())},
-                          p, {gx, (n + gx - 1) / gx, 1},
-                          {4.0 * a.numel(), 4.0 * a.numel() * (b.empty() ? 2 : 3)});
+  ctx.sequence().dispatch(
+      ctx.device().kernel("softmax", {sg}),
+      {vk::in(a.buffer()), vk::in(b.empty() ? ctx.dummy() : b.buffer()), vk::out(out.buffer())}, p,
+      {gx, (n + gx - 1) / gx, 1}, {4.0 * a.numel(), 4.0 * a.numel() * (b.empty() ? 2 : 3)});
 }
 
 int64_t last_dim(const char* op, const Tensor& x) {
@@ -42,7 +41,8 @@ void softmax_forward_cpu(const float* x, int64_t rows, int64_t D, float* y) {
     const float m = *std::max_element(xr, xr + D);
     double s = 0;
     for (int64_t i = 0; i < D; ++i) s += std::exp(double(xr[i]) - m);
-    for (int64_t i = 0; i < D; ++i) y[r * D + i] = static_cast<float>(std::exp(double(xr[i]) - m) / s);
+    for (int64_t i = 0; i < D; ++i)
+      y[r * D + i] = static_cast<float>(std::exp(double(xr[i]) - m) / s);
   }
 }
 

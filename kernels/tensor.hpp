@@ -32,14 +32,16 @@ struct LineAllocator {
   T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), align)); }
   void deallocate(T* p, size_t) { ::operator delete(p, align); }
   template <class U>
-  bool operator==(const LineAllocator<U>&) const { return true; }
+  bool operator==(const LineAllocator<U>&) const {
+    return true;
+  }
 };
 using HostStorage = std::vector<float, LineAllocator<float>>;
 
 class Tensor {
  public:
   Tensor() = default;
-  static Tensor host(Shape shape);                 // zero-filled host tensor
+  static Tensor host(Shape shape);                  // zero-filled host tensor
   static Tensor device(Shape shape, vk::Buffer b);  // shares a Vulkan buffer
 
   const Shape& shape() const { return shape_; }

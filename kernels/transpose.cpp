@@ -75,8 +75,9 @@ void transpose_blocks(Context& ctx, const Tensor& x, int64_t rows, int64_t cols,
   }
   check(groups.y <= 65535, "transpose: too many workgroups");
   // A padded output keeps its pad rows; a partial write is still a write for hazard tracking.
-  ctx.sequence().dispatch(ctx.device().kernel("transpose"), {vk::in(x.buffer()), vk::out(y.buffer())},
-                          push, groups, {0.0, 8.0 * double(x.numel())});
+  ctx.sequence().dispatch(ctx.device().kernel("transpose"),
+                          {vk::in(x.buffer()), vk::out(y.buffer())}, push, groups,
+                          {0.0, 8.0 * double(x.numel())});
 }
 
 void transpose(Context& ctx, const Tensor& x, Tensor& y) {

@@ -32,7 +32,8 @@ std::vector<float> ramp(int64_t n, float scale) {
 }
 
 double elapsed_us(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since).count();
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - since)
+      .count();
 }
 
 // Best time per product of `record`, recorded `reps` times into one submission, over `rounds`
@@ -117,7 +118,8 @@ void tune_tiles(Context& ctx, const std::string& op, const std::string& shape,
   double best = std::numeric_limits<double>::infinity();
   for (const TileVariant& v : candidates) {
     double first = 0;
-    const double us = best_us(ctx, [&] { record(v); }, 1, rounds, first);
+    const double us = best_us(
+        ctx, [&] { record(v); }, 1, rounds, first);
     trials.push_back({op, shape, v.name(), us, first});
     if (us < best) best = us, chosen = v;
   }
@@ -151,8 +153,8 @@ TuningResult tune(Context& caller, const TuneOptions& s) {
       KernelVariants kv = result.variants;
       kv.gemm = v;
       double first = 0;
-      const double us =
-          best_us(ctx, [&] { gemm(ctx, a, b, Tensor(), c, g, kv); }, s.gemm_reps, s.rounds, first);
+      const double us = best_us(
+          ctx, [&] { gemm(ctx, a, b, Tensor(), c, g, kv); }, s.gemm_reps, s.rounds, first);
       result.trials.push_back({"gemm", dims(s.gemm_m, s.n, s.k), v.name(), us, first});
       if (us < best) best = us, result.variants.gemm = v;
     }
@@ -162,12 +164,14 @@ TuningResult tune(Context& caller, const TuneOptions& s) {
   Tensor w_f32 = ctx.from({s.gemv_n, s.gemv_k}, w);
   for (WeightFormat f : kFormats) {
     PackedMatrix packed;
-    if (f != WeightFormat::f32) packed = pack_matrix(ctx, quantize(w.data(), s.gemv_n, s.gemv_k, f));
+    if (f != WeightFormat::f32)
+      packed = pack_matrix(ctx, quantize(w.data(), s.gemv_n, s.gemv_k, f));
     for (size_t b = 0; b < kGemvBuckets.size(); ++b) {
       const int64_t m = kGemvBuckets[b];
       Tensor a = ctx.from({m, s.gemv_k}, ramp(m * s.gemv_k, 1.0f));
       Tensor c = ctx.zeros({m, s.gemv_n});
-      const std::string op = std::string("gemv ") + weight_format_name(f) + " m" + std::to_string(m);
+      const std::string op =
+          std::string("gemv ") + weight_format_name(f) + " m" + std::to_string(m);
       double best = std::numeric_limits<double>::infinity();
       for (const GemvVariant& v : s.gemv_variants.empty() ? gemv_candidates() : s.gemv_variants) {
         KernelVariants kv = result.variants;
@@ -188,35 +192,39 @@ TuningResult tune(Context& caller, const TuneOptions& s) {
   }
   {  // The speech encoder's conv1d, replicate-padded.
     const int64_t C = s.conv_channels, K = s.conv_kernel, T = s.conv_t;
-    Tensor x = ctx.from({1, C, T}, ramp(C * T, 1.0f)), w = ctx.from({C, C, K}, ramp(C * C * K, 0.05f));
+    Tensor x = ctx.from({1, C, T}, ramp(C * T, 1.0f)),
+           w = ctx.from({C, C, K}, ramp(C * C * K, 0.05f));
     Tensor y = ctx.zeros({1, C, T});
     const Conv1dArgs a{.pad_left = K / 2, .pad_right = K / 2, .padding = Padding::replicate};
-    tune_tiles(ctx, "conv1d", std::to_string(C) + "ch k" + std::to_string(K) + " T=" + std::to_string(T),
-               s.conv1d_variants.empty() ? conv1d_candidates() : s.conv1d_variants, s.rounds,
-               [&](const TileVariant& v) { conv1d_forward(ctx, x, w, Tensor(), y, a, v); },
-               result.variants.conv1d, result.trials);
+    tune_tiles(
+        ctx, "conv1d", std::to_string(C) + "ch k" + std::to_string(K) + " T=" + std::to_string(T),
+        s.conv1d_variants.empty() ? conv1d_candidates() : s.conv1d_variants, s.rounds,
+        [&](const TileVariant& v) { conv1d_forward(ctx, x, w, Tensor(), y, a, v); },
+        result.variants.conv1d, result.trials);
   }
   {  // The SEM's code search.
     const auto codes = ramp(s.vq_codes * s.vq_dim, 0.05f);
     const VqCodebook cb = pack_codebook(ctx, codes.data(), s.vq_codes, s.vq_dim);
-    Tensor x = ctx.from({s.vq_n, s.vq_dim}, ramp(s.vq_n * s.vq_dim, 1.0f)), idx = ctx.zeros({s.vq_n});
-    tune_tiles(ctx, "vq", dims(s.vq_n, s.vq_codes, s.vq_dim),
-               s.vq_variants.empty() ? vq_candidates() : s.vq_variants, s.rounds,
-               [&](const TileVariant& v) { vq_search(ctx, x, cb, idx, nullptr, v); },
-               result.variants.vq, result.trials);
+    Tensor x = ctx.from({s.vq_n, s.vq_dim}, ramp(s.vq_n * s.vq_dim, 1.0f)),
+           idx = ctx.zeros({s.vq_n});
+    tune_tiles(
+        ctx, "vq", dims(s.vq_n, s.vq_codes, s.vq_dim),
+        s.vq_variants.empty() ? vq_candidates() : s.vq_variants, s.rounds,
+        [&](const TileVariant& v) { vq_search(ctx, x, cb, idx, nullptr, v); }, result.variants.vq,
+        result.trials);
   }
   {  // The style encoder's self-attention core.
     const int64_t T = s.attn_t, E = s.attn_heads * s.attn_dim;
     Tensor q = ctx.from({1, T, E}, ramp(T * E, 1.0f)), k = ctx.from({1, T, E}, ramp(T * E, 0.5f));
     Tensor v = ctx.from({1, T, E}, ramp(T * E, 1.0f)), o = ctx.zeros({1, T, E});
-    tune_tiles(ctx, "attention", std::to_string(s.attn_heads) + "x" + std::to_string(s.attn_dim) +
-                                     " T=" + std::to_string(T),
-               s.attention_variants.empty() ? attention_candidates() : s.attention_variants,
-               s.rounds,
-               [&](const TileVariant& t) {
-                 attention(ctx, q, k, v, s.attn_heads, Tensor(), false, o, 0.0f, t);
-               },
-               result.variants.attention, result.trials);
+    tune_tiles(
+        ctx, "attention",
+        std::to_string(s.attn_heads) + "x" + std::to_string(s.attn_dim) + " T=" + std::to_string(T),
+        s.attention_variants.empty() ? attention_candidates() : s.attention_variants, s.rounds,
+        [&](const TileVariant& t) {
+          attention(ctx, q, k, v, s.attn_heads, Tensor(), false, o, 0.0f, t);
+        },
+        result.variants.attention, result.trials);
   }
   return result;
 }
@@ -248,7 +256,10 @@ void write_tuning(const std::filesystem::path& path, const vk::DeviceInfo& devic
       gemv[gemv_key(f, b)] = to_json(r.variants.gemv[size_t(f)][b]);
   Json trials = Json::array();
   for (const TuningTrial& t : r.trials)
-    trials.push_back({{"op", t.op}, {"shape", t.shape}, {"variant", t.variant}, {"us", t.us},
+    trials.push_back({{"op", t.op},
+                      {"shape", t.shape},
+                      {"variant", t.variant},
+                      {"us", t.us},
                       {"first_us", t.first_us}});
   const Json j = {{"casg_tuning", kTuningFormat},
                   {"device", device.name},
@@ -272,7 +283,8 @@ std::optional<KernelVariants> read_tuning(const std::filesystem::path& path) {
   try {
     const Json j = Json::parse(text);
     if (j.at("casg_tuning").get<int>() != kTuningFormat) {
-      std::fprintf(stderr, "casg: %s is from another casg version; ignored (casg tune rewrites it)\n",
+      std::fprintf(stderr,
+                   "casg: %s is from another casg version; ignored (casg tune rewrites it)\n",
                    path.c_str());
       return std::nullopt;
     }
@@ -293,9 +305,12 @@ std::optional<KernelVariants> read_tuning(const std::filesystem::path& path) {
 
 const char* tuning_source_name(TuningSource s) {
   switch (s) {
-    case TuningSource::defaults: return "defaults";
-    case TuningSource::cache: return "cache";
-    case TuningSource::tuned: return "tuned";
+    case TuningSource::defaults:
+      return "defaults";
+    case TuningSource::cache:
+      return "cache";
+    case TuningSource::tuned:
+      return "tuned";
   }
   return "?";
 }

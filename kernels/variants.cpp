@@ -59,8 +59,8 @@ std::vector<GemmVariant> gemm_candidates(const vk::DeviceInfo& device) {
   // and 24-28 s one of 128 (16 x 8, 8 x 16, 4 x 32; once per machine, then Mesa's shader cache
   // has it) for at most 15 % more speed (docs/BENCHMARKS.md "Kernel variants").
   for (bool texels : {false, true})
-    for (auto [rows, groups] : {std::pair<uint32_t, uint32_t>{16, 4}, {8, 8}, {4, 16}, {8, 4},
-                                {4, 8}})
+    for (auto [rows, groups] :
+         {std::pair<uint32_t, uint32_t>{16, 4}, {8, 8}, {4, 16}, {8, 4}, {4, 8}})
       out.push_back({GemmFamily::register_tiles, texels, rows, groups});
   if (device.max_workgroup_invocations >= kTiledGemmInvocations)
     out.push_back({GemmFamily::shared_tiles, false, 16, 4});

@@ -79,9 +79,8 @@ void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indi
 void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indices,
                Tensor* quantized, const TileVariant& tile) {
   check(cb.K > 0, "vq_search: empty codebook (call pack_codebook)");
-  check(x.rank() >= 1 && x.dim(-1) == cb.D,
-        "vq_search: x has shape " + shape_str(x.shape()) + ", expected [..., " +
-            std::to_string(cb.D) + "]");
+  check(x.rank() >= 1 && x.dim(-1) == cb.D, "vq_search: x has shape " + shape_str(x.shape()) +
+                                                ", expected [..., " + std::to_string(cb.D) + "]");
   const int64_t N = x.numel() / cb.D;
   check(indices.numel() == N, "vq_search: indices has shape " + shape_str(indices.shape()) +
                                   ", expected " + std::to_string(N) + " elements");
@@ -89,7 +88,8 @@ void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indi
     check(quantized->numel() == x.numel(), "vq_search: quantized has shape " +
                                                shape_str(quantized->shape()) + ", x " +
                                                shape_str(x.shape()));
-  check(N * cb.D <= UINT32_MAX && cb.K * cb.D <= UINT32_MAX, "vq_search: too large for 32-bit indexing");
+  check(N * cb.D <= UINT32_MAX && cb.K * cb.D <= UINT32_MAX,
+        "vq_search: too large for 32-bit indexing");
   if (N == 0) return;
   if (ctx.is_cpu()) {
     vq_cpu(x.data(), cb, N, indices.data(), quantized ? quantized->data() : nullptr);
@@ -110,13 +110,14 @@ void vq_search(Context& ctx, const Tensor& x, const VqCodebook& cb, Tensor& indi
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
   VqPush push{static_cast<uint32_t>(N), static_cast<uint32_t>(cb.K), static_cast<uint32_t>(cb.D),
               quantized ? 1u : 0u};
-  const vk::Work work{2.0 * N * cb.K * cb.D,
-                      4.0 * (N * cb.D * (quantized ? 2 : 1) + double((N + tm - 1) / tm) * cb.K * cb.D)};
-  ctx.sequence().dispatch(kernel,
-                          {vk::in(x.buffer()), vk::in(cb.codes_t.buffer()), vk::in(cb.norms.buffer()),
-                           vk::in(cb.codes.buffer()), vk::out(indices.buffer()),
-                           vk::out(quantized ? quantized->buffer() : ctx.dummy())},
-                          push, {gx, gy, 1}, work);
+  const vk::Work work{2.0 * N * cb.K * cb.D, 4.0 * (N * cb.D * (quantized ? 2 : 1) +
+                                                    double((N + tm - 1) / tm) * cb.K * cb.D)};
+  ctx.sequence().dispatch(
+      kernel,
+      {vk::in(x.buffer()), vk::in(cb.codes_t.buffer()), vk::in(cb.norms.buffer()),
+       vk::in(cb.codes.buffer()), vk::out(indices.buffer()),
+       vk::out(quantized ? quantized->buffer() : ctx.dummy())},
+      push, {gx, gy, 1}, work);
 }
 
 }  // namespace casg

@@ -11,7 +11,15 @@
 namespace casg {
 namespace {
 
-enum Mode : uint32_t { kStats = 0, kGrad = 1, kSt = 2, kEmaN = 3, kEmaE = 4, kRefresh = 5, kReseed = 6 };
+enum Mode : uint32_t {
+  kStats = 0,
+  kGrad = 1,
+  kSt = 2,
+  kEmaN = 3,
+  kEmaE = 4,
+  kRefresh = 5,
+  kReseed = 6
+};
 constexpr int64_t kRowChunk = 16384;
 
 struct VqTrainPush {
@@ -22,8 +30,8 @@ struct VqTrainPush {
 // The 13 bindings of vq_train.comp; unset entries bind the dummy (read-only).
 struct Binds {
   const Tensor *z = nullptr, *idx = nullptr, *dzq = nullptr;
-  Tensor *codes = nullptr, *codes_t = nullptr, *norms = nullptr, *counts = nullptr,
-         *sums = nullptr, *cs = nullptr, *ea = nullptr, *out = nullptr, *term = nullptr;
+  Tensor *codes = nullptr, *codes_t = nullptr, *norms = nullptr, *counts = nullptr, *sums = nullptr,
+         *cs = nullptr, *ea = nullptr, *out = nullptr, *term = nullptr;
   const Tensor* aux = nullptr;
 };
 
@@ -35,13 +43,12 @@ void dispatch(Context& ctx, const VqTrainPush& push, const Binds& b, vk::Groups 
   // A binding other modes write, read by this one.
   auto mr = [&](const Tensor* t) { return t ? vk::mode_read(t->buffer()) : vk::unused(dummy); };
   const Mode m = static_cast<Mode>(push.mode);
-  ctx.sequence().dispatch(
-      ctx.device().kernel("vq_train"),
-      {rd(b.z), rd(b.idx), rd(b.dzq), codes_written ? rw(b.codes) : mr(b.codes), rw(b.codes_t),
-       rw(b.norms), m == kStats ? rw(b.counts) : mr(b.counts),
-       m == kStats ? rw(b.sums) : mr(b.sums), rw(b.cs), rw(b.ea), rw(b.out),
-       b.term ? vk::out(b.term->buffer()) : vk::unused(dummy), rd(b.aux)},
-      push, groups, {double(push.N) * push.D, 4.0 * push.N * push.D});
+  ctx.sequence().dispatch(ctx.device().kernel("vq_train"),
+                          {rd(b.z), rd(b.idx), rd(b.dzq), codes_written ? rw(b.codes) : mr(b.codes),
+                           rw(b.codes_t), rw(b.norms), m == kStats ? rw(b.counts) : mr(b.counts),
+                           m == kStats ? rw(b.sums) : mr(b.sums), rw(b.cs), rw(b.ea), rw(b.out),
+                           b.term ? vk::out(b.term->buffer()) : vk::unused(dummy), rd(b.aux)},
+                          push, groups, {double(push.N) * push.D, 4.0 * push.N * push.D});
 }
 
 vk::Groups lanes(int64_t n) {
@@ -79,7 +86,8 @@ VqTrainState vq_train_state(Context& ctx, const VqCodebook& cb, const VqTrainCon
 
 void vq_refresh_codebook(Context& ctx, VqCodebook& cb) {
   if (ctx.is_cpu()) return refresh_cpu(cb);
-  VqTrainPush push{.K = to_u32(cb.K, "vq_train: K"), .D = to_u32(cb.D, "vq_train: D"), .mode = kRefresh};
+  VqTrainPush push{
+      .K = to_u32(cb.K, "vq_train: K"), .D = to_u32(cb.D, "vq_train: D"), .mode = kRefresh};
   Binds b;
   b.codes = &cb.codes;
   b.codes_t = &cb.codes_t;
@@ -91,8 +99,9 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
                  const Tensor& indices, const Tensor& dzq, Tensor& dz_e, Tensor* dcodes,
                  Tensor* losses, VqTrainState& st) {
   const int64_t K = cb.K, D = cb.D;
-  check(z_e.rank() >= 1 && z_e.dim(-1) == D,
-        "vq_backward: z_e has shape " + shape_str(z_e.shape()) + ", expected [..., " + std::to_string(D) + "]");
+  check(z_e.rank() >= 1 && z_e.dim(-1) == D, "vq_backward: z_e has shape " +
+                                                 shape_str(z_e.shape()) + ", expected [..., " +
+                                                 std::to_string(D) + "]");
   const int64_t N = z_e.numel() / D;
   check(indices.numel() == N, "vq_backward: indices has " + std::to_string(indices.numel()) +
                                   " entries for " + std::to_string(N) + " rows");
@@ -100,7 +109,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
   expect_shape("vq_backward", "dz_e", dz_e, z_e.shape());
   if (dcodes) expect_shape("vq_backward", "dcodes", *dcodes, {K, D});
   if (losses) check(losses->numel() >= 2, "vq_backward: losses needs 2 entries");
-  check(!(cfg.ema && dcodes), "vq_backward: an EMA codebook takes no gradient (dcodes must be null)");
+  check(!(cfg.ema && dcodes),
+        "vq_backward: an EMA codebook takes no gradient (dcodes must be null)");
   check(!cfg.ema || (!st.cluster_size.empty() && !st.embed_avg.empty()),
         "vq_backward: EMA state missing (vq_train_state with cfg.ema)");
   if (N == 0) return;
@@ -130,8 +140,11 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
       for (int64_t e = 0; e < K * D; ++e)
         dcodes->data()[e] += cb_coef * (cnt[e / D] * c[e] - sum[e]);
   } else {
-    VqTrainPush push{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
-                     .mode = kSt, .coef = commit};
+    VqTrainPush push{.N = to_u32(N, "vq_train: N"),
+                     .K = to_u32(K, "vq_train: K"),
+                     .D = to_u32(D, "vq_train: D"),
+                     .mode = kSt,
+                     .coef = commit};
     Binds b;
     b.z = &z_e;
     b.idx = &indices;
@@ -141,8 +154,11 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     b.term = &term;
     dispatch(ctx, push, b, lanes(N * D));
     for (int64_t r0 = 0; r0 < N; r0 += kRowChunk) {
-      VqTrainPush sp{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
-                     .mode = kStats, .row0 = to_u32(r0, "vq_train: r0"),
+      VqTrainPush sp{.N = to_u32(N, "vq_train: N"),
+                     .K = to_u32(K, "vq_train: K"),
+                     .D = to_u32(D, "vq_train: D"),
+                     .mode = kStats,
+                     .row0 = to_u32(r0, "vq_train: r0"),
                      .rows = to_u32(std::min(kRowChunk, N - r0), "vq_train: row chunk"),
                      .accumulate = r0 > 0 ? 1u : 0u};
       Binds s;
@@ -155,8 +171,11 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
                {to_u32((D + 63) / 64, "vq_train: D blocks"), to_u32(K, "vq_train: K"), 1});
     }
     if (dcodes) {
-      VqTrainPush gp{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
-                     .mode = kGrad, .coef = cb_coef};
+      VqTrainPush gp{.N = to_u32(N, "vq_train: N"),
+                     .K = to_u32(K, "vq_train: K"),
+                     .D = to_u32(D, "vq_train: D"),
+                     .mode = kGrad,
+                     .coef = cb_coef};
       Binds g;
       g.codes = &cb.codes;
       g.counts = &st.counts;
@@ -173,7 +192,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
   Tensor n = ctx.zeros({1});
   if (ctx.is_cpu()) {
     float* cs = st.cluster_size.data();
-    for (int64_t k = 0; k < K; ++k) cs[k] = cfg.decay * cs[k] + (1.0f - cfg.decay) * st.counts.data()[k];
+    for (int64_t k = 0; k < K; ++k)
+      cs[k] = cfg.decay * cs[k] + (1.0f - cfg.decay) * st.counts.data()[k];
     reduce_sum(ctx, st.cluster_size, n);
     const float nn = n.data()[0];
     for (int64_t e = 0; e < K * D; ++e) {
@@ -184,8 +204,12 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     refresh_cpu(cb);
     return;
   }
-  VqTrainPush ep{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
-                 .mode = kEmaN, .decay = cfg.decay, .eps = cfg.eps};
+  VqTrainPush ep{.N = to_u32(N, "vq_train: N"),
+                 .K = to_u32(K, "vq_train: K"),
+                 .D = to_u32(D, "vq_train: D"),
+                 .mode = kEmaN,
+                 .decay = cfg.decay,
+                 .eps = cfg.eps};
   Binds b;
   b.counts = &st.counts;
   b.sums = &st.sums;
@@ -200,8 +224,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
   vq_refresh_codebook(ctx, cb);
 }
 
-std::vector<VqReseed> vq_pick_dead(const VqTrainConfig& cfg, VqTrainState& st, const std::vector<float>& counts,
-                                   int64_t rows) {
+std::vector<VqReseed> vq_pick_dead(const VqTrainConfig& cfg, VqTrainState& st,
+                                   const std::vector<float>& counts, int64_t rows) {
   std::vector<VqReseed> picks;
   if (cfg.dead_after <= 0) return picks;
   std::uniform_int_distribution<int64_t> pick(0, std::max<int64_t>(rows - 1, 0));
@@ -215,7 +239,8 @@ std::vector<VqReseed> vq_pick_dead(const VqTrainConfig& cfg, VqTrainState& st, c
   return picks;
 }
 
-void vq_reseed(Context& ctx, VqTrainState& st, VqCodebook& cb, const std::vector<VqReseed>& picks, const Tensor& z) {
+void vq_reseed(Context& ctx, VqTrainState& st, VqCodebook& cb, const std::vector<VqReseed>& picks,
+               const Tensor& z) {
   const int64_t ndead = int64_t(picks.size());
   if (ndead == 0) return;
   const int64_t K = cb.K, D = cb.D, N = z.numel() / D;
@@ -239,8 +264,11 @@ void vq_reseed(Context& ctx, VqTrainState& st, VqCodebook& cb, const std::vector
     scratch_cs = ctx.zeros({K});
     scratch_ea = ctx.zeros({K, D});
   }
-  VqTrainPush push{.N = to_u32(N, "vq_train: N"), .K = to_u32(K, "vq_train: K"), .D = to_u32(D, "vq_train: D"),
-                   .mode = kReseed, .ndead = to_u32(ndead, "vq_train: ndead")};
+  VqTrainPush push{.N = to_u32(N, "vq_train: N"),
+                   .K = to_u32(K, "vq_train: K"),
+                   .D = to_u32(D, "vq_train: D"),
+                   .mode = kReseed,
+                   .ndead = to_u32(ndead, "vq_train: ndead")};
   Binds b;
   b.z = &z;
   b.codes = &cb.codes;
@@ -254,7 +282,8 @@ void vq_reseed(Context& ctx, VqTrainState& st, VqCodebook& cb, const std::vector
 int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& st, VqCodebook& cb,
                        const Tensor& z_e) {
   if (cfg.dead_after <= 0) return 0;
-  const std::vector<VqReseed> picks = vq_pick_dead(cfg, st, ctx.read(st.counts), z_e.numel() / cb.D);
+  const std::vector<VqReseed> picks =
+      vq_pick_dead(cfg, st, ctx.read(st.counts), z_e.numel() / cb.D);
   vq_reseed(ctx, st, cb, picks, z_e);
   return int64_t(picks.size());
 }

@@ -29,15 +29,15 @@ struct VqTrainConfig {
   float codebook_weight = 1.0f;  // codebook term weight (gradient mode)
   bool ema = false;              // EMA codebook updates instead of a codebook gradient
   float decay = 0.99f, eps = 1e-5f;
-  int64_t dead_after = 0;        // re-seed codes unused this many steps in a row (0: never)
+  int64_t dead_after = 0;  // re-seed codes unused this many steps in a row (0: never)
   uint32_t seed = 0;
 };
 
 struct VqTrainState {
-  Tensor counts;        // [K] rows assigned to each code by the last vq_backward
-  Tensor sums;          // [K, D] Σ z_e of those rows
-  Tensor cluster_size;  // [K] EMA state (starts at 1)
-  Tensor embed_avg;     // [K, D] EMA state (starts at the codes)
+  Tensor counts;                      // [K] rows assigned to each code by the last vq_backward
+  Tensor sums;                        // [K, D] Σ z_e of those rows
+  Tensor cluster_size;                // [K] EMA state (starts at 1)
+  Tensor embed_avg;                   // [K, D] EMA state (starts at the codes)
   std::vector<int64_t> unused_steps;  // host: consecutive steps without an assignment
   std::mt19937 rng;
 };
@@ -59,19 +59,19 @@ void vq_refresh_codebook(Context& ctx, VqCodebook& cb);
 // cfg.dead_after steps from random rows of z_e (then refreshes the codebook). Returns how many.
 // It is vq_pick_dead then vq_reseed, which data-parallel training calls apart: the picks from
 // the counts of the whole global batch, the rows gathered from the ranks that hold them.
-int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& state,
-                       VqCodebook& cb, const Tensor& z_e);
+int64_t vq_reseed_dead(Context& ctx, const VqTrainConfig& cfg, VqTrainState& state, VqCodebook& cb,
+                       const Tensor& z_e);
 
 struct VqReseed {
   int64_t code, row;  // code `code` becomes row `row` of the batch's rows
 };
 // Advances unused_steps by the step's counts [K]; each code unused for cfg.dead_after steps gets
 // a row of the batch's `rows`, drawn from state.rng.
-std::vector<VqReseed> vq_pick_dead(const VqTrainConfig& cfg, VqTrainState& state, const std::vector<float>& counts,
-                                   int64_t rows);
+std::vector<VqReseed> vq_pick_dead(const VqTrainConfig& cfg, VqTrainState& state,
+                                   const std::vector<float>& counts, int64_t rows);
 // Writes row p.row of z [N, D] into code p.code for each pick, then refreshes the codebook.
-void vq_reseed(Context& ctx, VqTrainState& state, VqCodebook& cb, const std::vector<VqReseed>& picks,
-               const Tensor& z);
+void vq_reseed(Context& ctx, VqTrainState& state, VqCodebook& cb,
+               const std::vector<VqReseed>& picks, const Tensor& z);
 
 struct VqUsage {
   double perplexity = 0;  // exp(−Σ p log p), p = count / N; K when all codes are equally used

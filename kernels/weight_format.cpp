@@ -14,9 +14,12 @@ namespace casg {
 
 const char* weight_format_name(WeightFormat f) {
   switch (f) {
-    case WeightFormat::f32: return "f32";
-    case WeightFormat::f16: return "f16";
-    case WeightFormat::q8: return "q8";
+    case WeightFormat::f32:
+      return "f32";
+    case WeightFormat::f16:
+      return "f16";
+    case WeightFormat::q8:
+      return "q8";
   }
   return "?";
 }
@@ -47,11 +50,11 @@ float half_value(uint32_t bits) {
 QuantizedMatrix quantize(const float* w, int64_t rows, int64_t cols, WeightFormat f) {
   check(f != WeightFormat::f32, "quantize: f32 is the unquantised format");
   check(cols >= 1 && rows >= 0, "quantize: a matrix of " + std::to_string(rows) + " x " +
-                                     std::to_string(cols) + " weights");
+                                    std::to_string(cols) + " weights");
   for (int64_t i = 0; i < rows * cols; ++i)
     check(std::isfinite(w[i]), [&] {
-      return "quantize: weight " + std::to_string(i % cols) + " of row " + std::to_string(i / cols) +
-             " is not finite";
+      return "quantize: weight " + std::to_string(i % cols) + " of row " +
+             std::to_string(i / cols) + " is not finite";
     });
   QuantizedMatrix q{f, rows, cols, {}, {}};
   const int64_t stride = padded_cols(cols), wpr = words_per_row(f, cols);
@@ -86,14 +89,18 @@ QuantizedMatrix pad_columns(const QuantizedMatrix& q, int64_t cols) {
   check(cols >= q.cols, "pad_columns: " + std::to_string(cols) + " columns, fewer than the " +
                             std::to_string(q.cols) + " stored");
   QuantizedMatrix out{q.format, q.rows, cols, {}, {}};
-  const int64_t old_words = words_per_row(q.format, q.cols), new_words = words_per_row(q.format, cols);
-  const int64_t old_scales = padded_cols(q.cols) / kQ8Block, new_scales = padded_cols(cols) / kQ8Block;
+  const int64_t old_words = words_per_row(q.format, q.cols),
+                new_words = words_per_row(q.format, cols);
+  const int64_t old_scales = padded_cols(q.cols) / kQ8Block,
+                new_scales = padded_cols(cols) / kQ8Block;
   out.words.assign(static_cast<size_t>(q.rows * new_words), 0u);
-  if (q.format == WeightFormat::q8) out.scales.assign(static_cast<size_t>(q.rows * new_scales), 0.0f);
+  if (q.format == WeightFormat::q8)
+    out.scales.assign(static_cast<size_t>(q.rows * new_scales), 0.0f);
   for (int64_t r = 0; r < q.rows; ++r) {
     std::copy_n(q.words.begin() + r * old_words, old_words, out.words.begin() + r * new_words);
     if (q.format == WeightFormat::q8)
-      std::copy_n(q.scales.begin() + r * old_scales, old_scales, out.scales.begin() + r * new_scales);
+      std::copy_n(q.scales.begin() + r * old_scales, old_scales,
+                  out.scales.begin() + r * new_scales);
   }
   return out;
 }
@@ -107,8 +114,9 @@ void dequantize_row(WeightFormat f, int64_t cols, const uint32_t* words, const f
     int64_t c = 0;
 #if defined(__F16C__) && defined(__AVX__)
     for (; c + 8 <= cols; c += 8)
-      _mm256_storeu_ps(out + c, _mm256_cvtph_ps(_mm_loadu_si128(
-                                    reinterpret_cast<const __m128i*>(words + c / 2))));
+      _mm256_storeu_ps(
+          out + c,
+          _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(words + c / 2))));
 #endif
     for (; c < cols; ++c) out[c] = half_value(words[c / 2] >> (16 * (c % 2)));
     return;
@@ -145,8 +153,8 @@ std::vector<uint8_t> stored_values(const QuantizedMatrix& q) {
 QuantizedMatrix from_stored(WeightFormat f, int64_t rows, int64_t cols, const uint8_t* values,
                             const float* scales, const std::string& what) {
   check(f != WeightFormat::f32, "from_stored: f32 is the unquantised format");
-  check(cols >= 1 && rows >= 0, what + ": a matrix of " + std::to_string(rows) + " x " +
-                                    std::to_string(cols) + " weights");
+  check(cols >= 1 && rows >= 0,
+        what + ": a matrix of " + std::to_string(rows) + " x " + std::to_string(cols) + " weights");
   QuantizedMatrix q{f, rows, cols, {}, {}};
   const int64_t wpr = words_per_row(f, cols), blocks = padded_cols(cols) / kQ8Block;
   const size_t width = f == WeightFormat::f16 ? 2 : 1;
@@ -158,8 +166,8 @@ QuantizedMatrix from_stored(WeightFormat f, int64_t rows, int64_t cols, const ui
       uint16_t bits;
       std::memcpy(&bits, values + 2 * i, 2);
       check((bits & 0x7c00u) != 0x7c00u, [&] {  // exponent all ones: infinity or NaN
-        return what + ": weight " + std::to_string(i % cols) + " of row " + std::to_string(i / cols) +
-               " is not finite";
+        return what + ": weight " + std::to_string(i % cols) + " of row " +
+               std::to_string(i / cols) + " is not finite";
       });
     }
     return q;

@@ -42,7 +42,8 @@ void normalize_audio_rows(const AudioEncoderWeights& w, std::vector<float>& rows
   if (w.row_mean.empty()) return;
   const size_t F = w.row_mean.size();
   check(rows.size() % F == 0, "audio encoder: feature rows are not a whole number of frames");
-  for (size_t i = 0; i < rows.size(); ++i) rows[i] = (rows[i] - w.row_mean[i % F]) / w.row_std[i % F];
+  for (size_t i = 0; i < rows.size(); ++i)
+    rows[i] = (rows[i] - w.row_mean[i % F]) / w.row_std[i % F];
 }
 
 int64_t motion_frame_count(size_t n_samples, const ModelConfig& c) {
@@ -70,8 +71,9 @@ audio::MelParams mel_params(const ModelConfig& c) {
 const audio::MelPlan& plan_for(const ModelConfig& c) {
   static thread_local std::unique_ptr<audio::MelPlan> plan;
   const audio::MelParams p = mel_params(c);
-  if (!plan || plan->params.sr != p.sr || plan->params.n_fft != p.n_fft || plan->params.hop != p.hop ||
-      plan->params.n_mels != p.n_mels || plan->params.fmin != p.fmin || plan->params.fmax != p.fmax)
+  if (!plan || plan->params.sr != p.sr || plan->params.n_fft != p.n_fft ||
+      plan->params.hop != p.hop || plan->params.n_mels != p.n_mels || plan->params.fmin != p.fmin ||
+      plan->params.fmax != p.fmax)
     plan = std::make_unique<audio::MelPlan>(p);
   return *plan;
 }
@@ -86,7 +88,8 @@ std::vector<float> mel_energy_frames(const float* samples, size_t n, int64_t fir
   constexpr int64_t kBlock = 256;
   for (int64_t b0 = 0; b0 < count; b0 += kBlock) {
     const int64_t nb = std::min(kBlock, count - b0);
-    audio::RowMatrix frames = audio::frame_signal(samples, n, plan.params, int(first + b0), int(nb));
+    audio::RowMatrix frames =
+        audio::frame_signal(samples, n, plan.params, int(first + b0), int(nb));
     audio::RowMatrix power = audio::stft_power_cpu(frames, plan.basis, 2.0);
     audio::RowMatrix mel = power * plan.filterbank.transpose();
     for (int64_t r = 0; r < nb; ++r) {
@@ -139,15 +142,15 @@ std::vector<float> audio_features(const std::vector<float>& samples, const Model
 
 void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& feats, int64_t pad,
                        Tensor& out, AudioLowActivations* saved) {
-  check(feats.rank() == 3 && feats.dim(1) == w.F,
-        "audio encoder: features " + shape_str(feats.shape()) + ", expected [B, " +
-            std::to_string(w.F) + ", T]");
+  check(feats.rank() == 3 && feats.dim(1) == w.F, "audio encoder: features " +
+                                                      shape_str(feats.shape()) + ", expected [B, " +
+                                                      std::to_string(w.F) + ", T]");
   const int64_t B = feats.dim(0), Tw = feats.dim(2), To = Tw + 2 * pad - (w.K - 1);
   check(To >= 1, "audio encoder: too few frames");
   expect_shape("audio encoder", "out", out, {B, w.A, To});
   // conv -> ELU into post, through pre when the activations are kept.
-  const auto conv_elu = [&](const Tensor& x, const Tensor& cw, const Tensor& cb, const Conv1dArgs& args,
-                            Tensor* pre, Tensor& post) {
+  const auto conv_elu = [&](const Tensor& x, const Tensor& cw, const Tensor& cb,
+                            const Conv1dArgs& args, Tensor* pre, Tensor& post) {
     Conv1dArgs a = args;
     if (!saved) {
       a.act = Activation::elu;
@@ -169,8 +172,8 @@ void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor&
   conv_elu(s.post2, w.lw, w.lb, k1, &s.pre3, out);
 }
 
-void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden, double rate,
-                        double fps, Tensor& out) {
+void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden,
+                        double rate, double fps, Tensor& out) {
   check(w.has_high, "audio encoder: this model has no high-level (WavLM) branch");
   check(hidden.rank() == 3 && hidden.dim(2) == w.high.in,
         "audio encoder: WavLM hidden states " + shape_str(hidden.shape()) + ", expected [B, T, " +

@@ -60,8 +60,8 @@ struct AudioLowActivations {
 void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& feats, int64_t pad,
                        Tensor& out, AudioLowActivations* saved = nullptr);
 // hidden [B, Tw, Dw] at `rate` frames/s -> out [B, A2, T] at the motion rate.
-void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden, double rate,
-                        double fps, Tensor& out);
+void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden,
+                        double rate, double fps, Tensor& out);
 
 // The WavLM boundary (model/wavlm, another module): hidden states [Tw, Dw] of the configured
 // layer for 16 kHz samples, as a tensor on ctx's backend.

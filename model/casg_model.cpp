@@ -44,8 +44,10 @@ CasgModel init_model(ModelConfig config, const motion::Motion& bvh, uint64_t see
     m.rest_pose.assign(static_cast<size_t>(bvh.skeleton.channel_count), 0.0);
   if (bvh.frames >= 8) {
     const motion::RootOptions ro = root_options(config);
-    const motion::FeatureClip enc = motion::encode_features(bvh, ro, motion::FeatureLayout::Kind::Encoder);
-    const motion::FeatureClip pred = motion::encode_features(bvh, ro, motion::FeatureLayout::Kind::Prediction);
+    const motion::FeatureClip enc =
+        motion::encode_features(bvh, ro, motion::FeatureLayout::Kind::Encoder);
+    const motion::FeatureClip pred =
+        motion::encode_features(bvh, ro, motion::FeatureLayout::Kind::Prediction);
     motion::StatsAccumulator ai(enc.layout), ao(pred.layout);
     ai.add(enc);
     ao.add(pred);
@@ -81,8 +83,9 @@ void save_model(const fs::path& dir, const CasgModel& m) {
 CasgModel load_model(const fs::path& dir) {
   check(fs::is_directory(dir), dir.string() + ": not a model directory");
   for (const char* f : {"config.json", "model.safetensors", "skeleton.bvh"})
-    check(fs::exists(dir / f), (dir / f).string() + ": missing (a model directory holds config.json, "
-                                                    "model.safetensors and skeleton.bvh)");
+    check(fs::exists(dir / f), (dir / f).string() +
+                                   ": missing (a model directory holds config.json, "
+                                   "model.safetensors and skeleton.bvh)");
   CasgModel m;
   m.dir = dir;
   m.config = load_config(dir / "config.json");
@@ -109,13 +112,15 @@ CasgModel load_model(const fs::path& dir) {
   const WeightFormat format = params_format(m.params);
   for (const auto& [name, p] : m.params)
     check(!p.quantized || p.quantized->format == format, [&] {
-      return wpath.string() + ": tensor '" + name + "' is " + weight_format_name(p.quantized->format) +
-             " where others are " + weight_format_name(format) + " (one model holds one format)";
+      return wpath.string() + ": tensor '" + name + "' is " +
+             weight_format_name(p.quantized->format) + " where others are " +
+             weight_format_name(format) + " (one model holds one format)";
     });
   for (const char* st : {"norm.input.std", "norm.output.std", "norm.audio.std"}) {
     if (!m.params.count(st)) continue;  // norm.audio.* only where the config normalises audio
     for (float v : m.params[st].data)
-      check(v > 0 && std::isfinite(v), wpath.string() + ": tensor '" + st + "' holds a non-positive std");
+      check(v > 0 && std::isfinite(v),
+            wpath.string() + ": tensor '" + st + "' holds a non-positive std");
   }
   return m;
 }
@@ -123,9 +128,11 @@ CasgModel load_model(const fs::path& dir) {
 void check_same_skeleton(const CasgModel& m, const motion::Skeleton& s, const std::string& what) {
   bool same = s.size() == m.skeleton.size();
   for (int j = 0; same && j < s.size(); ++j)
-    same = s.joints[j].name == m.skeleton.joints[j].name && s.joints[j].parent == m.skeleton.joints[j].parent;
-  check(same, what + ": is on another skeleton (" + std::to_string(s.size()) + " joints) than the model's (" +
-                  std::to_string(m.skeleton.size()) + " joints, " + (m.dir / "skeleton.bvh").string() + ")");
+    same = s.joints[j].name == m.skeleton.joints[j].name &&
+           s.joints[j].parent == m.skeleton.joints[j].parent;
+  check(same, what + ": is on another skeleton (" + std::to_string(s.size()) +
+                  " joints) than the model's (" + std::to_string(m.skeleton.size()) + " joints, " +
+                  (m.dir / "skeleton.bvh").string() + ")");
 }
 
 PackedModel pack_model(Context& ctx, const CasgModel& m) {
@@ -136,7 +143,8 @@ PackedModel pack_model(Context& ctx, const CasgModel& m) {
   p.gesture = pack_gesture_encoder(ctx, m.params, c);
   p.generator = pack_generator(ctx, m.params, c);
   p.sem = pack_sem(ctx, m.params, c);
-  for (const char* n : {"norm.input.mean", "norm.input.std", "norm.output.mean", "norm.output.std"}) {
+  for (const char* n :
+       {"norm.input.mean", "norm.input.std", "norm.output.mean", "norm.output.std"}) {
     const auto& v = m.params.at(n).data;
     p.stats.insert(p.stats.end(), v.begin(), v.end());
   }

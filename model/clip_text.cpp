@@ -28,7 +28,8 @@ ClipTextConfig read_clip_text_config(const std::filesystem::path& config_json) {
   c.projection_dim = proj.integer_in("projection_dim", c.projection_dim, 1, int64_t(1) << 16);
   c.eps = float(t.number_in("layer_norm_eps", c.eps, 1e-12, 0.1));
   c.act = activation_from_name(t.string("hidden_act", "quick_gelu"), t.file() + ": hidden_act");
-  c.eos_token_id = t.integer_in("eos_token_id", c.eos_token_id, 0, std::max<int64_t>(c.vocab - 1, 2));
+  c.eos_token_id =
+      t.integer_in("eos_token_id", c.eos_token_id, 0, std::max<int64_t>(c.vocab - 1, 2));
   if (c.width % c.heads != 0) t.bad("num_attention_heads", "does not divide hidden_size");
   return c;
 }
@@ -100,7 +101,8 @@ Tensor ClipTextModel::encode(Context& ctx, const std::vector<int32_t>& ids) cons
     check(id >= 0 && id < c.vocab, "clip text: token id " + std::to_string(id) +
                                        " is outside the vocabulary of " + std::to_string(c.vocab));
     for (int64_t i = 0; i < W; ++i)
-      x0[size_t(t * W + i)] = token_embedding_[size_t(id * W + i)] + position_embedding_[size_t(t * W + i)];
+      x0[size_t(t * W + i)] =
+          token_embedding_[size_t(id * W + i)] + position_embedding_[size_t(t * W + i)];
   }
   Tensor x = ctx.from({1, T, W}, x0);
   Tensor h = ctx.zeros({1, T, W}), q = ctx.zeros({1, T, W}), k = ctx.zeros({1, T, W}),

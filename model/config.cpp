@@ -17,25 +17,39 @@ using nlohmann::json;
 
 void ModelConfig::validate() const {
   auto pos = [](int v, const char* name) {
-    check(v > 0, std::string("model config: ") + name + " must be positive, got " + std::to_string(v));
+    check(v > 0,
+          std::string("model config: ") + name + " must be positive, got " + std::to_string(v));
   };
   // Upper bounds too: sizes far past any model's would only allocate without end.
   auto at_most = [](int64_t v, int64_t max, const char* name) {
-    check(v <= max, std::string("model config: ") + name + " = " + std::to_string(v) + " is more than " +
-                        std::to_string(max));
+    check(v <= max, std::string("model config: ") + name + " = " + std::to_string(v) +
+                        " is more than " + std::to_string(max));
   };
   check(fps > 0 && fps <= 1000, "model config: fps must be in (0, 1000]");
   check(sample_rate >= io::kMinSampleRate && sample_rate <= io::kMaxSampleRate,
         "model config: sample_rate must be " + std::to_string(io::kMinSampleRate) + "-" +
             std::to_string(io::kMaxSampleRate) + " Hz");
-  for (const auto& [v, name] : {std::pair<int64_t, const char*>{n_fft, "n_fft"}, {hop, "hop"}, {n_mels, "n_mels"},
-                                {audio_channels, "audio_channels"}, {audio_dim, "audio_dim"}, {joints, "joints"},
-                                {style_dim, "style_dim"}, {style_hidden, "style_hidden"}, {hidden, "hidden"},
-                                {sem_hidden, "sem.hidden"}, {sem_latent, "sem.latent"}, {sem_codes, "sem.codes"},
-                                {sem_window, "sem.window"}, {sem_stride, "sem.stride"}, {wavlm_dim, "wavlm.dim"}, {wavlm_embed, "wavlm.embed"}})
+  for (const auto& [v, name] : {std::pair<int64_t, const char*>{n_fft, "n_fft"},
+                                {hop, "hop"},
+                                {n_mels, "n_mels"},
+                                {audio_channels, "audio_channels"},
+                                {audio_dim, "audio_dim"},
+                                {joints, "joints"},
+                                {style_dim, "style_dim"},
+                                {style_hidden, "style_hidden"},
+                                {hidden, "hidden"},
+                                {sem_hidden, "sem.hidden"},
+                                {sem_latent, "sem.latent"},
+                                {sem_codes, "sem.codes"},
+                                {sem_window, "sem.window"},
+                                {sem_stride, "sem.stride"},
+                                {wavlm_dim, "wavlm.dim"},
+                                {wavlm_embed, "wavlm.embed"}})
     at_most(v, 1 << 16, name);
-  for (const auto& [v, name] : {std::pair<int64_t, const char*>{layers, "layers"}, {sem_layers, "sem.layers"},
-                                {style_blocks, "style_blocks"}, {style_heads, "style_heads"}})
+  for (const auto& [v, name] : {std::pair<int64_t, const char*>{layers, "layers"},
+                                {sem_layers, "sem.layers"},
+                                {style_blocks, "style_blocks"},
+                                {style_heads, "style_heads"}})
     at_most(v, 64, name);
   pos(sample_rate, "sample_rate");
   pos(n_fft, "n_fft");
@@ -64,9 +78,10 @@ void ModelConfig::validate() const {
   pos(sem_codes, "sem.codes");
   pos(sem_window, "sem.window");
   check(sem_stride > 0 && sem_window % sem_stride == 0,
-        "model config: sem.stride must be positive and divide sem.window (" + std::to_string(sem_window) + "), got " +
-            std::to_string(sem_stride));
-  check(!sem_single_code || sem_stride == sem_window, "model config: a single-code SEM has sem.stride = sem.window");
+        "model config: sem.stride must be positive and divide sem.window (" +
+            std::to_string(sem_window) + "), got " + std::to_string(sem_stride));
+  check(!sem_single_code || sem_stride == sem_window,
+        "model config: a single-code SEM has sem.stride = sem.window");
   check(sem_upsample == "hold" || sem_upsample == "linear",
         "model config: sem.upsample must be \"hold\" or \"linear\", got \"" + sem_upsample + "\"");
   check(sem_weight >= 0 && sem_weight <= 1, "model config: sem.weight must be in [0, 1]");
@@ -134,11 +149,11 @@ std::string config_json(const ModelConfig& c) {
                           {"heads", c.style_heads},
                           {"blocks", c.style_blocks}};
   j["generator"] = {{"hidden", c.hidden}, {"layers", c.layers}};
-  j["sem"] = {{"enabled", c.sem_enabled}, {"hidden", c.sem_hidden}, {"layers", c.sem_layers},
-              {"latent", c.sem_latent},   {"codes", c.sem_codes},   {"window", c.sem_window},
-              {"stride", c.sem_stride},   {"single_code", c.sem_single_code},
-              {"upsample", c.sem_upsample},
-              {"weight", c.sem_weight}};
+  j["sem"] = {{"enabled", c.sem_enabled},   {"hidden", c.sem_hidden},
+              {"layers", c.sem_layers},     {"latent", c.sem_latent},
+              {"codes", c.sem_codes},       {"window", c.sem_window},
+              {"stride", c.sem_stride},     {"single_code", c.sem_single_code},
+              {"upsample", c.sem_upsample}, {"weight", c.sem_weight}};
   return j.dump(2) + "\n";
 }
 

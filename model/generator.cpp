@@ -28,8 +28,8 @@ GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelCo
   return w;
 }
 
-void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
-                        Tensor& h, CellStateActivations* saved) {
+void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed,
+                        const Tensor& z, Tensor& h, CellStateActivations* saved) {
   const int64_t B = seed.dim(0);
   expect_shape("cell state encoder", "seed", seed, {B, w.Dp});
   expect_shape("cell state encoder", "z", z, {B, w.S});
@@ -55,9 +55,10 @@ void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& s
   concat(ctx, layers, 0, h);
 }
 
-ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, const ModelConfig& c,
-                   const std::vector<float>& stats, const std::vector<float>& lengths, const Tensor& z,
-                   const Tensor& seed, int64_t capacity, bool use_sem, float sem_weight) {
+ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem,
+                   const ModelConfig& c, const std::vector<float>& stats,
+                   const std::vector<float>& lengths, const Tensor& z, const Tensor& seed,
+                   int64_t capacity, bool use_sem, float sem_weight) {
   ArSession s;
   const int64_t B = z.dim(0);
   ArDims& d = s.dims;
@@ -117,19 +118,21 @@ void ar_reserve(Context& ctx, ArSession& s, int64_t capacity) {
   s.buf.poses = ctx.from({T, s.dims.B, s.dims.Dp}, poses);
 }
 
-void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in, Tensor& h,
-                     Tensor& products, Tensor& pred) {
+void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in,
+                     Tensor& h, Tensor& products, Tensor& pred) {
   const int64_t B = x_in.dim(0);
-  linear_into(ctx, x_in, g.input, gru_in, {.rows = B, .y_stride = g.H + g.Kp, .act = Activation::elu});
+  linear_into(ctx, x_in, g.input, gru_in,
+              {.rows = B, .y_stride = g.H + g.Kp, .act = Activation::elu});
   gru_step(ctx, g.gru, gru_in, h, products);
   linear_into(ctx, h, g.output, pred, {.rows = B, .x_offset = (g.L - 1) * B * g.H});
 }
 
-void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s, const Tensor& audio) {
+void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
+            const Tensor& audio) {
   ArDims& d = s.dims;
   check(audio.rank() == 3 && audio.dim(0) == d.B && audio.dim(1) == d.A,
-        "generator: audio embeddings " + shape_str(audio.shape()) + ", expected [" + std::to_string(d.B) +
-            ", " + std::to_string(d.A) + ", frames]");
+        "generator: audio embeddings " + shape_str(audio.shape()) + ", expected [" +
+            std::to_string(d.B) + ", " + std::to_string(d.A) + ", frames]");
   const int64_t n = audio.dim(2), t0 = s.done;
   if (n == 0) return;
   ar_reserve(ctx, s, t0 + n);

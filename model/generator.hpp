@@ -42,8 +42,8 @@ struct CellStateActivations {
 
 // seed [B, Dp] (normalised), z [B, S] -> h [L, B, H]; training keeps the activations in `saved`,
 // generation passes none.
-void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed, const Tensor& z,
-                        Tensor& h, CellStateActivations* saved = nullptr);
+void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed,
+                        const Tensor& z, Tensor& h, CellStateActivations* saved = nullptr);
 
 // The state of one generation: what carries from frame to frame (and chunk to chunk).
 struct ArSession {
@@ -61,9 +61,10 @@ struct ArSession {
 // consts: in_mean | in_std | out_mean | out_std (host) with the per-item lengths appended.
 // sem_weight < 0: the config's sem.weight.
 // capacity: frames the motion buffers hold (streaming grows them with ar_reserve).
-ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, const ModelConfig& c,
-                   const std::vector<float>& stats, const std::vector<float>& lengths, const Tensor& z,
-                   const Tensor& seed, int64_t capacity, bool use_sem, float sem_weight = -1.0f);
+ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem,
+                   const ModelConfig& c, const std::vector<float>& stats,
+                   const std::vector<float>& lengths, const Tensor& z, const Tensor& seed,
+                   int64_t capacity, bool use_sem, float sem_weight = -1.0f);
 // The frames of s.done that no SEM window still to come will change (all of them without SEM).
 int64_t sem_final_frames(const ArSession& s);
 void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the frames so far
@@ -71,9 +72,10 @@ void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the fra
 // and h [L, B, H] -> h advanced and pred [B, Dpred]. gru_in [B, H + Kp] must hold x_in in its
 // last Kp columns (ar_assemble and ar_step write both); its first H are written here. products
 // (gru_step_products) is scratch.
-void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in, Tensor& h,
-                     Tensor& products, Tensor& pred);
+void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in,
+                     Tensor& h, Tensor& products, Tensor& pred);
 // Generates frames [s.done, s.done + n) from audio [B, A, n] (those frames' embeddings).
-void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s, const Tensor& audio);
+void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
+            const Tensor& audio);
 
 }  // namespace casg::model

@@ -13,7 +13,8 @@
 
 namespace casg::model {
 
-GestureEncoderWeights pack_gesture_encoder(Context& ctx, const HostParams& p, const ModelConfig& c) {
+GestureEncoderWeights pack_gesture_encoder(Context& ctx, const HostParams& p,
+                                           const ModelConfig& c) {
   GestureEncoderWeights w;
   w.Dp = c.pose_dims();
   w.Sh = c.style_hidden;
@@ -59,8 +60,8 @@ Conv1dArgs gesture_conv_args(const GestureEncoderWeights& w) {
 namespace {
 
 // x [B, Cin, T] -> conv -> ReLU -> LayerNorm over channels -> s.out [B, T, Cout].
-void conv_norm_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, const Tensor& cw,
-                       const Tensor& cb, const Tensor& gamma, const Tensor& beta,
+void conv_norm_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x,
+                       const Tensor& cw, const Tensor& cb, const Tensor& gamma, const Tensor& beta,
                        GestureEncoderActivations::ConvNorm& s) {
   const int64_t B = x.dim(0), Co = cw.dim(0), T = x.dim(2);
   s.conv = ctx.zeros({B, Co, T});
@@ -77,10 +78,11 @@ void conv_norm_forward(Context& ctx, const GestureEncoderWeights& w, const Tenso
 
 }  // namespace
 
-void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, Tensor& stats,
-                             GestureEncoderActivations* saved) {
+void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x,
+                             Tensor& stats, GestureEncoderActivations* saved) {
   check(x.rank() == 3 && x.dim(1) == w.Dp && x.dim(2) >= 1,
-        "gesture encoder: input " + shape_str(x.shape()) + ", expected [B, " + std::to_string(w.Dp) + ", T]");
+        "gesture encoder: input " + shape_str(x.shape()) + ", expected [B, " +
+            std::to_string(w.Dp) + ", T]");
   const int64_t B = x.dim(0), T = x.dim(2);
   expect_shape("gesture encoder", "stats", stats, {B, 2 * w.S});
   GestureEncoderActivations local;
@@ -98,7 +100,8 @@ void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const
     attention_block(ctx, h, w.attn[i], w.heads, Tensor(), false, att);
     add(ctx, h, att, res);
     layernorm_forward(ctx, res, w.attn_g[i], w.attn_b[i], 1e-5f, out, &mean, &rstd);
-    s.hin.push_back(h), s.att.push_back(att), s.res.push_back(res), s.mean.push_back(mean), s.rstd.push_back(rstd);
+    s.hin.push_back(h), s.att.push_back(att), s.res.push_back(res), s.mean.push_back(mean),
+        s.rstd.push_back(rstd);
     h = out;
   }
   s.hfin = h;

@@ -45,7 +45,7 @@ struct GestureEncoderActivations {
 
 // x [B, Dp, Ts] (channel-major) -> stats [B, 2S] = mu | logvar; training keeps the activations
 // in `saved`, generation passes none.
-void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x, Tensor& stats,
-                             GestureEncoderActivations* saved = nullptr);
+void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x,
+                             Tensor& stats, GestureEncoderActivations* saved = nullptr);
 
 }  // namespace casg::model

@@ -38,7 +38,8 @@ double JsonFields::number(const std::string& key, double def) const {
 int64_t JsonFields::integer_in(const std::string& key, int64_t def, int64_t lo, int64_t hi) const {
   const int64_t v = integer(key, def);
   if (v < lo || v > hi)
-    bad(key, "is " + std::to_string(v) + ", must be " + std::to_string(lo) + "-" + std::to_string(hi));
+    bad(key,
+        "is " + std::to_string(v) + ", must be " + std::to_string(lo) + "-" + std::to_string(hi));
   return v;
 }
 
@@ -93,7 +94,8 @@ Activation activation_from_name(const std::string& name, const std::string& wher
   if (name == "relu") return Activation::relu;
   if (name == "sigmoid") return Activation::sigmoid;
   if (name == "tanh") return Activation::tanh;
-  fail(where + ": activation '" + name + "' is not supported (gelu, quick_gelu, relu, sigmoid, tanh)");
+  fail(where + ": activation '" + name +
+       "' is not supported (gelu, quick_gelu, relu, sigmoid, tanh)");
 }
 
 Tensor TensorSource::tensor(Context& ctx, const std::string& name,
@@ -120,8 +122,8 @@ void PrefixedWeights::require(const std::vector<std::string>& names) const {
   file_.require(full);
 }
 
-LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name,
-                          int64_t out, int64_t in, bool bias) {
+LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name, int64_t out,
+                          int64_t in, bool bias) {
   const std::vector<float> weight = w.get(name + ".weight", {out, in});
   const std::vector<float> b = bias ? w.get(name + ".bias", {out}) : std::vector<float>();
   return pack_linear(ctx, weight.data(), bias ? b.data() : nullptr, out, in,

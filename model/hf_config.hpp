@@ -55,7 +55,8 @@ class TensorSource {
   virtual ~TensorSource() = default;
   virtual bool has(const std::string& name) const = 0;
   // float32, C order; an error (file + tensor) when absent or of another shape.
-  virtual std::vector<float> get(const std::string& name, const std::vector<int64_t>& shape) const = 0;
+  virtual std::vector<float> get(const std::string& name,
+                                 const std::vector<int64_t>& shape) const = 0;
   Tensor tensor(Context& ctx, const std::string& name, const std::vector<int64_t>& shape) const;
 };
 
@@ -66,7 +67,8 @@ class PrefixedWeights : public TensorSource {
   PrefixedWeights(const io::WeightFile& file, std::string prefix)
       : file_(file), prefix_(std::move(prefix)) {}
   bool has(const std::string& name) const override { return file_.has(prefix_ + name); }
-  std::vector<float> get(const std::string& name, const std::vector<int64_t>& shape) const override {
+  std::vector<float> get(const std::string& name,
+                         const std::vector<int64_t>& shape) const override {
     return file_.get_f32(prefix_ + name, shape);
   }
   // Fails once, listing every missing name (with the prefix).
@@ -91,8 +93,8 @@ class RandomWeights : public TensorSource {
 
 // A linear layer for many-row inputs: only the [in, out] GEMM layout is kept on the device
 // (both layouts would double a large model's memory).
-LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name,
-                          int64_t out, int64_t in, bool bias = true);
+LinearWeights load_linear(Context& ctx, const TensorSource& w, const std::string& name, int64_t out,
+                          int64_t in, bool bias = true);
 
 struct NormWeights {
   Tensor gamma, beta;

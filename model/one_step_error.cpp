@@ -18,12 +18,13 @@ OneStepError one_step_error(Context& ctx, const PackedModel& reference, const Pa
   const ModelConfig& c = reference.model->config;
   GenerateOptions no_sem = opt;
   no_sem.sem = false;
-  const EncodedInputs e = encode_inputs(ctx, reference, {{samples, nullptr, "one_step_error"}}, no_sem);
+  const EncodedInputs e =
+      encode_inputs(ctx, reference, {{samples, nullptr, "one_step_error"}}, no_sem);
   const int64_t T = std::min(e.frames[0], max_frames);
   check(T >= 1, "one_step_error: no frames to compare");
   Tensor seed = ctx.zeros({1, c.pose_dims()});
-  ArSession s = ar_begin(ctx, reference.generator, nullptr, c, reference.stats, {float(e.frames[0])}, e.z,
-                         seed, T, false);
+  ArSession s = ar_begin(ctx, reference.generator, nullptr, c, reference.stats,
+                         {float(e.frames[0])}, e.z, seed, T, false);
   // ar_run's loop with the whole clip's audio, the other model stepping first from the same
   // state: x_in and the tail of gru_in (the GRU's input [ELU(Linear(x)) | x]) as ar_assemble /
   // ar_step wrote them, and a copy of h. Each frame's two predictions are kept in rows of
@@ -38,7 +39,8 @@ OneStepError one_step_error(Context& ctx, const PackedModel& reference, const Pa
   for (int64_t t = 0; t < T; ++t) {
     scale(ctx, s.h, 1.0f, 0.0f, h);
     generator_frame(ctx, other.generator, s.buf.x_in, s.buf.gru_in, h, products, pred);
-    generator_frame(ctx, reference.generator, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.pred);
+    generator_frame(ctx, reference.generator, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products,
+                    s.pred);
     slice_backward(ctx, pred, 0, t, got_rows);  // into zeros: a copy
     slice_backward(ctx, s.pred, 0, t, want_rows);
     ar_step(ctx, s.dims, s.buf, s.pred, t);

@@ -33,13 +33,14 @@ inline LinearWeights pack_linear_param(Context& ctx, const HostParams& p, const 
   if (in_padded <= in) return pack_linear(ctx, w.data.data(), b.data.data(), out, in);
   std::vector<float> padded(static_cast<size_t>(out * in_padded), 0.0f);
   for (int64_t o = 0; o < out; ++o)
-    std::copy(w.data.begin() + o * in, w.data.begin() + (o + 1) * in, padded.begin() + o * in_padded);
+    std::copy(w.data.begin() + o * in, w.data.begin() + (o + 1) * in,
+              padded.begin() + o * in_padded);
   return pack_linear(ctx, padded.data(), b.data.data(), out, in_padded);
 }
 
 // PyTorch nn.GRU "<name>.weight_ih_l{k}" ...; in_padded > in appends zero input columns.
-inline GruWeights pack_gru_param(Context& ctx, const HostParams& p, const std::string& name, int64_t in,
-                                 int64_t hidden, int layers, int64_t in_padded = 0) {
+inline GruWeights pack_gru_param(Context& ctx, const HostParams& p, const std::string& name,
+                                 int64_t in, int64_t hidden, int layers, int64_t in_padded = 0) {
   std::vector<GruLayerParams> lp;
   std::vector<std::vector<float>> keep;
   std::vector<QuantizedMatrix> keep_quantized;
@@ -67,6 +68,5 @@ inline GruWeights pack_gru_param(Context& ctx, const HostParams& p, const std::s
   }
   return pack_gru(ctx, in_padded > in ? in_padded : in, hidden, lp);
 }
-
 
 }  // namespace casg::model

@@ -19,7 +19,9 @@ void check_audio_length(size_t n, const ModelConfig& c, const std::string& name)
   check(n > 0, name + ": the audio is empty");
   check(n >= size_t(c.n_fft) && motion_frame_count(n, c) >= 2,
         name + ": the audio is too short (" + std::to_string(n) + " samples at " +
-            std::to_string(c.sample_rate) + " Hz; at least " + std::to_string(std::max<int64_t>(c.n_fft, int64_t(std::ceil(1.5 * c.sample_rate / c.fps)))) +
+            std::to_string(c.sample_rate) + " Hz; at least " +
+            std::to_string(
+                std::max<int64_t>(c.n_fft, int64_t(std::ceil(1.5 * c.sample_rate / c.fps)))) +
             " needed)");
 }
 
@@ -39,7 +41,8 @@ namespace {
 
 // Host features of a style clip: encoder layout at the model's rate, normalised with the input
 // statistics, channel-major [Dp, Ts].
-std::vector<float> style_features(const PackedModel& m, const motion::Motion& style, int64_t& frames) {
+std::vector<float> style_features(const PackedModel& m, const motion::Motion& style,
+                                  int64_t& frames) {
   const ModelConfig& c = m.model->config;
   motion::Motion clip = motion::at_rate(style, c.fps);
   check(clip.frames >= 2, "style: the reference clip has fewer than 2 frames");
@@ -60,8 +63,8 @@ std::vector<float> style_features(const PackedModel& m, const motion::Motion& st
 }
 
 // [1, F, count] rows r0 .. r0 + count of feats (Tf rows), indices clamped into [0, Tf).
-std::vector<float> gather_window(const std::vector<float>& feats, int64_t row_base, int64_t Tf, int64_t F,
-                                 int64_t r0, int64_t count) {
+std::vector<float> gather_window(const std::vector<float>& feats, int64_t row_base, int64_t Tf,
+                                 int64_t F, int64_t r0, int64_t count) {
   std::vector<float> out(static_cast<size_t>(F * count));
   for (int64_t k = 0; k < count; ++k) {
     const int64_t r = std::clamp<int64_t>(r0 + k, 0, Tf - 1) - row_base;
@@ -70,19 +73,21 @@ std::vector<float> gather_window(const std::vector<float>& feats, int64_t row_ba
   return out;
 }
 
-GeneratedMotion extract(const std::vector<float>& motion, const ArDims& d, int64_t b, int64_t f0, int64_t f1) {
+GeneratedMotion extract(const std::vector<float>& motion, const ArDims& d, int64_t b, int64_t f0,
+                        int64_t f1) {
   GeneratedMotion g;
   g.frames = f1 - f0;
   g.rows.resize(static_cast<size_t>(g.frames * d.Dpred));
   for (int64_t t = f0; t < f1; ++t)
-    std::copy_n(motion.data() + (t * d.B + b) * d.Dm(), d.Dpred, g.rows.data() + (t - f0) * d.Dpred);
+    std::copy_n(motion.data() + (t * d.B + b) * d.Dm(), d.Dpred,
+                g.rows.data() + (t - f0) * d.Dpred);
   return g;
 }
 
 }  // namespace
 
-Tensor style_codes(Context& ctx, const PackedModel& m, const std::vector<const motion::Motion*>& styles,
-                   const GenerateOptions& opt) {
+Tensor style_codes(Context& ctx, const PackedModel& m,
+                   const std::vector<const motion::Motion*>& styles, const GenerateOptions& opt) {
   const ModelConfig& c = m.model->config;
   const int64_t S = c.style_dim, B = int64_t(styles.size());
   std::mt19937_64 rng(opt.seed);
@@ -131,8 +136,9 @@ class PhaseClock {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
-EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
-                            const GenerateOptions& opt, PhaseClock& phase) {
+EncodedInputs encode_inputs(Context& ctx, const PackedModel& m,
+                            const std::vector<GenerateInput>& in, const GenerateOptions& opt,
+                            PhaseClock& phase) {
   const ModelConfig& c = m.model->config;
   check(!in.empty(), "generate: no inputs");
   check(!c.has_wavlm() || opt.wavlm,
@@ -169,7 +175,8 @@ EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vecto
             in[b].name + ": WavLM hidden states " + shape_str(hid.shape()) + ", expected [T, " +
                 std::to_string(c.wavlm_dim) + "]");
       Tensor hb = ctx.zeros({1, c.wavlm_embed, Tmax});
-      audio_high_forward(ctx, m.audio, hid.reshaped({1, hid.dim(0), hid.dim(1)}), c.wavlm_rate, c.fps, hb);
+      audio_high_forward(ctx, m.audio, hid.reshaped({1, hid.dim(0), hid.dim(1)}), c.wavlm_rate,
+                         c.fps, hb);
       highs.push_back(hb);
     }
     Tensor hi = highs[0];
@@ -189,13 +196,14 @@ EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vecto
 
 }  // namespace
 
-EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
-                            const GenerateOptions& opt) {
+EncodedInputs encode_inputs(Context& ctx, const PackedModel& m,
+                            const std::vector<GenerateInput>& in, const GenerateOptions& opt) {
   PhaseClock quiet_unless_timing;
   return encode_inputs(ctx, m, in, opt, quiet_unless_timing);
 }
 
-std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m,
+                                      const std::vector<GenerateInput>& in,
                                       const GenerateOptions& opt) {
   const ModelConfig& c = m.model->config;
   PhaseClock phase;
@@ -203,8 +211,8 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const 
   const int64_t B = int64_t(in.size()), Tmax = e.audio.dim(2);
   Tensor seed = ctx.zeros({B, c.pose_dims()});  // the mean pose (normalised 0)
   std::vector<float> lengths(e.frames.begin(), e.frames.end());
-  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, e.z, seed, Tmax, opt.sem && c.sem_enabled,
-                         opt.sem_weight);
+  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, e.z, seed, Tmax,
+                         opt.sem && c.sem_enabled, opt.sem_weight);
   ar_run(ctx, m.generator, &m.sem, s, e.audio);
   phase(ctx.is_cpu() ? "loop" : "record");
   ctx.run();
@@ -217,7 +225,8 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const 
 
 motion::Motion to_bvh(const CasgModel& m, const GeneratedMotion& g) {
   const motion::FeatureLayout L = motion::FeatureLayout::prediction(m.config.joints);
-  return motion::decode_features(g.rows.data(), int(g.frames), L, m.skeleton, 1.0 / m.config.fps, {}, true);
+  return motion::decode_features(g.rows.data(), int(g.frames), L, m.skeleton, 1.0 / m.config.fps,
+                                 {}, true);
 }
 
 // ---- Streaming ----
@@ -226,14 +235,15 @@ StreamGenerator::StreamGenerator(Context& ctx, const PackedModel& m, const Gener
                                  const motion::Motion* style)
     : ctx_(ctx), m_(m), opt_(opt) {
   const ModelConfig& c = m.model->config;
-  check(!c.has_wavlm(), "--stream: models with a WavLM branch cannot stream yet (WavLM needs the whole clip)");
+  check(!c.has_wavlm(),
+        "--stream: models with a WavLM branch cannot stream yet (WavLM needs the whole clip)");
   check(!c.loudness_normalize,
         "--stream: the model normalises loudness over the whole clip (audio.loudness_normalize); "
         "streaming needs it off");
   Tensor z = style_codes(ctx, m, {style}, opt);
   Tensor seed = ctx.zeros({1, c.pose_dims()});
-  session_ = ar_begin(ctx, m.generator, &m.sem, c, m.stats, {1e9f}, z, seed, 256, opt.sem && c.sem_enabled,
-                      opt.sem_weight);
+  session_ = ar_begin(ctx, m.generator, &m.sem, c, m.stats, {1e9f}, z, seed, 256,
+                      opt.sem && c.sem_enabled, opt.sem_weight);
   // Nothing stays pending on ctx between calls: push_together records a stream's steps into
   // another context, which must find its initial state already made.
   ctx.run();
@@ -262,8 +272,9 @@ GeneratedMotion StreamGenerator::advance(bool ended) {
   return take_final(ctx_.read(session_.buf.motion), ended);
 }
 
-std::vector<GeneratedMotion> StreamGenerator::push_together(Context& ctx, const std::vector<StreamGenerator*>& streams,
-                                                            const std::vector<std::pair<const float*, size_t>>& chunks) {
+std::vector<GeneratedMotion> StreamGenerator::push_together(
+    Context& ctx, const std::vector<StreamGenerator*>& streams,
+    const std::vector<std::pair<const float*, size_t>>& chunks) {
   check(streams.size() == chunks.size(), "stream: push_together takes one chunk per stream");
   for (const StreamGenerator* s : streams) check(!s->finished_, "stream: push after finish");
   std::vector<const Tensor*> reads;
@@ -283,7 +294,8 @@ std::vector<GeneratedMotion> StreamGenerator::push_together(Context& ctx, const 
     return out;
   }
   const std::vector<std::vector<float>> motions = ctx.read(reads);
-  for (size_t k = 0; k < reading.size(); ++k) out[reading[k]] = streams[reading[k]]->take_final(motions[k], false);
+  for (size_t k = 0; k < reading.size(); ++k)
+    out[reading[k]] = streams[reading[k]]->take_final(motions[k], false);
   return out;
 }
 
@@ -292,10 +304,13 @@ void StreamGenerator::record(Context& rec, bool ended) {
   const int64_t F = c.mel_features(), pad = c.audio_pad(), n = int64_t(samples_.size());
   // 1. STFT frames whose whole window has arrived (all of them at the end).
   const int64_t Tm_total = mel_frame_count(samples_.size(), c);
-  int64_t mel_ready = ended ? Tm_total : std::min<int64_t>(Tm_total, n >= c.n_fft / 2 ? (n - c.n_fft / 2) / c.hop + 1 : 0);
+  int64_t mel_ready =
+      ended ? Tm_total
+            : std::min<int64_t>(Tm_total, n >= c.n_fft / 2 ? (n - c.n_fft / 2) / c.hop + 1 : 0);
   if (n < c.n_fft / 2 && !ended) mel_ready = 0;
   if (mel_ready > mel_done_) {
-    std::vector<float> rows = mel_energy_frames(samples_.data(), samples_.size(), mel_done_, mel_ready - mel_done_, c);
+    std::vector<float> rows =
+        mel_energy_frames(samples_.data(), samples_.size(), mel_done_, mel_ready - mel_done_, c);
     mel_.insert(mel_.end(), rows.begin(), rows.end());
     mel_done_ = mel_ready;
   }
@@ -306,7 +321,8 @@ void StreamGenerator::record(Context& rec, bool ended) {
   } else {
     const double ratio = (double(c.sample_rate) / c.hop) / c.fps;
     feat_ready = std::max<int64_t>(0, int64_t(std::floor((mel_done_ - 2) / ratio)) + 1);
-    while (feat_ready > 0 && int64_t(std::floor((feat_ready - 1) * ratio + 1e-9)) + 1 >= mel_done_) --feat_ready;
+    while (feat_ready > 0 && int64_t(std::floor((feat_ready - 1) * ratio + 1e-9)) + 1 >= mel_done_)
+      --feat_ready;
     feat_ready = std::min(feat_ready, motion_frame_count(samples_.size(), c) - 1);
   }
   if (feat_ready > feat_done_) {
@@ -320,7 +336,8 @@ void StreamGenerator::record(Context& rec, bool ended) {
   const int64_t g0 = session_.done;
   if (gen_ready > g0) {
     const int64_t count = gen_ready - g0 + 2 * pad;
-    const std::vector<float> w = gather_window(feats_, 0, ended ? feat_done_ : int64_t(1) << 40, F, g0 - pad, count);
+    const std::vector<float> w =
+        gather_window(feats_, 0, ended ? feat_done_ : int64_t(1) << 40, F, g0 - pad, count);
     Tensor x = rec.from({1, F, count}, w), audio = rec.zeros({1, c.audio_dim, gen_ready - g0});
     audio_low_forward(rec, m_.audio, x, 0, audio);
     ar_run(rec, m_.generator, &m_.sem, session_, audio);
@@ -328,7 +345,9 @@ void StreamGenerator::record(Context& rec, bool ended) {
 }
 
 // 4. Frames that SEM will not touch again.
-int64_t StreamGenerator::final_frames(bool ended) const { return ended ? session_.done : sem_final_frames(session_); }
+int64_t StreamGenerator::final_frames(bool ended) const {
+  return ended ? session_.done : sem_final_frames(session_);
+}
 
 GeneratedMotion StreamGenerator::take_final(const std::vector<float>& motion, bool ended) {
   const int64_t last = final_frames(ended);

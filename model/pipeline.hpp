@@ -22,16 +22,16 @@
 namespace casg::model {
 
 struct GenerateInput {
-  std::vector<float> samples;            // mono, at the model's sample rate
+  std::vector<float> samples;             // mono, at the model's sample rate
   const motion::Motion* style = nullptr;  // reference clip (the model's skeleton), or none
   std::string name;                       // for messages
 };
 
 struct GenerateOptions {
-  bool sem = true;          // --no-sem turns the SEM refinement off
-  float sem_weight = -1.0f; // --sem-weight: the SEM's blend weight (< 0: the config's sem.weight)
-  float temperature = 0;    // 0: z = mu; else z = mu + temperature * sigma * eps
-  uint64_t seed = 0;        // eps's seed
+  bool sem = true;           // --no-sem turns the SEM refinement off
+  float sem_weight = -1.0f;  // --sem-weight: the SEM's blend weight (< 0: the config's sem.weight)
+  float temperature = 0;     // 0: z = mu; else z = mu + temperature * sigma * eps
+  uint64_t seed = 0;         // eps's seed
   const WavlmHiddenFn* wavlm = nullptr;  // required by models with a WavLM branch
 };
 
@@ -48,7 +48,8 @@ io::Audio load_model_audio(const std::filesystem::path& path, const ModelConfig&
 io::Audio prepare_model_audio(io::Audio a, const ModelConfig& c, const std::string& name);
 void check_audio_length(size_t n_samples, const ModelConfig& c, const std::string& name);
 
-std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
+std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m,
+                                      const std::vector<GenerateInput>& in,
                                       const GenerateOptions& opt);
 
 // generate()'s first half: the items' audio embeddings [B, A, Tmax] (padded as above), their
@@ -57,14 +58,14 @@ struct EncodedInputs {
   Tensor audio, z;
   std::vector<int64_t> frames;
 };
-EncodedInputs encode_inputs(Context& ctx, const PackedModel& m, const std::vector<GenerateInput>& in,
-                            const GenerateOptions& opt);
+EncodedInputs encode_inputs(Context& ctx, const PackedModel& m,
+                            const std::vector<GenerateInput>& in, const GenerateOptions& opt);
 // The model's skeleton at the model's frame rate.
 motion::Motion to_bvh(const CasgModel& m, const GeneratedMotion& g);
 
 // z [B, S] for the items' style clips (temperature and seed as in opt).
-Tensor style_codes(Context& ctx, const PackedModel& m, const std::vector<const motion::Motion*>& styles,
-                   const GenerateOptions& opt);
+Tensor style_codes(Context& ctx, const PackedModel& m,
+                   const std::vector<const motion::Motion*>& styles, const GenerateOptions& opt);
 
 // Streaming: samples arrive in chunks; frames come out as soon as every input they depend on is
 // there (the STFT window, the resampling neighbours, the k31 conv's +-15 frames and, with SEM,
@@ -72,7 +73,8 @@ Tensor style_codes(Context& ctx, const PackedModel& m, const std::vector<const m
 // rounding of differently blocked CPU GEMMs in the mel front end).
 class StreamGenerator {
  public:
-  StreamGenerator(Context& ctx, const PackedModel& m, const GenerateOptions& opt, const motion::Motion* style);
+  StreamGenerator(Context& ctx, const PackedModel& m, const GenerateOptions& opt,
+                  const motion::Motion* style);
   // Appends samples (model rate); returns the frames that became final (maybe none).
   GeneratedMotion push(const float* samples, size_t n);
   GeneratedMotion finish();  // end of stream: everything left
@@ -82,8 +84,9 @@ class StreamGenerator {
   // their motion are recorded into `ctx` and submitted once (Vulkan), one wait for n streams
   // instead of n. Each stream's frames equal its own push() (the same kernels in the same
   // order); the streams may use different models of one backend.
-  static std::vector<GeneratedMotion> push_together(Context& ctx, const std::vector<StreamGenerator*>& streams,
-                                                    const std::vector<std::pair<const float*, size_t>>& chunks);
+  static std::vector<GeneratedMotion> push_together(
+      Context& ctx, const std::vector<StreamGenerator*>& streams,
+      const std::vector<std::pair<const float*, size_t>>& chunks);
 
  private:
   GeneratedMotion advance(bool ended);

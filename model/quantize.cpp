@@ -52,24 +52,29 @@ void convert_params(HostParams& params, WeightFormat format, const std::string& 
   const WeightFormat now = params_format(params);
   if (now == format) return;
   check(now == WeightFormat::f32, what + ": its weights are " + weight_format_name(now) + "; " +
-                                      weight_format_name(format) + " weights come from the f32 model");
+                                      weight_format_name(format) +
+                                      " weights come from the f32 model");
   quantize_params(params, format);
 }
 
 HostParam read_param(const io::WeightFile& file, const ParamSpec& spec) {
   const io::TensorView& t = file.get(spec.name);
   const HostParam shape_only{spec.shape, {}, nullptr};
-  const bool packed = t.dtype == io::DType::I8 || (t.dtype == io::DType::F16 && quantizable(spec.name, shape_only));
+  const bool packed =
+      t.dtype == io::DType::I8 || (t.dtype == io::DType::F16 && quantizable(spec.name, shape_only));
   if (!packed) return HostParam{spec.shape, file.get_f32(spec.name, spec.shape), nullptr};
   const std::string what = file.path() + ": tensor '" + spec.name + "'";
-  check(quantizable(spec.name, shape_only), what + " is I8, but only the weights the GEMV path streams "
-                                                   "are stored quantised (docs/MODEL.md)");
+  check(quantizable(spec.name, shape_only),
+        what +
+            " is I8, but only the weights the GEMV path streams "
+            "are stored quantised (docs/MODEL.md)");
   check(t.shape == spec.shape, what + " has shape " + io::shape_string(t.shape) + ", expected " +
                                    io::shape_string(spec.shape));
   const int64_t rows = spec.shape[0], cols = spec.shape[1];
   const std::vector<uint8_t> values = file.get_bytes(spec.name);
   if (t.dtype == io::DType::F16)
-    return quantized_param(from_stored(WeightFormat::f16, rows, cols, values.data(), nullptr, what));
+    return quantized_param(
+        from_stored(WeightFormat::f16, rows, cols, values.data(), nullptr, what));
   const std::string sname = scale_name(spec.name);
   check(file.has(sname), what + " is I8 (q8) but its scales, '" + sname + "', are missing");
   const std::vector<int64_t> sshape{rows, padded_cols(cols) / kQ8Block};
@@ -78,7 +83,8 @@ HostParam read_param(const io::WeightFile& file, const ParamSpec& spec) {
         file.path() + ": tensor '" + sname + "' is " + io::dtype_name(s.dtype) + " " +
             io::shape_string(s.shape) + ", expected F32 " + io::shape_string(sshape));
   const std::vector<float> scales = file.get_f32(sname, sshape);
-  return quantized_param(from_stored(WeightFormat::q8, rows, cols, values.data(), scales.data(), what));
+  return quantized_param(
+      from_stored(WeightFormat::q8, rows, cols, values.data(), scales.data(), what));
 }
 
 double relative_error(const float* approx, const float* exact, size_t n) {

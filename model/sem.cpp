@@ -27,7 +27,8 @@ SemWeights pack_sem(Context& ctx, const HostParams& p, const ModelConfig& c) {
   const HostParam& cb = param(p, "sem.codebook");
   w.codebook = pack_codebook(ctx, cb.data.data(), cb.shape[0], cb.shape[1]);
   w.W = c.sem_window;
-  w.upsample = ctx.from({w.W, w.W / w.r}, sem_upsample_matrix(w.W, w.r, c.sem_upsample == "linear"));
+  w.upsample =
+      ctx.from({w.W, w.W / w.r}, sem_upsample_matrix(w.W, w.r, c.sem_upsample == "linear"));
   return w;
 }
 
@@ -82,13 +83,15 @@ void sem_upsample_codes(Context& ctx, const SemWeights& w, const Tensor& q, Tens
   gemm(ctx, w.upsample, q, Tensor(), rep, g);
 }
 
-void sem_upsample_codes_backward(Context& ctx, const SemWeights& w, const Tensor& drep, Tensor& dq) {
+void sem_upsample_codes_backward(Context& ctx, const SemWeights& w, const Tensor& drep,
+                                 Tensor& dq) {
   const int64_t codes = w.W / w.r;
   const GemmArgs g{.M = codes, .N = dq.numel() / codes, .K = w.W, .trans_a = true};
   gemm(ctx, w.upsample, drep, Tensor(), dq, g);
 }
 
-void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScratch& s, Tensor& decoded) {
+void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScratch& s,
+                 Tensor& decoded) {
   const int64_t W = s.W, B = s.B, S = s.S;
   expect_shape("sem", "window", window, {W, B, w.Dp});
   expect_shape("sem", "decoded", decoded, {W, B, w.Dp});
@@ -100,7 +103,8 @@ void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScr
     slice(ctx, s.h_n, 0, w.L - 1, 1, last);  // the last layer's final state
   } else {
     Tensor pooled = s.pooled.reshaped({S, B * w.H});
-    mean_time_forward(ctx, s.enc_out.reshaped({S, w.r, B * w.H}), pooled);  // one latent per r frames
+    mean_time_forward(ctx, s.enc_out.reshaped({S, w.r, B * w.H}),
+                      pooled);  // one latent per r frames
   }
   linear_forward(ctx, s.pooled, w.latent, s.latent);
   vq_search(ctx, s.latent, w.codebook, s.indices, &s.quantized);

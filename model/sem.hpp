@@ -20,7 +20,7 @@ struct SemWeights {
   GruWeights enc, dec;
   LinearWeights latent, initial, out;  // initial: empty for a single-code SEM
   VqCodebook codebook;
-  Tensor upsample;                     // [W, S] (sem_upsample_matrix)
+  Tensor upsample;  // [W, S] (sem_upsample_matrix)
   int64_t Dp = 0, H = 0, L = 0, D = 0, W = 0, r = 0;
   bool single_code = false;
 };
@@ -29,7 +29,8 @@ SemWeights pack_sem(Context& ctx, const HostParams& p, const ModelConfig& c);
 // The buffers of one forward of B windows of sem.window frames, made once and reused by every
 // window of a generation; with `training`, also the GRU activations the backward reads.
 struct SemScratch {
-  Tensor enc_out, h_n, pooled, latent, indices, quantized, repeated, code_mean, initial_pre, initial_rows, h0, dec_out;
+  Tensor enc_out, h_n, pooled, latent, indices, quantized, repeated, code_mean, initial_pre,
+      initial_rows, h0, dec_out;
   GruActivations enc_acts, dec_acts;
   int64_t W = 0, B = 0, S = 0;
   bool training = false;
@@ -38,7 +39,8 @@ SemScratch sem_scratch(Context& ctx, const SemWeights& w, int64_t B, bool traini
 
 // window [W, B, Dp] -> decoded [W, B, Dp]. The codes land in s.indices [S·B] (row s·B + b: item
 // b's s-th code), their embeddings in s.quantized, the mean of each item's codes in s.code_mean.
-void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScratch& s, Tensor& decoded);
+void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScratch& s,
+                 Tensor& decoded);
 
 // The codes to frames, a fixed linear map: frame t's decoder input is Σ_s U[t, s] q_s, U [W, S]
 // with rows summing to 1. hold: U[t, t / r] = 1. linear: code s sits at its segment's centre

@@ -55,13 +55,15 @@ WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
   c.conv_stride = j.integers("conv_stride", c.conv_stride);
   c.conv_bias = j.boolean("conv_bias", c.conv_bias);
   const std::string norm = j.string("feat_extract_norm", "group");
-  if (norm != "group" && norm != "layer") j.bad("feat_extract_norm", "must be \"group\" or \"layer\"");
+  if (norm != "group" && norm != "layer")
+    j.bad("feat_extract_norm", "must be \"group\" or \"layer\"");
   c.layer_norm_conv = norm == "layer";
   c.stable_layer_norm = j.boolean("do_stable_layer_norm", c.stable_layer_norm);
   c.pos_kernel = j.integer_in("num_conv_pos_embeddings", c.pos_kernel, 1, 4096);
   c.pos_groups = j.integer_in("num_conv_pos_embedding_groups", c.pos_groups, 1, c.hidden);
   c.num_buckets = j.integer_in("num_buckets", c.num_buckets, 4, 1 << 16);
-  c.max_distance = j.integer_in("max_bucket_distance", c.max_distance, c.num_buckets / 4 + 1, 1 << 20);
+  c.max_distance =
+      j.integer_in("max_bucket_distance", c.max_distance, c.num_buckets / 4 + 1, 1 << 20);
   c.eps = float(j.number_in("layer_norm_eps", c.eps, 1e-12, 0.1));
   c.act = activation_from_name(j.string("hidden_act", "gelu"), j.file() + ": hidden_act");
   c.conv_act = activation_from_name(j.string("feat_extract_activation", "gelu"),
@@ -72,16 +74,19 @@ WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
   for (size_t i = 0; i < c.conv_dim.size(); ++i)
     if (c.conv_dim[i] < 1 || c.conv_dim[i] > (1 << 16) || c.conv_kernel[i] < 1 ||
         c.conv_kernel[i] > 4096 || c.conv_stride[i] < 1 || c.conv_stride[i] > 4096)
-      j.bad("conv_dim", "conv layer " + std::to_string(i) + " needs dims 1-65536, kernel and stride 1-4096");
+      j.bad("conv_dim",
+            "conv layer " + std::to_string(i) + " needs dims 1-65536, kernel and stride 1-4096");
   if (c.hidden % c.heads != 0) j.bad("num_attention_heads", "does not divide hidden_size");
-  if (c.hidden % c.pos_groups != 0) j.bad("num_conv_pos_embedding_groups", "does not divide hidden_size");
+  if (c.hidden % c.pos_groups != 0)
+    j.bad("num_conv_pos_embedding_groups", "does not divide hidden_size");
   // The feature extractor's settings (microsoft/wavlm-large ships do_normalize true, -base
   // false). Without the file the samples go in as given, as to transformers' WavLMModel.
   const auto pre = dir / "preprocessor_config.json";
   if (std::filesystem::exists(pre)) {
     const JsonFields p(read_json_file(pre), pre.string());
     c.normalize_input = p.boolean("do_normalize", c.normalize_input);
-    c.sample_rate = int(p.integer_in("sampling_rate", c.sample_rate, io::kMinSampleRate, io::kMaxSampleRate));
+    c.sample_rate =
+        int(p.integer_in("sampling_rate", c.sample_rate, io::kMinSampleRate, io::kMaxSampleRate));
   }
   return c;
 }
@@ -126,11 +131,13 @@ std::vector<float> weight_norm_dim2(const std::vector<float>& g, const std::vect
                                     int64_t rows, int64_t K) {
   std::vector<double> norm(size_t(K), 0.0);
   for (int64_t r = 0; r < rows; ++r)
-    for (int64_t k = 0; k < K; ++k) norm[size_t(k)] += double(v[size_t(r * K + k)]) * v[size_t(r * K + k)];
+    for (int64_t k = 0; k < K; ++k)
+      norm[size_t(k)] += double(v[size_t(r * K + k)]) * v[size_t(r * K + k)];
   std::vector<float> w(v.size());
   for (int64_t r = 0; r < rows; ++r)
     for (int64_t k = 0; k < K; ++k)
-      w[size_t(r * K + k)] = float(double(g[size_t(k)]) * v[size_t(r * K + k)] / std::sqrt(norm[size_t(k)]));
+      w[size_t(r * K + k)] =
+          float(double(g[size_t(k)]) * v[size_t(r * K + k)] / std::sqrt(norm[size_t(k)]));
   return w;
 }
 
@@ -142,7 +149,8 @@ struct PosConvNames {
 PosConvNames pos_conv_names(const TensorSource& w) {
   const std::string pos = "encoder.pos_conv_embed.conv.";
   if (w.has(pos + "parametrizations.weight.original0"))
-    return {pos + "parametrizations.weight.original0", pos + "parametrizations.weight.original1", ""};
+    return {pos + "parametrizations.weight.original0", pos + "parametrizations.weight.original1",
+            ""};
   if (!w.has(pos + "weight_g") && w.has(pos + "weight")) return {"", "", pos + "weight"};
   return {pos + "weight_g", pos + "weight_v", ""};
 }
@@ -154,7 +162,8 @@ std::vector<std::string> required_names(const WavLMConfig& c, const PosConvNames
                                     "feature_projection.projection.weight",
                                     "feature_projection.projection.bias",
                                     "encoder.pos_conv_embed.conv.bias",
-                                    "encoder.layer_norm.weight", "encoder.layer_norm.bias",
+                                    "encoder.layer_norm.weight",
+                                    "encoder.layer_norm.bias",
                                     "encoder.layers.0.attention.rel_attn_embed.weight"};
   for (const std::string& n : {pn.g, pn.v, pn.plain})
     if (!n.empty()) names.push_back(n);
@@ -169,10 +178,10 @@ std::vector<std::string> required_names(const WavLMConfig& c, const PosConvNames
   }
   for (int64_t i = 0; i < c.layers; ++i) {
     const std::string p = "encoder.layers." + std::to_string(i) + ".";
-    for (const char* n : {"attention.q_proj", "attention.k_proj", "attention.v_proj",
-                          "attention.out_proj", "attention.gru_rel_pos_linear", "layer_norm",
-                          "final_layer_norm", "feed_forward.intermediate_dense",
-                          "feed_forward.output_dense"})
+    for (const char* n :
+         {"attention.q_proj", "attention.k_proj", "attention.v_proj", "attention.out_proj",
+          "attention.gru_rel_pos_linear", "layer_norm", "final_layer_norm",
+          "feed_forward.intermediate_dense", "feed_forward.output_dense"})
       for (const char* s : {".weight", ".bias"}) names.push_back(p + n + s);
     names.push_back(p + "attention.gru_rel_pos_const");
   }
@@ -215,10 +224,11 @@ WavLMModel WavLMModel::build(Context& ctx, const WavLMConfig& c, const TensorSou
   m.fp_ln_ = load_norm(ctx, w, "feature_projection.layer_norm", C, c.eps);
   m.fp_ = load_linear(ctx, w, "feature_projection.projection", E, C);
   const int64_t cin_g = E / c.pos_groups, K = c.pos_kernel;
-  m.pos_w_ = !pn.plain.empty()
-                 ? w.tensor(ctx, pn.plain, {E, cin_g, K})
-                 : ctx.from({E, cin_g, K}, weight_norm_dim2(w.get(pn.g, {1, 1, K}),
-                                                            w.get(pn.v, {E, cin_g, K}), E * cin_g, K));
+  m.pos_w_ =
+      !pn.plain.empty()
+          ? w.tensor(ctx, pn.plain, {E, cin_g, K})
+          : ctx.from({E, cin_g, K}, weight_norm_dim2(w.get(pn.g, {1, 1, K}),
+                                                     w.get(pn.v, {E, cin_g, K}), E * cin_g, K));
   m.pos_b_ = w.tensor(ctx, pos + "bias", {E});
   m.enc_ln_ = load_norm(ctx, w, "encoder.layer_norm", E, c.eps);
   m.rel_embed_ = w.get("encoder.layers.0.attention.rel_attn_embed.weight", {c.num_buckets, H});
@@ -245,7 +255,8 @@ std::vector<float> WavLMModel::relative_bias(int64_t T) const {
   std::vector<float> rel(size_t((2 * T - 1) * H));
   for (int64_t d = -(T - 1); d <= T - 1; ++d) {
     const int64_t b = wavlm_bucket(d, cfg_.num_buckets, cfg_.max_distance);
-    for (int64_t h = 0; h < H; ++h) rel[size_t((d + T - 1) * H + h)] = rel_embed_[size_t(b * H + h)];
+    for (int64_t h = 0; h < H; ++h)
+      rel[size_t((d + T - 1) * H + h)] = rel_embed_[size_t(b * H + h)];
   }
   return rel;
 }
@@ -282,9 +293,7 @@ Tensor WavLMModel::conv_features(Context& ctx, const float* x, size_t n) const {
   return out;
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
                             const std::vector<bool>& keep) const {
@@ -334,8 +343,8 @@ WavLMOutput WavLMModel::run(Context& ctx, const float* x, size_t n,
   Tensor rel = ctx.from({2 * T - 1, H}, relative_bias(T));
   AttentionScratch scratch(ctx, T, E, H);
   Tensor logits = ctx.zeros({T, H, 2}), scores = ctx.zeros({H, T, scratch.Tp});
-  Tensor q = ctx.zeros({T, E}), k = ctx.zeros({T, E}), v = ctx.zeros({T, E}),
-         o = ctx.zeros({T, E}), xn = ctx.zeros({T, E}), f = ctx.zeros({T, c.ffn});
+  Tensor q = ctx.zeros({T, E}), k = ctx.zeros({T, E}), v = ctx.zeros({T, E}), o = ctx.zeros({T, E}),
+         xn = ctx.zeros({T, E}), f = ctx.zeros({T, c.ffn});
 
   Tensor cur = x0;
   for (int64_t li = 0; li < c.layers; ++li) {
@@ -412,8 +421,8 @@ std::vector<std::vector<float>> WavLMModel::features(Context& ctx,
     for (int i = 0; i <= c.layers; ++i) want.push_back(i);
   std::vector<bool> keep(size_t(c.layers + 1), false);
   for (int i : want) {
-    check(i >= 0 && i <= c.layers, "wavlm: layer " + std::to_string(i) + " is not in 0.." +
-                                       std::to_string(c.layers));
+    check(i >= 0 && i <= c.layers,
+          "wavlm: layer " + std::to_string(i) + " is not in 0.." + std::to_string(c.layers));
     keep[size_t(i)] = true;
   }
   const std::vector<float> x = c.normalize_input ? normalized(samples) : samples;
@@ -423,7 +432,8 @@ std::vector<std::vector<float>> WavLMModel::features(Context& ctx,
                     std::to_string(c.receptive_field()));
   // Window and overlap in whole strides, so every window's frame grid is the signal's.
   check(win.window_seconds > 0 && win.overlap_seconds >= 0, "wavlm: bad window settings");
-  int64_t Fw = std::max<int64_t>(1, int64_t(std::llround(win.window_seconds * c.sample_rate / double(S))));
+  int64_t Fw =
+      std::max<int64_t>(1, int64_t(std::llround(win.window_seconds * c.sample_rate / double(S))));
   int64_t Of = int64_t(std::llround(win.overlap_seconds * c.sample_rate / double(S)));
   // A window's attention scores [heads, T, T] must fit one storage buffer on every device
   // (Vulkan guarantees 128 MiB): shorten the window, then its context, until they do.
@@ -438,7 +448,8 @@ std::vector<std::vector<float>> WavLMModel::features(Context& ctx,
 
   const int64_t windows = n <= Wn + 2 * On + extra ? 1 : (N + Fw - 1) / Fw;
   for (int64_t wi = 0; wi < windows; ++wi) {
-    const int64_t own0 = windows == 1 ? 0 : wi * Fw, own1 = windows == 1 ? N : std::min(N, own0 + Fw);
+    const int64_t own0 = windows == 1 ? 0 : wi * Fw,
+                  own1 = windows == 1 ? N : std::min(N, own0 + Fw);
     const int64_t a = windows == 1 ? 0 : std::max<int64_t>(0, own0 * S - On);
     const int64_t b = windows == 1 ? n : std::min(n, own1 * S + On + extra);
     const WavLMOutput o = run(ctx, x.data() + a, size_t(b - a), keep);
@@ -465,8 +476,8 @@ void attach_wavlm(ModelConfig& c, const std::filesystem::path& dir, int layer) {
 Tensor WavLMModel::hidden_state(Context& ctx, const std::vector<float>& samples, int layer) const {
   const int n = int(cfg_.layers) + 1;
   const int i = layer < 0 ? n + layer : layer;
-  check(i >= 0 && i < n, "wavlm: hidden state " + std::to_string(layer) + " out of range (the model has " +
-                             std::to_string(n) + ")");
+  check(i >= 0 && i < n, "wavlm: hidden state " + std::to_string(layer) +
+                             " out of range (the model has " + std::to_string(n) + ")");
   const std::vector<float> h = features(ctx, samples, {i}).front();
   return ctx.from({int64_t(h.size()) / cfg_.hidden, cfg_.hidden}, h);
 }

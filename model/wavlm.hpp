@@ -43,10 +43,12 @@ struct WavLMConfig {
   bool normalize_input = false;  // zero mean, unit variance over the whole input
   int sample_rate = 16000;
 
-  int64_t total_stride() const;      // 320 for the published models
-  int64_t receptive_field() const;   // 400
+  int64_t total_stride() const;           // 320 for the published models
+  int64_t receptive_field() const;        // 400
   int64_t frames(int64_t samples) const;  // conv output length, 0 if too short
-  double frame_rate() const { return double(sample_rate) / double(total_stride()); }  // 50 published
+  double frame_rate() const {
+    return double(sample_rate) / double(total_stride());
+  }  // 50 published
 };
 
 // config.json (WavLMConfig fields and defaults) + preprocessor_config.json when present
@@ -88,7 +90,7 @@ class WavLMModel {
 
  private:
   struct ConvLayer {
-    Tensor w, bias;  // [Cout, Cin, K], [Cout] or empty
+    Tensor w, bias;    // [Cout, Cin, K], [Cout] or empty
     NormWeights norm;  // GroupNorm (layer 0, base) or LayerNorm (large); empty otherwise
   };
   struct Layer {
@@ -101,13 +103,13 @@ class WavLMModel {
   // keep[i]: return hidden state i (the others are released with the window's scratch).
   WavLMOutput run(Context& ctx, const float* x, size_t n, const std::vector<bool>& keep) const;
   Tensor conv_features(Context& ctx, const float* x, size_t n) const;  // [T, conv_dim[-1]]
-  std::vector<float> relative_bias(int64_t T) const;                  // [2T-1, heads]
+  std::vector<float> relative_bias(int64_t T) const;                   // [2T-1, heads]
 
   WavLMConfig cfg_;
   std::vector<ConvLayer> conv_;
   NormWeights fp_ln_, enc_ln_;
   LinearWeights fp_;
-  Tensor pos_w_, pos_b_;  // effective (weight-normed) positional conv weight
+  Tensor pos_w_, pos_b_;          // effective (weight-normed) positional conv weight
   std::vector<float> rel_embed_;  // [num_buckets, heads], host: gathered per sequence
   std::vector<Layer> layers_;
 };

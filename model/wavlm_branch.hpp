@@ -20,6 +20,7 @@ struct WavlmBranch {
 
 // Empty for a model without the branch. `dir` empty: the config's wavlm.path. Errors name the
 // directory and what does not match.
-WavlmBranch load_wavlm_branch(Context& ctx, const CasgModel& m, const std::filesystem::path& dir = {});
+WavlmBranch load_wavlm_branch(Context& ctx, const CasgModel& m,
+                              const std::filesystem::path& dir = {});
 
 }  // namespace casg::model

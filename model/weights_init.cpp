@@ -25,7 +25,8 @@ void norm(std::vector<ParamSpec>& s, const std::string& name, int64_t d) {
   s.push_back({name + ".bias", {d}, Init::Zeros, 0});
 }
 
-void gru(std::vector<ParamSpec>& s, const std::string& name, int64_t in, int64_t hidden, int layers) {
+void gru(std::vector<ParamSpec>& s, const std::string& name, int64_t in, int64_t hidden,
+         int layers) {
   const double b = 1.0 / std::sqrt(double(hidden));
   for (int l = 0; l < layers; ++l) {
     const std::string k = std::to_string(l);
@@ -71,7 +72,8 @@ std::vector<ParamSpec> parameter_specs(const ModelConfig& c) {
   linear(s, "sem.encoder.latent", c.sem_latent, c.sem_hidden);
   s.push_back({"sem.codebook", {c.sem_codes, c.sem_latent}, Init::Uniform, 1.0 / c.sem_codes});
   gru(s, "sem.decoder.gru", c.sem_latent, c.sem_hidden, c.sem_layers);
-  if (!c.sem_single_code) linear(s, "sem.decoder.initial", c.sem_layers * c.sem_hidden, c.sem_latent);
+  if (!c.sem_single_code)
+    linear(s, "sem.decoder.initial", c.sem_layers * c.sem_hidden, c.sem_latent);
   linear(s, "sem.decoder.output", Dp, c.sem_hidden);
   // Statistics and the default style (not trained by gradient).
   s.push_back({"style.default", {S}, Init::Zeros, 0});

@@ -50,7 +50,9 @@ void Skeleton::finish() {
 
 namespace {
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+bool is_space(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+}
 
 // Parses one number token; BVH exporters write plain decimals, exponents and a leading '+'.
 bool parse_number(std::string_view tok, double& out) {
@@ -135,11 +137,13 @@ class Parser {
   void parse_joint(Skeleton& sk, int parent, int open_line, int depth) {
     auto [name, name_line] = next();
     if (name.empty() || name == "{") error(name_line, "joint without a name");
-    if (!names_.insert(name).second) error(name_line, "duplicate joint name '" + std::string(name) + "'");
-    if (sk.size() >= kMaxJoints) error(name_line, "more than " + std::to_string(kMaxJoints) + " joints");
+    if (!names_.insert(name).second)
+      error(name_line, "duplicate joint name '" + std::string(name) + "'");
+    if (sk.size() >= kMaxJoints)
+      error(name_line, "more than " + std::to_string(kMaxJoints) + " joints");
     if (depth > kMaxJointDepth)
-      error(name_line, "joint '" + std::string(name) + "' is nested more than " + std::to_string(kMaxJointDepth) +
-                           " levels deep");
+      error(name_line, "joint '" + std::string(name) + "' is nested more than " +
+                           std::to_string(kMaxJointDepth) + " levels deep");
     const int index = sk.size();
     sk.joints.push_back(Joint{});
     sk.joints[index].name = std::string(name);
@@ -158,7 +162,8 @@ class Parser {
       if (tok == "OFFSET") {
         sk.joints[index].offset = vec3("OFFSET value");
       } else if (tok == "CHANNELS") {
-        if (seen_channels) error(line, "second CHANNELS line for joint '" + sk.joints[index].name + "'");
+        if (seen_channels)
+          error(line, "second CHANNELS line for joint '" + sk.joints[index].name + "'");
         seen_channels = true;
         parse_channels(sk.joints[index], line);
       } else if (tok == "JOINT") {
@@ -170,11 +175,14 @@ class Parser {
         sk.joints[index].has_end_site = true;
         sk.joints[index].end_site = vec3("End Site OFFSET value");
         auto [close, close_line] = next();
-        if (close != "}") error(close_line, "unbalanced braces: End Site of '" + sk.joints[index].name + "' is not closed");
+        if (close != "}")
+          error(close_line,
+                "unbalanced braces: End Site of '" + sk.joints[index].name + "' is not closed");
       } else if (tok == "{") {
         error(line, "unbalanced braces: unexpected '{'");
       } else {
-        error(line, "unexpected '" + std::string(tok) + "' in joint '" + sk.joints[index].name + "'");
+        error(line,
+              "unexpected '" + std::string(tok) + "' in joint '" + sk.joints[index].name + "'");
       }
     }
   }
@@ -218,7 +226,8 @@ class Parser {
     const size_t left = text_.size() - pos_, values = static_cast<size_t>(m.frames) * size_t(width);
     if (values > left)
       error(line_, "'Frames: " + std::to_string(m.frames) + "' of " + std::to_string(width) +
-                       " channels cannot fit in the " + std::to_string(left) + " bytes left in the file");
+                       " channels cannot fit in the " + std::to_string(left) +
+                       " bytes left in the file");
     m.values.resize(values);
     double* out = m.values.data();
     int frame = 0;
@@ -244,7 +253,8 @@ class Parser {
           error(line_, "more frame rows than 'Frames: " + std::to_string(m.frames) + "'");
         double v;
         if (!parse_number(tok, v))
-          error(line_, "frame " + std::to_string(frame) + ": '" + std::string(tok) + "' is not a number");
+          error(line_,
+                "frame " + std::to_string(frame) + ": '" + std::string(tok) + "' is not a number");
         if (count < width) out[static_cast<size_t>(frame) * width + count] = v;
         ++count;
         i = j;
@@ -270,14 +280,17 @@ class Parser {
 // decimals < 0: the shortest text that reads back as the same double.
 void append_number(std::string& s, double v, int decimals) {
   char buf[400];
-  auto [ptr, ec] = decimals < 0 ? std::to_chars(buf, buf + sizeof buf, v)
-                                : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  auto [ptr, ec] =
+      decimals < 0 ? std::to_chars(buf, buf + sizeof buf, v)
+                   : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
   s.append(buf, ptr);
 }
 
 }  // namespace
 
-Motion parse_bvh(std::string_view text, const std::string& name) { return Parser(text, name).parse(); }
+Motion parse_bvh(std::string_view text, const std::string& name) {
+  return Parser(text, name).parse();
+}
 
 Motion read_bvh(const std::filesystem::path& path) {
   return parse_bvh(io::read_file(path), path.string());

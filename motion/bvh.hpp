@@ -54,7 +54,9 @@ struct Motion {
 
   double fps() const { return 1.0 / frame_time; }
   double duration() const { return frames * frame_time; }
-  double* row(int frame) { return values.data() + static_cast<size_t>(frame) * skeleton.channel_count; }
+  double* row(int frame) {
+    return values.data() + static_cast<size_t>(frame) * skeleton.channel_count;
+  }
   const double* row(int frame) const {
     return values.data() + static_cast<size_t>(frame) * skeleton.channel_count;
   }

@@ -34,14 +34,16 @@ void save_features(const std::filesystem::path& npy, const FeatureClip& clip, co
   for (const Joint& joint : sk.joints) names.push_back(joint.name);
   j["joint_names"] = names;
   for (const FeatureGroup& g : clip.layout.groups())
-    j["groups"].push_back({{"name", g.name}, {"offset", g.offset}, {"size", g.size}, {"per_joint", g.per_joint}});
+    j["groups"].push_back(
+        {{"name", g.name}, {"offset", g.offset}, {"size", g.size}, {"per_joint", g.per_joint}});
   if (!source.empty()) j["source"] = source;
   // The data first: a sidecar never describes an array that is not there.
   io::write_npy(npy, {clip.frames, clip.layout.dims}, clip.data.data());
   io::write_file_atomic(sidecar_path(npy), j.dump(2) + "\n");
 }
 
-LoadedFeatures load_features(const std::filesystem::path& npy, int joints, double fallback_frame_time) {
+LoadedFeatures load_features(const std::filesystem::path& npy, int joints,
+                             double fallback_frame_time) {
   const std::string name = npy.string();
   io::NpyArray a = io::read_npy(npy);
   check(a.shape.size() == 2, name + ": features must be a 2-D array [frames, dims]");
@@ -56,11 +58,13 @@ LoadedFeatures load_features(const std::filesystem::path& npy, int joints, doubl
     out.has_sidecar = true;
     try {
       const nlohmann::json j = nlohmann::json::parse(io::read_file(side));
-      check(j.value("format", "") == "casg-motion-features", sname + ": not a casg feature sidecar");
+      check(j.value("format", "") == "casg-motion-features",
+            sname + ": not a casg feature sidecar");
       const int sj = io::json_as<int>(j.at("joints"), sname + ": joints");
       check(sj == joints, sname + ": features are for " + std::to_string(sj) +
                               " joints, the skeleton has " + std::to_string(joints));
-      clip.layout = j.at("layout") == "prediction" ? FeatureLayout::prediction(sj) : FeatureLayout::encoder(sj);
+      clip.layout = j.at("layout") == "prediction" ? FeatureLayout::prediction(sj)
+                                                   : FeatureLayout::encoder(sj);
       check(clip.layout.dims == dims, sname + ": says " + std::to_string(clip.layout.dims) +
                                           " dims, " + name + " has " + std::to_string(dims));
       clip.frame_time = io::json_as<double>(j.at("frame_time"), sname + ": frame_time");
@@ -73,8 +77,9 @@ LoadedFeatures load_features(const std::filesystem::path& npy, int joints, doubl
       clip.start.rotation = glm::normalize(glm::dquat(q.at(0), q.at(1), q.at(2), q.at(3)));
       if (j.contains("joint_names")) {
         out.joint_names = j["joint_names"].get<std::vector<std::string>>();
-        check(int(out.joint_names.size()) == sj, sname + ": " + std::to_string(out.joint_names.size()) +
-                                                     " joint names for " + std::to_string(sj) + " joints");
+        check(int(out.joint_names.size()) == sj,
+              sname + ": " + std::to_string(out.joint_names.size()) + " joint names for " +
+                  std::to_string(sj) + " joints");
       }
     } catch (const nlohmann::json::exception& e) {
       fail(sname + ": " + e.what());

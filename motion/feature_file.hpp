@@ -27,6 +27,7 @@ struct LoadedFeatures {
 
 // Without a sidecar the layout is inferred from the width for `joints` joints, the frame time
 // is `fallback_frame_time` and the root starts at the origin facing +Z.
-LoadedFeatures load_features(const std::filesystem::path& npy, int joints, double fallback_frame_time);
+LoadedFeatures load_features(const std::filesystem::path& npy, int joints,
+                             double fallback_frame_time);
 
 }  // namespace casg::motion

@@ -112,7 +112,7 @@ FeatureClip encode_features(const Motion& m, const RootOptions& options, Feature
   const int J = sk.size(), T = m.frames;
   FeatureClip clip;
   clip.layout = kind == FeatureLayout::Kind::Encoder ? FeatureLayout::encoder(J)
-                                                      : FeatureLayout::prediction(J);
+                                                     : FeatureLayout::prediction(J);
   clip.frames = T;
   clip.frame_time = m.frame_time;
   clip.root_joint = sk.joints[resolve_joint(sk, options.root_joint, "Spine2", "root joint")].name;
@@ -162,10 +162,11 @@ FeatureClip encode_features(const Motion& m, const RootOptions& options, Feature
   return clip;
 }
 
-Pose decode_pose(const float* row, const FeatureLayout& L, const Skeleton& sk, const RootState& root) {
+Pose decode_pose(const float* row, const FeatureLayout& L, const Skeleton& sk,
+                 const RootState& root) {
   const int J = sk.size();
-  check(L.joints == J, "features are for " + std::to_string(L.joints) + " joints, the skeleton has " +
-                           std::to_string(J));
+  check(L.joints == J, "features are for " + std::to_string(L.joints) +
+                           " joints, the skeleton has " + std::to_string(J));
   Pose p;
   p.resize(J);
   for (int j = 0; j < J; ++j) {
@@ -206,7 +207,8 @@ Motion decode_features(const float* data, int frames, const FeatureLayout& L, co
 }
 
 Motion decode_features(const FeatureClip& clip, const Skeleton& sk) {
-  return decode_features(clip.data.data(), clip.frames, clip.layout, sk, clip.frame_time, clip.start);
+  return decode_features(clip.data.data(), clip.frames, clip.layout, sk, clip.frame_time,
+                         clip.start);
 }
 
 }  // namespace casg::motion

@@ -1,7 +1,7 @@
 #include "motion/gltf.hpp"
 
-#include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
+#include <assimp/Exporter.hpp>
 
 #include <memory>
 
@@ -13,7 +13,9 @@ namespace casg::motion {
 
 namespace {
 
-aiVector3D scaled(const glm::dvec3& v, double s) { return aiVector3D(float(v.x * s), float(v.y * s), float(v.z * s)); }
+aiVector3D scaled(const glm::dvec3& v, double s) {
+  return aiVector3D(float(v.x * s), float(v.y * s), float(v.z * s));
+}
 
 aiNode* make_node(const std::string& name, const aiVector3D& translation) {
   auto* node = new aiNode(name);
@@ -32,7 +34,8 @@ aiNode* joint_nodes(const Skeleton& skeleton, double s) {
     if (j.has_end_site) children[i].push_back(make_node(j.name + "_end", scaled(j.end_site, s)));
   }
   for (size_t i = 0; i < nodes.size(); ++i)
-    if (!children[i].empty()) nodes[i]->addChildren(unsigned(children[i].size()), children[i].data());
+    if (!children[i].empty())
+      nodes[i]->addChildren(unsigned(children[i].size()), children[i].data());
   return nodes[0];
 }
 
@@ -58,7 +61,8 @@ aiAnimation* joint_animation(const Motion& motion, double s) {
     const Pose pose = local_pose(motion, f);
     for (int j = 0; j < n_joints; ++j) {
       const glm::dquat& q = pose.rotation[size_t(j)];
-      anim->mChannels[j]->mPositionKeys[f] = aiVectorKey(double(f), scaled(pose.position[size_t(j)], s));
+      anim->mChannels[j]->mPositionKeys[f] =
+          aiVectorKey(double(f), scaled(pose.position[size_t(j)], s));
       anim->mChannels[j]->mRotationKeys[f] =
           aiQuatKey(double(f), aiQuaternion(float(q.w), float(q.x), float(q.y), float(q.z)));
     }
@@ -69,14 +73,15 @@ aiAnimation* joint_animation(const Motion& motion, double s) {
 }  // namespace
 
 std::string format_glb(const Motion& motion, double metres_per_unit) {
-  check(motion.skeleton.size() > 0 && motion.frames > 0, "glTF export: the motion has no joints or no frames");
+  check(motion.skeleton.size() > 0 && motion.frames > 0,
+        "glTF export: the motion has no joints or no frames");
   aiScene scene;
   scene.mRootNode = joint_nodes(motion.skeleton, metres_per_unit);
   scene.mNumAnimations = 1;
-  scene.mAnimations = new aiAnimation*[1]{joint_animation(motion, metres_per_unit)};
+  scene.mAnimations = new aiAnimation* [1] { joint_animation(motion, metres_per_unit) };
   // The glTF 2 exporter expects a material table, even for a scene without meshes.
   scene.mNumMaterials = 1;
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   Assimp::Exporter exporter;
   const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, "glb2");
   check(blob != nullptr, std::string("glTF export failed: ") + exporter.GetErrorString());

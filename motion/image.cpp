@@ -6,7 +6,8 @@
 
 namespace casg::motion {
 
-Image::Image(int width, int height, Rgb bg) : w_(width), h_(height), px_(size_t(width) * height * 3) {
+Image::Image(int width, int height, Rgb bg)
+    : w_(width), h_(height), px_(size_t(width) * height * 3) {
   for (size_t i = 0; i < px_.size(); i += 3) px_[i] = bg.r, px_[i + 1] = bg.g, px_[i + 2] = bg.b;
 }
 
@@ -75,7 +76,8 @@ int Image::text(int x, int y, const std::string& s, Rgb c, int scale) {
         for (int col = 0; col < 5; ++col)
           if (g->rows[row] & (16 >> col))
             for (int sy = 0; sy < scale; ++sy)
-              for (int sx = 0; sx < scale; ++sx) blend(cx + col * scale + sx, y + row * scale + sy, c, 1);
+              for (int sx = 0; sx < scale; ++sx)
+                blend(cx + col * scale + sx, y + row * scale + sy, c, 1);
     cx += 6 * scale;
   }
   return cx - x;

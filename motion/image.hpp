@@ -21,7 +21,9 @@ class Image {
   void blend(int x, int y, Rgb c, float alpha);
   // Segment of the given radius (pixels), anti-aliased by distance to the segment.
   void segment(float x0, float y0, float x1, float y1, float radius, Rgb c, float alpha = 1);
-  void disk(float x, float y, float radius, Rgb c, float alpha = 1) { segment(x, y, x, y, radius, c, alpha); }
+  void disk(float x, float y, float radius, Rgb c, float alpha = 1) {
+    segment(x, y, x, y, radius, c, alpha);
+  }
   // Upper-case letters, digits and " .:/-" at `scale` pixels per font pixel; returns the width.
   int text(int x, int y, const std::string& s, Rgb c, int scale = 2);
   static int text_width(const std::string& s, int scale = 2) { return int(s.size()) * 6 * scale; }

@@ -16,10 +16,10 @@ Pose local_pose(const Motion& m, int frame) {
                                      row[joint.position_index[2]])
                         : joint.offset;
     if (joint.has_rotation())
-      p.rotation[j] = euler_to_quat(glm::dvec3(row[joint.rotation_index[0]],
-                                               row[joint.rotation_index[1]],
-                                               row[joint.rotation_index[2]]),
-                                    joint.rotation_order);
+      p.rotation[j] =
+          euler_to_quat(glm::dvec3(row[joint.rotation_index[0]], row[joint.rotation_index[1]],
+                                   row[joint.rotation_index[2]]),
+                        joint.rotation_order);
   }
   return p;
 }
@@ -63,7 +63,8 @@ std::vector<glm::dvec3> world_positions(const Motion& m) {
   Pose world;
   for (int f = 0; f < m.frames; ++f) {
     forward_kinematics(m.skeleton, local_pose(m, f), world);
-    std::copy(world.position.begin(), world.position.end(), out.begin() + static_cast<size_t>(f) * J);
+    std::copy(world.position.begin(), world.position.end(),
+              out.begin() + static_cast<size_t>(f) * J);
   }
   return out;
 }

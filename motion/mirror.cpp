@@ -11,12 +11,15 @@ namespace {
 
 // The other side's name, or "" when the name carries no side.
 std::string swapped_name(const std::string& n) {
-  for (auto [a, b] : {std::pair<const char*, const char*>{"Left", "Right"}, {"Right", "Left"},
-                      {"left", "right"}, {"right", "left"}}) {
+  for (auto [a, b] : {std::pair<const char*, const char*>{"Left", "Right"},
+                      {"Right", "Left"},
+                      {"left", "right"},
+                      {"right", "left"}}) {
     const size_t at = n.find(a);
     if (at != std::string::npos) return n.substr(0, at) + b + n.substr(at + std::string(a).size());
   }
-  if (n.size() >= 2 && (n[0] == 'L' || n[0] == 'R') && (n[1] == '_' || std::isupper(static_cast<unsigned char>(n[1]))))
+  if (n.size() >= 2 && (n[0] == 'L' || n[0] == 'R') &&
+      (n[1] == '_' || std::isupper(static_cast<unsigned char>(n[1]))))
     return std::string(1, n[0] == 'L' ? 'R' : 'L') + n.substr(1);
   if (n.size() >= 2 && n[n.size() - 2] == '_' && (n.back() == 'L' || n.back() == 'R'))
     return n.substr(0, n.size() - 1) + (n.back() == 'L' ? "R" : "L");
@@ -44,7 +47,8 @@ std::vector<int> mirror_partners(const Skeleton& sk,
     }
   }
   for (int j = 0; j < sk.size(); ++j)
-    check(partner[partner[j]] == j, "mirror pairs: joint '" + sk.joints[j].name + "' is paired inconsistently");
+    check(partner[partner[j]] == j,
+          "mirror pairs: joint '" + sk.joints[j].name + "' is paired inconsistently");
   return partner;
 }
 

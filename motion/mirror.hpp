@@ -14,10 +14,12 @@ namespace casg::motion {
 // Partner of every joint (itself when none). Without explicit pairs, names are paired by
 // swapping "Left"<->"Right", "left"<->"right", a leading "L"/"R" before '_' or an upper-case
 // letter ("LArm", "L_Arm"), or a trailing "_L"/"_R". Explicit pairs must name real joints.
-std::vector<int> mirror_partners(const Skeleton& skeleton,
-                                 const std::vector<std::pair<std::string, std::string>>& pairs = {});
+std::vector<int> mirror_partners(
+    const Skeleton& skeleton, const std::vector<std::pair<std::string, std::string>>& pairs = {});
 
 Motion mirror(const Motion& motion, const std::vector<int>& partners);
-inline Motion mirror(const Motion& motion) { return mirror(motion, mirror_partners(motion.skeleton)); }
+inline Motion mirror(const Motion& motion) {
+  return mirror(motion, mirror_partners(motion.skeleton));
+}
 
 }  // namespace casg::motion

@@ -43,7 +43,8 @@ NormStats StatsAccumulator::finish(StdMode mode, double epsilon) const {
       double sum = 0, sum_sq = 0;
       for (int d = g.offset; d < g.offset + g.size; ++d) sum += sum_[d], sum_sq += sum_sq_[d];
       const double m = n * g.size, mean = sum / m;
-      const float std = static_cast<float>(std::sqrt(std::max(0.0, sum_sq / m - mean * mean)) + epsilon);
+      const float std =
+          static_cast<float>(std::sqrt(std::max(0.0, sum_sq / m - mean * mean)) + epsilon);
       for (int d = g.offset; d < g.offset + g.size; ++d) s.std[d] = std;
     }
   }
@@ -89,7 +90,8 @@ NormStats load_stats(const std::filesystem::path& path) {
   } catch (const nlohmann::json::exception& e) {
     fail(name + ": not JSON: " + e.what());
   }
-  check(j.is_object() && j.value("format", "") == "casg-norm-stats", name + ": not a casg normalisation file");
+  check(j.is_object() && j.value("format", "") == "casg-norm-stats",
+        name + ": not a casg normalisation file");
   check(j.value("version", 0) == 1, name + ": unsupported version");
   NormStats s;
   try {

@@ -63,7 +63,8 @@ FigureRenderer::FigureRenderer(const Motion& m)
   double lo = 1e30, hi = -1e30;
   for (int j = 0; j < joints_; ++j) {
     const std::string& n = sk.joints[j].name;
-    const bool left = has(n, "Left") || has(n, "left") || (n.size() > 1 && n[0] == 'L' && partner[j] != j);
+    const bool left =
+        has(n, "Left") || has(n, "left") || (n.size() > 1 && n[0] == 'L' && partner[j] != j);
     side_.push_back(partner[j] == j ? 0 : (left ? 1 : -1));
     if (frames_ > 0) lo = std::min(lo, world_[j].y), hi = std::max(hi, world_[j].y);
   }
@@ -86,7 +87,8 @@ void FigureRenderer::draw_view(Image& img, int x0, int w, int h, int f, bool sid
   };
   // Floor grid, 50 units apart, fixed in the world so it slides when the figure travels.
   const double step = 50, reach = 250;
-  const double gx = std::round(root_pos_[f].x / step) * step, gz = std::round(root_pos_[f].z / step) * step;
+  const double gx = std::round(root_pos_[f].x / step) * step,
+               gz = std::round(root_pos_[f].z / step) * step;
   for (double t = -reach; t <= reach + 1e-9; t += step) {
     float ax, ay, bx, by;
     project({gx + t, 0, gz - reach}, ax, ay);
@@ -182,7 +184,8 @@ void render(const Motion& m, const std::filesystem::path& out, const RenderOptio
     const int tile_w = tw / 2 / 2 * 2, tile_h = th / 2 / 2 * 2;
     Image sheet(tile_w * cols, tile_h * rows, kBackground);
     for (int i = 0; i < n; ++i) {
-      const int f = n == 1 ? 0 : static_cast<int>(std::lround(double(i) * (m.frames - 1) / (n - 1)));
+      const int f =
+          n == 1 ? 0 : static_cast<int>(std::lround(double(i) * (m.frames - 1) / (n - 1)));
       Image tile = fig.frame(f, tile_w, tile_h);
       for (int x = 0; x < tile_w; ++x) tile.blend(x, tile_h - 1, kGrid, 1);
       for (int y = 0; y < tile_h; ++y) tile.blend(tile_w - 1, y, kGrid, 1);

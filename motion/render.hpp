@@ -25,21 +25,21 @@ class FigureRenderer {
 
   const Motion& motion_;
   int frames_, joints_;
-  std::vector<glm::dvec3> world_;      // [frames][joints]
-  std::vector<glm::dvec3> nose_;       // head forward per frame (world)
+  std::vector<glm::dvec3> world_;  // [frames][joints]
+  std::vector<glm::dvec3> nose_;   // head forward per frame (world)
   std::vector<glm::dvec3> root_pos_, root_fwd_;
-  std::vector<int> side_;              // -1 right, 0 centre, +1 left
-  std::vector<bool> thin_;             // short bones (fingers, toes) drawn thin
+  std::vector<int> side_;   // -1 right, 0 centre, +1 left
+  std::vector<bool> thin_;  // short bones (fingers, toes) drawn thin
   int head_ = -1, head_end_ = -1;
-  glm::dvec3 facing_{0, 0, 1};         // average facing: the front camera looks against it
-  double height_ = 1;                  // figure height at frame 0
+  glm::dvec3 facing_{0, 0, 1};  // average facing: the front camera looks against it
+  double height_ = 1;           // figure height at frame 0
 };
 
 struct RenderOptions {
-  int width = 960, height = 540;  // the whole frame (two panels) for .mp4/.gif
-  int max_frames = 0;             // 0: all
+  int width = 960, height = 540;             // the whole frame (two panels) for .mp4/.gif
+  int max_frames = 0;                        // 0: all
   int sheet_frames = 12, sheet_columns = 4;  // .png contact sheet
-  std::string audio;              // muxed into .mp4
+  std::string audio;                         // muxed into .mp4
 };
 
 // .mp4 / .gif: every frame; .png: a contact sheet of evenly spaced frames.

@@ -15,7 +15,7 @@ glm::dmat3 axis_matrix(int axis, double radians) {
   const double c = std::cos(radians), s = std::sin(radians);
   glm::dmat3 m(1.0);
   const int i = (axis + 1) % 3, j = (axis + 2) % 3;  // the plane the axis rotates
-  m[i][i] = c;  // glm is column-major: m[col][row]
+  m[i][i] = c;                                       // glm is column-major: m[col][row]
   m[j][j] = c;
   m[i][j] = s;
   m[j][i] = -s;
@@ -25,12 +25,18 @@ glm::dmat3 axis_matrix(int axis, double radians) {
 
 std::array<int, 3> euler_axes(EulerOrder order) {
   switch (order) {
-    case EulerOrder::XYZ: return {0, 1, 2};
-    case EulerOrder::XZY: return {0, 2, 1};
-    case EulerOrder::YXZ: return {1, 0, 2};
-    case EulerOrder::YZX: return {1, 2, 0};
-    case EulerOrder::ZXY: return {2, 0, 1};
-    case EulerOrder::ZYX: return {2, 1, 0};
+    case EulerOrder::XYZ:
+      return {0, 1, 2};
+    case EulerOrder::XZY:
+      return {0, 2, 1};
+    case EulerOrder::YXZ:
+      return {1, 0, 2};
+    case EulerOrder::YZX:
+      return {1, 2, 0};
+    case EulerOrder::ZXY:
+      return {2, 0, 1};
+    case EulerOrder::ZYX:
+      return {2, 1, 0};
   }
   return {0, 1, 2};
 }
@@ -131,8 +137,8 @@ glm::dvec3 quat_log(const glm::dquat& q_in) {
 
 glm::dquat quat_exp(const glm::dvec3& scaled_axis) {
   const double angle = glm::length(scaled_axis);
-  if (angle < 1e-12) return glm::normalize(glm::dquat(1.0, scaled_axis.x / 2, scaled_axis.y / 2,
-                                                      scaled_axis.z / 2));
+  if (angle < 1e-12)
+    return glm::normalize(glm::dquat(1.0, scaled_axis.x / 2, scaled_axis.y / 2, scaled_axis.z / 2));
   const double s = std::sin(angle / 2) / angle;
   return glm::dquat(std::cos(angle / 2), scaled_axis.x * s, scaled_axis.y * s, scaled_axis.z * s);
 }

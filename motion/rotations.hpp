@@ -15,9 +15,9 @@ namespace casg::motion {
 
 enum class EulerOrder { XYZ, XZY, YXZ, YZX, ZXY, ZYX };
 
-std::array<int, 3> euler_axes(EulerOrder order);  // 0 = X, 1 = Y, 2 = Z, in product order
+std::array<int, 3> euler_axes(EulerOrder order);           // 0 = X, 1 = Y, 2 = Z, in product order
 EulerOrder euler_order_from_axes(int a0, int a1, int a2);  // the three axes must be distinct
-std::string euler_order_name(EulerOrder order);           // "ZYX"
+std::string euler_order_name(EulerOrder order);            // "ZYX"
 
 // Angles in degrees, given in the order's own axis order (angles[0] belongs to axes[0]).
 glm::dmat3 euler_to_matrix(const glm::dvec3& degrees, EulerOrder order);

@@ -10,18 +10,61 @@
 
 namespace casg::motion {
 
-const std::array<const char*, kSmplxJoints> kSmplxJointNames = {
-    "pelvis",        "left_hip",         "right_hip",        "spine1",        "left_knee",
-    "right_knee",    "spine2",           "left_ankle",       "right_ankle",   "spine3",
-    "left_foot",     "right_foot",       "neck",             "left_collar",   "right_collar",
-    "head",          "left_shoulder",    "right_shoulder",   "left_elbow",    "right_elbow",
-    "left_wrist",    "right_wrist",      "jaw",              "left_eye_smplhf", "right_eye_smplhf",
-    "left_index1",   "left_index2",      "left_index3",      "left_middle1",  "left_middle2",
-    "left_middle3",  "left_pinky1",      "left_pinky2",      "left_pinky3",   "left_ring1",
-    "left_ring2",    "left_ring3",       "left_thumb1",      "left_thumb2",   "left_thumb3",
-    "right_index1",  "right_index2",     "right_index3",     "right_middle1", "right_middle2",
-    "right_middle3", "right_pinky1",     "right_pinky2",     "right_pinky3",  "right_ring1",
-    "right_ring2",   "right_ring3",      "right_thumb1",     "right_thumb2",  "right_thumb3"};
+const std::array<const char*, kSmplxJoints> kSmplxJointNames = {"pelvis",
+                                                                "left_hip",
+                                                                "right_hip",
+                                                                "spine1",
+                                                                "left_knee",
+                                                                "right_knee",
+                                                                "spine2",
+                                                                "left_ankle",
+                                                                "right_ankle",
+                                                                "spine3",
+                                                                "left_foot",
+                                                                "right_foot",
+                                                                "neck",
+                                                                "left_collar",
+                                                                "right_collar",
+                                                                "head",
+                                                                "left_shoulder",
+                                                                "right_shoulder",
+                                                                "left_elbow",
+                                                                "right_elbow",
+                                                                "left_wrist",
+                                                                "right_wrist",
+                                                                "jaw",
+                                                                "left_eye_smplhf",
+                                                                "right_eye_smplhf",
+                                                                "left_index1",
+                                                                "left_index2",
+                                                                "left_index3",
+                                                                "left_middle1",
+                                                                "left_middle2",
+                                                                "left_middle3",
+                                                                "left_pinky1",
+                                                                "left_pinky2",
+                                                                "left_pinky3",
+                                                                "left_ring1",
+                                                                "left_ring2",
+                                                                "left_ring3",
+                                                                "left_thumb1",
+                                                                "left_thumb2",
+                                                                "left_thumb3",
+                                                                "right_index1",
+                                                                "right_index2",
+                                                                "right_index3",
+                                                                "right_middle1",
+                                                                "right_middle2",
+                                                                "right_middle3",
+                                                                "right_pinky1",
+                                                                "right_pinky2",
+                                                                "right_pinky3",
+                                                                "right_ring1",
+                                                                "right_ring2",
+                                                                "right_ring3",
+                                                                "right_thumb1",
+                                                                "right_thumb2",
+                                                                "right_thumb3"};
 
 namespace {
 
@@ -75,7 +118,8 @@ SmplxModel::SmplxModel(const std::filesystem::path& path) : path_(path) {
     // Row 0 holds the parents; the root's is -1 or, in files from SMPL's pickles, 2^32 - 1.
     const double p = tree.data[size_t(j)];
     if (j == 0) {
-      check(p < 0 || p >= kSmplxJoints, path.string() + ": kintree_table gives the pelvis a parent");
+      check(p < 0 || p >= kSmplxJoints,
+            path.string() + ": kintree_table gives the pelvis a parent");
       continue;
     }
     check(p >= 0 && p < j && p == std::floor(p), [&] {
@@ -100,8 +144,9 @@ std::vector<glm::dvec3> SmplxModel::rest_joints(const std::vector<float>& betas)
     const float* w = j_regressor_.data() + int64_t(j) * vertices_;
     for (int64_t v = 0; v < vertices_; ++v)
       if (w[v] != 0.0f)
-        joints[size_t(j)] += double(w[v]) * glm::dvec3(shaped[size_t(3 * v)], shaped[size_t(3 * v + 1)],
-                                                      shaped[size_t(3 * v + 2)]);
+        joints[size_t(j)] +=
+            double(w[v]) *
+            glm::dvec3(shaped[size_t(3 * v)], shaped[size_t(3 * v + 1)], shaped[size_t(3 * v + 2)]);
   }
   return joints;
 }
@@ -127,7 +172,8 @@ Skeleton smplx_skeleton(const SmplxModel& model, const std::vector<glm::dvec3>& 
     joint.parent = p < 0 ? -1 : at[size_t(p)];
     joint.offset = 100.0 * (p < 0 ? rest[size_t(j)] : rest[size_t(j)] - rest[size_t(p)]);
     if (p < 0) joint.channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
-    for (Channel c : {Channel::Zrotation, Channel::Yrotation, Channel::Xrotation}) joint.channels.push_back(c);
+    for (Channel c : {Channel::Zrotation, Channel::Yrotation, Channel::Xrotation})
+      joint.channels.push_back(c);
     sk.joints.push_back(joint);
   }
   sk.finish();
@@ -137,8 +183,9 @@ Skeleton smplx_skeleton(const SmplxModel& model, const std::vector<glm::dvec3>& 
 std::vector<float> read_betas(const std::filesystem::path& path) {
   const io::NpzFile npz(path);
   const io::NpyArray betas = npz.array("betas");
-  check(betas.shape.size() == 1 || (betas.shape.size() == 2 && betas.shape[0] == 1),
-        [&] { return path.string() + ": betas has shape " + shape_str(betas.shape) + ", expected [B]"; });
+  check(betas.shape.size() == 1 || (betas.shape.size() == 2 && betas.shape[0] == 1), [&] {
+    return path.string() + ": betas has shape " + shape_str(betas.shape) + ", expected [B]";
+  });
   check(all_finite(betas.data), path.string() + ": a NaN or an infinity in betas");
   return betas.data;
 }
@@ -151,10 +198,12 @@ Motion read_beat2_take(const std::filesystem::path& path, const SmplxModel& mode
   const io::NpyArray trans = shaped(npz, "trans", {T, 3});
   const std::vector<float> betas = read_betas(path);
   const io::NpyArray rate = npz.array("mocap_frame_rate");
-  check(rate.data.size() == 1 && std::isfinite(rate.data[0]) && rate.data[0] >= 1 && rate.data[0] <= 1000,
+  check(rate.data.size() == 1 && std::isfinite(rate.data[0]) && rate.data[0] >= 1 &&
+            rate.data[0] <= 1000,
         name + ": mocap_frame_rate is not one rate between 1 and 1000 fps");
   check(T >= 1, name + ": no frames");
-  check(all_finite(poses.data) && all_finite(trans.data), name + ": a NaN or an infinity in poses or trans");
+  check(all_finite(poses.data) && all_finite(trans.data),
+        name + ": a NaN or an infinity in poses or trans");
 
   const std::vector<glm::dvec3> rest = model.rest_joints(betas);
   Motion m;
@@ -203,7 +252,8 @@ Beat2Arrays beat2_arrays(const Motion& m, const std::string& name) {
     const Pose local = local_pose(m, f);
     for (int j = 0; j < kSmplxJoints; ++j) {
       const glm::dvec3 aa = quat_log(local.rotation[size_t(joint[size_t(j)])]);
-      for (int c = 0; c < 3; ++c) a.poses[size_t(f) * 3 * kSmplxJoints + size_t(3 * j + c)] = float(aa[c]);
+      for (int c = 0; c < 3; ++c)
+        a.poses[size_t(f) * 3 * kSmplxJoints + size_t(3 * j + c)] = float(aa[c]);
     }
     const glm::dvec3 t = (local.position[size_t(root)] - offset) / 100.0;
     for (int c = 0; c < 3; ++c) a.trans[size_t(f) * 3 + size_t(c)] = t[c];
@@ -211,7 +261,8 @@ Beat2Arrays beat2_arrays(const Motion& m, const std::string& name) {
   return a;
 }
 
-void write_beat2_npz(const std::filesystem::path& path, const Motion& m, const std::vector<float>& betas) {
+void write_beat2_npz(const std::filesystem::path& path, const Motion& m,
+                     const std::vector<float>& betas) {
   const Beat2Arrays a = beat2_arrays(m, path.string());
   const auto bytes = [](const auto& v) {
     return std::string_view(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0]));
@@ -225,15 +276,20 @@ void write_beat2_npz(const std::filesystem::path& path, const Motion& m, const s
   const std::vector<double> expressions(size_t(a.frames) * 100, 0.0);
   const int32_t rate = int32_t(std::lround(m.fps()));
   const std::string model = "smplx2020", gender = "neutral";
-  io::write_npz(path, {
-      {"betas", io::npy_bytes({int64_t(betas.size())}, "<f4", 4, bytes(betas))},
-      {"poses", io::npy_bytes({a.frames, 3 * kSmplxJoints}, "<f4", 4, bytes(a.poses))},
-      {"expressions", io::npy_bytes({a.frames, 100}, "<f8", 8, bytes(expressions))},
-      {"trans", io::npy_bytes({a.frames, 3}, "<f8", 8, bytes(a.trans))},
-      {"model", io::npy_bytes({}, "<U" + std::to_string(model.size()), 4 * model.size(), utf32(model))},
-      {"gender", io::npy_bytes({}, "<U" + std::to_string(gender.size()), 4 * gender.size(), utf32(gender))},
-      {"mocap_frame_rate", io::npy_bytes({}, "<i4", 4, std::string_view(reinterpret_cast<const char*>(&rate), 4))},
-  });
+  io::write_npz(
+      path,
+      {
+          {"betas", io::npy_bytes({int64_t(betas.size())}, "<f4", 4, bytes(betas))},
+          {"poses", io::npy_bytes({a.frames, 3 * kSmplxJoints}, "<f4", 4, bytes(a.poses))},
+          {"expressions", io::npy_bytes({a.frames, 100}, "<f8", 8, bytes(expressions))},
+          {"trans", io::npy_bytes({a.frames, 3}, "<f8", 8, bytes(a.trans))},
+          {"model",
+           io::npy_bytes({}, "<U" + std::to_string(model.size()), 4 * model.size(), utf32(model))},
+          {"gender", io::npy_bytes({}, "<U" + std::to_string(gender.size()), 4 * gender.size(),
+                                   utf32(gender))},
+          {"mocap_frame_rate",
+           io::npy_bytes({}, "<i4", 4, std::string_view(reinterpret_cast<const char*>(&rate), 4))},
+      });
 }
 
 }  // namespace casg::motion

@@ -80,6 +80,7 @@ Beat2Arrays beat2_arrays(const Motion& m, const std::string& name);
 // A BEAT2-style npz, as EMAGE's tools read it: poses, trans, the given betas, expressions
 // (zeros [T, 100]: casg makes no face), mocap_frame_rate (the motion's, rounded), model
 // "smplx2020", gender "neutral". Written whole or not at all.
-void write_beat2_npz(const std::filesystem::path& path, const Motion& m, const std::vector<float>& betas);
+void write_beat2_npz(const std::filesystem::path& path, const Motion& m,
+                     const std::vector<float>& betas);
 
 }  // namespace casg::motion

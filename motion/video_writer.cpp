@@ -1,10 +1,10 @@
 #include "motion/video_writer.hpp"
 
-#include <csignal>
-#include <cerrno>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <cerrno>
+#include <csignal>
 
 #include <vector>
 
@@ -22,23 +22,39 @@ VideoWriter::VideoWriter(std::filesystem::path out, int width, int height, doubl
     : out_(std::move(out)), width_(width), height_(height) {
   const std::string ext = out_.extension().string();
   const std::string name = out_.string();
-  check(ext == ".mp4" || ext == ".gif" || ext == ".png", name + ": output must end in .mp4, .gif or .png");
+  check(ext == ".mp4" || ext == ".gif" || ext == ".png",
+        name + ": output must end in .mp4, .gif or .png");
   check(audio.empty() || ext == ".mp4", name + ": audio can only be muxed into an .mp4");
   check(audio.empty() || std::filesystem::exists(audio), audio + ": cannot open");
-  check(ext != ".mp4" || (width % 2 == 0 && height % 2 == 0), name + ": .mp4 needs an even width and height");
+  check(ext != ".mp4" || (width % 2 == 0 && height % 2 == 0),
+        name + ": .mp4 needs an even width and height");
   io::check_output_file(out_);  // what io::AtomicFile checks for every other output
   temp_ = name + ".tmp." + std::to_string(::getpid());
   const std::string size = std::to_string(width) + "x" + std::to_string(height);
-  std::vector<std::string> args = {"ffmpeg", "-nostdin", "-v", "error", "-y", "-f", "rawvideo",
-                                   "-pix_fmt", "rgb24", "-s", size, "-r", std::to_string(fps),
-                                   "-i", "pipe:0"};
+  std::vector<std::string> args = {"ffmpeg",
+                                   "-nostdin",
+                                   "-v",
+                                   "error",
+                                   "-y",
+                                   "-f",
+                                   "rawvideo",
+                                   "-pix_fmt",
+                                   "rgb24",
+                                   "-s",
+                                   size,
+                                   "-r",
+                                   std::to_string(fps),
+                                   "-i",
+                                   "pipe:0"};
   if (!audio.empty()) args.insert(args.end(), {"-i", audio});
   if (ext == ".mp4") {
-    args.insert(args.end(), {"-c:v", "libx264", "-preset", "veryfast", "-crf", "20", "-pix_fmt", "yuv420p"});
+    args.insert(args.end(),
+                {"-c:v", "libx264", "-preset", "veryfast", "-crf", "20", "-pix_fmt", "yuv420p"});
     if (!audio.empty()) args.insert(args.end(), {"-c:a", "aac", "-b:a", "128k", "-shortest"});
     args.insert(args.end(), {"-movflags", "+faststart", "-f", "mp4"});
   } else if (ext == ".gif") {
-    args.insert(args.end(), {"-vf", "split[a][b];[a]palettegen=stats_mode=diff[p];[b][p]paletteuse", "-f", "gif"});
+    args.insert(args.end(), {"-vf", "split[a][b];[a]palettegen=stats_mode=diff[p];[b][p]paletteuse",
+                             "-f", "gif"});
   } else {
     args.insert(args.end(), {"-frames:v", "1", "-c:v", "png", "-f", "image2"});
   }
@@ -67,7 +83,8 @@ VideoWriter::VideoWriter(std::filesystem::path out, int width, int height, doubl
 }
 
 void VideoWriter::write(const Image& frame) {
-  check(frame.width() == width_ && frame.height() == height_, out_.string() + ": frame size changed");
+  check(frame.width() == width_ && frame.height() == height_,
+        out_.string() + ": frame size changed");
   const auto& px = frame.pixels();
   size_t done = 0;
   while (done < px.size()) {

@@ -3,9 +3,9 @@
 // in when given), .gif (palette per clip) or a single .png. ffmpeg writes a temporary file
 // that is renamed over the target only when it exits cleanly: output appears whole or not
 // at all.
+#include <sys/types.h>
 #include <filesystem>
 #include <string>
-#include <sys/types.h>
 
 #include "motion/image.hpp"
 
@@ -14,7 +14,8 @@ namespace casg::motion {
 class VideoWriter {
  public:
   // Format from out's extension (.mp4 .gif .png). audio: a file to mux in (mp4 only), or "".
-  VideoWriter(std::filesystem::path out, int width, int height, double fps, const std::string& audio = "");
+  VideoWriter(std::filesystem::path out, int width, int height, double fps,
+              const std::string& audio = "");
   ~VideoWriter();  // kills ffmpeg and removes the temp file unless finish() succeeded
   VideoWriter(const VideoWriter&) = delete;
   VideoWriter& operator=(const VideoWriter&) = delete;

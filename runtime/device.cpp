@@ -44,8 +44,9 @@ bool layer_available(const char* name) {
   vkEnumerateInstanceLayerProperties(&count, nullptr);
   std::vector<VkLayerProperties> layers(count);
   vkEnumerateInstanceLayerProperties(&count, layers.data());
-  return std::any_of(layers.begin(), layers.end(),
-                     [&](const VkLayerProperties& l) { return std::strcmp(l.layerName, name) == 0; });
+  return std::any_of(layers.begin(), layers.end(), [&](const VkLayerProperties& l) {
+    return std::strcmp(l.layerName, name) == 0;
+  });
 }
 
 VkInstance create_instance(bool validate) {
@@ -86,21 +87,31 @@ std::vector<VkPhysicalDevice> physical_devices(VkInstance instance) {
 
 const char* type_name(VkPhysicalDeviceType t) {
   switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete";
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated";
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual";
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
-    default: return "other";
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return "discrete";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return "integrated";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return "virtual";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return "cpu";
+    default:
+      return "other";
   }
 }
 
 int type_rank(VkPhysicalDeviceType t) {  // higher is preferred
   switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 3;
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 1;
-    default: return 0;
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return 4;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return 3;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return 1;
+    default:
+      return 0;
   }
 }
 
@@ -120,8 +131,10 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   const bool size_ext = has_extension(pd, VK_EXT_SUBGROUP_SIZE_CONTROL_EXTENSION_NAME);
   VkPhysicalDeviceSubgroupSizeControlPropertiesEXT size_props{
       VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_PROPERTIES_EXT};
-  VkPhysicalDeviceSubgroupProperties subgroup{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
-  VkPhysicalDeviceMaintenance3Properties maint3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+  VkPhysicalDeviceSubgroupProperties subgroup{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+  VkPhysicalDeviceMaintenance3Properties maint3{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
   VkPhysicalDeviceIDProperties ids{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ID_PROPERTIES};
   subgroup.pNext = &maint3;
   maint3.pNext = &ids;
@@ -131,7 +144,8 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   vkGetPhysicalDeviceProperties2(pd, &props);
   VkPhysicalDeviceSubgroupSizeControlFeaturesEXT size_features{
       VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_FEATURES_EXT};
-  VkPhysicalDeviceShaderFloat16Int8Features f16i8{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_FLOAT16_INT8_FEATURES};
+  VkPhysicalDeviceShaderFloat16Int8Features f16i8{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_FLOAT16_INT8_FEATURES};
   if (size_ext) f16i8.pNext = &size_features;
   VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   features.pNext = &f16i8;
@@ -160,9 +174,9 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
                                           VK_SUBGROUP_FEATURE_SHUFFLE_BIT;
   info.subgroup_ops = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                       (subgroup.supportedOperations & kOps) == kOps;
-  info.subgroup_size_control = size_ext && size_features.subgroupSizeControl &&
-                               size_features.computeFullSubgroups &&
-                               (size_props.requiredSubgroupSizeStages & VK_SHADER_STAGE_COMPUTE_BIT);
+  info.subgroup_size_control =
+      size_ext && size_features.subgroupSizeControl && size_features.computeFullSubgroups &&
+      (size_props.requiredSubgroupSizeStages & VK_SHADER_STAGE_COMPUTE_BIT);
   info.fp16 = f16i8.shaderFloat16;
   info.int8 = f16i8.shaderInt8;
   info.max_allocation_bytes = maint3.maxMemoryAllocationSize;
@@ -195,8 +209,9 @@ uint32_t choose_device(VkInstance instance, const std::vector<VkPhysicalDevice>&
     chosen = g_choice;
   }
   if (chosen) {
-    check(*chosen < devices.size(), "Vulkan device " + std::to_string(*chosen) + ": there are only " +
-                                        std::to_string(devices.size()) + " Vulkan devices");
+    check(*chosen < devices.size(), "Vulkan device " + std::to_string(*chosen) +
+                                        ": there are only " + std::to_string(devices.size()) +
+                                        " Vulkan devices");
     return *chosen;
   }
   const char* want = std::getenv("CASG_DEVICE");
@@ -262,8 +277,8 @@ void Device::use(uint32_t index) {
   }
   // Checked now, so that a bad index is not left behind for the next get().
   const size_t count = list_devices().size();
-  check(index < count, "Vulkan device " + std::to_string(index) + ": there are only " + std::to_string(count) +
-                           " Vulkan devices");
+  check(index < count, "Vulkan device " + std::to_string(index) + ": there are only " +
+                           std::to_string(count) + " Vulkan devices");
   g_choice = index;
 }
 
@@ -330,7 +345,8 @@ Device::Device() {
   allocator_ = std::make_unique<Allocator>(*this, Allocator::Purpose::storage, info_.memory_path);
   staging_ = std::make_unique<Allocator>(*this, Allocator::Purpose::staging, info_.memory_path);
   std::fprintf(stderr, "casg: Vulkan device %u: %s [%s]%s\n", info_.index, info_.name.c_str(),
-               info_.type.c_str(), info_.memory_path == MemoryPath::staging ? ", staging memory" : "");
+               info_.type.c_str(),
+               info_.memory_path == MemoryPath::staging ? ", staging memory" : "");
 }
 
 Device::~Device() {

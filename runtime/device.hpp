@@ -32,9 +32,9 @@ struct DeviceInfo {
   uint32_t driver_version;  // vendor-encoded
   std::string uuid;         // deviceUUID, 32 hex digits
   uint32_t shared_memory_bytes;
-  uint32_t subgroup_size;          // the default lanes per subgroup
+  uint32_t subgroup_size;               // the default lanes per subgroup
   uint32_t subgroup_min, subgroup_max;  // the sizes a compute shader may get (min = max if fixed)
-  bool subgroup_ops;                // basic, arithmetic and shuffle operations in compute shaders
+  bool subgroup_ops;  // basic, arithmetic and shuffle operations in compute shaders
   // VK_EXT_subgroup_size_control for compute: a pipeline can require its subgroup size and full
   // subgroups (the extension's subgroupSizeControl and computeFullSubgroups features).
   bool subgroup_size_control;

@@ -109,7 +109,8 @@ Allocator::Allocator(Device& device, Purpose purpose, MemoryPath path) : device_
       VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
   if (purpose == Purpose::staging) {
     // Cached memory where there is some: downloads read it back on the CPU.
-    memory_type_ = find_memory_type(mem, req.memoryTypeBits, kHost | VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
+    memory_type_ =
+        find_memory_type(mem, req.memoryTypeBits, kHost | VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
     if (memory_type_ == UINT32_MAX) memory_type_ = find_memory_type(mem, req.memoryTypeBits, kHost);
     check(memory_type_ != UINT32_MAX, "Vulkan: no host-visible memory for staging");
     host_mapped_ = true;
@@ -126,10 +127,11 @@ Allocator::Allocator(Device& device, Purpose purpose, MemoryPath path) : device_
   }
   heap_ = mem.memoryTypes[memory_type_].heapIndex;
   const auto& info = device.info();
-  block_bytes_ = std::min<VkDeviceSize>({purpose == Purpose::staging ? kStagingBlockBytes : kBlockBytes,
-                                         info.max_allocation_bytes, info.max_storage_buffer_range});
-  alignment_ = std::max<VkDeviceSize>({16, device.limits().minStorageBufferOffsetAlignment,
-                                       req.alignment});
+  block_bytes_ =
+      std::min<VkDeviceSize>({purpose == Purpose::staging ? kStagingBlockBytes : kBlockBytes,
+                              info.max_allocation_bytes, info.max_storage_buffer_range});
+  alignment_ =
+      std::max<VkDeviceSize>({16, device.limits().minStorageBufferOffsetAlignment, req.alignment});
 }
 
 MemoryPath choose_memory_path(VkPhysicalDevice physical) {

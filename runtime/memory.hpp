@@ -51,7 +51,9 @@ class Buffer {
   bool valid() const { return range_ != nullptr; }
   bool mapped() const;
   // Identity for hazard tracking: the block this range lies in.
-  uintptr_t block_id() const { return reinterpret_cast<uintptr_t>(range_ ? range_->block : nullptr); }
+  uintptr_t block_id() const {
+    return reinterpret_cast<uintptr_t>(range_ ? range_->block : nullptr);
+  }
 
   // [offset, offset + bytes) of this buffer; offset aligned to the device's
   // minStorageBufferOffsetAlignment.

@@ -28,8 +28,11 @@ void write_trace(const std::string& path, const std::string& json) {
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) std::fprintf(stderr, "casg: cannot write the trace %s: %s\n", path.c_str(), ec.message().c_str());
-  else std::fprintf(stderr, "casg: GPU trace written to %s\n", path.c_str());
+  if (ec)
+    std::fprintf(stderr, "casg: cannot write the trace %s: %s\n", path.c_str(),
+                 ec.message().c_str());
+  else
+    std::fprintf(stderr, "casg: GPU trace written to %s\n", path.c_str());
 }
 
 struct Registry {
@@ -100,7 +103,10 @@ std::string trace_json() {
   for (const DispatchTiming& t : r.events) {
     if (!named[t.sequence]) {  // one track per sequence
       named[t.sequence] = true;
-      events.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", 1}, {"tid", t.sequence},
+      events.push_back({{"name", "thread_name"},
+                        {"ph", "M"},
+                        {"pid", 1},
+                        {"tid", t.sequence},
                         {"args", {{"name", "sequence " + std::to_string(t.sequence)}}}});
     }
     const bool transfer = t.kernel == "fill" || t.kernel == "copy";
@@ -113,10 +119,11 @@ std::string trace_json() {
                       {"dur", t.microseconds},
                       {"args", {{"flops", t.work.flops}, {"bytes", t.work.bytes}}}});
   }
-  nlohmann::json doc = {{"traceEvents", events},
-                        {"displayTimeUnit", "ms"},
-                        {"otherData", {{"source", "casg CASG_PROFILE (GPU timestamps)"},
-                                       {"events_not_kept", r.dropped}}}};
+  nlohmann::json doc = {
+      {"traceEvents", events},
+      {"displayTimeUnit", "ms"},
+      {"otherData",
+       {{"source", "casg CASG_PROFILE (GPU timestamps)"}, {"events_not_kept", r.dropped}}}};
   return doc.dump() + "\n";
 }
 
@@ -125,8 +132,9 @@ std::vector<KernelStats> profile_stats() {
   std::lock_guard<std::mutex> lock(r.mutex);
   std::vector<KernelStats> out;
   for (const auto& [name, s] : r.stats) out.push_back(s);
-  std::sort(out.begin(), out.end(),
-            [](const KernelStats& a, const KernelStats& b) { return a.microseconds > b.microseconds; });
+  std::sort(out.begin(), out.end(), [](const KernelStats& a, const KernelStats& b) {
+    return a.microseconds > b.microseconds;
+  });
   return out;
 }
 

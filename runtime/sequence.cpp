@@ -166,23 +166,27 @@ void Sequence::dispatch_raw(Kernel& kernel, const Arg* args, size_t arg_count, c
                             size_t push_bytes, Groups groups, Work work) {
   // Every dispatch passes these: the messages are built only on failure.
   check(arg_count == kernel.binding_count(), [&] {
-    return "kernel " + kernel.name() + " takes " + std::to_string(kernel.binding_count()) + " buffers, got " +
-           std::to_string(arg_count);
+    return "kernel " + kernel.name() + " takes " + std::to_string(kernel.binding_count()) +
+           " buffers, got " + std::to_string(arg_count);
   });
   check(push_bytes <= kernel.push_constant_bytes(), [&] {
-    return "kernel " + kernel.name() + ": push constants of " + std::to_string(push_bytes) + " bytes exceed 128";
+    return "kernel " + kernel.name() + ": push constants of " + std::to_string(push_bytes) +
+           " bytes exceed 128";
   });
   const auto& lim = device_.limits();
-  check(groups.x <= lim.maxComputeWorkGroupCount[0] && groups.y <= lim.maxComputeWorkGroupCount[1] &&
+  check(groups.x <= lim.maxComputeWorkGroupCount[0] &&
+            groups.y <= lim.maxComputeWorkGroupCount[1] &&
             groups.z <= lim.maxComputeWorkGroupCount[2],
         [&] { return "kernel " + kernel.name() + ": workgroup count exceeds the device limit"; });
   std::vector<VkDescriptorBufferInfo> infos(arg_count);
   for (size_t i = 0; i < arg_count; ++i) {
     const Buffer& b = args[i].buffer;
     check(b.valid(), [&] {
-      return "kernel " + kernel.name() + ": buffer argument " + std::to_string(i) + " is not allocated";
+      return "kernel " + kernel.name() + ": buffer argument " + std::to_string(i) +
+             " is not allocated";
     });
-    if (kernel.access(static_cast<uint32_t>(i)).texels) check_texels(kernel, i, b);
+    if (kernel.access(static_cast<uint32_t>(i)).texels)
+      check_texels(kernel, i, b);
     else
       check(b.size() <= device_.info().max_storage_buffer_range, [&] {
         return "kernel " + kernel.name() + ": a " + std::to_string(b.size()) +
@@ -284,20 +288,19 @@ void Sequence::submit() {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | kAccess;
-    vkCmdPipelineBarrier(cmd_, kStages, VK_PIPELINE_STAGE_HOST_BIT | kStages, 0, 1, &mb, 0,
-                         nullptr, 0, nullptr);
+    vkCmdPipelineBarrier(cmd_, kStages, VK_PIPELINE_STAGE_HOST_BIT | kStages, 0, 1, &mb, 0, nullptr,
+                         0, nullptr);
     vk_check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
     state_ = State::finished;
   }
   device_.submit_and_wait(cmd_);
   if (!timing_) return;
-  const uint32_t n = static_cast<uint32_t>(
-      std::min<size_t>(commands_.size() + 1, query_capacity_));
+  const uint32_t n = static_cast<uint32_t>(std::min<size_t>(commands_.size() + 1, query_capacity_));
   std::vector<uint64_t> ticks(n);
-  vk_check(vkGetQueryPoolResults(device_.handle(), queries_, 0, n, n * sizeof(uint64_t),
-                                 ticks.data(), sizeof(uint64_t),
-                                 VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
-           "vkGetQueryPoolResults");
+  vk_check(
+      vkGetQueryPoolResults(device_.handle(), queries_, 0, n, n * sizeof(uint64_t), ticks.data(),
+                            sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+      "vkGetQueryPoolResults");
   const double us_per_tick = device_.limits().timestampPeriod / 1000.0;
   timings_.clear();
   for (uint32_t i = 1; i < n; ++i)

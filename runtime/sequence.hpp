@@ -56,7 +56,7 @@ struct DispatchTiming {
   double start_us;      // the device's timestamp clock, in microseconds
   double microseconds;  // duration
   Work work;
-  uint64_t sequence;    // Sequence::id() of the sequence that ran it
+  uint64_t sequence;  // Sequence::id() of the sequence that ran it
 };
 
 class Sequence {

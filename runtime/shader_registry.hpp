@@ -13,7 +13,7 @@ struct EmbeddedShader {
   size_t word_count;
 };
 
-const std::vector<EmbeddedShader>& embedded_shaders();  // generated
+const std::vector<EmbeddedShader>& embedded_shaders();     // generated
 const EmbeddedShader& find_shader(std::string_view name);  // throws casg::Error if unknown
 
 }  // namespace casg::vk

@@ -24,14 +24,14 @@ struct Decorations {
 
 ShaderInterface reflect(const uint32_t* words, size_t count) {
   ShaderInterface out;
-  std::map<uint32_t, uint32_t> binding_of;           // variable id -> binding
-  std::map<uint32_t, Decorations> on_id;             // variable id -> its own decorations
+  std::map<uint32_t, uint32_t> binding_of;  // variable id -> binding
+  std::map<uint32_t, Decorations> on_id;    // variable id -> its own decorations
   std::map<uint32_t, std::map<uint32_t, Decorations>> on_member;  // struct id -> member -> ...
-  std::map<uint32_t, uint32_t> members;              // struct id -> member count
-  std::map<uint32_t, uint32_t> pointee;              // pointer type id -> pointee type id
-  std::map<uint32_t, uint32_t> type_of;              // variable id -> pointer type id
-  std::map<uint32_t, uint32_t> image_of;             // sampled image type id -> image type id
-  std::map<uint32_t, uint32_t> image_dim;            // image type id -> Dim
+  std::map<uint32_t, uint32_t> members;                           // struct id -> member count
+  std::map<uint32_t, uint32_t> pointee;    // pointer type id -> pointee type id
+  std::map<uint32_t, uint32_t> type_of;    // variable id -> pointer type id
+  std::map<uint32_t, uint32_t> image_of;   // sampled image type id -> image type id
+  std::map<uint32_t, uint32_t> image_dim;  // image type id -> Dim
   auto note = [](Decorations& d, uint32_t decoration) {
     if (decoration == kDecorationNonWritable) d.non_writable = true;
     if (decoration == kDecorationNonReadable) d.non_readable = true;

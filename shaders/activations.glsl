@@ -41,14 +41,22 @@ float tanh_f(float x) {  // stable for large |x|, where GLSL tanh may give NaN o
 
 float activate(float x, uint act) {
   switch (act) {
-    case ACT_RELU: return max(x, 0.0);
-    case ACT_LEAKY_RELU: return x > 0.0 ? x : 0.01 * x;
-    case ACT_ELU: return x > 0.0 ? x : exp(x) - 1.0;
-    case ACT_GELU: return 0.5 * x * (1.0 + erf_approx(x * 0.70710678118654752));
-    case ACT_QUICK_GELU: return x * sigmoid_f(1.702 * x);
-    case ACT_SIGMOID: return sigmoid_f(x);
-    case ACT_TANH: return tanh_f(x);
-    default: return x;
+    case ACT_RELU:
+      return max(x, 0.0);
+    case ACT_LEAKY_RELU:
+      return x > 0.0 ? x : 0.01 * x;
+    case ACT_ELU:
+      return x > 0.0 ? x : exp(x) - 1.0;
+    case ACT_GELU:
+      return 0.5 * x * (1.0 + erf_approx(x * 0.70710678118654752));
+    case ACT_QUICK_GELU:
+      return x * sigmoid_f(1.702 * x);
+    case ACT_SIGMOID:
+      return sigmoid_f(x);
+    case ACT_TANH:
+      return tanh_f(x);
+    default:
+      return x;
   }
 }
 

@@ -32,7 +32,8 @@ layout(std430, binding = 4) COEF_ACCESS buffer Coef_ { float coef[]; };
 layout(push_constant) uniform Push {
   uint n, mode, flags;
   float lr, b1, b2, eps, wd, k, v_div, max_norm;
-} p;
+}
+p;
 
 #define CLIP 1u
 #define DECOUPLED 2u
@@ -60,11 +61,14 @@ void main() {
   float g = grad[i];
   if ((p.flags & CLIP) != 0u) g *= coef[0];
   float w = param[i];
-  if ((p.flags & DECOUPLED) == 0u) g += p.wd * w;
-  else w *= 1.0 - p.lr * p.wd;
+  if ((p.flags & DECOUPLED) == 0u)
+    g += p.wd * w;
+  else
+    w *= 1.0 - p.lr * p.wd;
   const float mi = p.b1 * m[i] + (1.0 - p.b1) * g;
   const float vi = p.b2 * v[i] + (1.0 - p.b2) * g * g;
   m[i] = mi;
   v[i] = vi;
-  param[i] = (p.flags & MOMENTUM_ONLY) != 0u ? w - p.k * mi : w - p.k * mi / (sqrt(vi) / p.v_div + p.eps);
+  param[i] =
+      (p.flags & MOMENTUM_ONLY) != 0u ? w - p.k * mi : w - p.k * mi / (sqrt(vi) / p.v_div + p.eps);
 }

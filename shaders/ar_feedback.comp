@@ -28,7 +28,8 @@ layout(std430, binding = 7) writeonly buffer GruIn_ { float gru_in[]; };
 layout(push_constant) uniform Push {
   uint mode, n, B, Dp, Dpred, Dm, A, S, Kp, H, Ta, t, W, flags, ta0, hop;
   float dt, alpha;
-} p;
+}
+p;
 
 uint in_mean() { return 0u; }
 uint in_std() { return p.Dp; }
@@ -41,10 +42,9 @@ float denorm_pred(uint b, uint i) {
 }
 
 vec4 qmul(vec4 a, vec4 b) {  // (w, x, y, z)
-  return vec4(a.x * b.x - a.y * b.y - a.z * b.z - a.w * b.w,
-              a.x * b.y + a.y * b.x + a.z * b.w - a.w * b.z,
-              a.x * b.z - a.y * b.w + a.z * b.x + a.w * b.y,
-              a.x * b.w + a.y * b.z - a.z * b.y + a.w * b.x);
+  return vec4(
+      a.x * b.x - a.y * b.y - a.z * b.z - a.w * b.w, a.x * b.y + a.y * b.x + a.z * b.w - a.w * b.z,
+      a.x * b.z - a.y * b.w + a.z * b.x + a.w * b.y, a.x * b.w + a.y * b.z - a.z * b.y + a.w * b.x);
 }
 vec3 qrot(vec4 q, vec3 v) {
   const vec3 u = q.yzw;
@@ -143,6 +143,7 @@ void main() {
     const uint f = p.t + w;
     const float pose = poses[(f * p.B + b) * p.Dp + i];
     const float k = p.alpha * crossfade(w);
-    motion[(f * p.B + b) * p.Dm + 9u + i] += k * (src[(w * p.B + b) * p.Dp + i] - pose) * consts[in_std() + i];
+    motion[(f * p.B + b) * p.Dm + 9u + i] +=
+        k * (src[(w * p.B + b) * p.Dp + i] - pose) * consts[in_std() + i];
   }
 }

@@ -38,7 +38,8 @@ layout(push_constant) uniform Push {
   uint o_off, o_rs, o_bs;
   float scale;
   uint flags;  // 1: bias, 2: causal
-} p;
+}
+p;
 
 void main() {
   // The subgroup's own numbering, which subgroupShuffle addresses: Vulkan does not promise it

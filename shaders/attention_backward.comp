@@ -31,7 +31,8 @@ layout(push_constant) uniform Push {
   uint q_off, q_rs, q_bs, k_off, k_rs, k_bs, v_off, v_rs, v_bs, do_off, do_rs, do_bs;
   uint dq_off, dq_rs, dq_bs, dk_off, dk_rs, dk_bs, dv_off, dv_rs, dv_bs, o_off, o_rs, o_bs;
   float scale;
-} p;
+}
+p;
 
 #define HAS_BIAS 1u
 #define CAUSAL 2u

@@ -29,7 +29,8 @@ layout(push_constant) uniform Push {
   uint replicate, has_bias, act;
   uint co_blocks;
   uint mode, n, batch;
-} p;
+}
+p;
 
 void main() {
   // The subgroup's own numbering, which subgroupShuffle addresses: Vulkan does not promise it

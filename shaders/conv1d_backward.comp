@@ -25,7 +25,8 @@ layout(push_constant) uniform Push {
   uint replicate, has_bias, act;
   uint co_blocks;
   uint mode, n, batch, tq;
-} p;
+}
+p;
 
 void main() {
   const uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64;

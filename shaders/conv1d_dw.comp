@@ -23,7 +23,8 @@ layout(push_constant) uniform Push {
   uint replicate, has_bias, act;
   uint co_blocks;
   uint mode, n, batch, tq;
-} p;
+}
+p;
 
 void main() {
   // The subgroup's own numbering, which subgroupShuffle addresses: Vulkan does not promise it
@@ -58,10 +59,10 @@ void main() {
       const uint kn = min(SG, p.Tout - t0);
       float av[TM];
       for (uint m = 0; m < TM; ++m)
-        av[m] = (lane < kn && co0 + m < co_end) ? dy[(b * p.Cout + co0 + m) * p.Tout + t0 + lane]
-                                                 : 0.0;
-      const bool inside = int(t0 * p.stride) + min_off >= 0 &&
-                          int((t0 + SG - 1) * p.stride) + max_off < int(p.T);
+        av[m] =
+            (lane < kn && co0 + m < co_end) ? dy[(b * p.Cout + co0 + m) * p.Tout + t0 + lane] : 0.0;
+      const bool inside =
+          int(t0 * p.stride) + min_off >= 0 && int((t0 + SG - 1) * p.stride) + max_off < int(p.T);
       for (uint jj = 0; jj < SG; ++jj) {
         if (jj >= kn) break;
         const int pos = int((t0 + jj) * p.stride);

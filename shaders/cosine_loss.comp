@@ -11,7 +11,8 @@ layout(std430, binding = 3) buffer G_ { float grad[]; };
 layout(push_constant) uniform Push {
   uint rows, D, flags;
   float scale, eps;
-} p;
+}
+p;
 
 #define HAS_GRAD 2u
 #define ACCUMULATE 4u

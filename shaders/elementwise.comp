@@ -15,7 +15,8 @@ layout(push_constant) uniform Push {
   uint act;
   float alpha, beta;
   uint x1_period;  // x1 is broadcast: element i reads x1[i % x1_period]
-} p;
+}
+p;
 
 #define OP_ACTIVATE 0u       // y = act(x0)
 #define OP_ACTIVATE_GRAD 1u  // y = x1 * act'(x0)
@@ -25,9 +26,12 @@ layout(push_constant) uniform Push {
 
 float activate_grad(float x, uint act) {
   switch (act) {
-    case ACT_RELU: return x > 0.0 ? 1.0 : 0.0;
-    case ACT_LEAKY_RELU: return x > 0.0 ? 1.0 : 0.01;
-    case ACT_ELU: return x > 0.0 ? 1.0 : exp(x);
+    case ACT_RELU:
+      return x > 0.0 ? 1.0 : 0.0;
+    case ACT_LEAKY_RELU:
+      return x > 0.0 ? 1.0 : 0.01;
+    case ACT_ELU:
+      return x > 0.0 ? 1.0 : exp(x);
     case ACT_GELU: {
       float cdf = 0.5 * (1.0 + erf_approx(x * 0.70710678118654752));
       return cdf + x * 0.39894228040143268 * exp(-0.5 * x * x);
@@ -44,7 +48,8 @@ float activate_grad(float x, uint act) {
       float t = tanh_f(x);
       return 1.0 - t * t;
     }
-    default: return 1.0;
+    default:
+      return 1.0;
   }
 }
 
@@ -53,10 +58,20 @@ void main() {
   if (i >= p.n) return;
   const uint j = p.x1_period > 0 ? i % p.x1_period : i;
   switch (p.op) {
-    case OP_ACTIVATE: y[i] = activate(x0[i], p.act); break;
-    case OP_ACTIVATE_GRAD: y[i] = x1[j] * activate_grad(x0[i], p.act); break;
-    case OP_AXPBY: y[i] = p.alpha * x0[i] + p.beta * x1[j]; break;
-    case OP_MUL: y[i] = x0[i] * x1[j]; break;
-    case OP_SCALE: y[i] = p.alpha * x0[i] + p.beta; break;
+    case OP_ACTIVATE:
+      y[i] = activate(x0[i], p.act);
+      break;
+    case OP_ACTIVATE_GRAD:
+      y[i] = x1[j] * activate_grad(x0[i], p.act);
+      break;
+    case OP_AXPBY:
+      y[i] = p.alpha * x0[i] + p.beta * x1[j];
+      break;
+    case OP_MUL:
+      y[i] = x0[i] * x1[j];
+      break;
+    case OP_SCALE:
+      y[i] = p.alpha * x0[i] + p.beta;
+      break;
   }
 }

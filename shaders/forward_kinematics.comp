@@ -15,7 +15,8 @@ layout(std430, binding = 5) buffer DPred_ { float dpred[]; };
 
 layout(push_constant) uniform Push {
   uint N, C, J, positions, rotations, velocities, angular_velocities, mode;
-} p;
+}
+p;
 
 const uint W = 18u;
 const uint ROT = 0u, POS = 9u, ANG = 12u, VEL = 15u;
@@ -25,11 +26,29 @@ vec3 pred3(uint at) { return vec3(pred[at], pred[at + 1u], pred[at + 2u]); }
 vec3 fk3(uint at) { return vec3(fk[at], fk[at + 1u], fk[at + 2u]); }
 vec3 adj3(uint at) { return vec3(adj[at], adj[at + 1u], adj[at + 2u]); }
 // Row-major storage; GLSL matrices are column-major, so load and store transpose.
-mat3 fk_mat(uint at) { return transpose(mat3(fk[at], fk[at + 1u], fk[at + 2u], fk[at + 3u], fk[at + 4u], fk[at + 5u], fk[at + 6u], fk[at + 7u], fk[at + 8u])); }
-mat3 adj_mat(uint at) { return transpose(mat3(adj[at], adj[at + 1u], adj[at + 2u], adj[at + 3u], adj[at + 4u], adj[at + 5u], adj[at + 6u], adj[at + 7u], adj[at + 8u])); }
-void put_fk3(uint at, vec3 v) { fk[at] = v.x; fk[at + 1u] = v.y; fk[at + 2u] = v.z; }
-void add_adj3(uint at, vec3 v) { adj[at] += v.x; adj[at + 1u] += v.y; adj[at + 2u] += v.z; }
-void add_dpred3(uint at, vec3 v) { dpred[at] += v.x; dpred[at + 1u] += v.y; dpred[at + 2u] += v.z; }
+mat3 fk_mat(uint at) {
+  return transpose(mat3(fk[at], fk[at + 1u], fk[at + 2u], fk[at + 3u], fk[at + 4u], fk[at + 5u],
+                        fk[at + 6u], fk[at + 7u], fk[at + 8u]));
+}
+mat3 adj_mat(uint at) {
+  return transpose(mat3(adj[at], adj[at + 1u], adj[at + 2u], adj[at + 3u], adj[at + 4u],
+                        adj[at + 5u], adj[at + 6u], adj[at + 7u], adj[at + 8u]));
+}
+void put_fk3(uint at, vec3 v) {
+  fk[at] = v.x;
+  fk[at + 1u] = v.y;
+  fk[at + 2u] = v.z;
+}
+void add_adj3(uint at, vec3 v) {
+  adj[at] += v.x;
+  adj[at + 1u] += v.y;
+  adj[at + 2u] += v.z;
+}
+void add_dpred3(uint at, vec3 v) {
+  dpred[at] += v.x;
+  dpred[at + 1u] += v.y;
+  dpred[at + 2u] += v.z;
+}
 
 // The 2-axis form [a, b] -> [x̂ ŷ ẑ] (columns), z = a × b, y = z × a (xform_orthogonalize_from_xy).
 mat3 orthonormalise(vec3 a, vec3 b) {
@@ -50,7 +69,8 @@ void main() {
   if (p.mode == 0u) {
     for (uint i = 0u; i < p.J; ++i) {
       const uint o = out0 + i * W;
-      const mat3 L = orthonormalise(pred3(in0 + p.rotations + 6u * i), pred3(in0 + p.rotations + 6u * i + 3u));
+      const mat3 L =
+          orthonormalise(pred3(in0 + p.rotations + 6u * i), pred3(in0 + p.rotations + 6u * i + 3u));
       const vec3 lp = pred3(in0 + p.positions + 3u * i);
       const vec3 lw = pred3(in0 + p.angular_velocities + 3u * i);
       const vec3 lv = pred3(in0 + p.velocities + 3u * i);
@@ -100,7 +120,8 @@ void main() {
       add_adj3(q + ANG, gw + cross(u, gv));
       add_adj3(q + VEL, gv);
       // R_p enters through R_p L, R_p l, R_p ω and R_p u: outer products (column-major: m[c][r]).
-      const mat3 gRp = gR * transpose(L) + outerProduct(gu, lp) + outerProduct(gw, lw) + outerProduct(gv, lv);
+      const mat3 gRp =
+          gR * transpose(L) + outerProduct(gu, lp) + outerProduct(gw, lw) + outerProduct(gv, lv);
       const mat3 gRpt = transpose(gRp);
       for (uint e = 0u; e < 3u; ++e) add_adj3(q + ROT + 3u * e, gRpt[e]);
       gL = transpose(Rp) * gR;

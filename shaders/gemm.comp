@@ -23,8 +23,8 @@
 #define VEC float
 #define W 1u
 #endif
-layout(constant_id = 0) const uint SG = 8;  // lanes: the device's subgroup size
-layout(constant_id = 1) const uint TM = 16u;  // rows per workgroup
+layout(constant_id = 0) const uint SG = 8;           // lanes: the device's subgroup size
+layout(constant_id = 1) const uint TM = 16u;         // rows per workgroup
 layout(constant_id = 2) const uint TN = TN_DEFAULT;  // column groups per lane
 layout(local_size_x_id = 0) in;
 

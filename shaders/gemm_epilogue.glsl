@@ -16,7 +16,8 @@ layout(push_constant) uniform Push {
   uint lda;  // row stride of A (not TRANS_A) and of B (TRANS_B): K, or more for a K slice
   uint ldb;
   uint a_batch, b_batch, c_batch;  // element strides between a batch's products (the grid's z)
-} p;
+}
+p;
 
 // Where this workgroup's product of the batch starts in A, B and C (set by batch_offsets()).
 uint a_off, b_off, c_off;

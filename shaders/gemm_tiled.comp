@@ -11,9 +11,9 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
-const uint TS = 16;  // the workgroup is TS x TS invocations (local_size below)
-const uint BM = 64, BN = 64, BK = 16;  // tile of C, and the K depth staged per step
-const uint RM = BM / TS, RN = BN / TS;  // outputs per invocation: RM rows x RN columns
+const uint TS = 16;                      // the workgroup is TS x TS invocations (local_size below)
+const uint BM = 64, BN = 64, BK = 16;    // tile of C, and the K depth staged per step
+const uint RM = BM / TS, RN = BN / TS;   // outputs per invocation: RM rows x RN columns
 const uint LOADS = BM * BK / (TS * TS);  // elements each invocation stages, of A and of B
 layout(local_size_x = 16, local_size_y = 16) in;
 
@@ -71,8 +71,7 @@ void main() {
   // Row tiles vary fastest, as in gemm.comp: workgroups running together share B's columns.
   const uint m0 = gl_WorkGroupID.x * BM, n0 = gl_WorkGroupID.y * BN;
   float acc[RM][RN];
-  [[unroll]] for (uint i = 0; i < RM; ++i)
-    [[unroll]] for (uint j = 0; j < RN; ++j) acc[i][j] = 0.0;
+  [[unroll]] for (uint i = 0; i < RM; ++i) [[unroll]] for (uint j = 0; j < RN; ++j) acc[i][j] = 0.0;
 
   // Only this loop iterates (lavapipe ends an invocation's loops after 65535 back-edges in all):
   // K / BK steps, at most 1024 for gemm.cpp's K slices.
@@ -86,8 +85,8 @@ void main() {
       float av[RM], bv[RN];
       [[unroll]] for (uint i = 0; i < RM; ++i) av[i] = As[k][ty + TS * i];
       [[unroll]] for (uint j = 0; j < RN; ++j) bv[j] = Bs[k][tx + TS * j];
-      [[unroll]] for (uint i = 0; i < RM; ++i)
-        [[unroll]] for (uint j = 0; j < RN; ++j) acc[i][j] = fma(av[i], bv[j], acc[i][j]);
+      [[unroll]] for (uint i = 0; i < RM; ++i) [[unroll]] for (uint j = 0; j < RN; ++j) acc[i][j] =
+          fma(av[i], bv[j], acc[i][j]);
     }
     barrier();  // the next step overwrites the tiles
   }

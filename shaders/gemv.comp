@@ -12,7 +12,7 @@
 #include "activations.glsl"
 
 #ifndef TM
-#define TM 1u    // rows of X (the batch)
+#define TM 1u  // rows of X (the batch)
 #endif
 layout(constant_id = 0) const uint SG = 8;
 layout(constant_id = 1) const uint ROWS = 4u;  // outputs n per workgroup (a tuned choice)
@@ -36,9 +36,10 @@ layout(push_constant) uniform Push {
   float alpha, beta;
   uint act;
   uint ldc;
-  uint lda, ldb;  // unused: gemm.cpp hands this kernel whole rows
+  uint lda, ldb;                   // unused: gemm.cpp hands this kernel whole rows
   uint a_batch, b_batch, c_batch;  // element strides between a batch's products (the grid's z)
-} p;
+}
+p;
 
 void main() {
   const uint lane = gl_LocalInvocationID.x;

@@ -13,7 +13,7 @@
 #include "activations.glsl"
 
 #ifndef TM
-#define TM 1u    // rows of X a workgroup (the batch, or a block of it)
+#define TM 1u  // rows of X a workgroup (the batch, or a block of it)
 #endif
 #if defined(Q8)
 #define PER_LOAD 16u  // weights per uvec4
@@ -44,7 +44,8 @@ layout(push_constant) uniform Push {
   uint has_bias;
   float alpha, beta;
   uint act;
-} p;
+}
+p;
 
 // Weights 4j .. 4j+3 of the 16-byte load u (times the block's scale d for Q8), as the CPU's
 // dequantize_row computes them.
@@ -54,7 +55,8 @@ vec4 dequantize(uvec4 u, uint j, float d) {
 #else
   const int word = int(u[j]);
   return vec4(float(bitfieldExtract(word, 0, 8)), float(bitfieldExtract(word, 8, 8)),
-              float(bitfieldExtract(word, 16, 8)), float(bitfieldExtract(word, 24, 8))) * d;
+              float(bitfieldExtract(word, 16, 8)), float(bitfieldExtract(word, 24, 8))) *
+         d;
 #endif
 }
 

@@ -19,11 +19,12 @@ layout(push_constant) uniform Push {
   uint B, H;
   uint do_off, dhi_off, g_off, hp_off, dxp_off, dgh_off, dho_off;
   uint flags;
-} p;
+}
+p;
 
-#define HAS_DH 1u      // dh_in given
-#define HAS_H 2u       // h_prev given
-#define WRITE_DH 4u    // write dh_out
+#define HAS_DH 1u    // dh_in given
+#define HAS_H 2u     // h_prev given
+#define WRITE_DH 4u  // write dh_out
 
 void main() {
   const uint i = gl_GlobalInvocationID.x;

@@ -20,7 +20,8 @@ layout(push_constant) uniform Push {
   uint B, H;
   uint xp_off, gh_off, hp_off, ho_off, hl_off, act_off;
   uint flags;
-} p;
+}
+p;
 
 #define HAS_H 1u       // gh and h_prev are given (else h = 0)
 #define WRITE_LAST 2u  // also write h' to h_last (the final state of a sequence)

@@ -17,9 +17,8 @@ layout(std430, binding = 4) readonly buffer Rstd_ { float rstd[]; };
 layout(std430, binding = 5) buffer Out0_ { float out0[]; };  // dx (mode 0) or dgamma (mode 1)
 layout(std430, binding = 6) buffer Out1_ { float out1[]; };  // dbeta (mode 1)
 
-layout(push_constant) uniform Push {
-  uint rows, D, affine, mode, write0, write1;
-} p;
+layout(push_constant) uniform Push { uint rows, D, affine, mode, write0, write1; }
+p;
 
 void main() {
   const uint lane = gl_LocalInvocationID.x;

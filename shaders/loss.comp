@@ -8,7 +8,8 @@
 //   mode 3 accel_l1: x viewed [outer, T, inner]; a_t = x_{t+1} − 2x_t + x_{t−1} at 1 ≤ t ≤ T−2,
 //                term at the centre t = w |a_p − a_t|; the gradient gathers the three centres
 //                that read element t (coefficients +1, −2, +1), so no two lanes write one element.
-//   mode 4 velocity_l1: the same view; v_t = x_{t+1} − x_t at 0 ≤ t ≤ T−2, term at t = w |v_p − v_t|;
+//   mode 4 velocity_l1: the same view; v_t = x_{t+1} − x_t at 0 ≤ t ≤ T−2, term at t = w |v_p −
+//   v_t|;
 //                the gradient gathers the two differences that read element t (+1 from t − 1, −1
 //                from t).
 layout(local_size_x = 256) in;
@@ -21,7 +22,8 @@ layout(std430, binding = 4) buffer G_ { float grad[]; };
 layout(push_constant) uniform Push {
   uint n, D, mode, flags, inner, T, S;
   float scale;
-} p;
+}
+p;
 
 #define HAS_W 1u
 #define HAS_GRAD 2u
@@ -75,9 +77,9 @@ void main() {
     const uint t = (i / p.inner) % p.T;
     term[i] = (t >= 1u && t + 2u <= p.T) ? wi * abs(accel_err(i)) : 0.0;
     float g = 0.0;
-    if (t >= 2u && t <= p.T - 1u) g += sgn(accel_err(i - p.inner));           // centre t − 1
-    if (t >= 1u && t + 2u <= p.T) g -= 2.0 * sgn(accel_err(i));               // centre t
-    if (t + 3u <= p.T) g += sgn(accel_err(i + p.inner));                      // centre t + 1
+    if (t >= 2u && t <= p.T - 1u) g += sgn(accel_err(i - p.inner));  // centre t − 1
+    if (t >= 1u && t + 2u <= p.T) g -= 2.0 * sgn(accel_err(i));      // centre t
+    if (t + 3u <= p.T) g += sgn(accel_err(i + p.inner));             // centre t + 1
     put_grad(i, p.scale * wi * g);
   }
 }

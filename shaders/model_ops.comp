@@ -12,7 +12,8 @@ layout(std430, binding = 2) writeonly buffer Y_ { float y[]; };
 layout(push_constant) uniform Push {
   uint mode, n, R, C;
   float temperature;
-} p;
+}
+p;
 
 void main() {
   const uint idx = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;

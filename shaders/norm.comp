@@ -21,7 +21,8 @@ layout(push_constant) uniform Push {
   uint rows, D, G, Cg, gdiv;
   float eps;
   uint affine, stats;
-} p;
+}
+p;
 
 void main() {
   const uint row = gl_WorkGroupID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x;

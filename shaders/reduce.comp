@@ -12,7 +12,8 @@ layout(std430, binding = 1) buffer Y_ { float y[]; };
 layout(push_constant) uniform Push {
   uint n, x_off, y_off, per_group, mode, accumulate;
   float scale;
-} p;
+}
+p;
 
 shared float part[256];
 

@@ -12,7 +12,8 @@ layout(std430, binding = 3) writeonly buffer Out_ { float outv[]; };
 layout(push_constant) uniform Push {
   uint H, T, Tk;  // rows of Tk >= T columns; columns past T get `masked`
   float masked;
-} p;
+}
+p;
 
 float sigmoid_f(float x) { return 1.0 / (1.0 + exp(-x)); }
 

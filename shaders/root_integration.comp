@@ -18,7 +18,8 @@ layout(std430, binding = 5) buffer DPred_ { float dpred[]; };
 layout(push_constant) uniform Push {
   uint T, B, C, v_col, w_col, mode, flags;
   float dt;
-} p;
+}
+p;
 
 #define HAS_DPOS 1u
 #define HAS_DROT 2u
@@ -32,7 +33,8 @@ void main() {
     for (uint t = 0u; t < p.T; ++t) {
       const uint r = (t * p.B + b) * p.C;
       if (t > 0u) {
-        const vec3 v = vec3(pred[r + p.v_col], pred[r + p.v_col + 1u], pred[r + p.v_col + 2u]) * p.dt;
+        const vec3 v =
+            vec3(pred[r + p.v_col], pred[r + p.v_col + 1u], pred[r + p.v_col + 2u]) * p.dt;
         const float c = cos(th), s = sin(th);
         x += vec3(c * v.x + s * v.z, v.y, -s * v.x + c * v.z);
         th += pred[r + p.w_col + 1u] * p.dt;

@@ -12,9 +12,8 @@ layout(std430, binding = 0) readonly buffer A_ { float a[]; };
 layout(std430, binding = 1) readonly buffer B_ { float b[]; };
 layout(std430, binding = 2) writeonly buffer Out_ { float o[]; };
 
-layout(push_constant) uniform Push {
-  uint rows, D, mode;
-} p;
+layout(push_constant) uniform Push { uint rows, D, mode; }
+p;
 
 void main() {
   const uint row = gl_WorkGroupID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x;

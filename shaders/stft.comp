@@ -19,7 +19,8 @@ layout(push_constant) uniform Push {
   uint bins, cols;
   float power;
   float amin, offset;
-} p;
+}
+p;
 
 float padded(int i) {
   const int n = int(p.n_samples);

@@ -10,7 +10,8 @@ layout(std430, binding = 1) buffer Dst_ { float dst[]; };
 
 layout(push_constant) uniform Push {
   uint n, chunk, src_stride, dst_stride, src_off, dst_off, accumulate;
-} p;
+}
+p;
 
 void main() {
   const uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256;

@@ -14,9 +14,10 @@ layout(std430, binding = 1) writeonly buffer Out_ { float dst[]; };
 
 layout(push_constant) uniform Push {
   uint n, B, Tin, Tout, C, mode;
-  float ratio;     // input frames per output frame: rate_in / rate_out
-  uint num, den;   // the same ratio as an exact fraction num / den, or den = 0 if it has none
-} p;
+  float ratio;    // input frames per output frame: rate_in / rate_out
+  uint num, den;  // the same ratio as an exact fraction num / den, or den = 0 if it has none
+}
+p;
 
 // Output frame i's interpolation: j0, j1, weight of j1. With an exact fraction u = i*num/den is
 // split into integer and fractional parts exactly (i*num fits 32 bits, checked on the host).

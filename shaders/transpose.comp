@@ -9,9 +9,8 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = 0) readonly buffer X_ { float x[]; };
 layout(std430, binding = 1) writeonly buffer Y_ { float y[]; };
 
-layout(push_constant) uniform Push {
-  uint rows, cols, inner, tiles_c, n, out_rows;
-} p;
+layout(push_constant) uniform Push { uint rows, cols, inner, tiles_c, n, out_rows; }
+p;
 
 shared float tile[8][9];
 
@@ -28,7 +27,8 @@ void main() {
     return;
   }
   const uint tr = wg / p.tiles_c, tc = wg % p.tiles_c;
-  const uint base = gl_WorkGroupID.z * p.rows * p.cols, obase = gl_WorkGroupID.z * p.out_rows * p.cols;
+  const uint base = gl_WorkGroupID.z * p.rows * p.cols,
+             obase = gl_WorkGroupID.z * p.out_rows * p.cols;
   const bool live = tr * 8u < p.rows;  // the last row of workgroups may run past the tiles
   uint r = tr * 8u + ly, c = tc * 8u + lx;
   if (live && r < p.rows && c < p.cols) tile[ly][lx] = x[base + r * p.cols + c];

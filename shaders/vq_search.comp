@@ -34,7 +34,8 @@ layout(std430, binding = 5) writeonly buffer Qz_ { float qz[]; };     // [N, D]
 layout(push_constant) uniform Push {
   uint N, K, D;
   uint write_q;  // 0: indices only (qz unbound)
-} p;
+}
+p;
 
 void main() {
   // The subgroup's own numbering, which subgroupShuffle addresses: Vulkan does not promise it

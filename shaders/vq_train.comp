@@ -29,7 +29,8 @@ layout(std430, binding = 12) readonly buffer AUX_ { float aux[]; };  // mode 4: 
 layout(push_constant) uniform Push {
   uint N, K, D, mode, row0, rows, accumulate, ndead;
   float coef, decay, eps;
-} p;
+}
+p;
 
 shared float staged[64];
 

@@ -1,9 +1,9 @@
 #pragma once
 // Runs the built casg binary (CASG_BINARY) the way a user does, for the CLI tests.
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <string>
-#include <sys/wait.h>
 
 namespace casg::test {
 

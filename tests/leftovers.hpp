@@ -13,7 +13,8 @@ inline bool has_leftovers(const std::filesystem::path& target) {
   const std::string name = target.filename().string();
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     const std::string n = e.path().filename().string();
-    if (n.rfind(name + ".tmp", 0) == 0 || n == name + ".partial" || n.rfind(name + ".old.", 0) == 0) return true;
+    if (n.rfind(name + ".tmp", 0) == 0 || n == name + ".partial" || n.rfind(name + ".old.", 0) == 0)
+      return true;
   }
   return false;
 }

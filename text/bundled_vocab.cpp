@@ -17,8 +17,8 @@ fs::path bundled_clip_vocab() {
   if (!ec && fs::is_regular_file(installed, ec)) return installed;
   const fs::path source = fs::path(CASG_SOURCE_DATA) / "clip" / name;
   if (fs::is_regular_file(source, ec)) return source;
-  fail("the bundled CLIP vocabulary is in neither " + installed.string() + " nor " + source.string() +
-       ": pass --clip-tokenizer");
+  fail("the bundled CLIP vocabulary is in neither " + installed.string() + " nor " +
+       source.string() + ": pass --clip-tokenizer");
 }
 
 }  // namespace casg::text

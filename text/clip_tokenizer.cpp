@@ -16,7 +16,9 @@ namespace {
 
 // GPT-2/CLIP bytes_to_unicode: printable Latin-1 bytes map to themselves, the other 68 bytes to
 // U+0100 onwards, so every byte string becomes printable text without spaces.
-bool printable_byte(int b) { return (b >= '!' && b <= '~') || (b >= 0xa1 && b <= 0xac) || b >= 0xae; }
+bool printable_byte(int b) {
+  return (b >= '!' && b <= '~') || (b >= 0xa1 && b <= 0xac) || b >= 0xae;
+}
 
 void bytes_to_unicode(std::string (&out)[256]) {
   int n = 0;
@@ -59,15 +61,16 @@ std::pair<std::string, std::string> parse_merge(const std::string& line, const s
   const size_t sp = line.find(' ');
   check(sp != std::string::npos && sp > 0 && sp + 1 < line.size() &&
             line.find(' ', sp + 1) == std::string::npos,
-        where + ":" + std::to_string(line_no) + ": expected a merge 'first second', got '" + line + "'");
+        where + ":" + std::to_string(line_no) + ": expected a merge 'first second', got '" + line +
+            "'");
   return {line.substr(0, sp), line.substr(sp + 1)};
 }
 
 // HTML entities, as html.unescape handles them for ordinary text.
 std::u32string unescape_html(const std::u32string& s) {
-  static const std::pair<const char32_t*, char32_t> named[] = {
-      {U"amp", U'&'}, {U"lt", U'<'}, {U"gt", U'>'}, {U"quot", U'"'}, {U"apos", U'\''},
-      {U"nbsp", 0xa0}};
+  static const std::pair<const char32_t*, char32_t> named[] = {{U"amp", U'&'},   {U"lt", U'<'},
+                                                               {U"gt", U'>'},    {U"quot", U'"'},
+                                                               {U"apos", U'\''}, {U"nbsp", 0xa0}};
   std::u32string out;
   for (size_t i = 0; i < s.size(); ++i) {
     if (s[i] != U'&') {
@@ -82,14 +85,16 @@ std::u32string unescape_html(const std::u32string& s) {
       const size_t digits_at = k;
       for (; k < s.size() && k - digits_at < 8; ++k) {
         const char32_t c = s[k];
-        int d = c >= U'0' && c <= U'9' ? int(c - U'0')
+        int d = c >= U'0' && c <= U'9'          ? int(c - U'0')
                 : hex && c >= U'a' && c <= U'f' ? int(c - U'a' + 10)
-                : hex && c >= U'A' && c <= U'F' ? int(c - U'A' + 10) : -1;
+                : hex && c >= U'A' && c <= U'F' ? int(c - U'A' + 10)
+                                                : -1;
         if (d < 0) break;
         v = v * (hex ? 16 : 10) + uint64_t(d);
       }
       if (k > digits_at) {
-        out += (v == 0 || v > 0x10ffff || (v >= 0xd800 && v <= 0xdfff)) ? char32_t(0xfffd) : char32_t(v);
+        out += (v == 0 || v > 0x10ffff || (v >= 0xd800 && v <= 0xdfff)) ? char32_t(0xfffd)
+                                                                        : char32_t(v);
         i = (k < s.size() && s[k] == U';') ? k : k - 1;
         continue;
       }
@@ -115,23 +120,37 @@ std::u32string unescape_html(const std::u32string& s) {
 std::u32string fix_text(const std::u32string& s) {
   std::u32string out;
   for (char32_t c : s) {
-    if (c == 0x2bc || (c >= 0x2018 && c <= 0x201b)) out += U'\'';  // uncurl_quotes
-    else if (c >= 0x201c && c <= 0x201f) out += U'"';
-    else if (c >= 0xff01 && c <= 0xff5e) out += c - 0xff01 + 0x21;  // fix_character_width
-    else if (c == 0x3000) out += U' ';
-    else if (c == 0xfb00) out += U"ff";  // fix_latin_ligatures
-    else if (c == 0xfb01) out += U"fi";
-    else if (c == 0xfb02) out += U"fl";
-    else if (c == 0xfb03) out += U"ffi";
-    else if (c == 0xfb04) out += U"ffl";
-    else if (c == 0xfb05) out += U"\u017ft";
-    else if (c == 0xfb06) out += U"st";
-    else if (c == 0x132) out += U"IJ";
-    else if (c == 0x133) out += U"ij";
+    if (c == 0x2bc || (c >= 0x2018 && c <= 0x201b))
+      out += U'\'';  // uncurl_quotes
+    else if (c >= 0x201c && c <= 0x201f)
+      out += U'"';
+    else if (c >= 0xff01 && c <= 0xff5e)
+      out += c - 0xff01 + 0x21;  // fix_character_width
+    else if (c == 0x3000)
+      out += U' ';
+    else if (c == 0xfb00)
+      out += U"ff";  // fix_latin_ligatures
+    else if (c == 0xfb01)
+      out += U"fi";
+    else if (c == 0xfb02)
+      out += U"fl";
+    else if (c == 0xfb03)
+      out += U"ffi";
+    else if (c == 0xfb04)
+      out += U"ffl";
+    else if (c == 0xfb05)
+      out += U"\u017ft";
+    else if (c == 0xfb06)
+      out += U"st";
+    else if (c == 0x132)
+      out += U"IJ";
+    else if (c == 0x133)
+      out += U"ij";
     else if ((c < 0x20 && c != U'\t' && c != U'\n' && c != U'\f' && c != U'\r') || c == 0x7f ||
              c == 0xfeff)
       continue;  // remove_control_chars
-    else out += c;
+    else
+      out += c;
   }
   return out;
 }
@@ -177,8 +196,7 @@ ClipTokenizer ClipTokenizer::from_bpe_file(const std::filesystem::path& file) {
   std::vector<std::string> order;
   for (int pass = 0; pass < 2; ++pass)
     for (int b = 0; b < 256; ++b)
-      if (printable_byte(b) == (pass == 0))
-        order.push_back(t.byte_char_[b]);
+      if (printable_byte(b) == (pass == 0)) order.push_back(t.byte_char_[b]);
   int32_t id = 0;
   for (const auto& c : order) t.encoder_[c] = id++;
   for (const auto& c : order) t.encoder_[c + "</w>"] = id++;
@@ -191,8 +209,10 @@ ClipTokenizer ClipTokenizer::from_bpe_file(const std::filesystem::path& file) {
 
 ClipTokenizer ClipTokenizer::from_hf_dir(const std::filesystem::path& dir) {
   const auto vocab_path = dir / "vocab.json", merges_path = dir / "merges.txt";
-  check(std::filesystem::is_regular_file(vocab_path) && std::filesystem::is_regular_file(merges_path),
-        dir.string() + ": expected vocab.json and merges.txt (a Hugging Face CLIP tokenizer directory)");
+  check(
+      std::filesystem::is_regular_file(vocab_path) && std::filesystem::is_regular_file(merges_path),
+      dir.string() +
+          ": expected vocab.json and merges.txt (a Hugging Face CLIP tokenizer directory)");
   ClipTokenizer t;
   bytes_to_unicode(t.byte_char_);
   try {
@@ -295,7 +315,8 @@ std::vector<int32_t> ClipTokenizer::encode(std::string_view text) const {
   return ids;
 }
 
-std::vector<int32_t> ClipTokenizer::tokenize(std::string_view text, size_t context, bool pad) const {
+std::vector<int32_t> ClipTokenizer::tokenize(std::string_view text, size_t context,
+                                             bool pad) const {
   check(context >= 2, "CLIP tokenizer: context must hold at least BOS and EOS");
   std::vector<int32_t> ids{bos_};
   const std::vector<int32_t> body = encode(text);

@@ -44,7 +44,7 @@ class ClipTokenizer {
 
   std::unordered_map<std::string, int32_t> encoder_;
   std::unordered_map<std::string, int32_t> ranks_;  // "first second" -> merge rank
-  std::string byte_char_[256];  // bytes_to_unicode, UTF-8 encoded
+  std::string byte_char_[256];                      // bytes_to_unicode, UTF-8 encoded
   int32_t bos_ = 49406, eos_ = 49407;
 };
 

@@ -6,9 +6,15 @@
 
 namespace casg::text {
 namespace {
-struct CodeRange { char32_t lo, hi; };
-struct LowerPair { char32_t from, to; };
-struct LowerMulti { char32_t from, a, b; };
+struct CodeRange {
+  char32_t lo, hi;
+};
+struct LowerPair {
+  char32_t from, to;
+};
+struct LowerMulti {
+  char32_t from, a, b;
+};
 #include "text/unicode_tables.inc"
 
 template <size_t N>
@@ -40,7 +46,8 @@ std::u32string utf8_decode(std::string_view s) {
   for (size_t i = 0; i < s.size();) {
     const unsigned char b = static_cast<unsigned char>(s[i]);
     const int len = b < 0x80 ? 1 : (b >> 5) == 6 ? 2 : (b >> 4) == 14 ? 3 : (b >> 3) == 30 ? 4 : 0;
-    check(len > 0 && i + len <= s.size(), "text is not valid UTF-8 (byte " + std::to_string(i) + ")");
+    check(len > 0 && i + len <= s.size(),
+          "text is not valid UTF-8 (byte " + std::to_string(i) + ")");
     char32_t c = len == 1 ? b : b & (0xff >> (len + 1));
     for (int k = 1; k < len; ++k) {
       const unsigned char cb = static_cast<unsigned char>(s[i + k]);
@@ -59,7 +66,8 @@ void utf8_append(char32_t c, std::string& out) {
   } else if (c < 0x800) {
     out += char(0xc0 | c >> 6), out += char(0x80 | (c & 0x3f));
   } else if (c < 0x10000) {
-    out += char(0xe0 | c >> 12), out += char(0x80 | (c >> 6 & 0x3f)), out += char(0x80 | (c & 0x3f));
+    out += char(0xe0 | c >> 12), out += char(0x80 | (c >> 6 & 0x3f)),
+        out += char(0x80 | (c & 0x3f));
   } else {
     out += char(0xf0 | c >> 18), out += char(0x80 | (c >> 12 & 0x3f));
     out += char(0x80 | (c >> 6 & 0x3f)), out += char(0x80 | (c & 0x3f));

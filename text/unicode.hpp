@@ -8,9 +8,9 @@
 
 namespace casg::text {
 
-bool is_letter(char32_t c);  // \p{L}
-bool is_number(char32_t c);  // \p{N}
-bool is_space(char32_t c);   // str.isspace()
+bool is_letter(char32_t c);                          // \p{L}
+bool is_number(char32_t c);                          // \p{N}
+bool is_space(char32_t c);                           // str.isspace()
 void append_lower(char32_t c, std::u32string& out);  // str.lower(), which may add 2 code points
 
 std::u32string utf8_decode(std::string_view s);  // throws casg::Error on invalid UTF-8

@@ -9,8 +9,8 @@
 
 namespace casg::train {
 
-std::vector<float> beat_frame_scores(const std::filesystem::path& file, char separator, int64_t frames,
-                                     double fps) {
+std::vector<float> beat_frame_scores(const std::filesystem::path& file, char separator,
+                                     int64_t frames, double fps) {
   struct Row {
     double start, end;
     float score;

@@ -11,7 +11,7 @@
 namespace casg::train {
 
 // [frames] scores; fails naming the file and line of a row that is not of that form.
-std::vector<float> beat_frame_scores(const std::filesystem::path& file, char separator, int64_t frames,
-                                     double fps);
+std::vector<float> beat_frame_scores(const std::filesystem::path& file, char separator,
+                                     int64_t frames, double fps);
 
 }  // namespace casg::train

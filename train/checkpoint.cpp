@@ -27,7 +27,8 @@ void save_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
 Checkpoint load_checkpoint(const std::filesystem::path& path) {
   check(std::filesystem::exists(path), path.string() + ": no checkpoint there");
   io::WeightFile f(path);
-  check(f.has(kStateName), path.string() + ": not a casg training checkpoint (no " + kStateName + ")");
+  check(f.has(kStateName),
+        path.string() + ": not a casg training checkpoint (no " + kStateName + ")");
   Checkpoint c;
   const std::vector<float> bytes = f.get_f32(kStateName);
   std::string s(bytes.size(), '\0');
@@ -49,7 +50,8 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
     c.tensors[n] = model::HostParam{f.get(n).shape, f.get_f32(n)};
     // NaN weights or Adam moments would train on into a model of NaN saved as trained.
     for (float v : c.tensors[n].data)
-      check(std::isfinite(v), path.string() + ": tensor '" + n + "' holds a value that is not finite");
+      check(std::isfinite(v),
+            path.string() + ": tensor '" + n + "' holds a value that is not finite");
   }
   return c;
 }

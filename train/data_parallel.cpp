@@ -14,8 +14,8 @@ std::pair<size_t, size_t> rank_part(size_t n, int rank, int ranks) {
   return {start(size_t(rank)), start(size_t(rank) + 1)};
 }
 
-std::vector<std::vector<float>> DataParallel::average_gradients(Context& ctx, ParamSet& params,
-                                                               const std::vector<const Tensor*>& summed) const {
+std::vector<std::vector<float>> DataParallel::average_gradients(
+    Context& ctx, ParamSet& params, const std::vector<const Tensor*>& summed) const {
   std::vector<const Tensor*> reads;
   for (const Param& p : params.params()) reads.push_back(&p.grad);
   reads.insert(reads.end(), summed.begin(), summed.end());
@@ -53,8 +53,9 @@ void DataParallel::check_same(int64_t value, const char* what) const {
   std::memcpy(&expected, root.data(), sizeof expected);
   double differ = value == expected ? 0 : 1;
   ranks_->sum(&differ, 1, what);
-  check(differ == 0, std::string("the ranks see different ") + what + " (" + std::to_string(int64_t(differ)) +
-                         " rank(s) differ from rank 0's " + std::to_string(expected) +
+  check(differ == 0, std::string("the ranks see different ") + what + " (" +
+                         std::to_string(int64_t(differ)) + " rank(s) differ from rank 0's " +
+                         std::to_string(expected) +
                          "): every rank must read the same cache and model");
 }
 

@@ -31,7 +31,9 @@ class DataParallel {
   // The windows one step draws over all ranks.
   int64_t global_batch(int64_t batch) const { return batch * size(); }
   // This rank's [begin, end) of n items (rank_part).
-  std::pair<size_t, size_t> part(size_t n) const { return rank_part(n, ranks_->rank(), ranks_->size()); }
+  std::pair<size_t, size_t> part(size_t n) const {
+    return rank_part(n, ranks_->rank(), ranks_->size());
+  }
   template <class T>
   std::vector<T> part_of(const std::vector<T>& all) const {
     const auto [b, e] = part(all.size());

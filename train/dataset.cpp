@@ -53,7 +53,8 @@ ClipRows load_rows(const fs::path& p, int64_t rows, int64_t cols) {
   for (size_t i = 0; i < a->size(); ++i)
     check(std::isfinite(v[i]), [&] {
       return p.string() + ": row " + std::to_string(i / size_t(cols)) + ", column " +
-             std::to_string(i % size_t(cols)) + " is not finite (the cache is damaged: prepare it again)";
+             std::to_string(i % size_t(cols)) +
+             " is not finite (the cache is damaged: prepare it again)";
     });
   a->release();
   return ClipRows(std::move(a));
@@ -112,7 +113,8 @@ struct TextEncoder {
       ids.back() = tok->eos();
     }
     if (int64_t(tok->vocab_size()) > c.vocab)
-      for (int32_t& id : ids) id = id == tok->eos() ? int32_t(c.vocab - 1) : int32_t(id % (c.vocab - 1));
+      for (int32_t& id : ids)
+        id = id == tok->eos() ? int32_t(c.vocab - 1) : int32_t(id % (c.vocab - 1));
     return ids;
   }
   std::vector<float> embed(const std::string& text) {
@@ -131,14 +133,14 @@ struct WavlmEncoder {
       : ctx(o.wavlm_on_cpu ? Context::cpu() : Context::vulkan()) {
     model = std::make_unique<model::WavLMModel>(model::WavLMModel::load(ctx, o.wavlm_dir));
     const model::WavLMConfig& w = model->config();
-    check(w.sample_rate == mc.sample_rate, o.wavlm_dir.string() + ": WavLM expects " +
-                                               std::to_string(w.sample_rate) + " Hz audio, the model reads " +
-                                               std::to_string(mc.sample_rate) + " Hz");
+    check(w.sample_rate == mc.sample_rate,
+          o.wavlm_dir.string() + ": WavLM expects " + std::to_string(w.sample_rate) +
+              " Hz audio, the model reads " + std::to_string(mc.sample_rate) + " Hz");
     const int n = int(w.layers) + 1;
     info.hidden_state = o.wavlm_layer < 0 ? n + o.wavlm_layer : o.wavlm_layer;
     check(info.hidden_state >= 0 && info.hidden_state < n,
-          o.wavlm_dir.string() + ": --wavlm-layer " + std::to_string(o.wavlm_layer) + " is not one of its " +
-              std::to_string(n) + " hidden states");
+          o.wavlm_dir.string() + ": --wavlm-layer " + std::to_string(o.wavlm_layer) +
+              " is not one of its " + std::to_string(n) + " hidden states");
     info.model = fs::absolute(o.wavlm_dir).lexically_normal().string();
     info.dim = int(w.hidden);
     info.layers = int(w.layers);
@@ -154,7 +156,8 @@ struct WavlmEncoder {
   }
 };
 
-void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int F, int E, int Dw, int L) {
+void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int F, int E, int Dw,
+                int L) {
   const std::string base = (dir / c.name).string();
   io::write_npy(base + ".pose.npy", {c.frames, Dp}, c.pose.data());
   io::write_npy(base + ".pred.npy", {c.frames, Dpred}, c.pred.data());
@@ -168,13 +171,16 @@ void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int 
 // fast: copy frame k is source time k * speed, interpolated (slerp for rotations, linear for
 // features, as kernels/resample). Features stretched this way keep their pitch, as a time
 // stretch of the audio would.
-int64_t scaled_frames(int64_t frames, double fps, double speed) { return resampled_length(frames, fps * speed, fps); }
+int64_t scaled_frames(int64_t frames, double fps, double speed) {
+  return resampled_length(frames, fps * speed, fps);
+}
 
-std::vector<float> scaled_rows(const std::vector<float>& rows, int64_t frames, int64_t cols, double fps,
-                               double speed) {
+std::vector<float> scaled_rows(const std::vector<float>& rows, int64_t frames, int64_t cols,
+                               double fps, double speed) {
   const int64_t n = scaled_frames(frames, fps, speed);
   std::vector<float> out(size_t(n * cols));
-  resample_forward_cpu(rows.data(), 1, frames, n, cols, resample_ratio(fps * speed, fps, n), out.data());
+  resample_forward_cpu(rows.data(), 1, frames, n, cols, resample_ratio(fps * speed, fps, n),
+                       out.data());
   return out;
 }
 
@@ -206,8 +212,9 @@ struct DecodedTake {
 
 // `smplx`: the body model of a beat2 dataset's takes, else null. `labels`: BEAT's per-frame
 // annotations, zero where the take has no file of them.
-DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, const model::ModelConfig& mc,
-                        WavlmEncoder* wavlm, const motion::SmplxModel* smplx, bool labels) {
+DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt,
+                        const model::ModelConfig& mc, WavlmEncoder* wavlm,
+                        const motion::SmplxModel* smplx, bool labels) {
   DecodedTake d;
   d.motion = smplx ? motion::read_beat2_take(t.motion, *smplx) : motion::read_bvh(t.motion);
   d.motion = motion::at_rate(d.motion, opt.fps);
@@ -229,7 +236,8 @@ DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, con
     const std::filesystem::path* files[kLabelColumns] = {&t.semantic, &t.emotion};
     for (int c = 0; c < kLabelColumns; ++c) {
       if (files[c]->empty()) continue;
-      const std::vector<float> v = beat_frame_scores(*files[c], c == 0 ? '\t' : ',', d.frames, opt.fps);
+      const std::vector<float> v =
+          beat_frame_scores(*files[c], c == 0 ? '\t' : ',', d.frames, opt.fps);
       for (int64_t f = 0; f < d.frames; ++f) d.labels[size_t(f * kLabelColumns + c)] = v[size_t(f)];
     }
   }
@@ -254,16 +262,22 @@ DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt, con
 // The take's clip at `speed` and its mirror. The take as recorded keeps its split; a faster or
 // slower copy is made of the training part only, so no validation frame reaches training at
 // another speed (none when the training part is under 8 frames).
-std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const PrepareOptions& opt,
-                                       const model::ModelConfig& mc, TextEncoder* text, int F, int Dw) {
+std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed,
+                                       const PrepareOptions& opt, const model::ModelConfig& mc,
+                                       TextEncoder* text, int F, int Dw) {
   const bool as_recorded = speed == 1.0;
   if (!as_recorded && d.val_from < 8) return {};
   const motion::Motion m = as_recorded ? d.motion : scaled_motion(d.motion, d.val_from, speed);
-  const int64_t T = as_recorded ? d.frames : std::min<int64_t>(scaled_frames(d.val_from, opt.fps, speed), m.frames);
-  std::vector<float> audio = as_recorded ? d.audio : scaled_rows(d.audio, d.val_from, F, opt.fps, speed);
-  std::vector<float> high = as_recorded || Dw == 0 ? d.wavlm : scaled_rows(d.wavlm, d.val_from, Dw, opt.fps, speed);
+  const int64_t T = as_recorded
+                        ? d.frames
+                        : std::min<int64_t>(scaled_frames(d.val_from, opt.fps, speed), m.frames);
+  std::vector<float> audio =
+      as_recorded ? d.audio : scaled_rows(d.audio, d.val_from, F, opt.fps, speed);
+  std::vector<float> high =
+      as_recorded || Dw == 0 ? d.wavlm : scaled_rows(d.wavlm, d.val_from, Dw, opt.fps, speed);
   const int L = d.labels.empty() ? 0 : kLabelColumns;
-  std::vector<float> labels = as_recorded || L == 0 ? d.labels : scaled_rows(d.labels, d.val_from, L, opt.fps, speed);
+  std::vector<float> labels =
+      as_recorded || L == 0 ? d.labels : scaled_rows(d.labels, d.val_from, L, opt.fps, speed);
   audio.resize(size_t(T * F));
   high.resize(size_t(T * Dw));
   labels.resize(size_t(T * L));
@@ -274,7 +288,8 @@ std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const
       const double t0 = s * speed / opt.fps, t1 = (s + opt.text_window) * speed / opt.fps;
       const std::string words = words_in(d.words, t0, t1, d.duration);
       // A window without words gets a zero row (no CLIP embedding is zero): no text term for it.
-      std::vector<float> e = words.empty() ? std::vector<float>(text->dim, 0.0f) : text->embed(words);
+      std::vector<float> e =
+          words.empty() ? std::vector<float>(text->dim, 0.0f) : text->embed(words);
       emb.insert(emb.end(), e.begin(), e.end());
     }
   }
@@ -286,7 +301,8 @@ std::vector<CacheClip> copies_at_speed(const DecodedTake& d, double speed, const
     const motion::FeatureClip pred =
         motion::encode_features(mm, root_options(mc), motion::FeatureLayout::Kind::Prediction);
     CacheClip c;
-    c.name = std::to_string(d.index) + (mirrored ? "_mirror" : "") + (as_recorded ? "" : "_x" + speed_str(speed));
+    c.name = std::to_string(d.index) + (mirrored ? "_mirror" : "") +
+             (as_recorded ? "" : "_x" + speed_str(speed));
     c.source = d.source;
     c.mirrored = mirrored;
     c.time_scale = speed;
@@ -313,7 +329,8 @@ void check_time_scales(const std::vector<double>& scales) {
           "--time-scales: " + speed_str(s) + " is outside [0.5, 2] (a speed factor)");
   std::vector<double> sorted = scales;
   std::sort(sorted.begin(), sorted.end());
-  check(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(), "--time-scales: a speed is repeated");
+  check(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(),
+        "--time-scales: a speed is repeated");
 }
 
 PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelConfig& model_in) {
@@ -323,7 +340,8 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   PrepareReport rep;
   check_time_scales(opt.time_scales);
   // Refused (or its place found unwritable) before any work; the dataset is an input.
-  io::OutputDir out(opt.out, kCacheDir, opt.overwrite, {opt.data, opt.clip_dir, opt.wavlm_dir, opt.smplx_model},
+  io::OutputDir out(opt.out, kCacheDir, opt.overwrite,
+                    {opt.data, opt.clip_dir, opt.wavlm_dir, opt.smplx_model},
                     io::OutputDir::Resumable{opt.resume});
   const fs::path& tmp = out.temp();
   // The models load (and fail) before anything is written.
@@ -352,12 +370,13 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   const int L = found.layout == "beat" ? kLabelColumns : 0;
   char split[200];
   if (own_split && !found.split.empty())
-    std::snprintf(split, sizeof split, "%s (%d test/additional take(s) left out)", found.split.c_str(),
-                  found.left_out);
+    std::snprintf(split, sizeof split, "%s (%d test/additional take(s) left out)",
+                  found.split.c_str(), found.left_out);
   else if (opt.val_seconds > 0)
     std::snprintf(split, sizeof split, "the last %g s of every take", opt.val_seconds);
   else if (opt.val_every > 0)
-    std::snprintf(split, sizeof split, "every take whose index is %d mod %d", opt.val_every - 1, opt.val_every);
+    std::snprintf(split, sizeof split, "every take whose index is %d mod %d", opt.val_every - 1,
+                  opt.val_every);
   else
     std::snprintf(split, sizeof split, "the last %g %% of every take", 100 * opt.val_fraction);
   rep.split = split;
@@ -371,9 +390,11 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   int Dp = 0, Dpred = 0;
   const int F = mc.mel_features();
   int take_index = 0, seen = 0;
-  std::optional<io::Progress> progress;  // every take, skipped ones too; the per-take lines above it
+  std::optional<io::Progress>
+      progress;  // every take, skipped ones too; the per-take lines above it
   if (opt.verbose)
-    progress.emplace(io::ProgressOptions{.label = "data prepare", .total = int64_t(takes.size()), .unit = "takes"});
+    progress.emplace(io::ProgressOptions{
+        .label = "data prepare", .total = int64_t(takes.size()), .unit = "takes"});
   const auto start_statistics = [&](int J) {
     acc_in.emplace(motion::FeatureLayout::encoder(J));
     acc_out.emplace(motion::FeatureLayout::prediction(J));
@@ -393,17 +414,27 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
 
   // The journal of this preparation (train/prepare_journal.hpp): what a resumed one finished
   // enters the cache again from its files, in the same order, so the result is the same bytes.
-  json header = {{"casg_prepare_journal", 1}, {"fps", opt.fps}, {"mirror", opt.mirror},
-                 {"time_scales", opt.time_scales}, {"split", rep.split}, {"clip", opt.clip_dir.string()},
-                 {"clip_tokenizer", opt.clip_tokenizer.string()}, {"text", {opt.text_window, opt.text_stride}},
-                 {"wavlm", {opt.wavlm_dir.string(), opt.wavlm_layer, opt.wavlm_on_cpu}},
-                 {"layout", found.layout}, {"smplx_model", opt.smplx_model.string()}, {"speakers", opt.speakers},
-                 {"audio", {mc.sample_rate, mc.n_fft, mc.hop, mc.n_mels, mc.fmin, mc.fmax, mc.loudness_normalize}}};
+  json header = {
+      {"casg_prepare_journal", 1},
+      {"fps", opt.fps},
+      {"mirror", opt.mirror},
+      {"time_scales", opt.time_scales},
+      {"split", rep.split},
+      {"clip", opt.clip_dir.string()},
+      {"clip_tokenizer", opt.clip_tokenizer.string()},
+      {"text", {opt.text_window, opt.text_stride}},
+      {"wavlm", {opt.wavlm_dir.string(), opt.wavlm_layer, opt.wavlm_on_cpu}},
+      {"layout", found.layout},
+      {"smplx_model", opt.smplx_model.string()},
+      {"speakers", opt.speakers},
+      {"audio",
+       {mc.sample_rate, mc.n_fft, mc.hop, mc.n_mels, mc.fmin, mc.fmax, mc.loudness_normalize}}};
   for (const Take& t : takes) header["takes"].push_back(t.motion.string());
   PrepareJournal journal(tmp, header, out.resumed());
   out.keep_partial();
   for (const PrepareJournal::Entry& e : journal.entries()) {
-    check(e.take == size_t(seen) && e.take < takes.size() && e.motion == takes[e.take].motion.string(),
+    check(e.take == size_t(seen) && e.take < takes.size() &&
+              e.motion == takes[e.take].motion.string(),
           tmp.string() + ": its journal does not follow the takes: remove it to start again");
     if (!e.error.empty()) {
       skipped(e.error);
@@ -413,7 +444,8 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
         start_statistics(skeleton->size());
       }
       for (const json& c : e.clips) {
-        const int64_t frames = c.at("frames").get<int64_t>(), val_from = c.at("val_from").get<int64_t>();
+        const int64_t frames = c.at("frames").get<int64_t>(),
+                      val_from = c.at("val_from").get<int64_t>();
         if (val_from >= 8) {
           const std::string base = (tmp / "clips" / c.at("name").get<std::string>()).string();
           acc_in->add(load_rows(base + ".pose.npy", frames, Dp).data(), int(val_from));
@@ -437,7 +469,8 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
     Prepared p;
     p.d = decode_take(t, index, opt, mc, wavlm.get(), smplx ? &*smplx : nullptr, L > 0);
     for (double speed : opt.time_scales)
-      for (CacheClip& c : copies_at_speed(p.d, speed, opt, mc, text.get(), F, Dw)) p.clips.push_back(std::move(c));
+      for (CacheClip& c : copies_at_speed(p.d, speed, opt, mc, text.get(), F, Dw))
+        p.clips.push_back(std::move(c));
     return p;
   };
   // Then the takes enter the cache in order, one at a time, so it is the same whatever the
@@ -469,20 +502,26 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
           start_statistics(sk.size());
         } else {
           bool same = skeleton->size() == sk.size();
-          for (int j = 0; same && j < sk.size(); ++j) same = skeleton->joints[j].name == sk.joints[j].name;
+          for (int j = 0; same && j < sk.size(); ++j)
+            same = skeleton->joints[j].name == sk.joints[j].name;
           check(same, t.motion.string() + ": another skeleton than the first take's");
         }
         // The take's copies all made: only now do they enter the cache and its statistics.
-        PrepareJournal::Entry entry{first + i, t.motion.string(), json::array(), "", d.frames,
-                                    int64_t(d.words.size())};
+        PrepareJournal::Entry entry{first + i, t.motion.string(), json::array(),
+                                    "",        d.frames,          int64_t(d.words.size())};
         for (const CacheClip& c : batch[i]->clips) {
           if (c.val_from >= 8) {  // statistics from the training part only
             acc_in->add(c.pose.data(), int(c.val_from));
             acc_out->add(c.pred.data(), int(c.val_from));
           }
           write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw, L);
-          entry.clips.push_back({{"name", c.name}, {"source", c.source}, {"speaker", c.speaker}, {"frames", c.frames},
-                                 {"mirrored", c.mirrored}, {"time_scale", c.time_scale}, {"val_from", c.val_from},
+          entry.clips.push_back({{"name", c.name},
+                                 {"source", c.source},
+                                 {"speaker", c.speaker},
+                                 {"frames", c.frames},
+                                 {"mirrored", c.mirrored},
+                                 {"time_scale", c.time_scale},
+                                 {"val_from", c.val_from},
                                  {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
         }
         journal.append(entry);
@@ -490,8 +529,9 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
         ++rep.takes;
         ++take_index;
         if (progress)
-          progress->message("data: " + t.motion.string() + ": " + std::to_string(d.frames) + " frames" +
-                            (d.words.empty() ? "" : ", " + std::to_string(d.words.size()) + " words"));
+          progress->message(
+              "data: " + t.motion.string() + ": " + std::to_string(d.frames) + " frames" +
+              (d.words.empty() ? "" : ", " + std::to_string(d.words.size()) + " words"));
       } catch (const std::exception& e) {
         skipped(e.what());
         journal.append({first + i, t.motion.string(), nullptr, e.what(), 0, 0});
@@ -506,31 +546,40 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   if (rep.takes == 0 || acc_in->count() == 0) out.keep_partial(false);
   if (rep.takes == 0) {
     // One line, but with the first reason: --quiet must not hide why every take was refused.
-    fail(opt.data.string() + ": no usable take (" + (found.layout == "beat2" ? "smplxflame_30 .npz + wave16k .wav" : ".bvh + .wav pair") + ") found; " + std::to_string(rep.skipped) +
-         " file(s) skipped" + (rep.errors.empty() ? std::string() : " (first: " + rep.errors.front() + ")"));
+    fail(opt.data.string() + ": no usable take (" +
+         (found.layout == "beat2" ? "smplxflame_30 .npz + wave16k .wav" : ".bvh + .wav pair") +
+         ") found; " + std::to_string(rep.skipped) + " file(s) skipped" +
+         (rep.errors.empty() ? std::string() : " (first: " + rep.errors.front() + ")"));
   }
 
   if (acc_in->count() == 0) {
     fail(opt.data.string() + ": no training frames (every take is validation)");
   }
   motion::save_stats(tmp / "stats_input.json", acc_in->finish(motion::StdMode::Grouped, 1e-5));
-  motion::save_stats(tmp / "stats_output.json", acc_out->finish(motion::StdMode::PerDimension, 1e-5));
+  motion::save_stats(tmp / "stats_output.json",
+                     acc_out->finish(motion::StdMode::PerDimension, 1e-5));
   json idx;
   idx["format"] = kCacheDir.format;
   idx["version"] = kCacheVersion;
   idx["fps"] = opt.fps;
   idx["sample_rate"] = mc.sample_rate;
-  idx["audio"] = {{"n_fft", mc.n_fft}, {"hop", mc.hop}, {"n_mels", mc.n_mels}, {"fmin", mc.fmin}, {"fmax", mc.fmax},
-                  {"loudness_normalize", mc.loudness_normalize}};
+  idx["audio"] = {{"n_fft", mc.n_fft},   {"hop", mc.hop},
+                  {"n_mels", mc.n_mels}, {"fmin", mc.fmin},
+                  {"fmax", mc.fmax},     {"loudness_normalize", mc.loudness_normalize}};
   idx["joints"] = skeleton->size();
   idx["pose_dims"] = Dp;
   idx["prediction_dims"] = Dpred;
   idx["audio_features"] = F;
-  idx["text"] = {{"dim", E}, {"window", opt.text_window}, {"stride", opt.text_stride},
+  idx["text"] = {{"dim", E},
+                 {"window", opt.text_window},
+                 {"stride", opt.text_stride},
                  {"model", opt.clip_dir.string()}};
   if (wavlm)
-    idx["wavlm"] = {{"model", wavlm->info.model}, {"dim", Dw}, {"hidden_state", wavlm->info.hidden_state},
-                    {"layers", wavlm->info.layers}, {"rate", wavlm->info.rate}};
+    idx["wavlm"] = {{"model", wavlm->info.model},
+                    {"dim", Dw},
+                    {"hidden_state", wavlm->info.hidden_state},
+                    {"layers", wavlm->info.layers},
+                    {"rate", wavlm->info.rate}};
   else
     idx["wavlm"] = nullptr;
   idx["labels"] = L > 0 ? json(std::vector<std::string>{"semantic", "emotion"}) : json(nullptr);
@@ -542,7 +591,6 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   out.commit();  // replaces an old cache only now that the new one is whole
   return rep;
 }
-
 
 motion::NormStats audio_statistics(const Cache& cache) {
   // One pass, each clip's pages released after it: sums and sums of squares in double (log-mel
@@ -580,7 +628,8 @@ Cache load_cache(const fs::path& dir) {
   } catch (const json::exception& e) {
     fail(ip.string() + ": " + e.what());
   }
-  check(j.is_object() && j.value("format", "") == kCacheDir.format, ip.string() + ": not a casg cache index");
+  check(j.is_object() && j.value("format", "") == kCacheDir.format,
+        ip.string() + ": not a casg cache index");
   Cache c;
   c.dir = dir;
   const std::string damaged = " (the cache is damaged: prepare it again)";
@@ -588,8 +637,12 @@ Cache load_cache(const fs::path& dir) {
   json clip_list;
   try {
     clip_list = j.at("clips");
-    const auto num = [&](const json& v, const char* key) { return io::json_as<double>(v, ip.string() + ": " + key); };
-    const auto count = [&](const json& v, const char* key) { return io::json_as<int>(v, ip.string() + ": " + key); };
+    const auto num = [&](const json& v, const char* key) {
+      return io::json_as<double>(v, ip.string() + ": " + key);
+    };
+    const auto count = [&](const json& v, const char* key) {
+      return io::json_as<int>(v, ip.string() + ": " + key);
+    };
     c.fps = num(j.at("fps"), "fps");
     c.sample_rate = count(j.at("sample_rate"), "sample_rate");
     c.n_fft = count(j.at("audio").at("n_fft"), "n_fft");
@@ -603,11 +656,14 @@ Cache load_cache(const fs::path& dir) {
     c.text_window = count(j.at("text").at("window"), "text.window");
     c.text_stride = count(j.at("text").at("stride"), "text.stride");
     const int version = count(j.at("version"), "version");
-    check(version >= 1 && version <= kCacheVersion, ip.string() + ": cache version " + std::to_string(version) +
-                                                        " is not one this casg reads: run casg data prepare again");
+    check(version >= 1 && version <= kCacheVersion,
+          ip.string() + ": cache version " + std::to_string(version) +
+              " is not one this casg reads: run casg data prepare again");
     // Version 1 embedded the empty string for a window without words, which reads as words.
-    check(version > 1 || c.text_dim == 0, ip.string() + ": a version-1 cache with text embeddings (its word-less "
-                                          "windows are not marked): run casg data prepare again");
+    check(version > 1 || c.text_dim == 0,
+          ip.string() +
+              ": a version-1 cache with text embeddings (its word-less "
+              "windows are not marked): run casg data prepare again");
     c.skipped = int(j.at("skipped").size());
     if (j.contains("wavlm") && !j["wavlm"].is_null()) {
       const json& w = j["wavlm"];
@@ -619,7 +675,8 @@ Cache load_cache(const fs::path& dir) {
     }
     if (j.contains("labels") && !j["labels"].is_null()) {
       check(j["labels"].is_array() && j["labels"].size() == size_t(kLabelColumns),
-            ip.string() + ": labels: expected the " + std::to_string(kLabelColumns) + " label columns");
+            ip.string() + ": labels: expected the " + std::to_string(kLabelColumns) +
+                " label columns");
       c.labels = kLabelColumns;
     }
   } catch (const json::exception& e) {
@@ -628,7 +685,8 @@ Cache load_cache(const fs::path& dir) {
     fail(e.what() + damaged);
   }
   check(clip_list.is_array(), ip.string() + ": \"clips\" is not a list" + damaged);
-  check(c.fps > 0 && c.joints > 0 && c.Dp > 0 && c.Dpred > 0 && c.F > 0 && c.text_dim >= 0 && c.wavlm.dim >= 0,
+  check(c.fps > 0 && c.joints > 0 && c.Dp > 0 && c.Dpred > 0 && c.F > 0 && c.text_dim >= 0 &&
+            c.wavlm.dim >= 0,
         ip.string() + ": a size or rate is not positive" + damaged);
   c.in_stats = motion::load_stats(dir / "stats_input.json");
   c.out_stats = motion::load_stats(dir / "stats_output.json");
@@ -640,21 +698,26 @@ Cache load_cache(const fs::path& dir) {
       k.name = io::json_as<std::string>(jc.at("name"), at + "name");
       k.source = io::json_as<std::string>(jc.at("source"), at + "source");
       k.mirrored = io::json_as<bool>(jc.at("mirrored"), at + "mirrored");
-      k.time_scale = jc.contains("time_scale") ? io::json_as<double>(jc["time_scale"], at + "time_scale") : 1.0;
+      k.time_scale = jc.contains("time_scale")
+                         ? io::json_as<double>(jc["time_scale"], at + "time_scale")
+                         : 1.0;
       k.frames = io::json_as<int64_t>(jc.at("frames"), at + "frames");
       k.val_from = io::json_as<int64_t>(jc.at("val_from"), at + "val_from");
-      if (c.text_dim > 0) text_windows = io::json_as<int64_t>(jc.at("text_windows"), at + "text_windows");
-      if (jc.contains("speaker")) k.speaker = io::json_as<std::string>(jc["speaker"], at + "speaker");
+      if (c.text_dim > 0)
+        text_windows = io::json_as<int64_t>(jc.at("text_windows"), at + "text_windows");
+      if (jc.contains("speaker"))
+        k.speaker = io::json_as<std::string>(jc["speaker"], at + "speaker");
     } catch (const json::exception& e) {
       fail(ip.string() + ": clip " + std::to_string(c.clips.size()) + ": " + e.what() + damaged);
     } catch (const Error& e) {
       fail(e.what() + damaged);
     }
-    check(!k.name.empty() && k.name.find('/') == std::string::npos && k.name.find("..") == std::string::npos,
+    check(!k.name.empty() && k.name.find('/') == std::string::npos &&
+              k.name.find("..") == std::string::npos,
           ip.string() + ": clip name '" + k.name + "' is not a file name" + damaged);
     check(k.frames >= 0 && k.val_from >= 0 && k.val_from <= k.frames && text_windows >= 0,
-          ip.string() + ": clip '" + k.name + "': val_from " + std::to_string(k.val_from) + " outside its " +
-              std::to_string(k.frames) + " frames" + damaged);
+          ip.string() + ": clip '" + k.name + "': val_from " + std::to_string(k.val_from) +
+              " outside its " + std::to_string(k.frames) + " frames" + damaged);
     const std::string base = (dir / "clips" / k.name).string();
     k.pose = load_rows(base + ".pose.npy", k.frames, c.Dp);
     k.pred = load_rows(base + ".pred.npy", k.frames, c.Dpred);
@@ -673,7 +736,8 @@ void check_cache_matches(const Cache& cache, const model::ModelConfig& m) {
   };
   same(std::abs(cache.fps - m.fps) < 1e-9, "fps");
   same(cache.sample_rate == m.sample_rate, "sample_rate");
-  same(cache.n_fft == m.n_fft && cache.hop == m.hop && cache.n_mels == m.n_mels, "audio parameters");
+  same(cache.n_fft == m.n_fft && cache.hop == m.hop && cache.n_mels == m.n_mels,
+       "audio parameters");
   same(cache.joints == m.joints, "joint count");
   same(cache.Dp == m.pose_dims() && cache.Dpred == m.prediction_dims(), "feature widths");
   if (!m.has_wavlm()) return;
@@ -681,7 +745,8 @@ void check_cache_matches(const Cache& cache, const model::ModelConfig& m) {
   check(w.dim > 0, cache.dir.string() + ": the model has a WavLM branch (" + m.wavlm_path +
                        ") but the cache has no WavLM features (prepare it with --wavlm DIR)");
   same(w.dim == m.wavlm_dim, "WavLM width");
-  same((m.wavlm_layer < 0 ? w.layers + 1 + m.wavlm_layer : m.wavlm_layer) == w.hidden_state, "WavLM layer");
+  same((m.wavlm_layer < 0 ? w.layers + 1 + m.wavlm_layer : m.wavlm_layer) == w.hidden_state,
+       "WavLM layer");
   same(std::abs(w.rate - m.wavlm_rate) < 1e-6, "WavLM frame rate");
 }
 
@@ -711,7 +776,8 @@ std::vector<Window> spread_windows(const std::vector<Window>& windows, int64_t m
   return out;
 }
 
-std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation) {
+std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride,
+                                 bool validation) {
   std::vector<Window> w;
   stride = std::max<int64_t>(stride, 1);
   for (size_t i = 0; i < cache.clips.size(); ++i) {
@@ -722,7 +788,8 @@ std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t str
   return w;
 }
 
-WindowSampler::WindowSampler(std::vector<Window> windows, uint64_t seed) : windows_(std::move(windows)), seed_(seed) {
+WindowSampler::WindowSampler(std::vector<Window> windows, uint64_t seed)
+    : windows_(std::move(windows)), seed_(seed) {
   check(!windows_.empty(), "data: no training windows (clips shorter than the window?)");
   shuffle();
 }
@@ -748,8 +815,9 @@ std::vector<Window> WindowSampler::next(int64_t batch) {
 
 void WindowSampler::seek(int64_t epoch, int64_t cursor) {
   check(epoch >= 0 && cursor >= 0 && cursor <= int64_t(order_.size()),
-        "data position (epoch " + std::to_string(epoch) + ", cursor " + std::to_string(cursor) + ") is outside the " +
-            std::to_string(order_.size()) + " training windows (a damaged checkpoint, or another cache's)");
+        "data position (epoch " + std::to_string(epoch) + ", cursor " + std::to_string(cursor) +
+            ") is outside the " + std::to_string(order_.size()) +
+            " training windows (a damaged checkpoint, or another cache's)");
   epoch_ = epoch;
   cursor_ = cursor;
   shuffle();

@@ -27,8 +27,9 @@
 //   stats_output.json    prediction-layout statistics (per-dimension std)
 //   clips/<i>.pose.npy   [T, 6 + 15 J] encoder layout, raw units
 //   clips/<i>.pred.npy   [T, 15 + 15 J] prediction layout, raw units
-//   clips/<i>.audio.npy  [T, n_mels + 1] log-mel + energy at the motion rate (model::audio_features)
-//   clips/<i>.text.npy   [windows, E] CLIP embedding of the words in window k (frames
+//   clips/<i>.audio.npy  [T, n_mels + 1] log-mel + energy at the motion rate
+//   (model::audio_features) clips/<i>.text.npy   [windows, E] CLIP embedding of the words in window
+//   k (frames
 //                        [k stride, k stride + window)), a zero row when it has none; only
 //                        with --clip
 //   clips/<i>.wavlm.npy  [T, Dw] WavLM hidden state (windowed, WavLMModel::hidden_state)
@@ -55,9 +56,9 @@ namespace casg::train {
 
 struct PrepareOptions {
   std::filesystem::path data, out;
-  std::string layout;                    // "pairs", "beat", "beat2"; empty: detected
-  std::filesystem::path smplx_model;     // SMPLX_*.npz, for beat2
-  std::vector<std::string> speakers;     // beat, beat2: the speaker ids to keep; empty: all
+  std::string layout;                 // "pairs", "beat", "beat2"; empty: detected
+  std::filesystem::path smplx_model;  // SMPLX_*.npz, for beat2
+  std::vector<std::string> speakers;  // beat, beat2: the speaker ids to keep; empty: all
   double fps = 30.0;
   bool mirror = true;
   // Speed factors of the copies (ZeroEGGS: 0.9 and 1); 1 is the take as recorded. Other speeds
@@ -70,13 +71,14 @@ struct PrepareOptions {
   double val_seconds = 0;
   int val_every = 0;
   double val_fraction = 0;
-  std::filesystem::path clip_dir;  // CLIP text model; empty: no text embeddings
+  std::filesystem::path clip_dir;        // CLIP text model; empty: no text embeddings
   std::filesystem::path clip_tokenizer;  // default: the model's own, else the bundled data/clip
   int text_window = 32, text_stride = 16;
   std::filesystem::path wavlm_dir;  // WavLM model; empty: no high-level audio features
   int wavlm_layer = -1;             // hidden state (negative: from the end)
   bool wavlm_on_cpu = false;        // the CPU backend instead of Vulkan
-  bool overwrite = false;  // replace a cache already at `out` (never anything else: io/output_dir.hpp)
+  bool overwrite =
+      false;  // replace a cache already at `out` (never anything else: io/output_dir.hpp)
   // Continue the preparation an earlier run (same options, same takes) left unfinished in
   // `out`.partial: its finished takes are kept, the rest done (train/prepare_journal.hpp).
   bool resume = false;
@@ -158,7 +160,8 @@ struct Window {
 };
 // Windows of `length` frames every `stride` frames inside the train part [0, val_from) (train)
 // or inside the validation part [val_from, frames) (validation).
-std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride, bool validation);
+std::vector<Window> make_windows(const Cache& cache, int64_t length, int64_t stride,
+                                 bool validation);
 // At most `most` of `windows`, evenly spaced, in order (all of them when most is 0 or more).
 std::vector<Window> spread_windows(const std::vector<Window>& windows, int64_t most);
 

@@ -31,7 +31,8 @@ FkPush fk_push(const ForwardKinematics& k, int64_t N, uint32_t mode) {
 using V3 = float[3];
 
 void cross(const float* a, const float* b, float* out) {
-  const float x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2], z = a[0] * b[1] - a[1] * b[0];
+  const float x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2],
+              z = a[0] * b[1] - a[1] * b[0];
   out[0] = x, out[1] = y, out[2] = z;
 }
 float norm(const float* a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
@@ -50,7 +51,8 @@ void orthonormalise(const float* ab, float* L) {
   cross(ab, ab + 3, z);
   cross(z, ab, y);
   const float na = norm(ab) + kEps, ny = norm(y) + kEps, nz = norm(z) + kEps;
-  for (int r = 0; r < 3; ++r) L[3 * r] = ab[r] / na, L[3 * r + 1] = y[r] / ny, L[3 * r + 2] = z[r] / nz;
+  for (int r = 0; r < 3; ++r)
+    L[3 * r] = ab[r] / na, L[3 * r + 1] = y[r] / ny, L[3 * r + 2] = z[r] / nz;
 }
 
 // g += d(v / (‖v‖ + eps)) / dv applied to gn.
@@ -99,7 +101,8 @@ void forward_row(const ForwardKinematics& k, const float* in, float* out) {
     const float* Rp = q + kFkRotation;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c)
-        o[kFkRotation + 3 * r + c] = Rp[3 * r] * L[c] + Rp[3 * r + 1] * L[3 + c] + Rp[3 * r + 2] * L[6 + c];
+        o[kFkRotation + 3 * r + c] =
+            Rp[3 * r] * L[c] + Rp[3 * r + 1] * L[3 + c] + Rp[3 * r + 2] * L[6 + c];
     V3 u, rw, rv, wu;
     mat_vec(Rp, lp, u);
     mat_vec(Rp, lw, rw);
@@ -115,7 +118,8 @@ void forward_row(const ForwardKinematics& k, const float* in, float* out) {
 
 // Reverse mode over the joints, children before parents: adj starts as dfk and gathers each
 // joint's full gradient before the joint is visited.
-void backward_row(const ForwardKinematics& k, const float* in, const float* fk, float* adj, float* din) {
+void backward_row(const ForwardKinematics& k, const float* in, const float* fk, float* adj,
+                  float* din) {
   const motion::FeatureLayout& l = k.layout;
   for (int i = l.joints - 1; i >= 0; --i) {
     const float* a = adj + kFkWidth * i;
@@ -154,8 +158,8 @@ void backward_row(const ForwardKinematics& k, const float* in, const float* fk, 
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c)
           ap[kFkRotation + 3 * r + c] += gR[3 * r] * L[3 * c] + gR[3 * r + 1] * L[3 * c + 1] +
-                                         gR[3 * r + 2] * L[3 * c + 2] + gu[r] * lp[c] + gw[r] * lw[c] +
-                                         gv[r] * lv[c];
+                                         gR[3 * r + 2] * L[3 * c + 2] + gu[r] * lp[c] +
+                                         gw[r] * lw[c] + gv[r] * lv[c];
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c)
           gL[3 * r + c] = Rp[r] * gR[c] + Rp[3 + r] * gR[3 + c] + Rp[6 + r] * gR[6 + c];
@@ -201,17 +205,19 @@ void forward_kinematics(Context& ctx, const ForwardKinematics& k, const Tensor& 
   if (N == 0) return;
   if (ctx.is_cpu()) {
     parallel_blocks(N, [&](int64_t begin, int64_t end) {
-      for (int64_t n = begin; n < end; ++n) forward_row(k, pred.data() + n * C, fk.data() + n * J * kFkWidth);
+      for (int64_t n = begin; n < end; ++n)
+        forward_row(k, pred.data() + n * C, fk.data() + n * J * kFkWidth);
     });
     return;
   }
   const FkPush push = fk_push(k, N, 0);
   const vk::Buffer& dummy = ctx.dummy();
-  ctx.sequence().dispatch(ctx.device().kernel("forward_kinematics"),
-                          {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()),
-                           vk::inout(fk.buffer()), vk::unused(dummy), vk::unused(dummy), vk::unused(dummy)},
-                          push, {to_u32((N + 63) / 64, "forward_kinematics: workgroups"), 1, 1},
-                          {120.0 * N * J, 4.0 * N * (C + J * kFkWidth)});
+  ctx.sequence().dispatch(
+      ctx.device().kernel("forward_kinematics"),
+      {vk::in(pred.buffer()), vk::in(k.parents_t.buffer()), vk::inout(fk.buffer()),
+       vk::unused(dummy), vk::unused(dummy), vk::unused(dummy)},
+      push, {to_u32((N + 63) / 64, "forward_kinematics: workgroups"), 1, 1},
+      {120.0 * N * J, 4.0 * N * (C + J * kFkWidth)});
 }
 
 void forward_kinematics_backward(Context& ctx, const ForwardKinematics& k, const Tensor& pred,
@@ -228,7 +234,8 @@ void forward_kinematics_backward(Context& ctx, const ForwardKinematics& k, const
       for (int64_t n = begin; n < end; ++n) {
         const float* d = dfk.data() + n * J * kFkWidth;
         adj.assign(d, d + J * kFkWidth);
-        backward_row(k, pred.data() + n * C, fk.data() + n * J * kFkWidth, adj.data(), dpred.data() + n * C);
+        backward_row(k, pred.data() + n * C, fk.data() + n * J * kFkWidth, adj.data(),
+                     dpred.data() + n * C);
       }
     });
     return;

@@ -23,7 +23,12 @@
 namespace casg::train {
 
 constexpr int64_t kFkWidth = 18;
-enum FkPart : int64_t { kFkRotation = 0, kFkPosition = 9, kFkAngularVelocity = 12, kFkVelocity = 15 };
+enum FkPart : int64_t {
+  kFkRotation = 0,
+  kFkPosition = 9,
+  kFkAngularVelocity = 12,
+  kFkVelocity = 15
+};
 
 // The skeleton and the columns the op reads, packed once.
 struct ForwardKinematics {

@@ -15,15 +15,15 @@ enum class Distance { l1, mse };
 // over the named feature groups of the prediction layout; "accel" is the MAE of second
 // differences over accel_groups.
 struct GenLossWeights {
-  float root_vel = 0.1f;  // root_velocity (ZeroEGGS loss_root_vel)
-  float root_vrt = 5.0f;  // root_angular_velocity (loss_root_vrt)
-  float lpos = 15.0f;     // positions (loss_lpos)
-  float lrot = 15.0f;     // rotations, 2-axis (loss_lrot)
-  float lvel = 10.0f;     // velocities (loss_lvel)
-  float lvrt = 7.0f;      // angular_velocities (loss_lvrt)
-  float root_pos = 0.1f;  // the integrated root position against the recorded one (loss_root_pos)
-  float root_rot = 10.0f; // the integrated root rotation, 2-axis (loss_root_rot)
-  float accel = 1.0f;     // MAE of accelerations (the paper's term)
+  float root_vel = 0.1f;   // root_velocity (ZeroEGGS loss_root_vel)
+  float root_vrt = 5.0f;   // root_angular_velocity (loss_root_vrt)
+  float lpos = 15.0f;      // positions (loss_lpos)
+  float lrot = 15.0f;      // rotations, 2-axis (loss_lrot)
+  float lvel = 10.0f;      // velocities (loss_lvel)
+  float lvrt = 7.0f;       // angular_velocities (loss_lvrt)
+  float root_pos = 0.1f;   // the integrated root position against the recorded one (loss_root_pos)
+  float root_rot = 10.0f;  // the integrated root rotation, 2-axis (loss_root_rot)
+  float accel = 1.0f;      // MAE of accelerations (the paper's term)
   std::vector<std::string> accel_groups{"positions", "rotations"};
   // Finite differences / dt of the local positions and rotations (loss_ldvl, loss_ldvt).
   float ldvl = 7.0f, ldvt = 8.0f;
@@ -32,7 +32,9 @@ struct GenLossWeights {
   // finite differences / dt of the positions and matrices (loss_cdvl, loss_cdvt).
   float cpos = 0.1f, crot = 3.0f, cvel = 0.06f, cvrt = 1.25f;
   float cdvl = 0.06f, cdvt = 1.25f;
-  bool fk_terms() const { return cpos > 0 || crot > 0 || cvel > 0 || cvrt > 0 || cdvl > 0 || cdvt > 0; }
+  bool fk_terms() const {
+    return cpos > 0 || crot > 0 || cvel > 0 || cvrt > 0 || cdvl > 0 || cdvt > 0;
+  }
   bool root_terms() const { return root_pos > 0 || root_rot > 0; }
 };
 

@@ -16,9 +16,10 @@
 // with an annealed weight. The SEM is frozen and not in the graph (at generation it refines
 // finished windows).
 // The gesture encoder sees a style clip of the recorded motion centred on the window and longer
-// than it (as ZeroEGGS' style encoder does; style_start) and z is drawn with the reparameterisation trick (eps from a seeded RNG per iteration). A model with
-// the WavLM branch reads the cache's WavLM features (already at the motion rate) through its
-// high-level Linear + ELU; WavLM itself is frozen.
+// than it (as ZeroEGGS' style encoder does; style_start) and z is drawn with the reparameterisation
+// trick (eps from a seeded RNG per iteration). A model with the WavLM branch reads the cache's
+// WavLM features (already at the motion rate) through its high-level Linear + ELU; WavLM itself is
+// frozen.
 #include <cmath>
 #include <random>
 
@@ -54,7 +55,8 @@ class GenTrainer : public Trainer {
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
     const model::ModelConfig& c = m.config;
     check(!c.has_wavlm() || cache.wavlm.dim == c.wavlm_dim,
-          cache.dir.string() + ": no WavLM features of the model's width (prepare the cache with --wavlm)");
+          cache.dir.string() +
+              ": no WavLM features of the model's width (prepare the cache with --wavlm)");
     T_ = o.window > 0 ? o.window : 64;
     Ts_ = o.gen.style_frames > 0 ? o.gen.style_frames : 2 * T_;
     const int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, T_ / 4);
@@ -71,7 +73,8 @@ class GenTrainer : public Trainer {
     register_params();
     AdamConfig ac = o.adam;
     if (ac.decay_every <= 0)
-      ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
+      ac.decay_every =
+          std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
     adam_ = Adam(ac);
     dp_.check_same(int64_t(train_windows_.size()), "training windows");
     dp_.check_same(tr_.params().numel(), "trained parameters");
@@ -138,7 +141,8 @@ class GenTrainer : public Trainer {
     const auto part = [&](int64_t first, int64_t width) {
       return [&, first, width](float lambda) {
         std::vector<float> v(size_t(kFkWidth), 0.0f);
-        for (int64_t e = first; e < first + width; ++e) v[size_t(e)] = lambda * float(kFkWidth) / float(width);
+        for (int64_t e = first; e < first + width; ++e)
+          v[size_t(e)] = lambda * float(kFkWidth) / float(width);
         return ctx_.from({kFkWidth}, v);
       };
     };
@@ -185,7 +189,8 @@ class GenTrainer : public Trainer {
     gg_.head = tr_.linear(ctx_, "gesture.head", g_.head);
     gc_.cell_in = tr_.linear(ctx_, "generator.cell.linear", gen_.cell_in);
     for (int64_t l = 0; l < gen_.L; ++l)
-      gc_.cell_out.push_back(tr_.linear(ctx_, "generator.cell.out" + std::to_string(l), gen_.cell_out[size_t(l)]));
+      gc_.cell_out.push_back(
+          tr_.linear(ctx_, "generator.cell.out" + std::to_string(l), gen_.cell_out[size_t(l)]));
     gc_.input = tr_.linear(ctx_, "generator.input", gen_.input, c.input_dims());
     gc_.gru = tr_.gru(ctx_, "generator.gru", gen_.gru, gen_.H + c.input_dims());
     gc_.output = tr_.linear(ctx_, "generator.output", gen_.output);
@@ -196,8 +201,10 @@ class GenTrainer : public Trainer {
     int64_t B = 0;
     // host-built inputs
     Tensor feats, wavlm, style, pose_prev, seed, target, eps;
-    Tensor root_pos, root_rot;  // the recorded root relative to the window's first frame (root terms)
-    Tensor target_raw, target_fk;  // the recording in raw units and its forward kinematics (fk terms)
+    Tensor root_pos,
+        root_rot;  // the recorded root relative to the window's first frame (root terms)
+    Tensor target_raw,
+        target_fk;  // the recording in raw units and its forward kinematics (fk terms)
     // the modules' forwards (model/*) with what their backwards need
     model::AudioLowActivations audio;
     Tensor a3, a_bta, audio_tm, high_p, high;  // a3: the audio embedding; high: the WavLM branch's
@@ -221,12 +228,14 @@ class GenTrainer : public Trainer {
   // ws: the global batch's windows from `first` on (data parallelism: this rank's part), whose
   // noise is the global batch's from row `first` on, so that it does not depend on the ranks.
   void assemble(Fwd& f, const std::vector<Window>& ws, bool draw_eps, int64_t first = 0) {
-    const int64_t B = int64_t(ws.size()), T = T_, Dp = gen_.Dp, Dq = gen_.Dpred, F = a_.F, Dw = a_.high.in;
+    const int64_t B = int64_t(ws.size()), T = T_, Dp = gen_.Dp, Dq = gen_.Dpred, F = a_.F,
+                  Dw = a_.high.in;
     const int64_t p = (a_.K - 1) / 2, Tf = T + 2 * p;
     std::vector<float> wavlm(a_.has_high ? size_t(T * B * Dw) : 0);
-    std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * Ts_)), prev(size_t(T * B * Dp)),
-        seed(size_t(B * Dp)), target(size_t(T * B * Dq)), eps(size_t(B * g_.S), 0.0f),
-        root_pos(root_terms() ? size_t(T * B * 3) : 0), root_rot(root_terms() ? size_t(T * B * 6) : 0),
+    std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * Ts_)),
+        prev(size_t(T * B * Dp)), seed(size_t(B * Dp)), target(size_t(T * B * Dq)),
+        eps(size_t(B * g_.S), 0.0f), root_pos(root_terms() ? size_t(T * B * 3) : 0),
+        root_rot(root_terms() ? size_t(T * B * 6) : 0),
         target_raw(fk_terms() ? size_t(T * B * Dq) : 0);
     for (int64_t b = 0; b < B; ++b) {
       const CacheClip& c = cache_.clips[size_t(ws[size_t(b)].clip)];
@@ -238,11 +247,13 @@ class GenTrainer : public Trainer {
       }
       model::normalize_audio_rows(a_, rows);
       for (int64_t i = 0; i < Tf; ++i)
-        for (int64_t k = 0; k < F; ++k) feats[size_t((b * F + k) * Tf + i)] = rows[size_t(i * F + k)];
+        for (int64_t k = 0; k < F; ++k)
+          feats[size_t((b * F + k) * Tf + i)] = rows[size_t(i * F + k)];
       for (int64_t t = 0; t < T; ++t) {
         const float* pr = c.pred.data() + (s + t) * Dq;
         float* tg = target.data() + (t * B + b) * Dq;
-        for (int64_t d = 0; d < Dq; ++d) tg[d] = (pr[d] - out_mean_[size_t(d)]) / out_std_[size_t(d)];
+        for (int64_t d = 0; d < Dq; ++d)
+          tg[d] = (pr[d] - out_mean_[size_t(d)]) / out_std_[size_t(d)];
         if (fk_terms()) std::copy_n(pr, Dq, target_raw.data() + (t * B + b) * Dq);
         if (a_.has_high)
           std::copy_n(c.wavlm.data() + (s + t) * Dw, Dw, wavlm.data() + (t * B + b) * Dw);
@@ -256,7 +267,8 @@ class GenTrainer : public Trainer {
       if (root_terms()) relative_root(c, s, b, B, root_pos, root_rot);
       for (int64_t t = 0; t < Ts_; ++t) {
         const float* pose = c.pose.data() + style_frame(c, s, t) * Dp;
-        for (int64_t d = 0; d < Dp; ++d) style[size_t((b * Dp + d) * Ts_ + t)] = norm_in(d, pose[d]);
+        for (int64_t d = 0; d < Dp; ++d)
+          style[size_t((b * Dp + d) * Ts_ + t)] = norm_in(d, pose[d]);
       }
       c.release();  // the window is copied: its pages leave memory (train/clip_rows.hpp)
     }
@@ -327,8 +339,8 @@ class GenTrainer : public Trainer {
   // A gesture-encoder block's backward: dy [B, T, Cout] -> dx [B, Cin, T] (when wanted) and the
   // block's parameter gradients.
   void conv_norm_backward(const Tensor& dy, const Tensor& x, const Tensor& w, const Tensor& gamma,
-                          const model::GestureEncoderActivations::ConvNorm& s, Tensor* dx, Tensor& dw,
-                          Tensor& db, Tensor& dgamma, Tensor& dbeta) {
+                          const model::GestureEncoderActivations::ConvNorm& s, Tensor* dx,
+                          Tensor& dw, Tensor& db, Tensor& dgamma, Tensor& dbeta) {
     Tensor dact_tc = ctx_.zeros(s.act_tc.shape()), dact = ctx_.zeros(s.act.shape()),
            dconv = ctx_.zeros(s.conv.shape());
     layernorm_backward(ctx_, dy, s.act_tc, gamma, s.mean, s.rstd, &dact_tc, &dgamma, &dbeta);
@@ -338,8 +350,8 @@ class GenTrainer : public Trainer {
   }
 
   void forward(Fwd& f) {
-    const int64_t B = f.B, T = T_, A = a_.A, S = g_.S, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp,
-                  Dq = gen_.Dpred;
+    const int64_t B = f.B, T = T_, A = a_.A, S = g_.S, H = gen_.H, L = gen_.L, Dp = gen_.Dp,
+                  Kp = gen_.Kp, Dq = gen_.Dpred;
     // Audio encoder (the window's features already hold the k31 conv's context).
     f.a3 = ctx_.zeros({B, A, T});
     model::audio_low_forward(ctx_, a_, f.feats, 0, f.a3, &f.audio);
@@ -403,13 +415,15 @@ class GenTrainer : public Trainer {
   // Frame 0's input pose is the recorded seed; every later frame's is the model's own previous
   // prediction after generation's feedback (feedback_pose), one GRU step at a time.
   void generator_free_running(Fwd& f) {
-    const int64_t B = f.B, T = T_, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
+    const int64_t B = f.B, T = T_, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp,
+                  Dq = gen_.Dpred;
     f.xt.clear(), f.eipt.clear(), f.gt.clear(), f.outt.clear(), f.predt.clear(), f.actst.clear();
     f.ht = {f.hinit};
     Tensor pose = f.seed;
     for (int64_t t = 0; t < T; ++t) {
-      Tensor rest_t = ctx_.zeros({1, B, Kp - Dp}), x = ctx_.zeros({B, Kp}), eip = ctx_.zeros({B, H}), ei = ctx_.zeros({B, H}),
-             g = ctx_.zeros({1, B, H + Kp}), out = ctx_.zeros({1, B, H}), h = ctx_.zeros({L, B, H}), pred = ctx_.zeros({1, B, Dq});
+      Tensor rest_t = ctx_.zeros({1, B, Kp - Dp}), x = ctx_.zeros({B, Kp}),
+             eip = ctx_.zeros({B, H}), ei = ctx_.zeros({B, H}), g = ctx_.zeros({1, B, H + Kp}),
+             out = ctx_.zeros({1, B, H}), h = ctx_.zeros({L, B, H}), pred = ctx_.zeros({1, B, Dq});
       slice(ctx_, f.rest, 0, t, 1, rest_t);
       concat(ctx_, {pose, rest_t.reshaped({B, Kp - Dp})}, 1, x);
       linear_forward(ctx_, x, gen_.input, eip);
@@ -449,7 +463,8 @@ class GenTrainer : public Trainer {
       else
         mse_loss(ctx_, p, t, f.loss, g, lo);
     };
-    for (const auto& [term, w] : frame_terms_) distance(f.pred, f.target, dpred, {1.0f, &w, true, term});
+    for (const auto& [term, w] : frame_terms_)
+      distance(f.pred, f.target, dpred, {1.0f, &w, true, term});
     for (const auto& [term, w] : diff_terms_)
       velocity_l1_loss(ctx_, f.pred, f.target, true, f.loss, dpred, {1.0f, &w, true, term});
     for (const auto& [term, w] : accel_terms_)
@@ -486,7 +501,9 @@ class GenTrainer : public Trainer {
     if (draw) dpos = ctx_.zeros(pos.shape()), drot6 = ctx_.zeros(rot6.shape());
     distance(pos, f.root_pos, draw ? &dpos : nullptr, {w.root_pos, nullptr, false, kRootPos});
     distance(rot6, f.root_rot, draw ? &drot6 : nullptr, {w.root_rot, nullptr, false, kRootRot});
-    if (draw) root_integrate_backward(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, rot6, &dpos, &drot6, *draw);
+    if (draw)
+      root_integrate_backward(ctx_, raw, lay_.root_velocity, lay_.root_angular_velocity, dt_, rot6,
+                              &dpos, &drot6, *draw);
   }
 
   // Character-space joints (train/forward_kinematics) against the recording's (assemble).
@@ -498,10 +515,12 @@ class GenTrainer : public Trainer {
     Tensor dfk = draw ? ctx_.zeros(fk.shape()) : Tensor();
     Tensor* g = draw ? &dfk : nullptr;
     for (const auto& [term, w] : fk_terms_) distance(fk, f.target_fk, g, {1.0f, &w, true, term});
-    const Tensor fk_tm = fk.reshaped({T, B * J, kFkWidth}), target_tm = f.target_fk.reshaped({T, B * J, kFkWidth});
+    const Tensor fk_tm = fk.reshaped({T, B * J, kFkWidth}),
+                 target_tm = f.target_fk.reshaped({T, B * J, kFkWidth});
     Tensor dfk_tm = draw ? dfk.reshaped(fk_tm.shape()) : Tensor();
     for (const auto& [term, w] : fk_diff_terms_)
-      velocity_l1_loss(ctx_, fk_tm, target_tm, true, f.loss, draw ? &dfk_tm : nullptr, {1.0f, &w, true, term});
+      velocity_l1_loss(ctx_, fk_tm, target_tm, true, f.loss, draw ? &dfk_tm : nullptr,
+                       {1.0f, &w, true, term});
     if (draw) forward_kinematics_backward(ctx_, fk_, raw, fk, dfk, *draw);
   }
 
@@ -519,16 +538,18 @@ class GenTrainer : public Trainer {
   void generator_teacher_forced_backward(Fwd& f, const Tensor& dpred, Tensor& drest, Tensor& dh0) {
     const int64_t B = f.B, T = T_, H = gen_.H, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
     Tensor dout = ctx_.zeros({T * B, H});
-    linear_backward(ctx_, dpred.reshaped({T * B, Dq}), f.out.reshaped({T * B, H}), gen_.output, &dout,
-                    &gc_.output.w_t, &gc_.output.b);
+    linear_backward(ctx_, dpred.reshaped({T * B, Dq}), f.out.reshaped({T * B, H}), gen_.output,
+                    &dout, &gc_.output.w_t, &gc_.output.b);
     Tensor dg = ctx_.zeros({T, B, H + Kp});
-    gru_backward(ctx_, gen_.gru, f.g, f.hinit, f.acts, f.out, dout.reshaped({T, B, H}), nullptr, &dg, &dh0, gc_.gru);
+    gru_backward(ctx_, gen_.gru, f.g, f.hinit, f.acts, f.out, dout.reshaped({T, B, H}), nullptr,
+                 &dg, &dh0, gc_.gru);
     Tensor dei = ctx_.zeros({T, B, H}), dxg = ctx_.zeros({T, B, Kp});
     concat_backward(ctx_, dg, 2, {&dei, &dxg});
     Tensor deip = ctx_.zeros({T * B, H});
     activation_backward(ctx_, f.eip, dei.reshaped({T * B, H}), deip, Activation::elu);
     Tensor dx = ctx_.zeros({T * B, Kp});
-    linear_backward(ctx_, deip, f.x.reshaped({T * B, Kp}), gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
+    linear_backward(ctx_, deip, f.x.reshaped({T * B, Kp}), gen_.input, &dx, &gc_.input.w_t,
+                    &gc_.input.b);
     add(ctx_, dx, dxg.reshaped({T * B, Kp}), dx);
     Tensor dpose = ctx_.zeros({T, B, Dp});  // the recorded poses': unused
     concat_backward(ctx_, dx.reshaped({T, B, Kp}), 2, {&dpose, &drest});
@@ -538,7 +559,8 @@ class GenTrainer : public Trainer {
   // through the feedback, the gradient of step t + 1's input pose; the GRU state's gradient
   // carries from step to step.
   void generator_free_running_backward(Fwd& f, const Tensor& dpred, Tensor& drest, Tensor& dh0) {
-    const int64_t B = f.B, T = T_, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp, Dq = gen_.Dpred;
+    const int64_t B = f.B, T = T_, H = gen_.H, L = gen_.L, Dp = gen_.Dp, Kp = gen_.Kp,
+                  Dq = gen_.Dpred;
     Tensor dh, dpose;  // from step t + 1: its state's and its input pose's gradients
     for (int64_t t = T - 1; t >= 0; --t) {
       Tensor dp = ctx_.zeros({1, B, Dq});
@@ -548,13 +570,16 @@ class GenTrainer : public Trainer {
         mul(ctx_, dpose, fb_scale_, dpose);
         slice_backward(ctx_, dpose, 1, lay_.root_velocity, dp);
       }
-      Tensor dout = ctx_.zeros({B, H}), dg = ctx_.zeros({1, B, H + Kp}), dhp = ctx_.zeros({L, B, H});
-      linear_backward(ctx_, dp, f.outt[size_t(t)].reshaped({B, H}), gen_.output, &dout, &gc_.output.w_t,
-                      &gc_.output.b);
-      gru_backward(ctx_, gen_.gru, f.gt[size_t(t)], f.ht[size_t(t)], f.actst[size_t(t)], f.outt[size_t(t)],
-                   dout.reshaped({1, B, H}), dh.empty() ? nullptr : &dh, &dg, &dhp, gc_.gru);
+      Tensor dout = ctx_.zeros({B, H}), dg = ctx_.zeros({1, B, H + Kp}),
+             dhp = ctx_.zeros({L, B, H});
+      linear_backward(ctx_, dp, f.outt[size_t(t)].reshaped({B, H}), gen_.output, &dout,
+                      &gc_.output.w_t, &gc_.output.b);
+      gru_backward(ctx_, gen_.gru, f.gt[size_t(t)], f.ht[size_t(t)], f.actst[size_t(t)],
+                   f.outt[size_t(t)], dout.reshaped({1, B, H}), dh.empty() ? nullptr : &dh, &dg,
+                   &dhp, gc_.gru);
       dh = dhp;
-      Tensor dei = ctx_.zeros({B, H}), dxg = ctx_.zeros({B, Kp}), deip = ctx_.zeros({B, H}), dx = ctx_.zeros({B, Kp});
+      Tensor dei = ctx_.zeros({B, H}), dxg = ctx_.zeros({B, Kp}), deip = ctx_.zeros({B, H}),
+             dx = ctx_.zeros({B, Kp});
       concat_backward(ctx_, dg.reshaped({B, H + Kp}), 1, {&dei, &dxg});
       activation_backward(ctx_, f.eipt[size_t(t)], dei, deip, Activation::elu);
       linear_backward(ctx_, deip, f.xt[size_t(t)], gen_.input, &dx, &gc_.input.w_t, &gc_.input.b);
@@ -568,8 +593,8 @@ class GenTrainer : public Trainer {
   }
 
   void backward(Fwd& f, Tensor& dpred, Tensor& dstats) {
-    const int64_t B = f.B, T = T_, A = a_.A, Sh = g_.Sh, S = g_.S, H = gen_.H, L = gen_.L, Dp = gen_.Dp,
-                  Kp = gen_.Kp;
+    const int64_t B = f.B, T = T_, A = a_.A, Sh = g_.Sh, S = g_.S, H = gen_.H, L = gen_.L,
+                  Dp = gen_.Dp, Kp = gen_.Kp;
     Tensor drest = ctx_.zeros({T, B, Kp - Dp}), dh0 = ctx_.zeros({L, B, H});
     if (f.teacher_forced)
       generator_teacher_forced_backward(f, dpred, drest, dh0);
@@ -596,9 +621,10 @@ class GenTrainer : public Trainer {
     for (int64_t l = 0; l < L; ++l) {
       Tensor dhl = ctx_.zeros({1, B, H}), dhp = ctx_.zeros({B, H});
       slice(ctx_, dh0, 0, l, 1, dhl);
-      activation_backward(ctx_, f.cell.layer_pre[size_t(l)], dhl.reshaped({B, H}), dhp, Activation::tanh);
-      linear_backward(ctx_, dhp, f.cell.e, gen_.cell_out[size_t(l)], &del, &gc_.cell_out[size_t(l)].w_t,
-                      &gc_.cell_out[size_t(l)].b);
+      activation_backward(ctx_, f.cell.layer_pre[size_t(l)], dhl.reshaped({B, H}), dhp,
+                          Activation::tanh);
+      linear_backward(ctx_, dhp, f.cell.e, gen_.cell_out[size_t(l)], &del,
+                      &gc_.cell_out[size_t(l)].w_t, &gc_.cell_out[size_t(l)].b);
       add(ctx_, de, del, de);
     }
     Tensor dep = ctx_.zeros({B, H}), dcat = ctx_.zeros({B, Dp + S});
@@ -608,7 +634,8 @@ class GenTrainer : public Trainer {
     concat_backward(ctx_, dcat, 1, {&dseed, &dzc});
     add(ctx_, dz, dzc, dz);
     // Reparameterisation: d mu = dz, d logvar = ½ dz (z − mu).
-    Tensor mu = ctx_.zeros({B, S}), zm = ctx_.zeros({B, S}), dlv = ctx_.zeros({B, S}), dst = ctx_.zeros({B, 2 * S});
+    Tensor mu = ctx_.zeros({B, S}), zm = ctx_.zeros({B, S}), dlv = ctx_.zeros({B, S}),
+           dst = ctx_.zeros({B, 2 * S});
     slice(ctx_, f.stats, 1, 0, S, mu);
     axpby(ctx_, 1.0f, f.z, -1.0f, mu, zm);
     mul(ctx_, dz, zm, dlv);
@@ -624,15 +651,19 @@ class GenTrainer : public Trainer {
     mean_time_backward(ctx_, dpooled, dh);
     for (size_t ii = g_.attn.size(); ii-- > 0;) {
       Tensor dres = ctx_.zeros({B, Ts, S}), dhin = ctx_.zeros({B, Ts, S});
-      layernorm_backward(ctx_, dh, ge.res[ii], g_.attn_g[ii], ge.mean[ii], ge.rstd[ii], &dres, &gg_.ag[ii], &gg_.ab[ii]);
-      attention_block_backward(ctx_, ge.hin[ii], g_.attn[ii], g_.heads, Tensor(), false, dres, &dhin, gg_.attn[ii]);
+      layernorm_backward(ctx_, dh, ge.res[ii], g_.attn_g[ii], ge.mean[ii], ge.rstd[ii], &dres,
+                         &gg_.ag[ii], &gg_.ab[ii]);
+      attention_block_backward(ctx_, ge.hin[ii], g_.attn[ii], g_.heads, Tensor(), false, dres,
+                               &dhin, gg_.attn[ii]);
       add(ctx_, dres, dhin, dhin);
       dh = dhin;
     }
     Tensor dn1c = ctx_.zeros({B, Sh, Ts}), dn1 = ctx_.zeros({B, Ts, Sh});
-    conv_norm_backward(dh, ge.n1c, g_.c2w, g_.n2g, ge.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g, gg_.n2b);
+    conv_norm_backward(dh, ge.n1c, g_.c2w, g_.n2g, ge.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g,
+                       gg_.n2b);
     transpose_last2(ctx_, dn1c, dn1);
-    conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, ge.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g, gg_.n1b);
+    conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, ge.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g,
+                       gg_.n1b);
     // Audio encoder.
     const int64_t C = a_.C, Tf = f.feats.dim(2);
     Tensor dbta = ctx_.zeros({B, T, A}), da3 = ctx_.zeros({B, A, T}), da3p = ctx_.zeros({B, A, T});
@@ -640,7 +671,8 @@ class GenTrainer : public Trainer {
     transpose_last2(ctx_, dbta, da3);
     activation_backward(ctx_, f.audio.pre3, da3, da3p, Activation::elu);
     Conv1dArgs k1;
-    Tensor da2 = ctx_.zeros({B, C, T}), da2p = ctx_.zeros({B, C, T}), da1 = ctx_.zeros({B, C, Tf}), da1p = ctx_.zeros({B, C, Tf});
+    Tensor da2 = ctx_.zeros({B, C, T}), da2p = ctx_.zeros({B, C, T}), da1 = ctx_.zeros({B, C, Tf}),
+           da1p = ctx_.zeros({B, C, Tf});
     conv1d_backward(ctx_, da3p, f.audio.post2, a_.lw, &da2, &ga_.lw, &ga_.lb, k1);
     activation_backward(ctx_, f.audio.pre2, da2, da2p, Activation::elu);
     conv1d_backward(ctx_, da2p, f.audio.post1, a_.c2w, &da1, &ga_.c2w, &ga_.c2b, k1);
@@ -649,8 +681,8 @@ class GenTrainer : public Trainer {
     if (a_.has_high) {
       Tensor dhp = ctx_.zeros(f.high_p.shape());
       activation_backward(ctx_, f.high_p, dhigh.reshaped(f.high_p.shape()), dhp, Activation::elu);
-      linear_backward(ctx_, dhp, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, nullptr, &ga_.high.w_t,
-                      &ga_.high.b);
+      linear_backward(ctx_, dhp, f.wavlm.reshaped({T * B, a_.high.in}), a_.high, nullptr,
+                      &ga_.high.w_t, &ga_.high.b);
     }
   }
 
@@ -668,8 +700,9 @@ class GenTrainer : public Trainer {
   }
 
   Terms probe(bool with_grads) override {
-    std::vector<Window> ws(train_windows_.begin(),
-                           train_windows_.begin() + std::min(train_windows_.size(), size_t(o_.batch)));
+    std::vector<Window> ws(
+        train_windows_.begin(),
+        train_windows_.begin() + std::min(train_windows_.size(), size_t(o_.batch)));
     if (with_grads) {
       tr_.params().zero_grads(ctx_);
       forward_backward(ws);
@@ -689,8 +722,8 @@ class GenTrainer : public Trainer {
     Fwd f;
     assemble(f, {train_windows_.front()}, false);
     forward(f);
-    Rollout r{ctx_.read(f.feats), ctx_.read(f.style), ctx_.read(f.seed), ctx_.read(f.a3), ctx_.read(f.z),
-              ctx_.read(f.pred)};
+    Rollout r{ctx_.read(f.feats), ctx_.read(f.style), ctx_.read(f.seed),
+              ctx_.read(f.a3),    ctx_.read(f.z),     ctx_.read(f.pred)};
     for (size_t i = 0; i < r.pred.size(); ++i) {
       const size_t d = i % out_std_.size();
       r.pred[i] = r.pred[i] * out_std_[d] + out_mean_[d];
@@ -729,9 +762,11 @@ class GenTrainer : public Trainer {
     std::vector<double> sum(kTerms + 1, 0.0);  // the terms' sums | windows
     const std::vector<Window> mine = dp_.part_of(val_windows_);
     for (size_t i = 0; i < mine.size(); i += size_t(o_.batch)) {
-      std::vector<Window> ws(mine.begin() + i, mine.begin() + std::min(mine.size(), i + size_t(o_.batch)));
+      std::vector<Window> ws(mine.begin() + i,
+                             mine.begin() + std::min(mine.size(), i + size_t(o_.batch)));
       Fwd f;
-      assemble(f, ws, false);  // z = mu; free-running whatever the training mode, as generation runs
+      assemble(f, ws,
+               false);  // z = mu; free-running whatever the training mode, as generation runs
       forward(f);
       losses(f, nullptr, nullptr);
       const std::vector<float> l = ctx_.read(f.loss);
@@ -747,14 +782,19 @@ class GenTrainer : public Trainer {
   Checkpoint save_state() override {
     Checkpoint c;
     tr_.to_host(ctx_, c.tensors);
-    for (auto& [k, v] : adam_.state(ctx_, tr_.params())) c.tensors["adam." + k] = {{int64_t(v.size())}, v};
-    c.state = {{"stage", "gen"}, {"iteration", iteration_}, {"epoch", sampler_.epoch()},
-               {"cursor", sampler_.cursor()}, {"seed", o_.seed}};
+    for (auto& [k, v] : adam_.state(ctx_, tr_.params()))
+      c.tensors["adam." + k] = {{int64_t(v.size())}, v};
+    c.state = {{"stage", "gen"},
+               {"iteration", iteration_},
+               {"epoch", sampler_.epoch()},
+               {"cursor", sampler_.cursor()},
+               {"seed", o_.seed}};
     return c;
   }
 
   void load_state(const Checkpoint& c) override {
-    check(c.state.value("stage", "") == "gen", "train gen: the checkpoint is not a stage-2 (gen) checkpoint");
+    check(c.state.value("stage", "") == "gen",
+          "train gen: the checkpoint is not a stage-2 (gen) checkpoint");
     model::HostParams hp = m_.params;
     for (const auto& [k, v] : c.tensors)
       if (hp.count(k)) hp[k] = v;
@@ -771,7 +811,8 @@ class GenTrainer : public Trainer {
       cp(d.w_t, s.w_t);
       cp(d.bias, s.bias);
     };
-    cp(a_.c1w, a.c1w), cp(a_.c1b, a.c1b), cp(a_.c2w, a.c2w), cp(a_.c2b, a.c2b), cp(a_.lw, a.lw), cp(a_.lb, a.lb);
+    cp(a_.c1w, a.c1w), cp(a_.c1b, a.c1b), cp(a_.c2w, a.c2w), cp(a_.c2b, a.c2b), cp(a_.lw, a.lw),
+        cp(a_.lb, a.lb);
     if (a_.has_high) cpl(a_.high, a.high);
     cp(g_.c1w, g.c1w), cp(g_.c1b, g.c1b), cp(g_.n1g, g.n1g), cp(g_.n1b, g.n1b);
     cp(g_.c2w, g.c2w), cp(g_.c2b, g.c2b), cp(g_.n2g, g.n2g), cp(g_.n2b, g.n2b);
@@ -796,7 +837,8 @@ class GenTrainer : public Trainer {
       if (k.rfind("adam.", 0) == 0) st[k.substr(5)] = v.data;
     adam_.load_state(ctx_, tr_.params(), st);
     iteration_ = state_position(c, "iteration", "train gen");
-    sampler_.seek(state_position(c, "epoch", "train gen"), state_position(c, "cursor", "train gen"));
+    sampler_.seek(state_position(c, "epoch", "train gen"),
+                  state_position(c, "cursor", "train gen"));
   }
 
   void write_back(model::CasgModel& m) override {
@@ -809,11 +851,13 @@ class GenTrainer : public Trainer {
     std::vector<double> acc(static_cast<size_t>(S), 0.0);
     int64_t n = 0;
     for (size_t i = 0; i < windows.size(); i += size_t(o_.batch)) {
-      std::vector<Window> ws(windows.begin() + int64_t(i),
-                             windows.begin() + int64_t(std::min(windows.size(), i + size_t(o_.batch))));
+      std::vector<Window> ws(
+          windows.begin() + int64_t(i),
+          windows.begin() + int64_t(std::min(windows.size(), i + size_t(o_.batch))));
       Fwd f;
       assemble(f, ws, false);
-      f.teacher_forced = true;  // the style depends on the gesture encoder only: the cheaper rollout
+      f.teacher_forced =
+          true;  // the style depends on the gesture encoder only: the cheaper rollout
       forward(f);
       const std::vector<float> st = ctx_.read(f.stats);
       for (size_t b = 0; b < ws.size(); ++b)
@@ -821,10 +865,10 @@ class GenTrainer : public Trainer {
       n += int64_t(ws.size());
     }
     std::vector<float> style(static_cast<size_t>(S));
-    for (int64_t s = 0; s < S; ++s) style[size_t(s)] = float(acc[size_t(s)] / double(std::max<int64_t>(n, 1)));
+    for (int64_t s = 0; s < S; ++s)
+      style[size_t(s)] = float(acc[size_t(s)] / double(std::max<int64_t>(n, 1)));
     m.params["style.default"].data = style;
   }
-
 
  private:
   static constexpr int64_t kStyleWindows = 4096;
@@ -858,18 +902,36 @@ class GenTrainer : public Trainer {
   Adam adam_;
   // The logged loss terms, in f.loss order (terms() adds their sum as "loss").
   enum Term {
-    kRootVel, kRootVrt, kLpos, kLrot, kLvel, kLvrt, kLdvl, kLdvt, kRootPos, kRootRot,
-    kCpos, kCrot, kCvel, kCvrt, kCdvl, kCdvt, kAccel, kKl, kTerms
+    kRootVel,
+    kRootVrt,
+    kLpos,
+    kLrot,
+    kLvel,
+    kLvrt,
+    kLdvl,
+    kLdvt,
+    kRootPos,
+    kRootRot,
+    kCpos,
+    kCrot,
+    kCvel,
+    kCvrt,
+    kCdvl,
+    kCdvt,
+    kAccel,
+    kKl,
+    kTerms
   };
   static constexpr const char* kTermNames[kTerms] = {
-      "root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl", "ldvt", "root_pos",
-      "root_rot", "cpos", "crot", "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl"};
+      "root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl", "ldvt",  "root_pos",
+      "root_rot", "cpos",     "crot", "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl"};
   // The prediction layout; the encoder-layout pose (the fed-back input) is its part from the
   // root velocity on.
   motion::FeatureLayout lay_;
   // Per-feature weights of each term weighed above 0: frame, difference and acceleration terms
   // over the prediction, the character-space ones over forward kinematics' rows.
-  std::vector<std::pair<Term, Tensor>> frame_terms_, diff_terms_, accel_terms_, fk_terms_, fk_diff_terms_;
+  std::vector<std::pair<Term, Tensor>> frame_terms_, diff_terms_, accel_terms_, fk_terms_,
+      fk_diff_terms_;
   ForwardKinematics fk_;
   Tensor fb_scale_, fb_shift_, out_std_t_, out_mean_t_, last_loss_;
   float dt_ = 1.0f / 30.0f;

@@ -65,8 +65,9 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
       fail(m.rfind(o.checkpoint.string(), 0) == 0 ? m : o.checkpoint.string() + ": " + m);
     }
     resumed = true;
-    if (o.progress && root) std::fprintf(stderr, "train: resumed from %s at iteration %lld\n", o.checkpoint.string().c_str(),
-                                 (long long)t.iteration());
+    if (o.progress && root)
+      std::fprintf(stderr, "train: resumed from %s at iteration %lld\n",
+                   o.checkpoint.string().c_str(), (long long)t.iteration());
   }
   std::ofstream log;
   if (!o.log.empty() && root) {
@@ -92,15 +93,17 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
   };
   // A step that went non-finite ends the run with the last good checkpoint kept: a NaN loss,
   // or NaN weights or Adam moments about to be saved (a NaN gradient shows there first).
-  const std::string kept = o.checkpoint.empty() ? std::string()
-                                                : "; the last checkpoint, " + o.checkpoint.string() + ", is kept";
+  const std::string kept = o.checkpoint.empty()
+                               ? std::string()
+                               : "; the last checkpoint, " + o.checkpoint.string() + ", is kept";
   auto checkpoint = [&]() {
     if (o.checkpoint.empty() || !root) return;
     const Checkpoint c = t.save_state();
     for (const auto& [name, tensor] : c.tensors)
       for (float v : tensor.data)
         check(std::isfinite(v), std::string(t.stage()) + ": training diverged by iteration " +
-                                    std::to_string(t.iteration()) + " ('" + name + "' is not finite)" + kept);
+                                    std::to_string(t.iteration()) + " ('" + name +
+                                    "' is not finite)" + kept);
     save_checkpoint(o.checkpoint, c);
   };
   if (!resumed) r.first_val = validate();
@@ -114,7 +117,9 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
                                          .total = std::max<int64_t>(o.iterations, 0),
                                          .first = start_iter,
                                          .time_limit_s = std::max(o.minutes, 0.0) * 60.0});
-  auto elapsed = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&]() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   // The ranks' clocks differ: the root's decides for all when a time limit ends the run.
   auto out_of_time = [&]() {
     double over = root && elapsed() >= o.minutes * 60.0 ? 1.0 : 0.0;
@@ -130,7 +135,8 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     Terms tr = t.step();
     for (const auto& [k, v] : tr)
       check(std::isfinite(v), std::string(t.stage()) + ": training diverged at iteration " +
-                                  std::to_string(t.iteration()) + " (loss term " + k + " is not finite)" + kept);
+                                  std::to_string(t.iteration()) + " (loss term " + k +
+                                  " is not finite)" + kept);
     const Terms ex = t.extra();
     r.train_terms.push_back(tr);
     const int64_t it = t.iteration();
@@ -157,7 +163,8 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     }
   }
   if (progress) progress->finish(t.iteration(), last_detail);
-  if (o.val_every <= 0 || t.iteration() % o.val_every != 0 || t.iteration() == start_iter) r.last_val = validate();
+  if (o.val_every <= 0 || t.iteration() % o.val_every != 0 || t.iteration() == start_iter)
+    r.last_val = validate();
   checkpoint();
   r.iterations = t.iteration();
   return r;

@@ -100,8 +100,8 @@ void run_loss(Context& ctx, Mode mode, const Tensor& pred, const Tensor* target,
              opt.weights ? opt.weights->data() : nullptr, D, n, inner, T, S, grad_scale,
              term.data(), grad ? grad->data() : nullptr, opt.accumulate);
   } else {
-    const uint32_t flags = (opt.weights ? kHasW : 0) | (grad ? kHasGrad : 0) |
-                           (opt.accumulate ? kAccumulate : 0);
+    const uint32_t flags =
+        (opt.weights ? kHasW : 0) | (grad ? kHasGrad : 0) | (opt.accumulate ? kAccumulate : 0);
     LossPush push{
         to_u32(n, "loss: n"), to_u32(D, "loss: D"), mode,      flags, to_u32(inner, "loss: inner"),
         to_u32(T, "loss: T"), to_u32(S, "loss: S"), grad_scale};
@@ -140,8 +140,9 @@ void l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, Tensor& val
 void kl_loss(Context& ctx, const Tensor& stats, Tensor& value, Tensor* grad,
              const LossOptions& opt) {
   check_common("kl_loss", stats, nullptr, grad, opt, value);
-  check(stats.rank() == 2 && stats.dim(1) % 2 == 0,
-        "kl_loss: stats has shape " + shape_str(stats.shape()) + ", expected [B, 2S] (mu | logvar)");
+  check(
+      stats.rank() == 2 && stats.dim(1) % 2 == 0,
+      "kl_loss: stats has shape " + shape_str(stats.shape()) + ", expected [B, 2S] (mu | logvar)");
   check(!opt.weights, "kl_loss: per-feature weights are not supported");
   const int64_t B = stats.dim(0), S = stats.dim(1) / 2;
   const float s = opt.scale / float(B);
@@ -152,16 +153,16 @@ namespace {
 
 // The difference losses: order-th differences along time (order 1 velocity, 2 acceleration),
 // averaged over the centres that have them.
-void time_difference_loss(const char* op, Mode mode, int64_t order, Context& ctx, const Tensor& pred,
-                          const Tensor& target, bool time_major, Tensor& value, Tensor* grad,
-                          const LossOptions& opt) {
+void time_difference_loss(const char* op, Mode mode, int64_t order, Context& ctx,
+                          const Tensor& pred, const Tensor& target, bool time_major, Tensor& value,
+                          Tensor* grad, const LossOptions& opt) {
   check_common(op, pred, &target, grad, opt, value);
   check(pred.rank() == 3, std::string(op) + ": pred has shape " + shape_str(pred.shape()) +
                               ", expected [B, T, D] or [T, B, D]");
   const int64_t T = time_major ? pred.dim(0) : pred.dim(1);
   const int64_t inner = time_major ? pred.dim(1) * pred.dim(2) : pred.dim(2);
-  check(T > order, std::string(op) + ": needs at least " + std::to_string(order + 1) + " frames, got " +
-                       std::to_string(T));
+  check(T > order, std::string(op) + ": needs at least " + std::to_string(order + 1) +
+                       " frames, got " + std::to_string(T));
   const int64_t n = pred.numel(), count = (n / (T * inner)) * (T - order) * inner;
   const float s = opt.scale / float(count);
   run_loss(ctx, mode, pred, &target, n, inner, T, 1, s, s, value, grad, opt);
@@ -176,7 +177,8 @@ void accel_l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, bool 
 
 void velocity_l1_loss(Context& ctx, const Tensor& pred, const Tensor& target, bool time_major,
                       Tensor& value, Tensor* grad, const LossOptions& opt) {
-  time_difference_loss("velocity_l1_loss", kVelocity, 1, ctx, pred, target, time_major, value, grad, opt);
+  time_difference_loss("velocity_l1_loss", kVelocity, 1, ctx, pred, target, time_major, value, grad,
+                       opt);
 }
 
 void cosine_loss(Context& ctx, const Tensor& pred, const Tensor& target, Tensor& value,
@@ -236,14 +238,15 @@ std::vector<float> feature_weights(const motion::FeatureLayout& layout,
 }
 
 std::vector<float> feature_weights(const motion::FeatureLayout& layout, const GroupWeights& gw) {
-  return feature_weights(layout, {{"root_position", gw.lambda_p},
-                                  {"positions", gw.lambda_p},
-                                  {"root_rotation", gw.lambda_r},
-                                  {"rotations", gw.lambda_r},
-                                  {"root_velocity", gw.lambda_vp},
-                                  {"velocities", gw.lambda_vp},
-                                  {"root_angular_velocity", gw.lambda_vr},
-                                  {"angular_velocities", gw.lambda_vr}},
+  return feature_weights(layout,
+                         {{"root_position", gw.lambda_p},
+                          {"positions", gw.lambda_p},
+                          {"root_rotation", gw.lambda_r},
+                          {"rotations", gw.lambda_r},
+                          {"root_velocity", gw.lambda_vp},
+                          {"velocities", gw.lambda_vp},
+                          {"root_angular_velocity", gw.lambda_vr},
+                          {"angular_velocities", gw.lambda_vr}},
                          1.0f);
 }
 

@@ -27,7 +27,7 @@
 namespace casg::train {
 
 struct LossOptions {
-  float scale = 1.0f;              // lambda
+  float scale = 1.0f;               // lambda
   const Tensor* weights = nullptr;  // [D] per-feature weights, or null (all 1)
   bool accumulate = false;          // grad += instead of grad =
   int64_t value_index = 0;          // where in `value` the loss goes
@@ -59,6 +59,7 @@ struct GroupWeights {
 std::vector<float> feature_weights(const motion::FeatureLayout& layout, const GroupWeights& w);
 // Generic form: group name -> weight; groups not named get `other`.
 std::vector<float> feature_weights(const motion::FeatureLayout& layout,
-                                   const std::map<std::string, float>& by_group, float other = 1.0f);
+                                   const std::map<std::string, float>& by_group,
+                                   float other = 1.0f);
 
 }  // namespace casg::train

@@ -48,7 +48,8 @@ AdamStep adam_step(const AdamConfig& cfg, float lr, int64_t t) {
   const double rho_inf = 2.0 / (1.0 - cfg.beta2) - 1.0;
   const double rho = rho_inf - 2.0 * double(t) * std::pow(double(cfg.beta2), double(t)) / bc2;
   if (rho < 5.0) return {float(lr / bc1), 1.0f, true};
-  const double rect = (rho - 4.0) * (rho - 2.0) * rho_inf / ((rho_inf - 4.0) * (rho_inf - 2.0) * rho);
+  const double rect =
+      (rho - 4.0) * (rho - 2.0) * rho_inf / ((rho_inf - 4.0) * (rho_inf - 2.0) * rho);
   return {float(lr * std::sqrt(bc2 * rect) / bc1), 1.0f, false};
 }
 
@@ -59,13 +60,16 @@ void adam_update_cpu(float* param, const float* grad, float* m, float* v, int64_
     for (int64_t i = begin; i < end; ++i) {
       float g = grad[i] * grad_scale;
       float w = param[i];
-      if (!cfg.decoupled) g += cfg.weight_decay * w;
-      else w *= 1.0f - lr * cfg.weight_decay;
+      if (!cfg.decoupled)
+        g += cfg.weight_decay * w;
+      else
+        w *= 1.0f - lr * cfg.weight_decay;
       const float mi = cfg.beta1 * m[i] + (1.0f - cfg.beta1) * g;
       const float vi = cfg.beta2 * v[i] + (1.0f - cfg.beta2) * g * g;
       m[i] = mi;
       v[i] = vi;
-      param[i] = s.momentum_only ? w - s.k * mi : w - s.k * mi / (std::sqrt(vi) / s.v_div + cfg.eps);
+      param[i] =
+          s.momentum_only ? w - s.k * mi : w - s.k * mi / (std::sqrt(vi) / s.v_div + cfg.eps);
     }
   });
 }
@@ -150,7 +154,8 @@ Tensor Adam::step(Context& ctx, ParamSet& params) {
   const float lr = learning_rate(step_);
   ++step_;
   const AdamStep s = adam_step(cfg_, lr, step_);
-  const uint32_t flags = (cfg_.decoupled ? kDecoupled : 0u) | (s.momentum_only ? kMomentumOnly : 0u);
+  const uint32_t flags =
+      (cfg_.decoupled ? kDecoupled : 0u) | (s.momentum_only ? kMomentumOnly : 0u);
   Tensor coef;  // bound but unused (no CLIP flag: clipping already scaled the grads)
   if (!ctx.is_cpu()) coef = clip.empty() ? ctx.zeros({2}) : clip;
   for (Param& p : params.params()) {

@@ -1,7 +1,7 @@
 #pragma once
-// Optimizer: Adam / AdamW / RAdam as one kernel per parameter tensor (shaders/adam.comp), exponential
-// learning-rate decay, and global-norm gradient clipping that stays on the device (the norm²
-// is reduced into a device value and the clip coefficient is computed and applied by kernels:
+// Optimizer: Adam / AdamW / RAdam as one kernel per parameter tensor (shaders/adam.comp),
+// exponential learning-rate decay, and global-norm gradient clipping that stays on the device (the
+// norm² is reduced into a device value and the clip coefficient is computed and applied by kernels:
 // no host round trip, so a whole training step can be one submission).
 //
 // ParamSet lists every trainable tensor with its gradient and Adam state; the training loop
@@ -45,14 +45,14 @@ struct AdamConfig {
   float lr = 1e-3f;
   float beta1 = 0.9f, beta2 = 0.999f, eps = 1e-8f;
   float weight_decay = 0.0f;
-  bool decoupled = false;    // false: Adam (L2 added to g), true: AdamW (decoupled decay)
+  bool decoupled = false;  // false: Adam (L2 added to g), true: AdamW (decoupled decay)
   // RAdam (Liu et al. 2020, "On the Variance of the Adaptive Learning Rate"), as ZeroEGGS'
   // ZEGGS/optimizers.py: the adaptive step times the variance rectification once the SMA
   // length ρ_t reaches 5, plain momentum (m / bc1) before it (adam_step).
   bool rectified = false;
-  float lr_gamma = 1.0f;     // exponential decay: lr · gamma^floor(step / decay_every)
-  int64_t decay_every = 1;   // steps per decay (e.g. the steps of one epoch; paper: 0.995)
-  float clip_norm = 0.0f;    // > 0: clip the global gradient norm before each step
+  float lr_gamma = 1.0f;    // exponential decay: lr · gamma^floor(step / decay_every)
+  int64_t decay_every = 1;  // steps per decay (e.g. the steps of one epoch; paper: 0.995)
+  float clip_norm = 0.0f;   // > 0: clip the global gradient norm before each step
 };
 
 class Adam {

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -14,7 +14,8 @@ namespace casg::train {
 
 namespace fs = std::filesystem;
 
-std::map<std::string, std::map<std::string, Series>> read_log(const fs::path& log, const std::string& key) {
+std::map<std::string, std::map<std::string, Series>> read_log(const fs::path& log,
+                                                              const std::string& key) {
   std::istringstream in(io::read_file(log));
   std::map<std::string, std::map<std::string, Series>> out;
   std::string line;
@@ -73,7 +74,9 @@ motion::Image plot_log(const fs::path& log, int width, int height) {
     const double pad = (ly1 - ly0) * 0.05;
     ly0 -= pad, ly1 += pad;
     auto X = [&](double v) { return float(L + (v - x0) / (x1 - x0) * (width - L - R)); };
-    auto Y = [&](double v) { return float(height - B - (fy(v) - ly0) / (ly1 - ly0) * (height - T - B)); };
+    auto Y = [&](double v) {
+      return float(height - B - (fy(v) - ly0) / (ly1 - ly0) * (height - T - B));
+    };
     const motion::Rgb axis{60, 60, 60}, grid{225, 225, 225};
     for (int k = 0; k <= 4; ++k) {
       const double lv = ly0 + (ly1 - ly0) * k / 4.0, v = logy ? std::pow(10.0, lv) : lv;
@@ -83,15 +86,20 @@ motion::Image plot_log(const fs::path& log, int width, int height) {
       const std::string yl = fmt(v), xl = fmt(std::round(x0 + (x1 - x0) * k / 4.0));
       pane.text(std::max(0, L - 4 - motion::Image::text_width(yl)), int(y) - 7, yl, axis, 2);
       const int xw = motion::Image::text_width(xl);
-      pane.text(std::clamp(int(X(x0 + (x1 - x0) * k / 4.0)) - xw / 2, 0, width - xw), height - B + 8, xl, axis, 2);
+      pane.text(std::clamp(int(X(x0 + (x1 - x0) * k / 4.0)) - xw / 2, 0, width - xw),
+                height - B + 8, xl, axis, 2);
     }
     pane.segment(float(L), float(T), float(L), float(height - B), 0.8f, axis);
     pane.segment(float(L), float(height - B), float(width - R), float(height - B), 0.8f, axis);
-    std::string title = stage == "sem" ? "STAGE 1 SEM" : stage == "gen" ? "STAGE 2 GENERATOR" : stage;
+    std::string title = stage == "sem"   ? "STAGE 1 SEM"
+                        : stage == "gen" ? "STAGE 2 GENERATOR"
+                                         : stage;
     for (char& c : title) c = char(std::toupper(static_cast<unsigned char>(c)));
     pane.text(L, 6, title + (logy ? " - LOG LOSS" : " - LOSS"), axis, 2);
     // Legend right-aligned inside the pane: per entry an 18-px line, 4 px, the name, 12 px.
-    auto name_of = [](const std::string& split) { return std::string(split == "val" ? "VALIDATION" : "TRAIN"); };
+    auto name_of = [](const std::string& split) {
+      return std::string(split == "val" ? "VALIDATION" : "TRAIN");
+    };
     int legend = width - R + 12;
     for (const auto& kv : splits) legend -= 22 + motion::Image::text_width(name_of(kv.first)) + 12;
     for (const auto& [split, s] : splits) {
@@ -99,7 +107,8 @@ motion::Image plot_log(const fs::path& log, int width, int height) {
       const motion::Rgb c = val ? motion::Rgb{220, 90, 20} : motion::Rgb{70, 120, 200};
       for (size_t i = 1; i < s.x.size(); ++i)
         if (std::isfinite(s.y[i]) && std::isfinite(s.y[i - 1]))
-          pane.segment(X(s.x[i - 1]), Y(s.y[i - 1]), X(s.x[i]), Y(s.y[i]), val ? 1.4f : 0.6f, c, val ? 1.0f : 0.7f);
+          pane.segment(X(s.x[i - 1]), Y(s.y[i - 1]), X(s.x[i]), Y(s.y[i]), val ? 1.4f : 0.6f, c,
+                       val ? 1.0f : 0.7f);
       if (val)
         for (size_t i = 0; i < s.x.size(); ++i)
           if (std::isfinite(s.y[i])) pane.disk(X(s.x[i]), Y(s.y[i]), 2.5f, c);
@@ -123,8 +132,8 @@ void write_png(const fs::path& path, const motion::Image& img) {
   }
   uLongf zn = compressBound(uLong(raw.size()));
   std::string z(zn, '\0');
-  check(compress2(reinterpret_cast<Bytef*>(z.data()), &zn, reinterpret_cast<const Bytef*>(raw.data()),
-                  uLong(raw.size()), 9) == Z_OK,
+  check(compress2(reinterpret_cast<Bytef*>(z.data()), &zn,
+                  reinterpret_cast<const Bytef*>(raw.data()), uLong(raw.size()), 9) == Z_OK,
         path.string() + ": PNG compression failed");
   z.resize(zn);
   std::string out = "\x89PNG\r\n\x1a\n";

@@ -27,7 +27,8 @@ PrepareJournal::PrepareJournal(const fs::path& dir, const json& header, bool res
     : path_(dir / "journal.jsonl") {
   if (resumed) {
     const std::string name = path_.string();
-    check(fs::exists(path_), name + ": missing, so the run cannot be resumed: remove " + dir.string());
+    check(fs::exists(path_),
+          name + ": missing, so the run cannot be resumed: remove " + dir.string());
     std::istringstream in(io::read_file(path_));
     std::string line;
     json first;
@@ -37,8 +38,11 @@ PrepareJournal::PrepareJournal(const fs::path& dir, const json& header, bool res
     } catch (const json::exception&) {
       fail(name + ": no header, so the run cannot be resumed: remove " + dir.string());
     }
-    check(first == header, name + ": started with other options or takes: rerun that command with --resume, or remove " +
-                               dir.string());
+    check(
+        first == header,
+        name +
+            ": started with other options or takes: rerun that command with --resume, or remove " +
+            dir.string());
     // Whole lines; the first that is not (a torn write) and everything after it is redone.
     size_t kept = line.size() + 1;
     while (std::getline(in, line) && !in.eof()) {

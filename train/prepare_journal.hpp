@@ -16,10 +16,10 @@ namespace casg::train {
 class PrepareJournal {
  public:
   struct Entry {
-    size_t take = 0;         // position in the sorted take list
-    std::string motion;      // its motion file, to check the list is the same
-    nlohmann::json clips;    // the index entries of its clips (an array), or null when skipped
-    std::string error;       // why it was skipped
+    size_t take = 0;       // position in the sorted take list
+    std::string motion;    // its motion file, to check the list is the same
+    nlohmann::json clips;  // the index entries of its clips (an array), or null when skipped
+    std::string error;     // why it was skipped
     int64_t frames = 0;
     int64_t words = 0;
   };

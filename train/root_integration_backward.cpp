@@ -15,8 +15,8 @@ struct RootPush {
 };
 
 void check_pred(const char* op, const Tensor& pred, int64_t v_col, int64_t w_col) {
-  check(pred.rank() == 3 && pred.dim(0) >= 1, std::string(op) + ": pred has shape " +
-                                                  shape_str(pred.shape()) + ", expected [T, B, C]");
+  check(pred.rank() == 3 && pred.dim(0) >= 1,
+        std::string(op) + ": pred has shape " + shape_str(pred.shape()) + ", expected [T, B, C]");
   check(v_col >= 0 && v_col + 3 <= pred.dim(2) && w_col >= 0 && w_col + 3 <= pred.dim(2),
         std::string(op) + ": velocity columns outside pred's " + std::to_string(pred.dim(2)));
 }
@@ -70,8 +70,8 @@ void root_integrate(Context& ctx, const Tensor& pred, int64_t v_col, int64_t w_c
 }
 
 void root_integrate_backward(Context& ctx, const Tensor& pred, int64_t v_col, int64_t w_col,
-                             float dt, const Tensor& rot6, const Tensor* dpos,
-                             const Tensor* drot6, Tensor& dpred) {
+                             float dt, const Tensor& rot6, const Tensor* dpos, const Tensor* drot6,
+                             Tensor& dpred) {
   check_pred("root_integrate_backward", pred, v_col, w_col);
   const int64_t T = pred.dim(0), B = pred.dim(1), C = pred.dim(2);
   expect_shape("root_integrate_backward", "rot6", rot6, {T, B, 6});

@@ -23,7 +23,7 @@ void root_integrate(Context& ctx, const Tensor& pred, int64_t v_col, int64_t w_c
 // From the forward's rot6 and the gradients dpos [T, B, 3], drot6 [T, B, 6] (either may be null):
 // dpred += the gradient at columns v_col .. v_col + 2 and w_col + 1 (nothing else touched).
 void root_integrate_backward(Context& ctx, const Tensor& pred, int64_t v_col, int64_t w_col,
-                             float dt, const Tensor& rot6, const Tensor* dpos,
-                             const Tensor* drot6, Tensor& dpred);
+                             float dt, const Tensor& rot6, const Tensor* dpos, const Tensor* drot6,
+                             Tensor& dpred);
 
 }  // namespace casg::train

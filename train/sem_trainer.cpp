@@ -38,16 +38,23 @@ class SemTrainer : public Trainer {
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
     const model::ModelConfig& c = m.config;
     W_ = c.sem_window;
-    check(!c.sem_single_code, "train sem: this model's SEM is the version-1 single-code design, which this casg does "
-                              "not train; train a new model (casg train sem --out NEW_DIR)");
-    if (o.window > 0) check(o.window == W_, "train sem: the window is the model's sem.window (" + std::to_string(W_) + ")");
+    check(!c.sem_single_code,
+          "train sem: this model's SEM is the version-1 single-code design, which this casg does "
+          "not train; train a new model (casg train sem --out NEW_DIR)");
+    if (o.window > 0)
+      check(o.window == W_,
+            "train sem: the window is the model's sem.window (" + std::to_string(W_) + ")");
     w_ = model::pack_sem(ctx, m.params, c);
     use_text_ = cache.text_dim > 0 && cache.text_window == W_;
     if (cache.text_dim > 0 && !use_text_)
-      std::fprintf(stderr, "train sem: the cache's text windows (%d frames) differ from sem.window (%lld): no text loss\n",
+      std::fprintf(stderr,
+                   "train sem: the cache's text windows (%d frames) differ from sem.window (%lld): "
+                   "no text loss\n",
                    cache.text_window, (long long)W_);
     int64_t stride = o.stride > 0 ? o.stride : std::max<int64_t>(1, W_ / 4);
-    if (use_text_) stride = std::max<int64_t>(1, (stride + cache.text_stride - 1) / cache.text_stride) * cache.text_stride;
+    if (use_text_)
+      stride = std::max<int64_t>(1, (stride + cache.text_stride - 1) / cache.text_stride) *
+               cache.text_stride;
     train_windows_ = make_windows(cache, W_, stride, false);
     val_windows_ = spread_windows(make_windows(cache, W_, stride, true), o.val_windows);
     sampler_ = WindowSampler(train_windows_, o.seed);
@@ -60,11 +67,13 @@ class SemTrainer : public Trainer {
     init_g_ = tr_.linear(ctx, "sem.decoder.initial", w_.initial);
     out_g_ = tr_.linear(ctx, "sem.decoder.output", w_.out);
     model::SemWeights* wp = &w_;
-    codes_g_ = tr_.plain(ctx, "sem.codebook", w_.codebook.codes, [wp](Context& cx) { vq_refresh_codebook(cx, wp->codebook); });
+    codes_g_ = tr_.plain(ctx, "sem.codebook", w_.codebook.codes,
+                         [wp](Context& cx) { vq_refresh_codebook(cx, wp->codebook); });
     if (use_text_) {
       const int64_t E = cache.text_dim, D = w_.D;
       std::mt19937_64 rng(o.seed ^ 0x7e47ull);
-      std::uniform_real_distribution<float> u(-1.0f / std::sqrt(float(D)), 1.0f / std::sqrt(float(D)));
+      std::uniform_real_distribution<float> u(-1.0f / std::sqrt(float(D)),
+                                              1.0f / std::sqrt(float(D)));
       std::vector<float> pw(size_t(E * D)), pb(static_cast<size_t>(E));
       for (float& v : pw) v = u(rng);
       for (float& v : pb) v = u(rng);
@@ -77,7 +86,8 @@ class SemTrainer : public Trainer {
     vq_state_ = vq_train_state(ctx, w_.codebook, vq_cfg_);
     AdamConfig ac = o.adam;
     if (ac.decay_every <= 0)
-      ac.decay_every = std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
+      ac.decay_every =
+          std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
     adam_ = Adam(ac);
     dp_.check_same(int64_t(train_windows_.size()), "training windows");
     dp_.check_same(tr_.params().numel(), "trained parameters");
@@ -86,7 +96,7 @@ class SemTrainer : public Trainer {
   const char* stage() const override { return "sem"; }
 
   struct Fwd {
-    int64_t Bw = 0;  // the windows with words, first in the batch
+    int64_t Bw = 0;        // the windows with words, first in the batch
     float text_scale = 0;  // the text term's weight on this batch (step)
     Tensor x, out, text, text_in, proj, loss;
     model::SemScratch s;
@@ -149,7 +159,8 @@ class SemTrainer : public Trainer {
     if (dp_.single()) return finish_step(f, vql, {});
     // The gradients averaged, and the loss values and code counts summed, over the ranks; the
     // counts (all ranks') then feed the dead codes and the usage as one rank's batch would.
-    std::vector<std::vector<float>> sums = dp_.average_gradients(ctx_, tr_.params(), {&f.loss, &vql, &vq_state_.counts});
+    std::vector<std::vector<float>> sums =
+        dp_.average_gradients(ctx_, tr_.params(), {&f.loss, &vql, &vq_state_.counts});
     ctx_.write(vq_state_.counts, sums[2].data());
     for (auto* v : {&sums[0], &sums[1]})
       for (float& x : *v) x /= float(dp_.size());
@@ -158,7 +169,8 @@ class SemTrainer : public Trainer {
 
   // The optimizer step, the dead codes and the terms; `sums` (loss | vql | counts) the ranks'
   // values, or empty on one rank, where they are read with the step's submission.
-  Terms finish_step(Fwd& f, const Tensor& vql, const std::vector<std::vector<float>>& sums, int64_t global_batch = 0) {
+  Terms finish_step(Fwd& f, const Tensor& vql, const std::vector<std::vector<float>>& sums,
+                    int64_t global_batch = 0) {
     Tensor clip = adam_.step(ctx_, tr_.params());
     tr_.refresh(ctx_);
     ctx_.run();
@@ -190,7 +202,8 @@ class SemTrainer : public Trainer {
     std::vector<float> rows(picks.size() * size_t(D), 0.0f);
     for (size_t j = 0; j < picks.size(); ++j) {
       const int64_t s = picks[j].row / global_batch, b = picks[j].row % global_batch - first;
-      if (b >= 0 && b < B) std::copy_n(latent.data() + (s * B + b) * D, D, rows.data() + j * size_t(D));
+      if (b >= 0 && b < B)
+        std::copy_n(latent.data() + (s * B + b) * D, D, rows.data() + j * size_t(D));
       picks[j].row = int64_t(j);
     }
     dp_.ranks().sum(rows.data(), rows.size(), "the rows of re-seeded codes");
@@ -200,7 +213,8 @@ class SemTrainer : public Trainer {
 
   Terms probe(bool with_grads) override {
     const std::vector<Window> ws = words_first(std::vector<Window>(
-        train_windows_.begin(), train_windows_.begin() + std::min(train_windows_.size(), size_t(o_.batch))));
+        train_windows_.begin(),
+        train_windows_.begin() + std::min(train_windows_.size(), size_t(o_.batch))));
     (void)with_grads;  // the backward always runs here (the VQ loss values come from it)
     tr_.params().zero_grads(ctx_);
     Fwd f;
@@ -217,12 +231,14 @@ class SemTrainer : public Trainer {
   Trainable& trainable() override { return tr_; }
 
   // ws: this rank's part of `global` (the whole batch on one rank).
-  void forward_backward(Fwd& f, const std::vector<Window>& ws, Tensor& vql, const std::vector<Window>& global) {
+  void forward_backward(Fwd& f, const std::vector<Window>& ws, Tensor& vql,
+                        const std::vector<Window>& global) {
     assemble(f, ws);
     // The text term is a mean over the global batch's windows with words: this part's mean
     // weighs its share of them (times the ranks, whose average the gradients become).
     if (f.Bw > 0) {
-      const int64_t with_words = std::count_if(global.begin(), global.end(), [&](const Window& w) { return has_words(w); });
+      const int64_t with_words = std::count_if(global.begin(), global.end(),
+                                               [&](const Window& w) { return has_words(w); });
       f.text_scale = o_.text_weight * float(dp_.size() * f.Bw) / float(with_words);
     }
     const int64_t B = int64_t(ws.size()), H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp, r = w_.r;
@@ -230,16 +246,19 @@ class SemTrainer : public Trainer {
     const model::SemScratch& s = f.s;
     const int64_t S = s.S;
     Tensor dout = ctx_.zeros({W_ * B, Dp});
-    mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, &dout, {1.0f, nullptr, false, 0});
+    mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, &dout,
+             {1.0f, nullptr, false, 0});
     Tensor ddec = ctx_.zeros({W_ * B, H});
-    linear_backward(ctx_, dout, s.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t, &out_g_.b);
+    linear_backward(ctx_, dout, s.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t,
+                    &out_g_.b);
     Tensor drep = ctx_.zeros({W_, B, D}), dh0 = ctx_.zeros({L, B, H});
-    gru_backward(ctx_, w_.dec, s.repeated, s.h0, s.dec_acts, s.dec_out, ddec.reshaped({W_, B, H}), nullptr, &drep,
-                 &dh0, dec_g_);
+    gru_backward(ctx_, w_.dec, s.repeated, s.h0, s.dec_acts, s.dec_out, ddec.reshaped({W_, B, H}),
+                 nullptr, &drep, &dh0, dec_g_);
     Tensor dzq = ctx_.zeros({S * B, D});
     model::sem_upsample_codes_backward(ctx_, w_, drep, dzq);
     // The codes' mean feeds the decoder's h0 and the text term: its gradient spreads to each code.
-    Tensor dmean = ctx_.zeros({B, D}), drows = ctx_.zeros({B, L * H}), dpre = ctx_.zeros({B, L * H});
+    Tensor dmean = ctx_.zeros({B, D}), drows = ctx_.zeros({B, L * H}),
+           dpre = ctx_.zeros({B, L * H});
     transpose_blocks(ctx_, dh0, L, B, H, drows);  // [L, B, H] -> [B, L, H]
     activation_backward(ctx_, s.initial_pre, drows, dpre, Activation::tanh);
     linear_backward(ctx_, dpre, s.code_mean, w_.initial, &dmean, &init_g_.w_t, &init_g_.b);
@@ -254,12 +273,13 @@ class SemTrainer : public Trainer {
     add(ctx_, dzq, spread.reshaped({S * B, D}), dzq);
     Tensor dlat = ctx_.zeros({S * B, D});
     vql = ctx_.zeros({2});
-    vq_backward(ctx_, vq_cfg_, s.latent, w_.codebook, s.indices, dzq, dlat, &codes_g_, &vql, vq_state_);
+    vq_backward(ctx_, vq_cfg_, s.latent, w_.codebook, s.indices, dzq, dlat, &codes_g_, &vql,
+                vq_state_);
     Tensor dpooled = ctx_.zeros({S * B, H}), denc = ctx_.zeros({S, r, B * H});
     linear_backward(ctx_, dlat, s.pooled, w_.latent, &dpooled, &lat_g_.w_t, &lat_g_.b);
     mean_time_backward(ctx_, dpooled.reshaped({S, B * H}), denc);
-    gru_backward(ctx_, w_.enc, f.x, Tensor(), s.enc_acts, s.enc_out, denc.reshaped({W_, B, H}), nullptr, nullptr,
-                 nullptr, enc_g_);
+    gru_backward(ctx_, w_.enc, f.x, Tensor(), s.enc_acts, s.enc_out, denc.reshaped({W_, B, H}),
+                 nullptr, nullptr, nullptr, enc_g_);
   }
 
   Terms terms(double rec, double cb, double com, double text) const {
@@ -278,18 +298,21 @@ class SemTrainer : public Trainer {
     const std::vector<Window> mine = dp_.part_of(val_windows_);
     for (size_t i = 0; i < mine.size(); i += size_t(o_.batch)) {
       const std::vector<Window> ws = words_first(
-          std::vector<Window>(mine.begin() + int64_t(i), mine.begin() + int64_t(std::min(mine.size(), i + size_t(o_.batch)))));
+          std::vector<Window>(mine.begin() + int64_t(i),
+                              mine.begin() + int64_t(std::min(mine.size(), i + size_t(o_.batch)))));
       Fwd f;
       assemble(f, ws);
       const int64_t B = int64_t(ws.size()), Dp = w_.Dp;
       forward(f, B, false);
-      mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, nullptr, {1.0f, nullptr, false, 0});
+      mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, nullptr,
+               {1.0f, nullptr, false, 0});
       // The VQ terms' values: codebook = commitment / beta = mean ‖z_e − e‖².
       const int64_t rows = f.s.S * B;
       Tensor diff = ctx_.zeros({rows, w_.D});
       axpby(ctx_, 1.0f, f.s.latent, -1.0f, f.s.quantized, diff);
       reduce_sum(ctx_, diff, f.loss, 1, 1.0f / float(rows * w_.D), true);
-      if (f.Bw > 0) cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});
+      if (f.Bw > 0)
+        cosine_loss(ctx_, f.proj, f.text, f.loss, nullptr, {o_.text_weight, nullptr, false, 3});
       const std::vector<float> l = ctx_.read(f.loss);
       rec += double(l[0]) * double(B);
       cb += double(l[1]) * double(B);
@@ -304,13 +327,16 @@ class SemTrainer : public Trainer {
   }
 
   Terms extra() override {
-    return {{"perplexity", usage_.perplexity}, {"dead_codes", double(usage_.dead)}, {"reseeded", double(reseeded_)}};
+    return {{"perplexity", usage_.perplexity},
+            {"dead_codes", double(usage_.dead)},
+            {"reseeded", double(reseeded_)}};
   }
 
   Checkpoint save_state() override {
     Checkpoint c;
     tr_.to_host(ctx_, c.tensors);
-    for (auto& [k, v] : adam_.state(ctx_, tr_.params())) c.tensors["adam." + k] = {{int64_t(v.size())}, v};
+    for (auto& [k, v] : adam_.state(ctx_, tr_.params()))
+      c.tensors["adam." + k] = {{int64_t(v.size())}, v};
     auto put = [&](const char* n, const Tensor& t) {
       if (!t.empty()) c.tensors[n] = {t.shape(), ctx_.read(t)};
     };
@@ -320,14 +346,20 @@ class SemTrainer : public Trainer {
     put("vq.sums", vq_state_.sums);
     std::ostringstream rng;
     rng << vq_state_.rng;
-    c.state = {{"stage", "sem"}, {"iteration", iteration_}, {"epoch", sampler_.epoch()},
-               {"cursor", sampler_.cursor()}, {"vq_rng", rng.str()}, {"unused_steps", vq_state_.unused_steps},
-               {"reseeded", reseeded_}, {"seed", o_.seed}};
+    c.state = {{"stage", "sem"},
+               {"iteration", iteration_},
+               {"epoch", sampler_.epoch()},
+               {"cursor", sampler_.cursor()},
+               {"vq_rng", rng.str()},
+               {"unused_steps", vq_state_.unused_steps},
+               {"reseeded", reseeded_},
+               {"seed", o_.seed}};
     return c;
   }
 
   void load_state(const Checkpoint& c) override {
-    check(c.state.value("stage", "") == "sem", "train sem: the checkpoint is not a stage-1 (sem) checkpoint");
+    check(c.state.value("stage", "") == "sem",
+          "train sem: the checkpoint is not a stage-1 (sem) checkpoint");
     // Parameters: write the host tensors into the packed ones by re-packing the layouts.
     model::HostParams hp = m_.params;
     for (const auto& [k, v] : c.tensors) hp[k] = v;
@@ -348,7 +380,8 @@ class SemTrainer : public Trainer {
     vq_state_.unused_steps = c.state.at("unused_steps").get<std::vector<int64_t>>();
     reseeded_ = c.state.at("reseeded");
     iteration_ = state_position(c, "iteration", "train sem");
-    sampler_.seek(state_position(c, "epoch", "train sem"), state_position(c, "cursor", "train sem"));
+    sampler_.seek(state_position(c, "epoch", "train sem"),
+                  state_position(c, "cursor", "train sem"));
   }
 
   // Host parameters (PyTorch layouts) into the trained tensors: pack a fresh copy and copy its
@@ -388,9 +421,7 @@ class SemTrainer : public Trainer {
     ctx_.run();
   }
 
-  void write_back(model::CasgModel& m) override {
-    tr_.to_model(ctx_, m.params);
-  }
+  void write_back(model::CasgModel& m) override { tr_.to_model(ctx_, m.params); }
 
  private:
   Context& ctx_;

@@ -12,7 +12,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<fs::path> files_with_extension(const fs::path& dir, const std::string& ext, bool recursive) {
+std::vector<fs::path> files_with_extension(const fs::path& dir, const std::string& ext,
+                                           bool recursive) {
   std::vector<fs::path> out;
   const auto add = [&](const fs::directory_entry& e) {
     if (e.is_regular_file() && e.path().extension() == ext) out.push_back(e.path());
@@ -75,10 +76,12 @@ std::map<std::string, std::string> read_split(const fs::path& csv) {
   for (int n = 2; std::getline(in, line); ++n) {
     const std::vector<std::string> f = fields(line);
     if (f.empty()) continue;
-    check(f.size() > std::max(id, type), [&] { return csv.string() + ":" + std::to_string(n) + ": too few columns"; });
+    check(f.size() > std::max(id, type),
+          [&] { return csv.string() + ":" + std::to_string(n) + ": too few columns"; });
     const std::string& t = f[type];
     check(t == "train" || t == "val" || t == "test" || t == "additional", [&] {
-      return csv.string() + ":" + std::to_string(n) + ": type '" + t + "', expected train, val, test or additional";
+      return csv.string() + ":" + std::to_string(n) + ": type '" + t +
+             "', expected train, val, test or additional";
     });
     split[f[id]] = t;
   }
@@ -90,7 +93,8 @@ bool is_number(const std::string& s) {
 }
 
 bool wanted_speaker(const PrepareOptions& opt, const std::string& id) {
-  return opt.speakers.empty() || std::find(opt.speakers.begin(), opt.speakers.end(), id) != opt.speakers.end();
+  return opt.speakers.empty() ||
+         std::find(opt.speakers.begin(), opt.speakers.end(), id) != opt.speakers.end();
 }
 
 // Both BEAT layouts' split file, beside the takes.
@@ -106,8 +110,8 @@ std::map<std::string, std::string> dataset_split(const PrepareOptions& opt, Take
 
 // The split file's type of `t`, into t.split: false (with the reason counted or listed) when the
 // take stays out of the cache.
-bool apply_split_file(const std::map<std::string, std::string>& split, const PrepareOptions& opt, Take& t,
-                      TakeList& list, std::vector<std::string>& errors) {
+bool apply_split_file(const std::map<std::string, std::string>& split, const PrepareOptions& opt,
+                      Take& t, TakeList& list, std::vector<std::string>& errors) {
   const fs::path csv = split_file_path(opt);
   const auto it = split.find(t.name);
   if (it == split.end()) {
@@ -170,10 +174,12 @@ TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors)
 
 TakeList beat2_takes(const PrepareOptions& opt, std::vector<std::string>& errors) {
   const fs::path motion_dir = opt.data / "smplxflame_30";
-  check(fs::is_directory(motion_dir), opt.data.string() + ": no smplxflame_30/ folder (the BEAT2 layout)");
+  check(fs::is_directory(motion_dir),
+        opt.data.string() + ": no smplxflame_30/ folder (the BEAT2 layout)");
   check(!opt.smplx_model.empty(),
-        opt.data.string() + ": the BEAT2 layout needs --smplx-model SMPLX_NEUTRAL_2020.npz (the SMPL-X body "
-                            "model from smpl-x.is.tue.mpg.de, which casg cannot ship)");
+        opt.data.string() +
+            ": the BEAT2 layout needs --smplx-model SMPLX_NEUTRAL_2020.npz (the SMPL-X body "
+            "model from smpl-x.is.tue.mpg.de, which casg cannot ship)");
   TakeList list;
   list.layout = "beat2";
   const std::map<std::string, std::string> split = dataset_split(opt, list);
@@ -205,7 +211,8 @@ std::string detect_layout(const fs::path& root) {
     const std::string id = e.path().filename().string();
     if (!e.is_directory() || !is_number(id)) continue;
     for (const auto& f : fs::directory_iterator(e.path(), ec))
-      if (f.path().extension() == ".bvh" && f.path().filename().string().rfind(id + "_", 0) == 0) return "beat";
+      if (f.path().extension() == ".bvh" && f.path().filename().string().rfind(id + "_", 0) == 0)
+        return "beat";
   }
   return "pairs";
 }
@@ -217,7 +224,8 @@ TakeList find_takes(const PrepareOptions& opt, std::vector<std::string>& errors)
         "--layout " + layout + ": expected pairs, beat or beat2");
   if (layout == "beat2") return beat2_takes(opt, errors);
   if (layout == "beat") return beat_takes(opt, errors);
-  check(opt.speakers.empty(), "--speakers: only the beat and beat2 layouts name their takes' speakers");
+  check(opt.speakers.empty(),
+        "--speakers: only the beat and beat2 layouts name their takes' speakers");
   return {"pairs", pair_takes(opt.data, errors), "", 0};
 }
 

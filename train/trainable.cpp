@@ -5,7 +5,8 @@
 
 namespace casg::train {
 
-Trainable::LinearGrads Trainable::linear(Context& ctx, const std::string& name, LinearWeights& lw, int64_t in) {
+Trainable::LinearGrads Trainable::linear(Context& ctx, const std::string& name, LinearWeights& lw,
+                                         int64_t in) {
   if (in <= 0) in = lw.in;
   LinearGrads g{ctx.zeros({lw.in, lw.out}), lw.bias.empty() ? Tensor() : ctx.zeros({lw.out})};
   set_.add(ctx, name + ".weight", lw.w_t, g.w_t);
@@ -28,7 +29,8 @@ GruGrads Trainable::gru(Context& ctx, const std::string& name, GruWeights& w, in
     set_.add(ctx, name + ".weight_hh_l" + k, L.hh.w, g.layers[l].w_hh);
     set_.add(ctx, name + ".bias_ih_l" + k, L.ih.bias, g.layers[l].b_ih);
     set_.add(ctx, name + ".bias_hh_l" + k, L.b_hh, g.layers[l].b_hh);
-    slots_.push_back({Slot::GruW, name + ".weight_ih_l" + k, L.ih.w, L.ih.out, L.ih.in, l == 0 ? in : L.ih.in});
+    slots_.push_back(
+        {Slot::GruW, name + ".weight_ih_l" + k, L.ih.w, L.ih.out, L.ih.in, l == 0 ? in : L.ih.in});
     slots_.push_back({Slot::GruW, name + ".weight_hh_l" + k, L.hh.w, L.hh.out, L.hh.in, L.hh.in});
     slots_.push_back({Slot::Plain, name + ".bias_ih_l" + k, L.ih.bias});
     slots_.push_back({Slot::Plain, name + ".bias_hh_l" + k, L.b_hh});
@@ -60,7 +62,8 @@ AttentionGrads Trainable::attention(Context& ctx, const std::string& name, Atten
   return g;
 }
 
-Tensor Trainable::plain(Context& ctx, const std::string& name, Tensor& t, std::function<void(Context&)> refresh) {
+Tensor Trainable::plain(Context& ctx, const std::string& name, Tensor& t,
+                        std::function<void(Context&)> refresh) {
   Tensor g = ctx.zeros(t.shape());
   set_.add(ctx, name, t, g);
   slots_.push_back({Slot::Plain, name, t});
@@ -91,7 +94,8 @@ void Trainable::to_host(Context& ctx, model::HostParams& out) const {
         for (int64_t i = 0; i < s.keep; ++i) d[size_t(r * s.keep + i)] = v[size_t(r * s.cols + i)];
       h.shape = {s.rows, s.keep};
     }
-    check(shape_numel(h.shape) == int64_t(d.size()), "train: " + s.host_name + " has the wrong size");
+    check(shape_numel(h.shape) == int64_t(d.size()),
+          "train: " + s.host_name + " has the wrong size");
     h.data = std::move(d);
   }
 }
@@ -103,8 +107,8 @@ void Trainable::to_model(Context& ctx, model::HostParams& params) const {
     auto it = params.find(name);
     if (it == params.end()) continue;
     check(int64_t(t.data.size()) == shape_numel(it->second.shape),
-          "train: " + name + " has " + std::to_string(t.data.size()) + " values, the model's tensor " +
-              shape_str(it->second.shape));
+          "train: " + name + " has " + std::to_string(t.data.size()) +
+              " values, the model's tensor " + shape_str(it->second.shape));
     it->second.data = std::move(t.data);
   }
 }

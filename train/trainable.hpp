@@ -32,7 +32,8 @@ class Trainable {
   AttentionGrads attention(Context& ctx, const std::string& name, AttentionWeights& w);
   // A tensor trained as stored (conv weights, LayerNorm, codebook codes); `refresh` runs after
   // every step (e.g. vq_refresh_codebook). Returns the gradient.
-  Tensor plain(Context& ctx, const std::string& name, Tensor& t, std::function<void(Context&)> refresh = {});
+  Tensor plain(Context& ctx, const std::string& name, Tensor& t,
+               std::function<void(Context&)> refresh = {});
 
   ParamSet& params() { return set_; }
   void refresh(Context& ctx);  // the other layouts, after an optimizer step
@@ -47,7 +48,8 @@ class Trainable {
     enum Kind { Plain, LinearT, GruW } kind = Plain;
     std::string host_name;
     Tensor t;
-    int64_t rows = 0, cols = 0, keep = 0;  // LinearT: [in_p, out], keep in; GruW: [3H, in_p], keep in
+    int64_t rows = 0, cols = 0,
+            keep = 0;  // LinearT: [in_p, out], keep in; GruW: [3H, in_p], keep in
   };
   ParamSet set_;
   std::vector<Slot> slots_;

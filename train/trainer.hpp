@@ -25,18 +25,19 @@
 namespace casg::train {
 
 struct TrainOptions {
-  int64_t batch = 16;   // windows per step on each rank (the global batch: batch × ranks)
-  int64_t window = 0;   // frames per training window (0: the SEM window / 64 for the generator)
-  int64_t stride = 0;   // between window starts (0: window / 4)
+  int64_t batch = 16;  // windows per step on each rank (the global batch: batch × ranks)
+  int64_t window = 0;  // frames per training window (0: the SEM window / 64 for the generator)
+  int64_t stride = 0;  // between window starts (0: window / 4)
   uint64_t seed = 1;
   // Validation reads at most this many windows, evenly spaced over the validation part (0: all),
   // so that its cost stays a few batches whatever the dataset's size.
   int64_t val_windows = 1024;
-  AdamConfig adam;      // lr, clipping, decay (decay_every 0: one epoch of windows)
+  AdamConfig adam;  // lr, clipping, decay (decay_every 0: one epoch of windows)
   // Stage 1.
-  float beta = 0.25f;          // commitment
-  float text_weight = 1.0f;    // cosine to the CLIP embedding (windows with words, when the cache has them)
-  int64_t dead_after = 50;     // re-seed codes unused this many steps (0: never)
+  float beta = 0.25f;  // commitment
+  float text_weight =
+      1.0f;  // cosine to the CLIP embedding (windows with words, when the cache has them)
+  int64_t dead_after = 50;  // re-seed codes unused this many steps (0: never)
   // Stage 2 (gen_options sets these and the fields above from a named recipe).
   GenRecipe gen;
 };
@@ -52,9 +53,9 @@ class Trainer {
  public:
   virtual ~Trainer() = default;
   virtual const char* stage() const = 0;  // "sem" | "gen"
-  virtual Terms step() = 0;       // one iteration: forward, backward, clip, Adam
-  virtual Terms validate() = 0;   // mean over the validation windows (forward only)
-  virtual Terms extra() { return {}; }  // e.g. codebook usage after the last step
+  virtual Terms step() = 0;               // one iteration: forward, backward, clip, Adam
+  virtual Terms validate() = 0;           // mean over the validation windows (forward only)
+  virtual Terms extra() { return {}; }    // e.g. codebook usage after the last step
   int64_t iteration() const { return iteration_; }
   // Everything needed to continue exactly.
   virtual Checkpoint save_state() = 0;

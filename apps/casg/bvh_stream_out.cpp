@@ -27,12 +27,15 @@ std::string rows_of(const motion::Motion& m) {
 
 }  // namespace
 
-BvhStreamOut::BvhStreamOut(const std::string& out, const motion::Motion& header, int64_t expected_frames)
+BvhStreamOut::BvhStreamOut(const std::string& out, const motion::Motion& header,
+                           int64_t expected_frames)
     : name_(out == "-" ? "stdout" : out), to_stdout_(out == "-"), expected_(expected_frames) {
   patch_ = !to_stdout_ || stdout_seekable();
   check(patch_ || expected_ >= 0,
-        "--out -: stdout is a pipe and the audio's length is unknown (a stream without a declared size), so the "
-        "BVH header's frame count cannot be written before the frames; redirect stdout to a file, or give audio "
+        "--out -: stdout is a pipe and the audio's length is unknown (a stream without a declared "
+        "size), so the "
+        "BVH header's frame count cannot be written before the frames; redirect stdout to a file, "
+        "or give audio "
         "whose header declares its length");
   if (!to_stdout_) file_ = std::make_unique<io::AtomicFile>(out);
   motion::Motion empty = header;
@@ -69,8 +72,9 @@ void BvhStreamOut::write(const motion::Motion& m) {
 
 void BvhStreamOut::finish() {
   if (!patch_) {
-    check(frames_ == expected_, name_ + ": " + std::to_string(frames_) + " frames made where the header announced " +
-                                    std::to_string(expected_) + " (the audio ended before its declared length)");
+    check(frames_ == expected_,
+          name_ + ": " + std::to_string(frames_) + " frames made where the header announced " +
+              std::to_string(expected_) + " (the audio ended before its declared length)");
     return;
   }
   const std::string count = std::to_string(frames_);

@@ -19,7 +19,8 @@ void add_bench_command(CLI::App& app) {
   kernels->add_option("--json", json_path, "Also write the results as a JSON array");
   kernels->add_option("--filter", filter, "Only kernels whose name contains this");
   kernels->add_option("--reps", reps, "Dispatches per submission")->check(CLI::PositiveNumber);
-  kernels->add_option("--rounds", rounds, "Submissions; the best is kept")->check(CLI::PositiveNumber);
+  kernels->add_option("--rounds", rounds, "Submissions; the best is kept")
+      ->check(CLI::PositiveNumber);
   kernels->callback([] {
     std::vector<bench::Case> cases;
     for (auto& c : bench::kernel_cases())

@@ -8,8 +8,8 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
-#include "bench/timing.hpp"
 #include "audio/mel.hpp"
+#include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
 
 namespace casg::cli {
@@ -30,15 +30,23 @@ std::vector<float> test_signal(double sr, double seconds) {
 }  // namespace
 
 void add_bench_audio_command(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("audio", "Mel spectrogram of 60 s of audio on the CPU reference");
+  auto* cmd =
+      bench.add_subcommand("audio", "Mel spectrogram of 60 s of audio on the CPU reference");
   static std::string json_path;
   static int rounds = 5;
   static double seconds = 60;
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
-  cmd->add_option("--rounds", rounds, "Runs per case; the best is kept")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--seconds", seconds, "Audio length")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--rounds", rounds, "Runs per case; the best is kept")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--seconds", seconds, "Audio length")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->callback([] {
-    struct Setting { const char* name; audio::MelParams p; };
+    struct Setting {
+      const char* name;
+      audio::MelParams p;
+    };
     audio::MelParams librosa_default;
     std::vector<Setting> settings{{"casg_16k_nfft800_hop200_80mel", audio::casg_mel_params()},
                                   {"librosa_default_22k_nfft2048_hop512_128mel", librosa_default}};
@@ -49,17 +57,25 @@ void add_bench_audio_command(CLI::App& bench) {
       const std::vector<float> y = test_signal(s.p.sr, seconds);
       const audio::MelPlan plan(s.p);
       audio::RowMatrix frames, power, mel;
-      const double t_frame = best_seconds(rounds, [&] { frames = audio::frame_signal(y.data(), y.size(), s.p); });
-      const double t_stft = best_seconds(rounds, [&] { power = audio::stft_power_cpu(frames, plan.basis, s.p.power); });
+      const double t_frame =
+          best_seconds(rounds, [&] { frames = audio::frame_signal(y.data(), y.size(), s.p); });
+      const double t_stft = best_seconds(
+          rounds, [&] { power = audio::stft_power_cpu(frames, plan.basis, s.p.power); });
       const double t_mel = best_seconds(rounds, [&] { mel = power * plan.filterbank.transpose(); });
-      const double t_total = best_seconds(rounds, [&] { mel = audio::mel_spectrogram_cpu(y, plan); });
+      const double t_total =
+          best_seconds(rounds, [&] { mel = audio::mel_spectrogram_cpu(y, plan); });
       std::printf("%-44s %8lld %10.2f %10.2f %10.2f %10.2f %9.0f\n", s.name, (long long)mel.rows(),
                   t_frame * 1e3, t_stft * 1e3, t_mel * 1e3, t_total * 1e3, seconds / t_total);
-      results.push_back({{"name", std::string("mel_cpu_") + s.name}, {"device", "cpu"},
-                         {"audio_seconds", seconds}, {"frames", mel.rows()},
-                         {"frame_seconds", t_frame}, {"stft_seconds", t_stft},
-                         {"mel_gemm_seconds", t_mel}, {"seconds", t_total},
-                         {"realtime_factor", seconds / t_total}, {"rounds", rounds}});
+      results.push_back({{"name", std::string("mel_cpu_") + s.name},
+                         {"device", "cpu"},
+                         {"audio_seconds", seconds},
+                         {"frames", mel.rows()},
+                         {"frame_seconds", t_frame},
+                         {"stft_seconds", t_stft},
+                         {"mel_gemm_seconds", t_mel},
+                         {"seconds", t_total},
+                         {"realtime_factor", seconds / t_total},
+                         {"rounds", rounds}});
     }
     if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(1) + "\n");
   });

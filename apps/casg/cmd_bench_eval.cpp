@@ -41,25 +41,33 @@ std::vector<float> onset_strength_by_gemm(const std::vector<float>& y) {
 }  // namespace
 
 void add_bench_eval_command(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("eval", "Time casg eval's metrics on a take scored against itself");
+  auto* cmd =
+      bench.add_subcommand("eval", "Time casg eval's metrics on a take scored against itself");
   static std::string json_path, audio_path = "data/zeggs/067_Speech_2_x_1_0.wav",
                                 bvh = "data/zeggs/067_Speech_2_x_1_0.bvh";
   static int rounds = 5;
   cmd->add_option("-f,--audio", audio_path, "Speech")->capture_default_str();
-  cmd->add_option("--bvh", bvh, "Its motion (the reference and the motion under test)")->capture_default_str();
+  cmd->add_option("--bvh", bvh, "Its motion (the reference and the motion under test)")
+      ->capture_default_str();
   cmd->add_option("--json", json_path, "Also write the results as JSON");
-  cmd->add_option("--rounds", rounds, "Runs per case; the best is kept")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--rounds", rounds, "Runs per case; the best is kept")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->callback([] {
-    check(std::filesystem::exists(bvh), bvh + ": cannot open (run from the repository root or pass --bvh)");
+    check(std::filesystem::exists(bvh),
+          bvh + ": cannot open (run from the repository root or pass --bvh)");
     eval::ClipInput clip;
-    const double t_load = best_seconds(1, [&] { clip = eval::load_clip(audio_path, bvh, bvh, ""); });
+    const double t_load =
+        best_seconds(1, [&] { clip = eval::load_clip(audio_path, bvh, bvh, ""); });
     const eval::Track track = eval::track_of(clip.motion);
     const std::vector<int> joints = eval::find_joints(clip.motion.skeleton, {}, bvh);
     const std::vector<double> mean = eval::mean_joint_speeds(track, joints);
-    const std::vector<double> onsets = eval::emage_onsets(clip.audio, clip.motion.frames, clip.motion.fps());
+    const std::vector<double> onsets =
+        eval::emage_onsets(clip.audio, clip.motion.frames, clip.motion.fps());
     const eval::Beat2022Audio beat_onsets = eval::beat2022_onsets(clip.audio);
     const auto all_controls = eval::controls(clip.motion.frames, clip.motion.fps());
-    const std::vector<float> slice = eval::emage_audio_slice(clip.audio, clip.motion.frames, clip.motion.fps());
+    const std::vector<float> slice =
+        eval::emage_audio_slice(clip.audio, clip.motion.frames, clip.motion.fps());
     std::vector<float> env_fft, env_gemm;
 
     struct Case {
@@ -68,36 +76,51 @@ void add_bench_eval_command(CLI::App& bench) {
     };
     const std::vector<Case> cases{
         {"load (wav + 2 bvh + checks)", t_load},
-        {"onset strength, FFT STFT", best_seconds(rounds, [&] { env_fft = eval::emage_onset_strength(slice); })},
-        {"onset strength, DFT-GEMM STFT", best_seconds(rounds, [&] { env_gemm = onset_strength_by_gemm(slice); })},
+        {"onset strength, FFT STFT",
+         best_seconds(rounds, [&] { env_fft = eval::emage_onset_strength(slice); })},
+        {"onset strength, DFT-GEMM STFT",
+         best_seconds(rounds, [&] { env_gemm = onset_strength_by_gemm(slice); })},
         {"forward kinematics", best_seconds(rounds, [&] { eval::track_of(clip.motion); })},
-        {"EMAGE onsets + 9 scores", best_seconds(rounds, [&] {
-           const auto o = eval::emage_onsets(clip.audio, clip.motion.frames, clip.motion.fps());
-           eval::emage_beat_align(track, joints, mean, o);
-           for (const auto& c : all_controls) eval::emage_beat_align(eval::remap(track, c.map), joints, mean, o);
-         })},
-        {"BEAT 2022 onsets + 9 scores", best_seconds(rounds, [&] {
-           const auto a = eval::beat2022_onsets(clip.audio);
-           eval::beat2022_beat_align(clip.motion, a.times);
-           for (const auto& c : all_controls) eval::beat2022_beat_align(eval::remap(clip.motion, c.map), a.times);
-         })},
-        {"FID_k + Div_k", best_seconds(rounds, [&] {
-           Eigen::MatrixXd g = eval::kinetic_windows(track, joints, 120, 15, 0.01), r = g;
-           eval::normalize_by_reference(r, g);
-           eval::frechet_distance(g, r);
-           eval::mean_pairwise_distance(g);
-           eval::mean_pairwise_distance(r);
-         })},
-        {"motion statistics (x2)", best_seconds(rounds, [&] {
-           eval::motion_stats(track, joints, 1);
-           eval::motion_stats(track, joints, 1);
-         })},
+        {"EMAGE onsets + 9 scores",
+         best_seconds(rounds,
+                      [&] {
+                        const auto o =
+                            eval::emage_onsets(clip.audio, clip.motion.frames, clip.motion.fps());
+                        eval::emage_beat_align(track, joints, mean, o);
+                        for (const auto& c : all_controls)
+                          eval::emage_beat_align(eval::remap(track, c.map), joints, mean, o);
+                      })},
+        {"BEAT 2022 onsets + 9 scores",
+         best_seconds(rounds,
+                      [&] {
+                        const auto a = eval::beat2022_onsets(clip.audio);
+                        eval::beat2022_beat_align(clip.motion, a.times);
+                        for (const auto& c : all_controls)
+                          eval::beat2022_beat_align(eval::remap(clip.motion, c.map), a.times);
+                      })},
+        {"FID_k + Div_k", best_seconds(rounds,
+                                       [&] {
+                                         Eigen::MatrixXd g = eval::kinetic_windows(track, joints,
+                                                                                   120, 15, 0.01),
+                                                         r = g;
+                                         eval::normalize_by_reference(r, g);
+                                         eval::frechet_distance(g, r);
+                                         eval::mean_pairwise_distance(g);
+                                         eval::mean_pairwise_distance(r);
+                                       })},
+        {"motion statistics (x2)", best_seconds(rounds,
+                                                [&] {
+                                                  eval::motion_stats(track, joints, 1);
+                                                  eval::motion_stats(track, joints, 1);
+                                                })},
         {"evaluate_clip (all of it)", best_seconds(rounds, [&] { eval::evaluate_clip(clip, {}); })},
     };
     double worst = 0;
-    for (size_t i = 0; i < env_fft.size(); ++i) worst = std::max(worst, double(std::abs(env_fft[i] - env_gemm[i])));
-    std::printf("%s + %s: %.1f s, %d frames, scored against itself; cpu, %d thread(s)\n", audio_path.c_str(),
-                bvh.c_str(), clip.motion.duration(), clip.motion.frames, cpu_threads());
+    for (size_t i = 0; i < env_fft.size(); ++i)
+      worst = std::max(worst, double(std::abs(env_fft[i] - env_gemm[i])));
+    std::printf("%s + %s: %.1f s, %d frames, scored against itself; cpu, %d thread(s)\n",
+                audio_path.c_str(), bvh.c_str(), clip.motion.duration(), clip.motion.frames,
+                cpu_threads());
     nlohmann::json results = nlohmann::json::array();
     for (const Case& c : cases) {
       std::printf("  %-32s %9.1f ms\n", c.name, c.seconds * 1e3);

@@ -11,8 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/casg/commands.hpp"
-#include "core/error.hpp"
 #include "bench/synthetic_skeleton.hpp"
+#include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
@@ -42,12 +42,14 @@ std::vector<int> parse_list(const std::string& s) {
 }  // namespace
 
 void add_bench_generate_command(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("generate", "Time the whole generation on Vulkan and on the CPU backend");
+  auto* cmd = bench.add_subcommand("generate",
+                                   "Time the whole generation on Vulkan and on the CPU backend");
   static std::string preset = "casg-base", batches = "1,8,64", json_path, backends = "vulkan,cpu",
                      weights = "f32";
   static int frames = 300;
   static bool no_sem = false;
-  cmd->add_option("--preset", preset, "casg-base | casg-small")->check(CLI::IsMember({"casg-small", "casg-base"}));
+  cmd->add_option("--preset", preset, "casg-base | casg-small")
+      ->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--batch", batches, "Comma-separated batch sizes");
   cmd->add_option("--frames", frames, "Frames generated per item")->check(CLI::PositiveNumber);
   cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu");
@@ -61,7 +63,8 @@ void add_bench_generate_command(CLI::App& bench) {
     model::ModelConfig c = model::preset_config(preset);
     const motion::Motion sk = synthetic_skeleton(c.joints, 64, 1);
     model::CasgModel cm = model::init_model(c, sk, 1);
-    const int quantized = model::quantize_params(cm.params, parse_weight_format(weights, "--weights"));
+    const int quantized =
+        model::quantize_params(cm.params, parse_weight_format(weights, "--weights"));
     if (quantized) std::printf("weights: %s (%d matrices)\n", weights.c_str(), quantized);
     const std::vector<int> bs = parse_list(batches);
     // The frame loop reads the generator's weights (its cell-state encoder runs once) in their
@@ -69,14 +72,15 @@ void add_bench_generate_command(CLI::App& bench) {
     double bytes_per_frame = 0;
     for (const auto& [name, p] : cm.params)
       if (name.rfind("generator.", 0) == 0 && name.rfind("generator.cell", 0) != 0)
-        bytes_per_frame += p.quantized ? 4.0 * double(p.quantized->words.size() + p.quantized->scales.size())
-                                       : 4.0 * double(p.data.size());
+        bytes_per_frame +=
+            p.quantized ? 4.0 * double(p.quantized->words.size() + p.quantized->scales.size())
+                        : 4.0 * double(p.data.size());
     std::mt19937 rng(7);
     std::normal_distribution<float> noise(0.0f, 0.1f);
     const size_t samples = size_t(std::llround(frames * c.sample_rate / c.fps));
     nlohmann::json results = nlohmann::json::array();
-    std::printf("%-10s %6s %-7s %8s %12s %10s %10s %12s\n", "preset", "batch", "backend", "frames", "ms",
-                "frames/s", "realtime", "weights GB/s");
+    std::printf("%-10s %6s %-7s %8s %12s %10s %10s %12s\n", "preset", "batch", "backend", "frames",
+                "ms", "frames/s", "realtime", "weights GB/s");
     for (const std::string backend : {"vulkan", "cpu"}) {
       if (backends.find(backend) == std::string::npos) continue;
       Context ctx = backend == "cpu" ? Context::cpu() : Context::vulkan();
@@ -92,23 +96,26 @@ void add_bench_generate_command(CLI::App& bench) {
           in[b].style = &sk;
           in[b].name = "random";
           warm[b] = in[b];
-          warm[b].samples.resize(std::min<size_t>(samples, size_t(c.sample_rate)));  // 1 s: pipelines, allocations
+          warm[b].samples.resize(
+              std::min<size_t>(samples, size_t(c.sample_rate)));  // 1 s: pipelines, allocations
         }
         model::generate(ctx, pm, warm, opt);
         const auto t0 = std::chrono::steady_clock::now();
         const auto out = model::generate(ctx, pm, in, opt);
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const double fps = double(B) * out[0].frames / s;
         const double rt = fps / c.fps;
         const double gbs = bytes_per_frame * out[0].frames / s / 1e9;
-        std::printf("%-10s %6d %-7s %8lld %12.1f %10.1f %10.2f %12.2f\n", preset.c_str(), B, backend.c_str(),
-                    (long long)out[0].frames, s * 1000, fps, rt, gbs);
+        std::printf("%-10s %6d %-7s %8lld %12.1f %10.1f %10.2f %12.2f\n", preset.c_str(), B,
+                    backend.c_str(), (long long)out[0].frames, s * 1000, fps, rt, gbs);
         std::fflush(stdout);
         nlohmann::json r;
         r["preset"] = preset;
         r["batch"] = B;
         r["backend"] = backend;
-        r["device"] = backend == "cpu" ? std::string("cpu (Eigen reference)") : ctx.device().info().name;
+        r["device"] =
+            backend == "cpu" ? std::string("cpu (Eigen reference)") : ctx.device().info().name;
         r["frames"] = out[0].frames;
         r["seconds"] = s;
         r["frames_per_s"] = fps;

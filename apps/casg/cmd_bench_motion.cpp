@@ -17,29 +17,42 @@ namespace casg::cli {
 using bench::best_seconds;
 
 void add_bench_motion_command(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("motion", "Read + encode a BVH (default: the bundled ZEGGS sample)");
+  auto* cmd =
+      bench.add_subcommand("motion", "Read + encode a BVH (default: the bundled ZEGGS sample)");
   static std::string json_path, bvh = "data/zeggs/067_Speech_2_x_1_0.bvh";
   static int rounds = 5;
   cmd->add_option("--bvh", bvh, "BVH to time")->capture_default_str();
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
-  cmd->add_option("--rounds", rounds, "Runs per step; the best is kept")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--rounds", rounds, "Runs per step; the best is kept")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->callback([] {
-    check(std::filesystem::exists(bvh), bvh + ": cannot open (run from the repository root or pass --bvh)");
+    check(std::filesystem::exists(bvh),
+          bvh + ": cannot open (run from the repository root or pass --bvh)");
     motion::Motion m;
     motion::FeatureClip clip;
     const double t_read = best_seconds(rounds, [&] { m = motion::read_bvh(bvh); });
     const double t_encode = best_seconds(rounds, [&] { clip = motion::encode_features(m); });
-    const double t_both = best_seconds(rounds, [&] { clip = motion::encode_features(motion::read_bvh(bvh)); });
-    std::printf("%-28s %7s %7s %9s %9s %9s %9s\n", "case (cpu, 1 thread)", "frames", "dims", "read ms",
-                "encode ms", "total ms", "x rt");
-    std::printf("%-28s %7d %7d %9.2f %9.2f %9.2f %9.0f\n", std::filesystem::path(bvh).filename().c_str(),
-                m.frames, clip.layout.dims, t_read * 1e3, t_encode * 1e3, t_both * 1e3,
-                m.duration() / t_both);
-    const nlohmann::json results = nlohmann::json::array(
-        {{{"name", "motion_read_encode"}, {"device", "cpu"}, {"bvh", bvh}, {"frames", m.frames},
-          {"joints", m.skeleton.size()}, {"dims", clip.layout.dims}, {"motion_seconds", m.duration()},
-          {"read_seconds", t_read}, {"encode_seconds", t_encode}, {"seconds", t_both},
-          {"realtime_factor", m.duration() / t_both}, {"rounds", rounds}}});
+    const double t_both =
+        best_seconds(rounds, [&] { clip = motion::encode_features(motion::read_bvh(bvh)); });
+    std::printf("%-28s %7s %7s %9s %9s %9s %9s\n", "case (cpu, 1 thread)", "frames", "dims",
+                "read ms", "encode ms", "total ms", "x rt");
+    std::printf("%-28s %7d %7d %9.2f %9.2f %9.2f %9.0f\n",
+                std::filesystem::path(bvh).filename().c_str(), m.frames, clip.layout.dims,
+                t_read * 1e3, t_encode * 1e3, t_both * 1e3, m.duration() / t_both);
+    const nlohmann::json results =
+        nlohmann::json::array({{{"name", "motion_read_encode"},
+                                {"device", "cpu"},
+                                {"bvh", bvh},
+                                {"frames", m.frames},
+                                {"joints", m.skeleton.size()},
+                                {"dims", clip.layout.dims},
+                                {"motion_seconds", m.duration()},
+                                {"read_seconds", t_read},
+                                {"encode_seconds", t_encode},
+                                {"seconds", t_both},
+                                {"realtime_factor", m.duration() / t_both},
+                                {"rounds", rounds}}});
     if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(1) + "\n");
   });
 }

@@ -67,55 +67,69 @@ std::vector<std::string> split(const std::string& s) {
 }  // namespace
 
 void add_bench_train_command(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("train", "Time one training iteration on Vulkan and on the CPU backend");
-  static std::string presets = "casg-small,casg-base", stage = "both", json_path, backends = "vulkan,cpu",
-                     rollout = "free", recipes = "casg";
+  auto* cmd =
+      bench.add_subcommand("train", "Time one training iteration on Vulkan and on the CPU backend");
+  static std::string presets = "casg-small,casg-base", stage = "both", json_path,
+                     backends = "vulkan,cpu", rollout = "free", recipes = "casg";
   static int batch = 32, frames = 128, rounds = 2;
   cmd->add_option("--preset", presets, "Comma-separated: casg-small, casg-base");
   cmd->add_option("--batch", batch, "Windows per batch")->check(CLI::PositiveNumber);
-  cmd->add_option("--frames", frames, "Frames per generator window (the SEM's is sem.window)")->check(CLI::Range(3, 1024));
-  cmd->add_option("--stage", stage, "gen | sem | both")->check(CLI::IsMember({"gen", "sem", "both"}));
-  cmd->add_option("--rounds", rounds, "Timed iterations after one warm-up; the best is kept")->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", frames, "Frames per generator window (the SEM's is sem.window)")
+      ->check(CLI::Range(3, 1024));
+  cmd->add_option("--stage", stage, "gen | sem | both")
+      ->check(CLI::IsMember({"gen", "sem", "both"}));
+  cmd->add_option("--rounds", rounds, "Timed iterations after one warm-up; the best is kept")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu");
   cmd->add_option("--rollout", rollout, "free | teacher: the generator's rollout")
       ->check(CLI::IsMember({"free", "teacher"}));
-  cmd->add_option("--recipe", recipes, "Comma-separated `train gen` recipes: casg, zeggs, paper (their losses "
-                 "and optimiser; batch, frames and rollout from here)");
+  cmd->add_option("--recipe", recipes,
+                  "Comma-separated `train gen` recipes: casg, zeggs, paper (their losses "
+                  "and optimiser; batch, frames and rollout from here)");
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->callback([] {
     nlohmann::json results = nlohmann::json::array();
-    std::printf("%-10s %-5s %-6s %-7s %-8s %6s %7s %12s %10s %11s %8s\n", "preset", "stage", "recipe", "backend",
-                "rollout", "batch", "frames", "ms/iter", "frames/s", "dispatches", "submits");
+    std::printf("%-10s %-5s %-6s %-7s %-8s %6s %7s %12s %10s %11s %8s\n", "preset", "stage",
+                "recipe", "backend", "rollout", "batch", "frames", "ms/iter", "frames/s",
+                "dispatches", "submits");
     for (const std::string& preset : split(presets)) {
       model::ModelConfig c = model::preset_config(preset);
       const model::CasgModel init = model::init_model(c, synthetic_skeleton(c.joints, 64, 1), 1);
       // Enough windows for a batch without repeats at stride window / 4.
-      const train::Cache cache = synthetic_cache(c, 2, (int64_t(batch) / 2 + 1) * frames / 4 + frames);
+      const train::Cache cache =
+          synthetic_cache(c, 2, (int64_t(batch) / 2 + 1) * frames / 4 + frames);
       for (const std::string st : {"gen", "sem"}) {
         if (stage != "both" && stage != st) continue;
         const int64_t T = st == "gen" ? frames : c.sem_window;
-        const std::vector<std::string> stage_recipes = st == "gen" ? split(recipes) : std::vector<std::string>{"-"};
+        const std::vector<std::string> stage_recipes =
+            st == "gen" ? split(recipes) : std::vector<std::string>{"-"};
         for (const std::string& recipe : stage_recipes)
           for (const std::string backend : {"vulkan", "cpu"}) {
             if (backends.find(backend) == std::string::npos) continue;
             Context ctx = backend == "cpu" ? Context::cpu() : Context::vulkan();
             model::CasgModel m = init;
             train::TrainOptions o;
-            if (st == "gen") o = train::gen_options(recipe);
-            else o.adam.clip_norm = 1.0f;
+            if (st == "gen")
+              o = train::gen_options(recipe);
+            else
+              o.adam.clip_norm = 1.0f;
             o.gen.teacher_forcing = rollout == "teacher";
             o.gen.teacher_forcing_for = 0;
             o.batch = batch;
             o.window = st == "gen" ? frames : 0;
-            auto t = st == "gen" ? train::make_gen_trainer(ctx, m, cache, o) : train::make_sem_trainer(ctx, m, cache, o);
+            auto t = st == "gen" ? train::make_gen_trainer(ctx, m, cache, o)
+                                 : train::make_sem_trainer(ctx, m, cache, o);
             t->step();  // warm-up: pipelines, allocations
             const size_t d0 = ctx.dispatched(), s0 = ctx.submitted();
             const double s = bench::best_seconds(rounds, [&] { t->step(); });
-            const double dispatches = double(ctx.dispatched() - d0) / rounds, submits = double(ctx.submitted() - s0) / rounds;
+            const double dispatches = double(ctx.dispatched() - d0) / rounds,
+                         submits = double(ctx.submitted() - s0) / rounds;
             const double fps = double(batch) * double(T) / s;
             const std::string ro = st == "gen" ? rollout : "-";
-            std::printf("%-10s %-5s %-6s %-7s %-8s %6d %7lld %12.1f %10.0f %11s %8s\n", preset.c_str(), st.c_str(),
-                        recipe.c_str(), backend.c_str(), ro.c_str(), batch, (long long)T, s * 1000, fps, ctx.is_cpu() ? "-" : std::to_string(int64_t(dispatches)).c_str(),
+            std::printf("%-10s %-5s %-6s %-7s %-8s %6d %7lld %12.1f %10.0f %11s %8s\n",
+                        preset.c_str(), st.c_str(), recipe.c_str(), backend.c_str(), ro.c_str(),
+                        batch, (long long)T, s * 1000, fps,
+                        ctx.is_cpu() ? "-" : std::to_string(int64_t(dispatches)).c_str(),
                         ctx.is_cpu() ? "-" : std::to_string(int64_t(submits)).c_str());
             std::fflush(stdout);
             nlohmann::json r;
@@ -125,7 +139,8 @@ void add_bench_train_command(CLI::App& bench) {
             r["batch"] = batch;
             r["frames"] = T;
             r["backend"] = backend;
-            r["device"] = ctx.is_cpu() ? std::string("cpu (Eigen reference)") : ctx.device().info().name;
+            r["device"] =
+                ctx.is_cpu() ? std::string("cpu (Eigen reference)") : ctx.device().info().name;
             r["ms"] = s * 1000;
             r["frames_per_s"] = fps;
             r["rounds"] = rounds;

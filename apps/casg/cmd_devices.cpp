@@ -20,16 +20,18 @@ void add_devices_command(CLI::App& app) {
     for (const auto& d : devices) {
       std::printf("%u: %s [%s] Vulkan %u.%u\n", d.index, d.name.c_str(), d.type.c_str(),
                   VK_API_VERSION_MAJOR(d.api_version), VK_API_VERSION_MINOR(d.api_version));
-      std::printf("   shared memory %u KiB, subgroup %u (%u to %u%s), max workgroup %u invocations\n",
-                  d.shared_memory_bytes / 1024, d.subgroup_size, d.subgroup_min, d.subgroup_max,
-                  d.subgroup_size_control ? ", size control" : "", d.max_workgroup_invocations);
+      std::printf(
+          "   shared memory %u KiB, subgroup %u (%u to %u%s), max workgroup %u invocations\n",
+          d.shared_memory_bytes / 1024, d.subgroup_size, d.subgroup_min, d.subgroup_max,
+          d.subgroup_size_control ? ", size control" : "", d.max_workgroup_invocations);
       std::printf("   fp16 %s, int8 %s, max allocation %llu MiB, max storage buffer %llu MiB\n",
                   d.fp16 ? "yes" : "no", d.int8 ? "yes" : "no",
                   static_cast<unsigned long long>(d.max_allocation_bytes >> 20),
                   static_cast<unsigned long long>(d.max_storage_buffer_range >> 20));
-      std::printf("   memory: %s\n", d.memory_path == vk::MemoryPath::mapped
-                                         ? "mapped (host-visible device-local)"
-                                         : "staging (device-local, copies through staging buffers)");
+      std::printf("   memory: %s\n",
+                  d.memory_path == vk::MemoryPath::mapped
+                      ? "mapped (host-visible device-local)"
+                      : "staging (device-local, copies through staging buffers)");
       for (size_t h = 0; h < d.heaps.size(); ++h)
         std::printf("   heap %zu: %llu MiB%s\n", h,
                     static_cast<unsigned long long>(d.heaps[h].bytes >> 20),

@@ -45,7 +45,8 @@ std::vector<ListEntry> read_eval_list(const std::string& path) {
     check(w.size() == 2 || w.size() == 3,
           path + ":" + std::to_string(n) + ": expected '<audio> <motion.bvh> [reference.bvh]'");
     out.push_back({w[0], w[1], w.size() == 3 ? w[2] : ""});
-    for (const std::string& file : {w[0], w[1], out.back().reference}) io::declare_input(file);  // not --json's
+    for (const std::string& file : {w[0], w[1], out.back().reference})
+      io::declare_input(file);  // not --json's
   }
   check(!out.empty(), path + ": no clips listed");
   return out;
@@ -59,22 +60,26 @@ Eigen::MatrixXd read_features(const std::string& path) {
   for (Eigen::Index i = 0; i < m.rows(); ++i)
     for (Eigen::Index j = 0; j < m.cols(); ++j) {
       const float v = a.data[size_t(i * m.cols() + j)];
-      check(std::isfinite(v), path + ": row " + std::to_string(i) + " holds a value that is not finite");
+      check(std::isfinite(v),
+            path + ": row " + std::to_string(i) + " holds a value that is not finite");
       m(i, j) = v;
     }
   return m;
 }
 
 void add_frechet_command(CLI::App& eval) {
-  auto* cmd = eval.add_subcommand("frechet", "Fréchet distance between the Gaussian fits of two [n, d] feature sets (.npy)");
+  auto* cmd = eval.add_subcommand(
+      "frechet", "Fréchet distance between the Gaussian fits of two [n, d] feature sets (.npy)");
   static std::string a, b;
-  cmd->add_option("A", a, "First feature set, float32/float64 .npy [samples, features]")->required();
+  cmd->add_option("A", a, "First feature set, float32/float64 .npy [samples, features]")
+      ->required();
   cmd->add_option("B", b, "Second feature set")->required();
   cmd->callback([] {
     const Eigen::MatrixXd x = read_features(a), y = read_features(b);
-    check(x.cols() == y.cols(), b + ": " + std::to_string(y.cols()) + " features where " + a + " has " +
-                                    std::to_string(x.cols()));
-    std::printf("%.9g\n", eval::frechet_distance(eval::fit_gaussian(x, a), eval::fit_gaussian(y, b)));
+    check(x.cols() == y.cols(), b + ": " + std::to_string(y.cols()) + " features where " + a +
+                                    " has " + std::to_string(x.cols()));
+    std::printf("%.9g\n",
+                eval::frechet_distance(eval::fit_gaussian(x, a), eval::fit_gaussian(y, b)));
   });
 }
 
@@ -88,33 +93,44 @@ double unit_to_cm(const std::string& unit) {
 }
 
 void add_eval_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "eval", "Score generated motion against its speech: BeatAlign (EMAGE, BEAT) with controls, FID_k, FGD, motion statistics");
+  auto* cmd = app.add_subcommand("eval",
+                                 "Score generated motion against its speech: BeatAlign (EMAGE, "
+                                 "BEAT) with controls, FID_k, FGD, motion statistics");
   cmd->require_subcommand(0, 1);
   add_threads_option(*cmd);
-  static std::string audio, motion, reference, list, json_out, plot_out, segment, joints, plot_joints,
-      unit = "cm", baseline, extractor_dir, device = "vulkan";
+  static std::string audio, motion, reference, list, json_out, plot_out, segment, joints,
+      plot_joints, unit = "cm", baseline, extractor_dir, device = "vulkan";
   static double delay = 2, block = 4;
   static int boundaries = 0;
   static uint64_t seed = 1;
   cmd->add_option("-f,--audio", audio, "Speech (any rate; resampled to 16 kHz)");
   cmd->add_option("--motion", motion, "Motion to score (BVH)");
   cmd->add_option("--reference", reference, "The recorded motion of the same speech (BVH)");
-  cmd->add_option("--list", list, "File of '<audio> <motion.bvh> [reference.bvh]' lines: per-clip rows and the mean");
+  cmd->add_option(
+      "--list", list,
+      "File of '<audio> <motion.bvh> [reference.bvh]' lines: per-clip rows and the mean");
   cmd->add_option("--json", json_out, "Write every number as JSON");
-  cmd->add_option("--plot", plot_out, "PNG of the onset strength, onsets and two joints' motion beats");
-  cmd->add_option("--segment", segment, "START:END seconds: score only this part (e.g. a held-out part)");
-  cmd->add_option("--joints", joints, "Comma-separated joint names to score (default: the upper body)");
-  cmd->add_option("--plot-joints", plot_joints, "Two scored joints for --plot (default: the hands)");
+  cmd->add_option("--plot", plot_out,
+                  "PNG of the onset strength, onsets and two joints' motion beats");
+  cmd->add_option("--segment", segment,
+                  "START:END seconds: score only this part (e.g. a held-out part)");
+  cmd->add_option("--joints", joints,
+                  "Comma-separated joint names to score (default: the upper body)");
+  cmd->add_option("--plot-joints", plot_joints,
+                  "Two scored joints for --plot (default: the hands)");
   cmd->add_option("--unit", unit, "Length unit of the BVHs: cm (default), m or mm");
-  cmd->add_option("--extractor", extractor_dir, "FGD: a motion extractor from `casg eval train-extractor`");
+  cmd->add_option("--extractor", extractor_dir,
+                  "FGD: a motion extractor from `casg eval train-extractor`");
   cmd->add_option("--device", device, "Where the extractor runs: vulkan (default) or cpu");
-  cmd->add_option("--baseline", baseline, "Score a motion made from --reference: mean-pose, reference-delayed, random-clip");
+  cmd->add_option(
+      "--baseline", baseline,
+      "Score a motion made from --reference: mean-pose, reference-delayed, random-clip");
   cmd->add_option("--delay", delay, "reference-delayed: seconds (default 2)");
   cmd->add_option("--block", block, "random-clip: seconds per shuffled piece (default 4)");
   cmd->add_option("--seed", seed, "random-clip: shuffle seed");
-  cmd->add_option("--boundaries", boundaries,
-                  "Frames: also report the acceleration at multiples of N over elsewhere (SEM windows)")
+  cmd->add_option(
+         "--boundaries", boundaries,
+         "Frames: also report the acceleration at multiples of N over elsewhere (SEM windows)")
       ->check(CLI::Range(2, 100000));
   add_frechet_command(*cmd);
   add_eval_train_extractor_command(*cmd);
@@ -130,7 +146,8 @@ void add_eval_command(CLI::App& app) {
     std::optional<eval::Extractor> extractor;
     std::optional<Context> ctx;
     if (!extractor_dir.empty()) {
-      check(device == "vulkan" || device == "cpu", "--device '" + device + "': expected vulkan or cpu");
+      check(device == "vulkan" || device == "cpu",
+            "--device '" + device + "': expected vulkan or cpu");
       extractor = eval::load_extractor(extractor_dir);
       ctx = device == "cpu" ? Context::cpu() : Context::vulkan();
       o.embed = [&](const motion::Motion& m, int first, int end, const std::string& source) {
@@ -139,18 +156,22 @@ void add_eval_command(CLI::App& app) {
     }
     std::vector<eval::ClipResult> results;
     if (!list.empty()) {
-      check(audio.empty() && motion.empty() && baseline.empty(), "eval: give either --list or --audio/--motion");
+      check(audio.empty() && motion.empty() && baseline.empty(),
+            "eval: give either --list or --audio/--motion");
       check(plot_out.empty(), "eval: --plot draws one clip; leave it out with --list");
       const std::vector<ListEntry> entries = read_eval_list(list);
       io::check_run_files({}, {json_out});  // again, now that the listed files are inputs too
-      io::Progress progress(io::ProgressOptions{.label = "eval", .total = int64_t(entries.size()), .unit = "clips"});
+      io::Progress progress(
+          io::ProgressOptions{.label = "eval", .total = int64_t(entries.size()), .unit = "clips"});
       for (const auto& e : entries) {
-        results.push_back(eval::evaluate_clip(eval::load_clip(e.audio, e.motion, e.reference, segment), o));
+        results.push_back(
+            eval::evaluate_clip(eval::load_clip(e.audio, e.motion, e.reference, segment), o));
         progress.update(int64_t(results.size()), e.motion);
       }
       progress.finish(int64_t(results.size()));
     } else {
-      check(!audio.empty(), "eval: give --audio A.wav with --motion G.bvh (or --baseline), or --list FILE");
+      check(!audio.empty(),
+            "eval: give --audio A.wav with --motion G.bvh (or --baseline), or --list FILE");
       eval::ClipInput clip;
       if (!baseline.empty()) {
         check(motion.empty(), "eval: --baseline makes the motion; leave --motion out");

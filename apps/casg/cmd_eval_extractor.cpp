@@ -10,18 +10,25 @@
 namespace casg::cli {
 
 void add_eval_train_extractor_command(CLI::App& eval) {
-  auto* cmd = eval.add_subcommand("train-extractor",
-                                  "Train FGD's motion feature extractor (BEAT's autoencoder) on a cache's motion");
+  auto* cmd = eval.add_subcommand(
+      "train-extractor",
+      "Train FGD's motion feature extractor (BEAT's autoencoder) on a cache's motion");
   add_threads_option(*cmd);
   static std::string cache, out, features = "root+rotations";
   static eval::ExtractorTrainOptions o;
   static bool quiet = false;
-  cmd->add_option("--cache", cache, "Cache from `casg data prepare` (its training and validation windows)")->required();
-  cmd->add_option("-o,--out", out, "Extractor directory to write (a new one; an old extractor only with --overwrite)")
+  cmd->add_option("--cache", cache,
+                  "Cache from `casg data prepare` (its training and validation windows)")
       ->required();
-  cmd->add_flag("--overwrite", o.overwrite, "Replace the extractor already at --out (never anything else)");
+  cmd->add_option(
+         "-o,--out", out,
+         "Extractor directory to write (a new one; an old extractor only with --overwrite)")
+      ->required();
+  cmd->add_flag("--overwrite", o.overwrite,
+                "Replace the extractor already at --out (never anything else)");
   cmd->add_option("--iterations", o.iterations,
-                  "Stop after N iterations (default " + std::to_string(eval::ExtractorTrainOptions::default_iterations) +
+                  "Stop after N iterations (default " +
+                      std::to_string(eval::ExtractorTrainOptions::default_iterations) +
                       " unless --minutes)");
   cmd->add_option("--minutes", o.minutes, "Stop after M minutes");
   cmd->add_option("--batch", o.batch, "Windows per batch");
@@ -32,7 +39,8 @@ void add_eval_train_extractor_command(CLI::App& eval) {
       ->check(CLI::IsMember({"root+rotations", "encoder"}));
   cmd->add_option("--window", o.config.window, "Frames per window (BEAT: 34)");
   cmd->add_option("--stride", o.config.stride, "Frames between windows (BEAT: 10)");
-  cmd->add_option("--channels", o.config.channels, "Encoder width C: convs C, 2C, 2C, C (BEAT: 300)");
+  cmd->add_option("--channels", o.config.channels,
+                  "Encoder width C: convs C, 2C, 2C, C (BEAT: 300)");
   cmd->add_option("--latent", o.config.latent, "Embedding width (BEAT: 300)");
   cmd->add_option("--decoder-channels", o.config.decoder_channels,
                   "The decoder's first feature map is [this, window] (BEAT: 37)");
@@ -43,9 +51,11 @@ void add_eval_train_extractor_command(CLI::App& eval) {
     o.verbose = !quiet;
     const eval::ExtractorTrainReport r = eval::train_extractor(cache, out, o);
     char val[64] = "no validation windows";
-    if (std::isfinite(r.val_loss)) std::snprintf(val, sizeof val, "validation loss %.5g", r.val_loss);
-    std::printf("%s: %lld iterations in %.1f s, training loss %.5g, %s; log %s/train-extractor.jsonl\n", out.c_str(),
-                (long long)r.iterations, r.seconds, r.train_loss, val, out.c_str());
+    if (std::isfinite(r.val_loss))
+      std::snprintf(val, sizeof val, "validation loss %.5g", r.val_loss);
+    std::printf(
+        "%s: %lld iterations in %.1f s, training loss %.5g, %s; log %s/train-extractor.jsonl\n",
+        out.c_str(), (long long)r.iterations, r.seconds, r.train_loss, val, out.c_str());
   });
 }
 

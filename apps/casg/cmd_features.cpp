@@ -73,7 +73,8 @@ void add_features_commands(CLI::App& app) {
   static audio::MelParams p;
   static double sr = 0, lufs = NAN, top_db = 80;
   static bool htk = false, db = false, no_center = false;
-  mel->add_option("-f,--audio", audio_path, "Input audio (WAV, FLAC, OGG, MP3 if supported)")->required();
+  mel->add_option("-f,--audio", audio_path, "Input audio (WAV, FLAC, OGG, MP3 if supported)")
+      ->required();
   mel->add_option("-o,--out", out_path, "Output .npy")->required();
   mel->add_option("--sr", sr, "Resample to this rate first (default: the file's rate)");
   mel->add_option("--n-fft", p.n_fft, "FFT size, any integer >= 2")->capture_default_str();
@@ -83,17 +84,22 @@ void add_features_commands(CLI::App& app) {
   mel->add_option("--fmin", p.fmin, "Lowest band edge, Hz")->capture_default_str();
   mel->add_option("--fmax", p.fmax, "Highest band edge, Hz (default sr/2)");
   mel->add_flag("--htk", htk, "HTK mel scale instead of Slaney's");
-  mel->add_option("--norm", norm, "Filter normalisation")->check(CLI::IsMember({"slaney", "none"}))->capture_default_str();
+  mel->add_option("--norm", norm, "Filter normalisation")
+      ->check(CLI::IsMember({"slaney", "none"}))
+      ->capture_default_str();
   mel->add_option("--power", p.power, "Exponent of the magnitude (1 or 2)")->capture_default_str();
   mel->add_flag("--no-center", no_center, "Frames start at sample 0 instead of being centred");
   mel->add_option("--pad-mode", pad_mode, "Padding for centred frames")
-      ->check(CLI::IsMember({"constant", "reflect", "edge"}))->capture_default_str();
+      ->check(CLI::IsMember({"constant", "reflect", "edge"}))
+      ->capture_default_str();
   mel->add_flag("--db", db, "Convert with power_to_db (ref 1, amin 1e-10)");
-  mel->add_option("--top-db", top_db, "With --db: floor at max - top_db (negative: none)")->capture_default_str();
+  mel->add_option("--top-db", top_db, "With --db: floor at max - top_db (negative: none)")
+      ->capture_default_str();
   mel->add_option("--lufs", lufs, "Normalise loudness to this many LUFS first (ZeroEGGS: -20)");
   static std::string mel_device = "vulkan";
   mel->add_option("--device", mel_device, "Where the STFT runs")
-      ->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
+      ->check(CLI::IsMember({"vulkan", "cpu"}))
+      ->capture_default_str();
   mel->callback([] {
     io::check_run_files({audio_path}, {out_path});
     const io::Audio a = prepare_audio(audio_path, sr, lufs);
@@ -103,7 +109,8 @@ void add_features_commands(CLI::App& app) {
     q.norm = norm == "slaney" ? audio::MelNorm::Slaney : audio::MelNorm::None;
     q.center = !no_center;
     q.pad_mode = pad_mode == "reflect" ? audio::PadMode::Reflect
-                 : pad_mode == "edge"  ? audio::PadMode::Edge : audio::PadMode::Constant;
+                 : pad_mode == "edge"  ? audio::PadMode::Edge
+                                       : audio::PadMode::Constant;
     Context ctx = make_context(mel_device);
     const audio::RowMatrix m = audio::mel_spectrogram_host(ctx, a.samples, q, db, top_db);
     io::write_npy(out_path, {m.rows(), m.cols()}, m.data());
@@ -112,9 +119,14 @@ void add_features_commands(CLI::App& app) {
   });
 
   // ---- onsets ----
-  auto* onsets = features->add_subcommand("onsets", "Onset envelope and onsets (librosa.onset) -> JSON");
+  auto* onsets =
+      features->add_subcommand("onsets", "Onset envelope and onsets (librosa.onset) -> JSON");
   static std::string o_audio, o_out;
-  static audio::OnsetParams op = [] { audio::OnsetParams d; d.sr = 16000; return d; }();
+  static audio::OnsetParams op = [] {
+    audio::OnsetParams d;
+    d.sr = 16000;
+    return d;
+  }();
   onsets->add_option("-f,--audio", o_audio, "Input audio")->required();
   onsets->add_option("-o,--out", o_out, "Output .json")->required();
   onsets->add_option("--sr", op.sr, "Resample to this rate first")->capture_default_str();
@@ -142,15 +154,26 @@ void add_features_commands(CLI::App& app) {
   static std::string w_model, w_audio, w_out, w_device = "vulkan";
   static int w_layer = -1;
   static model::WavLMWindowing w_win;
-  wavlm->add_option("-m,--model", w_model, "Directory with config.json and model.safetensors or pytorch_model.bin")->required();
-  wavlm->add_option("-f,--audio", w_audio, "Input audio (resampled to the model's 16 kHz)")->required();
+  wavlm
+      ->add_option("-m,--model", w_model,
+                   "Directory with config.json and model.safetensors or pytorch_model.bin")
+      ->required();
+  wavlm->add_option("-f,--audio", w_audio, "Input audio (resampled to the model's 16 kHz)")
+      ->required();
   wavlm->add_option("-o,--out", w_out, "Output .npy")->required();
-  wavlm->add_option("--layer", w_layer, "Hidden state 0..layers (0: encoder input; default: the last)");
-  wavlm->add_option("--device", w_device, "Where it runs")->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
+  wavlm->add_option("--layer", w_layer,
+                    "Hidden state 0..layers (0: encoder input; default: the last)");
+  wavlm->add_option("--device", w_device, "Where it runs")
+      ->check(CLI::IsMember({"vulkan", "cpu"}))
+      ->capture_default_str();
   wavlm->add_option("--window", w_win.window_seconds, "Seconds of audio per window (long audio)")
-      ->check(CLI::Range(0.1, 30.0))->capture_default_str();
-  wavlm->add_option("--overlap", w_win.overlap_seconds, "Seconds of extra context on each side of a window")
-      ->check(CLI::Range(0.0, 30.0))->capture_default_str();
+      ->check(CLI::Range(0.1, 30.0))
+      ->capture_default_str();
+  wavlm
+      ->add_option("--overlap", w_win.overlap_seconds,
+                   "Seconds of extra context on each side of a window")
+      ->check(CLI::Range(0.0, 30.0))
+      ->capture_default_str();
   wavlm->callback([] {
     io::check_run_files({w_audio}, {w_out});
     Context ctx = make_context(w_device);
@@ -169,13 +192,18 @@ void add_features_commands(CLI::App& app) {
       "clip", "CLIP text embedding (HF model directory) -> float32 .npy [dim]");
   static std::string c_model, c_text, c_ids, c_out, c_device = "vulkan";
   static bool c_normalize = false;
-  clip->add_option("-m,--model", c_model, "Directory with config.json, weights, vocab.json + merges.txt")->required();
+  clip->add_option("-m,--model", c_model,
+                   "Directory with config.json, weights, vocab.json + merges.txt")
+      ->required();
   auto* text_opt = clip->add_option("--text", c_text, "Text to embed");
-  auto* ids_opt = clip->add_option("--ids", c_ids, "Token ids instead of text, e.g. \"49406 320 49407\"");
+  auto* ids_opt =
+      clip->add_option("--ids", c_ids, "Token ids instead of text, e.g. \"49406 320 49407\"");
   text_opt->excludes(ids_opt);
   clip->add_option("-o,--out", c_out, "Output .npy")->required();
   clip->add_flag("--normalize", c_normalize, "Scale to unit L2 norm");
-  clip->add_option("--device", c_device, "Where it runs")->check(CLI::IsMember({"vulkan", "cpu"}))->capture_default_str();
+  clip->add_option("--device", c_device, "Where it runs")
+      ->check(CLI::IsMember({"vulkan", "cpu"}))
+      ->capture_default_str();
   clip->callback([text_opt, ids_opt] {
     check(text_opt->count() + ids_opt->count() == 1, "features clip: give --text or --ids");
     io::check_run_files({}, {c_out});
@@ -185,7 +213,8 @@ void add_features_commands(CLI::App& app) {
     if (ids_opt->count()) {
       ids = parse_ids(c_ids);
     } else {
-      check(m.tokenizer() != nullptr, c_model + ": no vocab.json + merges.txt for --text (use --ids)");
+      check(m.tokenizer() != nullptr,
+            c_model + ": no vocab.json + merges.txt for --text (use --ids)");
       ids = m.tokenizer()->tokenize(c_text, size_t(m.config().positions));
     }
     const std::vector<float> e = m.embed(ctx, ids, c_normalize);

@@ -13,8 +13,8 @@
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
 #include "io/audio_stream.hpp"
-#include "io/run_files.hpp"
 #include "io/progress.hpp"
+#include "io/run_files.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
@@ -32,23 +32,28 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx, const std::string& audio,
-                const std::string& out, const motion::Motion* style, const model::GenerateOptions& opt,
-                int chunk_ms) {
+void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx,
+                const std::string& audio, const std::string& out, const motion::Motion* style,
+                const model::GenerateOptions& opt, int chunk_ms) {
   const int rate = cm.config.sample_rate;
   io::AudioStream in(audio, rate);
   if (cm.config.loudness_normalize)
-    std::fprintf(stderr, "casg: warning: --stream does not normalise loudness (the model's audio.loudness_normalize "
-                         "needs the whole clip): give audio at the level it was trained on\n");
-  // The frames generation makes from the declared length (-1: unknown), for a BVH header sent first.
-  const int64_t expected =
-      in.declared_samples() >= 0 ? model::motion_frame_count(size_t(in.declared_samples()), cm.config) : -1;
+    std::fprintf(
+        stderr,
+        "casg: warning: --stream does not normalise loudness (the model's audio.loudness_normalize "
+        "needs the whole clip): give audio at the level it was trained on\n");
+  // The frames generation makes from the declared length (-1: unknown), for a BVH header sent
+  // first.
+  const int64_t expected = in.declared_samples() >= 0
+                               ? model::motion_frame_count(size_t(in.declared_samples()), cm.config)
+                               : -1;
   motion::Motion header;
   header.skeleton = cm.skeleton;
   header.frame_time = 1.0 / cm.config.fps;
   BvhStreamOut bvh(out, header, expected);
   model::StreamGenerator gen(ctx, pm, opt, style);
-  io::Progress progress({.label = "stream", .total = std::max<int64_t>(expected, 0), .unit = "frames"});
+  io::Progress progress(
+      {.label = "stream", .total = std::max<int64_t>(expected, 0), .unit = "frames"});
   const size_t chunk = std::max<size_t>(1, size_t(rate) * chunk_ms / 1000);
   int64_t chunks = 0;
   size_t samples = 0;
@@ -57,7 +62,8 @@ void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx
   auto figures = [&] {
     char b[128];
     std::snprintf(b, sizeof b, "RTF %.3f, latency mean %.1f ms, max %.1f ms",
-                  samples ? compute_ms / (1000.0 * samples / rate) : 0.0, chunks ? compute_ms / chunks : 0.0, worst_ms);
+                  samples ? compute_ms / (1000.0 * samples / rate) : 0.0,
+                  chunks ? compute_ms / chunks : 0.0, worst_ms);
     return std::string(b);
   };
   auto step = [&](const model::GeneratedMotion& g, Clock::time_point t0) {
@@ -80,8 +86,9 @@ void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx
   step(gen.finish(), Clock::now());
   progress.finish(bvh.frames(), figures());
   bvh.finish();
-  std::fprintf(stderr, "%s: %lld frames (streamed in %lld chunks of %d ms)\n", out == "-" ? "stdout" : out.c_str(),
-               (long long)bvh.frames(), (long long)chunks, chunk_ms);
+  std::fprintf(stderr, "%s: %lld frames (streamed in %lld chunks of %d ms)\n",
+               out == "-" ? "stdout" : out.c_str(), (long long)bvh.frames(), (long long)chunks,
+               chunk_ms);
 }
 
 std::vector<std::pair<std::string, std::string>> read_list(const std::string& path) {
@@ -93,9 +100,11 @@ std::vector<std::pair<std::string, std::string>> read_list(const std::string& pa
     ++n;
     if (line.empty() || line[0] == '#') continue;
     const size_t tab = line.find_first_of("\t ");
-    check(tab != std::string::npos, path + ":" + std::to_string(n) + ": expected '<audio> <out.bvh>'");
+    check(tab != std::string::npos,
+          path + ":" + std::to_string(n) + ": expected '<audio> <out.bvh>'");
     const size_t second = line.find_first_not_of("\t ", tab);
-    check(second != std::string::npos, path + ":" + std::to_string(n) + ": expected '<audio> <out.bvh>'");
+    check(second != std::string::npos,
+          path + ":" + std::to_string(n) + ": expected '<audio> <out.bvh>'");
     pairs.emplace_back(line.substr(0, tab), line.substr(second));
   }
   return pairs;
@@ -112,32 +121,45 @@ void add_generate_command(CLI::App& app) {
   static float temperature = 0, sem_weight = -1;
   static bool no_sem = false, stream = false;
   static int chunk_ms = 500;
-  cmd->add_option("-m,--model", model_dir, "Model directory (config.json, model.safetensors, skeleton.bvh)")
+  cmd->add_option("-m,--model", model_dir,
+                  "Model directory (config.json, model.safetensors, skeleton.bvh)")
       ->required();
-  cmd->add_option("-f,--audio", audios, "Speech audio (repeat for a batch; '-' = stdin with --stream)");
-  cmd->add_option("-o,--out", outs,
-                  "Output BVH, one per --audio ('-' = stdout: the BVH alone, every message on stderr); X.npz: "
-                  "BEAT2's SMPL-X form (a model on the SMPL-X skeleton, with --betas-from)");
-  cmd->add_option("--betas-from", betas_from, "For .npz outputs: the BEAT2 take whose body shape (betas) they carry");
+  cmd->add_option("-f,--audio", audios,
+                  "Speech audio (repeat for a batch; '-' = stdin with --stream)");
+  cmd->add_option(
+      "-o,--out", outs,
+      "Output BVH, one per --audio ('-' = stdout: the BVH alone, every message on stderr); X.npz: "
+      "BEAT2's SMPL-X form (a model on the SMPL-X skeleton, with --betas-from)");
+  cmd->add_option("--betas-from", betas_from,
+                  "For .npz outputs: the BEAT2 take whose body shape (betas) they carry");
   cmd->add_option("--list", list, "File of '<audio> <out.bvh>' lines, generated as one batch");
-  cmd->add_option("--style", style_path, "Reference motion (BVH on the model's skeleton) for the style");
+  cmd->add_option("--style", style_path,
+                  "Reference motion (BVH on the model's skeleton) for the style");
   cmd->add_option("--seed", seed, "Seed of the style sampling noise");
-  cmd->add_option("--temperature", temperature, "Sample z = mu + T sigma eps (0: z = mu)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--temperature", temperature, "Sample z = mu + T sigma eps (0: z = mu)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-sem", no_sem, "Skip the SEM refinement");
-  cmd->add_option("--sem-weight", sem_weight, "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")
+  cmd->add_option("--sem-weight", sem_weight,
+                  "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")
       ->check(CLI::Range(0.0f, 1.0f));
   cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd->add_option("--weights", weights,
-                  "f32 | f16 | q8: the format of the weights the frame loop streams (default: as the "
-                  "model stores them; an f32 model is quantised at load, as casg quantize does)")
+  cmd->add_option(
+         "--weights", weights,
+         "f32 | f16 | q8: the format of the weights the frame loop streams (default: as the "
+         "model stores them; an f32 model is quantised at load, as casg quantize does)")
       ->check(CLI::IsMember({"f32", "f16", "q8"}));
-  cmd->add_option("--wavlm", wavlm_dir, "WavLM directory (overrides the model config's wavlm.path)");
-  cmd->add_flag("--stream", stream, "Read the audio in chunks (any rate; from stdin WAV or OGG), write frames as each chunk is done");
-  cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")->check(CLI::Range(1, 60000));
+  cmd->add_option("--wavlm", wavlm_dir,
+                  "WavLM directory (overrides the model config's wavlm.path)");
+  cmd->add_flag("--stream", stream,
+                "Read the audio in chunks (any rate; from stdin WAV or OGG), write frames as each "
+                "chunk is done");
+  cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")
+      ->check(CLI::Range(1, 60000));
   cmd->callback([] {
     std::vector<std::pair<std::string, std::string>> jobs;
-    check(audios.size() == outs.size(), "generate: " + std::to_string(audios.size()) + " --audio but " +
-                                            std::to_string(outs.size()) + " --out (one output per input)");
+    check(audios.size() == outs.size(), "generate: " + std::to_string(audios.size()) +
+                                            " --audio but " + std::to_string(outs.size()) +
+                                            " --out (one output per input)");
     for (size_t i = 0; i < audios.size(); ++i) jobs.emplace_back(audios[i], outs[i]);
     if (!list.empty())
       for (auto& p : read_list(list)) jobs.push_back(p);
@@ -145,13 +167,18 @@ void add_generate_command(CLI::App& app) {
     for (size_t i = 0; i < jobs.size(); ++i)
       for (size_t k = 0; k < i; ++k)
         check(jobs[i].second != jobs[k].second,
-              "generate: output " + jobs[i].second + " given twice" + (jobs[i].second == "-" ? " (stdout holds one BVH)" : ""));
-    const auto is_npz = [](const std::string& out) { return std::filesystem::path(out).extension() == ".npz"; };
+              "generate: output " + jobs[i].second + " given twice" +
+                  (jobs[i].second == "-" ? " (stdout holds one BVH)" : ""));
+    const auto is_npz = [](const std::string& out) {
+      return std::filesystem::path(out).extension() == ".npz";
+    };
     bool any_npz = false;
     for (const auto& job : jobs) any_npz = any_npz || is_npz(job.second);
     check(!any_npz || !betas_from.empty(),
-          "generate: an .npz output needs --betas-from TAKE.npz (a BEAT2 take of the speaker: its body shape)");
-    check(!any_npz || !stream, "generate: --stream writes a BVH as it goes; an .npz output cannot stream");
+          "generate: an .npz output needs --betas-from TAKE.npz (a BEAT2 take of the speaker: its "
+          "body shape)");
+    check(!any_npz || !stream,
+          "generate: --stream writes a BVH as it goes; an .npz output cannot stream");
     std::vector<std::filesystem::path> ins{style_path, list, betas_from}, outputs;
     for (const auto& [audio, out] : jobs) {
       ins.push_back(audio);
@@ -165,9 +192,12 @@ void add_generate_command(CLI::App& app) {
       motion::smplx_joints_in(cm.skeleton, model_dir + "/skeleton.bvh");
       betas = motion::read_betas(betas_from);
     }
-    if (!weights.empty()) model::convert_params(cm.params, parse_weight_format(weights, "--weights"), model_dir);
+    if (!weights.empty())
+      model::convert_params(cm.params, parse_weight_format(weights, "--weights"), model_dir);
     if (!cm.config.trained)
-      std::fprintf(stderr, "casg: warning: %s is untrained (seeded random weights from casg init): the motion is noise\n",
+      std::fprintf(stderr,
+                   "casg: warning: %s is untrained (seeded random weights from casg init): the "
+                   "motion is noise\n",
                    model_dir.c_str());
     std::unique_ptr<motion::Motion> style;
     if (!style_path.empty()) {
@@ -207,8 +237,8 @@ void add_generate_command(CLI::App& app) {
     const std::vector<model::GeneratedMotion> res = model::generate(ctx, pm, inputs, opt);
     const double ms = ms_since(t0);
     char figures[96];
-    std::snprintf(figures, sizeof figures, "%zu item(s) on %s, RTF %.3f", jobs.size(), device.c_str(),
-                  ms / 1000.0 / audio_s);
+    std::snprintf(figures, sizeof figures, "%zu item(s) on %s, RTF %.3f", jobs.size(),
+                  device.c_str(), ms / 1000.0 / audio_s);
     int64_t made = 0;
     for (const model::GeneratedMotion& g : res) made += g.frames;
     progress.finish(made, figures);
@@ -216,14 +246,16 @@ void add_generate_command(CLI::App& app) {
       const motion::Motion m = model::to_bvh(cm, res[i]);
       if (jobs[i].second == "-") {
         const std::string text = motion::format_bvh(m, 6);
-        check(std::fwrite(text.data(), 1, text.size(), stdout) == text.size() && std::fflush(stdout) == 0,
+        check(std::fwrite(text.data(), 1, text.size(), stdout) == text.size() &&
+                  std::fflush(stdout) == 0,
               "stdout: cannot write the BVH (closed pipe or full disk)");
       } else if (is_npz(jobs[i].second)) {
         motion::write_beat2_npz(jobs[i].second, m, betas);
       } else {
         motion::write_bvh(jobs[i].second, m, 6);
       }
-      std::fprintf(stderr, "%s: %lld frames (%.2f s)\n", jobs[i].second == "-" ? "stdout" : jobs[i].second.c_str(),
+      std::fprintf(stderr, "%s: %lld frames (%.2f s)\n",
+                   jobs[i].second == "-" ? "stdout" : jobs[i].second.c_str(),
                    (long long)res[i].frames, res[i].frames / cm.config.fps);
     }
   });

@@ -12,20 +12,26 @@
 namespace casg::cli {
 
 void add_init_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("init", "Write a model directory with seeded random (untrained) weights");
+  auto* cmd =
+      app.add_subcommand("init", "Write a model directory with seeded random (untrained) weights");
   static std::string preset = "casg-small", skeleton, wavlm, out;
   static int wavlm_layer = -1;
   static uint64_t seed = 0;
   static bool overwrite = false;
-  cmd->add_option("--preset", preset, "casg-small | casg-base")->check(CLI::IsMember({"casg-small", "casg-base"}));
-  cmd->add_option("--skeleton", skeleton, "BVH whose hierarchy the model uses (its frames give the statistics)")
+  cmd->add_option("--preset", preset, "casg-small | casg-base")
+      ->check(CLI::IsMember({"casg-small", "casg-base"}));
+  cmd->add_option("--skeleton", skeleton,
+                  "BVH whose hierarchy the model uses (its frames give the statistics)")
       ->required();
   cmd->add_option("--seed", seed, "Random seed");
   cmd->add_option("--wavlm", wavlm, "WavLM model directory: adds the high-level audio branch");
-  cmd->add_option("--wavlm-layer", wavlm_layer, "Which WavLM hidden state (negative: from the end; -1 = the output)");
-  cmd->add_option("-o,--out", out, "Model directory to write (new or empty; an old model only with --overwrite)")
+  cmd->add_option("--wavlm-layer", wavlm_layer,
+                  "Which WavLM hidden state (negative: from the end; -1 = the output)");
+  cmd->add_option("-o,--out", out,
+                  "Model directory to write (new or empty; an old model only with --overwrite)")
       ->required();
-  cmd->add_flag("--overwrite", overwrite, "Replace the model already at --out (never a folder that holds no model)");
+  cmd->add_flag("--overwrite", overwrite,
+                "Replace the model already at --out (never a folder that holds no model)");
   cmd->callback([] {
     io::check_output_dir(out, model::kModelDir, overwrite, {skeleton, wavlm});
     model::ModelConfig c = model::preset_config(preset);
@@ -34,8 +40,8 @@ void add_init_command(CLI::App& app) {
     const model::CasgModel m = model::init_model(c, bvh, seed);
     model::save_model(out, m);
     const int64_t params = model::parameter_count(m.config);
-    std::printf("%s: %s, %d joints, %lld parameters (%.1f MB fp32), seed %llu, untrained%s\n", out.c_str(),
-                preset.c_str(), m.config.joints, (long long)params, params * 4.0 / 1e6,
+    std::printf("%s: %s, %d joints, %lld parameters (%.1f MB fp32), seed %llu, untrained%s\n",
+                out.c_str(), preset.c_str(), m.config.joints, (long long)params, params * 4.0 / 1e6,
                 (unsigned long long)seed, m.config.has_wavlm() ? ", with WavLM branch" : "");
   });
 }

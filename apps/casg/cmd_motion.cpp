@@ -104,31 +104,41 @@ void add_motion_commands(CLI::App& app) {
   motion->require_subcommand(1);
 
   auto path = std::make_shared<std::string>();
-  CLI::App* info = motion->add_subcommand("info", "joints, channels, frames, fps, duration of a BVH");
+  CLI::App* info =
+      motion->add_subcommand("info", "joints, channels, frames, fps, duration of a BVH");
   info->add_option("bvh", *path, "BVH file")->required();
   info->callback([path] { print_info(*path); });
 
   auto enc = std::make_shared<EncodeArgs>();
-  CLI::App* encode = motion->add_subcommand("encode", "BVH -> float32 .npy features + JSON sidecar");
+  CLI::App* encode =
+      motion->add_subcommand("encode", "BVH -> float32 .npy features + JSON sidecar");
   encode->add_option("--bvh", enc->bvh, "input BVH")->required();
-  encode->add_option("-o,--out", enc->out, "output .npy (the layout goes to the .json beside it)")->required();
+  encode->add_option("-o,--out", enc->out, "output .npy (the layout goes to the .json beside it)")
+      ->required();
   encode->add_option("--fps", enc->fps, "resample to this frame rate first (default: keep)");
   encode->add_option("--layout", enc->layout, "encoder (6+15J) or prediction (15+15J)")
       ->check(CLI::IsMember({"encoder", "prediction"}));
-  encode->add_option("--root-joint", enc->root_joint, "joint whose ground projection is the root (default Spine2)");
-  encode->add_option("--direction-joint", enc->direction_joint, "joint whose +Z gives the facing (default Hips)");
+  encode->add_option("--root-joint", enc->root_joint,
+                     "joint whose ground projection is the root (default Spine2)");
+  encode->add_option("--direction-joint", enc->direction_joint,
+                     "joint whose +Z gives the facing (default Hips)");
   encode->add_flag("--mirror", enc->mirror, "mirror left/right before encoding");
   encode->callback([enc] { run_encode(*enc); });
 
   auto dec = std::make_shared<DecodeArgs>();
   CLI::App* decode = motion->add_subcommand("decode", "features .npy -> BVH on a given skeleton");
-  decode->add_option("--features", dec->features, "features .npy (with its .json sidecar when present)")->required();
-  decode->add_option("--skeleton", dec->skeleton, "BVH whose skeleton and channel order to use")->required();
+  decode
+      ->add_option("--features", dec->features,
+                   "features .npy (with its .json sidecar when present)")
+      ->required();
+  decode->add_option("--skeleton", dec->skeleton, "BVH whose skeleton and channel order to use")
+      ->required();
   decode->add_option("-o,--out", dec->out, "output BVH")->required();
   decode->add_option("--fps", dec->fps, "frame rate when there is no sidecar (default 30)");
   decode->add_option("--decimals", dec->decimals, "decimals for channel values (default 6)");
-  decode->add_flag("--integrate-root", dec->integrate_root,
-                   "prediction layout: integrate the root velocities instead of using the predicted root");
+  decode->add_flag(
+      "--integrate-root", dec->integrate_root,
+      "prediction layout: integrate the root velocities instead of using the predicted root");
   decode->callback([dec] { run_decode(*dec); });
 }
 

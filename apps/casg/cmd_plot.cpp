@@ -9,10 +9,13 @@
 namespace casg::cli {
 
 void add_plot_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("plot", "Draw the loss curves of a training log (JSONL) into a PNG");
+  auto* cmd =
+      app.add_subcommand("plot", "Draw the loss curves of a training log (JSONL) into a PNG");
   static std::string log, out;
   static int width = 720, height = 300;
-  cmd->add_option("--log", log, "Training log (train-<stage>.jsonl); several stages: one panel each")->required();
+  cmd->add_option("--log", log,
+                  "Training log (train-<stage>.jsonl); several stages: one panel each")
+      ->required();
   cmd->add_option("-o,--out", out, "PNG to write")->required();
   cmd->add_option("--width", width, "Panel width in pixels");
   cmd->add_option("--height", height, "Panel height in pixels");

@@ -19,15 +19,18 @@ struct RenderArgs {
 
 void add_render_command(CLI::App& app) {
   auto a = std::make_shared<RenderArgs>();
-  CLI::App* cmd = app.add_subcommand("render", "draw a BVH as a stick figure: .mp4, .gif or a .png contact sheet");
+  CLI::App* cmd = app.add_subcommand(
+      "render", "draw a BVH as a stick figure: .mp4, .gif or a .png contact sheet");
   cmd->add_option("--bvh", a->bvh, "input BVH")->required();
   cmd->add_option("-o,--out", a->out, "output .mp4, .gif or .png")->required();
   cmd->add_option("-f,--audio", a->options.audio, "WAV to mux into the .mp4");
   cmd->add_option("--width", a->options.width, "frame width in pixels, both views (default 960)");
   cmd->add_option("--height", a->options.height, "frame height in pixels (default 540)");
   cmd->add_option("--frames", a->options.max_frames, "render only the first N frames (video)");
-  cmd->add_option("--sheet-frames", a->options.sheet_frames, "frames on the .png contact sheet (default 12)");
-  cmd->add_option("--sheet-columns", a->options.sheet_columns, "columns of the contact sheet (default 4)");
+  cmd->add_option("--sheet-frames", a->options.sheet_frames,
+                  "frames on the .png contact sheet (default 12)");
+  cmd->add_option("--sheet-columns", a->options.sheet_columns,
+                  "columns of the contact sheet (default 4)");
   cmd->callback([a] {
     io::check_run_files({a->bvh, a->options.audio}, {a->out});
     const motion::Motion m = motion::read_bvh(a->bvh);

@@ -16,13 +16,16 @@ void add_tokenize_command(CLI::App& app) {
   cmd->add_option("-m,--model", model, "Hugging Face CLIP directory (vocab.json + merges.txt)");
   cmd->add_option("--vocab", vocab, "Original bpe_simple_vocab_16e6.txt.gz");
   cmd->add_option("--text", text, "Text to tokenize")->required();
-  cmd->add_option("--context", context, "Context length (longer text is cut, EOS kept last)")->capture_default_str();
+  cmd->add_option("--context", context, "Context length (longer text is cut, EOS kept last)")
+      ->capture_default_str();
   cmd->add_flag("--pad", pad, "Pad with 0 to the context length, as clip.tokenize does");
   cmd->callback([] {
-    check(model.empty() != vocab.empty(), "tokenize: give exactly one of --model DIR or --vocab FILE");
+    check(model.empty() != vocab.empty(),
+          "tokenize: give exactly one of --model DIR or --vocab FILE");
     const auto tok = text::ClipTokenizer::load(model.empty() ? vocab : model);
     std::string line;
-    for (int32_t id : tok.tokenize(text, context, pad)) line += (line.empty() ? "" : " ") + std::to_string(id);
+    for (int32_t id : tok.tokenize(text, context, pad))
+      line += (line.empty() ? "" : " ") + std::to_string(id);
     std::puts(line.c_str());
   });
 }

@@ -37,7 +37,8 @@ void add_tune_command(CLI::App& app) {
                   t.variant.c_str(), t.us, t.first_us, t.us == best[t.op] ? "  <- chosen" : "");
     if (*print_only) return;
     const auto path = tuning_cache_path(info);
-    check(path.has_value(), "casg tune: neither XDG_CACHE_HOME nor HOME is set: where would the cache go?");
+    check(path.has_value(),
+          "casg tune: neither XDG_CACHE_HOME nor HOME is set: where would the cache go?");
     write_tuning(*path, info, r);
     std::printf("wrote %s\n", path->c_str());
   });

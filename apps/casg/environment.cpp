@@ -8,13 +8,19 @@ namespace casg::cli {
 
 const std::vector<EnvironmentVariable>& environment_variables() {
   static const std::vector<EnvironmentVariable> table = {
-      {"CASG_DEVICE", "<index|name>", "the Vulkan device (default: discrete > integrated > virtual > CPU)"},
+      {"CASG_DEVICE", "<index|name>",
+       "the Vulkan device (default: discrete > integrated > virtual > CPU)"},
       {"CASG_THREADS", "<n>", "CPU backend threads (default: the usable CPUs; -t/--threads wins)"},
-      {"CASG_PROFILE", "1|<trace.json>", "a per-kernel GPU time table on stderr at exit; a path adds a Chrome trace"},
+      {"CASG_PROFILE", "1|<trace.json>",
+       "a per-kernel GPU time table on stderr at exit; a path adds a Chrome trace"},
       {"CASG_VALIDATE", "1", "the Khronos validation layer; any error fails"},
-      {"CASG_VK_MEMORY", "auto|staging", "staging: device-local memory with staging copies on any device"},
-      {"CASG_GEMM", "register|tiled", "the GEMM kernel family (default: the tuning cache, else by device type)"},
-      {"CASG_TUNE", "0|1", "1: without a tuning cache, time the kernel variants at first use and write one (casg tune)"},
+      {"CASG_VK_MEMORY", "auto|staging",
+       "staging: device-local memory with staging copies on any device"},
+      {"CASG_GEMM", "register|tiled",
+       "the GEMM kernel family (default: the tuning cache, else by device type)"},
+      {"CASG_TUNE", "0|1",
+       "1: without a tuning cache, time the kernel variants at first use and write one (casg "
+       "tune)"},
       {"CASG_POISON_EMPTY", "1", "uninitialised tensors start as NaN (the tests set it)"},
       {"CASG_TIMING", "1", "per-phase wall times of each generation on stderr"},
       {"CASG_MAX_INPUT_BYTES", "<bytes>", "the largest file read whole (default 2 GiB)"},

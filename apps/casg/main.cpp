@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
   // Only training divides its work between ranks; any other command would run N times over the
   // same files.
   if (!casg::dist::Ranks::world().single() && (argc < 2 || std::string(argv[1]) != "train"))
-    return report("only `casg train` runs on several MPI ranks (start other commands without mpirun)");
+    return report(
+        "only `casg train` runs on several MPI ranks (start other commands without mpirun)");
   CLI::App app{"casg: speech in, gesturing skeleton (BVH) out, on Vulkan compute"};
   app.require_subcommand(1);
   // Every option's default in every --help; subcommands inherit this when they are added.

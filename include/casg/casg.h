@@ -46,18 +46,18 @@ extern "C" {
 
 typedef enum casg_status {
   CASG_OK = 0,
-  CASG_ERROR_INVALID_ARGUMENT = 1,  /* a NULL pointer, a value out of range, NaN in the PCM */
-  CASG_ERROR_NOT_FOUND = 2,         /* a file or directory that does not exist */
-  CASG_ERROR_BAD_MODEL = 3,         /* a model directory (or its WavLM) casg cannot load (the file named) */
-  CASG_ERROR_BAD_AUDIO = 4,         /* undecodable audio, or PCM empty / too short */
-  CASG_ERROR_BAD_STYLE = 5,         /* a style BVH unreadable or not on the model's skeleton */
-  CASG_ERROR_BUFFER_TOO_SMALL = 6,  /* nothing written; the size needed is returned */
-  CASG_ERROR_DEVICE = 7,            /* no Vulkan device, a bad index, a device failure */
-  CASG_ERROR_UNSUPPORTED = 8,       /* the model needs what this API does not do (see message) */
-  CASG_ERROR_STATE = 9,             /* e.g. a push to a finished stream */
+  CASG_ERROR_INVALID_ARGUMENT = 1, /* a NULL pointer, a value out of range, NaN in the PCM */
+  CASG_ERROR_NOT_FOUND = 2,        /* a file or directory that does not exist */
+  CASG_ERROR_BAD_MODEL = 3, /* a model directory (or its WavLM) casg cannot load (the file named) */
+  CASG_ERROR_BAD_AUDIO = 4, /* undecodable audio, or PCM empty / too short */
+  CASG_ERROR_BAD_STYLE = 5, /* a style BVH unreadable or not on the model's skeleton */
+  CASG_ERROR_BUFFER_TOO_SMALL = 6, /* nothing written; the size needed is returned */
+  CASG_ERROR_DEVICE = 7,           /* no Vulkan device, a bad index, a device failure */
+  CASG_ERROR_UNSUPPORTED = 8,      /* the model needs what this API does not do (see message) */
+  CASG_ERROR_STATE = 9,            /* e.g. a push to a finished stream */
   CASG_ERROR_OUT_OF_MEMORY = 10,
-  CASG_ERROR_IO = 11,               /* an output file that cannot be written */
-  CASG_ERROR_FAILED = 12,           /* any other failure; the message says what */
+  CASG_ERROR_IO = 11,     /* an output file that cannot be written */
+  CASG_ERROR_FAILED = 12, /* any other failure; the message says what */
   /* Not a status: makes the enum int-wide (as Vulkan's _MAX_ENUM), so that any int a C program
    * passes is a value of the type for the C++ code that reads it. */
   CASG_STATUS_MAX_ENUM = 0x7fffffff
@@ -76,9 +76,9 @@ CASG_API void casg_free_buffer(void* buffer);
 /* ---- Contexts ---- */
 
 typedef enum casg_backend {
-  CASG_BACKEND_VULKAN = 0,  /* GLSL compute kernels on a Vulkan device (Mesa's lavapipe on a CPU) */
-  CASG_BACKEND_CPU = 1,     /* the Eigen reference, threaded on the CPU pool */
-  CASG_BACKEND_MAX_ENUM = 0x7fffffff  /* not a backend: int-wide, as CASG_STATUS_MAX_ENUM */
+  CASG_BACKEND_VULKAN = 0, /* GLSL compute kernels on a Vulkan device (Mesa's lavapipe on a CPU) */
+  CASG_BACKEND_CPU = 1,    /* the Eigen reference, threaded on the CPU pool */
+  CASG_BACKEND_MAX_ENUM = 0x7fffffff /* not a backend: int-wide, as CASG_STATUS_MAX_ENUM */
 } casg_backend;
 
 typedef struct casg_context_params {
@@ -100,39 +100,43 @@ typedef struct casg_context casg_context;
  * the backend. params NULL: casg_default_context_params(). On success *out is a new context to
  * release with casg_free(); on failure *out is NULL. A model with a WavLM branch loads the WavLM
  * its config names (wavlm.path), as `casg generate` does without --wavlm. */
-CASG_API casg_status casg_init(const char* model_dir, const casg_context_params* params, casg_context** out);
+CASG_API casg_status casg_init(const char* model_dir, const casg_context_params* params,
+                               casg_context** out);
 /* Releases a context. Streams begun on it keep what they need and stay usable. NULL: no-op. */
 CASG_API void casg_free(casg_context* ctx);
 
 typedef struct casg_model_info {
   int sample_rate;   /* Hz of the PCM the generate and stream functions take */
   double frame_rate; /* motion frames per second */
-  int frame_dims;    /* floats per frame: the prediction layout (docs/MOTION.md), 15 + 15 x joints */
-  int joints;        /* skeleton joints */
-  int trained;       /* 0: seeded random weights from `casg init` (the motion is noise) */
+  int frame_dims; /* floats per frame: the prediction layout (docs/MOTION.md), 15 + 15 x joints */
+  int joints;     /* skeleton joints */
+  int trained;    /* 0: seeded random weights from `casg init` (the motion is noise) */
 } casg_model_info;
 
 CASG_API casg_status casg_get_model_info(const casg_context* ctx, casg_model_info* info);
 
 /* Frames a generation from n_samples of PCM gives: round(duration x frame rate). */
-CASG_API casg_status casg_frames_for_samples(const casg_context* ctx, size_t n_samples, size_t* n_frames);
+CASG_API casg_status casg_frames_for_samples(const casg_context* ctx, size_t n_samples,
+                                             size_t* n_frames);
 
 /* Decodes an audio file (WAV, FLAC, OGG; libsndfile), mixed to mono, resampled to the model's
  * rate. *samples is new memory for casg_free_buffer(). */
-CASG_API casg_status casg_decode_audio(const casg_context* ctx, const char* path, float** samples, size_t* n_samples);
+CASG_API casg_status casg_decode_audio(const casg_context* ctx, const char* path, float** samples,
+                                       size_t* n_samples);
 
 /* ---- Generation ---- */
 
 typedef struct casg_options {
-  uint64_t seed;          /* the style sampling noise's seed */
-  float temperature;      /* 0: z = mu; else z = mu + temperature x sigma x eps (>= 0) */
-  int sem;                /* 1: SEM refinement as the model's config says; 0: off */
-  float sem_weight;       /* < 0: the config's sem.weight; else the SEM's blend weight, 0-1 */
-  const char* style_bvh;  /* a reference clip (BVH on the model's skeleton), or NULL: the model's
-                             default style */
+  uint64_t seed;         /* the style sampling noise's seed */
+  float temperature;     /* 0: z = mu; else z = mu + temperature x sigma x eps (>= 0) */
+  int sem;               /* 1: SEM refinement as the model's config says; 0: off */
+  float sem_weight;      /* < 0: the config's sem.weight; else the SEM's blend weight, 0-1 */
+  const char* style_bvh; /* a reference clip (BVH on the model's skeleton), or NULL: the model's
+                            default style */
 } casg_options;
 
-CASG_API casg_options casg_default_options(void); /* seed 0, temperature 0, sem 1, weight -1, no style */
+CASG_API casg_options
+casg_default_options(void); /* seed 0, temperature 0, sem 1, weight -1, no style */
 
 /* Generates from mono PCM at the model's rate (options NULL: the defaults) into frames, a caller
  * buffer of max_frames x frame_dims floats, row-major. *n_frames is the frame count
@@ -151,9 +155,9 @@ typedef struct casg_batch_item {
   const float* samples;
   size_t n_samples;
   const char* style_bvh;
-  float* frames;      /* caller buffer of max_frames x frame_dims floats */
+  float* frames; /* caller buffer of max_frames x frame_dims floats */
   size_t max_frames;
-  size_t n_frames;    /* out: the item's frame count */
+  size_t n_frames; /* out: the item's frame count */
 } casg_batch_item;
 
 /* Generates every item in one batch (one submission on Vulkan); each item's frames equal those
@@ -164,9 +168,11 @@ CASG_API casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* ite
 
 /* Frames (n_frames x frame_dims, as generated) as BVH text on the model's skeleton at its frame
  * rate; *bvh is a NUL-terminated string for casg_free_buffer(). */
-CASG_API casg_status casg_frames_to_bvh(const casg_context* ctx, const float* frames, size_t n_frames, char** bvh);
+CASG_API casg_status casg_frames_to_bvh(const casg_context* ctx, const float* frames,
+                                        size_t n_frames, char** bvh);
 /* The same BVH written to path whole or not at all (a temp file beside it, then renamed). */
-CASG_API casg_status casg_write_bvh(const casg_context* ctx, const float* frames, size_t n_frames, const char* path);
+CASG_API casg_status casg_write_bvh(const casg_context* ctx, const float* frames, size_t n_frames,
+                                    const char* path);
 /* casg_generate, then casg_frames_to_bvh. */
 CASG_API casg_status casg_generate_bvh(casg_context* ctx, const float* samples, size_t n_samples,
                                        const casg_options* options, char** bvh);
@@ -182,7 +188,8 @@ CASG_API casg_status casg_generate_bvh(casg_context* ctx, const float* samples, 
 typedef struct casg_stream casg_stream;
 
 /* A new stream on the context's model and backend (options as for casg_generate, read now). */
-CASG_API casg_status casg_stream_begin(casg_context* ctx, const casg_options* options, casg_stream** out);
+CASG_API casg_status casg_stream_begin(casg_context* ctx, const casg_options* options,
+                                       casg_stream** out);
 /* Appends n_samples of PCM at the model's rate (n_samples 0 is allowed). */
 CASG_API casg_status casg_stream_push(casg_stream* stream, const float* samples, size_t n_samples);
 /* casg_stream_push on n_streams streams at once, samples[i] (n_samples[i] of them) to
@@ -191,8 +198,9 @@ CASG_API casg_status casg_stream_push(casg_stream* stream, const float* samples,
  * queued equal those of a casg_stream_push on each. The streams must be distinct, unfinished and
  * on one backend (they may come from different contexts and models); a failure leaves every
  * stream of the call failed. */
-CASG_API casg_status casg_stream_push_batch(casg_stream* const* streams, const float* const* samples,
-                                            const size_t* n_samples, size_t n_streams);
+CASG_API casg_status casg_stream_push_batch(casg_stream* const* streams,
+                                            const float* const* samples, const size_t* n_samples,
+                                            size_t n_streams);
 /* Ends the audio: every remaining frame is queued. The whole stream must hold enough audio for a
  * generation (CASG_ERROR_BAD_AUDIO otherwise). Push and finish after finish: CASG_ERROR_STATE. */
 CASG_API casg_status casg_stream_finish(casg_stream* stream);
@@ -200,7 +208,8 @@ CASG_API casg_status casg_stream_finish(casg_stream* stream);
 CASG_API casg_status casg_stream_pending(const casg_stream* stream, size_t* n_frames);
 /* Moves up to max_frames queued frames, oldest first, into frames (max_frames x frame_dims
  * floats); *n_frames is how many (0 if none are queued). */
-CASG_API casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t max_frames, size_t* n_frames);
+CASG_API casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t max_frames,
+                                      size_t* n_frames);
 /* Releases a stream (finished or not). NULL: no-op. */
 CASG_API void casg_stream_free(casg_stream* stream);
 

@@ -33,11 +33,12 @@ py::array_t<T, py::array::c_style> contiguous(py::handle obj, const std::string&
   auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(obj);
   if (!a) {
     PyErr_Clear();
-    throw py::type_error(what + ": expected a numeric array, got " + std::string(py::str(py::type::of(obj).attr("__name__"))));
+    throw py::type_error(what + ": expected a numeric array, got " +
+                         std::string(py::str(py::type::of(obj).attr("__name__"))));
   }
   if (ndim >= 0 && a.ndim() != ndim)
-    throw py::value_error(what + ": expected a " + std::to_string(ndim) + "-D array, got " + std::to_string(a.ndim()) +
-                          "-D");
+    throw py::value_error(what + ": expected a " + std::to_string(ndim) + "-D array, got " +
+                          std::to_string(a.ndim()) + "-D");
   return a;
 }
 

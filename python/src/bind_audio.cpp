@@ -48,7 +48,8 @@ void bind_audio(py::module_& m) {
         return py::make_tuple(owning_array(std::move(a.samples), {n}), a.sample_rate);
       },
       py::arg("path"), py::arg("sample_rate") = py::none(),
-      "Decode audio (libsndfile) to mono float32, resampled (libsoxr HQ) when sample_rate is given: "
+      "Decode audio (libsndfile) to mono float32, resampled (libsoxr HQ) when sample_rate is "
+      "given: "
       "(samples, rate)");
 
   const audio::MelParams d;  // librosa's defaults, the CLI's `features mel` defaults
@@ -79,11 +80,13 @@ void bind_audio(py::module_& m) {
         }
         return owning_array(std::move(out));
       },
-      py::arg("pcm"), py::arg("sample_rate"), py::kw_only(), py::arg("n_fft") = d.n_fft, py::arg("hop") = d.hop,
-      py::arg("win") = d.win, py::arg("n_mels") = d.n_mels, py::arg("fmin") = d.fmin, py::arg("fmax") = py::none(),
-      py::arg("htk") = false, py::arg("norm") = "slaney", py::arg("power") = d.power, py::arg("center") = d.center,
+      py::arg("pcm"), py::arg("sample_rate"), py::kw_only(), py::arg("n_fft") = d.n_fft,
+      py::arg("hop") = d.hop, py::arg("win") = d.win, py::arg("n_mels") = d.n_mels,
+      py::arg("fmin") = d.fmin, py::arg("fmax") = py::none(), py::arg("htk") = false,
+      py::arg("norm") = "slaney", py::arg("power") = d.power, py::arg("center") = d.center,
       py::arg("pad_mode") = "constant", py::arg("db") = false, py::arg("top_db") = 80.0,
-      "Mel spectrogram as librosa computes it (CPU reference), float32 [frames, n_mels]; db: power_to_db "
+      "Mel spectrogram as librosa computes it (CPU reference), float32 [frames, n_mels]; db: "
+      "power_to_db "
       "(ref 1, amin 1e-10, floor at max - top_db)");
 
   // The model's front end: casg.mel(pcm, 16000, **casg.CASG_MEL).

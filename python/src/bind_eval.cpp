@@ -20,8 +20,12 @@ namespace casg::python {
 
 namespace {
 
-bool is_path(py::handle obj) { return py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__"); }
-std::string path_of(py::handle obj) { return py::str(py::module_::import("os").attr("fspath")(obj)); }
+bool is_path(py::handle obj) {
+  return py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__");
+}
+std::string path_of(py::handle obj) {
+  return py::str(py::module_::import("os").attr("fspath")(obj));
+}
 
 Eigen::MatrixXd features_arg(py::handle obj, const std::string& what) {
   auto a = contiguous<double>(obj, what, 2);
@@ -31,8 +35,8 @@ Eigen::MatrixXd features_arg(py::handle obj, const std::string& what) {
 
 // The clip evaluate() scores: audio (a path, or PCM with its rate) at 16 kHz, the motion and the
 // reference (paths or casg.Motion), checked as `casg eval` checks them.
-eval::ClipInput clip_arg(py::handle audio, std::optional<int> sample_rate, py::handle motion, py::handle reference,
-                         const std::string& segment) {
+eval::ClipInput clip_arg(py::handle audio, std::optional<int> sample_rate, py::handle motion,
+                         py::handle reference, const std::string& segment) {
   eval::ClipInput clip;
   io::Audio a;
   if (is_path(audio)) {
@@ -60,7 +64,9 @@ eval::ClipInput clip_arg(py::handle audio, std::optional<int> sample_rate, py::h
   return clip;
 }
 
-py::object json_to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+py::object json_to_python(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
 
 }  // namespace
 
@@ -68,7 +74,8 @@ void bind_eval(py::module_& m) {
   m.def(
       "evaluate",
       [](py::handle audio, py::handle motion, py::handle reference, std::optional<int> sample_rate,
-         const std::string& segment, const std::vector<std::string>& joints, double to_cm, int boundaries) {
+         const std::string& segment, const std::vector<std::string>& joints, double to_cm,
+         int boundaries) {
         const eval::ClipInput clip = clip_arg(audio, sample_rate, motion, reference, segment);
         eval::EvalOptions o;
         o.joints = joints;
@@ -82,11 +89,15 @@ void bind_eval(py::module_& m) {
         return json_to_python(report);
       },
       py::arg("audio"), py::arg("motion"), py::arg("reference") = py::none(), py::kw_only(),
-      py::arg("sample_rate") = py::none(), py::arg("segment") = "", py::arg("joints") = std::vector<std::string>{},
-      py::arg("to_cm") = 1.0, py::arg("boundaries") = 0,
-      "Every metric of `casg eval` for one clip, as the dict its --json writes: BeatAlign (EMAGE, BEAT) with its "
-      "controls and margin, FID_k / Div_k and motion statistics beside the reference. audio: a path, or PCM with "
-      "sample_rate; motion, reference: BVH paths or casg.Motion; segment 'START:END' seconds; to_cm: the BVH unit in "
+      py::arg("sample_rate") = py::none(), py::arg("segment") = "",
+      py::arg("joints") = std::vector<std::string>{}, py::arg("to_cm") = 1.0,
+      py::arg("boundaries") = 0,
+      "Every metric of `casg eval` for one clip, as the dict its --json writes: BeatAlign (EMAGE, "
+      "BEAT) with its "
+      "controls and margin, FID_k / Div_k and motion statistics beside the reference. audio: a "
+      "path, or PCM with "
+      "sample_rate; motion, reference: BVH paths or casg.Motion; segment 'START:END' seconds; "
+      "to_cm: the BVH unit in "
       "cm");
 
   m.def(
@@ -94,12 +105,14 @@ void bind_eval(py::module_& m) {
       [](py::handle a, py::handle b) {
         const Eigen::MatrixXd x = features_arg(a, "a"), y = features_arg(b, "b");
         if (x.cols() != y.cols())
-          throw py::value_error("b: " + std::to_string(y.cols()) + " features where a has " + std::to_string(x.cols()));
+          throw py::value_error("b: " + std::to_string(y.cols()) + " features where a has " +
+                                std::to_string(x.cols()));
         py::gil_scoped_release unlocked;
         return eval::frechet_distance(eval::fit_gaussian(x, "a"), eval::fit_gaussian(y, "b"));
       },
       py::arg("a"), py::arg("b"),
-      "Fréchet distance between the Gaussian fits of two [samples, features] sets (FID / FGD's formula)");
+      "Fréchet distance between the Gaussian fits of two [samples, features] sets (FID / FGD's "
+      "formula)");
 
   m.def(
       "motion_stats",
@@ -123,7 +136,8 @@ void bind_eval(py::module_& m) {
         return d;
       },
       py::arg("motion"), py::arg("joints") = std::vector<std::string>{}, py::arg("to_cm") = 1.0,
-      "Speed (cm/s), jerk (cm/s^3), root drift (m), frozen fraction, longest frozen run (s) and L1 diversity of "
+      "Speed (cm/s), jerk (cm/s^3), root drift (m), frozen fraction, longest frozen run (s) and L1 "
+      "diversity of "
       "the joints (default: the upper body), as `casg eval` reports them");
 
   m.def(
@@ -132,7 +146,8 @@ void bind_eval(py::module_& m) {
         return eval::gahr(motion_beats, onsets, sigma);
       },
       py::arg("motion_beats"), py::arg("onsets"), py::arg("sigma") = eval::kBeatSigma,
-      "BeatAlign's core (PantoMatrix GAHR): mean over the onsets of exp(-d^2 / 2 sigma^2), d the distance (s) to "
+      "BeatAlign's core (PantoMatrix GAHR): mean over the onsets of exp(-d^2 / 2 sigma^2), d the "
+      "distance (s) to "
       "the nearest motion beat");
 }
 

@@ -50,13 +50,15 @@ class Model {
   const std::string& device() const { return device_; }
   const std::filesystem::path& dir() const { return cm_.dir; }
 
-  py::array_t<float> generate(py::handle pcm, int sample_rate, py::handle style, uint64_t seed, float temperature,
-                              bool sem, std::optional<float> sem_weight) {
+  py::array_t<float> generate(py::handle pcm, int sample_rate, py::handle style, uint64_t seed,
+                              float temperature, bool sem, std::optional<float> sem_weight) {
     const PcmArg a = pcm_arg(pcm, sample_rate, "pcm");
     if (!(temperature >= 0)) throw py::value_error("temperature: must be >= 0");
-    if (sem_weight && !(*sem_weight >= 0 && *sem_weight <= 1)) throw py::value_error("sem_weight: must be in [0, 1]");
+    if (sem_weight && !(*sem_weight >= 0 && *sem_weight <= 1))
+      throw py::value_error("sem_weight: must be in [0, 1]");
     motion::Motion style_storage;
-    const motion::Motion* style_motion = style.is_none() ? nullptr : &motion_arg(style, style_storage, "style");
+    const motion::Motion* style_motion =
+        style.is_none() ? nullptr : &motion_arg(style, style_storage, "style");
     model::GenerateOptions opt;
     opt.sem = sem;
     opt.sem_weight = sem_weight.value_or(-1.0f);
@@ -93,7 +95,8 @@ class Model {
     auto f = contiguous<float>(frames, "frames", 2);
     const int dims = cm_.config.prediction_dims();
     if (f.shape(1) != dims)
-      throw py::value_error("frames: " + std::to_string(f.shape(1)) + " values a frame, the model's prediction layout has " +
+      throw py::value_error("frames: " + std::to_string(f.shape(1)) +
+                            " values a frame, the model's prediction layout has " +
                             std::to_string(dims));
     model::GeneratedMotion g;
     g.frames = f.shape(0);
@@ -119,7 +122,7 @@ class Model {
   std::string device_;
   model::CasgModel cm_;
   Context ctx_;
-  model::PackedModel pm_;  // refers to cm_, on ctx_
+  model::PackedModel pm_;     // refers to cm_, on ctx_
   model::WavlmBranch wavlm_;  // empty for a model without the high-level branch
   std::mutex own_;
 };
@@ -131,9 +134,11 @@ std::unique_ptr<Model> load(const std::filesystem::path& dir, const std::string&
   require_exists(dir.string());
   if (wavlm) require_exists(wavlm->string());
   auto m = std::make_unique<Model>(dir, device, wavlm ? wavlm->string() : "");
-  const std::string untrained = dir.string() + " is untrained (seeded random weights from casg init): the motion is noise";
+  const std::string untrained =
+      dir.string() + " is untrained (seeded random weights from casg init): the motion is noise";
   // -W error turns the warning into an exception.
-  if (!m->config().trained && PyErr_WarnEx(PyExc_UserWarning, untrained.c_str(), 1) < 0) throw py::error_already_set();
+  if (!m->config().trained && PyErr_WarnEx(PyExc_UserWarning, untrained.c_str(), 1) < 0)
+    throw py::error_already_set();
   return m;
 }
 
@@ -143,36 +148,46 @@ void bind_model(py::module_& m) {
   py::class_<Model>(m, "Model", "A casg model directory loaded onto a device (vulkan or cpu).")
       .def(py::init(&load), py::arg("path"), py::arg("device") = "vulkan", py::kw_only(),
            py::arg("wavlm") = py::none(),
-           "Load a model directory (config.json, model.safetensors, skeleton.bvh); device 'vulkan' (CASG_DEVICE "
-           "picks which) or 'cpu'; wavlm: the WavLM directory of a model with that branch (default: its config's "
+           "Load a model directory (config.json, model.safetensors, skeleton.bvh); device 'vulkan' "
+           "(CASG_DEVICE "
+           "picks which) or 'cpu'; wavlm: the WavLM directory of a model with that branch "
+           "(default: its config's "
            "wavlm.path)")
       .def_property_readonly("path", &Model::dir)
       .def_property_readonly("device", &Model::device)
       .def_property_readonly("sample_rate", [](const Model& x) { return x.config().sample_rate; })
       .def_property_readonly("fps", [](const Model& x) { return x.config().fps; })
-      .def_property_readonly("dims", [](const Model& x) { return x.config().prediction_dims(); },
-                             "Floats a generated frame (the prediction layout, docs/MOTION.md)")
+      .def_property_readonly(
+          "dims", [](const Model& x) { return x.config().prediction_dims(); },
+          "Floats a generated frame (the prediction layout, docs/MOTION.md)")
       .def_property_readonly("joints", [](const Model& x) { return x.config().joints; })
       .def_property_readonly("trained", [](const Model& x) { return x.config().trained; })
-      .def_property_readonly("config", [](const Model& x) {
-        return py::module_::import("json").attr("loads")(model::config_json(x.config()));
-      })
-      .def_property_readonly("skeleton", &Model::skeleton, "The output skeleton, one frame: the rest pose")
-      .def("generate", &Model::generate, py::arg("pcm"), py::arg("sample_rate"), py::arg("style") = py::none(),
-           py::arg("seed") = 0, py::kw_only(), py::arg("temperature") = 0.0f, py::arg("sem") = true,
-           py::arg("sem_weight") = py::none(),
-           "Motion frames for mono PCM: float32 [frames, dims] in the prediction layout (raw units, integrated "
-           "root). Resampled to the model's rate when sample_rate differs; style: a BVH path or casg.Motion on the "
-           "model's skeleton (None: the model's default style); seed: the style noise's seed (with temperature > 0). "
+      .def_property_readonly(
+          "config",
+          [](const Model& x) {
+            return py::module_::import("json").attr("loads")(model::config_json(x.config()));
+          })
+      .def_property_readonly("skeleton", &Model::skeleton,
+                             "The output skeleton, one frame: the rest pose")
+      .def("generate", &Model::generate, py::arg("pcm"), py::arg("sample_rate"),
+           py::arg("style") = py::none(), py::arg("seed") = 0, py::kw_only(),
+           py::arg("temperature") = 0.0f, py::arg("sem") = true, py::arg("sem_weight") = py::none(),
+           "Motion frames for mono PCM: float32 [frames, dims] in the prediction layout (raw "
+           "units, integrated "
+           "root). Resampled to the model's rate when sample_rate differs; style: a BVH path or "
+           "casg.Motion on the "
+           "model's skeleton (None: the model's default style); seed: the style noise's seed (with "
+           "temperature > 0). "
            "Releases the GIL.")
       .def("audio_features", &Model::audio_features, py::arg("pcm"), py::arg("sample_rate"),
-           "The generator's audio front end: float32 [frames, n_mels + 1], log-mel and log energy at the motion rate "
+           "The generator's audio front end: float32 [frames, n_mels + 1], log-mel and log energy "
+           "at the motion rate "
            "(before the model's standardisation), from PCM prepared as generate() prepares it")
       .def("to_bvh", &Model::to_bvh, py::arg("frames"),
            "A casg.Motion on the model's skeleton at the model's frame rate from generated frames")
       .def("__repr__", [](const Model& x) {
-        return "<casg.Model " + x.dir().string() + " on " + x.device() + ", " + std::to_string(x.config().joints) +
-               " joints>";
+        return "<casg.Model " + x.dir().string() + " on " + x.device() + ", " +
+               std::to_string(x.config().joints) + " joints>";
       });
 }
 

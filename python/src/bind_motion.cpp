@@ -28,7 +28,8 @@ py::array_t<double> joint_channels(const Motion& m, bool rotations, double missi
       const int at = rotations ? jt.rotation_index[k] : jt.position_index[k];
       if (at < 0) continue;
       // rotation_index is in product order; the channel says which axis it turns about.
-      const int axis = rotations ? int(jt.channels[at - jt.first_channel]) - int(motion::Channel::Xrotation) : k;
+      const int axis =
+          rotations ? int(jt.channels[at - jt.first_channel]) - int(motion::Channel::Xrotation) : k;
       for (int f = 0; f < m.frames; ++f) out[(size_t(f) * J + j) * 3 + axis] = m.row(f)[at];
     }
   }
@@ -38,7 +39,8 @@ py::array_t<double> joint_channels(const Motion& m, bool rotations, double missi
 Motion with_values(const Motion& m, py::handle values) {
   auto v = contiguous<double>(values, "values", 2);
   if (v.shape(1) != m.skeleton.channel_count)
-    throw py::value_error("values: " + std::to_string(v.shape(1)) + " channels a frame, the skeleton has " +
+    throw py::value_error("values: " + std::to_string(v.shape(1)) +
+                          " channels a frame, the skeleton has " +
                           std::to_string(m.skeleton.channel_count));
   Motion out;
   out.skeleton = m.skeleton;
@@ -63,12 +65,14 @@ const Motion& motion_arg(py::handle obj, Motion& storage, const std::string& wha
 }
 
 void bind_motion(py::module_& m) {
-  py::class_<Motion>(m, "Motion", "A BVH motion: skeleton, frame time and one row of channel values per frame.")
+  py::class_<Motion>(m, "Motion",
+                     "A BVH motion: skeleton, frame time and one row of channel values per frame.")
       .def_property_readonly("frames", [](const Motion& x) { return x.frames; })
       .def_property(
           "frame_time", [](const Motion& x) { return x.frame_time; },
           [](Motion& x, double t) {
-            if (!(t > 0) || !std::isfinite(t)) throw py::value_error("frame_time: must be a positive number of seconds");
+            if (!(t > 0) || !std::isfinite(t))
+              throw py::value_error("frame_time: must be a positive number of seconds");
             x.frame_time = t;
           })
       .def_property_readonly("fps", &Motion::fps)
@@ -88,7 +92,8 @@ void bind_motion(py::module_& m) {
       .def_property_readonly("offsets",
                              [](const Motion& x) {
                                std::vector<double> o;
-                               for (const auto& j : x.skeleton.joints) o.insert(o.end(), {j.offset.x, j.offset.y, j.offset.z});
+                               for (const auto& j : x.skeleton.joints)
+                                 o.insert(o.end(), {j.offset.x, j.offset.y, j.offset.z});
                                return owning_array(std::move(o), {x.skeleton.size(), 3});
                              })
       .def_property_readonly("channels",
@@ -96,31 +101,38 @@ void bind_motion(py::module_& m) {
                                std::vector<std::vector<std::string>> c;
                                for (const auto& j : x.skeleton.joints) {
                                  c.emplace_back();
-                                 for (motion::Channel ch : j.channels) c.back().push_back(motion::channel_name(ch));
+                                 for (motion::Channel ch : j.channels)
+                                   c.back().push_back(motion::channel_name(ch));
                                }
                                return c;
                              })
-      .def_property_readonly("rotation_orders",
-                             [](const Motion& x) {
-                               std::vector<std::string> o;
-                               for (const auto& j : x.skeleton.joints)
-                                 o.push_back(j.has_rotation() ? motion::euler_order_name(j.rotation_order) : "");
-                               return o;
-                             })
+      .def_property_readonly(
+          "rotation_orders",
+          [](const Motion& x) {
+            std::vector<std::string> o;
+            for (const auto& j : x.skeleton.joints)
+              o.push_back(j.has_rotation() ? motion::euler_order_name(j.rotation_order) : "");
+            return o;
+          })
       // A view of the motion's own memory (no copy): writing into it changes the motion.
       .def_property_readonly(
           "values",
           [](py::object self) {
             Motion& x = self.cast<Motion&>();
-            return py::array_t<double>({py::ssize_t(x.frames), py::ssize_t(x.skeleton.channel_count)}, x.values.data(),
-                                       self);
+            return py::array_t<double>(
+                {py::ssize_t(x.frames), py::ssize_t(x.skeleton.channel_count)}, x.values.data(),
+                self);
           },
           "[frames, channels] float64 channel values in file order, a view of the motion (no copy)")
       .def_property_readonly(
           "rotations", [](const Motion& x) { return joint_channels(x, true, 0.0); },
-          "[frames, joints, 3] degrees about X, Y, Z (apply in rotation_orders); 0 for joints without rotations")
+          "[frames, joints, 3] degrees about X, Y, Z (apply in rotation_orders); 0 for joints "
+          "without rotations")
       .def_property_readonly(
-          "positions", [](const Motion& x) { return joint_channels(x, false, std::numeric_limits<double>::quiet_NaN()); },
+          "positions",
+          [](const Motion& x) {
+            return joint_channels(x, false, std::numeric_limits<double>::quiet_NaN());
+          },
           "[frames, joints, 3] position channels; NaN for joints without them")
       .def(
           "world_positions",
@@ -137,13 +149,14 @@ void bind_motion(py::module_& m) {
           },
           "[frames, joints, 3] world positions by forward kinematics (the file's units)")
       .def("with_values", &with_values, py::arg("values"),
-           "A new motion on this skeleton and frame time with these [frames, channels] values (copied)")
+           "A new motion on this skeleton and frame time with these [frames, channels] values "
+           "(copied)")
       .def("copy", [](const Motion& x) { return Motion(x); })
       .def("to_string", &motion::format_bvh, py::arg("decimals") = -1,
            "The BVH text (decimals < 0: every value exactly, else fixed decimals)")
       .def("__repr__", [](const Motion& x) {
-        return "<casg.Motion " + std::to_string(x.skeleton.size()) + " joints, " + std::to_string(x.frames) +
-               " frames at " + std::to_string(x.fps()) + " fps>";
+        return "<casg.Motion " + std::to_string(x.skeleton.size()) + " joints, " +
+               std::to_string(x.frames) + " frames at " + std::to_string(x.fps()) + " fps>";
       });
 
   m.def(

@@ -17,8 +17,8 @@ void register_errors(py::module_& m) {
   // Both bases: casg cannot tell a bad input from a failing device by type, only by message, so
   // `except ValueError` and `except RuntimeError` both catch it.
   py::tuple bases = py::make_tuple(py::handle(PyExc_ValueError), py::handle(PyExc_RuntimeError));
-  PyObject* cls = PyErr_NewExceptionWithDoc("casg.Error", "A failure casg reports, with its one-line message.",
-                                            bases.ptr(), nullptr);
+  PyObject* cls = PyErr_NewExceptionWithDoc(
+      "casg.Error", "A failure casg reports, with its one-line message.", bases.ptr(), nullptr);
   if (!cls) throw py::error_already_set();
   error_type = cls;
   m.add_object("Error", py::reinterpret_steal<py::object>(cls));
@@ -33,7 +33,8 @@ void register_errors(py::module_& m) {
 
 void require_exists(const std::string& path) {
   if (std::filesystem::exists(path)) return;
-  py::object err = py::reinterpret_borrow<py::object>(PyExc_FileNotFoundError)(ENOENT, "no such file", path);
+  py::object err =
+      py::reinterpret_borrow<py::object>(PyExc_FileNotFoundError)(ENOENT, "no such file", path);
   PyErr_SetObject(PyExc_FileNotFoundError, err.ptr());
   throw py::error_already_set();
 }

@@ -9,6 +9,7 @@
 namespace casg::python {
 
 // The motion `obj` names; `storage` holds one read from a path. Errors name `what`.
-const motion::Motion& motion_arg(pybind11::handle obj, motion::Motion& storage, const std::string& what);
+const motion::Motion& motion_arg(pybind11::handle obj, motion::Motion& storage,
+                                 const std::string& what);
 
 }  // namespace casg::python

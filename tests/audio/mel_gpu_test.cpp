@@ -14,7 +14,9 @@ namespace {
 
 const std::string kData = std::string(CASG_TEST_DATA) + "/audio/";
 
-std::vector<float> flat(const RowMatrix& m) { return std::vector<float>(m.data(), m.data() + m.size()); }
+std::vector<float> flat(const RowMatrix& m) {
+  return std::vector<float>(m.data(), m.data() + m.size());
+}
 
 struct Setting {
   const char* name;
@@ -38,7 +40,8 @@ std::vector<Setting> settings(double sr) {
   edge.pad_mode = PadMode::Edge;
   MelParams nocenter = casg;
   nocenter.center = false;
-  return {{"casg", casg}, {"librosa", librosa}, {"odd", odd}, {"edge", edge}, {"nocenter", nocenter}};
+  return {
+      {"casg", casg}, {"librosa", librosa}, {"odd", odd}, {"edge", edge}, {"nocenter", nocenter}};
 }
 
 class MelGpu : public ::testing::TestWithParam<Backend> {
@@ -83,8 +86,8 @@ TEST_P(MelGpu, ShortAndEmptySignals) {
   r.pad_mode = PadMode::Reflect;
   r.fmin = 0;
   const std::vector<float> one = {0.5f};
-  test::expect_close(flat(mel_spectrogram_host(ctx, one, r)), flat(mel_spectrogram_cpu(one, r)), 1e-4,
-                     "one sample, reflect");
+  test::expect_close(flat(mel_spectrogram_host(ctx, one, r)), flat(mel_spectrogram_cpu(one, r)),
+                     1e-4, "one sample, reflect");
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, MelGpu, ::testing::Values(Backend::cpu, Backend::vulkan),

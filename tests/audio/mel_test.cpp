@@ -1,5 +1,5 @@
-// Mel spectrogram vs. tools/make_audio_fixtures.py fixtures (real librosa 0.10.2.post1), plus analytic
-// checks that need no fixture.
+// Mel spectrogram vs. tools/make_audio_fixtures.py fixtures (real librosa 0.10.2.post1), plus
+// analytic checks that need no fixture.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,7 +23,8 @@ double max_rel_error(const RowMatrix& got, const casg::io::NpyArray& want) {
   EXPECT_EQ(got.cols(), want.shape[1]);
   if (got.rows() != want.shape[0] || got.cols() != want.shape[1]) return 1e9;
   double peak = 0, err = 0;
-  for (size_t i = 0; i < want.data.size(); ++i) peak = std::max(peak, double(std::abs(want.data[i])));
+  for (size_t i = 0; i < want.data.size(); ++i)
+    peak = std::max(peak, double(std::abs(want.data[i])));
   for (Eigen::Index r = 0; r < got.rows(); ++r)
     for (Eigen::Index c = 0; c < got.cols(); ++c)
       err = std::max(err, std::abs(double(got(r, c)) - want.data[size_t(r * got.cols() + c)]));
@@ -95,13 +96,15 @@ TEST(Mel, FftPowerMatchesTheDftGemm) {
   // Every size kissfft factors differently: a power of two, CASG's 800 = 2^5 5^2, an odd prime,
   // and 2 (DC and Nyquist alone); a shorter window padded to n_fft too.
   const auto audio = casg::io::load_audio(kData + "speech_16k.wav");
-  for (const auto [n_fft, win] : std::vector<std::pair<int, int>>{{2048, 0}, {800, 0}, {509, 0}, {2, 0}, {1024, 400}}) {
+  for (const auto [n_fft, win] :
+       std::vector<std::pair<int, int>>{{2048, 0}, {800, 0}, {509, 0}, {2, 0}, {1024, 400}}) {
     MelParams p;
     p.sr = 16000;
     p.n_fft = n_fft;
     p.win = win;
     p.hop = std::max(1, n_fft / 4);
-    const RowMatrix frames = frame_signal(audio.samples.data(), std::min<size_t>(audio.samples.size(), 20000), p);
+    const RowMatrix frames =
+        frame_signal(audio.samples.data(), std::min<size_t>(audio.samples.size(), 20000), p);
     const RowMatrix gemm = stft_power_cpu(frames, dft_basis(p), 2.0);
     const RowMatrix fft = stft_power_fft(frames, stft_window(p), 2.0);
     ASSERT_EQ(fft.rows(), gemm.rows());
@@ -109,9 +112,13 @@ TEST(Mel, FftPowerMatchesTheDftGemm) {
     ASSERT_TRUE(fft.allFinite());
     const double peak = gemm.cwiseAbs().maxCoeff();
     EXPECT_LT((fft - gemm).cwiseAbs().maxCoeff(), 1e-4 * peak) << n_fft;
-    EXPECT_LT((stft_power_fft(frames, stft_window(p), 1.0).array().square() - fft.array()).abs().maxCoeff(), 1e-4 * peak);
+    EXPECT_LT((stft_power_fft(frames, stft_window(p), 1.0).array().square() - fft.array())
+                  .abs()
+                  .maxCoeff(),
+              1e-4 * peak);
   }
-  EXPECT_THROW(stft_power_fft(RowMatrix::Zero(2, 8), std::vector<double>(7, 1.0), 2.0), casg::Error);
+  EXPECT_THROW(stft_power_fft(RowMatrix::Zero(2, 8), std::vector<double>(7, 1.0), 2.0),
+               casg::Error);
 }
 
 TEST(Mel, FrameCounts) {
@@ -170,9 +177,11 @@ TEST(Mel, BadParametersAreErrors) {
 TEST(Mel, CallersBufferEqualsItsCopy) {
   const auto audio = casg::io::load_audio(kData + "speech_16k.wav");
   const size_t first = 1234, n = audio.samples.size() / 2;
-  const std::vector<float> copy(audio.samples.begin() + long(first), audio.samples.begin() + long(first + n));
+  const std::vector<float> copy(audio.samples.begin() + long(first),
+                                audio.samples.begin() + long(first + n));
   const MelPlan plan(casg_mel_params());
-  const RowMatrix a = mel_spectrogram_cpu(audio.samples.data() + first, n, plan), b = mel_spectrogram_cpu(copy, plan);
+  const RowMatrix a = mel_spectrogram_cpu(audio.samples.data() + first, n, plan),
+                  b = mel_spectrogram_cpu(copy, plan);
   ASSERT_EQ(a.rows(), stft_frame_count(n, plan.params));
   EXPECT_TRUE(a == b);
 }

@@ -1,4 +1,5 @@
-// Onset strength and detection vs. tools/make_audio_fixtures.py fixtures (real librosa 0.10.2.post1).
+// Onset strength and detection vs. tools/make_audio_fixtures.py fixtures (real librosa
+// 0.10.2.post1).
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -31,12 +32,14 @@ void check_against(const std::string& wav, const std::string& json_name) {
 }  // namespace
 
 TEST(Onsets, SpeechAt16kHop512) { check_against("speech_16k.wav", "speech_onsets.json"); }
-TEST(Onsets, ClicksAtLibrosaDefaults) { check_against("clicks_22k_stereo.wav", "clicks_onsets.json"); }
+TEST(Onsets, ClicksAtLibrosaDefaults) {
+  check_against("clicks_22k_stereo.wav", "clicks_onsets.json");
+}
 
 TEST(Onsets, DefaultPeakParamsUseFloorDivision) {
   const PeakPick p = onset_peak_params(22050, 512);
-  EXPECT_EQ(p.pre_max, 1);   // 661.5 // 512
-  EXPECT_EQ(p.pre_avg, 4);   // 2205 // 512
+  EXPECT_EQ(p.pre_max, 1);  // 661.5 // 512
+  EXPECT_EQ(p.pre_avg, 4);  // 2205 // 512
   EXPECT_EQ(p.post_avg, 5);
   EXPECT_EQ(p.wait, 1);
   const PeakPick q = onset_peak_params(16000, 512);

@@ -34,9 +34,11 @@ const std::string kZeggsWav = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Sp
 // A tiny random model saved to a directory, its style clip, and a clip on another skeleton.
 struct TinyModelDir {
   test::TempDir dir{"capi"};
-  fs::path model = dir.path() / "model", style = dir.path() / "style.bvh", alien = dir.path() / "alien.bvh";
+  fs::path model = dir.path() / "model", style = dir.path() / "style.bvh",
+           alien = dir.path() / "alien.bvh";
   TinyModelDir() {
-    model::save_model(model, model::init_model(test::tiny_config(), test::tiny_skeleton(4, 40, 5, 5), 5));
+    model::save_model(model,
+                      model::init_model(test::tiny_config(), test::tiny_skeleton(4, 40, 5, 5), 5));
     motion::write_bvh(style, test::tiny_skeleton(4, 30, 11, 5));
     motion::write_bvh(alien, test::tiny_skeleton(5, 30, 11, 5));
   }
@@ -64,27 +66,33 @@ struct Ctx {
   }
 };
 
-std::vector<float> c_generate(casg_context* c, const std::vector<float>& pcm, const casg_options* opt) {
+std::vector<float> c_generate(casg_context* c, const std::vector<float>& pcm,
+                              const casg_options* opt) {
   size_t n = 0;
-  EXPECT_EQ(casg_generate(c, pcm.data(), pcm.size(), opt, nullptr, 0, &n), CASG_OK) << casg_last_error();
+  EXPECT_EQ(casg_generate(c, pcm.data(), pcm.size(), opt, nullptr, 0, &n), CASG_OK)
+      << casg_last_error();
   casg_model_info info;
   EXPECT_EQ(casg_get_model_info(c, &info), CASG_OK);
   std::vector<float> frames(n * size_t(info.frame_dims));
   size_t got = 0;
-  EXPECT_EQ(casg_generate(c, pcm.data(), pcm.size(), opt, frames.data(), n, &got), CASG_OK) << casg_last_error();
+  EXPECT_EQ(casg_generate(c, pcm.data(), pcm.size(), opt, frames.data(), n, &got), CASG_OK)
+      << casg_last_error();
   EXPECT_EQ(got, n);
   return frames;
 }
 
 // model::generate on the same directory and backend, as the CLI runs it.
-model::GeneratedMotion cpp_generate(Context ctx, const std::vector<float>& pcm, const model::GenerateOptions& opt,
+model::GeneratedMotion cpp_generate(Context ctx, const std::vector<float>& pcm,
+                                    const model::GenerateOptions& opt,
                                     const motion::Motion* style) {
   const model::CasgModel m = model::load_model(tiny().model);
   const model::PackedModel pm = model::pack_model(ctx, m);
   return model::generate(ctx, pm, {{pcm, style, "test"}}, opt)[0];
 }
 
-Context backend_context(casg_backend b) { return b == CASG_BACKEND_CPU ? Context::cpu() : Context::vulkan(); }
+Context backend_context(casg_backend b) {
+  return b == CASG_BACKEND_CPU ? Context::cpu() : Context::vulkan();
+}
 
 std::string message_of(casg_status expected, casg_status got) {
   EXPECT_EQ(got, expected) << casg_status_name(got) << ": " << casg_last_error();
@@ -130,7 +138,8 @@ TEST_P(CApiBackends, FramesEqualTheCppGenerate) {
     float temperature;
     uint64_t seed;
   };
-  for (const Case k : {Case{true, false, 0, 0}, Case{false, false, 0, 0}, Case{true, true, 0.7f, 9}}) {
+  for (const Case k :
+       {Case{true, false, 0, 0}, Case{false, false, 0, 0}, Case{true, true, 0.7f, 9}}) {
     casg_options o = casg_default_options();
     o.sem = k.sem;
     o.temperature = k.temperature;
@@ -141,7 +150,8 @@ TEST_P(CApiBackends, FramesEqualTheCppGenerate) {
     opt.sem = k.sem;
     opt.temperature = k.temperature;
     opt.seed = k.seed;
-    const auto ref = cpp_generate(backend_context(GetParam()), pcm, opt, k.with_style ? &style : nullptr);
+    const auto ref =
+        cpp_generate(backend_context(GetParam()), pcm, opt, k.with_style ? &style : nullptr);
     const auto got = c_generate(c.c, pcm, &o);
     ASSERT_EQ(got.size(), ref.rows.size());
     EXPECT_EQ(got, ref.rows) << "sem " << k.sem << " style " << k.with_style;
@@ -157,7 +167,8 @@ TEST_P(CApiBackends, TooSmallBufferIsAnErrorAndNothingIsWritten) {
   std::vector<float> frames((n - 1) * size_t(c.dims()), 12345.0f);
   size_t got = 0;
   const std::string msg =
-      message_of(CASG_ERROR_BUFFER_TOO_SMALL, casg_generate(c.c, pcm.data(), pcm.size(), nullptr, frames.data(), n - 1, &got));
+      message_of(CASG_ERROR_BUFFER_TOO_SMALL,
+                 casg_generate(c.c, pcm.data(), pcm.size(), nullptr, frames.data(), n - 1, &got));
   EXPECT_EQ(got, n);
   EXPECT_NE(msg.find("29 frames, 30 needed"), std::string::npos) << msg;
   for (float v : frames) ASSERT_EQ(v, 12345.0f);
@@ -213,12 +224,14 @@ TEST_P(CApiBackends, StreamBatchEqualsEachStreamAlone) {
   opts[2].style_bvh = style_path.c_str();
   opts[2].temperature = 0.5f;
   opts[2].seed = 4;
-  const std::vector<std::vector<float>> pcm = {test::sine_audio(2.3, 16000, 8), test::sine_audio(1.4, 16000, 2),
+  const std::vector<std::vector<float>> pcm = {test::sine_audio(2.3, 16000, 8),
+                                               test::sine_audio(1.4, 16000, 2),
                                                test::sine_audio(1.9, 16000, 5)};
   const size_t chunk[3] = {1234, 800, 2000};
   auto begin = [&](std::vector<casg_stream*>& s) {
     s.assign(3, nullptr);
-    for (size_t i = 0; i < 3; ++i) ASSERT_EQ(casg_stream_begin(c.c, &opts[i], &s[i]), CASG_OK) << casg_last_error();
+    for (size_t i = 0; i < 3; ++i)
+      ASSERT_EQ(casg_stream_begin(c.c, &opts[i], &s[i]), CASG_OK) << casg_last_error();
   };
   auto drain = [&](casg_stream* s, std::vector<float>& rows) {
     size_t pending = 0, n = 0;
@@ -243,8 +256,10 @@ TEST_P(CApiBackends, StreamBatchEqualsEachStreamAlone) {
       any = any || len[i] > 0;
     }
     if (!any) break;
-    for (size_t i = 0; i < 3; ++i) ASSERT_EQ(casg_stream_push(alone[i], ptr[i], len[i]), CASG_OK) << casg_last_error();
-    ASSERT_EQ(casg_stream_push_batch(together.data(), ptr.data(), len.data(), 3), CASG_OK) << casg_last_error();
+    for (size_t i = 0; i < 3; ++i)
+      ASSERT_EQ(casg_stream_push(alone[i], ptr[i], len[i]), CASG_OK) << casg_last_error();
+    ASSERT_EQ(casg_stream_push_batch(together.data(), ptr.data(), len.data(), 3), CASG_OK)
+        << casg_last_error();
     size_t before = got[0].size() + got[1].size() + got[2].size();
     for (size_t i = 0; i < 3; ++i) {
       drain(alone[i], want[i]);
@@ -264,22 +279,26 @@ TEST_P(CApiBackends, StreamBatchEqualsEachStreamAlone) {
   // A finished stream, a stream named twice, a NULL one: refused, naming it.
   const float* p[2] = {pcm[0].data(), pcm[0].data()};
   const size_t n[2] = {100, 100};
-  EXPECT_NE(message_of(CASG_ERROR_STATE, casg_stream_push_batch(together.data(), p, n, 1)).find("streams[0] is finished"),
+  EXPECT_NE(message_of(CASG_ERROR_STATE, casg_stream_push_batch(together.data(), p, n, 1))
+                .find("streams[0] is finished"),
             std::string::npos);
   casg_stream* fresh = nullptr;
   ASSERT_EQ(casg_stream_begin(c.c, nullptr, &fresh), CASG_OK);
   casg_stream* twice[2] = {fresh, fresh};
-  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(twice, p, n, 2)).find("named twice"),
+  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(twice, p, n, 2))
+                .find("named twice"),
             std::string::npos);
   casg_stream* with_null[2] = {fresh, nullptr};
-  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(with_null, p, n, 2)).find("streams[1] is NULL"),
+  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(with_null, p, n, 2))
+                .find("streams[1] is NULL"),
             std::string::npos);
   // Streams of another backend cannot share a submission.
   Ctx other(GetParam() == CASG_BACKEND_CPU ? CASG_BACKEND_VULKAN : CASG_BACKEND_CPU);
   casg_stream* foreign = nullptr;
   ASSERT_EQ(casg_stream_begin(other.c, nullptr, &foreign), CASG_OK);
   casg_stream* mixed[2] = {fresh, foreign};
-  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(mixed, p, n, 2)).find("another backend"),
+  EXPECT_NE(message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push_batch(mixed, p, n, 2))
+                .find("another backend"),
             std::string::npos);
   casg_stream_free(foreign);
   casg_stream_free(fresh);
@@ -292,7 +311,8 @@ TEST_P(CApiBackends, StreamBatchEqualsEachStreamAlone) {
 TEST_P(CApiBackends, BatchEqualsItemsAlone) {
   Ctx c(GetParam());
   const size_t D = size_t(c.dims());
-  const std::vector<std::vector<float>> pcm = {test::sine_audio(1.0, 16000, 1), test::sine_audio(0.7, 16000, 2),
+  const std::vector<std::vector<float>> pcm = {test::sine_audio(1.0, 16000, 1),
+                                               test::sine_audio(0.7, 16000, 2),
                                                test::sine_audio(1.3, 16000, 3)};
   const std::string style = tiny().style.string();
   std::vector<std::vector<float>> out(3);
@@ -301,11 +321,13 @@ TEST_P(CApiBackends, BatchEqualsItemsAlone) {
     size_t n = 0;
     ASSERT_EQ(casg_frames_for_samples(c.c, pcm[i].size(), &n), CASG_OK);
     out[i].assign(n * D, -1.0f);
-    items[i] = {pcm[i].data(), pcm[i].size(), i == 1 ? style.c_str() : nullptr, out[i].data(), n, 0};
+    items[i] = {
+        pcm[i].data(), pcm[i].size(), i == 1 ? style.c_str() : nullptr, out[i].data(), n, 0};
   }
   // One buffer too small: every count set, nothing generated.
   items[2].max_frames -= 1;
-  const std::string msg = message_of(CASG_ERROR_BUFFER_TOO_SMALL, casg_generate_batch(c.c, items.data(), 3, nullptr));
+  const std::string msg =
+      message_of(CASG_ERROR_BUFFER_TOO_SMALL, casg_generate_batch(c.c, items.data(), 3, nullptr));
   EXPECT_NE(msg.find("items[2]"), std::string::npos) << msg;
   EXPECT_EQ(items[0].n_frames, 30u);
   EXPECT_EQ(items[1].n_frames, 21u);
@@ -326,7 +348,8 @@ TEST_P(CApiBackends, BvhTextParsesBackAsTheFrames) {
   const auto pcm = test::sine_audio(1.2, 16000, 6);
   const auto frames = c_generate(c.c, pcm, nullptr);
   char* text = nullptr;
-  ASSERT_EQ(casg_generate_bvh(c.c, pcm.data(), pcm.size(), nullptr, &text), CASG_OK) << casg_last_error();
+  ASSERT_EQ(casg_generate_bvh(c.c, pcm.data(), pcm.size(), nullptr, &text), CASG_OK)
+      << casg_last_error();
   const motion::Motion parsed = motion::parse_bvh(text, "generated");
   const model::CasgModel m = model::load_model(tiny().model);
   EXPECT_EQ(parsed.frames, 36);
@@ -385,15 +408,19 @@ TEST_P(CApiBackends, StreamOutlivesItsContext) {
   casg_stream_free(s);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, CApiBackends, ::testing::Values(CASG_BACKEND_CPU, CASG_BACKEND_VULKAN),
-                         [](const auto& info) { return info.param == CASG_BACKEND_CPU ? "Cpu" : "Vulkan"; });
+INSTANTIATE_TEST_SUITE_P(Backends, CApiBackends,
+                         ::testing::Values(CASG_BACKEND_CPU, CASG_BACKEND_VULKAN),
+                         [](const auto& info) {
+                           return info.param == CASG_BACKEND_CPU ? "Cpu" : "Vulkan";
+                         });
 
 TEST(CApi, DecodesAudioAsTheCliDoes) {
   Ctx c(CASG_BACKEND_CPU);
   float* pcm = nullptr;
   size_t n = 0;
   ASSERT_EQ(casg_decode_audio(c.c, kZeggsWav.c_str(), &pcm, &n), CASG_OK) << casg_last_error();
-  const io::Audio ref = model::load_model_audio(kZeggsWav, test::tiny_config());  // no loudness step
+  const io::Audio ref =
+      model::load_model_audio(kZeggsWav, test::tiny_config());  // no loudness step
   ASSERT_EQ(n, ref.samples.size());
   EXPECT_EQ(std::memcmp(pcm, ref.samples.data(), n * sizeof(float)), 0);
   casg_free_buffer(pcm);
@@ -436,7 +463,8 @@ TEST(CApi, AudioAndArgumentErrorsNameTheirThing) {
   float* pcm = nullptr;
   size_t n = 0, frames = 0;
   const std::string missing = (tiny().dir.path() / "none.wav").string();
-  std::string msg = message_of(CASG_ERROR_NOT_FOUND, casg_decode_audio(c.c, missing.c_str(), &pcm, &n));
+  std::string msg =
+      message_of(CASG_ERROR_NOT_FOUND, casg_decode_audio(c.c, missing.c_str(), &pcm, &n));
   EXPECT_NE(msg.find(missing), std::string::npos) << msg;
   const fs::path bad = tiny().dir.path() / "bad.wav";
   std::ofstream(bad) << "this is not a wav file";
@@ -446,37 +474,45 @@ TEST(CApi, AudioAndArgumentErrorsNameTheirThing) {
 
   std::vector<float> out(1000 * size_t(c.dims()));
   std::vector<float> short_pcm(100, 0.1f);
-  msg = message_of(CASG_ERROR_BAD_AUDIO,
-                   casg_generate(c.c, short_pcm.data(), short_pcm.size(), nullptr, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_BAD_AUDIO, casg_generate(c.c, short_pcm.data(), short_pcm.size(),
+                                                       nullptr, out.data(), 1000, &frames));
   EXPECT_NE(msg.find("too short"), std::string::npos) << msg;
   auto nan_pcm = test::sine_audio(1.0, 16000, 1);
   nan_pcm[3] = std::nanf("");
-  msg = message_of(CASG_ERROR_INVALID_ARGUMENT,
-                   casg_generate(c.c, nan_pcm.data(), nan_pcm.size(), nullptr, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(c.c, nan_pcm.data(), nan_pcm.size(),
+                                                              nullptr, out.data(), 1000, &frames));
   EXPECT_NE(msg.find("samples[3]"), std::string::npos) << msg;
   const auto pcm1 = test::sine_audio(1.0, 16000, 1);
-  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(nullptr, pcm1.data(), pcm1.size(), nullptr, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(nullptr, pcm1.data(), pcm1.size(),
+                                                              nullptr, out.data(), 1000, &frames));
   EXPECT_NE(msg.find("casg_generate: ctx is NULL"), std::string::npos) << msg;
-  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(c.c, pcm1.data(), pcm1.size(), nullptr, out.data(), 1000, nullptr));
+  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(c.c, pcm1.data(), pcm1.size(),
+                                                              nullptr, out.data(), 1000, nullptr));
   EXPECT_NE(msg.find("n_frames is NULL"), std::string::npos) << msg;
-  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(c.c, nullptr, 16000, nullptr, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_INVALID_ARGUMENT,
+                   casg_generate(c.c, nullptr, 16000, nullptr, out.data(), 1000, &frames));
   EXPECT_NE(msg.find("samples is NULL"), std::string::npos) << msg;
 
   casg_options o = casg_default_options();
   o.temperature = -1;
-  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_INVALID_ARGUMENT,
+                   casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
   EXPECT_NE(msg.find("options->temperature"), std::string::npos) << msg;
   o = casg_default_options();
   o.sem_weight = 2;
-  msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_INVALID_ARGUMENT,
+                   casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
   EXPECT_NE(msg.find("options->sem_weight"), std::string::npos) << msg;
   o = casg_default_options();
-  const std::string alien = tiny().alien.string(), no_style = (tiny().dir.path() / "none.bvh").string();
+  const std::string alien = tiny().alien.string(),
+                    no_style = (tiny().dir.path() / "none.bvh").string();
   o.style_bvh = alien.c_str();
-  msg = message_of(CASG_ERROR_BAD_STYLE, casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_BAD_STYLE,
+                   casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
   EXPECT_NE(msg.find(alien), std::string::npos) << msg;
   o.style_bvh = no_style.c_str();
-  msg = message_of(CASG_ERROR_NOT_FOUND, casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
+  msg = message_of(CASG_ERROR_NOT_FOUND,
+                   casg_generate(c.c, pcm1.data(), pcm1.size(), &o, out.data(), 1000, &frames));
   EXPECT_NE(msg.find(no_style), std::string::npos) << msg;
 
   message_of(CASG_ERROR_INVALID_ARGUMENT, casg_generate_batch(c.c, nullptr, 2, nullptr));
@@ -510,8 +546,8 @@ TEST(CApi, LastErrorIsPerThread) {
 // examples/generate.c, compiled as C99 with -pedantic -Werror, on the bundled ZEGGS take.
 TEST(CApi, ExampleProgramWritesTheBvh) {
   const fs::path out = tiny().dir.path() / "example.bvh";
-  const std::string run = std::string(CASG_EXAMPLE_BINARY) + " " + tiny().model.string() + " " + kZeggsWav + " " +
-                          out.string() + " 2>&1";
+  const std::string run = std::string(CASG_EXAMPLE_BINARY) + " " + tiny().model.string() + " " +
+                          kZeggsWav + " " + out.string() + " 2>&1";
   FILE* pipe = popen(run.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string text;
@@ -523,18 +559,20 @@ TEST(CApi, ExampleProgramWritesTheBvh) {
   EXPECT_NE(text.find("frames at 30 fps"), std::string::npos) << text;
   // The same file, byte for byte, as `casg generate` writes on the same (default Vulkan) device.
   const fs::path cli = tiny().dir.path() / "cli.bvh";
-  const test::CliRun r = test::run_casg("generate --model " + tiny().model.string() + " --audio " + kZeggsWav +
-                                        " --out " + cli.string());
+  const test::CliRun r = test::run_casg("generate --model " + tiny().model.string() + " --audio " +
+                                        kZeggsWav + " --out " + cli.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(io::read_file(cli), io::read_file(out));
   // A missing model: exit 1 and the status, no output.
-  const std::string bad = std::string(CASG_EXAMPLE_BINARY) + " /nonexistent/model " + kZeggsWav + " " +
-                          (tiny().dir.path() / "never.bvh").string() + " 2>&1";
+  const std::string bad = std::string(CASG_EXAMPLE_BINARY) + " /nonexistent/model " + kZeggsWav +
+                          " " + (tiny().dir.path() / "never.bvh").string() + " 2>&1";
   pipe = popen(bad.c_str(), "r");
   text.clear();
   while (size_t k = fread(buf, 1, sizeof buf, pipe)) text.append(buf, k);
   EXPECT_EQ(WEXITSTATUS(pclose(pipe)), 1);
-  EXPECT_NE(text.find("/nonexistent/model: no such model directory (CASG_ERROR_NOT_FOUND)"), std::string::npos) << text;
+  EXPECT_NE(text.find("/nonexistent/model: no such model directory (CASG_ERROR_NOT_FOUND)"),
+            std::string::npos)
+      << text;
   EXPECT_FALSE(fs::exists(tiny().dir.path() / "never.bvh"));
 }
 
@@ -547,7 +585,8 @@ TEST(CApi, WavlmModelsLoadTheirWavlm) {
   cfg.wavlm_dim = 32;
   cfg.wavlm_rate = 800;  // the tiny WavLM's convolutions stride 20 samples
   cfg.wavlm_embed = 4;
-  const fs::path good = dir.path() / "good", missing = dir.path() / "missing", wide = dir.path() / "wide";
+  const fs::path good = dir.path() / "good", missing = dir.path() / "missing",
+                 wide = dir.path() / "wide";
   model::save_model(good, model::init_model(cfg, test::tiny_skeleton(4, 40, 5, 5), 5));
   const auto pcm = test::sine_audio(1.0, 16000, 4);
   for (casg_backend b : {CASG_BACKEND_CPU, CASG_BACKEND_VULKAN}) {
@@ -584,7 +623,8 @@ TEST(CApi, LoudnessModelsNormaliseCallerPcmAndDoNotStream) {
   test::TempDir dir("capi_loud");
   model::ModelConfig loud = test::tiny_config();
   loud.loudness_normalize = true;
-  model::save_model(dir.path() / "loud_model", model::init_model(loud, test::tiny_skeleton(4, 40, 5, 5), 5));
+  model::save_model(dir.path() / "loud_model",
+                    model::init_model(loud, test::tiny_skeleton(4, 40, 5, 5), 5));
   Ctx ctx(CASG_BACKEND_CPU, dir.path() / "loud_model");
   casg_stream* s = reinterpret_cast<casg_stream*>(1);
   const std::string msg = message_of(CASG_ERROR_UNSUPPORTED, casg_stream_begin(ctx.c, nullptr, &s));

@@ -32,11 +32,13 @@ namespace {
 // In the sanitizer build, without LeakSanitizer for the ranks: Open MPI's plugins allocate and
 // are unloaded at MPI_Finalize, so their leaks have no module to be suppressed by
 // (tools/lsan.supp); AddressSanitizer's other checks stay on.
-const std::string kMpirun = "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 " + std::string(CASG_MPIEXEC) +
-                            " --allow-run-as-root --oversubscribe ";
+const std::string kMpirun = "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 " +
+                            std::string(CASG_MPIEXEC) + " --allow-run-as-root --oversubscribe ";
 const std::string kRanks = kMpirun + "-np 2 ";
 
-CliRun run_on_two_ranks(const std::string& args) { return run_command(kRanks + CASG_BINARY + " " + args); }
+CliRun run_on_two_ranks(const std::string& args) {
+  return run_command(kRanks + CASG_BINARY + " " + args);
+}
 
 // The largest |a − b| over every parameter of two model folders (same names and shapes).
 double max_parameter_difference(const fs::path& a, const fs::path& b) {
@@ -45,7 +47,8 @@ double max_parameter_difference(const fs::path& a, const fs::path& b) {
   for (const auto& [name, p] : ma.params) {
     const auto& q = mb.params.at(name).data;
     EXPECT_EQ(p.data.size(), q.size()) << name;
-    for (size_t i = 0; i < std::min(p.data.size(), q.size()); ++i) worst = std::max(worst, double(std::abs(p.data[i] - q[i])));
+    for (size_t i = 0; i < std::min(p.data.size(), q.size()); ++i)
+      worst = std::max(worst, double(std::abs(p.data[i] - q[i])));
   }
   return worst;
 }
@@ -73,19 +76,20 @@ class DataParallelCli : public ::testing::Test {
     casg::train_fixture::write_synthetic_dataset(dir_ / "data");
     // With CLIP text, so that the SEM's text term (over a varying share of each part) trains.
     const CliRun r = run_casg("data prepare --data " + path("data") + " --out " + path("cache") +
-                              " --val-seconds 0.8 --device cpu --quiet --clip " + CASG_TEST_DATA + "/model/clip");
+                              " --val-seconds 0.8 --device cpu --quiet --clip " + CASG_TEST_DATA +
+                              "/model/clip");
     ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static std::string path(const std::string& name) { return (dir_ / name).string(); }
   static std::string common(const std::string& device, int iterations, int batch) {
-    return " --cache " + path("cache") + " --device " + device + " --iterations " + std::to_string(iterations) +
-           " --batch " + std::to_string(batch) + " --lr 1e-3 --quiet";
+    return " --cache " + path("cache") + " --device " + device + " --iterations " +
+           std::to_string(iterations) + " --batch " + std::to_string(batch) + " --lr 1e-3 --quiet";
   }
 
   // train sem into `one` (1 rank × 16) and `two` (2 ranks × 8); `extra` for both.
-  void train_sem_both(const std::string& one, const std::string& two, const std::string& device, int iterations,
-                      const std::string& extra = "") {
+  void train_sem_both(const std::string& one, const std::string& two, const std::string& device,
+                      int iterations, const std::string& extra = "") {
     CliRun r = run_casg("train sem --out " + path(one) + common(device, iterations, 16) + extra);
     ASSERT_EQ(r.status, 0) << r.output;
     r = run_on_two_ranks("train sem --out " + path(two) + common(device, iterations, 8) + extra);
@@ -94,7 +98,8 @@ class DataParallelCli : public ::testing::Test {
   // train gen from the SEM model `from`, copied into `one` and `two`.
   void train_gen_both(const std::string& from, const std::string& one, const std::string& two,
                       const std::string& device, int iterations) {
-    for (const std::string& d : {one, two}) fs::copy(dir_ / from, dir_ / d, fs::copy_options::recursive);
+    for (const std::string& d : {one, two})
+      fs::copy(dir_ / from, dir_ / d, fs::copy_options::recursive);
     const std::string gen = " --window 16 --stride 8";
     CliRun r = run_casg("train gen --model " + path(one) + common(device, iterations, 16) + gen);
     ASSERT_EQ(r.status, 0) << r.output;
@@ -123,7 +128,8 @@ TEST_F(DataParallelCli, SemOnTwoRanksIsOneRankOfTwiceTheBatch) {
   train_sem_both("sem1", "sem2", "cpu", 4);
   EXPECT_LT(max_parameter_difference(dir_ / "sem1", dir_ / "sem2"), bound(4));
   expect_same_logs(dir_ / "sem1/train-sem.jsonl", dir_ / "sem2/train-sem.jsonl", 4);
-  EXPECT_TRUE(train_lines(dir_ / "sem1/train-sem.jsonl")[0].contains("text")) << "the cache has no text";
+  EXPECT_TRUE(train_lines(dir_ / "sem1/train-sem.jsonl")[0].contains("text"))
+      << "the cache has no text";
   // Dead codes re-seeded from rows of both ranks' parts (one step: later steps' nearest codes
   // would tie between codes re-seeded from nearly equal rows, and rounding picks either).
   train_sem_both("reseed1", "reseed2", "cpu", 1, " --dead-after 1");
@@ -142,7 +148,8 @@ TEST_F(DataParallelCli, GenOnTwoRanksIsOneRankOfTwiceTheBatch) {
 // Without Vulkan's validation layers (every kernel's own test runs with them), which would make
 // this test six times as long.
 struct ValidationOff {
-  ValidationOff() : had(std::getenv("CASG_VALIDATE") != nullptr), old(had ? std::getenv("CASG_VALIDATE") : "") {
+  ValidationOff()
+      : had(std::getenv("CASG_VALIDATE") != nullptr), old(had ? std::getenv("CASG_VALIDATE") : "") {
     setenv("CASG_VALIDATE", "0", 1);
   }
   ~ValidationOff() { had ? setenv("CASG_VALIDATE", old.c_str(), 1) : unsetenv("CASG_VALIDATE"); }
@@ -169,13 +176,15 @@ TEST_F(DataParallelCli, ResumesOnAnotherNumberOfRanks) {
   EXPECT_LT(max_parameter_difference(dir_ / "whole", dir_ / "halves"), bound(4));
   expect_same_logs(dir_ / "whole/train-sem.jsonl", dir_ / "halves/train-sem.jsonl", 4);
 
-  for (const char* d : {"gen_whole", "gen_halves"}) fs::copy(dir_ / "whole", dir_ / d, fs::copy_options::recursive);
+  for (const char* d : {"gen_whole", "gen_halves"})
+    fs::copy(dir_ / "whole", dir_ / d, fs::copy_options::recursive);
   const std::string gen = " --window 16 --stride 8";
   r = run_casg("train gen --model " + path("gen_whole") + common("cpu", 4, 16) + gen);
   ASSERT_EQ(r.status, 0) << r.output;
   r = run_casg("train gen --model " + path("gen_halves") + common("cpu", 2, 16) + gen);
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run_on_two_ranks("train gen --resume --model " + path("gen_halves") + common("cpu", 4, 8) + gen);
+  r = run_on_two_ranks("train gen --resume --model " + path("gen_halves") + common("cpu", 4, 8) +
+                       gen);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_LT(max_parameter_difference(dir_ / "gen_whole", dir_ / "gen_halves"), bound(4));
   expect_same_logs(dir_ / "gen_whole/train-gen.jsonl", dir_ / "gen_halves/train-gen.jsonl", 4);
@@ -184,12 +193,15 @@ TEST_F(DataParallelCli, ResumesOnAnotherNumberOfRanks) {
 // --minutes: rank 0's clock decides for both, so they stop after the same step (ranks stopping
 // apart would leave one waiting in a collective until the timeout ended the job).
 TEST_F(DataParallelCli, ATimeLimitStopsEveryRankAtTheSameStep) {
-  const CliRun r = run_on_two_ranks("train sem --out " + path("timed") + " --cache " + path("cache") +
-                                    " --device cpu --batch 8 --minutes 0.03 --rank-timeout 20 --quiet");
+  const CliRun r =
+      run_on_two_ranks("train sem --out " + path("timed") + " --cache " + path("cache") +
+                       " --device cpu --batch 8 --minutes 0.03 --rank-timeout 20 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto lines = train_lines(dir_ / "timed/train-sem.jsonl");
   ASSERT_FALSE(lines.empty());
-  EXPECT_NE(r.output.find("stage sem, " + std::to_string(lines.back()["iter"].get<int>()) + " iterations"), std::string::npos)
+  EXPECT_NE(r.output.find("stage sem, " + std::to_string(lines.back()["iter"].get<int>()) +
+                          " iterations"),
+            std::string::npos)
       << r.output;
 }
 
@@ -205,9 +217,11 @@ TEST_F(DataParallelCli, ARankThatHangsOrDiesEndsTheJob) {
     EXPECT_EQ(r.output.find("should not have"), std::string::npos) << r.output;
     EXPECT_LT(seconds_since(t0), 30.0) << mode << ": the job waited for the rank's minute";
     if (std::string(mode) == "stall") {  // rank 0's own timeout ended it, and said why
-      EXPECT_NE(r.output.find("casg: error (rank 0 of 2): no answer from the other ranks for 2 s while waiting for "
-                              "rank 1's value"),
-                std::string::npos)
+      EXPECT_NE(
+          r.output.find(
+              "casg: error (rank 0 of 2): no answer from the other ranks for 2 s while waiting for "
+              "rank 1's value"),
+          std::string::npos)
           << r.output;
     }
   }
@@ -221,7 +235,8 @@ pid_t find_rank(int rank, const std::string& marker) {
     const std::string name = e.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
     std::ifstream cmd(e.path() / "cmdline"), env(e.path() / "environ");
-    const std::string c((std::istreambuf_iterator<char>(cmd)), {}), v((std::istreambuf_iterator<char>(env)), {});
+    const std::string c((std::istreambuf_iterator<char>(cmd)), {}),
+        v((std::istreambuf_iterator<char>(env)), {});
     if (c.find(marker) == std::string::npos || c.find("mpirun") != std::string::npos) continue;
     for (size_t at = 0; at < v.size(); at = v.find('\0', at) + 1) {
       if (v.compare(at, want.size() + 1, want + '\0') == 0) return pid_t(std::stoi(name));
@@ -233,20 +248,23 @@ pid_t find_rank(int rank, const std::string& marker) {
 
 TEST_F(DataParallelCli, AKilledTrainingRankEndsTheJob) {
   const std::string model = path("killed");
-  const std::string cmd = kRanks + CASG_BINARY + " train sem --out " + model + common("cpu", 1000000, 8) + " > " +
-                          path("killed.out") + " 2>&1";
-  std::vector<char*> argv{const_cast<char*>("sh"), const_cast<char*>("-c"), const_cast<char*>(cmd.c_str()), nullptr};
+  const std::string cmd = kRanks + CASG_BINARY + " train sem --out " + model +
+                          common("cpu", 1000000, 8) + " > " + path("killed.out") + " 2>&1";
+  std::vector<char*> argv{const_cast<char*>("sh"), const_cast<char*>("-c"),
+                          const_cast<char*>(cmd.c_str()), nullptr};
   pid_t job = 0;
   ASSERT_EQ(posix_spawn(&job, "/bin/sh", nullptr, nullptr, argv.data(), environ), 0);
   const fs::path log = dir_ / "killed/train-sem.jsonl";
-  for (int i = 0; i < 600 && train_lines(log).size() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int i = 0; i < 600 && train_lines(log).size() < 3; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_GE(train_lines(log).size(), 3u) << "no training after 30 s";
   const pid_t rank1 = find_rank(1, model);
   ASSERT_GT(rank1, 0) << "rank 1 not found";
   const auto t0 = std::chrono::steady_clock::now();
   kill(rank1, SIGKILL);
   int st = 0;
-  while (waitpid(job, &st, WNOHANG) == 0 && seconds_since(t0) < 60) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  while (waitpid(job, &st, WNOHANG) == 0 && seconds_since(t0) < 60)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   if (seconds_since(t0) >= 60) kill(job, SIGKILL), waitpid(job, &st, 0);
   EXPECT_LT(seconds_since(t0), 60.0) << "the job went on without rank 1";
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) != 0);
@@ -258,18 +276,24 @@ TEST_F(DataParallelCli, RanksWithDifferentCachesStop) {
   CliRun r = run_casg("data prepare --data " + path("data") + " --out " + path("cache_other") +
                       " --val-seconds 1.2 --device cpu --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
-  const std::string train = std::string(CASG_BINARY) + " train sem --out " + path("apart") + " --device cpu --iterations 2 --quiet --cache ";
-  r = run_command(kMpirun + "-np 1 " + train + path("cache") + " : -np 1 " + train + path("cache_other"));
+  const std::string train = std::string(CASG_BINARY) + " train sem --out " + path("apart") +
+                            " --device cpu --iterations 2 --quiet --cache ";
+  r = run_command(kMpirun + "-np 1 " + train + path("cache") + " : -np 1 " + train +
+                  path("cache_other"));
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("the ranks see different training windows (1 rank(s) differ from rank 0's "), std::string::npos)
+  EXPECT_NE(
+      r.output.find("the ranks see different training windows (1 rank(s) differ from rank 0's "),
+      std::string::npos)
       << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "apart/train-sem.jsonl"));
 }
 
 TEST_F(DataParallelCli, OnlyTrainRunsOnSeveralRanks) {
-  const CliRun r = run_on_two_ranks("data prepare --data " + path("data") + " --out " + path("cache2") + " --quiet");
+  const CliRun r = run_on_two_ranks("data prepare --data " + path("data") + " --out " +
+                                    path("cache2") + " --quiet");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("only `casg train` runs on several MPI ranks"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("only `casg train` runs on several MPI ranks"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "cache2"));
 }
 

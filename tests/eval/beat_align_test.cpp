@@ -23,7 +23,8 @@ Track periodic_track(int frames, int joints, int period, int phase) {
   t.joints = joints;
   const double w = 2 * M_PI / period, b = 0.5 / std::sin(w);
   for (int f = 0; f < frames; ++f)
-    for (int j = 0; j < joints; ++j) t.xyz.push_back({(1.0 * f - b * std::sin(w * (f - phase))) / 30.0, 0, 0});
+    for (int j = 0; j < joints; ++j)
+      t.xyz.push_back({(1.0 * f - b * std::sin(w * (f - phase))) / 30.0, 0, 0});
   return t;
 }
 
@@ -85,7 +86,8 @@ TEST(EmageBeatAlign, StillMotionScoresZeroAndShortMotionIsRefused) {
   Track still = periodic_track(300, 1, 60, 0);
   for (auto& p : still.xyz) p = {0, 0, 0};
   EXPECT_EQ(emage_beat_align(still, {0}, {1.0}, {1.0, 2.0}).score, 0.0);
-  EXPECT_EQ(emage_beat_align(still, {0}, {0.0}, {1.0}).score, 0.0);  // zero mean speed: no beats, no NaN
+  EXPECT_EQ(emage_beat_align(still, {0}, {0.0}, {1.0}).score,
+            0.0);  // zero mean speed: no beats, no NaN
   Track shorter = periodic_track(120, 1, 60, 0);
   EXPECT_THROW(emage_beat_align(shorter, {0}, {1.0}, {1.0}), casg::Error);
 }

@@ -15,7 +15,8 @@ inline std::string zeggs(const std::string& ext) {
 inline motion::Motion still_chain(const std::vector<std::string>& names, int frames) {
   std::string text = "HIERARCHY\n";
   for (size_t i = 0; i < names.size(); ++i) {
-    text += std::string(i == 0 ? "ROOT " : "JOINT ") + names[i] + "\n{\nOFFSET 0 " + (i ? "10" : "0") + " 0\n";
+    text += std::string(i == 0 ? "ROOT " : "JOINT ") + names[i] + "\n{\nOFFSET 0 " +
+            (i ? "10" : "0") + " 0\n";
     text += i == 0 ? "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
                    : "CHANNELS 3 Zrotation Yrotation Xrotation\n";
   }

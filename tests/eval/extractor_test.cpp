@@ -121,7 +121,8 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 motion::Motion synthetic_motion(int frames) {
-  const fs::path p = fs::temp_directory_path() / ("casg_extractor_motion_" + std::to_string(::getpid()) + ".bvh");
+  const fs::path p =
+      fs::temp_directory_path() / ("casg_extractor_motion_" + std::to_string(::getpid()) + ".bvh");
   train_fixture::write_synthetic_bvh(p, frames, 0.3);
   motion::Motion m = motion::read_bvh(p);
   fs::remove(p);
@@ -209,14 +210,15 @@ TEST(Extractor, BackwardMatchesFiniteDifferences) {
       w[i] = keep;
       tr.refresh(ctx);
       const double an = grad[size_t(i)];
-      const double err = std::min({std::abs(an - (up - down) / (2.0 * h)), std::abs(an - (up - base) / h),
-                                   std::abs(an - (base - down) / h)});
+      const double err =
+          std::min({std::abs(an - (up - down) / (2.0 * h)), std::abs(an - (up - base) / h),
+                    std::abs(an - (base - down) / h)});
       ++checked;
       if (err > 0.05 * std::abs(an) + 3e-4) {
         ++missed;
         ++tensor_missed;
-        std::printf("kink? %s[%lld]: analytic %g, differences %g %g %g\n", p.name.c_str(), (long long)i, an,
-                    (up - down) / (2.0 * h), (up - base) / h, (base - down) / h);
+        std::printf("kink? %s[%lld]: analytic %g, differences %g %g %g\n", p.name.c_str(),
+                    (long long)i, an, (up - down) / (2.0 * h), (up - base) / h, (base - down) / h);
       }
     }
     EXPECT_LE(tensor_missed, 1) << p.name;
@@ -277,7 +279,8 @@ TEST(Extractor, VulkanMatchesCpu) {
   ExtractorTrainer tc(cpu, f.cache, e, o), tv(vk, f.cache, e, o);
   const train::Terms lc = tc.probe(true), lv = tv.probe(true);
   ASSERT_EQ(lc.size(), 3u);
-  for (size_t i = 0; i < lc.size(); ++i) EXPECT_NEAR(lv[i].second, lc[i].second, 1e-4 * lc[i].second) << lc[i].first;
+  for (size_t i = 0; i < lc.size(); ++i)
+    EXPECT_NEAR(lv[i].second, lc[i].second, 1e-4 * lc[i].second) << lc[i].first;
   auto& pc = tc.trainable().params().params();
   auto& pv = tv.trainable().params().params();
   ASSERT_EQ(pc.size(), pv.size());
@@ -286,7 +289,8 @@ TEST(Extractor, VulkanMatchesCpu) {
   // Embedding: 7 windows (the few-row GEMV path of the Linears).
   Extractor loaded = load_extractor(f.dir / "extractor");
   const motion::Motion m = synthetic_motion(40);
-  const Eigen::MatrixXd zc = embed_motion(loaded, m, 0, 40, cpu), zv = embed_motion(loaded, m, 0, 40, vk);
+  const Eigen::MatrixXd zc = embed_motion(loaded, m, 0, 40, cpu),
+                        zv = embed_motion(loaded, m, 0, 40, vk);
   ASSERT_EQ(zc.rows(), 7);
   EXPECT_LT((zv - zc).cwiseAbs().maxCoeff(), 1e-4 * std::max(1.0, zc.cwiseAbs().maxCoeff()));
 }
@@ -312,8 +316,10 @@ TEST(Extractor, TrainingLowersTheLoss) {
   for (std::string line; std::getline(log, line);) {
     const nlohmann::json j = nlohmann::json::parse(line);
     EXPECT_EQ(j["stage"], "extractor");
-    if (j["split"] == "val") val.push_back(j["loss"]);
-    else ++train_lines;
+    if (j["split"] == "val")
+      val.push_back(j["loss"]);
+    else
+      ++train_lines;
   }
   EXPECT_EQ(train_lines, 200);
   ASSERT_EQ(val.size(), 11u);  // iterations 0, 20, .., 200
@@ -364,8 +370,10 @@ TEST(Extractor, RefusesOtherSkeletonsAndShortMotions) {
   EXPECT_NE(msg.find(cfg), std::string::npos) << msg;
   EXPECT_NE(msg.find("'LeftArm'"), std::string::npos) << msg;
   std::ostringstream two;
-  two << "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation "
-         "Xrotation\n JOINT Spine2\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n"
+  two << "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition "
+         "Zrotation Yrotation "
+         "Xrotation\n JOINT Spine2\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Yrotation "
+         "Xrotation\n  End Site\n"
          "  {\n   OFFSET 0 5 0\n  }\n }\n}\nMOTION\nFrames: 40\nFrame Time: 0.0333333333\n";
   for (int i = 0; i < 40; ++i) two << "0 90 0 0 0 0 0 0 0\n";
   msg = refusal(motion::parse_bvh(two.str(), "two.bvh"), 0, 40);
@@ -405,13 +413,15 @@ TEST(Extractor, LoadErrorsNameTheFile) {
   // A config that is not an extractor's.
   std::ofstream(d / "config.json") << R"({"format": "casg-model", "version": 1})";
   msg = error_of([&] { load_extractor(d); });
-  EXPECT_NE(msg.find((d / "config.json").string() + ": not an extractor config"), std::string::npos) << msg;
+  EXPECT_NE(msg.find((d / "config.json").string() + ": not an extractor config"), std::string::npos)
+      << msg;
   // A normalisation of the wrong width.
   nlohmann::json j = nlohmann::json::parse(std::ifstream(f.dir / "extractor/config.json"));
   j["normalisation"]["std"].erase(0);
   std::ofstream(d / "config.json") << j.dump();
   msg = error_of([&] { load_extractor(d); });
-  EXPECT_NE(msg.find((d / "config.json").string() + ": the normalisation has 30 means and 29 stds"), std::string::npos)
+  EXPECT_NE(msg.find((d / "config.json").string() + ": the normalisation has 30 means and 29 stds"),
+            std::string::npos)
       << msg;
 }
 
@@ -419,7 +429,8 @@ TEST(ExtractorCli, TrainsThroughTheBinary) {
   Fixture& f = fixture();
   const std::string out = (f.dir / "cli").string(), cache = (f.dir / "cache").string();
   test::CliRun r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out +
-                                  " --iterations 3 --batch 4 --window 16 --stride 4 --channels 8 --latent 4 --decoder-channels 4 --quiet");
+                                  " --iterations 3 --batch 4 --window 16 --stride 4 --channels 8 "
+                                  "--latent 4 --decoder-channels 4 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("3 iterations"), std::string::npos) << r.output;
   const Extractor e = load_extractor(out);
@@ -428,18 +439,23 @@ TEST(ExtractorCli, TrainsThroughTheBinary) {
   EXPECT_EQ(e.config.decoder_channels, 4);
   EXPECT_EQ(e.training["batch"], 4);
   // One line naming what is wrong.
-  r = test::run_casg("eval train-extractor --cache " + (f.dir / "nowhere").string() + " --out " + out +
-                     " --overwrite --quiet");
+  r = test::run_casg("eval train-extractor --cache " + (f.dir / "nowhere").string() + " --out " +
+                     out + " --overwrite --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("nowhere/index.json: missing"), std::string::npos) << r.output;
-  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out + " --iterations 3 --quiet");
+  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out +
+                     " --iterations 3 --quiet");
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find(out + ": holds a casg extractor already: pass --overwrite"), std::string::npos) << r.output;
-  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out + " --window 8 --overwrite --quiet");
+  EXPECT_NE(r.output.find(out + ": holds a casg extractor already: pass --overwrite"),
+            std::string::npos)
+      << r.output;
+  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out +
+                     " --window 8 --overwrite --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("window 8 is too short"), std::string::npos) << r.output;
   // Never over what is not an extractor, the cache included.
-  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + cache + " --overwrite --quiet");
+  r = test::run_casg("eval train-extractor --cache " + cache + " --out " + cache +
+                     " --overwrite --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("an input of this run"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(fs::path(cache) / "index.json"));
@@ -448,18 +464,21 @@ TEST(ExtractorCli, TrainsThroughTheBinary) {
 }
 
 // `casg eval --extractor` on the extractor's own skeleton: FGD of the motion's windows against
-// the reference's (and their codes' diversity), 0 for a motion scored against itself; a motion on another skeleton (the
-// ZEGGS take) is one line naming its file.
+// the reference's (and their codes' diversity), 0 for a motion scored against itself; a motion on
+// another skeleton (the ZEGGS take) is one line naming its file.
 TEST(ExtractorCli, EvalAddsFgd) {
   Fixture& f = fixture();
-  const fs::path wav = f.dir / "fgd.wav", a = f.dir / "fgd_a.bvh", b = f.dir / "fgd_b.bvh", j = f.dir / "fgd.json";
+  const fs::path wav = f.dir / "fgd.wav", a = f.dir / "fgd_a.bvh", b = f.dir / "fgd_b.bvh",
+                 j = f.dir / "fgd.json";
   train_fixture::write_synthetic_wav(wav, 200 / 30.0, 220);
   train_fixture::write_synthetic_bvh(a, 200, 0.0);
   train_fixture::write_synthetic_bvh(b, 200, 1.7);
-  const std::string common = "eval --audio " + wav.string() + " --joints Spine2,LeftArm,RightArm --device cpu --extractor " +
+  const std::string common = "eval --audio " + wav.string() +
+                             " --joints Spine2,LeftArm,RightArm --device cpu --extractor " +
                              (f.dir / "extractor").string() + " --json " + j.string();
   auto fgd = [&](const fs::path& motion, const fs::path& reference) {
-    const test::CliRun r = test::run_casg(common + " --motion " + motion.string() + " --reference " + reference.string());
+    const test::CliRun r = test::run_casg(common + " --motion " + motion.string() +
+                                          " --reference " + reference.string());
     EXPECT_EQ(r.status, 0) << r.output;
     const nlohmann::json out = nlohmann::json::parse(std::ifstream(j));
     EXPECT_EQ(out["fgd"]["windows"], nlohmann::json({(200 - 16) / 4 + 1, (200 - 16) / 4 + 1}));
@@ -468,10 +487,12 @@ TEST(ExtractorCli, EvalAddsFgd) {
   };
   EXPECT_NEAR(fgd(a, a), 0.0, 1e-6);
   EXPECT_GT(fgd(b, a), 1e-4);
-  const std::string zeggs = std::string(CASG_TEST_DATA) + "/../../data/zeggs/067_Speech_2_x_1_0.bvh";
-  const test::CliRun r = test::run_casg("eval --audio " + std::string(CASG_TEST_DATA) +
-                                        "/../../data/zeggs/067_Speech_2_x_1_0.wav --motion " + zeggs + " --reference " +
-                                        zeggs + " --device cpu --extractor " + (f.dir / "extractor").string());
+  const std::string zeggs =
+      std::string(CASG_TEST_DATA) + "/../../data/zeggs/067_Speech_2_x_1_0.bvh";
+  const test::CliRun r = test::run_casg(
+      "eval --audio " + std::string(CASG_TEST_DATA) +
+      "/../../data/zeggs/067_Speech_2_x_1_0.wav --motion " + zeggs + " --reference " + zeggs +
+      " --device cpu --extractor " + (f.dir / "extractor").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find(zeggs + ": the skeleton has 75 joints"), std::string::npos) << r.output;
 }
@@ -491,7 +512,8 @@ TEST(Extractor, MatchesBeatsPyTorchModule) {
   ASSERT_EQ(c.input_dims(), ref["input_dims"].get<int>());
   io::WeightFile weights(dir + "model.safetensors"), grads(dir + "grads.safetensors");
   model::HostParams p;
-  for (const model::ParamSpec& s : extractor_param_specs(c)) p[s.name] = {s.shape, weights.get_f32(s.name, s.shape)};
+  for (const model::ParamSpec& s : extractor_param_specs(c))
+    p[s.name] = {s.shape, weights.get_f32(s.name, s.shape)};
   const io::NpyArray x = io::read_npy(dir + "input.npy"), mu = io::read_npy(dir + "mu.npy"),
                      recon = io::read_npy(dir + "recon.npy");
 

@@ -24,14 +24,15 @@ Eigen::MatrixXd gaussian_samples(int n, int d, double scale, double shift, uint6
 TEST(Frechet, OneDimensionalClosedForm) {
   // Two points +-s around mu: sample mean mu, variance (n - 1) 2 s^2 / 1.
   Eigen::MatrixXd a(2, 1), b(2, 1);
-  a << 1 - 1, 1 + 1;        // mu 1, var 2
-  b << 4 - 3, 4 + 3;        // mu 4, var 18
+  a << 1 - 1, 1 + 1;  // mu 1, var 2
+  b << 4 - 3, 4 + 3;  // mu 4, var 18
   // (mu1 - mu2)^2 + (sigma1 - sigma2)^2 = 9 + (sqrt 2 - sqrt 18)^2 = 9 + 8
   EXPECT_NEAR(frechet_distance(a, b), 17.0, 1e-12);
 }
 
 TEST(Frechet, DiagonalCovariancesAndSymmetry) {
-  const Eigen::MatrixXd a = gaussian_samples(400, 5, 1.0, 0.0, 1), b = gaussian_samples(300, 5, 2.0, 0.5, 2);
+  const Eigen::MatrixXd a = gaussian_samples(400, 5, 1.0, 0.0, 1),
+                        b = gaussian_samples(300, 5, 2.0, 0.5, 2);
   const Gaussian ga = fit_gaussian(a, "a"), gb = fit_gaussian(b, "b");
   EXPECT_NEAR(frechet_distance(ga, gb), frechet_distance(gb, ga), 1e-9);
   Gaussian da{Eigen::VectorXd::Zero(3), Eigen::Vector3d(1, 4, 9).asDiagonal()};
@@ -43,7 +44,8 @@ TEST(Frechet, DiagonalCovariancesAndSymmetry) {
 
 TEST(Frechet, RankDeficientSetsStayFiniteAndNonNegative) {
   for (int n : {2, 3, 5}) {
-    const Eigen::MatrixXd a = gaussian_samples(n, 16, 1.0, 0.0, uint64_t(n)), b = gaussian_samples(n + 2, 16, 1.0, 0.1, 9);
+    const Eigen::MatrixXd a = gaussian_samples(n, 16, 1.0, 0.0, uint64_t(n)),
+                          b = gaussian_samples(n + 2, 16, 1.0, 0.1, 9);
     const double d = frechet_distance(a, b);
     EXPECT_TRUE(std::isfinite(d));
     EXPECT_GE(d, 0.0);
@@ -56,5 +58,6 @@ TEST(Frechet, RefusesBadSets) {
   Eigen::MatrixXd nan = Eigen::MatrixXd::Zero(3, 2);
   nan(1, 1) = std::nan("");
   EXPECT_THROW(fit_gaussian(nan, "nan"), casg::Error);
-  EXPECT_THROW(frechet_distance(Eigen::MatrixXd::Zero(3, 2), Eigen::MatrixXd::Zero(3, 3)), casg::Error);
+  EXPECT_THROW(frechet_distance(Eigen::MatrixXd::Zero(3, 2), Eigen::MatrixXd::Zero(3, 3)),
+               casg::Error);
 }

@@ -133,13 +133,18 @@ TEST(Golden, KineticFeaturesAndFidK) {
   ASSERT_EQ(ref.rows(), g["windows"].get<int>());
   const auto first = g["features_first_window"].get<std::vector<double>>();
   // Bailando stores the features as float32.
-  for (size_t c = 0; c < first.size(); ++c) EXPECT_NEAR(ref(0, Eigen::Index(c)), first[c], 1e-6 * std::abs(first[c]) + 1e-12) << c;
-  const Eigen::MatrixXd gen0 = kinetic_windows(track_of(rolled(t.motion, g["shift_frames"])), t.joints, g["window"], g["stride"], 0.01);
+  for (size_t c = 0; c < first.size(); ++c)
+    EXPECT_NEAR(ref(0, Eigen::Index(c)), first[c], 1e-6 * std::abs(first[c]) + 1e-12) << c;
+  const Eigen::MatrixXd gen0 = kinetic_windows(track_of(rolled(t.motion, g["shift_frames"])),
+                                               t.joints, g["window"], g["stride"], 0.01);
   Eigen::MatrixXd r = ref, gen = gen0;
   normalize_by_reference(r, gen);
-  EXPECT_NEAR(frechet_distance(gen, r), g["fid_k_delayed60"].get<double>(), 1e-4 * g["fid_k_delayed60"].get<double>());
-  EXPECT_NEAR(mean_pairwise_distance(r), g["div_k_reference"].get<double>(), 1e-5 * g["div_k_reference"].get<double>());
-  EXPECT_NEAR(mean_pairwise_distance(gen), g["div_k_delayed60"].get<double>(), 1e-5 * g["div_k_delayed60"].get<double>());
+  EXPECT_NEAR(frechet_distance(gen, r), g["fid_k_delayed60"].get<double>(),
+              1e-4 * g["fid_k_delayed60"].get<double>());
+  EXPECT_NEAR(mean_pairwise_distance(r), g["div_k_reference"].get<double>(),
+              1e-5 * g["div_k_reference"].get<double>());
+  EXPECT_NEAR(mean_pairwise_distance(gen), g["div_k_delayed60"].get<double>(),
+              1e-5 * g["div_k_delayed60"].get<double>());
 }
 
 TEST(Golden, FrechetMatchesScipySqrtm) {

@@ -10,7 +10,8 @@ namespace casg::eval {
 namespace {
 
 // A cache of one clip: the encoder-layout poses of `motion`, the last `val` frames validation.
-train::Cache one_clip_cache(const model::ModelConfig& c, const motion::Motion& motion, int64_t val) {
+train::Cache one_clip_cache(const model::ModelConfig& c, const motion::Motion& motion,
+                            int64_t val) {
   const motion::FeatureClip f = motion::encode_features(motion);
   train::Cache k;
   k.fps = c.fps;
@@ -56,11 +57,13 @@ TEST(SemQuality, ErrorsAgainstTheMeanPoseAndCodebookUse) {
     std::copy_n(still.values.begin(), still.skeleton.channel_count,
                 still.values.begin() + f * still.skeleton.channel_count);
   Context cpu = Context::cpu();
-  const SemQuality s = sem_quality(cpu, m, one_clip_cache(c, still, 24), false, all_joints(c.joints), 1.0);
+  const SemQuality s =
+      sem_quality(cpu, m, one_clip_cache(c, still, 24), false, all_joints(c.joints), 1.0);
   EXPECT_EQ(s.windows, 10);  // 40 training frames
   EXPECT_LT(s.mean_pose_error_cm, 1e-4);
   EXPECT_GT(s.error_cm, 1e-3);  // an untrained SEM does not reproduce it
-  EXPECT_THROW(sem_quality(cpu, m, one_clip_cache(c, moving, 3), true, all_joints(c.joints), 1.0), Error);
+  EXPECT_THROW(sem_quality(cpu, m, one_clip_cache(c, moving, 3), true, all_joints(c.joints), 1.0),
+               Error);
 }
 
 // Windows with the same words and the same motion choose the same codes: the validation part is
@@ -79,8 +82,10 @@ TEST(SemQuality, SameWordsSameCodes) {
   cache.text_dim = 3;
   cache.text_window = cache.text_stride = 4;
   std::vector<float> text(size_t(clip.frames / 4 * 3), 0.0f);
-  const std::vector<std::vector<float>> words = {{1, 0, 0}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  for (size_t k = 0; k < words.size(); ++k) std::copy_n(words[k].begin(), 3, text.begin() + (v / 4 + int64_t(k)) * 3);
+  const std::vector<std::vector<float>> words = {{1, 0, 0}, {0, 1, 0}, {0, 0, 0},
+                                                 {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (size_t k = 0; k < words.size(); ++k)
+    std::copy_n(words[k].begin(), 3, text.begin() + (v / 4 + int64_t(k)) * 3);
   clip.text = text;
   Context cpu = Context::cpu();
   const SemQuality q = sem_quality(cpu, m, cache, true, all_joints(c.joints), 1.0);

@@ -61,8 +61,8 @@ TEST(Audio, DecodesFlacOggAndStereoPcm24) {
   EXPECT_EQ(f.samples.size(), 8000u);
   EXPECT_NEAR(fit_amplitude(f, 440), 0.5, 1e-3);
 
-  const auto ogg = write_sound("a.ogg", SF_FORMAT_OGG | SF_FORMAT_VORBIS, 22050, 1,
-                               sine(22050, 440, 0.5, 0.5f));
+  const auto ogg =
+      write_sound("a.ogg", SF_FORMAT_OGG | SF_FORMAT_VORBIS, 22050, 1, sine(22050, 440, 0.5, 0.5f));
   const Audio o = casg::io::load_audio(ogg);
   EXPECT_EQ(o.sample_rate, 22050);
   EXPECT_NEAR(double(o.samples.size()), 11025, 2048);  // Vorbis may pad the last packet
@@ -137,11 +137,14 @@ TEST(Audio, NonFiniteSamplesAndAbsurdRatesAreRefused) {
     x[4000] = bad;
     const auto p = write_sound("nonfinite.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 16000, 1, x);
     const std::string msg = error_of(p);
-    EXPECT_NE(msg.find(p.string() + ": sample 4000 (0.250 s) is not finite"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(p.string() + ": sample 4000 (0.250 s) is not finite"), std::string::npos)
+        << msg;
     std::filesystem::remove(p);
   }
-  const auto slow = write_sound("one_hz.wav", SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 1, std::vector<float>(60, 0.1f));
-  EXPECT_NE(error_of(slow).find("sample rate 1 Hz is outside 4000-768000 Hz"), std::string::npos) << error_of(slow);
+  const auto slow = write_sound("one_hz.wav", SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 1,
+                                std::vector<float>(60, 0.1f));
+  EXPECT_NE(error_of(slow).find("sample rate 1 Hz is outside 4000-768000 Hz"), std::string::npos)
+      << error_of(slow);
   std::filesystem::remove(slow);
 }
 
@@ -177,7 +180,8 @@ TEST(Audio, SampleChecksOnMemoryNameTheCaller) {
     return std::string("(no error)");
   };
   EXPECT_NO_THROW(casg::io::check_sample_rate(16000, "pcm"));
-  EXPECT_EQ(error_of([] { casg::io::check_sample_rate(100, "pcm"); }), "pcm: sample rate 100 Hz is outside 4000-768000 Hz");
+  EXPECT_EQ(error_of([] { casg::io::check_sample_rate(100, "pcm"); }),
+            "pcm: sample rate 100 Hz is outside 4000-768000 Hz");
   std::vector<float> x(8000, 0.25f);
   EXPECT_NO_THROW(casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"));
   x[4000] = std::nanf("");

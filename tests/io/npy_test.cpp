@@ -21,7 +21,8 @@ fs::path npy_with_shape(const std::string& name, const std::string& shape, size_
   header.append(64 - (10 + header.size() + 1) % 64, ' ');
   header += '\n';
   std::ofstream o(p, std::ios::binary);
-  o << "\x93NUMPY" << char(1) << char(0) << char(header.size() & 0xff) << char(header.size() >> 8) << header;
+  o << "\x93NUMPY" << char(1) << char(0) << char(header.size() & 0xff) << char(header.size() >> 8)
+    << header;
   o << std::string(floats * 4, '\0');
   return p;
 }
@@ -56,12 +57,12 @@ TEST(Npy, HostileShapesAreRefused) {
     size_t floats;
     const char* says;
   };
-  for (const Case& c : {Case{"(-2, 36)", 72, "bad shape (-2, 36)"},
-                        Case{"(2x, 3)", 6, "bad shape (2x, 3)"},
-                        Case{"(4611686018427387906, 36)", 72, "data shorter than its shape"},
-                        Case{"(4294967296, 4294967296)", 8, "data shorter than its shape"},
-                        Case{"(99999999999999999999, 1)", 8, "bad shape"},
-                        Case{"(3, 4)", 11, "data shorter than its shape (3, 4)"}}) {
+  for (const Case& c :
+       {Case{"(-2, 36)", 72, "bad shape (-2, 36)"}, Case{"(2x, 3)", 6, "bad shape (2x, 3)"},
+        Case{"(4611686018427387906, 36)", 72, "data shorter than its shape"},
+        Case{"(4294967296, 4294967296)", 8, "data shorter than its shape"},
+        Case{"(99999999999999999999, 1)", 8, "bad shape"},
+        Case{"(3, 4)", 11, "data shorter than its shape (3, 4)"}}) {
     const fs::path p = npy_with_shape("hostile", c.shape, c.floats);
     const std::string msg = error_of(p);
     EXPECT_EQ(msg.rfind(p.string() + ": ", 0), 0u) << c.shape << " -> " << msg;

@@ -16,7 +16,8 @@ namespace fs = std::filesystem;
 namespace {
 
 const fs::path kTake = fs::path(CASG_SOURCE_DIR) / "data/beat2/2_scott_0_1_1.npz";  // stored
-const fs::path kModel = fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_synthetic.npz";  // deflated
+const fs::path kModel =
+    fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_synthetic.npz";  // deflated
 
 std::string error_of(const std::function<void()>& f) {
   try {
@@ -51,16 +52,20 @@ TEST(Npz, ReadsStoredAndDeflatedArchives) {
   EXPECT_EQ(tree.data[55 + 54], 54.0f);
   EXPECT_EQ(model.array("f").shape, (std::vector<int64_t>{20, 3}));  // int32
   // The string member is there and left alone until asked for.
-  EXPECT_NE(error_of([&] { model.array("gender"); }).find("only little-endian float"), std::string::npos);
+  EXPECT_NE(error_of([&] { model.array("gender"); }).find("only little-endian float"),
+            std::string::npos);
 }
 
 TEST(Npz, FailuresNameTheFileAndTheArray) {
-  EXPECT_EQ(error_of([] { casg::io::NpzFile("/nonexistent/x.npz"); })
-                .rfind("/nonexistent/x.npz: not a readable .npz (zip) archive", 0),
+  EXPECT_EQ(error_of([] {
+              casg::io::NpzFile("/nonexistent/x.npz");
+            }).rfind("/nonexistent/x.npz: not a readable .npz (zip) archive", 0),
             0u);
   const fs::path text = scratch("text");
   casg::io::write_file_atomic(text, "not a zip at all");
-  EXPECT_EQ(error_of([&] { casg::io::NpzFile{text}; }).rfind(text.string() + ": not a readable .npz", 0), 0u);
+  EXPECT_EQ(
+      error_of([&] { casg::io::NpzFile{text}; }).rfind(text.string() + ": not a readable .npz", 0),
+      0u);
   const casg::io::NpzFile take(kTake);
   EXPECT_EQ(error_of([&] { take.array("nope"); }), kTake.string() + ": array 'nope' is missing");
 
@@ -89,10 +94,12 @@ TEST(Npz, WrittenArchivesReadBack) {
   const std::vector<double> d = {0.1, 0.2, 0.3};
   const int32_t rate = 30;
   const std::vector<uint64_t> u = {7, 4294967295ull};
-  casg::io::write_npz(p, {{"f", casg::io::npy_bytes({2, 3}, "<f4", 4, {reinterpret_cast<const char*>(f.data()), 24})},
-                          {"d", casg::io::npy_bytes({3}, "<f8", 8, {reinterpret_cast<const char*>(d.data()), 24})},
-                          {"rate", casg::io::npy_bytes({}, "<i4", 4, {reinterpret_cast<const char*>(&rate), 4})},
-                          {"u", casg::io::npy_bytes({2}, "<u8", 8, {reinterpret_cast<const char*>(u.data()), 16})}});
+  casg::io::write_npz(
+      p,
+      {{"f", casg::io::npy_bytes({2, 3}, "<f4", 4, {reinterpret_cast<const char*>(f.data()), 24})},
+       {"d", casg::io::npy_bytes({3}, "<f8", 8, {reinterpret_cast<const char*>(d.data()), 24})},
+       {"rate", casg::io::npy_bytes({}, "<i4", 4, {reinterpret_cast<const char*>(&rate), 4})},
+       {"u", casg::io::npy_bytes({2}, "<u8", 8, {reinterpret_cast<const char*>(u.data()), 16})}});
   const casg::io::NpzFile npz(p);
   EXPECT_EQ(npz.names(), (std::vector<std::string>{"f", "d", "rate", "u"}));
   EXPECT_EQ(npz.array("u").data, (std::vector<float>{7.0f, 4294967295.0f}));
@@ -102,6 +109,7 @@ TEST(Npz, WrittenArchivesReadBack) {
   EXPECT_TRUE(npz.array("rate").shape.empty());
   EXPECT_EQ(npz.array("rate").data, std::vector<float>{30.0f});
   for (const auto& e : fs::directory_iterator(p.parent_path()))
-    EXPECT_EQ(e.path().string().find(p.filename().string() + ".tmp"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().string().find(p.filename().string() + ".tmp"), std::string::npos)
+        << e.path();
   fs::remove(p);
 }

@@ -45,7 +45,8 @@ class OutputDirTest : public ::testing::Test {
     std::sort(v.begin(), v.end());
     return v;
   }
-  std::string refusal(const fs::path& target, bool overwrite, const std::vector<fs::path>& inputs = {}) const {
+  std::string refusal(const fs::path& target, bool overwrite,
+                      const std::vector<fs::path>& inputs = {}) const {
     try {
       OutputDir o(target, kRule, overwrite, inputs);
     } catch (const casg::Error& e) {
@@ -91,10 +92,13 @@ TEST_F(OutputDirTest, AFailedRunLeavesTheOldDirectoryAndNoTemp) {
 TEST_F(OutputDirTest, RefusesWhatCasgDidNotWrite) {
   // A file.
   write(p("notes.txt"), "mine");
-  EXPECT_NE(refusal(p("notes.txt"), true).find("notes.txt: exists and is not a directory"), std::string::npos);
-  // A user's directory, also with --overwrite; a directory whose marker is of another kind or damaged.
+  EXPECT_NE(refusal(p("notes.txt"), true).find("notes.txt: exists and is not a directory"),
+            std::string::npos);
+  // A user's directory, also with --overwrite; a directory whose marker is of another kind or
+  // damaged.
   write(p("home/thesis.tex"), "mine");
-  EXPECT_NE(refusal(p("home"), true).find("home: exists and is not a casg cache"), std::string::npos);
+  EXPECT_NE(refusal(p("home"), true).find("home: exists and is not a casg cache"),
+            std::string::npos);
   write(p("model/index.json"), R"({"format": "casg-model"})");
   EXPECT_NE(refusal(p("model"), true).find("is not a casg cache"), std::string::npos);
   write(p("broken/index.json"), "{not json");
@@ -104,7 +108,8 @@ TEST_F(OutputDirTest, RefusesWhatCasgDidNotWrite) {
   fs::create_directory_symlink(p("real"), p("link"));
   EXPECT_NE(refusal(p("link"), true).find("is not a directory"), std::string::npos);
   // A cache without --overwrite.
-  EXPECT_NE(refusal(p("real"), false).find("real: holds a casg cache already: pass --overwrite"), std::string::npos);
+  EXPECT_NE(refusal(p("real"), false).find("real: holds a casg cache already: pass --overwrite"),
+            std::string::npos);
   EXPECT_EQ(refusal(p("real"), true), "(accepted)");
   // An input of the run, or a directory holding one (the dataset itself, its parent).
   write(p("data/a.bvh"), "HIERARCHY");
@@ -115,12 +120,15 @@ TEST_F(OutputDirTest, RefusesWhatCasgDidNotWrite) {
   EXPECT_EQ(casg::io::read_file(p("notes.txt")), "mine");
   EXPECT_EQ(casg::io::read_file(p("home/thesis.tex")), "mine");
   EXPECT_TRUE(fs::exists(p("data/a.bvh")));
-  EXPECT_EQ(entries(), (std::vector<std::string>{"broken", "data", "home", "link", "model", "notes.txt", "real"}));
+  EXPECT_EQ(entries(), (std::vector<std::string>{"broken", "data", "home", "link", "model",
+                                                 "notes.txt", "real"}));
 }
 
 TEST_F(OutputDirTest, AnUnwritablePlaceFailsBeforeTheWork) {
-  EXPECT_NE(refusal(p("missing/parent/cache"), false).find("missing/parent/cache.tmp."), std::string::npos);
-  EXPECT_NE(refusal(p("missing/parent/cache"), false).find("cannot create the cache directory"), std::string::npos);
+  EXPECT_NE(refusal(p("missing/parent/cache"), false).find("missing/parent/cache.tmp."),
+            std::string::npos);
+  EXPECT_NE(refusal(p("missing/parent/cache"), false).find("cannot create the cache directory"),
+            std::string::npos);
 }
 
 // A signal while the temp directory fills (data prepare, train sem) removes it with everything

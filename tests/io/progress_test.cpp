@@ -59,7 +59,8 @@ TEST(Progress, ResumedRunsAndTimeLimitsCountTheirOwnWork) {
   o.total = 0;
   o.time_limit_s = 60;  // train --minutes 1: the clock says when it ends
   Progress q(o, f.sink(true), f.clock());
-  EXPECT_EQ(q.format(30, 15.0, "", true), "train gen [######..................] 30 it, 2.00 it/s, ETA 00:45");
+  EXPECT_EQ(q.format(30, 15.0, "", true),
+            "train gen [######..................] 30 it, 2.00 it/s, ETA 00:45");
 }
 
 TEST(Progress, TerminalRedrawsOneLine) {
@@ -75,7 +76,8 @@ TEST(Progress, TerminalRedrawsOneLine) {
   EXPECT_EQ(f.text.find('\n'), f.text.size() - 1) << f.text;  // one line, ended once
   EXPECT_EQ(std::count(f.text.begin(), f.text.end(), '\r'), 11) << f.text;
   EXPECT_NE(f.text.find("\r"
-                        "generate [########################] 10/10 frames, 2.00 frames/s, ETA 00:00, done\x1b[K\n"),
+                        "generate [########################] 10/10 frames, 2.00 frames/s, ETA "
+                        "00:00, done\x1b[K\n"),
             std::string::npos)
       << f.text;
 }
@@ -104,7 +106,8 @@ TEST(Progress, LogGetsPlainLinesAtTheInterval) {
   EXPECT_EQ(f.text.find("\x1b"), std::string::npos) << f.text;
   EXPECT_EQ(std::count(f.text.begin(), f.text.end(), '\n'), 11) << f.text;
   EXPECT_EQ(f.text.rfind("generate 1/100 frames, 1.00 frames/s, ETA 01:39\n", 0), 0u) << f.text;
-  EXPECT_NE(f.text.find("generate 100/100 frames, 1.00 frames/s, ETA 00:00\n"), std::string::npos) << f.text;
+  EXPECT_NE(f.text.find("generate 100/100 frames, 1.00 frames/s, ETA 00:00\n"), std::string::npos)
+      << f.text;
 }
 
 // stderr swapped for a pseudo-terminal, then for a pipe: the sink sees which, and writes there.

@@ -20,8 +20,9 @@ void expect_one_line(const casg::test::CliRun& r, const std::string& says) {
 }  // namespace
 
 TEST(ReadLimits, DevicesAreNotInputFiles) {
-  for (const std::string& args : {std::string("motion info /dev/zero"), std::string("eval --list /dev/zero"),
-                                  "eval frechet /dev/zero " + kBvh, std::string("plot --log /dev/zero --out /tmp/x.png")})
+  for (const std::string& args :
+       {std::string("motion info /dev/zero"), std::string("eval --list /dev/zero"),
+        "eval frechet /dev/zero " + kBvh, std::string("plot --log /dev/zero --out /tmp/x.png")})
     expect_one_line(casg::test::run_casg(args), "/dev/zero: not a regular file");
 }
 
@@ -30,5 +31,6 @@ TEST(ReadLimits, LargerThanTheLimitIsRefused) {
                   kBvh + ": larger than 1000 bytes (CASG_MAX_INPUT_BYTES raises the limit)");
   expect_one_line(casg::test::run_casg("motion info " + kBvh, "CASG_MAX_INPUT_BYTES=lots"),
                   "CASG_MAX_INPUT_BYTES='lots': expected a positive byte count");
-  EXPECT_EQ(casg::test::run_casg("motion info " + kBvh, "CASG_MAX_INPUT_BYTES=100000000").status, 0);
+  EXPECT_EQ(casg::test::run_casg("motion info " + kBvh, "CASG_MAX_INPUT_BYTES=100000000").status,
+            0);
 }

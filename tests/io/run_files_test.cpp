@@ -48,8 +48,10 @@ TEST_F(RunFilesTest, OutputsAreNewPathsOrRegularFiles) {
   fs::create_symlink(p("old.bvh"), p("link.bvh"));
   EXPECT_EQ(refusal(p("link.bvh")), "(accepted)");
   fs::create_directory(p("folder.bvh"));
-  EXPECT_NE(refusal(p("folder.bvh")).find("folder.bvh: exists and is not a regular file"), std::string::npos);
-  EXPECT_NE(refusal("/dev/null").find("/dev/null: exists and is not a regular file"), std::string::npos);
+  EXPECT_NE(refusal(p("folder.bvh")).find("folder.bvh: exists and is not a regular file"),
+            std::string::npos);
+  EXPECT_NE(refusal("/dev/null").find("/dev/null: exists and is not a regular file"),
+            std::string::npos);
   EXPECT_NE(refusal(p("missing/out.bvh")).find("missing does not exist"), std::string::npos);
   // AtomicFile applies the same policy, and leaves the directory as it was.
   EXPECT_THROW(casg::io::write_file_atomic(p("folder.bvh"), "data"), casg::Error);
@@ -75,26 +77,31 @@ TEST_F(RunFilesTest, CommandsRefuseTheirInputAsOutput) {
   const std::string before = casg::io::read_file(p("take.bvh"));
   const std::string wav = std::string(CASG_TEST_DATA) + "/audio/speech_16k.wav";
   fs::copy_file(wav, p("speech.wav"));
-  std::ofstream(p("clips.txt")) << std::string(CASG_TEST_DATA) + "/../../data/zeggs/067_Speech_2_x_1_0.wav "
+  std::ofstream(p("clips.txt")) << std::string(CASG_TEST_DATA) +
+                                       "/../../data/zeggs/067_Speech_2_x_1_0.wav "
                                 << p("take.bvh") << "\n";
   for (const std::string& args :
        {"render --bvh " + p("take.bvh") + " --out " + p("take.bvh"),
-        "motion decode --features " + p("take.bvh") + " --skeleton " + p("take.bvh") + " --out " + p("take.bvh"),
+        "motion decode --features " + p("take.bvh") + " --skeleton " + p("take.bvh") + " --out " +
+            p("take.bvh"),
         "motion encode --bvh " + p("take.bvh") + " --out " + p("take.bvh"),
         "features mel --audio " + p("speech.wav") + " --out " + p("speech.wav"),
-        "generate --model " + p("nowhere") + " --audio " + p("speech.wav") + " --out " + p("speech.wav"),
-        "eval --audio " + p("speech.wav") + " --motion " + p("take.bvh") + " --json " + p("take.bvh"),
+        "generate --model " + p("nowhere") + " --audio " + p("speech.wav") + " --out " +
+            p("speech.wav"),
+        "eval --audio " + p("speech.wav") + " --motion " + p("take.bvh") + " --json " +
+            p("take.bvh"),
         "eval --list " + p("clips.txt") + " --json " + p("take.bvh")}) {  // a motion the list names
     const casg::test::CliRun r = casg::test::run_casg(args);
     EXPECT_EQ(r.status, 1) << args << "\n" << r.output;
-    EXPECT_NE(r.output.find("is an input of this run"), std::string::npos) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find("is an input of this run"), std::string::npos) << args << "\n"
+                                                                           << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
   }
   EXPECT_EQ(casg::io::read_file(p("take.bvh")), before);
   EXPECT_EQ(casg::io::read_file(p("speech.wav")), casg::io::read_file(wav));
   // An output in a folder that does not exist fails before the work.
-  const casg::test::CliRun r =
-      casg::test::run_casg("motion encode --bvh " + p("take.bvh") + " --out " + p("missing/take.npy"));
+  const casg::test::CliRun r = casg::test::run_casg("motion encode --bvh " + p("take.bvh") +
+                                                    " --out " + p("missing/take.npy"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("missing does not exist"), std::string::npos) << r.output;
 }

@@ -32,7 +32,8 @@ void expect_words(const std::vector<Word>& got, const std::vector<Word>& want) {
 }  // namespace
 
 TEST(Transcript, BeatTextGridWordsTier) {
-  const auto words = load_transcript(std::string(CASG_SOURCE_DIR) + "/data/beat2/2_scott_0_1_1.TextGrid");
+  const auto words =
+      load_transcript(std::string(CASG_SOURCE_DIR) + "/data/beat2/2_scott_0_1_1.TextGrid");
   ASSERT_GT(words.size(), 100u);
   EXPECT_EQ(words[0].text, "the");
   EXPECT_DOUBLE_EQ(words[0].start, 1.42);
@@ -60,48 +61,63 @@ TEST(Transcript, JsonAndPlainText) {
   EXPECT_EQ(t[1].text, "world,");
   EXPECT_EQ(t[5].text, "text.");
   EXPECT_EQ(t[0].start, kUntimed);
-  EXPECT_EQ(parse_word_json(R"({"words": [{"word": "a", "start": 0, "end": 1}]})", "x.json").size(), 1u);
+  EXPECT_EQ(parse_word_json(R"({"words": [{"word": "a", "start": 0, "end": 1}]})", "x.json").size(),
+            1u);
 }
 
 TEST(Transcript, MalformedFilesGiveLineNumbers) {
-  const std::string tg = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\nxmin = 0\nxmax = oops\n";
-  EXPECT_NE(error_of([&] { parse_textgrid(tg, "a.TextGrid"); }).find("a.TextGrid:4:"), std::string::npos);
+  const std::string tg =
+      "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\nxmin = 0\nxmax = oops\n";
+  EXPECT_NE(error_of([&] { parse_textgrid(tg, "a.TextGrid"); }).find("a.TextGrid:4:"),
+            std::string::npos);
   const std::string cut =
-      "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\nxmin = 0\nxmax = 1\ntiers? <exists>\n"
+      "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\nxmin = 0\nxmax = 1\ntiers? "
+      "<exists>\n"
       "size = 1\nitem []:\n item [1]:\n class = \"IntervalTier\"\n name = \"words\"\n xmin = 0\n"
       " xmax = 1\n intervals: size = 2\n intervals [1]:\n xmin = 0\n xmax = 1\n text = \"a\"\n";
   const std::string msg = error_of([&] { parse_textgrid(cut, "b.TextGrid"); });
   EXPECT_NE(msg.find("b.TextGrid:17: file ends early"), std::string::npos) << msg;
-  EXPECT_NE(error_of([&] { parse_textgrid("File type = \"ooTextFile\"\n\"x", "c.TextGrid"); })
-                .find("c.TextGrid:2: unterminated string"), std::string::npos);
-  EXPECT_NE(error_of([&] { parse_word_json("[\n{\"word\": \"a\",\n \"start\": }]", "d.json"); })
-                .find("d.json:3:"), std::string::npos);
-  EXPECT_NE(error_of([&] { parse_word_json(R"([{"word": "a", "start": 2, "end": 1}])", "e.json"); })
-                .find("e.json: word 0: bad timing"), std::string::npos);
+  EXPECT_NE(error_of([&] {
+              parse_textgrid("File type = \"ooTextFile\"\n\"x", "c.TextGrid");
+            }).find("c.TextGrid:2: unterminated string"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              parse_word_json("[\n{\"word\": \"a\",\n \"start\": }]", "d.json");
+            }).find("d.json:3:"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              parse_word_json(R"([{"word": "a", "start": 2, "end": 1}])", "e.json");
+            }).find("e.json: word 0: bad timing"),
+            std::string::npos);
   EXPECT_NE(error_of([&] { load_transcript(kDir + "words.json.missing"); }).find("no such file"),
             std::string::npos);
   // Found by fuzz_transcript: a number too large for a double escaped as nlohmann's own
   // out_of_range exception, without the file's name.
-  EXPECT_NE(error_of([&] { parse_word_json("[[[[[44444444444444e444     44444445n", "f.json"); })
-                .find("f.json: bad JSON: [json.exception.out_of_range.406] number overflow"),
+  EXPECT_NE(error_of([&] {
+              parse_word_json("[[[[[44444444444444e444     44444445n", "f.json");
+            }).find("f.json: bad JSON: [json.exception.out_of_range.406] number overflow"),
             std::string::npos);
 }
 
 // whisper's JSON transcripts (openai-whisper / faster-whisper, whisper-timestamped, whisper.cpp
 // -ojf), told apart by shape, with errors naming the file and field.
 TEST(WhisperTranscript, SegmentWordsLoseTheirLeadingSpaces) {
-  expect_words(
-      load_transcript(kDir + "whisper.json"),
-      {{"Hello", 0.0, 0.42}, {"there.", 0.42, 1.2}, {"I", 1.5, 1.62}, {"think", 1.62, 1.98}, {"so.", 1.98, 2.4}});
+  expect_words(load_transcript(kDir + "whisper.json"), {{"Hello", 0.0, 0.42},
+                                                        {"there.", 0.42, 1.2},
+                                                        {"I", 1.5, 1.62},
+                                                        {"think", 1.62, 1.98},
+                                                        {"so.", 1.98, 2.4}});
 }
 
 TEST(WhisperTranscript, WhisperTimestampedNamesTheWordText) {
-  expect_words(load_transcript(kDir + "whisper_timestamped.json"), {{"Hello", 0.0, 0.42}, {"there.", 0.42, 1.2}});
+  expect_words(load_transcript(kDir + "whisper_timestamped.json"),
+               {{"Hello", 0.0, 0.42}, {"there.", 0.42, 1.2}});
 }
 
 TEST(WhisperTranscript, WhisperCppTokensJoinIntoWords) {
   // " Hel" + "lo" is one word; "." joins "there"; [_BEG_] and [_TT_60] are not words.
-  expect_words(load_transcript(kDir + "whisper_cpp.json"), {{"Hello", 0.0, 0.42}, {"there.", 0.42, 1.2}});
+  expect_words(load_transcript(kDir + "whisper_cpp.json"),
+               {{"Hello", 0.0, 0.42}, {"there.", 0.42, 1.2}});
 }
 
 TEST(WhisperTranscript, MalformedOnesNameTheFileAndField) {
@@ -112,15 +128,19 @@ TEST(WhisperTranscript, MalformedOnesNameTheFileAndField) {
             }).find("b.json: segments[0]: no \"words\" array (run whisper with word timestamps"),
             std::string::npos);
   EXPECT_EQ(error_of([] {
-              parse_word_json(R"({"segments": [{"words": []}, {"words": [{"word": " a", "start": 0, "end": 1},
+              parse_word_json(
+                  R"({"segments": [{"words": []}, {"words": [{"word": " a", "start": 0, "end": 1},
                                  {"word": " b", "start": "1.0", "end": 2}]}]})",
-                              "c.json");
+                  "c.json");
             }),
             "c.json: segments[1].words[1]: needs a number \"start\"");
-  EXPECT_EQ(error_of([] { parse_word_json(R"({"segments": [{"words": [{"start": 0, "end": 1}]}]})", "d.json"); }),
+  EXPECT_EQ(error_of([] {
+              parse_word_json(R"({"segments": [{"words": [{"start": 0, "end": 1}]}]})", "d.json");
+            }),
             "d.json: segments[0].words[0]: needs a string \"word\"");
   EXPECT_NE(error_of([] {
-              parse_word_json(R"({"segments": [{"words": [{"word": " a", "start": 2, "end": 1}]}]})", "e.json");
+              parse_word_json(
+                  R"({"segments": [{"words": [{"word": " a", "start": 2, "end": 1}]}]})", "e.json");
             }).find("e.json: segments[0].words[0]: bad timing"),
             std::string::npos);
   EXPECT_NE(error_of([] {
@@ -128,10 +148,13 @@ TEST(WhisperTranscript, MalformedOnesNameTheFileAndField) {
             }).find("f.json: transcription[0]: no \"tokens\" array"),
             std::string::npos);
   EXPECT_EQ(error_of([] {
-              parse_word_json(R"({"transcription": [{"tokens": [{"text": " hi", "offsets": {"from": 0}}]}]})",
-                              "g.json");
+              parse_word_json(
+                  R"({"transcription": [{"tokens": [{"text": " hi", "offsets": {"from": 0}}]}]})",
+                  "g.json");
             }),
             "g.json: transcription[0].tokens[0].offsets: needs a number \"to\"");
-  EXPECT_NE(error_of([] { parse_word_json(R"({"text": "no words"})", "h.json"); }).find("h.json: expected an array"),
+  EXPECT_NE(error_of([] {
+              parse_word_json(R"({"text": "no words"})", "h.json");
+            }).find("h.json: expected an array"),
             std::string::npos);
 }

@@ -21,7 +21,8 @@ const std::string kDir = std::string(CASG_TEST_DATA) + "/weights/";
 
 std::string temp(const std::string& name) {
   return (std::filesystem::temp_directory_path() /
-          ("casg_w_" + std::to_string(::getpid()) + "_" + name)).string();
+          ("casg_w_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 // The message of the casg::Error `f` throws ("" when it does not throw).
@@ -88,7 +89,8 @@ TEST(Weights, MissingAndMisShapedTensorsNameFileAndTensor) {
   EXPECT_NE(msg.find("fixture.safetensors"), std::string::npos) << msg;
   EXPECT_NE(msg.find("2 tensors missing: enc.a, enc.b"), std::string::npos) << msg;
   msg = error_of([&] { w.get_f32("linear.weight", {4, 3}); });
-  EXPECT_NE(msg.find("'linear.weight' has shape [3, 4], expected [4, 3]"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("'linear.weight' has shape [3, 4], expected [4, 3]"), std::string::npos)
+      << msg;
   msg = error_of([&] { w.get("nope"); });
   EXPECT_NE(msg.find("no tensor 'nope'"), std::string::npos) << msg;
   msg = error_of([&] { w.get_i64("half"); });
@@ -106,18 +108,23 @@ TEST(Weights, DamagedSafetensors) {
   expect_error("abc", "truncated");
   expect_error(std::string("\x64\0\0\0\0\0\0\0{}", 10), "length 100 exceeds the file");
   expect_error(safetensors_bytes("{\"a\": [", ""), "header JSON");
-  expect_error(safetensors_bytes(R"({"w":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})", "abcd"),
-               "tensor 'w': unknown dtype 'Q7'");
-  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd"),
-               "tensor 'w': data_offsets [0, 8] out of range");
-  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[3],"data_offsets":[0,4]}})", "abcd"),
-               "tensor 'w': 4 bytes for shape [3] F32");
+  expect_error(
+      safetensors_bytes(R"({"w":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})", "abcd"),
+      "tensor 'w': unknown dtype 'Q7'");
+  expect_error(
+      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd"),
+      "tensor 'w': data_offsets [0, 8] out of range");
+  expect_error(
+      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[3],"data_offsets":[0,4]}})", "abcd"),
+      "tensor 'w': 4 bytes for shape [3] F32");
   // Found by fuzz_checkpoint: a float offset (3.6e90) reached uint64_t by nlohmann's undefined
   // cast; offsets and dimensions must be integers.
-  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1],"data_offsets":[0,3.6e90]}})", "abcd"),
-               "tensor 'w': data_offsets must be an integer, got 3.6e+90");
-  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1.5],"data_offsets":[0,4]}})", "abcd"),
-               "tensor 'w': a dimension must be an integer, got 1.5");
+  expect_error(
+      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1],"data_offsets":[0,3.6e90]}})", "abcd"),
+      "tensor 'w': data_offsets must be an integer, got 3.6e+90");
+  expect_error(
+      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1.5],"data_offsets":[0,4]}})", "abcd"),
+      "tensor 'w': a dimension must be an integer, got 1.5");
   expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","data_offsets":[0,4]}})", "abcd"),
                "tensor 'w': bad header entry");
   // Two names over the same bytes; a shape whose byte count overflows 64 bits.
@@ -125,13 +132,16 @@ TEST(Weights, DamagedSafetensors) {
                                  R"("b":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
                                  "abcd"),
                "two tensors overlap at byte 0");
-  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","shape":[4611686018427387905,4],"data_offsets":[0,4]}})",
-                                 "abcd"),
-               "tensor 'w': shape [4611686018427387905, 4] is larger than the file's data");
+  expect_error(
+      safetensors_bytes(
+          R"({"w":{"dtype":"F32","shape":[4611686018427387905,4],"data_offsets":[0,4]}})", "abcd"),
+      "tensor 'w': shape [4611686018427387905, 4] is larger than the file's data");
   // An F32 tensor relabelled I32 is not read as weights.
-  write_file_atomic(p, safetensors_bytes(R"({"w":{"dtype":"I32","shape":[1],"data_offsets":[0,4]}})", "abcd"));
+  write_file_atomic(
+      p, safetensors_bytes(R"({"w":{"dtype":"I32","shape":[1],"data_offsets":[0,4]}})", "abcd"));
   const std::string relabelled = error_of([&] { WeightFile(p).get_f32("w"); });
-  EXPECT_NE(relabelled.find("tensor 'w' is I32, not a floating-point tensor"), std::string::npos) << relabelled;
+  EXPECT_NE(relabelled.find("tensor 'w' is I32, not a floating-point tensor"), std::string::npos)
+      << relabelled;
   // A truncated copy of the real fixture.
   const std::string whole = read_file(kDir + "fixture.safetensors");
   expect_error(whole.substr(0, whole.size() - 10), "out of range");

@@ -30,7 +30,8 @@ Vec naive_attention(const Vec& q, const Vec& k, const Vec& v, const Vec& bias, i
         double mx = -1e300;
         for (int64_t j = 0; j < Tk; ++j) {
           double d = 0;
-          for (int64_t c = 0; c < dim; ++c) d += q[(b * Tq + i) * E + h * dim + c] * k[(b * Tk + j) * E + h * dim + c];
+          for (int64_t c = 0; c < dim; ++c)
+            d += q[(b * Tq + i) * E + h * dim + c] * k[(b * Tk + j) * E + h * dim + c];
           s[j] = d * scale + (bias.empty() ? 0 : bias[(h * Tq + i) * Tk + j]);
           if (!(causal && j > i)) mx = std::max(mx, s[j]);
         }
@@ -61,9 +62,11 @@ TEST(AttentionBackward, CpuMatchesFiniteDifferences) {
     int64_t B, Tq, Tk, heads, dim;
     bool bias, causal;
   };
-  for (C c : {C{2, 3, 3, 2, 2, true, true}, C{1, 3, 4, 2, 3, true, false}, C{2, 4, 4, 1, 4, false, true}}) {
+  for (C c : {C{2, 3, 3, 2, 2, true, true}, C{1, 3, 4, 2, 3, true, false},
+              C{2, 4, 4, 1, 4, false, true}}) {
     const int64_t E = c.heads * c.dim;
-    Vec q = rnd(c.B * c.Tq * E, 1, 1.5), k = rnd(c.B * c.Tk * E, 2, 1.5), v = rnd(c.B * c.Tk * E, 3);
+    Vec q = rnd(c.B * c.Tq * E, 1, 1.5), k = rnd(c.B * c.Tk * E, 2, 1.5),
+        v = rnd(c.B * c.Tk * E, 3);
     Vec bias = c.bias ? rnd(c.heads * c.Tq * c.Tk, 4) : Vec(), R = rnd(c.B * c.Tq * E, 5);
     Context cpu = Context::cpu();
     Tensor tq = cpu.from({c.B, c.Tq, E}, to_f(q)), tk = cpu.from({c.B, c.Tk, E}, to_f(k));
@@ -71,8 +74,11 @@ TEST(AttentionBackward, CpuMatchesFiniteDifferences) {
     Tensor tb = c.bias ? cpu.from({c.heads, c.Tq, c.Tk}, to_f(bias)) : Tensor();
     Tensor dq = cpu.zeros(tq.shape()), dk = cpu.zeros(tk.shape()), dv = cpu.zeros(tv.shape());
     Tensor db = cpu.zeros({c.heads, c.Tq, c.Tk});
-    attention_backward(cpu, tq, tk, tv, c.heads, tb, c.causal, tdo, &dq, &dk, &dv, c.bias ? &db : nullptr);
-    auto loss = [&] { return dot(naive_attention(q, k, v, bias, c.B, c.Tq, c.Tk, c.heads, E, c.causal), R); };
+    attention_backward(cpu, tq, tk, tv, c.heads, tb, c.causal, tdo, &dq, &dk, &dv,
+                       c.bias ? &db : nullptr);
+    auto loss = [&] {
+      return dot(naive_attention(q, k, v, bias, c.B, c.Tq, c.Tk, c.heads, E, c.causal), R);
+    };
     test::expect_close(cpu.read(dq), fd(q, loss), 1e-4, "attention dq");
     test::expect_close(cpu.read(dk), fd(k, loss), 1e-4, "attention dk");
     test::expect_close(cpu.read(dv), fd(v, loss), 1e-4, "attention dv");
@@ -123,7 +129,8 @@ TEST(AttentionBackward, BlockCpuMatchesFiniteDifferences) {
     return t;
   };
   test::expect_close(cpu.read(dx), fd(x, forward), 1e-4, "block dx");
-  test::expect_close(transpose(cpu.read(g.in_w_t), E, 3 * E), fd(wi, forward), 1e-4, "block d in_w");
+  test::expect_close(transpose(cpu.read(g.in_w_t), E, 3 * E), fd(wi, forward), 1e-4,
+                     "block d in_w");
   test::expect_close(cpu.read(g.in_b), fd(bi, forward), 1e-4, "block d in_b");
   test::expect_close(transpose(cpu.read(g.out_w_t), E, E), fd(wo, forward), 1e-4, "block d out_w");
   test::expect_close(cpu.read(g.out_b), fd(bo, forward), 1e-4, "block d out_b");
@@ -140,9 +147,12 @@ TEST(AttentionBackward, VulkanMatchesCpu) {
   for (C c : {C{2, 37, 37, 4, 16, true, true}, C{3, 20, 70, 2, 32, false, false},
               C{1, 65, 129, 1, 80, true, false}, C{1, 128, 128, 2, 64, false, true}}) {
     const int64_t E = c.heads * c.dim;
-    auto q = test::random_vector(c.B * c.Tq * E, seed++), k = test::random_vector(c.B * c.Tk * E, seed++);
-    auto v = test::random_vector(c.B * c.Tk * E, seed++), R = test::random_vector(c.B * c.Tq * E, seed++);
-    auto bias = test::random_vector(c.heads * c.Tq * c.Tk, seed++), db0 = test::random_vector(bias.size(), seed++);
+    auto q = test::random_vector(c.B * c.Tq * E, seed++),
+         k = test::random_vector(c.B * c.Tk * E, seed++);
+    auto v = test::random_vector(c.B * c.Tk * E, seed++),
+         R = test::random_vector(c.B * c.Tq * E, seed++);
+    auto bias = test::random_vector(c.heads * c.Tq * c.Tk, seed++),
+         db0 = test::random_vector(bias.size(), seed++);
     std::vector<float> got[4], want[4];
     for (int be = 0; be < 2; ++be) {
       Context& ctx = be ? gpu : cpu;
@@ -161,7 +171,8 @@ TEST(AttentionBackward, VulkanMatchesCpu) {
     }
     const std::string what = "attention backward B" + std::to_string(c.B) + " Tq" +
                              std::to_string(c.Tq) + " Tk" + std::to_string(c.Tk);
-    for (int i = 0; i < 4; ++i) test::expect_close(got[i], want[i], 1e-4, what + " out " + std::to_string(i));
+    for (int i = 0; i < 4; ++i)
+      test::expect_close(got[i], want[i], 1e-4, what + " out " + std::to_string(i));
   }
 }
 
@@ -175,12 +186,14 @@ TEST(AttentionBackward, BlockVulkanMatchesCpu) {
   for (int be = 0; be < 2; ++be) {
     Context ctx = be ? Context::vulkan() : Context::cpu();
     AttentionWeights w = pack_attention(ctx, wi.data(), bi.data(), wo.data(), bo.data(), E);
-    Tensor tx = ctx.from({B, T, E}, x), tdo = ctx.from({B, T, E}, R), tb = ctx.from({heads, T, T}, bias);
+    Tensor tx = ctx.from({B, T, E}, x), tdo = ctx.from({B, T, E}, R),
+           tb = ctx.from({heads, T, T}, bias);
     Guarded dx(ctx, {B, T, E});
     Tensor db = ctx.zeros({heads, T, T});
     AttentionGrads g = attention_grads(ctx, w);
     attention_block_backward(ctx, tx, w, heads, tb, false, tdo, &dx.tensor(), g, &db);
-    res[be] = {dx.read(), ctx.read(g.in_w_t), ctx.read(g.in_b), ctx.read(g.out_w_t), ctx.read(g.out_b), ctx.read(db)};
+    res[be] = {dx.read(),           ctx.read(g.in_w_t), ctx.read(g.in_b),
+               ctx.read(g.out_w_t), ctx.read(g.out_b),  ctx.read(db)};
   }
   for (size_t i = 0; i < res[0].size(); ++i)
     test::expect_close(res[1][i], res[0][i], 1e-4, "attention block backward " + std::to_string(i));
@@ -189,9 +202,12 @@ TEST(AttentionBackward, BlockVulkanMatchesCpu) {
 TEST(AttentionBackward, RejectsBadShapes) {
   Context gpu = Context::vulkan();
   Tensor q = gpu.zeros({1, 4, 8}), k = gpu.zeros({1, 5, 8}), bad = gpu.zeros({1, 4, 8});
-  EXPECT_THROW(attention_backward(gpu, q, k, bad, 2, Tensor(), false, q, nullptr, nullptr, nullptr), Error);
+  EXPECT_THROW(attention_backward(gpu, q, k, bad, 2, Tensor(), false, q, nullptr, nullptr, nullptr),
+               Error);
   Tensor db = gpu.zeros({2, 4, 5});
-  EXPECT_THROW(attention_backward(gpu, q, k, k, 2, Tensor(), false, q, nullptr, nullptr, nullptr, &db), Error);
+  EXPECT_THROW(
+      attention_backward(gpu, q, k, k, 2, Tensor(), false, q, nullptr, nullptr, nullptr, &db),
+      Error);
 }
 
 }  // namespace

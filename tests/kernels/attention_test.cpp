@@ -48,8 +48,8 @@ struct AttnCase {
 };
 
 TEST(Attention, MatchesNaiveLoop) {
-  const AttnCase cases[] = {{1, 1, 1, 1, 1},   {2, 7, 7, 3, 5},    {1, 13, 29, 2, 17},
-                            {3, 33, 33, 4, 8}, {1, 31, 9, 1, 100}, {2, 5, 67, 2, 3},
+  const AttnCase cases[] = {{1, 1, 1, 1, 1},     {2, 7, 7, 3, 5},    {1, 13, 29, 2, 17},
+                            {3, 33, 33, 4, 8},   {1, 31, 9, 1, 100}, {2, 5, 67, 2, 3},
                             {1, 256, 256, 4, 64}};
   uint32_t seed = 1;
   for (const AttnCase& c : cases)
@@ -82,7 +82,8 @@ TEST(Attention, MatchesNaiveLoop) {
 // Every tile the tuner may choose (and 3 query rows, not a power of two) on Vulkan: query
 // counts below, at and past a tile's rows, head dims that fill the lanes and that do not.
 TEST(Attention, EveryTileMatchesTheNaiveLoop) {
-  const AttnCase cases[] = {{1, 1, 1, 1, 1}, {2, 7, 11, 3, 5}, {1, 37, 37, 2, 64}, {1, 19, 40, 1, 130}};
+  const AttnCase cases[] = {
+      {1, 1, 1, 1, 1}, {2, 7, 11, 3, 5}, {1, 37, 37, 2, 64}, {1, 19, 40, 1, 130}};
   std::vector<TileVariant> tiles = attention_candidates();
   tiles.push_back({3, 32});
   Context ctx = Context::vulkan();
@@ -113,10 +114,14 @@ TEST(Attention, EveryTileMatchesTheNaiveLoop) {
 // several, with a bias.
 TEST(AttentionByGemm, MatchesNaiveLoop) {
   uint32_t seed = 50;
-  for (auto [T, heads, dim] : {std::tuple<int64_t, int64_t, int64_t>{1, 1, 4}, {7, 3, 4}, {37, 2, 16},
-                               {64, 4, 8}, {131, 4, 64}}) {
+  for (auto [T, heads, dim] : {std::tuple<int64_t, int64_t, int64_t>{1, 1, 4},
+                               {7, 3, 4},
+                               {37, 2, 16},
+                               {64, 4, 8},
+                               {131, 4, 64}}) {
     const int64_t E = heads * dim, Tp = (T + 3) / 4 * 4;
-    const auto q = test::random_vector(T * E, seed++, -2, 2), k = test::random_vector(T * E, seed++, -2, 2);
+    const auto q = test::random_vector(T * E, seed++, -2, 2),
+               k = test::random_vector(T * E, seed++, -2, 2);
     const auto v = test::random_vector(T * E, seed++);
     const auto bias = test::random_vector(heads * T * T, seed++, -3, 3);
     std::vector<float> padded(size_t(heads * T * Tp), -1e30f);  // the bias, pad columns masked
@@ -140,7 +145,8 @@ TEST(AttentionByGemm, MatchesNaiveLoop) {
 // Large logits: the streaming softmax must stay finite and exact.
 TEST(Attention, LargeScoresStayStable) {
   const int64_t B = 1, T = 40, heads = 2, dim = 16, E = heads * dim;
-  const auto q = test::random_vector(B * T * E, 3, -30, 30), k = test::random_vector(B * T * E, 4, -30, 30);
+  const auto q = test::random_vector(B * T * E, 3, -30, 30),
+             k = test::random_vector(B * T * E, 4, -30, 30);
   const auto v = test::random_vector(B * T * E, 5);
   const auto want = naive_attention(q, k, v, B, T, T, heads, dim, {}, true);
   Context ctx = Context::vulkan();
@@ -151,12 +157,14 @@ TEST(Attention, LargeScoresStayStable) {
 }
 
 TEST(Attention, BlockMatchesComposition) {
-  for (auto [B, T, heads, dim] : {std::tuple{1, 1, 1, 4}, std::tuple{2, 19, 4, 8},
-                                  std::tuple{1, 37, 3, 7}}) {
+  for (auto [B, T, heads, dim] :
+       {std::tuple{1, 1, 1, 4}, std::tuple{2, 19, 4, 8}, std::tuple{1, 37, 3, 7}}) {
     const int64_t E = heads * dim;
     const auto x = test::random_vector(B * T * E, 21);
-    const auto w_in = test::random_vector(3 * E * E, 22, -0.3f, 0.3f), b_in = test::random_vector(3 * E, 23);
-    const auto w_out = test::random_vector(E * E, 24, -0.3f, 0.3f), b_out = test::random_vector(E, 25);
+    const auto w_in = test::random_vector(3 * E * E, 22, -0.3f, 0.3f),
+               b_in = test::random_vector(3 * E, 23);
+    const auto w_out = test::random_vector(E * E, 24, -0.3f, 0.3f),
+               b_out = test::random_vector(E, 25);
     const auto bias = test::random_vector(heads * T * T, 26);
     // Naive: projections, attention, output projection.
     std::vector<float> q(B * T * E), k(B * T * E), v(B * T * E);
@@ -177,12 +185,14 @@ TEST(Attention, BlockMatchesComposition) {
         }
       for (int backend = 0; backend < 2; ++backend) {
         Context ctx = backend ? Context::vulkan() : Context::cpu();
-        AttentionWeights w = pack_attention(ctx, w_in.data(), b_in.data(), w_out.data(), b_out.data(), E);
+        AttentionWeights w =
+            pack_attention(ctx, w_in.data(), b_in.data(), w_out.data(), b_out.data(), E);
         Guarded out(ctx, {B, T, E});
-        attention_block(ctx, ctx.from({B, T, E}, x), w, heads, ctx.from({heads, T, T}, bias), causal,
-                        out.tensor());
-        test::expect_close(out.read(), want, 1e-4,
-                           "attention_block T" + std::to_string(T) + (backend ? " vulkan" : " cpu"));
+        attention_block(ctx, ctx.from({B, T, E}, x), w, heads, ctx.from({heads, T, T}, bias),
+                        causal, out.tensor());
+        test::expect_close(
+            out.read(), want, 1e-4,
+            "attention_block T" + std::to_string(T) + (backend ? " vulkan" : " cpu"));
       }
     }
   }

@@ -70,7 +70,8 @@ TEST(Concat, MatchesNaiveOnBothBackends) {
       for (size_t i = 0; i < shapes.size(); ++i) ins.push_back(ctx.from(shapes[i], values[i]));
       Guarded y(ctx, c.out);
       concat(ctx, ins, c.dim, y.tensor());
-      test::expect_close(y.read(), want, 0.0, "concat " + shape_str(c.out) + (backend ? " vulkan" : " cpu"));
+      test::expect_close(y.read(), want, 0.0,
+                         "concat " + shape_str(c.out) + (backend ? " vulkan" : " cpu"));
     }
   }
 }
@@ -127,13 +128,13 @@ TEST(Concat, RejectsBadShapes) {
   Tensor a = gpu.zeros({2, 3}), b = gpu.zeros({2, 4}), c = gpu.zeros({3, 3});
   Tensor out = gpu.zeros({2, 7});
   EXPECT_NO_THROW(concat(gpu, {a, b}, 1, out));
-  EXPECT_THROW(concat(gpu, {a, c}, 1, out), Error);   // differs outside dim
-  EXPECT_THROW(concat(gpu, {a, a}, 1, out), Error);   // sizes sum to 6
-  EXPECT_THROW(concat(gpu, {a, b}, 2, out), Error);   // dim out of range
+  EXPECT_THROW(concat(gpu, {a, c}, 1, out), Error);  // differs outside dim
+  EXPECT_THROW(concat(gpu, {a, a}, 1, out), Error);  // sizes sum to 6
+  EXPECT_THROW(concat(gpu, {a, b}, 2, out), Error);  // dim out of range
   EXPECT_THROW(concat(gpu, {}, 0, out), Error);
   Tensor s = gpu.zeros({2, 3});
-  EXPECT_THROW(slice(gpu, out, 1, 5, 3, s), Error);   // past the end
-  EXPECT_THROW(slice(gpu, out, 1, 0, 2, s), Error);   // output shape
+  EXPECT_THROW(slice(gpu, out, 1, 5, 3, s), Error);  // past the end
+  EXPECT_THROW(slice(gpu, out, 1, 0, 2, s), Error);  // output shape
   EXPECT_THROW(slice_backward(gpu, b, 1, 4, out), Error);
 }
 

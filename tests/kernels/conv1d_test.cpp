@@ -63,8 +63,8 @@ const std::vector<ConvCase>& cases() {
       {1, 4, 31, 4, 3, args(1, 3, 4, 3, 3, Padding::zero)},        // depthwise, dilated
       {3, 7, 37, 11, 4, args(3, 2, 1, 4, 1, Padding::replicate)},  // even K, uneven pad
       {1, 5, 17, 13, 7, args(1, 1, 1, 6, 0, Padding::zero)},       // causal
-      {2, 8, 5, 16, 9, args(1, 1, 2, 4, 4, Padding::replicate)},  // pad near T
-      {1, 2, 2, 3, 1, args(1, 1, 1, 3, 2, Padding::replicate)},   // pad wider than T
+      {2, 8, 5, 16, 9, args(1, 1, 2, 4, 4, Padding::replicate)},   // pad near T
+      {1, 2, 2, 3, 1, args(1, 1, 1, 3, 2, Padding::replicate)},    // pad wider than T
       {2, 16, 100, 24, 31, args(1, 1, 1, 15, 15, Padding::replicate)},
   };
   return all;
@@ -101,14 +101,17 @@ TEST(Conv1d, ForwardMatchesReference) {
       auto w = test::random_vector(wn, seed++);
       auto b = test::random_vector(c.Cout, seed++);
       std::vector<float> want(static_cast<size_t>(c.B * c.Cout * Tout));
-      conv1d_forward_cpu(dims(c), c.a, x.data(), w.data(), c.bias ? b.data() : nullptr, want.data());
-      Tensor tx = gpu.from({c.B, c.Cin, c.T}, x), tw = gpu.from({c.Cout, c.Cin / c.a.groups, c.K}, w);
+      conv1d_forward_cpu(dims(c), c.a, x.data(), w.data(), c.bias ? b.data() : nullptr,
+                         want.data());
+      Tensor tx = gpu.from({c.B, c.Cin, c.T}, x),
+             tw = gpu.from({c.Cout, c.Cin / c.a.groups, c.K}, w);
       Tensor tb = c.bias ? gpu.from({c.Cout}, b) : Tensor();
       Guarded y(gpu, {c.B, c.Cout, Tout});
       conv1d_forward(gpu, tx, tw, tb, y.tensor(), c.a, tile);
       test::expect_close(y.read(), want, 1e-4,
                          "conv1d " + std::to_string(c.Cin) + "->" + std::to_string(c.Cout) + " k" +
-                             std::to_string(c.K) + " T" + std::to_string(c.T) + " tile " + tile.name());
+                             std::to_string(c.K) + " T" + std::to_string(c.T) + " tile " +
+                             tile.name());
     }
   }
 }

@@ -68,22 +68,23 @@ class GemmVariants : public testing::TestWithParam<test::NamedVariants> {};
 
 TEST_P(GemmVariants, MatchesReferenceOverShapes) {
   // size 1, primes, and non-multiples of the register tiles (16 rows) and the tiled one (64).
-  const int64_t sizes[][3] = {{1, 1, 1},   {1, 7, 3},    {3, 1, 5},    {8, 32, 8},  {9, 33, 17},
-                              {13, 97, 31}, {64, 64, 64}, {2, 3072, 1024}, {127, 65, 129},
-                              {256, 300, 200}, {65, 129, 16}, {67, 131, 15}};
+  const int64_t sizes[][3] = {{1, 1, 1},      {1, 7, 3},       {3, 1, 5},     {8, 32, 8},
+                              {9, 33, 17},    {13, 97, 31},    {64, 64, 64},  {2, 3072, 1024},
+                              {127, 65, 129}, {256, 300, 200}, {65, 129, 16}, {67, 131, 15}};
   uint32_t seed = 1;
   for (auto& s : sizes)
     for (int variant = 0; variant < 3; ++variant)
-      run_gemm_case({s[0], s[1], s[2], variant == 1, variant == 2, Activation::none, 0.0f},
-                    seed++, GetParam());
+      run_gemm_case({s[0], s[1], s[2], variant == 1, variant == 2, Activation::none, 0.0f}, seed++,
+                    GetParam());
 }
 
 TEST_P(GemmVariants, FusedEpilogue) {
-  const Activation acts[] = {Activation::relu, Activation::elu, Activation::gelu,
+  const Activation acts[] = {Activation::relu,       Activation::elu,     Activation::gelu,
                              Activation::quick_gelu, Activation::sigmoid, Activation::tanh,
                              Activation::leaky_relu};
   uint32_t seed = 100;
-  for (Activation act : acts) run_gemm_case({19, 45, 23, false, false, act, 0.5f}, seed++, GetParam());
+  for (Activation act : acts)
+    run_gemm_case({19, 45, 23, false, false, act, 0.5f}, seed++, GetParam());
 }
 
 // Slices of bigger buffers: element offsets into A, B and C, a row stride of C above N, alpha.
@@ -131,7 +132,8 @@ TEST_P(GemmVariants, LargeCase) {
 TEST_P(GemmVariants, LongReductionsAreSliced) {
   run_gemm_case({3, 8, 70001, false, false, Activation::tanh, 0.5f}, 40, GetParam());
   run_gemm_case({9, 5, 40000, true, false, Activation::none, 0.0f}, 41, GetParam());
-  run_gemm_case({9, 8, 40000, true, false, Activation::none, 0.5f}, 42, GetParam());  // vec4 columns
+  run_gemm_case({9, 8, 40000, true, false, Activation::none, 0.5f}, 42,
+                GetParam());  // vec4 columns
 }
 
 INSTANTIATE_TEST_SUITE_P(Gemm, GemmVariants, testing::ValuesIn(test::variant_matrix()),
@@ -159,8 +161,10 @@ TEST(Gemm, DefaultVariantsByDeviceType) {
   EXPECT_EQ(default_variants(gpu).gemm.family, GemmFamily::register_tiles);
   setenv("CASG_GEMM", "fast", 1);
   EXPECT_THROW(default_variants(gpu), Error);
-  if (saved) setenv("CASG_GEMM", restore.c_str(), 1);
-  else unsetenv("CASG_GEMM");
+  if (saved)
+    setenv("CASG_GEMM", restore.c_str(), 1);
+  else
+    unsetenv("CASG_GEMM");
 }
 
 TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
@@ -187,7 +191,8 @@ TEST(Gemm, RejectsTooSmallBuffers) {
   // A batch whose last product would run past C (3 + 2 elements of 4).
   const GemmArgs batched{.M = 1, .N = 2, .K = 2, .batch = 2, .c_stride = 3};
   EXPECT_THROW(gemm(gpu, a, b, Tensor(), c, batched), Error);
-  EXPECT_NO_THROW(gemm(gpu, a, b, Tensor(), c, GemmArgs{.M = 1, .N = 2, .K = 2, .batch = 2, .c_stride = 2}));
+  EXPECT_NO_THROW(
+      gemm(gpu, a, b, Tensor(), c, GemmArgs{.M = 1, .N = 2, .K = 2, .batch = 2, .c_stride = 2}));
 }
 
 TEST(Linear, ForwardAndBackwardMatchCpu) {

@@ -15,8 +15,7 @@ using test::Guarded;
 std::vector<float> weights(int64_t rows, int64_t cols, uint32_t seed) {
   auto w = test::random_vector(static_cast<size_t>(rows * cols), seed);
   for (size_t i = 0; i < w.size(); i += 7 * kQ8Block) w[i] *= 40.0f;
-  if (w.size() >= 2 * kQ8Block)
-    std::fill(w.begin() + kQ8Block, w.begin() + 2 * kQ8Block, 0.0f);
+  if (w.size() >= 2 * kQ8Block) std::fill(w.begin() + kQ8Block, w.begin() + 2 * kQ8Block, 0.0f);
   return w;
 }
 
@@ -93,7 +92,8 @@ TEST(WeightFormat, PaddingColumnsIsExact) {
       const auto a = dequantize(q), b = dequantize(p);
       for (int64_t r = 0; r < 3; ++r)
         for (int64_t c = 0; c < cols; ++c)
-          ASSERT_EQ(b[size_t(r * cols + c)], c < 30 ? a[size_t(r * 30 + c)] : 0.0f) << r << "," << c;
+          ASSERT_EQ(b[size_t(r * cols + c)], c < 30 ? a[size_t(r * 30 + c)] : 0.0f)
+              << r << "," << c;
     }
     EXPECT_THROW(pad_columns(q, 29), Error);
   }
@@ -133,13 +133,16 @@ TEST(WeightFormat, StoredFormRejectsNonFiniteHalvesAndBadScales) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(message([&] { from_stored(WeightFormat::f16, 1, 2, halves.data(), nullptr, "m: tensor 'w'"); }),
+  EXPECT_EQ(message([&] {
+              from_stored(WeightFormat::f16, 1, 2, halves.data(), nullptr, "m: tensor 'w'");
+            }),
             "m: tensor 'w': weight 1 of row 0 is not finite");
   const std::vector<uint8_t> q(2, 1);
   const float negative = -0.5f, nan = std::nanf("");
   for (const float* scale : {&negative, &nan})
-    EXPECT_EQ(message([&] { from_stored(WeightFormat::q8, 1, 2, q.data(), scale, "m: tensor 'w'"); }),
-              "m: tensor 'w': scale 0 of row 0 is negative or not finite");
+    EXPECT_EQ(
+        message([&] { from_stored(WeightFormat::q8, 1, 2, q.data(), scale, "m: tensor 'w'"); }),
+        "m: tensor 'w': scale 0 of row 0 is negative or not finite");
 }
 
 struct PackedCase {
@@ -167,8 +170,14 @@ void run_packed_case(Context& ctx, const PackedCase& c, uint32_t seed) {
   const auto a = test::random_vector(c.a_offset + c.M * c.K, seed + 1);
   const auto bias = test::random_vector(c.N, seed + 2);
   const auto c0 = test::random_vector(c_size, seed + 3);
-  const GemmArgs g{.M = c.M, .N = c.N, .K = c.K, .beta = c.beta, .act = c.act,
-                   .a_offset = c.a_offset, .c_offset = c.c_offset, .ldc = c.ldc};
+  const GemmArgs g{.M = c.M,
+                   .N = c.N,
+                   .K = c.K,
+                   .beta = c.beta,
+                   .act = c.act,
+                   .a_offset = c.a_offset,
+                   .c_offset = c.c_offset,
+                   .ldc = c.ldc};
   std::vector<float> want = c0;
   GemmArgs ref = g;
   ref.trans_b = true;
@@ -194,8 +203,13 @@ TEST_P(GemvPackedOn, MatchesTheDequantisedProductOverShapes) {
   // a workgroup takes.
   for (WeightFormat f : {WeightFormat::f16, WeightFormat::q8})
     for (int64_t M : {1, 2, 3, 5, 8, 9, 17})
-      for (auto [N, K] : {std::pair<int64_t, int64_t>{1, 4}, {3, 32}, {7, 36}, {13, 100},
-                          {11, 160}, {67, 512}, {5, 1260}})
+      for (auto [N, K] : {std::pair<int64_t, int64_t>{1, 4},
+                          {3, 32},
+                          {7, 36},
+                          {13, 100},
+                          {11, 160},
+                          {67, 512},
+                          {5, 1260}})
         run_packed_case(ctx, {M, N, K, f}, seed++);
 }
 

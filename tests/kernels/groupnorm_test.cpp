@@ -39,7 +39,7 @@ std::vector<float> naive_groupnorm(const std::vector<float>& x, const std::vecto
 struct GnCase {
   int64_t B, C, T, G;
 };
-const GnCase kCases[] = {{1, 1, 1, 1},  {1, 4, 7, 2},   {2, 6, 13, 3},   {3, 12, 5, 12},
+const GnCase kCases[] = {{1, 1, 1, 1},  {1, 4, 7, 2},   {2, 6, 13, 3},     {3, 12, 5, 12},
                          {2, 9, 31, 1}, {1, 16, 97, 4}, {1, 512, 160, 512}};
 
 TEST(GroupNorm, CpuReferenceMatchesNaive) {
@@ -62,10 +62,11 @@ TEST(GroupNorm, ForwardMatchesReference) {
       auto x = test::random_vector(c.B * c.C * c.T, seed++, -1, 2);
       auto g = test::random_vector(c.C, seed++), b = test::random_vector(c.C, seed++);
       std::vector<float> want(x.size());
-      groupnorm_forward_cpu(x.data(), affine ? g.data() : nullptr, affine ? b.data() : nullptr,
-                            c.B, c.C, c.T, c.G, 1e-5f, want.data());
+      groupnorm_forward_cpu(x.data(), affine ? g.data() : nullptr, affine ? b.data() : nullptr, c.B,
+                            c.C, c.T, c.G, 1e-5f, want.data());
       Tensor tx = gpu.from({c.B, c.C, c.T}, x);
-      Tensor tg = affine ? gpu.from({c.C}, g) : Tensor(), tb = affine ? gpu.from({c.C}, b) : Tensor();
+      Tensor tg = affine ? gpu.from({c.C}, g) : Tensor(),
+             tb = affine ? gpu.from({c.C}, b) : Tensor();
       Guarded y(gpu, {c.B, c.C, c.T});
       groupnorm_forward(gpu, tx, c.G, tg, tb, 1e-5f, y.tensor());
       test::expect_close(y.read(), want, 1e-4,

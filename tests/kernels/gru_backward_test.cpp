@@ -57,7 +57,8 @@ double gru_loss(const Case& c, const Params& p, const std::vector<double>& x,
           for (int g = 0; g < 3; ++g) {
             const int64_t row = g * H + j;
             double si = p.b_ih[l][row], sh = p.b_hh[l][row];
-            for (int64_t k = 0; k < in; ++k) si += p.w_ih[l][row * in + k] * seq[(t * B + b) * in + k];
+            for (int64_t k = 0; k < in; ++k)
+              si += p.w_ih[l][row * in + k] * seq[(t * B + b) * in + k];
             for (int64_t k = 0; k < H; ++k) sh += p.w_hh[l][row * H + k] * h[b * H + k];
             gi[g] = si;
             gh[g] = sh;
@@ -113,7 +114,8 @@ Result run(Context& ctx, const Case& c, const Params& p, const std::vector<float
     auto fill = [&](Shape s) {
       return ctx.from(s, std::vector<float>(size_t(shape_numel(s)), grad0));
     };
-    grads.layers.push_back({fill({3 * c.H, L.in}), fill({3 * c.H, c.H}), fill({3 * c.H}), fill({3 * c.H})});
+    grads.layers.push_back(
+        {fill({3 * c.H, L.in}), fill({3 * c.H, c.H}), fill({3 * c.H}), fill({3 * c.H})});
   }
   Guarded gdx(ctx, {c.T, c.B, c.In}), gdh0(ctx, {c.L, c.B, c.H});
   Tensor dx = guarded ? gdx.tensor() : ctx.zeros({c.T, c.B, c.In});
@@ -131,7 +133,8 @@ TEST(GruBackward, CpuMatchesFiniteDifferences) {
   for (bool with_h0 : {true, false}) {
     const Case c{3, 2, 3, 4, 2};
     Params p = make_params(c, 11);
-    auto x = rnd(c.T * c.B * c.In, 1), h0 = with_h0 ? rnd(c.L * c.B * c.H, 2) : std::vector<double>();
+    auto x = rnd(c.T * c.B * c.In, 1),
+         h0 = with_h0 ? rnd(c.L * c.B * c.H, 2) : std::vector<double>();
     auto R = rnd(c.T * c.B * c.H, 3), Rn = rnd(c.L * c.B * c.H, 4);
     Context cpu = Context::cpu();
     Result got = run(cpu, c, p, to_f(x), to_f(h0), to_f(R), to_f(Rn), 0.0f, false);
@@ -141,10 +144,14 @@ TEST(GruBackward, CpuMatchesFiniteDifferences) {
     test::expect_close(got.dx, fd(x), 1e-4, what + " dx");
     if (with_h0) test::expect_close(got.dh0, fd(h0), 1e-4, what + " dh0");
     for (int64_t l = 0; l < c.L; ++l) {
-      test::expect_close(got.g[4 * l + 0], fd(p.w_ih[l]), 1e-4, what + " dW_ih l" + std::to_string(l));
-      test::expect_close(got.g[4 * l + 1], fd(p.w_hh[l]), 1e-4, what + " dW_hh l" + std::to_string(l));
-      test::expect_close(got.g[4 * l + 2], fd(p.b_ih[l]), 1e-4, what + " db_ih l" + std::to_string(l));
-      test::expect_close(got.g[4 * l + 3], fd(p.b_hh[l]), 1e-4, what + " db_hh l" + std::to_string(l));
+      test::expect_close(got.g[4 * l + 0], fd(p.w_ih[l]), 1e-4,
+                         what + " dW_ih l" + std::to_string(l));
+      test::expect_close(got.g[4 * l + 1], fd(p.w_hh[l]), 1e-4,
+                         what + " dW_hh l" + std::to_string(l));
+      test::expect_close(got.g[4 * l + 2], fd(p.b_ih[l]), 1e-4,
+                         what + " db_ih l" + std::to_string(l));
+      test::expect_close(got.g[4 * l + 3], fd(p.b_hh[l]), 1e-4,
+                         what + " db_hh l" + std::to_string(l));
     }
   }
 }

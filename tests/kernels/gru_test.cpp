@@ -58,7 +58,8 @@ std::vector<float> naive_gru(const GruCase& c, const Params& p, const std::vecto
           for (int g = 0; g < 3; ++g) {
             const int64_t row = g * H + j;
             double si = p.b_ih[l][row], sh = p.b_hh[l][row];
-            for (int64_t k = 0; k < in; ++k) si += double(p.w_ih[l][row * in + k]) * seq[(t * B + b) * in + k];
+            for (int64_t k = 0; k < in; ++k)
+              si += double(p.w_ih[l][row * in + k]) * seq[(t * B + b) * in + k];
             for (int64_t k = 0; k < H; ++k) sh += double(p.w_hh[l][row * H + k]) * h[b * H + k];
             gi[g] = si;
             gh[g] = sh;
@@ -118,7 +119,7 @@ void check_sequence(const GruCase& c, uint32_t seed, bool with_h0) {
 }
 
 TEST(Gru, SequenceMatchesNaiveLoop) {
-  const GruCase cases[] = {{1, 1, 1, 1, 1},  {5, 3, 7, 13, 2}, {4, 2, 33, 17, 1},
+  const GruCase cases[] = {{1, 1, 1, 1, 1},  {5, 3, 7, 13, 2},  {4, 2, 33, 17, 1},
                            {3, 9, 8, 40, 3}, {7, 5, 11, 31, 2}, {2, 1, 3, 8, 1}};
   uint32_t seed = 1;
   for (const GruCase& c : cases) {

@@ -17,7 +17,8 @@
 
 namespace casg::test {
 
-inline std::vector<float> random_vector(size_t n, uint32_t seed, float lo = -1.0f, float hi = 1.0f) {
+inline std::vector<float> random_vector(size_t n, uint32_t seed, float lo = -1.0f,
+                                        float hi = 1.0f) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> dist(lo, hi);
   std::vector<float> v(n);
@@ -71,7 +72,8 @@ class Guarded {
     if (ctx.is_cpu()) {
       tensor_ = ctx.from(shape, backing.data() + kGuard);
     } else {
-      tensor_ = Tensor::device(shape, backing_.buffer().view(kGuard * 4, static_cast<size_t>(n_) * 4));
+      tensor_ =
+          Tensor::device(shape, backing_.buffer().view(kGuard * 4, static_cast<size_t>(n_) * 4));
     }
   }
   Tensor& tensor() { return tensor_; }

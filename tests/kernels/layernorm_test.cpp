@@ -31,7 +31,7 @@ std::vector<double> naive_layernorm(const std::vector<double>& x, const std::vec
 std::vector<double> to_double(const std::vector<float>& v) { return {v.begin(), v.end()}; }
 std::vector<float> to_float(const std::vector<double>& v) { return {v.begin(), v.end()}; }
 
-const std::pair<int64_t, int64_t> kShapes[] = {{1, 1},  {1, 7},   {3, 13},  {17, 64},
+const std::pair<int64_t, int64_t> kShapes[] = {{1, 1},  {1, 7},    {3, 13},   {17, 64},
                                                {5, 97}, {31, 130}, {2, 1031}, {128, 768}};
 
 TEST(LayerNorm, CpuReferenceMatchesNaive) {
@@ -41,8 +41,9 @@ TEST(LayerNorm, CpuReferenceMatchesNaive) {
     auto g = test::random_vector(D, seed++), b = test::random_vector(D, seed++);
     std::vector<float> y(x.size());
     layernorm_forward_cpu(x.data(), g.data(), b.data(), 1e-5f, rows, D, y.data(), nullptr, nullptr);
-    test::expect_close(y, to_float(naive_layernorm(to_double(x), to_double(g), to_double(b), rows, D, 1e-5)),
-                       1e-5, "layernorm cpu vs naive");
+    test::expect_close(
+        y, to_float(naive_layernorm(to_double(x), to_double(g), to_double(b), rows, D, 1e-5)), 1e-5,
+        "layernorm cpu vs naive");
   }
 }
 
@@ -73,7 +74,8 @@ TEST(LayerNorm, BackwardCpuMatchesFiniteDifferences) {
     auto b = test::random_vector(D, 9), r = test::random_vector(rows * D, 10);
     std::vector<float> y(x.size()), mean(rows), rstd(rows), dx(x.size()), dg(D, 0.0f), db(D, 0.0f);
     const float eps = 1e-3f;  // keeps D = 1 (zero variance) well conditioned
-    layernorm_forward_cpu(x.data(), g.data(), b.data(), eps, rows, D, y.data(), mean.data(), rstd.data());
+    layernorm_forward_cpu(x.data(), g.data(), b.data(), eps, rows, D, y.data(), mean.data(),
+                          rstd.data());
     layernorm_backward_cpu(r.data(), x.data(), g.data(), mean.data(), rstd.data(), rows, D,
                            dx.data(), dg.data(), db.data());
     auto xd = to_double(x), gd = to_double(g), bd = to_double(b);
@@ -85,8 +87,10 @@ TEST(LayerNorm, BackwardCpuMatchesFiniteDifferences) {
     };
     auto fd = [&](std::vector<double>& v) { return test::central_differences(v, loss, 1e-5); };
     const std::string what = "layernorm fd " + std::to_string(rows) + "x" + std::to_string(D);
-    if (D > 1) test::expect_close(dx, fd(xd), 1e-4, what + " dx");
-    else for (float v : dx) EXPECT_NEAR(v, 0.0f, 1e-6f) << what;  // y does not depend on x
+    if (D > 1)
+      test::expect_close(dx, fd(xd), 1e-4, what + " dx");
+    else
+      for (float v : dx) EXPECT_NEAR(v, 0.0f, 1e-6f) << what;  // y does not depend on x
     test::expect_close(dg, fd(gd), 1e-4, what + " dgamma");
     test::expect_close(db, fd(bd), 1e-4, what + " dbeta");
   }
@@ -97,7 +101,8 @@ TEST(LayerNorm, BackwardMatchesReference) {
   uint32_t seed = 200;
   for (bool affine : {true, false})
     for (auto [rows, D] : kShapes) {
-      auto x = test::random_vector(rows * D, seed++, -2, 3), dy = test::random_vector(rows * D, seed++);
+      auto x = test::random_vector(rows * D, seed++, -2, 3),
+           dy = test::random_vector(rows * D, seed++);
       auto g = test::random_vector(D, seed++), b = test::random_vector(D, seed++);
       auto dg0 = test::random_vector(D, seed++), db0 = test::random_vector(D, seed++);
       std::vector<float> y(x.size()), mean(rows), rstd(rows), dx(x.size()), dg = dg0, db = db0;
@@ -112,7 +117,8 @@ TEST(LayerNorm, BackwardMatchesReference) {
       Guarded gdx(gpu, {rows, D}), gdg(gpu, {D}, dg0), gdb(gpu, {D}, db0);
       layernorm_backward(gpu, tdy, tx, tg, tm, tr, &gdx.tensor(), affine ? &gdg.tensor() : nullptr,
                          affine ? &gdb.tensor() : nullptr);
-      const std::string what = "layernorm backward " + std::to_string(rows) + "x" + std::to_string(D);
+      const std::string what =
+          "layernorm backward " + std::to_string(rows) + "x" + std::to_string(D);
       test::expect_close(gdx.read(), dx, 1e-4, what + " dx");
       if (affine) {
         test::expect_close(gdg.read(), dg, 1e-4, what + " dgamma");

@@ -32,7 +32,8 @@ TEST(MeanTime, ForwardAndBackwardMatchReference) {
   Context gpu = Context::vulkan();
   uint32_t seed = 20;
   for (const Case& c : kCases) {
-    auto x = test::random_vector(c.B * c.T * c.C, seed++), dy = test::random_vector(c.B * c.C, seed++);
+    auto x = test::random_vector(c.B * c.T * c.C, seed++),
+         dy = test::random_vector(c.B * c.C, seed++);
     std::vector<float> y(c.B * c.C), dx(x.size());
     mean_time_forward_cpu(x.data(), c.B, c.T, c.C, y.data());
     mean_time_backward_cpu(dy.data(), c.B, c.T, c.C, dx.data());

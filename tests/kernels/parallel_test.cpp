@@ -15,7 +15,8 @@ TEST(Parallel, EveryPartRunsOnce) {
   for (int64_t n : {0, 1, 2, 3, 17, 1000}) {
     std::vector<std::atomic<int>> hits(static_cast<size_t>(n));
     parallel_for(n, [&](int64_t i) { hits[size_t(i)].fetch_add(1); });
-    for (int64_t i = 0; i < n; ++i) EXPECT_EQ(hits[size_t(i)].load(), 1) << "n " << n << " part " << i;
+    for (int64_t i = 0; i < n; ++i)
+      EXPECT_EQ(hits[size_t(i)].load(), 1) << "n " << n << " part " << i;
   }
   EXPECT_GE(cpu_threads(), 1);
 }
@@ -24,12 +25,15 @@ TEST(Parallel, BlocksCoverTheRangeAndDependOnItsLengthOnly) {
   for (int64_t n : {1, 5, 64, 65, 1000}) {
     std::vector<std::atomic<int>> hits(static_cast<size_t>(n));
     std::atomic<int64_t> blocks{0};
-    parallel_blocks(n, [&](int64_t b, int64_t e) {
-      EXPECT_EQ(b % 64, 0);
-      EXPECT_LE(e - b, 64);
-      blocks.fetch_add(1);
-      for (int64_t i = b; i < e; ++i) hits[size_t(i)].fetch_add(1);
-    }, 64);
+    parallel_blocks(
+        n,
+        [&](int64_t b, int64_t e) {
+          EXPECT_EQ(b % 64, 0);
+          EXPECT_LE(e - b, 64);
+          blocks.fetch_add(1);
+          for (int64_t i = b; i < e; ++i) hits[size_t(i)].fetch_add(1);
+        },
+        64);
     EXPECT_EQ(blocks.load(), (n + 63) / 64);
     for (int64_t i = 0; i < n; ++i) EXPECT_EQ(hits[size_t(i)].load(), 1);
   }
@@ -38,7 +42,8 @@ TEST(Parallel, BlocksCoverTheRangeAndDependOnItsLengthOnly) {
 TEST(Parallel, NestedAndConcurrentCallsComplete) {
   std::atomic<int64_t> sum{0};
   auto nested = [&] {
-    parallel_for(8, [&](int64_t i) { parallel_for(8, [&](int64_t j) { sum.fetch_add(i * 8 + j); }); });
+    parallel_for(8,
+                 [&](int64_t i) { parallel_for(8, [&](int64_t j) { sum.fetch_add(i * 8 + j); }); });
   };
   std::thread other(nested);
   nested();
@@ -48,10 +53,11 @@ TEST(Parallel, NestedAndConcurrentCallsComplete) {
 
 TEST(Parallel, AnExceptionReachesTheCallerAfterEveryPart) {
   std::atomic<int> ran{0};
-  EXPECT_THROW(parallel_for(100, [&](int64_t i) {
-                 ran.fetch_add(1);
-                 if (i == 3) throw std::runtime_error("part 3");
-               }),
+  EXPECT_THROW(parallel_for(100,
+                            [&](int64_t i) {
+                              ran.fetch_add(1);
+                              if (i == 3) throw std::runtime_error("part 3");
+                            }),
                std::runtime_error);
   EXPECT_EQ(ran.load(), 100);
   // The pool still works afterwards.

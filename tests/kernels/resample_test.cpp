@@ -41,11 +41,12 @@ struct Case {
   double rin, rout;
 };
 const Case kCases[] = {
-    {1, 1, 1, 1, 50, 30},     {1, 1, 5, 3, 50, 30},    {1, 7, 1, 2, 80, 30},
-    {1, 10, 6, 3, 50, 30},    {2, 17, 7, 5, 80, 30},    {1, 13, 40, 4, 30, 80},  // upsampling
-    {3, 31, 19, 7, 50, 30},   {1, 20, 30, 2, 50, 30},   // past the end: clamped
-    {1, 5, 5, 9, 30, 30},     {2, 400, 240, 257, 50, 30}, {1, 800, 300, 80, 80, 30},
-    {2, 60, 35, 3, 50, 10 * M_PI},  // no exact fraction: the float path
+    {1, 1, 1, 1, 50, 30},      {1, 1, 5, 3, 50, 30},
+    {1, 7, 1, 2, 80, 30},      {1, 10, 6, 3, 50, 30},
+    {2, 17, 7, 5, 80, 30},     {1, 13, 40, 4, 30, 80},  // upsampling
+    {3, 31, 19, 7, 50, 30},    {1, 20, 30, 2, 50, 30},  // past the end: clamped
+    {1, 5, 5, 9, 30, 30},      {2, 400, 240, 257, 50, 30},
+    {1, 800, 300, 80, 80, 30}, {2, 60, 35, 3, 50, 10 * M_PI},  // no exact fraction: the float path
 };
 
 TEST(Resample, CpuReferenceMatchesNpInterp) {
@@ -53,7 +54,8 @@ TEST(Resample, CpuReferenceMatchesNpInterp) {
   for (const Case& c : kCases) {
     auto x = test::random_vector(c.B * c.Tin * c.C, seed++);
     std::vector<float> y(c.B * c.Tout * c.C);
-    resample_forward_cpu(x.data(), c.B, c.Tin, c.Tout, c.C, resample_ratio(c.rin, c.rout, c.Tout), y.data());
+    resample_forward_cpu(x.data(), c.B, c.Tin, c.Tout, c.C, resample_ratio(c.rin, c.rout, c.Tout),
+                         y.data());
     auto want = np_interp({x.begin(), x.end()}, c.B, c.Tin, c.Tout, c.C, c.rin, c.rout);
     test::expect_close(y, {want.begin(), want.end()}, 1e-5,
                        "resample cpu vs np.interp Tin" + std::to_string(c.Tin));
@@ -69,9 +71,9 @@ TEST(Resample, KnownValues) {  // 50 fps -> 30 fps: output 1 at t = 1/30 s = inp
   EXPECT_NEAR(v[1], 5.0f, 1e-5f);
   EXPECT_NEAR(v[2], 9.0f, 1e-5f);  // u = 10/3 > 3: the last frame
   EXPECT_NEAR(v[3], 9.0f, 1e-6f);
-  EXPECT_EQ(resampled_length(4, 50, 30), 2);      // t = 0, 1/30 within [0, 3/50]
-  EXPECT_EQ(resampled_length(100, 50, 30), 60);   // (99 * 3/5) = 59.4
-  EXPECT_EQ(resampled_length(6, 50, 30), 4);      // 5 * 3/5 = 3 exactly
+  EXPECT_EQ(resampled_length(4, 50, 30), 2);     // t = 0, 1/30 within [0, 3/50]
+  EXPECT_EQ(resampled_length(100, 50, 30), 60);  // (99 * 3/5) = 59.4
+  EXPECT_EQ(resampled_length(6, 50, 30), 4);     // 5 * 3/5 = 3 exactly
 }
 
 TEST(Resample, ForwardAndBackwardMatchReference) {
@@ -98,9 +100,11 @@ TEST(Resample, ForwardAndBackwardMatchReference) {
 
 TEST(Resample, BackwardMatchesFiniteDifferences) {
   // The forward is linear in x, so central differences of L = <y, r> are exact up to rounding.
-  for (const Case& c : {Case{1, 7, 5, 2, 50, 30}, Case{2, 5, 11, 1, 30, 80}, Case{1, 4, 9, 1, 50, 30}}) {
+  for (const Case& c :
+       {Case{1, 7, 5, 2, 50, 30}, Case{2, 5, 11, 1, 30, 80}, Case{1, 4, 9, 1, 50, 30}}) {
     const ResampleRatio ratio = resample_ratio(c.rin, c.rout, c.Tout);
-    auto x = test::random_vector(c.B * c.Tin * c.C, 9), r = test::random_vector(c.B * c.Tout * c.C, 10);
+    auto x = test::random_vector(c.B * c.Tin * c.C, 9),
+         r = test::random_vector(c.B * c.Tout * c.C, 10);
     std::vector<float> dx(x.size()), fd(x.size());
     resample_backward_cpu(r.data(), c.B, c.Tin, c.Tout, c.C, ratio, dx.data());
     std::vector<double> xd(x.begin(), x.end());
@@ -124,9 +128,9 @@ TEST(Resample, RatioAsFraction) {
   EXPECT_EQ(resample_ratio(50, 30, 1000).den, 3u);
   EXPECT_EQ(resample_ratio(80, 30, 1000).num, 8u);
   EXPECT_EQ(resample_ratio(16000.0 / 320, 30, 1000).den, 3u);
-  EXPECT_EQ(resample_ratio(50, 29.97, 1000).den, 2997u);        // 5000 / 2997
-  EXPECT_EQ(resample_ratio(50, 10 * M_PI, 1000).den, 0u);       // no fraction: the float path
-  EXPECT_EQ(resample_ratio(50, 29.97, 2000000).den, 0u);        // i * num would overflow
+  EXPECT_EQ(resample_ratio(50, 29.97, 1000).den, 2997u);   // 5000 / 2997
+  EXPECT_EQ(resample_ratio(50, 10 * M_PI, 1000).den, 0u);  // no fraction: the float path
+  EXPECT_EQ(resample_ratio(50, 29.97, 2000000).den, 0u);   // i * num would overflow
 }
 
 TEST(Resample, RejectsBadShapes) {

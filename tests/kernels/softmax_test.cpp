@@ -20,7 +20,7 @@ std::vector<double> naive_softmax(const std::vector<double>& x, int64_t rows, in
   return y;
 }
 
-const std::pair<int64_t, int64_t> kShapes[] = {{1, 1},  {1, 7},   {3, 13},   {17, 64},
+const std::pair<int64_t, int64_t> kShapes[] = {{1, 1},  {1, 7},    {3, 13},   {17, 64},
                                                {5, 97}, {31, 130}, {2, 1031}, {256, 500}};
 
 TEST(Softmax, CpuReferenceMatchesNaive) {
@@ -44,7 +44,8 @@ TEST(Softmax, ForwardMatchesReference) {
     Tensor tx = gpu.from({rows, D}, x);
     Guarded y(gpu, {rows, D});
     softmax_forward(gpu, tx, y.tensor());
-    test::expect_close(y.read(), want, 1e-5, "softmax " + std::to_string(rows) + "x" + std::to_string(D));
+    test::expect_close(y.read(), want, 1e-5,
+                       "softmax " + std::to_string(rows) + "x" + std::to_string(D));
   }
 }
 
@@ -86,7 +87,8 @@ TEST(Softmax, BackwardMatchesReference) {
   Context gpu = Context::vulkan();
   uint32_t seed = 60;
   for (auto [rows, D] : kShapes) {
-    auto x = test::random_vector(rows * D, seed++, -3, 3), dy = test::random_vector(rows * D, seed++);
+    auto x = test::random_vector(rows * D, seed++, -3, 3),
+         dy = test::random_vector(rows * D, seed++);
     std::vector<float> y(x.size()), want(x.size());
     softmax_forward_cpu(x.data(), rows, D, y.data());
     softmax_backward_cpu(y.data(), dy.data(), rows, D, want.data());

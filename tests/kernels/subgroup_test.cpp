@@ -37,8 +37,10 @@ class LaneCountGate : public testing::Environment {
       std::exit(77);
     }
     if (std::to_string(dev.subgroup_lanes()) != want) {
-      std::fprintf(stderr, "CASG_EXPECT_SUBGROUP=%s but lavapipe runs %u lanes "
-                   "(LP_NATIVE_VECTOR_WIDTH is 32 x lanes)\n", want, dev.subgroup_lanes());
+      std::fprintf(stderr,
+                   "CASG_EXPECT_SUBGROUP=%s but lavapipe runs %u lanes "
+                   "(LP_NATIVE_VECTOR_WIDTH is 32 x lanes)\n",
+                   want, dev.subgroup_lanes());
       std::exit(1);
     }
   }
@@ -75,7 +77,8 @@ TEST(Subgroup, SoftmaxRowsAroundLaneCounts) {
       softmax_forward_cpu(x.data(), rows, D, y.data());
       softmax_backward_cpu(y.data(), dy.data(), rows, D, dx.data());
       // Inputs are named: a dispatch is only recorded, and must find its buffers alive later.
-      Tensor tx = gpu.from({rows, D}, x), ty = gpu.from({rows, D}, y), tdy = gpu.from({rows, D}, dy);
+      Tensor tx = gpu.from({rows, D}, x), ty = gpu.from({rows, D}, y),
+             tdy = gpu.from({rows, D}, dy);
       Guarded gy(gpu, {rows, D}), gdx(gpu, {rows, D});
       softmax_forward(gpu, tx, gy.tensor());
       softmax_backward(gpu, ty, tdy, gdx.tensor());
@@ -91,7 +94,8 @@ TEST(Subgroup, LayerNormRowsAroundLaneCounts) {
     for (int64_t rows : {1, 5}) {
       const auto x = peaked_rows(rows, D, seed++), dy = test::random_vector(rows * D, seed++);
       const auto g = test::random_vector(D, seed++), b = test::random_vector(D, seed++);
-      std::vector<float> y(x.size()), mean(rows), rstd(rows), dx(x.size()), dg(D, 0.0f), db(D, 0.0f);
+      std::vector<float> y(x.size()), mean(rows), rstd(rows), dx(x.size()), dg(D, 0.0f),
+          db(D, 0.0f);
       layernorm_forward_cpu(x.data(), g.data(), b.data(), 1e-5f, rows, D, y.data(), mean.data(),
                             rstd.data());
       layernorm_backward_cpu(dy.data(), x.data(), g.data(), mean.data(), rstd.data(), rows, D,
@@ -123,7 +127,8 @@ TEST(Subgroup, ConstantRowOfOneElementPerLane) {
   const int64_t D = gpu.device().subgroup_lanes();
   Tensor ones = gpu.from({1, D}, std::vector<float>(D, 1.0f));
   Guarded y(gpu, {1, D}), mean(gpu, {1}), rstd(gpu, {1});
-  layernorm_forward(gpu, ones, Tensor(), Tensor(), 1.0f, y.tensor(), &mean.tensor(), &rstd.tensor());
+  layernorm_forward(gpu, ones, Tensor(), Tensor(), 1.0f, y.tensor(), &mean.tensor(),
+                    &rstd.tensor());
   EXPECT_EQ(mean.read()[0], 1.0f) << D << " lanes";
   EXPECT_EQ(rstd.read()[0], 1.0f) << D << " lanes";
   EXPECT_EQ(y.read(), std::vector<float>(D, 0.0f)) << D << " lanes";
@@ -211,9 +216,7 @@ TEST(Subgroup, GemmAndGemvAroundLaneCounts) {
           Tensor ta = gpu.from({M, K}, a), tb = gpu.from({N, K}, b), tbias = gpu.from({N}, bias);
           Guarded c(gpu, {M, N}, c0);
           gemm(gpu, ta, tb, tbias, c.tensor(), g, v.variants);
-          test::expect_close(c.read(), want, 1e-4,
-                             shape_name("gemm tb", {M, N, K}) +
-                                 " " + v.name);
+          test::expect_close(c.read(), want, 1e-4, shape_name("gemm tb", {M, N, K}) + " " + v.name);
         }
 }
 
@@ -238,8 +241,8 @@ TEST(Subgroup, Conv1dAroundLaneCounts) {
       Context& ctx = backend ? gpu : cpu;
       Tensor tx = ctx.from({2, s.Cin, s.T}, x), tw = ctx.from({s.Cout, s.Cin, s.K}, w);
       Tensor tb = ctx.from({s.Cout}, b), tdy = ctx.from({2, s.Cout, Tout}, dy);
-      Guarded y(ctx, {2, s.Cout, Tout}), dw(ctx, {s.Cout, s.Cin, s.K},
-                                            std::vector<float>(w.size(), 0.0f));
+      Guarded y(ctx, {2, s.Cout, Tout}),
+          dw(ctx, {s.Cout, s.Cin, s.K}, std::vector<float>(w.size(), 0.0f));
       conv1d_forward(ctx, tx, tw, tb, y.tensor(), a);
       conv1d_backward(ctx, tdy, tx, tw, nullptr, &dw.tensor(), nullptr, a);
       results[backend][0] = y.read();

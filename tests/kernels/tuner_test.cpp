@@ -59,7 +59,8 @@ TEST(Tuner, AMalformedCacheIsAnErrorNamingIt) {
   }
   // Another format version is ignored (with a notice), not an error: version 1 had no conv1d
   // and vq tiles, version 2 no attention tile.
-  for (const char* other : {"{\"casg_tuning\": 999}", "{\"casg_tuning\": 1}", "{\"casg_tuning\": 2}"}) {
+  for (const char* other :
+       {"{\"casg_tuning\": 999}", "{\"casg_tuning\": 1}", "{\"casg_tuning\": 2}"}) {
     io::write_file_atomic(path, other);
     EXPECT_FALSE(read_tuning(path).has_value()) << other;
   }
@@ -77,8 +78,10 @@ TEST(Tuner, TheKeyNamesTheDeviceAndDriverAndForCpuDevicesTheHost) {
   const std::string restore = saved ? saved : "";
   setenv("LP_NATIVE_VECTOR_WIDTH", "128", 1);
   EXPECT_NE(tuning_key(cpu), key);
-  if (saved) setenv("LP_NATIVE_VECTOR_WIDTH", restore.c_str(), 1);
-  else unsetenv("LP_NATIVE_VECTOR_WIDTH");
+  if (saved)
+    setenv("LP_NATIVE_VECTOR_WIDTH", restore.c_str(), 1);
+  else
+    unsetenv("LP_NATIVE_VECTOR_WIDTH");
   const char* xdg = std::getenv("XDG_CACHE_HOME");
   const char* home = std::getenv("HOME");
   const std::string saved_xdg = xdg ? xdg : "", saved_home = home ? home : "";
@@ -100,7 +103,8 @@ TEST(Tuner, ChoosesTheFastestTrialOfEachOp) {
   TuneOptions o;
   o.gemm_m = 16, o.n = 64, o.k = 64, o.gemv_n = 64, o.gemv_k = 64;
   o.gemm_reps = o.gemv_reps = 1, o.rounds = 2;
-  o.gemm_variants = {{GemmFamily::register_tiles, false, 1, 1}, {GemmFamily::register_tiles, true, 1, 1}};
+  o.gemm_variants = {{GemmFamily::register_tiles, false, 1, 1},
+                     {GemmFamily::register_tiles, true, 1, 1}};
   o.gemv_variants = {{false, 2}, {true, 4}};
   o.conv_channels = 8, o.conv_kernel = 3, o.conv_t = 40, o.vq_n = 20, o.vq_codes = 24, o.vq_dim = 8;
   o.conv1d_variants = {{8, 2}, {16, 4}};
@@ -144,12 +148,13 @@ TEST(Tuner, AProcessRunsTheVariantsOfItsCache) {
   io::write_file_atomic(cache, "not json");
   const auto bad = test::run_casg("bench kernels --filter gemv_q8 --reps 1 --rounds 1", env);
   EXPECT_NE(bad.status, 0);
-  EXPECT_NE(bad.output.find(cache.string() + ": not a casg tuning cache"),
-            std::string::npos)
+  EXPECT_NE(bad.output.find(cache.string() + ": not a casg tuning cache"), std::string::npos)
       << bad.output;
   fs::remove_all(home);
-  if (saved) setenv("XDG_CACHE_HOME", restore.c_str(), 1);
-  else unsetenv("XDG_CACHE_HOME");
+  if (saved)
+    setenv("XDG_CACHE_HOME", restore.c_str(), 1);
+  else
+    unsetenv("XDG_CACHE_HOME");
 }
 
 }  // namespace

@@ -33,13 +33,15 @@ void check_result(const std::vector<float>& x, const std::vector<float>& codes, 
       if (d < bd) bd = d, best = k;
     }
     const float fi = idx[i];
-    ASSERT_TRUE(fi >= 0 && fi < K && fi == std::floor(fi)) << what << ": index " << fi << " at " << i;
+    ASSERT_TRUE(fi >= 0 && fi < K && fi == std::floor(fi))
+        << what << ": index " << fi << " at " << i;
     const int64_t got = static_cast<int64_t>(fi);
     if (got != best) {
       double xn = 0;
       for (int64_t d = 0; d < D; ++d) xn += double(x[i * D + d]) * x[i * D + d];
       const double gd = dist2(&x[i * D], &codes[got * D], D);
-      EXPECT_LE(gd - bd, tol * (xn + 1.0)) << what << ": row " << i << " got " << got << " want " << best;
+      EXPECT_LE(gd - bd, tol * (xn + 1.0))
+          << what << ": row " << i << " got " << got << " want " << best;
       ++mismatches;
     }
     if (!quant.empty())
@@ -60,11 +62,14 @@ void run_case(int64_t N, int64_t K, int64_t D, uint32_t seed, std::vector<TileVa
     const bool backend = run > 0;
     Context ctx = backend ? Context::vulkan() : Context::cpu();
     const std::string what = "vq N" + std::to_string(N) + " K" + std::to_string(K) + " D" +
-                             std::to_string(D) + (backend ? " vulkan " + tiles[run - 1].name() : " cpu");
+                             std::to_string(D) +
+                             (backend ? " vulkan " + tiles[run - 1].name() : " cpu");
     VqCodebook cb = pack_codebook(ctx, codes.data(), K, D);
     Guarded idx(ctx, {N}), quant(ctx, {N, D});
-    if (backend) vq_search(ctx, ctx.from({N, D}, x), cb, idx.tensor(), &quant.tensor(), tiles[run - 1]);
-    else vq_search(ctx, ctx.from({N, D}, x), cb, idx.tensor(), &quant.tensor());
+    if (backend)
+      vq_search(ctx, ctx.from({N, D}, x), cb, idx.tensor(), &quant.tensor(), tiles[run - 1]);
+    else
+      vq_search(ctx, ctx.from({N, D}, x), cb, idx.tensor(), &quant.tensor());
     check_result(x, codes, N, K, D, idx.read(), quant.read(), 1e-5, what);
     if (backend) {  // indices only
       Guarded idx2(ctx, {N});
@@ -75,8 +80,8 @@ void run_case(int64_t N, int64_t K, int64_t D, uint32_t seed, std::vector<TileVa
 }
 
 TEST(Vq, MatchesArgminOverShapes) {
-  const int64_t shapes[][3] = {{1, 1, 1},    {7, 3, 5},     {33, 17, 13}, {100, 257, 31},
-                               {9, 31, 9},   {64, 64, 64},  {13, 1, 7},   {301, 512, 256}};
+  const int64_t shapes[][3] = {{1, 1, 1},  {7, 3, 5},    {33, 17, 13}, {100, 257, 31},
+                               {9, 31, 9}, {64, 64, 64}, {13, 1, 7},   {301, 512, 256}};
   uint32_t seed = 1;
   for (auto& s : shapes) run_case(s[0], s[1], s[2], seed += 10);
 }

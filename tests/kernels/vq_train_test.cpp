@@ -21,7 +21,8 @@ std::vector<float> search_cpu(const std::vector<float>& z, const std::vector<flo
 
 TEST(VqTrain, CpuMatchesFiniteDifferences) {
   const int64_t N = 7, K = 3, D = 4;
-  auto zf = test::random_vector(N * D, 1), cf = test::random_vector(K * D, 2), Rf = test::random_vector(N * D, 3);
+  auto zf = test::random_vector(N * D, 1), cf = test::random_vector(K * D, 2),
+       Rf = test::random_vector(N * D, 3);
   const auto idx = search_cpu(zf, cf, N, K, D);
   VqTrainConfig cfg;
   cfg.beta = 0.3f;
@@ -88,14 +89,16 @@ TEST(VqTrain, VulkanMatchesCpu) {
       VqTrainConfig cfg;
       VqCodebook cb = pack_codebook(ctx, codes.data(), c.K, c.D);
       VqTrainState st = vq_train_state(ctx, cb, cfg);
-      Tensor tz = ctx.from({c.N, c.D}, z), ti = ctx.from({c.N}, idx), tdq = ctx.from({c.N, c.D}, dzq);
+      Tensor tz = ctx.from({c.N, c.D}, z), ti = ctx.from({c.N}, idx),
+             tdq = ctx.from({c.N, c.D}, dzq);
       Guarded dz(ctx, {c.N, c.D}), dc(ctx, {c.K, c.D}, dc0);
       Tensor losses = ctx.zeros({2});
       vq_backward(ctx, cfg, tz, cb, ti, tdq, dz.tensor(), &dc.tensor(), &losses, st);
       res[be] = {dz.read(), dc.read(), ctx.read(losses), ctx.read(st.counts), ctx.read(st.sums)};
     }
     for (size_t i = 0; i < res[0].size(); ++i)
-      test::expect_close(res[1][i], res[0][i], 1e-5, "vq backward N" + std::to_string(c.N) + " out " + std::to_string(i));
+      test::expect_close(res[1][i], res[0][i], 1e-5,
+                         "vq backward N" + std::to_string(c.N) + " out " + std::to_string(i));
   }
 }
 

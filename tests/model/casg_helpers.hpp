@@ -19,9 +19,10 @@ inline motion::Motion tiny_skeleton(int joints, int frames, uint32_t seed, doubl
     jt.parent = j == 0 ? -1 : (j - 1) / 2;
     jt.offset = j == 0 ? glm::dvec3(0, 90, 0) : glm::dvec3(1, 5, 0.5);
     if (j == 0)
-      jt.channels = {motion::Channel::Xposition, motion::Channel::Yposition, motion::Channel::Zposition};
-    jt.channels.insert(jt.channels.end(),
-                       {motion::Channel::Zrotation, motion::Channel::Yrotation, motion::Channel::Xrotation});
+      jt.channels = {motion::Channel::Xposition, motion::Channel::Yposition,
+                     motion::Channel::Zposition};
+    jt.channels.insert(jt.channels.end(), {motion::Channel::Zrotation, motion::Channel::Yrotation,
+                                           motion::Channel::Xrotation});
     m.skeleton.joints.push_back(jt);
   }
   m.skeleton.joints.back().has_end_site = true;
@@ -56,7 +57,7 @@ inline model::ModelConfig tiny_config() {
   c.sem_latent = 4;
   c.sem_codes = 8;
   c.sem_window = 4;
-  c.sem_stride = 2;  // two codes per window
+  c.sem_stride = 2;    // two codes per window
   c.sem_weight = 1.0;  // on: the tests see what the SEM does
   return c;
 }
@@ -83,7 +84,9 @@ inline std::vector<float> sine_audio(double seconds, int rate, uint32_t seed) {
   std::normal_distribution<float> d(0, 0.05f);
   std::vector<float> s(size_t(seconds * rate));
   for (size_t i = 0; i < s.size(); ++i)
-    s[i] = 0.3f * std::sin(2 * M_PI * 220 * i / rate) * (0.5f + 0.5f * std::sin(2 * M_PI * 1.5 * i / rate)) + d(rng);
+    s[i] = 0.3f * std::sin(2 * M_PI * 220 * i / rate) *
+               (0.5f + 0.5f * std::sin(2 * M_PI * 1.5 * i / rate)) +
+           d(rng);
   return s;
 }
 

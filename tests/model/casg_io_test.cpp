@@ -58,7 +58,8 @@ TEST(CasgConfig, RoundTripsAndPresets) {
   EXPECT_EQ(c.pose_dims(), 1131);
   EXPECT_EQ(c.prediction_dims(), 1140);
   EXPECT_EQ(c.input_padded() % 4, 0);
-  // About 75 MB of fp32 weights (FACTS: ZeroEGGS about 23 M parameters with a bigger style encoder).
+  // About 75 MB of fp32 weights (FACTS: ZeroEGGS about 23 M parameters with a bigger style
+  // encoder).
   const double mb = model::parameter_count(c) * 4.0 / 1e6;
   EXPECT_GT(mb, 60);
   EXPECT_LT(mb, 110);
@@ -79,24 +80,31 @@ TEST(CasgConfig, RoundTripsAndPresets) {
   EXPECT_TRUE(r.normalize_audio);
   // A config from before audio normalisation (no audio.normalize) reads raw rows and has no
   // norm.audio.* tensors to load.
-  io::write_file_atomic(dir / "old.json", R"({"format": "casg-model", "version": 1, "audio": {"n_mels": 80}})");
+  io::write_file_atomic(dir / "old.json",
+                        R"({"format": "casg-model", "version": 1, "audio": {"n_mels": 80}})");
   const model::ModelConfig old = model::load_config(dir / "old.json");
   EXPECT_FALSE(old.normalize_audio);
   // Version 1 had the single-code SEM: one code per window, the decoder from zero, no
   // sem.decoder.initial to load.
   EXPECT_EQ(old.sem_stride, old.sem_window);
   EXPECT_TRUE(old.sem_single_code);
-  for (const model::ParamSpec& s : model::parameter_specs(old)) EXPECT_NE(s.name.rfind("sem.decoder.initial", 0), 0u);
+  for (const model::ParamSpec& s : model::parameter_specs(old))
+    EXPECT_NE(s.name.rfind("sem.decoder.initial", 0), 0u);
   bool initial = false;
-  for (const model::ParamSpec& s : model::parameter_specs(r)) initial = initial || s.name == "sem.decoder.initial.weight";
+  for (const model::ParamSpec& s : model::parameter_specs(r))
+    initial = initial || s.name == "sem.decoder.initial.weight";
   EXPECT_TRUE(initial);
   size_t audio_stats = 0;
-  for (const model::ParamSpec& s : model::parameter_specs(old)) audio_stats += s.name.rfind("norm.audio", 0) == 0;
+  for (const model::ParamSpec& s : model::parameter_specs(old))
+    audio_stats += s.name.rfind("norm.audio", 0) == 0;
   EXPECT_EQ(audio_stats, 0u);
-  for (const model::ParamSpec& s : model::parameter_specs(r)) audio_stats += s.name.rfind("norm.audio", 0) == 0;
+  for (const model::ParamSpec& s : model::parameter_specs(r))
+    audio_stats += s.name.rfind("norm.audio", 0) == 0;
   EXPECT_EQ(audio_stats, 2u);
   EXPECT_THROW(model::preset_config("casg-huge"), Error);
-  io::write_file_atomic(dir / "bad.json", "{\"format\": \"casg-model\", \"version\": 1, \"generator\": {\"hidden\": -3}}");
+  io::write_file_atomic(
+      dir / "bad.json",
+      "{\"format\": \"casg-model\", \"version\": 1, \"generator\": {\"hidden\": -3}}");
   try {
     model::load_config(dir / "bad.json");
     FAIL();
@@ -104,7 +112,8 @@ TEST(CasgConfig, RoundTripsAndPresets) {
     EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("hidden"), std::string::npos) << e.what();
   }
-  // Values of the wrong type or range: refused, not truncated (256.9, 2^40 + 256) or trusted (1e308).
+  // Values of the wrong type or range: refused, not truncated (256.9, 2^40 + 256) or trusted
+  // (1e308).
   for (const auto& [field, says] : std::vector<std::pair<std::string, std::string>>{
            {R"("generator": {"hidden": 256.9})", "hidden must be an integer, got 256.9"},
            {R"("generator": {"hidden": 1099511628032})", "hidden = 1099511628032 is out of range"},
@@ -113,15 +122,20 @@ TEST(CasgConfig, RoundTripsAndPresets) {
            {R"("generator": {"layers": 1000000})", "layers = 1000000 is more than 64"},
            {R"("trained": "yes")", "trained must be true or false"},
            {R"("version": 3)", "config version 3 is not one this casg reads (1-2)"},
-           {R"("version": 2, "sem": {"upsample": "cubic"})", "sem.upsample must be \"hold\" or \"linear\", got \"cubic\""},
-           {R"("version": 2, "sem": {"window": 32, "stride": 5})", "sem.stride must be positive and divide sem.window (32), got 5"}}) {
-    const std::string version = field.find("\"version\"") == std::string::npos ? R"("version": 1, )" : "";
-    io::write_file_atomic(dir / "typed.json", R"({"format": "casg-model", )" + version + field + "}");
+           {R"("version": 2, "sem": {"upsample": "cubic"})",
+            "sem.upsample must be \"hold\" or \"linear\", got \"cubic\""},
+           {R"("version": 2, "sem": {"window": 32, "stride": 5})",
+            "sem.stride must be positive and divide sem.window (32), got 5"}}) {
+    const std::string version =
+        field.find("\"version\"") == std::string::npos ? R"("version": 1, )" : "";
+    io::write_file_atomic(dir / "typed.json",
+                          R"({"format": "casg-model", )" + version + field + "}");
     try {
       model::load_config(dir / "typed.json");
       ADD_FAILURE() << field;
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find((dir / "typed.json").string() + ": "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find((dir / "typed.json").string() + ": "), std::string::npos)
+          << e.what();
       EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
     }
   }
@@ -200,7 +214,8 @@ TEST(CasgModelDir, VersionOneModelsLoadAsTheSingleCodeSem) {
     model::load_model(dir / "m");
     ADD_FAILURE() << "single-code weights read as a temporal SEM";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("sem.decoder.initial.weight"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sem.decoder.initial.weight"), std::string::npos)
+        << e.what();
   }
   fs::remove_all(dir);
 }
@@ -269,8 +284,9 @@ TEST(CasgModelDir, BadQuantisedTensorsNameTheFileAndTensor) {
     all_but(w, "generator.input.weight");
     w.add_bytes("generator.input.weight", io::DType::I8, gi.shape, stored_values(*gi.quantized));
   });
-  expect_error("tensor 'generator.input.weight' is I8 (q8) but its scales, "
-               "'generator.input.weight.scale', are missing");
+  expect_error(
+      "tensor 'generator.input.weight' is I8 (q8) but its scales, "
+      "'generator.input.weight.scale', are missing");
   variant([&](io::SafetensorsWriter& w) {  // scales of the wrong shape
     all_but(w, "generator.input.weight");
     w.add_bytes("generator.input.weight", io::DType::I8, gi.shape, stored_values(*gi.quantized));
@@ -283,8 +299,9 @@ TEST(CasgModelDir, BadQuantisedTensorsNameTheFileAndTensor) {
     const auto& cb = m.params.at("sem.codebook");
     w.add_bytes("sem.codebook", io::DType::I8, cb.shape, std::vector<uint8_t>(cb.data.size(), 1));
   });
-  expect_error("tensor 'sem.codebook' is I8, but only the weights the GEMV path streams are stored "
-               "quantised (docs/MODEL.md)");
+  expect_error(
+      "tensor 'sem.codebook' is I8, but only the weights the GEMV path streams are stored "
+      "quantised (docs/MODEL.md)");
   variant([&](io::SafetensorsWriter& w) {  // one matrix f16 among q8 ones
     all_but(w, "generator.output.weight");
     model::HostParam half = m.params.at("generator.output.weight");
@@ -292,7 +309,8 @@ TEST(CasgModelDir, BadQuantisedTensorsNameTheFileAndTensor) {
         quantize(half.data.data(), half.shape[0], half.shape[1], WeightFormat::f16));
     model::write_param(w, "generator.output.weight", half);
   });
-  expect_error("tensor 'generator.output.weight' is f16 where others are q8 (one model holds one format)");
+  expect_error(
+      "tensor 'generator.output.weight' is f16 where others are q8 (one model holds one format)");
   fs::remove_all(dir);
 }
 
@@ -312,7 +330,8 @@ TEST(CasgModelDir, OnlyTheF32ModelConverts) {
       model::convert_params(m.params, f, "dir/m");
       ADD_FAILURE() << "q8 converted to " << weight_format_name(f);
     } catch (const Error& e) {
-      EXPECT_EQ(std::string(e.what()), std::string("dir/m: its weights are q8; ") + weight_format_name(f) +
+      EXPECT_EQ(std::string(e.what()), std::string("dir/m: its weights are q8; ") +
+                                           weight_format_name(f) +
                                            " weights come from the f32 model");
     }
   }

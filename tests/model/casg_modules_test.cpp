@@ -25,7 +25,8 @@ double elu(double x) { return x > 0 ? x : std::expm1(x); }
 double sigm(double x) { return 1 / (1 + std::exp(-x)); }
 
 // y = W x + b for PyTorch [out, in] W.
-std::vector<double> lin(const HostParams& p, const std::string& name, const std::vector<double>& x) {
+std::vector<double> lin(const HostParams& p, const std::string& name,
+                        const std::vector<double>& x) {
   const HostParam& w = p.at(name + ".weight");
   const auto& b = p.at(name + ".bias").data;
   const int64_t out = w.shape[0], in = w.shape[1];
@@ -38,8 +39,8 @@ std::vector<double> lin(const HostParams& p, const std::string& name, const std:
   return y;
 }
 
-std::vector<double> gru_cell(const HostParams& p, const std::string& name, int l, const std::vector<double>& x,
-                             const std::vector<double>& h) {
+std::vector<double> gru_cell(const HostParams& p, const std::string& name, int l,
+                             const std::vector<double>& x, const std::vector<double>& h) {
   const std::string k = std::to_string(l);
   const HostParam& wih = p.at(name + ".weight_ih_l" + k);
   const auto& whh = p.at(name + ".weight_hh_l" + k).data;
@@ -64,7 +65,8 @@ std::vector<double> gru_cell(const HostParams& p, const std::string& name, int l
 
 struct Tiny {
   CasgModel m;
-  Tiny(uint32_t seed = 5) : m(init_model(test::tiny_config(), test::tiny_skeleton(4, 40, seed, 5), seed)) {}
+  Tiny(uint32_t seed = 5)
+      : m(init_model(test::tiny_config(), test::tiny_skeleton(4, 40, seed, 5), seed)) {}
 };
 
 }  // namespace
@@ -83,7 +85,8 @@ TEST(CasgArFeedback, StepMatchesIntegrateRootAndBackends) {
   d.Ta = 5;
   d.T = 5;
   std::vector<float> stats;
-  const auto im = randn(d.Dp, 1), is = randn(d.Dp, 2), om = randn(d.Dpred, 3, 0.3f), os = randn(d.Dpred, 4);
+  const auto im = randn(d.Dp, 1), is = randn(d.Dp, 2), om = randn(d.Dpred, 3, 0.3f),
+             os = randn(d.Dpred, 4);
   stats.insert(stats.end(), im.begin(), im.end());
   for (float v : is) stats.push_back(0.5f + std::abs(v));
   stats.insert(stats.end(), om.begin(), om.end());
@@ -115,7 +118,8 @@ TEST(CasgArFeedback, StepMatchesIntegrateRootAndBackends) {
     // gru_in's column block equals x_in.
     const auto g = ctx.read(b.gru_in);
     for (int64_t bb = 0; bb < d.B; ++bb)
-      for (int64_t i = 0; i < d.Kp; ++i) ASSERT_EQ(g[bb * (d.H + d.Kp) + d.H + i], xin_out.back()[bb * d.Kp + i]);
+      for (int64_t i = 0; i < d.Kp; ++i)
+        ASSERT_EQ(g[bb * (d.H + d.Kp) + d.H + i], xin_out.back()[bb * d.Kp + i]);
   }
   EXPECT_LT(rel_err(motion_out[1], motion_out[0]), 1e-5);
   EXPECT_LT(rel_err(xin_out[1], xin_out[0]), 1e-5);
@@ -126,21 +130,27 @@ TEST(CasgArFeedback, StepMatchesIntegrateRootAndBackends) {
     for (int t = 0; t < d.T; ++t) {
       std::vector<double> raw(d.Dpred);
       for (int64_t i = 0; i < d.Dpred; ++i)
-        raw[i] = double(preds[t][bb * d.Dpred + i]) * stats[2 * d.Dp + d.Dpred + i] + stats[2 * d.Dp + i];
+        raw[i] = double(preds[t][bb * d.Dpred + i]) * stats[2 * d.Dp + d.Dpred + i] +
+                 stats[2 * d.Dp + i];
       if (t > 0)
-        root = motion::integrate_root(root, {raw[9], raw[10], raw[11]}, {raw[12], raw[13], raw[14]}, d.dt);
+        root = motion::integrate_root(root, {raw[9], raw[10], raw[11]}, {raw[12], raw[13], raw[14]},
+                                      d.dt);
       const float* row = motion_out[0].data() + (t * d.B + bb) * d.Dm();
-      for (int k = 0; k < 3; ++k) EXPECT_NEAR(row[k], root.position[k], 1e-4 * (1 + std::abs(root.position[k])));
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(row[k], root.position[k], 1e-4 * (1 + std::abs(root.position[k])));
       double two[6];
       motion::quat_to_two_axis(root.rotation, two);
       for (int k = 0; k < 6; ++k) EXPECT_NEAR(row[3 + k], two[k], 1e-4);
-      for (int64_t i = 9; i < d.Dpred; ++i) EXPECT_NEAR(row[i], raw[i], 1e-4 * (1 + std::abs(raw[i])));
+      for (int64_t i = 9; i < d.Dpred; ++i)
+        EXPECT_NEAR(row[i], raw[i], 1e-4 * (1 + std::abs(raw[i])));
     }
     // The last step assembled the next input: renormalised pose | audio (clamped frame) | z | 0.
     const float* x = xin_out[0].data() + bb * d.Kp;
     const float* row = motion_out[0].data() + ((d.T - 1) * d.B + bb) * d.Dm();
-    for (int64_t i = 0; i < d.Dp; ++i) EXPECT_NEAR(x[i], (row[9 + i] - stats[i]) / stats[d.Dp + i], 1e-4);
-    for (int64_t a = 0; a < d.A; ++a) EXPECT_EQ(x[d.Dp + a], audio[(bb * d.A + a) * d.Ta + d.Ta - 1]);
+    for (int64_t i = 0; i < d.Dp; ++i)
+      EXPECT_NEAR(x[i], (row[9 + i] - stats[i]) / stats[d.Dp + i], 1e-4);
+    for (int64_t a = 0; a < d.A; ++a)
+      EXPECT_EQ(x[d.Dp + a], audio[(bb * d.A + a) * d.Ta + d.Ta - 1]);
     for (int64_t s = 0; s < d.S; ++s) EXPECT_EQ(x[d.Dp + d.A + s], z[bb * d.S + s]);
     for (int64_t i = d.Dp + d.A + d.S; i < d.Kp; ++i) EXPECT_EQ(x[i], 0.0f);
   }
@@ -163,15 +173,16 @@ TEST(CasgModelOps, TransposeAndReparameterize) {
   EXPECT_EQ(tr[1], tr[0]);
   for (int b = 0; b < 2; ++b)
     for (int s = 0; s < 4; ++s)
-      EXPECT_NEAR(zs[0][b * 4 + s], st[b * 8 + s] + 0.7 * std::exp(0.5 * st[b * 8 + 4 + s]) * eps[b * 4 + s], 1e-5);
+      EXPECT_NEAR(zs[0][b * 4 + s],
+                  st[b * 8 + s] + 0.7 * std::exp(0.5 * st[b * 8 + 4 + s]) * eps[b * 4 + s], 1e-5);
   EXPECT_LT(rel_err(zs[1], zs[0]), 1e-6);
 }
 
 TEST(CasgAudioEncoder, MatchesNaiveLoop) {
   Tiny t;
   const ModelConfig& c = t.m.config;
-  const int64_t B = 2, T = 12, F = c.mel_features(), C = c.audio_channels, A = c.audio_dim, K = c.audio_kernel,
-                pad = c.audio_pad();
+  const int64_t B = 2, T = 12, F = c.mel_features(), C = c.audio_channels, A = c.audio_dim,
+                K = c.audio_kernel, pad = c.audio_pad();
   const auto x = randn(B * F * T, 7);
   const HostParams& p = t.m.params;
   // Naive: conv k1 + ELU, conv K replicate + ELU, linear + ELU.
@@ -239,9 +250,11 @@ TEST(CasgGestureEncoder, VulkanMatchesCpuAndStyleMatters) {
   }
   EXPECT_LT(rel_err(zs[1], zs[0]), 1e-4);
   const int64_t S = t.m.config.style_dim;
-  std::vector<float> a(zs[0].begin(), zs[0].begin() + S), b(zs[0].begin() + S, zs[0].begin() + 2 * S);
+  std::vector<float> a(zs[0].begin(), zs[0].begin() + S),
+      b(zs[0].begin() + S, zs[0].begin() + 2 * S);
   EXPECT_GT(rel_err(a, b), 1e-3);
-  for (int64_t s = 0; s < S; ++s) EXPECT_EQ(zs[0][2 * S + s], 0.0f);  // default style of an untrained model
+  for (int64_t s = 0; s < S; ++s)
+    EXPECT_EQ(zs[0][2 * S + s], 0.0f);  // default style of an untrained model
 }
 
 // The temporal SEM (two codes per window, two layers: h0 through the [B, L, H] transpose) and
@@ -280,52 +293,59 @@ TEST(CasgSem, VulkanMatchesCpu) {
 // the code layout [S·B] or the upsampling breaks it.
 TEST(CasgSem, RoundTripsADecodedCodeSequence) {
   for (const std::string upsample : {"hold", "linear"}) {
-  ModelConfig c = test::tiny_config();
-  c.sem_upsample = upsample;
-  c.sem_hidden = c.sem_latent = c.sem_codes = 4;
-  c.sem_layers = 1;
-  c.sem_window = 8;
-  c.sem_stride = 2;
-  CasgModel m = init_model(c, test::tiny_skeleton(4, 40, 5, 5), 5);
-  c = m.config;  // the skeleton's joints
-  const int64_t H = 4, Dp = c.pose_dims(), W = c.sem_window, r = c.sem_stride, S = W / r, B = 3;
-  const auto set = [&](const std::string& name, const std::function<float(int64_t, int64_t)>& value) {
-    HostParam& p = m.params.at(name);
-    const int64_t cols = p.shape.size() > 1 ? p.shape[1] : 1;
-    for (int64_t i = 0; i < int64_t(p.data.size()); ++i) p.data[size_t(i)] = value(i / cols, i % cols);
-  };
-  const auto zero = [](int64_t, int64_t) { return 0.0f; };
-  for (const std::string gru : {"sem.encoder.gru", "sem.decoder.gru"}) {
-    set(gru + ".weight_ih_l0", [&](int64_t row, int64_t col) { return row >= 2 * H && row - 2 * H == col ? 1.0f : 0.0f; });
-    set(gru + ".weight_hh_l0", zero);
-    set(gru + ".bias_ih_l0", [&](int64_t row, int64_t) { return row >= H && row < 2 * H ? -30.0f : 0.0f; });
-    set(gru + ".bias_hh_l0", zero);
-  }
-  for (const std::string lin : {"sem.encoder.latent", "sem.decoder.output"}) {
-    set(lin + ".weight", [](int64_t row, int64_t col) { return row == col ? 1.0f : 0.0f; });
-    set(lin + ".bias", zero);
-  }
-  set("sem.codebook", [](int64_t row, int64_t col) { return row == col ? 0.5f : 0.0f; });
-  const std::vector<std::vector<int>> codes = {{0, 1, 2, 3}, {3, 3, 0, 1}, {2, 0, 0, 2}};
-  const std::vector<float> U = sem_upsample_matrix(W, r, upsample == "linear");
-  std::vector<float> window(size_t(W * B * Dp), 0.0f);
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t t = 0; t < W; ++t) {
-      float* x = window.data() + (t * B + b) * Dp;
-      for (int64_t k = 0; k < S; ++k) x[codes[size_t(b)][size_t(k)]] += 0.5f * U[size_t(t * S + k)];
-      for (int64_t i = 0; i < H; ++i) x[i] = std::tanh(x[i]);
+    ModelConfig c = test::tiny_config();
+    c.sem_upsample = upsample;
+    c.sem_hidden = c.sem_latent = c.sem_codes = 4;
+    c.sem_layers = 1;
+    c.sem_window = 8;
+    c.sem_stride = 2;
+    CasgModel m = init_model(c, test::tiny_skeleton(4, 40, 5, 5), 5);
+    c = m.config;  // the skeleton's joints
+    const int64_t H = 4, Dp = c.pose_dims(), W = c.sem_window, r = c.sem_stride, S = W / r, B = 3;
+    const auto set = [&](const std::string& name,
+                         const std::function<float(int64_t, int64_t)>& value) {
+      HostParam& p = m.params.at(name);
+      const int64_t cols = p.shape.size() > 1 ? p.shape[1] : 1;
+      for (int64_t i = 0; i < int64_t(p.data.size()); ++i)
+        p.data[size_t(i)] = value(i / cols, i % cols);
+    };
+    const auto zero = [](int64_t, int64_t) { return 0.0f; };
+    for (const std::string gru : {"sem.encoder.gru", "sem.decoder.gru"}) {
+      set(gru + ".weight_ih_l0", [&](int64_t row, int64_t col) {
+        return row >= 2 * H && row - 2 * H == col ? 1.0f : 0.0f;
+      });
+      set(gru + ".weight_hh_l0", zero);
+      set(gru + ".bias_ih_l0",
+          [&](int64_t row, int64_t) { return row >= H && row < 2 * H ? -30.0f : 0.0f; });
+      set(gru + ".bias_hh_l0", zero);
     }
-  for (Context ctx : {Context::cpu(), Context::vulkan()}) {
-    const SemWeights w = pack_sem(ctx, m.params, c);
-    SemScratch s = sem_scratch(ctx, w, B);
-    Tensor x = ctx.from({W, B, Dp}, window), dec = ctx.zeros({W, B, Dp});
-    sem_forward(ctx, w, x, s, dec);
-    const std::vector<float> idx = ctx.read(s.indices), y = ctx.read(dec);
+    for (const std::string lin : {"sem.encoder.latent", "sem.decoder.output"}) {
+      set(lin + ".weight", [](int64_t row, int64_t col) { return row == col ? 1.0f : 0.0f; });
+      set(lin + ".bias", zero);
+    }
+    set("sem.codebook", [](int64_t row, int64_t col) { return row == col ? 0.5f : 0.0f; });
+    const std::vector<std::vector<int>> codes = {{0, 1, 2, 3}, {3, 3, 0, 1}, {2, 0, 0, 2}};
+    const std::vector<float> U = sem_upsample_matrix(W, r, upsample == "linear");
+    std::vector<float> window(size_t(W * B * Dp), 0.0f);
     for (int64_t b = 0; b < B; ++b)
-      for (int64_t k = 0; k < S; ++k)
-        EXPECT_EQ(idx[size_t(k * B + b)], float(codes[size_t(b)][size_t(k)])) << upsample << " " << b << " " << k;
-    EXPECT_LT(rel_err(y, window), 1e-5) << upsample;
-  }
+      for (int64_t t = 0; t < W; ++t) {
+        float* x = window.data() + (t * B + b) * Dp;
+        for (int64_t k = 0; k < S; ++k)
+          x[codes[size_t(b)][size_t(k)]] += 0.5f * U[size_t(t * S + k)];
+        for (int64_t i = 0; i < H; ++i) x[i] = std::tanh(x[i]);
+      }
+    for (Context ctx : {Context::cpu(), Context::vulkan()}) {
+      const SemWeights w = pack_sem(ctx, m.params, c);
+      SemScratch s = sem_scratch(ctx, w, B);
+      Tensor x = ctx.from({W, B, Dp}, window), dec = ctx.zeros({W, B, Dp});
+      sem_forward(ctx, w, x, s, dec);
+      const std::vector<float> idx = ctx.read(s.indices), y = ctx.read(dec);
+      for (int64_t b = 0; b < B; ++b)
+        for (int64_t k = 0; k < S; ++k)
+          EXPECT_EQ(idx[size_t(k * B + b)], float(codes[size_t(b)][size_t(k)]))
+              << upsample << " " << b << " " << k;
+      EXPECT_LT(rel_err(y, window), 1e-5) << upsample;
+    }
   }
 }
 
@@ -348,7 +368,8 @@ TEST(CasgSem, UpsampleMatrices) {
       for (int64_t s = 0; s < S; ++s) EXPECT_NEAR(U[size_t((s * r + r / 2) * S + s)], 1.0f, 1e-6);
     for (int64_t t = r; t + 1 < W - r; ++t)  // between the first and last centres
       for (int64_t s = 0; s < S; ++s)
-        EXPECT_LE(std::abs(U[size_t((t + 1) * S + s)] - U[size_t(t * S + s)]), 1.0f / float(r) + 1e-6);
+        EXPECT_LE(std::abs(U[size_t((t + 1) * S + s)] - U[size_t(t * S + s)]),
+                  1.0f / float(r) + 1e-6);
   }
 }
 
@@ -357,8 +378,8 @@ TEST(CasgGenerator, LoopMatchesStepByStepReference) {
   Tiny t;
   const ModelConfig& c = t.m.config;
   const HostParams& p = t.m.params;
-  const int64_t B = 2, T = 9, Dp = c.pose_dims(), Dq = c.prediction_dims(), A = c.audio_dim, S = c.style_dim,
-                L = c.layers;
+  const int64_t B = 2, T = 9, Dp = c.pose_dims(), Dq = c.prediction_dims(), A = c.audio_dim,
+                S = c.style_dim, L = c.layers;
   const auto audio = randn(B * A * T, 21), z = randn(B * S, 22), seed = randn(B * Dp, 23, 0.5f);
   std::vector<float> stats;
   for (const char* n : {"norm.input.mean", "norm.input.std", "norm.output.mean", "norm.output.std"})
@@ -372,7 +393,8 @@ TEST(CasgGenerator, LoopMatchesStepByStepReference) {
   for (Context ctx : {Context::cpu(), Context::vulkan()}) {
     const PackedModel pm = pack_model(ctx, t.m);
     Tensor zt = ctx.from({B, S}, z), st = ctx.from({B, Dp}, seed), at = ctx.from({B, A, T}, audio);
-    ArSession s = ar_begin(ctx, pm.generator, &pm.sem, c, pm.stats, {float(T), float(T)}, zt, st, T, false);
+    ArSession s =
+        ar_begin(ctx, pm.generator, &pm.sem, c, pm.stats, {float(T), float(T)}, zt, st, T, false);
     ar_run(ctx, pm.generator, &pm.sem, s, at);
     ctx.run();
     results.push_back(ctx.read(s.buf.motion));
@@ -401,11 +423,13 @@ TEST(CasgGenerator, LoopMatchesStepByStepReference) {
       std::vector<double> g = lin(p, "generator.input", x);
       for (auto& v : g) v = elu(v);
       g.insert(g.end(), x.begin(), x.end());
-      for (int64_t l = 0; l < L; ++l) h[l] = gru_cell(p, "generator.gru", int(l), l == 0 ? g : h[l - 1], h[l]);
+      for (int64_t l = 0; l < L; ++l)
+        h[l] = gru_cell(p, "generator.gru", int(l), l == 0 ? g : h[l - 1], h[l]);
       std::vector<double> raw = lin(p, "generator.output", h[L - 1]);
       for (int64_t i = 0; i < Dq; ++i) raw[i] = raw[i] * os[i] + om[i];
       if (t > 0)
-        root = motion::integrate_root(root, {raw[9], raw[10], raw[11]}, {raw[12], raw[13], raw[14]}, 1.0 / c.fps);
+        root = motion::integrate_root(root, {raw[9], raw[10], raw[11]}, {raw[12], raw[13], raw[14]},
+                                      1.0 / c.fps);
       double two[6];
       motion::quat_to_two_axis(root.rotation, two);
       for (int k = 0; k < 3; ++k) raw[k] = root.position[k];
@@ -423,8 +447,9 @@ TEST(CasgGenerator, LoopMatchesStepByStepReference) {
 
 namespace {
 
-std::vector<GeneratedMotion> run_generate(Context ctx, const CasgModel& m, const std::vector<std::vector<float>>& audio,
-                                          bool sem, const motion::Motion* style = nullptr) {
+std::vector<GeneratedMotion> run_generate(Context ctx, const CasgModel& m,
+                                          const std::vector<std::vector<float>>& audio, bool sem,
+                                          const motion::Motion* style = nullptr) {
   const PackedModel pm = pack_model(ctx, m);
   std::vector<GenerateInput> in;
   for (const auto& a : audio) in.push_back({a, style, "test"});
@@ -492,8 +517,10 @@ TEST(CasgPipeline, SemCrossfadeWeightsSumToOneWhereWindowsOverlap) {
     EXPECT_LT(sem_crossfade(0, W, hop), 0.3f) << W;
     EXPECT_LT(sem_crossfade(W - 1, W, hop), 0.3f) << W;
     for (int64_t k = hop; k < W; ++k)
-      EXPECT_NEAR(sem_crossfade(k, W, hop) + sem_crossfade(k - hop, W, hop), 1.0f, 1e-6) << W << " " << k;
-    for (int64_t k = overlap; k < hop; ++k) EXPECT_EQ(sem_crossfade(k, W, hop), 1.0f) << W << " " << k;
+      EXPECT_NEAR(sem_crossfade(k, W, hop) + sem_crossfade(k - hop, W, hop), 1.0f, 1e-6)
+          << W << " " << k;
+    for (int64_t k = overlap; k < hop; ++k)
+      EXPECT_EQ(sem_crossfade(k, W, hop), 1.0f) << W << " " << k;
   }
   EXPECT_EQ(sem_crossfade(0, 1, 1), 1.0f);  // one frame, no overlap
 }
@@ -501,7 +528,8 @@ TEST(CasgPipeline, SemCrossfadeWeightsSumToOneWhereWindowsOverlap) {
 TEST(CasgPipeline, BatchOfThreeEqualsSingles) {
   Tiny t;
   const motion::Motion style = test::tiny_skeleton(4, 30, 11, 5);
-  const std::vector<std::vector<float>> a = {test::sine_audio(1.0, 16000, 1), test::sine_audio(0.7, 16000, 2),
+  const std::vector<std::vector<float>> a = {test::sine_audio(1.0, 16000, 1),
+                                             test::sine_audio(0.7, 16000, 2),
                                              test::sine_audio(1.3, 16000, 3)};
   for (Context ctx : {Context::vulkan(), Context::cpu()}) {
     const auto batch = run_generate(ctx, t.m, a, true, &style);
@@ -544,14 +572,17 @@ TEST(CasgPipeline, QuantisedWeightsAgreeAcrossBackends) {
                                name.find("proj") == std::string::npos;
       EXPECT_EQ(quantizable(name, p), gemv_weight) << name;
       expected += gemv_weight;
-      if (gemv_weight) EXPECT_TRUE(m.params.at(name).quantized) << name;
-      else EXPECT_EQ(m.params.at(name).data, p.data) << name << " changed";
+      if (gemv_weight)
+        EXPECT_TRUE(m.params.at(name).quantized) << name;
+      else
+        EXPECT_EQ(m.params.at(name).data, p.data) << name << " changed";
     }
     EXPECT_EQ(n, expected);
     const auto vk = run_generate(Context::vulkan(), m, {a}, true, &sk);
     const auto cpu = run_generate(Context::cpu(), m, {a}, true, &sk);
     ASSERT_EQ(vk[0].frames, cpu[0].frames);
-    const double backends = rel_err(vk[0].rows, cpu[0].rows), to_f32 = rel_err(cpu[0].rows, want[0].rows);
+    const double backends = rel_err(vk[0].rows, cpu[0].rows),
+                 to_f32 = rel_err(cpu[0].rows, want[0].rows);
     EXPECT_LT(backends, 1e-3) << weight_format_name(f);
     EXPECT_GT(to_f32, 0.0) << weight_format_name(f) << ": the weights did not change";
     EXPECT_LT(to_f32, f == WeightFormat::f16 ? 1e-2 : 1e-1) << weight_format_name(f);
@@ -572,11 +603,13 @@ TEST(CasgPipeline, OneStepErrorOfQuantisedWeights) {
   quantize_params(q8.params, WeightFormat::q8);
   std::vector<double> means;
   for (Context ctx : {Context::cpu(), Context::vulkan()}) {
-    const PackedModel pf = pack_model(ctx, f32), ph = pack_model(ctx, f16), pq = pack_model(ctx, q8);
+    const PackedModel pf = pack_model(ctx, f32), ph = pack_model(ctx, f16),
+                      pq = pack_model(ctx, q8);
     const OneStepError self = one_step_error(ctx, pf, pf, a, 40);
     EXPECT_EQ(self.frames, 40);
     EXPECT_EQ(self.max, 0.0);
-    const OneStepError half = one_step_error(ctx, pf, ph, a, 40), q = one_step_error(ctx, pf, pq, a, 40);
+    const OneStepError half = one_step_error(ctx, pf, ph, a, 40),
+                       q = one_step_error(ctx, pf, pq, a, 40);
     EXPECT_GT(half.mean, 0.0);
     EXPECT_LT(half.max, 1e-3);
     EXPECT_GT(q.mean, half.mean);
@@ -643,8 +676,10 @@ TEST(CasgAudioEncoder, RowsAreStandardisedWithTheModelsStatistics) {
   const auto a = test::sine_audio(1.0, 16000, 3);
   const auto with = run_generate(Context::cpu(), t.m, {a}, false);
   CasgModel identity = t.m;
-  std::fill(identity.params["norm.audio.mean"].data.begin(), identity.params["norm.audio.mean"].data.end(), 0.0f);
-  std::fill(identity.params["norm.audio.std"].data.begin(), identity.params["norm.audio.std"].data.end(), 1.0f);
+  std::fill(identity.params["norm.audio.mean"].data.begin(),
+            identity.params["norm.audio.mean"].data.end(), 0.0f);
+  std::fill(identity.params["norm.audio.std"].data.begin(),
+            identity.params["norm.audio.std"].data.end(), 1.0f);
   CasgModel raw = t.m;
   raw.config.normalize_audio = false;
   const auto ident = run_generate(Context::cpu(), identity, {a}, false);
@@ -666,7 +701,8 @@ TEST(CasgPipeline, PrepareModelAudioResamplesAndNamesTheInput) {
     prepare_model_audio(io::Audio{16000, std::vector<float>(100, 0.1f)}, c, "pcm");
     ADD_FAILURE() << "a 100-sample clip was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("pcm: the audio is too short"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pcm: the audio is too short"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(prepare_model_audio(io::Audio{16000, {}}, c, "pcm"), Error);
 }

@@ -24,7 +24,8 @@ namespace {
 using casg::test::CliRun;
 
 // A 16-bit mono WAV at `rate`; `unknown_size`: RIFF and data sizes 0xFFFFFFFF, as a pipe writes.
-void write_wav(const std::string& path, const std::vector<float>& s, uint32_t rate, bool unknown_size = false) {
+void write_wav(const std::string& path, const std::vector<float>& s, uint32_t rate,
+               bool unknown_size = false) {
   std::ofstream f(path, std::ios::binary);
   auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
   auto u16 = [&](uint16_t v) { f.write(reinterpret_cast<const char*>(&v), 2); };
@@ -44,7 +45,8 @@ void write_wav(const std::string& path, const std::vector<float>& s, uint32_t ra
 }
 
 // `channels` copies of the samples (the second at half level) through libsndfile, as `format`.
-void write_with_libsndfile(const std::string& path, const std::vector<float>& s, int rate, int channels, int format) {
+void write_with_libsndfile(const std::string& path, const std::vector<float>& s, int rate,
+                           int channels, int format) {
   SF_INFO info{};
   info.samplerate = rate;
   info.channels = channels;
@@ -67,15 +69,16 @@ class StreamCli : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("casg_stream_cli_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    const CliRun r =
-        casg::test::run_casg("init --preset casg-small --skeleton " + kZeggs + ".bvh --seed 3 -o " + d("m"));
+    const CliRun r = casg::test::run_casg("init --preset casg-small --skeleton " + kZeggs +
+                                          ".bvh --seed 3 -o " + d("m"));
     ASSERT_EQ(r.status, 0) << r.output;
     for (uint32_t rate : {16000u, 44100u})
       write_wav(d(std::to_string(rate) + ".wav"), casg::test::sine_audio(3.0, int(rate), 1), rate);
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static std::string d(const std::string& name) { return (dir_ / name).string(); }
-  // A shell line with the binary; stdout and stderr as the line redirects them. Returns the exit status.
+  // A shell line with the binary; stdout and stderr as the line redirects them. Returns the exit
+  // status.
   static int sh(const std::string& line) {
     const std::string script = "set -o pipefail; " + line;
     std::ofstream(d("cmd.sh")) << script;
@@ -91,7 +94,8 @@ double worst_difference(const casg::motion::Motion& a, const casg::motion::Motio
   EXPECT_EQ(a.frames, b.frames);
   if (a.values.size() != b.values.size()) return INFINITY;
   double worst = 0;
-  for (size_t i = 0; i < a.values.size(); ++i) worst = std::max(worst, std::abs(a.values[i] - b.values[i]));
+  for (size_t i = 0; i < a.values.size(); ++i)
+    worst = std::max(worst, std::abs(a.values[i] - b.values[i]));
   return worst;
 }
 
@@ -103,12 +107,14 @@ TEST_F(StreamCli, StdinAtAnyRateGivesTheFilePathsFrames) {
     ASSERT_EQ(sh(casg("-f " + wav + " -o " + d("file" + rate + ".bvh") + " 2>" + d("err.txt"))), 0)
         << casg::io::read_file(d("err.txt"));
     ASSERT_EQ(sh("cat " + wav + " | " +
-                 casg("-f - -o " + d("pipe" + rate + ".bvh") + " --stream --chunk-ms 250 2>" + d("err.txt"))),
+                 casg("-f - -o " + d("pipe" + rate + ".bvh") + " --stream --chunk-ms 250 2>" +
+                      d("err.txt"))),
               0)
         << casg::io::read_file(d("err.txt"));
     const auto file = casg::motion::read_bvh(d("file" + rate + ".bvh"));
     EXPECT_EQ(file.frames, 90) << rate;
-    EXPECT_LT(worst_difference(casg::motion::read_bvh(d("pipe" + rate + ".bvh")), file), 1e-3) << rate;
+    EXPECT_LT(worst_difference(casg::motion::read_bvh(d("pipe" + rate + ".bvh")), file), 1e-3)
+        << rate;
     // The reporter's figures (not a TTY here: plain lines), on stderr.
     const std::string err = casg::io::read_file(d("err.txt"));
     EXPECT_NE(err.find("stream 90/90 frames"), std::string::npos) << err;
@@ -125,18 +131,24 @@ TEST_F(StreamCli, FlacFilesAndOggPipesStream) {
   const auto o = casg::test::sine_audio(3.0, 22050, 3);
   write_with_libsndfile(d("a.ogg"), o, 22050, 1, SF_FORMAT_OGG | SF_FORMAT_VORBIS);
   for (const std::string& name : {"a.flac", "a.ogg"}) {
-    ASSERT_EQ(sh(casg("-f " + d(name) + " -o " + d(name + ".file.bvh") + " 2>/dev/null")), 0) << name;
+    ASSERT_EQ(sh(casg("-f " + d(name) + " -o " + d(name + ".file.bvh") + " 2>/dev/null")), 0)
+        << name;
     const std::string source = name == "a.flac" ? "-f " + d(name) : "-f -";
     const std::string feed = name == "a.flac" ? "" : "cat " + d(name) + " | ";
-    ASSERT_EQ(sh(feed + casg(source + " -o " + d(name + ".stream.bvh") + " --stream --chunk-ms 300 2>" + d("err.txt"))),
+    ASSERT_EQ(sh(feed + casg(source + " -o " + d(name + ".stream.bvh") +
+                             " --stream --chunk-ms 300 2>" + d("err.txt"))),
               0)
         << name << ": " << casg::io::read_file(d("err.txt"));
     const auto file = casg::motion::read_bvh(d(name + ".file.bvh"));
     EXPECT_EQ(file.frames, 90) << name;
-    EXPECT_LT(worst_difference(casg::motion::read_bvh(d(name + ".stream.bvh")), file), 1e-3) << name;
+    EXPECT_LT(worst_difference(casg::motion::read_bvh(d(name + ".stream.bvh")), file), 1e-3)
+        << name;
   }
-  EXPECT_NE(sh("cat " + d("a.flac") + " | " + casg("-f - -o " + d("x.bvh") + " --stream 2>" + d("err.txt"))), 0);
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("libsndfile cannot read FLAC from a pipe: give the file's path"),
+  EXPECT_NE(sh("cat " + d("a.flac") + " | " +
+               casg("-f - -o " + d("x.bvh") + " --stream 2>" + d("err.txt"))),
+            0);
+  EXPECT_NE(casg::io::read_file(d("err.txt"))
+                .find("libsndfile cannot read FLAC from a pipe: give the file's path"),
             std::string::npos)
       << casg::io::read_file(d("err.txt"));
   EXPECT_FALSE(fs::exists(d("x.bvh")));
@@ -149,32 +161,42 @@ TEST_F(StreamCli, OutDashWritesOnlyTheBvhToStdout) {
   ASSERT_EQ(sh(casg("-f " + wav + " -o - >" + d("o.bvh") + " 2>" + d("err.txt"))), 0)
       << casg::io::read_file(d("err.txt"));
   EXPECT_EQ(casg::io::read_file(d("o.bvh")), casg::io::read_file(d("f.bvh")));
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("untrained"), std::string::npos);  // the warning went to stderr
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("untrained"),
+            std::string::npos);  // the warning went to stderr
   // Streamed into a pipe: the count comes from the file's declared length.
   ASSERT_EQ(sh(casg("-f " + wav + " -o - --stream | cat >" + d("p.bvh") + " 2>/dev/null")), 0);
-  EXPECT_LT(worst_difference(casg::motion::read_bvh(d("p.bvh")), casg::motion::read_bvh(d("f.bvh"))), 1e-3);
+  EXPECT_LT(
+      worst_difference(casg::motion::read_bvh(d("p.bvh")), casg::motion::read_bvh(d("f.bvh"))),
+      1e-3);
   // Streamed into a file (`> x.bvh`): the count is patched in at the end, as for --out x.bvh.
   write_wav(d("unknown.wav"), casg::test::sine_audio(3.0, 16000, 1), 16000, true);
-  ASSERT_EQ(sh("cat " + d("unknown.wav") + " | " + casg("-f - -o - --stream >" + d("r.bvh") + " 2>/dev/null")), 0);
-  EXPECT_LT(worst_difference(casg::motion::read_bvh(d("r.bvh")), casg::motion::read_bvh(d("f.bvh"))), 1e-3);
+  ASSERT_EQ(sh("cat " + d("unknown.wav") + " | " +
+               casg("-f - -o - --stream >" + d("r.bvh") + " 2>/dev/null")),
+            0);
+  EXPECT_LT(
+      worst_difference(casg::motion::read_bvh(d("r.bvh")), casg::motion::read_bvh(d("f.bvh"))),
+      1e-3);
   // Unknown length into a pipe: no correct count can come first, so nothing is generated.
-  EXPECT_NE(
-      sh("cat " + d("unknown.wav") + " | " + casg("-f - -o - --stream 2>" + d("err.txt") + " | cat >" + d("q.bvh"))),
-      0);
+  EXPECT_NE(sh("cat " + d("unknown.wav") + " | " +
+               casg("-f - -o - --stream 2>" + d("err.txt") + " | cat >" + d("q.bvh"))),
+            0);
   EXPECT_NE(casg::io::read_file(d("err.txt"))
                 .find("casg: error: --out -: stdout is a pipe and the audio's length is unknown"),
             std::string::npos)
       << casg::io::read_file(d("err.txt"));
   EXPECT_EQ(casg::io::read_file(d("q.bvh")), "");
   // One BVH fits on stdout.
-  EXPECT_NE(sh(casg("-f " + wav + " -o - -f " + wav + " -o - 2>" + d("err.txt") + " >/dev/null")), 0);
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("given twice (stdout holds one BVH)"), std::string::npos);
+  EXPECT_NE(sh(casg("-f " + wav + " -o - -f " + wav + " -o - 2>" + d("err.txt") + " >/dev/null")),
+            0);
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("given twice (stdout holds one BVH)"),
+            std::string::npos);
 }
 
 // The stream reader's errors: not audio, cut short, not finite, a rate outside speech rates.
 TEST_F(StreamCli, BadStreamsFailNamingTheInput) {
   auto fails_with = [&](const std::string& input, const std::string& needle) {
-    const int rc = sh("cat " + input + " | " + casg("-f - -o " + d("x.bvh") + " --stream 2>" + d("err.txt")));
+    const int rc =
+        sh("cat " + input + " | " + casg("-f - -o " + d("x.bvh") + " --stream 2>" + d("err.txt")));
     const std::string err = casg::io::read_file(d("err.txt"));
     EXPECT_NE(rc, 0) << input;
     EXPECT_NE(err.find(needle), std::string::npos) << input << ": " << err;
@@ -190,13 +212,16 @@ TEST_F(StreamCli, BadStreamsFailNamingTheInput) {
   std::string wav = casg::io::read_file(d("16000.wav"));
   casg::io::write_file_atomic(d("cut.wav"), wav.substr(0, wav.size() / 2));
   fails_with(d("cut.wav"), "casg: error: stdin: truncated: ");
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("samples but its header declares 48000"), std::string::npos);
+  EXPECT_NE(casg::io::read_file(d("err.txt")).find("samples but its header declares 48000"),
+            std::string::npos);
   write_wav(d("slow.wav"), std::vector<float>(4000, 0.1f), 1000);
   fails_with(d("slow.wav"), "stdin: sample rate 1000 Hz is outside 4000-768000 Hz");
   // float32 with a NaN at sample 1234.
-  std::string f32 =
-      std::string("RIFF\xff\xff\xff\xffWAVEfmt \x10\0\0\0\x03\0\x01\0\x80\x3e\0\0\0\xfa\0\0\x04\0\x20\0data", 40) +
-      std::string("\xff\xff\xff\xff", 4) + std::string(16000 * 4, '\0');
+  std::string f32 = std::string(
+                        "RIFF\xff\xff\xff\xffWAVEfmt "
+                        "\x10\0\0\0\x03\0\x01\0\x80\x3e\0\0\0\xfa\0\0\x04\0\x20\0data",
+                        40) +
+                    std::string("\xff\xff\xff\xff", 4) + std::string(16000 * 4, '\0');
   const float nan = std::nanf("");
   std::memcpy(f32.data() + 44 + 4 * 1234, &nan, 4);
   casg::io::write_file_atomic(d("nan.wav"), f32);

@@ -78,8 +78,10 @@ TEST(ClipTextConfig, FullClipConfigWithTextConfig) {
   auto cfg = nlohmann::json::parse(std::ifstream(kClip / "config.json"));
   const int64_t proj = cfg["projection_dim"];
   cfg.erase("projection_dim");
-  nlohmann::json full = {{"architectures", {"CLIPModel"}}, {"projection_dim", proj},
-                         {"text_config", cfg}, {"vision_config", {{"hidden_size", 768}}}};
+  nlohmann::json full = {{"architectures", {"CLIPModel"}},
+                         {"projection_dim", proj},
+                         {"text_config", cfg},
+                         {"vision_config", {{"hidden_size", 768}}}};
   std::ofstream(dir.path() / "config.json") << full.dump();
   std::filesystem::copy_file(kClip / "model.safetensors", dir.path() / "model.safetensors");
   Context ctx = Context::cpu();
@@ -107,7 +109,8 @@ TEST(ClipTextErrors, ConfigValuesOutOfRangeAreNamedBeforeAnythingIsRead) {
     auto cfg = good;
     cfg.update(change);
     std::ofstream(dir.path() / "config.json") << cfg.dump();
-    const std::string err = test::error_of([&] { model::read_clip_text_config(dir.path() / "config.json"); });
+    const std::string err =
+        test::error_of([&] { model::read_clip_text_config(dir.path() / "config.json"); });
     EXPECT_NE(err.find("config.json: " + want), std::string::npos) << err;
   }
 }
@@ -138,15 +141,19 @@ TEST(ClipTextErrors, WrongShapeIsNamedWithTheFile) {
 TEST(ClipTextErrors, BadIdsAndMissingWeights) {
   Context ctx = Context::cpu();
   const auto m = model::ClipTextModel::load(ctx, kClip);
-  EXPECT_NE(test::error_of([&] { m.embed(ctx, {1, 500}, false); }).find("token id 500"),
+  EXPECT_NE(test::error_of([&] {
+              m.embed(ctx, {1, 500}, false);
+            }).find("token id 500"),
             std::string::npos);
-  EXPECT_NE(test::error_of([&] { m.embed(ctx, std::vector<int32_t>(17, 1), false); })
-                .find("17 token ids"),
+  EXPECT_NE(test::error_of([&] {
+              m.embed(ctx, std::vector<int32_t>(17, 1), false);
+            }).find("17 token ids"),
             std::string::npos);
   TempDir dir("clip_noweights");
   test::copy_model(kClip, dir.path(), "config.json");
-  EXPECT_NE(test::error_of([&] { model::ClipTextModel::load(ctx, dir.path()); })
-                .find("no model.safetensors or pytorch_model.bin"),
+  EXPECT_NE(test::error_of([&] {
+              model::ClipTextModel::load(ctx, dir.path());
+            }).find("no model.safetensors or pytorch_model.bin"),
             std::string::npos);
 }
 

@@ -37,7 +37,8 @@ inline void copy_model(const std::filesystem::path& src, const std::filesystem::
                        const std::string& weight_file) {
   for (const char* f : {"config.json", "preprocessor_config.json"})
     if (std::filesystem::exists(src / f))
-      std::filesystem::copy_file(src / f, dst / f, std::filesystem::copy_options::overwrite_existing);
+      std::filesystem::copy_file(src / f, dst / f,
+                                 std::filesystem::copy_options::overwrite_existing);
   std::filesystem::copy_file(src / weight_file, dst / weight_file,
                              std::filesystem::copy_options::overwrite_existing);
 }

@@ -33,7 +33,8 @@ TEST(Transpose, BlocksSplitHeads) {
   std::vector<float> want(x.size());
   for (int64_t t = 0; t < T; ++t)
     for (int64_t h = 0; h < H; ++h)
-      for (int64_t d = 0; d < hd; ++d) want[size_t((h * T + t) * hd + d)] = x[size_t((t * H + h) * hd + d)];
+      for (int64_t d = 0; d < hd; ++d)
+        want[size_t((h * T + t) * hd + d)] = x[size_t((t * H + h) * hd + d)];
   for (Context* ctx : {&vk}) {
     Tensor xt = ctx->from({T, H * hd}, x);
     test::Guarded y(*ctx, {H, T, hd});
@@ -62,7 +63,8 @@ TEST(Transpose, BlocksSplitHeads) {
 TEST(RelPosGate, MatchesCpu) {
   Context vk = Context::vulkan();
   for (auto [H, T, Tk] : {std::tuple{1, 1, 1}, {4, 99, 100}, {12, 300, 300}, {2, 5, 12}}) {
-    SCOPED_TRACE(std::to_string(H) + " heads, T " + std::to_string(T) + ", Tk " + std::to_string(Tk));
+    SCOPED_TRACE(std::to_string(H) + " heads, T " + std::to_string(T) + ", Tk " +
+                 std::to_string(Tk));
     const auto rel = test::random_vector(size_t((2 * T - 1) * H), 1, -2, 2);
     const auto logits = test::random_vector(size_t(T * H * 2), 2, -3, 3);
     const auto cst = test::random_vector(size_t(H), 3, 0.5, 1.5);

@@ -118,8 +118,10 @@ TEST(WavLMInput, WithoutPreprocessorConfigTheSamplesGoInAsGiven) {
 
 TEST(WavLMBuckets, MatchTorch) {
   // HF WavLMAttention._relative_positions_bucket's values (torch, float32 log).
-  const std::vector<int64_t> rel = {0, 1, -1, 79, 80, -80, 81, 100, -100, 250, 799, 800, -5000, 5000};
-  const std::vector<int64_t> b320 = {0, 161, 1, 239, 240, 80, 240, 247, 87, 279, 319, 319, 159, 319};
+  const std::vector<int64_t> rel = {0,   1,    -1,  79,  80,  -80,   81,
+                                    100, -100, 250, 799, 800, -5000, 5000};
+  const std::vector<int64_t> b320 = {0,   161, 1,   239, 240, 80,  240,
+                                     247, 87,  279, 319, 319, 159, 319};
   const std::vector<int64_t> b64 = {0, 33, 1, 63, 63, 31, 63, 63, 31, 63, 63, 63, 31, 63};
   for (size_t i = 0; i < rel.size(); ++i) {
     EXPECT_EQ(model::wavlm_bucket(rel[i], 320, 800), b320[i]) << rel[i];
@@ -174,18 +176,23 @@ TEST(WavLMErrors, MissingAndMisshapenTensorsNameFileAndTensor) {
     cfg["num_hidden_layers"] = 1000000;
     std::ofstream(dir.path() / "config.json") << cfg.dump();
     std::string err = test::error_of([&] { model::WavLMModel::load(ctx, dir.path()); });
-    EXPECT_NE(err.find("config.json: 'num_hidden_layers' is 1000000, must be 1-256"), std::string::npos) << err;
-    std::ofstream(dir.path() / "config.json") << nlohmann::json::parse(std::ifstream(src / "config.json")).dump();
+    EXPECT_NE(err.find("config.json: 'num_hidden_layers' is 1000000, must be 1-256"),
+              std::string::npos)
+        << err;
+    std::ofstream(dir.path() / "config.json")
+        << nlohmann::json::parse(std::ifstream(src / "config.json")).dump();
     std::ofstream(dir.path() / "preprocessor_config.json") << R"({"sampling_rate": 0})";
     err = test::error_of([&] { model::WavLMModel::load(ctx, dir.path()); });
-    EXPECT_NE(err.find("preprocessor_config.json: 'sampling_rate' is 0, must be 4000-768000"), std::string::npos) << err;
+    EXPECT_NE(err.find("preprocessor_config.json: 'sampling_rate' is 0, must be 4000-768000"),
+              std::string::npos)
+        << err;
   }
   const auto m = model::WavLMModel::load(ctx, src);
   EXPECT_NE(test::error_of([&] { m.forward(ctx, std::vector<float>(29, 0.1f)); }).find("too short"),
             std::string::npos);
-  EXPECT_NE(test::error_of([&] { m.features(ctx, std::vector<float>(100, 0.1f), {3}); })
-                .find("layer 3"),
-            std::string::npos);
+  EXPECT_NE(
+      test::error_of([&] { m.features(ctx, std::vector<float>(100, 0.1f), {3}); }).find("layer 3"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -104,14 +104,16 @@ TEST(MotionBvh, SampleRoundTripIsExact) {
   // Fixed 6 decimals: within half a unit of the sixth decimal.
   const Motion six = parse_bvh(format_bvh(m, 6), "six.bvh");
   double worst = 0;
-  for (size_t i = 0; i < m.values.size(); ++i) worst = std::max(worst, std::abs(six.values[i] - m.values[i]));
+  for (size_t i = 0; i < m.values.size(); ++i)
+    worst = std::max(worst, std::abs(six.values[i] - m.values[i]));
   EXPECT_LE(worst, 5.0000001e-7);
 }
 
 // 10^4 + 1 sibling joints: refused, and fast (duplicate names are found by hash, not by a scan).
 TEST(MotionBvh, TooManyJointsIsRefused) {
   std::string text = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
-  for (int i = 0; i < 10000; ++i) text += "JOINT J" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n";
+  for (int i = 0; i < 10000; ++i)
+    text += "JOINT J" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n";
   const std::string tail = "}\nMOTION\nFrames: 0\nFrame Time: 0.0333333\n";
   try {
     parse_bvh(text + tail, "siblings.bvh");

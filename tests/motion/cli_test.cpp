@@ -51,7 +51,8 @@ TEST_F(MotionCli, EncodeDecodeRoundTripThroughFiles) {
   const auto a = casg::io::read_npy(npy);
   EXPECT_EQ(a.shape, (std::vector<int64_t>{2065, 1131}));
   EXPECT_TRUE(fs::exists(dir_ / "f.json"));
-  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " + out.string());
+  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " +
+          out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   const Motion m = read_bvh(kSample), back = read_bvh(out);
   ASSERT_EQ(back.frames, m.frames);
@@ -65,7 +66,8 @@ TEST_F(MotionCli, EncodeDecodeRoundTripThroughFiles) {
   nlohmann::json j = nlohmann::json::parse(side);
   j["joint_names"].erase(j["joint_names"].size() - 1);
   casg::io::write_file_atomic(dir_ / "f.json", j.dump());
-  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " + (dir_ / "x.bvh").string());
+  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " +
+          (dir_ / "x.bvh").string());
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("f.json: 74 joint names for 75 joints"), std::string::npos) << r.output;
   // A float where the joint count belongs: refused by type (nlohmann's cast of 1e90 to int is
@@ -73,14 +75,17 @@ TEST_F(MotionCli, EncodeDecodeRoundTripThroughFiles) {
   j = nlohmann::json::parse(side);
   j["joints"] = 1e90;
   casg::io::write_file_atomic(dir_ / "f.json", j.dump());
-  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " + (dir_ / "x.bvh").string());
+  r = run("motion decode --features " + npy.string() + " --skeleton " + kSample + " --out " +
+          (dir_ / "x.bvh").string());
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find("f.json: joints must be an integer, got 1e+90"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("f.json: joints must be an integer, got 1e+90"), std::string::npos)
+      << r.output;
 }
 
 TEST_F(MotionCli, EncodeResamplesAndPredictionLayout) {
   const fs::path npy = dir_ / "p.npy";
-  const CliRun r = run("motion encode --bvh " + kSample + " --fps 20 --layout prediction --out " + npy.string());
+  const CliRun r =
+      run("motion encode --bvh " + kSample + " --fps 20 --layout prediction --out " + npy.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(casg::io::read_npy(npy).shape, (std::vector<int64_t>{1377, 1140}));
 }
@@ -93,16 +98,18 @@ TEST_F(MotionCli, ErrorsAreOneLineWithFileAndLine) {
   // Features for another skeleton.
   const fs::path npy = dir_ / "f.npy";
   ASSERT_EQ(run("motion encode --bvh " + kSample + " --out " + npy.string()).status, 0);
-  r = run("motion decode --features " + npy.string() + " --skeleton " + std::string(CASG_TEST_DATA) +
-          "/bvh/good.bvh --out " + (dir_ / "x.bvh").string());
+  r = run("motion decode --features " + npy.string() + " --skeleton " +
+          std::string(CASG_TEST_DATA) + "/bvh/good.bvh --out " + (dir_ / "x.bvh").string());
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("features are for 75 joints, the skeleton has 2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("features are for 75 joints, the skeleton has 2"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "x.bvh"));
 }
 
 TEST_F(MotionCli, RenderContactSheet) {
   const fs::path png = dir_ / "sheet.png";
-  const CliRun r = run("render --bvh " + kSample + " --out " + png.string() + " --width 640 --height 360");
+  const CliRun r =
+      run("render --bvh " + kSample + " --out " + png.string() + " --width 640 --height 360");
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream in(png, std::ios::binary);
   char magic[4] = {};
@@ -120,11 +127,13 @@ TEST_F(MotionCli, ConvertWritesAGlbAndRefusesOtherFormats) {
   f.read(magic, 4);
   EXPECT_EQ(std::string(magic, 4), "glTF");  // the glTF 2 binary header
 
-  const CliRun fbx = run("convert --bvh " + kSample + " --to fbx --out " + (dir_ / "x.fbx").string());
+  const CliRun fbx =
+      run("convert --bvh " + kSample + " --to fbx --out " + (dir_ / "x.fbx").string());
   EXPECT_NE(fbx.status, 0);
   EXPECT_NE(fbx.output.find("--to 'fbx'"), std::string::npos) << fbx.output;
   EXPECT_FALSE(fs::exists(dir_ / "x.fbx"));
-  const CliRun unit = run("convert --bvh " + kSample + " --unit inch --out " + (dir_ / "y.glb").string());
+  const CliRun unit =
+      run("convert --bvh " + kSample + " --unit inch --out " + (dir_ / "y.glb").string());
   EXPECT_NE(unit.status, 0);
   EXPECT_NE(unit.output.find("--unit 'inch'"), std::string::npos) << unit.output;
 }

@@ -14,7 +14,8 @@ double max_world_error(const Motion& a, const Motion& b) {
   const auto pa = world_positions(a), pb = world_positions(b);
   EXPECT_EQ(pa.size(), pb.size());
   double worst = 0;
-  for (size_t i = 0; i < pa.size() && i < pb.size(); ++i) worst = std::max(worst, glm::length(pa[i] - pb[i]));
+  for (size_t i = 0; i < pa.size() && i < pb.size(); ++i)
+    worst = std::max(worst, glm::length(pa[i] - pb[i]));
   return worst;
 }
 }  // namespace
@@ -44,8 +45,8 @@ TEST(MotionFeatures, IntegrateRootInvertsTheEncoderVelocities) {
   b.rotation = glm::angleAxis(0.75, glm::dvec3(0, 1, 0));
   const double dt = 1.0 / 30;
   const glm::dquat inv = glm::inverse(a.rotation);
-  const RootState c = integrate_root(a, inv * (b.position - a.position) / dt,
-                                     quat_log(inv * b.rotation) / dt, dt);
+  const RootState c =
+      integrate_root(a, inv * (b.position - a.position) / dt, quat_log(inv * b.rotation) / dt, dt);
   EXPECT_NEAR(glm::length(c.position - b.position), 0, 1e-12);
   EXPECT_GT(std::abs(glm::dot(c.rotation, b.rotation)), 1 - 1e-14);
   // Velocity is in the previous root's space: forward (+Z local) at yaw 90 moves along +X.
@@ -80,7 +81,9 @@ TEST(MotionFeatures, PredictionRootIsUsedWhenPresent) {
   m.values.resize(60 * m.skeleton.channel_count);
   FeatureClip clip = encode_features(m, {}, FeatureLayout::Kind::Prediction);
   // Spoil the velocities: a decoder that used them would drift.
-  for (int f = 0; f < clip.frames; ++f) clip.data[f * clip.layout.dims + clip.layout.root_velocity] += 100;
+  for (int f = 0; f < clip.frames; ++f)
+    clip.data[f * clip.layout.dims + clip.layout.root_velocity] += 100;
   EXPECT_LT(max_world_error(m, decode_features(clip.data.data(), clip.frames, clip.layout,
-                                               m.skeleton, clip.frame_time)), 0.05);
+                                               m.skeleton, clip.frame_time)),
+            0.05);
 }

@@ -4,8 +4,8 @@
 // a file with unusual channel orders.
 #include <gtest/gtest.h>
 
-#include <assimp/Importer.hpp>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include <filesystem>
 #include <string>
@@ -42,7 +42,8 @@ void expect_round_trip(const Motion& m, double metres_per_unit) {
     ASSERT_NE(node, nullptr) << joint.name;
     if (joint.parent >= 0) {
       ASSERT_NE(node->mParent, nullptr);
-      EXPECT_EQ(std::string(node->mParent->mName.C_Str()), m.skeleton.joints[size_t(joint.parent)].name);
+      EXPECT_EQ(std::string(node->mParent->mName.C_Str()),
+                m.skeleton.joints[size_t(joint.parent)].name);
     }
     if (joint.has_end_site) {
       EXPECT_NE(node->FindNode((joint.name + "_end").c_str()), nullptr) << joint.name;
@@ -57,7 +58,8 @@ void expect_round_trip(const Motion& m, double metres_per_unit) {
       ASSERT_NE(ch, nullptr) << name;
       ASSERT_EQ(ch->mNumRotationKeys, unsigned(m.frames)) << name;
       ASSERT_EQ(ch->mNumPositionKeys, unsigned(m.frames)) << name;
-      EXPECT_NEAR(ch->mRotationKeys[f].mTime * seconds_per_tick, f * m.frame_time, 1e-5) << name << " frame " << f;
+      EXPECT_NEAR(ch->mRotationKeys[f].mTime * seconds_per_tick, f * m.frame_time, 1e-5)
+          << name << " frame " << f;
       const aiQuaternion& got = ch->mRotationKeys[f].mValue;
       const glm::dquat& want = pose.rotation[size_t(j)];
       // q and -q are the same rotation.
@@ -85,8 +87,10 @@ TEST(MotionGltf, TheZeggsTakeReadsBackJointForJointFrameForFrame) {
 
 TEST(MotionGltf, AnyChannelOrderAndPositionChannelsOnInnerJoints) {
   const Motion m = parse_bvh(
-      "HIERARCHY\nROOT a\n{\n OFFSET 1 2 3\n CHANNELS 6 Xposition Yposition Zposition Xrotation Zrotation Yrotation\n"
-      " JOINT b\n {\n  OFFSET 0 10 0\n  CHANNELS 6 Yrotation Xposition Xrotation Yposition Zposition Zrotation\n"
+      "HIERARCHY\nROOT a\n{\n OFFSET 1 2 3\n CHANNELS 6 Xposition Yposition Zposition Xrotation "
+      "Zrotation Yrotation\n"
+      " JOINT b\n {\n  OFFSET 0 10 0\n  CHANNELS 6 Yrotation Xposition Xrotation Yposition "
+      "Zposition Zrotation\n"
       "  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\n"
       "MOTION\nFrames: 3\nFrame Time: 0.04\n"
       "1 2 3 10 20 30 45 4 -60 5 6 170\n"

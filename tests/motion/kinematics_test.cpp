@@ -8,7 +8,8 @@ using namespace casg::motion;
 namespace {
 const char* kArm =
     "HIERARCHY\n"
-    "ROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+    "ROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation "
+    "Xrotation\n"
     "\tJOINT Upper\n\t{\n\t\tOFFSET 0 10 0\n\t\tCHANNELS 3 Xrotation Yrotation Zrotation\n"
     "\t\tJOINT Lower\n\t\t{\n\t\t\tOFFSET 5 0 0\n\t\t\tCHANNELS 3 Yrotation Xrotation Zrotation\n"
     "\t\t\tEnd Site\n\t\t\t{\n\t\t\t\tOFFSET 0 0 2\n\t\t\t}\n\t\t}\n\t}\n}\n"

@@ -11,9 +11,12 @@ using namespace casg::motion;
 namespace {
 const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Speech_2_x_1_0.bvh";
 const char* kBody =
-    "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
-    "JOINT LeftArm\n{\nOFFSET 10 20 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 10 0 0\n}\n}\n"
-    "JOINT RightArm\n{\nOFFSET -10 20 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET -10 0 0\n}\n}\n"
+    "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation "
+    "Xrotation Yrotation\n"
+    "JOINT LeftArm\n{\nOFFSET 10 20 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd "
+    "Site\n{\nOFFSET 10 0 0\n}\n}\n"
+    "JOINT RightArm\n{\nOFFSET -10 20 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd "
+    "Site\n{\nOFFSET -10 0 0\n}\n}\n"
     "JOINT Head\n{\nOFFSET 0 30 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n}\n}\n"
     "MOTION\nFrames: 2\nFrame Time: 0.1\n"
     "5 90 -3 10 20 30 40 -50 60 -70 80 -15 1 2 3\n"

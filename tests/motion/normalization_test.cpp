@@ -15,9 +15,9 @@ TEST(MotionNormalization, PerDimensionAndGrouped) {
   const int T = 10;
   std::vector<float> data(T * L.dims, 0.0f);
   for (int f = 0; f < T; ++f) {
-    data[f * L.dims + 0] = float(f);              // root_velocity x: 0..9
-    data[f * L.dims + 1] = float(2 * f);          // root_velocity y
-    data[f * L.dims + L.positions] = 5.0f;        // constant
+    data[f * L.dims + 0] = float(f);        // root_velocity x: 0..9
+    data[f * L.dims + 1] = float(2 * f);    // root_velocity y
+    data[f * L.dims + L.positions] = 5.0f;  // constant
   }
   StatsAccumulator acc(L, 2);  // uses frames 2..7
   acc.add(data.data(), T);
@@ -51,14 +51,16 @@ TEST(MotionNormalization, SaveAndLoadExactly) {
   StatsAccumulator acc(L);
   acc.add(data.data(), 20);
   const NormStats s = acc.finish(StdMode::Grouped);
-  const fs::path p = fs::temp_directory_path() / ("casg_stats_" + std::to_string(::getpid()) + ".json");
+  const fs::path p =
+      fs::temp_directory_path() / ("casg_stats_" + std::to_string(::getpid()) + ".json");
   save_stats(p, s);
   const NormStats back = load_stats(p);
   EXPECT_EQ(back.mean, s.mean);
   EXPECT_EQ(back.std, s.std);
   EXPECT_EQ(back.mode, StdMode::Grouped);
   EXPECT_EQ(back.layout, "prediction");
-  casg::io::write_file_atomic(p, "{\"format\": \"casg-norm-stats\", \"version\": 1, \"mode\": \"x\"}");
+  casg::io::write_file_atomic(p,
+                              "{\"format\": \"casg-norm-stats\", \"version\": 1, \"mode\": \"x\"}");
   EXPECT_THROW(load_stats(p), casg::Error);
   fs::remove(p);
 }

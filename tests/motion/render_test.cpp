@@ -39,7 +39,8 @@ double mean_x(const Image& img, int x0, int x1, int r, int g, int b) {
   for (int y = 0; y < img.height(); ++y)
     for (int x = x0; x < x1; ++x) {
       const uint8_t* p = &px[(size_t(y) * img.width() + x) * 3];
-      if (std::abs(p[0] - r) < 30 && std::abs(p[1] - g) < 30 && std::abs(p[2] - b) < 30) sum += x, ++n;
+      if (std::abs(p[0] - r) < 30 && std::abs(p[1] - g) < 30 && std::abs(p[2] - b) < 30)
+        sum += x, ++n;
     }
   return n ? sum / n : -1;
 }
@@ -79,7 +80,8 @@ TEST(MotionRender, WritesPngGifAndMp4Atomically) {
   o.audio.clear();
   EXPECT_THROW(render(m, dir / "bad.avi", o), casg::Error);
   int leftovers = 0;
-  for (const auto& e : fs::directory_iterator(dir)) leftovers += e.path().string().find(".tmp.") != std::string::npos;
+  for (const auto& e : fs::directory_iterator(dir))
+    leftovers += e.path().string().find(".tmp.") != std::string::npos;
   EXPECT_EQ(leftovers, 0);
   fs::remove_all(dir);
 }

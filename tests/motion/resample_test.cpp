@@ -13,8 +13,10 @@ const std::string kSample = std::string(CASG_SOURCE_DIR) + "/data/zeggs/067_Spee
 
 Motion ramp(int frames, double fps) {
   const std::string text =
-      "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
-      "JOINT Arm\n{\nOFFSET 10 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n}\n}\nMOTION\nFrames: 0\nFrame Time: 1\n";
+      "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation "
+      "Yrotation Xrotation\n"
+      "JOINT Arm\n{\nOFFSET 10 0 0\nCHANNELS 3 Zrotation Yrotation "
+      "Xrotation\n}\n}\nMOTION\nFrames: 0\nFrame Time: 1\n";
   Motion m = parse_bvh(text, "ramp.bvh");
   m.frames = frames;
   m.frame_time = 1.0 / fps;
@@ -36,9 +38,9 @@ TEST(MotionResample, FrameCountsForCommonRates) {
 
 TEST(MotionResample, InterpolatesBetweenFrames) {
   const Motion m = resample(ramp(31, 30), 20);  // output frame 1 = source frame 1.5
-  EXPECT_NEAR(m.row(1)[0], 3.0, 1e-12);           // linear position
-  EXPECT_NEAR(m.row(1)[6], 15.0, 1e-9);           // slerp about one axis = linear angle
-  EXPECT_NEAR(m.row(2)[6], 30.0, 1e-12);          // source frame 3 copied as it is
+  EXPECT_NEAR(m.row(1)[0], 3.0, 1e-12);         // linear position
+  EXPECT_NEAR(m.row(1)[6], 15.0, 1e-9);         // slerp about one axis = linear angle
+  EXPECT_NEAR(m.row(2)[6], 30.0, 1e-12);        // source frame 3 copied as it is
   // 60 -> 30 keeps every second frame untouched.
   const Motion src = ramp(121, 60), half = resample(src, 30);
   for (int f = 0; f < half.frames; ++f) EXPECT_EQ(half.row(f)[6], src.row(2 * f)[6]);
@@ -58,7 +60,9 @@ TEST(MotionResample, SampleThirtySixtyThirtyWithin0p05cm) {
   // The in-between frames are halfway slerps: each local rotation is half the angle from both
   // neighbours (the short way round).
   const int J = m.skeleton.size();
-  auto angle = [](const glm::dquat& p, const glm::dquat& q) { return 2 * std::acos(std::min(1.0, std::abs(glm::dot(p, q)))); };
+  auto angle = [](const glm::dquat& p, const glm::dquat& q) {
+    return 2 * std::acos(std::min(1.0, std::abs(glm::dot(p, q))));
+  };
   for (int f = 1; f < up.frames; f += 2) {
     const Pose pa = local_pose(up, f - 1), mid = local_pose(up, f), pb = local_pose(up, f + 1);
     for (int j = 0; j < J; ++j) {

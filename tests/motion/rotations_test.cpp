@@ -16,7 +16,8 @@ Eigen::Matrix3d eigen_euler(const glm::dvec3& deg, EulerOrder order) {
   const auto ax = euler_axes(order);
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
   for (int n = 0; n < 3; ++n)
-    r = r * Eigen::AngleAxisd(deg[n] * M_PI / 180.0, Eigen::Vector3d::Unit(ax[n])).toRotationMatrix();
+    r = r *
+        Eigen::AngleAxisd(deg[n] * M_PI / 180.0, Eigen::Vector3d::Unit(ax[n])).toRotationMatrix();
   return r;
 }
 
@@ -81,7 +82,7 @@ TEST(MotionRotations, KnownBvhConvention) {
   const glm::dvec3 v = m * glm::dvec3(1, 0, 0);
   EXPECT_NEAR(v.y, 1.0, 1e-12);
   const glm::dmat3 m2 = euler_to_matrix({90, 0, 90}, EulerOrder::ZYX);  // Rz(90) Rx(90)
-  const glm::dvec3 w = m2 * glm::dvec3(0, 1, 0);  // Rx: y -> z, Rz keeps z
+  const glm::dvec3 w = m2 * glm::dvec3(0, 1, 0);                        // Rx: y -> z, Rz keeps z
   EXPECT_NEAR(w.z, 1.0, 1e-12);
 }
 

@@ -21,7 +21,8 @@ const fs::path kTake = fs::path(CASG_SOURCE_DIR) / "data/beat2/2_scott_0_1_1.npz
 const fs::path kModel = fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_synthetic.npz";
 
 nlohmann::json golden() {
-  return nlohmann::json::parse(io::read_file(fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_golden.json"));
+  return nlohmann::json::parse(
+      io::read_file(fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_golden.json"));
 }
 
 std::string error_of(const std::function<void()>& f) {
@@ -41,7 +42,8 @@ TEST(Smplx, TakeMatchesSmplxLbs) {
   EXPECT_DOUBLE_EQ(m.fps(), 30.0);
   ASSERT_EQ(m.skeleton.size(), kSmplxJoints);
   std::vector<int> at(kSmplxJoints);  // model joint -> skeleton joint, by name
-  for (int j = 0; j < kSmplxJoints; ++j) at[size_t(j)] = m.skeleton.find(kSmplxJointNames[size_t(j)]);
+  for (int j = 0; j < kSmplxJoints; ++j)
+    at[size_t(j)] = m.skeleton.find(kSmplxJointNames[size_t(j)]);
   // The rest pose: the root's offset is the shaped pelvis, every other the bone to its parent.
   for (int j = 0; j < kSmplxJoints; ++j) {
     const Joint& joint = m.skeleton.joints[size_t(at[size_t(j)])];
@@ -63,7 +65,8 @@ TEST(Smplx, TakeMatchesSmplxLbs) {
     for (int j = 0; j < kSmplxJoints; ++j) {
       const auto& w = g["world_joints"][size_t(f)][size_t(j)];
       const glm::dvec3 got = world[size_t(f) * kSmplxJoints + size_t(at[size_t(j)])];
-      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(got[c] - 100 * w[c].get<double>()));
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(got[c] - 100 * w[c].get<double>()));
     }
   EXPECT_LT(worst, 1e-4) << "cm";
 }
@@ -88,9 +91,11 @@ TEST(Smplx, SkeletonIsDepthFirstAndSurvivesItsBvh) {
 }
 
 TEST(Smplx, BadFilesNameTheFileAndWhatIsWrong) {
-  EXPECT_EQ(error_of([] { SmplxModel{kTake}; }), kTake.string() + ": array 'v_template' is missing");
+  EXPECT_EQ(error_of([] { SmplxModel{kTake}; }),
+            kTake.string() + ": array 'v_template' is missing");
   const SmplxModel model(kModel);
-  EXPECT_EQ(error_of([&] { read_beat2_take(kModel, model); }), kModel.string() + ": array 'poses' is missing");
+  EXPECT_EQ(error_of([&] { read_beat2_take(kModel, model); }),
+            kModel.string() + ": array 'poses' is missing");
 }
 
 }  // namespace
@@ -104,10 +109,12 @@ namespace {
 TEST(Smplx, Beat2NpzRoundTrip) {
   const SmplxModel model(kModel);
   const Motion m = read_beat2_take(kTake, model);
-  const fs::path out = fs::temp_directory_path() / ("smplx_rt_" + std::to_string(::getpid()) + ".npz");
+  const fs::path out =
+      fs::temp_directory_path() / ("smplx_rt_" + std::to_string(::getpid()) + ".npz");
   write_beat2_npz(out, m, read_betas(kTake));
   const io::NpzFile back(out), orig(kTake);
-  for (const char* n : {"poses", "trans", "betas", "expressions", "mocap_frame_rate", "model", "gender"})
+  for (const char* n :
+       {"poses", "trans", "betas", "expressions", "mocap_frame_rate", "model", "gender"})
     EXPECT_TRUE(back.has(n)) << n;
   EXPECT_EQ(back.array("mocap_frame_rate").data, std::vector<float>{30.0f});
   EXPECT_EQ(back.array("expressions").shape, (std::vector<int64_t>{1906, 100}));

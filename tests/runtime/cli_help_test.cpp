@@ -25,9 +25,11 @@ std::set<std::string> variables_in_sources() {
   const std::regex quoted("[A-Za-z_]*env[A-Za-z_]*\\(\\s*\"(CASG_[A-Z0-9_]+)\"");
   std::set<std::string> names;
   const fs::path root = CASG_SOURCE_DIR;
-  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator();
+       ++it) {
     const std::string name = it->path().filename().string();
-    if (it->is_directory() && (name == "tests" || name == "fuzz" || name.rfind("build", 0) == 0 || name[0] == '.')) {
+    if (it->is_directory() &&
+        (name == "tests" || name == "fuzz" || name.rfind("build", 0) == 0 || name[0] == '.')) {
       it.disable_recursion_pending();
       continue;
     }
@@ -37,7 +39,8 @@ std::set<std::string> variables_in_sources() {
     std::stringstream text;
     text << in.rdbuf();
     const std::string s = text.str();
-    for (std::sregex_iterator m(s.begin(), s.end(), quoted); m != std::sregex_iterator(); ++m) names.insert((*m)[1]);
+    for (std::sregex_iterator m(s.begin(), s.end(), quoted); m != std::sregex_iterator(); ++m)
+      names.insert((*m)[1]);
   }
   return names;
 }
@@ -53,14 +56,16 @@ std::set<std::string> names_at_line_starts(const std::string& text, const std::r
 
 TEST(CliHelp, EnvironmentTableListsEveryVariableTheCodeReads) {
   const std::set<std::string> read = variables_in_sources();
-  ASSERT_GE(read.size(), 8u) << "the scan found too few variables: is CASG_SOURCE_DIR the source tree?";
+  ASSERT_GE(read.size(), 8u)
+      << "the scan found too few variables: is CASG_SOURCE_DIR the source tree?";
   const CliRun r = run_casg("--help");
   ASSERT_EQ(r.status, 0) << r.output;
   const size_t footer = r.output.find("Environment:\n");
   ASSERT_NE(footer, std::string::npos) << r.output;
   const std::set<std::string> listed =
       names_at_line_starts(r.output.substr(footer), std::regex("^  (CASG_[A-Z0-9_]+)="));
-  EXPECT_EQ(listed, read) << "casg --help's environment table (apps/casg/environment.cpp) and the sources differ";
+  EXPECT_EQ(listed, read)
+      << "casg --help's environment table (apps/casg/environment.cpp) and the sources differ";
   // The README's table is the same list.
   std::ifstream readme(fs::path(CASG_SOURCE_DIR) / "README.md");
   std::stringstream text;
@@ -74,8 +79,10 @@ TEST(CliHelp, CommonOptionsHaveShortFlagsAndEveryHelpShowsDefaults) {
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* flag : {"-m,--model", "-f,--audio", "-o,--out", "-t,--threads"})
     EXPECT_NE(r.output.find(flag), std::string::npos) << flag << " missing from:\n" << r.output;
-  EXPECT_NE(r.output.find("60000]=500"), std::string::npos) << "--chunk-ms's default:\n" << r.output;
-  EXPECT_NE(r.output.find("{vulkan,cpu}=vulkan"), std::string::npos) << "--device's default:\n" << r.output;
+  EXPECT_NE(r.output.find("60000]=500"), std::string::npos) << "--chunk-ms's default:\n"
+                                                            << r.output;
+  EXPECT_NE(r.output.find("{vulkan,cpu}=vulkan"), std::string::npos) << "--device's default:\n"
+                                                                     << r.output;
   r = run_casg("data prepare --help");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("=casg-small"), std::string::npos) << r.output;
@@ -90,8 +97,10 @@ TEST(CliHelp, CommonOptionsHaveShortFlagsAndEveryHelpShowsDefaults) {
 
 TEST(CliHelp, ThreadsFlagWinsOverTheEnvironment) {
   EXPECT_NE(run_casg("devices -t 3").output.find("cpu backend: 3 threads"), std::string::npos);
-  EXPECT_NE(run_casg("devices", "CASG_THREADS=5").output.find("cpu backend: 5 threads"), std::string::npos);
-  EXPECT_NE(run_casg("devices --threads 2", "CASG_THREADS=5").output.find("cpu backend: 2 threads"), std::string::npos);
+  EXPECT_NE(run_casg("devices", "CASG_THREADS=5").output.find("cpu backend: 5 threads"),
+            std::string::npos);
+  EXPECT_NE(run_casg("devices --threads 2", "CASG_THREADS=5").output.find("cpu backend: 2 threads"),
+            std::string::npos);
   CliRun r = run_casg("devices -t 0");
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_EQ(r.output, "casg: error: --threads: expected a thread count from 1 to 4096\n");

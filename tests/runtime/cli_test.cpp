@@ -17,7 +17,9 @@ namespace {
 
 using casg::test::CliRun;
 
-CliRun run(const std::string& env, const std::string& args) { return casg::test::run_casg(args, env); }
+CliRun run(const std::string& env, const std::string& args) {
+  return casg::test::run_casg(args, env);
+}
 
 TEST(RuntimeCli, DevicesListsLimits) {
   const CliRun r = run("", "devices");
@@ -39,7 +41,8 @@ TEST(RuntimeCli, MemoryPathIsShownAndForcedByName) {
 TEST(RuntimeCli, VersionNamesTheProjectVersion) {
   const CliRun r = run("", "--version");
   EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(r.output.rfind("casg 0.2.0", 0), 0u) << r.output;  // then "(git <commit>)" in a checkout
+  EXPECT_EQ(r.output.rfind("casg 0.2.0", 0), 0u)
+      << r.output;  // then "(git <commit>)" in a checkout
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
 }
 
@@ -66,11 +69,12 @@ TEST(RuntimeCli, ProfilePrintsATablePerKernel) {
 // CASG_PROFILE=<file>.json writes a Chrome trace: one complete event per dispatch (and per fill
 // or copy), on a track per sequence, with the declared work.
 TEST(RuntimeCli, ProfileWritesAChromeTrace) {
-  const auto dir = std::filesystem::temp_directory_path() / ("casg_trace_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("casg_trace_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto path = dir / "trace.json";
-  const CliRun r = run("CASG_PROFILE=" + path.string(),
-                       "bench kernels --filter dispatch --reps 4 --rounds 2");
+  const CliRun r =
+      run("CASG_PROFILE=" + path.string(), "bench kernels --filter dispatch --reps 4 --rounds 2");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("casg profile"), std::string::npos) << r.output;  // and the table
   std::ifstream f(path);

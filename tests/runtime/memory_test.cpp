@@ -68,8 +68,8 @@ TEST(Memory, ASequenceHoldsWhatItBindsUntilReset) {
   ctx.record_into(&seq);
   {
     Tensor a = ctx.from({3001}, x), b = ctx.zeros({3001}), c = ctx.empty({3001});
-    add(ctx, a, b, b);          // b = a (b was zero-filled in the sequence)
-    scale(ctx, b, 2, 1, c);     // c = 2a + 1
+    add(ctx, a, b, b);       // b = a (b was zero-filled in the sequence)
+    scale(ctx, b, 2, 1, c);  // c = 2a + 1
     seq.copy(c.buffer(), result, x.size() * 4);
     for (const Tensor* t : {&a, &b, &c}) dropped.push_back(placed(*t));
   }
@@ -104,10 +104,10 @@ TEST(Memory, FillsAndCopiesAreOrderedWithDispatches) {
   Context ctx = Context::vulkan();
   const auto x = test::random_vector(777, 3);
   Tensor a = ctx.from({777}, x), b = ctx.empty({777});
-  scale(ctx, a, 3, 0, b);                              // b = 3a
+  scale(ctx, a, 3, 0, b);                                // b = 3a
   ctx.sequence().copy(b.buffer(), a.buffer(), 777 * 4);  // a = b: after the write, before the fill
-  ctx.sequence().fill(b.buffer());                     // b = 0
-  add(ctx, a, b, b);                                   // b = 3x
+  ctx.sequence().fill(b.buffer());                       // b = 0
+  add(ctx, a, b, b);                                     // b = 3x
   const auto got = ctx.read(b);
   std::vector<float> want(x);
   for (float& v : want) v *= 3;
@@ -133,7 +133,8 @@ TEST(Memory, SeveralWritesRideInOneSubmission) {
     ctx.run();
     const size_t before = ctx.submitted();
     Tensor a = ctx.zeros({1}), b = ctx.zeros({97}), c = ctx.zeros({4099});
-    const auto va = test::random_vector(1, 2), vb = test::random_vector(97, 3), vc = test::random_vector(4099, 4);
+    const auto va = test::random_vector(1, 2), vb = test::random_vector(97, 3),
+               vc = test::random_vector(4099, 4);
     scale(ctx, b, 2, 1, b);  // pending work on b, which the write must follow
     ctx.write({{&a, va.data()}, {&b, vb.data()}, {&c, vc.data()}});
     if (!ctx.is_cpu()) {
@@ -170,10 +171,13 @@ TEST(Memory, AnUnknownMemoryModeIsRefused) {
     ADD_FAILURE() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("CASG_VK_MEMORY=device-local: expected auto or staging"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
-  if (was) setenv("CASG_VK_MEMORY", saved.c_str(), 1);
-  else unsetenv("CASG_VK_MEMORY");
+  if (was)
+    setenv("CASG_VK_MEMORY", saved.c_str(), 1);
+  else
+    unsetenv("CASG_VK_MEMORY");
 }
 
 TEST(Memory, LargeBuffersAndOutOfMemory) {
@@ -181,7 +185,8 @@ TEST(Memory, LargeBuffersAndOutOfMemory) {
   vk::Buffer big = dev.allocator().allocate(100u << 20);  // above the block size: its own
   const size_t at = (100u << 20) - 4000;
   std::vector<float> v(1000, 3.0f), back(1000);
-  vk::Buffer up = dev.staging_allocator().allocate(4000), down = dev.staging_allocator().allocate(4000);
+  vk::Buffer up = dev.staging_allocator().allocate(4000),
+             down = dev.staging_allocator().allocate(4000);
   up.upload(v.data(), 4000);
   vk::Sequence seq;
   seq.copy(up, big, 4000, 0, at);
@@ -194,8 +199,10 @@ TEST(Memory, LargeBuffersAndOutOfMemory) {
     FAIL() << "expected an out-of-memory error";
   } catch (const Error& e) {
     // Refused against the device's limit before Vulkan is asked (the size and limit named).
-    EXPECT_NE(std::string(e.what()).find("MiB buffer exceeds the device's maxMemoryAllocationSize ("),
-              std::string::npos) << e.what();
+    EXPECT_NE(
+        std::string(e.what()).find("MiB buffer exceeds the device's maxMemoryAllocationSize ("),
+        std::string::npos)
+        << e.what();
   }
 }
 

@@ -75,7 +75,8 @@ TEST(Sequence, DescriptorPoolsCountDescriptors) {
   const std::vector<float> norms = ctx.read(cb.norms);
   for (int64_t k = 0; k < K; ++k) {
     double n = 0;
-    for (int64_t d = 0; d < D; ++d) n += double(codes[size_t(k * D + d)]) * codes[size_t(k * D + d)];
+    for (int64_t d = 0; d < D; ++d)
+      n += double(codes[size_t(k * D + d)]) * codes[size_t(k * D + d)];
     EXPECT_NEAR(norms[size_t(k)], n, 1e-5 * (1 + n)) << k;
   }
 }
@@ -129,7 +130,7 @@ TEST(Kernel, DeclaredAccessComesFromTheSpirv) {
   ASSERT_EQ(vq.binding_count(), 6u);
   EXPECT_TRUE(vq.access(4).non_readable);  // writeonly indices
   EXPECT_FALSE(vq.access(4).non_writable);
-  const vk::Kernel& update = dev.kernel("adam_update"), &coef = dev.kernel("adam");
+  const vk::Kernel &update = dev.kernel("adam_update"), &coef = dev.kernel("adam");
   EXPECT_TRUE(update.access(4).non_writable);  // the variant that only reads the coefficient
   EXPECT_FALSE(coef.access(4).non_writable);
 }
@@ -160,8 +161,8 @@ TEST(Sequence, AMislabelledArgumentIsAnError) {
   EXPECT_EQ(message({vk::out(x.buffer()), vk::in(x.buffer()), vk::out(y.buffer())}),
             "kernel elementwise: buffer 0 is bound as out, but the shader declares it readonly");
   EXPECT_EQ(seq.dispatch_count(), 0u);
-  seq.dispatch(dev.kernel("elementwise"), {vk::in(x.buffer()), vk::in(x.buffer()), vk::out(y.buffer())},
-               push, {1, 1, 1});
+  seq.dispatch(dev.kernel("elementwise"),
+               {vk::in(x.buffer()), vk::in(x.buffer()), vk::out(y.buffer())}, push, {1, 1, 1});
   EXPECT_EQ(seq.dispatch_count(), 1u);
 }
 
@@ -192,8 +193,9 @@ TEST(Sequence, TexelBindingsAreCheckedBeforeRecording) {
   vk::Kernel& kernel = dev.kernel("gemv_texels_m1", {dev.subgroup_lanes(), 8});
   auto message = [&](const vk::Arg& weight) {
     try {
-      seq.dispatch(kernel, {vk::in(x.buffer()), weight, vk::unused(ctx.dummy()), vk::out(y.buffer())},
-                   push, {1, 1, 1});
+      seq.dispatch(kernel,
+                   {vk::in(x.buffer()), weight, vk::unused(ctx.dummy()), vk::out(y.buffer())}, push,
+                   {1, 1, 1});
     } catch (const Error& e) {
       return std::string(e.what());
     }

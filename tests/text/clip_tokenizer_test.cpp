@@ -76,7 +76,8 @@ TEST(ClipTokenizer, HuggingFaceDirectoryGivesSameIds) {
   for (size_t a = 0, b; (b = gz.find('\n', a)) != std::string::npos; a = b + 1)
     lines.push_back(gz.substr(a, b - a));
   const size_t n_merges = 49152 - 256 - 2;
-  const auto dir = std::filesystem::temp_directory_path() / ("casg_hf_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("casg_hf_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::string merges = "#version: 0.2\n";
   nlohmann::json vocab;
@@ -104,7 +105,8 @@ TEST(ClipTokenizer, HuggingFaceDirectoryGivesSameIds) {
   casg::io::write_file_atomic(dir / "vocab.json", vocab.dump());
   casg::io::write_file_atomic(dir / "merges.txt", merges);
   const ClipTokenizer hf = ClipTokenizer::load(dir);
-  for (const auto& c : cases()) EXPECT_EQ(hf.tokenize(c["text"].get<std::string>()), c["tokens"].get<std::vector<int32_t>>());
+  for (const auto& c : cases())
+    EXPECT_EQ(hf.tokenize(c["text"].get<std::string>()), c["tokens"].get<std::vector<int32_t>>());
   std::filesystem::remove_all(dir);
   EXPECT_THROW(ClipTokenizer::load(dir), casg::Error);
 }

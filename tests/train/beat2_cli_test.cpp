@@ -46,11 +46,13 @@ TEST(Beat2Cli, PrepareTrainGenerate) {
   const fs::path d = fs::temp_directory_path() / ("casg_beat2_cli_" + std::to_string(::getpid()));
   fs::remove_all(d);
   const fs::path data = d / "beat2";
-  write_beat2_folder(data, {"2_scott_0_1_1", "2_scott_0_2_2", "2_scott_0_3_3", "4_lawrence_0_1_1", "2_scott_0_9_9"});
+  write_beat2_folder(data, {"2_scott_0_1_1", "2_scott_0_2_2", "2_scott_0_3_3", "4_lawrence_0_1_1",
+                            "2_scott_0_9_9"});
   fs::remove(data / "wave16k" / "2_scott_0_9_9.wav");  // a take without its audio
-  casg::io::write_file_atomic(data / "train_test_split.csv",
-                              "id,type\n2_scott_0_1_1,train\n2_scott_0_2_2,val\n2_scott_0_3_3,test\n"
-                              "4_lawrence_0_1_1,train\n2_scott_0_9_9,train\n");
+  casg::io::write_file_atomic(
+      data / "train_test_split.csv",
+      "id,type\n2_scott_0_1_1,train\n2_scott_0_2_2,val\n2_scott_0_3_3,test\n"
+      "4_lawrence_0_1_1,train\n2_scott_0_9_9,train\n");
   const auto p = [&](const std::string& rel) { return (d / rel).string(); };
 
   // Without the body model: one line saying what to give.
@@ -59,11 +61,13 @@ TEST(Beat2Cli, PrepareTrainGenerate) {
   EXPECT_NE(r.output.find("the BEAT2 layout needs --smplx-model"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "cache"));
 
-  r = run_casg("data prepare --data " + data.string() + " --out " + p("cache") + " --smplx-model " + kModel +
-               " --speakers 2 --quiet");
+  r = run_casg("data prepare --data " + data.string() + " --out " + p("cache") + " --smplx-model " +
+               kModel + " --speakers 2 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("2 take(s)"), std::string::npos) << r.output;  // 1_1 train, 2_2 val
-  EXPECT_NE(r.output.find("train_test_split.csv (1 test/additional take(s) left out)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("train_test_split.csv (1 test/additional take(s) left out)"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("2_scott_0_9_9.npz: no "), std::string::npos) << r.output;
   const nlohmann::json idx = nlohmann::json::parse(casg::io::read_file(d / "cache/index.json"));
   int val_takes = 0, train_takes = 0;
@@ -81,14 +85,16 @@ TEST(Beat2Cli, PrepareTrainGenerate) {
   EXPECT_EQ(sk.skeleton.size(), casg::motion::kSmplxJoints);
   EXPECT_EQ(sk.skeleton.joints[0].name, "pelvis");
 
-  const std::string common = " --cache " + p("cache") + " --device cpu --iterations 2 --batch 2 --quiet";
+  const std::string common =
+      " --cache " + p("cache") + " --device cpu --iterations 2 --batch 2 --quiet";
   r = run_casg("train sem --out " + p("model") + common);
   ASSERT_EQ(r.status, 0) << r.output;
   r = run_casg("train gen --model " + p("model") + common + " --window 16 --stride 16");
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string wav = (data / "wave16k" / "2_scott_0_1_1.wav").string();
-  r = run_casg("generate --model " + p("model") + " --audio " + wav + " --out " + p("g.bvh") + " --audio " + wav +
-               " --out " + p("g.npz") + " --betas-from " + kTake.string() + " --device cpu");
+  r = run_casg("generate --model " + p("model") + " --audio " + wav + " --out " + p("g.bvh") +
+               " --audio " + wav + " --out " + p("g.npz") + " --betas-from " + kTake.string() +
+               " --device cpu");
   ASSERT_EQ(r.status, 0) << r.output;
   const casg::motion::Motion g = casg::motion::read_bvh(d / "g.bvh");
   EXPECT_EQ(g.frames, 180);
@@ -101,7 +107,8 @@ TEST(Beat2Cli, PrepareTrainGenerate) {
   for (size_t i = 0; i < poses.size(); ++i) ASSERT_NEAR(poses[i], a.poses[i], 1e-5) << i;
 
   // Without the body shape, or from a model not on SMPL-X: refused before any work.
-  r = run_casg("generate --model " + p("model") + " --audio " + wav + " --out " + p("h.npz") + " --device cpu");
+  r = run_casg("generate --model " + p("model") + " --audio " + wav + " --out " + p("h.npz") +
+               " --device cpu");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("an .npz output needs --betas-from"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "h.npz"));
@@ -109,6 +116,7 @@ TEST(Beat2Cli, PrepareTrainGenerate) {
   casg::train_fixture::write_synthetic_dataset(d / "pairs");
   r = run_casg("data prepare --data " + p("pairs") + " --out " + p("c2") + " --speakers 2 --quiet");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("--speakers: only the beat and beat2 layouts"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--speakers: only the beat and beat2 layouts"), std::string::npos)
+      << r.output;
   fs::remove_all(d);
 }

@@ -33,11 +33,13 @@ void write_take(const fs::path& stem, int frames, double phase) {
 
 struct BeatFolder {
   fs::path root;
-  explicit BeatFolder(const std::string& name) : root(fs::temp_directory_path() / (name + std::to_string(::getpid()))) {
+  explicit BeatFolder(const std::string& name)
+      : root(fs::temp_directory_path() / (name + std::to_string(::getpid()))) {
     fs::remove_all(root);
     for (int k = 1; k <= 11; ++k) {  // speaker 2: 11 takes, so the default split has one whole
       fs::create_directories(root / "2");
-      write_take(root / "2" / ("2_scott_0_" + std::to_string(k) + "_" + std::to_string(k)), 480, 0.1 * k);
+      write_take(root / "2" / ("2_scott_0_" + std::to_string(k) + "_" + std::to_string(k)), 480,
+                 0.1 * k);
     }
     fs::create_directories(root / "4");
     write_take(root / "4/4_lawrence_0_1_1", 600, 2.0);
@@ -46,7 +48,8 @@ struct BeatFolder {
     // face .json that must not be read as a transcript.
     io::write_file_atomic(root / "2/2_scott_0_1_1.txt", "deictic\t0.5\t1.0\t0.5\t0.9\tthis\n");
     io::write_file_atomic(root / "2/2_scott_0_1_1.csv", "neutral,0,2,2,3\n");
-    io::write_file_atomic(root / "2/2_scott_0_1_1.json", "{\"frames\": [{\"weights\": [0.1, 0.2]}]}");
+    io::write_file_atomic(root / "2/2_scott_0_1_1.json",
+                          "{\"frames\": [{\"weights\": [0.1, 0.2]}]}");
   }
   ~BeatFolder() { fs::remove_all(root); }
   train::PrepareOptions options(const std::string& out) const {
@@ -60,7 +63,8 @@ struct BeatFolder {
 
 const train::CacheClip& clip_of(const train::Cache& c, const std::string& take, bool mirrored) {
   for (const train::CacheClip& k : c.clips)
-    if (k.source.find(take) != std::string::npos && k.mirrored == mirrored && k.time_scale == 1.0) return k;
+    if (k.source.find(take) != std::string::npos && k.mirrored == mirrored && k.time_scale == 1.0)
+      return k;
   throw std::runtime_error("no clip of " + take);
 }
 
@@ -83,7 +87,9 @@ TEST(BeatLayout, SpeakersSplitAndLabels) {
   for (bool mirrored : {false, true}) {
     const train::CacheClip& k = clip_of(c, "2_scott_0_1_1.bvh", mirrored);
     ASSERT_EQ(k.frames, 120);  // 480 frames at 120 fps are 4 s: 120 at 30 fps
-    const auto at = [&](int frame, int column) { return k.labels[size_t(frame * train::kLabelColumns + column)]; };
+    const auto at = [&](int frame, int column) {
+      return k.labels[size_t(frame * train::kLabelColumns + column)];
+    };
     EXPECT_EQ(at(14, 0), 0.0f);  // 0.467 s
     EXPECT_EQ(at(15, 0), 0.9f);  // 0.5 s
     EXPECT_EQ(at(30, 0), 0.9f);  // 1.0 s
@@ -106,22 +112,29 @@ TEST(BeatLayout, SplitFileAndMalformedLabels) {
   const BeatFolder f("casg_beat_split_");
   std::string csv = "id,type\n";
   for (int k = 1; k <= 11; ++k)
-    csv += "2_scott_0_" + std::to_string(k) + "_" + std::to_string(k) + (k == 3 ? ",val\n" : k == 4 ? ",test\n" : ",train\n");
+    csv += "2_scott_0_" + std::to_string(k) + "_" + std::to_string(k) +
+           (k == 3   ? ",val\n"
+            : k == 4 ? ",test\n"
+                     : ",train\n");
   csv += "4_lawrence_0_1_1,train\n4_lawrence_0_2_2,additional\n";
   io::write_file_atomic(f.root / "train_test_split.csv", csv);
   io::write_file_atomic(f.root / "2/2_scott_0_5_5.txt", "beat\tabc\t1\t1\t1\tx\n");
   const train::PrepareOptions o = f.options("cache");
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.takes, 10);  // 13, less a test, an additional and the malformed one
-  EXPECT_NE(r.split.find("train_test_split.csv (2 test/additional take(s) left out)"), std::string::npos) << r.split;
+  EXPECT_NE(r.split.find("train_test_split.csv (2 test/additional take(s) left out)"),
+            std::string::npos)
+      << r.split;
   bool listed = false;
   for (const std::string& e : r.errors)
-    listed = listed || e.find("2_scott_0_5_5.txt:1: start 'abc' is not a number") != std::string::npos;
+    listed =
+        listed || e.find("2_scott_0_5_5.txt:1: start 'abc' is not a number") != std::string::npos;
   EXPECT_TRUE(listed);
   const train::Cache c = train::load_cache(o.out);
   for (const train::CacheClip& k : c.clips)
     if (!k.mirrored && k.time_scale == 1.0)
-      EXPECT_EQ(k.val_from, k.source.find("2_scott_0_3_3") != std::string::npos ? 0 : k.frames) << k.source;
+      EXPECT_EQ(k.val_from, k.source.find("2_scott_0_3_3") != std::string::npos ? 0 : k.frames)
+          << k.source;
   fs::remove_all(o.out);
 }
 

@@ -26,7 +26,8 @@ using namespace casg;
 
 namespace {
 fs::path tmpdir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("casg_dataset_test_" + name + "_" + std::to_string(::getpid()));
+  fs::path p =
+      fs::temp_directory_path() / ("casg_dataset_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -72,8 +73,10 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   // Take b has no transcript: its windows' rows are zero, read as no words.
   EXPECT_NE(train::window_text(c, {0, 40}), nullptr);
   EXPECT_EQ(train::window_text(c, {2, 40}), nullptr);
-  EXPECT_TRUE(std::all_of(c.clips[2].text.begin(), c.clips[2].text.end(), [](float v) { return v == 0.0f; }));
-  EXPECT_FALSE(std::all_of(c.clips[0].text.begin(), c.clips[0].text.end(), [](float v) { return v == 0.0f; }));
+  EXPECT_TRUE(std::all_of(c.clips[2].text.begin(), c.clips[2].text.end(),
+                          [](float v) { return v == 0.0f; }));
+  EXPECT_FALSE(std::all_of(c.clips[0].text.begin(), c.clips[0].text.end(),
+                           [](float v) { return v == 0.0f; }));
   EXPECT_EQ(c.in_stats.dims(), c.Dp);
   // The mirror differs from its source but has the same audio.
   EXPECT_NE(c.clips[0].pose, c.clips[1].pose);
@@ -89,7 +92,8 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
     train::load_cache(d / "cache");
     ADD_FAILURE() << "a version-1 cache with text loaded";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("version-1 cache with text embeddings"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("version-1 cache with text embeddings"), std::string::npos)
+        << e.what();
   }
   io::write_file_atomic(d / "cache/index.json", index);
   // Preparing again needs --overwrite, then replaces the cache whole.
@@ -147,7 +151,9 @@ TEST(Dataset, NoUsableTakeFailsAndLeavesNothing) {
     train::prepare_cache(o, train_fixture::tiny_config());
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {  // one line, with why the take was refused (--quiet hides nothing)
-    EXPECT_NE(std::string(e.what()).find("1 file(s) skipped (first: " + (d / "data/x.bvh").string()), std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("1 file(s) skipped (first: " + (d / "data/x.bvh").string()),
+        std::string::npos)
         << e.what();
   }
   EXPECT_FALSE(fs::exists(d / "cache"));
@@ -164,7 +170,8 @@ TEST(Dataset, DefaultSplitAlwaysHasValidation) {
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.split, "the last 10 % of every take");
   const train::Cache c = train::load_cache(d / "cache");
-  for (const train::CacheClip& k : c.clips) EXPECT_EQ(k.val_from, k.frames - std::llround(0.1 * k.frames)) << k.name;
+  for (const train::CacheClip& k : c.clips)
+    EXPECT_EQ(k.val_from, k.frames - std::llround(0.1 * k.frames)) << k.name;
   fs::remove_all(d);
 }
 
@@ -190,7 +197,8 @@ TEST(Dataset, SplitByFileAndSeededSampler) {
   train::WindowSampler t(tw, 7);
   t.seek(s.epoch(), s.cursor());
   const auto p = s.next(30), q = t.next(30);
-  for (size_t i = 0; i < p.size(); ++i) EXPECT_TRUE(p[i].start == q[i].start && p[i].clip == q[i].clip);
+  for (size_t i = 0; i < p.size(); ++i)
+    EXPECT_TRUE(p[i].start == q[i].start && p[i].clip == q[i].clip);
   fs::remove_all(d);
 }
 
@@ -221,9 +229,12 @@ TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
   EXPECT_EQ(slow.val_from, slow.frames);
   const auto vw = train::make_windows(c, 8, 4, true);
   EXPECT_FALSE(vw.empty());
-  for (const train::Window& w : vw) EXPECT_EQ(w.clip % 2, 0) << "a time-scaled copy has validation windows";
+  for (const train::Window& w : vw)
+    EXPECT_EQ(w.clip % 2, 0) << "a time-scaled copy has validation windows";
   const int J = c.joints, F = c.F;
-  auto pose = [&](const train::CacheClip& k, int64_t f, int i) { return k.pose[size_t(f * c.Dp + i)]; };
+  auto pose = [&](const train::CacheClip& k, int64_t f, int i) {
+    return k.pose[size_t(f * c.Dp + i)];
+  };
   // Local positions and rotations of copy frame 5 are source frame 4's; velocities are 0.8x.
   for (int i = 6; i < 6 + 9 * J; ++i) EXPECT_NEAR(pose(slow, 5, i), pose(src, 4, i), 1e-4f) << i;
   double ratio = 0, norm = 0;
@@ -235,13 +246,15 @@ TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
   // Audio rows: frame 5 = source 4, frame 1 = 0.2 source 0 + 0.8 source 1.
   for (int i = 0; i < F; ++i) {
     EXPECT_NEAR(slow.audio[size_t(5 * F + i)], src.audio[size_t(4 * F + i)], 1e-5f);
-    EXPECT_NEAR(slow.audio[size_t(F + i)], 0.2f * src.audio[size_t(i)] + 0.8f * src.audio[size_t(F + i)], 1e-4f);
+    EXPECT_NEAR(slow.audio[size_t(F + i)],
+                0.2f * src.audio[size_t(i)] + 0.8f * src.audio[size_t(F + i)], 1e-4f);
   }
   EXPECT_EQ(int64_t(slow.text.size()), ((slow.frames - 8) / 4 + 1) * c.text_dim);
   // The transcript's 11 untimed words spread over 3 s: copy window 10 (source time 1.07-1.28 s)
   // holds "is a", as source window 8 does; window 10 at the copy's own time would be "a tiny".
   auto text = [&](const train::CacheClip& k, int w) {
-    return std::vector<float>(k.text.begin() + w * c.text_dim, k.text.begin() + (w + 1) * c.text_dim);
+    return std::vector<float>(k.text.begin() + w * c.text_dim,
+                              k.text.begin() + (w + 1) * c.text_dim);
   };
   EXPECT_EQ(text(slow, 10), text(src, 8));
   EXPECT_NE(text(slow, 10), text(src, 10));
@@ -260,7 +273,8 @@ TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
 TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
   const fs::path d = tmpdir("wavlm");
   train_fixture::write_synthetic_dataset(d / "data");
-  const fs::path wdir = fs::path(CASG_TEST_DATA) / "model/wavlm_base";  // 32 wide, 2 layers, 800 fps
+  const fs::path wdir =
+      fs::path(CASG_TEST_DATA) / "model/wavlm_base";  // 32 wide, 2 layers, 800 fps
   train::PrepareOptions o = synthetic_options(d);
   o.val_seconds = 0.5;
   o.wavlm_dir = wdir;
@@ -285,7 +299,8 @@ TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
   resample_forward(cpu, h.reshaped({1, h.dim(0), 32}), 800.0, 30.0, y);
   const std::vector<float> want = cpu.read(y);
   double worst = 0;
-  for (size_t i = 0; i < want.size(); ++i) worst = std::max(worst, double(std::abs(want[i] - c.clips[0].wavlm[i])));
+  for (size_t i = 0; i < want.size(); ++i)
+    worst = std::max(worst, double(std::abs(want[i] - c.clips[0].wavlm[i])));
   EXPECT_LT(worst, 1e-5);
   // A config without the branch gets the cache's; a different layer or width is refused.
   model::ModelConfig m = tiny;
@@ -344,16 +359,27 @@ TEST(Dataset, DamagedCacheIsRefused) {
     }
     return std::string("(no error)");
   };
-  EXPECT_NE(error_with([](nlohmann::json& j) { j.erase("fps"); }).find(index.string() + ": "), std::string::npos);
-  EXPECT_NE(error_with([](nlohmann::json& j) { j["joints"] = "four"; }).find("the cache is damaged"), std::string::npos);
+  EXPECT_NE(error_with([](nlohmann::json& j) { j.erase("fps"); }).find(index.string() + ": "),
+            std::string::npos);
+  EXPECT_NE(
+      error_with([](nlohmann::json& j) { j["joints"] = "four"; }).find("the cache is damaged"),
+      std::string::npos);
   // A float where an integer belongs (1e90 used to reach int by nlohmann's undefined cast).
-  EXPECT_NE(error_with([](nlohmann::json& j) { j["joints"] = 1e90; }).find(index.string() + ": joints must be an integer, got 1e+90"),
+  EXPECT_NE(error_with([](nlohmann::json& j) {
+              j["joints"] = 1e90;
+            }).find(index.string() + ": joints must be an integer, got 1e+90"),
             std::string::npos);
-  EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["frames"] = 2.5; }).find("clip 0: frames must be an integer"),
+  EXPECT_NE(error_with([](nlohmann::json& j) {
+              j["clips"][0]["frames"] = 2.5;
+            }).find("clip 0: frames must be an integer"),
             std::string::npos);
-  EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["val_from"] = 100000; }).find("val_from 100000 outside"),
+  EXPECT_NE(error_with([](nlohmann::json& j) {
+              j["clips"][0]["val_from"] = 100000;
+            }).find("val_from 100000 outside"),
             std::string::npos);
-  EXPECT_NE(error_with([](nlohmann::json& j) { j["clips"][0]["name"] = "../../x"; }).find("is not a file name"),
+  EXPECT_NE(error_with([](nlohmann::json& j) {
+              j["clips"][0]["name"] = "../../x";
+            }).find("is not a file name"),
             std::string::npos);
   // Found by fuzz_cache_index: an index that is JSON but not an object ("2") escaped as
   // nlohmann's type_error, without the file's name.
@@ -363,11 +389,14 @@ TEST(Dataset, DamagedCacheIsRefused) {
       train::load_cache(d / "cache");
       ADD_FAILURE() << not_an_object << " accepted";
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(index.string() + ": not a casg cache index"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(index.string() + ": not a casg cache index"),
+                std::string::npos)
+          << e.what();
     }
   }
   io::write_file_atomic(index, good.dump());
-  const fs::path pose = d / "cache/clips" / (good["clips"][0]["name"].get<std::string>() + ".pose.npy");
+  const fs::path pose =
+      d / "cache/clips" / (good["clips"][0]["name"].get<std::string>() + ".pose.npy");
   io::NpyArray a = io::read_npy(pose);
   a.data[a.shape[1] * 3 + 2] = std::nanf("");
   io::write_npy(pose, a.shape, a.data.data());
@@ -375,7 +404,8 @@ TEST(Dataset, DamagedCacheIsRefused) {
     train::load_cache(d / "cache");
     ADD_FAILURE() << "NaN accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(pose.string() + ": row 3, column 2 is not finite"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find(pose.string() + ": row 3, column 2 is not finite"),
+              std::string::npos)
         << e.what();
   }
   fs::remove_all(d);
@@ -392,7 +422,8 @@ int64_t mapped_resident_bytes(const fs::path& dir) {
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("Rss:", 0) == 0) {
       if (ours) total += std::stoll(line.substr(4)) * 1024;  // "Rss:   123 kB"
-    } else if (!line.empty() && std::isxdigit(static_cast<unsigned char>(line[0])) && line.find('-') < 17) {
+    } else if (!line.empty() && std::isxdigit(static_cast<unsigned char>(line[0])) &&
+               line.find('-') < 17) {
       const size_t slash = line.find('/');  // a mapping's header line; its path, if any, last
       ours = slash != std::string::npos && line.compare(slash, prefix.size(), prefix) == 0;
     }
@@ -408,8 +439,10 @@ TEST(Dataset, LoadedCacheHoldsNoClipInMemory) {
   const fs::path d = tmpdir("mapped");
   fs::create_directories(d / "data");
   for (int k = 0; k < 4; ++k) {  // 4 takes of 90 s: about 19 MB of clip files with the mirrors
-    train_fixture::write_synthetic_bvh(d / "data" / ("t" + std::to_string(k) + ".bvh"), 2700, 0.3 * k);
-    train_fixture::write_synthetic_wav(d / "data" / ("t" + std::to_string(k) + ".wav"), 90.0, 150.0 + 20 * k);
+    train_fixture::write_synthetic_bvh(d / "data" / ("t" + std::to_string(k) + ".bvh"), 2700,
+                                       0.3 * k);
+    train_fixture::write_synthetic_wav(d / "data" / ("t" + std::to_string(k) + ".wav"), 90.0,
+                                       150.0 + 20 * k);
   }
   train::prepare_cache(synthetic_options(d), train_fixture::tiny_config());
   int64_t files = 0;

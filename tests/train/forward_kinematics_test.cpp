@@ -43,7 +43,8 @@ std::vector<double> naive_fk(const motion::FeatureLayout& l, const std::vector<i
     for (int i = 0; i < J; ++i) {
       const glm::dmat3 L = motion::two_axis_to_matrix(r + l.rotation(i));
       const glm::dvec3 lp(r[l.position(i)], r[l.position(i) + 1], r[l.position(i) + 2]);
-      const glm::dvec3 lw(r[l.angular_velocity(i)], r[l.angular_velocity(i) + 1], r[l.angular_velocity(i) + 2]);
+      const glm::dvec3 lw(r[l.angular_velocity(i)], r[l.angular_velocity(i) + 1],
+                          r[l.angular_velocity(i) + 2]);
       const glm::dvec3 lv(r[l.velocity(i)], r[l.velocity(i) + 1], r[l.velocity(i) + 2]);
       const int p = parents[size_t(i)];
       if (p < 0) {
@@ -58,14 +59,16 @@ std::vector<double> naive_fk(const motion::FeatureLayout& l, const std::vector<i
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) o[kFkRotation + 3 * a + b] = R[i][b][a];  // glm: [column][row]
       for (int a = 0; a < 3; ++a)
-        o[kFkPosition + a] = X[i][a], o[kFkAngularVelocity + a] = Wv[i][a], o[kFkVelocity + a] = V[i][a];
+        o[kFkPosition + a] = X[i][a], o[kFkAngularVelocity + a] = Wv[i][a],
+                        o[kFkVelocity + a] = V[i][a];
     }
   }
   return out;
 }
 
 TEST(ForwardKinematics, MatchesZeroEggsAndItsAutogradGradients) {
-  const auto j = model::read_json_file(std::filesystem::path(CASG_TEST_DATA) / "train/fk_zeggs.json");
+  const auto j =
+      model::read_json_file(std::filesystem::path(CASG_TEST_DATA) / "train/fk_zeggs.json");
   const std::vector<int> parents = j.at("parents").get<std::vector<int>>();
   const int64_t N = j.at("rows").get<int64_t>(), J = int64_t(parents.size());
   const motion::FeatureLayout l = motion::FeatureLayout::prediction(int(J));
@@ -75,7 +78,9 @@ TEST(ForwardKinematics, MatchesZeroEggsAndItsAutogradGradients) {
     ASSERT_EQ(int64_t(v.size()), N * J * width) << key;
     for (int64_t n = 0; n < N; ++n)
       for (int64_t i = 0; i < J; ++i)
-        for (int e = 0; e < width; ++e) rows[size_t(n * l.dims + (l.*at)(int(i)) + e)] = float(v[size_t((n * J + i) * width + e)]);
+        for (int e = 0; e < width; ++e)
+          rows[size_t(n * l.dims + (l.*at)(int(i)) + e)] =
+              float(v[size_t((n * J + i) * width + e)]);
   };
   std::vector<float> x(size_t(N * l.dims), 0.5f), want_grad(x.size(), 0.0f);
   col("positions", 3, &motion::FeatureLayout::position, x);
@@ -86,7 +91,8 @@ TEST(ForwardKinematics, MatchesZeroEggsAndItsAutogradGradients) {
   col("d_rotations", 6, &motion::FeatureLayout::rotation, want_grad);
   col("d_velocities", 3, &motion::FeatureLayout::velocity, want_grad);
   col("d_angular_velocities", 3, &motion::FeatureLayout::angular_velocity, want_grad);
-  const auto want_fk = j.at("fk").get<std::vector<float>>(), dfk_v = j.at("dfk").get<std::vector<float>>();
+  const auto want_fk = j.at("fk").get<std::vector<float>>(),
+             dfk_v = j.at("dfk").get<std::vector<float>>();
   for (bool gpu : {false, true}) {
     Context ctx = gpu ? Context::vulkan() : Context::cpu();
     const ForwardKinematics k = make_forward_kinematics(ctx, l, parents);
@@ -111,7 +117,8 @@ TEST(ForwardKinematics, CpuMatchesDefinitionAndFiniteDifferences) {
     Tensor pred = cpu.from({N, l.dims}, xf), fk = cpu.zeros({N, J, kFkWidth});
     forward_kinematics(cpu, k, pred, fk);
     const auto want = naive_fk(l, parents, x, N);
-    test::expect_close(cpu.read(fk), std::vector<float>(want.begin(), want.end()), 1e-5, "fk J=" + std::to_string(J));
+    test::expect_close(cpu.read(fk), std::vector<float>(want.begin(), want.end()), 1e-5,
+                       "fk J=" + std::to_string(J));
     const auto df = test::random_vector(size_t(N * J * kFkWidth), uint32_t(20 + J));
     const auto g0 = test::random_vector(xf.size(), uint32_t(30 + J));
     Tensor dfk = cpu.from({N, J, kFkWidth}, df), dpred = cpu.from({N, l.dims}, g0);
@@ -130,7 +137,10 @@ TEST(ForwardKinematics, CpuMatchesDefinitionAndFiniteDifferences) {
 
 TEST(ForwardKinematics, VulkanMatchesCpu) {
   Context cpu = Context::cpu(), gpu = Context::vulkan();
-  struct Case { int J; Shape rows; };
+  struct Case {
+    int J;
+    Shape rows;
+  };
   // One row; a prime count; the main job's 75 joints over a [T, B] block not a multiple of 64.
   for (const Case& c : {Case{1, {1}}, Case{7, {13}}, Case{75, {9, 17}}}) {
     const motion::FeatureLayout l = motion::FeatureLayout::prediction(c.J);
@@ -166,7 +176,8 @@ TEST(ForwardKinematics, RefusesBadSkeletonsAndShapes) {
   EXPECT_THROW(make_forward_kinematics(cpu, l, {-1, 2, 0}), Error);
   EXPECT_THROW(make_forward_kinematics(cpu, l, {0, 0, 1}), Error);
   const ForwardKinematics k = make_forward_kinematics(cpu, l, {-1, 0, 1});
-  Tensor pred = cpu.zeros({2, l.dims}), fk = cpu.zeros({2, 3, kFkWidth}), bad = cpu.zeros({2, 2, kFkWidth});
+  Tensor pred = cpu.zeros({2, l.dims}), fk = cpu.zeros({2, 3, kFkWidth}),
+         bad = cpu.zeros({2, 2, kFkWidth});
   EXPECT_THROW(forward_kinematics(cpu, k, cpu.zeros({2, l.dims + 1}), fk), Error);
   EXPECT_THROW(forward_kinematics(cpu, k, pred, bad), Error);
 }

@@ -62,7 +62,8 @@ TEST(GenRecipe, NamedRecipesSetTheirSourcesValues) {
     train::gen_options("fancy");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown --recipe 'fancy'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown --recipe 'fancy'"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -72,7 +73,7 @@ TEST(GenRecipe, AudioStatisticsUseTheTrainingFramesOnly) {
   c.F = 2;
   train::CacheClip a;
   a.frames = 4;
-  a.val_from = 3;                           // frame 3 is validation: ignored
+  a.val_from = 3;  // frame 3 is validation: ignored
   a.audio = std::vector<float>{1, 10, 3, 10, 5, 16, 100, 100};
   c.clips.push_back(a);
   const motion::NormStats s = train::audio_statistics(c);

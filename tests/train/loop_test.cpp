@@ -20,7 +20,8 @@ namespace {
 // weight finite until `nan_weight_at`.
 class Diverging : public train::Trainer {
  public:
-  Diverging(int64_t nan_loss_at, int64_t nan_weight_at) : nan_loss_at_(nan_loss_at), nan_weight_at_(nan_weight_at) {}
+  Diverging(int64_t nan_loss_at, int64_t nan_weight_at)
+      : nan_loss_at_(nan_loss_at), nan_weight_at_(nan_weight_at) {}
   const char* stage() const override { return "test"; }
   train::Terms step() override {
     ++iteration_;
@@ -54,7 +55,8 @@ std::string run_error(train::Trainer& t, const train::LoopOptions& o) {
 }  // namespace
 
 TEST(Loop, DivergenceStopsAndKeepsTheLastGoodCheckpoint) {
-  const fs::path ckpt = fs::temp_directory_path() / ("casg_loop_" + std::to_string(::getpid()) + ".ckpt");
+  const fs::path ckpt =
+      fs::temp_directory_path() / ("casg_loop_" + std::to_string(::getpid()) + ".ckpt");
   train::LoopOptions o;
   o.iterations = 20;
   o.checkpoint = ckpt;
@@ -62,7 +64,8 @@ TEST(Loop, DivergenceStopsAndKeepsTheLastGoodCheckpoint) {
   o.progress = false;
   Diverging loss(12, 1000);
   std::string msg = run_error(loss, o);
-  EXPECT_NE(msg.find("test: training diverged at iteration 12 (loss term loss is not finite); the last checkpoint, " +
+  EXPECT_NE(msg.find("test: training diverged at iteration 12 (loss term loss is not finite); the "
+                     "last checkpoint, " +
                      ckpt.string() + ", is kept"),
             std::string::npos)
       << msg;
@@ -70,7 +73,8 @@ TEST(Loop, DivergenceStopsAndKeepsTheLastGoodCheckpoint) {
   fs::remove(ckpt);
   Diverging weight(1000, 8);
   msg = run_error(weight, o);
-  EXPECT_NE(msg.find("training diverged by iteration 10 ('w' is not finite)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("training diverged by iteration 10 ('w' is not finite)"), std::string::npos)
+      << msg;
   EXPECT_EQ(train::load_checkpoint(ckpt).state.at("iteration"), 5);
   fs::remove(ckpt);
 }

@@ -72,12 +72,18 @@ double naive(Kind k, const std::vector<double>& x, const std::vector<double>& t,
 void run_loss(Context& ctx, Kind k, const Tensor& x, const Tensor& t, bool time_major,
               Tensor& value, Tensor* grad, const LossOptions& o) {
   switch (k) {
-    case Kind::mse: return mse_loss(ctx, x, t, value, grad, o);
-    case Kind::l1: return l1_loss(ctx, x, t, value, grad, o);
-    case Kind::cosine: return cosine_loss(ctx, x, t, value, grad, o);
-    case Kind::kl: return kl_loss(ctx, x, value, grad, o);
-    case Kind::accel: return accel_l1_loss(ctx, x, t, time_major, value, grad, o);
-    case Kind::velocity: return velocity_l1_loss(ctx, x, t, time_major, value, grad, o);
+    case Kind::mse:
+      return mse_loss(ctx, x, t, value, grad, o);
+    case Kind::l1:
+      return l1_loss(ctx, x, t, value, grad, o);
+    case Kind::cosine:
+      return cosine_loss(ctx, x, t, value, grad, o);
+    case Kind::kl:
+      return kl_loss(ctx, x, value, grad, o);
+    case Kind::accel:
+      return accel_l1_loss(ctx, x, t, time_major, value, grad, o);
+    case Kind::velocity:
+      return velocity_l1_loss(ctx, x, t, time_major, value, grad, o);
   }
 }
 
@@ -89,11 +95,16 @@ struct Case {
 };
 
 const Case kSmall[] = {
-    {Kind::mse, "mse", {3, 5}, true, false},       {Kind::mse, "mse", {7}, false, false},
-    {Kind::l1, "l1", {2, 3, 4}, true, false},      {Kind::cosine, "cosine", {4, 6}, false, false},
-    {Kind::kl, "kl", {3, 8}, false, false},        {Kind::accel, "accel", {2, 5, 3}, true, false},
-    {Kind::accel, "accel tm", {6, 2, 3}, false, true}, {Kind::accel, "accel T3", {1, 3, 2}, false, false},
-    {Kind::velocity, "velocity", {2, 5, 3}, true, false}, {Kind::velocity, "velocity tm", {7, 2, 3}, false, true},
+    {Kind::mse, "mse", {3, 5}, true, false},
+    {Kind::mse, "mse", {7}, false, false},
+    {Kind::l1, "l1", {2, 3, 4}, true, false},
+    {Kind::cosine, "cosine", {4, 6}, false, false},
+    {Kind::kl, "kl", {3, 8}, false, false},
+    {Kind::accel, "accel", {2, 5, 3}, true, false},
+    {Kind::accel, "accel tm", {6, 2, 3}, false, true},
+    {Kind::accel, "accel T3", {1, 3, 2}, false, false},
+    {Kind::velocity, "velocity", {2, 5, 3}, true, false},
+    {Kind::velocity, "velocity tm", {7, 2, 3}, false, true},
     {Kind::velocity, "velocity T2", {1, 2, 1}, false, false},
 };
 
@@ -124,10 +135,14 @@ TEST(Losses, CpuMatchesDefinitionAndFiniteDifferences) {
 TEST(Losses, VulkanMatchesCpu) {
   Context cpu = Context::cpu(), gpu = Context::vulkan();
   const Case kLarge[] = {
-      {Kind::mse, "mse", {64, 1140}, true, false},   {Kind::mse, "mse big", {300, 1131}, false, false},
-      {Kind::l1, "l1", {8, 33, 97}, true, false},     {Kind::cosine, "cosine", {300, 77}, false, false},
-      {Kind::kl, "kl", {32, 256}, false, false},      {Kind::accel, "accel", {4, 64, 1140}, true, false},
-      {Kind::accel, "accel tm", {40, 8, 75}, true, true}, {Kind::velocity, "velocity", {3, 61, 1140}, true, false},
+      {Kind::mse, "mse", {64, 1140}, true, false},
+      {Kind::mse, "mse big", {300, 1131}, false, false},
+      {Kind::l1, "l1", {8, 33, 97}, true, false},
+      {Kind::cosine, "cosine", {300, 77}, false, false},
+      {Kind::kl, "kl", {32, 256}, false, false},
+      {Kind::accel, "accel", {4, 64, 1140}, true, false},
+      {Kind::accel, "accel tm", {40, 8, 75}, true, true},
+      {Kind::velocity, "velocity", {3, 61, 1140}, true, false},
       {Kind::velocity, "velocity tm", {37, 5, 17 * 18}, true, true},
   };
   uint32_t seed = 100;
@@ -162,7 +177,8 @@ TEST(Losses, VulkanMatchesCpu) {
 
 TEST(Losses, ValueOnlyAndShapeChecks) {
   Context gpu = Context::vulkan();
-  Tensor a = gpu.from({2, 3}, test::random_vector(6, 1)), b = gpu.from({2, 3}, test::random_vector(6, 2));
+  Tensor a = gpu.from({2, 3}, test::random_vector(6, 1)),
+         b = gpu.from({2, 3}, test::random_vector(6, 2));
   Tensor v = gpu.zeros({1}), bad = gpu.zeros({3, 2}), w4 = gpu.zeros({4});
   mse_loss(gpu, a, b, v, nullptr);
   EXPECT_GT(gpu.read(v)[0], 0.0f);
@@ -171,8 +187,11 @@ TEST(Losses, ValueOnlyAndShapeChecks) {
   LossOptions o;
   o.weights = &w4;
   EXPECT_THROW(mse_loss(gpu, a, b, v, nullptr, o), Error);
-  EXPECT_THROW(accel_l1_loss(gpu, a.reshaped({1, 2, 3}), b.reshaped({1, 2, 3}), false, v, nullptr), Error);
-  EXPECT_THROW(velocity_l1_loss(gpu, a.reshaped({1, 1, 6}), b.reshaped({1, 1, 6}), false, v, nullptr), Error);
+  EXPECT_THROW(accel_l1_loss(gpu, a.reshaped({1, 2, 3}), b.reshaped({1, 2, 3}), false, v, nullptr),
+               Error);
+  EXPECT_THROW(
+      velocity_l1_loss(gpu, a.reshaped({1, 1, 6}), b.reshaped({1, 1, 6}), false, v, nullptr),
+      Error);
   EXPECT_THROW(kl_loss(gpu, gpu.zeros({2, 3}), v, nullptr), Error);
 }
 

@@ -21,8 +21,10 @@ void reference_adam(std::vector<double>& w, const std::vector<std::vector<double
     const double lr = c.lr * std::pow(double(c.lr_gamma), double((t - 1) / c.decay_every));
     for (size_t i = 0; i < w.size(); ++i) {
       double g = grads[t - 1][i];
-      if (c.decoupled) w[i] -= lr * c.weight_decay * w[i];
-      else g += c.weight_decay * w[i];
+      if (c.decoupled)
+        w[i] -= lr * c.weight_decay * w[i];
+      else
+        g += c.weight_decay * w[i];
       m[i] = c.beta1 * m[i] + (1 - c.beta1) * g;
       v[i] = c.beta2 * v[i] + (1 - c.beta2) * g * g;
       const double mh = m[i] / (1 - std::pow(double(c.beta1), double(t)));
@@ -76,7 +78,8 @@ TEST(Adam, MatchesReferenceOnBothBackends) {
     reference_adam(want, gd, cfg);
     for (bool vulkan : {false, true}) {
       const AdamRun r = run_adam(vulkan, cfg, w0, gs);
-      const std::string what = std::string(decoupled ? "adamw" : "adam") + (vulkan ? " vulkan" : " cpu");
+      const std::string what =
+          std::string(decoupled ? "adamw" : "adam") + (vulkan ? " vulkan" : " cpu");
       test::expect_close(r.after.back(), std::vector<float>(want.begin(), want.end()), 1e-5, what);
       EXPECT_EQ(r.steps, steps);
     }
@@ -86,7 +89,8 @@ TEST(Adam, MatchesReferenceOnBothBackends) {
 // RAdam against ZeroEGGS' own (ZEGGS/optimizers.py, tools/make_zeggs_fixtures.py): the momentum
 // steps while ρ_t < 5, then the rectified adaptive ones, every step's parameters.
 TEST(Adam, RectifiedMatchesZeroEggsRadamOnBothBackends) {
-  const auto j = model::read_json_file(std::filesystem::path(CASG_TEST_DATA) / "train/radam_zeggs.json");
+  const auto j =
+      model::read_json_file(std::filesystem::path(CASG_TEST_DATA) / "train/radam_zeggs.json");
   AdamConfig cfg;
   cfg.rectified = true;
   cfg.lr = j.at("lr").get<float>();
@@ -176,15 +180,19 @@ std::vector<float> train_mlp(Context& ctx) {
   auto x = test::random_vector(N * In, 1);
   std::vector<float> y(N * Out);
   for (int64_t i = 0; i < N; ++i)
-    for (int64_t o = 0; o < Out; ++o) y[i * Out + o] = std::sin(2 * x[i * In + o]) * x[i * In + o + 4];
-  auto w1 = test::random_vector(Hd * In, 2, -0.35f, 0.35f), b1 = test::random_vector(Hd, 3, -0.1f, 0.1f);
-  auto w2 = test::random_vector(Out * Hd, 4, -0.18f, 0.18f), b2 = test::random_vector(Out, 5, -0.1f, 0.1f);
+    for (int64_t o = 0; o < Out; ++o)
+      y[i * Out + o] = std::sin(2 * x[i * In + o]) * x[i * In + o + 4];
+  auto w1 = test::random_vector(Hd * In, 2, -0.35f, 0.35f),
+       b1 = test::random_vector(Hd, 3, -0.1f, 0.1f);
+  auto w2 = test::random_vector(Out * Hd, 4, -0.18f, 0.18f),
+       b2 = test::random_vector(Out, 5, -0.1f, 0.1f);
   LinearWeights l1 = pack_linear(ctx, w1.data(), b1.data(), Hd, In);
   LinearWeights l2 = pack_linear(ctx, w2.data(), b2.data(), Out, Hd);
   Tensor tx = ctx.from({N, In}, x), ty = ctx.from({N, Out}, y);
   Tensor pre = ctx.zeros({N, Hd}), h = ctx.zeros({N, Hd}), pred = ctx.zeros({N, Out});
   Tensor dpred = ctx.zeros({N, Out}), dh = ctx.zeros({N, Hd}), dpre = ctx.zeros({N, Hd});
-  Tensor gw1 = ctx.zeros({In, Hd}), gb1 = ctx.zeros({Hd}), gw2 = ctx.zeros({Hd, Out}), gb2 = ctx.zeros({Out});
+  Tensor gw1 = ctx.zeros({In, Hd}), gb1 = ctx.zeros({Hd}), gw2 = ctx.zeros({Hd, Out}),
+         gb2 = ctx.zeros({Out});
   ParamSet ps;  // the GEMM-layout weights w_t are trained; w is refreshed by a transpose
   ps.add(ctx, "l1.w_t", l1.w_t, gw1);
   ps.add(ctx, "l1.b", l1.bias, gb1);
@@ -224,7 +232,8 @@ TEST(Training, MlpLossCurveIsReproducibleAndFalls) {
     const auto second = train_mlp(ctx);
     EXPECT_EQ(first, second) << (b ? "vulkan" : "cpu") << ": not bitwise reproducible";
     EXPECT_FALSE(test::has_nan(first));
-    EXPECT_LT(first.back(), 0.5f * first.front()) << (b ? "vulkan" : "cpu") << ": loss did not fall";
+    EXPECT_LT(first.back(), 0.5f * first.front())
+        << (b ? "vulkan" : "cpu") << ": loss did not fall";
     curves[b] = first;
   }
   test::expect_close(curves[1], curves[0], 1e-3, "vulkan vs cpu loss curve");

@@ -13,9 +13,12 @@ TEST(Plot, DrawsPngFromLog) {
   {
     std::ofstream o(d / "log.jsonl");
     for (int i = 1; i <= 50; ++i)
-      o << "{\"stage\":\"sem\",\"split\":\"train\",\"iter\":" << i << ",\"loss\":" << 10.0 / i << "}\n";
-    o << "{\"stage\":\"sem\",\"split\":\"val\",\"iter\":0,\"loss\":12}\n{\"stage\":\"sem\",\"split\":\"val\",\"iter\":50,\"loss\":0.4}\n";
-    o << "{\"stage\":\"gen\",\"split\":\"train\",\"iter\":1,\"loss\":3}\n{\"stage\":\"gen\",\"split\":\"train\",\"iter\":2,\"loss\":2}\n";
+      o << "{\"stage\":\"sem\",\"split\":\"train\",\"iter\":" << i << ",\"loss\":" << 10.0 / i
+        << "}\n";
+    o << "{\"stage\":\"sem\",\"split\":\"val\",\"iter\":0,\"loss\":12}\n{\"stage\":\"sem\","
+         "\"split\":\"val\",\"iter\":50,\"loss\":0.4}\n";
+    o << "{\"stage\":\"gen\",\"split\":\"train\",\"iter\":1,\"loss\":3}\n{\"stage\":\"gen\","
+         "\"split\":\"train\",\"iter\":2,\"loss\":2}\n";
     o << "{\"torn";  // a torn last line is skipped
   }
   const auto series = casg::train::read_log(d / "log.jsonl");

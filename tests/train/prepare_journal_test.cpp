@@ -19,7 +19,8 @@ TEST(PrepareJournal, ResumesUpToATornLine) {
   const fs::path d = fs::temp_directory_path() / ("casg_journal_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
-  const nlohmann::json header = {{"casg_prepare_journal", 1}, {"takes", {"a.bvh", "b.bvh", "c.bvh"}}};
+  const nlohmann::json header = {{"casg_prepare_journal", 1},
+                                 {"takes", {"a.bvh", "b.bvh", "c.bvh"}}};
   {
     PrepareJournal j(d, header, false);
     j.append({0, "a.bvh", nlohmann::json::array({{{"name", "0"}, {"frames", 10}}}), "", 10, 2});
@@ -44,7 +45,8 @@ TEST(PrepareJournal, ResumesUpToATornLine) {
     PrepareJournal j(d, other, true);
     ADD_FAILURE() << "another header accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("started with other options or takes"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("started with other options or takes"), std::string::npos)
+        << e.what();
   }
   again.remove();
   EXPECT_THROW(PrepareJournal(d, header, true), Error);  // nothing to resume

@@ -48,7 +48,8 @@ TEST(RootIntegration, ForwardMatchesIntegrateRoot) {
       const float* r = p.data() + (t * B + b) * C;
       if (t > 0)
         s = motion::integrate_root(s, {r[9], r[10], r[11]}, {r[12], r[13], r[14]}, 1.0 / 30);
-      const glm::dvec3 fwd = s.rotation * glm::dvec3(1, 0, 0);  // R·x = the 2-axis form's first half
+      const glm::dvec3 fwd =
+          s.rotation * glm::dvec3(1, 0, 0);  // R·x = the 2-axis form's first half
       for (int k = 0; k < 3; ++k) {
         EXPECT_NEAR(P[(t * B + b) * 3 + k], s.position[k], 1e-4) << t;
         EXPECT_NEAR(R[(t * B + b) * 6 + k], fwd[k], 1e-5) << t;
@@ -107,7 +108,8 @@ TEST(RootIntegration, VulkanMatchesCpu) {
     res[be][1] = rot.read();
     res[be][2] = dpred.read();
   }
-  for (int i = 0; i < 3; ++i) test::expect_close(res[1][i], res[0][i], 1e-4, "root integration " + std::to_string(i));
+  for (int i = 0; i < 3; ++i)
+    test::expect_close(res[1][i], res[0][i], 1e-4, "root integration " + std::to_string(i));
 }
 
 }  // namespace

@@ -14,18 +14,22 @@ namespace casg::train_fixture {
 
 inline void write_synthetic_bvh(const std::filesystem::path& p, int frames, double phase) {
   std::ofstream o(p);
-  o << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+  o << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition "
+       "Zrotation Yrotation Xrotation\n"
        "  JOINT Spine2\n  {\n    OFFSET 0 10 0\n    CHANNELS 3 Zrotation Yrotation Xrotation\n"
-       "    JOINT LeftArm\n    {\n      OFFSET 5 5 0\n      CHANNELS 3 Zrotation Yrotation Xrotation\n"
+       "    JOINT LeftArm\n    {\n      OFFSET 5 5 0\n      CHANNELS 3 Zrotation Yrotation "
+       "Xrotation\n"
        "      End Site\n      {\n        OFFSET 5 0 0\n      }\n    }\n"
-       "    JOINT RightArm\n    {\n      OFFSET -5 5 0\n      CHANNELS 3 Zrotation Yrotation Xrotation\n"
+       "    JOINT RightArm\n    {\n      OFFSET -5 5 0\n      CHANNELS 3 Zrotation Yrotation "
+       "Xrotation\n"
        "      End Site\n      {\n        OFFSET -5 0 0\n      }\n    }\n  }\n}\n";
   o << "MOTION\nFrames: " << frames << "\nFrame Time: 0.0333333333\n";
   for (int f = 0; f < frames; ++f) {
     const double t = f / 30.0 + phase;
-    o << 2 * std::sin(t) << " " << 90 + std::sin(2 * t) << " " << t * 3 << " " << 5 * std::sin(3 * t) << " "
-      << 20 * t << " 0 " << 10 * std::sin(t) << " 0 0 " << 30 * std::sin(4 * t) << " 0 " << 20 * std::cos(2 * t)
-      << " " << -30 * std::sin(3 * t) << " 5 0\n";
+    o << 2 * std::sin(t) << " " << 90 + std::sin(2 * t) << " " << t * 3 << " "
+      << 5 * std::sin(3 * t) << " " << 20 * t << " 0 " << 10 * std::sin(t) << " 0 0 "
+      << 30 * std::sin(4 * t) << " 0 " << 20 * std::cos(2 * t) << " " << -30 * std::sin(3 * t)
+      << " 5 0\n";
   }
 }
 
@@ -34,7 +38,8 @@ inline void write_synthetic_wav(const std::filesystem::path& p, double seconds, 
   const int n = int(seconds * sr);
   std::vector<int16_t> s(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i)
-    s[size_t(i)] = int16_t(8000 * std::sin(2 * M_PI * freq * i / sr) * (0.5 + 0.5 * std::sin(2 * M_PI * 2.0 * i / sr)));
+    s[size_t(i)] = int16_t(8000 * std::sin(2 * M_PI * freq * i / sr) *
+                           (0.5 + 0.5 * std::sin(2 * M_PI * 2.0 * i / sr)));
   std::ofstream o(p, std::ios::binary);
   auto u32 = [&](uint32_t v) { o.write(reinterpret_cast<const char*>(&v), 4); };
   auto u16 = [&](uint16_t v) { o.write(reinterpret_cast<const char*>(&v), 2); };

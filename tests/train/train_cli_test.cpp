@@ -34,13 +34,16 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   const std::string wavlm = std::string(CASG_TEST_DATA) + "/model/wavlm_base";
   auto p = [&](const char* name) { return (d / name).string(); };
 
-  CliRun r = run_casg("data prepare --data " + p("data") + " --out " + p("cache") + " --val-seconds 0.8 --wavlm " +
-                      wavlm + " --device cpu --time-scales 0.9,1 --quiet");
+  CliRun r =
+      run_casg("data prepare --data " + p("data") + " --out " + p("cache") +
+               " --val-seconds 0.8 --wavlm " + wavlm + " --device cpu --time-scales 0.9,1 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("8 clip(s)"), std::string::npos) << r.output;  // 2 takes x 2 speeds x mirror
+  EXPECT_NE(r.output.find("8 clip(s)"), std::string::npos)
+      << r.output;  // 2 takes x 2 speeds x mirror
   EXPECT_TRUE(fs::exists(d / "cache/clips/0.wavlm.npy"));
   EXPECT_TRUE(fs::exists(d / "cache/clips/0_mirror_x0.9.wavlm.npy"));
-  const std::string common = " --cache " + p("cache") + " --device cpu --iterations 3 --batch 4 --quiet";
+  const std::string common =
+      " --cache " + p("cache") + " --device cpu --iterations 3 --batch 4 --quiet";
   r = run_casg("train sem --out " + p("model") + common);
   ASSERT_EQ(r.status, 0) << r.output;
   // The model took the cache's WavLM branch: 32 wide, hidden state 2 of the 2-layer test model.
@@ -50,7 +53,8 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   EXPECT_EQ(cfg["wavlm"]["layer"], 2);
   EXPECT_EQ(cfg["wavlm"]["rate"], 800.0);
   // The temporal SEM alone: 8 codes a 32-frame window; no text in this cache.
-  r = run_casg("eval sem --model " + p("model") + " --cache " + p("cache") + " --part train --joints Spine2,LeftArm,RightArm --json " + p("sem.json"));
+  r = run_casg("eval sem --model " + p("model") + " --cache " + p("cache") +
+               " --part train --joints Spine2,LeftArm,RightArm --json " + p("sem.json"));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("codes per window      8"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("(the cache has no text)"), std::string::npos) << r.output;
@@ -60,36 +64,41 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   EXPECT_EQ(sem["same_word_pairs"], 0);
   r = run_casg("train gen --model " + p("model") + common + " --window 16 --stride 16");
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run_casg("generate --model " + p("model") + " --audio " + p("data/spk1/a.wav") + " --out " + p("a.bvh") +
-               " --device cpu");
+  r = run_casg("generate --model " + p("model") + " --audio " + p("data/spk1/a.wav") + " --out " +
+               p("a.bvh") + " --device cpu");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(r.output.find("untrained"), std::string::npos) << r.output;
   EXPECT_EQ(casg::motion::read_bvh(d / "a.bvh").frames, 90);
-  r = run_casg("generate --model " + p("model") + " --audio " + p("data/spk1/a.wav") + " --out " + p("s.bvh") +
-               " --device cpu --sem-weight 1");  // the temporal SEM crossfaded in
+  r = run_casg("generate --model " + p("model") + " --audio " + p("data/spk1/a.wav") + " --out " +
+               p("s.bvh") + " --device cpu --sem-weight 1");  // the temporal SEM crossfaded in
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(casg::motion::read_bvh(d / "s.bvh").frames, 90);
 
   // A quantised model generates (WavLM branch and all) but does not train.
   r = run_casg("quantize --model " + p("model") + " --to q8 --out " + p("model-q8"));
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run_casg("generate --model " + p("model-q8") + " --audio " + p("data/spk1/a.wav") + " --out " + p("q.bvh") +
-               " --device cpu");
+  r = run_casg("generate --model " + p("model-q8") + " --audio " + p("data/spk1/a.wav") +
+               " --out " + p("q.bvh") + " --device cpu");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(casg::motion::read_bvh(d / "q.bvh").frames, 90);
   r = run_casg("train gen --model " + p("model-q8") + common);
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find(p("model-q8") + ": its weights are q8 (casg quantize); train the f32 model it came from"),
-            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(p("model-q8") +
+                          ": its weights are q8 (casg quantize); train the f32 model it came from"),
+            std::string::npos)
+      << r.output;
 
   // A WavLM-branch model cannot train on a cache without WavLM features.
-  r = run_casg("data prepare --data " + p("data") + " --out " + p("plain") + " --val-seconds 0.8 --quiet");
+  r = run_casg("data prepare --data " + p("data") + " --out " + p("plain") +
+               " --val-seconds 0.8 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run_casg("train gen --model " + p("model") + " --cache " + p("plain") + " --device cpu --iterations 1 --quiet");
+  r = run_casg("train gen --model " + p("model") + " --cache " + p("plain") +
+               " --device cpu --iterations 1 --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("--wavlm"), std::string::npos) << r.output;
   // A WavLM directory that is not one: one line naming it, no cache left behind.
-  r = run_casg("data prepare --data " + p("data") + " --out " + p("bad") + " --wavlm " + p("nowhere") + " --quiet");
+  r = run_casg("data prepare --data " + p("data") + " --out " + p("bad") + " --wavlm " +
+               p("nowhere") + " --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "bad"));
@@ -104,22 +113,29 @@ TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
   fs::remove_all(d);
   casg::train_fixture::write_synthetic_dataset(d / "data");
   const std::string cache = (d / "cache").string(), model = (d / "model").string();
-  CliRun r = run_casg("data prepare --data " + (d / "data").string() + " --out " + cache + " --val-seconds 0.8 --quiet");
+  CliRun r = run_casg("data prepare --data " + (d / "data").string() + " --out " + cache +
+                      " --val-seconds 0.8 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   const fs::path ckpt = d / "model/train-gen.ckpt";
-  r = run_casg("train sem --out " + model + " --cache " + cache + " --device cpu --iterations 2 --quiet");
+  r = run_casg("train sem --out " + model + " --cache " + cache +
+               " --device cpu --iterations 2 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   // A second new model over it needs --overwrite; the cache itself is never a model's folder.
-  r = run_casg("train sem --out " + model + " --cache " + cache + " --device cpu --iterations 2 --quiet");
+  r = run_casg("train sem --out " + model + " --cache " + cache +
+               " --device cpu --iterations 2 --quiet");
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("holds a casg model already: pass --overwrite"), std::string::npos) << r.output;
-  r = run_casg("train sem --out " + cache + " --cache " + cache + " --device cpu --iterations 2 --overwrite --quiet");
+  EXPECT_NE(r.output.find("holds a casg model already: pass --overwrite"), std::string::npos)
+      << r.output;
+  r = run_casg("train sem --out " + cache + " --cache " + cache +
+               " --device cpu --iterations 2 --overwrite --quiet");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("is an input of this run"), std::string::npos) << r.output;
   for (int round = 0; round < 3; ++round) {
-    std::vector<std::string> args{CASG_BINARY, "train", "gen", "--model", model, "--cache", cache, "--device", "cpu",
-                                  "--iterations", "1000000", "--checkpoint-every", "1", "--batch", "2",
-                                  "--window", "16", "--val-every", "1000000", "--quiet"};
+    std::vector<std::string> args{CASG_BINARY, "train",        "gen",     "--model",
+                                  model,       "--cache",      cache,     "--device",
+                                  "cpu",       "--iterations", "1000000", "--checkpoint-every",
+                                  "1",         "--batch",      "2",       "--window",
+                                  "16",        "--val-every",  "1000000", "--quiet"};
     if (round > 0) args.push_back("--resume");
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
@@ -139,11 +155,14 @@ TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
   }
   // --resume where there is no checkpoint is an error, not a fresh start.
   r = run_casg("train gen --model " + model + " --cache " + cache +
-               " --device cpu --iterations 1 --batch 2 --window 16 --resume --checkpoint " + (d / "none.ckpt").string());
+               " --device cpu --iterations 1 --batch 2 --window 16 --resume --checkpoint " +
+               (d / "none.ckpt").string());
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find("none.ckpt: no checkpoint to resume from"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("none.ckpt: no checkpoint to resume from"), std::string::npos)
+      << r.output;
   // The last checkpoint loads and training continues from it.
-  r = run_casg("train gen --model " + model + " --cache " + cache + " --device cpu --minutes 0.005 --batch 2 --window 16 --resume");
+  r = run_casg("train gen --model " + model + " --cache " + cache +
+               " --device cpu --minutes 0.005 --batch 2 --window 16 --resume");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("resumed from"), std::string::npos) << r.output;
   fs::remove_all(d);
@@ -151,9 +170,12 @@ TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
 
 // `bench train` times each recipe named, on each backend, in one process.
 TEST(TrainCli, BenchTrainTimesEachRecipe) {
-  const fs::path json = fs::temp_directory_path() / ("casg_bench_train_" + std::to_string(::getpid()) + ".json");
-  const CliRun r = run_casg("bench train --preset casg-small --stage gen --batch 2 --frames 8 --rounds 1 "
-                            "--recipe casg,zeggs --backends vulkan,cpu --json " + json.string());
+  const fs::path json =
+      fs::temp_directory_path() / ("casg_bench_train_" + std::to_string(::getpid()) + ".json");
+  const CliRun r = run_casg(
+      "bench train --preset casg-small --stage gen --batch 2 --frames 8 --rounds 1 "
+      "--recipe casg,zeggs --backends vulkan,cpu --json " +
+      json.string());
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream in(json);
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -164,7 +186,8 @@ TEST(TrainCli, BenchTrainTimesEachRecipe) {
     EXPECT_EQ(j[i]["backend"], i % 2 == 0 ? "vulkan" : "cpu") << j.dump();
     EXPECT_GT(j[i]["ms"].get<double>(), 0.0);
   }
-  EXPECT_EQ(j[0]["submits_per_step"], 1.0) << j.dump();  // the whole step, every term, one submission
+  EXPECT_EQ(j[0]["submits_per_step"], 1.0)
+      << j.dump();  // the whole step, every term, one submission
   EXPECT_NE(run_casg("bench train --stage gen --recipe fancy --backends cpu").status, 0);
 }
 
@@ -175,7 +198,8 @@ std::map<std::string, std::string> tree_bytes(const fs::path& dir) {
   for (const auto& e : fs::recursive_directory_iterator(dir))
     if (e.is_regular_file()) {
       std::ifstream in(e.path(), std::ios::binary);
-      out[fs::relative(e.path(), dir).string()] = std::string(std::istreambuf_iterator<char>(in), {});
+      out[fs::relative(e.path(), dir).string()] =
+          std::string(std::istreambuf_iterator<char>(in), {});
     }
   return out;
 }
@@ -185,7 +209,8 @@ std::map<std::string, std::string> tree_bytes(const fs::path& dir) {
 // and 3 threads write the same bytes, a bad take in a batch included (the takes after it are
 // numbered, and split every 2nd, as if it had never been there).
 TEST(TrainCli, PrepareIsTheSameOnAnyThreadCount) {
-  const fs::path d = fs::temp_directory_path() / ("casg_prepare_threads_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("casg_prepare_threads_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d / "data");
   for (int k = 0; k < 7; ++k) {
@@ -209,7 +234,8 @@ TEST(TrainCli, PrepareIsTheSameOnAnyThreadCount) {
       continue;
     }
     ASSERT_EQ(files.size(), first.size()) << threads << " threads";
-    for (const auto& [name, bytes] : first) EXPECT_EQ(files.at(name), bytes) << name << ", " << threads << " threads";
+    for (const auto& [name, bytes] : first)
+      EXPECT_EQ(files.at(name), bytes) << name << ", " << threads << " threads";
   }
   fs::remove_all(d);
 }
@@ -218,7 +244,8 @@ TEST(TrainCli, PrepareIsTheSameOnAnyThreadCount) {
 // the cache is the same bytes as an uninterrupted run's; the leftover is refused without
 // --resume, and resuming with other options is refused.
 TEST(TrainCli, KilledPrepareResumes) {
-  const fs::path d = fs::temp_directory_path() / ("casg_prepare_resume_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("casg_prepare_resume_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d / "data");
   for (int k = 0; k < 40; ++k) {
@@ -226,14 +253,16 @@ TEST(TrainCli, KilledPrepareResumes) {
     casg::train_fixture::write_synthetic_bvh(d / "data" / (n + ".bvh"), 600, 0.1 * k);
     casg::train_fixture::write_synthetic_wav(d / "data" / (n + ".wav"), 20.0, 150.0 + 5 * k);
   }
-  std::ofstream(d / "data/t05.bvh") << "HIERARCHY\nROOT Hips\n{ garbage";  // skipped, in the journal too
-  const std::string data = (d / "data").string(), whole = (d / "whole").string(), cache = (d / "cache").string();
+  std::ofstream(d / "data/t05.bvh")
+      << "HIERARCHY\nROOT Hips\n{ garbage";  // skipped, in the journal too
+  const std::string data = (d / "data").string(), whole = (d / "whole").string(),
+                    cache = (d / "cache").string();
   const std::string opts = " --time-scales 0.9,1 --quiet -t 1";
   CliRun r = run_casg("data prepare --data " + data + " --out " + whole + opts);
   ASSERT_EQ(r.status, 0) << r.output;
 
-  std::vector<std::string> args{CASG_BINARY, "data", "prepare", "--data", data, "--out", cache,
-                                "--time-scales", "0.9,1", "--quiet", "-t", "1"};
+  std::vector<std::string> args{CASG_BINARY, "data",          "prepare", "--data",  data, "--out",
+                                cache,       "--time-scales", "0.9,1",   "--quiet", "-t", "1"};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -244,7 +273,8 @@ TEST(TrainCli, KilledPrepareResumes) {
     std::ifstream in(journal);
     return std::count(std::istreambuf_iterator<char>(in), {}, '\n');
   };
-  for (int i = 0; i < 20000 && lines() < 8; ++i) std::this_thread::sleep_for(std::chrono::microseconds(500));
+  for (int i = 0; i < 20000 && lines() < 8; ++i)
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
   kill(pid, SIGKILL);
   int st = 0;
   waitpid(pid, &st, 0);
@@ -254,7 +284,8 @@ TEST(TrainCli, KilledPrepareResumes) {
 
   r = run_casg("data prepare --data " + data + " --out " + cache + opts);
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("cache.partial: an unfinished run left it: --resume continues it"), std::string::npos)
+  EXPECT_NE(r.output.find("cache.partial: an unfinished run left it: --resume continues it"),
+            std::string::npos)
       << r.output;
   r = run_casg("data prepare --data " + data + " --out " + cache + " --no-mirror --resume" + opts);
   EXPECT_EQ(r.status, 1);
@@ -266,7 +297,8 @@ TEST(TrainCli, KilledPrepareResumes) {
   const auto want = tree_bytes(whole), got = tree_bytes(cache);
   ASSERT_EQ(got.size(), want.size());
   for (const auto& [name, bytes] : want) EXPECT_EQ(got.at(name), bytes) << name;
-  r = run_casg("data prepare --data " + data + " --out " + (d / "fresh").string() + " --resume" + opts);
+  r = run_casg("data prepare --data " + data + " --out " + (d / "fresh").string() + " --resume" +
+               opts);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("--resume: there is no"), std::string::npos) << r.output;
   fs::remove_all(d);

@@ -100,11 +100,12 @@ train::TrainOptions options() {
   return o;
 }
 
-std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m, train::TrainOptions o,
-                                     Data data = Data::plain) {
+std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m,
+                                     train::TrainOptions o, Data data = Data::plain) {
   if (!sem) o.window = 16;
   const train::Cache& cache = fixture(data).cache;
-  return sem ? train::make_sem_trainer(ctx, m, cache, o) : train::make_gen_trainer(ctx, m, cache, o);
+  return sem ? train::make_sem_trainer(ctx, m, cache, o)
+             : train::make_gen_trainer(ctx, m, cache, o);
 }
 
 // Central differences of the probe loss against the analytic gradient, a few entries of every
@@ -117,12 +118,14 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
 void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false) {
   Context ctx = Context::cpu();
   model::CasgModel m = fixture(data).model;
-  if (data == Data::plain) m.config.sem_upsample = "hold";  // both upsamplings: the text check's is the default
+  if (data == Data::plain)
+    m.config.sem_upsample = "hold";  // both upsamplings: the text check's is the default
   train::TrainOptions o = options();
   o.text_weight = 0.5f;
   o.gen.distance = train::Distance::mse;
   o.gen.teacher_forcing = teacher_forcing;
-  const std::vector<float> steps = sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 3e-4f};
+  const std::vector<float> steps =
+      sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 3e-4f};
   auto t = make(sem, ctx, m, o, data);
   t->probe(true);
   auto& ps = t->trainable().params();
@@ -163,7 +166,8 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
       ++checked;
       if (!agrees) {
         ++bad;
-        ADD_FAILURE() << p.name << "[" << i << "]: analytic " << an << ", finite differences" << seen;
+        ADD_FAILURE() << p.name << "[" << i << "]: analytic " << an << ", finite differences"
+                      << seen;
       }
     }
   }
@@ -186,7 +190,8 @@ void resume_check(bool sem) {
   auto b = make(sem, ctx, m2, options());
   std::vector<double> part;
   for (int i = 0; i < 3; ++i) part.push_back(b->step()[0].second);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(part[size_t(i)], full[size_t(i)]) << "same seed, step " << i;
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(part[size_t(i)], full[size_t(i)]) << "same seed, step " << i;
   const fs::path ck = fixture().dir / (sem ? "sem.ckpt" : "gen.ckpt");
   train::save_checkpoint(ck, b->save_state());
   b.reset();
@@ -194,7 +199,8 @@ void resume_check(bool sem) {
   c->load_state(train::load_checkpoint(ck));
   EXPECT_EQ(c->iteration(), 3);
   // Bitwise: the CPU backend's threads split work by shape and thread count only.
-  for (int i = 3; i < 6; ++i) EXPECT_EQ(c->step()[0].second, full[size_t(i)]) << "resumed step " << i;
+  for (int i = 3; i < 6; ++i)
+    EXPECT_EQ(c->step()[0].second, full[size_t(i)]) << "resumed step " << i;
 }
 
 }  // namespace
@@ -202,7 +208,9 @@ void resume_check(bool sem) {
 TEST(Trainer, SemGradientMatchesFiniteDifferences) { gradient_check(true); }
 TEST(Trainer, SemWithTextGradientMatchesFiniteDifferences) { gradient_check(true, Data::text); }
 TEST(Trainer, GenGradientMatchesFiniteDifferences) { gradient_check(false); }
-TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) { gradient_check(false, Data::plain, true); }
+TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) {
+  gradient_check(false, Data::plain, true);
+}
 TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(false, Data::wavlm); }
 // The text term is the mean over the windows with words: adding word-less windows (take b's) to
 // the batch leaves it as it is (each window's codes depend on that window alone).
@@ -298,7 +306,8 @@ TEST(Trainer, LoopLowersValidationLossAndResumesFromCheckpoint) {
     EXPECT_NE(resume_error(bad).find("holds a value that is not finite"), std::string::npos);
     bad = good;
     bad.state.erase("cursor");
-    EXPECT_NE(resume_error(bad).find(lo.checkpoint.string() + ": damaged training state"), std::string::npos);
+    EXPECT_NE(resume_error(bad).find(lo.checkpoint.string() + ": damaged training state"),
+              std::string::npos);
   }
 }
 
@@ -314,8 +323,9 @@ TEST(Trainer, GenLogsEveryTermAndSkipsThoseWeighedZero) {
   };
   train::TrainOptions o = options();
   const auto all = run(o);
-  for (const char* name : {"root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl", "ldvt", "root_pos",
-                           "root_rot", "cpos", "crot", "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl"}) {
+  for (const char* name :
+       {"root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl", "ldvt", "root_pos",
+        "root_rot", "cpos", "crot", "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl"}) {
     ASSERT_TRUE(all.count(name)) << name;
     EXPECT_GT(all.at(name), 0.0) << name;
   }
@@ -342,14 +352,16 @@ TEST(Trainer, VulkanStepMatchesCpu) {
       const double x = a->step()[0].second, y = b->step()[0].second;
       // Step 0 is the same computation; later steps drift apart through Adam's normalised
       // updates of float-rounding-level gradient differences.
-      EXPECT_NEAR(x, y, (i == 0 ? 2e-3 : 3e-2) * std::abs(x) + 1e-5) << "stage " << stage << " step " << i;
+      EXPECT_NEAR(x, y, (i == 0 ? 2e-3 : 3e-2) * std::abs(x) + 1e-5)
+          << "stage " << stage << " step " << i;
     }
   }
 }
 
 // The same gradients on both backends, for every parameter: the SEM with its text term, and the
-// generator in both rollouts with the WavLM branch (its inputs reach every stage). This catches a temporary freed
-// before the recorded step runs (its memory handed to a later tensor), which a loss curve hides.
+// generator in both rollouts with the WavLM branch (its inputs reach every stage). This catches a
+// temporary freed before the recorded step runs (its memory handed to a later tensor), which a loss
+// curve hides.
 TEST(Trainer, VulkanGradientsMatchCpu) {
   for (int mode : {0, 1, 2}) {  // sem, gen free-running, gen teacher-forced
     const bool sem = mode == 0, teacher_forcing = mode == 2;
@@ -388,12 +400,15 @@ TEST(Trainer, FreeRunningForwardEqualsGeneration) {
   const train::Trainer::Rollout r = t->probe_rollout();
   const model::ModelConfig& c = m.config;
   const model::PackedModel pm = model::pack_model(ctx, m);
-  const int64_t F = c.mel_features(), A = c.audio_dim, S = c.style_dim, Dp = c.pose_dims(), Dq = c.prediction_dims();
-  const int64_t Tf = int64_t(r.feats.size()) / F, T = Tf - (c.audio_kernel - 1), Ts = int64_t(r.style.size()) / Dp;
+  const int64_t F = c.mel_features(), A = c.audio_dim, S = c.style_dim, Dp = c.pose_dims(),
+                Dq = c.prediction_dims();
+  const int64_t Tf = int64_t(r.feats.size()) / F, T = Tf - (c.audio_kernel - 1),
+                Ts = int64_t(r.style.size()) / Dp;
   ASSERT_EQ(int64_t(r.pred.size()), T * Dq);
   const auto rel = [](const std::vector<float>& a, const std::vector<float>& b) {
     double num = 0, den = 0;
-    for (size_t i = 0; i < a.size(); ++i) num += (double(a[i]) - b[i]) * (double(a[i]) - b[i]), den += double(b[i]) * b[i];
+    for (size_t i = 0; i < a.size(); ++i)
+      num += (double(a[i]) - b[i]) * (double(a[i]) - b[i]), den += double(b[i]) * b[i];
     return std::sqrt(num / std::max(den, 1e-30));
   };
   Tensor audio = ctx.zeros({1, A, T}), stats = ctx.zeros({1, 2 * S});
@@ -402,8 +417,8 @@ TEST(Trainer, FreeRunningForwardEqualsGeneration) {
   model::gesture_encoder_forward(ctx, pm.gesture, ctx.from({1, Dp, Ts}, r.style), stats);
   const std::vector<float> st = ctx.read(stats);
   EXPECT_LT(rel(std::vector<float>(st.begin(), st.begin() + S), r.z), 1e-5);
-  model::ArSession s = model::ar_begin(ctx, pm.generator, nullptr, c, pm.stats, {float(T)}, ctx.from({1, S}, r.z),
-                                       ctx.from({1, Dp}, r.seed), T, false);
+  model::ArSession s = model::ar_begin(ctx, pm.generator, nullptr, c, pm.stats, {float(T)},
+                                       ctx.from({1, S}, r.z), ctx.from({1, Dp}, r.seed), T, false);
   model::ar_run(ctx, pm.generator, nullptr, s, ctx.from({1, A, T}, r.audio));
   const std::vector<float> motion = ctx.read(s.buf.motion);  // [T, 1, Dq + 8]
   std::vector<float> generated, trained;
