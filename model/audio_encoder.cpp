@@ -9,6 +9,7 @@
 #include "kernels/conv1d.hpp"
 #include "kernels/model_ops.hpp"
 #include "kernels/resample.hpp"
+#include "kernels/transpose.hpp"
 #include "model/params.hpp"
 
 namespace casg::model {
@@ -184,7 +185,7 @@ void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor
   resample_forward(ctx, hidden, rate, fps, rs);
   Tensor e = ctx.zeros({B, T, w.A2});
   linear_forward(ctx, rs.reshaped({B * T, w.high.in}), w.high, e, Activation::elu);
-  transpose_last2(ctx, e, out);
+  transpose(ctx, e, out);
 }
 
 }  // namespace casg::model

@@ -72,7 +72,7 @@ void conv_norm_forward(Context& ctx, const GestureEncoderWeights& w, const Tenso
   s.rstd = ctx.zeros({B * T});
   conv1d_forward(ctx, x, cw, cb, s.conv, gesture_conv_args(w));
   activation_forward(ctx, s.conv, s.act, Activation::relu);
-  transpose_last2(ctx, s.act, s.act_tc);
+  transpose(ctx, s.act, s.act_tc);
   layernorm_forward(ctx, s.act_tc, gamma, beta, 1e-5f, s.out, &s.mean, &s.rstd);
 }
 
@@ -89,7 +89,7 @@ void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const
   GestureEncoderActivations& s = saved ? *saved : local;
   conv_norm_forward(ctx, w, x, w.c1w, w.c1b, w.n1g, w.n1b, s.b1);
   s.n1c = ctx.zeros({B, w.Sh, T});
-  transpose_last2(ctx, s.b1.out, s.n1c);
+  transpose(ctx, s.b1.out, s.n1c);
   conv_norm_forward(ctx, w, s.n1c, w.c2w, w.c2b, w.n2g, w.n2b, s.b2);
   Tensor pe = ctx.from({T, w.S}, positional_encoding(T, w.S)), h = ctx.zeros({B, T, w.S});
   add(ctx, s.b2.out, pe, h);

@@ -344,7 +344,7 @@ class GenTrainer : public Trainer {
     Tensor dact_tc = ctx_.zeros(s.act_tc.shape()), dact = ctx_.zeros(s.act.shape()),
            dconv = ctx_.zeros(s.conv.shape());
     layernorm_backward(ctx_, dy, s.act_tc, gamma, s.mean, s.rstd, &dact_tc, &dgamma, &dbeta);
-    transpose_last2(ctx_, dact_tc, dact);
+    transpose(ctx_, dact_tc, dact);
     activation_backward(ctx_, s.conv, dact, dconv, Activation::relu);
     conv1d_backward(ctx_, dconv, x, w, dx, &dw, &db, model::gesture_conv_args(g_));
   }
@@ -356,7 +356,7 @@ class GenTrainer : public Trainer {
     f.a3 = ctx_.zeros({B, A, T});
     model::audio_low_forward(ctx_, a_, f.feats, 0, f.a3, &f.audio);
     f.a_bta = ctx_.zeros({B, T, A});
-    transpose_last2(ctx_, f.a3, f.a_bta);
+    transpose(ctx_, f.a3, f.a_bta);
     f.audio_tm = ctx_.zeros({T, B, A});
     transpose_blocks(ctx_, f.a_bta, B, T, A, f.audio_tm);
     if (a_.has_high) {
@@ -661,14 +661,14 @@ class GenTrainer : public Trainer {
     Tensor dn1c = ctx_.zeros({B, Sh, Ts}), dn1 = ctx_.zeros({B, Ts, Sh});
     conv_norm_backward(dh, ge.n1c, g_.c2w, g_.n2g, ge.b2, &dn1c, gg_.c2w, gg_.c2b, gg_.n2g,
                        gg_.n2b);
-    transpose_last2(ctx_, dn1c, dn1);
+    transpose(ctx_, dn1c, dn1);
     conv_norm_backward(dn1, f.style, g_.c1w, g_.n1g, ge.b1, nullptr, gg_.c1w, gg_.c1b, gg_.n1g,
                        gg_.n1b);
     // Audio encoder.
     const int64_t C = a_.C, Tf = f.feats.dim(2);
     Tensor dbta = ctx_.zeros({B, T, A}), da3 = ctx_.zeros({B, A, T}), da3p = ctx_.zeros({B, A, T});
     transpose_blocks(ctx_, daud, T, B, A, dbta);
-    transpose_last2(ctx_, dbta, da3);
+    transpose(ctx_, dbta, da3);
     activation_backward(ctx_, f.audio.pre3, da3, da3p, Activation::elu);
     Conv1dArgs k1;
     Tensor da2 = ctx_.zeros({B, C, T}), da2p = ctx_.zeros({B, C, T}), da1 = ctx_.zeros({B, C, Tf}),

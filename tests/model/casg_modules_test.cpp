@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "kernels/ar_feedback.hpp"
 #include "kernels/model_ops.hpp"
+#include "kernels/transpose.hpp"
 #include "model/one_step_error.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
@@ -161,7 +162,7 @@ TEST(CasgModelOps, TransposeAndReparameterize) {
   std::vector<std::vector<float>> tr, zs;
   for (Context ctx : {Context::cpu(), Context::vulkan()}) {
     Tensor xt = ctx.from({2, 3, 5}, x), yt = ctx.zeros({2, 5, 3});
-    transpose_last2(ctx, xt, yt);
+    transpose(ctx, xt, yt);
     tr.push_back(ctx.read(yt));
     Tensor s = ctx.from({2, 8}, st), e = ctx.from({2, 4}, eps), z = ctx.zeros({2, 4});
     reparameterize(ctx, s, e, 0.7f, z);
