@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The whole suite, as CI runs it (.ci/run): installs what is missing, builds and runs every test
+# The whole suite, as CI runs it (.ci/run): installs what is missing, checks the formatting
+# (tools/check_format.sh), builds and runs every test
 # (build/, with MPI: tests/dist runs the binary on 2 ranks), checks the installed library
 # (tools/check_install.sh), then builds the same suite with AddressSanitizer +
 # UndefinedBehaviorSanitizer (build-asan/, -DCASG_SANITIZE=ON) and runs it again. A sanitizer
@@ -7,6 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
+# Every C++ and GLSL file as .clang-format says (CONTRIBUTING.md).
+bash tools/check_format.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_MPI=ON -DCASG_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
 cmake --build build -j2
 (cd build && ctest --output-on-failure -j2)
