@@ -70,7 +70,7 @@ Tensor linear_chain(Context& ctx, const std::vector<LinearLayer>& fc, Tensor x,
 
 Tensor linear_chain_backward(Context& ctx, const std::vector<LinearLayer>& fc,
                              const std::vector<Tensor>& inputs, Tensor dy,
-                             std::vector<train::Trainable::LinearGrads>& g) {
+                             std::vector<LinearGrads>& g) {
   for (size_t i = fc.size(); i-- > 0;) {
     Tensor dx = ctx.zeros(inputs[i].shape());
     linear_backward(ctx, dy, inputs[i], fc[i].lw, &dx, &g[i].w_t, &g[i].b);
@@ -230,7 +230,7 @@ ExtractorGrads register_extractor(Context& ctx, ExtractorNet& n, train::Trainabl
       out.push_back(
           {tr.plain(ctx, l.spec.name + ".weight", l.w), tr.plain(ctx, l.spec.name + ".bias", l.b)});
   };
-  auto linears = [&](std::vector<LinearLayer>& v, std::vector<train::Trainable::LinearGrads>& out) {
+  auto linears = [&](std::vector<LinearLayer>& v, std::vector<LinearGrads>& out) {
     for (LinearLayer& l : v) out.push_back(tr.linear(ctx, l.spec.name, l.lw));
   };
   convs(n.enc_conv, g.enc_conv);

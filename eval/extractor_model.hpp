@@ -83,7 +83,7 @@ struct ConvGrads {
 };
 struct ExtractorGrads {
   std::vector<ConvGrads> enc_conv, dec_conv;
-  std::vector<train::Trainable::LinearGrads> enc_fc, dec_fc;
+  std::vector<LinearGrads> enc_fc, dec_fc;
 };
 // Registers every tensor of `n` with `tr` under its parameter name.
 ExtractorGrads register_extractor(Context& ctx, ExtractorNet& n, train::Trainable& tr);

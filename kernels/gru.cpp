@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "core/narrow.hpp"
+#include "kernels/concat.hpp"
 #include "kernels/linear.hpp"
 #include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
@@ -211,7 +212,8 @@ Tensor gru_step_products(Context& ctx, const GruWeights& w, int64_t B) {
   return ctx.empty({2, B, 3 * w.hidden});  // both halves written before they are read
 }
 
-void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products) {
+void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products,
+              GruActivations* acts) {
   const int64_t L = static_cast<int64_t>(w.layers.size()), H = w.hidden, H3 = 3 * H;
   check(L > 0, "gru_step: no layers (call pack_gru)");
   check(x_t.rank() == 2 && x_t.dim(1) == w.input, "gru_step: x_t has shape " +
@@ -220,6 +222,10 @@ void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, T
   const int64_t B = x_t.dim(0);
   expect_shape("gru_step", "h", h, {L, B, H});
   expect_shape("gru_step", "products", products, {2, B, H3});
+  if (acts) {
+    check(acts->T == 1 && acts->B == B && acts->gates.size() == size_t(L),
+          "gru_step: activations were made for another step (gru_activations(w, 1, B))");
+  }
   if (B == 0) return;
   // Layer l reads h[l-1] (already updated: a stacked GRU feeds the new state up) and h[l],
   // which the gate kernel then overwrites element by element.
@@ -237,7 +243,9 @@ void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, T
     io.hp_off = l * B * H;
     io.h_out = &h;
     io.ho_off = l * B * H;
+    if (acts) io.acts = &acts->gates[l];
     gates(ctx, Ly, B, H, io);
+    if (acts && l + 1 < L) slice(ctx, h, 0, l, 1, acts->outputs[l]);
   }
 }
 

@@ -77,7 +77,10 @@ std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights&
 // `products` [2, B, 3H] is the step's workspace (W_ih x | W_hh h, from gru_step_products):
 // the caller keeps one across the steps of a loop, which a recorded loop would otherwise
 // multiply (the sequence holds every buffer it binds).
-void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products);
+// acts (gru_activations with T = 1), when given, receives what gru_backward needs of the step,
+// as gru_forward's sequence mode saves it (the step's h before it is the backward's h0).
+void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products,
+              GruActivations* acts = nullptr);
 Tensor gru_step_products(Context& ctx, const GruWeights& w, int64_t B);
 
 }  // namespace casg

@@ -18,6 +18,12 @@ struct LinearWeights {
   int64_t in = 0, out = 0;
 };
 
+// A Linear's gradients in linear_backward's layouts: dw_t [in, out] (in: the padded width) and
+// db [out] (empty where the layer has no bias).
+struct LinearGrads {
+  Tensor w_t, b;
+};
+
 enum class LinearLayouts { both, gemm_only };
 
 // w: [out, in] row-major (PyTorch), b: [out] or nullptr.

@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "kernels/concat.hpp"
+#include "kernels/elementwise.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
@@ -58,6 +60,23 @@ void reparameterize(Context& ctx, const Tensor& stats, const Tensor& eps, float 
     return;
   }
   dispatch(ctx, Push{1, uint32_t(B * S), 0, uint32_t(S), temperature}, stats, &eps, z);
+}
+
+void reparameterize_backward(Context& ctx, const Tensor& stats, const Tensor& z, const Tensor& dz,
+                             Tensor& dstats) {
+  check(z.rank() == 2, "reparameterize_backward: z must be [B, S]");
+  const int64_t B = z.dim(0), S = z.dim(1);
+  expect_shape("reparameterize_backward", "stats", stats, {B, 2 * S});
+  expect_shape("reparameterize_backward", "dz", dz, {B, S});
+  expect_shape("reparameterize_backward", "dstats", dstats, {B, 2 * S});
+  Tensor mu = ctx.zeros({B, S}), zm = ctx.zeros({B, S}), dlv = ctx.zeros({B, S}),
+         d = ctx.zeros({B, 2 * S});
+  slice(ctx, stats, 1, 0, S, mu);
+  axpby(ctx, 1.0f, z, -1.0f, mu, zm);
+  mul(ctx, dz, zm, dlv);
+  scale(ctx, dlv, 0.5f, 0.0f, dlv);
+  concat(ctx, {dz, dlv}, 1, d);
+  add(ctx, dstats, d, dstats);
 }
 
 }  // namespace casg

@@ -10,5 +10,9 @@ namespace casg {
 void transpose_last2(Context& ctx, const Tensor& x, Tensor& y);
 void reparameterize(Context& ctx, const Tensor& stats, const Tensor& eps, float temperature,
                     Tensor& z);
+// Its backward, from the sample it drew: dstats [B, 2S] += [dz | ½ dz (z − mu)] (d logvar =
+// ½ dz · temperature · exp(logvar / 2) · eps, which is ½ dz (z − mu) at any temperature).
+void reparameterize_backward(Context& ctx, const Tensor& stats, const Tensor& z, const Tensor& dz,
+                             Tensor& dstats);
 
 }  // namespace casg

@@ -7,12 +7,23 @@
 #include "core/error.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/conv1d.hpp"
-#include "kernels/model_ops.hpp"
 #include "kernels/resample.hpp"
 #include "kernels/transpose.hpp"
-#include "model/params.hpp"
+#include "model/statistics.hpp"
 
 namespace casg::model {
+
+void visit_audio_encoder_params(ParamVisitor& v, const ModelConfig& c, AudioEncoderWeights& w) {
+  const int64_t F = c.mel_features(), C = c.audio_channels, A = c.audio_dim;
+  AudioEncoderWeights::Grads& g = w.grad;
+  visit_conv(v, "audio_low.conv1", C, F, 1, w.c1w, w.c1b, g.c1w, g.c1b);
+  visit_conv(v, "audio_low.conv2", C, C, c.audio_kernel, w.c2w, w.c2b, g.c2w, g.c2b);
+  // A frame-wise nn.Linear [A, C], run as a k1 conv (pack_audio_encoder's view [A, C, 1]).
+  const double bound = 1.0 / std::sqrt(double(C));
+  v.tensor("audio_low.linear.weight", {A, C}, Init::Uniform, bound, w.lw, g.lw);
+  v.tensor("audio_low.linear.bias", {A}, Init::Uniform, bound, w.lb, g.lb);
+  if (c.has_wavlm()) v.linear("audio_high.linear", c.wavlm_embed, c.wavlm_dim, 0, w.high, g.high);
+}
 
 AudioEncoderWeights pack_audio_encoder(Context& ctx, const HostParams& p, const ModelConfig& c) {
   AudioEncoderWeights w;
@@ -20,22 +31,14 @@ AudioEncoderWeights pack_audio_encoder(Context& ctx, const HostParams& p, const 
   w.C = c.audio_channels;
   w.A = c.audio_dim;
   w.K = c.audio_kernel;
-  w.c1w = upload(ctx, p, "audio_low.conv1.weight");
-  w.c1b = upload(ctx, p, "audio_low.conv1.bias");
-  w.c2w = upload(ctx, p, "audio_low.conv2.weight");
-  w.c2b = upload(ctx, p, "audio_low.conv2.bias");
-  const HostParam& lw = param(p, "audio_low.linear.weight");
-  w.lw = ctx.from({w.A, w.C, 1}, lw.data);
-  w.lb = upload(ctx, p, "audio_low.linear.bias");
-  if (c.has_wavlm()) {
-    w.has_high = true;
-    w.high = pack_linear_param(ctx, p, "audio_high.linear");
-    w.A2 = c.wavlm_embed;
-  }
-  if (c.normalize_audio) {
-    w.row_mean = param(p, "norm.audio.mean").data;
-    w.row_std = param(p, "norm.audio.std").data;
-  }
+  w.has_high = c.has_wavlm();
+  w.A2 = w.has_high ? c.wavlm_embed : 0;
+  PackVisitor pack(ctx, p);
+  visit_audio_encoder_params(pack, c, w);
+  w.lw = w.lw.reshaped({w.A, w.C, 1});
+  const ModelStatistics st = read_statistics(p, c);
+  w.row_mean = st.audio_mean;
+  w.row_std = st.audio_std;
   return w;
 }
 
@@ -173,8 +176,25 @@ void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor&
   conv_elu(s.post2, w.lw, w.lb, k1, &s.pre3, out);
 }
 
+void audio_low_backward(Context& ctx, AudioEncoderWeights& w, const Tensor& feats,
+                        const AudioLowActivations& s, const Tensor& dout) {
+  const int64_t B = feats.dim(0), Tw = feats.dim(2), To = dout.dim(2);
+  check(To == Tw - (w.K - 1), "audio encoder backward: the k31 conv must run unpadded");
+  AudioEncoderWeights::Grads& g = w.grad;
+  const Conv1dArgs k1;
+  Tensor dpre3 = ctx.zeros({B, w.A, To}), dpost2 = ctx.zeros({B, w.C, To}),
+         dpre2 = ctx.zeros({B, w.C, To}), dpost1 = ctx.zeros({B, w.C, Tw}),
+         dpre1 = ctx.zeros({B, w.C, Tw});
+  activation_backward(ctx, s.pre3, dout, dpre3, Activation::elu);
+  conv1d_backward(ctx, dpre3, s.post2, w.lw, &dpost2, &g.lw, &g.lb, k1);
+  activation_backward(ctx, s.pre2, dpost2, dpre2, Activation::elu);
+  conv1d_backward(ctx, dpre2, s.post1, w.c2w, &dpost1, &g.c2w, &g.c2b, k1);
+  activation_backward(ctx, s.pre1, dpost1, dpre1, Activation::elu);
+  conv1d_backward(ctx, dpre1, feats, w.c1w, nullptr, &g.c1w, &g.c1b, k1);
+}
+
 void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden,
-                        double rate, double fps, Tensor& out) {
+                        double rate, double fps, Tensor& out, AudioHighActivations* saved) {
   check(w.has_high, "audio encoder: this model has no high-level (WavLM) branch");
   check(hidden.rank() == 3 && hidden.dim(2) == w.high.in,
         "audio encoder: WavLM hidden states " + shape_str(hidden.shape()) + ", expected [B, T, " +
@@ -183,9 +203,25 @@ void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor
   expect_shape("audio encoder", "high-level out", out, {B, w.A2, T});
   Tensor rs = ctx.zeros({B, T, w.high.in});
   resample_forward(ctx, hidden, rate, fps, rs);
-  Tensor e = ctx.zeros({B, T, w.A2});
-  linear_forward(ctx, rs.reshaped({B * T, w.high.in}), w.high, e, Activation::elu);
+  Tensor e = ctx.zeros({B, T, w.A2}), rows = rs.reshaped({B * T, w.high.in});
+  if (saved) {
+    saved->rows = rows;
+    saved->pre = ctx.zeros({B * T, w.A2});
+    linear_forward(ctx, rows, w.high, saved->pre);
+    activation_forward(ctx, saved->pre, e, Activation::elu);
+  } else {
+    linear_forward(ctx, rows, w.high, e, Activation::elu);
+  }
   transpose(ctx, e, out);
+}
+
+void audio_high_backward(Context& ctx, AudioEncoderWeights& w, const AudioHighActivations& s,
+                         const Tensor& dout) {
+  const int64_t B = dout.dim(0), T = dout.dim(2);
+  Tensor de = ctx.zeros({B, T, w.A2}), dpre = ctx.zeros({B * T, w.A2});
+  transpose(ctx, dout, de);
+  activation_backward(ctx, s.pre, de.reshaped({B * T, w.A2}), dpre, Activation::elu);
+  linear_backward(ctx, dpre, s.rows, w.high, nullptr, &w.grad.high.w_t, &w.grad.high.b);
 }
 
 }  // namespace casg::model

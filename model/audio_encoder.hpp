@@ -14,6 +14,7 @@
 #include "kernels/context.hpp"
 #include "kernels/linear.hpp"
 #include "model/config.hpp"
+#include "model/params.hpp"
 #include "model/weights_init.hpp"
 
 namespace casg::model {
@@ -24,7 +25,13 @@ struct AudioEncoderWeights {
   bool has_high = false;
   int64_t F = 0, C = 0, A = 0, K = 0, A2 = 0;
   std::vector<float> row_mean, row_std;  // [F] each, host; empty: rows go in raw
+  struct Grads {
+    Tensor c1w, c1b, c2w, c2b, lw, lb;
+    LinearGrads high;
+  } grad;  // training's (train/trainable), accumulated by the backwards below
 };
+// The module's parameter list (model/params.hpp).
+void visit_audio_encoder_params(ParamVisitor& v, const ModelConfig& c, AudioEncoderWeights& w);
 AudioEncoderWeights pack_audio_encoder(Context& ctx, const HostParams& p, const ModelConfig& c);
 
 // Front-end rows [n, F] standardised in place, (x − mean) / std per feature, with the model's
@@ -47,8 +54,8 @@ std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int6
 // The whole front end for one clip: [T, F] with T = motion_frame_count.
 std::vector<float> audio_features(const std::vector<float>& samples, const ModelConfig& c);
 
-// What the low-level encoder's backward needs (train/gen_trainer): each conv's output before its
-// ELU (pre) and after (post; the third's is `out`).
+// What the low-level encoder's backward needs: each conv's output before its ELU (pre) and
+// after (post; the third's is `out`).
 struct AudioLowActivations {
   Tensor pre1, post1, pre2, post2, pre3;
 };
@@ -59,9 +66,24 @@ struct AudioLowActivations {
 // both tensors are kept; without (generation) the ELU is fused into the conv. The same values.
 void audio_low_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& feats, int64_t pad,
                        Tensor& out, AudioLowActivations* saved = nullptr);
-// hidden [B, Tw, Dw] at `rate` frames/s -> out [B, A2, T] at the motion rate.
+// dout [B, A, To] -> the encoder's weight gradients (w.grad, accumulated); the features take
+// none (they are data). The k31 conv's padding must be 0 (training's windows hold their context).
+void audio_low_backward(Context& ctx, AudioEncoderWeights& w, const Tensor& feats,
+                        const AudioLowActivations& s, const Tensor& dout);
+
+// What the high-level branch's backward needs: its input at the motion rate and the Linear's
+// output before the ELU.
+struct AudioHighActivations {
+  Tensor rows, pre;  // [B·T, Dw], [B·T, A2]
+};
+// hidden [B, Tw, Dw] at `rate` frames/s -> out [B, A2, T] at the motion rate. With `saved`
+// (training) the ELU runs apart from the Linear and both are kept; the same values.
 void audio_high_forward(Context& ctx, const AudioEncoderWeights& w, const Tensor& hidden,
-                        double rate, double fps, Tensor& out);
+                        double rate, double fps, Tensor& out,
+                        AudioHighActivations* saved = nullptr);
+// dout [B, A2, T] -> the branch's weight gradients (w.grad.high, accumulated).
+void audio_high_backward(Context& ctx, AudioEncoderWeights& w, const AudioHighActivations& s,
+                         const Tensor& dout);
 
 // The WavLM boundary (model/wavlm, another module): hidden states [Tw, Dw] of the configured
 // layer for 16 kHz samples, as a tensor on ctx's backend.

@@ -4,6 +4,7 @@
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 #include "model/quantize.hpp"
+#include "model/statistics.hpp"
 #include "motion/features.hpp"
 #include "motion/normalization.hpp"
 
@@ -18,12 +19,6 @@ motion::RootOptions root_options(const ModelConfig& c) {
   o.root_joint = c.root_joint;
   o.direction_joint = c.direction_joint;
   return o;
-}
-
-void set_param(HostParams& p, const std::string& name, const std::vector<float>& v) {
-  HostParam& h = p.at(name);
-  check(h.data.size() == v.size(), "model: statistics '" + name + "' have the wrong size");
-  h.data = v;
 }
 
 }  // namespace
@@ -53,10 +48,12 @@ CasgModel init_model(ModelConfig config, const motion::Motion& bvh, uint64_t see
     ao.add(pred);
     const motion::NormStats si = ai.finish(motion::StdMode::Grouped, 1e-5);
     const motion::NormStats so = ao.finish(motion::StdMode::PerDimension, 1e-5);
-    set_param(m.params, "norm.input.mean", si.mean);
-    set_param(m.params, "norm.input.std", si.std);
-    set_param(m.params, "norm.output.mean", so.mean);
-    set_param(m.params, "norm.output.std", so.std);
+    ModelStatistics st;
+    st.in_mean = si.mean;
+    st.in_std = si.std;
+    st.out_mean = so.mean;
+    st.out_std = so.std;
+    write_statistics(m.params, config, st);
   }
   return m;
 }
@@ -116,12 +113,7 @@ CasgModel load_model(const fs::path& dir) {
              weight_format_name(p.quantized->format) + " where others are " +
              weight_format_name(format) + " (one model holds one format)";
     });
-  for (const char* st : {"norm.input.std", "norm.output.std", "norm.audio.std"}) {
-    if (!m.params.count(st)) continue;  // norm.audio.* only where the config normalises audio
-    for (float v : m.params[st].data)
-      check(v > 0 && std::isfinite(v),
-            wpath.string() + ": tensor '" + st + "' holds a non-positive std");
-  }
+  check_statistics(m.params, m.config, wpath.string());
   return m;
 }
 
@@ -143,12 +135,9 @@ PackedModel pack_model(Context& ctx, const CasgModel& m) {
   p.gesture = pack_gesture_encoder(ctx, m.params, c);
   p.generator = pack_generator(ctx, m.params, c);
   p.sem = pack_sem(ctx, m.params, c);
-  for (const char* n :
-       {"norm.input.mean", "norm.input.std", "norm.output.mean", "norm.output.std"}) {
-    const auto& v = m.params.at(n).data;
-    p.stats.insert(p.stats.end(), v.begin(), v.end());
-  }
-  p.default_style = m.params.at("style.default").data;
+  const ModelStatistics st = read_statistics(m.params, c);
+  p.stats = st.feedback_constants();
+  p.default_style = st.default_style;
   return p;
 }
 

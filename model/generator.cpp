@@ -2,12 +2,32 @@
 
 #include <algorithm>
 
+#include "core/error.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/concat.hpp"
+#include "kernels/elementwise.hpp"
+#include "kernels/gru_backward.hpp"
 #include "kernels/linear.hpp"
-#include "model/params.hpp"
+#include "kernels/mean_time.hpp"
+#include "kernels/transpose.hpp"
+#include "motion/features.hpp"
 
 namespace casg::model {
+
+void visit_generator_params(ParamVisitor& v, const ModelConfig& c, GeneratorWeights& w) {
+  const int64_t H = c.hidden, in = c.input_dims(), Kp = c.input_padded();
+  GeneratorWeights::Grads& g = w.grad;
+  v.linear("generator.cell.linear", H, c.pose_dims() + c.style_dim, 0, w.cell_in, g.cell_in);
+  w.cell_out.resize(size_t(c.layers)), g.cell_out.resize(size_t(c.layers));
+  for (int l = 0; l < c.layers; ++l)
+    v.linear("generator.cell.out" + std::to_string(l), H, H, 0, w.cell_out[size_t(l)],
+             g.cell_out[size_t(l)]);
+  v.linear("generator.input", H, in, Kp, w.input, g.input);
+  // The GRU's input [ELU(Linear(x)) | x] is stored unpadded ([3H, H + input_dims]); padding x
+  // to Kp means zero columns at the end.
+  v.gru("generator.gru", H + in, H, c.layers, H + Kp, w.gru, g.gru);
+  v.linear("generator.output", c.prediction_dims(), H, 0, w.output, g.output);
+}
 
 GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelConfig& c) {
   GeneratorWeights w;
@@ -17,15 +37,30 @@ GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelCo
   w.Dp = c.pose_dims();
   w.Dpred = c.prediction_dims();
   w.S = c.style_dim;
-  w.cell_in = pack_linear_param(ctx, p, "generator.cell.linear");
-  for (int l = 0; l < c.layers; ++l)
-    w.cell_out.push_back(pack_linear_param(ctx, p, "generator.cell.out" + std::to_string(l)));
-  w.input = pack_linear_param(ctx, p, "generator.input", w.Kp);
-  // The GRU's input [ELU(Linear(x)) | x] is stored unpadded ([3H, H + input_dims]); padding x
-  // to Kp means zero columns at the end.
-  w.gru = pack_gru_param(ctx, p, "generator.gru", w.H + c.input_dims(), w.H, c.layers, w.H + w.Kp);
-  w.output = pack_linear_param(ctx, p, "generator.output");
+  w.A = c.audio_embed_dims();
+  PackVisitor pack(ctx, p);
+  visit_generator_params(pack, c, w);
   return w;
+}
+
+void cell_state_backward(Context& ctx, GeneratorWeights& w, const CellStateActivations& s,
+                         const Tensor& dh, Tensor& dz) {
+  const int64_t B = s.cat.dim(0), H = w.H;
+  Tensor de = ctx.zeros({B, H}), del = ctx.zeros({B, H});
+  for (int64_t l = 0; l < w.L; ++l) {
+    Tensor dhl = ctx.zeros({1, B, H}), dpre = ctx.zeros({B, H});
+    LinearGrads& g = w.grad.cell_out[size_t(l)];
+    slice(ctx, dh, 0, l, 1, dhl);
+    activation_backward(ctx, s.layer_pre[size_t(l)], dhl.reshaped({B, H}), dpre, Activation::tanh);
+    linear_backward(ctx, dpre, s.e, w.cell_out[size_t(l)], &del, &g.w_t, &g.b);
+    add(ctx, de, del, de);  // e feeds every layer
+  }
+  Tensor dpre = ctx.zeros({B, H}), dcat = ctx.zeros({B, w.Dp + w.S});
+  activation_backward(ctx, s.pre, de, dpre, Activation::elu);
+  linear_backward(ctx, dpre, s.cat, w.cell_in, &dcat, &w.grad.cell_in.w_t, &w.grad.cell_in.b);
+  Tensor dseed = ctx.zeros({B, w.Dp}), dzc = ctx.zeros({B, w.S});
+  concat_backward(ctx, dcat, 1, {&dseed, &dzc});
+  add(ctx, dz, dzc, dz);
 }
 
 void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed,
@@ -58,7 +93,7 @@ void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& s
 ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem,
                    const ModelConfig& c, const std::vector<float>& stats,
                    const std::vector<float>& lengths, const Tensor& z, const Tensor& seed,
-                   int64_t capacity, bool use_sem, float sem_weight) {
+                   int64_t capacity, bool use_sem, float sem_weight, CellStateActivations* cell) {
   ArSession s;
   const int64_t B = z.dim(0);
   ArDims& d = s.dims;
@@ -94,7 +129,7 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
     s.decoded = ctx.zeros({c.sem_window, B, d.Dp});
     s.sem = sem_scratch(ctx, *sem, B);
   }
-  cell_state_forward(ctx, g, seed, z, s.h);
+  cell_state_forward(ctx, g, seed, z, s.h, cell);
   s.seed = seed;  // pose -1: frame 0's input is assembled from it by the first ar_run
   return s;
 }
@@ -118,17 +153,38 @@ void ar_reserve(Context& ctx, ArSession& s, int64_t capacity) {
   s.buf.poses = ctx.from({T, s.dims.B, s.dims.Dp}, poses);
 }
 
+namespace {
+
+Tensor copy_of(Context& ctx, const Tensor& x) {
+  Tensor y = ctx.zeros(x.shape());
+  slice(ctx, x, 0, 0, x.dim(0), y);
+  return y;
+}
+
+}  // namespace
+
 void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in,
-                     Tensor& h, Tensor& products, Tensor& pred) {
-  const int64_t B = x_in.dim(0);
+                     Tensor& h, Tensor& products, Tensor& pred, FrameActivations* saved) {
+  const int64_t B = x_in.dim(0), H = g.H;
+  if (saved) {
+    saved->x_in = copy_of(ctx, x_in);
+    saved->h_prev = copy_of(ctx, h);
+    saved->gru = gru_activations(ctx, g.gru, 1, B);
+  }
   linear_into(ctx, x_in, g.input, gru_in,
-              {.rows = B, .y_stride = g.H + g.Kp, .act = Activation::elu});
-  gru_step(ctx, g.gru, gru_in, h, products);
-  linear_into(ctx, h, g.output, pred, {.rows = B, .x_offset = (g.L - 1) * B * g.H});
+              {.rows = B, .y_stride = H + g.Kp, .act = Activation::elu});
+  gru_step(ctx, g.gru, gru_in, h, products, saved ? &saved->gru : nullptr);
+  linear_into(ctx, h, g.output, pred, {.rows = B, .x_offset = (g.L - 1) * B * H});
+  if (saved) {
+    saved->gru_in = copy_of(ctx, gru_in).reshaped({1, B, H + g.Kp});
+    saved->out = ctx.zeros({1, B, H});
+    slice(ctx, h, 0, g.L - 1, 1, saved->out);
+    saved->pred = copy_of(ctx, pred);
+  }
 }
 
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
-            const Tensor& audio) {
+            const Tensor& audio, std::vector<FrameActivations>* saved) {
   ArDims& d = s.dims;
   check(audio.rank() == 3 && audio.dim(0) == d.B && audio.dim(1) == d.A,
         "generator: audio embeddings " + shape_str(audio.shape()) + ", expected [" +
@@ -142,7 +198,8 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   // This chunk's first input: pose t0 - 1 (or the seed, already in x_in) with audio t0.
   ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
   for (int64_t t = t0; t < t0 + n; ++t) {
-    generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.pred);
+    FrameActivations* frame = saved ? &saved->emplace_back() : nullptr;
+    generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.pred, frame);
     ar_step(ctx, d, s.buf, s.pred, t);
     if (s.use_sem && t + 1 >= s.sem_window && (t + 1 - s.sem_window) % s.sem_hop == 0) {
       const int64_t w0 = t + 1 - s.sem_window;
@@ -152,6 +209,143 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
     }
   }
   s.done = t0 + n;
+}
+
+FeedbackMap feedback_map(Context& ctx, const ModelConfig& c, const std::vector<float>& stats) {
+  const int64_t Dp = c.pose_dims(), Dq = c.prediction_dims();
+  check(int64_t(stats.size()) == 2 * Dp + 2 * Dq, "generator: statistics of another model");
+  FeedbackMap m;
+  m.offset = motion::FeatureLayout::prediction(c.joints).root_velocity;
+  std::vector<float> scale(static_cast<size_t>(Dp));
+  const float* in_std = stats.data() + Dp;
+  const float* out_std = stats.data() + 2 * Dp + Dq;
+  for (int64_t i = 0; i < Dp; ++i) scale[size_t(i)] = out_std[m.offset + i] / in_std[i];
+  m.scale = ctx.from({Dp}, scale);
+  return m;
+}
+
+namespace {
+
+// The input's columns after the pose, [audio | z | 0 pad], time-major: audio [B, A, T], z [B, S]
+// -> [T, B, Kp − Dp] (training's teacher-forced window).
+Tensor time_major_inputs(Context& ctx, const GeneratorWeights& w, const Tensor& audio,
+                         const Tensor& z) {
+  const int64_t B = audio.dim(0), T = audio.dim(2), A = w.A, pad = w.Kp - w.Dp - A - w.S;
+  Tensor a_bta = ctx.zeros({B, T, A}), a_tba = ctx.zeros({T, B, A}), zrep = ctx.zeros({T, B, w.S}),
+         out = ctx.zeros({T, B, w.Kp - w.Dp});
+  transpose(ctx, audio, a_bta);
+  transpose_blocks(ctx, a_bta, B, T, A, a_tba);
+  axpby(ctx, 0.0f, zrep, 1.0f, z, zrep);  // z on every frame
+  std::vector<Tensor> parts{a_tba, zrep};
+  if (pad > 0) parts.push_back(ctx.zeros({T, B, pad}));
+  concat(ctx, parts, 2, out);
+  return out;
+}
+
+// time_major_inputs' backward: dinputs [T, B, Kp − Dp] -> daudio [B, A, T] (overwritten) and
+// dz [B, S] (+=: z feeds every frame).
+void time_major_inputs_backward(Context& ctx, const GeneratorWeights& w, const Tensor& dinputs,
+                                Tensor& daudio, Tensor& dz) {
+  const int64_t T = dinputs.dim(0), B = dinputs.dim(1), A = w.A, S = w.S;
+  const int64_t pad = w.Kp - w.Dp - A - S;
+  Tensor da_tba = ctx.zeros({T, B, A}), dzrep = ctx.zeros({T, B, S}), dpad, dz_sum;
+  std::vector<Tensor*> parts{&da_tba, &dzrep};
+  if (pad > 0) {
+    dpad = ctx.zeros({T, B, pad});
+    parts.push_back(&dpad);
+  }
+  concat_backward(ctx, dinputs, 2, parts);
+  dz_sum = ctx.zeros({1, B * S});
+  mean_time_forward(ctx, dzrep.reshaped({1, T, B * S}), dz_sum);
+  scale(ctx, dz_sum, float(T), 0.0f, dz_sum);
+  add(ctx, dz, dz_sum.reshaped({B, S}), dz);
+  Tensor da_bta = ctx.zeros({B, T, A});
+  transpose_blocks(ctx, da_tba, T, B, A, da_bta);
+  transpose(ctx, da_bta, daudio);
+}
+
+}  // namespace
+
+void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
+                      const std::vector<FrameActivations>& frames, const Tensor& dpred,
+                      Tensor& daudio, Tensor& dz, Tensor& dh0) {
+  const int64_t T = int64_t(frames.size()), B = dpred.dim(1), H = w.H, L = w.L, Dp = w.Dp,
+                Kp = w.Kp, Dq = w.Dpred;
+  expect_shape("rollout backward", "dpred", dpred, {T, B, Dq});
+  GeneratorWeights::Grads& g = w.grad;
+  Tensor dinputs = ctx.zeros({T, B, Kp - Dp});
+  Tensor dh, dpose;  // from frame t + 1: its state's and its input pose's gradients
+  for (int64_t t = T - 1; t >= 0; --t) {
+    const FrameActivations& f = frames[size_t(t)];
+    Tensor dp = ctx.zeros({1, B, Dq});
+    slice(ctx, dpred, 0, t, 1, dp);
+    dp = dp.reshaped({B, Dq});
+    if (!dpose.empty()) {  // the feedback: frame t + 1's input pose came from this prediction
+      mul(ctx, dpose, fb.scale, dpose);
+      slice_backward(ctx, dpose, 1, fb.offset, dp);
+    }
+    Tensor dout = ctx.zeros({B, H}), dg = ctx.zeros({1, B, H + Kp}), dh_prev = ctx.zeros({L, B, H});
+    linear_backward(ctx, dp, f.out.reshaped({B, H}), w.output, &dout, &g.output.w_t, &g.output.b);
+    gru_backward(ctx, w.gru, f.gru_in, f.h_prev, f.gru, f.out, dout.reshaped({1, B, H}),
+                 dh.empty() ? nullptr : &dh, &dg, &dh_prev, g.gru);
+    dh = dh_prev;
+    Tensor dei = ctx.zeros({B, H}), dxg = ctx.zeros({B, Kp}), eip = ctx.zeros({B, H}),
+           deip = ctx.zeros({B, H}), dx = ctx.zeros({B, Kp});
+    concat_backward(ctx, dg.reshaped({B, H + Kp}), 1, {&dei, &dxg});
+    // The forward fused the input Linear with its ELU: the pre-activation is recomputed.
+    linear_forward(ctx, f.x_in, w.input, eip);
+    activation_backward(ctx, eip, dei, deip, Activation::elu);
+    linear_backward(ctx, deip, f.x_in, w.input, &dx, &g.input.w_t, &g.input.b);
+    add(ctx, dx, dxg, dx);
+    Tensor drest = ctx.zeros({B, Kp - Dp});
+    dpose = ctx.zeros({B, Dp});  // at t = 0 the recorded seed's: unused
+    concat_backward(ctx, dx, 1, {&dpose, &drest});
+    slice_backward(ctx, drest.reshaped({1, B, Kp - Dp}), 0, t, dinputs);
+  }
+  axpby(ctx, 0.0f, dh0, 1.0f, dh, dh0);
+  time_major_inputs_backward(ctx, w, dinputs, daudio, dz);
+}
+
+void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tensor& poses,
+                            const Tensor& audio, const Tensor& z, const Tensor& h0, Tensor& pred,
+                            TeacherForcedActivations& s) {
+  const int64_t T = poses.dim(0), B = poses.dim(1), H = w.H, Kp = w.Kp, Dq = w.Dpred;
+  s.x = ctx.zeros({T, B, Kp});
+  concat(ctx, {poses, time_major_inputs(ctx, w, audio, z)}, 2, s.x);
+  s.eip = ctx.zeros({T * B, H});
+  Tensor ei = ctx.zeros({T, B, H});
+  linear_forward(ctx, s.x.reshaped({T * B, Kp}), w.input, s.eip);
+  activation_forward(ctx, s.eip, ei, Activation::elu);
+  s.g = ctx.zeros({T, B, H + Kp});
+  concat(ctx, {ei, s.x}, 2, s.g);
+  s.out = ctx.zeros({T, B, H});
+  s.gru = gru_activations(ctx, w.gru, T, B);
+  gru_forward(ctx, w.gru, s.g, h0, s.out, nullptr, &s.gru);
+  Tensor pflat = pred.reshaped({T * B, Dq});
+  linear_forward(ctx, s.out.reshaped({T * B, H}), w.output, pflat);
+}
+
+void teacher_forced_backward(Context& ctx, GeneratorWeights& w, const TeacherForcedActivations& s,
+                             const Tensor& h0, const Tensor& dpred, Tensor& daudio, Tensor& dz,
+                             Tensor& dh0) {
+  const int64_t T = s.x.dim(0), B = s.x.dim(1), H = w.H, Dp = w.Dp, Kp = w.Kp, Dq = w.Dpred;
+  GeneratorWeights::Grads& g = w.grad;
+  Tensor dout = ctx.zeros({T * B, H});
+  linear_backward(ctx, dpred.reshaped({T * B, Dq}), s.out.reshaped({T * B, H}), w.output, &dout,
+                  &g.output.w_t, &g.output.b);
+  Tensor dg = ctx.zeros({T, B, H + Kp});
+  gru_backward(ctx, w.gru, s.g, h0, s.gru, s.out, dout.reshaped({T, B, H}), nullptr, &dg, &dh0,
+               g.gru);
+  Tensor dei = ctx.zeros({T, B, H}), dxg = ctx.zeros({T, B, Kp});
+  concat_backward(ctx, dg, 2, {&dei, &dxg});
+  Tensor deip = ctx.zeros({T * B, H});
+  activation_backward(ctx, s.eip, dei.reshaped({T * B, H}), deip, Activation::elu);
+  Tensor dx = ctx.zeros({T * B, Kp});
+  linear_backward(ctx, deip, s.x.reshaped({T * B, Kp}), w.input, &dx, &g.input.w_t, &g.input.b);
+  add(ctx, dx, dxg.reshaped({T * B, Kp}), dx);
+  Tensor dpose = ctx.zeros({T, B, Dp}), dinputs = ctx.zeros({T, B, Kp - Dp});  // poses: data
+  concat_backward(ctx, dx.reshaped({T, B, Kp}), 2, {&dpose, &dinputs});
+  time_major_inputs_backward(ctx, w, dinputs, daudio, dz);
 }
 
 }  // namespace casg::model

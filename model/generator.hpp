@@ -20,6 +20,7 @@
 #include "kernels/gru.hpp"
 #include "kernels/linear.hpp"
 #include "model/config.hpp"
+#include "model/params.hpp"
 #include "model/sem.hpp"
 #include "model/weights_init.hpp"
 
@@ -29,12 +30,19 @@ struct GeneratorWeights {
   LinearWeights cell_in, input, output;
   std::vector<LinearWeights> cell_out;
   GruWeights gru;
-  int64_t H = 0, L = 0, Kp = 0, Dp = 0, Dpred = 0, S = 0;
+  int64_t H = 0, L = 0, Kp = 0, Dp = 0, Dpred = 0, S = 0, A = 0;  // A: the audio embedding's
+  struct Grads {
+    LinearGrads cell_in, input, output;
+    std::vector<LinearGrads> cell_out;
+    GruGrads gru;
+  } grad;  // training's (train/trainable), accumulated by the backwards below
 };
+// The module's parameter list (model/params.hpp).
+void visit_generator_params(ParamVisitor& v, const ModelConfig& c, GeneratorWeights& w);
 GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelConfig& c);
 
-// What the cell-state encoder's backward needs (train/gen_trainer): its input [seed | z], the
-// first Linear's output before the ELU and after, and each layer's Linear output before the tanh.
+// What the cell-state encoder's backward needs: its input [seed | z], the first Linear's output
+// before the ELU and after, and each layer's Linear output before the tanh.
 struct CellStateActivations {
   Tensor cat, pre, e;
   std::vector<Tensor> layer_pre;
@@ -44,6 +52,10 @@ struct CellStateActivations {
 // generation passes none.
 void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& seed,
                         const Tensor& z, Tensor& h, CellStateActivations* saved = nullptr);
+// dh [L, B, H] -> the encoder's weight gradients; dz [B, S] += z's (the seed takes none: it is
+// the recorded pose).
+void cell_state_backward(Context& ctx, GeneratorWeights& w, const CellStateActivations& s,
+                         const Tensor& dh, Tensor& dz);
 
 // The state of one generation: what carries from frame to frame (and chunk to chunk).
 struct ArSession {
@@ -61,21 +73,72 @@ struct ArSession {
 // consts: in_mean | in_std | out_mean | out_std (host) with the per-item lengths appended.
 // sem_weight < 0: the config's sem.weight.
 // capacity: frames the motion buffers hold (streaming grows them with ar_reserve).
+// cell: the cell-state encoder's activations, for training's backward (generation: null).
 ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem,
                    const ModelConfig& c, const std::vector<float>& stats,
                    const std::vector<float>& lengths, const Tensor& z, const Tensor& seed,
-                   int64_t capacity, bool use_sem, float sem_weight = -1.0f);
+                   int64_t capacity, bool use_sem, float sem_weight = -1.0f,
+                   CellStateActivations* cell = nullptr);
 // The frames of s.done that no SEM window still to come will change (all of them without SEM).
 int64_t sem_final_frames(const ArSession& s);
 void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the frames so far
+
+// What the backward of one generated frame needs, copied out of the session's buffers (which
+// the next frame overwrites): the assembled input, the GRU's input and its state before the
+// frame, the top layer's output, the GRU's gates and inner layers' outputs, and the prediction.
+struct FrameActivations {
+  Tensor x_in;    // [B, Kp]
+  Tensor gru_in;  // [1, B, H + Kp]
+  Tensor h_prev;  // [L, B, H]
+  Tensor out;     // [1, B, H]
+  Tensor pred;    // [B, Dpred]
+  GruActivations gru;
+};
+
 // One frame of the network, ar_run's step before the feedback: x_in [B, Kp] (the assembled input)
 // and h [L, B, H] -> h advanced and pred [B, Dpred]. gru_in [B, H + Kp] must hold x_in in its
 // last Kp columns (ar_assemble and ar_step write both); its first H are written here. products
-// (gru_step_products) is scratch.
+// (gru_step_products) is scratch. With `saved` the same dispatches run, and what the frame's
+// backward needs is copied out.
 void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in,
-                     Tensor& h, Tensor& products, Tensor& pred);
+                     Tensor& h, Tensor& products, Tensor& pred, FrameActivations* saved = nullptr);
 // Generates frames [s.done, s.done + n) from audio [B, A, n] (those frames' embeddings).
+// Training's free-running rollout is this loop (without the SEM) with `saved`: an entry a frame.
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
-            const Tensor& audio);
+            const Tensor& audio, std::vector<FrameActivations>* saved = nullptr);
+
+// The fed-back pose's part of the prediction, pose_t = pred_t[offset, offset + Dp) · scale +
+// shift (ar_step's renormalisation, scale = out_std / in_std per column): what the rollout's
+// backward carries from frame t + 1 to frame t.
+struct FeedbackMap {
+  Tensor scale;  // [Dp]
+  int64_t offset = 0;
+};
+FeedbackMap feedback_map(Context& ctx, const ModelConfig& c, const std::vector<float>& stats);
+
+// BPTT through the frames ar_run saved, t = T − 1 … 0: dpred [T, B, Dpred] (the losses') plus,
+// through the feedback, frame t + 1's input pose's gradient; the GRU state's gradient carries
+// from frame to frame. -> weight gradients (w.grad), daudio [B, A, T] (overwritten), dz [B, S]
+// (+=) and dh0 [L, B, H] (the initial state's, overwritten).
+void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
+                      const std::vector<FrameActivations>& frames, const Tensor& dpred,
+                      Tensor& daudio, Tensor& dz, Tensor& dh0);
+
+// Teacher forcing (training only): frame t's input pose is the recorded pose t − 1 and the GRU
+// runs in sequence mode over the window. What its backward needs:
+struct TeacherForcedActivations {
+  Tensor x, eip, g, out;  // [T, B, Kp], [T·B, H], [T, B, H + Kp], [T, B, H]
+  GruActivations gru;
+};
+// poses [T, B, Dp] (recorded, normalised: pose t − 1 at row t), audio [B, A, T], z [B, S],
+// h0 [L, B, H] -> pred [T, B, Dpred].
+void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tensor& poses,
+                            const Tensor& audio, const Tensor& z, const Tensor& h0, Tensor& pred,
+                            TeacherForcedActivations& s);
+// dpred [T, B, Dpred] -> weight gradients, daudio [B, A, T] (overwritten), dz (+=), dh0
+// (overwritten).
+void teacher_forced_backward(Context& ctx, GeneratorWeights& w, const TeacherForcedActivations& s,
+                             const Tensor& h0, const Tensor& dpred, Tensor& daudio, Tensor& dz,
+                             Tensor& dh0);
 
 }  // namespace casg::model

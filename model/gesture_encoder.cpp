@@ -2,16 +2,35 @@
 
 #include <cmath>
 
+#include "core/error.hpp"
 #include "kernels/activation.hpp"
+#include "kernels/attention_backward.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/layernorm.hpp"
+#include "kernels/linear.hpp"
 #include "kernels/mean_time.hpp"
-#include "kernels/model_ops.hpp"
 #include "kernels/transpose.hpp"
-#include "model/params.hpp"
 
 namespace casg::model {
+
+void visit_gesture_encoder_params(ParamVisitor& v, const ModelConfig& c, GestureEncoderWeights& w) {
+  const int64_t Dp = c.pose_dims(), Sh = c.style_hidden, S = c.style_dim, K = c.style_kernel;
+  GestureEncoderWeights::Grads& g = w.grad;
+  visit_conv(v, "gesture.conv1", Sh, Dp, K, w.c1w, w.c1b, g.c1w, g.c1b);
+  visit_layer_norm(v, "gesture.norm1", Sh, w.n1g, w.n1b, g.n1g, g.n1b);
+  visit_conv(v, "gesture.conv2", S, Sh, K, w.c2w, w.c2b, g.c2w, g.c2b);
+  visit_layer_norm(v, "gesture.norm2", S, w.n2g, w.n2b, g.n2g, g.n2b);
+  const size_t blocks = size_t(c.style_blocks);
+  w.attn.resize(blocks), w.attn_g.resize(blocks), w.attn_b.resize(blocks);
+  g.attn.resize(blocks), g.attn_g.resize(blocks), g.attn_b.resize(blocks);
+  for (size_t i = 0; i < blocks; ++i) {
+    const std::string a = "gesture.attn" + std::to_string(i);
+    v.attention(a, S, w.attn[i], g.attn[i]);
+    visit_layer_norm(v, a + ".norm", S, w.attn_g[i], w.attn_b[i], g.attn_g[i], g.attn_b[i]);
+  }
+  v.linear("gesture.head", 2 * S, S, 0, w.head, g.head);
+}
 
 GestureEncoderWeights pack_gesture_encoder(Context& ctx, const HostParams& p,
                                            const ModelConfig& c) {
@@ -21,24 +40,8 @@ GestureEncoderWeights pack_gesture_encoder(Context& ctx, const HostParams& p,
   w.S = c.style_dim;
   w.K = c.style_kernel;
   w.heads = c.style_heads;
-  w.c1w = upload(ctx, p, "gesture.conv1.weight");
-  w.c1b = upload(ctx, p, "gesture.conv1.bias");
-  w.n1g = upload(ctx, p, "gesture.norm1.weight");
-  w.n1b = upload(ctx, p, "gesture.norm1.bias");
-  w.c2w = upload(ctx, p, "gesture.conv2.weight");
-  w.c2b = upload(ctx, p, "gesture.conv2.bias");
-  w.n2g = upload(ctx, p, "gesture.norm2.weight");
-  w.n2b = upload(ctx, p, "gesture.norm2.bias");
-  for (int i = 0; i < c.style_blocks; ++i) {
-    const std::string a = "gesture.attn" + std::to_string(i);
-    w.attn.push_back(pack_attention(ctx, param(p, a + ".in_proj_weight").data.data(),
-                                    param(p, a + ".in_proj_bias").data.data(),
-                                    param(p, a + ".out_proj.weight").data.data(),
-                                    param(p, a + ".out_proj.bias").data.data(), w.S));
-    w.attn_g.push_back(upload(ctx, p, a + ".norm.weight"));
-    w.attn_b.push_back(upload(ctx, p, a + ".norm.bias"));
-  }
-  w.head = pack_linear_param(ctx, p, "gesture.head");
+  PackVisitor pack(ctx, p);
+  visit_gesture_encoder_params(pack, c, w);
   return w;
 }
 
@@ -76,6 +79,20 @@ void conv_norm_forward(Context& ctx, const GestureEncoderWeights& w, const Tenso
   layernorm_forward(ctx, s.act_tc, gamma, beta, 1e-5f, s.out, &s.mean, &s.rstd);
 }
 
+// The block's backward: dy [B, T, Cout] -> dx [B, Cin, T] (when wanted) and its weight
+// gradients.
+void conv_norm_backward(Context& ctx, const GestureEncoderWeights& w, const Tensor& dy,
+                        const Tensor& x, const Tensor& cw, const Tensor& gamma,
+                        const GestureEncoderActivations::ConvNorm& s, Tensor* dx, Tensor& dcw,
+                        Tensor& dcb, Tensor& dgamma, Tensor& dbeta) {
+  Tensor dact_tc = ctx.zeros(s.act_tc.shape()), dact = ctx.zeros(s.act.shape()),
+         dconv = ctx.zeros(s.conv.shape());
+  layernorm_backward(ctx, dy, s.act_tc, gamma, s.mean, s.rstd, &dact_tc, &dgamma, &dbeta);
+  transpose(ctx, dact_tc, dact);
+  activation_backward(ctx, s.conv, dact, dconv, Activation::relu);
+  conv1d_backward(ctx, dconv, x, cw, dx, &dcw, &dcb, gesture_conv_args(w));
+}
+
 }  // namespace
 
 void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x,
@@ -108,6 +125,30 @@ void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const
   s.pooled = ctx.zeros({B, w.S});
   mean_time_forward(ctx, h, s.pooled);
   linear_forward(ctx, s.pooled, w.head, stats);
+}
+
+void gesture_encoder_backward(Context& ctx, GestureEncoderWeights& w, const Tensor& x,
+                              const GestureEncoderActivations& s, const Tensor& dstats) {
+  const int64_t B = x.dim(0), T = x.dim(2), S = w.S;
+  GestureEncoderWeights::Grads& g = w.grad;
+  Tensor dpooled = ctx.zeros({B, S});
+  linear_backward(ctx, dstats, s.pooled, w.head, &dpooled, &g.head.w_t, &g.head.b);
+  Tensor dh = ctx.zeros({B, T, S});
+  mean_time_backward(ctx, dpooled, dh);
+  for (size_t i = w.attn.size(); i-- > 0;) {
+    Tensor dres = ctx.zeros({B, T, S}), dhin = ctx.zeros({B, T, S});
+    layernorm_backward(ctx, dh, s.res[i], w.attn_g[i], s.mean[i], s.rstd[i], &dres, &g.attn_g[i],
+                       &g.attn_b[i]);
+    attention_block_backward(ctx, s.hin[i], w.attn[i], w.heads, Tensor(), false, dres, &dhin,
+                             g.attn[i]);
+    add(ctx, dres, dhin, dhin);  // the residual's path
+    dh = dhin;
+  }
+  // The positional encoding is a constant: dh is the second block's output gradient.
+  Tensor dn1c = ctx.zeros({B, w.Sh, T}), dn1 = ctx.zeros({B, T, w.Sh});
+  conv_norm_backward(ctx, w, dh, s.n1c, w.c2w, w.n2g, s.b2, &dn1c, g.c2w, g.c2b, g.n2g, g.n2b);
+  transpose(ctx, dn1c, dn1);
+  conv_norm_backward(ctx, w, dn1, x, w.c1w, w.n1g, s.b1, nullptr, g.c1w, g.c1b, g.n1g, g.n1b);
 }
 
 }  // namespace casg::model

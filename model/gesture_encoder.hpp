@@ -9,6 +9,7 @@
 #include "kernels/context.hpp"
 #include "kernels/conv1d.hpp"
 #include "model/config.hpp"
+#include "model/params.hpp"
 #include "model/weights_init.hpp"
 
 namespace casg::model {
@@ -19,7 +20,15 @@ struct GestureEncoderWeights {
   std::vector<Tensor> attn_g, attn_b;
   LinearWeights head;
   int64_t Dp = 0, Sh = 0, S = 0, K = 0, heads = 1;
+  struct Grads {
+    Tensor c1w, c1b, n1g, n1b, c2w, c2b, n2g, n2b;
+    std::vector<AttentionGrads> attn;
+    std::vector<Tensor> attn_g, attn_b;
+    LinearGrads head;
+  } grad;  // training's (train/trainable), accumulated by gesture_encoder_backward
 };
+// The module's parameter list (model/params.hpp).
+void visit_gesture_encoder_params(ParamVisitor& v, const ModelConfig& c, GestureEncoderWeights& w);
 GestureEncoderWeights pack_gesture_encoder(Context& ctx, const HostParams& p, const ModelConfig& c);
 
 // PE[t, 2i] = sin(t / 10000^(2i/D)), PE[t, 2i + 1] = cos(...): [T, D].
@@ -28,7 +37,7 @@ std::vector<float> positional_encoding(int64_t T, int64_t D);
 // The convs' arguments: same length, replicate padding (k - 1) / 2 each side.
 Conv1dArgs gesture_conv_args(const GestureEncoderWeights& w);
 
-// What the gesture encoder's backward needs (train/gen_trainer). Per conv block (conv -> ReLU ->
+// What the gesture encoder's backward needs. Per conv block (conv -> ReLU ->
 // LayerNorm over channels): the conv's output, the ReLU's and its time-major copy, the norm's
 // output and statistics; the first block's output channel-first (the second's input); per
 // attention block its input, attention output, residual sum and norm statistics; the last
@@ -47,5 +56,9 @@ struct GestureEncoderActivations {
 // in `saved`, generation passes none.
 void gesture_encoder_forward(Context& ctx, const GestureEncoderWeights& w, const Tensor& x,
                              Tensor& stats, GestureEncoderActivations* saved = nullptr);
+// dstats [B, 2S] -> the encoder's weight gradients (w.grad, accumulated); the input clip takes
+// none (it is data).
+void gesture_encoder_backward(Context& ctx, GestureEncoderWeights& w, const Tensor& x,
+                              const GestureEncoderActivations& s, const Tensor& dstats);
 
 }  // namespace casg::model

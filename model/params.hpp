@@ -1,72 +1,84 @@
 #pragma once
-// Shared by the module files: host parameters by name -> packed Context tensors.
+// One list of parameters per module (CONTRIBUTING.md "Adding a module"). Each module's
+// visit_<module>_params walks its packed weights, and the gradients beside them, in a fixed
+// order and names every tensor once (PyTorch state-dict style; docs/MODEL.md lists them). A
+// visitor does the rest with that one list:
+//   parameter_specs / init_parameters (model/weights_init): names, shapes, seeded initialisation;
+//   PackVisitor (below): host parameters -> the packed tensors on a backend;
+//   train::Trainable's registration: each trained tensor with its gradient, which checkpoints
+//   save and restore by the same names.
+// Adding a layer to a module therefore touches that module's files only.
 #include <string>
+#include <vector>
 
-#include "core/error.hpp"
+#include "kernels/attention.hpp"
+#include "kernels/attention_backward.hpp"
 #include "kernels/context.hpp"
 #include "kernels/gru.hpp"
+#include "kernels/gru_backward.hpp"
 #include "kernels/linear.hpp"
+#include "kernels/vq.hpp"
 #include "model/weights_init.hpp"
 
 namespace casg::model {
 
-inline const HostParam& param(const HostParams& p, const std::string& name) {
-  auto it = p.find(name);
-  check(it != p.end(), "model: missing tensor '" + name + "'");
-  return it->second;
-}
+using Init = ParamSpec::Init;
 
-inline Tensor upload(Context& ctx, const HostParams& p, const std::string& name) {
-  const HostParam& h = param(p, name);
-  return ctx.from(Shape(h.shape.begin(), h.shape.end()), h.data);
-}
+class ParamVisitor {
+ public:
+  virtual ~ParamVisitor() = default;
+  // A tensor trained as stored (conv weights [out, in, k], LayerNorm weights and biases):
+  // values uniform in ±bound, or ones or zeros.
+  virtual void tensor(const std::string& name, const std::vector<int64_t>& shape, Init init,
+                      double bound, Tensor& t, Tensor& grad) = 0;
+  // nn.Linear "<name>.weight" [out, in] + "<name>.bias" [out], uniform in ±1/sqrt(in); packed
+  // with in_padded > in zero input columns (0: none).
+  virtual void linear(const std::string& name, int64_t out, int64_t in, int64_t in_padded,
+                      LinearWeights& w, LinearGrads& grad) = 0;
+  // nn.GRU "<name>.weight_ih_l{k}" ..., uniform in ±1/sqrt(hidden); layer 0 packed with
+  // in_padded > in zero input columns (0: none).
+  virtual void gru(const std::string& name, int64_t in, int64_t hidden, int layers,
+                   int64_t in_padded, GruWeights& w, GruGrads& grad) = 0;
+  // nn.MultiheadAttention "<name>.in_proj_weight" [3E, E] (uniform in ±1/sqrt(E)),
+  // "<name>.in_proj_bias" (zeros) and the "<name>.out_proj" Linear.
+  virtual void attention(const std::string& name, int64_t embed, AttentionWeights& w,
+                         AttentionGrads& grad) = 0;
+  // A VQ codebook [codes, dim], uniform in ±1/codes; its search layouts follow its codes.
+  virtual void codebook(const std::string& name, int64_t codes, int64_t dim, VqCodebook& cb,
+                        Tensor& grad) = 0;
+  // Host values no gradient trains (normalisation statistics, the default style): ones or zeros
+  // until set from data.
+  virtual void statistic(const std::string& name, int64_t size, Init init,
+                         std::vector<float>& v) = 0;
+};
 
-// PyTorch Linear "<name>.weight" [out, in] + "<name>.bias"; in_padded > in appends zero columns.
-inline LinearWeights pack_linear_param(Context& ctx, const HostParams& p, const std::string& name,
-                                       int64_t in_padded = 0) {
-  const HostParam& w = param(p, name + ".weight");
-  const HostParam& b = param(p, name + ".bias");
-  const int64_t out = w.shape[0], in = w.shape[1];
-  if (w.quantized)
-    return pack_linear_quantized(
-        ctx, in_padded > in ? pad_columns(*w.quantized, in_padded) : *w.quantized, b.data.data());
-  if (in_padded <= in) return pack_linear(ctx, w.data.data(), b.data.data(), out, in);
-  std::vector<float> padded(static_cast<size_t>(out * in_padded), 0.0f);
-  for (int64_t o = 0; o < out; ++o)
-    std::copy(w.data.begin() + o * in, w.data.begin() + (o + 1) * in,
-              padded.begin() + o * in_padded);
-  return pack_linear(ctx, padded.data(), b.data.data(), out, in_padded);
-}
+// Conv1d "<name>.weight" [out, in, k] + "<name>.bias" [out], uniform in ±1/sqrt(in·k).
+void visit_conv(ParamVisitor& v, const std::string& name, int64_t out, int64_t in, int64_t k,
+                Tensor& w, Tensor& b, Tensor& gw, Tensor& gb);
+// LayerNorm "<name>.weight" [d] (ones) + "<name>.bias" [d] (zeros).
+void visit_layer_norm(ParamVisitor& v, const std::string& name, int64_t d, Tensor& g, Tensor& b,
+                      Tensor& gg, Tensor& gb);
 
-// PyTorch nn.GRU "<name>.weight_ih_l{k}" ...; in_padded > in appends zero input columns.
-inline GruWeights pack_gru_param(Context& ctx, const HostParams& p, const std::string& name,
-                                 int64_t in, int64_t hidden, int layers, int64_t in_padded = 0) {
-  std::vector<GruLayerParams> lp;
-  std::vector<std::vector<float>> keep;
-  std::vector<QuantizedMatrix> keep_quantized;
-  keep_quantized.reserve(static_cast<size_t>(layers));  // pointers into it stay valid
-  for (int l = 0; l < layers; ++l) {
-    const std::string k = std::to_string(l);
-    const HostParam& ih = param(p, name + ".weight_ih_l" + k);
-    const HostParam& hh = param(p, name + ".weight_hh_l" + k);
-    const float* wih = ih.data.data();
-    const bool padded = l == 0 && in_padded > in;
-    if (padded) {
-      std::vector<float> wide(static_cast<size_t>(3 * hidden * in_padded), 0.0f);
-      for (int64_t o = 0; o < 3 * hidden; ++o)
-        std::copy(wih + o * in, wih + (o + 1) * in, wide.begin() + o * in_padded);
-      keep.push_back(std::move(wide));
-      wih = keep.back().data();
-    }
-    const QuantizedMatrix* q_ih = ih.quantized.get();
-    if (q_ih && padded) {
-      keep_quantized.push_back(pad_columns(*q_ih, in_padded));
-      q_ih = &keep_quantized.back();
-    }
-    lp.push_back({wih, hh.data.data(), param(p, name + ".bias_ih_l" + k).data.data(),
-                  param(p, name + ".bias_hh_l" + k).data.data(), q_ih, hh.quantized.get()});
-  }
-  return pack_gru(ctx, in_padded > in ? in_padded : in, hidden, lp);
-}
+// Host parameters by name -> packed tensors on ctx's backend (a missing tensor is an error
+// naming it). Gradients are left alone.
+class PackVisitor : public ParamVisitor {
+ public:
+  PackVisitor(Context& ctx, const HostParams& p) : ctx_(ctx), p_(p) {}
+  void tensor(const std::string& name, const std::vector<int64_t>& shape, Init init, double bound,
+              Tensor& t, Tensor& grad) override;
+  void linear(const std::string& name, int64_t out, int64_t in, int64_t in_padded, LinearWeights& w,
+              LinearGrads& grad) override;
+  void gru(const std::string& name, int64_t in, int64_t hidden, int layers, int64_t in_padded,
+           GruWeights& w, GruGrads& grad) override;
+  void attention(const std::string& name, int64_t embed, AttentionWeights& w,
+                 AttentionGrads& grad) override;
+  void codebook(const std::string& name, int64_t codes, int64_t dim, VqCodebook& cb,
+                Tensor& grad) override;
+  void statistic(const std::string& name, int64_t size, Init init, std::vector<float>& v) override;
+
+ private:
+  Context& ctx_;
+  const HostParams& p_;
+};
 
 }  // namespace casg::model

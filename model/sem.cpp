@@ -2,14 +2,28 @@
 
 #include <algorithm>
 
+#include "core/error.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/concat.hpp"
+#include "kernels/elementwise.hpp"
 #include "kernels/gemm.hpp"
+#include "kernels/gru_backward.hpp"
 #include "kernels/mean_time.hpp"
 #include "kernels/transpose.hpp"
-#include "model/params.hpp"
 
 namespace casg::model {
+
+void visit_sem_params(ParamVisitor& v, const ModelConfig& c, SemWeights& w) {
+  const int64_t Dp = c.pose_dims(), H = c.sem_hidden, D = c.sem_latent;
+  SemWeights::Grads& g = w.grad;
+  v.gru("sem.encoder.gru", Dp, H, c.sem_layers, 0, w.enc, g.enc);
+  v.linear("sem.encoder.latent", D, H, 0, w.latent, g.latent);
+  v.codebook("sem.codebook", c.sem_codes, D, w.codebook, g.codes);
+  v.gru("sem.decoder.gru", D, H, c.sem_layers, 0, w.dec, g.dec);
+  if (!c.sem_single_code)
+    v.linear("sem.decoder.initial", c.sem_layers * H, D, 0, w.initial, g.initial);
+  v.linear("sem.decoder.output", Dp, H, 0, w.out, g.out);
+}
 
 SemWeights pack_sem(Context& ctx, const HostParams& p, const ModelConfig& c) {
   SemWeights w;
@@ -18,14 +32,9 @@ SemWeights pack_sem(Context& ctx, const HostParams& p, const ModelConfig& c) {
   w.L = c.sem_layers;
   w.D = c.sem_latent;
   w.r = c.sem_stride;
-  w.enc = pack_gru_param(ctx, p, "sem.encoder.gru", w.Dp, w.H, c.sem_layers);
-  w.dec = pack_gru_param(ctx, p, "sem.decoder.gru", w.D, w.H, c.sem_layers);
-  w.latent = pack_linear_param(ctx, p, "sem.encoder.latent");
   w.single_code = c.sem_single_code;
-  if (!w.single_code) w.initial = pack_linear_param(ctx, p, "sem.decoder.initial");
-  w.out = pack_linear_param(ctx, p, "sem.decoder.output");
-  const HostParam& cb = param(p, "sem.codebook");
-  w.codebook = pack_codebook(ctx, cb.data.data(), cb.shape[0], cb.shape[1]);
+  PackVisitor pack(ctx, p);
+  visit_sem_params(pack, c, w);
   w.W = c.sem_window;
   w.upsample =
       ctx.from({w.W, w.W / w.r}, sem_upsample_matrix(w.W, w.r, c.sem_upsample == "linear"));
@@ -119,6 +128,43 @@ void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScr
   gru_forward(ctx, w.dec, s.repeated, s.h0, s.dec_out, nullptr, dec_acts);
   Tensor flat = decoded.reshaped({W * B, w.Dp});
   linear_forward(ctx, s.dec_out.reshaped({W * B, w.H}), w.out, flat);
+}
+
+void sem_decoder_backward(Context& ctx, SemWeights& w, const SemScratch& s, const Tensor& ddecoded,
+                          Tensor& dq, Tensor& dmean) {
+  check(s.training, "sem backward: the forward kept no activations (sem_scratch training)");
+  check(!w.single_code, "sem backward: a single-code SEM is not trained");
+  const int64_t W = s.W, B = s.B, H = w.H, L = w.L, D = w.D, Dp = w.Dp;
+  SemWeights::Grads& g = w.grad;
+  Tensor ddec = ctx.zeros({W * B, H});
+  linear_backward(ctx, ddecoded.reshaped({W * B, Dp}), s.dec_out.reshaped({W * B, H}), w.out, &ddec,
+                  &g.out.w_t, &g.out.b);
+  Tensor drep = ctx.zeros({W, B, D}), dh0 = ctx.zeros({L, B, H});
+  gru_backward(ctx, w.dec, s.repeated, s.h0, s.dec_acts, s.dec_out, ddec.reshaped({W, B, H}),
+               nullptr, &drep, &dh0, g.dec);
+  sem_upsample_codes_backward(ctx, w, drep, dq);
+  Tensor drows = ctx.zeros({B, L * H}), dpre = ctx.zeros({B, L * H});
+  transpose_blocks(ctx, dh0, L, B, H, drows);  // [L, B, H] -> [B, L, H]
+  activation_backward(ctx, s.initial_pre, drows, dpre, Activation::tanh);
+  linear_backward(ctx, dpre, s.code_mean, w.initial, &dmean, &g.initial.w_t, &g.initial.b);
+}
+
+void sem_encoder_backward(Context& ctx, SemWeights& w, const Tensor& window, const SemScratch& s,
+                          const Tensor& dq, const Tensor& dmean, const VqTrainConfig& cfg,
+                          VqTrainState& state, Tensor& vq_losses) {
+  const int64_t W = s.W, B = s.B, S = s.S, H = w.H, D = w.D, r = w.r;
+  SemWeights::Grads& g = w.grad;
+  // The codes' mean reads each code: its gradient spreads over them.
+  Tensor spread = ctx.zeros({1, S, B * D}), dcodes = ctx.zeros({S * B, D});
+  mean_time_backward(ctx, dmean.reshaped({1, B * D}), spread);
+  add(ctx, dq, spread.reshaped({S * B, D}), dcodes);
+  Tensor dlat = ctx.zeros({S * B, D});
+  vq_backward(ctx, cfg, s.latent, w.codebook, s.indices, dcodes, dlat, &g.codes, &vq_losses, state);
+  Tensor dpooled = ctx.zeros({S * B, H}), denc = ctx.zeros({S, r, B * H});
+  linear_backward(ctx, dlat, s.pooled, w.latent, &dpooled, &g.latent.w_t, &g.latent.b);
+  mean_time_backward(ctx, dpooled.reshaped({S, B * H}), denc);
+  gru_backward(ctx, w.enc, window, Tensor(), s.enc_acts, s.enc_out, denc.reshaped({W, B, H}),
+               nullptr, nullptr, nullptr, g.enc);
 }
 
 }  // namespace casg::model

@@ -11,7 +11,9 @@
 #include "kernels/gru.hpp"
 #include "kernels/linear.hpp"
 #include "kernels/vq.hpp"
+#include "kernels/vq_train.hpp"
 #include "model/config.hpp"
+#include "model/params.hpp"
 #include "model/weights_init.hpp"
 
 namespace casg::model {
@@ -23,7 +25,14 @@ struct SemWeights {
   Tensor upsample;  // [W, S] (sem_upsample_matrix)
   int64_t Dp = 0, H = 0, L = 0, D = 0, W = 0, r = 0;
   bool single_code = false;
+  struct Grads {
+    GruGrads enc, dec;
+    LinearGrads latent, initial, out;
+    Tensor codes;
+  } grad;  // training's (train/trainable, train/sem_trainer)
 };
+// The module's parameter list (model/params.hpp).
+void visit_sem_params(ParamVisitor& v, const ModelConfig& c, SemWeights& w);
 SemWeights pack_sem(Context& ctx, const HostParams& p, const ModelConfig& c);
 
 // The buffers of one forward of B windows of sem.window frames, made once and reused by every
@@ -41,6 +50,19 @@ SemScratch sem_scratch(Context& ctx, const SemWeights& w, int64_t B, bool traini
 // b's s-th code), their embeddings in s.quantized, the mean of each item's codes in s.code_mean.
 void sem_forward(Context& ctx, const SemWeights& w, const Tensor& window, SemScratch& s,
                  Tensor& decoded);
+
+// sem_forward's backward (on a training scratch), in two halves so that a term on the codes'
+// mean (train/sem_trainer's text term) joins between them. The decoder's: ddecoded [W, B, Dp]
+// -> its weight gradients (w.grad), dq [S·B, D] (the quantised codes') and dmean [B, D] (the
+// codes' mean's, through h0), both overwritten.
+void sem_decoder_backward(Context& ctx, SemWeights& w, const SemScratch& s, const Tensor& ddecoded,
+                          Tensor& dq, Tensor& dmean);
+// The encoder's: dq plus each code's share of dmean, through the VQ (kernels/vq_train: the
+// straight-through gradient, the codebook and commitment terms, their values into vq_losses
+// [2]) to the encoder's weight gradients. window is sem_forward's input.
+void sem_encoder_backward(Context& ctx, SemWeights& w, const Tensor& window, const SemScratch& s,
+                          const Tensor& dq, const Tensor& dmean, const VqTrainConfig& cfg,
+                          VqTrainState& state, Tensor& vq_losses);
 
 // The codes to frames, a fixed linear map: frame t's decoder input is Σ_s U[t, s] q_s, U [W, S]
 // with rows summing to 1. hold: U[t, t / r] = 1. linear: code s sits at its segment's centre

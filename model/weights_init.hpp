@@ -1,6 +1,7 @@
 #pragma once
 // Every parameter of a CASG model by its tensor name (PyTorch state-dict style; docs/MODEL.md
-// lists them), its shape, and a seeded initialisation like PyTorch's defaults: Linear / Conv1d
+// lists them), its shape, and a seeded initialisation like PyTorch's defaults, as each module's
+// parameter list (model/params.hpp) declares them: Linear / Conv1d
 // weights and biases uniform in +-1/sqrt(fan_in), GRU parameters uniform in +-1/sqrt(hidden),
 // LayerNorm weight 1 / bias 0, the VQ codebook uniform in +-1/codes, normalisation statistics
 // mean 0 / std 1 and the default style 0 until set from data.
@@ -20,7 +21,8 @@ struct ParamSpec {
   std::string name;
   std::vector<int64_t> shape;
   Init init = Init::Uniform;
-  double bound = 0;  // Uniform: values in [-bound, bound]
+  double bound = 0;     // Uniform: values in [-bound, bound]
+  bool trained = true;  // false: a statistic, set from data (model/statistics.hpp)
 };
 
 struct HostParam {

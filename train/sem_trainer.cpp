@@ -1,6 +1,6 @@
 // Stage 1: the temporal SEM VQ-VAE (model/sem.hpp) on windows of sem_window poses (encoder
-// layout, normalised with the model's input statistics): model::sem_forward, then the explicit
-// per-module backward, output to input:
+// layout, normalised with the model's input statistics): model::sem_forward, then its backward
+// (model::sem_decoder_backward and sem_encoder_backward), output to input:
 //   output Linear <- dec GRU (and its h0: tanh Linear of the codes' mean) <- codes upsampled to
 //   frames <- VQ (straight-through) <- latent Linear <- mean over r frames <- enc GRU;
 //   L = MSE(rec) + codebook + beta commitment
@@ -13,15 +13,12 @@
 #include <sstream>
 
 #include "core/error.hpp"
-#include "kernels/activation.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/elementwise.hpp"
-#include "kernels/mean_time.hpp"
 #include "kernels/reduce.hpp"
-#include "kernels/transpose.hpp"
 #include "kernels/vq_train.hpp"
-#include "model/params.hpp"
 #include "model/sem.hpp"
+#include "model/statistics.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
 
@@ -31,9 +28,6 @@ namespace {
 
 class SemTrainer : public Trainer {
  public:
-  // A temporary of the step being recorded: on Vulkan it must outlive the recording until the
-  // context runs it (model::scratch), or the next allocation would be handed its memory.
-
   SemTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
     const model::ModelConfig& c = m.config;
@@ -58,17 +52,11 @@ class SemTrainer : public Trainer {
     train_windows_ = make_windows(cache, W_, stride, false);
     val_windows_ = spread_windows(make_windows(cache, W_, stride, true), o.val_windows);
     sampler_ = WindowSampler(train_windows_, o.seed);
-    mean_ = m.params.at("norm.input.mean").data;
-    std_ = m.params.at("norm.input.std").data;
-    // Parameters.
-    enc_g_ = tr_.gru(ctx, "sem.encoder.gru", w_.enc, w_.Dp);
-    dec_g_ = tr_.gru(ctx, "sem.decoder.gru", w_.dec, w_.D);
-    lat_g_ = tr_.linear(ctx, "sem.encoder.latent", w_.latent);
-    init_g_ = tr_.linear(ctx, "sem.decoder.initial", w_.initial);
-    out_g_ = tr_.linear(ctx, "sem.decoder.output", w_.out);
-    model::SemWeights* wp = &w_;
-    codes_g_ = tr_.plain(ctx, "sem.codebook", w_.codebook.codes,
-                         [wp](Context& cx) { vq_refresh_codebook(cx, wp->codebook); });
+    const model::ModelStatistics stats = model::read_statistics(m.params, c);
+    mean_ = stats.in_mean;
+    std_ = stats.in_std;
+    Trainable::Registrar registrar(tr_, ctx);
+    model::visit_sem_params(registrar, c, w_);
     if (use_text_) {
       const int64_t E = cache.text_dim, D = w_.D;
       std::mt19937_64 rng(o.seed ^ 0x7e47ull);
@@ -78,6 +66,7 @@ class SemTrainer : public Trainer {
       for (float& v : pw) v = u(rng);
       for (float& v : pb) v = u(rng);
       text_proj_ = pack_linear(ctx, pw.data(), pb.data(), E, D);
+      // Training's own (the model keeps no text projection; checkpoints do).
       text_g_ = tr_.linear(ctx, "sem.text_proj", text_proj_);
     }
     vq_cfg_.beta = o.beta;
@@ -241,45 +230,21 @@ class SemTrainer : public Trainer {
                                                [&](const Window& w) { return has_words(w); });
       f.text_scale = o_.text_weight * float(dp_.size() * f.Bw) / float(with_words);
     }
-    const int64_t B = int64_t(ws.size()), H = w_.H, L = w_.L, D = w_.D, Dp = w_.Dp, r = w_.r;
+    const int64_t B = int64_t(ws.size()), D = w_.D, Dp = w_.Dp;
     forward(f, B, true);
-    const model::SemScratch& s = f.s;
-    const int64_t S = s.S;
     Tensor dout = ctx_.zeros({W_ * B, Dp});
     mse_loss(ctx_, f.out.reshaped({W_ * B, Dp}), f.x.reshaped({W_ * B, Dp}), f.loss, &dout,
              {1.0f, nullptr, false, 0});
-    Tensor ddec = ctx_.zeros({W_ * B, H});
-    linear_backward(ctx_, dout, s.dec_out.reshaped({W_ * B, H}), w_.out, &ddec, &out_g_.w_t,
-                    &out_g_.b);
-    Tensor drep = ctx_.zeros({W_, B, D}), dh0 = ctx_.zeros({L, B, H});
-    gru_backward(ctx_, w_.dec, s.repeated, s.h0, s.dec_acts, s.dec_out, ddec.reshaped({W_, B, H}),
-                 nullptr, &drep, &dh0, dec_g_);
-    Tensor dzq = ctx_.zeros({S * B, D});
-    model::sem_upsample_codes_backward(ctx_, w_, drep, dzq);
-    // The codes' mean feeds the decoder's h0 and the text term: its gradient spreads to each code.
-    Tensor dmean = ctx_.zeros({B, D}), drows = ctx_.zeros({B, L * H}),
-           dpre = ctx_.zeros({B, L * H});
-    transpose_blocks(ctx_, dh0, L, B, H, drows);  // [L, B, H] -> [B, L, H]
-    activation_backward(ctx_, s.initial_pre, drows, dpre, Activation::tanh);
-    linear_backward(ctx_, dpre, s.code_mean, w_.initial, &dmean, &init_g_.w_t, &init_g_.b);
-    if (f.Bw > 0) {
+    Tensor dq = ctx_.zeros({f.s.S * B, D}), dmean = ctx_.zeros({B, D});
+    model::sem_decoder_backward(ctx_, w_, f.s, dout.reshaped({W_, B, Dp}), dq, dmean);
+    if (f.Bw > 0) {  // the text term reads the codes' mean of the windows with words
       Tensor dproj = ctx_.zeros({f.Bw, cache_.text_dim}), dtext = ctx_.zeros({f.Bw, D});
       cosine_loss(ctx_, f.proj, f.text, f.loss, &dproj, {f.text_scale, nullptr, false, 3});
       linear_backward(ctx_, dproj, f.text_in, text_proj_, &dtext, &text_g_.w_t, &text_g_.b);
       slice_backward(ctx_, dtext, 0, 0, dmean);
     }
-    Tensor spread = ctx_.zeros({1, S, B * D});
-    mean_time_backward(ctx_, dmean.reshaped({1, B * D}), spread);
-    add(ctx_, dzq, spread.reshaped({S * B, D}), dzq);
-    Tensor dlat = ctx_.zeros({S * B, D});
     vql = ctx_.zeros({2});
-    vq_backward(ctx_, vq_cfg_, s.latent, w_.codebook, s.indices, dzq, dlat, &codes_g_, &vql,
-                vq_state_);
-    Tensor dpooled = ctx_.zeros({S * B, H}), denc = ctx_.zeros({S, r, B * H});
-    linear_backward(ctx_, dlat, s.pooled, w_.latent, &dpooled, &lat_g_.w_t, &lat_g_.b);
-    mean_time_backward(ctx_, dpooled.reshaped({S, B * H}), denc);
-    gru_backward(ctx_, w_.enc, f.x, Tensor(), s.enc_acts, s.enc_out, denc.reshaped({W_, B, H}),
-                 nullptr, nullptr, nullptr, enc_g_);
+    model::sem_encoder_backward(ctx_, w_, f.x, f.s, dq, dmean, vq_cfg_, vq_state_, vql);
   }
 
   Terms terms(double rec, double cb, double com, double text) const {
@@ -360,10 +325,9 @@ class SemTrainer : public Trainer {
   void load_state(const Checkpoint& c) override {
     check(c.state.value("stage", "") == "sem",
           "train sem: the checkpoint is not a stage-1 (sem) checkpoint");
-    // Parameters: write the host tensors into the packed ones by re-packing the layouts.
     model::HostParams hp = m_.params;
     for (const auto& [k, v] : c.tensors) hp[k] = v;
-    restore_params(hp);
+    tr_.from_host(ctx_, hp);
     std::map<std::string, std::vector<float>> st;
     for (const auto& [k, v] : c.tensors)
       if (k.rfind("adam.", 0) == 0) st[k.substr(5)] = v.data;
@@ -384,43 +348,6 @@ class SemTrainer : public Trainer {
                   state_position(c, "cursor", "train sem"));
   }
 
-  // Host parameters (PyTorch layouts) into the trained tensors: pack a fresh copy and copy its
-  // buffers over the trained ones (so the ParamSet's handles stay valid).
-  void restore_params(const model::HostParams& hp) {
-    Context cpu = Context::cpu();
-    model::SemWeights fresh = model::pack_sem(cpu, hp, m_.config);
-    auto cp = [&](Tensor& dst, const Tensor& src) { ctx_.write(dst, src.data()); };
-    auto cp_gru = [&](GruWeights& d, const GruWeights& s) {
-      for (size_t l = 0; l < d.layers.size(); ++l) {
-        cp(d.layers[l].ih.w, s.layers[l].ih.w);
-        cp(d.layers[l].ih.w_t, s.layers[l].ih.w_t);
-        cp(d.layers[l].ih.bias, s.layers[l].ih.bias);
-        cp(d.layers[l].hh.w, s.layers[l].hh.w);
-        cp(d.layers[l].hh.w_t, s.layers[l].hh.w_t);
-        cp(d.layers[l].b_hh, s.layers[l].b_hh);
-      }
-    };
-    auto cp_lin = [&](LinearWeights& d, const LinearWeights& s) {
-      cp(d.w, s.w);
-      cp(d.w_t, s.w_t);
-      if (!d.bias.empty()) cp(d.bias, s.bias);
-    };
-    cp_gru(w_.enc, fresh.enc);
-    cp_gru(w_.dec, fresh.dec);
-    cp_lin(w_.latent, fresh.latent);
-    cp_lin(w_.initial, fresh.initial);
-    cp_lin(w_.out, fresh.out);
-    cp(w_.codebook.codes, fresh.codebook.codes);
-    vq_refresh_codebook(ctx_, w_.codebook);
-    if (use_text_) {
-      const model::HostParam& pw = hp.at("sem.text_proj.weight");
-      const model::HostParam& pb = hp.at("sem.text_proj.bias");
-      LinearWeights t = pack_linear(cpu, pw.data.data(), pb.data.data(), pw.shape[0], pw.shape[1]);
-      cp_lin(text_proj_, t);
-    }
-    ctx_.run();
-  }
-
   void write_back(model::CasgModel& m) override { tr_.to_model(ctx_, m.params); }
 
  private:
@@ -436,9 +363,7 @@ class SemTrainer : public Trainer {
   WindowSampler sampler_;
   std::vector<float> mean_, std_;
   Trainable tr_;
-  GruGrads enc_g_, dec_g_;
-  Trainable::LinearGrads lat_g_, init_g_, out_g_, text_g_;
-  Tensor codes_g_;
+  LinearGrads text_g_;
   VqTrainConfig vq_cfg_;
   VqTrainState vq_state_;
   Adam adam_;

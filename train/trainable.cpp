@@ -2,11 +2,12 @@
 
 #include "core/error.hpp"
 #include "kernels/transpose.hpp"
+#include "kernels/vq_train.hpp"
 
 namespace casg::train {
 
-Trainable::LinearGrads Trainable::linear(Context& ctx, const std::string& name, LinearWeights& lw,
-                                         int64_t in) {
+LinearGrads Trainable::linear(Context& ctx, const std::string& name, LinearWeights& lw,
+                              int64_t in) {
   if (in <= 0) in = lw.in;
   LinearGrads g{ctx.zeros({lw.in, lw.out}), lw.bias.empty() ? Tensor() : ctx.zeros({lw.out})};
   set_.add(ctx, name + ".weight", lw.w_t, g.w_t);
@@ -112,5 +113,67 @@ void Trainable::to_model(Context& ctx, model::HostParams& params) const {
     it->second.data = std::move(t.data);
   }
 }
+
+void Trainable::from_host(Context& ctx, const model::HostParams& params) {
+  std::vector<std::vector<float>> values;
+  values.reserve(slots_.size());
+  std::vector<std::pair<Tensor*, const float*>> writes;
+  for (const Slot& s : slots_) {
+    auto it = params.find(s.host_name);
+    check(it != params.end(), "train: no tensor '" + s.host_name + "' to restore");
+    const std::vector<float>& h = it->second.data;
+    const int64_t want = s.kind == Slot::Plain     ? s.t.numel()
+                         : s.kind == Slot::LinearT ? s.cols * s.keep
+                                                   : s.rows * s.keep;
+    check(int64_t(h.size()) == want, "train: tensor '" + s.host_name + "' has " +
+                                         std::to_string(h.size()) + " values, expected " +
+                                         std::to_string(want));
+    std::vector<float> d(static_cast<size_t>(s.t.numel()), 0.0f);  // padding columns stay 0
+    if (s.kind == Slot::Plain) {
+      d = h;
+    } else if (s.kind == Slot::LinearT) {  // [out, keep] -> [in_p, out]
+      for (int64_t o = 0; o < s.cols; ++o)
+        for (int64_t i = 0; i < s.keep; ++i) d[size_t(i * s.cols + o)] = h[size_t(o * s.keep + i)];
+    } else {  // [rows, keep] -> [rows, in_p]
+      for (int64_t r = 0; r < s.rows; ++r)
+        for (int64_t i = 0; i < s.keep; ++i) d[size_t(r * s.cols + i)] = h[size_t(r * s.keep + i)];
+    }
+    values.push_back(std::move(d));
+  }
+  // A slot's tensor is a handle to the module's: the writes reach the trained weights.
+  for (size_t i = 0; i < slots_.size(); ++i) writes.push_back({&slots_[i].t, values[i].data()});
+  ctx.write(writes);
+  refresh(ctx);
+}
+
+void Trainable::Registrar::tensor(const std::string& name, const std::vector<int64_t>&, model::Init,
+                                  double, Tensor& t, Tensor& grad) {
+  grad = t_.plain(ctx_, name, t);
+}
+
+void Trainable::Registrar::linear(const std::string& name, int64_t, int64_t in, int64_t,
+                                  LinearWeights& w, LinearGrads& grad) {
+  grad = t_.linear(ctx_, name, w, in);
+}
+
+void Trainable::Registrar::gru(const std::string& name, int64_t in, int64_t, int, int64_t,
+                               GruWeights& w, GruGrads& grad) {
+  grad = t_.gru(ctx_, name, w, in);
+}
+
+void Trainable::Registrar::attention(const std::string& name, int64_t, AttentionWeights& w,
+                                     AttentionGrads& grad) {
+  grad = t_.attention(ctx_, name, w);
+}
+
+void Trainable::Registrar::codebook(const std::string& name, int64_t, int64_t, VqCodebook& cb,
+                                    Tensor& grad) {
+  VqCodebook* p = &cb;
+  grad = t_.plain(ctx_, name, cb.codes, [p](Context& c) { vq_refresh_codebook(c, *p); });
+}
+
+// Statistics are set from data, not trained.
+void Trainable::Registrar::statistic(const std::string&, int64_t, model::Init,
+                                     std::vector<float>&) {}
 
 }  // namespace casg::train
