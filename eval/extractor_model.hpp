@@ -18,9 +18,9 @@
 #include "eval/extractor.hpp"
 #include "kernels/conv1d.hpp"
 #include "kernels/linear.hpp"
-#include "train/dataset.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
+#include "train/windows.hpp"
 
 namespace casg::eval {
 

@@ -9,7 +9,7 @@
 
 #include "kernels/context.hpp"
 #include "model/casg_model.hpp"
-#include "train/dataset.hpp"
+#include "train/windows.hpp"
 
 namespace casg::eval {
 

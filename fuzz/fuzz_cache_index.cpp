@@ -1,7 +1,7 @@
 // A training cache's index.json over fixed, valid clip files (fuzz/corpus/cache_files, a tiny
 // cache `casg data prepare` wrote): the index is what a damaged or hand-edited cache changes.
 #include "fuzz/fuzz_input.hpp"
-#include "train/dataset.hpp"
+#include "train/cache.hpp"
 
 #ifndef CASG_FUZZ_CACHE_FILES
 #error "CASG_FUZZ_CACHE_FILES names the folder of the seed cache's clip files"

@@ -1,5 +1,5 @@
 #pragma once
-// The rows of one array of a cache clip (train/dataset.hpp): owned while `data prepare` builds
+// The rows of one array of a cache clip (train/cache.hpp): owned while `data prepare` builds
 // them, read in place from the cache file's memory map once loaded, so a training process holds
 // in memory only the windows it is reading (release() after each batch), not the dataset.
 #include <algorithm>

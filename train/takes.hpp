@@ -1,12 +1,12 @@
 #pragma once
-// The takes of a dataset folder, by layout (train/dataset.hpp describes the layouts): which
+// The takes of a dataset folder, by layout (train/prepare.hpp describes the layouts): which
 // motion, audio and transcript files make each take, and the dataset's own split where it has
 // one. Files that cannot make a take are listed in `errors`, one line each.
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include "train/dataset.hpp"
+#include "train/prepare.hpp"
 
 namespace casg::train {
 

@@ -17,10 +17,10 @@
 #include "model/casg_model.hpp"
 #include "train/checkpoint.hpp"
 #include "train/data_parallel.hpp"
-#include "train/dataset.hpp"
 #include "train/gen_recipe.hpp"
 #include "train/losses.hpp"
 #include "train/optimizer.hpp"
+#include "train/windows.hpp"
 
 namespace casg::train {
 

@@ -5,7 +5,7 @@
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
 #include "model/config.hpp"
-#include "train/dataset.hpp"
+#include "train/prepare.hpp"
 
 namespace casg::cli {
 

@@ -13,7 +13,7 @@
 #include "model/quantize.hpp"
 #include "motion/bvh.hpp"
 #include "runtime/device.hpp"
-#include "train/dataset.hpp"
+#include "train/cache.hpp"
 #include "train/trainer.hpp"
 
 namespace casg::cli {

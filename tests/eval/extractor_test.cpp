@@ -28,6 +28,7 @@
 #include "tests/cli_run.hpp"
 #include "tests/leftovers.hpp"
 #include "tests/train/synthetic_data.hpp"
+#include "train/prepare.hpp"
 
 namespace fs = std::filesystem;
 using namespace casg;

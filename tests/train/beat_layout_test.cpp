@@ -11,7 +11,8 @@
 
 #include "io/atomic_file.hpp"
 #include "tests/train/synthetic_data.hpp"
-#include "train/dataset.hpp"
+#include "train/cache.hpp"
+#include "train/prepare.hpp"
 #include "train/takes.hpp"
 
 namespace casg {

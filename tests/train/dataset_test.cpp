@@ -19,7 +19,9 @@
 #include "model/wavlm.hpp"
 #include "tests/leftovers.hpp"
 #include "tests/train/synthetic_data.hpp"
-#include "train/dataset.hpp"
+#include "train/cache.hpp"
+#include "train/prepare.hpp"
+#include "train/windows.hpp"
 
 namespace fs = std::filesystem;
 using namespace casg;

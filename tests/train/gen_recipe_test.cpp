@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
-#include "train/dataset.hpp"
+#include "train/cache.hpp"
 #include "train/trainer.hpp"
 
 using namespace casg;

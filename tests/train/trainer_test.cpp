@@ -14,6 +14,7 @@
 #include "motion/bvh.hpp"
 #include "tests/train/synthetic_data.hpp"
 #include "train/checkpoint.hpp"
+#include "train/prepare.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
 
