@@ -1,9 +1,12 @@
 #include "train/cache.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string_view>
+#include <type_traits>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -14,6 +17,25 @@ namespace casg::train {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+
+namespace {
+
+// index.json's version: 2 marks a window without words by a zero text row.
+constexpr int kCacheVersion = 2;
+
+// An audio setting in an error message: true/false, or the shortest decimal that reads back as
+// the same number (7600, -23.5).
+template <class T>
+std::string setting_text(T v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return v ? "true" : "false";
+  } else {
+    char b[32];
+    return std::string(b, std::to_chars(b, b + sizeof b, v).ptr);
+  }
+}
+
+}  // namespace
 
 ClipRows load_rows(const fs::path& p, int64_t rows, int64_t cols) {
   auto a = std::make_shared<const io::MappedNpy>(p);
@@ -40,6 +62,49 @@ void write_clip(const fs::path& dir, const CacheClip& c, int Dp, int Dpred, int 
   if (E > 0) io::write_npy(base + ".text.npy", {int64_t(c.text.size()) / E, E}, c.text.data());
   if (Dw > 0) io::write_npy(base + ".wavlm.npy", {c.frames, Dw}, c.wavlm.data());
   if (L > 0) io::write_npy(base + ".labels.npy", {c.frames, L}, c.labels.data());
+}
+
+json cache_clip_entry(const CacheClip& c, int text_dim) {
+  return {
+      {"name", c.name},         {"source", c.source},
+      {"speaker", c.speaker},   {"frames", c.frames},
+      {"mirrored", c.mirrored}, {"time_scale", c.time_scale},
+      {"val_from", c.val_from}, {"text_windows", text_dim ? int64_t(c.text.size()) / text_dim : 0}};
+}
+
+void write_cache_index(const fs::path& dir, const Cache& head, const std::string& text_model,
+                       const json& clips, const std::vector<std::string>& skipped,
+                       const std::string& split) {
+  json idx;
+  idx["format"] = kCacheDir.format;
+  idx["version"] = kCacheVersion;
+  idx["fps"] = head.fps;
+  idx["sample_rate"] = head.sample_rate;
+  idx["audio"] = json::object();
+  visit_audio_settings([&](const char* key, const auto& v) { idx["audio"][key] = v; }, head);
+  idx["joints"] = head.joints;
+  idx["pose_dims"] = head.Dp;
+  idx["prediction_dims"] = head.Dpred;
+  idx["audio_features"] = head.F;
+  idx["text"] = {{"dim", head.text_dim},
+                 {"window", head.text_window},
+                 {"stride", head.text_stride},
+                 {"model", text_model}};
+  const CacheWavlm& w = head.wavlm;
+  if (w.dim > 0)
+    idx["wavlm"] = {{"model", w.model},
+                    {"dim", w.dim},
+                    {"hidden_state", w.hidden_state},
+                    {"layers", w.layers},
+                    {"rate", w.rate}};
+  else
+    idx["wavlm"] = nullptr;
+  idx["labels"] =
+      head.labels > 0 ? json(std::vector<std::string>{"semantic", "emotion"}) : json(nullptr);
+  idx["clips"] = clips;
+  idx["skipped"] = skipped;
+  idx["split"] = split;
+  io::write_file_atomic(dir / kCacheDir.marker, idx.dump(1));
 }
 
 motion::NormStats audio_statistics(const Cache& cache) {
@@ -82,6 +147,16 @@ Cache load_cache(const fs::path& dir) {
         ip.string() + ": not a casg cache index");
   Cache c;
   c.dir = dir;
+  // A cache prepared before casg recorded an audio setting cannot be checked against a model's:
+  // refused naming it, not read with a guessed default.
+  visit_audio_settings(
+      [&](const char* key, const auto&) {
+        check(j.contains("audio") && j["audio"].is_object() && j["audio"].contains(key),
+              ip.string() + ": audio." + key +
+                  " is missing (a cache prepared before casg recorded it): run `casg data "
+                  "prepare` again");
+      },
+      c);
   const std::string damaged = " (the cache is damaged: prepare it again)";
   // Every field of the index, of the right type and range, before any clip is read.
   json clip_list;
@@ -95,9 +170,12 @@ Cache load_cache(const fs::path& dir) {
     };
     c.fps = num(j.at("fps"), "fps");
     c.sample_rate = count(j.at("sample_rate"), "sample_rate");
-    c.n_fft = count(j.at("audio").at("n_fft"), "n_fft");
-    c.hop = count(j.at("audio").at("hop"), "hop");
-    c.n_mels = count(j.at("audio").at("n_mels"), "n_mels");
+    visit_audio_settings(
+        [&](const char* key, auto& v) {
+          v = io::json_as<std::decay_t<decltype(v)>>(j["audio"][key],
+                                                     ip.string() + ": audio." + key);
+        },
+        c);
     c.joints = count(j.at("joints"), "joints");
     c.Dp = count(j.at("pose_dims"), "pose_dims");
     c.Dpred = count(j.at("prediction_dims"), "prediction_dims");
@@ -185,9 +263,27 @@ void check_cache_matches(const Cache& cache, const model::ModelConfig& m) {
     check(ok, cache.dir.string() + ": the cache's " + field + " does not match the model's config");
   };
   same(std::abs(cache.fps - m.fps) < 1e-9, "fps");
-  same(cache.sample_rate == m.sample_rate, "sample_rate");
-  same(cache.n_fft == m.n_fft && cache.hop == m.hop && cache.n_mels == m.n_mels,
-       "audio parameters");
+  // Every audio setting that differs, in one line: the features were computed with the cache's,
+  // and generation computes them with the model's.
+  std::string differ;
+  const auto compare = [&](const char* key, const auto& in_cache, const auto& in_model) {
+    if (in_cache == in_model) return;
+    // The target loudness changes no feature while neither normalises loudness.
+    if (std::string_view(key) == "loudness_lufs" && !cache.loudness_normalize &&
+        !m.loudness_normalize)
+      return;
+    const bool first = differ.empty();
+    differ += std::string(first ? "" : ", ") + key + " " + setting_text(in_cache) +
+              (first ? " (cache) vs " : " vs ") + setting_text(in_model) +
+              (first ? " (model)" : "");
+  };
+  compare("sample_rate", cache.sample_rate, m.sample_rate);
+  visit_audio_settings(compare, cache, m);
+  check(differ.empty(),
+        cache.dir.string() +
+            ": the cache's audio settings differ from the model's config: " + differ +
+            "; prepare a cache with the model's config (casg data prepare "
+            "--config MODEL/config.json)");
   same(cache.joints == m.joints, "joint count");
   same(cache.Dp == m.pose_dims() && cache.Dpred == m.prediction_dims(), "feature widths");
   if (!m.has_wavlm()) return;

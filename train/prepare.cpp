@@ -7,7 +7,6 @@
 #include <optional>
 
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
 #include "io/output_dir.hpp"
 #include "io/progress.hpp"
 #include "kernels/parallel.hpp"
@@ -104,21 +103,20 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
 
   // The journal of this preparation (train/prepare_journal.hpp): what a resumed one finished
   // enters the cache again from its files, in the same order, so the result is the same bytes.
-  json header = {
-      {"casg_prepare_journal", 1},
-      {"fps", opt.fps},
-      {"mirror", opt.mirror},
-      {"time_scales", opt.time_scales},
-      {"split", rep.split},
-      {"clip", opt.clip_dir.string()},
-      {"clip_tokenizer", opt.clip_tokenizer.string()},
-      {"text", {opt.text_window, opt.text_stride}},
-      {"wavlm", {opt.wavlm_dir.string(), opt.wavlm_layer, opt.wavlm_on_cpu}},
-      {"layout", found.layout},
-      {"smplx_model", opt.smplx_model.string()},
-      {"speakers", opt.speakers},
-      {"audio",
-       {mc.sample_rate, mc.n_fft, mc.hop, mc.n_mels, mc.fmin, mc.fmax, mc.loudness_normalize}}};
+  json header = {{"casg_prepare_journal", 1},
+                 {"fps", opt.fps},
+                 {"mirror", opt.mirror},
+                 {"time_scales", opt.time_scales},
+                 {"split", rep.split},
+                 {"clip", opt.clip_dir.string()},
+                 {"clip_tokenizer", opt.clip_tokenizer.string()},
+                 {"text", {opt.text_window, opt.text_stride}},
+                 {"wavlm", {opt.wavlm_dir.string(), opt.wavlm_layer, opt.wavlm_on_cpu}},
+                 {"layout", found.layout},
+                 {"smplx_model", opt.smplx_model.string()},
+                 {"speakers", opt.speakers},
+                 {"audio", json::array({mc.sample_rate})}};
+  visit_audio_settings([&](const char*, const auto& v) { header["audio"].push_back(v); }, mc);
   for (const Take& t : takes) header["takes"].push_back(t.motion.string());
   PrepareJournal journal(tmp, header, out.resumed());
   out.keep_partial();
@@ -205,14 +203,7 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
             acc_out->add(c.pred.data(), int(c.val_from));
           }
           write_clip(tmp / "clips", c, Dp, Dpred, F, E, Dw, L);
-          entry.clips.push_back({{"name", c.name},
-                                 {"source", c.source},
-                                 {"speaker", c.speaker},
-                                 {"frames", c.frames},
-                                 {"mirrored", c.mirrored},
-                                 {"time_scale", c.time_scale},
-                                 {"val_from", c.val_from},
-                                 {"text_windows", E ? int64_t(c.text.size()) / E : 0}});
+          entry.clips.push_back(cache_clip_entry(c, E));
         }
         journal.append(entry);
         for (const json& c : entry.clips) entered(c);
@@ -248,35 +239,20 @@ PrepareReport prepare_cache(const PrepareOptions& options, const model::ModelCon
   motion::save_stats(tmp / "stats_input.json", acc_in->finish(motion::StdMode::Grouped, 1e-5));
   motion::save_stats(tmp / "stats_output.json",
                      acc_out->finish(motion::StdMode::PerDimension, 1e-5));
-  json idx;
-  idx["format"] = kCacheDir.format;
-  idx["version"] = kCacheVersion;
-  idx["fps"] = opt.fps;
-  idx["sample_rate"] = mc.sample_rate;
-  idx["audio"] = {{"n_fft", mc.n_fft},   {"hop", mc.hop},
-                  {"n_mels", mc.n_mels}, {"fmin", mc.fmin},
-                  {"fmax", mc.fmax},     {"loudness_normalize", mc.loudness_normalize}};
-  idx["joints"] = skeleton->size();
-  idx["pose_dims"] = Dp;
-  idx["prediction_dims"] = Dpred;
-  idx["audio_features"] = F;
-  idx["text"] = {{"dim", E},
-                 {"window", opt.text_window},
-                 {"stride", opt.text_stride},
-                 {"model", opt.clip_dir.string()}};
-  if (wavlm)
-    idx["wavlm"] = {{"model", wavlm->info.model},
-                    {"dim", Dw},
-                    {"hidden_state", wavlm->info.hidden_state},
-                    {"layers", wavlm->info.layers},
-                    {"rate", wavlm->info.rate}};
-  else
-    idx["wavlm"] = nullptr;
-  idx["labels"] = L > 0 ? json(std::vector<std::string>{"semantic", "emotion"}) : json(nullptr);
-  idx["clips"] = clips;
-  idx["skipped"] = rep.errors;
-  idx["split"] = rep.split;
-  io::write_file_atomic(tmp / kCacheDir.marker, idx.dump(1));
+  Cache head;
+  head.fps = opt.fps;
+  head.sample_rate = mc.sample_rate;
+  visit_audio_settings([](const char*, auto& to, const auto& from) { to = from; }, head, mc);
+  head.joints = skeleton->size();
+  head.Dp = Dp;
+  head.Dpred = Dpred;
+  head.F = F;
+  head.text_dim = E;
+  head.text_window = opt.text_window;
+  head.text_stride = opt.text_stride;
+  if (wavlm) head.wavlm = wavlm->info;
+  head.labels = L;
+  write_cache_index(tmp, head, opt.clip_dir.string(), clips, rep.errors, rep.split);
   journal.remove();
   out.commit();  // replaces an old cache only now that the new one is whole
   return rep;

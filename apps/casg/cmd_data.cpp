@@ -15,8 +15,8 @@ void add_data_command(CLI::App& app) {
   auto* cmd = data->add_subcommand("prepare", "Walk a dataset folder and write a training cache");
   add_threads_option(*cmd);
   static train::PrepareOptions o;
-  static std::string data_dir, out, clip, tok, wavlm, smplx, preset = "casg-small",
-                                                             device = "vulkan";
+  static std::string data_dir, out, clip, tok, wavlm, smplx, config, preset = "casg-small",
+                                                                     device = "vulkan";
   static bool no_mirror = false, quiet = false;
   cmd->add_option("--data", data_dir,
                   "Dataset folder: .bvh + .wav pairs (+ .TextGrid/.json/.txt), or BEAT2's")
@@ -38,8 +38,11 @@ void add_data_command(CLI::App& app) {
   cmd->add_flag("--resume", o.resume,
                 "Continue the unfinished preparation in OUT.partial (same options)");
   cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
-  cmd->add_option("--preset", preset, "Audio parameters of this preset")
-      ->check(CLI::IsMember({"casg-small", "casg-base"}));
+  auto* preset_opt = cmd->add_option("--preset", preset, "Audio parameters of this preset")
+                         ->check(CLI::IsMember({"casg-small", "casg-base"}));
+  cmd->add_option("--config", config,
+                  "Model config.json whose audio settings (and fps, unless --fps) the cache takes")
+      ->excludes(preset_opt);
   cmd->add_option("--clip", clip,
                   "CLIP text model directory: per-window text embeddings for the SEM");
   cmd->add_option("--clip-tokenizer", tok,
@@ -64,7 +67,7 @@ void add_data_command(CLI::App& app) {
          "Speeds of the copies, 1 = as recorded (ZeroEGGS: 0.9,1); others from the training part")
       ->delimiter(',');
   cmd->add_flag("--quiet", quiet, "Only the summary");
-  cmd->callback([] {
+  cmd->callback([cmd] {
     o.data = data_dir;
     o.out = out;
     o.clip_dir = clip;
@@ -74,7 +77,10 @@ void add_data_command(CLI::App& app) {
     o.wavlm_on_cpu = device == "cpu";
     o.mirror = !no_mirror;
     o.verbose = !quiet;
-    const train::PrepareReport r = train::prepare_cache(o, model::preset_config(preset));
+    const model::ModelConfig mc =
+        config.empty() ? model::preset_config(preset) : model::load_config(config);
+    if (!config.empty() && cmd->count("--fps") == 0) o.fps = mc.fps;
+    const train::PrepareReport r = train::prepare_cache(o, mc);
     for (const std::string& e : r.errors) std::fprintf(stderr, "data: %s\n", e.c_str());
     std::printf("%s: %d take(s), %d clip(s)%s, %lld frames, %d file(s) skipped; validation: %s\n",
                 out.c_str(), r.takes, r.clips, o.mirror ? " with mirrors" : "", (long long)r.frames,

@@ -383,6 +383,20 @@ TEST(Dataset, DamagedCacheIsRefused) {
               j["clips"][0]["name"] = "../../x";
             }).find("is not a file name"),
             std::string::npos);
+  // A cache prepared before casg recorded every audio setting: refused naming the one missing,
+  // never read with a default that may not be what made its features.
+  for (const char* key :
+       {"n_fft", "hop", "n_mels", "fmin", "fmax", "loudness_normalize", "loudness_lufs"})
+    EXPECT_NE(error_with([&](nlohmann::json& j) { j["audio"].erase(key); })
+                  .find(index.string() + ": audio." + key +
+                        " is missing (a cache prepared before casg recorded it): run `casg data "
+                        "prepare` again"),
+              std::string::npos)
+        << key;
+  EXPECT_NE(error_with([](nlohmann::json& j) {
+              j["audio"]["fmax"] = "high";
+            }).find(index.string() + ": audio.fmax must be a finite number"),
+            std::string::npos);
   // Found by fuzz_cache_index: an index that is JSON but not an object ("2") escaped as
   // nlohmann's type_error, without the file's name.
   for (const char* not_an_object : {"2", "[]", "\"casg-cache\""}) {
@@ -407,6 +421,41 @@ TEST(Dataset, DamagedCacheIsRefused) {
     ADD_FAILURE() << "NaN accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find(pose.string() + ": row 3, column 2 is not finite"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(d);
+}
+
+// index.json records every audio setting the features were made with: the cache loads them all,
+// and a model of other settings is refused.
+TEST(Dataset, IndexRecordsEveryAudioSetting) {
+  const fs::path d = tmpdir("audio_settings");
+  train_fixture::write_synthetic_dataset(d / "data");
+  model::ModelConfig m = train_fixture::tiny_config();
+  m.fmin = 40;
+  m.fmax = 7000;
+  m.loudness_normalize = true;
+  m.loudness_lufs = -23;
+  train::prepare_cache(synthetic_options(d), m);
+  const train::Cache c = train::load_cache(d / "cache");
+  EXPECT_EQ(c.sample_rate, m.sample_rate);
+  EXPECT_EQ(c.n_fft, m.n_fft);
+  EXPECT_EQ(c.hop, m.hop);
+  EXPECT_EQ(c.n_mels, m.n_mels);
+  EXPECT_EQ(c.fmin, 40);
+  EXPECT_EQ(c.fmax, 7000);
+  EXPECT_TRUE(c.loudness_normalize);
+  EXPECT_EQ(c.loudness_lufs, -23);
+  m.joints = c.joints;
+  train::check_cache_matches(c, m);
+  try {
+    train::check_cache_matches(c, train_fixture::tiny_config());
+    ADD_FAILURE() << "a model of other audio settings accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("fmin 40 (cache) vs 20 (model), fmax 7000 vs 7600, "
+                                         "loudness_normalize true vs false, loudness_lufs -23 vs "
+                                         "-20"),
               std::string::npos)
         << e.what();
   }

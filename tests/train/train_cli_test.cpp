@@ -106,6 +106,40 @@ TEST(TrainCli, WavlmBranchFromPrepareToGenerate) {
   fs::remove_all(d);
 }
 
+// A model whose config sets other band edges than the cache's features were made with is refused
+// by `train gen` in one line naming the setting and both values; a cache prepared with that
+// config (data prepare --config) trains.
+TEST(TrainCli, CacheOfOtherAudioSettingsIsRefused) {
+  const fs::path d = fs::temp_directory_path() / ("casg_train_audio_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  casg::train_fixture::write_synthetic_dataset(d / "data");
+  auto p = [&](const char* name) { return (d / name).string(); };
+  CliRun r = run_casg("data prepare --data " + p("data") + " --out " + p("cache") +
+                      " --val-seconds 0.8 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_casg("init --skeleton " + p("cache/skeleton.bvh") + " --out " + p("model"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  nlohmann::json cfg = nlohmann::json::parse(std::ifstream(d / "model/config.json"));
+  ASSERT_EQ(cfg["audio"]["fmax"], 7600.0) << cfg.dump();
+  cfg["audio"]["fmax"] = 7000.0;
+  std::ofstream(d / "model/config.json") << cfg.dump(1);
+  const std::string train = " --device cpu --iterations 1 --batch 2 --window 16 --quiet";
+  r = run_casg("train gen --model " + p("model") + " --cache " + p("cache") + train);
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find(p("cache") +
+                          ": the cache's audio settings differ from the model's config: fmax "
+                          "7600 (cache) vs 7000 (model); prepare a cache with the model's config"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  r = run_casg("data prepare --data " + p("data") + " --out " + p("cache7000") + " --config " +
+               p("model/config.json") + " --val-seconds 0.8 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_casg("train gen --model " + p("model") + " --cache " + p("cache7000") + train);
+  EXPECT_EQ(r.status, 0) << r.output;
+  fs::remove_all(d);
+}
+
 // kill -9 at arbitrary moments of a run that checkpoints every iteration: the checkpoint left
 // behind always loads, and --resume continues from it.
 TEST(TrainCli, KillNineLeavesALoadableCheckpoint) {
