@@ -1,9 +1,14 @@
 #pragma once
 // Audio encoders (paper §3; ZeroEGGS' speech encoder).
-//   Front end (host, audio/mel's CPU reference; audio/mel_gpu will take its place): log-mel
-//   ln(max(mel, 1e-10)) of n_mels bands plus log frame energy ln(max(sum of the power spectrum,
-//   1e-10)) per STFT frame (16 kHz, n_fft 800, hop 200: 80 frames/s), linearly resampled to the
-//   motion frame rate (kernels/resample's convention) -> [T, n_mels + 1].
+//   Front end (host, audio/mel's CPU reference, on either backend): log-mel ln(max(mel, 1e-10))
+//   of n_mels bands plus log frame energy ln(max(sum of the power spectrum, 1e-10)) per STFT
+//   frame (16 kHz, n_fft 800, hop 200: 80 frames/s), linearly resampled to the motion frame rate
+//   (kernels/resample's convention) -> [T, n_mels + 1]. Offline and streaming generation both
+//   use it, not audio/mel_gpu (`casg features mel`, `bench wavlm`): `train prepare` writes its
+//   caches with this same function, so generation sees exactly the features training saw;
+//   mel_gpu gives neither the energy row nor the natural log; and on lavapipe it is the slower
+//   (10 s of audio: 0.067 s against the CPU's 0.010 s, docs/BENCHMARKS.md "WavLM and mel on
+//   Vulkan"), milliseconds either way beside the generator's frames.
 //   Low-level encoder (device): [B, F, T] -> Conv1d k1 + ELU -> Conv1d k31 replicate pad + ELU ->
 //   frame-wise Linear (a Conv1d k1) + ELU -> [B, A, T].
 //   High-level encoder (device): WavLM hidden states [B, Tw, Dw] at 50 frames/s -> resampled to T

@@ -1,5 +1,6 @@
-// The CASG_* environment variables, for the footer of `casg --help`. tests/runtime/cli_test.cpp
-// scans the sources for every "CASG_..." name they read and holds it against this table.
+// The CASG_* environment variables, for the footer of `casg --help`.
+// tests/runtime/cli_help_test.cpp scans the sources for every "CASG_..." name they read and holds
+// it against this table and README.md's.
 #include <algorithm>
 
 #include "apps/casg/commands.hpp"
