@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <map>
+
 #include "core/error.hpp"
+#include "model/sem.hpp"
 #include "motion/features.hpp"
 #include "tests/model/casg_helpers.hpp"
 
@@ -23,6 +27,36 @@ train::Cache one_clip_cache(const model::ModelConfig& c, const motion::Motion& m
   clip.pose = f.data;
   k.clips.push_back(clip);
   return k;
+}
+
+// The codes the SEM chooses for the validation windows of `cache`'s one clip (sem.window frames
+// each, one after another, as sem_quality takes them): [window][code].
+std::vector<std::vector<int>> validation_codes(const model::CasgModel& m,
+                                               const train::Cache& cache) {
+  const model::ModelConfig& c = m.config;
+  const train::CacheClip& clip = cache.clips[0];
+  const int64_t W = c.sem_window, Dp = c.pose_dims(), B = (clip.frames - clip.val_from) / W;
+  const std::vector<float>& mean = m.params.at("norm.input.mean").data;
+  const std::vector<float>& sd = m.params.at("norm.input.std").data;
+  std::vector<float> x(size_t(W * B * Dp));
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t t = 0; t < W; ++t)
+      for (int64_t d = 0; d < Dp; ++d)
+        x[size_t((t * B + b) * Dp + d)] =
+            (clip.pose.data()[(clip.val_from + b * W + t) * Dp + d] - mean[size_t(d)]) /
+            sd[size_t(d)];
+  Context ctx = Context::cpu();
+  const model::SemWeights w = model::pack_sem(ctx, m.params, c);
+  model::SemScratch s = model::sem_scratch(ctx, w, B);
+  Tensor window = ctx.from({W, B, Dp}, x), decoded = ctx.zeros({W, B, Dp});
+  model::sem_forward(ctx, w, window, s, decoded);
+  ctx.run();
+  const std::vector<float> idx = ctx.read(s.indices);
+  std::vector<std::vector<int>> codes(size_t(B), std::vector<int>(size_t(s.S)));
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t k = 0; k < s.S; ++k)
+      codes[size_t(b)][size_t(k)] = int(std::lround(idx[size_t(k * B + b)]));
+  return codes;
 }
 
 std::vector<int> all_joints(int J) {
@@ -93,10 +127,32 @@ TEST(SemQuality, SameWordsSameCodes) {
   EXPECT_EQ(q.same_word_pairs, 2);  // (0, 3), (1, 4)
   EXPECT_DOUBLE_EQ(q.same_word_agreement, 1.0);
   EXPECT_EQ(q.other_pairs, 8);  // the other pairs of 0 1 3 4 5
-  EXPECT_GE(q.other_agreement, 0.0);
-  EXPECT_LE(q.other_agreement, 1.0);
-  EXPECT_GE(q.code_changes, 0.0);
-  EXPECT_LE(q.code_changes, 1.0);
+  // The figures from the codes themselves: windows 3-5 repeat 0-2's codes, so the agreement of
+  // the eight pairs with different words is that of 0-1 four times (0-1, 0-4, 1-3, 3-4), 0-2
+  // twice (0-5, 3-5) and 1-2 twice (1-5, 4-5).
+  const std::vector<std::vector<int>> k = validation_codes(m, cache);
+  ASSERT_EQ(k.size(), 6u);
+  for (int b = 0; b < 3; ++b) ASSERT_EQ(k[size_t(b + 3)], k[size_t(b)]) << b;
+  const auto agree = [&](int a, int b) {
+    return (double(k[size_t(a)][0] == k[size_t(b)][0]) +
+            double(k[size_t(a)][1] == k[size_t(b)][1])) /
+           2.0;
+  };
+  EXPECT_DOUBLE_EQ(q.other_agreement, (4 * agree(0, 1) + 2 * agree(0, 2) + 2 * agree(1, 2)) / 8);
+  // Each window has one pair of neighbouring codes: the share of the six that differ.
+  double changes = 0;
+  for (const std::vector<int>& w : k) changes += double(w[0] != w[1]) / 6.0;
+  EXPECT_DOUBLE_EQ(q.code_changes, changes);
+  // Perplexity: exp of the entropy of the twelve codes' distribution.
+  std::map<int, int> count;
+  for (const std::vector<int>& w : k)
+    for (int code : w) ++count[code];
+  double entropy = 0;
+  for (const auto& [code, n] : count) entropy -= n / 12.0 * std::log(n / 12.0);
+  EXPECT_EQ(q.codes_used, int(count.size()));
+  EXPECT_NEAR(q.perplexity, std::exp(entropy), 1e-12);
+  // The untrained SEM's codes vary enough that the figures above are not 0 or 1 by chance.
+  EXPECT_GT(count.size(), 1u);
 }
 
 }  // namespace
