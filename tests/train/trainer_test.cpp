@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "model/audio_encoder.hpp"
@@ -108,13 +109,18 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
              : train::make_gen_trainer(ctx, m, cache, o);
 }
 
-// Central differences of the probe loss against the analytic gradient, a few entries of every
-// parameter tensor (CPU backend, float32: tolerances allow for rounding). The generator's check
-// runs its frame terms as MSE (L1's kinks are not differentiable; l1_loss has its own test) and
-// accepts an entry when the differences at one of two smaller steps agree: a step of 1e-2 moves
-// the gesture encoder's ReLUs across their kinks, which the free-running rollout (every frame
-// feeds the next) carries far, while at 3e-4 float32 rounding of the loss shows. A wrong
-// gradient disagrees at every step.
+// Central differences of the probe loss against the analytic gradient, per parameter tensor
+// (CPU backend, float32), on three entries of each: two at a fixed stride and the one with the
+// largest analytic gradient. A tensor passes when ‖g_analytic − g_fd‖ ≤ 5 % of ‖g_fd‖ over those
+// entries, so a tensor whose gradients are all small is held to their own scale (the smallest
+// largest entry here is about 1e-3, and the worst tensor measured agrees to 1.3 %); the floor of
+// 1e-6 only spares a tensor whose three entries have no gradient at all. The SEM's check steps
+// by 1e-2. The generator's runs its frame terms as MSE (L1's kinks are not differentiable;
+// l1_loss has its own test) and takes, per entry, the better of two steps: at 1e-3 float32
+// rounding of the loss stays small beside small entries, and 1e-4 no longer moves the gesture
+// encoder's ReLUs across the kinks near its largest entries, which the free-running rollout
+// (every frame feeds the next) carries far (gesture.conv1.weight's largest entry measures 0.570
+// at 1e-3, 0.604 at 3e-4, 0.639 at 1e-4, analytic 0.640). A wrong gradient disagrees at both.
 void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false) {
   Context ctx = Context::cpu();
   model::CasgModel m = fixture(data).model;
@@ -125,7 +131,7 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
   o.gen.distance = train::Distance::mse;
   o.gen.teacher_forcing = teacher_forcing;
   const std::vector<float> steps =
-      sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 3e-4f};
+      sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 1e-4f};
   auto t = make(sem, ctx, m, o, data);
   t->probe(true);
   auto& ps = t->trainable().params();
@@ -142,12 +148,17 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
     if (p.name == "sem.codebook" || p.name.rfind("sem.encoder", 0) == 0) continue;
     float* w = p.param.data();
     const int64_t n = p.param.numel();
-    for (int k = 0; k < 3; ++k) {
-      const int64_t i = (k * 7919 + 13) % n;
+    const int64_t largest =
+        std::max_element(g.begin(), g.end(),
+                         [](float a, float b) { return std::abs(a) < std::abs(b); }) -
+        g.begin();
+    double gap = 0, scale = 0;
+    std::ostringstream seen;
+    for (const int64_t i : {int64_t(13 % n), int64_t((7919 + 13) % n), largest}) {
       const float keep = w[i];
       const double an = g[size_t(i)];
-      std::string seen;
-      bool agrees = false;
+      double fd = 0;
+      seen << "\n  [" << i << "] analytic " << an << ", differences";
       for (float step : steps) {
         const float h = step * std::max(1.0f, std::abs(keep));
         w[i] = keep + h;
@@ -158,20 +169,21 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
         const double lm = t->probe(false)[0].second;
         w[i] = keep;
         t->trainable().refresh(ctx);
-        const double fd = (lp - lm) / (2.0 * h);
-        const double err = std::abs(fd - an) / std::max(1e-2, std::abs(fd) + std::abs(an));
-        agrees = agrees || err <= 0.08 || std::abs(fd - an) <= 2e-4;
-        seen += " " + std::to_string(fd);
+        const double d = (lp - lm) / (2.0 * h);
+        if (step == steps.front() || std::abs(d - an) < std::abs(fd - an)) fd = d;
+        seen << " " << d;
       }
-      ++checked;
-      if (!agrees) {
-        ++bad;
-        ADD_FAILURE() << p.name << "[" << i << "]: analytic " << an << ", finite differences"
-                      << seen;
-      }
+      gap += (fd - an) * (fd - an);
+      scale += fd * fd;
+    }
+    ++checked;
+    const double err = std::sqrt(gap) / std::max(std::sqrt(scale), 1e-6);
+    if (err > 0.05) {
+      ++bad;
+      ADD_FAILURE() << p.name << ": relative error " << err << seen.str();
     }
   }
-  EXPECT_GT(checked, 12);
+  EXPECT_GT(checked, 4);
   EXPECT_EQ(bad, 0);
   if (m.config.has_wavlm()) {
     bool high = false;
