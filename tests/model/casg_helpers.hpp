@@ -1,5 +1,5 @@
 #pragma once
-// Shared by the casg_*_test files: a tiny config, a synthetic skeleton, backends.
+// Shared by the casg_*_test files: a tiny config, a synthetic skeleton, a tiny model, backends.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "model/casg_model.hpp"
+#include "model/pipeline.hpp"
 #include "motion/bvh.hpp"
 
 namespace casg::test {
@@ -88,6 +89,23 @@ inline std::vector<float> sine_audio(double seconds, int rate, uint32_t seed) {
                (0.5f + 0.5f * std::sin(2 * M_PI * 1.5 * i / rate)) +
            d(rng);
   return s;
+}
+
+struct Tiny {
+  model::CasgModel m;
+  Tiny(uint32_t seed = 5)
+      : m(model::init_model(tiny_config(), tiny_skeleton(4, 40, seed, 5), seed)) {}
+};
+
+inline std::vector<model::GeneratedMotion> run_generate(
+    Context ctx, const model::CasgModel& m, const std::vector<std::vector<float>>& audio, bool sem,
+    const motion::Motion* style = nullptr) {
+  const model::PackedModel pm = model::pack_model(ctx, m);
+  std::vector<model::GenerateInput> in;
+  for (const auto& a : audio) in.push_back({a, style, "test"});
+  model::GenerateOptions opt;
+  opt.sem = sem;
+  return model::generate(ctx, pm, in, opt);
 }
 
 }  // namespace casg::test
