@@ -11,8 +11,9 @@
 #include "model/config.hpp"
 #include "model/statistics.hpp"
 #include "motion/features.hpp"
-#include "train/dataset.hpp"
+#include "train/cache.hpp"
 #include "train/forward_kinematics.hpp"
+#include "train/windows.hpp"
 
 namespace casg::train {
 
