@@ -7,7 +7,6 @@
 #include "core/error.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/conv1d.hpp"
-#include "kernels/model_ops.hpp"
 #include "kernels/resample.hpp"
 #include "kernels/transpose.hpp"
 #include "model/params.hpp"

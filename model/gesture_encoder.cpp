@@ -7,7 +7,6 @@
 #include "kernels/elementwise.hpp"
 #include "kernels/layernorm.hpp"
 #include "kernels/mean_time.hpp"
-#include "kernels/model_ops.hpp"
 #include "kernels/transpose.hpp"
 #include "model/params.hpp"
 

@@ -8,7 +8,7 @@
 
 #include "core/error.hpp"
 #include "kernels/concat.hpp"
-#include "kernels/model_ops.hpp"
+#include "kernels/reparameterize.hpp"
 #include "motion/features.hpp"
 #include "motion/normalization.hpp"
 #include "motion/resample.hpp"

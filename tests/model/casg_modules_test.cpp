@@ -6,7 +6,7 @@
 
 #include "core/error.hpp"
 #include "kernels/ar_feedback.hpp"
-#include "kernels/model_ops.hpp"
+#include "kernels/reparameterize.hpp"
 #include "kernels/transpose.hpp"
 #include "model/one_step_error.hpp"
 #include "model/pipeline.hpp"
