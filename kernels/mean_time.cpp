@@ -8,29 +8,23 @@
 namespace casg {
 namespace {
 
-struct TimePush {
-  uint32_t n, B, Tin, Tout, C, mode;
-  float ratio;
-  uint32_t num, den;
+// shaders/mean_time.comp's push constants.
+struct MeanTimePush {
+  uint32_t n, T, C, mode;
 };
 
+// mode 0: the mean of src [B, T, C] into dst [B, C]; mode 1: its backward, src [B, C] into dst
+// [B, T, C].
 void dispatch(Context& ctx, uint32_t mode, const Tensor& src, Tensor& dst, int64_t B, int64_t T,
               int64_t C) {
   const int64_t n = dst.numel();
   if (n == 0) return;
   check(src.numel() <= INT32_MAX && n <= INT32_MAX, "mean_time: tensor too large");
-  TimePush p{static_cast<uint32_t>(n),
-             static_cast<uint32_t>(B),
-             static_cast<uint32_t>(T),
-             0,
-             static_cast<uint32_t>(C),
-             mode,
-             0.0f,
-             0,
-             0};
+  const MeanTimePush p{static_cast<uint32_t>(n), static_cast<uint32_t>(T), static_cast<uint32_t>(C),
+                       mode};
   const uint32_t groups = static_cast<uint32_t>((n + 63) / 64);
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("time_ops"),
+  ctx.sequence().dispatch(ctx.device().kernel("mean_time"),
                           {vk::in(src.buffer()), vk::out(dst.buffer())}, p, {gx, gy, 1},
                           {double(B * T * C), 4.0 * (src.numel() + n)});
 }

@@ -1,6 +1,6 @@
 #pragma once
 // Mean over time: x [B, T, C] -> y [B, C] (e.g. pooling utterance features), and its backward,
-// which broadcasts dy / T over time. Kernel: shaders/time_ops.comp.
+// which broadcasts dy / T over time. Kernel: shaders/mean_time.comp.
 #include "kernels/context.hpp"
 
 namespace casg {

@@ -9,30 +9,12 @@
 namespace casg {
 namespace {
 
-struct TimePush {
-  uint32_t n, B, Tin, Tout, C, mode;
+// shaders/resample.comp's push constants.
+struct ResamplePush {
+  uint32_t n, Tin, Tout, C, mode;
   float ratio;
   uint32_t num, den;
 };
-
-// Exactly the shader's position().
-inline void position(int64_t i, const ResampleRatio& r, int64_t T_in, int64_t& j0, int64_t& j1,
-                     float& w) {
-  if (r.den != 0) {
-    const uint32_t q = static_cast<uint32_t>(i) * r.num;
-    j0 = q / r.den;
-    w = float(q % r.den) / float(r.den);
-    if (j0 >= T_in - 1) {
-      j0 = T_in - 1;
-      w = 0.0f;
-    }
-  } else {
-    const float u = std::min(float(i) * r.ratio, float(T_in - 1));
-    j0 = std::min<int64_t>(static_cast<int64_t>(u), T_in - 1);
-    w = u - float(j0);
-  }
-  j1 = std::min<int64_t>(j0 + 1, T_in - 1);
-}
 
 struct Dims {
   int64_t B, T_in, T_out, C;
@@ -59,23 +41,41 @@ void dispatch(Context& ctx, uint32_t mode, const Tensor& src, Tensor& dst, const
   const int64_t n = dst.numel();
   if (n == 0) return;
   check(src.numel() <= INT32_MAX && n <= INT32_MAX, "resample: tensor too large");
-  TimePush p{static_cast<uint32_t>(n),
-             static_cast<uint32_t>(d.B),
-             static_cast<uint32_t>(d.T_in),
-             static_cast<uint32_t>(d.T_out),
-             static_cast<uint32_t>(d.C),
-             mode,
-             r.ratio,
-             r.num,
-             r.den};
+  const ResamplePush p{static_cast<uint32_t>(n),
+                       static_cast<uint32_t>(d.T_in),
+                       static_cast<uint32_t>(d.T_out),
+                       static_cast<uint32_t>(d.C),
+                       mode,
+                       r.ratio,
+                       r.num,
+                       r.den};
   const uint32_t groups = static_cast<uint32_t>((n + 63) / 64);
   const uint32_t gx = std::min<uint32_t>(groups, 65535), gy = (groups + gx - 1) / gx;
-  ctx.sequence().dispatch(ctx.device().kernel("time_ops"),
+  ctx.sequence().dispatch(ctx.device().kernel("resample"),
                           {vk::in(src.buffer()), vk::out(dst.buffer())}, p, {gx, gy, 1},
                           {3.0 * n, 4.0 * (src.numel() + n)});
 }
 
 }  // namespace
+
+ResamplePosition resample_position(int64_t i, const ResampleRatio& r, int64_t T_in) {
+  ResamplePosition at;
+  if (r.den != 0) {
+    const uint32_t q = static_cast<uint32_t>(i) * r.num;
+    at.j0 = q / r.den;
+    at.w = float(q % r.den) / float(r.den);
+    if (at.j0 >= T_in - 1) {
+      at.j0 = T_in - 1;
+      at.w = 0.0f;
+    }
+  } else {
+    const float u = std::min(float(i) * r.ratio, float(T_in - 1));
+    at.j0 = std::min<int64_t>(static_cast<int64_t>(u), T_in - 1);
+    at.w = u - float(at.j0);
+  }
+  at.j1 = std::min<int64_t>(at.j0 + 1, T_in - 1);
+  return at;
+}
 
 ResampleRatio resample_ratio(double rate_in, double rate_out, int64_t T_out) {
   check(rate_in > 0 && rate_out > 0 && std::isfinite(rate_in) && std::isfinite(rate_out),
@@ -119,13 +119,11 @@ void resample_forward_cpu(const float* x, int64_t B, int64_t T_in, int64_t T_out
                           const ResampleRatio& ratio, float* y) {
   for (int64_t b = 0; b < B; ++b)
     for (int64_t i = 0; i < T_out; ++i) {
-      int64_t j0, j1;
-      float w;
-      position(i, ratio, T_in, j0, j1, w);
-      const float* a = x + (b * T_in + j0) * C;
-      const float* e = x + (b * T_in + j1) * C;
+      const ResamplePosition at = resample_position(i, ratio, T_in);
+      const float* a = x + (b * T_in + at.j0) * C;
+      const float* e = x + (b * T_in + at.j1) * C;
       float* o = y + (b * T_out + i) * C;
-      for (int64_t c = 0; c < C; ++c) o[c] = (1.0f - w) * a[c] + w * e[c];
+      for (int64_t c = 0; c < C; ++c) o[c] = (1.0f - at.w) * a[c] + at.w * e[c];
     }
 }
 
@@ -134,15 +132,13 @@ void resample_backward_cpu(const float* dy, int64_t B, int64_t T_in, int64_t T_o
   std::fill(dx, dx + B * T_in * C, 0.0f);
   for (int64_t b = 0; b < B; ++b)
     for (int64_t i = 0; i < T_out; ++i) {
-      int64_t j0, j1;
-      float w;
-      position(i, ratio, T_in, j0, j1, w);
+      const ResamplePosition at = resample_position(i, ratio, T_in);
       const float* g = dy + (b * T_out + i) * C;
-      float* a = dx + (b * T_in + j0) * C;
-      float* e = dx + (b * T_in + j1) * C;
+      float* a = dx + (b * T_in + at.j0) * C;
+      float* e = dx + (b * T_in + at.j1) * C;
       for (int64_t c = 0; c < C; ++c) {
-        a[c] += (1.0f - w) * g[c];
-        e[c] += w * g[c];
+        a[c] += (1.0f - at.w) * g[c];
+        e[c] += at.w * g[c];
       }
     }
 }
@@ -152,7 +148,7 @@ void resample_forward(Context& ctx, const Tensor& x, double rate_in, double rate
   const ResampleRatio ratio = resample_ratio(rate_in, rate_out, d.T_out);
   if (ctx.is_cpu())
     return resample_forward_cpu(x.data(), d.B, d.T_in, d.T_out, d.C, ratio, y.data());
-  dispatch(ctx, 2, x, y, d, ratio);
+  dispatch(ctx, 0, x, y, d, ratio);
 }
 
 void resample_backward(Context& ctx, const Tensor& dy, double rate_in, double rate_out,
@@ -161,7 +157,7 @@ void resample_backward(Context& ctx, const Tensor& dy, double rate_in, double ra
   const ResampleRatio ratio = resample_ratio(rate_in, rate_out, d.T_out);
   if (ctx.is_cpu())
     return resample_backward_cpu(dy.data(), d.B, d.T_in, d.T_out, d.C, ratio, dx.data());
-  dispatch(ctx, 3, dy, dx, d, ratio);
+  dispatch(ctx, 1, dy, dx, d, ratio);
 }
 
 }  // namespace casg

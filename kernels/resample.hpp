@@ -23,6 +23,15 @@ struct ResampleRatio {
 };
 ResampleRatio resample_ratio(double rate_in, double rate_out, int64_t T_out);
 
+// Where output frame i samples: y[i] = (1 - w) x[j0] + w x[j1], the rule above in one place
+// (shaders/resample.comp's position() is the same arithmetic; host code that resamples a few
+// rows at a time, model/audio_encoder.cpp, calls this). i < the T_out that `r` was made for.
+struct ResamplePosition {
+  int64_t j0 = 0, j1 = 0;
+  float w = 0.0f;
+};
+ResamplePosition resample_position(int64_t i, const ResampleRatio& r, int64_t T_in);
+
 int64_t resampled_length(int64_t T_in, double rate_in, double rate_out);
 
 void resample_forward(Context& ctx, const Tensor& x, double rate_in, double rate_out, Tensor& y);

@@ -109,27 +109,11 @@ std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int6
   const ResampleRatio r = resample_ratio(rate_in, c.fps, std::max<int64_t>(i1, 1));
   std::vector<float> out(static_cast<size_t>((i1 - i0) * F));
   for (int64_t i = i0; i < i1; ++i) {
-    // kernels/resample's arithmetic (shaders/time_ops.comp mode 2).
-    int64_t j0;
-    float w;
-    if (r.den != 0) {
-      const uint64_t q = uint64_t(i) * r.num;
-      j0 = int64_t(q / r.den);
-      w = float(q % r.den) / float(r.den);
-      if (j0 >= Tm - 1) {
-        j0 = Tm - 1;
-        w = 0.0f;
-      }
-    } else {
-      const float u = std::min(float(i) * r.ratio, float(Tm - 1));
-      j0 = std::min<int64_t>(int64_t(u), Tm - 1);
-      w = u - float(j0);
-    }
-    const int64_t j1 = std::min(j0 + 1, Tm - 1);
-    const float* a = mel.data() + j0 * F;
-    const float* e = mel.data() + j1 * F;
+    const ResamplePosition at = resample_position(i, r, Tm);
+    const float* a = mel.data() + at.j0 * F;
+    const float* e = mel.data() + at.j1 * F;
     float* o = out.data() + (i - i0) * F;
-    for (int64_t f = 0; f < F; ++f) o[f] = (1.0f - w) * a[f] + w * e[f];
+    for (int64_t f = 0; f < F; ++f) o[f] = (1.0f - at.w) * a[f] + at.w * e[f];
   }
   return out;
 }

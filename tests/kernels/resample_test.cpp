@@ -133,6 +133,30 @@ TEST(Resample, RatioAsFraction) {
   EXPECT_EQ(resample_ratio(50, 29.97, 2000000).den, 0u);   // i * num would overflow
 }
 
+// The position rule itself: exact splits on a fraction, the float path without one, and the
+// clamp onto the last input frame.
+TEST(Resample, PositionsOfOutputFrames) {
+  const auto expect_at = [](const ResamplePosition& at, int64_t j0, int64_t j1, float w) {
+    EXPECT_EQ(at.j0, j0);
+    EXPECT_EQ(at.j1, j1);
+    EXPECT_FLOAT_EQ(at.w, w);
+  };
+  const ResampleRatio exact = resample_ratio(80, 30, 100);  // u = 8i/3
+  expect_at(resample_position(0, exact, 20), 0, 1, 0.0f);
+  expect_at(resample_position(1, exact, 20), 2, 3, 2.0f / 3);
+  expect_at(resample_position(3, exact, 20), 8, 9, 0.0f);
+  expect_at(resample_position(7, exact, 20), 18, 19, 2.0f / 3);
+  expect_at(resample_position(8, exact, 20), 19, 19, 0.0f);          // u = 21.3 past the end
+  expect_at(resample_position(5, exact, 1), 0, 0, 0.0f);             // one input frame
+  const ResampleRatio inexact = resample_ratio(50, 10 * M_PI, 100);  // u = 1.5915 i
+  ASSERT_EQ(inexact.den, 0u);
+  const ResamplePosition at = resample_position(2, inexact, 20);
+  EXPECT_EQ(at.j0, 3);
+  EXPECT_EQ(at.j1, 4);
+  EXPECT_NEAR(at.w, 2 * 5 / M_PI - 3, 1e-5);
+  expect_at(resample_position(50, inexact, 20), 19, 19, 0.0f);
+}
+
 TEST(Resample, RejectsBadShapes) {
   Context gpu = Context::vulkan();
   Tensor x = gpu.zeros({10, 4}), y = gpu.zeros({6, 4}), wrong = gpu.zeros({6, 3});

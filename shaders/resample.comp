@@ -1,26 +1,25 @@
 #version 450
-// Ops along the time axis of [B, T, C] features (kernels/mean_time.hpp, resample.hpp), one
+// Linear resampling along the time axis of [B, T, C] features (kernels/resample.hpp), one
 // invocation per output element, consecutive invocations on consecutive channels (contiguous):
-//   0 mean over time:       y[b, c] = sum_t x[b, t, c] / T
-//   1 its backward:         dx[b, t, c] = dy[b, c] / T
-//   2 linear resampling:    y[b, i, c] = (1 - w) x[b, j0, c] + w x[b, j1, c] at u = i * ratio
-//                           clamped to [0, Tin - 1], j0 = floor(u), j1 = min(j0 + 1, Tin - 1)
-//   3 its backward:         dx[b, j, c] = sum over the outputs i with j0 = j of (1 - w) dy, plus
-//                           those with j1 = j of w dy (a gather: no atomics)
+//   mode 0 the resampling: y[b, i, c] = (1 - w) x[b, j0, c] + w x[b, j1, c] at u = i * ratio
+//                          clamped to [0, Tin - 1], j0 = floor(u), j1 = min(j0 + 1, Tin - 1)
+//   mode 1 its backward:   dx[b, j, c] = sum over the outputs i with j0 = j of (1 - w) dy, plus
+//                          those with j1 = j of w dy (a gather: no atomics)
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer In_ { float src[]; };
 layout(std430, binding = 1) writeonly buffer Out_ { float dst[]; };
 
 layout(push_constant) uniform Push {
-  uint n, B, Tin, Tout, C, mode;
+  uint n, Tin, Tout, C, mode;
   float ratio;    // input frames per output frame: rate_in / rate_out
   uint num, den;  // the same ratio as an exact fraction num / den, or den = 0 if it has none
 }
 p;
 
-// Output frame i's interpolation: j0, j1, weight of j1. With an exact fraction u = i*num/den is
-// split into integer and fractional parts exactly (i*num fits 32 bits, checked on the host).
+// Output frame i's interpolation: j0, j1, weight of j1 (kernels/resample.cpp's
+// resample_position is the same arithmetic). With an exact fraction u = i*num/den is split into
+// integer and fractional parts exactly (i*num fits 32 bits, checked on the host).
 void position(uint i, out uint j0, out uint j1, out float w) {
   if (p.den != 0) {
     const uint q = i * p.num;
@@ -43,14 +42,6 @@ void main() {
   if (idx >= p.n) return;
   const uint c = idx % p.C;
   if (p.mode == 0) {
-    const uint b = idx / p.C;
-    float s = 0.0;
-    for (uint t = 0; t < p.Tin; ++t) s += src[(b * p.Tin + t) * p.C + c];
-    dst[idx] = s / float(p.Tin);
-  } else if (p.mode == 1) {
-    const uint b = idx / (p.C * p.Tin);
-    dst[idx] = src[b * p.C + c] / float(p.Tin);
-  } else if (p.mode == 2) {
     const uint bi = idx / p.C, i = bi % p.Tout, b = bi / p.Tout;
     uint j0, j1;
     float w;
