@@ -53,6 +53,7 @@ void elementwise(Context& ctx, EltOp op, uint32_t act, float alpha, float beta, 
         "elementwise: second operand of " + std::to_string(x1.numel()) +
             " elements does not tile the first's " + std::to_string(n));
   const int64_t period = needs_x1 && x1.numel() != n ? x1.numel() : 0;
+  if (n == 0) return;  // nothing to write (and a grid of 0 groups would divide by 0 below)
   if (ctx.is_cpu()) {
     elementwise_cpu(op, static_cast<Activation>(act), alpha, beta, x0.data(),
                     needs_x1 ? x1.data() : nullptr, period, y.data(), n);

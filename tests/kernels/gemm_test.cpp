@@ -4,7 +4,6 @@
 #include <string>
 #include <tuple>
 
-#include "kernels/linear.hpp"
 #include "tests/kernels/harness.hpp"
 
 namespace casg {
@@ -193,25 +192,6 @@ TEST(Gemm, RejectsTooSmallBuffers) {
   EXPECT_THROW(gemm(gpu, a, b, Tensor(), c, batched), Error);
   EXPECT_NO_THROW(
       gemm(gpu, a, b, Tensor(), c, GemmArgs{.M = 1, .N = 2, .K = 2, .batch = 2, .c_stride = 2}));
-}
-
-TEST(Linear, ForwardAndBackwardMatchCpu) {
-  for (auto [M, in, out] : {std::tuple{1, 5, 3}, std::tuple{17, 33, 65}, std::tuple{40, 64, 8}}) {
-    auto w = test::random_vector(out * in, 11), b = test::random_vector(out, 12);
-    auto x = test::random_vector(M * in, 13), dy = test::random_vector(M * out, 14);
-    std::vector<std::vector<float>> results[2];
-    for (int backend = 0; backend < 2; ++backend) {
-      Context ctx = backend ? Context::vulkan() : Context::cpu();
-      LinearWeights lw = pack_linear(ctx, w.data(), b.data(), out, in);
-      Tensor tx = ctx.from({M, in}, x), tdy = ctx.from({M, out}, dy);
-      Tensor y = ctx.zeros({M, out}), dx = ctx.zeros({M, in});
-      Tensor dw = ctx.zeros({in, out}), db = ctx.zeros({out});
-      linear_forward(ctx, tx, lw, y, Activation::elu);
-      linear_backward(ctx, tdy, tx, lw, &dx, &dw, &db);
-      results[backend] = {ctx.read(y), ctx.read(dx), ctx.read(dw), ctx.read(db)};
-    }
-    for (int i = 0; i < 4; ++i) test::expect_close(results[1][i], results[0][i], 1e-4, "linear");
-  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // outputs surrounded by guard regions that must come back untouched.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -14,6 +15,7 @@
 #include "core/error.hpp"
 #include "kernels/context.hpp"
 #include "kernels/variants.hpp"
+#include "kernels/weight_format.hpp"
 
 namespace casg::test {
 
@@ -24,6 +26,15 @@ inline std::vector<float> random_vector(size_t n, uint32_t seed, float lo = -1.0
   std::vector<float> v(n);
   for (auto& x : v) x = dist(rng);
   return v;
+}
+
+// Random weights for the packed formats (kernels/weight_format.hpp): a few blocks far louder
+// than the rest (per-block scales must follow them) and one block of zeros (scale 0).
+inline std::vector<float> quantizable_weights(int64_t rows, int64_t cols, uint32_t seed) {
+  auto w = random_vector(static_cast<size_t>(rows * cols), seed);
+  for (size_t i = 0; i < w.size(); i += 7 * kQ8Block) w[i] *= 40.0f;
+  if (w.size() >= 2 * kQ8Block) std::fill(w.begin() + kQ8Block, w.begin() + 2 * kQ8Block, 0.0f);
+  return w;
 }
 
 inline double relative_error(const std::vector<float>& got, const std::vector<float>& want) {
