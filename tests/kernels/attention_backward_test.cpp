@@ -3,12 +3,14 @@
 #include <cmath>
 #include <functional>
 
+#include "tests/kernels/attention_reference.hpp"
 #include "tests/kernels/harness.hpp"
 
 namespace casg {
 namespace {
 
 using test::Guarded;
+using test::naive_attention;
 using Vec = std::vector<double>;
 
 Vec rnd(size_t n, uint32_t seed, double s = 1.0) {
@@ -16,36 +18,6 @@ Vec rnd(size_t n, uint32_t seed, double s = 1.0) {
   return {v.begin(), v.end()};
 }
 std::vector<float> to_f(const Vec& v) { return {v.begin(), v.end()}; }
-
-// attention() in double: q [B, Tq, E], k, v [B, Tk, E], bias [heads, Tq, Tk] or empty.
-Vec naive_attention(const Vec& q, const Vec& k, const Vec& v, const Vec& bias, int64_t B,
-                    int64_t Tq, int64_t Tk, int64_t heads, int64_t E, bool causal) {
-  const int64_t dim = E / heads;
-  const double scale = 1.0 / std::sqrt(double(dim));
-  Vec o(B * Tq * E, 0.0);
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t h = 0; h < heads; ++h)
-      for (int64_t i = 0; i < Tq; ++i) {
-        Vec s(Tk);
-        double mx = -1e300;
-        for (int64_t j = 0; j < Tk; ++j) {
-          double d = 0;
-          for (int64_t c = 0; c < dim; ++c)
-            d += q[(b * Tq + i) * E + h * dim + c] * k[(b * Tk + j) * E + h * dim + c];
-          s[j] = d * scale + (bias.empty() ? 0 : bias[(h * Tq + i) * Tk + j]);
-          if (!(causal && j > i)) mx = std::max(mx, s[j]);
-        }
-        double sum = 0;
-        for (int64_t j = 0; j < Tk; ++j) {
-          s[j] = (causal && j > i) ? 0 : std::exp(s[j] - mx);
-          sum += s[j];
-        }
-        for (int64_t j = 0; j < Tk; ++j)
-          for (int64_t c = 0; c < dim; ++c)
-            o[(b * Tq + i) * E + h * dim + c] += s[j] / sum * v[(b * Tk + j) * E + h * dim + c];
-      }
-  return o;
-}
 
 double dot(const Vec& a, const Vec& b) {
   double s = 0;

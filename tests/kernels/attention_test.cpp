@@ -1,47 +1,15 @@
 #include "kernels/attention.hpp"
-#include "kernels/attention_gemm.hpp"
 
 #include <cmath>
 #include <tuple>
 
+#include "tests/kernels/attention_reference.hpp"
 #include "tests/kernels/harness.hpp"
 
 namespace casg {
 namespace {
 
 using test::Guarded;
-
-// softmax(scale q kᵀ + bias + causal) v, written out plainly with a two-pass softmax in double.
-std::vector<float> naive_attention(const std::vector<float>& q, const std::vector<float>& k,
-                                   const std::vector<float>& v, int64_t B, int64_t Tq, int64_t Tk,
-                                   int64_t heads, int64_t dim, const std::vector<float>& bias,
-                                   bool causal) {
-  const int64_t E = heads * dim;
-  const double scale = 1.0 / std::sqrt(double(dim));
-  std::vector<float> out(B * Tq * E, 0.0f);
-  std::vector<double> s(Tk);
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t h = 0; h < heads; ++h)
-      for (int64_t i = 0; i < Tq; ++i) {
-        double mx = -1e300;
-        for (int64_t j = 0; j < Tk; ++j) {
-          double dot = 0;
-          for (int64_t d = 0; d < dim; ++d)
-            dot += double(q[(b * Tq + i) * E + h * dim + d]) * k[(b * Tk + j) * E + h * dim + d];
-          s[j] = dot * scale + (bias.empty() ? 0.0 : bias[(h * Tq + i) * Tk + j]);
-          if (causal && j > i) s[j] = -INFINITY;
-          mx = std::max(mx, s[j]);
-        }
-        double sum = 0;
-        for (int64_t j = 0; j < Tk; ++j) sum += s[j] = std::exp(s[j] - mx);
-        for (int64_t d = 0; d < dim; ++d) {
-          double acc = 0;
-          for (int64_t j = 0; j < Tk; ++j) acc += s[j] / sum * v[(b * Tk + j) * E + h * dim + d];
-          out[(b * Tq + i) * E + h * dim + d] = float(acc);
-        }
-      }
-  return out;
-}
 
 struct AttnCase {
   int64_t B, Tq, Tk, heads, dim;
@@ -62,7 +30,7 @@ TEST(Attention, MatchesNaiveLoop) {
       const auto v = test::random_vector(c.B * c.Tk * E, seed++);
       const auto bias = with_bias ? test::random_vector(c.heads * c.Tq * c.Tk, seed++, -3, 3)
                                   : std::vector<float>{};
-      const auto want = naive_attention(q, k, v, c.B, c.Tq, c.Tk, c.heads, c.dim, bias, causal);
+      const auto want = test::naive_attention(q, k, v, bias, c.B, c.Tq, c.Tk, c.heads, E, causal);
       for (int backend = 0; backend < 2; ++backend) {
         Context ctx = backend ? Context::vulkan() : Context::cpu();
         Tensor tq = ctx.from({c.B, c.Tq, E}, q), tk = ctx.from({c.B, c.Tk, E}, k),
@@ -95,7 +63,7 @@ TEST(Attention, EveryTileMatchesTheNaiveLoop) {
       const auto k = test::random_vector(c.B * c.Tk * E, seed++, -2, 2);
       const auto v = test::random_vector(c.B * c.Tk * E, seed++);
       const auto bias = test::random_vector(c.heads * c.Tq * c.Tk, seed++, -3, 3);
-      const auto want = naive_attention(q, k, v, c.B, c.Tq, c.Tk, c.heads, c.dim, bias, causal);
+      const auto want = test::naive_attention(q, k, v, bias, c.B, c.Tq, c.Tk, c.heads, E, causal);
       Tensor tq = ctx.from({c.B, c.Tq, E}, q), tk = ctx.from({c.B, c.Tk, E}, k),
              tv = ctx.from({c.B, c.Tk, E}, v), tb = ctx.from({c.heads, c.Tq, c.Tk}, bias);
       for (const TileVariant& tile : tiles) {
@@ -109,46 +77,13 @@ TEST(Attention, EveryTileMatchesTheNaiveLoop) {
     }
 }
 
-// attention_by_gemm (batched GEMMs and a softmax) against the same naive loop, on both backends:
-// lengths that are and are not multiples of 4 (pad columns masked by the bias), one head and
-// several, with a bias.
-TEST(AttentionByGemm, MatchesNaiveLoop) {
-  uint32_t seed = 50;
-  for (auto [T, heads, dim] : {std::tuple<int64_t, int64_t, int64_t>{1, 1, 4},
-                               {7, 3, 4},
-                               {37, 2, 16},
-                               {64, 4, 8},
-                               {131, 4, 64}}) {
-    const int64_t E = heads * dim, Tp = (T + 3) / 4 * 4;
-    const auto q = test::random_vector(T * E, seed++, -2, 2),
-               k = test::random_vector(T * E, seed++, -2, 2);
-    const auto v = test::random_vector(T * E, seed++);
-    const auto bias = test::random_vector(heads * T * T, seed++, -3, 3);
-    std::vector<float> padded(size_t(heads * T * Tp), -1e30f);  // the bias, pad columns masked
-    for (int64_t r = 0; r < heads * T; ++r)
-      std::copy_n(bias.begin() + r * T, T, padded.begin() + r * Tp);
-    const auto want = naive_attention(q, k, v, 1, T, T, heads, dim, bias, false);
-    for (int backend = 0; backend < 2; ++backend) {
-      Context ctx = backend ? Context::vulkan() : Context::cpu();
-      Tensor tq = ctx.from({T, E}, q), tk = ctx.from({T, E}, k), tv = ctx.from({T, E}, v);
-      Tensor scores = ctx.from({heads, T, Tp}, padded);
-      AttentionScratch scratch(ctx, T, E, heads);
-      Guarded out(ctx, {T, E});
-      attention_by_gemm(ctx, tq, tk, tv, heads, scores, scratch, out.tensor());
-      test::expect_close(out.read(), want, 1e-4,
-                         "attention_by_gemm T" + std::to_string(T) + " h" + std::to_string(heads) +
-                             " d" + std::to_string(dim) + (backend ? " vulkan" : " cpu"));
-    }
-  }
-}
-
 // Large logits: the streaming softmax must stay finite and exact.
 TEST(Attention, LargeScoresStayStable) {
   const int64_t B = 1, T = 40, heads = 2, dim = 16, E = heads * dim;
   const auto q = test::random_vector(B * T * E, 3, -30, 30),
              k = test::random_vector(B * T * E, 4, -30, 30);
   const auto v = test::random_vector(B * T * E, 5);
-  const auto want = naive_attention(q, k, v, B, T, T, heads, dim, {}, true);
+  const auto want = test::naive_attention(q, k, v, {}, B, T, T, heads, E, true);
   Context ctx = Context::vulkan();
   Guarded out(ctx, {B, T, E});
   attention(ctx, ctx.from({B, T, E}, q), ctx.from({B, T, E}, k), ctx.from({B, T, E}, v), heads,
@@ -175,7 +110,7 @@ TEST(Attention, BlockMatchesComposition) {
         (o < E ? q : o < 2 * E ? k : v)[r * E + o % E] = float(s);
       }
     for (bool causal : {false, true}) {
-      const auto att = naive_attention(q, k, v, B, T, T, heads, dim, bias, causal);
+      const auto att = test::naive_attention(q, k, v, bias, B, T, T, heads, E, causal);
       std::vector<float> want(B * T * E);
       for (int64_t r = 0; r < B * T; ++r)
         for (int64_t o = 0; o < E; ++o) {

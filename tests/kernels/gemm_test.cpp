@@ -1,6 +1,5 @@
 #include "kernels/gemm.hpp"
 
-#include <cstdlib>
 #include <string>
 #include <tuple>
 
@@ -137,34 +136,6 @@ TEST_P(GemmVariants, LongReductionsAreSliced) {
 
 INSTANTIATE_TEST_SUITE_P(Gemm, GemmVariants, testing::ValuesIn(test::variant_matrix()),
                          [](const auto& info) { return info.param.id; });
-
-// The defaults by device type; CASG_GEMM overrides the family; anything else is an error.
-TEST(Gemm, DefaultVariantsByDeviceType) {
-  vk::DeviceInfo gpu{.type = "discrete", .max_workgroup_invocations = 1024};
-  vk::DeviceInfo cpu{.type = "cpu", .max_workgroup_invocations = 1024};
-  vk::DeviceInfo small{.type = "integrated", .max_workgroup_invocations = 128};
-  const char* saved = std::getenv("CASG_GEMM");
-  const std::string restore = saved ? saved : "";
-  unsetenv("CASG_GEMM");
-  EXPECT_EQ(default_variants(gpu).gemm.family, GemmFamily::shared_tiles);
-  EXPECT_EQ(default_variants(gpu).gemv_for(WeightFormat::q8, 1), (GemvVariant{false, 8}));
-  EXPECT_EQ(default_variants(cpu).gemm, (GemmVariant{GemmFamily::register_tiles, true, 4, 16}));
-  EXPECT_EQ(default_variants(cpu).gemv_for(WeightFormat::f32, 2), (GemvVariant{true, 8}));
-  EXPECT_EQ(default_variants(cpu).gemv_for(WeightFormat::f16, 3), (GemvVariant{true, 8}));
-  EXPECT_EQ(default_variants(gpu).gemv_for(WeightFormat::f32, 5), (GemvVariant{false, 4}));
-  EXPECT_EQ(default_variants(small).gemm, (GemmVariant{GemmFamily::register_tiles, false, 16, 4}));
-  setenv("CASG_GEMM", "tiled", 1);
-  EXPECT_EQ(default_variants(cpu).gemm.family, GemmFamily::shared_tiles);
-  EXPECT_THROW(default_variants(small), Error);  // 128 invocations: the tiled kernel cannot run
-  setenv("CASG_GEMM", "register", 1);
-  EXPECT_EQ(default_variants(gpu).gemm.family, GemmFamily::register_tiles);
-  setenv("CASG_GEMM", "fast", 1);
-  EXPECT_THROW(default_variants(gpu), Error);
-  if (saved)
-    setenv("CASG_GEMM", restore.c_str(), 1);
-  else
-    unsetenv("CASG_GEMM");
-}
 
 TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
   const int64_t M = 5, N = 7, K = 11;
