@@ -69,6 +69,16 @@ inline std::vector<float> central_differences(std::vector<double>& v,
   return g;
 }
 
+// The message of the casg::Error that f throws, or "no error".
+inline std::string error_message(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 // A Vulkan output tensor with kGuard sentinel floats on each side inside one allocation.
 class Guarded {
  public:

@@ -10,15 +10,6 @@
 namespace casg {
 namespace {
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
 TEST(Tensor, ShapesCountAndPrint) {
   EXPECT_EQ(shape_numel({}), 1);  // a scalar
   EXPECT_EQ(shape_numel({2, 0, 5}), 0);
@@ -40,7 +31,10 @@ TEST(Tensor, HostTensorsAreZeroedAndLineAligned) {
     EXPECT_EQ(reinterpret_cast<uintptr_t>(t.data()) % 64, 0u) << n;
     for (int64_t i = 0; i < n; ++i) ASSERT_EQ(t.data()[i], 0.0f);
   }
-  EXPECT_EQ(message_of([] { Tensor::host({2, -1}); }), "tensor shape [2, -1] has a negative dim");
+  EXPECT_EQ(test::error_message([] {
+              Tensor::host({2, -1});
+            }),
+            "tensor shape [2, -1] has a negative dim");
 }
 
 TEST(Tensor, CopiesAndReshapesShareStorage) {
@@ -50,7 +44,7 @@ TEST(Tensor, CopiesAndReshapesShareStorage) {
   EXPECT_EQ(b.data()[5], 7.0f);
   EXPECT_EQ(c.data()[5], 7.0f);
   EXPECT_EQ(c.shape(), (Shape{3, 4}));
-  EXPECT_EQ(message_of([&] { a.reshaped({5, 2}); }), "cannot reshape [2, 6] to [5, 2]");
+  EXPECT_EQ(test::error_message([&] { a.reshaped({5, 2}); }), "cannot reshape [2, 6] to [5, 2]");
 }
 
 TEST(Tensor, WrongBackendAccessNamesTheShape) {
@@ -60,9 +54,9 @@ TEST(Tensor, WrongBackendAccessNamesTheShape) {
   EXPECT_EQ(device.backend(), Backend::vulkan);
   EXPECT_TRUE(none.empty());
   EXPECT_FALSE(host.empty());
-  EXPECT_EQ(message_of([&] { host.buffer(); }), "tensor [4] is not on a Vulkan device");
-  EXPECT_EQ(message_of([&] { device.data(); }), "tensor [2, 2] is not on the host");
-  EXPECT_EQ(message_of([&] {
+  EXPECT_EQ(test::error_message([&] { host.buffer(); }), "tensor [4] is not on a Vulkan device");
+  EXPECT_EQ(test::error_message([&] { device.data(); }), "tensor [2, 2] is not on the host");
+  EXPECT_EQ(test::error_message([&] {
               Tensor::device({3, 3}, device.buffer());
             }),
             "tensor [3, 3] does not fit its buffer");
@@ -71,7 +65,7 @@ TEST(Tensor, WrongBackendAccessNamesTheShape) {
 TEST(Tensor, ExpectShapeNamesTheOpAndTheOperand) {
   const Tensor t = Tensor::host({2, 3});
   EXPECT_NO_THROW(expect_shape("op", "x", t, {2, 3}));
-  EXPECT_EQ(message_of([&] { expect_shape("linear", "bias", t, {3}); }),
+  EXPECT_EQ(test::error_message([&] { expect_shape("linear", "bias", t, {3}); }),
             "linear: bias has shape [2, 3], expected [3]");
 }
 

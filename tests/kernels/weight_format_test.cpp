@@ -55,12 +55,8 @@ TEST(WeightFormat, RandomShapesStayWithinTheFormatsBound) {
 TEST(WeightFormat, NamesRoundTripAndBadOnesNameTheSource) {
   for (WeightFormat f : {WeightFormat::f32, WeightFormat::f16, WeightFormat::q8})
     EXPECT_EQ(parse_weight_format(weight_format_name(f), "x"), f);
-  try {
-    parse_weight_format("q4", "--weights");
-    FAIL() << "q4 was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--weights: weight format 'q4'"), std::string::npos);
-  }
+  EXPECT_EQ(test::error_message([] { parse_weight_format("q4", "--weights"); }),
+            "--weights: weight format 'q4': expected f32, f16 or q8");
 }
 
 TEST(WeightFormat, F16IsRoundToNearestAndExactOnHalves) {
@@ -158,24 +154,16 @@ TEST(WeightFormat, StoredFormRoundTripsExactly) {
 
 TEST(WeightFormat, StoredFormRejectsNonFiniteHalvesAndBadScales) {
   const std::vector<uint8_t> halves{0x00, 0x3c, 0x00, 0x7c};  // 1.0, +infinity
-  const auto message = [](auto&& f) {
-    try {
-      f();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_EQ(message([&] {
+  EXPECT_EQ(test::error_message([&] {
               from_stored(WeightFormat::f16, 1, 2, halves.data(), nullptr, "m: tensor 'w'");
             }),
             "m: tensor 'w': weight 1 of row 0 is not finite");
   const std::vector<uint8_t> q(2, 1);
   const float negative = -0.5f, nan = std::nanf("");
   for (const float* scale : {&negative, &nan})
-    EXPECT_EQ(
-        message([&] { from_stored(WeightFormat::q8, 1, 2, q.data(), scale, "m: tensor 'w'"); }),
-        "m: tensor 'w': scale 0 of row 0 is negative or not finite");
+    EXPECT_EQ(test::error_message(
+                  [&] { from_stored(WeightFormat::q8, 1, 2, q.data(), scale, "m: tensor 'w'"); }),
+              "m: tensor 'w': scale 0 of row 0 is negative or not finite");
 }
 
 }  // namespace
