@@ -19,7 +19,7 @@
 
 #include "core/error.hpp"
 #include "kernels/concat.hpp"
-#include "kernels/model_ops.hpp"
+#include "kernels/reparameterize.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/generator.hpp"
 #include "model/gesture_encoder.hpp"

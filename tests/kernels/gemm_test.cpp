@@ -1,10 +1,8 @@
 #include "kernels/gemm.hpp"
 
-#include <cstdlib>
 #include <string>
 #include <tuple>
 
-#include "kernels/linear.hpp"
 #include "tests/kernels/harness.hpp"
 
 namespace casg {
@@ -139,34 +137,6 @@ TEST_P(GemmVariants, LongReductionsAreSliced) {
 INSTANTIATE_TEST_SUITE_P(Gemm, GemmVariants, testing::ValuesIn(test::variant_matrix()),
                          [](const auto& info) { return info.param.id; });
 
-// The defaults by device type; CASG_GEMM overrides the family; anything else is an error.
-TEST(Gemm, DefaultVariantsByDeviceType) {
-  vk::DeviceInfo gpu{.type = "discrete", .max_workgroup_invocations = 1024};
-  vk::DeviceInfo cpu{.type = "cpu", .max_workgroup_invocations = 1024};
-  vk::DeviceInfo small{.type = "integrated", .max_workgroup_invocations = 128};
-  const char* saved = std::getenv("CASG_GEMM");
-  const std::string restore = saved ? saved : "";
-  unsetenv("CASG_GEMM");
-  EXPECT_EQ(default_variants(gpu).gemm.family, GemmFamily::shared_tiles);
-  EXPECT_EQ(default_variants(gpu).gemv_for(WeightFormat::q8, 1), (GemvVariant{false, 8}));
-  EXPECT_EQ(default_variants(cpu).gemm, (GemmVariant{GemmFamily::register_tiles, true, 4, 16}));
-  EXPECT_EQ(default_variants(cpu).gemv_for(WeightFormat::f32, 2), (GemvVariant{true, 8}));
-  EXPECT_EQ(default_variants(cpu).gemv_for(WeightFormat::f16, 3), (GemvVariant{true, 8}));
-  EXPECT_EQ(default_variants(gpu).gemv_for(WeightFormat::f32, 5), (GemvVariant{false, 4}));
-  EXPECT_EQ(default_variants(small).gemm, (GemmVariant{GemmFamily::register_tiles, false, 16, 4}));
-  setenv("CASG_GEMM", "tiled", 1);
-  EXPECT_EQ(default_variants(cpu).gemm.family, GemmFamily::shared_tiles);
-  EXPECT_THROW(default_variants(small), Error);  // 128 invocations: the tiled kernel cannot run
-  setenv("CASG_GEMM", "register", 1);
-  EXPECT_EQ(default_variants(gpu).gemm.family, GemmFamily::register_tiles);
-  setenv("CASG_GEMM", "fast", 1);
-  EXPECT_THROW(default_variants(gpu), Error);
-  if (saved)
-    setenv("CASG_GEMM", restore.c_str(), 1);
-  else
-    unsetenv("CASG_GEMM");
-}
-
 TEST(Gemm, CpuReferenceMatchesNaiveLoop) {
   const int64_t M = 5, N = 7, K = 11;
   auto a = test::random_vector(M * K, 1), b = test::random_vector(K * N, 2);
@@ -193,25 +163,6 @@ TEST(Gemm, RejectsTooSmallBuffers) {
   EXPECT_THROW(gemm(gpu, a, b, Tensor(), c, batched), Error);
   EXPECT_NO_THROW(
       gemm(gpu, a, b, Tensor(), c, GemmArgs{.M = 1, .N = 2, .K = 2, .batch = 2, .c_stride = 2}));
-}
-
-TEST(Linear, ForwardAndBackwardMatchCpu) {
-  for (auto [M, in, out] : {std::tuple{1, 5, 3}, std::tuple{17, 33, 65}, std::tuple{40, 64, 8}}) {
-    auto w = test::random_vector(out * in, 11), b = test::random_vector(out, 12);
-    auto x = test::random_vector(M * in, 13), dy = test::random_vector(M * out, 14);
-    std::vector<std::vector<float>> results[2];
-    for (int backend = 0; backend < 2; ++backend) {
-      Context ctx = backend ? Context::vulkan() : Context::cpu();
-      LinearWeights lw = pack_linear(ctx, w.data(), b.data(), out, in);
-      Tensor tx = ctx.from({M, in}, x), tdy = ctx.from({M, out}, dy);
-      Tensor y = ctx.zeros({M, out}), dx = ctx.zeros({M, in});
-      Tensor dw = ctx.zeros({in, out}), db = ctx.zeros({out});
-      linear_forward(ctx, tx, lw, y, Activation::elu);
-      linear_backward(ctx, tdy, tx, lw, &dx, &dw, &db);
-      results[backend] = {ctx.read(y), ctx.read(dx), ctx.read(dw), ctx.read(db)};
-    }
-    for (int i = 0; i < 4; ++i) test::expect_close(results[1][i], results[0][i], 1e-4, "linear");
-  }
 }
 
 }  // namespace

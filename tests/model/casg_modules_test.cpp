@@ -5,7 +5,7 @@
 
 #include "core/error.hpp"
 #include "kernels/ar_feedback.hpp"
-#include "kernels/model_ops.hpp"
+#include "kernels/reparameterize.hpp"
 #include "kernels/transpose.hpp"
 #include "model/pipeline.hpp"
 #include "motion/features.hpp"
