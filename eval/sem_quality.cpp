@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "model/sem.hpp"
+#include "model/statistics.hpp"
 #include "motion/features.hpp"
 #include "motion/kinematics.hpp"
 
@@ -43,8 +44,8 @@ SemQuality sem_quality(Context& ctx, const model::CasgModel& m, const train::Cac
   check(!ws.empty(), cache.dir.string() + ": no " + (validation ? "validation" : "training") +
                          " window of " + std::to_string(W) + " frames");
   const int64_t B = int64_t(ws.size());
-  const std::vector<float>& mean = m.params.at("norm.input.mean").data;
-  const std::vector<float>& sd = m.params.at("norm.input.std").data;
+  const model::ModelStatistics stats = model::read_statistics(m.params, c);
+  const std::vector<float>&mean = stats.in_mean, &sd = stats.in_std;
   const auto window_rows = [&](int64_t b) {  // the window's raw rows [W, Dp]
     return cache.clips[size_t(ws[size_t(b)].clip)].pose.data() + ws[size_t(b)].start * Dp;
   };

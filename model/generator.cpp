@@ -14,19 +14,41 @@
 
 namespace casg::model {
 
-void visit_generator_params(ParamVisitor& v, const ModelConfig& c, GeneratorWeights& w) {
-  const int64_t H = c.hidden, in = c.input_dims(), Kp = c.input_padded();
+namespace {
+
+void visit_cell_state_params(ParamVisitor& v, const ModelConfig& c, GeneratorWeights& w) {
+  const int64_t H = c.hidden;
   GeneratorWeights::Grads& g = w.grad;
   v.linear("generator.cell.linear", H, c.pose_dims() + c.style_dim, 0, w.cell_in, g.cell_in);
   w.cell_out.resize(size_t(c.layers)), g.cell_out.resize(size_t(c.layers));
   for (int l = 0; l < c.layers; ++l)
     v.linear("generator.cell.out" + std::to_string(l), H, H, 0, w.cell_out[size_t(l)],
              g.cell_out[size_t(l)]);
+}
+
+void visit_frame_step_params(ParamVisitor& v, const ModelConfig& c, GeneratorWeights& w) {
+  const int64_t H = c.hidden, in = c.input_dims(), Kp = c.input_padded();
+  GeneratorWeights::Grads& g = w.grad;
   v.linear("generator.input", H, in, Kp, w.input, g.input);
   // The GRU's input [ELU(Linear(x)) | x] is stored unpadded ([3H, H + input_dims]); padding x
   // to Kp means zero columns at the end.
   v.gru("generator.gru", H + in, H, c.layers, H + Kp, w.gru, g.gru);
   v.linear("generator.output", c.prediction_dims(), H, 0, w.output, g.output);
+}
+
+}  // namespace
+
+void visit_generator_params(ParamVisitor& v, const ModelConfig& c, GeneratorWeights& w) {
+  visit_cell_state_params(v, c, w);
+  visit_frame_step_params(v, c, w);
+}
+
+std::vector<std::string> frame_step_parameter_names(const ModelConfig& c) {
+  GeneratorWeights w;
+  std::vector<std::string> names;
+  for (const ParamSpec& s : list_params([&](ParamVisitor& v) { visit_frame_step_params(v, c, w); }))
+    names.push_back(s.name);
+  return names;
 }
 
 GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelConfig& c) {

@@ -37,8 +37,10 @@ struct GeneratorWeights {
     GruGrads gru;
   } grad;  // training's (train/trainable), accumulated by the backwards below
 };
-// The module's parameter list (model/params.hpp).
+// The module's parameter list (model/params.hpp): the cell-state encoder's, then the frame
+// step's (what every generated frame reads).
 void visit_generator_params(ParamVisitor& v, const ModelConfig& c, GeneratorWeights& w);
+std::vector<std::string> frame_step_parameter_names(const ModelConfig& c);
 GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelConfig& c);
 
 // What the cell-state encoder's backward needs: its input [seed | z], the first Linear's output

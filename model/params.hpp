@@ -8,6 +8,7 @@
 //   train::Trainable's registration: each trained tensor with its gradient, which checkpoints
 //   save and restore by the same names.
 // Adding a layer to a module therefore touches that module's files only.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,9 @@ class ParamVisitor {
   virtual void statistic(const std::string& name, int64_t size, Init init,
                          std::vector<float>& v) = 0;
 };
+
+// The parameters a visit declares (names, shapes, initialisation), in its order.
+std::vector<ParamSpec> list_params(const std::function<void(ParamVisitor&)>& visit);
 
 // Conv1d "<name>.weight" [out, in, k] + "<name>.bias" [out], uniform in ±1/sqrt(in·k).
 void visit_conv(ParamVisitor& v, const std::string& name, int64_t out, int64_t in, int64_t k,

@@ -62,19 +62,26 @@ class SpecVisitor : public ParamVisitor {
 
 }  // namespace
 
-std::vector<ParamSpec> parameter_specs(const ModelConfig& c) {
+std::vector<ParamSpec> list_params(const std::function<void(ParamVisitor&)>& visit) {
   SpecVisitor v;
-  AudioEncoderWeights audio;
-  GestureEncoderWeights gesture;
-  GeneratorWeights generator;
-  SemWeights sem;
-  ModelStatistics stats;
-  visit_audio_encoder_params(v, c, audio);
-  visit_gesture_encoder_params(v, c, gesture);
-  visit_generator_params(v, c, generator);
-  visit_sem_params(v, c, sem);
-  visit_statistics(v, c, stats);
+  visit(v);
   return v.specs;
+}
+
+// The modules in the order of the seeded draws (CONTRIBUTING.md: append, never reorder).
+std::vector<ParamSpec> parameter_specs(const ModelConfig& c) {
+  return list_params([&](ParamVisitor& v) {
+    AudioEncoderWeights audio;
+    GestureEncoderWeights gesture;
+    GeneratorWeights generator;
+    SemWeights sem;
+    ModelStatistics stats;
+    visit_audio_encoder_params(v, c, audio);
+    visit_gesture_encoder_params(v, c, gesture);
+    visit_generator_params(v, c, generator);
+    visit_sem_params(v, c, sem);
+    visit_statistics(v, c, stats);
+  });
 }
 
 HostParams init_parameters(const ModelConfig& c, uint64_t seed) {

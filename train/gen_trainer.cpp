@@ -26,6 +26,7 @@
 #include "model/statistics.hpp"
 #include "train/gen_batch.hpp"
 #include "train/gen_losses.hpp"
+#include "train/train_state.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
 
@@ -56,13 +57,7 @@ class GenTrainer : public Trainer {
     model::visit_audio_encoder_params(registrar, c, a_);
     model::visit_gesture_encoder_params(registrar, c, g_);
     model::visit_generator_params(registrar, c, gen_);
-    AdamConfig ac = o.adam;
-    if (ac.decay_every <= 0)
-      ac.decay_every =
-          std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
-    adam_ = Adam(ac);
-    dp_.check_same(int64_t(train_windows_.size()), "training windows");
-    dp_.check_same(tr_.params().numel(), "trained parameters");
+    adam_ = make_adam(o.adam, dp_, int64_t(train_windows_.size()), o.batch, tr_);
     fb_ = model::feedback_map(ctx, c, feedback_constants_);
     const motion::FeatureLayout lay = motion::FeatureLayout::prediction(c.joints);
     std::vector<int> parents;
@@ -253,9 +248,7 @@ class GenTrainer : public Trainer {
 
   Checkpoint save_state() override {
     Checkpoint c;
-    tr_.to_host(ctx_, c.tensors);
-    for (auto& [k, v] : adam_.state(ctx_, tr_.params()))
-      c.tensors["adam." + k] = {{int64_t(v.size())}, v};
+    save_trained(ctx_, tr_, adam_, c);
     c.state = {{"stage", "gen"},
                {"iteration", iteration_},
                {"epoch", sampler_.epoch()},
@@ -267,14 +260,7 @@ class GenTrainer : public Trainer {
   void load_state(const Checkpoint& c) override {
     check(c.state.value("stage", "") == "gen",
           "train gen: the checkpoint is not a stage-2 (gen) checkpoint");
-    model::HostParams hp = m_.params;
-    for (const auto& [k, v] : c.tensors)
-      if (hp.count(k)) hp[k] = v;
-    tr_.from_host(ctx_, hp);
-    std::map<std::string, std::vector<float>> st;
-    for (const auto& [k, v] : c.tensors)
-      if (k.rfind("adam.", 0) == 0) st[k.substr(5)] = v.data;
-    adam_.load_state(ctx_, tr_.params(), st);
+    load_trained(ctx_, tr_, adam_, m_.params, c);
     iteration_ = state_position(c, "iteration", "train gen");
     sampler_.seek(state_position(c, "epoch", "train gen"),
                   state_position(c, "cursor", "train gen"));

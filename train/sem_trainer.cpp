@@ -19,6 +19,7 @@
 #include "kernels/vq_train.hpp"
 #include "model/sem.hpp"
 #include "model/statistics.hpp"
+#include "train/train_state.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
 
@@ -73,13 +74,7 @@ class SemTrainer : public Trainer {
     vq_cfg_.dead_after = o.dead_after;
     vq_cfg_.seed = uint32_t(o.seed);
     vq_state_ = vq_train_state(ctx, w_.codebook, vq_cfg_);
-    AdamConfig ac = o.adam;
-    if (ac.decay_every <= 0)
-      ac.decay_every =
-          std::max<int64_t>(1, int64_t(train_windows_.size()) / dp_.global_batch(o.batch));
-    adam_ = Adam(ac);
-    dp_.check_same(int64_t(train_windows_.size()), "training windows");
-    dp_.check_same(tr_.params().numel(), "trained parameters");
+    adam_ = make_adam(o.adam, dp_, int64_t(train_windows_.size()), o.batch, tr_);
   }
 
   const char* stage() const override { return "sem"; }
@@ -299,9 +294,7 @@ class SemTrainer : public Trainer {
 
   Checkpoint save_state() override {
     Checkpoint c;
-    tr_.to_host(ctx_, c.tensors);
-    for (auto& [k, v] : adam_.state(ctx_, tr_.params()))
-      c.tensors["adam." + k] = {{int64_t(v.size())}, v};
+    save_trained(ctx_, tr_, adam_, c);
     auto put = [&](const char* n, const Tensor& t) {
       if (!t.empty()) c.tensors[n] = {t.shape(), ctx_.read(t)};
     };
@@ -325,13 +318,7 @@ class SemTrainer : public Trainer {
   void load_state(const Checkpoint& c) override {
     check(c.state.value("stage", "") == "sem",
           "train sem: the checkpoint is not a stage-1 (sem) checkpoint");
-    model::HostParams hp = m_.params;
-    for (const auto& [k, v] : c.tensors) hp[k] = v;
-    tr_.from_host(ctx_, hp);
-    std::map<std::string, std::vector<float>> st;
-    for (const auto& [k, v] : c.tensors)
-      if (k.rfind("adam.", 0) == 0) st[k.substr(5)] = v.data;
-    adam_.load_state(ctx_, tr_.params(), st);
+    load_trained(ctx_, tr_, adam_, m_.params, c);
     auto get = [&](const char* n, Tensor& t) {
       if (!t.empty() && c.tensors.count(n)) ctx_.write(t, c.tensors.at(n).data.data());
     };

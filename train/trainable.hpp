@@ -36,6 +36,7 @@ class Trainable {
                std::function<void(Context&)> refresh = {});
 
   ParamSet& params() { return set_; }
+  const ParamSet& params() const { return set_; }
   void refresh(Context& ctx);  // the other layouts, after an optimizer step
   // Trained tensors in PyTorch layouts into `out` (existing entries overwritten; shapes kept).
   void to_host(Context& ctx, model::HostParams& out) const;

@@ -14,6 +14,7 @@
 #include "bench/synthetic_skeleton.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "model/generator.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
 #include "runtime/device.hpp"
@@ -70,11 +71,12 @@ void add_bench_generate_command(CLI::App& bench) {
     // The frame loop reads the generator's weights (its cell-state encoder runs once) in their
     // stored format: packed words and scales, or floats.
     double bytes_per_frame = 0;
-    for (const auto& [name, p] : cm.params)
-      if (name.rfind("generator.", 0) == 0 && name.rfind("generator.cell", 0) != 0)
-        bytes_per_frame +=
-            p.quantized ? 4.0 * double(p.quantized->words.size() + p.quantized->scales.size())
-                        : 4.0 * double(p.data.size());
+    for (const std::string& name : model::frame_step_parameter_names(cm.config)) {
+      const model::HostParam& p = cm.params.at(name);
+      bytes_per_frame += p.quantized
+                             ? 4.0 * double(p.quantized->words.size() + p.quantized->scales.size())
+                             : 4.0 * double(p.data.size());
+    }
     std::mt19937 rng(7);
     std::normal_distribution<float> noise(0.0f, 0.1f);
     const size_t samples = size_t(std::llround(frames * c.sample_rate / c.fps));

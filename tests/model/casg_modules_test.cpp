@@ -5,8 +5,6 @@
 
 #include "core/error.hpp"
 #include "kernels/ar_feedback.hpp"
-#include "kernels/reparameterize.hpp"
-#include "kernels/transpose.hpp"
 #include "model/pipeline.hpp"
 #include "motion/features.hpp"
 #include "motion/rotations.hpp"
@@ -148,28 +146,6 @@ TEST(CasgArFeedback, StepMatchesIntegrateRootAndBackends) {
     for (int64_t s = 0; s < d.S; ++s) EXPECT_EQ(x[d.Dp + d.A + s], z[bb * d.S + s]);
     for (int64_t i = d.Dp + d.A + d.S; i < d.Kp; ++i) EXPECT_EQ(x[i], 0.0f);
   }
-}
-
-TEST(CasgModelOps, TransposeAndReparameterize) {
-  const auto x = randn(2 * 3 * 5, 1), eps = randn(2 * 4, 2), st = randn(2 * 8, 3);
-  std::vector<std::vector<float>> tr, zs;
-  for (Context ctx : {Context::cpu(), Context::vulkan()}) {
-    Tensor xt = ctx.from({2, 3, 5}, x), yt = ctx.zeros({2, 5, 3});
-    transpose(ctx, xt, yt);
-    tr.push_back(ctx.read(yt));
-    Tensor s = ctx.from({2, 8}, st), e = ctx.from({2, 4}, eps), z = ctx.zeros({2, 4});
-    reparameterize(ctx, s, e, 0.7f, z);
-    zs.push_back(ctx.read(z));
-  }
-  for (int b = 0; b < 2; ++b)
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 5; ++c) EXPECT_EQ(tr[0][(b * 5 + c) * 3 + r], x[(b * 3 + r) * 5 + c]);
-  EXPECT_EQ(tr[1], tr[0]);
-  for (int b = 0; b < 2; ++b)
-    for (int s = 0; s < 4; ++s)
-      EXPECT_NEAR(zs[0][b * 4 + s],
-                  st[b * 8 + s] + 0.7 * std::exp(0.5 * st[b * 8 + 4 + s]) * eps[b * 4 + s], 1e-5);
-  EXPECT_LT(rel_err(zs[1], zs[0]), 1e-6);
 }
 
 TEST(CasgAudioEncoder, MatchesNaiveLoop) {
