@@ -1,8 +1,8 @@
 #include "kernels/context.hpp"
 
-#include <cstdlib>
 #include <cstring>
 
+#include "core/env.hpp"
 #include "core/error.hpp"
 #include "runtime/memory.hpp"
 
@@ -14,10 +14,7 @@ constexpr uint32_t kQuietNan = 0x7fc00000u;
 // CASG_POISON_EMPTY=1 (the tests set it): empty() tensors start as NaN on Vulkan, so a kernel
 // that reads an element nobody wrote shows NaN instead of whatever the range held before.
 bool poison_empty() {
-  static const bool on = [] {
-    const char* v = std::getenv("CASG_POISON_EMPTY");
-    return v && *v && std::strcmp(v, "0") != 0;
-  }();
+  static const bool on = env_flag("CASG_POISON_EMPTY");
   return on;
 }
 

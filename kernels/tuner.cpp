@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 
+#include "core/env.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "kernels/attention.hpp"
@@ -319,10 +320,7 @@ const KernelVariants& device_variants(Context& ctx) {
   // One device per process: its variants are chosen once, not at every product of a
   // generation's frame loop. (The CPU context never creates a device.)
   static const KernelVariants chosen = [&] {
-    const char* want = std::getenv("CASG_TUNE");
-    const std::string tune_env = want ? want : "";
-    check(tune_env.empty() || tune_env == "0" || tune_env == "1",
-          "CASG_TUNE=" + tune_env + ": expected 0 or 1");
+    const bool tune_wanted = env_flag("CASG_TUNE");
     const vk::DeviceInfo& info = ctx.device().info();
     const auto path = tuning_cache_path(info);
     if (auto cached = path ? read_tuning(*path) : std::nullopt) {
@@ -330,7 +328,7 @@ const KernelVariants& device_variants(Context& ctx) {
       cached->gemm.family = gemm_family_override(cached->gemm.family);
       return *cached;
     }
-    if (tune_env != "1") return default_variants(info);
+    if (!tune_wanted) return default_variants(info);
     check(path.has_value(), "CASG_TUNE=1: neither XDG_CACHE_HOME nor HOME is set for its cache");
     std::fprintf(stderr, "casg: tuning the kernels for %s (CASG_TUNE=1) ...\n", info.name.c_str());
     const TuningResult r = tune(ctx);

@@ -3,9 +3,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <random>
 
+#include "core/env.hpp"
 #include "core/error.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/reparameterize.hpp"
@@ -132,7 +132,7 @@ class PhaseClock {
   }
 
  private:
-  bool enabled_ = std::getenv("CASG_TIMING") != nullptr;
+  bool enabled_ = env_flag("CASG_TIMING");
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <optional>
 
+#include "core/env.hpp"
 #include "core/error.hpp"
 #include "runtime/kernel.hpp"
 #include "runtime/memory.hpp"
@@ -32,11 +33,6 @@ VKAPI_ATTR VkBool32 VKAPI_CALL on_validation_message(
     g_validation_errors.emplace_back(data->pMessage);
   }
   return VK_FALSE;
-}
-
-bool env_flag(const char* name) {
-  const char* v = std::getenv(name);
-  return v && *v && std::strcmp(v, "0") != 0;
 }
 
 bool layer_available(const char* name) {

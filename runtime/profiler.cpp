@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+
+#include "core/env.hpp"
 
 namespace casg::vk {
 namespace {
@@ -54,21 +54,28 @@ Registry& registry() {
   return r;
 }
 
+bool names_a_trace(const std::string& v) {
+  return v.size() > 5 && v.compare(v.size() - 5, 5, ".json") == 0;
+}
+
 }  // namespace
 
+// CASG_PROFILE is a switch or a trace path (which turns profiling on too); other values fail, as
+// a boolean variable's do (core/env.hpp), so that a typo never passes for "off".
 bool profiling_enabled() {
   static const bool on = [] {
-    const char* v = std::getenv("CASG_PROFILE");
-    return v && *v && std::strcmp(v, "0") != 0;
+    const std::string v = env_value("CASG_PROFILE");
+    check(v.empty() || v == "0" || v == "1" || names_a_trace(v),
+          "CASG_PROFILE=" + v + ": expected 0, 1 or a path ending .json");
+    return v == "1" || names_a_trace(v);
   }();
   return on;
 }
 
 const std::string& trace_path() {
   static const std::string path = [] {
-    const char* v = std::getenv("CASG_PROFILE");
-    const std::string s = v ? v : "";
-    return s.size() > 5 && s.compare(s.size() - 5, 5, ".json") == 0 ? s : std::string();
+    const std::string v = env_value("CASG_PROFILE");
+    return names_a_trace(v) ? v : std::string();
   }();
   return path;
 }

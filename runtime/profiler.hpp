@@ -18,7 +18,7 @@ struct KernelStats {
   Work work;
 };
 
-bool profiling_enabled();         // CASG_PROFILE set, and not "0"
+bool profiling_enabled();         // CASG_PROFILE=1 or a trace path; anything else but 0 fails
 const std::string& trace_path();  // CASG_PROFILE when it names a .json file, else empty
 void profile_add(const std::vector<DispatchTiming>& timings);
 std::vector<KernelStats> profile_stats();  // sorted by total time, largest first

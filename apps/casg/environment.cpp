@@ -12,9 +12,9 @@ const std::vector<EnvironmentVariable>& environment_variables() {
       {"CASG_DEVICE", "<index|name>",
        "the Vulkan device (default: discrete > integrated > virtual > CPU)"},
       {"CASG_THREADS", "<n>", "CPU backend threads (default: the usable CPUs; -t/--threads wins)"},
-      {"CASG_PROFILE", "1|<trace.json>",
+      {"CASG_PROFILE", "0|1|<trace.json>",
        "a per-kernel GPU time table on stderr at exit; a path adds a Chrome trace"},
-      {"CASG_VALIDATE", "1", "the Khronos validation layer; any error fails"},
+      {"CASG_VALIDATE", "0|1", "the Khronos validation layer; any error fails"},
       {"CASG_VK_MEMORY", "auto|staging",
        "staging: device-local memory with staging copies on any device"},
       {"CASG_GEMM", "register|tiled",
@@ -22,8 +22,8 @@ const std::vector<EnvironmentVariable>& environment_variables() {
       {"CASG_TUNE", "0|1",
        "1: without a tuning cache, time the kernel variants at first use and write one (casg "
        "tune)"},
-      {"CASG_POISON_EMPTY", "1", "uninitialised tensors start as NaN (the tests set it)"},
-      {"CASG_TIMING", "1", "per-phase wall times of each generation on stderr"},
+      {"CASG_POISON_EMPTY", "0|1", "uninitialised tensors start as NaN (the tests set it)"},
+      {"CASG_TIMING", "0|1", "per-phase wall times of each generation on stderr"},
       {"CASG_MAX_INPUT_BYTES", "<bytes>", "the largest file read whole (default 2 GiB)"},
   };
   return table;
@@ -36,7 +36,9 @@ std::string environment_help() {
     name.resize(std::max<size_t>(name.size() + 2, 34), ' ');
     s += name + v.effect + "\n";
   }
-  return s;
+  // core/env.hpp's rule, for every switch above.
+  return s +
+         "A 0|1 switch is off when unset, empty or 0 and on at 1; any other value is an error.\n";
 }
 
 }  // namespace casg::cli

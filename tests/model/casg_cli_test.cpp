@@ -107,6 +107,26 @@ TEST_F(CasgCli, BatchStyleAndStream) {
   EXPECT_EQ(casg::io::read_file(d("nosem.bvh")), casg::io::read_file(d("b1.bvh")));
 }
 
+// CASG_TIMING is a 0/1 switch (core/env.hpp): 0 prints no phase times (it used to turn them on),
+// 1 prints them, any other value is refused, naming the variable.
+TEST_F(CasgCli, TimingIsAZeroOrOneSwitch) {
+  write_wav(d("timing.wav"), casg::test::sine_audio(1.0, 16000, 3));
+  const std::string args =
+      "generate --model " + d("m") + " --device cpu --audio " + d("timing.wav") + " --out ";
+  const std::string phase = "generate: front end";
+  CliRun r = casg::test::run_casg(args + d("timing0.bvh"), "CASG_TIMING=0");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find(phase), std::string::npos) << r.output;
+  r = casg::test::run_casg(args + d("timing1.bvh"), "CASG_TIMING=1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find(phase), std::string::npos) << r.output;
+  r = casg::test::run_casg(args + d("timing_yes.bvh"), "CASG_TIMING=yes");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("casg: error: CASG_TIMING=yes: expected 0 or 1"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(d("timing_yes.bvh")));
+}
+
 // init --out writes a new or empty folder, or a model with --overwrite; never into a folder of
 // the user's, nothing written there.
 TEST_F(CasgCli, InitOutNeverWritesIntoAUsersFolder) {
