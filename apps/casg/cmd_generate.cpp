@@ -98,6 +98,7 @@ std::vector<std::pair<std::string, std::string>> read_list(const std::string& pa
   int n = 0;
   while (std::getline(in, line)) {
     ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();  // a list written on Windows
     if (line.empty() || line[0] == '#') continue;
     const size_t tab = line.find_first_of("\t ");
     check(tab != std::string::npos,

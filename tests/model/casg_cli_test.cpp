@@ -107,6 +107,19 @@ TEST_F(CasgCli, BatchStyleAndStream) {
   EXPECT_EQ(casg::io::read_file(d("nosem.bvh")), casg::io::read_file(d("b1.bvh")));
 }
 
+// A --list file written on Windows (CRLF line endings, a blank line among them): the outputs
+// are named as its lines say, with no carriage return at the end of the name.
+TEST_F(CasgCli, ListWithCrlfLineEndings) {
+  write_wav(d("crlf.wav"), casg::test::sine_audio(1.0, 16000, 2));
+  casg::io::write_file_atomic(
+      d("crlf.txt"), "# audio output\r\n" + d("crlf.wav") + " " + d("crlf.bvh") + "\r\n\r\n");
+  const CliRun r = run("generate --model " + d("m") + " --device cpu --list " + d("crlf.txt"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(d("crlf.bvh"))) << r.output;
+  EXPECT_FALSE(fs::exists(d("crlf.bvh") + "\r")) << r.output;
+  EXPECT_EQ(casg::motion::read_bvh(d("crlf.bvh")).frames, 30);
+}
+
 // CASG_TIMING is a 0/1 switch (core/env.hpp): 0 prints no phase times (it used to turn them on),
 // 1 prints them, any other value is refused, naming the variable.
 TEST_F(CasgCli, TimingIsAZeroOrOneSwitch) {
