@@ -8,6 +8,7 @@
 #include "capi/status.hpp"
 #include "io/audio.hpp"
 #include "model/audio_encoder.hpp"
+#include "model/session.hpp"
 #include "runtime/device.hpp"
 
 namespace casg::capi {
@@ -17,26 +18,22 @@ std::recursive_mutex& vulkan_lock() {
   return m;
 }
 
-std::shared_ptr<ModelState> make_model_state(model::CasgModel m, const Context& c) {
+std::shared_ptr<model::Session> make_session(model::CasgModel m, const Context& c) {
   const bool vulkan = !c.is_cpu();
-  std::optional<std::lock_guard<std::recursive_mutex>> lock;
-  if (vulkan) lock.emplace(vulkan_lock());
-  return std::shared_ptr<ModelState>(new ModelState(std::move(m), c), [vulkan](ModelState* s) {
-    std::optional<std::lock_guard<std::recursive_mutex>> release_lock;
-    if (vulkan) release_lock.emplace(vulkan_lock());
-    delete s;
-  });
+  return std::shared_ptr<model::Session>(
+      new model::Session(std::move(m), c), [vulkan](model::Session* s) {
+        std::optional<std::lock_guard<std::recursive_mutex>> release_lock;
+        if (vulkan) release_lock.emplace(vulkan_lock());
+        delete s;
+      });
 }
 
 namespace {
 
 // The caller holds vulkan_lock() for a Vulkan context.
-Context make_context(const casg_context_params& p) {
-  if (p.backend == CASG_BACKEND_CPU) return Context::cpu();
-  return as_status(CASG_ERROR_DEVICE, [&] {
-    if (p.device_index >= 0) vk::Device::use(uint32_t(p.device_index));
-    return Context::vulkan();
-  });
+Context params_context(const casg_context_params& p) {
+  const Backend b = p.backend == CASG_BACKEND_CPU ? Backend::cpu : Backend::vulkan;
+  return as_status(CASG_ERROR_DEVICE, [&] { return model::make_context(b, p.device_index); });
 }
 
 }  // namespace
@@ -84,12 +81,10 @@ casg_status casg_init(const char* model_dir, const casg_context_params* params,
     // Held until every Vulkan object made here, or left behind by a failure, is released.
     std::optional<std::lock_guard<std::recursive_mutex>> lock;
     if (p.backend == CASG_BACKEND_VULKAN) lock.emplace(vulkan_lock());
-    const Context ctx = make_context(p);
+    const Context ctx = params_context(p);
     auto c = std::make_unique<casg_context>();
-    c->state = make_model_state(std::move(m), ctx);
-    ModelState& s = *c->state;
-    s.wavlm =
-        as_status(CASG_ERROR_BAD_MODEL, [&] { return model::load_wavlm_branch(s.ctx, s.model); });
+    // Packing and the WavLM branch (config wavlm.path) fail on what the directory holds.
+    c->session = as_status(CASG_ERROR_BAD_MODEL, [&] { return make_session(std::move(m), ctx); });
     *out = c.release();
   });
 }
@@ -102,7 +97,7 @@ casg_status casg_get_model_info(const casg_context* ctx, casg_model_info* info) 
   return guarded([&] {
     require_arg(ctx, "casg_get_model_info", "ctx");
     require_arg(info, "casg_get_model_info", "info");
-    const model::ModelConfig& c = ctx->state->model.config;
+    const model::ModelConfig& c = ctx->session->config();
     info->sample_rate = c.sample_rate;
     info->frame_rate = c.fps;
     info->frame_dims = c.prediction_dims();
@@ -115,7 +110,7 @@ casg_status casg_frames_for_samples(const casg_context* ctx, size_t n_samples, s
   return guarded([&] {
     require_arg(ctx, "casg_frames_for_samples", "ctx");
     require_arg(n_frames, "casg_frames_for_samples", "n_frames");
-    *n_frames = size_t(model::motion_frame_count(n_samples, ctx->state->model.config));
+    *n_frames = size_t(model::motion_frame_count(n_samples, ctx->session->config()));
   });
 }
 
@@ -131,7 +126,7 @@ casg_status casg_decode_audio(const casg_context* ctx, const char* path, float**
     require(fs::exists(path), CASG_ERROR_NOT_FOUND, std::string(path) + ": no such audio file");
     // Decoded and resampled only: generation applies the model's loudness normalisation, to
     // this PCM as to any other.
-    const model::ModelConfig& c = ctx->state->model.config;
+    const model::ModelConfig& c = ctx->session->config();
     const io::Audio a = as_status(CASG_ERROR_BAD_AUDIO, [&] {
       io::Audio d = io::load_audio(path);
       check(!d.samples.empty(), std::string(path) + ": the audio is empty");

@@ -15,8 +15,8 @@ using namespace casg::capi;
 namespace {
 
 // Frames for the buffer check: the count generate() gives (a test holds them equal).
-size_t frames_needed(const ModelState& s, size_t n_samples) {
-  return size_t(model::motion_frame_count(n_samples, s.model.config));
+size_t frames_needed(const model::Session& s, size_t n_samples) {
+  return size_t(model::motion_frame_count(n_samples, s.config()));
 }
 
 void copy_frames(const model::GeneratedMotion& g, size_t expected, float* out) {
@@ -31,7 +31,7 @@ motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_
   require_arg(ctx, fn, "ctx");
   require(frames || n_frames == 0, CASG_ERROR_INVALID_ARGUMENT,
           std::string(fn) + ": frames is NULL");
-  const model::CasgModel& m = ctx->state->model;
+  const model::CasgModel& m = ctx->session->model();
   model::GeneratedMotion g;
   g.frames = int64_t(n_frames);
   g.rows.assign(frames, frames + n_frames * size_t(m.config.prediction_dims()));
@@ -56,21 +56,20 @@ casg_status casg_generate(casg_context* ctx, const float* samples, size_t n_samp
   return guarded([&] {
     require_arg(ctx, "casg_generate", "ctx");
     require_arg(n_frames, "casg_generate", "n_frames");
-    ModelState& s = *ctx->state;
+    model::Session& s = *ctx->session;
     *n_frames = frames_needed(s, n_samples);
     if (!frames && max_frames == 0) return;  // the size query
     require_arg(frames, "casg_generate", "frames");
     require(max_frames >= *n_frames, CASG_ERROR_BUFFER_TOO_SMALL,
             "casg_generate: frames holds " + std::to_string(max_frames) + " frames, " +
                 std::to_string(*n_frames) + " needed");
-    model::GenerateOptions opt = generate_options(options, "casg_generate");
-    opt.wavlm = s.wavlm.fn();
+    const model::GenerateOptions opt = generate_options(options, "casg_generate");
     check_pcm(s, samples, n_samples, "casg_generate: samples", true);
     const auto style = load_style(s, options ? options->style_bvh : nullptr);
-    CallLock lock(ctx->mutex, s.ctx.backend());
+    CallLock lock(ctx->mutex, s.backend());
     const std::vector<model::GenerateInput> in{
         {model_pcm(s, samples, n_samples), style.get(), "samples"}};
-    const auto out = model::generate(s.ctx, s.packed, in, opt);
+    const auto out = s.generate(in, opt);
     copy_frames(out[0], *n_frames, frames);
   });
 }
@@ -81,7 +80,7 @@ casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* items, size_
     require_arg(ctx, "casg_generate_batch", "ctx");
     require_arg(items, "casg_generate_batch", "items");
     require(n_items > 0, CASG_ERROR_INVALID_ARGUMENT, "casg_generate_batch: n_items is 0");
-    ModelState& s = *ctx->state;
+    model::Session& s = *ctx->session;
     std::string too_small;
     for (size_t i = 0; i < n_items; ++i) {
       items[i].n_frames = frames_needed(s, items[i].n_samples);
@@ -91,8 +90,7 @@ casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* items, size_
                     std::to_string(items[i].n_frames) + " needed";
     }
     require(too_small.empty(), CASG_ERROR_BUFFER_TOO_SMALL, too_small);
-    model::GenerateOptions opt = generate_options(options, "casg_generate_batch");
-    opt.wavlm = s.wavlm.fn();
+    const model::GenerateOptions opt = generate_options(options, "casg_generate_batch");
     const auto shared_style = load_style(s, options ? options->style_bvh : nullptr);
     std::vector<std::unique_ptr<motion::Motion>> own_styles;
     std::vector<model::GenerateInput> in;
@@ -107,8 +105,8 @@ casg_status casg_generate_batch(casg_context* ctx, casg_batch_item* items, size_
       }
       in.push_back({model_pcm(s, items[i].samples, items[i].n_samples), style, name});
     }
-    CallLock lock(ctx->mutex, s.ctx.backend());
-    const auto out = model::generate(s.ctx, s.packed, in, opt);
+    CallLock lock(ctx->mutex, s.backend());
+    const auto out = s.generate(in, opt);
     for (size_t i = 0; i < n_items; ++i) copy_frames(out[i], items[i].n_frames, items[i].frames);
   });
 }
@@ -145,7 +143,7 @@ casg_status casg_generate_bvh(casg_context* ctx, const float* samples, size_t n_
       if (st != CASG_OK) fail_with(st, casg_last_error());
     };
     run(nullptr, 0);
-    frames.resize(n * size_t(ctx->state->model.config.prediction_dims()));
+    frames.resize(n * size_t(ctx->session->config().prediction_dims()));
     run(frames.data(), n);
     *bvh = malloc_string(
         motion::format_bvh(frames_motion(ctx, frames.data(), n, "casg_generate_bvh"), 6));

@@ -1,11 +1,11 @@
 #pragma once
 // What the C API's opaque handles hold, and the locks that make them safe to share between
 // threads (casg.h "Thread safety"):
-//   ModelState    the loaded model, its weights packed on one backend and its WavLM; shared by a
-//   context
-//                 and the streams begun on it, so either may be freed first
-//   casg_context  a ModelState and the Context generation runs on
-//   casg_stream   its own Context and StreamGenerator on the same ModelState
+//   model::Session  the loaded model, its weights packed on one backend, its WavLM and the
+//                   Context generation runs on; shared by a context and the streams begun on
+//                   it, so either may be freed first
+//   casg_context    a Session
+//   casg_stream     its own Context and StreamGenerator on the same Session
 // The Vulkan device is one per process and its queue, allocators and pipeline cache are not
 // synchronised, so every Vulkan call, and every release of Vulkan memory, holds vulkan_lock().
 // Lock order: a handle's own mutex first, then vulkan_lock() (recursive: a release inside a
@@ -17,22 +17,12 @@
 
 #include "casg/casg.h"
 #include "kernels/context.hpp"
-#include "model/casg_model.hpp"
 #include "model/pipeline.hpp"
-#include "model/wavlm_branch.hpp"
+#include "model/session.hpp"
 
 namespace casg::capi {
 
 std::recursive_mutex& vulkan_lock();
-
-struct ModelState {
-  ModelState(model::CasgModel m, const Context& c)
-      : model(std::move(m)), ctx(c), packed(pack_model(ctx, model)) {}
-  model::CasgModel model;
-  Context ctx;  // the context's own: generation runs on it
-  model::PackedModel packed;
-  model::WavlmBranch wavlm;  // the model's WavLM on ctx, when it has the branch
-};
 
 // Holds the handle's mutex and, on Vulkan, the library-wide one.
 class CallLock {
@@ -46,20 +36,21 @@ class CallLock {
   std::optional<std::lock_guard<std::recursive_mutex>> vk_;
 };
 
-// A ModelState whose release takes vulkan_lock() on Vulkan.
-std::shared_ptr<ModelState> make_model_state(model::CasgModel m, const Context& c);
+// A Session (model::Session's constructor) whose release takes vulkan_lock() on Vulkan; the
+// caller holds it for a Vulkan context.
+std::shared_ptr<model::Session> make_session(model::CasgModel m, const Context& c);
 
 }  // namespace casg::capi
 
 struct casg_context {
-  std::shared_ptr<casg::capi::ModelState> state;
+  std::shared_ptr<casg::model::Session> session;
   std::mutex mutex;
 };
 
 struct casg_stream {
-  casg_stream(std::shared_ptr<casg::capi::ModelState> s, const casg::Context& c)
-      : state(std::move(s)), ctx(c) {}
-  std::shared_ptr<casg::capi::ModelState> state;
+  casg_stream(std::shared_ptr<casg::model::Session> s, const casg::Context& c)
+      : session(std::move(s)), ctx(c) {}
+  std::shared_ptr<casg::model::Session> session;
   casg::Context ctx;  // the stream's own: its sequence is not the context's
   std::unique_ptr<casg::model::StreamGenerator> gen;
   std::vector<float> queued;  // frames final and not yet pulled, row-major

@@ -28,18 +28,18 @@ model::GenerateOptions generate_options(const casg_options* o, const char* fn) {
   return g;
 }
 
-std::unique_ptr<motion::Motion> load_style(const ModelState& s, const char* path) {
+std::unique_ptr<motion::Motion> load_style(const model::Session& s, const char* path) {
   if (!path) return nullptr;
   require(std::filesystem::exists(path), CASG_ERROR_NOT_FOUND,
           std::string(path) + ": no such style BVH");
   return as_status(CASG_ERROR_BAD_STYLE, [&] {
     auto m = std::make_unique<motion::Motion>(motion::read_bvh(path));
-    model::check_same_skeleton(s.model, m->skeleton, path);
+    model::check_same_skeleton(s.model(), m->skeleton, path);
     return m;
   });
 }
 
-void check_pcm(const ModelState& s, const float* samples, size_t n, const std::string& what,
+void check_pcm(const model::Session& s, const float* samples, size_t n, const std::string& what,
                bool whole) {
   require(samples || n == 0, CASG_ERROR_INVALID_ARGUMENT,
           what + " is NULL with " + std::to_string(n) + " samples");
@@ -48,13 +48,13 @@ void check_pcm(const ModelState& s, const float* samples, size_t n, const std::s
             what + "[" + std::to_string(i) + "] is " + std::to_string(samples[i]) +
                 " (PCM must be finite)");
   if (whole)
-    as_status(CASG_ERROR_BAD_AUDIO, [&] { model::check_audio_length(n, s.model.config, what); });
+    as_status(CASG_ERROR_BAD_AUDIO, [&] { model::check_audio_length(n, s.config(), what); });
 }
 
-std::vector<float> model_pcm(const ModelState& s, const float* samples, size_t n) {
-  io::Audio a{s.model.config.sample_rate, std::vector<float>(samples, samples + n)};
+std::vector<float> model_pcm(const model::Session& s, const float* samples, size_t n) {
+  io::Audio a{s.config().sample_rate, std::vector<float>(samples, samples + n)};
   return as_status(CASG_ERROR_BAD_AUDIO, [&] {
-    return model::prepare_model_audio(std::move(a), s.model.config, "samples").samples;
+    return model::prepare_model_audio(std::move(a), s.config(), "samples").samples;
   });
 }
 

@@ -16,15 +16,15 @@ model::GenerateOptions generate_options(const casg_options* o, const char* fn);
 
 // The clip at path on the model's skeleton (NULL path: none); CASG_ERROR_NOT_FOUND or
 // CASG_ERROR_BAD_STYLE naming the file.
-std::unique_ptr<motion::Motion> load_style(const ModelState& s, const char* path);
+std::unique_ptr<motion::Motion> load_style(const model::Session& s, const char* path);
 
 // n samples of finite PCM (samples may be NULL only when n is 0), named `what` in messages; for
 // a whole clip (`whole`), long enough for a generation (CASG_ERROR_BAD_AUDIO).
-void check_pcm(const ModelState& s, const float* samples, size_t n, const std::string& what,
+void check_pcm(const model::Session& s, const float* samples, size_t n, const std::string& what,
                bool whole);
 
 // A clip of caller PCM as generation takes it: loudness-normalised when the model's config says
 // so, by the rule the CLI applies to every decoded file (model::prepare_model_audio).
-std::vector<float> model_pcm(const ModelState& s, const float* samples, size_t n);
+std::vector<float> model_pcm(const model::Session& s, const float* samples, size_t n);
 
 }  // namespace casg::capi

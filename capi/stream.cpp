@@ -40,24 +40,23 @@ casg_status casg_stream_begin(casg_context* ctx, const casg_options* options, ca
   return guarded([&] {
     require_arg(ctx, "casg_stream_begin", "ctx");
     require_arg(out, "casg_stream_begin", "out");
-    const std::shared_ptr<ModelState>& state = ctx->state;
+    const std::shared_ptr<model::Session>& session = ctx->session;
     // StreamGenerator refuses these models too; checked here for the status and the file name.
-    require(!state->model.config.has_wavlm(), CASG_ERROR_UNSUPPORTED,
-            state->model.dir.string() +
+    require(!session->config().has_wavlm(), CASG_ERROR_UNSUPPORTED,
+            session->model().dir.string() +
                 ": the model has a WavLM branch, which needs the whole clip: it cannot stream");
     require(
-        !state->model.config.loudness_normalize, CASG_ERROR_UNSUPPORTED,
-        state->model.dir.string() +
+        !session->config().loudness_normalize, CASG_ERROR_UNSUPPORTED,
+        session->model().dir.string() +
             ": the model normalises loudness over the whole clip (audio.loudness_normalize), which "
             "streaming cannot do");
     const model::GenerateOptions opt = generate_options(options, "casg_stream_begin");
-    const auto style = load_style(*state, options ? options->style_bvh : nullptr);
-    const Backend b = state->ctx.backend();
+    const auto style = load_style(*session, options ? options->style_bvh : nullptr);
+    const Backend b = session->backend();
     std::optional<std::lock_guard<std::recursive_mutex>> lock;
     if (b == Backend::vulkan) lock.emplace(vulkan_lock());
-    auto s = std::make_unique<casg_stream>(state,
-                                           b == Backend::cpu ? Context::cpu() : Context::vulkan());
-    s->gen = std::make_unique<model::StreamGenerator>(s->ctx, state->packed, opt, style.get());
+    auto s = std::make_unique<casg_stream>(session, model::make_context(b));
+    s->gen = std::make_unique<model::StreamGenerator>(s->ctx, session->packed(), opt, style.get());
     *out = s.release();
   });
 }
@@ -67,7 +66,7 @@ casg_status casg_stream_push(casg_stream* stream, const float* samples, size_t n
     require_arg(stream, "casg_stream_push", "stream");
     CallLock lock(stream->mutex, stream->ctx.backend());
     require(!stream->finished, CASG_ERROR_STATE, "casg_stream_push: the stream is finished");
-    check_pcm(*stream->state, samples, n_samples, "casg_stream_push: samples", false);
+    check_pcm(*stream->session, samples, n_samples, "casg_stream_push: samples", false);
     step(stream, "casg_stream_push", [&] { return stream->gen->push(samples, n_samples); });
     stream->samples += n_samples;
   });
@@ -103,7 +102,7 @@ casg_status casg_stream_push_batch(casg_stream* const* streams, const float* con
               what + " is on another backend than streams[0]");
       require(!s->finished, CASG_ERROR_STATE, what + " is finished");
       require(s->failed.empty(), CASG_ERROR_STATE, what + " failed before (" + s->failed + ")");
-      check_pcm(*s->state, samples[i], n_samples[i],
+      check_pcm(*s->session, samples[i], n_samples[i],
                 std::string(fn) + ": samples[" + std::to_string(i) + "]", false);
       gens.push_back(s->gen.get());
       chunks.emplace_back(samples[i], n_samples[i]);
@@ -129,7 +128,7 @@ casg_status casg_stream_finish(casg_stream* stream) {
     require(!stream->finished, CASG_ERROR_STATE,
             "casg_stream_finish: the stream is finished already");
     as_status(CASG_ERROR_BAD_AUDIO, [&] {
-      model::check_audio_length(stream->samples, stream->state->model.config,
+      model::check_audio_length(stream->samples, stream->session->config(),
                                 "casg_stream_finish: the stream");
     });
     step(stream, "casg_stream_finish", [&] { return stream->gen->finish(); });
@@ -142,7 +141,7 @@ casg_status casg_stream_pending(const casg_stream* stream, size_t* n_frames) {
     require_arg(stream, "casg_stream_pending", "stream");
     require_arg(n_frames, "casg_stream_pending", "n_frames");
     std::lock_guard<std::mutex> lock(stream->mutex);
-    *n_frames = stream->queued.size() / size_t(stream->state->model.config.prediction_dims());
+    *n_frames = stream->queued.size() / size_t(stream->session->config().prediction_dims());
   });
 }
 
@@ -155,7 +154,7 @@ casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t max_fram
     require(frames || max_frames == 0, CASG_ERROR_INVALID_ARGUMENT,
             "casg_stream_pull: frames is NULL");
     std::lock_guard<std::mutex> lock(stream->mutex);
-    const size_t D = size_t(stream->state->model.config.prediction_dims());
+    const size_t D = size_t(stream->session->config().prediction_dims());
     const size_t n = std::min(max_frames, stream->queued.size() / D);
     if (n > 0) std::memcpy(frames, stream->queued.data(), n * D * sizeof(float));
     stream->queued.erase(stream->queued.begin(), stream->queued.begin() + std::ptrdiff_t(n * D));

@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "eval/extractor_model.hpp"
 #include "io/output_dir.hpp"
+#include "model/session.hpp"
 #include "motion/bvh.hpp"
 #include "motion/features.hpp"
 #include "train/optimizer.hpp"
@@ -195,15 +196,14 @@ Extractor initial_extractor(const train::Cache& cache, const ExtractorTrainOptio
 
 ExtractorTrainReport train_extractor(const fs::path& cache_dir, const fs::path& out_dir,
                                      const ExtractorTrainOptions& o) {
-  check(o.device == "cpu" || o.device == "vulkan",
-        "train-extractor: the device is cpu or vulkan, not '" + o.device + "'");
+  const Backend backend = model::backend_named(o.device, "train-extractor: the device");
   check(o.lr > 0 && std::isfinite(o.lr), "train-extractor: the learning rate must be positive");
   check(o.iterations >= 0 && o.minutes >= 0,
         "train-extractor: iterations and minutes cannot be negative");
   io::OutputDir out(out_dir, kExtractorDir, o.overwrite, {cache_dir});
   const train::Cache cache = train::load_cache(cache_dir);
   Extractor e = initial_extractor(cache, o);
-  Context ctx = o.device == "cpu" ? Context::cpu() : Context::vulkan();
+  Context ctx = model::make_context(backend);
   ExtractorTrainer t(ctx, cache, e, o);
   train::LoopOptions lo;
   lo.iterations = o.iterations;

@@ -17,6 +17,7 @@
 #include "model/generator.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
+#include "model/session.hpp"
 #include "runtime/device.hpp"
 
 namespace casg::cli {
@@ -85,7 +86,7 @@ void add_bench_generate_command(CLI::App& bench) {
                 "ms", "frames/s", "realtime", "weights GB/s");
     for (const std::string backend : {"vulkan", "cpu"}) {
       if (backends.find(backend) == std::string::npos) continue;
-      Context ctx = backend == "cpu" ? Context::cpu() : Context::vulkan();
+      Context ctx = model::make_context(backend);
       const model::PackedModel pm = model::pack_model(ctx, cm);
       model::GenerateOptions opt;
       opt.sem = !no_sem;

@@ -16,6 +16,7 @@
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
 #include "model/casg_model.hpp"
+#include "model/session.hpp"
 #include "train/trainer.hpp"
 
 namespace casg::cli {
@@ -106,7 +107,7 @@ void add_bench_train_command(CLI::App& bench) {
         for (const std::string& recipe : stage_recipes)
           for (const std::string backend : {"vulkan", "cpu"}) {
             if (backends.find(backend) == std::string::npos) continue;
-            Context ctx = backend == "cpu" ? Context::cpu() : Context::vulkan();
+            Context ctx = model::make_context(backend);
             model::CasgModel m = init;
             train::TrainOptions o;
             if (st == "gen")

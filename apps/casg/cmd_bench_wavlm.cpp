@@ -14,6 +14,7 @@
 #include "audio/mel_gpu.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
+#include "model/session.hpp"
 #include "model/wavlm.hpp"
 
 namespace casg::cli {
@@ -63,7 +64,7 @@ void add_bench_wavlm_command(CLI::App& bench) {
     std::vector<Backend> backends = {Backend::vulkan};
     if (!no_cpu) backends.push_back(Backend::cpu);
     for (Backend b : backends) {
-      Context ctx = b == Backend::cpu ? Context::cpu() : Context::vulkan();
+      Context ctx = model::make_context(b);
       const char* dev = b == Backend::cpu ? "cpu" : "vulkan";
       const auto t0 = std::chrono::steady_clock::now();
       const model::WavLMModel m = model::WavLMModel::random(ctx, cfg);

@@ -23,6 +23,7 @@
 #include "io/progress.hpp"
 #include "io/run_files.hpp"
 #include "kernels/context.hpp"
+#include "model/session.hpp"
 #include "train/plot.hpp"
 
 namespace casg::cli {
@@ -146,10 +147,9 @@ void add_eval_command(CLI::App& app) {
     std::optional<eval::Extractor> extractor;
     std::optional<Context> ctx;
     if (!extractor_dir.empty()) {
-      check(device == "vulkan" || device == "cpu",
-            "--device '" + device + "': expected vulkan or cpu");
+      const Backend backend = model::backend_named(device);
       extractor = eval::load_extractor(extractor_dir);
-      ctx = device == "cpu" ? Context::cpu() : Context::vulkan();
+      ctx = model::make_context(backend);
       o.embed = [&](const motion::Motion& m, int first, int end, const std::string& source) {
         return eval::embed_motion(*extractor, m, first, end, *ctx, source);
       };

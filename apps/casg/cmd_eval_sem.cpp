@@ -10,6 +10,7 @@
 #include "eval/sem_quality.hpp"
 #include "io/atomic_file.hpp"
 #include "io/run_files.hpp"
+#include "model/session.hpp"
 
 namespace casg::cli {
 
@@ -36,7 +37,7 @@ void add_eval_sem_command(CLI::App& eval) {
     const train::Cache cache = train::load_cache(cache_dir);
     const std::vector<int> js =
         eval::find_joints(m.skeleton, eval::parse_joint_list(joints), model_dir + "/skeleton.bvh");
-    Context ctx = device == "cpu" ? Context::cpu() : Context::vulkan();
+    Context ctx = model::make_context(device);
     const eval::SemQuality q =
         eval::sem_quality(ctx, m, cache, part == "validation", js, unit_to_cm(unit));
     std::printf("SEM alone, %d %s windows of %d frames, %zu joints:\n", q.windows, part.c_str(),

@@ -16,6 +16,7 @@
 #include "io/npy.hpp"
 #include "io/run_files.hpp"
 #include "model/clip_text.hpp"
+#include "model/session.hpp"
 #include "model/wavlm.hpp"
 
 namespace casg::cli {
@@ -30,10 +31,6 @@ io::Audio prepare_audio(const std::string& path, double sr, double lufs) {
   }
   if (!std::isnan(lufs)) io::normalize_loudness(a, lufs);
   return a;
-}
-
-Context make_context(const std::string& device) {
-  return device == "cpu" ? Context::cpu() : Context::vulkan();
 }
 
 // "49406 320 49407" (spaces and/or commas) -> ids.
@@ -111,7 +108,7 @@ void add_features_commands(CLI::App& app) {
     q.pad_mode = pad_mode == "reflect" ? audio::PadMode::Reflect
                  : pad_mode == "edge"  ? audio::PadMode::Edge
                                        : audio::PadMode::Constant;
-    Context ctx = make_context(mel_device);
+    Context ctx = model::make_context(mel_device);
     const audio::RowMatrix m = audio::mel_spectrogram_host(ctx, a.samples, q, db, top_db);
     io::write_npy(out_path, {m.rows(), m.cols()}, m.data());
     std::printf("%s: %lld frames x %lld mels (%.2f s at %d Hz)\n", out_path.c_str(),
@@ -176,7 +173,7 @@ void add_features_commands(CLI::App& app) {
       ->capture_default_str();
   wavlm->callback([] {
     io::check_run_files({w_audio}, {w_out});
-    Context ctx = make_context(w_device);
+    Context ctx = model::make_context(w_device);
     const model::WavLMModel m = model::WavLMModel::load(ctx, w_model);
     const int layer = w_layer < 0 ? int(m.config().layers) : w_layer;
     const io::Audio a = prepare_audio(w_audio, m.config().sample_rate, NAN);
@@ -207,7 +204,7 @@ void add_features_commands(CLI::App& app) {
   clip->callback([text_opt, ids_opt] {
     check(text_opt->count() + ids_opt->count() == 1, "features clip: give --text or --ids");
     io::check_run_files({}, {c_out});
-    Context ctx = make_context(c_device);
+    Context ctx = model::make_context(c_device);
     const model::ClipTextModel m = model::ClipTextModel::load(ctx, c_model);
     std::vector<int32_t> ids;
     if (ids_opt->count()) {

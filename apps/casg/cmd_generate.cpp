@@ -18,7 +18,7 @@
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
-#include "model/wavlm_branch.hpp"
+#include "model/session.hpp"
 #include "motion/bvh.hpp"
 #include "motion/smplx.hpp"
 
@@ -32,9 +32,9 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx,
-                const std::string& audio, const std::string& out, const motion::Motion* style,
-                const model::GenerateOptions& opt, int chunk_ms) {
+void run_stream(model::Session& session, const std::string& audio, const std::string& out,
+                const motion::Motion* style, const model::GenerateOptions& opt, int chunk_ms) {
+  const model::CasgModel& cm = session.model();
   const int rate = cm.config.sample_rate;
   io::AudioStream in(audio, rate);
   if (cm.config.loudness_normalize)
@@ -51,7 +51,7 @@ void run_stream(const model::CasgModel& cm, model::PackedModel& pm, Context& ctx
   header.skeleton = cm.skeleton;
   header.frame_time = 1.0 / cm.config.fps;
   BvhStreamOut bvh(out, header, expected);
-  model::StreamGenerator gen(ctx, pm, opt, style);
+  model::StreamGenerator gen(session.context(), session.packed(), session.with_wavlm(opt), style);
   io::Progress progress(
       {.label = "stream", .total = std::max<int64_t>(expected, 0), .unit = "frames"});
   const size_t chunk = std::max<size_t>(1, size_t(rate) * chunk_ms / 1000);
@@ -210,32 +210,31 @@ void add_generate_command(CLI::App& app) {
     opt.sem_weight = sem_weight;
     opt.temperature = temperature;
     opt.seed = seed;
-    Context ctx = device == "cpu" ? Context::cpu() : Context::vulkan();
-    model::PackedModel pm = model::pack_model(ctx, cm);
-    // The high-level branch: WavLM hidden states of the configured layer.
-    const model::WavlmBranch wavlm = model::load_wavlm_branch(ctx, cm, wavlm_dir);
-    opt.wavlm = wavlm.fn();
+    // The weights packed on the device and, for a model with the high-level branch, its WavLM
+    // (--wavlm over the config's wavlm.path).
+    model::Session session(std::move(cm), model::make_context(device), wavlm_dir);
     if (stream) {
       check(jobs.size() == 1, "generate: --stream takes one --audio / --out pair");
-      run_stream(cm, pm, ctx, jobs[0].first, jobs[0].second, style.get(), opt, chunk_ms);
+      run_stream(session, jobs[0].first, jobs[0].second, style.get(), opt, chunk_ms);
       return;
     }
+    const model::ModelConfig& config = session.config();
     std::vector<model::GenerateInput> inputs;
     for (const auto& [a, o] : jobs) {
       check(a != "-", "generate: stdin audio ('-') needs --stream");
-      io::Audio audio = model::load_model_audio(a, cm.config);
+      io::Audio audio = model::load_model_audio(a, config);
       inputs.push_back({std::move(audio.samples), style.get(), a});
     }
     // One batch, one submission on Vulkan: the reporter's line comes when it is done.
     int64_t total = 0;
     double audio_s = 0;
     for (const model::GenerateInput& in : inputs) {
-      total += model::motion_frame_count(in.samples.size(), cm.config);
-      audio_s += double(in.samples.size()) / cm.config.sample_rate;
+      total += model::motion_frame_count(in.samples.size(), config);
+      audio_s += double(in.samples.size()) / config.sample_rate;
     }
     io::Progress progress({.label = "generate", .total = total, .unit = "frames"});
     const auto t0 = Clock::now();
-    const std::vector<model::GeneratedMotion> res = model::generate(ctx, pm, inputs, opt);
+    const std::vector<model::GeneratedMotion> res = session.generate(inputs, opt);
     const double ms = ms_since(t0);
     char figures[96];
     std::snprintf(figures, sizeof figures, "%zu item(s) on %s, RTF %.3f", jobs.size(),
@@ -244,7 +243,7 @@ void add_generate_command(CLI::App& app) {
     for (const model::GeneratedMotion& g : res) made += g.frames;
     progress.finish(made, figures);
     for (size_t i = 0; i < jobs.size(); ++i) {
-      const motion::Motion m = model::to_bvh(cm, res[i]);
+      const motion::Motion m = model::to_bvh(session.model(), res[i]);
       if (jobs[i].second == "-") {
         const std::string text = motion::format_bvh(m, 6);
         check(std::fwrite(text.data(), 1, text.size(), stdout) == text.size() &&
@@ -257,7 +256,7 @@ void add_generate_command(CLI::App& app) {
       }
       std::fprintf(stderr, "%s: %lld frames (%.2f s)\n",
                    jobs[i].second == "-" ? "stdout" : jobs[i].second.c_str(),
-                   (long long)res[i].frames, res[i].frames / cm.config.fps);
+                   (long long)res[i].frames, res[i].frames / config.fps);
     }
   });
 }

@@ -8,7 +8,7 @@
 
 #include "core/error.hpp"
 #include "model/pipeline.hpp"
-#include "model/wavlm_branch.hpp"
+#include "model/session.hpp"
 #include "python/src/arrays.hpp"
 #include "python/src/bindings.hpp"
 #include "python/src/errors.hpp"
@@ -18,12 +18,6 @@
 namespace casg::python {
 
 namespace {
-
-Context make_context(const std::string& device) {
-  if (device == "cpu") return Context::cpu();
-  if (device == "vulkan") return Context::vulkan();  // CASG_DEVICE picks the device, as in the CLI
-  throw py::value_error("device '" + device + "': expected vulkan or cpu");
-}
 
 // Vulkan models share one device and its queue: their generations take turns.
 std::mutex& vulkan_queue() {
@@ -36,19 +30,20 @@ class Model {
   // The caller has checked that the paths exist (load() below). `wavlm`: the WavLM directory of
   // a model with that branch ("": its config's wavlm.path), as casg generate --wavlm.
   Model(const std::filesystem::path& dir, const std::string& device, const std::string& wavlm)
-      : device_(device), ctx_(make_context(device)) {
+      : device_(device), backend_(model::backend_named(device, "device")) {
     py::gil_scoped_release unlocked;
-    cm_ = model::load_model(dir);
-    check(wavlm.empty() || cm_.config.has_wavlm(),
+    model::CasgModel cm = model::load_model(dir);
+    check(wavlm.empty() || cm.config.has_wavlm(),
           "wavlm: " + dir.string() + " has no WavLM branch (config wavlm.path is empty)");
     std::lock_guard lock(queue());
-    pm_ = model::pack_model(ctx_, cm_);
-    wavlm_ = model::load_wavlm_branch(ctx_, cm_, wavlm);
+    // On Vulkan, CASG_DEVICE picks the device, as in the CLI.
+    session_ =
+        std::make_unique<model::Session>(std::move(cm), model::make_context(backend_), wavlm);
   }
 
-  const model::ModelConfig& config() const { return cm_.config; }
+  const model::ModelConfig& config() const { return session_->config(); }
   const std::string& device() const { return device_; }
-  const std::filesystem::path& dir() const { return cm_.dir; }
+  const std::filesystem::path& dir() const { return session_->model().dir; }
 
   py::array_t<float> generate(py::handle pcm, int sample_rate, py::handle style, uint64_t seed,
                               float temperature, bool sem, std::optional<float> sem_weight) {
@@ -64,17 +59,16 @@ class Model {
     opt.sem_weight = sem_weight.value_or(-1.0f);
     opt.temperature = temperature;
     opt.seed = seed;
-    opt.wavlm = wavlm_.fn();
     std::vector<model::GeneratedMotion> out;
     {
       py::gil_scoped_release unlocked;
       // The one copy: the pipeline owns its samples (and resamples them to the model's rate).
       io::Audio audio{a.sample_rate, std::vector<float>(a.data, a.data + a.size)};
-      audio = model::prepare_model_audio(std::move(audio), cm_.config, "pcm");
+      audio = model::prepare_model_audio(std::move(audio), config(), "pcm");
       std::lock_guard lock(queue());
-      out = model::generate(ctx_, pm_, {{std::move(audio.samples), style_motion, "pcm"}}, opt);
+      out = session_->generate({{std::move(audio.samples), style_motion, "pcm"}}, opt);
     }
-    const py::ssize_t frames = out[0].frames, dims = cm_.config.prediction_dims();
+    const py::ssize_t frames = out[0].frames, dims = config().prediction_dims();
     return owning_array(std::move(out[0].rows), {frames, dims});
   }
 
@@ -84,16 +78,16 @@ class Model {
     {
       py::gil_scoped_release unlocked;
       io::Audio audio{a.sample_rate, std::vector<float>(a.data, a.data + a.size)};
-      audio = model::prepare_model_audio(std::move(audio), cm_.config, "pcm");
-      rows = model::audio_features(audio.samples, cm_.config);
+      audio = model::prepare_model_audio(std::move(audio), config(), "pcm");
+      rows = model::audio_features(audio.samples, config());
     }
-    const py::ssize_t F = cm_.config.mel_features(), T = py::ssize_t(rows.size()) / F;
+    const py::ssize_t F = config().mel_features(), T = py::ssize_t(rows.size()) / F;
     return owning_array(std::move(rows), {T, F});
   }
 
   motion::Motion to_bvh(py::handle frames) const {
     auto f = contiguous<float>(frames, "frames", 2);
-    const int dims = cm_.config.prediction_dims();
+    const int dims = config().prediction_dims();
     if (f.shape(1) != dims)
       throw py::value_error("frames: " + std::to_string(f.shape(1)) +
                             " values a frame, the model's prediction layout has " +
@@ -102,28 +96,27 @@ class Model {
     g.frames = f.shape(0);
     g.rows.assign(f.data(), f.data() + f.size());
     py::gil_scoped_release unlocked;
-    return model::to_bvh(cm_, g);
+    return model::to_bvh(session_->model(), g);
   }
 
   motion::Motion skeleton() const {
     motion::Motion m;
-    m.skeleton = cm_.skeleton;
-    m.frame_time = cm_.bvh_frame_time;
+    const model::CasgModel& cm = session_->model();
+    m.skeleton = cm.skeleton;
+    m.frame_time = cm.bvh_frame_time;
     m.frames = 1;
-    m.values = cm_.rest_pose;
+    m.values = cm.rest_pose;
     return m;
   }
 
  private:
   // CPU models run on the caller's thread; only one generation per model at a time (its
   // workspaces are the model's).
-  std::mutex& queue() { return ctx_.is_cpu() ? own_ : vulkan_queue(); }
+  std::mutex& queue() { return backend_ == Backend::cpu ? own_ : vulkan_queue(); }
 
   std::string device_;
-  model::CasgModel cm_;
-  Context ctx_;
-  model::PackedModel pm_;     // refers to cm_, on ctx_
-  model::WavlmBranch wavlm_;  // empty for a model without the high-level branch
+  Backend backend_;
+  std::unique_ptr<model::Session> session_;
   std::mutex own_;
 };
 
