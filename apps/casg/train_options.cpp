@@ -1,0 +1,152 @@
+#include "apps/casg/train_options.hpp"
+
+#include <functional>
+#include <map>
+#include <vector>
+
+namespace casg::cli {
+namespace {
+
+using train::TrainOptions;
+
+enum class Stages { both, sem, gen };
+
+struct TrainOption {
+  const char* flag;
+  Stages stages;
+  // Declares the option on a command, bound to its field of the options given.
+  std::function<void(CLI::App&, TrainOptions&)> declare;
+  // The field's value from `given` into `to`.
+  std::function<void(TrainOptions& to, const TrainOptions& given)> copy;
+};
+
+// `field` returns the option's member of a TrainOptions, const or not; `refine` adds a check or
+// a name-to-value transform.
+template <class Field>
+TrainOption option(Stages stages, const char* flag, Field field, const char* help,
+                   std::function<void(CLI::Option*)> refine = {}) {
+  return {flag, stages,
+          [=](CLI::App& cmd, TrainOptions& t) {
+            CLI::Option* o = cmd.add_option(flag, field(t), help);
+            if (refine) refine(o);
+          },
+          [=](TrainOptions& to, const TrainOptions& given) { field(to) = field(given); }};
+}
+
+// A bool set by its presence.
+template <class Field>
+TrainOption flag(Stages stages, const char* name, Field field, const char* help) {
+  return {name, stages, [=](CLI::App& cmd, TrainOptions& t) { cmd.add_flag(name, field(t), help); },
+          [=](TrainOptions& to, const TrainOptions& given) { field(to) = field(given); }};
+}
+
+template <class T>
+std::function<void(CLI::Option*)> one_of(const std::map<std::string, T>& names) {
+  return [&names](CLI::Option* o) { o->transform(CLI::CheckedTransformer(names)); };
+}
+
+void non_negative(CLI::Option* o) { o->check(CLI::NonNegativeNumber); }
+
+const std::map<std::string, bool> kOptimizers{{"adam", false}, {"radam", true}};
+const std::map<std::string, train::Distance> kDistances{{"l1", train::Distance::l1},
+                                                        {"mse", train::Distance::mse}};
+const std::map<std::string, bool> kLossUnits{{"raw", true}, {"normalised", false}};
+
+// The member at `path` of a TrainOptions, const or not: what option() and flag() take as a field.
+#define CASG_FIELD(path) \
+  [](auto& t) -> auto& { return t.path; }
+
+const std::vector<TrainOption>& table() {
+  using S = Stages;
+  static const std::vector<TrainOption> rows = {
+      option(S::both, "--batch", CASG_FIELD(batch), "Windows per batch (under mpirun: per rank)"),
+      option(S::both, "--window", CASG_FIELD(window),
+             "Frames per window (sem: the model's sem.window)"),
+      option(S::both, "--stride", CASG_FIELD(stride),
+             "Frames between window starts (default window / 4)"),
+      option(S::both, "--seed", CASG_FIELD(seed), "Shuffling / noise seed"),
+      option(S::both, "--optimizer", CASG_FIELD(adam.rectified),
+             "adam | radam (rectified Adam, as ZeroEGGS)", one_of(kOptimizers)),
+      option(S::both, "--lr", CASG_FIELD(adam.lr), "Learning rate"),
+      option(S::both, "--lr-decay", CASG_FIELD(adam.lr_gamma), "LR decay factor (paper 0.995)"),
+      option(S::both, "--lr-decay-every", CASG_FIELD(adam.decay_every),
+             "Iterations per LR decay (0: one epoch)"),
+      option(S::both, "--clip-norm", CASG_FIELD(adam.clip_norm),
+             "Global gradient-norm clip (0: none)"),
+      option(S::both, "--val-windows", CASG_FIELD(val_windows),
+             "Validation on at most N windows, evenly spaced (0: all)", non_negative),
+      option(S::sem, "--beta", CASG_FIELD(beta), "Commitment weight"),
+      option(S::sem, "--dead-after", CASG_FIELD(dead_after),
+             "Re-seed a code unused this many steps in a row (0: never)", non_negative),
+      option(S::sem, "--text-weight", CASG_FIELD(text_weight),
+             "Weight of the cosine loss to the CLIP embedding, over the windows with words "
+             "(default 1)"),
+      flag(S::gen, "--teacher-forcing", CASG_FIELD(gen.teacher_forcing),
+           "Feed the recorded previous pose instead of the model's own (free-running)"),
+      option(S::gen, "--teacher-forcing-for", CASG_FIELD(gen.teacher_forcing_for),
+             "Teacher-force only the first N iterations (a warm-up), then free-running"),
+      option(S::gen, "--loss", CASG_FIELD(gen.distance), "l1 | mse for every frame term",
+             one_of(kDistances)),
+      option(S::gen, "--loss-units", CASG_FIELD(gen.raw_units),
+             "raw (denormalised) | normalised (z-scores)", one_of(kLossUnits)),
+      option(S::gen, "--style-frames", CASG_FIELD(gen.style_frames),
+             "Frames of the style clip centred on each window (0: twice the window)"),
+      option(S::gen, "--w-root-vel", CASG_FIELD(gen.weights.root_vel), "Weight: root velocity"),
+      option(S::gen, "--w-root-vrt", CASG_FIELD(gen.weights.root_vrt),
+             "Weight: root angular velocity"),
+      option(S::gen, "--w-lpos", CASG_FIELD(gen.weights.lpos), "Weight: joint positions"),
+      option(S::gen, "--w-lrot", CASG_FIELD(gen.weights.lrot), "Weight: joint rotations (2-axis)"),
+      option(S::gen, "--w-lvel", CASG_FIELD(gen.weights.lvel), "Weight: joint velocities"),
+      option(S::gen, "--w-lvrt", CASG_FIELD(gen.weights.lvrt), "Weight: joint angular velocities"),
+      option(S::gen, "--w-root-pos", CASG_FIELD(gen.weights.root_pos),
+             "Weight: integrated root position"),
+      option(S::gen, "--w-root-rot", CASG_FIELD(gen.weights.root_rot),
+             "Weight: integrated root rotation"),
+      option(S::gen, "--w-accel", CASG_FIELD(gen.weights.accel),
+             "Weight: MAE of position and rotation accelerations"),
+      option(S::gen, "--w-ldvl", CASG_FIELD(gen.weights.ldvl),
+             "Weight: local position differences / dt"),
+      option(S::gen, "--w-ldvt", CASG_FIELD(gen.weights.ldvt),
+             "Weight: local rotation (2-axis) differences / dt"),
+      option(S::gen, "--w-cpos", CASG_FIELD(gen.weights.cpos),
+             "Weight: character-space joint positions (forward kinematics)"),
+      option(S::gen, "--w-crot", CASG_FIELD(gen.weights.crot),
+             "Weight: character-space joint rotation matrices"),
+      option(S::gen, "--w-cvel", CASG_FIELD(gen.weights.cvel),
+             "Weight: character-space joint velocities"),
+      option(S::gen, "--w-cvrt", CASG_FIELD(gen.weights.cvrt),
+             "Weight: character-space joint angular velocities"),
+      option(S::gen, "--w-cdvl", CASG_FIELD(gen.weights.cdvl),
+             "Weight: character-space position differences / dt"),
+      option(S::gen, "--w-cdvt", CASG_FIELD(gen.weights.cdvt),
+             "Weight: character-space rotation differences / dt"),
+      option(S::gen, "--kl-weight", CASG_FIELD(gen.kl.cap), "KL weight (the cap of its anneal)"),
+      option(S::gen, "--kl-center", CASG_FIELD(gen.kl.center),
+             "KL anneal: iteration of the logistic's midpoint"),
+      option(S::gen, "--kl-rate", CASG_FIELD(gen.kl.rate),
+             "KL anneal: the logistic's rate (0: the weight from the start)"),
+  };
+  return rows;
+}
+
+#undef CASG_FIELD
+
+bool takes(TrainStage stage, Stages stages) {
+  return stages == Stages::both || (stages == Stages::sem) == (stage == TrainStage::sem);
+}
+
+}  // namespace
+
+void add_train_options(CLI::App& cmd, TrainOptions& t, TrainStage stage) {
+  for (const TrainOption& o : table())
+    if (takes(stage, o.stages)) o.declare(cmd, t);
+}
+
+void overlay_recipe(const CLI::App& cmd, const std::string& recipe, TrainOptions& t) {
+  const TrainOptions given = t;
+  t = train::gen_options(recipe);
+  for (const TrainOption& o : table())
+    if (takes(TrainStage::gen, o.stages) && cmd.count(o.flag) > 0) o.copy(t, given);
+}
+
+}  // namespace casg::cli
