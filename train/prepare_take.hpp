@@ -15,6 +15,7 @@
 #include "kernels/resample.hpp"
 #include "model/clip_text.hpp"
 #include "model/config.hpp"
+#include "model/session.hpp"
 #include "model/wavlm.hpp"
 #include "motion/bvh.hpp"
 #include "motion/smplx.hpp"
@@ -70,7 +71,7 @@ struct WavlmEncoder {
   CacheWavlm info;
 
   WavlmEncoder(const PrepareOptions& o, const model::ModelConfig& mc)
-      : ctx(o.wavlm_on_cpu ? Context::cpu() : Context::vulkan()) {
+      : ctx(model::make_context(o.wavlm_on_cpu ? Backend::cpu : Backend::vulkan)) {
     model = std::make_unique<model::WavLMModel>(model::WavLMModel::load(ctx, o.wavlm_dir));
     const model::WavLMConfig& w = model->config();
     check(w.sample_rate == mc.sample_rate,

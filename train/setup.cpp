@@ -2,6 +2,7 @@
 
 #include "core/error.hpp"
 #include "model/quantize.hpp"
+#include "model/statistics.hpp"
 #include "motion/bvh.hpp"
 
 namespace casg::train {
@@ -13,15 +14,17 @@ model::CasgModel init_model_for_cache(const Cache& cache, model::ModelConfig c, 
   const motion::Motion sk = motion::read_bvh(cache.dir / "skeleton.bvh");
   model::CasgModel m = model::init_model(c, sk, seed);
   // Statistics from the whole training split.
-  m.params["norm.input.mean"].data = cache.in_stats.mean;
-  m.params["norm.input.std"].data = cache.in_stats.std;
-  m.params["norm.output.mean"].data = cache.out_stats.mean;
-  m.params["norm.output.std"].data = cache.out_stats.std;
-  if (c.normalize_audio) {
+  model::ModelStatistics st;
+  st.in_mean = cache.in_stats.mean;
+  st.in_std = cache.in_stats.std;
+  st.out_mean = cache.out_stats.mean;
+  st.out_std = cache.out_stats.std;
+  if (m.config.normalize_audio) {
     const motion::NormStats audio = audio_statistics(cache);
-    m.params["norm.audio.mean"].data = audio.mean;
-    m.params["norm.audio.std"].data = audio.std;
+    st.audio_mean = audio.mean;
+    st.audio_std = audio.std;
   }
+  model::write_statistics(m.params, m.config, st);
   return m;
 }
 
