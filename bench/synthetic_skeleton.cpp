@@ -12,11 +12,7 @@ motion::Motion synthetic_skeleton(int joints, int frames, uint32_t seed) {
     jt.name = j == 0 ? "Hips" : "Joint" + std::to_string(j);
     jt.parent = j - 1;
     jt.offset = j == 0 ? glm::dvec3(0, 90, 0) : glm::dvec3(0, 5, 0);
-    if (j == 0)
-      jt.channels = {motion::Channel::Xposition, motion::Channel::Yposition,
-                     motion::Channel::Zposition};
-    jt.channels.insert(jt.channels.end(), {motion::Channel::Zrotation, motion::Channel::Yrotation,
-                                           motion::Channel::Xrotation});
+    jt.channels = motion::zyx_channels(j == 0);
     jt.has_end_site = j == joints - 1;
     jt.end_site = glm::dvec3(0, 5, 0);
     m.skeleton.joints.push_back(jt);

@@ -181,13 +181,7 @@ Extractor load_extractor(const fs::path& dir) {
   }
   Extractor e = from_json(j, cp.string());
   e.dir = dir;
-  std::unique_ptr<io::WeightFile> wf;
-  try {
-    wf = std::make_unique<io::WeightFile>(wp);
-  } catch (const Error& x) {
-    const std::string msg = x.what();
-    fail(msg.find(wp.string()) != std::string::npos ? msg : wp.string() + ": " + msg);
-  }
+  const std::unique_ptr<io::WeightFile> wf = io::open_weight_file(wp);
   const std::vector<model::ParamSpec> specs = extractor_param_specs(e.config);
   std::vector<std::string> names;
   for (const model::ParamSpec& s : specs) names.push_back(s.name);

@@ -27,6 +27,13 @@ class Reader {
     std::memcpy(&v, p_ + off, sizeof(T));
     return v;
   }
+  // The T at `off`, and `off` moved past it: a pickle's operands, read in order.
+  template <typename T>
+  T next(uint64_t& off) const {
+    const T v = at<T>(off);
+    off += sizeof(T);
+    return v;
+  }
   const uint8_t* ptr(uint64_t off, uint64_t len) const {
     check(off <= n_ && len <= n_ - off, what_ + ": truncated (read past end)");
     return p_ + off;
@@ -227,6 +234,11 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
       c->items.push_back(e);
     }
   };
+  const auto push_int = [&](int64_t i) {
+    V v = make(Value::Int);
+    v->i = i;
+    stack.push_back(v);
+  };
   const auto dict_set = [&](V& d, std::vector<V>& kv) {
     if (d->kind != Value::Dict) return;  // e.g. SETITEMS on an opaque object: ignore
     adopt(d, kv);
@@ -266,27 +278,15 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(v);
         break;
       }
-      case 'K': {
-        V v = make(Value::Int);
-        v->i = r.at<uint8_t>(p);
-        p += 1;
-        stack.push_back(v);
+      case 'K':
+        push_int(r.next<uint8_t>(p));
         break;
-      }
-      case 'M': {
-        V v = make(Value::Int);
-        v->i = r.at<uint16_t>(p);
-        p += 2;
-        stack.push_back(v);
+      case 'M':
+        push_int(r.next<uint16_t>(p));
         break;
-      }
-      case 'J': {
-        V v = make(Value::Int);
-        v->i = r.at<int32_t>(p);
-        p += 4;
-        stack.push_back(v);
+      case 'J':
+        push_int(r.next<int32_t>(p));
         break;
-      }
       case 0x8a: {  // LONG1: little-endian two's complement
         const uint8_t n = r.at<uint8_t>(p++);
         check(n <= 8, where + ": integer too large at byte " + std::to_string(at));
@@ -294,9 +294,7 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         for (uint8_t k = 0; k < n; ++k) v |= int64_t(r.at<uint8_t>(p + k)) << (8 * k);
         if (n > 0 && n < 8 && (r.at<uint8_t>(p + n - 1) & 0x80)) v -= int64_t(1) << (8 * n);
         p += n;
-        V x = make(Value::Int);
-        x->i = v;
-        stack.push_back(x);
+        push_int(v);
         break;
       }
       case 'G': {  // BINFLOAT, big-endian
@@ -308,59 +306,34 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(v);
         break;
       }
-      case 'X': {
-        const uint32_t n = r.at<uint32_t>(p);
-        p += 4;
-        stack.push_back(str(n));
-        break;
-      }
+      // Strings and bytes, by the width of their length: SHORT_BINUNICODE, SHORT_BINSTRING,
+      // SHORT_BINBYTES; BINUNICODE, BINSTRING, BINBYTES; BINUNICODE8, BINBYTES8.
       case 0x8c:
-      case 'U': {
-        const uint8_t n = r.at<uint8_t>(p);
-        p += 1;
-        stack.push_back(str(n));
+      case 'U':
+      case 'C':
+        stack.push_back(str(r.next<uint8_t>(p)));
         break;
-      }
-      case 'T': {
-        const uint32_t n = r.at<uint32_t>(p);
-        p += 4;
-        stack.push_back(str(n));
+      case 'X':
+      case 'T':
+      case 'B':
+        stack.push_back(str(r.next<uint32_t>(p)));
         break;
-      }
       case 0x8d:
-      case 0x8e: {
-        const uint64_t n = r.at<uint64_t>(p);
-        p += 8;
-        stack.push_back(str(n));
+      case 0x8e:
+        stack.push_back(str(r.next<uint64_t>(p)));
         break;
-      }
-      case 'C': {
-        const uint8_t n = r.at<uint8_t>(p);
-        p += 1;
-        stack.push_back(str(n));
-        break;
-      }  // SHORT_BINBYTES
-      case 'B': {
-        const uint32_t n = r.at<uint32_t>(p);
-        p += 4;
-        stack.push_back(str(n));
-        break;
-      }  // BINBYTES
       case 'q':
-        memo[r.at<uint8_t>(p)] = top();
-        p += 1;
+        memo[r.next<uint8_t>(p)] = top();
         break;
       case 'r':
-        memo[r.at<uint32_t>(p)] = top();
-        p += 4;
+        memo[r.next<uint32_t>(p)] = top();
         break;
       case 0x94:
         memo[memo.size()] = top();
         break;  // MEMOIZE
       case 'h':
       case 'j': {
-        const uint64_t k = op == 'h' ? r.at<uint8_t>(p) : r.at<uint32_t>(p);
-        p += op == 'h' ? 1 : 4;
+        const uint64_t k = op == 'h' ? r.next<uint8_t>(p) : r.next<uint32_t>(p);
         const auto it = memo.find(k);
         check(it != memo.end(), where + ": pickle memo key " + std::to_string(k) + " missing");
         stack.push_back(it->second);
@@ -380,12 +353,6 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(g);
         break;
       }
-      case 't': {
-        V t = make(Value::Tuple);
-        adopt(t, pop_mark());
-        stack.push_back(t);
-        break;
-      }
       case 0x85:
       case 0x86:
       case 0x87: {
@@ -397,14 +364,10 @@ V unpickle(const uint8_t* data, uint64_t size, const std::string& where) {
         stack.push_back(t);
         break;
       }
-      case 'l': {
-        V t = make(Value::List);
-        adopt(t, pop_mark());
-        stack.push_back(t);
-        break;
-      }
+      case 't':  // TUPLE, LIST, DICT: the items since the mark
+      case 'l':
       case 'd': {
-        V t = make(Value::Dict);
+        V t = make(op == 't' ? Value::Tuple : op == 'l' ? Value::List : Value::Dict);
         adopt(t, pop_mark());
         stack.push_back(t);
         break;

@@ -205,13 +205,20 @@ void add_timed_word(const nlohmann::json& e, const std::string& where, std::vect
   if (!w.text.empty()) out.push_back(std::move(w));
 }
 
+// fn(segment, where) for each segment of the whisper JSON `name`, the array under `key`; `where`
+// names the segment in errors ("a.json: segments[2]").
+template <class Fn>
+void for_each_segment(const nlohmann::json& segments, const std::string& name, const char* key,
+                      Fn&& fn) {
+  check(segments.is_array(), name + ": \"" + key + "\" must be an array");
+  for (size_t i = 0; i < segments.size(); ++i)
+    fn(segments[i], name + ": " + key + "[" + std::to_string(i) + "]");
+}
+
 // openai-whisper / faster-whisper / whisper-timestamped: {"segments": [{"words": [...]}]}.
 std::vector<Word> whisper_segments(const nlohmann::json& segments, const std::string& name) {
-  check(segments.is_array(), name + ": \"segments\" must be an array");
   std::vector<Word> out;
-  for (size_t i = 0; i < segments.size(); ++i) {
-    const std::string where = name + ": segments[" + std::to_string(i) + "]";
-    const auto& seg = segments[i];
+  for_each_segment(segments, name, "segments", [&](const auto& seg, const std::string& where) {
     check(seg.is_object(), where + ": expected an object");
     // Segment times alone would put every word of a sentence at one moment.
     check(
@@ -220,7 +227,7 @@ std::vector<Word> whisper_segments(const nlohmann::json& segments, const std::st
     const auto& words = seg["words"];
     for (size_t k = 0; k < words.size(); ++k)
       add_timed_word(words[k], where + ".words[" + std::to_string(k) + "]", out);
-  }
+  });
   return out;
 }
 
@@ -228,17 +235,14 @@ std::vector<Word> whisper_segments(const nlohmann::json& segments, const std::st
 // "to"}}]}]}, offsets in ms. Tokens are word pieces: one that starts with a space starts a word,
 // the others extend it; special tokens ("[_BEG_]", "[_TT_150]") are skipped.
 std::vector<Word> whisper_cpp_tokens(const nlohmann::json& transcription, const std::string& name) {
-  check(transcription.is_array(), name + ": \"transcription\" must be an array");
   std::vector<Word> out;
-  for (size_t i = 0; i < transcription.size(); ++i) {
-    const std::string where = name + ": transcription[" + std::to_string(i) + "]";
-    const auto& seg = transcription[i];
+  for_each_segment(transcription, name, "transcription", [&](const auto& seg, const auto& where) {
     check(seg.is_object() && seg.contains("tokens") && seg["tokens"].is_array(),
           where + ": no \"tokens\" array (whisper.cpp writes it with -ojf, --output-json-full)");
     bool open = false;  // a word may continue from the previous token
     for (size_t k = 0; k < seg["tokens"].size(); ++k) {
       const std::string at = where + ".tokens[" + std::to_string(k) + "]";
-      const auto& t = seg["tokens"][k];
+      const nlohmann::json& t = seg["tokens"][k];
       check(t.is_object() && t.contains("text") && t["text"].is_string(),
             at + ": needs a string \"text\"");
       const std::string text = t["text"].get<std::string>();
@@ -261,7 +265,7 @@ std::vector<Word> whisper_cpp_tokens(const nlohmann::json& transcription, const 
       }
       check_timing(out.back(), at);
     }
-  }
+  });
   return out;
 }
 

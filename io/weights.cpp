@@ -71,6 +71,15 @@ WeightFile::WeightFile(const std::filesystem::path& path)
   }
 }
 
+std::unique_ptr<WeightFile> open_weight_file(const std::filesystem::path& path) {
+  try {
+    return std::make_unique<WeightFile>(path);
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    fail(msg.find(path.string()) != std::string::npos ? msg : path.string() + ": " + msg);
+  }
+}
+
 std::vector<std::string> WeightFile::names() const {
   std::vector<std::string> out;
   for (const auto& [name, t] : tensors_) out.push_back(name);

@@ -77,4 +77,8 @@ class WeightFile {
   TensorMap tensors_;
 };
 
+// A WeightFile whose every failure to load names `path` (the parsers' messages mostly do; the
+// others get it in front): what the loaders of a user's model directory report.
+std::unique_ptr<WeightFile> open_weight_file(const std::filesystem::path& path);
+
 }  // namespace casg::io

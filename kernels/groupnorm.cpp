@@ -39,12 +39,7 @@ void groupnorm_forward(Context& ctx, const Tensor& x, int64_t groups, const Tens
                                             " channels");
   check(T >= 1, "groupnorm: empty time axis");
   expect_shape("groupnorm", "output", y, x.shape());
-  check(gamma.empty() == beta.empty(),
-        "groupnorm: gamma and beta must both be given or both empty");
-  if (!gamma.empty()) {
-    expect_shape("groupnorm", "gamma", gamma, {C});
-    expect_shape("groupnorm", "beta", beta, {C});
-  }
+  detail::expect_affine("groupnorm", gamma, beta, C);
   if (ctx.is_cpu()) {
     groupnorm_forward_cpu(x.data(), gamma.empty() ? nullptr : gamma.data(),
                           beta.empty() ? nullptr : beta.data(), B, C, T, groups, eps, y.data());

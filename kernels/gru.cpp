@@ -14,8 +14,6 @@ namespace casg {
 namespace {
 
 constexpr uint32_t kHasH = 1, kWriteLast = 2, kSaveActs = 4;
-// Gate elements below which the CPU gate loop stays on one thread.
-constexpr int64_t kMinParallelElements = 1 << 14;
 
 struct GatePush {
   uint32_t B, H;
@@ -70,11 +68,7 @@ void gate_row_cpu(const GateIo& io, const float* b_hh, int64_t b, int64_t H) {
 
 // Three transcendentals an element: the threads take batch rows when there are enough.
 void gates_cpu(const GateIo& io, const float* b_hh, int64_t B, int64_t H) {
-  if (B * H < kMinParallelElements) {
-    for (int64_t b = 0; b < B; ++b) gate_row_cpu(io, b_hh, b, H);
-    return;
-  }
-  parallel_for(B, [&](int64_t b) { gate_row_cpu(io, b_hh, b, H); });
+  detail::for_gate_rows(B, H, [&](int64_t b) { gate_row_cpu(io, b_hh, b, H); });
 }
 
 void gates(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const GateIo& io) {
@@ -104,6 +98,20 @@ void gates(Context& ctx, const GruLayer& L, int64_t B, int64_t H, const GateIo& 
 }
 
 }  // namespace
+
+namespace detail {
+
+void for_gate_rows(int64_t B, int64_t H, const std::function<void(int64_t)>& row) {
+  // Gate elements below which the loop stays on one thread.
+  constexpr int64_t kMinParallelElements = 1 << 14;
+  if (B * H < kMinParallelElements) {
+    for (int64_t b = 0; b < B; ++b) row(b);
+    return;
+  }
+  parallel_for(B, row);
+}
+
+}  // namespace detail
 
 GruWeights pack_gru(Context& ctx, int64_t input, int64_t hidden,
                     const std::vector<GruLayerParams>& layers) {

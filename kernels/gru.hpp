@@ -14,6 +14,7 @@
 // Single-step mode (gru_step) does, per layer, the input GEMV, the recurrent GEMV and the gate
 // kernel (updating h in place); it can be recorded once into a caller's sequence and
 // re-submitted every frame.
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -82,5 +83,11 @@ std::pair<int64_t, int64_t> check_gru_sequence(const char* op, const GruWeights&
 void gru_step(Context& ctx, const GruWeights& w, const Tensor& x_t, Tensor& h, Tensor& products,
               GruActivations* acts = nullptr);
 Tensor gru_step_products(Context& ctx, const GruWeights& w, int64_t B);
+
+namespace detail {
+// The CPU gate loops (forward and backward): row(b) for the B batch rows of H gates each, on the
+// threads when there are enough elements to pay for handing rows out.
+void for_gate_rows(int64_t B, int64_t H, const std::function<void(int64_t)>& row);
+}  // namespace detail
 
 }  // namespace casg

@@ -3,15 +3,12 @@
 #include "core/error.hpp"
 #include "core/narrow.hpp"
 #include "kernels/gemm.hpp"
-#include "kernels/parallel.hpp"
 #include "runtime/kernel.hpp"
 
 namespace casg {
 namespace {
 
 constexpr uint32_t kHasDh = 1, kHasH = 2, kWriteDh = 4;
-// Gate elements below which the CPU gate loop stays on one thread.
-constexpr int64_t kMinParallelElements = 1 << 14;
 
 struct GateBwdPush {
   uint32_t B, H;
@@ -66,11 +63,7 @@ void gate_backward_row_cpu(const GateBwdIo& io, int64_t b, int64_t H) {
 }
 
 void gate_backward_cpu(const GateBwdIo& io, int64_t B, int64_t H) {
-  if (B * H < kMinParallelElements) {
-    for (int64_t b = 0; b < B; ++b) gate_backward_row_cpu(io, b, H);
-    return;
-  }
-  parallel_for(B, [&](int64_t b) { gate_backward_row_cpu(io, b, H); });
+  detail::for_gate_rows(B, H, [&](int64_t b) { gate_backward_row_cpu(io, b, H); });
 }
 
 void gate_backward(Context& ctx, int64_t B, int64_t H, const GateBwdIo& io) {

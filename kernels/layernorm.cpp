@@ -82,6 +82,15 @@ void layernorm_backward_cpu(const float* dy, const float* x, const float* gamma,
 
 namespace detail {
 
+void expect_affine(const char* op, const Tensor& gamma, const Tensor& beta, int64_t n) {
+  check(gamma.empty() == beta.empty(),
+        std::string(op) + ": gamma and beta must both be given or both empty");
+  if (!gamma.empty()) {
+    expect_shape(op, "gamma", gamma, {n});
+    expect_shape(op, "beta", beta, {n});
+  }
+}
+
 void norm_rows(Context& ctx, const Tensor& x, const Tensor& gamma, const Tensor& beta, float eps,
                int64_t rows, int64_t D, int64_t G, int64_t Cg, int64_t gdiv, Tensor& y,
                Tensor* mean, Tensor* rstd) {
@@ -111,12 +120,7 @@ void layernorm_forward(Context& ctx, const Tensor& x, const Tensor& gamma, const
                        float eps, Tensor& y, Tensor* mean, Tensor* rstd) {
   const int64_t D = last_dim("layernorm", x), rows = x.numel() / D;
   expect_shape("layernorm", "output", y, x.shape());
-  check(gamma.empty() == beta.empty(),
-        "layernorm: gamma and beta must both be given or both empty");
-  if (!gamma.empty()) {
-    expect_shape("layernorm", "gamma", gamma, {D});
-    expect_shape("layernorm", "beta", beta, {D});
-  }
+  detail::expect_affine("layernorm", gamma, beta, D);
   check((mean == nullptr) == (rstd == nullptr), "layernorm: save both mean and rstd or neither");
   if (mean) {
     expect_shape("layernorm", "mean", *mean, {rows});

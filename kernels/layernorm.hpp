@@ -25,6 +25,8 @@ void layernorm_backward_cpu(const float* dy, const float* x, const float* gamma,
                             float* dbeta);
 
 namespace detail {
+// The norms' optional affine: gamma and beta of n values each, or both empty.
+void expect_affine(const char* op, const Tensor& gamma, const Tensor& beta, int64_t n);
 // One shaders/norm.comp dispatch: rows of D floats, affine index (row % G) * Cg + i / gdiv.
 void norm_rows(Context& ctx, const Tensor& x, const Tensor& gamma, const Tensor& beta, float eps,
                int64_t rows, int64_t D, int64_t G, int64_t Cg, int64_t gdiv, Tensor& y,

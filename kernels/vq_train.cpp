@@ -35,6 +35,15 @@ struct Binds {
   const Tensor* aux = nullptr;
 };
 
+// One pass's push constants: the sizes every pass reads and its mode; the caller adds the
+// operands its mode reads.
+VqTrainPush pass_push(int64_t N, int64_t K, int64_t D, Mode mode) {
+  return {.N = to_u32(N, "vq_train: N"),
+          .K = to_u32(K, "vq_train: K"),
+          .D = to_u32(D, "vq_train: D"),
+          .mode = uint32_t(mode)};
+}
+
 void dispatch(Context& ctx, const VqTrainPush& push, const Binds& b, vk::Groups groups,
               bool codes_written = false) {
   const vk::Buffer& dummy = ctx.dummy();
@@ -86,8 +95,7 @@ VqTrainState vq_train_state(Context& ctx, const VqCodebook& cb, const VqTrainCon
 
 void vq_refresh_codebook(Context& ctx, VqCodebook& cb) {
   if (ctx.is_cpu()) return refresh_cpu(cb);
-  VqTrainPush push{
-      .K = to_u32(cb.K, "vq_train: K"), .D = to_u32(cb.D, "vq_train: D"), .mode = kRefresh};
+  const VqTrainPush push = pass_push(0, cb.K, cb.D, kRefresh);
   Binds b;
   b.codes = &cb.codes;
   b.codes_t = &cb.codes_t;
@@ -140,11 +148,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
       for (int64_t e = 0; e < K * D; ++e)
         dcodes->data()[e] += cb_coef * (cnt[e / D] * c[e] - sum[e]);
   } else {
-    VqTrainPush push{.N = to_u32(N, "vq_train: N"),
-                     .K = to_u32(K, "vq_train: K"),
-                     .D = to_u32(D, "vq_train: D"),
-                     .mode = kSt,
-                     .coef = commit};
+    VqTrainPush push = pass_push(N, K, D, kSt);
+    push.coef = commit;
     Binds b;
     b.z = &z_e;
     b.idx = &indices;
@@ -154,13 +159,10 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     b.term = &term;
     dispatch(ctx, push, b, lanes(N * D));
     for (int64_t r0 = 0; r0 < N; r0 += kRowChunk) {
-      VqTrainPush sp{.N = to_u32(N, "vq_train: N"),
-                     .K = to_u32(K, "vq_train: K"),
-                     .D = to_u32(D, "vq_train: D"),
-                     .mode = kStats,
-                     .row0 = to_u32(r0, "vq_train: r0"),
-                     .rows = to_u32(std::min(kRowChunk, N - r0), "vq_train: row chunk"),
-                     .accumulate = r0 > 0 ? 1u : 0u};
+      VqTrainPush sp = pass_push(N, K, D, kStats);
+      sp.row0 = to_u32(r0, "vq_train: r0");
+      sp.rows = to_u32(std::min(kRowChunk, N - r0), "vq_train: row chunk");
+      sp.accumulate = r0 > 0 ? 1u : 0u;
       Binds s;
       s.z = &z_e;
       s.idx = &indices;
@@ -171,11 +173,8 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
                {to_u32((D + 63) / 64, "vq_train: D blocks"), to_u32(K, "vq_train: K"), 1});
     }
     if (dcodes) {
-      VqTrainPush gp{.N = to_u32(N, "vq_train: N"),
-                     .K = to_u32(K, "vq_train: K"),
-                     .D = to_u32(D, "vq_train: D"),
-                     .mode = kGrad,
-                     .coef = cb_coef};
+      VqTrainPush gp = pass_push(N, K, D, kGrad);
+      gp.coef = cb_coef;
       Binds g;
       g.codes = &cb.codes;
       g.counts = &st.counts;
@@ -204,12 +203,9 @@ void vq_backward(Context& ctx, const VqTrainConfig& cfg, const Tensor& z_e, VqCo
     refresh_cpu(cb);
     return;
   }
-  VqTrainPush ep{.N = to_u32(N, "vq_train: N"),
-                 .K = to_u32(K, "vq_train: K"),
-                 .D = to_u32(D, "vq_train: D"),
-                 .mode = kEmaN,
-                 .decay = cfg.decay,
-                 .eps = cfg.eps};
+  VqTrainPush ep = pass_push(N, K, D, kEmaN);
+  ep.decay = cfg.decay;
+  ep.eps = cfg.eps;
   Binds b;
   b.counts = &st.counts;
   b.sums = &st.sums;
@@ -264,11 +260,8 @@ void vq_reseed(Context& ctx, VqTrainState& st, VqCodebook& cb, const std::vector
     scratch_cs = ctx.zeros({K});
     scratch_ea = ctx.zeros({K, D});
   }
-  VqTrainPush push{.N = to_u32(N, "vq_train: N"),
-                   .K = to_u32(K, "vq_train: K"),
-                   .D = to_u32(D, "vq_train: D"),
-                   .mode = kReseed,
-                   .ndead = to_u32(ndead, "vq_train: ndead")};
+  VqTrainPush push = pass_push(N, K, D, kReseed);
+  push.ndead = to_u32(ndead, "vq_train: ndead");
   Binds b;
   b.z = &z;
   b.codes = &cb.codes;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 #if defined(__F16C__)
 #include <immintrin.h>
 #endif
@@ -12,21 +13,21 @@
 
 namespace casg {
 
+namespace {
+// Each format with its name: the one list that naming and parsing read.
+constexpr std::pair<WeightFormat, const char*> kFormatNames[] = {
+    {WeightFormat::f32, "f32"}, {WeightFormat::f16, "f16"}, {WeightFormat::q8, "q8"}};
+}  // namespace
+
 const char* weight_format_name(WeightFormat f) {
-  switch (f) {
-    case WeightFormat::f32:
-      return "f32";
-    case WeightFormat::f16:
-      return "f16";
-    case WeightFormat::q8:
-      return "q8";
-  }
+  for (const auto& [format, name] : kFormatNames)
+    if (format == f) return name;
   return "?";
 }
 
 WeightFormat parse_weight_format(const std::string& name, const std::string& what) {
-  for (WeightFormat f : {WeightFormat::f32, WeightFormat::f16, WeightFormat::q8})
-    if (name == weight_format_name(f)) return f;
+  for (const auto& [format, format_name] : kFormatNames)
+    if (name == format_name) return format;
   fail(what + ": weight format '" + name + "': expected f32, f16 or q8");
 }
 

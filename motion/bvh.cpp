@@ -16,6 +16,13 @@ std::string channel_name(Channel c) {
   return names[static_cast<int>(c)];
 }
 
+std::vector<Channel> zyx_channels(bool root) {
+  std::vector<Channel> c;
+  if (root) c = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
+  c.insert(c.end(), {Channel::Zrotation, Channel::Yrotation, Channel::Xrotation});
+  return c;
+}
+
 int Skeleton::find(std::string_view name) const {
   for (int j = 0; j < size(); ++j)
     if (joints[j].name == name) return j;

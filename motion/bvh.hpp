@@ -18,6 +18,10 @@ enum class Channel { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrot
 
 std::string channel_name(Channel c);
 
+// The channels ZEGGS, BEAT and SMPL-X exports give a joint: Zrotation Yrotation Xrotation, after
+// Xposition Yposition Zposition on the root.
+std::vector<Channel> zyx_channels(bool root);
+
 struct Joint {
   std::string name;
   int parent = -1;

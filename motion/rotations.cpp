@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "core/error.hpp"
 
@@ -21,32 +22,22 @@ glm::dmat3 axis_matrix(int axis, double radians) {
   m[j][i] = -s;
   return m;
 }
+
+// Every order with its axes: the one list that both directions read.
+constexpr std::pair<EulerOrder, std::array<int, 3>> kOrderAxes[] = {
+    {EulerOrder::XYZ, {0, 1, 2}}, {EulerOrder::XZY, {0, 2, 1}}, {EulerOrder::YXZ, {1, 0, 2}},
+    {EulerOrder::YZX, {1, 2, 0}}, {EulerOrder::ZXY, {2, 0, 1}}, {EulerOrder::ZYX, {2, 1, 0}}};
 }  // namespace
 
 std::array<int, 3> euler_axes(EulerOrder order) {
-  switch (order) {
-    case EulerOrder::XYZ:
-      return {0, 1, 2};
-    case EulerOrder::XZY:
-      return {0, 2, 1};
-    case EulerOrder::YXZ:
-      return {1, 0, 2};
-    case EulerOrder::YZX:
-      return {1, 2, 0};
-    case EulerOrder::ZXY:
-      return {2, 0, 1};
-    case EulerOrder::ZYX:
-      return {2, 1, 0};
-  }
+  for (const auto& [o, axes] : kOrderAxes)
+    if (o == order) return axes;
   return {0, 1, 2};
 }
 
 EulerOrder euler_order_from_axes(int a0, int a1, int a2) {
-  for (EulerOrder o : {EulerOrder::XYZ, EulerOrder::XZY, EulerOrder::YXZ, EulerOrder::YZX,
-                       EulerOrder::ZXY, EulerOrder::ZYX}) {
-    const auto ax = euler_axes(o);
+  for (const auto& [o, ax] : kOrderAxes)
     if (ax[0] == a0 && ax[1] == a1 && ax[2] == a2) return o;
-  }
   fail("Euler order needs three distinct axes");
 }
 

@@ -171,9 +171,7 @@ Skeleton smplx_skeleton(const SmplxModel& model, const std::vector<glm::dvec3>& 
     const int p = parents[size_t(j)];
     joint.parent = p < 0 ? -1 : at[size_t(p)];
     joint.offset = 100.0 * (p < 0 ? rest[size_t(j)] : rest[size_t(j)] - rest[size_t(p)]);
-    if (p < 0) joint.channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
-    for (Channel c : {Channel::Zrotation, Channel::Yrotation, Channel::Xrotation})
-      joint.channels.push_back(c);
+    joint.channels = zyx_channels(p < 0);
     sk.joints.push_back(joint);
   }
   sk.finish();

@@ -6,6 +6,8 @@
 #include <climits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string_view>
+#include <utility>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -116,6 +118,17 @@ std::u32string unescape_html(const std::u32string& s) {
   return out;
 }
 
+// fix_latin_ligatures: the ligatures ftfy spells out letter by letter.
+constexpr std::pair<char32_t, std::u32string_view> kLigatures[] = {
+    {0xfb00, U"ff"},      {0xfb01, U"fi"}, {0xfb02, U"fl"}, {0xfb03, U"ffi"}, {0xfb04, U"ffl"},
+    {0xfb05, U"\u017ft"}, {0xfb06, U"st"}, {0x132, U"IJ"},  {0x133, U"ij"}};
+
+const std::u32string_view* ligature_letters(char32_t c) {
+  for (const auto& [ligature, letters] : kLigatures)
+    if (c == ligature) return &letters;
+  return nullptr;
+}
+
 // The ftfy.fix_text steps that change ordinary modern text.
 std::u32string fix_text(const std::u32string& s) {
   std::u32string out;
@@ -128,24 +141,8 @@ std::u32string fix_text(const std::u32string& s) {
       out += c - 0xff01 + 0x21;  // fix_character_width
     else if (c == 0x3000)
       out += U' ';
-    else if (c == 0xfb00)
-      out += U"ff";  // fix_latin_ligatures
-    else if (c == 0xfb01)
-      out += U"fi";
-    else if (c == 0xfb02)
-      out += U"fl";
-    else if (c == 0xfb03)
-      out += U"ffi";
-    else if (c == 0xfb04)
-      out += U"ffl";
-    else if (c == 0xfb05)
-      out += U"\u017ft";
-    else if (c == 0xfb06)
-      out += U"st";
-    else if (c == 0x132)
-      out += U"IJ";
-    else if (c == 0x133)
-      out += U"ij";
+    else if (const std::u32string_view* letters = ligature_letters(c))
+      out += *letters;
     else if ((c < 0x20 && c != U'\t' && c != U'\n' && c != U'\f' && c != U'\r') || c == 0x7f ||
              c == 0xfeff)
       continue;  // remove_control_chars

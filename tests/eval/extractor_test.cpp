@@ -11,7 +11,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -26,6 +25,7 @@
 #include "io/weights.hpp"
 #include "motion/bvh.hpp"
 #include "tests/cli_run.hpp"
+#include "tests/error_of.hpp"
 #include "tests/leftovers.hpp"
 #include "tests/train/synthetic_data.hpp"
 #include "train/prepare.hpp"
@@ -33,6 +33,7 @@
 namespace fs = std::filesystem;
 using namespace casg;
 using namespace casg::eval;
+using casg::test::error_of;
 
 namespace {
 
@@ -110,15 +111,6 @@ double scaled_error(const std::vector<float>& a, const std::vector<float>& b) {
     scale = std::max(scale, double(std::abs(b[i])));
   }
   return diff / scale;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 motion::Motion synthetic_motion(int frames) {

@@ -10,23 +10,16 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/npz.hpp"
+#include "tests/error_of.hpp"
 
 namespace fs = std::filesystem;
+using casg::test::error_of;
 
 namespace {
 
 const fs::path kTake = fs::path(CASG_SOURCE_DIR) / "data/beat2/2_scott_0_1_1.npz";  // stored
 const fs::path kModel =
     fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_synthetic.npz";  // deflated
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const casg::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 fs::path scratch(const std::string& name) {
   return fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()) + ".npz");

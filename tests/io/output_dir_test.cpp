@@ -16,6 +16,7 @@
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/output_dir.hpp"
+#include "tests/io/scratch_dir_test.hpp"
 
 namespace fs = std::filesystem;
 using casg::io::OutputDir;
@@ -25,14 +26,9 @@ namespace {
 
 const OutputDirRule kRule{"cache", "index.json", "casg-cache"};
 
-class OutputDirTest : public ::testing::Test {
+class OutputDirTest : public casg::test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("casg_output_dir_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  OutputDirTest() : ScratchDirTest("output_dir") {}
   fs::path p(const std::string& name) const { return dir_ / name; }
   void write(const fs::path& f, const std::string& text) const {
     fs::create_directories(f.parent_path());
@@ -54,7 +50,6 @@ class OutputDirTest : public ::testing::Test {
     }
     return "(accepted)";
   }
-  fs::path dir_;
 };
 
 }  // namespace

@@ -11,20 +11,16 @@
 #include "io/atomic_file.hpp"
 #include "io/run_files.hpp"
 #include "tests/cli_run.hpp"
+#include "tests/io/scratch_dir_test.hpp"
 #include "tests/leftovers.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-class RunFilesTest : public ::testing::Test {
+class RunFilesTest : public casg::test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("casg_run_files_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  RunFilesTest() : ScratchDirTest("run_files") {}
   std::string p(const std::string& name) const { return (dir_ / name).string(); }
   static std::string refusal(const fs::path& out) {
     try {
@@ -34,7 +30,6 @@ class RunFilesTest : public ::testing::Test {
     }
     return "(accepted)";
   }
-  fs::path dir_;
 };
 
 const std::string kBvh = std::string(CASG_TEST_DATA) + "/../../data/zeggs/067_Speech_2_x_1_0.bvh";

@@ -2,24 +2,15 @@
 // JSON, plain text, and line-numbered errors for malformed input.
 #include <gtest/gtest.h>
 
-#include <functional>
-
 #include "core/error.hpp"
 #include "io/transcript.hpp"
+#include "tests/error_of.hpp"
 
 using namespace casg::io;
+using casg::test::error_of;
 
 namespace {
 const std::string kDir = std::string(CASG_TEST_DATA) + "/transcripts/";
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const casg::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void expect_words(const std::vector<Word>& got, const std::vector<Word>& want) {
   ASSERT_EQ(got.size(), want.size());

@@ -6,14 +6,17 @@
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/safetensors.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
+#include "tests/error_of.hpp"
 
 using namespace casg::io;
+using casg::test::error_of;
 
 namespace {
 
@@ -23,17 +26,6 @@ std::string temp(const std::string& name) {
   return (std::filesystem::temp_directory_path() /
           ("casg_w_" + std::to_string(::getpid()) + "_" + name))
       .string();
-}
-
-// The message of the casg::Error `f` throws ("" when it does not throw).
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const casg::Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 std::string safetensors_bytes(const std::string& header, const std::string& data) {
@@ -108,34 +100,30 @@ TEST(Weights, DamagedSafetensors) {
   expect_error("abc", "truncated");
   expect_error(std::string("\x64\0\0\0\0\0\0\0{}", 10), "length 100 exceeds the file");
   expect_error(safetensors_bytes("{\"a\": [", ""), "header JSON");
-  expect_error(
-      safetensors_bytes(R"({"w":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})", "abcd"),
-      "tensor 'w': unknown dtype 'Q7'");
-  expect_error(
-      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd"),
-      "tensor 'w': data_offsets [0, 8] out of range");
-  expect_error(
-      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[3],"data_offsets":[0,4]}})", "abcd"),
-      "tensor 'w': 4 bytes for shape [3] F32");
-  // Found by fuzz_checkpoint: a float offset (3.6e90) reached uint64_t by nlohmann's undefined
-  // cast; offsets and dimensions must be integers.
-  expect_error(
-      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1],"data_offsets":[0,3.6e90]}})", "abcd"),
-      "tensor 'w': data_offsets must be an integer, got 3.6e+90");
-  expect_error(
-      safetensors_bytes(R"({"w":{"dtype":"F32","shape":[1.5],"data_offsets":[0,4]}})", "abcd"),
-      "tensor 'w': a dimension must be an integer, got 1.5");
-  expect_error(safetensors_bytes(R"({"w":{"dtype":"F32","data_offsets":[0,4]}})", "abcd"),
-               "tensor 'w': bad header entry");
-  // Two names over the same bytes; a shape whose byte count overflows 64 bits.
-  expect_error(safetensors_bytes(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
-                                 R"("b":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
-                                 "abcd"),
-               "two tensors overlap at byte 0");
-  expect_error(
-      safetensors_bytes(
-          R"({"w":{"dtype":"F32","shape":[4611686018427387905,4],"data_offsets":[0,4]}})", "abcd"),
-      "tensor 'w': shape [4611686018427387905, 4] is larger than the file's data");
+  // Headers over the four data bytes "abcd", each with the part of the message it must give.
+  const std::pair<std::string, std::string> kBadHeaders[] = {
+      {R"({"w":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})",
+       "tensor 'w': unknown dtype 'Q7'"},
+      {R"({"w":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})",
+       "tensor 'w': data_offsets [0, 8] out of range"},
+      {R"({"w":{"dtype":"F32","shape":[3],"data_offsets":[0,4]}})",
+       "tensor 'w': 4 bytes for shape [3] F32"},
+      // Found by fuzz_checkpoint: a float offset (3.6e90) reached uint64_t by nlohmann's undefined
+      // cast; offsets and dimensions must be integers.
+      {R"({"w":{"dtype":"F32","shape":[1],"data_offsets":[0,3.6e90]}})",
+       "tensor 'w': data_offsets must be an integer, got 3.6e+90"},
+      {R"({"w":{"dtype":"F32","shape":[1.5],"data_offsets":[0,4]}})",
+       "tensor 'w': a dimension must be an integer, got 1.5"},
+      {R"({"w":{"dtype":"F32","data_offsets":[0,4]}})", "tensor 'w': bad header entry"},
+      // Two names over the same bytes; a shape whose byte count overflows 64 bits.
+      {R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
+       R"("b":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
+       "two tensors overlap at byte 0"},
+      {R"({"w":{"dtype":"F32","shape":[4611686018427387905,4],"data_offsets":[0,4]}})",
+       "tensor 'w': shape [4611686018427387905, 4] is larger than the file's data"},
+  };
+  for (const auto& [header, part] : kBadHeaders)
+    expect_error(safetensors_bytes(header, "abcd"), part);
   // An F32 tensor relabelled I32 is not read as weights.
   write_file_atomic(
       p, safetensors_bytes(R"({"w":{"dtype":"I32","shape":[1],"data_offsets":[0,4]}})", "abcd"));

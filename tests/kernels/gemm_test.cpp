@@ -10,37 +10,18 @@ namespace {
 
 using test::Guarded;
 
-struct GemmCase {
-  int64_t M, N, K;
-  bool trans_a, trans_b;
-  Activation act;
-  float beta;
-  int64_t a_offset = 0, b_offset = 0, c_offset = 0, ldc = 0;
-  float alpha = 1.0f;
-  int64_t batch = 1, a_stride = 0, b_stride = 0, c_stride = 0;
-};
+// A product of the tests below: its shape, transposes, fused activation and beta; offsets,
+// strides, alpha and the batch as GemmArgs leaves them unless a test sets them.
+GemmArgs gemm_case(int64_t M, int64_t N, int64_t K, bool trans_a, bool trans_b, Activation act,
+                   float beta) {
+  return {.M = M, .N = N, .K = K, .trans_a = trans_a, .trans_b = trans_b, .beta = beta, .act = act};
+}
 
 // One product on the Vulkan device with the given variant against gemm_cpu. C is the whole
 // c_offset + (M-1)*ldc + N span: elements outside the product (the offset, the gaps between rows
 // when ldc > N) must come back as they were.
-void run_gemm_case(const GemmCase& c, uint32_t seed, const test::NamedVariants& variant) {
+void run_gemm_case(const GemmArgs& c, uint32_t seed, const test::NamedVariants& variant) {
   Context gpu = Context::vulkan();
-  const GemmArgs g{.M = c.M,
-                   .N = c.N,
-                   .K = c.K,
-                   .trans_a = c.trans_a,
-                   .trans_b = c.trans_b,
-                   .alpha = c.alpha,
-                   .beta = c.beta,
-                   .act = c.act,
-                   .a_offset = c.a_offset,
-                   .b_offset = c.b_offset,
-                   .c_offset = c.c_offset,
-                   .ldc = c.ldc,
-                   .batch = c.batch,
-                   .a_stride = c.a_stride,
-                   .b_stride = c.b_stride,
-                   .c_stride = c.c_stride};
   const int64_t last = c.batch - 1;
   const int64_t c_size = c.c_offset + last * c.c_stride + (c.M - 1) * (c.ldc ? c.ldc : c.N) + c.N;
   auto a = test::random_vector(c.a_offset + last * c.a_stride + c.M * c.K, seed);
@@ -48,12 +29,12 @@ void run_gemm_case(const GemmCase& c, uint32_t seed, const test::NamedVariants& 
   auto bias = test::random_vector(c.N, seed + 2);
   auto c0 = test::random_vector(c_size, seed + 3);
   std::vector<float> want = c0;
-  gemm_cpu(a.data(), b.data(), bias.data(), want.data(), g);
+  gemm_cpu(a.data(), b.data(), bias.data(), want.data(), c);
 
   Tensor ta = gpu.from({int64_t(a.size())}, a), tb = gpu.from({int64_t(b.size())}, b);
   Tensor tbias = gpu.from({c.N}, bias);
   Guarded out(gpu, {c_size}, c0);
-  gemm(gpu, ta, tb, tbias, out.tensor(), g, variant.variants);
+  gemm(gpu, ta, tb, tbias, out.tensor(), c, variant.variants);
   test::expect_close(out.read(), want, 1e-4,
                      "gemm " + std::to_string(c.M) + "x" + std::to_string(c.N) + "x" +
                          std::to_string(c.K) + (c.trans_a ? " ta" : "") + (c.trans_b ? " tb" : "") +
@@ -72,8 +53,8 @@ TEST_P(GemmVariants, MatchesReferenceOverShapes) {
   uint32_t seed = 1;
   for (auto& s : sizes)
     for (int variant = 0; variant < 3; ++variant)
-      run_gemm_case({s[0], s[1], s[2], variant == 1, variant == 2, Activation::none, 0.0f}, seed++,
-                    GetParam());
+      run_gemm_case(gemm_case(s[0], s[1], s[2], variant == 1, variant == 2, Activation::none, 0.0f),
+                    seed++, GetParam());
 }
 
 TEST_P(GemmVariants, FusedEpilogue) {
@@ -82,7 +63,7 @@ TEST_P(GemmVariants, FusedEpilogue) {
                              Activation::leaky_relu};
   uint32_t seed = 100;
   for (Activation act : acts)
-    run_gemm_case({19, 45, 23, false, false, act, 0.5f}, seed++, GetParam());
+    run_gemm_case(gemm_case(19, 45, 23, false, false, act, 0.5f), seed++, GetParam());
 }
 
 // Slices of bigger buffers: element offsets into A, B and C, a row stride of C above N, alpha.
@@ -92,7 +73,7 @@ TEST_P(GemmVariants, OffsetsAndRowStride) {
   for (int64_t off : {0, 3, 64})
     for (int variant = 0; variant < 3; ++variant)
       for (auto [M, N, K] : {std::tuple{1, 9, 8}, std::tuple{5, 68, 20}, std::tuple{66, 17, 33}}) {
-        GemmCase c{M, N, K, variant == 1, variant == 2, Activation::gelu, 0.25f};
+        GemmArgs c = gemm_case(M, N, K, variant == 1, variant == 2, Activation::gelu, 0.25f);
         c.a_offset = off;
         c.b_offset = 2 * off;
         c.c_offset = off + 5;
@@ -112,7 +93,7 @@ TEST_P(GemmVariants, BatchedProducts) {
     for (int variant = 0; variant < 3; ++variant)
       for (auto [M, N, K] : {std::tuple{1, 8, 12}, std::tuple{5, 13, 7}, std::tuple{37, 68, 20},
                              std::tuple{70, 33, 64}}) {
-        GemmCase c{M, N, K, variant == 1, variant == 2, Activation::elu, 0.5f};
+        GemmArgs c = gemm_case(M, N, K, variant == 1, variant == 2, Activation::elu, 0.5f);
         c.batch = batch;
         c.a_offset = 4;
         c.a_stride = M * K + (variant == 0 ? 4 : 3);
@@ -123,14 +104,14 @@ TEST_P(GemmVariants, BatchedProducts) {
 }
 
 TEST_P(GemmVariants, LargeCase) {
-  run_gemm_case({300, 517, 260, false, false, Activation::none, 0.0f}, 7, GetParam());
+  run_gemm_case(gemm_case(300, 517, 260, false, false, Activation::none, 0.0f), 7, GetParam());
 }
 
 // llvmpipe ends a shader's loops after 65535 iterations in all; gemm slices long products.
 TEST_P(GemmVariants, LongReductionsAreSliced) {
-  run_gemm_case({3, 8, 70001, false, false, Activation::tanh, 0.5f}, 40, GetParam());
-  run_gemm_case({9, 5, 40000, true, false, Activation::none, 0.0f}, 41, GetParam());
-  run_gemm_case({9, 8, 40000, true, false, Activation::none, 0.5f}, 42,
+  run_gemm_case(gemm_case(3, 8, 70001, false, false, Activation::tanh, 0.5f), 40, GetParam());
+  run_gemm_case(gemm_case(9, 5, 40000, true, false, Activation::none, 0.0f), 41, GetParam());
+  run_gemm_case(gemm_case(9, 8, 40000, true, false, Activation::none, 0.5f), 42,
                 GetParam());  // vec4 columns
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "tests/kernels/gru_reference.hpp"
 #include "tests/kernels/harness.hpp"
 
 namespace casg {
@@ -11,13 +12,9 @@ namespace {
 
 using test::Guarded;
 
-struct Case {
-  int64_t T, B, In, H, L;
-};
-
-struct Params {  // PyTorch layouts, double for the finite-difference reference
-  std::vector<std::vector<double>> w_ih, w_hh, b_ih, b_hh;
-};
+using Case = test::GruCase;
+// Double for the finite-difference reference.
+using Params = test::GruParams<double>;
 
 std::vector<double> rnd(size_t n, uint32_t seed, double s = 1.0) {
   auto v = test::random_vector(n, seed, -float(s), float(s));
@@ -42,39 +39,11 @@ Params make_params(const Case& c, uint32_t seed) {
 double gru_loss(const Case& c, const Params& p, const std::vector<double>& x,
                 const std::vector<double>& h0, const std::vector<double>& R,
                 const std::vector<double>& Rn) {
-  const int64_t T = c.T, B = c.B, H = c.H;
-  std::vector<double> seq = x;
+  std::vector<double> h_n;
+  const std::vector<double> out = test::naive_gru(c, p, x, h0, &h_n, nullptr);
   double loss = 0;
-  for (int64_t l = 0; l < c.L; ++l) {
-    const int64_t in = l == 0 ? c.In : H;
-    std::vector<double> h(B * H, 0.0), next(T * B * H);
-    if (!h0.empty()) std::copy(h0.begin() + l * B * H, h0.begin() + (l + 1) * B * H, h.begin());
-    for (int64_t t = 0; t < T; ++t) {
-      std::vector<double> hnew(B * H);
-      for (int64_t b = 0; b < B; ++b)
-        for (int64_t j = 0; j < H; ++j) {
-          double gi[3], gh[3];
-          for (int g = 0; g < 3; ++g) {
-            const int64_t row = g * H + j;
-            double si = p.b_ih[l][row], sh = p.b_hh[l][row];
-            for (int64_t k = 0; k < in; ++k)
-              si += p.w_ih[l][row * in + k] * seq[(t * B + b) * in + k];
-            for (int64_t k = 0; k < H; ++k) sh += p.w_hh[l][row * H + k] * h[b * H + k];
-            gi[g] = si;
-            gh[g] = sh;
-          }
-          const double r = 1 / (1 + std::exp(-(gi[0] + gh[0])));
-          const double z = 1 / (1 + std::exp(-(gi[1] + gh[1])));
-          const double n = std::tanh(gi[2] + r * gh[2]);
-          hnew[b * H + j] = (1 - z) * n + z * h[b * H + j];
-        }
-      h = hnew;
-      std::copy(h.begin(), h.end(), next.begin() + t * B * H);
-    }
-    for (int64_t i = 0; i < B * H; ++i) loss += h[i] * Rn[l * B * H + i];
-    seq = next;
-  }
-  for (size_t i = 0; i < seq.size(); ++i) loss += seq[i] * R[i];
+  for (size_t i = 0; i < h_n.size(); ++i) loss += h_n[i] * Rn[i];
+  for (size_t i = 0; i < out.size(); ++i) loss += out[i] * R[i];
   return loss;
 }
 

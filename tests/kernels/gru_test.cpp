@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "tests/kernels/gru_reference.hpp"
 #include "tests/kernels/harness.hpp"
 
 namespace casg {
@@ -9,20 +10,8 @@ namespace {
 
 using test::Guarded;
 
-struct GruCase {
-  int64_t T, B, In, H, L;
-};
-
-// PyTorch-layout parameters of an L-layer GRU.
-struct Params {
-  std::vector<std::vector<float>> w_ih, w_hh, b_ih, b_hh;
-  std::vector<GruLayerParams> views() const {
-    std::vector<GruLayerParams> v;
-    for (size_t l = 0; l < w_ih.size(); ++l)
-      v.push_back({w_ih[l].data(), w_hh[l].data(), b_ih[l].data(), b_hh[l].data()});
-    return v;
-  }
-};
+using test::GruCase;
+using Params = test::GruParams<float>;
 
 Params make_params(const GruCase& c, uint32_t seed) {
   Params p;
@@ -37,54 +26,6 @@ Params make_params(const GruCase& c, uint32_t seed) {
   return p;
 }
 
-// The PyTorch equations, written out plainly (double accumulation). Returns out [T,B,H]; fills
-// h_n [L,B,H] and gates[l] [T,B,4H] (r, z, n, W_hn h + b_hn).
-std::vector<float> naive_gru(const GruCase& c, const Params& p, const std::vector<float>& x,
-                             const std::vector<float>& h0, std::vector<float>* h_n,
-                             std::vector<std::vector<float>>* gates) {
-  const int64_t T = c.T, B = c.B, H = c.H;
-  std::vector<float> seq = x;
-  if (h_n) h_n->assign(c.L * B * H, 0.0f);
-  if (gates) gates->assign(c.L, std::vector<float>(T * B * 4 * H));
-  for (int64_t l = 0; l < c.L; ++l) {
-    const int64_t in = l == 0 ? c.In : H;
-    std::vector<float> h(B * H), next(T * B * H);
-    if (!h0.empty()) std::copy(h0.begin() + l * B * H, h0.begin() + (l + 1) * B * H, h.begin());
-    for (int64_t t = 0; t < T; ++t) {
-      std::vector<float> hnew(B * H);
-      for (int64_t b = 0; b < B; ++b)
-        for (int64_t j = 0; j < H; ++j) {
-          double gi[3], gh[3];
-          for (int g = 0; g < 3; ++g) {
-            const int64_t row = g * H + j;
-            double si = p.b_ih[l][row], sh = p.b_hh[l][row];
-            for (int64_t k = 0; k < in; ++k)
-              si += double(p.w_ih[l][row * in + k]) * seq[(t * B + b) * in + k];
-            for (int64_t k = 0; k < H; ++k) sh += double(p.w_hh[l][row * H + k]) * h[b * H + k];
-            gi[g] = si;
-            gh[g] = sh;
-          }
-          const double r = 1 / (1 + std::exp(-(gi[0] + gh[0])));
-          const double z = 1 / (1 + std::exp(-(gi[1] + gh[1])));
-          const double n = std::tanh(gi[2] + r * gh[2]);
-          hnew[b * H + j] = float((1 - z) * n + z * h[b * H + j]);
-          if (gates) {
-            float* a = (*gates)[l].data() + (t * B + b) * 4 * H + j;
-            a[0] = float(r);
-            a[H] = float(z);
-            a[2 * H] = float(n);
-            a[3 * H] = float(gh[2]);
-          }
-        }
-      h = hnew;
-      std::copy(h.begin(), h.end(), next.begin() + t * B * H);
-    }
-    if (h_n) std::copy(h.begin(), h.end(), h_n->begin() + l * B * H);
-    seq = next;
-  }
-  return seq;
-}
-
 std::string name(const GruCase& c) {
   return "T" + std::to_string(c.T) + " B" + std::to_string(c.B) + " In" + std::to_string(c.In) +
          " H" + std::to_string(c.H) + " L" + std::to_string(c.L);
@@ -97,11 +38,11 @@ void check_sequence(const GruCase& c, uint32_t seed, bool with_h0) {
   const auto h0 = with_h0 ? test::random_vector(c.L * c.B * c.H, seed + 101) : std::vector<float>{};
   std::vector<float> want_hn;
   std::vector<std::vector<float>> want_gates;
-  const auto want = naive_gru(c, p, x, h0, &want_hn, &want_gates);
+  const auto want = test::naive_gru(c, p, x, h0, &want_hn, &want_gates);
   for (int backend = 0; backend < 2; ++backend) {
     Context ctx = backend ? Context::vulkan() : Context::cpu();
     const std::string what = name(c) + (backend ? " vulkan" : " cpu") + (with_h0 ? " h0" : "");
-    GruWeights w = pack_gru(ctx, c.In, c.H, p.views());
+    GruWeights w = pack_gru(ctx, c.In, c.H, test::gru_views(p));
     Tensor tx = ctx.from({c.T, c.B, c.In}, x);
     Tensor th0 = with_h0 ? ctx.from({c.L, c.B, c.H}, h0) : Tensor();
     Guarded out(ctx, {c.T, c.B, c.H}), hn(ctx, {c.L, c.B, c.H});
@@ -138,11 +79,11 @@ TEST(Gru, StepModesMatchSequence) {
     const auto x = test::random_vector(c.T * c.B * c.In, 6);
     const auto h0 = test::random_vector(c.L * c.B * c.H, 7);
     std::vector<float> want_hn;
-    const auto want = naive_gru(c, p, x, h0, &want_hn, nullptr);
+    const auto want = test::naive_gru(c, p, x, h0, &want_hn, nullptr);
     for (int backend = 0; backend < 2; ++backend) {
       Context ctx = backend ? Context::vulkan() : Context::cpu();
       const std::string what = name(c) + (backend ? " vulkan" : " cpu");
-      GruWeights w = pack_gru(ctx, c.In, c.H, p.views());
+      GruWeights w = pack_gru(ctx, c.In, c.H, test::gru_views(p));
       Tensor tx = ctx.from({c.T, c.B, c.In}, x), th0 = ctx.from({c.L, c.B, c.H}, h0);
       Tensor seq_out = ctx.zeros({c.T, c.B, c.H}), seq_hn = ctx.zeros({c.L, c.B, c.H});
       gru_forward(ctx, w, tx, th0, seq_out, &seq_hn);
@@ -187,7 +128,7 @@ TEST(Gru, RejectsBadShapes) {
   Context ctx = Context::vulkan();
   const GruCase c{3, 2, 4, 5, 2};
   const Params p = make_params(c, 9);
-  GruWeights w = pack_gru(ctx, c.In, c.H, p.views());
+  GruWeights w = pack_gru(ctx, c.In, c.H, test::gru_views(p));
   Tensor x = ctx.zeros({3, 2, 4}), out = ctx.zeros({3, 2, 5}), h = ctx.zeros({2, 2, 5});
   Tensor bad_x = ctx.zeros({3, 2, 6}), bad_out = ctx.zeros({3, 2, 4}), bad_h = ctx.zeros({1, 2, 5});
   EXPECT_THROW(gru_forward(ctx, w, bad_x, Tensor(), out), Error);
@@ -202,7 +143,7 @@ TEST(Gru, RejectsBadShapes) {
   EXPECT_THROW(gru_step(ctx, w, ctx.zeros({2, 4}), h, wrong), Error);
   GruActivations acts = gru_activations(ctx, w, 4, 2);  // wrong T
   EXPECT_THROW(gru_forward(ctx, w, x, Tensor(), out, nullptr, &acts), Error);
-  EXPECT_THROW(pack_gru(ctx, 0, 5, p.views()), Error);
+  EXPECT_THROW(pack_gru(ctx, 0, 5, test::gru_views(p)), Error);
 }
 
 }  // namespace

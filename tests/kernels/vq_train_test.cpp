@@ -1,7 +1,6 @@
 #include "kernels/vq_train.hpp"
 
 #include <cmath>
-#include <functional>
 
 #include "tests/kernels/harness.hpp"
 
@@ -50,21 +49,8 @@ TEST(VqTrain, CpuMatchesFiniteDifferences) {
     return s + cfg.beta * mse();
   };
   auto loss_c = [&] { return cfg.codebook_weight * mse(); };
-  auto fd = [](std::vector<double>& v, const std::function<double()>& f) {
-    std::vector<float> g(v.size());
-    for (size_t i = 0; i < v.size(); ++i) {
-      const double v0 = v[i];
-      v[i] = v0 + 1e-6;
-      const double lp = f();
-      v[i] = v0 - 1e-6;
-      const double lm = f();
-      v[i] = v0;
-      g[i] = float((lp - lm) / 2e-6);
-    }
-    return g;
-  };
-  test::expect_close(cpu.read(dz), fd(zd, loss_z), 1e-4, "vq dz_e");
-  test::expect_close(cpu.read(dc), fd(cd, loss_c), 1e-4, "vq dcodes");
+  test::expect_close(cpu.read(dz), test::central_differences(zd, loss_z), 1e-4, "vq dz_e");
+  test::expect_close(cpu.read(dc), test::central_differences(cd, loss_c), 1e-4, "vq dcodes");
   const auto l = cpu.read(losses);
   EXPECT_NEAR(l[0], cfg.codebook_weight * mse(), 1e-6);
   EXPECT_NEAR(l[1], cfg.beta * mse(), 1e-6);

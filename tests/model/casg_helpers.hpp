@@ -9,6 +9,7 @@
 #include "model/casg_model.hpp"
 #include "model/pipeline.hpp"
 #include "motion/bvh.hpp"
+#include "tests/kernels/harness.hpp"
 
 namespace casg::test {
 
@@ -19,11 +20,7 @@ inline motion::Motion tiny_skeleton(int joints, int frames, uint32_t seed, doubl
     jt.name = j == 0 ? "Hips" : "J" + std::to_string(j);
     jt.parent = j == 0 ? -1 : (j - 1) / 2;
     jt.offset = j == 0 ? glm::dvec3(0, 90, 0) : glm::dvec3(1, 5, 0.5);
-    if (j == 0)
-      jt.channels = {motion::Channel::Xposition, motion::Channel::Yposition,
-                     motion::Channel::Zposition};
-    jt.channels.insert(jt.channels.end(), {motion::Channel::Zrotation, motion::Channel::Yrotation,
-                                           motion::Channel::Xrotation});
+    jt.channels = motion::zyx_channels(j == 0);
     m.skeleton.joints.push_back(jt);
   }
   m.skeleton.joints.back().has_end_site = true;
@@ -63,13 +60,9 @@ inline model::ModelConfig tiny_config() {
   return c;
 }
 
+// test::relative_error under the name the C API tests use.
 inline double rel_err(const std::vector<float>& a, const std::vector<float>& b) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < b.size(); ++i) {
-    num += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
-    den += double(b[i]) * b[i];
-  }
-  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+  return relative_error(a, b);
 }
 
 inline std::vector<float> randn(size_t n, uint32_t seed, float s = 1.0f) {

@@ -11,6 +11,7 @@
 #include "io/weights.hpp"
 #include "model/casg_model.hpp"
 #include "model/quantize.hpp"
+#include "tests/error_of.hpp"
 #include "tests/model/casg_helpers.hpp"
 
 namespace fs = std::filesystem;
@@ -130,14 +131,9 @@ TEST(CasgConfig, RoundTripsAndPresets) {
         field.find("\"version\"") == std::string::npos ? R"("version": 1, )" : "";
     io::write_file_atomic(dir / "typed.json",
                           R"({"format": "casg-model", )" + version + field + "}");
-    try {
-      model::load_config(dir / "typed.json");
-      ADD_FAILURE() << field;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find((dir / "typed.json").string() + ": "), std::string::npos)
-          << e.what();
-      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
-    }
+    const std::string e = test::error_of([&] { model::load_config(dir / "typed.json"); });
+    EXPECT_NE(e.find((dir / "typed.json").string() + ": "), std::string::npos) << e;
+    EXPECT_NE(e.find(says), std::string::npos) << e;
   }
   io::write_file_atomic(dir / "junk.json", "{ not json");
   EXPECT_THROW(model::load_config(dir / "junk.json"), Error);
@@ -162,12 +158,8 @@ TEST(CasgModelDir, SaveLoadAndErrors) {
             m.params.at("generator.input.weight").data);
 
   auto expect_error = [&](const fs::path& d, const std::string& needle) {
-    try {
-      model::load_model(d);
-      ADD_FAILURE() << "no error for " << d;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
+    const std::string e = test::error_of([&] { model::load_model(d); });
+    EXPECT_NE(e.find(needle), std::string::npos) << e;
   };
   // Missing file.
   fs::copy(dir / "m", dir / "m2", fs::copy_options::recursive);
@@ -210,13 +202,8 @@ TEST(CasgModelDir, VersionOneModelsLoadAsTheSingleCodeSem) {
   EXPECT_EQ(v1.params.count("sem.decoder.initial.weight"), 0u);
   j["version"] = 2;
   io::write_file_atomic(dir / "m/config.json", j.dump(2));
-  try {
-    model::load_model(dir / "m");
-    ADD_FAILURE() << "single-code weights read as a temporal SEM";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("sem.decoder.initial.weight"), std::string::npos)
-        << e.what();
-  }
+  const std::string e = test::error_of([&] { model::load_model(dir / "m"); });
+  EXPECT_NE(e.find("sem.decoder.initial.weight"), std::string::npos) << e;
   fs::remove_all(dir);
 }
 

@@ -13,7 +13,6 @@
 using namespace casg;
 using namespace casg::model;
 using casg::test::randn;
-using casg::test::rel_err;
 using casg::test::run_generate;
 using casg::test::Tiny;
 
@@ -113,8 +112,8 @@ TEST(CasgArFeedback, StepMatchesIntegrateRootAndBackends) {
       for (int64_t i = 0; i < d.Kp; ++i)
         ASSERT_EQ(g[bb * (d.H + d.Kp) + d.H + i], xin_out.back()[bb * d.Kp + i]);
   }
-  EXPECT_LT(rel_err(motion_out[1], motion_out[0]), 1e-5);
-  EXPECT_LT(rel_err(xin_out[1], xin_out[0]), 1e-5);
+  EXPECT_LT(test::relative_error(motion_out[1], motion_out[0]), 1e-5);
+  EXPECT_LT(test::relative_error(xin_out[1], xin_out[0]), 1e-5);
 
   // Double-precision reference.
   for (int64_t bb = 0; bb < d.B; ++bb) {
@@ -189,7 +188,7 @@ TEST(CasgAudioEncoder, MatchesNaiveLoop) {
     const AudioEncoderWeights w = pack_audio_encoder(ctx, p, c);
     Tensor xt = ctx.from({B, F, T}, x), out = ctx.zeros({B, A, T});
     audio_low_forward(ctx, w, xt, pad, out);
-    EXPECT_LT(rel_err(ctx.read(out), want), 1e-5);
+    EXPECT_LT(test::relative_error(ctx.read(out), want), 1e-5);
   }
 }
 
@@ -204,7 +203,7 @@ TEST(CasgAudioEncoder, FrontEndFrameCounts) {
   const auto all = mel_energy_frames(s.data(), s.size(), 0, Tm, c);
   const auto part = mel_energy_frames(s.data(), s.size(), 37, 20, c);
   std::vector<float> ref(all.begin() + 37 * c.mel_features(), all.begin() + 57 * c.mel_features());
-  EXPECT_LT(rel_err(part, ref), 1e-6);
+  EXPECT_LT(test::relative_error(part, ref), 1e-6);
 }
 
 TEST(CasgGestureEncoder, VulkanMatchesCpuAndStyleMatters) {
@@ -218,11 +217,11 @@ TEST(CasgGestureEncoder, VulkanMatchesCpuAndStyleMatters) {
     Tensor z = style_codes(ctx, pm, {&style, &style2, nullptr}, opt);
     zs.push_back(ctx.read(z));
   }
-  EXPECT_LT(rel_err(zs[1], zs[0]), 1e-4);
+  EXPECT_LT(test::relative_error(zs[1], zs[0]), 1e-4);
   const int64_t S = t.m.config.style_dim;
   std::vector<float> a(zs[0].begin(), zs[0].begin() + S),
       b(zs[0].begin() + S, zs[0].begin() + 2 * S);
-  EXPECT_GT(rel_err(a, b), 1e-3);
+  EXPECT_GT(test::relative_error(a, b), 1e-3);
   for (int64_t s = 0; s < S; ++s)
     EXPECT_EQ(zs[0][2 * S + s], 0.0f);  // default style of an untrained model
 }
@@ -253,7 +252,7 @@ TEST(CasgGenerator, LoopMatchesStepByStepReference) {
     ctx.run();
     results.push_back(ctx.read(s.buf.motion));
   }
-  EXPECT_LT(rel_err(results[1], results[0]), 1e-4);
+  EXPECT_LT(test::relative_error(results[1], results[0]), 1e-4);
 
   const int64_t Dm = Dq + 8;
   for (int64_t b = 0; b < B; ++b) {
@@ -332,6 +331,6 @@ TEST(CasgAudioEncoder, RowsAreStandardisedWithTheModelsStatistics) {
   raw.config.normalize_audio = false;
   const auto ident = run_generate(Context::cpu(), identity, {a}, false);
   const auto rawg = run_generate(Context::cpu(), raw, {a}, false);
-  EXPECT_GT(rel_err(with[0].rows, ident[0].rows), 1e-4);
-  EXPECT_LT(rel_err(rawg[0].rows, ident[0].rows), 1e-7);
+  EXPECT_GT(test::relative_error(with[0].rows, ident[0].rows), 1e-4);
+  EXPECT_LT(test::relative_error(rawg[0].rows, ident[0].rows), 1e-7);
 }

@@ -12,7 +12,6 @@
 using namespace casg;
 using namespace casg::model;
 using casg::test::randn;
-using casg::test::rel_err;
 using casg::test::run_generate;
 using casg::test::Tiny;
 
@@ -23,8 +22,8 @@ TEST(CasgPipeline, SemOnOffAndWeight) {
   const auto off = run_generate(Context::vulkan(), t.m, {a}, false);
   const auto on_cpu = run_generate(Context::cpu(), t.m, {a}, true);
   const auto off_cpu = run_generate(Context::cpu(), t.m, {a}, false);
-  EXPECT_LT(rel_err(on[0].rows, on_cpu[0].rows), 1e-5);
-  EXPECT_LT(rel_err(off[0].rows, off_cpu[0].rows), 1e-5);
+  EXPECT_LT(test::relative_error(on[0].rows, on_cpu[0].rows), 1e-5);
+  EXPECT_LT(test::relative_error(off[0].rows, off_cpu[0].rows), 1e-5);
   ASSERT_EQ(on[0].frames, 30);
   // The first window [0, W) is refined when frame W - 1 is done: its root pose (integrated
   // before the refinement) is the same with and without SEM, its other columns are not.
@@ -37,12 +36,12 @@ TEST(CasgPipeline, SemOnOffAndWeight) {
     }
   EXPECT_EQ(root_diff, 0.0);
   EXPECT_GT(rest_diff, 1e-3);
-  EXPECT_GT(rel_err(on[0].rows, off[0].rows), 1e-4);
+  EXPECT_GT(test::relative_error(on[0].rows, off[0].rows), 1e-4);
   // Weight 0 = off.
   CasgModel m0 = t.m;
   m0.config.sem_weight = 0;
   const auto w0 = run_generate(Context::vulkan(), m0, {a}, true);
-  EXPECT_LT(rel_err(w0[0].rows, off[0].rows), 1e-6);
+  EXPECT_LT(test::relative_error(w0[0].rows, off[0].rows), 1e-6);
   // Refinement, not replacement: the generator is fed its own poses, so the whole root (columns
   // 0..14: pose and velocities) is the same with the SEM on, and the joint columns move by the
   // weight times the crossfaded SEM correction: half the weight, half the change.
@@ -94,7 +93,7 @@ TEST(CasgPipeline, BatchOfThreeEqualsSingles) {
       const auto single = run_generate(ctx, t.m, {a[i]}, true, &style);
       EXPECT_EQ(batch[i].frames, single[0].frames);
       EXPECT_EQ(batch[i].frames, motion_frame_count(a[i].size(), t.m.config));
-      EXPECT_LT(rel_err(batch[i].rows, single[0].rows), 1e-5) << "item " << i;
+      EXPECT_LT(test::relative_error(batch[i].rows, single[0].rows), 1e-5) << "item " << i;
     }
   }
 }
@@ -106,7 +105,7 @@ TEST(CasgPipeline, VulkanMatchesCpuOver300FramesCasgSmall) {
   const auto vk = run_generate(Context::vulkan(), m, {a}, true, &sk);
   const auto cpu = run_generate(Context::cpu(), m, {a}, true, &sk);
   ASSERT_EQ(vk[0].frames, 300);
-  const double e = rel_err(vk[0].rows, cpu[0].rows);
+  const double e = test::relative_error(vk[0].rows, cpu[0].rows);
   EXPECT_LT(e, 1e-3);
   std::printf("casg-small, 300 frames: Vulkan vs CPU relative error %.3g\n", e);
 }
@@ -137,8 +136,8 @@ TEST(CasgPipeline, QuantisedWeightsAgreeAcrossBackends) {
     const auto vk = run_generate(Context::vulkan(), m, {a}, true, &sk);
     const auto cpu = run_generate(Context::cpu(), m, {a}, true, &sk);
     ASSERT_EQ(vk[0].frames, cpu[0].frames);
-    const double backends = rel_err(vk[0].rows, cpu[0].rows),
-                 to_f32 = rel_err(cpu[0].rows, want[0].rows);
+    const double backends = test::relative_error(vk[0].rows, cpu[0].rows),
+                 to_f32 = test::relative_error(cpu[0].rows, want[0].rows);
     EXPECT_LT(backends, 1e-3) << weight_format_name(f);
     EXPECT_GT(to_f32, 0.0) << weight_format_name(f) << ": the weights did not change";
     EXPECT_LT(to_f32, f == WeightFormat::f16 ? 1e-2 : 1e-1) << weight_format_name(f);
@@ -203,7 +202,7 @@ TEST(CasgPipeline, StreamingEqualsOffline) {
     rows.insert(rows.end(), g.rows.begin(), g.rows.end());
     frames += g.frames;
     ASSERT_EQ(frames, offline[0].frames);
-    EXPECT_LT(rel_err(rows, offline[0].rows), 1e-5) << "sem " << sem;
+    EXPECT_LT(test::relative_error(rows, offline[0].rows), 1e-5) << "sem " << sem;
   }
 }
 

@@ -10,7 +10,6 @@
 using namespace casg;
 using namespace casg::model;
 using casg::test::randn;
-using casg::test::rel_err;
 
 // The temporal SEM (two codes per window, two layers: h0 through the [B, L, H] transpose) and
 // a version-1 single-code one.
@@ -35,7 +34,7 @@ TEST(CasgSem, VulkanMatchesCpu) {
     }
     EXPECT_EQ(idx[0].size(), size_t(B * c.sem_codes_per_window()));
     EXPECT_EQ(idx[0], idx[1]) << single_code;
-    EXPECT_LT(rel_err(outs[1], outs[0]), 1e-4) << single_code;
+    EXPECT_LT(test::relative_error(outs[1], outs[0]), 1e-4) << single_code;
   }
 }
 
@@ -99,7 +98,7 @@ TEST(CasgSem, RoundTripsADecodedCodeSequence) {
         for (int64_t k = 0; k < S; ++k)
           EXPECT_EQ(idx[size_t(k * B + b)], float(codes[size_t(b)][size_t(k)]))
               << upsample << " " << b << " " << k;
-      EXPECT_LT(rel_err(y, window), 1e-5) << upsample;
+      EXPECT_LT(test::relative_error(y, window), 1e-5) << upsample;
     }
   }
 }

@@ -87,6 +87,11 @@ class StreamCli : public ::testing::Test {
   static std::string casg(const std::string& args) {
     return std::string(CASG_BINARY) + " generate -m " + d("m") + " " + args;
   }
+  // The last line run wrote `text` to err.txt.
+  static void expect_stderr_has(const std::string& text) {
+    const std::string err = casg::io::read_file(d("err.txt"));
+    EXPECT_NE(err.find(text), std::string::npos) << err;
+  }
 };
 fs::path StreamCli::dir_;
 
@@ -116,10 +121,8 @@ TEST_F(StreamCli, StdinAtAnyRateGivesTheFilePathsFrames) {
     EXPECT_LT(worst_difference(casg::motion::read_bvh(d("pipe" + rate + ".bvh")), file), 1e-3)
         << rate;
     // The reporter's figures (not a TTY here: plain lines), on stderr.
-    const std::string err = casg::io::read_file(d("err.txt"));
-    EXPECT_NE(err.find("stream 90/90 frames"), std::string::npos) << err;
-    EXPECT_NE(err.find("RTF"), std::string::npos) << err;
-    EXPECT_NE(err.find("latency mean"), std::string::npos) << err;
+    for (const char* figure : {"stream 90/90 frames", "RTF", "latency mean"})
+      expect_stderr_has(figure);
   }
 }
 
@@ -147,10 +150,7 @@ TEST_F(StreamCli, FlacFilesAndOggPipesStream) {
   EXPECT_NE(sh("cat " + d("a.flac") + " | " +
                casg("-f - -o " + d("x.bvh") + " --stream 2>" + d("err.txt"))),
             0);
-  EXPECT_NE(casg::io::read_file(d("err.txt"))
-                .find("libsndfile cannot read FLAC from a pipe: give the file's path"),
-            std::string::npos)
-      << casg::io::read_file(d("err.txt"));
+  expect_stderr_has("libsndfile cannot read FLAC from a pipe: give the file's path");
   EXPECT_FALSE(fs::exists(d("x.bvh")));
 }
 
@@ -161,8 +161,7 @@ TEST_F(StreamCli, OutDashWritesOnlyTheBvhToStdout) {
   ASSERT_EQ(sh(casg("-f " + wav + " -o - >" + d("o.bvh") + " 2>" + d("err.txt"))), 0)
       << casg::io::read_file(d("err.txt"));
   EXPECT_EQ(casg::io::read_file(d("o.bvh")), casg::io::read_file(d("f.bvh")));
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("untrained"),
-            std::string::npos);  // the warning went to stderr
+  expect_stderr_has("untrained");  // the warning went to stderr
   // Streamed into a pipe: the count comes from the file's declared length.
   ASSERT_EQ(sh(casg("-f " + wav + " -o - --stream | cat >" + d("p.bvh") + " 2>/dev/null")), 0);
   EXPECT_LT(
@@ -180,16 +179,12 @@ TEST_F(StreamCli, OutDashWritesOnlyTheBvhToStdout) {
   EXPECT_NE(sh("cat " + d("unknown.wav") + " | " +
                casg("-f - -o - --stream 2>" + d("err.txt") + " | cat >" + d("q.bvh"))),
             0);
-  EXPECT_NE(casg::io::read_file(d("err.txt"))
-                .find("casg: error: --out -: stdout is a pipe and the audio's length is unknown"),
-            std::string::npos)
-      << casg::io::read_file(d("err.txt"));
+  expect_stderr_has("casg: error: --out -: stdout is a pipe and the audio's length is unknown");
   EXPECT_EQ(casg::io::read_file(d("q.bvh")), "");
   // One BVH fits on stdout.
   EXPECT_NE(sh(casg("-f " + wav + " -o - -f " + wav + " -o - 2>" + d("err.txt") + " >/dev/null")),
             0);
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("given twice (stdout holds one BVH)"),
-            std::string::npos);
+  expect_stderr_has("given twice (stdout holds one BVH)");
 }
 
 // The stream reader's errors: not audio, cut short, not finite, a rate outside speech rates.
@@ -212,8 +207,7 @@ TEST_F(StreamCli, BadStreamsFailNamingTheInput) {
   std::string wav = casg::io::read_file(d("16000.wav"));
   casg::io::write_file_atomic(d("cut.wav"), wav.substr(0, wav.size() / 2));
   fails_with(d("cut.wav"), "casg: error: stdin: truncated: ");
-  EXPECT_NE(casg::io::read_file(d("err.txt")).find("samples but its header declares 48000"),
-            std::string::npos);
+  expect_stderr_has("samples but its header declares 48000");
   write_wav(d("slow.wav"), std::vector<float>(4000, 0.1f), 1000);
   fails_with(d("slow.wav"), "stdin: sample rate 1000 Hz is outside 4000-768000 Hz");
   // float32 with a NaN at sample 1234.

@@ -11,6 +11,7 @@
 #include "io/safetensors.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
+#include "tests/error_of.hpp"
 
 namespace casg::test {
 
@@ -62,16 +63,6 @@ inline void rewrite_weights(const std::filesystem::path& src, const std::filesys
     out.add_bytes(name, t.dtype, shape, std::move(bytes));
   }
   out.write(dst);
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const casg::Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace casg::test

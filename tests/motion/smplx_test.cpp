@@ -12,6 +12,9 @@
 #include "io/atomic_file.hpp"
 #include "io/npz.hpp"
 #include "motion/kinematics.hpp"
+#include "tests/error_of.hpp"
+
+using casg::test::error_of;
 
 namespace casg::motion {
 namespace {
@@ -23,15 +26,6 @@ const fs::path kModel = fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_syn
 nlohmann::json golden() {
   return nlohmann::json::parse(
       io::read_file(fs::path(CASG_SOURCE_DIR) / "tests/data/motion/smplx_golden.json"));
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(Smplx, TakeMatchesSmplxLbs) {

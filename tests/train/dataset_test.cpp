@@ -17,6 +17,7 @@
 #include "kernels/resample.hpp"
 #include "model/pipeline.hpp"
 #include "model/wavlm.hpp"
+#include "tests/error_of.hpp"
 #include "tests/leftovers.hpp"
 #include "tests/train/synthetic_data.hpp"
 #include "train/cache.hpp"
@@ -27,13 +28,31 @@ namespace fs = std::filesystem;
 using namespace casg;
 
 namespace {
-fs::path tmpdir(const std::string& name) {
-  fs::path p =
-      fs::temp_directory_path() / ("casg_dataset_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+
+// Each test's folder under the system temp dir, removed after the test however it ends.
+class Dataset : public ::testing::Test {
+ protected:
+  void TearDown() override {
+    if (!dir_.empty()) fs::remove_all(dir_);
+  }
+  // A fresh, empty folder for this test.
+  fs::path tmpdir(const std::string& name) {
+    dir_ = fs::temp_directory_path() /
+           ("casg_dataset_test_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    return dir_;
+  }
+  // A fresh folder holding the synthetic dataset in data/.
+  fs::path synthetic_dataset_dir(const std::string& name) {
+    const fs::path d = tmpdir(name);
+    train_fixture::write_synthetic_dataset(d / "data");
+    return d;
+  }
+
+ private:
+  fs::path dir_;
+};
 
 // Options for the synthetic dataset under d/data into d/cache, without progress output.
 train::PrepareOptions synthetic_options(const fs::path& d) {
@@ -45,18 +64,14 @@ train::PrepareOptions synthetic_options(const fs::path& d) {
 }
 }  // namespace
 
-TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
-  const fs::path d = tmpdir("prep");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, PrepareSkipsBadFilesAndCountsThem) {
+  const fs::path d = synthetic_dataset_dir("prep");
   std::ofstream(d / "data/spk1/bad.bvh") << "HIERARCHY\nROOT Hips\n{ garbage";
   train_fixture::write_synthetic_wav(d / "data/spk1/bad.wav", 1.0, 100);
   train_fixture::write_synthetic_bvh(d / "data/spk1/nowav.bvh", 40, 0.0);
   train::PrepareOptions o = synthetic_options(d);
   o.val_seconds = 0.5;
-  o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
-  o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
-  o.text_window = 8;
-  o.text_stride = 4;
+  train_fixture::embed_text_with_the_test_clip(o);
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.takes, 2);
   EXPECT_EQ(r.skipped, 2);
@@ -90,13 +105,8 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   ASSERT_NE(at, std::string::npos);
   v1.replace(at, 12, "\"version\": 1");
   io::write_file_atomic(d / "cache/index.json", v1);
-  try {
-    train::load_cache(d / "cache");
-    ADD_FAILURE() << "a version-1 cache with text loaded";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("version-1 cache with text embeddings"), std::string::npos)
-        << e.what();
-  }
+  const std::string e = test::error_of([&] { train::load_cache(d / "cache"); });
+  EXPECT_NE(e.find("version-1 cache with text embeddings"), std::string::npos) << e;
   io::write_file_atomic(d / "cache/index.json", index);
   // Preparing again needs --overwrite, then replaces the cache whole.
   EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
@@ -105,14 +115,12 @@ TEST(Dataset, PrepareSkipsBadFilesAndCountsThem) {
   EXPECT_EQ(r2.takes, 2);
   EXPECT_TRUE(fs::exists(d / "cache/index.json"));
   EXPECT_FALSE(casg::test::has_leftovers(d / "cache"));
-  fs::remove_all(d);
 }
 
 // --out never deletes what casg did not write: the dataset itself, a folder holding it, a
 // user's folder or file, even with --overwrite; each is refused before any work, untouched.
-TEST(Dataset, PrepareRefusesAnOutThatIsNotACache) {
-  const fs::path d = tmpdir("out_policy");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, PrepareRefusesAnOutThatIsNotACache) {
+  const fs::path d = synthetic_dataset_dir("out_policy");
   fs::create_directories(d / "mine");
   std::ofstream(d / "mine/thesis.tex") << "years of work";
   std::ofstream(d / "notes.txt") << "mine";
@@ -127,59 +135,47 @@ TEST(Dataset, PrepareRefusesAnOutThatIsNotACache) {
            {d / "notes.txt", "is not a directory"},
            {d / "missing/parent/cache", "cannot create the cache directory"}}) {
     o.out = out;
-    try {
-      train::prepare_cache(o, train_fixture::tiny_config());
-      ADD_FAILURE() << out << ": accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(out.string()), std::string::npos) << e.what();
-    }
+    const std::string e =
+        test::error_of([&] { train::prepare_cache(o, train_fixture::tiny_config()); });
+    EXPECT_NE(e.find(why), std::string::npos) << e;
+    EXPECT_NE(e.find(out.string()), std::string::npos) << e;
   }
   EXPECT_EQ(size_t(std::distance(fs::recursive_directory_iterator(d / "data"), {})), data_files);
   EXPECT_EQ(io::read_file(d / "mine/thesis.tex"), "years of work");
   EXPECT_EQ(io::read_file(d / "notes.txt"), "mine");
   EXPECT_FALSE(casg::test::has_leftovers(d / "data"));
   EXPECT_FALSE(casg::test::has_leftovers(d / "mine"));
-  fs::remove_all(d);
 }
 
-TEST(Dataset, NoUsableTakeFailsAndLeavesNothing) {
+TEST_F(Dataset, NoUsableTakeFailsAndLeavesNothing) {
   const fs::path d = tmpdir("empty");
   fs::create_directories(d / "data");
   std::ofstream(d / "data/x.bvh") << "nonsense";
   train_fixture::write_synthetic_wav(d / "data/x.wav", 1.0, 100);
   train::PrepareOptions o = synthetic_options(d);
-  try {
-    train::prepare_cache(o, train_fixture::tiny_config());
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {  // one line, with why the take was refused (--quiet hides nothing)
-    EXPECT_NE(
-        std::string(e.what()).find("1 file(s) skipped (first: " + (d / "data/x.bvh").string()),
-        std::string::npos)
-        << e.what();
-  }
+  // One line, with why the take was refused (--quiet hides nothing).
+  const std::string e =
+      test::error_of([&] { train::prepare_cache(o, train_fixture::tiny_config()); });
+  EXPECT_NE(e.find("1 file(s) skipped (first: " + (d / "data/x.bvh").string()), std::string::npos)
+      << e;
   EXPECT_FALSE(fs::exists(d / "cache"));
   EXPECT_FALSE(casg::test::has_leftovers(d / "cache"));
-  fs::remove_all(d);
 }
 
 // No split given: fewer than 10 takes get the last 10 % of each as validation (split by whole
 // takes they would have none); 10 or more, every 10th take.
-TEST(Dataset, DefaultSplitAlwaysHasValidation) {
-  const fs::path d = tmpdir("default_split");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, DefaultSplitAlwaysHasValidation) {
+  const fs::path d = synthetic_dataset_dir("default_split");
   train::PrepareOptions o = synthetic_options(d);
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.split, "the last 10 % of every take");
   const train::Cache c = train::load_cache(d / "cache");
   for (const train::CacheClip& k : c.clips)
     EXPECT_EQ(k.val_from, k.frames - std::llround(0.1 * k.frames)) << k.name;
-  fs::remove_all(d);
 }
 
-TEST(Dataset, SplitByFileAndSeededSampler) {
-  const fs::path d = tmpdir("split");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, SplitByFileAndSeededSampler) {
+  const fs::path d = synthetic_dataset_dir("split");
   train::PrepareOptions o = synthetic_options(d);
   o.val_every = 2;  // the second take is validation
   train::prepare_cache(o, train_fixture::tiny_config());
@@ -201,23 +197,18 @@ TEST(Dataset, SplitByFileAndSeededSampler) {
   const auto p = s.next(30), q = t.next(30);
   for (size_t i = 0; i < p.size(); ++i)
     EXPECT_TRUE(p[i].start == q[i].start && p[i].clip == q[i].clip);
-  fs::remove_all(d);
 }
 
 // --time-scales: a copy at speed 0.8 is the take's training part resampled: source frame 4 is
 // copy frame 5, features between are interpolated, velocities scale with the speed, the words
 // are those of the source time, and the copy holds no validation frames.
-TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
-  const fs::path d = tmpdir("speed");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
+  const fs::path d = synthetic_dataset_dir("speed");
   train::PrepareOptions o = synthetic_options(d);
   o.val_seconds = 0.5;
   o.mirror = false;
   o.time_scales = {1.0, 0.8};
-  o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
-  o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
-  o.text_window = 8;
-  o.text_stride = 4;
+  train_fixture::embed_text_with_the_test_clip(o);
   const train::PrepareReport r = train::prepare_cache(o, train_fixture::tiny_config());
   EXPECT_EQ(r.clips, 4);
   const train::Cache c = train::load_cache(d / "cache");
@@ -267,14 +258,12 @@ TEST(Dataset, TimeScaledCopiesResampleTheTrainingPart) {
     EXPECT_THROW(train::prepare_cache(o, train_fixture::tiny_config()), Error);
     EXPECT_FALSE(casg::test::has_leftovers(d / "bad"));
   }
-  fs::remove_all(d);
 }
 
 // --wavlm: every clip gets the WavLM hidden state generation would compute, at the motion rate;
 // a model's WavLM branch must match the cache's features.
-TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
-  const fs::path d = tmpdir("wavlm");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
+  const fs::path d = synthetic_dataset_dir("wavlm");
   const fs::path wdir =
       fs::path(CASG_TEST_DATA) / "model/wavlm_base";  // 32 wide, 2 layers, 800 fps
   train::PrepareOptions o = synthetic_options(d);
@@ -324,12 +313,9 @@ TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
   o.wavlm_dir.clear();
   o.out = d / "plain";
   train::prepare_cache(o, tiny);
-  try {
-    train::check_cache_matches(train::load_cache(d / "plain"), m);
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--wavlm"), std::string::npos) << e.what();
-  }
+  const std::string e =
+      test::error_of([&] { train::check_cache_matches(train::load_cache(d / "plain"), m); });
+  EXPECT_NE(e.find("--wavlm"), std::string::npos) << e;
   // A layer the WavLM does not have fails before anything is written.
   o.wavlm_dir = wdir;
   o.wavlm_layer = 3;
@@ -337,15 +323,13 @@ TEST(Dataset, PrepareWithWavlmStoresMotionRateHiddenStates) {
   EXPECT_THROW(train::prepare_cache(o, tiny), Error);
   EXPECT_FALSE(fs::exists(d / "bad"));
   EXPECT_FALSE(casg::test::has_leftovers(d / "bad"));
-  fs::remove_all(d);
 }
 
 // A damaged cache fails naming its file, before training starts: a missing or mistyped field,
 // val_from beyond the frames (it used to crash), a clip name that leaves the folder, NaN rows
 // (they used to train a model of NaN weights saved as trained).
-TEST(Dataset, DamagedCacheIsRefused) {
-  const fs::path d = tmpdir("damaged");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, DamagedCacheIsRefused) {
+  const fs::path d = synthetic_dataset_dir("damaged");
   train::PrepareOptions o = synthetic_options(d);
   train::prepare_cache(o, train_fixture::tiny_config());
   const fs::path index = d / "cache/index.json";
@@ -354,12 +338,7 @@ TEST(Dataset, DamagedCacheIsRefused) {
     nlohmann::json j = good;
     damage(j);
     io::write_file_atomic(index, j.dump());
-    try {
-      train::load_cache(d / "cache");
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("(no error)");
+    return test::error_of([&] { train::load_cache(d / "cache"); });
   };
   EXPECT_NE(error_with([](nlohmann::json& j) { j.erase("fps"); }).find(index.string() + ": "),
             std::string::npos);
@@ -401,14 +380,8 @@ TEST(Dataset, DamagedCacheIsRefused) {
   // nlohmann's type_error, without the file's name.
   for (const char* not_an_object : {"2", "[]", "\"casg-cache\""}) {
     io::write_file_atomic(index, not_an_object);
-    try {
-      train::load_cache(d / "cache");
-      ADD_FAILURE() << not_an_object << " accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(index.string() + ": not a casg cache index"),
-                std::string::npos)
-          << e.what();
-    }
+    const std::string e = test::error_of([&] { train::load_cache(d / "cache"); });
+    EXPECT_NE(e.find(index.string() + ": not a casg cache index"), std::string::npos) << e;
   }
   io::write_file_atomic(index, good.dump());
   const fs::path pose =
@@ -416,22 +389,14 @@ TEST(Dataset, DamagedCacheIsRefused) {
   io::NpyArray a = io::read_npy(pose);
   a.data[a.shape[1] * 3 + 2] = std::nanf("");
   io::write_npy(pose, a.shape, a.data.data());
-  try {
-    train::load_cache(d / "cache");
-    ADD_FAILURE() << "NaN accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(pose.string() + ": row 3, column 2 is not finite"),
-              std::string::npos)
-        << e.what();
-  }
-  fs::remove_all(d);
+  const std::string e = test::error_of([&] { train::load_cache(d / "cache"); });
+  EXPECT_NE(e.find(pose.string() + ": row 3, column 2 is not finite"), std::string::npos) << e;
 }
 
 // index.json records every audio setting the features were made with: the cache loads them all,
 // and a model of other settings is refused.
-TEST(Dataset, IndexRecordsEveryAudioSetting) {
-  const fs::path d = tmpdir("audio_settings");
-  train_fixture::write_synthetic_dataset(d / "data");
+TEST_F(Dataset, IndexRecordsEveryAudioSetting) {
+  const fs::path d = synthetic_dataset_dir("audio_settings");
   model::ModelConfig m = train_fixture::tiny_config();
   m.fmin = 40;
   m.fmax = 7000;
@@ -449,17 +414,12 @@ TEST(Dataset, IndexRecordsEveryAudioSetting) {
   EXPECT_EQ(c.loudness_lufs, -23);
   m.joints = c.joints;
   train::check_cache_matches(c, m);
-  try {
-    train::check_cache_matches(c, train_fixture::tiny_config());
-    ADD_FAILURE() << "a model of other audio settings accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("fmin 40 (cache) vs 20 (model), fmax 7000 vs 7600, "
-                                         "loudness_normalize true vs false, loudness_lufs -23 vs "
-                                         "-20"),
-              std::string::npos)
-        << e.what();
-  }
-  fs::remove_all(d);
+  const std::string e =
+      test::error_of([&] { train::check_cache_matches(c, train_fixture::tiny_config()); });
+  EXPECT_NE(e.find("fmin 40 (cache) vs 20 (model), fmax 7000 vs 7600, loudness_normalize true vs "
+                   "false, loudness_lufs -23 vs -20"),
+            std::string::npos)
+      << e;
 }
 
 namespace {
@@ -486,7 +446,7 @@ int64_t mapped_resident_bytes(const fs::path& dir) {
 // A loaded cache is memory-mapped, not read into memory: after loading (which checks every
 // value) its clip files' pages are given back; reading every row pages them in, and the clips'
 // release() gives them back again; the audio statistics are a streaming pass that does too.
-TEST(Dataset, LoadedCacheHoldsNoClipInMemory) {
+TEST_F(Dataset, LoadedCacheHoldsNoClipInMemory) {
   const fs::path d = tmpdir("mapped");
   fs::create_directories(d / "data");
   for (int k = 0; k < 4; ++k) {  // 4 takes of 90 s: about 19 MB of clip files with the mirrors
@@ -514,10 +474,9 @@ TEST(Dataset, LoadedCacheHoldsNoClipInMemory) {
   const motion::NormStats audio = train::audio_statistics(c);
   EXPECT_EQ(audio.mean.size(), size_t(c.F));
   EXPECT_LT(mapped_resident_bytes(clips), files / 16);
-  fs::remove_all(d);
 }
 
-TEST(Dataset, ValidationWindowsAreSpreadEvenly) {
+TEST_F(Dataset, ValidationWindowsAreSpreadEvenly) {
   std::vector<train::Window> all;
   for (int i = 0; i < 10; ++i) all.push_back({i / 5, int64_t(i % 5) * 16});
   const auto four = train::spread_windows(all, 4);

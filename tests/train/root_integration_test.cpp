@@ -73,23 +73,14 @@ TEST(RootIntegration, BackwardCpuMatchesFiniteDifferences) {
   root_integrate_backward(cpu, pred, vc, wc, float(dt), rot, &tdp, &tdr, dpred);
   auto got = cpu.read(dpred);
   for (size_t i = 0; i < got.size(); ++i) got[i] -= g0[i];
-  std::vector<float> fd(p.size());
-  for (size_t i = 0; i < p.size(); ++i) {
-    const double v0 = p[i];
-    auto loss = [&] {
-      auto o = naive(p, T, B, C, vc, wc, dt);
-      double s = 0;
-      for (size_t j = 0; j < o.size(); ++j) s += o[j] * rf[j];
-      return s;
-    };
-    p[i] = v0 + 1e-6;
-    const double lp = loss();
-    p[i] = v0 - 1e-6;
-    const double lm = loss();
-    p[i] = v0;
-    fd[i] = float((lp - lm) / 2e-6);
-  }
-  test::expect_close(got, fd, 1e-4, "root integration backward vs fd");
+  auto loss = [&] {
+    auto o = naive(p, T, B, C, vc, wc, dt);
+    double s = 0;
+    for (size_t j = 0; j < o.size(); ++j) s += o[j] * rf[j];
+    return s;
+  };
+  test::expect_close(got, test::central_differences(p, loss), 1e-4,
+                     "root integration backward vs fd");
 }
 
 TEST(RootIntegration, VulkanMatchesCpu) {

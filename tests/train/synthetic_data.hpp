@@ -1,6 +1,7 @@
 #pragma once
 // A tiny synthetic dataset for the training tests: a 4-joint skeleton with sinusoidal motion
-// (BVH, 30 fps) and a matching 16 kHz WAV of tones, plus a tiny model config.
+// (BVH, 30 fps) and a matching 16 kHz WAV of tones, plus a tiny model config and the options
+// that embed text with the bundled test CLIP.
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "model/config.hpp"
+#include "train/prepare.hpp"
 
 namespace casg::train_fixture {
 
@@ -76,6 +78,16 @@ inline model::ModelConfig tiny_config() {
   c.sem_codes = 8;
   c.sem_window = 8;
   return c;
+}
+
+// Text embeddings by the bundled tiny CLIP text model, over windows of tiny_config's SEM window
+// every half window.
+inline void embed_text_with_the_test_clip(train::PrepareOptions& o) {
+  o.clip_dir = std::filesystem::path(CASG_TEST_DATA) / "model/clip";
+  o.clip_tokenizer =
+      std::filesystem::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
+  o.text_window = tiny_config().sem_window;
+  o.text_stride = o.text_window / 2;
 }
 
 }  // namespace casg::train_fixture

@@ -53,10 +53,7 @@ Fixture make_fixture(Data data) {
     o.wavlm_on_cpu = true;
   }
   if (data == Data::text) {
-    o.clip_dir = fs::path(CASG_TEST_DATA) / "model/clip";
-    o.clip_tokenizer = fs::path(CASG_SOURCE_DIR) / "data/clip/bpe_simple_vocab_16e6.txt.gz";
-    o.text_window = train_fixture::tiny_config().sem_window;
-    o.text_stride = o.text_window / 2;
+    train_fixture::embed_text_with_the_test_clip(o);
   }
   train::prepare_cache(o, train_fixture::tiny_config());
   x.cache = train::load_cache(x.dir / "cache");
