@@ -18,6 +18,12 @@ bool poison_empty() {
   return on;
 }
 
+// An empty tensor's storage, and an empty vector's data(), may be null, which memcpy may not
+// be given even for no bytes.
+void copy_bytes(void* dst, const void* src, size_t bytes) {
+  if (bytes > 0) std::memcpy(dst, src, bytes);
+}
+
 }  // namespace
 
 Context Context::cpu() { return Context(Backend::cpu); }
@@ -55,7 +61,7 @@ Tensor Context::allocate(Shape shape) {
 Tensor Context::from(Shape shape, const float* values) {
   if (is_cpu()) {
     Tensor t = Tensor::host(std::move(shape));
-    std::memcpy(t.data(), values, t.bytes());
+    copy_bytes(t.data(), values, t.bytes());
     return t;
   }
   Tensor t = allocate(std::move(shape));
@@ -83,7 +89,7 @@ std::vector<std::vector<float>> Context::read(const std::vector<const Tensor*>& 
     const Tensor& t = *ts[i];
     out[i].resize(static_cast<size_t>(t.numel()));
     if (t.backend() == Backend::cpu) {
-      std::memcpy(out[i].data(), t.data(), t.bytes());
+      copy_bytes(out[i].data(), t.data(), t.bytes());
     } else if (!t.buffer().mapped()) {  // the copies ride in the same submission as the work
       staging[i] = device().staging_allocator().allocate(t.bytes());
       own_->copy(t.buffer(), staging[i], t.bytes());
@@ -100,7 +106,7 @@ std::vector<std::vector<float>> Context::read(const std::vector<const Tensor*>& 
 
 void Context::write(Tensor& t, const float* values) {
   if (t.backend() == Backend::cpu) {
-    std::memcpy(t.data(), values, t.bytes());
+    copy_bytes(t.data(), values, t.bytes());
     return;
   }
   if (t.buffer().mapped()) {
@@ -116,7 +122,7 @@ void Context::write(const std::vector<std::pair<Tensor*, const float*>>& writes)
   bool mapped_ones = false;
   for (const auto& [t, values] : writes) {
     if (t->backend() == Backend::cpu)
-      std::memcpy(t->data(), values, t->bytes());
+      copy_bytes(t->data(), values, t->bytes());
     else if (t->buffer().mapped())
       mapped_ones = true;
     else  // the copies ride in one submission with the pending work
