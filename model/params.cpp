@@ -36,11 +36,10 @@ std::vector<float> zero_padded_columns(const float* w, int64_t rows, int64_t col
 
 }  // namespace
 
-void PackVisitor::tensor(const std::string& name, const std::vector<int64_t>& shape, Init, double,
+// Shapes are load_model's to check (against parameter_specs, the same lists): packing trusts them.
+void PackVisitor::tensor(const std::string& name, const std::vector<int64_t>&, Init, double,
                          Tensor& t, Tensor&) {
   const HostParam& h = param(p_, name);
-  check(h.shape == shape, "model: tensor '" + name + "' has shape " + shape_str(h.shape) +
-                              ", expected " + shape_str(shape));
   t = ctx_.from(Shape(h.shape.begin(), h.shape.end()), h.data);
 }
 
@@ -48,9 +47,6 @@ void PackVisitor::linear(const std::string& name, int64_t out, int64_t in, int64
                          LinearWeights& lw, LinearGrads&) {
   const HostParam& w = param(p_, name + ".weight");
   const HostParam& b = param(p_, name + ".bias");
-  check(w.shape == std::vector<int64_t>{out, in},
-        "model: tensor '" + name + ".weight' has shape " + shape_str(w.shape) + ", expected [" +
-            std::to_string(out) + ", " + std::to_string(in) + "]");
   const bool padded = in_padded > in;
   if (w.quantized) {
     lw = pack_linear_quantized(
@@ -102,8 +98,6 @@ void PackVisitor::attention(const std::string& name, int64_t embed, AttentionWei
 void PackVisitor::codebook(const std::string& name, int64_t codes, int64_t dim, VqCodebook& cb,
                            Tensor&) {
   const HostParam& h = param(p_, name);
-  check(h.shape == std::vector<int64_t>{codes, dim},
-        "model: tensor '" + name + "' has shape " + shape_str(h.shape));
   cb = pack_codebook(ctx_, h.data.data(), codes, dim);
 }
 

@@ -24,9 +24,7 @@ class SpecVisitor : public ParamVisitor {
   }
   void linear(const std::string& name, int64_t out, int64_t in, int64_t, LinearWeights&,
               LinearGrads&) override {
-    const double b = 1.0 / std::sqrt(double(in));
-    specs.push_back({name + ".weight", {out, in}, Init::Uniform, b});
-    specs.push_back({name + ".bias", {out}, Init::Uniform, b});
+    add_linear(name, out, in);
   }
   void gru(const std::string& name, int64_t in, int64_t hidden, int layers, int64_t, GruWeights&,
            GruGrads&) override {
@@ -47,9 +45,7 @@ class SpecVisitor : public ParamVisitor {
                      Init::Uniform,
                      1.0 / std::sqrt(double(embed))});
     specs.push_back({name + ".in_proj_bias", {3 * embed}, Init::Zeros, 0});
-    LinearWeights w;
-    LinearGrads g;
-    linear(name + ".out_proj", embed, embed, 0, w, g);
+    add_linear(name + ".out_proj", embed, embed);
   }
   void codebook(const std::string& name, int64_t codes, int64_t dim, VqCodebook&,
                 Tensor&) override {
@@ -57,6 +53,13 @@ class SpecVisitor : public ParamVisitor {
   }
   void statistic(const std::string& name, int64_t size, Init init, std::vector<float>&) override {
     specs.push_back({name, {size}, init, 0, false});
+  }
+
+ private:
+  void add_linear(const std::string& name, int64_t out, int64_t in) {
+    const double b = 1.0 / std::sqrt(double(in));
+    specs.push_back({name + ".weight", {out, in}, Init::Uniform, b});
+    specs.push_back({name + ".bias", {out}, Init::Uniform, b});
   }
 };
 
