@@ -22,6 +22,10 @@ casg_add_shader(NAME gemm_tiled_tb SOURCE gemm_tiled.comp DEFINES TRANS_B)
 # adam_update: the parameter update (mode 0); adam_grads: gradient clipping and zeroing (modes 1, 2).
 casg_add_shader(NAME adam_update SOURCE adam.comp DEFINES UPDATE)
 casg_add_shader(NAME adam_grads SOURCE adam.comp DEFINES GRADS)
+# mdn_nll: the mixture-density NLL's per-component pass; _rows its per-row log-sum-exp, _grad
+# its gradient (kernels/mdn.hpp).
+casg_add_shader(NAME mdn_nll_rows SOURCE mdn_nll.comp DEFINES ROWS)
+casg_add_shader(NAME mdn_nll_grad SOURCE mdn_nll.comp DEFINES GRAD)
 # gemv_m<M>: products of M <= 8 rows with a [N,K] matrix; gemv_<format>_m<M> the same on f16 or
 # q8 weights (kernels/weight_format.hpp); _texels: the matrix read through a texel buffer.
 foreach(m 1 2 4 8)
