@@ -38,9 +38,21 @@ float philox_uniform(uint32_t x) {
   return (float(x >> 9) + 0.5f) * (1.0f / 8388608.0f);
 }
 
+// ln u for a uniform u. Near 1 a device's log has only absolute accuracy (Vulkan allows 2⁻²¹
+// inside [0.5, 2]), and Box–Muller's r = sqrt(−2 ln u) would lose its relative accuracy as
+// ln u → 0. So above ½, with v = 1 − u (exact): ln(1 − v) = −2 atanh(s), s = v / (2 − v) ≤ ⅓,
+// by its series to s¹⁵ (the rest below 1e-8 relative); below ½ the library log, accurate there.
+float philox_log_uniform(float u) {
+  if (u < 0.5f) return std::log(u);
+  const float v = 1.0f - u, s = v / (2.0f - v), t = s * s;
+  float series = 1.0f / 15.0f;
+  for (float odd : {13.0f, 11.0f, 9.0f, 7.0f, 5.0f, 3.0f, 1.0f}) series = series * t + 1.0f / odd;
+  return -2.0f * s * series;
+}
+
 std::array<float, 2> philox_box_muller(uint32_t a, uint32_t b) {
   constexpr float kPi = 3.14159265358979f;
-  const float r = std::sqrt(-2.0f * std::log(philox_uniform(a)));
+  const float r = std::sqrt(-2.0f * philox_log_uniform(philox_uniform(a)));
   const float theta = kPi * (2.0f * philox_uniform(b) - 1.0f);
   return {r * std::cos(theta), r * std::sin(theta)};
 }

@@ -30,6 +30,9 @@ PhiloxCounter philox4x32_10(PhiloxCounter counter, PhiloxKey key);
 // (0, 1), never 0 or 1: the top 23 bits of x, centred in their step ((m + ½) · 2⁻²³).
 float philox_uniform(uint32_t x);
 
+// ln u with a relative error of a few float ulps on every device (see philox.cpp).
+float philox_log_uniform(float u);
+
 // Two independent N(0, 1) from two words: r = sqrt(−2 ln u(a)), θ = π (2 u(b) − 1) (θ in
 // (−π, π), where the device's cos and sin are accurate), {r cos θ, r sin θ}.
 std::array<float, 2> philox_box_muller(uint32_t a, uint32_t b);

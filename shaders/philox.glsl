@@ -28,9 +28,24 @@ uvec4 philox_draw(uvec4 key_row, uint frame, uint block, uint purpose) {
 // (0, 1): the top 23 bits, centred in their step; exact in float.
 float philox_uniform(uint x) { return (float(x >> 9u) + 0.5) * (1.0 / 8388608.0); }
 
+// ln u, accurate relative to its value near u = 1 too (the series of kernels/philox.cpp).
+float philox_log_uniform(float u) {
+  if (u < 0.5) return log(u);
+  const float v = 1.0 - u, s = v / (2.0 - v), t = s * s;
+  float series = 1.0 / 15.0;
+  series = series * t + 1.0 / 13.0;
+  series = series * t + 1.0 / 11.0;
+  series = series * t + 1.0 / 9.0;
+  series = series * t + 1.0 / 7.0;
+  series = series * t + 1.0 / 5.0;
+  series = series * t + 1.0 / 3.0;
+  series = series * t + 1.0;
+  return -2.0 * s * series;
+}
+
 // Two N(0, 1) by Box–Muller, θ in (−π, π).
 vec2 philox_box_muller(uint a, uint b) {
-  const float r = sqrt(-2.0 * log(philox_uniform(a)));
+  const float r = sqrt(-2.0 * philox_log_uniform(philox_uniform(a)));
   const float theta = 3.14159265358979 * (2.0 * philox_uniform(b) - 1.0);
   return vec2(r * cos(theta), r * sin(theta));
 }
