@@ -8,6 +8,8 @@
 #include "kernels/conv1d.hpp"
 #include "kernels/gemm.hpp"
 #include "kernels/gemv_packed.hpp"
+#include "kernels/mdn.hpp"
+#include "kernels/philox.hpp"
 #include "kernels/tuner.hpp"
 #include "kernels/vq.hpp"
 #include "runtime/kernel.hpp"
@@ -152,6 +154,45 @@ Case vq_case(int64_t N, int64_t K, int64_t D) {
   return c;
 }
 
+// The mixture-density head over the prediction of a ZEGGS skeleton (15 + 15 · 75 dims), K
+// components: its NLL with the gradient over a training batch's rows (16 windows of 64 frames),
+// and one frame's draw for a batch of streams.
+Case mdn_nll_case(int64_t N, int64_t K, int64_t D) {
+  Case c;
+  c.name = "mdn_nll";
+  c.shape = std::to_string(N) + "x" + std::to_string(K) + " D=" + std::to_string(D);
+  const int64_t W = mdn_head_width(K, D);
+  c.flops = 10.0 * N * W;
+  c.bytes = 4.0 * (3 * N * W + N * D);  // the head twice (density and gradient), dhead
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    Tensor head = ctx.from({N, W}, filled(N * W, 0)), target = ctx.from({N, D}, filled(N * D, 0));
+    Tensor loss = ctx.zeros({1}), dhead = ctx.zeros({N, W});
+    return [&ctx, head, target, loss, dhead, K]() mutable {
+      mdn_nll(ctx, head, target, K, {}, 1.0f, loss, &dhead);
+    };
+  };
+  return c;
+}
+
+Case mdn_sample_case(int64_t B, int64_t K, int64_t D) {
+  Case c;
+  c.name = "mdn_sample";
+  c.shape = std::to_string(B) + "x" + std::to_string(K) + " D=" + std::to_string(D);
+  c.flops = 30.0 * B * D;
+  c.bytes = 4.0 * (B * (K + 2 * D) + B * D);  // the logits, one component's means and sigmas
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    const int64_t W = mdn_head_width(K, D);
+    std::vector<RngStream> items;
+    for (int64_t b = 0; b < B; ++b) items.push_back({1, uint32_t(b)});
+    Tensor head = ctx.from({B, W}, filled(B * W, 0)), keys = philox_keys(ctx, items);
+    Tensor out = ctx.zeros({B, D});
+    return [&ctx, head, keys, out, K, frame = uint32_t(0)]() mutable {
+      mdn_sample(ctx, head, keys, K, {}, frame++, 1.0f, out);
+    };
+  };
+  return c;
+}
+
 // Device buffer-to-buffer copy bandwidth (vkCmdCopyBuffer; on the CPU, memcpy): the ceiling the
 // table measures every kernel's GB/s against.
 Case copy_case(int64_t n) {
@@ -215,6 +256,8 @@ std::vector<Case> kernel_cases() {
       attention_case(4, 64, 256),
       attention_gemm_case(4, 64, 256),
       vq_case(4096, 512, 256),
+      mdn_nll_case(1024, 4, 1140),
+      mdn_sample_case(64, 4, 1140),
       copy_case(8 << 20),
       dispatch_case(),
   };

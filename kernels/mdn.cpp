@@ -30,11 +30,10 @@ struct MdnSamplePush {
 
 constexpr double kHalfLog2Pi = 0.91893853320467274178;
 
-// The 2D grid of 64-lane groups covering n lanes (a dimension holds at most 65535 groups).
-vk::Groups lanes(int64_t n) {
-  const uint32_t groups = static_cast<uint32_t>((n + 63) / 64);
-  const uint32_t gx = std::min<uint32_t>(groups, 65535);
-  return {gx, (groups + gx - 1) / gx, 1};
+// `count` workgroups in a 2D grid (a dimension holds at most 65535).
+vk::Groups groups_of(int64_t count) {
+  const uint32_t gx = static_cast<uint32_t>(std::min<int64_t>(count, 65535));
+  return {gx, static_cast<uint32_t>((count + gx - 1) / gx), 1};
 }
 
 // K and D of a head [rows, W] whose targets or samples are [rows, D].
@@ -44,6 +43,12 @@ void check_head(const char* op, const Tensor& head, const Tensor& per_dim, int64
   check(K >= 1, [&] { return std::string(op) + ": K = " + std::to_string(K) + " components"; });
   const int64_t N = per_dim.dim(0), D = per_dim.dim(1);
   expect_shape(op, "head", head, {N, mdn_head_width(K, D)});
+  // A lane's loops run at most 3K + D iterations (lavapipe ends a lane's loops at 65535,
+  // RUNTIME.md).
+  check(3 * K + D < 65535, [&] {
+    return std::string(op) + ": K = " + std::to_string(K) + ", D = " + std::to_string(D) +
+           ": 3K + D must stay below 65535";
+  });
   check(head.numel() <= INT32_MAX, [&] { return std::string(op) + ": tensor too large"; });
 }
 
@@ -186,19 +191,22 @@ void mdn_nll(Context& ctx, const Tensor& head, const Tensor& target, int64_t K,
   // in a fixed order.
   Tensor density = ctx.empty({N, K}), rows = ctx.empty({N});
   auto& seq = ctx.sequence();
+  auto& device = ctx.device();
+  const uint32_t sg = device.subgroup_lanes();  // one subgroup per (row, component) pair
   const double nk = double(N) * double(K);
-  seq.dispatch(ctx.device().kernel("mdn_nll"),
+  seq.dispatch(device.kernel("mdn_nll", {sg}),
                {vk::in(head.buffer()), vk::in(target.buffer()), vk::out(density.buffer())}, p,
-               lanes(N * K), {nk * (3.0 * double(D) + 2.0 * K), 4.0 * (double(head.numel()) + nk)});
-  seq.dispatch(ctx.device().kernel("mdn_nll_rows"),
-               {vk::in(density.buffer()), vk::out(rows.buffer())}, p, lanes(N),
+               groups_of(N * K),
+               {nk * (3.0 * double(D) + 2.0 * K), 4.0 * (double(head.numel()) + nk)});
+  seq.dispatch(device.kernel("mdn_nll_rows", {sg}),
+               {vk::in(density.buffer()), vk::out(rows.buffer())}, p, groups_of((N + sg - 1) / sg),
                {3.0 * nk, 4.0 * (nk + double(N))});
   reduce_sum(ctx, rows, loss, 0, scale, false, true);
   if (!dhead) return;
-  seq.dispatch(ctx.device().kernel("mdn_nll_grad"),
+  seq.dispatch(device.kernel("mdn_nll_grad", {sg}),
                {vk::in(head.buffer()), vk::in(target.buffer()), vk::in(density.buffer()),
                 vk::in(rows.buffer()), vk::inout(dhead->buffer())},
-               p, lanes(head.numel()),
+               p, groups_of(N * K),
                {8.0 * double(head.numel()), 4.0 * (3.0 * double(head.numel()) + nk)});
 }
 
@@ -228,7 +236,8 @@ void mdn_sample(Context& ctx, const Tensor& head, const Tensor& keys, int64_t K,
                         static_cast<uint32_t>(RngPurpose::mdn_normal)};
   ctx.sequence().dispatch(
       ctx.device().kernel("mdn_sample"),
-      {vk::in(head.buffer()), vk::in(keys.buffer()), vk::out(out.buffer())}, p, lanes(blocks),
+      {vk::in(head.buffer()), vk::in(keys.buffer()), vk::out(out.buffer())}, p,
+      groups_of((blocks + 63) / 64),
       {double(blocks) * (4.0 * K + 250.0), 4.0 * (double(blocks) * (K + 8.0) + 4.0 * B)});
 }
 
