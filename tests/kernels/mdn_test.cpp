@@ -124,6 +124,26 @@ TEST(Mdn, NllAndGradientMatchTheFormulaAndFiniteDifferences) {
   }
 }
 
+// 16411 rows of K = 4: 65644 (row, component) pairs, one workgroup each, so the grid spills
+// past 65535 into its second dimension; Vulkan against the CPU reference.
+TEST(Mdn, NllOnAGridPastOneDimension) {
+  Context gpu = Context::vulkan();
+  const Shape3 s{16411, 4, 2};
+  const int64_t W = mdn_head_width(s.K, s.D);
+  const auto head = random_heads(s, 90, 1.5f, 1.0f, -1.0f, 1.0f);
+  const auto target = test::random_vector(size_t(s.N * s.D), 91);
+  const auto before = test::random_vector(size_t(s.N * W), 92);
+  std::vector<float> want = before;
+  const double want_loss =
+      mdn_nll_cpu(head.data(), target.data(), s.N, s.K, s.D, {}, 1.0f / float(s.N), want.data());
+  Tensor loss = gpu.zeros({1});
+  Guarded dhead(gpu, {s.N, W}, before);
+  mdn_nll(gpu, gpu.from({s.N, W}, head), gpu.from({s.N, s.D}, target), s.K, {}, 1.0f, loss,
+          &dhead.tensor());
+  EXPECT_NEAR(gpu.read(loss)[0], want_loss, 1e-5 * std::abs(want_loss));
+  test::expect_close(dhead.read(), want, 1e-5, name_of(s, gpu));
+}
+
 // Without dhead only the loss moves; N = 0 adds nothing.
 TEST(Mdn, NllWithoutGradientAndOnNoRows) {
   for (Context ctx : {Context::vulkan(), Context::cpu()}) {
