@@ -1,9 +1,8 @@
 #include "kernels/mdn.hpp"
 
 #include <algorithm>
-#include <bit>
+#include <array>
 #include <cmath>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -140,26 +139,18 @@ void mdn_sample_cpu(const float* head, const float* keys, int64_t B, int64_t K, 
   const int64_t W = mdn_head_width(K, D);
   for (int64_t b = 0; b < B; ++b) {
     const float* h = head + b * W;
-    uint32_t row[kPhiloxKeyWords];
-    for (int64_t w = 0; w < kPhiloxKeyWords; ++w)
-      row[w] = std::bit_cast<uint32_t>(keys[b * kPhiloxKeyWords + w]);
-    int64_t k = 0;
-    if (temperature == 0.0f) {
-      k = std::max_element(h, h + K) - h;
-    } else {
-      const PhiloxCounter words =
-          philox4x32_10(philox_counter(row, frame, 0, RngPurpose::mdn_component), philox_key(row));
-      k = draw_component(h, K, temperature, philox_uniform(words[0]));
-    }
+    const PhiloxKeyRow row = philox_key_row(keys, b);
+    const int64_t k =
+        temperature == 0.0f
+            ? std::max_element(h, h + K) - h
+            : draw_component(
+                  h, K, temperature,
+                  philox_uniform(philox_draw(row, frame, 0, RngPurpose::mdn_component)[0]));
     for (int64_t d0 = 0; d0 < D; d0 += 4) {
-      float eps[4] = {0, 0, 0, 0};
-      if (temperature != 0.0f) {
-        const PhiloxCounter words = philox4x32_10(
-            philox_counter(row, frame, uint32_t(d0 / 4), RngPurpose::mdn_normal), philox_key(row));
-        const auto z01 = philox_box_muller(words[0], words[1]),
-                   z23 = philox_box_muller(words[2], words[3]);
-        eps[0] = z01[0], eps[1] = z01[1], eps[2] = z23[0], eps[3] = z23[1];
-      }
+      const std::array<float, 4> eps =
+          temperature == 0.0f
+              ? std::array<float, 4>{}
+              : philox_normals(philox_draw(row, frame, uint32_t(d0 / 4), RngPurpose::mdn_normal));
       for (int64_t i = 0; i < 4 && d0 + i < D; ++i) {
         const int64_t d = d0 + i;
         const float mu = h[K + k * D + d];

@@ -70,25 +70,33 @@ Tensor philox_keys(Context& ctx, const std::vector<RngStream>& items) {
   return ctx.from({int64_t(items.size()), kPhiloxKeyWords}, philox_key_rows(items));
 }
 
-PhiloxCounter philox_counter(const uint32_t* key_row, uint32_t frame, uint32_t block,
-                             RngPurpose purpose) {
-  return {frame, key_row[3] + block, key_row[2], static_cast<uint32_t>(purpose)};
+PhiloxKeyRow philox_key_row(const float* keys, int64_t item) {
+  PhiloxKeyRow row;
+  for (int64_t w = 0; w < kPhiloxKeyWords; ++w)
+    row[size_t(w)] = std::bit_cast<uint32_t>(keys[item * kPhiloxKeyWords + w]);
+  return row;
 }
 
-PhiloxKey philox_key(const uint32_t* key_row) { return {key_row[0], key_row[1]}; }
+PhiloxCounter philox_draw(const PhiloxKeyRow& row, uint32_t frame, uint32_t block,
+                          RngPurpose purpose) {
+  return philox4x32_10({frame, row[3] + block, row[2], static_cast<uint32_t>(purpose)},
+                       {row[0], row[1]});
+}
+
+std::array<float, 4> philox_normals(const PhiloxCounter& words) {
+  const auto z01 = philox_box_muller(words[0], words[1]),
+             z23 = philox_box_muller(words[2], words[3]);
+  return {z01[0], z01[1], z23[0], z23[1]};
+}
 
 void philox_fill_cpu(const float* keys, int64_t B, int64_t S, uint32_t frame, RngPurpose purpose,
                      PhiloxDraw draw, float* out) {
   for (int64_t b = 0; b < B; ++b) {
-    uint32_t row[kPhiloxKeyWords];
-    for (int64_t w = 0; w < kPhiloxKeyWords; ++w)
-      row[w] = std::bit_cast<uint32_t>(keys[b * kPhiloxKeyWords + w]);
+    const PhiloxKeyRow row = philox_key_row(keys, b);
     for (int64_t s0 = 0; s0 < S; s0 += 4) {
-      const PhiloxCounter words =
-          philox4x32_10(philox_counter(row, frame, uint32_t(s0 / 4), purpose), philox_key(row));
-      const std::array<float, 2> z01 = philox_box_muller(words[0], words[1]),
-                                 z23 = philox_box_muller(words[2], words[3]);
-      const float normals[4] = {z01[0], z01[1], z23[0], z23[1]};
+      const PhiloxCounter words = philox_draw(row, frame, uint32_t(s0 / 4), purpose);
+      const std::array<float, 4> normals =
+          draw == PhiloxDraw::normals ? philox_normals(words) : std::array<float, 4>{};
       for (int64_t i = 0; i < 4 && s0 + i < S; ++i) {
         float& o = out[b * S + s0 + i];
         if (draw == PhiloxDraw::words)

@@ -56,10 +56,17 @@ Tensor philox_keys(Context& ctx, const std::vector<RngStream>& items);
 // The same rows on the host: the words as they are stored.
 std::vector<float> philox_key_rows(const std::vector<RngStream>& items);
 
-// The counter of item `key_row` (one row of a keys tensor, as words) for `block` in `frame`.
-PhiloxCounter philox_counter(const uint32_t* key_row, uint32_t frame, uint32_t block,
-                             RngPurpose purpose);
-PhiloxKey philox_key(const uint32_t* key_row);
+// Item `item`'s row of a keys tensor's host storage, as words.
+using PhiloxKeyRow = std::array<uint32_t, kPhiloxKeyWords>;
+PhiloxKeyRow philox_key_row(const float* keys, int64_t item);
+
+// The 4 words of `block` in `frame` for an item: Philox of the counter {frame, first block +
+// block, stream, purpose} under the key {seed_lo, seed_hi}.
+PhiloxCounter philox_draw(const PhiloxKeyRow& row, uint32_t frame, uint32_t block,
+                          RngPurpose purpose);
+
+// The four normals of one block's words: Box–Muller of words (0, 1) and (2, 3).
+std::array<float, 4> philox_normals(const PhiloxCounter& words);
 
 // What philox_fill writes for each word.
 enum class PhiloxDraw : uint32_t {
