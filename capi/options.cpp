@@ -13,8 +13,9 @@ namespace casg::capi {
 model::GenerateOptions generate_options(const casg_options* o, const char* fn) {
   const casg_options d = o ? *o : casg_default_options();
   const std::string at = std::string(fn) + ": options->";
-  require(std::isfinite(d.temperature) && d.temperature >= 0, CASG_ERROR_INVALID_ARGUMENT,
-          at + "temperature is " + std::to_string(d.temperature) + " (must be >= 0)");
+  require(d.temperature >= 0 && d.temperature <= model::kMaxTemperature,
+          CASG_ERROR_INVALID_ARGUMENT,
+          at + "temperature is " + std::to_string(d.temperature) + " (must be 0-10)");
   require(d.sem == 0 || d.sem == 1, CASG_ERROR_INVALID_ARGUMENT,
           at + "sem is " + std::to_string(d.sem) + " (0 or 1)");
   require(!std::isnan(d.sem_weight) && d.sem_weight <= 1, CASG_ERROR_INVALID_ARGUMENT,

@@ -77,6 +77,16 @@ void save_model(const fs::path& dir, const CasgModel& m) {
   save_config(dir / "config.json", m.config);
 }
 
+void reconfigure(CasgModel& m, const ModelConfig& config, uint64_t seed) {
+  config.validate();
+  const HostParams fresh = init_parameters(config, seed);
+  for (const ParamSpec& s : parameter_specs(config)) {
+    const auto it = m.params.find(s.name);
+    if (it == m.params.end() || it->second.shape != s.shape) m.params[s.name] = fresh.at(s.name);
+  }
+  m.config = config;
+}
+
 CasgModel load_model(const fs::path& dir) {
   check(fs::is_directory(dir), dir.string() + ": not a model directory");
   for (const char* f : {"config.json", "model.safetensors", "skeleton.bvh"})

@@ -37,6 +37,9 @@ struct CasgModel {
 // real clip), else mean 0 / std 1.
 CasgModel init_model(ModelConfig config, const motion::Motion& skeleton_bvh, uint64_t seed);
 CasgModel load_model(const std::filesystem::path& dir);
+// A new config for the model (`train gen --head`): the tensors whose shape it changes, or that
+// it adds, start from `seed`'s initialisation; every other tensor keeps its trained values.
+void reconfigure(CasgModel& m, const ModelConfig& config, uint64_t seed);
 void save_model(const std::filesystem::path& dir, const CasgModel& m);
 
 // Same joints (names, order, parents) as the model's skeleton, or an error naming `what`.

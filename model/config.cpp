@@ -67,6 +67,12 @@ void ModelConfig::validate() const {
   check(style_blocks >= 0, "model config: style_blocks must be >= 0");
   check(hidden > 0 && hidden % 4 == 0, "model config: hidden must be a positive multiple of 4");
   pos(layers, "layers");
+  check(head == "regression" || head == "mdn",
+        "model config: generator.head must be \"regression\" or \"mdn\", got \"" + head + "\"");
+  if (mdn_head()) {
+    pos(mixtures, "generator.mixtures");
+    at_most(mixtures, 64, "generator.mixtures");
+  }
   if (has_wavlm()) {
     pos(wavlm_dim, "wavlm.dim");
     pos(wavlm_embed, "wavlm.embed");
@@ -148,7 +154,8 @@ std::string config_json(const ModelConfig& c) {
                           {"kernel", c.style_kernel},
                           {"heads", c.style_heads},
                           {"blocks", c.style_blocks}};
-  j["generator"] = {{"hidden", c.hidden}, {"layers", c.layers}};
+  j["generator"] = {{"hidden", c.hidden}, {"layers", c.layers}, {"head", c.head}};
+  if (c.mdn_head()) j["generator"]["mixtures"] = c.mixtures;
   j["sem"] = {{"enabled", c.sem_enabled},   {"hidden", c.sem_hidden},
               {"layers", c.sem_layers},     {"latent", c.sem_latent},
               {"codes", c.sem_codes},       {"window", c.sem_window},
@@ -242,6 +249,8 @@ ModelConfig load_config(const std::filesystem::path& path) {
     if (j.contains("generator")) {
       get(j["generator"], "hidden", c.hidden);
       get(j["generator"], "layers", c.layers);
+      get(j["generator"], "head", c.head);
+      get(j["generator"], "mixtures", c.mixtures);
     }
     if (j.contains("sem")) {
       const json& s = j["sem"];

@@ -58,6 +58,12 @@ struct ModelConfig {
   // Generator.
   int hidden = 1024;
   int layers = 2;
+  // What the output Linear predicts per frame: "regression" (the pose itself, the paper's) or
+  // "mdn" (a mixture of `mixtures` diagonal Gaussians over it, sampled at generation:
+  // kernels/mdn.hpp, docs/MODEL.md "The mixture-density head"). Configs without the field are
+  // regression models.
+  std::string head = "regression";
+  int mixtures = 0;  // mdn: K components
 
   // SEM (stage-1 VQ-VAE, model/sem.hpp), crossfaded into the generated motion window by window
   // (ar_blend): a code every sem_stride frames of a sem_window-frame window.
@@ -82,7 +88,13 @@ struct ModelConfig {
   // Derived sizes.
   int pose_dims() const { return 6 + 15 * joints; }         // encoder layout
   int prediction_dims() const { return 15 + 15 * joints; }  // prediction layout
-  int mel_features() const { return n_mels + 1; }           // log-mel | log energy
+  bool mdn_head() const { return head == "mdn"; }
+  // The output Linear's width: the prediction, or the mixture's [K logits | K·D means |
+  // K·D log-sigmas].
+  int head_dims() const {
+    return mdn_head() ? mixtures * (1 + 2 * prediction_dims()) : prediction_dims();
+  }
+  int mel_features() const { return n_mels + 1; }  // log-mel | log energy
   bool has_wavlm() const { return !wavlm_path.empty(); }
   int audio_embed_dims() const { return audio_dim + (has_wavlm() ? wavlm_embed : 0); }
   // Generator input per frame [pose | low audio | high audio | z], and its width padded to a

@@ -8,7 +8,9 @@
 #include "kernels/elementwise.hpp"
 #include "kernels/gru_backward.hpp"
 #include "kernels/linear.hpp"
+#include "kernels/mdn.hpp"
 #include "kernels/mean_time.hpp"
+#include "kernels/philox.hpp"
 #include "kernels/transpose.hpp"
 #include "motion/features.hpp"
 
@@ -33,7 +35,7 @@ void visit_frame_step_params(ParamVisitor& v, const ModelConfig& c, GeneratorWei
   // The GRU's input [ELU(Linear(x)) | x] is stored unpadded ([3H, H + input_dims]); padding x
   // to Kp means zero columns at the end.
   v.gru("generator.gru", H + in, H, c.layers, H + Kp, w.gru, g.gru);
-  v.linear("generator.output", c.prediction_dims(), H, 0, w.output, g.output);
+  v.linear("generator.output", c.head_dims(), H, 0, w.output, g.output);
 }
 
 }  // namespace
@@ -58,6 +60,8 @@ GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelCo
   w.Kp = c.input_padded();
   w.Dp = c.pose_dims();
   w.Dpred = c.prediction_dims();
+  w.K = c.mdn_head() ? c.mixtures : 0;
+  w.Dout = c.head_dims();
   w.S = c.style_dim;
   w.A = c.audio_embed_dims();
   PackVisitor pack(ctx, p);
@@ -115,7 +119,8 @@ void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& s
 ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem,
                    const ModelConfig& c, const std::vector<float>& stats,
                    const std::vector<float>& lengths, const Tensor& z, const Tensor& seed,
-                   int64_t capacity, bool use_sem, float sem_weight, CellStateActivations* cell) {
+                   int64_t capacity, bool use_sem, float sem_weight, CellStateActivations* cell,
+                   const HeadSampling& sampling) {
   ArSession s;
   const int64_t B = z.dim(0);
   ArDims& d = s.dims;
@@ -142,6 +147,12 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
   s.h = ctx.zeros({g.L, B, g.H});
   s.gru_products = gru_step_products(ctx, g.gru, B);
   s.pred = ctx.zeros({B, d.Dpred});
+  if (g.K > 0) {
+    s.head = ctx.zeros({B, g.Dout});
+    // Every item takes the same key: an item's frames do not depend on its batch (stream 0).
+    s.keys = philox_keys(ctx, std::vector<RngStream>(size_t(B), RngStream{sampling.seed, 0}));
+    s.temperature = sampling.temperature;
+  }
   s.sem_weight = sem_weight >= 0 ? sem_weight : static_cast<float>(c.sem_weight);
   s.use_sem = use_sem && sem && s.sem_weight > 0;  // weight 0 changes nothing: no SEM pass
   if (s.use_sem) {
@@ -186,7 +197,7 @@ Tensor copy_of(Context& ctx, const Tensor& x) {
 }  // namespace
 
 void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in,
-                     Tensor& h, Tensor& products, Tensor& pred, FrameActivations* saved) {
+                     Tensor& h, Tensor& products, Tensor& out, FrameActivations* saved) {
   const int64_t B = x_in.dim(0), H = g.H;
   if (saved) {
     saved->x_in = copy_of(ctx, x_in);
@@ -196,18 +207,19 @@ void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in
   linear_into(ctx, x_in, g.input, gru_in,
               {.rows = B, .y_stride = H + g.Kp, .act = Activation::elu});
   gru_step(ctx, g.gru, gru_in, h, products, saved ? &saved->gru : nullptr);
-  linear_into(ctx, h, g.output, pred, {.rows = B, .x_offset = (g.L - 1) * B * H});
+  linear_into(ctx, h, g.output, out, {.rows = B, .x_offset = (g.L - 1) * B * H});
   if (saved) {
     saved->gru_in = copy_of(ctx, gru_in).reshaped({1, B, H + g.Kp});
     saved->out = ctx.zeros({1, B, H});
     slice(ctx, h, 0, g.L - 1, 1, saved->out);
-    saved->pred = copy_of(ctx, pred);
+    saved->pred = copy_of(ctx, out);
   }
 }
 
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
             const Tensor& audio, std::vector<FrameActivations>* saved) {
   ArDims& d = s.dims;
+  check(!saved || g.K == 0, "generator: the mdn head has no free-running backward");
   check(audio.rank() == 3 && audio.dim(0) == d.B && audio.dim(1) == d.A,
         "generator: audio embeddings " + shape_str(audio.shape()) + ", expected [" +
             std::to_string(d.B) + ", " + std::to_string(d.A) + ", frames]");
@@ -221,7 +233,12 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
   for (int64_t t = t0; t < t0 + n; ++t) {
     FrameActivations* frame = saved ? &saved->emplace_back() : nullptr;
-    generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.pred, frame);
+    if (g.K > 0) {
+      generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.head, frame);
+      mdn_sample(ctx, s.head, s.keys, g.K, MdnLimits{}, uint32_t(t), s.temperature, s.pred);
+    } else {
+      generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.pred, frame);
+    }
     ar_step(ctx, d, s.buf, s.pred, t);
     if (s.use_sem && t + 1 >= s.sem_window && (t + 1 - s.sem_window) % s.sem_hop == 0) {
       const int64_t w0 = t + 1 - s.sem_window;
@@ -293,6 +310,7 @@ void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
                       Tensor& daudio, Tensor& dz, Tensor& dh0) {
   const int64_t T = int64_t(frames.size()), B = dpred.dim(1), H = w.H, L = w.L, Dp = w.Dp,
                 Kp = w.Kp, Dq = w.Dpred;
+  check(w.K == 0, "rollout backward: the mdn head trains teacher-forced");
   expect_shape("rollout backward", "dpred", dpred, {T, B, Dq});
   GeneratorWeights::Grads& g = w.grad;
   Tensor dinputs = ctx.zeros({T, B, Kp - Dp});
@@ -331,7 +349,7 @@ void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
 void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tensor& poses,
                             const Tensor& audio, const Tensor& z, const Tensor& h0, Tensor& pred,
                             TeacherForcedActivations& s) {
-  const int64_t T = poses.dim(0), B = poses.dim(1), H = w.H, Kp = w.Kp, Dq = w.Dpred;
+  const int64_t T = poses.dim(0), B = poses.dim(1), H = w.H, Kp = w.Kp, Dq = w.Dout;
   s.x = ctx.zeros({T, B, Kp});
   concat(ctx, {poses, time_major_inputs(ctx, w, audio, z)}, 2, s.x);
   s.eip = ctx.zeros({T * B, H});
@@ -350,7 +368,7 @@ void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tenso
 void teacher_forced_backward(Context& ctx, GeneratorWeights& w, const TeacherForcedActivations& s,
                              const Tensor& h0, const Tensor& dpred, Tensor& daudio, Tensor& dz,
                              Tensor& dh0) {
-  const int64_t T = s.x.dim(0), B = s.x.dim(1), H = w.H, Dp = w.Dp, Kp = w.Kp, Dq = w.Dpred;
+  const int64_t T = s.x.dim(0), B = s.x.dim(1), H = w.H, Dp = w.Dp, Kp = w.Kp, Dq = w.Dout;
   GeneratorWeights::Grads& g = w.grad;
   Tensor dout = ctx.zeros({T * B, H});
   linear_backward(ctx, dpred.reshaped({T * B, Dq}), s.out.reshaped({T * B, H}), w.output, &dout,

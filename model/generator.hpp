@@ -4,6 +4,8 @@
 //   g_t   = [ELU(Linear(x_t)) | x_t]                             (hidden + input_padded)
 //   h     = GRU_2(g_t, h)                                        (2 layers, gru_step)
 //   pred  = Linear(h_top)                                        (prediction layout, normalised)
+//           or, with the mixture-density head (config generator.head = "mdn"), a sample of the
+//           mixture Linear(h_top) gives (kernels/mdn: Philox noise keyed by the seed and frame)
 //   ar_step: denormalise, integrate the root, store frame t, renormalise the encoder-layout part
 //   as pose_t and assemble x_{t+1} (kernels/ar_feedback).
 // pose_{-1} is the seed pose; the cell-state encoder maps [seed | z] to h: Linear + ELU, then one
@@ -31,6 +33,7 @@ struct GeneratorWeights {
   std::vector<LinearWeights> cell_out;
   GruWeights gru;
   int64_t H = 0, L = 0, Kp = 0, Dp = 0, Dpred = 0, S = 0, A = 0;  // A: the audio embedding's
+  int64_t K = 0, Dout = 0;  // the mdn head's components (0: regression) and the output's width
   struct Grads {
     LinearGrads cell_in, input, output;
     std::vector<LinearGrads> cell_out;
@@ -59,11 +62,20 @@ void cell_state_forward(Context& ctx, const GeneratorWeights& w, const Tensor& s
 void cell_state_backward(Context& ctx, GeneratorWeights& w, const CellStateActivations& s,
                          const Tensor& dh, Tensor& dz);
 
+// How the mdn head samples (regression models ignore it): the items' Philox key and the
+// temperature (0: the most likely component's mean; kernels/mdn.hpp).
+struct HeadSampling {
+  uint64_t seed = 0;
+  float temperature = 0;
+};
+
 // The state of one generation: what carries from frame to frame (and chunk to chunk).
 struct ArSession {
   ArDims dims;
   ArBuffers buf;
   Tensor h, pred, window, decoded, seed;
+  Tensor head, keys;  // mdn: the output Linear's mixture [B, Dout] and the items' keys
+  float temperature = 0;
   Tensor gru_products;  // gru_step's workspace, one for every frame
   SemScratch sem;
   bool use_sem = false;
@@ -80,7 +92,7 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
                    const ModelConfig& c, const std::vector<float>& stats,
                    const std::vector<float>& lengths, const Tensor& z, const Tensor& seed,
                    int64_t capacity, bool use_sem, float sem_weight = -1.0f,
-                   CellStateActivations* cell = nullptr);
+                   CellStateActivations* cell = nullptr, const HeadSampling& sampling = {});
 // The frames of s.done that no SEM window still to come will change (all of them without SEM).
 int64_t sem_final_frames(const ArSession& s);
 void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the frames so far
@@ -93,19 +105,21 @@ struct FrameActivations {
   Tensor gru_in;  // [1, B, H + Kp]
   Tensor h_prev;  // [L, B, H]
   Tensor out;     // [1, B, H]
-  Tensor pred;    // [B, Dpred]
+  Tensor pred;    // [B, Dout]: the output Linear's
   GruActivations gru;
 };
 
 // One frame of the network, ar_run's step before the feedback: x_in [B, Kp] (the assembled input)
-// and h [L, B, H] -> h advanced and pred [B, Dpred]. gru_in [B, H + Kp] must hold x_in in its
+// and h [L, B, H] -> h advanced and out [B, Dout] (the prediction, or the mdn head's mixture,
+// which ar_run samples). gru_in [B, H + Kp] must hold x_in in its
 // last Kp columns (ar_assemble and ar_step write both); its first H are written here. products
 // (gru_step_products) is scratch. With `saved` the same dispatches run, and what the frame's
 // backward needs is copied out.
 void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in, Tensor& gru_in,
-                     Tensor& h, Tensor& products, Tensor& pred, FrameActivations* saved = nullptr);
+                     Tensor& h, Tensor& products, Tensor& out, FrameActivations* saved = nullptr);
 // Generates frames [s.done, s.done + n) from audio [B, A, n] (those frames' embeddings).
-// Training's free-running rollout is this loop (without the SEM) with `saved`: an entry a frame.
+// Training's free-running rollout is this loop (without the SEM) with `saved`: an entry a frame
+// (regression heads only: the mdn head trains teacher-forced, train/gen_trainer).
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
             const Tensor& audio, std::vector<FrameActivations>* saved = nullptr);
 
@@ -133,11 +147,11 @@ struct TeacherForcedActivations {
   GruActivations gru;
 };
 // poses [T, B, Dp] (recorded, normalised: pose t − 1 at row t), audio [B, A, T], z [B, S],
-// h0 [L, B, H] -> pred [T, B, Dpred].
+// h0 [L, B, H] -> pred [T, B, Dout] (the prediction, or the mdn head's mixtures).
 void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tensor& poses,
                             const Tensor& audio, const Tensor& z, const Tensor& h0, Tensor& pred,
                             TeacherForcedActivations& s);
-// dpred [T, B, Dpred] -> weight gradients, daudio [B, A, T] (overwritten), dz (+=), dh0
+// dpred [T, B, Dout] -> weight gradients, daudio [B, A, T] (overwritten), dz (+=), dh0
 // (overwritten).
 void teacher_forced_backward(Context& ctx, GeneratorWeights& w, const TeacherForcedActivations& s,
                              const Tensor& h0, const Tensor& dpred, Tensor& daudio, Tensor& dz,

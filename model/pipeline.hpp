@@ -27,11 +27,16 @@ struct GenerateInput {
   std::string name;                       // for messages
 };
 
+// Beyond it a sample is noise, and an mdn head's σ · T overflows long before float does.
+inline constexpr float kMaxTemperature = 10.0f;
+
 struct GenerateOptions {
   bool sem = true;           // --no-sem turns the SEM refinement off
   float sem_weight = -1.0f;  // --sem-weight: the SEM's blend weight (< 0: the config's sem.weight)
-  float temperature = 0;     // 0: z = mu; else z = mu + temperature * sigma * eps
-  uint64_t seed = 0;         // eps's seed
+  // The sampling temperature: of z (0: z = mu; else z = mu + temperature * sigma * eps, for a
+  // style clip) and of an mdn head's frames (0: the most likely component's mean).
+  float temperature = 0;
+  uint64_t seed = 0;                     // eps's seed, and the mdn head's Philox key
   const WavlmHiddenFn* wavlm = nullptr;  // required by models with a WavLM branch
 };
 

@@ -6,7 +6,9 @@
 #
 #   tools/compare_recipes.sh OUT BUDGET RUN...   BUDGET = minutes, or iN for N iterations;
 #                                                RUN = name=[binary:]flags for `train gen`
-#   tools/compare_recipes.sh build/recipes 4 'casg=' 'tf=--teacher-forcing' 'old=/tmp/casg_old:'
+#                                                [| flags for `generate`]
+#   tools/compare_recipes.sh build/recipes 4 'casg=' 'tf=--teacher-forcing' 'old=/tmp/casg_old:' \
+#     'mdn=--head mdn|--temperature 1 --seed 2'
 #
 # A run's binary defaults to $CASG or ./build/casg (another one, e.g. an older build, trains only; the
 # current build generates and scores every run). Writes OUT/<name>/{model,gen,gen_nosem}.bvh,
@@ -32,6 +34,8 @@ end=$(awk -v n="$frames" 'BEGIN {printf "%.3f", n / 30}')
 segments=("train 0:55" "held-out 55:$end")
 for run in "$@"; do
   name=${run%%=*} spec=${run#*=}
+  gen_flags=
+  if [[ $spec == *'|'* ]]; then gen_flags=${spec#*|} spec=${spec%%|*}; fi
   bin=$casg flags=$spec
   if [[ $spec == *:* ]]; then bin=${spec%%:*} flags=${spec#*:}; fi
   dir=$out/$name
@@ -43,8 +47,10 @@ for run in "$@"; do
   "$bin" train gen --cache "$out/cache" --model "$dir/model" --device cpu "${budget[@]}" \
     --val-every 50 --quiet $flags | tee "$dir/train.txt"
   # The SEM at full weight (new models have it off: docs/TRAINING.md "The SEM, crossfaded").
-  "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen.bvh" --sem-weight 1 > /dev/null
-  "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen_nosem.bvh" --no-sem > /dev/null
+  # shellcheck disable=SC2086
+  "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen.bvh" --sem-weight 1 $gen_flags > /dev/null
+  # shellcheck disable=SC2086
+  "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen_nosem.bvh" --no-sem $gen_flags > /dev/null
   for s in "${segments[@]}"; do
     part=${s%% *} range=${s#* }
     for v in gen gen_nosem; do
@@ -63,16 +69,16 @@ import json, sys
 out, runs = sys.argv[1], [r.split("=", 1)[0] for r in sys.argv[2:]]
 def row(label, path, role="generated"):
     d = json.load(open(path))
-    e, c = d["beat_align"]["emage"], d["beat_align"]["emage_corrected"]
+    e = d["beat_align"]["emage"]
     g, r = d["stats"][role], d["stats"]["reference"]
     # FID_k compares the motion with the recording: none for the recording itself.
     fid = f"{d['fid_k']['value']:.1f}" if role == "generated" and "fid_k" in d else "–"
-    return (f"| {label} | {e[role]['score']:.3f} | {e[role]['margin']:+.3f} | {c[role]['margin']:+.3f} | "
+    return (f"| {label} | {e[role]['score']:.3f} | {e[role]['margin']:+.3f} | "
             f"{g['speed_cm_s'] / r['speed_cm_s']:.2f} | {g['jerk_cm_s3'] / r['jerk_cm_s3']:.2f} | "
-            f"{g['frozen_longest_s']:.2f} | {fid} |")
+            f"{g['frozen_fraction']:.2f} | {fid} | {g['l1div']:.2f} |")
 lines = []
 for part in ["train", "held-out"]:
-    lines += [f"\n**{part}**\n", "| motion | EMAGE | margin | margin (mask at beat) | speed × rec. | jerk × rec. | longest frozen s | FID_k |",
+    lines += [f"\n**{part}**\n", "| motion | EMAGE | margin | speed × rec. | jerk × rec. | frozen | FID_k | L1div |",
               "|---|---|---|---|---|---|---|---|"]
     first = f"{out}/{runs[0]}/gen_nosem.{part}.json"
     lines.append(row("recording", first, "reference"))

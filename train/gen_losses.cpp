@@ -4,7 +4,9 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "kernels/concat.hpp"
 #include "kernels/elementwise.hpp"
+#include "kernels/mdn.hpp"
 #include "train/losses.hpp"
 #include "train/root_integration_backward.hpp"
 
@@ -12,14 +14,15 @@ namespace casg::train {
 namespace {
 
 constexpr const char* kTermNames[GenLosses::kTerms] = {
-    "root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl", "ldvt",  "root_pos",
-    "root_rot", "cpos",     "crot", "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl"};
+    "root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl",  "ldvt", "root_pos", "root_rot",
+    "cpos",     "crot",     "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl",   "nll"};
 
 }  // namespace
 
 GenLosses::GenLosses(Context& ctx, const GenRecipe& r, const motion::FeatureLayout& lay,
-                     const model::ModelStatistics& stats, float dt, const ForwardKinematics& fk)
-    : ctx_(ctx), r_(r), lay_(lay), out_std_(stats.out_std), dt_(dt), fk_(fk) {
+                     const model::ModelStatistics& stats, float dt, const ForwardKinematics& fk,
+                     int64_t mixtures)
+    : ctx_(ctx), r_(r), lay_(lay), out_std_(stats.out_std), dt_(dt), fk_(fk), mixtures_(mixtures) {
   const int64_t Dq = int64_t(stats.out_std.size());
   out_std_t_ = ctx.from({Dq}, stats.out_std);
   out_mean_t_ = ctx.from({Dq}, stats.out_mean);
@@ -27,6 +30,7 @@ GenLosses::GenLosses(Context& ctx, const GenRecipe& r, const motion::FeatureLayo
 }
 
 GenBatchParts GenLosses::batch_parts() const {
+  if (mixtures_ > 0) return {false, false};
   return {r_.weights.root_terms(), r_.weights.fk_terms()};
 }
 
@@ -100,6 +104,15 @@ void GenLosses::distance(const Tensor& p, const Tensor& t, Tensor& loss, Tensor*
 
 void GenLosses::compute(const GenBatch& b, const Tensor& pred, const Tensor& stats,
                         int64_t iteration, Tensor& loss, Tensor* dpred, Tensor* dstats) const {
+  kl_loss(ctx_, stats, loss, dstats, {r_.kl.at(iteration), nullptr, false, kKl});
+  if (mixtures_ > 0) {
+    const int64_t T = pred.dim(0), B = pred.dim(1), D = b.target.dim(2);
+    Tensor nll = ctx_.zeros({1}), dhead = dpred ? dpred->reshaped({T * B, pred.dim(2)}) : Tensor();
+    mdn_nll(ctx_, pred.reshaped({T * B, pred.dim(2)}), b.target.reshaped({T * B, D}), mixtures_,
+            MdnLimits{}, 1.0f, nll, dpred ? &dhead : nullptr);
+    slice_backward(ctx_, nll, 0, kNll, loss);
+    return;
+  }
   for (const auto& [term, w] : frame_terms_)
     distance(pred, b.target, loss, dpred, {1.0f, &w, true, term});
   for (const auto& [term, w] : diff_terms_)
@@ -108,7 +121,6 @@ void GenLosses::compute(const GenBatch& b, const Tensor& pred, const Tensor& sta
     accel_l1_loss(ctx_, pred, b.target, true, loss, dpred, {1.0f, &w, true, term});
   const GenBatchParts parts = batch_parts();
   if (parts.root || parts.fk) raw_losses(b, pred, loss, dpred);
-  kl_loss(ctx_, stats, loss, dstats, {r_.kl.at(iteration), nullptr, false, kKl});
 }
 
 // The terms on the denormalised prediction raw = pred σ + μ (the root and forward kinematics);

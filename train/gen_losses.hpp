@@ -5,7 +5,9 @@
 // rotations; the integrated root against the recorded one; character-space joints after forward
 // kinematics (positions, rotations, velocities, angular velocities and their differences;
 // train/forward_kinematics); the MAE of accelerations; KL(style ‖ N(0, I)) with an annealed
-// weight. The recipe (train/gen_recipe) weighs them; a term weighed 0 is not computed.
+// weight. The recipe (train/gen_recipe) weighs them; a term weighed 0 is not computed. With the
+// mdn head the prediction is a mixture and its one frame term is the recording's negative
+// log-likelihood under it (kernels/mdn), beside the KL.
 #include <utility>
 #include <vector>
 
@@ -41,15 +43,19 @@ class GenLosses {
     kCdvt,
     kAccel,
     kKl,
+    kNll,
     kTerms
   };
 
+  // mixtures: the mdn head's K (0: a regression head).
   GenLosses(Context& ctx, const GenRecipe& r, const motion::FeatureLayout& lay,
-            const model::ModelStatistics& stats, float dt, const ForwardKinematics& fk);
+            const model::ModelStatistics& stats, float dt, const ForwardKinematics& fk,
+            int64_t mixtures);
 
   // What a batch must hold for these terms.
   GenBatchParts batch_parts() const;
-  // Every term of pred [T, B, Dpred] (normalised) and stats [B, 2S] into loss [kTerms];
+  // Every term of pred [T, B, Dpred] (normalised; the mdn head: its mixtures [T, B, Dout]) and
+  // stats [B, 2S] into loss [kTerms];
   // gradients accumulated into dpred and dstats when given.
   void compute(const GenBatch& b, const Tensor& pred, const Tensor& stats, int64_t iteration,
                Tensor& loss, Tensor* dpred, Tensor* dstats) const;
@@ -71,6 +77,7 @@ class GenLosses {
   std::vector<float> out_std_;
   float dt_;
   const ForwardKinematics& fk_;
+  int64_t mixtures_;
   Tensor out_std_t_, out_mean_t_;
   // Per-feature weights of each term weighed above 0: frame, difference and acceleration terms
   // over the prediction, the character-space ones over forward kinematics' rows.

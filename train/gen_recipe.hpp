@@ -50,6 +50,13 @@ struct KlSchedule {
 };
 
 struct GenRecipe {
+  // The generator's output (model/config.hpp generator.head): empty keeps the model's;
+  // "regression" predicts the pose (the frame terms below compare it with the recording);
+  // "mdn" predicts a mixture of `mixtures` Gaussians over it, trained by the recording's
+  // negative log-likelihood alone, teacher-forced (a sample has no gradient to feed back), and
+  // sampled at generation. Switching re-initialises the output Linear (model::reconfigure).
+  std::string head;
+  int mixtures = 4;
   // Frame t's input pose: the recorded pose t − 1 (teacher forcing) or the model's own
   // prediction of frame t − 1 fed back as generation does (free-running). teacher_forcing_for
   // > 0 teacher-forces only the first that many iterations (a warm-up).

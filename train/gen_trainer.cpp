@@ -7,10 +7,11 @@
 //     the next input's assembly);
 //   teacher-forced: frame t's input pose is the recorded pose t − 1, the GRU in sequence mode
 //     (model::teacher_forced_forward).
-// Validation is always free-running, as generation is. The losses are train/gen_losses. The
-// SEM is frozen and not in the graph (at generation it refines finished windows).
-// The gesture encoder sees a style clip of the recorded motion centred on the window and longer
-// than it (as ZeroEGGS' style encoder does; GenBatcher::style_frame) and z is drawn with the
+// Validation is free-running, as generation is. The mdn head (--head mdn) trains and validates
+// teacher-forced, by the recording's likelihood under the mixture it predicts. The losses are
+// train/gen_losses. The SEM is frozen and not in the graph (at generation it refines finished
+// windows). The gesture encoder sees a style clip of the recorded motion centred on the window and
+// longer than it (as ZeroEGGS' style encoder does; GenBatcher::style_frame) and z is drawn with the
 // reparameterisation trick (eps from a seeded RNG per iteration). A model with the WavLM branch
 // reads the cache's WavLM features (already at the motion rate) through its high-level Linear +
 // ELU; WavLM itself is frozen.
@@ -38,6 +39,7 @@ class GenTrainer : public Trainer {
  public:
   GenTrainer(Context& ctx, model::CasgModel& m, const Cache& cache, const TrainOptions& o)
       : ctx_(ctx), m_(m), cache_(cache), o_(o) {
+    apply_head(m, o);
     const model::ModelConfig& c = m.config;
     check(!c.has_wavlm() || cache.wavlm.dim == c.wavlm_dim,
           cache.dir.string() +
@@ -63,7 +65,8 @@ class GenTrainer : public Trainer {
     std::vector<int> parents;
     for (const motion::Joint& j : m.skeleton.joints) parents.push_back(j.parent);
     fk_ = make_forward_kinematics(ctx, lay, parents);
-    losses_ = std::make_unique<GenLosses>(ctx, o.gen, lay, stats_, float(1.0 / cache.fps), fk_);
+    losses_ =
+        std::make_unique<GenLosses>(ctx, o.gen, lay, stats_, float(1.0 / cache.fps), fk_, gen_.K);
     batcher_ = std::make_unique<GenBatcher>(ctx, cache, c, a_, stats_, T_, Ts,
                                             losses_->batch_parts(), fk_);
   }
@@ -71,6 +74,17 @@ class GenTrainer : public Trainer {
   const char* stage() const override { return "gen"; }
 
  private:
+  // --head: the model's generator takes the recipe's output head (a new output Linear, seeded
+  // from the training seed, when it changes).
+  static void apply_head(model::CasgModel& m, const TrainOptions& o) {
+    if (o.gen.head.empty()) return;
+    model::ModelConfig c = m.config;
+    c.head = o.gen.head;
+    c.mixtures = c.mdn_head() ? o.gen.mixtures : 0;
+    if (c.head != m.config.head || c.mixtures != m.config.mixtures)
+      model::reconfigure(m, c, o.seed);
+  }
+
   // Everything one forward keeps for its backward.
   struct Fwd {
     GenBatch in;
@@ -97,7 +111,7 @@ class GenTrainer : public Trainer {
 
   void forward(Fwd& f) {
     const model::ModelConfig& c = m_.config;
-    const int64_t B = f.in.B, T = T_, S = g_.S, Dq = gen_.Dpred;
+    const int64_t B = f.in.B, T = T_, S = g_.S, Dq = gen_.Dout;
     // Audio encoder (the window's features already hold the k31 conv's context).
     f.a3 = ctx_.zeros({B, a_.A, T});
     model::audio_low_forward(ctx_, a_, f.in.feats, 0, f.a3, &f.audio);
@@ -113,6 +127,7 @@ class GenTrainer : public Trainer {
     reparameterize(ctx_, f.stats, f.in.eps, 1.0f, f.z);
     f.pred = ctx_.zeros({T, B, Dq});
     f.loss = ctx_.zeros({GenLosses::kTerms});
+    f.teacher_forced = f.teacher_forced || gen_.K > 0;
     if (f.teacher_forced) {
       f.hinit = ctx_.zeros({gen_.L, B, gen_.H});
       model::cell_state_forward(ctx_, gen_, f.in.seed, f.z, f.hinit, &f.cell);

@@ -47,7 +47,7 @@ void add_bench_generate_command(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("generate",
                                    "Time the whole generation on Vulkan and on the CPU backend");
   static std::string preset = "casg-base", batches = "1,8,64", json_path, backends = "vulkan,cpu",
-                     weights = "f32";
+                     weights = "f32", head = "regression";
   static int frames = 300;
   static bool no_sem = false;
   cmd->add_option("--preset", preset, "casg-base | casg-small")
@@ -61,8 +61,14 @@ void add_bench_generate_command(CLI::App& bench) {
                   "f32 | f16 | q8: the weights the GEMV path streams, quantised at load "
                   "(model/quantize.hpp)")
       ->check(CLI::IsMember({"f32", "f16", "q8"}));
+  cmd->add_option("--head", head,
+                  "regression | mdn: the generator's output (mdn: 4 components, sampled at "
+                  "temperature 1)")
+      ->check(CLI::IsMember({"regression", "mdn"}));
   cmd->callback([] {
     model::ModelConfig c = model::preset_config(preset);
+    c.head = head;
+    c.mixtures = c.mdn_head() ? 4 : 0;
     const motion::Motion sk = synthetic_skeleton(c.joints, 64, 1);
     model::CasgModel cm = model::init_model(c, sk, 1);
     const int quantized =
@@ -91,6 +97,7 @@ void add_bench_generate_command(CLI::App& bench) {
       model::GenerateOptions opt;
       opt.sem = !no_sem;
       opt.sem_weight = 1.0f;  // new models leave the SEM off (weight 0): time it when it runs
+      opt.temperature = c.mdn_head() ? 1.0f : 0.0f;  // the mdn head samples
       for (int B : bs) {
         std::vector<model::GenerateInput> in(static_cast<size_t>(B)), warm(static_cast<size_t>(B));
         for (int b = 0; b < B; ++b) {
@@ -125,6 +132,7 @@ void add_bench_generate_command(CLI::App& bench) {
         r["realtime_factor"] = rt;
         r["sem"] = !no_sem;
         r["weights"] = weights;
+        r["head"] = head;
         r["generator_weight_bytes_per_frame"] = bytes_per_frame;
         r["generator_weight_gb_per_s"] = gbs;
         results.push_back(r);

@@ -71,7 +71,8 @@ void add_bench_train_command(CLI::App& bench) {
   auto* cmd =
       bench.add_subcommand("train", "Time one training iteration on Vulkan and on the CPU backend");
   static std::string presets = "casg-small,casg-base", stage = "both", json_path,
-                     backends = "vulkan,cpu", rollout = "free", recipes = "casg";
+                     backends = "vulkan,cpu", rollout = "free", recipes = "casg",
+                     head = "regression";
   static int batch = 32, frames = 128, rounds = 2;
   cmd->add_option("--preset", presets, "Comma-separated: casg-small, casg-base");
   cmd->add_option("--batch", batch, "Windows per batch")->check(CLI::PositiveNumber);
@@ -87,9 +88,13 @@ void add_bench_train_command(CLI::App& bench) {
   cmd->add_option("--recipe", recipes,
                   "Comma-separated `train gen` recipes: casg, zeggs, paper (their losses "
                   "and optimiser; batch, frames and rollout from here)");
+  cmd->add_option("--head", head,
+                  "regression | mdn: the generator's output (mdn: 4 components, teacher-forced)")
+      ->check(CLI::IsMember({"regression", "mdn"}));
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->callback([] {
     nlohmann::json results = nlohmann::json::array();
+    if (head == "mdn") rollout = "teacher";  // the mdn head has no free-running backward
     std::printf("%-10s %-5s %-6s %-7s %-8s %6s %7s %12s %10s %11s %8s\n", "preset", "stage",
                 "recipe", "backend", "rollout", "batch", "frames", "ms/iter", "frames/s",
                 "dispatches", "submits");
@@ -116,6 +121,7 @@ void add_bench_train_command(CLI::App& bench) {
               o.adam.clip_norm = 1.0f;
             o.gen.teacher_forcing = rollout == "teacher";
             o.gen.teacher_forcing_for = 0;
+            o.gen.head = head;
             o.batch = batch;
             o.window = st == "gen" ? frames : 0;
             auto t = st == "gen" ? train::make_gen_trainer(ctx, m, cache, o)
@@ -136,7 +142,7 @@ void add_bench_train_command(CLI::App& bench) {
             nlohmann::json r;
             r["preset"] = preset;
             r["stage"] = st;
-            if (st == "gen") r["rollout"] = rollout, r["recipe"] = recipe;
+            if (st == "gen") r["rollout"] = rollout, r["recipe"] = recipe, r["head"] = head;
             r["batch"] = batch;
             r["frames"] = T;
             r["backend"] = backend;

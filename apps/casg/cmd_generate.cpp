@@ -136,9 +136,11 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--list", list, "File of '<audio> <out.bvh>' lines, generated as one batch");
   cmd->add_option("--style", style_path,
                   "Reference motion (BVH on the model's skeleton) for the style");
-  cmd->add_option("--seed", seed, "Seed of the style sampling noise");
-  cmd->add_option("--temperature", temperature, "Sample z = mu + T sigma eps (0: z = mu)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seed", seed, "Seed of the sampling noise (the style's, an mdn head's)");
+  cmd->add_option("--temperature", temperature,
+                  "Sampling temperature, 0-10: z = mu + T sigma eps with --style, and an mdn "
+                  "head's frames (0: the most likely)")
+      ->check(CLI::Range(0.0f, model::kMaxTemperature));
   cmd->add_flag("--no-sem", no_sem, "Skip the SEM refinement");
   cmd->add_option("--sem-weight", sem_weight,
                   "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")

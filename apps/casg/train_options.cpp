@@ -81,6 +81,14 @@ const std::vector<TrainOption>& table() {
       option(S::sem, "--text-weight", CASG_FIELD(text_weight),
              "Weight of the cosine loss to the CLIP embedding, over the windows with words "
              "(default 1)"),
+      option(S::gen, "--head", CASG_FIELD(gen.head),
+             "The generator's output: regression | mdn (a sampled mixture; default: the "
+             "model's)",
+             [](CLI::Option* o) {
+               o->check(CLI::IsMember({"regression", "mdn"}));
+             }),
+      option(S::gen, "--mixtures", CASG_FIELD(gen.mixtures), "Components of the mdn head (1-64)",
+             [](CLI::Option* o) { o->check(CLI::Range(1, 64)); }),
       flag(S::gen, "--teacher-forcing", CASG_FIELD(gen.teacher_forcing),
            "Feed the recorded previous pose instead of the model's own (free-running)"),
       option(S::gen, "--teacher-forcing-for", CASG_FIELD(gen.teacher_forcing_for),

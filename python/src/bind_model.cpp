@@ -48,7 +48,8 @@ class Model {
   py::array_t<float> generate(py::handle pcm, int sample_rate, py::handle style, uint64_t seed,
                               float temperature, bool sem, std::optional<float> sem_weight) {
     const PcmArg a = pcm_arg(pcm, sample_rate, "pcm");
-    if (!(temperature >= 0)) throw py::value_error("temperature: must be >= 0");
+    if (!(temperature >= 0 && temperature <= model::kMaxTemperature))
+      throw py::value_error("temperature: must be 0-10");
     if (sem_weight && !(*sem_weight >= 0 && *sem_weight <= 1))
       throw py::value_error("sem_weight: must be in [0, 1]");
     motion::Motion style_storage;
@@ -169,8 +170,9 @@ void bind_model(py::module_& m) {
            "units, integrated "
            "root). Resampled to the model's rate when sample_rate differs; style: a BVH path or "
            "casg.Motion on the "
-           "model's skeleton (None: the model's default style); seed: the style noise's seed (with "
-           "temperature > 0). "
+           "model's skeleton (None: the model's default style); seed: the sampling noise's seed; "
+           "temperature (0-10): of the style (with a style clip) and of an mdn head's frames (0: "
+           "the most likely). "
            "Releases the GIL.")
       .def("audio_features", &Model::audio_features, py::arg("pcm"), py::arg("sample_rate"),
            "The generator's audio front end: float32 [frames, n_mels + 1], log-mel and log energy "

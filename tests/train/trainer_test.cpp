@@ -119,7 +119,9 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
 // encoder's ReLUs across the kinks near its largest entries, which the free-running rollout
 // (every frame feeds the next) carries far (gesture.conv1.weight's largest entry measures 0.570
 // at 1e-3, 0.604 at 3e-4, 0.639 at 1e-4, analytic 0.640). A wrong gradient disagrees at both.
-void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false) {
+// With head "mdn" the generator's one frame term is the mixture's NLL (teacher-forced).
+void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false,
+                    const std::string& head = "") {
   Context ctx = Context::cpu();
   model::CasgModel m = fixture(data).model;
   if (data == Data::plain)
@@ -128,6 +130,8 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
   o.text_weight = 0.5f;
   o.gen.distance = train::Distance::mse;
   o.gen.teacher_forcing = teacher_forcing;
+  o.gen.head = head;
+  o.gen.mixtures = 3;
   const std::vector<float> steps =
       sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 1e-4f};
   auto t = make(sem, ctx, m, o, data);
@@ -222,6 +226,31 @@ TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) {
   gradient_check(false, Data::plain, true);
 }
 TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(false, Data::wavlm); }
+TEST(Trainer, GenMdnHeadGradientMatchesFiniteDifferences) {
+  gradient_check(false, Data::plain, false, "mdn");
+}
+
+// --head mdn gives the model a mixture output of the chosen width and trains it by its NLL
+// alone; the frame terms are not computed.
+TEST(Trainer, GenMdnHeadReconfiguresTheModelAndLogsItsNll) {
+  Context ctx = Context::cpu();
+  model::CasgModel m = fixture().model;
+  const std::vector<float> kept = m.params.at("generator.gru.weight_ih_l0").data;
+  train::TrainOptions o = options();
+  o.gen.head = "mdn";
+  o.gen.mixtures = 2;
+  std::map<std::string, double> got;
+  for (const auto& [name, v] : make(false, ctx, m, o)->probe(false)) got[name] = v;
+  EXPECT_EQ(m.config.head, "mdn");
+  EXPECT_EQ(m.config.mixtures, 2);
+  EXPECT_EQ(m.params.at("generator.output.weight").shape,
+            (std::vector<int64_t>{m.config.head_dims(), m.config.hidden}));
+  EXPECT_EQ(m.params.at("generator.gru.weight_ih_l0").data, kept) << "a kept tensor changed";
+  EXPECT_TRUE(std::isfinite(got.at("nll")));
+  EXPECT_NE(got.at("nll"), 0.0);
+  for (const char* name : {"lpos", "lrot", "lvel", "cpos", "root_pos"})
+    EXPECT_EQ(got.at(name), 0.0);
+}
 // The text term is the mean over the windows with words: adding word-less windows (take b's) to
 // the batch leaves it as it is (each window's codes depend on that window alone).
 TEST(Trainer, SemTextTermCountsOnlyWindowsWithWords) {
@@ -373,13 +402,14 @@ TEST(Trainer, VulkanStepMatchesCpu) {
 // temporary freed before the recorded step runs (its memory handed to a later tensor), which a loss
 // curve hides.
 TEST(Trainer, VulkanGradientsMatchCpu) {
-  for (int mode : {0, 1, 2}) {  // sem, gen free-running, gen teacher-forced
+  for (int mode : {0, 1, 2, 3}) {  // sem, gen free-running, gen teacher-forced, the mdn head
     const bool sem = mode == 0, teacher_forcing = mode == 2;
     const Data data = sem ? Data::text : Data::wavlm;
     Context cpu = Context::cpu(), vk = Context::vulkan();
     model::CasgModel m1 = fixture(data).model, m2 = fixture(data).model;
     train::TrainOptions o = options();
     o.gen.teacher_forcing = teacher_forcing;
+    if (mode == 3) o.gen.head = "mdn";
     auto a = make(sem, cpu, m1, o, data);
     auto b = make(sem, vk, m2, o, data);
     a->probe(true);
