@@ -39,7 +39,7 @@ std::array<float, 2> philox_box_muller(uint32_t a, uint32_t b);
 
 // The counter's last word: which op draws. Each op draws with its own, so two ops never share
 // numbers in one frame.
-enum class RngPurpose : uint32_t { mdn_component = 0, mdn_normal = 1, noise = 2 };
+enum class RngPurpose : uint32_t { mdn_component = 0, mdn_normal = 1, noise = 2, token = 3 };
 
 // One item's random stream: the run's seed and the item's stream id.
 struct RngStream {
