@@ -48,11 +48,10 @@ double xent_row(const float* l, int64_t C, int64_t t, float scale, float* dl) {
   const double m = *std::max_element(l, l + C);
   double s = 0;
   for (int64_t c = 0; c < C; ++c) s += std::exp(l[c] - m);
-  const double lse = m + std::log(s);
   if (dl)
     for (int64_t c = 0; c < C; ++c)
-      dl[c] += float(scale * (std::exp(l[c] - lse) - (c == t ? 1.0 : 0.0)));
-  return lse - l[t];
+      dl[c] += float(scale * (std::exp(l[c] - m) / s - (c == t ? 1.0 : 0.0)));
+  return (m - l[t]) + std::log(s);
 }
 
 }  // namespace
@@ -89,6 +88,10 @@ void softmax_xent(Context& ctx, const Tensor& logits, const Tensor& targets, flo
   Tensor rows = ctx.empty({N});
   auto& device = ctx.device();
   const uint32_t sg = device.subgroup_lanes();
+  // A lane's three passes over the classes stay within lavapipe's 65535 loop trips
+  // (docs/RUNTIME.md).
+  check(3 * ((C + sg - 1) / sg) < 65535,
+        [&] { return "softmax_xent: C = " + std::to_string(C) + " classes: too many for a row"; });
   const uint32_t gx = static_cast<uint32_t>(std::min<int64_t>(N, 65535));
   const vk::Groups groups{gx, static_cast<uint32_t>((N + gx - 1) / gx), 1};
   const double nc = double(N) * double(C);

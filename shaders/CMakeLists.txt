@@ -26,6 +26,8 @@ casg_add_shader(NAME adam_grads SOURCE adam.comp DEFINES GRADS)
 # its gradient (kernels/mdn.hpp).
 casg_add_shader(NAME mdn_nll_rows SOURCE mdn_nll.comp DEFINES ROWS)
 casg_add_shader(NAME mdn_nll_grad SOURCE mdn_nll.comp DEFINES GRAD)
+# softmax_xent_grad: the cross-entropy's rows with their gradient (kernels/softmax_xent.hpp).
+casg_add_shader(NAME softmax_xent_grad SOURCE softmax_xent.comp DEFINES GRAD)
 # gemv_m<M>: products of M <= 8 rows with a [N,K] matrix; gemv_<format>_m<M> the same on f16 or
 # q8 weights (kernels/weight_format.hpp); _texels: the matrix read through a texel buffer.
 foreach(m 1 2 4 8)
