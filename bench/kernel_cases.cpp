@@ -10,6 +10,8 @@
 #include "kernels/gemv_packed.hpp"
 #include "kernels/mdn.hpp"
 #include "kernels/philox.hpp"
+#include "kernels/softmax_xent.hpp"
+#include "kernels/token_sample.hpp"
 #include "kernels/tuner.hpp"
 #include "kernels/vq.hpp"
 #include "runtime/kernel.hpp"
@@ -193,6 +195,47 @@ Case mdn_sample_case(int64_t B, int64_t K, int64_t D) {
   return c;
 }
 
+// SEM codes as tokens over a 512-code codebook of 64-dim codes: the cross-entropy with its
+// gradient over a training batch's code rows (16 windows of 64 frames, a code every 4), and one
+// code step's draw for a batch of streams (all codes, or a top k).
+Case softmax_xent_case(int64_t N, int64_t C) {
+  Case c;
+  c.name = "softmax_xent";
+  c.shape = std::to_string(N) + "x" + std::to_string(C);
+  c.flops = 8.0 * N * C;
+  c.bytes = 4.0 * (3 * N * C + 2 * N);  // the logits, dlogits read and written, targets, rows
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    std::vector<float> classes(static_cast<size_t>(N));
+    for (int64_t n = 0; n < N; ++n) classes[size_t(n)] = float((n * 37) % C);
+    Tensor logits = ctx.from({N, C}, filled(N * C, 0)), targets = ctx.from({N}, classes);
+    Tensor loss = ctx.zeros({1}), dlogits = ctx.zeros({N, C});
+    return [&ctx, logits, targets, loss, dlogits]() mutable {
+      softmax_xent(ctx, logits, targets, 1.0f, loss, 0, &dlogits);
+    };
+  };
+  return c;
+}
+
+Case token_sample_case(int64_t B, int64_t N, int64_t D, int64_t top_k) {
+  Case c;
+  c.name = "token_sample";
+  c.shape = std::to_string(B) + "x" + std::to_string(N) + " D=" + std::to_string(D) +
+            " top_k=" + std::to_string(top_k);
+  c.flops = (top_k > 0 ? 24.0 : 0.0) * B * N + 10.0 * B * N;  // the top k's radix select
+  c.bytes = 4.0 * (B * N + 2 * B * D + B);  // the logits, one row copied, the indices
+  c.setup = [=](Context& ctx) -> std::function<void()> {
+    std::vector<RngStream> items;
+    for (int64_t b = 0; b < B; ++b) items.push_back({1, uint32_t(b)});
+    Tensor logits = ctx.from({B, N}, filled(B * N, 0)), keys = philox_keys(ctx, items);
+    Tensor table = ctx.from({N, D}, filled(N * D, 0.1f)), indices = ctx.zeros({B}),
+           rows = ctx.zeros({B, D});
+    return [&ctx, logits, keys, table, indices, rows, top_k, frame = uint32_t(0)]() mutable {
+      token_sample(ctx, logits, keys, table, frame++, 1.0f, top_k, indices, rows);
+    };
+  };
+  return c;
+}
+
 // Device buffer-to-buffer copy bandwidth (vkCmdCopyBuffer; on the CPU, memcpy): the ceiling the
 // table measures every kernel's GB/s against.
 Case copy_case(int64_t n) {
@@ -258,6 +301,9 @@ std::vector<Case> kernel_cases() {
       vq_case(4096, 512, 256),
       mdn_nll_case(1024, 4, 1140),
       mdn_sample_case(64, 4, 1140),
+      softmax_xent_case(256, 512),
+      token_sample_case(64, 512, 64, 0),
+      token_sample_case(64, 512, 64, 16),
       copy_case(8 << 20),
       dispatch_case(),
   };

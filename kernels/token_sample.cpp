@@ -26,11 +26,13 @@ int64_t chunk_size(int64_t N) { return (N + kTokenChunks - 1) / kTokenChunks; }
 // top_k 0 or past N means every code.
 int64_t effective_top_k(int64_t top_k, int64_t N) { return top_k == 0 || top_k >= N ? N : top_k; }
 
-// One lane's loop trips in the shader (the rank of each of its codes against all N, its chunk's
-// max and sums, lane 0's passes over the chunks, the copy): lavapipe ends an invocation's loops
-// after 65535 in all (docs/RUNTIME.md).
+// Lane 0's loop trips in the shader, the most of any lane (its chunk's max, the top k's 8 radix
+// rounds of 16 digits and tie count, and weights; its passes over the chunks and one chunk's
+// codes, the fallback's over all codes; the copy): lavapipe ends an invocation's loops after
+// 65535 in all (docs/RUNTIME.md).
 int64_t lane_trips(int64_t N, int64_t D) {
-  return chunk_size(N) * (N + 4) + 3 * kTokenChunks + (D + kTokenChunks - 1) / kTokenChunks;
+  return chunk_size(N) * 12 + 4 * kTokenChunks + 8 * 16 + 2 + N +
+         (D + kTokenChunks - 1) / kTokenChunks;
 }
 
 void check_args(const Tensor& logits, const Tensor& keys, const Tensor& table, float temperature,
@@ -142,13 +144,13 @@ void token_sample(Context& ctx, const Tensor& logits, const Tensor& keys, const 
                           static_cast<uint32_t>(RngPurpose::token)};
   // One workgroup of kTokenChunks lanes per item, a lane per chunk of codes.
   const uint32_t gx = static_cast<uint32_t>(std::min<int64_t>(B, 65535));
-  const double ranks = p.top_k < N ? double(N) * double(N) : 0.0;
+  const double select = p.top_k < N ? 24.0 * double(N) : 0.0;  // 8 rounds of a key and a test
   ctx.sequence().dispatch(
       ctx.device().kernel("token_sample"),
       {vk::in(logits.buffer()), vk::in(keys.buffer()), vk::in(table.buffer()),
        vk::out(indices.buffer()), vk::out(rows.buffer())},
       p, {gx, static_cast<uint32_t>((B + gx - 1) / gx), 1},
-      {double(B) * (ranks + 4.0 * N + 250.0), 4.0 * (double(B) * (N + 2.0 * D + 5.0))});
+      {double(B) * (select + 4.0 * N + 250.0), 4.0 * (double(B) * (N + 2.0 * D + 5.0))});
 }
 
 }  // namespace casg

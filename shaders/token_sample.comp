@@ -1,8 +1,8 @@
 #version 450
 // token_sample (kernels/token_sample.hpp), one workgroup per item b, lane j over chunk j of the
 // codes (kTokenChunks = 64 contiguous chunks). The lanes find their chunk's first largest logit
-// and, when a top k applies, which of their codes has rank k − 1 (logit descending, index
-// ascending); lane 0 combines the chunks in order. At temperature T > 0 with k > 1 each lane sums
+// (lane 0 combines the chunks in order) and, when a top k applies, the code of rank k − 1
+// (logit descending, index ascending; find_kth). At temperature T > 0 with k > 1 each lane sums
 // its chunk's weights exp((l − max) / T) (0 outside the top k) in index order, and lane 0 draws:
 // the chunk sums in chunk order, u · total, the first chunk whose running sum passes it, the
 // first code within it that does. The CPU reference does the same float operations. Then every
@@ -31,6 +31,55 @@ shared float chunk_max[kChunks];
 shared uint chunk_best[kChunks];
 shared float chunk_sum[kChunks];
 shared uint best_code, kth, chosen;
+// Radix select, 4 bits a round: round r's histogram of its digit, so no round resets one.
+shared uint digit_count[8][16];
+shared uint chunk_ties[kChunks];
+
+// An order-preserving key of a logit: larger logit, larger key (−0 as +0, as == sees them).
+uint order_key(float l) {
+  const uint bits = l == 0.0 ? 0u : floatBitsToUint(l);
+  return (bits & 0x80000000u) != 0u ? ~bits : bits | 0x80000000u;
+}
+
+// kth = the code of rank top_k − 1 (logit descending, index ascending), found without sorting:
+// a radix select of the k-th largest key in 8 rounds of 4 bits from the top (the lanes count
+// their chunk's codes that match the prefix by the round's digit, by integer atomics: the same
+// counts in any order; every lane then takes the same step), then the r-th code of that key in
+// index order, r the place among the codes of that key that the select left.
+void find_kth(uint base, uint lane, uint lo, uint hi, uint c) {
+  for (uint i = lane; i < 8u * 16u; i += kChunks) digit_count[i / 16u][i % 16u] = 0u;
+  memoryBarrierShared();
+  barrier();
+  uint prefix = 0u, mask = 0u, remaining = p.top_k;
+  for (uint round = 0u; round < 8u; ++round) {
+    const uint shift = 28u - 4u * round;
+    for (uint i = lo; i < hi; ++i) {
+      const uint key = order_key(logits[base + i]);
+      if ((key & mask) == prefix) atomicAdd(digit_count[round][(key >> shift) & 15u], 1u);
+    }
+    memoryBarrierShared();
+    barrier();
+    for (int digit = 15; digit >= 0; --digit) {
+      const uint above = digit_count[round][digit];
+      if (above >= remaining) {
+        prefix |= uint(digit) << shift;
+        break;
+      }
+      remaining -= above;
+    }
+    mask |= 15u << shift;
+  }
+  uint ties = 0u;
+  for (uint i = lo; i < hi; ++i) ties += order_key(logits[base + i]) == prefix ? 1u : 0u;
+  chunk_ties[lane] = ties;
+  memoryBarrierShared();
+  barrier();
+  if (lane != 0u) return;
+  uint j = 0u;
+  for (; j + 1u < kChunks && chunk_ties[j] < remaining; ++j) remaining -= chunk_ties[j];
+  for (uint i = min(p.N, j * c); i < min(p.N, (j + 1u) * c); ++i)
+    if (order_key(logits[base + i]) == prefix && --remaining == 0u) kth = i;
+}
 
 // Code i's weight among the top k (kth == kNone: every code), from the largest logit m.
 float weight(uint base, uint i, float m) {
@@ -84,16 +133,7 @@ void main() {
   if (lane == 0u) kth = kNone;
   memoryBarrierShared();
   barrier();
-  if (sampling && p.top_k < p.N)
-    for (uint i = lo; i < hi; ++i) {
-      const float l = logits[base + i];
-      uint rank = 0u;
-      for (uint j = 0u; j < p.N; ++j) {
-        const float o = logits[base + j];
-        rank += (o > l || (o == l && j < i)) ? 1u : 0u;
-      }
-      if (rank == p.top_k - 1u) kth = i;  // exactly one code has this rank
-    }
+  if (sampling && p.top_k < p.N) find_kth(base, lane, lo, hi, c);
   if (lane == 0u) {
     uint first = kNone;
     float fm = 0.0;

@@ -251,7 +251,7 @@ TEST(TokenSample, RejectsBadShapesAndSettings) {
     Tensor flat = ctx.zeros({B * N}), short_table = ctx.zeros({N - 1, D}),
            few_keys = philox_keys(ctx, streams(B - 1, 1, 0)), short_keys = ctx.zeros({B, 3}),
            few_indices = ctx.zeros({B - 1}), wide_rows = ctx.zeros({B, D + 1}),
-           no_codes = ctx.zeros({B, 0}), huge = ctx.zeros({1, 4000});
+           no_codes = ctx.zeros({B, 0}), huge = ctx.zeros({1, 60000});
     EXPECT_THROW(token_sample(ctx, flat, keys, table, 0, 1.0f, 0, indices, rows), Error);
     EXPECT_THROW(token_sample(ctx, logits, keys, short_table, 0, 1.0f, 0, indices, rows), Error);
     EXPECT_THROW(token_sample(ctx, logits, few_keys, table, 0, 1.0f, 0, indices, rows), Error);
@@ -265,7 +265,7 @@ TEST(TokenSample, RejectsBadShapesAndSettings) {
     Tensor one_key = philox_keys(ctx, streams(1, 1, 0)), one_index = ctx.zeros({1}),
            one_row = ctx.zeros({1, 1});
     EXPECT_THROW(
-        token_sample(ctx, huge, one_key, ctx.zeros({4000, 1}), 0, 1.0f, 0, one_index, one_row),
+        token_sample(ctx, huge, one_key, ctx.zeros({60000, 1}), 0, 1.0f, 0, one_index, one_row),
         Error);
     EXPECT_EQ(test::error_message(
                   [&] { token_sample(ctx, logits, keys, table, 0, -0.5f, 0, indices, rows); }),
