@@ -11,6 +11,7 @@
 #include "eval/joints.hpp"
 #include "eval/kinetic.hpp"
 #include "eval/motion_stats.hpp"
+#include "eval/timing.hpp"
 
 namespace casg::eval {
 
@@ -92,6 +93,27 @@ json emage_json(const std::vector<Scored>& motions, const std::vector<std::vecto
   }
   j["onsets"] = onsets[0].size();
   j["scored_frames"] = motions[0].part.frames - 2 * eo.mask;
+  return j;
+}
+
+// The timing score of each motion against the reference (the reference's own: against
+// itself); skipped, and said so, on clips too short for it.
+json timing_json(const std::vector<Scored>& motions) {
+  const Scored& ref = motions.back();
+  json j;
+  for (const Scored& s : motions)
+    if (!long_enough_for_timing(s.part.frames, s.part.fps())) {
+      j["skipped"] = timing_too_short();
+      return j;
+    }
+  for (size_t k = 0; k < motions.size(); ++k) {
+    const Scored& s = motions[k];
+    j[kRoles[k]] = blaming(s.path, [&] {
+      const TimingEnvelopes e = timing_envelopes(s.track, s.joints, ref.track, ref.joints);
+      return score_with_controls([&](const FrameMap* map) { return envelope_correlation(e, map); },
+                                 int(e.reference.size()), e.fps);
+    });
+  }
   return j;
 }
 
@@ -189,6 +211,7 @@ ClipResult evaluate_clip(const ClipInput& clip, const EvalOptions& o) {
   r["beat_align"]["emage"] = emage_json(motions, onsets, false);
   r["beat_align"]["emage_corrected"] = emage_json(motions, onsets, true);
   r["beat_align"]["beat2022"] = beat2022_json(motions, audio, clip.audio_path);
+  if (clip.reference) r["timing"] = timing_json(motions);
 
   // Motion statistics, kinetic features and FGD windows.
   std::vector<Eigen::MatrixXd> kinetic, embedded;

@@ -48,21 +48,27 @@ std::string clip_table(const json& r) {
   s += b;
   s += "\nBeatAlign                             score  delayed (mean±std)  margin  reversed  "
        "still\n";
+  // A score, its delayed controls' mean and spread, its margin over them, the other controls.
+  const auto controls_row = [&](const char* name, const char* role, const json& x) {
+    if (x.is_null()) return;
+    s += pad(std::string(name) + ", " + role, 38) + pad(num(x["score"]), 7) +
+         pad(num(x["delayed_mean"]) + " ± " + num(x["delayed_std"]), 20) +
+         pad(num(x["margin"], "%+.3f"), 8) + pad(num(x["reversed"]), 10) + num(x["motionless"]) +
+         "\n";
+  };
   for (const auto& f : kFlavours) {
     const json& fl = at(r, {"beat_align", f[0]});
     if (fl.contains("skipped")) {
       s += pad(f[1], 38) + "n/a: " + fl["skipped"].get<std::string>() + "\n";
       continue;
     }
-    for (const char* role : {"generated", "reference"}) {
-      const json& x = at(fl, {role});
-      if (x.is_null()) continue;
-      s += pad(std::string(f[1]) + ", " + role, 38) + pad(num(x["score"]), 7) +
-           pad(num(x["delayed_mean"]) + " ± " + num(x["delayed_std"]), 20) +
-           pad(num(x["margin"], "%+.3f"), 8) + pad(num(x["reversed"]), 10) + num(x["motionless"]) +
-           "\n";
-    }
+    for (const char* role : {"generated", "reference"}) controls_row(f[1], role, at(fl, {role}));
   }
+  const json& timing = at(r, {"timing"});
+  if (timing.contains("skipped"))
+    s += pad("Timing (speed envelope)", 38) + "n/a: " + timing["skipped"].get<std::string>() + "\n";
+  for (const char* role : {"generated", "reference"})
+    controls_row("Timing (speed envelope)", role, at(timing, {role}));
   const json& beat = at(r, {"beat_align", "beat2022", "generated", "joint"});
   if (beat.is_string())
     s += "  (BEAT 2022 reads the right_wrist slot, channels 36-38 of the BVH row: here " +
@@ -92,13 +98,14 @@ std::string clip_table(const json& r) {
 
 std::string list_table(const std::vector<json>& reports, const json& mean) {
   std::string s =
-      "clip                                   EMAGE  margin  BEAT22  margin  FID_k    speed  "
-      "jerk\n";
+      "clip                                   EMAGE  margin  BEAT22  margin  timing  FID_k    "
+      "speed  jerk\n";
   const auto row = [&](const std::string& name, const json& r) {
     s += pad(name, 39) + pad(num(at(r, {"beat_align", "emage", "generated", "score"})), 7) +
          pad(num(at(r, {"beat_align", "emage", "generated", "margin"}), "%+.3f"), 8) +
          pad(num(at(r, {"beat_align", "beat2022", "generated", "score"})), 8) +
          pad(num(at(r, {"beat_align", "beat2022", "generated", "margin"}), "%+.3f"), 8) +
+         pad(num(at(r, {"timing", "generated", "margin"}), "%+.3f"), 8) +
          pad(num(at(r, {"fid_k", "value"})), 9) +
          pad(num(at(r, {"stats", "generated", "speed_cm_s"}), "%.2f"), 7) +
          num(at(r, {"stats", "generated", "jerk_cm_s3"}), "%.0f") + "\n";
