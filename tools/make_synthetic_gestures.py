@@ -271,6 +271,8 @@ def main():
                              ("--rate", a.rate, 4000), ("--speakers", a.speakers, 1)):
         if value < low:
             sys.exit(f"make_synthetic_gestures.py: {flag} {value:g}: expected at least {low}")
+    if a.out.exists() and not a.out.is_dir():
+        sys.exit(f"make_synthetic_gestures.py: --out {a.out}: not a folder")
     sources = sorted((REPO / "data/zeggs").glob("*.bvh"))
     if not sources:
         sys.exit(f"make_synthetic_gestures.py: no ZEGGS skeleton in {REPO / 'data/zeggs'}")

@@ -58,7 +58,10 @@ TEST_F(EvalCli, TakeAgainstItselfTableJsonAndPlot) {
   EXPECT_NE(r.output.find("EMAGE 2024, generated"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("BEAT 2022, reference"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("here RightForeArm"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Timing (speed envelope), generated    1.000"), std::string::npos)
+      << r.output;
   const nlohmann::json j = read_json(path("r.json"));
+  EXPECT_NEAR(j["timing"]["generated"]["score"].get<double>(), 1.0, 1e-12);
   EXPECT_GT(j["beat_align"]["emage"]["generated"]["margin"].get<double>(), 0.0);
   EXPECT_EQ(j["beat_align"]["emage"]["generated"]["score"],
             j["beat_align"]["emage"]["reference"]["score"]);
@@ -84,6 +87,11 @@ TEST_F(EvalCli, BaselinesAndSegment) {
   ASSERT_EQ(r.status, 0) << r.output;
   j = read_json(path("d.json"));
   EXPECT_EQ(j["frames"].get<int>(), 360);
+  // 12 s delayed by 2 s: the timing score is the recording's own at 2 s, far below its 1.
+  EXPECT_NEAR(j["timing"]["generated"]["score"].get<double>(),
+              j["timing"]["reference"]["delayed"]["2"].get<double>(), 0.05);
+  EXPECT_LT(j["timing"]["generated"]["margin"].get<double>(),
+            j["timing"]["reference"]["margin"].get<double>() - 0.5);
   EXPECT_GT(j["fid_k"]["value"].get<double>(), 0.0);
   r = casg::test::run_casg(base + " --baseline random-clip --seed 3");
   EXPECT_EQ(r.status, 0) << r.output;
@@ -108,6 +116,9 @@ TEST_F(EvalCli, ListPrintsRowsAndTheMean) {
   ASSERT_EQ(j["clips"].size(), 2u);
   EXPECT_NEAR(j["mean"]["beat_align"]["emage"]["generated"]["score"].get<double>(),
               j["clips"][0]["beat_align"]["emage"]["generated"]["score"].get<double>(), 1e-12);
+  EXPECT_NE(r.output.find("timing"), std::string::npos) << r.output;
+  EXPECT_NEAR(j["mean"]["timing"]["generated"]["margin"].get<double>(),
+              j["clips"][0]["timing"]["generated"]["margin"].get<double>(), 1e-12);
   EXPECT_EQ(j["mean"]["fid_k"]["windows"][0].get<int>(),
             2 * j["clips"][0]["fid_k"]["windows"][0].get<int>());
 }
