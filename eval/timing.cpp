@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.hpp"
 
@@ -46,8 +47,13 @@ bool long_enough_for_timing(int frames, double fps) {
   return frames >= 2 * int(std::lround(longest_delay() * fps));
 }
 
-const char* timing_too_short() {
-  return "the timing score needs 8 s (twice the longest control delay) of motion and reference";
+std::string timing_too_short() {
+  char b[128];
+  std::snprintf(b, sizeof b,
+                "the timing score needs %g s (twice the longest control delay) of motion and "
+                "reference",
+                2 * longest_delay());
+  return b;
 }
 
 std::vector<double> speed_envelope(const Track& track, const std::vector<int>& joints) {

@@ -5,6 +5,7 @@
 // controls' 0.5-4 s (eval/controls.hpp); the margin is the lag-0 correlation minus the delayed
 // ones' mean. The recording against itself scores 1 minus its delayed mean; motion that ignores
 // the speech scores about 0. Unlike BeatAlign it needs no onset detector, only the recording.
+#include <string>
 #include <vector>
 
 #include "eval/controls.hpp"
@@ -20,7 +21,7 @@ inline constexpr double kEnvelopeSeconds = 0.2;
 // delayed copy is never mostly the motion itself wrapped round.
 bool long_enough_for_timing(int frames, double fps);
 // The same rule in words, for a report that skips the score.
-const char* timing_too_short();
+std::string timing_too_short();
 
 // The mean speed of `joints` per frame (joint_speeds), smoothed over kEnvelopeSeconds.
 std::vector<double> speed_envelope(const Track& track, const std::vector<int>& joints);

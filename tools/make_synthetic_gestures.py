@@ -142,7 +142,7 @@ def phrases(rng, seconds):
             syl.append([t, length, False])
             t += length + rng.uniform(0.02, 0.06)
         # About one syllable in three stressed, never two in a row, at least one per phrase.
-        k = int(rng.integers(0, min(2, len(syl)))) if syl else len(syl)
+        k = int(rng.integers(0, min(2, len(syl)))) if syl else 0
         while k < len(syl):
             syl[k][2] = True
             k += int(rng.integers(2, 5))

@@ -117,7 +117,7 @@ TEST(Timing, TooShortInputFails) {
       timing_envelopes(*m, upper_body(), *r, upper_body());
       ADD_FAILURE() << "a 7.7 s input was scored";
     } catch (const casg::Error& e) {
-      EXPECT_STREQ(e.what(), timing_too_short());
+      EXPECT_EQ(e.what(), timing_too_short());
     }
   }
   EXPECT_THROW(speed_envelope(t, {}), casg::Error);
