@@ -94,9 +94,10 @@ double unit_to_cm(const std::string& unit) {
 }
 
 void add_eval_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("eval",
-                                 "Score generated motion against its speech: BeatAlign (EMAGE, "
-                                 "BEAT) with controls, FID_k, FGD, motion statistics");
+  auto* cmd =
+      app.add_subcommand("eval",
+                         "Score generated motion against its speech: BeatAlign (EMAGE, "
+                         "BEAT) and the timing score with controls, FID_k, FGD, motion statistics");
   cmd->require_subcommand(0, 1);
   add_threads_option(*cmd);
   static std::string audio, motion, reference, list, json_out, plot_out, segment, joints,
@@ -106,7 +107,8 @@ void add_eval_command(CLI::App& app) {
   static uint64_t seed = 1;
   cmd->add_option("-f,--audio", audio, "Speech (any rate; resampled to 16 kHz)");
   cmd->add_option("--motion", motion, "Motion to score (BVH)");
-  cmd->add_option("--reference", reference, "The recorded motion of the same speech (BVH)");
+  cmd->add_option("--reference", reference,
+                  "The recorded motion of the same speech (BVH): FID_k, the timing score");
   cmd->add_option(
       "--list", list,
       "File of '<audio> <motion.bvh> [reference.bvh]' lines: per-clip rows and the mean");
