@@ -13,7 +13,9 @@
 # Environment: TAKES (30) and TAKE_SECONDS (60) size the training set, HELD_OUT (4) the held-out
 # takes (as long); SEED (1) seeds the data, both trainings and generation; SEM_ITERATIONS (250),
 # GEN_ITERATIONS (800); GEN_OPTIONS, extra `train gen` options (e.g. "--head mdn");
-# GENERATE_OPTIONS, extra `generate` options (e.g. "--temperature 1"); CASG (./build/casg).
+# GENERATE_OPTIONS, extra `generate` options (e.g. "--temperature 1"); MODEL, a model trained
+# before (e.g. build/learnability/default/model) to generate with instead of training one;
+# CASG (./build/casg).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 label=${1:-default}
@@ -33,13 +35,15 @@ if [ ! -f "$data/cache/index.json" ]; then
     --seconds "$seconds" --seed "$((seed + 1000))"
   "$casg" data prepare --data "$data/train" --out "$data/cache" --val-seconds 5 --quiet
 fi
-model=$out/model
-rm -rf "$model"
-"$casg" train sem --cache "$data/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
-  --batch 32 --val-every 50 --seed "$seed" --quiet
-# shellcheck disable=SC2086  # the options are words
-"$casg" train gen --cache "$data/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-800}" \
-  --batch 16 --window 64 --val-every 50 --seed "$seed" --quiet ${GEN_OPTIONS:-} | tee "$out/train.txt"
+model=${MODEL:-$out/model}
+if [ -z "${MODEL:-}" ]; then
+  rm -rf "$model"
+  "$casg" train sem --cache "$data/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
+    --batch 32 --val-every 50 --seed "$seed" --quiet
+  # shellcheck disable=SC2086  # the options are words
+  "$casg" train gen --cache "$data/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-800}" \
+    --batch 16 --window 64 --val-every 50 --seed "$seed" --quiet ${GEN_OPTIONS:-} | tee "$out/train.txt"
+fi
 list=$out/eval.list
 : > "$list"
 for wav in "$data"/held_out/*.wav; do
