@@ -23,7 +23,8 @@ label=${1:-default}
 casg=${CASG:-./build/casg}
 takes=${TAKES:-30} seconds=${TAKE_SECONDS:-60} held=${HELD_OUT:-4} seed=${SEED:-1}
 out=build/learnability/$label
-data=build/learnability/data-$takes-$seconds-$held-$seed  # shared by runs of the same data
+# Shared by the runs of the same data (and the same generator).
+data=build/learnability/data-$takes-$seconds-$held-$seed-$(sha1sum tools/make_synthetic_gestures.py | cut -c1-8)
 start=$(date +%s)
 mkdir -p "$out"
 if [ ! -f "$data/cache/index.json" ]; then
@@ -33,6 +34,10 @@ if [ ! -f "$data/cache/index.json" ]; then
   # Held-out takes from another seed: speech and strokes the model never saw.
   /usr/bin/python3 tools/make_synthetic_gestures.py --out "$data/held_out" --takes "$held" \
     --seconds "$seconds" --seed "$((seed + 1000))"
+  # The same held-out speech with other stroke forms and sway at the same times: the score of a
+  # model that times every stroke right and samples its form.
+  /usr/bin/python3 tools/make_synthetic_gestures.py --out "$data/other_forms" --takes "$held" \
+    --seconds "$seconds" --seed "$((seed + 1000))" --form-seed 1
   "$casg" data prepare --data "$data/train" --out "$data/cache" --val-seconds 5 --quiet
 fi
 model=${MODEL:-$out/model}
@@ -54,16 +59,22 @@ for wav in "$data"/held_out/*.wav; do
   echo "$wav $out/$name.bvh ${wav%.wav}.bvh" >> "$list"
 done
 "$casg" eval --list "$list" --json "$out/eval.json" > "$out/eval.txt"
-/usr/bin/python3 - "$out/eval.json" "$label" "$(($(date +%s) - start))" <<'PY' | tee "$out/summary.md"
+for wav in "$data"/held_out/*.wav; do
+  echo "$wav $data/other_forms/$(basename "$wav" .wav).bvh ${wav%.wav}.bvh"
+done > "$out/other_forms.list"
+"$casg" eval --list "$out/other_forms.list" --json "$out/other_forms.json" > /dev/null
+/usr/bin/python3 - "$out/eval.json" "$out/other_forms.json" "$label" "$(($(date +%s) - start))" <<'PY' | tee "$out/summary.md"
 import json, statistics, sys
-clips = json.load(open(sys.argv[1]))["clips"]
-def column(role, key):
+def column(clips, role, key):
     return [c["timing"][role]["margin"] if key == "timing" else
             c["stats"][role]["speed_cm_s"] / c["stats"]["reference"]["speed_cm_s"] for c in clips]
 def cell(xs, sign="+"):
     return f"{statistics.mean(xs):{sign}.2f} ± {statistics.pstdev(xs):.2f}"
-print(f"{len(clips)} held-out takes, run '{sys.argv[2]}', {sys.argv[3]} s\n")
+generated, other = (json.load(open(p))["clips"] for p in sys.argv[1:3])
+print(f"{len(generated)} held-out takes, run '{sys.argv[3]}', {sys.argv[4]} s\n")
 print("| motion | timing score | speed (× recording's) |\n|---|---|---|")
-for role, name in (("reference", "the recording"), ("generated", sys.argv[2])):
-    print(f"| {name} | {cell(column(role, 'timing'))} | {cell(column(role, 'speed'), '')} |")
+for clips, role, name in ((generated, "reference", "the recording"),
+                          (other, "generated", "the right times, other forms"),
+                          (generated, "generated", sys.argv[3])):
+    print(f"| {name} | {cell(column(clips, role, 'timing'))} | {cell(column(clips, role, 'speed'), '')} |")
 PY

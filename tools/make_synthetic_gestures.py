@@ -13,7 +13,9 @@ sways, slowly and a little. A model that learned the task times its strokes like
 
     /usr/bin/python3 tools/make_synthetic_gestures.py --out DIR --takes 30 --seconds 60 --seed 1
     ... --layout beat                 BEAT's folders: DIR/<speaker>/<id>_<name>_0_<k>_<k>.*
-    ... --upper-body --rate 8000 --bits 8    14 joints, small files: the CI fixture
+    ... --upper-body --rate 6000 --bits 8    14 joints, small files: the CI fixture
+    ... --form-seed 1                 the same takes with other stroke forms and sway: the score
+                                      a model could reach that times every stroke right
 
 Layouts (what `casg data prepare --data DIR` reads):
   zeggs  DIR/synthetic_<k>.bvh + .wav, 30 fps, the bundled ZEGGS skeleton (data/zeggs/*.bvh)
@@ -266,6 +268,9 @@ def main():
     ap.add_argument("--rate", type=int, default=16000, help="audio sample rate (default 16000)")
     ap.add_argument("--bits", type=int, choices=[8, 16], default=16, help="audio sample bits")
     ap.add_argument("--speakers", type=int, default=4, help="beat layout: speaker folders")
+    ap.add_argument("--form-seed", type=int, default=0,
+                    help="redraw what the audio does not decide (stroke forms, sway), keeping the "
+                         "speech and the stroke times: what an ideal sampler could make (default 0)")
     a = ap.parse_args()
     for flag, value, low in (("--takes", a.takes, 1), ("--seconds", a.seconds, 2),
                              ("--rate", a.rate, 4000), ("--speakers", a.speakers, 1)):
@@ -284,7 +289,9 @@ def main():
         rng = np.random.default_rng([a.seed, k])
         plist = phrases(rng, a.seconds)
         audio = speech(rng, plist, a.seconds, a.rate)
-        vals = motion(rng, joints, pose, plist, a.seconds, fps)
+        # What the audio does not decide (the forms, the sway) from a stream of its own.
+        vals = motion(np.random.default_rng([a.seed, k, a.form_seed]), joints, pose, plist,
+                      a.seconds, fps)
         if a.layout == "zeggs":
             a.out.mkdir(parents=True, exist_ok=True)
             stem = a.out / f"synthetic_{k:03d}"

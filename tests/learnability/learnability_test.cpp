@@ -21,15 +21,19 @@ using casg::test::run_casg;
 namespace {
 
 // ---- The recipe under test: switch these to the new recipe. ----
-// Today's recipe (the defaults) measures timing +0.44 and speed 0.52x here: the speed fails.
+// Today's recipe (the defaults) measures timing +0.29 and speed 0.38x here: the speed fails.
 const std::string kTrainGenOptions = "";  // extra `casg train gen` options, e.g. "--head mdn"
 const std::string kGenerateOptions = "";  // extra `casg generate` options, e.g. "--temperature 1"
 // -----------------------------------------------------------------
 
-// The pass marks (issue 30: "a timing score well above 0 and a speed ratio well above today's";
-// section 3 aims at 0.8-1.2 on the full benchmark).
-constexpr double kMinTimingMargin = 0.3;  // the recording scores +1.07 on this take
-constexpr double kMinSpeedRatio = 0.8, kMaxSpeedRatio = 1.5;
+// The pass marks (issue 30: "a timing score well above 0 and a speed ratio well above today's").
+// The held-out take with its strokes at the right times in other forms (make_synthetic_gestures
+// --form-seed 1 to 6: what a model that samples them right could make) scores timing +0.66 to
+// +1.00 and speed 0.81x to 1.11x: one take has few phrases, so the forms drawn matter.
+// The timing mark sits above chance (the delayed controls' spread on this 10 s take is 0.1 to
+// 0.2) and below today's recipe, which times its strokes: a sampling recipe should keep that.
+constexpr double kMinTimingMargin = 0.2;  // the recording itself: +1.07
+constexpr double kMinSpeedRatio = 0.7, kMaxSpeedRatio = 1.5;
 
 // The budget and the tiny model: a few seconds of training on the CPU backend.
 const std::string kSemTraining = " --iterations 20 --batch 8";
