@@ -68,6 +68,10 @@ def test_a_seed_fixes_every_take_whatever_the_count(tmp_path):
         assert first == (tmp_path / "b" / f"synthetic_000.{ext}").read_bytes()
         assert first != (tmp_path / "c" / f"synthetic_000.{ext}").read_bytes()
         assert first != (tmp_path / "a" / f"synthetic_001.{ext}").read_bytes()
+    # --form-seed redraws the motion the audio does not decide and keeps the speech.
+    assert make(tmp_path / "f", "--takes", 1, "--seconds", 4, "--seed", 7, "--upper-body", "--form-seed", 1).returncode == 0
+    assert (tmp_path / "f/synthetic_000.wav").read_bytes() == (tmp_path / "b/synthetic_000.wav").read_bytes()
+    assert (tmp_path / "f/synthetic_000.bvh").read_bytes() != (tmp_path / "b/synthetic_000.bvh").read_bytes()
 
 
 def test_both_layouts_prepare(tmp_path):
