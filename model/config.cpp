@@ -67,8 +67,12 @@ void ModelConfig::validate() const {
   check(style_blocks >= 0, "model config: style_blocks must be >= 0");
   check(hidden > 0 && hidden % 4 == 0, "model config: hidden must be a positive multiple of 4");
   pos(layers, "layers");
-  check(head == "regression" || head == "mdn",
-        "model config: generator.head must be \"regression\" or \"mdn\", got \"" + head + "\"");
+  check(head == "regression" || head == "mdn" || head == "tokens",
+        "model config: generator.head must be \"regression\", \"mdn\" or \"tokens\", got \"" +
+            head + "\"");
+  check(!token_head() || (sem_enabled && !sem_single_code),
+        "model config: generator.head \"tokens\" needs the temporal SEM (sem.enabled, not "
+        "single_code)");
   if (mdn_head()) {
     pos(mixtures, "generator.mixtures");
     at_most(mixtures, 64, "generator.mixtures");

@@ -58,10 +58,11 @@ struct ModelConfig {
   // Generator.
   int hidden = 1024;
   int layers = 2;
-  // What the output Linear predicts per frame: "regression" (the pose itself, the paper's) or
+  // What the output Linear predicts per frame: "regression" (the pose itself, the paper's),
   // "mdn" (a mixture of `mixtures` diagonal Gaussians over it, sampled at generation:
-  // kernels/mdn.hpp, docs/MODEL.md "The mixture-density head"). Configs without the field are
-  // regression models.
+  // kernels/mdn.hpp, docs/MODEL.md "The mixture-density head") or "tokens" (the pose, given a
+  // SEM code every sem.stride frames that a second Linear predicts and generation samples:
+  // docs/MODEL.md "SEM codes as tokens"). Configs without the field are regression models.
   std::string head = "regression";
   int mixtures = 0;  // mdn: K components
 
@@ -89,6 +90,8 @@ struct ModelConfig {
   int pose_dims() const { return 6 + 15 * joints; }         // encoder layout
   int prediction_dims() const { return 15 + 15 * joints; }  // prediction layout
   bool mdn_head() const { return head == "mdn"; }
+  bool token_head() const { return head == "tokens"; }
+  int token_dims() const { return token_head() ? sem_latent : 0; }  // the code's input columns
   // The output Linear's width: the prediction, or the mixture's [K logits | K·D means |
   // K·D log-sigmas].
   int head_dims() const {
@@ -97,9 +100,10 @@ struct ModelConfig {
   int mel_features() const { return n_mels + 1; }  // log-mel | log energy
   bool has_wavlm() const { return !wavlm_path.empty(); }
   int audio_embed_dims() const { return audio_dim + (has_wavlm() ? wavlm_embed : 0); }
-  // Generator input per frame [pose | low audio | high audio | z], and its width padded to a
-  // multiple of 4 (zero weights in the padding) so every GEMV takes the vec4 path.
-  int input_dims() const { return pose_dims() + audio_embed_dims() + style_dim; }
+  // Generator input per frame [pose | low audio | high audio | z | the token head's code], and
+  // its width padded to a multiple of 4 (zero weights in the padding) so every GEMV takes the
+  // vec4 path.
+  int input_dims() const { return pose_dims() + audio_embed_dims() + style_dim + token_dims(); }
   int input_padded() const { return (input_dims() + 3) / 4 * 4; }
   int gru_input_padded() const { return hidden + input_padded(); }  // [ELU(Linear(x)) | x]
   int audio_pad() const { return (audio_kernel - 1) / 2; }

@@ -11,6 +11,7 @@
 #include "kernels/mdn.hpp"
 #include "kernels/mean_time.hpp"
 #include "kernels/philox.hpp"
+#include "kernels/token_sample.hpp"
 #include "kernels/transpose.hpp"
 #include "motion/features.hpp"
 
@@ -36,6 +37,7 @@ void visit_frame_step_params(ParamVisitor& v, const ModelConfig& c, GeneratorWei
   // to Kp means zero columns at the end.
   v.gru("generator.gru", H + in, H, c.layers, H + Kp, w.gru, g.gru);
   v.linear("generator.output", c.head_dims(), H, 0, w.output, g.output);
+  if (c.token_head()) v.linear("generator.code_head", c.sem_codes, H, 0, w.code_head, g.code_head);
 }
 
 }  // namespace
@@ -64,6 +66,12 @@ GeneratorWeights pack_generator(Context& ctx, const HostParams& p, const ModelCo
   w.Dout = c.head_dims();
   w.S = c.style_dim;
   w.A = c.audio_embed_dims();
+  if (c.token_head()) {
+    w.N = c.sem_codes;
+    w.Dc = c.token_dims();
+    w.r = c.sem_stride;
+    w.code_col = c.pose_dims() + w.A + w.S;
+  }
   PackVisitor pack(ctx, p);
   visit_generator_params(pack, c, w);
   return w;
@@ -147,11 +155,17 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
   s.h = ctx.zeros({g.L, B, g.H});
   s.gru_products = gru_step_products(ctx, g.gru, B);
   s.pred = ctx.zeros({B, d.Dpred});
-  if (g.K > 0) {
-    s.head = ctx.zeros({B, g.Dout});
+  if (g.K > 0 || g.N > 0) {
     // Every item takes the same key: an item's frames do not depend on its batch (stream 0).
     s.keys = philox_keys(ctx, std::vector<RngStream>(size_t(B), RngStream{sampling.seed, 0}));
     s.temperature = sampling.temperature;
+    s.top_k = sampling.top_k;
+  }
+  if (g.K > 0) s.head = ctx.zeros({B, g.Dout});
+  if (g.N > 0) {
+    s.code = ctx.zeros({B, g.Dc});
+    s.code_logits = ctx.zeros({B, g.N});
+    s.code_index = ctx.zeros({B});
   }
   s.sem_weight = sem_weight >= 0 ? sem_weight : static_cast<float>(c.sem_weight);
   s.use_sem = use_sem && sem && s.sem_weight > 0;  // weight 0 changes nothing: no SEM pass
@@ -216,8 +230,33 @@ void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in
   }
 }
 
+namespace {
+
+// The token head's part of frame t's input: every r frames a new code (the recorded one, or one
+// drawn from code_head's logits over the state before the frame), then the code in use into
+// x_in and gru_in's code columns (ar_step and ar_assemble leave them 0).
+void feed_code(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
+               int64_t t, int64_t t0, const Tensor* codes) {
+  const int64_t B = s.dims.B, H = g.H;
+  if (t % g.r == 0) {
+    if (codes) {
+      Tensor row = s.code.reshaped({1, B, g.Dc});
+      slice(ctx, *codes, 0, (t - t0) / g.r, 1, row);
+    } else {
+      check(sem != nullptr, "generator: the token head draws from the SEM's codebook");
+      linear_into(ctx, s.h, g.code_head, s.code_logits, {.rows = B, .x_offset = (g.L - 1) * B * H});
+      token_sample(ctx, s.code_logits, s.keys, sem->codebook.codes, uint32_t(t), s.temperature,
+                   s.top_k, s.code_index, s.code);
+    }
+  }
+  slice_backward(ctx, s.code, 1, g.code_col, s.buf.x_in);
+  slice_backward(ctx, s.code, 1, H + g.code_col, s.buf.gru_in);
+}
+
+}  // namespace
+
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
-            const Tensor& audio, std::vector<FrameActivations>* saved) {
+            const Tensor& audio, std::vector<FrameActivations>* saved, const Tensor* codes) {
   ArDims& d = s.dims;
   check(!saved || g.K == 0, "generator: the mdn head has no free-running backward");
   check(audio.rank() == 3 && audio.dim(0) == d.B && audio.dim(1) == d.A,
@@ -231,7 +270,10 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   d.audio_base = t0;
   // This chunk's first input: pose t0 - 1 (or the seed, already in x_in) with audio t0.
   ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
+  check(!codes || t0 % std::max<int64_t>(g.r, 1) == 0,
+        "generator: recorded codes start on a code's first frame");
   for (int64_t t = t0; t < t0 + n; ++t) {
+    if (g.N > 0) feed_code(ctx, g, sem, s, t, t0, codes);
     FrameActivations* frame = saved ? &saved->emplace_back() : nullptr;
     if (g.K > 0) {
       generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.head, frame);
@@ -265,30 +307,39 @@ FeedbackMap feedback_map(Context& ctx, const ModelConfig& c, const std::vector<f
 
 namespace {
 
-// The input's columns after the pose, [audio | z | 0 pad], time-major: audio [B, A, T], z [B, S]
-// -> [T, B, Kp − Dp] (training's teacher-forced window).
+// The input's columns after the pose, [audio | z | code | 0 pad], time-major: audio [B, A, T],
+// z [B, S], the token head's codes [T, B, Dc] -> [T, B, Kp − Dp] (training's teacher-forced
+// window).
 Tensor time_major_inputs(Context& ctx, const GeneratorWeights& w, const Tensor& audio,
-                         const Tensor& z) {
-  const int64_t B = audio.dim(0), T = audio.dim(2), A = w.A, pad = w.Kp - w.Dp - A - w.S;
+                         const Tensor& z, const Tensor* codes) {
+  const int64_t B = audio.dim(0), T = audio.dim(2), A = w.A, pad = w.Kp - w.Dp - A - w.S - w.Dc;
   Tensor a_bta = ctx.zeros({B, T, A}), a_tba = ctx.zeros({T, B, A}), zrep = ctx.zeros({T, B, w.S}),
          out = ctx.zeros({T, B, w.Kp - w.Dp});
   transpose(ctx, audio, a_bta);
   transpose_blocks(ctx, a_bta, B, T, A, a_tba);
   axpby(ctx, 0.0f, zrep, 1.0f, z, zrep);  // z on every frame
   std::vector<Tensor> parts{a_tba, zrep};
+  if (w.Dc > 0) {
+    check(codes != nullptr, "generator: the token head's window needs its codes");
+    parts.push_back(*codes);
+  }
   if (pad > 0) parts.push_back(ctx.zeros({T, B, pad}));
   concat(ctx, parts, 2, out);
   return out;
 }
 
 // time_major_inputs' backward: dinputs [T, B, Kp − Dp] -> daudio [B, A, T] (overwritten) and
-// dz [B, S] (+=: z feeds every frame).
+// dz [B, S] (+=: z feeds every frame); the codes take none (the SEM's codebook is frozen).
 void time_major_inputs_backward(Context& ctx, const GeneratorWeights& w, const Tensor& dinputs,
                                 Tensor& daudio, Tensor& dz) {
   const int64_t T = dinputs.dim(0), B = dinputs.dim(1), A = w.A, S = w.S;
-  const int64_t pad = w.Kp - w.Dp - A - S;
-  Tensor da_tba = ctx.zeros({T, B, A}), dzrep = ctx.zeros({T, B, S}), dpad, dz_sum;
+  const int64_t pad = w.Kp - w.Dp - A - S - w.Dc;
+  Tensor da_tba = ctx.zeros({T, B, A}), dzrep = ctx.zeros({T, B, S}), dcodes, dpad, dz_sum;
   std::vector<Tensor*> parts{&da_tba, &dzrep};
+  if (w.Dc > 0) {
+    dcodes = ctx.zeros({T, B, w.Dc});
+    parts.push_back(&dcodes);
+  }
   if (pad > 0) {
     dpad = ctx.zeros({T, B, pad});
     parts.push_back(&dpad);
@@ -307,7 +358,7 @@ void time_major_inputs_backward(Context& ctx, const GeneratorWeights& w, const T
 
 void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
                       const std::vector<FrameActivations>& frames, const Tensor& dpred,
-                      Tensor& daudio, Tensor& dz, Tensor& dh0) {
+                      Tensor& daudio, Tensor& dz, Tensor& dh0, const Tensor* dstate) {
   const int64_t T = int64_t(frames.size()), B = dpred.dim(1), H = w.H, L = w.L, Dp = w.Dp,
                 Kp = w.Kp, Dq = w.Dpred;
   check(w.K == 0, "rollout backward: the mdn head trains teacher-forced");
@@ -328,6 +379,11 @@ void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
     linear_backward(ctx, dp, f.out.reshaped({B, H}), w.output, &dout, &g.output.w_t, &g.output.b);
     gru_backward(ctx, w.gru, f.gru_in, f.h_prev, f.gru, f.out, dout.reshaped({1, B, H}),
                  dh.empty() ? nullptr : &dh, &dg, &dh_prev, g.gru);
+    if (dstate) {  // the top layer's state before frame t
+      Tensor ds = ctx.zeros({1, B, H});
+      slice(ctx, *dstate, 0, t, 1, ds);
+      slice_backward(ctx, ds, 0, L - 1, dh_prev);
+    }
     dh = dh_prev;
     Tensor dei = ctx.zeros({B, H}), dxg = ctx.zeros({B, Kp}), eip = ctx.zeros({B, H}),
            deip = ctx.zeros({B, H}), dx = ctx.zeros({B, Kp});
@@ -348,10 +404,10 @@ void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
 
 void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tensor& poses,
                             const Tensor& audio, const Tensor& z, const Tensor& h0, Tensor& pred,
-                            TeacherForcedActivations& s) {
+                            TeacherForcedActivations& s, const Tensor* codes) {
   const int64_t T = poses.dim(0), B = poses.dim(1), H = w.H, Kp = w.Kp, Dq = w.Dout;
   s.x = ctx.zeros({T, B, Kp});
-  concat(ctx, {poses, time_major_inputs(ctx, w, audio, z)}, 2, s.x);
+  concat(ctx, {poses, time_major_inputs(ctx, w, audio, z, codes)}, 2, s.x);
   s.eip = ctx.zeros({T * B, H});
   Tensor ei = ctx.zeros({T, B, H});
   linear_forward(ctx, s.x.reshaped({T * B, Kp}), w.input, s.eip);
@@ -367,15 +423,25 @@ void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tenso
 
 void teacher_forced_backward(Context& ctx, GeneratorWeights& w, const TeacherForcedActivations& s,
                              const Tensor& h0, const Tensor& dpred, Tensor& daudio, Tensor& dz,
-                             Tensor& dh0) {
+                             Tensor& dh0, const Tensor* dstate) {
   const int64_t T = s.x.dim(0), B = s.x.dim(1), H = w.H, Dp = w.Dp, Kp = w.Kp, Dq = w.Dout;
   GeneratorWeights::Grads& g = w.grad;
   Tensor dout = ctx.zeros({T * B, H});
   linear_backward(ctx, dpred.reshaped({T * B, Dq}), s.out.reshaped({T * B, H}), w.output, &dout,
                   &g.output.w_t, &g.output.b);
+  if (dstate && T > 1) {  // the state before frame t is frame t − 1's output
+    Tensor later = ctx.zeros({T - 1, B, H}), dout_t = dout.reshaped({T, B, H});
+    slice(ctx, *dstate, 0, 1, T - 1, later);
+    slice_backward(ctx, later, 0, 0, dout_t);
+  }
   Tensor dg = ctx.zeros({T, B, H + Kp});
   gru_backward(ctx, w.gru, s.g, h0, s.gru, s.out, dout.reshaped({T, B, H}), nullptr, &dg, &dh0,
                g.gru);
+  if (dstate) {  // and before frame 0, h0's
+    Tensor first = ctx.zeros({1, B, H});
+    slice(ctx, *dstate, 0, 0, 1, first);
+    slice_backward(ctx, first, 0, w.L - 1, dh0);
+  }
   Tensor dei = ctx.zeros({T, B, H}), dxg = ctx.zeros({T, B, Kp});
   concat_backward(ctx, dg, 2, {&dei, &dxg});
   Tensor deip = ctx.zeros({T * B, H});

@@ -6,6 +6,9 @@
 //   pred  = Linear(h_top)                                        (prediction layout, normalised)
 //           or, with the mixture-density head (config generator.head = "mdn"), a sample of the
 //           mixture Linear(h_top) gives (kernels/mdn: Philox noise keyed by the seed and frame)
+// With the token head (generator.head = "tokens") x_t also holds a SEM code's embedding: every
+// r = sem.stride frames, code_head(h_top) (the state before the frame) gives logits over the
+// SEM codebook, a code is drawn (kernels/token_sample) and its embedding feeds the next r frames.
 //   ar_step: denormalise, integrate the root, store frame t, renormalise the encoder-layout part
 //   as pose_t and assemble x_{t+1} (kernels/ar_feedback).
 // pose_{-1} is the seed pose; the cell-state encoder maps [seed | z] to h: Linear + ELU, then one
@@ -29,13 +32,16 @@
 namespace casg::model {
 
 struct GeneratorWeights {
-  LinearWeights cell_in, input, output;
+  LinearWeights cell_in, input, output, code_head;  // code_head: the token head's only
   std::vector<LinearWeights> cell_out;
   GruWeights gru;
   int64_t H = 0, L = 0, Kp = 0, Dp = 0, Dpred = 0, S = 0, A = 0;  // A: the audio embedding's
   int64_t K = 0, Dout = 0;  // the mdn head's components (0: regression) and the output's width
+  // The token head: codes N (0: none), their width Dc, a code every r frames, the code's first
+  // column in the input x.
+  int64_t N = 0, Dc = 0, r = 0, code_col = 0;
   struct Grads {
-    LinearGrads cell_in, input, output;
+    LinearGrads cell_in, input, output, code_head;
     std::vector<LinearGrads> cell_out;
     GruGrads gru;
   } grad;  // training's (train/trainable), accumulated by the backwards below
@@ -67,6 +73,7 @@ void cell_state_backward(Context& ctx, GeneratorWeights& w, const CellStateActiv
 struct HeadSampling {
   uint64_t seed = 0;
   float temperature = 0;
+  int64_t top_k = 0;  // the token head: draw among the k most likely codes (0: all)
 };
 
 // The state of one generation: what carries from frame to frame (and chunk to chunk).
@@ -75,7 +82,9 @@ struct ArSession {
   ArBuffers buf;
   Tensor h, pred, window, decoded, seed;
   Tensor head, keys;  // mdn: the output Linear's mixture [B, Dout] and the items' keys
+  Tensor code, code_logits, code_index;  // tokens: the code in use [B, Dc], its logits, index
   float temperature = 0;
+  int64_t top_k = 0;
   Tensor gru_products;  // gru_step's workspace, one for every frame
   SemScratch sem;
   bool use_sem = false;
@@ -120,8 +129,11 @@ void generator_frame(Context& ctx, const GeneratorWeights& g, const Tensor& x_in
 // Generates frames [s.done, s.done + n) from audio [B, A, n] (those frames' embeddings).
 // Training's free-running rollout is this loop (without the SEM) with `saved`: an entry a frame
 // (regression heads only: the mdn head trains teacher-forced, train/gen_trainer).
+// The token head draws its codes from the SEM's codebook (sem must be given), or with `codes`
+// ([n / r, B, Dc], training's recorded codes; the chunk starts on a code) takes them as given.
 void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSession& s,
-            const Tensor& audio, std::vector<FrameActivations>* saved = nullptr);
+            const Tensor& audio, std::vector<FrameActivations>* saved = nullptr,
+            const Tensor* codes = nullptr);
 
 // The fed-back pose's part of the prediction, pose_t = pred_t[offset, offset + Dp) · scale +
 // shift (ar_step's renormalisation, scale = out_std / in_std per column): what the rollout's
@@ -135,10 +147,11 @@ FeedbackMap feedback_map(Context& ctx, const ModelConfig& c, const std::vector<f
 // BPTT through the frames ar_run saved, t = T − 1 … 0: dpred [T, B, Dpred] (the losses') plus,
 // through the feedback, frame t + 1's input pose's gradient; the GRU state's gradient carries
 // from frame to frame. -> weight gradients (w.grad), daudio [B, A, T] (overwritten), dz [B, S]
-// (+=) and dh0 [L, B, H] (the initial state's, overwritten).
+// (+=) and dh0 [L, B, H] (the initial state's, overwritten). dstate [T, B, H], when given, is
+// added to the gradient of the top layer's state before frame t (the token head reads it).
 void rollout_backward(Context& ctx, GeneratorWeights& w, const FeedbackMap& fb,
                       const std::vector<FrameActivations>& frames, const Tensor& dpred,
-                      Tensor& daudio, Tensor& dz, Tensor& dh0);
+                      Tensor& daudio, Tensor& dz, Tensor& dh0, const Tensor* dstate = nullptr);
 
 // Teacher forcing (training only): frame t's input pose is the recorded pose t − 1 and the GRU
 // runs in sequence mode over the window. What its backward needs:
@@ -147,14 +160,16 @@ struct TeacherForcedActivations {
   GruActivations gru;
 };
 // poses [T, B, Dp] (recorded, normalised: pose t − 1 at row t), audio [B, A, T], z [B, S],
-// h0 [L, B, H] -> pred [T, B, Dout] (the prediction, or the mdn head's mixtures).
+// h0 [L, B, H] -> pred [T, B, Dout] (the prediction, or the mdn head's mixtures). The token
+// head's codes come per frame in codes [T, B, Dc].
 void teacher_forced_forward(Context& ctx, const GeneratorWeights& w, const Tensor& poses,
                             const Tensor& audio, const Tensor& z, const Tensor& h0, Tensor& pred,
-                            TeacherForcedActivations& s);
+                            TeacherForcedActivations& s, const Tensor* codes = nullptr);
 // dpred [T, B, Dout] -> weight gradients, daudio [B, A, T] (overwritten), dz (+=), dh0
-// (overwritten).
+// (overwritten); dstate as rollout_backward's (the top state before frame t: h0's top layer, then
+// the outputs of frame t − 1).
 void teacher_forced_backward(Context& ctx, GeneratorWeights& w, const TeacherForcedActivations& s,
                              const Tensor& h0, const Tensor& dpred, Tensor& daudio, Tensor& dz,
-                             Tensor& dh0);
+                             Tensor& dh0, const Tensor* dstate = nullptr);
 
 }  // namespace casg::model

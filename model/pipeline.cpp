@@ -211,9 +211,9 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m,
   const int64_t B = int64_t(in.size()), Tmax = e.audio.dim(2);
   Tensor seed = ctx.zeros({B, c.pose_dims()});  // the mean pose (normalised 0)
   std::vector<float> lengths(e.frames.begin(), e.frames.end());
-  ArSession s =
-      ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, e.z, seed, Tmax,
-               opt.sem && c.sem_enabled, opt.sem_weight, nullptr, {opt.seed, opt.temperature});
+  ArSession s = ar_begin(ctx, m.generator, &m.sem, c, m.stats, lengths, e.z, seed, Tmax,
+                         opt.sem && c.sem_enabled, opt.sem_weight, nullptr,
+                         {opt.seed, opt.temperature, opt.top_k});
   ar_run(ctx, m.generator, &m.sem, s, e.audio);
   phase(ctx.is_cpu() ? "loop" : "record");
   ctx.run();
@@ -245,7 +245,7 @@ StreamGenerator::StreamGenerator(Context& ctx, const PackedModel& m, const Gener
   Tensor seed = ctx.zeros({1, c.pose_dims()});
   session_ =
       ar_begin(ctx, m.generator, &m.sem, c, m.stats, {1e9f}, z, seed, 256, opt.sem && c.sem_enabled,
-               opt.sem_weight, nullptr, {opt.seed, opt.temperature});
+               opt.sem_weight, nullptr, {opt.seed, opt.temperature, opt.top_k});
   // Nothing stays pending on ctx between calls: push_together records a stream's steps into
   // another context, which must find its initial state already made.
   ctx.run();

@@ -36,7 +36,8 @@ struct GenerateOptions {
   // The sampling temperature: of z (0: z = mu; else z = mu + temperature * sigma * eps, for a
   // style clip) and of an mdn head's frames (0: the most likely component's mean).
   float temperature = 0;
-  uint64_t seed = 0;                     // eps's seed, and the mdn head's Philox key
+  uint64_t seed = 0;  // eps's seed, and the mdn and token heads' Philox key
+  int64_t top_k = 0;  // the token head draws among the k most likely codes (0: all)
   const WavlmHiddenFn* wavlm = nullptr;  // required by models with a WavLM branch
 };
 

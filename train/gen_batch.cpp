@@ -37,7 +37,8 @@ GenBatch GenBatcher::make(const std::vector<Window>& ws, const uint64_t* noise_s
   std::vector<float> feats(size_t(B * F * Tf)), style(size_t(B * Dp * Ts_)),
       prev(size_t(T * B * Dp)), seed(size_t(B * Dp)), target(size_t(T * B * Dq)),
       eps(size_t(B * S_), 0.0f), root_pos(parts_.root ? size_t(T * B * 3) : 0),
-      root_rot(parts_.root ? size_t(T * B * 6) : 0), target_raw(parts_.fk ? size_t(T * B * Dq) : 0);
+      root_rot(parts_.root ? size_t(T * B * 6) : 0), target_raw(parts_.fk ? size_t(T * B * Dq) : 0),
+      poses(parts_.poses ? size_t(T * B * Dp) : 0);
   for (int64_t b = 0; b < B; ++b) {
     const CacheClip& c = cache_.clips[size_t(ws[size_t(b)].clip)];
     const int64_t s = ws[size_t(b)].start;
@@ -60,6 +61,11 @@ GenBatch GenBatcher::make(const std::vector<Window>& ws, const uint64_t* noise_s
         const float* pp = c.pose.data() + (s + t - 1) * Dp;
         for (int64_t d = 0; d < Dp; ++d) pv[d] = norm_in(d, pp[d]);
       }  // else the mean pose: 0
+      if (parts_.poses) {
+        const float* pc = c.pose.data() + (s + t) * Dp;
+        float* po = poses.data() + (t * B + b) * Dp;
+        for (int64_t d = 0; d < Dp; ++d) po[d] = norm_in(d, pc[d]);
+      }
     }
     std::copy(prev.begin() + b * Dp, prev.begin() + (b + 1) * Dp, seed.begin() + b * Dp);
     if (parts_.root) relative_root(c, s, b, B, root_pos, root_rot);
@@ -88,6 +94,7 @@ GenBatch GenBatcher::make(const std::vector<Window>& ws, const uint64_t* noise_s
     g.root_pos = ctx_.from({T, B, 3}, root_pos);
     g.root_rot = ctx_.from({T, B, 6}, root_rot);
   }
+  if (parts_.poses) g.poses = ctx_.from({T, B, Dp}, poses);
   if (parts_.fk) {
     g.target_raw = ctx_.from({T, B, Dq}, target_raw);  // kept: the recorded step reads it later
     g.target_fk = ctx_.zeros({T * B, lay_.joints, kFkWidth});

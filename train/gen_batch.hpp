@@ -28,11 +28,13 @@ struct GenBatch {
   Tensor eps;        // [B, S]: the reparameterisation's noise (zeros: z = mu)
   Tensor root_pos, root_rot;     // [T, B, 3 | 6]: the recorded root in frame s's root space
   Tensor target_raw, target_fk;  // [T, B, Dpred] in raw units and its forward kinematics
+  Tensor poses;  // [T, B, Dp]: the recorded poses s .. s + T − 1 (what the SEM codes as tokens)
 };
 
 // What a batch holds besides the always-present inputs.
 struct GenBatchParts {
   bool root = false, fk = false;  // the root and the forward-kinematics terms' targets
+  bool poses = false;             // the token head's: the window's own poses
 };
 
 class GenBatcher {

@@ -15,7 +15,7 @@ namespace {
 
 constexpr const char* kTermNames[GenLosses::kTerms] = {
     "root_vel", "root_vrt", "lpos", "lrot", "lvel", "lvrt", "ldvl",  "ldvt", "root_pos", "root_rot",
-    "cpos",     "crot",     "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl",   "nll"};
+    "cpos",     "crot",     "cvel", "cvrt", "cdvl", "cdvt", "accel", "kl",   "nll",      "token"};
 
 }  // namespace
 

@@ -44,6 +44,7 @@ class GenLosses {
     kAccel,
     kKl,
     kNll,
+    kToken,
     kTerms
   };
 

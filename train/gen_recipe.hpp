@@ -32,6 +32,7 @@ struct GenLossWeights {
   // finite differences / dt of the positions and matrices (loss_cdvl, loss_cdvt).
   float cpos = 0.1f, crot = 3.0f, cvel = 0.06f, cvrt = 1.25f;
   float cdvl = 0.06f, cdvt = 1.25f;
+  float token = 1.0f;  // the token head's cross-entropy (computed by the trainer, not here)
   bool fk_terms() const {
     return cpos > 0 || crot > 0 || cvel > 0 || cvrt > 0 || cdvl > 0 || cdvt > 0;
   }
@@ -54,7 +55,8 @@ struct GenRecipe {
   // "regression" predicts the pose (the frame terms below compare it with the recording);
   // "mdn" predicts a mixture of `mixtures` Gaussians over it, trained by the recording's
   // negative log-likelihood alone, teacher-forced (a sample has no gradient to feed back), and
-  // sampled at generation. Switching re-initialises the output Linear (model::reconfigure).
+  // sampled at generation; "tokens" adds a SEM code to the input and a Linear predicting it.
+  // Switching re-initialises the tensors whose shapes change (model::reconfigure).
   std::string head;
   int mixtures = 4;
   // Frame t's input pose: the recorded pose t − 1 (teacher forcing) or the model's own

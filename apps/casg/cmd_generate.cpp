@@ -122,6 +122,7 @@ void add_generate_command(CLI::App& app) {
   static float temperature = 0, sem_weight = -1;
   static bool no_sem = false, stream = false;
   static int chunk_ms = 500;
+  static int64_t top_k = 0;
   cmd->add_option("-m,--model", model_dir,
                   "Model directory (config.json, model.safetensors, skeleton.bvh)")
       ->required();
@@ -141,6 +142,8 @@ void add_generate_command(CLI::App& app) {
                   "Sampling temperature, 0-10: z = mu + T sigma eps with --style, and an mdn "
                   "head's frames (0: the most likely)")
       ->check(CLI::Range(0.0f, model::kMaxTemperature));
+  cmd->add_option("--top-k", top_k, "A token head draws its codes among the k most likely (0: all)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-sem", no_sem, "Skip the SEM refinement");
   cmd->add_option("--sem-weight", sem_weight,
                   "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")
@@ -212,6 +215,7 @@ void add_generate_command(CLI::App& app) {
     opt.sem_weight = sem_weight;
     opt.temperature = temperature;
     opt.seed = seed;
+    opt.top_k = top_k;
     // The weights packed on the device and, for a model with the high-level branch, its WavLM
     // (--wavlm over the config's wavlm.path).
     model::Session session(std::move(cm), model::make_context(device), wavlm_dir);

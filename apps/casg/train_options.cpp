@@ -82,11 +82,13 @@ const std::vector<TrainOption>& table() {
              "Weight of the cosine loss to the CLIP embedding, over the windows with words "
              "(default 1)"),
       option(S::gen, "--head", CASG_FIELD(gen.head),
-             "The generator's output: regression | mdn (a sampled mixture; default: the "
-             "model's)",
+             "The generator's output: regression | mdn (a sampled mixture) | tokens (a "
+             "sampled SEM code every sem.stride frames; default: the model's)",
              [](CLI::Option* o) {
-               o->check(CLI::IsMember({"regression", "mdn"}));
+               o->check(CLI::IsMember({"regression", "mdn", "tokens"}));
              }),
+      option(S::gen, "--w-token", CASG_FIELD(gen.weights.token),
+             "Weight: the token head's cross-entropy", non_negative),
       option(S::gen, "--mixtures", CASG_FIELD(gen.mixtures), "Components of the mdn head (1-64)",
              [](CLI::Option* o) { o->check(CLI::Range(1, 64)); }),
       flag(S::gen, "--teacher-forcing", CASG_FIELD(gen.teacher_forcing),

@@ -229,6 +229,12 @@ TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(fal
 TEST(Trainer, GenMdnHeadGradientMatchesFiniteDifferences) {
   gradient_check(false, Data::plain, false, "mdn");
 }
+TEST(Trainer, GenTokenHeadGradientMatchesFiniteDifferences) {
+  gradient_check(false, Data::plain, false, "tokens");
+}
+TEST(Trainer, GenTokenHeadTeacherForcedGradientMatchesFiniteDifferences) {
+  gradient_check(false, Data::plain, true, "tokens");
+}
 
 // --head mdn gives the model a mixture output of the chosen width and trains it by its NLL
 // alone; the frame terms are not computed.
@@ -250,6 +256,25 @@ TEST(Trainer, GenMdnHeadReconfiguresTheModelAndLogsItsNll) {
   EXPECT_NE(got.at("nll"), 0.0);
   for (const char* name : {"lpos", "lrot", "lvel", "cpos", "root_pos"})
     EXPECT_EQ(got.at(name), 0.0);
+}
+
+// --head tokens adds the code's input columns and the code Linear; the input Linear and the
+// GRU's first layer start again (their shapes change), the rest is kept, and the code term is
+// logged beside the frame terms.
+TEST(Trainer, GenTokenHeadReconfiguresTheModelAndLogsItsTerm) {
+  Context ctx = Context::cpu();
+  model::CasgModel m = fixture().model;
+  const std::vector<float> kept = m.params.at("generator.output.weight").data;
+  train::TrainOptions o = options();
+  o.gen.head = "tokens";
+  std::map<std::string, double> got;
+  for (const auto& [name, v] : make(false, ctx, m, o)->probe(false)) got[name] = v;
+  EXPECT_EQ(m.config.head, "tokens");
+  EXPECT_EQ(m.params.at("generator.input.weight").shape,
+            (std::vector<int64_t>{m.config.hidden, m.config.input_dims()}));
+  EXPECT_EQ(m.params.at("generator.output.weight").data, kept);
+  EXPECT_NEAR(got.at("token"), std::log(double(m.config.sem_codes)), 1.0);
+  EXPECT_GT(got.at("lpos"), 0.0);
 }
 // The text term is the mean over the windows with words: adding word-less windows (take b's) to
 // the batch leaves it as it is (each window's codes depend on that window alone).
@@ -402,7 +427,8 @@ TEST(Trainer, VulkanStepMatchesCpu) {
 // temporary freed before the recorded step runs (its memory handed to a later tensor), which a loss
 // curve hides.
 TEST(Trainer, VulkanGradientsMatchCpu) {
-  for (int mode : {0, 1, 2, 3}) {  // sem, gen free-running, gen teacher-forced, the mdn head
+  // sem, gen free-running, gen teacher-forced, the mdn head, the token head
+  for (int mode : {0, 1, 2, 3, 4}) {
     const bool sem = mode == 0, teacher_forcing = mode == 2;
     const Data data = sem ? Data::text : Data::wavlm;
     Context cpu = Context::cpu(), vk = Context::vulkan();
@@ -410,6 +436,7 @@ TEST(Trainer, VulkanGradientsMatchCpu) {
     train::TrainOptions o = options();
     o.gen.teacher_forcing = teacher_forcing;
     if (mode == 3) o.gen.head = "mdn";
+    if (mode == 4) o.gen.head = "tokens";
     auto a = make(sem, cpu, m1, o, data);
     auto b = make(sem, vk, m2, o, data);
     a->probe(true);
