@@ -11,7 +11,8 @@
 #     'mdn=--head mdn|--temperature 1 --seed 2'
 #
 # A run's binary defaults to $CASG or ./build/casg (another one, e.g. an older build, trains only; the
-# current build generates and scores every run). Writes OUT/<name>/{model,gen,gen_nosem}.bvh,
+# current build generates and scores every run). REUSE=1 keeps a run already trained (its
+# train.txt) and only generates and scores it again. Writes OUT/<name>/{model,gen,gen_nosem}.bvh,
 # eval JSONs, and OUT/summary.md (a table; python3 reads the JSONs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,13 +40,15 @@ for run in "$@"; do
   bin=$casg flags=$spec
   if [[ $spec == *:* ]]; then bin=${spec%%:*} flags=${spec#*:}; fi
   dir=$out/$name
-  rm -rf "$dir"
-  mkdir -p "$dir"
-  cp -r "$out/sem" "$dir/model"
-  rm -f "$dir/model"/train-gen.*
-  # shellcheck disable=SC2086  # flags are words
-  "$bin" train gen --cache "$out/cache" --model "$dir/model" --device cpu "${budget[@]}" \
-    --val-every 50 --quiet $flags | tee "$dir/train.txt"
+  if [ -z "${REUSE:-}" ] || [ ! -f "$dir/train.txt" ]; then
+    rm -rf "$dir"
+    mkdir -p "$dir"
+    cp -r "$out/sem" "$dir/model"
+    rm -f "$dir/model"/train-gen.*
+    # shellcheck disable=SC2086  # flags are words
+    "$bin" train gen --cache "$out/cache" --model "$dir/model" --device cpu "${budget[@]}" \
+      --val-every 50 --quiet $flags | tee "$dir/train.txt"
+  fi
   # The SEM at full weight (new models have it off: docs/TRAINING.md "The SEM, crossfaded").
   # shellcheck disable=SC2086
   "$casg" generate --model "$dir/model" --audio "$take.wav" --out "$dir/gen.bvh" --sem-weight 1 $gen_flags > /dev/null

@@ -11,10 +11,12 @@
 #   tools/learnability.sh [LABEL]          writes build/learnability/LABEL/ (default: default)
 #
 # Environment: TAKES (30) and TAKE_SECONDS (60) size the training set, HELD_OUT (4) the held-out
-# takes (as long); SEED (1) seeds the data, both trainings and generation; SEM_ITERATIONS (250),
+# takes (as long); SEED (1) seeds the data and the SEM's training, TRAIN_SEED (SEED) the
+# generator's training and generation; SEM_ITERATIONS (250),
 # GEN_ITERATIONS (800); GEN_OPTIONS, extra `train gen` options (e.g. "--head mdn");
 # GENERATE_OPTIONS, extra `generate` options (e.g. "--temperature 1"); MODEL, a model trained
-# before (e.g. build/learnability/default/model) to generate with instead of training one;
+# before (e.g. build/learnability/default/model) to generate with instead of training one (the
+# SEM stage is trained once per data set and copied into each run's model);
 # CASG (./build/casg).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +24,7 @@ label=${1:-default}
 [[ $label =~ ^[A-Za-z0-9._-]+$ ]] || { echo "learnability.sh: label '$label': letters, digits, . _ - only" >&2; exit 2; }
 casg=${CASG:-./build/casg}
 takes=${TAKES:-30} seconds=${TAKE_SECONDS:-60} held=${HELD_OUT:-4} seed=${SEED:-1}
+train_seed=${TRAIN_SEED:-$seed}
 out=build/learnability/$label
 # Shared by the runs of the same data (and the same generator).
 data=build/learnability/data-$takes-$seconds-$held-$seed-$(sha1sum tools/make_synthetic_gestures.py | cut -c1-8)
@@ -42,19 +45,24 @@ if [ ! -f "$data/cache/index.json" ]; then
 fi
 model=${MODEL:-$out/model}
 if [ -z "${MODEL:-}" ]; then
+  # Stage 1 once per data and budget: the runs on it differ in stage 2 only.
+  sem=$data/sem-${SEM_ITERATIONS:-250}
+  if [ ! -f "$sem/config.json" ]; then
+    "$casg" train sem --cache "$data/cache" --out "$sem" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
+      --batch 32 --val-every 50 --seed "$seed" --quiet --overwrite
+  fi
   rm -rf "$model"
-  "$casg" train sem --cache "$data/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
-    --batch 32 --val-every 50 --seed "$seed" --quiet
+  cp -r "$sem" "$model"
   # shellcheck disable=SC2086  # the options are words
   "$casg" train gen --cache "$data/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-800}" \
-    --batch 16 --window 64 --val-every 50 --seed "$seed" --quiet ${GEN_OPTIONS:-} | tee "$out/train.txt"
+    --batch 16 --window 64 --val-every 50 --seed "$train_seed" --quiet ${GEN_OPTIONS:-} | tee "$out/train.txt"
 fi
 list=$out/eval.list
 : > "$list"
 for wav in "$data"/held_out/*.wav; do
   name=$(basename "$wav" .wav)
   # shellcheck disable=SC2086
-  "$casg" generate --model "$model" --audio "$wav" --out "$out/$name.bvh" --seed "$seed" \
+  "$casg" generate --model "$model" --audio "$wav" --out "$out/$name.bvh" --seed "$train_seed" \
     ${GENERATE_OPTIONS:-} > /dev/null
   echo "$wav $out/$name.bvh ${wav%.wav}.bvh" >> "$list"
 done

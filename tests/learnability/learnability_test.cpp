@@ -20,10 +20,12 @@ using casg::test::run_casg;
 
 namespace {
 
-// ---- The recipe under test: switch these to the new recipe. ----
-// Today's recipe (the defaults) measures timing +0.29 and speed 0.38x here: the speed fails.
-const std::string kTrainGenOptions = "";  // extra `casg train gen` options, e.g. "--head mdn"
-const std::string kGenerateOptions = "";  // extra `casg generate` options, e.g. "--temperature 1"
+// ---- The recipe under test: the main job's (docs/TRAINING.md "Generative heads, measured"). ----
+// It measures timing +0.60 and speed 0.94x here (seeds 2 and 3 of training and generation:
+// +0.65 / 0.89x, +0.29 / 1.00x). The regression head (no options) measures timing +0.29 and
+// speed 0.38x: the speed fails.
+const std::string kTrainGenOptions = "--head tokens";    // extra `casg train gen` options
+const std::string kGenerateOptions = "--temperature 1";  // extra `casg generate` options
 // -----------------------------------------------------------------
 
 // The pass marks (issue 30: "a timing score well above 0 and a speed ratio well above today's").
@@ -36,7 +38,9 @@ constexpr double kMinTimingMargin = 0.2;  // the recording itself: +1.07
 constexpr double kMinSpeedRatio = 0.7, kMaxSpeedRatio = 1.5;
 
 // The budget and the tiny model: a few seconds of training on the CPU backend.
-const std::string kSemTraining = " --iterations 20 --batch 8";
+// The SEM is the token head's tokenizer: 60 iterations give it codes worth drawing (at 20 the
+// token head measured +0.31 / 0.66x).
+const std::string kSemTraining = " --iterations 60 --batch 8";
 const std::string kGenTraining = " --iterations 300 --batch 16 --window 64 --val-every 1000";
 void make_tiny(nlohmann::json& config) {
   config["generator"]["hidden"] = 64;
