@@ -32,6 +32,9 @@ struct GenLossWeights {
   // finite differences / dt of the positions and matrices (loss_cdvl, loss_cdvt).
   float cpos = 0.1f, crot = 3.0f, cvel = 0.06f, cvrt = 1.25f;
   float cdvl = 0.06f, cdvt = 1.25f;
+  // The adversarial term (train/adversary: a discriminator trained beside the generator, LSGAN);
+  // 0: off, nothing computed. Beyond the paper and ZeroEGGS (issue 30 (c)).
+  float adversarial = 0.0f;
   bool fk_terms() const {
     return cpos > 0 || crot > 0 || cvel > 0 || cvrt > 0 || cdvl > 0 || cdvt > 0;
   }

@@ -24,6 +24,7 @@
 #include "model/generator.hpp"
 #include "model/gesture_encoder.hpp"
 #include "model/statistics.hpp"
+#include "train/adversary.hpp"
 #include "train/gen_batch.hpp"
 #include "train/gen_losses.hpp"
 #include "train/train_state.hpp"
@@ -66,6 +67,10 @@ class GenTrainer : public Trainer {
     losses_ = std::make_unique<GenLosses>(ctx, o.gen, lay, stats_, float(1.0 / cache.fps), fk_);
     batcher_ = std::make_unique<GenBatcher>(ctx, cache, c, a_, stats_, T_, Ts,
                                             losses_->batch_parts(), fk_);
+    if (o.gen.weights.adversarial > 0)
+      adversary_ = std::make_unique<Adversary>(ctx, dp_, gen_.Dpred, a_.F, T_,
+                                               o.gen.weights.adversarial, o.seed, o.adam,
+                                               int64_t(train_windows_.size()), o.batch, m.dir);
   }
 
   const char* stage() const override { return "gen"; }
@@ -150,9 +155,19 @@ class GenTrainer : public Trainer {
     model::audio_low_backward(ctx_, a_, f.in.feats, f.audio, da3);
   }
 
+  // The logged terms of a loss tensor, and the adversarial term's (one read).
+  Terms read_terms(const Tensor& loss) {
+    if (!adversary_) return losses_->terms(ctx_.read(loss));
+    const std::vector<std::vector<float>> r = ctx_.read({&loss, &adversary_->loss()});
+    Terms t = losses_->terms(r[0]);
+    adversary_->add_terms(t, r[1]);
+    return t;
+  }
+
   // One forward + backward (gradients accumulated into the ParamSet's) of the global batch's
-  // windows from `first` on (train/gen_batch).
-  void forward_backward(const std::vector<Window>& ws, int64_t first = 0) {
+  // windows from `first` on (train/gen_batch); a training step's also steps the discriminator.
+  void forward_backward(const std::vector<Window>& ws, int64_t first = 0,
+                        bool train_adversary = false) {
     Fwd f;
     const uint64_t seed = noise_seed();
     f.in = batcher_->make(ws, &seed, first);
@@ -160,6 +175,7 @@ class GenTrainer : public Trainer {
     forward(f);
     Tensor dpred = ctx_.zeros(f.pred.shape()), dstats = ctx_.zeros(f.stats.shape());
     losses_->compute(f.in, f.pred, f.stats, iteration_, f.loss, &dpred, &dstats);
+    if (adversary_) adversary_->step(f.in.target, f.pred, f.in.feats, train_adversary, &dpred);
     backward(f, dpred, dstats);
     last_loss_ = f.loss;
   }
@@ -173,7 +189,7 @@ class GenTrainer : public Trainer {
       tr_.params().zero_grads(ctx_);
       forward_backward(ws);
       ctx_.run();
-      return losses_->terms(ctx_.read(last_loss_));
+      return read_terms(last_loss_);
     }
     Fwd f;
     const uint64_t seed = noise_seed();
@@ -181,7 +197,8 @@ class GenTrainer : public Trainer {
     f.teacher_forced = o_.gen.teacher_forced_at(iteration_);
     forward(f);
     losses_->compute(f.in, f.pred, f.stats, iteration_, f.loss, nullptr, nullptr);
-    return losses_->terms(ctx_.read(f.loss));
+    if (adversary_) adversary_->step(f.in.target, f.pred, f.in.feats, false, nullptr);
+    return read_terms(f.loss);
   }
   Trainable& trainable() override { return tr_; }
 
@@ -203,23 +220,27 @@ class GenTrainer : public Trainer {
     const std::vector<Window> global = sampler_.next(dp_.global_batch(o_.batch));
     const std::vector<Window> ws = dp_.part_of(global);
     tr_.params().zero_grads(ctx_);
-    forward_backward(ws, int64_t(dp_.part(global.size()).first));
-    std::vector<float> loss;  // several ranks: the mean of theirs
+    forward_backward(ws, int64_t(dp_.part(global.size()).first), true);
+    std::vector<const Tensor*> losses{&last_loss_};
+    if (adversary_) losses.push_back(&adversary_->loss());
+    std::vector<std::vector<float>> mean;  // several ranks: the mean of theirs
     if (!dp_.single()) {
-      loss = dp_.average_gradients(ctx_, tr_.params(), {&last_loss_})[0];
-      for (float& v : loss) v /= float(dp_.size());
+      mean = dp_.average_gradients(ctx_, tr_.params(), losses);
+      for (std::vector<float>& l : mean)
+        for (float& v : l) v /= float(dp_.size());
     }
     Tensor clip = adam_.step(ctx_, tr_.params());
     tr_.refresh(ctx_);
     ++iteration_;
     // The step and the read-back in one submission.
     std::vector<const Tensor*> reads;
-    if (dp_.single()) reads.push_back(&last_loss_);
+    if (dp_.single()) reads = losses;
     if (!clip.empty()) reads.push_back(&clip);
     std::vector<std::vector<float>> r = ctx_.read(reads);
-    if (!dp_.single()) r.insert(r.begin(), loss);
+    if (!dp_.single()) r.insert(r.begin(), mean.begin(), mean.end());
     Terms t = losses_->terms(r[0]);
-    if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(r[1][1]))});
+    if (adversary_) adversary_->add_terms(t, r[1]);
+    if (!clip.empty()) t.push_back({"grad_norm", std::sqrt(double(r.back()[1]))});
     return t;
   }
 
@@ -249,6 +270,7 @@ class GenTrainer : public Trainer {
   Checkpoint save_state() override {
     Checkpoint c;
     save_trained(ctx_, tr_, adam_, c);
+    if (adversary_) adversary_->save(c);
     c.state = {{"stage", "gen"},
                {"iteration", iteration_},
                {"epoch", sampler_.epoch()},
@@ -261,6 +283,7 @@ class GenTrainer : public Trainer {
     check(c.state.value("stage", "") == "gen",
           "train gen: the checkpoint is not a stage-2 (gen) checkpoint");
     load_trained(ctx_, tr_, adam_, m_.params, c);
+    if (adversary_) adversary_->load(c);
     iteration_ = state_position(c, "iteration", "train gen");
     sampler_.seek(state_position(c, "epoch", "train gen"),
                   state_position(c, "cursor", "train gen"));
@@ -268,6 +291,7 @@ class GenTrainer : public Trainer {
 
   void write_back(model::CasgModel& m) override {
     tr_.to_model(ctx_, m.params);
+    if (adversary_ && !m.dir.empty()) adversary_->write(m.dir);
     // Default style: mean mu over the training windows, at most kStyleWindows of them spread
     // evenly (a whole forward per window: all of a large dataset's would take longer than
     // training it briefly, and the mean of thousands moves no further).
@@ -314,6 +338,7 @@ class GenTrainer : public Trainer {
   ForwardKinematics fk_;
   std::unique_ptr<GenLosses> losses_;
   std::unique_ptr<GenBatcher> batcher_;
+  std::unique_ptr<Adversary> adversary_;  // the adversarial term's, when its weight is above 0
   Tensor last_loss_;
 };
 

@@ -1,5 +1,6 @@
 #include "apps/casg/train_options.hpp"
 
+#include <cmath>
 #include <functional>
 #include <map>
 #include <vector>
@@ -46,6 +47,18 @@ std::function<void(CLI::Option*)> one_of(const std::map<std::string, T>& names) 
 }
 
 void non_negative(CLI::Option* o) { o->check(CLI::NonNegativeNumber); }
+
+// A weight: a finite number >= 0 (NonNegativeNumber lets nan and inf through).
+void finite_non_negative(CLI::Option* o) {
+  o->check(
+      [](const std::string& s) -> std::string {
+        double v = 0;
+        return CLI::detail::lexical_cast(s, v) && std::isfinite(v) && v >= 0
+                   ? std::string()
+                   : "Value " + s + " is not a finite number >= 0";
+      },
+      "FINITE >= 0");
+}
 
 const std::map<std::string, bool> kOptimizers{{"adam", false}, {"radam", true}};
 const std::map<std::string, train::Distance> kDistances{{"l1", train::Distance::l1},
@@ -120,6 +133,10 @@ const std::vector<TrainOption>& table() {
              "Weight: character-space position differences / dt"),
       option(S::gen, "--w-cdvt", CASG_FIELD(gen.weights.cdvt),
              "Weight: character-space rotation differences / dt"),
+      option(S::gen, "--adversarial", CASG_FIELD(gen.weights.adversarial),
+             "Weight of the adversarial term: a conv1d discriminator of motion and audio, trained "
+             "beside the generator with a least-squares GAN loss (0: off)",
+             finite_non_negative),
       option(S::gen, "--kl-weight", CASG_FIELD(gen.kl.cap), "KL weight (the cap of its anneal)"),
       option(S::gen, "--kl-center", CASG_FIELD(gen.kl.center),
              "KL anneal: iteration of the logistic's midpoint"),

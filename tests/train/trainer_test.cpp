@@ -101,7 +101,7 @@ train::TrainOptions options() {
 
 std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m,
                                      train::TrainOptions o, Data data = Data::plain) {
-  if (!sem) o.window = 16;
+  if (!sem && o.window == 0) o.window = 16;
   const train::Cache& cache = fixture(data).cache;
   return sem ? train::make_sem_trainer(ctx, m, cache, o)
              : train::make_gen_trainer(ctx, m, cache, o);
@@ -119,7 +119,8 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
 // encoder's ReLUs across the kinks near its largest entries, which the free-running rollout
 // (every frame feeds the next) carries far (gesture.conv1.weight's largest entry measures 0.570
 // at 1e-3, 0.604 at 3e-4, 0.639 at 1e-4, analytic 0.640). A wrong gradient disagrees at both.
-void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false) {
+void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false,
+                    float adversarial = 0.0f) {
   Context ctx = Context::cpu();
   model::CasgModel m = fixture(data).model;
   if (data == Data::plain)
@@ -128,8 +129,20 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
   o.text_weight = 0.5f;
   o.gen.distance = train::Distance::mse;
   o.gen.teacher_forcing = teacher_forcing;
-  const std::vector<float> steps =
-      sem ? std::vector<float>{1e-2f} : std::vector<float>{1e-3f, 1e-4f};
+  if (adversarial > 0) {
+    // The adversarial term alone (with the KL), so that its gradient is the one checked; the
+    // discriminator's patch is 29 frames.
+    train::GenLossWeights& w = o.gen.weights;
+    w.root_vel = w.root_vrt = w.lpos = w.lrot = w.lvel = w.lvrt = w.root_pos = w.root_rot = 0.0f;
+    w.accel = w.ldvl = w.ldvt = w.cpos = w.crot = w.cvel = w.cvrt = w.cdvl = w.cdvt = 0.0f;
+    w.adversarial = adversarial;
+    o.window = 32;
+  }
+  // The adversarial term's gradients are small beside its value (the scores of a fresh
+  // discriminator move little with the motion), so its steps are ten times larger.
+  const std::vector<float> steps = sem               ? std::vector<float>{1e-2f}
+                                   : adversarial > 0 ? std::vector<float>{1e-2f, 1e-3f}
+                                                     : std::vector<float>{1e-3f, 1e-4f};
   auto t = make(sem, ctx, m, o, data);
   t->probe(true);
   auto& ps = t->trainable().params();
@@ -191,13 +204,13 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
 }
 
 // Steps 1..6 uninterrupted equal steps 1..3, checkpoint, fresh trainer, resume, steps 4..6.
-void resume_check(bool sem) {
+void resume_check(bool sem, const train::TrainOptions& o = options()) {
   Context ctx = Context::cpu();
   model::CasgModel m1 = fixture().model, m2 = fixture().model, m3 = fixture().model;
-  auto a = make(sem, ctx, m1, options());
+  auto a = make(sem, ctx, m1, o);
   std::vector<double> full;
   for (int i = 0; i < 6; ++i) full.push_back(a->step()[0].second);
-  auto b = make(sem, ctx, m2, options());
+  auto b = make(sem, ctx, m2, o);
   std::vector<double> part;
   for (int i = 0; i < 3; ++i) part.push_back(b->step()[0].second);
   for (int i = 0; i < 3; ++i)
@@ -205,7 +218,7 @@ void resume_check(bool sem) {
   const fs::path ck = fixture().dir / (sem ? "sem.ckpt" : "gen.ckpt");
   train::save_checkpoint(ck, b->save_state());
   b.reset();
-  auto c = make(sem, ctx, m3, options());
+  auto c = make(sem, ctx, m3, o);
   c->load_state(train::load_checkpoint(ck));
   EXPECT_EQ(c->iteration(), 3);
   // Bitwise: the CPU backend's threads split work by shape and thread count only.
@@ -218,6 +231,10 @@ void resume_check(bool sem) {
 TEST(Trainer, SemGradientMatchesFiniteDifferences) { gradient_check(true); }
 TEST(Trainer, SemWithTextGradientMatchesFiniteDifferences) { gradient_check(true, Data::text); }
 TEST(Trainer, GenGradientMatchesFiniteDifferences) { gradient_check(false); }
+// The adversarial term's gradient, through the discriminator and the free-running rollout.
+TEST(Trainer, GenWithAdversaryGradientMatchesFiniteDifferences) {
+  gradient_check(false, Data::plain, false, 0.5f);
+}
 TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) {
   gradient_check(false, Data::plain, true);
 }
@@ -263,6 +280,14 @@ TEST(Trainer, SemRefusesAVersionOneSingleCodeSem) {
 
 TEST(Trainer, SemResumeEqualsUninterrupted) { resume_check(true); }
 TEST(Trainer, GenResumeEqualsUninterrupted) { resume_check(false); }
+// The discriminator and its Adam come back from the checkpoint: a fresh one would score the
+// resumed steps differently.
+TEST(Trainer, GenWithAdversaryResumeEqualsUninterrupted) {
+  train::TrainOptions o = options();
+  o.window = 32;
+  o.gen.weights.adversarial = 0.5f;
+  resume_check(false, o);
+}
 
 TEST(Trainer, LoopLowersValidationLossAndResumesFromCheckpoint) {
   for (bool sem : {true, false}) {
@@ -373,13 +398,18 @@ TEST(Trainer, VulkanStepMatchesCpu) {
 // temporary freed before the recorded step runs (its memory handed to a later tensor), which a loss
 // curve hides.
 TEST(Trainer, VulkanGradientsMatchCpu) {
-  for (int mode : {0, 1, 2}) {  // sem, gen free-running, gen teacher-forced
+  // sem, gen free-running, gen teacher-forced, gen free-running with the adversarial term
+  for (int mode : {0, 1, 2, 3}) {
     const bool sem = mode == 0, teacher_forcing = mode == 2;
     const Data data = sem ? Data::text : Data::wavlm;
     Context cpu = Context::cpu(), vk = Context::vulkan();
     model::CasgModel m1 = fixture(data).model, m2 = fixture(data).model;
     train::TrainOptions o = options();
     o.gen.teacher_forcing = teacher_forcing;
+    if (mode == 3) {
+      o.window = 32;
+      o.gen.weights.adversarial = 0.5f;
+    }
     auto a = make(sem, cpu, m1, o, data);
     auto b = make(sem, vk, m2, o, data);
     a->probe(true);
