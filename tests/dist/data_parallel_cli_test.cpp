@@ -19,6 +19,7 @@
 #include "model/casg_model.hpp"
 #include "tests/cli_run.hpp"
 #include "tests/train/synthetic_data.hpp"
+#include "train/checkpoint.hpp"
 
 namespace fs = std::filesystem;
 using casg::test::CliRun;
@@ -95,12 +96,12 @@ class DataParallelCli : public ::testing::Test {
     r = run_on_two_ranks("train sem --out " + path(two) + common(device, iterations, 8) + extra);
     ASSERT_EQ(r.status, 0) << r.output;
   }
-  // train gen from the SEM model `from`, copied into `one` and `two`.
+  // train gen from the SEM model `from`, copied into `one` and `two`, with `gen`'s options.
   void train_gen_both(const std::string& from, const std::string& one, const std::string& two,
-                      const std::string& device, int iterations) {
+                      const std::string& device, int iterations,
+                      const std::string& gen = " --window 16 --stride 8") {
     for (const std::string& d : {one, two})
       fs::copy(dir_ / from, dir_ / d, fs::copy_options::recursive);
-    const std::string gen = " --window 16 --stride 8";
     CliRun r = run_casg("train gen --model " + path(one) + common(device, iterations, 16) + gen);
     ASSERT_EQ(r.status, 0) << r.output;
     r = run_on_two_ranks("train gen --model " + path(two) + common(device, iterations, 8) + gen);
@@ -143,6 +144,26 @@ TEST_F(DataParallelCli, GenOnTwoRanksIsOneRankOfTwiceTheBatch) {
   train_gen_both("gen_sem", "gen1", "gen2", "cpu", 4);
   EXPECT_LT(max_parameter_difference(dir_ / "gen1", dir_ / "gen2"), bound(4));
   expect_same_logs(dir_ / "gen1/train-gen.jsonl", dir_ / "gen2/train-gen.jsonl", 4);
+}
+
+// The adversarial term's discriminator steps on each rank's part with the gradients averaged:
+// the same discriminator, and the same adv_d / adv_g logged, as one rank's of the whole batch.
+TEST_F(DataParallelCli, GenWithAdversaryOnTwoRanksIsOneRankOfTwiceTheBatch) {
+  ASSERT_EQ(run_casg("train sem --out " + path("adv_sem") + common("cpu", 2, 16)).status, 0);
+  train_gen_both("adv_sem", "adv1", "adv2", "cpu", 4, " --window 32 --stride 8 --adversarial 0.5");
+  EXPECT_LT(max_parameter_difference(dir_ / "adv1", dir_ / "adv2"), bound(4));
+  expect_same_logs(dir_ / "adv1/train-gen.jsonl", dir_ / "adv2/train-gen.jsonl", 4);
+  EXPECT_TRUE(train_lines(dir_ / "adv1/train-gen.jsonl")[0].contains("adv_d"));
+  const casg::train::Checkpoint d1 = casg::train::load_checkpoint(
+                                    dir_ / "adv1/train_state/discriminator.safetensors"),
+                                d2 = casg::train::load_checkpoint(
+                                    dir_ / "adv2/train_state/discriminator.safetensors");
+  for (const auto& [name, t] : d1.tensors) {
+    if (name.rfind("discriminator.", 0) != 0) continue;
+    const std::vector<float>& other = d2.tensors.at(name).data;
+    for (size_t i = 0; i < t.data.size(); ++i)
+      EXPECT_NEAR(t.data[i], other[i], bound(4)) << name << "[" << i << "]";
+  }
 }
 
 // Without Vulkan's validation layers (every kernel's own test runs with them), which would make
