@@ -119,8 +119,9 @@ std::unique_ptr<train::Trainer> make(bool sem, Context& ctx, model::CasgModel& m
 // encoder's ReLUs across the kinks near its largest entries, which the free-running rollout
 // (every frame feeds the next) carries far (gesture.conv1.weight's largest entry measures 0.570
 // at 1e-3, 0.604 at 3e-4, 0.639 at 1e-4, analytic 0.640). A wrong gradient disagrees at both.
+// With head "mdn" the generator's one frame term is the mixture's NLL (teacher-forced).
 void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = false,
-                    float adversarial = 0.0f) {
+                    const std::string& head = "", float adversarial = 0.0f) {
   Context ctx = Context::cpu();
   model::CasgModel m = fixture(data).model;
   if (data == Data::plain)
@@ -129,6 +130,8 @@ void gradient_check(bool sem, Data data = Data::plain, bool teacher_forcing = fa
   o.text_weight = 0.5f;
   o.gen.distance = train::Distance::mse;
   o.gen.teacher_forcing = teacher_forcing;
+  o.gen.head = head;
+  o.gen.mixtures = 3;
   if (adversarial > 0) {
     // The adversarial term alone (with the KL), so that its gradient is the one checked; the
     // discriminator's patch is 29 frames.
@@ -233,12 +236,37 @@ TEST(Trainer, SemWithTextGradientMatchesFiniteDifferences) { gradient_check(true
 TEST(Trainer, GenGradientMatchesFiniteDifferences) { gradient_check(false); }
 // The adversarial term's gradient, through the discriminator and the free-running rollout.
 TEST(Trainer, GenWithAdversaryGradientMatchesFiniteDifferences) {
-  gradient_check(false, Data::plain, false, 0.5f);
+  gradient_check(false, Data::plain, false, "", 0.5f);
 }
 TEST(Trainer, GenTeacherForcedGradientMatchesFiniteDifferences) {
   gradient_check(false, Data::plain, true);
 }
 TEST(Trainer, GenWithWavlmGradientMatchesFiniteDifferences) { gradient_check(false, Data::wavlm); }
+TEST(Trainer, GenMdnHeadGradientMatchesFiniteDifferences) {
+  gradient_check(false, Data::plain, false, "mdn");
+}
+
+// --head mdn gives the model a mixture output of the chosen width and trains it by its NLL
+// alone; the frame terms are not computed.
+TEST(Trainer, GenMdnHeadReconfiguresTheModelAndLogsItsNll) {
+  Context ctx = Context::cpu();
+  model::CasgModel m = fixture().model;
+  const std::vector<float> kept = m.params.at("generator.gru.weight_ih_l0").data;
+  train::TrainOptions o = options();
+  o.gen.head = "mdn";
+  o.gen.mixtures = 2;
+  std::map<std::string, double> got;
+  for (const auto& [name, v] : make(false, ctx, m, o)->probe(false)) got[name] = v;
+  EXPECT_EQ(m.config.head, "mdn");
+  EXPECT_EQ(m.config.mixtures, 2);
+  EXPECT_EQ(m.params.at("generator.output.weight").shape,
+            (std::vector<int64_t>{m.config.head_dims(), m.config.hidden}));
+  EXPECT_EQ(m.params.at("generator.gru.weight_ih_l0").data, kept) << "a kept tensor changed";
+  EXPECT_TRUE(std::isfinite(got.at("nll")));
+  EXPECT_NE(got.at("nll"), 0.0);
+  for (const char* name : {"lpos", "lrot", "lvel", "cpos", "root_pos"})
+    EXPECT_EQ(got.at(name), 0.0);
+}
 // The text term is the mean over the windows with words: adding word-less windows (take b's) to
 // the batch leaves it as it is (each window's codes depend on that window alone).
 TEST(Trainer, SemTextTermCountsOnlyWindowsWithWords) {
@@ -398,15 +426,17 @@ TEST(Trainer, VulkanStepMatchesCpu) {
 // temporary freed before the recorded step runs (its memory handed to a later tensor), which a loss
 // curve hides.
 TEST(Trainer, VulkanGradientsMatchCpu) {
-  // sem, gen free-running, gen teacher-forced, gen free-running with the adversarial term
-  for (int mode : {0, 1, 2, 3}) {
+  // sem, gen free-running, gen teacher-forced, the mdn head, gen free-running with the
+  // adversarial term
+  for (int mode : {0, 1, 2, 3, 4}) {
     const bool sem = mode == 0, teacher_forcing = mode == 2;
     const Data data = sem ? Data::text : Data::wavlm;
     Context cpu = Context::cpu(), vk = Context::vulkan();
     model::CasgModel m1 = fixture(data).model, m2 = fixture(data).model;
     train::TrainOptions o = options();
     o.gen.teacher_forcing = teacher_forcing;
-    if (mode == 3) {
+    if (mode == 3) o.gen.head = "mdn";
+    if (mode == 4) {
       o.window = 32;
       o.gen.weights.adversarial = 0.5f;
     }
