@@ -70,10 +70,14 @@ class GenTrainer : public Trainer {
         std::make_unique<GenLosses>(ctx, o.gen, lay, stats_, float(1.0 / cache.fps), fk_, gen_.K);
     batcher_ = std::make_unique<GenBatcher>(ctx, cache, c, a_, stats_, T_, Ts,
                                             losses_->batch_parts(), fk_);
-    if (o.gen.weights.adversarial > 0)
+    if (o.gen.weights.adversarial > 0) {
+      check(gen_.K == 0,
+            "train gen: --adversarial needs the regression head (the mdn head's output is a "
+            "mixture, not motion the discriminator can judge)");
       adversary_ = std::make_unique<Adversary>(ctx, dp_, gen_.Dpred, a_.F, T_,
                                                o.gen.weights.adversarial, o.seed, o.adam,
                                                int64_t(train_windows_.size()), o.batch, m.dir);
+    }
   }
 
   const char* stage() const override { return "gen"; }

@@ -42,6 +42,11 @@ TEST(AdversaryCli, TrainsWritesItsStateApartAndGenerateNeedsNone) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("--adversarial needs windows of at least 29 frames"), std::string::npos)
       << r.output;
+  r = run_casg("train gen --model " + p("model") + common +
+               " --iterations 1 --window 32 --head mdn --adversarial 0.5");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("--adversarial needs the regression head"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(d / "model/train_state"));
 
   r = run_casg("train gen --model " + p("model") + common +
