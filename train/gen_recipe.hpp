@@ -33,6 +33,9 @@ struct GenLossWeights {
   float cpos = 0.1f, crot = 3.0f, cvel = 0.06f, cvrt = 1.25f;
   float cdvl = 0.06f, cdvt = 1.25f;
   float token = 1.0f;  // the token head's cross-entropy (computed by the trainer, not here)
+  // The adversarial term (train/adversary: a discriminator trained beside the generator, LSGAN);
+  // 0: off, nothing computed. Beyond the paper and ZeroEGGS (issue 30 (c)).
+  float adversarial = 0.0f;
   bool fk_terms() const {
     return cpos > 0 || crot > 0 || cvel > 0 || cvrt > 0 || cdvl > 0 || cdvt > 0;
   }
