@@ -23,15 +23,14 @@
 #include "core/error.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/reparameterize.hpp"
-#include "kernels/softmax_xent.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/generator.hpp"
 #include "model/gesture_encoder.hpp"
-#include "model/sem.hpp"
 #include "model/statistics.hpp"
 #include "train/adversary.hpp"
 #include "train/gen_batch.hpp"
 #include "train/gen_losses.hpp"
+#include "train/token_targets.hpp"
 #include "train/train_state.hpp"
 #include "train/trainable.hpp"
 #include "train/trainer.hpp"
@@ -60,13 +59,7 @@ class GenTrainer : public Trainer {
     a_ = model::pack_audio_encoder(ctx, m.params, c);
     g_ = model::pack_gesture_encoder(ctx, m.params, c);
     gen_ = model::pack_generator(ctx, m.params, c);
-    if (gen_.N > 0) {
-      check(T_ % c.sem_window == 0,
-            "train gen: the token head needs --window a multiple of "
-            "sem.window (" +
-                std::to_string(c.sem_window) + ")");
-      sem_ = model::pack_sem(ctx, m.params, c);
-    }
+    if (gen_.N > 0) tokens_ = std::make_unique<TokenTargets>(ctx, m, gen_, T_);
     Trainable::Registrar registrar(tr_, ctx);
     model::visit_audio_encoder_params(registrar, c, a_);
     model::visit_gesture_encoder_params(registrar, c, g_);
@@ -80,7 +73,7 @@ class GenTrainer : public Trainer {
     losses_ =
         std::make_unique<GenLosses>(ctx, o.gen, lay, stats_, float(1.0 / cache.fps), fk_, gen_.K);
     GenBatchParts parts = losses_->batch_parts();
-    parts.poses = gen_.N > 0;
+    parts.poses = tokens_ != nullptr;
     batcher_ = std::make_unique<GenBatcher>(ctx, cache, c, a_, stats_, T_, Ts, parts, fk_);
     if (o.gen.weights.adversarial > 0) {
       check(gen_.K == 0,
@@ -120,46 +113,11 @@ class GenTrainer : public Trainer {
     model::TeacherForcedActivations tf;
     std::vector<model::FrameActivations> frames;
     Tensor pred, loss;
-    // The token head's: the recorded codes [T / r, B, Dc] and their indices [T / r · B], the
-    // states its Linear reads [T / r · B, H] and its logits.
-    Tensor codes, code_index, code_src, code_logits;
+    TokenTargets::Window tokens;  // the token head's
   };
 
-  // The codes the frozen SEM gives the recorded window, SEM window by SEM window.
-  void record_codes(Fwd& f) {
-    const int64_t B = f.in.B, W = sem_.W, Sw = W / sem_.r, n = T_ / W;
-    std::vector<Tensor> index, codes;
-    for (int64_t j = 0; j < n; ++j) {
-      Tensor window = ctx_.zeros({W, B, gen_.Dp}), decoded = ctx_.zeros({W, B, gen_.Dp});
-      slice(ctx_, f.in.poses, 0, j * W, W, window);
-      model::SemScratch sc = model::sem_scratch(ctx_, sem_, B);
-      model::sem_forward(ctx_, sem_, window, sc, decoded);
-      index.push_back(sc.indices);
-      codes.push_back(sc.quantized.reshaped({Sw, B, gen_.Dc}));
-    }
-    f.code_index = ctx_.zeros({n * Sw * B});
-    f.codes = ctx_.zeros({n * Sw, B, gen_.Dc});
-    concat(ctx_, index, 0, f.code_index);
-    concat(ctx_, codes, 0, f.codes);
-  }
-
-  // Frame by frame, the code in use: code t / r on frame t ([T, B, Dc]; teacher forcing).
-  Tensor codes_per_frame(const Fwd& f) {
-    const int64_t B = f.in.B;
-    std::vector<Tensor> frames;
-    for (int64_t t = 0; t < T_; ++t) {
-      Tensor row = ctx_.zeros({1, B, gen_.Dc});
-      slice(ctx_, f.codes, 0, t / gen_.r, 1, row);
-      frames.push_back(row);
-    }
-    Tensor out = ctx_.zeros({T_, B, gen_.Dc});
-    concat(ctx_, frames, 0, out);
-    return out;
-  }
-
-  // The top layer's state before each code's first frame (h0's, then frame t − 1's output) ->
-  // the code Linear's logits.
-  void code_logits(Fwd& f) {
+  // The top layer's state before each code's first frame: h0's, then frame t − 1's output.
+  std::vector<Tensor> code_states(const Fwd& f) {
     const int64_t B = f.in.B, H = gen_.H, S = T_ / gen_.r;
     std::vector<Tensor> states;
     for (int64_t k = 0; k < S; ++k) {
@@ -172,31 +130,12 @@ class GenTrainer : public Trainer {
         slice(ctx_, f.tf.out, 0, k * gen_.r - 1, 1, st);
       states.push_back(st);
     }
-    f.code_src = ctx_.zeros({S, B, H});
-    concat(ctx_, states, 0, f.code_src);
-    f.code_src = f.code_src.reshaped({S * B, H});
-    f.code_logits = ctx_.zeros({S * B, gen_.N});
-    linear_forward(ctx_, f.code_src, gen_.code_head, f.code_logits);
-    softmax_xent(ctx_, f.code_logits, f.code_index, o_.gen.weights.token, f.loss, GenLosses::kToken,
-                 nullptr);
+    return states;
   }
 
-  // code_logits' backward: its gradients, and the states' [T, B, H] (0 between codes).
-  Tensor code_backward(Fwd& f) {
-    const int64_t B = f.in.B, H = gen_.H, S = T_ / gen_.r;
-    Tensor dlogits = ctx_.zeros(f.code_logits.shape()), dsrc = ctx_.zeros({S * B, H});
-    Tensor scratch = ctx_.zeros({GenLosses::kTerms});  // the value again: logged by the forward
-    softmax_xent(ctx_, f.code_logits, f.code_index, o_.gen.weights.token, scratch,
-                 GenLosses::kToken, &dlogits);
-    linear_backward(ctx_, dlogits, f.code_src, gen_.code_head, &dsrc, &gen_.grad.code_head.w_t,
-                    &gen_.grad.code_head.b);
-    Tensor dstate = ctx_.zeros({T_, B, H});
-    for (int64_t k = 0; k < S; ++k) {
-      Tensor row = ctx_.zeros({1, B, H});
-      slice(ctx_, dsrc.reshaped({S, B, H}), 0, k, 1, row);
-      slice_backward(ctx_, row, 0, k * gen_.r, dstate);
-    }
-    return dstate;
+  void token_forward(Fwd& f) {
+    tokens_->forward(gen_, f.tokens, code_states(f), o_.gen.weights.token, f.loss,
+                     GenLosses::kToken);
   }
 
   // The batch's noise: this iteration's stream (train/gen_batch).
@@ -226,21 +165,22 @@ class GenTrainer : public Trainer {
     f.pred = ctx_.zeros({T, B, Dq});
     f.loss = ctx_.zeros({GenLosses::kTerms});
     f.teacher_forced = f.teacher_forced || gen_.K > 0;
-    if (gen_.N > 0) record_codes(f);
+    if (tokens_) f.tokens = tokens_->encode(f.in.poses);
     if (f.teacher_forced) {
       f.hinit = ctx_.zeros({gen_.L, B, gen_.H});
       model::cell_state_forward(ctx_, gen_, f.in.seed, f.z, f.hinit, &f.cell);
-      const Tensor codes = gen_.N > 0 ? codes_per_frame(f) : Tensor();
+      const Tensor codes = tokens_ ? tokens_->per_frame(f.tokens) : Tensor();
       model::teacher_forced_forward(ctx_, gen_, f.in.pose_prev, f.embedding, f.z, f.hinit, f.pred,
-                                    f.tf, gen_.N > 0 ? &codes : nullptr);
-      if (gen_.N > 0) code_logits(f);
+                                    f.tf, tokens_ ? &codes : nullptr);
+      if (tokens_) token_forward(f);
       return;
     }
     const std::vector<float> lengths(static_cast<size_t>(B), static_cast<float>(T));
     model::ArSession s = model::ar_begin(ctx_, gen_, nullptr, c, feedback_constants_, lengths, f.z,
                                          f.in.seed, T, false, 0.0f, &f.cell);
-    model::ar_run(ctx_, gen_, nullptr, s, f.embedding, &f.frames, gen_.N > 0 ? &f.codes : nullptr);
-    if (gen_.N > 0) code_logits(f);
+    model::ar_run(ctx_, gen_, nullptr, s, f.embedding, &f.frames,
+                  tokens_ ? &f.tokens.codes : nullptr);
+    if (tokens_) token_forward(f);
     std::vector<Tensor> preds;
     for (const model::FrameActivations& a : f.frames) preds.push_back(a.pred.reshaped({1, B, Dq}));
     concat(ctx_, preds, 0, f.pred);
@@ -250,8 +190,9 @@ class GenTrainer : public Trainer {
     const int64_t B = f.in.B, T = T_;
     Tensor dembedding = ctx_.zeros({B, gen_.A, T}), dz = ctx_.zeros({B, g_.S}),
            dh0 = ctx_.zeros({gen_.L, B, gen_.H});
-    const Tensor dstate = gen_.N > 0 ? code_backward(f) : Tensor();
-    const Tensor* ds = gen_.N > 0 ? &dstate : nullptr;
+    const Tensor dstate =
+        tokens_ ? tokens_->backward(gen_, f.tokens, o_.gen.weights.token) : Tensor();
+    const Tensor* ds = tokens_ ? &dstate : nullptr;
     if (f.teacher_forced)
       model::teacher_forced_backward(ctx_, gen_, f.tf, f.hinit, dpred, dembedding, dz, dh0, ds);
     else
@@ -446,7 +387,7 @@ class GenTrainer : public Trainer {
   model::AudioEncoderWeights a_;
   model::GestureEncoderWeights g_;
   model::GeneratorWeights gen_;
-  model::SemWeights sem_;  // the token head's frozen tokenizer
+  std::unique_ptr<TokenTargets> tokens_;  // the token head's, when the model has one
   Trainable tr_;
   Adam adam_;
   model::FeedbackMap fb_;
