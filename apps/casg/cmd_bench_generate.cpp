@@ -62,9 +62,9 @@ void add_bench_generate_command(CLI::App& bench) {
                   "(model/quantize.hpp)")
       ->check(CLI::IsMember({"f32", "f16", "q8"}));
   cmd->add_option("--head", head,
-                  "regression | mdn: the generator's output (mdn: 4 components, sampled at "
-                  "temperature 1)")
-      ->check(CLI::IsMember({"regression", "mdn"}));
+                  "regression | mdn | tokens: the generator's output (mdn: 4 components; both "
+                  "sampled at temperature 1)")
+      ->check(CLI::IsMember({"regression", "mdn", "tokens"}));
   cmd->callback([] {
     model::ModelConfig c = model::preset_config(preset);
     c.head = head;
@@ -97,7 +97,7 @@ void add_bench_generate_command(CLI::App& bench) {
       model::GenerateOptions opt;
       opt.sem = !no_sem;
       opt.sem_weight = 1.0f;  // new models leave the SEM off (weight 0): time it when it runs
-      opt.temperature = c.mdn_head() ? 1.0f : 0.0f;  // the mdn head samples
+      opt.temperature = c.head == "regression" ? 0.0f : 1.0f;  // the heads that sample
       for (int B : bs) {
         std::vector<model::GenerateInput> in(static_cast<size_t>(B)), warm(static_cast<size_t>(B));
         for (int b = 0; b < B; ++b) {

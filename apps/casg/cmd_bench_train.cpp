@@ -74,6 +74,7 @@ void add_bench_train_command(CLI::App& bench) {
                      backends = "vulkan,cpu", rollout = "free", recipes = "casg",
                      head = "regression";
   static int batch = 32, frames = 128, rounds = 2;
+  static float adversarial = 0;
   cmd->add_option("--preset", presets, "Comma-separated: casg-small, casg-base");
   cmd->add_option("--batch", batch, "Windows per batch")->check(CLI::PositiveNumber);
   cmd->add_option("--frames", frames, "Frames per generator window (the SEM's is sem.window)")
@@ -89,8 +90,11 @@ void add_bench_train_command(CLI::App& bench) {
                   "Comma-separated `train gen` recipes: casg, zeggs, paper (their losses "
                   "and optimiser; batch, frames and rollout from here)");
   cmd->add_option("--head", head,
-                  "regression | mdn: the generator's output (mdn: 4 components, teacher-forced)")
-      ->check(CLI::IsMember({"regression", "mdn"}));
+                  "regression | mdn | tokens: the generator's output (mdn: 4 components, "
+                  "teacher-forced)")
+      ->check(CLI::IsMember({"regression", "mdn", "tokens"}));
+  cmd->add_option("--adversarial", adversarial, "The adversarial term's weight (0: off)")
+      ->check(CLI::Range(0.0f, 100.0f));
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->callback([] {
     nlohmann::json results = nlohmann::json::array();
@@ -122,6 +126,7 @@ void add_bench_train_command(CLI::App& bench) {
             o.gen.teacher_forcing = rollout == "teacher";
             o.gen.teacher_forcing_for = 0;
             o.gen.head = head;
+            o.gen.weights.adversarial = adversarial;
             o.batch = batch;
             o.window = st == "gen" ? frames : 0;
             auto t = st == "gen" ? train::make_gen_trainer(ctx, m, cache, o)
@@ -142,7 +147,9 @@ void add_bench_train_command(CLI::App& bench) {
             nlohmann::json r;
             r["preset"] = preset;
             r["stage"] = st;
-            if (st == "gen") r["rollout"] = rollout, r["recipe"] = recipe, r["head"] = head;
+            if (st == "gen")
+              r["rollout"] = rollout, r["recipe"] = recipe, r["head"] = head,
+              r["adversarial"] = adversarial;
             r["batch"] = batch;
             r["frames"] = T;
             r["backend"] = backend;
