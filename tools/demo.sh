@@ -15,8 +15,10 @@ if [ ! -f "$model/config.json" ]; then
   "$casg" data prepare --data data/zeggs --out "$out/cache" --val-seconds 14 --overwrite --quiet
   "$casg" train sem --cache "$out/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
     --batch 32 --val-every 50 --quiet
+  # The token head: the generator is fed a SEM code every 4 frames and samples it
+  # (docs/TRAINING.md "Generative heads, measured": livelier than the regression head).
   "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-800}" \
-    --batch 16 --window 64 --val-every 50 --quiet
+    --batch 16 --window 64 --val-every 50 --head tokens --quiet
 fi
 "$casg" generate --model "$model" --audio data/zeggs/067_Speech_2_x_1_0.wav --out "$out/gesture.bvh"
 "$casg" motion info "$out/gesture.bvh"

@@ -21,11 +21,12 @@ using casg::test::run_casg;
 namespace {
 
 // ---- The recipe under test: the main job's (docs/TRAINING.md "Generative heads, measured"). ----
-// It measures timing +0.60 and speed 0.94x here (seeds 2 and 3 of training and generation:
-// +0.65 / 0.89x, +0.29 / 1.00x). The regression head (no options) measures timing +0.29 and
-// speed 0.38x: the speed fails.
-const std::string kTrainGenOptions = "--head tokens";    // extra `casg train gen` options
-const std::string kGenerateOptions = "--temperature 1";  // extra `casg generate` options
+// The token head, generated at the default temperature 0, measures timing +0.60 and speed 0.96x
+// here (seeds 2 and 3 of training and generation: +0.66 / 0.89x, +0.30 / 1.01x; at temperature
+// 1 much the same). The regression head (no options) measures timing +0.29 and speed 0.38x: the
+// speed fails.
+const std::string kTrainGenOptions = "--head tokens";  // extra `casg train gen` options
+const std::string kGenerateOptions = "";               // extra `casg generate` options
 // -----------------------------------------------------------------
 
 // The pass marks (issue 30: "a timing score well above 0 and a speed ratio well above today's").
