@@ -1,6 +1,5 @@
 #include "model/discriminator.hpp"
 
-#include <random>
 #include <string>
 
 #include "core/error.hpp"
@@ -49,16 +48,8 @@ void visit_discriminator_params(ParamVisitor& v, const DiscriminatorShape& s,
 
 HostParams init_discriminator(const DiscriminatorShape& s, uint64_t seed) {
   DiscriminatorWeights w;
-  std::mt19937_64 rng(seed);
-  HostParams out;
-  for (const ParamSpec& p :
-       list_params([&](ParamVisitor& v) { visit_discriminator_params(v, s, w); })) {
-    std::uniform_real_distribution<double> dist(-p.bound, p.bound);
-    HostParam h{p.shape, std::vector<float>(static_cast<size_t>(shape_numel(p.shape)))};
-    for (float& x : h.data) x = static_cast<float>(dist(rng));
-    out[p.name] = std::move(h);
-  }
-  return out;
+  return init_params(list_params([&](ParamVisitor& v) { visit_discriminator_params(v, s, w); }),
+                     seed);
 }
 
 DiscriminatorWeights pack_discriminator(Context& ctx, const HostParams& p,

@@ -88,9 +88,13 @@ std::vector<ParamSpec> parameter_specs(const ModelConfig& c) {
 }
 
 HostParams init_parameters(const ModelConfig& c, uint64_t seed) {
+  return init_params(parameter_specs(c), seed);
+}
+
+HostParams init_params(const std::vector<ParamSpec>& specs, uint64_t seed) {
   std::mt19937_64 rng(seed);
   HostParams out;
-  for (const ParamSpec& p : parameter_specs(c)) {
+  for (const ParamSpec& p : specs) {
     int64_t n = 1;
     for (int64_t d : p.shape) n *= d;
     HostParam h{p.shape, std::vector<float>(static_cast<size_t>(n))};

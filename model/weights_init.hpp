@@ -37,6 +37,8 @@ using HostParams = std::map<std::string, HostParam>;
 std::vector<ParamSpec> parameter_specs(const ModelConfig& c);
 // The same seed gives the same weights on every run (std::mt19937_64, tensors in spec order).
 HostParams init_parameters(const ModelConfig& c, uint64_t seed);
+// The same rule over any list (a module outside the model: the discriminator).
+HostParams init_params(const std::vector<ParamSpec>& specs, uint64_t seed);
 int64_t parameter_count(const ModelConfig& c);  // trainable parameters (statistics excluded)
 
 }  // namespace casg::model
