@@ -34,7 +34,7 @@ struct GenerateOptions {
   bool sem = true;           // --no-sem turns the SEM refinement off
   float sem_weight = -1.0f;  // --sem-weight: the SEM's blend weight (< 0: the config's sem.weight)
   // The sampling temperature: of z (0: z = mu; else z = mu + temperature * sigma * eps, for a
-  // style clip) and of an mdn head's frames (0: the most likely component's mean).
+  // style clip), of a token head's codes and of an mdn head's frames (0: the most likely).
   float temperature = 0;
   uint64_t seed = 0;  // eps's seed, and the mdn and token heads' Philox key
   int64_t top_k = 0;  // the token head draws among the k most likely codes (0: all)

@@ -139,8 +139,8 @@ void add_generate_command(CLI::App& app) {
                   "Reference motion (BVH on the model's skeleton) for the style");
   cmd->add_option("--seed", seed, "Seed of the sampling noise (the style's, an mdn head's)");
   cmd->add_option("--temperature", temperature,
-                  "Sampling temperature, 0-10: z = mu + T sigma eps with --style, and an mdn "
-                  "head's frames (0: the most likely)")
+                  "Sampling temperature, 0-10: z = mu + T sigma eps with --style, a token "
+                  "head's codes and an mdn head's frames (0: the most likely)")
       ->check(CLI::Range(0.0f, model::kMaxTemperature));
   cmd->add_option("--top-k", top_k, "A token head draws its codes among the k most likely (0: all)")
       ->check(CLI::NonNegativeNumber);

@@ -129,8 +129,8 @@ CASG_API casg_status casg_decode_audio(const casg_context* ctx, const char* path
 typedef struct casg_options {
   uint64_t seed;         /* the sampling noise's seed (the style's, an mdn head's) */
   float temperature;     /* 0-10. The style: 0: z = mu; else z = mu + temperature x sigma x
-                            eps. An mdn head's frames: 0 the most likely, 1 the trained
-                            distribution */
+                            eps. A token head's codes and an mdn head's frames: 0 the most
+                            likely, 1 the trained distribution */
   int sem;               /* 1: SEM refinement as the model's config says; 0: off */
   float sem_weight;      /* < 0: the config's sem.weight; else the SEM's blend weight, 0-1 */
   const char* style_bvh; /* a reference clip (BVH on the model's skeleton), or NULL: the model's

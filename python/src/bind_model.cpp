@@ -171,7 +171,8 @@ void bind_model(py::module_& m) {
            "root). Resampled to the model's rate when sample_rate differs; style: a BVH path or "
            "casg.Motion on the "
            "model's skeleton (None: the model's default style); seed: the sampling noise's seed; "
-           "temperature (0-10): of the style (with a style clip) and of an mdn head's frames (0: "
+           "temperature (0-10): of the style (with a style clip), a token head's codes and an mdn "
+           "head's frames (0: "
            "the most likely). "
            "Releases the GIL.")
       .def("audio_features", &Model::audio_features, py::arg("pcm"), py::arg("sample_rate"),
