@@ -15,8 +15,9 @@ if [ ! -f "$model/config.json" ]; then
   "$casg" data prepare --data data/zeggs --out "$out/cache" --val-seconds 14 --overwrite --quiet
   "$casg" train sem --cache "$out/cache" --out "$model" --device cpu --iterations "${SEM_ITERATIONS:-250}" \
     --batch 32 --val-every 50 --quiet
-  # The token head: the generator is fed a SEM code every 4 frames and samples it
-  # (docs/TRAINING.md "Generative heads, measured": livelier than the regression head).
+  # The token head: the generator is fed a SEM code every 4 frames, which it predicts itself
+  # (the most likely at generate's default temperature 0); docs/TRAINING.md "Generative heads,
+  # measured": it moves at the recording's speed, where the regression head shrinks the strokes.
   "$casg" train gen --cache "$out/cache" --model "$model" --device cpu --iterations "${GEN_ITERATIONS:-800}" \
     --batch 16 --window 64 --val-every 50 --head tokens --quiet
 fi
