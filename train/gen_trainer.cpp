@@ -110,6 +110,7 @@ class GenTrainer : public Trainer {
     model::CellStateActivations cell;
     Tensor hinit;  // teacher-forced: the cell state (free-running: the session's)
     bool teacher_forced = false;
+    bool grads = false;  // a backward follows: terms computed with their gradients
     model::TeacherForcedActivations tf;
     std::vector<model::FrameActivations> frames;
     Tensor pred, loss;
@@ -135,7 +136,7 @@ class GenTrainer : public Trainer {
 
   void token_forward(Fwd& f) {
     tokens_->forward(gen_, f.tokens, code_states(f), o_.gen.weights.token, f.loss,
-                     GenLosses::kToken);
+                     GenLosses::kToken, f.grads);
   }
 
   // The batch's noise: this iteration's stream (train/gen_batch).
@@ -190,8 +191,7 @@ class GenTrainer : public Trainer {
     const int64_t B = f.in.B, T = T_;
     Tensor dembedding = ctx_.zeros({B, gen_.A, T}), dz = ctx_.zeros({B, g_.S}),
            dh0 = ctx_.zeros({gen_.L, B, gen_.H});
-    const Tensor dstate =
-        tokens_ ? tokens_->backward(gen_, f.tokens, o_.gen.weights.token) : Tensor();
+    const Tensor dstate = tokens_ ? tokens_->backward(gen_, f.tokens) : Tensor();
     const Tensor* ds = tokens_ ? &dstate : nullptr;
     if (f.teacher_forced)
       model::teacher_forced_backward(ctx_, gen_, f.tf, f.hinit, dpred, dembedding, dz, dh0, ds);
@@ -227,6 +227,7 @@ class GenTrainer : public Trainer {
     const uint64_t seed = noise_seed();
     f.in = batcher_->make(ws, &seed, first);
     f.teacher_forced = o_.gen.teacher_forced_at(iteration_);
+    f.grads = true;
     forward(f);
     Tensor dpred = ctx_.zeros(f.pred.shape()), dstats = ctx_.zeros(f.stats.shape());
     losses_->compute(f.in, f.pred, f.stats, iteration_, f.loss, &dpred, &dstats);

@@ -54,22 +54,22 @@ Tensor TokenTargets::per_frame(const Window& w) const {
 
 void TokenTargets::forward(const model::GeneratorWeights& g, Window& w,
                            const std::vector<Tensor>& states, float weight, Tensor& loss,
-                           int64_t index) const {
+                           int64_t index, bool with_grad) const {
   const int64_t S = int64_t(states.size()), B = w.codes.dim(1);
   w.states = ctx_.zeros({S, B, H_});
   concat(ctx_, states, 0, w.states);
   w.states = w.states.reshaped({S * B, H_});
   w.logits = ctx_.zeros({S * B, N_});
   linear_forward(ctx_, w.states, g.code_head, w.logits);
-  softmax_xent(ctx_, w.logits, w.index, weight, loss, index, nullptr);
+  if (with_grad) w.dlogits = ctx_.zeros(w.logits.shape());
+  softmax_xent(ctx_, w.logits, w.index, weight, loss, index, with_grad ? &w.dlogits : nullptr);
 }
 
-Tensor TokenTargets::backward(model::GeneratorWeights& g, const Window& w, float weight) const {
+Tensor TokenTargets::backward(model::GeneratorWeights& g, const Window& w) const {
   const int64_t S = T_ / r_, B = w.codes.dim(1);
-  Tensor dlogits = ctx_.zeros(w.logits.shape()), dstates = ctx_.zeros({S * B, H_});
-  Tensor value = ctx_.zeros({1});  // the forward logged it: the gradient comes with a value
-  softmax_xent(ctx_, w.logits, w.index, weight, value, 0, &dlogits);
-  linear_backward(ctx_, dlogits, w.states, g.code_head, &dstates, &g.grad.code_head.w_t,
+  check(!w.dlogits.empty(), "train gen: the token term's forward ran without its gradient");
+  Tensor dstates = ctx_.zeros({S * B, H_});
+  linear_backward(ctx_, w.dlogits, w.states, g.code_head, &dstates, &g.grad.code_head.w_t,
                   &g.grad.code_head.b);
   Tensor dstate = ctx_.zeros({T_, B, H_});
   for (int64_t k = 0; k < S; ++k) {

@@ -19,21 +19,23 @@ class TokenTargets {
                int64_t T);
 
   struct Window {
-    Tensor codes;   // [T / r, B, Dc]: the recorded codes' embeddings
-    Tensor index;   // [T / r · B]: their indices (row k·B + b: item b's k-th code)
-    Tensor states;  // [T / r · B, H]: what the code Linear read
-    Tensor logits;  // [T / r · B, N]
+    Tensor codes;    // [T / r, B, Dc]: the recorded codes' embeddings
+    Tensor index;    // [T / r · B]: their indices (row k·B + b: item b's k-th code)
+    Tensor states;   // [T / r · B, H]: what the code Linear read
+    Tensor logits;   // [T / r · B, N]
+    Tensor dlogits;  // the term's gradient, when the forward was asked for it
   };
   // poses [T, B, Dp]: the recorded window (normalised encoder layout), SEM window by SEM window.
   Window encode(const Tensor& poses) const;
   // Frame t's code, code t / r: [T, B, Dc] (teacher forcing's inputs).
   Tensor per_frame(const Window& w) const;
   // states: each code's [1, B, H] -> the logits, and weight · the cross-entropy into
-  // loss[index].
+  // loss[index]; with_grad: its gradient too, in the same pass (w.dlogits).
   void forward(const model::GeneratorWeights& g, Window& w, const std::vector<Tensor>& states,
-               float weight, Tensor& loss, int64_t index) const;
-  // The code Linear's gradients (g.grad) and the states' [T, B, H] (0 between codes).
-  Tensor backward(model::GeneratorWeights& g, const Window& w, float weight) const;
+               float weight, Tensor& loss, int64_t index, bool with_grad) const;
+  // From w.dlogits: the code Linear's gradients (g.grad) and the states' [T, B, H] (0 between
+  // codes).
+  Tensor backward(model::GeneratorWeights& g, const Window& w) const;
 
  private:
   Context& ctx_;
