@@ -19,7 +19,8 @@
 //
 // On Vulkan every call below only records: a whole generation (or one streaming chunk) is one
 // submission, 9 dispatches a frame (input GEMV; per GRU layer two GEMVs and the gate kernel;
-// output GEMV; feedback).
+// output GEMV; feedback); the mdn head adds its draw, the token head two column copies a frame
+// and its Linear and draw every r frames.
 #include "kernels/ar_feedback.hpp"
 #include "kernels/context.hpp"
 #include "kernels/gru.hpp"
