@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "core/error.hpp"
 #include "model/audio_encoder.hpp"
@@ -75,6 +76,21 @@ std::string speed_str(double speed) {
   return b;
 }
 
+// A take whose audio and motion differ by more than max(1 s, 5 %) of the longer is not one
+// recording (a wrong pairing, or a file cut short): training on it would teach gestures out of
+// time with the speech, so it is a bad take, skipped and listed. Within that tolerance both are
+// cut to the shorter.
+void check_lengths_match(const Take& t, int64_t audio_frames, int64_t motion_frames, double fps) {
+  const int64_t longer = std::max(audio_frames, motion_frames);
+  const double tolerance = std::max(fps, 0.05 * double(longer));
+  if (double(std::abs(audio_frames - motion_frames)) <= tolerance) return;
+  char b[160];
+  std::snprintf(b, sizeof b, ": %.1f s of audio for %.1f s of motion in ",
+                double(audio_frames) / fps, double(motion_frames) / fps);
+  fail(t.wav.string() + b + t.motion.string() +
+       ": the lengths differ by more than 1 s and 5 % (not one recording?)");
+}
+
 }  // namespace
 
 DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt,
@@ -89,6 +105,7 @@ DecodedTake decode_take(const Take& t, int index, const PrepareOptions& opt,
   d.audio = model::audio_features(a.samples, mc);
   const int F = mc.mel_features();
   const int64_t Ta = int64_t(d.audio.size()) / F;
+  check_lengths_match(t, Ta, d.motion.frames, opt.fps);
   d.frames = std::min<int64_t>(Ta, d.motion.frames);
   check(d.frames >= kMinTakeFrames,
         t.wav.string() + ": shorter than " + std::to_string(kMinTakeFrames) + " motion frames");

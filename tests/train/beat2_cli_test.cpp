@@ -28,13 +28,35 @@ const fs::path kTake = fs::path(CASG_SOURCE_DIR) / "data/beat2/2_scott_0_1_1.npz
 const fs::path kGrid = fs::path(CASG_SOURCE_DIR) / "data/beat2/2_scott_0_1_1.TextGrid";
 const std::string kModel = std::string(CASG_SOURCE_DIR) + "/tests/data/motion/smplx_synthetic.npz";
 
-// root/{smplxflame_30,wave16k,textgrid}: the bundled take as each of `names`, 6 s of speech-like
-// tones each (the take is cut to its audio).
+// The first `seconds` of the bundled take (its poses and trans; betas and rate as they are), as
+// BEAT2's npz: data prepare skips a take whose audio and motion lengths disagree.
+void write_cut_take(const fs::path& dst, double seconds) {
+  const casg::io::NpzFile take(kTake);
+  const casg::io::NpyArray rate = take.array("mocap_frame_rate");
+  const int64_t frames = int64_t(seconds * rate.data[0]);
+  std::vector<casg::io::NpzMember> members;
+  for (const char* name : {"poses", "trans", "betas", "mocap_frame_rate"}) {
+    casg::io::NpyArray a = take.array(name);
+    const bool per_frame = std::string(name) == "poses" || std::string(name) == "trans";
+    if (per_frame) {
+      a.data.resize(size_t(frames) * size_t(a.shape[1]));
+      a.shape[0] = frames;
+    }
+    members.push_back({name, casg::io::npy_bytes(a.shape, "<f4", 4,
+                                                 {reinterpret_cast<const char*>(a.data.data()),
+                                                  a.data.size() * sizeof(float)})});
+  }
+  casg::io::write_npz(dst, members);
+}
+
+// root/{smplxflame_30,wave16k,textgrid}: the bundled take's first 6 s as each of `names`, with
+// 6 s of speech-like tones each.
 void write_beat2_folder(const fs::path& root, const std::vector<std::string>& names) {
   for (const char* d : {"smplxflame_30", "wave16k", "textgrid"}) fs::create_directories(root / d);
+  write_cut_take(root / "take.npz", 6.0);
   double freq = 180;
   for (const std::string& n : names) {
-    fs::copy_file(kTake, root / "smplxflame_30" / (n + ".npz"));
+    fs::copy_file(root / "take.npz", root / "smplxflame_30" / (n + ".npz"));
     fs::copy_file(kGrid, root / "textgrid" / (n + ".TextGrid"));
     casg::train_fixture::write_synthetic_wav(root / "wave16k" / (n + ".wav"), 6.0, freq += 20);
   }
