@@ -6,17 +6,27 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/utf8.hpp"
 
 namespace casg::train {
 namespace {
 
 namespace fs = std::filesystem;
 
+// The regular files named *ext in dir (and below it when `recursive`), sorted. An entry that
+// cannot be examined (a symlink loop, a dangling or unreadable link) is a bad take like any
+// other: listed in `errors` and skipped, not the end of the whole walk.
 std::vector<fs::path> files_with_extension(const fs::path& dir, const std::string& ext,
-                                           bool recursive) {
+                                           bool recursive, std::vector<std::string>& errors) {
   std::vector<fs::path> out;
   const auto add = [&](const fs::directory_entry& e) {
-    if (e.is_regular_file() && e.path().extension() == ext) out.push_back(e.path());
+    if (e.path().extension() != ext) return;
+    std::error_code ec;
+    const bool regular = e.is_regular_file(ec);
+    if (ec)
+      errors.push_back(e.path().string() + ": " + ec.message() + " (skipped)");
+    else if (regular)
+      out.push_back(e.path());
   };
   if (recursive)
     for (const auto& e : fs::recursive_directory_iterator(dir)) add(e);
@@ -26,20 +36,26 @@ std::vector<fs::path> files_with_extension(const fs::path& dir, const std::strin
   return out;
 }
 
+// Whether a take's companion file is there; one that cannot be examined (a symlink loop) is not.
+bool present(const fs::path& p) {
+  std::error_code ec;
+  return fs::exists(p, ec);
+}
+
 // X.bvh beside X.wav, anywhere under root.
 std::vector<Take> pair_takes(const fs::path& root, std::vector<std::string>& errors) {
   std::vector<Take> takes;
-  for (const fs::path& b : files_with_extension(root, ".bvh", true)) {
+  for (const fs::path& b : files_with_extension(root, ".bvh", true, errors)) {
     Take t;
     t.motion = b;
     t.wav = fs::path(b).replace_extension(".wav");
-    if (!fs::exists(t.wav)) {
+    if (!present(t.wav)) {
       errors.push_back(b.string() + ": no matching .wav (skipped)");
       continue;
     }
     for (const char* ext : {".TextGrid", ".json", ".txt"}) {
       const fs::path p = fs::path(b).replace_extension(ext);
-      if (fs::exists(p)) {
+      if (present(p)) {
         t.transcript = p;
         break;
       }
@@ -132,8 +148,9 @@ TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors)
   list.layout = "beat";
   const std::map<std::string, std::string> split = dataset_split(opt, list);
   std::vector<fs::path> speakers;
+  std::error_code ec;  // an entry that cannot be examined is no speaker folder
   for (const auto& e : fs::directory_iterator(opt.data))
-    if (e.is_directory() && is_number(e.path().filename().string())) speakers.push_back(e.path());
+    if (e.is_directory(ec) && is_number(e.path().filename().string())) speakers.push_back(e.path());
   std::sort(speakers.begin(), speakers.end(), [](const fs::path& a, const fs::path& b) {
     return std::stol(a.filename().string()) < std::stol(b.filename().string());
   });
@@ -141,7 +158,7 @@ TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors)
     const std::string id = dir.filename().string();
     if (!wanted_speaker(opt, id)) continue;
     int k = 0;  // the speaker's takes so far: the default split takes every 10th
-    for (const fs::path& b : files_with_extension(dir, ".bvh", false)) {
+    for (const fs::path& b : files_with_extension(dir, ".bvh", false, errors)) {
       Take t;
       t.motion = b;
       t.name = b.stem().string();
@@ -149,7 +166,7 @@ TakeList beat_takes(const PrepareOptions& opt, std::vector<std::string>& errors)
       // The take's file of that extension, or empty when it has none.
       const auto beside = [&](const char* ext) {
         const fs::path f = fs::path(b).replace_extension(ext);
-        return fs::exists(f) ? f : fs::path();
+        return present(f) ? f : fs::path();
       };
       t.wav = beside(".wav");
       if (t.wav.empty()) {
@@ -183,7 +200,7 @@ TakeList beat2_takes(const PrepareOptions& opt, std::vector<std::string>& errors
   TakeList list;
   list.layout = "beat2";
   const std::map<std::string, std::string> split = dataset_split(opt, list);
-  for (const fs::path& npz : files_with_extension(motion_dir, ".npz", false)) {
+  for (const fs::path& npz : files_with_extension(motion_dir, ".npz", false, errors)) {
     Take t;
     t.motion = npz;
     t.name = npz.stem().string();
@@ -191,12 +208,12 @@ TakeList beat2_takes(const PrepareOptions& opt, std::vector<std::string>& errors
     if (!wanted_speaker(opt, t.speaker)) continue;
     if (!list.split.empty() && !apply_split_file(split, opt, t, list, errors)) continue;
     t.wav = opt.data / "wave16k" / (t.name + ".wav");
-    if (!fs::exists(t.wav)) {
+    if (!present(t.wav)) {
       errors.push_back(npz.string() + ": no " + t.wav.string() + " (skipped)");
       continue;
     }
     const fs::path grid = opt.data / "textgrid" / (t.name + ".TextGrid");
-    if (fs::exists(grid)) t.transcript = grid;
+    if (present(grid)) t.transcript = grid;
     list.takes.push_back(t);
   }
   return list;
@@ -209,7 +226,7 @@ std::string detect_layout(const fs::path& root) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(root, ec)) {
     const std::string id = e.path().filename().string();
-    if (!e.is_directory() || !is_number(id)) continue;
+    if (!e.is_directory(ec) || !is_number(id)) continue;
     for (const auto& f : fs::directory_iterator(e.path(), ec))
       if (f.path().extension() == ".bvh" && f.path().filename().string().rfind(id + "_", 0) == 0)
         return "beat";
@@ -217,16 +234,44 @@ std::string detect_layout(const fs::path& root) {
   return "pairs";
 }
 
-TakeList find_takes(const PrepareOptions& opt, std::vector<std::string>& errors) {
-  check(fs::is_directory(opt.data), opt.data.string() + ": not a directory");
-  const std::string layout = opt.layout.empty() ? detect_layout(opt.data) : opt.layout;
-  check(layout == "pairs" || layout == "beat" || layout == "beat2",
-        "--layout " + layout + ": expected pairs, beat or beat2");
+namespace {
+
+// A take's files become its clips' names and go into the cache's JSON index and journal, which
+// hold UTF-8 only: a take with a file name that is not UTF-8 is skipped, like any bad take.
+TakeList with_utf8_names(TakeList list, std::vector<std::string>& errors) {
+  std::vector<Take> kept;
+  for (Take& t : list.takes) {
+    bool ok = true;
+    for (const fs::path* p : {&t.motion, &t.wav, &t.transcript, &t.semantic, &t.emotion})
+      if (ok && io::first_invalid_utf8(p->string()) != std::string_view::npos) {
+        errors.push_back(p->string() + ": the file name is not UTF-8 (skipped)");
+        ok = false;
+      }
+    if (ok) kept.push_back(std::move(t));
+  }
+  list.takes = std::move(kept);
+  return list;
+}
+
+TakeList takes_of_layout(const PrepareOptions& opt, const std::string& layout,
+                         std::vector<std::string>& errors) {
   if (layout == "beat2") return beat2_takes(opt, errors);
   if (layout == "beat") return beat_takes(opt, errors);
   check(opt.speakers.empty(),
         "--speakers: only the beat and beat2 layouts name their takes' speakers");
   return {"pairs", pair_takes(opt.data, errors), "", 0};
+}
+
+}  // namespace
+
+TakeList find_takes(const PrepareOptions& opt, std::vector<std::string>& errors) {
+  check(fs::is_directory(opt.data), opt.data.string() + ": not a directory");
+  check(io::first_invalid_utf8(fs::absolute(opt.data).string()) == std::string_view::npos,
+        "--data " + opt.data.string() + ": the folder's path is not UTF-8 (rename it)");
+  const std::string layout = opt.layout.empty() ? detect_layout(opt.data) : opt.layout;
+  check(layout == "pairs" || layout == "beat" || layout == "beat2",
+        "--layout " + layout + ": expected pairs, beat or beat2");
+  return with_utf8_names(takes_of_layout(opt, layout, errors), errors);
 }
 
 }  // namespace casg::train
