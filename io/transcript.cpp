@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/utf8.hpp"
 
 namespace casg::io {
 namespace {
@@ -125,6 +126,7 @@ std::vector<Word> parse_textgrid(const std::string& text, const std::string& nam
   check(text.size() < 2 ||
             !((text[0] == '\xff' && text[1] == '\xfe') || (text[0] == '\xfe' && text[1] == '\xff')),
         name + ": UTF-16 TextGrid; save it as UTF-8 (Praat: Save as text file, UTF-8)");
+  check_utf8(text, name);
   TokenStream ts(lex_praat(text, name), name);
   const Token& type = ts.next(Token::String, "\"ooTextFile\"");
   check(type.text == "ooTextFile",
@@ -272,6 +274,7 @@ std::vector<Word> whisper_cpp_tokens(const nlohmann::json& transcription, const 
 }  // namespace
 
 std::vector<Word> parse_word_json(const std::string& text, const std::string& name) {
+  check_utf8(text, name);  // before the parser, whose message would quote the bad bytes
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -316,7 +319,10 @@ std::vector<Word> load_transcript(const std::filesystem::path& path) {
   const std::string text = read_file(path);
   if (ext == ".textgrid") return parse_textgrid(text, name);
   if (ext == ".json") return parse_word_json(text, name);
-  if (ext == ".txt") return parse_plain_text(text);
+  if (ext == ".txt") {
+    check_utf8(text, name);
+    return parse_plain_text(text);
+  }
   fail(name + ": unknown transcript type '" + ext + "' (expected .TextGrid, .json or .txt)");
 }
 

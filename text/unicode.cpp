@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/error.hpp"
+#include "io/utf8.hpp"
 
 namespace casg::text {
 namespace {
@@ -42,18 +43,15 @@ void append_lower(char32_t c, std::u32string& out) {
 }
 
 std::u32string utf8_decode(std::string_view s) {
+  const size_t bad = io::first_invalid_utf8(s);
+  check(bad == std::string_view::npos,
+        "text is not valid UTF-8 (byte " + std::to_string(bad) + ")");
   std::u32string out;
-  for (size_t i = 0; i < s.size();) {
+  for (size_t i = 0; i < s.size();) {  // well-formed: the lead byte gives the length
     const unsigned char b = static_cast<unsigned char>(s[i]);
-    const int len = b < 0x80 ? 1 : (b >> 5) == 6 ? 2 : (b >> 4) == 14 ? 3 : (b >> 3) == 30 ? 4 : 0;
-    check(len > 0 && i + len <= s.size(),
-          "text is not valid UTF-8 (byte " + std::to_string(i) + ")");
+    const int len = b < 0x80 ? 1 : b < 0xe0 ? 2 : b < 0xf0 ? 3 : 4;
     char32_t c = len == 1 ? b : b & (0xff >> (len + 1));
-    for (int k = 1; k < len; ++k) {
-      const unsigned char cb = static_cast<unsigned char>(s[i + k]);
-      check((cb & 0xc0) == 0x80, "text is not valid UTF-8 (byte " + std::to_string(i + k) + ")");
-      c = c << 6 | (cb & 0x3f);
-    }
+    for (int k = 1; k < len; ++k) c = c << 6 | (static_cast<unsigned char>(s[i + k]) & 0x3f);
     out += c;
     i += size_t(len);
   }

@@ -104,7 +104,10 @@ void write_cache_index(const fs::path& dir, const Cache& head, const std::string
   idx["clips"] = clips;
   idx["skipped"] = skipped;
   idx["split"] = split;
-  io::write_file_atomic(dir / kCacheDir.marker, idx.dump(1));
+  // The skipped takes' reasons may quote the bytes of a damaged file: replaced, since JSON holds
+  // UTF-8 only.
+  io::write_file_atomic(dir / kCacheDir.marker,
+                        idx.dump(1, ' ', false, json::error_handler_t::replace));
 }
 
 motion::NormStats audio_statistics(const Cache& cache) {

@@ -76,7 +76,8 @@ PrepareJournal::PrepareJournal(const fs::path& dir, const json& header, bool res
 }
 
 void PrepareJournal::append(const Entry& e) {
-  out_ << to_json(e).dump() << '\n';
+  // A take's error may quote the bytes of a damaged file: replaced, since JSON holds UTF-8 only.
+  out_ << to_json(e).dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
   out_.flush();
   check(bool(out_), path_.string() + ": cannot write (disk full?)");
   io::sync_file(path_);
