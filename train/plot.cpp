@@ -14,6 +14,21 @@ namespace casg::train {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// A field of a log line that, when present, must have the type the trainer writes (a number, or
+// null where a diverged value was not finite): a value of another type means the file is not a
+// casg log (or was edited), so it is named, not skipped.
+void check_field(const nlohmann::json& j, const char* field, bool number,
+                 const std::string& where) {
+  if (!j.contains(field)) return;
+  const bool ok = number ? j[field].is_number() || j[field].is_null() : j[field].is_string();
+  check(ok, where + ": \"" + field + "\" is " + j[field].type_name() + ", expected " +
+                (number ? "a number" : "a string"));
+}
+
+}  // namespace
+
 std::map<std::string, std::map<std::string, Series>> read_log(const fs::path& log,
                                                               const std::string& key) {
   std::istringstream in(io::read_file(log));
@@ -23,15 +38,21 @@ std::map<std::string, std::map<std::string, Series>> read_log(const fs::path& lo
   while (std::getline(in, line)) {
     ++n;
     if (line.empty()) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception&) {
-      continue;  // a torn last line
+    const std::string where = log.string() + ":" + std::to_string(n);
+    nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded()) {
+      // A run killed mid-write tears only its last line; a bad line before it is damage.
+      check(in.peek() == std::char_traits<char>::eof(), where + ": not a JSON line");
+      continue;
     }
-    if (!j.contains(key) || !j[key].is_number()) continue;
+    check(j.is_object(), where + ": not a JSON object");
+    check_field(j, key.c_str(), true, where);
+    check_field(j, "iter", true, where);
+    check_field(j, "stage", false, where);
+    check_field(j, "split", false, where);
+    if (!j.contains(key) || j[key].is_null()) continue;
     Series& s = out[j.value("stage", "train")][j.value("split", "train")];
-    s.x.push_back(j.value("iter", 0.0));
+    s.x.push_back(j.contains("iter") && j["iter"].is_number() ? j["iter"].get<double>() : 0.0);
     s.y.push_back(j[key].get<double>());
   }
   check(!out.empty(), log.string() + ": no '" + key + "' values in the log");
