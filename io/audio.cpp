@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <memory>
 
@@ -58,13 +59,49 @@ void check_complete(SNDFILE* file, const SF_INFO& info, const Audio& got, const 
 
 }  // namespace
 
+std::string sndfile_open_error() {
+  const std::string why = sf_strerror(nullptr);
+  // What libsndfile says for a header whose rate or channel count does not fit its fields.
+  if (why.find("SF_INFO struct incomplete") != std::string::npos)
+    return why + " (the header's sample rate or channel count is out of range)";
+  return why;
+}
+
+void check_wav_header_rate(const std::filesystem::path& path, const std::string& name) {
+  std::ifstream f(path, std::ios::binary);
+  char head[4096] = {};
+  f.read(head, sizeof head);
+  const size_t n = size_t(f.gcount());
+  if (n < 12 || std::memcmp(head, "RIFF", 4) != 0 || std::memcmp(head + 8, "WAVE", 4) != 0) return;
+  const auto u32 = [&](size_t at) {
+    uint32_t v;
+    std::memcpy(&v, head + at, 4);
+    return v;
+  };
+  for (size_t at = 12; at + 16 <= n;) {  // chunks: id, little-endian size, body padded to even
+    if (std::memcmp(head + at, "fmt ", 4) == 0) {
+      const uint32_t rate = u32(at + 12);  // after the format tag and channel count
+      if (rate < uint32_t(kMinSampleRate) || rate > uint32_t(kMaxSampleRate))
+        fail(name + ": the WAV header declares " + std::to_string(rate) + " Hz, outside the " +
+             std::to_string(kMinSampleRate) + "-" + std::to_string(kMaxSampleRate) +
+             " Hz casg reads");
+      return;
+    }
+    const uint64_t size = u32(at + 4);
+    at += 8 + size + (size & 1);
+  }
+}
+
 Audio load_audio(const std::filesystem::path& path) {
   const std::string name = path.string();
   check(std::filesystem::exists(path), name + ": no such file");
   SF_INFO info{};
   std::unique_ptr<SNDFILE, int (*)(SNDFILE*)> file(sf_open(name.c_str(), SFM_READ, &info),
                                                    sf_close);
-  check(file != nullptr, name + ": cannot decode audio: " + sf_strerror(nullptr));
+  if (!file) {
+    check_wav_header_rate(path, name);
+    fail(name + ": cannot decode audio: " + sndfile_open_error());
+  }
   check(info.channels > 0 && info.samplerate > 0, name + ": audio has no channels or rate");
   check_sample_rate(info.samplerate, name);
   const int channels = info.channels;

@@ -27,6 +27,12 @@ Audio load_audio(const std::filesystem::path& path);
 // load_audio's checks, for samples that come from elsewhere (the Python bindings' PCM); `name`
 // in the message.
 void check_sample_rate(int rate, const std::string& name);
+// For a file libsndfile would not open: fails naming the rate when it is a WAV whose header
+// declares a rate casg does not read (libsndfile says only "SF_INFO struct incomplete" for a
+// rate that does not fit its int); returns otherwise.
+void check_wav_header_rate(const std::filesystem::path& path, const std::string& name);
+// libsndfile's reason for the last failed sf_open, with what it means where it is cryptic.
+std::string sndfile_open_error();
 void check_finite_samples(const float* samples, size_t n, int rate, const std::string& name);
 
 // libsoxr "HQ" recipe, the same as librosa's default res_type 'soxr_hq'. The output length is

@@ -66,17 +66,16 @@ AudioStream::AudioStream(const std::string& path, int rate)
   s_->file = path == "-" ? sf_open_fd(STDIN_FILENO, SFM_READ, &info, 0)
                          : sf_open(path.c_str(), SFM_READ, &info);
   if (!s_->file) {
-    const std::string why = sf_strerror(nullptr);
+    const std::string why = sndfile_open_error();
     // libsndfile's FLAC decoder seeks while it opens: from a pipe it "loses sync".
     const bool flac = path == "-" && why.find("flac") != std::string::npos;
+    if (path != "-") check_wav_header_rate(path, name_);
     fail(name_ + ": cannot decode audio: " + why +
          (flac ? " (libsndfile cannot read FLAC from a pipe: give the file's path instead of '-')"
                : ""));
   }
   check(info.channels > 0 && info.samplerate > 0, name_ + ": audio has no channels or rate");
-  check(info.samplerate >= kMinSampleRate && info.samplerate <= kMaxSampleRate,
-        name_ + ": sample rate " + std::to_string(info.samplerate) + " Hz is outside " +
-            std::to_string(kMinSampleRate) + "-" + std::to_string(kMaxSampleRate) + " Hz");
+  check_sample_rate(info.samplerate, name_);
   s_->channels = info.channels;
   source_rate_ = info.samplerate;
   if (info.frames > 0 && info.frames < SF_COUNT_MAX && !unknown_wav_length(info)) {
