@@ -18,7 +18,11 @@ bash tools/check_install.sh build
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DCASG_NATIVE=ON -DCASG_MPI=ON -DCASG_SANITIZE=ON
 cmake --build build-asan -j2
 # Leaks inside the Vulkan loader and Mesa (lavapipe, LLVM's JIT) are theirs, not casg's:
-# tools/lsan.supp names those libraries only.
+# tools/lsan.supp names those libraries only. The reruns of whole areas (Staging.*: the same
+# tests through staging copies; Determinism.*: at other thread counts) and the learnability
+# benchmark's training run the code the sanitized tests already run, at five to ten times the
+# Release cost: the Release run above holds them, and CI's time goes to distinct code here.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
    LSAN_OPTIONS=suppressions="$PWD/../tools/lsan.supp":print_suppressions=0 \
-   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j2)
+   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+   ctest --output-on-failure -j2 -E '^(Staging|Determinism|Learnability)\.')
