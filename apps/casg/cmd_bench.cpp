@@ -3,6 +3,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "bench/bench.hpp"
 #include "bench/kernel_cases.hpp"
 #include "io/atomic_file.hpp"
@@ -18,9 +19,9 @@ void add_bench_command(CLI::App& app) {
   static int reps = 10, rounds = 3;
   kernels->add_option("--json", json_path, "Also write the results as a JSON array");
   kernels->add_option("--filter", filter, "Only kernels whose name contains this");
-  kernels->add_option("--reps", reps, "Dispatches per submission")->check(CLI::PositiveNumber);
+  kernels->add_option("--reps", reps, "Dispatches per submission")->check(in_range(1, 100000));
   kernels->add_option("--rounds", rounds, "Submissions; the best is kept")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range(1, 1000));
   kernels->callback([] {
     std::vector<bench::Case> cases;
     for (auto& c : bench::kernel_cases())

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "audio/mel.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
@@ -37,10 +38,10 @@ void add_bench_audio_command(CLI::App& bench) {
   static double seconds = 60;
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->add_option("--rounds", rounds, "Runs per case; the best is kept")
-      ->check(CLI::PositiveNumber)
+      ->check(in_range(1, 1000))
       ->capture_default_str();
   cmd->add_option("--seconds", seconds, "Audio length")
-      ->check(CLI::PositiveNumber)
+      ->check(above(0, 3600))
       ->capture_default_str();
   cmd->callback([] {
     struct Setting {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "audio/mel.hpp"
 #include "audio/onsets.hpp"
 #include "bench/timing.hpp"
@@ -51,7 +52,7 @@ void add_bench_eval_command(CLI::App& bench) {
       ->capture_default_str();
   cmd->add_option("--json", json_path, "Also write the results as JSON");
   cmd->add_option("--rounds", rounds, "Runs per case; the best is kept")
-      ->check(CLI::PositiveNumber)
+      ->check(in_range(1, 1000))
       ->capture_default_str();
   cmd->callback([] {
     check(std::filesystem::exists(bvh),

@@ -1,16 +1,17 @@
 // casg bench generate: the whole generation (audio encoders, gesture encoder, autoregressive
 // loop, SEM) on random inputs of a preset's sizes, on Vulkan and on the CPU backend in one run.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "bench/synthetic_skeleton.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -24,37 +25,25 @@ namespace casg::cli {
 
 using bench::synthetic_skeleton;
 
-namespace {
-
-std::vector<int> parse_list(const std::string& s) {
-  std::vector<int> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      out.push_back(std::stoi(item));
-    } catch (...) {
-      fail("--batch: '" + item + "' is not a number");
-    }
-    check(out.back() >= 1, "--batch: sizes must be >= 1");
-  }
-  return out;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 void add_bench_generate_command(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("generate",
                                    "Time the whole generation on Vulkan and on the CPU backend");
-  static std::string preset = "casg-base", batches = "1,8,64", json_path, backends = "vulkan,cpu",
-                     weights = "f32", head = "regression";
+  static std::string preset = "casg-base", json_path, weights = "f32", head = "regression";
+  static std::vector<int> batches{1, 8, 64};
+  static std::vector<std::string> backends{"vulkan", "cpu"};
   static int frames = 300;
   static bool no_sem = false;
   cmd->add_option("--preset", preset, "casg-base | casg-small")
       ->check(CLI::IsMember({"casg-small", "casg-base"}));
-  cmd->add_option("--batch", batches, "Comma-separated batch sizes");
-  cmd->add_option("--frames", frames, "Frames generated per item")->check(CLI::PositiveNumber);
-  cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu");
+  cmd->add_option("--batch", batches, "Comma-separated batch sizes")
+      ->delimiter(',')
+      ->check(in_range(1, 4096));
+  cmd->add_option("--frames", frames, "Frames generated per item")->check(in_range(1, 100000));
+  cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_flag("--no-sem", no_sem, "Leave out the SEM refinement");
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->add_option("--weights", weights,
@@ -74,7 +63,6 @@ void add_bench_generate_command(CLI::App& bench) {
     const int quantized =
         model::quantize_params(cm.params, parse_weight_format(weights, "--weights"));
     if (quantized) std::printf("weights: %s (%d matrices)\n", weights.c_str(), quantized);
-    const std::vector<int> bs = parse_list(batches);
     // The frame loop reads the generator's weights (its cell-state encoder runs once) in their
     // stored format: packed words and scales, or floats.
     double bytes_per_frame = 0;
@@ -91,14 +79,14 @@ void add_bench_generate_command(CLI::App& bench) {
     std::printf("%-10s %6s %-7s %8s %12s %10s %10s %12s\n", "preset", "batch", "backend", "frames",
                 "ms", "frames/s", "realtime", "weights GB/s");
     for (const std::string backend : {"vulkan", "cpu"}) {
-      if (backends.find(backend) == std::string::npos) continue;
+      if (std::find(backends.begin(), backends.end(), backend) == backends.end()) continue;
       Context ctx = model::make_context(backend);
       const model::PackedModel pm = model::pack_model(ctx, cm);
       model::GenerateOptions opt;
       opt.sem = !no_sem;
       opt.sem_weight = 1.0f;  // new models leave the SEM off (weight 0): time it when it runs
       opt.temperature = c.head == "regression" ? 0.0f : 1.0f;  // the heads that sample
-      for (int B : bs) {
+      for (int B : batches) {
         std::vector<model::GenerateInput> in(static_cast<size_t>(B)), warm(static_cast<size_t>(B));
         for (int b = 0; b < B; ++b) {
           in[b].samples.resize(samples);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "bench/timing.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -24,7 +25,7 @@ void add_bench_motion_command(CLI::App& bench) {
   cmd->add_option("--bvh", bvh, "BVH to time")->capture_default_str();
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->add_option("--rounds", rounds, "Runs per step; the best is kept")
-      ->check(CLI::PositiveNumber)
+      ->check(in_range(1, 1000))
       ->capture_default_str();
   cmd->callback([] {
     check(std::filesystem::exists(bvh),

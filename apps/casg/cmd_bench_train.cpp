@@ -3,6 +3,7 @@
 // losses and optimiser of each recipe named) and stage 1 (SEM) on a synthetic in-memory cache of a
 // preset's sizes, on Vulkan and on the CPU backend in one run. tools/bench_train_pytorch.py times
 // the zeggs recipe's step (every loss term on).
+#include <algorithm>
 #include <cstdio>
 #include <random>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "bench/synthetic_skeleton.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
@@ -70,20 +72,22 @@ std::vector<std::string> split(const std::string& s) {
 void add_bench_train_command(CLI::App& bench) {
   auto* cmd =
       bench.add_subcommand("train", "Time one training iteration on Vulkan and on the CPU backend");
-  static std::string presets = "casg-small,casg-base", stage = "both", json_path,
-                     backends = "vulkan,cpu", rollout = "free", recipes = "casg",
-                     head = "regression";
+  static std::string presets = "casg-small,casg-base", stage = "both", json_path, rollout = "free",
+                     recipes = "casg", head = "regression";
+  static std::vector<std::string> backends{"vulkan", "cpu"};
   static int batch = 32, frames = 128, rounds = 2;
   static float adversarial = 0;
   cmd->add_option("--preset", presets, "Comma-separated: casg-small, casg-base");
-  cmd->add_option("--batch", batch, "Windows per batch")->check(CLI::PositiveNumber);
+  cmd->add_option("--batch", batch, "Windows per batch")->check(in_range(1, 4096));
   cmd->add_option("--frames", frames, "Frames per generator window (the SEM's is sem.window)")
-      ->check(CLI::Range(3, 1024));
+      ->check(in_range(3, 1024));
   cmd->add_option("--stage", stage, "gen | sem | both")
       ->check(CLI::IsMember({"gen", "sem", "both"}));
   cmd->add_option("--rounds", rounds, "Timed iterations after one warm-up; the best is kept")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu");
+      ->check(in_range(1, 1000));
+  cmd->add_option("--backends", backends, "vulkan,cpu | vulkan | cpu")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_option("--rollout", rollout, "free | teacher: the generator's rollout")
       ->check(CLI::IsMember({"free", "teacher"}));
   cmd->add_option("--recipe", recipes,
@@ -94,7 +98,7 @@ void add_bench_train_command(CLI::App& bench) {
                   "teacher-forced)")
       ->check(CLI::IsMember({"regression", "mdn", "tokens"}));
   cmd->add_option("--adversarial", adversarial, "The adversarial term's weight (0: off)")
-      ->check(CLI::Range(0.0f, 100.0f));
+      ->check(in_range(0, 100));
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->callback([] {
     nlohmann::json results = nlohmann::json::array();
@@ -115,7 +119,7 @@ void add_bench_train_command(CLI::App& bench) {
             st == "gen" ? split(recipes) : std::vector<std::string>{"-"};
         for (const std::string& recipe : stage_recipes)
           for (const std::string backend : {"vulkan", "cpu"}) {
-            if (backends.find(backend) == std::string::npos) continue;
+            if (std::find(backends.begin(), backends.end(), backend) == backends.end()) continue;
             Context ctx = model::make_context(backend);
             model::CasgModel m = init;
             train::TrainOptions o;

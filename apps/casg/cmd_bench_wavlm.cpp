@@ -11,6 +11,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "audio/mel_gpu.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
@@ -48,10 +49,10 @@ void add_bench_wavlm_command(CLI::App& bench) {
   static int rounds = 2;
   static bool no_cpu = false;
   cmd->add_option("--seconds", seconds, "Audio length (one window up to 12 s)")
-      ->check(CLI::PositiveNumber)
+      ->check(above(0, 3600))
       ->capture_default_str();
   cmd->add_option("--rounds", rounds, "Timed runs after the warm-up; the best is kept")
-      ->check(CLI::PositiveNumber)
+      ->check(in_range(1, 1000))
       ->capture_default_str();
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->add_flag("--no-cpu", no_cpu, "Skip the CPU reference");

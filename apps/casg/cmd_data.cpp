@@ -3,6 +3,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "model/config.hpp"
 #include "train/prepare.hpp"
@@ -37,7 +38,8 @@ void add_data_command(CLI::App& app) {
                 "Replace the cache already at --out (never anything that is not a cache)");
   cmd->add_flag("--resume", o.resume,
                 "Continue the unfinished preparation in OUT.partial (same options)");
-  cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)");
+  cmd->add_option("--fps", o.fps, "Model frame rate (motion is resampled to it)")
+      ->check(in_range(1, 1000));
   auto* preset_opt = cmd->add_option("--preset", preset, "Audio parameters of this preset")
                          ->check(CLI::IsMember({"casg-small", "casg-base"}));
   cmd->add_option("--config", config,
@@ -50,22 +52,28 @@ void add_data_command(CLI::App& app) {
   cmd->add_option("--wavlm", wavlm,
                   "WavLM model directory: high-level audio features for a WavLM-branch model");
   cmd->add_option("--wavlm-layer", o.wavlm_layer,
-                  "Which WavLM hidden state (negative: from the end; -1 = the output)");
+                  "Which WavLM hidden state (negative: from the end; -1 = the output)")
+      ->check(in_range(-64, 64));
   cmd->add_option("--device", device, "Backend WavLM runs on: vulkan | cpu")
       ->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd->add_option("--text-window", o.text_window, "Frames per text window (the SEM window)");
-  cmd->add_option("--text-stride", o.text_stride, "Frames between text windows");
-  cmd->add_option("--val-seconds", o.val_seconds, "Validation = the last S seconds of every take");
-  cmd->add_option("--val-every", o.val_every, "Validation = every N-th take (whole files)");
+  cmd->add_option("--text-window", o.text_window, "Frames per text window (the SEM window)")
+      ->check(in_range(1, 4096));
+  cmd->add_option("--text-stride", o.text_stride, "Frames between text windows")
+      ->check(in_range(1, 4096));
+  cmd->add_option("--val-seconds", o.val_seconds, "Validation = the last S seconds of every take")
+      ->check(in_range(0, 3600));
+  cmd->add_option("--val-every", o.val_every, "Validation = every N-th take (whole files)")
+      ->check(in_range(1, 1000000));
   cmd->add_option("--val-fraction", o.val_fraction,
                   "Validation = the last F of every take (default: every 10th take, or 0.1 with "
                   "fewer than 10 takes)")
-      ->check(CLI::Range(0.0, 0.9));
+      ->check(in_range(0, 0.9));
   cmd->add_flag("--no-mirror", no_mirror, "No mirrored copies");
   cmd->add_option(
          "--time-scales", o.time_scales,
          "Speeds of the copies, 1 = as recorded (ZeroEGGS: 0.9,1); others from the training part")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(above(0, 10));
   cmd->add_flag("--quiet", quiet, "Only the summary");
   cmd->callback([cmd] {
     o.data = data_dir;

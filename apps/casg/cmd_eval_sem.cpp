@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "eval/joints.hpp"
 #include "eval/sem_quality.hpp"
 #include "io/atomic_file.hpp"
@@ -27,7 +28,8 @@ void add_eval_sem_command(CLI::App& eval) {
   cmd->add_option("--part", part, "validation (default) | train: which windows")
       ->check(CLI::IsMember({"validation", "train"}));
   cmd->add_option("--joints", joints,
-                  "Comma-separated joint names to score (default: the upper body)");
+                  "Comma-separated joint names to score (default: the upper body)")
+      ->check(name_list());
   cmd->add_option("--unit", unit, "Length unit of the model's skeleton: cm (default), m or mm");
   cmd->add_option("--device", device, "cpu | vulkan")->check(CLI::IsMember({"cpu", "vulkan"}));
   cmd->add_option("--json", json_out, "Also write the numbers as JSON");

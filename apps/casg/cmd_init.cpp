@@ -3,6 +3,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/output_dir.hpp"
 #include "model/casg_model.hpp"
@@ -23,10 +24,11 @@ void add_init_command(CLI::App& app) {
   cmd->add_option("--skeleton", skeleton,
                   "BVH whose hierarchy the model uses (its frames give the statistics)")
       ->required();
-  cmd->add_option("--seed", seed, "Random seed");
+  cmd->add_option("--seed", seed, "Random seed")->check(in_range(0, kMaxSeed));
   cmd->add_option("--wavlm", wavlm, "WavLM model directory: adds the high-level audio branch");
   cmd->add_option("--wavlm-layer", wavlm_layer,
-                  "Which WavLM hidden state (negative: from the end; -1 = the output)");
+                  "Which WavLM hidden state (negative: from the end; -1 = the output)")
+      ->check(in_range(-64, 64));
   cmd->add_option("-o,--out", out,
                   "Model directory to write (new or empty; an old model only with --overwrite)")
       ->required();

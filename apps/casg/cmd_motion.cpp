@@ -6,6 +6,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/run_files.hpp"
 #include "motion/bvh.hpp"
@@ -115,7 +116,8 @@ void add_motion_commands(CLI::App& app) {
   encode->add_option("--bvh", enc->bvh, "input BVH")->required();
   encode->add_option("-o,--out", enc->out, "output .npy (the layout goes to the .json beside it)")
       ->required();
-  encode->add_option("--fps", enc->fps, "resample to this frame rate first (default: keep)");
+  encode->add_option("--fps", enc->fps, "resample to this frame rate first (default: keep)")
+      ->check(in_range(1, 1000));
   encode->add_option("--layout", enc->layout, "encoder (6+15J) or prediction (15+15J)")
       ->check(CLI::IsMember({"encoder", "prediction"}));
   encode->add_option("--root-joint", enc->root_joint,
@@ -134,8 +136,10 @@ void add_motion_commands(CLI::App& app) {
   decode->add_option("--skeleton", dec->skeleton, "BVH whose skeleton and channel order to use")
       ->required();
   decode->add_option("-o,--out", dec->out, "output BVH")->required();
-  decode->add_option("--fps", dec->fps, "frame rate when there is no sidecar (default 30)");
-  decode->add_option("--decimals", dec->decimals, "decimals for channel values (default 6)");
+  decode->add_option("--fps", dec->fps, "frame rate when there is no sidecar (default 30)")
+      ->check(in_range(1, 1000));
+  decode->add_option("--decimals", dec->decimals, "decimals for channel values (default 6)")
+      ->check(in_range(0, 9));
   decode->add_flag(
       "--integrate-root", dec->integrate_root,
       "prediction layout: integrate the root velocities instead of using the predicted root");

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "io/run_files.hpp"
 #include "train/plot.hpp"
 
@@ -17,8 +18,8 @@ void add_plot_command(CLI::App& app) {
                   "Training log (train-<stage>.jsonl); several stages: one panel each")
       ->required();
   cmd->add_option("-o,--out", out, "PNG to write")->required();
-  cmd->add_option("--width", width, "Panel width in pixels");
-  cmd->add_option("--height", height, "Panel height in pixels");
+  cmd->add_option("--width", width, "Panel width in pixels")->check(in_range(16, 8192));
+  cmd->add_option("--height", height, "Panel height in pixels")->check(in_range(16, 8192));
   cmd->callback([] {
     io::check_run_files({log}, {out});
     const motion::Image img = train::plot_log(log, width, height);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/output_dir.hpp"
 #include "model/casg_model.hpp"
@@ -35,7 +36,7 @@ void add_quantize_command(CLI::App& app) {
                   "generation of it (CPU backend)");
   cmd->add_option("--check-frames", check_frames,
                   "Frames --check compares (default: all of the audio)")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range(1, 10000000));
   cmd->add_option("--wavlm", wavlm_dir,
                   "WavLM directory for --check (overrides the model config's wavlm.path)");
   cmd->callback([] {

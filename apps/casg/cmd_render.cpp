@@ -4,6 +4,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "io/run_files.hpp"
 #include "motion/bvh.hpp"
 #include "motion/render.hpp"
@@ -24,13 +25,19 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--bvh", a->bvh, "input BVH")->required();
   cmd->add_option("-o,--out", a->out, "output .mp4, .gif or .png")->required();
   cmd->add_option("-f,--audio", a->options.audio, "WAV to mux into the .mp4");
-  cmd->add_option("--width", a->options.width, "frame width in pixels, both views (default 960)");
-  cmd->add_option("--height", a->options.height, "frame height in pixels (default 540)");
-  cmd->add_option("--frames", a->options.max_frames, "render only the first N frames (video)");
+  cmd->add_option("--width", a->options.width, "frame width in pixels, both views (default 960)")
+      ->check(in_range(16, 8192));
+  cmd->add_option("--height", a->options.height, "frame height in pixels (default 540)")
+      ->check(in_range(16, 8192));
+  cmd->add_option("--frames", a->options.max_frames,
+                  "render only the first N frames (video; 0: all)")
+      ->check(in_range(0, 10000000));
   cmd->add_option("--sheet-frames", a->options.sheet_frames,
-                  "frames on the .png contact sheet (default 12)");
+                  "frames on the .png contact sheet (default 12)")
+      ->check(in_range(1, 1000));
   cmd->add_option("--sheet-columns", a->options.sheet_columns,
-                  "columns of the contact sheet (default 4)");
+                  "columns of the contact sheet (default 4)")
+      ->check(in_range(1, 100));
   cmd->callback([a] {
     io::check_run_files({a->bvh, a->options.audio}, {a->out});
     const motion::Motion m = motion::read_bvh(a->bvh);

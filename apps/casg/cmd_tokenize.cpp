@@ -3,6 +3,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "text/clip_tokenizer.hpp"
 
@@ -17,6 +18,7 @@ void add_tokenize_command(CLI::App& app) {
   cmd->add_option("--vocab", vocab, "Original bpe_simple_vocab_16e6.txt.gz");
   cmd->add_option("--text", text, "Text to tokenize")->required();
   cmd->add_option("--context", context, "Context length (longer text is cut, EOS kept last)")
+      ->check(in_range(2, 4096))
       ->capture_default_str();
   cmd->add_flag("--pad", pad, "Pad with 0 to the context length, as clip.tokenize does");
   cmd->callback([] {

@@ -4,6 +4,7 @@
 #include <map>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "kernels/tuner.hpp"
 
@@ -15,11 +16,11 @@ void add_tune_command(CLI::App& app) {
   auto options = std::make_shared<TuneOptions>();
   auto print_only = std::make_shared<bool>(false);
   cmd->add_option("--rounds", options->rounds, "Submissions per variant; the best is kept")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range(1, 1000));
   cmd->add_option("--gemm-reps", options->gemm_reps, "GEMMs per submission")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range(1, 1000));
   cmd->add_option("--gemv-reps", options->gemv_reps, "GEMVs per submission")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range(1, 1000));
   cmd->add_flag("--dry-run", *print_only, "Print the timings and winners, write no cache");
   cmd->callback([options, print_only] {
     Context ctx = Context::vulkan();

@@ -1,5 +1,6 @@
 // -t/--threads: the CPU backend's pool size, on every command that computes on the CPU.
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "kernels/parallel.hpp"
 
 namespace casg::cli {
@@ -9,6 +10,7 @@ void add_threads_option(CLI::App& cmd) {
   cmd.add_option_function<int>(
          "-t,--threads", [](const int& n) { set_cpu_threads(n, "--threads"); },
          "CPU threads of the CPU backend, the caller's included (over CASG_THREADS)")
+      ->check(in_range(1, kMaxCpuThreads))
       ->default_str("CASG_THREADS, else the usable CPUs");
 }
 
