@@ -7,6 +7,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "audio/mel.hpp"
 #include "audio/mel_gpu.hpp"
 #include "audio/onsets.hpp"
@@ -73,26 +74,42 @@ void add_features_commands(CLI::App& app) {
   mel->add_option("-f,--audio", audio_path, "Input audio (WAV, FLAC, OGG, MP3 if supported)")
       ->required();
   mel->add_option("-o,--out", out_path, "Output .npy")->required();
-  mel->add_option("--sr", sr, "Resample to this rate first (default: the file's rate)");
-  mel->add_option("--n-fft", p.n_fft, "FFT size, any integer >= 2")->capture_default_str();
-  mel->add_option("--hop", p.hop, "Hop length in samples")->capture_default_str();
-  mel->add_option("--win", p.win, "Window length (default n_fft)");
-  mel->add_option("--n-mels", p.n_mels, "Mel bands")->capture_default_str();
-  mel->add_option("--fmin", p.fmin, "Lowest band edge, Hz")->capture_default_str();
-  mel->add_option("--fmax", p.fmax, "Highest band edge, Hz (default sr/2)");
+  mel->add_option("--sr", sr, "Resample to this rate first (default: the file's rate)")
+      ->check(in_range(1000, 192000));
+  mel->add_option("--n-fft", p.n_fft, "FFT size, any integer >= 2")
+      ->check(in_range(2, 65536))
+      ->capture_default_str();
+  mel->add_option("--hop", p.hop, "Hop length in samples")
+      ->check(in_range(1, 65536))
+      ->capture_default_str();
+  mel->add_option("--win", p.win, "Window length, at most n_fft (default n_fft)")
+      ->check(in_range(1, 65536));
+  mel->add_option("--n-mels", p.n_mels, "Mel bands")
+      ->check(in_range(1, 1024))
+      ->capture_default_str();
+  mel->add_option("--fmin", p.fmin, "Lowest band edge, Hz")
+      ->check(in_range(0, 96000))
+      ->capture_default_str();
+  mel->add_option("--fmax", p.fmax,
+                  "Highest band edge, Hz, above --fmin and at most sr/2 (default sr/2)")
+      ->check(in_range(1, 96000));
   mel->add_flag("--htk", htk, "HTK mel scale instead of Slaney's");
   mel->add_option("--norm", norm, "Filter normalisation")
       ->check(CLI::IsMember({"slaney", "none"}))
       ->capture_default_str();
-  mel->add_option("--power", p.power, "Exponent of the magnitude (1 or 2)")->capture_default_str();
+  mel->add_option("--power", p.power, "Exponent of the magnitude (1 or 2)")
+      ->check(in_range(1, 2))
+      ->capture_default_str();
   mel->add_flag("--no-center", no_center, "Frames start at sample 0 instead of being centred");
   mel->add_option("--pad-mode", pad_mode, "Padding for centred frames")
       ->check(CLI::IsMember({"constant", "reflect", "edge"}))
       ->capture_default_str();
   mel->add_flag("--db", db, "Convert with power_to_db (ref 1, amin 1e-10)");
   mel->add_option("--top-db", top_db, "With --db: floor at max - top_db (negative: none)")
+      ->check(in_range(-1000, 1000))
       ->capture_default_str();
-  mel->add_option("--lufs", lufs, "Normalise loudness to this many LUFS first (ZeroEGGS: -20)");
+  mel->add_option("--lufs", lufs, "Normalise loudness to this many LUFS first (ZeroEGGS: -20)")
+      ->check(in_range(-70, 0));
   static std::string mel_device = "vulkan";
   mel->add_option("--device", mel_device, "Where the STFT runs")
       ->check(CLI::IsMember({"vulkan", "cpu"}))
@@ -102,6 +119,12 @@ void add_features_commands(CLI::App& app) {
     const io::Audio a = prepare_audio(audio_path, sr, lufs);
     audio::MelParams q = p;
     q.sr = a.sample_rate;
+    // Band edges inside (0, sr/2], in order: the filters above Nyquist or upside down are empty.
+    const double nyquist = q.sr / 2.0, top = q.fmax < 0 ? nyquist : double(q.fmax);
+    check(top <= nyquist, "--fmax: " + std::to_string(top) + " Hz is above half the sample rate (" +
+                              std::to_string(nyquist) + " Hz)");
+    check(q.fmin < top, "--fmin: " + std::to_string(q.fmin) +
+                            " Hz is not below the top band edge (" + std::to_string(top) + " Hz)");
     q.scale = htk ? audio::MelScale::Htk : audio::MelScale::Slaney;
     q.norm = norm == "slaney" ? audio::MelNorm::Slaney : audio::MelNorm::None;
     q.center = !no_center;
@@ -126,8 +149,12 @@ void add_features_commands(CLI::App& app) {
   }();
   onsets->add_option("-f,--audio", o_audio, "Input audio")->required();
   onsets->add_option("-o,--out", o_out, "Output .json")->required();
-  onsets->add_option("--sr", op.sr, "Resample to this rate first")->capture_default_str();
-  onsets->add_option("--hop", op.hop, "Hop length in samples")->capture_default_str();
+  onsets->add_option("--sr", op.sr, "Resample to this rate first")
+      ->check(in_range(1000, 192000))
+      ->capture_default_str();
+  onsets->add_option("--hop", op.hop, "Hop length in samples")
+      ->check(in_range(1, 65536))
+      ->capture_default_str();
   onsets->callback([] {
     io::check_run_files({o_audio}, {o_out});
     const io::Audio a = prepare_audio(o_audio, op.sr, NAN);
@@ -158,18 +185,20 @@ void add_features_commands(CLI::App& app) {
   wavlm->add_option("-f,--audio", w_audio, "Input audio (resampled to the model's 16 kHz)")
       ->required();
   wavlm->add_option("-o,--out", w_out, "Output .npy")->required();
-  wavlm->add_option("--layer", w_layer,
-                    "Hidden state 0..layers (0: encoder input; default: the last)");
+  wavlm
+      ->add_option("--layer", w_layer,
+                   "Hidden state 0..layers (0: encoder input; default: the last)")
+      ->check(in_range(0, 64));
   wavlm->add_option("--device", w_device, "Where it runs")
       ->check(CLI::IsMember({"vulkan", "cpu"}))
       ->capture_default_str();
   wavlm->add_option("--window", w_win.window_seconds, "Seconds of audio per window (long audio)")
-      ->check(CLI::Range(0.1, 30.0))
+      ->check(in_range(0.1, 30))
       ->capture_default_str();
   wavlm
       ->add_option("--overlap", w_win.overlap_seconds,
                    "Seconds of extra context on each side of a window")
-      ->check(CLI::Range(0.0, 30.0))
+      ->check(in_range(0, 30))
       ->capture_default_str();
   wavlm->callback([] {
     io::check_run_files({w_audio}, {w_out});
