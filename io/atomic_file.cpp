@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 
+#include "core/env.hpp"
 #include "core/error.hpp"
 #include "io/run_files.hpp"
 #include "io/temp_cleanup.hpp"
@@ -63,15 +64,9 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view bytes
 }
 
 uint64_t max_input_bytes() {
-  static const uint64_t limit = [] {
-    const char* env = std::getenv("CASG_MAX_INPUT_BYTES");
-    if (!env || !*env) return uint64_t(2) << 30;
-    char* end = nullptr;
-    const unsigned long long v = std::strtoull(env, &end, 10);
-    check(*end == '\0' && v > 0,
-          std::string("CASG_MAX_INPUT_BYTES='") + env + "': expected a positive byte count");
-    return uint64_t(v);
-  }();
+  // 2 GiB by default; at most 1 PiB, so that no value stands for "no limit".
+  static const uint64_t limit =
+      uint64_t(env_integer("CASG_MAX_INPUT_BYTES", 1, 1LL << 50, 1LL << 31));
   return limit;
 }
 

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/env.hpp"
 #include "core/error.hpp"
 
 namespace casg {
@@ -30,11 +31,7 @@ int checked_threads(long long n, const std::string& source) {
 
 int configured_threads() {
   if (requested_threads > 0) return requested_threads;
-  if (const char* env = std::getenv("CASG_THREADS"); env && *env) {
-    char* end = nullptr;
-    const long long n = std::strtoll(env, &end, 10);
-    return checked_threads(*end == '\0' ? n : 0, std::string("CASG_THREADS=") + env);
-  }
+  if (const long long n = env_integer("CASG_THREADS", 1, kMaxCpuThreads, 0); n > 0) return int(n);
   // The CPUs this process may run on (taskset, container cpusets, an MPI launcher's binding),
   // not all the machine's, shared with the processes share_cpus names.
   cpu_set_t set;
