@@ -6,10 +6,10 @@
 //   casg eval train-extractor --cache CACHE --out DIR    (cmd_eval_extractor.cpp)
 #include <cstdio>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "eval/baselines.hpp"
 #include "eval/beat_plot.hpp"
@@ -19,6 +19,7 @@
 #include "eval/joints.hpp"
 #include "eval/report.hpp"
 #include "io/atomic_file.hpp"
+#include "io/list_file.hpp"
 #include "io/npy.hpp"
 #include "io/progress.hpp"
 #include "io/run_files.hpp"
@@ -34,22 +35,12 @@ struct ListEntry {
 };
 
 std::vector<ListEntry> read_eval_list(const std::string& path) {
-  std::istringstream in(io::read_file(path));
   std::vector<ListEntry> out;
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream words(line);
-    std::vector<std::string> w;
-    for (std::string x; words >> x;) w.push_back(x);
-    if (w.empty()) continue;
-    check(w.size() == 2 || w.size() == 3,
-          path + ":" + std::to_string(n) + ": expected '<audio> <motion.bvh> [reference.bvh]'");
-    out.push_back({w[0], w[1], w.size() == 3 ? w[2] : ""});
-    for (const std::string& file : {w[0], w[1], out.back().reference})
-      io::declare_input(file);  // not --json's
+  for (const io::ListLine& l :
+       io::read_list_file(path, 2, 3, "'<audio> <motion.bvh> [reference.bvh]'")) {
+    out.push_back({l.input(0), l.input(1), l.fields.size() == 3 ? l.input(2) : ""});
+    for (const std::string& file : l.fields) io::declare_input(file);  // not --json's
   }
-  check(!out.empty(), path + ": no clips listed");
   return out;
 }
 
@@ -118,9 +109,10 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--segment", segment,
                   "START:END seconds: score only this part (e.g. a held-out part)");
   cmd->add_option("--joints", joints,
-                  "Comma-separated joint names to score (default: the upper body)");
-  cmd->add_option("--plot-joints", plot_joints,
-                  "Two scored joints for --plot (default: the hands)");
+                  "Comma-separated joint names to score (default: the upper body)")
+      ->check(name_list());
+  cmd->add_option("--plot-joints", plot_joints, "Two scored joints for --plot (default: the hands)")
+      ->check(name_list());
   cmd->add_option("--unit", unit, "Length unit of the BVHs: cm (default), m or mm");
   cmd->add_option("--extractor", extractor_dir,
                   "FGD: a motion extractor from `casg eval train-extractor`");
@@ -128,13 +120,15 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option(
       "--baseline", baseline,
       "Score a motion made from --reference: mean-pose, reference-delayed, random-clip");
-  cmd->add_option("--delay", delay, "reference-delayed: seconds (default 2)");
-  cmd->add_option("--block", block, "random-clip: seconds per shuffled piece (default 4)");
-  cmd->add_option("--seed", seed, "random-clip: shuffle seed");
+  cmd->add_option("--delay", delay, "reference-delayed: seconds (default 2)")
+      ->check(in_range(0, 3600));
+  cmd->add_option("--block", block, "random-clip: seconds per shuffled piece (default 4)")
+      ->check(above(0, 3600));
+  cmd->add_option("--seed", seed, "random-clip: shuffle seed")->check(in_range(0, kMaxSeed));
   cmd->add_option(
          "--boundaries", boundaries,
          "Frames: also report the acceleration at multiples of N over elsewhere (SEM windows)")
-      ->check(CLI::Range(2, 100000));
+      ->check(in_range(2, 100000));
   add_frechet_command(*cmd);
   add_eval_train_extractor_command(*cmd);
   add_eval_sem_command(*cmd);

@@ -3,16 +3,17 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "apps/casg/bvh_stream_out.hpp"
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
 #include "io/audio_stream.hpp"
+#include "io/list_file.hpp"
 #include "io/progress.hpp"
 #include "io/run_files.hpp"
 #include "model/audio_encoder.hpp"
@@ -91,26 +92,6 @@ void run_stream(model::Session& session, const std::string& audio, const std::st
                chunk_ms);
 }
 
-std::vector<std::pair<std::string, std::string>> read_list(const std::string& path) {
-  std::istringstream in(io::read_file(path));
-  std::vector<std::pair<std::string, std::string>> pairs;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();  // a list written on Windows
-    if (line.empty() || line[0] == '#') continue;
-    const size_t tab = line.find_first_of("\t ");
-    check(tab != std::string::npos,
-          path + ":" + std::to_string(n) + ": expected '<audio> <out.bvh>'");
-    const size_t second = line.find_first_not_of("\t ", tab);
-    check(second != std::string::npos,
-          path + ":" + std::to_string(n) + ": expected '<audio> <out.bvh>'");
-    pairs.emplace_back(line.substr(0, tab), line.substr(second));
-  }
-  return pairs;
-}
-
 }  // namespace
 
 void add_generate_command(CLI::App& app) {
@@ -137,17 +118,18 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--list", list, "File of '<audio> <out.bvh>' lines, generated as one batch");
   cmd->add_option("--style", style_path,
                   "Reference motion (BVH on the model's skeleton) for the style");
-  cmd->add_option("--seed", seed, "Seed of the sampling noise (the style's, an mdn head's)");
+  cmd->add_option("--seed", seed, "Seed of the sampling noise (the style's, an mdn head's)")
+      ->check(in_range(0, kMaxSeed));
   cmd->add_option("--temperature", temperature,
                   "Sampling temperature, 0-10: z = mu + T sigma eps with --style, a token "
                   "head's codes and an mdn head's frames (0: the most likely)")
-      ->check(CLI::Range(0.0f, model::kMaxTemperature));
+      ->check(in_range(0, model::kMaxTemperature));
   cmd->add_option("--top-k", top_k, "A token head draws its codes among the k most likely (0: all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(in_range(0, 65536));
   cmd->add_flag("--no-sem", no_sem, "Skip the SEM refinement");
   cmd->add_option("--sem-weight", sem_weight,
                   "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")
-      ->check(CLI::Range(0.0f, 1.0f));
+      ->check(in_range(0, 1));
   cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
   cmd->add_option(
          "--weights", weights,
@@ -160,7 +142,7 @@ void add_generate_command(CLI::App& app) {
                 "Read the audio in chunks (any rate; from stdin WAV or OGG), write frames as each "
                 "chunk is done");
   cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")
-      ->check(CLI::Range(1, 60000));
+      ->check(in_range(1, 60000));
   cmd->callback([] {
     std::vector<std::pair<std::string, std::string>> jobs;
     check(audios.size() == outs.size(), "generate: " + std::to_string(audios.size()) +
@@ -168,7 +150,8 @@ void add_generate_command(CLI::App& app) {
                                             " --out (one output per input)");
     for (size_t i = 0; i < audios.size(); ++i) jobs.emplace_back(audios[i], outs[i]);
     if (!list.empty())
-      for (auto& p : read_list(list)) jobs.push_back(p);
+      for (const io::ListLine& l : io::read_list_file(list, 2, 2, "'<audio> <out.bvh>'"))
+        jobs.emplace_back(l.input(0), l.fields[1]);
     check(!jobs.empty(), "generate: no input (give --audio A.wav --out Y.bvh, or --list FILE)");
     for (size_t i = 0; i < jobs.size(); ++i)
       for (size_t k = 0; k < i; ++k)
