@@ -92,10 +92,13 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     return v;
   };
   // A step that went non-finite ends the run with the last good checkpoint kept: a NaN loss,
-  // or NaN weights or Adam moments about to be saved (a NaN gradient shows there first).
-  const std::string kept = o.checkpoint.empty()
-                               ? std::string()
-                               : "; the last checkpoint, " + o.checkpoint.string() + ", is kept";
+  // or NaN weights or Adam moments about to be saved (a NaN gradient shows there first). The
+  // message claims a checkpoint only once one exists (this run's, or the one it resumed).
+  bool saved = resumed;
+  auto kept = [&]() {
+    return saved ? "; the last checkpoint, " + o.checkpoint.string() + ", is kept"
+                 : std::string("; no checkpoint was written yet");
+  };
   auto checkpoint = [&]() {
     if (o.checkpoint.empty() || !root) return;
     const Checkpoint c = t.save_state();
@@ -103,8 +106,9 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
       for (float v : tensor.data)
         check(std::isfinite(v), std::string(t.stage()) + ": training diverged by iteration " +
                                     std::to_string(t.iteration()) + " ('" + name +
-                                    "' is not finite)" + kept);
+                                    "' is not finite)" + kept());
     save_checkpoint(o.checkpoint, c);
+    saved = true;
   };
   if (!resumed) r.first_val = validate();
   const auto t0 = std::chrono::steady_clock::now();
@@ -136,7 +140,7 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     for (const auto& [k, v] : tr)
       check(std::isfinite(v), std::string(t.stage()) + ": training diverged at iteration " +
                                   std::to_string(t.iteration()) + " (loss term " + k +
-                                  " is not finite)" + kept);
+                                  " is not finite)" + kept());
     const Terms ex = t.extra();
     r.train_terms.push_back(tr);
     const int64_t it = t.iteration();

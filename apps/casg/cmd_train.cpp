@@ -5,6 +5,7 @@
 #include <string>
 
 #include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
 #include "apps/casg/train_options.hpp"
 #include "dist/ranks.hpp"
 #include "io/output_dir.hpp"
@@ -35,18 +36,23 @@ struct TrainArgs {
 void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--cache", a.cache, "Cache from `casg data prepare`")->required();
   cmd->add_option("--iterations", a.iterations,
-                  "Stop after N iterations (in all, resumed ones included)");
-  cmd->add_option("--minutes", a.minutes, "Stop after M minutes of this run");
+                  "Stop after N iterations (in all, resumed ones included)")
+      ->check(in_range(0, 1e9));
+  cmd->add_option("--minutes", a.minutes, "Stop after M minutes of this run")
+      ->check(in_range(0, 1e6));
   cmd->add_option("--device", a.device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd->add_option("--val-every", a.val_every, "Validation every N iterations");
-  cmd->add_option("--checkpoint-every", a.checkpoint_every, "Checkpoint every N iterations");
+  cmd->add_option("--val-every", a.val_every, "Validation every N iterations")
+      ->check(in_range(1, 1e9));
+  cmd->add_option("--checkpoint-every", a.checkpoint_every, "Checkpoint every N iterations")
+      ->check(in_range(1, 1e9));
   cmd->add_option("--checkpoint", a.checkpoint,
                   "Checkpoint file (default MODEL/train-<stage>.ckpt)");
   cmd->add_option("--log", a.log, "JSONL log (default MODEL/train-<stage>.jsonl)");
   cmd->add_flag("--resume", a.resume, "Continue from the checkpoint");
   cmd->add_flag("--quiet", a.quiet, "No progress bar");
   cmd->add_option("--rank-timeout", a.rank_timeout,
-                  "Under mpirun: seconds a rank waits for the others before it ends the job");
+                  "Under mpirun: seconds a rank waits for the others before it ends the job")
+      ->check(above(0, 86400));
 }
 
 // Under mpirun (train/data_parallel.hpp) the ranks on one machine share it: each takes its own
@@ -62,6 +68,38 @@ int place_rank(const TrainArgs& a) {
   return devices > 0 ? int(size_t(ranks.local_rank()) % devices) : -1;
 }
 
+// A new model that fails before its first checkpoint (a step that diverged, a trainer that
+// refuses its options) leaves no untrained model folder that later runs would take for a model:
+// what this run made goes again. A folder that held something before (a model under
+// --overwrite) is left as it is, since casg removes only what it wrote.
+class NewModelCleanup {
+ public:
+  NewModelCleanup(fs::path dir, bool armed)
+      : dir_(std::move(dir)),
+        armed_(armed && (!fs::exists(dir_) || fs::is_empty(dir_))),
+        existed_(fs::exists(dir_)) {}
+  NewModelCleanup(const NewModelCleanup&) = delete;
+  NewModelCleanup& operator=(const NewModelCleanup&) = delete;
+  ~NewModelCleanup() {
+    if (!armed_ || (!checkpoint_.empty() && fs::exists(checkpoint_))) return;
+    std::error_code ec;
+    if (!existed_) {
+      fs::remove_all(dir_, ec);
+      return;
+    }
+    std::vector<fs::path> made;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) made.push_back(e.path());
+    for (const fs::path& p : made) fs::remove_all(p, ec);
+  }
+  // A checkpoint at `path`, once there, keeps the folder: the run can be resumed from it.
+  void resumable_from(fs::path path) { checkpoint_ = std::move(path); }
+  void done() { armed_ = false; }
+
+ private:
+  fs::path dir_, checkpoint_;
+  bool armed_, existed_;
+};
+
 void run(TrainArgs& a, bool sem) {
   const int device_index = place_rank(a);
   dist::Ranks& ranks = dist::Ranks::world();
@@ -71,6 +109,7 @@ void run(TrainArgs& a, bool sem) {
   // wait until every rank has looked at the folder before the root writes into it.
   if (new_model && ranks.root())
     io::check_output_dir(dir, model::kModelDir, a.overwrite, {a.cache});
+  NewModelCleanup cleanup(dir, new_model && ranks.root());
   ranks.barrier("the start");
   const train::Cache cache = train::load_cache(a.cache);
   model::CasgModel m;
@@ -97,12 +136,14 @@ void run(TrainArgs& a, bool sem) {
                                        : fs::path(a.checkpoint);
   lo.log = a.log.empty() ? dir / (std::string("train-") + t->stage() + ".jsonl") : fs::path(a.log);
   lo.resume = a.resume;
+  cleanup.resumable_from(lo.checkpoint);
   lo.progress = !a.quiet;
   const train::LoopResult r = train::run_training(*t, lo);
   if (!ranks.root()) return;
   t->write_back(m);
   if (!sem) m.config.trained = true;
   model::save_model(dir, m);
+  cleanup.done();
   char val[96] = "no validation windows (every validation part is shorter than a window)";
   if (!r.first_val.empty() && !r.last_val.empty())
     std::snprintf(val, sizeof val, "validation loss %.5g -> %.5g", r.first_val.front().second,
