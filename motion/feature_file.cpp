@@ -67,6 +67,12 @@ LoadedFeatures load_features(const std::filesystem::path& npy, int joints,
                                                    : FeatureLayout::encoder(sj);
       check(clip.layout.dims == dims, sname + ": says " + std::to_string(clip.layout.dims) +
                                           " dims, " + name + " has " + std::to_string(dims));
+      // The width the sidecar records, when it records one, must be the array's too.
+      if (j.contains("dims")) {
+        const int said = io::json_as<int>(j.at("dims"), sname + ": dims");
+        check(said == dims, sname + ": says dims " + std::to_string(said) + ", " + name + " has " +
+                                std::to_string(dims));
+      }
       clip.frame_time = io::json_as<double>(j.at("frame_time"), sname + ": frame_time");
       check(clip.frame_time > 0, sname + ": frame_time must be positive");
       clip.root_joint = j.value("root_joint", "");
