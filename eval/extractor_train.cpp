@@ -56,13 +56,15 @@ ExtractorTrainer::ExtractorTrainer(Context& ctx, const train::Cache& cache, cons
   check(cache.Dp == motion::FeatureLayout::encoder(e.config.joints).dims,
         cache.dir.string() + ": poses of " + std::to_string(cache.Dp) +
             " floats, not the encoder layout of " + std::to_string(e.config.joints) + " joints");
-  s.net = pack_extractor(ctx, e.config, e.params);
-  s.g = register_extractor(ctx, s.net, s.tr);
+  // The windows first: a window longer than every clip is refused before the network's
+  // buffers, sized by the window, are made.
   s.train_w = train::make_windows(cache, e.config.window, e.config.stride, false);
   s.val_w = train::make_windows(cache, e.config.window, e.config.stride, true);
   check(!s.train_w.empty(), cache.dir.string() + ": no training window of " +
                                 std::to_string(e.config.window) +
-                                " frames (every training part is shorter)");
+                                " frames (every training part is shorter; see --window)");
+  s.net = pack_extractor(ctx, e.config, e.params);
+  s.g = register_extractor(ctx, s.net, s.tr);
   s.sampler = train::WindowSampler(s.train_w, o.seed);
   train::AdamConfig ac;
   ac.lr = o.lr;
