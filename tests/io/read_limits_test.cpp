@@ -30,7 +30,7 @@ TEST(ReadLimits, LargerThanTheLimitIsRefused) {
   expect_one_line(casg::test::run_casg("motion info " + kBvh, "CASG_MAX_INPUT_BYTES=1000"),
                   kBvh + ": larger than 1000 bytes (CASG_MAX_INPUT_BYTES raises the limit)");
   expect_one_line(casg::test::run_casg("motion info " + kBvh, "CASG_MAX_INPUT_BYTES=lots"),
-                  "CASG_MAX_INPUT_BYTES='lots': expected a positive byte count");
+                  "CASG_MAX_INPUT_BYTES=lots: expected a whole number from 1 to 1125899906842624");
   EXPECT_EQ(casg::test::run_casg("motion info " + kBvh, "CASG_MAX_INPUT_BYTES=100000000").status,
             0);
 }

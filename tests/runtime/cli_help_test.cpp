@@ -101,12 +101,13 @@ TEST(CliHelp, ThreadsFlagWinsOverTheEnvironment) {
             std::string::npos);
   EXPECT_NE(run_casg("devices --threads 2", "CASG_THREADS=5").output.find("cpu backend: 2 threads"),
             std::string::npos);
+  // Refused by the option's range (apps/casg/option_range.hpp) and core/env.hpp's number rule.
   CliRun r = run_casg("devices -t 0");
-  EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_EQ(r.output, "casg: error: --threads: expected a thread count from 1 to 4096\n");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.substr(0, r.output.find('\n')), "--threads: must be in [1, 4096], got '0'");
   r = run_casg("devices", "CASG_THREADS=many");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_EQ(r.output, "casg: error: CASG_THREADS=many: expected a thread count from 1 to 4096\n");
+  EXPECT_EQ(r.output, "casg: error: CASG_THREADS=many: expected a whole number from 1 to 4096\n");
 }
 
 }  // namespace

@@ -78,3 +78,24 @@ TEST(Loop, DivergenceStopsAndKeepsTheLastGoodCheckpoint) {
   EXPECT_EQ(train::load_checkpoint(ckpt).state.at("iteration"), 5);
   fs::remove(ckpt);
 }
+
+// Before its first checkpoint a diverged run claims none: "the last checkpoint ... is kept" would
+// send the user to --resume from a file that does not exist.
+TEST(Loop, DivergenceBeforeTheFirstCheckpointSaysNoneIsKept) {
+  const fs::path ckpt =
+      fs::temp_directory_path() / ("casg_loop_first_" + std::to_string(::getpid()) + ".ckpt");
+  fs::remove(ckpt);
+  train::LoopOptions o;
+  o.iterations = 20;
+  o.checkpoint = ckpt;
+  o.checkpoint_every = 5;
+  o.progress = false;
+  Diverging loss(3, 1000);
+  const std::string msg = run_error(loss, o);
+  EXPECT_NE(msg.find("test: training diverged at iteration 3 (loss term loss is not finite); no "
+                     "checkpoint was written yet"),
+            std::string::npos)
+      << msg;
+  EXPECT_EQ(msg.find("is kept"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists(ckpt));
+}
