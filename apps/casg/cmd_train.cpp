@@ -41,10 +41,11 @@ void add_common(CLI::App* cmd, TrainArgs& a) {
   cmd->add_option("--minutes", a.minutes, "Stop after M minutes of this run")
       ->check(in_range(0, 1e6));
   cmd->add_option("--device", a.device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd->add_option("--val-every", a.val_every, "Validation every N iterations")
-      ->check(in_range(1, 1e9));
-  cmd->add_option("--checkpoint-every", a.checkpoint_every, "Checkpoint every N iterations")
-      ->check(in_range(1, 1e9));
+  cmd->add_option("--val-every", a.val_every, "Validation every N iterations (0: never)")
+      ->check(in_range(0, 1e9));
+  cmd->add_option("--checkpoint-every", a.checkpoint_every,
+                  "Checkpoint every N iterations (0: never)")
+      ->check(in_range(0, 1e9));
   cmd->add_option("--checkpoint", a.checkpoint,
                   "Checkpoint file (default MODEL/train-<stage>.ckpt)");
   cmd->add_option("--log", a.log, "JSONL log (default MODEL/train-<stage>.jsonl)");
