@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "tests/cli/hostile.hpp"
+#include "tests/train/synthetic_data.hpp"
 
 namespace casg::test {
 namespace {
@@ -219,6 +220,26 @@ TEST_F(HostileOptions, DecodeRefusesASidecarWhoseDimsDisagree) {
                             ".bvh -o " + path("dims.bvh"));
   EXPECT_TRUE(refused(r, side + ": says dims 999"));
   EXPECT_FALSE(fs::exists(path("dims.bvh")));
+}
+
+// A new model that fails after its folder was written (here: the cache's audio settings are
+// not its config's) and before its first checkpoint leaves no untrained model behind.
+TEST_F(HostileOptions, ANewModelThatFailsLeavesNoFolder) {
+  casg::train_fixture::write_synthetic_dataset(dir() / "data");
+  CliRun r = run_casg("data prepare --data " + path("data") + " --out " + path("cache") +
+                      " --val-seconds 0.8 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(model() + "/config.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string config =
+      std::regex_replace(text.str(), std::regex(R"("fmax":\s*[0-9.]+)"), "\"fmax\": 7000.0");
+  ASSERT_NE(config, text.str());
+  std::ofstream(path("other.json")) << config;
+  r = run_casg("train sem --device cpu --iterations 1 --quiet --cache " + path("cache") +
+               " --config " + path("other.json") + " -o " + path("new_model"));
+  EXPECT_TRUE(refused(r, "audio settings differ"));
+  EXPECT_FALSE(fs::exists(path("new_model")));
 }
 
 // ---- The environment ----
