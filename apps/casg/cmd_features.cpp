@@ -121,10 +121,15 @@ void add_features_commands(CLI::App& app) {
     q.sr = a.sample_rate;
     // Band edges inside (0, sr/2], in order: the filters above Nyquist or upside down are empty.
     const double nyquist = q.sr / 2.0, top = q.fmax < 0 ? nyquist : double(q.fmax);
-    check(top <= nyquist, "--fmax: " + std::to_string(top) + " Hz is above half the sample rate (" +
-                              std::to_string(nyquist) + " Hz)");
-    check(q.fmin < top, "--fmin: " + std::to_string(q.fmin) +
-                            " Hz is not below the top band edge (" + std::to_string(top) + " Hz)");
+    auto hz = [](double v) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%g Hz", v);
+      return std::string(b);
+    };
+    check(top <= nyquist,
+          "--fmax: " + hz(top) + " is above half the sample rate (" + hz(nyquist) + ")");
+    check(q.fmin < top,
+          "--fmin: " + hz(q.fmin) + " is not below the top band edge (" + hz(top) + ")");
     q.scale = htk ? audio::MelScale::Htk : audio::MelScale::Slaney;
     q.norm = norm == "slaney" ? audio::MelNorm::Slaney : audio::MelNorm::None;
     q.center = !no_center;
