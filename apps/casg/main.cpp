@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "core/version.hpp"
 #include "dist/ranks.hpp"
+#include "io/run_files.hpp"
 
 // The CPU backend allocates its tensors afresh for every forward and backward, the same sizes
 // each step, many above glibc's mmap threshold (32 MiB at most). Served by mmap, each would come
@@ -34,6 +35,7 @@ int report(const std::string& message) {
 
 int main(int argc, char** argv) {
   keep_freed_memory();
+  casg::io::open_run();  // this process is one run: its inputs and outputs (io/run_files.hpp)
   const casg::dist::Session mpi(argc, argv);
   // Only training divides its work between ranks; any other command would run N times over the
   // same files.

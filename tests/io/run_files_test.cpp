@@ -20,7 +20,7 @@ namespace {
 
 class RunFilesTest : public casg::test::ScratchDirTest {
  protected:
-  RunFilesTest() : ScratchDirTest("run_files") {}
+  RunFilesTest() : ScratchDirTest("run_files") { casg::io::open_run(); }
   std::string p(const std::string& name) const { return (dir_ / name).string(); }
   static std::string refusal(const fs::path& out) {
     try {
@@ -63,6 +63,75 @@ TEST_F(RunFilesTest, AnInputOfTheRunIsNeverAnOutput) {
     EXPECT_THROW(casg::io::write_file_atomic(out, "overwritten"), casg::Error) << out;
   }
   EXPECT_EQ(casg::io::read_file(p("in.txt")), "precious");
+}
+
+TEST_F(RunFilesTest, AFolderTheRunReadsKeepsItsFiles) {
+  fs::create_directories(p("wavlm/sub"));
+  std::ofstream(p("wavlm/config.json")) << "{}";
+  std::ofstream(p("wavlm/sub/weights.bin")) << "w";
+  casg::io::check_run_files({p("wavlm")}, {p("out.npy")});
+  for (const std::string& f : {p("wavlm/config.json"), p("wavlm/sub/weights.bin")})
+    EXPECT_NE(refusal(f).find(": is a file of " + fs::absolute(p("wavlm")).string() +
+                              ", a folder this run reads"),
+              std::string::npos)
+        << f << ": " << refusal(f);
+  EXPECT_EQ(refusal(p("wavlm/new.npy")), "(accepted)");  // nothing reads a file that is not there
+}
+
+TEST_F(RunFilesTest, ACasgFolderIsReplacedOnlyByTheRunThatUpdatesIt) {
+  fs::create_directories(p("model"));
+  std::ofstream(p("model/config.json")) << R"({"format": "casg-model"})";
+  std::ofstream(p("model/skeleton.bvh")) << "HIERARCHY";
+  for (const char* f : {"model/config.json", "model/skeleton.bvh"})
+    EXPECT_NE(refusal(p(f)).find("is a file of the casg folder"), std::string::npos) << f;
+  EXPECT_EQ(refusal(p("model/new.bvh")), "(accepted)");
+  // The run that updates the folder (train, init --overwrite) replaces its files, and may
+  // create the folder it names.
+  casg::io::declare_input(p("model"));
+  casg::io::declare_output_folder(p("model"));
+  casg::io::declare_output_folder(p("new_model"));
+  EXPECT_EQ(refusal(p("model/config.json")), "(accepted)");
+  EXPECT_EQ(refusal(p("new_model/config.json")), "(accepted)");
+  EXPECT_NE(refusal(p("elsewhere/config.json")).find("does not exist"), std::string::npos);
+}
+
+TEST_F(RunFilesTest, ARunStartsWithNothingDeclared) {
+  std::ofstream(p("in.txt")) << "x";
+  casg::io::declare_input(p("in.txt"));
+  EXPECT_NE(refusal(p("in.txt")).find("is an input of this run"), std::string::npos);
+  casg::io::open_run();  // the next case's run: the last one's inputs are not its own
+  EXPECT_EQ(refusal(p("in.txt")), "(accepted)");
+}
+
+TEST_F(RunFilesTest, NoTwoOutputsAreTheSameFile) {
+  std::ofstream(p("log.jsonl")) << "";
+  fs::create_symlink(p("log.jsonl"), p("alias.jsonl"));
+  for (const std::string& second : {p("log.jsonl"), p("alias.jsonl"), p("new.jsonl")}) {
+    std::string error = "(accepted)";
+    try {
+      casg::io::check_run_files({}, {p("log.jsonl"), second});
+    } catch (const casg::Error& e) {
+      error = e.what();
+    }
+    if (second == p("new.jsonl"))
+      EXPECT_EQ(error, "(accepted)");
+    else
+      EXPECT_NE(error.find(second + ": this run writes it twice"), std::string::npos) << error;
+  }
+  EXPECT_THROW(casg::io::check_output_file(""), casg::Error);
+}
+
+TEST_F(RunFilesTest, AnOutputIsInAFormatItsCommandWrites) {
+  EXPECT_NO_THROW(casg::io::check_output_extension("a.BVH", {".bvh", ".npz"}, "generate"));
+  EXPECT_NO_THROW(casg::io::check_output_extension("-", {".bvh"}, "generate"));
+  try {
+    casg::io::check_output_extension("dir/g.glb", {".bvh", ".npz"}, "generate");
+    ADD_FAILURE() << "g.glb accepted";
+  } catch (const casg::Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "dir/g.glb: generate writes .bvh, .npz, not '.glb': choose an output name with "
+                 "one of those extensions");
+  }
 }
 
 // Each writer through the binary: the input given as the output is refused in one line, before
