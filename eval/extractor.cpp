@@ -10,6 +10,7 @@
 #include "eval/extractor_model.hpp"
 #include "io/atomic_file.hpp"
 #include "io/json_value.hpp"
+#include "io/run_files.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 #include "motion/features.hpp"
@@ -173,6 +174,7 @@ Extractor load_extractor(const fs::path& dir) {
     check(
         fs::exists(p),
         p.string() + ": missing (an extractor directory holds config.json and model.safetensors)");
+  io::declare_input(dir);  // every file of the folder is an input of the run (io/run_files.hpp)
   json j;
   try {
     j = json::parse(io::read_file(cp));

@@ -1,6 +1,7 @@
 #include "model/casg_model.hpp"
 
 #include "core/error.hpp"
+#include "io/run_files.hpp"
 #include "io/safetensors_writer.hpp"
 #include "io/weights.hpp"
 #include "model/quantize.hpp"
@@ -87,12 +88,27 @@ void reconfigure(CasgModel& m, const ModelConfig& config, uint64_t seed) {
   m.config = config;
 }
 
+void remove_training_state(const fs::path& dir) {
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const bool checkpoint = name.rfind("train-", 0) == 0 && e.path().extension() == ".ckpt";
+    if (e.is_regular_file(ec) && (checkpoint || e.path().extension() == ".jsonl"))
+      stale.push_back(e.path());
+  }
+  for (const fs::path& p : stale)
+    check(fs::remove(p, ec) && !ec,
+          p.string() + ": cannot remove the old model's training state: " + ec.message());
+}
+
 CasgModel load_model(const fs::path& dir) {
   check(fs::is_directory(dir), dir.string() + ": not a model directory");
   for (const char* f : {"config.json", "model.safetensors", "skeleton.bvh"})
     check(fs::exists(dir / f), (dir / f).string() +
                                    ": missing (a model directory holds config.json, "
                                    "model.safetensors and skeleton.bvh)");
+  io::declare_input(dir);  // every file of the folder is an input of the run (io/run_files.hpp)
   CasgModel m;
   m.dir = dir;
   m.config = load_config(dir / "config.json");

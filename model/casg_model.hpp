@@ -41,6 +41,10 @@ CasgModel load_model(const std::filesystem::path& dir);
 // it adds, start from `seed`'s initialisation; every other tensor keeps its trained values.
 void reconfigure(CasgModel& m, const ModelConfig& config, uint64_t seed);
 void save_model(const std::filesystem::path& dir, const CasgModel& m);
+// A new model written over an old one (init --overwrite, train sem --overwrite) starts without
+// the old one's training state: its train-*.ckpt would resume the wrong model and its *.jsonl
+// logs would be read as this one's. Removes them from `dir`, naming the one that cannot go.
+void remove_training_state(const std::filesystem::path& dir);
 
 // Same joints (names, order, parents) as the model's skeleton, or an error naming `what`.
 void check_same_skeleton(const CasgModel& m, const motion::Skeleton& s, const std::string& what);

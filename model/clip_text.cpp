@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "io/run_files.hpp"
 #include "kernels/attention.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/layernorm.hpp"
@@ -35,6 +36,7 @@ ClipTextConfig read_clip_text_config(const std::filesystem::path& config_json) {
 }
 
 ClipTextModel ClipTextModel::load(Context& ctx, const std::filesystem::path& dir) {
+  io::declare_input(dir);  // every file of the folder is an input of the run (io/run_files.hpp)
   ClipTextModel m;
   m.cfg_ = read_clip_text_config(dir / "config.json");
   const ClipTextConfig& c = m.cfg_;

@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/audio.hpp"
+#include "io/run_files.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/attention_gemm.hpp"
 #include "kernels/conv1d.hpp"
@@ -43,6 +44,11 @@ int64_t WavLMConfig::frames(int64_t samples) const {
 
 WavLMConfig read_wavlm_config(const std::filesystem::path& dir) {
   const JsonFields j(read_json_file(dir / "config.json"), (dir / "config.json").string());
+  // Another model's config.json (a casg model's, CLIP's) would pass on the defaults below.
+  if (j.string("model_type", "") != "wavlm")
+    j.bad("model_type", "is not \"wavlm\": " + dir.string() +
+                            " is not a WavLM folder (one holds a Hugging Face WavLM config.json "
+                            "and model.safetensors or pytorch_model.bin)");
   WavLMConfig c;
   // Bounds far past WavLM large (24 layers of 1024, FFN 4096): a damaged config is refused
   // instead of allocating from it.
@@ -191,6 +197,7 @@ std::vector<std::string> required_names(const WavLMConfig& c, const PosConvNames
 }  // namespace
 
 WavLMModel WavLMModel::load(Context& ctx, const std::filesystem::path& dir) {
+  io::declare_input(dir);  // every file of the folder is an input of the run (io/run_files.hpp)
   const WavLMConfig c = read_wavlm_config(dir);
   const io::WeightFile file(find_weight_file(dir));
   // WavLMModel saves bare names; WavLMForCTC / ForXVector ... nest them under "wavlm.".
@@ -467,6 +474,7 @@ std::vector<std::vector<float>> WavLMModel::features(Context& ctx,
 
 void attach_wavlm(ModelConfig& c, const std::filesystem::path& dir, int layer) {
   const WavLMConfig w = read_wavlm_config(dir);
+  find_weight_file(dir);  // refused now, not at the first generate
   c.wavlm_path = std::filesystem::absolute(dir).lexically_normal().string();
   c.wavlm_dim = int(w.hidden);
   c.wavlm_layer = layer;

@@ -12,6 +12,7 @@
 #include "io/atomic_file.hpp"
 #include "io/json_value.hpp"
 #include "io/npy.hpp"
+#include "io/run_files.hpp"
 
 namespace casg::train {
 
@@ -135,6 +136,7 @@ motion::NormStats audio_statistics(const Cache& cache) {
 }
 
 Cache load_cache(const fs::path& dir) {
+  io::declare_input(dir);  // every file of the folder is an input of the run (io/run_files.hpp)
   const fs::path ip = dir / "index.json";
   check(fs::exists(ip), ip.string() + ": missing (not a cache made by `casg data prepare`)");
   json j;

@@ -1,10 +1,12 @@
 // casg init: a model directory with seeded random weights (untrained).
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "apps/casg/commands.hpp"
 #include "core/error.hpp"
 #include "io/output_dir.hpp"
+#include "io/run_files.hpp"
 #include "model/casg_model.hpp"
 #include "model/wavlm.hpp"
 #include "motion/bvh.hpp"
@@ -34,10 +36,12 @@ void add_init_command(CLI::App& app) {
                 "Replace the model already at --out (never a folder that holds no model)");
   cmd->callback([] {
     io::check_output_dir(out, model::kModelDir, overwrite, {skeleton, wavlm});
+    io::declare_output_folder(out);  // --overwrite replaces the old model's files
     model::ModelConfig c = model::preset_config(preset);
     if (!wavlm.empty()) model::attach_wavlm(c, wavlm, wavlm_layer);
     const motion::Motion bvh = motion::read_bvh(skeleton);
     const model::CasgModel m = model::init_model(c, bvh, seed);
+    if (std::filesystem::is_directory(out)) model::remove_training_state(out);
     model::save_model(out, m);
     const int64_t params = model::parameter_count(m.config);
     std::printf("%s: %s, %d joints, %lld parameters (%.1f MB fp32), seed %llu, untrained%s\n",
