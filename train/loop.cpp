@@ -75,11 +75,13 @@ LoopResult run_training(Trainer& t, const LoopOptions& o) {
     log.open(o.log, resumed ? std::ios::app : std::ios::trunc);
     check(bool(log), o.log.string() + ": cannot write the log");
   }
+  // A line that does not reach the log ends the run: a training whose log is lost cannot be
+  // plotted, compared or resumed to the same log.
   auto write = [&](json j) {
-    if (log) {
-      log << j.dump() << "\n";
-      log.flush();
-    }
+    if (!log.is_open()) return;
+    log << j.dump() << "\n";
+    log.flush();
+    check(log.good(), o.log.string() + ": cannot write the log (disk full?)");
   };
   auto validate = [&]() {
     Terms v = t.validate();

@@ -6,6 +6,7 @@
 #include "bench/bench.hpp"
 #include "bench/kernel_cases.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 
 namespace casg::cli {
 
@@ -22,6 +23,7 @@ void add_bench_command(CLI::App& app) {
   kernels->add_option("--rounds", rounds, "Submissions; the best is kept")
       ->check(CLI::PositiveNumber);
   kernels->callback([] {
+    io::check_run_files({}, {json_path});  // before the timing, not after it
     std::vector<bench::Case> cases;
     for (auto& c : bench::kernel_cases())
       if (filter.empty() || c.name.find(filter) != std::string::npos) cases.push_back(c);

@@ -11,6 +11,7 @@
 #include "audio/mel.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 
 namespace casg::cli {
 
@@ -43,6 +44,7 @@ void add_bench_audio_command(CLI::App& bench) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->callback([] {
+    io::check_run_files({}, {json_path});  // before the timing, not after it
     struct Setting {
       const char* name;
       audio::MelParams p;

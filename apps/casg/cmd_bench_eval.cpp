@@ -20,6 +20,7 @@
 #include "eval/kinetic.hpp"
 #include "eval/motion_stats.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 #include "kernels/parallel.hpp"
 
 namespace casg::cli {
@@ -54,6 +55,7 @@ void add_bench_eval_command(CLI::App& bench) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->callback([] {
+    io::check_run_files({audio_path, bvh}, {json_path});  // before the timing, not after it
     check(std::filesystem::exists(bvh),
           bvh + ": cannot open (run from the repository root or pass --bvh)");
     eval::ClipInput clip;

@@ -14,6 +14,7 @@
 #include "bench/synthetic_skeleton.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 #include "model/generator.hpp"
 #include "model/pipeline.hpp"
 #include "model/quantize.hpp"
@@ -66,6 +67,7 @@ void add_bench_generate_command(CLI::App& bench) {
                   "sampled at temperature 1)")
       ->check(CLI::IsMember({"regression", "mdn", "tokens"}));
   cmd->callback([] {
+    io::check_run_files({}, {json_path});  // before the timing, not after it
     model::ModelConfig c = model::preset_config(preset);
     c.head = head;
     c.mixtures = c.mdn_head() ? 4 : 0;

@@ -9,6 +9,7 @@
 #include "bench/timing.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 #include "motion/bvh.hpp"
 #include "motion/features.hpp"
 
@@ -27,6 +28,7 @@ void add_bench_motion_command(CLI::App& bench) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->callback([] {
+    io::check_run_files({bvh}, {json_path});  // before the timing, not after it
     check(std::filesystem::exists(bvh),
           bvh + ": cannot open (run from the repository root or pass --bvh)");
     motion::Motion m;

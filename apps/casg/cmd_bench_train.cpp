@@ -15,6 +15,7 @@
 #include "bench/synthetic_skeleton.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 #include "model/casg_model.hpp"
 #include "model/session.hpp"
 #include "train/trainer.hpp"
@@ -97,6 +98,7 @@ void add_bench_train_command(CLI::App& bench) {
       ->check(CLI::Range(0.0f, 100.0f));
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->callback([] {
+    io::check_run_files({}, {json_path});  // before the timing, not after it
     nlohmann::json results = nlohmann::json::array();
     if (head == "mdn") rollout = "teacher";  // the mdn head has no free-running backward
     std::printf("%-10s %-5s %-6s %-7s %-8s %6s %7s %12s %10s %11s %8s\n", "preset", "stage",

@@ -14,6 +14,7 @@
 #include "audio/mel_gpu.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 #include "model/session.hpp"
 #include "model/wavlm.hpp"
 
@@ -56,6 +57,7 @@ void add_bench_wavlm_command(CLI::App& bench) {
   cmd->add_option("--json", json_path, "Also write the results as a JSON array");
   cmd->add_flag("--no-cpu", no_cpu, "Skip the CPU reference");
   cmd->callback([] {
+    io::check_run_files({}, {json_path});  // before the timing, not after it
     const std::vector<float> y = speechlike(seconds);
     const model::WavLMConfig cfg;  // the defaults are wavlm-base's sizes
     nlohmann::json results = nlohmann::json::array();

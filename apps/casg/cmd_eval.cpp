@@ -140,7 +140,8 @@ void add_eval_command(CLI::App& app) {
   add_eval_sem_command(*cmd);
   cmd->callback([cmd] {
     if (!cmd->get_subcommands().empty()) return;
-    io::check_run_files({audio, motion, reference, list}, {json_out, plot_out});
+    io::check_run_files({audio, motion, reference, list, extractor_dir}, {json_out, plot_out});
+    io::check_output_extension(plot_out, {".png"}, "eval --plot");
     eval::EvalOptions o;
     o.joints = eval::parse_joint_list(joints);
     o.to_cm = unit_to_cm(unit);

@@ -32,7 +32,7 @@ void add_eval_sem_command(CLI::App& eval) {
   cmd->add_option("--device", device, "cpu | vulkan")->check(CLI::IsMember({"cpu", "vulkan"}));
   cmd->add_option("--json", json_out, "Also write the numbers as JSON");
   cmd->callback([] {
-    io::check_run_files({}, {json_out});
+    io::check_run_files({model_dir, cache_dir}, {json_out});
     const model::CasgModel m = model::load_model(model_dir);
     const train::Cache cache = train::load_cache(cache_dir);
     const std::vector<int> js =

@@ -99,6 +99,7 @@ void add_features_commands(CLI::App& app) {
       ->capture_default_str();
   mel->callback([] {
     io::check_run_files({audio_path}, {out_path});
+    io::check_output_extension(out_path, {".npy"}, "features mel");
     const io::Audio a = prepare_audio(audio_path, sr, lufs);
     audio::MelParams q = p;
     q.sr = a.sample_rate;
@@ -130,6 +131,7 @@ void add_features_commands(CLI::App& app) {
   onsets->add_option("--hop", op.hop, "Hop length in samples")->capture_default_str();
   onsets->callback([] {
     io::check_run_files({o_audio}, {o_out});
+    io::check_output_extension(o_out, {".json"}, "features onsets");
     const io::Audio a = prepare_audio(o_audio, op.sr, NAN);
     const std::vector<float> env = audio::onset_strength(a.samples, op);
     const std::vector<int> frames = audio::onset_detect(env, op.sr, op.hop);
@@ -172,7 +174,8 @@ void add_features_commands(CLI::App& app) {
       ->check(CLI::Range(0.0, 30.0))
       ->capture_default_str();
   wavlm->callback([] {
-    io::check_run_files({w_audio}, {w_out});
+    io::check_run_files({w_audio, w_model}, {w_out});
+    io::check_output_extension(w_out, {".npy"}, "features wavlm");
     Context ctx = model::make_context(w_device);
     const model::WavLMModel m = model::WavLMModel::load(ctx, w_model);
     const int layer = w_layer < 0 ? int(m.config().layers) : w_layer;
@@ -203,7 +206,8 @@ void add_features_commands(CLI::App& app) {
       ->capture_default_str();
   clip->callback([text_opt, ids_opt] {
     check(text_opt->count() + ids_opt->count() == 1, "features clip: give --text or --ids");
-    io::check_run_files({}, {c_out});
+    io::check_run_files({c_model}, {c_out});
+    io::check_output_extension(c_out, {".npy"}, "features clip");
     Context ctx = model::make_context(c_device);
     const model::ClipTextModel m = model::ClipTextModel::load(ctx, c_model);
     std::vector<int32_t> ids;

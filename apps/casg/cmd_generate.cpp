@@ -185,14 +185,24 @@ void add_generate_command(CLI::App& app) {
           "body shape)");
     check(!any_npz || !stream,
           "generate: --stream writes a BVH as it goes; an .npz output cannot stream");
-    std::vector<std::filesystem::path> ins{style_path, list, betas_from}, outputs;
+    check(wavlm_dir.empty() || std::filesystem::is_directory(wavlm_dir),
+          "--wavlm " + wavlm_dir + ": no such folder");
+    // The model's folder and the WavLM's are inputs too: no output may replace their files.
+    std::vector<std::filesystem::path> ins{style_path, list, betas_from, model_dir, wavlm_dir},
+        outputs;
     for (const auto& [audio, out] : jobs) {
+      check(!out.empty(), "generate: --out is empty (give a file name, or - for stdout)");
       ins.push_back(audio);
       outputs.push_back(out);
     }
     io::check_run_files(ins, outputs);
+    for (const auto& job : jobs)
+      io::check_output_extension(job.second, {".bvh", ".npz"}, "generate");
 
     model::CasgModel cm = model::load_model(model_dir);
+    check(wavlm_dir.empty() || cm.config.has_wavlm(),
+          "--wavlm " + wavlm_dir + ": " + model_dir +
+              " has no WavLM branch (casg init --wavlm adds one): --wavlm does not apply");
     std::vector<float> betas;
     if (any_npz) {  // refused now, not after the generation
       motion::smplx_joints_in(cm.skeleton, model_dir + "/skeleton.bvh");

@@ -54,6 +54,7 @@ struct EncodeArgs {
 
 void run_encode(const EncodeArgs& a) {
   io::check_run_files({a.bvh}, {a.out, motion::sidecar_path(a.out)});
+  io::check_output_extension(a.out, {".npy"}, "motion encode");
   motion::Motion m = motion::read_bvh(a.bvh);
   if (a.fps > 0) m = motion::at_rate(m, a.fps);
   if (a.mirror) m = motion::mirror(m);
@@ -81,6 +82,7 @@ struct DecodeArgs {
 
 void run_decode(const DecodeArgs& a) {
   io::check_run_files({a.features, a.skeleton}, {a.out});
+  io::check_output_extension(a.out, {".bvh"}, "motion decode");
   const motion::Motion skel = motion::read_bvh(a.skeleton);
   const auto loaded = motion::load_features(a.features, skel.skeleton.size(), 1.0 / a.fps);
   if (!loaded.joint_names.empty()) {

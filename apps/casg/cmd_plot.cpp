@@ -21,6 +21,7 @@ void add_plot_command(CLI::App& app) {
   cmd->add_option("--height", height, "Panel height in pixels");
   cmd->callback([] {
     io::check_run_files({log}, {out});
+    io::check_output_extension(out, {".png"}, "plot");
     const motion::Image img = train::plot_log(log, width, height);
     train::write_png(out, img);
     std::printf("%s: %dx%d\n", out.c_str(), img.width(), img.height());

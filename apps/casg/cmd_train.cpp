@@ -8,6 +8,7 @@
 #include "apps/casg/train_options.hpp"
 #include "dist/ranks.hpp"
 #include "io/output_dir.hpp"
+#include "io/run_files.hpp"
 #include "kernels/parallel.hpp"
 #include "model/casg_model.hpp"
 #include "model/session.hpp"
@@ -71,6 +72,17 @@ void run(TrainArgs& a, bool sem) {
   // wait until every rank has looked at the folder before the root writes into it.
   if (new_model && ranks.root())
     io::check_output_dir(dir, model::kModelDir, a.overwrite, {a.cache});
+  // The model folder is this run's to update; the cache and --config are inputs, and no two of
+  // the run's outputs (the model's files, the checkpoint, the log) may be the same file.
+  const std::string stage = sem ? "sem" : "gen";
+  const fs::path checkpoint =
+      a.checkpoint.empty() ? dir / ("train-" + stage + ".ckpt") : fs::path(a.checkpoint);
+  const fs::path log = a.log.empty() ? dir / ("train-" + stage + ".jsonl") : fs::path(a.log);
+  io::declare_output_folder(dir);
+  if (ranks.root())
+    io::check_run_files({a.cache, a.config},
+                        {dir / model::kModelDir.marker, dir / "model.safetensors",
+                         dir / "skeleton.bvh", checkpoint, log});
   ranks.barrier("the start");
   const train::Cache cache = train::load_cache(a.cache);
   model::CasgModel m;
@@ -78,7 +90,10 @@ void run(TrainArgs& a, bool sem) {
     m = train::init_model_for_cache(
         cache, a.config.empty() ? model::preset_config(a.preset) : model::load_config(a.config),
         !a.no_wavlm, a.t.seed);
-    if (ranks.root()) model::save_model(dir, m);
+    if (ranks.root()) {
+      if (fs::is_directory(dir)) model::remove_training_state(dir);  // --overwrite's old model's
+      model::save_model(dir, m);
+    }
     m.dir = dir;
   } else {
     m = train::load_model_to_train(dir);
@@ -93,9 +108,8 @@ void run(TrainArgs& a, bool sem) {
   if (lo.iterations <= 0 && lo.minutes <= 0) lo.iterations = 1000;
   lo.val_every = a.val_every;
   lo.checkpoint_every = a.checkpoint_every;
-  lo.checkpoint = a.checkpoint.empty() ? dir / (std::string("train-") + t->stage() + ".ckpt")
-                                       : fs::path(a.checkpoint);
-  lo.log = a.log.empty() ? dir / (std::string("train-") + t->stage() + ".jsonl") : fs::path(a.log);
+  lo.checkpoint = checkpoint;
+  lo.log = log;
   lo.resume = a.resume;
   lo.progress = !a.quiet;
   const train::LoopResult r = train::run_training(*t, lo);
