@@ -329,11 +329,23 @@ const KernelVariants& device_variants(Context& ctx) {
       return *cached;
     }
     if (!tune_wanted) return default_variants(info);
-    check(path.has_value(), "CASG_TUNE=1: neither XDG_CACHE_HOME nor HOME is set for its cache");
     std::fprintf(stderr, "casg: tuning the kernels for %s (CASG_TUNE=1) ...\n", info.name.c_str());
     const TuningResult r = tune(ctx);
-    write_tuning(*path, info, r);
-    std::fprintf(stderr, "casg: tuned; cache %s\n", path->c_str());
+    // Tuning without a cache is still tuning: this run uses the result, the next one tunes again.
+    std::string unsaved;
+    if (!path) {
+      unsaved = "neither XDG_CACHE_HOME nor HOME is set for the tuning cache";
+    } else {
+      try {
+        write_tuning(*path, info, r);
+      } catch (const Error& e) {
+        unsaved = e.what();
+      }
+    }
+    if (unsaved.empty())
+      std::fprintf(stderr, "casg: tuned; cache %s\n", path->c_str());
+    else
+      std::fprintf(stderr, "casg: warning: %s: the tuning serves this run only\n", unsaved.c_str());
     g_source = TuningSource::tuned;
     KernelVariants v = r.variants;
     v.gemm.family = gemm_family_override(v.gemm.family);
