@@ -81,7 +81,7 @@ struct DecodeArgs {
 };
 
 void run_decode(const DecodeArgs& a) {
-  io::check_run_files({a.features, a.skeleton}, {a.out});
+  io::check_run_files({a.features, motion::sidecar_path(a.features), a.skeleton}, {a.out});
   io::check_output_extension(a.out, {".bvh"}, "motion decode");
   const motion::Motion skel = motion::read_bvh(a.skeleton);
   const auto loaded = motion::load_features(a.features, skel.skeleton.size(), 1.0 / a.fps);

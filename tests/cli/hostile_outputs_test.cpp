@@ -178,7 +178,8 @@ TEST_F(HostileOutputs, EveryOutputOptionRefusesAnInputOfItsRun) {
        m + "/model.safetensors"},
       {"data prepare --data " + data + " -o " + data, data + "/take.bvh"},
       {"convert --bvh " + bvh + " -o " + bvh, bvh},
-      {"quantize --to q8 -m " + m + " -o " + m, m + "/config.json"}};
+      {"quantize --to q8 -m " + m + " -o " + m, m + "/config.json"},
+      {"init --skeleton " + m + "/skeleton.bvh --overwrite -o " + m, m + "/skeleton.bvh"}};
   for (const auto& [args, input] : cases) {
     const std::string before = io::read_file(input);
     const CliRun r = run_casg(args);
