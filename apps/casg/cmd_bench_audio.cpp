@@ -12,6 +12,7 @@
 #include "audio/mel.hpp"
 #include "bench/timing.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 
 namespace casg::cli {
 
@@ -44,6 +45,7 @@ void add_bench_audio_command(CLI::App& bench) {
       ->check(above(0, 3600))
       ->capture_default_str();
   cmd->callback([] {
+    io::check_run_files({}, {json_path});  // before the timing, not after it
     struct Setting {
       const char* name;
       audio::MelParams p;

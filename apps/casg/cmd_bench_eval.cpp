@@ -21,6 +21,7 @@
 #include "eval/kinetic.hpp"
 #include "eval/motion_stats.hpp"
 #include "io/atomic_file.hpp"
+#include "io/run_files.hpp"
 #include "kernels/parallel.hpp"
 
 namespace casg::cli {
@@ -55,6 +56,7 @@ void add_bench_eval_command(CLI::App& bench) {
       ->check(in_range(1, 1000))
       ->capture_default_str();
   cmd->callback([] {
+    io::check_run_files({audio_path, bvh}, {json_path});  // before the timing, not after it
     check(std::filesystem::exists(bvh),
           bvh + ": cannot open (run from the repository root or pass --bvh)");
     eval::ClipInput clip;
