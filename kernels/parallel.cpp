@@ -8,7 +8,9 @@
 #include <exception>
 #include <mutex>
 #include <string>
+#include <system_error>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "core/error.hpp"
@@ -19,29 +21,39 @@ namespace {
 // The one rule for the pool's size: -t/--threads (set_cpu_threads) wins over CASG_THREADS, which
 // wins over the CPUs this process may run on. Both sources go through checked_threads.
 int requested_threads = 0;              // set_cpu_threads's, 0: none
+std::string requested_source;           // the setting it came from ("--threads 8")
 int sharing_processes = 1;              // share_cpus's
 std::atomic<bool> pool_started{false};  // the pool's size is fixed once it exists
 
-int checked_threads(long long n, const std::string& source) {
-  check(n >= 1 && n <= kMaxCpuThreads,
-        source + ": expected a thread count from 1 to " + std::to_string(kMaxCpuThreads));
-  return int(n);
-}
-
-int configured_threads() {
-  if (requested_threads > 0) return requested_threads;
-  if (const char* env = std::getenv("CASG_THREADS"); env && *env) {
-    char* end = nullptr;
-    const long long n = std::strtoll(env, &end, 10);
-    return checked_threads(*end == '\0' ? n : 0, std::string("CASG_THREADS=") + env);
-  }
-  // The CPUs this process may run on (taskset, container cpusets, an MPI launcher's binding),
-  // not all the machine's, shared with the processes share_cpus names.
+// The CPUs this process may run on (taskset, container cpusets, an MPI launcher's binding), not
+// all the machine's.
+int usable_cpus() {
   cpu_set_t set;
   const int usable = sched_getaffinity(0, sizeof(set), &set) == 0
                          ? CPU_COUNT(&set)
                          : int(std::thread::hardware_concurrency());
-  return std::max(1, usable / sharing_processes);
+  return std::max(1, usable);
+}
+
+int checked_threads(long long n, const std::string& source) {
+  const int most = max_cpu_threads();
+  check(n >= 1 && n <= most, source + ": expected a thread count from 1 to " +
+                                 std::to_string(most) + " (" + std::to_string(kThreadsPerCpu) +
+                                 " per usable CPU)");
+  return int(n);
+}
+
+// The pool's size and the setting that gave it (empty: the CPU count, no setting).
+std::pair<int, std::string> configured_threads() {
+  if (requested_threads > 0) return {requested_threads, requested_source};
+  if (const char* env = std::getenv("CASG_THREADS"); env && *env) {
+    char* end = nullptr;
+    const long long n = std::strtoll(env, &end, 10);
+    const std::string source = std::string("CASG_THREADS=") + env;
+    return {checked_threads(*end == '\0' ? n : 0, source), source};
+  }
+  // Shared with the processes share_cpus names.
+  return {std::max(1, usable_cpus() / sharing_processes), ""};
 }
 
 // Set while a thread runs a part: a parallel_for inside a part runs serially.
@@ -50,17 +62,21 @@ thread_local bool in_part = false;
 // One job at a time; a second caller (another thread, or a part) runs its loop alone.
 class Pool {
  public:
-  explicit Pool(int threads) {
-    for (int i = 1; i < threads; ++i) helpers_.emplace_back([this] { serve(); });
-  }
-  ~Pool() {
-    {
-      std::lock_guard<std::mutex> lk(m_);
-      stop_ = true;
+  // `source` names the setting the count came from, in the error when a thread cannot start.
+  Pool(int threads, const std::string& source) {
+    try {
+      for (int i = 1; i < threads; ++i) helpers_.emplace_back([this] { serve(); });
+    } catch (const std::system_error& e) {
+      // The helpers already started are stopped (a vector of joinable threads must not be
+      // destroyed); the caller gets the error, not a pool short of its threads.
+      const size_t started = helpers_.size();
+      stop();
+      fail((source.empty() ? std::string("the CPU thread pool") : source) + ": cannot start " +
+           std::to_string(threads) + " threads (" + std::to_string(started + 1) +
+           " started: " + e.what() + "); give fewer with -t/--threads or CASG_THREADS");
     }
-    wake_.notify_all();
-    for (std::thread& t : helpers_) t.join();
   }
+  ~Pool() { stop(); }
 
   int threads() const { return int(helpers_.size()) + 1; }
 
@@ -88,6 +104,16 @@ class Pool {
   }
 
  private:
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : helpers_) t.join();
+    helpers_.clear();
+  }
+
   // As a pooled run behaves: every part runs, then the first exception reaches the caller.
   static void run_alone(int64_t n, const std::function<void(int64_t)>& f) {
     std::exception_ptr first;
@@ -144,19 +170,26 @@ class Pool {
 };
 
 Pool& pool() {
-  static Pool p(configured_threads());
+  static Pool p = [] {
+    const auto [threads, source] = configured_threads();
+    return Pool(threads, source);
+  }();
   pool_started = true;
   return p;
 }
 
 }  // namespace
 
+int max_cpu_threads() { return kThreadsPerCpu * usable_cpus(); }
+
 int cpu_threads() { return pool().threads(); }
 
 void set_cpu_threads(int n, const std::string& source) {
+  const int threads = checked_threads(n, source);  // a bad count is named as such, always
   check(!pool_started,
         source + ": the CPU thread pool is already running; set its size before any work");
-  requested_threads = checked_threads(n, source);
+  requested_threads = threads;
+  requested_source = source + " " + std::to_string(n);
 }
 
 void share_cpus(int processes) {

@@ -14,13 +14,19 @@
 
 namespace casg {
 
-constexpr int kMaxCpuThreads = 4096;
+// Threads beyond a few per CPU only contend for the same cores, and a count typed by mistake (-t
+// 1000) would reserve a stack each: the pool takes at most kThreadsPerCpu per usable CPU.
+constexpr int kThreadsPerCpu = 4;
+int max_cpu_threads();  // kThreadsPerCpu x the CPUs this process may run on
 
 // Threads a parallel_for may use, the caller's included (>= 1). The first call starts the pool.
 int cpu_threads();
 
 // The pool's size, over CASG_THREADS (the CLI's -t/--threads); `source` names the setting in
-// errors. Fails outside 1..kMaxCpuThreads, or once the pool is running (its size is fixed).
+// errors. Fails outside 1..max_cpu_threads(), or once the pool is running (its size is fixed).
+// Starting the pool fails, naming the setting and the count, when the system cannot create
+// its threads (an address-space limit, a process limit): never a pool that waits for threads
+// that do not exist.
 void set_cpu_threads(int n, const std::string& source = "--threads");
 // `processes` processes share this machine's CPUs (MPI ranks): without --threads or
 // CASG_THREADS, the pool takes its share of the usable CPUs (at least 1). Before any work.

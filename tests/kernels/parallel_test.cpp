@@ -1,12 +1,15 @@
 // The CPU backend's thread pool: every part runs exactly once, nesting and concurrent callers
-// fall back to serial loops, and an exception in a part reaches the caller after the rest ran.
+// fall back to serial loops, an exception in a part reaches the caller after the rest ran, and
+// its size is capped.
 #include <gtest/gtest.h>
+#include <sched.h>
 
 #include <atomic>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
+#include "core/error.hpp"
 #include "kernels/parallel.hpp"
 
 using namespace casg;
@@ -64,4 +67,24 @@ TEST(Parallel, AnExceptionReachesTheCallerAfterEveryPart) {
   std::atomic<int> again{0};
   parallel_for(10, [&](int64_t) { again.fetch_add(1); });
   EXPECT_EQ(again.load(), 10);
+}
+
+// The pool's size is capped at a few threads per CPU this process may run on (a count typed by
+// mistake used to reserve a stack per thread, and a pool whose threads could not all start
+// waited for them forever: tests/cli/hostile_runtime_test.cpp runs that case).
+TEST(Parallel, ThreadCountsBeyondAFewPerCpuAreRefused) {
+  cpu_set_t set;
+  ASSERT_EQ(sched_getaffinity(0, sizeof(set), &set), 0);
+  const int most = kThreadsPerCpu * CPU_COUNT(&set);
+  EXPECT_EQ(max_cpu_threads(), most);
+  for (int n : {0, -1, most + 1, 1 << 30}) {
+    try {
+      set_cpu_threads(n, "--threads");
+      ADD_FAILURE() << n << " threads accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), "--threads: expected a thread count from 1 to " +
+                                           std::to_string(most) + " (4 per usable CPU)");
+    }
+  }
+  EXPECT_LE(cpu_threads(), most);
 }

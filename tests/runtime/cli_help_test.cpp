@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "kernels/parallel.hpp"
 #include "tests/cli_run.hpp"
 
 namespace fs = std::filesystem;
@@ -97,16 +98,19 @@ TEST(CliHelp, CommonOptionsHaveShortFlagsAndEveryHelpShowsDefaults) {
 
 TEST(CliHelp, ThreadsFlagWinsOverTheEnvironment) {
   EXPECT_NE(run_casg("devices -t 3").output.find("cpu backend: 3 threads"), std::string::npos);
-  EXPECT_NE(run_casg("devices", "CASG_THREADS=5").output.find("cpu backend: 5 threads"),
+  // 4: within the cap (kernels/parallel.hpp: 4 per CPU) on a machine of one CPU.
+  EXPECT_NE(run_casg("devices", "CASG_THREADS=4").output.find("cpu backend: 4 threads"),
             std::string::npos);
   EXPECT_NE(run_casg("devices --threads 2", "CASG_THREADS=5").output.find("cpu backend: 2 threads"),
             std::string::npos);
+  const std::string range = ": expected a thread count from 1 to " +
+                            std::to_string(casg::max_cpu_threads()) + " (4 per usable CPU)\n";
   CliRun r = run_casg("devices -t 0");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_EQ(r.output, "casg: error: --threads: expected a thread count from 1 to 4096\n");
+  EXPECT_EQ(r.output, "casg: error: --threads" + range);
   r = run_casg("devices", "CASG_THREADS=many");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_EQ(r.output, "casg: error: CASG_THREADS=many: expected a thread count from 1 to 4096\n");
+  EXPECT_EQ(r.output, "casg: error: CASG_THREADS=many" + range);
 }
 
 }  // namespace
