@@ -108,14 +108,16 @@ std::vector<float> mel_energy_frames(const float* samples, size_t n, int64_t fir
 }
 
 std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int64_t F, int64_t i0,
-                                 int64_t i1, const ModelConfig& c) {
+                                 int64_t i1, const ModelConfig& c, int64_t row_base) {
   const double rate_in = double(c.sample_rate) / c.hop;
   const ResampleRatio r = resample_ratio(rate_in, c.fps, std::max<int64_t>(i1, 1));
   std::vector<float> out(static_cast<size_t>((i1 - i0) * F));
   for (int64_t i = i0; i < i1; ++i) {
     const ResamplePosition at = resample_position(i, r, Tm);
-    const float* a = mel.data() + at.j0 * F;
-    const float* e = mel.data() + at.j1 * F;
+    check(at.j0 >= row_base, "resample_rows: mel row " + std::to_string(at.j0) +
+                                 " was dropped (rows from " + std::to_string(row_base) + " kept)");
+    const float* a = mel.data() + (at.j0 - row_base) * F;
+    const float* e = mel.data() + (at.j1 - row_base) * F;
     float* o = out.data() + (i - i0) * F;
     for (int64_t f = 0; f < F; ++f) o[f] = (1.0f - at.w) * a[f] + at.w * e[f];
   }

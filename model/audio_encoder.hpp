@@ -53,9 +53,10 @@ int64_t mel_frame_count(size_t n_samples, const ModelConfig& c);  // 1 + n / hop
 std::vector<float> mel_energy_frames(const float* samples, size_t n, int64_t first, int64_t count,
                                      const ModelConfig& c);
 // Motion-rate rows [i0, i1) resampled from mel-rate rows [0, Tm) (exact for any i whose source
-// rows are inside [0, Tm); needs only rows floor(i * ratio) and the next).
+// rows are inside [0, Tm); needs only rows floor(i * ratio) and the next). `mel` holds rows
+// [row_base, Tm): a stream keeps only those it still needs.
 std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int64_t F, int64_t i0,
-                                 int64_t i1, const ModelConfig& c);
+                                 int64_t i1, const ModelConfig& c, int64_t row_base = 0);
 // The whole front end for one clip: [T, F] with T = motion_frame_count.
 std::vector<float> audio_features(const std::vector<float>& samples, const ModelConfig& c);
 

@@ -189,12 +189,18 @@ int64_t sem_final_frames(const ArSession& s) {
   return std::max<int64_t>(0, next_end - W);
 }
 
-void ar_reserve(Context& ctx, ArSession& s, int64_t capacity) {
-  if (capacity <= s.dims.T) return;
-  const int64_t T = std::max(capacity, 2 * s.dims.T);
+void ar_reserve(Context& ctx, ArSession& s, int64_t frames) {
+  if (frames - s.base <= s.dims.T) return;
+  check(s.keep_from >= s.base && s.keep_from <= s.done, "generator: frames to keep out of range");
+  const int64_t rows = frames - s.keep_from, dropped = s.keep_from - s.base;
+  // Growing doubles, so a generation of unknown length copies each frame O(1) times.
+  const int64_t T = rows <= s.dims.T ? s.dims.T : std::max(rows, 2 * s.dims.T);
   std::vector<float> motion = ctx.read(s.buf.motion), poses = ctx.read(s.buf.poses);
+  motion.erase(motion.begin(), motion.begin() + dropped * s.dims.B * s.dims.Dm());
+  poses.erase(poses.begin(), poses.begin() + dropped * s.dims.B * s.dims.Dp);
   motion.resize(static_cast<size_t>(T * s.dims.B * s.dims.Dm()), 0.0f);
   poses.resize(static_cast<size_t>(T * s.dims.B * s.dims.Dp), 0.0f);
+  s.base = s.keep_from;
   s.dims.T = T;
   s.buf.motion = ctx.from({T, s.dims.B, s.dims.Dm()}, motion);
   s.buf.poses = ctx.from({T, s.dims.B, s.dims.Dp}, poses);
@@ -265,11 +271,15 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
   const int64_t n = audio.dim(2), t0 = s.done;
   if (n == 0) return;
   ar_reserve(ctx, s, t0 + n);
+  // The kernels index the buffers' rows: frame t is row t - s.base. The frame number itself
+  // (the mdn and token heads' noise, the codes' and SEM windows' schedules) stays t. Row 0 is
+  // the origin's frame only at frame 0: a stream keeps the frame before the next one it makes.
+  const int64_t r0 = t0 - s.base;
   s.buf.audio = audio;
   d.Ta = n;
-  d.audio_base = t0;
+  d.audio_base = r0;
   // This chunk's first input: pose t0 - 1 (or the seed, already in x_in) with audio t0.
-  ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, t0);
+  ar_assemble(ctx, d, s.buf, t0 == 0 ? &s.seed : nullptr, r0);
   check(!codes || t0 % std::max<int64_t>(g.r, 1) == 0,
         "generator: recorded codes start on a code's first frame");
   for (int64_t t = t0; t < t0 + n; ++t) {
@@ -281,9 +291,9 @@ void ar_run(Context& ctx, const GeneratorWeights& g, const SemWeights* sem, ArSe
     } else {
       generator_frame(ctx, g, s.buf.x_in, s.buf.gru_in, s.h, s.gru_products, s.pred, frame);
     }
-    ar_step(ctx, d, s.buf, s.pred, t);
+    ar_step(ctx, d, s.buf, s.pred, t - s.base);
     if (s.use_sem && t + 1 >= s.sem_window && (t + 1 - s.sem_window) % s.sem_hop == 0) {
-      const int64_t w0 = t + 1 - s.sem_window;
+      const int64_t w0 = t + 1 - s.sem_window - s.base;  // the window's first row
       slice(ctx, s.buf.poses, 0, w0, s.sem_window, s.window);
       sem_forward(ctx, *sem, s.window, s.sem, s.decoded);
       ar_blend(ctx, d, s.buf, s.decoded, w0, s.sem_window, s.sem_hop, s.sem_weight);

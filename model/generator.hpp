@@ -92,11 +92,15 @@ struct ArSession {
   int sem_window = 0, sem_hop = 0;
   float sem_weight = 1.0f;
   int64_t done = 0;  // frames generated so far
+  // The buffers (motion, poses) hold frames base .. base + dims.T - 1: a stream drops the frames
+  // it has written out, so its memory does not grow with its length. Frames before keep_from
+  // may be dropped (ar_reserve does when the buffers are full); generation keeps them all.
+  int64_t base = 0, keep_from = 0;
 };
 
 // consts: in_mean | in_std | out_mean | out_std (host) with the per-item lengths appended.
 // sem_weight < 0: the config's sem.weight.
-// capacity: frames the motion buffers hold (streaming grows them with ar_reserve).
+// capacity: frames the motion buffers hold (streaming makes room with ar_reserve).
 // cell: the cell-state encoder's activations, for training's backward (generation: null).
 ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* sem,
                    const ModelConfig& c, const std::vector<float>& stats,
@@ -105,7 +109,9 @@ ArSession ar_begin(Context& ctx, const GeneratorWeights& g, const SemWeights* se
                    CellStateActivations* cell = nullptr, const HeadSampling& sampling = {});
 // The frames of s.done that no SEM window still to come will change (all of them without SEM).
 int64_t sem_final_frames(const ArSession& s);
-void ar_reserve(Context& ctx, ArSession& s, int64_t capacity);  // keeps the frames so far
+// Room in the buffers up to frame `frames` (exclusive): the frames before s.keep_from dropped
+// first, then the buffers grown if that is not enough; the frames kept keep their values.
+void ar_reserve(Context& ctx, ArSession& s, int64_t frames);
 
 // What the backward of one generated frame needs, copied out of the session's buffers (which
 // the next frame overwrites): the assembled input, the GRU's input and its state before the

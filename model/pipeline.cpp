@@ -259,7 +259,7 @@ GeneratedMotion StreamGenerator::push(const float* samples, size_t n) {
 
 GeneratedMotion StreamGenerator::finish() {
   check(!finished_, "stream: finished twice");
-  check_audio_length(samples_.size(), m_.model->config, "stream");
+  check_audio_length(size_t(samples_in()), m_.model->config, "stream");
   GeneratedMotion g = advance(true);
   finished_ = true;
   return g;
@@ -303,32 +303,35 @@ std::vector<GeneratedMotion> StreamGenerator::push_together(
 
 void StreamGenerator::record(Context& rec, bool ended) {
   const ModelConfig& c = m_.model->config;
-  const int64_t F = c.mel_features(), pad = c.audio_pad(), n = int64_t(samples_.size());
+  const int64_t F = c.mel_features(), pad = c.audio_pad(), n = samples_in();
   // 1. STFT frames whose whole window has arrived (all of them at the end).
-  const int64_t Tm_total = mel_frame_count(samples_.size(), c);
+  const int64_t Tm_total = mel_frame_count(size_t(n), c);
   int64_t mel_ready =
       ended ? Tm_total
             : std::min<int64_t>(Tm_total, n >= c.n_fft / 2 ? (n - c.n_fft / 2) / c.hop + 1 : 0);
   if (n < c.n_fft / 2 && !ended) mel_ready = 0;
   if (mel_ready > mel_done_) {
+    // sample_base_ is a whole number of hops, so the frames keep their place in the kept part.
     std::vector<float> rows =
-        mel_energy_frames(samples_.data(), samples_.size(), mel_done_, mel_ready - mel_done_, c);
+        mel_energy_frames(samples_.data(), samples_.size(), mel_done_ - sample_base_ / c.hop,
+                          mel_ready - mel_done_, c);
     mel_.insert(mel_.end(), rows.begin(), rows.end());
     mel_done_ = mel_ready;
   }
   // 2. Motion-rate feature rows whose two source rows are there.
   int64_t feat_ready;
   if (ended) {
-    feat_ready = motion_frame_count(samples_.size(), c);
+    feat_ready = motion_frame_count(size_t(n), c);
   } else {
     const double ratio = (double(c.sample_rate) / c.hop) / c.fps;
     feat_ready = std::max<int64_t>(0, int64_t(std::floor((mel_done_ - 2) / ratio)) + 1);
     while (feat_ready > 0 && int64_t(std::floor((feat_ready - 1) * ratio + 1e-9)) + 1 >= mel_done_)
       --feat_ready;
-    feat_ready = std::min(feat_ready, motion_frame_count(samples_.size(), c) - 1);
+    feat_ready = std::min(feat_ready, motion_frame_count(size_t(n), c) - 1);
   }
   if (feat_ready > feat_done_) {
-    std::vector<float> rows = resample_rows(mel_, mel_done_, F, feat_done_, feat_ready, c);
+    std::vector<float> rows =
+        resample_rows(mel_, mel_done_, F, feat_done_, feat_ready, c, mel_base_);
     normalize_audio_rows(m_.audio, rows);
     feats_.insert(feats_.end(), rows.begin(), rows.end());
     feat_done_ = feat_ready;
@@ -338,12 +341,39 @@ void StreamGenerator::record(Context& rec, bool ended) {
   const int64_t g0 = session_.done;
   if (gen_ready > g0) {
     const int64_t count = gen_ready - g0 + 2 * pad;
-    const std::vector<float> w =
-        gather_window(feats_, 0, ended ? feat_done_ : int64_t(1) << 40, F, g0 - pad, count);
+    const std::vector<float> w = gather_window(
+        feats_, feat_base_, ended ? feat_done_ : int64_t(1) << 40, F, g0 - pad, count);
     Tensor x = rec.from({1, F, count}, w), audio = rec.zeros({1, c.audio_dim, gen_ready - g0});
     audio_low_forward(rec, m_.audio, x, 0, audio);
     ar_run(rec, m_.generator, &m_.sem, session_, audio);
   }
+  forget_used();
+}
+
+void StreamGenerator::forget_used() {
+  const ModelConfig& c = m_.model->config;
+  const int64_t F = c.mel_features();
+  // Samples: the next STFT frame's window starts n_fft / 2 before its centre, and at the end of
+  // the stream its reflection of the samples past the end reaches one sample further back (a
+  // hop of margin). The part dropped is a whole number of hops (record's frame numbering).
+  const int64_t keep_sample =
+      std::max<int64_t>(0, (mel_done_ - 1) * c.hop - c.n_fft / 2) / c.hop * c.hop;
+  if (keep_sample > sample_base_) {
+    samples_.erase(samples_.begin(), samples_.begin() + (keep_sample - sample_base_));
+    sample_base_ = keep_sample;
+  }
+  // Mel rows: the next feature row interpolates rows floor(i * ratio) and the next; two rows
+  // of margin for the ratio's rounding.
+  const double ratio = (double(c.sample_rate) / c.hop) / c.fps;
+  const int64_t keep_mel =
+      std::clamp<int64_t>(int64_t(std::floor(feat_done_ * ratio)) - 2, mel_base_, mel_done_);
+  mel_.erase(mel_.begin(), mel_.begin() + (keep_mel - mel_base_) * F);
+  mel_base_ = keep_mel;
+  // Feature rows: the next chunk's conv reads from audio_pad() rows before its first frame.
+  const int64_t keep_feat =
+      std::clamp<int64_t>(session_.done - c.audio_pad(), feat_base_, feat_done_);
+  feats_.erase(feats_.begin(), feats_.begin() + (keep_feat - feat_base_) * F);
+  feat_base_ = keep_feat;
 }
 
 // 4. Frames that SEM will not touch again.
@@ -353,8 +383,12 @@ int64_t StreamGenerator::final_frames(bool ended) const {
 
 GeneratedMotion StreamGenerator::take_final(const std::vector<float>& motion, bool ended) {
   const int64_t last = final_frames(ended);
-  GeneratedMotion g = extract(motion, session_.dims, 0, emitted_, last);
+  GeneratedMotion g =
+      extract(motion, session_.dims, 0, emitted_ - session_.base, last - session_.base);
   emitted_ = last;
+  // Frames written out are not needed again, but the last one made: the next frame's root
+  // integrates from it.
+  session_.keep_from = std::max(session_.base, std::min(emitted_, session_.done - 1));
   return g;
 }
 

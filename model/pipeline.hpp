@@ -76,7 +76,10 @@ Tensor style_codes(Context& ctx, const PackedModel& m,
 // Streaming: samples arrive in chunks; frames come out as soon as every input they depend on is
 // there (the STFT window, the resampling neighbours, the k31 conv's +-15 frames and, with SEM,
 // the end of their SEM window). The frames equal generate()'s for the same audio (up to float
-// rounding of differently blocked CPU GEMMs in the mel front end).
+// rounding of differently blocked CPU GEMMs in the mel front end). A stream keeps only what its
+// next frames need (the samples of STFT windows to come, the mel and feature rows their
+// resampling and conv read, the frames SEM may still change), so its memory does not grow
+// with its length.
 class StreamGenerator {
  public:
   StreamGenerator(Context& ctx, const PackedModel& m, const GenerateOptions& opt,
@@ -99,11 +102,16 @@ class StreamGenerator {
   void record(Context& rec, bool ended);  // steps 1-3 of advance, recorded into rec
   int64_t final_frames(bool ended) const;
   GeneratedMotion take_final(const std::vector<float>& motion, bool ended);
+  void forget_used();  // drops the samples and rows no frame to come reads
+  int64_t samples_in() const { return sample_base_ + int64_t(samples_.size()); }
   Context& ctx_;
   const PackedModel& m_;
   GenerateOptions opt_;
   ArSession session_;
-  std::vector<float> samples_, mel_, feats_;  // mel_ [mel_done_, F], feats_ [feat_done_, F]
+  // samples_ holds samples [sample_base_, samples_in()), mel_ rows [mel_base_, mel_done_) and
+  // feats_ rows [feat_base_, feat_done_), F floats a row.
+  std::vector<float> samples_, mel_, feats_;
+  int64_t sample_base_ = 0, mel_base_ = 0, feat_base_ = 0;
   int64_t mel_done_ = 0, feat_done_ = 0, emitted_ = 0;
   bool finished_ = false;
 };
