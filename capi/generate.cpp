@@ -1,4 +1,5 @@
 // One-shot generation: one clip or a batch into caller buffers, and frames as BVH.
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -29,12 +30,19 @@ void copy_frames(const model::GeneratedMotion& g, size_t expected, float* out) {
 motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_t n_frames,
                              const char* fn) {
   require_arg(ctx, fn, "ctx");
-  require(frames || n_frames == 0, CASG_ERROR_INVALID_ARGUMENT,
-          std::string(fn) + ": frames is NULL");
+  require(n_frames > 0, CASG_ERROR_INVALID_ARGUMENT,
+          std::string(fn) + ": n_frames is 0 (a BVH needs a frame)");
+  require_arg(frames, fn, "frames");
   const model::CasgModel& m = ctx->session->model();
+  const size_t D = size_t(m.config.prediction_dims());
+  check_input_size(n_frames, D * sizeof(float), std::string(fn) + ": frames", "frames");
   model::GeneratedMotion g;
   g.frames = int64_t(n_frames);
-  g.rows.assign(frames, frames + n_frames * size_t(m.config.prediction_dims()));
+  g.rows.assign(frames, frames + n_frames * D);
+  for (size_t i = 0; i < g.rows.size(); ++i)
+    require(std::isfinite(g.rows[i]), CASG_ERROR_INVALID_ARGUMENT,
+            std::string(fn) + ": frames[" + std::to_string(i / D) + "][" + std::to_string(i % D) +
+                "] is " + std::to_string(g.rows[i]) + " (frames must be finite)");
   return model::to_bvh(m, g);
 }
 

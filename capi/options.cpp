@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "capi/status.hpp"
+#include "io/atomic_file.hpp"
 #include "io/audio.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
@@ -40,10 +41,19 @@ std::unique_ptr<motion::Motion> load_style(const model::Session& s, const char* 
   });
 }
 
+void check_input_size(size_t n, size_t item_bytes, const std::string& what, const char* unit) {
+  // Compared as a count, so that a size whose bytes overflow size_t is refused too.
+  const uint64_t limit = io::max_input_bytes();
+  require(n <= limit / item_bytes, CASG_ERROR_INVALID_ARGUMENT,
+          what + ": " + std::to_string(n) + " " + unit + " is more than the input limit of " +
+              std::to_string(limit) + " bytes (CASG_MAX_INPUT_BYTES raises it)");
+}
+
 void check_pcm(const model::Session& s, const float* samples, size_t n, const std::string& what,
                bool whole) {
   require(samples || n == 0, CASG_ERROR_INVALID_ARGUMENT,
           what + " is NULL with " + std::to_string(n) + " samples");
+  check_input_size(n, sizeof(float), what, "samples");
   for (size_t i = 0; i < n; ++i)
     require(std::isfinite(samples[i]), CASG_ERROR_INVALID_ARGUMENT,
             what + "[" + std::to_string(i) + "] is " + std::to_string(samples[i]) +

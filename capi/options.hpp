@@ -18,6 +18,10 @@ model::GenerateOptions generate_options(const casg_options* o, const char* fn);
 // CASG_ERROR_BAD_STYLE naming the file.
 std::unique_ptr<motion::Motion> load_style(const model::Session& s, const char* path);
 
+// n items of item_bytes each fit the input limit (io::max_input_bytes, CASG_MAX_INPUT_BYTES):
+// an absurd size is refused before any of it is read; `unit` names the items in the message.
+void check_input_size(size_t n, size_t item_bytes, const std::string& what, const char* unit);
+
 // n samples of finite PCM (samples may be NULL only when n is 0), named `what` in messages; for
 // a whole clip (`whole`), long enough for a generation (CASG_ERROR_BAD_AUDIO).
 void check_pcm(const model::Session& s, const float* samples, size_t n, const std::string& what,

@@ -16,12 +16,17 @@ using namespace casg::capi;
 
 namespace {
 
+// A stream that failed refuses every later call, with the first failure's message.
+void require_not_failed(const casg_stream& s, const char* fn) {
+  require(s.failed.empty(), CASG_ERROR_STATE,
+          std::string(fn) + ": the stream failed before (" + s.failed + ")");
+}
+
 // Runs a step of the generator; a failure part-way leaves it in an unknown state, so the
 // stream refuses everything after it.
 template <class F>
 void step(casg_stream* s, const char* fn, F&& f) {
-  require(s->failed.empty(), CASG_ERROR_STATE,
-          std::string(fn) + ": the stream failed before (" + s->failed + ")");
+  require_not_failed(*s, fn);
   try {
     const model::GeneratedMotion g = f();
     s->queued.insert(s->queued.end(), g.rows.begin(), g.rows.end());
@@ -66,6 +71,7 @@ casg_status casg_stream_push(casg_stream* stream, const float* samples, size_t n
     require_arg(stream, "casg_stream_push", "stream");
     CallLock lock(stream->mutex, stream->ctx.backend());
     require(!stream->finished, CASG_ERROR_STATE, "casg_stream_push: the stream is finished");
+    require_not_failed(*stream, "casg_stream_push");
     check_pcm(*stream->session, samples, n_samples, "casg_stream_push: samples", false);
     step(stream, "casg_stream_push", [&] { return stream->gen->push(samples, n_samples); });
     stream->samples += n_samples;
@@ -127,10 +133,18 @@ casg_status casg_stream_finish(casg_stream* stream) {
     CallLock lock(stream->mutex, stream->ctx.backend());
     require(!stream->finished, CASG_ERROR_STATE,
             "casg_stream_finish: the stream is finished already");
-    as_status(CASG_ERROR_BAD_AUDIO, [&] {
-      model::check_audio_length(stream->samples, stream->session->config(),
-                                "casg_stream_finish: the stream");
-    });
+    require_not_failed(*stream, "casg_stream_finish");
+    // A finish that fails has ended the audio all the same: the stream stays failed, where a
+    // push after it would otherwise be taken as the start of more audio.
+    try {
+      as_status(CASG_ERROR_BAD_AUDIO, [&] {
+        model::check_audio_length(stream->samples, stream->session->config(),
+                                  "casg_stream_finish: the stream");
+      });
+    } catch (const std::exception& e) {
+      stream->failed = e.what();
+      throw;
+    }
     step(stream, "casg_stream_finish", [&] { return stream->gen->finish(); });
     stream->finished = true;
   });
@@ -141,6 +155,7 @@ casg_status casg_stream_pending(const casg_stream* stream, size_t* n_frames) {
     require_arg(stream, "casg_stream_pending", "stream");
     require_arg(n_frames, "casg_stream_pending", "n_frames");
     std::lock_guard<std::mutex> lock(stream->mutex);
+    require_not_failed(*stream, "casg_stream_pending");
     *n_frames = stream->queued.size() / size_t(stream->session->config().prediction_dims());
   });
 }
@@ -154,6 +169,7 @@ casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t max_fram
     require(frames || max_frames == 0, CASG_ERROR_INVALID_ARGUMENT,
             "casg_stream_pull: frames is NULL");
     std::lock_guard<std::mutex> lock(stream->mutex);
+    require_not_failed(*stream, "casg_stream_pull");
     const size_t D = size_t(stream->session->config().prediction_dims());
     const size_t n = std::min(max_frames, stream->queued.size() / D);
     if (n > 0) std::memcpy(frames, stream->queued.data(), n * D * sizeof(float));

@@ -204,7 +204,10 @@ CASG_API casg_status casg_stream_push_batch(casg_stream* const* streams,
                                             const float* const* samples, const size_t* n_samples,
                                             size_t n_streams);
 /* Ends the audio: every remaining frame is queued. The whole stream must hold enough audio for a
- * generation (CASG_ERROR_BAD_AUDIO otherwise). Push and finish after finish: CASG_ERROR_STATE. */
+ * generation (CASG_ERROR_BAD_AUDIO otherwise). Push and finish after finish: CASG_ERROR_STATE.
+ * A stream whose finish, or whose push past its arguments' checks, failed stays failed: every
+ * later call on it but casg_stream_free returns CASG_ERROR_STATE with the first failure's
+ * message. */
 CASG_API casg_status casg_stream_finish(casg_stream* stream);
 /* Frames queued and not yet pulled. */
 CASG_API casg_status casg_stream_pending(const casg_stream* stream, size_t* n_frames);
