@@ -93,6 +93,8 @@ class Model {
       throw py::value_error("frames: " + std::to_string(f.shape(1)) +
                             " values a frame, the model's prediction layout has " +
                             std::to_string(dims));
+    if (f.shape(0) == 0) throw py::value_error("frames: no frames (a BVH needs a frame)");
+    check_finite(f.data(), size_t(f.size()), size_t(dims), "frames");
     model::GeneratedMotion g;
     g.frames = f.shape(0);
     g.rows.assign(f.data(), f.data() + f.size());
@@ -174,13 +176,18 @@ void bind_model(py::module_& m) {
            "temperature (0-10): of the style (with a style clip), a token head's codes and an mdn "
            "head's frames (0: "
            "the most likely). "
+           "pcm: any 1-D array of an integer or float dtype (converted to C-contiguous float32 "
+           "once; float32 C-contiguous is read in place), finite; complex, bool, object and "
+           "string arrays are refused (TypeError), as are arrays beyond CASG_MAX_INPUT_BYTES. "
            "Releases the GIL.")
       .def("audio_features", &Model::audio_features, py::arg("pcm"), py::arg("sample_rate"),
            "The generator's audio front end: float32 [frames, n_mels + 1], log-mel and log energy "
            "at the motion rate "
            "(before the model's standardisation), from PCM prepared as generate() prepares it")
       .def("to_bvh", &Model::to_bvh, py::arg("frames"),
-           "A casg.Motion on the model's skeleton at the model's frame rate from generated frames")
+           "A casg.Motion on the model's skeleton at the model's frame rate from generated frames "
+           "(a 2-D array [frames, dims] of real numbers, converted to float32 as generate()'s pcm "
+           "is; at least one frame; every value finite)")
       .def("__repr__", [](const Model& x) {
         return "<casg.Model " + x.dir().string() + " on " + x.device() + ", " +
                std::to_string(x.config().joints) + " joints>";

@@ -42,6 +42,7 @@ Motion with_values(const Motion& m, py::handle values) {
     throw py::value_error("values: " + std::to_string(v.shape(1)) +
                           " channels a frame, the skeleton has " +
                           std::to_string(m.skeleton.channel_count));
+  check_finite(v.data(), size_t(v.size()), size_t(v.shape(1)), "values");
   Motion out;
   out.skeleton = m.skeleton;
   out.frame_time = m.frame_time;
