@@ -39,10 +39,12 @@ motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_
   model::GeneratedMotion g;
   g.frames = int64_t(n_frames);
   g.rows.assign(frames, frames + n_frames * D);
-  for (size_t i = 0; i < g.rows.size(); ++i)
-    require(std::isfinite(g.rows[i]), CASG_ERROR_INVALID_ARGUMENT,
-            std::string(fn) + ": frames[" + std::to_string(i / D) + "][" + std::to_string(i % D) +
-                "] is " + std::to_string(g.rows[i]) + " (frames must be finite)");
+  for (size_t i = 0; i < g.rows.size(); ++i)  // the message is built only for the value at fault
+    if (!std::isfinite(g.rows[i]))
+      fail_with(CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": frames[" + std::to_string(i / D) +
+                                                 "][" + std::to_string(i % D) + "] is " +
+                                                 std::to_string(g.rows[i]) +
+                                                 " (frames must be finite)");
   return model::to_bvh(m, g);
 }
 

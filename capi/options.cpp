@@ -54,10 +54,11 @@ void check_pcm(const model::Session& s, const float* samples, size_t n, const st
   require(samples || n == 0, CASG_ERROR_INVALID_ARGUMENT,
           what + " is NULL with " + std::to_string(n) + " samples");
   check_input_size(n, sizeof(float), what, "samples");
-  for (size_t i = 0; i < n; ++i)
-    require(std::isfinite(samples[i]), CASG_ERROR_INVALID_ARGUMENT,
-            what + "[" + std::to_string(i) + "] is " + std::to_string(samples[i]) +
-                " (PCM must be finite)");
+  for (size_t i = 0; i < n; ++i)  // the message is built only for the sample at fault
+    if (!std::isfinite(samples[i]))
+      fail_with(CASG_ERROR_INVALID_ARGUMENT, what + "[" + std::to_string(i) + "] is " +
+                                                 std::to_string(samples[i]) +
+                                                 " (PCM must be finite)");
   if (whole)
     as_status(CASG_ERROR_BAD_AUDIO, [&] { model::check_audio_length(n, s.config(), what); });
 }

@@ -114,8 +114,10 @@ std::vector<float> resample_rows(const std::vector<float>& mel, int64_t Tm, int6
   std::vector<float> out(static_cast<size_t>((i1 - i0) * F));
   for (int64_t i = i0; i < i1; ++i) {
     const ResamplePosition at = resample_position(i, r, Tm);
-    check(at.j0 >= row_base, "resample_rows: mel row " + std::to_string(at.j0) +
-                                 " was dropped (rows from " + std::to_string(row_base) + " kept)");
+    check(at.j0 >= row_base, [&] {
+      return "resample_rows: mel row " + std::to_string(at.j0) + " was dropped (rows from " +
+             std::to_string(row_base) + " kept)";
+    });
     const float* a = mel.data() + (at.j0 - row_base) * F;
     const float* e = mel.data() + (at.j1 - row_base) * F;
     float* o = out.data() + (i - i0) * F;
