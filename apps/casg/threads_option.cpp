@@ -1,4 +1,6 @@
 // -t/--threads: the CPU backend's pool size, on every command that computes on the CPU.
+#include <string>
+
 #include "apps/casg/commands.hpp"
 #include "kernels/parallel.hpp"
 
@@ -8,7 +10,8 @@ void add_threads_option(CLI::App& cmd) {
   // Applied while the command line is parsed, before the command starts the pool.
   cmd.add_option_function<int>(
          "-t,--threads", [](const int& n) { set_cpu_threads(n, "--threads"); },
-         "CPU threads of the CPU backend, the caller's included (over CASG_THREADS)")
+         "CPU threads of the CPU backend, the caller's included: 1 to " +
+             std::to_string(kThreadsPerCpu) + " per usable CPU (over CASG_THREADS)")
       ->default_str("CASG_THREADS, else the usable CPUs");
 }
 
