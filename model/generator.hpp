@@ -94,7 +94,9 @@ struct ArSession {
   int64_t done = 0;  // frames generated so far
   // The buffers (motion, poses) hold frames base .. base + dims.T - 1: a stream drops the frames
   // it has written out, so its memory does not grow with its length. Frames before keep_from
-  // may be dropped (ar_reserve does when the buffers are full); generation keeps them all.
+  // may be dropped (ar_reserve does when the buffers are full); generation keeps them all. (Only
+  // a stream, whose length is unbounded, has base > 0: ar_blend's test of an item's length
+  // against the window's row never applies to it.)
   int64_t base = 0, keep_from = 0;
 };
 
