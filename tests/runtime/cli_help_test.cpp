@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "kernels/parallel.hpp"
 #include "tests/cli_run.hpp"
 
 namespace fs = std::filesystem;
@@ -97,17 +98,22 @@ TEST(CliHelp, CommonOptionsHaveShortFlagsAndEveryHelpShowsDefaults) {
 
 TEST(CliHelp, ThreadsFlagWinsOverTheEnvironment) {
   EXPECT_NE(run_casg("devices -t 3").output.find("cpu backend: 3 threads"), std::string::npos);
-  EXPECT_NE(run_casg("devices", "CASG_THREADS=5").output.find("cpu backend: 5 threads"),
+  // 4: within the cap (kernels/parallel.hpp: 4 per CPU) on a machine of one CPU.
+  EXPECT_NE(run_casg("devices", "CASG_THREADS=4").output.find("cpu backend: 4 threads"),
             std::string::npos);
   EXPECT_NE(run_casg("devices --threads 2", "CASG_THREADS=5").output.find("cpu backend: 2 threads"),
             std::string::npos);
-  // Refused by the option's range (apps/casg/option_range.hpp) and core/env.hpp's number rule.
+  // Refused by the option's range (apps/casg/option_range.hpp) and core/env.hpp's number rule,
+  // both at most 4 threads per usable CPU (kernels/parallel.hpp).
+  const std::string most = std::to_string(casg::max_cpu_threads());
   CliRun r = run_casg("devices -t 0");
   EXPECT_NE(r.status, 0) << r.output;
-  EXPECT_EQ(r.output.substr(0, r.output.find('\n')), "--threads: must be in [1, 4096], got '0'");
+  EXPECT_EQ(r.output.substr(0, r.output.find('\n')),
+            "--threads: must be in [1, " + most + "], got '0'");
   r = run_casg("devices", "CASG_THREADS=many");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_EQ(r.output, "casg: error: CASG_THREADS=many: expected a whole number from 1 to 4096\n");
+  EXPECT_EQ(r.output,
+            "casg: error: CASG_THREADS=many: expected a whole number from 1 to " + most + "\n");
 }
 
 }  // namespace
