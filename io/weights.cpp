@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "core/error.hpp"
+#include "core/finite.hpp"
 #include "io/safetensors.hpp"
 #include "io/torch_checkpoint.hpp"
 
@@ -186,6 +187,9 @@ std::vector<float> WeightFile::get_f32(const std::string& name,
              ", not a floating-point tensor");
     }
   }
+  // Once, here where every float weight is converted: one NaN weight (or an F64 value beyond
+  // float's range) would otherwise run through every layer into frames of NaN.
+  check_finite(out, path() + ": tensor '" + name + "'");
   return out;
 }
 

@@ -61,7 +61,7 @@ class WeightFile {
   const TensorView& get(const std::string& name) const;  // error if missing
 
   // Converted to float32 from F32/F64/F16/BF16 (an integer tensor fails), contiguous (strided
-  // views materialised).
+  // views materialised); a NaN or infinite element fails naming the tensor and the element.
   // A non-empty expected_shape must match exactly.
   std::vector<float> get_f32(const std::string& name,
                              const std::vector<int64_t>& expected_shape = {}) const;

@@ -5,6 +5,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <utility>
 
@@ -175,5 +176,26 @@ TEST(Weights, WriterRoundTrip) {
   EXPECT_EQ(w.get_f32("a", {2, 3}), std::vector<float>(vals, vals + 6));
   EXPECT_EQ(w.get_f32("b"), (std::vector<float>{1.0f, -2.0f}));
   EXPECT_TRUE(w.get_f32("empty", {0, 4}).empty());
+  std::filesystem::remove(p);
+}
+
+// A weight that is NaN or infinite, in any float dtype (F64 also by overflowing float), is
+// refused when read, naming the file, the tensor and the element.
+TEST(Weights, NonFiniteWeightsAreRefusedNamingTensorAndElement) {
+  const std::string p = temp("nonfinite.safetensors");
+  std::vector<uint8_t> f32(5 * 4, 0), f16{0x00, 0x3c, 0x00, 0x7c}, f64(2 * 8, 0);  // F16 1, inf
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(f32.data() + 3 * 4, &nan, 4);
+  const double beyond_float = 1e300;
+  std::memcpy(f64.data() + 8, &beyond_float, 8);
+  SafetensorsWriter st;
+  st.add_bytes("nan", DType::F32, {5}, f32);
+  st.add_bytes("inf", DType::F16, {2}, f16);
+  st.add_bytes("big", DType::F64, {2}, f64);
+  st.write(p);
+  const WeightFile w(p);
+  EXPECT_EQ(error_of([&] { w.get_f32("nan"); }), p + ": tensor 'nan': element 3 is nan");
+  EXPECT_EQ(error_of([&] { w.get_f32("inf"); }), p + ": tensor 'inf': element 1 is inf");
+  EXPECT_EQ(error_of([&] { w.get_f32("big"); }), p + ": tensor 'big': element 1 is inf");
   std::filesystem::remove(p);
 }
