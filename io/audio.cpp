@@ -101,12 +101,21 @@ void check_sample_rate(int rate, const std::string& name) {
             std::to_string(kMinSampleRate) + "-" + std::to_string(kMaxSampleRate) + " Hz");
 }
 
+std::string unusable_sample(double v) {
+  if (!std::isfinite(v)) return "is not finite";
+  char s[96];
+  std::snprintf(s, sizeof s, "is %g, beyond +-%g (float audio is nominally within +-1)", v,
+                double(kMaxSampleMagnitude));
+  return s;
+}
+
 void check_finite_samples(const float* samples, size_t n, int rate, const std::string& name) {
-  // A float file may hold NaN or inf, which would run through every layer into the BVH.
+  // A float file may hold NaN or inf, or values so large that the mel power overflows to NaN;
+  // either would run through every layer into the BVH.
   for (size_t i = 0; i < n; ++i) {
-    if (std::isfinite(samples[i])) continue;
-    fail(name + ": sample " + std::to_string(i) + " (" + seconds_text(double(i) / rate) +
-         ") is not finite");
+    if (usable_sample(samples[i])) continue;
+    fail(name + ": sample " + std::to_string(i) + " (" + seconds_text(double(i) / rate) + ") " +
+         unusable_sample(samples[i]));
   }
 }
 
@@ -147,9 +156,22 @@ double loudness_lufs(const Audio& audio) {
 
 double normalize_loudness(Audio& audio, double target_lufs) {
   const double lufs = loudness_lufs(audio);
-  if (!std::isfinite(lufs)) return lufs;  // silence: no gain would reach the target
-  const float gain = float(std::pow(10.0, (target_lufs - lufs) / 20.0));
-  for (float& s : audio.samples) s *= gain;
+  // Silence (or nothing): no gain would reach the target.
+  if (!std::isfinite(lufs) || audio.samples.empty()) return lufs;
+  const double gain = std::pow(10.0, (target_lufs - lufs) / 20.0);
+  // The gain is refused, not clipped, when it would take a sample past what load_audio accepts:
+  // a target of +1000 LUFS turns every sample into inf and every feature into NaN.
+  const auto peak = std::max_element(audio.samples.begin(), audio.samples.end(),
+                                     [](float a, float b) { return std::abs(a) < std::abs(b); });
+  const double scaled = double(*peak) * gain;
+  check(std::abs(scaled) <= double(kMaxSampleMagnitude), [&] {
+    char s[160];
+    std::snprintf(s, sizeof s, "loudness normalisation to %g LUFS: the gain %g (from %.1f LUFS) ",
+                  target_lufs, gain, lufs);
+    return std::string(s) + "makes sample " + std::to_string(peak - audio.samples.begin()) + " " +
+           unusable_sample(scaled);
+  });
+  for (float& s : audio.samples) s = float(double(s) * gain);
   return lufs;
 }
 

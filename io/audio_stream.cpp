@@ -109,8 +109,10 @@ std::vector<float> AudioStream::next(size_t n) {
       float sum = 0.0f;
       for (int c = 0; c < s_->channels; ++c) sum += block[f * size_t(s_->channels) + size_t(c)];
       mono[f] = s_->channels == 1 ? sum : sum / float(s_->channels);
-      check(std::isfinite(mono[f]),
-            name_ + ": sample " + std::to_string(s_->read_in + int64_t(f)) + " is not finite");
+      check(usable_sample(mono[f]), [&] {
+        return name_ + ": sample " + std::to_string(s_->read_in + int64_t(f)) + " " +
+               unusable_sample(mono[f]);
+      });
     }
     s_->read_in += int64_t(mono.size());
     check(uint64_t(s_->read_in) <= kMaxAudioSamples,
