@@ -4,10 +4,12 @@
 #include <cstring>
 #include <numeric>
 #include <regex>
+#include <span>
 #include <sstream>
 #include <string>
 
 #include "core/error.hpp"
+#include "core/finite.hpp"
 #include "io/atomic_file.hpp"
 #include "io/mmap_file.hpp"
 
@@ -43,6 +45,8 @@ std::string npy_bytes(const std::vector<int64_t>& shape, const std::string& desc
 void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
                const float* data) {
   const size_t n = size_t(element_count(shape));
+  check_finite_rows(std::span<const float>(data, n), shape.empty() ? 1 : size_t(shape.back()),
+                    path.string(), "row", "column");
   write_file_atomic(path, npy_bytes(shape, "<f4", 4,
                                     std::string_view(reinterpret_cast<const char*>(data), n * 4)));
 }

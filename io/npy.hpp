@@ -15,6 +15,7 @@ struct NpyArray {
   std::vector<float> data;
 };
 
+// Fails naming the path, row and column of the first NaN or infinite value (nothing written).
 void write_npy(const std::filesystem::path& path, const std::vector<int64_t>& shape,
                const float* data);
 // A .npy file's bytes (format 1.0): `shape`, elements of dtype `descr` ('<f4', '<f8', '<i4',

@@ -2,7 +2,10 @@
 
 #include <zip.h>
 
+#include <cstring>
+
 #include "core/error.hpp"
+#include "core/finite.hpp"
 #include "io/atomic_file.hpp"
 
 namespace casg::io {
@@ -73,7 +76,38 @@ NpyArray NpzFile::array(const std::string& name) const {
   return parse_npy(bytes, what);
 }
 
+namespace {
+
+// A float member's values, read as its own dtype (float64 is not narrowed, so a large finite
+// double is not mistaken for inf), checked finite: "x.npz: array 'poses': row 3, column 2 is nan".
+template <class T>
+void check_finite_member(const char* data, size_t count, size_t width, const std::string& what) {
+  std::vector<T> values(count);
+  if (count) std::memcpy(values.data(), data, count * sizeof(T));
+  check_finite_rows(values, width, what, "row", "column");
+}
+
+void check_finite_member(const NpzMember& m, const std::filesystem::path& path) {
+  // Only float members can hold NaN; strings ('<U9') and integers are not parsed.
+  const std::string descr = "'descr': '";
+  const size_t at = m.npy.find(descr);
+  if (at == std::string::npos || at + descr.size() + 1 >= m.npy.size() ||
+      m.npy[at + descr.size() + 1] != 'f')
+    return;
+  const std::string what = path.string() + ": array '" + m.name + "'";
+  const NpyHeader h = parse_npy_header(m.npy, what);
+  const size_t width = h.shape.empty() ? 1 : size_t(h.shape.back());
+  const char* data = m.npy.data() + h.data_offset;
+  if (h.item == 4)
+    check_finite_member<float>(data, h.count, width, what);
+  else
+    check_finite_member<double>(data, h.count, width, what);
+}
+
+}  // namespace
+
 void write_npz(const std::filesystem::path& path, const std::vector<NpzMember>& members) {
+  for (const NpzMember& m : members) check_finite_member(m, path);
   // Built in memory, then written as any output is.
   zip_error_t err;
   zip_error_init(&err);

@@ -36,6 +36,7 @@ class NpzFile {
 struct NpzMember {
   std::string name, npy;
 };
+// A float member with a NaN or infinite value fails naming the path, array, row and column.
 void write_npz(const std::filesystem::path& path, const std::vector<NpzMember>& members);
 
 }  // namespace casg::io

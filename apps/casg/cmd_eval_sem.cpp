@@ -8,7 +8,7 @@
 #include "apps/casg/commands.hpp"
 #include "eval/joints.hpp"
 #include "eval/sem_quality.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 #include "model/session.hpp"
 
@@ -74,7 +74,7 @@ void add_eval_sem_command(CLI::App& eval) {
                                 {"same_word_agreement", q.same_word_agreement},
                                 {"other_pairs", q.other_pairs},
                                 {"other_agreement", q.other_agreement}};
-      io::write_file_atomic(json_out, j.dump(2) + "\n");
+      io::write_json_report(json_out, j);
     }
   });
 }

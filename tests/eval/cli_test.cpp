@@ -140,7 +140,10 @@ TEST_F(EvalCli, BadInputGetsOneLineNamingTheFile) {
   // NaN in a feature file.
   const float good[] = {1, 2, 3, 4, 5, 6}, bad[] = {1, 2, std::nanf(""), 4, 5, 6};
   casg::io::write_npy(path("a.npy"), {3, 2}, good);
-  casg::io::write_npy(path("nan.npy"), {3, 2}, bad);
+  // As another tool could write it: write_npy itself refuses NaN.
+  casg::io::write_file_atomic(
+      path("nan.npy"),
+      casg::io::npy_bytes({3, 2}, "<f4", 4, {reinterpret_cast<const char*>(bad), sizeof bad}));
   expect_one_line_error(
       casg::test::run_casg("eval frechet " + path("a.npy") + " " + path("nan.npy")), "nan.npy",
       "not finite");

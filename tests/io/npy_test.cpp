@@ -4,8 +4,10 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "core/error.hpp"
 #include "io/npy.hpp"
@@ -83,4 +85,24 @@ TEST(Npy, EmptyArraysReadAsEmpty) {
     EXPECT_EQ(a.shape, dims) << shape;
     fs::remove(p);
   }
+}
+
+// A NaN or infinite value is never written: the path, row and column are named and no file is
+// left.
+TEST(Npy, NonFiniteValuesAreNotWritten) {
+  const fs::path p =
+      fs::temp_directory_path() / ("nonfinite_" + std::to_string(::getpid()) + ".npy");
+  std::vector<float> v(3 * 7, 1.0f);
+  v[2 * 7 + 5] = -INFINITY;
+  try {
+    casg::io::write_npy(p, {3, 7}, v.data());
+    ADD_FAILURE() << "written";
+  } catch (const casg::Error& e) {
+    EXPECT_EQ(std::string(e.what()), p.string() + ": row 2, column 5 is -inf");
+  }
+  EXPECT_FALSE(fs::exists(p));
+  v[2 * 7 + 5] = 0.0f;
+  casg::io::write_npy(p, {3, 7}, v.data());
+  EXPECT_EQ(casg::io::read_npy(p).data, v);
+  fs::remove(p);
 }

@@ -4,8 +4,10 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -104,5 +106,22 @@ TEST(Npz, WrittenArchivesReadBack) {
   for (const auto& e : fs::directory_iterator(p.parent_path()))
     EXPECT_EQ(e.path().string().find(p.filename().string() + ".tmp"), std::string::npos)
         << e.path();
+  fs::remove(p);
+}
+
+// A float member holding NaN is refused naming the archive, the array, row and column; a float64
+// value beyond float32 is finite and written (members are checked in their own dtype).
+TEST(Npz, NonFiniteMembersAreNotWritten) {
+  const fs::path p =
+      fs::temp_directory_path() / ("nonfinite_" + std::to_string(::getpid()) + ".npz");
+  const std::vector<double> d{1, 2, 1e300, std::nan("")};
+  const std::string bytes(reinterpret_cast<const char*>(d.data()), 32);
+  EXPECT_EQ(error_of([&] {
+              casg::io::write_npz(p, {{"t", casg::io::npy_bytes({2, 2}, "<f8", 8, bytes)}});
+            }),
+            p.string() + ": array 't': row 1, column 1 is nan");
+  EXPECT_FALSE(fs::exists(p));
+  casg::io::write_npz(p, {{"t", casg::io::npy_bytes({3}, "<f8", 8, bytes.substr(0, 24))}});
+  EXPECT_TRUE(fs::exists(p));
   fs::remove(p);
 }

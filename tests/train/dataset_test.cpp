@@ -388,7 +388,10 @@ TEST_F(Dataset, DamagedCacheIsRefused) {
       d / "cache/clips" / (good["clips"][0]["name"].get<std::string>() + ".pose.npy");
   io::NpyArray a = io::read_npy(pose);
   a.data[a.shape[1] * 3 + 2] = std::nanf("");
-  io::write_npy(pose, a.shape, a.data.data());
+  // Damage as a disk error would: write_npy itself refuses NaN.
+  io::write_file_atomic(
+      pose, io::npy_bytes(a.shape, "<f4", 4,
+                          {reinterpret_cast<const char*>(a.data.data()), a.data.size() * 4}));
   const std::string e = test::error_of([&] { train::load_cache(d / "cache"); });
   EXPECT_NE(e.find(pose.string() + ": row 3, column 2 is not finite"), std::string::npos) << e;
 }
