@@ -1,11 +1,14 @@
 #include "motion/bvh.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <functional>
 #include <unordered_set>
+#include <vector>
 
 #include "core/error.hpp"
+#include "core/finite.hpp"
 #include "io/atomic_file.hpp"
 
 namespace casg::motion {
@@ -284,16 +287,43 @@ class Parser {
   int line_ = 1, last_line_ = 1;
 };
 
-// decimals < 0: the shortest text that reads back as the same double.
+// The longest number append_number writes: a sign, the 309 integer digits of DBL_MAX, the point
+// and kMaxBvhDecimals decimals (the shortest form is far shorter).
+constexpr size_t kMaxNumberChars = 1 + 309 + 1 + kMaxBvhDecimals;
+
+// decimals < 0: the shortest text that reads back as the same double. v is finite and decimals
+// at most kMaxBvhDecimals (format_bvh checked both), so the buffer always holds the number.
 void append_number(std::string& s, double v, int decimals) {
-  char buf[400];
+  char buf[kMaxNumberChars];
   auto [ptr, ec] =
       decimals < 0 ? std::to_chars(buf, buf + sizeof buf, v)
                    : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  check(ec == std::errc(), "BVH writer: a number does not fit its buffer");
   s.append(buf, ptr);
 }
 
 }  // namespace
+
+void check_finite_motion(const Motion& m) {
+  check(std::isfinite(m.frame_time) && m.frame_time > 0,
+        "the frame time " + std::to_string(m.frame_time) + " is not a positive number");
+  const Skeleton& sk = m.skeleton;
+  for (const Joint& j : sk.joints) {
+    check_finite(std::vector<double>{j.offset.x, j.offset.y, j.offset.z},
+                 "joint " + j.name + "'s OFFSET");
+    check_finite(std::vector<double>{j.end_site.x, j.end_site.y, j.end_site.z},
+                 "joint " + j.name + "'s End Site");
+  }
+  const size_t i = first_non_finite(m.values);
+  if (i == m.values.size()) return;
+  const int width = std::max(sk.channel_count, 1), channel = int(i % size_t(width));
+  std::string joint;
+  for (const Joint& j : sk.joints)
+    if (channel >= j.first_channel && channel < j.first_channel + int(j.channels.size()))
+      joint = " (" + j.name + " " + channel_name(j.channels[channel - j.first_channel]) + ")";
+  fail("frame " + std::to_string(i / size_t(width)) + ", channel " + std::to_string(channel) +
+       joint + " is " + non_finite_name(m.values[i]));
+}
 
 Motion parse_bvh(std::string_view text, const std::string& name) {
   return Parser(text, name).parse();
@@ -304,6 +334,12 @@ Motion read_bvh(const std::filesystem::path& path) {
 }
 
 std::string format_bvh(const Motion& m, int decimals) {
+  // What a reader could not read back is not written: more decimals than the buffer holds (or a
+  // double has), a value that is NaN or infinite.
+  check(decimals <= kMaxBvhDecimals,
+        "decimals " + std::to_string(decimals) + ": a BVH is written with 0 to " +
+            std::to_string(kMaxBvhDecimals) + " decimals (or every digit, exactly)");
+  check_finite_motion(m);
   const Skeleton& sk = m.skeleton;
   std::vector<std::vector<int>> children(sk.size());
   for (int j = 1; j < sk.size(); ++j) children[sk.joints[j].parent].push_back(j);
@@ -336,7 +372,7 @@ std::string format_bvh(const Motion& m, int decimals) {
   s += "MOTION\nFrames: " + std::to_string(m.frames) + "\nFrame Time: ";
   append_number(s, m.frame_time, -1);
   s += '\n';
-  s.reserve(s.size() + m.values.size() * (decimals < 0 ? 12 : decimals + 6));
+  s.reserve(s.size() + m.values.size() * size_t(decimals < 0 ? 12 : decimals + 6));
   for (int f = 0; f < m.frames; ++f) {
     const double* row = m.row(f);
     for (int c = 0; c < sk.channel_count; ++c) {
@@ -349,7 +385,13 @@ std::string format_bvh(const Motion& m, int decimals) {
 }
 
 void write_bvh(const std::filesystem::path& path, const Motion& motion, int decimals) {
-  io::write_file_atomic(path, format_bvh(motion, decimals));
+  std::string text;
+  try {
+    text = format_bvh(motion, decimals);
+  } catch (const Error& e) {
+    fail(path.string() + ": " + e.what());
+  }
+  io::write_file_atomic(path, text);
 }
 
 }  // namespace casg::motion

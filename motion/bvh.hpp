@@ -71,10 +71,17 @@ Motion read_bvh(const std::filesystem::path& path);
 Motion parse_bvh(std::string_view text, const std::string& name);
 
 // decimals < 0 (the default) prints every number in the shortest form that reads back as the
-// same double, so a file read and written back keeps every value exactly; decimals >= 0 prints
-// fixed decimals (6 is the usual BVH precision, for computed motion). The frame time is always
-// printed exactly. write_bvh writes atomically.
+// same double, so a file read and written back keeps every value exactly; decimals 0 to
+// kMaxBvhDecimals prints fixed decimals (6 is the usual BVH precision, for computed motion). The
+// frame time is always printed exactly. Nothing a reader could not read back is written: more
+// decimals, or a NaN or infinite value, fail naming the frame, channel and joint (write_bvh puts
+// the path in front). write_bvh writes atomically.
+// A double carries 17 significant digits: more decimals than that print only noise.
+inline constexpr int kMaxBvhDecimals = 17;
 std::string format_bvh(const Motion& motion, int decimals = -1);
+// What every motion writer (BVH, glTF) checks first: a positive frame time, finite offsets and
+// channel values; fails at the first bad value "frame 12, channel 3 (Hips Zrotation) is nan".
+void check_finite_motion(const Motion& motion);
 void write_bvh(const std::filesystem::path& path, const Motion& motion, int decimals = -1);
 
 }  // namespace casg::motion

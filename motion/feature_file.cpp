@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
+#include "core/finite.hpp"
 #include "io/atomic_file.hpp"
 #include "io/json_value.hpp"
 #include "io/npy.hpp"
@@ -45,7 +46,11 @@ void save_features(const std::filesystem::path& npy, const FeatureClip& clip, co
 LoadedFeatures load_features(const std::filesystem::path& npy, int joints,
                              double fallback_frame_time) {
   const std::string name = npy.string();
-  io::NpyArray a = io::read_npy(npy);
+  const std::string bytes = io::read_file(npy);
+  // Features are floats: an integer array read as float would decode garbage without a word.
+  check(io::parse_npy_header(bytes, name).kind == 'f',
+        name + ": features must be float32 or float64, not an integer array");
+  io::NpyArray a = io::parse_npy(bytes, name);
   check(a.shape.size() == 2, name + ": features must be a 2-D array [frames, dims]");
   LoadedFeatures out;
   FeatureClip& clip = out.clip;
@@ -92,6 +97,8 @@ LoadedFeatures load_features(const std::filesystem::path& npy, int joints,
     }
   }
   clip.data = std::move(a.data);
+  // A float64 value beyond float32 arrives here as inf.
+  check_finite_rows(clip.data, size_t(dims), name, "frame", "feature");
   return out;
 }
 

@@ -25,6 +25,7 @@ struct LoadedFeatures {
   std::vector<std::string> joint_names;  // from the sidecar, empty without one
 };
 
+// The array must be float32 or float64 and finite (fails naming the frame and feature).
 // Without a sidecar the layout is inferred from the width for `joints` joints, the frame time
 // is `fallback_frame_time` and the root starts at the origin facing +Z.
 LoadedFeatures load_features(const std::filesystem::path& npy, int joints,

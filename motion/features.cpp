@@ -1,6 +1,11 @@
 #include "motion/features.hpp"
 
+#include <cmath>
+#include <limits>
+#include <string>
+
 #include "core/error.hpp"
+#include "core/finite.hpp"
 
 namespace casg::motion {
 
@@ -84,8 +89,27 @@ int resolve_joint(const Skeleton& sk, const std::string& wanted, const char* fal
   return j >= 0 ? j : 0;
 }
 
+// A double beyond float's range becomes a signed infinity explicitly (the bare conversion is
+// undefined), for encode_features' finite check to refuse.
+float to_feature(double v) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  if (std::abs(v) > kMax) return v > 0 ? INFINITY : -INFINITY;
+  return static_cast<float>(v);
+}
+
 void put3(float* dst, const glm::dvec3& v) {
-  for (int n = 0; n < 3; ++n) dst[n] = static_cast<float>(v[n]);
+  for (int n = 0; n < 3; ++n) dst[n] = to_feature(v[n]);
+}
+
+// The 2-axis form of a rotation back to a quaternion; two axes that are zero or parallel span
+// no rotation (Gram-Schmidt divides by zero), refused naming the joint instead of decoding NaN.
+glm::dquat feature_rotation(const float* two_axis_features, const std::string& joint) {
+  double two_axis[6];
+  for (int n = 0; n < 6; ++n) two_axis[n] = two_axis_features[n];
+  const glm::dquat q = two_axis_to_quat(two_axis);
+  check(std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z),
+        [&] { return joint + ": the rotation's two axes are zero, parallel or not finite"; });
+  return q;
 }
 
 glm::dvec3 get3(const float* src) { return glm::dvec3(src[0], src[1], src[2]); }
@@ -159,6 +183,9 @@ FeatureClip encode_features(const Motion& m, const RootOptions& options, Feature
            quat_log(local[b].rotation[j] * glm::inverse(local[a].rotation[j])) / dt);
     }
   }
+  // Finite BVH values can still give features beyond float32 (a position of 1e308, or its
+  // velocity): refused here rather than written as inf.
+  check_finite_rows(clip.data, size_t(L.dims), "features", "frame", "feature");
   return clip;
 }
 
@@ -170,9 +197,7 @@ Pose decode_pose(const float* row, const FeatureLayout& L, const Skeleton& sk,
   Pose p;
   p.resize(J);
   for (int j = 0; j < J; ++j) {
-    double two_axis[6];
-    for (int n = 0; n < 6; ++n) two_axis[n] = row[L.rotation(j) + n];
-    p.rotation[j] = two_axis_to_quat(two_axis);
+    p.rotation[j] = feature_rotation(row + L.rotation(j), "joint " + sk.joints[j].name);
     const glm::dvec3 pos = get3(row + L.position(j));
     p.position[j] = sk.joints[j].has_position() || j == 0 ? pos : sk.joints[j].offset;
   }
@@ -192,16 +217,18 @@ Motion decode_features(const float* data, int frames, const FeatureLayout& L, co
   RootState root = start;
   for (int f = 0; f < frames; ++f) {
     const float* row = data + static_cast<size_t>(f) * L.dims;
-    if (L.has_root_pose() && use_predicted_root) {
-      root.position = get3(row + L.root_position);
-      double two_axis[6];
-      for (int n = 0; n < 6; ++n) two_axis[n] = row[L.root_rotation + n];
-      root.rotation = two_axis_to_quat(two_axis);
-    } else if (f > 0) {
-      root = integrate_root(root, get3(row + L.root_velocity), get3(row + L.root_angular_velocity),
-                            frame_time);
+    try {
+      if (L.has_root_pose() && use_predicted_root) {
+        root.position = get3(row + L.root_position);
+        root.rotation = feature_rotation(row + L.root_rotation, "the root");
+      } else if (f > 0) {
+        root = integrate_root(root, get3(row + L.root_velocity),
+                              get3(row + L.root_angular_velocity), frame_time);
+      }
+      set_local_pose(m, f, decode_pose(row, L, sk, root));
+    } catch (const Error& e) {
+      fail("frame " + std::to_string(f) + ", " + e.what());
     }
-    set_local_pose(m, f, decode_pose(row, L, sk, root));
   }
   return m;
 }

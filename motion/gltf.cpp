@@ -75,6 +75,7 @@ aiAnimation* joint_animation(const Motion& motion, double s) {
 std::string format_glb(const Motion& motion, double metres_per_unit) {
   check(motion.skeleton.size() > 0 && motion.frames > 0,
         "glTF export: the motion has no joints or no frames");
+  check_finite_motion(motion);
   aiScene scene;
   scene.mRootNode = joint_nodes(motion.skeleton, metres_per_unit);
   scene.mNumAnimations = 1;
@@ -89,7 +90,13 @@ std::string format_glb(const Motion& motion, double metres_per_unit) {
 }
 
 void write_glb(const std::filesystem::path& path, const Motion& motion, double metres_per_unit) {
-  io::write_file_atomic(path, format_glb(motion, metres_per_unit));
+  std::string bytes;
+  try {
+    bytes = format_glb(motion, metres_per_unit);
+  } catch (const Error& e) {
+    fail(path.string() + ": " + e.what());
+  }
+  io::write_file_atomic(path, bytes);
 }
 
 }  // namespace casg::motion

@@ -4,7 +4,8 @@
 // rest pose in the nodes' translations, and one animation with a translation and a rotation key
 // per joint per frame (the local pose of motion/kinematics.hpp, so every channel order comes out
 // the same). glTF is in metres: lengths are multiplied by metres_per_unit (0.01 for a BVH in
-// centimetres). Written through Assimp's glTF 2 exporter, atomically.
+// centimetres). Written through Assimp's glTF 2 exporter, atomically; a NaN or infinite value is
+// refused first (check_finite_motion), the path in front.
 #include <filesystem>
 #include <string>
 

@@ -90,8 +90,13 @@ void run_decode(const DecodeArgs& a) {
                 a.skeleton + " has '" + skel.skeleton.joints[j].name + "'");
   }
   const auto& c = loaded.clip;
-  const motion::Motion m = motion::decode_features(c.data.data(), c.frames, c.layout, skel.skeleton,
-                                                   c.frame_time, c.start, !a.integrate_root);
+  motion::Motion m;
+  try {
+    m = motion::decode_features(c.data.data(), c.frames, c.layout, skel.skeleton, c.frame_time,
+                                c.start, !a.integrate_root);
+  } catch (const Error& e) {
+    fail(a.features + ": " + e.what());  // e.g. a rotation whose two axes are zero
+  }
   motion::write_bvh(a.out, m, a.decimals);
   std::printf("%s: %d frames at %.6g fps on %s's skeleton\n", a.out.c_str(), m.frames, m.fps(),
               a.skeleton.c_str());

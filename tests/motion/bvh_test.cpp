@@ -1,7 +1,9 @@
 // BVH reading and writing: awkward-but-valid files, the malformed corpus, the real sample.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <string>
 
 #include "core/error.hpp"
 #include "motion/bvh.hpp"
@@ -125,4 +127,42 @@ TEST(MotionBvh, TooManyJointsIsRefused) {
   // One fewer is a skeleton.
   text = text.substr(0, text.rfind("JOINT J9999"));
   EXPECT_EQ(parse_bvh(text + tail, "siblings.bvh").skeleton.size(), 10000);
+}
+
+// --decimals 500 wrote past a 400-byte buffer (NULs in the file), 2147483647 overflowed
+// decimals + 6: beyond kMaxBvhDecimals the writer refuses; up to it every number fits, DBL_MAX
+// included. NaN or inf is never written: the frame, channel and joint are named.
+TEST(MotionBvh, WriterRefusesWhatItCannotWriteBack) {
+  Motion m = read_bvh(kSample);
+  m.frames = 3;
+  m.values.resize(size_t(3) * size_t(m.skeleton.channel_count));
+  auto error_of = [&](int decimals) {
+    try {
+      format_bvh(m, decimals);
+    } catch (const casg::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  for (int d : {kMaxBvhDecimals + 1, 500, 1000, 2147483647})
+    EXPECT_EQ(error_of(d), "decimals " + std::to_string(d) + ": a BVH is written with 0 to 17 " +
+                               "decimals (or every digit, exactly)");
+  m.values[0] = -1.7976931348623157e308;  // the longest fixed-point number there is
+  const std::string text = format_bvh(m, kMaxBvhDecimals);
+  EXPECT_EQ(text.find('\0'), std::string::npos);
+  EXPECT_EQ(parse_bvh(text, "x").values[0], m.values[0]);
+  m.values[size_t(2) * size_t(m.skeleton.channel_count) + 5] = std::nan("");
+  const Joint& root = m.skeleton.joints[0];  // ZEGGS: 3 positions and 3 rotations
+  ASSERT_EQ(root.channels.size(), 6u);
+  const std::string msg = error_of(6);
+  EXPECT_EQ(msg,
+            "frame 2, channel 5 (" + root.name + " " + channel_name(root.channels[5]) + ") is nan");
+  const auto out = std::filesystem::temp_directory_path() / "casg_nan_writer.bvh";
+  try {
+    write_bvh(out, m, 6);
+    ADD_FAILURE() << "written";
+  } catch (const casg::Error& e) {
+    EXPECT_EQ(std::string(e.what()), out.string() + ": " + msg);
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
 }

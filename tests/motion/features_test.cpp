@@ -1,8 +1,11 @@
 // Feature layouts, root integration, and the real sample through features and back.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <string>
 
+#include "core/error.hpp"
 #include "motion/features.hpp"
 
 using namespace casg::motion;
@@ -86,4 +89,40 @@ TEST(MotionFeatures, PredictionRootIsUsedWhenPresent) {
   EXPECT_LT(max_world_error(m, decode_features(clip.data.data(), clip.frames, clip.layout,
                                                m.skeleton, clip.frame_time)),
             0.05);
+}
+
+// A rotation's two axes zero or parallel span no rotation: decoding refuses it naming the frame
+// and the joint (it used to decode into NaN channels). A position beyond float32 is refused by
+// the encoder instead of written as inf.
+TEST(MotionFeatures, DegenerateRotationsAndPositionsBeyondFloatAreRefused) {
+  Motion m = read_bvh(kSample);
+  m.frames = 5;
+  m.values.resize(size_t(5) * size_t(m.skeleton.channel_count));
+  const FeatureClip clip = encode_features(m, {}, FeatureLayout::Kind::Prediction);
+  auto decode_error = [&](const FeatureClip& c) {
+    try {
+      decode_features(c.data.data(), c.frames, c.layout, m.skeleton, c.frame_time);
+    } catch (const casg::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  FeatureClip zero = clip;
+  std::fill_n(zero.data.begin() + 3 * clip.layout.dims + clip.layout.rotation(2), 6, 0.0f);
+  EXPECT_EQ(decode_error(zero), "frame 3, joint " + m.skeleton.joints[2].name +
+                                    ": the rotation's two axes are zero, parallel or not finite");
+  FeatureClip parallel = clip;
+  std::fill_n(parallel.data.begin() + clip.layout.root_rotation, 6, 1e30f);
+  EXPECT_EQ(decode_error(parallel),
+            "frame 0, the root: the rotation's two axes are zero, parallel or not finite");
+  EXPECT_EQ(decode_error(clip), "(no error)");
+
+  m.values[size_t(2) * size_t(m.skeleton.channel_count)] = 1e308;  // root Xposition, frame 2
+  try {
+    encode_features(m);
+    ADD_FAILURE() << "encoded";
+  } catch (const casg::Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("features: frame ", 0), 0u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("inf"), std::string::npos) << e.what();
+  }
 }
