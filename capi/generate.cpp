@@ -7,6 +7,7 @@
 #include "capi/handles.hpp"
 #include "capi/options.hpp"
 #include "capi/status.hpp"
+#include "core/finite.hpp"
 #include "model/audio_encoder.hpp"
 
 using namespace casg;
@@ -35,6 +36,12 @@ motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_
   model::GeneratedMotion g;
   g.frames = int64_t(n_frames);
   g.rows.assign(frames, frames + n_frames * size_t(m.config.prediction_dims()));
+  // The caller's frames become a BVH only when finite: NaN would be written as "nan" text.
+  try {
+    check_finite_rows(g.rows, size_t(m.config.prediction_dims()), std::string(fn) + ": frames");
+  } catch (const Error& e) {
+    fail_with(CASG_ERROR_INVALID_ARGUMENT, e.what());
+  }
   return model::to_bvh(m, g);
 }
 

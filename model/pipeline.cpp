@@ -7,6 +7,7 @@
 
 #include "core/env.hpp"
 #include "core/error.hpp"
+#include "core/finite.hpp"
 #include "kernels/concat.hpp"
 #include "kernels/reparameterize.hpp"
 #include "motion/features.hpp"
@@ -73,14 +74,22 @@ std::vector<float> gather_window(const std::vector<float>& feats, int64_t row_ba
   return out;
 }
 
+// Item b's frames [f0, f1) as they leave the generator, where every output (BVH, glTF, the C
+// API's frames) starts: weights are checked finite at load and audio samples bounded, so a NaN
+// here is refused naming the input and the frame before any writer sees it.
 GeneratedMotion extract(const std::vector<float>& motion, const ArDims& d, int64_t b, int64_t f0,
-                        int64_t f1) {
+                        int64_t f1, const std::string& name) {
   GeneratedMotion g;
   g.frames = f1 - f0;
   g.rows.resize(static_cast<size_t>(g.frames * d.Dpred));
   for (int64_t t = f0; t < f1; ++t)
     std::copy_n(motion.data() + (t * d.B + b) * d.Dm(), d.Dpred,
                 g.rows.data() + (t - f0) * d.Dpred);
+  const size_t bad = first_non_finite(g.rows);
+  if (bad < g.rows.size())
+    fail(name + ": the generated motion is not finite: frame " +
+         std::to_string(f0 + int64_t(bad) / d.Dpred) + ", channel " +
+         std::to_string(int64_t(bad) % d.Dpred) + " is " + non_finite_name(g.rows[bad]));
   return g;
 }
 
@@ -220,7 +229,8 @@ std::vector<GeneratedMotion> generate(Context& ctx, const PackedModel& m,
   phase("run");
   const std::vector<float> motion = ctx.read(s.buf.motion);
   std::vector<GeneratedMotion> out;
-  for (int64_t b = 0; b < B; ++b) out.push_back(extract(motion, s.dims, b, 0, e.frames[size_t(b)]));
+  for (int64_t b = 0; b < B; ++b)
+    out.push_back(extract(motion, s.dims, b, 0, e.frames[size_t(b)], in[size_t(b)].name));
   return out;
 }
 
@@ -353,7 +363,7 @@ int64_t StreamGenerator::final_frames(bool ended) const {
 
 GeneratedMotion StreamGenerator::take_final(const std::vector<float>& motion, bool ended) {
   const int64_t last = final_frames(ended);
-  GeneratedMotion g = extract(motion, session_.dims, 0, emitted_, last);
+  GeneratedMotion g = extract(motion, session_.dims, 0, emitted_, last, "the stream");
   emitted_ = last;
   return g;
 }
