@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -45,8 +46,18 @@ motion::Motion shuffled_blocks(const motion::Motion& ref, double block, uint64_t
 motion::Motion make_baseline(const std::string& kind, const motion::Motion& reference, double delay,
                              double block, uint64_t seed) {
   if (kind == "mean-pose") return mean_pose(reference);
-  if (kind == "reference-delayed")
-    return rolled(reference, int(std::lround(delay * reference.fps())));
+  if (kind == "reference-delayed") {
+    // The roll is circular: reduced modulo the clip in double, so no delay overflows the int
+    // shift (1e308 s once converted to a shift of 0: the undelayed reference, scored).
+    const double frames = std::round(delay * reference.fps());
+    check(std::isfinite(frames), [&] {
+      char s[96];
+      std::snprintf(s, sizeof s, "--delay %g: more frames than a double holds", delay);
+      return std::string(s);
+    });
+    const int k = reference.frames ? int(std::fmod(frames, double(reference.frames))) : 0;
+    return rolled(reference, k);
+  }
   if (kind == "random-clip") {
     check(block > 0, "--block must be positive");
     return shuffled_blocks(reference, block, seed);

@@ -11,6 +11,12 @@ namespace casg::eval {
 Gaussian fit_gaussian(const Eigen::MatrixXd& samples, const std::string& what) {
   check(samples.rows() >= 2,
         what + ": need at least 2 feature rows, got " + std::to_string(samples.rows()));
+  check(samples.cols() <= kMaxFrechetDims, [&] {
+    return what + ": " + std::to_string(samples.cols()) +
+           " feature dimensions; the Fréchet distance takes at most " +
+           std::to_string(kMaxFrechetDims) +
+           " (its cost grows as d^3: embed the features first, e.g. with eval's extractor)";
+  });
   check(samples.allFinite(), what + ": features are not finite (NaN or inf)");
   Gaussian g;
   g.mean = samples.colwise().mean().transpose();

@@ -7,6 +7,7 @@
 // and finite on rank-deficient ones (fewer samples than dimensions), where sqrtm needs an epsilon
 // on the diagonal. Rounding can leave a distance of -1e-15; it is returned as 0.
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 
 namespace casg::eval {
@@ -15,7 +16,11 @@ struct Gaussian {
   Eigen::VectorXd mean;
   Eigen::MatrixXd cov;
 };
-// Rows are samples. Needs 2 rows and finite values; `what` names the set in errors.
+// The widest feature set fitted: twice the raw motion features of a 75-joint body (1140 a frame),
+// seconds of O(d^3) eigen-solving; [3, 5000] would take minutes and gigabytes.
+inline constexpr int64_t kMaxFrechetDims = 2304;
+// Rows are samples. Needs 2 rows, at most kMaxFrechetDims columns and finite values; `what` names
+// the set in errors.
 Gaussian fit_gaussian(const Eigen::MatrixXd& samples, const std::string& what);
 
 double frechet_distance(const Gaussian& a, const Gaussian& b);

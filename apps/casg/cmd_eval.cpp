@@ -19,6 +19,7 @@
 #include "eval/joints.hpp"
 #include "eval/report.hpp"
 #include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/npy.hpp"
 #include "io/progress.hpp"
 #include "io/run_files.hpp"
@@ -201,7 +202,7 @@ void add_eval_command(CLI::App& app) {
       out = {{"clips", reports}, {"mean", eval::mean_of(results)}};
       std::fputs(eval::list_table(reports, out["mean"]).c_str(), stdout);
     }
-    if (!json_out.empty()) io::write_file_atomic(json_out, out.dump(2) + "\n");
+    if (!json_out.empty()) io::write_json_report(json_out, out);
   });
 }
 

@@ -61,3 +61,24 @@ TEST(Frechet, RefusesBadSets) {
   EXPECT_THROW(frechet_distance(Eigen::MatrixXd::Zero(3, 2), Eigen::MatrixXd::Zero(3, 3)),
                casg::Error);
 }
+
+// [3, 5000] used to run for minutes and grow past 600 MB (O(d^3)): refused at once, naming the
+// set and the bound; the bound itself is accepted.
+TEST(Frechet, RefusesMoreDimensionsThanTheBound) {
+  const std::string msg = [] {
+    try {
+      fit_gaussian(Eigen::MatrixXd::Zero(3, kMaxFrechetDims + 1), "wide.npy");
+    } catch (const casg::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  }();
+  EXPECT_EQ(msg.rfind("wide.npy: " + std::to_string(kMaxFrechetDims + 1) +
+                          " feature dimensions; the Fréchet distance takes at most " +
+                          std::to_string(kMaxFrechetDims),
+                      0),
+            0u)
+      << msg;
+  EXPECT_EQ(fit_gaussian(Eigen::MatrixXd::Zero(2, kMaxFrechetDims), "w").mean.size(),
+            kMaxFrechetDims);
+}
