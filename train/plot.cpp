@@ -123,6 +123,9 @@ motion::Image plot_log(const fs::path& log, int width, int height) {
 
 void write_png(const fs::path& path, const motion::Image& img) {
   const int w = img.width(), h = img.height();
+  // PNG requires both sides of at least one pixel: a 0 x 300 file is written by no one's rule.
+  check(w > 0 && h > 0, path.string() + ": a " + std::to_string(w) + " x " + std::to_string(h) +
+                            " image is not a PNG (each side needs at least one pixel)");
   std::string raw;
   raw.reserve(size_t(h) * (size_t(w) * 3 + 1));
   const auto& px = img.pixels();
