@@ -47,11 +47,8 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
   check(c.state.is_object(), path.string() + ": damaged training state: not a JSON object");
   for (const std::string& n : f.names()) {
     if (n == kStateName) continue;
+    // get_f32 refuses a NaN weight or Adam moment, which would train on into a model of NaN.
     c.tensors[n] = model::HostParam{f.get(n).shape, f.get_f32(n)};
-    // NaN weights or Adam moments would train on into a model of NaN saved as trained.
-    for (float v : c.tensors[n].data)
-      check(std::isfinite(v),
-            path.string() + ": tensor '" + n + "' holds a value that is not finite");
   }
   return c;
 }

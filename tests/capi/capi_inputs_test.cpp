@@ -113,6 +113,9 @@ TEST(CApi, AudioAndArgumentErrorsNameTheirThing) {
   message_of(CASG_ERROR_INVALID_ARGUMENT, casg_frames_to_bvh(c.c, nullptr, 3, nullptr));
   message_of(CASG_ERROR_INVALID_ARGUMENT, casg_stream_push(nullptr, pcm1.data(), 1));
   const fs::path into_dir = tiny().dir.path();
+  // Real frames (zeros are no rotation, refused before the path is tried).
+  ASSERT_EQ(casg_generate(c.c, pcm1.data(), pcm1.size(), nullptr, out.data(), 1000, &frames),
+            CASG_OK);
   msg = message_of(CASG_ERROR_IO, casg_write_bvh(c.c, out.data(), 2, into_dir.c_str()));
   EXPECT_NE(msg.find(into_dir.string()), std::string::npos) << msg;
 

@@ -386,12 +386,15 @@ TEST(Trainer, LoopLowersValidationLossAndResumesFromCheckpoint) {
     EXPECT_EQ(cursor.rfind(lo.checkpoint.string() + ": ", 0), 0u) << cursor;
     EXPECT_NE(cursor.find("cursor -5) is outside the"), std::string::npos) << cursor;
     bad = good;
+    std::string moment;
     for (auto& [name, t] : bad.tensors)
       if (name.rfind("adam.", 0) == 0) {
         t.data[0] = std::nanf("");
+        moment = name;
         break;
       }
-    EXPECT_NE(resume_error(bad).find("holds a value that is not finite"), std::string::npos);
+    EXPECT_NE(resume_error(bad).find("tensor '" + moment + "': element 0 is nan"),
+              std::string::npos);
     bad = good;
     bad.state.erase("cursor");
     EXPECT_NE(resume_error(bad).find(lo.checkpoint.string() + ": damaged training state"),
