@@ -1,5 +1,4 @@
 // One-shot generation: one clip or a batch into caller buffers, and frames as BVH.
-#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -8,6 +7,7 @@
 #include "capi/handles.hpp"
 #include "capi/options.hpp"
 #include "capi/status.hpp"
+#include "core/finite.hpp"
 #include "model/audio_encoder.hpp"
 
 using namespace casg;
@@ -39,12 +39,12 @@ motion::Motion frames_motion(const casg_context* ctx, const float* frames, size_
   model::GeneratedMotion g;
   g.frames = int64_t(n_frames);
   g.rows.assign(frames, frames + n_frames * D);
-  for (size_t i = 0; i < g.rows.size(); ++i)  // the message is built only for the value at fault
-    if (!std::isfinite(g.rows[i]))
-      fail_with(CASG_ERROR_INVALID_ARGUMENT, std::string(fn) + ": frames[" + std::to_string(i / D) +
-                                                 "][" + std::to_string(i % D) + "] is " +
-                                                 std::to_string(g.rows[i]) +
-                                                 " (frames must be finite)");
+  // The caller's frames become a BVH only when finite: NaN would be written as "nan" text.
+  try {
+    check_finite_rows(g.rows, D, std::string(fn) + ": frames");
+  } catch (const Error& e) {
+    fail_with(CASG_ERROR_INVALID_ARGUMENT, e.what());
+  }
   return model::to_bvh(m, g);
 }
 

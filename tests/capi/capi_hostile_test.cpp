@@ -103,13 +103,15 @@ TEST(CApiHostile, NonFiniteFramesAreRefused) {
   char* bvh = reinterpret_cast<char*>(1);
   std::string msg =
       message_of(CASG_ERROR_INVALID_ARGUMENT, casg_frames_to_bvh(c.c, frames.data(), n, &bvh));
-  EXPECT_NE(msg.find("casg_frames_to_bvh: frames[2][5] is nan"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("casg_frames_to_bvh: frames: frame 2, channel 5 is nan"), std::string::npos)
+      << msg;
   EXPECT_EQ(bvh, nullptr);
   frames[2 * D + 5] = 0;
   frames[1 * D] = -std::numeric_limits<float>::infinity();
   const std::string out = (tiny().dir.path() / "nonfinite.bvh").string();
   msg = message_of(CASG_ERROR_INVALID_ARGUMENT, casg_write_bvh(c.c, frames.data(), n, out.c_str()));
-  EXPECT_NE(msg.find("casg_write_bvh: frames[1][0] is -inf"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("casg_write_bvh: frames: frame 1, channel 0 is -inf"), std::string::npos)
+      << msg;
   EXPECT_FALSE(fs::exists(out));
 }
 
