@@ -146,7 +146,7 @@ void add_motion_commands(CLI::App& app) {
   decode->add_option("--fps", dec->fps, "frame rate when there is no sidecar (default 30)")
       ->check(in_range(1, 1000));
   decode->add_option("--decimals", dec->decimals, "decimals for channel values (default 6)")
-      ->check(in_range(0, 9));
+      ->check(in_range(0, motion::kMaxBvhDecimals));
   decode->add_flag(
       "--integrate-root", dec->integrate_root,
       "prediction layout: integrate the root velocities instead of using the predicted root");

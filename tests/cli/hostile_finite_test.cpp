@@ -120,11 +120,13 @@ TEST_F(HostileFinite, HugeFloatSamplesAreRefusedByGenerateStreamAndMel) {
                fs::exists(path("mel.npy")));
 }
 
-TEST_F(HostileFinite, ALoudnessGainThatOverflowsIsRefused) {
+// `--lufs 1000` gave all NaN. The option's range refuses it now; the gain check behind it (for a
+// target in range that would still overflow) is Audio.HugeSamplesAndOverflowingGains's.
+TEST_F(HostileFinite, ALoudnessTargetThatWouldOverflowIsRefused) {
   const std::string wav = path("tone.wav");
   write_float_wav(wav, tone_with(0, 0.0f));
   EXPECT_TRUE(refused(run_casg("features mel --audio " + wav + " --lufs 1000 -o " + path("l.npy")),
-                      "loudness normalisation to 1000 LUFS"));
+                      "--lufs: must be in [-70, 0]"));
   EXPECT_FALSE(fs::exists(path("l.npy")));
 }
 

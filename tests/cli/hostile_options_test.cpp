@@ -167,7 +167,7 @@ TEST_F(HostileOptions, OutOfRangeValuesAreRefusedByName) {
       {"motion encode --bvh " + bvh + " -o " + path("e.npy") + " --fps nan", "--fps"},
       {"motion encode --bvh " + bvh + " -o " + path("e.npy") + " --fps 1e9", "--fps"},
       {"motion encode --bvh " + bvh + " -o " + path("e.npy") + " --fps 1e-300", "--fps"},
-      {dec + " --decimals 500", "--decimals: must be in [0, 9]"},
+      {dec + " --decimals 500", "--decimals: must be in [0, 17]"},
       {dec + " --decimals 2147483647", "--decimals"},
       {mel + " --sr 1", "--sr"},
       {mel + " --sr nan", "--sr"},

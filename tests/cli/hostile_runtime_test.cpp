@@ -103,9 +103,9 @@ TEST_F(HostileRuntime, AbsurdThreadCountsAreRefused) {
   const std::string mel = "features mel --device cpu -f " + kSpeechWav + " -o " + path("mel.npy");
   const std::string most = std::to_string(max_cpu_threads());
   CliRun r = run_casg(mel + " -t 100000");
-  EXPECT_TRUE(refused(r, "--threads: expected a thread count from 1 to " + most));
+  EXPECT_TRUE(refused(r, "--threads: must be in [1, " + most + "]"));
   r = run_casg(mel, "CASG_THREADS=100000");
-  EXPECT_TRUE(refused(r, "CASG_THREADS=100000: expected a thread count from 1 to " + most));
+  EXPECT_TRUE(refused(r, "CASG_THREADS=100000: expected a whole number from 1 to " + most));
   EXPECT_FALSE(std::filesystem::exists(path("mel.npy")));
 }
 

@@ -444,8 +444,9 @@ TEST(ExtractorCli, TrainsThroughTheBinary) {
       << r.output;
   r = test::run_casg("eval train-extractor --cache " + cache + " --out " + out +
                      " --window 8 --overwrite --quiet");
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("window 8 is too short"), std::string::npos) << r.output;
+  EXPECT_NE(r.status, 0);  // the option's range: the encoder's convolutions need 12 frames
+  EXPECT_NE(r.output.find("--window: must be in [12, 1024], got '8'"), std::string::npos)
+      << r.output;
   // Never over what is not an extractor, the cache included.
   r = test::run_casg("eval train-extractor --cache " + cache + " --out " + cache +
                      " --overwrite --quiet");
