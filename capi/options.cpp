@@ -54,11 +54,12 @@ void check_pcm(const model::Session& s, const float* samples, size_t n, const st
   require(samples || n == 0, CASG_ERROR_INVALID_ARGUMENT,
           what + " is NULL with " + std::to_string(n) + " samples");
   check_input_size(n, sizeof(float), what, "samples");
-  for (size_t i = 0; i < n; ++i)  // the message is built only for the sample at fault
-    if (!std::isfinite(samples[i]))
-      fail_with(CASG_ERROR_INVALID_ARGUMENT, what + "[" + std::to_string(i) + "] is " +
-                                                 std::to_string(samples[i]) +
-                                                 " (PCM must be finite)");
+  // io::load_audio's rule for a sample (finite, within +-1000); the message is built only for
+  // the sample at fault.
+  for (size_t i = 0; i < n; ++i)
+    if (!io::usable_sample(samples[i]))
+      fail_with(CASG_ERROR_INVALID_ARGUMENT,
+                what + "[" + std::to_string(i) + "] " + io::unusable_sample(samples[i]));
   if (whole)
     as_status(CASG_ERROR_BAD_AUDIO, [&] { model::check_audio_length(n, s.config(), what); });
 }

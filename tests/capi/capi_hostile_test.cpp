@@ -88,7 +88,13 @@ TEST(CApiHostile, NonFiniteSamplesAreRefusedAndTheStreamGoesOn) {
   const std::string msg =
       message_of(CASG_ERROR_INVALID_ARGUMENT,
                  casg_generate(c.c, nan_pcm.data(), nan_pcm.size(), nullptr, out.data(), 1000, &n));
-  EXPECT_NE(msg.find("samples[17] is inf"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("samples[17] is not finite"), std::string::npos) << msg;
+  // Finite but absurd, as a float WAV's 1e30: load_audio's bound, not NaN frames with CASG_OK.
+  nan_pcm[17] = 1e30f;
+  const std::string huge =
+      message_of(CASG_ERROR_INVALID_ARGUMENT,
+                 casg_generate(c.c, nan_pcm.data(), nan_pcm.size(), nullptr, out.data(), 1000, &n));
+  EXPECT_NE(huge.find("samples[17] is 1e+30, beyond +-1000"), std::string::npos) << huge;
 }
 
 // Frames handed back to be written as BVH are checked as samples are: a NaN or inf names its
