@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "io/audio.hpp"
+#include "tests/error_of.hpp"
 
 using casg::io::Audio;
 
@@ -171,21 +172,14 @@ TEST(Audio, TruncatedFilesAreRefusedAndStreamedWavLoads) {
 // load_audio's checks, on samples from elsewhere (the Python bindings' PCM): the caller's name
 // in the message, the same wording as a file's.
 TEST(Audio, SampleChecksOnMemoryNameTheCaller) {
-  auto error_of = [](auto f) {
-    try {
-      f();
-    } catch (const casg::Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("(no error)");
-  };
   EXPECT_NO_THROW(casg::io::check_sample_rate(16000, "pcm"));
-  EXPECT_EQ(error_of([] { casg::io::check_sample_rate(100, "pcm"); }),
+  EXPECT_EQ(casg::test::error_of([] { casg::io::check_sample_rate(100, "pcm"); }),
             "pcm: sample rate 100 Hz is outside 4000-768000 Hz");
   std::vector<float> x(8000, 0.25f);
   EXPECT_NO_THROW(casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"));
   x[4000] = std::nanf("");
-  EXPECT_EQ(error_of([&] { casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"); }),
+  EXPECT_EQ(casg::test::error_of(
+                [&] { casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"); }),
             "pcm: sample 4000 (0.250 s) is not finite");
 }
 
@@ -193,29 +187,23 @@ TEST(Audio, SampleChecksOnMemoryNameTheCaller) {
 // sample is refused like NaN, naming it; a loudness gain that would take a sample there is
 // refused naming the target.
 TEST(Audio, HugeSamplesAndOverflowingGainsAreRefused) {
-  auto error_of = [](auto f) {
-    try {
-      f();
-    } catch (const casg::Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("(no error)");
-  };
   std::vector<float> x(8000, 0.25f);
   x[17] = casg::io::kMaxSampleMagnitude;  // the bound itself is a sample
   EXPECT_NO_THROW(casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"));
   x[4001] = -1e30f;
-  EXPECT_EQ(error_of([&] { casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"); }),
+  EXPECT_EQ(casg::test::error_of(
+                [&] { casg::io::check_finite_samples(x.data(), x.size(), 16000, "pcm"); }),
             "pcm: sample 4001 (0.250 s) is -1e+30, beyond +-1000 (float audio is nominally "
             "within +-1)");
   const auto p = write_sound("huge.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 16000, 1, x);
-  EXPECT_NE(error_of([&] { casg::io::load_audio(p); }).find(p.string() + ": sample 4001"),
-            std::string::npos);
+  EXPECT_NE(
+      casg::test::error_of([&] { casg::io::load_audio(p); }).find(p.string() + ": sample 4001"),
+      std::string::npos);
   std::filesystem::remove(p);
 
   Audio a{16000, sine(16000, 997, 1.0, 0.1f)};
   const std::vector<float> before = a.samples;
-  const std::string msg = error_of([&] { casg::io::normalize_loudness(a, 1000.0); });
+  const std::string msg = casg::test::error_of([&] { casg::io::normalize_loudness(a, 1000.0); });
   EXPECT_EQ(msg.rfind("loudness normalisation to 1000 LUFS: the gain ", 0), 0u) << msg;
   EXPECT_NE(msg.find("beyond +-1000"), std::string::npos) << msg;
   EXPECT_EQ(a.samples, before);  // refused before any sample was scaled
