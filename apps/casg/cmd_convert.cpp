@@ -19,11 +19,12 @@ struct ConvertArgs {
   std::string bvh, beat2, smplx_model, betas_from, out, to, unit = "cm";
 };
 
-// --to, else the output's extension.
+// --to, else the output's extension; with both, they agree (a .bvh name never holds glTF).
 std::string output_format(const ConvertArgs& a) {
   if (!a.to.empty()) {
     check(a.to == "glb" || a.to == "bvh" || a.to == "npz",
           "convert: --to '" + a.to + "': the formats are glb, bvh, npz");
+    io::check_output_extension(a.out, {"." + a.to}, "convert --to " + a.to);
     return a.to;
   }
   const std::string ext = std::filesystem::path(a.out).extension().string();

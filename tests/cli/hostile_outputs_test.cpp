@@ -95,7 +95,8 @@ TEST_F(HostileOutputs, AnOutputFormatTheCommandCannotWriteIsRefused) {
       {"generate --device cpu -m " + path("no_model") + " -f " + kSpeechWav + " -o ", "g.glb"},
       {"motion encode --bvh " + kZeggsTake + ".bvh -o ", "e.bvh"},
       {"features mel --device cpu -f " + kSpeechWav + " -o ", "mel.wav"},
-      {"plot --log " + path("no_log.jsonl") + " -o ", "plot.svg"}};
+      {"plot --log " + path("no_log.jsonl") + " -o ", "plot.svg"},
+      {"convert --to glb --bvh " + kZeggsTake + ".bvh -o ", "c.bvh"}};
   for (const auto& [args, out] : cases) {
     const CliRun r = run_casg(args + path(out));
     EXPECT_TRUE(refused(r, path(out))) << args;
