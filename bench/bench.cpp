@@ -80,7 +80,7 @@ std::string format_table(const std::vector<Result>& results) {
   return s;
 }
 
-std::string to_json(const std::vector<Result>& results) {
+nlohmann::json to_json(const std::vector<Result>& results) {
   nlohmann::json arr = nlohmann::json::array();
   for (const auto& r : results)
     arr.push_back({{"name", r.name},
@@ -91,7 +91,7 @@ std::string to_json(const std::vector<Result>& results) {
                    {"gbps", r.gbps},
                    {"of_copy", of_copy(results, r)},
                    {"variant", r.variant}});
-  return arr.dump(2) + "\n";
+  return arr;
 }
 
 }  // namespace casg::bench

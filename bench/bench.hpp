@@ -2,6 +2,7 @@
 // Benchmark harness: every case runs on the chosen Vulkan device and on the CPU reference in
 // the same process, so their ratio holds on a noisy machine.
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,6 @@ std::vector<Result> run_cases(const std::vector<Case>& cases, int reps, int roun
 // The table and the JSON give each result's GB/s as a fraction of the copy case's on the same
 // backend ("of copy", of_copy), when the run includes it.
 std::string format_table(const std::vector<Result>& results);
-std::string to_json(const std::vector<Result>& results);
+nlohmann::json to_json(const std::vector<Result>& results);
 
 }  // namespace casg::bench

@@ -6,7 +6,7 @@
 #include "apps/casg/option_range.hpp"
 #include "bench/bench.hpp"
 #include "bench/kernel_cases.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 
 namespace casg::cli {
@@ -30,7 +30,7 @@ void add_bench_command(CLI::App& app) {
       if (filter.empty() || c.name.find(filter) != std::string::npos) cases.push_back(c);
     const auto results = bench::run_cases(cases, reps, rounds);
     std::fputs(bench::format_table(results).c_str(), stdout);
-    if (!json_path.empty()) io::write_file_atomic(json_path, bench::to_json(results));
+    if (!json_path.empty()) io::write_json_report(json_path, bench::to_json(results));
   });
   add_bench_audio_command(*bench);
   add_bench_motion_command(*bench);

@@ -11,7 +11,7 @@
 #include "apps/casg/option_range.hpp"
 #include "audio/mel.hpp"
 #include "bench/timing.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 
 namespace casg::cli {
@@ -80,7 +80,7 @@ void add_bench_audio_command(CLI::App& bench) {
                          {"realtime_factor", seconds / t_total},
                          {"rounds", rounds}});
     }
-    if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(1) + "\n");
+    if (!json_path.empty()) io::write_json_report(json_path, results, 1);
   });
 }
 

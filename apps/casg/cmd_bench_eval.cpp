@@ -20,7 +20,7 @@
 #include "eval/joints.hpp"
 #include "eval/kinetic.hpp"
 #include "eval/motion_stats.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 #include "kernels/parallel.hpp"
 
@@ -130,7 +130,7 @@ void add_bench_eval_command(CLI::App& bench) {
       results.push_back({{"name", c.name}, {"seconds", c.seconds}, {"rounds", rounds}});
     }
     std::printf("  onset envelopes FFT vs GEMM: largest difference %.2g\n", worst);
-    if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(1) + "\n");
+    if (!json_path.empty()) io::write_json_report(json_path, results, 1);
   });
 }
 

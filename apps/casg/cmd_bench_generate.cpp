@@ -14,7 +14,7 @@
 #include "apps/casg/option_range.hpp"
 #include "bench/synthetic_skeleton.hpp"
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 #include "model/generator.hpp"
 #include "model/pipeline.hpp"
@@ -128,7 +128,7 @@ void add_bench_generate_command(CLI::App& bench) {
         results.push_back(r);
       }
     }
-    if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(2) + "\n");
+    if (!json_path.empty()) io::write_json_report(json_path, results, 2);
   });
 }
 

@@ -9,7 +9,7 @@
 #include "apps/casg/option_range.hpp"
 #include "bench/timing.hpp"
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 #include "motion/bvh.hpp"
 #include "motion/features.hpp"
@@ -56,7 +56,7 @@ void add_bench_motion_command(CLI::App& bench) {
                                 {"seconds", t_both},
                                 {"realtime_factor", m.duration() / t_both},
                                 {"rounds", rounds}}});
-    if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(1) + "\n");
+    if (!json_path.empty()) io::write_json_report(json_path, results, 1);
   });
 }
 

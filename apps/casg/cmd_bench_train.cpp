@@ -16,7 +16,7 @@
 #include "apps/casg/option_range.hpp"
 #include "bench/synthetic_skeleton.hpp"
 #include "bench/timing.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 #include "model/casg_model.hpp"
 #include "model/session.hpp"
@@ -172,7 +172,7 @@ void add_bench_train_command(CLI::App& bench) {
           }
       }
     }
-    if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(2) + "\n");
+    if (!json_path.empty()) io::write_json_report(json_path, results, 2);
   });
 }
 

@@ -14,7 +14,7 @@
 #include "apps/casg/option_range.hpp"
 #include "audio/mel_gpu.hpp"
 #include "bench/timing.hpp"
-#include "io/atomic_file.hpp"
+#include "io/json_report.hpp"
 #include "io/run_files.hpp"
 #include "model/session.hpp"
 #include "model/wavlm.hpp"
@@ -103,7 +103,7 @@ void add_bench_wavlm_command(CLI::App& bench) {
                          {"seconds", tm},
                          {"realtime_factor", seconds / tm}});
     }
-    if (!json_path.empty()) io::write_file_atomic(json_path, results.dump(1) + "\n");
+    if (!json_path.empty()) io::write_json_report(json_path, results, 1);
   });
 }
 

@@ -12,8 +12,8 @@
 #include "audio/mel_gpu.hpp"
 #include "audio/onsets.hpp"
 #include "core/error.hpp"
-#include "io/atomic_file.hpp"
 #include "io/audio.hpp"
+#include "io/json_report.hpp"
 #include "io/npy.hpp"
 #include "io/run_files.hpp"
 #include "model/clip_text.hpp"
@@ -175,7 +175,7 @@ void add_features_commands(CLI::App& app) {
     std::vector<double> times;
     for (int f : frames) times.push_back(double(f) * op.hop / op.sr);
     j["times"] = times;
-    io::write_file_atomic(o_out, j.dump() + "\n");
+    io::write_json_report(o_out, j, -1);
     std::printf("%s: %zu onsets in %zu frames\n", o_out.c_str(), frames.size(), env.size());
   });
 
