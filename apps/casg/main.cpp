@@ -68,7 +68,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version end the parse too (exit 0), printed by CLI11; a command line casg
+    // refuses (an option out of its range, a missing or unknown one) is one line like any error.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    const bool no_command = app.get_subcommands().empty();
+    return report(e.what() + std::string(no_command ? " (casg --help lists the commands)" : ""));
   } catch (const std::bad_alloc&) {
     return report("out of memory (an input or option asks for more than this machine has)");
   } catch (const std::exception& e) {

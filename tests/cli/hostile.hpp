@@ -21,7 +21,7 @@ inline const std::string kSpeechWav = std::string(CASG_TEST_DATA) + "/audio/spee
 
 // What a refusal must look like: a non-zero exit that is not a signal (the shell reports a
 // killed child as 128 + signal), and a last line "casg: error: ..." that mentions `needle`
-// (the option or file at fault).
+// (the option or file at fault); a command line CLI11 refuses ends the same way.
 inline ::testing::AssertionResult refused(const CliRun& r, const std::string& needle) {
   if (r.status == 0) return ::testing::AssertionFailure() << "exit 0:\n" << r.output;
   if (r.status >= 128)
@@ -30,7 +30,7 @@ inline ::testing::AssertionResult refused(const CliRun& r, const std::string& ne
   while (!out.empty() && out.back() == '\n') out.pop_back();
   const std::string last =
       out.substr(out.rfind('\n') == std::string::npos ? 0 : out.rfind('\n') + 1);
-  if (last.rfind("casg: error: ", 0) != 0 && last.find("Run with --help") == std::string::npos)
+  if (last.rfind("casg: error: ", 0) != 0)
     return ::testing::AssertionFailure() << "no one-line error:\n" << r.output;
   if (out.find(needle) == std::string::npos)
     return ::testing::AssertionFailure() << "the error does not mention \"" << needle << "\":\n"

@@ -108,8 +108,7 @@ TEST(CliHelp, ThreadsFlagWinsOverTheEnvironment) {
   const std::string most = std::to_string(casg::max_cpu_threads());
   CliRun r = run_casg("devices -t 0");
   EXPECT_NE(r.status, 0) << r.output;
-  EXPECT_EQ(r.output.substr(0, r.output.find('\n')),
-            "--threads: must be in [1, " + most + "], got '0'");
+  EXPECT_EQ(r.output, "casg: error: --threads: must be in [1, " + most + "], got '0'\n");
   r = run_casg("devices", "CASG_THREADS=many");
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_EQ(r.output,
