@@ -15,18 +15,6 @@ using namespace casg::model;
 
 namespace {
 
-CasgModel head_model(const std::string& head) {
-  ModelConfig c = test::tiny_config();
-  c.head = head;
-  c.mixtures = head == "mdn" ? 3 : 0;
-  c.sem_weight = 0;  // the head alone
-  CasgModel m = init_model(c, test::tiny_skeleton(4, 40, 5, 5), 5);
-  if (head == "tokens") {  // logits far apart enough that a draw is not the argmax every time
-    for (float& w : m.params.at("generator.code_head.weight").data) w *= 20.0f;
-  }
-  return m;
-}
-
 const std::vector<std::string> kHeads{"mdn", "tokens"};
 
 std::vector<GeneratedMotion> run(Context ctx, const CasgModel& m,
@@ -44,7 +32,7 @@ std::vector<GeneratedMotion> run(Context ctx, const CasgModel& m,
 }  // namespace
 
 TEST(CasgHeads, ConfigRoundTripsAndOldConfigsAreRegression) {
-  const CasgModel m = head_model("mdn");
+  const CasgModel m = test::tiny_head_model("mdn", 0.0f);
   EXPECT_EQ(m.params.at("generator.output.weight").shape,
             (std::vector<int64_t>{3 * (1 + 2 * m.config.prediction_dims()), m.config.hidden}));
   const std::string j = config_json(m.config);
@@ -56,7 +44,7 @@ TEST(CasgHeads, ConfigRoundTripsAndOldConfigsAreRegression) {
   bad = m.config;
   bad.mixtures = 0;
   EXPECT_THROW(bad.validate(), Error);
-  const CasgModel t = head_model("tokens");
+  const CasgModel t = test::tiny_head_model("tokens", 0.0f);
   EXPECT_EQ(t.config.input_dims(), m.config.input_dims() + t.config.sem_latent);
   EXPECT_EQ(t.params.at("generator.code_head.weight").shape,
             (std::vector<int64_t>{t.config.sem_codes, t.config.hidden}));
@@ -72,7 +60,7 @@ TEST(CasgHeads, ConfigRoundTripsAndOldConfigsAreRegression) {
 
 TEST(CasgHeads, VulkanEqualsCpuForASeed) {
   for (const std::string& head : kHeads) {
-    const CasgModel m = head_model(head);
+    const CasgModel m = test::tiny_head_model(head, 0.0f);
     const auto a = test::sine_audio(2.0, 16000, 3);
     for (float temperature : {0.0f, 1.0f}) {
       const auto vk = run(Context::vulkan(), m, {a}, 11, temperature);
@@ -88,7 +76,7 @@ TEST(CasgHeads, VulkanEqualsCpuForASeed) {
 
 TEST(CasgHeads, SeedsChangeTheMotionAndTemperatureZeroTakesNoNoise) {
   for (const std::string& head : kHeads) {
-    const CasgModel m = head_model(head);
+    const CasgModel m = test::tiny_head_model(head, 0.0f);
     const auto a = test::sine_audio(1.5, 16000, 4);
     Context ctx = Context::cpu();
     const auto s1 = run(ctx, m, {a}, 1, 1.0f), s1b = run(ctx, m, {a}, 1, 1.0f),
@@ -103,7 +91,7 @@ TEST(CasgHeads, SeedsChangeTheMotionAndTemperatureZeroTakesNoNoise) {
 
 TEST(CasgHeads, BatchEqualsEachAlone) {
   for (const std::string& head : kHeads) {
-    const CasgModel m = head_model(head);
+    const CasgModel m = test::tiny_head_model(head, 0.0f);
     const std::vector<std::vector<float>> a = {test::sine_audio(1.0, 16000, 1),
                                                test::sine_audio(0.7, 16000, 2),
                                                test::sine_audio(1.3, 16000, 3)};
@@ -121,7 +109,7 @@ TEST(CasgHeads, BatchEqualsEachAlone) {
 
 TEST(CasgHeads, StreamingEqualsOffline) {
   for (const std::string& head : kHeads) {
-    const CasgModel m = head_model(head);
+    const CasgModel m = test::tiny_head_model(head, 0.0f);
     const auto a = test::sine_audio(2.3, 16000, 8);
     Context ctx = Context::vulkan();
     const PackedModel pm = pack_model(ctx, m);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "model/casg_model.hpp"
@@ -58,6 +59,19 @@ inline model::ModelConfig tiny_config() {
   c.sem_stride = 2;    // two codes per window
   c.sem_weight = 1.0;  // on: the tests see what the SEM does
   return c;
+}
+
+// A tiny model with `head` (regression | mdn | tokens); the token head's logits scaled far enough
+// apart that a draw is not the argmax every time. `sem_weight` 0: the head alone.
+inline model::CasgModel tiny_head_model(const std::string& head, float sem_weight) {
+  model::ModelConfig c = tiny_config();
+  c.head = head;
+  c.mixtures = head == "mdn" ? 3 : 0;
+  c.sem_weight = sem_weight;
+  model::CasgModel m = model::init_model(c, tiny_skeleton(4, 40, 5, 5), 5);
+  if (head == "tokens")
+    for (float& w : m.params.at("generator.code_head.weight").data) w *= 20.0f;
+  return m;
 }
 
 // test::relative_error under the name the C API tests use.

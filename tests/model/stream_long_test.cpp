@@ -13,17 +13,6 @@ using namespace casg::model;
 
 namespace {
 
-CasgModel model_with_head(const std::string& head) {
-  ModelConfig c = test::tiny_config();
-  c.head = head;
-  c.mixtures = head == "mdn" ? 3 : 0;
-  CasgModel m = init_model(c, test::tiny_skeleton(4, 40, 5, 5), 5);
-  if (head == "tokens") {  // logits far apart enough that a draw is not the argmax every time
-    for (float& w : m.params.at("generator.code_head.weight").data) w *= 20.0f;
-  }
-  return m;
-}
-
 // `chunk` samples at a time, then the end.
 std::vector<float> streamed(Context& ctx, const PackedModel& pm, const GenerateOptions& opt,
                             const std::vector<float>& audio, size_t chunk) {
@@ -47,7 +36,7 @@ TEST(StreamLong, FramesEqualOfflineAfterTheBuffersDropUsedFrames) {
   // regression head with SEM.
   const auto audio = test::sine_audio(13.7, 16000, 9);
   for (const std::string& head : {"regression", "mdn", "tokens"}) {
-    const CasgModel m = model_with_head(head);
+    const CasgModel m = test::tiny_head_model(head, 1.0f);
     std::vector<Context> contexts{Context::cpu()};
     if (head == "regression") contexts.push_back(Context::vulkan());
     for (Context& ctx : contexts) {
