@@ -31,4 +31,14 @@ std::vector<Word> parse_textgrid(const std::string& text, const std::string& nam
 std::vector<Word> parse_word_json(const std::string& text, const std::string& name);
 std::vector<Word> parse_plain_text(const std::string& text);
 
+// A Praat TextGrid (long text format, UTF-8) with one interval tier "words" over [0, duration]:
+// the words' intervals and empty ones for the pauses between them, as BEAT ships it and
+// parse_textgrid reads it back. Times are written with 17 significant digits, so they round-trip
+// exactly. The words must be timed, in order, not overlapping and within [0, duration]; `name`
+// (the output) is used in the error.
+std::string format_textgrid(const std::vector<Word>& words, double duration,
+                            const std::string& name);
+void write_textgrid(const std::filesystem::path& path, const std::vector<Word>& words,
+                    double duration);
+
 }  // namespace casg::io
