@@ -54,11 +54,12 @@ std::string format_textgrid(const std::vector<Word>& words, double duration,
                     "\ntiers? <exists>\nsize = 1\nitem []:\n    item [1]:\n"
                     "        class = \"IntervalTier\"\n        name = \"words\"\n"
                     "        xmin = 0\n        xmax = " +
-                    time_text(duration) + "\n        intervals: size = " +
-                    std::to_string(items.size()) + "\n";
+                    time_text(duration) +
+                    "\n        intervals: size = " + std::to_string(items.size()) + "\n";
   for (size_t i = 0; i < items.size(); ++i)
-    out += "        intervals [" + std::to_string(i + 1) + "]:\n            xmin = " +
-           time_text(items[i].a) + "\n            xmax = " + time_text(items[i].b) +
+    out += "        intervals [" + std::to_string(i + 1) +
+           "]:\n            xmin = " + time_text(items[i].a) +
+           "\n            xmax = " + time_text(items[i].b) +
            "\n            text = " + praat_quoted(items[i].text) + "\n";
   return out;
 }

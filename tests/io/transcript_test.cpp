@@ -151,17 +151,18 @@ TEST(WhisperTranscript, MalformedOnesNameTheFileAndField) {
 }
 
 TEST(Transcript, WrittenTextGridReadsBackExactly) {
-  const std::vector<Word> words = {{"say \"hi\"", 0.1234567890123, 0.4}, {"café", 0.4, 0.95},
-                                   {"there", 0.9, 2.0}};
-  EXPECT_NE(error_of([&] { format_textgrid(words, 2.5, "o.TextGrid"); })
-                .find("o.TextGrid: word 2 'there'"),
+  const std::vector<Word> words = {
+      {"say \"hi\"", 0.1234567890123, 0.4}, {"café", 0.4, 0.95}, {"there", 0.9, 2.0}};
+  EXPECT_NE(error_of([&] {
+              format_textgrid(words, 2.5, "o.TextGrid");
+            }).find("o.TextGrid: word 2 'there'"),
             std::string::npos);  // it overlaps the word before
-  const std::vector<Word> ok = {{"say \"hi\"", 0.1234567890123, 0.4},
-                                {"café", 0.4, 1.0 / 3 + 0.5},
-                                {"there", 0.9, 2.5}};
+  const std::vector<Word> ok = {
+      {"say \"hi\"", 0.1234567890123, 0.4}, {"café", 0.4, 1.0 / 3 + 0.5}, {"there", 0.9, 2.5}};
   expect_words(parse_textgrid(format_textgrid(ok, 2.5, "o.TextGrid"), "o.TextGrid"), ok);
-  EXPECT_NE(error_of([] { format_textgrid({{"x", kUntimed, kUntimed}}, 1, "o.TextGrid"); })
-                .find("untimed"),
+  EXPECT_NE(error_of([] {
+              format_textgrid({{"x", kUntimed, kUntimed}}, 1, "o.TextGrid");
+            }).find("untimed"),
             std::string::npos);
   EXPECT_NE(error_of([] { format_textgrid({}, 0, "o.TextGrid"); }).find("positive duration"),
             std::string::npos);
