@@ -74,6 +74,7 @@ endforeach()
 add_library(casg_all INTERFACE)
 target_link_libraries(casg_all INTERFACE ${CASG_LIBS})
 
+add_subdirectory(tts)  # espeak-ng speech for `casg say` (casg_tts: the CLI only, not libcasg)
 add_subdirectory(apps/casg)
 add_subdirectory(capi)  # libcasg, the C API (include/casg/casg.h)
 include(cmake/Install.cmake)

@@ -1,7 +1,6 @@
 #include "io/audio_stream.hpp"
 
 #include <sndfile.h>
-#include <soxr.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "io/audio.hpp"
+#include "io/stream_resampler.hpp"
 
 namespace casg::io {
 
@@ -49,12 +49,11 @@ bool unknown_wav_length(const SF_INFO& info) {
 
 struct AudioStream::State {
   SNDFILE* file = nullptr;
-  soxr_t soxr = nullptr;  // null when the rates agree
+  std::unique_ptr<StreamResampler> resampler;
   int channels = 1;
-  int64_t read_in = 0, written_out = 0;
+  int64_t read_in = 0;
   bool ended = false;
   ~State() {
-    if (soxr) soxr_delete(soxr);
     if (file) sf_close(file);
   }
 };
@@ -82,14 +81,7 @@ AudioStream::AudioStream(const std::string& path, int rate)
     declared_in_ = info.frames;
     declared_out_ = int64_t(std::ceil(double(info.frames) * rate_ / source_rate_));
   }
-  if (source_rate_ != rate_) {
-    const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
-    const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
-    soxr_error_t err = nullptr;
-    s_->soxr = soxr_create(source_rate_, rate_, 1, &err, &io, &quality, nullptr);
-    check(err == nullptr && s_->soxr != nullptr,
-          name_ + ": libsoxr cannot start: " + (err ? err : ""));
-  }
+  s_->resampler = std::make_unique<StreamResampler>(source_rate_, rate_, name_);
 }
 
 AudioStream::~AudioStream() = default;
@@ -120,31 +112,11 @@ std::vector<float> AudioStream::next(size_t n) {
     if (s_->ended && declared_in_ >= 0 && s_->read_in < declared_in_)
       fail(name_ + ": truncated: " + std::to_string(s_->read_in) +
            " samples but its header declares " + std::to_string(declared_in_));
-    if (!s_->soxr) {
-      out = std::move(mono);
-    } else {
-      // soxr holds back its filter's delay; the flush at the end (a null input) releases it.
-      out.resize(size_t(std::ceil(double(mono.size()) * rate_ / source_rate_)) + 4096);
-      size_t used = 0, made = 0;
-      soxr_error_t err =
-          soxr_process(s_->soxr, mono.data(), mono.size(), &used, out.data(), out.size(), &made);
-      check(err == nullptr, name_ + ": libsoxr failed: " + (err ? err : ""));
-      out.resize(made);
-      while (s_->ended) {
-        std::vector<float> tail(4096);
-        err = soxr_process(s_->soxr, nullptr, 0, nullptr, tail.data(), tail.size(), &made);
-        check(err == nullptr, name_ + ": libsoxr failed: " + (err ? err : ""));
-        if (made == 0) break;
-        out.insert(out.end(), tail.begin(), tail.begin() + long(made));
-      }
-    }
+    out = s_->resampler->push(mono.data(), mono.size());
     if (s_->ended) {
-      // io::resample's length, ceil(n * rate / in_rate): soxr may give a sample less (zero-padded
-      // there too).
-      const int64_t total = int64_t(std::ceil(double(s_->read_in) * rate_ / source_rate_));
-      out.resize(size_t(std::max<int64_t>(0, total - s_->written_out)), 0.0f);
+      const std::vector<float> tail = s_->resampler->finish();
+      out.insert(out.end(), tail.begin(), tail.end());
     }
-    s_->written_out += int64_t(out.size());
   }
   return out;
 }

@@ -1,10 +1,10 @@
 #pragma once
 // Audio read incrementally from a file or stdin ("-"), for `casg generate --stream`: any file
 // libsndfile decodes, and from a pipe what it decodes without seeking (WAV, OGG/Vorbis; not
-// FLAC, whose decoder seeks while it opens), channels averaged, resampled chunk by chunk with
-// libsoxr's HQ recipe to the rate asked for. The samples equal io::load_audio + io::resample's
-// for the same file: the same decoder, the same resampler carried across chunks, and the same
-// length, ceil(n * rate / in_rate).
+// FLAC, whose decoder seeks while it opens), channels averaged, resampled chunk by chunk
+// (io/stream_resampler.hpp) to the rate asked for. The samples equal io::load_audio +
+// io::resample's for the same file: the same decoder, the same resampler carried across chunks, and
+// the same length, ceil(n * rate / in_rate).
 #include <cstdint>
 #include <memory>
 #include <string>

@@ -24,6 +24,15 @@ Pose local_pose(const Motion& m, int frame) {
   return p;
 }
 
+namespace {
+
+// a moved by whole turns to lie nearest `previous`.
+double nearest_turn(double a, double previous) {
+  return a - 360.0 * std::round((a - previous) / 360.0);
+}
+
+}  // namespace
+
 void set_local_pose(Motion& m, int frame, const Pose& local) {
   const Skeleton& sk = m.skeleton;
   double* row = m.row(frame);
@@ -35,9 +44,20 @@ void set_local_pose(Motion& m, int frame, const Pose& local) {
     if (!joint.has_rotation()) continue;
     const glm::dvec3 e = quat_to_euler(local.rotation[j], joint.rotation_order);
     for (int n = 0; n < 3; ++n) {
-      double a = e[n];
-      if (prev) a -= 360.0 * std::round((a - prev[joint.rotation_index[n]]) / 360.0);
-      row[joint.rotation_index[n]] = a;
+      row[joint.rotation_index[n]] =
+          prev ? nearest_turn(e[n], prev[joint.rotation_index[n]]) : e[n];
+    }
+  }
+}
+
+void continue_rotations(Motion& m, const double* previous_row) {
+  if (m.frames == 0) return;
+  for (const Joint& joint : m.skeleton.joints) {
+    if (!joint.has_rotation()) continue;
+    for (int n = 0; n < 3; ++n) {
+      const int c = joint.rotation_index[n];
+      const double shift = nearest_turn(m.row(0)[c], previous_row[c]) - m.row(0)[c];
+      for (int f = 0; f < m.frames; ++f) m.row(f)[c] += shift;
     }
   }
 }

@@ -25,6 +25,10 @@ Pose local_pose(const Motion& motion, int frame);
 // each angle moved by whole turns to lie nearest the previous frame's value (so curves do not
 // jump by 360 degrees). Translations go to position channels where the joint has them.
 void set_local_pose(Motion& motion, int frame, const Pose& local);
+// The same rule across a cut: every rotation channel of `motion` moved by the whole turns that
+// put its first frame nearest `previous_row`, the frame before it (a stream's last written
+// frame), so a motion written in chunks has the angles of the motion written at once.
+void continue_rotations(Motion& motion, const double* previous_row);
 
 // World rotations and positions; joints are in parent-first order.
 void forward_kinematics(const Skeleton& skeleton, const Pose& local, Pose& world);

@@ -33,6 +33,11 @@ foreach(dir ${test_dirs})
   endif()
 endforeach()
 
+# tests/tts: espeak-ng's speech and word times (casg_tts is not in casg_all).
+if(TARGET test_tts)
+  target_link_libraries(test_tts PRIVATE casg_tts)
+endif()
+
 # The C API (capi/): test_capi calls libcasg, and runs examples/generate.c built here as C99 with
 # -pedantic -Werror, as a C user would compile it.
 if(TARGET test_capi)

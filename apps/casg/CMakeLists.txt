@@ -8,6 +8,6 @@ add_custom_target(casg_version
   COMMENT "casg version")
 add_executable(casg ${CASG_CLI_SOURCES} ${CASG_VERSION_SOURCE})
 add_dependencies(casg casg_version)
-target_link_libraries(casg PRIVATE casg_all)
+target_link_libraries(casg PRIVATE casg_all casg_tts)
 # The binary lands at build/casg, where the README says it is.
 set_target_properties(casg PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

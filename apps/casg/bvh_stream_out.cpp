@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include "core/error.hpp"
+#include "motion/kinematics.hpp"
 
 namespace casg::cli {
 namespace {
@@ -64,9 +65,12 @@ void BvhStreamOut::put(const std::string& s) {
   }
 }
 
-void BvhStreamOut::write(const motion::Motion& m) {
-  if (m.frames == 0) return;
+void BvhStreamOut::write(const motion::Motion& chunk) {
+  if (chunk.frames == 0) return;
+  motion::Motion m = chunk;
+  if (!last_row_.empty()) motion::continue_rotations(m, last_row_.data());
   put(rows_of(m));
+  last_row_.assign(m.row(m.frames - 1), m.row(m.frames - 1) + m.skeleton.channel_count);
   frames_ += m.frames;
 }
 

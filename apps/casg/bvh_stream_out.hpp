@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "io/atomic_file.hpp"
 #include "motion/bvh.hpp"
@@ -22,7 +23,9 @@ class BvhStreamOut {
   // `header`: the skeleton and frame time (its frames are ignored); `expected_frames`: what the
   // input's declared length gives, -1 if unknown.
   BvhStreamOut(const std::string& out, const motion::Motion& header, int64_t expected_frames);
-  void write(const motion::Motion& frames);  // the rows only, flushed
+  // The rows only, flushed; their angles continue the last frame written, as in a BVH written
+  // at once (motion::continue_rotations).
+  void write(const motion::Motion& frames);
   int64_t frames() const { return frames_; }
   void finish();  // the count written or checked; a file committed
 
@@ -33,6 +36,7 @@ class BvhStreamOut {
   bool to_stdout_ = false, patch_ = false;
   long count_at_ = 0;
   int64_t expected_ = -1, frames_ = 0;
+  std::vector<double> last_row_;  // the last frame written, for the next chunk's angles
 };
 
 }  // namespace casg::cli

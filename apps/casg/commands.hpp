@@ -34,6 +34,7 @@ void add_bench_motion_command(CLI::App& bench);  // `casg bench motion`, called 
 void add_bench_wavlm_command(CLI::App& bench);   // `casg bench wavlm`, called by add_bench_command
 void add_init_command(CLI::App& app);      // `casg init` (model/ directory with seeded weights)
 void add_generate_command(CLI::App& app);  // `casg generate`
+void add_say_command(CLI::App& app);       // `casg say` (tts/espeak.hpp)
 void add_quantize_command(CLI::App& app);  // `casg quantize` (model/quantize.hpp)
 void add_bench_generate_command(
     CLI::App& bench);  // `casg bench generate`, called by add_bench_command

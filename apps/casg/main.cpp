@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   casg::cli::add_tokenize_command(app);
   casg::cli::add_init_command(app);
   casg::cli::add_generate_command(app);
+  casg::cli::add_say_command(app);
   casg::cli::add_quantize_command(app);
   casg::cli::add_data_command(app);
   casg::cli::add_train_command(app);

@@ -53,3 +53,26 @@ TEST(MotionKinematics, SetLocalPoseRoundTripsAndUnwraps) {
   EXPECT_NEAR(m.row(1)[3], 190, 1e-9);
   EXPECT_NEAR(m.row(1)[0], 1, 1e-12);
 }
+
+// A motion cut in two and written chunk by chunk (a stream) gets the angles of the motion
+// written at once: the second chunk, decoded on its own, starts in the principal range.
+TEST(MotionKinematics, ContinueRotationsJoinsChunksAsOneMotion) {
+  Motion whole = parse_bvh(kArm, "arm.bvh");
+  for (int f = 0; f < 3; ++f) {
+    whole.row(f)[3] = 100.0 + 130.0 * f;  // Hips Z: 100, 230, 360: unwrapped past 180
+    whole.row(f)[6] = -150.0 - 100.0 * f;
+  }
+  Motion chunk = whole;  // frames 1-2 alone, as a fresh decode would write them
+  chunk.frames = 2;
+  chunk.values.assign(whole.values.begin() + whole.skeleton.channel_count, whole.values.end());
+  chunk.row(0)[3] -= 360;
+  chunk.row(1)[3] -= 360;
+  chunk.row(0)[6] += 360;
+  chunk.row(1)[6] += 720;  // within a chunk the rule is set_local_pose's: nearest the frame before
+  chunk.row(1)[6] -= 360;
+  continue_rotations(chunk, whole.row(0));
+  for (int f = 0; f < 2; ++f)
+    for (int c = 0; c < whole.skeleton.channel_count; ++c)
+      EXPECT_NEAR(chunk.row(f)[c], whole.row(f + 1)[c], 1e-9) << f << " " << c;
+  EXPECT_EQ(chunk.row(0)[0], whole.row(1)[0]);  // positions are not angles
+}

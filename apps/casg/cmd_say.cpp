@@ -1,0 +1,243 @@
+// casg say: text in; speech from espeak-ng, its words' timing and the gestures out. OUT.wav,
+// OUT.TextGrid and OUT.bvh (+ OUT.mp4 with --render) are a take: what `data prepare` reads.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "apps/casg/bvh_stream_out.hpp"
+#include "apps/casg/commands.hpp"
+#include "apps/casg/option_range.hpp"
+#include "core/error.hpp"
+#include "io/atomic_file.hpp"
+#include "io/list_file.hpp"
+#include "io/progress.hpp"
+#include "io/run_files.hpp"
+#include "io/stream_resampler.hpp"
+#include "io/transcript.hpp"
+#include "io/wav_writer.hpp"
+#include "model/pipeline.hpp"
+#include "model/session.hpp"
+#include "motion/bvh.hpp"
+#include "motion/render.hpp"
+#include "tts/espeak.hpp"
+
+namespace casg::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Utterance {
+  std::string text, name, out;  // name: the text's source, for errors; out: the outputs' stem
+};
+
+struct SayArgs {
+  std::string text, text_file, list, model_dir, out, device = "vulkan";
+  tts::Voice voice;
+  model::GenerateOptions opt;
+  bool stream = false, render = false, audio_stdout = false;
+  int chunk_ms = 500;
+};
+
+// "out.bvh" and "out" name the same outputs.
+std::string stem_of(const std::string& out) {
+  for (const char* ext : {".bvh", ".wav", ".TextGrid", ".mp4"})
+    if (fs::path(out).extension() == ext) return fs::path(out).replace_extension().string();
+  return out;
+}
+
+// One utterance per non-blank line of a file or stdin; OUT itself for one, OUT-1, OUT-2, ...
+// for several.
+std::vector<Utterance> lines_of(std::istream& in, const std::string& source,
+                                const std::string& out) {
+  std::vector<Utterance> u;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n)
+    if (line.find_first_not_of(" \t\r") != std::string::npos)
+      u.push_back({line, source + ":" + std::to_string(n), ""});
+  check(!u.empty(), source + ": no text to speak (every line is blank)");
+  for (size_t i = 0; i < u.size(); ++i)
+    u[i].out = u.size() == 1 ? out : out + "-" + std::to_string(i + 1);
+  return u;
+}
+
+std::vector<Utterance> utterances(const SayArgs& a) {
+  const int sources = !a.text.empty() + !a.text_file.empty() + !a.list.empty();
+  check(sources <= 1, "say: give the text once: as an argument, --text-file or --list");
+  if (!a.list.empty()) {
+    std::vector<Utterance> u;
+    for (const io::ListLine& l : io::read_list_file(a.list, 2, 100000, "'<out> <text...>'")) {
+      std::string text = l.fields[1];
+      for (size_t i = 2; i < l.fields.size(); ++i) text += " " + l.fields[i];
+      u.push_back({text, l.where, stem_of(l.fields[0])});
+    }
+    return u;
+  }
+  check(!a.out.empty(), "say: -o OUT is required (the outputs' stem: OUT.wav, OUT.bvh, ...)");
+  if (!a.text.empty()) return {{a.text, "the text", stem_of(a.out)}};
+  if (!a.text_file.empty() && a.text_file != "-") {
+    std::istringstream in(io::read_file(a.text_file));
+    return lines_of(in, a.text_file, stem_of(a.out));
+  }
+  check(!a.text_file.empty() || !isatty(STDIN_FILENO),
+        "say: no text (give it as an argument, --text-file FILE, or on stdin)");
+  return lines_of(std::cin, "stdin", stem_of(a.out));
+}
+
+std::vector<float> to_float(const int16_t* s, size_t n) {
+  std::vector<float> f(n);
+  for (size_t i = 0; i < n; ++i) f[i] = float(s[i]) / 32768.0f;  // as libsndfile reads a WAV
+  return f;
+}
+
+void write_take(const Utterance& u, const tts::Speech& speech, const SayArgs& a) {
+  if (!a.audio_stdout) io::write_wav(u.out + ".wav", speech.samples, speech.sample_rate);
+  io::write_textgrid(u.out + ".TextGrid", speech.words, speech.seconds());
+}
+
+void say_batch(const std::vector<Utterance>& us, const SayArgs& a, const tts::Espeak& voice,
+               model::Session& session) {
+  const model::ModelConfig& config = session.config();
+  std::vector<tts::Speech> speech;
+  std::vector<model::GenerateInput> inputs;
+  for (const Utterance& u : us) {
+    speech.push_back(voice.speak(u.text, u.name));
+    const tts::Speech& s = speech.back();
+    io::Audio audio{s.sample_rate, to_float(s.samples.data(), s.samples.size())};
+    inputs.push_back(
+        {model::prepare_model_audio(std::move(audio), config, u.name).samples, nullptr, u.name});
+  }
+  const std::vector<model::GeneratedMotion> res = session.generate(inputs, a.opt);
+  for (size_t i = 0; i < us.size(); ++i) {
+    const motion::Motion m = model::to_bvh(session.model(), res[i]);
+    write_take(us[i], speech[i], a);
+    motion::write_bvh(us[i].out + ".bvh", m, 6);
+    if (a.render) {
+      motion::RenderOptions ro;
+      ro.audio = us[i].out + ".wav";
+      motion::render(m, us[i].out + ".mp4", ro);
+    }
+    std::fprintf(stderr, "%s: %zu words, %.2f s of speech, %lld frames\n", us[i].out.c_str(),
+                 speech[i].words.size(), speech[i].seconds(), (long long)res[i].frames);
+  }
+}
+
+// The gestures as espeak-ng speaks: each block of its samples is resampled to the model's rate
+// and pushed in chunks of --chunk-ms, as `generate --stream` pushes a file's.
+void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
+                model::Session& session) {
+  const model::CasgModel& cm = session.model();
+  const int rate = cm.config.sample_rate;
+  if (cm.config.loudness_normalize)
+    std::fprintf(stderr,
+                 "casg: warning: --stream does not normalise loudness (the model's "
+                 "audio.loudness_normalize needs the whole clip)\n");
+  motion::Motion header;
+  header.skeleton = cm.skeleton;
+  header.frame_time = 1.0 / cm.config.fps;
+  BvhStreamOut bvh(u.out + ".bvh", header, -1);
+  std::unique_ptr<io::WavStreamOut> wav_out;
+  if (a.audio_stdout)
+    wav_out = std::make_unique<io::WavStreamOut>(stdout, "stdout", voice.sample_rate());
+  model::StreamGenerator gen(session.context(), session.packed(), a.opt, nullptr);
+  io::StreamResampler resampler(voice.sample_rate(), rate, u.name);
+  const size_t chunk = std::max<size_t>(1, size_t(rate) * size_t(a.chunk_ms) / 1000);
+  std::vector<float> pending;
+  auto push_chunks = [&](bool all) {
+    size_t at = 0;
+    for (; pending.size() - at >= chunk || (all && at < pending.size());) {
+      const size_t n = std::min(chunk, pending.size() - at);
+      const model::GeneratedMotion g = gen.push(pending.data() + at, n);
+      if (g.frames > 0) bvh.write(model::to_bvh(cm, g));
+      at += n;
+    }
+    pending.erase(pending.begin(), pending.begin() + long(at));
+  };
+  const tts::Speech speech = voice.speak(u.text, u.name, [&](const int16_t* s, size_t n) {
+    if (wav_out) wav_out->write(s, n);
+    const std::vector<float> block = to_float(s, n);
+    const std::vector<float> out = resampler.push(block.data(), block.size());
+    pending.insert(pending.end(), out.begin(), out.end());
+    push_chunks(false);
+  });
+  const std::vector<float> tail = resampler.finish();
+  pending.insert(pending.end(), tail.begin(), tail.end());
+  model::check_audio_length(size_t(resampler.inputs() * rate / voice.sample_rate()), cm.config,
+                            u.name);
+  push_chunks(true);
+  const model::GeneratedMotion g = gen.finish();
+  if (g.frames > 0) bvh.write(model::to_bvh(cm, g));
+  bvh.finish();
+  write_take(u, speech, a);
+  std::fprintf(stderr, "%s: %zu words, %.2f s of speech, %lld frames (streamed)\n", u.out.c_str(),
+               speech.words.size(), speech.seconds(), (long long)bvh.frames());
+}
+
+void run_say(SayArgs& a) {
+  const std::vector<Utterance> us = utterances(a);
+  check(!a.stream || us.size() == 1, "say: --stream speaks one utterance (one line of text)");
+  check(!a.audio_stdout || a.stream, "say: --audio-stdout is for --stream (else: OUT.wav)");
+  std::vector<fs::path> ins{a.model_dir, a.text_file == "-" ? "" : a.text_file, a.list}, outs;
+  for (const Utterance& u : us) {
+    outs.push_back(u.out + ".bvh");
+    if (!a.audio_stdout) outs.push_back(u.out + ".wav");
+    outs.push_back(u.out + ".TextGrid");
+    if (a.render) outs.push_back(u.out + ".mp4");
+  }
+  io::check_run_files(ins, outs);
+  const tts::Espeak voice(a.voice);  // an unknown voice is refused before the model loads
+  model::CasgModel cm = model::load_model(a.model_dir);
+  if (!cm.config.trained)
+    std::fprintf(stderr,
+                 "casg: warning: %s is untrained (seeded random weights from casg init): the "
+                 "motion is noise\n",
+                 a.model_dir.c_str());
+  model::Session session(std::move(cm), model::make_context(a.device), "");
+  if (a.stream)
+    say_stream(us[0], a, voice, session);
+  else
+    say_batch(us, a, voice, session);
+}
+
+}  // namespace
+
+void add_say_command(CLI::App& app) {
+  auto a = std::make_shared<SayArgs>();
+  auto* cmd = app.add_subcommand(
+      "say", "Speak text with espeak-ng and gesture to it: OUT.wav, OUT.TextGrid, OUT.bvh");
+  add_threads_option(*cmd);
+  cmd->add_option("text", a->text, "The text (one utterance); or --text-file, --list, stdin");
+  cmd->add_option(
+      "--text-file", a->text_file,
+      "UTF-8 text, one utterance per line ('-': stdin); several lines: OUT-1, OUT-2...");
+  cmd->add_option("--list", a->list, "File of '<out> <text...>' lines, spoken as one batch");
+  cmd->add_option("-m,--model", a->model_dir, "Model directory")->required();
+  cmd->add_option("-o,--out", a->out,
+                  "The outputs' stem: OUT.wav, OUT.TextGrid, OUT.bvh (OUT-1... for several lines)");
+  cmd->add_option("--voice", a->voice.name,
+                  "espeak-ng voice, as espeak-ng -v names it (en-us, "
+                  "en+f3, de, ...; espeak-ng --voices lists them)");
+  cmd->add_option("--rate", a->voice.rate, "Speaking rate, words per minute (espeak-ng -s)")
+      ->check(in_range(tts::kMinRate, tts::kMaxRate));
+  cmd->add_option("--pitch", a->voice.pitch, "Pitch (espeak-ng -p; 50 normal)")
+      ->check(in_range(0, tts::kMaxPitch));
+  cmd->add_option("--seed", a->opt.seed, "Seed of the sampling noise (as generate)")
+      ->check(in_range(0, kMaxSeed));
+  cmd->add_option("--temperature", a->opt.temperature, "Sampling temperature (as generate)")
+      ->check(in_range(0, model::kMaxTemperature));
+  cmd->add_option("--device", a->device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
+  cmd->add_flag("--render", a->render, "Also OUT.mp4: the stick figure with the speech");
+  cmd->add_flag("--stream", a->stream,
+                "Gesture as the speech is synthesised, chunk by chunk (equals the offline result)");
+  cmd->add_option("--chunk-ms", a->chunk_ms, "Streaming chunk length (1-60000 ms)")
+      ->check(in_range(1, 60000));
+  cmd->add_flag("--audio-stdout", a->audio_stdout,
+                "With --stream: the speech on stdout, a WAV as it is made (| aplay), not OUT.wav");
+  cmd->callback([a] { run_say(*a); });
+}
+
+}  // namespace casg::cli
