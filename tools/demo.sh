@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the bundled sample: train a casg-small model on the ZEGGS take (both stages,
 # a few minutes on the CPU backend; or use MODEL=dir), generate gestures for its 69 s of speech
-# on Vulkan, draw a contact sheet of them and score them against the recording (casg eval).
+# on Vulkan, draw a contact sheet of them and score them against the recording (casg eval); then
+# speak a sentence with espeak-ng and gesture to it (casg say).
 # Run from the repository root after the build; outputs go to build/demo/. SEM_ITERATIONS /
 # GEN_ITERATIONS set the training lengths.
 set -euo pipefail
@@ -27,4 +28,8 @@ fi
 # How well it follows the speech, against the recording and the controls (docs/EVAL.md).
 "$casg" eval --audio data/zeggs/067_Speech_2_x_1_0.wav --motion "$out/gesture.bvh" \
   --reference data/zeggs/067_Speech_2_x_1_0.bvh --json "$out/eval.json" --plot "$out/eval.png"
-echo "demo: wrote $out/gesture.bvh, its contact sheet $out/gesture.png and its scores $out/eval.json, $out/eval.png (model: $model)"
+# Speech no one recorded: a sentence spoken by espeak-ng, its words' times and the gestures, and a
+# video of them (casg say; docs/CLI.md).
+"$casg" say "Hello, and welcome. This is casg: it speaks, and it moves its hands as it speaks." \
+  --model "$model" --out "$out/hello" --render
+echo "demo: wrote $out/gesture.bvh, its contact sheet $out/gesture.png and its scores $out/eval.json, $out/eval.png; and $out/hello.{wav,TextGrid,bvh,mp4} from casg say (model: $model)"

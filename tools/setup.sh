@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config git
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
   libglm-dev libeigen3-dev nlohmann-json3-dev libcli11-dev libgtest-dev
-  libsndfile1-dev libsoxr-dev libebur128-dev zlib1g-dev libzip-dev libassimp-dev
+  libsndfile1-dev libsoxr-dev libebur128-dev zlib1g-dev libzip-dev libassimp-dev libespeak-ng-dev
   libopenmpi-dev openmpi-bin
   ffmpeg clang-format
   pybind11-dev python3-dev python3-numpy python3-pytest python3-scipy
