@@ -62,6 +62,13 @@ void continue_rotations(Motion& m, const double* previous_row) {
   }
 }
 
+void ChunkAngles::join(Motion& chunk) {
+  if (chunk.frames == 0) return;
+  if (!last_row_.empty()) continue_rotations(chunk, last_row_.data());
+  const double* last = chunk.row(chunk.frames - 1);
+  last_row_.assign(last, last + chunk.skeleton.channel_count);
+}
+
 void forward_kinematics(const Skeleton& sk, const Pose& local, Pose& world) {
   world.rotation.resize(sk.size());
   world.position.resize(sk.size());

@@ -29,6 +29,15 @@ void set_local_pose(Motion& motion, int frame, const Pose& local);
 // put its first frame nearest `previous_row`, the frame before it (a stream's last written
 // frame), so a motion written in chunks has the angles of the motion written at once.
 void continue_rotations(Motion& motion, const double* previous_row);
+// The chunks of one motion as they are written, one after another: each continues the last
+// frame of the chunk before it (continue_rotations).
+class ChunkAngles {
+ public:
+  void join(Motion& chunk);
+
+ private:
+  std::vector<double> last_row_;
+};
 
 // World rotations and positions; joints are in parent-first order.
 void forward_kinematics(const Skeleton& skeleton, const Pose& local, Pose& world);

@@ -68,9 +68,8 @@ void BvhStreamOut::put(const std::string& s) {
 void BvhStreamOut::write(const motion::Motion& chunk) {
   if (chunk.frames == 0) return;
   motion::Motion m = chunk;
-  if (!last_row_.empty()) motion::continue_rotations(m, last_row_.data());
+  angles_.join(m);
   put(rows_of(m));
-  last_row_.assign(m.row(m.frames - 1), m.row(m.frames - 1) + m.skeleton.channel_count);
   frames_ += m.frames;
 }
 

@@ -15,6 +15,7 @@
 
 #include "io/atomic_file.hpp"
 #include "motion/bvh.hpp"
+#include "motion/kinematics.hpp"
 
 namespace casg::cli {
 
@@ -24,7 +25,7 @@ class BvhStreamOut {
   // input's declared length gives, -1 if unknown.
   BvhStreamOut(const std::string& out, const motion::Motion& header, int64_t expected_frames);
   // The rows only, flushed; their angles continue the last frame written, as in a BVH written
-  // at once (motion::continue_rotations).
+  // at once (motion::ChunkAngles).
   void write(const motion::Motion& frames);
   int64_t frames() const { return frames_; }
   void finish();  // the count written or checked; a file committed
@@ -36,7 +37,7 @@ class BvhStreamOut {
   bool to_stdout_ = false, patch_ = false;
   long count_at_ = 0;
   int64_t expected_ = -1, frames_ = 0;
-  std::vector<double> last_row_;  // the last frame written, for the next chunk's angles
+  motion::ChunkAngles angles_;
 };
 
 }  // namespace casg::cli

@@ -11,6 +11,7 @@
 
 #include "apps/casg/bvh_stream_out.hpp"
 #include "apps/casg/commands.hpp"
+#include "apps/casg/frame_lines_out.hpp"
 #include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -39,7 +40,7 @@ struct SayArgs {
   std::string text, text_file, list, model_dir, out, device = "vulkan";
   tts::Voice voice;
   model::GenerateOptions opt;
-  bool stream = false, render = false, audio_stdout = false;
+  bool stream = false, render = false, audio_stdout = false, frames_stdout = false;
   int chunk_ms = 500;
 };
 
@@ -143,6 +144,14 @@ void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
   std::unique_ptr<io::WavStreamOut> wav_out;
   if (a.audio_stdout)
     wav_out = std::make_unique<io::WavStreamOut>(stdout, "stdout", voice.sample_rate());
+  std::unique_ptr<FrameLinesOut> frames_out;
+  if (a.frames_stdout) frames_out = std::make_unique<FrameLinesOut>(stdout, "stdout");
+  auto emit = [&](const model::GeneratedMotion& g) {
+    if (g.frames == 0) return;
+    const motion::Motion m = model::to_bvh(cm, g);
+    bvh.write(m);
+    if (frames_out) frames_out->write(m);
+  };
   model::StreamGenerator gen(session.context(), session.packed(), a.opt, nullptr);
   io::StreamResampler resampler(voice.sample_rate(), rate, u.name);
   const size_t chunk = std::max<size_t>(1, size_t(rate) * size_t(a.chunk_ms) / 1000);
@@ -151,8 +160,7 @@ void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
     size_t at = 0;
     for (; pending.size() - at >= chunk || (all && at < pending.size());) {
       const size_t n = std::min(chunk, pending.size() - at);
-      const model::GeneratedMotion g = gen.push(pending.data() + at, n);
-      if (g.frames > 0) bvh.write(model::to_bvh(cm, g));
+      emit(gen.push(pending.data() + at, n));
       at += n;
     }
     pending.erase(pending.begin(), pending.begin() + long(at));
@@ -169,8 +177,7 @@ void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
   model::check_audio_length(size_t(resampler.inputs() * rate / voice.sample_rate()), cm.config,
                             u.name);
   push_chunks(true);
-  const model::GeneratedMotion g = gen.finish();
-  if (g.frames > 0) bvh.write(model::to_bvh(cm, g));
+  emit(gen.finish());
   bvh.finish();
   write_take(u, speech, a);
   std::fprintf(stderr, "%s: %zu words, %.2f s of speech, %lld frames (streamed)\n", u.out.c_str(),
@@ -181,6 +188,9 @@ void run_say(SayArgs& a) {
   const std::vector<Utterance> us = utterances(a);
   check(!a.stream || us.size() == 1, "say: --stream speaks one utterance (one line of text)");
   check(!a.audio_stdout || a.stream, "say: --audio-stdout is for --stream (else: OUT.wav)");
+  check(!a.frames_stdout || a.stream, "say: --frames-stdout is for --stream");
+  check(!(a.audio_stdout && a.frames_stdout),
+        "say: --audio-stdout and --frames-stdout both want stdout: choose one");
   std::vector<fs::path> ins{a.model_dir, a.text_file == "-" ? "" : a.text_file, a.list}, outs;
   for (const Utterance& u : us) {
     outs.push_back(u.out + ".bvh");
@@ -233,6 +243,9 @@ void add_say_command(CLI::App& app) {
   cmd->add_flag("--render", a->render, "Also OUT.mp4: the stick figure with the speech");
   cmd->add_flag("--stream", a->stream,
                 "Gesture as the speech is synthesised, chunk by chunk (equals the offline result)");
+  cmd->add_flag("--frames-stdout", a->frames_stdout,
+                "With --stream: each frame on stdout as it is made, a JSON line {\"frame\": i, "
+                "\"values\": [BVH channel values]} (OUT.bvh is written too)");
   cmd->add_option("--chunk-ms", a->chunk_ms, "Streaming chunk length (1-60000 ms)")
       ->check(in_range(1, 60000));
   cmd->add_flag("--audio-stdout", a->audio_stdout,

@@ -3,6 +3,9 @@
 // take that `data prepare --clip` reads like any transcript, and bad text is one line each.
 #include <cmath>
 #include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "io/atomic_file.hpp"
 #include "io/audio.hpp"
@@ -87,6 +90,32 @@ TEST_F(SayCli, StreamEqualsOfflineAndItsAudioCanGoToStdout) {
   EXPECT_LT(worst_difference(casg::motion::read_bvh(path("piped.bvh")),
                              casg::motion::read_bvh(path("off.bvh"))),
             1e-3);
+}
+
+// --frames-stdout: a JSON line a frame, as it is made, with the values the streamed BVH holds.
+TEST_F(SayCli, StreamedFramesOnStdoutAreTheBvhsFrames) {
+  const casg::test::CliRun r =
+      run_command("(" + std::string(CASG_BINARY) + " " +
+                  say("\"" + kText + "\" -o " + path("lines") +
+                      " --stream --chunk-ms 200 --frames-stdout > " + path("frames.jsonl")) +
+                  ")");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const casg::motion::Motion bvh = casg::motion::read_bvh(path("lines.bvh"));
+  std::istringstream in(casg::io::read_file(path("frames.jsonl")));
+  int frame = 0;
+  for (std::string line; std::getline(in, line); ++frame) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    ASSERT_EQ(j.at("frame").get<int>(), frame);
+    const auto values = j.at("values").get<std::vector<double>>();
+    ASSERT_EQ(int(values.size()), bvh.skeleton.channel_count);
+    ASSERT_LT(frame, bvh.frames);
+    for (int c = 0; c < bvh.skeleton.channel_count; ++c)
+      EXPECT_NEAR(values[size_t(c)], bvh.row(frame)[c], 1e-6) << frame << " " << c;
+  }
+  EXPECT_EQ(frame, bvh.frames);
+  EXPECT_TRUE(
+      refused(run_casg(say("hi -o " + path("both") + " --stream --frames-stdout --audio-stdout")),
+              "choose one"));
 }
 
 TEST_F(SayCli, TextFromAFileStdinOrAListOneUtteranceALine) {
