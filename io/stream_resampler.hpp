@@ -21,7 +21,6 @@ class StreamResampler {
   std::vector<float> push(const float* in, size_t n);
   // The held-back tail, and io::resample's length made exact (soxr may give a sample less).
   std::vector<float> finish();
-  int64_t inputs() const { return in_; }
 
  private:
   std::string name_;

@@ -40,6 +40,7 @@ struct SayArgs {
   std::string text, text_file, list, model_dir, out, device = "vulkan";
   tts::Voice voice;
   model::GenerateOptions opt;
+  bool text_given = false;  // the argument, even an empty one
   bool stream = false, render = false, audio_stdout = false, frames_stdout = false;
   int chunk_ms = 500;
 };
@@ -67,9 +68,10 @@ std::vector<Utterance> lines_of(std::istream& in, const std::string& source,
 }
 
 std::vector<Utterance> utterances(const SayArgs& a) {
-  const int sources = !a.text.empty() + !a.text_file.empty() + !a.list.empty();
+  const int sources = a.text_given + !a.text_file.empty() + !a.list.empty();
   check(sources <= 1, "say: give the text once: as an argument, --text-file or --list");
   if (!a.list.empty()) {
+    check(a.out.empty(), "say: --list names each take's outputs; -o does not apply");
     std::vector<Utterance> u;
     for (const io::ListLine& l : io::read_list_file(a.list, 2, 100000, "'<out> <text...>'")) {
       std::string text = l.fields[1];
@@ -79,7 +81,7 @@ std::vector<Utterance> utterances(const SayArgs& a) {
     return u;
   }
   check(!a.out.empty(), "say: -o OUT is required (the outputs' stem: OUT.wav, OUT.bvh, ...)");
-  if (!a.text.empty()) return {{a.text, "the text", stem_of(a.out)}};
+  if (a.text_given) return {{a.text, "the text", stem_of(a.out)}};
   if (!a.text_file.empty() && a.text_file != "-") {
     std::istringstream in(io::read_file(a.text_file));
     return lines_of(in, a.text_file, stem_of(a.out));
@@ -133,10 +135,6 @@ void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
                 model::Session& session) {
   const model::CasgModel& cm = session.model();
   const int rate = cm.config.sample_rate;
-  if (cm.config.loudness_normalize)
-    std::fprintf(stderr,
-                 "casg: warning: --stream does not normalise loudness (the model's "
-                 "audio.loudness_normalize needs the whole clip)\n");
   motion::Motion header;
   header.skeleton = cm.skeleton;
   header.frame_time = 1.0 / cm.config.fps;
@@ -156,12 +154,14 @@ void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
   io::StreamResampler resampler(voice.sample_rate(), rate, u.name);
   const size_t chunk = std::max<size_t>(1, size_t(rate) * size_t(a.chunk_ms) / 1000);
   std::vector<float> pending;
+  size_t pushed = 0;  // samples at the model's rate
   auto push_chunks = [&](bool all) {
     size_t at = 0;
     for (; pending.size() - at >= chunk || (all && at < pending.size());) {
       const size_t n = std::min(chunk, pending.size() - at);
       emit(gen.push(pending.data() + at, n));
       at += n;
+      pushed += n;
     }
     pending.erase(pending.begin(), pending.begin() + long(at));
   };
@@ -174,9 +174,8 @@ void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
   });
   const std::vector<float> tail = resampler.finish();
   pending.insert(pending.end(), tail.begin(), tail.end());
-  model::check_audio_length(size_t(resampler.inputs() * rate / voice.sample_rate()), cm.config,
-                            u.name);
   push_chunks(true);
+  model::check_audio_length(pushed, cm.config, u.name);
   emit(gen.finish());
   bvh.finish();
   write_take(u, speech, a);
@@ -191,6 +190,9 @@ void run_say(SayArgs& a) {
   check(!a.frames_stdout || a.stream, "say: --frames-stdout is for --stream");
   check(!(a.audio_stdout && a.frames_stdout),
         "say: --audio-stdout and --frames-stdout both want stdout: choose one");
+  check(!(a.render && a.stream),
+        "say: --render draws a whole take; without --stream, or afterwards: casg render --bvh "
+        "OUT.bvh -f OUT.wav -o OUT.mp4");
   std::vector<fs::path> ins{a.model_dir, a.text_file == "-" ? "" : a.text_file, a.list}, outs;
   for (const Utterance& u : us) {
     outs.push_back(u.out + ".bvh");
@@ -220,7 +222,8 @@ void add_say_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "say", "Speak text with espeak-ng and gesture to it: OUT.wav, OUT.TextGrid, OUT.bvh");
   add_threads_option(*cmd);
-  cmd->add_option("text", a->text, "The text (one utterance); or --text-file, --list, stdin");
+  auto* text =
+      cmd->add_option("text", a->text, "The text (one utterance); or --text-file, --list, stdin");
   cmd->add_option(
       "--text-file", a->text_file,
       "UTF-8 text, one utterance per line ('-': stdin); several lines: OUT-1, OUT-2...");
@@ -250,7 +253,10 @@ void add_say_command(CLI::App& app) {
       ->check(in_range(1, 60000));
   cmd->add_flag("--audio-stdout", a->audio_stdout,
                 "With --stream: the speech on stdout, a WAV as it is made (| aplay), not OUT.wav");
-  cmd->callback([a] { run_say(*a); });
+  cmd->callback([a, text] {
+    a->text_given = text->count() > 0;
+    run_say(*a);
+  });
 }
 
 }  // namespace casg::cli

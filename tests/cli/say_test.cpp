@@ -171,7 +171,7 @@ TEST_F(SayCli, ItsWordsTakeTheTranscriptPathLikeAnyTranscript) {
 }
 
 TEST_F(SayCli, BadTextAndVoicesAreOneLineEach) {
-  EXPECT_TRUE(refused(run_casg(say("\"\" -o " + path("e"))), "no text"));
+  EXPECT_TRUE(refused(run_casg(say("\"\" -o " + path("e"))), "the text: no text to speak"));
   EXPECT_TRUE(refused(run_casg(say("\"... ,!? --\" -o " + path("p"))), "no words to speak"));
   std::string many;
   for (int i = 0; i < 10000; ++i) many += "word ";
@@ -185,6 +185,10 @@ TEST_F(SayCli, BadTextAndVoicesAreOneLineEach) {
                       "latin1.txt:1:1: not UTF-8"));
   EXPECT_TRUE(refused(run_casg(say("hello --rate 5000 -o " + path("r"))), "--rate"));
   EXPECT_TRUE(refused(run_casg(say("hello --audio-stdout -o " + path("s"))), "--audio-stdout"));
+  EXPECT_TRUE(refused(run_casg(say("hello --stream --render -o " + path("s"))), "--render"));
+  std::ofstream(path("one.txt")) << path("s") << " hello\n";
+  EXPECT_TRUE(refused(run_casg(say("--list " + path("one.txt") + " -o " + path("s"))),
+                      "-o does not apply"));
   // An output over an input of the run: the text file itself.
   std::ofstream(path("own.wav")) << "hello\n";
   EXPECT_TRUE(
