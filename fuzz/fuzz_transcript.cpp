@@ -1,5 +1,5 @@
 // Transcripts: Praat TextGrid (long and short text formats) and word-timing JSON (casg's lists,
-// whisper's segments, whisper.cpp's tokens).
+// whisper's segments, whisper.cpp's tokens, TTS engines' word events and Polly's JSON Lines).
 #include "fuzz/fuzz_input.hpp"
 #include "io/transcript.hpp"
 

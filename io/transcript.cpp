@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
+#include "io/tts_words.hpp"
 #include "io/utf8.hpp"
 
 namespace casg::io {
@@ -279,18 +280,23 @@ std::vector<Word> parse_word_json(const std::string& text, const std::string& na
   try {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    fail(name + ":" + std::to_string(line_of(text, e.byte ? e.byte - 1 : 0)) +
-         ": bad JSON: " + e.what());
+    std::optional<nlohmann::json> lines = json_lines(text, name);
+    if (!lines)
+      fail(name + ":" + std::to_string(line_of(text, e.byte ? e.byte - 1 : 0)) +
+           ": bad JSON: " + e.what());
+    j = std::move(*lines);
   } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
     fail(name + ": bad JSON: " + e.what());
   }
+  if (std::optional<std::vector<Word>> tts = tts_words(j, name)) return std::move(*tts);
   if (j.is_object() && j.contains("segments")) return whisper_segments(j["segments"], name);
   if (j.is_object() && j.contains("transcription"))
     return whisper_cpp_tokens(j["transcription"], name);
   if (j.is_object() && j.contains("words")) j = j["words"];
   check(j.is_array(), name +
-                          ": expected an array of {\"word\", \"start\", \"end\"}, or whisper's "
-                          "{\"segments\": [...]} or whisper.cpp's {\"transcription\": [...]}");
+                          ": expected an array of {\"word\", \"start\", \"end\"}, whisper's "
+                          "{\"segments\": [...]}, whisper.cpp's {\"transcription\": [...]} or a "
+                          "TTS engine's word events (docs/CLI.md, \"Word timings\")");
   std::vector<Word> out;
   for (size_t i = 0; i < j.size(); ++i)
     add_timed_word(j[i], name + ": word " + std::to_string(i), out);
@@ -318,12 +324,13 @@ std::vector<Word> load_transcript(const std::filesystem::path& path) {
                  [](unsigned char c) { return char(std::tolower(c)); });
   const std::string text = read_file(path);
   if (ext == ".textgrid") return parse_textgrid(text, name);
-  if (ext == ".json") return parse_word_json(text, name);
+  if (ext == ".json" || ext == ".jsonl") return parse_word_json(text, name);
   if (ext == ".txt") {
     check_utf8(text, name);
     return parse_plain_text(text);
   }
-  fail(name + ": unknown transcript type '" + ext + "' (expected .TextGrid, .json or .txt)");
+  fail(name + ": unknown transcript type '" + ext +
+       "' (expected .TextGrid, .json, .jsonl or .txt)");
 }
 
 }  // namespace casg::io

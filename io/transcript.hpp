@@ -9,6 +9,21 @@
 //              word in whisper-timestamped), or whisper.cpp's -ojf {"transcription": [{"tokens":
 //              [{"text", "offsets": {"from", "to"}}]}]} (ms; word pieces joined into words).
 //              Words lose their leading spaces; errors name the field (segments[2].words[5]).
+//              Or a TTS engine's word events (io/tts_words.hpp; times become seconds):
+//                Amazon Polly speech marks, a JSON array or JSON Lines (.jsonl) of {"time": ms,
+//                  "type": "word", "value"}; sentence and viseme marks skipped, "ssml" marks
+//                  taken as the words when there are no word marks
+//                Azure Speech / edge-tts word boundaries [{"Text" | "text", "AudioOffset" |
+//                  "offset", "Duration" | "duration"}] in 100 ns ticks; a "BoundaryType" /
+//                  "type" other than a word's (punctuation, sentence) skipped
+//                ElevenLabs {"alignment" | "normalized_alignment": {"characters",
+//                  "character_start_times_seconds", "character_end_times_seconds"}}, characters
+//                  joined into words at whitespace
+//                Google Cloud TTS {"timepoints": [{"markName", "timeSeconds"}]}: each SSML mark
+//                  names the word it precedes (<mark name="Hello"/>Hello)
+//              Marks give a start alone: a word ends where the next starts, the last one
+//              kOpenWordSeconds (0.3 s) later (Polly: at its last viseme mark, if later).
+//   .jsonl     JSON Lines (Polly's speech marks file), read as an array of its lines.
 //   .txt       plain text, no timings: words split on whitespace, start = end = kUntimed.
 // Malformed files fail with the file name and line number.
 #include <filesystem>
