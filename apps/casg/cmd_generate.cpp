@@ -8,6 +8,7 @@
 
 #include "apps/casg/bvh_stream_out.hpp"
 #include "apps/casg/commands.hpp"
+#include "apps/casg/generate_words.hpp"
 #include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -29,12 +30,25 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+// One --audio / --out pair (or --list line) and its --words file ("" if none).
+struct Job {
+  std::string audio, out, words;
+};
+
+// The TextGrid of a job's words beside its output, over `samples` of audio at `rate`; the
+// checks come before the BVH is committed, so a refused word leaves no output.
+std::string job_textgrid(const std::vector<io::Word>& words, const Job& job, size_t samples,
+                         int rate, double fps) {
+  return words_textgrid(words, double(samples) / rate, 1.0 / fps, job.words);
+}
+
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-void run_stream(model::Session& session, const std::string& audio, const std::string& out,
+void run_stream(model::Session& session, const Job& job, const std::vector<io::Word>& words,
                 const motion::Motion* style, const model::GenerateOptions& opt, int chunk_ms) {
+  const std::string &audio = job.audio, &out = job.out;
   const model::CasgModel& cm = session.model();
   const int rate = cm.config.sample_rate;
   io::AudioStream in(audio, rate);
@@ -86,7 +100,10 @@ void run_stream(model::Session& session, const std::string& audio, const std::st
   model::check_audio_length(samples, cm.config, in.name());
   step(gen.finish(), Clock::now());
   progress.finish(bvh.frames(), figures());
+  const std::string textgrid =
+      job.words.empty() ? "" : job_textgrid(words, job, samples, rate, cm.config.fps);
   bvh.finish();
+  if (!job.words.empty()) io::write_file_atomic(textgrid_beside(out), textgrid);
   std::fprintf(stderr, "%s: %lld frames (streamed in %lld chunks of %d ms)\n",
                out == "-" ? "stdout" : out.c_str(), (long long)bvh.frames(), (long long)chunks,
                chunk_ms);
@@ -98,7 +115,7 @@ void add_generate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("generate", "Generate gesture motion (BVH) from speech audio");
   add_threads_option(*cmd);
   static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir, weights, betas_from;
-  static std::vector<std::string> audios, outs;
+  static std::vector<std::string> audios, outs, word_files;
   static uint64_t seed = 0;
   static float temperature = 0, sem_weight = -1;
   static bool no_sem = false, stream = false;
@@ -115,7 +132,12 @@ void add_generate_command(CLI::App& app) {
       "BEAT2's SMPL-X form (a model on the SMPL-X skeleton, with --betas-from)");
   cmd->add_option("--betas-from", betas_from,
                   "For .npz outputs: the BEAT2 take whose body shape (betas) they carry");
-  cmd->add_option("--list", list, "File of '<audio> <out.bvh>' lines, generated as one batch");
+  cmd->add_option("--words", word_files,
+                  "Word timings of each --audio, in order (a TTS engine's word events, whisper's "
+                  "JSON, a TextGrid: docs/CLI.md), written beside each output as OUT.TextGrid. "
+                  "The words do not change the motion");
+  cmd->add_option("--list", list,
+                  "File of '<audio> <out.bvh> [<words>]' lines, generated as one batch");
   cmd->add_option("--style", style_path,
                   "Reference motion (BVH on the model's skeleton) for the style");
   cmd->add_option("--seed", seed, "Seed of the sampling noise (the style's, an mdn head's)")
@@ -144,25 +166,33 @@ void add_generate_command(CLI::App& app) {
   cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")
       ->check(in_range(1, 60000));
   cmd->callback([] {
-    std::vector<std::pair<std::string, std::string>> jobs;
+    std::vector<Job> jobs;
     check(audios.size() == outs.size(), "generate: " + std::to_string(audios.size()) +
                                             " --audio but " + std::to_string(outs.size()) +
                                             " --out (one output per input)");
-    for (size_t i = 0; i < audios.size(); ++i) jobs.emplace_back(audios[i], outs[i]);
+    check(word_files.empty() || word_files.size() == audios.size(),
+          "generate: " + std::to_string(audios.size()) + " --audio but " +
+              std::to_string(word_files.size()) + " --words (one words file per input)");
+    for (size_t i = 0; i < audios.size(); ++i)
+      jobs.push_back({audios[i], outs[i], word_files.empty() ? "" : word_files[i]});
     if (!list.empty())
-      for (const io::ListLine& l : io::read_list_file(list, 2, 2, "'<audio> <out.bvh>'"))
-        jobs.emplace_back(l.input(0), l.fields[1]);
+      for (const io::ListLine& l : io::read_list_file(list, 2, 3, "'<audio> <out.bvh> [<words>]'"))
+        jobs.push_back({l.input(0), l.fields[1], l.fields.size() > 2 ? l.input(2) : ""});
     check(!jobs.empty(), "generate: no input (give --audio A.wav --out Y.bvh, or --list FILE)");
     for (size_t i = 0; i < jobs.size(); ++i)
       for (size_t k = 0; k < i; ++k)
-        check(jobs[i].second != jobs[k].second,
-              "generate: output " + jobs[i].second + " given twice" +
-                  (jobs[i].second == "-" ? " (stdout holds one BVH)" : ""));
+        check(jobs[i].out != jobs[k].out,
+              "generate: output " + jobs[i].out + " given twice" +
+                  (jobs[i].out == "-" ? " (stdout holds one BVH)" : ""));
+    for (const Job& job : jobs)
+      check(job.words.empty() || job.out != "-",
+            "generate: --words " + job.words +
+                " writes a TextGrid beside the output; with -o - (stdout) there is none");
     const auto is_npz = [](const std::string& out) {
       return std::filesystem::path(out).extension() == ".npz";
     };
     bool any_npz = false;
-    for (const auto& job : jobs) any_npz = any_npz || is_npz(job.second);
+    for (const auto& job : jobs) any_npz = any_npz || is_npz(job.out);
     check(!any_npz || !betas_from.empty(),
           "generate: an .npz output needs --betas-from TAKE.npz (a BEAT2 take of the speaker: its "
           "body shape)");
@@ -173,14 +203,19 @@ void add_generate_command(CLI::App& app) {
     // The model's folder and the WavLM's are inputs too: no output may replace their files.
     std::vector<std::filesystem::path> ins{style_path, list, betas_from, model_dir, wavlm_dir},
         outputs;
-    for (const auto& [audio, out] : jobs) {
-      check(!out.empty(), "generate: --out is empty (give a file name, or - for stdout)");
-      ins.push_back(audio);
-      outputs.push_back(out);
+    for (const Job& job : jobs) {
+      check(!job.out.empty(), "generate: --out is empty (give a file name, or - for stdout)");
+      ins.push_back(job.audio);
+      outputs.push_back(job.out);
+      if (job.words.empty()) continue;
+      ins.push_back(job.words);
+      outputs.push_back(textgrid_beside(job.out));
     }
     io::check_run_files(ins, outputs);
-    for (const auto& job : jobs)
-      io::check_output_extension(job.second, {".bvh", ".npz"}, "generate");
+    for (const auto& job : jobs) io::check_output_extension(job.out, {".bvh", ".npz"}, "generate");
+    std::vector<std::vector<io::Word>> words;  // per job; read now, before the model loads
+    for (const Job& job : jobs)
+      words.push_back(job.words.empty() ? std::vector<io::Word>{} : load_timed_words(job.words));
 
     model::CasgModel cm = model::load_model(model_dir);
     check(wavlm_dir.empty() || cm.config.has_wavlm(),
@@ -214,15 +249,20 @@ void add_generate_command(CLI::App& app) {
     model::Session session(std::move(cm), model::make_context(device), wavlm_dir);
     if (stream) {
       check(jobs.size() == 1, "generate: --stream takes one --audio / --out pair");
-      run_stream(session, jobs[0].first, jobs[0].second, style.get(), opt, chunk_ms);
+      run_stream(session, jobs[0], words[0], style.get(), opt, chunk_ms);
       return;
     }
     const model::ModelConfig& config = session.config();
     std::vector<model::GenerateInput> inputs;
-    for (const auto& [a, o] : jobs) {
-      check(a != "-", "generate: stdin audio ('-') needs --stream");
-      io::Audio audio = model::load_model_audio(a, config);
-      inputs.push_back({std::move(audio.samples), style.get(), a});
+    std::vector<std::string> textgrids;  // per job, checked before the generation
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      check(jobs[i].audio != "-", "generate: stdin audio ('-') needs --stream");
+      io::Audio audio = model::load_model_audio(jobs[i].audio, config);
+      textgrids.push_back(jobs[i].words.empty()
+                              ? ""
+                              : job_textgrid(words[i], jobs[i], audio.samples.size(),
+                                             config.sample_rate, config.fps));
+      inputs.push_back({std::move(audio.samples), style.get(), jobs[i].audio});
     }
     // One batch, one submission on Vulkan: the reporter's line comes when it is done.
     int64_t total = 0;
@@ -243,19 +283,20 @@ void add_generate_command(CLI::App& app) {
     progress.finish(made, figures);
     for (size_t i = 0; i < jobs.size(); ++i) {
       const motion::Motion m = model::to_bvh(session.model(), res[i]);
-      if (jobs[i].second == "-") {
+      if (jobs[i].out == "-") {
         const std::string text = motion::format_bvh(m, 6);
         check(std::fwrite(text.data(), 1, text.size(), stdout) == text.size() &&
                   std::fflush(stdout) == 0,
               "stdout: cannot write the BVH (closed pipe or full disk)");
-      } else if (is_npz(jobs[i].second)) {
-        motion::write_beat2_npz(jobs[i].second, m, betas);
+      } else if (is_npz(jobs[i].out)) {
+        motion::write_beat2_npz(jobs[i].out, m, betas);
       } else {
-        motion::write_bvh(jobs[i].second, m, 6);
+        motion::write_bvh(jobs[i].out, m, 6);
       }
+      if (!jobs[i].words.empty()) io::write_file_atomic(textgrid_beside(jobs[i].out), textgrids[i]);
       std::fprintf(stderr, "%s: %lld frames (%.2f s)\n",
-                   jobs[i].second == "-" ? "stdout" : jobs[i].second.c_str(),
-                   (long long)res[i].frames, res[i].frames / config.fps);
+                   jobs[i].out == "-" ? "stdout" : jobs[i].out.c_str(), (long long)res[i].frames,
+                   res[i].frames / config.fps);
     }
   });
 }
