@@ -46,7 +46,8 @@ extern "C" {
 
 typedef enum casg_status {
   CASG_OK = 0,
-  CASG_ERROR_INVALID_ARGUMENT = 1, /* a NULL pointer, a value out of range, NaN in the PCM */
+  CASG_ERROR_INVALID_ARGUMENT = 1, /* a NULL pointer, a value out of range, NaN in the PCM,
+                                      malformed word timings */
   CASG_ERROR_NOT_FOUND = 2,        /* a file or directory that does not exist */
   CASG_ERROR_BAD_MODEL = 3, /* a model directory (or its WavLM) casg cannot load (the file named) */
   CASG_ERROR_BAD_AUDIO = 4, /* undecodable audio, or PCM empty / too short */
@@ -217,6 +218,32 @@ CASG_API casg_status casg_stream_pull(casg_stream* stream, float* frames, size_t
                                       size_t* n_frames);
 /* Releases a stream (finished or not). NULL: no-op. */
 CASG_API void casg_stream_free(casg_stream* stream);
+
+/* ---- Word timings ----
+ * The words of a take, as a TTS engine or an aligner times them, carried to a TextGrid beside its
+ * motion (the take `casg data prepare --clip` and `casg eval sem` read). Generation conditions on
+ * the audio alone: words do not change the motion. */
+
+typedef struct casg_word {
+  const char* text; /* UTF-8, NUL-terminated */
+  double start;     /* seconds; -1 for a plain-text transcript's untimed words */
+  double end;
+} casg_word;
+
+/* Reads the words of a transcript file, any format `casg generate --words` reads (docs/CLI.md
+ * "Word timings": TextGrid, casg's and whisper's JSON, Amazon Polly, Azure / edge-tts, ElevenLabs
+ * and Google Cloud TTS word events, JSON Lines; a .txt gives untimed words). *words is one block
+ * for casg_free_buffer() (the texts live in it), *n_words its length. A missing file is
+ * CASG_ERROR_NOT_FOUND, a malformed one CASG_ERROR_INVALID_ARGUMENT naming the field. */
+CASG_API casg_status casg_load_words(const char* path, casg_word** words, size_t* n_words);
+/* The same from JSON text in memory (n_bytes of it, any of the JSON shapes or JSON Lines). */
+CASG_API casg_status casg_parse_words(const char* json, size_t n_bytes, casg_word** words,
+                                      size_t* n_words);
+/* Writes words as a Praat TextGrid (one "words" tier over [0, duration] s, pauses as empty
+ * intervals; casg's transcript reader gives the same words back exactly), whole or not at all.
+ * The words must be timed, in order, not overlapping and within the duration. */
+CASG_API casg_status casg_write_textgrid(const char* path, const casg_word* words, size_t n_words,
+                                         double duration);
 
 #ifdef __cplusplus
 }

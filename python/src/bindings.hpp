@@ -8,5 +8,6 @@ void bind_motion(pybind11::module_& m);
 void bind_audio(pybind11::module_& m);
 void bind_model(pybind11::module_& m);
 void bind_eval(pybind11::module_& m);
+void bind_words(pybind11::module_& m);
 
 }  // namespace casg::python

@@ -13,4 +13,5 @@ PYBIND11_MODULE(_casg, m) {
   casg::python::bind_audio(m);
   casg::python::bind_model(m);
   casg::python::bind_eval(m);
+  casg::python::bind_words(m);
 }
