@@ -176,7 +176,8 @@ void add_generate_command(CLI::App& app) {
     for (size_t i = 0; i < audios.size(); ++i)
       jobs.push_back({audios[i], outs[i], word_files.empty() ? "" : word_files[i]});
     if (!list.empty())
-      for (const io::ListLine& l : io::read_list_file(list, 2, 3, "'<audio> <out.bvh> [<words>]'"))
+      for (const io::ListLine& l :
+           io::read_list_file(list, 2, 3, "'<audio> <out.bvh>' or '<audio> <out.bvh> <words>'"))
         jobs.push_back({l.input(0), l.fields[1], l.fields.size() > 2 ? l.input(2) : ""});
     check(!jobs.empty(), "generate: no input (give --audio A.wav --out Y.bvh, or --list FILE)");
     for (size_t i = 0; i < jobs.size(); ++i)
