@@ -14,7 +14,8 @@
 //                  "type": "word", "value"}; sentence and viseme marks skipped, "ssml" marks
 //                  taken as the words when there are no word marks
 //                Azure Speech / edge-tts word boundaries [{"Text" | "text", "AudioOffset" |
-//                  "offset", "Duration" | "duration"}] in 100 ns ticks; a "BoundaryType" /
+//                  "offset", "Duration" | "duration"}] in 100 ns ticks (a Duration string: a
+//                  .NET TimeSpan, "00:00:00.3250000"); a "BoundaryType" /
 //                  "type" other than a word's (punctuation, sentence) skipped
 //                ElevenLabs {"alignment" | "normalized_alignment": {"characters",
 //                  "character_start_times_seconds", "character_end_times_seconds"}}, characters

@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.hpp"
 
@@ -31,6 +32,23 @@ std::string string_at(const json& e, std::initializer_list<const char*> keys,
   const char* key = key_of(e, keys);
   check(*key && e[key].is_string(), where + ": needs a string \"" + *keys.begin() + "\"");
   return e[key].get<std::string>();
+}
+
+// A .NET TimeSpan as System.Text.Json writes it, "[d.]hh:mm:ss[.fffffff]": how the C# SDK's
+// Duration (a TimeSpan, where AudioOffset is ticks) reaches a JSON file. In ticks.
+double timespan_ticks(const std::string& t, const std::string& where) {
+  int days = 0, h = 0, m = 0, used = 0;
+  double sec = 0;
+  const char* c = t.c_str();
+  if (std::sscanf(c, "%d.%d:%d:%lf%n", &days, &h, &m, &sec, &used) != 4 ||
+      size_t(used) != t.size()) {
+    days = 0;
+    if (std::sscanf(c, "%d:%d:%lf%n", &h, &m, &sec, &used) != 3 || size_t(used) != t.size())
+      used = -1;
+  }
+  check(used > 0 && days >= 0 && h >= 0 && m >= 0 && sec >= 0 && std::isfinite(sec),
+        where + ": \"" + t + "\" is not a duration (ticks, or a TimeSpan \"hh:mm:ss.fffffff\")");
+  return (((days * 24.0 + h) * 60 + m) * 60 + sec) * 1e7;
 }
 
 bool blank(const std::string& s) {
@@ -82,7 +100,8 @@ std::vector<Word> polly_marks(const json& marks, const std::string& name) {
 }
 
 // Azure Speech's word boundary events (SpeechSynthesisWordBoundaryEventArgs: AudioOffset and
-// Duration in 100 ns ticks, Text, BoundaryType) as its SDKs name them, and edge-tts's stream
+// Duration in 100 ns ticks, or Duration as the C# SDK's TimeSpan; Text, BoundaryType) as its
+// SDKs name them, and edge-tts's stream
 // chunks ({"type": "WordBoundary", "offset", "duration", "text"}, ticks too). Punctuation and
 // sentence boundaries are skipped.
 std::vector<Word> azure_boundaries(const json& events, const std::string& name) {
@@ -100,8 +119,11 @@ std::vector<Word> azure_boundaries(const json& events, const std::string& name) 
     }
     const std::string text = string_at(e, {"Text", "text"}, at);
     // In ticks until the end: offset + duration rounds once, as the engine's own sum would.
-    const double offset = number_at(e, {"AudioOffset", "audioOffset", "offset"}, at),
-                 length = number_at(e, {"Duration", "duration"}, at);
+    const double offset = number_at(e, {"AudioOffset", "audioOffset", "offset"}, at);
+    const char* d = key_of(e, {"Duration", "duration"});
+    const double length = *d && e[d].is_string()
+                              ? timespan_ticks(e[d].get<std::string>(), at + ": \"" + d + "\"")
+                              : number_at(e, {"Duration", "duration"}, at);
     if (!blank(text))
       out.push_back(Word{text, offset / kTicksPerSecond, (offset + length) / kTicksPerSecond});
   }

@@ -47,6 +47,16 @@ TEST(TtsTranscript, AzureAndEdgeTtsBoundariesInTicks) {
                {{"Hello", 0.05, 0.375}, {"world", 0.4875, 0.8875}});
   expect_words(load_transcript(kDir + "edge_tts_boundaries.json"),
                {{"Hello", 0.1, 0.425}, {"World", 0.45, 0.8375}});
+  // The C# SDK's Duration is a TimeSpan, which System.Text.Json writes as text.
+  expect_words(parse_word_json(R"([{"Text": "x", "AudioOffset": 5000000,
+                                   "Duration": "00:00:00.2500000", "BoundaryType": "Word"}])",
+                               "t"),
+               {{"x", 0.5, 0.75}});
+  EXPECT_EQ(error_of([] {
+              parse_word_json(R"([{"Text": "x", "AudioOffset": 0, "Duration": "soon"}])", "u");
+            }),
+            "u: boundary 0: \"Duration\": \"soon\" is not a duration (ticks, or a TimeSpan "
+            "\"hh:mm:ss.fffffff\")");
   // No boundary type at all: every event is a word.
   expect_words(parse_word_json(R"([{"text": "x", "offset": 10000000, "duration": 5000000}])", "b"),
                {{"x", 1.0, 1.5}});
