@@ -201,9 +201,15 @@ std::optional<std::vector<Word>> tts_words(const json& j, const std::string& nam
   if (j.is_object() && *key_of(j, {"alignment", "normalized_alignment"}))
     return elevenlabs_alignment(j, name);
   if (j.is_object() && j.contains("timepoints")) return google_timepoints(j["timepoints"], name);
+  const auto is_polly = [](const json& e) { return e.contains("time") && e.contains("type"); };
+  const auto is_azure = [](const json& e) {
+    return *key_of(e, {"AudioOffset", "audioOffset", "offset"}) != '\0';
+  };
+  // One event alone: a JSON Lines file of one line is that line's object.
+  if (j.is_object() && (is_polly(j) || is_azure(j))) return tts_words(json::array({j}), name);
   if (!j.is_array() || j.empty() || !j[0].is_object()) return std::nullopt;
-  if (j[0].contains("time") && j[0].contains("type")) return polly_marks(j, name);
-  if (*key_of(j[0], {"AudioOffset", "audioOffset", "offset"})) return azure_boundaries(j, name);
+  if (is_polly(j[0])) return polly_marks(j, name);
+  if (is_azure(j[0])) return azure_boundaries(j, name);
   return std::nullopt;
 }
 

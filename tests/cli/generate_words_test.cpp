@@ -68,6 +68,10 @@ TEST_F(GenerateWords, RefusalsAreOneLineAndLeaveNoOutput) {
                       "1 --audio but 2 --words"));
   EXPECT_TRUE(refused(run_casg(generate(one + " --words " + write("r.txt", "hello there"))),
                       "r.txt: the words have no timings"));
+  const std::string sentence =
+      write("sentence.jsonl", "{\"time\": 0, \"type\": \"sentence\", \"value\": \"Hi.\"}\n");
+  EXPECT_TRUE(
+      refused(run_casg(generate(one + " --words " + sentence)), "sentence.jsonl: no words"));
   const std::string late = write("late.json", R"([{"word": "late", "start": 2.9, "end": 3.5}])");
   EXPECT_TRUE(refused(run_casg(generate(one + " --words " + late)), "word 0 'late' ends at"));
   for (bool stream : {false, true})

@@ -35,6 +35,10 @@ TEST(TtsTranscript, PollyWordMarksEndAtTheNextWordAndTheLastViseme) {
 TEST(TtsTranscript, PollySsmlMarksAreTheWordsWhenNoWordMarksAre) {
   expect_words(load_transcript(kDir + "polly_ssml_marks.json"),
                {{"Hello", 0.125, 0.562}, {"world", 0.562, 0.562 + kOpenWordSeconds}});
+  // A JSON Lines file of one line holds one object, not an array.
+  expect_words(
+      parse_word_json("{\"time\": 40, \"type\": \"word\", \"value\": \"one\"}\n", "o.jsonl"),
+      {{"one", 0.04, 0.04 + kOpenWordSeconds}});
   // With word marks present, an ssml mark is not a word.
   expect_words(parse_word_json(R"([{"time": 10, "type": "ssml", "value": "m1"},
                                   {"time": 20, "type": "word", "value": "hi"}])",
