@@ -9,6 +9,7 @@
 #include "apps/casg/bvh_stream_out.hpp"
 #include "apps/casg/commands.hpp"
 #include "apps/casg/generate_words.hpp"
+#include "apps/casg/generation_options.hpp"
 #include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -19,7 +20,6 @@
 #include "io/run_files.hpp"
 #include "model/audio_encoder.hpp"
 #include "model/pipeline.hpp"
-#include "model/quantize.hpp"
 #include "model/session.hpp"
 #include "motion/bvh.hpp"
 #include "motion/smplx.hpp"
@@ -52,11 +52,6 @@ void run_stream(model::Session& session, const Job& job, const std::vector<io::W
   const model::CasgModel& cm = session.model();
   const int rate = cm.config.sample_rate;
   io::AudioStream in(audio, rate);
-  if (cm.config.loudness_normalize)
-    std::fprintf(
-        stderr,
-        "casg: warning: --stream does not normalise loudness (the model's audio.loudness_normalize "
-        "needs the whole clip): give audio at the level it was trained on\n");
   // The frames generation makes from the declared length (-1: unknown), for a BVH header sent
   // first.
   const int64_t expected = in.declared_samples() >= 0
@@ -114,16 +109,12 @@ void run_stream(model::Session& session, const Job& job, const std::vector<io::W
 void add_generate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("generate", "Generate gesture motion (BVH) from speech audio");
   add_threads_option(*cmd);
-  static std::string model_dir, style_path, device = "vulkan", list, wavlm_dir, weights, betas_from;
+  static GenerationArgs g;
+  static std::string list, betas_from;
   static std::vector<std::string> audios, outs, word_files;
-  static uint64_t seed = 0;
-  static float temperature = 0, sem_weight = -1;
-  static bool no_sem = false, stream = false;
+  static bool stream = false;
   static int chunk_ms = 500;
-  static int64_t top_k = 0;
-  cmd->add_option("-m,--model", model_dir,
-                  "Model directory (config.json, model.safetensors, skeleton.bvh)")
-      ->required();
+  add_generation_options(*cmd, g);
   cmd->add_option("-f,--audio", audios,
                   "Speech audio (repeat for a batch; '-' = stdin with --stream)");
   cmd->add_option(
@@ -138,33 +129,10 @@ void add_generate_command(CLI::App& app) {
                   "The words do not change the motion");
   cmd->add_option("--list", list,
                   "File of '<audio> <out.bvh> [<words>]' lines, generated as one batch");
-  cmd->add_option("--style", style_path,
-                  "Reference motion (BVH on the model's skeleton) for the style");
-  cmd->add_option("--seed", seed, "Seed of the sampling noise (the style's, an mdn head's)")
-      ->check(in_range(0, kMaxSeed));
-  cmd->add_option("--temperature", temperature,
-                  "Sampling temperature, 0-10: z = mu + T sigma eps with --style, a token "
-                  "head's codes and an mdn head's frames (0: the most likely)")
-      ->check(in_range(0, model::kMaxTemperature));
-  cmd->add_option("--top-k", top_k, "A token head draws its codes among the k most likely (0: all)")
-      ->check(in_range(0, 65536));
-  cmd->add_flag("--no-sem", no_sem, "Skip the SEM refinement");
-  cmd->add_option("--sem-weight", sem_weight,
-                  "The SEM refinement's blend weight, 0-1 (default: the model's sem.weight)")
-      ->check(in_range(0, 1));
-  cmd->add_option("--device", device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
-  cmd->add_option(
-         "--weights", weights,
-         "f32 | f16 | q8: the format of the weights the frame loop streams (default: as the "
-         "model stores them; an f32 model is quantised at load, as casg quantize does)")
-      ->check(CLI::IsMember({"f32", "f16", "q8"}));
-  cmd->add_option("--wavlm", wavlm_dir,
-                  "WavLM directory (overrides the model config's wavlm.path)");
   cmd->add_flag("--stream", stream,
                 "Read the audio in chunks (any rate; from stdin WAV or OGG), write frames as each "
                 "chunk is done");
-  cmd->add_option("--chunk-ms", chunk_ms, "Streaming chunk length (1-60000 ms)")
-      ->check(in_range(1, 60000));
+  add_chunk_option(*cmd, chunk_ms);
   cmd->callback([] {
     std::vector<Job> jobs;
     check(audios.size() == outs.size(), "generate: " + std::to_string(audios.size()) +
@@ -199,11 +167,9 @@ void add_generate_command(CLI::App& app) {
           "body shape)");
     check(!any_npz || !stream,
           "generate: --stream writes a BVH as it goes; an .npz output cannot stream");
-    check(wavlm_dir.empty() || std::filesystem::is_directory(wavlm_dir),
-          "--wavlm " + wavlm_dir + ": no such folder");
     // The model's folder and the WavLM's are inputs too: no output may replace their files.
-    std::vector<std::filesystem::path> ins{style_path, list, betas_from, model_dir, wavlm_dir},
-        outputs;
+    std::vector<std::filesystem::path> ins = generation_inputs(g), outputs;
+    ins.insert(ins.end(), {list, betas_from});
     for (const Job& job : jobs) {
       check(!job.out.empty(), "generate: --out is empty (give a file name, or - for stdout)");
       ins.push_back(job.audio);
@@ -218,36 +184,17 @@ void add_generate_command(CLI::App& app) {
     for (const Job& job : jobs)
       words.push_back(job.words.empty() ? std::vector<io::Word>{} : load_timed_words(job.words));
 
-    model::CasgModel cm = model::load_model(model_dir);
-    check(wavlm_dir.empty() || cm.config.has_wavlm(),
-          "--wavlm " + wavlm_dir + ": " + model_dir +
-              " has no WavLM branch (casg init --wavlm adds one): --wavlm does not apply");
+    model::CasgModel cm = load_generation_model(g);
     std::vector<float> betas;
     if (any_npz) {  // refused now, not after the generation
-      motion::smplx_joints_in(cm.skeleton, model_dir + "/skeleton.bvh");
+      motion::smplx_joints_in(cm.skeleton, g.model_dir + "/skeleton.bvh");
       betas = motion::read_betas(betas_from);
     }
-    if (!weights.empty())
-      model::convert_params(cm.params, parse_weight_format(weights, "--weights"), model_dir);
-    if (!cm.config.trained)
-      std::fprintf(stderr,
-                   "casg: warning: %s is untrained (seeded random weights from casg init): the "
-                   "motion is noise\n",
-                   model_dir.c_str());
-    std::unique_ptr<motion::Motion> style;
-    if (!style_path.empty()) {
-      style = std::make_unique<motion::Motion>(motion::read_bvh(style_path));
-      model::check_same_skeleton(cm, style->skeleton, style_path);
-    }
-    model::GenerateOptions opt;
-    opt.sem = !no_sem;
-    opt.sem_weight = sem_weight;
-    opt.temperature = temperature;
-    opt.seed = seed;
-    opt.top_k = top_k;
+    const std::unique_ptr<motion::Motion> style = load_style(g, cm);
+    const model::GenerateOptions opt = g.options();
     // The weights packed on the device and, for a model with the high-level branch, its WavLM
     // (--wavlm over the config's wavlm.path).
-    model::Session session(std::move(cm), model::make_context(device), wavlm_dir);
+    model::Session session(std::move(cm), model::make_context(g.device), g.wavlm_dir);
     if (stream) {
       check(jobs.size() == 1, "generate: --stream takes one --audio / --out pair");
       run_stream(session, jobs[0], words[0], style.get(), opt, chunk_ms);
@@ -278,7 +225,7 @@ void add_generate_command(CLI::App& app) {
     const double ms = ms_since(t0);
     char figures[96];
     std::snprintf(figures, sizeof figures, "%zu item(s) on %s, RTF %.3f", jobs.size(),
-                  device.c_str(), ms / 1000.0 / audio_s);
+                  g.device.c_str(), ms / 1000.0 / audio_s);
     int64_t made = 0;
     for (const model::GeneratedMotion& g : res) made += g.frames;
     progress.finish(made, figures);

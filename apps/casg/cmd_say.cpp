@@ -12,6 +12,7 @@
 #include "apps/casg/bvh_stream_out.hpp"
 #include "apps/casg/commands.hpp"
 #include "apps/casg/frame_lines_out.hpp"
+#include "apps/casg/generation_options.hpp"
 #include "apps/casg/option_range.hpp"
 #include "core/error.hpp"
 #include "io/atomic_file.hpp"
@@ -37,9 +38,9 @@ struct Utterance {
 };
 
 struct SayArgs {
-  std::string text, text_file, list, model_dir, out, device = "vulkan";
+  std::string text, text_file, list, out;
   tts::Voice voice;
-  model::GenerateOptions opt;
+  GenerationArgs gen;
   bool text_given = false;  // the argument, even an empty one
   bool stream = false, render = false, audio_stdout = false, frames_stdout = false;
   int chunk_ms = 500;
@@ -103,7 +104,7 @@ void write_take(const Utterance& u, const tts::Speech& speech, const SayArgs& a)
 }
 
 void say_batch(const std::vector<Utterance>& us, const SayArgs& a, const tts::Espeak& voice,
-               model::Session& session) {
+               model::Session& session, const motion::Motion* style) {
   const model::ModelConfig& config = session.config();
   std::vector<tts::Speech> speech;
   std::vector<model::GenerateInput> inputs;
@@ -112,9 +113,9 @@ void say_batch(const std::vector<Utterance>& us, const SayArgs& a, const tts::Es
     const tts::Speech& s = speech.back();
     io::Audio audio{s.sample_rate, to_float(s.samples.data(), s.samples.size())};
     inputs.push_back(
-        {model::prepare_model_audio(std::move(audio), config, u.name).samples, nullptr, u.name});
+        {model::prepare_model_audio(std::move(audio), config, u.name).samples, style, u.name});
   }
-  const std::vector<model::GeneratedMotion> res = session.generate(inputs, a.opt);
+  const std::vector<model::GeneratedMotion> res = session.generate(inputs, a.gen.options());
   for (size_t i = 0; i < us.size(); ++i) {
     const motion::Motion m = model::to_bvh(session.model(), res[i]);
     write_take(us[i], speech[i], a);
@@ -132,7 +133,7 @@ void say_batch(const std::vector<Utterance>& us, const SayArgs& a, const tts::Es
 // The gestures as espeak-ng speaks: each block of its samples is resampled to the model's rate
 // and pushed in chunks of --chunk-ms, as `generate --stream` pushes a file's.
 void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
-                model::Session& session) {
+                model::Session& session, const motion::Motion* style) {
   const model::CasgModel& cm = session.model();
   const int rate = cm.config.sample_rate;
   motion::Motion header;
@@ -150,7 +151,8 @@ void say_stream(const Utterance& u, const SayArgs& a, const tts::Espeak& voice,
     bvh.write(m);
     if (frames_out) frames_out->write(m);
   };
-  model::StreamGenerator gen(session.context(), session.packed(), a.opt, nullptr);
+  model::StreamGenerator gen(session.context(), session.packed(),
+                             session.with_wavlm(a.gen.options()), style);
   io::StreamResampler resampler(voice.sample_rate(), rate, u.name);
   const size_t chunk = std::max<size_t>(1, size_t(rate) * size_t(a.chunk_ms) / 1000);
   std::vector<float> pending;
@@ -193,7 +195,8 @@ void run_say(SayArgs& a) {
   check(!(a.render && a.stream),
         "say: --render draws a whole take; without --stream, or afterwards: casg render --bvh "
         "OUT.bvh -f OUT.wav -o OUT.mp4");
-  std::vector<fs::path> ins{a.model_dir, a.text_file == "-" ? "" : a.text_file, a.list}, outs;
+  std::vector<fs::path> ins = generation_inputs(a.gen), outs;
+  ins.insert(ins.end(), {a.text_file == "-" ? "" : a.text_file, a.list});
   for (const Utterance& u : us) {
     outs.push_back(u.out + ".bvh");
     if (!a.audio_stdout) outs.push_back(u.out + ".wav");
@@ -202,17 +205,13 @@ void run_say(SayArgs& a) {
   }
   io::check_run_files(ins, outs);
   const tts::Espeak voice(a.voice);  // an unknown voice is refused before the model loads
-  model::CasgModel cm = model::load_model(a.model_dir);
-  if (!cm.config.trained)
-    std::fprintf(stderr,
-                 "casg: warning: %s is untrained (seeded random weights from casg init): the "
-                 "motion is noise\n",
-                 a.model_dir.c_str());
-  model::Session session(std::move(cm), model::make_context(a.device), "");
+  model::CasgModel cm = load_generation_model(a.gen);
+  const std::unique_ptr<motion::Motion> style = load_style(a.gen, cm);
+  model::Session session(std::move(cm), model::make_context(a.gen.device), a.gen.wavlm_dir);
   if (a.stream)
-    say_stream(us[0], a, voice, session);
+    say_stream(us[0], a, voice, session, style.get());
   else
-    say_batch(us, a, voice, session);
+    say_batch(us, a, voice, session, style.get());
 }
 
 }  // namespace
@@ -228,7 +227,6 @@ void add_say_command(CLI::App& app) {
       "--text-file", a->text_file,
       "UTF-8 text, one utterance per line ('-': stdin); several lines: OUT-1, OUT-2...");
   cmd->add_option("--list", a->list, "File of '<out> <text...>' lines, spoken as one batch");
-  cmd->add_option("-m,--model", a->model_dir, "Model directory")->required();
   cmd->add_option("-o,--out", a->out,
                   "The outputs' stem: OUT.wav, OUT.TextGrid, OUT.bvh (OUT-1... for several lines)");
   cmd->add_option("--voice", a->voice.name,
@@ -238,19 +236,14 @@ void add_say_command(CLI::App& app) {
       ->check(in_range(tts::kMinRate, tts::kMaxRate));
   cmd->add_option("--pitch", a->voice.pitch, "Pitch (espeak-ng -p; 50 normal)")
       ->check(in_range(0, tts::kMaxPitch));
-  cmd->add_option("--seed", a->opt.seed, "Seed of the sampling noise (as generate)")
-      ->check(in_range(0, kMaxSeed));
-  cmd->add_option("--temperature", a->opt.temperature, "Sampling temperature (as generate)")
-      ->check(in_range(0, model::kMaxTemperature));
-  cmd->add_option("--device", a->device, "vulkan | cpu")->check(CLI::IsMember({"vulkan", "cpu"}));
+  add_generation_options(*cmd, a->gen);  // as casg generate has them
   cmd->add_flag("--render", a->render, "Also OUT.mp4: the stick figure with the speech");
   cmd->add_flag("--stream", a->stream,
                 "Gesture as the speech is synthesised, chunk by chunk (equals the offline result)");
   cmd->add_flag("--frames-stdout", a->frames_stdout,
                 "With --stream: each frame on stdout as it is made, a JSON line {\"frame\": i, "
                 "\"values\": [BVH channel values]} (OUT.bvh is written too)");
-  cmd->add_option("--chunk-ms", a->chunk_ms, "Streaming chunk length (1-60000 ms)")
-      ->check(in_range(1, 60000));
+  add_chunk_option(*cmd, a->chunk_ms);
   cmd->add_flag("--audio-stdout", a->audio_stdout,
                 "With --stream: the speech on stdout, a WAV as it is made (| aplay), not OUT.wav");
   cmd->callback([a, text] {
