@@ -12,6 +12,7 @@
 #include "io/npy.hpp"
 #include "io/transcript.hpp"
 #include "motion/bvh.hpp"
+#include "tests/bvh_difference.hpp"
 #include "tests/cli/hostile.hpp"
 
 namespace fs = std::filesystem;
@@ -20,6 +21,8 @@ using casg::test::run_casg;
 using casg::test::run_command;
 
 namespace {
+
+using casg::test::worst_difference;
 
 const std::string kText = "Hello, and welcome. This is casg, a gesture generator.";
 const std::vector<std::string> kWords = {"Hello", "and", "welcome", "This",     "is",
@@ -36,15 +39,6 @@ std::vector<std::string> texts(const std::vector<casg::io::Word>& words) {
   std::vector<std::string> t;
   for (const casg::io::Word& w : words) t.push_back(w.text);
   return t;
-}
-
-double worst_difference(const casg::motion::Motion& a, const casg::motion::Motion& b) {
-  EXPECT_EQ(a.frames, b.frames);
-  if (a.values.size() != b.values.size()) return INFINITY;
-  double worst = 0;
-  for (size_t i = 0; i < a.values.size(); ++i)
-    worst = std::max(worst, std::abs(a.values[i] - b.values[i]));
-  return worst;
 }
 
 }  // namespace

@@ -5,21 +5,14 @@
 #include "core/error.hpp"
 #include "io/transcript.hpp"
 #include "tests/error_of.hpp"
+#include "tests/io/expect_words.hpp"
 
 using namespace casg::io;
 using casg::test::error_of;
+using casg::test::expect_words;
 
 namespace {
 const std::string kDir = std::string(CASG_TEST_DATA) + "/transcripts/";
-
-void expect_words(const std::vector<Word>& got, const std::vector<Word>& want) {
-  ASSERT_EQ(got.size(), want.size());
-  for (size_t i = 0; i < want.size(); ++i) {
-    EXPECT_EQ(got[i].text, want[i].text) << i;
-    EXPECT_DOUBLE_EQ(got[i].start, want[i].start) << i;
-    EXPECT_DOUBLE_EQ(got[i].end, want[i].end) << i;
-  }
-}
 }  // namespace
 
 TEST(Transcript, BeatTextGridWordsTier) {
@@ -159,7 +152,10 @@ TEST(Transcript, WrittenTextGridReadsBackExactly) {
             std::string::npos);  // it overlaps the word before
   const std::vector<Word> ok = {
       {"say \"hi\"", 0.1234567890123, 0.4}, {"café", 0.4, 1.0 / 3 + 0.5}, {"there", 0.9, 2.5}};
-  expect_words(parse_textgrid(format_textgrid(ok, 2.5, "o.TextGrid"), "o.TextGrid"), ok);
+  const auto back = parse_textgrid(format_textgrid(ok, 2.5, "o.TextGrid"), "o.TextGrid");
+  expect_words(back, ok);
+  for (size_t i = 0; i < ok.size(); ++i)  // 17 digits: the same doubles, not just near
+    EXPECT_TRUE(back[i].start == ok[i].start && back[i].end == ok[i].end) << i;
   EXPECT_NE(error_of([] {
               format_textgrid({{"x", kUntimed, kUntimed}}, 1, "o.TextGrid");
             }).find("untimed"),

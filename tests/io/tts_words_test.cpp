@@ -6,21 +6,14 @@
 #include "io/transcript.hpp"
 #include "io/tts_words.hpp"
 #include "tests/error_of.hpp"
+#include "tests/io/expect_words.hpp"
 
 using namespace casg::io;
 using casg::test::error_of;
+using casg::test::expect_words;
 
 namespace {
 const std::string kDir = std::string(CASG_TEST_DATA) + "/transcripts/";
-
-void expect_words(const std::vector<Word>& got, const std::vector<Word>& want) {
-  ASSERT_EQ(got.size(), want.size());
-  for (size_t i = 0; i < want.size(); ++i) {
-    EXPECT_EQ(got[i].text, want[i].text) << i;
-    EXPECT_NEAR(got[i].start, want[i].start, 1e-12) << i;
-    EXPECT_NEAR(got[i].end, want[i].end, 1e-12) << i;
-  }
-}
 }  // namespace
 
 TEST(TtsTranscript, PollyWordMarksEndAtTheNextWordAndTheLastViseme) {

@@ -14,12 +14,15 @@
 
 #include "io/atomic_file.hpp"
 #include "motion/bvh.hpp"
+#include "tests/bvh_difference.hpp"
 #include "tests/cli_run.hpp"
 #include "tests/model/casg_helpers.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using casg::test::worst_difference;
 
 using casg::test::CliRun;
 
@@ -94,15 +97,6 @@ class StreamCli : public ::testing::Test {
   }
 };
 fs::path StreamCli::dir_;
-
-double worst_difference(const casg::motion::Motion& a, const casg::motion::Motion& b) {
-  EXPECT_EQ(a.frames, b.frames);
-  if (a.values.size() != b.values.size()) return INFINITY;
-  double worst = 0;
-  for (size_t i = 0; i < a.values.size(); ++i)
-    worst = std::max(worst, std::abs(a.values[i] - b.values[i]));
-  return worst;
-}
 
 // stdin at the model's rate and at 44.1 kHz (resampled chunk by chunk): the frames of the file
 // path, which decodes and resamples the whole file at once.
