@@ -123,7 +123,7 @@ bool select_voice(const std::string& name) {
   const espeak_VOICE* found = espeak_GetCurrentVoice();
   if (!found || !speaks(*found, language)) return false;  // not a nearest match ("no-" for "no")
   if (plus == std::string::npos) return true;
-  return found && found->identifier &&
+  return found->identifier &&
          espeak_SetVoiceByName((std::string(found->identifier) + name.substr(plus)).c_str()) ==
              EE_OK;
 }
@@ -181,7 +181,7 @@ Speech Espeak::speak(const std::string& text, const std::string& name,
     for (int64_t end : c.clause_ends)
       if (end > start && end < boundary) boundary = end;
     boundary = std::clamp<int64_t>(boundary, start, total);
-    auto silent = [&](int64_t i) { return std::abs(int(c.samples[size_t(i)])) < kSilence; };
+    auto silent = [&](int64_t k) { return std::abs(int(c.samples[size_t(k)])) < kSilence; };
     int64_t first = start, end = boundary;
     while (first < end && silent(first)) ++first;
     while (end > first && silent(end - 1)) --end;
