@@ -14,8 +14,7 @@ static_assert(std::endian::native == std::endian::little, "WAV is little-endian"
 void put_u32(std::string& s, uint32_t v) { s.append(reinterpret_cast<const char*>(&v), 4); }
 void put_u16(std::string& s, uint16_t v) { s.append(reinterpret_cast<const char*>(&v), 2); }
 
-}  // namespace
-
+// The 44-byte RIFF header of 16-bit mono PCM; data_bytes 0xFFFFFFFF: length unknown.
 std::string wav_header(int sample_rate, uint32_t data_bytes) {
   std::string h = "RIFF";
   put_u32(h, data_bytes == 0xFFFFFFFFu ? 0xFFFFFFFFu : 36 + data_bytes);
@@ -31,6 +30,8 @@ std::string wav_header(int sample_rate, uint32_t data_bytes) {
   put_u32(h, data_bytes);
   return h;
 }
+
+}  // namespace
 
 void write_wav(const std::filesystem::path& path, const std::vector<int16_t>& samples,
                int sample_rate) {

@@ -10,8 +10,6 @@
 
 namespace casg::io {
 
-// The 44-byte RIFF header; data_bytes 0xFFFFFFFF: unknown.
-std::string wav_header(int sample_rate, uint32_t data_bytes);
 void write_wav(const std::filesystem::path& path, const std::vector<int16_t>& samples,
                int sample_rate);
 

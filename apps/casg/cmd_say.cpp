@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -74,7 +75,9 @@ std::vector<Utterance> utterances(const SayArgs& a) {
   if (!a.list.empty()) {
     check(a.out.empty(), "say: --list names each take's outputs; -o does not apply");
     std::vector<Utterance> u;
-    for (const io::ListLine& l : io::read_list_file(a.list, 2, 100000, "'<out> <text...>'")) {
+    // No bound on a line's fields here: the one limit on a line's text is tts::kMaxWords.
+    for (const io::ListLine& l :
+         io::read_list_file(a.list, 2, std::numeric_limits<size_t>::max(), "'<out> <text...>'")) {
       std::string text = l.fields[1];
       for (size_t i = 2; i < l.fields.size(); ++i) text += " " + l.fields[i];
       u.push_back({text, l.where, stem_of(l.fields[0])});

@@ -172,6 +172,9 @@ TEST_F(SayCli, BadTextAndVoicesAreOneLineEach) {
   std::ofstream(path("many.txt")) << many << "\n";
   EXPECT_TRUE(refused(run_casg(say("--text-file " + path("many.txt") + " -o " + path("n"))),
                       "many.txt:1: 10000 words"));
+  std::ofstream(path("many_list.txt")) << path("n") << " " << many << "\n";
+  EXPECT_TRUE(
+      refused(run_casg(say("--list " + path("many_list.txt"))), "many_list.txt:1: 10000 words"));
   EXPECT_TRUE(refused(run_casg(say("hello --voice no-such-voice -o " + path("v"))),
                       "--voice 'no-such-voice'"));
   std::ofstream(path("latin1.txt")) << "caf\xE9 au lait\n";
